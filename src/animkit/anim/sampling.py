@@ -1,0 +1,125 @@
+"""Keyframe sampling at arbitrary arrays of times.
+
+One interval search per sampler (``segments``), then a tiny kernel per mode:
+STEP, LINEAR, SLERP (shortest path, normalised) and CUBICSPLINE (glTF's
+Hermite form with tangents scaled by the segment length).  Times outside the
+key range are clamped to the first / last key.  Arrays in, arrays out.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animkit.scene.model import Sampler
+
+
+def segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Key interval of each query time.
+
+    times : (K,) strictly increasing; t : (T,) query times.
+    Returns i0, i1 : (T,) int64 key indices with i1 = min(i0 + 1, K - 1);
+    alpha : (T,) float64 in [0, 1], the position inside [times[i0], times[i1]];
+    dt : (T,) float64 segment lengths (0 where clamped).
+    """
+    times = np.asarray(times, dtype=np.float64)
+    t = np.asarray(t, dtype=np.float64).reshape(-1)
+    k = times.shape[0]
+    if k == 0:
+        raise ValueError("segments: a sampler needs at least one key")
+    i0 = np.searchsorted(times, t, side="right") - 1
+    np.clip(i0, 0, k - 1, out=i0)
+    i1 = np.minimum(i0 + 1, k - 1)
+    dt = times[i1] - times[i0]
+    safe = np.where(dt > 0, dt, 1.0)
+    alpha = np.clip((t - times[i0]) / safe, 0.0, 1.0)
+    alpha = np.where(dt > 0, alpha, 0.0)
+    return i0, i1, alpha, dt
+
+
+def step(values: np.ndarray, i0: np.ndarray) -> np.ndarray:
+    """Hold the key at or before each time."""
+    return np.asarray(values, dtype=np.float64)[i0]
+
+
+def lerp(values: np.ndarray, i0: np.ndarray, i1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """(1 - a) v[i0] + a v[i1]."""
+    v = np.asarray(values, dtype=np.float64)
+    a = alpha[:, None]
+    return v[i0] * (1.0 - a) + v[i1] * a
+
+
+def slerp(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
+    """Shortest-path spherical interpolation of unit quaternions (..., 4).
+
+    q and -q are the same rotation: when the dot product is negative, q1 is
+    negated so the interpolation takes the short arc.  Nearly parallel pairs use
+    normalised lerp.  The result is normalised.
+    """
+    q0 = np.asarray(q0, dtype=np.float64)
+    q1 = np.asarray(q1, dtype=np.float64)
+    a = np.asarray(alpha, dtype=np.float64)[..., None]
+    d = np.sum(q0 * q1, axis=-1, keepdims=True)
+    q1 = np.where(d < 0, -q1, q1)
+    d = np.abs(d)
+    near = d > 0.9995
+    theta = np.arccos(np.clip(d, -1.0, 1.0))
+    sin_t = np.sin(theta)
+    safe = np.where(near, 1.0, sin_t)
+    w0 = np.where(near, 1.0 - a, np.sin((1.0 - a) * theta) / safe)
+    w1 = np.where(near, a, np.sin(a * theta) / safe)
+    out = w0 * q0 + w1 * q1
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+
+
+def hermite(
+    values: np.ndarray,
+    in_tangents: np.ndarray,
+    out_tangents: np.ndarray,
+    i0: np.ndarray,
+    i1: np.ndarray,
+    alpha: np.ndarray,
+    dt: np.ndarray,
+) -> np.ndarray:
+    """glTF CUBICSPLINE: p(s) = h00 v0 + h10 dt b0 + h01 v1 + h11 dt a1.
+
+    b0 is the out-tangent of key i0, a1 the in-tangent of key i1, both per
+    second, multiplied by the segment length dt.
+    """
+    s = alpha[:, None]
+    s2 = s * s
+    s3 = s2 * s
+    h00 = 2 * s3 - 3 * s2 + 1
+    h10 = s3 - 2 * s2 + s
+    h01 = -2 * s3 + 3 * s2
+    h11 = s3 - s2
+    v = np.asarray(values, dtype=np.float64)
+    b0 = np.asarray(out_tangents, dtype=np.float64)[i0]
+    a1 = np.asarray(in_tangents, dtype=np.float64)[i1]
+    d = dt[:, None]
+    return h00 * v[i0] + h10 * d * b0 + h01 * v[i1] + h11 * d * a1
+
+
+def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:
+    """Values of ``sampler`` at times ``t`` (seconds): (T, C) float64.
+
+    ``rotation=True`` treats values as xyzw quaternions: LINEAR becomes slerp
+    and CUBICSPLINE results are normalised.
+    """
+    t = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    i0, i1, alpha, dt = segments(sampler.times, t)
+    mode = sampler.interpolation
+    if mode == "STEP":
+        return step(sampler.values, i0)
+    if mode == "LINEAR":
+        if rotation:
+            v = np.asarray(sampler.values, dtype=np.float64)
+            return slerp(v[i0], v[i1], alpha)
+        return lerp(sampler.values, i0, i1, alpha)
+    if mode == "CUBICSPLINE":
+        if sampler.in_tangents is None or sampler.out_tangents is None:
+            raise ValueError("sample: a CUBICSPLINE sampler needs in_tangents and out_tangents")
+        out = hermite(sampler.values, sampler.in_tangents, sampler.out_tangents, i0, i1, alpha, dt)
+        if rotation:
+            out /= np.linalg.norm(out, axis=-1, keepdims=True)
+        return out
+    raise ValueError(f"sample: unknown interpolation {mode!r}")

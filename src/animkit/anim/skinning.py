@@ -1,0 +1,78 @@
+"""Linear blend skinning of positions and normals, any number of influences.
+
+palette[j] = world[skin.joints[j]] @ inverse_bind[j]; a vertex becomes
+sum_k w_k * palette[joint_k] @ p.  Normals use the inverse transpose of each
+palette matrix (exact under non-uniform scale), blended the same way and
+renormalised.  The result is in world space: a skinned mesh's own node
+transform is not applied on top (glTF's rule).
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+
+def skin_palette(world: np.ndarray, joints: np.ndarray, inverse_bind: np.ndarray) -> np.ndarray:
+    """(..., J, 4, 4) skinning matrices from (..., N, 4, 4) world matrices."""
+    return np.asarray(world)[..., np.asarray(joints), :, :] @ np.asarray(inverse_bind, dtype=np.float64)
+
+
+def normal_palette(palette: np.ndarray) -> np.ndarray:
+    """(..., J, 3, 3) inverse-transpose of each palette matrix's linear part."""
+    lin = np.asarray(palette, dtype=np.float64)[..., :3, :3]
+    return np.swapaxes(np.linalg.inv(lin), -1, -2)
+
+
+def _check(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray) -> None:
+    if positions.ndim != 2 or positions.shape[1] != 3:
+        raise ValueError(f"linear_blend: positions must be (V, 3), got {positions.shape}")
+    if joints.shape != weights.shape or joints.shape[0] != positions.shape[0]:
+        raise ValueError(f"linear_blend: joints {joints.shape} and weights {weights.shape} must be (V, K) for V={positions.shape[0]}")
+    if palette.ndim != 3 or palette.shape[1:] != (4, 4):
+        raise ValueError(f"linear_blend: palette must be (J, 4, 4), got {palette.shape}")
+    if joints.size and int(joints.max()) >= palette.shape[0]:
+        raise ValueError(f"linear_blend: joint index {int(joints.max())} >= palette size {palette.shape[0]}")
+
+
+def linear_blend(
+    positions: np.ndarray,
+    joints: np.ndarray,
+    weights: np.ndarray,
+    palette: np.ndarray,
+    normals: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Skin (V, 3) positions (and normals) with (V, K) joints / weights.
+
+    NumPy implementation: blends the (3, 4) matrices of the K influences per
+    vertex, then applies them.  Returns float32 positions and unit normals.
+    """
+    positions = np.asarray(positions)
+    joints = np.asarray(joints)
+    weights = np.asarray(weights)
+    palette = np.asarray(palette)
+    _check(positions, joints, weights, palette)
+    pal = palette[:, :3, :].astype(np.float32)
+    w = weights.astype(np.float32)
+    blended = np.einsum("vk,vkij->vij", w, pal[joints])
+    out = np.einsum("vij,vj->vi", blended[:, :, :3], positions.astype(np.float32)) + blended[:, :, 3]
+    out_n = None
+    if normals is not None:
+        npal = normal_palette(palette).astype(np.float32)
+        nb = np.einsum("vk,vkij->vij", w, npal[joints])
+        out_n = np.einsum("vij,vj->vi", nb, np.asarray(normals, dtype=np.float32))
+        length = np.linalg.norm(out_n, axis=1, keepdims=True)
+        out_n /= np.where(length > 0, length, 1.0)
+    return out.astype(np.float32, copy=False), out_n
+
+
+def rigid(world: np.ndarray, positions: np.ndarray, normals: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Transform a rigid mesh by its node's (4, 4) world matrix."""
+    m = np.asarray(world, dtype=np.float64)
+    p = (np.asarray(positions, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+    n = None
+    if normals is not None:
+        nm = np.linalg.inv(m[:3, :3]).T
+        n = np.asarray(normals, dtype=np.float64) @ nm.T
+        length = np.linalg.norm(n, axis=1, keepdims=True)
+        n = (n / np.where(length > 0, length, 1.0)).astype(np.float32)
+    return p, n

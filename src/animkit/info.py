@@ -1,0 +1,51 @@
+"""A stable, JSON-ready description of a Scene (``animkit info``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from animkit.scene.model import Scene
+
+
+def describe(scene: Scene) -> dict[str, Any]:
+    """The ``animkit info --json`` object.
+
+    Keys (stable): format, meshes [{name, num_vertices, num_triangles,
+    has_normals, has_uvs, skinned, num_morph_targets}], num_nodes,
+    skins [{num_joints}], animations [{name, duration_s, num_channels,
+    num_keys}], materials [{name, textures}], memory_bytes.  Loaders may add
+    format-specific facts under ``scene.extras["info"]``; they appear as
+    ``details``.
+    """
+    out: dict[str, Any] = {
+        "format": scene.source_format,
+        "meshes": [
+            {
+                "name": m.name,
+                "num_vertices": m.num_vertices,
+                "num_triangles": m.num_triangles,
+                "has_normals": m.normals is not None,
+                "has_uvs": m.uvs is not None,
+                "skinned": m.skinned,
+                "num_morph_targets": m.num_morph_targets,
+            }
+            for m in scene.meshes
+        ],
+        "num_nodes": len(scene.nodes),
+        "skins": [{"num_joints": s.num_joints} for s in scene.skins],
+        "animations": [
+            {
+                "name": a.name,
+                "duration_s": round(a.duration, 6),
+                "num_channels": len(a.channels),
+                "num_keys": a.num_keys,
+            }
+            for a in scene.animations
+        ],
+        "materials": [{"name": m.name, "textures": dict(m.textures)} for m in scene.materials],
+        "memory_bytes": scene.memory_bytes(),
+    }
+    details = scene.extras.get("info")
+    if details:
+        out["details"] = details
+    return out

@@ -1,0 +1,148 @@
+"""The format registry: detection by content, then by extension; lazy loading.
+
+A format module defines ``FORMAT = Format(...)``.  Built-in modules are listed
+in ``BUILTIN_MODULES`` and imported on first use, so a format whose module (or
+optional dependency) is missing costs nothing until it is asked for.
+"""
+
+from __future__ import annotations
+
+import importlib
+import os
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from animkit.errors import AnimkitError, FormatError, UnsupportedFeatureError
+from animkit.scene.model import Scene
+
+SNIFF_BYTES = 64
+
+BUILTIN_MODULES = (
+    "animkit.io.x",
+    "animkit.io.tds",
+    "animkit.io.md2",
+    "animkit.io.md3",
+    "animkit.io.bvh",
+    "animkit.io.gltf",
+)
+
+
+@dataclass
+class Format:
+    """One file format.
+
+    sniff(head: bytes) -> bool looks at the first ``SNIFF_BYTES`` bytes;
+    load(path, **options) -> Scene; save(scene, path, **options) -> None.
+    ``accepts_dir`` marks formats that load a folder (Quake 3 players).
+    """
+
+    name: str
+    extensions: tuple[str, ...]
+    sniff: Callable[[bytes], bool] | None = None
+    load: Callable[..., Scene] | None = None
+    save: Callable[..., None] | None = None
+    accepts_dir: Callable[[Path], bool] | None = None
+    description: str = ""
+    options: dict[str, str] = field(default_factory=dict)
+
+
+_FORMATS: dict[str, Format] = {}
+_loaded_builtins = False
+
+
+def register(fmt: Format) -> Format:
+    """Add (or replace) a format; returns it."""
+    _FORMATS[fmt.name] = fmt
+    return fmt
+
+
+def _ensure_builtins() -> None:
+    global _loaded_builtins
+    if _loaded_builtins:
+        return
+    _loaded_builtins = True
+    for name in BUILTIN_MODULES:
+        try:
+            module = importlib.import_module(name)
+        except ModuleNotFoundError as exc:
+            if exc.name == name:
+                continue  # this format is not part of the installed package
+            raise
+        fmt = getattr(module, "FORMAT", None)
+        if isinstance(fmt, Format):
+            register(fmt)
+
+
+def formats() -> dict[str, Format]:
+    """All registered formats by name."""
+    _ensure_builtins()
+    return dict(_FORMATS)
+
+
+def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:
+    """The format of ``path``: by content first, then by extension."""
+    _ensure_builtins()
+    p = Path(path)
+    if p.is_dir():
+        for fmt in _FORMATS.values():
+            if fmt.accepts_dir is not None and fmt.accepts_dir(p):
+                return fmt
+        raise UnsupportedFeatureError(f"{p}: no format loads a folder like this one")
+    if head is None:
+        with open(p, "rb") as fh:
+            head = fh.read(SNIFF_BYTES)
+    for fmt in _FORMATS.values():
+        if fmt.sniff is not None and fmt.sniff(head):
+            return fmt
+    suffix = p.suffix.lower()
+    for fmt in _FORMATS.values():
+        if suffix in fmt.extensions:
+            return fmt
+    if not head:
+        raise FormatError("the file is empty", p, offset=0)
+    known = ", ".join(sorted(e for f in _FORMATS.values() for e in f.extensions))
+    raise UnsupportedFeatureError(f"{p}: not a format animkit reads (known: {known})")
+
+
+def load(path: str | os.PathLike[str], format: str | None = None, **options: Any) -> Scene:
+    """Load a model file (or a Quake 3 player folder) into a Scene."""
+    _ensure_builtins()
+    p = Path(path)
+    if not p.exists():
+        raise FileNotFoundError(f"{p}: no such file or folder")
+    if format is not None:
+        try:
+            fmt = _FORMATS[format]
+        except KeyError:
+            raise UnsupportedFeatureError(f"unknown format {format!r}; known: {', '.join(_FORMATS)}") from None
+    else:
+        fmt = detect(p)
+    if fmt.load is None:
+        raise UnsupportedFeatureError(f"{p}: animkit cannot read {fmt.name} files")
+    try:
+        return fmt.load(p, **options)
+    except AnimkitError:
+        raise
+    except (OSError, TypeError):
+        raise
+    except Exception as exc:  # a loader bug must still name the file
+        raise FormatError(f"unexpected {type(exc).__name__}: {exc}", p) from exc
+
+
+def save(scene: Scene, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
+    """Write ``scene`` to ``path``; the format comes from the extension unless given."""
+    _ensure_builtins()
+    p = Path(path)
+    if format is None:
+        suffix = p.suffix.lower()
+        matches = [f for f in _FORMATS.values() if suffix in f.extensions and f.save is not None]
+        if not matches:
+            raise UnsupportedFeatureError(f"{p}: no writer for {suffix!r} files")
+        fmt = matches[0]
+    else:
+        fmt = _FORMATS[format]
+    if fmt.save is None:
+        raise UnsupportedFeatureError(f"animkit cannot write {fmt.name} files")
+    fmt.save(scene, p, **options)

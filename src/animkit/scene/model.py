@@ -1,0 +1,307 @@
+"""The glTF-shaped Scene model every loader produces and every operation consumes.
+
+Conventions (the same as glTF 2.0): seconds, right-handed, +Y up, quaternions
+stored ``(x, y, z, w)``, column vectors (``world @ point``), local transform
+``T @ R @ S``, and references are indices, never names.  Nodes are stored
+parents-before-children (``parent[i] < i``); ``animkit.scene.normalize``
+restores that order for loaders that build nodes in another order.
+
+Vertex animation (MD2/MD3 frames, baked skeletal motion) is stored as morph
+targets: ``Mesh.morph_targets[m]`` is the displacement of frame ``m`` from the
+base ``positions`` (glTF semantics), driven by a ``weights`` channel.  STEP
+weights give frame animation (nearest stored pose), LINEAR weights give keyframe
+animation (lerp of the two frames in play).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+Path = Literal["translation", "rotation", "scale", "weights"]
+Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE"]
+PATHS: tuple[str, ...] = ("translation", "rotation", "scale", "weights")
+INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR", "CUBICSPLINE")
+PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
+
+
+def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
+    arr = np.ascontiguousarray(a, dtype=np.float32)
+    if shape_tail and arr.shape[1:] != shape_tail:
+        raise ValueError(f"expected shape (n, {', '.join(map(str, shape_tail))}), got {arr.shape}")
+    return arr
+
+
+@dataclass
+class Node:
+    """A transform in the hierarchy.
+
+    translation : (3,) float64, rotation : (4,) float64 unit quaternion xyzw,
+    scale : (3,) float64; ``parent`` is -1 for roots.  ``mesh`` and ``skin``
+    index ``Scene.meshes`` / ``Scene.skins``.  ``extras`` keeps what the source
+    format said about the node (template names, pivots, tag kinds ...).
+    """
+
+    name: str = ""
+    parent: int = -1
+    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    rotation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
+    scale: np.ndarray = field(default_factory=lambda: np.ones(3))
+    mesh: int | None = None
+    skin: int | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.translation = np.asarray(self.translation, dtype=np.float64).reshape(3)
+        self.rotation = np.asarray(self.rotation, dtype=np.float64).reshape(4)
+        self.scale = np.asarray(self.scale, dtype=np.float64).reshape(3)
+
+
+@dataclass
+class Material:
+    """Surface description.  Colours are linear RGBA floats in [0, 1].
+
+    ``textures`` maps a slot (``"diffuse"``, ``"specular"``, ``"normal"`` ...) to
+    the texture file name as the source gave it; ``texture_paths`` maps the same
+    slot to the resolved path inside the model's folder (absent when the file
+    was not found there).
+    """
+
+    name: str = ""
+    base_color: np.ndarray = field(default_factory=lambda: np.ones(4))
+    ambient: np.ndarray | None = None
+    specular: np.ndarray | None = None
+    emissive: np.ndarray | None = None
+    shininess: float | None = None
+    textures: dict[str, str] = field(default_factory=dict)
+    texture_paths: dict[str, str] = field(default_factory=dict)
+    double_sided: bool = False
+    extras: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class Mesh:
+    """Triangle mesh in its node's local space (bind space when skinned).
+
+    positions : (V, 3) float32
+    normals : (V, 3) float32 or None
+    uvs : (V, 2) float32 or None (glTF convention: v = 0 at the image top)
+    colors : (V, 4) float32 or None
+    indices : (F, 3) uint32, counter-clockwise front faces
+    joints : (V, K) uint16 indices into ``Skin.joints`` (not node indices), or None
+    weights : (V, K) float32, each row summing to 1, or None
+    morph_targets : (M, V, 3) float32 position displacements, or None
+    morph_normals : (M, V, 3) float32 normal displacements, or None
+    target_names : M names (frame names for MD2/MD3)
+    """
+
+    name: str = ""
+    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
+    indices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.uint32))
+    normals: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    joints: np.ndarray | None = None
+    weights: np.ndarray | None = None
+    morph_targets: np.ndarray | None = None
+    morph_normals: np.ndarray | None = None
+    target_names: list[str] = field(default_factory=list)
+    material: int | None = None
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        self.positions = _f32(self.positions).reshape(-1, 3)
+        self.indices = np.ascontiguousarray(self.indices, dtype=np.uint32).reshape(-1, 3)
+        if self.normals is not None:
+            self.normals = _f32(self.normals).reshape(-1, 3)
+        if self.uvs is not None:
+            self.uvs = _f32(self.uvs).reshape(-1, 2)
+        if self.colors is not None:
+            self.colors = _f32(self.colors).reshape(-1, 4)
+        if self.joints is not None:
+            j = np.asarray(self.joints)
+            self.joints = np.ascontiguousarray(j.reshape(j.shape[0], -1), dtype=np.uint16)
+        if self.weights is not None:
+            w = np.asarray(self.weights)
+            self.weights = _f32(w.reshape(w.shape[0], -1))
+        if self.morph_targets is not None:
+            self.morph_targets = _f32(self.morph_targets).reshape(-1, self.positions.shape[0], 3)
+        if self.morph_normals is not None:
+            self.morph_normals = _f32(self.morph_normals).reshape(-1, self.positions.shape[0], 3)
+
+    @property
+    def num_vertices(self) -> int:
+        return int(self.positions.shape[0])
+
+    @property
+    def num_triangles(self) -> int:
+        return int(self.indices.shape[0])
+
+    @property
+    def num_morph_targets(self) -> int:
+        return 0 if self.morph_targets is None else int(self.morph_targets.shape[0])
+
+    @property
+    def skinned(self) -> bool:
+        return self.joints is not None and self.weights is not None
+
+    def nbytes(self) -> int:
+        """Bytes of all vertex and index arrays held by this mesh."""
+        arrays = (self.positions, self.indices, self.normals, self.uvs, self.colors,
+                  self.joints, self.weights, self.morph_targets, self.morph_normals)
+        return int(sum(a.nbytes for a in arrays if a is not None))
+
+
+@dataclass
+class Skin:
+    """A skeleton binding.
+
+    joints : (J,) int node indices; inverse_bind : (J, 4, 4) float32, the bone
+    offset matrices taking bind-space (mesh) points into each joint's space.
+    """
+
+    joints: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
+    inverse_bind: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4), np.float32))
+    name: str = ""
+    skeleton: int | None = None
+
+    def __post_init__(self) -> None:
+        self.joints = np.ascontiguousarray(self.joints, dtype=np.int64).reshape(-1)
+        self.inverse_bind = _f32(self.inverse_bind).reshape(-1, 4, 4)
+
+    @property
+    def num_joints(self) -> int:
+        return int(self.joints.shape[0])
+
+
+@dataclass
+class Sampler:
+    """Keyframes of one animated property.
+
+    times : (K,) float64 seconds, strictly increasing
+    values : (K, C) float32; C = 3 (translation, scale), 4 (rotation xyzw) or
+        M (morph weights)
+    interpolation : STEP, LINEAR (slerp for rotations) or CUBICSPLINE
+    in_tangents, out_tangents : (K, C) float32, CUBICSPLINE only; glTF's
+        meaning (derivatives per second, scaled by the segment length when
+        evaluated)
+    """
+
+    times: np.ndarray
+    values: np.ndarray
+    interpolation: str = "LINEAR"
+    in_tangents: np.ndarray | None = None
+    out_tangents: np.ndarray | None = None
+
+    def __post_init__(self) -> None:
+        self.times = np.ascontiguousarray(self.times, dtype=np.float64).reshape(-1)
+        v = np.asarray(self.values)
+        self.values = _f32(v.reshape(self.times.shape[0], -1) if v.size else v.reshape(0, 1))
+        if self.in_tangents is not None:
+            self.in_tangents = _f32(self.in_tangents).reshape(self.values.shape)
+        if self.out_tangents is not None:
+            self.out_tangents = _f32(self.out_tangents).reshape(self.values.shape)
+
+    @property
+    def num_keys(self) -> int:
+        return int(self.times.shape[0])
+
+    def nbytes(self) -> int:
+        arrays = (self.times, self.values, self.in_tangents, self.out_tangents)
+        return int(sum(a.nbytes for a in arrays if a is not None))
+
+
+@dataclass
+class Channel:
+    """Binds ``Animation.samplers[sampler]`` to ``Scene.nodes[node].<path>``."""
+
+    sampler: int
+    node: int
+    path: str
+
+
+@dataclass
+class Animation:
+    """A named clip: samplers and the channels they drive (storage, no playback state)."""
+
+    name: str = ""
+    samplers: list[Sampler] = field(default_factory=list)
+    channels: list[Channel] = field(default_factory=list)
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def start(self) -> float:
+        starts = [s.times[0] for s in self.samplers if s.num_keys]
+        return float(min(starts)) if starts else 0.0
+
+    @property
+    def duration(self) -> float:
+        """Seconds from 0 to the last key (glTF's notion of a clip's length)."""
+        ends = [s.times[-1] for s in self.samplers if s.num_keys]
+        return float(max(ends)) if ends else 0.0
+
+    @property
+    def num_keys(self) -> int:
+        return int(sum(s.num_keys for s in self.samplers))
+
+    def nbytes(self) -> int:
+        return int(sum(s.nbytes() for s in self.samplers))
+
+
+@dataclass
+class Scene:
+    """Everything a file held, in one glTF-shaped structure."""
+
+    nodes: list[Node] = field(default_factory=list)
+    meshes: list[Mesh] = field(default_factory=list)
+    skins: list[Skin] = field(default_factory=list)
+    animations: list[Animation] = field(default_factory=list)
+    materials: list[Material] = field(default_factory=list)
+    name: str = ""
+    source_format: str = ""
+    extras: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def parents(self) -> np.ndarray:
+        """(N,) int64 parent index of every node, -1 for roots."""
+        return np.array([n.parent for n in self.nodes], dtype=np.int64)
+
+    def node_index(self, name: str) -> int:
+        """Index of the first node called ``name`` (resolve names once, then use indices)."""
+        for i, n in enumerate(self.nodes):
+            if n.name == name:
+                return i
+        raise KeyError(f"no node named {name!r}")
+
+    def animation(self, name: str | int | None = None) -> Animation | None:
+        """The animation called ``name`` (or at that index; the first when None)."""
+        if not self.animations:
+            if name is None:
+                return None
+            raise KeyError(f"the scene has no animations (asked for {name!r})")
+        if name is None:
+            return self.animations[0]
+        if isinstance(name, int):
+            return self.animations[name]
+        for a in self.animations:
+            if a.name == name:
+                return a
+        names = ", ".join(a.name for a in self.animations)
+        raise KeyError(f"no animation named {name!r}; the scene has: {names}")
+
+    def rest_trs(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(N,3) translations, (N,4) rotations, (N,3) scales of the rest pose."""
+        n = len(self.nodes)
+        t = np.array([x.translation for x in self.nodes], dtype=np.float64).reshape(n, 3)
+        r = np.array([x.rotation for x in self.nodes], dtype=np.float64).reshape(n, 4)
+        s = np.array([x.scale for x in self.nodes], dtype=np.float64).reshape(n, 3)
+        return t, r, s
+
+    def memory_bytes(self) -> int:
+        """Bytes of all array data: meshes, skins and animations."""
+        total = sum(m.nbytes() for m in self.meshes)
+        total += sum(s.inverse_bind.nbytes + s.joints.nbytes for s in self.skins)
+        total += sum(a.nbytes() for a in self.animations)
+        return int(total)

@@ -1,0 +1,132 @@
+"""Scene invariants, one small check each.
+
+``validate(scene)`` runs every check and returns the findings (strings); with
+``raise_errors=True`` (the default) it raises ``ValidationError`` listing them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Iterator
+
+import numpy as np
+
+from animkit.errors import ValidationError
+from animkit.scene.model import INTERPOLATIONS, PATH_WIDTH, PATHS, Scene
+
+QUAT_TOL = 1e-3
+WEIGHT_TOL = 1e-3
+
+
+def _check_hierarchy(scene: Scene) -> Iterator[str]:
+    for i, node in enumerate(scene.nodes):
+        if node.parent >= i:
+            yield f"node {i} ({node.name!r}) comes before its parent {node.parent}"
+        if node.parent < -1:
+            yield f"node {i} ({node.name!r}) has invalid parent {node.parent}"
+        if node.mesh is not None and not 0 <= node.mesh < len(scene.meshes):
+            yield f"node {i} ({node.name!r}) names mesh {node.mesh} of {len(scene.meshes)}"
+        if node.skin is not None and not 0 <= node.skin < len(scene.skins):
+            yield f"node {i} ({node.name!r}) names skin {node.skin} of {len(scene.skins)}"
+        if abs(np.linalg.norm(node.rotation) - 1.0) > QUAT_TOL:
+            yield f"node {i} ({node.name!r}) rotation is not a unit quaternion"
+        if not (np.all(np.isfinite(node.translation)) and np.all(np.isfinite(node.scale))):
+            yield f"node {i} ({node.name!r}) has a non-finite translation or scale"
+
+
+def _check_meshes(scene: Scene) -> Iterator[str]:
+    for i, mesh in enumerate(scene.meshes):
+        v = mesh.num_vertices
+        if mesh.indices.size and int(mesh.indices.max()) >= v:
+            yield f"mesh {i} ({mesh.name!r}) has a triangle index {int(mesh.indices.max())} >= {v} vertices"
+        for attr in ("normals", "uvs", "colors", "joints", "weights"):
+            a = getattr(mesh, attr)
+            if a is not None and a.shape[0] != v:
+                yield f"mesh {i} ({mesh.name!r}) {attr} has {a.shape[0]} rows for {v} vertices"
+        if (mesh.joints is None) != (mesh.weights is None):
+            yield f"mesh {i} ({mesh.name!r}) has joints without weights or weights without joints"
+        elif mesh.weights is not None and mesh.weights.shape[0] == v:
+            if mesh.joints.shape != mesh.weights.shape:
+                yield f"mesh {i} ({mesh.name!r}) joints {mesh.joints.shape} and weights {mesh.weights.shape} differ"
+            sums = mesh.weights.sum(axis=1, dtype=np.float64)
+            bad = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_TOL)
+            if bad.size:
+                yield (f"mesh {i} ({mesh.name!r}) has {bad.size} vertices whose weights do not sum to 1 "
+                       f"(vertex {int(bad[0])}: {sums[bad[0]]:.6g})")
+            if np.any(mesh.weights < 0):
+                yield f"mesh {i} ({mesh.name!r}) has negative skin weights"
+        if mesh.material is not None and not 0 <= mesh.material < len(scene.materials):
+            yield f"mesh {i} ({mesh.name!r}) names material {mesh.material} of {len(scene.materials)}"
+        if mesh.morph_targets is not None and mesh.morph_targets.shape[1:] != (v, 3):
+            yield f"mesh {i} ({mesh.name!r}) morph targets have shape {mesh.morph_targets.shape}"
+
+
+def _check_skins(scene: Scene) -> Iterator[str]:
+    n = len(scene.nodes)
+    for i, skin in enumerate(scene.skins):
+        if skin.joints.size and (skin.joints.min() < 0 or skin.joints.max() >= n):
+            yield f"skin {i} names a joint node outside 0..{n - 1}"
+        if skin.inverse_bind.shape[0] != skin.joints.shape[0]:
+            yield f"skin {i} has {skin.inverse_bind.shape[0]} inverse bind matrices for {skin.joints.shape[0]} joints"
+    for m, mesh in enumerate(scene.meshes):
+        if mesh.joints is None or not mesh.joints.size:
+            continue
+        users = [nd.skin for nd in scene.nodes if nd.mesh == m and nd.skin is not None]
+        for s in users:
+            if int(mesh.joints.max()) >= scene.skins[s].num_joints:
+                yield f"mesh {m} ({mesh.name!r}) uses joint {int(mesh.joints.max())} of skin {s} with {scene.skins[s].num_joints}"
+
+
+def _check_animations(scene: Scene) -> Iterator[str]:
+    for a, anim in enumerate(scene.animations):
+        label = f"animation {a} ({anim.name!r})"
+        for s, smp in enumerate(anim.samplers):
+            if smp.interpolation not in INTERPOLATIONS:
+                yield f"{label} sampler {s} has unknown interpolation {smp.interpolation!r}"
+            if smp.num_keys == 0:
+                yield f"{label} sampler {s} has no keys"
+            elif np.any(np.diff(smp.times) <= 0):
+                yield f"{label} sampler {s} times are not strictly increasing"
+            if not np.all(np.isfinite(smp.values)):
+                yield f"{label} sampler {s} has non-finite values"
+            if smp.interpolation == "CUBICSPLINE" and (smp.in_tangents is None or smp.out_tangents is None):
+                yield f"{label} sampler {s} is CUBICSPLINE without tangents"
+        for c, ch in enumerate(anim.channels):
+            if not 0 <= ch.sampler < len(anim.samplers):
+                yield f"{label} channel {c} names sampler {ch.sampler} of {len(anim.samplers)}"
+                continue
+            if not 0 <= ch.node < len(scene.nodes):
+                yield f"{label} channel {c} names node {ch.node} of {len(scene.nodes)}"
+                continue
+            if ch.path not in PATHS:
+                yield f"{label} channel {c} has unknown path {ch.path!r}"
+                continue
+            smp = anim.samplers[ch.sampler]
+            width = PATH_WIDTH.get(ch.path)
+            if width is not None and smp.values.shape[1] != width:
+                yield f"{label} channel {c} ({ch.path}) values have {smp.values.shape[1]} components"
+            if ch.path == "rotation" and smp.num_keys:
+                norms = np.linalg.norm(smp.values.astype(np.float64), axis=1)
+                if np.any(np.abs(norms - 1.0) > QUAT_TOL):
+                    yield f"{label} channel {c} has rotation keys that are not unit quaternions"
+            if ch.path == "weights":
+                mesh = scene.nodes[ch.node].mesh
+                if mesh is None:
+                    yield f"{label} channel {c} animates weights of node {ch.node}, which has no mesh"
+                elif smp.values.shape[1] != scene.meshes[mesh].num_morph_targets:
+                    yield f"{label} channel {c} has {smp.values.shape[1]} weights for {scene.meshes[mesh].num_morph_targets} targets"
+
+
+CHECKS: tuple[Callable[[Scene], Iterator[str]], ...] = (
+    _check_hierarchy,
+    _check_meshes,
+    _check_skins,
+    _check_animations,
+)
+
+
+def validate(scene: Scene, raise_errors: bool = True) -> list[str]:
+    """Run every invariant check; raise ValidationError unless ``raise_errors`` is False."""
+    findings = [f for check in CHECKS for f in check(scene)]
+    if findings and raise_errors:
+        raise ValidationError(findings)
+    return findings
