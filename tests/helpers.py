@@ -1,0 +1,49 @@
+"""Shared test helpers: the corpus location and comparison utilities."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+REPO = Path(__file__).resolve().parent.parent
+
+
+def corpus_dir() -> Path:
+    """The shared corpus: $ANIMKIT_CORPUS, else ../shared/corpus beside the repo; skips when absent."""
+    env = os.environ.get("ANIMKIT_CORPUS")
+    path = Path(env) if env else REPO.parent / "shared" / "corpus"
+    if not path.is_dir():
+        pytest.skip(f"shared corpus not found at {path} (set ANIMKIT_CORPUS to its folder)")
+    return path
+
+
+def fuzz_examples(default: int = 200) -> int:
+    """How many fuzz cases to run: ANIMKIT_FUZZ_EXAMPLES, else a CI-sized default."""
+    return int(os.environ.get("ANIMKIT_FUZZ_EXAMPLES", default))
+
+
+def assert_quat_close(a: np.ndarray, b: np.ndarray, atol: float = 1e-6) -> None:
+    """Quaternions equal up to sign (q and -q are the same rotation)."""
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    d = np.abs(np.sum(a * b, axis=-1))
+    assert np.all(np.abs(d - 1.0) <= atol), f"quaternions differ: {a} vs {b}"
+
+
+def point_set_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Symmetric nearest-neighbour (Hausdorff) distance between two point sets."""
+    from scipy.spatial import cKDTree
+
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    da, _ = cKDTree(b).query(a)
+    db, _ = cKDTree(a).query(b)
+    return float(max(da.max(initial=0.0), db.max(initial=0.0)))
+
+
+def bbox_diagonal(points: np.ndarray) -> float:
+    p = np.asarray(points, dtype=np.float64)
+    return float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
