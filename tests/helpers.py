@@ -47,3 +47,13 @@ def point_set_distance(a: np.ndarray, b: np.ndarray) -> float:
 def bbox_diagonal(points: np.ndarray) -> float:
     p = np.asarray(points, dtype=np.float64)
     return float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
+
+
+def load_direct(path, format_name: str, **options):  # noqa: ANN001, ANN201
+    """Call a format's own loader, bypassing the registry's safety net that wraps stray exceptions.
+
+    Fuzz and bad-input tests use this so that an IndexError from a loader fails the test.
+    """
+    import animkit
+
+    return animkit.formats()[format_name].load(path, **options)

@@ -44,8 +44,8 @@ def demo_character() -> Scene:
 
 
 __all__ = [
-    "AnimkitError",
     "Animation",
+    "AnimkitError",
     "Channel",
     "Format",
     "FormatError",

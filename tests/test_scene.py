@@ -1,0 +1,138 @@
+"""Scene model invariants, normalisation, transforms, registry and path safety."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit import Animation, Channel, FormatError, Mesh, Node, Sampler, Scene, Skin, ValidationError
+from animkit.io.binary import read_array, unpack, zstring
+from animkit.io.paths import resolve_inside
+from animkit.scene.normalize import sort_nodes
+from animkit.scene.transforms import compose, decompose, matrix3_to_quat, quat_from_axis_angle, quat_to_matrix3
+
+
+def test_public_api_is_explicit_and_sorted():
+    assert animkit.__all__ == sorted(animkit.__all__)
+    public = {n for n in dir(animkit) if not n.startswith("_") and n not in {"anim", "scene", "io", "errors", "info"}}
+    public = {n for n in public if not hasattr(getattr(animkit, n), "__path__")}
+    assert public <= set(animkit.__all__) | {"annotations"}
+    for name in animkit.__all__:
+        assert hasattr(animkit, name), name
+
+
+def valid_scene() -> Scene:
+    nodes = [Node("root"), Node("a", parent=0), Node("m", mesh=0, skin=0)]
+    mesh = Mesh("m", positions=np.zeros((3, 3)), indices=[[0, 1, 2]], joints=[[0], [1], [1]], weights=[[1], [1], [1]])
+    anim = Animation("x", [Sampler([0.0, 1.0], [[0, 0, 0, 1], [0, 0, 0, 1]])], [Channel(0, 1, "rotation")])
+    return Scene(nodes, [mesh], [Skin([0, 1], np.tile(np.eye(4), (2, 1, 1)))], [anim])
+
+
+def test_valid_scene_has_no_findings():
+    assert animkit.validate(valid_scene()) == []
+
+
+@pytest.mark.parametrize(
+    ("breaker", "message"),
+    [
+        (lambda s: setattr(s.animations[0].samplers[0], "times", np.array([1.0, 1.0])), "strictly increasing"),
+        (lambda s: setattr(s.animations[0].samplers[0], "values", np.array([[0, 0, 0, 2], [0, 0, 0, 1]], np.float32)),
+         "unit quaternions"),
+        (lambda s: setattr(s.meshes[0], "weights", np.array([[0.5], [1], [1]], np.float32)), "do not sum to 1"),
+        (lambda s: setattr(s.meshes[0], "indices", np.array([[0, 1, 3]], np.uint32)), "triangle index 3"),
+        (lambda s: setattr(s.nodes[1], "parent", 2), "comes before its parent"),
+        (lambda s: setattr(s.skins[0], "joints", np.array([0, 7])), "joint node outside"),
+        (lambda s: setattr(s.animations[0].channels[0], "path", "color"), "unknown path"),
+        (lambda s: setattr(s.nodes[0], "rotation", np.array([0, 0, 0, 3.0])), "not a unit quaternion"),
+        (lambda s: setattr(s.meshes[0], "joints", np.array([[0], [1], [5]], np.uint16)), "uses joint 5"),
+    ],
+)
+def test_each_invariant_is_checked(breaker, message):
+    scene = valid_scene()
+    breaker(scene)
+    findings = animkit.validate(scene, raise_errors=False)
+    assert any(message in f for f in findings), findings
+    with pytest.raises(ValidationError, match=message):
+        animkit.validate(scene)
+
+
+def test_sort_nodes_puts_parents_first_and_remaps_references():
+    nodes = [Node("hand", parent=2), Node("root"), Node("arm", parent=1), Node("mesh", mesh=0, skin=0)]
+    mesh = Mesh("m", positions=np.zeros((1, 3)), indices=np.zeros((0, 3)), joints=[[1]], weights=[[1]])
+    anim = Animation("a", [Sampler([0.0], [[1, 2, 3]])], [Channel(0, 0, "translation")])
+    scene = Scene(nodes, [mesh], [Skin([0, 2], np.tile(np.eye(4), (2, 1, 1)))], [anim])
+    sort_nodes(scene)
+    assert [n.name for n in scene.nodes] == ["root", "arm", "hand", "mesh"]
+    assert [n.parent for n in scene.nodes] == [-1, 0, 1, -1]
+    assert scene.animations[0].channels[0].node == 2
+    assert scene.skins[0].joints.tolist() == [2, 1]
+    animkit.validate(scene)
+
+
+def test_sort_nodes_rejects_cycles():
+    scene = Scene([Node("a", parent=1), Node("b", parent=0)])
+    with pytest.raises(ValidationError, match="cycle"):
+        sort_nodes(scene)
+
+
+def test_compose_decompose_round_trip_including_mirror():
+    rng = np.random.default_rng(3)
+    q = rng.normal(size=(50, 4))
+    q /= np.linalg.norm(q, axis=1, keepdims=True)
+    t = rng.normal(size=(50, 3))
+    s = rng.uniform(0.2, 3.0, size=(50, 3))
+    s[::3, 0] *= -1  # mirrors
+    m = compose(t, q, s)
+    t2, q2, s2 = decompose(m)
+    np.testing.assert_allclose(compose(t2, q2, s2), m, atol=1e-9)
+    np.testing.assert_allclose(t2, t, atol=1e-12)
+    r = quat_to_matrix3(q)
+    np.testing.assert_allclose(quat_to_matrix3(matrix3_to_quat(r)), r, atol=1e-9)
+
+
+def test_quaternion_matrix_convention_is_right_handed():
+    # +90 degrees about Z takes +X to +Y (right-handed, column vectors)
+    r = quat_to_matrix3(quat_from_axis_angle([0, 0, 1], np.pi / 2))
+    np.testing.assert_allclose(r @ [1, 0, 0], [0, 1, 0], atol=1e-12)
+
+
+def test_binary_reader_bounds_are_checked_before_allocating():
+    data = b"\x01\x00\x00\x00abc\x00"
+    assert unpack("I", data, 0, "count") == (1,)
+    with pytest.raises(FormatError, match="byte 6") as err:
+        unpack("I", data, 6, "count", "f.bin")
+    assert err.value.offset == 6 and err.value.path == "f.bin"
+    with pytest.raises(FormatError, match="1000000000"):
+        read_array(data, 0, "<f4", 1_000_000_000, "vertices")
+    assert zstring(data, 4, len(data), "name") == ("abc", 8)
+    with pytest.raises(FormatError, match="NUL"):
+        zstring(b"abc", 0, 3, "name")
+
+
+def test_format_error_message_names_file_line_and_offset():
+    assert str(FormatError("bad brace", "a.x", line=12)) == "a.x, line 12: bad brace"
+    assert str(FormatError("short", "a.3ds", offset=40)) == "a.3ds, byte 40: short"
+
+
+def test_resolve_inside_never_escapes(tmp_path):
+    model = tmp_path / "model"
+    (model / "textures").mkdir(parents=True)
+    (model / "textures" / "Skin.TGA").write_bytes(b"x")
+    (model / "face.jpg").write_bytes(b"x")
+    (tmp_path / "secret.png").write_bytes(b"x")
+    assert resolve_inside(model, "textures\\skin.tga") == (model / "textures" / "Skin.TGA").resolve()
+    assert resolve_inside(model, "C:\\Users\\me\\art\\FACE.JPG") == (model / "face.jpg").resolve()
+    assert resolve_inside(model, "face.tga", extensions=(".jpg",)) == (model / "face.jpg").resolve()
+    assert resolve_inside(model, "../secret.png") is None
+    assert resolve_inside(model, str(tmp_path / "secret.png")) is None
+    assert resolve_inside(model, "skin.tga", search=("textures",)) == (model / "textures" / "Skin.TGA").resolve()
+
+
+def test_registry_rejects_unknown_and_empty_files(tmp_path):
+    unknown = tmp_path / "thing.xyz"
+    unknown.write_bytes(b"hello")
+    with pytest.raises(animkit.UnsupportedFeatureError):
+        animkit.load(unknown)
+    with pytest.raises(FileNotFoundError):
+        animkit.load(tmp_path / "missing.x")
