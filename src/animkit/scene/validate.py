@@ -112,8 +112,8 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 mesh = scene.nodes[ch.node].mesh
                 if mesh is None:
                     yield f"{label} channel {c} animates weights of node {ch.node}, which has no mesh"
-                elif smp.values.shape[1] != scene.meshes[mesh].num_morph_targets:
-                    yield f"{label} channel {c} has {smp.values.shape[1]} weights for {scene.meshes[mesh].num_morph_targets} targets"
+                elif smp.values.shape[1] != (targets := scene.meshes[mesh].num_morph_targets):
+                    yield f"{label} channel {c} has {smp.values.shape[1]} weights for {targets} targets"
 
 
 CHECKS: tuple[Callable[[Scene], Iterator[str]], ...] = (

@@ -1,0 +1,57 @@
+"""The command line: tables, --json, .npz output, one-line errors with exit status 2."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+from test_bvh import MINIMAL
+
+from animkit.cli import main
+
+
+def test_info_json_is_one_stable_object(tmp_path, capsys):
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    assert main(["info", str(path), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert set(info) >= {"format", "meshes", "num_nodes", "skins", "animations", "materials", "memory_bytes"}
+    assert info["format"] == "bvh" and info["num_nodes"] == 3
+    assert info["animations"] == [{"name": "Motion", "duration_s": 0.033333, "num_channels": 3, "num_keys": 6}]
+
+
+def test_info_table_is_readable(tmp_path, capsys):
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert "Motion" in out and "3 nodes" in out
+
+
+def test_sample_writes_node_world_matrices(tmp_path):
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    out = tmp_path / "pose.npz"
+    assert main(["sample", str(path), "--time", "0.0333333", "-o", str(out)]) == 0
+    data = np.load(out)
+    assert data["node_world"].shape == (3, 4, 4)
+    np.testing.assert_allclose(data["node_world"][1, :3, 3], [1, 35, 10], atol=1e-9)
+    # never overwrites without --force
+    assert main(["sample", str(path), "--time", "0", "-o", str(out)]) == 2
+    assert main(["sample", str(path), "--time", "0", "-o", str(out), "--force"]) == 0
+
+
+def test_errors_are_one_line_with_status_2(tmp_path):
+    bad = tmp_path / "bad.bvh"
+    bad.write_text("HIERARCHY\nROOT a\n{\nOFFSET 0 x 0\n}\nMOTION\n")
+    proc = subprocess.run([sys.executable, "-m", "animkit", "info", str(bad)], capture_output=True, text=True)
+    assert proc.returncode == 2
+    lines = proc.stderr.strip().splitlines()
+    assert len(lines) == 1 and "line 4" in lines[0] and "not a number" in lines[0]
+    proc = subprocess.run([sys.executable, "-m", "animkit", "info", str(tmp_path / "nope.x")], capture_output=True, text=True)
+    assert proc.returncode == 2 and "no such file" in proc.stderr
+    proc = subprocess.run([sys.executable, "-m", "animkit", "sample", "--demo", "--time", "0", "-o", str(tmp_path / "a.npz"),
+                           "--animation", "nope"], capture_output=True, text=True)
+    assert proc.returncode == 2 and "nope" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
