@@ -15,9 +15,10 @@ from animkit.scene.transforms import compose, decompose, matrix3_to_quat, quat_f
 
 def test_public_api_is_explicit_and_sorted():
     assert animkit.__all__ == sorted(animkit.__all__)
-    public = {n for n in dir(animkit) if not n.startswith("_") and n not in {"anim", "scene", "io", "errors", "info"}}
-    public = {n for n in public if not hasattr(getattr(animkit, n), "__path__")}
-    assert public <= set(animkit.__all__) | {"annotations"}
+    import types
+
+    public = {n for n in dir(animkit) if not n.startswith("_") and not isinstance(getattr(animkit, n), types.ModuleType)}
+    assert public == set(animkit.__all__) - {"__version__"}
     for name in animkit.__all__:
         assert hasattr(animkit, name), name
 

@@ -34,6 +34,14 @@ def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
     return arr
 
 
+def _targets(a: Any, num_vertices: int) -> np.ndarray:
+    """(M, V, 3) float32 morph targets; a flat (M, V*3) array is accepted too."""
+    arr = _f32(a)
+    if arr.ndim == 3:
+        return arr
+    return arr.reshape(arr.shape[0] if arr.ndim else 0, num_vertices, 3)
+
+
 @dataclass
 class Node:
     """A transform in the hierarchy.
@@ -127,9 +135,9 @@ class Mesh:
             w = np.asarray(self.weights)
             self.weights = _f32(w.reshape(w.shape[0], -1))
         if self.morph_targets is not None:
-            self.morph_targets = _f32(self.morph_targets).reshape(-1, self.positions.shape[0], 3)
+            self.morph_targets = _targets(self.morph_targets, self.positions.shape[0])
         if self.morph_normals is not None:
-            self.morph_normals = _f32(self.morph_normals).reshape(-1, self.positions.shape[0], 3)
+            self.morph_normals = _targets(self.morph_normals, self.positions.shape[0])
 
     @property
     def num_vertices(self) -> int:
