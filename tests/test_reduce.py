@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
-from helpers import corpus_dir
 
 import animkit
 from animkit.anim.sampling import sample
 from animkit.ops.reduce import keep_mask, reduce_animation, reduce_sampler
 from animkit.scene.model import Sampler
 from animkit.scene.transforms import quat_from_axis_angle
+from helpers import corpus_dir
 
 
 def test_collinear_keys_collapse_to_the_ends():
