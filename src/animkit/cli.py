@@ -130,6 +130,8 @@ def _json_default(obj: Any) -> Any:
 def _sample_args(p: argparse.ArgumentParser) -> None:
     add_source(p)
     p.add_argument("--animation", help="animation name or index (default: the first)")
+    p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
+    p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
     p.add_argument("--time", type=float, required=True, help="clip time in seconds")
     p.add_argument("-o", "--out", required=True, help="output .npz")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
@@ -147,6 +149,10 @@ def cmd_sample(args: argparse.Namespace) -> int:
     anim: str | int | None = args.animation
     if anim is not None and anim.isdigit():
         anim = int(anim)
+    if args.legs or args.torso:
+        from animkit.io.md3 import player_animation
+
+        anim = player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
     frame = evaluate(scene, anim, args.time)
     arrays = {"node_world": frame.node_world, "time": np.float64(args.time)}
     for i, mf in enumerate(frame.meshes):
@@ -167,6 +173,7 @@ def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=float, default=30.0, help="baking and playback rate")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--force", action="store_true", help="overwrite files already in --out")
+    p.add_argument("--no-video", dest="video", action="store_false", help="skip the video (faster)")
 
 
 @command("demo", "the main job: play the demo character skeletally and as baked frames, compare the costs")
@@ -175,10 +182,146 @@ def cmd_demo(args: argparse.Namespace) -> int:
     from animkit.demo.run import run_demo
 
     report = run_demo(Path(args.out), animation=args.animation, fps=args.fps, force=args.force,
-                      quiet=args.json)
+                      quiet=args.json, video=args.video)
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
     return 0
+
+
+# -- convert ------------------------------------------------------------------------------------
+
+CONVERT_PROGRESS_BYTES = 1 << 20  # show a progress bar from 1 MiB of input on
+
+
+def _convert_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", metavar="IN", help="model file (or a Quake 3 player folder)")
+    p.add_argument("output", metavar="OUT", help="output file: .glb (one file) or .gltf (+ .bin and textures)")
+    p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+    p.add_argument("--max-influences", type=int, choices=[4], default=None,
+                   help="keep the strongest 4 joint influences per vertex, renormalised (default: keep all)")
+    p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
+                   help="show progress (default: on for inputs of 1 MiB or more)")
+
+
+def _input_bytes(path: Path) -> int:
+    if path.is_dir():
+        return sum(f.stat().st_size for f in path.rglob("*") if f.is_file())
+    return path.stat().st_size if path.exists() else 0
+
+
+@command("convert", "convert a model to glTF 2.0 (.glb / .gltf), telling what could not be carried over")
+@arguments(_convert_args)
+def cmd_convert(args: argparse.Namespace) -> int:
+    import time
+    import warnings
+
+    from animkit.errors import LossyConversionWarning
+
+    src, out = Path(args.input), Path(args.output)
+    if out.suffix.lower() not in (".glb", ".gltf"):
+        raise UsageError(f"{out}: OUT must end in .glb or .gltf")
+    if out.exists() and not args.force:
+        raise UsageError(f"{out} exists; pass --force to overwrite it")
+    if not src.exists():
+        raise UsageError(f"{src}: no such file or folder")
+    show = args.progress if args.progress is not None else _input_bytes(src) >= CONVERT_PROGRESS_BYTES
+    start = time.perf_counter()
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LossyConversionWarning)
+        report = _run_convert(src, out, args.max_influences, show)
+    lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
+    lost += [line for line in report.lost if line not in lost]
+    scene_note = f"{report.bytes:,} bytes in {time.perf_counter() - start:.2f} s"
+    print(f"wrote {out}: {scene_note}")
+    if lost:
+        print(f"not carried over or approximated ({len(lost)}):")
+        for line in lost:
+            print(f"  - {line}")
+    else:
+        print("everything was carried over")
+    return 0
+
+
+def _run_convert(src: Path, out: Path, max_influences: int | None, show: bool):  # noqa: ANN202 - ExportReport
+    import animkit
+    from animkit.errors import UnsupportedFeatureError
+    from animkit.io.gltf.writer import write_gltf
+
+    if not show:
+        return write_gltf(animkit.load(src), out, max_influences=max_influences, source=src)
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+    columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+               TimeElapsedColumn())
+    with Progress(*columns, transient=True) as bar:
+        task = bar.add_task("reading", total=1)
+        scene = animkit.load(src)
+        if scene is None:
+            raise UnsupportedFeatureError(f"{src}: nothing to convert")
+        bar.update(task, completed=1)
+
+        def progress(stage: str, done: int, total: int) -> None:
+            bar.update(task, description=stage, completed=done, total=max(total, 1))
+
+        return write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress)
+
+
+# -- render / view ------------------------------------------------------------------------------
+
+
+def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
+    """Options shared by render and view: source, clip, Quake 3 player parts, size, skinning."""
+    add_source(p)
+    p.add_argument("--animation", help="animation name or index (default: the first)")
+    p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
+    p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
+    p.add_argument("--weapon", help="Quake 3 player: an .md3 weapon to attach at tag_weapon")
+    p.add_argument("--size", default=size, help=f"picture size WxH in pixels (default {size})")
+    p.add_argument("--skeleton", action="store_true", help="draw the skeleton and tags over the meshes")
+    p.add_argument("--skinning", choices=["gpu", "cpu"], default="gpu",
+                   help="skin and lerp frames in the vertex shader (gpu, default) or with NumPy (cpu)")
+    p.add_argument("--force", action="store_true", help="overwrite the output if it exists")
+
+
+def _render_args(p: argparse.ArgumentParser) -> None:
+    _picture_args(p, "512x512")
+    p.add_argument("-o", "--out", required=True, help="output .png (one time, or numbered frames), .gif or .mp4")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--time", type=float, help="one clip time in seconds")
+    when.add_argument("--start", type=float, help="first clip time of a range (default: clip start)")
+    p.add_argument("--end", type=float, help="last clip time of a range (default: clip end)")
+    p.add_argument("--fps", type=float, default=30.0, help="frames per second of a range / video (default 30)")
+    p.add_argument("--view", choices=["front", "side", "orbit"], default="front",
+                   help="camera: front (+Z), side (+X) or orbit (turns once around over a video)")
+    p.add_argument("--no-ground", action="store_true", help="no checker floor")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+
+
+@command("render", "draw a model offscreen (EGL, no display needed) to a PNG, GIF or MP4")
+@arguments(_render_args)
+def cmd_render(args: argparse.Namespace) -> int:
+    from animkit.render.commands import run_render
+
+    if args.time is not None and args.end is not None:
+        raise UsageError("--time and --end do not go together (use --start/--end for a range)")
+    return run_render(args)
+
+
+def _view_args(p: argparse.ArgumentParser) -> None:
+    _picture_args(p, "960x720")
+    p.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    p.add_argument("--frames", type=int, help="stop after this many frames (scripted runs, tests)")
+    p.add_argument("--screenshot", help="with --frames: save the last frame to this PNG")
+
+
+@command("view", "play a model's animations in a window (keys: space, N/P, +/-, arrows, S, L, C, G, H, Q)")
+@arguments(_view_args)
+def cmd_view(args: argparse.Namespace) -> int:
+    from animkit.render.commands import run_view
+
+    if args.screenshot and args.frames is None:
+        raise UsageError("--screenshot needs --frames N")
+    return run_view(args)
 
 
 # -- main ---------------------------------------------------------------------------------------

@@ -1,0 +1,308 @@
+"""Quake 2 ``.md2`` models: every frame, as vertex animation.
+
+Spec: id Software's Quake 2 source (``qcommon/qfiles.h`` dmdl_t, ``ref_gl/gl_model.c``
+Mod_LoadAliasModel, ``ref_gl/gl_mesh.c`` frame lerp) and assimp's MD2 loader; the
+facts used are in docs/formats.md section 3.
+
+Supported: the header validated field by field against the file size, skins (64-byte
+names, resolved inside the model's tree), texture coordinates (pixels / skin size),
+triangles with separate position and texture indices unified into render vertices,
+every frame (scale, translate, name, packed vertices, normals from the 162-entry
+table), frames grouped into named clips by their names at Quake 2's 10 frames per
+second (both overridable).  Not read: the GL command list (the triangle list is
+complete without it); skins are not decoded (PCX images are only named).
+
+Scene: one root node (turning Quake's Z-up into +Y up, like assimp) holding one mesh
+whose base positions are frame 0 and whose morph targets are every frame's
+displacement from it (``target_names`` = frame names); each clip is an Animation
+with a one-hot ``weights`` channel, LINEAR (Quake 2's lerp) unless
+``interpolation="STEP"`` (frame animation).  Triangles are reversed to the Scene's
+counter-clockwise front faces (Quake 2 draws clockwise ones).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+from animkit.io.binary import read_array
+from animkit.io.quake import (
+    ANORMS,
+    IMAGE_EXTENSIONS,
+    Z_UP_TO_Y_UP,
+    Clip,
+    memory_comparison,
+    texture_material,
+    tree_root,
+    weights_sampler,
+)
+from animkit.io.registry import Format
+from animkit.scene.model import Animation, Channel, Mesh, Node, Scene
+
+MAGIC = b"IDP2"
+VERSION = 8
+FPS = 10.0  # Quake 2 advances one model frame per 0.1 s server frame (g_local.h FRAMETIME)
+
+HEADER = np.dtype([
+    ("ident", "S4"), ("version", "<i4"), ("skinwidth", "<i4"), ("skinheight", "<i4"),
+    ("framesize", "<i4"), ("num_skins", "<i4"), ("num_xyz", "<i4"), ("num_st", "<i4"),
+    ("num_tris", "<i4"), ("num_glcmds", "<i4"), ("num_frames", "<i4"), ("ofs_skins", "<i4"),
+    ("ofs_st", "<i4"), ("ofs_tris", "<i4"), ("ofs_frames", "<i4"), ("ofs_glcmds", "<i4"),
+    ("ofs_end", "<i4"),
+])
+ST = np.dtype([("s", "<i2"), ("t", "<i2")])
+TRIANGLE = np.dtype([("xyz", "<i2", 3), ("st", "<i2", 3)])
+FRAME_HEAD = 40  # f32 scale[3], f32 translate[3], char name[16]
+
+# (count field, offset field, element size) of every block
+_BLOCKS = (("num_skins", "ofs_skins", 64), ("num_st", "ofs_st", 4), ("num_tris", "ofs_tris", 12),
+           ("num_frames", "ofs_frames", None), ("num_glcmds", "ofs_glcmds", 4))
+
+
+@dataclass
+class MD2File:
+    """An .md2 in its own terms.
+
+    st : (S, 2) int16 pixels; tris : (T,) TRIANGLE records; scale, translate :
+    (F, 3) float32; packed : (F, V, 4) uint8 (x, y, z, lightnormalindex).
+    """
+
+    header: dict[str, int]
+    skins: list[str]
+    st: np.ndarray
+    tris: np.ndarray
+    scale: np.ndarray
+    translate: np.ndarray
+    names: list[str]
+    packed: np.ndarray
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.packed.shape[0])
+
+    def positions(self) -> np.ndarray:
+        """(F, V, 3) float32 decoded positions: packed * scale + translate (Quake units, Z up)."""
+        return self.packed[..., :3].astype(np.float32) * self.scale[:, None, :] + self.translate[:, None, :]
+
+    def normals(self) -> np.ndarray:
+        """(F, V, 3) float32 unit normals from the table (indices past 161 clamped)."""
+        return ANORMS[np.minimum(self.packed[..., 3], 161)].astype(np.float32)
+
+
+def _field_offset(name: str) -> int:
+    return int(HEADER.fields[name][1])
+
+
+def parse_header(data: bytes, path: Any = None) -> dict[str, int]:
+    """The 68-byte header, each field checked against the limits and the file size."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if data[:4] != MAGIC:
+        raise FormatError(f"not an MD2 file (magic {bytes(data[:4])!r}, expected {MAGIC!r})", path, offset=0)
+    h = read_array(data, 0, HEADER, 1, "MD2 header", path)[0]
+    hdr = {name: int(h[name]) for name in HEADER.names[1:]}
+
+    def bad(name: str, why: str) -> FormatError:
+        return FormatError(f"MD2 header {name} = {hdr[name]}: {why}", path, offset=_field_offset(name))
+
+    if hdr["version"] != VERSION:
+        raise bad("version", f"expected {VERSION}")
+    for name in ("skinwidth", "skinheight", "num_xyz", "num_frames", "num_tris", "num_st"):
+        if hdr[name] <= 0:
+            raise bad(name, "must be positive (a model needs vertices, triangles, texture coordinates and frames)")
+    for name in ("num_skins", "num_glcmds"):
+        if hdr[name] < 0:
+            raise bad(name, "negative count")
+    if hdr["framesize"] < FRAME_HEAD + 4 * hdr["num_xyz"]:
+        raise bad("framesize", f"smaller than the {FRAME_HEAD + 4 * hdr['num_xyz']} bytes {hdr['num_xyz']} vertices need")
+    if hdr["ofs_end"] > len(data):
+        raise bad("ofs_end", f"the file has only {len(data)} bytes (truncated)")
+    for count, ofs, size in _BLOCKS:
+        nbytes = hdr[count] * (hdr["framesize"] if size is None else size)
+        if hdr[count] and (hdr[ofs] < HEADER.itemsize or hdr[ofs] + nbytes > len(data)):
+            raise bad(ofs, f"{count} = {hdr[count]} needs {nbytes} bytes there, past the end ({len(data)} bytes)")
+    return hdr
+
+
+def _skins(data: bytes, hdr: dict[str, int], path: Any) -> list[str]:
+    raw = read_array(data, hdr["ofs_skins"], "S1", 64 * hdr["num_skins"], "skins", path).tobytes()
+    names = []
+    for i in range(hdr["num_skins"]):
+        field = raw[64 * i:64 * (i + 1)]
+        if b"\0" not in field:
+            raise FormatError("skin name has no terminating NUL within 64 bytes", path, offset=hdr["ofs_skins"] + 64 * i)
+        names.append(field.split(b"\0", 1)[0].decode("latin-1"))
+    return names
+
+
+def _triangles(data: bytes, hdr: dict[str, int], path: Any) -> np.ndarray:
+    tris = read_array(data, hdr["ofs_tris"], TRIANGLE, hdr["num_tris"], "triangles", path)
+    bad = np.any((tris["xyz"] < 0) | (tris["xyz"] >= hdr["num_xyz"]), axis=1)
+    bad |= np.any((tris["st"] < 0) | (tris["st"] >= hdr["num_st"]), axis=1)
+    if bad.any():
+        i = int(np.argmax(bad))
+        raise FormatError(f"triangle {i} indexes {tris['xyz'][i].tolist()} / st {tris['st'][i].tolist()} outside "
+                          f"{hdr['num_xyz']} vertices / {hdr['num_st']} texture coordinates",
+                          path, offset=hdr["ofs_tris"] + TRIANGLE.itemsize * i)
+    return tris
+
+
+def parse(data: bytes, path: Any = None) -> MD2File:
+    """Bytes -> MD2File, every block read with one NumPy call; FormatError on any inconsistency."""
+    hdr = parse_header(data, path)
+    nf, nv, fs = hdr["num_frames"], hdr["num_xyz"], hdr["framesize"]
+    block = read_array(data, hdr["ofs_frames"], np.uint8, nf * fs, "frames", path).reshape(nf, fs)
+    head = np.ascontiguousarray(block[:, :24]).view("<f4").astype(np.float32)
+    if not np.all(np.isfinite(head)):
+        frame = int(np.argmax(~np.all(np.isfinite(head), axis=1)))
+        raise FormatError(f"frame {frame} has a non-finite scale or translate", path, offset=hdr["ofs_frames"] + fs * frame)
+    names = [bytes(block[i, 24:40]).split(b"\0", 1)[0].decode("latin-1") for i in range(nf)]
+    packed = block[:, FRAME_HEAD:FRAME_HEAD + 4 * nv].reshape(nf, nv, 4)
+    st = read_array(data, hdr["ofs_st"], ST, hdr["num_st"], "texture coordinates", path)
+    st = np.stack([st["s"], st["t"]], axis=1)
+    return MD2File(hdr, _skins(data, hdr, path), st, _triangles(data, hdr, path), head[:, :3], head[:, 3:], names, packed)
+
+
+# -- clips --------------------------------------------------------------------------------------
+
+_DIGITS = re.compile(r"^(.*?)(\d*)$")
+
+
+def clip_base(frame_name: str) -> str:
+    """A frame name without its frame number: ``stand01`` -> ``stand``, ``pain203`` -> ``pain2``.
+
+    Three digits not starting with 0 are read as sequence digit + two-digit frame
+    (Quake 2's pain1xx / death3xx convention), so the three pain and death
+    sequences stay apart; ``run001`` is still ``run``.
+    """
+    prefix, digits = _DIGITS.match(frame_name.strip()).groups()
+    if len(digits) == 3 and digits[0] != "0":
+        prefix += digits[0]
+    return prefix or frame_name.strip() or "frames"
+
+
+def group_clips(names: list[str], fps: float = FPS) -> list[Clip]:
+    """Runs of consecutive frames with the same ``clip_base`` -> Clips at ``fps``."""
+    bases = [clip_base(n) for n in names]
+    clips: list[Clip] = []
+    seen: dict[str, int] = {}
+    start = 0
+    for i in range(1, len(bases) + 1):
+        if i == len(bases) or bases[i] != bases[start]:
+            base = bases[start]
+            seen[base] = seen.get(base, 0) + 1
+            name = base if seen[base] == 1 else f"{base}_{seen[base]}"
+            clips.append(Clip(name, start, i - start, 0, 1.0 / fps, False, fps))
+            start = i
+    return clips
+
+
+def _clips(names: list[str], fps: float, clips: Any, path: Any) -> list[Clip]:
+    if clips is None:
+        return group_clips(names, fps)
+    out = []
+    for c in clips:
+        clip = c if isinstance(c, Clip) else Clip(str(c[0]), int(c[1]), int(c[2]), 0, 1.0 / fps, False, fps)
+        if clip.first < 0 or clip.count <= 0 or clip.first + clip.count > len(names):
+            raise FormatError(f"clip {clip.name!r} frames {clip.first}+{clip.count} outside the {len(names)} frames", path)
+        out.append(clip)
+    return out
+
+
+# -- Scene --------------------------------------------------------------------------------------
+
+
+def render_mesh(md2: MD2File, name: str = "") -> Mesh:
+    """Unify (position, texture) index pairs into render vertices; every frame as a morph target."""
+    hdr = md2.header
+    corners = md2.tris["xyz"].astype(np.int64) * hdr["num_st"] + md2.tris["st"]
+    keys, inverse = np.unique(corners.reshape(-1), return_inverse=True)
+    xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
+    frames = md2.positions()[:, xyz]
+    normals = md2.normals()[:, xyz]
+    uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
+    indices = inverse.reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
+    mesh = Mesh(name=name, positions=frames[0], normals=normals[0], uvs=uvs, indices=indices,
+                morph_targets=frames - frames[0], morph_normals=normals - normals[0], material=0,
+                target_names=list(md2.names))
+    mesh.extras.update({"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0})
+    return mesh
+
+
+def _materials(md2: MD2File, path: Path, skin: str | None) -> list:
+    root = tree_root(path)
+    names = [skin] if skin else list(md2.skins)
+    if not names:  # no skin in the file: an image named after the model beside it, by convention
+        stem = path.stem.lower()
+        beside = sorted(e.name for e in path.parent.iterdir()
+                        if e.name.lower().startswith(stem) and e.suffix.lower() in IMAGE_EXTENSIONS)
+        names = beside[:1]
+    if not names:
+        return []
+    return [texture_material(root, f"skin{i}", n) for i, n in enumerate(names)]
+
+
+def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "LINEAR",
+             clips: Any = None, skin: str | None = None) -> Scene:
+    """MD2File -> Scene (see the module docstring)."""
+    if interpolation not in ("STEP", "LINEAR"):
+        raise ValueError(f"interpolation must be STEP or LINEAR, not {interpolation!r}")
+    mesh = render_mesh(md2, path.stem)
+    materials = _materials(md2, path, skin)
+    if not materials:
+        mesh.material = None
+    root = Node(name=path.stem, rotation=Z_UP_TO_Y_UP, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
+    clip_list = _clips(md2.names, fps, clips, path)
+    animations = []
+    for clip in clip_list:
+        sampler = weights_sampler(clip, md2.num_frames, interpolation)
+        animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": clip.info()}))
+    hdr = md2.header
+    info = {
+        "md2": {"frames": md2.num_frames, "vertices_per_frame": hdr["num_xyz"], "render_vertices": mesh.num_vertices,
+                "triangles": hdr["num_tris"], "skin_size": f"{hdr['skinwidth']}x{hdr['skinheight']}",
+                "skins": ", ".join(md2.skins) or "-", "fps": fps, "interpolation": interpolation},
+        "clips": [c.info() for c in clip_list],
+        "memory": memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames, mesh.num_vertices),
+    }
+    return Scene(nodes=[root], meshes=[mesh], animations=animations, materials=materials, name=path.stem,
+                 source_format="md2", extras={"info": info, "md2_skins": list(md2.skins)})
+
+
+def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "LINEAR",
+         clips: Any = None, skin: str | None = None) -> Scene:
+    """Read an .md2 file.
+
+    fps : frames per second of every clip (Quake 2: 10); interpolation : LINEAR
+    (keyframe lerp) or STEP (frame animation); clips : None to group frames by
+    name, or a list of (name, first_frame, num_frames) / Clip; skin : texture
+    name to use instead of the file's skins.
+    """
+    p = Path(path)
+    data = p.read_bytes()
+    try:
+        md2 = parse(data, p)
+    except FormatError as exc:
+        raise exc if exc.path else exc.with_path(p) from None
+    return to_scene(md2, p, fps, interpolation, clips, skin)
+
+
+def sniff(head: bytes) -> bool:
+    return head[:4] == MAGIC
+
+
+FORMAT = Format(
+    name="md2",
+    extensions=(".md2",),
+    sniff=sniff,
+    load=load,
+    description="Quake 2 model: vertex-animated frames grouped into named clips",
+    options={"fps": "frames per second (10)", "interpolation": "LINEAR (lerp) or STEP (frames)",
+             "clips": "[(name, first, count)] instead of grouping by frame names", "skin": "texture to use"},
+)

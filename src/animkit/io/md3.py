@@ -1,0 +1,405 @@
+"""Quake 3 ``.md3`` models and (with ``animkit.io.q3player``) players built from parts.
+
+Spec: ioquake3 ``code/qcommon/qfiles.h`` (md3Header_t, md3Frame_t, md3Tag_t,
+md3Surface_t), ``renderergl1/tr_model.c`` (R_LoadMD3, R_LerpTag) and
+``tr_surface.c`` (lat/long normals), and assimp's MD3 loader; the facts used are in
+docs/formats.md section 4.
+
+Supported: every frame of every surface (int16 positions / 64, lat/long normals),
+frame bounds, tags per frame, several surfaces, shaders (resolved through the
+tree's ``scripts/*.shader`` or as image names with .tga/.jpg fallback), tag-only
+files (no surfaces) and surfaces with 0 vertices.  A folder with ``lower.md3``,
+``upper.md3``, ``head.md3`` and ``animation.cfg`` is a Quake 3 player (see
+``animkit.io.q3player``; ``player_animation`` combines a legs and a torso clip).
+Not read: the per-surface ``numSkins`` field (unused by ioq3), LOD switching at run
+time (pick a LOD with ``lod=``).
+
+Scene of one file: a root node turning Quake's Z-up into +Y up, a part node (its
+extras hold the frame bounds: ``frame_mins`` / ``frame_maxs`` / ``frame_origin`` (F, 3),
+``frame_radius`` (F,)), under it one node per
+surface (a Mesh whose morph targets are every frame's displacement from frame 0)
+and one child node per tag (translation / rotation keys per frame).  With more
+than one frame there is one Animation ``frames`` playing them all at ``fps``.
+Triangles are reversed to counter-clockwise front faces (Quake 3 culls GL_FRONT).
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+from animkit.io.binary import read_array
+from animkit.io.quake import (
+    TAG_MAX_STEP_DEG,
+    Z_UP_TO_Y_UP,
+    Clip,
+    memory_comparison,
+    surface_key,
+    tag_rotations,
+    tag_samplers,
+    texture_material,
+    tree_root,
+    weights_sampler,
+)
+from animkit.io.registry import Format
+from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
+
+MAGIC = b"IDP3"
+VERSION = 15
+XYZ_SCALE = 1.0 / 64.0
+MAX_FRAMES, MAX_TAGS, MAX_SURFACES, MAX_SHADERS = 1024, 16, 32, 256
+MAX_VERTS, MAX_TRIANGLES = 4096, 8192
+FPS = 15.0  # a single .md3 carries no rate; Quake 3 players set theirs in animation.cfg
+
+HEADER = np.dtype([
+    ("ident", "S4"), ("version", "<i4"), ("name", "S64"), ("flags", "<i4"), ("num_frames", "<i4"),
+    ("num_tags", "<i4"), ("num_surfaces", "<i4"), ("num_skins", "<i4"), ("ofs_frames", "<i4"),
+    ("ofs_tags", "<i4"), ("ofs_surfaces", "<i4"), ("ofs_end", "<i4"),
+])
+FRAME = np.dtype([("mins", "<f4", 3), ("maxs", "<f4", 3), ("origin", "<f4", 3), ("radius", "<f4"), ("name", "S16")])
+TAG = np.dtype([("name", "S64"), ("origin", "<f4", 3), ("axis", "<f4", (3, 3))])
+SURFACE = np.dtype([
+    ("ident", "S4"), ("name", "S64"), ("flags", "<i4"), ("num_frames", "<i4"), ("num_shaders", "<i4"),
+    ("num_verts", "<i4"), ("num_triangles", "<i4"), ("ofs_triangles", "<i4"), ("ofs_shaders", "<i4"),
+    ("ofs_st", "<i4"), ("ofs_xyznormals", "<i4"), ("ofs_end", "<i4"),
+])
+SHADER = np.dtype([("name", "S64"), ("index", "<i4")])
+XYZ_NORMAL = np.dtype([("xyz", "<i2", 3), ("normal", "<u2")])
+
+
+@dataclass
+class MD3Surface:
+    """One surface in the file's terms: triangles (T, 3) int32, st (V, 2) float32,
+    xyz (F, V, 3) int16 (1/64 units), normal (F, V) uint16 lat/long."""
+
+    name: str
+    shaders: list[str]
+    triangles: np.ndarray
+    st: np.ndarray
+    xyz: np.ndarray
+    normal: np.ndarray
+    offset: int = 0
+
+    def positions(self) -> np.ndarray:
+        """(F, V, 3) float32 positions in Quake units (Z up)."""
+        return self.xyz.astype(np.float32) * np.float32(XYZ_SCALE)
+
+    def normals(self) -> np.ndarray:
+        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte)."""
+        lat = (self.normal >> 8).astype(np.float64) * (2.0 * np.pi / 256.0)
+        lng = (self.normal & 0xFF).astype(np.float64) * (2.0 * np.pi / 256.0)
+        return np.stack([np.cos(lat) * np.sin(lng), np.sin(lat) * np.sin(lng), np.cos(lng)], -1).astype(np.float32)
+
+
+@dataclass
+class MD3File:
+    """An .md3 in its own terms: frames (F,) FRAME records, tags (F, T) TAG records."""
+
+    name: str
+    frames: np.ndarray
+    tags: np.ndarray
+    surfaces: list[MD3Surface] = field(default_factory=list)
+    header: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def num_frames(self) -> int:
+        return int(self.frames.shape[0])
+
+    @property
+    def tag_names(self) -> list[str]:
+        return [n.decode("latin-1") for n in self.tags["name"][0]] if self.tags.size else []
+
+    @property
+    def frame_names(self) -> list[str]:
+        return [n.decode("latin-1") for n in self.frames["name"]]
+
+    def tag(self, name: str) -> tuple[np.ndarray, np.ndarray]:
+        """origins (F, 3) and axis rows (F, 3, 3) float64 of the tag called ``name``."""
+        t = self.tag_names.index(name)
+        return self.tags["origin"][:, t].astype(np.float64), self.tags["axis"][:, t].astype(np.float64)
+
+    def file_frame_bytes(self) -> int:
+        """Bytes of the file's own animation data: frames, tags and packed vertices."""
+        verts = sum(s.xyz.shape[0] * s.xyz.shape[1] * XYZ_NORMAL.itemsize for s in self.surfaces)
+        return int(self.frames.nbytes + self.tags.size * TAG.itemsize + verts)
+
+
+def _name(raw: bytes, what: str, path: Any, offset: int, strict: bool) -> str:
+    """A fixed char[N] field; ``strict`` names (shaders) must hold a NUL."""
+    if strict and b"\0" not in raw and len(raw) >= 64:
+        raise FormatError(f"{what} has no terminating NUL within 64 bytes", path, offset=offset)
+    return raw.split(b"\0", 1)[0].decode("latin-1")
+
+
+def _check_count(value: int, limit: int, what: str, path: Any, offset: int, minimum: int = 0) -> None:
+    if not minimum <= value <= limit:
+        raise FormatError(f"{what} = {value}, expected {minimum}..{limit}", path, offset=offset)
+
+
+def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
+    """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if data[:4] != MAGIC:
+        raise FormatError(f"not an MD3 file (magic {bytes(data[:4])!r}, expected {MAGIC!r})", path, offset=0)
+    h = read_array(data, 0, HEADER, 1, "MD3 header", path)[0]
+    hdr = {n: int(h[n]) for n in HEADER.names if n not in ("ident", "name")}
+    hdr["name"] = h["name"].split(b"\0", 1)[0].decode("latin-1")
+    if hdr["version"] != VERSION:
+        raise FormatError(f"MD3 version {hdr['version']}, expected {VERSION}", path, offset=4)
+    _check_count(hdr["num_frames"], MAX_FRAMES, "numFrames", path, 76, 1)
+    _check_count(hdr["num_tags"], MAX_TAGS, "numTags", path, 80)
+    _check_count(hdr["num_surfaces"], MAX_SURFACES, "numSurfaces", path, 84)
+    if hdr["ofs_end"] > len(data):
+        raise FormatError(f"ofsEnd = {hdr['ofs_end']} but the file has {len(data)} bytes (truncated)", path, offset=104)
+    return hdr
+
+
+def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: Any, count: int, path: Any) -> np.ndarray:
+    ofs = s[key]
+    if ofs < 0:
+        raise FormatError(f"surface {key} = {ofs} is negative", path, offset=start)
+    return read_array(data, start + ofs, dtype, count, f"surface at byte {start}: {key[4:]}", path)
+
+
+def parse_surface(data: bytes, start: int, num_frames: int, path: Any = None) -> tuple[MD3Surface, int]:
+    """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset."""
+    rec = read_array(data, start, SURFACE, 1, "surface header", path)[0]
+    s = {n: int(rec[n]) for n in SURFACE.names if n not in ("ident", "name")}
+    if rec["ident"] != MAGIC:
+        raise FormatError(f"surface magic {bytes(rec['ident'])!r}, expected {MAGIC!r}", path, offset=start)
+    if s["num_frames"] != num_frames:
+        raise FormatError(f"surface numFrames = {s['num_frames']}, header says {num_frames}", path, offset=start + 72)
+    _check_count(s["num_shaders"], MAX_SHADERS, "surface numShaders", path, start + 76)
+    _check_count(s["num_verts"], MAX_VERTS, "surface numVerts", path, start + 80)
+    _check_count(s["num_triangles"], MAX_TRIANGLES, "surface numTriangles", path, start + 84)
+    if s["ofs_end"] < SURFACE.itemsize:
+        raise FormatError(f"surface ofsEnd = {s['ofs_end']} is inside its own header", path, offset=start + 104)
+    nv, nt = s["num_verts"], s["num_triangles"]
+    shaders_raw = _surface_block(data, start, s, "ofs_shaders", SHADER, s["num_shaders"], path)
+    base = start + s["ofs_shaders"]
+    shaders = [_name(bytes(data[base + 68 * i:base + 68 * i + 64]), "shader name", path, base + 68 * i, True)
+               for i in range(len(shaders_raw))]
+    tris = _surface_block(data, start, s, "ofs_triangles", "<i4", 3 * nt, path).reshape(nt, 3)
+    if nt and (tris.min() < 0 or tris.max() >= nv):
+        i = int(np.argmax(np.any((tris < 0) | (tris >= nv), axis=1)))
+        why = "the surface has no vertices" if nv == 0 else f"outside its {nv} vertices"
+        raise FormatError(f"triangle {i} indexes {tris[i].tolist()}: {why}", path,
+                          offset=start + s["ofs_triangles"] + 12 * i)
+    st = _surface_block(data, start, s, "ofs_st", "<f4", 2 * nv, path).reshape(nv, 2)
+    xn = _surface_block(data, start, s, "ofs_xyznormals", XYZ_NORMAL, nv * num_frames, path).reshape(num_frames, nv)
+    name = _name(bytes(data[start + 4:start + 68]), "surface name", path, start + 4, False)
+    surf = MD3Surface(name, shaders, tris.astype(np.int64), st.astype(np.float32), xn["xyz"], xn["normal"], start)
+    if not np.all(np.isfinite(surf.st)):
+        raise FormatError("surface texture coordinates are not finite", path, offset=start + s["ofs_st"])
+    return surf, start + s["ofs_end"]
+
+
+def parse(data: bytes, path: Any = None) -> MD3File:
+    """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency."""
+    hdr = parse_header(data, path)
+    nf, nt = hdr["num_frames"], hdr["num_tags"]
+    frames = read_array(data, hdr["ofs_frames"], FRAME, nf, "frames", path).copy()
+    tags = read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path).reshape(nf, nt).copy()
+    for arr, what, ofs in ((frames["mins"], "frame bounds", hdr["ofs_frames"]), (tags["origin"], "tag origins", hdr["ofs_tags"]),
+                           (tags["axis"], "tag axes", hdr["ofs_tags"])):
+        if not np.all(np.isfinite(arr)):
+            raise FormatError(f"{what} are not finite", path, offset=ofs)
+    surfaces, at = [], hdr["ofs_surfaces"]
+    for _ in range(hdr["num_surfaces"]):
+        surf, at = parse_surface(data, at, nf, path)
+        surfaces.append(surf)
+    return MD3File(hdr["name"], frames, tags, surfaces, hdr)
+
+
+# -- Scene building blocks (also used by q3player) ------------------------------------------------
+
+
+@dataclass
+class Part:
+    """Where one .md3 landed in a Scene: its node, its surface nodes and its tag nodes by name."""
+
+    name: str
+    md3: MD3File
+    node: int
+    mesh_nodes: list[int] = field(default_factory=list)
+    tag_nodes: dict[str, int] = field(default_factory=dict)
+
+    @property
+    def nodes(self) -> list[int]:
+        return [self.node, *self.mesh_nodes, *self.tag_nodes.values()]
+
+
+def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None) -> Mesh:
+    """A surface as a Mesh: frame 0 as base, every frame as a morph target (when F > 1 and V > 0)."""
+    frames, normals = surf.positions(), surf.normals()
+    animated = frames.shape[0] > 1 and frames.shape[1] > 0
+    mesh = Mesh(name=surf.name, positions=frames[0], normals=normals[0], uvs=surf.st,
+                indices=surf.triangles[:, [0, 2, 1]],  # clockwise in Quake 3 -> counter-clockwise
+                morph_targets=frames - frames[0] if animated else None,
+                morph_normals=normals - normals[0] if animated else None,
+                target_names=list(frame_names) if animated else [], material=material)
+    mesh.extras.update({"kind": "md3_surface", "shaders": list(surf.shaders), "base_frame": 0})
+    return mesh
+
+
+def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
+             skin: dict[str, str] | None = None, skip_tags: tuple[str, ...] = ()) -> Part:
+    """Append one .md3 to ``scene`` under node ``parent``: part node, surface nodes, tag nodes.
+
+    ``skin`` maps surface keys to textures (a .skin file); otherwise a surface
+    shows its first shader.  ``skip_tags`` are the part's own copies of the tag it
+    hangs from (ioq3 ignores them; assimp removes them).
+    """
+    part = Part(name, md3, len(scene.nodes))
+    bounds = {f"frame_{k}": md3.frames[k].astype(np.float32) for k in ("mins", "maxs", "origin", "radius")}
+    scene.nodes.append(Node(name=name, parent=parent, extras={"kind": "md3_part", "md3_name": md3.name, **bounds}))
+    for surf in md3.surfaces:
+        if skin is not None:
+            texture = skin.get(surface_key(surf.name), "")
+        else:
+            texture = surf.shaders[0] if surf.shaders else ""
+        material = None
+        if texture:
+            material = len(scene.materials)
+            scene.materials.append(texture_material(root, f"{name}:{surf.name}", texture))
+        scene.meshes.append(surface_mesh(surf, md3.frame_names, material))
+        part.mesh_nodes.append(len(scene.nodes))
+        scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,
+                                extras={"kind": "md3_surface"}))
+    for t, tag in enumerate(md3.tag_names):
+        if tag in skip_tags:
+            continue
+        rot = tag_rotations(md3.tags["axis"][0, t].astype(np.float64))
+        part.tag_nodes[tag] = len(scene.nodes)
+        scene.nodes.append(Node(name=f"{name}:{tag}", parent=part.node, translation=md3.tags["origin"][0, t],
+                                rotation=rot, extras={"kind": "md3_tag", "tag": tag}))
+    return part
+
+
+def part_channels(part: Part, clip: Clip, interpolation: str, substeps: int = 1,
+                  samplers: list[Sampler] | None = None,
+                  max_step_deg: float | None = TAG_MAX_STEP_DEG) -> tuple[list[Sampler], list[Channel]]:
+    """Samplers and channels playing ``clip`` (frames of this part) on the part's meshes and tags.
+
+    Appends to ``samplers`` when given (channel sampler indices count from its length).
+    """
+    samplers = [] if samplers is None else samplers
+    channels: list[Channel] = []
+    if part.md3.num_frames < 2:
+        return samplers, channels
+    weights = None
+    for node in part.mesh_nodes:
+        if weights is None:
+            samplers.append(weights_sampler(clip, part.md3.num_frames, interpolation))
+            weights = len(samplers) - 1
+        channels.append(Channel(weights, node, "weights"))
+    for tag, node in part.tag_nodes.items():
+        origins, axes = part.md3.tag(tag)
+        trans, rot = tag_samplers(origins, axes, clip, interpolation, substeps, max_step_deg)
+        samplers.extend([trans, rot])
+        channels.extend([Channel(len(samplers) - 2, node, "translation"), Channel(len(samplers) - 1, node, "rotation")])
+    return samplers, channels
+
+
+def _weightless(scene: Scene, channels: list[Channel]) -> list[Channel]:
+    """Drop weights channels of meshes without morph targets (0-vertex surfaces)."""
+    return [c for c in channels if c.path != "weights" or scene.meshes[scene.nodes[c.node].mesh].num_morph_targets]
+
+
+def surface_info(md3: MD3File) -> list[dict[str, Any]]:
+    return [{"name": s.name, "vertices": int(s.xyz.shape[1]), "triangles": int(s.triangles.shape[0]),
+             "shader": s.shaders[0] if s.shaders else "-"} for s in md3.surfaces]
+
+
+def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "LINEAR", tag_substeps: int = 1,
+             tag_max_step_deg: float | None = TAG_MAX_STEP_DEG) -> Scene:
+    """One .md3 file -> Scene (see the module docstring)."""
+    scene = Scene(name=path.stem, source_format="md3")
+    scene.nodes.append(Node(name=path.stem, rotation=Z_UP_TO_Y_UP, extras={"kind": "md3_model", "axes": "Quake Z-up"}))
+    part = add_part(scene, md3, path.stem, 0, tree_root(path))
+    clip = Clip("frames", 0, md3.num_frames, 0, 1.0 / fps, False, fps)
+    samplers, channels = part_channels(part, clip, interpolation, tag_substeps, None, tag_max_step_deg)
+    if channels:
+        scene.animations.append(Animation("frames", samplers, _weightless(scene, channels), extras={"clip": clip.info()}))
+    render_verts = sum(s.xyz.shape[1] for s in md3.surfaces)
+    scene.extras["info"] = {
+        "md3": {"name": md3.name or "-", "frames": md3.num_frames, "tags": ", ".join(md3.tag_names) or "-",
+                "surfaces": len(md3.surfaces), "fps": fps, "interpolation": interpolation},
+        "surfaces": surface_info(md3),
+        "clips": [clip.info()],
+        "memory": memory_comparison(md3.file_frame_bytes(), md3.num_frames, render_verts),
+    }
+    return scene
+
+
+def read(path: str | os.PathLike[str]) -> MD3File:
+    """Parse the .md3 at ``path`` (FormatError names the file)."""
+    p = Path(path)
+    try:
+        return parse(p.read_bytes(), p)
+    except FormatError as exc:
+        raise exc if exc.path else exc.with_path(p) from None
+
+
+def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "LINEAR", tag_substeps: int = 1,
+         tag_max_step_deg: float | None = TAG_MAX_STEP_DEG, **player_options: Any) -> Scene:
+    """Read an .md3 file, or assemble the Quake 3 player in a folder.
+
+    fps : rate of a single file's ``frames`` clip; interpolation : LINEAR (lerp)
+    or STEP (frame animation); tag_substeps : tag keys per frame step computed
+    with Quake 3's tag lerp (1 = keys at frames only); tag_max_step_deg : a frame
+    step turning a tag more than this gets extra Quake 3 keys (None = never).
+    For a folder, the options
+    of ``animkit.io.q3player.load_player`` apply (skin, lod, weapon, head ...).
+    """
+    p = Path(path)
+    if interpolation not in ("STEP", "LINEAR"):
+        raise ValueError(f"interpolation must be STEP or LINEAR, not {interpolation!r}")
+    if p.is_dir():
+        from animkit.io.q3player import load_player
+
+        return load_player(p, interpolation=interpolation, tag_substeps=tag_substeps,
+                           tag_max_step_deg=tag_max_step_deg, **player_options)
+    if player_options:
+        raise TypeError(f"unknown option(s) for one .md3 file: {', '.join(player_options)}")
+    return to_scene(read(p), p, fps, interpolation, tag_substeps, tag_max_step_deg)
+
+
+def player_animation(scene: Scene, legs: str = "LEGS_IDLE", torso: str = "TORSO_STAND") -> Animation:
+    """One Animation playing ``legs`` on the lower body and ``torso`` on the upper (see q3player)."""
+    from animkit.io.q3player import player_animation as combine
+
+    return combine(scene, legs, torso)
+
+
+def sniff(head: bytes) -> bool:
+    return head[:4] == MAGIC
+
+
+def accepts_dir(path: Path) -> bool:
+    """A Quake 3 player folder: lower.md3, upper.md3 and head.md3 (any case) side by side."""
+    try:
+        names = {e.name.lower() for e in os.scandir(path)}
+    except OSError:
+        return False
+    return {"lower.md3", "upper.md3", "head.md3"} <= names
+
+
+FORMAT = Format(
+    name="md3",
+    extensions=(".md3",),
+    sniff=sniff,
+    load=load,
+    accepts_dir=accepts_dir,
+    description="Quake 3 model (vertex frames, tags) or a player folder (lower/upper/head + animation.cfg)",
+    options={"fps": "rate of a single file's frames (15)", "interpolation": "LINEAR or STEP",
+             "tag_substeps": "tag keys per frame (1)", "tag_max_step_deg": "densify tag keys past this turn (10)",
+             "skin": "player skin (default)", "lod": "0, 1 or 2",
+             "weapon": "an .md3 to attach at tag_weapon", "head": "folder of another player's head"},
+)

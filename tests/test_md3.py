@@ -1,0 +1,332 @@
+"""Quake 3 .md3 files on their own: corpus vs the Assimp oracle, frames, tags, playback, bad input."""
+
+from __future__ import annotations
+
+import json
+import struct
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.anim.evaluate import evaluate
+from animkit.anim.morph import morph
+from animkit.io import md3
+from animkit.io.quake import Clip, q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
+from animkit.scene.transforms import quat_to_matrix3
+from helpers import corpus_dir, fuzz_examples
+
+IDENTITY = np.eye(3)
+
+
+# -- a fixture writer (formats.md 4.1 / 4.5) --------------------------------------------------------------
+
+
+def surface(name: str, xyz: np.ndarray, tris: list[tuple[int, int, int]], st: np.ndarray | None = None,
+            shader: bytes = b"models/players/test/skin.tga", normal: np.ndarray | None = None) -> dict:
+    """A surface description for ``write_md3``; xyz : (F, V, 3) int16 (1/64 units)."""
+    xyz = np.asarray(xyz, np.int16)
+    nv = xyz.shape[1]
+    return {"name": name, "xyz": xyz, "tris": np.asarray(tris, np.int32).reshape(-1, 3),
+            "st": np.zeros((nv, 2), np.float32) if st is None else np.asarray(st, np.float32),
+            "normal": np.zeros(xyz.shape[:2], np.uint16) if normal is None else np.asarray(normal, np.uint16),
+            "shader": shader}
+
+
+def _surface_bytes(s: dict, num_frames: int) -> bytes:
+    nv, nt = s["xyz"].shape[1], len(s["tris"])
+    shaders = s["shader"].ljust(64, b"\0")[:64] + struct.pack("<i", 0) if s["shader"] is not None else b""
+    ofs_shaders = 108
+    ofs_tris = ofs_shaders + len(shaders)
+    ofs_st = ofs_tris + 12 * nt
+    ofs_xyz = ofs_st + 8 * nv
+    xn = np.zeros((num_frames, nv), md3.XYZ_NORMAL)
+    xn["xyz"], xn["normal"] = s["xyz"], s["normal"]
+    end = ofs_xyz + xn.nbytes
+    head = struct.pack("<4s64s10i", b"IDP3", s["name"].encode(), 0, num_frames, 1 if shaders else 0, nv, nt,
+                       ofs_tris, ofs_shaders, ofs_st, ofs_xyz, end)
+    return head + shaders + s["tris"].tobytes() + s["st"].tobytes() + xn.tobytes()
+
+
+def write_md3(num_frames: int, tags: dict[str, np.ndarray], surfaces: list[dict],
+              axes: dict[str, np.ndarray] | None = None) -> bytes:
+    """An .md3: tags name -> (F, 3) origins (axes identity unless given as (F, 3, 3))."""
+    frames = b"".join(struct.pack("<3f3f3ff16s", -1, -1, -1, 1, 1, 1, 0, 0, 0, 2, f"frame{i}".encode())
+                      for i in range(num_frames))
+    tag_blob = b""
+    for f in range(num_frames):
+        for name, origins in tags.items():
+            ax = (axes or {}).get(name)
+            m = IDENTITY if ax is None else ax[f]
+            tag_blob += struct.pack("<64s3f9f", name.encode(), *np.asarray(origins[f], float), *np.asarray(m, float).ravel())
+    surf_blob = b"".join(_surface_bytes(s, num_frames) for s in surfaces)
+    ofs_frames = 108
+    ofs_tags = ofs_frames + len(frames)
+    ofs_surf = ofs_tags + len(tag_blob)
+    end = ofs_surf + len(surf_blob)
+    head = struct.pack("<4si64si8i", b"IDP3", 15, b"test", 0, num_frames, len(tags), len(surfaces), 0,
+                       ofs_frames, ofs_tags, ofs_surf, end)
+    return head + frames + tag_blob + surf_blob
+
+
+def minimal_md3() -> bytes:
+    """The verified 704-byte single model of formats.md 4.5."""
+    xyz = np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 2)
+    st = np.array([[0, 0], [1, 0], [0, 1]])
+    return write_md3(2, {"tag_weapon": np.array([[1, 0, 0]] * 2)}, [surface("body", xyz, [(0, 1, 2)], st)])
+
+
+def _write(tmp_path: Path, data: bytes, name: str = "model.md3") -> Path:
+    path = tmp_path / name
+    path.write_bytes(data)
+    return path
+
+
+# -- the minimal file -------------------------------------------------------------------------------------
+
+
+def test_minimal_file(tmp_path):
+    data = minimal_md3()
+    assert len(data) == 704
+    scene = animkit.load(_write(tmp_path, data))
+    animkit.validate(scene)
+    mesh = scene.meshes[0]
+    np.testing.assert_array_equal(mesh.positions, [[0, 0, 0], [1, 0, 0], [0, 1, 0]])
+    np.testing.assert_allclose(mesh.normals, np.tile([0, 0, 1], (3, 1)), atol=1e-7)
+    np.testing.assert_array_equal(mesh.uvs, [[0, 0], [1, 0], [0, 1]])
+    np.testing.assert_array_equal(mesh.indices, [[0, 2, 1]])  # clockwise in Quake 3 -> counter-clockwise
+    tag = scene.nodes[scene.node_index("model:tag_weapon")]
+    np.testing.assert_array_equal(tag.translation, [1, 0, 0])
+    assert scene.materials[0].textures["diffuse"] == "models/players/test/skin.tga"
+    assert [a.name for a in scene.animations] == ["frames"]
+    assert mesh.target_names == ["frame0", "frame1"]
+    part = scene.nodes[1].extras
+    assert part["kind"] == "md3_part" and part["frame_maxs"].shape == (2, 3)
+    np.testing.assert_array_equal(part["frame_radius"], [2, 2])
+
+
+def test_normals_decode_lat_long(tmp_path):
+    # lat (high byte) 64 = 90 deg azimuth, lng (low byte) 64 = 90 deg from +Z -> +Y; lng 128 -> -Z
+    xyz = np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]])
+    normal = np.array([[64 << 8 | 64, 128, 0 << 8 | 64]])
+    scene = animkit.load(_write(tmp_path, write_md3(1, {}, [surface("s", xyz, [(0, 1, 2)], normal=normal)])))
+    np.testing.assert_allclose(scene.meshes[0].normals, [[0, 1, 0], [0, 0, -1], [1, 0, 0]], atol=1e-6)
+
+
+def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):
+    tags = {"tag_weapon": np.array([[0, 0, 0], [1, 2, 3]])}
+    scene = animkit.load(_write(tmp_path, write_md3(2, tags, [])))
+    assert scene.meshes == [] and len(scene.animations) == 1
+    frame = evaluate(scene, "frames", scene.animations[0].duration)
+    world = frame.node_world[scene.node_index("model:tag_weapon")]
+    np.testing.assert_allclose(world[:3, 3], [1, 3, -2], atol=1e-6)  # (1,2,3) Z-up seen +Y up
+    empty = surface("empty", np.zeros((2, 0, 3)), [])
+    body = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 2), [(0, 1, 2)])
+    scene = animkit.load(_write(tmp_path, write_md3(2, tags, [empty, body]), "two.md3"))
+    animkit.validate(scene)
+    assert [m.num_vertices for m in scene.meshes] == [0, 3]
+    evaluate(scene, "frames", 0.05)
+
+
+# -- the corpus against the oracle -----------------------------------------------------------------------
+
+
+def _corpus_md3() -> list[Path]:
+    root = corpus_dir()
+    return sorted(p for p in root.rglob("*.md3") if "oracle" not in p.parts)
+
+
+def _oracle_for(path: Path) -> dict:
+    root = corpus_dir()
+    rel = path.relative_to(root)
+    return json.loads((root / "oracle" / rel.parent / f"{path.name}.json").read_text())
+
+
+def _unique_used(mesh: animkit.Mesh) -> int:
+    return len(np.unique(mesh.positions[np.unique(mesh.indices)], axis=0)) if mesh.num_triangles else 0
+
+
+def test_every_corpus_md3_loads_and_frame0_matches_oracle():
+    paths = _corpus_md3()
+    assert len(paths) == 20
+    for path in paths:
+        scene = animkit.load(path)
+        animkit.validate(scene)
+        parsed = md3.read(path)
+        assert all(m.num_morph_targets in (0, parsed.num_frames) for m in scene.meshes), path
+        assert scene.extras["info"]["md3"]["frames"] == parsed.header["num_frames"]
+        oracle = _oracle_for(path)
+        if oracle["status"] != "ok":  # assimp rejects the tag-only shotgun_hand.md3; animkit loads it
+            assert path.name == "shotgun_hand.md3" and scene.meshes == [] and parsed.num_frames > 1
+            continue
+        # assimp lists surfaces in another order: pair them by (triangles, unique positions, rounded bbox)
+        ours = sorted((((m.num_triangles, _unique_used(m)), m) for m in scene.meshes if m.num_triangles),
+                      key=lambda km: (km[0], tuple(np.round(km[1].positions.min(axis=0), 2))))
+        theirs = sorted((((m["faces"], m["unique_positions"]), m) for m in oracle["meshes"]),
+                        key=lambda km: (km[0], tuple(np.round(km[1]["aabb"]["min"], 2))))
+        assert [k for k, _ in ours] == [k for k, _ in theirs], path
+        for (_, mine), (_, om) in zip(ours, theirs, strict=True):
+            used = mine.positions[np.unique(mine.indices)]
+            np.testing.assert_allclose(used.min(axis=0), om["aabb"]["min"], atol=1e-4, rtol=1e-6)
+            np.testing.assert_allclose(used.max(axis=0), om["aabb"]["max"], atol=1e-4, rtol=1e-6)
+
+
+def test_tags_at_frame0_match_oracle_nodes():
+    path = corpus_dir() / "openarena" / "models" / "players" / "major" / "upper.md3"
+    oracle = {n["name"]: np.array(n["transform"]).reshape(4, 4) for n in _oracle_for(path)["nodes"]}
+    parsed = md3.read(path)
+    for tag in ("tag_weapon", "tag_head"):
+        origins, axes = parsed.tag(tag)
+        np.testing.assert_allclose(origins[0], oracle[tag][:3, 3], atol=1e-4)
+        rot = quat_to_matrix3(tag_rotations(axes[0]))
+        np.testing.assert_allclose(rot, oracle[tag][:3, :3], atol=1e-4)  # columns = axis rows
+
+
+# -- playback -----------------------------------------------------------------------------------------------
+
+
+def _lower() -> tuple[Path, animkit.Scene]:
+    path = corpus_dir() / "openarena" / "models" / "players" / "gargoyle" / "lower.md3"
+    return path, animkit.load(path)
+
+
+def test_keyframe_lerp_halfway_is_the_mean_and_step_is_exact():
+    path, scene = _lower()
+    decoded = md3.read(path).surfaces[0].positions()
+    mesh = scene.meshes[0]
+    frame_s = 1.0 / md3.FPS
+    pose = evaluate(scene, "frames", 10.5 * frame_s).pose
+    halfway = morph(mesh.positions, mesh.morph_targets, pose.weights[scene.node_index("lower:l_legs")])
+    np.testing.assert_allclose(halfway, 0.5 * (decoded[10] + decoded[11]), atol=1e-5)
+    assert np.abs(decoded[10] - decoded[11]).max() > 0.1
+    step = animkit.load(path, interpolation="STEP")
+    pose = evaluate(step, "frames", 10.7 * frame_s).pose
+    exact = morph(mesh.positions, mesh.morph_targets, pose.weights[step.node_index("lower:l_legs")])
+    np.testing.assert_array_equal(exact, decoded[10])  # int16 / 64 arithmetic is exact in float32
+
+
+def _tag_local(scene: animkit.Scene, name: str, t: float, anim: str = "frames") -> np.ndarray:
+    frame = evaluate(scene, anim, t)
+    i = scene.node_index(name)
+    return np.linalg.inv(frame.node_world[scene.nodes[i].parent]) @ frame.node_world[i]
+
+
+def test_tags_exact_at_frames_and_match_q3_lerp_between():
+    path = corpus_dir() / "openarena" / "models" / "players" / "gargoyle" / "lower.md3"
+    sparse = animkit.load(path, tag_max_step_deg=None)  # keys at frames only
+    origins, axes = md3.read(path).tag("tag_torso")
+    frame_s = 1.0 / md3.FPS
+    at7 = _tag_local(sparse, "lower:tag_torso", 7 * frame_s)
+    np.testing.assert_allclose(at7[:3, 3], origins[7], atol=1e-5)
+    np.testing.assert_allclose(at7[:3, :3], axes[7].T, atol=1e-5)
+    # between frames the origin is Quake 3's lerp exactly; slerped axes differ from R_LerpTag's normalised lerp
+    q_origin, q_axes = q3_lerp_tag(origins[7], axes[7], origins[8], axes[8], 0.5)
+    mid = _tag_local(sparse, "lower:tag_torso", 7.5 * frame_s)
+    np.testing.assert_allclose(mid[:3, 3], q_origin, atol=1e-5)
+    # tag_substeps=2 puts a Quake 3 key exactly halfway
+    dense = animkit.load(path, tag_substeps=2)
+    mid = _tag_local(dense, "lower:tag_torso", 7.5 * frame_s)
+    np.testing.assert_allclose(mid[:3, :3], q_axes.T, atol=1e-5)
+    # over the whole file: keys at frames only are off by degrees where the tag turns fast; the default
+    # densification (a Quake 3 key wherever a frame step turns more than 10 degrees) stays under 0.5 degree
+    clip = Clip("frames", 0, len(origins), 0, frame_s, False, md3.FPS)
+    plain = tag_samplers(origins, axes, clip, "LINEAR", 1, None)
+    densified = tag_samplers(origins, axes, clip, "LINEAR")
+    dist, angle = tag_lerp_deviation(origins, axes, clip, *plain)
+    assert dist < 1e-5 and angle > 1.0
+    dist, angle = tag_lerp_deviation(origins, axes, clip, *densified)
+    assert dist < 1e-5 and angle < 0.5
+    assert densified[1].num_keys < 2 * plain[1].num_keys
+
+
+# -- bad input ------------------------------------------------------------------------------------------------
+
+
+def _patch(data: bytes, offset: int, fmt: str, *values) -> bytes:
+    out = bytearray(data)
+    struct.pack_into(fmt, out, offset, *values)
+    return bytes(out)
+
+
+SURF = 444  # the minimal file's surface offset
+
+
+def test_empty_file(tmp_path):
+    with pytest.raises(animkit.FormatError, match="empty") as info:
+        md3.load(_write(tmp_path, b""))
+    assert info.value.offset == 0
+
+
+def test_truncation_at_every_byte():
+    data = minimal_md3()
+    for n in range(len(data)):
+        with pytest.raises(animkit.FormatError) as info:
+            md3.parse(data[:n], "x.md3")
+        assert info.value.offset is not None, n
+
+
+@pytest.mark.parametrize(("offset", "fmt", "value", "match"), [
+    (0, "<4s", b"IDP2", "not an MD3"),
+    (4, "<i", 16, "version"),
+    (76, "<i", 0, "numFrames"),
+    (80, "<i", 17, "numTags"),
+    (84, "<i", 40, "numSurfaces"),
+    (92, "<i", 10000, "frames"),  # ofsFrames past the end
+    (96, "<i", 690, "tags"),
+    (100, "<i", 700, "surface header"),
+    (104, "<i", 5000, "truncated"),
+    (SURF, "<4s", b"XXXX", "surface magic"),
+    (SURF + 72, "<i", 3, "numFrames"),
+    (SURF + 80, "<i", 0, "no vertices"),  # zero vertices with triangles
+    (SURF + 84, "<i", 9000, "numTriangles"),
+    (SURF + 96, "<i", 100000, "st"),
+    (SURF + 100, "<i", -4, "negative"),
+    (SURF + 104, "<i", 0, "ofsEnd"),
+    (SURF + 176, "<i", 7, "triangle 0"),
+])
+def test_bad_fields_are_format_errors_with_offsets(offset, fmt, value, match):
+    with pytest.raises(animkit.FormatError, match=match) as info:
+        md3.parse(_patch(minimal_md3(), offset, fmt, value), "x.md3")
+    assert info.value.offset is not None
+
+
+def test_shader_name_without_terminating_zero():
+    data = bytearray(minimal_md3())
+    data[SURF + 108:SURF + 172] = b"s" * 64
+    with pytest.raises(animkit.FormatError, match="NUL") as info:
+        md3.parse(bytes(data), "x.md3")
+    assert info.value.offset == SURF + 108
+
+
+def test_non_finite_tag_is_a_format_error():
+    data = _patch(minimal_md3(), 220 + 64, "<f", float("nan"))
+    with pytest.raises(animkit.FormatError, match="tag origins"):
+        md3.parse(data, "x.md3")
+
+
+def test_fuzzed_corpus_files_raise_only_format_errors(tmp_path):
+    rng = np.random.default_rng(3)
+    root = corpus_dir() / "openarena" / "models"
+    sources = [(root / rel).read_bytes() for rel in ("weapons2/shotgun/shotgun_flash.md3",
+                                                     "weapons2/shotgun/shotgun_hand.md3", "players/major/head.md3")]
+    sources.append(minimal_md3())
+    header_ints = list(range(76, 108, 4))
+    for case in range(fuzz_examples(60)):
+        data = bytearray(sources[case % len(sources)])
+        kind = case % 4
+        if kind == 0:
+            struct.pack_into("<i", data, int(rng.choice(header_ints)), int(rng.integers(-(1 << 16), 1 << 20)))
+        elif kind == 1:
+            for pos in rng.integers(0, len(data), size=8):
+                data[pos] = int(rng.integers(0, 256))
+        elif kind == 2:
+            data = data[: int(rng.integers(0, len(data)))]
+        else:  # a surface-header int replaced
+            at = struct.unpack_from("<i", data, 100)[0]
+            if 0 <= at <= len(data) - 108:
+                struct.pack_into("<i", data, at + int(rng.choice(range(72, 108, 4))), int(rng.integers(-100, 1 << 16)))
+        try:
+            md3.load(_write(tmp_path, bytes(data), "fuzz.md3"))
+        except animkit.FormatError:
+            pass
