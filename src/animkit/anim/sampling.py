@@ -122,4 +122,8 @@ def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> n
         if rotation:
             out /= np.linalg.norm(out, axis=-1, keepdims=True)
         return out
+    if mode == "TCB":  # 3D Studio Kochanek-Bartels keys (ease, squad rotations): animkit.anim.tcb
+        from animkit.anim.tcb import sample_tcb
+
+        return sample_tcb(sampler, t, rotation=rotation)
     raise ValueError(f"sample: unknown interpolation {mode!r}")

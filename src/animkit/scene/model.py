@@ -21,9 +21,9 @@ from typing import Any, Literal
 import numpy as np
 
 Path = Literal["translation", "rotation", "scale", "weights"]
-Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE"]
+Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE", "TCB"]
 PATHS: tuple[str, ...] = ("translation", "rotation", "scale", "weights")
-INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR", "CUBICSPLINE")
+INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR", "CUBICSPLINE", "TCB")
 PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
 
 
@@ -195,6 +195,10 @@ class Sampler:
     in_tangents, out_tangents : (K, C) float32, CUBICSPLINE only; glTF's
         meaning (derivatives per second, scaled by the segment length when
         evaluated)
+    tcb : (K, 5) float32 tension, continuity, bias, ease-to, ease-from per key,
+        TCB (Kochanek-Bartels, 3D Studio keyframer) only; then the tangents hold
+        the derived Hermite tangents (vectors, glTF units) or the squad control
+        quaternions (rotations), see ``animkit.anim.tcb``
     """
 
     times: np.ndarray
@@ -202,6 +206,7 @@ class Sampler:
     interpolation: str = "LINEAR"
     in_tangents: np.ndarray | None = None
     out_tangents: np.ndarray | None = None
+    tcb: np.ndarray | None = None
 
     def __post_init__(self) -> None:
         self.times = np.ascontiguousarray(self.times, dtype=np.float64).reshape(-1)
@@ -211,13 +216,15 @@ class Sampler:
             self.in_tangents = _f32(self.in_tangents).reshape(self.values.shape)
         if self.out_tangents is not None:
             self.out_tangents = _f32(self.out_tangents).reshape(self.values.shape)
+        if self.tcb is not None:
+            self.tcb = _f32(self.tcb).reshape(self.times.shape[0], 5)
 
     @property
     def num_keys(self) -> int:
         return int(self.times.shape[0])
 
     def nbytes(self) -> int:
-        arrays = (self.times, self.values, self.in_tangents, self.out_tangents)
+        arrays = (self.times, self.values, self.in_tangents, self.out_tangents, self.tcb)
         return int(sum(a.nbytes for a in arrays if a is not None))
 
 

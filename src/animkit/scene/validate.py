@@ -90,6 +90,8 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 yield f"{label} sampler {s} has non-finite values"
             if smp.interpolation == "CUBICSPLINE" and (smp.in_tangents is None or smp.out_tangents is None):
                 yield f"{label} sampler {s} is CUBICSPLINE without tangents"
+            if smp.interpolation == "TCB" and (smp.in_tangents is None or smp.out_tangents is None or smp.tcb is None):
+                yield f"{label} sampler {s} is TCB without tangents or tcb parameters"
         for c, ch in enumerate(anim.channels):
             if not 0 <= ch.sampler < len(anim.samplers):
                 yield f"{label} channel {c} names sampler {ch.sampler} of {len(anim.samplers)}"

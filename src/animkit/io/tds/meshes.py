@@ -1,0 +1,112 @@
+"""Editor objects and materials -> Scene meshes and materials.
+
+A 3DS vertex is stored in world space; the node-local vertex is
+``T(-pivot) @ inverse(MESH_MATRIX) @ v`` (lib3ds client rule; assimp does the
+same).  Faces are split by material (a Scene mesh has one material), the
+texture V axis is flipped to glTF's (v = 0 at the image top).
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.io.paths import resolve_inside
+from animkit.io.tds.editor import MaterialEntry, TriObject
+from animkit.scene.model import Material, Mesh
+
+
+def convert_material(entry: MaterialEntry, folder: Path | None) -> Material:
+    """MaterialEntry -> Material; texture names kept as stored, resolved inside ``folder``."""
+    alpha = 1.0 - (entry.transparency or 0.0)
+    rgb = entry.diffuse if entry.diffuse is not None else np.full(3, 0.8)
+    mat = Material(name=entry.name, base_color=np.append(rgb, alpha), double_sided=entry.two_sided)
+    mat.ambient = None if entry.ambient is None else np.append(entry.ambient, 1.0)
+    mat.specular = None if entry.specular is None else np.append(entry.specular, 1.0)
+    mat.shininess = entry.shininess
+    for slot, params in entry.maps.items():
+        name = params.get("file")
+        if not name:
+            continue
+        mat.textures[slot] = name
+        found = resolve_inside(folder, name) if folder is not None else None
+        if found is not None:
+            mat.texture_paths[slot] = str(found)
+    mat.extras = {
+        "shin_strength": entry.shin_strength, "transparency": entry.transparency, "self_illum": entry.self_illum,
+        "maps": {slot: dict(p) for slot, p in entry.maps.items()},
+    }
+    return mat
+
+
+def local_vertices(obj: TriObject, pivot: np.ndarray, warnings: list[str], world_space: bool = False,
+                   mirror_x: bool = False) -> np.ndarray:
+    """(V, 3) float64 node-local vertices: inverse(mesh matrix) @ v (X negated when ``mirror_x``) - pivot;
+    as stored when ``world_space``."""
+    if world_space:
+        return obj.vertices.astype(np.float64)
+    m = obj.matrix
+    det = np.linalg.det(m[:3, :3])
+    if not np.isfinite(det) or abs(det) < 1e-12:
+        warnings.append(f"object {obj.name!r}: singular mesh matrix, vertices kept in world space")
+        inv = np.eye(4)
+    else:
+        inv = np.linalg.inv(m)
+    local = obj.vertices.astype(np.float64) @ inv[:3, :3].T + inv[:3, 3]
+    if mirror_x:
+        local[:, 0] *= -1.0
+    return local - np.asarray(pivot, np.float64)
+
+
+def face_materials(obj: TriObject, material_index: dict[str, int], warnings: list[str]) -> np.ndarray:
+    """(F,) int64 material index per face, -1 where no group names one (later groups win)."""
+    out = np.full(obj.faces.shape[0], -1, np.int64)
+    for name, faces in obj.groups:
+        index = material_index.get(name)
+        if index is None:
+            warnings.append(f"object {obj.name!r}: material {name!r} is not defined")
+            continue
+        out[faces] = index
+    return out
+
+
+def _mesh(obj: TriObject, positions: np.ndarray, faces: np.ndarray, keep: np.ndarray | None,
+          material: int, label: str, extras: dict[str, Any]) -> Mesh:
+    uvs = None
+    if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
+        uvs = np.column_stack([obj.uvs[:, 0], 1.0 - obj.uvs[:, 1]])
+    indices = obj.faces[faces].astype(np.int64)
+    if keep is not None:
+        remap = np.full(obj.vertices.shape[0], -1, np.int64)
+        remap[keep] = np.arange(keep.shape[0])
+        positions, indices = positions[keep], remap[indices]
+        uvs = None if uvs is None else uvs[keep]
+    more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
+    if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
+        more["smoothing_groups"] = obj.smoothing[faces].copy()
+    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
+                material=None if material < 0 else int(material), extras={**extras, **more})
+
+
+def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],
+                  warnings: list[str], world_space: bool = False, mirror_x: bool = False) -> list[Mesh]:
+    """One Mesh per material used by ``obj`` (all vertices kept when it uses one material)."""
+    if obj.uvs is not None and obj.uvs.shape[0] != obj.vertices.shape[0]:
+        warnings.append(f"object {obj.name!r}: {obj.uvs.shape[0]} texture coordinates for "
+                        f"{obj.vertices.shape[0]} vertices, dropped")
+    positions = local_vertices(obj, pivot, warnings, world_space, mirror_x)
+    per_face = face_materials(obj, material_index, warnings)
+    extras = {"kind": "3ds_object", "object": obj.name, "mesh_matrix": obj.matrix.tolist(),
+              "pivot": np.asarray(pivot, np.float64).tolist(), "world_space": world_space, "mirror_x": mirror_x}
+    used = np.unique(per_face)
+    if used.shape[0] <= 1:
+        material = int(used[0]) if used.size else -1
+        return [_mesh(obj, positions, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
+    out = []
+    for m in used.tolist():
+        faces = np.flatnonzero(per_face == m)
+        keep = np.unique(obj.faces[faces].reshape(-1)).astype(np.int64)
+        out.append(_mesh(obj, positions, faces, keep, m, f"{obj.name}#{m}", extras))
+    return out

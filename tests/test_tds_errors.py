@@ -1,0 +1,138 @@
+"""Bad .3ds input raises animkit.FormatError (chunk offset and reason), never another exception or a hang."""
+
+from __future__ import annotations
+
+import struct
+import time
+
+import numpy as np
+import pytest
+
+import animkit
+import tds_writer as w
+from animkit.io.tds import load as tds_load
+from animkit.io.tds import parse
+from helpers import corpus_dir, fuzz_examples
+
+SMALL = w.file([w.cube("Cube")], [w.node("Cube", w.pos_track([(0, (0, 0, 0)), (30, (1, 2, 3))]),
+                                          w.rot_track([(0, 0.0, (0, 0, 1)), (30, 1.0, (0, 0, 1))]), node_id=0)])
+
+
+def load_bytes(tmp_path, data: bytes, name: str = "bad.3ds") -> animkit.Scene:
+    p = tmp_path / name
+    p.write_bytes(data)
+    return tds_load(p)
+
+
+def test_empty_file(tmp_path):
+    with pytest.raises(animkit.FormatError, match="empty") as err:
+        load_bytes(tmp_path, b"")
+    assert err.value.offset == 0
+    with pytest.raises(animkit.FormatError):
+        animkit.load(corpus_dir() / "assimp" / "3DS" / "invalid" / "empty.3ds")
+
+
+def test_truncation_at_every_byte():
+    for cut in range(len(SMALL)):
+        with pytest.raises(animkit.FormatError):
+            parse(SMALL[:cut])
+
+
+def test_truncation_with_a_consistent_root_length():
+    """Cut the file and fix the root length: the inner chunks now run past their parents."""
+    outcomes = set()
+    for cut in range(8, len(SMALL)):
+        data = bytearray(SMALL[:cut])
+        data[2:6] = struct.pack("<I", cut)
+        try:
+            parse(bytes(data))
+            outcomes.add("ok")
+        except animkit.FormatError as exc:
+            assert exc.offset is not None
+            outcomes.add("error")
+    assert "error" in outcomes
+
+
+def test_chunk_longer_than_its_parent(tmp_path):
+    obj = w.cube("Cube")
+    data = bytearray(w.file([obj]))
+    at = data.find(struct.pack("<H", 0x4110))  # the vertex list
+    data[at + 2:at + 6] = struct.pack("<I", 10_000)
+    with pytest.raises(animkit.FormatError, match="past its parent") as err:
+        load_bytes(tmp_path, bytes(data))
+    assert err.value.offset == at
+
+
+def test_zero_length_chunk(tmp_path):
+    data = w.file([w.chunk(0x1234)[:2] + struct.pack("<I", 0)], None)
+    with pytest.raises(animkit.FormatError, match="shorter than its 6-byte header"):
+        load_bytes(tmp_path, data)
+
+
+def test_key_count_far_larger_than_the_chunk(tmp_path):
+    huge = w.track(0xB020, [w.key(0, (0, 0, 0))], count=2**31)
+    data = w.file([w.cube("Cube")], [w.node("Cube", huge, node_id=0)])
+    start = time.perf_counter()
+    with pytest.raises(animkit.FormatError, match="claims 2147483648 keys"):
+        load_bytes(tmp_path, data)
+    assert time.perf_counter() - start < 1.0
+
+
+def test_parent_ids_forming_a_cycle(tmp_path):
+    nodes = [w.node("A", node_id=0, parent=1), w.node("B", node_id=1, parent=0)]
+    with pytest.raises(animkit.FormatError, match="parent cycle"):
+        load_bytes(tmp_path, w.file([w.cube("A"), w.cube("B")], nodes))
+    with pytest.raises(animkit.FormatError, match="parent cycle"):
+        load_bytes(tmp_path, w.file([w.cube("A")], [w.node("A", node_id=3, parent=3)]))
+
+
+def test_face_index_past_the_vertex_count(tmp_path):
+    obj = w.tri_object("Tri", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 3)])
+    with pytest.raises(animkit.FormatError, match="face index 3 past its 3 vertices"):
+        load_bytes(tmp_path, w.file([obj]))
+
+
+def test_not_a_3ds_file(tmp_path):
+    with pytest.raises(animkit.FormatError, match="not a 3DS file"):
+        parse(w.chunk(0x1234, b"abcd"))
+
+
+def test_sniff_by_content(tmp_path):
+    p = tmp_path / "model.bin"
+    p.write_bytes(SMALL)
+    assert animkit.load(p).source_format == "3ds"
+
+
+def _mutations(data: bytes, rng: np.random.Generator) -> bytes:
+    buf = bytearray(data)
+    kind = rng.integers(4)
+    if kind == 0:  # flip random bytes
+        for pos in rng.integers(0, len(buf), rng.integers(1, 8)):
+            buf[pos] ^= int(rng.integers(1, 256))
+    elif kind == 1:  # overwrite a u32 with a big or small number (lengths, counts)
+        pos = int(rng.integers(0, len(buf) - 4))
+        buf[pos:pos + 4] = struct.pack("<I", int(rng.choice([0, 1, 5, 6, 0xFFFF, 0x7FFFFFFF, 0xFFFFFFFF])))
+    elif kind == 2:  # truncate
+        buf = buf[: int(rng.integers(0, len(buf)))]
+    else:  # duplicate a slice into another place
+        a, b = sorted(rng.integers(0, len(buf), 2).tolist())
+        pos = int(rng.integers(0, len(buf)))
+        buf[pos:pos] = buf[a:b][:256]
+    return bytes(buf)
+
+
+def test_fuzz_mutated_corpus_files(tmp_path):
+    """Each mutated file loads or raises FormatError; ANIMKIT_FUZZ_EXAMPLES scales the run (default 150)."""
+    root = corpus_dir() / "assimp" / "3DS"
+    sources = [p.read_bytes() for p in sorted(root.glob("*.3ds")) + sorted(root.glob("*.3DS"))]
+    rng = np.random.default_rng(1234)
+    target = tmp_path / "fuzz.3ds"
+    for i in range(fuzz_examples(150)):
+        data = _mutations(sources[i % len(sources)], rng)
+        target.write_bytes(data)
+        start = time.perf_counter()
+        try:
+            tds_load(target)  # the loader itself, not the registry's safety net
+        except animkit.FormatError:
+            pass
+        assert time.perf_counter() - start < 5.0, f"example {i} took too long"
