@@ -18,17 +18,39 @@ def active_targets(weights: np.ndarray, eps: float = 0.0) -> tuple[np.ndarray, n
     return idx, w[idx]
 
 
+#: below this many floats the NumPy path is as fast as a parallel kernel launch
+MIN_KERNEL_SIZE = 30_000
+
+
+def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int, ...]):  # noqa: ANN202
+    """The kernels module for this call, or None for NumPy (small inputs, odd ``out``)."""
+    if backend == "numpy":
+        return None
+    from animkit.anim import kernels  # lazy: numba is imported on first use only
+
+    compiled = kernels.select(backend)
+    if compiled is None or (backend == "auto" and size < MIN_KERNEL_SIZE) or len(shape) != 2 or shape[1] != 3:
+        return None
+    if out is not None and (out.dtype != np.float32 or out.shape != shape or not out.flags.c_contiguous):
+        return None
+    return compiled
+
+
 def morph(
     base: np.ndarray,
     targets: np.ndarray,
     weights: np.ndarray,
     renormalize: bool = False,
     out: np.ndarray | None = None,
+    *,
+    backend: str = "auto",
 ) -> np.ndarray:
     """base + sum_i weights[i] * targets[i], over the non-zero weights only.
 
     base : (V, 3) float32; targets : (M, V, 3) displacements; weights : (M,).
-    ``renormalize`` makes every row unit length (for normals).
+    ``renormalize`` makes every row unit length (for normals).  ``backend``:
+    "auto" uses the one-pass compiled kernel when Numba is available (and the
+    mesh is large enough to gain), "numpy" / "numba" force one.
     """
     base = np.asarray(base, dtype=np.float32)
     if targets.shape[1:] != base.shape:
@@ -36,6 +58,9 @@ def morph(
     if np.asarray(weights).shape != (targets.shape[0],):
         raise ValueError(f"morph: {np.asarray(weights).shape} weights for {targets.shape[0]} targets")
     idx, w = active_targets(weights)
+    compiled = _compiled(backend, base.size, out, base.shape)
+    if compiled is not None and targets.dtype == np.float32 and targets.flags.c_contiguous:
+        return _morph_compiled(compiled, base, targets, idx, w, renormalize, out)
     if out is None:
         result = base.copy()
     else:
@@ -49,6 +74,27 @@ def morph(
     return result
 
 
+def _morph_compiled(
+    kernels, base: np.ndarray, targets: np.ndarray, idx: np.ndarray, w: np.ndarray, renormalize: bool, out: np.ndarray | None
+) -> np.ndarray:
+    """morph through the one-pass kernel: targets added two at a time, as (base + w0 t0) + w1 t1."""
+    result = out if out is not None else np.empty(base.shape, dtype=np.float32)
+    flat_out = result.reshape(-1)
+    src = np.ascontiguousarray(base).reshape(-1)
+    threads = kernels.threads_for(base.size, kernels.PARALLEL_MIN_FLOATS)
+    w32 = w.astype(np.float32)
+    if idx.size == 0:
+        np.copyto(flat_out, src)
+    for k in range(0, idx.size, 2):  # at most a few targets
+        t0 = targets[idx[k]].reshape(-1)
+        t1, w1 = (targets[idx[k + 1]].reshape(-1), w32[k + 1]) if k + 1 < idx.size else (t0, np.float32(0.0))
+        kernels.morph2_flat(src, t0, t1, w32[k], w1, flat_out, threads)
+        src = flat_out
+    if renormalize:
+        kernels.renormalize_rows(result, threads)
+    return result
+
+
 def frame_lerp(
     frames: np.ndarray,
     i0: int,
@@ -56,13 +102,27 @@ def frame_lerp(
     alpha: float,
     renormalize: bool = False,
     out: np.ndarray | None = None,
+    *,
+    backend: str = "auto",
 ) -> np.ndarray:
     """(1 - alpha) * frames[i0] + alpha * frames[i1] for absolute (F, V, 3) frames.
 
     Only the two frames in play are read.  ``alpha = 0`` gives frame animation.
+    ``backend`` as in ``morph``: the compiled kernel reads both frames and
+    writes ``out`` in one pass (NumPy needs three).
     """
     a = np.float32(alpha)
     f0 = frames[i0]
+    compiled = _compiled(backend, f0.size, out, f0.shape)
+    if compiled is not None and frames.dtype == np.float32 and frames.flags.c_contiguous and alpha != 0.0:
+        f1 = frames[i1]
+        if out is None:
+            out = np.empty(f0.shape, dtype=np.float32)
+        threads = compiled.threads_for(out.size, compiled.PARALLEL_MIN_FLOATS)
+        compiled.lerp_flat(f0.reshape(-1), f1.reshape(-1), a, out.reshape(-1), threads)
+        if renormalize:
+            compiled.renormalize_rows(out, threads)
+        return out
     if out is None:
         out = np.empty_like(f0, dtype=np.float32)
     if alpha == 0.0:

@@ -15,7 +15,8 @@ import numpy as np
 
 from animkit.anim.hierarchy import depth_levels, world_matrices
 from animkit.anim.sampling import sample
-from animkit.scene.model import Animation, Scene
+from animkit.anim.skinning import skin_palette
+from animkit.scene.model import Animation, Scene, Skin
 from animkit.scene.transforms import compose
 
 
@@ -87,6 +88,75 @@ class PosePlan:
     def world(self, pose: Pose) -> np.ndarray:
         """(..., N, 4, 4) world matrices of a pose."""
         return world_matrices(pose.local_matrices(), self.parents, self.levels)
+
+    def packed(self) -> tuple | None:
+        """The clip's TRS keys packed once into flat arrays for the compiled kernel (None: NumPy only)."""
+        if not hasattr(self, "_packed"):
+            from animkit.anim.kernels import pack_clip
+
+            self._packed = pack_clip(self.channels, (self.rest_t, self.rest_r, self.rest_s), self.parents)
+        return self._packed
+
+    def world_batch(self, times: np.ndarray | float, out: np.ndarray | None = None, *, backend: str = "auto") -> np.ndarray:
+        """World matrices of C characters, each at its own clip time: (C, N, 4, 4) float64.
+
+        times : (C,) seconds (a scalar gives C = 1).  The compiled path samples,
+        composes and walks the hierarchy in one parallel kernel over characters;
+        the NumPy path is ``world(sample(times))`` (same numbers).
+        """
+        return self._batch(times, None, out, backend)
+
+    def palettes(
+        self, times: np.ndarray | float, skin: Skin | int = 0, out: np.ndarray | None = None, *, backend: str = "auto"
+    ) -> np.ndarray:
+        """Skin palettes of C characters: (C, J, 4, 4) float64, world[joints[j]] @ inverse_bind[j].
+
+        times : (C,) clip seconds; ``skin`` is a Skin or an index into scene.skins.
+        """
+        skin = self.scene.skins[skin] if isinstance(skin, int | np.integer) else skin
+        return self._batch(times, skin, out, backend)
+
+    def _batch(self, times: np.ndarray | float, skin: Skin | None, out: np.ndarray | None, backend: str) -> np.ndarray:
+        """world_batch (skin None) or palettes: the compiled kernel when selected and possible, else NumPy."""
+        from animkit.anim import kernels  # lazy: numba is imported on first use only
+
+        times = np.ascontiguousarray(np.asarray(times, dtype=np.float64).reshape(-1))
+        rows = self.num_nodes if skin is None else skin.num_joints
+        shape = (times.shape[0], rows, 4, 4)
+        if out is not None and out.shape != shape:
+            raise ValueError(f"out must have shape {shape}, got {out.shape}")
+        compiled = kernels.select(backend)
+        packed = None if compiled is None else self.packed()
+        if packed is None or (out is not None and (out.dtype != np.float64 or not out.flags.c_contiguous)):
+            if skin is not None and skin.num_joints and not 0 <= skin.joints.min() <= skin.joints.max() < self.num_nodes:
+                raise ValueError(f"palettes: skin joints must index the {self.num_nodes} nodes")
+            world = self.world(self.sample(times))  # the NumPy path (it also reports invalid clips)
+            result = world if skin is None else skin_palette(world, skin.joints, skin.inverse_bind)
+            if out is None:
+                return result
+            out[...] = result
+            return out
+        result = out if out is not None else np.empty(shape)
+        no_world, no_pal, no_joints, no_ibind = self._kernel_dummies
+        threads = compiled.threads_for(times.shape[0], compiled.PARALLEL_MIN_CHARACTERS)
+        if skin is None:
+            compiled.pose_batch(times, *packed, no_joints, no_ibind, result, no_pal, threads)
+        else:
+            ibind = skin.inverse_bind  # float32 (Skin's dtype) or float64: the kernel is compiled for either
+            if ibind.dtype not in (np.float32, np.float64) or not ibind.flags.c_contiguous:
+                ibind = np.ascontiguousarray(ibind, dtype=np.float64)
+            joints = np.ascontiguousarray(skin.joints, dtype=np.int64)
+            if compiled.pose_batch(times, *packed, joints, ibind, no_world, result, threads):
+                raise ValueError(f"palettes: skin joints must index the {self.num_nodes} nodes")
+        return result
+
+    @property
+    def _kernel_dummies(self) -> tuple[np.ndarray, ...]:
+        """Empty stand-ins for the kernel outputs / skin arrays a call does not use."""
+        if not hasattr(self, "_dummies"):
+            self._dummies = (np.empty((0, self.num_nodes, 4, 4)), np.empty((0, 0, 4, 4)),
+                             np.zeros(0, np.int64), np.zeros((0, 4, 4), np.float32))
+        return self._dummies
 
 
 def sample_pose(scene: Scene, animation: Animation | None, t: np.ndarray | float) -> Pose:

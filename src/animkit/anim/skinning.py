@@ -23,15 +23,23 @@ def normal_palette(palette: np.ndarray) -> np.ndarray:
     return np.swapaxes(np.linalg.inv(lin), -1, -2)
 
 
-def _check(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray) -> None:
+def _check(
+    positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray, check_range: bool = True
+) -> None:
     if positions.ndim != 2 or positions.shape[1] != 3:
         raise ValueError(f"linear_blend: positions must be (V, 3), got {positions.shape}")
     if joints.shape != weights.shape or joints.shape[0] != positions.shape[0]:
-        raise ValueError(f"linear_blend: joints {joints.shape} and weights {weights.shape} must be (V, K) for V={positions.shape[0]}")
+        raise ValueError(
+            f"linear_blend: joints {joints.shape} and weights {weights.shape} must be (V, K) for V={positions.shape[0]}"
+        )
     if palette.ndim != 3 or palette.shape[1:] != (4, 4):
         raise ValueError(f"linear_blend: palette must be (J, 4, 4), got {palette.shape}")
-    if joints.size and int(joints.max()) >= palette.shape[0]:
+    if joints.dtype.kind not in "iu":
+        raise ValueError(f"linear_blend: joints must be integers, got {joints.dtype}")
+    if check_range and joints.size and int(joints.max()) >= palette.shape[0]:
         raise ValueError(f"linear_blend: joint index {int(joints.max())} >= palette size {palette.shape[0]}")
+    if check_range and joints.size and joints.dtype.kind == "i" and int(joints.min()) < 0:
+        raise ValueError(f"linear_blend: negative joint index {int(joints.min())}")
 
 
 def linear_blend(
@@ -40,17 +48,28 @@ def linear_blend(
     weights: np.ndarray,
     palette: np.ndarray,
     normals: np.ndarray | None = None,
+    *,
+    backend: str = "auto",
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Skin (V, 3) positions (and normals) with (V, K) joints / weights.
 
-    NumPy implementation: blends the (3, 4) matrices of the K influences per
-    vertex, then applies them.  Returns float32 positions and unit normals.
+    palette : (J, 4, 4).  Returns float32 positions and unit normals.
+    ``backend``: "auto" runs the compiled kernel (animkit.anim.kernels) when
+    Numba is available, else this NumPy code, which blends the (3, 4) matrices
+    of the K influences per vertex, then applies them; "numpy" / "numba" force one.
     """
+    from animkit.anim import kernels  # lazy: numba is imported on first use only
+
     positions = np.asarray(positions)
     joints = np.asarray(joints)
     weights = np.asarray(weights)
     palette = np.asarray(palette)
-    _check(positions, joints, weights, palette)
+    compiled = kernels.select(backend)
+    _check(positions, joints, weights, palette, check_range=compiled is None)
+    if normals is not None and np.shape(normals) != positions.shape:
+        raise ValueError(f"linear_blend: normals {np.shape(normals)} must match positions {positions.shape}")
+    if compiled is not None:
+        return _linear_blend_compiled(compiled, positions, joints, weights, palette, normals)
     pal = palette[:, :3, :].astype(np.float32)
     w = weights.astype(np.float32)
     blended = np.einsum("vk,vkij->vij", w, pal[joints])
@@ -63,6 +82,29 @@ def linear_blend(
         length = np.linalg.norm(out_n, axis=1, keepdims=True)
         out_n /= np.where(length > 0, length, 1.0)
     return out.astype(np.float32, copy=False), out_n
+
+
+def _linear_blend_compiled(
+    kernels, positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray, normals: np.ndarray | None
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """linear_blend through the Numba kernels (same numbers as the NumPy path, within float32 rounding)."""
+    small = joints.dtype.kind == "u" and joints.dtype.itemsize <= 2  # the kernel is compiled for uint16 and int64
+    j = np.ascontiguousarray(joints, dtype=np.uint16 if small else np.int64)
+    w = np.ascontiguousarray(weights, dtype=np.float32)
+    pal = np.ascontiguousarray(palette[:, :3, :], dtype=np.float32)
+    p = np.ascontiguousarray(positions, dtype=np.float32)
+    out = np.empty(positions.shape, dtype=np.float32)
+    out_n = None
+    threads = kernels.threads_for(positions.shape[0], kernels.PARALLEL_MIN_VERTICES)
+    if normals is None:
+        bad = kernels.lbs(p, j, w, pal, out, threads)
+    else:
+        npal = np.ascontiguousarray(normal_palette(palette), dtype=np.float32)
+        out_n = np.empty(positions.shape, dtype=np.float32)
+        bad = kernels.lbs_normals(p, np.ascontiguousarray(normals, dtype=np.float32), j, w, pal, npal, out, out_n, threads)
+    if bad:
+        raise ValueError(f"linear_blend: {bad} joint indices outside the palette of {palette.shape[0]} (or negative)")
+    return out, out_n
 
 
 def rigid(world: np.ndarray, positions: np.ndarray, normals: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:

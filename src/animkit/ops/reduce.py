@@ -5,8 +5,8 @@ drops the keys of LINEAR and STEP samplers that interpolation of the remaining
 keys reproduces within the bound, measured at every original key time:
 Euclidean distance for translation and scale, the rotation angle between the
 original and the slerped quaternion for rotations, the largest absolute
-difference for morph weights.  CUBICSPLINE samplers are kept as they are (their
-tangents would change meaning).  The first and last keys always stay.
+difference for morph weights.  CUBICSPLINE and TCB samplers are kept as they
+are (their tangents would change meaning).  The first and last keys always stay.
 
 Method: Ramer-Douglas-Peucker on key indices, vectorised over all segments at
 once: each pass interpolates every interior key from its segment's end keys,
@@ -97,8 +97,8 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
 
 def reduce_sampler(sampler: Sampler, tolerance: float, rotation: bool = False) -> Sampler:
     """A new sampler with only the keys needed within ``tolerance`` (CUBICSPLINE unchanged)."""
-    if sampler.interpolation == "CUBICSPLINE" or sampler.num_keys <= 2:
-        return sampler
+    if sampler.interpolation not in ("LINEAR", "STEP") or sampler.num_keys <= 2:
+        return sampler  # spline keys (CUBICSPLINE, TCB) carry tangents that would change meaning
     mask = keep_mask(sampler.times, sampler.values, tolerance, rotation, sampler.interpolation == "STEP")
     return Sampler(sampler.times[mask], sampler.values[mask], sampler.interpolation)
 
