@@ -1,0 +1,231 @@
+"""glTF 2.0 accessors: packing NumPy arrays into one binary buffer, and reading them back.
+
+Writing: ``BufferBuilder`` appends arrays to one byte buffer (4-byte aligned,
+as the spec requires for every accessor offset) and adds the matching
+``bufferView`` / ``accessor`` objects to a ``pygltflib.GLTF2``.
+
+Reading: ``read_accessor`` turns an accessor into a ``(count, width)`` NumPy
+array.  Every offset, stride and count is checked against the buffer before
+anything is allocated; a bad index or range raises ``FormatError``.  Supports
+strided views, normalized integers (dequantised to float, glTF's formulas)
+and sparse accessors.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+
+# componentType -> little-endian dtype
+COMPONENT_DTYPES: dict[int, np.dtype] = {
+    5120: np.dtype("<i1"),
+    5121: np.dtype("<u1"),
+    5122: np.dtype("<i2"),
+    5123: np.dtype("<u2"),
+    5125: np.dtype("<u4"),
+    5126: np.dtype("<f4"),
+}
+DTYPE_COMPONENTS = {dt: ct for ct, dt in COMPONENT_DTYPES.items()}
+TYPE_WIDTH = {"SCALAR": 1, "VEC2": 2, "VEC3": 3, "VEC4": 4, "MAT2": 4, "MAT3": 9, "MAT4": 16}
+WIDTH_TYPE = {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4", 16: "MAT4"}
+ARRAY_BUFFER = 34962
+ELEMENT_ARRAY_BUFFER = 34963
+
+
+def _align(n: int, to: int = 4) -> int:
+    return (n + to - 1) // to * to
+
+
+class BufferBuilder:
+    """Accumulates the binary chunk of a glTF file and its bufferViews / accessors."""
+
+    def __init__(self, gltf: Any) -> None:
+        self.gltf = gltf
+        self.chunks: list[bytes] = []
+        self.size = 0
+
+    def add_bytes(self, data: bytes, target: int | None = None, stride: int | None = None) -> int:
+        """Append raw bytes (4-byte aligned) as a new bufferView; returns its index."""
+        import pygltflib
+
+        pad = _align(self.size) - self.size
+        if pad:
+            self.chunks.append(b"\0" * pad)
+            self.size += pad
+        view = pygltflib.BufferView(buffer=0, byteOffset=self.size, byteLength=len(data), target=target,
+                                    byteStride=stride)
+        self.chunks.append(bytes(data))
+        self.size += len(data)
+        self.gltf.bufferViews.append(view)
+        return len(self.gltf.bufferViews) - 1
+
+    def add_accessor(
+        self,
+        array: np.ndarray,
+        target: int | None = None,
+        min_max: bool = False,
+        normalized: bool = False,
+        accessor_type: str | None = None,
+    ) -> int:
+        """Append ``array`` (count, width) as an accessor; returns its index.
+
+        The dtype must be one of glTF's component types (float32, uint8/16/32,
+        int8/16).  ``min_max`` writes the per-component bounds (required for
+        POSITION and animation inputs).
+        """
+        import pygltflib
+
+        arr = np.ascontiguousarray(array)
+        if arr.ndim == 1:
+            arr = arr[:, None]
+        count, width = arr.shape[0], int(np.prod(arr.shape[1:]))
+        arr = arr.reshape(count, width)
+        dt = arr.dtype.newbyteorder("<")
+        if dt not in DTYPE_COMPONENTS:
+            raise ValueError(f"add_accessor: {arr.dtype} is not a glTF component type")
+        stride = None
+        if target == ARRAY_BUFFER and (width * dt.itemsize) % 4:
+            # vertex attributes need 4-byte aligned elements: pad each row
+            row = _align(width * dt.itemsize)
+            padded = np.zeros((count, row), np.uint8)
+            padded[:, :width * dt.itemsize] = arr.astype(dt).view(np.uint8).reshape(count, -1)
+            view = self.add_bytes(padded.tobytes(), target, stride=row)
+        else:
+            view = self.add_bytes(arr.astype(dt, copy=False).tobytes(), target, stride)
+        acc = pygltflib.Accessor(bufferView=view, byteOffset=0, componentType=DTYPE_COMPONENTS[dt], count=count,
+                                 type=accessor_type or WIDTH_TYPE[width], normalized=normalized or None)
+        if min_max and count:
+            acc.min = [_num(v) for v in arr.min(axis=0)]
+            acc.max = [_num(v) for v in arr.max(axis=0)]
+        self.gltf.accessors.append(acc)
+        return len(self.gltf.accessors) - 1
+
+    def blob(self) -> bytes:
+        """The whole buffer, padded to a multiple of 4 bytes."""
+        data = b"".join(self.chunks)
+        return data + b"\0" * (_align(len(data)) - len(data))
+
+
+def _num(v: Any) -> float | int:
+    return int(v) if np.issubdtype(type(v), np.integer) else float(v)
+
+
+# -- reading ------------------------------------------------------------------------------------
+
+
+def _item(items: list[Any] | None, index: Any, what: str, path: Any) -> Any:
+    if not isinstance(index, int) or isinstance(index, bool) or items is None or not 0 <= index < len(items):
+        n = 0 if items is None else len(items)
+        raise FormatError(f"{what} index {index!r} is out of range (the file has {n})", path)
+    return items[index]
+
+
+def _int_field(value: Any, what: str, path: Any, default: int | None = None) -> int:
+    if value is None and default is not None:
+        return default
+    if not isinstance(value, int) or isinstance(value, bool) or value < 0:
+        raise FormatError(f"{what} must be a non-negative integer, got {value!r}", path)
+    return value
+
+
+def _view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> tuple[memoryview, int | None]:
+    view = _item(gltf.bufferViews, view_index, "bufferView", path)
+    data = buffers[_int_field(view.buffer, "bufferView.buffer", path)] if isinstance(view.buffer, int) and \
+        0 <= view.buffer < len(buffers) else None
+    if data is None:
+        raise FormatError(f"bufferView {view_index} names buffer {view.buffer!r} of {len(buffers)}", path)
+    start = _int_field(view.byteOffset, f"bufferView {view_index} byteOffset", path, default=0)
+    length = _int_field(view.byteLength, f"bufferView {view_index} byteLength", path)
+    if start + length > len(data):
+        raise FormatError(f"bufferView {view_index} ({length} bytes at {start}) runs past the end of its "
+                          f"buffer ({len(data)} bytes)", path)
+    stride = view.byteStride
+    if stride is not None:
+        stride = _int_field(stride, f"bufferView {view_index} byteStride", path)
+    return memoryview(data)[start:start + length], stride
+
+
+def _strided(data: memoryview, offset: int, count: int, dtype: np.dtype, width: int, stride: int | None,
+             what: str, path: Any) -> np.ndarray:
+    """(count, width) array of ``dtype`` read from ``data`` with bounds checks."""
+    elem = dtype.itemsize * width
+    stride = elem if not stride else stride
+    if stride < elem:
+        raise FormatError(f"{what}: byteStride {stride} is smaller than an element ({elem} bytes)", path)
+    if count == 0:
+        return np.zeros((0, width), dtype)
+    need = offset + stride * (count - 1) + elem
+    if offset < 0 or need > len(data):
+        raise FormatError(f"{what}: {count} elements of {elem} bytes (stride {stride}) at {offset} need {need} "
+                          f"bytes, but the bufferView has {len(data)}", path)
+    if offset % dtype.itemsize or stride % dtype.itemsize:
+        raw = np.frombuffer(data, np.uint8, count=need - offset, offset=offset)
+        rows = np.lib.stride_tricks.as_strided(raw, (count, elem), (stride, 1))
+        return np.ascontiguousarray(rows).view(dtype).reshape(count, width)
+    flat = np.frombuffer(data, dtype, count=(need - offset) // dtype.itemsize, offset=offset)
+    return np.lib.stride_tricks.as_strided(flat, (count, width), (stride, dtype.itemsize)).copy()
+
+
+def dequantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
+    """glTF's normalized-integer to float mapping (KHR_mesh_quantization formulas)."""
+    v = values.astype(np.float32)
+    if dtype == np.uint8:
+        return v / 255.0
+    if dtype == np.uint16:
+        return v / 65535.0
+    if dtype == np.int8:
+        return np.maximum(v / 127.0, -1.0)
+    if dtype == np.int16:
+        return np.maximum(v / 32767.0, -1.0)
+    return v
+
+
+def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None, what: str = "accessor") -> np.ndarray:
+    """Accessor ``index`` as a (count, width) array (float32 when normalized).
+
+    MAT4 accessors come back as (count, 16) in the file's column-major order.
+    """
+    acc = _item(gltf.accessors, index, what, path)
+    label = f"{what} {index}"
+    dtype = COMPONENT_DTYPES.get(acc.componentType)
+    width = TYPE_WIDTH.get(acc.type)
+    if dtype is None or width is None:
+        raise FormatError(f"{label} has componentType {acc.componentType!r} / type {acc.type!r}", path)
+    count = _int_field(acc.count, f"{label} count", path)
+    if acc.bufferView is None:
+        limit = 16 * sum(len(b) for b in buffers) + (1 << 20)
+        if count * width * dtype.itemsize > limit:
+            raise FormatError(f"{label}: {count} zero-filled elements are more than the file could describe", path)
+        out = np.zeros((count, width), dtype)
+    else:
+        data, stride = _view_bytes(gltf, buffers, acc.bufferView, path)
+        offset = _int_field(acc.byteOffset, f"{label} byteOffset", path, default=0)
+        out = _strided(data, offset, count, dtype, width, stride, label, path)
+    if acc.sparse is not None:
+        out = _apply_sparse(gltf, buffers, acc, out, dtype, width, label, path)
+    if acc.normalized:
+        return dequantize(out, dtype)
+    return out
+
+
+def _apply_sparse(gltf: Any, buffers: list[bytes], acc: Any, out: np.ndarray, dtype: np.dtype, width: int,
+                  label: str, path: Any) -> np.ndarray:
+    sp = acc.sparse
+    n = _int_field(sp.count, f"{label} sparse count", path)
+    idx_dtype = COMPONENT_DTYPES.get(sp.indices.componentType)
+    if idx_dtype is None or idx_dtype.kind != "u":
+        raise FormatError(f"{label} sparse indices have componentType {sp.indices.componentType!r}", path)
+    data, _ = _view_bytes(gltf, buffers, sp.indices.bufferView, path)
+    idx = _strided(data, _int_field(sp.indices.byteOffset, "sparse byteOffset", path, 0), n, idx_dtype, 1, None,
+                   f"{label} sparse indices", path)[:, 0].astype(np.int64)
+    data, _ = _view_bytes(gltf, buffers, sp.values.bufferView, path)
+    vals = _strided(data, _int_field(sp.values.byteOffset, "sparse byteOffset", path, 0), n, dtype, width, None,
+                    f"{label} sparse values", path)
+    if idx.size and (idx.max() >= out.shape[0]):
+        raise FormatError(f"{label} sparse index {int(idx.max())} >= count {out.shape[0]}", path)
+    out = np.array(out, copy=True)
+    out[idx] = vals
+    return out

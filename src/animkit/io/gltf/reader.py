@@ -1,0 +1,493 @@
+"""glTF 2.0 (.gltf with .bin or data URIs, .glb) -> Scene.
+
+Spec: Khronos glTF 2.0.  The JSON is read into light attribute objects named as in
+pygltflib (``JsonObject``); the writer builds its documents with pygltflib.
+Reads nodes (TRS or matrix), meshes (one Scene mesh per primitive; the extra
+primitives of a mesh go on child nodes), skins, morph
+targets, STEP / LINEAR / CUBICSPLINE animations and materials (base colour
+factor and texture, normal texture).  Normalized-integer attributes and
+outputs are dequantised; sparse accessors are applied.  Not supported: Draco
+and meshopt compression (UnsupportedFeatureError), cameras and lights
+(ignored), point and line primitives (skipped, with a LossyConversionWarning).
+
+Safety: the GLB container and every accessor range are checked before use;
+a buffer or image URI that leaves the file's folder (``..``, absolute paths,
+any scheme but ``data:``) is never read (FormatError for buffers).  Invalid
+JSON, out-of-bounds accessors and truncated files raise FormatError.
+"""
+
+from __future__ import annotations
+
+import base64
+import binascii
+import json
+import os
+import re
+import struct
+import warnings
+from pathlib import Path
+from typing import Any
+from urllib.parse import unquote
+
+import numpy as np
+
+from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
+from animkit.io.gltf.accessors import read_accessor
+from animkit.io.gltf.animation import split_output
+from animkit.io.gltf.materials import read_material
+from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.normalize import sort_nodes
+from animkit.scene.transforms import decompose
+
+GLB_MAGIC = b"glTF"
+CHUNK_JSON = 0x4E4F534A
+CHUNK_BIN = 0x004E4942
+UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
+_SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
+
+
+def split_glb(data: bytes, path: Any) -> tuple[bytes, bytes | None]:
+    """(JSON chunk, BIN chunk or None) of a GLB file, every length checked."""
+    if len(data) < 20:
+        raise FormatError(f"GLB header needs 20 bytes, the file has {len(data)}", path, offset=0)
+    _, version, length = struct.unpack_from("<4sII", data, 0)
+    if version != 2:
+        raise UnsupportedFeatureError(f"{path}: GLB version {version} (only glTF 2.0 is read)")
+    if length > len(data):
+        raise FormatError(f"truncated GLB: the header says {length} bytes, the file has {len(data)}", path, offset=8)
+    offset, chunks = 12, []
+    while offset + 8 <= length:
+        size, kind = struct.unpack_from("<II", data, offset)
+        if offset + 8 + size > length:
+            raise FormatError(f"truncated GLB: chunk of {size} bytes at {offset} runs past the end ({length})",
+                              path, offset=offset)
+        chunks.append((kind, data[offset + 8:offset + 8 + size]))
+        offset += 8 + ((size + 3) // 4 * 4)
+    if not chunks or chunks[0][0] != CHUNK_JSON:
+        raise FormatError("GLB does not start with a JSON chunk", path, offset=12)
+    binary = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
+    return chunks[0][1], binary
+
+
+class JsonObject:
+    """A glTF JSON object with attribute access, ``None`` for absent properties.
+
+    The same names as pygltflib's classes (``gltf.nodes[0].children``), built in one
+    pass over the parsed JSON: pygltflib's own ``from_json`` (dataclasses_json) costs
+    about 0.7 ms per object, a second for a file with two thousand accessors.
+    ``extras`` and ``extensions`` stay plain dicts.
+    """
+
+    def __init__(self, items: dict[str, Any]) -> None:
+        self.__dict__.update({k: (v if k in ("extras", "extensions") else _wrap(v)) for k, v in items.items()})
+
+    def __getattr__(self, name: str) -> Any:
+        return None
+
+
+def _wrap(value: Any) -> Any:
+    if isinstance(value, dict):
+        return JsonObject(value)
+    if isinstance(value, list):
+        return [_wrap(v) for v in value]
+    return value
+
+
+def parse_document(text: bytes, path: Any) -> JsonObject:
+    """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object."""
+    try:
+        decoded = text.decode("utf-8-sig")
+        obj = json.loads(decoded)
+    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise FormatError(f"invalid JSON: {exc}", path) from None
+    if not isinstance(obj, dict) or not isinstance(obj.get("asset"), dict):
+        raise FormatError("not a glTF document (no 'asset' object)", path)
+    version = str(obj["asset"].get("version", ""))
+    if not version.startswith("2."):
+        raise UnsupportedFeatureError(f"{path}: glTF version {version!r} (only 2.0 is read)")
+    required = [e for e in obj.get("extensionsRequired", []) or [] if e in UNSUPPORTED_REQUIRED]
+    if required:
+        raise UnsupportedFeatureError(f"{path}: needs {', '.join(required)}, which animkit does not read")
+    return JsonObject(obj)
+
+
+def resolve_uri(folder: Path, uri: Any, path: Any, what: str) -> Path:
+    """The file a relative URI names inside ``folder``; FormatError (never read) for anything outside."""
+    if not isinstance(uri, str) or not uri:
+        raise FormatError(f"{what} has an invalid uri {uri!r}", path)
+    name = unquote(uri).replace("\\", "/")
+    if _SCHEME.match(name) or name.startswith("/"):
+        raise FormatError(f"{what} uri {uri!r} points outside the file's folder; not read", path)
+    root = folder.resolve()
+    target = (root / name).resolve()
+    if root not in target.parents:
+        raise FormatError(f"{what} uri {uri!r} points outside the file's folder; not read", path)
+    return target
+
+
+def data_uri(uri: str, path: Any, what: str) -> tuple[bytes, str]:
+    """(bytes, MIME type) of a base64 ``data:`` URI."""
+    head, _, body = uri.partition(",")
+    if ";base64" not in head:
+        raise FormatError(f"{what}: only base64 data URIs are supported", path)
+    try:
+        return base64.b64decode(body, validate=True), head[5:].split(";")[0]
+    except (binascii.Error, ValueError) as exc:
+        raise FormatError(f"{what}: invalid base64 data URI ({exc})", path) from None
+
+
+def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: Any) -> list[bytes]:
+    """Bytes of every buffer (GLB chunk, data URI or file inside the folder), lengths checked."""
+    out: list[bytes] = []
+    for b, buf in enumerate(gltf.buffers or []):
+        what = f"buffer {b}"
+        if buf.uri is None:
+            if b != 0 or glb_bin is None:
+                raise FormatError(f"{what} has no uri and there is no GLB binary chunk", path)
+            data = glb_bin
+        elif buf.uri.startswith("data:"):
+            data = data_uri(buf.uri, path, what)[0]
+        else:
+            target = resolve_uri(folder, buf.uri, path, what)
+            try:
+                data = target.read_bytes()
+            except OSError as exc:
+                raise FormatError(f"{what}: cannot read {buf.uri!r} ({exc.strerror})", path) from None
+        length = buf.byteLength
+        if not isinstance(length, int) or length < 0 or length > len(data):
+            raise FormatError(f"{what} declares {length!r} bytes but holds {len(data)}", path)
+        out.append(data[:length])
+    return out
+
+
+class Reader:
+    """State of one read: the document, its buffers, and where things landed in the Scene."""
+
+    def __init__(self, gltf: Any, buffers: list[bytes], folder: Path, path: Any) -> None:
+        self.gltf, self.buffers, self.folder, self.path = gltf, buffers, folder, path
+        self.scene = Scene(source_format="gltf")
+        self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
+        self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
+
+    def accessor(self, index: Any, what: str) -> np.ndarray:
+        return read_accessor(self.gltf, self.buffers, index, self.path, what)
+
+    def warn(self, message: str) -> None:
+        warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
+
+    # -- meshes ---------------------------------------------------------------------------------
+
+    def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
+        label = f"mesh {m} primitive {p}"
+        attrs = prim.attributes
+        if getattr(attrs, "POSITION", None) is None:
+            self.warn(f"{label} has no POSITION; skipped")
+            return None
+        positions = self.accessor(attrs.POSITION, f"{label} POSITION")
+        v = positions.shape[0]
+        indices = self.triangles(prim, v, label)
+        if indices is None:
+            return None
+        out = Mesh(name=mesh.name or "", positions=positions, indices=indices, material=prim.material)
+        self.vertex_attributes(out, attrs, v, label)
+        self.morph_targets(out, prim, mesh, v, label)
+        return out
+
+    def triangles(self, prim: Any, v: int, label: str) -> np.ndarray | None:
+        mode = 4 if prim.mode is None else prim.mode
+        if not isinstance(mode, int) or isinstance(mode, bool) or not 0 <= mode <= 6:
+            raise FormatError(f"{label} has an invalid primitive mode {mode!r}", self.path)
+        if prim.indices is None:
+            idx = np.arange(v, dtype=np.int64)
+        else:
+            idx = self.accessor(prim.indices, f"{label} indices").reshape(-1).astype(np.int64)
+        if idx.size and (idx.min() < 0 or idx.max() >= v):
+            raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices", self.path)
+        if mode == 4:
+            tris = idx[: idx.size // 3 * 3].reshape(-1, 3)
+        elif mode == 5:
+            k = np.arange(max(idx.size - 2, 0))
+            tris = np.stack([idx[k], idx[k + 1 + (k % 2)], idx[k + 2 - (k % 2)]], axis=1)
+        elif mode == 6:
+            k = np.arange(1, max(idx.size - 1, 1))
+            tris = np.stack([np.full(k.shape, idx[0] if idx.size else 0), idx[k], idx[k + 1]], axis=1) \
+                if idx.size >= 3 else np.zeros((0, 3), np.int64)
+        else:
+            self.warn(f"{label} uses primitive mode {mode} (points or lines); skipped")
+            return None
+        return tris.astype(np.uint32)
+
+    def vertex_attributes(self, out: Mesh, attrs: Any, v: int, label: str) -> None:
+        def get(name: str, width: int) -> np.ndarray | None:
+            index = getattr(attrs, name, None)
+            if index is None:
+                return None
+            a = self.accessor(index, f"{label} {name}")
+            if a.shape[0] != v or a.shape[1] < width:
+                raise FormatError(f"{label} {name} has {a.shape} elements for {v} vertices", self.path)
+            return a
+
+        out.normals = _f32(get("NORMAL", 3))
+        out.uvs = _f32(get("TEXCOORD_0", 2))
+        colors = get("COLOR_0", 3)
+        if colors is not None:
+            c = colors.astype(np.float32)
+            out.colors = c if c.shape[1] == 4 else np.concatenate([c, np.ones((v, 1), np.float32)], axis=1)
+        joints, weights, s = [], [], 0
+        while getattr(attrs, f"JOINTS_{s}", None) is not None and getattr(attrs, f"WEIGHTS_{s}", None) is not None:
+            joints.append(get(f"JOINTS_{s}", 4))
+            weights.append(get(f"WEIGHTS_{s}", 4).astype(np.float32))
+            s += 1
+        if joints:
+            out.joints = np.concatenate(joints, axis=1).astype(np.uint16)
+            out.weights = np.concatenate(weights, axis=1)
+        out.__post_init__()
+
+    def morph_targets(self, out: Mesh, prim: Any, mesh: Any, v: int, label: str) -> None:
+        targets = prim.targets or []
+        if not targets:
+            return
+        pos = np.zeros((len(targets), v, 3), np.float32)
+        nrm = np.zeros((len(targets), v, 3), np.float32) if out.normals is not None else None
+        for t, target in enumerate(targets):
+            for name, dest in (("POSITION", pos), ("NORMAL", nrm)):
+                index = target.get(name) if isinstance(target, dict) else getattr(target, name, None)
+                if index is None or dest is None:
+                    continue
+                a = self.accessor(index, f"{label} target {t} {name}")
+                if a.shape != (v, 3):
+                    raise FormatError(f"{label} target {t} {name} has shape {a.shape} for {v} vertices", self.path)
+                dest[t] = a
+        out.morph_targets, out.morph_normals = pos, nrm
+        names = (mesh.extras or {}).get("targetNames") if isinstance(mesh.extras, dict) else None
+        if isinstance(names, list) and len(names) == len(targets):
+            out.target_names = [str(n) for n in names]
+        if mesh.weights:
+            out.extras["default_weights"] = np.asarray(mesh.weights, np.float64)
+
+    def meshes(self) -> None:
+        for m, mesh in enumerate(self.gltf.meshes or []):
+            self.prim_meshes[m] = []
+            for p, prim in enumerate(mesh.primitives or []):
+                out = self.primitive(m, p, prim, mesh)
+                if out is not None:
+                    self.prim_meshes[m].append(len(self.scene.meshes))
+                    self.scene.meshes.append(out)
+
+    # -- nodes, skins ---------------------------------------------------------------------------
+
+    def nodes(self) -> None:
+        gnodes = self.gltf.nodes or []
+        parents = np.full(len(gnodes), -1, np.int64)
+        for i, gn in enumerate(gnodes):
+            for c in gn.children or []:
+                if not isinstance(c, int) or not 0 <= c < len(gnodes) or parents[c] >= 0 or c == i:
+                    raise FormatError(f"node {i} has an invalid or second-parent child {c!r}", self.path)
+                parents[c] = i
+        for i, gn in enumerate(gnodes):
+            self.scene.nodes.append(self.node(i, gn, int(parents[i])))
+        for i, gn in enumerate(gnodes):
+            self.attach_mesh(i, gn)
+
+    def node(self, i: int, gn: Any, parent: int) -> Node:
+        node = Node(name=gn.name or "", parent=parent)
+        if gn.matrix is not None:
+            m = np.asarray(gn.matrix, np.float64)
+            if m.shape != (16,):
+                raise FormatError(f"node {i} matrix has {m.size} numbers", self.path)
+            node.translation, node.rotation, node.scale = decompose(m.reshape(4, 4).T)
+        else:
+            for attr, size in (("translation", 3), ("rotation", 4), ("scale", 3)):
+                value = getattr(gn, attr)
+                if value is not None:
+                    if len(value) != size:
+                        raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
+                    setattr(node, attr, np.asarray(value, np.float64))
+        if isinstance(gn.extras, dict) and gn.extras:
+            node.extras = dict(gn.extras)
+        return node
+
+    def attach_mesh(self, i: int, gn: Any) -> None:
+        if gn.mesh is None:
+            return
+        if not isinstance(gn.mesh, int) or gn.mesh not in self.prim_meshes:
+            raise FormatError(f"node {i} names mesh {gn.mesh!r} of {len(self.prim_meshes)}", self.path)
+        if gn.skin is not None and (not isinstance(gn.skin, int) or not 0 <= gn.skin < len(self.gltf.skins or [])):
+            raise FormatError(f"node {i} names skin {gn.skin!r}", self.path)
+        prims = self.prim_meshes[gn.mesh]
+        node = self.scene.nodes[i]
+        for k, sm in enumerate(prims):
+            target = node
+            if k:
+                target = Node(name=f"{node.name}_primitive{k}", parent=i)
+                self.scene.nodes.append(target)
+                self.extra_nodes.setdefault(i, []).append(len(self.scene.nodes) - 1)
+            target.mesh, target.skin = sm, gn.skin
+
+    def skins(self) -> None:
+        n = len(self.gltf.nodes or [])
+        for s, gs in enumerate(self.gltf.skins or []):
+            joints = list(gs.joints or [])
+            if not all(isinstance(j, int) and 0 <= j < n for j in joints):
+                raise FormatError(f"skin {s} names a joint outside the {n} nodes", self.path)
+            if gs.inverseBindMatrices is None:
+                ibm = np.broadcast_to(np.eye(4, dtype=np.float32), (len(joints), 4, 4))
+            else:
+                raw = self.accessor(gs.inverseBindMatrices, f"skin {s} inverseBindMatrices")
+                if raw.shape != (len(joints), 16):
+                    raise FormatError(f"skin {s} has {raw.shape[0]} inverse bind matrices for {len(joints)} joints",
+                                      self.path)
+                ibm = np.transpose(raw.reshape(-1, 4, 4), (0, 2, 1))
+            skeleton = gs.skeleton if isinstance(gs.skeleton, int) and 0 <= gs.skeleton < n else None
+            self.scene.skins.append(Skin(joints=joints, inverse_bind=ibm, name=gs.name or "", skeleton=skeleton))
+
+    # -- animations, materials ------------------------------------------------------------------
+
+    def animation(self, a: int, ga: Any) -> Animation:
+        anim = Animation(name=ga.name or f"animation_{a}")
+        n = len(self.scene.nodes)
+        for c, ch in enumerate(ga.channels or []):
+            target = ch.target
+            if target is None or target.node is None or target.path not in PATHS:
+                continue  # animation pointers and unknown paths are not ours
+            if not isinstance(target.node, int) or not 0 <= target.node < n:
+                raise FormatError(f"animation {a} channel {c} targets node {target.node!r}", self.path)
+            gs = ga.samplers[ch.sampler] if isinstance(ch.sampler, int) and 0 <= ch.sampler < len(ga.samplers) else None
+            if gs is None:
+                raise FormatError(f"animation {a} channel {c} names sampler {ch.sampler!r}", self.path)
+            times = self.accessor(gs.input, f"animation {a} sampler {ch.sampler} input").reshape(-1)
+            output = self.accessor(gs.output, f"animation {a} sampler {ch.sampler} output")
+            mode = gs.interpolation or "LINEAR"
+            if mode not in ("STEP", "LINEAR", "CUBICSPLINE"):
+                raise FormatError(f"animation {a} sampler {ch.sampler} has interpolation {mode!r}", self.path)
+            if times.size and np.any(np.diff(times.astype(np.float64)) <= 0):
+                raise FormatError(f"animation {a} sampler {ch.sampler} times are not strictly increasing", self.path)
+            try:
+                values, tin, tout = split_output(output, times.shape[0], mode, target.path)
+            except ValueError as exc:
+                raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
+            anim.samplers.append(Sampler(times, values, mode, tin, tout))
+            for node in [target.node] + (self.extra_nodes.get(target.node, []) if target.path == "weights" else []):
+                anim.channels.append(Channel(len(anim.samplers) - 1, node, target.path))
+        return anim
+
+    def image(self, index: int) -> tuple[str, Path | None, bytes | None, str]:
+        """(name, file inside the folder or None, embedded bytes or None, MIME type) of image ``index``."""
+        images = self.gltf.images or []
+        if not 0 <= index < len(images):
+            raise FormatError(f"texture names image {index} of {len(images)}", self.path)
+        img = images[index]
+        if img.uri:
+            if img.uri.startswith("data:"):
+                data, mime = data_uri(img.uri, self.path, f"image {index}")
+                return img.name or f"image_{index}", None, data, mime
+            name = unquote(img.uri)
+            try:
+                target = resolve_uri(self.folder, img.uri, self.path, f"image {index}")
+            except FormatError:
+                self.warn(f"image {index} uri {img.uri!r} points outside the file's folder; not read")
+                return name, None, None, ""
+            return name, (target if target.is_file() else None), None, img.mimeType or ""
+        if img.bufferView is not None:
+            from animkit.io.gltf.accessors import _view_bytes
+
+            data, _ = _view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
+            return img.name or f"image_{index}", None, bytes(data), img.mimeType or "image/png"
+        return img.name or f"image_{index}", None, None, ""
+
+    def fold_holders(self) -> None:
+        """Undo the writer's glTF-only nodes: move meshes written on ``extras.animkit.mesh_of_node``
+        holder nodes back to their own node, and drop ``extras.animkit.synthetic_root`` nodes."""
+        nodes, remove = self.scene.nodes, []
+        has_children = {n.parent for n in nodes}
+        for h, node in enumerate(nodes):
+            mark = node.extras.get("animkit") if isinstance(node.extras, dict) else None
+            target = mark.get("mesh_of_node") if isinstance(mark, dict) else None
+            if (isinstance(target, int) and 0 <= target < len(nodes) and target != h and node.parent < 0
+                    and h not in has_children and node.mesh is not None and nodes[target].mesh is None):
+                nodes[target].mesh, nodes[target].skin = node.mesh, node.skin
+                remove.append((h, target))
+        for h, node in enumerate(nodes):
+            mark = node.extras.get("animkit") if isinstance(node.extras, dict) else None
+            if isinstance(mark, dict) and mark.get("synthetic_root") is True and node.parent < 0 \
+                    and node.mesh is None and _identity(node) and h not in {i for i, _ in remove}:
+                for child in nodes:
+                    if child.parent == h:
+                        child.parent = -1
+                remove.append((h, -1))
+        if remove:
+            _remove_nodes(self.scene, dict(remove))
+
+
+def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
+    """Delete nodes ``redirect`` keys (leaves), pointing their channels at the values."""
+    keep = [i for i in range(len(scene.nodes)) if i not in redirect]
+    new = np.full(len(scene.nodes), -1, np.int64)
+    new[keep] = np.arange(len(keep))
+    for old, tgt in redirect.items():
+        new[old] = new[tgt] if tgt >= 0 else -1
+    scene.nodes = [scene.nodes[i] for i in keep]
+    for node in scene.nodes:
+        node.parent = int(new[node.parent]) if node.parent >= 0 else -1
+    for anim in scene.animations:
+        for ch in anim.channels:
+            ch.node = int(new[ch.node])
+    for skin in scene.skins:
+        skin.joints = new[skin.joints]
+        skin.skeleton = None if skin.skeleton is None or new[skin.skeleton] < 0 else int(new[skin.skeleton])
+
+
+def _identity(node: Node) -> bool:
+    return bool(np.allclose(node.translation, 0) and np.allclose(node.scale, 1) and np.allclose(np.abs(node.rotation[3]), 1))
+
+
+def _f32(a: np.ndarray | None) -> np.ndarray | None:
+    return None if a is None else np.ascontiguousarray(a[:, : (3 if a.shape[1] >= 3 else 2)], np.float32)
+
+
+def read_document(data: bytes, path: Path) -> Scene:
+    """Scene of the glTF / GLB bytes ``data`` of the file ``path`` (its folder holds .bin and images)."""
+    if data[:4] == GLB_MAGIC:
+        text, glb_bin = split_glb(data, path)
+    else:
+        text, glb_bin = data, None
+    gltf = parse_document(text, path)
+    buffers = load_buffers(gltf, path.parent, glb_bin, path)
+    r = Reader(gltf, buffers, path.parent, path)
+    r.meshes()
+    r.nodes()
+    r.skins()
+    r.scene.animations = [r.animation(a, ga) for a, ga in enumerate(gltf.animations or [])]
+    r.scene.materials = [read_material(gltf, m, path.parent, r.image) for m in range(len(gltf.materials or []))]
+    for mesh in r.scene.meshes:
+        if mesh.material is not None and not 0 <= mesh.material < len(r.scene.materials):
+            raise FormatError(f"mesh {mesh.name!r} names material {mesh.material}", path)
+    r.fold_holders()
+    scenes = gltf.scenes or []
+    r.scene.name = (scenes[0].name or "") if scenes else path.stem
+    r.scene.extras["info"] = {"glTF": {"generator": gltf.asset.generator or "", "version": gltf.asset.version}}
+    parents = r.scene.parents
+    if np.any(parents >= np.arange(parents.shape[0])):  # keep the file's order when it already fits
+        try:
+            sort_nodes(r.scene)
+        except ValidationError as exc:
+            raise FormatError(f"bad node hierarchy: {exc}", path) from None
+    return r.scene
+
+
+def load(path: str | os.PathLike[str], **options: Any) -> Scene:
+    """Read a .gltf or .glb file into a Scene (no options yet)."""
+    p = Path(path)
+    try:
+        data = p.read_bytes()
+    except IsADirectoryError:
+        raise FormatError("is a folder, not a glTF file", p) from None
+    if not data:
+        raise FormatError("the file is empty", p, offset=0)
+    try:
+        return read_document(data, p)
+    except (FormatError, UnsupportedFeatureError):
+        raise
+    except (TypeError, ValueError, AttributeError, KeyError, IndexError, OverflowError) as exc:
+        # JSON fields of the wrong type (a string where a list of numbers belongs ...)
+        raise FormatError(f"malformed glTF structure ({type(exc).__name__}: {exc})", p) from None
