@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -279,7 +280,7 @@ def test_skins_lod_and_texture_resolution():
     membrane = next(m for m in default.materials if m.name == "upper:u_membrane")
     # membranecray.tga is a shader in scripts/player_gargoyle.shader whose stage maps wings.tga
     assert membrane.extras["shader"] == "models/players/gargoyle/membranecray.tga"
-    assert membrane.texture_paths["diffuse"] == "models/players/gargoyle/wings.tga"
+    assert Path(membrane.texture_paths["diffuse"]).as_posix().endswith("models/players/gargoyle/wings.tga")
     laser = animkit.load(_shotgun())
     by = {m.name: m for m in laser.materials}
     assert by["shotgun:w_shotgun_laser"].texture_paths["diffuse"].endswith("shotgun_laser.jpg")  # .tga -> .jpg

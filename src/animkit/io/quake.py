@@ -434,7 +434,7 @@ def texture_material(root: Path, surface: str, name: str) -> Material:
     image, found = resolve_texture(root, name)
     mat = Material(name=surface, textures={"diffuse": image} if image else {})
     if found is not None:
-        mat.texture_paths["diffuse"] = found.relative_to(root).as_posix()
+        mat.texture_paths["diffuse"] = str(found)
     if image != name:
         mat.extras["shader"] = name
     return mat

@@ -73,8 +73,8 @@ class Material:
 
     ``textures`` maps a slot (``"diffuse"``, ``"specular"``, ``"normal"`` ...) to
     the texture file name as the source gave it; ``texture_paths`` maps the same
-    slot to the resolved path inside the model's folder (absent when the file
-    was not found there).
+    slot to the absolute path of the file found inside the model's folder
+    (absent when the file was not found there).
     """
 
     name: str = ""
