@@ -321,12 +321,13 @@ def _resampled(sampler: Sampler, steps: int, rotation: bool) -> Sampler:
     times = np.concatenate([sampler.times[:-1, None] + np.diff(sampler.times)[:, None] * frac, sampler.times[-1:, None]],
                            axis=None) if k > 1 else sampler.times.copy()
     values = sample_tcb(sampler, times, rotation)
+    # one-sided second-order differences: ease makes the slope jump at the original keys,
+    # so the in-tangent takes the curve on the left of a key and the out-tangent the right
     h = 1e-4 * float(np.min(np.diff(times))) if times.shape[0] > 1 else 1e-4
-    lo = sample_tcb(sampler, np.maximum(times - h, times[0]), rotation)
-    hi = sample_tcb(sampler, np.minimum(times + h, times[-1]), rotation)
-    span = np.minimum(times + h, times[-1]) - np.maximum(times - h, times[0])
-    slope = (hi - lo) / np.where(span > 0, span, 1.0)[:, None]
-    return Sampler(times, values, "CUBICSPLINE", slope, slope)
+    left = (3 * values - 4 * sample_tcb(sampler, times - h, rotation) + sample_tcb(sampler, times - 2 * h, rotation)) / (2 * h)
+    right = (-3 * values + 4 * sample_tcb(sampler, times + h, rotation) - sample_tcb(sampler, times + 2 * h, rotation)) / (2 * h)
+    left[0], right[-1] = right[0], left[-1]  # outside the key range the curve is clamped: use the inner side
+    return Sampler(times, values, "CUBICSPLINE", left, right)
 
 
 def to_cubicspline(sampler: Sampler, tolerance: float = 1e-4, rotation: bool = False,
