@@ -1,0 +1,224 @@
+"""Images and videos of animations: PNG, GIF (Pillow), MP4 (imageio-ffmpeg, H.264).
+
+``render_to_file(panels, out, times)`` renders one or more panels (scene, clip,
+label) side by side at each time and streams the frames to a writer chosen by
+the extension; a rich progress bar shows video progress.  ``.png`` with one time
+writes one image, with several it writes ``name_0000.png``, ``name_0001.png`` ...
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import require
+from animkit.render.camera import animation_bounds, framed_camera
+from animkit.render.context import offscreen_context
+from animkit.render.renderer import Renderer
+from animkit.render.textures import load_textures
+from animkit.scene.model import Animation, Scene
+
+FORMATS = (".png", ".gif", ".mp4")
+
+
+@dataclass
+class Panel:
+    """One view in the picture: a scene, the clip it plays, a caption and the file it came from (for textures)."""
+
+    scene: Scene
+    animation: Animation | str | int | None = None
+    label: str = ""
+    model_path: str | None = None
+
+
+def check_output(out: str | os.PathLike[str], force: bool = False) -> Path:
+    """The output path, refused when it exists (without ``force``) or has an unknown extension."""
+    path = Path(out)
+    if path.suffix.lower() not in FORMATS:
+        raise ValueError(f"{path}: the output must end in {', '.join(FORMATS)}")
+    if path.exists() and not force:
+        raise FileExistsError(f"{path} exists; pass --force to overwrite it")
+    return path
+
+
+class _Writer:
+    """Streams (H, W, 3) uint8 frames to PNG(s), GIF or MP4."""
+
+    def __init__(self, path: Path, fps: float, count: int, size: tuple[int, int], force: bool = False) -> None:
+        self.path, self.fps, self.count, self.kind = path, fps, count, path.suffix.lower()
+        if self.kind == ".png" and count > 1 and not force:
+            taken = [str(self.numbered(i)) for i in range(count) if self.numbered(i).exists()]
+            if taken:
+                raise FileExistsError(f"{taken[0]} exists; pass --force to overwrite it")
+        self.gif: list[Any] = []
+        self.index = 0
+        self.mp4 = None
+        if self.kind == ".mp4":
+            if size[0] % 2 or size[1] % 2:
+                raise ValueError(f"MP4 (H.264, yuv420p) needs an even width and height, got {size[0]}x{size[1]}")
+            ffmpeg = require("imageio_ffmpeg", "MP4 output", "render")
+            self.mp4 = ffmpeg.write_frames(str(path), size, fps=fps, codec="libx264", pix_fmt_out="yuv420p",
+                                           quality=7, macro_block_size=1, ffmpeg_log_level="error")
+            self.mp4.send(None)
+
+    def append(self, image: np.ndarray) -> None:
+        if self.mp4 is not None:
+            self.mp4.send(np.ascontiguousarray(image))
+        elif self.kind == ".gif":
+            self.gif.append(_pil().fromarray(image).quantize(colors=255, method=2, dither=0))
+        else:
+            target = self.path if self.count == 1 else self.numbered(self.index)
+            _pil().fromarray(image).save(target, optimize=True)
+        self.index += 1
+
+    def numbered(self, index: int) -> Path:
+        """name_0000.png ... for a PNG sequence."""
+        return self.path.with_name(f"{self.path.stem}_{index:04d}.png")
+
+    def close(self) -> None:
+        if self.mp4 is not None:
+            self.mp4.close()
+        elif self.gif:
+            self.gif[0].save(self.path, save_all=True, append_images=self.gif[1:], loop=0,
+                             duration=max(int(round(1000.0 / self.fps)), 20), disposal=1)
+
+
+def _pil() -> Any:
+    return require("PIL.Image", "image output", "render")
+
+
+def _font(size: int) -> Any:
+    """Pillow's default font at ``size`` pixels (a fixed small bitmap font before Pillow 10.1)."""
+    from PIL import ImageFont
+
+    try:
+        return ImageFont.load_default(size=size)
+    except TypeError:
+        return ImageFont.load_default()
+
+
+def caption(image: np.ndarray, text: str) -> np.ndarray:
+    """The image with ``text`` written in its top-left corner (Pillow's default font)."""
+    if not text:
+        return image
+    pil = _pil()
+    from PIL import ImageDraw
+
+    im = pil.fromarray(image)
+    draw = ImageDraw.Draw(im)
+    font = _font(max(12, image.shape[0] // 28))
+    draw.text((10, 8), text, fill=(235, 235, 235), font=font, stroke_width=2, stroke_fill=(20, 20, 20))
+    return np.asarray(im)
+
+
+def render_to_file(
+    panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray, *, size: tuple[int, int] = (512, 512),
+    fps: float = 30.0, view: str = "front", skeleton: bool = False, skinning: str = "gpu", ground: bool = True,
+    force: bool = False, progress: bool = True, textures: bool = True,
+) -> dict[str, Any]:
+    """Render ``panels`` side by side (each ``size``) at clip ``times`` (seconds) into ``out``.
+
+    Returns a small report: path, frames, seconds, frames per second achieved.
+    """
+    import time as clock
+
+    path = check_output(out, force)
+    times = np.atleast_1d(np.asarray(times, dtype=np.float64))
+    if times.size == 0:
+        raise ValueError("render: no times to render")
+    width, height = size[0] * len(panels), size[1]
+    writer = _Writer(path, fps, int(times.size), (width, height), force)
+    views = []
+    ctx = offscreen_context()
+    for p in panels:
+        images = load_textures(p.scene, p.model_path) if textures else None
+        renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx)
+        bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
+        views.append((p, renderer, bounds))
+    started = clock.perf_counter()
+    try:
+        with _progress(progress and times.size > 1, f"rendering {path.name}", int(times.size)) as advance:
+            for k, t in enumerate(times):
+                images = []
+                for p, renderer, bounds in views:
+                    az = None if view != "orbit" else 35.0 + 360.0 * k / max(times.size - 1, 1)  # once around
+                    cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az)
+                    img = renderer.render(renderer.frame(p.animation, float(t)), cam, skeleton=skeleton,
+                                          ground=ground, bounds=bounds)
+                    images.append(caption(img, p.label))
+                writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
+                advance()
+    finally:
+        writer.close()
+        for _, renderer, _ in views:
+            renderer.release()
+        ctx.release()
+    seconds = clock.perf_counter() - started
+    return {"path": str(path), "frames": int(times.size), "seconds": seconds,
+            "frames_per_second": times.size / seconds if seconds > 0 else float("inf"), "size": [width, height]}
+
+
+class _progress:
+    """A rich progress bar on stderr (or nothing); yields ``advance()``."""
+
+    def __init__(self, enabled: bool, description: str, total: int) -> None:
+        self.enabled, self.description, self.total = enabled, description, total
+        self.bar: Any = None
+
+    def __enter__(self) -> Any:
+        if not self.enabled:
+            return lambda: None
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
+
+        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
+                            console=Console(stderr=True), transient=False)
+        self.bar.__enter__()
+        task = self.bar.add_task(self.description, total=self.total)
+        return lambda: self.bar.advance(task)
+
+    def __exit__(self, *exc: object) -> None:
+        if self.bar is not None:
+            self.bar.__exit__(*exc)
+
+
+def clip_times(animation: Animation | None, fps: float, start: float | None = None, end: float | None = None) -> np.ndarray:
+    """Times from start to end (default: the clip) at ``fps`` frames per second, end included."""
+    if fps <= 0:
+        raise ValueError(f"fps must be > 0, got {fps}")
+    t0 = start if start is not None else (animation.start if animation is not None else 0.0)
+    t1 = end if end is not None else (animation.duration if animation is not None else t0)
+    if t1 < t0:
+        raise ValueError(f"--end {t1} is before --start {t0}")
+    count = int(np.floor((t1 - t0) * fps + 1e-9)) + 1
+    return t0 + np.arange(count) / fps
+
+
+def write_demo_video(out_dir: str | os.PathLike[str], scene: Scene, animation: Animation, baked: Scene, *,
+                     fps: float = 30.0, seconds: float = 3.0, size: tuple[int, int] = (320, 320), force: bool = False,
+                     progress: bool = False, name: str = "skeletal_vs_baked.mp4") -> Path | None:
+    """Side-by-side MP4 of skeletal playback (left) and the baked vertex animation (right), looping the clip.
+
+    Returns the path, or None (with a warning) when rendering is not available here.
+    """
+    import warnings
+
+    from animkit.errors import MissingDependencyError
+    from animkit.render.context import OpenGLUnavailableError
+
+    baked_clip = baked.animations[0] if baked.animations else None
+    count = max(int(round(seconds * fps)), 2)
+    times = np.mod(np.arange(count) / fps, max(animation.duration, 1e-9)) + animation.start
+    panels = [Panel(scene, animation, "skeletal"), Panel(baked, baked_clip, "baked (explicit)")]
+    try:
+        report = render_to_file(panels, Path(out_dir) / name, times, size=size, fps=fps, view="orbit",
+                                force=force, progress=progress)
+    except (MissingDependencyError, OpenGLUnavailableError) as exc:
+        warnings.warn(f"demo video not written: {exc}", stacklevel=2)
+        return None
+    return Path(report["path"])
