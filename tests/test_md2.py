@@ -103,12 +103,13 @@ def test_minimal_file_decodes_positions_normals_uvs(tiny):
     assert np.cross(p[1] - p[0], p[2] - p[0])[2] < 0
 
 
-def test_root_turns_z_up_into_y_up(tiny):
+def test_root_turns_z_up_into_y_up_facing_plus_z(tiny):
     scene = animkit.load(tiny)
     frame = evaluate(scene, animkit.Animation("rest"), 0.0)
     world = frame.meshes[0].positions
     raw = scene.meshes[0].positions
-    np.testing.assert_allclose(world, np.stack([raw[:, 0], raw[:, 2], -raw[:, 1]], axis=1), atol=1e-6)
+    # Quake: Z up, facing +X, left +Y  ->  glTF: Y up, facing +Z, left +X
+    np.testing.assert_allclose(world, np.stack([raw[:, 1], raw[:, 2], raw[:, 0]], axis=1), atol=1e-6)
 
 
 # -- the corpus against the oracle ---------------------------------------------------------------------
@@ -153,11 +154,14 @@ def test_corpus_frames_match_oracle_poses(name):
         expected = np.array(pose["meshes"][0]["positions"])
         ours = mesh.positions + mesh.morph_targets[k]
         assert point_set_distance(ours, expected) <= 1e-5 * bbox_diagonal(expected)
-        # the same frame through the runtime: its clip at the frame's time, with the root's Z-up -> Y-up turn
+        # the same frame through the runtime: its clip at the frame's time, under the root turn.
+        # Assimp's root only turns Z up into Y up (the model then faces +X); animkit also turns
+        # it -90 degrees about Y to face +Z as glTF assets do: (x, y, z) -> (-z, y, x) after Assimp's.
         anim, clip = next((a, c) for a, c in clip_of if c["first"] <= k <= c["last"])
         world = evaluate(scene, anim, (k - clip["first"]) * 0.1).meshes[0].positions
         root = np.array(pose["nodes"][""]).reshape(4, 4)
-        expected_world = expected @ root[:3, :3].T + root[:3, 3]
+        yaw = np.array([[0, 0, -1], [0, 1, 0], [1, 0, 0]], float)
+        expected_world = (expected @ root[:3, :3].T + root[:3, 3]) @ yaw.T
         assert point_set_distance(world, expected_world) <= 1e-5 * bbox_diagonal(expected)
 
 
@@ -226,8 +230,8 @@ def test_frame_animation_returns_a_stored_frame_exactly():
 
 
 def _unrotate(world: np.ndarray) -> np.ndarray:
-    """Scene +Y up back to Quake's Z up (inverse of the root turn)."""
-    return np.stack([world[:, 0], -world[:, 2], world[:, 1]], axis=1)
+    """glTF axes (Y up, facing +Z) back to Quake's (Z up, facing +X): inverse of the root turn."""
+    return np.stack([world[:, 2], world[:, 0], world[:, 1]], axis=1)
 
 
 # -- bad input ------------------------------------------------------------------------------------------

@@ -120,7 +120,7 @@ def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):
     assert scene.meshes == [] and len(scene.animations) == 1
     frame = evaluate(scene, "frames", scene.animations[0].duration)
     world = frame.node_world[scene.node_index("model:tag_weapon")]
-    np.testing.assert_allclose(world[:3, 3], [1, 3, -2], atol=1e-6)  # (1,2,3) Z-up seen +Y up
+    np.testing.assert_allclose(world[:3, 3], [2, 3, 1], atol=1e-6)  # Quake (1,2,3) in glTF axes
     empty = surface("empty", np.zeros((2, 0, 3)), [])
     body = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 2), [(0, 1, 2)])
     scene = animkit.load(_write(tmp_path, write_md3(2, tags, [empty, body]), "two.md3"))

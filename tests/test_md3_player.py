@@ -60,8 +60,9 @@ def _rest(scene: animkit.Scene) -> animkit.Frame:
     return evaluate(scene, animkit.Animation("rest"), 0.0)
 
 
-def _z_up_to_y_up(p: np.ndarray) -> np.ndarray:
-    return np.array([p[0], p[2], -p[1]])
+def _quake_to_gltf(p: np.ndarray) -> np.ndarray:
+    """Quake (Z up, facing +X, left +Y) -> glTF (Y up, facing +Z, left +X)."""
+    return np.array([p[1], p[2], p[0]])
 
 
 # -- animation.cfg -------------------------------------------------------------------------------------------
@@ -144,11 +145,11 @@ def test_synthetic_player_assembles_as_the_fact_sheet_says(tmp_path):
     animkit.validate(scene)
     world = _rest(scene).node_world
     for node, expected in (("upper", (0, 0, 5)), ("head", (0, 0, 11)), ("weapon", (2, 0, 8))):
-        np.testing.assert_allclose(world[scene.node_index(node)][:3, 3], _z_up_to_y_up(np.array(expected)), atol=1e-6)
+        np.testing.assert_allclose(world[scene.node_index(node)][:3, 3], _quake_to_gltf(np.array(expected)), atol=1e-6)
     assert [n.name for n in scene.nodes].count("upper:tag_torso") == 0  # the child's own copy is dropped
     # LEGS_RUN plays lower frame 2, where tag_torso moves to (1, 0, 5); TORSO_STAND plays upper frame 2
     frame = evaluate(scene, md3.player_animation(scene, "LEGS_RUN", "TORSO_STAND"), 0.0)
-    np.testing.assert_allclose(frame.node_world[scene.node_index("weapon")][:3, 3], _z_up_to_y_up([3, 1, 8]), atol=1e-6)
+    np.testing.assert_allclose(frame.node_world[scene.node_index("weapon")][:3, 3], _quake_to_gltf([3, 1, 8]), atol=1e-6)
 
 
 def test_cfg_past_the_frames_is_a_format_error(tmp_path):
@@ -173,7 +174,7 @@ def test_parts_sit_on_their_tags_at_frame0(player):
     world = _rest(scene).node_world
     lower = md3.read(_players() / name / "lower.md3")
     upper = md3.read(_players() / name / "upper.md3")
-    torso_at = _z_up_to_y_up(lower.tag("tag_torso")[0][0])
+    torso_at = _quake_to_gltf(lower.tag("tag_torso")[0][0])
     np.testing.assert_allclose(world[scene.node_index("upper")][:3, 3], torso_at, atol=1e-5)
     np.testing.assert_allclose(world[scene.node_index("upper")], world[scene.node_index("lower:tag_torso")], atol=1e-5)
     # the head: torso origin + torso axes @ upper's tag_head origin (CG_PositionEntityOnTag)

@@ -199,9 +199,10 @@ ANORMS.setflags(write=False)
 
 # -- conventions ---------------------------------------------------------------------------------
 
-#: xyzw rotation of -90 degrees about X: Quake's Z-up model space -> the Scene's +Y up
-#: (the same root turn assimp puts above MD2/MD3 meshes: y' = z, z' = -y).
-Z_UP_TO_Y_UP = np.array([-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])
+#: xyzw root rotation from Quake's model space (Z up, facing +X, left +Y) to glTF's
+#: convention (Y up, facing +Z, left +X): -90 degrees about X (assimp's root turn, y' = z),
+#: then -90 degrees about Y so the character faces +Z like every glTF asset.
+Z_UP_TO_Y_UP = np.array([-0.5, -0.5, -0.5, 0.5])
 
 #: image extensions tried, in order, when a texture name's own file is missing (ioq3 R_FindImageFile).
 IMAGE_EXTENSIONS = (".tga", ".jpg", ".jpeg", ".png", ".pcx", ".bmp")
