@@ -1,0 +1,112 @@
+"""DirectX .x: text, binary and MSZIP-compressed files with frames, skinned meshes and animation sets.
+
+Spec: Microsoft's DirectX file format (text / binary encodings, standard
+templates), read as ``docs/formats.md`` section 1 describes it, cross-checked
+with Wine's d3dxof and assimp's XFileParser.
+
+Supported: headers ``xof 03xx`` with ``txt `` / ``bin `` / ``tzip`` / ``bzip``
+and 32- or 64-bit floats; Header, Frame (nested), FrameTransformMatrix, Mesh
+(polygons of any size, fan-triangulated), MeshNormals, MeshTextureCoords,
+MeshVertexColors, MeshMaterialList, Material, TextureFilename,
+XSkinMeshHeader, SkinWeights, VertexDuplicationIndices, AnimTicksPerSecond,
+AnimationSet, Animation (frame reference before or after the keys),
+AnimationKey types 0-4, AnimationOptions; references to named objects
+(materials, meshes, frames); template declarations, comments and unknown
+objects skipped.  Not supported: FVFData / DeclData / EffectInstance contents
+(skipped), UNICODE strings, files whose templates redefine the standard ones.
+
+The conversion to animkit's right-handed Scene is assimp's (mirror Z, flip
+winding, conjugate stored quaternions): see ``animkit.io.x.convert``.
+Ticks become seconds with AnimTicksPerSecond; without it 4800 is used
+(``convert.DEFAULT_TICKS_PER_SECOND``, with a warning) unless
+``animkit.load(path, ticks_per_second=...)`` says otherwise.
+
+Pipeline: ``read_x(bytes) -> XFile`` (faithful), ``convert.to_scene(XFile) -> Scene``.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from animkit.errors import FormatError
+from animkit.io.registry import Format
+from animkit.io.x import mszip
+from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, to_scene
+from animkit.io.x.parser import XFile, parse_objects
+from animkit.io.x.templates import read_file
+from animkit.io.x.tokens import strict_numbers, tokenize_binary, tokenize_text
+from animkit.scene.model import Scene
+
+ENCODINGS = {b"txt ": "text", b"bin ": "binary", b"tzip": "text (MSZIP)", b"bzip": "binary (MSZIP)"}
+FLOAT_SIZES = {b"0032": 32, b"0064": 64}
+
+__all__ = ["DEFAULT_TICKS_PER_SECOND", "FORMAT", "from_bytes", "load", "parse_header", "read_x", "sniff"]
+
+
+def sniff(head: bytes) -> bool:
+    """True for the 16-byte ``xof 03xx<format><float size>`` header."""
+    return len(head) >= 12 and head[:4] == b"xof " and head[8:12] in ENCODINGS
+
+
+def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
+    """version (``"03.03"``), encoding, float_bits, compressed, binary from the header."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if len(data) < 16:
+        raise FormatError(f"the file has {len(data)} bytes, less than the 16-byte .x header", path, offset=0)
+    if data[:4] != b"xof ":
+        raise FormatError(f"not a .x file: the magic is {data[:4]!r}, not b'xof '", path, offset=0)
+    version = data[4:8]
+    if not version.isdigit():
+        raise FormatError(f"the version {version!r} is not four digits", path, offset=4)
+    if data[8:12] not in ENCODINGS:
+        raise FormatError(f"unknown .x format {data[8:12]!r} (txt , bin , tzip, bzip)", path, offset=8)
+    if data[12:16] not in FLOAT_SIZES:
+        raise FormatError(f"unsupported float size {data[12:16]!r} (0032 or 0064)", path, offset=12)
+    kind = data[8:12]
+    return {"version": f"{version[:2].decode()}.{version[2:].decode()}", "encoding": ENCODINGS[kind],
+            "float_bits": FLOAT_SIZES[data[12:16]], "compressed": kind in (b"tzip", b"bzip"),
+            "binary": kind in (b"bin ", b"bzip")}
+
+
+def read_x(data: bytes, path: Any = None) -> XFile:
+    """Parse .x bytes into the file's own structures (no coordinate conversion)."""
+    head = parse_header(data, path)
+    body = mszip.decompress(data, path) if head["compressed"] else data[16:]
+    if head["binary"]:
+        ts = tokenize_binary(body, head["float_bits"], path, head["compressed"])
+    else:
+        ts = tokenize_text(body, path, head["compressed"])
+    objects, templates = parse_objects(ts)
+    with strict_numbers():
+        xf = read_file(ts, objects, head)
+    xf.templates = templates
+    return xf
+
+
+def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None) -> Scene:
+    """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
+    try:
+        return to_scene(read_x(data, path), path, ticks_per_second)
+    except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
+        raise FormatError("the file nests too deeply", path) from None
+    except MemoryError:  # pragma: no cover
+        raise FormatError("the file's counts need more memory than is available", path) from None
+
+
+def load(path: str | os.PathLike[str], ticks_per_second: float | None = None) -> Scene:
+    """Load a .x file.  ``ticks_per_second`` is used for animation sets the file gives no rate for."""
+    p = Path(path)
+    return from_bytes(p.read_bytes(), p, ticks_per_second)
+
+
+FORMAT = Format(
+    "x",
+    (".x",),
+    sniff=sniff,
+    load=load,
+    description="DirectX .x (text, binary, MSZIP-compressed; frames, skinned meshes, animation sets)",
+    options={"ticks_per_second": "rate for animation sets without AnimTicksPerSecond (default 4800)"},
+)

@@ -1,0 +1,455 @@
+"""``XFile`` (the file's own terms) -> ``Scene`` (animkit's glTF-shaped terms).
+
+Coordinates: D3D is left-handed with row vectors.  Exactly as assimp's
+MakeLeftHanded + FlipWindingOrder steps do, every point gets z -> -z, every
+matrix M (row-major, row vectors) becomes ``S @ M.T @ S`` with
+``S = diag(1, 1, -1, 1)`` (a column-vector matrix of the mirrored space), and
+each triangle's winding is reversed.  A rotation key stored ``(w, x, y, z)``
+is the conjugate in column-vector terms, mirrored: xyzw ``(x, y, -z, w)``
+(normalised).  Position keys get z -> -z, scale keys stay.  Texture v stays
+as stored (D3D and glTF both put v = 0 at the image top; assimp stores 1 - v).
+
+Meshes: polygons are fan-triangulated; one ``Mesh`` per material used (as
+assimp splits), vertices made unique per (position, normal) corner.  A frame
+with one such part holds it; a frame with more gets child nodes
+(``extras["kind"] == "x_mesh_part"``).  Skinning: per-bone SkinWeights become
+per-vertex (V, K) joints / weights, K the largest influence count (at most
+``MAX_INFLUENCES``), heaviest first; offset matrices become ``Skin.inverse_bind``.  A vertex without weights follows its
+mesh's frame: the skin gets that frame as an extra joint with an identity
+inverse bind (the vertices are in that frame's space, so skinning reduces to
+the rigid transform).  A bone without a frame (exporter bugs) gets a root node
+placed at its bind pose (``x_missing_bone``).  Weights whose sum differs from
+1 by more than 1e-3 are rescaled (warned).
+
+Time: seconds = ticks / AnimTicksPerSecond.  Without AnimTicksPerSecond the
+rate is ``DEFAULT_TICKS_PER_SECOND`` = 4800 (D3DX's rate, 3ds Max's internal
+tick; community-reported as D3DX's default, not documented by Microsoft),
+with a LossyConversionWarning, unless the ``ticks_per_second`` load option
+gives the rate.  Each AnimationSet uses the last AnimTicksPerSecond before it
+(else the file's first one).  Names resolve to the first frame of that name.
+"""
+
+from __future__ import annotations
+
+import os
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError, LossyConversionWarning
+from animkit.io.paths import resolve_inside
+from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XMaterial, XMesh
+from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.transforms import compose, decompose, quat_normalize
+
+DEFAULT_TICKS_PER_SECOND = 4800.0
+MAX_INFLUENCES = 64
+"""More influences per vertex than this (only seen in broken files) keep the largest ones."""
+MIRROR = np.diag([1.0, 1.0, -1.0, 1.0])
+_Z = np.array([1.0, 1.0, -1.0])
+_FLIP_Z_QUAT = np.array([1.0, 1.0, -1.0, 1.0])
+
+
+def to_rh_matrix(m: np.ndarray) -> np.ndarray:
+    """(..., 4, 4) file matrices (row vectors, left-handed) -> column-vector right-handed."""
+    return MIRROR @ np.swapaxes(np.asarray(m, dtype=np.float64), -1, -2) @ MIRROR
+
+
+def to_rh_quat(wxyz: np.ndarray) -> np.ndarray:
+    """(K, 4) stored (w, x, y, z) rotation keys -> (K, 4) xyzw unit quaternions, right-handed."""
+    q = np.asarray(wxyz, dtype=np.float64)[:, [1, 2, 3, 0]] * _FLIP_Z_QUAT
+    big = np.abs(q).max(axis=1, keepdims=True, initial=0.0)
+    return quat_normalize(q / np.where(big > 0, big, 1.0))  # pre-scaled: no overflow in the norm
+
+
+def _warn(path: Any, what: str) -> None:
+    warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
+
+
+def frame_nodes(frames: list, path: Any) -> list[Node]:
+    """Nodes of all frames: T @ R @ S of the right-handed frame matrices, decomposed in one batch."""
+    matrices = np.array([np.eye(4) if f.matrix is None else f.matrix for f in frames]).reshape(-1, 4, 4)
+    m = to_rh_matrix(matrices)
+    t, r, s = decompose(m)
+    error = np.abs(compose(t, r, s) - m).max(axis=(1, 2), initial=0.0)
+    scale = np.maximum(1.0, np.abs(m).max(axis=(1, 2), initial=0.0))
+    for i in np.flatnonzero(~(error <= 1e-4 * scale)).tolist():
+        _warn(path, f"frame {frames[i].name!r}: the transform has shear, which T @ R @ S cannot hold; it was dropped")
+    return [Node(f.name, f.parent, t[i], r[i], s[i], extras={"x_template": "Frame"}) for i, f in enumerate(frames)]
+
+
+# -- materials ---------------------------------------------------------------------------------
+
+
+def convert_material(xm: XMaterial, folder: Path | None) -> Material:
+    """Material with its texture name as written (double backslashes collapsed) and resolved path."""
+    mat = Material(xm.name, base_color=np.clip(xm.color, 0.0, 1.0), specular=xm.specular.copy(),
+                   emissive=xm.emissive.copy(), shininess=xm.power)
+    if xm.textures:
+        name = xm.textures[0].replace("\\\\", "\\")
+        mat.textures["diffuse"] = name
+        found = resolve_inside(folder, name) if folder is not None else None
+        if found is not None:
+            mat.texture_paths["diffuse"] = str(found)
+        if len(xm.textures) > 1:
+            mat.extras["x_textures"] = list(xm.textures)
+    return mat
+
+
+class _Materials:
+    """Scene materials in first-use order; references resolved by name to top-level materials."""
+
+    def __init__(self, xf: XFile, folder: Path | None, path: Any) -> None:
+        self.folder, self.path = folder, path
+        self.materials: list[Material] = []
+        self.by_name: dict[str, int] = {}
+        self.ids: dict[int, int] = {}
+        for xm in xf.materials:
+            self.by_name.setdefault(xm.name, self.index(xm))
+
+    def index(self, xm: XMaterial | str) -> int:
+        if isinstance(xm, str):
+            if xm not in self.by_name:
+                _warn(self.path, f"material {xm!r} is referenced but not defined; a default one is used")
+                self.materials.append(Material(xm))
+                self.by_name[xm] = len(self.materials) - 1
+            return self.by_name[xm]
+        if id(xm) not in self.ids:
+            self.materials.append(convert_material(xm, self.folder))
+            self.ids[id(xm)] = len(self.materials) - 1
+        return self.ids[id(xm)]
+
+
+# -- meshes ------------------------------------------------------------------------------------
+
+
+def triangulate(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fan triangles of polygons packed back to back.
+
+    sizes : (F,) corners per polygon.  Returns (T, 3) corner indices into the
+    packed corner list, winding reversed (left- to right-handed), and (T,)
+    the polygon of each triangle.  Polygons with fewer than 3 corners give none.
+    """
+    sizes = np.asarray(sizes, dtype=np.int64)
+    first = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    ntri = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(sizes.shape[0]), ntri)
+    j = np.arange(face.shape[0]) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
+    c0 = first[face]
+    return np.stack([c0, c0 + j + 1, c0 + j], axis=1), face
+
+
+def build_parts(xm: XMesh, path: Any) -> list[tuple[Mesh, int, np.ndarray]]:
+    """One Mesh per material used: (mesh, material slot of the XMesh, (V,) source vertex per vertex)."""
+    if np.any(xm.face_sizes < 3):
+        _warn(path, f"mesh {xm.name!r}: {int(np.sum(xm.face_sizes < 3))} faces with fewer than 3 corners dropped")
+    tris, face = triangulate(xm.face_sizes)
+    slots = xm.face_materials[face] if xm.face_materials is not None else np.zeros(face.shape[0], np.int64)
+    nn = 0 if xm.normals is None else xm.normals.shape[0]
+    parts = []
+    for slot in np.unique(slots).tolist():
+        corners = tris[slots == slot].reshape(-1)
+        key = xm.face_indices[corners]
+        if nn:
+            key = key * nn + xm.normal_face_indices[corners]
+        unique, inverse = np.unique(key, return_inverse=True)
+        src = unique // nn if nn else unique
+        mesh = Mesh(
+            name=xm.name,
+            positions=xm.positions[src] * _Z,
+            indices=inverse.reshape(-1, 3),
+            normals=None if not nn else xm.normals[unique % nn] * _Z,
+            uvs=xm.uvs[0][src] if xm.uvs else None,
+            colors=None if xm.colors is None else xm.colors[src],
+            extras={"x_mesh": xm.name, "x_polygons": int(np.sum(xm.face_sizes >= 3))},
+        )
+        if len(xm.uvs) > 1:
+            mesh.extras["x_uv_sets"] = [u[src] for u in xm.uvs[1:]]
+        parts.append((mesh, int(slot), src))
+    return parts
+
+
+def _weight_triples(xm: XMesh, bone_slot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertex, joint, weight) of every positive weight of every bone; the last one per (vertex, bone) pair."""
+    v = np.concatenate([b.vertices for b in xm.bones] + [np.zeros(0, np.int64)])
+    j = np.repeat(bone_slot, [b.vertices.shape[0] for b in xm.bones]).astype(np.int64)
+    w = np.concatenate([b.weights for b in xm.bones] + [np.zeros(0)])
+    keep = w > 0
+    v, j, w = v[keep], j[keep], w[keep]
+    nb = max(len(xm.bones), 1)
+    _, last = np.unique((v * nb + j)[::-1], return_index=True)
+    pick = np.sort(v.shape[0] - 1 - last)
+    return v[pick], j[pick], w[pick]
+
+
+def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Per-vertex (V, K) joints and weights from per-bone SkinWeights.
+
+    bone_slot : (B,) skin joint of each bone.  Weights <= 0 are dropped; a
+    vertex listed twice by one bone keeps the last weight (as assimp).
+    Vertices without weights get ``frame_slot`` with weight 1.  Influences
+    are ordered heaviest first; beyond ``MAX_INFLUENCES`` the lightest are
+    dropped (warned).  Returns joints, weights and whether ``frame_slot`` was used.
+    """
+    nv = xm.positions.shape[0]
+    v, j, w = _weight_triples(xm, bone_slot)
+    lonely = np.flatnonzero(np.bincount(v, minlength=nv) == 0)
+    v = np.concatenate([v, lonely])
+    j = np.concatenate([j, np.full(lonely.shape[0], frame_slot)])
+    w = np.concatenate([w, np.ones(lonely.shape[0])])
+    order = np.lexsort((-w, v))  # by vertex, heaviest influence first
+    v, j, w = v[order], j[order], w[order]
+    counts = np.bincount(v, minlength=nv)
+    rank = np.arange(v.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    trimmed = counts > MAX_INFLUENCES
+    if np.any(trimmed):
+        _warn(path, f"mesh {xm.name!r}: vertices with up to {int(counts.max())} influences keep their "
+              f"{MAX_INFLUENCES} largest (rescaled to sum 1)")
+        keep = rank < MAX_INFLUENCES
+        v, j, w, rank = v[keep], j[keep], w[keep], rank[keep]
+        counts = np.minimum(counts, MAX_INFLUENCES)
+    k = max(int(counts.max(initial=0)), 1)
+    joints = np.zeros((nv, k), np.int64)
+    weights = np.zeros((nv, k))
+    joints[v, rank] = j
+    weights[v, rank] = w
+    total = weights.sum(axis=1)
+    off = np.abs(total - 1.0) > 1e-3
+    if np.any(off & ~trimmed):
+        _warn(path, f"mesh {xm.name!r}: {int(off.sum())} vertices have skin weights not summing to 1; rescaled")
+    weights[off] /= total[off, None]
+    return joints, weights, bool(lonely.shape[0])
+
+
+class _Builder:
+    """Scene under construction: nodes by frame index, extra nodes appended after the frames."""
+
+    def __init__(self, xf: XFile, folder: Path | None, path: Any) -> None:
+        self.xf, self.path = xf, path
+        self.scene = Scene(source_format="x")
+        self.scene.nodes = frame_nodes(xf.frames, path)
+        self.node_by_name: dict[str, int] = {}
+        for i, f in enumerate(xf.frames):
+            self.node_by_name.setdefault(f.name, i)
+        self.materials = _Materials(xf, folder, path)
+        self.parts: dict[int, list[tuple[int, int, np.ndarray]]] = {}
+        self.missing: dict[str, int] = {}
+
+    def add_node(self, node: Node) -> int:
+        self.scene.nodes.append(node)
+        return len(self.scene.nodes) - 1
+
+    def mesh_parts(self, xm: XMesh) -> list[tuple[int, int, np.ndarray]]:
+        """Scene mesh indices of an XMesh's parts (built once; instances share them)."""
+        if id(xm) not in self.parts:
+            built = []
+            for mesh, slot, src in build_parts(xm, self.path):
+                if slot < len(xm.materials):
+                    mesh.material = self.materials.index(xm.materials[slot])
+                elif xm.face_materials is not None:
+                    _warn(self.path, f"mesh {xm.name!r}: faces use material {slot}, which the list does not hold")
+                self.scene.meshes.append(mesh)
+                built.append((len(self.scene.meshes) - 1, slot, src))
+            self.parts[id(xm)] = built
+        return self.parts[id(xm)]
+
+    def bone_node(self, name: str, offset_rh: np.ndarray) -> int:
+        """The node of a bone; a bone naming no frame gets a root node at its bind pose."""
+        if name in self.node_by_name:
+            return self.node_by_name[name]
+        if name not in self.missing:
+            _warn(self.path, f"bone {name!r} has no frame; it stays at its bind pose")
+            det = np.linalg.det(offset_rh)
+            bind = np.linalg.inv(offset_rh) if np.isfinite(det) and abs(det) > 1e-12 else np.eye(4)
+            t, r, s = decompose(bind)
+            node = Node(name, translation=t, rotation=r, scale=s, extras={"kind": "x_missing_bone"})
+            self.missing[name] = self.add_node(node)
+        return self.missing[name]
+
+    def skin(self, xm: XMesh, frame_node: int, parts: list[tuple[int, int, np.ndarray]]) -> int:
+        """A Skin for one instance of a skinned mesh; sets joints / weights on its parts."""
+        offsets = to_rh_matrix(np.array([b.offset for b in xm.bones]).reshape(-1, 4, 4))
+        nodes = [self.bone_node(b.name, offsets[i]) for i, b in enumerate(xm.bones)]
+        joints, weights, lonely = influences(xm, np.arange(len(nodes)), len(nodes), self.path)
+        if lonely:
+            nodes.append(frame_node)
+            offsets = np.concatenate([offsets, np.eye(4)[None]])
+        if len(nodes) > 65535:
+            raise FormatError(f"mesh {xm.name!r} has {len(nodes)} bones; at most 65535 are supported", self.path)
+        for mesh_index, _slot, src in parts:
+            mesh = self.scene.meshes[mesh_index]
+            mesh.joints, mesh.weights = joints[src].astype(np.uint16), weights[src].astype(np.float32)
+        self.scene.skins.append(Skin(np.array(nodes), offsets, name=xm.name))
+        return len(self.scene.skins) - 1
+
+    def place(self, frame_node: int, meshes: list[XMesh]) -> None:
+        """Attach meshes to a node: directly when there is one part, else one child node per part."""
+        placed = [(xm, self.mesh_parts(xm)) for xm in meshes]
+        total = sum(len(p) for _, p in placed)
+        for xm, parts in placed:
+            skin = self.skin(xm, frame_node, parts) if xm.bones else None
+            for mesh_index, slot, _src in parts:
+                target = frame_node
+                if total > 1:
+                    label = f"{xm.name}:{slot}" if len(parts) > 1 else xm.name
+                    target = self.add_node(Node(label, parent=frame_node, extras={"kind": "x_mesh_part"}))
+                self.scene.nodes[target].mesh = mesh_index
+                self.scene.nodes[target].skin = skin
+
+    def meshes(self) -> None:
+        by_name = {m.name: m for m in reversed(self.xf.meshes) if m.name}
+        used: set[int] = set()
+        for i, frame in enumerate(self.xf.frames):
+            found = list(frame.meshes)
+            for ref in frame.mesh_refs:
+                if ref in by_name:
+                    found.append(by_name[ref])
+                    used.add(id(by_name[ref]))
+                elif ref not in self.node_by_name:
+                    _warn(self.path, f"frame {frame.name!r} references {ref!r}, which is not a mesh")
+            if found:
+                self.place(i, found)
+        for xm in self.xf.meshes:
+            if id(xm) not in used:
+                self.place(self.add_node(Node(xm.name, extras={"kind": "x_global_mesh"})), [xm])
+
+
+# -- animations --------------------------------------------------------------------------------
+
+
+def _sorted_keys(times: np.ndarray, values: np.ndarray) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Keys in time order, one per time (the last written wins); also whether anything changed."""
+    if times.shape[0] < 2 or bool(np.all(times[1:] > times[:-1])):
+        return times, values, False
+    order = np.argsort(times, kind="stable")
+    t, v = times[order], values[order]
+    keep = np.append(np.diff(t) > 0, True)
+    return t[keep], v[keep], True
+
+
+def key_tracks(xa: XAnimation) -> dict[str, tuple[np.ndarray, np.ndarray]]:
+    """Tracks of one Animation: path -> (times in ticks, values), right-handed.
+
+    Matrix keys (type 3 / 4) are decomposed into translation, rotation and
+    scale; explicit rotation / scale / position keys take precedence over them.
+    Explicit rotation keys stay as stored (w, x, y, z) under the path
+    ``"rotation_wxyz"``: ``convert_animation`` converts them all in one step.
+    """
+    tracks: dict[str, tuple[np.ndarray, np.ndarray]] = {}
+    explicit: set[str] = set()
+    for keys in xa.keys:
+        if keys.key_type in (3, 4):
+            t, r, s = decompose(to_rh_matrix(keys.values.reshape(-1, 4, 4)))
+            for path, vals in (("translation", t), ("rotation", r), ("scale", s)):
+                if path not in explicit and not (path == "rotation" and "rotation_wxyz" in explicit):
+                    tracks[path] = (keys.times, vals)
+            continue
+        if keys.key_type == 0:
+            path, vals = "rotation_wxyz", keys.values
+            tracks.pop("rotation", None)
+        elif keys.key_type == 1:
+            path, vals = "scale", keys.values
+        else:
+            path, vals = "translation", keys.values * _Z
+        if path in explicit:  # a second key list of the same type: merge
+            vals = np.concatenate([tracks[path][1], vals])
+            times = np.concatenate([tracks[path][0], keys.times])
+        else:
+            times = keys.times
+        tracks[path] = (times, vals)
+        explicit.add(path)
+    return tracks
+
+
+def set_rate(xs: XAnimationSet, ticks_per_second: float | None, path: Any) -> float:
+    """Ticks per second of an animation set: the file's, else the option, else the default (warned)."""
+    if xs.ticks_per_second:
+        return float(xs.ticks_per_second)
+    if ticks_per_second:
+        return float(ticks_per_second)
+    _warn(path, f"animation set {xs.name!r}: no AnimTicksPerSecond; using {DEFAULT_TICKS_PER_SECOND:g} ticks per "
+          "second (D3DX's rate; pass ticks_per_second= to choose another)")
+    return DEFAULT_TICKS_PER_SECOND
+
+
+def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: Any) -> Animation:
+    """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations)."""
+    anim = Animation(xs.name, extras={"ticks_per_second": rate})
+    reordered = 0
+    tracks: list[tuple[int, str, np.ndarray, np.ndarray]] = []
+    for xa in xs.animations:
+        node = node_by_name.get(xa.frame) if xa.frame is not None else None
+        if node is None:
+            _warn(path, f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
+            continue
+        for target, (ticks, values) in key_tracks(xa).items():
+            if ticks.shape[0]:
+                ticks, values, changed = _sorted_keys(ticks, values)
+                reordered += changed
+                tracks.append((node, target, ticks, values))
+        if xa.open_closed is not None:
+            anim.extras.setdefault("x_options", []).append(
+                {"node": node, "open_closed": xa.open_closed, "position_quality": xa.position_quality})
+    if reordered:
+        _warn(path, f"animation set {xs.name!r}: {reordered} key lists were out of order or repeated a time; "
+              "sorted, last key per time kept")
+    raw = [t[3] for t in tracks if t[1] == "rotation_wxyz"]
+    quats = iter(np.split(to_rh_quat(np.concatenate(raw)), np.cumsum([len(r) for r in raw])[:-1]) if raw else [])
+    for node, target, ticks, values in tracks:
+        if target == "rotation_wxyz":
+            target, values = "rotation", next(quats)
+        anim.samplers.append(Sampler(ticks / rate, values, "LINEAR"))
+        anim.channels.append(Channel(len(anim.samplers) - 1, node, target))
+    return anim
+
+
+def info(xf: XFile, rates: list[float]) -> dict[str, Any]:
+    """Format facts shown by ``animkit info``."""
+    out: dict[str, Any] = {"x_file": {
+        "version": xf.version, "encoding": xf.encoding, "float_bits": xf.float_bits,
+        "frames": len(xf.frames), "template_declarations": xf.templates,
+        "ticks_per_second": ", ".join(f"{r:g}" for r in rates) if rates else "-",
+    }}
+    if xf.skipped:
+        out["x_skipped_objects"] = [{"template": k, "count": v} for k, v in sorted(xf.skipped.items())]
+    return out
+
+
+def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None) -> Scene:
+    """Convert a parsed .x file; texture names resolve inside ``path``'s folder only."""
+    folder = Path(path).parent if path is not None else None
+    b = _Builder(xf, folder, path)
+    b.meshes()
+    scene = b.scene
+    scene.materials = b.materials.materials
+    rates = []
+    for xs in xf.animation_sets:
+        rate = set_rate(xs, ticks_per_second, path)
+        rates.append(rate)
+        scene.animations.append(convert_animation(xs, b.node_by_name, rate, path))
+    scene.name = Path(path).stem if path is not None else ""
+    scene.extras["info"] = info(xf, rates)
+    check_finite(scene, path)
+    return scene
+
+
+def check_finite(scene: Scene, path: Any) -> None:
+    """FormatError unless every transform, vertex, weight and key is a finite number.
+
+    The other Scene invariants hold by construction (the tests run ``validate``
+    on every corpus file and every fuzzed file that loads); non-finite numbers
+    are the one thing the file's data can still bring in (NaN / inf in binary
+    floats, overflowing text).
+    """
+    groups = {
+        "node transforms": [np.concatenate([n.translation, n.rotation, n.scale]) for n in scene.nodes],
+        "vertices": [a.reshape(-1) for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
+                     if a is not None],
+        "bone offset matrices": [s.inverse_bind.reshape(-1) for s in scene.skins],
+        "animation keys": [s.values.reshape(-1) for a in scene.animations for s in a.samplers],
+    }
+    for what, arrays in groups.items():
+        if arrays and not np.all(np.isfinite(np.concatenate(arrays))):
+            raise FormatError(f"the file's {what} hold numbers that are not finite", path)
