@@ -18,7 +18,7 @@ def active_targets(weights: np.ndarray, eps: float = 0.0) -> tuple[np.ndarray, n
     return idx, w[idx]
 
 
-#: below this many floats the NumPy path is as fast as a parallel kernel launch
+#: below this many floats ``backend="auto"`` stays with NumPy: a few microseconds either way
 MIN_KERNEL_SIZE = 30_000
 
 
@@ -81,17 +81,17 @@ def _morph_compiled(
     result = out if out is not None else np.empty(base.shape, dtype=np.float32)
     flat_out = result.reshape(-1)
     src = np.ascontiguousarray(base).reshape(-1)
-    threads = kernels.threads_for(base.size, kernels.PARALLEL_MIN_FLOATS)
+    chunks = kernels.chunks_for(base.size, kernels.PARALLEL_MIN_FLOATS)
     w32 = w.astype(np.float32)
     if idx.size == 0:
         np.copyto(flat_out, src)
     for k in range(0, idx.size, 2):  # at most a few targets
         t0 = targets[idx[k]].reshape(-1)
         t1, w1 = (targets[idx[k + 1]].reshape(-1), w32[k + 1]) if k + 1 < idx.size else (t0, np.float32(0.0))
-        kernels.morph2_flat(src, t0, t1, w32[k], w1, flat_out, threads)
+        kernels.morph2_flat(src, t0, t1, w32[k], w1, flat_out, chunks)
         src = flat_out
     if renormalize:
-        kernels.renormalize_rows(result, threads)
+        kernels.renormalize_rows(result)
     return result
 
 
@@ -118,10 +118,10 @@ def frame_lerp(
         f1 = frames[i1]
         if out is None:
             out = np.empty(f0.shape, dtype=np.float32)
-        threads = compiled.threads_for(out.size, compiled.PARALLEL_MIN_FLOATS)
-        compiled.lerp_flat(f0.reshape(-1), f1.reshape(-1), a, out.reshape(-1), threads)
+        chunks = compiled.chunks_for(out.size, compiled.PARALLEL_MIN_FLOATS)
+        compiled.lerp_flat(f0.reshape(-1), f1.reshape(-1), a, out.reshape(-1), chunks)
         if renormalize:
-            compiled.renormalize_rows(out, threads)
+            compiled.renormalize_rows(out)
         return out
     if out is None:
         out = np.empty_like(f0, dtype=np.float32)

@@ -4,7 +4,11 @@
 rest transforms, channels by path — so that one clip can drive any number of
 characters: ``plan.sample(times)`` with ``times`` of shape (T,) returns arrays
 of shape (T, N, ...) without a Python loop per character (the only loop is over
-the clip's channels).
+the clip's channels).  ``plan.world_batch(times)`` and ``plan.palettes(times,
+skin)`` go further for crowds: the clip's keys are packed once into flat arrays
+and one compiled kernel (animkit.anim.kernels, when Numba is available) samples,
+poses and skins the palettes of every character; without Numba they run the
+NumPy path above, with the same numbers.
 """
 
 from __future__ import annotations
@@ -90,7 +94,10 @@ class PosePlan:
         return world_matrices(pose.local_matrices(), self.parents, self.levels)
 
     def packed(self) -> tuple | None:
-        """The clip's TRS keys packed once into flat arrays for the compiled kernel (None: NumPy only)."""
+        """The clip's TRS keys packed into flat arrays for the compiled kernel (None: NumPy only).
+
+        Packed on first use and kept: make a new PosePlan after editing the clip's keys.
+        """
         if not hasattr(self, "_packed"):
             from animkit.anim.kernels import pack_clip
 
@@ -138,15 +145,15 @@ class PosePlan:
             return out
         result = out if out is not None else np.empty(shape)
         no_world, no_pal, no_joints, no_ibind = self._kernel_dummies
-        threads = compiled.threads_for(times.shape[0], compiled.PARALLEL_MIN_CHARACTERS)
+        chunks = compiled.chunks_for(times.shape[0], compiled.PARALLEL_MIN_CHARACTERS)
         if skin is None:
-            compiled.pose_batch(times, *packed, no_joints, no_ibind, result, no_pal, threads)
+            compiled.pose_batch(times, packed, no_joints, no_ibind, result, no_pal, chunks)
         else:
             ibind = skin.inverse_bind  # float32 (Skin's dtype) or float64: the kernel is compiled for either
             if ibind.dtype not in (np.float32, np.float64) or not ibind.flags.c_contiguous:
                 ibind = np.ascontiguousarray(ibind, dtype=np.float64)
             joints = np.ascontiguousarray(skin.joints, dtype=np.int64)
-            if compiled.pose_batch(times, *packed, joints, ibind, no_world, result, threads):
+            if compiled.pose_batch(times, packed, joints, ibind, no_world, result, chunks):
                 raise ValueError(f"palettes: skin joints must index the {self.num_nodes} nodes")
         return result
 

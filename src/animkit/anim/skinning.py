@@ -18,9 +18,17 @@ def skin_palette(world: np.ndarray, joints: np.ndarray, inverse_bind: np.ndarray
 
 
 def normal_palette(palette: np.ndarray) -> np.ndarray:
-    """(..., J, 3, 3) inverse-transpose of each palette matrix's linear part."""
+    """(..., J, 3, 3) inverse-transpose of each palette matrix's linear part.
+
+    Computed from cofactors (columns b x c, c x a, a x b of the columns a, b, c,
+    divided by the determinant), so a singular matrix (a bone scaled to zero)
+    gives its cofactor matrix instead of raising LinAlgError.
+    """
     lin = np.asarray(palette, dtype=np.float64)[..., :3, :3]
-    return np.swapaxes(np.linalg.inv(lin), -1, -2)
+    a, b, c = lin[..., :, 0], lin[..., :, 1], lin[..., :, 2]
+    cof = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=-1)
+    det = np.sum(a * cof[..., :, 0], axis=-1)
+    return cof / np.where(np.abs(det) > 1e-300, det, 1.0)[..., None, None]
 
 
 def _check(
@@ -95,13 +103,13 @@ def _linear_blend_compiled(
     p = np.ascontiguousarray(positions, dtype=np.float32)
     out = np.empty(positions.shape, dtype=np.float32)
     out_n = None
-    threads = kernels.threads_for(positions.shape[0], kernels.PARALLEL_MIN_VERTICES)
+    chunks = kernels.chunks_for(positions.shape[0], kernels.PARALLEL_MIN_VERTICES)
     if normals is None:
-        bad = kernels.lbs(p, j, w, pal, out, threads)
+        bad = kernels.lbs(p, j, w, pal, out, chunks)
     else:
         npal = np.ascontiguousarray(normal_palette(palette), dtype=np.float32)
         out_n = np.empty(positions.shape, dtype=np.float32)
-        bad = kernels.lbs_normals(p, np.ascontiguousarray(normals, dtype=np.float32), j, w, pal, npal, out, out_n, threads)
+        bad = kernels.lbs_normals(p, np.ascontiguousarray(normals, dtype=np.float32), j, w, pal, npal, out, out_n, chunks)
     if bad:
         raise ValueError(f"linear_blend: {bad} joint indices outside the palette of {palette.shape[0]} (or negative)")
     return out, out_n
@@ -113,7 +121,7 @@ def rigid(world: np.ndarray, positions: np.ndarray, normals: np.ndarray | None =
     p = (np.asarray(positions, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
     n = None
     if normals is not None:
-        nm = np.linalg.inv(m[:3, :3]).T
+        nm = normal_palette(m)  # inverse transpose; defined for a zero scale too
         n = np.asarray(normals, dtype=np.float64) @ nm.T
         length = np.linalg.norm(n, axis=1, keepdims=True)
         n = (n / np.where(length > 0, length, 1.0)).astype(np.float32)
