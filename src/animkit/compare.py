@@ -23,7 +23,7 @@ from animkit.anim.evaluate import evaluate
 from animkit.anim.morph import frame_lerp
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import segments
-from animkit.anim.skinning import linear_blend, skin_palette
+from animkit.anim.skinning import linear_blend
 from animkit.ops.bake import BakedFrames
 from animkit.scene.model import Animation, Mesh, Scene
 
@@ -94,7 +94,7 @@ def skeletal_jobs(scene: Scene, animation: Animation, times: np.ndarray) -> dict
     ts = [float(t) for t in times]
 
     def pose(t: float) -> np.ndarray:
-        return skin_palette(plan.world(plan.sample(t)), sk.joints, sk.inverse_bind)
+        return plan.palettes(t, sk)[0]  # one compiled kernel when Numba is there
 
     return {
         "evaluate": (lambda t: evaluate(scene, animation, t, plan), ts),

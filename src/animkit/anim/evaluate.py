@@ -8,6 +8,7 @@ takes its node's world matrix.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -36,13 +37,23 @@ class Frame:
     """The evaluated scene at ``time`` seconds.
 
     node_world : (N, 4, 4) float64; meshes : one MeshFrame per mesh instance,
-    in node order.
+    in node order; weights : node -> (M,) morph weights in play.  ``pose`` (the
+    local TRS of every node) is sampled on first access from ``plan``.
     """
 
     time: float
     node_world: np.ndarray
     meshes: list[MeshFrame] = field(default_factory=list)
-    pose: Pose | None = None
+    weights: dict[int, np.ndarray] = field(default_factory=dict)
+    plan: PosePlan | None = field(default=None, repr=False)
+    _pose: Pose | None = field(default=None, repr=False)
+
+    @property
+    def pose(self) -> Pose | None:
+        """Local TRS of all nodes at ``time`` (None for a Frame made without a plan)."""
+        if self._pose is None and self.plan is not None:
+            self._pose = self.plan.sample(self.time)
+        return self._pose
 
 
 def resolve_animation(scene: Scene, animation: Animation | str | int | None) -> Animation | None:
@@ -52,15 +63,21 @@ def resolve_animation(scene: Scene, animation: Animation | str | int | None) -> 
     return scene.animation(animation)
 
 
-def deform_meshes(scene: Scene, pose: Pose, world: np.ndarray) -> list[MeshFrame]:
-    """Morph, then skin or rigidly transform, every mesh instance of one pose."""
+def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world: np.ndarray) -> list[MeshFrame]:
+    """Morph, then skin or rigidly transform, every mesh instance.
+
+    weights : node -> (M,) morph weights (a Pose's ``weights``; a Pose is accepted too);
+    world : (N, 4, 4) world matrices.
+    """
+    if isinstance(weights, Pose):
+        weights = weights.weights
     out: list[MeshFrame] = []
     for i, node in enumerate(scene.nodes):
         if node.mesh is None:
             continue
         mesh = scene.meshes[node.mesh]
         positions, normals = mesh.positions, mesh.normals
-        w = pose.weights.get(i)
+        w = weights.get(i)
         if w is not None and mesh.morph_targets is not None:
             positions = morph(positions, mesh.morph_targets, w)
             if normals is not None and mesh.morph_normals is not None:
@@ -90,6 +107,6 @@ def evaluate(
     anim = resolve_animation(scene, animation)
     if plan is None or plan.animation is not anim or plan.scene is not scene:
         plan = PosePlan(scene, anim)
-    pose = plan.sample(float(time))
-    world = plan.world(pose)
-    return Frame(float(time), world, deform_meshes(scene, pose, world), pose)
+    world = plan.world_batch(float(time))[0]  # the compiled kernel when available
+    weights = plan.sample_weights(float(time))
+    return Frame(float(time), world, deform_meshes(scene, weights, world), weights, plan)

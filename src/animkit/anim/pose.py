@@ -89,6 +89,18 @@ class PosePlan:
             return Pose(tr[0], rot[0], sc[0], {i: w[0] for i, w in weights.items()})
         return Pose(tr, rot, sc, weights)
 
+    def sample_weights(self, t: float) -> dict[int, np.ndarray]:
+        """Morph weights of every morphing node at clip time ``t``: node -> (M,) float64.
+
+        Samples only the weights channels (the rest of the pose comes from ``world_batch``).
+        """
+        times = np.asarray([t], dtype=np.float64)
+        weights = dict(self.default_weights)
+        for smp, node, path in self.channels:
+            if path == "weights" and node in weights:
+                weights[node] = sample(smp, times)[0]
+        return weights
+
     def world(self, pose: Pose) -> np.ndarray:
         """(..., N, 4, 4) world matrices of a pose."""
         return world_matrices(pose.local_matrices(), self.parents, self.levels)

@@ -24,10 +24,14 @@ def normal_palette(palette: np.ndarray) -> np.ndarray:
     divided by the determinant), so a singular matrix (a bone scaled to zero)
     gives its cofactor matrix instead of raising LinAlgError.
     """
-    lin = np.asarray(palette, dtype=np.float64)[..., :3, :3]
-    a, b, c = lin[..., :, 0], lin[..., :, 1], lin[..., :, 2]
-    cof = np.stack([np.cross(b, c), np.cross(c, a), np.cross(a, b)], axis=-1)
-    det = np.sum(a * cof[..., :, 0], axis=-1)
+    m = np.asarray(palette, dtype=np.float64)[..., :3, :3]
+    cof = np.empty(m.shape)
+    for i in range(3):  # cof[i, j] = m[i+1, j+1] m[i+2, j+2] - m[i+1, j+2] m[i+2, j+1] (indices mod 3)
+        i1, i2 = (i + 1) % 3, (i + 2) % 3
+        for j in range(3):
+            j1, j2 = (j + 1) % 3, (j + 2) % 3
+            cof[..., i, j] = m[..., i1, j1] * m[..., i2, j2] - m[..., i1, j2] * m[..., i2, j1]
+    det = np.sum(m[..., 0, :] * cof[..., 0, :], axis=-1)
     return cof / np.where(np.abs(det) > 1e-300, det, 1.0)[..., None, None]
 
 
@@ -116,13 +120,16 @@ def _linear_blend_compiled(
 
 
 def rigid(world: np.ndarray, positions: np.ndarray, normals: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
-    """Transform a rigid mesh by its node's (4, 4) world matrix."""
+    """Transform a rigid mesh by its node's (4, 4) world matrix: float32 (V, 3) positions, unit normals."""
     m = np.asarray(world, dtype=np.float64)
-    p = (np.asarray(positions, dtype=np.float64) @ m[:3, :3].T + m[:3, 3]).astype(np.float32)
+    lin = m[:3, :3].astype(np.float32)
+    p = np.asarray(positions, dtype=np.float32) @ lin.T
+    p += m[:3, 3].astype(np.float32)
     n = None
     if normals is not None:
         nm = normal_palette(m)  # inverse transpose; defined for a zero scale too
-        n = np.asarray(normals, dtype=np.float64) @ nm.T
-        length = np.linalg.norm(n, axis=1, keepdims=True)
-        n = (n / np.where(length > 0, length, 1.0)).astype(np.float32)
+        n = np.asarray(normals, dtype=np.float32) @ nm.T.astype(np.float32)
+        if not np.allclose(nm @ nm.T, np.eye(3), atol=1e-6):  # a pure rotation keeps unit normals unit
+            length = np.linalg.norm(n, axis=1, keepdims=True)
+            n /= np.where(length > 0, length, 1.0)
     return p, n

@@ -221,10 +221,10 @@ class Renderer:
         """The Frame this renderer needs at ``time``: pose only (GPU) or deformed meshes too (CPU)."""
         anim = animation if animation is None or isinstance(animation, Animation) else self.scene.animation(animation)
         plan = self.plan(anim, morph_mode)
-        pose = plan.sample(float(time))
-        world = plan.world(pose)
-        meshes = deform_meshes(self.scene, pose, world) if self.skinning == "cpu" else []
-        return Frame(float(time), world, meshes, pose)
+        world = plan.world_batch(float(time))[0]
+        weights = plan.sample_weights(float(time))
+        meshes = deform_meshes(self.scene, weights, world) if self.skinning == "cpu" else []
+        return Frame(float(time), world, meshes, weights, plan)
 
     # -- drawing -----------------------------------------------------------------------------
 
@@ -263,7 +263,7 @@ class Renderer:
         p["u_light_dir"].value = tuple(LIGHT_DIR)
         p["u_eye"].value = tuple(eye)
         cpu_meshes = self._cpu_meshes(frame)
-        weights = frame.pose.weights if frame.pose is not None else {}
+        weights = frame.weights
         uploaded: set[int] = set()
         for d in self.draws:
             if d.node in cpu_meshes:
@@ -282,10 +282,10 @@ class Renderer:
         have = {mf.node: mf for mf in frame.meshes}
         if all(d.node in have for d in need):
             return {d.node: have[d.node] for d in need}
-        if frame.pose is None:  # a bare Frame: rigid meshes at their world matrices
+        if frame.plan is None:  # a bare Frame: rigid meshes at their world matrices
             return {d.node: MeshFrame(d.node, d.mesh_index, *rigid(frame.node_world[d.node], d.mesh.positions,
                                                                      d.mesh.normals)) for d in need}
-        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.pose, frame.node_world)}
+        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.weights, frame.node_world)}
         return {d.node: done[d.node] for d in need}
 
     def _set_cpu(self, d: _MeshDraw, positions: np.ndarray, normals: np.ndarray | None) -> None:
