@@ -3,8 +3,8 @@
 ``PosePlan`` resolves a (scene, animation) pair once — parents, depth levels,
 rest transforms, channels by path — so that one clip can drive any number of
 characters: ``plan.sample(times)`` with ``times`` of shape (T,) returns arrays
-of shape (T, N, ...) without a Python loop per character (the only loop is over
-the clip's channels).  ``plan.world_batch(times)`` and ``plan.palettes(times,
+of shape (T, N, ...) without a Python loop per character or per channel (channels
+of one kind are sampled together, animkit.anim.grouped).  ``plan.world_batch(times)`` and ``plan.palettes(times,
 skin)`` go further for crowds: the clip's keys are packed once into flat arrays
 and one compiled kernel (animkit.anim.kernels, when Numba is available) samples,
 poses and skins the palettes of every character; without Numba they run the
@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from animkit.anim.grouped import group_channels
 from animkit.anim.hierarchy import depth_levels, world_matrices
 from animkit.anim.sampling import sample
 from animkit.anim.skinning import skin_palette
@@ -76,7 +77,11 @@ class PosePlan:
         rot = np.broadcast_to(self.rest_r, (batch,) + self.rest_r.shape).copy()
         sc = np.broadcast_to(self.rest_s, (batch,) + self.rest_s.shape).copy()
         weights = {i: np.broadcast_to(w, (batch,) + w.shape).copy() for i, w in self.default_weights.items()}
-        for smp, node, path in self.channels:
+        target = {"translation": tr, "rotation": rot, "scale": sc}
+        groups, rest = self.grouped
+        for group, nodes, path in groups:
+            target[path][:, nodes] = group.sample(times)
+        for smp, node, path in rest:
             if path == "translation":
                 tr[:, node] = sample(smp, times)
             elif path == "rotation":
@@ -100,6 +105,13 @@ class PosePlan:
             if path == "weights" and node in weights:
                 weights[node] = sample(smp, times)[0]
         return weights
+
+    @property
+    def grouped(self) -> tuple[list, list]:
+        """The clip's channels packed by kind for the NumPy path (see animkit.anim.grouped); built once."""
+        if not hasattr(self, "_grouped"):
+            self._grouped = group_channels(self.channels)
+        return self._grouped
 
     def world(self, pose: Pose) -> np.ndarray:
         """(..., N, 4, 4) world matrices of a pose."""
