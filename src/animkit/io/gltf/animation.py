@@ -26,19 +26,6 @@ GLTF_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 TCB_TOLERANCE = 5e-5  # of a track's size (radians for rotations) when TCB is turned into CUBICSPLINE
 
 
-def _tcb_converter() -> Callable[..., Sampler] | None:
-    """The TCB -> CUBICSPLINE conversion of ``animkit.anim.tcb``, when that module has one."""
-    try:
-        from animkit.anim import tcb  # type: ignore[attr-defined]
-    except ImportError:
-        return None
-    for name in ("to_cubicspline", "tcb_to_cubicspline", "to_cubic_spline"):
-        fn = getattr(tcb, name, None)
-        if callable(fn):
-            return fn
-    return None
-
-
 def _resample(smp: Sampler, rotation: bool, rate: float, tol: float = 1e-6) -> tuple[np.ndarray, np.ndarray]:
     """Dense LINEAR keys of ``smp``: ``rate`` per second, doubled (up to 16x) until the
     midpoints of the linear segments are within ``tol`` (relative to the value range)."""
@@ -70,27 +57,21 @@ def _value_scale(smp: Sampler, rotation: bool) -> float:
     return max(float(np.ptp(v, axis=0).max(initial=0.0)), float(np.abs(v).max(initial=0.0)), 1e-12)
 
 
-def _with_tcb_module(smp: Sampler, rotation: bool, label: str, lost: list[str]) -> Sampler | None:
+def _tcb_to_cubicspline(smp: Sampler, rotation: bool, label: str, lost: list[str]) -> Sampler:
     """``animkit.anim.tcb.to_cubicspline`` within TCB_TOLERANCE of the track's size, its warnings kept in ``lost``."""
-    fn = _tcb_converter()
-    if fn is None:
-        return None
+    from animkit.anim.tcb import to_cubicspline
+
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always")
-        try:
-            out = fn(smp, tolerance=TCB_TOLERANCE * _value_scale(smp, rotation), rotation=rotation)
-        except TypeError:
-            out = fn(smp)
+        out = to_cubicspline(smp, tolerance=TCB_TOLERANCE * _value_scale(smp, rotation), rotation=rotation)
     lost.extend(f"{label}: {w.message}" for w in caught if issubclass(w.category, LossyConversionWarning))
-    return out if isinstance(out, Sampler) and out.interpolation in GLTF_INTERPOLATIONS else None
+    return out
 
 
 def convert_unsupported(smp: Sampler, rotation: bool, rate: float, label: str, lost: list[str]) -> Sampler:
     """A sampler glTF can store for one whose interpolation it lacks (TCB ...)."""
-    if smp.interpolation.upper() == "TCB":
-        out = _with_tcb_module(smp, rotation, label, lost)
-        if out is not None:
-            return out
+    if smp.interpolation == "TCB":
+        return _tcb_to_cubicspline(smp, rotation, label, lost)
     try:
         times, values = _resample(smp, rotation, rate)
     except (ValueError, ImportError):
