@@ -80,3 +80,27 @@ def test_slicing_a_joint_that_drives_nothing_changes_nothing():
     sliced, report = slice_limb(scene, 1)
     assert report.removed_vertices == {}
     assert sliced.meshes[0] is scene.meshes[0]
+
+
+def test_demo_character_loses_its_left_forearm_and_hand():
+    scene = animkit.demo_character()
+    mesh, skin = scene.meshes[0], scene.skins[0]
+    limb = {scene.node_index("forearm_l"), scene.node_index("hand_l")}
+    in_limb = np.isin(skin.joints[mesh.joints], list(limb))
+    expected = int(((mesh.weights * in_limb).sum(axis=1) > 0.5).sum())
+    sliced, report = slice_limb(scene, "forearm_l")
+    animkit.validate(sliced)
+    assert report.removed_vertices == {0: expected} and expected > 300
+    out = sliced.meshes[0]
+    holes = report.holes[0]
+    assert out.num_vertices == mesh.num_vertices - expected + holes
+    # the cap centres sit at the elbow's bind position and follow the upper arm
+    elbow = np.linalg.inv(skin.inverse_bind[np.flatnonzero(skin.joints == scene.node_index("forearm_l"))[0]])[:3, 3]
+    np.testing.assert_allclose(out.positions[-holes:], np.tile(elbow, (holes, 1)), atol=1e-6)
+    upper = int(np.flatnonzero(skin.joints == scene.node_index("upper_arm_l"))[0])
+    assert np.all(out.joints[-holes:, 0] == upper) and np.all(out.weights[-holes:, 0] == 1.0)
+    # nothing left of the forearm: no remaining vertex is mostly driven by the limb
+    left = np.isin(skin.joints[out.joints], list(limb))
+    assert ((out.weights * left).sum(axis=1) > 0.5).sum() == 0
+    wave = animkit.evaluate(sliced, "wave", 1.0).meshes[0].positions
+    assert wave.shape == (out.num_vertices, 3) and np.all(np.isfinite(wave))
