@@ -16,6 +16,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import AnimkitError
+from animkit.scene.model import Animation, Scene
 
 COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
 
@@ -58,6 +59,22 @@ def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scen
 
 class UsageError(AnimkitError):
     """A command-line mistake (exit status 2)."""
+
+
+def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
+    """--legs/--torso (Quake 3 players), else --animation (name or index), else the first clip."""
+    if getattr(args, "legs", None) or getattr(args, "torso", None):
+        if "q3_player" not in scene.extras:
+            raise UsageError("--legs/--torso need a Quake 3 player folder (lower/upper/head.md3 + animation.cfg)")
+        from animkit.io.md3 import player_animation
+
+        return player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
+    name: str | int | None = args.animation
+    if isinstance(name, str) and name.isdigit():
+        name = int(name)
+    if isinstance(name, int) and not 0 <= name < len(scene.animations):
+        raise UsageError(f"--animation {name}: the scene has {len(scene.animations)} animations")
+    return scene.animation(name)
 
 
 def print_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
@@ -146,14 +163,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
-    anim: str | int | None = args.animation
-    if anim is not None and anim.isdigit():
-        anim = int(anim)
-    if args.legs or args.torso:
-        from animkit.io.md3 import player_animation
-
-        anim = player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
-    frame = evaluate(scene, anim, args.time)
+    frame = evaluate(scene, pick_animation(scene, args), args.time)
     arrays = {"node_world": frame.node_world, "time": np.float64(args.time)}
     for i, mf in enumerate(frame.meshes):
         arrays[f"mesh_{i}_positions"] = mf.positions

@@ -38,6 +38,7 @@ from animkit.io.quake import (
     Z_UP_TO_Y_UP,
     Clip,
     memory_comparison,
+    read_header,
     texture_material,
     tree_root,
     weights_sampler,
@@ -101,11 +102,7 @@ def _field_offset(name: str) -> int:
 
 def parse_header(data: bytes, path: Any = None) -> dict[str, int]:
     """The 68-byte header, each field checked against the limits and the file size."""
-    if not data:
-        raise FormatError("the file is empty", path, offset=0)
-    if data[:4] != MAGIC:
-        raise FormatError(f"not an MD2 file (magic {bytes(data[:4])!r}, expected {MAGIC!r})", path, offset=0)
-    h = read_array(data, 0, HEADER, 1, "MD2 header", path)[0]
+    h = read_header(data, MAGIC, HEADER, "MD2", path)
     hdr = {name: int(h[name]) for name in HEADER.names[1:]}
 
     def bad(name: str, why: str) -> FormatError:

@@ -39,6 +39,7 @@ from animkit.io.quake import (
     Z_UP_TO_Y_UP,
     Clip,
     memory_comparison,
+    read_header,
     surface_key,
     tag_rotations,
     tag_samplers,
@@ -143,11 +144,7 @@ def _check_count(value: int, limit: int, what: str, path: Any, offset: int, mini
 
 def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
     """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
-    if not data:
-        raise FormatError("the file is empty", path, offset=0)
-    if data[:4] != MAGIC:
-        raise FormatError(f"not an MD3 file (magic {bytes(data[:4])!r}, expected {MAGIC!r})", path, offset=0)
-    h = read_array(data, 0, HEADER, 1, "MD3 header", path)[0]
+    h = read_header(data, MAGIC, HEADER, "MD3", path)
     hdr = {n: int(h[n]) for n in HEADER.names if n not in ("ident", "name")}
     hdr["name"] = h["name"].split(b"\0", 1)[0].decode("latin-1")
     if hdr["version"] != VERSION:

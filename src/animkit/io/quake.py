@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
+from animkit.io.binary import read_array
 from animkit.io.paths import resolve_inside
 from animkit.scene.model import Animation, Material, Sampler
 from animkit.scene.transforms import matrix3_to_quat
@@ -439,6 +441,15 @@ def texture_material(root: Path, surface: str, name: str) -> Material:
     if image != name:
         mat.extras["shader"] = name
     return mat
+
+
+def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: Any = None) -> np.void:
+    """The fixed header record of an MD2/MD3 file, after the empty-file and magic checks."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if data[:4] != magic:
+        raise FormatError(f"not an {what} file (magic {bytes(data[:4])!r}, expected {magic!r})", path, offset=0)
+    return read_array(data, 0, header, 1, f"{what} header", path)[0]
 
 
 # -- the study's memory comparison ---------------------------------------------------------------

@@ -11,6 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
+from animkit.cli import pick_animation
 from animkit.errors import AnimkitError
 from animkit.scene.model import Animation, Scene
 
@@ -43,22 +44,6 @@ def load_for_render(args: argparse.Namespace) -> tuple[Scene, str | None]:
         return animkit.load(args.file, **options), args.file
     except TypeError as exc:  # an option this format does not take (e.g. --weapon on one .md3 file)
         raise AnimkitError(f"{args.file}: {exc}") from None
-
-
-def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
-    """--legs/--torso (Quake 3 players), else --animation (name or index), else the first clip."""
-    if getattr(args, "legs", None) or getattr(args, "torso", None):
-        if "q3_player" not in scene.extras:
-            raise AnimkitError("--legs/--torso need a Quake 3 player folder (lower/upper/head.md3 + animation.cfg)")
-        from animkit.io.md3 import player_animation
-
-        return player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
-    name: str | int | None = args.animation
-    if isinstance(name, str) and name.isdigit():
-        name = int(name)
-    if isinstance(name, int) and not 0 <= name < len(scene.animations):
-        raise AnimkitError(f"--animation {name}: the scene has {len(scene.animations)} animations")
-    return scene.animation(name)
 
 
 def render_times(args: argparse.Namespace, animation: Animation | None, suffix: str) -> Any:
