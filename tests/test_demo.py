@@ -161,3 +161,13 @@ def test_info_demo_json_keys(capsys) -> None:
     assert [(a["name"], a["duration_s"]) for a in info["animations"]] == [("walk", 1.0), ("wave", 2.0)]
     assert set(info["animations"][0]) == {"name", "duration_s", "num_channels", "num_keys"}
     assert info["memory_bytes"] > 0
+
+
+def test_an_old_video_alone_stops_the_demo_before_it_writes_anything(tmp_path) -> None:
+    from animkit.demo.run import VIDEO
+
+    (tmp_path / VIDEO).write_bytes(b"an earlier video")
+    with pytest.raises(FileExistsError, match=VIDEO):
+        run_demo(tmp_path, quiet=True, repeats=1, video=True)
+    assert sorted(p.name for p in tmp_path.iterdir()) == [VIDEO]
+    assert (tmp_path / VIDEO).read_bytes() == b"an earlier video"

@@ -35,6 +35,7 @@ from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
 from animkit.scene.model import Animation, Mesh, Scene
 
 OUTPUTS = ("skeletal.npz", "baked.npz", "report.json")
+VIDEO = "skeletal_vs_baked.mp4"
 PLAYBACK_HZ = 60.0  # the display rate at which both methods are played, timed and written
 TIMED_TIMES = 32  # clip times per timing pass (each timed ``repeats`` times)
 
@@ -107,7 +108,7 @@ def write_video(out_dir: Path, baked: Scene, frames: BakedFrames, force: bool,
         return None
     from animkit.render.video import write_demo_video
 
-    return write_demo_video(out_dir, scene, anim, baked, fps=30.0, force=force)
+    return write_demo_video(out_dir, scene, anim, baked, fps=30.0, force=force, name=VIDEO)
 
 
 def write_frames(out_dir: Path, mesh: Mesh, frames: BakedFrames, play: np.ndarray, skeletal_play: np.ndarray) -> dict[str, str]:
@@ -191,7 +192,7 @@ def run_demo(
     """
     started = time.perf_counter()
     out_dir = Path(out_dir)
-    check_outputs(out_dir, OUTPUTS, force)
+    check_outputs(out_dir, OUTPUTS + ((VIDEO,) if video else ()), force)  # before anything is written
     scene = build_character()
     anim = scene.animation(animation)
     frames = sample_instances(scene, anim, frame_times(0.0, anim.duration, fps))[0]
