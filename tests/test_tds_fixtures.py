@@ -33,9 +33,13 @@ def zup_world(scene: animkit.Scene, frame: float) -> tuple[np.ndarray, list]:
 
 
 def mesh_points(scene: animkit.Scene, name: str, frame: float) -> np.ndarray:
+    """World points of the object's vertices in the file's order (normals split vertices; map them back)."""
     i = scene.node_index(name)
     _, meshes = zup_world(scene, frame)
-    return next(p for m, p in meshes if m.node == i)
+    frame_mesh, points = next((m, p) for m, p in meshes if m.node == i)
+    source = scene.meshes[frame_mesh.mesh].extras["source_vertex"]
+    _, first = np.unique(source, return_index=True)
+    return points[first]
 
 
 def rz(deg: float) -> np.ndarray:

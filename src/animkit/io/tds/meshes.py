@@ -15,6 +15,7 @@ import numpy as np
 
 from animkit.io.paths import resolve_inside
 from animkit.io.tds.editor import MaterialEntry, TriObject
+from animkit.ops.normals import compute_normals
 from animkit.scene.model import Material, Mesh
 
 
@@ -84,10 +85,14 @@ def _mesh(obj: TriObject, positions: np.ndarray, faces: np.ndarray, keep: np.nda
         positions, indices = positions[keep], remap[indices]
         uvs = None if uvs is None else uvs[keep]
     more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
+    groups = np.zeros(faces.shape[0], np.int64)  # no smoothing chunk: every face is flat, as in 3D Studio
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
         more["smoothing_groups"] = obj.smoothing[faces].copy()
-    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
+        groups = more["smoothing_groups"]
+    mesh = Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
                 material=None if material < 0 else int(material), extras={**extras, **more})
+    # normals from the smoothing groups; vertices split where their faces' groups differ
+    return compute_normals(mesh, groups)
 
 
 def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],

@@ -1,0 +1,61 @@
+"""Vertex normals from smoothing groups (3D Studio's rule)."""
+
+from __future__ import annotations
+
+import numpy as np
+
+import animkit
+from animkit import Mesh
+from animkit.ops.normals import compute_normals
+from helpers import corpus_dir
+
+
+def cube() -> Mesh:
+    v = np.array([[x, y, z] for x in (0, 1) for y in (0, 1) for z in (0, 1)], float)
+    quads = [(0, 1, 3, 2), (4, 6, 7, 5), (0, 4, 5, 1), (2, 3, 7, 6), (0, 2, 6, 4), (1, 5, 7, 3)]
+    faces = [t for a, b, c, d in quads for t in ((a, b, c), (a, c, d))]
+    return Mesh("cube", positions=v, indices=faces, uvs=v[:, :2])
+
+
+def test_one_group_gives_smooth_corner_normals():
+    out = compute_normals(cube(), np.ones(12, int))
+    assert out.num_vertices == 8
+    # area-weighted over the triangles at each corner: vertex 0 touches two triangles of each side
+    np.testing.assert_allclose(out.normals[0], [-np.sqrt(1 / 3)] * 3, atol=1e-6)
+    outward = (out.positions - 0.5) / np.linalg.norm(out.positions - 0.5, axis=1)[:, None]
+    assert np.all(np.sum(out.normals * outward, axis=1) > 0.9)
+    np.testing.assert_allclose(np.linalg.norm(out.normals, axis=1), 1.0, atol=1e-6)
+
+
+def test_a_group_per_side_or_none_gives_flat_sides():
+    for groups in (np.repeat(1 << np.arange(6), 2), np.zeros(12, int)):
+        out = compute_normals(cube(), groups)
+        assert out.num_vertices == 24  # each corner of the cube split three ways
+        tri = out.indices.astype(int)
+        n = out.normals[tri]
+        assert np.allclose(n[:, 0], n[:, 1]) and np.allclose(n[:, 0], n[:, 2])
+        assert np.unique(np.round(out.normals, 6), axis=0).shape[0] == 6
+        # the uvs follow the split vertices
+        np.testing.assert_array_equal(out.uvs, cube().uvs[out.extras["source_vertex"]])
+
+
+def test_shared_bit_smooths_only_those_faces():
+    # top (+Z) and front (+X) sides share bit 1; the others are flat
+    groups = np.zeros(12, int)
+    groups[[2, 3]] = 0b10  # the quad (4, 6, 7, 5): x = 1 side
+    groups[[10, 11]] = 0b11  # the quad (1, 5, 7, 3): z = 1 side
+    out = compute_normals(cube(), groups)
+    corner = np.flatnonzero((out.positions == [1, 1, 1]).all(axis=1))
+    normals = out.normals[corner].astype(np.float64)
+    s = np.sqrt(0.5)
+    assert np.any(np.abs(normals - [s, 0, s]).max(axis=1) < 1e-6)  # the two smoothed sides meet half-way
+    assert np.any(np.abs(normals - [0, 1, 0]).max(axis=1) < 1e-6)  # the flat y = 1 side keeps its own
+    assert len(corner) == 2
+
+
+def test_3ds_corpus_meshes_get_unit_normals():
+    scene = animkit.load(corpus_dir() / "assimp" / "3DS" / "nonbsd" / "jeep1.3ds")
+    for mesh in scene.meshes:
+        assert mesh.normals is not None and mesh.normals.shape == mesh.positions.shape
+        np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
+        assert mesh.extras["source_vertex"].shape == (mesh.num_vertices,)
