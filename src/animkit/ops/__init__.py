@@ -1,6 +1,9 @@
 """Offline Scene -> Scene operations.  Each is called explicitly and says what it drops."""
 
 from animkit.ops.bake import BakedFrames, bake, bake_frames, frame_times, sample_instances
+from animkit.ops.normals import compute_normals
+from animkit.ops.reduce import ReductionReport, reduce_animation, reduce_sampler
+from animkit.ops.slice import SliceReport, slice_limb
 from animkit.ops.weights import (
     apply_auto_weights,
     auto_weights,
@@ -12,14 +15,20 @@ from animkit.ops.weights import (
 
 __all__ = [
     "BakedFrames",
+    "ReductionReport",
+    "SliceReport",
     "apply_auto_weights",
     "auto_weights",
     "bake",
     "bake_frames",
     "bone_radii",
     "bone_segments",
+    "compute_normals",
     "frame_times",
+    "reduce_animation",
+    "reduce_sampler",
     "sample_instances",
     "segment_distances",
+    "slice_limb",
     "top_k_weights",
 ]
