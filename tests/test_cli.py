@@ -7,9 +7,9 @@ import subprocess
 import sys
 
 import numpy as np
-from test_bvh import MINIMAL
 
 from animkit.cli import main
+from test_bvh import MINIMAL
 
 
 def test_info_json_is_one_stable_object(tmp_path, capsys):
