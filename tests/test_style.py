@@ -29,7 +29,7 @@ def test_no_machine_paths_in_tracked_files():
         if path.suffix in {".png", ".jpg", ".glb", ".bin"} or not path.is_file():
             continue
         text = path.read_text(errors="ignore")
-        for needle in ("/work/", "/root/", "/farm/"):
+        for needle in ("/" + top + "/" for top in ("work", "root", "farm")):  # spelled so this file does not match
             if needle in text:
                 bad.append(f"{name}: {needle}")
     assert not bad, bad
