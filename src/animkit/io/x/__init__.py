@@ -33,10 +33,11 @@ from typing import Any
 from animkit.errors import FormatError
 from animkit.io.registry import Format
 from animkit.io.x import mszip
+from animkit.io.x.bintokens import tokenize_binary
 from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, to_scene
 from animkit.io.x.parser import XFile, parse_objects
 from animkit.io.x.templates import read_file
-from animkit.io.x.tokens import strict_numbers, tokenize_binary, tokenize_text
+from animkit.io.x.tokens import strict_numbers, tokenize_text
 from animkit.scene.model import Scene
 
 ENCODINGS = {b"txt ": "text", b"bin ": "binary", b"tzip": "text (MSZIP)", b"bzip": "binary (MSZIP)"}

@@ -40,6 +40,7 @@ import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning
 from animkit.io.paths import resolve_inside
+from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
@@ -141,6 +142,25 @@ def triangulate(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([c0, c0 + j + 1, c0 + j], axis=1), face
 
 
+def unique_corners(vertex: np.ndarray, normal: np.ndarray | None, nv: int, nn: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(vertex * nn + normal, return_inverse=True)`` (just ``vertex`` without normals), sort-free.
+
+    vertex (C,) in 0..nv-1, normal (C,) in 0..nn-1.  When each vertex always
+    comes with the same normal (the usual case) the unique keys are the used
+    vertices in order: a mark and a running count over nv instead of a sort.
+    """
+    if normal is not None:
+        paired = np.full(nv, -1, np.int64)
+        paired[vertex] = normal
+        if not np.array_equal(paired[vertex], normal):
+            return np.unique(vertex * nn + normal, return_inverse=True)
+    used = np.zeros(nv, bool)
+    used[vertex] = True
+    verts = np.flatnonzero(used)
+    inverse = (np.cumsum(used) - 1)[vertex]
+    return (verts if normal is None else verts * nn + paired[verts]), inverse
+
+
 def build_parts(xm: XMesh, path: Any) -> list[tuple[Mesh, int, np.ndarray]]:
     """One Mesh per material used: (mesh, material slot of the XMesh, (V,) source vertex per vertex)."""
     if np.any(xm.face_sizes < 3):
@@ -149,12 +169,11 @@ def build_parts(xm: XMesh, path: Any) -> list[tuple[Mesh, int, np.ndarray]]:
     slots = xm.face_materials[face] if xm.face_materials is not None else np.zeros(face.shape[0], np.int64)
     nn = 0 if xm.normals is None else xm.normals.shape[0]
     parts = []
-    for slot in np.unique(slots).tolist():
+    few = slots.shape[0] < 64 or slots.max() > 65535  # np.unique's values, without its first-call import of np.ma
+    for slot in sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist():
         corners = tris[slots == slot].reshape(-1)
-        key = xm.face_indices[corners]
-        if nn:
-            key = key * nn + xm.normal_face_indices[corners]
-        unique, inverse = np.unique(key, return_inverse=True)
+        unique, inverse = unique_corners(xm.face_indices[corners], xm.normal_face_indices[corners] if nn else None,
+                                         xm.positions.shape[0], nn)
         src = unique // nn if nn else unique
         mesh = Mesh(
             name=xm.name,
@@ -374,34 +393,60 @@ def set_rate(xs: XAnimationSet, ticks_per_second: float | None, path: Any) -> fl
     return DEFAULT_TICKS_PER_SECOND
 
 
+def _sort_tracks(tracks: list[list[Any]]) -> int:
+    """Sort the keys of every track whose times do not rise (``_sorted_keys``); returns how many were.
+
+    One comparison over all tracks' times finds them; only those are touched.
+    """
+    ticks = np.concatenate([t[2] for t in tracks])
+    ends = np.cumsum([t[2].shape[0] for t in tracks])
+    falls = np.flatnonzero(~(ticks[1:] > ticks[:-1]))
+    owner = np.searchsorted(ends, falls, side="right")
+    falling = sorted(set(owner[falls + 1 < ends[owner]].tolist()))
+    for i in falling:
+        tracks[i][2], tracks[i][3], _ = _sorted_keys(tracks[i][2], tracks[i][3])
+    return len(falling)
+
+
+def _samplers(tracks: list[list[Any]], rate: float) -> list[Sampler]:
+    """LINEAR samplers of all tracks: seconds and float32 values converted in one step per width, then cut."""
+    seconds = cut(np.concatenate([t[2] for t in tracks]) / rate, [t[2].shape[0] for t in tracks])
+    values: list[Any] = [None] * len(tracks)
+    for width in sorted({t[3].shape[1] for t in tracks}):
+        pick = [i for i, t in enumerate(tracks) if t[3].shape[1] == width]
+        block = np.concatenate([tracks[i][3] for i in pick]).astype(np.float32)
+        for i, v in zip(pick, cut(block, [tracks[i][3].shape[0] for i in pick]), strict=True):
+            values[i] = v
+    return [Sampler(t, v, "LINEAR") for t, v in zip(seconds, values, strict=True)]
+
+
 def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: Any) -> Animation:
     """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations)."""
     anim = Animation(xs.name, extras={"ticks_per_second": rate})
-    reordered = 0
-    tracks: list[tuple[int, str, np.ndarray, np.ndarray]] = []
+    tracks: list[list[Any]] = []  # [node, path, ticks, values]
     for xa in xs.animations:
         node = node_by_name.get(xa.frame) if xa.frame is not None else None
         if node is None:
             _warn(path, f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
             continue
-        for target, (ticks, values) in key_tracks(xa).items():
-            if ticks.shape[0]:
-                ticks, values, changed = _sorted_keys(ticks, values)
-                reordered += changed
-                tracks.append((node, target, ticks, values))
+        tracks.extend([node, target, ticks, values] for target, (ticks, values) in key_tracks(xa).items()
+                      if ticks.shape[0])
         if xa.open_closed is not None:
             anim.extras.setdefault("x_options", []).append(
                 {"node": node, "open_closed": xa.open_closed, "position_quality": xa.position_quality})
+    if not tracks:
+        return anim
+    reordered = _sort_tracks(tracks)
     if reordered:
         _warn(path, f"animation set {xs.name!r}: {reordered} key lists were out of order or repeated a time; "
               "sorted, last key per time kept")
     raw = [t[3] for t in tracks if t[1] == "rotation_wxyz"]
-    quats = iter(np.split(to_rh_quat(np.concatenate(raw)), np.cumsum([len(r) for r in raw])[:-1]) if raw else [])
-    for node, target, ticks, values in tracks:
-        if target == "rotation_wxyz":
-            target, values = "rotation", next(quats)
-        anim.samplers.append(Sampler(ticks / rate, values, "LINEAR"))
-        anim.channels.append(Channel(len(anim.samplers) - 1, node, target))
+    quats = iter(cut(to_rh_quat(np.concatenate(raw)), [len(r) for r in raw]) if raw else [])
+    for t in tracks:
+        if t[1] == "rotation_wxyz":
+            t[1], t[3] = "rotation", next(quats)
+    anim.samplers = _samplers(tracks, rate)
+    anim.channels = [Channel(i, t[0], t[1]) for i, t in enumerate(tracks)]
     return anim
 
 

@@ -20,6 +20,7 @@ import numpy as np
 
 from animkit.errors import LossyConversionWarning
 from animkit.io.x import tokens as tk
+from animkit.io.x.keys import batch_keys
 from animkit.io.x.parser import (
     XAnimation,
     XAnimationSet,
@@ -226,10 +227,11 @@ def read_keys(ts: TokenStream, obj: XObject, values: np.ndarray | None = None) -
 
 
 def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
-                   numbers: dict[int, np.ndarray] | None = None) -> XAnimation:
+                   numbers: dict[int, np.ndarray] | None = None, ready: dict[int, XKeys] | None = None) -> XAnimation:
     """Animation: one ``{frame}`` reference (before or after the keys), AnimationKey, AnimationOptions.
 
-    ``numbers`` maps ``id(key object)`` to its numbers when they were read in bulk.
+    ``numbers`` maps ``id(key object)`` to its numbers when they were read in
+    bulk, ``ready`` to its XKeys when ``keys.batch_keys`` read it.
     """
     anim = XAnimation(obj.name, obj.refs[0] if obj.refs else None)
     if len(obj.refs) > 1:
@@ -237,7 +239,10 @@ def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
     for child in obj.children:
         t = child.template.lower()
         if t == "animationkey":
-            anim.keys.append(read_keys(ts, child, None if numbers is None else numbers.get(id(child))))
+            done = None if ready is None else ready.get(id(child))
+            if done is None:
+                done = read_keys(ts, child, None if numbers is None else numbers.get(id(child)))
+            anim.keys.append(done)
         elif t == "animationoptions":
             v = _nums(ts, child).take(0, 2, "AnimationOptions")
             anim.open_closed, anim.position_quality = int(v[0]), int(v[1])
@@ -253,8 +258,10 @@ def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skippe
         if child.template.lower() != "animation":
             _skip(skipped, child)
     keys = [k for a in anims for k in a.children if k.template.lower() == "animationkey"]
-    numbers = dict(zip(map(id, keys), tk.numbers_many(ts, [k.nums for k in keys]), strict=True))
-    return XAnimationSet(obj.name, [read_animation(ts, a, skipped, numbers) for a in anims], rate)
+    arrays = tk.numbers_many(ts, [k.nums for k in keys])
+    numbers = dict(zip(map(id, keys), arrays, strict=True))
+    ready = {id(k): x for k, x in zip(keys, batch_keys(arrays), strict=True) if x is not None}
+    return XAnimationSet(obj.name, [read_animation(ts, a, skipped, numbers, ready) for a in anims], rate)
 
 
 def _ticks(ts: TokenStream, obj: XObject) -> float | None:

@@ -1,16 +1,16 @@
-"""DirectX .x tokenizers: the text and the binary encodings give one token stream.
+"""DirectX .x token stream; the text tokenizer (the binary one is ``bintokens``).
 
 Spec: Microsoft "DirectX File Format" (text and binary encodings), read with
-the pitfalls of ``docs/formats.md`` section 1: binary tokens are 2 bytes, the
-string terminator is a 2-byte token, integer lists are u32, float lists are
-f32 or f64 (header ``0032`` / ``0064``).
+the pitfalls of ``docs/formats.md`` section 1.
 
 Both tokenizers return a ``TokenStream`` of parallel lists (``kinds``,
 ``values``, ``offsets``).  Numbers are never tokenized one by one: in text, a
 maximal run of numbers and separators (``,`` ``;`` whitespace) is ONE token
-whose value is its ``(start, end)`` byte span, converted later in a single
-vectorised step (``numbers``); in binary a list record is one token holding a
-float64 array.  Separators carry no meaning here (real exporters get them
+whose value is its ``(start, end)`` byte span; in binary a run of list
+records is one token.  All numbers of a file are converted in one vectorised
+pass when it is tokenized (``index_numbers`` with ``decimals.plain_values``;
+``bintokens.index_lists``), and ``numbers`` hands each object its slice of
+that array.  Separators carry no meaning here (real exporters get them
 wrong), so the parser reads numbers as a flat stream, as assimp does.
 """
 
@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import contextlib
 import re
-import struct
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
@@ -27,6 +26,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import FormatError
+from animkit.io.x import decimals
 
 # token kinds
 WORD, STRING, OPEN, CLOSE, GUID, NUMS, TEMPLATE, PUNCT = range(8)
@@ -35,28 +35,25 @@ KIND_NAMES = ("name", "string", "'{'", "'}'", "GUID", "numbers", "template", "pu
 MAX_NAME_BYTES = 4096
 """Longest name or string accepted (bytes); longer ones are taken as corrupt data."""
 
-_RUN = rb"[-+0-9.,;\s]"
-_SPECIAL = rb"(?:[eE][-+]?\d|\#[A-Z]+)"  # exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J
+_WS = rb" \t\n\r\f\v"  # what \s matches in bytes patterns; spelled out, the regex engine scans a run faster
+_RUN = rb"[-+0-9.,;" + _WS + rb"]"
+_SPECIAL = rb"(?:[eE][-+]?[0-9]|\#[A-Z]+)"  # exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J
 # a run of numbers: starts like a number, continues over digits / signs / dots / separators, may hold
 # exponents and 1.#IND-style values, and must not end glued to a name (backtracking shortens it)
-_NUMBER_RUN = rb"[-+]?\.?\d" + _RUN + rb"*(?:" + _SPECIAL + _RUN + rb"*)*(?![\w#\"])"
+_NUMBER_RUN = rb"[-+]?\.?[0-9]" + _RUN + rb"*(?:" + _SPECIAL + _RUN + rb"*)*(?![a-zA-Z0-9_#\"])"
 _TEXT = re.compile(
-    rb"[\s,;]*(?:"
+    rb"[" + _WS + rb",;]*(?:"
     rb"(?P<num>" + _NUMBER_RUN + rb")"
     rb"|(?P<cmt>(?://|\#)[^\n]*)"
     rb"|(?P<str>\"[^\"]*\"?)"
     rb"|(?P<open>\{)|(?P<close>\})"
     rb"|(?P<guid><[^>\n]*>?)"
     rb"|(?P<punct>[\[\]()<>])"
-    rb"|(?P<word>[^\s{}\",;<>\[\]()]+))",
+    rb"|(?P<word>[^" + _WS + rb"{}\",;<>\[\]()]+))",
     re.DOTALL,
 )
 _SEPARATORS = bytes.maketrans(b",;\t\r\n", b"     ")
 _IND = re.compile(rb"[-+]?\d+\.?\d*\#[A-Z]+\d*")
-
-_BIN_PUNCT = {12, 13, 14, 15, 16, 17, 18, 19, 20}
-_BIN_KEYWORDS = {40: "WORD", 41: "DWORD", 42: "FLOAT", 43: "DOUBLE", 44: "CHAR", 45: "UCHAR", 46: "SWORD",
-                 47: "SDWORD", 48: "VOID", 49: "STRING", 50: "UNICODE", 51: "CSTRING", 52: "ARRAY"}
 
 
 @dataclass
@@ -68,7 +65,10 @@ class TokenStream:
     ``data`` (text NUMS) or a list of ``(is_float, start, count)`` list
     records in a row (binary NUMS); offsets[i] is the
     byte offset of the token in ``data`` (the body: file offset - 16);
-    ``compressed`` says the body was inflated from MSZIP blocks.
+    ``compressed`` says the body was inflated from MSZIP blocks.  Text:
+    ``every`` holds the plain decimals of all NUMS tokens (read-only) and
+    ``ranges`` maps a NUMS span's start to its slice of ``every`` (tokens
+    holding anything else are absent: ``numbers`` parses them itself).
     """
 
     data: bytes
@@ -79,6 +79,8 @@ class TokenStream:
     compressed: bool = False
     path: Any = None
     float_bits: int = 32
+    every: np.ndarray | None = None
+    ranges: dict[int, tuple[int, int]] = field(default_factory=dict)
 
 
 def error(ts: TokenStream, offset: int, reason: str) -> FormatError:
@@ -107,139 +109,111 @@ def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> To
     if b"\0" in data:  # NUL counts as whitespace (Wine); some writers pad with it
         data = data.replace(b"\0", b" ")
     ts = TokenStream(data, False, compressed=compressed, path=path)
-    kinds, values, offsets = ts.kinds, ts.values, ts.offsets
+    kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
+    spans: list[tuple[int, int]] = []
+    span = spans.append
     for m in _TEXT.finditer(data):
-        group = m.lastgroup
-        start = m.start(group)
-        if group == "num":
-            kinds.append(NUMS)
-            values.append((start, m.end(group)))
-        elif group == "word":
-            text = m.group(group)
-            if len(text) > MAX_NAME_BYTES:
+        g = m.lastindex  # the one group that matched: 1 num .. 8 word, in _TEXT's order
+        start, end = here = m.span(g)
+        if g == 4 or g == 5:
+            kind(OPEN if g == 4 else CLOSE)
+            value(None)
+        elif g == 8:
+            text = data[start:end]
+            if end - start > MAX_NAME_BYTES:
                 raise error(ts, start, f"a name of {len(text)} bytes (more than {MAX_NAME_BYTES})")
-            kinds.append(TEMPLATE if text.lower() == b"template" else WORD)
-            values.append(_decode(text))
-        elif group == "open" or group == "close":
-            kinds.append(OPEN if group == "open" else CLOSE)
-            values.append(None)
-        elif group == "str":
-            text = m.group(group)
+            kind(TEMPLATE if text.lower() == b"template" else WORD)
+            value(_decode(text))
+        elif g == 1:
+            kind(NUMS)
+            value(here)
+            span(here)
+        elif g == 3:
+            text = data[start:end]
             if len(text) < 2 or not text.endswith(b'"'):
                 raise error(ts, start, "a string without its closing quote")
             if len(text) - 2 > MAX_NAME_BYTES:
                 raise error(ts, start, f"a string of {len(text) - 2} bytes (more than {MAX_NAME_BYTES})")
-            kinds.append(STRING)
-            values.append(_decode(text[1:-1]))
-        elif group == "guid":
-            text = m.group(group)
+            kind(STRING)
+            value(_decode(text[1:-1]))
+        elif g == 6:
+            text = data[start:end]
             if not text.endswith(b">"):
                 raise error(ts, start, "a GUID without its closing '>'")
-            kinds.append(GUID)
-            values.append(_decode(text[1:-1]))
-        elif group == "punct":
-            kinds.append(PUNCT)
-            values.append(m.group(group).decode("ascii"))
+            kind(GUID)
+            value(_decode(text[1:-1]))
+        elif g == 7:
+            kind(PUNCT)
+            value(data[start:end].decode("ascii"))
         else:
             continue  # comment
-        offsets.append(start)
+        offset(start)
+    index_numbers(ts, spans)
     return ts
 
 
-def _u32(data: bytes, p: int, ts: TokenStream, what: str) -> int:
-    if p + 4 > len(data):
-        raise error(ts, p, f"the file ends inside {what}")
-    return struct.unpack_from("<I", data, p)[0]
+_CUT = re.compile(rb"[" + _WS + rb",;]")
 
 
-def _bin_numbers(data: bytes, p: int, tok: int, ts: TokenStream, fsize: int) -> tuple[list[tuple[bool, int, int]], int]:
-    """Consecutive integer / integer-list / float-list records from ``p`` (just past token ``tok``).
+def _pieces(data: bytes, spans: list[tuple[int, int]], block: int) -> list[list[tuple[int, int, int]]]:
+    """``(start, end, token)`` sub-spans of ``spans`` in groups of about ``block`` bytes (long runs cut at a separator)."""
+    pieces: list[list[tuple[int, int, int]]] = [[]]
+    size = 0
+    for t, (s, e) in enumerate(spans):
+        while True:
+            m = _CUT.search(data, s + block, e) if e - s > block else None
+            cut = e if m is None else m.start()
+            if size and size + cut - s > block:
+                pieces.append([])
+                size = 0
+            pieces[-1].append((s, cut, t))
+            size += cut - s + 1
+            if m is None:
+                break
+            s = cut
+    return pieces
 
-    Returns their parts ``(is_float, offset, count)`` (bounds checked, converted later by
-    ``numbers``) and the offset past the last one.  One NUMS token for a whole run of lists
-    keeps the per-record cost to a few integer operations.
+
+def index_numbers(ts: TokenStream, spans: list[tuple[int, int]]) -> None:
+    """Convert the plain decimals of every text NUMS token (``spans``, in order) at once (``decimals.plain_values``).
+
+    Fills ``ts.every`` and ``ts.ranges``; a token with any other byte or an
+    unusual number is left out of ``ranges`` (read later by ``numbers``, which
+    reports its errors).  The runs are converted ``decimals.BLOCK`` bytes at a
+    time: the temporaries of one block are reused by the next, where fresh
+    arrays for a whole file cost a page fault per 4 KiB.
     """
-    parts = []
-    n = len(data)
-    while True:
-        if tok == 3:
-            if p + 4 > n:
-                raise error(ts, p, "the file ends inside an integer")
-            parts.append((False, p, 1))
-            p += 4
-        else:
-            if p + 4 > n:
-                raise error(ts, p, "the file ends inside a list")
-            count = data[p] | (data[p + 1] << 8) | (data[p + 2] << 16) | (data[p + 3] << 24)
-            size = fsize if tok == 7 else 4
-            if count * size > n - p - 4:
-                what = "a float list" if tok == 7 else "an integer list"
-                raise error(ts, p, f"{what} of {count} values needs {count * size} bytes, only {n - p - 4} are left")
-            parts.append((tok == 7, p + 4, count))
-            p += 4 + count * size
-        if p + 2 > n or data[p + 1] != 0 or data[p] not in (3, 6, 7):
-            return parts, p
-        tok = data[p]
-        p += 2
-
-
-def _bin_text(data: bytes, p: int, ts: TokenStream, what: str) -> tuple[str, int]:
-    count = _u32(data, p, ts, what)
-    p += 4
-    if count > MAX_NAME_BYTES:
-        raise error(ts, p - 4, f"{what} of {count} bytes (more than {MAX_NAME_BYTES})")
-    if p + count > len(data):
-        raise error(ts, p - 4, f"{what} of {count} bytes runs past the end of the file")
-    return _decode(data[p:p + count]), p + count
-
-
-def tokenize_binary(data: bytes, float_size: int, path: Any = None, compressed: bool = False) -> TokenStream:
-    """Tokens of a binary .x body: 2-byte tokens, records as in formats.md 1.3."""
-    ts = TokenStream(data, True, compressed=compressed, path=path, float_bits=float_size)
-    kinds, values, offsets = ts.kinds, ts.values, ts.offsets
-    fsize = 4 if float_size == 32 else 8
-    p, n = 0, len(data)
-    while p < n:
-        if p + 2 > n:
-            raise error(ts, p, "the file ends inside a token")
-        start = p
-        tok = data[p] | (data[p + 1] << 8)
-        p += 2
-        if tok == 1:
-            value, p = _bin_text(data, p, ts, "a name")
-            kinds.append(TEMPLATE if value.lower() == "template" else WORD)
-        elif tok == 2:
-            value, p = _bin_text(data, p, ts, "a string")
-            if p + 2 > n or data[p + 1] != 0 or data[p] not in (19, 20):
-                raise error(ts, p, "a string is not followed by a ';' or ',' token")
-            p += 2
-            kinds.append(STRING)
-        elif tok == 3 or tok == 6 or tok == 7:
-            value, p = _bin_numbers(data, p, tok, ts, fsize)
-            kinds.append(NUMS)
-        elif tok == 5:
-            if p + 16 > n:
-                raise error(ts, p, "the file ends inside a GUID")
-            value = data[p:p + 16].hex()
-            p += 16
-            kinds.append(GUID)
-        elif tok == 10 or tok == 11:
-            value = None
-            kinds.append(OPEN if tok == 10 else CLOSE)
-        elif tok == 31:
-            value = "template"
-            kinds.append(TEMPLATE)
-        elif tok in _BIN_PUNCT:
-            value = chr(tok)
-            kinds.append(PUNCT)
-        elif tok in _BIN_KEYWORDS:
-            value = _BIN_KEYWORDS[tok]
-            kinds.append(WORD)
-        else:
-            raise error(ts, start, f"unknown binary token {tok}")
-        values.append(value)
-        offsets.append(start)
-    return ts
+    if not spans:
+        return
+    data = ts.data
+    pad = b" " * decimals.PAD
+    slow = np.zeros(len(spans), bool)
+    values, lows, highs, owners = [], [], [], []
+    base = 0
+    for piece in _pieces(data, spans, decimals.BLOCK):
+        chunk = pad + b" ".join([data[s:e] for s, e, _ in piece]).translate(_SEPARATORS) + b" "
+        sizes = np.array([e - s for s, e, _ in piece], np.int64)
+        begins = decimals.PAD + np.cumsum(sizes + 1) - (sizes + 1)  # each sub-span's offset in chunk
+        owner = np.array([t for _, _, t in piece], np.int64)
+        starts, found, bad = decimals.plain_values(chunk)
+        odd = decimals.odd_bytes(chunk)
+        if odd.shape[0]:
+            slow[owner[np.searchsorted(begins, odd, side="right") - 1]] = True
+        if bad.any():
+            slow[owner[np.searchsorted(begins, starts[bad], side="right") - 1]] = True
+        lows.append(np.searchsorted(starts, begins) + base)
+        highs.append(np.searchsorted(starts, begins + sizes) + base)
+        owners.append(owner)
+        values.append(found)
+        base += starts.shape[0]
+    owner = np.concatenate(owners)
+    tokens = np.arange(len(spans))
+    lo = np.concatenate(lows)[np.searchsorted(owner, tokens)].tolist()
+    hi = np.concatenate(highs)[np.searchsorted(owner, tokens, side="right") - 1].tolist()
+    every = np.concatenate(values)
+    every.setflags(write=False)
+    ts.every = every
+    ts.ranges = {s: (a, b) for (s, _), a, b, x in zip(spans, lo, hi, slow.tolist(), strict=True) if not x}
 
 
 _POW10 = 10.0 ** np.arange(23)
@@ -288,32 +262,28 @@ def plain_decimals(chunk: bytes, starts_out: list[np.ndarray] | None = None) -> 
     return value
 
 
-def _binary_numbers(ts: TokenStream, groups: list[list[tuple[bool, int, int]]]) -> np.ndarray:
-    """Binary list records -> one float64 array: with 4-byte floats, one join and two views for all parts."""
-    data = ts.data
-    parts = groups[0] if len(groups) == 1 else [p for g in groups for p in g]
-    if ts.float_bits == 32 or not any(f for f, _, _ in parts):
-        raw = b"".join(data[s:s + 4 * c] for _, s, c in parts)
-        as_int = np.frombuffer(raw, "<u4").astype(np.float64)
-        if not any(f for f, _, _ in parts):
-            return as_int
-        is_float = np.repeat([f for f, _, _ in parts], [c for _, _, c in parts])
-        return np.where(is_float, np.frombuffer(raw, "<f4"), as_int)
-    arrays = [np.frombuffer(data, "<f8" if f else "<u4", count=c, offset=s) for f, s, c in parts]
-    return np.concatenate(arrays).astype(np.float64)
-
-
 def numbers(ts: TokenStream, parts: list[Any]) -> np.ndarray:
     """All numbers of ``parts`` (NUMS token values of one object) as one float64 array.
 
-    Text: the spans are joined, separators become spaces, and the whole run
-    is parsed at once (``plain_decimals``, else NumPy's text parser).  ``1.#IND00``-style values (old exporters' NaN and
-    infinity) read as 0.0, as assimp reads them.  Binary: see ``_binary_numbers``.
+    Binary, and text tokens of plain decimals: slices of ``ts.every`` (read
+    for the whole file at once).  Other text: the spans are joined, separators
+    become spaces, and the whole run is parsed at once (``plain_decimals``,
+    else NumPy's text parser).  ``1.#IND00``-style values (old exporters' NaN
+    and infinity) read as 0.0, as assimp reads them.
     """
     if not parts:
         return np.zeros(0)
-    if ts.binary:
-        return _binary_numbers(ts, parts)
+    if ts.binary:  # every binary token is indexed (bintokens.index_lists)
+        found = [ts.ranges[p[0][1]] for p in parts]
+        if len(found) == 1:
+            return ts.every[found[0][0]:found[0][1]]
+        return np.concatenate([ts.every[a:b] for a, b in found])
+    if ts.every is not None:
+        found = [ts.ranges.get(s) for s, _ in parts]
+        if None not in found:
+            if len(found) == 1:
+                return ts.every[found[0][0]:found[0][1]]
+            return np.concatenate([ts.every[a:b] for a, b in found])
     chunk = b" ".join(ts.data[s:e] for s, e in parts).translate(_SEPARATORS)
     if b"#" in chunk:
         chunk = _IND.sub(b"0", chunk)
@@ -335,23 +305,5 @@ def strict_numbers() -> Iterator[None]:
 
 
 def numbers_many(ts: TokenStream, objects_parts: list[list[Any]]) -> list[np.ndarray]:
-    """``numbers`` of many objects in one vectorised step (e.g. every AnimationKey of a set).
-
-    Binary: all list records in one conversion, split by their known counts.
-    Text: all runs joined and parsed by one ``plain_decimals`` call, split where
-    each object's bytes begin; anything unusual falls back to one call per object.
-    """
-    if len(objects_parts) < 2:
-        return [numbers(ts, parts) for parts in objects_parts]
-    if ts.binary:
-        flat = [p for parts in objects_parts for group in parts for p in group]
-        counts = [sum(c for group in parts for _, _, c in group) for parts in objects_parts]
-        every = _binary_numbers(ts, [flat]) if flat else np.zeros(0)
-        return np.split(every, np.cumsum(counts)[:-1])
-    chunks = [b" ".join(ts.data[s:e] for s, e in parts).translate(_SEPARATORS) for parts in objects_parts]
-    offsets = np.cumsum([0] + [len(c) + 1 for c in chunks[:-1]])
-    starts: list[np.ndarray] = []
-    every = plain_decimals(b" ".join(chunks), starts)
-    if every is None:
-        return [numbers(ts, parts) for parts in objects_parts]
-    return np.split(every, np.searchsorted(starts[0], offsets[1:]))
+    """``numbers`` of many objects (e.g. every AnimationKey of a set): slices of ``ts.every`` when indexed."""
+    return [numbers(ts, parts) for parts in objects_parts]

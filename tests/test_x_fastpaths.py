@@ -1,0 +1,109 @@
+"""The vectorised whole-file number paths of the .x reader give exactly what the per-object paths give.
+
+decimals.plain_values (SWAR over all number runs) against Python's float();
+binary key blocks (one regex match for many timed keys) against the
+record-by-record walk; keys.batch_keys against templates.read_keys; the
+text conversion cut into small blocks against one block.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import random
+import warnings
+
+import numpy as np
+import pytest
+
+from animkit.io.x import bintokens, decimals, read_x
+from animkit.io.x import tokens as tk
+from animkit.io.x.transcode import text_to_binary
+from helpers import corpus_dir
+
+
+def _same(a: object, b: object) -> bool:
+    """Deep equality of XFile records, arrays compared bit for bit (dtype, shape, bytes)."""
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    if dataclasses.is_dataclass(a):
+        return type(a) is type(b) and all(_same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
+    if isinstance(a, (list, tuple)):
+        return isinstance(b, (list, tuple)) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
+    return a == b
+
+
+def _read(data: bytes) -> object:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return read_x(data)
+
+
+def test_plain_values_match_float() -> None:
+    rng = random.Random(5)
+    words = []
+    for _ in range(3000):
+        digits = "".join(rng.choice("0123456789") for _ in range(rng.randint(1, 15)))
+        cut = rng.randint(0, len(digits))
+        word = digits if rng.random() < 0.3 else digits[:cut] + "." + digits[cut:]
+        words.append(("-" if rng.random() < 0.5 else "") + word)
+    chunk = b" " * decimals.PAD + "  ".join(words).encode() + b" "
+    _, values, bad = decimals.plain_values(chunk)
+    expected = np.array([float(w) for w in words])
+    assert not bad.any()
+    assert values.tobytes() == expected.tobytes()  # bit for bit, -0.0 included
+    odd = b" " * decimals.PAD + b"1 1.2.3 - . 5-3 --1 1234567890123456 -.5 0. 2 "
+    _, values, bad = decimals.plain_values(odd)
+    assert bad.tolist() == [False, True, True, True, True, True, True, False, False, False]
+    assert values[[0, 7, 8, 9]].tolist() == [1.0, -0.5, 0.0, 2.0]
+    assert decimals.odd_bytes(b"   1e5 2 ").tolist() == [4]
+
+
+@pytest.mark.parametrize("name", ["Testwuson.X", "test.x"])
+def test_text_blocks_and_binary_key_blocks_change_nothing(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    data = (corpus_dir() / "assimp" / "X" / name).read_bytes()
+    reference = _read(data)
+    monkeypatch.setattr(decimals, "BLOCK", 97)  # many small blocks, long runs cut at separators
+    assert _same(_read(data), reference)
+    for bits in (32, 64):
+        binary = text_to_binary(data, bits)
+        fast = _read(binary)
+        monkeypatch.setattr(bintokens, "MAX_KEY_WIDTH", 0)  # record by record
+        slow = _read(binary)
+        monkeypatch.setattr(bintokens, "MAX_KEY_WIDTH", 64)
+        assert _same(fast, slow)
+        if bits == 32:
+            assert len(fast.animation_sets) == len(reference.animation_sets)
+
+
+def test_binary_key_blocks_are_found() -> None:
+    data = (corpus_dir() / "assimp" / "X" / "Testwuson.X").read_bytes()
+    ts = bintokens.tokenize_binary(text_to_binary(data, 32)[16:], 32)
+    parts = [p for k, v in zip(ts.kinds, ts.values, strict=True) if k == tk.NUMS for p in v]
+    blocks = [p for p in parts if p[0] is None]
+    assert blocks and sum(p[2] for p in blocks) > 1000  # timed keys read without a Python step each
+    assert ts.every is not None and not ts.every.flags.writeable
+
+
+def test_batch_keys_equal_read_keys() -> None:
+    from animkit.io.x.keys import batch_keys
+    from animkit.io.x.parser import parse_objects
+    from animkit.io.x.templates import read_keys
+
+    data = (corpus_dir() / "assimp" / "X" / "Testwuson.X").read_bytes()
+    ts = tk.tokenize_text(data[16:])
+    objects, _ = parse_objects(ts)
+    stack, keys = list(objects), []
+    while stack:
+        obj = stack.pop()
+        stack.extend(obj.children)
+        if obj.template.lower() == "animationkey":
+            keys.append(obj)
+    arrays = [tk.numbers(ts, k.nums) for k in keys]
+    broken = arrays[0].copy()
+    broken[3] = 7.0  # nValues of the first key no longer its type's width: left to read_keys
+    batch = batch_keys(arrays + [broken])
+    assert batch[-1] is None and all(b is not None for b in batch[:-1])
+    for key, values, fast in zip(keys, arrays, batch, strict=False):
+        assert _same(fast, read_keys(ts, key, values))
