@@ -358,6 +358,7 @@ def check_finite(scene: Scene, path: Any) -> None:
 def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS, folder: Path | None = None,
              path: Any = None) -> Scene:
     """The Scene for one .3ds file (see the module docstring for the rules)."""
+    from animkit.errors import ValidationError
     from animkit.scene.normalize import sort_nodes
 
     if not (fps > 0 and np.isfinite(fps)):
@@ -369,7 +370,7 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
     scene.animations = [b.anim]
     try:
         sort_nodes(scene)
-    except Exception as exc:  # ValidationError from a malformed hierarchy
+    except ValidationError as exc:  # a malformed hierarchy
         raise FormatError(f"node hierarchy: {exc}", path) from exc
     check_finite(scene, path)
     bake_aims(scene, b.anim, aimed, frame_grid(kf), fps)
