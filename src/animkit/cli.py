@@ -334,6 +334,46 @@ def cmd_view(args: argparse.Namespace) -> int:
     return run_view(args)
 
 
+# -- compare ------------------------------------------------------------------------------------
+
+
+def _compare_args(p: argparse.ArgumentParser) -> None:
+    add_source(p)
+    p.add_argument("--animation", help="animation name or index (default: the first)")
+    p.add_argument("--legs", help="Quake 3 player: legs clip, combined with --torso")
+    p.add_argument("--torso", help="Quake 3 player: torso clip, combined with --legs")
+    p.add_argument("--fps", type=float, default=30.0, help="rate of the baked frames (default 30)")
+    p.add_argument("--repeats", type=int, default=5, help="timing rounds (default 5)")
+    p.add_argument("--json", action="store_true", help="one JSON object")
+
+
+@command("compare", "the study's question on any model: memory and CPU time of skeletal vs baked-frame playback")
+@arguments(_compare_args)
+def cmd_compare(args: argparse.Namespace) -> int:
+    from animkit.compare import compare_scene
+
+    if not args.fps > 0:
+        raise UsageError(f"--fps must be positive, got {args.fps}")
+    scene = open_scene(args)
+    report = compare_scene(scene, pick_animation(scene, args), fps=args.fps, repeats=max(1, args.repeats))
+    if args.json:
+        print(json.dumps(report, indent=2))
+        return 0
+    d, mem, us = report["max_distance"], report["memory_bytes"], report["time_per_frame_us"]
+    print(f"{report['animation']!r}: {report['duration_s']:.3f} s, {report['num_instances']} mesh instance(s), "
+          f"{report['num_vertices']:,} vertices, baked at {report['fps']:g} fps = {report['num_frames']} frames")
+    print_table("memory", ["method", "what", "bytes"],
+                [[m, part, f"{n:,}"] for m in ("skeletal", "explicit") for part, n in mem[m].items()])
+    ratio = mem["explicit"]["total"] / max(mem["skeletal"]["total"], 1)
+    print_table("CPU time per frame (median)", ["method", "what", "us"], [
+        ["skeletal", "animkit.evaluate: sample, hierarchy, skin or morph", f"{us['skeletal']:.1f}"],
+        ["explicit", "frame lerp of the two stored frames in play", f"{us['explicit']:.1f}"]])
+    print(f"explicit frames take {ratio:.1f}x the memory of the skeletal form; half-way between frames they "
+          f"depart from it by up to {d['between_frames']:.3g} ({d['between_frames'] / max(report['diagonal'], 1e-12):.2e}"
+          f" of the model's size)")
+    return 0
+
+
 # -- main ---------------------------------------------------------------------------------------
 
 

@@ -128,3 +128,85 @@ def memory_rows(skeletal: dict[str, int], explicit: dict[str, int], baked_scene_
     if baked_scene_bytes is not None:
         rows.append(["explicit", "as baked Scene (morph targets + one-hot weights channel)", baked_scene_bytes])
     return rows
+
+
+def scene_memory(scene: Scene, animation: Animation, frames: list[BakedFrames]) -> dict[str, dict[str, int]]:
+    """Bytes of both representations of a whole scene (every mesh instance).
+
+    skeletal: each mesh used (vertex data and triangles), each skin (per-vertex
+    joints and weights, inverse bind matrices) and the clip; explicit: each
+    instance's baked float32 positions and normals plus its static uvs,
+    colours and triangles.
+    """
+    meshes = sorted({f.mesh for f in frames})
+    skins = sorted({scene.nodes[f.node].skin for f in frames if scene.nodes[f.node].skin is not None})
+    skeletal = {
+        "meshes": sum(_nbytes(scene.meshes[m].positions, scene.meshes[m].normals, scene.meshes[m].uvs,
+                              scene.meshes[m].colors, scene.meshes[m].indices) for m in meshes),
+        "skins": sum(_nbytes(scene.meshes[m].joints, scene.meshes[m].weights) for m in meshes)
+        + sum(_nbytes(scene.skins[s].inverse_bind, scene.skins[s].joints) for s in skins),
+        "clip": animation.nbytes(),
+    }
+    skeletal["total"] = sum(skeletal.values())
+    explicit = {"frames": 0, "frame_normals": 0, "static": 0}
+    for f in frames:
+        part = explicit_memory(f, scene.meshes[f.mesh])
+        for key in explicit:
+            explicit[key] += part[key]
+    explicit["total"] = sum(explicit.values())
+    return {"skeletal": skeletal, "explicit": explicit}
+
+
+def compare_scene(scene: Scene, animation: Animation | str | int | None = None, fps: float = 30.0,
+                  repeats: int = 5, max_times: int = 32) -> dict[str, Any]:
+    """The study's comparison on any animated scene: bake every mesh instance at ``fps``,
+    then measure agreement, memory and median CPU time per frame of both methods.
+
+    Returns a JSON-ready dict: ``animation``, ``fps``, ``num_frames``, ``num_vertices``,
+    ``diagonal`` (of the scene's rest bounds), ``max_distance`` (``at_frames``: skeletal vs
+    stored frames, ``between_frames``: skeletal vs frame lerp half-way between frames),
+    ``memory_bytes`` and ``time_per_frame_us`` (``skeletal``: ``animkit.evaluate``;
+    ``explicit``: interval search + frame lerp of every instance).
+    """
+    from animkit.anim.evaluate import resolve_animation
+    from animkit.ops.bake import frame_times, sample_instances
+
+    anim = resolve_animation(scene, animation)
+    if anim is None:
+        raise ValueError("the scene has no animation")
+    if not any(n.skin is not None and n.mesh is not None and scene.meshes[n.mesh].skinned for n in scene.nodes):
+        raise ValueError("the scene has no skinned mesh (vertex-animated models such as .md2/.md3 "
+                         "report their memory comparison in 'animkit info')")
+    frames = sample_instances(scene, anim, frame_times(anim.start, anim.duration, fps))
+    if not frames:
+        raise ValueError("the scene has no mesh to animate")
+    times = frames[0].times
+    mid = 0.5 * (times[1:] + times[:-1]) if times.size > 1 else times
+    mid = mid[:: max(1, int(np.ceil(mid.size / max_times)))]
+    plan = PosePlan(scene, anim)
+    at_frames = between = 0.0
+    for t_set, exact in ((times[:: max(1, int(np.ceil(times.size / max_times)))], True), (mid, False)):
+        for t in t_set.tolist():
+            live = evaluate(scene, anim, t, plan).meshes
+            for f, mf in zip(frames, live, strict=True):
+                d = float(np.abs(f.at(t).astype(np.float64) - mf.positions).max(initial=0.0))
+                at_frames, between = (max(at_frames, d), between) if exact else (at_frames, max(between, d))
+    lo = np.min([f.positions[0].min(axis=0) for f in frames if f.positions.shape[1]], axis=0)
+    hi = np.max([f.positions[0].max(axis=0) for f in frames if f.positions.shape[1]], axis=0)
+    bufs = [np.empty(f.positions.shape[1:], np.float32) for f in frames]
+
+    def lerp_all(t: float) -> None:
+        i0, i1, alpha, _ = segments(times, np.array([t]))
+        for f, buf in zip(frames, bufs, strict=True):
+            frame_lerp(f.positions, int(i0[0]), int(i1[0]), float(alpha[0]), out=buf)
+
+    ts = mid.tolist()
+    sec = median_times({"skeletal": (lambda t: evaluate(scene, anim, t, plan), ts), "explicit": (lerp_all, ts)}, repeats)
+    return {
+        "animation": anim.name, "duration_s": anim.duration, "fps": float(fps), "num_frames": int(times.size),
+        "num_instances": len(frames), "num_vertices": int(sum(f.positions.shape[1] for f in frames)),
+        "diagonal": float(np.linalg.norm(hi - lo)),
+        "max_distance": {"at_frames": at_frames, "between_frames": between},
+        "memory_bytes": scene_memory(scene, anim, frames),
+        "time_per_frame_us": {k: v * 1e6 for k, v in sec.items()},
+    }

@@ -1,0 +1,54 @@
+"""The study's comparison on real files: memory counted by hand, agreement of the two players."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.cli import main
+from animkit.compare import compare_scene
+from helpers import corpus_dir
+
+
+def test_three_meshes_sharing_one_skeleton():
+    scene = animkit.load(corpus_dir() / "assimp" / "X" / "BCN_Epileptic.X")
+    report = compare_scene(scene, None, fps=30.0, repeats=1)
+    anim = scene.animations[0]
+    frames = int(np.floor(anim.duration * 30 + 1e-9)) + 1
+    assert report["num_frames"] == frames == 100 and report["num_instances"] == 3
+    sizes = [scene.meshes[n.mesh].num_vertices for n in scene.nodes if n.mesh is not None]
+    assert report["num_vertices"] == sum(sizes)
+    mem = report["memory_bytes"]
+    # explicit: float32 xyz per vertex per frame, plus the frame times of each instance
+    assert mem["explicit"]["frames"] == sum(frames * v * 12 + frames * 8 for v in sizes)
+    assert mem["explicit"]["frame_normals"] == sum(frames * v * 12 for v in sizes)
+    assert mem["skeletal"]["clip"] == anim.nbytes()
+    skins = sum(m.joints.nbytes + m.weights.nbytes for m in scene.meshes)
+    skins += sum(s.inverse_bind.nbytes + s.joints.nbytes for s in scene.skins)
+    assert mem["skeletal"]["skins"] == skins
+    assert mem["explicit"]["total"] > 20 * mem["skeletal"]["total"]
+    # the stored frames are the skeleton's poses; between frames lerp departs a little from slerp
+    assert report["max_distance"]["at_frames"] <= 1e-6 * report["diagonal"]
+    assert 0 < report["max_distance"]["between_frames"] < 1e-2 * report["diagonal"]
+    assert all(v > 0 for v in report["time_per_frame_us"].values())
+
+
+def test_cli_compare_json_and_refusal(capsys):
+    root = corpus_dir()
+    assert main(["compare", str(root / "assimp" / "X" / "Testwuson.X"), "--animation", "Wuson_Walk",
+                 "--repeats", "1", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["animation"] == "Wuson_Walk" and report["num_frames"] == 109
+    assert main(["compare", str(root / "assimp" / "MD2" / "faerie.md2")]) == 2
+    assert "no skinned mesh" in capsys.readouterr().err
+
+
+def test_compare_on_the_demo_character_agrees_with_the_demo(capsys):
+    assert main(["compare", "--demo", "--animation", "walk", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "31 frames" in out and "memory" in out
+    with pytest.raises(ValueError, match="no animation"):
+        compare_scene(animkit.Scene([animkit.Node("a")]), None)
