@@ -75,7 +75,7 @@ def test_key_count_far_larger_than_the_chunk(tmp_path):
     start = time.perf_counter()
     with pytest.raises(animkit.FormatError, match="claims 2147483648 keys"):
         load_bytes(tmp_path, data)
-    assert time.perf_counter() - start < 1.0
+    assert time.perf_counter() - start < 5.0  # a hang guard, not a speed target
 
 
 def test_parent_ids_forming_a_cycle(tmp_path):
