@@ -315,3 +315,10 @@ def test_fuzzed_corpus_files_raise_only_format_errors(tmp_path):
             _load_bytes(tmp_path, bytes(data), "fuzz.md2")
         except animkit.FormatError:
             pass
+
+
+def test_frame_scale_that_overflows_float32_is_a_format_error(tmp_path):
+    packed = np.array([[255, 255, 255, 0]] * 3, np.uint8)
+    data = write_md2([((3e38, 1, 1), (0, 0, 0), "stand01", packed)], [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
+    with pytest.raises(animkit.FormatError, match="frame 0 has a non-finite or out-of-range scale"):
+        _load_bytes(tmp_path, data)

@@ -156,9 +156,14 @@ def parse(data: bytes, path: Any = None) -> MD2File:
     nf, nv, fs = hdr["num_frames"], hdr["num_xyz"], hdr["framesize"]
     block = read_array(data, hdr["ofs_frames"], np.uint8, nf * fs, "frames", path).reshape(nf, fs)
     head = np.ascontiguousarray(block[:, :24]).view("<f4").astype(np.float32)
-    if not np.all(np.isfinite(head)):
-        frame = int(np.argmax(~np.all(np.isfinite(head), axis=1)))
-        raise FormatError(f"frame {frame} has a non-finite scale or translate", path, offset=hdr["ofs_frames"] + fs * frame)
+    # every decoded position (0..255 * scale + translate) must be a finite float32
+    with np.errstate(all="ignore"):  # inf and NaN are what this looks for
+        reach = np.abs(head[:, :3].astype(np.float64)) * 255.0 + np.abs(head[:, 3:].astype(np.float64))
+        bad = ~np.all(np.isfinite(head), axis=1) | np.any(~(reach < np.finfo(np.float32).max / 2), axis=1)
+    if np.any(bad):
+        frame = int(np.argmax(bad))
+        raise FormatError(f"frame {frame} has a non-finite or out-of-range scale or translate", path,
+                          offset=hdr["ofs_frames"] + fs * frame)
     names = [bytes(block[i, 24:40]).split(b"\0", 1)[0].decode("latin-1") for i in range(nf)]
     packed = block[:, FRAME_HEAD:FRAME_HEAD + 4 * nv].reshape(nf, nv, 4)
     st = read_array(data, hdr["ofs_st"], ST, hdr["num_st"], "texture coordinates", path)
