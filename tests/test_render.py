@@ -12,21 +12,13 @@ import pytest
 import animkit
 from animkit.render import samples
 from animkit.render.camera import Camera, animation_bounds, framed_camera
-from animkit.render.context import OpenGLUnavailableError, unavailable_reason
+from animkit.render.context import OpenGLUnavailableError
 from animkit.render.renderer import BACKGROUND, Renderer, skeleton_lines, with_morph_interpolation
 from animkit.render.textures import load_textures, read_image
 from helpers import corpus_dir
 
 SIZE = (256, 256)
 BG = np.round(np.asarray(BACKGROUND) * 255).astype(int)
-
-
-@pytest.fixture(scope="module")
-def gl() -> None:
-    pytest.importorskip("moderngl", reason="moderngl not installed: pip install 'animkit[render]'")
-    reason = unavailable_reason()
-    if reason:
-        pytest.skip(reason)
 
 
 @pytest.fixture(scope="module")

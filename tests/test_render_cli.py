@@ -8,16 +8,7 @@ import numpy as np
 import pytest
 
 from animkit.cli import main
-from animkit.render.context import unavailable_reason
 from helpers import corpus_dir
-
-
-@pytest.fixture(scope="module")
-def gl() -> None:
-    pytest.importorskip("moderngl", reason="moderngl not installed: pip install 'animkit[render]'")
-    reason = unavailable_reason()
-    if reason:
-        pytest.skip(reason)
 
 
 def one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str], match: str) -> None:
