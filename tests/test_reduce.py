@@ -8,7 +8,7 @@ import pytest
 import animkit
 from animkit.anim.sampling import sample
 from animkit.ops.reduce import keep_mask, reduce_animation, reduce_sampler
-from animkit.scene.model import Sampler
+from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
 from animkit.scene.transforms import quat_from_axis_angle
 from helpers import corpus_dir
 
@@ -70,3 +70,16 @@ def test_mocap_clip_reduces_within_bound():
             assert angle.max() <= 0.25 + 1e-3
         else:
             assert np.linalg.norm(va - vb, axis=1).max() <= 1e-3 + 1e-6
+
+
+def test_weights_are_bounded_per_component():
+    # two morph weights each 6e-5 off a straight line: 8.5e-5 apart as a vector
+    times = np.arange(3.0)
+    values = np.array([[0.0, 0.0], [0.5 + 6e-5, 0.5 - 6e-5], [1.0, 1.0]])
+    assert np.flatnonzero(keep_mask(times, values, 8e-5, componentwise=True)).tolist() == [0, 2]
+    assert np.flatnonzero(keep_mask(times, values, 8e-5)).tolist() == [0, 1, 2]
+    mesh = Mesh("m", positions=np.zeros((1, 3)), indices=np.zeros((0, 3)), morph_targets=np.zeros((2, 1, 3)))
+    anim = Animation("w", [Sampler(times, values)], [Channel(0, 0, "weights")])
+    animkit.validate(Scene([Node("n", mesh=0)], [mesh], animations=[anim]))
+    reduced, report = reduce_animation(anim, weights_tol=8e-5)
+    assert reduced.samplers[0].times.tolist() == [0.0, 2.0] and report.by_path == {"weights": (3, 2)}

@@ -37,7 +37,7 @@ class ReductionReport:
 
 
 def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.ndarray, rotation: bool,
-            step: bool) -> np.ndarray:
+            step: bool, componentwise: bool = False) -> np.ndarray:
     """Error at every key when rebuilt from the kept keys left[k] .. right[k] around it."""
     if step:
         approx = values[left]
@@ -51,12 +51,16 @@ def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.n
     if rotation:
         dot = np.abs(np.sum(approx * values, axis=1))
         return np.degrees(2.0 * np.arccos(np.clip(dot, -1.0, 1.0)))
-    return np.linalg.norm(approx - values, axis=1) if values.shape[1] <= 4 else np.abs(approx - values).max(axis=1)
+    return np.abs(approx - values).max(axis=1) if componentwise else np.linalg.norm(approx - values, axis=1)
 
 
 def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation: bool = False,
-              step: bool = False) -> np.ndarray:
-    """(K,) bool: the keys to keep so that every key is reproduced within ``tolerance``."""
+              step: bool = False, componentwise: bool = False) -> np.ndarray:
+    """(K,) bool: the keys to keep so that every key is reproduced within ``tolerance``.
+
+    The error is the rotation angle in degrees (``rotation``), the largest component
+    difference (``componentwise``, for morph weights) or the Euclidean distance.
+    """
     times = np.asarray(times, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
     k = times.shape[0]
@@ -69,7 +73,7 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
         while True:
             kept = np.flatnonzero(keep)
             left = kept[np.searchsorted(kept, np.arange(k), side="right") - 1]
-            err = _errors(times, values, left, left, rotation, step=True)
+            err = _errors(times, values, left, left, rotation, True, componentwise)
             bad = err > tolerance
             if not bad.any():
                 return keep
@@ -83,7 +87,7 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
         if seg is None:
             return keep
         left, right = kept[seg], kept[seg + 1]
-        err = _errors(times, values, left, right, rotation, step=False)
+        err = _errors(times, values, left, right, rotation, False, componentwise)
         err[keep] = 0.0
         if not np.any(err > tolerance):
             return keep
@@ -95,11 +99,11 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
         keep[worst[err[worst] > tolerance]] = True
 
 
-def reduce_sampler(sampler: Sampler, tolerance: float, rotation: bool = False) -> Sampler:
+def reduce_sampler(sampler: Sampler, tolerance: float, rotation: bool = False, componentwise: bool = False) -> Sampler:
     """A new sampler with only the keys needed within ``tolerance`` (CUBICSPLINE unchanged)."""
     if sampler.interpolation not in ("LINEAR", "STEP") or sampler.num_keys <= 2:
         return sampler  # spline keys (CUBICSPLINE, TCB) carry tangents that would change meaning
-    mask = keep_mask(sampler.times, sampler.values, tolerance, rotation, sampler.interpolation == "STEP")
+    mask = keep_mask(sampler.times, sampler.values, tolerance, rotation, sampler.interpolation == "STEP", componentwise)
     return Sampler(sampler.times[mask], sampler.values[mask], sampler.interpolation)
 
 
@@ -117,7 +121,7 @@ def reduce_animation(
     by_path: dict[str, tuple[int, int]] = {}
     for i, smp in enumerate(animation.samplers):
         path = paths.get(i, "translation")
-        new = reduce_sampler(smp, tol[path], rotation=path == "rotation")
+        new = reduce_sampler(smp, tol[path], rotation=path == "rotation", componentwise=path == "weights")
         samplers.append(new)
         before, after = by_path.get(path, (0, 0))
         by_path[path] = (before + smp.num_keys, after + new.num_keys)
