@@ -130,6 +130,10 @@ def memory_rows(skeletal: dict[str, int], explicit: dict[str, int], baked_scene_
     return rows
 
 
+def _max_abs(a: np.ndarray, b: np.ndarray) -> float:
+    return float(np.abs(np.asarray(a, np.float64) - b).max(initial=0.0))
+
+
 def scene_memory(scene: Scene, animation: Animation, frames: list[BakedFrames]) -> dict[str, dict[str, int]]:
     """Bytes of both representations of a whole scene (every mesh instance).
 
@@ -163,13 +167,14 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     then measure agreement, memory and median CPU time per frame of both methods.
 
     Returns a JSON-ready dict: ``animation``, ``fps``, ``num_frames``, ``num_vertices``,
-    ``diagonal`` (of the scene's rest bounds), ``max_distance`` (``at_frames``: skeletal vs
-    stored frames, ``between_frames``: skeletal vs frame lerp half-way between frames),
+    ``diagonal`` (of the first frame's bounds), ``max_distance`` (largest coordinate difference;
+    ``at_frames``: skeletal vs the baked Scene played through ``evaluate`` at the frame times,
+    ``between_frames``: skeletal vs frame lerp half-way between frames),
     ``memory_bytes`` and ``time_per_frame_us`` (``skeletal``: ``animkit.evaluate``;
     ``explicit``: interval search + frame lerp of every instance).
     """
     from animkit.anim.evaluate import resolve_animation
-    from animkit.ops.bake import frame_times, sample_instances
+    from animkit.ops.bake import bake, frame_times, sample_instances
 
     anim = resolve_animation(scene, animation)
     if anim is None:
@@ -184,13 +189,16 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     mid = 0.5 * (times[1:] + times[:-1]) if times.size > 1 else times
     mid = mid[:: max(1, int(np.ceil(mid.size / max_times)))]
     plan = PosePlan(scene, anim)
+    baked = bake(scene, anim, fps, frames=frames)  # the explicit player: morph targets + weights channel
+    baked_plan = PosePlan(baked, baked.animations[0])
     at_frames = between = 0.0
-    for t_set, exact in ((times[:: max(1, int(np.ceil(times.size / max_times)))], True), (mid, False)):
-        for t in t_set.tolist():
-            live = evaluate(scene, anim, t, plan).meshes
-            for f, mf in zip(frames, live, strict=True):
-                d = float(np.abs(f.at(t).astype(np.float64) - mf.positions).max(initial=0.0))
-                at_frames, between = (max(at_frames, d), between) if exact else (at_frames, max(between, d))
+    for t in times[:: max(1, int(np.ceil(times.size / max_times)))].tolist():
+        live = evaluate(scene, anim, t, plan).meshes
+        stored = evaluate(baked, baked.animations[0], t, baked_plan).meshes
+        at_frames = max([at_frames] + [_max_abs(a.positions, b.positions) for a, b in zip(live, stored, strict=True)])
+    for t in mid.tolist():
+        live = evaluate(scene, anim, t, plan).meshes
+        between = max([between] + [_max_abs(f.at(t), mf.positions) for f, mf in zip(frames, live, strict=True)])
     lo = np.min([f.positions[0].min(axis=0) for f in frames if f.positions.shape[1]], axis=0)
     hi = np.max([f.positions[0].max(axis=0) for f in frames if f.positions.shape[1]], axis=0)
     bufs = [np.empty(f.positions.shape[1:], np.float32) for f in frames]
