@@ -58,9 +58,7 @@ class Frame:
 
 def resolve_animation(scene: Scene, animation: Animation | str | int | None) -> Animation | None:
     """An Animation from an Animation, a name, an index or None (the first, if any)."""
-    if animation is None or isinstance(animation, Animation):
-        return animation if animation is not None else scene.animation(None)
-    return scene.animation(animation)
+    return animation if isinstance(animation, Animation) else scene.animation(animation)
 
 
 def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world: np.ndarray) -> list[MeshFrame]:

@@ -19,6 +19,7 @@ Everything is vectorised over nodes; the only loops are over the few actions.
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 
 import numpy as np
@@ -99,6 +100,7 @@ class Mixer:
         self.actions: list[Action] = []
         self._plans: dict[int, PosePlan] = {}
         self._rest = PosePlan(scene, None)
+        self._rest_pose = self._rest.sample(0.0)  # the rest pose does not change: sample it once
 
     def plan(self, animation: Animation) -> PosePlan:
         """The shared PosePlan of a clip (made once per Mixer)."""
@@ -150,10 +152,10 @@ class Mixer:
     def pose(self) -> Pose:
         """The blended local pose of every node now."""
         n = len(self.scene.nodes)
-        rest = self._rest.sample(0.0)
+        rest = self._rest_pose
         normal = [a for a in self.actions if not a.additive and a.weight > 0]
         pose = blend([a.plan.sample(a.clip_time) for a in normal], [a.node_weights(n) for a in normal], rest) \
-            if normal else rest
+            if normal else copy.deepcopy(rest)  # callers own what they get
         for a in self.actions:
             if a.additive and a.weight > 0:
                 reference = a.plan.sample(a.plan.animation.start if a.plan.animation else 0.0)

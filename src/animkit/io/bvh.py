@@ -31,6 +31,7 @@ MAX_CHANNELS = 6
 MAX_JOINTS = 100_000
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 TOKEN = re.compile(r"\{|\}|[^\s{}]+")
+CHANNEL_NAMES = frozenset(axis + kind for axis in "xyz" for kind in ("position", "rotation"))
 
 
 @dataclass
@@ -129,7 +130,7 @@ def _open_block(tok: _Tokens, joints: list[Joint], parent: int, end_site: bool, 
             raise tok.error(f"channel count {count:g} is not 0..{MAX_CHANNELS}")
         for _ in range(int(count)):
             ch = tok.next("channel name").lower()
-            if ch not in {a + k for a in "xyz" for k in ("position", "rotation")}:
+            if ch not in CHANNEL_NAMES:
                 raise tok.error(f"unknown channel {ch[:40]!r}")
             joint.channels.append(ch)
     return len(joints) - 1

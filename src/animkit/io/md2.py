@@ -35,7 +35,7 @@ from animkit.io.binary import read_array
 from animkit.io.quake import (
     ANORMS,
     IMAGE_EXTENSIONS,
-    Z_UP_TO_Y_UP,
+    QUAKE_TO_GLTF,
     Clip,
     memory_comparison,
     read_header,
@@ -259,7 +259,7 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
     materials = _materials(md2, path, skin)
     if not materials:
         mesh.material = None
-    root = Node(name=path.stem, rotation=Z_UP_TO_Y_UP, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
+    root = Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
     clip_list = _clips(md2.names, fps, clips, path)
     animations = []
     for clip in clip_list:

@@ -35,8 +35,8 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.binary import read_array
 from animkit.io.quake import (
+    QUAKE_TO_GLTF,
     TAG_MAX_STEP_DEG,
-    Z_UP_TO_Y_UP,
     Clip,
     memory_comparison,
     read_header,
@@ -318,7 +318,7 @@ def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "L
              tag_max_step_deg: float | None = TAG_MAX_STEP_DEG) -> Scene:
     """One .md3 file -> Scene (see the module docstring)."""
     scene = Scene(name=path.stem, source_format="md3")
-    scene.nodes.append(Node(name=path.stem, rotation=Z_UP_TO_Y_UP, extras={"kind": "md3_model", "axes": "Quake Z-up"}))
+    scene.nodes.append(Node(name=path.stem, rotation=QUAKE_TO_GLTF, extras={"kind": "md3_model", "axes": "Quake Z-up"}))
     part = add_part(scene, md3, path.stem, 0, tree_root(path))
     clip = Clip("frames", 0, md3.num_frames, 0, 1.0 / fps, False, fps)
     samplers, channels = part_channels(part, clip, interpolation, tag_substeps, None, tag_max_step_deg)

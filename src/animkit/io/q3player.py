@@ -34,7 +34,7 @@ from typing import Any
 from animkit.errors import FormatError
 from animkit.io.md3 import Part, _weightless, add_part, part_channels, read, surface_info
 from animkit.io.paths import resolve_inside
-from animkit.io.quake import TAG_MAX_STEP_DEG, Z_UP_TO_Y_UP, Clip, memory_comparison, parse_skin, tree_root
+from animkit.io.quake import QUAKE_TO_GLTF, TAG_MAX_STEP_DEG, Clip, memory_comparison, parse_skin, tree_root
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 
 ANIMATION_NAMES = (
@@ -217,7 +217,7 @@ def _entry_animation(scene: Scene, parts: dict[str, Part], entry: AnimEntry, int
 def _assemble(scene: Scene, folder: Path, head_folder: Path, skin: str | None, lod: int,
               weapon: Path | None) -> dict[str, Part]:
     root = tree_root(folder)
-    scene.nodes.append(Node(name=folder.name, rotation=Z_UP_TO_Y_UP, extras={"kind": "q3_player", "axes": "Quake Z-up"}))
+    scene.nodes.append(Node(name=folder.name, rotation=QUAKE_TO_GLTF, extras={"kind": "q3_player", "axes": "Quake Z-up"}))
     parts = {"lower": add_part(scene, read(_part_file(folder, "lower", lod)), "lower", 0, root, _skin(folder, "lower", skin))}
     for part, parent, tag, where in (("upper", "lower", "tag_torso", folder), ("head", "upper", "tag_head", head_folder)):
         if tag not in parts[parent].tag_nodes:

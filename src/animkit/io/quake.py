@@ -204,7 +204,7 @@ ANORMS.setflags(write=False)
 #: xyzw root rotation from Quake's model space (Z up, facing +X, left +Y) to glTF's
 #: convention (Y up, facing +Z, left +X): -90 degrees about X (assimp's root turn, y' = z),
 #: then -90 degrees about Y so the character faces +Z like every glTF asset.
-Z_UP_TO_Y_UP = np.array([-0.5, -0.5, -0.5, 0.5])
+QUAKE_TO_GLTF = np.array([-0.5, -0.5, -0.5, 0.5])
 
 #: image extensions tried, in order, when a texture name's own file is missing (ioq3 R_FindImageFile).
 IMAGE_EXTENSIONS = (".tga", ".jpg", ".jpeg", ".png", ".pcx", ".bmp")
