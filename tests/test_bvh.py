@@ -124,12 +124,17 @@ def test_bad_input_is_a_format_error(tmp_path, text, reason):
 def test_truncation_at_every_byte(tmp_path):
     data = MINIMAL.encode()
     path = tmp_path / "cut.bvh"
+    last_value = data.rindex(b" ") + 1  # a cut inside the last number still leaves a number
     for n in range(len(data)):
         path.write_bytes(data[:n])
         try:
-            load_direct(path, "bvh")
-        except FormatError:
-            pass
+            scene = load_direct(path, "bvh")
+        except FormatError as exc:
+            assert exc.line is not None or exc.offset is not None, n
+            continue
+        assert n >= last_value, f"a file cut at byte {n} of {len(data)} loaded"
+        animkit.validate(scene)
+        assert scene.animations[0].samplers[0].num_keys == 2
 
 
 def test_nesting_10000_deep_does_not_recurse(tmp_path):
