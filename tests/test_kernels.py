@@ -1,9 +1,9 @@
-"""The vectorised NumPy path, the compiled (Numba) path and the slow loops of
-tests/reference.py agree within 1e-5 on random inputs: sampling (segments,
-STEP, LINEAR, slerp, CUBICSPLINE), pose, world matrices, batched world /
-palettes, linear blend skinning with any K, morph, frame lerp, clip time.
-Also: the fallback is automatic (numba missing or ANIMKIT_NO_NUMBA=1) and
-nothing is compiled or even imported by ``import animkit``.
+"""The vectorised NumPy path, the compiled path (animkit._native, C built at install) and
+the slow loops of tests/reference.py agree within 1e-5 on random inputs: sampling
+(segments, STEP, LINEAR, slerp, CUBICSPLINE), pose, world matrices, batched world /
+palettes, linear blend skinning with any K, morph, frame lerp, clip time.  Also: the
+fallback is automatic (extension missing or ANIMKIT_NO_NATIVE=1, with one warning when
+missing) and ``import animkit`` loads no kernels.
 """
 
 from __future__ import annotations
@@ -29,8 +29,9 @@ from helpers import REPO, fuzz_examples
 
 TOL = 1e-5
 CASES = max(1, fuzz_examples(6))
-needs_numba = pytest.mark.skipif(not kernels.available(), reason="numba is not installed or ANIMKIT_NO_NUMBA is set")
-BACKENDS = ["numpy", pytest.param("numba", marks=needs_numba)]
+needs_native = pytest.mark.skipif(not kernels.available(),
+                                  reason="animkit._native is not built (no C compiler at install) or ANIMKIT_NO_NATIVE is set")
+BACKENDS = ["numpy", pytest.param("native", marks=needs_native)]
 
 
 # --------------------------------------------------------------------------- random inputs
@@ -188,19 +189,19 @@ def test_world_batch_and_palettes_match_reference(backend: str) -> None:
             np.testing.assert_allclose(pal[c], ref.palette(want, skin.joints, skin.inverse_bind), atol=TOL)
 
 
-@needs_numba
-def test_world_batch_numba_equals_numpy_on_a_crowd() -> None:
+@needs_native
+def test_world_batch_native_equals_numpy_on_a_crowd() -> None:
     rng = np.random.default_rng(8)
     scene, anim = rand_scene(rng, num_nodes=40, num_channels=90)
     plan = PosePlan(scene, anim)
     times = rng.uniform(-0.3, 1.8, size=300)
-    np.testing.assert_allclose(plan.world_batch(times, backend="numba"), plan.world_batch(times, backend="numpy"), atol=1e-9)
+    np.testing.assert_allclose(plan.world_batch(times, backend="native"), plan.world_batch(times, backend="numpy"), atol=1e-9)
     out = np.full((times.size, 7, 4, 4), np.nan)
-    got = plan.palettes(times, scene.skins[0], out=out, backend="numba")
+    got = plan.palettes(times, scene.skins[0], out=out, backend="native")
     assert got is out
     want = skin_palette(plan.world(plan.sample(times)), scene.skins[0].joints, scene.skins[0].inverse_bind)
     np.testing.assert_allclose(out, want, atol=1e-9)
-    np.testing.assert_allclose(plan.world_batch(0.9, backend="numba")[0], ref.pose_world(scene, anim, 0.9), atol=TOL)
+    np.testing.assert_allclose(plan.world_batch(0.9, backend="native")[0], ref.pose_world(scene, anim, 0.9), atol=TOL)
 
 
 @pytest.mark.parametrize("backend", BACKENDS)
@@ -244,12 +245,12 @@ def test_linear_blend_matches_reference(backend: str, k: int) -> None:
     assert n2 is None
 
 
-@needs_numba
+@needs_native
 @pytest.mark.parametrize("k", [1, 4, 7])
-def test_linear_blend_numba_equals_numpy(k: int) -> None:
+def test_linear_blend_native_equals_numpy(k: int) -> None:
     rng = np.random.default_rng(10 + k)
     positions, normals, joints, weights, palette = rand_skin_input(rng, 20_000, k, 64)
-    got = linear_blend(positions, joints, weights, palette, normals, backend="numba")
+    got = linear_blend(positions, joints, weights, palette, normals, backend="native")
     want = linear_blend(positions, joints, weights, palette, normals, backend="numpy")
     np.testing.assert_allclose(got[0], want[0], atol=TOL * 10, rtol=TOL)
     np.testing.assert_allclose(got[1], want[1], atol=TOL)
@@ -309,7 +310,7 @@ def test_frame_lerp_matches_reference(backend: str, renormalize: bool) -> None:
         np.testing.assert_allclose(got, ref.frame_lerp(frames, i0, i1, alpha, renormalize), atol=TOL)
 
 
-@needs_numba
+@needs_native
 def test_large_morph_and_frame_lerp_auto_equals_numpy() -> None:
     rng = np.random.default_rng(14)
     v = MIN_KERNEL_SIZE // 3 + 1000  # above the size where "auto" picks the kernel
@@ -329,11 +330,16 @@ def test_environment_switch_selects_numpy(monkeypatch: pytest.MonkeyPatch) -> No
     rng = np.random.default_rng(15)
     positions, normals, joints, weights, palette = rand_skin_input(rng, 100, 4, 6)
     before = linear_blend(positions, joints, weights, palette, normals)
-    monkeypatch.setenv("ANIMKIT_NO_NUMBA", "1")
-    assert not kernels.available() and kernels.select("auto") is None
-    with pytest.raises(MissingDependencyError, match="numba"):
-        kernels.select("numba")
-    after = linear_blend(positions, joints, weights, palette, normals)
+    monkeypatch.setenv("ANIMKIT_NO_NATIVE", "1")
+    kernels.refresh()  # read at import; refresh() reads it again
+    try:
+        assert not kernels.available() and kernels.select("auto") is None
+        with pytest.raises(MissingDependencyError, match="_native"):
+            kernels.select("native")
+        after = linear_blend(positions, joints, weights, palette, normals)
+    finally:
+        monkeypatch.undo()
+        kernels.refresh()
     np.testing.assert_allclose(after[0], before[0], atol=TOL * 10, rtol=TOL)
     with pytest.raises(ValueError, match="backend"):
         kernels.select("cuda")
@@ -347,30 +353,38 @@ def _run_python(code: str, **env: str) -> str:
     return done.stdout.strip()
 
 
-def test_import_animkit_neither_imports_nor_compiles_numba() -> None:
+def test_import_animkit_compiles_nothing() -> None:
+    """No JIT: importing animkit loads the prebuilt extension (when built) and never imports numba."""
     out = _run_python("""
-        import sys
+        import sys, time
+        t0 = time.perf_counter()
         import animkit, animkit.anim
-        print('numba' in sys.modules, 'animkit.anim.kernels' in sys.modules)
+        from animkit.anim import kernels
+        print('numba' in sys.modules, time.perf_counter() - t0 < 5.0)
     """)
-    assert out == "False False"
+    assert out == "False True"
 
 
-def test_without_numba_everything_falls_back() -> None:
+def test_without_the_extension_everything_falls_back_with_one_warning() -> None:
     out = _run_python("""
-        import sys
-        sys.modules['numba'] = None  # import numba now raises ImportError, as when it is not installed
+        import sys, warnings
+        sys.modules['animkit._native'] = None  # importing it now raises ImportError, as when it was not built
         import numpy as np
         from animkit.anim import kernels
         from animkit.anim.skinning import linear_blend
         from animkit.anim.morph import frame_lerp
+        from animkit.errors import SlowPathWarning
         assert not kernels.available()
-        p, _ = linear_blend(np.array([[0.0, 51.0, 0.0]]), np.zeros((1, 1), np.uint16), np.ones((1, 1)),
-                            np.array([[[1.0, 0, 0, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]]]))
-        f = frame_lerp(np.arange(2 * 20000 * 3, dtype=np.float32).reshape(2, 20000, 3), 0, 1, 0.5)
-        print(p[0, 1], f[0, 0])
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            p, _ = linear_blend(np.array([[0.0, 51.0, 0.0]]), np.zeros((1, 1), np.uint16), np.ones((1, 1)),
+                                np.array([[[1.0, 0, 0, 0], [0, 1, 0, 1], [0, 0, 1, 0], [0, 0, 0, 1]]]))
+            f = frame_lerp(np.arange(2 * 20000 * 3, dtype=np.float32).reshape(2, 20000, 3), 0, 1, 0.5)
+            linear_blend(np.zeros((1, 3)), np.zeros((1, 1), np.uint16), np.ones((1, 1)), np.eye(4)[None])
+        slow = [w for w in caught if issubclass(w.category, SlowPathWarning)]
+        print(p[0, 1], f[0, 0], len(slow))
     """)
-    assert out == "52.0 30000.0"
+    assert out == "52.0 30000.0 1"
 
 
 def test_morph_from_a_scene_mesh_uses_float32_targets() -> None:
@@ -379,22 +393,21 @@ def test_morph_from_a_scene_mesh_uses_float32_targets() -> None:
     np.testing.assert_allclose(got, np.full((2, 3), 0.75), atol=1e-7)
 
 
-@needs_numba
-def test_serial_and_split_kernels_agree() -> None:
-    """chunks=1 runs on the calling thread, more split the loop: the numbers must not change."""
+@needs_native
+def test_serial_and_threaded_kernels_agree() -> None:
+    """threads=1 runs on the calling thread, more split the loop: the numbers must not change."""
     rng = np.random.default_rng(16)
     positions, normals, joints, weights, palette = rand_skin_input(rng, 1001, 3, 8)
     pal = np.ascontiguousarray(palette[:, :3, :], dtype=np.float32)
-    npal = np.ascontiguousarray(np.swapaxes(np.linalg.inv(palette[:, :3, :3]), 1, 2), dtype=np.float32)
     outs = []
-    for chunks in (1, 7):
+    for threads in (1, 3):
         p, pn, n = (np.empty_like(positions) for _ in range(3))
-        assert kernels.lbs(positions, joints, weights, pal, p, chunks) == 0
-        assert kernels.lbs_normals(positions, normals, joints, weights, pal, npal, pn, n, chunks) == 0
+        kernels.skin_job(positions, None, joints, weights, pal, p, None).run(threads)
+        assert kernels.skin_job(positions, normals, joints, weights, pal, pn, n).run(threads) == 2  # not rigid
         a, b = rng.normal(size=(2, 3001)).astype(np.float32)
         lerp, mix = np.empty_like(a), np.empty_like(a)
-        kernels.lerp_flat(a, b, np.float32(0.3), lerp, chunks)
-        kernels.morph2_flat(a, b, a, np.float32(0.5), np.float32(-0.25), mix, chunks)
+        kernels.lerp(a, b, 0.3, lerp, threads)
+        kernels.morph_job(a, np.stack([b, a]), mix).run(0, 0.5, 1, -0.25, threads)
         np.testing.assert_allclose(lerp, (b - a) * np.float32(0.3) + a, atol=1e-6)
         np.testing.assert_allclose(mix, a + 0.5 * b - 0.25 * a, atol=1e-6)
         outs.append((p, pn, n))
@@ -405,13 +418,45 @@ def test_serial_and_split_kernels_agree() -> None:
     plan, times = PosePlan(scene, anim), rand_times(rng, 37)
     skin = scene.skins[0]
     worlds = []
-    no_world, no_pal, no_joints, no_ibind = plan._kernel_dummies
-    for chunks in (1, 5):
+    for threads in (1, 2):
         world = np.empty((times.size, len(scene.nodes), 4, 4))
         pal_out = np.empty((times.size, skin.num_joints, 4, 4))
-        assert kernels.pose_batch(times, plan.packed(), no_joints, no_ibind, world, no_pal, chunks) == 0
-        assert kernels.pose_batch(times, plan.packed(), skin.joints, skin.inverse_bind, no_world, pal_out, chunks) == 0
+        kernels.pose_job(plan.packed(), times, world, None, None, None, None, threads).run(threads)
+        kernels.pose_job(plan.packed(), times, None, skin.joints, skin.inverse_bind.astype(np.float64), None, pal_out,
+                         threads).run(threads)
         worlds.append((world, pal_out))
     np.testing.assert_array_equal(worlds[0][0], worlds[1][0])
     np.testing.assert_array_equal(worlds[0][1], worlds[1][1])
     np.testing.assert_allclose(worlds[0][0], plan.world_batch(times, backend="numpy"), atol=1e-9)
+
+
+@needs_native
+def test_jobs_refuse_arrays_of_the_wrong_kind_or_size() -> None:
+    """The C side checks every buffer it binds: a wrong dtype, size or index is a ValueError, never a bad read."""
+    rng = np.random.default_rng(17)
+    positions, normals, joints, weights, palette = rand_skin_input(rng, 10, 4, 3)
+    pal = np.ascontiguousarray(palette[:, :3, :], dtype=np.float32)
+    out = np.empty_like(positions)
+    with pytest.raises(ValueError, match="positions"):
+        kernels.skin_job(positions.astype(np.float64), None, joints, weights, pal, out, None)
+    with pytest.raises(ValueError, match="weights"):
+        kernels.skin_job(positions, None, joints, weights[:5], pal, out, None)
+    with pytest.raises(ValueError, match="out_pos"):
+        kernels.skin_job(positions, None, joints, weights, pal, out[:, :2].copy(), None)
+    with pytest.raises(ValueError, match="writable"):
+        ro = out.copy()
+        ro.flags.writeable = False
+        kernels.skin_job(positions, None, joints, weights, pal, ro, None)
+    bad = joints.copy()
+    bad[3, 1] = 3
+    with pytest.raises(ValueError, match="joint indices"):
+        kernels.skin_job(positions, None, bad, weights, pal, out, None)
+    scene, anim = rand_scene(rng)
+    packed = list(PosePlan(scene, anim).packed())
+    packed[1] = packed[1].copy()
+    packed[1][2, 1] = 10**6  # a track that does not exist
+    with pytest.raises(ValueError, match="track_of"):
+        kernels.pose_job(tuple(packed), np.zeros(1), np.empty((1, len(scene.nodes), 4, 4)), None, None, None, None)
+    job = kernels.morph_job(positions, np.stack([positions, positions]), out)
+    with pytest.raises(IndexError):
+        job.run(2, 1.0, -1, 0.0)

@@ -14,6 +14,7 @@ The tree::
             an optional extra is not installed; the message names the pip command
 
     LossyConversionWarning(UserWarning)  a conversion dropped or approximated data
+    SlowPathWarning(RuntimeWarning)      the compiled kernels are not built: NumPy runs instead
 """
 
 from __future__ import annotations
@@ -88,6 +89,10 @@ class MissingDependencyError(AnimkitError, ImportError):
 
 class LossyConversionWarning(UserWarning):
     """A conversion approximated or dropped data; the message says what."""
+
+
+class SlowPathWarning(RuntimeWarning):
+    """animkit's compiled kernels are not available here, so the (slower) NumPy code runs; said once."""
 
 
 def require(module: str, feature: str, extra: str):  # noqa: ANN201 - returns a module

@@ -46,14 +46,23 @@ class Frame:
     meshes: list[MeshFrame] = field(default_factory=list)
     weights: dict[int, np.ndarray] = field(default_factory=dict)
     plan: PosePlan | None = field(default=None, repr=False)
-    _pose: Pose | None = field(default=None, repr=False)
+    _pose: tuple[float, Pose] | None = field(default=None, repr=False)
 
     @property
     def pose(self) -> Pose | None:
         """Local TRS of all nodes at ``time`` (None for a Frame made without a plan)."""
-        if self._pose is None and self.plan is not None:
-            self._pose = self.plan.sample(self.time)
-        return self._pose
+        if self.plan is None:
+            return None
+        if self._pose is None or self._pose[0] != self.time:
+            self._pose = (self.time, self.plan.sample(self.time))
+        return self._pose[1]
+
+    def copy(self) -> Frame:
+        """A Frame with arrays of its own (a Player's Frame is overwritten by its next evaluate)."""
+        meshes = [MeshFrame(m.node, m.mesh, m.positions.copy(), None if m.normals is None else m.normals.copy())
+                  for m in self.meshes]
+        weights = {k: np.array(w, copy=True) for k, w in self.weights.items()}
+        return Frame(self.time, self.node_world.copy(), meshes, weights, self.plan)
 
 
 def resolve_animation(scene: Scene, animation: Animation | str | int | None) -> Animation | None:
@@ -95,16 +104,25 @@ def evaluate(
     animation: Animation | str | int | None = None,
     time: float = 0.0,
     plan: PosePlan | None = None,
+    *,
+    skinning: str = "lbs",
 ) -> Frame:
     """World matrices of all nodes and deformed meshes at clip time ``time`` (seconds).
 
     ``animation`` is an Animation, its name or index, or None for the first one
-    (a scene without animations evaluates its rest pose).  Pass a ``PosePlan``
-    to reuse the per-clip set-up across many calls.
+    (a scene without animations evaluates its rest pose).  The one-call form of
+    ``animkit.Player``: a Player per (animation, skinning) is made on the first call
+    and kept with the scene (``Scene.runtime_cache``), and the returned Frame is a
+    copy the caller owns.  After editing a scene's arrays or keys in place, call
+    ``scene.runtime_cache.clear()``.  ``plan`` is accepted for compatibility (a
+    plan of another scene or clip is ignored).  skinning : "lbs" or "dqs".
     """
+    from animkit.anim.player import Player
+
     anim = resolve_animation(scene, animation)
-    if plan is None or plan.animation is not anim or plan.scene is not scene:
-        plan = PosePlan(scene, anim)
-    world = plan.world_batch(float(time))[0]  # the compiled kernel when available
-    weights = plan.sample_weights(float(time))
-    return Frame(float(time), world, deform_meshes(scene, weights, world), weights, plan)
+    key = (id(anim), skinning)
+    cached = scene.runtime_cache.get(key)
+    if cached is None or cached.animation is not anim or cached.stale():
+        cached = Player(scene, anim, skinning=skinning)
+        scene.runtime_cache[key] = cached
+    return cached.evaluate(float(time)).copy()

@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from animkit.anim import kernels
+
 
 def active_targets(weights: np.ndarray, eps: float = 0.0) -> tuple[np.ndarray, np.ndarray]:
     """Indices and values of the weights whose magnitude exceeds ``eps``."""
@@ -26,8 +28,6 @@ def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int,
     """The kernels module for this call, or None for NumPy (small inputs, odd ``out``)."""
     if backend == "numpy":
         return None
-    from animkit.anim import kernels  # lazy: numba is imported on first use only
-
     compiled = kernels.select(backend)
     if compiled is None or (backend == "auto" and size < MIN_KERNEL_SIZE) or len(shape) != 2 or shape[1] != 3:
         return None
@@ -49,8 +49,8 @@ def morph(
 
     base : (V, 3) float32; targets : (M, V, 3) displacements; weights : (M,).
     ``renormalize`` makes every row unit length (for normals).  ``backend``:
-    "auto" uses the one-pass compiled kernel when Numba is available (and the
-    mesh is large enough to gain), "numpy" / "numba" force one.
+    "auto" uses the one-pass compiled kernel when it is built (and the mesh is
+    large enough to gain), "numpy" / "native" force one.
     """
     base = np.asarray(base, dtype=np.float32)
     if targets.shape[1:] != base.shape:
@@ -77,21 +77,20 @@ def morph(
 def _morph_compiled(
     kernels, base: np.ndarray, targets: np.ndarray, idx: np.ndarray, w: np.ndarray, renormalize: bool, out: np.ndarray | None
 ) -> np.ndarray:
-    """morph through the one-pass kernel: targets added two at a time, as (base + w0 t0) + w1 t1."""
+    """morph through the one-pass compiled kernel: targets added two at a time, as (base + w0 t0) + w1 t1."""
     result = out if out is not None else np.empty(base.shape, dtype=np.float32)
-    flat_out = result.reshape(-1)
-    src = np.ascontiguousarray(base).reshape(-1)
-    chunks = kernels.chunks_for(base.size, kernels.PARALLEL_MIN_FLOATS)
-    w32 = w.astype(np.float32)
-    if idx.size == 0:
-        np.copyto(flat_out, src)
-    for k in range(0, idx.size, 2):  # at most a few targets
-        t0 = targets[idx[k]].reshape(-1)
-        t1, w1 = (targets[idx[k + 1]].reshape(-1), w32[k + 1]) if k + 1 < idx.size else (t0, np.float32(0.0))
-        kernels.morph2_flat(src, t0, t1, w32[k], w1, flat_out, chunks)
-        src = flat_out
-    if renormalize:
-        kernels.renormalize_rows(result)
+    threads = kernels.threads_for(base.size, kernels.PARALLEL_MIN_FLOATS)
+    first = kernels.morph_job(np.ascontiguousarray(base), targets, result, renormalize and idx.size <= 2)
+    pairs = [(int(idx[k]), float(w[k]), int(idx[k + 1]) if k + 1 < idx.size else -1, float(w[k + 1]) if k + 1 < idx.size else 0.0)
+             for k in range(0, idx.size, 2)] or [(-1, 0.0, -1, 0.0)]
+    first.run(*pairs[0], threads)
+    if len(pairs) > 1:  # more than two targets in play: the rest added in place
+        more = kernels.morph_job(result, targets, result, False)
+        for pair in pairs[1:]:
+            more.run(*pair, threads)
+        if renormalize:
+            length = np.linalg.norm(result, axis=1, keepdims=True)
+            result /= np.where(length > 0, length, 1.0)
     return result
 
 
@@ -111,17 +110,22 @@ def frame_lerp(
     ``backend`` as in ``morph``: the compiled kernel reads both frames and
     writes ``out`` in one pass (NumPy needs three).
     """
+    if out is not None and backend == "auto" and not renormalize and alpha != 0.0:
+        if kernels.available() and frames.dtype == np.float32 and frames.ndim == 3 and frames.flags.c_contiguous:
+            f0 = frames[i0]
+            if out.shape == f0.shape and out.dtype == np.float32 and out.flags.c_contiguous:  # the player's case: one C call
+                kernels.lerp(f0, frames[i1], alpha, out, kernels.threads_for(out.size, kernels.PARALLEL_MIN_FLOATS))
+                return out
     a = np.float32(alpha)
     f0 = frames[i0]
     compiled = _compiled(backend, f0.size, out, f0.shape)
     if compiled is not None and frames.dtype == np.float32 and frames.flags.c_contiguous and alpha != 0.0:
-        f1 = frames[i1]
         if out is None:
             out = np.empty(f0.shape, dtype=np.float32)
-        chunks = compiled.chunks_for(out.size, compiled.PARALLEL_MIN_FLOATS)
-        compiled.lerp_flat(f0.reshape(-1), f1.reshape(-1), a, out.reshape(-1), chunks)
+        compiled.lerp(f0, frames[i1], a, out, compiled.threads_for(out.size, compiled.PARALLEL_MIN_FLOATS))
         if renormalize:
-            compiled.renormalize_rows(out)
+            length = np.linalg.norm(out, axis=1, keepdims=True)
+            out /= np.where(length > 0, length, 1.0)
         return out
     if out is None:
         out = np.empty_like(f0, dtype=np.float32)

@@ -6,9 +6,10 @@ characters: ``plan.sample(times)`` with ``times`` of shape (T,) returns arrays
 of shape (T, N, ...) without a Python loop per character or per channel (channels
 of one kind are sampled together, animkit.anim.grouped).  ``plan.world_batch(times)`` and ``plan.palettes(times,
 skin)`` go further for crowds: the clip's keys are packed once into flat arrays
-and one compiled kernel (animkit.anim.kernels, when Numba is available) samples,
-poses and skins the palettes of every character; without Numba they run the
-NumPy path above, with the same numbers.
+and one compiled kernel (animkit.anim.kernels) samples, poses and skins the
+palettes of every character, on several threads; without the compiled extension
+they run the NumPy path above, with the same numbers.  ``animkit.anim.player``
+binds all of this once for a character that plays every frame.
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from animkit.anim import kernels
 from animkit.anim.grouped import group_channels
 from animkit.anim.hierarchy import depth_levels, world_matrices
 from animkit.anim.sampling import sample
@@ -132,7 +134,7 @@ class PosePlan:
         """World matrices of C characters, each at its own clip time: (C, N, 4, 4) float64.
 
         times : (C,) seconds (a scalar gives C = 1).  The compiled path samples,
-        composes and walks the hierarchy in one parallel kernel over characters;
+        composes and walks the hierarchy in one threaded kernel over characters;
         the NumPy path is ``world(sample(times))`` (same numbers).
         """
         return self._batch(times, None, out, backend)
@@ -149,8 +151,6 @@ class PosePlan:
 
     def _batch(self, times: np.ndarray | float, skin: Skin | None, out: np.ndarray | None, backend: str) -> np.ndarray:
         """world_batch (skin None) or palettes: the compiled kernel when selected and possible, else NumPy."""
-        from animkit.anim import kernels  # lazy: numba is imported on first use only
-
         times = np.ascontiguousarray(np.asarray(times, dtype=np.float64).reshape(-1))
         rows = self.num_nodes if skin is None else skin.num_joints
         shape = (times.shape[0], rows, 4, 4)
@@ -168,26 +168,15 @@ class PosePlan:
             out[...] = result
             return out
         result = out if out is not None else np.empty(shape)
-        no_world, no_pal, no_joints, no_ibind = self._kernel_dummies
-        chunks = compiled.chunks_for(times.shape[0], compiled.PARALLEL_MIN_CHARACTERS)
+        threads = compiled.threads_for(times.shape[0], compiled.PARALLEL_MIN_CHARACTERS)
         if skin is None:
-            compiled.pose_batch(times, packed, no_joints, no_ibind, result, no_pal, chunks)
-        else:
-            ibind = skin.inverse_bind  # float32 (Skin's dtype) or float64: the kernel is compiled for either
-            if ibind.dtype not in (np.float32, np.float64) or not ibind.flags.c_contiguous:
-                ibind = np.ascontiguousarray(ibind, dtype=np.float64)
+            job = compiled.pose_job(packed, times, result, None, None, None, None, threads)
+        else:  # the C side checks the joints against the nodes (ValueError naming it)
             joints = np.ascontiguousarray(skin.joints, dtype=np.int64)
-            if compiled.pose_batch(times, packed, joints, ibind, no_world, result, chunks):
-                raise ValueError(f"palettes: skin joints must index the {self.num_nodes} nodes")
+            ibind = np.ascontiguousarray(skin.inverse_bind, dtype=np.float64)
+            job = compiled.pose_job(packed, times, None, joints, ibind, None, result, threads)
+        job.run(threads)
         return result
-
-    @property
-    def _kernel_dummies(self) -> tuple[np.ndarray, ...]:
-        """Empty stand-ins for the kernel outputs / skin arrays a call does not use."""
-        if not hasattr(self, "_dummies"):
-            self._dummies = (np.empty((0, self.num_nodes, 4, 4)), np.empty((0, 0, 4, 4)),
-                             np.zeros(0, np.int64), np.zeros((0, 4, 4), np.float32))
-        return self._dummies
 
 
 def sample_pose(scene: Scene, animation: Animation | None, t: np.ndarray | float) -> Pose:

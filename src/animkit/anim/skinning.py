@@ -11,6 +11,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from animkit.anim import kernels
+from animkit.scene.transforms import matrix3_to_quat, quat_mul, quat_to_matrix3
+
 
 def skin_palette(world: np.ndarray, joints: np.ndarray, inverse_bind: np.ndarray) -> np.ndarray:
     """(..., J, 4, 4) skinning matrices from (..., N, 4, 4) world matrices."""
@@ -66,18 +69,18 @@ def linear_blend(
     """Skin (V, 3) positions (and normals) with (V, K) joints / weights.
 
     palette : (J, 4, 4).  Returns float32 positions and unit normals.
-    ``backend``: "auto" runs the compiled kernel (animkit.anim.kernels) when
-    Numba is available, else this NumPy code, which blends the (3, 4) matrices
-    of the K influences per vertex, then applies them; "numpy" / "numba" force one.
+    ``backend``: "auto" runs the compiled kernel (animkit.anim.kernels) when it
+    is built, else this NumPy code, which blends the (3, 4) matrices of the K
+    influences per vertex, then applies them; "numpy" / "native" force one.
     """
-    from animkit.anim import kernels  # lazy: numba is imported on first use only
-
     positions = np.asarray(positions)
     joints = np.asarray(joints)
     weights = np.asarray(weights)
     palette = np.asarray(palette)
     compiled = kernels.select(backend)
     _check(positions, joints, weights, palette, check_range=compiled is None)
+    if compiled is not None and palette.shape[0] > 65536:
+        compiled = None  # uint16 joint indices only
     if normals is not None and np.shape(normals) != positions.shape:
         raise ValueError(f"linear_blend: normals {np.shape(normals)} must match positions {positions.shape}")
     if compiled is not None:
@@ -97,25 +100,21 @@ def linear_blend(
 
 
 def _linear_blend_compiled(
-    kernels, positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray, normals: np.ndarray | None
+    kernels, positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray, normals: np.ndarray | None,
+    method: str = "lbs",
 ) -> tuple[np.ndarray, np.ndarray | None]:
-    """linear_blend through the Numba kernels (same numbers as the NumPy path, within float32 rounding)."""
-    small = joints.dtype.kind == "u" and joints.dtype.itemsize <= 2  # the kernel is compiled for uint16 and int64
-    j = np.ascontiguousarray(joints, dtype=np.uint16 if small else np.int64)
-    w = np.ascontiguousarray(weights, dtype=np.float32)
-    pal = np.ascontiguousarray(palette[:, :3, :], dtype=np.float32)
-    p = np.ascontiguousarray(positions, dtype=np.float32)
+    """Skinning through the compiled kernel, ``method`` "lbs" or "dqs" (the NumPy numbers within float32 rounding)."""
+    if joints.dtype.kind == "i" and joints.size and int(joints.min()) < 0:
+        raise ValueError(f"linear_blend: negative joint index {int(joints.min())}")
+    if joints.size and int(joints.max()) >= palette.shape[0]:
+        raise ValueError(f"linear_blend: joint index {int(joints.max())} >= palette size {palette.shape[0]}")
+    f32 = kernels.f32
     out = np.empty(positions.shape, dtype=np.float32)
-    out_n = None
-    chunks = kernels.chunks_for(positions.shape[0], kernels.PARALLEL_MIN_VERTICES)
-    if normals is None:
-        bad = kernels.lbs(p, j, w, pal, out, chunks)
-    else:
-        npal = np.ascontiguousarray(normal_palette(palette), dtype=np.float32)
-        out_n = np.empty(positions.shape, dtype=np.float32)
-        bad = kernels.lbs_normals(p, np.ascontiguousarray(normals, dtype=np.float32), j, w, pal, npal, out, out_n, chunks)
-    if bad:
-        raise ValueError(f"linear_blend: {bad} joint indices outside the palette of {palette.shape[0]} (or negative)")
+    out_n = None if normals is None else np.empty(positions.shape, dtype=np.float32)
+    job = kernels.skin_job(f32(positions), None if normals is None else f32(normals),
+                           np.ascontiguousarray(joints, dtype=np.uint16), f32(weights), f32(palette[:, :3, :]), out, out_n,
+                           method)
+    job.run(kernels.threads_for(positions.shape[0], kernels.PARALLEL_MIN_VERTICES))
     return out, out_n
 
 
@@ -133,3 +132,66 @@ def rigid(world: np.ndarray, positions: np.ndarray, normals: np.ndarray | None =
             length = np.linalg.norm(n, axis=1, keepdims=True)
             n /= np.where(length > 0, length, 1.0)
     return p, n
+
+
+def palette_dual_quaternions(palette: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(J, 4) real and (J, 4) dual xyzw quaternions of each palette matrix's rigid part.
+
+    The rotation comes from the 3x3 divided by the cube root of its determinant (a
+    uniform scale removed); dual = 0.5 * (t, 0) * real.
+    """
+    m = np.asarray(palette, dtype=np.float64)
+    lin = m[:, :3, :3]
+    scale = np.cbrt(np.linalg.det(lin))
+    real = matrix3_to_quat(lin / np.where(scale != 0, scale, 1.0)[:, None, None])
+    real /= np.linalg.norm(real, axis=1, keepdims=True)
+    t = np.concatenate([m[:, :3, 3], np.zeros((m.shape[0], 1))], axis=1)
+    return real, 0.5 * quat_mul(t, real)
+
+
+def dual_quaternion(
+    positions: np.ndarray,
+    joints: np.ndarray,
+    weights: np.ndarray,
+    palette: np.ndarray,
+    normals: np.ndarray | None = None,
+    *,
+    backend: str = "auto",
+) -> tuple[np.ndarray, np.ndarray | None]:
+    """Dual-quaternion skinning (Kavan et al. 2007) of (V, 3) positions (and normals).
+
+    Each influence's rigid transform becomes a unit dual quaternion; they are blended
+    with the weights (signs flipped to the hemisphere of the first influence),
+    normalised and applied, so a twisted joint keeps its volume where linear blend
+    collapses it ("candy wrapper").  A uniform scale per joint is blended linearly and
+    applied before the rotation; non-uniform scale is not representable (use linear
+    blend).  palette : (J, 4, 4).  Equal to linear blend on single-influence vertices.
+    """
+    positions = np.asarray(positions)
+    joints = np.asarray(joints)
+    weights = np.asarray(weights)
+    palette = np.asarray(palette)
+    compiled = kernels.select(backend)
+    _check(positions, joints, weights, palette, check_range=compiled is None)
+    if compiled is not None and palette.shape[0] <= 65536:
+        return _linear_blend_compiled(compiled, positions, joints, weights, palette, normals, "dqs")
+    real, dual = palette_dual_quaternions(palette)
+    w = weights.astype(np.float64)[..., None]
+    r = real[joints]  # (V, K, 4)
+    sign = np.where(np.sum(r * r[:, :1], axis=-1, keepdims=True) < 0, -1.0, 1.0)
+    br = np.sum(w * sign * r, axis=1)
+    bd = np.sum(w * sign * dual[joints], axis=1)
+    length = np.linalg.norm(br, axis=1, keepdims=True)
+    length = np.where(length > 0, length, 1.0)
+    br, bd = br / length, bd / length
+    conj = br * np.array([-1.0, -1.0, -1.0, 1.0])
+    t = 2.0 * quat_mul(bd, conj)[:, :3]
+    scale = np.sum(weights * np.cbrt(np.linalg.det(palette[:, :3, :3].astype(np.float64)))[joints], axis=1)
+    rot = quat_to_matrix3(br)
+    out = np.einsum("vij,vj->vi", rot, positions.astype(np.float64) * scale[:, None]) + t
+    out_n = None
+    if normals is not None:
+        out_n = np.einsum("vij,vj->vi", rot, np.asarray(normals, dtype=np.float64))
+        nl = np.linalg.norm(out_n, axis=1, keepdims=True)
+        out_n = (out_n / np.where(nl > 0, nl, 1.0)).astype(np.float32)
+    return out.astype(np.float32), out_n

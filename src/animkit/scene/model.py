@@ -277,6 +277,8 @@ class Scene:
     name: str = ""
     source_format: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    #: players kept by ``animkit.evaluate`` (animkit.anim.player); not part of the scene's content
+    runtime_cache: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def parents(self) -> np.ndarray:

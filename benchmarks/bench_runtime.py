@@ -1,0 +1,228 @@
+"""The runtime's cost against plain C doing the same work, timed interleaved in one run.
+
+Every row times animkit and a C reference kernel of ``../shared/bench`` (``cref.py``;
+gcc -O3 -march=native, OpenMP) round-robin in the same process, so both see the same
+machine noise, and prints the ratio animkit / C (medians).  Beside each compiled row
+the NumPy fallback (``backend="numpy"``) is timed against the same reference.
+
+Rows (the goals of the runtime engine):
+  anchor pose      one 64-joint pose of the anchor clip (T, R, S x 301 jittered keys):
+                   ``Player.evaluate`` (sample + hierarchy + palettes) vs ``clip_sample``.
+                   animkit slerps rotations, the C reference nlerps (said in the row).
+  crowd 1000       1,000 characters each at its own time: ``Player.pose_batch`` vs
+                   ``clip_sample_batch``, 1 and 2 threads.
+  skin 100k        linear blend skinning of 100,000 vertices x 4 influences, positions +
+                   normals, rigid palette: a bound skinning job vs ``lbs_v4``; the one-call
+                   ``linear_blend`` beside it; a non-rigid palette vs ``lbs_pos_nrm_it``.
+  dqs 100k         dual-quaternion skinning, the same mesh, vs ``dqs``.
+  frame lerp 10k   ``frame_lerp(frames, i0, i1, a, out=)`` vs a C copy of the output's bytes.
+  BCN evaluate     ``Player.evaluate`` and ``animkit.evaluate`` on BCN_Epileptic.X (3 meshes,
+                   one skin, 3,014 vertices, 57 nodes) vs ``clip_sample`` (64 joints) +
+                   ``lbs_v4`` on as many vertices (4 influences; BCN has 3).
+  demo             explicit playback (the walk baked to frames) vs skeletal, both Players.
+  baked 3,000      a vertex animation of 3,000 frames vs 300 frames (per-frame cost ratio).
+
+    python benchmarks/bench_runtime.py [--quick] [--no-numpy]
+
+Prints a table and writes benchmarks/results/runtime.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import ctypes
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+from _common import corpus, table, write_json  # noqa: E402
+
+sys.path.insert(0, str(corpus().parent / "bench"))
+import cref  # noqa: E402
+
+import animkit  # noqa: E402
+from animkit.anim import kernels  # noqa: E402
+from animkit.anim.morph import frame_lerp  # noqa: E402
+from animkit.anim.player import Player  # noqa: E402
+from animkit.anim.skinning import dual_quaternion, linear_blend  # noqa: E402
+from animkit.scene.model import Animation, Channel, Node, Sampler, Scene, Skin  # noqa: E402
+
+
+def anchor_scene(c: dict) -> Scene:
+    """The anchor clip of cref.make_clip as a Scene: 64 joints, one T, R, S LINEAR track each, a skin."""
+    parents = c["parent"]
+    nodes = [Node(f"j{i}", int(p)) for i, p in enumerate(parents)]
+    samplers, channels = [], []
+    for j in range(len(nodes)):
+        for k, (path, values) in enumerate((("translation", c["tv"][j]), ("rotation", c["rv"][j]), ("scale", c["sv"][j]))):
+            samplers.append(Sampler(c["times"][k, j].astype(np.float64), values, "LINEAR"))
+            channels.append(Channel(len(samplers) - 1, j, path))
+    ib = np.zeros((len(nodes), 4, 4), np.float32)
+    ib[:, :3, :] = c["ib"]
+    ib[:, 3, 3] = 1.0
+    return Scene(nodes=nodes, skins=[Skin(np.arange(len(nodes)), ib)], animations=[Animation("anchor", samplers, channels)])
+
+
+def rows_for(stats: dict, ref: str, names: list[tuple[str, str]]) -> list[list[str]]:
+    """Table rows: label, median us, ratio to the reference's median."""
+    base = stats[ref]["ns_median"]
+    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00"]]
+    for key, label in names:
+        if key in stats:
+            m = stats[key]["ns_median"]
+            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}"])
+    return out
+
+
+def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
+    lib, ext = cref.CLib(), cref.CExtra()
+    rounds = 3 if quick else 5
+    per = 0.04 if quick else 0.08
+    rows: list[list[str]] = [["what", "median us", "x C"]]
+    results: dict = {}
+
+    def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]]) -> None:
+        stats = cref.interleaved(fns, rounds=rounds, per_round_time=per)
+        results[title] = {k: v["ns_median"] for k, v in stats.items()}
+        rows.append([title, "", ""])
+        rows.extend(rows_for(stats, ref, names))
+
+    # ---- anchor pose and crowd
+    c = cref.make_clip()
+    scene = anchor_scene(c)
+    player = Player(scene)
+    world, skin = np.zeros((64, 12), np.float32), np.zeros((64, 12), np.float32)
+    fns = {"clip_sample": lib.bind_clip(c, 3.3, world, skin), "player": lambda: player.evaluate(3.3)}
+    if numpy_too:
+        slow = Player(scene, backend="numpy")
+        fns["numpy"] = lambda: slow.evaluate(3.3)
+    bench("anchor pose, 64 joints (animkit slerp, C nlerp)", fns, "clip_sample",
+          [("player", "Player.evaluate"), ("numpy", "NumPy fallback")])
+    ts = np.random.default_rng(0).uniform(0, 10, 1000).astype(np.float32)
+    t64 = ts.astype(np.float64)
+    cw, cs = np.zeros((1000, 64, 12), np.float32), np.zeros((1000, 64, 12), np.float32)
+    for th in (1, 2):
+        fns = {f"batch_{th}": lib.bind_clip_batch(c, ts, cw, cs, threads=th),
+               "player": lambda th=th: player.pose_batch(t64, threads=th)}
+        if numpy_too and th == 1:
+            fns["numpy"] = lambda: slow.pose_batch(t64)
+        bench(f"crowd 1,000 x 64 joints, {th} thread{'s' if th > 1 else ''}", fns, f"batch_{th}",
+              [("player", "Player.pose_batch"), ("numpy", "NumPy fallback")])
+
+    # ---- skinning
+    n = 100_000
+    mesh = cref.make_mesh(n)
+    M = cref.make_matrices()
+    opos, onrm = np.zeros((n, 3), np.float32), np.zeros((n, 3), np.float32)
+    apos, anrm = np.zeros_like(opos), np.zeros_like(onrm)
+    pal44 = np.zeros((64, 4, 4))
+    pal44[:, :3, :] = M
+    pal44[:, 3, 3] = 1.0
+    for th in (1, 2):
+        job = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm)
+        fns = {f"lbs_v4_{th}": lib.bind_lbs(mesh, M, opos, onrm, threads=th, fn="lbs_v4"),
+               "job": lambda job=job, th=th: job.run(th)}
+        if th == 1:
+            fns["linear_blend"] = lambda: linear_blend(mesh["pos"], mesh["jidx"], mesh["w"], pal44, mesh["nrm"])
+        if numpy_too and th == 1:
+            fns["numpy"] = lambda: linear_blend(mesh["pos"], mesh["jidx"], mesh["w"], pal44, mesh["nrm"], backend="numpy")
+        bench(f"skin 100k x 4, positions + normals, {th} thread{'s' if th > 1 else ''}", fns, f"lbs_v4_{th}",
+              [("job", "bound skinning job (Player)"), ("linear_blend", "linear_blend() one call"),
+               ("numpy", "NumPy fallback")])
+    scaled = M.copy()
+    scaled[:, :, :3] *= np.random.default_rng(1).uniform(0.7, 1.4, (64, 1, 3)).astype(np.float32)
+    n9 = np.ascontiguousarray(np.swapaxes(np.linalg.inv(scaled[:, :, :3].astype(np.float64)), 1, 2), np.float32)
+    it = ext.lib.lbs_pos_nrm_it
+    ptr = [ctypes.c_void_p(a.ctypes.data) for a in (mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], scaled, n9, opos, onrm)]
+    job_it = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], scaled, apos, anrm)
+    bench("skin 100k x 4, non-rigid palette (inverse transpose)",
+          {"lbs_pos_nrm_it": lambda: it(n, *ptr, 1), "job": lambda: job_it.run(1)}, "lbs_pos_nrm_it",
+          [("job", "bound skinning job")])
+    scratch = np.zeros((64, 8), np.float32)
+    job_dq = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm, "dqs")
+    fns = {"dqs": lib.bind_dqs(mesh, M, scratch, opos, onrm, threads=1), "job": lambda: job_dq.run(1)}
+    if numpy_too:
+        fns["numpy"] = lambda: dual_quaternion(mesh["pos"], mesh["jidx"], mesh["w"], pal44, mesh["nrm"], backend="numpy")
+    bench("dual-quaternion skin 100k x 4", fns, "dqs", [("job", "bound DQS job"), ("numpy", "NumPy fallback")])
+
+    # ---- frame lerp
+    v = 10_000
+    frames = np.random.default_rng(2).normal(size=(2, v, 3)).astype(np.float32)
+    out = np.zeros((v, 3), np.float32)
+    copy = ext.lib.copy_f32
+    src, dst = ctypes.c_void_p(frames[0].ctypes.data), ctypes.c_void_p(out.ctypes.data)
+    fns = {"copy_f32": lambda: copy(v * 3, src, dst), "frame_lerp": lambda: frame_lerp(frames, 0, 1, 0.4, out=out)}
+    if numpy_too:
+        fns["numpy"] = lambda: frame_lerp(frames, 0, 1, 0.4, out=out, backend="numpy")
+    bench("frame lerp 10k vertices (vs a copy of the output's bytes)", fns, "copy_f32",
+          [("frame_lerp", "frame_lerp(out=)"), ("numpy", "NumPy fallback")])
+
+    # ---- BCN
+    bcn_path = next(corpus().rglob("BCN_Epileptic.X"), None)
+    if bcn_path is not None:
+        bcn = animkit.load(bcn_path)
+        bp = Player(bcn)
+        nv = sum(m.num_vertices for m in bcn.meshes)
+        bmesh = cref.make_mesh(nv)
+        bo, bn = np.zeros((nv, 3), np.float32), np.zeros((nv, 3), np.float32)
+        c_lbs = lib.bind_lbs(bmesh, M, bo, bn, threads=1, fn="lbs_v4")
+        c_pose = lib.bind_clip(c, 3.3, world, skin)
+
+        def c_both() -> None:
+            c_pose()
+            c_lbs()
+
+        fns = {"C pose + lbs_v4": c_both, "player": lambda: bp.evaluate(0.5),
+               "evaluate": lambda: animkit.evaluate(bcn, None, 0.5)}
+        if numpy_too:
+            bslow = Player(bcn, backend="numpy")
+            fns["numpy"] = lambda: bslow.evaluate(0.5)
+        bench(f"BCN_Epileptic.X evaluate ({nv} vertices)", fns, "C pose + lbs_v4",
+              [("player", "Player.evaluate"), ("evaluate", "animkit.evaluate (cached Player, copied Frame)"),
+               ("numpy", "NumPy fallback Player")])
+
+    # ---- demo: explicit vs skeletal, and the cost of a long vertex animation
+    from animkit.demo.character import build_character
+    from animkit.ops.bake import bake
+
+    demo = build_character()
+    walk = demo.animation("walk")
+    baked = bake(demo, walk, fps=30.0)
+    sk, ex = Player(demo, walk), Player(baked)
+    t = 0.5 * walk.duration + 0.013  # between two frames: two frames in play
+    stats = cref.interleaved({"skeletal": lambda: sk.evaluate(t), "explicit": lambda: ex.evaluate(t)},
+                             rounds=rounds, per_round_time=per)
+    results["demo"] = {k: v["ns_median"] for k, v in stats.items()}
+    rows.append(["demo walk: explicit (baked, frame lerp) vs skeletal", "", ""])
+    rows.extend(rows_for(stats, "skeletal", [("explicit", "explicit Player.evaluate")]))
+    rows[-2][0] = "  skeletal Player.evaluate (reference)"
+    short, long = bake(demo, walk, fps=300.0 / walk.duration), bake(demo, walk, fps=3000.0 / walk.duration)
+    ps, pl = Player(short), Player(long)
+    stats = cref.interleaved({"300": lambda: ps.evaluate(t), "3000": lambda: pl.evaluate(t)}, rounds=rounds, per_round_time=per)
+    results["baked_frames"] = {k: v["ns_median"] for k, v in stats.items()}
+    rows.append([f"baked vertex animation: {long.meshes[0].num_morph_targets} vs "
+                 f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", ""])
+    rows.extend(rows_for(stats, "300", [("3000", "3,000 frames")]))
+    rows[-2][0] = "  300 frames (reference)"
+    return rows, results
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="fewer rounds")
+    ap.add_argument("--no-numpy", action="store_true", help="skip the NumPy fallback rows")
+    args = ap.parse_args()
+    if not kernels.available():
+        print("animkit._native is not built: every animkit row is the NumPy fallback", file=sys.stderr)
+    rows, results = run(args.quick, not args.no_numpy)
+    print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}")
+    print(table(rows))
+    print("wrote", write_json("runtime", {"ns_median": results}))
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,997 @@
+/* animkit._native: ahead-of-time compiled kernels for the runtime's hot paths.
+ *
+ * Built when the package is installed (setup.py, setuptools Extension marked optional); the
+ * NumPy code in animkit.anim is the reference these kernels are tested against and the
+ * fallback where no build is available.  No NumPy C API: arrays arrive through the buffer
+ * protocol, C-contiguous, with the dtypes the Python side (animkit.anim.kernels) prepares;
+ * every buffer's item size and length is checked here again, so a wrong call raises
+ * ValueError instead of reading past an array.
+ *
+ * A "job" binds its arrays once (holding the buffers, so the arrays stay alive) and then
+ * runs many times with a few scalars: the per-frame cost of a player is the math plus one
+ * method call.  Kinds:
+ *   pose  - sample a packed clip (STEP / LINEAR / slerp / CUBICSPLINE tracks), T @ R @ S,
+ *           local -> world along the hierarchy, palettes world[joint] @ inverse_bind, for
+ *           C characters each at its own time (OpenMP over characters);
+ *   skin  - linear blend skinning of positions (+ normals: through the palette itself when
+ *           every joint is a rotation times one common uniform scale, else through the
+ *           inverse-transpose matrices; renormalised); or dual-quaternion skinning;
+ *   morph - base + w0 * target[f0] + w1 * target[f1] (vertex animation: two frames in play);
+ *   rigid - one node's world matrix applied to a mesh.
+ * Conventions: column vectors, xyzw quaternions, T @ R @ S, parents before children;
+ * matrices float64 (palettes for skinning float32 3x4 rows), vertices float32.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <math.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+#define MAXB 24
+enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID };
+enum { STEP = 0, LINEAR = 1, CUBIC = 2 };
+enum { SKIN_LBS = 0, SKIN_DQS = 1 };
+
+typedef struct {
+    PyObject_HEAD
+    int kind;
+    int nb;
+    Py_buffer b[MAXB];
+    /* pose */
+    int64_t nn, nt, nk, nc, nj, max_threads;
+    const int64_t *parents, *track_of, *starts, *modes;
+    const uint8_t *is_rot;
+    const double *ktimes, *kvals, *kin, *kout, *kseg, *rest_t, *rest_r, *rest_s;
+    const double *times;       /* (C,) */
+    double *world;             /* (C, N, 4, 4) or NULL */
+    const int64_t *joints;     /* (J,) */
+    const double *ibind;       /* (J, 4, 4) */
+    float *pal34;              /* (C, J, 3, 4) or NULL */
+    double *pal44;             /* (C, J, 4, 4) or NULL */
+    double *scratch;           /* (max_threads, N, 12) owned */
+    /* skin / morph / rigid */
+    int64_t nv, ninf, npal, ntargets, node;
+    int method;
+    const float *pos, *nrm, *wts, *pal, *targets;
+    const uint16_t *jidx;
+    const double *mat;         /* rigid: (N, 4, 4) world of the pose job, row ``node`` used */
+    float *opos, *onrm;
+    float *nmat;               /* (C, J, 12) owned scratch: normal matrices as 3x4 rows */
+    float *dq;                 /* (C, J, 12) owned scratch: dual quaternions and scales */
+    int *cmodes;               /* (C,) owned scratch: normal path per character */
+} Job;
+
+static PyTypeObject JobType;
+
+/* ------------------------------------------------------------------ buffers */
+
+static char fmt_kind(const Py_buffer *v) {
+    const char *f = v->format ? v->format : "B";
+    while (*f == '<' || *f == '=' || *f == '@' || *f == '|') f++;
+    switch (*f) {
+    case 'f': case 'd': return 'f';
+    case 'b': case 'h': case 'i': case 'l': case 'q': case 'n': return 'i';
+    case 'B': case 'H': case 'I': case 'L': case 'Q': case 'N': case '?': return 'u';
+    default: return '?';
+    }
+}
+
+/* Take a C-contiguous buffer of ``count`` items of ``itemsize`` bytes and kind 'f' / 'i' / 'u'.
+ * count < 0: any multiple of the item size (the count is returned in *got).  None gives NULL
+ * when ``optional``.  Returns 0 or -1 with ValueError set. */
+static int take(Job *j, PyObject *o, const char *name, char kind, Py_ssize_t itemsize, Py_ssize_t count,
+                int writable, int optional, void **ptr, Py_ssize_t *got) {
+    *ptr = NULL;
+    if (o == Py_None) {
+        if (optional) { if (got) *got = 0; return 0; }
+        PyErr_Format(PyExc_ValueError, "%s: an array is required", name);
+        return -1;
+    }
+    if (j->nb >= MAXB) { PyErr_SetString(PyExc_RuntimeError, "too many buffers"); return -1; }
+    Py_buffer *v = &j->b[j->nb];
+    int flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0);
+    if (PyObject_GetBuffer(o, v, flags) < 0) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: needs a C-contiguous%s array", name, writable ? " writable" : "");
+        return -1;
+    }
+    j->nb++;
+    char k = fmt_kind(v);
+    if (v->itemsize != itemsize || (k != kind && !(kind == 'u' && k == 'i' && itemsize == 1))) {
+        PyErr_Format(PyExc_ValueError, "%s: expected items of kind '%c' and %zd bytes, got format '%s'", name, kind,
+                     itemsize, v->format ? v->format : "B");
+        return -1;
+    }
+    Py_ssize_t n = v->len / itemsize;
+    if (count >= 0 && n != count) {
+        PyErr_Format(PyExc_ValueError, "%s: expected %zd items, got %zd", name, count, n);
+        return -1;
+    }
+    if (got) *got = n;
+    *ptr = v->buf;
+    return 0;
+}
+
+static Job *job_new(int kind) {
+    Job *j = PyObject_New(Job, &JobType);
+    if (!j) return NULL;
+    char *start = (char *)j + offsetof(Job, kind);
+    memset(start, 0, sizeof(Job) - offsetof(Job, kind));
+    j->kind = kind;
+    return j;
+}
+
+static void job_dealloc(Job *j) {
+    for (int i = 0; i < j->nb; i++) PyBuffer_Release(&j->b[i]);
+    free(j->scratch);
+    free(j->nmat);
+    free(j->dq);
+    free(j->cmodes);
+    PyObject_Free(j);
+}
+
+static int clamp_threads(int64_t t) { return t < 1 ? 1 : (t > 256 ? 256 : (int)t); }
+
+/* ------------------------------------------------------------------ pose */
+
+static void segment(const double *kt, int64_t lo, int64_t hi, double t, int64_t *i0, int64_t *i1, double *alpha,
+                    double *dt) {
+    int64_t a = lo, b = hi;
+    while (a < b) { /* first key > t (searchsorted side="right") */
+        int64_t m = (a + b) >> 1;
+        if (kt[m] <= t) a = m + 1; else b = m;
+    }
+    int64_t k0 = a - 1 < lo ? lo : a - 1;
+    int64_t k1 = k0 + 1 > hi - 1 ? hi - 1 : k0 + 1;
+    double d = kt[k1] - kt[k0], al = 0.0;
+    if (d > 0) {
+        al = (t - kt[k0]) / d;
+        if (!(al >= 0.0)) al = 0.0; /* also NaN */
+        if (al > 1.0) al = 1.0;
+    }
+    *i0 = k0; *i1 = k1; *alpha = al; *dt = d;
+}
+
+static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
+    int64_t i0, i1;
+    double a, dt;
+    segment(J->ktimes, J->starts[tr], J->starts[tr + 1], t, &i0, &i1, &a, &dt);
+    const double *v0 = J->kvals + 4 * i0, *v1 = J->kvals + 4 * i1;
+    int64_t mode = J->modes[tr];
+    if (mode == STEP) {
+        o[0] = v0[0]; o[1] = v0[1]; o[2] = v0[2]; o[3] = v0[3];
+        return;
+    }
+    if (mode == LINEAR && J->is_rot[tr]) { /* slerp with the segment's constants (kernels.slerp_segments) */
+        const double *s = J->kseg + 4 * i0;
+        double a0, a1;
+        if (s[1] == 0.0) { a0 = 1.0 - a; a1 = a; }
+        else {
+            double sa = sin(a * s[0]), ca = cos(a * s[0]);
+            a0 = ca - s[2] * sa * s[1];
+            a1 = sa * s[1];
+        }
+        a1 *= s[3];
+        double x = a0 * v0[0] + a1 * v1[0], y = a0 * v0[1] + a1 * v1[1];
+        double z = a0 * v0[2] + a1 * v1[2], w = a0 * v0[3] + a1 * v1[3];
+        double n = sqrt(x * x + y * y + z * z + w * w);
+        n = n > 0 ? 1.0 / n : 0.0;
+        o[0] = x * n; o[1] = y * n; o[2] = z * n; o[3] = w * n;
+        return;
+    }
+    if (mode == LINEAR) {
+        double b = 1.0 - a;
+        for (int c = 0; c < 4; c++) o[c] = v0[c] * b + v1[c] * a;
+        return;
+    }
+    double s2 = a * a, s3 = s2 * a;
+    double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + a) * dt, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * dt;
+    const double *b0 = J->kout + 4 * i0, *a1 = J->kin + 4 * i1;
+    for (int c = 0; c < 4; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
+    if (J->is_rot[tr]) {
+        double n = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
+        n = n > 0 ? 1.0 / n : 0.0;
+        for (int c = 0; c < 4; c++) o[c] *= n;
+    }
+}
+
+/* World rows (N, 3, 4) of one character at clip time t into w. */
+static void pose_one(const Job *J, double t, double *w) {
+    for (int64_t i = 0; i < J->nn; i++) {
+        double tv[4] = {J->rest_t[3 * i], J->rest_t[3 * i + 1], J->rest_t[3 * i + 2], 0};
+        double q[4] = {J->rest_r[4 * i], J->rest_r[4 * i + 1], J->rest_r[4 * i + 2], J->rest_r[4 * i + 3]};
+        double s[4] = {J->rest_s[3 * i], J->rest_s[3 * i + 1], J->rest_s[3 * i + 2], 0};
+        const int64_t *to = J->track_of + 3 * i;
+        if (to[0] >= 0) sample_track(J, to[0], t, tv);
+        if (to[1] >= 0) sample_track(J, to[1], t, q);
+        if (to[2] >= 0) sample_track(J, to[2], t, s);
+        double x = q[0], y = q[1], z = q[2], ww = q[3];
+        double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z;
+        double wx = ww * x, wy = ww * y, wz = ww * z;
+        double m[12] = {(1 - 2 * (yy + zz)) * s[0], 2 * (xy - wz) * s[1], 2 * (xz + wy) * s[2], tv[0],
+                        2 * (xy + wz) * s[0], (1 - 2 * (xx + zz)) * s[1], 2 * (yz - wx) * s[2], tv[1],
+                        2 * (xz - wy) * s[0], 2 * (yz + wx) * s[1], (1 - 2 * (xx + yy)) * s[2], tv[2]};
+        double *o = w + 12 * i;
+        int64_t p = J->parents[i];
+        if (p < 0) { memcpy(o, m, sizeof m); continue; }
+        const double *P = w + 12 * p;
+        for (int r = 0; r < 3; r++) {
+            double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
+            o[4 * r + 0] = a0 * m[0] + a1 * m[4] + a2 * m[8];
+            o[4 * r + 1] = a0 * m[1] + a1 * m[5] + a2 * m[9];
+            o[4 * r + 2] = a0 * m[2] + a1 * m[6] + a2 * m[10];
+            o[4 * r + 3] = a0 * m[3] + a1 * m[7] + a2 * m[11] + a3;
+        }
+    }
+}
+
+static void pose_outputs(const Job *J, int64_t ch, const double *w) {
+    if (J->world) {
+        double *o = J->world + ch * J->nn * 16;
+        for (int64_t i = 0; i < J->nn; i++, o += 16) {
+            memcpy(o, w + 12 * i, 12 * sizeof(double));
+            o[12] = 0.0; o[13] = 0.0; o[14] = 0.0; o[15] = 1.0;
+        }
+    }
+    if (!J->pal34 && !J->pal44) return;
+    for (int64_t j = 0; j < J->nj; j++) {
+        const double *W = w + 12 * J->joints[j], *B = J->ibind + 16 * j;
+        double r[16];
+        for (int rr = 0; rr < 3; rr++)
+            for (int c = 0; c < 4; c++)
+                r[4 * rr + c] = W[4 * rr] * B[c] + W[4 * rr + 1] * B[4 + c] + W[4 * rr + 2] * B[8 + c] + W[4 * rr + 3] * B[12 + c];
+        for (int c = 0; c < 4; c++) r[12 + c] = B[12 + c];
+        if (J->pal34) {
+            float *o = J->pal34 + (ch * J->nj + j) * 12;
+            for (int c = 0; c < 12; c++) o[c] = (float)r[c];
+        }
+        if (J->pal44) memcpy(J->pal44 + (ch * J->nj + j) * 16, r, sizeof r);
+    }
+}
+
+static void run_pose(const Job *J, const double *times, int64_t nc, int threads) {
+    if (threads <= 1 || nc < 2) {
+        for (int64_t c = 0; c < nc; c++) {
+            pose_one(J, times[c], J->scratch);
+            pose_outputs(J, c, J->scratch);
+        }
+        return;
+    }
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int64_t c = 0; c < nc; c++) {
+        int tid = 0;
+#ifdef _OPENMP
+        tid = omp_get_thread_num();
+#endif
+        double *w = J->scratch + (int64_t)tid * J->nn * 12;
+        pose_one(J, times[c], w);
+        pose_outputs(J, c, w);
+    }
+}
+
+/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, kvals, kin, kout, kseg, rest_t, rest_r, rest_s,
+ *          times, world, joints, ibind, pal34, pal44, max_threads) */
+static PyObject *pose_job(PyObject *self, PyObject *args) {
+    PyObject *o[19];
+    long long max_threads;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOOOOL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                          &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18],
+                          &max_threads))
+        return NULL;
+    Job *J = job_new(K_POSE);
+    if (!J) return NULL;
+    Py_ssize_t nn, nt1, nk, nc, nj;
+    void *p;
+    if (take(J, o[0], "parents", 'i', 8, -1, 0, 0, &p, &nn) < 0) goto fail;
+    J->parents = p; J->nn = nn;
+    if (take(J, o[1], "track_of", 'i', 8, 3 * nn, 0, 0, &p, NULL) < 0) goto fail;
+    J->track_of = p;
+    if (take(J, o[2], "starts", 'i', 8, -1, 0, 0, &p, &nt1) < 0) goto fail;
+    J->starts = p;
+    if (nt1 < 1) { PyErr_SetString(PyExc_ValueError, "starts: needs tracks + 1 items"); goto fail; }
+    J->nt = nt1 - 1;
+    if (take(J, o[3], "modes", 'i', 8, J->nt, 0, 0, &p, NULL) < 0) goto fail;
+    J->modes = p;
+    if (take(J, o[4], "is_rot", 'u', 1, J->nt, 0, 0, &p, NULL) < 0) goto fail;
+    J->is_rot = p;
+    if (take(J, o[5], "ktimes", 'f', 8, -1, 0, 0, &p, &nk) < 0) goto fail;
+    J->ktimes = p; J->nk = nk;
+    if (take(J, o[6], "kvals", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kvals = p;
+    if (take(J, o[7], "kin", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kin = p;
+    if (take(J, o[8], "kout", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kout = p;
+    if (take(J, o[9], "kseg", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kseg = p;
+    if (take(J, o[10], "rest_t", 'f', 8, 3 * nn, 0, 0, &p, NULL) < 0) goto fail;
+    J->rest_t = p;
+    if (take(J, o[11], "rest_r", 'f', 8, 4 * nn, 0, 0, &p, NULL) < 0) goto fail;
+    J->rest_r = p;
+    if (take(J, o[12], "rest_s", 'f', 8, 3 * nn, 0, 0, &p, NULL) < 0) goto fail;
+    J->rest_s = p;
+    if (take(J, o[13], "times", 'f', 8, -1, 0, 0, &p, &nc) < 0) goto fail;
+    J->times = p; J->nc = nc;
+    if (take(J, o[14], "world", 'f', 8, nc * nn * 16, 1, 1, &p, NULL) < 0) goto fail;
+    J->world = p;
+    if (take(J, o[15], "joints", 'i', 8, -1, 0, 1, &p, &nj) < 0) goto fail;
+    J->joints = p; J->nj = nj;
+    if (take(J, o[16], "ibind", 'f', 8, nj * 16, 0, nj == 0, &p, NULL) < 0) goto fail;
+    J->ibind = p;
+    if (take(J, o[17], "pal34", 'f', 4, nc * nj * 12, 1, 1, &p, NULL) < 0) goto fail;
+    J->pal34 = p;
+    if (take(J, o[18], "pal44", 'f', 8, nc * nj * 16, 1, 1, &p, NULL) < 0) goto fail;
+    J->pal44 = p;
+    /* every index checked once, so the kernels never read outside an array */
+    for (int64_t i = 0; i < nn; i++) {
+        if (J->parents[i] >= i || J->parents[i] < -1) {
+            PyErr_Format(PyExc_ValueError, "parents: node %lld must come after its parent", (long long)i);
+            goto fail;
+        }
+        for (int c = 0; c < 3; c++)
+            if (J->track_of[3 * i + c] < -1 || J->track_of[3 * i + c] >= J->nt) {
+                PyErr_Format(PyExc_ValueError, "track_of: node %lld names a track outside [0, %lld)", (long long)i,
+                             (long long)J->nt);
+                goto fail;
+            }
+    }
+    for (int64_t k = 0; k < J->nt; k++)
+        if (J->starts[k] < 0 || J->starts[k + 1] <= J->starts[k] || J->starts[k + 1] > nk || J->modes[k] < 0 || J->modes[k] > 2) {
+            PyErr_Format(PyExc_ValueError, "track %lld: empty, out of the key arrays or of unknown mode", (long long)k);
+            goto fail;
+        }
+    for (int64_t k = 0; k < nj; k++)
+        if (J->joints[k] < 0 || J->joints[k] >= nn) {
+            PyErr_Format(PyExc_ValueError, "palettes: skin joints must index the %lld nodes", (long long)nn);
+            goto fail;
+        }
+    J->max_threads = clamp_threads(max_threads);
+    J->scratch = malloc(sizeof(double) * 12 * (size_t)(nn > 0 ? nn : 1) * (size_t)J->max_threads);
+    if (!J->scratch) { PyErr_NoMemory(); goto fail; }
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+/* ------------------------------------------------------------------ skinning */
+
+/* 1 when every (3, 3) part of the (J, 3, 4) palette is a rotation times one common uniform scale. */
+static int palette_rigid(const float *pal, int64_t nj) {
+    double s2 = -1.0;
+    for (int64_t j = 0; j < nj; j++) {
+        const float *m = pal + 12 * j;
+        double c[3][3];
+        for (int r = 0; r < 3; r++)
+            for (int k = 0; k < 3; k++) c[k][r] = m[4 * r + k];
+        double n0 = c[0][0] * c[0][0] + c[0][1] * c[0][1] + c[0][2] * c[0][2];
+        double n1 = c[1][0] * c[1][0] + c[1][1] * c[1][1] + c[1][2] * c[1][2];
+        double n2 = c[2][0] * c[2][0] + c[2][1] * c[2][1] + c[2][2] * c[2][2];
+        double d01 = c[0][0] * c[1][0] + c[0][1] * c[1][1] + c[0][2] * c[1][2];
+        double d02 = c[0][0] * c[2][0] + c[0][1] * c[2][1] + c[0][2] * c[2][2];
+        double d12 = c[1][0] * c[2][0] + c[1][1] * c[2][1] + c[1][2] * c[2][2];
+        if (s2 < 0) s2 = n0;
+        double tol = 1e-5 * s2;
+        if (!(s2 > 0) || fabs(n0 - s2) > tol || fabs(n1 - s2) > tol || fabs(n2 - s2) > tol || fabs(d01) > tol ||
+            fabs(d02) > tol || fabs(d12) > tol)
+            return 0;
+    }
+    return 1;
+}
+
+/* Inverse transpose of each palette (3, 3) part as (J, 3, 4) rows (4th column 0), from cofactors
+ * (a singular matrix gives its cofactors). */
+static void normal_matrices(const float *pal, int64_t nj, float *out) {
+    for (int64_t j = 0; j < nj; j++) {
+        const float *p = pal + 12 * j;
+        double m[3][3], cof[3][3];
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 3; c++) m[r][c] = p[4 * r + c];
+        for (int i = 0; i < 3; i++) {
+            int i1 = (i + 1) % 3, i2 = (i + 2) % 3;
+            for (int k = 0; k < 3; k++) {
+                int k1 = (k + 1) % 3, k2 = (k + 2) % 3;
+                cof[i][k] = m[i1][k1] * m[i2][k2] - m[i1][k2] * m[i2][k1];
+            }
+        }
+        double det = m[0][0] * cof[0][0] + m[0][1] * cof[0][1] + m[0][2] * cof[0][2];
+        double inv = fabs(det) > 1e-300 ? 1.0 / det : 1.0;
+        for (int r = 0; r < 3; r++)
+            for (int c = 0; c < 4; c++) out[12 * j + 4 * r + c] = c < 3 ? (float)(cof[r][c] * inv) : 0.0f;
+    }
+}
+
+static inline void renorm3(float *n) {
+    float l = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
+    if (l > 0) { float r = 1.0f / l; n[0] *= r; n[1] *= r; n[2] *= r; }
+}
+
+/* LBS of vertices [lo, hi), one at a time.  nmode 0: no normals; 1: through the palette's 3x3;
+ * 2: through nm (J, 3, 4). */
+static void lbs_range(const Job *J, const float *pal, const float *nm, int nmode, float *opos, float *onrm, int64_t lo,
+                      int64_t hi) {
+    const int64_t K = J->ninf;
+    for (int64_t v = lo; v < hi; v++) {
+        const float *p = J->pos + 3 * v;
+        const uint16_t *ji = J->jidx + K * v;
+        const float *wv = J->wts + K * v;
+        float b[12] = {0};
+        for (int64_t k = 0; k < K; k++) {
+            const float w = wv[k], *m = pal + 12 * ji[k];
+            for (int c = 0; c < 12; c++) b[c] += w * m[c];
+        }
+        float *o = opos + 3 * v;
+        const float x = p[0], y = p[1], z = p[2];
+        o[0] = b[0] * x + b[1] * y + b[2] * z + b[3];
+        o[1] = b[4] * x + b[5] * y + b[6] * z + b[7];
+        o[2] = b[8] * x + b[9] * y + b[10] * z + b[11];
+        if (nmode == 0) continue;
+        const float *n = J->nrm + 3 * v;
+        float *on = onrm + 3 * v;
+        if (nmode == 1) {
+            on[0] = b[0] * n[0] + b[1] * n[1] + b[2] * n[2];
+            on[1] = b[4] * n[0] + b[5] * n[1] + b[6] * n[2];
+            on[2] = b[8] * n[0] + b[9] * n[1] + b[10] * n[2];
+        } else {
+            float c[12] = {0};
+            for (int64_t k = 0; k < K; k++) {
+                const float w = wv[k], *m = nm + 12 * ji[k];
+                for (int q = 0; q < 12; q++) c[q] += w * m[q];
+            }
+            on[0] = c[0] * n[0] + c[1] * n[1] + c[2] * n[2];
+            on[1] = c[4] * n[0] + c[5] * n[1] + c[6] * n[2];
+            on[2] = c[8] * n[0] + c[9] * n[1] + c[10] * n[2];
+        }
+        renorm3(on);
+    }
+}
+
+#if defined(__GNUC__) || defined(__clang__)
+/* Four vertices at a time with 4-wide vectors (GCC / Clang vector extensions; SSE2 or NEON is enough):
+ * each palette row is one vector, so blending K influences is 3 multiply-adds per influence; the
+ * blended rows of 4 vertices are transposed and applied to the 4 vertices at once. */
+typedef float v4f __attribute__((vector_size(16)));
+typedef int32_t v4i __attribute__((vector_size(16)));
+
+static inline v4f ld4(const float *p) { v4f v; memcpy(&v, p, 16); return v; }
+static inline v4f splat4(float x) { return (v4f){x, x, x, x}; }
+
+/* a, b, c, d: rows of 4 vertices -> columns (a[i] = coefficient i of the 4 vertices) */
+static inline void transpose4(v4f *a, v4f *b, v4f *c, v4f *d) {
+    v4f A = *a, B = *b, C = *c, D = *d;
+    *a = (v4f){A[0], B[0], C[0], D[0]};
+    *b = (v4f){A[1], B[1], C[1], D[1]};
+    *c = (v4f){A[2], B[2], C[2], D[2]};
+    *d = (v4f){A[3], B[3], C[3], D[3]};
+}
+
+/* SoA x, y, z of 4 consecutive xyz rows (12 floats) */
+static inline void load_soa(const float *p, v4f *x, v4f *y, v4f *z) {
+    v4f p0 = ld4(p), p1 = ld4(p + 4), p2 = ld4(p + 8);
+    *x = (v4f){p0[0], p0[3], p1[2], p2[1]};
+    *y = (v4f){p0[1], p1[0], p1[3], p2[2]};
+    *z = (v4f){p0[2], p1[1], p2[0], p2[3]};
+}
+
+static inline void store_aos(float *o, v4f x, v4f y, v4f z) {
+    v4f a0 = {x[0], y[0], z[0], x[1]}, a1 = {y[1], z[1], x[2], y[2]}, a2 = {z[2], x[3], y[3], z[3]};
+    memcpy(o, &a0, 16);
+    memcpy(o + 4, &a1, 16);
+    memcpy(o + 8, &a2, 16);
+}
+
+static inline void renorm_soa(v4f *x, v4f *y, v4f *z) {
+    v4f len = *x * *x + *y * *y + *z * *z;
+    v4f one = splat4(1.0f);
+    v4i zero = len <= splat4(0.0f);
+    len = (v4f)(((v4i)len & ~zero) | ((v4i)one & zero));
+    for (int i = 0; i < 4; i++) len[i] = sqrtf(len[i]);
+    v4f inv = one / len;
+    *x *= inv; *y *= inv; *z *= inv;
+}
+
+/* The body, inlined with K (0: any) and nmode as constants so that each case compiles to its own loop. */
+static inline __attribute__((always_inline)) void lbs_rows_body(const Job *J, const float *pal, const float *nm,
+                                                                 const int nmode, const int64_t KC, float *opos,
+                                                                 float *onrm, int64_t lo, int64_t hi) {
+    const int64_t K = KC ? KC : J->ninf;
+    int64_t i = lo;
+    for (; i + 4 <= hi; i += 4) {
+        v4f R[3][4], N[3][4];
+        for (int v = 0; v < 4; v++) {
+            const uint16_t *ji = J->jidx + K * (i + v);
+            const float *wv = J->wts + K * (i + v);
+            v4f r0 = splat4(0.0f), r1 = r0, r2 = r0, n0 = r0, n1 = r0, n2 = r0;
+            for (int64_t k = 0; k < K; k++) {
+                const v4f w = splat4(wv[k]);
+                const float *m = pal + 12 * ji[k];
+                r0 += w * ld4(m); r1 += w * ld4(m + 4); r2 += w * ld4(m + 8);
+                if (nmode == 2) {
+                    const float *q = nm + 12 * ji[k];
+                    n0 += w * ld4(q); n1 += w * ld4(q + 4); n2 += w * ld4(q + 8);
+                }
+            }
+            R[0][v] = r0; R[1][v] = r1; R[2][v] = r2;
+            if (nmode == 2) { N[0][v] = n0; N[1][v] = n1; N[2][v] = n2; }
+        }
+        for (int r = 0; r < 3; r++) transpose4(&R[r][0], &R[r][1], &R[r][2], &R[r][3]);
+        v4f X, Y, Z, O[3];
+        load_soa(J->pos + 3 * i, &X, &Y, &Z);
+        for (int r = 0; r < 3; r++) O[r] = R[r][0] * X + R[r][1] * Y + R[r][2] * Z + R[r][3];
+        store_aos(opos + 3 * i, O[0], O[1], O[2]);
+        if (nmode == 0) continue;
+        if (nmode == 2)
+            for (int r = 0; r < 3; r++) transpose4(&N[r][0], &N[r][1], &N[r][2], &N[r][3]);
+        load_soa(J->nrm + 3 * i, &X, &Y, &Z);
+        for (int r = 0; r < 3; r++) {
+            const v4f *C = nmode == 2 ? N[r] : R[r];
+            O[r] = C[0] * X + C[1] * Y + C[2] * Z;
+        }
+        renorm_soa(&O[0], &O[1], &O[2]);
+        store_aos(onrm + 3 * i, O[0], O[1], O[2]);
+    }
+    if (i < hi) lbs_range(J, pal, nm, nmode, opos, onrm, i, hi);
+}
+
+#define LBS_CASE(NM, KK) lbs_rows_body(J, pal, nm, NM, KK, opos, onrm, lo, hi)
+
+static void lbs_rows(const Job *J, const float *pal, const float *nm, int nmode, float *opos, float *onrm, int64_t lo,
+                     int64_t hi) {
+    const int64_t K = J->ninf;
+    if (K == 4) {
+        if (nmode == 0) LBS_CASE(0, 4); else if (nmode == 1) LBS_CASE(1, 4); else LBS_CASE(2, 4);
+    } else if (K == 3) {
+        if (nmode == 0) LBS_CASE(0, 3); else if (nmode == 1) LBS_CASE(1, 3); else LBS_CASE(2, 3);
+    } else if (K == 2) {
+        if (nmode == 0) LBS_CASE(0, 2); else if (nmode == 1) LBS_CASE(1, 2); else LBS_CASE(2, 2);
+    } else {
+        if (nmode == 0) LBS_CASE(0, 0); else if (nmode == 1) LBS_CASE(1, 0); else LBS_CASE(2, 0);
+    }
+}
+#else
+static void lbs_rows(const Job *J, const float *pal, const float *nm, int nmode, float *opos, float *onrm, int64_t lo,
+                     int64_t hi) {
+    lbs_range(J, pal, nm, nmode, opos, onrm, lo, hi);
+}
+#endif
+
+/* Dual quaternions (J, 12: real xyzw, dual xyzw, uniform scale, 3 unused) of the palette's rigid parts
+ * (rotation from the 3x3 with the cube root of its determinant, the uniform scale, removed). */
+static void palette_dq(const float *pal, int64_t nj, float *dq) {
+    for (int64_t j = 0; j < nj; j++) {
+        const float *m = pal + 12 * j;
+        double a[3][3];
+        for (int r = 0; r < 3; r++) {
+            for (int c = 0; c < 3; c++) a[r][c] = m[4 * r + c];
+        }
+        double sc = cbrt(a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) +
+                         a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0]));
+        if (sc != 0)
+            for (int r = 0; r < 3; r++)
+                for (int c = 0; c < 3; c++) a[r][c] /= sc;
+        double tr = a[0][0] + a[1][1] + a[2][2], x, y, z, w;
+        if (tr > 0) {
+            double s = sqrt(tr + 1.0) * 2;
+            w = 0.25 * s; x = (a[2][1] - a[1][2]) / s; y = (a[0][2] - a[2][0]) / s; z = (a[1][0] - a[0][1]) / s;
+        } else if (a[0][0] > a[1][1] && a[0][0] > a[2][2]) {
+            double s = sqrt(1.0 + a[0][0] - a[1][1] - a[2][2]) * 2;
+            w = (a[2][1] - a[1][2]) / s; x = 0.25 * s; y = (a[0][1] + a[1][0]) / s; z = (a[0][2] + a[2][0]) / s;
+        } else if (a[1][1] > a[2][2]) {
+            double s = sqrt(1.0 + a[1][1] - a[0][0] - a[2][2]) * 2;
+            w = (a[0][2] - a[2][0]) / s; x = (a[0][1] + a[1][0]) / s; y = 0.25 * s; z = (a[1][2] + a[2][1]) / s;
+        } else {
+            double s = sqrt(1.0 + a[2][2] - a[0][0] - a[1][1]) * 2;
+            w = (a[1][0] - a[0][1]) / s; x = (a[0][2] + a[2][0]) / s; y = (a[1][2] + a[2][1]) / s; z = 0.25 * s;
+        }
+        double n = sqrt(x * x + y * y + z * z + w * w);
+        x /= n; y /= n; z /= n; w /= n;
+        double tx = m[3], ty = m[7], tz = m[11];
+        /* dual = 0.5 * (t, 0) * real */
+        float *o = dq + 12 * j;
+        o[8] = (float)sc; o[9] = 0.0f; o[10] = 0.0f; o[11] = 0.0f;
+        o[0] = (float)x; o[1] = (float)y; o[2] = (float)z; o[3] = (float)w;
+        o[4] = (float)(0.5 * (tx * w + ty * z - tz * y));
+        o[5] = (float)(0.5 * (-tx * z + ty * w + tz * x));
+        o[6] = (float)(0.5 * (tx * y - ty * x + tz * w));
+        o[7] = (float)(-0.5 * (tx * x + ty * y + tz * z));
+    }
+}
+
+/* Dual-quaternion skinning of [lo, hi): blend with the sign of the first influence, normalise, apply. */
+static void dqs_range(const Job *J, const float *dq, float *opos, float *onrm, int64_t lo, int64_t hi) {
+    const int64_t K = J->ninf;
+    for (int64_t v = lo; v < hi; v++) {
+        const uint16_t *ji = J->jidx + K * v;
+        const float *wv = J->wts + K * v;
+        const float *q0 = dq + 12 * ji[0];
+        float b[8] = {0}, s = 0.0f;
+        for (int64_t k = 0; k < K; k++) {
+            const float *q = dq + 12 * ji[k];
+            float w = wv[k];
+            s += w * q[8];
+            if (q[0] * q0[0] + q[1] * q0[1] + q[2] * q0[2] + q[3] * q0[3] < 0) w = -w;
+            for (int c = 0; c < 8; c++) b[c] += w * q[c];
+        }
+        float len = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3]);
+        if (len > 0) { float r = 1.0f / len; for (int c = 0; c < 8; c++) b[c] *= r; }
+        const float x = b[0], y = b[1], z = b[2], w = b[3];
+        const float dx = b[4], dy = b[5], dz = b[6], dw = b[7];
+        /* rotation matrix of the real part, translation 2 * (dual * conj(real)).xyz */
+        const float r00 = 1 - 2 * (y * y + z * z), r01 = 2 * (x * y - w * z), r02 = 2 * (x * z + w * y);
+        const float r10 = 2 * (x * y + w * z), r11 = 1 - 2 * (x * x + z * z), r12 = 2 * (y * z - w * x);
+        const float r20 = 2 * (x * z - w * y), r21 = 2 * (y * z + w * x), r22 = 1 - 2 * (x * x + y * y);
+        const float tx = 2 * (-dw * x + dx * w - dy * z + dz * y);
+        const float ty = 2 * (-dw * y + dx * z + dy * w - dz * x);
+        const float tz = 2 * (-dw * z - dx * y + dy * x + dz * w);
+        const float *p = J->pos + 3 * v;
+        const float px = p[0] * s, py = p[1] * s, pz = p[2] * s;
+        float *o = opos + 3 * v;
+        o[0] = r00 * px + r01 * py + r02 * pz + tx;
+        o[1] = r10 * px + r11 * py + r12 * pz + ty;
+        o[2] = r20 * px + r21 * py + r22 * pz + tz;
+        if (!onrm) continue;
+        const float *n = J->nrm + 3 * v;
+        float *on = onrm + 3 * v;
+        on[0] = r00 * n[0] + r01 * n[1] + r02 * n[2];
+        on[1] = r10 * n[0] + r11 * n[1] + r12 * n[2];
+        on[2] = r20 * n[0] + r21 * n[1] + r22 * n[2];
+        renorm3(on);
+    }
+}
+
+/* skin_job(positions, normals, joints, weights, palette, out_pos, out_nrm, method, characters):
+ * palette (C, J, 3, 4), outputs (C, V, 3): every character skinned with its own palette. */
+static PyObject *skin_job(PyObject *self, PyObject *args) {
+    PyObject *o[7];
+    int method;
+    long long nch;
+    if (!PyArg_ParseTuple(args, "OOOOOOOiL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &method, &nch)) return NULL;
+    if (nch < 1) { PyErr_SetString(PyExc_ValueError, "characters: at least 1"); return NULL; }
+    Job *J = job_new(K_SKIN);
+    if (!J) return NULL;
+    Py_ssize_t nv3, nvk, npal12;
+    void *p;
+    if (method != SKIN_LBS && method != SKIN_DQS) { PyErr_SetString(PyExc_ValueError, "method: 0 (lbs) or 1 (dqs)"); goto fail; }
+    J->method = method;
+    if (take(J, o[0], "positions", 'f', 4, -1, 0, 0, &p, &nv3) < 0) goto fail;
+    if (nv3 % 3) { PyErr_SetString(PyExc_ValueError, "positions: must be (V, 3)"); goto fail; }
+    J->pos = p; J->nv = nv3 / 3;
+    if (take(J, o[1], "normals", 'f', 4, nv3, 0, 1, &p, NULL) < 0) goto fail;
+    J->nrm = p;
+    if (take(J, o[2], "joints", 'u', 2, -1, 0, 0, &p, &nvk) < 0) goto fail;
+    J->jidx = p;
+    J->ninf = J->nv ? nvk / J->nv : 0;
+    if (J->ninf * J->nv != nvk || (J->nv && J->ninf < 1)) { PyErr_SetString(PyExc_ValueError, "joints: must be (V, K)"); goto fail; }
+    if (take(J, o[3], "weights", 'f', 4, nvk, 0, 0, &p, NULL) < 0) goto fail;
+    J->wts = p;
+    if (take(J, o[4], "palette", 'f', 4, -1, 0, 0, &p, &npal12) < 0) goto fail;
+    if (npal12 % (12 * nch)) { PyErr_SetString(PyExc_ValueError, "palette: must be (C, J, 3, 4)"); goto fail; }
+    J->pal = p; J->npal = npal12 / 12 / nch; J->nc = nch;
+    if (take(J, o[5], "out_pos", 'f', 4, nv3 * nch, 1, 0, &p, NULL) < 0) goto fail;
+    J->opos = p;
+    if (take(J, o[6], "out_nrm", 'f', 4, nv3 * nch, 1, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->onrm = p;
+    if (!J->nrm) J->onrm = NULL;
+    int64_t bad = 0;
+    for (int64_t i = 0; i < nvk; i++) bad += J->jidx[i] >= J->npal;
+    if (bad) {
+        PyErr_Format(PyExc_ValueError, "linear_blend: %lld joint indices outside the palette of %lld", (long long)bad,
+                     (long long)J->npal);
+        goto fail;
+    }
+    J->nmat = malloc(sizeof(float) * 12 * (size_t)(J->npal ? J->npal : 1) * (size_t)nch);
+    J->dq = malloc(sizeof(float) * 12 * (size_t)(J->npal ? J->npal : 1) * (size_t)nch);
+    J->cmodes = malloc(sizeof(int) * (size_t)nch);
+    if (!J->nmat || !J->dq || !J->cmodes) { PyErr_NoMemory(); goto fail; }
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+/* Skin every character (palette c -> output c).  Returns the normal mode of the last character
+ * (0 none, 1 through the palette, 2 inverse transpose; 3 dqs). */
+static int run_skin(Job *J, int threads) {
+    const int64_t n = J->nv, nj = J->npal, nch = J->nc;
+    int mode = 0;
+    int *modes = J->cmodes;
+    for (int64_t c = 0; c < nch; c++) { /* per character: the normal path and its matrices */
+        const float *pal = J->pal + c * nj * 12;
+        if (J->method == SKIN_DQS) { palette_dq(pal, nj, J->dq + c * nj * 12); modes[c] = 3; continue; }
+        modes[c] = !J->nrm ? 0 : (palette_rigid(pal, nj) ? 1 : 2);
+        if (modes[c] == 2) normal_matrices(pal, nj, J->nmat + c * nj * 12);
+    }
+    const int64_t pieces = threads <= 1 ? 1 : (int64_t)threads * 4, total = nch * pieces;
+#pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
+    for (int64_t q = 0; q < total; q++) {
+        const int64_t c = q / pieces, k = q % pieces, lo = n * k / pieces, hi = n * (k + 1) / pieces;
+        const float *pal = J->pal + c * nj * 12;
+        float *opos = J->opos + c * n * 3, *onrm = J->onrm ? J->onrm + c * n * 3 : NULL;
+        if (modes[c] == 3) dqs_range(J, J->dq + c * nj * 12, opos, onrm, lo, hi);
+        else lbs_rows(J, pal, J->nmat + c * nj * 12, modes[c], opos, onrm, lo, hi);
+    }
+    mode = nch ? modes[nch - 1] : 0;
+    return mode;
+}
+
+/* ------------------------------------------------------------------ morph and rigid */
+
+/* morph_job(base, targets, out, renormalize): out = base + w0 * targets[f0] + w1 * targets[f1]. */
+static PyObject *morph_job(PyObject *self, PyObject *args) {
+    PyObject *o[3];
+    int renorm;
+    if (!PyArg_ParseTuple(args, "OOOp", &o[0], &o[1], &o[2], &renorm)) return NULL;
+    Job *J = job_new(K_MORPH);
+    if (!J) return NULL;
+    Py_ssize_t nv3, nt;
+    void *p;
+    if (take(J, o[0], "base", 'f', 4, -1, 0, 0, &p, &nv3) < 0) goto fail;
+    J->pos = p; J->nv = nv3;
+    if (take(J, o[1], "targets", 'f', 4, -1, 0, 0, &p, &nt) < 0) goto fail;
+    J->targets = p;
+    J->ntargets = nv3 ? nt / nv3 : 0;
+    if (nv3 && J->ntargets * nv3 != nt) { PyErr_SetString(PyExc_ValueError, "targets: must be (M, V, 3)"); goto fail; }
+    if (take(J, o[2], "out", 'f', 4, nv3, 1, 0, &p, NULL) < 0) goto fail;
+    J->opos = p;
+    J->method = renorm;
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+static void morph_range(const float *base, const float *t0, const float *t1, float w0, float w1, float *out, int64_t lo,
+                        int64_t hi) {
+    if (t1) for (int64_t i = lo; i < hi; i++) out[i] = (base[i] + w0 * t0[i]) + w1 * t1[i];
+    else if (t0) for (int64_t i = lo; i < hi; i++) out[i] = base[i] + w0 * t0[i];
+    else if (out != base) memcpy(out + lo, base + lo, sizeof(float) * (size_t)(hi - lo));
+}
+
+static void lerp_range(const float *f0, const float *f1, float a, float *out, int64_t lo, int64_t hi) {
+    for (int64_t i = lo; i < hi; i++) out[i] = (f1[i] - f0[i]) * a + f0[i];
+}
+
+static void renorm_rows(float *rows, int64_t n3) {
+    for (int64_t v = 0; v + 2 < n3; v += 3) renorm3(rows + v);
+}
+
+/* rigid_job(positions, normals, world, node, out_pos, out_nrm): the node's world matrix applied. */
+static PyObject *rigid_job(PyObject *self, PyObject *args) {
+    PyObject *o[5];
+    long long node;
+    if (!PyArg_ParseTuple(args, "OOOLOO", &o[0], &o[1], &o[2], &node, &o[3], &o[4])) return NULL;
+    Job *J = job_new(K_RIGID);
+    if (!J) return NULL;
+    Py_ssize_t nv3, nw;
+    void *p;
+    if (take(J, o[0], "positions", 'f', 4, -1, 0, 0, &p, &nv3) < 0) goto fail;
+    J->pos = p; J->nv = nv3 / 3;
+    if (nv3 % 3) { PyErr_SetString(PyExc_ValueError, "positions: must be (V, 3)"); goto fail; }
+    if (take(J, o[1], "normals", 'f', 4, nv3, 0, 1, &p, NULL) < 0) goto fail;
+    J->nrm = p;
+    if (take(J, o[2], "world", 'f', 8, -1, 0, 0, &p, &nw) < 0) goto fail;
+    J->mat = p;
+    if (node < 0 || (node + 1) * 16 > nw) { PyErr_SetString(PyExc_ValueError, "node: outside the world matrices"); goto fail; }
+    J->node = node;
+    if (take(J, o[3], "out_pos", 'f', 4, nv3, 1, 0, &p, NULL) < 0) goto fail;
+    J->opos = p;
+    if (take(J, o[4], "out_nrm", 'f', 4, nv3, 1, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->onrm = J->nrm ? p : NULL;
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+static void run_rigid(const Job *J, const float *src_pos, const float *src_nrm) {
+    const double *M = J->mat + 16 * J->node;
+    float m[12];
+    for (int c = 0; c < 12; c++) m[c] = (float)M[c];
+    for (int64_t v = 0; v < J->nv; v++) {
+        const float *p = src_pos + 3 * v;
+        float *o = J->opos + 3 * v;
+        const float x = p[0], y = p[1], z = p[2];
+        o[0] = m[0] * x + m[1] * y + m[2] * z + m[3];
+        o[1] = m[4] * x + m[5] * y + m[6] * z + m[7];
+        o[2] = m[8] * x + m[9] * y + m[10] * z + m[11];
+    }
+    if (!J->onrm) return;
+    float pal[12];
+    memcpy(pal, m, sizeof pal);
+    float nm[12];
+    int orthonormal = palette_rigid(pal, 1) && fabsf(m[0] * m[0] + m[4] * m[4] + m[8] * m[8] - 1.0f) < 1e-6f;
+    if (orthonormal) for (int r = 0; r < 3; r++) for (int c = 0; c < 4; c++) nm[4 * r + c] = c < 3 ? m[4 * r + c] : 0.0f;
+    else normal_matrices(pal, 1, nm);
+    for (int64_t v = 0; v < J->nv; v++) {
+        const float *n = src_nrm + 3 * v;
+        float *o = J->onrm + 3 * v;
+        o[0] = nm[0] * n[0] + nm[1] * n[1] + nm[2] * n[2];
+        o[1] = nm[4] * n[0] + nm[5] * n[1] + nm[6] * n[2];
+        o[2] = nm[8] * n[0] + nm[9] * n[1] + nm[10] * n[2];
+        if (!orthonormal) renorm3(o);
+    }
+}
+
+/* ------------------------------------------------------------------ Job.run */
+
+static int arg_int(PyObject *o, long long *v) {
+    *v = PyLong_AsLongLong(o);
+    return (*v == -1 && PyErr_Occurred()) ? -1 : 0;
+}
+
+static int arg_float(PyObject *o, double *v) {
+    *v = PyFloat_AsDouble(o);
+    return (*v == -1.0 && PyErr_Occurred()) ? -1 : 0;
+}
+
+/* pose:  run(threads) over the bound times;  run1(t) one character at t (times[0] ignored)
+ * skin:  run(threads) -> normal mode;  morph: run(f0, w0, f1, w1, threads), f < 0 = unused;
+ * rigid: run(); rigid from other sources: run_from(job) uses another job's output positions. */
+static PyObject *job_run(Job *J, PyObject *const *args, Py_ssize_t n) {
+    long long threads = 1;
+    int mode = 0;
+    if (J->kind == K_POSE) {
+        if (n > 1) { PyErr_SetString(PyExc_TypeError, "run(threads=1)"); return NULL; }
+        if (n == 1 && arg_int(args[0], &threads) < 0) return NULL;
+        int th = clamp_threads(threads);
+        if (th > J->max_threads) th = (int)J->max_threads;
+        Py_BEGIN_ALLOW_THREADS
+        run_pose(J, J->times, J->nc, th);
+        Py_END_ALLOW_THREADS
+        Py_RETURN_NONE;
+    }
+    if (J->kind == K_SKIN) {
+        if (n > 1) { PyErr_SetString(PyExc_TypeError, "run(threads=1)"); return NULL; }
+        if (n == 1 && arg_int(args[0], &threads) < 0) return NULL;
+        int th = clamp_threads(threads);
+        Py_BEGIN_ALLOW_THREADS
+        mode = run_skin(J, th);
+        Py_END_ALLOW_THREADS
+        return PyLong_FromLong(mode);
+    }
+    if (J->kind == K_MORPH) {
+        long long f0, f1;
+        double w0, w1;
+        if (n < 4 || n > 5) { PyErr_SetString(PyExc_TypeError, "run(f0, w0, f1, w1, threads=1)"); return NULL; }
+        if (arg_int(args[0], &f0) < 0 || arg_float(args[1], &w0) < 0 || arg_int(args[2], &f1) < 0 ||
+            arg_float(args[3], &w1) < 0 || (n == 5 && arg_int(args[4], &threads) < 0))
+            return NULL;
+        if (f0 >= J->ntargets || f1 >= J->ntargets) { PyErr_SetString(PyExc_IndexError, "morph: target index out of range"); return NULL; }
+        const float *t0 = f0 >= 0 ? J->targets + f0 * J->nv : NULL;
+        const float *t1 = f1 >= 0 ? J->targets + f1 * J->nv : NULL;
+        if (!t0 && t1) { t0 = t1; w0 = w1; t1 = NULL; }
+        int th = clamp_threads(threads);
+        int64_t nv = J->nv;
+        float fw0 = (float)w0, fw1 = (float)w1;
+        Py_BEGIN_ALLOW_THREADS
+        if (th <= 1) morph_range(J->pos, t0, t1, fw0, fw1, J->opos, 0, nv);
+        else {
+#pragma omp parallel for num_threads(th) schedule(static)
+            for (int c = 0; c < th; c++) morph_range(J->pos, t0, t1, fw0, fw1, J->opos, nv * c / th, nv * (c + 1) / th);
+        }
+        if (J->method) renorm_rows(J->opos, nv);
+        Py_END_ALLOW_THREADS
+        Py_RETURN_NONE;
+    }
+    if (J->kind == K_RIGID) {
+        Py_BEGIN_ALLOW_THREADS
+        run_rigid(J, J->pos, J->nrm);
+        Py_END_ALLOW_THREADS
+        Py_RETURN_NONE;
+    }
+    PyErr_SetString(PyExc_RuntimeError, "unknown job");
+    return NULL;
+}
+
+/* pose job, one character: run1(t) writes the outputs of character 0 at time t. */
+static PyObject *job_run1(Job *J, PyObject *arg) {
+    if (J->kind != K_POSE || J->nc < 1) { PyErr_SetString(PyExc_TypeError, "run1: a pose job with a character"); return NULL; }
+    double t;
+    if (arg_float(arg, &t) < 0) return NULL;
+    pose_one(J, t, J->scratch);
+    pose_outputs(J, 0, J->scratch);
+    Py_RETURN_NONE;
+}
+
+static PyMethodDef job_methods[] = {
+    {"run", (PyCFunction)(void (*)(void))job_run, METH_FASTCALL, "Run the job with its bound arrays."},
+    {"run1", (PyCFunction)job_run1, METH_O, "Pose job: one character at time t (seconds)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static PyTypeObject JobType = {
+    PyVarObject_HEAD_INIT(NULL, 0)
+    .tp_name = "animkit._native.Job",
+    .tp_basicsize = sizeof(Job),
+    .tp_dealloc = (destructor)job_dealloc,
+    .tp_flags = Py_TPFLAGS_DEFAULT,
+    .tp_doc = "A kernel bound to its arrays (see animkit.anim.kernels).",
+    .tp_methods = job_methods,
+};
+
+/* ------------------------------------------------------------------ one-shot functions */
+
+/* lerp(f0, f1, alpha, out, threads): out = (f1 - f0) * alpha + f0 over flat float32 arrays. */
+static PyObject *lerp(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 5) { PyErr_SetString(PyExc_TypeError, "lerp(f0, f1, alpha, out, threads)"); return NULL; }
+    Py_buffer b[3];
+    const int flags[3] = {PyBUF_C_CONTIGUOUS | PyBUF_FORMAT, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT,
+                          PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE};
+    const int idx[3] = {0, 1, 3};
+    int got = 0;
+    double a;
+    long long threads;
+    PyObject *res = NULL;
+    for (; got < 3; got++)
+        if (PyObject_GetBuffer(args[idx[got]], &b[got], flags[got]) < 0) goto done;
+    if (arg_float(args[2], &a) < 0 || arg_int(args[4], &threads) < 0) goto done;
+    for (int i = 0; i < 3; i++)
+        if (b[i].itemsize != 4 || fmt_kind(&b[i]) != 'f' || b[i].len != b[2].len) {
+            PyErr_SetString(PyExc_ValueError, "lerp: three float32 arrays of one size");
+            goto done;
+        }
+    {
+        int64_t nf = b[2].len / 4;
+        int th = clamp_threads(threads);
+        const float *f0 = b[0].buf, *f1 = b[1].buf;
+        float *out = b[2].buf, fa = (float)a;
+        Py_BEGIN_ALLOW_THREADS
+        if (th <= 1) lerp_range(f0, f1, fa, out, 0, nf);
+        else {
+#pragma omp parallel for num_threads(th) schedule(static)
+            for (int c = 0; c < th; c++) lerp_range(f0, f1, fa, out, nf * c / th, nf * (c + 1) / th);
+        }
+        Py_END_ALLOW_THREADS
+    }
+    res = Py_None;
+    Py_INCREF(res);
+done:
+    if (!res && PyErr_ExceptionMatches(PyExc_BufferError)) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "lerp: needs C-contiguous arrays (out writable)");
+    }
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
+static PyObject *openmp(PyObject *self, PyObject *unused) {
+#ifdef _OPENMP
+    return PyLong_FromLong(omp_get_max_threads());
+#else
+    return PyLong_FromLong(0);
+#endif
+}
+
+static PyMethodDef module_methods[] = {
+    {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
+    {"skin_job", skin_job, METH_VARARGS, "Bind a skinned mesh, its palette and its outputs."},
+    {"morph_job", morph_job, METH_VARARGS, "Bind a morph base, its targets and an output."},
+    {"rigid_job", rigid_job, METH_VARARGS, "Bind a rigid mesh to one node's world matrix."},
+    {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
+    {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {
+    PyModuleDef_HEAD_INIT, "animkit._native", "Compiled kernels of animkit's runtime (see animkit.anim.kernels).", -1,
+    module_methods,
+};
+
+PyMODINIT_FUNC PyInit__native(void) {
+    if (PyType_Ready(&JobType) < 0) return NULL;
+    PyObject *m = PyModule_Create(&module);
+    if (!m) return NULL;
+    Py_INCREF(&JobType);
+    if (PyModule_AddObject(m, "Job", (PyObject *)&JobType) < 0) {
+        Py_DECREF(&JobType);
+        Py_DECREF(m);
+        return NULL;
+    }
+    PyModule_AddIntConstant(m, "ABI", 1);
+    return m;
+}

@@ -1,0 +1,358 @@
+"""``Player``: one clip on one character, every buffer owned, nothing allocated per frame.
+
+``Player(scene, animation)`` resolves the clip once (``PosePlan``), allocates the
+Frame it will return (world matrices, one MeshFrame per mesh instance, morph
+weights) and binds the compiled jobs of ``animkit.anim.kernels`` to those arrays:
+
+- one pose job samples the clip, walks the hierarchy and writes the world matrices
+  and the float32 (J, 3, 4) skinning palettes of every skin (meshes that share a
+  skin are skinned from one palette);
+- one job per mesh instance: morph (the two frames in play of vertex animation, or
+  the non-zero targets of blend shapes), then skin (linear blend or dual quaternions)
+  or apply the node's world matrix.  Normals go through the palette itself when
+  every joint is a rotation times one common uniform scale (exact, cheap), else
+  through the inverse-transpose matrices.
+
+``player.evaluate(t)`` runs them and returns the same Frame object every time
+(its arrays are overwritten by the next call: copy what you keep).  Vertex
+animation costs O(1) in the number of stored frames: a one-hot weights channel
+(``Sampler.frames``) gives the two frames in play with one interval search.
+``player.pose_batch(times)`` poses a crowd (each character at its own time) on
+several threads, and ``player.skin_batch`` skins it.
+
+Where the compiled extension is not built, or the clip holds keys only the NumPy
+path plays (3D Studio TCB), the same Player runs the NumPy code into the same
+buffers: same numbers, more time.
+"""
+
+from __future__ import annotations
+
+from bisect import bisect_right
+from dataclasses import dataclass
+
+import numpy as np
+
+from animkit.anim import kernels as _kernels
+from animkit.anim.evaluate import Frame, MeshFrame, resolve_animation
+from animkit.anim.morph import morph
+from animkit.anim.pose import PosePlan
+from animkit.anim.sampling import sample
+from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
+from animkit.scene.model import Animation, Sampler, Scene
+
+SKINNING = ("lbs", "dqs")
+
+
+@dataclass
+class Crowd:
+    """Poses of C characters: world (C, N, 4, 4) float64; palettes[s] (C, J_s, 3, 4) float32 for skin s."""
+
+    times: np.ndarray
+    world: np.ndarray
+    palettes: list[np.ndarray]
+
+
+def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
+    """(K,) target per key when every row of (K, M) weights is one 1 and zeros, else None (checked once)."""
+    v = np.asarray(values)
+    if v.ndim != 2 or v.shape[0] == 0 or v.shape[1] == 0:
+        return None
+    frames = np.argmax(v, axis=1)
+    rows = np.arange(v.shape[0])
+    if not np.all(v[rows, frames] == 1.0) or np.count_nonzero(v) != v.shape[0]:
+        return None
+    return frames
+
+
+class _Weights:
+    """One morphing node's weights at a time: (M,) array updated in place, and the targets in play."""
+
+    def __init__(self, node: int, default: np.ndarray, sampler: Sampler | None) -> None:
+        self.node = node
+        self.values = np.array(default, dtype=np.float64)
+        self.default = self.values.copy()
+        self.sampler = sampler
+        frames = getattr(sampler, "frames", None) if sampler is not None else None
+        if frames is None and sampler is not None and sampler.interpolation in ("STEP", "LINEAR"):
+            frames = one_hot_frames(sampler.values)
+        self.frames = None if frames is None else np.asarray(frames, dtype=np.int64)
+        self.times = None if sampler is None else sampler.times.tolist()  # bisect on a list: no array per frame
+        self.set_idx: list[int] = []
+        self.pairs: list[tuple[int, float, int, float]] = []
+        if sampler is None:
+            self._from_values()
+
+    def update(self, t: float) -> None:
+        """Weights and pairs of targets in play at clip time t (O(1) for one-hot frames)."""
+        if self.sampler is None:
+            return
+        if self.frames is None:  # blend shapes: the (M,) weights sampled (M is small)
+            self.values[:] = sample(self.sampler, t)[0]
+            self._from_values()
+            return
+        times = self.times
+        k = len(times)
+        i0 = min(max(bisect_right(times, t) - 1, 0), k - 1)
+        i1 = min(i0 + 1, k - 1)
+        dt = times[i1] - times[i0]
+        a = 0.0
+        if dt > 0 and self.sampler.interpolation != "STEP":
+            a = min(max((t - times[i0]) / dt, 0.0), 1.0)
+        f0, f1 = int(self.frames[i0]), int(self.frames[i1])
+        for i in self.set_idx:
+            self.values[i] = 0.0
+        if a == 0.0 or f0 == f1:
+            self.values[f0] = 1.0
+            self.set_idx = [f0]
+            self.pairs = [(f0, 1.0, -1, 0.0)]
+        else:
+            self.values[f0] = 1.0 - a
+            self.values[f1] = a
+            self.set_idx = [f0, f1]
+            self.pairs = [(f0, 1.0 - a, f1, a)]
+
+    def _from_values(self) -> None:
+        idx = np.flatnonzero(self.values).tolist()
+        w = [float(self.values[i]) for i in idx]
+        self.set_idx = idx
+        self.pairs = [(idx[k], w[k], idx[k + 1] if k + 1 < len(idx) else -1, w[k + 1] if k + 1 < len(idx) else 0.0)
+                      for k in range(0, len(idx), 2)] or [(-1, 0.0, -1, 0.0)]
+
+
+class Player:
+    """Plays ``animation`` on ``scene``; see the module docstring.
+
+    skinning : "lbs" (linear blend) or "dqs" (dual quaternions: no collapse on twisted
+    joints; scale is taken as uniform).  backend : "auto", "numpy" or "native" as in
+    ``animkit.anim.kernels.select``.
+    """
+
+    def __init__(self, scene: Scene, animation: Animation | str | int | None = None, *, skinning: str = "lbs",
+                 backend: str = "auto") -> None:
+        if skinning not in SKINNING:
+            raise ValueError(f"skinning must be one of {SKINNING}, got {skinning!r}")
+        self.scene = scene
+        self.animation = resolve_animation(scene, animation)
+        self.skinning = skinning
+        self.plan = PosePlan(scene, self.animation)
+        n = self.plan.num_nodes
+        self._times = np.zeros(1)
+        self._world4 = np.zeros((1, n, 4, 4))
+        self._world4[..., :, :] = np.eye(4)
+        compiled = _kernels.select(backend)
+        self._packed = None if compiled is None else self.plan.packed()
+        self._native = compiled is not None
+        self._skins, self._skin_rows = self._skin_layout()
+        rows = self._skin_rows[-1] if self._skin_rows else 0
+        self._pal34 = np.zeros((rows, 3, 4), dtype=np.float32)
+        self.frame = Frame(0.0, self._world4[0], [], {}, self.plan)
+        self._weights = self._weights_in_play()
+        self.frame.weights = {w.node: w.values for w in self._weights.values()}
+        self._pose = None
+        if self._packed is not None:
+            joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
+            ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
+            self._pose = compiled.pose_job(self._packed, self._times, self._world4, joints, ibind,
+                                           self._pal34[None], None, 1)
+        self._steps = [self._mesh_step(i) for i, node in enumerate(scene.nodes) if node.mesh is not None]
+        self.frame.meshes = [step[0] for step in self._steps]
+        self._fingerprint = self._fingerprint_now()
+
+    def _fingerprint_now(self) -> tuple:
+        """Identities of what the player bound: the meshes' and skins' arrays, the node and clip layout."""
+        sc = self.scene
+        meshes = tuple((id(m.positions), id(m.normals), id(m.joints), id(m.weights), id(m.morph_targets),
+                        id(m.morph_normals)) for m in sc.meshes)
+        skins = tuple((id(s.joints), id(s.inverse_bind)) for s in sc.skins)
+        anim = self.animation
+        clip = () if anim is None else (len(anim.samplers), len(anim.channels))
+        return len(sc.nodes), meshes, skins, clip
+
+    def stale(self) -> bool:
+        """Whether the scene's meshes, skins, node count or clip layout changed since this player bound them.
+
+        Cheap enough to check every call; it does not see keys or rest transforms edited in
+        place (they are packed once): make a new Player (or clear ``scene.runtime_cache``) then.
+        """
+        return self._fingerprint_now() != self._fingerprint
+
+    # ------------------------------------------------------------------ set-up
+
+    def _skin_layout(self) -> tuple[list, list[int]]:
+        """Skins used by mesh instances (each once) and their row offsets in the shared palette array."""
+        used: list[int] = []
+        for node in self.scene.nodes:
+            if node.mesh is not None and node.skin is not None and self.scene.meshes[node.mesh].skinned:
+                if node.skin not in used:
+                    used.append(node.skin)
+        skins = [self.scene.skins[s] for s in used]
+        rows = np.cumsum([0] + [s.num_joints for s in skins]).tolist()
+        self._skin_slot = {s: k for k, s in enumerate(used)}
+        return skins, rows
+
+    def _weights_in_play(self) -> dict[int, _Weights]:
+        """node -> _Weights for every morphing node (its channel, else its default weights)."""
+        channels: dict[int, Sampler] = {}
+        for smp, node, path in self.plan.channels:
+            if path == "weights" and node in self.plan.default_weights:
+                channels[node] = smp
+        return {node: _Weights(node, default, channels.get(node)) for node, default in self.plan.default_weights.items()}
+
+    def _mesh_step(self, i: int) -> tuple:
+        """(MeshFrame with owned arrays, morph jobs, final job) for mesh instance ``i``."""
+        node = self.scene.nodes[i]
+        mesh = self.scene.meshes[node.mesh]
+        v = mesh.num_vertices
+        out_p = np.zeros((v, 3), dtype=np.float32)
+        out_n = None if mesh.normals is None else np.zeros((v, 3), dtype=np.float32)
+        mf = MeshFrame(i, node.mesh, out_p, out_n)
+        src_p, src_n = mesh.positions, mesh.normals
+        morphs = []
+        weights = self._weights.get(i)
+        if weights is not None and mesh.morph_targets is not None and self._native:
+            src_p = np.zeros((v, 3), dtype=np.float32)
+            morphs.append((weights, _kernels.morph_job(mesh.positions, mesh.morph_targets, src_p),
+                           _kernels.morph_job(src_p, mesh.morph_targets, src_p)))
+            if src_n is not None and mesh.morph_normals is not None:
+                src_n = np.zeros((v, 3), dtype=np.float32)
+                morphs.append((weights, _kernels.morph_job(mesh.normals, mesh.morph_normals, src_n, True),
+                               _kernels.morph_job(src_n, mesh.morph_normals, src_n, True)))
+        if not self._native:
+            return mf, morphs, None
+        skinned = node.skin is not None and mesh.skinned and v > 0
+        if skinned:
+            lo, hi = self._skin_rows[self._skin_slot[node.skin]], self._skin_rows[self._skin_slot[node.skin] + 1]
+            if mesh.joints.size and int(mesh.joints.max()) >= hi - lo:
+                raise ValueError(f"mesh {mesh.name!r}: joint index {int(mesh.joints.max())} outside its skin of {hi - lo}")
+            job = _kernels.skin_job(src_p, src_n, mesh.joints, mesh.weights, self._pal34[lo:hi], out_p, out_n,
+                                    self.skinning)
+            return mf, morphs, (job, _kernels.threads_for(v, _kernels.PARALLEL_MIN_VERTICES))
+        return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
+
+    # ------------------------------------------------------------------ playback
+
+    def evaluate(self, t: float) -> Frame:
+        """The Frame at clip time ``t`` seconds (the same object every call, overwritten in place)."""
+        t = float(t)
+        if t != t:
+            raise ValueError("Player.evaluate: time is NaN")
+        for w in self._weights.values():
+            w.update(t)
+        if self._pose is not None:
+            self._pose.run1(t)
+        else:
+            self._pose_numpy(t)
+        if self._native:
+            for _mf, morphs, (job, threads) in self._steps:
+                for weights, first, more in morphs:
+                    first.run(*weights.pairs[0], 1)
+                    for pair in weights.pairs[1:]:
+                        more.run(*pair, 1)
+                if threads is None:
+                    job.run()
+                else:
+                    job.run(threads)
+        else:
+            self._deform_numpy()
+        self.frame.time = t
+        self.frame._pose = None
+        return self.frame
+
+    def _pose_numpy(self, t: float) -> None:
+        """World matrices and palettes through the NumPy path (TCB clips, or no compiled build)."""
+        world = self.plan.world(self.plan.sample(t))
+        self._world4[0] = world
+        for k, skin in enumerate(self._skins):
+            lo, hi = self._skin_rows[k], self._skin_rows[k + 1]
+            self._pal34[lo:hi] = skin_palette(world, skin.joints, skin.inverse_bind)[:, :3, :]
+
+    def _deform_numpy(self) -> None:
+        """Every mesh instance through the NumPy functions, copied into the owned buffers."""
+        world = self._world4[0]
+        for mf, _morphs, _job in self._steps:
+            node = self.scene.nodes[mf.node]
+            mesh = self.scene.meshes[mf.mesh]
+            p, n = mesh.positions, mesh.normals
+            w = self._weights.get(mf.node)
+            if w is not None and mesh.morph_targets is not None:
+                p = morph(p, mesh.morph_targets, w.values, backend="numpy")
+                if n is not None and mesh.morph_normals is not None:
+                    n = morph(n, mesh.morph_normals, w.values, renormalize=True, backend="numpy")
+            if node.skin is not None and mesh.skinned and mesh.num_vertices:
+                k = self._skin_slot[node.skin]
+                pal = np.zeros((self._skin_rows[k + 1] - self._skin_rows[k], 4, 4))
+                pal[:, :3, :] = self._pal34[self._skin_rows[k]:self._skin_rows[k + 1]]
+                pal[:, 3, 3] = 1.0
+                blend = dual_quaternion if self.skinning == "dqs" else linear_blend
+                p, n = blend(p, mesh.joints, mesh.weights, pal, n, backend="numpy")
+            else:
+                p, n = rigid(world[mf.node], p, n)
+            mf.positions[...] = p
+            if mf.normals is not None and n is not None:
+                mf.normals[...] = n
+
+    # ------------------------------------------------------------------ crowds
+
+    def pose_batch(self, times: np.ndarray, threads: int | None = None) -> Crowd:
+        """World matrices and palettes of C characters, each at its own clip time (C,), on threads.
+
+        The buffers are owned and reused while C stays the same (copy what you keep).
+        """
+        times = np.asarray(times, dtype=np.float64).reshape(-1)
+        if not np.all(np.isfinite(times)):
+            raise ValueError("Player.pose_batch: times must be finite")
+        c = times.shape[0]
+        crowd = getattr(self, "_crowd", None)
+        if crowd is None or crowd[0].times.shape[0] != c:
+            rows = self._skin_rows[-1] if self._skin_rows else 0
+            buf = Crowd(np.zeros(c), np.zeros((c, self.plan.num_nodes, 4, 4)), [])
+            pal = np.zeros((c, rows, 3, 4), dtype=np.float32)
+            buf.palettes = [pal[:, self._skin_rows[k]:self._skin_rows[k + 1]] for k in range(len(self._skins))]
+            job = None
+            if self._packed is not None:
+                joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
+                ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
+                job = _kernels.pose_job(self._packed, buf.times, buf.world, joints, ibind, pal, None, _kernels.max_threads())
+            self._crowd = crowd = (buf, pal, job)
+        buf, pal, job = crowd
+        buf.times[:] = times
+        if job is not None:
+            job.run(threads if threads is not None else _kernels.threads_for(c, _kernels.PARALLEL_MIN_CHARACTERS))
+        else:
+            buf.world[...] = self.plan.world(self.plan.sample(times))
+            for k, skin in enumerate(self._skins):
+                buf.palettes[k][...] = skin_palette(buf.world, skin.joints, skin.inverse_bind)[..., :3, :]
+        return buf
+
+    def skin_batch(self, crowd: Crowd, mesh_instance: int = 0, out: np.ndarray | None = None,
+                   normals: bool = True, threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+        """Skin one skinned mesh instance (index into ``frame.meshes``) for every character of ``crowd``.
+
+        Returns (C, V, 3) positions (into ``out`` when given) and normals (or None).
+        Morph targets are not applied here (a crowd shares the rest shape).
+        """
+        mf = self.frame.meshes[mesh_instance]
+        node = self.scene.nodes[mf.node]
+        mesh = self.scene.meshes[mf.mesh]
+        if node.skin is None or not mesh.skinned:
+            raise ValueError(f"skin_batch: mesh instance {mesh_instance} ({mesh.name!r}) is not skinned")
+        pal = crowd.palettes[self._skin_slot[node.skin]]
+        c, v = pal.shape[0], mesh.num_vertices
+        out = np.empty((c, v, 3), dtype=np.float32) if out is None else out
+        nrm = np.empty((c, v, 3), dtype=np.float32) if normals and mesh.normals is not None else None
+        if self._native:
+            job = _kernels.skin_job(mesh.positions, None if nrm is None else mesh.normals, mesh.joints, mesh.weights,
+                                    np.ascontiguousarray(pal), out, nrm, self.skinning, c)
+            job.run(threads if threads is not None else _kernels.threads_for(c * v, _kernels.PARALLEL_MIN_VERTICES))
+            return out, nrm
+        blend = dual_quaternion if self.skinning == "dqs" else linear_blend
+        for k in range(c):  # the NumPy fallback: one character at a time
+            p44 = np.zeros((pal.shape[1], 4, 4))
+            p44[:, :3, :] = pal[k]
+            p44[:, 3, 3] = 1.0
+            p, n = blend(mesh.positions, mesh.joints, mesh.weights, p44, None if nrm is None else mesh.normals,
+                         backend="numpy")
+            out[k] = p
+            if nrm is not None:
+                nrm[k] = n
+        return out, nrm
