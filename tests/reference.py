@@ -67,7 +67,7 @@ def hermite_value(v0: float, b0: float, v1: float, a1: float, s: float, dt: floa
 def sample(sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:  # noqa: ANN001 - a Sampler
     """(T, C) values of a Sampler at times t, one time and one component at a time."""
     times = [float(x) for x in sampler.times]
-    vals = [[float(x) for x in row] for row in sampler.values]
+    vals = [[float(x) for x in row] for row in sampler.dense_values()]
     out = []
     for ti in np.atleast_1d(np.asarray(t, dtype=np.float64)):
         i0, i1, a, dt = segment(times, float(ti))

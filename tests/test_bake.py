@@ -72,7 +72,9 @@ def test_baked_scene_structure() -> None:
     (anim,) = baked.animations
     (sampler,) = anim.samplers
     assert anim.name == "turn" and sampler.interpolation == "LINEAR"
-    np.testing.assert_allclose(sampler.values, np.eye(5))
+    assert sampler.frames.tolist() == [0, 1, 2, 3, 4] and sampler.num_targets == 5  # one-hot, compact
+    assert sampler.values.shape == (5, 0) and sampler.width == 5
+    np.testing.assert_array_equal(sampler.dense_values(), np.eye(5))
     assert [(c.node, c.path) for c in anim.channels] == [(0, "weights")]
 
 

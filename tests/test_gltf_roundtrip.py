@@ -77,8 +77,10 @@ def assert_same_animations(a: animkit.Scene, b: animkit.Scene) -> None:
             np.testing.assert_array_equal(sb.times, sa.times.astype(np.float32))
             if ca.path == "rotation":
                 assert_quat_close(sb.values, sa.values / np.linalg.norm(sa.values, axis=1, keepdims=True), atol=1e-6)
-            else:
-                np.testing.assert_array_equal(sb.values, sa.values)
+            else:  # exactly one-hot weights come back compact, whether they were written compact or dense
+                np.testing.assert_array_equal(sb.dense_values(), sa.dense_values())
+                if sa.frames is not None:
+                    assert sb.frames.tolist() == sa.frames.tolist() and sb.num_targets == sa.num_targets
             if sa.interpolation == "CUBICSPLINE":
                 np.testing.assert_array_equal(sb.in_tangents, sa.in_tangents)
                 np.testing.assert_array_equal(sb.out_tangents, sa.out_tangents)

@@ -189,7 +189,8 @@ def test_with_morph_interpolation_shares_arrays() -> None:
     clip = scene.animations[0]
     step = with_morph_interpolation(clip, "STEP")
     assert step.samplers[0].interpolation == "STEP" and clip.samplers[0].interpolation == "LINEAR"
-    assert np.shares_memory(step.samplers[0].values, clip.samplers[0].values)
+    assert np.shares_memory(step.samplers[0].frames, clip.samplers[0].frames)  # one-hot: the frames are the keys
+    assert np.shares_memory(step.samplers[0].times, clip.samplers[0].times)
 
 
 def test_skeleton_overlay_draws_yellow_bones(gl: None, demo: animkit.Scene) -> None:

@@ -122,11 +122,16 @@ def explicit_jobs(frames: BakedFrames, baked: Scene | None, times: np.ndarray) -
 
 
 def memory_rows(skeletal: dict[str, int], explicit: dict[str, int], baked_scene_bytes: int | None = None) -> list[list[Any]]:
-    """Rows (method, part, bytes) for a table of the two representations."""
+    """Rows (method, part, bytes) for a table of the two representations.
+
+    ``baked_scene_bytes``: ``Scene.memory_bytes()`` of the baked Scene; its weights
+    channel is one-hot (the (F,) frames and times), so this is the stored frames
+    plus the base pose and O(F) bytes, not an F x F matrix.
+    """
     rows: list[list[Any]] = [["skeletal", part, n] for part, n in skeletal.items()]
     rows += [["explicit", part, n] for part, n in explicit.items()]
     if baked_scene_bytes is not None:
-        rows.append(["explicit", "as baked Scene (morph targets + one-hot weights channel)", baked_scene_bytes])
+        rows.append(["explicit", "as baked Scene (morph targets + one-hot frames channel)", baked_scene_bytes])
     return rows
 
 

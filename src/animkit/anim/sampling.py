@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animkit.scene.model import Sampler
+from animkit.scene.model import ONE_HOT_INTERPOLATIONS, Sampler
 
 
 def segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -99,15 +99,39 @@ def hermite(
     return h00 * v[i0] + h10 * d * b0 + h01 * v[i1] + h11 * d * a1
 
 
+def one_hot_weights(frames: np.ndarray, num_targets: int, i0: np.ndarray, i1: np.ndarray,
+                    alpha: np.ndarray | None) -> np.ndarray:
+    """(T, M) float64 weights of a one-hot sampler: STEP (``alpha`` None) or LINEAR.
+
+    frames : (K,) target of each key; i0, i1, alpha : (T,) from ``segments``.
+    Row t is 1 at ``frames[i0[t]]`` (STEP), or ``1 - alpha`` there plus ``alpha``
+    at ``frames[i1[t]]`` (LINEAR) -- the same numbers as ``step`` / ``lerp`` of the
+    dense one-hot matrix, in O(T x M) without reading a (K, M) matrix.
+    """
+    rows = np.arange(i0.shape[0])
+    out = np.zeros((i0.shape[0], num_targets))
+    if alpha is None:
+        out[rows, frames[i0]] = 1.0
+        return out
+    out[rows, frames[i0]] = 1.0 - alpha
+    out[rows, frames[i1]] += alpha  # the same target at both ends: (1 - a) + a, as lerp adds
+    return out
+
+
 def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:
     """Values of ``sampler`` at times ``t`` (seconds): (T, C) float64.
 
     ``rotation=True`` treats values as xyzw quaternions: LINEAR becomes slerp
-    and CUBICSPLINE results are normalised.
+    and CUBICSPLINE results are normalised.  A one-hot sampler (``frames``
+    set) gives (T, M) weights built from its frames (``one_hot_weights``).
     """
     t = np.atleast_1d(np.asarray(t, dtype=np.float64))
     i0, i1, alpha, dt = segments(sampler.times, t)
     mode = sampler.interpolation
+    if sampler.frames is not None:
+        if mode not in ONE_HOT_INTERPOLATIONS:
+            raise ValueError(f"sample: a one-hot sampler is STEP or LINEAR, not {mode!r}")
+        return one_hot_weights(sampler.frames, sampler.num_targets, i0, i1, None if mode == "STEP" else alpha)
     if mode == "STEP":
         return step(sampler.values, i0)
     if mode == "LINEAR":

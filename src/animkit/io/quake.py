@@ -250,20 +250,14 @@ class Clip:
                 "reversed": self.reversed, "duration_s": round(self.count * self.frame_s, 6)}
 
 
-def one_hot(frames: np.ndarray, num_targets: int) -> np.ndarray:
-    """(K, M) float32 weights: row k selects morph target ``frames[k]``."""
-    w = np.zeros((len(frames), num_targets), dtype=np.float32)
-    w[np.arange(len(frames)), frames] = 1.0
-    return w
-
-
 def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler:
-    """The ``weights`` sampler playing ``clip`` over a mesh whose targets are its frames.
+    """The one-hot ``weights`` sampler playing ``clip`` over a mesh whose targets are its frames.
 
+    Stored compact (``Sampler.one_hot``: the (K,) model frames, no (K, M) matrix).
     STEP gives frame animation (a stored frame exactly), LINEAR keyframe lerp.
     """
     times, frames = clip.keys()
-    return Sampler(times, one_hot(frames, num_targets), interpolation)
+    return Sampler.one_hot(times, frames, num_targets, interpolation)
 
 
 # -- tags ----------------------------------------------------------------------------------------
@@ -483,9 +477,9 @@ def memory_comparison(file_frame_bytes: int, num_frames: int, render_vertices: i
 def with_interpolation(animation: Animation, interpolation: str) -> Animation:
     """A copy of ``animation`` whose samplers use ``interpolation`` (STEP = frame animation, LINEAR = lerp).
 
-    Key times and values are shared with the original (data is shared, not copied).
+    Key times, values and frames are shared with the original (data is shared, not copied).
     """
-    samplers = [Sampler(s.times, s.values, interpolation) for s in animation.samplers]
+    samplers = [s.with_interpolation(interpolation) for s in animation.samplers]
     return Animation(animation.name, samplers, list(animation.channels), dict(animation.extras))
 
 

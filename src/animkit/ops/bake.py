@@ -147,8 +147,9 @@ def bake(
     """A new Scene playing ``animation`` as explicit vertex animation baked at ``fps``.
 
     Every mesh instance becomes a root node (identity transform, world-space
-    vertices) with its own morph-target mesh; one LINEAR sampler with one-hot
-    (F, F) weights keyed at the frame times drives all of them.  Pass ``frames``
+    vertices) with its own morph-target mesh; one LINEAR one-hot sampler keyed
+    at the frame times (key k selects frame k; stored as the (F,) frames, no
+    F x F matrix) drives all of them.  Pass ``frames``
     (from ``sample_instances``) to reuse frames already computed.
     """
     anim = resolve_animation(scene, animation)
@@ -159,7 +160,7 @@ def bake(
     out = Scene(name=f"{scene.name} ({name}, baked)".strip(), source_format="baked",
                 materials=copy.deepcopy(scene.materials),
                 extras={"baked_from": scene.source_format, "fps": float(fps), "animation": name})
-    sampler = Sampler(times, np.eye(times.shape[0], dtype=np.float32), "LINEAR")
+    sampler = Sampler.one_hot(times, np.arange(times.shape[0]), times.shape[0], "LINEAR")
     channels = []
     for fr in frames:
         src_node = scene.nodes[fr.node]

@@ -5,8 +5,9 @@ drops the keys of LINEAR and STEP samplers that interpolation of the remaining
 keys reproduces within the bound, measured at every original key time:
 Euclidean distance for translation and scale, the rotation angle between the
 original and the slerped quaternion for rotations, the largest absolute
-difference for morph weights.  CUBICSPLINE and TCB samplers are kept as they
-are (their tangents would change meaning).  The first and last keys always stay.
+difference for morph weights (one-hot weights, ``Sampler.frames``, are reduced
+from their frames, never as a (K, M) matrix, and stay one-hot).  CUBICSPLINE and
+TCB samplers are kept as they are (their tangents would change meaning).  The first and last keys always stay.
 
 Method: Ramer-Douglas-Peucker on key indices, vectorised over all segments at
 once: each pass interpolates every interior key from its segment's end keys,
@@ -15,6 +16,7 @@ and splits every segment whose worst key is out of bounds at that key.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -36,14 +38,19 @@ class ReductionReport:
         return self.keys_after / self.keys_before if self.keys_before else 1.0
 
 
+def _alpha(times: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(K,) position of every key inside its kept segment [times[left], times[right]] (0 when empty)."""
+    span = times[right] - times[left]
+    return np.where(span > 0, (times - times[left]) / np.where(span > 0, span, 1.0), 0.0)
+
+
 def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.ndarray, rotation: bool,
             step: bool, componentwise: bool = False) -> np.ndarray:
     """Error at every key when rebuilt from the kept keys left[k] .. right[k] around it."""
     if step:
         approx = values[left]
     else:
-        span = times[right] - times[left]
-        alpha = np.where(span > 0, (times - times[left]) / np.where(span > 0, span, 1.0), 0.0)
+        alpha = _alpha(times, left, right)
         if rotation:
             approx = slerp(values[left], values[right], alpha)
         else:
@@ -52,6 +59,30 @@ def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.n
         dot = np.abs(np.sum(approx * values, axis=1))
         return np.degrees(2.0 * np.arccos(np.clip(dot, -1.0, 1.0)))
     return np.abs(approx - values).max(axis=1) if componentwise else np.linalg.norm(approx - values, axis=1)
+
+
+def _one_hot_errors(times: np.ndarray, frames: np.ndarray, left: np.ndarray, right: np.ndarray, step: bool,
+                    componentwise: bool) -> np.ndarray:
+    """``_errors`` of one-hot weights (key k = 1 at target frames[k]) without the (K, M) matrix.
+
+    The difference approx - value is zero except at the targets of the two kept
+    keys and of the key itself; each of those three is computed with the same
+    arithmetic as the dense form (v_l + (v_r - v_l) a - v_k), so the numbers match.
+    """
+    fl, fr, fk = frames[left], frames[right], frames
+    a = np.zeros(times.shape[0]) if step else _alpha(times, left, right)
+
+    def diff(p: np.ndarray) -> np.ndarray:
+        vl, vr, vk = (fl == p).astype(np.float64), (fr == p).astype(np.float64), (fk == p).astype(np.float64)
+        return vl + (vr - vl) * a - vk
+
+    dl, dr, dk = diff(fl), diff(fr), diff(fk)
+    if componentwise:
+        return np.maximum(np.maximum(np.abs(dl), np.abs(dr)), np.abs(dk))
+    return np.sqrt(dl * dl + np.where(fr != fl, dr * dr, 0.0) + np.where((fk != fl) & (fk != fr), dk * dk, 0.0))
+
+
+ErrorFn = Callable[[np.ndarray, np.ndarray, bool], np.ndarray]  # (left, right, step) -> (K,) errors
 
 
 def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation: bool = False,
@@ -63,7 +94,21 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
     """
     times = np.asarray(times, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
-    k = times.shape[0]
+    return _keep(times.shape[0], lambda lo, hi, st: _errors(times, values, lo, hi, rotation, st, componentwise),
+                 tolerance, step)
+
+
+def one_hot_keep_mask(times: np.ndarray, frames: np.ndarray, tolerance: float, step: bool = False,
+                      componentwise: bool = True) -> np.ndarray:
+    """``keep_mask`` of one-hot weights given as the (K,) target of each key (``Sampler.frames``)."""
+    times = np.asarray(times, dtype=np.float64)
+    frames = np.asarray(frames)
+    return _keep(times.shape[0], lambda lo, hi, st: _one_hot_errors(times, frames, lo, hi, st, componentwise),
+                 tolerance, step)
+
+
+def _keep(k: int, errors: ErrorFn, tolerance: float, step: bool) -> np.ndarray:
+    """The reduction loop over K keys, given the error of every key for kept neighbours (left, right)."""
     keep = np.zeros(k, dtype=bool)
     if k == 0:
         return keep
@@ -73,7 +118,7 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
         while True:
             kept = np.flatnonzero(keep)
             left = kept[np.searchsorted(kept, np.arange(k), side="right") - 1]
-            err = _errors(times, values, left, left, rotation, True, componentwise)
+            err = errors(left, left, True)
             bad = err > tolerance
             if not bad.any():
                 return keep
@@ -87,7 +132,7 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
         if seg is None:
             return keep
         left, right = kept[seg], kept[seg + 1]
-        err = _errors(times, values, left, right, rotation, False, componentwise)
+        err = errors(left, right, False)
         err[keep] = 0.0
         if not np.any(err > tolerance):
             return keep
@@ -100,10 +145,17 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
 
 
 def reduce_sampler(sampler: Sampler, tolerance: float, rotation: bool = False, componentwise: bool = False) -> Sampler:
-    """A new sampler with only the keys needed within ``tolerance`` (CUBICSPLINE unchanged)."""
+    """A new sampler with only the keys needed within ``tolerance`` (CUBICSPLINE unchanged).
+
+    A one-hot sampler stays one-hot (the kept keys are a subset of its keys).
+    """
     if sampler.interpolation not in ("LINEAR", "STEP") or sampler.num_keys <= 2:
         return sampler  # spline keys (CUBICSPLINE, TCB) carry tangents that would change meaning
-    mask = keep_mask(sampler.times, sampler.values, tolerance, rotation, sampler.interpolation == "STEP", componentwise)
+    step = sampler.interpolation == "STEP"
+    if sampler.frames is not None:
+        mask = one_hot_keep_mask(sampler.times, sampler.frames, tolerance, step, componentwise)
+        return Sampler.one_hot(sampler.times[mask], sampler.frames[mask], sampler.num_targets, sampler.interpolation)
+    mask = keep_mask(sampler.times, sampler.values, tolerance, rotation, step, componentwise)
     return Sampler(sampler.times[mask], sampler.values[mask], sampler.interpolation)
 
 

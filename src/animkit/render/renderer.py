@@ -28,7 +28,7 @@ from animkit.anim.skinning import normal_palette, rigid, skin_palette
 from animkit.render import shaders
 from animkit.render.camera import Camera
 from animkit.render.context import offscreen_context
-from animkit.scene.model import Animation, Sampler, Scene
+from animkit.scene.model import Animation, Scene
 
 SKINNING_MODES = ("gpu", "cpu")
 MAX_GPU_INFLUENCES = 8
@@ -48,7 +48,7 @@ def with_morph_interpolation(animation: Animation, interpolation: str) -> Animat
     Shares the key arrays (no copy); used for the viewer's frame-vs-keyframe toggle.
     """
     weight_samplers = {ch.sampler for ch in animation.channels if ch.path == "weights"}
-    samplers = [Sampler(s.times, s.values, interpolation) if i in weight_samplers else s
+    samplers = [s.with_interpolation(interpolation) if i in weight_samplers else s
                 for i, s in enumerate(animation.samplers)]
     return Animation(animation.name, samplers, animation.channels, animation.extras)
 

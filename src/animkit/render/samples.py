@@ -165,7 +165,7 @@ def baked(scene: Scene, animation: str = "walk", fps: float = 15.0, interpolatio
                 morph_targets=np.stack([f.positions - base for f in frames]),
                 morph_normals=np.stack([f.normals - frames[0].normals for f in frames]),
                 target_names=[f"frame{k:03d}" for k in range(len(frames))])
-    sampler = Sampler(times, np.eye(len(frames), dtype=np.float32), interpolation)
+    sampler = Sampler.one_hot(times, np.arange(len(frames)), len(frames), interpolation)
     clip = Animation(f"{animation}_baked", [sampler], [Channel(0, 0, "weights")])
     return Scene([Node("figure_baked", -1, mesh=0)], [mesh], [], [clip], list(scene.materials),
                  name=f"{scene.name}_baked", source_format="code")

@@ -10,7 +10,9 @@ Vertex animation (MD2/MD3 frames, baked skeletal motion) is stored as morph
 targets: ``Mesh.morph_targets[m]`` is the displacement of frame ``m`` from the
 base ``positions`` (glTF semantics), driven by a ``weights`` channel.  STEP
 weights give frame animation (nearest stored pose), LINEAR weights give keyframe
-animation (lerp of the two frames in play).
+animation (lerp of the two frames in play).  Such weights are one-hot (one frame
+per key) and are stored as ``Sampler.frames`` (K,) target indices, never as a
+dense (K, M) matrix: see ``Sampler.one_hot``.
 """
 
 from __future__ import annotations
@@ -25,6 +27,7 @@ Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE", "TCB"]
 PATHS: tuple[str, ...] = ("translation", "rotation", "scale", "weights")
 INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR", "CUBICSPLINE", "TCB")
 PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
+ONE_HOT_INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR")
 
 
 def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
@@ -190,7 +193,7 @@ class Sampler:
 
     times : (K,) float64 seconds, strictly increasing
     values : (K, C) float32; C = 3 (translation, scale), 4 (rotation xyzw) or
-        M (morph weights)
+        M (morph weights).  Empty, (K, 0), for a one-hot sampler (see ``frames``).
     interpolation : STEP, LINEAR (slerp for rotations) or CUBICSPLINE
     in_tangents, out_tangents : (K, C) float32, CUBICSPLINE only; glTF's
         meaning (derivatives per second, scaled by the segment length when
@@ -199,6 +202,16 @@ class Sampler:
         TCB (Kochanek-Bartels, 3D Studio keyframer) only; then the tangents hold
         the derived Hermite tangents (vectors, glTF units) or the squad control
         quaternions (rotations), see ``animkit.anim.tcb``
+    frames : (K,) int32 or None.  When set the sampler is *one-hot* morph
+        weights (frame animation): key k puts weight 1 on morph target
+        ``frames[k]`` and 0 on every other of the ``num_targets`` targets.
+        Nothing else is stored (``values`` is (K, 0)), so a clip of F frames costs
+        O(F) bytes, not the F x M matrix; ``dense_values()`` builds that matrix
+        for the callers that need it (glTF export).  STEP or LINEAR only.
+    num_targets : M, the number of morph targets of a one-hot sampler (0 otherwise)
+
+    Build a one-hot sampler with ``Sampler.one_hot(times, frames, num_targets,
+    interpolation)``; ``width`` is C (or M) either way.
     """
 
     times: np.ndarray
@@ -207,9 +220,14 @@ class Sampler:
     in_tangents: np.ndarray | None = None
     out_tangents: np.ndarray | None = None
     tcb: np.ndarray | None = None
+    frames: np.ndarray | None = None
+    num_targets: int = 0
 
     def __post_init__(self) -> None:
         self.times = np.ascontiguousarray(self.times, dtype=np.float64).reshape(-1)
+        if self.frames is not None:
+            self._one_hot_post_init()
+            return
         v = np.asarray(self.values)
         self.values = _f32(v.reshape(self.times.shape[0], -1) if v.size else v.reshape(0, 1))
         if self.in_tangents is not None:
@@ -219,12 +237,59 @@ class Sampler:
         if self.tcb is not None:
             self.tcb = _f32(self.tcb).reshape(self.times.shape[0], 5)
 
+    def _one_hot_post_init(self) -> None:
+        """Preconditions of the one-hot form; ``values`` becomes the empty (K, 0) array."""
+        if self.interpolation not in ONE_HOT_INTERPOLATIONS:
+            raise ValueError(f"a one-hot sampler is STEP or LINEAR, not {self.interpolation!r}")
+        if self.in_tangents is not None or self.out_tangents is not None or self.tcb is not None:
+            raise ValueError("a one-hot sampler has no tangents or tcb parameters")
+        if np.asarray(self.values).size:
+            raise ValueError("a one-hot sampler stores frames, not values (pass an empty values array)")
+        self.frames = np.ascontiguousarray(self.frames, dtype=np.int32).reshape(-1)
+        self.num_targets = int(self.num_targets)
+        self.values = np.zeros((self.times.shape[0], 0), np.float32)
+
+    @classmethod
+    def one_hot(cls, times: Any, frames: Any, num_targets: int, interpolation: str = "LINEAR") -> Sampler:
+        """Morph weights where key k selects target ``frames[k]`` of ``num_targets``.
+
+        times : (K,) seconds; frames : (K,) target indices in [0, num_targets).
+        STEP plays the stored frames (frame animation), LINEAR lerps the two in play.
+        """
+        return cls(times, np.zeros((0, 0), np.float32), interpolation, frames=frames, num_targets=num_targets)
+
     @property
     def num_keys(self) -> int:
         return int(self.times.shape[0])
 
+    @property
+    def width(self) -> int:
+        """Components per key: C of ``values``, or M (``num_targets``) for a one-hot sampler."""
+        return self.num_targets if self.frames is not None else int(self.values.shape[1])
+
+    def dense_values(self, keys: np.ndarray | None = None) -> np.ndarray:
+        """(K, C) float32 values (only the rows ``keys``, an index or mask array, when given).
+
+        For a one-hot sampler the (K, M) matrix is built here, on every call: only
+        for callers that must have it (glTF export, slow references), since it is
+        the O(K x M) storage the one-hot form exists to avoid.
+        """
+        if self.frames is None:
+            return self.values if keys is None else self.values[keys]
+        frames = self.frames if keys is None else self.frames[keys]
+        w = np.zeros((frames.shape[0], self.num_targets), np.float32)
+        w[np.arange(frames.shape[0]), frames] = 1.0
+        return w
+
+    def with_interpolation(self, interpolation: str) -> Sampler:
+        """The same keys (arrays shared, not copied) under another interpolation; tangents are dropped."""
+        if self.frames is not None:
+            return Sampler.one_hot(self.times, self.frames, self.num_targets, interpolation)
+        return Sampler(self.times, self.values, interpolation)
+
     def nbytes(self) -> int:
-        arrays = (self.times, self.values, self.in_tangents, self.out_tangents, self.tcb)
+        """Bytes stored: times, values (empty when one-hot), frames, tangents, tcb."""
+        arrays = (self.times, self.values, self.in_tangents, self.out_tangents, self.tcb, self.frames)
         return int(sum(a.nbytes for a in arrays if a is not None))
 
 

@@ -11,7 +11,7 @@ from collections.abc import Callable, Iterator
 import numpy as np
 
 from animkit.errors import ValidationError
-from animkit.scene.model import INTERPOLATIONS, PATH_WIDTH, PATHS, Scene
+from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
@@ -76,6 +76,16 @@ def _check_skins(scene: Scene) -> Iterator[str]:
                 yield f"mesh {m} ({mesh.name!r}) uses joint {int(mesh.joints.max())} of skin {s} with {scene.skins[s].num_joints}"
 
 
+def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
+    """A one-hot sampler: one frame per key, each naming one of its ``num_targets`` targets."""
+    if smp.frames.shape[0] != smp.num_keys:
+        yield f"{label} has {smp.frames.shape[0]} one-hot frames for {smp.num_keys} keys"
+    if smp.frames.size and (smp.frames.min() < 0 or smp.frames.max() >= smp.num_targets):
+        yield f"{label} one-hot frames {int(smp.frames.min())}..{int(smp.frames.max())} are outside 0..{smp.num_targets - 1}"
+    if smp.interpolation not in ONE_HOT_INTERPOLATIONS:
+        yield f"{label} is one-hot with interpolation {smp.interpolation!r} (STEP or LINEAR only)"
+
+
 def _check_animations(scene: Scene) -> Iterator[str]:
     for a, anim in enumerate(scene.animations):
         label = f"animation {a} ({anim.name!r})"
@@ -88,6 +98,8 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 yield f"{label} sampler {s} times are not strictly increasing"
             if not np.all(np.isfinite(smp.values)):
                 yield f"{label} sampler {s} has non-finite values"
+            if smp.frames is not None:
+                yield from _check_one_hot(smp, f"{label} sampler {s}")
             if smp.interpolation == "CUBICSPLINE" and (smp.in_tangents is None or smp.out_tangents is None):
                 yield f"{label} sampler {s} is CUBICSPLINE without tangents"
             if smp.interpolation == "TCB" and (smp.in_tangents is None or smp.out_tangents is None or smp.tcb is None):
@@ -104,9 +116,11 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 continue
             smp = anim.samplers[ch.sampler]
             width = PATH_WIDTH.get(ch.path)
-            if width is not None and smp.values.shape[1] != width:
-                yield f"{label} channel {c} ({ch.path}) values have {smp.values.shape[1]} components"
-            if ch.path == "rotation" and smp.num_keys:
+            if smp.frames is not None and ch.path != "weights":
+                yield f"{label} channel {c} drives {ch.path} with a one-hot (morph weights) sampler"
+            elif width is not None and smp.width != width:
+                yield f"{label} channel {c} ({ch.path}) values have {smp.width} components"
+            if ch.path == "rotation" and smp.num_keys and smp.frames is None:
                 norms = np.linalg.norm(smp.values.astype(np.float64), axis=1)
                 if np.any(np.abs(norms - 1.0) > QUAT_TOL):
                     yield f"{label} channel {c} has rotation keys that are not unit quaternions"
@@ -114,8 +128,8 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 mesh = scene.nodes[ch.node].mesh
                 if mesh is None:
                     yield f"{label} channel {c} animates weights of node {ch.node}, which has no mesh"
-                elif smp.values.shape[1] != (targets := scene.meshes[mesh].num_morph_targets):
-                    yield f"{label} channel {c} has {smp.values.shape[1]} weights for {targets} targets"
+                elif smp.width != (targets := scene.meshes[mesh].num_morph_targets):
+                    yield f"{label} channel {c} has {smp.width} weights for {targets} targets"
 
 
 CHECKS: tuple[Callable[[Scene], Iterator[str]], ...] = (

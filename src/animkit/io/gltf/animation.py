@@ -3,7 +3,10 @@
 glTF stores a CUBICSPLINE sampler's output as one accessor of 3 * K elements,
 per key ``in-tangent, value, out-tangent`` (for ``weights``: M in-tangents, M
 values, M out-tangents, as scalars); the Scene keeps ``values``,
-``in_tangents`` and ``out_tangents`` as separate (K, C) arrays.  Key times are
+``in_tangents`` and ``out_tangents`` as separate (K, C) arrays.  A one-hot
+weights sampler (``Sampler.frames``, frame animation) is written as the dense
+(K, M) one-hot weights glTF needs and read back compact when every key is
+exactly one 1 and zeros.  Key times are
 float32 in the file: keys that collapse onto the same float32 time are merged
 (reported), and an animation with negative times is shifted to start at 0
 (reported), since glTF requires non-negative, strictly increasing inputs.
@@ -20,7 +23,7 @@ import numpy as np
 
 from animkit.errors import LossyConversionWarning
 from animkit.io.gltf.accessors import BufferBuilder
-from animkit.scene.model import PATH_WIDTH, Animation, Sampler, Scene
+from animkit.scene.model import ONE_HOT_INTERPOLATIONS, PATH_WIDTH, Animation, Sampler, Scene
 
 GLTF_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 TCB_TOLERANCE = 5e-5  # of a track's size (radians for rotations) when TCB is turned into CUBICSPLINE
@@ -96,7 +99,7 @@ def _dedupe_times(smp: Sampler, label: str, lost: list[str]) -> tuple[np.ndarray
 def sampler_output(smp: Sampler, path: str, label: str, lost: list[str]) -> tuple[np.ndarray, np.ndarray, str]:
     """(times float32 (K,), output float32 (n, C) or (n,) for weights, interpolation) of one sampler."""
     times, keep = _dedupe_times(smp, label, lost)
-    values = smp.values[keep].astype(np.float32)
+    values = smp.dense_values(keep).astype(np.float32, copy=False)  # glTF weights are dense: a one-hot sampler's (K, M) rows
     mode = smp.interpolation
     if path == "rotation":
         values = (values / np.linalg.norm(values.astype(np.float64), axis=1, keepdims=True)).astype(np.float32)
@@ -163,7 +166,7 @@ def write_animation(gltf: Any, inputs: _Inputs, scene: Scene, a: int, carrier: d
             continue
         smp = samplers[ch.sampler]
         width = PATH_WIDTH.get(ch.path)
-        if smp.num_keys == 0 or (width is not None and smp.values.shape[1] != width):
+        if smp.num_keys == 0 or (width is not None and smp.width != width):
             lost.append(f"{clabel}: sampler has no keys or the wrong width; dropped")
             continue
         targets.add((node, ch.path))
@@ -218,3 +221,26 @@ def split_output(output: np.ndarray, count: int, mode: str, path: str) -> tuple[
     if mode == "CUBICSPLINE":
         return rows[:, 1].copy(), rows[:, 0].copy(), rows[:, 2].copy()
     return rows[:, 0].copy(), None, None
+
+
+def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
+    """(K,) int32 target of each key when every row of (K, M) ``values`` is a single 1 and zeros, else None.
+
+    One vectorised test (no loop over keys), so that a frame-animation weights
+    sampler read from a file becomes ``Sampler.one_hot`` instead of a (K, M) matrix.
+    """
+    if values.ndim != 2 or 0 in values.shape:
+        return None
+    ones = values == 1.0
+    if not (np.all(ones | (values == 0.0)) and np.all(np.count_nonzero(ones, axis=1) == 1)):
+        return None
+    return np.argmax(ones, axis=1).astype(np.int32)
+
+
+def read_sampler(times: np.ndarray, output: np.ndarray, mode: str, path: str) -> Sampler:
+    """The Scene sampler of one glTF sampler; exactly one-hot STEP / LINEAR weights come back compact."""
+    values, tin, tout = split_output(output, times.shape[0], mode, path)
+    frames = one_hot_frames(values) if path == "weights" and mode in ONE_HOT_INTERPOLATIONS else None
+    if frames is not None:
+        return Sampler.one_hot(times, frames, values.shape[1], mode)
+    return Sampler(times, values, mode, tin, tout)

@@ -4,8 +4,9 @@ Spec: Khronos glTF 2.0.  The JSON is read into light attribute objects named as 
 pygltflib (``JsonObject``); the writer builds its documents with pygltflib.
 Reads nodes (TRS or matrix), meshes (one Scene mesh per primitive; the extra
 primitives of a mesh go on child nodes), skins, morph
-targets, STEP / LINEAR / CUBICSPLINE animations and materials (base colour
-factor and texture, normal texture).  Normalized-integer attributes and
+targets, STEP / LINEAR / CUBICSPLINE animations (a weights sampler whose every
+key is one 1 and zeros becomes the compact ``Sampler.one_hot``) and materials
+(base colour factor and texture, normal texture).  Normalized-integer attributes and
 outputs are dequantised; sparse accessors are applied.  Not supported: Draco
 and meshopt compression (UnsupportedFeatureError), cameras and lights
 (ignored), point and line primitives (skipped, with a LossyConversionWarning).
@@ -33,9 +34,9 @@ import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
 from animkit.io.gltf.accessors import read_accessor
-from animkit.io.gltf.animation import split_output
+from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.materials import read_material
-from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
 
@@ -363,10 +364,9 @@ class Reader:
             if times.size and np.any(np.diff(times.astype(np.float64)) <= 0):
                 raise FormatError(f"animation {a} sampler {ch.sampler} times are not strictly increasing", self.path)
             try:
-                values, tin, tout = split_output(output, times.shape[0], mode, target.path)
+                anim.samplers.append(read_sampler(times, output, mode, target.path))
             except ValueError as exc:
                 raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
-            anim.samplers.append(Sampler(times, values, mode, tin, tout))
             for node in [target.node] + (self.extra_nodes.get(target.node, []) if target.path == "weights" else []):
                 anim.channels.append(Channel(len(anim.samplers) - 1, node, target.path))
         return anim
