@@ -109,6 +109,9 @@ def test_run_demo_report_and_files(tmp_path) -> None:
     mem = report["memory_bytes"]
     v, f = report["num_vertices"], report["num_frames"]
     assert mem["explicit"]["frames"] == f * v * 3 * 4 + f * 8  # float32 frames + float64 times
+    # the baked Scene is those frames (and normals, uvs, colours, triangles) plus its base pose and
+    # int32 one-hot frames: 2 * V * 12 + F * 4 more, no F x F weights matrix
+    assert mem["baked_scene"] == mem["explicit"]["total"] + 2 * v * 3 * 4 + f * 4 == 3_301_596
     assert mem["skeletal"]["total"] < mem["explicit"]["total"]
     assert set(report["time_per_frame_us"]) == {"skeletal_evaluate", "skeletal_pose", "skeletal_skin_positions",
                                                 "explicit_frame_lerp", "explicit_evaluate"}
