@@ -36,16 +36,20 @@ def segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
     return i0, i1, alpha, dt
 
 
+def _rows(values: np.ndarray, i: np.ndarray) -> np.ndarray:
+    """values[i] as float64: the rows in play are converted, never the whole (K, C) array."""
+    return np.asarray(values)[i].astype(np.float64, copy=False)
+
+
 def step(values: np.ndarray, i0: np.ndarray) -> np.ndarray:
     """Hold the key at or before each time."""
-    return np.asarray(values, dtype=np.float64)[i0]
+    return _rows(values, i0)
 
 
 def lerp(values: np.ndarray, i0: np.ndarray, i1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """(1 - a) v[i0] + a v[i1]."""
-    v = np.asarray(values, dtype=np.float64)
     a = alpha[:, None]
-    return v[i0] * (1.0 - a) + v[i1] * a
+    return _rows(values, i0) * (1.0 - a) + _rows(values, i1) * a
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -92,11 +96,9 @@ def hermite(
     h10 = s3 - 2 * s2 + s
     h01 = -2 * s3 + 3 * s2
     h11 = s3 - s2
-    v = np.asarray(values, dtype=np.float64)
-    b0 = np.asarray(out_tangents, dtype=np.float64)[i0]
-    a1 = np.asarray(in_tangents, dtype=np.float64)[i1]
+    b0, a1 = _rows(out_tangents, i0), _rows(in_tangents, i1)
     d = dt[:, None]
-    return h00 * v[i0] + h10 * d * b0 + h01 * v[i1] + h11 * d * a1
+    return h00 * _rows(values, i0) + h10 * d * b0 + h01 * _rows(values, i1) + h11 * d * a1
 
 
 def one_hot_weights(frames: np.ndarray, num_targets: int, i0: np.ndarray, i1: np.ndarray,
@@ -136,8 +138,7 @@ def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> n
         return step(sampler.values, i0)
     if mode == "LINEAR":
         if rotation:
-            v = np.asarray(sampler.values, dtype=np.float64)
-            return slerp(v[i0], v[i1], alpha)
+            return slerp(_rows(sampler.values, i0), _rows(sampler.values, i1), alpha)
         return lerp(sampler.values, i0, i1, alpha)
     if mode == "CUBICSPLINE":
         if sampler.in_tangents is None or sampler.out_tangents is None:
