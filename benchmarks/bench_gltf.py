@@ -78,7 +78,8 @@ def synthetic_morph(vertices: int = 5_000, frames: int = 200) -> animkit.Scene:
     pos = rng.uniform(-1, 1, (vertices, 3)).astype(np.float32)
     targets = rng.normal(0, 0.05, (frames, vertices, 3)).astype(np.float32)
     mesh = Mesh("frames", pos, rng.integers(0, vertices, (vertices, 3)), morph_targets=targets)
-    anim = Animation("all", [Sampler(np.arange(frames) / 10.0, np.eye(frames), "LINEAR")], [Channel(0, 0, "weights")])
+    weights = Sampler.one_hot(np.arange(frames) / 10.0, np.arange(frames), frames, "LINEAR")
+    anim = Animation("all", [weights], [Channel(0, 0, "weights")])
     return Scene([Node("m", mesh=0)], [mesh], animations=[anim])
 
 
