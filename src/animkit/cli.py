@@ -382,16 +382,55 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="animkit", description="game-character animation toolkit")
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
+    parser.add_argument("--debug", action="store_true", help="on an error, show its traceback too")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (builder, fn) in COMMANDS.items():
         p = sub.add_parser(name, help=fn._help, description=fn._help)  # type: ignore[attr-defined]
         builder(p)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="on an error, show its traceback too")
         p.set_defaults(func=fn)
     return parser
 
 
+def _one_line(text: object, limit: int = 300) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def _show_warning(command: str) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints ``animkit COMMAND: warning: message`` as one line on stderr."""
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None,
+             line: str | None = None) -> None:
+        print(f"animkit {command}: warning: {_one_line(message)}", file=file or sys.stderr)
+
+    return show
+
+
+def _unexpected(args: argparse.Namespace, exc: Exception) -> str:
+    """One line for an exception no command expected: the model, the exception, where in animkit it was raised."""
+    import traceback
+
+    import animkit
+
+    subject = getattr(args, "file", None) or getattr(args, "input", None)
+    if not subject:
+        subject = "the demo character" if getattr(args, "demo", False) or args.command == "demo" else "no model"
+    kind = type(exc).__qualname__ if type(exc).__module__ == "builtins" else f"{type(exc).__module__}.{type(exc).__qualname__}"
+    what = f"{kind}: {_one_line(exc)}" if str(exc).strip() else kind
+    package = Path(animkit.__file__).resolve().parent
+    ours = [f for f in traceback.extract_tb(exc.__traceback__) if Path(f.filename).resolve().is_relative_to(package)]
+    f = ours[-1]  # never empty: main() itself is in the package
+    where = f"{Path(f.filename).resolve().relative_to(package.parent).as_posix()}:{f.lineno} in {f.name}"
+    return f"animkit {args.command}: unexpected error on {subject}: {what} (at {where}; --debug shows the traceback)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 ok, 2 error)."""
+    """Run the command line; returns the exit status (0 ok, 1 unexpected failure, 2 error).
+
+    Every failure is one line on stderr (``--debug`` prints the traceback before it);
+    warnings are one ``animkit COMMAND: warning: ...`` line each.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -400,12 +439,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    try:
-        return int(args.func(args))
-    except (AnimkitError, OSError, KeyError, ValueError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"animkit {args.command}: error: {message}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("animkit: interrupted", file=sys.stderr)
-        return 130
+    import traceback
+    import warnings
+
+    debug = getattr(args, "debug", False)
+    with warnings.catch_warnings():  # restores showwarning afterwards
+        warnings.showwarning = _show_warning(args.command)
+        try:
+            return int(args.func(args))
+        except (AnimkitError, OSError, KeyError, ValueError) as exc:
+            if debug:
+                traceback.print_exc()
+            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            print(f"animkit {args.command}: error: {message}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("animkit: interrupted", file=sys.stderr)
+            return 130
+        except Exception as exc:  # noqa: BLE001 - a bug: one line and status 1, the traceback with --debug
+            if debug:
+                traceback.print_exc()
+            print(_unexpected(args, exc), file=sys.stderr)
+            return 1
