@@ -77,3 +77,16 @@ def test_expected_errors_keep_one_line_and_status_2(tmp_path: Path, capsys: pyte
     assert "Traceback (most recent call last):" in err and "FormatError" in err
     assert err.strip().splitlines()[-1] == lines[0]
 
+
+def test_the_reported_crash_is_one_line(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str],
+                                        monkeypatch: pytest.MonkeyPatch) -> None:
+    """The traceback of issue 18 (an empty surface sent to the GPU) as it would read now."""
+    import animkit.render.renderer
+    from test_render_cli import write_hollow_player
+
+    player = write_hollow_player(tmp_path / "models" / "players" / "hollow")
+    monkeypatch.setattr(animkit.render.renderer, "drawable", lambda mesh: True)  # undo the fix
+    assert main(["render", str(player), "-o", str(tmp_path / "p.png"), "--size", "32x32", "--quiet"]) == 1
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "unexpected error on" in lines[0] and str(player) in lines[0]
+    assert "the buffer cannot be empty (at animkit/render/renderer.py:" in lines[0]

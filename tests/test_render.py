@@ -6,6 +6,10 @@ naming the system packages) or moderngl is not installed.
 
 from __future__ import annotations
 
+import contextlib
+from collections.abc import Iterator
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -34,6 +38,18 @@ def figure_mask(image: np.ndarray) -> np.ndarray:
 def differing(a: np.ndarray, b: np.ndarray, tol: int = 24) -> float:
     """Share of pixels whose largest channel difference exceeds ``tol`` (of 255)."""
     return float(np.mean(np.abs(a.astype(int) - b.astype(int)).max(axis=-1) > tol))
+
+
+@contextlib.contextmanager
+def offscreen_context_for_test() -> Iterator[Any]:
+    """One offscreen context for several renderers (each frees only its target), released afterwards."""
+    from animkit.render.context import offscreen_context
+
+    ctx = offscreen_context()
+    try:
+        yield ctx
+    finally:
+        ctx.release()
 
 
 _BOUNDS: dict[tuple[int, int], tuple[np.ndarray, np.ndarray]] = {}
@@ -384,3 +400,78 @@ def test_corpus_models_gpu_and_cpu_agree(gl: None, name: str) -> None:
         cpu.release()
     assert differing(a, b) < 0.01
     assert 0.02 < figure_mask(a).mean() < 0.7
+
+
+# -- meshes with nothing to draw (issue 18) ------------------------------------------------------
+
+
+def with_empty_meshes(scene: animkit.Scene) -> animkit.Scene:
+    """``scene`` plus two meshes with nothing to draw: "hollow" (mesh 0's vertices, skin and morph
+    targets, moved 50 m away, no triangles) and "void" (no vertices); hollow plays mesh 0's weights."""
+    base = scene.meshes[0]
+    figure = next(i for i, n in enumerate(scene.nodes) if n.mesh == 0)
+    hollow = animkit.Mesh("hollow", base.positions + 50.0, np.zeros((0, 3)), normals=base.normals, uvs=base.uvs,
+                          joints=base.joints, weights=base.weights, morph_targets=base.morph_targets,
+                          morph_normals=base.morph_normals, material=base.material)
+    nodes = [*scene.nodes, animkit.Node("hollow", -1, mesh=len(scene.meshes), skin=scene.nodes[figure].skin),
+             animkit.Node("void", -1, mesh=len(scene.meshes) + 1)]
+    clips = [animkit.Animation(a.name, a.samplers, a.channels + [animkit.Channel(c.sampler, len(scene.nodes), c.path)
+                                                                 for c in a.channels if c.node == figure], a.extras)
+             for a in scene.animations]
+    return animkit.Scene(nodes, [*scene.meshes, hollow, animkit.Mesh("void")], scene.skins, clips, scene.materials)
+
+
+@pytest.mark.parametrize(("source", "modes"), [("skinned", ["source"]), ("frames", ["source", "nearest", "lerp"])])
+@pytest.mark.parametrize("skinning", ["gpu", "cpu"])
+def test_meshes_without_triangles_are_skipped_on_every_path(gl: None, source: str, skinning: str,
+                                                            modes: list[str]) -> None:
+    plain = samples.walker() if source == "skinned" else samples.baked(samples.walker(), fps=10.0)
+    scene = with_empty_meshes(plain)
+    clip = 0
+    bounds = animation_bounds(scene, clip, samples=8)
+    for lo, hi in zip(bounds, animation_bounds(plain, clip, samples=8), strict=True):
+        np.testing.assert_array_equal(lo, hi)  # the far-away hollow vertices do not widen the framing
+    cam = framed_camera(*bounds, "orbit", 1.0)
+    with offscreen_context_for_test() as ctx:
+        a, b = (Renderer(s, (96, 96), skinning=skinning, ctx=ctx) for s in (scene, plain))
+        assert [d.node for d in a.draws] == [d.node for d in b.draws]  # only the figure
+        for mode in modes:
+            with_empty = a.render(a.frame(clip, 0.35, mode), cam, bounds=bounds, ground=False)
+            reference = b.render(b.frame(clip, 0.35, mode), cam, bounds=bounds, ground=False)
+            assert np.array_equal(with_empty, reference), mode
+            assert 0.05 < figure_mask(reference).mean()
+
+
+def test_bounds_of_points_in_one_place_are_a_two_unit_box() -> None:
+    from animkit.render.camera import bounds_of_points
+
+    lo, hi = bounds_of_points(np.tile([[1.0, 2.0, 3.0]], (4, 1)))  # the nodes of a model with nothing to draw
+    np.testing.assert_array_equal(lo, [0, 1, 2])
+    np.testing.assert_array_equal(hi, [2, 3, 4])
+    lo, hi = bounds_of_points(np.array([[0.0, 0, 0], [2, 1, 0]]))
+    np.testing.assert_allclose(lo, [-0.002, -0.002, -0.002])  # a real box: widened by 1e-3 of its size only
+    np.testing.assert_allclose(hi, [2.002, 1.002, 0.002])
+
+
+def test_nothing_to_draw_shows_the_floor_and_warns_once(gl: None) -> None:
+    import warnings
+
+    quad = samples.textured_quad().meshes[0]
+    quad.indices = quad.indices[:0]
+    hollow = animkit.Scene([animkit.Node("quad", mesh=0), animkit.Node("void", mesh=1)], [quad, animkit.Mesh("void")])
+    bounds = animation_bounds(samples.textured_quad())
+    cam = framed_camera(*bounds, "orbit", 1.0)
+    with offscreen_context_for_test() as ctx, warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        r = Renderer(hollow, (96, 96), ctx=ctx)
+        pictures = [r.render(r.frame(None, t), cam, bounds=bounds) for t in (0.0, 0.5)]
+        assert [str(w.message) for w in caught] == [
+            "nothing to draw: none of its 2 meshes has triangles; the picture shows the floor"]
+        floor = Renderer(animkit.Scene(), (96, 96), ctx=ctx)
+        assert "the scene has no meshes" in str(caught[-1].message)
+        empty_floor = floor.render(floor.frame(None, 0.0), cam, bounds=bounds)
+        bones = Renderer(animkit.Scene(samples.walker().nodes[:-1]), (96, 96), ctx=ctx)
+        assert len(caught) == 2  # a skeleton without meshes (BVH) is a picture, not a warning
+    assert r.draws == [] and bones.draws == []
+    assert np.array_equal(pictures[0], empty_floor) and np.array_equal(pictures[1], empty_floor)
+    assert np.abs(empty_floor.astype(int) - BG).max(-1).mean() > 1  # the checker floor is there

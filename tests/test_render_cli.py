@@ -7,8 +7,14 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+import animkit
 from animkit.cli import main
+from animkit.render.renderer import BACKGROUND
 from helpers import corpus_dir
+from test_md3 import surface, write_md3
+from test_md3_player import CFG_EXAMPLE
+
+BG = np.round(np.asarray(BACKGROUND) * 255).astype(int)
 
 
 def one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str], match: str) -> None:
@@ -127,3 +133,65 @@ def test_still_model_video_is_a_four_second_turntable(gl: None, tmp_path: Path) 
         im.seek(5)
         quarter = np.asarray(im.convert("RGB")).astype(int)
     assert np.mean(np.abs(first - quarter).max(-1) > 24) > 0.05  # the camera went a quarter of the way round
+
+
+# -- a player with an empty surface (issue 18) ---------------------------------------------------
+
+
+def _quad(name: str, frames: int, bottom: float, top: float, half_width: float = 8.0) -> dict:
+    """An .md3 surface: one upright quad facing Quake +X (the front camera), the same in every frame."""
+    corners = np.array([[0, -half_width, bottom], [0, half_width, bottom], [0, half_width, top], [0, -half_width, top]])
+    return surface(name, np.repeat(np.round(corners * 64)[None], frames, axis=0), [(0, 1, 2), (0, 2, 3)])
+
+
+def write_hollow_player(folder: Path, hollow: bool = True) -> Path:
+    """A Quake 3 player of three quads; with ``hollow`` the torso also has a surface with vertices far
+    away and no triangles (the case that crashed ``animkit render``), the head one with no vertices."""
+    folder.mkdir(parents=True)
+    far = np.repeat(np.array([[[0, 0, 400 * 64], [0, 64, 400 * 64], [64, 0, 400 * 64]]]), 3, axis=0)
+    extra_upper = [surface("hollow", far, [])] if hollow else []
+    extra_head = [surface("void", np.zeros((1, 0, 3)), [])] if hollow else []
+    (folder / "lower.md3").write_bytes(write_md3(3, {"tag_torso": np.array([[0, 0, 5]] * 3)}, [_quad("legs", 3, -12, 5)]))
+    upper_tags = {"tag_torso": np.zeros((3, 3)), "tag_head": np.array([[0, 0, 8]] * 3),
+                  "tag_weapon": np.array([[2, 0, 3]] * 3)}
+    (folder / "upper.md3").write_bytes(write_md3(3, upper_tags, [_quad("torso", 3, 0, 8, 10), *extra_upper]))
+    (folder / "head.md3").write_bytes(write_md3(1, {"tag_head": np.zeros((1, 3))}, [*extra_head, _quad("head", 1, 0, 6, 4)]))
+    (folder / "animation.cfg").write_text(CFG_EXAMPLE)
+    return folder
+
+
+def test_player_with_an_empty_surface_renders_its_other_surfaces(gl: None, tmp_path: Path,
+                                                                  capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image
+
+    hollow = write_hollow_player(tmp_path / "hollow" / "models" / "players" / "test")
+    plain = write_hollow_player(tmp_path / "plain" / "models" / "players" / "test", hollow=False)
+    assert [m.num_triangles for m in animkit.load(hollow).meshes] == [2, 2, 0, 0, 2]
+    pictures = {}
+    for name, player in (("hollow", hollow), ("plain", plain)):
+        for skinning in ("gpu", "cpu"):
+            out = tmp_path / f"{name}_{skinning}.png"
+            assert main(["render", str(player), "-o", str(out), "--legs", "LEGS_RUN", "--torso", "TORSO_STAND",
+                         "--time", "0.05", "--size", "96x96", "--skinning", skinning, "--no-ground", "--quiet"]) == 0
+            pictures[name, skinning] = np.asarray(Image.open(out)).astype(int)
+    assert capsys.readouterr().err == ""  # no warning: there is something to draw
+    figure = np.abs(pictures["hollow", "gpu"] - BG).max(-1) > 12
+    assert 0.15 < figure.mean() < 0.7  # the three quads, framed without the far-away hollow vertices
+    assert figure[:, 48].sum() > 0.6 * 96  # legs, torso and head: a column through the middle of the picture
+    for key, image in pictures.items():
+        assert np.array_equal(image, pictures["plain", "gpu"]), key  # the empty surfaces change nothing
+
+
+def test_nothing_to_draw_is_one_warning_line_and_the_floor(gl: None, tmp_path: Path,
+                                                           capsys: pytest.CaptureFixture[str]) -> None:
+    from PIL import Image
+
+    model = tmp_path / "hollow.md3"
+    model.write_bytes(write_md3(2, {}, [surface("hollow", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 2), [])]))
+    out = tmp_path / "floor.png"
+    assert main(["render", str(model), "-o", str(out), "--size", "64x64", "--quiet"]) == 0
+    assert capsys.readouterr().err.splitlines() == [
+        "animkit render: warning: nothing to draw: its one mesh has no triangles; the picture shows the floor"]
+    im = np.asarray(Image.open(out)).astype(int)
+    assert np.mean(np.abs(im - BG).max(-1) > 12) > 0.2  # the checker floor
+    assert not np.any((im[..., 0] > 200) & (im[..., 1] > 160) & (im[..., 2] < 90))  # no skeleton unless asked

@@ -131,3 +131,21 @@ def test_view_without_display_is_one_line(tmp_path: Path) -> None:
     assert result.returncode == 2
     err = result.stderr.strip()
     assert "\n" not in err and "no display for a window" in err and "xvfb-run" in err
+
+
+def test_view_player_with_an_empty_surface_shows_its_other_surfaces(display: str, tmp_path: Path) -> None:
+    """Issue 18: ``animkit view`` on a Quake 3 player with a surface without triangles."""
+    from PIL import Image
+
+    from test_render_cli import write_hollow_player
+
+    player = write_hollow_player(tmp_path / "models" / "players" / "hollow")
+    shot = tmp_path / "view.png"
+    result = run(display, ["-m", "animkit", "view", str(player), "--frames", "4", "--screenshot", str(shot),
+                           "--size", "320x240"], tmp_path)
+    assert result.returncode == 0, result.stderr
+    assert result.stderr == ""  # no traceback, no warning
+    im = np.asarray(Image.open(shot)).astype(int)
+    picture = im[60:190]  # below the status text, above the help text
+    grey = (np.abs(picture - picture.mean(-1, keepdims=True)).max(-1) < 6) & (picture.min(-1) > 90)
+    assert grey.mean() > 0.1  # the lit quads: about 0.3 of it (the floor alone, 0.01; the background is blue-grey)

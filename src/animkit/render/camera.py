@@ -16,7 +16,7 @@ import numpy as np
 
 from animkit.anim.evaluate import deform_meshes, resolve_animation
 from animkit.anim.pose import PosePlan
-from animkit.scene.model import Animation, Scene
+from animkit.scene.model import Animation, Mesh, Scene
 
 VIEWS = ("front", "side", "orbit")
 VIEW_AZIMUTH = {"front": 0.0, "side": 90.0, "orbit": 35.0}
@@ -56,12 +56,26 @@ class Camera:
         return m
 
 
+def drawable(mesh: Mesh) -> bool:
+    """True when ``mesh`` has vertices and triangles: the renderer draws and frames only those.
+
+    A Quake 3 surface may hold vertices but no triangles (valid in the game); it has nothing to draw.
+    """
+    return mesh.num_vertices > 0 and mesh.num_triangles > 0
+
+
 def bounds_of_points(points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(3,) min and max of (P, 3) points, widened to a non-degenerate box."""
+    """(3,) min and max of (P, 3) points, widened to a non-degenerate box.
+
+    No points, or points all in one place (the nodes of a model with nothing to draw),
+    give a 2-unit box around them, so the camera and the floor have a size.
+    """
     p = np.asarray(points, dtype=np.float64).reshape(-1, 3)
     if p.shape[0] == 0:
         return -np.ones(3), np.ones(3)
     lo, hi = p.min(axis=0), p.max(axis=0)
+    if np.array_equal(lo, hi):
+        return lo - 1.0, hi + 1.0
     pad = max(float(np.max(hi - lo)), 1e-3) * 1e-3
     return lo - pad, hi + pad
 
@@ -70,13 +84,17 @@ def animation_bounds(
     scene: Scene, animation: Animation | str | int | None = None, samples: int = 48,
     start: float | None = None, end: float | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """(3,) min and max over ``samples`` evenly spaced times of the clip (or [start, end])."""
+    """(3,) min and max over ``samples`` evenly spaced times of the clip (or [start, end]).
+
+    Only meshes the renderer draws count (see ``drawable``); without any, the node positions do.
+    """
     anim = resolve_animation(scene, animation)
     plan = PosePlan(scene, anim)
     t0 = anim.start if anim is not None and start is None else (start or 0.0)
     t1 = anim.duration if anim is not None and end is None else (end if end is not None else t0)
     times = np.linspace(t0, t1, samples if t1 > t0 else 1)
-    has_meshes = any(n.mesh is not None for n in scene.nodes)
+    shown = [drawable(m) for m in scene.meshes]
+    has_meshes = any(n.mesh is not None and shown[n.mesh] for n in scene.nodes)
     lo, hi = np.full(3, np.inf), np.full(3, -np.inf)
     poses = plan.sample(times)
     worlds = plan.world(poses)
@@ -85,8 +103,7 @@ def animation_bounds(
         if has_meshes:
             pose_k = type(poses)(poses.translation[k], poses.rotation[k], poses.scale[k],
                                  {i: w[k] for i, w in poses.weights.items()})
-            pts = [mf.positions for mf in deform_meshes(scene, pose_k, world)]
-            pts = np.concatenate(pts) if pts else world[:, :3, 3]
+            pts = np.concatenate([mf.positions for mf in deform_meshes(scene, pose_k, world) if shown[mf.mesh]])
         else:
             pts = world[:, :3, 3]
         a, b = bounds_of_points(pts)

@@ -10,13 +10,17 @@
   influences, more than 2 non-zero morph weights) fall back to the CPU per mesh.
 - CPU path: ``animkit.anim`` deforms the meshes and the result is uploaded.
 
-Both paths give the same picture.  Textures come in as arrays
-(``material index -> (H, W, 4) uint8``, see ``animkit.render.textures``).
+Both paths give the same picture.  Meshes without triangles or without vertices
+are skipped (see ``camera.drawable``); a scene with nothing to draw gives the floor
+and one warning (a scene without meshes, such as BVH, is drawn as its skeleton).
+Textures come in as arrays (``material index -> (H, W, 4) uint8``, see
+``animkit.render.textures``).
 Output images are (H, W, 3) uint8, row 0 at the top.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -26,7 +30,7 @@ from animkit.anim.morph import active_targets, morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.skinning import normal_palette, rigid, skin_palette
 from animkit.render import shaders
-from animkit.render.camera import Camera
+from animkit.render.camera import Camera, drawable
 from animkit.render.context import offscreen_context
 from animkit.scene.model import Animation, Sampler, Scene
 
@@ -186,7 +190,8 @@ class Renderer:
         self.prog = c.program(vertex_shader=shaders.MESH_VS, fragment_shader=shaders.MESH_FS)
         self.ground_prog = c.program(vertex_shader=shaders.GROUND_VS, fragment_shader=shaders.GROUND_FS)
         self.lines_prog = c.program(vertex_shader=shaders.LINES_VS, fragment_shader=shaders.LINES_FS)
-        self.draws = [_MeshDraw(c, self.prog, scene, i) for i, n in enumerate(scene.nodes) if n.mesh is not None]
+        self.draws = [_MeshDraw(c, self.prog, scene, i) for i, n in enumerate(scene.nodes)
+                      if n.mesh is not None and drawable(scene.meshes[n.mesh])]
         self.palettes = {s: c.texture((6, max(sk.num_joints, 1)), 4, dtype="f4") for s, sk in enumerate(scene.skins)}
         for tex in self.palettes.values():
             tex.filter = (c.NEAREST, c.NEAREST)
@@ -195,6 +200,19 @@ class Renderer:
         self._plans: dict[tuple[int, str], PosePlan] = {}
         self._ground: tuple[Any, np.ndarray, np.ndarray] | None = None
         self._lines = c.buffer(reserve=64, dynamic=True)
+        placed = len({n.mesh for n in scene.nodes if n.mesh is not None})
+        self.skeleton_only = not placed  # a scene without meshes (BVH, a tag-only .md3) is drawn as its skeleton
+        if not self.draws:
+            self._warn_nothing_to_draw(placed)
+
+    def _warn_nothing_to_draw(self, placed: int) -> None:
+        """One warning when no mesh can be drawn, unless the skeleton of a scene without meshes is the picture."""
+        rest = np.broadcast_to(np.eye(4), (len(self.scene.nodes), 4, 4))
+        if self.skeleton_only and skeleton_lines(self.scene, rest, self.skeleton_nodes)[0].shape[0]:
+            return
+        what = {0: "the scene has no meshes", 1: "its one mesh has no triangles"}.get(
+            placed, f"none of its {placed} meshes has triangles")
+        warnings.warn(f"nothing to draw: {what}; the picture shows the floor", stacklevel=4)
 
     def resize(self, size: tuple[int, int]) -> None:
         """Give the offscreen target a new (width, height) (the viewer does so when its window changes)."""
@@ -254,7 +272,7 @@ class Renderer:
         if ground and bounds is not None:
             self._draw_ground(view_proj, bounds)
         self._draw_meshes(frame, view_proj, np.asarray(camera.eye, np.float64))
-        if skeleton or not self.draws:
+        if skeleton or self.skeleton_only:
             self.draw_skeleton(frame.node_world, view_proj, bounds)
 
     def _draw_meshes(self, frame: Frame, view_proj: np.ndarray, eye: np.ndarray) -> None:

@@ -135,13 +135,13 @@ def render_to_file(
     writer = _Writer(path, fps, int(times.size), (width, height), force)
     views = []
     ctx = offscreen_context()
-    for p in panels:
-        images = load_textures(p.scene, p.model_path) if textures else None
-        renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx)
-        bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
-        views.append((p, renderer, bounds))
-    started = clock.perf_counter()
-    try:
+    try:  # a renderer that fails to build still closes the writer and frees the others
+        for p in panels:
+            images = load_textures(p.scene, p.model_path) if textures else None
+            renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx)
+            bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
+            views.append((p, renderer, bounds))
+        started = clock.perf_counter()
         with _progress(progress and times.size > 1, f"rendering {path.name}", int(times.size)) as advance:
             for k, t in enumerate(times):
                 images = []

@@ -127,7 +127,7 @@ class Viewer:
                                  textures=textures, samples=0 if software else 4)  # MSAA halves a CPU rasteriser
         self.hud, self.help = TextOverlay(self.ctx), TextOverlay(self.ctx)
         self.index, self.speed, self.clock, self.playing = start_index, speed, 0.0, True
-        self.skeleton, self.ground, self.show_help = not scene.meshes, True, True
+        self.skeleton, self.ground, self.show_help = self.renderer.skeleton_only, True, True
         self.morph_mode = "source"
         self.azimuth, self.elevation, self.zoom = 20.0, 12.0, 1.0
         self._bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
