@@ -11,10 +11,15 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 
 
-def corpus_dir() -> Path:
-    """The shared corpus: $ANIMKIT_CORPUS, else ../shared/corpus beside the repo; skips when absent."""
+def corpus_path() -> Path:
+    """Where the shared corpus should be: $ANIMKIT_CORPUS, else ../shared/corpus beside the repo."""
     env = os.environ.get("ANIMKIT_CORPUS")
-    path = Path(env) if env else REPO.parent / "shared" / "corpus"
+    return Path(env) if env else REPO.parent / "shared" / "corpus"
+
+
+def corpus_dir() -> Path:
+    """The shared corpus (see ``corpus_path``); skips when absent."""
+    path = corpus_path()
     if not path.is_dir():
         pytest.skip(f"shared corpus not found at {path} (set ANIMKIT_CORPUS to its folder)")
     return path

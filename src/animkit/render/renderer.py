@@ -424,6 +424,7 @@ class Renderer:
         c.enable(c.PROGRAM_POINT_SIZE)
         self.lines_prog["u_view_proj"].write(gl_matrix(view_proj))
         self.lines_prog["u_point_size"].value = 5.0
+        _ = c.error  # clear a stale error (moderngl rebinds a released framebuffer): only the width's own counts
         c.line_width = 2.0 if self.draws else 3.0
         if c.error != "GL_NO_ERROR":  # wide lines are invalid in forward-compatible contexts (macOS)
             c.line_width = 1.0
