@@ -475,3 +475,18 @@ def test_nothing_to_draw_shows_the_floor_and_warns_once(gl: None) -> None:
     assert r.draws == [] and bones.draws == []
     assert np.array_equal(pictures[0], empty_floor) and np.array_equal(pictures[1], empty_floor)
     assert np.abs(empty_floor.astype(int) - BG).max(-1).mean() > 1  # the checker floor is there
+
+
+def test_skeleton_lines_keep_their_width_on_a_shared_context(gl: None) -> None:
+    """A released renderer left a stale GL error that the next one took for 'wide lines unsupported'."""
+    skeleton = animkit.Scene(samples.walker().nodes[:-1], animations=samples.walker().animations)
+    bounds = animation_bounds(skeleton, "walk", samples=4)
+    cam = framed_camera(*bounds, "front", 1.0)
+    pictures = []
+    with offscreen_context_for_test() as ctx:
+        for _ in range(2):
+            r = Renderer(skeleton, (96, 96), ctx=ctx, samples=0)
+            pictures.append(r.render(r.frame("walk", 0.2), cam, bounds=bounds, ground=False))
+            r.release()
+    yellow = [int(np.sum((p[..., 0] > 200) & (p[..., 1] > 160) & (p[..., 2] < 90))) for p in pictures]
+    assert yellow[0] > 150 and np.array_equal(pictures[0], pictures[1]), yellow
