@@ -34,6 +34,10 @@ def test_three_meshes_sharing_one_skeleton():
     assert report["max_distance"]["at_frames"] <= 1e-6 * report["diagonal"]
     assert 0 < report["max_distance"]["between_frames"] < 1e-2 * report["diagonal"]
     assert all(v > 0 for v in report["time_per_frame_us"].values())
+    us, c = report["time_per_frame_us"], report["conclusion"]
+    assert c["memory_ratio_explicit_to_skeletal"] == mem["explicit"]["total"] / mem["skeletal"]["total"]
+    assert c["cpu_ratio_explicit_to_skeletal"] == us["explicit"] / us["skeletal"]
+    assert f"{c['memory_ratio_explicit_to_skeletal']:.1f}x the memory" in c["line"]
 
 
 def test_cli_compare_json_and_refusal(capsys):
@@ -50,5 +54,7 @@ def test_compare_on_the_demo_character_agrees_with_the_demo(capsys):
     assert main(["compare", "--demo", "--animation", "walk", "--repeats", "1"]) == 0
     out = capsys.readouterr().out
     assert "31 frames" in out and "memory" in out
+    line = next(x for x in out.splitlines() if x.startswith("conclusion: explicit (frame) animation takes"))
+    assert "x the memory of skeletal animation and" in line and "x its CPU time per frame" in line
     with pytest.raises(ValueError, match="no animation"):
         compare_scene(animkit.Scene([animkit.Node("a")]), None)

@@ -16,8 +16,7 @@ import numpy as np
 import pytest
 
 import animkit
-from animkit.anim.sampling import sample
-from animkit.io.gltf.animation import one_hot_frames
+from animkit.anim.sampling import one_hot_frames, sample
 from animkit.io.gltf.writer import write_gltf
 from animkit.io.md3 import player_animation
 from animkit.ops.bake import bake

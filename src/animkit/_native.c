@@ -756,8 +756,18 @@ static void lerp_range(const float *f0, const float *f1, float a, float *out, in
     for (int64_t i = lo; i < hi; i++) out[i] = (f1[i] - f0[i]) * a + f0[i];
 }
 
+/* Unit rows of (n3 / 3, 3) floats in place (zero rows stay zero); four rows at a time where vectors exist. */
 static void renorm_rows(float *rows, int64_t n3) {
-    for (int64_t v = 0; v + 2 < n3; v += 3) renorm3(rows + v);
+    int64_t v = 0;
+#if defined(__GNUC__) || defined(__clang__)
+    for (; v + 12 <= n3; v += 12) {
+        v4f x, y, z;
+        load_soa(rows + v, &x, &y, &z);
+        renorm_soa(&x, &y, &z);
+        store_aos(rows + v, x, y, z);
+    }
+#endif
+    for (; v + 2 < n3; v += 3) renorm3(rows + v);
 }
 
 /* rigid_job(positions, normals, world, node, out_pos, out_nrm): the node's world matrix applied. */

@@ -364,13 +364,13 @@ def cmd_compare(args: argparse.Namespace) -> int:
           f"{report['num_vertices']:,} vertices, baked at {report['fps']:g} fps = {report['num_frames']} frames")
     print_table("memory", ["method", "what", "bytes"],
                 [[m, part, f"{n:,}"] for m in ("skeletal", "explicit") for part, n in mem[m].items()])
-    ratio = mem["explicit"]["total"] / max(mem["skeletal"]["total"], 1)
     print_table("CPU time per frame (median)", ["method", "what", "us"], [
-        ["skeletal", "animkit.evaluate: sample, hierarchy, skin or morph", f"{us['skeletal']:.1f}"],
-        ["explicit", "frame lerp of the two stored frames in play", f"{us['explicit']:.1f}"]])
-    print(f"explicit frames take {ratio:.1f}x the memory of the skeletal form; half-way between frames they "
-          f"depart from it by up to {d['between_frames']:.3g} ({d['between_frames'] / max(report['diagonal'], 1e-12):.2e}"
-          f" of the model's size)")
+        ["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
+        ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
+        ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]])
+    print(f"half-way between frames the explicit frames depart from the skeleton by up to {d['between_frames']:.3g} "
+          f"({d['between_frames'] / max(report['diagonal'], 1e-12):.2e} of the model's size)")
+    print(f"conclusion: {report['conclusion']['line']}")
     return 0
 
 

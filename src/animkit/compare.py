@@ -2,9 +2,11 @@
 
 skeletal (implicit): store the mesh, the skin (per-vertex joints / weights and the
 inverse bind matrices) and the clip; every frame samples the clip, walks the
-hierarchy and skins the vertices (``animkit.evaluate``, ``linear_blend``).
+hierarchy and skins the vertices (``animkit.Player`` on the scene).
 explicit (vertex animation): store every vertex position per baked frame; every
-frame lerps the two frames in play (``frame_lerp``).
+frame lerps the two frames in play (``animkit.Player`` on the baked scene, and the
+bare ``frame_lerp``).  Both are timed through the same compiled runtime, so the
+ratio is the cost of the methods, not of the glue around them.
 
 Memory is counted in bytes of array data as stored (float32 vertices, uint16
 joints, uint32 indices ...).  Times are the median seconds per evaluated frame
@@ -19,9 +21,8 @@ from typing import Any
 
 import numpy as np
 
-from animkit.anim.evaluate import evaluate
 from animkit.anim.morph import frame_lerp
-from animkit.anim.pose import PosePlan
+from animkit.anim.player import Player
 from animkit.anim.sampling import segments
 from animkit.anim.skinning import linear_blend
 from animkit.ops.bake import BakedFrames
@@ -84,22 +85,20 @@ def median_times(jobs: dict[str, Job], repeats: int = 5) -> dict[str, float]:
 def skeletal_jobs(scene: Scene, animation: Animation, times: np.ndarray) -> dict[str, Job]:
     """Timing jobs of the skeletal method, one call per clip time.
 
-    ``evaluate``: sample + hierarchy + palette + skin positions and normals.
-    ``pose``: sample + local -> world + palette.  ``skin``: ``linear_blend`` of
-    positions only (the palette given), the part that grows with the vertex count.
+    ``evaluate``: ``Player.evaluate`` (sample + hierarchy + palette + skin positions
+    and normals of every mesh).  ``pose``: ``Player.pose`` (sample + local -> world +
+    palette).  ``skin``: ``linear_blend`` of one mesh's positions only (the palette
+    given), the part that grows with the vertex count.
     """
-    plan = PosePlan(scene, animation)
+    player = Player(scene, animation)
     node = next(i for i, n in enumerate(scene.nodes) if n.mesh is not None and n.skin is not None)
     mesh, sk = scene.meshes[scene.nodes[node].mesh], scene.skins[scene.nodes[node].skin]
     ts = [float(t) for t in times]
-
-    def pose(t: float) -> np.ndarray:
-        return plan.palettes(t, sk)[0]  # one compiled kernel when Numba is there
-
+    palettes = [player.plan.palettes(t, sk)[0] for t in ts]
     return {
-        "evaluate": (lambda t: evaluate(scene, animation, t, plan), ts),
-        "pose": (pose, ts),
-        "skin": (lambda p: linear_blend(mesh.positions, mesh.joints, mesh.weights, p), [pose(t) for t in ts]),
+        "evaluate": (player.evaluate, ts),
+        "pose": (player.pose, ts),
+        "skin": (lambda p: linear_blend(mesh.positions, mesh.joints, mesh.weights, p), palettes),
     }
 
 
@@ -115,10 +114,21 @@ def explicit_jobs(frames: BakedFrames, baked: Scene | None, times: np.ndarray) -
 
     jobs: dict[str, Job] = {"frame_lerp": (lerp, ts)}
     if baked is not None:
-        anim = baked.animations[0]
-        plan = PosePlan(baked, anim)
-        jobs["evaluate"] = (lambda t: evaluate(baked, anim, t, plan), ts)
+        jobs["evaluate"] = (Player(baked, baked.animations[0]).evaluate, ts)
     return jobs
+
+
+def conclusion(memory: dict[str, int], time_us: dict[str, float]) -> dict[str, Any]:
+    """The study's answer in numbers: explicit / skeletal memory and CPU per frame, and one line saying it.
+
+    memory : {"skeletal": bytes, "explicit": bytes}; time_us : {"skeletal": us, "explicit": us}.
+    """
+    mem = memory["explicit"] / max(memory["skeletal"], 1)
+    cpu = time_us["explicit"] / max(time_us["skeletal"], 1e-9)
+    line = (f"explicit (frame) animation takes {mem:.1f}x the memory of skeletal animation and "
+            f"{cpu:.2f}x its CPU time per frame: skeletal {'saves memory' if mem > 1 else 'costs memory'}, "
+            f"explicit {'saves CPU' if cpu < 1 else 'costs CPU'}")
+    return {"memory_ratio_explicit_to_skeletal": mem, "cpu_ratio_explicit_to_skeletal": cpu, "line": line}
 
 
 def memory_rows(skeletal: dict[str, int], explicit: dict[str, int], baked_scene_bytes: int | None = None) -> list[list[Any]]:
@@ -175,8 +185,9 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     ``diagonal`` (of the first frame's bounds), ``max_distance`` (largest coordinate difference;
     ``at_frames``: skeletal vs the baked Scene played through ``evaluate`` at the frame times,
     ``between_frames``: skeletal vs frame lerp half-way between frames),
-    ``memory_bytes`` and ``time_per_frame_us`` (``skeletal``: ``animkit.evaluate``;
-    ``explicit``: interval search + frame lerp of every instance).
+    ``memory_bytes``, ``time_per_frame_us`` (``skeletal``: ``Player.evaluate`` of the scene;
+    ``explicit``: ``Player.evaluate`` of the baked scene; ``explicit_frame_lerp``: interval
+    search + bare frame lerp of every instance) and ``conclusion`` (see ``conclusion``).
     """
     from animkit.anim.evaluate import resolve_animation
     from animkit.ops.bake import bake, frame_times, sample_instances
@@ -193,16 +204,15 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     times = frames[0].times
     mid = 0.5 * (times[1:] + times[:-1]) if times.size > 1 else times
     mid = mid[:: max(1, int(np.ceil(mid.size / max_times)))]
-    plan = PosePlan(scene, anim)
     baked = bake(scene, anim, fps, frames=frames)  # the explicit player: morph targets + weights channel
-    baked_plan = PosePlan(baked, baked.animations[0])
+    skeletal, explicit = Player(scene, anim), Player(baked, baked.animations[0])
     at_frames = between = 0.0
     for t in times[:: max(1, int(np.ceil(times.size / max_times)))].tolist():
-        live = evaluate(scene, anim, t, plan).meshes
-        stored = evaluate(baked, baked.animations[0], t, baked_plan).meshes
+        live = skeletal.evaluate(t).meshes
+        stored = explicit.evaluate(t).meshes
         at_frames = max([at_frames] + [_max_abs(a.positions, b.positions) for a, b in zip(live, stored, strict=True)])
     for t in mid.tolist():
-        live = evaluate(scene, anim, t, plan).meshes
+        live = skeletal.evaluate(t).meshes
         between = max([between] + [_max_abs(f.at(t), mf.positions) for f, mf in zip(frames, live, strict=True)])
     lo = np.min([f.positions[0].min(axis=0) for f in frames if f.positions.shape[1]], axis=0)
     hi = np.max([f.positions[0].max(axis=0) for f in frames if f.positions.shape[1]], axis=0)
@@ -214,12 +224,16 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
             frame_lerp(f.positions, int(i0[0]), int(i1[0]), float(alpha[0]), out=buf)
 
     ts = mid.tolist()
-    sec = median_times({"skeletal": (lambda t: evaluate(scene, anim, t, plan), ts), "explicit": (lerp_all, ts)}, repeats)
+    sec = median_times({"skeletal": (skeletal.evaluate, ts), "explicit": (explicit.evaluate, ts),
+                        "explicit_frame_lerp": (lerp_all, ts)}, repeats)
+    memory = scene_memory(scene, anim, frames)
+    us = {k: v * 1e6 for k, v in sec.items()}
     return {
         "animation": anim.name, "duration_s": anim.duration, "fps": float(fps), "num_frames": int(times.size),
         "num_instances": len(frames), "num_vertices": int(sum(f.positions.shape[1] for f in frames)),
         "diagonal": float(np.linalg.norm(hi - lo)),
         "max_distance": {"at_frames": at_frames, "between_frames": between},
-        "memory_bytes": scene_memory(scene, anim, frames),
-        "time_per_frame_us": {k: v * 1e6 for k, v in sec.items()},
+        "memory_bytes": memory,
+        "time_per_frame_us": us,
+        "conclusion": conclusion({k: memory[k]["total"] for k in ("skeletal", "explicit")}, us),
     }

@@ -36,7 +36,7 @@ from animkit.anim import kernels as _kernels
 from animkit.anim.evaluate import Frame, MeshFrame, resolve_animation
 from animkit.anim.morph import morph
 from animkit.anim.pose import PosePlan
-from animkit.anim.sampling import sample
+from animkit.anim.sampling import one_hot_frames, sample
 from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
 from animkit.scene.model import Animation, Sampler, Scene
 
@@ -50,18 +50,6 @@ class Crowd:
     times: np.ndarray
     world: np.ndarray
     palettes: list[np.ndarray]
-
-
-def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
-    """(K,) target per key when every row of (K, M) weights is one 1 and zeros, else None (checked once)."""
-    v = np.asarray(values)
-    if v.ndim != 2 or v.shape[0] == 0 or v.shape[1] == 0:
-        return None
-    frames = np.argmax(v, axis=1)
-    rows = np.arange(v.shape[0])
-    if not np.all(v[rows, frames] == 1.0) or np.count_nonzero(v) != v.shape[0]:
-        return None
-    return frames
 
 
 class _Weights:
@@ -211,12 +199,10 @@ class Player:
         weights = self._weights.get(i)
         if weights is not None and mesh.morph_targets is not None and self._native:
             src_p = np.zeros((v, 3), dtype=np.float32)
-            morphs.append((weights, _kernels.morph_job(mesh.positions, mesh.morph_targets, src_p),
-                           _kernels.morph_job(src_p, mesh.morph_targets, src_p)))
+            morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
             if src_n is not None and mesh.morph_normals is not None:
                 src_n = np.zeros((v, 3), dtype=np.float32)
-                morphs.append((weights, _kernels.morph_job(mesh.normals, mesh.morph_normals, src_n, True),
-                               _kernels.morph_job(src_n, mesh.morph_normals, src_n, True)))
+                morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
         if not self._native:
             return mf, morphs, None
         skinned = node.skin is not None and mesh.skinned and v > 0
@@ -228,6 +214,13 @@ class Player:
                                     self.skinning)
             return mf, morphs, (job, _kernels.threads_for(v, _kernels.PARALLEL_MIN_VERTICES))
         return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
+
+    @staticmethod
+    def _morph_jobs(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool) -> tuple:
+        """(first pair, first pair renormalised, later pair in place, later pair renormalised): the
+        rows are made unit length once, after the last pair in play (normals)."""
+        return (_kernels.morph_job(base, targets, out, False), _kernels.morph_job(base, targets, out, renormalize),
+                _kernels.morph_job(out, targets, out, False), _kernels.morph_job(out, targets, out, renormalize))
 
     # ------------------------------------------------------------------ playback
 
@@ -244,10 +237,11 @@ class Player:
             self._pose_numpy(t)
         if self._native:
             for _mf, morphs, (job, threads) in self._steps:
-                for weights, first, more in morphs:
-                    first.run(*weights.pairs[0], 1)
-                    for pair in weights.pairs[1:]:
-                        more.run(*pair, 1)
+                for weights, first, first_last, more, more_last in morphs:
+                    pairs = weights.pairs
+                    (first if len(pairs) > 1 else first_last).run(*pairs[0], 1)
+                    for k in range(1, len(pairs)):
+                        (more if k + 1 < len(pairs) else more_last).run(*pairs[k], 1)
                 if threads is None:
                     job.run()
                 else:
@@ -257,6 +251,16 @@ class Player:
         self.frame.time = t
         self.frame._pose = None
         return self.frame
+
+    def pose(self, t: float) -> np.ndarray:
+        """Only the pose at clip time ``t``: world matrices (N, 4, 4) (owned, overwritten next call) and the
+        skinning palettes, without deforming meshes or sampling morph weights."""
+        t = float(t)
+        if self._pose is not None:
+            self._pose.run1(t)
+        else:
+            self._pose_numpy(t)
+        return self._world4[0]
 
     def _pose_numpy(self, t: float) -> None:
         """World matrices and palettes through the NumPy path (TCB clips, or no compiled build)."""

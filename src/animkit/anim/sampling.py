@@ -101,6 +101,20 @@ def hermite(
     return h00 * _rows(values, i0) + h10 * d * b0 + h01 * _rows(values, i1) + h11 * d * a1
 
 
+def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
+    """(K,) int32 target of each key when every row of (K, M) ``values`` is a single 1 and zeros, else None.
+
+    One vectorised test (no loop over keys), so that a frame-animation weights
+    sampler read from a file becomes ``Sampler.one_hot`` instead of a (K, M) matrix.
+    """
+    if values.ndim != 2 or 0 in values.shape:
+        return None
+    ones = values == 1.0
+    if not (np.all(ones | (values == 0.0)) and np.all(np.count_nonzero(ones, axis=1) == 1)):
+        return None
+    return np.argmax(ones, axis=1).astype(np.int32)
+
+
 def one_hot_weights(frames: np.ndarray, num_targets: int, i0: np.ndarray, i1: np.ndarray,
                     alpha: np.ndarray | None) -> np.ndarray:
     """(T, M) float64 weights of a one-hot sampler: STEP (``alpha`` None) or LINEAR.

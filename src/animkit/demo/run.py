@@ -29,7 +29,15 @@ import numpy as np
 
 from animkit.anim.evaluate import evaluate
 from animkit.anim.pose import PosePlan
-from animkit.compare import explicit_jobs, explicit_memory, median_times, memory_rows, skeletal_jobs, skeletal_memory
+from animkit.compare import (
+    conclusion,
+    explicit_jobs,
+    explicit_memory,
+    median_times,
+    memory_rows,
+    skeletal_jobs,
+    skeletal_memory,
+)
 from animkit.demo.character import build_character
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
 from animkit.scene.model import Animation, Mesh, Scene
@@ -129,10 +137,13 @@ def measure(scene: Scene, anim: Animation, frames: BakedFrames, baked: Scene, re
     jobs.update({f"explicit_{k}": job for k, job in explicit_jobs(frames, baked, play).items()})
     sec = median_times(jobs, repeats)
     us = 1e6
+    skeletal, explicit = skeletal_memory(scene, anim), explicit_memory(frames, scene.meshes[frames.mesh])
     return {
+        "conclusion": conclusion({"skeletal": skeletal["total"], "explicit": explicit["total"]},
+                                 {"skeletal": sec["skeletal_evaluate"] * us, "explicit": sec["explicit_evaluate"] * us}),
         "memory_bytes": {
-            "skeletal": skeletal_memory(scene, anim),
-            "explicit": explicit_memory(frames, scene.meshes[frames.mesh]),
+            "skeletal": skeletal,
+            "explicit": explicit,
             "explicit_positions_only": explicit_memory(frames, scene.meshes[frames.mesh], normals=False)["total"],
             "baked_scene": baked.memory_bytes(),
         },
@@ -165,11 +176,12 @@ def print_report(report: dict[str, Any]) -> None:
     rows = memory_rows(mem["skeletal"], mem["explicit"], mem["baked_scene"])
     print_table("memory", ["method", "what", "bytes"], [[m, w, f"{b:,}"] for m, w, b in rows])
     print_table(f"CPU time per evaluated frame (median of {report['timed_frames']})", ["method", "what", "us"], [
-        ["skeletal", "animkit.evaluate (sample + hierarchy + skin positions and normals)", f"{us['skeletal_evaluate']:.1f}"],
+        ["skeletal", "Player.evaluate (sample + hierarchy + skin positions and normals)", f"{us['skeletal_evaluate']:.1f}"],
         ["skeletal", "  pose only (sample + hierarchy + palette)", f"{us['skeletal_pose']:.1f}"],
         ["skeletal", "  linear_blend positions only", f"{us['skeletal_skin_positions']:.1f}"],
         ["explicit", "frame_lerp positions (interval search + lerp of 2 frames)", f"{us['explicit_frame_lerp']:.1f}"],
-        ["explicit", "animkit.evaluate of the baked Scene (weights + morph)", f"{us['explicit_evaluate']:.1f}"]])
+        ["explicit", "Player.evaluate of the baked Scene (weights + morph)", f"{us['explicit_evaluate']:.1f}"]])
+    print(f"conclusion: {report['conclusion']['line']}")
     files = ", ".join(report["files"].values())
     print(f"wrote {files}" + (f", video {report['video']}" if report["video"]
                               else " (no video: --no-video, or rendering is not available here)"))

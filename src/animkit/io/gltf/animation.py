@@ -21,6 +21,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.anim.sampling import one_hot_frames
 from animkit.errors import LossyConversionWarning
 from animkit.io.gltf.accessors import BufferBuilder
 from animkit.scene.model import ONE_HOT_INTERPOLATIONS, PATH_WIDTH, Animation, Sampler, Scene
@@ -221,20 +222,6 @@ def split_output(output: np.ndarray, count: int, mode: str, path: str) -> tuple[
     if mode == "CUBICSPLINE":
         return rows[:, 1].copy(), rows[:, 0].copy(), rows[:, 2].copy()
     return rows[:, 0].copy(), None, None
-
-
-def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
-    """(K,) int32 target of each key when every row of (K, M) ``values`` is a single 1 and zeros, else None.
-
-    One vectorised test (no loop over keys), so that a frame-animation weights
-    sampler read from a file becomes ``Sampler.one_hot`` instead of a (K, M) matrix.
-    """
-    if values.ndim != 2 or 0 in values.shape:
-        return None
-    ones = values == 1.0
-    if not (np.all(ones | (values == 0.0)) and np.all(np.count_nonzero(ones, axis=1) == 1)):
-        return None
-    return np.argmax(ones, axis=1).astype(np.int32)
 
 
 def read_sampler(times: np.ndarray, output: np.ndarray, mode: str, path: str) -> Sampler:
