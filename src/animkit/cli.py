@@ -289,7 +289,10 @@ def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
     p.add_argument("--size", default=size, help=f"picture size WxH in pixels (default {size})")
     p.add_argument("--skeleton", action="store_true", help="draw the skeleton and tags over the meshes")
     p.add_argument("--skinning", choices=["gpu", "cpu"], default="gpu",
-                   help="skin and lerp frames in the vertex shader (gpu, default) or with NumPy (cpu)")
+                   help="skin and lerp frames in the vertex shader (gpu, default) or on the CPU (cpu)")
+    p.add_argument("--skinning-method", choices=["lbs", "dqs"], default="lbs",
+                   help="linear blend (lbs, default) or dual-quaternion skinning (dqs: no candy-wrapper collapse "
+                        "on twisted joints)")
     p.add_argument("--force", action="store_true", help="overwrite the output if it exists")
 
 

@@ -15,7 +15,7 @@ import numpy as np
 
 from animkit.anim.morph import morph
 from animkit.anim.pose import Pose, PosePlan
-from animkit.anim.skinning import linear_blend, rigid, skin_palette
+from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
 from animkit.scene.model import Animation, Scene
 
 
@@ -70,12 +70,14 @@ def resolve_animation(scene: Scene, animation: Animation | str | int | None) -> 
     return animation if isinstance(animation, Animation) else scene.animation(animation)
 
 
-def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world: np.ndarray) -> list[MeshFrame]:
+def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world: np.ndarray,
+                  skinning: str = "lbs") -> list[MeshFrame]:
     """Morph, then skin or rigidly transform, every mesh instance.
 
     weights : node -> (M,) morph weights (a Pose's ``weights``; a Pose is accepted too);
-    world : (N, 4, 4) world matrices.
+    world : (N, 4, 4) world matrices; skinning : "lbs" (linear blend) or "dqs" (dual quaternions).
     """
+    blend = dual_quaternion if skinning == "dqs" else linear_blend
     if isinstance(weights, Pose):
         weights = weights.weights
     out: list[MeshFrame] = []
@@ -92,7 +94,7 @@ def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world:
         if node.skin is not None and mesh.skinned:
             skin = scene.skins[node.skin]
             palette = skin_palette(world, skin.joints, skin.inverse_bind)
-            p, n = linear_blend(positions, mesh.joints, mesh.weights, palette, normals)
+            p, n = blend(positions, mesh.joints, mesh.weights, palette, normals)
         else:
             p, n = rigid(world[i], positions, normals)
         out.append(MeshFrame(i, node.mesh, p, n))

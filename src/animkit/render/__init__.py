@@ -22,17 +22,19 @@ from animkit.scene.model import Animation, Scene
 def render_image(scene: Scene, animation: Animation | str | int | None = None, time: float = 0.0, *,
                  size: tuple[int, int] = (512, 512), view: str = "front", skeleton: bool = False,
                  skinning: str = "gpu", ground: bool = True, textures: bool = True, model_path: str | None = None,
-                 **camera: Any) -> np.ndarray:
+                 method: str = "lbs", **camera: Any) -> np.ndarray:
     """(H, W, 3) uint8 picture of ``scene`` at clip time ``time``, framed on the whole clip.
 
-    model_path : the file the scene came from, to find textures given relative to it.
+    model_path : the file the scene came from, to find textures given relative to it;
+    skinning : "gpu" or "cpu" (where); method : "lbs" or "dqs" (dual quaternions).
     """
     from animkit.anim.evaluate import resolve_animation
     from animkit.render.renderer import Renderer
     from animkit.render.textures import load_textures
 
     anim = resolve_animation(scene, animation)
-    renderer = Renderer(scene, size, skinning=skinning, textures=load_textures(scene, model_path) if textures else None)
+    renderer = Renderer(scene, size, skinning=skinning, textures=load_textures(scene, model_path) if textures else None,
+                        method=method)
     try:
         bounds = animation_bounds(scene, anim)
         cam = framed_camera(*bounds, view, size[0] / size[1], **camera)

@@ -75,7 +75,7 @@ def run_render(args: argparse.Namespace) -> int:
     times = render_times(args, anim, out.suffix.lower())
     report = render_to_file([Panel(scene, anim, model_path=path)], out, times, size=size, fps=args.fps,
                             view=args.view, skeleton=args.skeleton, skinning=args.skinning, ground=not args.no_ground,
-                            force=args.force, progress=not args.quiet)
+                            force=args.force, progress=not args.quiet, method=args.skinning_method)
     if not args.quiet:
         clip = anim.name if anim is not None else "rest pose"
         print(f"wrote {report['path']}: {report['frames']} frame(s) of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
@@ -99,7 +99,7 @@ def run_view(args: argparse.Namespace) -> int:
     index = next((i for i, a in enumerate(clips) if a is first), 0)
     title = f"animkit view - {Path(path).name if path else 'demo character'}"
     viewer = Viewer(scene, clips, size, skinning=args.skinning, textures=load_textures(scene, path), title=title,
-                    start_index=index, speed=args.speed)
+                    start_index=index, speed=args.speed, method=args.skinning_method)
     if args.skeleton:
         viewer.skeleton = True
     viewer.run(max_frames=args.frames, screenshot=args.screenshot)

@@ -28,13 +28,14 @@ import numpy as np
 from animkit.anim.evaluate import Frame, MeshFrame, deform_meshes
 from animkit.anim.morph import active_targets, morph
 from animkit.anim.pose import PosePlan
-from animkit.anim.skinning import normal_palette, rigid, skin_palette
+from animkit.anim.skinning import normal_palette, palette_dual_quaternions, rigid, skin_palette
 from animkit.render import shaders
 from animkit.render.camera import Camera, drawable
 from animkit.render.context import offscreen_context
 from animkit.scene.model import Animation, Scene
 
 SKINNING_MODES = ("gpu", "cpu")
+SKINNING_METHODS = ("lbs", "dqs")
 MAX_GPU_INFLUENCES = 8
 RESIDENT_TARGET_BYTES = 256 << 20
 BACKGROUND = (0.16, 0.18, 0.21)
@@ -166,17 +167,20 @@ class Renderer:
     """Draws Frames of one Scene, offscreen (``render``) or into the bound framebuffer (``draw``).
 
     size : (width, height) pixels of the offscreen image; skinning : "gpu" or
-    "cpu"; textures : material index -> (H, W, 4) uint8 RGBA, row 0 = image top;
+    "cpu" (where it runs); method : "lbs" (linear blend) or "dqs" (dual quaternions);
+    textures : material index -> (H, W, 4) uint8 RGBA, row 0 = image top;
     ctx : an existing moderngl context, else a new standalone (EGL) one;
     window : draw into the caller's framebuffer (``draw``) instead of an offscreen target.
     """
 
     def __init__(self, scene: Scene, size: tuple[int, int] = (512, 512), *, skinning: str = "gpu",
                  textures: dict[int, np.ndarray] | None = None, ctx: Any = None, window: bool = False,
-                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND) -> None:
+                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND, method: str = "lbs") -> None:
         if skinning not in SKINNING_MODES:
             raise ValueError(f"Renderer: skinning must be one of {SKINNING_MODES}, got {skinning!r}")
-        self.scene, self.skinning, self.background = scene, skinning, background
+        if method not in SKINNING_METHODS:
+            raise ValueError(f"Renderer: method must be one of {SKINNING_METHODS}, got {method!r}")
+        self.scene, self.skinning, self.background, self.method = scene, skinning, background, method
         self.owns_ctx = ctx is None
         self.ctx = ctx if ctx is not None else offscreen_context()
         self.size = (int(size[0]), int(size[1]))
@@ -241,7 +245,7 @@ class Renderer:
         plan = self.plan(anim, morph_mode)
         world = plan.world_batch(float(time))[0]
         weights = plan.sample_weights(float(time))
-        meshes = deform_meshes(self.scene, weights, world) if self.skinning == "cpu" else []
+        meshes = deform_meshes(self.scene, weights, world, self.method) if self.skinning == "cpu" else []
         return Frame(float(time), world, meshes, weights, plan)
 
     # -- drawing -----------------------------------------------------------------------------
@@ -303,7 +307,7 @@ class Renderer:
         if frame.plan is None:  # a bare Frame: rigid meshes at their world matrices
             return {d.node: MeshFrame(d.node, d.mesh_index, *rigid(frame.node_world[d.node], d.mesh.positions,
                                                                      d.mesh.normals)) for d in need}
-        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.weights, frame.node_world)}
+        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.weights, frame.node_world, self.method)}
         return {d.node: done[d.node] for d in need}
 
     def _set_cpu(self, d: _MeshDraw, positions: np.ndarray, normals: np.ndarray | None) -> None:
@@ -344,6 +348,7 @@ class Renderer:
             self.palettes[d.skin].use(location=1)
             p["u_palette"].value = 1
             p["u_skinned"].value = 1
+            p["u_method"].value = int(self.method == "dqs")
             p["u_influences"].value = 4 if d.influences <= 4 else 8
         else:
             world = frame.node_world[d.node]
@@ -357,8 +362,13 @@ class Renderer:
         skin = self.scene.skins[skin_index]
         pal = skin_palette(world, skin.joints, skin.inverse_bind)
         rows = np.zeros((skin.num_joints, 6, 4), np.float32)
-        rows[:, :3, :] = pal[:, :3, :]
-        rows[:, 3:, :3] = normal_palette(pal)
+        if self.method == "dqs":  # texels: real, dual quaternion, uniform scale (shaders.MESH_VS blend_dq)
+            real, dual = palette_dual_quaternions(pal)
+            rows[:, 0], rows[:, 1] = real, dual
+            rows[:, 2, 0] = np.cbrt(np.linalg.det(pal[:, :3, :3]))
+        else:
+            rows[:, :3, :] = pal[:, :3, :]
+            rows[:, 3:, :3] = normal_palette(pal)
         self.palettes[skin_index].write(rows.tobytes())
         uploaded.add(skin_index)
 

@@ -4,7 +4,8 @@ Mesh vertex shader: morph (base + w0 * target_a + w1 * target_b, the two frames
 in play bound as vertex attributes), then linear blend skinning with up to 8
 influences read from a joint palette texture (RGBA32F, 6 texels per joint:
 the 3 rows of the skinning matrix, then the 3 rows of its normal matrix), or
-the node's rigid world matrix.  The same arithmetic as ``animkit.anim``'s CPU
+dual-quaternion skinning (``u_method`` 1: texels 0-2 hold each joint's real and
+dual quaternions and its uniform scale), or the node's rigid world matrix.  The same arithmetic as ``animkit.anim``'s CPU
 path, so both pictures agree.
 """
 
@@ -27,6 +28,7 @@ uniform mat4 u_view_proj;
 uniform mat4 u_model;
 uniform mat3 u_normal_mat;
 uniform int u_skinned;      // 0 rigid, 1 skinned (palette)
+uniform int u_method;       // 0 linear blend, 1 dual quaternions
 uniform int u_influences;   // 4 or 8
 uniform int u_morph;        // 0 none, 1 positions, 2 positions and normals
 uniform vec2 u_morph_w;
@@ -46,6 +48,20 @@ void blend(inout mat3x4 m, inout mat3x4 nm, uint j, float w) {
                      texelFetch(u_palette, ivec2(5, row), 0));
 }
 
+void blend_dq(inout vec4 r, inout vec4 d, inout float s, vec4 pivot, uint j, float w) {
+    if (w == 0.0) return;
+    int row = int(j);
+    vec4 qr = texelFetch(u_palette, ivec2(0, row), 0);
+    float sw = dot(qr, pivot) < 0.0 ? -w : w;   // the hemisphere of the first influence
+    r += sw * qr;
+    d += sw * texelFetch(u_palette, ivec2(1, row), 0);
+    s += w * texelFetch(u_palette, ivec2(2, row), 0).x;
+}
+
+vec3 qrot(vec4 q, vec3 v) {
+    return v + 2.0 * cross(q.xyz, cross(q.xyz, v) + q.w * v);
+}
+
 void main() {
     vec3 p = in_pos;
     vec3 n = in_nrm;
@@ -59,7 +75,23 @@ void main() {
     }
     vec3 wp;
     vec3 wn;
-    if (u_skinned == 1) {
+    if (u_skinned == 1 && u_method == 1) {
+        vec4 r = vec4(0.0), d = vec4(0.0);
+        float s = 0.0;
+        vec4 pivot = texelFetch(u_palette, ivec2(0, int(in_j0.x)), 0);
+        blend_dq(r, d, s, pivot, in_j0.x, in_w0.x); blend_dq(r, d, s, pivot, in_j0.y, in_w0.y);
+        blend_dq(r, d, s, pivot, in_j0.z, in_w0.z); blend_dq(r, d, s, pivot, in_j0.w, in_w0.w);
+        if (u_influences > 4) {
+            blend_dq(r, d, s, pivot, in_j1.x, in_w1.x); blend_dq(r, d, s, pivot, in_j1.y, in_w1.y);
+            blend_dq(r, d, s, pivot, in_j1.z, in_w1.z); blend_dq(r, d, s, pivot, in_j1.w, in_w1.w);
+        }
+        float len = length(r);
+        r /= len;
+        d /= len;
+        vec3 t = 2.0 * (r.w * d.xyz - d.w * r.xyz + cross(r.xyz, d.xyz));   // 2 (d * conj(r)).xyz
+        wp = qrot(r, p * s) + t;
+        wn = qrot(r, n);
+    } else if (u_skinned == 1) {
         mat3x4 m = mat3x4(0.0);   // rows of the blended (3, 4) matrix
         mat3x4 nm = mat3x4(0.0);
         blend(m, nm, in_j0.x, in_w0.x); blend(m, nm, in_j0.y, in_w0.y);

@@ -119,7 +119,7 @@ def caption(image: np.ndarray, text: str) -> np.ndarray:
 def render_to_file(
     panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray, *, size: tuple[int, int] = (512, 512),
     fps: float = 30.0, view: str = "front", skeleton: bool = False, skinning: str = "gpu", ground: bool = True,
-    force: bool = False, progress: bool = True, textures: bool = True,
+    force: bool = False, progress: bool = True, textures: bool = True, method: str = "lbs",
 ) -> dict[str, Any]:
     """Render ``panels`` side by side (each ``size``) at clip ``times`` (seconds) into ``out``.
 
@@ -138,7 +138,7 @@ def render_to_file(
     try:  # a renderer that fails to build still closes the writer and frees the others
         for p in panels:
             images = load_textures(p.scene, p.model_path) if textures else None
-            renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx)
+            renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx, method=method)
             bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
             views.append((p, renderer, bounds))
         started = clock.perf_counter()

@@ -2,7 +2,7 @@
 
 Keys: space play/pause, N / P next / previous animation, + / - speed (0 resets),
 Left / Right scrub one frame (Shift: ten), Home / End clip start / end, S skeleton,
-L nearest vs lerp for vertex animation, C CPU vs GPU skinning, G ground, H help,
+L nearest vs lerp for vertex animation, C CPU vs GPU skinning, D dual quaternions vs linear blend, G ground, H help,
 Q / Esc quit.  Mouse: drag to orbit, wheel (or Up / Down) to zoom.  The frame rate
 and the state are drawn on screen (text rendered with Pillow into a texture).
 
@@ -29,7 +29,7 @@ from animkit.scene.model import Animation, Scene
 SCRUB_STEP = 1.0 / 30.0
 MAX_FPS = 120.0
 HELP = ("space play/pause   N/P animation   +/- speed   Left/Right scrub   drag orbit   wheel zoom",
-        "S skeleton   L nearest/lerp   C cpu/gpu skinning   G ground   H help   Q quit")
+        "S skeleton   L nearest/lerp   C cpu/gpu skinning   D dqs/lbs   G ground   H help   Q quit")
 
 
 class TextOverlay:
@@ -118,13 +118,13 @@ class Viewer:
 
     def __init__(self, scene: Scene, animations: list[Animation], size: tuple[int, int] = (960, 720), *,
                  skinning: str = "gpu", textures: dict[int, np.ndarray] | None = None, title: str = "animkit",
-                 start_index: int = 0, speed: float = 1.0) -> None:
+                 start_index: int = 0, speed: float = 1.0, method: str = "lbs") -> None:
         self.window = open_window(size, title)
         self.ctx = window_context()
         self.scene, self.animations = scene, animations
         software = any(n in self.ctx.info.get("GL_RENDERER", "").lower() for n in ("llvmpipe", "softpipe", "swiftshader"))
         self.renderer = Renderer(scene, self.window.get_framebuffer_size(), ctx=self.ctx, skinning=skinning,
-                                 textures=textures, samples=0 if software else 4)  # MSAA halves a CPU rasteriser
+                                 textures=textures, samples=0 if software else 4, method=method)  # MSAA halves a CPU rasteriser
         self.hud, self.help = TextOverlay(self.ctx), TextOverlay(self.ctx)
         self.index, self.speed, self.clock, self.playing = start_index, speed, 0.0, True
         self.skeleton, self.ground, self.show_help = self.renderer.skeleton_only, True, True
@@ -176,7 +176,7 @@ class Viewer:
             key.HOME: lambda: setattr(self, "clock", 0.0), key.END: lambda: setattr(self, "clock", self.duration - 1e-6),
             key.UP: lambda: setattr(self, "zoom", self.zoom * 1.1), key.DOWN: lambda: setattr(self, "zoom", self.zoom / 1.1),
             key.S: lambda: setattr(self, "skeleton", not self.skeleton), key.G: lambda: setattr(self, "ground", not self.ground),
-            key.L: self.toggle_morph, key.C: self.toggle_skinning,
+            key.L: self.toggle_morph, key.C: self.toggle_skinning, key.D: self.toggle_method,
             key.H: lambda: setattr(self, "show_help", not self.show_help),
             key.Q: self.window.close, key.ESCAPE: self.window.close,
         }
@@ -209,6 +209,9 @@ class Viewer:
     def toggle_skinning(self) -> None:
         self.renderer.skinning = "cpu" if self.renderer.skinning == "gpu" else "gpu"
 
+    def toggle_method(self) -> None:
+        self.renderer.method = "lbs" if self.renderer.method == "dqs" else "dqs"
+
     # -- loop ---------------------------------------------------------------------------------
 
     def hud_lines(self) -> tuple[str, ...]:
@@ -216,7 +219,7 @@ class Viewer:
         name = "rest pose" if a is None else f"{a.name} ({self.index + 1}/{len(self.animations)})"
         lines = (f"{self.fps:5.1f} fps   {name}   t {self.clip_seconds():.2f}/{self.duration:.2f} s   "
                  f"speed x{self.speed:.2f}   {'playing' if self.playing else 'paused'}",
-                 f"skinning {self.renderer.skinning}   skeleton {'on' if self.skeleton else 'off'}   "
+                 f"skinning {self.renderer.skinning} {self.renderer.method}   skeleton {'on' if self.skeleton else 'off'}   "
                  f"vertex animation {self.morph_label()}")
         return lines
 
