@@ -19,7 +19,7 @@ class OptionalBuildExt(build_ext):
     """build_ext that adds OpenMP when the compiler has it and never fails the install."""
 
     def build_extension(self, ext: Extension) -> None:
-        flags = [] if self.compiler.compiler_type == "msvc" else ["-O3", "-fno-math-errno", "-std=c11"]
+        flags = [] if self.compiler.compiler_type == "msvc" else ["-O3", "-g0", "-fno-math-errno", "-std=c11"]
         if os.environ.get("ANIMKIT_NATIVE_ARCH", "") == "1":
             flags.append("-march=native")
         omp = self._openmp_flags()

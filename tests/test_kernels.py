@@ -460,3 +460,15 @@ def test_jobs_refuse_arrays_of_the_wrong_kind_or_size() -> None:
     job = kernels.morph_job(positions, np.stack([positions, positions]), out)
     with pytest.raises(IndexError):
         job.run(2, 1.0, -1, 0.0)
+
+
+def test_one_table_of_modes_drives_every_path() -> None:
+    """sampling.MODES is read by sample(), the grouped NumPy path and the compiled packing alike."""
+    from animkit.anim import grouped
+
+    sampling.mode("TCB")  # registered by animkit.anim.tcb on first use
+    assert set(sampling.MODES) == {"STEP", "LINEAR", "CUBICSPLINE", "TCB"}
+    assert grouped.grouped_modes() == ("STEP", "LINEAR", "CUBICSPLINE")
+    assert kernels.native_modes() == {"STEP": 0, "LINEAR": 1, "CUBICSPLINE": 2}  # the codes of _native.c
+    with pytest.raises(ValueError, match="unknown interpolation"):
+        sampling.mode("BEZIER")

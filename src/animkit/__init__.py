@@ -12,11 +12,13 @@ animation; measure what each method costs.
 """
 
 from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+from animkit.anim.player import Crowd, Player
 from animkit.errors import (
     AnimkitError,
     FormatError,
     LossyConversionWarning,
     MissingDependencyError,
+    SlowPathWarning,
     UnsupportedFeatureError,
     ValidationError,
 )
@@ -47,6 +49,7 @@ __all__ = [
     "Animation",
     "AnimkitError",
     "Channel",
+    "Crowd",
     "Format",
     "FormatError",
     "Frame",
@@ -56,9 +59,11 @@ __all__ = [
     "MeshFrame",
     "MissingDependencyError",
     "Node",
+    "Player",
     "Sampler",
     "Scene",
     "Skin",
+    "SlowPathWarning",
     "UnsupportedFeatureError",
     "ValidationError",
     "__version__",

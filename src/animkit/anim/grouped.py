@@ -13,10 +13,13 @@ from __future__ import annotations
 
 import numpy as np
 
-from animkit.anim.sampling import hermite, lerp, slerp, step
-from animkit.scene.model import Sampler
+from animkit.anim.sampling import MODES
+from animkit.scene.model import PATH_WIDTH, Sampler
 
-GROUPED_MODES = ("STEP", "LINEAR", "CUBICSPLINE")
+
+def grouped_modes() -> tuple[str, ...]:
+    """Modes of the table the grouped path takes: those interpolated after one interval search."""
+    return tuple(name for name, m in MODES.items() if m.kernel is not None)
 
 
 class TrackGroup:
@@ -34,7 +37,8 @@ class TrackGroup:
         self.shift = np.arange(len(samplers)) * self.stride - self.first
         self.times = np.concatenate([s.times + self.shift[c] for c, s in enumerate(samplers)])
         self.values = np.concatenate([s.values for s in samplers]).astype(np.float64)
-        if mode == "CUBICSPLINE":
+        self.in_tangents = self.out_tangents = None
+        if MODES[mode].tangents:
             self.in_tangents = np.concatenate([s.in_tangents for s in samplers]).astype(np.float64)
             self.out_tangents = np.concatenate([s.out_tangents for s in samplers]).astype(np.float64)
 
@@ -47,14 +51,7 @@ class TrackGroup:
         dt = self.times[g1] - self.times[g0]
         alpha = np.where(dt > 0, (q - self.times[g0]) / np.where(dt > 0, dt, 1.0), 0.0)
         i0, i1, a, d = g0.ravel(), g1.ravel(), np.clip(alpha, 0.0, 1.0).ravel(), dt.ravel()
-        if self.mode == "STEP":
-            out = step(self.values, i0)
-        elif self.mode == "LINEAR":
-            out = slerp(self.values[i0], self.values[i1], a) if self.rotation else lerp(self.values, i0, i1, a)
-        else:
-            out = hermite(self.values, self.in_tangents, self.out_tangents, i0, i1, a, d)
-            if self.rotation:
-                out /= np.linalg.norm(out, axis=-1, keepdims=True)
+        out = MODES[self.mode].kernel(self.values, self.in_tangents, self.out_tangents, i0, i1, a, d, self.rotation)
         return out.reshape(q.shape + (self.values.shape[1],))
 
 
@@ -70,13 +67,13 @@ def group_channels(channels: list[tuple[Sampler, int, str]]) -> tuple[list[tuple
         last[(node, path)] = k
     buckets: dict[tuple[str, str], list[tuple[Sampler, int]]] = {}
     rest = []
-    width = {"translation": 3, "scale": 3, "rotation": 4}
+    modes = grouped_modes()
     for k, (smp, node, path) in enumerate(channels):
         if last[(node, path)] != k:
             continue
-        ok = (path in width and smp.interpolation in GROUPED_MODES and smp.num_keys > 0
-              and smp.values.shape[1] == width[path]
-              and (smp.interpolation != "CUBICSPLINE" or (smp.in_tangents is not None and smp.out_tangents is not None)))
+        ok = (path in PATH_WIDTH and smp.interpolation in modes and smp.num_keys > 0 and smp.frames is None
+              and smp.values.shape[1] == PATH_WIDTH[path]
+              and (not MODES[smp.interpolation].tangents or (smp.in_tangents is not None and smp.out_tangents is not None)))
         if ok:
             buckets.setdefault((path, smp.interpolation), []).append((smp, node))
         else:

@@ -29,7 +29,9 @@ from types import ModuleType
 
 import numpy as np
 
+from animkit.anim.sampling import MODES
 from animkit.errors import MissingDependencyError, SlowPathWarning
+from animkit.scene.model import PATH_WIDTH
 
 try:
     from animkit import _native
@@ -172,10 +174,12 @@ def lerp(f0: np.ndarray, f1: np.ndarray, alpha: float, out: np.ndarray, threads:
 
 # --------------------------------------------------------------------------- clip packing
 
-STEP, LINEAR, CUBIC = 0, 1, 2
-MODE_CODES = {"STEP": STEP, "LINEAR": LINEAR, "CUBICSPLINE": CUBIC}
 PATH_COLUMN = {"translation": 0, "rotation": 1, "scale": 2}
-PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
+
+
+def native_modes() -> dict[str, int]:
+    """Interpolation name -> code in the compiled pose kernel, from the one table (sampling.MODES)."""
+    return {name: m.native_code for name, m in MODES.items() if m.native_code is not None}
 
 
 def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], parents: np.ndarray) -> tuple | None:
@@ -191,6 +195,7 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     a value width that does not match its path, a bad node index.
     """
     n = parents.shape[0]
+    codes = native_modes()
     track_of = np.full((n, 3), -1, dtype=np.int64)
     used: list = []
     for smp, node, path in channels:
@@ -198,8 +203,9 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
             continue
         if path not in PATH_COLUMN or not 0 <= node < n or smp.num_keys == 0:
             return None
-        cubic = smp.interpolation == "CUBICSPLINE"
-        if smp.interpolation not in MODE_CODES or (cubic and (smp.in_tangents is None or smp.out_tangents is None)):
+        tangents = smp.interpolation in codes and MODES[smp.interpolation].tangents
+        if smp.interpolation not in codes or smp.frames is not None or (
+                tangents and (smp.in_tangents is None or smp.out_tangents is None)):
             return None
         if smp.values.shape[1] != PATH_WIDTH[path]:
             return None
@@ -214,12 +220,12 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
         lo, hi, width = starts[k], starts[k + 1], smp.values.shape[1]
         ktimes[lo:hi] = smp.times
         kvals[lo:hi, :width] = smp.values
-        if smp.interpolation == "CUBICSPLINE":
+        if MODES[smp.interpolation].tangents:
             kin[lo:hi, :width] = smp.in_tangents
             kout[lo:hi, :width] = smp.out_tangents
         elif smp.interpolation == "LINEAR" and path == "rotation":
             kseg[lo:hi] = slerp_segments(kvals[lo:hi])
-    modes = np.array([MODE_CODES[s.interpolation] for s, _ in used], dtype=np.int64)
+    modes = np.array([codes[s.interpolation] for s, _ in used], dtype=np.int64)
     is_rot = np.array([p == "rotation" for _, p in used], dtype=np.uint8)
     rest_t, rest_r, rest_s = (np.ascontiguousarray(a, dtype=np.float64) for a in rest)
     return (np.ascontiguousarray(parents, dtype=np.int64), track_of, starts, modes, is_rot,

@@ -1,12 +1,22 @@
-"""Keyframe sampling at arbitrary arrays of times.
+"""Keyframe sampling at arbitrary arrays of times, and the one table of interpolation modes.
 
 One interval search per sampler (``segments``), then a tiny kernel per mode:
 STEP, LINEAR, SLERP (shortest path, normalised) and CUBICSPLINE (glTF's
 Hermite form with tangents scaled by the segment length).  Times outside the
 key range are clamped to the first / last key.  Arrays in, arrays out.
+
+``MODES`` is the table every sampling path reads: per mode its NumPy kernel
+over an interval search (used here and by the grouped pose path,
+``animkit.anim.grouped``), or a kernel of whole samplers with their own search
+(3D Studio TCB, registered by ``animkit.anim.tcb``), and its code in the
+compiled pose kernel (``animkit._native``; None: only NumPy plays it).
 """
 
 from __future__ import annotations
+
+import importlib
+from collections.abc import Callable
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -134,6 +144,65 @@ def one_hot_weights(frames: np.ndarray, num_targets: int, i0: np.ndarray, i1: np
     return out
 
 
+#: kernel(values, in_tangents, out_tangents, i0, i1, alpha, dt, rotation) -> (T, C) float64
+IntervalKernel = Callable[..., np.ndarray]
+
+
+@dataclass(frozen=True)
+class Mode:
+    """One interpolation mode of the table.
+
+    kernel : the NumPy interpolation after one interval search (None for ``sampler_kernel`` modes);
+    sampler_kernel : (sampler, t, rotation) -> (T, C), for modes that search and ease by themselves;
+    native_code : the mode's code in the compiled pose kernel, or None; tangents : needs in/out tangents.
+    """
+
+    name: str
+    kernel: IntervalKernel | None = None
+    sampler_kernel: Callable[[Sampler, np.ndarray, bool], np.ndarray] | None = None
+    native_code: int | None = None
+    tangents: bool = False
+
+
+MODES: dict[str, Mode] = {}
+#: modes registered by a module on import (imported on first use: they import this module)
+LAZY_MODES = {"TCB": "animkit.anim.tcb"}
+
+
+def register_mode(mode: Mode) -> None:
+    """Add (or replace) an interpolation mode in the table."""
+    MODES[mode.name] = mode
+
+
+def mode(name: str) -> Mode:
+    """The table's entry for ``name`` (importing the module that registers it, if needed)."""
+    if name not in MODES and name in LAZY_MODES:
+        importlib.import_module(LAZY_MODES[name])
+    if name not in MODES:
+        raise ValueError(f"sample: unknown interpolation {name!r}")
+    return MODES[name]
+
+
+def _step_kernel(values, _tin, _tout, i0, _i1, _alpha, _dt, _rotation):  # noqa: ANN001, ANN202
+    return step(values, i0)
+
+
+def _linear_kernel(values, _tin, _tout, i0, i1, alpha, _dt, rotation):  # noqa: ANN001, ANN202
+    return slerp(_rows(values, i0), _rows(values, i1), alpha) if rotation else lerp(values, i0, i1, alpha)
+
+
+def _cubic_kernel(values, tin, tout, i0, i1, alpha, dt, rotation):  # noqa: ANN001, ANN202
+    out = hermite(values, tin, tout, i0, i1, alpha, dt)
+    if rotation:
+        out /= np.linalg.norm(out, axis=-1, keepdims=True)
+    return out
+
+
+register_mode(Mode("STEP", _step_kernel, native_code=0))
+register_mode(Mode("LINEAR", _linear_kernel, native_code=1))
+register_mode(Mode("CUBICSPLINE", _cubic_kernel, native_code=2, tangents=True))
+
+
 def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:
     """Values of ``sampler`` at times ``t`` (seconds): (T, C) float64.
 
@@ -142,27 +211,16 @@ def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> n
     set) gives (T, M) weights built from its frames (``one_hot_weights``).
     """
     t = np.atleast_1d(np.asarray(t, dtype=np.float64))
-    i0, i1, alpha, dt = segments(sampler.times, t)
-    mode = sampler.interpolation
+    name = sampler.interpolation
     if sampler.frames is not None:
-        if mode not in ONE_HOT_INTERPOLATIONS:
-            raise ValueError(f"sample: a one-hot sampler is STEP or LINEAR, not {mode!r}")
-        return one_hot_weights(sampler.frames, sampler.num_targets, i0, i1, None if mode == "STEP" else alpha)
-    if mode == "STEP":
-        return step(sampler.values, i0)
-    if mode == "LINEAR":
-        if rotation:
-            return slerp(_rows(sampler.values, i0), _rows(sampler.values, i1), alpha)
-        return lerp(sampler.values, i0, i1, alpha)
-    if mode == "CUBICSPLINE":
-        if sampler.in_tangents is None or sampler.out_tangents is None:
-            raise ValueError("sample: a CUBICSPLINE sampler needs in_tangents and out_tangents")
-        out = hermite(sampler.values, sampler.in_tangents, sampler.out_tangents, i0, i1, alpha, dt)
-        if rotation:
-            out /= np.linalg.norm(out, axis=-1, keepdims=True)
-        return out
-    if mode == "TCB":  # 3D Studio Kochanek-Bartels keys (ease, squad rotations): animkit.anim.tcb
-        from animkit.anim.tcb import sample_tcb
-
-        return sample_tcb(sampler, t, rotation=rotation)
-    raise ValueError(f"sample: unknown interpolation {mode!r}")
+        if name not in ONE_HOT_INTERPOLATIONS:
+            raise ValueError(f"sample: a one-hot sampler is STEP or LINEAR, not {name!r}")
+        i0, i1, alpha, _ = segments(sampler.times, t)
+        return one_hot_weights(sampler.frames, sampler.num_targets, i0, i1, None if name == "STEP" else alpha)
+    entry = mode(name)
+    if entry.sampler_kernel is not None:
+        return entry.sampler_kernel(sampler, t, rotation)
+    if entry.tangents and (sampler.in_tangents is None or sampler.out_tangents is None):
+        raise ValueError(f"sample: a {name} sampler needs in_tangents and out_tangents")
+    i0, i1, alpha, dt = segments(sampler.times, t)
+    return entry.kernel(sampler.values, sampler.in_tangents, sampler.out_tangents, i0, i1, alpha, dt, rotation)

@@ -31,7 +31,7 @@ import warnings
 
 import numpy as np
 
-from animkit.anim.sampling import hermite, segments
+from animkit.anim.sampling import Mode, hermite, register_mode, segments
 from animkit.errors import LossyConversionWarning
 from animkit.scene.model import Sampler
 from animkit.scene.transforms import quat_conjugate, quat_mul
@@ -361,3 +361,6 @@ def to_cubicspline(sampler: Sampler, tolerance: float = 1e-4, rotation: bool = F
     warnings.warn(f"TCB track resampled as CUBICSPLINE with {steps} keys per segment ({out.num_keys} keys); "
                   f"max error {err:.3g} {unit} (bound {tolerance:g})", LossyConversionWarning, stacklevel=2)
     return out
+
+
+register_mode(Mode("TCB", sampler_kernel=sample_tcb))  # NumPy only: the compiled pose kernel has no TCB
