@@ -29,6 +29,9 @@ from helpers import REPO, fuzz_examples
 
 TOL = 1e-5
 CASES = max(1, fuzz_examples(6))
+#: the compiled pose keeps each slerp segment's constants in float32 (half the cache footprint of a crowd):
+#: world matrices agree with the float64 NumPy path to about 1e-7
+SLERP_F32 = 1e-6
 needs_native = pytest.mark.skipif(not kernels.available(),
                                   reason="animkit._native is not built (no C compiler at install) or ANIMKIT_NO_NATIVE is set")
 BACKENDS = ["numpy", pytest.param("native", marks=needs_native)]
@@ -195,12 +198,12 @@ def test_world_batch_native_equals_numpy_on_a_crowd() -> None:
     scene, anim = rand_scene(rng, num_nodes=40, num_channels=90)
     plan = PosePlan(scene, anim)
     times = rng.uniform(-0.3, 1.8, size=300)
-    np.testing.assert_allclose(plan.world_batch(times, backend="native"), plan.world_batch(times, backend="numpy"), atol=1e-9)
+    np.testing.assert_allclose(plan.world_batch(times, backend="native"), plan.world_batch(times, backend="numpy"), atol=SLERP_F32)
     out = np.full((times.size, 7, 4, 4), np.nan)
     got = plan.palettes(times, scene.skins[0], out=out, backend="native")
     assert got is out
     want = skin_palette(plan.world(plan.sample(times)), scene.skins[0].joints, scene.skins[0].inverse_bind)
-    np.testing.assert_allclose(out, want, atol=1e-9)
+    np.testing.assert_allclose(out, want, atol=SLERP_F32)
     np.testing.assert_allclose(plan.world_batch(0.9, backend="native")[0], ref.pose_world(scene, anim, 0.9), atol=TOL)
 
 
@@ -427,7 +430,7 @@ def test_serial_and_threaded_kernels_agree() -> None:
         worlds.append((world, pal_out))
     np.testing.assert_array_equal(worlds[0][0], worlds[1][0])
     np.testing.assert_array_equal(worlds[0][1], worlds[1][1])
-    np.testing.assert_allclose(worlds[0][0], plan.world_batch(times, backend="numpy"), atol=1e-9)
+    np.testing.assert_allclose(worlds[0][0], plan.world_batch(times, backend="numpy"), atol=SLERP_F32)
 
 
 @needs_native

@@ -27,6 +27,9 @@ from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene, 
 from animkit.scene.transforms import quat_from_axis_angle
 from helpers import corpus_dir
 
+#: the compiled pose keeps each slerp segment's constants in float32 (half the cache footprint of a crowd):
+#: world matrices agree with the float64 NumPy path to about 1e-7
+SLERP_F32 = 1e-6
 needs_native = pytest.mark.skipif(not kernels.available(), reason="animkit._native is not built (no C compiler at install)")
 
 
@@ -178,7 +181,7 @@ def test_crowd_equals_characters_one_by_one() -> None:
     crowd = player.pose_batch(times)
     assert crowd.world.shape == (40, len(scene.nodes), 4, 4) and crowd.palettes[0].shape == (40, 20, 3, 4)
     np.testing.assert_allclose(crowd.world, PosePlan(scene, scene.animations[0]).world_batch(times, backend="numpy"),
-                               atol=1e-9)
+                               atol=SLERP_F32)
     positions, normals = player.skin_batch(crowd, 0)
     for c in (0, 17, 39):
         frame = player.evaluate(times[c])
@@ -186,7 +189,7 @@ def test_crowd_equals_characters_one_by_one() -> None:
         np.testing.assert_allclose(normals[c], frame.meshes[0].normals, atol=1e-5)
     again = player.pose_batch(times[::-1].copy(), threads=2)
     assert again is crowd  # the same buffers while the crowd size stays
-    np.testing.assert_allclose(again.world[0], PosePlan(scene, scene.animations[0]).world_batch(times[-1:])[0], atol=1e-9)
+    np.testing.assert_allclose(again.world[0], PosePlan(scene, scene.animations[0]).world_batch(times[-1:])[0], atol=SLERP_F32)
 
 
 def test_tcb_clips_play_through_the_numpy_pose_path() -> None:

@@ -46,7 +46,8 @@ typedef struct {
     int64_t nn, nt, nk, nc, nj, max_threads;
     const int64_t *parents, *track_of, *starts, *modes;
     const uint8_t *is_rot;
-    const double *ktimes, *kvals, *kin, *kout, *kseg, *rest_t, *rest_r, *rest_s;
+    const double *ktimes, *rest_t, *rest_r, *rest_s;
+    const float *ktimes32, *kv, *kin, *kout; /* kv (keys, 8): value xyzw | slerp constants */
     const double *times;       /* (C,) */
     double *world;             /* (C, N, 4, 4) or NULL */
     const int64_t *joints;     /* (J,) */
@@ -139,13 +140,19 @@ static int clamp_threads(int64_t t) { return t < 1 ? 1 : (t > 256 ? 256 : (int)t
 
 /* ------------------------------------------------------------------ pose */
 
-static void segment(const double *kt, int64_t lo, int64_t hi, double t, int64_t *i0, int64_t *i1, double *alpha,
-                    double *dt) {
+/* Key interval of t among keys [lo, hi): the search runs on the float32 copy of the times (half the
+ * cache footprint), then at most a step or two on the float64 times makes it exact (searchsorted
+ * side="right" on the float64 times, as the NumPy path). */
+static void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi, double t, int64_t *i0, int64_t *i1,
+                    double *alpha, double *dt) {
     int64_t a = lo, b = hi;
-    while (a < b) { /* first key > t (searchsorted side="right") */
+    const float tf = (float)t;
+    while (a < b) { /* first key > t in float32 */
         int64_t m = (a + b) >> 1;
-        if (kt[m] <= t) a = m + 1; else b = m;
+        if (kt32[m] <= tf) a = m + 1; else b = m;
     }
+    while (a < hi && kt[a] <= t) a++;
+    while (a > lo && kt[a - 1] > t) a--;
     int64_t k0 = a - 1 < lo ? lo : a - 1;
     int64_t k1 = k0 + 1 > hi - 1 ? hi - 1 : k0 + 1;
     double d = kt[k1] - kt[k0], al = 0.0;
@@ -160,15 +167,15 @@ static void segment(const double *kt, int64_t lo, int64_t hi, double t, int64_t 
 static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
     int64_t i0, i1;
     double a, dt;
-    segment(J->ktimes, J->starts[tr], J->starts[tr + 1], t, &i0, &i1, &a, &dt);
-    const double *v0 = J->kvals + 4 * i0, *v1 = J->kvals + 4 * i1;
+    segment(J->ktimes, J->ktimes32, J->starts[tr], J->starts[tr + 1], t, &i0, &i1, &a, &dt);
+    const float *v0 = J->kv + 8 * i0, *v1 = J->kv + 8 * i1;
     int64_t mode = J->modes[tr];
     if (mode == STEP) {
         o[0] = v0[0]; o[1] = v0[1]; o[2] = v0[2]; o[3] = v0[3];
         return;
     }
     if (mode == LINEAR && J->is_rot[tr]) { /* slerp with the segment's constants (kernels.slerp_segments) */
-        const double *s = J->kseg + 4 * i0;
+        const float *s = v0 + 4;
         double a0, a1;
         if (s[1] == 0.0) { a0 = 1.0 - a; a1 = a; }
         else {
@@ -191,7 +198,7 @@ static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
     }
     double s2 = a * a, s3 = s2 * a;
     double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + a) * dt, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * dt;
-    const double *b0 = J->kout + 4 * i0, *a1 = J->kin + 4 * i1;
+    const float *b0 = J->kout + 4 * i0, *a1 = J->kin + 4 * i1;
     for (int c = 0; c < 4; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
     if (J->is_rot[tr]) {
         double n = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
@@ -200,8 +207,9 @@ static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
     }
 }
 
-/* World rows (N, 3, 4) of one character at clip time t into w. */
-static void pose_one(const Job *J, double t, double *w) {
+/* World rows of one character at clip time t into w: node i's 3x4 rows at w + stride * i (12: packed
+ * scratch; 16: straight into a (N, 4, 4) output, whose last rows the caller sets). */
+static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
     for (int64_t i = 0; i < J->nn; i++) {
         double tv[4] = {J->rest_t[3 * i], J->rest_t[3 * i + 1], J->rest_t[3 * i + 2], 0};
         double q[4] = {J->rest_r[4 * i], J->rest_r[4 * i + 1], J->rest_r[4 * i + 2], J->rest_r[4 * i + 3]};
@@ -216,10 +224,10 @@ static void pose_one(const Job *J, double t, double *w) {
         double m[12] = {(1 - 2 * (yy + zz)) * s[0], 2 * (xy - wz) * s[1], 2 * (xz + wy) * s[2], tv[0],
                         2 * (xy + wz) * s[0], (1 - 2 * (xx + zz)) * s[1], 2 * (yz - wx) * s[2], tv[1],
                         2 * (xz - wy) * s[0], 2 * (yz + wx) * s[1], (1 - 2 * (xx + yy)) * s[2], tv[2]};
-        double *o = w + 12 * i;
+        double *o = w + stride * i;
         int64_t p = J->parents[i];
         if (p < 0) { memcpy(o, m, sizeof m); continue; }
-        const double *P = w + 12 * p;
+        const double *P = w + stride * p;
         for (int r = 0; r < 3; r++) {
             double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
             o[4 * r + 0] = a0 * m[0] + a1 * m[4] + a2 * m[8];
@@ -230,17 +238,24 @@ static void pose_one(const Job *J, double t, double *w) {
     }
 }
 
-static void pose_outputs(const Job *J, int64_t ch, const double *w) {
+/* Pose character ch at time t: world rows into the world output (or scratch), then its palettes. */
+static void pose_character(const Job *J, int64_t ch, double t, double *scratch) {
+    const double *w = scratch;
+    int64_t stride = 12;
     if (J->world) {
         double *o = J->world + ch * J->nn * 16;
-        for (int64_t i = 0; i < J->nn; i++, o += 16) {
-            memcpy(o, w + 12 * i, 12 * sizeof(double));
-            o[12] = 0.0; o[13] = 0.0; o[14] = 0.0; o[15] = 1.0;
+        pose_one(J, t, o, 16);
+        for (int64_t i = 0; i < J->nn; i++) {
+            o[16 * i + 12] = 0.0; o[16 * i + 13] = 0.0; o[16 * i + 14] = 0.0; o[16 * i + 15] = 1.0;
         }
+        w = o;
+        stride = 16;
+    } else {
+        pose_one(J, t, scratch, 12);
     }
     if (!J->pal34 && !J->pal44) return;
     for (int64_t j = 0; j < J->nj; j++) {
-        const double *W = w + 12 * J->joints[j], *B = J->ibind + 16 * j;
+        const double *W = w + stride * J->joints[j], *B = J->ibind + 16 * j;
         double r[16];
         for (int rr = 0; rr < 3; rr++)
             for (int c = 0; c < 4; c++)
@@ -256,10 +271,7 @@ static void pose_outputs(const Job *J, int64_t ch, const double *w) {
 
 static void run_pose(const Job *J, const double *times, int64_t nc, int threads) {
     if (threads <= 1 || nc < 2) {
-        for (int64_t c = 0; c < nc; c++) {
-            pose_one(J, times[c], J->scratch);
-            pose_outputs(J, c, J->scratch);
-        }
+        for (int64_t c = 0; c < nc; c++) pose_character(J, c, times[c], J->scratch);
         return;
     }
 #pragma omp parallel for num_threads(threads) schedule(static)
@@ -268,13 +280,11 @@ static void run_pose(const Job *J, const double *times, int64_t nc, int threads)
 #ifdef _OPENMP
         tid = omp_get_thread_num();
 #endif
-        double *w = J->scratch + (int64_t)tid * J->nn * 12;
-        pose_one(J, times[c], w);
-        pose_outputs(J, c, w);
+        pose_character(J, c, times[c], J->scratch + (int64_t)tid * J->nn * 12);
     }
 }
 
-/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, kvals, kin, kout, kseg, rest_t, rest_r, rest_s,
+/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, ktimes32, kv, kin, kout, rest_t, rest_r, rest_s,
  *          times, world, joints, ibind, pal34, pal44, max_threads) */
 static PyObject *pose_job(PyObject *self, PyObject *args) {
     PyObject *o[19];
@@ -301,14 +311,14 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
     J->is_rot = p;
     if (take(J, o[5], "ktimes", 'f', 8, -1, 0, 0, &p, &nk) < 0) goto fail;
     J->ktimes = p; J->nk = nk;
-    if (take(J, o[6], "kvals", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
-    J->kvals = p;
-    if (take(J, o[7], "kin", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    if (take(J, o[6], "ktimes32", 'f', 4, nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->ktimes32 = p;
+    if (take(J, o[7], "kv", 'f', 4, 8 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kv = p;
+    if (take(J, o[8], "kin", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
     J->kin = p;
-    if (take(J, o[8], "kout", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    if (take(J, o[9], "kout", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
     J->kout = p;
-    if (take(J, o[9], "kseg", 'f', 8, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
-    J->kseg = p;
     if (take(J, o[10], "rest_t", 'f', 8, 3 * nn, 0, 0, &p, NULL) < 0) goto fail;
     J->rest_t = p;
     if (take(J, o[11], "rest_r", 'f', 8, 4 * nn, 0, 0, &p, NULL) < 0) goto fail;
@@ -903,8 +913,7 @@ static PyObject *job_run1(Job *J, PyObject *arg) {
     if (J->kind != K_POSE || J->nc < 1) { PyErr_SetString(PyExc_TypeError, "run1: a pose job with a character"); return NULL; }
     double t;
     if (arg_float(arg, &t) < 0) return NULL;
-    pose_one(J, t, J->scratch);
-    pose_outputs(J, 0, J->scratch);
+    pose_character(J, 0, t, J->scratch);
     Py_RETURN_NONE;
 }
 

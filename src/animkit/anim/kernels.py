@@ -189,7 +189,9 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     path wins, as in ``PosePlan.sample``; ``weights`` channels are skipped).  Returns
     (parents (N,) int64, track_of (N, 3) int64 track per node and path (-1: rest
     pose), starts (tracks + 1,) key offsets, modes (tracks,) int64, is_rot (tracks,)
-    uint8, ktimes (keys,), kvals / kin / kout / kseg (keys, 4) float64, rest_t /
+    uint8, ktimes (keys,) float64 and its float32 copy (the search runs on it: half the
+    cache footprint for crowds), kv (keys, 8) float32 values (as stored in the Sampler)
+    and slerp constants side by side, kin / kout (keys, 4) float32 tangents, rest_t /
     rest_r / rest_s (N, 3|4|3) float64), or None when the clip holds something only
     the NumPy path handles (or reports): an empty sampler, TCB keys, missing tangents,
     a value width that does not match its path, a bad node index.
@@ -215,21 +217,22 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     starts = np.cumsum(counts)
     total = int(starts[-1])
     ktimes = np.zeros(total)
-    kvals, kin, kout, kseg = (np.zeros((total, 4)) for _ in range(4))
+    kv = np.zeros((total, 8), np.float32)  # per key: value (xyzw, vectors padded) | slerp constants
+    kin, kout = np.zeros((total, 4), np.float32), np.zeros((total, 4), np.float32)
     for k, (smp, path) in enumerate(used):
         lo, hi, width = starts[k], starts[k + 1], smp.values.shape[1]
         ktimes[lo:hi] = smp.times
-        kvals[lo:hi, :width] = smp.values
+        kv[lo:hi, :width] = smp.values
         if MODES[smp.interpolation].tangents:
             kin[lo:hi, :width] = smp.in_tangents
             kout[lo:hi, :width] = smp.out_tangents
         elif smp.interpolation == "LINEAR" and path == "rotation":
-            kseg[lo:hi] = slerp_segments(kvals[lo:hi])
+            kv[lo:hi, 4:] = slerp_segments(smp.values.astype(np.float64))
     modes = np.array([codes[s.interpolation] for s, _ in used], dtype=np.int64)
     is_rot = np.array([p == "rotation" for _, p in used], dtype=np.uint8)
     rest_t, rest_r, rest_s = (np.ascontiguousarray(a, dtype=np.float64) for a in rest)
     return (np.ascontiguousarray(parents, dtype=np.int64), track_of, starts, modes, is_rot,
-            ktimes, kvals, kin, kout, kseg, rest_t, rest_r, rest_s)
+            ktimes, ktimes.astype(np.float32), kv, kin, kout, rest_t, rest_r, rest_s)
 
 
 def slerp_segments(q: np.ndarray) -> np.ndarray:
