@@ -198,7 +198,8 @@ def test_world_batch_native_equals_numpy_on_a_crowd() -> None:
     scene, anim = rand_scene(rng, num_nodes=40, num_channels=90)
     plan = PosePlan(scene, anim)
     times = rng.uniform(-0.3, 1.8, size=300)
-    np.testing.assert_allclose(plan.world_batch(times, backend="native"), plan.world_batch(times, backend="numpy"), atol=SLERP_F32)
+    np.testing.assert_allclose(plan.world_batch(times, backend="native"), plan.world_batch(times, backend="numpy"),
+                               atol=SLERP_F32)
     out = np.full((times.size, 7, 4, 4), np.nan)
     got = plan.palettes(times, scene.skins[0], out=out, backend="native")
     assert got is out
