@@ -16,6 +16,7 @@ not say; Y up is usual).  No mesh: BVH carries none.
 
 from __future__ import annotations
 
+import math
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -81,10 +82,13 @@ class _Tokens:
     def number(self, what: str) -> float:
         tok = self.next(what)
         try:
-            return float(tok)
+            value = float(tok)
         except ValueError:
+            value = float("nan")
+        if not math.isfinite(value):  # 'inf' and 'nan' parse as floats but are no numbers of a skeleton
             self.i -= 1
-            raise self.error(f"{what}: {tok[:40]!r} is not a number") from None
+            raise self.error(f"{what}: {tok[:40]!r} is not a finite number")
+        return value
 
 
 def _parse_block(tok: _Tokens, joints: list[Joint], parent: int, end_site: bool, name: str) -> None:

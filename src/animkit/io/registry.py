@@ -122,13 +122,19 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
     if fmt.load is None:
         raise UnsupportedFeatureError(f"{p}: animkit cannot read {fmt.name} files")
     try:
-        return fmt.load(p, **options)
+        scene = fmt.load(p, **options)
     except AnimkitError:
         raise
     except (OSError, TypeError):
         raise
     except Exception as exc:  # a loader bug must still name the file
         raise FormatError(f"unexpected {type(exc).__name__}: {exc}", p) from exc
+    from animkit.scene.validate import nonfinite
+
+    bad = next(nonfinite(scene), None)  # one pass over the arrays; NaN or infinity is a broken file
+    if bad is not None:
+        raise FormatError(f"non-finite numbers: {bad}", p)
+    return scene
 
 
 def save(scene: Scene, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:
@@ -145,4 +151,7 @@ def save(scene: Scene, path: str | os.PathLike[str], format: str | None = None, 
         fmt = _FORMATS[format]
     if fmt.save is None:
         raise UnsupportedFeatureError(f"animkit cannot write {fmt.name} files")
+    from animkit.scene.validate import require_finite
+
+    require_finite(scene, f"{p}: not written")  # NaN / infinity never reach a writer
     fmt.save(scene, p, **options)

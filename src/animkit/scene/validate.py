@@ -29,8 +29,6 @@ def _check_hierarchy(scene: Scene) -> Iterator[str]:
             yield f"node {i} ({node.name!r}) names skin {node.skin} of {len(scene.skins)}"
         if abs(np.linalg.norm(node.rotation) - 1.0) > QUAT_TOL:
             yield f"node {i} ({node.name!r}) rotation is not a unit quaternion"
-        if not (np.all(np.isfinite(node.translation)) and np.all(np.isfinite(node.scale))):
-            yield f"node {i} ({node.name!r}) has a non-finite translation or scale"
 
 
 def _check_meshes(scene: Scene) -> Iterator[str]:
@@ -96,8 +94,6 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 yield f"{label} sampler {s} has no keys"
             elif np.any(np.diff(smp.times) <= 0):
                 yield f"{label} sampler {s} times are not strictly increasing"
-            if not np.all(np.isfinite(smp.values)):
-                yield f"{label} sampler {s} has non-finite values"
             if smp.frames is not None:
                 yield from _check_one_hot(smp, f"{label} sampler {s}")
             if smp.interpolation == "CUBICSPLINE" and (smp.in_tangents is None or smp.out_tangents is None):
@@ -132,7 +128,53 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                     yield f"{label} channel {c} has {smp.width} weights for {targets} targets"
 
 
+MESH_ARRAYS = ("positions", "normals", "uvs", "colors", "weights", "morph_targets", "morph_normals")
+SAMPLER_ARRAYS = ("times", "values", "in_tangents", "out_tangents", "tcb")
+
+
+def _first_bad(a: np.ndarray) -> str | None:
+    """'N non-finite values (first at row R)' for an array with NaN or infinity, else None (one pass)."""
+    ok = np.isfinite(a)
+    if ok.all():
+        return None
+    bad = ~ok
+    row = int(np.flatnonzero(bad.reshape(a.shape[0], -1).any(axis=1))[0]) if a.ndim > 1 else int(np.flatnonzero(bad)[0])
+    return f"{int(bad.sum())} non-finite values (first at row {row})"
+
+
+def nonfinite(scene: Scene) -> Iterator[str]:
+    """Every array of the scene holding NaN or infinity, named: node transforms, mesh vertex data and
+    morph targets, inverse bind matrices, key times, values and tangents.  Loaders raise FormatError
+    with these, writers refuse to write them."""
+    for i, node in enumerate(scene.nodes):
+        for attr in ("translation", "rotation", "scale"):
+            if (why := _first_bad(np.asarray(getattr(node, attr), dtype=np.float64))) is not None:
+                yield f"node {i} ({node.name!r}) {attr}: {why}"
+    for i, mesh in enumerate(scene.meshes):
+        for attr in MESH_ARRAYS:
+            a = getattr(mesh, attr)
+            if a is not None and (why := _first_bad(a)) is not None:
+                yield f"mesh {i} ({mesh.name!r}) {attr}: {why}"
+    for i, skin in enumerate(scene.skins):
+        if (why := _first_bad(skin.inverse_bind)) is not None:
+            yield f"skin {i} ({skin.name!r}) inverse_bind: {why}"
+    for a, anim in enumerate(scene.animations):
+        for s, smp in enumerate(anim.samplers):
+            for attr in SAMPLER_ARRAYS:
+                arr = getattr(smp, attr)
+                if arr is not None and arr.size and (why := _first_bad(arr)) is not None:
+                    yield f"animation {a} ({anim.name!r}) sampler {s} {attr}: {why}"
+
+
+def require_finite(scene: Scene, what: str) -> None:
+    """Raise ValidationError naming every non-finite array (``what``: who asks, e.g. 'glTF writer')."""
+    found = list(nonfinite(scene))
+    if found:
+        raise ValidationError([f"{what}: {f}" for f in found])
+
+
 CHECKS: tuple[Callable[[Scene], Iterator[str]], ...] = (
+    nonfinite,
     _check_hierarchy,
     _check_meshes,
     _check_skins,

@@ -1,0 +1,83 @@
+"""Non-finite numbers never get past a loader or reach a writer (issue: a .3ds or .glb with NaN positions
+loaded, validated and then failed in the JSON writer with no file name).  Every case is a generated file."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import animkit
+import tds_writer as w
+from animkit.cli import main
+from animkit.errors import FormatError, ValidationError
+from animkit.scene.validate import nonfinite, validate
+
+
+def cube_scene() -> animkit.Scene:
+    pos = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]], np.float32)
+    mesh = animkit.Mesh("m", positions=pos, indices=[[0, 1, 2], [0, 2, 3]])
+    return animkit.Scene(nodes=[animkit.Node("n", mesh=0)], meshes=[mesh])
+
+
+def test_validate_names_every_non_finite_array() -> None:
+    scene = cube_scene()
+    scene.meshes[0].positions[2, 1] = np.nan
+    scene.nodes[0].translation = np.array([0.0, np.inf, 0.0])
+    scene.animations.append(animkit.Animation("a", [animkit.Sampler([0.0, np.nan], [[0.0, 0, 0], [1, 1, 1]])],
+                                              [animkit.Channel(0, 0, "translation")]))
+    found = list(nonfinite(scene))
+    assert found == ["node 0 ('n') translation: 1 non-finite values (first at row 1)",
+                     "mesh 0 ('m') positions: 1 non-finite values (first at row 2)",
+                     "animation 0 ('a') sampler 0 times: 1 non-finite values (first at row 1)"]
+    with pytest.raises(ValidationError, match="positions: 1 non-finite"):
+        validate(scene)
+
+
+def test_writers_refuse_non_finite_scenes(tmp_path) -> None:
+    pytest.importorskip("pygltflib")
+    scene = cube_scene()
+    scene.meshes[0].positions[1, 0] = np.inf
+    out = tmp_path / "bad.glb"
+    with pytest.raises(ValidationError, match=r"bad\.glb: not written: mesh 0 \('m'\) positions"):
+        animkit.save(scene, out)
+    assert list(tmp_path.iterdir()) == []  # nothing half-written
+
+
+def test_a_3ds_with_nan_vertices_is_a_format_error_naming_the_file(tmp_path, capsys) -> None:
+    verts = [[0, 0, 0], [1, 0, 0], [0, float("nan"), 0]]
+    path = tmp_path / "nan.3ds"
+    path.write_bytes(w.file([w.tri_object("tri", verts, [[0, 1, 2]])]))
+    with pytest.raises(FormatError, match=r"nan\.3ds: .*mesh 0 \('tri'\) positions: 1 non-finite"):
+        animkit.load(path)
+    assert main(["convert", str(path), str(tmp_path / "out.glb")]) == 2
+    err = capsys.readouterr().err
+    assert "nan.3ds" in err and "non-finite" in err and len(err.strip().splitlines()) == 1
+    assert not any(p.name.startswith("out.glb") for p in tmp_path.iterdir())
+
+
+def test_a_glb_with_infinite_positions_is_a_format_error(tmp_path) -> None:
+    pytest.importorskip("pygltflib")
+    scene = cube_scene()
+    good = tmp_path / "good.glb"
+    animkit.save(scene, good)
+    data = bytearray(good.read_bytes())
+    vertex = np.array([1, 0, 0], "<f4").tobytes()
+    at = bytes(data).index(vertex)  # the second vertex in the binary chunk
+    data[at:at + 4] = np.array([np.inf], "<f4").tobytes()
+    bad = tmp_path / "inf.glb"
+    bad.write_bytes(bytes(data))
+    with pytest.raises(FormatError, match=r"inf\.glb: non-finite numbers"):
+        animkit.load(bad)
+
+
+@pytest.mark.parametrize("value", ["inf", "nan", "-inf", "1e999"])
+def test_bvh_channels_and_offsets_must_be_finite(tmp_path, value: str) -> None:
+    for text in (f"HIERARCHY\nROOT Hips\n{{\n OFFSET 0 0 0\n CHANNELS {value} Xposition\n}}\nMOTION\nFrames: 1\n"
+                 "Frame Time: 0.033\n0\n",
+                 f"HIERARCHY\nROOT Hips\n{{\n OFFSET 0 {value} 0\n CHANNELS 1 Xposition\n}}\nMOTION\nFrames: 1\n"
+                 "Frame Time: 0.033\n0\n"):
+        path = tmp_path / "bad.bvh"
+        path.write_text(text)
+        with pytest.raises(FormatError, match="not a finite number") as info:
+            animkit.load(path)
+        assert "bad.bvh" in str(info.value) and "line" in str(info.value)
