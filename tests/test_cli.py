@@ -55,3 +55,21 @@ def test_errors_are_one_line_with_status_2(tmp_path):
     proc = subprocess.run([sys.executable, "-m", "animkit", "sample", "--demo", "--time", "0", "-o", str(tmp_path / "a.npz"),
                            "--animation", "nope"], capture_output=True, text=True)
     assert proc.returncode == 2 and "nope" in proc.stderr and len(proc.stderr.strip().splitlines()) == 1
+
+
+def test_sample_writes_exactly_the_name_given_with_names_and_triangles(tmp_path, capsys):
+    out = tmp_path / "pose.txt"  # np.savez alone would write pose.txt.npz
+    assert main(["sample", "--demo", "--time", "0.5", "-o", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {out} (an .npz archive): 1 meshes, ")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["pose.txt"]
+    data = np.load(out)
+    assert data["node_names"][0] == "pelvis" and data["node_names"].shape == (data["node_world"].shape[0],)
+    assert data["mesh_0_triangles"].shape[1] == 3 and data["mesh_0_triangles"].max() == data["mesh_0_positions"].shape[0] - 1
+    assert str(data["mesh_0_name"]) == "body"
+
+
+def test_sample_makes_a_missing_output_folder(tmp_path, capsys):
+    out = tmp_path / "no" / "dir" / "pose.npz"
+    assert main(["sample", "--demo", "--time", "0", "-o", str(out)]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {out}: ")
+    assert np.load(out)["node_world"].ndim == 3

@@ -82,3 +82,13 @@ def test_convert_player_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str
     back = animkit.load(out)
     assert len(back.animations) == len(scene.animations) and len(back.meshes) == len(scene.meshes)
     assert [a.name for a in back.animations] == [a.name for a in scene.animations]
+
+
+@pytest.mark.parametrize("name, written", [("out.glb", ["out.glb"]), ("out.gltf", ["out.bin", "out.gltf"])])
+def test_convert_makes_a_missing_output_folder(tmp_path: Path, source: Path, capsys: pytest.CaptureFixture[str],
+                                               name: str, written: list[str]) -> None:
+    out = tmp_path / "nodir" / name
+    assert main(["convert", str(source), str(out), "--no-progress"]) == 0
+    assert capsys.readouterr().out.startswith(f"wrote {out}: ")
+    assert sorted(p.name for p in out.parent.iterdir()) == written
+    assert animkit.load(out).meshes[0].num_vertices == 16

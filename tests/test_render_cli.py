@@ -127,3 +127,11 @@ def test_still_model_video_is_a_four_second_turntable(gl: None, tmp_path: Path) 
         im.seek(5)
         quarter = np.asarray(im.convert("RGB")).astype(int)
     assert np.mean(np.abs(first - quarter).max(-1) > 24) > 0.05  # the camera went a quarter of the way round
+
+
+def test_png_range_names_the_numbered_files(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "new" / "f.png"  # the folder is made
+    assert main(["render", "--demo", "-o", str(out), "--start", "0", "--end", "0.3", "--fps", "10", "--size", "32x32"]) == 0
+    first, last = out.parent / "f_0000.png", out.parent / "f_0003.png"
+    assert capsys.readouterr().out.startswith(f"wrote 4 files {first} ... {last}: 4 frame(s) of 'walk' at 32x32")
+    assert sorted(p.name for p in out.parent.iterdir()) == ["f_0000.png", "f_0001.png", "f_0002.png", "f_0003.png"]

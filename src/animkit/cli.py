@@ -150,7 +150,8 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
     p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
     p.add_argument("--time", type=float, required=True, help="clip time in seconds")
-    p.add_argument("-o", "--out", required=True, help="output .npz")
+    p.add_argument("-o", "--out", required=True, help="output file, written as .npz (node_world, node_names, "
+                   "mesh_<i>_positions / _normals / _triangles / _name)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
 
 
@@ -164,13 +165,19 @@ def cmd_sample(args: argparse.Namespace) -> int:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
     frame = evaluate(scene, pick_animation(scene, args), args.time)
-    arrays = {"node_world": frame.node_world, "time": np.float64(args.time)}
+    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
+              "time": np.float64(args.time)}
     for i, mf in enumerate(frame.meshes):
+        arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
         arrays[f"mesh_{i}_positions"] = mf.positions
+        arrays[f"mesh_{i}_triangles"] = scene.meshes[mf.mesh].indices
         if mf.normals is not None:
             arrays[f"mesh_{i}_normals"] = mf.normals
-    np.savez(out, **arrays)
-    print(f"wrote {out}: {len(frame.meshes)} meshes, {frame.node_world.shape[0]} nodes at t={args.time:g} s")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "wb") as fh:  # exactly this name: np.savez would add .npz to any other
+        np.savez(fh, **arrays)
+    kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
+    print(f"wrote {out}{kind}: {len(frame.meshes)} meshes, {frame.node_world.shape[0]} nodes at t={args.time:g} s")
     return 0
 
 

@@ -78,7 +78,9 @@ def run_render(args: argparse.Namespace) -> int:
                             force=args.force, progress=not args.quiet)
     if not args.quiet:
         clip = anim.name if anim is not None else "rest pose"
-        print(f"wrote {report['path']}: {report['frames']} frame(s) of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
+        files = report["files"]
+        written = files[0] if len(files) == 1 else f"{len(files)} files {files[0]} ... {files[-1]}"
+        print(f"wrote {written}: {report['frames']} frame(s) of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
               f"{report['frames_per_second']:.1f} frames/s")
     return 0
 

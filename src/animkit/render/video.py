@@ -58,6 +58,7 @@ class _Writer:
         self.gif: list[Any] = []
         self.index = 0
         self.mp4 = None
+        path.parent.mkdir(parents=True, exist_ok=True)
         if self.kind == ".mp4":
             if size[0] % 2 or size[1] % 2:
                 raise ValueError(f"MP4 (H.264, yuv420p) needs an even width and height, got {size[0]}x{size[1]}")
@@ -79,6 +80,12 @@ class _Writer:
     def numbered(self, index: int) -> Path:
         """name_0000.png ... for a PNG sequence."""
         return self.path.with_name(f"{self.path.stem}_{index:04d}.png")
+
+    def files(self) -> list[Path]:
+        """The files written: the one output, or every numbered PNG."""
+        if self.kind == ".png" and self.count > 1:
+            return [self.numbered(i) for i in range(self.index)]
+        return [self.path] if self.index else []
 
     def close(self) -> None:
         if self.mp4 is not None:
@@ -123,7 +130,8 @@ def render_to_file(
 ) -> dict[str, Any]:
     """Render ``panels`` side by side (each ``size``) at clip ``times`` (seconds) into ``out``.
 
-    Returns a small report: path, frames, seconds, frames per second achieved.
+    Returns a small report: path, files (what was written: ``[path]``, or each numbered PNG), frames,
+    seconds, frames per second achieved.
     """
     import time as clock
 
@@ -159,7 +167,7 @@ def render_to_file(
             renderer.release()
         ctx.release()
     seconds = clock.perf_counter() - started
-    return {"path": str(path), "frames": int(times.size), "seconds": seconds,
+    return {"path": str(path), "files": [str(f) for f in writer.files()], "frames": int(times.size), "seconds": seconds,
             "frames_per_second": times.size / seconds if seconds > 0 else float("inf"), "size": [width, height]}
 
 

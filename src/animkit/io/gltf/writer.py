@@ -342,6 +342,7 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
         source = scene.extras["source_path"]
     options = {"max_influences": max_influences, "resample_rate": resample_rate,
                "source": None if source is None else Path(source)}
+    path.parent.mkdir(parents=True, exist_ok=True)  # textures of a .gltf are written beside it while building
     gltf, blob, report = build(scene, path, binary, options, progress)
     if progress:
         progress("writing", 0, 1)
