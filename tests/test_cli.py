@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import importlib.util
 import json
 import subprocess
 import sys
 
 import numpy as np
+import pytest
 
+import animkit
 from animkit.cli import main
 from test_bvh import MINIMAL
 
@@ -73,3 +76,62 @@ def test_sample_makes_a_missing_output_folder(tmp_path, capsys):
     assert main(["sample", "--demo", "--time", "0", "-o", str(out)]) == 0
     assert capsys.readouterr().out.startswith(f"wrote {out}: ")
     assert np.load(out)["node_world"].ndim == 3
+
+
+FRAMES_X = """xof 0303txt 0032
+Frame Top {
+ FrameTransformMatrix { 1.0,0.0,0.0,0.0,0.0,1.0,0.0,0.0,0.0,0.0,1.0,0.0,0.0,0.0,0.0,1.0;; }
+ Mesh Tri { 3; 0;0;0;, 1;0;0;, 0;1;0;; 1; 3; 0,1,2;; }
+}
+AnimationSet Wave {
+ Animation {
+  AnimationKey { 0; 2; 0; 4; 1,0,0,0;;, 54; 4; 0.707107,0,0,0.707107;;; }
+  { Top }
+ }
+}
+"""
+"""A .x clip keyed 0..54 with no AnimTicksPerSecond: 11 ms at D3DX's 4800 ticks/s, surely 54 frames."""
+
+
+def test_warnings_are_one_line_each_and_the_frames_hint_names_the_option(tmp_path, capsys):
+    path = tmp_path / "frames.x"
+    path.write_text(FRAMES_X)
+    assert main(["info", str(path), "--json"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["animations"][0]["duration_s"] == 0.01125  # 54 / 4800
+    (line,) = captured.err.splitlines()  # no source line, no category name
+    assert line.startswith(f"animkit info: warning: {path}: animation set 'Wave': no AnimTicksPerSecond; using 4800")
+    assert "lasts 11.2 ms, so its 54 ticks are almost surely frames" in line and "--ticks-per-second N" in line
+    assert "30 makes it 1.8 s" in line
+
+
+def test_ticks_per_second_reaches_the_x_loader_in_every_command(tmp_path, capsys):
+    path = tmp_path / "frames.x"
+    path.write_text(FRAMES_X)
+    assert main(["info", str(path), "--json", "--ticks-per-second", "30"]) == 0
+    captured = capsys.readouterr()
+    assert json.loads(captured.out)["animations"][0]["duration_s"] == 1.8 and captured.err == ""
+    assert main(["sample", str(path), "--time", "1.8", "-o", str(tmp_path / "p.npz"), "--ticks-per-second", "30"]) == 0
+    np.testing.assert_allclose(np.load(tmp_path / "p.npz")["node_world"][0, :3, :3],
+                               [[0, 1, 0], [-1, 0, 0], [0, 0, 1]], atol=1e-5)  # the end key's quarter turn (mirrored)
+    assert capsys.readouterr().err == ""
+    if importlib.util.find_spec("pygltflib") is not None:
+        assert main(["convert", str(path), str(tmp_path / "f.glb"), "--ticks-per-second", "30"]) == 0
+        assert animkit.load(tmp_path / "f.glb").animations[0].duration == pytest.approx(1.8)
+
+
+def test_ticks_per_second_is_refused_for_other_formats(tmp_path, capsys):
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    assert main(["info", str(path), "--ticks-per-second", "30"]) == 2
+    assert capsys.readouterr().err.strip() == (f"animkit info: error: {path}: --ticks-per-second is for .x files; "
+                                               "this is a bvh file")
+    assert main(["info", str(path), "--ticks-per-second", "0"]) == 2
+
+
+def test_demo_and_a_file_together_is_an_error(tmp_path, capsys):
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    assert main(["info", "--demo", str(path)]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == f"animkit info: error: give FILE or --demo, not both (FILE {str(path)!r} would be ignored)"

@@ -45,16 +45,42 @@ def add_source(p: argparse.ArgumentParser) -> None:
     """FILE or --demo, shared by every command that reads a model."""
     p.add_argument("file", nargs="?", help="model file (or a Quake 3 player folder)")
     p.add_argument("--demo", action="store_true", help="use the built-in demo character instead of FILE")
+    add_load_options(p)
+
+
+def add_load_options(p: argparse.ArgumentParser) -> None:
+    """Loader options a command passes on to ``animkit.load`` (see ``load_model``)."""
+    p.add_argument("--ticks-per-second", type=float, metavar="N",
+                   help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
 
 
 def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scene
     import animkit
 
     if getattr(args, "demo", False):
+        if args.file:
+            raise UsageError(f"give FILE or --demo, not both (FILE {args.file!r} would be ignored)")
         return animkit.demo_character()
     if not args.file:
         raise UsageError("give a model FILE or --demo")
-    return animkit.load(args.file, **options)
+    return load_model(args.file, args, **options)
+
+
+def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Scene:
+    """``animkit.load(path)`` with the command's loader options; one the file's format does not take is a UsageError."""
+    import animkit
+    from animkit.io.registry import detect, formats
+
+    rate = getattr(args, "ticks_per_second", None)
+    if rate is not None:
+        if not rate > 0:
+            raise UsageError(f"--ticks-per-second must be positive, got {rate:g}")
+        fmt = detect(path) if Path(path).exists() else None
+        if fmt is not None and "ticks_per_second" not in fmt.options:
+            takers = ", ".join(f.extensions[0] for f in formats().values() if "ticks_per_second" in f.options)
+            raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
+        options["ticks_per_second"] = rate
+    return animkit.load(path, **options)
 
 
 class UsageError(AnimkitError):
@@ -218,6 +244,7 @@ def _convert_args(p: argparse.ArgumentParser) -> None:
                    help="keep the strongest 4 joint influences per vertex, renormalised (default: keep all)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show progress (default: on for inputs of 1 MiB or more)")
+    add_load_options(p)
 
 
 def _input_bytes(path: Path) -> int:
@@ -245,7 +272,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LossyConversionWarning)
-        report = _run_convert(src, out, args.max_influences, show)
+        report = _run_convert(src, out, args, show)
     lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
     lost += [line for line in report.lost if line not in lost]
     scene_note = f"{report.bytes:,} bytes in {time.perf_counter() - start:.2f} s"
@@ -259,20 +286,20 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_convert(src: Path, out: Path, max_influences: int | None, show: bool):  # noqa: ANN202 - ExportReport
-    import animkit
+def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - ExportReport
     from animkit.errors import UnsupportedFeatureError
     from animkit.io.gltf.writer import write_gltf
 
+    max_influences = args.max_influences
     if not show:
-        return write_gltf(animkit.load(src), out, max_influences=max_influences, source=src)
+        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TimeElapsedColumn())
     with Progress(*columns, transient=True) as bar:
         task = bar.add_task("reading", total=1)
-        scene = animkit.load(src)
+        scene = load_model(src, args)
         if scene is None:
             raise UnsupportedFeatureError(f"{src}: nothing to convert")
         bar.update(task, completed=1)
@@ -397,6 +424,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def run_command(args: argparse.Namespace) -> int:
+    """``args.func(args)``, each Python warning printed as it comes as one line ``animkit CMD: warning: ...``."""
+    import warnings
+
+    def show(message: Warning | str, *_: Any, **__: Any) -> None:
+        print(f"animkit {args.command}: warning: {message}", file=sys.stderr)
+
+    with warnings.catch_warnings():
+        warnings.showwarning = show
+        return int(args.func(args))
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Run the command line; returns the exit status (0 ok, 2 error)."""
     parser = build_parser()
@@ -408,7 +447,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         parser.print_help()
         return 2
     try:
-        return int(args.func(args))
+        return run_command(args)
     except (AnimkitError, OSError, KeyError, ValueError) as exc:
         message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
         print(f"animkit {args.command}: error: {message}", file=sys.stderr)

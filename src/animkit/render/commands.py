@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from animkit.cli import pick_animation
+from animkit.cli import open_scene, pick_animation
 from animkit.errors import AnimkitError
 from animkit.scene.model import Animation, Scene
 
@@ -31,17 +31,11 @@ def parse_size(text: str) -> tuple[int, int]:
 
 def load_for_render(args: argparse.Namespace) -> tuple[Scene, str | None]:
     """The scene (with --weapon attached to a Quake 3 player) and the file it came from."""
-    import animkit
-
-    if getattr(args, "demo", False):
-        return animkit.demo_character(), None
-    if not args.file:
-        raise AnimkitError("give a model FILE or --demo")
     options: dict[str, Any] = {}
-    if getattr(args, "weapon", None):
+    if getattr(args, "weapon", None) and not args.demo:
         options["weapon"] = args.weapon
     try:
-        return animkit.load(args.file, **options), args.file
+        return open_scene(args, **options), None if args.demo else args.file
     except TypeError as exc:  # an option this format does not take (e.g. --weapon on one .md3 file)
         raise AnimkitError(f"{args.file}: {exc}") from None
 

@@ -46,6 +46,8 @@ from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sample
 from animkit.scene.transforms import compose, decompose, quat_normalize
 
 DEFAULT_TICKS_PER_SECOND = 4800.0
+FRAMES_HINT_SECONDS = 0.1
+"""At 4800 ticks/s a clip shorter than this (480 ticks) was almost surely keyed in frames (warned so)."""
 MAX_INFLUENCES = 64
 """More influences per vertex than this (only seen in broken files) keep the largest ones."""
 MIRROR = np.diag([1.0, 1.0, -1.0, 1.0])
@@ -382,15 +384,23 @@ def key_tracks(xa: XAnimation) -> dict[str, tuple[np.ndarray, np.ndarray]]:
     return tracks
 
 
-def set_rate(xs: XAnimationSet, ticks_per_second: float | None, path: Any) -> float:
-    """Ticks per second of an animation set: the file's, else the option, else the default (warned)."""
-    if xs.ticks_per_second:
-        return float(xs.ticks_per_second)
-    if ticks_per_second:
-        return float(ticks_per_second)
-    _warn(path, f"animation set {xs.name!r}: no AnimTicksPerSecond; using {DEFAULT_TICKS_PER_SECOND:g} ticks per "
-          "second (D3DX's rate; pass ticks_per_second= to choose another)")
-    return DEFAULT_TICKS_PER_SECOND
+def set_rate(xs: XAnimationSet, ticks_per_second: float | None) -> float | None:
+    """Ticks per second of an animation set: the file's, else the option, else None (the default applies)."""
+    return float(xs.ticks_per_second or ticks_per_second or 0) or None
+
+
+def warn_default_rate(anim: Animation, path: Any) -> None:
+    """The warning for a set timed at ``DEFAULT_TICKS_PER_SECOND``; a clip that lasts under
+    ``FRAMES_HINT_SECONDS`` at that rate was almost surely keyed in frames, and it says so."""
+    what = (f"animation set {anim.name!r}: no AnimTicksPerSecond; using {DEFAULT_TICKS_PER_SECOND:g} ticks per "
+            "second (D3DX's rate)")
+    if 0 < anim.duration < FRAMES_HINT_SECONDS:
+        keys = anim.duration * DEFAULT_TICKS_PER_SECOND
+        what += (f", at which it lasts {anim.duration * 1000:.3g} ms, so its {keys:g} ticks are almost surely frames: "
+                 f"pass ticks_per_second=N (--ticks-per-second N on the command line); 30 makes it {keys / 30:.3g} s")
+    else:
+        what += "; pass ticks_per_second=N (--ticks-per-second N on the command line) to choose another"
+    _warn(path, what)
 
 
 def _sort_tracks(tracks: list[list[Any]]) -> int:
@@ -471,9 +481,11 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     scene.materials = b.materials.materials
     rates = []
     for xs in xf.animation_sets:
-        rate = set_rate(xs, ticks_per_second, path)
-        rates.append(rate)
-        scene.animations.append(convert_animation(xs, b.node_by_name, rate, path))
+        rate = set_rate(xs, ticks_per_second)
+        rates.append(rate or DEFAULT_TICKS_PER_SECOND)
+        scene.animations.append(convert_animation(xs, b.node_by_name, rates[-1], path))
+        if rate is None:
+            warn_default_rate(scene.animations[-1], path)
     scene.name = Path(path).stem if path is not None else ""
     scene.extras["info"] = info(xf, rates)
     check_finite(scene, path)
