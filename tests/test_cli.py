@@ -135,3 +135,44 @@ def test_demo_and_a_file_together_is_an_error(tmp_path, capsys):
     assert main(["info", "--demo", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"animkit info: error: give FILE or --demo, not both (FILE {str(path)!r} would be ignored)"
+
+
+def test_info_text_counts_joints_singulars_and_skips_empty_tables(tmp_path, capsys):
+    assert main(["info", "--demo"]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].startswith("demo character: demo, 20 nodes, 1 skin of 19 joints, ")
+    assert "│ body │    4,071 │     6,416 │" in out  # counts with separators
+    path = tmp_path / "m.bvh"
+    path.write_text(MINIMAL)
+    assert main(["info", str(path)]) == 0
+    out = capsys.readouterr().out
+    assert out.splitlines()[0].startswith(f"{path}: bvh, 3 nodes, 0 skins, ")
+    assert "meshes" not in out and "animations" in out  # a BVH has no meshes: no empty table
+    one = tmp_path / "one.x"
+    one.write_text(FRAMES_X)
+    assert main(["info", str(one), "--ticks-per-second", "30"]) == 0
+    assert capsys.readouterr().out.splitlines()[0].startswith(f"{one}: x, 1 node, 0 skins, ")
+
+
+def test_tables_are_never_cut_and_format_numbers(capsys):
+    from animkit.cli import cell_text, print_table
+
+    headers = [f"a_rather_long_column_name_{i}" for i in range(8)]  # ~260 columns wide
+    print_table("wide", headers, [[1891440, 53.33333206176758, 45.000001072883634, True, "x", 0.033333, 2e-7, 0]])
+    out = capsys.readouterr().out
+    assert "…" not in out and all(h.replace("_", " ") in out for h in headers)
+    assert [cell_text(v) for v in (1891440, 53.33333206176758, 45.000001072883634, True, 0.033333, 2e-7, np.int64(5))] == \
+        ["1,891,440", "53.3333", "45", "True", "0.033333", "2e-07", "5"]
+
+
+def test_info_shows_one_duration_per_clip_and_readable_cameras(capsys):
+    from helpers import corpus_dir
+
+    assert main(["info", str(corpus_dir() / "assimp" / "MD2" / "faerie.md2"), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    clips = {c["name"]: c["duration_s"] for c in info["details"]["clips"]}
+    assert clips["stand"] == 3.9  # 40 frames at 10 fps, not looped: the last key is at 3.9 s (it said 4.0)
+    assert clips == {a["name"]: a["duration_s"] for a in info["animations"]}
+    assert main(["info", str(corpus_dir() / "assimp" / "3DS" / "CameraRollAnim.3ds"), "--json"]) == 0
+    (camera,) = json.loads(capsys.readouterr().out)["details"]["cameras"]
+    assert camera == {"name": "Camera01", "lens_mm": 53.3333, "fov_deg": 45.0, "target": "Camera01.Target"}

@@ -135,3 +135,15 @@ def test_png_range_names_the_numbered_files(gl: None, tmp_path: Path, capsys: py
     first, last = out.parent / "f_0000.png", out.parent / "f_0003.png"
     assert capsys.readouterr().out.startswith(f"wrote 4 files {first} ... {last}: 4 frame(s) of 'walk' at 32x32")
     assert sorted(p.name for p in out.parent.iterdir()) == ["f_0000.png", "f_0001.png", "f_0002.png", "f_0003.png"]
+
+
+def test_skeleton_on_a_model_without_one_says_so(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from test_cli import FRAMES_X
+
+    path = tmp_path / "tri.x"  # one node holding a mesh: no bones, no tags
+    path.write_text(FRAMES_X)
+    assert main(["render", str(path), "-o", str(tmp_path / "t.png"), "--skeleton", "--size", "32x32",
+                 "--ticks-per-second", "30"]) == 0
+    assert capsys.readouterr().err.strip() == f"animkit render: warning: --skeleton: {path} has no skeleton or tags to draw"
+    assert main(["render", "--demo", "-o", str(tmp_path / "d.png"), "--skeleton", "--size", "32x32"]) == 0
+    assert "warning" not in capsys.readouterr().err

@@ -104,15 +104,36 @@ def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
 
 
 def print_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
+    """A table on stdout: as wide as it needs in a pipe or file, the terminal's width on one
+    (headers are words, so they wrap there instead of being cut)."""
     from rich.console import Console
+    from rich.measure import Measurement
     from rich.table import Table
 
     table = Table(title=title, title_justify="left")
     for h in headers:
-        table.add_column(h, justify="left" if h in ("name", "mesh", "animation", "method", "what") else "right")
+        table.add_column(h.replace("_", " "), justify="left" if h in ("name", "mesh", "animation", "method", "what") else "right")
     for r in rows:
-        table.add_row(*[str(c) for c in r])
-    Console(width=120).print(table)
+        table.add_row(*[cell_text(c) for c in r])
+    console = Console()
+    if not console.is_terminal:
+        wide = Console(width=100_000)
+        console = Console(width=Measurement.get(wide, wide.options, table).maximum)
+    console.print(table)
+
+
+def cell_text(value: Any) -> str:
+    """Counts with thousands separators, floats to 6 significant digits, the rest as str."""
+    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+        return str(value)
+    if isinstance(value, int | np.integer):
+        return f"{value:,}"
+    return f"{value:,.6g}" if abs(value) >= 1e-4 or value == 0 else f"{value:.3g}"
+
+
+def plural(count: int, noun: str) -> str:
+    """'1 node', '3 nodes', '1,024 nodes'."""
+    return f"{count:,} {noun}{'' if count == 1 else 's'}"
 
 
 # -- info ---------------------------------------------------------------------------------------
@@ -129,14 +150,17 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=2, default=_json_default))
         return 0
     name = "demo character" if args.demo else args.file
-    print(f"{name}: {info['format']}, {info['num_nodes']} nodes, {len(info['skins'])} skins, "
+    joints = " + ".join(f"{s['num_joints']:,}" for s in info["skins"])
+    skins = plural(len(info["skins"]), "skin") + (f" of {joints} joints" if joints else "")
+    print(f"{name}: {info['format']}, {plural(info['num_nodes'], 'node')}, {skins}, "
           f"{info['memory_bytes']:,} bytes of arrays")
-    print_table("meshes", ["name", "vertices", "triangles", "normals", "uvs", "skinned", "morph targets"],
-                [[m["name"], m["num_vertices"], m["num_triangles"], m["has_normals"], m["has_uvs"],
-                  m["skinned"], m["num_morph_targets"]] for m in info["meshes"]])
+    if info["meshes"]:
+        print_table("meshes", ["name", "vertices", "triangles", "normals", "uvs", "skinned", "morph targets"],
+                    [[m["name"], m["num_vertices"], m["num_triangles"], m["has_normals"], m["has_uvs"],
+                      m["skinned"], m["num_morph_targets"]] for m in info["meshes"]])
     if info["animations"]:
         print_table("animations", ["name", "duration s", "channels", "keys"],
-                    [[a["name"], f"{a['duration_s']:.3f}", a["num_channels"], a["num_keys"]]
+                    [[a["name"], a["duration_s"], a["num_channels"], a["num_keys"]]
                      for a in info["animations"]])
     if info["materials"]:
         print_table("materials", ["name", "textures"],

@@ -247,7 +247,7 @@ class Clip:
         """A row of the ``clips`` table shown by ``animkit info``."""
         return {"name": self.name, "first": self.first, "last": self.first + self.count - 1,
                 "frames": self.count, "loop": self.loop, "fps": self.fps,
-                "reversed": self.reversed, "duration_s": round(self.count * self.frame_s, 6)}
+                "reversed": self.reversed, "duration_s": round(float(self.keys()[0][-1]), 6)}  # = Animation.duration
 
 
 def one_hot(frames: np.ndarray, num_targets: int) -> np.ndarray:

@@ -40,6 +40,16 @@ def load_for_render(args: argparse.Namespace) -> tuple[Scene, str | None]:
         raise AnimkitError(f"{args.file}: {exc}") from None
 
 
+def warn_without_skeleton(args: argparse.Namespace, scene: Scene, path: str | None) -> None:
+    """--skeleton on a model with no bones or tags to draw says so (it would draw nothing silently)."""
+    import warnings
+
+    from animkit.render.renderer import has_skeleton
+
+    if args.skeleton and not has_skeleton(scene):
+        warnings.warn(f"--skeleton: {path or 'the model'} has no skeleton or tags to draw", stacklevel=2)
+
+
 def render_times(args: argparse.Namespace, animation: Animation | None, suffix: str) -> Any:
     """The clip times to draw: --time, else --start/--end at --fps (default the whole clip for videos;
     4 s of the rest pose for a model without animation)."""
@@ -65,6 +75,7 @@ def run_render(args: argparse.Namespace) -> int:
     out = check_output(args.out, args.force)
     size = parse_size(args.size)
     scene, path = load_for_render(args)
+    warn_without_skeleton(args, scene, path)
     anim = pick_animation(scene, args)
     times = render_times(args, anim, out.suffix.lower())
     report = render_to_file([Panel(scene, anim, model_path=path)], out, times, size=size, fps=args.fps,
@@ -88,6 +99,7 @@ def run_view(args: argparse.Namespace) -> int:
     if args.screenshot and Path(args.screenshot).exists() and not args.force:
         raise FileExistsError(f"{args.screenshot} exists; pass --force to overwrite it")
     scene, path = load_for_render(args)
+    warn_without_skeleton(args, scene, path)
     first = pick_animation(scene, args)
     clips = list(scene.animations)
     if first is not None and all(first is not a for a in clips):

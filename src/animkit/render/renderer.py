@@ -433,14 +433,30 @@ def skeleton_nodes(scene: Scene) -> np.ndarray:
     return np.array(sorted(joints), dtype=np.int64)
 
 
+def bone_children(scene: Scene, nodes: np.ndarray) -> np.ndarray:
+    """The ``nodes`` whose parent is one of ``nodes`` too: each is drawn as a bone from its parent."""
+    parents = scene.parents
+    member = np.zeros(len(scene.nodes), bool)
+    member[nodes] = True
+    return nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+
+
+def tag_nodes(scene: Scene) -> list[int]:
+    """Quake 3 tags (and nodes named tag_*): drawn as small axes."""
+    return [i for i, n in enumerate(scene.nodes) if n.extras.get("kind") == "md3_tag" or n.name.startswith("tag_")]
+
+
+def has_skeleton(scene: Scene) -> bool:
+    """Whether ``--skeleton`` draws anything: a bone between two skeleton nodes, or a tag."""
+    return bone_children(scene, skeleton_nodes(scene)).size > 0 or bool(tag_nodes(scene))
+
+
 def skeleton_lines(scene: Scene, world: np.ndarray, nodes: np.ndarray,
                    bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
     """(L, 6) line vertices (xyz, rgb), bones first in yellow, then tag axes in red / green / blue;
     and the number of bone vertices."""
     parents = scene.parents
-    member = np.zeros(len(scene.nodes), bool)
-    member[nodes] = True
-    child = nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+    child = bone_children(scene, nodes)
     pos = world[:, :3, 3]
     out = [np.zeros((0, 6))]
     if child.size:
@@ -448,7 +464,7 @@ def skeleton_lines(scene: Scene, world: np.ndarray, nodes: np.ndarray,
         seg[:, 0, :3], seg[:, 1, :3] = pos[parents[child]], pos[child]
         seg[:, :, 3:] = (1.0, 0.85, 0.2)
         out.append(seg.reshape(-1, 6))
-    tags = [i for i, n in enumerate(scene.nodes) if n.extras.get("kind") == "md3_tag" or n.name.startswith("tag_")]
+    tags = tag_nodes(scene)
     if tags:
         size = 0.08 * (float(np.linalg.norm(bounds[1] - bounds[0])) if bounds is not None else 1.0)
         axes = np.empty((len(tags), 3, 2, 6))

@@ -396,8 +396,14 @@ def describe_3ds(scene: Scene, editor: EditorData, kf: Keyframer | None, fps: fl
                 "frames": None if kf is None else kf.num_frames,
                 "segment": None if kf is None or kf.segment is None else f"{kf.segment[0]}..{kf.segment[1]}"},
     }
-    cams = [{"name": n.name, "lens_mm": n.extras.get("lens"), "fov_deg": n.extras.get("fov_deg"),
-             "target": n.extras.get("target_node")}
+    def rounded(value: float | None) -> float | None:  # float32 in the file: 53.33333206176758 is 53.3333
+        return None if value is None else round(float(value), 4)
+
+    def name(index: int | None) -> str | None:
+        return None if index is None else scene.nodes[index].name
+
+    cams = [{"name": n.name, "lens_mm": rounded(n.extras.get("lens")), "fov_deg": rounded(n.extras.get("fov_deg")),
+             "target": name(n.extras.get("target_node"))}
             for n in scene.nodes if n.extras.get("kind") == "3ds_camera"]
     lights = [{"name": n.name, "kind": n.extras["kind"][4:]} for n in scene.nodes
               if n.extras.get("kind") in ("3ds_light", "3ds_spotlight")]
