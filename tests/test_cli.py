@@ -176,3 +176,14 @@ def test_info_shows_one_duration_per_clip_and_readable_cameras(capsys):
     assert main(["info", str(corpus_dir() / "assimp" / "3DS" / "CameraRollAnim.3ds"), "--json"]) == 0
     (camera,) = json.loads(capsys.readouterr().out)["details"]["cameras"]
     assert camera == {"name": "Camera01", "lens_mm": 53.3333, "fov_deg": 45.0, "target": "Camera01.Target"}
+
+
+def test_a_near_miss_clip_name_gets_did_you_mean(tmp_path, capsys):
+    out = str(tmp_path / "p.npz")
+    assert main(["sample", "--demo", "--time", "0", "-o", out, "--animation", "Wlak"]) == 2
+    assert capsys.readouterr().err.strip() == ("animkit sample: error: no animation named 'Wlak'; did you mean 'walk'? "
+                                               "(the scene has: walk, wave)")
+    assert main(["sample", "--demo", "--time", "0", "-o", out, "--animation", "jump"]) == 2
+    assert capsys.readouterr().err.strip() == "animkit sample: error: no animation named 'jump' (the scene has: walk, wave)"
+    assert main(["sample", "--demo", "--time", "0", "-o", out, "--animation", "WAVE"]) == 2
+    assert "did you mean 'wave'?" in capsys.readouterr().err

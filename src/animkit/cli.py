@@ -100,6 +100,14 @@ def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
         name = int(name)
     if isinstance(name, int) and not 0 <= name < len(scene.animations):
         raise UsageError(f"--animation {name}: the scene has {len(scene.animations)} animations")
+    names = [a.name for a in scene.animations]
+    if isinstance(name, str) and names and name not in names:
+        import difflib
+
+        by_lower = {n.lower(): n for n in reversed(names)}
+        close = difflib.get_close_matches(name.lower(), list(by_lower), n=1)
+        hint = f"; did you mean {by_lower[close[0]]!r}?" if close else ""
+        raise UsageError(f"no animation named {name!r}{hint} (the scene has: {', '.join(names)})")
     return scene.animation(name)
 
 
