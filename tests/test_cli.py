@@ -187,3 +187,20 @@ def test_a_near_miss_clip_name_gets_did_you_mean(tmp_path, capsys):
     assert capsys.readouterr().err.strip() == "animkit sample: error: no animation named 'jump' (the scene has: walk, wave)"
     assert main(["sample", "--demo", "--time", "0", "-o", out, "--animation", "WAVE"]) == 2
     assert "did you mean 'wave'?" in capsys.readouterr().err
+
+
+def test_formats_lists_readers_writers_and_extras(capsys):
+    assert main(["formats", "--json"]) == 0
+    rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["formats"]}
+    assert set(rows) == {"x", "3ds", "md2", "md3", "bvh", "gltf"}
+    assert [n for n, r in rows.items() if r["writes"]] == ["gltf"] and all(r["reads"] for r in rows.values())
+    assert rows["gltf"]["write_needs"] == {"extra": "gltf", "module": "pygltflib",
+                                           "installed": importlib.util.find_spec("pygltflib") is not None}
+    assert rows["gltf"]["read_needs"] is None and rows["gltf"]["extensions"] == [".gltf", ".glb"]
+    assert rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
+    assert rows["x"]["options"] == ["ticks_per_second"]
+    assert main(["formats"]) == 0
+    lines = capsys.readouterr().out.splitlines()
+    gltf = next(line for line in lines if line.startswith("│ gltf "))
+    assert ".gltf .glb" in gltf and "write: animkit[gltf]" in gltf
+    assert "animkit render writes .png .gif .mp4: needs animkit[render]" in lines

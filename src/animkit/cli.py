@@ -114,15 +114,20 @@ def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
 def print_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
     """A table on stdout: as wide as it needs in a pipe or file, the terminal's width on one
     (headers are words, so they wrap there instead of being cut)."""
+    import re
+
     from rich.console import Console
     from rich.measure import Measurement
     from rich.table import Table
+    from rich.text import Text
 
-    table = Table(title=title, title_justify="left")
-    for h in headers:
-        table.add_column(h.replace("_", " "), justify="left" if h in ("name", "mesh", "animation", "method", "what") else "right")
-    for r in rows:
-        table.add_row(*[cell_text(c) for c in r])
+    cells = [[cell_text(c) for c in r] for r in rows]
+    table = Table(title=Text(title), title_justify="left")
+    for i, h in enumerate(headers):  # numbers right, words left
+        numeric = bool(cells) and all(re.fullmatch(r"-|[-+]?[\d,.]+(e[-+]?\d+)?", r[i]) for r in cells)
+        table.add_column(Text(h.replace("_", " ")), justify="right" if numeric else "left")
+    for r in cells:
+        table.add_row(*map(Text, r))  # Text: a name like 'animkit[gltf]' is not markup
     console = Console()
     if not console.is_terminal:
         wide = Console(width=100_000)
@@ -438,6 +443,39 @@ def cmd_compare(args: argparse.Namespace) -> int:
           f"depart from it by up to {d['between_frames']:.3g} ({d['between_frames'] / max(report['diagonal'], 1e-12):.2e}"
           f" of the model's size)")
     return 0
+
+
+# -- formats ------------------------------------------------------------------------------------
+
+
+@command("formats", "what reads and writes what, and the optional extra each needs")
+@arguments(lambda p: p.add_argument("--json", action="store_true", help="one JSON object"))
+def cmd_formats(args: argparse.Namespace) -> int:
+    from animkit.io.registry import describe_formats
+
+    rows = describe_formats()
+    if args.json:
+        print(json.dumps({"formats": rows, "pictures": PICTURE_OUTPUTS}, indent=2))
+        return 0
+
+    def needs(row: dict[str, Any]) -> str:
+        parts = [f"{what}: animkit[{n['extra']}]" + ("" if n["installed"] else " (not installed)")
+                 for what, n in (("read", row["read_needs"]), ("write", row["write_needs"])) if n]
+        return ", ".join(parts) or "-"
+
+    print_table("formats", ["format", "extensions", "reads", "writes", "needs", "load options", "what"], [
+        [r["name"], " ".join(r["extensions"]) + (" or a folder" if r["reads_folders"] else ""),
+         "yes" if r["reads"] else "-", "yes" if r["writes"] else "-", needs(r), ", ".join(r["options"]) or "-",
+         r["description"]] for r in rows])
+    for p in PICTURE_OUTPUTS:
+        print(f"animkit {p['command']} writes {' '.join(p['extensions']) or 'nothing (a window)'}: "
+              f"needs animkit[{p['extra']}]")
+    return 0
+
+
+PICTURE_OUTPUTS = [{"command": "render", "extensions": [".png", ".gif", ".mp4"], "extra": "render"},
+                   {"command": "view", "extensions": [], "extra": "view"}]
+"""Not formats of the registry: pictures, videos and the viewer, and their extras."""
 
 
 # -- main ---------------------------------------------------------------------------------------

@@ -36,6 +36,8 @@ class Format:
     sniff(head: bytes) -> bool looks at the first ``SNIFF_BYTES`` bytes;
     load(path, **options) -> Scene; save(scene, path, **options) -> None.
     ``accepts_dir`` marks formats that load a folder (Quake 3 players).
+    ``load_needs`` / ``save_needs``: (module, extra) of an optional dependency
+    that reading / writing imports, empty when NumPy is enough.
     """
 
     name: str
@@ -46,6 +48,8 @@ class Format:
     accepts_dir: Callable[[Path], bool] | None = None
     description: str = ""
     options: dict[str, str] = field(default_factory=dict)
+    load_needs: tuple[str, str] | tuple[()] = ()
+    save_needs: tuple[str, str] | tuple[()] = ()
 
 
 _FORMATS: dict[str, Format] = {}
@@ -79,6 +83,27 @@ def formats() -> dict[str, Format]:
     """All registered formats by name."""
     _ensure_builtins()
     return dict(_FORMATS)
+
+
+def describe_formats() -> list[dict[str, Any]]:
+    """What reads and writes what (``animkit formats``): one JSON-ready row per registered format.
+
+    Keys: name, extensions, description, reads, writes, reads_folders, options (loader option
+    names), and for reading / writing the optional extra it needs (None for NumPy only) and
+    whether that extra's module is installed.
+    """
+    from importlib.util import find_spec
+
+    def need(fmt_needs: tuple[str, str] | tuple[()]) -> dict[str, Any] | None:
+        if not fmt_needs:
+            return None
+        module, extra = fmt_needs
+        return {"extra": extra, "module": module, "installed": find_spec(module) is not None}
+
+    return [{"name": f.name, "extensions": list(f.extensions), "description": f.description,
+             "reads": f.load is not None, "writes": f.save is not None, "reads_folders": f.accepts_dir is not None,
+             "read_needs": need(f.load_needs), "write_needs": need(f.save_needs), "options": sorted(f.options)}
+            for f in formats().values()]
 
 
 def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:

@@ -31,7 +31,8 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
 
 def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
     """Write .glb or .gltf; options: max_influences (None or 4), resample_rate (keys/s)."""
-    require("pygltflib", "writing glTF", "gltf")
+    module, extra = FORMAT.save_needs
+    require(module, "writing glTF", extra)
     from animkit.io.gltf.writer import save as _save
 
     _save(scene, path, **options)
@@ -46,6 +47,7 @@ FORMAT = Format(
     description="Khronos glTF 2.0 (.gltf with .bin or data URIs, .glb)",
     options={"max_influences": "None keeps all joint influences (extra JOINTS_n sets); 4 keeps the strongest four",
              "resample_rate": "keys per second for interpolations glTF lacks (TCB), default 60"},
+    save_needs=("pygltflib", "gltf"),
 )
 
 __all__ = ["FORMAT", "load", "save", "sniff"]
