@@ -11,7 +11,11 @@ animation; measure what each method costs.
     3
 """
 
-from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+from __future__ import annotations
+
+import importlib
+from typing import TYPE_CHECKING, Any
+
 from animkit.errors import (
     AnimkitError,
     FormatError,
@@ -20,18 +24,34 @@ from animkit.errors import (
     UnsupportedFeatureError,
     ValidationError,
 )
-from animkit.io.registry import Format, formats, load, register, save
-from animkit.scene.model import (
-    Animation,
-    Channel,
-    Material,
-    Mesh,
-    Node,
-    Sampler,
-    Scene,
-    Skin,
-)
-from animkit.scene.validate import validate
+
+if TYPE_CHECKING:
+    from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+    from animkit.io.registry import Format, formats, load, register, save
+    from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+    from animkit.scene.validate import validate
+
+_LAZY = {
+    "animkit.anim.evaluate": ("Frame", "MeshFrame", "evaluate"),
+    "animkit.io.registry": ("Format", "formats", "load", "register", "save"),
+    "animkit.scene.model": ("Animation", "Channel", "Material", "Mesh", "Node", "Sampler", "Scene", "Skin"),
+    "animkit.scene.validate": ("validate",),
+}
+"""Imported on first use (PEP 562), so ``animkit --help`` and ``import animkit`` do not load NumPy."""
+_HOME = {name: module for module, names in _LAZY.items() for name in names}
+
+
+def __getattr__(name: str) -> Any:
+    if name not in _HOME:
+        raise AttributeError(f"module 'animkit' has no attribute {name!r}")
+    value = getattr(importlib.import_module(_HOME[name]), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted({*__all__, *(n for n in globals() if n.startswith("__"))})
+
 
 __version__ = "0.1.0"
 

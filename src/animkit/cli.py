@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import numbers
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from animkit.errors import AnimkitError
-from animkit.scene.model import Animation, Scene
+
+if TYPE_CHECKING:
+    from animkit.scene.model import Animation, Scene
 
 COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
 
@@ -137,9 +138,9 @@ def print_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[Any]
 
 def cell_text(value: Any) -> str:
     """Counts with thousands separators, floats to 6 significant digits, the rest as str."""
-    if isinstance(value, bool) or not isinstance(value, int | float | np.integer | np.floating):
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):  # NumPy scalars are registered there too
         return str(value)
-    if isinstance(value, int | np.integer):
+    if isinstance(value, numbers.Integral):
         return f"{value:,}"
     return f"{value:,.6g}" if abs(value) >= 1e-4 or value == 0 else f"{value:.3g}"
 
@@ -195,6 +196,8 @@ def _print_detail(key: str, value: Any) -> None:
 
 
 def _json_default(obj: Any) -> Any:
+    import numpy as np
+
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):
@@ -221,6 +224,8 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
 @arguments(_sample_args)
 def cmd_sample(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from animkit.anim.evaluate import evaluate
 
     out = Path(args.out)
