@@ -18,8 +18,9 @@ HEAVY = ["moderngl", "pyglet", "pygltflib", "imageio", "PIL", "numba", "scipy", 
 
 
 def imported_after(code: str) -> set[str]:
-    """Top-level package names in sys.modules after running ``code`` in a fresh interpreter."""
-    script = f"{code}\nimport json, sys\nprint(json.dumps(sorted({{m.split('.')[0] for m in sys.modules}})))"
+    """Top-level package names, and animkit's own modules, in sys.modules after ``code`` in a fresh interpreter."""
+    script = (f"{code}\nimport json, sys\n"
+              "print(json.dumps(sorted({m if m.startswith('animkit') else m.split('.')[0] for m in sys.modules})))")
     proc = subprocess.run([sys.executable, "-c", script], cwd=REPO, capture_output=True, text=True, timeout=120,
                           env={"PYTHONPATH": str(REPO / "src"), "PATH": ""})
     assert proc.returncode == 0, proc.stderr
@@ -45,3 +46,15 @@ def test_help_runs():
     proc = subprocess.run([sys.executable, "-m", "animkit", "--help"], capture_output=True, text=True, timeout=120,
                           env={"PYTHONPATH": str(REPO / "src"), "PATH": ""})
     assert proc.returncode == 0 and "formats" in proc.stdout and "convert" in proc.stdout
+
+
+def test_info_on_a_file_loads_no_runtime(tmp_path):
+    # every format module is imported to sniff the file; none may pull in animkit.anim or animkit.ops
+    from test_cli import FRAMES_X
+
+    path = tmp_path / "frames.x"
+    path.write_text(FRAMES_X)
+    loaded = imported_after("import animkit, animkit.info, animkit.io.registry as r; r.formats(); "
+                            f"animkit.info.describe(animkit.load({str(path)!r}, ticks_per_second=30))")
+    assert not {m for m in loaded if m.startswith(("animkit.anim", "animkit.ops"))}, sorted(loaded)
+    assert not loaded & set(HEAVY)

@@ -23,7 +23,6 @@ from typing import Any
 
 import numpy as np
 
-from animkit.anim import tcb
 from animkit.errors import FormatError
 from animkit.io.tds.editor import EditorData
 from animkit.io.tds.keyframer import REPEAT, SMOOTH, Keyframer, KfNode, Track
@@ -95,11 +94,15 @@ def _times(track: Track, fps: float) -> np.ndarray:
 
 def track_sampler(track: Track, kind: str, fps: float) -> Sampler:
     """A sampler for a position / scale / roll track of two or more keys."""
+    from animkit.anim import tcb  # here: animkit.anim imports the whole runtime, which loading a file does not need
+
     return tcb.make_vector_sampler(_times(track, fps), track.values, track.tcb, bool(track.flags & SMOOTH))
 
 
 def rotation_sampler(track: Track, fps: float) -> tuple[Sampler, np.ndarray]:
     """Accumulated absolute quaternions and their (squad) sampler."""
+    from animkit.anim import tcb
+
     quats = tcb.accumulate_rotations(track.values[:, 0], track.values[:, 1:4])
     return tcb.make_rotation_sampler(_times(track, fps), quats, track.values[:, 0], track.tcb,
                                      bool(track.flags & SMOOTH)), quats

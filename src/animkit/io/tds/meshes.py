@@ -15,7 +15,6 @@ import numpy as np
 
 from animkit.io.paths import resolve_inside
 from animkit.io.tds.editor import MaterialEntry, TriObject
-from animkit.ops.normals import compute_normals
 from animkit.scene.model import Material, Mesh
 
 
@@ -91,6 +90,8 @@ def _mesh(obj: TriObject, positions: np.ndarray, faces: np.ndarray, keep: np.nda
         groups = more["smoothing_groups"]
     mesh = Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
                 material=None if material < 0 else int(material), extras={**extras, **more})
+    from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
+
     # normals from the smoothing groups; vertices split where their faces' groups differ
     return compute_normals(mesh, groups)
 
