@@ -63,7 +63,7 @@ def test_errors_are_one_line_with_status_2(tmp_path):
 def test_sample_writes_exactly_the_name_given_with_names_and_triangles(tmp_path, capsys):
     out = tmp_path / "pose.txt"  # np.savez alone would write pose.txt.npz
     assert main(["sample", "--demo", "--time", "0.5", "-o", str(out)]) == 0
-    assert capsys.readouterr().out.startswith(f"wrote {out} (an .npz archive): 1 meshes, ")
+    assert capsys.readouterr().out.startswith(f"wrote {out} (an .npz archive): 1 mesh, 20 nodes at t=0.5 s")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["pose.txt"]
     data = np.load(out)
     assert data["node_names"][0] == "pelvis" and data["node_names"].shape == (data["node_world"].shape[0],)

@@ -133,7 +133,7 @@ def test_png_range_names_the_numbered_files(gl: None, tmp_path: Path, capsys: py
     out = tmp_path / "new" / "f.png"  # the folder is made
     assert main(["render", "--demo", "-o", str(out), "--start", "0", "--end", "0.3", "--fps", "10", "--size", "32x32"]) == 0
     first, last = out.parent / "f_0000.png", out.parent / "f_0003.png"
-    assert capsys.readouterr().out.startswith(f"wrote 4 files {first} ... {last}: 4 frame(s) of 'walk' at 32x32")
+    assert capsys.readouterr().out.startswith(f"wrote 4 files {first} ... {last}: 4 frames of 'walk' at 32x32")
     assert sorted(p.name for p in out.parent.iterdir()) == ["f_0000.png", "f_0001.png", "f_0002.png", "f_0003.png"]
 
 

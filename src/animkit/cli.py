@@ -145,9 +145,9 @@ def cell_text(value: Any) -> str:
     return f"{value:,.6g}" if abs(value) >= 1e-4 or value == 0 else f"{value:.3g}"
 
 
-def plural(count: int, noun: str) -> str:
-    """'1 node', '3 nodes', '1,024 nodes'."""
-    return f"{count:,} {noun}{'' if count == 1 else 's'}"
+def plural(count: int, noun: str, nouns: str | None = None) -> str:
+    """'1 node', '3 nodes', '1,024 nodes'; ``nouns`` where the plural is not noun + s ('meshes')."""
+    return f"{count:,} {noun if count == 1 else nouns or noun + 's'}"
 
 
 # -- info ---------------------------------------------------------------------------------------
@@ -245,7 +245,8 @@ def cmd_sample(args: argparse.Namespace) -> int:
     with open(out, "wb") as fh:  # exactly this name: np.savez would add .npz to any other
         np.savez(fh, **arrays)
     kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
-    print(f"wrote {out}{kind}: {len(frame.meshes)} meshes, {frame.node_world.shape[0]} nodes at t={args.time:g} s")
+    print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
+          f"{plural(frame.node_world.shape[0], 'node')} at t={args.time:g} s")
     return 0
 
 

@@ -11,7 +11,7 @@ import argparse
 from pathlib import Path
 from typing import Any
 
-from animkit.cli import open_scene, pick_animation
+from animkit.cli import open_scene, pick_animation, plural
 from animkit.errors import AnimkitError
 from animkit.scene.model import Animation, Scene
 
@@ -85,7 +85,7 @@ def run_render(args: argparse.Namespace) -> int:
         clip = anim.name if anim is not None else "rest pose"
         files = report["files"]
         written = files[0] if len(files) == 1 else f"{len(files)} files {files[0]} ... {files[-1]}"
-        print(f"wrote {written}: {report['frames']} frame(s) of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
+        print(f"wrote {written}: {plural(report['frames'], 'frame')} of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
               f"{report['frames_per_second']:.1f} frames/s")
     return 0
 
