@@ -92,7 +92,7 @@ def test_mixer_matches_evaluate_on_the_demo_character():
     mixer.update(0.37)
     ours = mixer.evaluate()
     ref = animkit.evaluate(scene, "walk", 0.37)
-    np.testing.assert_allclose(ours.node_world, ref.node_world, atol=1e-9)
+    np.testing.assert_allclose(ours.node_world, ref.node_world, atol=1e-6)  # the compiled pose: float32 slerp constants
     np.testing.assert_allclose(ours.meshes[0].positions, ref.meshes[0].positions, atol=1e-5)
     # a crossfade into the wave changes the arms but stays a valid, finite pose
     mixer.crossfade("wave", 0.3)

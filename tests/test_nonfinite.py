@@ -81,3 +81,22 @@ def test_bvh_channels_and_offsets_must_be_finite(tmp_path, value: str) -> None:
         with pytest.raises(FormatError, match="not a finite number") as info:
             animkit.load(path)
         assert "bad.bvh" in str(info.value) and "line" in str(info.value)
+
+
+@pytest.mark.parametrize("value", ["nan", "inf", "-inf"])
+def test_cli_times_must_be_finite(tmp_path, capsys, value: str) -> None:
+    for argv in (["sample", "--demo", f"--time={value}", "-o", str(tmp_path / "p.npz")],
+                 ["render", "--demo", f"--time={value}", "-o", str(tmp_path / "p.png")]):
+        assert main(argv) == 2
+        err = capsys.readouterr().err
+        assert f"'{value}' is not a finite number" in err and len(err.strip().splitlines()) == 1
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_a_time_outside_the_clip_says_once_that_it_was_clamped(tmp_path, capsys) -> None:
+    out = tmp_path / "p.npz"
+    assert main(["sample", "--demo", "--animation", "walk", "--time", "99", "-o", str(out)]) == 0
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "--time 99 s is outside the clip 'walk'" in err[0] and "clamped, the last key" in err[0]
+    assert main(["sample", "--demo", "--animation", "walk", "--time", "0.5", "-o", str(out), "--force"]) == 0
+    assert capsys.readouterr().err == ""

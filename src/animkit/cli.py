@@ -12,7 +12,7 @@ import numbers
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NoReturn
 
 from animkit.errors import AnimkitError
 
@@ -51,7 +51,7 @@ def add_source(p: argparse.ArgumentParser) -> None:
 
 def add_load_options(p: argparse.ArgumentParser) -> None:
     """Loader options a command passes on to ``animkit.load`` (see ``load_model``)."""
-    p.add_argument("--ticks-per-second", type=float, metavar="N",
+    p.add_argument("--ticks-per-second", type=finite_float, metavar="N",
                    help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
 
 
@@ -82,6 +82,39 @@ def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Sc
             raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
         options["ticks_per_second"] = rate
     return animkit.load(path, **options)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its errors as one line (and where to find the usage), exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (``nan`` and ``inf`` parse as floats, but are no times or rates)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def clip_warning(animation: Any, time: float) -> None:
+    """Say once (a warning) when ``time`` lies outside the clip: sampling holds the first / last key there."""
+    import warnings
+
+    if animation is None or not animation.samplers:
+        return
+    start, end = animation.start, animation.duration
+    if time < start - 1e-9 or time > end + 1e-9:
+        held = "first" if time < start else "last"
+        warnings.warn(f"--time {time:g} s is outside the clip {animation.name!r} ({start:g}..{end:g} s): "
+                      f"clamped, the {held} key's pose is shown", UserWarning, stacklevel=2)
 
 
 class UsageError(AnimkitError):
@@ -215,7 +248,7 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--animation", help="animation name or index (default: the first)")
     p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
     p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
-    p.add_argument("--time", type=float, required=True, help="clip time in seconds")
+    p.add_argument("--time", type=finite_float, required=True, help="clip time in seconds")
     p.add_argument("-o", "--out", required=True, help="output file, written as .npz (node_world, node_names, "
                    "mesh_<i>_positions / _normals / _triangles / _name)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
@@ -232,7 +265,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
-    frame = evaluate(scene, pick_animation(scene, args), args.time)
+    anim = pick_animation(scene, args)
+    clip_warning(anim, args.time)
+    frame = evaluate(scene, anim, args.time)
     arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
               "time": np.float64(args.time)}
     for i, mf in enumerate(frame.meshes):
@@ -241,8 +276,9 @@ def cmd_sample(args: argparse.Namespace) -> int:
         arrays[f"mesh_{i}_triangles"] = scene.meshes[mf.mesh].indices
         if mf.normals is not None:
             arrays[f"mesh_{i}_normals"] = mf.normals
-    out.parent.mkdir(parents=True, exist_ok=True)
-    with open(out, "wb") as fh:  # exactly this name: np.savez would add .npz to any other
+    from animkit.io.atomic import atomic_file
+
+    with atomic_file(out, overwrite=args.force) as tmp, open(tmp, "wb") as fh:  # np.savez would add .npz to a name
         np.savez(fh, **arrays)
     kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
     print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
@@ -256,7 +292,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
 def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", default="demo-out", help="folder for the frames (default: demo-out)")
     p.add_argument("--animation", default="walk", help="clip to play (walk or wave)")
-    p.add_argument("--fps", type=float, default=30.0, help="baking and playback rate")
+    p.add_argument("--fps", type=finite_float, default=30.0, help="baking and playback rate")
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--force", action="store_true", help="overwrite files already in --out")
     p.add_argument("--no-video", dest="video", action="store_false", help="skip the video (faster)")
@@ -335,7 +371,7 @@ def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  #
 
     max_influences = args.max_influences
     if not show:
-        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src)
+        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src, overwrite=args.force)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
@@ -350,7 +386,7 @@ def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  #
         def progress(stage: str, done: int, total: int) -> None:
             bar.update(task, description=stage, completed=done, total=max(total, 1))
 
-        return write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress)
+        return write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress, overwrite=args.force)
 
 
 # -- render / view ------------------------------------------------------------------------------
@@ -377,10 +413,10 @@ def _render_args(p: argparse.ArgumentParser) -> None:
     _picture_args(p, "512x512")
     p.add_argument("-o", "--out", required=True, help="output .png (one time, or numbered frames), .gif or .mp4")
     when = p.add_mutually_exclusive_group()
-    when.add_argument("--time", type=float, help="one clip time in seconds")
-    when.add_argument("--start", type=float, help="first clip time of a range (default: clip start)")
-    p.add_argument("--end", type=float, help="last clip time of a range (default: clip end)")
-    p.add_argument("--fps", type=float, default=30.0, help="frames per second of a range / video (default 30)")
+    when.add_argument("--time", type=finite_float, help="one clip time in seconds")
+    when.add_argument("--start", type=finite_float, help="first clip time of a range (default: clip start)")
+    p.add_argument("--end", type=finite_float, help="last clip time of a range (default: clip end)")
+    p.add_argument("--fps", type=finite_float, default=30.0, help="frames per second of a range / video (default 30)")
     p.add_argument("--view", choices=["front", "side", "orbit"], default="front",
                    help="camera: front (+Z), side (+X) or orbit (turns once around over a video)")
     p.add_argument("--no-ground", action="store_true", help="no checker floor")
@@ -399,7 +435,7 @@ def cmd_render(args: argparse.Namespace) -> int:
 
 def _view_args(p: argparse.ArgumentParser) -> None:
     _picture_args(p, "960x720")
-    p.add_argument("--speed", type=float, default=1.0, help="playback speed (default 1)")
+    p.add_argument("--speed", type=finite_float, default=1.0, help="playback speed (default 1)")
     p.add_argument("--frames", type=int, help="stop after this many frames (scripted runs, tests)")
     p.add_argument("--screenshot", help="with --frames: save the last frame to this PNG")
 
@@ -422,7 +458,7 @@ def _compare_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--animation", help="animation name or index (default: the first)")
     p.add_argument("--legs", help="Quake 3 player: legs clip, combined with --torso")
     p.add_argument("--torso", help="Quake 3 player: torso clip, combined with --legs")
-    p.add_argument("--fps", type=float, default=30.0, help="rate of the baked frames (default 30)")
+    p.add_argument("--fps", type=finite_float, default=30.0, help="rate of the baked frames (default 30)")
     p.add_argument("--repeats", type=int, default=5, help="timing rounds (default 5)")
     p.add_argument("--json", action="store_true", help="one JSON object")
 
@@ -493,7 +529,7 @@ PICTURE_OUTPUTS = [{"command": "render", "extensions": [".png", ".gif", ".mp4"],
 def build_parser() -> argparse.ArgumentParser:
     from animkit import __version__
 
-    parser = argparse.ArgumentParser(prog="animkit", description="game-character animation toolkit")
+    parser = OneLineParser(prog="animkit", description="game-character animation toolkit")
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
     parser.add_argument("--debug", action="store_true", help="on an error, show its traceback too")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
@@ -515,7 +551,7 @@ def _show_warning(command: str) -> Callable[..., None]:
 
     def show(message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None,
              line: str | None = None) -> None:
-        print(f"animkit {command}: warning: {_one_line(message)}", file=file or sys.stderr)
+        print(f"animkit {command}: warning: {_one_line(message, 2000)}", file=file or sys.stderr)
 
     return show
 

@@ -39,6 +39,7 @@ from animkit.compare import (
     skeletal_memory,
 )
 from animkit.demo.character import build_character
+from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
 from animkit.scene.model import Animation, Mesh, Scene
 
@@ -119,12 +120,15 @@ def write_video(out_dir: Path, baked: Scene, frames: BakedFrames, force: bool,
     return write_demo_video(out_dir, scene, anim, baked, fps=30.0, force=force, name=VIDEO)
 
 
-def write_frames(out_dir: Path, mesh: Mesh, frames: BakedFrames, play: np.ndarray, skeletal_play: np.ndarray) -> dict[str, str]:
+def write_frames(out_dir: Path, mesh: Mesh, frames: BakedFrames, play: np.ndarray, skeletal_play: np.ndarray,
+                 outputs: Outputs) -> dict[str, str]:
     """Write skeletal.npz (skeletal playback at the times ``play``) and baked.npz (stored frames + their lerp playback)."""
-    np.savez(out_dir / "skeletal.npz", times=play, positions=skeletal_play, indices=mesh.indices)
-    np.savez(out_dir / "baked.npz", times=frames.times, positions=frames.positions, normals=frames.normals,
-             play_times=play, play_positions=lerp_positions(frames, play),
-             indices=mesh.indices, uvs=mesh.uvs, colors=mesh.colors)
+    with open(outputs.reserve(out_dir / "skeletal.npz"), "wb") as fh:
+        np.savez(fh, times=play, positions=skeletal_play, indices=mesh.indices)
+    with open(outputs.reserve(out_dir / "baked.npz"), "wb") as fh:
+        np.savez(fh, times=frames.times, positions=frames.positions, normals=frames.normals,
+                 play_times=play, play_positions=lerp_positions(frames, play),
+                 indices=mesh.indices, uvs=mesh.uvs, colors=mesh.colors)
     return {"skeletal": str(out_dir / "skeletal.npz"), "baked": str(out_dir / "baked.npz")}
 
 
@@ -222,13 +226,14 @@ def run_demo(
         "max_distance": agreement(frames, baked, skeletal_frames, mid, skeletal_mid),
     }
     report.update(measure(scene, anim, frames, baked, repeats))
-    out_dir.mkdir(parents=True, exist_ok=True)
-    report["files"] = write_frames(out_dir, mesh, frames, play, skeletal_play)
-    video_path = write_video(out_dir, baked, frames, force, scene, anim) if video else None
-    report["video"] = None if video_path is None else str(video_path)
-    report["files"]["report"] = str(out_dir / "report.json")
-    report["elapsed_s"] = time.perf_counter() - started
-    (out_dir / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    with Outputs(overwrite=force) as outputs:  # the folder's files appear together, or (error, Ctrl-C) not at all
+        report_tmp = outputs.reserve(out_dir / "report.json")  # reserved first: moved into place last
+        report["files"] = write_frames(out_dir, mesh, frames, play, skeletal_play, outputs)
+        video_path = write_video(out_dir, baked, frames, force, scene, anim) if video else None
+        report["video"] = None if video_path is None else str(video_path)
+        report["files"]["report"] = str(out_dir / "report.json")
+        report["elapsed_s"] = time.perf_counter() - started
+        report_tmp.write_text(json.dumps(report, indent=2) + "\n")
     if not quiet:
         print_report(report)
     return report

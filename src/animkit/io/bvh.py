@@ -84,7 +84,8 @@ class _Tokens:
         try:
             value = float(tok)
         except ValueError:
-            value = float("nan")
+            self.i -= 1
+            raise self.error(f"{what}: {tok[:40]!r} is not a number") from None
         if not math.isfinite(value):  # 'inf' and 'nan' parse as floats but are no numbers of a skeleton
             self.i -= 1
             raise self.error(f"{what}: {tok[:40]!r} is not a finite number")

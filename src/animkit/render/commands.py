@@ -58,6 +58,9 @@ def render_times(args: argparse.Namespace, animation: Animation | None, suffix: 
     from animkit.render.video import clip_times
 
     if args.time is not None:
+        from animkit.cli import clip_warning
+
+        clip_warning(animation, args.time)
         return np.array([args.time])
     start = animation.start if animation is not None else 0.0
     if args.start is None and args.end is None:

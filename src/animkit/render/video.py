@@ -8,6 +8,7 @@ writes one image, with several it writes ``name_0000.png``, ``name_0001.png`` ..
 
 from __future__ import annotations
 
+import contextlib
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -17,6 +18,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import require
+from animkit.io.atomic import Outputs
 from animkit.render.camera import animation_bounds, framed_camera
 from animkit.render.context import offscreen_context
 from animkit.render.renderer import Renderer
@@ -51,21 +53,24 @@ class _Writer:
 
     def __init__(self, path: Path, fps: float, count: int, size: tuple[int, int], force: bool = False) -> None:
         self.path, self.fps, self.count, self.kind = path, fps, count, path.suffix.lower()
-        if self.kind == ".png" and count > 1 and not force:
-            taken = [str(self.numbered(i)) for i in range(count) if self.numbered(i).exists()]
-            if taken:
-                raise FileExistsError(f"{taken[0]} exists; pass --force to overwrite it")
+        self.outputs = Outputs(overwrite=force)  # temporaries, renamed into place by finish(), removed by abort()
+        for target in self.targets():
+            self.outputs.check(target)  # every name refused before a frame is written
         self.gif: list[Any] = []
         self.index = 0
         self.mp4 = None
-        path.parent.mkdir(parents=True, exist_ok=True)
+        if self.kind == ".mp4" and (size[0] % 2 or size[1] % 2):
+            raise ValueError(f"MP4 (H.264, yuv420p) needs an even width and height, got {size[0]}x{size[1]}")
+        self.tmp = None if self.kind == ".png" and count > 1 else self.outputs.reserve(path)
         if self.kind == ".mp4":
-            if size[0] % 2 or size[1] % 2:
-                raise ValueError(f"MP4 (H.264, yuv420p) needs an even width and height, got {size[0]}x{size[1]}")
-            ffmpeg = require("imageio_ffmpeg", "MP4 output", "render")
-            self.mp4 = ffmpeg.write_frames(str(path), size, fps=fps, codec="libx264", pix_fmt_out="yuv420p",
-                                           quality=7, macro_block_size=1, ffmpeg_log_level="error")
-            self.mp4.send(None)
+            try:
+                ffmpeg = require("imageio_ffmpeg", "MP4 output", "render")
+                self.mp4 = ffmpeg.write_frames(str(self.tmp), size, fps=fps, codec="libx264", pix_fmt_out="yuv420p",
+                                               quality=7, macro_block_size=1, ffmpeg_log_level="error")
+                self.mp4.send(None)
+            except BaseException:
+                self.abort()
+                raise
 
     def append(self, image: np.ndarray) -> None:
         if self.mp4 is not None:
@@ -73,9 +78,13 @@ class _Writer:
         elif self.kind == ".gif":
             self.gif.append(_pil().fromarray(image).quantize(colors=255, method=2, dither=0))
         else:
-            target = self.path if self.count == 1 else self.numbered(self.index)
+            target = self.tmp if self.tmp is not None else self.outputs.reserve(self.numbered(self.index))
             _pil().fromarray(image).save(target, optimize=True)
         self.index += 1
+
+    def targets(self) -> list[Path]:
+        """Every file this writer will make."""
+        return [self.numbered(i) for i in range(self.count)] if self.kind == ".png" and self.count > 1 else [self.path]
 
     def numbered(self, index: int) -> Path:
         """name_0000.png ... for a PNG sequence."""
@@ -87,12 +96,23 @@ class _Writer:
             return [self.numbered(i) for i in range(self.index)]
         return [self.path] if self.index else []
 
-    def close(self) -> None:
+    def finish(self) -> None:
+        """Close the encoders and move every file into place."""
         if self.mp4 is not None:
             self.mp4.close()
+            self.mp4 = None
         elif self.gif:
-            self.gif[0].save(self.path, save_all=True, append_images=self.gif[1:], loop=0,
+            self.gif[0].save(self.tmp, save_all=True, append_images=self.gif[1:], loop=0,
                              duration=max(int(round(1000.0 / self.fps)), 20), disposal=1)
+        self.outputs.commit()
+
+    def abort(self) -> None:
+        """Stop (after an error or Ctrl-C): nothing of this output is left, what existed is untouched."""
+        if self.mp4 is not None:
+            with contextlib.suppress(Exception):
+                self.mp4.close()
+            self.mp4 = None
+        self.outputs.discard()
 
 
 def _pil() -> Any:
@@ -142,8 +162,9 @@ def render_to_file(
     width, height = size[0] * len(panels), size[1]
     writer = _Writer(path, fps, int(times.size), (width, height), force)
     views = []
-    ctx = offscreen_context()
+    ctx = None
     try:  # a renderer that fails to build still closes the writer and frees the others
+        ctx = offscreen_context()
         for p in panels:
             images = load_textures(p.scene, p.model_path) if textures else None
             renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx, method=method)
@@ -161,11 +182,15 @@ def render_to_file(
                     images.append(caption(img, p.label))
                 writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
                 advance()
+        writer.finish()
+    except BaseException:  # any error or Ctrl-C: no half-written video or frame run stays
+        writer.abort()
+        raise
     finally:
-        writer.close()
         for _, renderer, _ in views:
             renderer.release()
-        ctx.release()
+        if ctx is not None:
+            ctx.release()
     seconds = clock.perf_counter() - started
     return {"path": str(path), "files": [str(f) for f in writer.files()], "frames": int(times.size), "seconds": seconds,
             "frames_per_second": times.size / seconds if seconds > 0 else float("inf"), "size": [width, height]}

@@ -21,6 +21,7 @@ from urllib.parse import quote
 import numpy as np
 
 from animkit.errors import MissingDependencyError, require
+from animkit.io.atomic import Outputs
 from animkit.io.gltf.accessors import BufferBuilder
 from animkit.scene.model import Material, Scene
 
@@ -49,7 +50,9 @@ def image_bytes(path: Path) -> tuple[bytes, str, str]:
 class Images:
     """Adds each distinct source image once, embedded (.glb) or as a file beside a .gltf."""
 
-    def __init__(self, gltf: Any, builder: BufferBuilder, out: Path, binary: bool, source: Path | None) -> None:
+    def __init__(self, gltf: Any, builder: BufferBuilder, out: Path, binary: bool, source: Path | None,
+                 outputs: Outputs) -> None:
+        self.outputs = outputs
         self.gltf, self.builder, self.out, self.binary = gltf, builder, out, binary
         self.source = source
         self.by_source: dict[Any, int] = {}
@@ -73,10 +76,12 @@ class Images:
         else:
             name = self._file_name(stem, ext)
             target = self.out.parent / name
-            if source is not None and source.suffix.lower() == ext and source.resolve() != target.resolve():
-                shutil.copyfile(source, target)
-            elif source is None or source.resolve() != target.resolve():
-                target.write_bytes(data)
+            if source is None or source.resolve() != target.resolve():  # else: the texture is already there
+                tmp = self.outputs.reserve(target)
+                if source is not None and source.suffix.lower() == ext:
+                    shutil.copyfile(source, tmp)
+                else:
+                    tmp.write_bytes(data)
             image = pygltflib.Image(uri=quote(name), name=stem)
         self.gltf.images.append(image)
         self.gltf.textures.append(pygltflib.Texture(source=len(self.gltf.images) - 1))
@@ -149,9 +154,10 @@ def write_material(images: Images, m: int, mat: Material, lost: list[str]) -> An
 
 
 def write_materials(gltf: Any, builder: BufferBuilder, scene: Scene, out: Path, binary: bool, lost: list[str],
-                    source: Path | None = None) -> None:
-    """All materials; ``source`` is the model file (relative texture paths are found from there)."""
-    images = Images(gltf, builder, out, binary, source)
+                    source: Path | None = None, outputs: Outputs | None = None) -> None:
+    """All materials; ``source`` is the model file (relative texture paths are found from there);
+    ``outputs``: where a .gltf's texture files are reserved (written with the model as one unit)."""
+    images = Images(gltf, builder, out, binary, source, outputs or Outputs(overwrite=True))
     dropped = 0
     for m, mat in enumerate(scene.materials):
         gltf.materials.append(write_material(images, m, mat, lost))

@@ -33,10 +33,12 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import LossyConversionWarning
+from animkit.io.atomic import Outputs
 from animkit.io.gltf.accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, BufferBuilder
 from animkit.io.gltf.animation import write_animations
 from animkit.io.gltf.materials import write_materials
 from animkit.scene.model import Mesh, Scene
+from animkit.scene.validate import require_finite
 
 Progress = Callable[[str, int, int], None]
 
@@ -310,7 +312,7 @@ def build(scene: Scene, path: Path, binary: bool, options: dict[str, Any],
         gltf.meshes.append(write_mesh(builder, scene, m, m in skinned_use, options, report.lost))
     carrier = write_nodes(gltf, scene, mesh_index, report)
     write_skins(gltf, builder, scene)
-    write_materials(gltf, builder, scene, path, binary, report.lost, options.get("source"))
+    write_materials(gltf, builder, scene, path, binary, report.lost, options.get("source"), options.get("outputs"))
     report.animations = write_animations(gltf, builder, scene, carrier, options, report.lost, progress)
     roots = [i for i, n in enumerate(scene.nodes) if n.parent < 0]
     grouped = split_skeleton_roots(scene)
@@ -325,14 +327,17 @@ def build(scene: Scene, path: Path, binary: bool, options: dict[str, Any],
 
 def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int | None = None,
                resample_rate: float = 60.0, source: str | os.PathLike[str] | None = None,
-               progress: Progress | None = None) -> ExportReport:
+               progress: Progress | None = None, overwrite: bool = True) -> ExportReport:
     """Write ``scene`` as .glb (one binary file) or .gltf (+ .bin and textures beside it).
 
     max_influences : None keeps every joint influence (extra JOINTS_n / WEIGHTS_n
     sets); 4 keeps the strongest four, renormalised.  resample_rate : keys per
     second when an interpolation glTF lacks is resampled as LINEAR.  source : the
     model file or folder the scene came from (relative texture paths are found from
-    there; default: ``scene.extras["source_path"]`` when a loader set it).
+    there; default: ``scene.extras["source_path"]`` when a loader set it).  The model,
+    its .bin and its textures are written as one unit (``animkit.io.atomic.Outputs``:
+    temporaries renamed into place at the end, removed on any error or Ctrl-C);
+    ``overwrite=False`` refuses, before writing anything, when any of them exists.
     """
     import pygltflib
 
@@ -340,26 +345,28 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
     binary = path.suffix.lower() == ".glb"
     if source is None and isinstance(scene.extras.get("source_path"), str | os.PathLike):
         source = scene.extras["source_path"]
-    options = {"max_influences": max_influences, "resample_rate": resample_rate,
-               "source": None if source is None else Path(source)}
-    path.parent.mkdir(parents=True, exist_ok=True)  # textures of a .gltf are written beside it while building
-    gltf, blob, report = build(scene, path, binary, options, progress)
-    if progress:
-        progress("writing", 0, 1)
-    tmp = path.with_name(path.name + ".part")
-    if blob:
-        gltf.buffers = [pygltflib.Buffer(byteLength=len(blob))]
-    if binary:
+    require_finite(scene, f"{path}: not written")  # NaN / infinity never reach the JSON or the buffers
+    with Outputs(overwrite) as outputs:
+        tmp = outputs.reserve(path)  # reserved first: renamed into place last, after its sidecars
+        if not binary and not overwrite:
+            outputs.check(path.parent / (path.stem + ".bin"))  # refused before any texture is written
+        options = {"max_influences": max_influences, "resample_rate": resample_rate,
+                   "source": None if source is None else Path(source), "outputs": outputs}
+        gltf, blob, report = build(scene, path, binary, options, progress)
+        if progress:
+            progress("writing", 0, 1)
         if blob:
-            gltf.set_binary_blob(blob)
-        gltf.save_binary(str(tmp))
-    else:
-        if blob:
-            bin_name = path.stem + ".bin"
-            (path.parent / bin_name).write_bytes(blob)
-            gltf.buffers[0].uri = bin_name
-        tmp.write_text(gltf.to_json(separators=(",", ":")), encoding="utf-8")
-    os.replace(tmp, path)
+            gltf.buffers = [pygltflib.Buffer(byteLength=len(blob))]
+        if binary:
+            if blob:
+                gltf.set_binary_blob(blob)
+            gltf.save_binary(str(tmp))
+        else:
+            if blob:
+                bin_name = path.stem + ".bin"
+                outputs.reserve(path.parent / bin_name).write_bytes(blob)
+                gltf.buffers[0].uri = bin_name
+            tmp.write_text(gltf.to_json(separators=(",", ":")), encoding="utf-8")
     report.bytes = path.stat().st_size
     if progress:
         progress("writing", 1, 1)
