@@ -68,13 +68,13 @@ def anchor_scene(c: dict) -> Scene:
 
 
 def rows_for(stats: dict, ref: str, names: list[tuple[str, str]]) -> list[list[str]]:
-    """Table rows: label, median us, ratio to the reference's median."""
-    base = stats[ref]["ns_median"]
-    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00"]]
+    """Table rows: label, median us, ratio of medians, ratio of minima (the better estimate on a busy machine)."""
+    base, floor = stats[ref]["ns_median"], stats[ref]["ns_min"]
+    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00", "1.00"]]
     for key, label in names:
         if key in stats:
-            m = stats[key]["ns_median"]
-            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}"])
+            m, lo = stats[key]["ns_median"], stats[key]["ns_min"]
+            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}", f"{lo / floor:.2f}"])
     return out
 
 
@@ -82,13 +82,13 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
     lib, ext = cref.CLib(), cref.CExtra()
     rounds = 3 if quick else 5
     per = 0.04 if quick else 0.08
-    rows: list[list[str]] = [["what", "median us", "x C"]]
+    rows: list[list[str]] = [["what", "median us", "x C (median)", "x C (min)"]]
     results: dict = {}
 
     def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]]) -> None:
         stats = cref.interleaved(fns, rounds=rounds, per_round_time=per)
-        results[title] = {k: v["ns_median"] for k, v in stats.items()}
-        rows.append([title, "", ""])
+        results[title] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
+        rows.append([title, "", "", ""])
         rows.extend(rows_for(stats, ref, names))
 
     # ---- anchor pose and crowd
@@ -196,16 +196,16 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
     t = 0.5 * walk.duration + 0.013  # between two frames: two frames in play
     stats = cref.interleaved({"skeletal": lambda: sk.evaluate(t), "explicit": lambda: ex.evaluate(t)},
                              rounds=rounds, per_round_time=per)
-    results["demo"] = {k: v["ns_median"] for k, v in stats.items()}
-    rows.append(["demo walk: explicit (baked, frame lerp) vs skeletal", "", ""])
+    results["demo"] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
+    rows.append(["demo walk: explicit (baked, frame lerp) vs skeletal", "", "", ""])
     rows.extend(rows_for(stats, "skeletal", [("explicit", "explicit Player.evaluate")]))
     rows[-2][0] = "  skeletal Player.evaluate (reference)"
     short, long = bake(demo, walk, fps=300.0 / walk.duration), bake(demo, walk, fps=3000.0 / walk.duration)
     ps, pl = Player(short), Player(long)
     stats = cref.interleaved({"300": lambda: ps.evaluate(t), "3000": lambda: pl.evaluate(t)}, rounds=rounds, per_round_time=per)
-    results["baked_frames"] = {k: v["ns_median"] for k, v in stats.items()}
+    results["baked_frames"] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
     rows.append([f"baked vertex animation: {long.meshes[0].num_morph_targets} vs "
-                 f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", ""])
+                 f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", "", ""])
     rows.extend(rows_for(stats, "300", [("3000", "3,000 frames")]))
     rows[-2][0] = "  300 frames (reference)"
     return rows, results
@@ -221,7 +221,7 @@ def main() -> None:
     rows, results = run(args.quick, not args.no_numpy)
     print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}")
     print(table(rows))
-    print("wrote", write_json("runtime", {"ns_median": results}))
+    print("wrote", write_json("runtime", {"ns": results}))
 
 
 if __name__ == "__main__":
