@@ -471,7 +471,10 @@ def cmd_compare(args: argparse.Namespace) -> int:
     if not args.fps > 0:
         raise UsageError(f"--fps must be positive, got {args.fps}")
     scene = open_scene(args)
-    report = compare_scene(scene, pick_animation(scene, args), fps=args.fps, repeats=max(1, args.repeats))
+    from animkit.progress import steps
+
+    with steps("compare", 3, enabled=not args.json) as step:
+        report = compare_scene(scene, pick_animation(scene, args), fps=args.fps, repeats=max(1, args.repeats), step=step)
     if args.json:
         print(json.dumps(report, indent=2))
         return 0

@@ -177,7 +177,7 @@ def scene_memory(scene: Scene, animation: Animation, frames: list[BakedFrames]) 
 
 
 def compare_scene(scene: Scene, animation: Animation | str | int | None = None, fps: float = 30.0,
-                  repeats: int = 5, max_times: int = 32) -> dict[str, Any]:
+                  repeats: int = 5, max_times: int = 32, step: Callable[[str], None] | None = None) -> dict[str, Any]:
     """The study's comparison on any animated scene: bake every mesh instance at ``fps``,
     then measure agreement, memory and median CPU time per frame of both methods.
 
@@ -188,6 +188,7 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     ``memory_bytes``, ``time_per_frame_us`` (``skeletal``: ``Player.evaluate`` of the scene;
     ``explicit``: ``Player.evaluate`` of the baked scene; ``explicit_frame_lerp``: interval
     search + bare frame lerp of every instance) and ``conclusion`` (see ``conclusion``).
+    ``step(description)`` is called as each of the 3 stages ends (progress).
     """
     from animkit.anim.evaluate import resolve_animation
     from animkit.ops.bake import bake, frame_times, sample_instances
@@ -205,6 +206,8 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     mid = 0.5 * (times[1:] + times[:-1]) if times.size > 1 else times
     mid = mid[:: max(1, int(np.ceil(mid.size / max_times)))]
     baked = bake(scene, anim, fps, frames=frames)  # the explicit player: morph targets + weights channel
+    step = step or (lambda _description: None)
+    step(f"baked {times.size} frames of {len(frames)} mesh instance(s)")
     skeletal, explicit = Player(scene, anim), Player(baked, baked.animations[0])
     at_frames = between = 0.0
     for t in times[:: max(1, int(np.ceil(times.size / max_times)))].tolist():
@@ -214,6 +217,7 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     for t in mid.tolist():
         live = skeletal.evaluate(t).meshes
         between = max([between] + [_max_abs(f.at(t), mf.positions) for f, mf in zip(frames, live, strict=True)])
+    step("compared the two methods' vertices")
     lo = np.min([f.positions[0].min(axis=0) for f in frames if f.positions.shape[1]], axis=0)
     hi = np.max([f.positions[0].max(axis=0) for f in frames if f.positions.shape[1]], axis=0)
     bufs = [np.empty(f.positions.shape[1:], np.float32) for f in frames]
@@ -226,6 +230,7 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     ts = mid.tolist()
     sec = median_times({"skeletal": (skeletal.evaluate, ts), "explicit": (explicit.evaluate, ts),
                         "explicit_frame_lerp": (lerp_all, ts)}, repeats)
+    step("timed both methods")
     memory = scene_memory(scene, anim, frames)
     us = {k: v * 1e6 for k, v in sec.items()}
     return {

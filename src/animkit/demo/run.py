@@ -22,6 +22,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -41,6 +42,7 @@ from animkit.compare import (
 from animkit.demo.character import build_character
 from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
+from animkit.progress import steps
 from animkit.scene.model import Animation, Mesh, Scene
 
 OUTPUTS = ("skeletal.npz", "baked.npz", "report.json")
@@ -209,10 +211,22 @@ def run_demo(
     started = time.perf_counter()
     out_dir = Path(out_dir)
     check_outputs(out_dir, OUTPUTS + ((VIDEO,) if video else ()), force)  # before anything is written
+    with steps("demo", 5 + int(video), enabled=not quiet) as step:
+        report = _run(out_dir, animation, fps, force, repeats, video, step, started)
+    if not quiet:
+        print_report(report)
+    return report
+
+
+def _run(out_dir: Path, animation: str, fps: float, force: bool, repeats: int, video: bool,
+         step: Callable[[str], None], started: float) -> dict[str, Any]:
+    """The demo's stages, each reported to ``step`` as it ends."""
     scene = build_character()
     anim = scene.animation(animation)
+    step(f"built the character and its {anim.name!r} clip")
     frames = sample_instances(scene, anim, frame_times(0.0, anim.duration, fps))[0]
     baked = bake(scene, anim, fps, frames=[frames])
+    step(f"baked {frames.num_frames} frames at {fps:g} fps")
     mid = 0.5 * (frames.times[1:] + frames.times[:-1]) if frames.num_frames > 1 else frames.times
     play = frame_times(0.0, anim.duration, PLAYBACK_HZ)
     skeletal_frames, skeletal_mid, skeletal_play = skeletal_at(scene, anim, frames.times, mid, play)
@@ -225,15 +239,18 @@ def run_demo(
         "num_joints": scene.skins[0].num_joints, "height_m": height,
         "max_distance": agreement(frames, baked, skeletal_frames, mid, skeletal_mid),
     }
+    step("compared the two methods' vertices")
     report.update(measure(scene, anim, frames, baked, repeats))
+    step("timed both methods")
     with Outputs(overwrite=force) as outputs:  # the folder's files appear together, or (error, Ctrl-C) not at all
         report_tmp = outputs.reserve(out_dir / "report.json")  # reserved first: moved into place last
         report["files"] = write_frames(out_dir, mesh, frames, play, skeletal_play, outputs)
+        step("wrote the frames")
         video_path = write_video(out_dir, baked, frames, force, scene, anim) if video else None
+        if video:
+            step("rendered the video" if video_path else "no video (rendering is not available here)")
         report["video"] = None if video_path is None else str(video_path)
         report["files"]["report"] = str(out_dir / "report.json")
         report["elapsed_s"] = time.perf_counter() - started
         report_tmp.write_text(json.dumps(report, indent=2) + "\n")
-    if not quiet:
-        print_report(report)
     return report

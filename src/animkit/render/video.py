@@ -19,6 +19,7 @@ import numpy as np
 
 from animkit.errors import require
 from animkit.io.atomic import Outputs
+from animkit.progress import frames
 from animkit.render.camera import animation_bounds, framed_camera
 from animkit.render.context import offscreen_context
 from animkit.render.renderer import Renderer
@@ -171,7 +172,7 @@ def render_to_file(
             bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
             views.append((p, renderer, bounds))
         started = clock.perf_counter()
-        with _progress(progress and times.size > 1, f"rendering {path.name}", int(times.size)) as advance:
+        with frames(f"rendering {path.name}", int(times.size), enabled=progress) as advance:
             for k, t in enumerate(times):
                 images = []
                 for p, renderer, bounds in views:
@@ -194,30 +195,6 @@ def render_to_file(
     seconds = clock.perf_counter() - started
     return {"path": str(path), "files": [str(f) for f in writer.files()], "frames": int(times.size), "seconds": seconds,
             "frames_per_second": times.size / seconds if seconds > 0 else float("inf"), "size": [width, height]}
-
-
-class _progress:
-    """A rich progress bar on stderr (or nothing); yields ``advance()``."""
-
-    def __init__(self, enabled: bool, description: str, total: int) -> None:
-        self.enabled, self.description, self.total = enabled, description, total
-        self.bar: Any = None
-
-    def __enter__(self) -> Any:
-        if not self.enabled:
-            return lambda: None
-        from rich.console import Console
-        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeRemainingColumn
-
-        self.bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TimeRemainingColumn(),
-                            console=Console(stderr=True), transient=False)
-        self.bar.__enter__()
-        task = self.bar.add_task(self.description, total=self.total)
-        return lambda: self.bar.advance(task)
-
-    def __exit__(self, *exc: object) -> None:
-        if self.bar is not None:
-            self.bar.__exit__(*exc)
 
 
 def clip_times(animation: Animation | None, fps: float, start: float | None = None, end: float | None = None) -> np.ndarray:
