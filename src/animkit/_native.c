@@ -33,6 +33,11 @@
 #endif
 
 #define MAXB 24
+#if defined(__GNUC__) || defined(__clang__)
+#define NOINLINE __attribute__((noinline)) /* a loop compiled on its own: its restrict pointers stay private */
+#else
+#define NOINLINE
+#endif
 enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID };
 enum { STEP = 0, LINEAR = 1, CUBIC = 2 };
 enum { SKIN_LBS = 0, SKIN_DQS = 1 };
@@ -755,14 +760,17 @@ fail:
     return NULL;
 }
 
-static void morph_range(const float *base, const float *t0, const float *t1, float w0, float w1, float *out, int64_t lo,
-                        int64_t hi) {
+/* restrict: the output never overlaps the inputs here (a morph in place goes through out == base, handled
+ * by the caller binding a separate job whose base is the output), so the loops vectorise */
+static NOINLINE void morph_range(const float *base, const float *restrict t0, const float *restrict t1, float w0, float w1,
+                        float *out, int64_t lo, int64_t hi) {
     if (t1) for (int64_t i = lo; i < hi; i++) out[i] = (base[i] + w0 * t0[i]) + w1 * t1[i];
     else if (t0) for (int64_t i = lo; i < hi; i++) out[i] = base[i] + w0 * t0[i];
     else if (out != base) memcpy(out + lo, base + lo, sizeof(float) * (size_t)(hi - lo));
 }
 
-static void lerp_range(const float *f0, const float *f1, float a, float *out, int64_t lo, int64_t hi) {
+static NOINLINE void lerp_range(const float *restrict f0, const float *restrict f1, const float a, float *restrict out, int64_t lo,
+                       int64_t hi) {
     for (int64_t i = lo; i < hi; i++) out[i] = (f1[i] - f0[i]) * a + f0[i];
 }
 
@@ -978,6 +986,52 @@ done:
     return res;
 }
 
+/* frame_lerp(frames, i0, i1, alpha, out, threads): out = (frames[i1] - frames[i0]) * alpha + frames[i0]
+ * for (F, ...) float32 frames and an out of one frame's size: the whole call checked and run in C. */
+static PyObject *frame_lerp(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 6) { PyErr_SetString(PyExc_TypeError, "frame_lerp(frames, i0, i1, alpha, out, threads)"); return NULL; }
+    Py_buffer fb, ob;
+    long long i0, i1, threads;
+    double a;
+    if (arg_int(args[1], &i0) < 0 || arg_int(args[2], &i1) < 0 || arg_float(args[3], &a) < 0 || arg_int(args[5], &threads) < 0)
+        return NULL;
+    if (PyObject_GetBuffer(args[0], &fb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: frames must be C-contiguous");
+        return NULL;
+    }
+    if (PyObject_GetBuffer(args[4], &ob, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        PyErr_Clear();
+        PyBuffer_Release(&fb);
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: out must be C-contiguous and writable");
+        return NULL;
+    }
+    PyObject *res = NULL;
+    const Py_ssize_t per = ob.len / 4, count = per ? fb.len / 4 / per : 0;
+    if (fb.itemsize != 4 || ob.itemsize != 4 || fmt_kind(&fb) != 'f' || fmt_kind(&ob) != 'f' || per == 0 ||
+        count * per * 4 != fb.len) {
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: float32 (F, ...) frames and an out of one frame");
+    } else if (i0 < 0 || i1 < 0 || i0 >= count || i1 >= count) {
+        PyErr_Format(PyExc_IndexError, "frame_lerp: frames %lld, %lld of %zd", i0, i1, count);
+    } else {
+        const float *f0 = (const float *)fb.buf + i0 * per, *f1 = (const float *)fb.buf + i1 * per;
+        float *out = ob.buf, fa = (float)a;
+        int th = clamp_threads(threads);
+        Py_BEGIN_ALLOW_THREADS
+        if (th <= 1) lerp_range(f0, f1, fa, out, 0, per);
+        else {
+#pragma omp parallel for num_threads(th) schedule(static)
+            for (int c = 0; c < th; c++) lerp_range(f0, f1, fa, out, per * c / th, per * (c + 1) / th);
+        }
+        Py_END_ALLOW_THREADS
+        res = Py_None;
+        Py_INCREF(res);
+    }
+    PyBuffer_Release(&fb);
+    PyBuffer_Release(&ob);
+    return res;
+}
+
 static PyObject *openmp(PyObject *self, PyObject *unused) {
 #ifdef _OPENMP
     return PyLong_FromLong(omp_get_max_threads());
@@ -992,6 +1046,7 @@ static PyMethodDef module_methods[] = {
     {"morph_job", morph_job, METH_VARARGS, "Bind a morph base, its targets and an output."},
     {"rigid_job", rigid_job, METH_VARARGS, "Bind a rigid mesh to one node's world matrix."},
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
+    {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},
 };

@@ -167,6 +167,12 @@ def rigid_job(positions: np.ndarray, normals: np.ndarray | None, world: np.ndarr
     return _native.rigid_job(positions, normals, world, node, out, out_normals)
 
 
+def frame_lerp(frames: np.ndarray, i0: int, i1: int, alpha: float, out: np.ndarray, threads: int = 1) -> None:
+    """out = (frames[i1] - frames[i0]) * alpha + frames[i0] for (F, ...) float32 frames, checked in C
+    (ValueError for another dtype or layout, IndexError for a frame out of range)."""
+    _native.frame_lerp(frames, i0, i1, alpha, out, threads)
+
+
 def lerp(f0: np.ndarray, f1: np.ndarray, alpha: float, out: np.ndarray, threads: int = 1) -> None:
     """out = (f1 - f0) * alpha + f0 over float32 arrays of one size (one pass)."""
     _native.lerp(f0, f1, float(alpha), out, threads)

@@ -110,12 +110,12 @@ def frame_lerp(
     ``backend`` as in ``morph``: the compiled kernel reads both frames and
     writes ``out`` in one pass (NumPy needs three).
     """
-    if out is not None and backend == "auto" and not renormalize and alpha != 0.0:
-        if kernels.available() and frames.dtype == np.float32 and frames.ndim == 3 and frames.flags.c_contiguous:
-            f0 = frames[i0]
-            if out.shape == f0.shape and out.dtype == np.float32 and out.flags.c_contiguous:  # the player's case: one C call
-                kernels.lerp(f0, frames[i1], alpha, out, kernels.threads_for(out.size, kernels.PARALLEL_MIN_FLOATS))
-                return out
+    if out is not None and backend == "auto" and not renormalize and alpha != 0.0 and kernels.available():
+        try:  # the player's case, checked and run in one C call (a wrong dtype or layout: the general path)
+            kernels.frame_lerp(frames, i0, i1, alpha, out, kernels.threads_for(out.size, kernels.PARALLEL_MIN_FLOATS))
+            return out
+        except ValueError:
+            pass
     a = np.float32(alpha)
     f0 = frames[i0]
     compiled = _compiled(backend, f0.size, out, f0.shape)
