@@ -775,7 +775,7 @@ static NOINLINE void lerp_range(const float *restrict f0, const float *restrict 
 }
 
 /* Unit rows of (n3 / 3, 3) floats in place (zero rows stay zero); four rows at a time where vectors exist. */
-static void renorm_rows(float *rows, int64_t n3) {
+static NOINLINE void renorm_rows(float *rows, int64_t n3) {
     int64_t v = 0;
 #if defined(__GNUC__) || defined(__clang__)
     for (; v + 12 <= n3; v += 12) {
@@ -816,7 +816,7 @@ fail:
     return NULL;
 }
 
-static void run_rigid(const Job *J, const float *src_pos, const float *src_nrm) {
+static NOINLINE void run_rigid(const Job *J, const float *src_pos, const float *src_nrm) {
     const double *M = J->mat + 16 * J->node;
     float m[12];
     for (int c = 0; c < 12; c++) m[c] = (float)M[c];
