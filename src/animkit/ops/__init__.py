@@ -1,8 +1,10 @@
 """Offline Scene -> Scene operations.  Each is called explicitly and says what it drops."""
 
 from animkit.ops.bake import BakedFrames, bake, bake_frames, frame_times, sample_instances
+from animkit.ops.humanoid import auto_joint_map, humanoid_roles
 from animkit.ops.normals import compute_normals
 from animkit.ops.reduce import ReductionReport, reduce_animation, reduce_sampler
+from animkit.ops.retarget import retarget
 from animkit.ops.slice import SliceReport, slice_limb
 from animkit.ops.weights import (
     apply_auto_weights,
@@ -18,6 +20,7 @@ __all__ = [
     "ReductionReport",
     "SliceReport",
     "apply_auto_weights",
+    "auto_joint_map",
     "auto_weights",
     "bake",
     "bake_frames",
@@ -25,8 +28,10 @@ __all__ = [
     "bone_segments",
     "compute_normals",
     "frame_times",
+    "humanoid_roles",
     "reduce_animation",
     "reduce_sampler",
+    "retarget",
     "sample_instances",
     "segment_distances",
     "slice_limb",
