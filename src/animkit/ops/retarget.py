@@ -172,10 +172,11 @@ def resolve_joint_map(source: Scene, target: Scene, joint_map: dict[str, str | N
             pairs.pop(t, None)
         else:
             pairs[t] = s
+    names_t, names_s = {n.name for n in target.nodes}, {n.name for n in source.nodes}
     for t, s in pairs.items():
-        if t not in {n.name for n in target.nodes}:
+        if t not in names_t:
             raise KeyError(f"joint map: the target has no joint named {t!r}")
-        if s not in {n.name for n in source.nodes}:
+        if s not in names_s:
             raise KeyError(f"joint map: the source has no joint named {s!r} (for target {t!r})")
     if not pairs:
         raise ValueError("retarget: no joint of the target is mapped to the source (give joint_map)")
