@@ -39,6 +39,7 @@ COMMANDS = [
     ("render", "animkit.render.video.check_output", ["{m}", "-o", "{t}/m.png", "--quiet"], "{m}"),
     ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1"], "{m}"),
     ("formats", "animkit.io.registry.describe_formats", [], "no model"),
+    ("retarget", "animkit.ops.retarget.retarget", ["{m}", "--demo", "{t}/r.glb"], "{m}"),
 ]
 
 
