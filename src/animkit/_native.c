@@ -31,6 +31,9 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #define MAXB 24
 #if defined(__GNUC__) || defined(__clang__)
@@ -421,9 +424,18 @@ static void normal_matrices(const float *pal, int64_t nj, float *out) {
     }
 }
 
+/* One row made unit length, with the same arithmetic as the four-row inv_length (so results do not
+ * depend on where a threaded loop splits its rows). */
 static inline void renorm3(float *n) {
-    float l = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (l > 0) { float r = 1.0f / l; n[0] *= r; n[1] *= r; n[2] *= r; }
+    float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    if (!(l2 > 0)) return;
+#if defined(__SSE__)
+    float r = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(l2)));
+    r = r * (1.5f - 0.5f * l2 * r * r);
+#else
+    float r = 1.0f / sqrtf(l2);
+#endif
+    n[0] *= r; n[1] *= r; n[2] *= r;
 }
 
 /* LBS of vertices [lo, hi), one at a time.  nmode 0: no normals; 1: through the palette's 3x3;
@@ -500,13 +512,23 @@ static inline void store_aos(float *o, v4f x, v4f y, v4f z) {
     memcpy(o + 8, &a2, 16);
 }
 
-static inline void renorm_soa(v4f *x, v4f *y, v4f *z) {
-    v4f len = *x * *x + *y * *y + *z * *z;
+/* 1 / sqrt(len2) of four lengths (zero lengths give 1: zero rows stay zero).  On x86 the hardware
+ * estimate refined by one Newton step (relative error about 1e-7, a fifth of the sqrt + divide). */
+static inline v4f inv_length(v4f len2) {
     v4f one = splat4(1.0f);
-    v4i zero = len <= splat4(0.0f);
-    len = (v4f)(((v4i)len & ~zero) | ((v4i)one & zero));
-    for (int i = 0; i < 4; i++) len[i] = sqrtf(len[i]);
-    v4f inv = one / len;
+    v4i zero = len2 <= splat4(0.0f);
+    len2 = (v4f)(((v4i)len2 & ~zero) | ((v4i)one & zero));
+#if defined(__SSE__)
+    v4f r = (v4f)_mm_rsqrt_ps((__m128)len2);
+    return r * (splat4(1.5f) - splat4(0.5f) * len2 * r * r);
+#else
+    for (int i = 0; i < 4; i++) len2[i] = sqrtf(len2[i]);
+    return one / len2;
+#endif
+}
+
+static inline void renorm_soa(v4f *x, v4f *y, v4f *z) {
+    v4f inv = inv_length(*x * *x + *y * *y + *z * *z);
     *x *= inv; *y *= inv; *z *= inv;
 }
 

@@ -65,6 +65,8 @@ class _Weights:
             frames = one_hot_frames(sampler.values)
         self.frames = None if frames is None else np.asarray(frames, dtype=np.int64)
         self.times = None if sampler is None else sampler.times.tolist()  # bisect on a list: no array per frame
+        self.frame_list = None if self.frames is None else self.frames.tolist()
+        self.linear = sampler is not None and sampler.interpolation != "STEP"
         self.set_idx: list[int] = []
         self.pairs: list[tuple[int, float, int, float]] = []
         if sampler is None:
@@ -78,26 +80,26 @@ class _Weights:
             self.values[:] = sample(self.sampler, t)[0]
             self._from_values()
             return
-        times = self.times
+        times, frames, values = self.times, self.frame_list, self.values
         k = len(times)
         i0 = min(max(bisect_right(times, t) - 1, 0), k - 1)
         i1 = min(i0 + 1, k - 1)
         dt = times[i1] - times[i0]
         a = 0.0
-        if dt > 0 and self.sampler.interpolation != "STEP":
+        if dt > 0 and self.linear:
             a = min(max((t - times[i0]) / dt, 0.0), 1.0)
-        f0, f1 = int(self.frames[i0]), int(self.frames[i1])
+        f0, f1 = frames[i0], frames[i1]
         for i in self.set_idx:
-            self.values[i] = 0.0
+            values[i] = 0.0
         if a == 0.0 or f0 == f1:
-            self.values[f0] = 1.0
-            self.set_idx = [f0]
-            self.pairs = [(f0, 1.0, -1, 0.0)]
+            values[f0] = 1.0
+            self.set_idx = (f0,)
+            self.pairs = ((f0, 1.0, -1, 0.0),)
         else:
-            self.values[f0] = 1.0 - a
-            self.values[f1] = a
-            self.set_idx = [f0, f1]
-            self.pairs = [(f0, 1.0 - a, f1, a)]
+            values[f0] = 1.0 - a
+            values[f1] = a
+            self.set_idx = (f0, f1)
+            self.pairs = ((f0, 1.0 - a, f1, a),)
 
     def _from_values(self) -> None:
         idx = np.flatnonzero(self.values).tolist()
@@ -142,6 +144,7 @@ class Player:
             ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
             self._pose = compiled.pose_job(self._packed, self._times, self._world4, joints, ibind,
                                            self._pal34[None], None, 1)
+        self._identity_nodes = self._nodes_at_identity()
         self._steps = [self._mesh_step(i) for i, node in enumerate(scene.nodes) if node.mesh is not None]
         self.frame.meshes = [step[0] for step in self._steps]
         self._fingerprint = self._fingerprint_now()
@@ -178,6 +181,19 @@ class Player:
         self._skin_slot = {s: k for k, s in enumerate(used)}
         return skins, rows
 
+    def _nodes_at_identity(self) -> set[int]:
+        """Nodes whose world matrix is the identity at every time: neither they nor an ancestor is animated
+        and their rest transforms compose to the identity (baked vertex animation lives there)."""
+        moved = {node for _smp, node, path in self.plan.channels if path != "weights"}
+        rest_t, rest_r, rest_s = self.plan.rest_t, self.plan.rest_r, self.plan.rest_s
+        unit = (np.all(np.abs(rest_t) < 1e-12, axis=1) & np.all(np.abs(rest_s - 1.0) < 1e-12, axis=1)
+                & (np.abs(np.abs(rest_r[:, 3]) - 1.0) < 1e-12))
+        out: set[int] = set()
+        for i, p in enumerate(self.plan.parents.tolist()):  # parents first: one pass, O(N) once
+            if i not in moved and bool(unit[i]) and (p < 0 or p in out):
+                out.add(i)
+        return out
+
     def _weights_in_play(self) -> dict[int, _Weights]:
         """node -> _Weights for every morphing node (its channel, else its default weights)."""
         channels: dict[int, Sampler] = {}
@@ -197,15 +213,22 @@ class Player:
         src_p, src_n = mesh.positions, mesh.normals
         morphs = []
         weights = self._weights.get(i)
+        skinned = node.skin is not None and mesh.skinned and v > 0
+        fixed = not skinned and i in self._identity_nodes  # world = identity at every time: no transform to run
         if weights is not None and mesh.morph_targets is not None and self._native:
-            src_p = np.zeros((v, 3), dtype=np.float32)
+            src_p = out_p if fixed else np.zeros((v, 3), dtype=np.float32)  # baked frames: morph straight into the Frame
             morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
             if src_n is not None and mesh.morph_normals is not None:
-                src_n = np.zeros((v, 3), dtype=np.float32)
+                src_n = out_n if fixed else np.zeros((v, 3), dtype=np.float32)
                 morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
         if not self._native:
             return mf, morphs, None
-        skinned = node.skin is not None and mesh.skinned and v > 0
+        if fixed:
+            if src_p is not out_p:  # nothing moves it: its rest vertices, once
+                out_p[...] = src_p
+            if out_n is not None and src_n is not out_n:
+                out_n[...] = src_n
+            return mf, morphs, (None, None)
         if skinned:
             lo, hi = self._skin_rows[self._skin_slot[node.skin]], self._skin_rows[self._skin_slot[node.skin] + 1]
             if mesh.joints.size and int(mesh.joints.max()) >= hi - lo:
@@ -242,10 +265,10 @@ class Player:
                     (first if len(pairs) > 1 else first_last).run(*pairs[0], 1)
                     for k in range(1, len(pairs)):
                         (more if k + 1 < len(pairs) else more_last).run(*pairs[k], 1)
-                if threads is None:
-                    job.run()
-                else:
+                if threads is not None:
                     job.run(threads)
+                elif job is not None:
+                    job.run()
         else:
             self._deform_numpy()
         self.frame.time = t
