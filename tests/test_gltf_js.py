@@ -263,6 +263,8 @@ CORPUS = [
     ("assimp/MD2/nonbsd/flag.md2", "animkit.io.md2"),
     ("assimp/BVH/01_01.bvh", "animkit.io.bvh"),
     ("assimp/BVH/Boxing_Toes.bvh", "animkit.io.bvh"),
+    ("assimp/MD5/nonbsd/Bob.md5mesh", "animkit.io.md5"),
+    ("assimp/MD5/nonbsd/Bob.md5anim", "animkit.io.md5"),
     ("openarena/models/players/major", "animkit.io.md3"),
     ("openarena/models/players/gargoyle", "animkit.io.md3"),
     ("openarena/models/weapons2/shotgun/shotgun.md3", "animkit.io.md3"),

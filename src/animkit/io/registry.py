@@ -25,6 +25,7 @@ BUILTIN_MODULES = (
     "animkit.io.md2",
     "animkit.io.md3",
     "animkit.io.bvh",
+    "animkit.io.md5",
     "animkit.io.gltf",
 )
 

@@ -1,0 +1,217 @@
+"""MD5 structures (``parse``) -> ``Scene``.
+
+Quaternions: Doom 3 completes a stored ``(x, y, z)`` with ``w = +sqrt(1 - x² - y² - z²)``
+but applies the transposed matrix, so in standard (glTF) terms the rotation is
+``(x, y, z, -sqrt(max(0, 1 - x² - y² - z²)))`` (Assimp's convention, assimp PR #640).
+
+Nodes: node 0 is ``<MD5_Root>``, the Z-up to +Y-up turn (rotation -90 degrees about
+X, ``(x, y, z) -> (x, z, -y)``, exactly Assimp's root matrix) times the ``scale``
+option; the joints follow in file order below it, parent-relative (the md5mesh
+stores them in object space); then one node per mesh.  Meshes keep object-space
+(Z-up) bind positions; the skin's inverse binds are the inverses of the object-space
+joint matrices, so skinned vertices come out +Y up through the root node.
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import LossyConversionWarning
+from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
+from animkit.io.paths import resolve_inside
+from animkit.ops.normals import face_normals
+from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
+
+ROOT_NAME = "<MD5_Root>"
+Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
+IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
+# Assimp's guesses for a shader without an extension: <shader>_d (diffuse), _local (normal), _s, _h
+TEXTURE_SUFFIXES = (("diffuse", "_d"), ("normal", "_local"), ("specular", "_s"), ("height", "_h"))
+
+
+def complete_quat(xyz: np.ndarray) -> np.ndarray:
+    """(..., 3) stored x, y, z -> (..., 4) xyzw unit quaternions in standard terms (w <= 0)."""
+    xyz = np.asarray(xyz, dtype=np.float64)
+    w = -np.sqrt(np.maximum(0.0, 1.0 - np.sum(xyz * xyz, axis=-1, keepdims=True)))
+    q = np.concatenate([xyz, w], axis=-1)
+    return q / np.linalg.norm(q, axis=-1, keepdims=True)
+
+
+def root_node(scale: float) -> Node:
+    return Node(ROOT_NAME, -1, rotation=Z_UP_TO_Y_UP, scale=np.full(3, float(scale)),
+                extras={"kind": "md5_root", "axes": "z_up_to_y_up"})
+
+
+def joint_nodes(names: list[str], parents: np.ndarray, pos: np.ndarray, quat: np.ndarray, first: int) -> list[Node]:
+    """Nodes of joints given parent-relative (pos, quat); joint i becomes node ``first + i``, roots hang from node 0."""
+    return [Node(name, 0 if p < 0 else first + int(p), pos[i], quat[i], extras={"kind": "md5_joint"})
+            for i, (name, p) in enumerate(zip(names, parents.tolist(), strict=True))]
+
+
+def relative_joints(pos: np.ndarray, quat: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Object-space joints -> parent-relative: q_rel = conj(q_p) q, t_rel = conj(q_p) (t - t_p)."""
+    p = np.maximum(parents, 0)
+    root = (parents < 0)[:, None]
+    qp = quat_conjugate(quat[p])
+    rel_q = np.where(root, quat, quat_mul(qp, quat))
+    rel_t = np.where(root, pos, quat_rotate(qp, pos - pos[p]))
+    return rel_t, rel_q
+
+
+def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Bind positions (V, 3) float64 = sum of bias x (joint position + joint rotation applied to the offset),
+    joints (V, K) and normalised weights (V, K), K the largest weight count of a vertex."""
+    k = int(mesh.weight_count.max(initial=1))
+    slot = np.arange(k)[None, :]
+    used = slot < mesh.weight_count[:, None]
+    index = np.where(used, mesh.weight_start[:, None] + slot, 0)
+    joint = mesh.weight_joint[index]
+    bias = np.where(used, mesh.weight_bias[index], 0.0)
+    points = pos[joint] + quat_rotate(quat[joint], mesh.weight_pos[index])
+    positions = np.einsum("vk,vkc->vc", bias, points)
+    total = bias.sum(axis=1, keepdims=True)
+    weights = bias / np.where(total > 0, total, 1.0)
+    zero = total[:, 0] <= 0  # all biases 0: equal shares (every vertex has at least one weight)
+    weights[zero] = used[zero] / used[zero].sum(axis=1, keepdims=True)
+    return positions, np.where(used, joint, 0), weights
+
+
+def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
+    """(V, 3) area-weighted unit normals (+Z where a vertex has no area around it)."""
+    fn = np.repeat(face_normals(positions, indices), 3, axis=0)
+    corner = indices.reshape(-1)
+    out = np.stack([np.bincount(corner, fn[:, c], positions.shape[0]) for c in range(3)], axis=1)
+    length = np.linalg.norm(out, axis=1, keepdims=True)
+    return np.where(length > 1e-30, out / np.where(length > 1e-30, length, 1.0), [0.0, 0.0, 1.0])
+
+
+def shader_material(shader: str, folder: Path | None) -> Material:
+    """A material named after the shader; texture files looked for inside ``folder`` only.
+
+    The shader is tried as an image path (as given, then with each image extension); a
+    shader without an extension is also tried with Assimp's suffixes (``_d`` diffuse,
+    ``_local`` normal, ``_s`` specular, ``_h`` height).  Doom 3 ``.mtr`` material scripts
+    are not read.
+    """
+    mat = Material(shader, extras={"md5_shader": shader})
+    if not shader:
+        return mat
+    mat.textures["diffuse"] = shader
+    if folder is None:
+        return mat
+    found = resolve_inside(folder, shader, IMAGE_EXTENSIONS)
+    if found is not None:
+        mat.texture_paths["diffuse"] = str(found)
+    if "." in shader.replace("\\", "/").rpartition("/")[2]:
+        return mat  # a file name: no guessing (Assimp guesses only for names without an extension)
+    for slot, suffix in TEXTURE_SUFFIXES:
+        found = resolve_inside(folder, shader + suffix, IMAGE_EXTENSIONS)
+        if found is not None:
+            mat.texture_paths.setdefault(slot, str(found))
+            mat.textures.setdefault(slot, found.name)
+    return mat
+
+
+def convert_mesh(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray, index: int, material: int | None) -> Mesh:
+    """One md5 mesh: object-space bind positions, computed normals, skin joints/weights, uvs as written."""
+    positions, joints, weights = skin_arrays(mesh, pos, quat)
+    indices = mesh.tris[:, [0, 2, 1]]  # Doom 3 fronts are clockwise: reversed to counter-clockwise
+    return Mesh(mesh.shader or f"mesh{index}", positions, indices, normals=vertex_normals(positions, indices),
+                uvs=mesh.uvs, joints=joints, weights=weights, material=material,
+                extras={"md5_shader": mesh.shader, "md5_weights": int(mesh.weight_bias.shape[0])})
+
+
+def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Scene:
+    """The bind-pose scene of an .md5mesh (no animation)."""
+    quat = complete_quat(md5.joint_orient)
+    rel_t, rel_q = relative_joints(md5.joint_pos, quat, md5.joint_parents)
+    nodes = [root_node(scale), *joint_nodes(md5.joint_names, md5.joint_parents, rel_t, rel_q, 1)]
+    bind = compose(md5.joint_pos, quat, np.ones_like(md5.joint_pos))
+    skin = Skin(np.arange(1, len(md5.joint_names) + 1), np.linalg.inv(bind), name="md5_skeleton", skeleton=0)
+    materials: list[Material] = []
+    by_shader: dict[str, int] = {}
+    meshes = []
+    for i, m in enumerate(md5.meshes):
+        if m.shader not in by_shader:
+            by_shader[m.shader] = len(materials)
+            materials.append(shader_material(m.shader, folder))
+        meshes.append(convert_mesh(m, md5.joint_pos, quat, i, by_shader[m.shader]))
+        nodes.append(Node(meshes[-1].name, 0, mesh=i, skin=0, extras={"kind": "md5_mesh"}))
+    return Scene(nodes, meshes, [skin], [], materials, source_format="md5")
+
+
+def frame_components(anim: MD5AnimFile) -> np.ndarray:
+    """(F, J, 6) tx ty tz qx qy qz of every joint in every frame: the base frame with the animated
+    components (read in the order Tx Ty Tz Qx Qy Qz, skipping clear flag bits) put in."""
+    base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+    bits = (anim.flags[:, None] & COMPONENT_BITS[None, :]) != 0
+    column = anim.starts[:, None] + np.cumsum(bits, axis=1) - 1
+    column = np.where(bits, column, -1)
+    out = np.broadcast_to(base, (anim.frames.shape[0], *base.shape)).copy()
+    j, c = np.nonzero(bits)
+    out[:, j, c] = anim.frames[:, column[j, c]]
+    return out
+
+
+def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animation:
+    """One clip: per joint a translation and a rotation sampler (F keys where animated, else one key
+    of the base frame), LINEAR (lerp / slerp, as Doom 3 blends), key k at k / frameRate seconds."""
+    comps = frame_components(anim)
+    times = np.arange(comps.shape[0], dtype=np.float64) / anim.frame_rate
+    samplers: list[Sampler] = []
+    channels: list[Channel] = []
+    for j, node in enumerate(node_of_joint.tolist()):
+        for path, lo, mask in (("translation", 0, 7), ("rotation", 3, 56)):
+            keys = comps[:, j, lo:lo + 3] if anim.flags[j] & mask else comps[:1, j, lo:lo + 3]
+            values = complete_quat(keys) if path == "rotation" else keys
+            samplers.append(Sampler(times[:keys.shape[0]], values, "LINEAR"))
+            channels.append(Channel(len(samplers) - 1, node, path))
+    extras = {"fps": float(anim.frame_rate), "num_frames": int(comps.shape[0]), "md5_bounds": anim.bounds,
+              "loop": "Doom 3 loops over frames 0..F-2: the last frame repeats the first"}
+    return Animation(name, samplers, channels, extras)
+
+
+def match_joints(scene: Scene, anim: MD5AnimFile) -> np.ndarray | str:
+    """Node index of each anim joint, or the reason the anim does not fit this skeleton."""
+    joints = {n.name: i for i, n in enumerate(scene.nodes) if n.extras.get("kind") == "md5_joint"}
+    if len(anim.joint_names) != len(joints):
+        return f"it has {len(anim.joint_names)} joints, the mesh {len(joints)}"
+    out = []
+    for name, parent in zip(anim.joint_names, anim.parents.tolist(), strict=True):
+        if name not in joints:
+            return f"its joint {name!r} is not in the mesh"
+        node = joints[name]
+        want = 0 if parent < 0 else joints.get(anim.joint_names[parent], -2)
+        if scene.nodes[node].parent != want:
+            return f"its joint {name!r} has another parent than in the mesh"
+        out.append(node)
+    return np.array(out, dtype=np.int64)
+
+
+def anim_scene(anim: MD5AnimFile, name: str, scale: float = 1.0) -> Scene:
+    """An .md5anim alone: the skeleton at its base frame and the clip (no mesh)."""
+    quat = complete_quat(anim.base_orient)
+    nodes = [root_node(scale), *joint_nodes(anim.joint_names, anim.parents, anim.base_pos, quat, 1)]
+    clip = animation(anim, np.arange(1, len(nodes)), name)
+    return Scene(nodes, animations=[clip], name=name, source_format="md5")
+
+
+def add_animations(scene: Scene, anims: list[tuple[str, MD5AnimFile]], path: Any) -> list[dict[str, Any]]:
+    """Append one clip per anim that fits the skeleton; the others are skipped with a warning."""
+    report = []
+    for name, anim in anims:
+        nodes = match_joints(scene, anim)
+        entry = {"name": name, "frames": int(anim.frames.shape[0]), "frame_rate": anim.frame_rate,
+                 "animated_components": int(anim.frames.shape[1])}
+        if isinstance(nodes, str):
+            warnings.warn(f"{path}: {name}.md5anim skipped: {nodes}", LossyConversionWarning, stacklevel=3)
+            entry["skipped"] = nodes
+        else:
+            scene.animations.append(animation(anim, nodes, name))
+        report.append(entry)
+    return report

@@ -1,0 +1,448 @@
+"""``.md5mesh`` / ``.md5anim`` text -> the files' own structures (no coordinate conversion).
+
+The layout is id Software's (Doom 3 ``Model_md5.cpp`` and ``Anim.cpp``): ``//``
+comments, quoted strings, vectors in ``( )``, blocks in ``{ }``.  The text is cut
+into tokens once; each block of fixed-size records (``vert``, ``tri``, ``weight``,
+joints, hierarchy, bounds, base frame, frame values) is then checked and converted
+as one NumPy array.  Every count is checked against the tokens left before anything
+is allocated, every index against what it indexes; a problem raises ``FormatError``
+with the file and the 1-based line of the token at fault.
+
+Quaternions stay as the file writes them, ``(x, y, z)`` of a unit quaternion whose
+w is implied (``animkit.io.md5.convert`` completes them).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+
+VERSION = 10
+TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
+STRING_OR_COMMENT = re.compile(r'"[^"\n]*"|//[^\n]*')
+MAX_FLAGS = 63  # ANIM_TX | ANIM_TY | ANIM_TZ | ANIM_QX | ANIM_QY | ANIM_QZ
+COMPONENT_BITS = np.array([1, 2, 4, 8, 16, 32])
+
+
+@dataclass
+class MD5Mesh:
+    """One ``mesh { }`` block.
+
+    uvs : (V, 2) float64 as written (v = 0 at the image top); weight_start,
+    weight_count : (V,) int64; tris : (T, 3) int64 vertex indices in file order;
+    weight_joint : (W,) int64; weight_bias : (W,) float64; weight_pos : (W, 3)
+    float64 offsets in the joint's frame.
+    """
+
+    shader: str
+    uvs: np.ndarray
+    weight_start: np.ndarray
+    weight_count: np.ndarray
+    tris: np.ndarray
+    weight_joint: np.ndarray
+    weight_bias: np.ndarray
+    weight_pos: np.ndarray
+
+
+@dataclass
+class MD5MeshFile:
+    """An .md5mesh: joints in object (model) space and the meshes.
+
+    joint_parents : (J,) int64, -1 for roots; joint_pos : (J, 3) float64;
+    joint_orient : (J, 3) float64, the x, y, z of each joint's unit quaternion.
+    """
+
+    commandline: str
+    joint_names: list[str]
+    joint_parents: np.ndarray
+    joint_pos: np.ndarray
+    joint_orient: np.ndarray
+    meshes: list[MD5Mesh] = field(default_factory=list)
+
+
+@dataclass
+class MD5AnimFile:
+    """An .md5anim: the hierarchy, per-frame bounds, the base frame and the animated components.
+
+    parents, flags, starts : (J,) int64; bounds : (F, 2, 3) float64 (min, max);
+    base_pos, base_orient : (J, 3) float64, parent-relative; frames : (F, C) float64.
+    """
+
+    commandline: str
+    frame_rate: int
+    joint_names: list[str]
+    parents: np.ndarray
+    flags: np.ndarray
+    starts: np.ndarray
+    bounds: np.ndarray
+    base_pos: np.ndarray
+    base_orient: np.ndarray
+    frames: np.ndarray
+
+
+class Tokens:
+    """The file's tokens (comments dropped) and a read position; errors name the token's line."""
+
+    def __init__(self, text: str, path: Any) -> None:
+        self.text = text
+        self.path = path
+        self.items = tokenize(text)
+        self.i = 0
+
+    def line_of(self, index: int) -> int:
+        """1-based line of token ``index`` (found again by scanning: only errors need it)."""
+        seen = -1
+        for m in TOKEN.finditer(self.text):
+            if m.group(0).startswith("//"):
+                continue
+            seen += 1
+            if seen >= index:
+                return self.text.count("\n", 0, m.start()) + 1
+        return self.text.count("\n") + 1
+
+    def error(self, reason: str, index: int | None = None) -> FormatError:
+        at = self.i if index is None else index
+        return FormatError(reason, self.path, line=self.line_of(max(min(at, len(self.items) - 1), 0)))
+
+    def peek(self) -> str | None:
+        return self.items[self.i] if self.i < len(self.items) else None
+
+    def next(self, what: str) -> str:
+        if self.i >= len(self.items):
+            raise self.error(f"the file ends where {what} was expected")
+        tok = self.items[self.i]
+        if tok == '"':
+            raise self.error("a string is not closed on its line")
+        self.i += 1
+        return tok
+
+    def expect(self, word: str) -> None:
+        tok = self.next(repr(word))
+        if tok != word:
+            raise self.error(f"expected {word!r}, found {tok[:40]!r}", self.i - 1)
+
+    def string(self, what: str) -> str:
+        tok = self.next(what)
+        if len(tok) < 2 or tok[0] != '"':
+            raise self.error(f"{what}: expected a quoted string, found {tok[:40]!r}", self.i - 1)
+        return tok[1:-1]
+
+    def integer(self, what: str, low: int = 0, high: int = 2**31 - 1) -> int:
+        tok = self.next(what)
+        try:
+            value = int(tok)
+        except ValueError:
+            raise self.error(f"{what}: {tok[:40]!r} is not an integer", self.i - 1) from None
+        if not low <= value <= high:
+            raise self.error(f"{what} {value} is outside {low}..{high}", self.i - 1)
+        return value
+
+    def records(self, count: int, layout: str, what: str) -> np.ndarray:
+        """``count`` records of ``layout`` -> (count, k) str array.
+
+        ``layout`` has one word a token: ``n`` a number (converted later), ``s`` a quoted
+        string, anything else that literal token (``vert``, ``(`` ...), checked here.
+        """
+        words = layout.split()
+        width = len(words)
+        if count > (len(self.items) - self.i) // max(width, 1):
+            raise self.error(f"{count} {what} records need {count * width} tokens; the file has "
+                             f"{len(self.items) - self.i} left")
+        block = np.array(self.items[self.i:self.i + count * width], dtype=object).reshape(count, width)
+        literal = [c for c, w in enumerate(words) if w not in ("n", "s")]
+        wrong = (block[:, literal] != np.array([words[c] for c in literal], dtype=object)).astype(bool)
+        strings = [c for c, w in enumerate(words) if w == "s"]
+        for col in strings:
+            wrong = np.concatenate([wrong, np.array([[not (len(t) > 1 and t[0] == '"')]
+                                                     for t in block[:, col].tolist()], bool).reshape(count, 1)], axis=1)
+        columns = literal + strings
+        if wrong.any():  # the first wrong token in file order
+            row, k = min((int(r), columns[int(c)]) for r, c in zip(*np.nonzero(wrong), strict=True))
+            expected = "a quoted name" if words[k] == "s" else repr(words[k])
+            raise self.error(f"{what} {row}: expected {expected}, found {block[row, k][:40]!r}",
+                             self.i + row * width + k)
+        self.i += count * width
+        return block
+
+    def numbers(self, block: np.ndarray, columns: list[int], what: str, start: int) -> np.ndarray:
+        """float64 values of ``block[:, columns]``; ``start`` is the block's first token index."""
+        width = block.shape[1]
+        part = block[:, columns]
+        try:
+            values = np.array(part.reshape(-1).tolist(), dtype=np.float64).reshape(part.shape)
+        except ValueError:
+            flat = part.reshape(-1)
+            k = next(i for i, s in enumerate(flat.tolist()) if not _is_number(s))
+            row, col = divmod(k, len(columns))
+            raise self.error(f"{what} {row}: {flat[k][:40]!r} is not a number",
+                             start + row * width + columns[col]) from None
+        bad = np.flatnonzero(~np.isfinite(values).all(axis=1))
+        if bad.size:
+            raise self.error(f"{what} {int(bad[0])} has a non-finite number", start + int(bad[0]) * width)
+        return values
+
+    def integers(self, block: np.ndarray, columns: list[int], what: str, start: int) -> np.ndarray:
+        width = block.shape[1]
+        values = self.numbers(block, columns, what, start)
+        bad = np.flatnonzero((values != np.round(values)).any(axis=1) | (np.abs(values) > 2**31).any(axis=1))
+        if bad.size:
+            raise self.error(f"{what} {int(bad[0])}: an index is not an integer", start + int(bad[0]) * width)
+        return values.astype(np.int64)
+
+
+def _split(text: str) -> list[str]:
+    return text.replace("(", " ( ").replace(")", " ) ").replace("{", " { ").replace("}", " } ").split()
+
+
+def tokenize(text: str) -> list[str]:
+    """The tokens of ``TOKEN`` without comments: strings (quotes kept), ``( ) { }`` and words.
+
+    Fast path: only strings and comments are found by the regular expression, the text
+    between them is split by ``str.split``; a stray quote falls back to ``TOKEN`` (whose
+    lone ``"`` token is then reported as an unclosed string).
+    """
+    out: list[str] = []
+    last = 0
+    for m in STRING_OR_COMMENT.finditer(text):
+        between = text[last:m.start()]
+        if '"' in between:
+            return [t for t in TOKEN.findall(text) if not t.startswith("//")]
+        out += _split(between)
+        if m.group(0)[0] == '"':
+            out.append(m.group(0))
+        last = m.end()
+    if '"' in text[last:]:
+        return [t for t in TOKEN.findall(text) if not t.startswith("//")]
+    out += _split(text[last:])
+    return out
+
+
+def _is_number(s: str) -> bool:
+    try:
+        float(s)
+    except ValueError:
+        return False
+    return True
+
+
+def read_header(tok: Tokens) -> None:
+    tok.expect("MD5Version")
+    version = tok.integer("MD5Version", -(2**31), 2**31 - 1)
+    if version != VERSION:
+        raise tok.error(f"MD5Version {version} is not {VERSION} (Doom 3)", tok.i - 1)
+
+
+def _check_index(tok: Tokens, values: np.ndarray, low: int, high: int, what: str, start: int, width: int,
+                 col: int) -> None:
+    """Every ``values`` in low..high, else the record at fault is named."""
+    bad = np.flatnonzero((values < low) | (values > high))
+    if bad.size:
+        row = int(bad[0])
+        raise tok.error(f"{what} {row}: index {int(values[row])} is outside {low}..{high}", start + row * width + col)
+
+
+# -- .md5mesh ---------------------------------------------------------------------------------
+
+
+def read_joints(tok: Tokens, count: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """``joints { "name" parent ( x y z ) ( qx qy qz ) ... }``."""
+    tok.expect("{")
+    start = tok.i
+    block = tok.records(count, "s n ( n n n ) ( n n n )", "joint")
+    tok.expect("}")
+    parents = tok.integers(block, [1], "joint", start)[:, 0]
+    _check_index(tok, parents, -1, count - 1, "joint", start, 12, 1)
+    own = np.flatnonzero(parents == np.arange(count))
+    if own.size:
+        raise tok.error(f"joint {int(own[0])} is its own parent", start + int(own[0]) * 12 + 1)
+    values = tok.numbers(block, [3, 4, 5, 8, 9, 10], "joint", start)
+    names = [s[1:-1] for s in block[:, 0].tolist()]
+    return names, parents, values[:, :3], values[:, 3:]
+
+
+def read_mesh(tok: Tokens, num_joints: int) -> MD5Mesh:
+    """One ``mesh { shader ... numverts ... numtris ... numweights ... }`` block (any key order)."""
+    tok.expect("{")
+    shader = ""
+    verts = tris = weights = None
+    while (key := tok.next("a mesh key or '}'")) != "}":
+        if key == "shader":
+            shader = tok.string("shader")
+        elif key == "numverts":
+            verts = _block(tok, "vert", "vert n ( n n ) n n", [3, 4], [1, 6, 7])
+        elif key == "numtris":
+            tris = _block(tok, "tri", "tri n n n n", [], [1, 2, 3, 4])
+        elif key == "numweights":
+            weights = _block(tok, "weight", "weight n n n ( n n n )", [3, 5, 6, 7], [1, 2])
+        else:
+            raise tok.error(f"unknown mesh key {key[:40]!r}", tok.i - 1)
+    for name, part in (("numverts", verts), ("numtris", tris), ("numweights", weights)):
+        if part is None:
+            raise tok.error(f"a mesh has no {name}", tok.i - 1)
+    return _mesh(tok, shader, verts, tris, weights, num_joints)
+
+
+def _block(tok: Tokens, what: str, layout: str, floats: list[int], ints: list[int]) -> tuple:
+    """``num<what>s N`` then N numbered records: (float values, int values, first token, width, N)."""
+    count = tok.integer(f"num{what}s")
+    start = tok.i
+    width = len(layout.split())
+    block = tok.records(count, layout, what)
+    f = tok.numbers(block, floats, what, start) if floats else np.zeros((count, 0))
+    i = tok.integers(block, ints, what, start)
+    order = np.flatnonzero(i[:, 0] != np.arange(count))
+    if order.size:
+        row = int(order[0])
+        raise tok.error(f"{what} {row} is numbered {int(i[row, 0])}", start + row * width + 1)
+    return f, i[:, 1:], start, width, count
+
+
+def _mesh(tok: Tokens, shader: str, verts: tuple, tris: tuple, weights: tuple, num_joints: int) -> MD5Mesh:
+    """Cross-checks: triangle -> vertex, vertex -> weight range, weight -> joint."""
+    (uv, vi, vstart, vwidth, nv), (_, ti, tstart, twidth, _), (wf, wi, wstart, wwidth, nw) = verts, tris, weights
+    for col in range(3):
+        _check_index(tok, ti[:, col], 0, nv - 1, "tri", tstart, twidth, 2 + col)
+    counts = vi[:, 1]
+    empty = np.flatnonzero(counts < 1)
+    if empty.size:
+        raise tok.error(f"vert {int(empty[0])} has {int(counts[empty[0]])} weights", vstart + int(empty[0]) * vwidth + 7)
+    _check_index(tok, vi[:, 0], 0, max(nw - 1, 0), "vert", vstart, vwidth, 6)
+    over = np.flatnonzero(vi[:, 0] + counts > nw)
+    if over.size:
+        row = int(over[0])
+        raise tok.error(f"vert {row}: weights {int(vi[row, 0])}..{int(vi[row, 0] + counts[row] - 1)} run past "
+                        f"the {nw} weights", vstart + row * vwidth + 6)
+    _check_index(tok, wi[:, 0], 0, num_joints - 1, "weight", wstart, wwidth, 2)
+    negative = np.flatnonzero(wf[:, 0] < 0)
+    if negative.size:
+        raise tok.error(f"weight {int(negative[0])} has a negative bias", wstart + int(negative[0]) * wwidth + 3)
+    return MD5Mesh(shader, uv, vi[:, 0], counts, ti, wi[:, 0], wf[:, 0], wf[:, 1:])
+
+
+def read_md5mesh(text: str, path: Any = None) -> MD5MeshFile:
+    """Parse .md5mesh text into ``MD5MeshFile``."""
+    tok = Tokens(text, path)
+    read_header(tok)
+    out = MD5MeshFile("", [], np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
+    num_joints = num_meshes = None
+    while (key := tok.peek()) is not None:
+        tok.next("a key")
+        if key == "commandline":
+            out.commandline = tok.string("commandline")
+        elif key == "numJoints":
+            num_joints = tok.integer("numJoints", 1)
+        elif key == "numMeshes":
+            num_meshes = tok.integer("numMeshes")
+        elif key == "joints" and num_joints is not None:
+            out.joint_names, out.joint_parents, out.joint_pos, out.joint_orient = read_joints(tok, num_joints)
+        elif key == "mesh" and out.joint_names:
+            if num_meshes is not None and len(out.meshes) >= num_meshes:
+                raise tok.error(f"more mesh blocks than numMeshes {num_meshes}", tok.i - 1)
+            out.meshes.append(read_mesh(tok, len(out.joint_names)))
+        elif key in ("joints", "mesh"):
+            raise tok.error(f"'{key}' comes before numJoints and the joints", tok.i - 1)
+        else:
+            raise tok.error(f"unknown key {key[:40]!r}", tok.i - 1)
+    if not out.joint_names:
+        raise tok.error("the file has no joints block")
+    if num_meshes is not None and len(out.meshes) != num_meshes:
+        raise tok.error(f"numMeshes is {num_meshes} but the file has {len(out.meshes)} mesh blocks")
+    return out
+
+
+# -- .md5anim ---------------------------------------------------------------------------------
+
+
+def _hierarchy(tok: Tokens, count: int, num_components: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+    """``hierarchy { "name" parent flags startIndex ... }``: parents before children, flags 0..63,
+    every joint's animated components inside the frame."""
+    tok.expect("{")
+    start = tok.i
+    block = tok.records(count, "s n n n", "hierarchy joint")
+    tok.expect("}")
+    values = tok.integers(block, [1, 2, 3], "hierarchy joint", start)
+    parents, flags, starts = values.T
+    bad = np.flatnonzero((parents < -1) | (parents >= np.arange(count)))
+    if bad.size:
+        row = int(bad[0])
+        raise tok.error(f"hierarchy joint {row}: parent {int(parents[row])} is not an earlier joint", start + row * 4 + 1)
+    _check_index(tok, flags, 0, MAX_FLAGS, "hierarchy joint", start, 4, 2)
+    used = (flags[:, None] & COMPONENT_BITS[None, :] != 0).sum(axis=1)
+    over = np.flatnonzero((used > 0) & ((starts < 0) | (starts + used > num_components)))
+    if over.size:
+        row = int(over[0])
+        raise tok.error(f"hierarchy joint {row}: components {int(starts[row])}..{int(starts[row] + used[row] - 1)} "
+                        f"are outside the {num_components} animated components", start + row * 4 + 3)
+    return [s[1:-1] for s in block[:, 0].tolist()], parents, flags, starts
+
+
+def _vectors(tok: Tokens, count: int, what: str) -> np.ndarray:
+    """``{ ( a b c ) ( d e f ) ... }`` -> (count, 6) float64."""
+    tok.expect("{")
+    start = tok.i
+    block = tok.records(count, "( n n n ) ( n n n )", what)
+    tok.expect("}")
+    return tok.numbers(block, [1, 2, 3, 6, 7, 8], what, start)
+
+
+def _frames(tok: Tokens, count: int, num_components: int) -> np.ndarray:
+    """All ``frame i { C numbers }`` blocks, numbered 0..count-1 in order -> (count, C) float64."""
+    start = tok.i
+    width = num_components + 4
+    block = tok.records(count, "frame n { " + "n " * num_components + "}", "frame")
+    numbers = tok.integers(block, [1], "frame", start)[:, 0]
+    order = np.flatnonzero(numbers != np.arange(count))
+    if order.size:
+        row = int(order[0])
+        raise tok.error(f"frame {int(numbers[row])} where frame {row} was expected", start + row * width + 1)
+    return tok.numbers(block, list(range(3, 3 + num_components)), "frame", start)
+
+
+def read_md5anim(text: str, path: Any = None) -> MD5AnimFile:
+    """Parse .md5anim text into ``MD5AnimFile``."""
+    tok = Tokens(text, path)
+    read_header(tok)
+    head: dict[str, int] = {}
+    commandline = ""
+    hierarchy = bounds = base = None
+    frames = None
+    limits = {"numFrames": 1, "numJoints": 1, "frameRate": 1, "numAnimatedComponents": 0}
+    while (key := tok.peek()) is not None:
+        tok.next("a key")
+        if key == "commandline":
+            commandline = tok.string("commandline")
+        elif key in limits:
+            if key in head:
+                raise tok.error(f"{key} is given twice", tok.i - 1)
+            head[key] = tok.integer(key, limits[key])
+        elif key in ("hierarchy", "bounds", "baseframe", "frame") and len(head) < len(limits):
+            missing = ", ".join(k for k in limits if k not in head)
+            raise tok.error(f"'{key}' comes before {missing}", tok.i - 1)
+        elif key == "hierarchy":
+            hierarchy = _hierarchy(tok, head["numJoints"], head["numAnimatedComponents"])
+        elif key == "bounds":
+            bounds = _vectors(tok, head["numFrames"], "bounds")
+        elif key == "baseframe":
+            base = _vectors(tok, head["numJoints"], "baseframe joint")
+        elif key == "frame" and frames is None:
+            tok.i -= 1
+            frames = _frames(tok, head["numFrames"], head["numAnimatedComponents"])
+        elif key == "frame":
+            raise tok.error(f"more frames than numFrames {head['numFrames']}", tok.i - 1)
+        else:
+            raise tok.error(f"unknown key {key[:40]!r}", tok.i - 1)
+    if hierarchy is None or base is None:
+        raise tok.error("the file has no " + ("hierarchy" if hierarchy is None else "baseframe") + " block")
+    if frames is None:
+        raise tok.error("the file has no frames")
+    if head["numAnimatedComponents"] > 6 * head["numJoints"]:
+        raise tok.error(f"numAnimatedComponents {head['numAnimatedComponents']} is more than 6 x numJoints")
+    names, parents, flags, starts = hierarchy
+    bounds = np.zeros((head["numFrames"], 6)) if bounds is None else bounds
+    return MD5AnimFile(commandline, head["frameRate"], names, parents, flags, starts, bounds.reshape(-1, 2, 3),
+                       base[:, :3], base[:, 3:], frames)

@@ -1,0 +1,415 @@
+"""Doom 3 MD5: hand-computed fixtures, the Assimp oracle on Bob (counts, bones, nodes, keys, poses), bad input.
+
+Assimp's view of Bob differs from animkit's in known ways, handled here explicitly: one vertex per
+face corner (compare triangles, unique positions and corner sums), one mesh node holding all six
+meshes under ``<MD5_Mesh>`` and the joints under ``<MD5_Hierarchy>`` (animkit: one node per mesh,
+joints under ``<MD5_Root>``; both under the same root turn), one material per mesh (animkit: one per
+shader), texture v stored as 1 - v, triangles in file order (animkit reverses them to
+counter-clockwise fronts; corner sets and sums do not depend on the order).
+"""
+
+from __future__ import annotations
+
+import json
+import re
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.io.md5 import read_md5anim, read_md5mesh
+from animkit.io.registry import detect
+from animkit.scene.transforms import compose, quat_to_matrix3
+from helpers import assert_quat_close, bbox_diagonal, corpus_dir, fuzz_examples, load_direct, point_set_distance
+
+# root at the origin; "arm" at (1, 0, 0) turned by stored (0, 0, 0.7071068): -90 degrees about Z in standard terms
+MESH = """MD5Version 10 // a comment
+commandline "made by hand"
+numJoints 2
+numMeshes 1
+joints {
+\t"root"\t-1 ( 0 0 0 ) ( 0 0 0 )\t\t// no parent
+\t"arm"\t0 ( 1 0 0 ) ( 0 0 0.70710678 )
+}
+mesh {
+\tshader "skin"
+\tnumverts 4
+\tvert 0 ( 0 0 ) 0 1
+\tvert 1 ( 1 0 ) 1 1
+\tvert 2 ( 1 1 ) 2 2
+\tvert 3 ( 0 1 ) 4 1
+\tnumtris 2
+\ttri 0 0 1 2
+\ttri 1 0 2 3
+\tnumweights 5
+\tweight 0 0 1 ( 0 0 0 )
+\tweight 1 1 1 ( 1 0 0 )
+\tweight 2 0 0.25 ( 0 0 4 )
+\tweight 3 1 0.75 ( 0 0 0 )
+\tweight 4 0 1 ( 0 1 0 )
+}
+"""
+
+# arm animates Ty and Qz (flags 2 | 32) from component 0; root is not animated
+ANIM = """MD5Version 10
+commandline ""
+numFrames 3
+numJoints 2
+frameRate 10
+numAnimatedComponents 2
+hierarchy {
+\t"root"\t-1 0 0
+\t"arm"\t0 34 0
+}
+bounds {
+\t( -1 -1 -1 ) ( 1 1 1 )
+\t( -1 -1 -1 ) ( 1 1 1 )
+\t( -1 -1 -1 ) ( 1 1 1 )
+}
+baseframe {
+\t( 0 0 0 ) ( 0 0 0 )
+\t( 1 0 0 ) ( 0 0 0 )
+}
+frame 0 {
+\t0 0
+}
+frame 1 {
+\t2 0.70710678
+}
+frame 2 {
+\t0 0
+}
+"""
+
+
+def write(folder: Path, mesh: str | None = MESH, anim: str | None = ANIM, stem: str = "hand") -> Path:
+    folder.mkdir(parents=True, exist_ok=True)
+    if anim is not None:
+        (folder / f"{stem}.md5anim").write_text(anim)
+    if mesh is None:
+        return folder / f"{stem}.md5anim"
+    (folder / f"{stem}.md5mesh").write_text(mesh)
+    return folder / f"{stem}.md5mesh"
+
+
+def y_up(p: list[float]) -> np.ndarray:
+    """Doom's Z-up (x, y, z) as +Y up: (x, z, -y)."""
+    return np.array([p[0], p[2], -p[1]])
+
+
+def test_bind_pose_positions_weights_and_w_convention(tmp_path: Path) -> None:
+    scene = animkit.load(write(tmp_path, anim=None))
+    animkit.validate(scene)
+    mesh = scene.meshes[0]
+    # vertex 1: arm (1, 0, 0) + Rz(-90)(1, 0, 0) = (1, -1, 0); vertex 2: 0.25 (0, 0, 4) + 0.75 (1, 0, 0)
+    np.testing.assert_allclose(mesh.positions, [[0, 0, 0], [1, -1, 0], [0.75, 0, 1], [0, 1, 0]], atol=1e-6)
+    np.testing.assert_allclose(mesh.weights[2], [0.25, 0.75])
+    assert mesh.joints[2].tolist() == [0, 1] and mesh.joints.shape == (4, 2)
+    np.testing.assert_allclose(mesh.weights[[0, 1, 3], 1], 0.0)
+    arm = scene.nodes[scene.node_index("arm")]
+    assert_quat_close(arm.rotation, [0, 0, -np.sqrt(0.5), np.sqrt(0.5)], atol=1e-7)
+    np.testing.assert_allclose(arm.translation, [1, 0, 0])
+    world = animkit.evaluate(scene, None, 0.0)
+    np.testing.assert_allclose(world.meshes[0].positions[1], y_up([1, -1, 0]), atol=1e-6)
+    np.testing.assert_allclose(world.meshes[0].positions[2], y_up([0.75, 0, 1]), atol=1e-6)
+    # reversed to counter-clockwise fronts; area-weighted normals: face (0, 2, 1) has cross = (1, 1, -0.75),
+    # face (0, 3, 2) cross = (1, 0, -0.75): vertex 3 takes the second alone, vertex 0 their sum (2, 1, -1.5)
+    assert mesh.indices.tolist() == [[0, 2, 1], [0, 3, 2]]
+    np.testing.assert_allclose(mesh.normals[3], [0.8, 0, -0.6], atol=1e-6)
+    np.testing.assert_allclose(mesh.normals[0], np.array([2, 1, -1.5]) / np.sqrt(7.25), atol=1e-6)
+    np.testing.assert_allclose(mesh.uvs, [[0, 0], [1, 0], [1, 1], [0, 1]])
+    assert scene.materials[0].textures == {"diffuse": "skin"} and scene.materials[0].texture_paths == {}
+
+
+def test_inverse_binds_are_the_object_space_joints(tmp_path: Path) -> None:
+    scene = animkit.load(write(tmp_path, anim=None))
+    skin = scene.skins[0]
+    assert [scene.nodes[j].name for j in skin.joints] == ["root", "arm"]
+    bind = np.linalg.inv(skin.inverse_bind[1])
+    np.testing.assert_allclose(bind[:3, 3], [1, 0, 0], atol=1e-6)
+    np.testing.assert_allclose(bind[:3, :3], quat_to_matrix3([0, 0, -np.sqrt(0.5), np.sqrt(0.5)]), atol=1e-6)
+    root = scene.nodes[0]
+    assert root.name == "<MD5_Root>"
+    np.testing.assert_allclose(compose(root.translation, root.rotation, root.scale)[:3, :3],
+                               [[1, 0, 0], [0, 0, 1], [0, -1, 0]], atol=1e-12)
+
+
+def test_anim_components_fill_the_base_frame_in_flag_order(tmp_path: Path) -> None:
+    scene = animkit.load(write(tmp_path))
+    anim = scene.animation("hand")
+    assert anim.extras["fps"] == 10.0 and anim.duration == pytest.approx(0.2)
+    arm = scene.node_index("arm")
+    ch = {c.path: anim.samplers[c.sampler] for c in anim.channels if c.node == arm}
+    np.testing.assert_allclose(ch["translation"].values, [[1, 0, 0], [1, 2, 0], [1, 0, 0]])
+    assert_quat_close(ch["rotation"].values[1], [0, 0, -np.sqrt(0.5), np.sqrt(0.5)], atol=1e-7)
+    assert_quat_close(ch["rotation"].values[0], [0, 0, 0, 1])
+    root = {c.path: anim.samplers[c.sampler] for c in anim.channels if c.node == scene.node_index("root")}
+    assert root["translation"].num_keys == root["rotation"].num_keys == 1  # not animated: one base-frame key
+    frame = animkit.evaluate(scene, anim, 0.1)
+    np.testing.assert_allclose(frame.node_world[arm][:3, 3], y_up([1, 2, 0]), atol=1e-6)
+    # half-way between frames 1 and 2: lerp and slerp (Doom 3's BlendJoints)
+    half = animkit.evaluate(scene, anim, 0.15)
+    np.testing.assert_allclose(half.node_world[arm][:3, 3], y_up([1, 1, 0]), atol=1e-6)
+    assert anim.extras["md5_bounds"].shape == (3, 2, 3)
+
+
+def test_anim_alone_folder_and_no_autoload(tmp_path: Path) -> None:
+    alone = animkit.load(write(tmp_path / "a", mesh=None))
+    assert [n.name for n in alone.nodes] == ["<MD5_Root>", "root", "arm"] and not alone.meshes
+    assert alone.animations[0].name == "hand"
+    folder = animkit.load(write(tmp_path / "b").parent)
+    assert len(folder.meshes) == 1 and len(folder.animations) == 1
+    assert not animkit.load(tmp_path / "b" / "hand.md5mesh", animations=False).animations
+    scaled = animkit.load(tmp_path / "b" / "hand.md5mesh", scale=0.0254, animations=False)
+    np.testing.assert_allclose(animkit.evaluate(scaled, None, 0).meshes[0].positions[1], 0.0254 * y_up([1, -1, 0]),
+                               atol=1e-7)
+
+
+def test_an_anim_of_another_skeleton_is_skipped_with_a_warning(tmp_path: Path) -> None:
+    path = write(tmp_path)
+    (tmp_path / "other.md5anim").write_text(ANIM.replace('"arm"', '"leg"'))
+    with pytest.warns(animkit.LossyConversionWarning, match="other.md5anim skipped: its joint 'leg'"):
+        scene = animkit.load(path)
+    assert [a.name for a in scene.animations] == ["hand"]
+    assert scene.extras["info"]["md5"]["animations"][1]["skipped"].startswith("its joint")
+
+
+def test_registry_detects_md5_by_content(tmp_path: Path) -> None:
+    p = tmp_path / "model.txt"
+    p.write_text("// exported\n" + MESH)
+    assert detect(p).name == "md5"
+    assert len(animkit.load(p).meshes) == 1
+    camera = tmp_path / "c.md5camera"
+    camera.write_text("MD5Version 10\ncommandline \"\"\nnumFrames 1\nframeRate 24\nnumCuts 0\n")
+    with pytest.raises(animkit.UnsupportedFeatureError, match="md5camera"):
+        animkit.load(camera)
+
+
+# -- the Assimp oracle: Bob ---------------------------------------------------------------------
+
+
+def bob() -> animkit.Scene:
+    return animkit.load(corpus_dir() / "assimp" / "MD5" / "nonbsd" / "Bob.md5mesh")
+
+
+def oracle(name: str = "Bob.md5mesh") -> dict:
+    return json.loads((corpus_dir() / "oracle" / "assimp" / "MD5" / "nonbsd" / f"{name}.json").read_text())
+
+
+def test_counts_and_meshes_match_oracle() -> None:
+    scene, ref = bob(), oracle()
+    assert len(scene.meshes) == ref["counts"]["meshes"] == 6
+    joints = [n for n in scene.nodes if n.extras.get("kind") == "md5_joint"]
+    assert len(joints) == ref["counts"]["nodes"] - 3 == 33  # Assimp adds <MD5_Root>, <MD5_Mesh>, <MD5_Hierarchy>
+    for mesh, om in zip(scene.meshes, ref["meshes"], strict=True):
+        assert f"{mesh.name}.msh" == om["name"]
+        assert mesh.num_triangles == om["faces"] and 3 * mesh.num_triangles == om["vertices"]
+        corners = mesh.positions[mesh.indices.reshape(-1)].astype(np.float64)
+        assert len(np.unique(mesh.positions, axis=0)) == om["unique_positions"]
+        np.testing.assert_allclose(corners.min(0), om["aabb"]["min"], atol=1e-4)
+        np.testing.assert_allclose(corners.max(0), om["aabb"]["max"], atol=1e-4)
+        np.testing.assert_allclose(corners[0], om["first_vertex"], atol=1e-4)
+        np.testing.assert_allclose(corners.sum(0), om["position_sum"], rtol=1e-5, atol=2e-2)
+        first = mesh.indices[0, 0]
+        np.testing.assert_allclose([mesh.uvs[first, 0], 1 - mesh.uvs[first, 1]], om["first_uv"], atol=1e-5)
+        assert scene.materials[mesh.material].textures["diffuse"] == ref["materials"][om["material_index"]][
+            "textures"]["diffuse"][0]
+        assert not om["has_normals"] and mesh.normals is not None  # computed here, none in the file
+    assert len(scene.materials) == 5  # one per shader; Assimp makes one per mesh (6, guard1_body.png twice)
+
+
+def test_bones_match_oracle() -> None:
+    """Offset matrices, weight counts per bone (face corners, as Assimp counts them) and weight sums."""
+    scene, ref = bob(), oracle()
+    skin = scene.skins[0]
+    slot = {scene.nodes[j].name: k for k, j in enumerate(skin.joints.tolist())}
+    checked = 0
+    for mesh, om in zip(scene.meshes, ref["meshes"], strict=True):
+        corners = mesh.indices.reshape(-1)
+        for bone in om["bones"]:
+            j = slot[bone["name"]]
+            np.testing.assert_allclose(skin.inverse_bind[j], np.reshape(bone["offset_matrix"], (4, 4)), atol=2e-4)
+            w = np.where(mesh.joints == j, mesh.weights, 0.0).sum(axis=1)[corners]
+            assert int(np.count_nonzero(w > 0)) == bone["num_weights"]
+            assert w.sum() == pytest.approx(bone["weight_sum"], rel=1e-5)
+            checked += 1
+    assert checked == ref["counts"]["bones"] == 35
+
+
+def test_node_transforms_match_oracle() -> None:
+    scene, ref = bob(), oracle()
+    by_name = {n["name"]: n for n in ref["nodes"]}
+    for node in scene.nodes:
+        if node.extras.get("kind") in ("md5_joint", "md5_root"):
+            theirs = np.reshape(by_name[node.name]["transform"], (4, 4))
+            np.testing.assert_allclose(compose(node.translation, node.rotation, node.scale), theirs, atol=1e-4)
+            parent = by_name[node.name]["parent"]
+            if node.extras["kind"] == "md5_joint" and ref["nodes"][parent]["name"] != "<MD5_Hierarchy>":
+                assert scene.nodes[node.parent].name == ref["nodes"][parent]["name"]
+
+
+def test_animation_keys_match_oracle() -> None:
+    scene, ref = bob(), oracle()
+    (anim,), (oa,) = scene.animations, ref["animations"]
+    assert anim.name == "Bob" and oa["name"] == ""  # Assimp leaves the clip unnamed
+    assert anim.extras["fps"] == oa["ticks_per_second"] == 24
+    assert anim.duration * 24 == pytest.approx(oa["duration"]) == 139
+    ours = {(scene.nodes[c.node].name, c.path): anim.samplers[c.sampler] for c in anim.channels}
+    assert len(oa["channels"]) == len({n for n, _ in ours}) == 33
+    for ch in oa["channels"]:
+        for key, path in (("position", "translation"), ("rotation", "rotation")):
+            smp = ours[(ch["node"], path)]
+            assert smp.num_keys == ch[key]["count"] == 140
+            for idx, (tick, value) in ((0, ch[key]["first"]), (-1, ch[key]["last"])):
+                assert smp.times[idx] * 24 == pytest.approx(tick)
+                if path == "rotation":
+                    assert_quat_close(smp.values[idx], [*value[1:], value[0]], atol=2e-5)
+                else:
+                    np.testing.assert_allclose(smp.values[idx], value, atol=5e-5)
+
+
+def test_poses_match_oracle() -> None:
+    """Skinned vertices at 0, 25, 50, 75, 100 % of the clip equal Assimp's within 1e-4 of the diagonal
+    (2.5e-6 measured: the oracle's 6 significant digits); joint world matrices within 1e-5 of it."""
+    scene = bob()
+    ref = json.loads((corpus_dir() / "oracle" / "poses" / "MD5" / "Bob.md5mesh.anim0.json").read_text())
+    worst = worst_node = 0.0
+    for pose in ref["poses"]:
+        frame = animkit.evaluate(scene, 0, pose["ticks"] / ref["animation"]["ticks_per_second_used"])
+        assert len(frame.meshes) == len(pose["meshes"])
+        for om, mf in zip(pose["meshes"], frame.meshes, strict=True):
+            theirs = np.asarray(om["positions"])
+            diagonal = bbox_diagonal(theirs)
+            worst = max(worst, point_set_distance(theirs, mf.positions) / diagonal)
+        size = bbox_diagonal(np.concatenate([m.positions for m in frame.meshes]))
+        for name, matrix in pose["nodes"].items():
+            if name not in ("<MD5_Mesh>", "<MD5_Hierarchy>"):
+                err = np.abs(frame.node_world[scene.node_index(name)] - np.reshape(matrix, (4, 4)))
+                worst_node = max(worst_node, float(err[:3, 3].max()) / size, float(err[:3, :3].max()))
+    assert worst < 1e-5
+    assert worst_node < 1e-5
+
+
+def test_textures_resolve_inside_the_model_folder() -> None:
+    scene = bob()
+    folder = (corpus_dir() / "assimp" / "MD5" / "nonbsd").resolve()
+    for mat in scene.materials:
+        assert mat.texture_paths["diffuse"] == str(folder / mat.name)
+
+
+def test_cli_info_and_sample(tmp_path: Path) -> None:
+    from animkit.cli import main
+
+    path = corpus_dir() / "assimp" / "MD5" / "nonbsd" / "Bob.md5mesh"
+    assert main(["info", str(path), "--json"]) == 0
+    out = tmp_path / "pose.npz"
+    assert main(["sample", str(path), "--time", "1.5", "-o", str(out)]) == 0
+    data = np.load(out)
+    assert data["node_world"].shape == (40, 4, 4) and "mesh_1_positions" in data
+
+
+# -- bad input ----------------------------------------------------------------------------------
+
+
+def bad(tmp_path: Path, text: str, name: str = "bad.md5mesh") -> animkit.FormatError:
+    p = tmp_path / name
+    p.write_text(text)
+    with pytest.raises(animkit.FormatError) as err:
+        load_direct(p, "md5", animations=False)
+    assert err.value.path == str(p)
+    return err.value
+
+
+@pytest.mark.parametrize(("old", "new", "message", "line"), [
+    ("MD5Version 10", "MD5Version 11", "MD5Version 11 is not 10", 1),
+    ("tri 1 0 2 3", "tri 1 0 2 4", r"tri 1: index 4 is outside 0..3", 18),
+    ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) 4 2", r"vert 3: weights 4..5 run past the 5 weights", 15),
+    ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) 4 0", "vert 3 has 0 weights", 15),
+    ("weight 4 0 1", "weight 4 2 1", r"weight 4: index 2 is outside 0..1", 24),
+    ("weight 4 0 1", "weight 4 0 -1", "weight 4 has a negative bias", 24),
+    ('"arm"\t0', '"arm"\t5', r"joint 1: index 5 is outside -1..1", 7),
+    ('"arm"\t0', '"arm"\t1', "joint 1 is its own parent", 7),
+    ("numverts 4", "numverts 2147483647", "2147483647 vert records need", 12),
+    ("numverts 4", "numverts -1", "numverts -1 is outside", 11),
+    ("( 1 0 ) 1 1", "( 1 zero ) 1 1", "vert 1: 'zero' is not a number", 13),
+    ("( 1 0 ) 1 1", "( 1 nan ) 1 1", "vert 1 has a non-finite number", 13),
+    ("vert 2 ( 1 1 ) 2 2", "vert 2 ( 1 1 ) 2 2 extra", "vert 3: expected 'vert', found 'extra'", 14),
+    ('shader "skin"', 'shader "skin', "a string is not closed", 10),
+    ("numMeshes 1", "numMeshes 2", "numMeshes is 2 but the file has 1", 25),
+    ("vert 1 (", "vert 7 (", "vert 1 is numbered 7", 13),
+    ("mesh {", "mush {", "unknown key 'mush'", 9),
+])
+def test_bad_mesh_names_the_line(tmp_path: Path, old: str, new: str, message: str, line: int) -> None:
+    assert old in MESH
+    err = bad(tmp_path, MESH.replace(old, new, 1))
+    assert err.line == line and re.search(message, str(err)), err
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("numFrames 3", "numFrames 4", "bounds 3: expected '\\('"),
+    ("numFrames 3", "numFrames 2", "expected '}', found '\\('"),
+    ('"arm"\t0 34 0', '"arm"\t0 64 0', r"index 64 is outside 0..63"),
+    ('"arm"\t0 34 0', '"arm"\t0 34 1', r"components 1..2 are outside the 2 animated components"),
+    ('"arm"\t0 34 0', '"arm"\t1 34 0', "parent 1 is not an earlier joint"),
+    ("frame 1 {", "frame 2 {", "frame 2 where frame 1 was expected"),
+    ("frameRate 10", "frameRate 0", "frameRate 0 is outside 1.."),
+    ("\t2 0.70710678\n", "\t2\n", "3 frame records need 18 tokens; the file has 17 left"),
+    ("\t2 0.70710678\n", "\t2 3 4\n", "frame 1: expected '}', found '4'"),
+    ("hierarchy {", "numFrames 3\nhierarchy {", "numFrames is given twice"),
+    ('"arm"\t0 34 0', 'arm\t0 34 0', "hierarchy joint 1: expected a quoted name"),
+])
+def test_bad_anim_names_the_line(tmp_path: Path, old: str, new: str, message: str) -> None:
+    assert old in ANIM
+    err = bad(tmp_path, ANIM.replace(old, new, 1), "bad.md5anim")
+    assert err.line is not None and re.search(message, str(err)), err
+
+
+def test_empty_and_binary_files(tmp_path: Path) -> None:
+    assert bad(tmp_path, "").offset == 0
+    p = tmp_path / "bin.md5mesh"
+    p.write_bytes(b"MD5Version 10\0\1\2")
+    with pytest.raises(animkit.FormatError, match="binary data") as err:
+        load_direct(p, "md5")
+    assert err.value.offset == 13
+
+
+def test_truncation_at_every_token_gives_a_format_error() -> None:
+    cuts = [i for i, ch in enumerate(MESH) if ch in " \n\t"]
+    for cut in cuts[:-2]:
+        with pytest.raises(animkit.FormatError):
+            read_md5mesh(MESH[:cut], "cut.md5mesh")
+    for cut in (i for i, ch in enumerate(ANIM) if ch in " \n\t"):
+        if ANIM[:cut].rstrip() == ANIM.rstrip():
+            continue
+        with pytest.raises(animkit.FormatError):
+            read_md5anim(ANIM[:cut], "cut.md5anim")
+
+
+def test_fuzzed_files_raise_only_format_errors(tmp_path: Path) -> None:
+    """Random token edits of the fixtures: a Scene or FormatError, never another exception; bounded time."""
+    rng = np.random.default_rng(5)
+    pieces = ["-1", "0", "1", "2", "99", "2147483647", "1e309", "(", ")", "{", "}", '"', '"x"', "vert", "mesh",
+              "numverts", "numJoints", "frame", "//", "0.5", "-0.0", "\n"]
+    start = time.perf_counter()
+    outcomes = {"ok": 0, "error": 0}
+    for case in range(fuzz_examples(150)):
+        source, suffix = (MESH, "md5mesh") if case % 2 else (ANIM, "md5anim")
+        words = source.split(" ")
+        for _ in range(int(rng.integers(1, 4))):
+            k = int(rng.integers(len(words)))
+            words[k] = str(rng.choice(pieces)) if rng.random() < 0.8 else ""
+        p = tmp_path / f"f{case}.{suffix}"
+        p.write_text(" ".join(words))
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scene = load_direct(p, "md5", animations=False)
+            animkit.validate(scene)
+            outcomes["ok"] += 1
+        except animkit.FormatError:
+            outcomes["error"] += 1
+    assert outcomes["ok"] > 0 and outcomes["error"] > 0
+    assert time.perf_counter() - start < 60
