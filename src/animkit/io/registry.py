@@ -26,6 +26,7 @@ BUILTIN_MODULES = (
     "animkit.io.md3",
     "animkit.io.bvh",
     "animkit.io.md5",
+    "animkit.io.collada",
     "animkit.io.gltf",
 )
 

@@ -30,11 +30,29 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 JPEG_MAGIC = b"\xff\xd8\xff"
 
 
+COLORSPACE_CHUNKS = (b"iCCP", b"gAMA", b"cHRM", b"sBIT")
+
+
+def plain_png(data: bytes) -> bytes:
+    """The PNG without colour-space chunks (iCCP, gAMA, cHRM, sBIT), which the glTF validator reports as
+    unsupported image features; the pixels are untouched.  A malformed chunk list is returned as it was."""
+    out, at = [data[:8]], 8
+    while at + 12 <= len(data):
+        size = int.from_bytes(data[at:at + 4], "big")
+        end = at + 12 + size
+        if end > len(data):
+            return data
+        if data[at + 4:at + 8] not in COLORSPACE_CHUNKS:
+            out.append(data[at:end])
+        at = end
+    return b"".join(out) if at == len(data) else data
+
+
 def image_bytes(path: Path) -> tuple[bytes, str, str]:
     """(encoded bytes, MIME type, file extension) of an image file, converted to PNG unless PNG/JPEG."""
     data = path.read_bytes()
     if data.startswith(PNG_MAGIC):
-        return data, "image/png", ".png"
+        return plain_png(data), "image/png", ".png"
     if data.startswith(JPEG_MAGIC):
         return data, "image/jpeg", ".jpg"
     image_mod = require("PIL.Image", "converting textures to PNG", "render")
@@ -114,7 +132,8 @@ def _texture(images: Images, mat: Material, slots: tuple[str, ...], label: str, 
             mime = entry.get("mime_type", "image/png")
             ext = ".jpg" if mime == "image/jpeg" else ".png"
             stem = Path(mat.textures.get(slot, f"texture_{len(images.by_source)}")).stem or "texture"
-            return images.add(id(entry["data"]), bytes(entry["data"]), mime, stem, ext, None)
+            data = bytes(entry["data"])
+            return images.add(id(entry["data"]), plain_png(data) if mime == "image/png" else data, mime, stem, ext, None)
         if slot in mat.textures:
             lost.append(f"{label}: texture {mat.textures[slot]!r} was not found beside the model; not carried")
             return None

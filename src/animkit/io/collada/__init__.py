@@ -1,0 +1,123 @@
+"""COLLADA 1.4 / 1.5: ``.dae`` documents and ``.zae`` zip archives.
+
+Spec: the COLLADA 1.4.1 / 1.5 schema as Assimp's ColladaParser / ColladaLoader and
+three.js's ColladaLoader read it, cited in ``../shared/docs/formats-fbx-collada-md5.md``
+part 2.  Python's expat reads the XML; a ``<!DOCTYPE`` is refused (so no entity can be
+declared), and a ``.zae`` is inflated with a size cap (``xmlsafe``).
+
+Supported
+    * geometry: ``<mesh>`` sources through their accessors, ``<vertices>``, ``triangles``,
+      ``polylist``, ``polygons`` (holes dropped), ``tristrips``, ``trifans``; concave
+      polygons ear-clipped; normals, every ``TEXCOORD`` set (the lowest is ``uvs``, v = 1 - t),
+      colours (``geometry``);
+    * controllers: ``<skin>`` (bind shape matrix folded into the inverse binds, joints by
+      ``Name_array`` sid under the ``<skeleton>`` roots or by id, any number of influences) and
+      ``<morph>`` (NORMALIZED and RELATIVE targets as morph targets), a skin over a morph too
+      (``convert``);
+    * visual scenes: ``matrix``, ``translate``, ``rotate``, ``scale``, ``lookat`` stacks in
+      document order, ``instance_node``, ``instance_geometry`` / ``instance_controller``
+      with ``bind_material``, JOINT and NODE nodes; ``up_axis`` and ``unit`` on the root node,
+      as Assimp does (``convert``);
+    * animations: nested ``<animation>``, whole-element, component (``rotateX.ANGLE``,
+      ``translate.X``) and matrix-element targets, LINEAR / STEP / BEZIER / HERMITE keys,
+      baked per node to T R S keys: exact where the stack allows, else resampled within
+      ``tolerance`` (``animation``); morph weight channels; ``<animation_clip>`` as named clips
+      with their start / end (``clips``);
+    * materials: ``profile_COMMON`` colours and the diffuse texture, resolved inside the
+      model's folder or taken from the ``.zae`` (``materials``).
+
+Dropped, and said in ``scene.extras["info"]["collada"]``: cameras and lights (their nodes
+stay), ``lines`` / ``linestrips``, polygon holes, ``<skew>``, shear, animation targets on
+anything but node transforms and morph weights, other effect profiles, physics, kinematics.
+
+Options: ``tolerance`` (default 1e-5) of the resampling; ``node_names`` ``"id"`` (Assimp's
+choice, default) or ``"name"``.
+
+Pipeline: ``xmlsafe.parse_xml(bytes) -> Element``, ``document.read_document -> Document``
+(the file's terms), ``convert`` + ``clips`` -> Scene.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+from typing import Any
+
+from animkit.errors import FormatError
+from animkit.io.collada.animation import TOLERANCE
+from animkit.io.collada.clips import build_animations
+from animkit.io.collada.convert import build_scene, warn
+from animkit.io.collada.document import Document, read_document
+from animkit.io.collada.xmlsafe import parse_xml, read_zae
+from animkit.io.registry import Format
+from animkit.scene.model import Scene
+
+__all__ = ["FORMAT", "Document", "from_bytes", "load", "read_document", "sniff"]
+
+ZIP_MAGIC = b"PK\x03\x04"
+
+
+def sniff(head: bytes) -> bool:
+    """An XML document whose first element is ``<COLLADA`` (any encoding a BOM or declaration gives)."""
+    text = head.decode("utf-16", "ignore") if head[:2] in (b"\xff\xfe", b"\xfe\xff") else head.decode("latin-1")
+    text = text.lstrip("\ufeff\xef\xbb\xbf \t\r\n")
+    if text.startswith("<?xml"):
+        text = text[text.find("?>") + 2:].lstrip() if "?>" in text else ""
+    while text.startswith("<!--") and "-->" in text:
+        text = text[text.find("-->") + 3:].lstrip()
+    return text.startswith("<COLLADA")
+
+
+def _info(doc: Document, b: Any, anim_report: dict[str, int], name: str) -> dict[str, Any]:
+    dropped = {k: v for k, v in {**b.report, **anim_report}.items() if v}
+    return {"collada": {"version": doc.version, "document": name, "up_axis": doc.up_axis, "meter": doc.meter,
+                        "geometries": len(doc.geometries), "skins": len(doc.skins), "morphs": len(doc.morphs),
+                        "clips": len(doc.clips), "library_cameras": len(doc.cameras), "library_lights": len(doc.lights),
+                        "report": dropped}}
+
+
+def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, tolerance: float = TOLERANCE,
+               node_names: str = "id") -> Scene:
+    """A Scene from .dae or .zae bytes; ``path`` names the file in errors and locates its textures."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if node_names not in ("id", "name"):
+        raise ValueError(f"node_names is 'id' or 'name', not {node_names!r}")
+    archive = None
+    name = Path(path).name if path is not None else ""
+    if data[:4] == ZIP_MAGIC:
+        data, name, archive = read_zae(data, path)
+    doc = read_document(parse_xml(data, path), path)
+    folder = Path(path).parent if path is not None else None
+    try:
+        b, scene = build_scene(doc, path, folder, archive, node_names)
+        scene.animations, anim_report = build_animations(b, tolerance)
+    except RecursionError:  # pragma: no cover - everything is iterative
+        raise FormatError("the document nests too deeply", path) from None
+    except MemoryError:  # pragma: no cover
+        raise FormatError("the document's counts need more memory than is available", path) from None
+    scene.extras["info"] = _info(doc, b, anim_report, name)
+    lost = {k: v for k, v in scene.extras["info"]["collada"]["report"].items()
+            if k not in ("cameras", "lights", "keys_added_by_resampling", "ear_clipped")}
+    if lost:
+        warn(path, "not carried over: " + ", ".join(f"{k} {v}" for k, v in lost.items()))
+    return scene
+
+
+def load(path: str | os.PathLike[str], tolerance: float = TOLERANCE, node_names: str = "id") -> Scene:
+    """Load a .dae or .zae file."""
+    p = Path(path)
+    scene = from_bytes(p.read_bytes(), p, tolerance, node_names)
+    scene.name = p.stem
+    return scene
+
+
+FORMAT = Format(
+    "collada",
+    (".dae", ".zae"),
+    sniff=sniff,
+    load=load,
+    description="COLLADA 1.4 / 1.5 (.dae, zipped .zae): meshes, skins, morphs, node animation, clips",
+    options={"tolerance": "largest matrix error of resampled animation (default 1e-5)",
+             "node_names": "name nodes by their 'id' (default, as Assimp) or 'name'"},
+)

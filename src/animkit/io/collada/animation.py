@@ -1,0 +1,276 @@
+"""COLLADA animation: sampler curves, channel targets, and node transform stacks baked to TRS keys.
+
+Curves (``sample_curve``): per key interpolation LINEAR, STEP, BEZIER and HERMITE (anything
+else, e.g. CARDINAL / BSPLINE, is evaluated as LINEAR and reported).  BEZIER tangents are
+(time, value) control points per component (``IN_TANGENT`` / ``OUT_TANGENT`` with twice the
+output's width; the curve's time is inverted by 40 bisection steps, control times clamped
+into the segment so time never runs back); one-dimensional tangents are values with the
+control times at 1/3 and 2/3 of the segment.  HERMITE tangents T are the Bezier handles
+``P0 + T0 / 3`` and ``P1 - T1 / 3`` (in (time, value) when two-dimensional).  Times before the
+first key or after the last hold the end values.
+
+Targets (``parse_target``): ``node/sid`` (a whole transform element), ``node/sid.X|Y|Z|ANGLE``
+(a component: ``rotate``'s angle is its 4th), ``node/sid(i)`` and ``node/sid(i)(j)`` (a matrix
+element, flat index ``4 j + i`` as Assimp and three.js read it: the first index is the column);
+``id(k)`` for morph weights.
+
+Baking (``bake_node``): a node's local matrix is the product of its transform elements in
+document order (``M = E1 E2 ...``), each element evaluated from its channels (a whole
+``<matrix>`` channel of LINEAR keys is interpolated as decomposed translation / rotation
+(slerp) / scale, which is what glTF and every engine can play).  The stack is evaluated at
+the union of the channels' key times and decomposed to T, R, S; between keys it is checked
+at the quarter points of every segment against lerp / slerp of the keys, and segments whose
+rebuilt matrix differs by more than ``tolerance`` (rotation / scale entries; translation
+entries relative to the node's largest translation, at least 1) get those points as keys,
+up to ``MAX_REFINE`` rounds.  So LINEAR keys on one rotation axis or a translation come out
+as they are; several rotation axes turning at once, whole-turn rotations (0 -> 360 degrees in
+one segment), BEZIER and HERMITE curves come out resampled within ``tolerance``.  A node
+whose every key is STEP gets STEP keys at the key times (exact).
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+
+import numpy as np
+
+from animkit.anim.sampling import segments, slerp
+from animkit.io.collada.animdefs import AnimSampler
+from animkit.io.collada.document import NodeDef
+from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, quat_to_matrix3
+
+TOLERANCE = 1e-5
+MAX_REFINE = 8
+MIN_SEGMENT = 1e-4  # seconds: shorter segments are not split further
+MEMBERS = {"X": 0, "Y": 1, "Z": 2, "W": 3, "ANGLE": 3, "R": 0, "G": 1, "B": 2, "A": 3, "S": 0, "T": 1, "U": 0,
+           "V": 1, "P": 2, "Q": 3}
+CODES = {"LINEAR": 0, "STEP": 1, "BEZIER": 2, "HERMITE": 3}
+TARGET = re.compile(r"^([^/]+)/([^/.(]+)(?:\.(\w+)|((?:\(\d+\)){1,2}))?$")
+WEIGHT_TARGET = re.compile(r"^([^/.(]+)\((\d+)\)$")
+
+
+@dataclass
+class Target:
+    """A resolved-later channel target: element ``sid`` of node ``node`` (or a morph weights id), and the
+    component indices it drives (None: the whole element)."""
+
+    node: str
+    sid: str
+    index: int | None
+
+
+def parse_target(text: str) -> Target | None:
+    """``Target`` of a channel's target string, or None for forms animkit does not animate."""
+    text = text.strip()
+    m = TARGET.match(text)
+    if m:
+        node, sid, member, parens = m.groups()
+        if member is not None:
+            index = MEMBERS.get(member.upper())
+            return None if index is None else Target(node, sid, index)
+        if parens:
+            nums = [int(x) for x in re.findall(r"\d+", parens)]
+            return Target(node, sid, nums[0] if len(nums) == 1 else 4 * nums[1] + nums[0])
+        return Target(node, sid, None)
+    m = WEIGHT_TARGET.match(text)
+    if m:
+        return Target(m.group(1), "", int(m.group(2)))
+    return None
+
+
+# -- curves -----------------------------------------------------------------------------------
+
+
+def _bezier(p0: np.ndarray, c0: np.ndarray, c1: np.ndarray, p1: np.ndarray, s: np.ndarray) -> np.ndarray:
+    r = 1.0 - s
+    return r * r * r * p0 + 3 * r * r * s * c0 + 3 * r * s * s * c1 + s * s * s * p1
+
+
+def _solve_time(x0: np.ndarray, x1: np.ndarray, x2: np.ndarray, x3: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """s in [0, 1] with bezier(x0..x3, s) = t, by bisection (x monotone: controls clamped into [x0, x3])."""
+    lo, hi = np.zeros_like(t), np.ones_like(t)
+    x1, x2 = np.clip(x1, x0, x3), np.clip(x2, x0, x3)
+    for _ in range(40):
+        mid = 0.5 * (lo + hi)
+        below = _bezier(x0, x1, x2, x3, mid) < t
+        lo = np.where(below, mid, lo)
+        hi = np.where(below, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def _handles(s: AnimSampler, i0: np.ndarray, i1: np.ndarray, n: int) -> tuple:
+    """Control points (time, value) of the segments i0 -> i1 for BEZIER / HERMITE keys: (cx0, cy0, cx1, cy1),
+    each (T, n); missing tangents give the linear handles."""
+    t0, t1 = s.input[i0][:, None], s.input[i1][:, None]
+    v0, v1 = s.output[i0], s.output[i1]
+    out_t = s.out_tangent[i0] if s.out_tangent is not None else None
+    in_t = s.in_tangent[i1] if s.in_tangent is not None else None
+    hermite = np.array([name == "HERMITE" for name in s.interpolation])[i0][:, None]
+
+    def handle(tangent: np.ndarray | None, p_t: np.ndarray, p_v: np.ndarray, sign: float, third: np.ndarray):
+        if tangent is None:
+            return third, p_v + (v1 - v0) * (1 / 3 if sign > 0 else -1 / 3)
+        if tangent.shape[1] == 2 * n:
+            tx, ty = tangent[:, 0::2], tangent[:, 1::2]
+            return (np.where(hermite, p_t + sign * tx / 3, tx), np.where(hermite, p_v + sign * ty / 3, ty))
+        ty = tangent[:, :n]
+        return third, np.where(hermite, p_v + sign * ty / 3, ty)
+
+    cx0, cy0 = handle(out_t, t0, v0, 1.0, t0 + (t1 - t0) / 3)
+    cx1, cy1 = handle(in_t, t1, v1, -1.0, t1 - (t1 - t0) / 3)
+    return np.broadcast_to(cx0, v0.shape), cy0, np.broadcast_to(cx1, v0.shape), cy1
+
+
+def sample_curve(s: AnimSampler, t: np.ndarray) -> np.ndarray:
+    """(T, n) values of a COLLADA sampler at times ``t`` (seconds)."""
+    t = np.asarray(t, np.float64)
+    values = s.output
+    if values.shape[0] == 1:
+        return np.repeat(values, t.shape[0], axis=0)
+    i0, i1, alpha, _ = segments(s.input, t)
+    codes = np.array([CODES.get(name, 0) for name in s.interpolation], np.int64)[i0]
+    out = values[i0] * (1.0 - alpha)[:, None] + values[i1] * alpha[:, None]
+    step = codes == 1
+    out[step] = values[i0[step]]
+    curved = np.flatnonzero(codes >= 2)
+    if curved.size:
+        n = values.shape[1]
+        cx0, cy0, cx1, cy1 = _handles(s, i0[curved], i1[curved], n)
+        t0, t1 = s.input[i0[curved]][:, None], s.input[i1[curved]][:, None]
+        tt = np.broadcast_to(t[curved][:, None], cx0.shape)
+        u = _solve_time(np.broadcast_to(t0, cx0.shape), cx0, cx1, np.broadcast_to(t1, cx0.shape), tt)
+        out[curved] = _bezier(values[i0[curved]], cy0, cy1, values[i1[curved]], u)
+    out[t >= s.input[-1]] = values[-1]
+    return out
+
+
+def all_step(samplers: list[AnimSampler]) -> bool:
+    return all(all(name == "STEP" for name in s.interpolation[:-1]) for s in samplers)
+
+
+# -- transform stacks -------------------------------------------------------------------------
+
+
+def element_matrices(kind: str, v: np.ndarray) -> np.ndarray:
+    """(T, 4, 4) matrices of one transform element from its (T, size) values."""
+    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    if kind == "translate":
+        m[:, :3, 3] = v[:, :3]
+    elif kind == "scale":
+        m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = v[:, 0], v[:, 1], v[:, 2]
+    elif kind == "rotate":
+        m[:, :3, :3] = quat_to_matrix3(quat_from_axis_angle(v[:, :3], np.radians(v[:, 3])))
+    elif kind == "matrix":
+        m = v.reshape(-1, 4, 4).copy()
+    elif kind == "lookat":
+        m = _lookat(v)
+    return m  # skew: identity (reported by convert)
+
+
+def _lookat(v: np.ndarray) -> np.ndarray:
+    """COLLADA <lookat> (eye, interest, up): the object sits at eye with -Z towards the interest point."""
+    eye, target, up = v[:, 0:3], v[:, 3:6], v[:, 6:9]
+    back = eye - target
+    back /= np.maximum(np.linalg.norm(back, axis=1, keepdims=True), 1e-300)
+    side = np.cross(up, back)
+    side /= np.maximum(np.linalg.norm(side, axis=1, keepdims=True), 1e-300)
+    upward = np.cross(back, side)
+    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    m[:, :3, 0], m[:, :3, 1], m[:, :3, 2], m[:, :3, 3] = side, upward, back, eye
+    return m
+
+
+def _matrix_track(s: AnimSampler, t: np.ndarray) -> np.ndarray:
+    """(T, 16) of a whole-matrix LINEAR / STEP channel: its keys decomposed, T and S lerped, R slerped."""
+    keys = s.output.reshape(-1, 4, 4)
+    kt, kr, ks = decompose(keys)
+    kr = continuous(kr)
+    i0, i1, alpha, _ = segments(s.input, t)
+    step = np.array([CODES.get(n, 0) == 1 for n in s.interpolation])[i0] | (t >= s.input[-1])
+    alpha = np.where(step, 0.0, alpha)
+    a = alpha[:, None]
+    m = compose(kt[i0] * (1 - a) + kt[i1] * a, slerp(kr[i0], kr[i1], alpha), ks[i0] * (1 - a) + ks[i1] * a)
+    return m.reshape(-1, 16)
+
+
+def continuous(q: np.ndarray) -> np.ndarray:
+    """Quaternions with signs flipped so that neighbours are on the same hemisphere."""
+    q = np.array(q, dtype=np.float64)
+    if q.shape[0] > 1:
+        flip = np.einsum("ij,ij->i", q[1:], q[:-1]) < 0
+        sign = np.cumprod(np.where(flip, -1.0, 1.0))
+        q[1:] *= sign[:, None]
+    return q
+
+
+class Stack:
+    """One node's transform elements with the channels that drive them; ``local(t)`` -> (T, 4, 4)."""
+
+    def __init__(self, node: NodeDef, channels: list[tuple[int, int | None, AnimSampler]]) -> None:
+        self.node = node
+        self.channels = channels  # (element, component or None, sampler)
+
+    def values(self, e: int, t: np.ndarray) -> np.ndarray:
+        el = self.node.transforms[e]
+        out = np.repeat(el.values[None, :], t.shape[0], axis=0)
+        for element, index, s in self.channels:
+            if element != e:
+                continue
+            if index is None:
+                whole = el.kind == "matrix" and all(CODES.get(n, 0) < 2 for n in s.interpolation)
+                out[:] = _matrix_track(s, t) if whole else sample_curve(s, t)[:, :out.shape[1]]
+            else:
+                out[:, index] = sample_curve(s, t)[:, 0]
+        return out
+
+    def local(self, t: np.ndarray) -> np.ndarray:
+        m = np.broadcast_to(np.eye(4), (t.shape[0], 4, 4)).copy()
+        for e, el in enumerate(self.node.transforms):
+            m = m @ element_matrices(el.kind, self.values(e, t))
+        return m
+
+    def single_matrix(self) -> bool:
+        """One ``<matrix>`` element driven whole by one LINEAR / STEP channel."""
+        return (len(self.node.transforms) == 1 and self.node.transforms[0].kind == "matrix" and len(self.channels) == 1
+                and self.channels[0][1] is None and all(CODES.get(n, 0) < 2 for n in self.channels[0][2].interpolation))
+
+    def samplers(self) -> list[AnimSampler]:
+        return [s for _, _, s in self.channels]
+
+
+def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray, q: np.ndarray) -> np.ndarray:
+    i0, i1, alpha, _ = segments(times, q)
+    a = alpha[:, None]
+    return compose(t[i0] * (1 - a) + t[i1] * a, slerp(r[i0], r[i1], alpha), s[i0] * (1 - a) + s[i1] * a)
+
+
+def bake_node(stack: Stack, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                                      str, int]:
+    """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
+    times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
+    if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays
+        t, r, s = decompose(stack.local(times))
+        return times, t, continuous(r), s, "STEP" if all_step(stack.samplers()) else "LINEAR", 0
+    if all_step(stack.samplers()) or times.shape[0] < 2:
+        t, r, s = decompose(stack.local(times))
+        return times, t, continuous(r), s, "STEP" if times.shape[0] > 1 else "LINEAR", 0
+    start = times.shape[0]
+    for _ in range(MAX_REFINE):
+        t, r, s = decompose(stack.local(times))
+        r = continuous(r)
+        span = np.diff(times)
+        probes = (times[:-1, None] + span[:, None] * np.array([0.25, 0.5, 0.75])).reshape(-1)
+        truth = stack.local(probes)
+        approx = _interpolate(times, t, r, s, probes)
+        scale = max(1.0, float(np.abs(t).max(initial=0.0)))
+        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2)),
+                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1) / scale).reshape(-1, 3)
+        bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
+        if not bad.any():
+            break
+        times = np.unique(np.concatenate([times, probes.reshape(-1, 3)[bad].reshape(-1)]))
+    else:
+        t, r, s = decompose(stack.local(times))
+        r = continuous(r)
+    return times, t, r, s, "LINEAR", int(times.shape[0] - start)

@@ -1,0 +1,153 @@
+"""COLLADA channels -> Scene animations: one per ``<animation_clip>``, else one for the whole document.
+
+Clips: each ``<animation_clip>`` becomes an Animation named after it, holding the channels of
+the animations it instances (with their nested animations).  Its ``start`` / ``end`` (seconds,
+in the key times' own time base) select the keys: clip time 0 is ``start``, keys outside
+[start, end] are dropped and the values at ``start`` and ``end`` become keys (interpolated
+the way the baked keys play), so the clip lasts ``end - start``.  Channels that no clip
+instances go to one more animation, ``default``.  Without clips every channel is in one
+animation named after the only top-level ``<animation>`` (Assimp's name), else ``default``.
+
+Node channels are baked per node (``animation.bake_node``) into translation, rotation and
+scale samplers shared by every instance of the node (``instance_node`` copies).  Morph weight
+channels (``<morph weights source>(k)`` targets) become one ``weights`` sampler per morph
+(the targets' default weights where a target is not animated).  Targets animkit cannot
+resolve (an unknown node or sid, material or camera parameters) are counted and reported.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from animkit.anim.sampling import segments, slerp
+from animkit.io.collada.animation import TOLERANCE, Stack, all_step, bake_node, parse_target, sample_curve
+from animkit.io.collada.animdefs import AnimChannel, AnimSampler
+from animkit.io.collada.convert import Builder, warn
+from animkit.io.collada.document import Document, NodeDef
+from animkit.scene.model import Animation, Channel, Sampler
+
+
+@dataclass
+class Group:
+    name: str
+    channels: list[AnimChannel]
+    window: tuple[float, float | None] | None = None
+
+
+def groups(doc: Document, path: Any) -> list[Group]:
+    """The clips to build, each with its channels and time window."""
+    if not doc.clips:
+        channels = [c for a in doc.animations for c in a.all_channels()]
+        name = doc.animations[0].name if len(doc.animations) == 1 else "default"
+        return [Group(name or "default", channels)] if channels else []
+    out, used = [], set()
+    for clip in doc.clips:
+        channels = []
+        for url in clip.animations:
+            anim = doc.animations_by_id.get(url)
+            if anim is None:
+                warn(path, f"animation_clip {clip.name!r} instances animation {url!r}, which the file lacks")
+                continue
+            channels += anim.all_channels()
+        used.update(id(c) for c in channels)
+        out.append(Group(clip.name, channels, (clip.start, clip.end)))
+    rest = [c for a in doc.animations for c in a.all_channels() if id(c) not in used]
+    if rest:
+        out.append(Group("default", rest))
+    return out
+
+
+def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) -> tuple[dict, dict]:
+    """Node channels by NodeDef (as Stack input) and morph weight channels by morph id."""
+    nodes: dict[int, tuple[NodeDef, list]] = {}
+    weights: dict[str, dict[int, AnimSampler]] = {}
+    morph_of = {wid: m.id for m in b.doc.morphs.values() for wid in m.weight_ids}
+    for ch in channels:
+        target = parse_target(ch.target)
+        if target is not None and not target.sid and target.node in morph_of and target.index is not None:
+            weights.setdefault(morph_of[target.node], {})[target.index] = ch.sampler
+            continue
+        nd = b.doc.nodes_by_id.get(target.node) if target is not None else None
+        element = next((e for e, t in enumerate(nd.transforms) if t.sid == target.sid), None) if nd else None
+        if element is None:
+            report["unresolved_targets"] += 1
+            continue
+        size = nd.transforms[element].values.shape[0]
+        if (target.index is not None and target.index >= size) or (
+                target.index is None and ch.sampler.output.shape[1] < size):
+            report["unresolved_targets"] += 1
+            continue
+        nodes.setdefault(id(nd), (nd, []))[1].append((element, target.index, ch.sampler))
+    return nodes, weights
+
+
+def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
+                window: tuple[float, float | None] | None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0."""
+    if window is None:
+        return times, [v for v, _ in tracks]
+    start, end = window
+    end = float(times[-1]) if end is None else end
+    if end < start:
+        end = start
+    inside = np.flatnonzero((times > start) & (times < end))
+    bounds = np.array([start, end]) if end > start else np.array([start])
+    i0, i1, alpha, _ = segments(times, bounds)
+    alpha = np.zeros_like(alpha) if step else alpha
+    out = []
+    for values, rotation in tracks:
+        edge = slerp(values[i0], values[i1], alpha) if rotation else (
+            values[i0] * (1 - alpha[:, None]) + values[i1] * alpha[:, None])
+        out.append(np.concatenate([edge[:1], values[inside], edge[1:]]))
+    new_times = np.concatenate([bounds[:1], times[inside], bounds[1:]]) - start
+    return new_times, out
+
+
+def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int]) -> list[tuple[str, Sampler]]:
+    times, t, r, s, interp, added = bake_node(stack, tolerance)
+    report["keys_added_by_resampling"] += added
+    times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
+    return [(path, Sampler(times, v, interp)) for path, v in (("translation", t), ("rotation", r), ("scale", s))]
+
+
+def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], window: Any) -> Sampler | None:
+    keys = [s for k, s in by_target.items() if k < defaults.shape[0]]
+    if not keys:
+        return None
+    times = np.unique(np.concatenate([s.input for s in keys]))
+    values = np.repeat(defaults[None, :], times.shape[0], axis=0)
+    for k, s in by_target.items():
+        if k < defaults.shape[0]:
+            values[:, k] = sample_curve(s, times)[:, 0]
+    step = all_step(keys)
+    times, (values,) = window_keys(times, [(values, False)], step, window)
+    return Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR")
+
+
+def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str, int]) -> Animation | None:
+    nodes, weights = _resolve(b, group.channels, report)
+    anim = Animation(group.name, extras={"collada_window": list(group.window) if group.window else None})
+    for nd, chans in nodes.values():
+        for path, sampler in node_samplers(Stack(nd, chans), group.window, tolerance, report):
+            anim.samplers.append(sampler)
+            anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(nd), [])]
+    for morph_id, by_target in weights.items():
+        sampler = weight_sampler(b.doc.morphs[morph_id].weights, by_target, group.window)
+        if sampler is None:
+            continue
+        anim.samplers.append(sampler)
+        anim.channels += [Channel(len(anim.samplers) - 1, n, "weights") for n, _ in b.morph_nodes.get(morph_id, [])]
+    return anim if anim.channels else None
+
+
+def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Animation], dict[str, int]]:
+    report = {"unresolved_targets": 0, "keys_added_by_resampling": 0}
+    out = []
+    for group in groups(b.doc, b.path):
+        anim = build_animation(b, group, tolerance, report)
+        if anim is not None:
+            out.append(anim)
+    return out, report

@@ -1,0 +1,316 @@
+"""COLLADA ``Document`` -> ``Scene``: nodes, meshes, skins, morph targets, materials.
+
+Nodes: node 0 is the visual scene (named by its id, as Assimp names it), holding the
+asset's unit and up axis exactly as Assimp does: scale ``meter`` (metres per unit), then
+for Z_UP rows (1, 0, 0), (0, 0, 1), (0, -1, 0), i.e. ``(x, y, z) -> (x, z, -y)``, and for
+X_UP ``(x, y, z) -> (-y, x, z)``.  Below it the visual scene's nodes in document order,
+each named by its id (else its name, else its sid; ``node_names="name"`` prefers names),
+local transform = the product of its transform elements, decomposed to T R S (a shear,
+from ``<skew>`` or a sheared ``<matrix>``, cannot be held and is reported).
+``<instance_node>`` copies the named subtree (cycles refused, at most ``MAX_NODES`` nodes).
+
+Meshes: one per primitive element (``geometry``), material bound through the instance's
+``<bind_material>`` symbol.  A node holding one mesh holds it itself; a node holding several
+gets one child node per mesh (``extras["kind"] == "collada_mesh_part"``).
+
+Skins (``instance_controller`` of a ``<skin>``): joints found by ``Name_array`` sid under the
+``<skeleton>`` roots, then by sid, id and name anywhere (``IDREF_array``: by id); inverse
+binds ``INV_BIND_MATRIX @ bind_shape_matrix`` (the bind shape folded in, as Assimp does;
+positions stay as the geometry has them); per-vertex influences as the ``<vertex_weights>``
+give them (any count), normalised.  Joint index -1 (the bind shape itself) is dropped and
+reported; a vertex left without influences follows the instance node rigidly.  A joint that
+names no node gets a root node at its bind pose (reported).
+Morphs: targets (geometries with the base's vertex count) become morph targets: NORMALIZED
+``target - base``, RELATIVE the target as given; the default weights are the node's weights.
+Cameras and lights are kept as plain nodes; their optics are dropped (counted in the report).
+"""
+
+from __future__ import annotations
+
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError, LossyConversionWarning
+from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
+from animkit.io.collada.geometry import Part, build_parts
+from animkit.io.collada.materials import make_material
+from animkit.scene.model import Material, Mesh, Node, Scene, Skin
+from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
+
+MAX_NODES = 200_000
+UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
+           "Z_UP": quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2),
+           "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
+
+
+def warn(path: Any, what: str) -> None:
+    warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
+
+
+def local_matrix(node: NodeDef) -> np.ndarray:
+    from animkit.io.collada.animation import element_matrices
+
+    m = np.eye(4)
+    for t in node.transforms:
+        m = m @ element_matrices(t.kind, t.values[None, :])[0]
+    return m
+
+
+class Builder:
+    """The Scene being built, with the lookups animation and skinning need."""
+
+    def __init__(self, doc: Document, path: Any, folder: Path | None, archive: dict[str, bytes] | None,
+                 node_names: str) -> None:
+        self.doc, self.path, self.folder, self.archive = doc, path, folder, archive
+        self.node_names = node_names
+        self.nodes: list[Node] = []
+        self.meshes: list[Mesh] = []
+        self.skins: list[Skin] = []
+        self.materials: list[Material] = []
+        self.material_index: dict[str, int] = {}
+        self.instances_of: dict[int, list[int]] = {}  # id(NodeDef) -> scene node indices
+        self.by_id: dict[str, list[int]] = {}
+        self.children: list[list[int]] = []
+        self.pending: list[tuple[int, Instance]] = []
+        self.parts_cache: dict[str, list[Part]] = {}
+        self.shared: dict[tuple, list[int]] = {}
+        self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
+        self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
+                                       "lines_dropped": 0, "ear_clipped": 0, "missing_joints": [],
+                                       "bind_shape_influences_dropped": 0, "cameras": 0, "lights": 0,
+                                       "unresolved_instances": 0, "unresolved_materials": 0}
+
+    # -- nodes ----------------------------------------------------------------------------
+
+    def add_node(self, name: str, parent: int, matrix: np.ndarray, extras: dict[str, Any]) -> int:
+        if len(self.nodes) >= MAX_NODES:
+            raise FormatError(f"the scene has more than {MAX_NODES} nodes (instance_node loops?)", self.path)
+        t, r, s = decompose(matrix)
+        if np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())):
+            self.report["shear_dropped"] += 1
+        self.nodes.append(Node(name, parent, t, r, s, extras=extras))
+        self.children.append([])
+        if parent >= 0:
+            self.children[parent].append(len(self.nodes) - 1)
+        return len(self.nodes) - 1
+
+    def node_name(self, nd: NodeDef) -> str:
+        first = (nd.name, nd.id) if self.node_names == "name" else (nd.id, nd.name)
+        return first[0] or first[1] or nd.sid
+
+    def walk(self, top: list[NodeDef], root: int) -> None:
+        """Create the nodes of ``top`` under ``root`` (explicit stack; instance_node expanded, cycles refused)."""
+        stack: list[tuple[NodeDef, int, tuple[int, ...]]] = [(nd, root, ()) for nd in reversed(top)]
+        while stack:
+            nd, parent, chain = stack.pop()
+            if id(nd) in chain:
+                raise FormatError(f"<node id={nd.id!r}> instantiates itself (instance_node cycle)", self.path)
+            self.report["skew_ignored"] += sum(t.kind == "skew" for t in nd.transforms)
+            extras = {"kind": "collada_node", "collada_id": nd.id, "collada_sid": nd.sid, "collada_name": nd.name,
+                      "collada_type": nd.type}
+            index = self.add_node(self.node_name(nd), parent, local_matrix(nd), extras)
+            self.instances_of.setdefault(id(nd), []).append(index)
+            if nd.id:
+                self.by_id.setdefault(nd.id, []).append(index)
+            later: list[NodeDef] = []
+            for inst in nd.instances:
+                if inst.kind == "node":
+                    target = self.doc.nodes_by_id.get(inst.url)
+                    if target is None:
+                        raise FormatError(f"<instance_node url='#{inst.url}'> names no node", self.path)
+                    later.append(target)
+                elif inst.kind in ("geometry", "controller"):
+                    self.pending.append((index, inst))
+                elif inst.kind in ("camera", "light"):
+                    known = self.doc.cameras if inst.kind == "camera" else self.doc.lights
+                    self.report[inst.kind + "s" if inst.url in known else "unresolved_instances"] += 1
+                    self.nodes[index].extras[f"collada_{inst.kind}"] = inst.url
+            for child_nd in reversed(nd.children + later):
+                stack.append((child_nd, index, (*chain, id(nd))))
+
+    # -- meshes ---------------------------------------------------------------------------
+
+    def parts(self, geometry_id: str) -> list[Part]:
+        if geometry_id not in self.parts_cache:
+            geom = self.doc.geometries.get(geometry_id)
+            if geom is None:
+                raise FormatError(f"an instance names geometry {geometry_id!r}, which the file lacks", self.path)
+            self.parts_cache[geometry_id] = build_parts(geom, self.path)
+            prims = geom.primitives
+            self.report["lines_dropped"] += sum(p.kind in ("lines", "linestrips") for p in prims)
+            for part in self.parts_cache[geometry_id]:
+                self.report["holes_dropped"] += part.report.get("holes_dropped", 0)
+                self.report["ear_clipped"] += part.report.get("ear_clipped", 0)
+        return self.parts_cache[geometry_id]
+
+    def material(self, symbol: str, inst: Instance) -> int | None:
+        """The Scene material a primitive's symbol is bound to (None when it names no library material)."""
+        target = inst.materials.get(symbol) or symbol
+        if target not in self.doc.materials:
+            self.report["unresolved_materials"] += bool(symbol)
+            return None
+        if target not in self.material_index:
+            name, effect = self.doc.materials[target]
+            self.material_index[target] = len(self.materials)
+            self.materials.append(make_material(name, self.doc.effects.get(effect), self.doc.images, self.folder,
+                                                self.archive))
+        return self.material_index[target]
+
+    def mesh(self, name: str, part: Part, inst: Instance) -> Mesh:
+        extras: dict[str, Any] = {"source_vertex": part.source_vertex}
+        if part.uv_sets:
+            extras["uv_sets"] = {s: uv.astype(np.float32) for s, uv in part.uv_sets}
+        return Mesh(name, part.positions, part.indices, normals=part.normals, uvs=part.uvs, colors=part.colors,
+                    material=self.material(part.material, inst), extras=extras)
+
+    def place(self, node: int, meshes: list[int], skin: int | None) -> list[int]:
+        """Put ``meshes`` on ``node`` (one) or on child nodes of it (several); returns the holding nodes."""
+        if len(meshes) == 1 and self.nodes[node].mesh is None:
+            self.nodes[node].mesh, self.nodes[node].skin = meshes[0], skin
+            return [node]
+        holders = []
+        for k, m in enumerate(meshes):
+            child = self.add_node(f"{self.nodes[node].name}_mesh{k}", node, np.eye(4), {"kind": "collada_mesh_part"})
+            self.nodes[child].mesh, self.nodes[child].skin = m, skin
+            holders.append(child)
+        return holders
+
+    def instantiate(self, node: int, inst: Instance) -> None:
+        if inst.kind == "geometry":
+            key = (inst.url, tuple(sorted(inst.materials.items())))
+            if key not in self.shared:  # the same geometry and binding: the same meshes
+                self.shared[key] = [self.add_mesh(self.mesh(inst.url, p, inst)) for p in self.parts(inst.url)]
+            self.place(node, self.shared[key], None)
+            return
+        skin = self.doc.skins.get(inst.url)
+        morph_id = skin.source if skin is not None and skin.source in self.doc.morphs else (
+            inst.url if inst.url in self.doc.morphs else None)
+        base = self.doc.morphs[morph_id].source if morph_id is not None else (skin.source if skin else None)
+        if base is None:
+            raise FormatError(f"<instance_controller url='#{inst.url}'> names no skin or morph controller", self.path)
+        meshes = []
+        for part in self.parts(base):
+            mesh = self.mesh(self.doc.geometries[base].id, part, inst)
+            if morph_id is not None:
+                self.add_morph(mesh, part, morph_id)
+            meshes.append(self.add_mesh(mesh))
+        skin_index = self.add_skin(skin, inst, node, [self.meshes[m] for m in meshes]) if skin is not None else None
+        holders = self.place(node, meshes, skin_index)
+        if morph_id is not None:
+            self.morph_nodes.setdefault(morph_id, []).extend(zip(holders, meshes, strict=True))
+
+    def add_mesh(self, mesh: Mesh) -> int:
+        self.meshes.append(mesh)
+        return len(self.meshes) - 1
+
+    def add_morph(self, mesh: Mesh, part: Part, morph_id: str) -> None:
+        morph = self.doc.morphs[morph_id]
+        base_geom = self.doc.geometries[morph.source]
+        base = _positions(base_geom, self.path)
+        deltas = []
+        for target in morph.targets:
+            geom = self.doc.geometries.get(target)
+            if geom is None:
+                raise FormatError(f"morph {morph.id!r} names target geometry {target!r}, which the file lacks", self.path)
+            pos = _positions(geom, self.path)
+            if pos.shape != base.shape:
+                raise FormatError(f"morph target {target!r} has {pos.shape[0]} positions, the base {base.shape[0]}",
+                                  self.path)
+            d = pos - base if morph.method == "NORMALIZED" else pos
+            deltas.append(d[part.source_vertex])
+        mesh.morph_targets = np.asarray(deltas, np.float32).reshape(len(deltas), -1, 3)
+        mesh.target_names = list(morph.targets)
+        mesh.extras["default_weights"] = morph.weights.tolist()
+        mesh.extras["morph_method"] = morph.method
+
+    # -- skins ----------------------------------------------------------------------------
+
+    def subtree(self, index: int) -> list[int]:
+        out, stack = [], [index]
+        while stack:
+            i = stack.pop()
+            out.append(i)
+            stack.extend(self.children[i])
+        return out
+
+    def find_joint(self, name: str, by_id: bool, skeletons: list[str]) -> int | None:
+        if by_id:
+            found = self.by_id.get(name)
+            return found[0] if found else None
+        roots = [i for s in skeletons for i in self.by_id.get(s, [])]
+        for pool in ([j for r in roots for j in self.subtree(r)], range(len(self.nodes))):
+            for key in ("collada_sid", "collada_id", "collada_name"):
+                hit = next((i for i in pool if self.nodes[i].extras.get(key) == name), None)
+                if hit is not None:
+                    return hit
+        return None
+
+    def add_skin(self, skin: SkinDef, inst: Instance, node: int, meshes: list[Mesh]) -> int:
+        joints, ibm = [], skin.inverse_binds @ skin.bind_shape
+        for j, name in enumerate(skin.joints):
+            found = self.find_joint(name, skin.joints_by_id, inst.skeletons)
+            if found is None:
+                self.report["missing_joints"].append(name)
+                found = self.add_node(name, 0, np.linalg.inv(skin.inverse_binds[j]), {"kind": "collada_missing_joint"})
+            joints.append(found)
+        table_j, table_w, dropped = influence_tables(skin, len(joints))
+        self.report["bind_shape_influences_dropped"] += dropped
+        if (table_j == len(joints)).any():  # vertices without influences follow the instance node
+            joints.append(node)
+            ibm = np.concatenate([ibm, skin.bind_shape[None]])
+        for mesh in meshes:
+            rows = mesh.extras["source_vertex"]
+            if rows.size and rows.max() >= table_j.shape[0]:
+                raise FormatError(f"skin {skin.id!r} weighs {table_j.shape[0]} vertices, the mesh has more", self.path)
+            mesh.joints = np.ascontiguousarray(table_j[rows], dtype=np.uint16)
+            mesh.weights = np.ascontiguousarray(table_w[rows], dtype=np.float32)
+        self.skins.append(Skin(np.array(joints), ibm, name=skin.name, skeleton=0))
+        return len(self.skins) - 1
+
+
+def _positions(geom: Any, path: Any) -> np.ndarray:
+    src = next((geom.sources.get(i.source) for i in geom.vertices if i.semantic == "POSITION"), None)
+    if src is None or src.values is None:
+        raise FormatError(f"geometry {geom.id!r} has no POSITION source", path)
+    return src.values[:, :3]
+
+
+def influence_tables(skin: SkinDef, rigid_joint: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """(P, K) joints and normalised weights per ``<vertices>`` row; a row with no influence gets
+    weight 1 on ``rigid_joint``.  Returns the number of bind-shape (-1) influences dropped."""
+    keep = skin.joint >= 0
+    vertex, joint, weight = skin.vertex[keep], skin.joint[keep], skin.weight[keep]
+    counts = np.bincount(vertex, minlength=skin.num_vertices)
+    k = max(int(counts.max(initial=0)), 1)
+    order = np.argsort(vertex, kind="stable")
+    rank = np.arange(order.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    joints = np.zeros((skin.num_vertices, k), np.int64)
+    weights = np.zeros((skin.num_vertices, k))
+    joints[vertex[order], rank] = joint[order]
+    weights[vertex[order], rank] = weight[order]
+    total = weights.sum(axis=1, keepdims=True)
+    empty = total[:, 0] <= 0
+    weights = np.where(total > 0, weights / np.where(total > 0, total, 1.0), 0.0)
+    joints[empty, 0], weights[empty, 0] = rigid_joint, 1.0
+    return joints, weights, int((~keep).sum())
+
+
+def build_scene(doc: Document, path: Any, folder: Path | None, archive: dict[str, bytes] | None = None,
+                node_names: str = "id") -> tuple[Builder, Scene]:
+    """The Scene (no animations yet) and the builder holding its lookups."""
+    b = Builder(doc, path, folder, archive, node_names)
+    chosen = next((vs for vs in doc.visual_scenes if vs[0] == doc.scene_url), None) or (
+        doc.visual_scenes[0] if doc.visual_scenes else ("", "", []))
+    vid, vname, top = chosen
+    root = b.add_node(vid or vname or "collada_root", -1, np.eye(4), {"kind": "collada_root",
+                                                                      "up_axis": doc.up_axis, "meter": doc.meter})
+    b.nodes[root].rotation = UP_AXES[doc.up_axis].copy()
+    b.nodes[root].scale = np.full(3, doc.meter)
+    b.walk(top, root)
+    for node, inst in b.pending:
+        b.instantiate(node, inst)
+    scene = Scene(b.nodes, b.meshes, b.skins, [], b.materials, source_format="collada")
+    return b, scene

@@ -1,0 +1,254 @@
+"""COLLADA primitives -> triangle meshes with one index per vertex (glTF vertices).
+
+Every primitive element becomes one part (its ``material`` symbol is bound later):
+
+* ``triangles``: corners in threes; ``polylist`` (``vcount``) and ``polygons`` (one ``<p>``
+  per polygon; a ``<ph>`` keeps its outer ``<p>``, the holes are dropped and counted) are
+  fan-triangulated; a polygon whose fan folds over itself (concave: a fan triangle faces
+  against the polygon's Newell normal) is ear-clipped instead (up to ``MAX_EAR_CLIP``
+  corners, ``EAR_CLIP_BUDGET`` corners a part; beyond that the fan is kept and counted);
+* ``tristrips`` (every other triangle flipped so all face the same way) and ``trifans``;
+* ``lines`` / ``linestrips`` carry no surface and are dropped (counted).
+
+Vertices: each distinct tuple of the indices a corner uses becomes one vertex.  Inputs:
+``VERTEX`` (the ``<vertices>`` inputs: ``POSITION`` and any per-vertex ``NORMAL`` /
+``TEXCOORD`` / ``COLOR``), ``NORMAL``, ``TEXCOORD`` (the lowest set becomes ``uvs`` with
+v = 1 - t, since COLLADA puts t = 0 at the image bottom; the other sets are kept in
+``extras["uv_sets"]``), ``COLOR`` (RGB gets alpha 1).  ``TEXTANGENT`` / ``TEXBINORMAL``
+are dropped.  Every index is checked against its source.  COLLADA fronts are
+counter-clockwise, like glTF's.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+from animkit.io.collada.document import Geometry, Primitive
+from animkit.io.collada.reader import Input, Source
+
+MAX_EAR_CLIP = 256
+EAR_CLIP_BUDGET = 20_000
+
+
+@dataclass
+class Part:
+    """One primitive as a triangle mesh.  source_vertex : (V,) the ``<vertices>`` row of each vertex."""
+
+    material: str
+    positions: np.ndarray
+    indices: np.ndarray
+    source_vertex: np.ndarray
+    normals: np.ndarray | None = None
+    uvs: np.ndarray | None = None
+    colors: np.ndarray | None = None
+    uv_sets: list[tuple[int, np.ndarray]] = field(default_factory=list)
+    report: dict[str, int] = field(default_factory=dict)
+
+
+def _corners(prim: Primitive, stride: int, path: Any) -> tuple[np.ndarray, np.ndarray]:
+    """(N, stride) index rows of all corners and (P,) corners per <p> list."""
+    sizes = []
+    for p in prim.p:
+        if p.shape[0] % stride:
+            raise FormatError(f"{prim.where}: a <p> holds {p.shape[0]} indices, not a multiple of {stride} inputs", path)
+        sizes.append(p.shape[0] // stride)
+    rows = np.concatenate(prim.p).reshape(-1, stride) if prim.p else np.zeros((0, stride), np.int64)
+    return rows, np.array(sizes, np.int64)
+
+
+def _fan(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Fan triangles (T, 3) of polygons packed back to back, and the polygon of each."""
+    first = np.cumsum(sizes) - sizes
+    ntri = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(sizes.shape[0]), ntri)
+    j = np.arange(face.shape[0]) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
+    base = first[face]
+    return np.stack([base, base + j, base + j + 1], axis=1), face
+
+
+def _strips(sizes: np.ndarray) -> np.ndarray:
+    tri, face = _fan(sizes)
+    first = (np.cumsum(sizes) - sizes)[face]
+    k = tri[:, 1] - first - 1  # 0, 1, 2 ... inside each strip
+    out = np.stack([first + k, first + k + 1, first + k + 2], axis=1)
+    odd = (k % 2) == 1
+    out[odd] = out[odd][:, [1, 0, 2]]
+    return out
+
+
+def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: Any) -> tuple[np.ndarray, np.ndarray | None]:
+    """Triangles (T, 3) as corner numbers, and for polygons the polygon sizes (for the concavity check)."""
+    if prim.kind == "triangles":
+        if total % 3:
+            raise FormatError(f"{prim.where}: {total} corners do not make whole triangles", path)
+        return np.arange(total).reshape(-1, 3), None
+    if prim.kind in ("polylist", "polygons"):
+        polys = sizes if prim.kind == "polygons" else prim.vcount
+        if polys is None:
+            raise FormatError(f"{prim.where}: a polylist has no <vcount>", path)
+        if (polys < 0).any() or int(polys.sum()) != total:
+            raise FormatError(f"{prim.where}: the vcounts add up to {int(polys.sum())} corners, <p> has {total}", path)
+        return _fan(polys)[0], polys
+    if prim.kind == "tristrips":
+        return _strips(sizes), None
+    if prim.kind == "trifans":
+        return _fan(sizes)[0], None
+    return np.zeros((0, 3), np.int64), None
+
+
+def _gather(src: Source, index: np.ndarray, where: str, path: Any) -> np.ndarray:
+    values = src.values
+    if values is None:
+        raise FormatError(f"{where}: source {src.id!r} is not numbers", path)
+    if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
+        bad = int(index[(index < 0) | (index >= values.shape[0])][0])
+        raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
+    return values[index]
+
+
+def expand_inputs(geom: Geometry, prim: Primitive, path: Any) -> list[Input]:
+    """The primitive's inputs with VERTEX replaced by the <vertices> inputs (same offset)."""
+    out = []
+    for i in prim.inputs:
+        if i.semantic == "VERTEX":
+            if geom.vertices_id and i.source != geom.vertices_id:
+                raise FormatError(f"{prim.where}: VERTEX names {i.source!r}, not <vertices id={geom.vertices_id!r}>",
+                                  path)
+            out += [Input(v.semantic, v.source, i.offset, v.set) for v in geom.vertices]
+        else:
+            out.append(i)
+    if not any(i.semantic == "POSITION" for i in out):
+        raise FormatError(f"{prim.where}: no VERTEX / POSITION input", path)
+    return out
+
+
+def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(first occurrence of each distinct row, row -> distinct number): one 1-D key when it fits in int64."""
+    if rows.shape[0] == 0:
+        return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    span = rows.max(axis=0).astype(object) - rows.min(axis=0).astype(object) + 1
+    if int(np.prod(span)) < 2**62:
+        base = np.cumprod([1, *span[:-1].tolist()]).astype(np.int64)
+        key = (rows - rows.min(axis=0)) @ base
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+    else:
+        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
+def build_part(geom: Geometry, prim: Primitive, path: Any) -> Part | None:
+    """One primitive -> Part (None for lines and empty primitives)."""
+    if prim.kind in ("lines", "linestrips"):
+        return None
+    inputs = expand_inputs(geom, prim, path)
+    stride = max(i.offset for i in prim.inputs) + 1 if prim.inputs else 1
+    rows, sizes = _corners(prim, stride, path)
+    tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
+    used_offsets = sorted({i.offset for i in inputs})
+    first, inverse = unique_rows(rows[:, used_offsets])
+    vrows = rows[first]
+    by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}
+    for i in inputs:
+        src = geom.sources.get(i.source)
+        if src is None:
+            raise FormatError(f"{prim.where}: input {i.semantic} names source {i.source!r}, not in the mesh", path)
+        if i.semantic in ("POSITION", "NORMAL", "TEXCOORD", "COLOR"):
+            by_semantic.setdefault(i.semantic, []).append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
+    pos_input, positions = by_semantic["POSITION"][0]
+    part = Part(prim.material, positions[:, :3], inverse.reshape(-1)[tri], vrows[:, pos_input.offset])
+    if positions.shape[1] < 3:
+        raise FormatError(f"{prim.where}: positions have {positions.shape[1]} components", path)
+    _attributes(part, by_semantic)
+    if polys is not None:
+        part.indices = fix_concave(part.positions, part.indices, polys, part.report)
+    part.report.update({"triangles": int(part.indices.shape[0]), "holes_dropped": prim.holes})
+    return part
+
+
+def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]]]) -> None:
+    if "NORMAL" in by_semantic:
+        part.normals = by_semantic["NORMAL"][0][1][:, :3]
+    sets = sorted(by_semantic.get("TEXCOORD", []), key=lambda x: x[0].set)
+    flipped = [(i.set, np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])) for i, uv in sets if uv.shape[1] >= 2]
+    if flipped:
+        part.uvs = flipped[0][1]
+        part.uv_sets = flipped[1:]
+    if "COLOR" in by_semantic:
+        c = by_semantic["COLOR"][0][1]
+        part.colors = np.column_stack([c[:, :3], c[:, 3] if c.shape[1] > 3 else np.ones(c.shape[0])])
+
+
+# -- concave polygons ---------------------------------------------------------------------------
+
+
+def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int]) -> np.ndarray:
+    """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
+    by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped."""
+    if not (sizes > 3).any():
+        return tri
+    ntri = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(sizes.shape[0]), ntri)
+    p = positions[tri].astype(np.float64)
+    fan_n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
+    facing = np.einsum("ij,ij->i", fan_n, face_n[face])
+    scale = np.linalg.norm(fan_n, axis=1) * np.linalg.norm(face_n[face], axis=1)
+    folded = np.unique(face[facing < -1e-9 * scale])
+    if folded.size == 0:
+        return tri
+    budget = EAR_CLIP_BUDGET
+    out = tri.copy()
+    starts = np.cumsum(ntri) - ntri
+    for f in folded.tolist():
+        fan = tri[starts[f]:starts[f] + ntri[f]]
+        if sizes[f] > MAX_EAR_CLIP or sizes[f] > budget:
+            report["concave_fans_kept"] = report.get("concave_fans_kept", 0) + 1
+            continue
+        budget -= int(sizes[f])
+        ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], face_n[f])]
+        report["ear_clipped"] = report.get("ear_clipped", 0) + 1
+    return out
+
+
+def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
+    """(n - 2, 3) triangles (numbers into ``points``, (n, 3) corners of one simple polygon in order),
+    counter-clockwise about ``normal``; a polygon with no ear left (self-intersecting) fans the rest.
+
+    Each step tests every vertex of the ring at once: convex, and no other ring vertex strictly
+    inside the triangle it makes with its neighbours; the first such ear is cut off.
+    """
+    axis = int(np.argmax(np.abs(normal)))
+    uv = points[:, [a for a in range(3) if a != axis]].astype(np.float64)
+    if normal[axis] * (1 if axis != 1 else -1) < 0:  # keep the projection counter-clockwise
+        uv = uv[:, ::-1]
+    ring = np.arange(points.shape[0])
+    out = []
+    while ring.shape[0] > 3:
+        p = uv[ring]
+        a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        convex = _side(a, p, c) > 0
+        q = p[None, :, :]
+        inside = (_side(a[:, None], p[:, None], q) > 0) & (_side(p[:, None], c[:, None], q) > 0) & (
+            _side(c[:, None], a[:, None], q) > 0)
+        ears = np.flatnonzero(convex & ~inside.any(axis=1))
+        if ears.size == 0:
+            break
+        k = int(ears[0])
+        out.append((ring[k - 1], ring[k], ring[(k + 1) % ring.shape[0]]))
+        ring = np.delete(ring, k)
+    out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, ring.shape[0] - 1)]
+    return np.array(out, np.int64).reshape(-1, 3)
+
+
+def _side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """Twice the signed area of (u, v, w), broadcast over leading axes: > 0 when w is left of u -> v."""
+    return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+
+
+def build_parts(geom: Geometry, path: Any) -> list[Part]:
+    return [part for prim in geom.primitives if (part := build_part(geom, prim, path)) is not None]

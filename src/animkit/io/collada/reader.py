@@ -1,0 +1,198 @@
+"""Element-level reading for COLLADA: numbers, ints, attributes, local references, sources.
+
+``Reader`` knows the file (for errors) and the document's id index; arrays are read with
+one ``str.split`` + NumPy conversion each; an accessor's count, stride and offset are
+checked against its array before slicing.  Problems raise ``FormatError`` naming the file
+and the element (``<source id='...'>``).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass
+from typing import Any
+from xml.etree.ElementTree import Element
+
+import numpy as np
+
+from animkit.errors import FormatError
+from animkit.io.collada.xmlsafe import describe
+
+ARRAYS = ("float_array", "Name_array", "IDREF_array", "SIDREF_array", "int_array", "bool_array")
+
+
+@dataclass
+class Source:
+    """An accessor's view of an array: ``values`` (count, k) float64 for numbers, ``names`` for
+    Name / IDREF / SIDREF arrays (count * k strings, row-major); ``params`` the accessor's names."""
+
+    id: str
+    values: np.ndarray | None
+    names: list[str] | None
+    stride: int
+    params: list[str]
+    kind: str
+
+
+@dataclass
+class Input:
+    semantic: str
+    source: str
+    offset: int = 0
+    set: int = 0
+
+
+class Reader:
+    """Element-level helpers that know the file (for errors) and the id index."""
+
+    def __init__(self, root: Element, path: Any) -> None:
+        self.root = root
+        self.path = path
+        self.ids = {el.get("id"): el for el in root.iter() if el.get("id")}
+
+    def error(self, el: Element | None, reason: str) -> FormatError:
+        return FormatError(f"{describe(el)}: {reason}" if el is not None else reason, self.path)
+
+    def integer(self, el: Element, attr: str, default: int | None = None, low: int = 0) -> int:
+        text = el.get(attr)
+        if text is None:
+            if default is None:
+                raise self.error(el, f"has no {attr!r} attribute")
+            return default
+        try:
+            value = int(text.strip())
+        except ValueError:
+            raise self.error(el, f"{attr}={text[:40]!r} is not an integer") from None
+        if not low <= value <= 2**40:
+            raise self.error(el, f"{attr}={value} is out of range")
+        return value
+
+    def floats(self, el: Element, expect: int | None = None) -> np.ndarray:
+        """The element's text as float64 numbers (finite), ``expect`` of them when given."""
+        values = _parse(el.text or "", np.float64)
+        if values is None:
+            bad = next(w for w in (el.text or "").split() if not _is_float(w))
+            raise self.error(el, f"{bad[:40]!r} is not a number")
+        if not np.all(np.isfinite(values)):
+            raise self.error(el, "holds a non-finite number")
+        if expect is not None and values.shape[0] != expect:
+            raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
+        return values
+
+    def ints(self, el: Element) -> np.ndarray:
+        values = _parse(el.text or "", np.int64)
+        if values is None or (values.size and np.abs(values).max() >= 2**62):
+            bad = next((w for w in (el.text or "").split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
+                       (el.text or "").strip()[:40])
+            raise self.error(el, f"{bad[:40]!r} is not an integer index")
+        return values
+
+    def ref(self, url: str | None) -> str:
+        """A local ``#id`` reference's id (the '#' stripped; an id without it is accepted too)."""
+        url = (url or "").strip()
+        if url.startswith("#"):
+            return url[1:]
+        if ":" in url or "/" in url:
+            raise FormatError(f"the reference {url[:80]!r} is not a local '#id' (external files are not read)",
+                              self.path)
+        return url
+
+
+def _parse(text: str, dtype: type) -> np.ndarray | None:
+    """Whitespace-separated numbers of ``text`` (NumPy's C parser), None when any word is not one."""
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", DeprecationWarning)
+        try:
+            return np.fromstring(text, dtype=dtype, sep=" ")
+        except (DeprecationWarning, ValueError):
+            return None
+
+
+def _is_float(word: str) -> bool:
+    try:
+        float(word)
+    except ValueError:
+        return False
+    return True
+
+
+def children(el: Element, tag: str) -> list[Element]:
+    return [c for c in el if c.tag == tag]
+
+
+def child(el: Element, tag: str) -> Element | None:
+    for c in el:
+        if c.tag == tag:
+            return c
+    return None
+
+
+# -- sources ----------------------------------------------------------------------------------
+
+
+def read_source(r: Reader, el: Element) -> Source:
+    """A ``<source>``: its array read through the accessor (count, stride, offset, named params)."""
+    sid = el.get("id", "")
+    accessor = el.find("technique_common/accessor")
+    array = next((c for c in el if c.tag in ARRAYS), None)
+    if accessor is not None and accessor.get("source"):
+        target = r.ids.get(r.ref(accessor.get("source")))
+        array = target if target is not None and target.tag in ARRAYS else array
+    if array is None:
+        raise r.error(el, "has no data array")
+    numeric = array.tag in ("float_array", "int_array", "bool_array")
+    if array.tag == "bool_array":
+        flat = np.array([w.lower() in ("true", "1") for w in (array.text or "").split()], np.float64)
+    elif numeric:
+        flat = r.floats(array)
+    else:
+        flat = (array.text or "").split()
+    declared = r.integer(array, "count", len(flat))
+    if declared > len(flat):
+        raise r.error(array, f"count={declared} but it holds {len(flat)} values")
+    if accessor is None:
+        stride, count, offset, params = 1, len(flat), 0, []
+    else:
+        stride = r.integer(accessor, "stride", 1, low=1)
+        count = r.integer(accessor, "count")
+        offset = r.integer(accessor, "offset", 0)
+        params = [p.get("name", "") for p in children(accessor, "param") if p.get("name")]
+        if offset + count * stride > len(flat):
+            raise r.error(el, f"the accessor reads {count} x {stride} values from {offset}, the array has {len(flat)}")
+    keep = _columns(accessor, stride) if accessor is not None else [0]
+    if numeric:
+        block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)[:, keep]
+        return Source(sid, block, None, len(keep), params, "float")
+    names = list(flat[offset:offset + count * stride])
+    kind = "idref" if array.tag == "IDREF_array" else "name"
+    return Source(sid, None, names, stride, params, kind)
+
+
+PARAM_SIZES = {"float2": 2, "float3": 3, "float4": 4, "float2x2": 4, "float3x3": 9, "float4x4": 16,
+               "int2": 2, "int3": 3, "int4": 4}
+
+
+def _columns(accessor: Element, stride: int) -> list[int]:
+    """The columns of a stride the accessor's named params read (a param's type may span several,
+    ``float4x4`` 16); without params, every column."""
+    params = children(accessor, "param")
+    if not params:
+        return list(range(stride))
+    out, col = [], 0
+    for p in params:
+        size = PARAM_SIZES.get(p.get("type", "").strip(), 1)
+        if p.get("name") is not None:
+            out += [c for c in range(col, col + size) if c < stride]
+        col += size
+    return out or list(range(stride))
+
+
+def read_inputs(r: Reader, el: Element) -> list[Input]:
+    return [Input(i.get("semantic", ""), r.ref(i.get("source")), r.integer(i, "offset", 0), r.integer(i, "set", 0))
+            for i in children(el, "input")]
+
+
+
+
+def source_map(r: Reader, el: Element) -> dict[str, Source]:
+    return {s.id: s for s in (read_source(r, x) for x in children(el, "source"))}

@@ -1,0 +1,114 @@
+"""XML and zip reading for COLLADA, safe against hostile input.
+
+``parse_xml(data)``: Python's expat (through ``xml.etree``) with a tree builder that
+refuses any ``<!DOCTYPE`` (so no entity can be declared: no entity expansion bombs, no
+external entities; COLLADA documents never need one).  Namespaces are stripped from
+the tags (COLLADA 1.4 and 1.5 read the same).  Encodings: whatever the XML declaration
+or a byte-order mark says (UTF-8, UTF-16, Latin-1), as expat reads them.
+
+``read_zae(data)``: the ``.dae`` inside a ``.zae`` zip, named by ``manifest.xml``'s
+``<dae_root>`` (URI-decoded) or else the first ``.dae`` in the archive; every member is
+inflated with a cap (``MAX_INFLATED``, and at most ``MAX_RATIO`` times the archive size),
+so a zip bomb stops with a ``FormatError`` instead of filling memory.
+"""
+
+from __future__ import annotations
+
+import io
+import zipfile
+from typing import Any
+from urllib.parse import unquote
+from xml.etree import ElementTree as ET
+
+from animkit.errors import FormatError
+
+MAX_INFLATED = 1 << 30
+MAX_RATIO = 200
+MAX_MEMBERS = 10_000
+
+
+class _NoDoctype(ET.TreeBuilder):
+    def doctype(self, name: str, pubid: str, system: str) -> None:
+        raise _Refused(f"a <!DOCTYPE {name}> declaration (entities are not accepted in COLLADA files)")
+
+
+class _Refused(Exception):
+    pass
+
+
+def parse_xml(data: bytes, path: Any = None) -> ET.Element:
+    """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
+    parser = ET.XMLParser(target=_NoDoctype())
+    try:
+        parser.feed(data)
+        root = parser.close()
+    except _Refused as exc:
+        raise FormatError(f"refused {exc}", path) from None
+    except ET.ParseError as exc:
+        line, column = exc.position
+        raise FormatError(f"not well-formed XML: {exc} (column {column})",
+                          path, line=line) from None
+    for el in root.iter():
+        tag = el.tag
+        if isinstance(tag, str) and tag[:1] == "{":
+            el.tag = tag.rpartition("}")[2]
+    return root
+
+
+def describe(el: ET.Element) -> str:
+    """``<tag id="...">`` (or sid / name / no attribute) for error messages."""
+    for key in ("id", "sid", "name", "symbol", "semantic", "material", "url", "target", "source"):
+        if el.get(key):
+            return f"<{el.tag} {key}={el.get(key)[:60]!r}>"
+    return f"<{el.tag}>"
+
+
+def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path: Any) -> bytes:
+    with archive.open(info) as fh:
+        data = fh.read(budget + 1)
+    if len(data) > budget:
+        raise FormatError(f"{info.filename!r} inflates to more than {budget} bytes; refused", path)
+    return data
+
+
+def read_zae(data: bytes, path: Any = None) -> tuple[bytes, str, dict[str, bytes]]:
+    """(the .dae bytes, its name in the archive, every other member's bytes by name)."""
+    budget = min(MAX_INFLATED, MAX_RATIO * max(len(data), 1))
+    try:
+        archive = zipfile.ZipFile(io.BytesIO(data))
+        infos = [i for i in archive.infolist() if not i.is_dir()]
+        if len(infos) > MAX_MEMBERS:
+            raise FormatError(f"the archive has {len(infos)} members (at most {MAX_MEMBERS})", path)
+        names = {i.filename: i for i in infos}
+        root = _dae_root(archive, names, budget, path)
+        members: dict[str, bytes] = {}
+        dae = b""
+        for name, info in names.items():
+            blob = _inflate(archive, info, budget, path)
+            budget -= len(blob)
+            if name == root:
+                dae = blob
+            elif name != "manifest.xml":
+                members[name] = blob
+        return dae, root, members
+    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError) as exc:
+        if isinstance(exc, FormatError):
+            raise
+        raise FormatError(f"not a readable .zae (zip) archive: {exc}", path) from None
+
+
+def _dae_root(archive: zipfile.ZipFile, names: dict[str, zipfile.ZipInfo], budget: int, path: Any) -> str:
+    """The member manifest.xml names (``<dae_root>``), else the first .dae."""
+    if "manifest.xml" in names:
+        manifest = parse_xml(_inflate(archive, names["manifest.xml"], min(budget, 1 << 20), path), path)
+        node = manifest if manifest.tag == "dae_root" else manifest.find(".//dae_root")
+        if node is not None and (node.text or "").strip():
+            name = unquote(node.text.strip())
+            name = name[2:] if name.startswith("./") else name
+            if name not in names:
+                raise FormatError(f"manifest.xml names {name!r}, which is not in the archive", path)
+            return name
+    daes = [n for n in names if n.lower().endswith(".dae")]
+    if not daes:
+        raise FormatError("the archive holds no .dae document", path)
+    return daes[0]

@@ -1,0 +1,430 @@
+"""COLLADA reader on documents written in code (tests/dae_writer.py): numbers computed by hand or by an
+independent evaluation here, and bad input (FormatError naming the file and the element or line)."""
+
+from __future__ import annotations
+
+import io
+import time
+import warnings
+import zipfile
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animkit
+import dae_writer as w
+from animkit.io.collada import from_bytes
+from animkit.io.registry import detect
+from animkit.scene.transforms import compose, quat_from_axis_angle, quat_to_matrix3
+from helpers import assert_quat_close, fuzz_examples
+
+INSTANCE_G = '<node id="n"><instance_geometry url="#g"/></node>'
+TRANSLATED_N = '<node id="n"><translate sid="t">0 0 0</translate></node>'
+QUAD = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float64)
+
+
+def load(text: str, tmp_path: Path | None = None, name: str = "doc.dae", **options) -> animkit.Scene:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if tmp_path is None:
+            return from_bytes(text.encode(), name, **options)
+        p = tmp_path / name
+        p.write_text(text)
+        return animkit.load(p, **options)
+
+
+def quad_geometry(gid: str = "quad", positions: np.ndarray = QUAD) -> str:
+    return w.geometry(gid, positions, f'<triangles count="2" material="m">{w.vertex_input(gid)}<p>0 1 2 0 2 3</p>'
+                                      "</triangles>")
+
+
+def local(scene: animkit.Scene, anim: animkit.Animation | None, t: float, name: str) -> np.ndarray:
+    pose = animkit.evaluate(scene, anim if anim is not None else animkit.Animation("rest"), t).pose
+    i = scene.node_index(name)
+    return compose(pose.translation[i], pose.rotation[i], pose.scale[i])
+
+
+def rot(axis: str, degrees: float) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, :3] = quat_to_matrix3(quat_from_axis_angle(np.eye(3)["xyz".index(axis)], np.radians(degrees)))
+    return m
+
+
+# -- animation ----------------------------------------------------------------------------------
+
+
+def test_one_rotate_angle_channel_is_exact(tmp_path: Path) -> None:
+    doc = w.document(animations=w.animation("a", "spin/rz.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR"),
+                     nodes='<node id="spin"><translate sid="t">1 2 3</translate><rotate sid="rz">0 0 1 0</rotate></node>')
+    scene = load(doc, tmp_path)
+    anim = scene.animations[0]
+    assert anim.name == "a" and anim.duration == 1.0
+    assert scene.extras["info"]["collada"]["report"] == {}  # exact: no key added
+    assert {s.num_keys for s in anim.samplers} == {2}
+    i = scene.node_index("spin")
+    rotation = next(anim.samplers[c.sampler] for c in anim.channels if c.node == i and c.path == "rotation")
+    assert_quat_close(rotation.values[1], quat_from_axis_angle([0, 0, 1], np.pi / 2))
+    np.testing.assert_allclose(local(scene, anim, 0.5, "spin"), w_translate([1, 2, 3]) @ rot("z", 45), atol=1e-6)
+
+
+def w_translate(t: list[float]) -> np.ndarray:
+    m = np.eye(4)
+    m[:3, 3] = t
+    return m
+
+
+def test_two_axes_at_once_are_resampled_within_the_tolerance() -> None:
+    """rotateX and rotateY both 0 -> 90 degrees: slerp of the two end keys is not Rx(a) Ry(a); keys are added
+    until the quarter points of every segment are within 1e-5, and the rebuilt matrix stays within 3e-5."""
+    anims = (w.animation("ax", "two/rx.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR")
+             + w.animation("ay", "two/ry.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR"))
+    nodes = '<node id="two"><rotate sid="rx">1 0 0 0</rotate><rotate sid="ry">0 1 0 0</rotate></node>'
+    scene = load(w.document(animations=anims, nodes=nodes))
+    added = scene.extras["info"]["collada"]["report"]["keys_added_by_resampling"]
+    assert 5 < added < 400
+    anim = scene.animations[0]
+    assert anim.name == "default"  # two top-level animations, no clip
+    worst = max(np.abs(local(scene, anim, t, "two") - rot("x", 90 * t) @ rot("y", 90 * t)).max()
+                for t in np.linspace(0, 1, 97))
+    assert worst < 3e-5
+    coarse = load(w.document(animations=anims, nodes=nodes), tolerance=1e-2)
+    assert coarse.extras["info"]["collada"]["report"]["keys_added_by_resampling"] < added
+
+
+def test_a_whole_turn_in_one_segment_is_kept() -> None:
+    """0 -> 360 degrees between two keys: both keys are the identity, so the turn lives only between them."""
+    doc = w.document(animations=w.animation("a", "spin/r.ANGLE", [0.0, 1.0], [0.0, 360.0], "LINEAR"),
+                     nodes='<node id="spin"><rotate sid="r">0 1 0 0</rotate></node>')
+    scene = load(doc)
+    for t, deg in ((0.25, 90), (0.5, 180), (0.8, 288)):
+        np.testing.assert_allclose(local(scene, scene.animations[0], t, "spin"), rot("y", deg), atol=3e-5)
+
+
+def test_bezier_keys_follow_the_two_dimensional_curve() -> None:
+    """translate.X from (0 s, 0) to (1 s, 10) with handles (0.1, 5) and (0.9, 10): the curve's time is not
+    linear in its parameter, so the value at time t comes from inverting x(s) (here by dense sampling)."""
+    tangents_out = np.array([[0.1, 5.0], [1.0, 10.0]])
+    tangents_in = np.array([[0.0, 0.0], [0.9, 10.0]])
+    doc = w.document(animations=w.animation("a", "mover/t.X", [0.0, 1.0], [0.0, 10.0], "BEZIER", tangents_in,
+                                            tangents_out),
+                     nodes='<node id="mover"><translate sid="t">0 7 0</translate></node>')
+    scene = load(doc)
+    s = np.linspace(0, 1, 200_001)
+    x = 3 * (1 - s) ** 2 * s * 0.1 + 3 * (1 - s) * s * s * 0.9 + s ** 3
+    y = 3 * (1 - s) ** 2 * s * 5.0 + 3 * (1 - s) * s * s * 10.0 + s ** 3 * 10.0
+    for t in (0.05, 0.2, 0.5, 0.7, 0.95):
+        m = local(scene, scene.animations[0], t, "mover")
+        assert m[0, 3] == pytest.approx(np.interp(t, x, y), abs=2e-4)
+        assert m[1, 3] == pytest.approx(7.0)
+
+
+def test_hermite_and_step_keys() -> None:
+    """HERMITE translate.Y 0 -> 1 with tangents 3 and 0: at s = 0.5, 3 h10 + h01 = 3/8 + 1/2; STEP holds."""
+    anims = (w.animation("h", "n/t.Y", [0.0, 1.0], [0.0, 1.0], "HERMITE", [[0.0], [0.0]], [[3.0], [0.0]])
+             + w.animation("s", "k/t", [0.0, 1.0, 2.0], [[0, 0, 0], [1, 2, 3], [4, 5, 6]], "STEP"))
+    nodes = '<node id="n"><translate sid="t">0 0 0</translate></node><node id="k"><translate sid="t">0 0 0</translate></node>'
+    scene = load(w.document(animations=anims, nodes=nodes))
+    anim = scene.animations[0]
+    assert local(scene, anim, 0.5, "n")[1, 3] == pytest.approx(0.875, abs=1e-4)
+    k = scene.node_index("k")
+    step = next(anim.samplers[c.sampler] for c in anim.channels if c.node == k and c.path == "translation")
+    assert step.interpolation == "STEP" and step.num_keys == 3
+    np.testing.assert_allclose(local(scene, anim, 1.99, "k")[:3, 3], [1, 2, 3])
+    np.testing.assert_allclose(local(scene, anim, 2.0, "k")[:3, 3], [4, 5, 6])
+
+
+def test_matrix_element_target_first_index_is_the_column() -> None:
+    """transform(3)(0) is flat index 3 (Assimp's and three.js's reading): row 0, column 3, the x translation."""
+    doc = w.document(animations=w.animation("a", "m/transform(3)(0)", [0.0, 1.0], [0.0, 2.0], "LINEAR"),
+                     nodes=f'<node id="m"><matrix sid="transform">{w.nums(np.eye(4))}</matrix></node>')
+    scene = load(doc)
+    np.testing.assert_allclose(local(scene, scene.animations[0], 0.5, "m"), w_translate([1, 0, 0]), atol=1e-9)
+
+
+def test_whole_matrix_keys_are_decomposed_and_slerped() -> None:
+    keys = np.stack([w_translate([0, 0, 0]), w_translate([2, 0, 0]) @ rot("z", 80)])
+    doc = w.document(animations=w.animation("a", "m/transform", [0.0, 2.0], keys.reshape(2, 16), "LINEAR"),
+                     nodes=f'<node id="m"><matrix sid="transform">{w.nums(np.eye(4))}</matrix></node>')
+    scene = load(doc)
+    np.testing.assert_allclose(local(scene, scene.animations[0], 1.0, "m"), w_translate([1, 0, 0]) @ rot("z", 40),
+                               atol=1e-9)
+
+
+def test_clips_select_and_shift_their_keys() -> None:
+    """A clip from 0.5 s to 1.5 s of a 0 .. 2 s channel: clip time 0 is document time 0.5 (a new key,
+    interpolated), the clip lasts 1 s; the keys no clip names go to 'default'."""
+    anims = (w.animation("a", "n/t.X", [0.0, 1.0, 2.0], [0.0, 10.0, 30.0], "LINEAR")
+             + w.animation("b", "n/t.Y", [0.0, 1.0], [0.0, 1.0], "LINEAR"))
+    clip = '<animation_clip id="c" name="middle" start="0.5" end="1.5"><instance_animation url="#a"/></animation_clip>'
+    scene = load(w.document(animations=anims, clips=clip, nodes='<node id="n"><translate sid="t">0 0 0</translate></node>'))
+    assert [a.name for a in scene.animations] == ["middle", "default"]
+    middle = scene.animations[0]
+    assert middle.duration == pytest.approx(1.0) and middle.extras["collada_window"] == [0.5, 1.5]
+    x = next(middle.samplers[c.sampler] for c in middle.channels if c.path == "translation")
+    np.testing.assert_allclose(x.times, [0.0, 0.5, 1.0])
+    np.testing.assert_allclose(x.values[:, 0], [5.0, 10.0, 20.0])
+
+
+# -- geometry, skins, morphs ----------------------------------------------------------------------
+
+
+def test_primitives_triangulate_with_fronts_kept() -> None:
+    """An L-shaped hexagon (concave) is ear-clipped: 4 triangles, area 3, all counter-clockwise (+Z); a polygon
+    with a hole keeps its outer ring; a triangle strip alternates so every face looks +Z; lines are dropped."""
+    ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], np.float64)
+    vi = w.vertex_input("g")
+    prims = (f'<polylist count="1" material="m">{vi}<vcount>6</vcount><p>1 2 3 4 5 0</p></polylist>'
+             f'<polygons count="1">{vi}<ph><p>0 1 2 5</p><h>3 4</h></ph></polygons>'
+             f'<tristrips count="1">{vi}<p>0 1 5 2</p></tristrips>'
+             f'<trifans count="1">{vi}<p>0 1 2 3 4</p></trifans><lines count="1">{vi}<p>0 1</p></lines>')
+    scene = load(w.document(geometries=w.geometry("g", ell, prims), nodes=INSTANCE_G))
+    report = scene.extras["info"]["collada"]["report"]
+    assert report["ear_clipped"] == 1 and report["holes_dropped"] == 1 and report["lines_dropped"] == 1
+    areas = []
+    for mesh in scene.meshes:
+        p = mesh.positions.astype(np.float64)[mesh.indices.astype(np.int64)]
+        cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        assert np.all(cross[:, 2] > 0), mesh.indices
+        areas.append(cross[:, 2].sum() / 2)
+    # L: 3 squares; outer ring (0,0) (2,0) (2,1) (0,2); strip 2 + 1; fan 1 + 0.5 + 0.5
+    np.testing.assert_allclose(areas, [3.0, 3.0, 3.0, 2.0])
+    assert [scene.nodes[i].extras["kind"] for i in range(2, 6)] == ["collada_mesh_part"] * 4
+
+
+def test_uv_sets_colours_and_normals() -> None:
+    g = "g"
+    sources = (w.source("uv0", [0, 0, 1, 0, 1, 1, 0, 1], ("S", "T")) + w.source("uv1", [0.5] * 8, ("S", "T"))
+               + w.source("col", [1, 0, 0, 0, 1, 0, 0, 0, 1, 1, 1, 1], ("R", "G", "B"))
+               + w.source("nrm", [0, 0, 1], ("X", "Y", "Z")))
+    prim = (f'<triangles count="2">{w.vertex_input(g)}<input semantic="NORMAL" source="#nrm" offset="1"/>'
+            '<input semantic="TEXCOORD" source="#uv1" offset="0" set="1"/>'
+            '<input semantic="TEXCOORD" source="#uv0" offset="0" set="0"/><input semantic="COLOR" source="#col" offset="0"/>'
+            "<p>0 0 1 0 2 0 0 0 2 0 3 0</p></triangles>")
+    scene = load(w.document(geometries=w.geometry(g, QUAD, prim, sources), nodes=INSTANCE_G))
+    mesh = scene.meshes[0]
+    order = np.lexsort(mesh.positions.T[::-1])
+    np.testing.assert_allclose(mesh.uvs[order], [[0, 1], [0, 0], [1, 1], [1, 0]])  # v = 1 - t
+    np.testing.assert_allclose(mesh.extras["uv_sets"][1], 0.5)
+    np.testing.assert_allclose(mesh.colors[:, 3], 1.0)
+    np.testing.assert_allclose(mesh.normals, [[0, 0, 1]] * 4)
+
+
+def skinned_doc(extra_anim: str = "") -> str:
+    ibm = np.stack([np.eye(4), np.linalg.inv(w_translate([1, 0, 0]))])
+    bsm = w_translate([0, 0, 5])
+    # vertex 0: root; 1: arm; 2: half and half; 3: only the bind shape (-1): left without influences
+    skin = w.skin("sk", "quad", ["j_root", "j_arm"], ibm, [1, 1, 2, 1], [0, 0, 1, 1, 0, 2, 1, 2, -1, 3],
+                  [1.0, 1.0, 0.5, 1.0], bsm)
+    nodes = ('<node id="rootbone" sid="j_root" type="JOINT"><translate sid="t">0 0 0</translate>'
+             '<node id="armbone" sid="j_arm" type="JOINT"><translate sid="t">1 0 0</translate>'
+             '<rotate sid="r">0 0 1 0</rotate></node></node>'
+             '<node id="holder"><translate sid="t">0 0 0</translate><instance_controller url="#sk">'
+             "<skeleton>#rootbone</skeleton></instance_controller></node>")
+    return w.document(geometries=quad_geometry(), controllers=skin, nodes=nodes, animations=extra_anim)
+
+
+def test_skin_joints_by_sid_bind_shape_and_influences() -> None:
+    scene = load(skinned_doc())
+    skin = scene.skins[0]
+    assert [scene.nodes[j].name for j in skin.joints] == ["rootbone", "armbone", "holder"]
+    report = scene.extras["info"]["collada"]["report"]
+    assert report["bind_shape_influences_dropped"] == 1
+    mesh = scene.meshes[0]
+    rest = animkit.evaluate(scene, animkit.Animation("rest"), 0.0).meshes[0].positions
+    np.testing.assert_allclose(rest, QUAD + [0, 0, 5], atol=1e-6)  # bind shape folded into the inverse binds
+    np.testing.assert_allclose(skin.inverse_bind[1], np.linalg.inv(w_translate([1, 0, 0])) @ w_translate([0, 0, 5]),
+                               atol=1e-6)
+    row = {tuple(p): k for k, p in enumerate(mesh.positions.tolist())}
+    assert mesh.joints[row[(1.0, 1.0, 0.0)]].tolist() == [0, 1] and mesh.weights[row[(1.0, 1.0, 0.0)]].tolist() == [0.5, 0.5]
+    assert mesh.joints[row[(0.0, 1.0, 0.0)], 0] == 2  # the holder node, rigidly
+
+
+def test_skinned_vertex_follows_its_joint() -> None:
+    scene = load(skinned_doc(w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR")))
+    frame = animkit.evaluate(scene, 0, 1.0)
+    mesh = scene.meshes[0]
+    k = int(np.flatnonzero((mesh.positions == [1, 0, 0]).all(axis=1))[0])
+    # arm at (1, 0, 0) turned 90 degrees about Z: the vertex bound at the arm's origin stays there, lifted by 5
+    np.testing.assert_allclose(frame.meshes[0].positions[k], [1, 0, 5], atol=1e-5)
+    h = int(np.flatnonzero((mesh.positions == [1, 1, 0]).all(axis=1))[0])
+    # half root (1, 1, 5), half arm: (1, 0, 0) + Rz(90) (0, 1, 5) = (0, 0, 5)
+    np.testing.assert_allclose(frame.meshes[0].positions[h], [0.5, 0.5, 5], atol=1e-5)
+
+
+@pytest.mark.parametrize(("method", "target_z", "expected_z"), [("NORMALIZED", 1.0, 0.5), ("RELATIVE", 1.0, 0.5),
+                                                                 ("RELATIVE", 3.0, 1.5)])
+def test_morph_targets_and_weight_channel(method: str, target_z: float, expected_z: float) -> None:
+    up = QUAD + [0, 0, target_z] if method == "NORMALIZED" else np.tile([0, 0, target_z], (4, 1))
+    doc = w.document(geometries=quad_geometry() + quad_geometry("quad-up", up),
+                     controllers=w.morph("mo", "quad", ["quad-up"], [0.0], method),
+                     animations=w.animation("a", "mo-weights(0)", [0.0, 1.0], [0.0, 1.0], "LINEAR"),
+                     nodes='<node id="n"><instance_controller url="#mo"/></node>')
+    scene = load(doc)
+    mesh = scene.meshes[0]
+    assert mesh.num_morph_targets == 1 and mesh.target_names == ["quad-up"]
+    frame = animkit.evaluate(scene, 0, 0.5)
+    np.testing.assert_allclose(frame.meshes[0].positions[:, 2], expected_z, atol=1e-6)
+
+
+def test_up_axis_and_unit_on_the_root() -> None:
+    nodes = '<node id="n"><translate sid="t">1 2 3</translate></node>'
+    for axis, expected in (("Z_UP", [1, 3, -2]), ("X_UP", [-2, 1, 3]), ("Y_UP", [1, 2, 3])):
+        scene = load(w.document(nodes=nodes, up_axis=axis, meter=0.01))
+        world = animkit.evaluate(scene, None, 0).node_world[scene.node_index("n")]
+        np.testing.assert_allclose(world[:3, 3], 0.01 * np.array(expected), atol=1e-12)
+        assert scene.nodes[0].name == "vs" and scene.extras["info"]["collada"]["up_axis"] == axis
+
+
+def test_instance_node_copies_and_cycles() -> None:
+    nodes = ('<node id="a"><translate sid="t">1 0 0</translate><instance_geometry url="#quad"/></node>'
+             '<node id="b"><translate sid="t">0 5 0</translate><instance_node url="#a"/></node>')
+    scene = load(w.document(geometries=quad_geometry(), nodes=nodes))
+    copies = [i for i, n in enumerate(scene.nodes) if n.name == "a"]
+    assert len(copies) == 2 and len(scene.meshes) == 1  # one mesh, two instances
+    frame = animkit.evaluate(scene, None, 0)
+    np.testing.assert_allclose(frame.node_world[copies[1]][:3, 3], [1, 5, 0])
+    loop = '<node id="a"><instance_node url="#b"/></node><node id="b"><instance_node url="#a"/></node>'
+    with pytest.raises(animkit.FormatError, match="instance_node cycle"):
+        load(w.document(nodes=loop))
+
+
+def test_registry_detects_collada_by_content(tmp_path: Path) -> None:
+    p = tmp_path / "model.xml"
+    p.write_bytes(b"\xef\xbb\xbf" + w.document(nodes='<node id="n"/>').encode())
+    assert detect(p).name == "collada"
+    assert animkit.load(p).nodes[1].name == "n"
+    z = tmp_path / "m.zae"
+    with zipfile.ZipFile(z, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("manifest.xml", "<dae_root>./in%20side.dae</dae_root>")
+        zf.writestr("in side.dae", w.document(nodes='<node id="zipped"/>'))
+    assert detect(z).name == "collada"
+    assert animkit.load(z).nodes[1].name == "zipped"
+
+
+def test_gltf_export_is_valid_and_plays_like_animkit(tmp_path: Path) -> None:
+    from test_gltf_js import TOLERANCE, assert_valid, convert, playback_error
+
+    anims = (w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR")
+             + w.animation("b", "rootbone/t.Y", [0.0, 1.0], [0.0, 1.0], "BEZIER", [[0, 0], [0.7, 1.0]], [[0.3, 0.0], [1, 1]]))
+    scene = load(skinned_doc(anims))
+    animkit.validate(scene)
+    glb = tmp_path / "skinned.glb"
+    report = convert(scene, glb)
+    assert_valid(glb)
+    result = playback_error(scene, glb, report)
+    assert result["worst"] < TOLERANCE and result["worst_node"] < TOLERANCE, result
+
+
+# -- bad input ----------------------------------------------------------------------------------
+
+
+def bad(text: str | bytes, name: str = "bad.dae") -> animkit.FormatError:
+    data = text.encode() if isinstance(text, str) else text
+    with pytest.raises(animkit.FormatError) as err:
+        from_bytes(data, name)
+    assert err.value.path == name
+    return err.value
+
+
+def test_entities_and_doctypes_are_refused() -> None:
+    bomb = ('<?xml version="1.0"?><!DOCTYPE COLLADA [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;">]>'
+            "<COLLADA><asset><up_axis>&b;</up_axis></asset></COLLADA>")
+    assert "DOCTYPE" in str(bad(bomb))
+    external = '<?xml version="1.0"?><!DOCTYPE COLLADA SYSTEM "file:///etc/passwd"><COLLADA/>'
+    assert "refused" in str(bad(external))
+
+
+@pytest.mark.parametrize(("old", "new", "message"), [
+    ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2 4</p>", r"<triangles .*index 4 is outside source 'quad-pos' \(0..3\)"),
+    ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2</p>", "do not make whole triangles"),
+    ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2 x</p>", r"<p>: 'x' is not an integer index"),
+    ('count="4" stride="3"', 'count="5" stride="3"', r"<source id='quad-pos'>: the accessor reads 5 x 3"),
+    ('count="4" stride="3"', 'count="99999999999999" stride="3"', "out of range"),
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="http://x/y.dae#quad"/>', "not a local '#id'"),
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="#nothing"/>', "names geometry 'nothing'"),
+    ("1.0 1.0 0.0", "1.0 1e999 0.0", "non-finite"),
+    ("</COLLADA>", "", "not well-formed XML"),
+])
+def test_bad_documents_name_the_element(old: str, new: str, message: str) -> None:
+    import re
+
+    good = w.document(geometries=quad_geometry(), nodes='<node id="n"><instance_geometry url="#quad"/></node>')
+    assert old in good
+    err = bad(good.replace(old, new, 1))
+    assert re.search(message, str(err)), err
+
+
+def test_bad_skins_and_samplers() -> None:
+    doc = skinned_doc()
+    assert "a joint index is outside -1..1" in str(bad(doc.replace("0 0 1 1 0 2 1 2 -1 3", "0 0 5 1 0 2 1 2 -1 3")))
+    assert "the vcounts need" in str(bad(doc.replace("<vcount>1 1 2 1</vcount>", "<vcount>1 1 2 2</vcount>")))
+    anim = w.animation("a", "n/t.X", [0.0, 1.0], [0.0, 1.0], "LINEAR")
+    anim = anim.replace("0.0 1.0</float_array>", "1.0 0.0</float_array>", 1)
+    assert "INPUT times decrease" in str(bad(w.document(animations=anim, nodes=TRANSLATED_N)))
+
+
+def test_empty_and_not_collada() -> None:
+    assert bad(b"").offset == 0
+    assert "not <COLLADA>" in str(bad("<?xml version='1.0'?><svg/>"))
+    line = bad("<COLLADA>\n<asset>\n<unit meter='x'/></asset></COLLADA>")
+    assert "meter='x'" in str(line) or "is not a number" in str(line)
+
+
+def test_zip_bombs_and_broken_archives_are_refused() -> None:
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("a.dae", w.document())
+        zf.writestr("big.png", b"\0" * (40 << 20))  # 40 MiB of zeros: about 40 KiB deflated
+    start = time.perf_counter()
+    assert "inflates to more than" in str(bad(buf.getvalue(), "bomb.zae"))
+    assert time.perf_counter() - start < 10
+    assert "not a readable .zae" in str(bad(buf.getvalue()[:200], "cut.zae"))
+    empty = io.BytesIO()
+    with zipfile.ZipFile(empty, "w") as zf:
+        zf.writestr("readme.txt", "no document")
+    assert "no .dae document" in str(bad(empty.getvalue(), "empty.zae"))
+
+
+def test_deep_nesting_and_many_nodes_do_not_recurse() -> None:
+    depth = 3000
+    nodes = "".join(f'<node id="n{k}"><translate sid="t">0 1 0</translate>' for k in range(depth)) + "</node>" * depth
+    scene = load(w.document(nodes=nodes))
+    assert len(scene.nodes) == depth + 1
+    world = animkit.evaluate(scene, None, 0).node_world
+    assert world[-1][1, 3] == pytest.approx(depth)
+
+
+def test_truncated_documents_raise_format_errors() -> None:
+    good = skinned_doc(w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "BEZIER")).encode()
+    for cut in range(0, len(good) - 12, 61):
+        with pytest.raises(animkit.FormatError):
+            from_bytes(good[:cut], "cut.dae")
+
+
+def test_fuzzed_documents_raise_only_format_errors() -> None:
+    """Random edits of a skinned, animated, morphed document: a Scene or a FormatError, never another exception."""
+    anim = w.animation("a", "armbone/r.ANGLE", [0.0, 0.5, 1.0], [0.0, 40.0, 90.0], ["LINEAR", "BEZIER", "STEP"],
+                       [[0, 0], [0.4, 30], [1, 90]], [[0.1, 0], [0.6, 50], [1, 90]])
+    source = skinned_doc(anim).encode()
+    pieces = [b"0", b"1", b"-1", b"99999", b"1e308", b"nan", b"", b"<", b">", b'"', b"#", b"/", b"(3)(0)", b".ANGLE",
+              b"STEP", b"<node>", b"</node>", b"&amp;", b"&x;", b" "]
+    rng = np.random.default_rng(11)
+    outcomes = {"ok": 0, "error": 0}
+    start = time.perf_counter()
+    for _ in range(fuzz_examples(150)):
+        data = bytearray(source)
+        for _ in range(int(rng.integers(1, 4))):
+            at = int(rng.integers(len(data)))
+            span = int(rng.integers(0, 6))
+            data[at:at + span] = pieces[int(rng.integers(len(pieces)))]
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scene = from_bytes(bytes(data), "fuzz.dae")
+            animkit.validate(scene)
+            outcomes["ok"] += 1
+        except animkit.FormatError:
+            outcomes["error"] += 1
+    assert outcomes["ok"] > 0 and outcomes["error"] > 0
+    assert time.perf_counter() - start < 60
