@@ -119,6 +119,27 @@ def test_bezier_keys_follow_the_two_dimensional_curve() -> None:
         assert m[1, 3] == pytest.approx(7.0)
 
 
+def test_cubic_translation_maps_exactly_to_cubicspline() -> None:
+    """translate.X with 1-D BEZIER handles (control times at 1/3, 2/3) and translate.Y LINEAR with a key in
+    between: one CUBICSPLINE track, split at the other channel's key and at the clip's start, equal to the
+    Bezier everywhere (1e-9), no key added."""
+    anims = (w.animation("bx", "mover/t.X", [0.0, 2.0], [0.0, 6.0], "BEZIER", [[0.0], [6.0]], [[4.0], [6.0]])
+             + w.animation("ly", "mover/t.Y", [0.0, 1.0, 2.0], [0.0, 1.0, 0.0], "LINEAR"))
+    clip = ('<animation_clip id="c" name="c" start="0.5" end="2.0"><instance_animation url="#bx"/>'
+            '<instance_animation url="#ly"/></animation_clip>')
+    nodes = '<node id="mover"><translate sid="t">0 0 3</translate><rotate sid="r">0 0 1 30</rotate></node>'
+    scene = load(w.document(animations=anims, clips=clip, nodes=nodes))
+    (anim,) = scene.animations
+    (track,) = anim.samplers
+    assert track.interpolation == "CUBICSPLINE" and anim.channels[0].path == "translation"
+    np.testing.assert_allclose(track.times, [0.0, 0.5, 1.5])  # 0.5 (start), 1.0 (the Y key), 2.0, shifted
+    for t in np.linspace(0, 1.5, 31):
+        s = (t + 0.5) / 2.0
+        x = 3 * (1 - s) ** 2 * s * 4.0 + 3 * (1 - s) * s * s * 6.0 + s ** 3 * 6.0
+        y = 1 - abs(t + 0.5 - 1.0)
+        np.testing.assert_allclose(local(scene, anim, t, "mover"), w_translate([x, y, 3]) @ rot("z", 30), atol=1e-9)
+
+
 def test_hermite_and_step_keys() -> None:
     """HERMITE translate.Y 0 -> 1 with tangents 3 and 0: at s = 0.5, 3 h10 + h01 = 3/8 + 1/2; STEP holds."""
     anims = (w.animation("h", "n/t.Y", [0.0, 1.0], [0.0, 1.0], "HERMITE", [[0.0], [0.0]], [[3.0], [0.0]])
@@ -306,9 +327,11 @@ def test_gltf_export_is_valid_and_plays_like_animkit(tmp_path: Path) -> None:
     from test_gltf_js import TOLERANCE, assert_valid, convert, playback_error
 
     anims = (w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR")
-             + w.animation("b", "rootbone/t.Y", [0.0, 1.0], [0.0, 1.0], "BEZIER", [[0, 0], [0.7, 1.0]], [[0.3, 0.0], [1, 1]]))
+             + w.animation("b", "rootbone/t.Y", [0.0, 1.0], [0.0, 1.0], "BEZIER", [[0, 0], [2 / 3, 1.0]],
+                           [[1 / 3, 0.0], [1, 1]]))
     scene = load(skinned_doc(anims))
     animkit.validate(scene)
+    assert {s.interpolation for s in scene.animations[0].samplers} == {"LINEAR", "CUBICSPLINE"}
     glb = tmp_path / "skinned.glb"
     report = convert(scene, glb)
     assert_valid(glb)

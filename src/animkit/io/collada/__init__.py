@@ -98,7 +98,7 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         raise FormatError("the document's counts need more memory than is available", path) from None
     scene.extras["info"] = _info(doc, b, anim_report, name)
     lost = {k: v for k, v in scene.extras["info"]["collada"]["report"].items()
-            if k not in ("cameras", "lights", "keys_added_by_resampling", "ear_clipped")}
+            if k not in ("cameras", "lights", "keys_added_by_resampling", "ear_clipped", "cubic_translations")}
     if lost:
         warn(path, "not carried over: " + ", ".join(f"{k} {v}" for k, v in lost.items()))
     return scene

@@ -24,8 +24,11 @@ rebuilt matrix differs by more than ``tolerance`` (rotation / scale entries; tra
 entries relative to the node's largest translation, at least 1) get those points as keys,
 up to ``MAX_REFINE`` rounds.  So LINEAR keys on one rotation axis or a translation come out
 as they are; several rotation axes turning at once, whole-turn rotations (0 -> 360 degrees in
-one segment), BEZIER and HERMITE curves come out resampled within ``tolerance``.  A node
-whose every key is STEP gets STEP keys at the key times (exact).
+one segment), BEZIER and HERMITE curves on rotations or with handles that bend time come out
+resampled within ``tolerance``.  A node whose every key is STEP gets STEP keys at the key times
+(exact).  A node whose only animated element is its first, a ``translate``, with LINEAR and cubic
+(BEZIER with control times at 1/3 and 2/3, HERMITE) segments becomes one glTF CUBICSPLINE
+translation track: exact (``exact_translation``).
 """
 
 from __future__ import annotations
@@ -149,6 +152,48 @@ def all_step(samplers: list[AnimSampler]) -> bool:
     return all(all(name == "STEP" for name in s.interpolation[:-1]) for s in samplers)
 
 
+def _pieces(s: AnimSampler) -> bool:
+    """Whether every segment is LINEAR or a cubic whose time runs linearly (control times at 1/3, 2/3)."""
+    k = s.input.shape[0]
+    if k < 2:
+        return True
+    i0 = np.arange(k - 1)
+    codes = np.array([CODES.get(n, 0) for n in s.interpolation[:-1]])
+    if (codes == 1).any():
+        return False
+    curved = np.flatnonzero(codes >= 2)
+    if curved.size == 0:
+        return True
+    cx0, _, cx1, _ = _handles(s, i0[curved], i0[curved] + 1, s.output.shape[1])
+    t0, t1 = s.input[curved][:, None], s.input[curved + 1][:, None]
+    h = t1 - t0
+    return bool(np.all(np.abs(cx0 - (t0 + h / 3)) <= 1e-9 * h) and np.all(np.abs(cx1 - (t1 - h / 3)) <= 1e-9 * h))
+
+
+def cubic_values(s: AnimSampler, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(values, derivative from the left, derivative from the right) per second at times ``t``, for a sampler
+    whose pieces are all cubic in time (``_pieces``); 0 outside the keys."""
+    values = sample_curve(s, t)
+    k = s.input.shape[0]
+    out = []
+    for side in ("left", "right"):
+        d = np.zeros_like(values)
+        seg = np.searchsorted(s.input, t, side=side) - 1
+        ok = (seg >= 0) & (seg < k - 1)
+        if k > 1 and ok.any():
+            i0 = seg[ok]
+            h = (s.input[i0 + 1] - s.input[i0])[:, None]
+            u = ((t[ok][:, None] - s.input[i0][:, None]) / np.where(h > 0, h, 1.0)).clip(0, 1)
+            p0, p1 = s.output[i0], s.output[i0 + 1]
+            codes = np.array([CODES.get(n, 0) for n in s.interpolation])[i0][:, None]
+            _, c0, _, c1 = _handles(s, i0, i0 + 1, values.shape[1])
+            r = 1 - u
+            cubic = 3 * (r * r * (c0 - p0) + 2 * r * u * (c1 - c0) + u * u * (p1 - c1))
+            d[ok] = np.where(codes >= 2, cubic, p1 - p0) / np.where(h > 0, h, 1.0)
+        out.append(d)
+    return values, out[0], out[1]
+
+
 # -- transform stacks -------------------------------------------------------------------------
 
 
@@ -239,6 +284,37 @@ class Stack:
         return [s for _, _, s in self.channels]
 
 
+def exact_translation(stack: Stack, window: tuple[float, float | None] | None) -> tuple | None:
+    """(times, values, in_tangents, out_tangents) of a glTF CUBICSPLINE translation that plays the node
+    exactly, or None.  Exact when the only animated element is the first, a ``translate``, and its channels are
+    LINEAR or cubic in time: the local matrix is then T(v(t)) times a constant, whose translation is
+    v(t) + the constant's and whose rotation and scale do not move; splitting a cubic at another channel's key
+    (or at a clip's start / end) keeps it exact, the derivatives there being the tangents."""
+    node = stack.node
+    if not node.transforms or node.transforms[0].kind != "translate" or any(e != 0 for e, _, _ in stack.channels):
+        return None
+    samplers = stack.samplers()
+    if all(all(CODES.get(n, 0) == 0 for n in s.interpolation[:-1]) for s in samplers) or not all(
+            _pieces(s) for s in samplers):
+        return None  # all LINEAR: the general path already keeps the keys as they are; STEP: not cubic
+    times = np.unique(np.concatenate([s.input for s in samplers]))
+    if window is not None:
+        end = float(times[-1]) if window[1] is None else max(window[1], window[0])
+        times = np.unique(np.concatenate([times[(times > window[0]) & (times < end)], [window[0], end]]))
+    rest = np.eye(4)
+    for el in node.transforms[1:]:
+        rest = rest @ element_matrices(el.kind, el.values[None, :])[0]
+    value = np.repeat((node.transforms[0].values[:3] + rest[:3, 3])[None, :], times.shape[0], axis=0)
+    left, right = np.zeros_like(value), np.zeros_like(value)
+    for _, index, s in stack.channels:
+        v, dl, dr = cubic_values(s, times)
+        cols = [index] if index is not None else [0, 1, 2]
+        value[:, cols] = v[:, :len(cols)] + rest[cols, 3]
+        left[:, cols], right[:, cols] = dl[:, :len(cols)], dr[:, :len(cols)]
+    shift = window[0] if window is not None else 0.0
+    return times - shift, value, left, right
+
+
 def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray, q: np.ndarray) -> np.ndarray:
     i0, i1, alpha, _ = segments(times, q)
     a = alpha[:, None]
@@ -250,8 +326,9 @@ def bake_node(stack: Stack, tolerance: float = TOLERANCE) -> tuple[np.ndarray, n
     """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
     times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
     if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays
-        t, r, s = decompose(stack.local(times))
-        return times, t, continuous(r), s, "STEP" if all_step(stack.samplers()) else "LINEAR", 0
+        (sampler,) = stack.samplers()
+        t, r, s = decompose(sampler.output.reshape(-1, 4, 4))
+        return sampler.input, t, continuous(r), s, "STEP" if all_step([sampler]) else "LINEAR", 0
     if all_step(stack.samplers()) or times.shape[0] < 2:
         t, r, s = decompose(stack.local(times))
         return times, t, continuous(r), s, "STEP" if times.shape[0] > 1 else "LINEAR", 0

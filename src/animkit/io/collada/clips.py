@@ -23,7 +23,15 @@ from typing import Any
 import numpy as np
 
 from animkit.anim.sampling import segments, slerp
-from animkit.io.collada.animation import TOLERANCE, Stack, all_step, bake_node, parse_target, sample_curve
+from animkit.io.collada.animation import (
+    TOLERANCE,
+    Stack,
+    all_step,
+    bake_node,
+    exact_translation,
+    parse_target,
+    sample_curve,
+)
 from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
 from animkit.io.collada.document import Document, NodeDef
@@ -107,6 +115,11 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
 
 
 def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int]) -> list[tuple[str, Sampler]]:
+    exact = exact_translation(stack, window)
+    if exact is not None:
+        times, values, left, right = exact
+        report["cubic_translations"] += 1
+        return [("translation", Sampler(times, values, "CUBICSPLINE", left, right))]
     times, t, r, s, interp, added = bake_node(stack, tolerance)
     report["keys_added_by_resampling"] += added
     times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
@@ -144,7 +157,7 @@ def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str
 
 
 def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Animation], dict[str, int]]:
-    report = {"unresolved_targets": 0, "keys_added_by_resampling": 0}
+    report = {"unresolved_targets": 0, "keys_added_by_resampling": 0, "cubic_translations": 0}
     out = []
     for group in groups(b.doc, b.path):
         anim = build_animation(b, group, tolerance, report)
