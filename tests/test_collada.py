@@ -92,6 +92,27 @@ def test_two_axes_at_once_are_resampled_within_the_tolerance() -> None:
     assert coarse.extras["info"]["collada"]["report"]["keys_added_by_resampling"] < added
 
 
+def test_resampling_is_bounded() -> None:
+    """An unreachable tolerance stops at MAX_KEYS keys a node instead of growing without end."""
+    from animkit.io.collada.animation import MAX_KEYS
+
+    anims = (w.animation("ax", "two/rx.ANGLE", [0.0, 1.0], [0.0, 720.0], "LINEAR")
+             + w.animation("ay", "two/ry.ANGLE", [0.0, 1.0], [0.0, 720.0], "LINEAR"))
+    nodes = '<node id="two"><rotate sid="rx">1 0 0 0</rotate><rotate sid="ry">0 1 0 0</rotate></node>'
+    scene = load(w.document(animations=anims, nodes=nodes), tolerance=1e-15)
+    assert max(s.num_keys for s in scene.animations[0].samplers) <= MAX_KEYS
+
+
+def test_instancing_a_controller_too_often_is_refused(monkeypatch: pytest.MonkeyPatch) -> None:
+    import animkit.io.collada.convert as convert
+
+    monkeypatch.setattr(convert, "MAX_VERTICES", 100)
+    doc = skinned_doc().replace("</visual_scene>", '<node id="more">' + '<instance_controller url="#sk"/>' * 30
+                                + "</node></visual_scene>")
+    with pytest.raises(animkit.FormatError, match="more than 100 vertices"):
+        from_bytes(doc.encode(), "many.dae")
+
+
 def test_a_whole_turn_in_one_segment_is_kept() -> None:
     """0 -> 360 degrees between two keys: both keys are the identity, so the turn lives only between them."""
     doc = w.document(animations=w.animation("a", "spin/r.ANGLE", [0.0, 1.0], [0.0, 360.0], "LINEAR"),

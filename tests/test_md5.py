@@ -356,6 +356,7 @@ def test_bad_mesh_names_the_line(tmp_path: Path, old: str, new: str, message: st
     ('"arm"\t0 34 0', '"arm"\t1 34 0', "parent 1 is not an earlier joint"),
     ("frame 1 {", "frame 2 {", "frame 2 where frame 1 was expected"),
     ("frameRate 10", "frameRate 0", "frameRate 0 is outside 1.."),
+    ("numAnimatedComponents 2", "numAnimatedComponents 2147483647", "3 frame records need 6442450953 tokens"),
     ("\t2 0.70710678\n", "\t2\n", "3 frame records need 18 tokens; the file has 17 left"),
     ("\t2 0.70710678\n", "\t2 3 4\n", "frame 1: expected '}', found '4'"),
     ("hierarchy {", "numFrames 3\nhierarchy {", "numFrames is given twice"),

@@ -22,13 +22,14 @@ the union of the channels' key times and decomposed to T, R, S; between keys it 
 at the quarter points of every segment against lerp / slerp of the keys, and segments whose
 rebuilt matrix differs by more than ``tolerance`` (rotation / scale entries; translation
 entries relative to the node's largest translation, at least 1) get those points as keys,
-up to ``MAX_REFINE`` rounds.  So LINEAR keys on one rotation axis or a translation come out
-as they are; several rotation axes turning at once, whole-turn rotations (0 -> 360 degrees in
-one segment), BEZIER and HERMITE curves on rotations or with handles that bend time come out
-resampled within ``tolerance``.  A node whose every key is STEP gets STEP keys at the key times
-(exact).  A node whose only animated element is its first, a ``translate``, with LINEAR and cubic
-(BEZIER with control times at 1/3 and 2/3, HERMITE) segments becomes one glTF CUBICSPLINE
-translation track: exact (``exact_translation``).
+up to ``MAX_REFINE`` rounds and ``MAX_KEYS`` keys a node (16 times its own keys if more).
+So LINEAR keys on one rotation axis or a translation come out as they are; several rotation
+axes turning at once, whole-turn rotations (0 -> 360 degrees in one segment), BEZIER and
+HERMITE curves on rotations or with handles that bend time come out resampled within
+``tolerance``.  A node whose every key is STEP gets STEP keys at the key times (exact).  A node
+whose only animated element is its first, a ``translate``, with LINEAR and cubic (BEZIER with
+control times at 1/3 and 2/3, HERMITE) segments becomes one glTF CUBICSPLINE translation
+track: exact (``exact_translation``).
 """
 
 from __future__ import annotations
@@ -46,6 +47,7 @@ from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, q
 TOLERANCE = 1e-5
 MAX_REFINE = 8
 MIN_SEGMENT = 1e-4  # seconds: shorter segments are not split further
+MAX_KEYS = 4096  # refinement stops adding keys to a node beyond max(MAX_KEYS, 16 x its own keys)
 MEMBERS = {"X": 0, "Y": 1, "Z": 2, "W": 3, "ANGLE": 3, "R": 0, "G": 1, "B": 2, "A": 3, "S": 0, "T": 1, "U": 0,
            "V": 1, "P": 2, "Q": 3}
 CODES = {"LINEAR": 0, "STEP": 1, "BEZIER": 2, "HERMITE": 3}
@@ -344,7 +346,7 @@ def bake_node(stack: Stack, tolerance: float = TOLERANCE) -> tuple[np.ndarray, n
         err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2)),
                          np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1) / scale).reshape(-1, 3)
         bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
-        if not bad.any():
+        if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
             break
         times = np.unique(np.concatenate([times, probes.reshape(-1, 3)[bad].reshape(-1)]))
     else:

@@ -41,6 +41,7 @@ from animkit.scene.model import Material, Mesh, Node, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
 
 MAX_NODES = 200_000
+MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
 UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
            "Z_UP": quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2),
            "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
@@ -77,6 +78,8 @@ class Builder:
         self.pending: list[tuple[int, Instance]] = []
         self.parts_cache: dict[str, list[Part]] = {}
         self.shared: dict[tuple, list[int]] = {}
+        self.vertices = 0
+        self.joint_index: dict[tuple[str, ...], list[dict[str, int]]] = {}
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
         self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
                                        "lines_dropped": 0, "ear_clipped": 0, "missing_joints": [],
@@ -203,6 +206,10 @@ class Builder:
             self.morph_nodes.setdefault(morph_id, []).extend(zip(holders, meshes, strict=True))
 
     def add_mesh(self, mesh: Mesh) -> int:
+        self.vertices += mesh.num_vertices * (1 + mesh.num_morph_targets)
+        if self.vertices > MAX_VERTICES:
+            raise FormatError(f"the meshes need more than {MAX_VERTICES} vertices (a geometry instanced too often?)",
+                              self.path)
         self.meshes.append(mesh)
         return len(self.meshes) - 1
 
@@ -236,17 +243,28 @@ class Builder:
             stack.extend(self.children[i])
         return out
 
+    def _lookups(self, skeletons: tuple[str, ...]) -> list[dict[str, int]]:
+        """sid / id / name -> first node, under the skeleton roots and then anywhere (built once per root set)."""
+        if skeletons not in self.joint_index:
+            roots = [i for s in skeletons for i in self.by_id.get(s, [])]
+            pools = [[j for r in roots for j in self.subtree(r)], range(len(self.nodes))]
+            tables = []
+            for pool in pools:
+                for key in ("collada_sid", "collada_id", "collada_name"):
+                    table: dict[str, int] = {}
+                    for i in pool:
+                        value = self.nodes[i].extras.get(key)
+                        if value:
+                            table.setdefault(value, i)
+                    tables.append(table)
+            self.joint_index[skeletons] = tables
+        return self.joint_index[skeletons]
+
     def find_joint(self, name: str, by_id: bool, skeletons: list[str]) -> int | None:
         if by_id:
             found = self.by_id.get(name)
             return found[0] if found else None
-        roots = [i for s in skeletons for i in self.by_id.get(s, [])]
-        for pool in ([j for r in roots for j in self.subtree(r)], range(len(self.nodes))):
-            for key in ("collada_sid", "collada_id", "collada_name"):
-                hit = next((i for i in pool if self.nodes[i].extras.get(key) == name), None)
-                if hit is not None:
-                    return hit
-        return None
+        return next((t[name] for t in self._lookups(tuple(skeletons)) if name in t), None)
 
     def add_skin(self, skin: SkinDef, inst: Instance, node: int, meshes: list[Mesh]) -> int:
         joints, ibm = [], skin.inverse_binds @ skin.bind_shape

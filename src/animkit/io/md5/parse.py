@@ -394,6 +394,8 @@ def _frames(tok: Tokens, count: int, num_components: int) -> np.ndarray:
     """All ``frame i { C numbers }`` blocks, numbered 0..count-1 in order -> (count, C) float64."""
     start = tok.i
     width = num_components + 4
+    if count * width > len(tok.items) - tok.i:  # before the layout string is built
+        raise tok.error(f"{count} frame records need {count * width} tokens; the file has {len(tok.items) - tok.i} left")
     block = tok.records(count, "frame n { " + "n " * num_components + "}", "frame")
     numbers = tok.integers(block, [1], "frame", start)[:, 0]
     order = np.flatnonzero(numbers != np.arange(count))
