@@ -403,6 +403,7 @@ def test_bad_skins_and_samplers() -> None:
     doc = skinned_doc()
     assert "a joint index is outside -1..1" in str(bad(doc.replace("0 0 1 1 0 2 1 2 -1 3", "0 0 5 1 0 2 1 2 -1 3")))
     assert "the vcounts need" in str(bad(doc.replace("<vcount>1 1 2 1</vcount>", "<vcount>1 1 2 2</vcount>")))
+    assert "a skin weight is negative" in str(bad(doc.replace("1.0 1.0 0.5 1.0<", "1.0 -1.0 0.5 1.0<")))
     anim = w.animation("a", "n/t.X", [0.0, 1.0], [0.0, 1.0], "LINEAR")
     anim = anim.replace("0.0 1.0</float_array>", "1.0 0.0</float_array>", 1)
     assert "INPUT times decrease" in str(bad(w.document(animations=anim, nodes=TRANSLATED_N)))

@@ -223,6 +223,8 @@ def read_skin(r: Reader, ctrl: Element, el: Element) -> SkinDef:
         raise r.error(vw, f"a joint index is outside -1..{len(names.names) - 1}")
     if widx.size and (widx.min() < 0 or widx.max() >= weights.values.shape[0]):
         raise r.error(vw, f"a weight index is outside 0..{weights.values.shape[0] - 1}")
+    if widx.size and weights.values[widx, 0].min() < 0:
+        raise r.error(vw, "a skin weight is negative")
     vertex = np.repeat(np.arange(nv), vcount)
     return SkinDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source")), bsm,
                    list(names.names), names.kind == "idref", ibm.values.reshape(-1, 4, 4), vertex, joint,
