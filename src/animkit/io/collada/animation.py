@@ -39,7 +39,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animkit.anim.sampling import segments, slerp
 from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
 from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, quat_to_matrix3
@@ -129,6 +128,7 @@ def _handles(s: AnimSampler, i0: np.ndarray, i1: np.ndarray, n: int) -> tuple:
 
 def sample_curve(s: AnimSampler, t: np.ndarray) -> np.ndarray:
     """(T, n) values of a COLLADA sampler at times ``t`` (seconds)."""
+    from animkit.anim.sampling import segments  # lazy: loading a file does not load the runtime
     t = np.asarray(t, np.float64)
     values = s.output
     if values.shape[0] == 1:
@@ -230,6 +230,7 @@ def _lookat(v: np.ndarray) -> np.ndarray:
 
 def _matrix_track(s: AnimSampler, t: np.ndarray) -> np.ndarray:
     """(T, 16) of a whole-matrix LINEAR / STEP channel: its keys decomposed, T and S lerped, R slerped."""
+    from animkit.anim.sampling import segments, slerp  # lazy: loading a file does not load the runtime
     keys = s.output.reshape(-1, 4, 4)
     kt, kr, ks = decompose(keys)
     kr = continuous(kr)
@@ -318,6 +319,7 @@ def exact_translation(stack: Stack, window: tuple[float, float | None] | None) -
 
 
 def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray, q: np.ndarray) -> np.ndarray:
+    from animkit.anim.sampling import segments, slerp  # lazy: loading a file does not load the runtime
     i0, i1, alpha, _ = segments(times, q)
     a = alpha[:, None]
     return compose(t[i0] * (1 - a) + t[i1] * a, slerp(r[i0], r[i1], alpha), s[i0] * (1 - a) + s[i1] * a)

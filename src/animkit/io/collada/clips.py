@@ -22,7 +22,6 @@ from typing import Any
 
 import numpy as np
 
-from animkit.anim.sampling import segments, slerp
 from animkit.io.collada.animation import (
     TOLERANCE,
     Stack,
@@ -95,6 +94,7 @@ def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) ->
 def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
                 window: tuple[float, float | None] | None) -> tuple[np.ndarray, list[np.ndarray]]:
     """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0."""
+    from animkit.anim.sampling import segments, slerp  # lazy: loading a file does not load the runtime
     if window is None:
         return times, [v for v, _ in tracks]
     start, end = window

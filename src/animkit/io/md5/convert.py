@@ -23,7 +23,6 @@ import numpy as np
 from animkit.errors import LossyConversionWarning
 from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
 from animkit.io.paths import resolve_inside
-from animkit.ops.normals import face_normals
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
@@ -83,6 +82,7 @@ def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.nd
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(V, 3) area-weighted unit normals (+Z where a vertex has no area around it)."""
+    from animkit.ops.normals import face_normals  # lazy: loading a file does not load the runtime
     fn = np.repeat(face_normals(positions, indices), 3, axis=0)
     corner = indices.reshape(-1)
     out = np.stack([np.bincount(corner, fn[:, c], positions.shape[0]) for c in range(3)], axis=1)
