@@ -152,19 +152,30 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time", type=float, required=True, help="clip time in seconds")
     p.add_argument("-o", "--out", required=True, help="output .npz")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+    p.add_argument("--terrain", action="store_true",
+                   help="walk the clip across the demo's hills, feet adapted by IK (adds terrain_heights/_extent)")
 
 
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
 @arguments(_sample_args)
 def cmd_sample(args: argparse.Namespace) -> int:
-    from animkit.anim.evaluate import evaluate
+    from animkit.anim.evaluate import Frame, evaluate
 
     out = Path(args.out)
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
-    frame = evaluate(scene, pick_animation(scene, args), args.time)
-    arrays = {"node_world": frame.node_world, "time": np.float64(args.time)}
+    if args.terrain:
+        from animkit.demo.terrain import sample_terrain
+
+        planted, meshes, terrain = sample_terrain(scene, pick_animation(scene, args), args.time)
+        frame = Frame(args.time, planted.world[0], meshes)
+    else:
+        frame = evaluate(scene, pick_animation(scene, args), args.time)
+    arrays = {"node_world": frame.node_world, "time": np.float64(args.time),
+              "node_names": np.array([node.name for node in scene.nodes], dtype=str)}
+    if args.terrain:
+        arrays.update(terrain_heights=terrain.heights, terrain_extent=np.array(terrain.extent))
     for i, mf in enumerate(frame.meshes):
         arrays[f"mesh_{i}_positions"] = mf.positions
         if mf.normals is not None:
@@ -184,15 +195,19 @@ def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--force", action="store_true", help="overwrite files already in --out")
     p.add_argument("--no-video", dest="video", action="store_false", help="skip the video (faster)")
+    p.add_argument("--terrain", action="store_true",
+                   help="walk across rolling hills: feet adapted by IK beside the baked frames, sole-ground gaps")
 
 
 @command("demo", "the main job: play the demo character skeletally and as baked frames, compare the costs")
 @arguments(_demo_args)
 def cmd_demo(args: argparse.Namespace) -> int:
     from animkit.demo.run import run_demo
+    from animkit.demo.terrain import run_terrain_demo
 
-    report = run_demo(Path(args.out), animation=args.animation, fps=args.fps, force=args.force,
-                      quiet=args.json, video=args.video)
+    run = run_terrain_demo if args.terrain else run_demo
+    report = run(Path(args.out), animation=args.animation, fps=args.fps, force=args.force,
+                 quiet=args.json, video=args.video)
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
     return 0

@@ -245,11 +245,15 @@ class FootPlanter:
         now = quat_mul(inherited, animated)  # where the leg's turn left the foot
         return quat_mul(quat_conjugate(now), wanted)
 
+    def soles(self, world: np.ndarray) -> np.ndarray:
+        """(C, F, 3) sole points (each ankle ``foot_height`` down its foot's up axis) of world matrices (C, N, 4, 4)."""
+        ankle = world[:, self.ankles]
+        return ankle[..., :3, 3] - self.foot_heights[:, None] * foot_up_world(world_rotations(ankle), self.legs)
+
     def sole_gap(self, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sole points (C, F, 3) and their gap (C, F) metres above the terrain for any world matrices
         (C, N, 4, 4) of the scene, an unadapted pose too: how far each foot floats (+) or sinks (-)."""
-        ankle = world[:, self.ankles]
-        sole = ankle[..., :3, 3] - self.foot_heights[:, None] * foot_up_world(world_rotations(ankle), self.legs)
+        sole = self.soles(world)
         return sole, sole[..., 1] - self.terrain.height(sole[..., 0], sole[..., 2])
 
     def _report(self, pose: Pose, world: np.ndarray, weights: np.ndarray, lift: np.ndarray,
