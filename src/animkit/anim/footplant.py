@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from animkit.anim import kernels
 from animkit.anim.evaluate import resolve_animation
 from animkit.anim.ik import apply_corrections, joint_angle, shortest_arc, two_bone_ik, world_rotations
 from animkit.anim.legs import Leg, find_legs, foot_up_world, is_ancestor, measure_legs, pelvis_of
@@ -42,7 +43,7 @@ from animkit.anim.sampling import slerp
 from animkit.anim.stance import Stance, detect_stance
 from animkit.anim.terrain import Terrain
 from animkit.scene.model import Animation, Scene
-from animkit.scene.transforms import quat_conjugate, quat_mul
+from animkit.scene.transforms import compose, quat_conjugate, quat_mul
 
 UP = np.array([0.0, 1.0, 0.0])
 
@@ -107,6 +108,12 @@ class FootPlanter:
         parents = scene.parents
         self.roots = np.flatnonzero(parents < 0)
         self.moved = np.array([is_ancestor(parents, self.pelvis, i) for i in range(len(parents))])  # the pelvis subtree
+        below = [i for i in range(len(parents)) if any(is_ancestor(parents, int(h), i) for h in self.hips)]
+        self.leg_nodes = np.array(below, dtype=np.int64)  # parents first, as in the scene
+        slot = {n: k for k, n in enumerate(below)}
+        self.leg_levels = [(idx[np.isin(idx, below)], np.array([slot[n] for n in idx if n in slot], dtype=np.int64))
+                           for idx in self.plan.levels]
+        self.leg_levels = [(nodes, slots) for nodes, slots in self.leg_levels if nodes.size]
         self._study(rate, velocity, foot_height, ground, stance or Stance(), float(blend_time))
 
     def _study(self, rate: float, velocity: np.ndarray | None, foot_height: float | Sequence[float] | None,
@@ -132,6 +139,8 @@ class FootPlanter:
                                    thresholds=stance, blend_time=blend_time, loop=loop)
         self.velocity = self.track.velocity
         self.leg_table = np.concatenate([hip, ankle], axis=1)  # (T, 2F, 3) for the pelvis envelope
+        if loop:
+            self.leg_table = np.concatenate([self.leg_table, self.leg_table[:1]])  # one period and its end
 
     def stance(self, times: np.ndarray | float) -> np.ndarray:
         """(..., F) stance weights in [0, 1] at clip times (...)."""
@@ -140,9 +149,15 @@ class FootPlanter:
     # -- per frame ------------------------------------------------------------------------------
 
     def apply(self, times: np.ndarray | float, offsets: np.ndarray | None = None) -> Planted:
-        """Sample the clip at ``times`` (C,) seconds and adapt it; see ``solve``."""
+        """Sample the clip at ``times`` (C,) seconds and adapt it; see ``solve``.  The first world matrices
+        come from ``PosePlan.world_batch`` (the compiled kernel where it is built)."""
         t = np.atleast_1d(np.asarray(times, dtype=np.float64))
-        return self.solve(self.plan.sample(t), t, offsets)
+        if kernels.select("auto") is None or self.plan.packed() is None:
+            return self.solve(self.plan.sample(t), t, offsets)
+        placed = self._offsets(offsets, t.shape[0])
+        world = self.plan.world_batch(t)
+        world[..., :3, 3] += placed[:, None]
+        return self._solve(self.plan.sample(t), t, placed, world)
 
     def solve(self, pose: Pose, times: np.ndarray | float, offsets: np.ndarray | None = None) -> Planted:
         """Adapt sampled poses (C, N, ...) at clip ``times`` (C,) to the terrain; offsets (C, 3) or (3,)
@@ -151,11 +166,21 @@ class FootPlanter:
         if pose.translation.ndim != 3 or pose.translation.shape[0] != t.shape[0]:
             raise ValueError(f"FootPlanter.solve: pose must be batched (C, N, 3) for C = {t.shape[0]} times, "
                              f"got {pose.translation.shape}")
-        c = t.shape[0]
-        pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy(), dict(pose.weights))
-        placed = np.zeros((c, 3)) if offsets is None else np.broadcast_to(np.asarray(offsets, np.float64), (c, 3))
-        pose.translation[:, self.roots] += placed[:, None]
+        placed = self._offsets(offsets, t.shape[0])
         world = self.plan.world(pose)
+        world[..., :3, 3] += placed[:, None]
+        return self._solve(pose, t, placed, world)
+
+    @staticmethod
+    def _offsets(offsets: np.ndarray | None, count: int) -> np.ndarray:
+        if offsets is None:
+            return np.zeros((count, 3))
+        return np.broadcast_to(np.asarray(offsets, dtype=np.float64), (count, 3))
+
+    def _solve(self, pose: Pose, t: np.ndarray, placed: np.ndarray, world: np.ndarray) -> Planted:
+        """The post-process on ``pose`` (not changed) with its placed world matrices ``world`` (changed)."""
+        pose = Pose(pose.translation.copy(), pose.rotation.copy(), pose.scale.copy(), dict(pose.weights))
+        pose.translation[:, self.roots] += placed[:, None]
         weights = self.stance(t)
         targets = self._targets(world[:, self.ankles][..., :3, 3], weights)
         lift = self._pelvis_lift(world, targets, weights, t, placed)
@@ -165,8 +190,16 @@ class FootPlanter:
         rot = apply_corrections(pose.rotation, self.hips, ik.start_correction)
         rot = apply_corrections(rot, self.knees, ik.mid_correction)
         pose.rotation = apply_corrections(rot, self.ankles, self._foot_turns(leg_world[:, :, 2], ik.mid_delta, weights))
-        world = self.plan.world(pose)
+        self._legs_world(pose, world)
         return self._report(pose, world, weights, lift, targets)
+
+    def _legs_world(self, pose: Pose, world: np.ndarray) -> None:
+        """Recompute, in place, the world matrices of the legs' nodes (the hips and all below them) from
+        ``pose``: the only ones the solve turned (the pelvis subtree was moved in ``world`` already)."""
+        local = compose(pose.translation[:, self.leg_nodes], pose.rotation[:, self.leg_nodes],
+                        pose.scale[:, self.leg_nodes])
+        for nodes, slots in self.leg_levels:
+            world[:, nodes] = world[:, self.scene.parents[nodes]] @ local[:, slots]
 
     def _targets(self, ankle: np.ndarray, weights: np.ndarray) -> np.ndarray:
         """(..., F, 3) ankle targets for ankles (..., F, 3): carried by the ground height under them, and
@@ -207,24 +240,26 @@ class FootPlanter:
             when = np.concatenate([when, edges[np.clip(k, 0, edges.size - 1)]], axis=1)
         step = when - times[:, None]
         shift = offsets[:, None, None] + step[:, :, None, None] * self.velocity  # (C, K, 1, 3)
-        both = self._table(self.leg_table, when) + shift  # (C, K, 2F, 3): hips, then ankles
+        both = self._legs_at(when) + shift  # (C, K, 2F, 3): hips, then ankles
         hip_s, ankle_s = both[..., : len(self.legs), :], both[..., len(self.legs):, :]
         w_s = self.stance(when.reshape(-1)).reshape(when.shape + (len(self.legs),))
         around = soft_minimum(self._allowed(hip_s, ankle_s, self._targets(ankle_s, w_s)) + (1.0 - w_s) * self.leg_length,
                               soft)
         return np.minimum(np.min(around + self.pelvis_speed * self.leg_length * np.abs(step), axis=1), planted)
 
-    def _table(self, table: np.ndarray, when: np.ndarray) -> np.ndarray:
-        """Joint positions (..., F, 3) at clip times ``when`` (...) from a dense (T, F, 3) table (linear)."""
-        grid, period = self.track.times, self.track.period
+    def _legs_at(self, when: np.ndarray) -> np.ndarray:
+        """Hip then ankle positions (..., 2F, 3) in the clip's frame at clip times ``when`` (...), linear
+        between the samples of the dense table (wrapping round a looping clip)."""
+        grid, period, table = self.track.times, self.track.period, self.leg_table
         if period is not None:
             u = np.mod(when - grid[0], period) / (grid[1] - grid[0])
-            table = np.concatenate([table, table[:1]])
         else:
             u = np.clip((when - grid[0]) / (grid[1] - grid[0]), 0.0, grid.size - 1.0)
         i = np.minimum(np.floor(u).astype(np.int64), table.shape[0] - 2)
-        f = (u - i)[..., None, None]
-        return table[i] * (1.0 - f) + table[i + 1] * f
+        f = (u - i)[..., None]
+        rows = table.reshape(table.shape[0], -1)
+        out = np.take(rows, i, axis=0) * (1.0 - f) + np.take(rows, i + 1, axis=0) * f
+        return out.reshape(when.shape + table.shape[1:])
 
     def _lift(self, pose: Pose, world: np.ndarray, lift: np.ndarray) -> None:
         """Move the pelvis up by ``lift`` (C,) metres in the Pose and (its subtree) in ``world``, in place."""

@@ -26,7 +26,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animkit.scene.transforms import matrix3_to_quat, quat_conjugate, quat_mul, quat_normalize, quat_rotate
+from animkit.scene.transforms import cross3, matrix3_to_quat, quat_conjugate, quat_mul, quat_normalize, quat_rotate
 
 EPS = 1e-12
 
@@ -45,7 +45,7 @@ def perpendicular(v: np.ndarray) -> np.ndarray:
     """(..., 3) unit vectors perpendicular to ``v``: v crossed with its smallest coordinate axis."""
     v = np.asarray(v, dtype=np.float64)
     axis = np.eye(3)[np.argmin(np.abs(v), axis=-1)]
-    return normalize(np.cross(v, axis))[0]
+    return normalize(cross3(v, axis))[0]
 
 
 def _reject(v: np.ndarray, axis: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -61,7 +61,7 @@ def shortest_arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     a, _ = normalize(a)
     b, _ = normalize(b)
     c = np.sum(a * b, axis=-1, keepdims=True)
-    q = np.concatenate([np.cross(a, b), 1.0 + c], axis=-1)
+    q = np.concatenate([cross3(a, b), 1.0 + c], axis=-1)
     flip = c[..., 0] < -1.0 + 1e-12
     if np.any(flip):
         q = np.where(flip[..., None], np.concatenate([perpendicular(a), np.zeros_like(c)], -1), q)
@@ -82,8 +82,8 @@ def frame_rotation(a1: np.ndarray, a2: np.ndarray, b1: np.ndarray, b2: np.ndarra
     bad = (na < 1e-9) | (nb < 1e-9)
     a2 = np.where(bad[..., None], perpendicular(a1), a2)
     b2 = np.where(bad[..., None], quat_rotate(arc, a2), b2)
-    fa = np.stack([a1, a2, np.cross(a1, a2)], axis=-1)  # columns
-    fb = np.stack([b1, b2, np.cross(b1, b2)], axis=-1)
+    fa = np.stack([a1, a2, cross3(a1, a2)], axis=-1)  # columns
+    fb = np.stack([b1, b2, cross3(b1, b2)], axis=-1)
     return matrix3_to_quat(fb @ np.swapaxes(fa, -1, -2))
 
 
@@ -129,7 +129,7 @@ def joint_angle(start: np.ndarray, mid: np.ndarray, end: np.ndarray, axis: np.nd
     """
     u = np.asarray(mid, np.float64) - np.asarray(start, np.float64)
     v = np.asarray(end, np.float64) - np.asarray(mid, np.float64)
-    cross = np.cross(u, v)
+    cross = cross3(u, v)
     sin = np.linalg.norm(cross, axis=-1)
     if axis is not None:
         sin = np.sum(cross * normalize(axis)[0], axis=-1)
@@ -166,13 +166,13 @@ def _bend_plane(p0, p1, p2, to_target, pole, hinge):
     t_hat = np.where((dist > EPS)[..., None], t_hat, current)
     u, v = p1 - p0, p2 - p1
     if hinge is None:
-        hinge = normalize(np.cross(u, v))[0]  # the current bend; zero for a straight limb
+        hinge = normalize(cross3(u, v))[0]  # the current bend; zero for a straight limb
     if pole is None:
-        pole = np.cross(u, hinge)  # the side the joint bends to about its hinge; zero when unknown
+        pole = cross3(u, hinge)  # the side the joint bends to about its hinge; zero when unknown
     p_hat, plen = _reject(np.broadcast_to(pole, t_hat.shape), t_hat)
     own, olen = _reject(u, t_hat)  # the current mid offset, where the pole is along the target line
     p_hat = np.where((plen > 1e-9)[..., None], p_hat, np.where((olen > 1e-9)[..., None], own, perpendicular(t_hat)))
-    hinge_old = np.where((np.linalg.norm(hinge, axis=-1) > 1e-9)[..., None], hinge, np.cross(p_hat, t_hat))
+    hinge_old = np.where((np.linalg.norm(hinge, axis=-1) > 1e-9)[..., None], hinge, cross3(p_hat, t_hat))
     return t_hat, p_hat, hinge_old
 
 
@@ -210,7 +210,7 @@ def two_bone_ik(
     cos_a = np.clip((upper**2 + d**2 - lower**2) / np.maximum(2.0 * upper * d, EPS), -1.0, 1.0)
     u_new = cos_a[..., None] * t_hat + np.sqrt(1.0 - cos_a**2)[..., None] * p_hat
     knee = p0 + upper[..., None] * u_new
-    d1 = frame_rotation(p1 - p0, hinge_old, u_new, np.cross(p_hat, t_hat))
+    d1 = frame_rotation(p1 - p0, hinge_old, u_new, cross3(p_hat, t_hat))
     d2 = shortest_arc(quat_rotate(d1, p2 - p1), p0 + d[..., None] * t_hat - knee)
     c0 = scale_rotation(local_correction(r0, d1), weight)
     c1 = scale_rotation(local_correction(r1, quat_mul(quat_conjugate(d1), quat_mul(d2, d1))), weight)

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from animkit.scene.model import Scene
-from animkit.scene.transforms import compose, quat_conjugate, quat_mul, quat_rotate
+from animkit.scene.transforms import compose, cross3, quat_conjugate, quat_mul, quat_rotate
 
 LEFT_LEG_NAMES = (  # (hip, knee, ankle, toe) of the left side; compared through ``_key``
     ("thigh_l", "shin_l", "foot_l", "toe_l"),
@@ -171,7 +171,7 @@ def knee_axis(scene: Scene, leg: Leg, local_rotations: np.ndarray) -> np.ndarray
     forward = (world[leg.toe, :3, 3] - ankle) if leg.toe is not None else np.array([0.0, 0.0, 1.0])
     forward = forward - forward[1] * np.array([0.0, 1.0, 0.0])
     thigh = world[leg.knee, :3, 3] - world[leg.hip, :3, 3]
-    axis = np.cross(forward, thigh)
+    axis = cross3(forward, thigh)
     basis = world[leg.knee, :3, :3] / np.linalg.norm(world[leg.knee, :3, :3], axis=0)
     local = basis.T @ axis
     return local / max(float(np.linalg.norm(local)), 1e-12)
