@@ -1,20 +1,30 @@
-"""The runtime: array-in / array-out sampling, posing, skinning and morphing."""
+"""The runtime: array-in / array-out sampling, posing, skinning and morphing; IK and foot placement."""
 
 from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+from animkit.anim.footplant import FootPlanter, Planted
 from animkit.anim.hierarchy import world_matrices
+from animkit.anim.ik import aim, apply_corrections, chain_corrections, fabrik, two_bone_ik
 from animkit.anim.morph import frame_lerp, morph
 from animkit.anim.playback import clip_time
 from animkit.anim.pose import Pose, PosePlan, sample_pose
 from animkit.anim.sampling import sample, slerp
 from animkit.anim.skinning import linear_blend, skin_palette
+from animkit.anim.terrain import Terrain
 
 __all__ = [
+    "FootPlanter",
     "Frame",
     "MeshFrame",
+    "Planted",
     "Pose",
     "PosePlan",
+    "Terrain",
+    "aim",
+    "apply_corrections",
+    "chain_corrections",
     "clip_time",
     "evaluate",
+    "fabrik",
     "frame_lerp",
     "linear_blend",
     "morph",
@@ -22,5 +32,6 @@ __all__ = [
     "sample_pose",
     "skin_palette",
     "slerp",
+    "two_bone_ik",
     "world_matrices",
 ]
