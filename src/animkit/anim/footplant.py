@@ -86,7 +86,10 @@ class FootPlanter:
     m/s the clip's origin moves over the ground (an in-place walk's speed; None: estimated, zero
     for a clip with root motion); it is used to tell stance from swing: place the characters with
     ``offsets`` that move the same way.  foot_height : metres (None: measured).  ground : the clip's
-    floor height (None: the 5th percentile of the sole heights over the clip).  rate : Hz of the stance analysis.
+    floor height (None: the 5th percentile of the sole heights over the clip).  stance : thresholds
+    (``animkit.anim.stance.Stance``); blend_time : seconds a foot eases onto and off the ground;
+    rate : Hz of the stance analysis; pelvis_speed : leg lengths per second the pelvis may move up or
+    down; pelvis_window : seconds looked ahead and back for it (0: follow the legs frame by frame).
     """
 
     def __init__(self, scene: Scene, animation: Animation | str | int | None, terrain: Terrain,
@@ -108,13 +111,17 @@ class FootPlanter:
         parents = scene.parents
         self.roots = np.flatnonzero(parents < 0)
         self.moved = np.array([is_ancestor(parents, self.pelvis, i) for i in range(len(parents))])  # the pelvis subtree
-        below = [i for i in range(len(parents)) if any(is_ancestor(parents, int(h), i) for h in self.hips)]
-        self.leg_nodes = np.array(below, dtype=np.int64)  # parents first, as in the scene
-        slot = {n: k for k, n in enumerate(below)}
-        self.leg_levels = [(idx[np.isin(idx, below)], np.array([slot[n] for n in idx if n in slot], dtype=np.int64))
-                           for idx in self.plan.levels]
-        self.leg_levels = [(nodes, slots) for nodes, slots in self.leg_levels if nodes.size]
+        self._leg_levels()
         self._study(rate, velocity, foot_height, ground, stance or Stance(), float(blend_time))
+
+    def _leg_levels(self) -> None:
+        """The nodes at and below the hips (parents first) and, per depth level, (nodes, their rows in it)."""
+        parents = self.scene.parents
+        below = [i for i in range(len(parents)) if any(is_ancestor(parents, int(h), i) for h in self.hips)]
+        self.leg_nodes = np.array(below, dtype=np.int64)
+        row = {n: k for k, n in enumerate(below)}
+        levels = [np.array([n for n in idx if n in row], dtype=np.int64) for idx in self.plan.levels]
+        self.leg_levels = [(nodes, np.array([row[n] for n in nodes], dtype=np.int64)) for nodes in levels if nodes.size]
 
     def _study(self, rate: float, velocity: np.ndarray | None, foot_height: float | Sequence[float] | None,
                ground: float | None, stance: Stance, blend_time: float) -> None:
@@ -221,7 +228,7 @@ class FootPlanter:
         """(C,) metres to move the pelvis up.
 
         What the legs allow, softly limited over the legs by stance weight (a leg in the air does not
-        hold the pelvis down), is sampled on a fixed 20 Hz clock over +-``pelvis_window`` seconds; the
+        hold the pelvis down), is sampled on a fixed 10 Hz clock over +-``pelvis_window`` seconds; the
         lift is its lower envelope under a cone of slope ``pelvis_speed`` (leg lengths / s), so the
         pelvis starts down early and rises gently, and never above what a planted leg (weight 1) allows now.
         """
@@ -231,7 +238,7 @@ class FootPlanter:
         soft = 0.01 * self.leg_length
         if self.pelvis_window <= 0 or self.track.times.size < 2:
             return np.minimum(soft_minimum(bound + (1.0 - weights) * self.leg_length, soft), planted)
-        dt = 1.0 / 20.0  # the same samples serve every frame: the envelope is continuous in time
+        dt = 1.0 / 10.0  # the same samples serve every frame: the envelope is continuous in time
         first = np.floor((times - self.pelvis_window) / dt) * dt
         when = first[:, None] + np.arange(int(np.ceil(2.0 * self.pelvis_window / dt)) + 2) * dt  # (C, K) clip s
         edges = self.track.edges
