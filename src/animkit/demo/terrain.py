@@ -119,10 +119,9 @@ def gaps(planter: FootPlanter, res: Planted, baked: np.ndarray, clip_world: np.n
         out["baked_sinks_cm"][leg.name] = 100.0 * float(max(-baked_gap[down, f].min(initial=0.0), 0.0))
         out["baked_floats_cm"][leg.name] = 100.0 * float(max(baked_gap[down, f].max(initial=0.0), 0.0))
         out["clip_on_flat_cm"][leg.name] = 100.0 * float(np.abs(flat_gap[down, f]).max(initial=0.0))
-    out["knee_max_deg"] = {"adapted": float(np.degrees(res.knee_angle.max())),
-                           "baked": float(np.degrees(baked_knee.max()))}
-    out["knee_min_deg"] = {"adapted": float(np.degrees(res.knee_angle.min())),
-                           "baked": float(np.degrees(baked_knee.min()))}
+    degrees = {"adapted": np.degrees(res.knee_angle), "baked": np.degrees(baked_knee)}  # to 1e-6: float rounding
+    out["knee_max_deg"] = {k: round(float(v.max()), 6) for k, v in degrees.items()}
+    out["knee_min_deg"] = {k: round(float(v.min()), 6) for k, v in degrees.items()}
     out["baked_gap"] = baked_gap
     return out
 
@@ -275,7 +274,7 @@ def print_terrain_report(report: dict[str, Any]) -> None:
           f"+-{100 * t['amplitude_m']:.0f} cm ({t['wavelength_m'][1]:g} m apart), {report['frames']} frames at "
           f"{report['fps']:g} fps")
     gap, legs = report["gap_cm"], list(report["stance_frames"])
-    print_table("sole-ground gap over the stance frames, largest (cm)",
+    print_table("largest sole-ground gap in stance (cm)",
                 ["method", *legs], [["adapted (skeletal + foot IK)", *(f"{gap['adapted'][k]:.3f}" for k in legs)],
                                     ["baked frames (moved as a whole)", *(f"{gap['baked'][k]:.1f}" for k in legs)],
                                     ["  of which sunk in", *(f"{report['baked_sinks_cm'][k]:.1f}" for k in legs)],
