@@ -12,20 +12,24 @@ Rows (NumPy; each character at its own clip time and place on the hills):
 
     python benchmarks/bench_ik.py [--characters 1000] [--repeats 15]
 
-Prints microseconds per frame and per character and writes benchmarks/results/ik.json.
+The jobs are timed round-robin (all see the same load on a shared machine); besides milliseconds
+per frame and microseconds per character it prints each job's cost per character as a multiple of
+sampling the clip (``x sample``), the figure that holds from one machine load to the next.
+Writes benchmarks/results/ik.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE))
-from _common import SRC, table, timeit, write_json  # noqa: E402
+from _common import SRC, table, write_json  # noqa: E402
 
 sys.path.insert(0, str(SRC))
 from animkit.anim.ik import aim, fabrik, two_bone_ik  # noqa: E402
@@ -38,6 +42,19 @@ def crowd(planter, count: int, seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
     clip, offsets = walk_clock(planter, rng.uniform(0.0, 3.0, count))
     offsets[:, 0] += rng.uniform(-0.8, 0.8, count)
     return clip, offsets
+
+
+def interleaved(jobs: dict, repeats: int) -> dict[str, dict[str, float]]:
+    """Median and minimum seconds of each job, timed round-robin so that all see the same machine load."""
+    for fn in jobs.values():
+        fn()
+    times: dict[str, list[float]] = {name: [] for name in jobs}
+    for _ in range(repeats):
+        for name, fn in jobs.items():
+            start = time.perf_counter()
+            fn()
+            times[name].append(time.perf_counter() - start)
+    return {name: {"median_s": float(np.median(t)), "min_s": float(np.min(t))} for name, t in times.items()}
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -64,15 +81,18 @@ def main(argv: list[str] | None = None) -> int:
         "sample": (lambda: planter.plan.world(planter.plan.sample(clip)), count),
         "foot_placement_1": (lambda: planter.solve(one_pose, clip[:1], offsets[0]), 1),
     }
+    seconds = interleaved({name: fn for name, (fn, _) in jobs.items()}, repeats)
     results = {}
-    for name, (fn, n) in jobs.items():
-        t = timeit(fn, repeats=repeats)
+    for name, (_, n) in jobs.items():
+        t = seconds[name]
         results[name] = {"characters": n, "ms_per_frame": t["median_s"] * 1e3, "min_ms_per_frame": t["min_s"] * 1e3,
-                         "us_per_character": t["median_s"] * 1e6 / n, "min_us_per_character": t["min_s"] * 1e6 / n}
-    rows = [["job", "characters", "ms / frame (median)", "ms / frame (min)", "us / character (median)"]]
+                         "us_per_character": t["median_s"] * 1e6 / n, "min_us_per_character": t["min_s"] * 1e6 / n,
+                         "x_sample": t["median_s"] / seconds["sample"]["median_s"] * count / n}
+    rows = [["job", "characters", "ms / frame (median)", "ms / frame (min)", "us / character (median)",
+             "x sample (per character)"]]
     for name, r in results.items():
         rows.append([name, str(r["characters"]), f"{r['ms_per_frame']:.2f}", f"{r['min_ms_per_frame']:.2f}",
-                     f"{r['us_per_character']:.1f}"])
+                     f"{r['us_per_character']:.1f}", f"{r['x_sample']:.2f}"])
     print(table(rows))
     path = write_json("ik", {"characters": count, "legs_per_character": len(planter.legs), "results": results})
     print(f"wrote {path}")

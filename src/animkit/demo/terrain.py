@@ -37,6 +37,7 @@ from animkit.anim.playback import clip_time
 from animkit.anim.sampling import segments
 from animkit.anim.terrain import Terrain
 from animkit.demo.character import _grid_indices, build_character
+from animkit.demo.run import check_outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
 from animkit.scene.model import Animation, Mesh, Node, Scene
 
@@ -211,13 +212,6 @@ def write_video(out_dir: Path, planter: FootPlanter, clock: np.ndarray, res: Pla
 # -- the command ----------------------------------------------------------------------------------
 
 
-def check_free(out_dir: Path, names: tuple[str, ...], force: bool) -> None:
-    """Refuse (FileExistsError) when an output exists and ``force`` is not set."""
-    taken = [str(out_dir / n) for n in names if (out_dir / n).exists()]
-    if taken and not force:
-        raise FileExistsError(f"{', '.join(taken)} already exist; pass --force to overwrite")
-
-
 def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", fps: float = 30.0,
                      seconds: float = 3.0, force: bool = False, quiet: bool = False, video: bool = True,
                      size: tuple[int, int] = (640, 288)) -> dict[str, Any]:
@@ -231,7 +225,7 @@ def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", 
     if not fps > 0 or not seconds > 0:
         raise ValueError(f"run_terrain_demo: fps and seconds must be > 0, got {fps}, {seconds}")
     out_dir = Path(out_dir)
-    check_free(out_dir, (REPORT, NPZ) + ((VIDEO,) if video else ()), force)
+    check_outputs(out_dir, (REPORT, NPZ) + ((VIDEO,) if video else ()), force)
     planter = terrain_walk(animation=animation)
     clock = np.arange(int(round(seconds * fps))) / fps
     res = adapted(planter, clock)
