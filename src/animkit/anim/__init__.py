@@ -6,16 +6,19 @@ from animkit.anim.hierarchy import world_matrices
 from animkit.anim.ik import aim, apply_corrections, chain_corrections, fabrik, two_bone_ik
 from animkit.anim.morph import frame_lerp, morph
 from animkit.anim.playback import clip_time
+from animkit.anim.player import Crowd, Player
 from animkit.anim.pose import Pose, PosePlan, sample_pose
 from animkit.anim.sampling import sample, slerp
-from animkit.anim.skinning import linear_blend, skin_palette
+from animkit.anim.skinning import dual_quaternion, linear_blend, skin_palette
 from animkit.anim.terrain import Terrain
 
 __all__ = [
+    "Crowd",
     "FootPlanter",
     "Frame",
     "MeshFrame",
     "Planted",
+    "Player",
     "Pose",
     "PosePlan",
     "Terrain",
@@ -23,6 +26,7 @@ __all__ = [
     "apply_corrections",
     "chain_corrections",
     "clip_time",
+    "dual_quaternion",
     "evaluate",
     "fabrik",
     "frame_lerp",

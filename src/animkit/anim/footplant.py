@@ -34,7 +34,6 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from animkit.anim import kernels
 from animkit.anim.evaluate import resolve_animation
 from animkit.anim.ik import apply_corrections, joint_angle, shortest_arc, two_bone_ik, world_rotations
 from animkit.anim.legs import Leg, find_legs, foot_up_world, is_ancestor, measure_legs, pelvis_of
@@ -156,15 +155,14 @@ class FootPlanter:
     # -- per frame ------------------------------------------------------------------------------
 
     def apply(self, times: np.ndarray | float, offsets: np.ndarray | None = None) -> Planted:
-        """Sample the clip at ``times`` (C,) seconds and adapt it; see ``solve``.  The first world matrices
-        come from ``PosePlan.world_batch`` (the compiled kernel where it is built)."""
+        """Sample the clip at ``times`` (C,) seconds and adapt it; see ``solve``.
+
+        The world matrices come from the float64 NumPy hierarchy of the sampled Pose (not the
+        compiled crowd kernel, which keeps its keys in float32), so ``plan.world(result.pose)`` is
+        ``result.world`` to rounding and a planted sole sits on the ground to ~1e-15 m.
+        """
         t = np.atleast_1d(np.asarray(times, dtype=np.float64))
-        if kernels.select("auto") is None or self.plan.packed() is None:
-            return self.solve(self.plan.sample(t), t, offsets)
-        placed = self._offsets(offsets, t.shape[0])
-        world = self.plan.world_batch(t)
-        world[..., :3, 3] += placed[:, None]
-        return self._solve(self.plan.sample(t), t, placed, world)
+        return self.solve(self.plan.sample(t), t, offsets)
 
     def solve(self, pose: Pose, times: np.ndarray | float, offsets: np.ndarray | None = None) -> Planted:
         """Adapt sampled poses (C, N, ...) at clip ``times`` (C,) to the terrain; offsets (C, 3) or (3,)

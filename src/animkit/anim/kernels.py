@@ -29,7 +29,9 @@ from types import ModuleType
 
 import numpy as np
 
+from animkit.anim.sampling import MODES
 from animkit.errors import MissingDependencyError, SlowPathWarning
+from animkit.scene.model import PATH_WIDTH
 
 try:
     from animkit import _native
@@ -165,6 +167,12 @@ def rigid_job(positions: np.ndarray, normals: np.ndarray | None, world: np.ndarr
     return _native.rigid_job(positions, normals, world, node, out, out_normals)
 
 
+def frame_lerp(frames: np.ndarray, i0: int, i1: int, alpha: float, out: np.ndarray, threads: int = 1) -> None:
+    """out = (frames[i1] - frames[i0]) * alpha + frames[i0] for (F, ...) float32 frames, checked in C
+    (ValueError for another dtype or layout, IndexError for a frame out of range)."""
+    _native.frame_lerp(frames, i0, i1, alpha, out, threads)
+
+
 def lerp(f0: np.ndarray, f1: np.ndarray, alpha: float, out: np.ndarray, threads: int = 1) -> None:
     """out = (f1 - f0) * alpha + f0 over float32 arrays of one size (one pass)."""
     _native.lerp(f0, f1, float(alpha), out, threads)
@@ -172,10 +180,12 @@ def lerp(f0: np.ndarray, f1: np.ndarray, alpha: float, out: np.ndarray, threads:
 
 # --------------------------------------------------------------------------- clip packing
 
-STEP, LINEAR, CUBIC = 0, 1, 2
-MODE_CODES = {"STEP": STEP, "LINEAR": LINEAR, "CUBICSPLINE": CUBIC}
 PATH_COLUMN = {"translation": 0, "rotation": 1, "scale": 2}
-PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
+
+
+def native_modes() -> dict[str, int]:
+    """Interpolation name -> code in the compiled pose kernel, from the one table (sampling.MODES)."""
+    return {name: m.native_code for name, m in MODES.items() if m.native_code is not None}
 
 
 def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], parents: np.ndarray) -> tuple | None:
@@ -185,12 +195,15 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     path wins, as in ``PosePlan.sample``; ``weights`` channels are skipped).  Returns
     (parents (N,) int64, track_of (N, 3) int64 track per node and path (-1: rest
     pose), starts (tracks + 1,) key offsets, modes (tracks,) int64, is_rot (tracks,)
-    uint8, ktimes (keys,), kvals / kin / kout / kseg (keys, 4) float64, rest_t /
+    uint8, ktimes (keys,) float64 and its float32 copy (the search runs on it: half the
+    cache footprint for crowds), kv (keys, 8) float32 values (as stored in the Sampler)
+    and slerp constants side by side, kin / kout (keys, 4) float32 tangents, rest_t /
     rest_r / rest_s (N, 3|4|3) float64), or None when the clip holds something only
     the NumPy path handles (or reports): an empty sampler, TCB keys, missing tangents,
     a value width that does not match its path, a bad node index.
     """
     n = parents.shape[0]
+    codes = native_modes()
     track_of = np.full((n, 3), -1, dtype=np.int64)
     used: list = []
     for smp, node, path in channels:
@@ -198,8 +211,9 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
             continue
         if path not in PATH_COLUMN or not 0 <= node < n or smp.num_keys == 0:
             return None
-        cubic = smp.interpolation == "CUBICSPLINE"
-        if smp.interpolation not in MODE_CODES or (cubic and (smp.in_tangents is None or smp.out_tangents is None)):
+        tangents = smp.interpolation in codes and MODES[smp.interpolation].tangents
+        if smp.interpolation not in codes or smp.frames is not None or (
+                tangents and (smp.in_tangents is None or smp.out_tangents is None)):
             return None
         if smp.values.shape[1] != PATH_WIDTH[path]:
             return None
@@ -209,21 +223,22 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     starts = np.cumsum(counts)
     total = int(starts[-1])
     ktimes = np.zeros(total)
-    kvals, kin, kout, kseg = (np.zeros((total, 4)) for _ in range(4))
+    kv = np.zeros((total, 8), np.float32)  # per key: value (xyzw, vectors padded) | slerp constants
+    kin, kout = np.zeros((total, 4), np.float32), np.zeros((total, 4), np.float32)
     for k, (smp, path) in enumerate(used):
         lo, hi, width = starts[k], starts[k + 1], smp.values.shape[1]
         ktimes[lo:hi] = smp.times
-        kvals[lo:hi, :width] = smp.values
-        if smp.interpolation == "CUBICSPLINE":
+        kv[lo:hi, :width] = smp.values
+        if MODES[smp.interpolation].tangents:
             kin[lo:hi, :width] = smp.in_tangents
             kout[lo:hi, :width] = smp.out_tangents
         elif smp.interpolation == "LINEAR" and path == "rotation":
-            kseg[lo:hi] = slerp_segments(kvals[lo:hi])
-    modes = np.array([MODE_CODES[s.interpolation] for s, _ in used], dtype=np.int64)
+            kv[lo:hi, 4:] = slerp_segments(smp.values.astype(np.float64))
+    modes = np.array([codes[s.interpolation] for s, _ in used], dtype=np.int64)
     is_rot = np.array([p == "rotation" for _, p in used], dtype=np.uint8)
     rest_t, rest_r, rest_s = (np.ascontiguousarray(a, dtype=np.float64) for a in rest)
     return (np.ascontiguousarray(parents, dtype=np.int64), track_of, starts, modes, is_rot,
-            ktimes, kvals, kin, kout, kseg, rest_t, rest_r, rest_s)
+            ktimes, ktimes.astype(np.float32), kv, kin, kout, rest_t, rest_r, rest_s)
 
 
 def slerp_segments(q: np.ndarray) -> np.ndarray:

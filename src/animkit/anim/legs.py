@@ -1,17 +1,12 @@
-"""Legs of a humanoid skeleton: found by name once, measured from the rest pose and the clip.
+"""Legs of a humanoid skeleton: found once (by name, or given), measured from the rest pose and the clip.
 
 ``find_legs(scene, legs=None)`` resolves each leg to node indices (hip = upper leg, knee, ankle,
-optional toe) by the names common skeletons use, or from what the caller gives:
+optional toe).  By default it takes the legs ``animkit.ops.humanoid.humanoid_roles`` finds by name
+(the one humanoid name table of the house): the demo character's thigh_l/shin_l/foot_l, CMU BVH and
+Mixamo LeftUpLeg/LeftLeg/LeftFoot/LeftToeBase (``mixamorig:`` taken off), Biovision
+LeftHip/LeftKnee/LeftAnkle/LeftToes, Unreal thigh_l/calf_l/foot_l/ball_l, 3ds Max Biped
+"Bip01 L Thigh", Blender thigh.L, .x skeletons' B_Hip_Left ...  Or the caller gives them.
 
-| skeleton | left leg (the right one swaps left/right, _l/_r) |
-| --- | --- |
-| animkit demo character, Blender Rigify (thigh.L) | thigh_l, shin_l, foot_l |
-| CMU BVH, Mixamo (mixamorig:LeftUpLeg) | LeftUpLeg, LeftLeg, LeftFoot, LeftToeBase |
-| Biovision BVH | LeftHip, LeftKnee, LeftAnkle, LeftToes |
-| Unreal mannequin | thigh_l, calf_l, foot_l, ball_l |
-| 3ds Max Biped (Bip01 L Thigh) | l_thigh, l_calf, l_foot, l_toe0 |
-
-Names compare without case, namespace (``mixamorig:``), ``Bip01`` prefix or separators.
 ``measure_legs`` then finds, per leg, the knee's hinge axis (the mean turn of the knee over the clip,
 else from the rest pose: the knee bends toward the toes), the foot's up axis (world +Y at rest in the
 ankle's frame), the foot height (ankle above the sole: from the skinned mesh's lowest foot vertex,
@@ -20,22 +15,14 @@ else from the low points of the ankles and toe joints over the clip) and the leg
 
 from __future__ import annotations
 
-import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from animkit.ops.humanoid import LEG, SIDES, ancestors, common_ancestor, humanoid_roles
 from animkit.scene.model import Scene
 from animkit.scene.transforms import compose, cross3, quat_conjugate, quat_mul, quat_rotate
-
-LEFT_LEG_NAMES = (  # (hip, knee, ankle, toe) of the left side; compared through ``_key``
-    ("thigh_l", "shin_l", "foot_l", "toe_l"),
-    ("LeftUpLeg", "LeftLeg", "LeftFoot", "LeftToeBase"),
-    ("LeftHip", "LeftKnee", "LeftAnkle", "LeftToes"),
-    ("thigh_l", "calf_l", "foot_l", "ball_l"),
-    ("Bip01 L Thigh", "Bip01 L Calf", "Bip01 L Foot", "Bip01 L Toe0"),
-)
 
 
 @dataclass
@@ -58,28 +45,12 @@ class Leg:
     length: float = 0.0
 
 
-def _key(name: str) -> str:
-    """A node name compared without case, namespace, Bip01 prefix or separators."""
-    key = name.rsplit(":", 1)[-1].lower()
-    key = re.sub(r"[\s.\-]+", "_", key)
-    return re.sub(r"^(bip0?1_|mixamorig_)", "", key)
-
-
-def _right(name: str) -> str:
-    """The right side's name of a normalised left-side name."""
-    return re.sub(r"^l_", "r_", re.sub(r"_l$", "_r", name.replace("left", "right")))
-
-
 def _by_name(scene: Scene) -> list[Leg] | None:
-    keys: dict[str, int] = {}
-    for i, node in enumerate(scene.nodes):
-        keys.setdefault(_key(node.name or ""), i)
-    for names in LEFT_LEG_NAMES:
-        left = tuple(_key(n) for n in names)
-        sides = [("left", left), ("right", tuple(_right(n) for n in left))]
-        if all(n in keys for _, side in sides for n in side[:3]):
-            return [Leg(label, keys[s[0]], keys[s[1]], keys[s[2]], keys.get(s[3])) for label, s in sides]
-    return None
+    """Both legs from the humanoid roles found by name, or None when either is missing."""
+    roles = humanoid_roles(scene)
+    if not all(f"{side}{part}" in roles for side in SIDES for part in LEG[:3]):
+        return None
+    return [Leg(side.lower(), *(roles[f"{side}{part}"] for part in LEG[:3]), roles.get(f"{side}Toes")) for side in SIDES]
 
 
 def _index(scene: Scene, ref: str | int) -> int:
@@ -92,11 +63,7 @@ def _index(scene: Scene, ref: str | int) -> int:
 
 def is_ancestor(parents: np.ndarray, ancestor: int, node: int) -> bool:
     """Whether ``ancestor`` is ``node`` or one of its ancestors (parents (N,), -1 for roots)."""
-    while node >= 0:
-        if node == ancestor:
-            return True
-        node = int(parents[node])
-    return False
+    return ancestor in ancestors(parents, node)
 
 
 def find_legs(scene: Scene, legs: Sequence[Leg | Sequence[str | int]] | None = None) -> list[Leg]:
@@ -108,9 +75,9 @@ def find_legs(scene: Scene, legs: Sequence[Leg | Sequence[str | int]] | None = N
     if legs is None:
         found = _by_name(scene)
         if found is None:
-            tried = "; ".join("/".join(n[:3]) for n in LEFT_LEG_NAMES)
-            raise ValueError(f"find_legs: no legs found by name (tried {tried} and their right sides); "
-                             "pass legs=[(hip, knee, ankle), ...]")
+            raise ValueError("find_legs: no legs found by name (animkit.ops.humanoid knows LeftUpLeg/LeftLeg/LeftFoot, "
+                             "thigh_l/shin_l/foot_l, LeftHip/LeftKnee/LeftAnkle, Bip01 L Thigh ... and their right "
+                             "sides); pass legs=[(hip, knee, ankle), ...]")
     else:
         found = []
         for k, leg in enumerate(legs):
@@ -131,19 +98,13 @@ def find_legs(scene: Scene, legs: Sequence[Leg | Sequence[str | int]] | None = N
 
 
 def pelvis_of(scene: Scene, legs: Sequence[Leg]) -> int:
-    """The nearest common ancestor of the hips (the joint lowered on uneven ground)."""
+    """The nearest common ancestor of the hips, above them (the joint lowered on uneven ground)."""
     parents = scene.parents
-    chains = []
-    for leg in legs:
-        chain, node = [], int(parents[leg.hip])
-        while node >= 0:
-            chain.append(node)
-            node = int(parents[node])
-        chains.append(chain)
-    common = [n for n in chains[0] if all(n in c for c in chains[1:])]
-    if not common:
+    above = [int(parents[leg.hip]) for leg in legs]
+    common = common_ancestor(parents, above) if all(a >= 0 for a in above) else None
+    if common is None:
         raise ValueError("pelvis_of: the hips have no common ancestor to move (a pelvis or root joint)")
-    return common[0]
+    return common
 
 
 def rest_world(scene: Scene) -> np.ndarray:
