@@ -38,7 +38,9 @@ from animkit.anim.sampling import segments
 from animkit.anim.terrain import Terrain
 from animkit.demo.character import _grid_indices, build_character
 from animkit.demo.run import check_outputs
+from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
+from animkit.progress import steps
 from animkit.scene.model import Animation, Mesh, Node, Scene
 
 AMPLITUDE = 0.20  # metres: the hills go 20 cm up and down
@@ -212,6 +214,24 @@ def write_video(out_dir: Path, planter: FootPlanter, clock: np.ndarray, res: Pla
 # -- the command ----------------------------------------------------------------------------------
 
 
+def _report(planter: FootPlanter, res: Planted, measured: dict[str, Any], seconds: float, fps: float,
+            clock: np.ndarray) -> dict[str, Any]:
+    """The report's numbers (``baked_gap`` (F, 2) still in it, for the .npz)."""
+    terrain = planter.terrain
+    report: dict[str, Any] = {
+        "animation": planter.animation.name, "seconds": float(seconds), "fps": float(fps), "frames": int(clock.size),
+        "terrain": {"amplitude_m": AMPLITUDE, "wavelength_m": list(WAVELENGTH), "extent": list(terrain.extent),
+                    "shape": list(terrain.heights.shape)},
+        "walk_speed_m_s": float(np.linalg.norm(planter.velocity)), "foot_height_m": planter.foot_heights.tolist(),
+        "gap_cm": {"adapted": measured.pop("adapted_cm"), "baked": measured.pop("baked_cm"),
+                   "clip_on_flat": measured.pop("clip_on_flat_cm")},
+        "pelvis_offset_m": [float(res.pelvis_offset.min()), float(res.pelvis_offset.max())],
+        "ik_time_per_frame_us": ik_time_us(planter, clock),
+    }
+    report.update(measured)
+    return report
+
+
 def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", fps: float = 30.0,
                      seconds: float = 3.0, force: bool = False, quiet: bool = False, video: bool = True,
                      size: tuple[int, int] = (640, 288)) -> dict[str, Any]:
@@ -225,35 +245,32 @@ def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", 
     if not fps > 0 or not seconds > 0:
         raise ValueError(f"run_terrain_demo: fps and seconds must be > 0, got {fps}, {seconds}")
     out_dir = Path(out_dir)
-    check_outputs(out_dir, (REPORT, NPZ) + ((VIDEO,) if video else ()), force)
-    planter = terrain_walk(animation=animation)
-    clock = np.arange(int(round(seconds * fps))) / fps
-    res = adapted(planter, clock)
-    baked, clip_world = baked_world(planter, clock)
-    measured = gaps(planter, res, baked, clip_world)
-    baked_gap = measured.pop("baked_gap")
-    terrain = planter.terrain
-    report: dict[str, Any] = {
-        "animation": planter.animation.name, "seconds": float(seconds), "fps": float(fps), "frames": int(clock.size),
-        "terrain": {"amplitude_m": AMPLITUDE, "wavelength_m": list(WAVELENGTH), "extent": list(terrain.extent),
-                    "shape": list(terrain.heights.shape)},
-        "walk_speed_m_s": float(np.linalg.norm(planter.velocity)), "foot_height_m": planter.foot_heights.tolist(),
-        "gap_cm": {"adapted": measured.pop("adapted_cm"), "baked": measured.pop("baked_cm"),
-                   "clip_on_flat": measured.pop("clip_on_flat_cm")},
-        "pelvis_offset_m": [float(res.pelvis_offset.min()), float(res.pelvis_offset.max())],
-        "ik_time_per_frame_us": ik_time_us(planter, clock),
-    }
-    report.update(measured)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    np.savez(out_dir / NPZ, times=clock, clip_times=walk_clock(planter, clock)[0], terrain_heights=terrain.heights,
-             terrain_extent=np.array(terrain.extent), node_names=np.array([n.name for n in planter.scene.nodes]),
-             adapted_node_world=res.world, baked_node_world=baked, adapted_gap=res.gap, baked_gap=baked_gap,
-             planted=res.planted)
-    path = write_video(out_dir, planter, clock, res, baked, fps, force, size) if video else None
-    report["video"] = None if path is None else str(path)
-    report["files"] = {"report": str(out_dir / REPORT), "frames": str(out_dir / NPZ)}
-    report["elapsed_s"] = time.perf_counter() - started
-    (out_dir / REPORT).write_text(json.dumps(report, indent=2) + "\n")
+    check_outputs(out_dir, (REPORT, NPZ) + ((VIDEO,) if video else ()), force)  # before anything is written
+    with steps("demo --terrain", 3 + int(video), enabled=not quiet) as step:
+        planter = terrain_walk(animation=animation)
+        clock = np.arange(int(round(seconds * fps))) / fps
+        res = adapted(planter, clock)
+        step(f"adapted {clock.size} frames of {planter.animation.name!r} to the hills")
+        baked, clip_world = baked_world(planter, clock)
+        report = _report(planter, res, gaps(planter, res, baked, clip_world), seconds, fps, clock)
+        step("measured the soles of both methods")
+        with Outputs(overwrite=force) as outputs:  # the files appear together, or (error, Ctrl-C) not at all
+            report_tmp = outputs.reserve(out_dir / REPORT)  # reserved first: moved into place last
+            with open(outputs.reserve(out_dir / NPZ), "wb") as fh:
+                terrain = planter.terrain
+                np.savez(fh, times=clock, clip_times=walk_clock(planter, clock)[0], terrain_heights=terrain.heights,
+                         terrain_extent=np.array(terrain.extent),
+                         node_names=np.array([n.name for n in planter.scene.nodes], dtype=str),
+                         adapted_node_world=res.world, baked_node_world=baked, adapted_gap=res.gap,
+                         baked_gap=report.pop("baked_gap"), planted=res.planted)
+            step("wrote the frames")
+            path = write_video(out_dir, planter, clock, res, baked, fps, force, size) if video else None
+            if video:
+                step("rendered the video" if path else "no video (rendering is not available here)")
+            report["video"] = None if path is None else str(path)
+            report["files"] = {"report": str(out_dir / REPORT), "frames": str(out_dir / NPZ)}
+            report["elapsed_s"] = time.perf_counter() - started
+            report_tmp.write_text(json.dumps(report, indent=2) + "\n")
     if not quiet:
         print_terrain_report(report)
     return report
