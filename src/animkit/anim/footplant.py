@@ -296,12 +296,14 @@ class FootPlanter:
         sole = self.soles(world)
         return sole, sole[..., 1] - self.terrain.height(sole[..., 0], sole[..., 2])
 
+    def knee_angles(self, world: np.ndarray) -> np.ndarray:
+        """(C, F) radians, each knee's interior angle signed by its hinge (pi straight, above pi bent
+        backwards) in world matrices (C, N, 4, 4) of the scene."""
+        hinge = np.einsum("cfij,fj->cfi", world[:, self.knees, :3, :3], self.knee_axes)
+        hip, knee, ankle = (world[:, j][..., :3, 3] for j in (self.hips, self.knees, self.ankles))
+        return joint_angle(hip, knee, ankle, hinge)
+
     def _report(self, pose: Pose, world: np.ndarray, weights: np.ndarray, lift: np.ndarray,
                 targets: np.ndarray) -> Planted:
         sole, gap = self.sole_gap(world)
-        hinge = np.einsum("cfij,fj->cfi", world[:, self.knees, :3, :3], self.knee_axes)
-        hip, knee, ankle = (world[:, j][..., :3, 3] for j in (self.hips, self.knees, self.ankles))
-        angle = joint_angle(hip, knee, ankle, hinge)
-        return Planted(pose, world, weights, lift, targets, sole, gap, angle, weights >= 1.0 - 1e-9)
-
-
+        return Planted(pose, world, weights, lift, targets, sole, gap, self.knee_angles(world), weights >= 1.0 - 1e-9)

@@ -106,12 +106,9 @@ def gaps(planter: FootPlanter, res: Planted, baked: np.ndarray, clip_world: np.n
     ``clip_on_flat_cm`` is the walk's own gap on the flat floor it was made on (its heel lifts before
     the foot leaves the ground): the part of the baked gap that the hills did not make.
     """
-    from animkit.anim.ik import joint_angle
-
     _, baked_gap = planter.sole_gap(baked)
     flat_gap = planter.soles(clip_world)[..., 1] - planter.ground
-    hinge = np.einsum("cfij,fj->cfi", baked[:, planter.knees, :3, :3], planter.knee_axes)
-    baked_knee = joint_angle(*(baked[:, j][..., :3, 3] for j in (planter.hips, planter.knees, planter.ankles)), hinge)
+    baked_knee = planter.knee_angles(baked)
     out: dict[str, Any] = {"adapted_cm": {}, "baked_cm": {}, "baked_sinks_cm": {}, "baked_floats_cm": {},
                            "clip_on_flat_cm": {}, "stance_frames": {}}
     for f, leg in enumerate(planter.legs):
