@@ -136,7 +136,7 @@ def test_hills_gap_knees_pelvis_and_no_pop(scene: Scene):
     times, offsets = walk_across(planter, 4.0, 120.0)
     res = planter.apply(times, offsets)
     assert np.abs(res.gap[res.planted]).max() < 1e-9  # goal: 1 cm
-    assert res.knee_angle.max() <= np.pi + 1e-9  # never past straight
+    assert res.knee_angle.max() <= np.pi  # never past straight (a straight leg is pi exactly)
     assert np.degrees(res.knee_angle.min()) > 60.0
     # the pelvis never moves up or down faster than pelvis_speed leg lengths / s
     assert np.abs(np.diff(res.pelvis_offset)).max() * 120.0 <= planter.pelvis_speed * planter.leg_length + 1e-6

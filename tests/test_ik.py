@@ -79,6 +79,7 @@ def test_joint_angle_signed_by_hinge():
     assert joint_angle([0, 0, 0], [0, -1, 0], [0, -2, 0]) == pytest.approx(np.pi)
     assert joint_angle([0, 0, 0], [0, -1, 0], [0, -1, -1], X) == pytest.approx(np.pi / 2)  # bent forward
     assert joint_angle([0, 0, 0], [0, -1, 0], [0, -1, 1], X) == pytest.approx(1.5 * np.pi)  # bent backwards
+    assert joint_angle([0, 0, 0], [0, -1, 0], [0, -2, -1e-17], X) == np.pi  # straight to rounding: pi exactly
 
 
 # -- two-bone IK ----------------------------------------------------------------------------------

@@ -133,6 +133,8 @@ def joint_angle(start: np.ndarray, mid: np.ndarray, end: np.ndarray, axis: np.nd
     sin = np.linalg.norm(cross, axis=-1)
     if axis is not None:
         sin = np.sum(cross * normalize(axis)[0], axis=-1)
+        scale = np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1)
+        sin = np.where(np.abs(sin) <= 1e-12 * scale, 0.0, sin)  # straight to rounding: exactly pi, not pi + 4e-16
     return np.pi - np.arctan2(sin, np.sum(u * v, axis=-1))
 
 
