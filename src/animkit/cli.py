@@ -252,6 +252,8 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("-o", "--out", required=True, help="output file, written as .npz (node_world, node_names, "
                    "mesh_<i>_positions / _normals / _triangles / _name)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+    p.add_argument("--terrain", action="store_true",
+                   help="walk the clip across the demo's hills, feet adapted by IK (adds terrain_heights/_extent)")
 
 
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
@@ -259,17 +261,25 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
 def cmd_sample(args: argparse.Namespace) -> int:
     import numpy as np
 
-    from animkit.anim.evaluate import evaluate
+    from animkit.anim.evaluate import Frame, evaluate
 
     out = Path(args.out)
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
     anim = pick_animation(scene, args)
-    clip_warning(anim, args.time)
-    frame = evaluate(scene, anim, args.time)
+    if args.terrain:  # the walk loops on across the hills: any time is inside it
+        from animkit.demo.terrain import sample_terrain
+
+        planted, meshes, terrain = sample_terrain(scene, anim, args.time)
+        frame = Frame(args.time, planted.world[0], meshes)
+    else:
+        clip_warning(anim, args.time)
+        frame = evaluate(scene, anim, args.time)
     arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
               "time": np.float64(args.time)}
+    if args.terrain:
+        arrays.update(terrain_heights=terrain.heights, terrain_extent=np.array(terrain.extent))
     for i, mf in enumerate(frame.meshes):
         arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
         arrays[f"mesh_{i}_positions"] = mf.positions
@@ -296,15 +306,19 @@ def _demo_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--json", action="store_true", help="print the report as JSON")
     p.add_argument("--force", action="store_true", help="overwrite files already in --out")
     p.add_argument("--no-video", dest="video", action="store_false", help="skip the video (faster)")
+    p.add_argument("--terrain", action="store_true",
+                   help="walk across rolling hills: feet adapted by IK beside the baked frames, sole-ground gaps")
 
 
 @command("demo", "the main job: play the demo character skeletally and as baked frames, compare the costs")
 @arguments(_demo_args)
 def cmd_demo(args: argparse.Namespace) -> int:
     from animkit.demo.run import run_demo
+    from animkit.demo.terrain import run_terrain_demo
 
-    report = run_demo(Path(args.out), animation=args.animation, fps=args.fps, force=args.force,
-                      quiet=args.json, video=args.video)
+    run = run_terrain_demo if args.terrain else run_demo
+    report = run(Path(args.out), animation=args.animation, fps=args.fps, force=args.force,
+                 quiet=args.json, video=args.video)
     if args.json:
         print(json.dumps(report, indent=2, default=_json_default))
     return 0
