@@ -797,6 +797,17 @@ static NOINLINE void lerp_range(const float *restrict f0, const float *restrict 
 }
 
 /* Unit rows of (n3 / 3, 3) floats in place (zero rows stay zero); four rows at a time where vectors exist. */
+/* out = (f1 - f0) * a + f0 over n floats, the GIL released, split over th threads when th > 1. */
+static void lerp_threaded(const float *f0, const float *f1, float a, float *out, int64_t n, int th) {
+    Py_BEGIN_ALLOW_THREADS
+    if (th <= 1) lerp_range(f0, f1, a, out, 0, n);
+    else {
+#pragma omp parallel for num_threads(th) schedule(static)
+        for (int c = 0; c < th; c++) lerp_range(f0, f1, a, out, n * c / th, n * (c + 1) / th);
+    }
+    Py_END_ALLOW_THREADS
+}
+
 static NOINLINE void renorm_rows(float *rows, int64_t n3) {
     int64_t v = 0;
 #if defined(__GNUC__) || defined(__clang__)
@@ -984,19 +995,7 @@ static PyObject *lerp(PyObject *self, PyObject *const *args, Py_ssize_t n) {
             PyErr_SetString(PyExc_ValueError, "lerp: three float32 arrays of one size");
             goto done;
         }
-    {
-        int64_t nf = b[2].len / 4;
-        int th = clamp_threads(threads);
-        const float *f0 = b[0].buf, *f1 = b[1].buf;
-        float *out = b[2].buf, fa = (float)a;
-        Py_BEGIN_ALLOW_THREADS
-        if (th <= 1) lerp_range(f0, f1, fa, out, 0, nf);
-        else {
-#pragma omp parallel for num_threads(th) schedule(static)
-            for (int c = 0; c < th; c++) lerp_range(f0, f1, fa, out, nf * c / th, nf * (c + 1) / th);
-        }
-        Py_END_ALLOW_THREADS
-    }
+    lerp_threaded(b[0].buf, b[1].buf, (float)a, b[2].buf, b[2].len / 4, clamp_threads(threads));
     res = Py_None;
     Py_INCREF(res);
 done:
@@ -1036,16 +1035,8 @@ static PyObject *frame_lerp(PyObject *self, PyObject *const *args, Py_ssize_t n)
     } else if (i0 < 0 || i1 < 0 || i0 >= count || i1 >= count) {
         PyErr_Format(PyExc_IndexError, "frame_lerp: frames %lld, %lld of %zd", i0, i1, count);
     } else {
-        const float *f0 = (const float *)fb.buf + i0 * per, *f1 = (const float *)fb.buf + i1 * per;
-        float *out = ob.buf, fa = (float)a;
-        int th = clamp_threads(threads);
-        Py_BEGIN_ALLOW_THREADS
-        if (th <= 1) lerp_range(f0, f1, fa, out, 0, per);
-        else {
-#pragma omp parallel for num_threads(th) schedule(static)
-            for (int c = 0; c < th; c++) lerp_range(f0, f1, fa, out, per * c / th, per * (c + 1) / th);
-        }
-        Py_END_ALLOW_THREADS
+        lerp_threaded((const float *)fb.buf + i0 * per, (const float *)fb.buf + i1 * per, (float)a, ob.buf, per,
+                      clamp_threads(threads));
         res = Py_None;
         Py_INCREF(res);
     }
