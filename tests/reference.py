@@ -39,7 +39,10 @@ def segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 
 def quat_slerp(q0: list[float], q1: list[float], alpha: float) -> list[float]:
-    """Textbook slerp taking the short arc (q1 -> -q1 when the dot is negative), normalised."""
+    """Textbook slerp of the unit quaternions along q0, q1 (the short arc: q1 -> -q1 when the dot is
+    negative), normalised."""
+    q0 = [c / math.sqrt(sum(x * x for x in q0)) for c in q0]
+    q1 = [c / math.sqrt(sum(x * x for x in q1)) for c in q1]
     d = sum(a * b for a, b in zip(q0, q1, strict=True))
     if d < 0:
         q1 = [-c for c in q1]
@@ -175,6 +178,21 @@ def pose_world(scene, animation, t: float) -> np.ndarray:  # noqa: ANN001
     tr, rot, sc, _ = pose(scene, animation, t)
     local = np.array([trs_matrix(list(tr[i]), list(rot[i]), list(sc[i])) for i in range(len(scene.nodes))])
     return world_matrices(local, scene.parents)
+
+
+def shell_error(scene, reference, approximation, t: float, shell: float) -> list[float]:  # noqa: ANN001
+    """Per node at one time: the largest distance between its virtual vertices (origin and the points
+    at ``shell`` on its local X, Y, Z axes, carried into object space) under two clips."""
+    a, b = pose_world(scene, reference, t), pose_world(scene, approximation, t)
+    out = []
+    for n in range(len(scene.nodes)):
+        worst = 0.0
+        for point in ([0.0, 0.0, 0.0, 1.0], [shell, 0.0, 0.0, 1.0], [0.0, shell, 0.0, 1.0], [0.0, 0.0, shell, 1.0]):
+            pa = [sum(a[n][r][c] * point[c] for c in range(4)) for r in range(3)]
+            pb = [sum(b[n][r][c] * point[c] for c in range(4)) for r in range(3)]
+            worst = max(worst, math.sqrt(sum((x - y) ** 2 for x, y in zip(pa, pb, strict=True))))
+        out.append(worst)
+    return out
 
 
 def palette(world: np.ndarray, joints: np.ndarray, inverse_bind: np.ndarray) -> np.ndarray:

@@ -377,6 +377,23 @@ def cmd_compare(args: argparse.Namespace) -> int:
     return 0
 
 
+# -- reduce -------------------------------------------------------------------------------------
+
+
+def _reduce_args(p: argparse.ArgumentParser) -> None:
+    from animkit.cli_reduce import reduce_arguments
+
+    reduce_arguments(p)
+
+
+@command("reduce", "compress every clip under one error bound (virtual vertices through the hierarchy) to glTF")
+@arguments(_reduce_args)
+def cmd_reduce(args: argparse.Namespace) -> int:
+    from animkit.cli_reduce import run_reduce
+
+    return run_reduce(args)
+
+
 # -- main ---------------------------------------------------------------------------------------
 
 

@@ -11,7 +11,11 @@ The tree::
     +-- ValidationError(AnimkitError, ValueError)
     |       a Scene breaks an invariant (see ``animkit.scene.validate``)
     +-- MissingDependencyError(AnimkitError, ImportError)
-            an optional extra is not installed; the message names the pip command
+    |       an optional extra is not installed; the message names the pip command
+    +-- FormatLimitError(AnimkitError, ValueError)
+    |       a Scene does not fit a format it is written to (MD2's 2048 vertices ...)
+    +-- OutputExistsError(AnimkitError, FileExistsError)
+            an output file is there already and overwriting was not asked for
 
     LossyConversionWarning(UserWarning)  a conversion dropped or approximated data
     SlowPathWarning(RuntimeWarning)      the compiled kernels are not built: NumPy runs instead
@@ -103,3 +107,11 @@ def require(module: str, feature: str, extra: str):  # noqa: ANN201 - returns a 
         return importlib.import_module(module)
     except ImportError as exc:
         raise MissingDependencyError(feature, extra, module.split(".")[0]) from exc
+
+
+class FormatLimitError(AnimkitError, ValueError):
+    """A Scene does not fit the limits of the format it is written to; the message names the limit."""
+
+
+class OutputExistsError(AnimkitError, FileExistsError):
+    """An output file exists and overwriting was not asked for (``--force``)."""

@@ -1,6 +1,7 @@
 """Offline Scene -> Scene operations.  Each is called explicitly and says what it drops."""
 
 from animkit.ops.bake import BakedFrames, bake, bake_frames, frame_times, sample_instances
+from animkit.ops.compress import ClipReport, compress_animations, compress_clip
 from animkit.ops.normals import compute_normals
 from animkit.ops.reduce import ReductionReport, reduce_animation, reduce_sampler
 from animkit.ops.slice import SliceReport, slice_limb
@@ -15,6 +16,7 @@ from animkit.ops.weights import (
 
 __all__ = [
     "BakedFrames",
+    "ClipReport",
     "ReductionReport",
     "SliceReport",
     "apply_auto_weights",
@@ -23,6 +25,8 @@ __all__ = [
     "bake_frames",
     "bone_radii",
     "bone_segments",
+    "compress_animations",
+    "compress_clip",
     "compute_normals",
     "frame_times",
     "reduce_animation",

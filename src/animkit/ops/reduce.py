@@ -44,6 +44,24 @@ def _alpha(times: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray
     return np.where(span > 0, (times - times[left]) / np.where(span > 0, span, 1.0), 0.0)
 
 
+def quat_angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """(...,) rotation angle in degrees between quaternions (any length, either sign).
+
+    4 atan2(|a - b|, |a + b|) of the unit quaternions on one hemisphere: exact
+    down to 1e-14 degrees, where 2 acos(a . b) loses everything below about
+    0.05 degrees to float32 values whose length is 1 +- 1e-7 (and below 1 degree
+    to 16-bit quantised ones).
+    """
+    a = np.asarray(a, dtype=np.float64)
+    b = np.asarray(b, dtype=np.float64)
+    a = a / np.sqrt(np.einsum("...i,...i->...", a, a))[..., None]
+    b = b / np.sqrt(np.einsum("...i,...i->...", b, b))[..., None]
+    b = b * np.where(np.einsum("...i,...i->...", a, b) < 0, -1.0, 1.0)[..., None]
+    d, s = a - b, a + b
+    return np.degrees(4.0 * np.arctan2(np.sqrt(np.einsum("...i,...i->...", d, d)),
+                                       np.sqrt(np.einsum("...i,...i->...", s, s))))
+
+
 def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.ndarray, rotation: bool,
             step: bool, componentwise: bool = False) -> np.ndarray:
     """Error at every key when rebuilt from the kept keys left[k] .. right[k] around it."""
@@ -56,8 +74,7 @@ def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.n
         else:
             approx = values[left] + (values[right] - values[left]) * alpha[:, None]
     if rotation:
-        dot = np.abs(np.sum(approx * values, axis=1))
-        return np.degrees(2.0 * np.arccos(np.clip(dot, -1.0, 1.0)))
+        return quat_angle_deg(approx, values)
     return np.abs(approx - values).max(axis=1) if componentwise else np.linalg.norm(approx - values, axis=1)
 
 
@@ -180,3 +197,243 @@ def reduce_animation(
     reduced = Animation(animation.name, samplers, list(animation.channels), dict(animation.extras))
     report = ReductionReport(animation.num_keys, reduced.num_keys, by_path)
     return reduced, report
+
+
+# -- any tolerance at once, and the optimum to compare with ---------------------------------------
+
+
+def rdp_thresholds(times: np.ndarray, values: np.ndarray, rotation: bool = False,
+                   componentwise: bool = False) -> np.ndarray:
+    """(K,) float64 ``h``: the LINEAR ``keep_mask`` at any tolerance ``tol`` is ``h > tol``.
+
+    Ramer-Douglas-Peucker splits a segment at its worst key whatever the
+    tolerance; only whether it splits depends on it.  So the full split tree is
+    built once (every pass splits every segment whose worst key is off by more
+    than 0; only the keys inside segments split last time are looked at again)
+    and each key records the smallest error met on its way down from the root:
+    the key is kept exactly when every split above it, and its own, is out of
+    bounds.  The end keys get +inf; keys that never split get 0.
+    """
+    times = np.asarray(times, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    k = times.shape[0]
+    level = np.zeros(k)
+    if k == 0:
+        return level
+    level[[0, k - 1]] = np.inf
+    left, right = np.array([0]), np.array([k - 1])
+    while left.size:
+        size = right - left - 1
+        left, right, size = left[size > 0], right[size > 0], size[size > 0]
+        if not left.size:
+            break
+        seg = np.repeat(np.arange(left.size), size)
+        inner = np.arange(seg.size) - np.repeat(np.cumsum(size) - size, size) + left[seg] + 1
+        err = _segment_errors(times, values, inner, left[seg], right[seg], rotation, componentwise)
+        starts = np.cumsum(size) - size
+        worst_err = np.maximum.reduceat(err, starts)
+        first = np.flatnonzero(err == worst_err[seg])
+        first = first[np.searchsorted(seg[first], np.arange(left.size))]
+        split = worst_err > 0
+        mid, lo, hi = inner[first][split], left[split], right[split]
+        level[mid] = np.minimum(worst_err[split], np.minimum(level[lo], level[hi]))
+        left, right = np.concatenate([lo, mid]), np.concatenate([mid, hi])
+    return level
+
+
+def _segment_errors(times: np.ndarray, values: np.ndarray, keys: np.ndarray, left: np.ndarray, right: np.ndarray,
+                    rotation: bool, componentwise: bool) -> np.ndarray:
+    """Error of each key in ``keys`` rebuilt by LINEAR interpolation of its segment's ends (left, right)."""
+    alpha = (times[keys] - times[left]) / (times[right] - times[left])
+    if rotation:
+        return quat_angle_deg(slerp(values[left], values[right], alpha), values[keys])
+    diff = values[left] + (values[right] - values[left]) * alpha[:, None] - values[keys]
+    return np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+
+
+def constant_within(values: np.ndarray, tolerance: float, rotation: bool = False, componentwise: bool = False) -> bool:
+    """True when holding the first key's value reproduces every key within ``tolerance`` (one key is enough)."""
+    values = np.asarray(values, dtype=np.float64)
+    k = values.shape[0]
+    if k == 0:
+        return True
+    zeros = np.zeros(k, dtype=np.int64)
+    return bool(_errors(np.zeros(k), values, zeros, zeros, rotation, True, componentwise).max() <= tolerance)
+
+
+#: element budget of ``optimal_keep`` per track (interior key checks); past it the optimum is not computed
+OPTIMAL_WORK = 20_000_000
+#: interior checks spent trying every start at once before the search goes layer by layer instead
+ALL_STARTS_WORK = 8_000_000
+#: with a known solution of at most this many keys, the search goes layer by layer from the start
+FEW_KEYS = 32
+
+
+def _slope_bounds(times: np.ndarray, values: np.ndarray, starts: np.ndarray, k: np.ndarray, tolerance: float,
+                  rotation: bool) -> tuple[np.ndarray, np.ndarray]:
+    """Necessary bounds that key ``k`` puts on the slope of any segment from ``starts`` that passes over it.
+
+    Vectors: per component, |v_k - v_i - u tau| <= tol (no norm is smaller than a
+    component); rotations: the slerped key lies alpha * angle(q_i, q_j) from q_i,
+    so |angle(q_i, q_k) - omega tau| <= tol (triangle inequality), omega the
+    angular speed in degrees per second.  Returns (lo, hi) of shape (S, C) / (S, 1).
+    """
+    tau = (times[k] - times[starts])[:, None]
+    reach = quat_angle_deg(values[k], values[starts])[:, None] if rotation else values[k] - values[starts]
+    slack = tolerance * (1.0 + 1e-9) + 1e-12  # a necessary condition: never stricter than the exact test
+    return (reach - slack) / tau, (reach + slack) / tau
+
+
+def _segment_ok(times: np.ndarray, values: np.ndarray, starts: np.ndarray, offset: int, tolerance: float,
+                rotation: bool, componentwise: bool) -> np.ndarray:
+    """(S,) bool: LINEAR segments (start, start + offset) reproduce every key between within ``tolerance``."""
+    if offset < 2:
+        return np.ones(starts.shape[0], dtype=bool)
+    inner = starts[:, None] + np.arange(1, offset)[None, :]
+    left = np.broadcast_to(starts[:, None], inner.shape).ravel()
+    right = left + offset
+    err = _segment_errors(times, values, inner.ravel(), left, right, rotation, componentwise)
+    return (err <= tolerance).reshape(inner.shape).all(axis=1)
+
+
+def optimal_keep(times: np.ndarray, values: np.ndarray, tolerance: float, rotation: bool = False,
+                 step: bool = False, componentwise: bool = False, max_work: int = OPTIMAL_WORK,
+                 known: int | None = None) -> np.ndarray | None:
+    """(K,) bool: the fewest keys (first and last kept) that reproduce every key within ``tolerance``.
+
+    The same error as ``keep_mask`` (angle in degrees, Euclidean distance, or the
+    largest component), minimised exactly: a breadth-first search over the
+    segments (i, j) that pass, one layer of key counts at a time.  Before a layer
+    is expanded, its segments straight to the last key are tried (so a nearly
+    straight track, whose segments reach far, stops after a layer or two).  When
+    the segments are short (noisy keys) every start is expanded at once instead
+    and one pass in key order finds the path; ``known``, the key count of a
+    solution at hand (RDP's), of ``FEW_KEYS`` or fewer goes layer by layer at once.
+    Segments from a start are tried with growing length until a necessary
+    condition fails for every longer one (``_slope_bounds``; STEP: the first key
+    off the held value), so the cost is about the sum of reach^2 / 2 interior
+    checks over the keys expanded; None when that would pass ``max_work``.
+    """
+    times = np.asarray(times, dtype=np.float64)
+    values = np.asarray(values, dtype=np.float64)
+    k = times.shape[0]
+    if k <= 2:
+        return np.ones(k, dtype=bool)
+    work = 0
+    if known is None or known > FEW_KEYS:
+        starts, ends, work = _expand(times, values, np.arange(k - 1), tolerance, rotation, step, componentwise,
+                                     ALL_STARTS_WORK)
+        if work <= ALL_STARTS_WORK:  # short reaches (noisy keys): every segment is known, one pass in key order
+            return _shortest_path(k, starts, ends)
+    prev = np.full(k, -1)
+    seen = np.zeros(k, dtype=bool)
+    seen[0] = True
+    layer = np.array([0])
+    while True:
+        done, cost = _reach_end(times, values, layer, tolerance, rotation, step, componentwise)
+        work += cost
+        if done.any():
+            prev[k - 1] = layer[np.argmax(done)]
+            break
+        starts, ends, cost = _expand(times, values, layer, tolerance, rotation, step, componentwise, max_work - work)
+        work += cost
+        if work > max_work:
+            return None
+        fresh = ~seen[ends]
+        ends, first = np.unique(ends[fresh], return_index=True)
+        prev[ends], seen[ends] = starts[fresh][first], True
+        layer = ends
+    return _path(prev, k)
+
+
+def _reach_end(times: np.ndarray, values: np.ndarray, starts: np.ndarray, tolerance: float, rotation: bool,
+               step: bool, componentwise: bool) -> tuple[np.ndarray, int]:
+    """(S,) bool: one segment from each start to the last key passes; and the keys checked.
+
+    A few spread interior keys are checked first and only the starts they do not
+    rule out get every key checked.
+    """
+    k = times.shape[0]
+    ok = np.ones(starts.shape[0], dtype=bool)
+    work = 0
+    for probe in (8, None):
+        idx = np.flatnonzero(ok)
+        size = (k - 1 - starts[idx]) - (0 if step else 1)
+        if probe is not None:
+            size = np.minimum(size, probe)
+        seg = np.repeat(np.arange(idx.size), size)
+        rank = np.arange(seg.size) - np.repeat(np.cumsum(size) - size, size)
+        span = (k - 1 - starts[idx]) - (0 if step else 1)
+        off = rank if probe is None else (rank * span[seg]) // np.maximum(size[seg], 1)
+        key = starts[idx][seg] + off + (0 if step else 1)
+        work += int(seg.size)
+        if step:
+            err = _step_error(values, starts[idx][seg], key, rotation, componentwise)
+        else:
+            err = _segment_errors(times, values, key, starts[idx][seg], np.full(seg.size, k - 1), rotation,
+                                  componentwise)
+        bad = np.zeros(idx.size, dtype=bool)
+        np.logical_or.at(bad, seg, err > tolerance)
+        ok[idx[bad]] = False
+    return ok, work
+
+
+def _expand(times: np.ndarray, values: np.ndarray, starts: np.ndarray, tolerance: float, rotation: bool,
+            step: bool, componentwise: bool, max_work: int) -> tuple[np.ndarray, np.ndarray, int]:
+    """Every passing segment from ``starts``: (starts, ends) of the same length, and the interior checks made."""
+    k = times.shape[0]
+    found_s, found_e = [], []
+    alive = starts.copy()
+    lo = np.full((alive.size, 1 if rotation else values.shape[1]), -np.inf)
+    hi = np.full_like(lo, np.inf)
+    work, offset = 0, 1
+    while alive.size and work <= max_work:
+        ends = alive + offset
+        ok = np.ones(alive.size, dtype=bool) if step else \
+            _segment_ok(times, values, alive, offset, tolerance, rotation, componentwise)
+        work += alive.size * max(offset - 1, 0)
+        found_s.append(alive[ok])
+        found_e.append(ends[ok])
+        # the end key becomes an interior key of every longer segment: tighten, drop the starts that cannot go on
+        if step:
+            go_on = _step_error(values, alive, ends, rotation, componentwise) <= tolerance
+        else:
+            a, b = _slope_bounds(times, values, alive, ends, tolerance, rotation)
+            lo, hi = np.maximum(lo, a), np.minimum(hi, b)
+            go_on = np.all(lo <= hi, axis=1)
+        go_on &= ends + 1 < k
+        alive, lo, hi = alive[go_on], lo[go_on], hi[go_on]
+        offset += 1
+    return np.concatenate(found_s), np.concatenate(found_e), work
+
+
+def _step_error(values: np.ndarray, starts: np.ndarray, keys: np.ndarray, rotation: bool, componentwise: bool) -> np.ndarray:
+    """(S,) error of holding the value of key ``starts`` at key ``keys`` (STEP)."""
+    if rotation:
+        return quat_angle_deg(values[starts], values[keys])
+    diff = values[starts] - values[keys]
+    return np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+
+
+def _shortest_path(k: int, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:
+    """The fewest keys from 0 to k - 1 over the passing segments (starts[i], ends[i])."""
+    order = np.lexsort((starts, ends))
+    into = np.split(starts[order], np.searchsorted(ends[order], np.arange(1, k)))
+    big = 1 << 62
+    count = [1] + [big] * (k - 1)
+    prev = [-1] * k
+    for j in range(1, k):  # key order: every segment into j starts at a key already settled (plain ints: fast)
+        best = min(into[j].tolist(), key=count.__getitem__, default=-1)
+        if best >= 0:
+            count[j], prev[j] = count[best] + 1, best
+    return _path(np.array(prev), k)
+
+
+def _path(prev: np.ndarray, k: int) -> np.ndarray:
+    """(K,) bool keys on the path that ends at k - 1, following ``prev``."""
+    keep = np.zeros(k, dtype=bool)
+    j = k - 1
+    while j >= 0:
+        keep[j] = True
+        j = prev[j]
+    return keep

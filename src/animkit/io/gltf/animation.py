@@ -10,6 +10,9 @@ exactly one 1 and zeros.  Key times are
 float32 in the file: keys that collapse onto the same float32 time are merged
 (reported), and an animation with negative times is shifted to start at 0
 (reported), since glTF requires non-negative, strictly increasing inputs.
+LINEAR / STEP rotations are written as normalised SHORT (int16) outputs when
+asked (``quantize_rotations``, or a clip marked ``extras["quantized_rotations"]``
+by ``animkit.ops.compress``), else float32.
 """
 
 from __future__ import annotations
@@ -97,11 +100,30 @@ def _dedupe_times(smp: Sampler, label: str, lost: list[str]) -> tuple[np.ndarray
     return t32[keep], np.flatnonzero(keep)
 
 
-def sampler_output(smp: Sampler, path: str, label: str, lost: list[str]) -> tuple[np.ndarray, np.ndarray, str]:
-    """(times float32 (K,), output float32 (n, C) or (n,) for weights, interpolation) of one sampler."""
+def quantized_rotation_output(values: np.ndarray, label: str, lost: list[str]) -> np.ndarray:
+    """(K, 4) int16 codes of a LINEAR / STEP rotation output (normalised SHORT), the change reported when visible."""
+    from animkit.ops.quantize import dequantize_unit, quantize_unit
+    from animkit.ops.reduce import quat_angle_deg
+
+    codes = quantize_unit(values)
+    if not np.array_equal(dequantize_unit(codes), values):  # not already decoded codes (ops.compress writes those)
+        change = float(quat_angle_deg(values, codes.astype(np.float64)).max(initial=0.0))
+        lost.append(f"{label}: rotations written as normalised 16-bit integers (up to {change:.2g} degrees off)")
+    return codes
+
+
+def sampler_output(smp: Sampler, path: str, label: str, lost: list[str],
+                   quantize: bool = False) -> tuple[np.ndarray, np.ndarray, str]:
+    """(times float32 (K,), output (n, C) or (n,) for weights, interpolation) of one sampler.
+
+    The output is float32, or int16 codes (to be written normalised) for a LINEAR /
+    STEP rotation when ``quantize`` (glTF allows normalised SHORT rotation outputs).
+    """
     times, keep = _dedupe_times(smp, label, lost)
     values = smp.dense_values(keep).astype(np.float32, copy=False)  # glTF weights are dense: a one-hot sampler's (K, M) rows
     mode = smp.interpolation
+    if path == "rotation" and quantize and mode in ONE_HOT_INTERPOLATIONS:
+        return times, quantized_rotation_output(values, label, lost), mode
     if path == "rotation":
         values = (values / np.linalg.norm(values.astype(np.float64), axis=1, keepdims=True)).astype(np.float32)
     if mode == "CUBICSPLINE" and times.shape[0] < 2:
@@ -154,6 +176,8 @@ def write_animation(gltf: Any, inputs: _Inputs, scene: Scene, a: int, carrier: d
     anim = scene.animations[a]
     label = f"animation {a} ({anim.name!r})"
     samplers = _shift(anim, label, lost)
+    quantize = options.get("quantize_rotations")
+    quantize = bool(anim.extras.get("quantized_rotations", False)) if quantize is None else bool(quantize)
     out = pygltflib.Animation(name=anim.name or None)
     written: dict[int, int] = {}
     targets: set[tuple[int, str]] = set()
@@ -175,9 +199,9 @@ def write_animation(gltf: Any, inputs: _Inputs, scene: Scene, a: int, carrier: d
         if key not in written:
             if smp.interpolation not in GLTF_INTERPOLATIONS:
                 smp = convert_unsupported(smp, ch.path == "rotation", options["resample_rate"], clabel, lost)
-            times, output, mode = sampler_output(smp, ch.path, clabel, lost)
-            out.samplers.append(pygltflib.AnimationSampler(input=inputs.get(times),
-                                                           output=inputs.builder.add_accessor(output),
+            times, output, mode = sampler_output(smp, ch.path, clabel, lost, quantize)
+            accessor = inputs.builder.add_accessor(output, normalized=output.dtype == np.int16)
+            out.samplers.append(pygltflib.AnimationSampler(input=inputs.get(times), output=accessor,
                                                            interpolation=mode))
             written[key] = len(out.samplers) - 1
         out.channels.append(pygltflib.AnimationChannel(sampler=written[key],

@@ -13,7 +13,8 @@ Written so that the Khronos validator reports no errors and no warnings:
   displacements) with ``extras.targetNames``;
 - skins with inverse bind matrices; animations with STEP / LINEAR / CUBICSPLINE
   samplers (an interpolation glTF lacks, e.g. TCB, is converted with
-  ``animkit.anim.tcb`` when present, else resampled as dense LINEAR);
+  ``animkit.anim.tcb`` when present, else resampled as dense LINEAR), rotations
+  optionally as normalised 16-bit integers (``quantize_rotations``);
 - materials: base colour factor and texture (embedded in .glb, copied next to a
   .gltf; TGA / BMP / PCX / anything not PNG or JPEG converted to PNG with Pillow).
 
@@ -325,7 +326,7 @@ def build(scene: Scene, path: Path, binary: bool, options: dict[str, Any],
 
 def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int | None = None,
                resample_rate: float = 60.0, source: str | os.PathLike[str] | None = None,
-               progress: Progress | None = None) -> ExportReport:
+               progress: Progress | None = None, quantize_rotations: bool | None = None) -> ExportReport:
     """Write ``scene`` as .glb (one binary file) or .gltf (+ .bin and textures beside it).
 
     max_influences : None keeps every joint influence (extra JOINTS_n / WEIGHTS_n
@@ -333,6 +334,9 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
     second when an interpolation glTF lacks is resampled as LINEAR.  source : the
     model file or folder the scene came from (relative texture paths are found from
     there; default: ``scene.extras["source_path"]`` when a loader set it).
+    quantize_rotations : LINEAR / STEP rotation outputs as normalised 16-bit
+    integers (True), float32 (False), or as each clip says (None: its
+    ``extras["quantized_rotations"]``, set by ``animkit.ops.compress``).
     """
     import pygltflib
 
@@ -341,7 +345,7 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
     if source is None and isinstance(scene.extras.get("source_path"), str | os.PathLike):
         source = scene.extras["source_path"]
     options = {"max_influences": max_influences, "resample_rate": resample_rate,
-               "source": None if source is None else Path(source)}
+               "source": None if source is None else Path(source), "quantize_rotations": quantize_rotations}
     gltf, blob, report = build(scene, path, binary, options, progress)
     if progress:
         progress("writing", 0, 1)

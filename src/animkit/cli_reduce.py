@@ -1,0 +1,124 @@
+"""The bodies of ``animkit reduce`` and of ``animkit convert`` to .md2 / .md3 (argparse stays in cli.py).
+
+``animkit reduce IN OUT``: every skeletal clip through ``ops.compress`` (one
+hierarchical error bound), every vertex-animated clip through
+``ops.frames.compress_frames`` (stored frames that lerp reproduces dropped), the
+result written as glTF; prints keys and bytes before and after, the ratio, the
+max and 99th percentile error and the optimal-key comparison.  ``--max-error``
+is millimetres (scene units taken as metres, glTF's unit) or ``N%`` of the
+skeleton's (or model's) size; default 0.03 %.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+from typing import Any
+
+from animkit.errors import AnimkitError
+
+DEFAULT_ERROR = "0.03%"
+
+
+class ReduceUsageError(AnimkitError):
+    """A bad ``animkit reduce`` argument."""
+
+
+def parse_length(text: str, size: float, what: str) -> float:
+    """``N%`` of ``size``, or N millimetres in metres (scene units); positive."""
+    raw = text.strip()
+    try:
+        value = float(raw[:-1]) / 100.0 * size if raw.endswith("%") else float(raw) / 1000.0
+    except ValueError:
+        raise ReduceUsageError(f"{what} {text!r}: give millimetres (e.g. 0.5) or a percentage of the "
+                               "skeleton's size (e.g. 0.03%)") from None
+    if not value > 0:
+        raise ReduceUsageError(f"{what} {text!r} must be positive")
+    return value
+
+
+def reduce_arguments(p: argparse.ArgumentParser) -> None:
+    p.add_argument("input", metavar="IN", help="model file (or a Quake 3 player folder)")
+    p.add_argument("output", metavar="OUT", help="output .glb or .gltf")
+    p.add_argument("--max-error", metavar="MM", default=DEFAULT_ERROR,
+                   help="largest virtual-vertex error: millimetres (scene units as metres) or N%% of the "
+                        f"skeleton's size (default {DEFAULT_ERROR})")
+    p.add_argument("--shell", metavar="MM", help="shell distance of the virtual vertices: millimetres or N%% "
+                                                 "(default 1.76%%: ACL's 3 cm on a 1.7 m character)")
+    p.add_argument("--no-quantize", action="store_true", help="keep rotations float32 (default: 16-bit)")
+    p.add_argument("--no-optimal", action="store_true", help="skip the exact optimal-key comparison (faster)")
+    p.add_argument("--json", action="store_true", help="one JSON object")
+    p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
+
+
+def run_reduce(args: argparse.Namespace) -> int:
+    import animkit
+    from animkit.io.atomic import atomic_folder, check_target
+    from animkit.io.gltf.writer import write_gltf
+    from animkit.ops.frames import compress_scene
+
+    src, out = Path(args.input), Path(args.output)
+    if out.suffix.lower() not in (".glb", ".gltf"):
+        raise ReduceUsageError(f"{out}: OUT must end in .glb or .gltf")
+    check_target(out, args.force)
+    scene = animkit.load(src)
+    from animkit.ops.pose_error import skeleton_size
+
+    size = skeleton_size(scene, scene.animation())
+    bound = parse_length(args.max_error, size, "--max-error")
+    shell = None if args.shell is None else parse_length(args.shell, size, "--shell")
+    reduced, result = compress_scene(scene, bound, shell_distance=shell, quantize=not args.no_quantize,
+                                     optimal=not args.no_optimal)
+    with atomic_folder(out, args.force) as folder:
+        export = write_gltf(reduced, folder / out.name, source=src)
+    summary = {"input": str(src), "output": str(out), "bytes_written": export.bytes, "size": size,
+               "max_error": bound, **result.as_dict()}
+    if args.json:
+        print(json.dumps(summary, indent=2, default=_plain))
+    else:
+        print_summary(summary)
+    return 0
+
+
+def _plain(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, tuple):
+        return list(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+
+
+def _pct(x: float, size: float) -> str:
+    return f"{x:.4g} ({100 * x / size:.4f} %)"
+
+
+def print_summary(s: dict[str, Any]) -> None:
+    from animkit.cli import print_table
+
+    print(f"wrote {s['output']}: {s['bytes_written']:,} bytes; bound {_pct(s['max_error'], s['size'])} of the size "
+          f"{s['size']:.4g}")
+    clips = s["clips"]
+    if clips:
+        print_table("skeletal clips", ["name", "keys", "raw bytes", "glTF before", "glTF after", "ratio",
+                                       "max error", "p99 error", "RDP keys", "optimal keys", "gap"],
+                    [[c["name"], f"{c['keys_before']:,} -> {c['keys_after']:,}", f"{c['raw_bytes']:,}",
+                      f"{c['bytes_before']:,}", f"{c['bytes_after']:,}", f"{c['ratio']:.2f}:1",
+                      _pct(c["max_error"], c["size"]), _pct(c["p99_error"], c["size"]), f"{c['keys_rdp']:,}",
+                      "-" if c["keys_optimal"] is None else f"{c['keys_optimal']:,}",
+                      "-" if c["gap_to_optimal"] is None else f"{100 * c['gap_to_optimal']:+.1f} %"]
+                     for c in clips])
+        for c in clips:
+            if c["mesh_error"]:
+                print(f"  {c['name']}: mesh vertices move up to {c['mesh_error'][0]:.4g} (p99 {c['mesh_error'][1]:.4g})")
+    frames = s["frames"]
+    if frames:
+        print_table("vertex animation (stored frames)", ["mesh", "frames", "bytes before", "bytes after", "ratio",
+                                                         "max error"],
+                    [[f["mesh"], f"{f['frames_before']} -> {f['frames_after']}", f"{f['bytes_before']:,}",
+                      f"{f['bytes_after']:,}", f"{f['ratio']:.2f}:1", f"{f['max_error']:.4g}"] for f in frames])
+    if not clips and not frames:
+        print("nothing to reduce: the model has no animation")
+

@@ -1,0 +1,492 @@
+"""Skeletal clip compression under one hierarchical error bound, in plain glTF terms.
+
+``compress_clip(scene, animation, max_error)`` returns a clip whose virtual
+vertices (``animkit.ops.pose_error``: origin and shell points of every node,
+through the whole chain, at every original sample time) stay within
+``max_error`` of the original's, with as few bytes as glTF can store:
+
+1. Budget.  A track's error moves everything below its node, and errors along a
+   chain add up at worst; so track t on node n gets ``s * share_n * max_error``
+   of displacement, share_n = 1 / (most tracks on any root-to-leaf chain through
+   n), turned into the track's own units with the node's lever length (the
+   farthest virtual vertex below it; rotation: chord 2 sin(a / 2) * lever,
+   translation: the parent's scale, scale: the lever).
+2. Keys per track.  Ramer-Douglas-Peucker's split tree is built once per track
+   (``reduce.rdp_thresholds``), so every tolerance costs one comparison per key.
+   CUBICSPLINE / TCB tracks are resampled at 60 keys per second and reduced as
+   LINEAR, used where that is smaller than the spline (else kept as they are).
+   A track within its tolerance of its first key keeps that key alone.
+3. Storage.  A track keeps either its chosen keys with their own times, or all
+   its keys sharing the clip's time accessor with the other dense tracks
+   (noisy motion capture: key times would cost more than the keys saved);
+   rotations are 16-bit normalised integers when ``quantize`` (``ops.quantize``;
+   the decoded values are what is measured and written).
+4. Search.  The largest s that keeps the *measured* error within the bound
+   (0.2 % kept in reserve for players that slerp where animkit lerps nearly
+   equal quaternions; the chain sum is a worst case, so s usually ends above 1), by doubling and
+   bisection; then, per track, largest first, a looser tolerance is kept where
+   the measured bound still holds.  Each check evaluates the whole clip at once.
+5. Optimum.  Under the final per-track tolerances the fewest keys per track are
+   found exactly (``reduce.optimal_keep``, a dynamic programme); where that is
+   fewer than RDP's and the measured bound still holds, they are written.  The
+   report gives both counts, so the gap of the greedy method is a number.
+
+Weights (morph) channels are left as they are here (see ``compress_frames``).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field, replace
+from typing import Any
+
+import numpy as np
+
+from animkit.anim.sampling import sample
+from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
+from animkit.ops.quantize import quantized
+from animkit.ops.reduce import constant_within, keep_mask, optimal_keep, rdp_thresholds
+from animkit.scene.model import Animation, Sampler, Scene
+
+TRS = ("translation", "rotation", "scale")
+SEARCH_STEPS = 6  # bisection steps of the budget scale
+SCALE_RANGE = (2.0 ** -8, 2.0 ** 10)
+REFINE_FACTORS = (4.0, 2.0)
+#: the search keeps the measured error within this fraction of the bound: animkit lerps and normalises
+#: quaternions less than 3.6 degrees apart where an exact slerp (three.js) differs by up to ~0.2 % of the error
+PLAYER_MARGIN = 0.998
+
+
+@dataclass
+class Track:
+    """One TRS sampler being compressed: its keys as LINEAR/STEP, and what a displacement costs it.
+
+    keys : the sampler reduced (the source, or a spline resampled as LINEAR);
+    stored : those values as written (16-bit decoded rotations when quantised);
+    per_unit : track units (degrees for rotations) allowed per scene unit of
+    displacement, as a function ``tolerance(displacement)``; share : budget share.
+    """
+
+    sampler: int
+    path: str
+    source: Sampler
+    keys: Sampler
+    stored: np.ndarray
+    lever: float
+    parent_scale: float
+    share: float
+    thresholds: np.ndarray | None = None
+    factor: float = 1.0
+    shared_times: bool = False
+
+    @property
+    def rotation(self) -> bool:
+        return self.path == "rotation"
+
+    def tolerance(self, displacement: float) -> float:
+        """The track's own tolerance for a displacement budget (scene units)."""
+        if self.rotation:
+            return float(np.degrees(2.0 * np.arcsin(min(displacement / (2.0 * max(self.lever, 1e-300)), 1.0))))
+        if self.path == "translation":
+            return displacement / max(self.parent_scale, 1e-300)
+        return displacement / max(self.lever, 1e-300)
+
+    def value_bytes(self, quantize: bool) -> int:
+        """Bytes of one key's output: 8 for a 16-bit quaternion, else 4 per float (x3 for a spline)."""
+        width = self.keys.values.shape[1]
+        per = 2 if quantize and self.rotation else 4
+        return width * per
+
+
+def _kept(track: Track, tol: float) -> np.ndarray:
+    """(K,) bool keys of ``track.keys`` needed within ``tol`` (RDP; STEP holds; one key when constant)."""
+    keys = track.keys
+    if constant_within(track.stored, tol, track.rotation):
+        mask = np.zeros(keys.num_keys, dtype=bool)
+        mask[0] = True
+        return mask
+    if track.thresholds is not None:
+        return track.thresholds > tol
+    return keep_mask(keys.times, track.stored, tol, track.rotation, step=keys.interpolation == "STEP")
+
+
+def _choice(track: Track, mask: np.ndarray, quantize: bool) -> tuple[Sampler, int]:
+    """The sampler written for ``mask`` and its bytes: own keys, all keys on shared times, or the spline."""
+    vb = track.value_bytes(quantize)
+    n = int(mask.sum())
+    own = n * (4 + vb)
+    options = [(own, "own")]
+    if track.shared_times:
+        options.append((track.keys.num_keys * vb, "dense"))
+    if track.source.interpolation not in ("LINEAR", "STEP"):
+        options.append((track.source.num_keys * (4 + 3 * 4 * track.keys.values.shape[1]), "spline"))
+    cost, kind = min(options)
+    if kind == "spline":
+        return track.source, cost
+    if kind == "dense":
+        return Sampler(track.keys.times, track.stored, track.keys.interpolation), cost
+    return Sampler(track.keys.times[mask], track.stored[mask], track.keys.interpolation), cost
+
+
+@dataclass
+class ClipReport:
+    """What ``compress_clip`` did to one clip, in numbers (lengths in scene units).
+
+    raw_bytes : float32 values of every key (no times); qvv_bytes : ACL's raw
+    measure, a float32 rotation, translation and scale (10 floats) for every
+    animated node at every sample time, constant parts included; bytes_before /
+    bytes_after : the clip's glTF accessor bytes (float32 times, shared where
+    equal, and outputs) as stored before and as written after; max_error /
+    p99_error : virtual-vertex error (``pose_error``), ``mesh_error`` (max, p99)
+    on mesh vertices; keys_rdp / keys_optimal : keys needed per track under the
+    final per-track tolerances by RDP and by the exact optimum (over the tracks
+    where the optimum was computed, ``tracks_optimal`` of them).
+    """
+
+    name: str
+    keys_before: int
+    keys_after: int
+    raw_bytes: int
+    qvv_bytes: int
+    bytes_before: int
+    bytes_after: int
+    bound: float
+    max_error: float
+    p99_error: float
+    size: float
+    shell_distance: float
+    quantized: bool
+    keys_rdp: int = 0
+    keys_optimal: int | None = None
+    keys_written_rdp: int = 0
+    tracks: int = 0
+    tracks_optimal: int = 0
+    tracks_dense: int = 0
+    tracks_constant: int = 0
+    tracks_spline_kept: int = 0
+    optimal_used: bool = False
+    budget_scale: float = 1.0
+    evaluations: int = 0
+    seconds: float = 0.0
+    mesh_error: tuple[float, float] | None = None
+    worst: tuple[float, int] | None = None
+    by_path: dict[str, tuple[int, int]] = field(default_factory=dict)
+
+    @property
+    def ratio(self) -> float:
+        """raw float32 keys / bytes written."""
+        return self.raw_bytes / max(self.bytes_after, 1)
+
+    @property
+    def ratio_qvv(self) -> float:
+        """ACL's measure (see ``qvv_bytes``) / bytes written."""
+        return self.qvv_bytes / max(self.bytes_after, 1)
+
+    @property
+    def gap_to_optimal(self) -> float | None:
+        """RDP's keys over the optimum's, minus 1, on the tracks where the optimum was computed."""
+        if not self.keys_optimal:
+            return None
+        return self.keys_rdp / self.keys_optimal - 1.0
+
+    def as_dict(self) -> dict[str, Any]:
+        out = {k: v for k, v in self.__dict__.items()}
+        out.update(ratio=self.ratio, ratio_qvv=self.ratio_qvv, gap_to_optimal=self.gap_to_optimal,
+                   max_error_fraction=self.max_error / self.size, p99_error_fraction=self.p99_error / self.size)
+        return out
+
+
+# -- bytes ----------------------------------------------------------------------------------------
+
+
+def output_bytes(smp: Sampler, path: str, quantize: bool) -> int:
+    """Bytes of one sampler's glTF output accessor (one-hot weights are written dense)."""
+    per = 2 if quantize and path == "rotation" and smp.interpolation in ("LINEAR", "STEP") else 4
+    per_key = 3 if smp.interpolation in ("CUBICSPLINE", "TCB") else 1
+    return smp.num_keys * smp.width * per * per_key
+
+
+def animation_bytes(animation: Animation, quantize: bool = False) -> int:
+    """glTF accessor bytes of a clip: float32 key times (one accessor per distinct set) and outputs."""
+    paths = {c.sampler: c.path for c in animation.channels}
+    inputs = {s.times.astype(np.float32).tobytes() for i, s in enumerate(animation.samplers) if i in paths}
+    outputs = sum(output_bytes(s, paths[i], quantize) for i, s in enumerate(animation.samplers) if i in paths)
+    return int(sum(len(b) for b in inputs) + outputs)
+
+
+def raw_bytes(animation: Animation) -> int:
+    """float32 values of every key of every channel's sampler, no times (the uncompressed clip)."""
+    used = {c.sampler for c in animation.channels}
+    return int(sum(s.num_keys * s.width * 4 for i, s in enumerate(animation.samplers) if i in used))
+
+
+# -- building the tracks ----------------------------------------------------------------------------
+
+
+def budget_shares(scene: Scene, nodes_of_track: list[list[int]]) -> np.ndarray:
+    """(tracks,) 1 / (most tracks on any root-to-leaf chain through the track's nodes)."""
+    parents = scene.parents
+    n = len(parents)
+    count = np.zeros(n, dtype=np.int64)
+    for nodes in nodes_of_track:
+        for node in set(nodes):
+            count[node] += 1
+    above = count.copy()
+    for i in range(n):  # parents first
+        if parents[i] >= 0:
+            above[i] += above[parents[i]]
+    through = above.copy()
+    for i in range(n - 1, -1, -1):  # children last: push the deepest chain up
+        if parents[i] >= 0:
+            through[parents[i]] = max(through[parents[i]], through[i])
+    return np.array([1.0 / max(int(through[nodes].max()), 1) for nodes in nodes_of_track])
+
+
+def _as_linear(smp: Sampler, rotation: bool, rate: float) -> Sampler:
+    """LINEAR / STEP samplers as they are; a spline resampled as LINEAR at ``rate`` keys per second."""
+    if smp.interpolation in ("LINEAR", "STEP"):
+        return smp
+    if smp.num_keys < 2:
+        return Sampler(smp.times, smp.values, "LINEAR")
+    n = int(np.ceil((smp.times[-1] - smp.times[0]) * rate)) + 1
+    times = np.union1d(smp.times, np.linspace(smp.times[0], smp.times[-1], max(n, 2)))
+    return Sampler(times, sample(smp, times, rotation=rotation), "LINEAR")
+
+
+def make_tracks(scene: Scene, animation: Animation, meter: ErrorMeter, quantize: bool) -> list[Track]:
+    """The TRS tracks of ``animation`` (one per sampler; a sampler on several nodes takes the strictest)."""
+    nodes: dict[int, list[int]] = {}
+    paths: dict[int, str] = {}
+    for ch in animation.channels:
+        if ch.path in TRS and animation.samplers[ch.sampler].num_keys:
+            nodes.setdefault(ch.sampler, []).append(ch.node)
+            paths[ch.sampler] = ch.path
+    order = sorted(nodes)
+    shares = budget_shares(scene, [nodes[i] for i in order])
+    lever = meter.lever_lengths()
+    world_scale = np.linalg.norm(meter.world_ref[..., :3, :3], axis=-2).max(axis=(0, 2))
+    parents = scene.parents
+    time_sets: dict[bytes, int] = {}
+    for i in order:
+        key = animation.samplers[i].times.tobytes()
+        time_sets[key] = time_sets.get(key, 0) + 1
+    tracks = []
+    for i, share in zip(order, shares, strict=True):
+        smp, path = animation.samplers[i], paths[i]
+        keys = _as_linear(smp, path == "rotation", SPLINE_RATE)
+        stored = quantized(keys.values) if quantize and path == "rotation" else keys.values
+        ps = [world_scale[parents[n]] if parents[n] >= 0 else 1.0 for n in nodes[i]]
+        shared = keys is smp and time_sets[smp.times.tobytes()] > 1
+        track = Track(i, path, smp, keys, stored, float(min(lever[nodes[i]])), float(max(ps)), float(share),
+                      shared_times=shared)
+        if keys.interpolation == "LINEAR" and keys.num_keys > 2:
+            track.thresholds = rdp_thresholds(keys.times, stored, rotation=path == "rotation")
+        tracks.append(track)
+    return tracks
+
+
+# -- the search ------------------------------------------------------------------------------------
+
+
+class Search:
+    """Candidate clips for a budget scale, each measured through the hierarchy (measured once per key set)."""
+
+    def __init__(self, animation: Animation, tracks: list[Track], meter: ErrorMeter, bound: float,
+                 quantize: bool) -> None:
+        self.animation, self.tracks, self.meter = animation, tracks, meter
+        self.bound, self.quantize = bound, quantize
+        self.evaluations = 0
+        self._seen: dict[bytes, bool] = {}
+
+    def tolerance(self, track: Track, scale: float) -> float:
+        return track.tolerance(scale * track.factor * track.share * self.bound)
+
+    def masks(self, scale: float) -> list[np.ndarray]:
+        return [_kept(t, self.tolerance(t, scale)) for t in self.tracks]
+
+    def build(self, masks: list[np.ndarray]) -> tuple[Animation, int]:
+        """The clip for per-track key masks, and its glTF bytes."""
+        samplers = list(self.animation.samplers)
+        for track, mask in zip(self.tracks, masks, strict=True):
+            samplers[track.sampler] = _choice(track, mask, self.quantize)[0]
+        extras = dict(self.animation.extras, quantized_rotations=self.quantize)
+        anim = Animation(self.animation.name, samplers, list(self.animation.channels), extras)
+        return anim, animation_bytes(anim, self.quantize)
+
+    def passes(self, masks: list[np.ndarray]) -> bool:
+        """Whether the clip for ``masks`` keeps every virtual vertex within the bound."""
+        key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8)]) for m in masks)
+        if key not in self._seen:
+            self.evaluations += 1
+            self._seen[key] = self.meter.measure(self.build(masks)[0]).max <= PLAYER_MARGIN * self.bound
+        return self._seen[key]
+
+    def best_scale(self) -> float | None:
+        """The largest budget scale whose clip passes (doubling, then bisection); None if none does."""
+        ok = lambda s: self.passes(self.masks(s))  # noqa: E731
+        lo, hi = None, None
+        s = 1.0
+        if ok(s):
+            lo = s
+            while s < SCALE_RANGE[1]:
+                s *= 2.0
+                if not ok(s):
+                    hi = s
+                    break
+                lo = s
+        else:
+            hi = s
+            while s > SCALE_RANGE[0]:
+                s /= 2.0
+                if ok(s):
+                    lo = s
+                    break
+                hi = s
+        if lo is None or hi is None:
+            return lo
+        for _ in range(SEARCH_STEPS):
+            mid = float(np.sqrt(lo * hi))
+            lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+        return lo
+
+    def refine(self, scale: float) -> None:
+        """Per track, most bytes first: loosen its tolerance alone while the measured bound holds."""
+        masks = self.masks(scale)
+        cost = [_choice(t, m, self.quantize)[1] for t, m in zip(self.tracks, masks, strict=True)]
+        best = self.build(masks)[1]
+        for i in np.argsort(cost)[::-1]:
+            track = self.tracks[i]
+            if masks[i].sum() <= 1:
+                continue
+            for f in REFINE_FACTORS:
+                old = track.factor
+                track.factor = old * f
+                trial = self.masks(scale)
+                size = self.build(trial)[1]
+                if size < best and self.passes(trial):
+                    masks, best = trial, size
+                    break
+                track.factor = old
+
+
+def optimum(search: Search, scale: float, masks: list[np.ndarray]) -> tuple[list[np.ndarray | None], int, int, int]:
+    """Per track the exact fewest keys under its final tolerance (None where not computed).
+
+    Returns (masks, keys by RDP, keys of the optimum, tracks computed), the counts
+    over the tracks computed.
+    """
+    out: list[np.ndarray | None] = []
+    rdp = best = computed = 0
+    for track, mask in zip(search.tracks, masks, strict=True):
+        keys = track.keys
+        if mask.sum() <= 1:  # held constant: one key is the least there is
+            opt = mask
+        else:
+            opt = optimal_keep(keys.times, track.stored, search.tolerance(track, scale), track.rotation,
+                               step=keys.interpolation == "STEP", known=int(mask.sum()))
+        out.append(opt)
+        if opt is not None:
+            rdp, best, computed = rdp + int(mask.sum()), best + int(opt.sum()), computed + 1
+    return out, rdp, best, computed
+
+
+def take_optimal(search: Search, masks: list[np.ndarray], opt: list[np.ndarray | None]) -> list[np.ndarray]:
+    """The optimum's keys where they are fewer: all tracks at once when the bound holds so, else
+    track by track (most keys saved first), each kept only if the measured bound still holds."""
+    fewer = [i for i, (o, m) in enumerate(zip(opt, masks, strict=True)) if o is not None and o.sum() < m.sum()]
+    if not fewer:
+        return masks
+    trial = [opt[i] if i in fewer else m for i, m in enumerate(masks)]
+    if search.passes(trial):
+        return trial
+    out = list(masks)
+    for i in sorted(fewer, key=lambda i: int(opt[i].sum()) - int(masks[i].sum())):
+        candidate = out[:i] + [opt[i]] + out[i + 1:]
+        if search.passes(candidate):
+            out = candidate
+    return out
+
+
+def compress_clip(scene: Scene, animation: Animation, max_error: float | None = None,
+                  shell_distance: float | np.ndarray | None = None, quantize: bool = True,
+                  refine: bool = True, optimal: bool = True, mesh: bool = True,
+                  times: np.ndarray | None = None) -> tuple[Animation, ClipReport]:
+    """``animation`` compressed so that no virtual vertex moves more than ``max_error`` (see the module docstring).
+
+    max_error : scene units (default 0.03 % of ``pose_error.skeleton_size``);
+    shell_distance : scalar or (N,) (default 3/170 of the size); quantize : 16-bit
+    rotations (falls back to float32 when quantisation alone breaks the bound);
+    refine : the per-track loosening pass; optimal : find the exact optimum under
+    the final per-track tolerances, report it, and write its keys where the bound
+    holds with them; mesh : also measure mesh vertices; times : sample times
+    (default: every key time, ``pose_error.evaluation_times``).
+    """
+    start = time.perf_counter()
+    meter = ErrorMeter(scene, animation, times, shell_distance)
+    bound = ERROR_FRACTION * meter.size if max_error is None else float(max_error)
+    if not bound > 0:
+        raise ValueError(f"compress_clip: max_error must be > 0, got {bound}")
+    for q in ((True, False) if quantize else (False,)):
+        search = Search(animation, make_tracks(scene, animation, meter, q), meter, bound, q)
+        scale = search.best_scale()
+        if scale is not None:
+            break
+    if scale is None:  # not even every key passes: the source is kept (error 0)
+        search, scale = Search(animation, [], meter, bound, False), 0.0
+    if refine and search.tracks:
+        search.refine(scale)
+    masks = search.masks(scale) if search.tracks else []
+    if optimal:
+        opt, keys_rdp, keys_opt, computed = optimum(search, scale, masks)
+        written = take_optimal(search, masks, opt) if computed else masks
+    else:
+        keys_rdp, keys_opt, computed, written = int(sum(int(m.sum()) for m in masks)), 0, 0, masks
+    result, after = search.build(written)
+    error = meter.measure(result, mesh=mesh)
+    report = ClipReport(
+        animation.name, animation.num_keys, result.num_keys, raw_bytes(animation),
+        40 * len({c.node for c in animation.channels if c.path in TRS}) * meter.times.shape[0],
+        animation_bytes(animation),
+        after, bound, error.max, error.p99, meter.size, float(meter.shell.max(initial=0.0)), search.quantize,
+        keys_rdp=keys_rdp, keys_optimal=keys_opt if computed else None,
+        keys_written_rdp=int(sum(int(m.sum()) for m in masks)), tracks=len(search.tracks), tracks_optimal=computed,
+        optimal_used=any(w is not m for w, m in zip(written, masks, strict=True)), budget_scale=scale,
+        evaluations=search.evaluations,
+        mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None)
+    _count_kinds(report, search, written, result)
+    report.seconds = time.perf_counter() - start
+    return result, report
+
+
+def _count_kinds(report: ClipReport, search: Search, masks: list[np.ndarray], result: Animation) -> None:
+    """Fill the report's per-path key counts and how many tracks were dense, constant or kept as splines."""
+    paths = {c.sampler: c.path for c in result.channels}
+    for i, (a, b) in enumerate(zip(search.animation.samplers, result.samplers, strict=True)):
+        before, after = report.by_path.get(paths.get(i, "?"), (0, 0))
+        report.by_path[paths.get(i, "?")] = (before + a.num_keys, after + b.num_keys)
+    for track, mask in zip(search.tracks, masks, strict=True):
+        written = result.samplers[track.sampler]
+        report.tracks_constant += int(written.num_keys == 1)
+        report.tracks_spline_kept += int(written is track.source and track.keys is not track.source)
+        report.tracks_dense += int(written.num_keys == track.keys.num_keys > mask.sum())
+
+
+def with_animations(scene: Scene, animations: list[Animation]) -> Scene:
+    """A shallow copy of ``scene`` holding ``animations`` (nodes, meshes, skins shared)."""
+    return replace(scene, animations=animations, runtime_cache={})
+
+
+def compress_animations(scene: Scene, max_error: float | None = None, **options: Any) -> tuple[Scene, list[ClipReport]]:
+    """Every clip of ``scene`` through ``compress_clip`` (clips with no TRS channel are kept as they are)."""
+    out, reports = [], []
+    for anim in scene.animations:
+        if not any(c.path in TRS for c in anim.channels):
+            out.append(anim)
+            continue
+        reduced, report = compress_clip(scene, anim, max_error, **options)
+        out.append(reduced)
+        reports.append(report)
+    return with_animations(scene, out), reports
+
+
+__all__ = ["ClipReport", "animation_bytes", "compress_animations", "compress_clip", "evaluation_times", "raw_bytes"]
