@@ -38,6 +38,7 @@ COMMANDS = [
     ("convert", "animkit.io.gltf.writer.write_gltf", ["{m}", "{t}/m.glb"], "{m}"),
     ("render", "animkit.render.video.check_output", ["{m}", "-o", "{t}/m.png", "--quiet"], "{m}"),
     ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1"], "{m}"),
+    ("reduce", "animkit.ops.frames.compress_scene", ["{m}", "{t}/r.glb"], "{m}"),
 ]
 
 

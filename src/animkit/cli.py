@@ -205,12 +205,16 @@ CONVERT_PROGRESS_BYTES = 1 << 20  # show a progress bar from 1 MiB of input on
 
 def _convert_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="IN", help="model file (or a Quake 3 player folder)")
-    p.add_argument("output", metavar="OUT", help="output file: .glb (one file) or .gltf (+ .bin and textures)")
+    p.add_argument("output", metavar="OUT", help="output file: .glb (one file), .gltf (+ .bin and textures), "
+                                                 "or .md2 / .md3 (every clip baked at --fps)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     p.add_argument("--max-influences", type=int, choices=[4], default=None,
                    help="keep the strongest 4 joint influences per vertex, renormalised (default: keep all)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show progress (default: on for inputs of 1 MiB or more)")
+    from animkit.cli_reduce import quake_arguments
+
+    quake_arguments(p)
 
 
 def _input_bytes(path: Path) -> int:
@@ -219,7 +223,8 @@ def _input_bytes(path: Path) -> int:
     return path.stat().st_size if path.exists() else 0
 
 
-@command("convert", "convert a model to glTF 2.0 (.glb / .gltf), telling what could not be carried over")
+@command("convert", "convert a model to glTF 2.0 (.glb / .gltf) or bake it to Quake .md2 / .md3, telling what "
+                    "could not be carried over")
 @arguments(_convert_args)
 def cmd_convert(args: argparse.Namespace) -> int:
     import time
@@ -228,8 +233,12 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from animkit.errors import LossyConversionWarning
 
     src, out = Path(args.input), Path(args.output)
+    if out.suffix.lower() in (".md2", ".md3"):
+        from animkit.cli_reduce import run_quake_convert
+
+        return run_quake_convert(args)
     if out.suffix.lower() not in (".glb", ".gltf"):
-        raise UsageError(f"{out}: OUT must end in .glb or .gltf")
+        raise UsageError(f"{out}: OUT must end in .glb or .gltf (glTF), or .md2 / .md3 (Quake)")
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     if not src.exists():

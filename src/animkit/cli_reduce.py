@@ -122,3 +122,56 @@ def print_summary(s: dict[str, Any]) -> None:
     if not clips and not frames:
         print("nothing to reduce: the model has no animation")
 
+
+# -- convert to .md2 / .md3 -------------------------------------------------------------------------
+
+
+def quake_arguments(p: argparse.ArgumentParser) -> None:
+    """The options of ``animkit convert`` that only .md2 / .md3 outputs read."""
+    p.add_argument("--fps", type=float, help=".md2/.md3: frames per second of the bake (default 10 / 15)")
+    p.add_argument("--animation", action="append", help=".md2/.md3: a clip to bake (repeatable; default: all)")
+    p.add_argument("--scale", type=float, default=1.0, help=".md2/.md3: Quake units per scene unit (default 1)")
+    p.add_argument("--tag", action="append", metavar="NODE=NAME",
+                   help=".md3: also write node NODE as tag NAME (nodes named tag_* always are)")
+
+
+def run_quake_convert(args: argparse.Namespace) -> int:
+    """``animkit convert IN out.md2|out.md3``: bake every clip and write the Quake file atomically."""
+    import animkit
+    from animkit.io.atomic import check_target
+
+    src, out = Path(args.input), Path(args.output)
+    check_target(out, args.force)
+    if not src.exists():
+        raise ReduceUsageError(f"{src}: no such file or folder")
+    md3 = out.suffix.lower() == ".md3"
+    fps = args.fps if args.fps is not None else (15.0 if md3 else 10.0)
+    if not fps > 0 or not args.scale > 0:
+        raise ReduceUsageError("--fps and --scale must be positive")
+    scene = animkit.load(src)
+    tags = dict(_tag_option(t) for t in args.tag or [])
+    if md3:
+        from animkit.io.md3_write import save
+
+        baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
+    else:
+        if tags:
+            raise ReduceUsageError("--tag is for .md3 (MD2 has no tags)")
+        from animkit.io.md2_write import save
+
+        baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
+    verts = sum(s.positions.shape[1] for s in baked.surfaces)
+    tris = sum(s.triangles.shape[0] for s in baked.surfaces)
+    clips = ", ".join(f"{name} ({count})" for name, _, count in baked.clips)
+    print(f"wrote {out}: {out.stat().st_size:,} bytes, {baked.num_frames} frames at {fps:g} fps, {verts} vertices, "
+          f"{tris} triangles in {len(baked.surfaces) if md3 else 1} surface(s)"
+          + (f", tags {', '.join(baked.tags)}" if md3 and baked.tags else ""))
+    print(f"clips: {clips}")
+    return 0
+
+
+def _tag_option(text: str) -> tuple[str, str]:
+    node, sep, name = text.partition("=")
+    if not sep or not node or not name:
+        raise ReduceUsageError(f"--tag {text!r}: give NODE=NAME, e.g. RightHand=tag_weapon")
+    return node, name

@@ -18,6 +18,9 @@ displacement from it (``target_names`` = frame names); each clip is an Animation
 with a one-hot ``weights`` channel, LINEAR (Quake 2's lerp) unless
 ``interpolation="STEP"`` (frame animation).  Triangles are reversed to the Scene's
 counter-clockwise front faces (Quake 2 draws clockwise ones).
+
+Writing: ``animkit.io.md2_write`` (``animkit.save(scene, "x.md2", fps=10)``)
+bakes any animated Scene into frames.
 """
 
 from __future__ import annotations
@@ -295,6 +298,13 @@ def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "L
     return to_scene(md2, p, fps, interpolation, clips, skin)
 
 
+def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
+    """Registry entry point: ``animkit.io.md2_write.save`` (bake every clip at ``fps``, default 10)."""
+    from animkit.io.md2_write import save as write
+
+    write(scene, path, **options)
+
+
 def sniff(head: bytes) -> bool:
     return head[:4] == MAGIC
 
@@ -304,6 +314,7 @@ FORMAT = Format(
     extensions=(".md2",),
     sniff=sniff,
     load=load,
+    save=save,
     description="Quake 2 model: vertex-animated frames grouped into named clips",
     options={"fps": "frames per second (10)", "interpolation": "LINEAR (lerp) or STEP (frames)",
              "clips": "[(name, first, count)] instead of grouping by frame names", "skin": "texture to use"},

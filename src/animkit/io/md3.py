@@ -21,6 +21,9 @@ surface (a Mesh whose morph targets are every frame's displacement from frame 0)
 and one child node per tag (translation / rotation keys per frame).  With more
 than one frame there is one Animation ``frames`` playing them all at ``fps``.
 Triangles are reversed to counter-clockwise front faces (Quake 3 culls GL_FRONT).
+
+Writing: ``animkit.io.md3_write`` (``animkit.save(scene, "x.md3", fps=15)``)
+bakes any animated Scene into frames, with tags.
 """
 
 from __future__ import annotations
@@ -375,6 +378,13 @@ def player_animation(scene: Scene, legs: str = "LEGS_IDLE", torso: str = "TORSO_
     return combine(scene, legs, torso)
 
 
+def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
+    """Registry entry point: ``animkit.io.md3_write.save`` (bake every clip at ``fps``, default 15)."""
+    from animkit.io.md3_write import save as write
+
+    write(scene, path, **options)
+
+
 def sniff(head: bytes) -> bool:
     return head[:4] == MAGIC
 
@@ -393,6 +403,7 @@ FORMAT = Format(
     extensions=(".md3",),
     sniff=sniff,
     load=load,
+    save=save,
     accepts_dir=accepts_dir,
     description="Quake 3 model (vertex frames, tags) or a player folder (lower/upper/head + animation.cfg)",
     options={"fps": "rate of a single file's frames (15)", "interpolation": "LINEAR or STEP",
