@@ -58,3 +58,24 @@ def test_compare_on_the_demo_character_agrees_with_the_demo(capsys):
     assert "x the memory of skeletal animation and" in line and "x its CPU time per frame" in line
     with pytest.raises(ValueError, match="no animation"):
         compare_scene(animkit.Scene([animkit.Node("a")]), None)
+
+
+def test_compressed_forms_are_rows_of_the_table(capsys):
+    scene = animkit.demo_character()
+    report = compare_scene(scene, "walk", fps=30.0, repeats=1)
+    mem, red = report["memory_bytes"], report["reduced"]
+    frames = report["num_frames"]
+    kept = red["frames"][1]
+    assert red["frames"][0] == frames == 31 and kept <= frames
+    vertices = report["num_vertices"]
+    # the frames lerp still needs, float32 xyz (and normals) per vertex, plus their times
+    assert mem["explicit_reduced"]["frames"] == kept * vertices * 12 + kept * 8
+    assert mem["explicit_reduced"]["frame_normals"] == kept * vertices * 12
+    assert mem["skeletal_reduced"]["meshes"] == mem["skeletal"]["meshes"]
+    assert mem["skeletal_reduced"]["clip_as_gltf"] < mem["skeletal"]["clip"] / 2  # 16-bit rotations, fewer keys
+    assert red["clip_max_error"] <= red["bound"] and red["frames_max_error"] <= red["bound"]
+    assert red["clip_keys"][1] < red["clip_keys"][0]
+    assert report["time_per_frame_us"]["skeletal_reduced"] > 0 and report["time_per_frame_us"]["explicit_reduced"] > 0
+    assert main(["compare", "--demo", "--animation", "walk", "--repeats", "1"]) == 0
+    out = capsys.readouterr().out
+    assert "skeletal reduced" in out and "explicit reduced" in out and "compressed forms within" in out

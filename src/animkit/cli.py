@@ -375,11 +375,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(f"{report['animation']!r}: {report['duration_s']:.3f} s, {report['num_instances']} mesh instance(s), "
           f"{report['num_vertices']:,} vertices, baked at {report['fps']:g} fps = {report['num_frames']} frames")
     print_table("memory", ["method", "what", "bytes"],
-                [[m, part, f"{n:,}"] for m in ("skeletal", "explicit") for part, n in mem[m].items()])
-    print_table("CPU time per frame (median)", ["method", "what", "us"], [
-        ["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
-        ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
-        ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]])
+                [[m.replace("_", " "), part, f"{n:,}"] for m in mem for part, n in mem[m].items()])
+    rows = [["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
+            ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
+            ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]]
+    if "reduced" in report:
+        from animkit.cli_reduce import compare_rows
+
+        rows += compare_rows(report)
+    print_table("CPU time per frame (median)", ["method", "what", "us"], rows)
     print(f"half-way between frames the explicit frames depart from the skeleton by up to {d['between_frames']:.3g} "
           f"({d['between_frames'] / max(report['diagonal'], 1e-12):.2e} of the model's size)")
     print(f"conclusion: {report['conclusion']['line']}")

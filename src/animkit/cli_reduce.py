@@ -123,6 +123,17 @@ def print_summary(s: dict[str, Any]) -> None:
         print("nothing to reduce: the model has no animation")
 
 
+def compare_rows(report: dict[str, Any]) -> list[list[str]]:
+    """The CPU rows of ``animkit compare`` for the compressed forms, and a line on what they dropped."""
+    us, red = report["time_per_frame_us"], report["reduced"]
+    print(f"compressed forms within {red['bound']:.3g} (0.03 % of the character's size): clip "
+          f"{red['clip_keys'][0]:,} -> {red['clip_keys'][1]:,} keys ({red['clip_ratio_raw']:.2f}:1 over raw float32, "
+          f"max error {red['clip_max_error']:.3g}); frames {red['frames'][0]} -> {red['frames'][1]} "
+          f"(max error {red['frames_max_error']:.3g})")
+    return [["skeletal reduced", "Player.evaluate with the compressed clip", f"{us['skeletal_reduced']:.1f}"],
+            ["explicit reduced", "Player.evaluate of the frames lerp still needs", f"{us['explicit_reduced']:.1f}"]]
+
+
 # -- convert to .md2 / .md3 -------------------------------------------------------------------------
 
 

@@ -176,8 +176,43 @@ def scene_memory(scene: Scene, animation: Animation, frames: list[BakedFrames]) 
     return {"skeletal": skeletal, "explicit": explicit}
 
 
+def reduced_forms(scene: Scene, anim: Animation, baked: Scene, frames: list[BakedFrames],
+                  max_error: float | None = None) -> tuple[dict[str, dict[str, int]], dict[str, Any], Player, Player]:
+    """The compressed forms of both methods under one error bound (default 0.03 % of the character's size).
+
+    skeletal: the clip through ``ops.compress.compress_clip`` (mesh and skins as they were); explicit:
+    the baked frames through ``ops.frames.compress_frames``.  Returns (memory rows, what the
+    reductions did, a Player of each).
+    """
+    from animkit.ops.compress import compress_clip
+    from animkit.ops.frames import compress_frames
+    from animkit.ops.pose_error import ERROR_FRACTION, skeleton_size
+
+    bound = ERROR_FRACTION * skeleton_size(scene, anim) if max_error is None else float(max_error)
+    clip, clip_report = compress_clip(scene, anim, bound, optimal=False, mesh=False)
+    fewer, frame_reports = compress_frames(baked, bound)
+    kept = fewer.animations[0].samplers[0].num_keys
+    memory = scene_memory(scene, clip, frames)
+    skeletal = dict(memory["skeletal"], clip_as_gltf=clip_report.bytes_after)
+    explicit = {"frames": sum(_nbytes(m.morph_targets) for m in fewer.meshes) + kept * 8 * len(fewer.meshes),
+                "frame_normals": sum(_nbytes(m.morph_normals) for m in fewer.meshes),
+                "static": memory["explicit"]["static"]}
+    explicit["total"] = sum(explicit.values())
+    info = {"bound": bound, "clip_keys": [clip_report.keys_before, clip_report.keys_after],
+            "clip_ratio_raw": clip_report.ratio, "clip_max_error": clip_report.max_error,
+            "frames": [frame_reports[0].frames_before if frame_reports else 0, kept],
+            "frames_max_error": max((r.max_error for r in frame_reports), default=0.0)}
+    players = Player(with_clip(scene, clip), clip), Player(fewer, fewer.animations[0])
+    return {"skeletal_reduced": skeletal, "explicit_reduced": explicit}, info, *players
+
+
+def with_clip(scene: Scene, clip: Animation) -> Scene:
+    """``scene`` (nodes, meshes, skins shared) playing ``clip`` only."""
+    return Scene(scene.nodes, scene.meshes, scene.skins, [clip], scene.materials, scene.name, scene.source_format)
+
+
 def compare_scene(scene: Scene, animation: Animation | str | int | None = None, fps: float = 30.0,
-                  repeats: int = 5, max_times: int = 32) -> dict[str, Any]:
+                  repeats: int = 5, max_times: int = 32, reduced: bool = True) -> dict[str, Any]:
     """The study's comparison on any animated scene: bake every mesh instance at ``fps``,
     then measure agreement, memory and median CPU time per frame of both methods.
 
@@ -187,7 +222,9 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     ``between_frames``: skeletal vs frame lerp half-way between frames),
     ``memory_bytes``, ``time_per_frame_us`` (``skeletal``: ``Player.evaluate`` of the scene;
     ``explicit``: ``Player.evaluate`` of the baked scene; ``explicit_frame_lerp``: interval
-    search + bare frame lerp of every instance) and ``conclusion`` (see ``conclusion``).
+    search + bare frame lerp of every instance) and ``conclusion`` (see ``conclusion``).  With
+    ``reduced``, the compressed form of each method (``reduced_forms``) gets its memory and time
+    rows too (``skeletal_reduced``, ``explicit_reduced``) and ``reduced`` says what was dropped.
     """
     from animkit.anim.evaluate import resolve_animation
     from animkit.ops.bake import bake, frame_times, sample_instances
@@ -224,9 +261,15 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
             frame_lerp(f.positions, int(i0[0]), int(i1[0]), float(alpha[0]), out=buf)
 
     ts = mid.tolist()
-    sec = median_times({"skeletal": (skeletal.evaluate, ts), "explicit": (explicit.evaluate, ts),
-                        "explicit_frame_lerp": (lerp_all, ts)}, repeats)
+    jobs: dict[str, Job] = {"skeletal": (skeletal.evaluate, ts), "explicit": (explicit.evaluate, ts),
+                            "explicit_frame_lerp": (lerp_all, ts)}
     memory = scene_memory(scene, anim, frames)
+    extra: dict[str, Any] = {}
+    if reduced:
+        rows, extra["reduced"], small_skeletal, small_explicit = reduced_forms(scene, anim, baked, frames)
+        memory.update(rows)
+        jobs.update(skeletal_reduced=(small_skeletal.evaluate, ts), explicit_reduced=(small_explicit.evaluate, ts))
+    sec = median_times(jobs, repeats)
     us = {k: v * 1e6 for k, v in sec.items()}
     return {
         "animation": anim.name, "duration_s": anim.duration, "fps": float(fps), "num_frames": int(times.size),
@@ -236,4 +279,5 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
         "memory_bytes": memory,
         "time_per_frame_us": us,
         "conclusion": conclusion({k: memory[k]["total"] for k in ("skeletal", "explicit")}, us),
+        **extra,
     }
