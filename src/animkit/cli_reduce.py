@@ -91,34 +91,31 @@ def _plain(obj: Any) -> Any:
     raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
 
 
-def _pct(x: float, size: float) -> str:
-    return f"{x:.4g} ({100 * x / size:.4f} %)"
-
-
 def print_summary(s: dict[str, Any]) -> None:
     from animkit.cli import print_table
 
-    print(f"wrote {s['output']}: {s['bytes_written']:,} bytes; bound {_pct(s['max_error'], s['size'])} of the size "
-          f"{s['size']:.4g}")
+    size = s["size"]
+    print(f"wrote {s['output']}: {s['bytes_written']:,} bytes; error bound {s['max_error']:.4g} "
+          f"({100 * s['max_error'] / size:.4f} % of the size {size:.4g})")
     clips = s["clips"]
     if clips:
-        print_table("skeletal clips", ["name", "keys", "raw bytes", "glTF before", "glTF after", "ratio",
-                                       "max error", "p99 error", "RDP keys", "optimal keys", "gap"],
+        print_table("skeletal clips", ["name", "keys", "raw float32 B", "glTF B", "ratio", "max / p99 error %",
+                                       "RDP / optimal keys"],
                     [[c["name"], f"{c['keys_before']:,} -> {c['keys_after']:,}", f"{c['raw_bytes']:,}",
-                      f"{c['bytes_before']:,}", f"{c['bytes_after']:,}", f"{c['ratio']:.2f}:1",
-                      _pct(c["max_error"], c["size"]), _pct(c["p99_error"], c["size"]), f"{c['keys_rdp']:,}",
-                      "-" if c["keys_optimal"] is None else f"{c['keys_optimal']:,}",
-                      "-" if c["gap_to_optimal"] is None else f"{100 * c['gap_to_optimal']:+.1f} %"]
+                      f"{c['bytes_before']:,} -> {c['bytes_after']:,}", f"{c['ratio']:.2f}:1",
+                      f"{100 * c['max_error'] / c['size']:.4f} / {100 * c['p99_error'] / c['size']:.4f}",
+                      f"{c['keys_rdp']:,} / -" if c["keys_optimal"] is None else
+                      f"{c['keys_rdp']:,} / {c['keys_optimal']:,} ({100 * c['gap_to_optimal']:+.1f} %)"]
                      for c in clips])
         for c in clips:
             if c["mesh_error"]:
                 print(f"  {c['name']}: mesh vertices move up to {c['mesh_error'][0]:.4g} (p99 {c['mesh_error'][1]:.4g})")
     frames = s["frames"]
     if frames:
-        print_table("vertex animation (stored frames)", ["mesh", "frames", "bytes before", "bytes after", "ratio",
-                                                         "max error"],
-                    [[f["mesh"], f"{f['frames_before']} -> {f['frames_after']}", f"{f['bytes_before']:,}",
-                      f"{f['bytes_after']:,}", f"{f['ratio']:.2f}:1", f"{f['max_error']:.4g}"] for f in frames])
+        print_table("vertex animation (stored frames)", ["mesh", "frames", "bytes", "ratio", "max error"],
+                    [[f["mesh"], f"{f['frames_before']} -> {f['frames_after']}",
+                      f"{f['bytes_before']:,} -> {f['bytes_after']:,}", f"{f['ratio']:.2f}:1",
+                      f"{f['max_error']:.4g}"] for f in frames])
     if not clips and not frames:
         print("nothing to reduce: the model has no animation")
 

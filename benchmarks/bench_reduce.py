@@ -1,0 +1,113 @@
+"""Keyframe compression: time per clip and bytes per second of animation, before and after.
+
+    python benchmarks/bench_reduce.py [--corpus ../shared/corpus] [--out benchmarks/results/reduce.json]
+                                      [--curve] [--repeats 1]
+
+Skeletal clips (CMU motion capture, the .x characters, the demo character) go through
+``ops.compress.compress_clip`` at its default bound (0.03 % of the skeleton's size); vertex
+animation (sydney.md2, the baked demo walk) through ``ops.frames.compress_frames``.  Per clip:
+wall and CPU seconds of the reduction (median of ``--repeats``; the machine is shared, so CPU
+seconds are the steadier figure), keys, bytes per second of animation as raw float32 keys, as
+glTF before and after, the ratio, the max / p99 error as a fraction of the size, and RDP's keys
+against the exact optimum.  ``--curve`` adds the ratio of 01_01.bvh at looser bounds (the
+optimum skipped there: it is the slow part when segments get long).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import animkit
+from _common import corpus, machine
+from animkit.ops.bake import bake
+from animkit.ops.compress import compress_clip
+from animkit.ops.frames import compress_frames
+from animkit.ops.pose_error import ERROR_FRACTION, skeleton_size
+
+CLIPS = [("assimp/BVH/01_01.bvh", None), ("assimp/BVH/Boxing_Toes.bvh", None),
+         ("assimp/X/Testwuson.X", "Wuson_Walk"), ("assimp/X/BCN_Epileptic.X", None)]
+
+
+def timed(fn: Any, repeats: int) -> tuple[Any, dict[str, float]]:
+    """fn()'s last result and the median wall / CPU seconds over ``repeats`` calls."""
+    wall, cpu, out = [], [], None
+    for _ in range(repeats):
+        w, c = time.perf_counter(), time.process_time()
+        out = fn()
+        wall.append(time.perf_counter() - w)
+        cpu.append(time.process_time() - c)
+    return out, {"wall_s": float(np.median(wall)), "cpu_s": float(np.median(cpu))}
+
+
+def clip_row(scene: animkit.Scene, anim: animkit.Animation, repeats: int, **options: Any) -> dict[str, Any]:
+    (_, report), seconds = timed(lambda: compress_clip(scene, anim, **options), repeats)
+    duration = max(anim.duration, 1e-9)
+    return {
+        **seconds, "duration_s": anim.duration, "keys": [report.keys_before, report.keys_after],
+        "bytes_per_second": {"raw_float32": report.raw_bytes / duration, "gltf_before": report.bytes_before / duration,
+                             "gltf_after": report.bytes_after / duration},
+        "ratio_raw": report.ratio, "ratio_acl_qvv": report.ratio_qvv,
+        "max_error_fraction": report.max_error / report.size, "p99_error_fraction": report.p99_error / report.size,
+        "keys_rdp": report.keys_rdp, "keys_optimal": report.keys_optimal, "gap_to_optimal": report.gap_to_optimal,
+        "tracks_dense": report.tracks_dense, "tracks": report.tracks, "evaluations": report.evaluations,
+    }
+
+
+def frames_row(scene: animkit.Scene, bound: float, repeats: int) -> dict[str, Any]:
+    (_, reports), seconds = timed(lambda: compress_frames(scene, bound), repeats)
+    duration = max(max(a.duration for a in scene.animations), 1e-9)
+    before, after = sum(r.bytes_before for r in reports), sum(r.bytes_after for r in reports)
+    return {**seconds, "bound_fraction": bound / skeleton_size(scene, scene.animation()),
+            "frames": [sum(r.frames_before for r in reports), sum(r.frames_after for r in reports)],
+            "bytes_per_second": {"before": before / duration, "after": after / duration},
+            "ratio": before / max(after, 1), "max_error": max(r.max_error for r in reports)}
+
+
+def main(argv: list[str] | None = None) -> dict[str, Any]:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--corpus", default=str(corpus()))
+    parser.add_argument("--out", help="write the JSON report here too")
+    parser.add_argument("--repeats", type=int, default=1)
+    parser.add_argument("--curve", action="store_true", help="01_01.bvh at looser bounds as well")
+    args = parser.parse_args(argv)
+    root = Path(args.corpus)
+    report: dict[str, Any] = {"machine": machine(), "skeletal": {}, "frames": {}}
+    warnings.simplefilter("ignore")
+    for rel, name in CLIPS:
+        scene = animkit.load(root / rel)
+        anim = scene.animation(name)
+        report["skeletal"][f"{Path(rel).name}:{anim.name}"] = clip_row(scene, anim, args.repeats)
+    demo = animkit.demo_character()
+    for anim in demo.animations:
+        report["skeletal"][f"demo:{anim.name}"] = clip_row(demo, anim, args.repeats)
+    sydney = animkit.load(root / "assimp" / "MD2" / "sydney.md2")
+    for fraction in (ERROR_FRACTION, 0.01):
+        row = frames_row(sydney, fraction * skeleton_size(sydney), args.repeats)
+        report["frames"][f"sydney.md2 at {100 * fraction:g} %"] = row
+    walk = bake(demo, "walk", fps=30)
+    for fraction in (ERROR_FRACTION, 3e-3):
+        report["frames"][f"demo walk baked at 30 fps, {100 * fraction:g} %"] = \
+            frames_row(walk, fraction * skeleton_size(demo), args.repeats)
+    if args.curve:
+        scene = animkit.load(root / "assimp" / "BVH" / "01_01.bvh")
+        size = skeleton_size(scene, scene.animations[0])
+        report["curve_01_01"] = {f"{100 * f:g} %": clip_row(scene, scene.animations[0], 1, max_error=f * size,
+                                                           optimal=False)
+                                 for f in (1e-3, 3e-3, 1e-2, 3e-2)}
+    text = json.dumps(report, indent=2)
+    print(text)
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_text(text + "\n")
+    return report
+
+
+if __name__ == "__main__":
+    main()
