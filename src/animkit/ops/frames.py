@@ -6,7 +6,7 @@ k shows frame ``frames[k]``, LINEAR lerps the two frames in play (STEP holds
 one).  ``compress_frames`` drops the keys whose frame the lerp of the kept
 neighbours reproduces within ``max_error`` at every vertex, in object space (the
 vertex displacement times the largest stretch of the mesh node's world matrix),
-with Ramer-Douglas-Peucker over keys (``reduce._keep``); a frame no clip
+with Ramer-Douglas-Peucker over keys (``reduce.keep_by_error``); a frame no clip
 still shows is removed from the mesh (targets, normals and names), and the
 clips' frame indices are renumbered.  Checking at the original key times is
 enough for LINEAR: between two original keys both the original and the
@@ -29,7 +29,7 @@ import numpy as np
 
 from animkit.anim.pose import PosePlan
 from animkit.ops.pose_error import ERROR_FRACTION, skeleton_size
-from animkit.ops.reduce import _alpha, _keep
+from animkit.ops.reduce import keep_by_error, segment_alpha
 from animkit.scene.model import Animation, Mesh, Sampler, Scene
 
 
@@ -85,7 +85,7 @@ def frame_errors(frames_pos: list[np.ndarray], frames: np.ndarray, times: np.nda
 
     frames_pos : (M, V, 3) float32 absolute frame positions per driven mesh (already scaled to object space).
     """
-    alpha = np.zeros(times.shape[0]) if step else _alpha(times, left, right)
+    alpha = np.zeros(times.shape[0]) if step else segment_alpha(times, left, right)
     worst = np.zeros(times.shape[0])
     for pos in frames_pos:
         a, b, k = pos[frames[left]], pos[frames[right]], pos[frames]
@@ -164,7 +164,7 @@ def _keep_frames(scene: Scene, group: list[int], samplers: list[tuple[int, int]]
         def errors(left: np.ndarray, right: np.ndarray, st: bool, smp: Sampler = smp, pos: list = pos) -> np.ndarray:
             return frame_errors(pos, smp.frames, smp.times, left, right, st)
 
-        mask = _keep(smp.num_keys, errors, bound, step) if smp.num_keys > 2 else np.ones(smp.num_keys, bool)
+        mask = keep_by_error(smp.num_keys, errors, bound, step) if smp.num_keys > 2 else np.ones(smp.num_keys, bool)
         left, right = _neighbours(mask, step)
         out[(a, s)] = (mask, float(errors(left, right, step).max(initial=0.0)))
     return out

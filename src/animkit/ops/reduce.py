@@ -38,7 +38,7 @@ class ReductionReport:
         return self.keys_after / self.keys_before if self.keys_before else 1.0
 
 
-def _alpha(times: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+def segment_alpha(times: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
     """(K,) position of every key inside its kept segment [times[left], times[right]] (0 when empty)."""
     span = times[right] - times[left]
     return np.where(span > 0, (times - times[left]) / np.where(span > 0, span, 1.0), 0.0)
@@ -68,7 +68,7 @@ def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.n
     if step:
         approx = values[left]
     else:
-        alpha = _alpha(times, left, right)
+        alpha = segment_alpha(times, left, right)
         if rotation:
             approx = slerp(values[left], values[right], alpha)
         else:
@@ -87,7 +87,7 @@ def _one_hot_errors(times: np.ndarray, frames: np.ndarray, left: np.ndarray, rig
     arithmetic as the dense form (v_l + (v_r - v_l) a - v_k), so the numbers match.
     """
     fl, fr, fk = frames[left], frames[right], frames
-    a = np.zeros(times.shape[0]) if step else _alpha(times, left, right)
+    a = np.zeros(times.shape[0]) if step else segment_alpha(times, left, right)
 
     def diff(p: np.ndarray) -> np.ndarray:
         vl, vr, vk = (fl == p).astype(np.float64), (fr == p).astype(np.float64), (fk == p).astype(np.float64)
@@ -111,7 +111,7 @@ def keep_mask(times: np.ndarray, values: np.ndarray, tolerance: float, rotation:
     """
     times = np.asarray(times, dtype=np.float64)
     values = np.asarray(values, dtype=np.float64)
-    return _keep(times.shape[0], lambda lo, hi, st: _errors(times, values, lo, hi, rotation, st, componentwise),
+    return keep_by_error(times.shape[0], lambda lo, hi, st: _errors(times, values, lo, hi, rotation, st, componentwise),
                  tolerance, step)
 
 
@@ -120,12 +120,16 @@ def one_hot_keep_mask(times: np.ndarray, frames: np.ndarray, tolerance: float, s
     """``keep_mask`` of one-hot weights given as the (K,) target of each key (``Sampler.frames``)."""
     times = np.asarray(times, dtype=np.float64)
     frames = np.asarray(frames)
-    return _keep(times.shape[0], lambda lo, hi, st: _one_hot_errors(times, frames, lo, hi, st, componentwise),
+    return keep_by_error(times.shape[0], lambda lo, hi, st: _one_hot_errors(times, frames, lo, hi, st, componentwise),
                  tolerance, step)
 
 
-def _keep(k: int, errors: ErrorFn, tolerance: float, step: bool) -> np.ndarray:
-    """The reduction loop over K keys, given the error of every key for kept neighbours (left, right)."""
+def keep_by_error(k: int, errors: ErrorFn, tolerance: float, step: bool) -> np.ndarray:
+    """(K,) bool: the RDP loop over K keys (STEP: a new key where the held value is off), any error measure.
+
+    ``errors(left, right, step)`` gives the (K,) error of every key rebuilt from the
+    kept keys left[k] .. right[k] around it (``ops.frames`` passes vertex distances).
+    """
     keep = np.zeros(k, dtype=bool)
     if k == 0:
         return keep
