@@ -40,6 +40,7 @@ COMMANDS = [
     ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1"], "{m}"),
     ("formats", "animkit.io.registry.describe_formats", [], "no model"),
     ("retarget", "animkit.ops.retarget.retarget", ["{m}", "--demo", "{t}/r.glb"], "{m}"),
+    ("reduce", "animkit.ops.frames.compress_scene", ["{m}", "{t}/r.glb"], "{m}"),
 ]
 
 

@@ -331,13 +331,18 @@ CONVERT_PROGRESS_BYTES = 1 << 20  # show a progress bar from 1 MiB of input on
 
 def _convert_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("input", metavar="IN", help="model file (or a Quake 3 player folder)")
-    p.add_argument("output", metavar="OUT", help="output file: .glb (one file) or .gltf (+ .bin and textures)")
+    p.add_argument("output", metavar="OUT", help="output file: .glb (one file), .gltf (+ .bin and textures), "
+                                                 "or .md2 / .md3 (every clip baked at --fps)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     p.add_argument("--max-influences", type=int, choices=[4], default=None,
                    help="keep the strongest 4 joint influences per vertex, renormalised (default: keep all)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show progress (default: on for inputs of 1 MiB or more)")
     add_load_options(p)
+
+    from animkit.cli_reduce import quake_arguments
+
+    quake_arguments(p)
 
 
 def _input_bytes(path: Path) -> int:
@@ -346,7 +351,8 @@ def _input_bytes(path: Path) -> int:
     return path.stat().st_size if path.exists() else 0
 
 
-@command("convert", "convert a model to glTF 2.0 (.glb / .gltf), telling what could not be carried over")
+@command("convert", "convert a model to glTF 2.0 (.glb / .gltf) or bake it to Quake .md2 / .md3, telling what "
+                    "could not be carried over")
 @arguments(_convert_args)
 def cmd_convert(args: argparse.Namespace) -> int:
     import time
@@ -355,8 +361,12 @@ def cmd_convert(args: argparse.Namespace) -> int:
     from animkit.errors import LossyConversionWarning
 
     src, out = Path(args.input), Path(args.output)
+    if out.suffix.lower() in (".md2", ".md3"):
+        from animkit.cli_reduce import run_quake_convert
+
+        return run_quake_convert(args)
     if out.suffix.lower() not in (".glb", ".gltf"):
-        raise UsageError(f"{out}: OUT must end in .glb or .gltf")
+        raise UsageError(f"{out}: OUT must end in .glb or .gltf (glTF), or .md2 / .md3 (Quake)")
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     if not src.exists():
@@ -496,11 +506,15 @@ def cmd_compare(args: argparse.Namespace) -> int:
     print(f"{report['animation']!r}: {report['duration_s']:.3f} s, {report['num_instances']} mesh instance(s), "
           f"{report['num_vertices']:,} vertices, baked at {report['fps']:g} fps = {report['num_frames']} frames")
     print_table("memory", ["method", "what", "bytes"],
-                [[m, part, f"{n:,}"] for m in ("skeletal", "explicit") for part, n in mem[m].items()])
-    print_table("CPU time per frame (median)", ["method", "what", "us"], [
-        ["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
-        ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
-        ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]])
+                [[m.replace("_", " "), part, f"{n:,}"] for m in mem for part, n in mem[m].items()])
+    rows = [["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
+            ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
+            ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]]
+    if "reduced" in report:
+        from animkit.cli_reduce import compare_rows
+
+        rows += compare_rows(report)
+    print_table("CPU time per frame (median)", ["method", "what", "us"], rows)
     print(f"half-way between frames the explicit frames depart from the skeleton by up to {d['between_frames']:.3g} "
           f"({d['between_frames'] / max(report['diagonal'], 1e-12):.2e} of the model's size)")
     print(f"conclusion: {report['conclusion']['line']}")
@@ -580,6 +594,21 @@ def cmd_retarget(args: argparse.Namespace) -> int:
     print(f"wrote {out}: {clip.name!r}, {clip.duration:.2f} s, {clip.samplers[0].num_keys} keys, "
           f"{len(info['joint_map'])} joints mapped, root scale {info['scale']:.4g}")
     return 0
+# -- reduce -------------------------------------------------------------------------------------
+
+
+def _reduce_args(p: argparse.ArgumentParser) -> None:
+    from animkit.cli_reduce import reduce_arguments
+
+    reduce_arguments(p)
+
+
+@command("reduce", "compress every clip under one error bound (virtual vertices through the hierarchy) to glTF")
+@arguments(_reduce_args)
+def cmd_reduce(args: argparse.Namespace) -> int:
+    from animkit.cli_reduce import run_reduce
+
+    return run_reduce(args)
 
 
 # -- main ---------------------------------------------------------------------------------------

@@ -20,10 +20,13 @@ from __future__ import annotations
 
 import contextlib
 import os
+import shutil
 import tempfile
 from collections.abc import Iterator
 from pathlib import Path
 from types import TracebackType
+
+from animkit.errors import OutputExistsError
 
 
 class Outputs:
@@ -38,7 +41,7 @@ class Outputs:
         """``target`` as a Path, refused when it exists and ``overwrite`` is off."""
         path = Path(target)
         if not self.overwrite and (path.exists() or path.is_symlink()):
-            raise FileExistsError(f"{path} exists; pass --force to overwrite it")
+            raise OutputExistsError(f"{path} exists; pass --force to overwrite it")
         if any(t == path for _, t in self._pending):
             raise ValueError(f"{path} is written twice by one command")
         return path
@@ -88,3 +91,46 @@ def atomic_file(target: str | os.PathLike[str], overwrite: bool = False) -> Iter
     """One file written atomically: yields the temporary path to write; renamed into place on success."""
     with Outputs(overwrite) as out:
         yield out.reserve(target)
+
+
+def check_target(path: Path, force: bool) -> None:
+    """Refuse an existing ``path`` (OutputExistsError) unless ``force``, and a missing folder."""
+    if path.exists() and not force:
+        raise OutputExistsError(f"{path} exists; pass --force to overwrite it")
+    if not path.parent.is_dir():
+        raise FileNotFoundError(f"{path.parent}: no such folder for the output")
+
+
+def atomic_bytes(path: str | os.PathLike[str], data: bytes, force: bool = False) -> Path:
+    """Write ``data`` to ``path`` atomically (``Outputs``); returns the path."""
+    path = Path(path)
+    with atomic_file(path, overwrite=force) as tmp:
+        with open(tmp, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+    return path
+
+
+@contextlib.contextmanager
+def atomic_folder(path: str | os.PathLike[str], force: bool = False) -> Iterator[Path]:
+    """Yield a temporary folder beside ``path``: write ``folder / path.name`` (and any sibling files) there.
+
+    On success every file is moved next to ``path`` (existing ones only with ``force``), ``path``
+    itself last; on error, KeyboardInterrupt included, the folder and all in it are removed.
+    """
+    path = Path(path)
+    check_target(path, force)
+    tmp = Path(tempfile.mkdtemp(prefix=f".{path.name}.", suffix=".part", dir=path.parent))
+    try:
+        yield tmp
+        made = sorted((p for p in tmp.rglob("*") if p.is_file()), key=lambda p: p.relative_to(tmp) == Path(path.name))
+        targets = [path.parent / p.relative_to(tmp) for p in made]
+        for target in targets:
+            if target != path and target.exists() and not force:
+                raise OutputExistsError(f"{target} exists; pass --force to overwrite it")
+        for p, target in zip(made, targets, strict=True):
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(p, target)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)

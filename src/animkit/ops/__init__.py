@@ -1,6 +1,7 @@
 """Offline Scene -> Scene operations.  Each is called explicitly and says what it drops."""
 
 from animkit.ops.bake import BakedFrames, bake, bake_frames, frame_times, sample_instances
+from animkit.ops.compress import ClipReport, compress_animations, compress_clip
 from animkit.ops.humanoid import auto_joint_map, humanoid_roles
 from animkit.ops.normals import compute_normals
 from animkit.ops.reduce import ReductionReport, reduce_animation, reduce_sampler
@@ -17,6 +18,7 @@ from animkit.ops.weights import (
 
 __all__ = [
     "BakedFrames",
+    "ClipReport",
     "ReductionReport",
     "SliceReport",
     "apply_auto_weights",
@@ -26,6 +28,8 @@ __all__ = [
     "bake_frames",
     "bone_radii",
     "bone_segments",
+    "compress_animations",
+    "compress_clip",
     "compute_normals",
     "frame_times",
     "humanoid_roles",

@@ -13,7 +13,8 @@ Written so that the Khronos validator reports no errors and no warnings:
   displacements) with ``extras.targetNames``;
 - skins with inverse bind matrices; animations with STEP / LINEAR / CUBICSPLINE
   samplers (an interpolation glTF lacks, e.g. TCB, is converted with
-  ``animkit.anim.tcb`` when present, else resampled as dense LINEAR);
+  ``animkit.anim.tcb`` when present, else resampled as dense LINEAR), rotations
+  optionally as normalised 16-bit integers (``quantize_rotations``);
 - materials: base colour factor and texture (embedded in .glb, copied next to a
   .gltf; TGA / BMP / PCX / anything not PNG or JPEG converted to PNG with Pillow).
 
@@ -327,7 +328,8 @@ def build(scene: Scene, path: Path, binary: bool, options: dict[str, Any],
 
 def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int | None = None,
                resample_rate: float = 60.0, source: str | os.PathLike[str] | None = None,
-               progress: Progress | None = None, overwrite: bool = True) -> ExportReport:
+               progress: Progress | None = None, overwrite: bool = True,
+               quantize_rotations: bool | None = None) -> ExportReport:
     """Write ``scene`` as .glb (one binary file) or .gltf (+ .bin and textures beside it).
 
     max_influences : None keeps every joint influence (extra JOINTS_n / WEIGHTS_n
@@ -338,6 +340,9 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
     its .bin and its textures are written as one unit (``animkit.io.atomic.Outputs``:
     temporaries renamed into place at the end, removed on any error or Ctrl-C);
     ``overwrite=False`` refuses, before writing anything, when any of them exists.
+    quantize_rotations : LINEAR / STEP rotation outputs as normalised 16-bit
+    integers (True), float32 (False), or as each clip says (None: its
+    ``extras["quantized_rotations"]``, set by ``animkit.ops.compress``).
     """
     import pygltflib
 
@@ -351,7 +356,8 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
         if not binary and not overwrite:
             outputs.check(path.parent / (path.stem + ".bin"))  # refused before any texture is written
         options = {"max_influences": max_influences, "resample_rate": resample_rate,
-                   "source": None if source is None else Path(source), "outputs": outputs}
+                   "source": None if source is None else Path(source), "outputs": outputs,
+                   "quantize_rotations": quantize_rotations}
         gltf, blob, report = build(scene, path, binary, options, progress)
         if progress:
             progress("writing", 0, 1)
