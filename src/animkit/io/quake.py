@@ -273,7 +273,8 @@ def q3_lerp_tag(origin0: np.ndarray, axes0: np.ndarray, origin1: np.ndarray, axe
     f = np.asarray(frac, dtype=np.float64)
     origin = (1.0 - f[..., None]) * origin0 + f[..., None] * origin1
     axes = (1.0 - f[..., None, None]) * axes0 + f[..., None, None] * axes1
-    axes = axes / np.linalg.norm(axes, axis=-1, keepdims=True)
+    norms = np.linalg.norm(axes, axis=-1, keepdims=True)
+    np.divide(axes, norms, out=axes, where=norms > 0)  # as VectorNormalize: a zero row stays zero (not NaN)
     return origin, axes
 
 
