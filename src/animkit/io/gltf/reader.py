@@ -39,6 +39,7 @@ from animkit.io.gltf.materials import read_material
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
+from animkit.scene.validate import QUAT_TOL
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -176,6 +177,18 @@ class Reader:
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
 
+    def unit_scale(self, q: np.ndarray, what: str) -> np.ndarray | None:
+        """1 / length of each (..., 4) rotation quaternion when any is off unit length (glTF requires unit
+        rotations; exporters round), else None; a zero quaternion is no rotation at all: FormatError."""
+        norms = np.linalg.norm(np.asarray(q, np.float64), axis=-1, keepdims=True)
+        if np.any(norms == 0):
+            raise FormatError(f"{what} has a zero-length rotation quaternion", self.path)
+        off = np.abs(norms - 1.0) > QUAT_TOL
+        if not off.any():
+            return None
+        self.warn(f"{what}: {int(off.sum())} rotation(s) not of unit length; normalised")
+        return 1.0 / norms
+
     # -- meshes ---------------------------------------------------------------------------------
 
     def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
@@ -304,6 +317,9 @@ class Reader:
                     if len(value) != size:
                         raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
                     setattr(node, attr, np.asarray(value, np.float64))
+        scale = self.unit_scale(node.rotation, f"node {i}")
+        if scale is not None:
+            node.rotation = node.rotation * scale
         if isinstance(gn.extras, dict) and gn.extras:
             node.extras = dict(gn.extras)
         return node
@@ -364,9 +380,15 @@ class Reader:
             if times.size and np.any(np.diff(times.astype(np.float64)) <= 0):
                 raise FormatError(f"animation {a} sampler {ch.sampler} times are not strictly increasing", self.path)
             try:
-                anim.samplers.append(read_sampler(times, output, mode, target.path))
+                smp = read_sampler(times, output, mode, target.path)
             except ValueError as exc:
                 raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
+            scale = self.unit_scale(smp.values, f"animation {a} sampler {ch.sampler}") if target.path == "rotation" else None
+            if scale is not None:  # tangents scale with their key, so the curve keeps its shape
+                for attr in ("values", "in_tangents", "out_tangents"):
+                    if getattr(smp, attr) is not None:
+                        setattr(smp, attr, (getattr(smp, attr) * scale).astype(np.float32))
+            anim.samplers.append(smp)
             for node in [target.node] + (self.extra_nodes.get(target.node, []) if target.path == "weights" else []):
                 anim.channels.append(Channel(len(anim.samplers) - 1, node, target.path))
         return anim
