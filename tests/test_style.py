@@ -20,7 +20,7 @@ def test_ruff_is_clean():
         ruff = [shutil.which("ruff")]
     else:
         pytest.skip("ruff is not installed (bash tools/install-test-deps.sh)")
-    proc = subprocess.run([*ruff, "check", "src", "tests", "benchmarks"], cwd=REPO, capture_output=True, text=True)
+    proc = subprocess.run([*ruff, "check", "src", "tests", "benchmarks", "fuzz"], cwd=REPO, capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-4000:]
 
 

@@ -1,0 +1,95 @@
+"""The fuzz harnesses (fuzz/): seeds that load, inputs cut into parts, and a short bounded run of every harness.
+
+The short run is CI's slice of the standing campaign (``python -m fuzz run --seconds N`` runs the long
+ones): each harness fuzzes for about two seconds and must find nothing -- no exception but FormatError
+(or UnsupportedFeatureError for a well-formed file asking for what animkit does not read), no invalid
+Scene, no input over 2 s or over the memory bound.
+"""
+
+from __future__ import annotations
+
+import os
+import sys
+import time
+
+import pytest
+
+from helpers import REPO
+
+if str(REPO) not in sys.path:
+    sys.path.insert(0, str(REPO))
+
+from fuzz.seeds import write_seeds  # noqa: E402
+from fuzz.targets import PART_SEPARATOR, TARGETS, check, split_parts, x_compressed_file  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def seeds(tmp_path_factory):
+    folder = tmp_path_factory.mktemp("seeds")
+    counts = write_seeds(folder)
+    return folder, counts
+
+
+def test_every_target_has_seeds_and_every_seed_loads(seeds, tmp_path):
+    folder, counts = seeds
+    assert set(counts) == set(TARGETS)
+    for name, target in TARGETS.items():
+        files = sorted((folder / name).iterdir())
+        assert files and all(len(f.read_bytes()) <= target.max_len for f in files), name
+        assert [check(target, f.read_bytes(), tmp_path) for f in files] == ["loaded"] * len(files), name
+        assert (folder / f"{name}.dict").read_text().count("\n") >= 1
+
+
+def test_parts_and_compressed_forms():
+    assert split_parts(b"a" + PART_SEPARATOR + b"b", 4) == [b"a", b"b", b"", b""]
+    assert split_parts(PART_SEPARATOR.join([b"1", b"2", b"3"]), 2) == [b"1", b"2" + PART_SEPARATOR + b"3"]
+    assert x_compressed_file(b"\x01xof 0303tzip0032") == b"xof 0303tzip0032"
+    assert x_compressed_file(b"\x02Frame A { }")[:16] == b"xof 0303bzip0032"
+    assert x_compressed_file(b"") == b""
+
+
+def test_findings_slow_inputs_and_counts_are_recorded(tmp_path, monkeypatch):
+    """The harness's own checks, without atheris: an exception, a load past the CPU limit, the stats file."""
+    import fuzz.harness as harness
+    import fuzz.targets as targets
+
+    campaign = harness.Campaign("bvh", tmp_path)
+    campaign.one(b"HIERARCHY\nROOT")
+    assert campaign.counts == {"execs": 1, "loaded": 0, "error": 1, "unsupported": 0, "findings": 0}
+
+    def broken(target, data, folder):
+        raise targets.Finding("IndexError: boom") from IndexError("boom")
+
+    def spin(target, data, folder):
+        while True:
+            time.sleep(0)
+
+    old = harness.signal.signal(harness.signal.SIGPROF, harness._cpu_limit)
+    monkeypatch.setattr(harness, "CPU_LIMIT_S", 0.2)
+    try:
+        for fake in (broken, broken, spin):
+            monkeypatch.setattr(targets, "check", fake)
+            campaign.one(b"data")
+    finally:
+        harness.signal.signal(harness.signal.SIGPROF, old)
+    campaign.flush()
+    folders = sorted(p for p in (tmp_path / "findings" / "bvh").iterdir())
+    texts = sorted((p / "finding.txt").read_text().splitlines()[0] for p in folders)
+    assert texts == ["IndexError@IndexError: boom", "slow"]
+    assert all((p / "input").read_bytes() == b"data" for p in folders)
+    stats = (tmp_path / "stats" / "bvh.json").read_text()
+    assert '"findings": 3' in stats and '"execs": 4' in stats
+
+
+def test_every_harness_runs_briefly_and_finds_nothing(tmp_path):
+    pytest.importorskip("atheris", reason="atheris is not installed (pip install atheris; it is in the test extra)")
+    from fuzz.run import run
+
+    seconds = int(os.environ.get("ANIMKIT_FUZZ_SECONDS", 2))
+    # libFuzzer's timeout is wall-clock time, which a busy CI machine overruns; the harness holds the 2 s of CPU
+    results = run(list(TARGETS), seconds=seconds, jobs=2, work=tmp_path, timeout=30)
+    for r in results:
+        assert r.execs > 0, f"{r.target} did not run: {r.stops}"
+        assert r.cov > 0 and r.ft > 0, r.target
+        assert not r.stops, f"{r.target}: {r.stops}"
+        assert not r.findings, f"{r.target}: {r.findings}"
