@@ -77,6 +77,7 @@ class Campaign:
         self.counts: dict[str, int] = {"execs": 0, "loaded": 0, "error": 0, "unsupported": 0, "findings": 0}
         self.signatures: dict[str, int] = {}
         self.started = self.flushed = time.monotonic()
+        self.rss, self.peak = _rss(), _peak()
 
     def record(self, data: bytes, sig: str, detail: str) -> None:
         """Count a finding; the first input of each signature is kept with ``detail`` (a traceback or a measure)."""
@@ -93,7 +94,7 @@ class Campaign:
     def one(self, data: bytes) -> None:
         from fuzz.targets import Finding, check  # imported (and instrumented) by main before the first input
 
-        rss, peak = _rss(), _peak()
+        rss, peak = self.rss, self.peak  # measured after the previous input: syscalls cost 0.1-0.3 ms here
         signal.setitimer(signal.ITIMER_PROF, CPU_LIMIT_S)
         try:
             outcome = check(self.target, data, self.scratch)
@@ -105,9 +106,9 @@ class Campaign:
             self.record(data, "slow", f"{len(data)} bytes: " + "".join(traceback.format_exception(exc)))
         finally:
             signal.setitimer(signal.ITIMER_PROF, 0)
-        after = _peak()
-        if after > peak and after - rss > MEMORY_SLACK + MEMORY_PER_BYTE * len(data):
-            self.record(data, "memory", f"{len(data) // 1024} KiB input, peak {(after - rss) >> 20} MiB over the start")
+        self.rss, self.peak = _rss(), _peak()
+        if self.peak > peak and self.peak - rss > MEMORY_SLACK + MEMORY_PER_BYTE * len(data):
+            self.record(data, "memory", f"{len(data)} bytes: peak {(self.peak - rss) >> 20} MiB over the start")
         self.counts["execs"] += 1
         if outcome != "finding":
             self.counts[outcome] += 1
@@ -115,9 +116,12 @@ class Campaign:
             self.flush()
 
     def flush(self) -> None:
+        from fuzz.targets import UNPLACED
+
         self.flushed = time.monotonic()
         state = {"target": self.target.name, **self.counts, "seconds": round(self.flushed - self.started, 1),
-                 "signatures": self.signatures, "peak_rss_mb": _peak() >> 20}
+                 "signatures": self.signatures, "peak_rss_mb": self.peak >> 20,
+                 "unplaced_errors": dict(UNPLACED.most_common(20))}
         tmp = self.stats_path.with_suffix(".tmp")
         tmp.write_text(json.dumps(state, indent=1))
         os.replace(tmp, self.stats_path)

@@ -44,6 +44,7 @@ class Result:
     outcomes: dict[str, int] = field(default_factory=dict)
     findings: list[str] = field(default_factory=list)
     stops: list[str] = field(default_factory=list)
+    unplaced: dict[str, int] = field(default_factory=dict)
 
 
 def parse_log(text: bytes) -> tuple[int | None, int, int]:
@@ -107,6 +108,8 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
         result.cov, result.ft = max(result.cov, cov), max(result.ft, ft)
         for key in ("loaded", "error", "unsupported", "findings"):
             result.outcomes[key] = result.outcomes.get(key, 0) + stats.get(key, 0)
+        for reason, n in stats.get("unplaced_errors", {}).items():
+            result.unplaced[reason] = result.unplaced.get(reason, 0) + n
         if rc != 0:
             tail = [line for line in text.decode(errors="replace").splitlines() if "ERROR" in line or "Error" in line]
             result.stops.append(f"rc {rc}: {tail[-1] if tail else 'see ' + str(log)}")
@@ -141,6 +144,10 @@ def report(results: list[Result], totals: dict[str, dict[str, float]]) -> str:
                      f"{o.get('error', 0):>8} {o.get('unsupported', 0):>6} {len(r.findings):>8} "
                      f"{int(totals[r.target]['execs']):>12}")
     for r in results:
+        if r.unplaced:
+            top = sorted(r.unplaced.items(), key=lambda kv: -kv[1])[:3]
+            lines.append(f"{r.target}: {sum(r.unplaced.values())} FormatErrors without a line or offset, most often "
+                         + "; ".join(f"{n} x {reason!r}" for reason, n in top))
         lines += [f"{r.target}: stopped early, {stop}" for stop in r.stops]
         lines += [f"{r.target}: FINDING {f}" for f in r.findings]
     return "\n".join(lines)

@@ -15,8 +15,10 @@ No atheris here: ``tests/test_fuzz_regressions.py`` replays findings through ``c
 
 from __future__ import annotations
 
+import re
 import shutil
 import warnings
+from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -30,6 +32,11 @@ PART_SEPARATOR = b"\n--animkit-part--\n"
 PLAYER_FILES = ("animation.cfg", "lower.md3", "upper.md3", "head.md3", "lower_default.skin")
 SAFETY_NETS = ("unexpected ", "the file nests too deeply", "the file's counts need more memory")
 MEMORY_BOUND = "64 MiB + 20 x the input size above the resident memory before the load"
+
+
+#: FormatErrors that name the file but neither a line nor a byte offset, by reason (digits as N); not findings
+#: (a glTF error names the JSON element instead), counted so that a campaign can report them.
+UNPLACED: Counter[str] = Counter()
 
 
 class Finding(Exception):
@@ -143,6 +150,8 @@ def _check_error(err: FormatError) -> None:
         raise Finding(f"a safety net caught it: {err}") from (err.__cause__ or err)
     if err.path is None:
         raise Finding(f"the FormatError does not name the file: {err}") from err
+    if err.line is None and err.offset is None:
+        UNPLACED[re.sub(r"\d+", "N", err.reason)[:100]] += 1
 
 
 def check(target: Target, data: bytes, folder: Path) -> str:
