@@ -77,3 +77,50 @@ def test_gltf_zero_rotation_is_a_format_error(tmp_path, where):
     with warnings.catch_warnings(), pytest.raises(FormatError, match="zero-length rotation quaternion") as info:
         load_direct(write(tmp_path, _rotation_doc(node, keys)), "gltf")
     assert info.value.path is not None
+
+
+# -- 3ds: aims baked over far-apart key frames (harness 3ds: 77 MiB for a 1 KiB file; 4 GiB, 20 s for 25 KiB) --
+
+
+def _aimed_3ds(cameras: int, chain: int, last: int) -> bytes:
+    """``cameras`` cameras with targets, keyed at frames 0 and ``last``, under a chain of ``chain`` moving dummies."""
+    import tds_writer as w
+
+    nodes = [w.node("$$$DUMMY", w.pos_track([(0, (0, 0, 1)), (last, (1, 0, 0))]), node_id=i,
+                    parent=i - 1 if i else 0xFFFF, instance=f"d{i}") for i in range(chain)]
+    editor = []
+    for c in range(cameras):
+        cam = chain + 2 * c
+        nodes += [w.node(f"C{c}", w.pos_track([(0, (0, 0, 0)), (last, (5, 0, c))]), kind=0xB003, node_id=cam,
+                         parent=chain - 1 if chain else 0xFFFF),
+                  w.node(f"C{c}", w.pos_track([(0, (0, 10, 0))]), kind=0xB004, node_id=cam + 1)]
+        editor.append(w.camera(f"C{c}", (0, 0, 0), (0, 10, 0)))
+    return w.file(editor, nodes)
+
+
+@pytest.mark.parametrize(("cameras", "chain"), [(3, 0), (60, 0), (2, 300)], ids=["few-cameras", "many-cameras", "deep-chain"])
+def test_3ds_aims_over_a_million_frames_bake_in_bounded_memory(tmp_path, cameras, chain):
+    import tracemalloc
+
+    data = _aimed_3ds(cameras, chain, 1 << 20)
+    path = tmp_path / "far.3ds"
+    path.write_bytes(data)
+    tracemalloc.start()
+    try:
+        scene = _valid(load_direct(path, "3ds"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < (64 << 20) + 20 * len(data), f"{peak >> 20} MiB for a {len(data)}-byte file"
+    from animkit.io.tds.convert import AIM_BUDGET, MAX_BAKED_FRAMES
+
+    anim = scene.animations[0]
+    aims = [anim.samplers[c.sampler] for c in anim.channels if c.path == "rotation"]
+    assert len(aims) == cameras
+    limit = min(MAX_BAKED_FRAMES, AIM_BUDGET // (1 + chain + 2 * cameras))
+    assert all(s.num_keys <= limit + 4 for s in aims), [s.num_keys for s in aims]
+    near = tmp_path / "near.3ds"  # the same cameras keyed 30 frames apart aim the same way at frame 0
+    near.write_bytes(_aimed_3ds(cameras, chain, 30))
+    near_anim = load_direct(near, "3ds").animations[0]
+    near_aims = [near_anim.samplers[c.sampler] for c in near_anim.channels if c.path == "rotation"]
+    np.testing.assert_allclose([s.values[0] for s in aims], [s.values[0] for s in near_aims], atol=1e-6)

@@ -11,13 +11,17 @@
   the view axis).  Children of a camera live in that aimed frame: the corpus's
   CameraRollAnimWithChildObject.3ds mesh matrix confirms it to 1e-5.  The aim
   is baked at every integer frame (LINEAR) since no TRS channel can express a
-  look-at; positions stay exact TCB.
+  look-at; positions stay exact TCB.  Past ``MAX_BAKED_FRAMES`` frames, or
+  ``AIM_BUDGET`` node-frames of the nodes that place the aims, the key frames
+  and an even spread are baked instead, so a file's frame numbers cannot make
+  the load take more time or memory than its size allows.
 * Frames -> seconds at ``fps`` (default 30, 3D Studio's usual rate; the file
   stores none).
 """
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -33,6 +37,8 @@ from animkit.scene.transforms import matrix3_to_quat
 DEFAULT_FPS = 30.0
 ROOT_ROTATION = np.array([-np.sqrt(0.5), 0.0, 0.0, np.sqrt(0.5)])  # Z up -> Y up
 MAX_BAKED_FRAMES = 20000
+AIM_BUDGET = 1 << 18  # node-frames of world matrices an aim bake may compute (time and memory)
+AIM_CHUNK = 1 << 15  # node-frames per batch (a (T, N, 4, 4) float64 batch is 4 MiB)
 AIMED = {"camera": "camera_target", "spotlight": "light_target"}
 
 
@@ -290,17 +296,17 @@ class Builder:
         return aimed
 
 
-def frame_grid(kf: Keyframer | None) -> np.ndarray:
+def frame_grid(kf: Keyframer | None, limit: int = MAX_BAKED_FRAMES) -> np.ndarray:
     """Integer frames at which look-at orientations are baked: every frame from the first key to the last
-    (key frames plus an even spread when that would exceed MAX_BAKED_FRAMES)."""
+    (key frames plus an even spread of ``limit`` when there are more)."""
     keys = [t.frames for n in (kf.nodes if kf else []) for t in n.tracks.values() if t.num_keys]
     if not keys:
         return np.zeros(1)
     allk = np.unique(np.concatenate(keys))
     lo, hi = int(allk[0]), int(allk[-1])
-    if hi - lo + 1 <= MAX_BAKED_FRAMES:
+    if hi - lo + 1 <= limit:
         return np.arange(lo, hi + 1, dtype=np.float64)
-    return np.unique(np.concatenate([allk, np.linspace(lo, hi, MAX_BAKED_FRAMES)])).astype(np.float64)
+    return np.unique(np.concatenate([allk, np.linspace(lo, hi, limit)])).astype(np.float64)
 
 
 def _roll_degrees(node: Node, times: np.ndarray, fps: float) -> np.ndarray:
@@ -314,36 +320,58 @@ def _roll_degrees(node: Node, times: np.ndarray, fps: float) -> np.ndarray:
     return np.full(times.shape, float(node.extras.get("roll_deg", 0.0) or 0.0))
 
 
-def bake_aims(scene: Scene, anim: Animation, aimed: dict[int, tuple[Node, Node | None, str]],
-              frames: np.ndarray, fps: float) -> None:
-    """Orient every camera / spotlight towards its target at ``frames``; a LINEAR rotation channel when it moves."""
+def _aim_plan(scene: Scene, anim: Animation, nodes: list[int]) -> tuple[Any, dict[int, int]]:
+    """A PosePlan of only ``nodes``, node 0 and their ancestors (the rest of the scene cannot move them),
+    and the map from Scene node index to the plan's."""
     from animkit.anim.pose import PosePlan
 
-    if not aimed:
-        return
+    keep = {0}
+    for i in nodes:
+        while i >= 0 and i not in keep:
+            keep.add(i)
+            i = scene.nodes[i].parent
+    order = sorted(keep)  # parents come before children in the Scene, so also in the sub-scene
+    new = {old: k for k, old in enumerate(order)}
+    sub = Scene(nodes=[replace(scene.nodes[i], parent=new.get(scene.nodes[i].parent, -1), mesh=None, skin=None)
+                       for i in order])
+    channels = [Channel(c.sampler, new[c.node], c.path) for c in anim.channels if c.node in new and c.path != "weights"]
+    return PosePlan(sub, Animation(anim.name, anim.samplers, channels) if channels else None), new
+
+
+def bake_aims(scene: Scene, anim: Animation, aimed: dict[int, tuple[Node, Node | None, str]],
+              kf: Keyframer | None, fps: float) -> None:
+    """Orient every camera / spotlight towards its target at the ``frame_grid``; a LINEAR rotation channel when
+    it moves.  World matrices are computed for the nodes that place the aims only, at most ``AIM_BUDGET``
+    node-frames in all and ``AIM_CHUNK`` at a time, whatever frame numbers and node counts the file gives."""
     index = {id(n): i for i, n in enumerate(scene.nodes)}
-    times = frames / fps
-    plan = PosePlan(scene, anim if anim.channels else None)
-    world = plan.world(plan.sample(times))
-    rel = np.linalg.inv(world[:, :1]) @ world  # relative to the Z-up root
-    for node, target, _name in aimed.values():
-        i = index[id(node)]
-        roll = _roll_degrees(node, times, fps)
-        if target is None:
+    pairs = [(node, index[id(node)], index[id(target)]) for node, target, _name in aimed.values() if target is not None]
+    if not pairs:
+        return
+    plan, new = _aim_plan(scene, anim, [j for _, i, t in pairs for j in (i, t)])
+    times = frame_grid(kf, max(1, min(MAX_BAKED_FRAMES, AIM_BUDGET // plan.num_nodes))) / fps
+    rolls = np.stack([_roll_degrees(node, times, fps) for node, _, _ in pairs], axis=1)  # (T, P)
+    me, them, up = (np.array([new[j] for j in js]) for js in zip(*[(i, t, n.parent) for n, i, t in pairs], strict=True))
+    q = np.empty((times.shape[0], len(pairs), 4))
+    still = np.ones(len(pairs), bool)
+    step = max(1, AIM_CHUNK // plan.num_nodes)
+    for s in range(0, times.shape[0], step):
+        world = plan.world(plan.sample(times[s:s + step]))
+        rel = np.linalg.inv(world[:, :1]) @ world  # relative to the Z-up root
+        pos, tgt = rel[:, me][..., :3, 3], rel[:, them][..., :3, 3]  # (t, P, 3)
+        still &= np.isclose(pos, tgt).all(axis=(0, 2))
+        basis = rel[:, up, :3, :3]
+        basis = basis / np.maximum(np.linalg.norm(basis, axis=-2, keepdims=True), 1e-300)
+        q[s:s + step] = matrix3_to_quat(np.swapaxes(basis, -1, -2) @ aim_rotation(pos, tgt, rolls[s:s + step]))
+    q = np.swapaxes(q, 0, 1)
+    for k, (node, i, t) in enumerate(pairs):
+        if still[k]:
             continue
-        pos, tgt = rel[:, i, :3, 3], rel[:, index[id(target)], :3, 3]
-        if np.allclose(pos, tgt):
-            continue
-        basis = rel[:, node.parent, :3, :3]
-        basis = basis / np.maximum(np.linalg.norm(basis, axis=1, keepdims=True), 1e-300)
-        local = np.swapaxes(basis, 1, 2) @ aim_rotation(pos, tgt, roll)
-        q = matrix3_to_quat(local)
-        flips = np.concatenate([[1.0], np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=1) < 0, -1.0, 1.0))])
-        q = q * flips[:, None]
-        node.rotation = q[0]
-        node.extras["target_node"] = index[id(target)]
-        if q.shape[0] > 1 and np.max(np.ptp(q, axis=0)) > 1e-9:
-            anim.samplers.append(Sampler(times, q, "LINEAR"))
+        flips = np.concatenate([[1.0], np.cumprod(np.where(np.sum(q[k, 1:] * q[k, :-1], axis=1) < 0, -1.0, 1.0))])
+        qk = q[k] * flips[:, None]
+        node.rotation = qk[0]
+        node.extras["target_node"] = t
+        if qk.shape[0] > 1 and np.max(np.ptp(qk, axis=0)) > 1e-9:
+            anim.samplers.append(Sampler(times, qk, "LINEAR"))
             anim.channels.append(Channel(len(anim.samplers) - 1, i, "rotation"))
             node.extras["aim_baked_per_frame"] = True
 
@@ -376,7 +404,7 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
     except ValidationError as exc:  # a malformed hierarchy
         raise FormatError(f"node hierarchy: {exc}", path) from exc
     check_finite(scene, path)
-    bake_aims(scene, b.anim, aimed, frame_grid(kf), fps)
+    bake_aims(scene, b.anim, aimed, kf, fps)
     for node in scene.nodes:
         node.extras.pop("roll", None)
     if not b.anim.channels:
