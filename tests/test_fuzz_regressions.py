@@ -14,6 +14,7 @@ import animkit
 from animkit.errors import FormatError, LossyConversionWarning
 from helpers import load_direct
 from test_gltf_reader import document, write
+from test_md2 import write_md2
 from test_md3 import surface, write_md3
 
 
@@ -35,6 +36,19 @@ def test_md3_tag_axes_through_zero_load_with_unit_rotations(tmp_path, axes):
     scene = _valid(load_direct(path, "md3"))
     rotations = [s.values for s in scene.animations[0].samplers if s.values.shape[1:] == (4,)]
     assert rotations and np.allclose(np.linalg.norm(rotations[0], axis=1), 1.0, atol=1e-6)
+
+
+# -- md2: a frame name with a newline inside (harness md2: AttributeError, the clip regex did not match) -------
+
+
+def test_md2_frame_names_with_newlines_group_into_clips(tmp_path):
+    packed = np.array([[0, 0, 0, 5], [255, 0, 0, 5], [0, 255, 0, 5]], np.uint8)
+    names = ["walk\n01", "walk\n02", "a\nb", "run\r\n1"]
+    frames = [((0.1, 0.1, 0.1), (0, 0, 0), name, packed) for name in names]
+    path = tmp_path / "newline.md2"
+    path.write_bytes(write_md2(frames, [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)]))
+    scene = _valid(load_direct(path, "md2"))
+    assert [a.name for a in scene.animations] == ["walk\n", "a\nb", "run\r\n"]
 
 
 # -- glTF: rotations off unit length (harness glb: a loaded Scene with non-unit rotation keys) --------------

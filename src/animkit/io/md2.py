@@ -173,7 +173,7 @@ def parse(data: bytes, path: Any = None) -> MD2File:
 
 # -- clips --------------------------------------------------------------------------------------
 
-_DIGITS = re.compile(r"^(.*?)(\d*)$")
+_DIGITS = re.compile(r"(.*?)([0-9]*)", re.DOTALL)  # fullmatch: a name may hold any byte, a newline too
 
 
 def clip_base(frame_name: str) -> str:
@@ -183,7 +183,7 @@ def clip_base(frame_name: str) -> str:
     (Quake 2's pain1xx / death3xx convention), so the three pain and death
     sequences stay apart; ``run001`` is still ``run``.
     """
-    prefix, digits = _DIGITS.match(frame_name.strip()).groups()
+    prefix, digits = _DIGITS.fullmatch(frame_name.strip()).groups()
     if len(digits) == 3 and digits[0] != "0":
         prefix += digits[0]
     return prefix or frame_name.strip() or "frames"
