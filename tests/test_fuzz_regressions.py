@@ -1,0 +1,140 @@
+"""What the fuzz campaign (fuzz/, ``python -m fuzz run``) found, each as a generated file.
+
+Every case names the harness and the outcome it produced before the fix.
+"""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.errors import FormatError, LossyConversionWarning
+from helpers import load_direct
+from test_gltf_reader import document, write
+from test_md2 import write_md2
+from test_md3 import surface, write_md3
+
+
+def _valid(scene: animkit.Scene) -> animkit.Scene:
+    assert animkit.validate(scene, raise_errors=False) == []
+    return scene
+
+
+# -- md3: tag axes that lerp through zero (harness md3: LinAlgError "SVD did not converge") ----------------
+
+
+@pytest.mark.parametrize("axes", [np.zeros((2, 3, 3)), np.stack([np.eye(3), -np.eye(3)])],
+                         ids=["all-zero", "turning-half-way-through-zero"])
+def test_md3_tag_axes_through_zero_load_with_unit_rotations(tmp_path, axes):
+    """Quake 3's VectorNormalize leaves a zero axis row zero; the lerp divided by zero and the SVD got NaN."""
+    tri = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 2), [(0, 1, 2)])
+    path = tmp_path / "tag.md3"
+    path.write_bytes(write_md3(2, {"tag_weapon": np.zeros((2, 3))}, [tri], axes={"tag_weapon": axes}))
+    scene = _valid(load_direct(path, "md3"))
+    rotations = [s.values for s in scene.animations[0].samplers if s.values.shape[1:] == (4,)]
+    assert rotations and np.allclose(np.linalg.norm(rotations[0], axis=1), 1.0, atol=1e-6)
+
+
+# -- md2: a frame name with a newline inside (harness md2: AttributeError, the clip regex did not match) -------
+
+
+def test_md2_frame_names_with_newlines_group_into_clips(tmp_path):
+    packed = np.array([[0, 0, 0, 5], [255, 0, 0, 5], [0, 255, 0, 5]], np.uint8)
+    names = ["walk\n01", "walk\n02", "a\nb", "run\r\n1"]
+    frames = [((0.1, 0.1, 0.1), (0, 0, 0), name, packed) for name in names]
+    path = tmp_path / "newline.md2"
+    path.write_bytes(write_md2(frames, [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)]))
+    scene = _valid(load_direct(path, "md2"))
+    assert [a.name for a in scene.animations] == ["walk\n", "a\nb", "run\r\n"]
+
+
+# -- glTF: rotations off unit length (harness glb: a loaded Scene with non-unit rotation keys) --------------
+
+
+def _rotation_doc(node_rotation: list[float], keys: np.ndarray, interpolation: str = "LINEAR") -> dict:
+    times = np.array([0.0, 1.0], np.float32)
+    buf = times.tobytes() + keys.astype(np.float32).tobytes()
+    views = [{"buffer": 0, "byteOffset": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": keys.size * 4}]
+    accessors = [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]},
+                 {"bufferView": 1, "componentType": 5126, "count": len(keys), "type": "VEC4"}]
+    anim = {"samplers": [{"input": 0, "output": 1, "interpolation": interpolation}],
+            "channels": [{"sampler": 0, "target": {"node": 0, "path": "rotation"}}]}
+    return document(buf, bufferViews=views, accessors=accessors, animations=[anim],
+                    nodes=[{"name": "a", "rotation": node_rotation}])
+
+
+def test_gltf_rotations_off_unit_length_are_normalised_with_a_warning(tmp_path):
+    keys = np.array([[0, 0, 0, 2], [0, 3, 0, 0]])
+    with pytest.warns(LossyConversionWarning, match="not of unit length; normalised"):
+        scene = _valid(load_direct(write(tmp_path, _rotation_doc([0, 0, 0.5, 0], keys)), "gltf"))
+    np.testing.assert_allclose(scene.nodes[0].rotation, [0, 0, 1, 0])
+    np.testing.assert_allclose(scene.animations[0].samplers[0].values, [[0, 0, 0, 1], [0, 1, 0, 0]])
+
+
+def test_gltf_cubic_rotation_tangents_scale_with_their_key(tmp_path):
+    keys = np.array([[0, 0, 0, 0], [0, 0, 0, 2], [0, 0, 2, 0], [0, 0, 4, 0], [0, 2, 0, 0], [0, 0, 0, 0]])
+    with pytest.warns(LossyConversionWarning):
+        smp = _valid(load_direct(write(tmp_path, _rotation_doc([0, 0, 0, 1], keys, "CUBICSPLINE")), "gltf")
+                     ).animations[0].samplers[0]
+    np.testing.assert_allclose(smp.values, [[0, 0, 0, 1], [0, 1, 0, 0]])
+    np.testing.assert_allclose(smp.out_tangents[0], [0, 0, 1, 0])
+    np.testing.assert_allclose(smp.in_tangents[1], [0, 0, 2, 0])
+
+
+@pytest.mark.parametrize("where", ["node", "key"])
+def test_gltf_zero_rotation_is_a_format_error(tmp_path, where):
+    node = [0, 0, 0, 0] if where == "node" else [0, 0, 0, 1]
+    keys = np.array([[0, 0, 0, 1], [0, 0, 0, 0]] if where == "key" else [[0, 0, 0, 1]] * 2)
+    with warnings.catch_warnings(), pytest.raises(FormatError, match="zero-length rotation quaternion") as info:
+        load_direct(write(tmp_path, _rotation_doc(node, keys)), "gltf")
+    assert info.value.path is not None
+
+
+# -- 3ds: aims baked over far-apart key frames (harness 3ds: 77 MiB for a 1 KiB file; 4 GiB, 20 s for 25 KiB) --
+
+
+def _aimed_3ds(cameras: int, chain: int, last: int) -> bytes:
+    """``cameras`` cameras with targets, keyed at frames 0 and ``last``, under a chain of ``chain`` moving dummies."""
+    import tds_writer as w
+
+    nodes = [w.node("$$$DUMMY", w.pos_track([(0, (0, 0, 1)), (last, (1, 0, 0))]), node_id=i,
+                    parent=i - 1 if i else 0xFFFF, instance=f"d{i}") for i in range(chain)]
+    editor = []
+    for c in range(cameras):
+        cam = chain + 2 * c
+        nodes += [w.node(f"C{c}", w.pos_track([(0, (0, 0, 0)), (last, (5, 0, c))]), kind=0xB003, node_id=cam,
+                         parent=chain - 1 if chain else 0xFFFF),
+                  w.node(f"C{c}", w.pos_track([(0, (0, 10, 0))]), kind=0xB004, node_id=cam + 1)]
+        editor.append(w.camera(f"C{c}", (0, 0, 0), (0, 10, 0)))
+    return w.file(editor, nodes)
+
+
+@pytest.mark.parametrize(("cameras", "chain"), [(3, 0), (60, 0), (2, 300)], ids=["few-cameras", "many-cameras", "deep-chain"])
+def test_3ds_aims_over_a_million_frames_bake_in_bounded_memory(tmp_path, cameras, chain):
+    import tracemalloc
+
+    data = _aimed_3ds(cameras, chain, 1 << 20)
+    path = tmp_path / "far.3ds"
+    path.write_bytes(data)
+    tracemalloc.start()
+    try:
+        scene = _valid(load_direct(path, "3ds"))
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < (64 << 20) + 20 * len(data), f"{peak >> 20} MiB for a {len(data)}-byte file"
+    from animkit.io.tds.convert import AIM_BUDGET, MAX_BAKED_FRAMES
+
+    anim = scene.animations[0]
+    aims = [anim.samplers[c.sampler] for c in anim.channels if c.path == "rotation"]
+    assert len(aims) == cameras
+    limit = min(MAX_BAKED_FRAMES, AIM_BUDGET // (1 + chain + 2 * cameras))
+    assert all(s.num_keys <= limit + 4 for s in aims), [s.num_keys for s in aims]
+    near = tmp_path / "near.3ds"  # the same cameras keyed 30 frames apart aim the same way at frame 0
+    near.write_bytes(_aimed_3ds(cameras, chain, 30))
+    near_anim = load_direct(near, "3ds").animations[0]
+    near_aims = [near_anim.samplers[c.sampler] for c in near_anim.channels if c.path == "rotation"]
+    np.testing.assert_allclose([s.values[0] for s in aims], [s.values[0] for s in near_aims], atol=1e-6)
