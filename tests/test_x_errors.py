@@ -135,7 +135,10 @@ def test_bad_compressed_blocks(tmp_path: Path) -> None:
     assert_format_error(tmp_path, data[:20] + struct.pack("<H", 40000) + data[22:], "declares 40000 bytes")
     assert_format_error(tmp_path, data[:20] + struct.pack("<H", raw_size - 1) + data[22:], "not the")
     assert_format_error(tmp_path, data[:16] + struct.pack("<I", 100) + data[20:], "more than the 84 bytes")
-    assert_format_error(tmp_path, data[:16] + struct.pack("<I", 10 ** 9) + data[20:], "truncated")
+    (total,) = struct.unpack_from("<I", data, 16)
+    assert_format_error(tmp_path, data[:16] + struct.pack("<I", total + 1000) + data[20:], "truncated")
+    # past the cap (64x the file's 775 bytes): refused before inflating anything
+    assert_format_error(tmp_path, data[:16] + struct.pack("<I", 10 ** 9) + data[20:], "more than the 49600 allowed")
     assert_format_error(tmp_path, data[:30] + bytes(16) + data[46:], "does not inflate|not the")
     assert_format_error(tmp_path, data[:18], "needs a 4-byte size")
 

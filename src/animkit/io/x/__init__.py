@@ -21,6 +21,11 @@ Ticks become seconds with AnimTicksPerSecond; without it 4800 is used
 (``convert.DEFAULT_TICKS_PER_SECOND``, with a warning) unless
 ``animkit.load(path, ticks_per_second=...)`` says otherwise.
 
+Compressed files: the decompressed size the header declares may be at most
+64x the file size or 512 MiB, the smaller (``mszip.inflation_cap``); past it
+the file is a FormatError before anything is allocated, and
+``animkit.load(path, max_inflated_bytes=...)`` sets another cap.
+
 Pipeline: ``read_x(bytes) -> XFile`` (faithful), ``convert.to_scene(XFile) -> Scene``.
 """
 
@@ -72,10 +77,14 @@ def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
             "binary": kind in (b"bin ", b"bzip")}
 
 
-def read_x(data: bytes, path: Any = None) -> XFile:
-    """Parse .x bytes into the file's own structures (no coordinate conversion)."""
+def read_x(data: bytes, path: Any = None, max_inflated_bytes: int | None = None) -> XFile:
+    """Parse .x bytes into the file's own structures (no coordinate conversion).
+
+    ``max_inflated_bytes``: cap on the decompressed size of a compressed file
+    (header included); None for ``mszip.inflation_cap(len(data))``.
+    """
     head = parse_header(data, path)
-    body = mszip.decompress(data, path) if head["compressed"] else data[16:]
+    body = mszip.decompress(data, path, max_inflated_bytes) if head["compressed"] else data[16:]
     if head["binary"]:
         ts = tokenize_binary(body, head["float_bits"], path, head["compressed"])
     else:
@@ -87,20 +96,27 @@ def read_x(data: bytes, path: Any = None) -> XFile:
     return xf
 
 
-def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None) -> Scene:
+def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None,
+               max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
     try:
-        return to_scene(read_x(data, path), path, ticks_per_second)
+        return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
     except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
         raise FormatError("the file nests too deeply", path) from None
     except MemoryError:  # pragma: no cover
         raise FormatError("the file's counts need more memory than is available", path) from None
 
 
-def load(path: str | os.PathLike[str], ticks_per_second: float | None = None) -> Scene:
-    """Load a .x file.  ``ticks_per_second`` is used for animation sets the file gives no rate for."""
+def load(path: str | os.PathLike[str], ticks_per_second: float | None = None,
+         max_inflated_bytes: int | None = None) -> Scene:
+    """Load a .x file.
+
+    ``ticks_per_second`` is used for animation sets the file gives no rate
+    for; ``max_inflated_bytes`` caps the decompressed size of a compressed file
+    (default: 64x the file size or 512 MiB, the smaller).
+    """
     p = Path(path)
-    return from_bytes(p.read_bytes(), p, ticks_per_second)
+    return from_bytes(p.read_bytes(), p, ticks_per_second, max_inflated_bytes)
 
 
 FORMAT = Format(
@@ -109,5 +125,6 @@ FORMAT = Format(
     sniff=sniff,
     load=load,
     description="DirectX .x (text, binary, MSZIP-compressed; frames, skinned meshes, animation sets)",
-    options={"ticks_per_second": "rate for animation sets without AnimTicksPerSecond (default 4800)"},
+    options={"ticks_per_second": "rate for animation sets without AnimTicksPerSecond (default 4800)",
+             "max_inflated_bytes": "cap on a compressed file's decompressed size (default 64x the file, at most 512 MiB)"},
 )

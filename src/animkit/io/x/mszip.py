@@ -11,6 +11,15 @@ Every size is checked before use: a block that claims more bytes than the file
 holds, lacks its ``CK`` signature, inflates to a size other than the one it
 declares, or a body that grows past the size the header gives, is a
 FormatError with the block's byte offset.
+
+Memory: the header's size is checked against a cap before anything is
+allocated -- by default ``inflation_cap(file size)``, the smaller of
+``MAX_RATIO`` (64) times the file size and ``MAX_INFLATED`` (512 MiB); the
+format itself allows 4 GiB, so a small file could otherwise make the reader
+hold gigabytes.  A larger cap is the caller's choice (``max_inflated``, the
+``.x`` loader's ``max_inflated_bytes`` option).  The blocks are inflated
+straight into one buffer of the declared size (no list of pieces joined at
+the end), so the peak is that buffer plus one block.
 """
 
 from __future__ import annotations
@@ -23,9 +32,18 @@ from animkit.errors import FormatError
 
 BLOCK_MAX = 32768
 WINDOW = 32768
+MAX_RATIO = 64
+"""Default cap on the decompressed size, as a multiple of the compressed file's size."""
+MAX_INFLATED = 512 << 20
+"""Default cap on the decompressed size in bytes, whatever the file's size."""
 
 
-def _block(data: bytes, p: int, history: bytes, path: Any) -> tuple[bytes, int]:
+def inflation_cap(file_size: int) -> int:
+    """The default largest decompressed size (header included) accepted for a file of ``file_size`` bytes."""
+    return min(MAX_RATIO * file_size, MAX_INFLATED)
+
+
+def _block(data: bytes, p: int, history: memoryview, path: Any) -> tuple[bytes, int]:
     """Inflate the block at ``p``; returns its bytes and the offset of the next block."""
     if p + 6 > len(data):
         raise FormatError("the file ends inside an MSZIP block header", path, offset=p)
@@ -38,9 +56,9 @@ def _block(data: bytes, p: int, history: bytes, path: Any) -> tuple[bytes, int]:
     if end > len(data):
         raise FormatError(f"an MSZIP block of {comp_size} bytes runs past the end of the file ({len(data)} bytes)",
                           path, offset=p)
-    inflater = zlib.decompressobj(-15, zdict=history) if history else zlib.decompressobj(-15)
+    inflater = zlib.decompressobj(-15, zdict=history) if len(history) else zlib.decompressobj(-15)
     try:
-        out = inflater.decompress(data[p + 6:end], raw_size + 1)
+        out = inflater.decompress(memoryview(data)[p + 6:end], raw_size + 1)
     except zlib.error as exc:
         raise FormatError(f"an MSZIP block does not inflate ({exc})", path, offset=p + 6) from None
     if len(out) != raw_size or not inflater.eof:
@@ -49,29 +67,40 @@ def _block(data: bytes, p: int, history: bytes, path: Any) -> tuple[bytes, int]:
     return out, end
 
 
-def decompress(data: bytes, path: Any = None) -> bytes:
-    """The body (bytes after the 16-byte header) of a ``tzip`` / ``bzip`` file."""
+def decompress(data: bytes, path: Any = None, max_inflated: int | None = None) -> bytearray:
+    """The body (bytes after the 16-byte header) of a ``tzip`` / ``bzip`` file, in one buffer.
+
+    ``max_inflated``: the largest decompressed size (header included) accepted,
+    in bytes; None for ``inflation_cap(len(data))``.  A header declaring more
+    is a FormatError before anything is allocated.
+    """
     if len(data) < 20:
         raise FormatError("a compressed .x file needs a 4-byte size after its header", path, offset=16)
     (total,) = struct.unpack_from("<I", data, 16)
     if total < 16:
         raise FormatError(f"the decompressed size {total} is smaller than the header", path, offset=16)
+    cap = inflation_cap(len(data)) if max_inflated is None else max_inflated
+    if total > cap:
+        why = "the max_inflated_bytes option" if max_inflated is not None else \
+            f"{MAX_RATIO}x the file size or {MAX_INFLATED >> 20} MiB, the smaller; the max_inflated_bytes option raises it"
+        raise FormatError(f"the header declares {total} decompressed bytes, more than the {cap} allowed ({why})",
+                          path, offset=16)
     body_size = total - 16
-    parts: list[bytes] = []
+    body = bytearray(body_size)
     done = 0
-    history = b""
     p = 20
-    while p < len(data):
-        block, p = _block(data, p, history, path)
-        done += len(block)
-        if done > body_size:
-            raise FormatError(f"the MSZIP blocks inflate to more than the {body_size} bytes the header gives", path, offset=16)
-        parts.append(block)
-        history = (history + block)[-WINDOW:]
+    with memoryview(body) as view:
+        while p < len(data):
+            block, p = _block(data, p, view[max(0, done - WINDOW):done], path)
+            if done + len(block) > body_size:
+                raise FormatError(f"the MSZIP blocks inflate to more than the {body_size} bytes the header gives",
+                                  path, offset=16)
+            view[done:done + len(block)] = block
+            done += len(block)
     if done != body_size:
         raise FormatError(f"the MSZIP blocks hold {done} of the {body_size} bytes the header gives (truncated?)",
                           path, offset=len(data))
-    return b"".join(parts)
+    return body
 
 
 def compress(body: bytes, shared_history: bool = True, level: int = 9) -> bytes:

@@ -37,7 +37,10 @@ MAX_NAME_BYTES = 4096
 
 _WS = rb" \t\n\r\f\v"  # what \s matches in bytes patterns; spelled out, the regex engine scans a run faster
 _RUN = rb"[-+0-9.,;" + _WS + rb"]"
-_SPECIAL = rb"(?:[eE][-+]?[0-9]|\#[A-Z]+)"  # exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J
+# exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J.  The letters are possessive: "#AE1" could
+# otherwise split as "#AE" + "1" or "#A" + "E1", and a run of those that fails the look-ahead is retried
+# in every split (exponential time).  Giving letters back never helps: a letter fails the look-ahead.
+_SPECIAL = rb"(?:[eE][-+]?[0-9]|\#[A-Z]++)"
 # a run of numbers: starts like a number, continues over digits / signs / dots / separators, may hold
 # exponents and 1.#IND-style values, and must not end glued to a name (backtracking shortens it)
 _NUMBER_RUN = rb"[-+]?\.?[0-9]" + _RUN + rb"*(?:" + _SPECIAL + _RUN + rb"*)*(?![a-zA-Z0-9_#\"])"
@@ -53,7 +56,9 @@ _TEXT = re.compile(
     re.DOTALL,
 )
 _SEPARATORS = bytes.maketrans(b",;\t\r\n", b"     ")
-_IND = re.compile(rb"[-+]?\d+\.?\d*\#[A-Z]+\d*")
+# MSVC's 1.#IND00-style values.  Possessive, and a match starts at a sign or at the first digit of a run: as
+# ``[-+]?\d+\.?\d*\#[A-Z]+\d*`` it matched the same text but retried every split of every digit run (cubic time).
+_IND = re.compile(rb"(?:[-+]|(?<![0-9]))\d++\.?+\d*+\#[A-Z]++\d*+")
 
 
 @dataclass
@@ -104,15 +109,47 @@ def _decode(raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
-def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> TokenStream:
-    """Tokens of a text .x body (the bytes after the 16-byte header)."""
-    if b"\0" in data:  # NUL counts as whitespace (Wine); some writers pad with it
-        data = data.replace(b"\0", b" ")
+_NUL_TO_SPACE = bytes.maketrans(b"\0", b" ")
+_SEPARATORS_TO_SPACE = bytes.maketrans(b",;", b"  ")  # then bytes.rstrip() (all of _WS, and fast) finds the end
+
+
+def _nul_to_space(data: bytes | bytearray) -> bytes | bytearray:
+    """NUL bytes as spaces: a copy of ``bytes``; a ``bytearray`` (an inflated body) in place, 1 MiB at a time."""
+    if b"\0" not in data:
+        return data
+    if not isinstance(data, bytearray):
+        return data.translate(_NUL_TO_SPACE)
+    step = 1 << 20
+    for i in range(0, len(data), step):
+        data[i:i + step] = data[i:i + step].translate(_NUL_TO_SPACE)
+    return data
+
+
+def content_end(data: bytes | bytearray) -> int:
+    """Offset just past the last byte that is not whitespace, ',' or ';' (0 when there is none).
+
+    Reads the tail in growing steps (no copy of the whole body, as ``rstrip`` would make).
+    """
+    end, step = len(data), 4096
+    while end > 0:
+        start = max(0, end - step)
+        kept = len(data[start:end].translate(_SEPARATORS_TO_SPACE).rstrip())
+        if kept:
+            return start + kept
+        end, step = start, min(2 * step, 1 << 20)
+    return 0
+
+
+def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = False) -> TokenStream:
+    """Tokens of a text .x body (the bytes after the 16-byte header; a bytearray is changed in place)."""
+    data = _nul_to_space(data)  # NUL counts as whitespace (Wine); some writers pad with it
     ts = TokenStream(data, False, compressed=compressed, path=path)
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
     spans: list[tuple[int, int]] = []
     span = spans.append
-    for m in _TEXT.finditer(data):
+    # Every separator run is followed by a token except a trailing one, where _TEXT fails after scanning
+    # the run -- and finditer would retry from each of its bytes (quadratic time); so stop before it.
+    for m in _TEXT.finditer(data, 0, content_end(data)):
         g = m.lastindex  # the one group that matched: 1 num .. 8 word, in _TEXT's order
         start, end = here = m.span(g)
         if g == 4 or g == 5:
