@@ -8,15 +8,16 @@ from __future__ import annotations
 
 import argparse
 import json
+import numbers
 import sys
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
-
-import numpy as np
+from typing import TYPE_CHECKING, Any
 
 from animkit.errors import AnimkitError
-from animkit.scene.model import Animation, Scene
+
+if TYPE_CHECKING:
+    from animkit.scene.model import Animation, Scene
 
 COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
 
@@ -45,16 +46,42 @@ def add_source(p: argparse.ArgumentParser) -> None:
     """FILE or --demo, shared by every command that reads a model."""
     p.add_argument("file", nargs="?", help="model file (or a Quake 3 player folder)")
     p.add_argument("--demo", action="store_true", help="use the built-in demo character instead of FILE")
+    add_load_options(p)
+
+
+def add_load_options(p: argparse.ArgumentParser) -> None:
+    """Loader options a command passes on to ``animkit.load`` (see ``load_model``)."""
+    p.add_argument("--ticks-per-second", type=float, metavar="N",
+                   help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
 
 
 def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scene
     import animkit
 
     if getattr(args, "demo", False):
+        if args.file:
+            raise UsageError(f"give FILE or --demo, not both (FILE {args.file!r} would be ignored)")
         return animkit.demo_character()
     if not args.file:
         raise UsageError("give a model FILE or --demo")
-    return animkit.load(args.file, **options)
+    return load_model(args.file, args, **options)
+
+
+def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Scene:
+    """``animkit.load(path)`` with the command's loader options; one the file's format does not take is a UsageError."""
+    import animkit
+    from animkit.io.registry import detect, formats
+
+    rate = getattr(args, "ticks_per_second", None)
+    if rate is not None:
+        if not rate > 0:
+            raise UsageError(f"--ticks-per-second must be positive, got {rate:g}")
+        fmt = detect(path) if Path(path).exists() else None
+        if fmt is not None and "ticks_per_second" not in fmt.options:
+            takers = ", ".join(f.extensions[0] for f in formats().values() if "ticks_per_second" in f.options)
+            raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
+        options["ticks_per_second"] = rate
+    return animkit.load(path, **options)
 
 
 class UsageError(AnimkitError):
@@ -74,19 +101,53 @@ def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
         name = int(name)
     if isinstance(name, int) and not 0 <= name < len(scene.animations):
         raise UsageError(f"--animation {name}: the scene has {len(scene.animations)} animations")
+    names = [a.name for a in scene.animations]
+    if isinstance(name, str) and names and name not in names:
+        import difflib
+
+        by_lower = {n.lower(): n for n in reversed(names)}
+        close = difflib.get_close_matches(name.lower(), list(by_lower), n=1)
+        hint = f"; did you mean {by_lower[close[0]]!r}?" if close else ""
+        raise UsageError(f"no animation named {name!r}{hint} (the scene has: {', '.join(names)})")
     return scene.animation(name)
 
 
 def print_table(title: str, headers: Sequence[str], rows: Sequence[Sequence[Any]]) -> None:
-    from rich.console import Console
-    from rich.table import Table
+    """A table on stdout: as wide as it needs in a pipe or file, the terminal's width on one
+    (headers are words, so they wrap there instead of being cut)."""
+    import re
 
-    table = Table(title=title, title_justify="left")
-    for h in headers:
-        table.add_column(h, justify="left" if h in ("name", "mesh", "animation", "method", "what") else "right")
-    for r in rows:
-        table.add_row(*[str(c) for c in r])
-    Console(width=120).print(table)
+    from rich.console import Console
+    from rich.measure import Measurement
+    from rich.table import Table
+    from rich.text import Text
+
+    cells = [[cell_text(c) for c in r] for r in rows]
+    table = Table(title=Text(title), title_justify="left")
+    for i, h in enumerate(headers):  # numbers right, words left
+        numeric = bool(cells) and all(re.fullmatch(r"-|[-+]?[\d,.]+(e[-+]?\d+)?", r[i]) for r in cells)
+        table.add_column(Text(h.replace("_", " ")), justify="right" if numeric else "left")
+    for r in cells:
+        table.add_row(*map(Text, r))  # Text: a name like 'animkit[gltf]' is not markup
+    console = Console()
+    if not console.is_terminal:
+        wide = Console(width=100_000)
+        console = Console(width=Measurement.get(wide, wide.options, table).maximum)
+    console.print(table)
+
+
+def cell_text(value: Any) -> str:
+    """Counts with thousands separators, floats to 6 significant digits, the rest as str."""
+    if isinstance(value, bool) or not isinstance(value, numbers.Real):  # NumPy scalars are registered there too
+        return str(value)
+    if isinstance(value, numbers.Integral):
+        return f"{value:,}"
+    return f"{value:,.6g}" if abs(value) >= 1e-4 or value == 0 else f"{value:.3g}"
+
+
+def plural(count: int, noun: str, nouns: str | None = None) -> str:
+    """'1 node', '3 nodes', '1,024 nodes'; ``nouns`` where the plural is not noun + s ('meshes')."""
+    return f"{count:,} {noun if count == 1 else nouns or noun + 's'}"
 
 
 # -- info ---------------------------------------------------------------------------------------
@@ -103,14 +164,17 @@ def cmd_info(args: argparse.Namespace) -> int:
         print(json.dumps(info, indent=2, default=_json_default))
         return 0
     name = "demo character" if args.demo else args.file
-    print(f"{name}: {info['format']}, {info['num_nodes']} nodes, {len(info['skins'])} skins, "
+    joints = " + ".join(f"{s['num_joints']:,}" for s in info["skins"])
+    skins = plural(len(info["skins"]), "skin") + (f" of {joints} joints" if joints else "")
+    print(f"{name}: {info['format']}, {plural(info['num_nodes'], 'node')}, {skins}, "
           f"{info['memory_bytes']:,} bytes of arrays")
-    print_table("meshes", ["name", "vertices", "triangles", "normals", "uvs", "skinned", "morph targets"],
-                [[m["name"], m["num_vertices"], m["num_triangles"], m["has_normals"], m["has_uvs"],
-                  m["skinned"], m["num_morph_targets"]] for m in info["meshes"]])
+    if info["meshes"]:
+        print_table("meshes", ["name", "vertices", "triangles", "normals", "uvs", "skinned", "morph targets"],
+                    [[m["name"], m["num_vertices"], m["num_triangles"], m["has_normals"], m["has_uvs"],
+                      m["skinned"], m["num_morph_targets"]] for m in info["meshes"]])
     if info["animations"]:
         print_table("animations", ["name", "duration s", "channels", "keys"],
-                    [[a["name"], f"{a['duration_s']:.3f}", a["num_channels"], a["num_keys"]]
+                    [[a["name"], a["duration_s"], a["num_channels"], a["num_keys"]]
                      for a in info["animations"]])
     if info["materials"]:
         print_table("materials", ["name", "textures"],
@@ -132,6 +196,8 @@ def _print_detail(key: str, value: Any) -> None:
 
 
 def _json_default(obj: Any) -> Any:
+    import numpy as np
+
     if isinstance(obj, np.generic):
         return obj.item()
     if isinstance(obj, np.ndarray):
@@ -150,13 +216,16 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
     p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
     p.add_argument("--time", type=float, required=True, help="clip time in seconds")
-    p.add_argument("-o", "--out", required=True, help="output .npz")
+    p.add_argument("-o", "--out", required=True, help="output file, written as .npz (node_world, node_names, "
+                   "mesh_<i>_positions / _normals / _triangles / _name)")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
 
 
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
 @arguments(_sample_args)
 def cmd_sample(args: argparse.Namespace) -> int:
+    import numpy as np
+
     from animkit.anim.evaluate import evaluate
 
     out = Path(args.out)
@@ -164,13 +233,20 @@ def cmd_sample(args: argparse.Namespace) -> int:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
     frame = evaluate(scene, pick_animation(scene, args), args.time)
-    arrays = {"node_world": frame.node_world, "time": np.float64(args.time)}
+    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
+              "time": np.float64(args.time)}
     for i, mf in enumerate(frame.meshes):
+        arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
         arrays[f"mesh_{i}_positions"] = mf.positions
+        arrays[f"mesh_{i}_triangles"] = scene.meshes[mf.mesh].indices
         if mf.normals is not None:
             arrays[f"mesh_{i}_normals"] = mf.normals
-    np.savez(out, **arrays)
-    print(f"wrote {out}: {len(frame.meshes)} meshes, {frame.node_world.shape[0]} nodes at t={args.time:g} s")
+    out.parent.mkdir(parents=True, exist_ok=True)
+    with open(out, "wb") as fh:  # exactly this name: np.savez would add .npz to any other
+        np.savez(fh, **arrays)
+    kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
+    print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
+          f"{plural(frame.node_world.shape[0], 'node')} at t={args.time:g} s")
     return 0
 
 
@@ -211,6 +287,7 @@ def _convert_args(p: argparse.ArgumentParser) -> None:
                    help="keep the strongest 4 joint influences per vertex, renormalised (default: keep all)")
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show progress (default: on for inputs of 1 MiB or more)")
+    add_load_options(p)
 
 
 def _input_bytes(path: Path) -> int:
@@ -238,7 +315,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LossyConversionWarning)
-        report = _run_convert(src, out, args.max_influences, show)
+        report = _run_convert(src, out, args, show)
     lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
     lost += [line for line in report.lost if line not in lost]
     scene_note = f"{report.bytes:,} bytes in {time.perf_counter() - start:.2f} s"
@@ -252,20 +329,20 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_convert(src: Path, out: Path, max_influences: int | None, show: bool):  # noqa: ANN202 - ExportReport
-    import animkit
+def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - ExportReport
     from animkit.errors import UnsupportedFeatureError
     from animkit.io.gltf.writer import write_gltf
 
+    max_influences = args.max_influences
     if not show:
-        return write_gltf(animkit.load(src), out, max_influences=max_influences, source=src)
+        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TimeElapsedColumn())
     with Progress(*columns, transient=True) as bar:
         task = bar.add_task("reading", total=1)
-        scene = animkit.load(src)
+        scene = load_model(src, args)
         if scene is None:
             raise UnsupportedFeatureError(f"{src}: nothing to convert")
         bar.update(task, completed=1)
@@ -289,7 +366,10 @@ def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
     p.add_argument("--size", default=size, help=f"picture size WxH in pixels (default {size})")
     p.add_argument("--skeleton", action="store_true", help="draw the skeleton and tags over the meshes")
     p.add_argument("--skinning", choices=["gpu", "cpu"], default="gpu",
-                   help="skin and lerp frames in the vertex shader (gpu, default) or with NumPy (cpu)")
+                   help="skin and lerp frames in the vertex shader (gpu, default) or on the CPU (cpu)")
+    p.add_argument("--skinning-method", choices=["lbs", "dqs"], default="lbs",
+                   help="linear blend (lbs, default) or dual-quaternion skinning (dqs: no candy-wrapper collapse "
+                        "on twisted joints)")
     p.add_argument("--force", action="store_true", help="overwrite the output if it exists")
 
 
@@ -364,14 +444,47 @@ def cmd_compare(args: argparse.Namespace) -> int:
           f"{report['num_vertices']:,} vertices, baked at {report['fps']:g} fps = {report['num_frames']} frames")
     print_table("memory", ["method", "what", "bytes"],
                 [[m, part, f"{n:,}"] for m in ("skeletal", "explicit") for part, n in mem[m].items()])
-    ratio = mem["explicit"]["total"] / max(mem["skeletal"]["total"], 1)
     print_table("CPU time per frame (median)", ["method", "what", "us"], [
-        ["skeletal", "animkit.evaluate: sample, hierarchy, skin or morph", f"{us['skeletal']:.1f}"],
-        ["explicit", "frame lerp of the two stored frames in play", f"{us['explicit']:.1f}"]])
-    print(f"explicit frames take {ratio:.1f}x the memory of the skeletal form; half-way between frames they "
-          f"depart from it by up to {d['between_frames']:.3g} ({d['between_frames'] / max(report['diagonal'], 1e-12):.2e}"
-          f" of the model's size)")
+        ["skeletal", "Player.evaluate: sample, hierarchy, palettes, skin every mesh", f"{us['skeletal']:.1f}"],
+        ["explicit", "Player.evaluate of the baked frames: two frames in play, lerp", f"{us['explicit']:.1f}"],
+        ["explicit", "  bare frame_lerp of every instance", f"{us['explicit_frame_lerp']:.1f}"]])
+    print(f"half-way between frames the explicit frames depart from the skeleton by up to {d['between_frames']:.3g} "
+          f"({d['between_frames'] / max(report['diagonal'], 1e-12):.2e} of the model's size)")
+    print(f"conclusion: {report['conclusion']['line']}")
     return 0
+
+
+# -- formats ------------------------------------------------------------------------------------
+
+
+@command("formats", "what reads and writes what, and the optional extra each needs")
+@arguments(lambda p: p.add_argument("--json", action="store_true", help="one JSON object"))
+def cmd_formats(args: argparse.Namespace) -> int:
+    from animkit.io.registry import describe_formats
+
+    rows = describe_formats()
+    if args.json:
+        print(json.dumps({"formats": rows, "pictures": PICTURE_OUTPUTS}, indent=2))
+        return 0
+
+    def needs(row: dict[str, Any]) -> str:
+        parts = [f"{what}: animkit[{n['extra']}]" + ("" if n["installed"] else " (not installed)")
+                 for what, n in (("read", row["read_needs"]), ("write", row["write_needs"])) if n]
+        return ", ".join(parts) or "-"
+
+    print_table("formats", ["format", "extensions", "reads", "writes", "needs", "load options", "what"], [
+        [r["name"], " ".join(r["extensions"]) + (" or a folder" if r["reads_folders"] else ""),
+         "yes" if r["reads"] else "-", "yes" if r["writes"] else "-", needs(r), ", ".join(r["options"]) or "-",
+         r["description"]] for r in rows])
+    for p in PICTURE_OUTPUTS:
+        print(f"animkit {p['command']} writes {' '.join(p['extensions']) or 'nothing (a window)'}: "
+              f"needs animkit[{p['extra']}]")
+    return 0
+
+
+PICTURE_OUTPUTS = [{"command": "render", "extensions": [".png", ".gif", ".mp4"], "extra": "render"},
+                   {"command": "view", "extensions": [], "extra": "view"}]
+"""Not formats of the registry: pictures, videos and the viewer, and their extras."""
 
 
 # -- main ---------------------------------------------------------------------------------------
@@ -382,16 +495,55 @@ def build_parser() -> argparse.ArgumentParser:
 
     parser = argparse.ArgumentParser(prog="animkit", description="game-character animation toolkit")
     parser.add_argument("--version", action="version", version=f"animkit {__version__}")
+    parser.add_argument("--debug", action="store_true", help="on an error, show its traceback too")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     for name, (builder, fn) in COMMANDS.items():
         p = sub.add_parser(name, help=fn._help, description=fn._help)  # type: ignore[attr-defined]
         builder(p)
+        p.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help="on an error, show its traceback too")
         p.set_defaults(func=fn)
     return parser
 
 
+def _one_line(text: object, limit: int = 300) -> str:
+    line = " ".join(str(text).split())
+    return line if len(line) <= limit else line[: limit - 3] + "..."
+
+
+def _show_warning(command: str) -> Callable[..., None]:
+    """A ``warnings.showwarning`` that prints ``animkit COMMAND: warning: message`` as one line on stderr."""
+
+    def show(message: Warning | str, category: type[Warning], filename: str, lineno: int, file: Any = None,
+             line: str | None = None) -> None:
+        print(f"animkit {command}: warning: {_one_line(message)}", file=file or sys.stderr)
+
+    return show
+
+
+def _unexpected(args: argparse.Namespace, exc: Exception) -> str:
+    """One line for an exception no command expected: the model, the exception, where in animkit it was raised."""
+    import traceback
+
+    import animkit
+
+    subject = getattr(args, "file", None) or getattr(args, "input", None)
+    if not subject:
+        subject = "the demo character" if getattr(args, "demo", False) or args.command == "demo" else "no model"
+    kind = type(exc).__qualname__ if type(exc).__module__ == "builtins" else f"{type(exc).__module__}.{type(exc).__qualname__}"
+    what = f"{kind}: {_one_line(exc)}" if str(exc).strip() else kind
+    package = Path(animkit.__file__).resolve().parent
+    ours = [f for f in traceback.extract_tb(exc.__traceback__) if Path(f.filename).resolve().is_relative_to(package)]
+    f = ours[-1]  # never empty: main() itself is in the package
+    where = f"{Path(f.filename).resolve().relative_to(package.parent).as_posix()}:{f.lineno} in {f.name}"
+    return f"animkit {args.command}: unexpected error on {subject}: {what} (at {where}; --debug shows the traceback)"
+
+
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the command line; returns the exit status (0 ok, 2 error)."""
+    """Run the command line; returns the exit status (0 ok, 1 unexpected failure, 2 error).
+
+    Every failure is one line on stderr (``--debug`` prints the traceback before it);
+    warnings are one ``animkit COMMAND: warning: ...`` line each.
+    """
     parser = build_parser()
     try:
         args = parser.parse_args(argv)
@@ -400,12 +552,25 @@ def main(argv: Sequence[str] | None = None) -> int:
     if not getattr(args, "func", None):
         parser.print_help()
         return 2
-    try:
-        return int(args.func(args))
-    except (AnimkitError, OSError, KeyError, ValueError) as exc:
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
-        print(f"animkit {args.command}: error: {message}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("animkit: interrupted", file=sys.stderr)
-        return 130
+    import traceback
+    import warnings
+
+    debug = getattr(args, "debug", False)
+    with warnings.catch_warnings():  # restores showwarning afterwards
+        warnings.showwarning = _show_warning(args.command)
+        try:
+            return int(args.func(args))
+        except (AnimkitError, OSError, KeyError, ValueError) as exc:
+            if debug:
+                traceback.print_exc()
+            message = exc.args[0] if isinstance(exc, KeyError) and exc.args else exc
+            print(f"animkit {args.command}: error: {message}", file=sys.stderr)
+            return 2
+        except KeyboardInterrupt:
+            print("animkit: interrupted", file=sys.stderr)
+            return 130
+        except Exception as exc:  # noqa: BLE001 - a bug: one line and status 1, the traceback with --debug
+            if debug:
+                traceback.print_exc()
+            print(_unexpected(args, exc), file=sys.stderr)
+            return 1

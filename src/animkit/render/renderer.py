@@ -10,13 +10,17 @@
   influences, more than 2 non-zero morph weights) fall back to the CPU per mesh.
 - CPU path: ``animkit.anim`` deforms the meshes and the result is uploaded.
 
-Both paths give the same picture.  Textures come in as arrays
-(``material index -> (H, W, 4) uint8``, see ``animkit.render.textures``).
+Both paths give the same picture.  Meshes without triangles or without vertices
+are skipped (see ``camera.drawable``); a scene with nothing to draw gives the floor
+and one warning (a scene without meshes, such as BVH, is drawn as its skeleton).
+Textures come in as arrays (``material index -> (H, W, 4) uint8``, see
+``animkit.render.textures``).
 Output images are (H, W, 3) uint8, row 0 at the top.
 """
 
 from __future__ import annotations
 
+import warnings
 from typing import Any
 
 import numpy as np
@@ -24,13 +28,14 @@ import numpy as np
 from animkit.anim.evaluate import Frame, MeshFrame, deform_meshes
 from animkit.anim.morph import active_targets, morph
 from animkit.anim.pose import PosePlan
-from animkit.anim.skinning import normal_palette, rigid, skin_palette
+from animkit.anim.skinning import normal_palette, palette_dual_quaternions, rigid, skin_palette
 from animkit.render import shaders
-from animkit.render.camera import Camera
+from animkit.render.camera import Camera, drawable
 from animkit.render.context import offscreen_context
-from animkit.scene.model import Animation, Sampler, Scene
+from animkit.scene.model import Animation, Scene
 
 SKINNING_MODES = ("gpu", "cpu")
+SKINNING_METHODS = ("lbs", "dqs")
 MAX_GPU_INFLUENCES = 8
 RESIDENT_TARGET_BYTES = 256 << 20
 BACKGROUND = (0.16, 0.18, 0.21)
@@ -48,7 +53,7 @@ def with_morph_interpolation(animation: Animation, interpolation: str) -> Animat
     Shares the key arrays (no copy); used for the viewer's frame-vs-keyframe toggle.
     """
     weight_samplers = {ch.sampler for ch in animation.channels if ch.path == "weights"}
-    samplers = [Sampler(s.times, s.values, interpolation) if i in weight_samplers else s
+    samplers = [s.with_interpolation(interpolation) if i in weight_samplers else s
                 for i, s in enumerate(animation.samplers)]
     return Animation(animation.name, samplers, animation.channels, animation.extras)
 
@@ -162,17 +167,20 @@ class Renderer:
     """Draws Frames of one Scene, offscreen (``render``) or into the bound framebuffer (``draw``).
 
     size : (width, height) pixels of the offscreen image; skinning : "gpu" or
-    "cpu"; textures : material index -> (H, W, 4) uint8 RGBA, row 0 = image top;
+    "cpu" (where it runs); method : "lbs" (linear blend) or "dqs" (dual quaternions);
+    textures : material index -> (H, W, 4) uint8 RGBA, row 0 = image top;
     ctx : an existing moderngl context, else a new standalone (EGL) one;
     window : draw into the caller's framebuffer (``draw``) instead of an offscreen target.
     """
 
     def __init__(self, scene: Scene, size: tuple[int, int] = (512, 512), *, skinning: str = "gpu",
                  textures: dict[int, np.ndarray] | None = None, ctx: Any = None, window: bool = False,
-                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND) -> None:
+                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND, method: str = "lbs") -> None:
         if skinning not in SKINNING_MODES:
             raise ValueError(f"Renderer: skinning must be one of {SKINNING_MODES}, got {skinning!r}")
-        self.scene, self.skinning, self.background = scene, skinning, background
+        if method not in SKINNING_METHODS:
+            raise ValueError(f"Renderer: method must be one of {SKINNING_METHODS}, got {method!r}")
+        self.scene, self.skinning, self.background, self.method = scene, skinning, background, method
         self.owns_ctx = ctx is None
         self.ctx = ctx if ctx is not None else offscreen_context()
         self.size = (int(size[0]), int(size[1]))
@@ -186,7 +194,8 @@ class Renderer:
         self.prog = c.program(vertex_shader=shaders.MESH_VS, fragment_shader=shaders.MESH_FS)
         self.ground_prog = c.program(vertex_shader=shaders.GROUND_VS, fragment_shader=shaders.GROUND_FS)
         self.lines_prog = c.program(vertex_shader=shaders.LINES_VS, fragment_shader=shaders.LINES_FS)
-        self.draws = [_MeshDraw(c, self.prog, scene, i) for i, n in enumerate(scene.nodes) if n.mesh is not None]
+        self.draws = [_MeshDraw(c, self.prog, scene, i) for i, n in enumerate(scene.nodes)
+                      if n.mesh is not None and drawable(scene.meshes[n.mesh])]
         self.palettes = {s: c.texture((6, max(sk.num_joints, 1)), 4, dtype="f4") for s, sk in enumerate(scene.skins)}
         for tex in self.palettes.values():
             tex.filter = (c.NEAREST, c.NEAREST)
@@ -195,6 +204,19 @@ class Renderer:
         self._plans: dict[tuple[int, str], PosePlan] = {}
         self._ground: tuple[Any, np.ndarray, np.ndarray] | None = None
         self._lines = c.buffer(reserve=64, dynamic=True)
+        placed = len({n.mesh for n in scene.nodes if n.mesh is not None})
+        self.skeleton_only = not placed  # a scene without meshes (BVH, a tag-only .md3) is drawn as its skeleton
+        if not self.draws:
+            self._warn_nothing_to_draw(placed)
+
+    def _warn_nothing_to_draw(self, placed: int) -> None:
+        """One warning when no mesh can be drawn, unless the skeleton of a scene without meshes is the picture."""
+        rest = np.broadcast_to(np.eye(4), (len(self.scene.nodes), 4, 4))
+        if self.skeleton_only and skeleton_lines(self.scene, rest, self.skeleton_nodes)[0].shape[0]:
+            return
+        what = {0: "the scene has no meshes", 1: "its one mesh has no triangles"}.get(
+            placed, f"none of its {placed} meshes has triangles")
+        warnings.warn(f"nothing to draw: {what}; the picture shows the floor", stacklevel=4)
 
     def resize(self, size: tuple[int, int]) -> None:
         """Give the offscreen target a new (width, height) (the viewer does so when its window changes)."""
@@ -223,7 +245,7 @@ class Renderer:
         plan = self.plan(anim, morph_mode)
         world = plan.world_batch(float(time))[0]
         weights = plan.sample_weights(float(time))
-        meshes = deform_meshes(self.scene, weights, world) if self.skinning == "cpu" else []
+        meshes = deform_meshes(self.scene, weights, world, self.method) if self.skinning == "cpu" else []
         return Frame(float(time), world, meshes, weights, plan)
 
     # -- drawing -----------------------------------------------------------------------------
@@ -254,7 +276,7 @@ class Renderer:
         if ground and bounds is not None:
             self._draw_ground(view_proj, bounds)
         self._draw_meshes(frame, view_proj, np.asarray(camera.eye, np.float64))
-        if skeleton or not self.draws:
+        if skeleton or self.skeleton_only:
             self.draw_skeleton(frame.node_world, view_proj, bounds)
 
     def _draw_meshes(self, frame: Frame, view_proj: np.ndarray, eye: np.ndarray) -> None:
@@ -285,7 +307,7 @@ class Renderer:
         if frame.plan is None:  # a bare Frame: rigid meshes at their world matrices
             return {d.node: MeshFrame(d.node, d.mesh_index, *rigid(frame.node_world[d.node], d.mesh.positions,
                                                                      d.mesh.normals)) for d in need}
-        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.weights, frame.node_world)}
+        done = {mf.node: mf for mf in deform_meshes(self.scene, frame.weights, frame.node_world, self.method)}
         return {d.node: done[d.node] for d in need}
 
     def _set_cpu(self, d: _MeshDraw, positions: np.ndarray, normals: np.ndarray | None) -> None:
@@ -326,6 +348,7 @@ class Renderer:
             self.palettes[d.skin].use(location=1)
             p["u_palette"].value = 1
             p["u_skinned"].value = 1
+            p["u_method"].value = int(self.method == "dqs")
             p["u_influences"].value = 4 if d.influences <= 4 else 8
         else:
             world = frame.node_world[d.node]
@@ -339,8 +362,13 @@ class Renderer:
         skin = self.scene.skins[skin_index]
         pal = skin_palette(world, skin.joints, skin.inverse_bind)
         rows = np.zeros((skin.num_joints, 6, 4), np.float32)
-        rows[:, :3, :] = pal[:, :3, :]
-        rows[:, 3:, :3] = normal_palette(pal)
+        if self.method == "dqs":  # texels: real, dual quaternion, uniform scale (shaders.MESH_VS blend_dq)
+            real, dual = palette_dual_quaternions(pal)
+            rows[:, 0], rows[:, 1] = real, dual
+            rows[:, 2, 0] = np.cbrt(np.linalg.det(pal[:, :3, :3]))
+        else:
+            rows[:, :3, :] = pal[:, :3, :]
+            rows[:, 3:, :3] = normal_palette(pal)
         self.palettes[skin_index].write(rows.tobytes())
         uploaded.add(skin_index)
 
@@ -406,6 +434,7 @@ class Renderer:
         c.enable(c.PROGRAM_POINT_SIZE)
         self.lines_prog["u_view_proj"].write(gl_matrix(view_proj))
         self.lines_prog["u_point_size"].value = 5.0
+        _ = c.error  # clear a stale error (moderngl rebinds a released framebuffer): only the width's own counts
         c.line_width = 2.0 if self.draws else 3.0
         if c.error != "GL_NO_ERROR":  # wide lines are invalid in forward-compatible contexts (macOS)
             c.line_width = 1.0
@@ -433,14 +462,30 @@ def skeleton_nodes(scene: Scene) -> np.ndarray:
     return np.array(sorted(joints), dtype=np.int64)
 
 
+def bone_children(scene: Scene, nodes: np.ndarray) -> np.ndarray:
+    """The ``nodes`` whose parent is one of ``nodes`` too: each is drawn as a bone from its parent."""
+    parents = scene.parents
+    member = np.zeros(len(scene.nodes), bool)
+    member[nodes] = True
+    return nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+
+
+def tag_nodes(scene: Scene) -> list[int]:
+    """Quake 3 tags (and nodes named tag_*): drawn as small axes."""
+    return [i for i, n in enumerate(scene.nodes) if n.extras.get("kind") == "md3_tag" or n.name.startswith("tag_")]
+
+
+def has_skeleton(scene: Scene) -> bool:
+    """Whether ``--skeleton`` draws anything: a bone between two skeleton nodes, or a tag."""
+    return bone_children(scene, skeleton_nodes(scene)).size > 0 or bool(tag_nodes(scene))
+
+
 def skeleton_lines(scene: Scene, world: np.ndarray, nodes: np.ndarray,
                    bounds: tuple[np.ndarray, np.ndarray] | None = None) -> tuple[np.ndarray, int]:
     """(L, 6) line vertices (xyz, rgb), bones first in yellow, then tag axes in red / green / blue;
     and the number of bone vertices."""
     parents = scene.parents
-    member = np.zeros(len(scene.nodes), bool)
-    member[nodes] = True
-    child = nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+    child = bone_children(scene, nodes)
     pos = world[:, :3, 3]
     out = [np.zeros((0, 6))]
     if child.size:
@@ -448,7 +493,7 @@ def skeleton_lines(scene: Scene, world: np.ndarray, nodes: np.ndarray,
         seg[:, 0, :3], seg[:, 1, :3] = pos[parents[child]], pos[child]
         seg[:, :, 3:] = (1.0, 0.85, 0.2)
         out.append(seg.reshape(-1, 6))
-    tags = [i for i, n in enumerate(scene.nodes) if n.extras.get("kind") == "md3_tag" or n.name.startswith("tag_")]
+    tags = tag_nodes(scene)
     if tags:
         size = 0.08 * (float(np.linalg.norm(bounds[1] - bounds[0])) if bounds is not None else 1.0)
         axes = np.empty((len(tags), 3, 2, 6))
