@@ -211,6 +211,23 @@ def test_keyframe_lerp_halfway_is_the_mean_of_two_frames():
     assert np.abs(decoded[42] - decoded[43]).max() > 0.5  # the two frames really differ
 
 
+def test_decoded_positions_and_normals_are_the_plain_formula():
+    """The batched decode (one matrix product per frame, one table gather) against x * scale + translate."""
+    path = corpus_dir() / "assimp" / "MD2" / "sydney.md2"
+    parsed = md2.parse(path.read_bytes())
+    packed = parsed.packed
+    slow = packed[..., :3].astype(np.float32) * parsed.scale[:, None, :] + parsed.translate[:, None, :]
+    assert parsed.positions().tobytes() == slow.tobytes()
+    some = np.array([5, 0, 17, 5, parsed.header["num_xyz"] - 1])
+    assert parsed.positions(some).tobytes() == slow[:, some].tobytes()
+    normals = ANORMS[np.minimum(packed[..., 3], 161)].astype(np.float32)
+    assert parsed.normals(some).tobytes() == normals[:, some].tobytes()
+    mesh = animkit.load(path).meshes[0]
+    source = mesh.extras["source_vertex"]
+    np.testing.assert_array_equal(mesh.morph_targets[7], slow[7, source] - slow[0, source])
+    np.testing.assert_array_equal(mesh.morph_normals[0], 0.0)
+
+
 def test_frame_animation_returns_a_stored_frame_exactly():
     path = corpus_dir() / "assimp" / "MD2" / "faerie.md2"
     scene = animkit.load(path, interpolation="STEP")

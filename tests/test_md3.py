@@ -12,7 +12,7 @@ import pytest
 import animkit
 from animkit.anim.evaluate import evaluate
 from animkit.anim.morph import morph
-from animkit.io import md3
+from animkit.io import md3, quake
 from animkit.io.quake import Clip, q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
 from animkit.scene.transforms import quat_to_matrix3
 from helpers import corpus_dir, fuzz_examples
@@ -112,6 +112,36 @@ def test_normals_decode_lat_long(tmp_path):
     normal = np.array([[64 << 8 | 64, 128, 0 << 8 | 64]])
     scene = animkit.load(_write(tmp_path, write_md3(1, {}, [surface("s", xyz, [(0, 1, 2)], normal=normal)])))
     np.testing.assert_allclose(scene.meshes[0].normals, [[0, 1, 0], [0, 0, -1], [1, 0, 0]], atol=1e-6)
+
+
+def test_latlong_table_is_the_per_vertex_trigonometry():
+    """The 65,536-entry table the loader gathers from equals tr_surface.c's decode of every code, bit for bit."""
+    codes = np.arange(65536, dtype=np.uint16)
+    lat = (codes >> 8).astype(np.float64) * (2.0 * np.pi / 256.0)
+    lng = (codes & 0xFF).astype(np.float64) * (2.0 * np.pi / 256.0)
+    slow = np.stack([np.cos(lat) * np.sin(lng), np.sin(lat) * np.sin(lng), np.cos(lng)], -1).astype(np.float32)
+    table = quake.latlong_normals()
+    assert table.dtype == np.float32 and not table.flags.writeable
+    assert table.tobytes() == slow.tobytes()
+    np.testing.assert_allclose(table[(64 << 8) | 64], [0.0, 1.0, 0.0], atol=1e-7)  # lat 90, lng 90: +Y
+    np.testing.assert_array_equal(table[0], [0.0, 0.0, 1.0])
+
+
+def test_nearest_rotations_match_the_svd():
+    """Newton's polar iteration against the SVD on tag-like, random, mirrored and singular matrices."""
+    rng = np.random.default_rng(7)
+    turns = quat_to_matrix3(rng.normal(size=(200, 4)) / 1.0)
+    nearly = turns + rng.normal(scale=1e-6, size=turns.shape)  # float32-rounded tag axes look like this
+    wild = rng.normal(size=(200, 3, 3))
+    wild[0] = 0.0  # singular
+    wild[1, 2] = wild[1, 1]  # rank 2
+    wild[2] = np.diag([1.0, 1.0, -1.0])  # a mirror: its nearest rotation is not its polar factor
+    for m in (nearly, wild, wild[:5]):
+        got = quake.nearest_rotations(m)
+        expected = quake._svd_rotations(m.copy())
+        np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
+        np.testing.assert_allclose(np.einsum("nji,njk->nik", got, got), np.broadcast_to(IDENTITY, got.shape), atol=1e-12)
+        assert np.all(np.linalg.det(got) > 0)
 
 
 def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):

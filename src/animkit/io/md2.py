@@ -33,7 +33,7 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.binary import read_array
 from animkit.io.quake import (
-    ANORMS,
+    ANORMS_BYTE,
     IMAGE_EXTENSIONS,
     QUAKE_TO_GLTF,
     Clip,
@@ -87,13 +87,26 @@ class MD2File:
     def num_frames(self) -> int:
         return int(self.packed.shape[0])
 
-    def positions(self) -> np.ndarray:
-        """(F, V, 3) float32 decoded positions: packed * scale + translate (Quake units, Z up)."""
-        return self.packed[..., :3].astype(np.float32) * self.scale[:, None, :] + self.translate[:, None, :]
+    def positions(self, vertices: np.ndarray | None = None) -> np.ndarray:
+        """(F, V, 3) float32 decoded positions: packed * scale + translate (Quake units, Z up).
 
-    def normals(self) -> np.ndarray:
-        """(F, V, 3) float32 unit normals from the table (indices past 161 clamped)."""
-        return ANORMS[np.minimum(self.packed[..., 3], 161)].astype(np.float32)
+        ``vertices``: decode only these (V',) vertices, in that order.  One batched
+        matrix product per frame, ``[x, y, z, 1] @ [diag(scale); translate]``:
+        the same float32 roundings as ``x * scale + translate`` (the other terms
+        are exact zeros), without the slow 3-wide broadcast loops.
+        """
+        packed = self.packed if vertices is None else np.take(self.packed, vertices, axis=1)
+        homogeneous = packed.astype(np.float32)
+        homogeneous[..., 3] = 1.0
+        affine = np.zeros((packed.shape[0], 4, 3), np.float32)
+        affine[:, [0, 1, 2], [0, 1, 2]] = self.scale
+        affine[:, 3] = self.translate
+        return np.matmul(homogeneous, affine)
+
+    def normals(self, vertices: np.ndarray | None = None) -> np.ndarray:
+        """(F, V, 3) float32 unit normals from the table (indices past 161 clamped); ``vertices`` as above."""
+        index = self.packed[..., 3] if vertices is None else np.take(self.packed[..., 3], vertices, axis=1)
+        return np.take(ANORMS_BYTE, index, axis=0)
 
 
 def _field_offset(name: str) -> int:
@@ -164,7 +177,8 @@ def parse(data: bytes, path: Any = None) -> MD2File:
         frame = int(np.argmax(bad))
         raise FormatError(f"frame {frame} has a non-finite or out-of-range scale or translate", path,
                           offset=hdr["ofs_frames"] + fs * frame)
-    names = [bytes(block[i, 24:40]).split(b"\0", 1)[0].decode("latin-1") for i in range(nf)]
+    text = block[:, 24:40].tobytes().decode("latin-1")
+    names = [text[16 * i:16 * i + 16].split("\0", 1)[0] for i in range(nf)]
     packed = block[:, FRAME_HEAD:FRAME_HEAD + 4 * nv].reshape(nf, nv, 4)
     st = read_array(data, hdr["ofs_st"], ST, hdr["num_st"], "texture coordinates", path)
     st = np.stack([st["s"], st["t"]], axis=1)
@@ -221,18 +235,24 @@ def _clips(names: list[str], fps: float, clips: Any, path: Any) -> list[Clip]:
 
 
 def render_mesh(md2: MD2File, name: str = "") -> Mesh:
-    """Unify (position, texture) index pairs into render vertices; every frame as a morph target."""
+    """Unify (position, texture) index pairs into render vertices; every frame as a morph target.
+
+    Only the render vertices are decoded (one gather of the packed bytes), and
+    the frame-0 displacements are taken in place: the morph targets are the
+    decoded frames themselves, frame 0 subtracted.
+    """
     hdr = md2.header
     corners = md2.tris["xyz"].astype(np.int64) * hdr["num_st"] + md2.tris["st"]
     keys, inverse = np.unique(corners.reshape(-1), return_inverse=True)
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
-    frames = md2.positions()[:, xyz]
-    normals = md2.normals()[:, xyz]
+    frames, normals = md2.positions(xyz), md2.normals(xyz)
+    base, base_normals = frames[0].copy(), normals[0].copy()
+    frames -= base
+    normals -= base_normals
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
     indices = inverse.reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
-    mesh = Mesh(name=name, positions=frames[0], normals=normals[0], uvs=uvs, indices=indices,
-                morph_targets=frames - frames[0], morph_normals=normals - normals[0], material=0,
-                target_names=list(md2.names))
+    mesh = Mesh(name=name, positions=base, normals=base_normals, uvs=uvs, indices=indices,
+                morph_targets=frames, morph_normals=normals, material=0, target_names=list(md2.names))
     mesh.extras.update({"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0})
     return mesh
 
@@ -262,15 +282,16 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
     root = Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
     clip_list = _clips(md2.names, fps, clips, path)
     animations = []
-    for clip in clip_list:
+    rows = [c.info() for c in clip_list]
+    for clip, row in zip(clip_list, rows, strict=True):
         sampler = weights_sampler(clip, md2.num_frames, interpolation)
-        animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": clip.info()}))
+        animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}))
     hdr = md2.header
     info = {
         "md2": {"frames": md2.num_frames, "vertices_per_frame": hdr["num_xyz"], "render_vertices": mesh.num_vertices,
                 "triangles": hdr["num_tris"], "skin_size": f"{hdr['skinwidth']}x{hdr['skinheight']}",
                 "skins": ", ".join(md2.skins) or "-", "fps": fps, "interpolation": interpolation},
-        "clips": [c.info() for c in clip_list],
+        "clips": rows,
         "memory": memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames, mesh.num_vertices),
     }
     return Scene(nodes=[root], meshes=[mesh], animations=animations, materials=materials, name=path.stem,

@@ -38,6 +38,7 @@ from animkit.io.quake import (
     QUAKE_TO_GLTF,
     TAG_MAX_STEP_DEG,
     Clip,
+    latlong_normals,
     memory_comparison,
     read_header,
     surface_key,
@@ -91,10 +92,8 @@ class MD3Surface:
         return self.xyz.astype(np.float32) * np.float32(XYZ_SCALE)
 
     def normals(self) -> np.ndarray:
-        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte)."""
-        lat = (self.normal >> 8).astype(np.float64) * (2.0 * np.pi / 256.0)
-        lng = (self.normal & 0xFF).astype(np.float64) * (2.0 * np.pi / 256.0)
-        return np.stack([np.cos(lat) * np.sin(lng), np.sin(lat) * np.sin(lng), np.cos(lng)], -1).astype(np.float32)
+        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table."""
+        return np.take(latlong_normals(), self.normal, axis=0)
 
 
 @dataclass
@@ -236,10 +235,14 @@ def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None)
     """A surface as a Mesh: frame 0 as base, every frame as a morph target (when F > 1 and V > 0)."""
     frames, normals = surf.positions(), surf.normals()
     animated = frames.shape[0] > 1 and frames.shape[1] > 0
-    mesh = Mesh(name=surf.name, positions=frames[0], normals=normals[0], uvs=surf.st,
+    base, base_normals = frames[0].copy(), normals[0].copy()
+    if animated:  # the displacements from frame 0, in place: the decoded frames become the morph targets
+        frames -= base
+        normals -= base_normals
+    mesh = Mesh(name=surf.name, positions=base, normals=base_normals, uvs=surf.st,
                 indices=surf.triangles[:, [0, 2, 1]],  # clockwise in Quake 3 -> counter-clockwise
-                morph_targets=frames - frames[0] if animated else None,
-                morph_normals=normals - normals[0] if animated else None,
+                morph_targets=frames if animated else None,
+                morph_normals=normals if animated else None,
                 target_names=list(frame_names) if animated else [], material=material)
     mesh.extras.update({"kind": "md3_surface", "shaders": list(surf.shaders), "base_frame": 0})
     return mesh
@@ -256,6 +259,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
     part = Part(name, md3, len(scene.nodes))
     bounds = {f"frame_{k}": md3.frames[k].astype(np.float32) for k in ("mins", "maxs", "origin", "radius")}
     scene.nodes.append(Node(name=name, parent=parent, extras={"kind": "md3_part", "md3_name": md3.name, **bounds}))
+    resolved: dict[str, tuple[str, Path | None]] = {}
     for surf in md3.surfaces:
         if skin is not None:
             texture = skin.get(surface_key(surf.name), "")
@@ -264,7 +268,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
         material = None
         if texture:
             material = len(scene.materials)
-            scene.materials.append(texture_material(root, f"{name}:{surf.name}", texture))
+            scene.materials.append(texture_material(root, f"{name}:{surf.name}", texture, resolved))
         scene.meshes.append(surface_mesh(surf, md3.frame_names, material))
         part.mesh_nodes.append(len(scene.nodes))
         scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,

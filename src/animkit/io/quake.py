@@ -1,6 +1,7 @@
 """Pieces shared by the Quake 2 / Quake 3 readers (md2.py, md3.py, q3player.py).
 
-* ``ANORMS``: the 162-entry Quake 2 normal table (``lightnormalindex`` -> unit vector).
+* ``ANORMS``: the 162-entry Quake 2 normal table (``lightnormalindex`` -> unit vector);
+  ``latlong_normals()``: Quake 3's 65,536 lat/long normals as one table;
 * one-hot frame samplers (vertex animation as morph weights) and tag samplers;
 * ``q3_lerp_tag`` (Quake 3's R_LerpTag) and the tag -> TRS conversion;
 * ``.skin`` files, ``.shader`` scripts and texture resolution inside the model's tree;
@@ -198,6 +199,31 @@ _TABLE = """
 #: (162, 3) float64 unit normals indexed by an MD2 vertex's ``lightnormalindex``.
 ANORMS: np.ndarray = np.array(_TABLE.split(), dtype=np.float64).reshape(162, 3)
 ANORMS.setflags(write=False)
+#: (256, 3) float32 normals for any byte: ANORMS, then indices past 161 clamped to 161 (one gather decodes a frame).
+ANORMS_BYTE: np.ndarray = ANORMS[np.minimum(np.arange(256), 161)].astype(np.float32)
+ANORMS_BYTE.setflags(write=False)
+
+
+
+@lru_cache(maxsize=1)
+def latlong_normals() -> np.ndarray:
+    """(65536, 3) float32 unit normal of every MD3 lat/long code (read-only; built once, 0.8 MB).
+
+    Code ``n``: lat = (n >> 8) and lng = (n & 255), in 256ths of a turn; the
+    normal is (cos lat sin lng, sin lat sin lng, cos lng), computed in float64
+    and rounded once to float32 (tr_surface.c's decode, exactly as per-vertex
+    trigonometry gives it).  A file's normals are then one gather.
+    """
+    angle = np.arange(256, dtype=np.float64) * (2.0 * np.pi / 256.0)
+    cos, sin = np.cos(angle), np.sin(angle)
+    table = np.empty((256, 256, 3), np.float32)  # [lat, lng]
+    table[..., 0] = cos[:, None] * sin[None, :]
+    table[..., 1] = sin[:, None] * sin[None, :]
+    table[..., 2] = cos[None, :]
+    table = table.reshape(65536, 3)
+    table.setflags(write=False)
+    return table
+
 
 # -- conventions ---------------------------------------------------------------------------------
 
@@ -247,7 +273,12 @@ class Clip:
         """A row of the ``clips`` table shown by ``animkit info``."""
         return {"name": self.name, "first": self.first, "last": self.first + self.count - 1,
                 "frames": self.count, "loop": self.loop, "fps": self.fps,
-                "reversed": self.reversed, "duration_s": round(float(self.keys()[0][-1]), 6)}  # = Animation.duration
+                "reversed": self.reversed, "duration_s": round(self.duration, 6)}
+
+    @property
+    def duration(self) -> float:
+        """Seconds of the last key, ``keys()[0][-1]`` (= Animation.duration), without building the keys."""
+        return float(self.count - 1 + (1 if self.loop > 0 else 0)) * self.frame_s
 
 
 def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler:
@@ -277,6 +308,56 @@ def q3_lerp_tag(origin0: np.ndarray, axes0: np.ndarray, origin1: np.ndarray, axe
     return origin, axes
 
 
+def _svd_rotations(m: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) -> the nearest rotations, ``u @ diag(1, 1, d) @ vt`` of the SVD (d flips a reflection)."""
+    u, _, vt = np.linalg.svd(m)
+    d = np.sign(np.linalg.det(u @ vt))
+    u[..., :, 2] *= np.where(d == 0, 1.0, d)[..., None]
+    return u @ vt
+
+
+_NEXT, _AFTER = [1, 2, 0], [2, 0, 1]
+NEWTON_MIN = 32
+"""Smallest batch ``nearest_rotations`` orthonormalises by Newton steps rather than one batched SVD."""
+
+
+def _cofactors(r: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) -> (N, 3, 3) cofactor matrices: row i is r[i+1] x r[i+2] (all rows, all N at once)."""
+    x, y = r[:, _NEXT], r[:, _AFTER]
+    return x[..., _NEXT] * y[..., _AFTER] - x[..., _AFTER] * y[..., _NEXT]
+
+
+def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
+    """(N, 3, 3) float64 matrices -> (N, 3, 3) the nearest rotation of each (least squares).
+
+    Newton's iteration for the polar factor, ``R <- (R + R^-T) / 2`` (R^-T is
+    the cofactor matrix over the determinant), vectorised over N; it converges
+    quadratically to the SVD's ``u @ vt`` (within a few ulps; tag axes take 3
+    steps), several times faster than a batched SVD.  Matrices that do not
+    converge, are singular or mirror (negative determinant: then the nearest
+    rotation is not the polar factor) take the SVD, and so do batches under
+    ``NEWTON_MIN`` (there the SVD's one call costs less than the steps).
+    """
+    if m.shape[0] < NEWTON_MIN:
+        return _svd_rotations(m.copy())
+    r = m.copy()
+    done = np.zeros(r.shape[0], bool)
+    with np.errstate(all="ignore"):  # singular rows turn to NaN here and go to the SVD below
+        det0 = np.einsum("ij,ij->i", r[:, 0], _cofactors(r)[:, 0])
+        for _ in range(iterations):
+            cof = _cofactors(r)
+            det = np.einsum("ij,ij->i", r[:, 0], cof[:, 0])
+            step = 0.5 * (cof / det[:, None, None] - r)
+            r += step
+            done = np.abs(step).max(axis=(1, 2), initial=0.0) <= 1e-15
+            if done.all():
+                break
+    redo = ~(done & (det0 > 0) & np.isfinite(r).all(axis=(1, 2)))
+    if redo.any():
+        r[redo] = _svd_rotations(m[redo])
+    return r
+
+
 def tag_rotations(axes: np.ndarray) -> np.ndarray:
     """(..., 3, 3) tag axis rows -> (..., 4) xyzw quaternions, hemisphere-continuous.
 
@@ -284,10 +365,7 @@ def tag_rotations(axes: np.ndarray) -> np.ndarray:
     that are not exactly orthonormal are replaced by the nearest rotation (SVD).
     """
     m = np.swapaxes(np.asarray(axes, dtype=np.float64), -1, -2)
-    u, _, vt = np.linalg.svd(m)
-    d = np.sign(np.linalg.det(u @ vt))
-    u[..., :, 2] *= np.where(d == 0, 1.0, d)[..., None]
-    q = matrix3_to_quat(u @ vt)
+    q = matrix3_to_quat(nearest_rotations(m.reshape(-1, 3, 3)).reshape(m.shape))
     if q.ndim == 2 and len(q) > 1:  # keep neighbouring keys on one hemisphere
         flips = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=-1) < 0, -1.0, 1.0))
         q[1:] *= flips[:, None]
@@ -426,9 +504,19 @@ def resolve_texture(root: Path, name: str) -> tuple[str, Path | None]:
     return image, found
 
 
-def texture_material(root: Path, surface: str, name: str) -> Material:
-    """A Material for ``surface`` showing texture ``name`` resolved inside ``root``."""
-    image, found = resolve_texture(root, name)
+def texture_material(root: Path, surface: str, name: str,
+                     resolved: dict[str, tuple[str, Path | None]] | None = None) -> Material:
+    """A Material for ``surface`` showing texture ``name`` resolved inside ``root``.
+
+    ``resolved``: a dict kept by the caller for one file, so that surfaces naming
+    the same texture look it up on disk once.
+    """
+    if resolved is None:
+        image, found = resolve_texture(root, name)
+    else:
+        if name not in resolved:
+            resolved[name] = resolve_texture(root, name)
+        image, found = resolved[name]
     mat = Material(name=surface, textures={"diffuse": image} if image else {})
     if found is not None:
         mat.texture_paths["diffuse"] = str(found)

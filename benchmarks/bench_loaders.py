@@ -1,0 +1,182 @@
+"""Load time of every corpus model over 50 KB beside Assimp's, interleaved in one run.
+
+    python benchmarks/bench_loaders.py [--rounds 7] [--min-kb 50] [--only SUBSTRING ...]
+                                       [--baseline LABEL=SRC_DIR ...] [--no-generated]
+
+Files: every corpus file over ``--min-kb`` KB with an extension animkit loads, and
+(unless ``--no-generated``) glTF / GLB files written by animkit from corpus models
+(the corpus holds no glTF), so that the glTF reader is timed too.
+
+animkit: ``animkit.load(path)`` timed in process, in a worker process per source tree
+(this checkout's ``src``, and each ``--baseline`` tree, e.g. an older commit exported
+with ``git archive``), so that several versions are timed side by side.  Assimp:
+``assimp info FILE -r`` (raw import, no post-processing) as a process; its start-up is
+the same command on the 5 KB cube, timed in the same rounds, and "adjusted" is the
+file's time minus that.  Every round times every file with every loader in turn and
+the best of the rounds is kept: the machine is shared, and ratios measured side by
+side are what hold.  Prints a table and writes benchmarks/results/loaders.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import SRC, corpus, table, write_json  # noqa: E402
+
+EXTENSIONS = (".x", ".3ds", ".md2", ".md3", ".bvh", ".gltf", ".glb")
+TINY = Path("assimp/X/test_cube_text.x")
+GENERATED = (("assimp/X/BCN_Epileptic.X", ".glb"), ("openarena/models/players/gargoyle/upper.md3", ".glb"),
+             ("assimp/MD2/faerie.md2", ".gltf"), ("assimp/BVH/01_01.bvh", ".glb"))
+"""(corpus file, extension): glTF files written by animkit for the glTF rows."""
+
+_WORKER = """
+import sys, time, warnings
+sys.path.insert(0, sys.argv[1])
+import animkit
+warnings.simplefilter("ignore")
+for line in sys.stdin:
+    path = line.rstrip("\\n")
+    try:
+        start = time.perf_counter()
+        animkit.load(path)
+        print(time.perf_counter() - start, flush=True)
+    except Exception as exc:
+        print("error " + type(exc).__name__ + ": " + str(exc).replace("\\n", " "), flush=True)
+"""
+
+
+class Worker:
+    """A process with one animkit source tree imported; ``load(path)`` returns its in-process seconds."""
+
+    def __init__(self, src: Path) -> None:
+        self.proc = subprocess.Popen([sys.executable, "-c", _WORKER, str(src)], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, text=True)
+
+    def load(self, path: Path) -> float | None:
+        assert self.proc.stdin is not None and self.proc.stdout is not None
+        self.proc.stdin.write(f"{path}\n")
+        self.proc.stdin.flush()
+        answer = self.proc.stdout.readline().strip()
+        return None if answer.startswith("error") or not answer else float(answer)
+
+    def close(self) -> None:
+        if self.proc.stdin is not None:
+            self.proc.stdin.close()
+        self.proc.wait(timeout=60)
+
+
+def assimp_seconds(path: Path) -> float | None:
+    """Wall seconds of ``assimp info path -r`` (None without assimp, or when it fails to import the file)."""
+    exe = shutil.which("assimp")
+    if exe is None:
+        return None
+    start = time.perf_counter()
+    done = subprocess.run([exe, "info", str(path), "-r"], capture_output=True, text=True, check=False)
+    seconds = time.perf_counter() - start
+    return seconds if done.returncode == 0 and "Meshes" in done.stdout else None
+
+
+def corpus_files(root: Path, min_bytes: int) -> list[Path]:
+    """Corpus model files over ``min_bytes`` that animkit loads (oracle reports excluded)."""
+    return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in EXTENSIONS
+                  and p.stat().st_size > min_bytes and "oracle" not in p.relative_to(root).parts)
+
+
+def generated_files(root: Path, out: Path) -> list[tuple[str, Path]]:
+    """glTF / GLB copies of a few corpus models, written by animkit (label, path)."""
+    sys.path.insert(0, str(SRC))
+    import animkit
+
+    made = []
+    for rel, ext in GENERATED:
+        source = root / rel
+        if not source.exists():
+            continue
+        target = out / (source.stem + ext)
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            animkit.save(animkit.load(source), target)
+        made.append((f"{rel} -> {ext}", target))
+    return made
+
+
+def measure(files: list[tuple[str, Path]], workers: dict[str, Worker], tiny: Path, rounds: int) -> dict:
+    """Best seconds over ``rounds`` of every (file, loader), all interleaved; assimp's start-up likewise."""
+    best: dict[tuple[str, str], float] = {}
+
+    def keep(key: tuple[str, str], seconds: float | None) -> None:
+        if seconds is not None:
+            best[key] = min(best.get(key, float("inf")), seconds)
+
+    for _, path in files:  # warm-up: imports, caches, the file in the page cache
+        for w in workers.values():
+            w.load(path)
+    for _ in range(rounds):
+        keep(("startup", "assimp"), assimp_seconds(tiny))
+        for label, path in files:
+            for name, w in workers.items():
+                keep((label, name), w.load(path))
+            keep((label, "assimp"), assimp_seconds(path))
+    return best
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--rounds", type=int, default=7)
+    ap.add_argument("--min-kb", type=float, default=50.0)
+    ap.add_argument("--only", nargs="*", default=[], help="time only files whose path contains one of these")
+    ap.add_argument("--baseline", nargs="*", default=[], metavar="LABEL=SRC", help="other animkit src trees to time")
+    ap.add_argument("--no-generated", action="store_true", help="skip the glTF files written from corpus models")
+    args = ap.parse_args()
+    root = corpus()
+    with tempfile.TemporaryDirectory() as tmp:
+        files = [(str(p.relative_to(root)), p) for p in corpus_files(root, int(args.min_kb * 1000))]
+        if not args.no_generated:
+            files += generated_files(root, Path(tmp))
+        if args.only:
+            files = [f for f in files if any(s in f[0] for s in args.only)]
+        trees = {"animkit": SRC, **{b.split("=", 1)[0]: Path(b.split("=", 1)[1]) for b in args.baseline}}
+        workers = {name: Worker(src) for name, src in trees.items()}
+        try:
+            best = measure(files, workers, root / TINY, args.rounds)
+        finally:
+            for w in workers.values():
+                w.close()
+        sizes = {label: path.stat().st_size for label, path in files}
+    startup = best.get(("startup", "assimp"))
+    rows = []
+    for label, _ in files:
+        raw = best.get((label, "assimp"))
+        adjusted = None if raw is None or startup is None else raw - startup
+        row = {"file": label, "bytes": sizes[label], "assimp_raw_ms": _ms(raw), "assimp_adjusted_ms": _ms(adjusted)}
+        for name in trees:
+            t = best.get((label, name))
+            row[f"{name}_ms"] = _ms(t)
+            row[f"{name}_vs_assimp_adjusted"] = None if t is None or not adjusted else round(t / adjusted, 2)
+            row[f"{name}_vs_assimp_raw"] = None if t is None or not raw else round(t / raw, 2)
+        rows.append(row)
+    path = write_json("loaders", {"benchmark": "loaders", "rounds": args.rounds, "assimp_startup_ms": _ms(startup),
+                                  "trees": {k: str(v) for k, v in trees.items()}, "results": rows})
+    head = ["file", "KB", *[f"{n} ms" for n in trees], "assimp ms (raw / adj.)",
+            *[f"{n} / assimp adj. (raw)" for n in trees]]
+    body = [[r["file"], f"{r['bytes'] / 1e3:.0f}", *[str(r[f"{n}_ms"]) for n in trees],
+             f"{r['assimp_raw_ms']} / {r['assimp_adjusted_ms']}",
+             *[f"{r[f'{n}_vs_assimp_adjusted']} ({r[f'{n}_vs_assimp_raw']})" for n in trees]] for r in rows]
+    print(table([head] + body))
+    print(f"assimp start-up (info -r on the 5 KB cube, best of {args.rounds}): {_ms(startup)} ms; written to {path}")
+
+
+def _ms(seconds: float | None) -> float | None:
+    return None if seconds is None else round(seconds * 1e3, 2)
+
+
+if __name__ == "__main__":
+    main()
