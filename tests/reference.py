@@ -265,3 +265,33 @@ def clip_time(t: np.ndarray | float, duration: float, mode: str = "loop", speed:
             phase = x % (2 * duration)
             out.append(start + (phase if phase <= duration else 2 * duration - phase))
     return np.array(out).reshape(np.shape(t))
+
+
+def corner_normals(positions: np.ndarray, indices: np.ndarray, groups: np.ndarray | None = None) -> np.ndarray:
+    """(F, 3, 3) corner normals by 3D Studio's rule, one corner and one neighbouring corner at a time.
+
+    A corner's normal sums the (area-weighted) normals of the faces of every corner
+    at its vertex whose smoothing mask shares a bit with its own face's mask, its
+    own face always; a face with mask 0 is flat.  ``groups`` None: all faces are smooth.
+    """
+    pts = np.asarray(positions, np.float64)
+    tris = np.asarray(indices, np.int64)
+    fn = [np.cross(pts[b] - pts[a], pts[c] - pts[a]) for a, b, c in tris]
+    at: dict[int, list[int]] = {}
+    for f, tri in enumerate(tris):
+        for v in tri:
+            at.setdefault(int(v), []).append(f)
+    out = np.zeros((len(tris), 3, 3))
+    for f, tri in enumerate(tris):
+        mine = None if groups is None else int(groups[f])
+        for k, v in enumerate(tri):
+            total = np.zeros(3)
+            if mine == 0:
+                total = fn[f].copy()
+            else:
+                for other in at[int(v)]:
+                    if mine is None or (int(groups[other]) & mine) != 0:
+                        total += fn[other]
+            length = float(np.sqrt(total @ total))
+            out[f, k] = total / length if length > 0 else total
+    return out

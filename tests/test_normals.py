@@ -5,7 +5,9 @@ from __future__ import annotations
 import numpy as np
 
 import animkit
+import reference
 from animkit import Mesh
+from animkit.ops import normals as ops_normals
 from animkit.ops.normals import compute_normals
 from helpers import corpus_dir
 
@@ -59,3 +61,34 @@ def test_3ds_corpus_meshes_get_unit_normals():
         assert mesh.normals is not None and mesh.normals.shape == mesh.positions.shape
         np.testing.assert_allclose(np.linalg.norm(mesh.normals, axis=1), 1.0, atol=1e-5)
         assert mesh.extras["source_vertex"].shape == (mesh.num_vertices,)
+
+
+def _random_mesh(rng: np.random.Generator, vertices: int, faces: int, fan: bool) -> tuple[np.ndarray, np.ndarray]:
+    positions = rng.normal(size=(vertices, 3))
+    indices = rng.integers(0, vertices, size=(faces, 3))
+    if fan:  # one vertex in every face: the high-valence case the padded table was quadratic in
+        indices[:, 0] = 0
+    return positions, indices
+
+
+def test_corner_normals_match_the_loop_reference():
+    rng = np.random.default_rng(11)
+    for fan in (False, True):
+        positions, indices = _random_mesh(rng, 40, 120, fan)
+        choices = np.array([0, 1, 2, 4, 3, 6, 0x80000000, 0xFFFFFFFF])
+        for groups in (None, choices[rng.integers(0, choices.size, 120)], np.ones(120, np.int64), np.zeros(120, np.int64)):
+            got = ops_normals.corner_normals(positions, indices, groups)
+            np.testing.assert_allclose(got, reference.corner_normals(positions, indices, groups), rtol=0, atol=1e-9)
+
+
+def test_split_vertices_follow_the_rounded_normals():
+    """Each new vertex is one (source vertex, normal rounded to 1e-5) of the corners, in that order."""
+    rng = np.random.default_rng(12)
+    positions, indices = _random_mesh(rng, 30, 80, True)
+    groups = rng.choice([0, 1, 2, 3], 80)
+    out = compute_normals(Mesh("m", positions=positions, indices=indices), groups)
+    corners = reference.corner_normals(positions.astype(np.float32), indices, groups).reshape(-1, 3)
+    rows = sorted({(int(v), *np.round(n * 1e5).astype(int).tolist()) for v, n in zip(indices.reshape(-1), corners, strict=True)})
+    assert out.extras["source_vertex"].tolist() == [r[0] for r in rows]
+    np.testing.assert_allclose(out.normals, np.array([r[1:] for r in rows]) / 1e5, atol=2e-5)
+    np.testing.assert_allclose(out.positions[out.indices], positions.astype(np.float32)[indices])
