@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import os
 from pathlib import Path
 
@@ -62,3 +63,17 @@ def load_direct(path, format_name: str, **options):  # noqa: ANN001, ANN201
     import animkit
 
     return animkit.formats()[format_name].load(path, **options)
+
+
+def same_records(a: object, b: object) -> bool:
+    """Deep equality of dataclass records (e.g. an XFile), arrays compared bit for bit (dtype, shape, bytes)."""
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
+    if dataclasses.is_dataclass(a):
+        return type(a) is type(b) and all(same_records(getattr(a, f.name), getattr(b, f.name))
+                                          for f in dataclasses.fields(a))
+    if isinstance(a, (list, tuple)):
+        return isinstance(b, (list, tuple)) and len(a) == len(b) and all(same_records(x, y) for x, y in zip(a, b, strict=True))
+    if isinstance(a, dict):
+        return isinstance(b, dict) and a.keys() == b.keys() and all(same_records(a[k], b[k]) for k in a)
+    return a == b

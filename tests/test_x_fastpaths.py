@@ -8,7 +8,6 @@ text conversion cut into small blocks against one block.
 
 from __future__ import annotations
 
-import dataclasses
 import random
 import warnings
 
@@ -18,20 +17,7 @@ import pytest
 from animkit.io.x import bintokens, decimals, read_x
 from animkit.io.x import tokens as tk
 from animkit.io.x.transcode import text_to_binary
-from helpers import corpus_dir
-
-
-def _same(a: object, b: object) -> bool:
-    """Deep equality of XFile records, arrays compared bit for bit (dtype, shape, bytes)."""
-    if isinstance(a, np.ndarray):
-        return isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes()
-    if dataclasses.is_dataclass(a):
-        return type(a) is type(b) and all(_same(getattr(a, f.name), getattr(b, f.name)) for f in dataclasses.fields(a))
-    if isinstance(a, (list, tuple)):
-        return isinstance(b, (list, tuple)) and len(a) == len(b) and all(_same(x, y) for x, y in zip(a, b, strict=True))
-    if isinstance(a, dict):
-        return isinstance(b, dict) and a.keys() == b.keys() and all(_same(a[k], b[k]) for k in a)
-    return a == b
+from helpers import corpus_dir, same_records
 
 
 def _read(data: bytes) -> object:
@@ -65,14 +51,14 @@ def test_text_blocks_and_binary_key_blocks_change_nothing(name: str, monkeypatch
     data = (corpus_dir() / "assimp" / "X" / name).read_bytes()
     reference = _read(data)
     monkeypatch.setattr(decimals, "BLOCK", 97)  # many small blocks, long runs cut at separators
-    assert _same(_read(data), reference)
+    assert same_records(_read(data), reference)
     for bits in (32, 64):
         binary = text_to_binary(data, bits)
         fast = _read(binary)
         monkeypatch.setattr(bintokens, "MAX_KEY_WIDTH", 0)  # record by record
         slow = _read(binary)
         monkeypatch.setattr(bintokens, "MAX_KEY_WIDTH", 64)
-        assert _same(fast, slow)
+        assert same_records(fast, slow)
         if bits == 32:
             assert len(fast.animation_sets) == len(reference.animation_sets)
 
@@ -106,4 +92,4 @@ def test_batch_keys_equal_read_keys() -> None:
     batch = batch_keys(arrays + [broken])
     assert batch[-1] is None and all(b is not None for b in batch[:-1])
     for key, values, fast in zip(keys, arrays, batch, strict=False):
-        assert _same(fast, read_keys(ts, key, values))
+        assert same_records(fast, read_keys(ts, key, values))

@@ -30,6 +30,15 @@ QUICK_S = 1.0
 """Every case here takes milliseconds now; a second leaves room for a loaded CI machine."""
 
 
+@pytest.fixture(params=["compiled", "regex"])
+def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Run a test with the compiled text tokenizer and with the regex reference."""
+    if request.param == "compiled" and tokens._xtext is None:
+        pytest.skip("the compiled tokenizer is not built")
+    monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
+    return request.param
+
+
 def _cube() -> bytes:
     return (corpus_dir() / "assimp" / "X" / "test_cube_text.x").read_bytes()
 
@@ -48,7 +57,7 @@ def _timed_load(data: bytes, **options: object) -> tuple[animkit.Scene | FormatE
 
 @pytest.mark.parametrize("tail", [b"\0" * 16384, b" " * 8000, b",;\r\n\t" * 20000, b"\0 ;" * 50000],
                          ids=["16KiB NUL", "8000 spaces", "100k separators", "150k mixed"])
-def test_trailing_separator_runs_load_quickly(tail: bytes) -> None:
+def test_trailing_separator_runs_load_quickly(tail: bytes, tokenizer: str) -> None:
     cube = _cube()
     plain, _ = _timed_load(cube)
     padded, seconds = _timed_load(cube + tail)
@@ -58,7 +67,7 @@ def test_trailing_separator_runs_load_quickly(tail: bytes) -> None:
     assert np.array_equal(padded.meshes[0].positions, plain.meshes[0].positions)
 
 
-def test_separator_runs_inside_the_file_load_quickly() -> None:
+def test_separator_runs_inside_the_file_load_quickly(tokenizer: str) -> None:
     """A long run between two tokens was always linear; it must stay so (and keep the numbers)."""
     cube = _cube()
     at = cube.index(b"Mesh")
@@ -67,7 +76,7 @@ def test_separator_runs_inside_the_file_load_quickly() -> None:
     assert isinstance(padded, animkit.Scene) and padded.meshes[0].num_triangles == 12
 
 
-def test_backtracking_inputs_fail_quickly() -> None:
+def test_backtracking_inputs_fail_quickly(tokenizer: str) -> None:
     """Number-like text that the tokenizer's number pattern could split many ways: an error, at once."""
     cube = _cube()
     for junk in (b"1" + b"#AE1" * 20000 + b"x", b"1" * 200000 + b" 1.#IND"):
@@ -117,7 +126,7 @@ def test_mszip_of_64MiB_zeros_is_refused_at_once() -> None:
     assert mszip.inflation_cap(100 << 20) == 512 << 20
 
 
-def test_mszip_padding_within_a_raised_cap_loads() -> None:
+def test_mszip_padding_within_a_raised_cap_loads(tokenizer: str) -> None:
     data = _zeros_file(_cube()[16:], 8 << 20)
     result, seconds = _timed_load(data, max_inflated_bytes=16 << 20)
     assert seconds < QUICK_S

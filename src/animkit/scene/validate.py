@@ -142,10 +142,51 @@ def _first_bad(a: np.ndarray) -> str | None:
     return f"{int(bad.sum())} non-finite values (first at row {row})"
 
 
+SMALL = 4096
+"""Arrays with fewer elements than this are checked together, one isfinite over their concatenation."""
+
+
+def _arrays(scene: Scene) -> Iterator[np.ndarray]:
+    """Every array ``nonfinite`` looks at."""
+    for node in scene.nodes:
+        yield node.translation
+        yield node.rotation
+        yield node.scale
+    for mesh in scene.meshes:
+        for attr in MESH_ARRAYS:
+            if (a := getattr(mesh, attr)) is not None:
+                yield a
+    for skin in scene.skins:
+        yield skin.inverse_bind
+    for anim in scene.animations:
+        for smp in anim.samplers:
+            for attr in SAMPLER_ARRAYS:
+                if (a := getattr(smp, attr)) is not None:
+                    yield a
+
+
+def all_finite(scene: Scene) -> bool:
+    """True when no array of the scene holds NaN or infinity (large arrays one by one, small ones together).
+
+    One check per scene rather than per array: a file has thousands of small
+    node and key arrays, where the per-call cost of isfinite is the whole cost.
+    """
+    small = []
+    for a in _arrays(scene):
+        if a.size >= SMALL:
+            if not np.isfinite(a).all():
+                return False
+        elif a.size:
+            small.append(a.reshape(-1))
+    return not small or bool(np.isfinite(np.concatenate(small, dtype=np.float64)).all())
+
+
 def nonfinite(scene: Scene) -> Iterator[str]:
     """Every array of the scene holding NaN or infinity, named: node transforms, mesh vertex data and
     morph targets, inverse bind matrices, key times, values and tangents.  Loaders raise FormatError
     with these, writers refuse to write them."""
+    if all_finite(scene):  # the usual case, in one pass; the loops below name what is not
+        return
     for i, node in enumerate(scene.nodes):
         for attr in ("translation", "rotation", "scale"):
             if (why := _first_bad(np.asarray(getattr(node, attr), dtype=np.float64))) is not None:

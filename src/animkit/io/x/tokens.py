@@ -12,11 +12,17 @@ pass when it is tokenized (``index_numbers`` with ``decimals.plain_values``;
 ``bintokens.index_lists``), and ``numbers`` hands each object its slice of
 that array.  Separators carry no meaning here (real exporters get them
 wrong), so the parser reads numbers as a flat stream, as assimp does.
+
+Text is tokenized by the compiled ``_xtext`` when it is built (one pass for
+tokens and numbers, about 6x faster), else by the regular expression
+``_TEXT`` and ``index_numbers``, which stay the reference: both give the
+same tokens, numbers and errors.  Both take time linear in the body.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import re
 import warnings
 from collections.abc import Iterator
@@ -27,6 +33,14 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.x import decimals
+
+try:  # the compiled tokenizer, built with the package when a C compiler is there
+    from animkit.io.x import _xtext
+except ImportError:  # pragma: no cover - depends on the build
+    _xtext = None
+
+COMPILED = _xtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether text .x files are tokenized by the compiled ``_xtext`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 # token kinds
 WORD, STRING, OPEN, CLOSE, GUID, NUMS, TEMPLATE, PUNCT = range(8)
@@ -140,10 +154,39 @@ def content_end(data: bytes | bytearray) -> int:
     return 0
 
 
-def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = False) -> TokenStream:
-    """Tokens of a text .x body (the bytes after the 16-byte header; a bytearray is changed in place)."""
+def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = False,
+                  compiled: bool | None = None) -> TokenStream:
+    """Tokens of a text .x body (the bytes after the 16-byte header; a bytearray is changed in place).
+
+    ``compiled``: None uses the compiled tokenizer (``animkit.io.x._xtext``) when
+    ``COMPILED``, True requires it, False runs the regular-expression reference;
+    the two give the same tokens and numbers (tests/test_x_tokenizer.py).
+    """
     data = _nul_to_space(data)  # NUL counts as whitespace (Wine); some writers pad with it
     ts = TokenStream(data, False, compressed=compressed, path=path)
+    if compiled or (compiled is None and COMPILED):
+        if _xtext is None:
+            raise ImportError("animkit.io.x._xtext is not built (it is compiled when animkit is installed)")
+        out = _xtext.tokenize(data)
+        if out[0] is None:
+            _, offset, code, length = out
+            raise error(ts, offset, _TOKEN_ERRORS[code].format(length, MAX_NAME_BYTES))
+        ts.kinds, ts.values, ts.offsets, every, ts.ranges = out
+        if ts.kinds:
+            ts.every = np.frombuffer(every, np.float64)
+        return ts
+    _tokenize_regex(ts)
+    return ts
+
+
+_TOKEN_ERRORS = {1: "a name of {} bytes (more than {})", 2: "a string without its closing quote",
+                 3: "a string of {} bytes (more than {})", 4: "a GUID without its closing '>'"}
+"""The tokenizers' errors by code (the compiled one returns a code, the regex one raises these)."""
+
+
+def _tokenize_regex(ts: TokenStream) -> None:
+    """The reference tokenizer: ``_TEXT.finditer`` and ``index_numbers`` (decimals.plain_values)."""
+    data = ts.data
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
     spans: list[tuple[int, int]] = []
     span = spans.append
@@ -158,7 +201,7 @@ def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = 
         elif g == 8:
             text = data[start:end]
             if end - start > MAX_NAME_BYTES:
-                raise error(ts, start, f"a name of {len(text)} bytes (more than {MAX_NAME_BYTES})")
+                raise error(ts, start, _TOKEN_ERRORS[1].format(len(text), MAX_NAME_BYTES))
             kind(TEMPLATE if text.lower() == b"template" else WORD)
             value(_decode(text))
         elif g == 1:
@@ -168,15 +211,15 @@ def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = 
         elif g == 3:
             text = data[start:end]
             if len(text) < 2 or not text.endswith(b'"'):
-                raise error(ts, start, "a string without its closing quote")
+                raise error(ts, start, _TOKEN_ERRORS[2])
             if len(text) - 2 > MAX_NAME_BYTES:
-                raise error(ts, start, f"a string of {len(text) - 2} bytes (more than {MAX_NAME_BYTES})")
+                raise error(ts, start, _TOKEN_ERRORS[3].format(len(text) - 2, MAX_NAME_BYTES))
             kind(STRING)
             value(_decode(text[1:-1]))
         elif g == 6:
             text = data[start:end]
             if not text.endswith(b">"):
-                raise error(ts, start, "a GUID without its closing '>'")
+                raise error(ts, start, _TOKEN_ERRORS[4])
             kind(GUID)
             value(_decode(text[1:-1]))
         elif g == 7:
@@ -186,7 +229,6 @@ def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = 
             continue  # comment
         offset(start)
     index_numbers(ts, spans)
-    return ts
 
 
 _CUT = re.compile(rb"[" + _WS + rb",;]")

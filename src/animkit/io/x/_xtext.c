@@ -1,0 +1,285 @@
+/* animkit.io.x._xtext: the text .x tokenizer and its number conversion in one pass (optional, compiled).
+ *
+ * The same tokens as animkit/io/x/tokens.py's regular expression _TEXT (finditer up to the
+ * last byte that is not whitespace, ',' or ';'), and the same numbers as its vectorised
+ * plain-decimal path (decimals.plain_values): the Python code is the reference and the
+ * fallback, and the tests compare the two on the corpus and on random text.
+ *
+ *   tokenize(data) -> (kinds, values, offsets, every, ranges)     on success
+ *                  -> (None, offset, code, length)                 at the first bad token
+ *
+ * kinds, values, offsets: lists as TokenStream holds them (a NUMS value is (start, end));
+ * every: bytes of float64, the plain decimals of every NUMS token made only of them, in
+ * order; ranges: {start: (lo, hi)} slices of every for those tokens (the others are left
+ * to tokens.numbers, which parses them and reports their errors).  Error codes: 1 a name
+ * longer than MAX_NAME_BYTES, 2 a string without its closing quote, 3 a string longer than
+ * MAX_NAME_BYTES, 4 a GUID without its closing '>'.
+ *
+ * Plain CPython C API and the buffer protocol (no NumPy headers).  Time and memory are
+ * linear in the input: every byte is looked at a bounded number of times.
+ */
+#define PY_SSIZE_T_CLEAN
+#include <Python.h>
+#include <stdint.h>
+#include <stdlib.h>
+#include <string.h>
+
+enum { WORD, STRING, OPEN, CLOSE, GUID, NUMS, TEMPLATE, PUNCT };
+enum { ERR_NAME = 1, ERR_STRING_OPEN = 2, ERR_STRING_LONG = 3, ERR_GUID_OPEN = 4 };
+
+#define MAX_NAME_BYTES 4096
+
+/* byte classes */
+#define C_WS 1      /* \s of a bytes pattern: space \t \n \r \f \v */
+#define C_SEP 2     /* separators before a token: C_WS and , ; */
+#define C_RUN 4     /* continues a run of numbers: - + 0-9 . , ; and C_WS */
+#define C_NOTAFTER 8 /* may not follow a run of numbers: a-z A-Z 0-9 _ # " */
+#define C_WORDSTOP 16 /* ends a name: C_WS { } " , ; < > [ ] ( ) */
+#define C_NUMSEP 32 /* separates numbers inside a run (what tokens._SEPARATORS makes a space) */
+#define C_DIGIT 64
+#define C_UPPER 128
+
+static unsigned char cls[256];
+
+static void init_classes(void) {
+    const char *ws = " \t\n\r\f\v";
+    for (const char *p = ws; *p; p++) cls[(unsigned char)*p] |= C_WS | C_SEP | C_RUN | C_WORDSTOP;
+    cls[','] |= C_SEP | C_RUN | C_WORDSTOP | C_NUMSEP;
+    cls[';'] |= C_SEP | C_RUN | C_WORDSTOP | C_NUMSEP;
+    const char *numsep = " \t\n\r";
+    for (const char *p = numsep; *p; p++) cls[(unsigned char)*p] |= C_NUMSEP;
+    for (int c = '0'; c <= '9'; c++) cls[c] |= C_RUN | C_NOTAFTER | C_DIGIT;
+    cls['-'] |= C_RUN;
+    cls['+'] |= C_RUN;
+    cls['.'] |= C_RUN;
+    for (int c = 'a'; c <= 'z'; c++) cls[c] |= C_NOTAFTER;
+    for (int c = 'A'; c <= 'Z'; c++) cls[c] |= C_NOTAFTER | C_UPPER;
+    cls['_'] |= C_NOTAFTER;
+    cls['#'] |= C_NOTAFTER;
+    cls['"'] |= C_NOTAFTER | C_WORDSTOP;
+    const char *stops = "{}<>[]()";
+    for (const char *p = stops; *p; p++) cls[(unsigned char)*p] |= C_WORDSTOP;
+}
+
+static const double POW10[16] = {1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10, 1e11, 1e12, 1e13, 1e14, 1e15};
+
+/* End of the run of numbers starting at p (which starts like a number), or -1: the regex
+ *   [-+]?\.?[0-9] RUN* (?:(?:[eE][-+]?[0-9]|\#[A-Z]++) RUN*)* (?![a-zA-Z0-9_#"])
+ * with backtracking, i.e. the longest end of the run that the look-ahead allows. */
+static Py_ssize_t number_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t end) {
+    Py_ssize_t i = p;
+    if (i < end && (d[i] == '-' || d[i] == '+')) i++;
+    if (i < end && d[i] == '.') i++;
+    if (i >= end || !(cls[d[i]] & C_DIGIT)) return -1;
+    i++;
+    Py_ssize_t best = (i >= end || !(cls[d[i]] & C_NOTAFTER)) ? i : -1;
+    while (i < end) {
+        unsigned char c = d[i];
+        if (cls[c] & C_RUN) {
+            i++;
+        } else if ((c == 'e' || c == 'E') && i + 1 < end &&
+                   ((cls[d[i + 1]] & C_DIGIT) ||
+                    ((d[i + 1] == '-' || d[i + 1] == '+') && i + 2 < end && (cls[d[i + 2]] & C_DIGIT)))) {
+            i += (cls[d[i + 1]] & C_DIGIT) ? 2 : 3;
+        } else if (c == '#' && i + 1 < end && (cls[d[i + 1]] & C_UPPER)) {
+            i += 2;
+            while (i < end && (cls[d[i]] & C_UPPER)) i++;
+        } else {
+            break;
+        }
+        if (i >= end || !(cls[d[i]] & C_NOTAFTER)) best = i;
+    }
+    return best;
+}
+
+typedef struct {
+    double *v;
+    Py_ssize_t n, cap;
+} Values;
+
+static int values_push(Values *out, double x) {
+    if (out->n == out->cap) {
+        Py_ssize_t cap = out->cap ? 2 * out->cap : 4096;
+        double *v = (double *)realloc(out->v, (size_t)cap * sizeof(double));
+        if (v == NULL) return -1;
+        out->v = v;
+        out->cap = cap;
+    }
+    out->v[out->n++] = x;
+    return 0;
+}
+
+/* The plain decimals of the run d[s:e] appended to out; 0 when the run holds anything else
+ * (then nothing is kept), -1 on memory failure.  decimals.plain_values' rules: [-]digits[.digits],
+ * 1 to 15 digits, value = mantissa / 10**(digits after the point), one rounding. */
+static int plain_run(const unsigned char *d, Py_ssize_t s, Py_ssize_t e, Values *out) {
+    Py_ssize_t mark = out->n;
+    Py_ssize_t i = s;
+    while (i < e) {
+        if (cls[d[i]] & C_NUMSEP) {
+            i++;
+            continue;
+        }
+        int neg = 0, digits = 0, dot = -1, ok = 1;
+        uint64_t mant = 0;
+        if (d[i] == '-') {
+            neg = 1;
+            i++;
+        }
+        for (; i < e && !(cls[d[i]] & C_NUMSEP); i++) {
+            unsigned char c = d[i];
+            if (cls[c] & C_DIGIT) {
+                if (digits < 15) mant = mant * 10 + (uint64_t)(c - '0');
+                digits++;
+            } else if (c == '.' && dot < 0) {
+                dot = digits;
+            } else {
+                ok = 0; /* a second '.', a '-' inside, or any other byte */
+            }
+        }
+        if (!ok || digits < 1 || digits > 15) {
+            out->n = mark;
+            return 0;
+        }
+        double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
+        if (values_push(out, neg ? -x : x) < 0) return -1;
+    }
+    return 1;
+}
+
+static PyObject *decode(const char *s, Py_ssize_t n) {
+    PyObject *u = PyUnicode_DecodeUTF8(s, n, "strict");
+    if (u == NULL && PyErr_ExceptionMatches(PyExc_UnicodeDecodeError)) {
+        PyErr_Clear();
+        u = PyUnicode_DecodeLatin1(s, n, "strict");
+    }
+    return u;
+}
+
+static int is_template(const unsigned char *s, Py_ssize_t n) {
+    static const char word[] = "template";
+    if (n != 8) return 0;
+    for (int k = 0; k < 8; k++) {
+        unsigned char c = s[k];
+        if (c >= 'A' && c <= 'Z') c = (unsigned char)(c - 'A' + 'a');
+        if (c != (unsigned char)word[k]) return 0;
+    }
+    return 1;
+}
+
+typedef struct {
+    PyObject *kinds, *values, *offsets, *ranges;
+    Values every;
+} Out;
+
+/* Append one token; steals ``value`` (NULL = None). */
+static int emit(Out *o, int kind, PyObject *value, Py_ssize_t offset) {
+    PyObject *k = PyLong_FromLong(kind), *off = PyLong_FromSsize_t(offset);
+    if (value == NULL) value = Py_NewRef(Py_None);
+    int bad = k == NULL || off == NULL || PyList_Append(o->kinds, k) < 0 || PyList_Append(o->values, value) < 0 ||
+              PyList_Append(o->offsets, off) < 0;
+    Py_XDECREF(k);
+    Py_XDECREF(off);
+    Py_DECREF(value);
+    return bad ? -1 : 0;
+}
+
+static int emit_numbers(Out *o, const unsigned char *d, Py_ssize_t s, Py_ssize_t e) {
+    Py_ssize_t lo = o->every.n;
+    int plain = plain_run(d, s, e, &o->every);
+    if (plain < 0) {
+        PyErr_NoMemory();
+        return -1;
+    }
+    if (plain) {
+        PyObject *key = PyLong_FromSsize_t(s), *slice = Py_BuildValue("(nn)", lo, o->every.n);
+        int bad = key == NULL || slice == NULL || PyDict_SetItem(o->ranges, key, slice) < 0;
+        Py_XDECREF(key);
+        Py_XDECREF(slice);
+        if (bad) return -1;
+    }
+    PyObject *span = Py_BuildValue("(nn)", s, e);
+    return span == NULL ? -1 : emit(o, NUMS, span, s);
+}
+
+static PyObject *fail(Py_ssize_t offset, int code, Py_ssize_t length) {
+    return Py_BuildValue("(Onin)", Py_None, offset, code, length);
+}
+
+static PyObject *scan(const unsigned char *d, Py_ssize_t n, Out *o) {
+    Py_ssize_t end = n;
+    while (end > 0 && (cls[d[end - 1]] & C_SEP)) end--;
+    Py_ssize_t p = 0;
+    while (p < end) {
+        while (cls[d[p]] & C_SEP) p++; /* end is not a separator: stops there at the latest */
+        unsigned char c = d[p];
+        Py_ssize_t q = (c == '-' || c == '+' || c == '.' || (cls[c] & C_DIGIT)) ? number_run(d, p, end) : -1;
+        if (q >= 0) {
+            if (emit_numbers(o, d, p, q) < 0) return NULL;
+            p = q;
+        } else if (c == '#' || (c == '/' && p + 1 < end && d[p + 1] == '/')) {
+            const unsigned char *nl = memchr(d + p, '\n', (size_t)(end - p));
+            p = nl ? (Py_ssize_t)(nl - d) : end;
+        } else if (c == '"') {
+            const unsigned char *close = memchr(d + p + 1, '"', (size_t)(end - p - 1));
+            if (close == NULL) return fail(p, ERR_STRING_OPEN, 0);
+            q = (Py_ssize_t)(close - d);
+            if (q - p - 1 > MAX_NAME_BYTES) return fail(p, ERR_STRING_LONG, q - p - 1);
+            if (emit(o, STRING, decode((const char *)d + p + 1, q - p - 1), p) < 0) return NULL;
+            p = q + 1;
+        } else if (c == '{' || c == '}') {
+            if (emit(o, c == '{' ? OPEN : CLOSE, NULL, p) < 0) return NULL;
+            p++;
+        } else if (c == '<') {
+            for (q = p + 1; q < end && d[q] != '>' && d[q] != '\n'; q++) {
+            }
+            if (q >= end || d[q] != '>') return fail(p, ERR_GUID_OPEN, 0);
+            if (emit(o, GUID, decode((const char *)d + p + 1, q - p - 1), p) < 0) return NULL;
+            p = q + 1;
+        } else if (c == '[' || c == ']' || c == '(' || c == ')' || c == '>') {
+            if (emit(o, PUNCT, PyUnicode_FromStringAndSize((const char *)d + p, 1), p) < 0) return NULL;
+            p++;
+        } else {
+            for (q = p + 1; q < end && !(cls[d[q]] & C_WORDSTOP); q++) {
+            }
+            if (q - p > MAX_NAME_BYTES) return fail(p, ERR_NAME, q - p);
+            int kind = is_template(d + p, q - p) ? TEMPLATE : WORD;
+            if (emit(o, kind, decode((const char *)d + p, q - p), p) < 0) return NULL;
+            p = q;
+        }
+    }
+    PyObject *every = PyBytes_FromStringAndSize((const char *)o->every.v, o->every.n * (Py_ssize_t)sizeof(double));
+    if (every == NULL) return NULL;
+    PyObject *result = PyTuple_Pack(5, o->kinds, o->values, o->offsets, every, o->ranges);
+    Py_DECREF(every);
+    return result;
+}
+
+static PyObject *tokenize(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer view;
+    if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
+    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0}};
+    PyObject *result = NULL;
+    if (o.kinds && o.values && o.offsets && o.ranges) result = scan((const unsigned char *)view.buf, view.len, &o);
+    free(o.every.v);
+    Py_XDECREF(o.kinds);
+    Py_XDECREF(o.values);
+    Py_XDECREF(o.offsets);
+    Py_XDECREF(o.ranges);
+    PyBuffer_Release(&view);
+    return result;
+}
+
+static PyMethodDef methods[] = {
+    {"tokenize", tokenize, METH_O, "Tokens and plain numbers of a text .x body (see the module source)."},
+    {NULL, NULL, 0, NULL},
+};
+
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_xtext", "Compiled text .x tokenizer (optional).", -1,
+                                    methods, NULL, NULL, NULL, NULL};
+
+PyMODINIT_FUNC PyInit__xtext(void) {
+    init_classes();
+    return PyModule_Create(&module);
+}
