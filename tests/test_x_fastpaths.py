@@ -93,3 +93,29 @@ def test_batch_keys_equal_read_keys() -> None:
     assert batch[-1] is None and all(b is not None for b in batch[:-1])
     for key, values, fast in zip(keys, arrays, batch, strict=False):
         assert same_records(fast, read_keys(ts, key, values))
+
+
+def test_skin_weights_batch_matches_the_per_object_reader() -> None:
+    from animkit.io.x.parser import XMesh, XObject, parse_objects
+    from animkit.io.x.templates import batch_skin_weights, read_skin_weights
+
+    data = (corpus_dir() / "assimp" / "X" / "BCN_Epileptic.X").read_bytes()
+    ts = tk.tokenize_text(data[16:])
+    stack, weights = parse_objects(ts)[0], []
+    while stack:
+        obj = stack.pop()
+        stack.extend(obj.children)
+        weights += [c for c in obj.children if c.template.lower() == "skinweights"]
+    nv = 4000
+    mesh = XMesh("m", 0, np.zeros((nv, 3)), np.zeros(0, np.int64), np.zeros(0, np.int64))
+    batch = batch_skin_weights(ts, weights, nv)
+    assert len(batch) == len(weights) == 54
+    for obj in weights:
+        read_skin_weights(ts, obj, mesh)
+        assert same_records(batch[id(obj)], mesh.bones[-1])
+    # left to the per-object reader: no name, a count that is no count, an index past the mesh, too few numbers
+    nameless = XObject("SkinWeights", "", 0, nums=weights[0].nums)
+    tiny = batch_skin_weights(ts, [nameless, weights[0]], 1)
+    assert tiny == {}
+    short = ts.values[ts.kinds.index(tk.NUMS)]
+    assert batch_skin_weights(ts, [XObject("SkinWeights", "", 0, nums=[short], strings=["b"])], nv) == {}

@@ -31,7 +31,7 @@ MAX_DEPTH = 1000
 """Deepest nesting of data objects accepted."""
 
 
-@dataclass
+@dataclass(slots=True)
 class XObject:
     """One data object as written: ``template [name] { [<GUID>] data... }``."""
 
@@ -209,43 +209,56 @@ def _header(ts: TokenStream, i: int) -> tuple[str, int] | None:
 
 
 def parse_objects(ts: TokenStream) -> tuple[list[XObject], int]:
-    """Top-level data objects of a token stream, and the number of template declarations."""
+    """Top-level data objects of a token stream, and the number of template declarations.
+
+    One pass over the tokens; the current object's lists are held in locals
+    (this loop runs once per token, the most frequent step of a text load).
+    """
     kinds, values, offsets = ts.kinds, ts.values, ts.offsets
+    nums_kind, string_kind, word_kind, open_kind, close_kind = tk.NUMS, tk.STRING, tk.WORD, tk.OPEN, tk.CLOSE
     top = XObject("", "", 0)
     stack = [top]
+    nums, strings, children = top.nums, top.strings, top.children
     templates = 0
     i, n = 0, len(kinds)
     while i < n:
         k = kinds[i]
-        cur = stack[-1]
-        if k == tk.NUMS:
-            cur.nums.append(values[i])
+        if k == nums_kind:
+            nums.append(values[i])
             i += 1
-        elif k == tk.STRING:
-            cur.strings.append(values[i])
-            i += 1
-        elif k == tk.WORD:
-            head = _header(ts, i)
-            if head is None:
-                raise error(ts, offsets[i], f"expected '{{' after {values[i][:80]!r}")
+        elif k == word_kind:
+            if i + 2 < n and kinds[i + 1] == word_kind and kinds[i + 2] == open_kind:  # Template name {
+                head: tuple[str, int] | None = (values[i + 1], i + 3)
+            elif i + 1 < n and kinds[i + 1] == open_kind:  # Template {
+                head = ("", i + 2)
+            else:
+                head = _header(ts, i)
+                if head is None:
+                    raise error(ts, offsets[i], f"expected '{{' after {values[i][:80]!r}")
             if len(stack) > MAX_DEPTH:
                 raise error(ts, offsets[i], f"data objects nested more than {MAX_DEPTH} deep")
             obj = XObject(values[i], head[0], offsets[i])
-            cur.children.append(obj)
+            children.append(obj)
             stack.append(obj)
+            nums, strings, children = obj.nums, obj.strings, obj.children
             i = head[1]
-        elif k == tk.OPEN:
-            ref = _reference(ts, i)
-            if ref is None:
-                raise error(ts, offsets[i], "a '{' that opens neither a data object nor a reference")
-            cur.refs.append(ref[0])
-            cur.children.append(XObject("", ref[0], offsets[i]))  # keeps the order of references and objects
-            i = ref[1]
-        elif k == tk.CLOSE:
+        elif k == close_kind:
             if len(stack) == 1:
                 raise error(ts, offsets[i], "a '}' without a matching '{'")
             stack.pop()
+            cur = stack[-1]
+            nums, strings, children = cur.nums, cur.strings, cur.children
             i += 1
+        elif k == string_kind:
+            strings.append(values[i])
+            i += 1
+        elif k == open_kind:
+            ref = _reference(ts, i)
+            if ref is None:
+                raise error(ts, offsets[i], "a '{' that opens neither a data object nor a reference")
+            stack[-1].refs.append(ref[0])
+            children.append(XObject("", ref[0], offsets[i]))  # keeps the order of references and objects
+            i = ref[1]
         elif k == tk.TEMPLATE:
             i = _skip_template(ts, i)
             templates += 1

@@ -134,7 +134,38 @@ def read_skin_weights(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
     mesh.bones.append(XBone(obj.strings[0], vertices, weights, offset))
 
 
-def _mesh_child(ts: TokenStream, child: XObject, mesh: XMesh, skipped: dict[str, int]) -> None:
+def batch_skin_weights(ts: TokenStream, objs: list[XObject], nv: int) -> dict[int, XBone]:
+    """The XBone of each SkinWeights object of one mesh, read in one vectorised step: ``id(obj) -> XBone``.
+
+    Objects without a name string, with a count that is not one, too few
+    numbers or a vertex index outside 0..nv-1 are left out: ``read_skin_weights``
+    reads those (and raises its error), so errors are the per-object reader's.
+    """
+    named = [o for o in objs if o.strings]
+    if not named:
+        return {}
+    arrays = tk.numbers_many(ts, [o.nums for o in named])
+    lens = np.fromiter((a.shape[0] for a in arrays), np.int64, len(arrays))
+    flat = np.concatenate(arrays + [np.zeros(1)])
+    count = flat[np.cumsum(lens) - lens]
+    ok = (lens >= 17) & (count >= 0) & (count == np.floor(count)) & (count <= (lens - 17) // 2)
+    c = np.where(ok, count, 0).astype(np.int64)
+    owner = np.repeat(np.arange(len(named)), c)
+    begin = np.cumsum(c) - c
+    raw = flat[(np.cumsum(lens) - lens + 1)[owner] + np.arange(owner.shape[0]) - begin[owner]]
+    good = (raw >= 0) & (raw < nv) & (raw == np.floor(raw))
+    ok &= np.bincount(owner[~good], minlength=len(named)) == 0
+    vertices = raw.astype(np.int64)
+    out = {}
+    for i in np.flatnonzero(ok).tolist():
+        n, a, b = int(c[i]), arrays[i], int(begin[i])
+        out[id(named[i])] = XBone(named[i].strings[0], vertices[b:b + n], a[1 + n:1 + 2 * n].copy(),
+                                  a[1 + 2 * n:17 + 2 * n].reshape(4, 4).copy())
+    return out
+
+
+def _mesh_child(ts: TokenStream, child: XObject, mesh: XMesh, skipped: dict[str, int],
+                bones: dict[int, XBone]) -> None:
     t = child.template.lower()
     if t == "meshnormals":
         read_normals(ts, child, mesh)
@@ -145,7 +176,10 @@ def _mesh_child(ts: TokenStream, child: XObject, mesh: XMesh, skipped: dict[str,
     elif t == "meshmateriallist":
         read_material_list(ts, child, mesh, skipped)
     elif t == "skinweights":
-        read_skin_weights(ts, child, mesh)
+        if id(child) in bones:
+            mesh.bones.append(bones[id(child)])
+        else:
+            read_skin_weights(ts, child, mesh)
     elif t == "xskinmeshheader":
         nums = _nums(ts, child)
         mesh.skin_header = tuple(int(x) for x in nums.take(0, 3, "XSkinMeshHeader"))
@@ -168,8 +202,9 @@ def read_mesh(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMesh:
     nf = nums.count(1 + 3 * nv, "nFaces")
     sizes, flat, _ = read_polygons(nums, 2 + 3 * nv, nf, nv, "faces")
     mesh = XMesh(obj.name, obj.offset, positions, sizes, flat)
+    bones = batch_skin_weights(ts, [c for c in obj.children if c.template.lower() == "skinweights"], nv)
     for child in obj.children:
-        _mesh_child(ts, child, mesh, skipped)
+        _mesh_child(ts, child, mesh, skipped, bones)
     return mesh
 
 
