@@ -21,7 +21,7 @@ import animkit
 from animkit.errors import FormatError, UnsupportedFeatureError
 from animkit.io.gltf.reader import load as read_gltf
 from animkit.io.gltf.writer import write_gltf
-from helpers import fuzz_examples
+from helpers import corpus_dir, fuzz_examples
 from test_gltf_js import skinned_strip
 
 
@@ -285,3 +285,21 @@ def test_fuzzed_json_fields_raise_only_format_errors(tmp_path: Path) -> None:
             read_gltf(path)
         except (FormatError, UnsupportedFeatureError):
             pass
+
+
+def test_morph_targets_read_in_one_block_equal_the_per_accessor_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The one-copy path for plainly laid out morph targets against read_accessor one target at a time."""
+    from animkit.io.gltf import reader
+
+    source = animkit.load(corpus_dir() / "assimp" / "MD2" / "faerie.md2")
+    path = tmp_path / "faerie.glb"
+    write_gltf(source, path)
+    fast = read_gltf(path)
+    calls = []
+    monkeypatch.setattr(reader, "plain_vec3_block", lambda *a: calls.append(1) or False)
+    slow = read_gltf(path)
+    assert calls and fast.meshes[0].num_morph_targets == 198
+    for a, b in zip(fast.meshes, slow.meshes, strict=True):
+        assert a.morph_targets.tobytes() == b.morph_targets.tobytes()
+        assert a.morph_normals.tobytes() == b.morph_normals.tobytes()
+    np.testing.assert_allclose(fast.meshes[0].morph_targets, source.meshes[0].morph_targets, atol=0)

@@ -83,8 +83,8 @@ def _random_text(rng: random.Random) -> bytes:
 
 
 def test_random_text_gives_the_same_outcome() -> None:
-    """Number runs glued to names, exponents, 1.#IND, unclosed strings and GUIDs, comments (2,000 cases;
-    ANIMKIT_FUZZ_EXAMPLES=300000 ran clean)."""
+    """Number runs glued to names, exponents, 1.#IND, unclosed strings and GUIDs, comments (2,000 cases here;
+    300,000 such cases ran clean while the tokenizer was written)."""
     rng = random.Random(20261217)
     for _ in range(fuzz_examples(2000)):
         data = _random_text(rng)

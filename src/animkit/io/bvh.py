@@ -152,7 +152,9 @@ def _joint_name(tok: _Tokens) -> str:
 
 def parse_hierarchy(text: str, path: Path) -> tuple[list[Joint], int]:
     """Joints of every ROOT and the character offset where MOTION starts."""
-    motion = re.search(r"^\s*MOTION\b", text, re.M | re.I)
+    # MOTION first on its line.  Not r"^\s*MOTION": from each line start of a run of blank lines \s* ran to the
+    # run's end before failing, which took time quadratic in the run; [^\S\n]* stops at the line's end.
+    motion = re.search(r"^[^\S\n]*MOTION\b", text, re.M | re.I)
     if motion is None:
         raise FormatError("no MOTION section", path, line=_line(text, len(text)))
     tok = _Tokens(text[: motion.start()], path)

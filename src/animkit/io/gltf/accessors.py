@@ -149,8 +149,11 @@ def _view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> 
 
 
 def _strided(data: memoryview, offset: int, count: int, dtype: np.dtype, width: int, stride: int | None,
-             what: str, path: Any) -> np.ndarray:
-    """(count, width) array of ``dtype`` read from ``data`` with bounds checks."""
+             what: str, path: Any, copy: bool = True) -> np.ndarray:
+    """(count, width) array of ``dtype`` read from ``data`` with bounds checks.
+
+    ``copy=False``: tightly packed elements come back as a read-only view of ``data``.
+    """
     elem = dtype.itemsize * width
     stride = elem if not stride else stride
     if stride < elem:
@@ -166,6 +169,9 @@ def _strided(data: memoryview, offset: int, count: int, dtype: np.dtype, width: 
         rows = np.lib.stride_tricks.as_strided(raw, (count, elem), (stride, 1))
         return np.ascontiguousarray(rows).view(dtype).reshape(count, width)
     flat = np.frombuffer(data, dtype, count=(need - offset) // dtype.itemsize, offset=offset)
+    if stride == elem:  # tightly packed: a reshape, and one contiguous copy (or none)
+        rows = flat.reshape(count, width)
+        return rows.copy() if copy else rows
     return np.lib.stride_tricks.as_strided(flat, (count, width), (stride, dtype.itemsize)).copy()
 
 
@@ -183,10 +189,13 @@ def dequantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
     return v
 
 
-def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None, what: str = "accessor") -> np.ndarray:
+def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None, what: str = "accessor",
+                  copy: bool = True) -> np.ndarray:
     """Accessor ``index`` as a (count, width) array (float32 when normalized).
 
     MAT4 accessors come back as (count, 16) in the file's column-major order.
+    ``copy=False`` allows a read-only view of the buffer (for callers that copy
+    the values into arrays of their own).
     """
     acc = _item(gltf.accessors, index, what, path)
     label = f"{what} {index}"
@@ -203,7 +212,7 @@ def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None,
     else:
         data, stride = _view_bytes(gltf, buffers, acc.bufferView, path)
         offset = _int_field(acc.byteOffset, f"{label} byteOffset", path, default=0)
-        out = _strided(data, offset, count, dtype, width, stride, label, path)
+        out = _strided(data, offset, count, dtype, width, stride, label, path, copy or acc.sparse is not None)
     if acc.sparse is not None:
         out = _apply_sparse(gltf, buffers, acc, out, dtype, width, label, path)
     if acc.normalized:
@@ -229,3 +238,57 @@ def _apply_sparse(gltf: Any, buffers: list[bytes], acc: Any, out: np.ndarray, dt
     out = np.array(out, copy=True)
     out[idx] = vals
     return out
+
+
+def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+                     indices: list[Any], count: int, out: np.ndarray) -> bool:
+    """Copy accessors ``indices`` (one per row of ``out``, (T, count, 3) float32) in one step, if they are plain.
+
+    Plain: float32 VEC3 of ``count`` elements, tightly packed, not sparse or
+    normalized, in one buffer, at offsets a fixed step apart (how morph targets
+    are written, animkit's writer included).  Returns False, copying nothing,
+    for anything else: the caller then reads them one by one with
+    ``read_accessor`` and its checks and errors.  Many targets cost one copy
+    rather than a Python call each.  ``tables``: the document's accessors and
+    bufferViews as plain JSON dicts (``raw_tables``; field access on them costs
+    less than the copy), None when they are not available.
+    """
+    if tables is None or not indices or len(indices) != out.shape[0] or count == 0:
+        return False
+    accessors, views = tables
+    offsets, buffer = [], None
+    for index in indices:
+        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(accessors):
+            return False
+        acc = accessors[index]
+        view_index, offset = acc.get("bufferView"), acc.get("byteOffset", 0)
+        if (acc.get("componentType") != 5126 or acc.get("type") != "VEC3" or acc.get("count") != count
+                or "sparse" in acc or acc.get("normalized") or not isinstance(view_index, int)
+                or not 0 <= view_index < len(views) or not isinstance(offset, int) or offset < 0):
+            return False
+        view = views[view_index]
+        start, length, b = view.get("byteOffset", 0), view.get("byteLength"), view.get("buffer")
+        if (view.get("byteStride") not in (None, 12) or not isinstance(b, int) or not 0 <= b < len(buffers)
+                or (buffer is not None and b != buffer) or not isinstance(start, int) or not isinstance(length, int)
+                or start < 0 or offset + 12 * count > length or start + length > len(buffers[b])):
+            return False
+        buffer = b
+        offsets.append(start + offset)
+    step = offsets[1] - offsets[0] if len(offsets) > 1 else 12 * count
+    if offsets[0] % 4 or step % 4 or step <= 0 or offsets != list(range(offsets[0], offsets[0] + step * len(offsets), step)):
+        return False
+    flat = np.frombuffer(buffers[buffer], np.float32, count=(offsets[-1] - offsets[0]) // 4 + 3 * count,
+                         offset=offsets[0])
+    out[...] = np.lib.stride_tricks.as_strided(flat, (len(offsets), count, 3), (step, 12, 4))
+    return True
+
+
+def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] | None:
+    """(accessors, bufferViews) of a document read by the reader (JsonObjects) as their plain JSON dicts, else None."""
+    out = []
+    for items in (gltf.accessors or [], gltf.bufferViews or []):
+        raw = [getattr(item, "_items", None) for item in items] if isinstance(items, list) else [None]
+        if not all(isinstance(r, dict) for r in raw):
+            return None
+        out.append(raw)
+    return out[0], out[1]

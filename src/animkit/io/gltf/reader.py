@@ -33,7 +33,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
-from animkit.io.gltf.accessors import read_accessor
+from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.materials import read_material
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
@@ -73,24 +73,31 @@ def split_glb(data: bytes, path: Any) -> tuple[bytes, bytes | None]:
 class JsonObject:
     """A glTF JSON object with attribute access, ``None`` for absent properties.
 
-    The same names as pygltflib's classes (``gltf.nodes[0].children``), built in one
-    pass over the parsed JSON: pygltflib's own ``from_json`` (dataclasses_json) costs
-    about 0.7 ms per object, a second for a file with two thousand accessors.
+    The same names as pygltflib's classes (``gltf.nodes[0].children``), wrapping the
+    parsed JSON lazily: a property is wrapped when first read (then kept), so a
+    read costs what it looks at.  pygltflib's own ``from_json`` (dataclasses_json)
+    costs about 0.7 ms per object, a second for a file with two thousand accessors.
     ``extras`` and ``extensions`` stay plain dicts.
     """
 
     def __init__(self, items: dict[str, Any]) -> None:
-        self.__dict__.update({k: (v if k in ("extras", "extensions") else _wrap(v)) for k, v in items.items()})
+        self._items = items
 
     def __getattr__(self, name: str) -> Any:
-        return None
+        if name.startswith("__"):  # copy / pickle protocol probes: not glTF properties
+            raise AttributeError(name)
+        value = self._items.get(name)
+        if name not in ("extras", "extensions"):
+            value = _wrap(value)
+        self.__dict__[name] = value
+        return value
 
 
 def _wrap(value: Any) -> Any:
     if isinstance(value, dict):
         return JsonObject(value)
     if isinstance(value, list):
-        return [_wrap(v) for v in value]
+        return [JsonObject(v) if isinstance(v, dict) else _wrap(v) if isinstance(v, list) else v for v in value]
     return value
 
 
@@ -169,9 +176,10 @@ class Reader:
         self.scene = Scene(source_format="gltf")
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
+        self.tables: Any = False  # accessors.raw_tables, made when first needed
 
-    def accessor(self, index: Any, what: str) -> np.ndarray:
-        return read_accessor(self.gltf, self.buffers, index, self.path, what)
+    def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
+        return read_accessor(self.gltf, self.buffers, index, self.path, what, copy)
 
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
@@ -250,12 +258,17 @@ class Reader:
             return
         pos = np.zeros((len(targets), v, 3), np.float32)
         nrm = np.zeros((len(targets), v, 3), np.float32) if out.normals is not None else None
+        if self.tables is False:
+            self.tables = raw_tables(self.gltf)
+        done = {name: dest is not None and plain_vec3_block(self.tables, self.buffers, [
+            target.get(name) if isinstance(target, dict) else getattr(target, name, None) for target in targets], v, dest)
+            for name, dest in (("POSITION", pos), ("NORMAL", nrm))}
         for t, target in enumerate(targets):
             for name, dest in (("POSITION", pos), ("NORMAL", nrm)):
                 index = target.get(name) if isinstance(target, dict) else getattr(target, name, None)
-                if index is None or dest is None:
+                if index is None or dest is None or done[name]:
                     continue
-                a = self.accessor(index, f"{label} target {t} {name}")
+                a = self.accessor(index, f"{label} target {t} {name}", copy=False)  # copied into dest below
                 if a.shape != (v, 3):
                     raise FormatError(f"{label} target {t} {name} has shape {a.shape} for {v} vertices", self.path)
                 dest[t] = a
@@ -407,13 +420,16 @@ class Reader:
                     and h not in has_children and node.mesh is not None and nodes[target].mesh is None):
                 nodes[target].mesh, nodes[target].skin = node.mesh, node.skin
                 remove.append((h, target))
+        moved = {h for h, _ in remove}
+        children: dict[int, list[Node]] = {}
+        for node in nodes:
+            children.setdefault(node.parent, []).append(node)
         for h, node in enumerate(nodes):
             mark = node.extras.get("animkit") if isinstance(node.extras, dict) else None
             if isinstance(mark, dict) and mark.get("synthetic_root") is True and node.parent < 0 \
-                    and node.mesh is None and _identity(node) and h not in {i for i, _ in remove}:
-                for child in nodes:
-                    if child.parent == h:
-                        child.parent = -1
+                    and node.mesh is None and h not in moved and _identity(node):
+                for child in children.get(h, []):
+                    child.parent = -1
                 remove.append((h, -1))
         if remove:
             _remove_nodes(self.scene, dict(remove))

@@ -123,6 +123,7 @@ class Builder:
         self.anim = Animation(name="3DS keyframer")
         self.mesh_cache: dict[tuple[Any, ...], list[int]] = {}
         self.used_objects: set[str] = set()
+        self.signs: dict[int, float] = {}  # chain_sign of the nodes asked so far
         self.scene.nodes.append(Node(name="3DS root", rotation=ROOT_ROTATION,
                                      extras={"kind": "3ds_root", "master_scale": editor.master_scale}))
 
@@ -228,13 +229,26 @@ class Builder:
         every vertex where the file stored it."""
         if np.linalg.det(self.objects[obj_name].matrix[:3, :3]) >= 0:
             return False
-        sign, i = 1.0, index
-        while i > 0:
-            sign *= float(np.sign(np.prod(self.scene.nodes[i].scale)) or 1.0)
-            i = self.scene.nodes[i].parent
+        sign = self.chain_sign(index)
         if sign > 0:
             self.warnings.append(f"object {obj_name!r}: mirrored mesh matrix, local X flipped")
         return sign > 0
+
+    def chain_sign(self, index: int) -> float:
+        """Sign of the product of the rest scales from ``index`` up to (not including) the root node 0.
+
+        Each node's sign is kept once known, so asking for every node of a deep
+        chain costs the chain's length, not its square.
+        """
+        path, i = [], index
+        while i > 0 and i not in self.signs:
+            path.append(i)
+            i = self.scene.nodes[i].parent
+        sign = self.signs.get(i, 1.0)
+        for j in reversed(path):
+            sign *= float(np.sign(np.prod(self.scene.nodes[j].scale)) or 1.0)
+            self.signs[j] = sign
+        return sign
 
     def static_defaults(self, index: int, kfn: KfNode) -> None:
         """Camera / light nodes without a position key take the editor chunk's position."""

@@ -72,16 +72,12 @@ def face_materials(obj: TriObject, material_index: dict[str, int], warnings: lis
     return out
 
 
-def _mesh(obj: TriObject, positions: np.ndarray, faces: np.ndarray, keep: np.ndarray | None,
+def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: np.ndarray, keep: np.ndarray | None,
           material: int, label: str, extras: dict[str, Any]) -> Mesh:
-    uvs = None
-    if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
-        uvs = np.column_stack([obj.uvs[:, 0], 1.0 - obj.uvs[:, 1]])
+    """The Mesh of ``faces`` (ascending) of ``obj``: all vertices, or only ``keep`` (sorted, unique) renumbered."""
     indices = obj.faces[faces].astype(np.int64)
-    if keep is not None:
-        remap = np.full(obj.vertices.shape[0], -1, np.int64)
-        remap[keep] = np.arange(keep.shape[0])
-        positions, indices = positions[keep], remap[indices]
+    if keep is not None:  # cost of this part only (no array of all the object's vertices per material)
+        positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
     more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
     groups = np.zeros(faces.shape[0], np.int64)  # no smoothing chunk: every face is flat, as in 3D Studio
@@ -106,13 +102,18 @@ def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, i
     per_face = face_materials(obj, material_index, warnings)
     extras = {"kind": "3ds_object", "object": obj.name, "mesh_matrix": obj.matrix.tolist(),
               "pivot": np.asarray(pivot, np.float64).tolist(), "world_space": world_space, "mirror_x": mirror_x}
+    uvs = None
+    if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
+        uvs = np.column_stack([obj.uvs[:, 0], 1.0 - obj.uvs[:, 1]])
     used = np.unique(per_face)
     if used.shape[0] <= 1:
         material = int(used[0]) if used.size else -1
-        return [_mesh(obj, positions, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
+        return [_mesh(obj, positions, uvs, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
+    order = np.argsort(per_face, kind="stable")  # the faces of each material together, each run ascending
+    bounds = np.searchsorted(per_face[order], used, side="right").tolist()
     out = []
-    for m in used.tolist():
-        faces = np.flatnonzero(per_face == m)
+    for m, lo, hi in zip(used.tolist(), [0] + bounds[:-1], bounds, strict=True):
+        faces = order[lo:hi]
         keep = np.unique(obj.faces[faces].reshape(-1)).astype(np.int64)
-        out.append(_mesh(obj, positions, faces, keep, m, f"{obj.name}#{m}", extras))
+        out.append(_mesh(obj, positions, uvs, faces, keep, m, f"{obj.name}#{m}", extras))
     return out

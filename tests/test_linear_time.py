@@ -1,0 +1,303 @@
+"""Every loader takes time linear in the file: an adversarial input at size n and 2n, time(2n) / time(n) < 3.
+
+Each case is built by code to stress one parser: padding and runs of separators,
+long comments, many tiny objects or chunks, deep or wide hierarchies, high
+valence, and the backtracking text the number pattern used to take exponential
+time on.  n is chosen so that loading the smaller input takes some tens of
+milliseconds here (the fixed cost of a load is then small beside the part that
+grows); quadratic work would make the ratio about 4, linear work about 2.
+
+Times are CPU seconds of this process (``time.process_time``: other processes
+on a shared machine do not count), the best of 3 loads of each size, n and 2n
+taking turns.  Run with ``-s`` to see the figures.
+"""
+
+from __future__ import annotations
+
+import base64
+import json
+import struct
+import time
+import warnings
+import zlib
+from collections.abc import Callable
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import animkit
+import tds_writer as tw
+from animkit.errors import FormatError
+from animkit.io.x import from_bytes as x_from_bytes
+from animkit.io.x import mszip, tokens
+from animkit.io.x.transcode import text_to_binary
+from helpers import corpus_dir
+from test_md2 import write_md2
+from test_md3 import surface, write_md3
+
+RATIO_LIMIT = 3.0
+"""Linear growth doubles the time; quadratic quadruples it.  3 leaves room for noise."""
+RATIO_FLOOR = 1.2
+"""The larger input must take clearly longer, or the case is not measuring what grows."""
+
+
+def _seconds(load: Callable[[], object]) -> float:
+    start = time.process_time()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        try:
+            load()
+        except FormatError:
+            pass  # refusing the input is a fine outcome; how long it took is what is measured
+    return time.process_time() - start
+
+
+def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: int) -> None:
+    """``build(n)`` returns a loader of an input of size ~n; the 2n one must take < 3x as long."""
+    small, large = build(n), build(2 * n)
+    small(), large()  # warm-up: imports, tables
+    t1 = t2 = float("inf")
+    for _ in range(3):
+        t1 = min(t1, _seconds(small))
+        t2 = min(t2, _seconds(large))
+    ratio = t2 / t1
+    print(f"\n{case}: n={n} t(n)={t1 * 1e3:.1f} ms t(2n)={t2 * 1e3:.1f} ms ratio={ratio:.2f}")
+    assert ratio < RATIO_LIMIT, f"{case}: time x{ratio:.2f} for twice the input ({t1:.3f} s -> {t2:.3f} s)"
+    assert ratio > RATIO_FLOOR, f"{case}: time x{ratio:.2f} only: the input does not dominate the load"
+
+
+def _on_disk(tmp_path: Path, name: str, data: bytes) -> Callable[[], object]:
+    """A loader of ``data`` written to ``tmp_path / name`` (through the registry, as a user loads it)."""
+    path = tmp_path / name
+    path.write_bytes(data)
+    return lambda: animkit.load(path)
+
+
+# -- DirectX .x: text (both tokenizers), binary, MSZIP ----------------------------------------------------
+
+
+@pytest.fixture(params=["compiled", "regex"])
+def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    if request.param == "compiled" and tokens._xtext is None:
+        pytest.skip("the compiled tokenizer is not built")
+    monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
+    return request.param
+
+
+def _cube() -> bytes:
+    return (corpus_dir() / "assimp" / "X" / "test_cube_text.x").read_bytes()
+
+
+def _x_text(kind: str, n: int) -> bytes:
+    """A valid cube .x with about n bytes of adversarial text of ``kind`` added."""
+    cube = _cube()
+    at = cube.index(b"Frame")
+    if kind == "separators":  # a run between two tokens and NUL padding at the end
+        return cube[:at] + b" ,;\t\r\n" * (n // 12) + cube[at:] + b"\0" * (n // 2)
+    if kind == "comments":
+        return cube[:at] + (b"// " + b"c" * 60 + b"\n") * (n // 64) + (b"# " + b"d" * 60 + b"\n") * (n // 128) + cube[at:]
+    if kind == "tiny objects":  # unknown templates, skipped and counted
+        return cube + b"Junk{1;}\n" * (n // 9)
+    if kind == "numbers":  # one mesh of many vertices and faces
+        v = n // 40
+        verts = b"".join(b"%d.5;-%d.25;0.125;," % (i, i) for i in range(v))
+        faces = b"".join(b"3;%d,%d,%d;," % (i, (i + 1) % v, (i + 2) % v) for i in range(v))
+        return cube[:at] + b"Mesh big {\n%d;\n" % v + verts[:-1] + b";\n%d;\n" % v + faces[:-1] + b";\n}\n" + cube[at:]
+    if kind == "backtracking":  # '1#AE1#AE...' glued to a name: once exponential; a FormatError now
+        return cube + b"Header {" + b"1#AE" * (n // 4) + b"x }\n"
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, n", [("separators", 2_000_000), ("comments", 2_000_000), ("tiny objects", 300_000),
+                                     ("numbers", 600_000), ("backtracking", 1_000_000)])
+def test_x_text(kind: str, n: int, tokenizer: str) -> None:
+    if tokenizer == "regex" and kind in ("separators", "comments", "backtracking"):
+        n //= 2
+    def build(size: int) -> Callable[[], object]:
+        data = _x_text(kind, size)
+        return lambda: x_from_bytes(data)
+
+    assert_linear(f".x text {kind} ({tokenizer})", build, n)
+
+
+@pytest.mark.parametrize("kind, n", [("tiny objects", 200_000), ("numbers", 300_000)])
+def test_x_binary(kind: str, n: int) -> None:
+    def build(size: int) -> Callable[[], object]:
+        data = text_to_binary(_x_text(kind, size), 32, False)
+        return lambda: x_from_bytes(data)
+
+    assert_linear(f".x binary {kind}", build, n)
+
+
+def _mszip_blocks(body: bytes, block: int) -> bytes:
+    """A tzip file of ``body`` in MSZIP blocks of ``block`` bytes (each with the previous 32 KiB as history)."""
+    out, done = [struct.pack("<I", len(body) + 16)], 0
+    while done < len(body):
+        chunk = body[done:done + block]
+        comp = zlib.compressobj(6, zlib.DEFLATED, -15, zdict=body[max(0, done - mszip.WINDOW):done] or None) \
+            if done else zlib.compressobj(6, zlib.DEFLATED, -15)
+        deflated = comp.compress(chunk) + comp.flush()
+        out.append(struct.pack("<HH", len(chunk), len(deflated) + 2) + b"CK" + deflated)
+        done += len(chunk)
+    return b"xof 0303tzip0032" + b"".join(out)
+
+
+@pytest.mark.parametrize("kind, n", [("tiny blocks", 60_000), ("zero padding", 8_000_000)])
+def test_x_mszip(kind: str, n: int) -> None:
+    def build(size: int) -> Callable[[], object]:
+        if kind == "tiny blocks":  # 64-byte blocks: the per-block cost (history, header checks) dominates
+            data = _mszip_blocks(_x_text("tiny objects", size)[16:], 64)
+        else:  # a small file inflating to ``size`` bytes of NUL after the cube
+            data = mszip_zeros(size)
+        return lambda: x_from_bytes(data, max_inflated_bytes=1 << 30)
+
+    assert_linear(f".x MSZIP {kind}", build, n)
+
+
+def mszip_zeros(size: int) -> bytes:
+    from test_x_hostile import _zeros_file
+
+    return _zeros_file(_cube()[16:], size)
+
+
+# -- 3D Studio .3ds -----------------------------------------------------------------------------------------
+
+
+def _tds(kind: str, n: int) -> bytes:
+    if kind == "tiny chunks":  # unknown 6-byte chunks inside an object and in the editor section
+        junk = tw.chunk(0x7777) * n
+        points = tw.chunk(0x4110, struct.pack("<H", 3) + np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], "<f4").tobytes())
+        faces = tw.chunk(0x4120, struct.pack("<H4H", 1, 0, 1, 2, 7))
+        return tw.file([tw.chunk(0x4000, tw.cstr("box"), tw.chunk(0x4100, b"", junk, points, faces)), junk])
+    if kind == "objects":  # many one-triangle objects, each in its own keyframer node
+        objs = [tw.tri_object(f"o{i}", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)]) for i in range(n)]
+        nodes = [tw.node(f"o{i}", node_id=i) for i in range(n)]
+        return tw.file(objs, nodes)
+    if kind == "materials":  # one object whose every face has its own material
+        verts = [(i % 97, i // 97, (i * 7) % 5) for i in range(n + 2)]
+        faces = [(i, i + 1, i + 2) for i in range(n)]
+        mats = [tw.material(f"m{i}") for i in range(n)]
+        return tw.file(mats + [tw.tri_object("many", verts, faces, groups=[(f"m{i}", [i]) for i in range(n)])])
+    if kind == "fan":  # every face around vertex 0, one smoothing group
+        ring = [(np.cos(a), np.sin(a), 0.1 * a) for a in np.linspace(0, 6.0, n + 1)]
+        faces = [(0, i + 1, i + 2) for i in range(n - 1)]
+        return tw.file([tw.tri_object("fan", [(0, 0, 1)] + ring, faces, smoothing=[1] * len(faces))])
+    if kind == "deep mirrored chain":  # each node a child of the one before, each with a mirrored mesh
+        mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
+        objs = [tw.tri_object(f"o{i}", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], matrix=mirror) for i in range(n)]
+        nodes = [tw.node(f"o{i}", node_id=i, parent=0xFFFF if i == 0 else i - 1) for i in range(n)]
+        return tw.file(objs, nodes)
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, n", [("tiny chunks", 60_000), ("objects", 600), ("materials", 400), ("fan", 20_000),
+                                     ("deep mirrored chain", 1_200)])
+def test_3ds(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f".3ds {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.3ds".replace(" ", "_"), _tds(kind, size)), n)
+
+
+# -- Quake 2 .md2, Quake 3 .md3 -----------------------------------------------------------------------------
+
+
+def _md2(frames: int, named: bool) -> bytes:
+    """``frames`` frames of 3 vertices; each frame its own clip when ``named`` (distinct names), else one clip."""
+    rng = np.random.default_rng(0)
+    packed = rng.integers(0, 256, (frames, 3, 4)).astype(np.uint8)
+    names = [(f"f{i}x" if named else f"run{i % 100:02d}") for i in range(frames)]
+    return write_md2([((0.1, 0.1, 0.1), (0, 0, 0), names[i], packed[i]) for i in range(frames)],
+                     [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)], skins=[])
+
+
+@pytest.mark.parametrize("named, n", [(True, 6_000), (False, 20_000)], ids=["a clip per frame", "one long clip"])
+def test_md2_many_frames(named: bool, n: int, tmp_path: Path) -> None:
+    assert_linear(f".md2 {'clip per frame' if named else 'many frames'}",
+                  lambda size: _on_disk(tmp_path, f"m{size}.md2", _md2(size, named)), n)
+
+
+def _md3(frames: int) -> bytes:
+    """``frames`` frames (up to ioq3's 1,024), 2 surfaces of 400 vertices, 16 tags spinning 170 degrees a frame."""
+    rng = np.random.default_rng(1)
+    surfaces = [surface(f"s{k}", rng.integers(-2000, 2000, (frames, 400, 3)), [(0, 1, 2)] * 50,
+                        normal=rng.integers(0, 65536, (frames, 400))) for k in range(2)]
+    angles = np.radians(170.0) * np.arange(frames)
+    spin = np.zeros((frames, 3, 3))
+    spin[:, 0, 0], spin[:, 0, 1], spin[:, 1, 0], spin[:, 1, 1], spin[:, 2, 2] = (np.cos(angles), np.sin(angles),
+                                                                                 -np.sin(angles), np.cos(angles), 1.0)
+    tags = {f"tag_{t}": rng.normal(size=(frames, 3)) for t in range(16)}
+    return write_md3(frames, tags, surfaces, axes={name: spin for name in tags})
+
+
+def test_md3_frames_and_spinning_tags(tmp_path: Path) -> None:
+    assert_linear(".md3 frames + 16 spinning tags", lambda size: _on_disk(tmp_path, f"m{size}.md3", _md3(size)), 400)
+
+
+# -- Biovision .bvh -----------------------------------------------------------------------------------------
+
+
+def _bvh(kind: str, n: int) -> bytes:
+    head = "HIERARCHY\nROOT hips\n{\n  OFFSET 0 0 0\n  CHANNELS 6 Xposition Yposition Zposition Zrotation Xrotation Yrotation\n"
+    if kind == "blank lines":  # padding inside the hierarchy (the MOTION search rescanned it per line)
+        return (head + "\n \t\n" * (n // 4) + "}\nMOTION\nFrames: 1\nFrame Time: 0.1\n0 0 0 0 0 0\n").encode()
+    if kind == "deep joints":  # a chain of n joints, each one level deeper
+        text = head + "".join(f"JOINT j{i}\n{{\nOFFSET 0 1 0\nCHANNELS 3 Zrotation Xrotation Yrotation\n" for i in range(n))
+        text += "End Site\n{\nOFFSET 0 1 0\n}\n" + "}\n" * (n + 1)
+        return (text + "MOTION\nFrames: 2\nFrame Time: 0.1\n" + ("0 " * (6 + 3 * n) + "\n") * 2).encode()
+    if kind == "frames":  # many frames, numbers spread over many lines with runs of blanks
+        return (head + f"}}\nMOTION\nFrames: {n}\nFrame Time: 0.01\n" + "1.5 \t -2  \n 3 4.25\n\n 5 6\n" * n).encode()
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, n", [("blank lines", 2_000_000), ("deep joints", 1_500), ("frames", 60_000)])
+def test_bvh(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f".bvh {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.bvh".replace(" ", "_"), _bvh(kind, size)), n)
+
+
+# -- glTF 2.0: .gltf (JSON, data URI) and .glb ---------------------------------------------------------------
+
+
+def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
+    """(document, binary buffer) of an adversarial glTF with ``n`` of something."""
+    if kind == "animated nodes":  # n nodes, a channel with a 2-key sampler each, accessors all tiny
+        times = np.array([0.0, 1.0], np.float32).tobytes()
+        values = np.array([[0, 0, 0], [1, 2, 3]], np.float32).tobytes()
+        buf = times + values
+        views = [{"buffer": 0, "byteOffset": 0, "byteLength": 8}, {"buffer": 0, "byteOffset": 8, "byteLength": 24}]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": 2, "type": "SCALAR", "min": [0], "max": [1]},
+                     {"bufferView": 1, "componentType": 5126, "count": 2, "type": "VEC3"}]
+        samplers = [{"input": 0, "output": 1} for _ in range(n)]
+        channels = [{"sampler": i, "target": {"node": i, "path": "translation"}} for i in range(n)]
+        nodes = [{"name": f"n{i}"} for i in range(n)]
+        doc = {"bufferViews": views, "accessors": accessors, "nodes": nodes, "scenes": [{"nodes": list(range(n))}],
+               "animations": [{"samplers": samplers, "channels": channels}]}
+    elif kind == "synthetic roots":  # every node marked as the writer's synthetic root (fold_holders' worst case)
+        nodes = [{"name": f"r{i}", "children": [n + i], "extras": {"animkit": {"synthetic_root": True}}} for i in range(n)]
+        nodes += [{"name": f"c{i}"} for i in range(n)]
+        doc, buf = {"nodes": nodes, "scenes": [{"nodes": list(range(n))}]}, b"\0" * 4
+    elif kind == "deep chain":
+        nodes = [{"name": f"n{i}", "children": [i + 1], "translation": [0, 1, 0]} for i in range(n - 1)] + [{"name": "leaf"}]
+        doc, buf = {"nodes": nodes, "scenes": [{"nodes": [0]}]}, b"\0" * 4
+    else:
+        raise ValueError(kind)
+    doc = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": len(buf)}], **doc}
+    return doc, buf
+
+
+def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
+    doc, buf = _gltf_doc(kind, n)
+    if not glb:
+        doc["buffers"][0]["uri"] = "data:application/octet-stream;base64," + base64.b64encode(buf).decode()
+        return json.dumps(doc, indent=2).encode()
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    buf += b"\0" * (-len(buf) % 4)
+    chunks = struct.pack("<I4s", len(text), b"JSON") + text + struct.pack("<I4s", len(buf), b"BIN\0") + buf
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
+
+
+@pytest.mark.parametrize("kind, n", [("animated nodes", 1_500), ("synthetic roots", 3_000), ("deep chain", 6_000)])
+@pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
+def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
+    ext = ".glb" if glb else ".gltf"
+    assert_linear(f"{ext} {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}{ext}".replace(" ", "_"),
+                                                         _gltf_file(kind, size, glb)), n)
