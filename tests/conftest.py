@@ -18,3 +18,14 @@ def gl() -> None:
     reason = unavailable_reason()
     if reason:
         pytest.skip(reason)
+
+
+@pytest.fixture(params=["compiled", "regex"])
+def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
+    """Run a test with the compiled text .x tokenizer and with the regex reference (skipped when not built)."""
+    from animkit.io.x import tokens
+
+    if request.param == "compiled" and tokens._xtext is None:
+        pytest.skip("the compiled tokenizer is not built")
+    monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
+    return request.param

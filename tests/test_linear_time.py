@@ -30,7 +30,7 @@ import animkit
 import tds_writer as tw
 from animkit.errors import FormatError
 from animkit.io.x import from_bytes as x_from_bytes
-from animkit.io.x import mszip, tokens
+from animkit.io.x import mszip
 from animkit.io.x.transcode import text_to_binary
 from helpers import corpus_dir
 from test_md2 import write_md2
@@ -75,14 +75,6 @@ def _on_disk(tmp_path: Path, name: str, data: bytes) -> Callable[[], object]:
 
 
 # -- DirectX .x: text (both tokenizers), binary, MSZIP ----------------------------------------------------
-
-
-@pytest.fixture(params=["compiled", "regex"])
-def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
-    if request.param == "compiled" and tokens._xtext is None:
-        pytest.skip("the compiled tokenizer is not built")
-    monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
-    return request.param
 
 
 def _cube() -> bytes:

@@ -30,15 +30,6 @@ QUICK_S = 1.0
 """Every case here takes milliseconds now; a second leaves room for a loaded CI machine."""
 
 
-@pytest.fixture(params=["compiled", "regex"])
-def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -> str:
-    """Run a test with the compiled text tokenizer and with the regex reference."""
-    if request.param == "compiled" and tokens._xtext is None:
-        pytest.skip("the compiled tokenizer is not built")
-    monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
-    return request.param
-
-
 def _cube() -> bytes:
     return (corpus_dir() / "assimp" / "X" / "test_cube_text.x").read_bytes()
 
