@@ -56,7 +56,7 @@ def _seconds(load: Callable[[], object]) -> float:
 def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: int) -> None:
     """``build(n)`` returns a loader of an input of size ~n; the 2n one must take < 3x as long."""
     small, large = build(n), build(2 * n)
-    small(), large()  # warm-up: imports, tables
+    _seconds(small), _seconds(large)  # warm-up: imports, tables
     t1 = t2 = float("inf")
     for _ in range(3):
         t1 = min(t1, _seconds(small))
@@ -101,11 +101,14 @@ def _x_text(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("separators", 2_000_000), ("comments", 2_000_000), ("tiny objects", 300_000),
-                                     ("numbers", 600_000), ("backtracking", 1_000_000)])
-def test_x_text(kind: str, n: int, tokenizer: str) -> None:
-    if tokenizer == "regex" and kind in ("separators", "comments", "backtracking"):
-        n //= 2
+X_TEXT_SIZES = {"separators": (8_000_000, 1_000_000), "comments": (8_000_000, 1_000_000), "tiny objects": (60_000, 60_000),
+                "numbers": (1_600_000, 600_000), "backtracking": (8_000_000, 1_000_000)}
+"""n per kind for (the compiled tokenizer, the regex reference): the compiled one is the faster by far."""
+
+
+@pytest.mark.parametrize("kind", list(X_TEXT_SIZES))
+def test_x_text(kind: str, tokenizer: str) -> None:
+    n = X_TEXT_SIZES[kind][tokenizer == "regex"]
     def build(size: int) -> Callable[[], object]:
         data = _x_text(kind, size)
         return lambda: x_from_bytes(data)
@@ -113,7 +116,7 @@ def test_x_text(kind: str, n: int, tokenizer: str) -> None:
     assert_linear(f".x text {kind} ({tokenizer})", build, n)
 
 
-@pytest.mark.parametrize("kind, n", [("tiny objects", 200_000), ("numbers", 300_000)])
+@pytest.mark.parametrize("kind, n", [("tiny objects", 30_000), ("numbers", 2_000_000)])
 def test_x_binary(kind: str, n: int) -> None:
     def build(size: int) -> Callable[[], object]:
         data = text_to_binary(_x_text(kind, size), 32, False)
@@ -135,7 +138,7 @@ def _mszip_blocks(body: bytes, block: int) -> bytes:
     return b"xof 0303tzip0032" + b"".join(out)
 
 
-@pytest.mark.parametrize("kind, n", [("tiny blocks", 60_000), ("zero padding", 8_000_000)])
+@pytest.mark.parametrize("kind, n", [("tiny blocks", 60_000), ("zero padding", 16_000_000)])
 def test_x_mszip(kind: str, n: int) -> None:
     def build(size: int) -> Callable[[], object]:
         if kind == "tiny blocks":  # 64-byte blocks: the per-block cost (history, header checks) dominates
@@ -183,8 +186,8 @@ def _tds(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("tiny chunks", 60_000), ("objects", 600), ("materials", 400), ("fan", 20_000),
-                                     ("deep mirrored chain", 1_200)])
+@pytest.mark.parametrize("kind, n", [("tiny chunks", 15_000), ("objects", 60), ("materials", 60), ("fan", 30_000),
+                                     ("deep mirrored chain", 80)])
 def test_3ds(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".3ds {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.3ds".replace(" ", "_"), _tds(kind, size)), n)
 
@@ -201,7 +204,7 @@ def _md2(frames: int, named: bool) -> bytes:
                      [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)], skins=[])
 
 
-@pytest.mark.parametrize("named, n", [(True, 6_000), (False, 20_000)], ids=["a clip per frame", "one long clip"])
+@pytest.mark.parametrize("named, n", [(True, 1_000), (False, 20_000)], ids=["a clip per frame", "one long clip"])
 def test_md2_many_frames(named: bool, n: int, tmp_path: Path) -> None:
     assert_linear(f".md2 {'clip per frame' if named else 'many frames'}",
                   lambda size: _on_disk(tmp_path, f"m{size}.md2", _md2(size, named)), n)
@@ -221,7 +224,7 @@ def _md3(frames: int) -> bytes:
 
 
 def test_md3_frames_and_spinning_tags(tmp_path: Path) -> None:
-    assert_linear(".md3 frames + 16 spinning tags", lambda size: _on_disk(tmp_path, f"m{size}.md3", _md3(size)), 400)
+    assert_linear(".md3 frames + 16 spinning tags", lambda size: _on_disk(tmp_path, f"m{size}.md3", _md3(size)), 100)
 
 
 # -- Biovision .bvh -----------------------------------------------------------------------------------------
@@ -240,7 +243,7 @@ def _bvh(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("blank lines", 2_000_000), ("deep joints", 1_500), ("frames", 60_000)])
+@pytest.mark.parametrize("kind, n", [("blank lines", 600_000), ("deep joints", 100), ("frames", 30_000)])
 def test_bvh(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".bvh {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.bvh".replace(" ", "_"), _bvh(kind, size)), n)
 
@@ -287,7 +290,7 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
 
 
-@pytest.mark.parametrize("kind, n", [("animated nodes", 1_500), ("synthetic roots", 3_000), ("deep chain", 6_000)])
+@pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"

@@ -25,6 +25,7 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.registry import Format
+from animkit.io.x import decimals
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 from animkit.scene.transforms import quat_from_axis_angle, quat_mul
 
@@ -186,6 +187,9 @@ def parse_motion(text: str, start: int, num_channels: int, path: Path) -> tuple[
     if need > len(body) // 2 + 1:
         raise FormatError(f"{frames} frames x {num_channels} channels need more numbers than the file holds",
                           path, line=_line(text, head.start(1)))
+    values = _plain_numbers(body, need)
+    if values is not None:
+        return _finite(values, text, head.end(), path).reshape(frames, num_channels), frame_time
     words = body.split()
     if len(words) < need:
         raise FormatError(f"motion has {len(words)} numbers, {frames} frames x {num_channels} channels need {need}",
@@ -196,9 +200,33 @@ def parse_motion(text: str, start: int, num_channels: int, path: Path) -> tuple[
         bad = next(w for w in words[:need] if not _is_number(w))
         raise FormatError(f"motion value {bad[:40]!r} is not a number", path,
                           line=_line(text, head.end() + body.find(bad))) from None
+    return _finite(values, text, head.end(), path).reshape(frames, num_channels), frame_time
+
+
+def _finite(values: np.ndarray, text: str, at: int, path: Path) -> np.ndarray:
     if not np.all(np.isfinite(values)):
-        raise FormatError("motion has non-finite values", path, line=_line(text, head.end()))
-    return values.reshape(frames, num_channels), frame_time
+        raise FormatError("motion has non-finite values", path, line=_line(text, at))
+    return values
+
+
+_BLANKS = bytes.maketrans(b"\t\r\n\x0b\x0c", b"     ")
+
+
+def _plain_numbers(body: str, need: int) -> np.ndarray | None:
+    """The first ``need`` numbers of ``body`` in one vectorised pass, or None unless all of it is plain decimals.
+
+    ``decimals.plain_values`` (the .x reader's converter: ``[-]digits[.digits]``
+    of up to 15 digits, the values ``float`` gives, bit for bit), about 2x
+    faster than ``float`` per word.  Anything else (exponents, other bytes, too
+    few numbers) takes the word-by-word path, which also reports the errors.
+    """
+    if need == 0:
+        return np.zeros(0)
+    chunk = b" " * decimals.PAD + body.encode("latin-1").translate(_BLANKS) + b" "
+    if decimals.odd_bytes(chunk).shape[0]:
+        return None
+    _, values, bad = decimals.plain_values(chunk)
+    return values[:need] if values.shape[0] >= need and not bad.any() else None
 
 
 def _is_number(word: str) -> bool:
@@ -210,11 +238,27 @@ def _is_number(word: str) -> bool:
 
 
 def euler_to_quat(degrees: np.ndarray, axes: list[str]) -> np.ndarray:
-    """(F, n) Euler angles in degrees, applied as R = R(axes[0]) R(axes[1]) ... -> (F, 4) xyzw."""
-    q = np.tile([0.0, 0.0, 0.0, 1.0], (degrees.shape[0], 1))
+    """(..., n) Euler angles in degrees, applied as R = R(axes[0]) R(axes[1]) ... -> (..., 4) xyzw."""
+    q = np.broadcast_to([0.0, 0.0, 0.0, 1.0], degrees.shape[:-1] + (4,))
     for k, axis in enumerate(axes):
-        q = quat_mul(q, quat_from_axis_angle(np.array(AXES[axis]), np.radians(degrees[:, k])))
+        q = quat_mul(q, quat_from_axis_angle(np.array(AXES[axis]), np.radians(degrees[..., k])))
     return q
+
+
+def _rotations(joints: list[Joint], values: np.ndarray) -> dict[int, np.ndarray]:
+    """(F, 4) rotation keys of every joint with rotation channels, joints with the same axis order in one batch."""
+    columns: dict[tuple[str, ...], list[tuple[int, list[int]]]] = {}
+    column = 0
+    for index, joint in enumerate(joints):
+        rot = [(column + k, name[0]) for k, name in enumerate(joint.channels) if name.endswith("rotation")]
+        column += len(joint.channels)
+        if rot:
+            columns.setdefault(tuple(a for _, a in rot), []).append((index, [c for c, _ in rot]))
+    out: dict[int, np.ndarray] = {}
+    for axes, group in columns.items():
+        quats = euler_to_quat(values[:, [cols for _, cols in group]], list(axes))  # (F, joints, 4)
+        out.update((index, quats[:, j]) for j, (index, _) in enumerate(group))
+    return out
 
 
 def to_scene(joints: list[Joint], values: np.ndarray, frame_time: float, path: Path) -> Scene:
@@ -223,6 +267,7 @@ def to_scene(joints: list[Joint], values: np.ndarray, frame_time: float, path: P
     times = np.arange(values.shape[0], dtype=np.float64) * frame_time
     samplers: list[Sampler] = []
     channels: list[Channel] = []
+    rotations = _rotations(joints, values) if values.shape[0] else {}
     column = 0
     for index, joint in enumerate(joints):
         cols = np.arange(column, column + len(joint.channels))
@@ -238,8 +283,7 @@ def to_scene(joints: list[Joint], values: np.ndarray, frame_time: float, path: P
             samplers.append(Sampler(times, translation))
             channels.append(Channel(len(samplers) - 1, index, "translation"))
         if rot:
-            quats = euler_to_quat(values[:, [c for c, _ in rot]], [a for _, a in rot])
-            samplers.append(Sampler(times, quats))
+            samplers.append(Sampler(times, rotations[index]))
             channels.append(Channel(len(samplers) - 1, index, "rotation"))
     anims = [Animation("Motion", samplers, channels, extras={"fps": 1.0 / frame_time})] if samplers else []
     info = {"motion": {"frames": int(values.shape[0]), "frame_time_s": frame_time, "fps": round(1.0 / frame_time, 6),

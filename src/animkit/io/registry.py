@@ -7,9 +7,11 @@ optional dependency) is missing costs nothing until it is asked for.
 
 from __future__ import annotations
 
+import contextlib
+import gc
 import importlib
 import os
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -54,6 +56,24 @@ class Format:
 
 _FORMATS: dict[str, Format] = {}
 _loaded_builtins = False
+
+
+@contextlib.contextmanager
+def gc_paused() -> Iterator[None]:
+    """No cyclic garbage collection inside (restored after, also on errors).
+
+    A load builds tens of thousands of small objects (tokens, records, arrays)
+    and keeps them; the collector would walk them again and again (in a text
+    .x of many small objects, that was half the parse time, and it grew faster
+    than the file).  Loaders make no reference cycles to wait for.
+    """
+    was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if was_enabled:
+            gc.enable()
 
 
 def register(fmt: Format) -> Format:
@@ -147,7 +167,8 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
     if fmt.load is None:
         raise UnsupportedFeatureError(f"{p}: animkit cannot read {fmt.name} files")
     try:
-        scene = fmt.load(p, **options)
+        with gc_paused():
+            scene = fmt.load(p, **options)
     except AnimkitError:
         raise
     except (OSError, TypeError):

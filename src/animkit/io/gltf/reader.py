@@ -454,7 +454,10 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
 
 
 def _identity(node: Node) -> bool:
-    return bool(np.allclose(node.translation, 0) and np.allclose(node.scale, 1) and np.allclose(np.abs(node.rotation[3]), 1))
+    """np.allclose of translation to 0, scale to 1 and |w| to 1 (its tolerances), on plain floats (it costs 100x)."""
+    close = 1e-8 + 1e-5  # allclose: |a - b| <= atol + rtol * |b|, b = 1
+    return (all(abs(v) <= 1e-8 for v in node.translation.tolist()) and all(abs(v - 1.0) <= close for v in node.scale.tolist())
+            and abs(abs(float(node.rotation[3])) - 1.0) <= close)
 
 
 def _f32(a: np.ndarray | None) -> np.ndarray | None:

@@ -36,7 +36,7 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import FormatError
-from animkit.io.registry import Format
+from animkit.io.registry import Format, gc_paused
 from animkit.io.x import mszip
 from animkit.io.x.bintokens import tokenize_binary
 from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, to_scene
@@ -100,7 +100,8 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_pe
                max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
     try:
-        return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
+        with gc_paused():
+            return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
     except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
         raise FormatError("the file nests too deeply", path) from None
     except MemoryError:  # pragma: no cover
