@@ -303,3 +303,29 @@ def test_morph_targets_read_in_one_block_equal_the_per_accessor_read(tmp_path: P
         assert a.morph_targets.tobytes() == b.morph_targets.tobytes()
         assert a.morph_normals.tobytes() == b.morph_normals.tobytes()
     np.testing.assert_allclose(fast.meshes[0].morph_targets, source.meshes[0].morph_targets, atol=0)
+
+
+def test_plain_accessor_reads_equal_read_accessor(tmp_path: Path) -> None:
+    """accessors.read_plain (raw JSON, few checks) against read_accessor on every accessor; odd ones are left to it."""
+    from animkit.io.gltf import accessors, reader
+
+    path = tmp_path / "bcn.glb"
+    write_gltf(animkit.load(corpus_dir() / "assimp" / "X" / "BCN_Epileptic.X"), path)
+    data = path.read_bytes()
+    text, binary = reader.split_glb(data, path)
+    gltf = reader.parse_document(text, path)
+    buffers = reader.load_buffers(gltf, path.parent, binary, path)
+    tables = accessors.raw_tables(gltf)
+    plain = 0
+    for index in range(len(gltf.accessors)):
+        fast = accessors.read_plain(tables, buffers, index)
+        slow = accessors.read_accessor(gltf, buffers, index, path)
+        if fast is not None:
+            plain += 1
+            assert fast.dtype == slow.dtype and fast.tobytes() == slow.tobytes() and fast.flags.writeable
+    assert plain == len(gltf.accessors) == 195
+    first = tables[0][0]
+    for change in ({"normalized": True}, {"sparse": {}}, {"count": 0}, {"componentType": 5130}, {"bufferView": 10**6},
+                   {"byteOffset": -4}, {"count": 10**9}):
+        assert accessors.read_plain(([{**first, **change}], tables[1]), buffers, 0) is None
+    assert accessors.read_plain(tables, buffers, True) is None and accessors.read_plain(None, buffers, 0) is None

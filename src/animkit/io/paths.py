@@ -20,10 +20,13 @@ def _index(folder: Path) -> dict[str, str]:
         return {}
 
 
-def _walk(root: Path, parts: list[str]) -> Path | None:
+def _walk(root: Path, parts: list[str], listings: dict[Path, dict[str, str]]) -> Path | None:
+    """``root / parts`` matched case-insensitively, folder listings read once per call of resolve_inside."""
     here = root
     for part in parts:
-        real = _index(here).get(part.lower())
+        if here not in listings:
+            listings[here] = _index(here)
+        real = listings[here].get(part.lower())
         if real is None:
             return None
         here = here / real
@@ -61,11 +64,12 @@ def resolve_inside(
             sub = [p for p in str(folder).replace("\\", "/").split("/") if p not in ("", ".")]
             if ".." not in sub:
                 candidates.append(sub + [base])
+    listings: dict[Path, dict[str, str]] = {}
     for parts in candidates:
         stem, _, _ = parts[-1].rpartition(".")
         variants = [parts[-1]] + [(stem or parts[-1]) + ext for ext in extensions]
         for leaf in variants:
-            found = _walk(root, parts[:-1] + [leaf])
+            found = _walk(root, parts[:-1] + [leaf], listings)
             if found is not None:
                 resolved = found.resolve()
                 if resolved == root or root in resolved.parents:

@@ -292,3 +292,32 @@ def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] |
             return None
         out.append(raw)
     return out[0], out[1]
+
+
+def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
+               copy: bool = True) -> np.ndarray | None:
+    """Accessor ``index`` as ``read_accessor`` gives it, when it is plain, else None (then call read_accessor).
+
+    Plain: a bufferView, tightly packed, aligned, not sparse or normalized,
+    every field of the right type and in bounds.  Read from the raw JSON dicts
+    of ``tables`` (``raw_tables``) with a few comparisons: a file of many small
+    accessors (animation keys) spends most of its time in the checks otherwise.
+    """
+    if tables is None or not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(tables[0]):
+        return None
+    acc = tables[0][index]
+    dtype, width = COMPONENT_DTYPES.get(acc.get("componentType")), TYPE_WIDTH.get(acc.get("type"))
+    view_index, count, offset = acc.get("bufferView"), acc.get("count"), acc.get("byteOffset", 0)
+    if (dtype is None or width is None or "sparse" in acc or acc.get("normalized") or type(view_index) is not int
+            or type(count) is not int or type(offset) is not int or count <= 0 or offset < 0
+            or not 0 <= view_index < len(tables[1])):
+        return None
+    view = tables[1][view_index]
+    b, start, length, stride = view.get("buffer"), view.get("byteOffset", 0), view.get("byteLength"), view.get("byteStride")
+    elem = dtype.itemsize * width
+    if (type(b) is not int or type(start) is not int or type(length) is not int or not 0 <= b < len(buffers)
+            or stride not in (None, elem) or start < 0 or offset + elem * count > length
+            or start + length > len(buffers[b]) or (start + offset) % dtype.itemsize):
+        return None
+    rows = np.frombuffer(buffers[b], dtype, count * width, start + offset).reshape(count, width)
+    return rows.copy() if copy else rows

@@ -33,7 +33,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
-from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor
+from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor, read_plain
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.materials import read_material
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
@@ -179,7 +179,10 @@ class Reader:
         self.tables: Any = False  # accessors.raw_tables, made when first needed
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
-        return read_accessor(self.gltf, self.buffers, index, self.path, what, copy)
+        if self.tables is False:
+            self.tables = raw_tables(self.gltf)
+        plain = read_plain(self.tables, self.buffers, index, copy)
+        return read_accessor(self.gltf, self.buffers, index, self.path, what, copy) if plain is None else plain
 
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
@@ -374,7 +377,8 @@ class Reader:
             mode = gs.interpolation or "LINEAR"
             if mode not in ("STEP", "LINEAR", "CUBICSPLINE"):
                 raise FormatError(f"animation {a} sampler {ch.sampler} has interpolation {mode!r}", self.path)
-            if times.size and np.any(np.diff(times.astype(np.float64)) <= 0):
+            seconds = times.astype(np.float64)
+            if seconds.shape[0] > 1 and (seconds[1:] - seconds[:-1] <= 0).any():  # np.diff's rule, without its cost
                 raise FormatError(f"animation {a} sampler {ch.sampler} times are not strictly increasing", self.path)
             try:
                 anim.samplers.append(read_sampler(times, output, mode, target.path))
