@@ -88,8 +88,18 @@ class MD3Surface:
     offset: int = 0
 
     def positions(self) -> np.ndarray:
-        """(F, V, 3) float32 positions in Quake units (Z up)."""
-        return self.xyz.astype(np.float32) * np.float32(XYZ_SCALE)
+        """(F, V, 3) float32 positions in Quake units (Z up).
+
+        The int16 triples sit in 8-byte records (a normal follows each); they are
+        first copied out as 6-byte items (one step per vertex: NumPy's 3-wide
+        loops cost several times that), then converted contiguously.
+        """
+        xyz = self.xyz
+        if xyz.size and xyz.strides[-1] == xyz.itemsize:
+            xyz = xyz.view(f"V{3 * xyz.itemsize}").copy().view(xyz.dtype).reshape(xyz.shape)
+        out = xyz.astype(np.float32)
+        out *= np.float32(XYZ_SCALE)
+        return out
 
     def normals(self) -> np.ndarray:
         """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table."""
