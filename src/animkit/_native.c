@@ -31,8 +31,16 @@
 #ifdef _OPENMP
 #include <omp.h>
 #endif
+#if defined(__SSE__)
+#include <xmmintrin.h>
+#endif
 
 #define MAXB 24
+#if defined(__GNUC__) || defined(__clang__)
+#define NOINLINE __attribute__((noinline)) /* a loop compiled on its own: its restrict pointers stay private */
+#else
+#define NOINLINE
+#endif
 enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID };
 enum { STEP = 0, LINEAR = 1, CUBIC = 2 };
 enum { SKIN_LBS = 0, SKIN_DQS = 1 };
@@ -416,9 +424,18 @@ static void normal_matrices(const float *pal, int64_t nj, float *out) {
     }
 }
 
+/* One row made unit length, with the same arithmetic as the four-row inv_length (so results do not
+ * depend on where a threaded loop splits its rows). */
 static inline void renorm3(float *n) {
-    float l = sqrtf(n[0] * n[0] + n[1] * n[1] + n[2] * n[2]);
-    if (l > 0) { float r = 1.0f / l; n[0] *= r; n[1] *= r; n[2] *= r; }
+    float l2 = n[0] * n[0] + n[1] * n[1] + n[2] * n[2];
+    if (!(l2 > 0)) return;
+#if defined(__SSE__)
+    float r = _mm_cvtss_f32(_mm_rsqrt_ss(_mm_set_ss(l2)));
+    r = r * (1.5f - 0.5f * l2 * r * r);
+#else
+    float r = 1.0f / sqrtf(l2);
+#endif
+    n[0] *= r; n[1] *= r; n[2] *= r;
 }
 
 /* LBS of vertices [lo, hi), one at a time.  nmode 0: no normals; 1: through the palette's 3x3;
@@ -495,13 +512,23 @@ static inline void store_aos(float *o, v4f x, v4f y, v4f z) {
     memcpy(o + 8, &a2, 16);
 }
 
-static inline void renorm_soa(v4f *x, v4f *y, v4f *z) {
-    v4f len = *x * *x + *y * *y + *z * *z;
+/* 1 / sqrt(len2) of four lengths (zero lengths give 1: zero rows stay zero).  On x86 the hardware
+ * estimate refined by one Newton step (relative error about 1e-7, a fifth of the sqrt + divide). */
+static inline v4f inv_length(v4f len2) {
     v4f one = splat4(1.0f);
-    v4i zero = len <= splat4(0.0f);
-    len = (v4f)(((v4i)len & ~zero) | ((v4i)one & zero));
-    for (int i = 0; i < 4; i++) len[i] = sqrtf(len[i]);
-    v4f inv = one / len;
+    v4i zero = len2 <= splat4(0.0f);
+    len2 = (v4f)(((v4i)len2 & ~zero) | ((v4i)one & zero));
+#if defined(__SSE__)
+    v4f r = (v4f)_mm_rsqrt_ps((__m128)len2);
+    return r * (splat4(1.5f) - splat4(0.5f) * len2 * r * r);
+#else
+    for (int i = 0; i < 4; i++) len2[i] = sqrtf(len2[i]);
+    return one / len2;
+#endif
+}
+
+static inline void renorm_soa(v4f *x, v4f *y, v4f *z) {
+    v4f inv = inv_length(*x * *x + *y * *y + *z * *z);
     *x *= inv; *y *= inv; *z *= inv;
 }
 
@@ -755,19 +782,33 @@ fail:
     return NULL;
 }
 
-static void morph_range(const float *base, const float *t0, const float *t1, float w0, float w1, float *out, int64_t lo,
-                        int64_t hi) {
+/* restrict: the output never overlaps the inputs here (a morph in place goes through out == base, handled
+ * by the caller binding a separate job whose base is the output), so the loops vectorise */
+static NOINLINE void morph_range(const float *base, const float *restrict t0, const float *restrict t1, float w0, float w1,
+                        float *out, int64_t lo, int64_t hi) {
     if (t1) for (int64_t i = lo; i < hi; i++) out[i] = (base[i] + w0 * t0[i]) + w1 * t1[i];
     else if (t0) for (int64_t i = lo; i < hi; i++) out[i] = base[i] + w0 * t0[i];
     else if (out != base) memcpy(out + lo, base + lo, sizeof(float) * (size_t)(hi - lo));
 }
 
-static void lerp_range(const float *f0, const float *f1, float a, float *out, int64_t lo, int64_t hi) {
+static NOINLINE void lerp_range(const float *restrict f0, const float *restrict f1, const float a, float *restrict out, int64_t lo,
+                       int64_t hi) {
     for (int64_t i = lo; i < hi; i++) out[i] = (f1[i] - f0[i]) * a + f0[i];
 }
 
 /* Unit rows of (n3 / 3, 3) floats in place (zero rows stay zero); four rows at a time where vectors exist. */
-static void renorm_rows(float *rows, int64_t n3) {
+/* out = (f1 - f0) * a + f0 over n floats, the GIL released, split over th threads when th > 1. */
+static void lerp_threaded(const float *f0, const float *f1, float a, float *out, int64_t n, int th) {
+    Py_BEGIN_ALLOW_THREADS
+    if (th <= 1) lerp_range(f0, f1, a, out, 0, n);
+    else {
+#pragma omp parallel for num_threads(th) schedule(static)
+        for (int c = 0; c < th; c++) lerp_range(f0, f1, a, out, n * c / th, n * (c + 1) / th);
+    }
+    Py_END_ALLOW_THREADS
+}
+
+static NOINLINE void renorm_rows(float *rows, int64_t n3) {
     int64_t v = 0;
 #if defined(__GNUC__) || defined(__clang__)
     for (; v + 12 <= n3; v += 12) {
@@ -808,7 +849,7 @@ fail:
     return NULL;
 }
 
-static void run_rigid(const Job *J, const float *src_pos, const float *src_nrm) {
+static NOINLINE void run_rigid(const Job *J, const float *src_pos, const float *src_nrm) {
     const double *M = J->mat + 16 * J->node;
     float m[12];
     for (int c = 0; c < 12; c++) m[c] = (float)M[c];
@@ -954,19 +995,7 @@ static PyObject *lerp(PyObject *self, PyObject *const *args, Py_ssize_t n) {
             PyErr_SetString(PyExc_ValueError, "lerp: three float32 arrays of one size");
             goto done;
         }
-    {
-        int64_t nf = b[2].len / 4;
-        int th = clamp_threads(threads);
-        const float *f0 = b[0].buf, *f1 = b[1].buf;
-        float *out = b[2].buf, fa = (float)a;
-        Py_BEGIN_ALLOW_THREADS
-        if (th <= 1) lerp_range(f0, f1, fa, out, 0, nf);
-        else {
-#pragma omp parallel for num_threads(th) schedule(static)
-            for (int c = 0; c < th; c++) lerp_range(f0, f1, fa, out, nf * c / th, nf * (c + 1) / th);
-        }
-        Py_END_ALLOW_THREADS
-    }
+    lerp_threaded(b[0].buf, b[1].buf, (float)a, b[2].buf, b[2].len / 4, clamp_threads(threads));
     res = Py_None;
     Py_INCREF(res);
 done:
@@ -975,6 +1004,44 @@ done:
         PyErr_SetString(PyExc_ValueError, "lerp: needs C-contiguous arrays (out writable)");
     }
     for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
+/* frame_lerp(frames, i0, i1, alpha, out, threads): out = (frames[i1] - frames[i0]) * alpha + frames[i0]
+ * for (F, ...) float32 frames and an out of one frame's size: the whole call checked and run in C. */
+static PyObject *frame_lerp(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 6) { PyErr_SetString(PyExc_TypeError, "frame_lerp(frames, i0, i1, alpha, out, threads)"); return NULL; }
+    Py_buffer fb, ob;
+    long long i0, i1, threads;
+    double a;
+    if (arg_int(args[1], &i0) < 0 || arg_int(args[2], &i1) < 0 || arg_float(args[3], &a) < 0 || arg_int(args[5], &threads) < 0)
+        return NULL;
+    if (PyObject_GetBuffer(args[0], &fb, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: frames must be C-contiguous");
+        return NULL;
+    }
+    if (PyObject_GetBuffer(args[4], &ob, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE) < 0) {
+        PyErr_Clear();
+        PyBuffer_Release(&fb);
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: out must be C-contiguous and writable");
+        return NULL;
+    }
+    PyObject *res = NULL;
+    const Py_ssize_t per = ob.len / 4, count = per ? fb.len / 4 / per : 0;
+    if (fb.itemsize != 4 || ob.itemsize != 4 || fmt_kind(&fb) != 'f' || fmt_kind(&ob) != 'f' || per == 0 ||
+        count * per * 4 != fb.len) {
+        PyErr_SetString(PyExc_ValueError, "frame_lerp: float32 (F, ...) frames and an out of one frame");
+    } else if (i0 < 0 || i1 < 0 || i0 >= count || i1 >= count) {
+        PyErr_Format(PyExc_IndexError, "frame_lerp: frames %lld, %lld of %zd", i0, i1, count);
+    } else {
+        lerp_threaded((const float *)fb.buf + i0 * per, (const float *)fb.buf + i1 * per, (float)a, ob.buf, per,
+                      clamp_threads(threads));
+        res = Py_None;
+        Py_INCREF(res);
+    }
+    PyBuffer_Release(&fb);
+    PyBuffer_Release(&ob);
     return res;
 }
 
@@ -992,6 +1059,7 @@ static PyMethodDef module_methods[] = {
     {"morph_job", morph_job, METH_VARARGS, "Bind a morph base, its targets and an output."},
     {"rigid_job", rigid_job, METH_VARARGS, "Bind a rigid mesh to one node's world matrix."},
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
+    {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},
 };

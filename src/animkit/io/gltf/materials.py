@@ -21,6 +21,7 @@ from urllib.parse import quote
 import numpy as np
 
 from animkit.errors import MissingDependencyError, require
+from animkit.io.atomic import Outputs
 from animkit.io.gltf.accessors import BufferBuilder
 from animkit.scene.model import Material, Scene
 
@@ -30,11 +31,29 @@ PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 JPEG_MAGIC = b"\xff\xd8\xff"
 
 
+COLORSPACE_CHUNKS = (b"iCCP", b"gAMA", b"cHRM", b"sBIT")
+
+
+def plain_png(data: bytes) -> bytes:
+    """The PNG without colour-space chunks (iCCP, gAMA, cHRM, sBIT), which the glTF validator reports as
+    unsupported image features; the pixels are untouched.  A malformed chunk list is returned as it was."""
+    out, at = [data[:8]], 8
+    while at + 12 <= len(data):
+        size = int.from_bytes(data[at:at + 4], "big")
+        end = at + 12 + size
+        if end > len(data):
+            return data
+        if data[at + 4:at + 8] not in COLORSPACE_CHUNKS:
+            out.append(data[at:end])
+        at = end
+    return b"".join(out) if at == len(data) else data
+
+
 def image_bytes(path: Path) -> tuple[bytes, str, str]:
     """(encoded bytes, MIME type, file extension) of an image file, converted to PNG unless PNG/JPEG."""
     data = path.read_bytes()
     if data.startswith(PNG_MAGIC):
-        return data, "image/png", ".png"
+        return plain_png(data), "image/png", ".png"
     if data.startswith(JPEG_MAGIC):
         return data, "image/jpeg", ".jpg"
     image_mod = require("PIL.Image", "converting textures to PNG", "render")
@@ -49,7 +68,9 @@ def image_bytes(path: Path) -> tuple[bytes, str, str]:
 class Images:
     """Adds each distinct source image once, embedded (.glb) or as a file beside a .gltf."""
 
-    def __init__(self, gltf: Any, builder: BufferBuilder, out: Path, binary: bool, source: Path | None) -> None:
+    def __init__(self, gltf: Any, builder: BufferBuilder, out: Path, binary: bool, source: Path | None,
+                 outputs: Outputs) -> None:
+        self.outputs = outputs
         self.gltf, self.builder, self.out, self.binary = gltf, builder, out, binary
         self.source = source
         self.by_source: dict[Any, int] = {}
@@ -73,10 +94,12 @@ class Images:
         else:
             name = self._file_name(stem, ext)
             target = self.out.parent / name
-            if source is not None and source.suffix.lower() == ext and source.resolve() != target.resolve():
-                shutil.copyfile(source, target)
-            elif source is None or source.resolve() != target.resolve():
-                target.write_bytes(data)
+            if source is None or source.resolve() != target.resolve():  # else: the texture is already there
+                tmp = self.outputs.reserve(target)
+                if source is not None and source.suffix.lower() == ext:
+                    shutil.copyfile(source, tmp)
+                else:
+                    tmp.write_bytes(data)
             image = pygltflib.Image(uri=quote(name), name=stem)
         self.gltf.images.append(image)
         self.gltf.textures.append(pygltflib.Texture(source=len(self.gltf.images) - 1))
@@ -114,7 +137,8 @@ def _texture(images: Images, mat: Material, slots: tuple[str, ...], label: str, 
             mime = entry.get("mime_type", "image/png")
             ext = ".jpg" if mime == "image/jpeg" else ".png"
             stem = Path(mat.textures.get(slot, f"texture_{len(images.by_source)}")).stem or "texture"
-            return images.add(id(entry["data"]), bytes(entry["data"]), mime, stem, ext, None)
+            data = bytes(entry["data"])
+            return images.add(id(entry["data"]), plain_png(data) if mime == "image/png" else data, mime, stem, ext, None)
         if slot in mat.textures:
             lost.append(f"{label}: texture {mat.textures[slot]!r} was not found beside the model; not carried")
             return None
@@ -149,9 +173,10 @@ def write_material(images: Images, m: int, mat: Material, lost: list[str]) -> An
 
 
 def write_materials(gltf: Any, builder: BufferBuilder, scene: Scene, out: Path, binary: bool, lost: list[str],
-                    source: Path | None = None) -> None:
-    """All materials; ``source`` is the model file (relative texture paths are found from there)."""
-    images = Images(gltf, builder, out, binary, source)
+                    source: Path | None = None, outputs: Outputs | None = None) -> None:
+    """All materials; ``source`` is the model file (relative texture paths are found from there);
+    ``outputs``: where a .gltf's texture files are reserved (written with the model as one unit)."""
+    images = Images(gltf, builder, out, binary, source, outputs or Outputs(overwrite=True))
     dropped = 0
     for m, mat in enumerate(scene.materials):
         gltf.materials.append(write_material(images, m, mat, lost))
