@@ -12,11 +12,17 @@ pass when it is tokenized (``index_numbers`` with ``decimals.plain_values``;
 ``bintokens.index_lists``), and ``numbers`` hands each object its slice of
 that array.  Separators carry no meaning here (real exporters get them
 wrong), so the parser reads numbers as a flat stream, as assimp does.
+
+Text is tokenized by the compiled ``_xtext`` when it is built (one pass for
+tokens and numbers, about 6x faster), else by the regular expression
+``_TEXT`` and ``index_numbers``, which stay the reference: both give the
+same tokens, numbers and errors.  Both take time linear in the body.
 """
 
 from __future__ import annotations
 
 import contextlib
+import os
 import re
 import warnings
 from collections.abc import Iterator
@@ -28,6 +34,14 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.x import decimals
 
+try:  # the compiled tokenizer, built with the package when a C compiler is there
+    from animkit.io.x import _xtext
+except ImportError:  # pragma: no cover - depends on the build
+    _xtext = None
+
+COMPILED = _xtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether text .x files are tokenized by the compiled ``_xtext`` (built, and ANIMKIT_NO_NATIVE unset)."""
+
 # token kinds
 WORD, STRING, OPEN, CLOSE, GUID, NUMS, TEMPLATE, PUNCT = range(8)
 KIND_NAMES = ("name", "string", "'{'", "'}'", "GUID", "numbers", "template", "punctuation")
@@ -37,7 +51,10 @@ MAX_NAME_BYTES = 4096
 
 _WS = rb" \t\n\r\f\v"  # what \s matches in bytes patterns; spelled out, the regex engine scans a run faster
 _RUN = rb"[-+0-9.,;" + _WS + rb"]"
-_SPECIAL = rb"(?:[eE][-+]?[0-9]|\#[A-Z]+)"  # exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J
+# exponents; MSVC's 1.#IND00, 1.#QNAN0, 1.#INF00, 1.#QNB, -1.#J.  The letters are possessive: "#AE1" could
+# otherwise split as "#AE" + "1" or "#A" + "E1", and a run of those that fails the look-ahead is retried
+# in every split (exponential time).  Giving letters back never helps: a letter fails the look-ahead.
+_SPECIAL = rb"(?:[eE][-+]?[0-9]|\#[A-Z]++)"
 # a run of numbers: starts like a number, continues over digits / signs / dots / separators, may hold
 # exponents and 1.#IND-style values, and must not end glued to a name (backtracking shortens it)
 _NUMBER_RUN = rb"[-+]?\.?[0-9]" + _RUN + rb"*(?:" + _SPECIAL + _RUN + rb"*)*(?![a-zA-Z0-9_#\"])"
@@ -53,7 +70,9 @@ _TEXT = re.compile(
     re.DOTALL,
 )
 _SEPARATORS = bytes.maketrans(b",;\t\r\n", b"     ")
-_IND = re.compile(rb"[-+]?\d+\.?\d*\#[A-Z]+\d*")
+# MSVC's 1.#IND00-style values.  Possessive, and a match starts at a sign or at the first digit of a run: as
+# ``[-+]?\d+\.?\d*\#[A-Z]+\d*`` it matched the same text but retried every split of every digit run (cubic time).
+_IND = re.compile(rb"(?:[-+]|(?<![0-9]))\d++\.?+\d*+\#[A-Z]++\d*+")
 
 
 @dataclass
@@ -104,15 +123,76 @@ def _decode(raw: bytes) -> str:
         return raw.decode("latin-1")
 
 
-def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> TokenStream:
-    """Tokens of a text .x body (the bytes after the 16-byte header)."""
-    if b"\0" in data:  # NUL counts as whitespace (Wine); some writers pad with it
-        data = data.replace(b"\0", b" ")
+_NUL_TO_SPACE = bytes.maketrans(b"\0", b" ")
+_SEPARATORS_TO_SPACE = bytes.maketrans(b",;", b"  ")  # then bytes.rstrip() (all of _WS, and fast) finds the end
+
+
+def _nul_to_space(data: bytes | bytearray) -> bytes | bytearray:
+    """NUL bytes as spaces: a copy of ``bytes``; a ``bytearray`` (an inflated body) in place, 1 MiB at a time."""
+    if b"\0" not in data:
+        return data
+    if not isinstance(data, bytearray):
+        return data.translate(_NUL_TO_SPACE)
+    step = 1 << 20
+    for i in range(0, len(data), step):
+        data[i:i + step] = data[i:i + step].translate(_NUL_TO_SPACE)
+    return data
+
+
+def content_end(data: bytes | bytearray) -> int:
+    """Offset just past the last byte that is not whitespace, ',' or ';' (0 when there is none).
+
+    Reads the tail in growing steps (no copy of the whole body, as ``rstrip`` would make).
+    """
+    end, step = len(data), 4096
+    while end > 0:
+        start = max(0, end - step)
+        kept = len(data[start:end].translate(_SEPARATORS_TO_SPACE).rstrip())
+        if kept:
+            return start + kept
+        end, step = start, min(2 * step, 1 << 20)
+    return 0
+
+
+def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = False,
+                  compiled: bool | None = None) -> TokenStream:
+    """Tokens of a text .x body (the bytes after the 16-byte header; a bytearray is changed in place).
+
+    ``compiled``: None uses the compiled tokenizer (``animkit.io.x._xtext``) when
+    ``COMPILED``, True requires it, False runs the regular-expression reference;
+    the two give the same tokens and numbers (tests/test_x_tokenizer.py).
+    """
+    data = _nul_to_space(data)  # NUL counts as whitespace (Wine); some writers pad with it
     ts = TokenStream(data, False, compressed=compressed, path=path)
+    if compiled or (compiled is None and COMPILED):
+        if _xtext is None:
+            raise ImportError("animkit.io.x._xtext is not built (it is compiled when animkit is installed)")
+        out = _xtext.tokenize(data)
+        if out[0] is None:
+            _, offset, code, length = out
+            raise error(ts, offset, _TOKEN_ERRORS[code].format(length, MAX_NAME_BYTES))
+        ts.kinds, ts.values, ts.offsets, every, ts.ranges = out
+        if ts.kinds:
+            ts.every = np.frombuffer(every, np.float64)
+        return ts
+    _tokenize_regex(ts)
+    return ts
+
+
+_TOKEN_ERRORS = {1: "a name of {} bytes (more than {})", 2: "a string without its closing quote",
+                 3: "a string of {} bytes (more than {})", 4: "a GUID without its closing '>'"}
+"""The tokenizers' errors by code (the compiled one returns a code, the regex one raises these)."""
+
+
+def _tokenize_regex(ts: TokenStream) -> None:
+    """The reference tokenizer: ``_TEXT.finditer`` and ``index_numbers`` (decimals.plain_values)."""
+    data = ts.data
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
     spans: list[tuple[int, int]] = []
     span = spans.append
-    for m in _TEXT.finditer(data):
+    # Every separator run is followed by a token except a trailing one, where _TEXT fails after scanning
+    # the run -- and finditer would retry from each of its bytes (quadratic time); so stop before it.
+    for m in _TEXT.finditer(data, 0, content_end(data)):
         g = m.lastindex  # the one group that matched: 1 num .. 8 word, in _TEXT's order
         start, end = here = m.span(g)
         if g == 4 or g == 5:
@@ -121,7 +201,7 @@ def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> To
         elif g == 8:
             text = data[start:end]
             if end - start > MAX_NAME_BYTES:
-                raise error(ts, start, f"a name of {len(text)} bytes (more than {MAX_NAME_BYTES})")
+                raise error(ts, start, _TOKEN_ERRORS[1].format(len(text), MAX_NAME_BYTES))
             kind(TEMPLATE if text.lower() == b"template" else WORD)
             value(_decode(text))
         elif g == 1:
@@ -131,15 +211,15 @@ def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> To
         elif g == 3:
             text = data[start:end]
             if len(text) < 2 or not text.endswith(b'"'):
-                raise error(ts, start, "a string without its closing quote")
+                raise error(ts, start, _TOKEN_ERRORS[2])
             if len(text) - 2 > MAX_NAME_BYTES:
-                raise error(ts, start, f"a string of {len(text) - 2} bytes (more than {MAX_NAME_BYTES})")
+                raise error(ts, start, _TOKEN_ERRORS[3].format(len(text) - 2, MAX_NAME_BYTES))
             kind(STRING)
             value(_decode(text[1:-1]))
         elif g == 6:
             text = data[start:end]
             if not text.endswith(b">"):
-                raise error(ts, start, "a GUID without its closing '>'")
+                raise error(ts, start, _TOKEN_ERRORS[4])
             kind(GUID)
             value(_decode(text[1:-1]))
         elif g == 7:
@@ -149,7 +229,6 @@ def tokenize_text(data: bytes, path: Any = None, compressed: bool = False) -> To
             continue  # comment
         offset(start)
     index_numbers(ts, spans)
-    return ts
 
 
 _CUT = re.compile(rb"[" + _WS + rb",;]")
