@@ -1,4 +1,5 @@
-"""Build of animkit's compiled kernels (``animkit._native``, plain C through the buffer protocol).
+"""Build of animkit's compiled code: the runtime kernels (``animkit._native``) and the text .x
+tokenizer (``animkit.io.x._xtext``), plain C through the buffer protocol.
 
 The extension is optional: without a C compiler (or Python's headers) the install still
 succeeds and animkit runs its NumPy code, saying so once with a warning.  OpenMP is used
@@ -49,6 +50,9 @@ class OptionalBuildExt(build_ext):
 
 
 setup(
-    ext_modules=[Extension("animkit._native", ["src/animkit/_native.c"], optional=True)],
+    ext_modules=[
+        Extension("animkit._native", ["src/animkit/_native.c"], optional=True),
+        Extension("animkit.io.x._xtext", ["src/animkit/io/x/_xtext.c"], optional=True),  # the text .x tokenizer
+    ],
     cmdclass={"build_ext": OptionalBuildExt},
 )
