@@ -12,7 +12,8 @@ animkit: ``animkit.load(path)`` timed in process, in a worker process per source
 with ``git archive``), so that several versions are timed side by side.  Assimp:
 ``assimp info FILE -r`` (raw import, no post-processing) as a process; its start-up is
 the same command on the 5 KB cube, timed in the same rounds, and "adjusted" is the
-file's time minus that.  Every round times every file with every loader in turn and
+file's time minus that; the import time Assimp prints itself ("import took approx.", in
+process, file reading included) is listed beside it.  Every round times every file with every loader in turn and
 the best of the rounds is kept: the machine is shared, and ratios measured side by
 side are what hold.  Prints a table and writes benchmarks/results/loaders.json.
 """
@@ -20,6 +21,7 @@ side are what hold.  Prints a table and writes benchmarks/results/loaders.json.
 from __future__ import annotations
 
 import argparse
+import re
 import shutil
 import subprocess
 import sys
@@ -31,7 +33,6 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _common import SRC, corpus, table, write_json  # noqa: E402
 
-EXTENSIONS = (".x", ".3ds", ".md2", ".md3", ".bvh", ".gltf", ".glb")
 TINY = Path("assimp/X/test_cube_text.x")
 GENERATED = (("assimp/X/BCN_Epileptic.X", ".glb"), ("openarena/models/players/gargoyle/upper.md3", ".glb"),
              ("assimp/MD2/faerie.md2", ".gltf"), ("assimp/BVH/01_01.bvh", ".glb"))
@@ -73,20 +74,38 @@ class Worker:
         self.proc.wait(timeout=60)
 
 
-def assimp_seconds(path: Path) -> float | None:
-    """Wall seconds of ``assimp info path -r`` (None without assimp, or when it fails to import the file)."""
+IMPORT_TOOK = re.compile(r"import took approx\. ([0-9.]+) seconds")
+
+
+def assimp_seconds(path: Path) -> tuple[float | None, float | None]:
+    """(wall seconds of the process ``assimp info path -r``, the import time it prints itself), or Nones.
+
+    None without assimp, or when it fails to import the file.
+    """
     exe = shutil.which("assimp")
     if exe is None:
-        return None
+        return None, None
     start = time.perf_counter()
     done = subprocess.run([exe, "info", str(path), "-r"], capture_output=True, text=True, check=False)
     seconds = time.perf_counter() - start
-    return seconds if done.returncode == 0 and "Meshes" in done.stdout else None
+    if done.returncode != 0 or "Meshes" not in done.stdout:
+        return None, None
+    took = IMPORT_TOOK.search(done.stdout)
+    return seconds, None if took is None else float(took.group(1))
+
+
+def extensions() -> set[str]:
+    """Every file extension a registered format of this checkout reads."""
+    sys.path.insert(0, str(SRC))
+    import animkit
+
+    return {e for f in animkit.formats().values() if f.load is not None for e in f.extensions}
 
 
 def corpus_files(root: Path, min_bytes: int) -> list[Path]:
     """Corpus model files over ``min_bytes`` that animkit loads (oracle reports excluded)."""
-    return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in EXTENSIONS
+    known = extensions()
+    return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in known
                   and p.stat().st_size > min_bytes and "oracle" not in p.relative_to(root).parts)
 
 
@@ -120,11 +139,13 @@ def measure(files: list[tuple[str, Path]], workers: dict[str, Worker], tiny: Pat
         for w in workers.values():
             w.load(path)
     for _ in range(rounds):
-        keep(("startup", "assimp"), assimp_seconds(tiny))
+        keep(("startup", "assimp"), assimp_seconds(tiny)[0])
         for label, path in files:
             for name, w in workers.items():
                 keep((label, name), w.load(path))
-            keep((label, "assimp"), assimp_seconds(path))
+            wall, took = assimp_seconds(path)
+            keep((label, "assimp"), wall)
+            keep((label, "assimp import"), took)
     return best
 
 
@@ -156,7 +177,8 @@ def main() -> None:
     for label, _ in files:
         raw = best.get((label, "assimp"))
         adjusted = None if raw is None or startup is None else raw - startup
-        row = {"file": label, "bytes": sizes[label], "assimp_raw_ms": _ms(raw), "assimp_adjusted_ms": _ms(adjusted)}
+        row = {"file": label, "bytes": sizes[label], "assimp_raw_ms": _ms(raw), "assimp_adjusted_ms": _ms(adjusted),
+               "assimp_import_took_ms": _ms(best.get((label, "assimp import")))}
         for name in trees:
             t = best.get((label, name))
             row[f"{name}_ms"] = _ms(t)
@@ -165,10 +187,10 @@ def main() -> None:
         rows.append(row)
     path = write_json("loaders", {"benchmark": "loaders", "rounds": args.rounds, "assimp_startup_ms": _ms(startup),
                                   "trees": {k: str(v) for k, v in trees.items()}, "results": rows})
-    head = ["file", "KB", *[f"{n} ms" for n in trees], "assimp ms (raw / adj.)",
+    head = ["file", "KB", *[f"{n} ms" for n in trees], "assimp ms: raw / adj. / import took",
             *[f"{n} / assimp adj. (raw)" for n in trees]]
     body = [[r["file"], f"{r['bytes'] / 1e3:.0f}", *[str(r[f"{n}_ms"]) for n in trees],
-             f"{r['assimp_raw_ms']} / {r['assimp_adjusted_ms']}",
+             f"{r['assimp_raw_ms']} / {r['assimp_adjusted_ms']} / {r['assimp_import_took_ms']}",
              *[f"{r[f'{n}_vs_assimp_adjusted']} ({r[f'{n}_vs_assimp_raw']})" for n in trees]] for r in rows]
     print(table([head] + body))
     print(f"assimp start-up (info -r on the 5 KB cube, best of {args.rounds}): {_ms(startup)} ms; written to {path}")

@@ -198,7 +198,7 @@ def test_formats_lists_readers_writers_and_extras(capsys):
                                            "installed": importlib.util.find_spec("pygltflib") is not None}
     assert rows["gltf"]["read_needs"] is None and rows["gltf"]["extensions"] == [".gltf", ".glb"]
     assert rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
-    assert rows["x"]["options"] == ["ticks_per_second"]
+    assert rows["x"]["options"] == ["max_inflated_bytes", "ticks_per_second"]
     assert main(["formats"]) == 0
     lines = capsys.readouterr().out.splitlines()
     gltf = next(line for line in lines if line.startswith("│ gltf "))
