@@ -3,25 +3,28 @@
     python benchmarks/bench_loaders.py [--rounds 7] [--min-kb 50] [--only SUBSTRING ...]
                                        [--baseline LABEL=SRC_DIR ...] [--no-generated]
 
-Files: every corpus file over ``--min-kb`` KB with an extension animkit loads, and
-(unless ``--no-generated``) glTF / GLB files written by animkit from corpus models
-(the corpus holds no glTF), so that the glTF reader is timed too.
+Files: every corpus file over ``--min-kb`` KB with an extension a registered format reads,
+and (unless ``--no-generated``) glTF / GLB files written by animkit from corpus models (the
+corpus holds no glTF), so that the glTF reader is timed too.
 
-animkit: ``animkit.load(path)`` timed in process, in a worker process per source tree
-(this checkout's ``src``, and each ``--baseline`` tree, e.g. an older commit exported
-with ``git archive``), so that several versions are timed side by side.  Assimp:
-``assimp info FILE -r`` (raw import, no post-processing) as a process; its start-up is
-the same command on the 5 KB cube, timed in the same rounds, and "adjusted" is the
-file's time minus that; the import time Assimp prints itself ("import took approx.", in
-process, file reading included) is listed beside it.  Every round times every file with every loader in turn and
-the best of the rounds is kept: the machine is shared, and ratios measured side by
-side are what hold.  Prints a table and writes benchmarks/results/loaders.json.
+animkit: ``animkit.load(path)`` timed in process, in a worker process per source tree (this
+checkout's ``src``, and each ``--baseline`` tree, e.g. another commit exported with ``git
+archive``), so that versions are timed side by side.  Assimp: ``assimp info FILE -r`` (raw
+import, no post-processing) as a process; its start-up is the same command on the 5 KB cube,
+timed in the same rounds, and "adjusted" is the file's time minus that.  The import time
+Assimp prints itself ("import took approx.", in process, file reading included) is listed
+too.  Every round times every file with every loader in turn, and the best of the rounds is
+kept, for wall-clock time and for CPU time (the worker's process time; the Assimp process's
+user + system time): the machine is shared, CPU time is the less disturbed by other load,
+and ratios measured side by side are what hold.  Prints both tables and writes
+benchmarks/results/loaders.json.
 """
 
 from __future__ import annotations
 
 import argparse
 import re
+import resource
 import shutil
 import subprocess
 import sys
@@ -37,20 +40,22 @@ TINY = Path("assimp/X/test_cube_text.x")
 GENERATED = (("assimp/X/BCN_Epileptic.X", ".glb"), ("openarena/models/players/gargoyle/upper.md3", ".glb"),
              ("assimp/MD2/faerie.md2", ".gltf"), ("assimp/BVH/01_01.bvh", ".glb"))
 """(corpus file, extension): glTF files written by animkit for the glTF rows."""
+IMPORT_TOOK = re.compile(r"import took approx\. ([0-9.]+) seconds")
+CLOCKS = ("wall", "cpu")
 
-_WORKER = """
+_WORKER = r"""
 import sys, time, warnings
 sys.path.insert(0, sys.argv[1])
 import animkit
 warnings.simplefilter("ignore")
 for line in sys.stdin:
-    path = line.rstrip("\\n")
+    path = line.rstrip("\n")
     try:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         animkit.load(path)
-        print(time.perf_counter() - start, flush=True)
+        print(time.perf_counter() - start, time.process_time() - cpu, flush=True)
     except Exception as exc:
-        print("error " + type(exc).__name__ + ": " + str(exc).replace("\\n", " "), flush=True)
+        print("error " + type(exc).__name__ + ": " + str(exc).replace("\n", " "), flush=True)
 """
 
 
@@ -61,12 +66,15 @@ class Worker:
         self.proc = subprocess.Popen([sys.executable, "-c", _WORKER, str(src)], stdin=subprocess.PIPE,
                                      stdout=subprocess.PIPE, text=True)
 
-    def load(self, path: Path) -> float | None:
+    def load(self, path: Path) -> dict[str, float]:
+        """{"wall": s, "cpu": s} of ``animkit.load(path)`` in the worker; {} when it failed."""
         assert self.proc.stdin is not None and self.proc.stdout is not None
         self.proc.stdin.write(f"{path}\n")
         self.proc.stdin.flush()
-        answer = self.proc.stdout.readline().strip()
-        return None if answer.startswith("error") or not answer else float(answer)
+        answer = self.proc.stdout.readline().split()
+        if not answer or answer[0] == "error":
+            return {}
+        return {"wall": float(answer[0]), "cpu": float(answer[1])}
 
     def close(self) -> None:
         if self.proc.stdin is not None:
@@ -74,24 +82,26 @@ class Worker:
         self.proc.wait(timeout=60)
 
 
-IMPORT_TOOK = re.compile(r"import took approx\. ([0-9.]+) seconds")
+def assimp_seconds(path: Path) -> dict[str, float]:
+    """{"wall", "cpu" (user + system), "import" (what it prints)} seconds of ``assimp info path -r``.
 
-
-def assimp_seconds(path: Path) -> tuple[float | None, float | None]:
-    """(wall seconds of the process ``assimp info path -r``, the import time it prints itself), or Nones.
-
-    None without assimp, or when it fails to import the file.
+    {} without assimp, or when it fails to import the file.
     """
     exe = shutil.which("assimp")
     if exe is None:
-        return None, None
+        return {}
+    before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
     done = subprocess.run([exe, "info", str(path), "-r"], capture_output=True, text=True, check=False)
-    seconds = time.perf_counter() - start
+    wall = time.perf_counter() - start
+    after = resource.getrusage(resource.RUSAGE_CHILDREN)
     if done.returncode != 0 or "Meshes" not in done.stdout:
-        return None, None
+        return {}
+    out = {"wall": wall, "cpu": (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)}
     took = IMPORT_TOOK.search(done.stdout)
-    return seconds, None if took is None else float(took.group(1))
+    if took is not None:
+        out["import"] = float(took.group(1))
+    return out
 
 
 def extensions() -> set[str]:
@@ -128,25 +138,51 @@ def generated_files(root: Path, out: Path) -> list[tuple[str, Path]]:
 
 
 def measure(files: list[tuple[str, Path]], workers: dict[str, Worker], tiny: Path, rounds: int) -> dict:
-    """Best seconds over ``rounds`` of every (file, loader), all interleaved; assimp's start-up likewise."""
-    best: dict[tuple[str, str], float] = {}
+    """Best seconds over ``rounds``: {(file label, loader, clock): s}, every (file, loader) interleaved."""
+    best: dict[tuple[str, str, str], float] = {}
 
-    def keep(key: tuple[str, str], seconds: float | None) -> None:
-        if seconds is not None:
+    def keep(label: str, loader: str, times: dict[str, float]) -> None:
+        for clock, seconds in times.items():
+            key = (label, loader, clock)
             best[key] = min(best.get(key, float("inf")), seconds)
 
     for _, path in files:  # warm-up: imports, caches, the file in the page cache
         for w in workers.values():
             w.load(path)
     for _ in range(rounds):
-        keep(("startup", "assimp"), assimp_seconds(tiny)[0])
+        keep("startup", "assimp", assimp_seconds(tiny))
         for label, path in files:
             for name, w in workers.items():
-                keep((label, name), w.load(path))
-            wall, took = assimp_seconds(path)
-            keep((label, "assimp"), wall)
-            keep((label, "assimp import"), took)
+                keep(label, name, w.load(path))
+            keep(label, "assimp", assimp_seconds(path))
     return best
+
+
+def rows(best: dict, files: list[tuple[str, Path]], trees: list[str], sizes: dict[str, int], clock: str) -> list[dict]:
+    """One result row per file for ``clock`` (wall or cpu), times in ms and ratios to Assimp."""
+    startup = best.get(("startup", "assimp", clock))
+    out = []
+    for label, _ in files:
+        raw = best.get((label, "assimp", clock))
+        adjusted = None if raw is None or startup is None else raw - startup
+        row = {"file": label, "bytes": sizes[label], "assimp_raw_ms": _ms(raw), "assimp_adjusted_ms": _ms(adjusted),
+               "assimp_import_took_ms": _ms(best.get((label, "assimp", "import")))}
+        for name in trees:
+            t = best.get((label, name, clock))
+            row[f"{name}_ms"] = _ms(t)
+            row[f"{name}_vs_assimp_adjusted"] = None if t is None or not adjusted else round(t / adjusted, 2)
+            row[f"{name}_vs_assimp_raw"] = None if t is None or not raw else round(t / raw, 2)
+        out.append(row)
+    return out
+
+
+def show(result: list[dict], trees: list[str], clock: str, startup: float | None) -> str:
+    head = ["file", "KB", *[f"{n} ms" for n in trees], "assimp ms: raw / adj. / import took",
+            *[f"{n} / assimp adj. (raw)" for n in trees]]
+    body = [[r["file"], f"{r['bytes'] / 1e3:.0f}", *[str(r[f"{n}_ms"]) for n in trees],
+             f"{r['assimp_raw_ms']} / {r['assimp_adjusted_ms']} / {r['assimp_import_took_ms']}",
+             *[f"{r[f'{n}_vs_assimp_adjusted']} ({r[f'{n}_vs_assimp_raw']})" for n in trees]] for r in result]
+    return f"{clock} time; assimp start-up (info -r on the 5 KB cube): {_ms(startup)} ms\n" + table([head] + body)
 
 
 def main() -> None:
@@ -172,28 +208,14 @@ def main() -> None:
             for w in workers.values():
                 w.close()
         sizes = {label: path.stat().st_size for label, path in files}
-    startup = best.get(("startup", "assimp"))
-    rows = []
-    for label, _ in files:
-        raw = best.get((label, "assimp"))
-        adjusted = None if raw is None or startup is None else raw - startup
-        row = {"file": label, "bytes": sizes[label], "assimp_raw_ms": _ms(raw), "assimp_adjusted_ms": _ms(adjusted),
-               "assimp_import_took_ms": _ms(best.get((label, "assimp import")))}
-        for name in trees:
-            t = best.get((label, name))
-            row[f"{name}_ms"] = _ms(t)
-            row[f"{name}_vs_assimp_adjusted"] = None if t is None or not adjusted else round(t / adjusted, 2)
-            row[f"{name}_vs_assimp_raw"] = None if t is None or not raw else round(t / raw, 2)
-        rows.append(row)
-    path = write_json("loaders", {"benchmark": "loaders", "rounds": args.rounds, "assimp_startup_ms": _ms(startup),
-                                  "trees": {k: str(v) for k, v in trees.items()}, "results": rows})
-    head = ["file", "KB", *[f"{n} ms" for n in trees], "assimp ms: raw / adj. / import took",
-            *[f"{n} / assimp adj. (raw)" for n in trees]]
-    body = [[r["file"], f"{r['bytes'] / 1e3:.0f}", *[str(r[f"{n}_ms"]) for n in trees],
-             f"{r['assimp_raw_ms']} / {r['assimp_adjusted_ms']} / {r['assimp_import_took_ms']}",
-             *[f"{r[f'{n}_vs_assimp_adjusted']} ({r[f'{n}_vs_assimp_raw']})" for n in trees]] for r in rows]
-    print(table([head] + body))
-    print(f"assimp start-up (info -r on the 5 KB cube, best of {args.rounds}): {_ms(startup)} ms; written to {path}")
+    results = {clock: rows(best, files, list(trees), sizes, clock) for clock in CLOCKS}
+    startup = {clock: best.get(("startup", "assimp", clock)) for clock in CLOCKS}
+    path = write_json("loaders", {"benchmark": "loaders", "rounds": args.rounds,
+                                  "assimp_startup_ms": {c: _ms(s) for c, s in startup.items()},
+                                  "trees": {k: str(v) for k, v in trees.items()}, "results": results})
+    for clock in CLOCKS:
+        print(show(results[clock], list(trees), clock, startup[clock]) + "\n")
+    print(f"best of {args.rounds} rounds; written to {path}")
 
 
 def _ms(seconds: float | None) -> float | None:
