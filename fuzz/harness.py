@@ -142,7 +142,7 @@ def animkit_modules() -> list[str]:
 def main(argv: list[str]) -> None:
     import atheris
 
-    name, work = argv[1], Path(argv[3] if argv[2] == "--work" else "fuzz/work")
+    name, work = argv[1], Path(argv[3] if argv[2] == "--work" else "fuzz/runs")
     rest = argv[4:] if argv[2] == "--work" else argv[2:]
     from fuzz.targets import TARGETS, uninstrumented
 

@@ -5,7 +5,7 @@ stops early on a hang or the memory limit) over ``WORK/corpus/TARGET`` (grown by
 and the generated seeds in ``WORK/seeds/TARGET``.  Printed per target: executions, coverage
 (libFuzzer's ``cov:`` edges and ``ft:`` features at the end), outcomes and findings.  Findings
 and libFuzzer's ``timeout-*`` / ``oom-*`` inputs go under ``WORK/findings/TARGET``; the totals
-over every run so far are kept in ``WORK/totals.json``.  WORK defaults to ``fuzz/work``
+over every run so far are kept in ``WORK/totals.json``.  WORK defaults to ``fuzz/runs``
 (git-ignored).  ``python -m fuzz replay TARGET FILE ...`` runs saved inputs through the check.
 """
 
@@ -26,7 +26,7 @@ from fuzz.targets import TARGETS
 
 HERE = Path(__file__).resolve().parent
 REPO = HERE.parent
-DEFAULT_WORK = HERE / "work"
+DEFAULT_WORK = HERE / "runs"
 _COV = re.compile(rb"cov: (\d+) ft: (\d+)")
 _EXECS = re.compile(rb"stat::number_of_executed_units: (\d+)")
 _DONE = re.compile(rb"Done (\d+) runs")
@@ -190,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
     go.add_argument("targets", nargs="*", metavar="TARGET", help=f"default: all ({', '.join(TARGETS)})")
     go.add_argument("--seconds", type=int, default=60, help="wall-clock seconds per target (default 60)")
     go.add_argument("--jobs", type=int, default=1, help="targets fuzzed at the same time (default 1)")
-    go.add_argument("--work", type=Path, default=DEFAULT_WORK, help="corpora, findings, logs (default fuzz/work)")
+    go.add_argument("--work", type=Path, default=DEFAULT_WORK, help="corpora, findings, logs (default fuzz/runs)")
     go.add_argument("--timeout", type=int, default=2, help="libFuzzer -timeout, seconds per input (default 2)")
     go.add_argument("--rss-limit-mb", type=int, default=2048, help="libFuzzer -rss_limit_mb (default 2048)")
     again = sub.add_parser("replay", help="run saved inputs through the check")

@@ -185,4 +185,4 @@ def write_seeds(out: Path) -> dict[str, int]:
 
 
 if __name__ == "__main__":
-    print(write_seeds(Path(sys.argv[1] if len(sys.argv) > 1 else "fuzz/work/seeds")))
+    print(write_seeds(Path(sys.argv[1] if len(sys.argv) > 1 else "fuzz/runs/seeds")))

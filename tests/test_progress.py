@@ -34,7 +34,7 @@ def test_a_terminal_gets_a_bar_and_quiet_gets_nothing() -> None:
     with steps("job", 3, stream=tty) as step:
         for name in "abc":
             step(name)
-    assert "job" in tty.getvalue() or tty.getvalue() == ""  # rich draws (transient) on the terminal stream
+    assert "(1/3, " not in tty.getvalue()  # a bar (rich, transient, as the terminal allows), not the pipe's lines
     quiet = io.StringIO()
     with steps("job", 3, enabled=False, stream=quiet) as step, frames("f", 9, enabled=False, stream=quiet) as advance:
         step("a")
