@@ -66,7 +66,7 @@ def test_a_glb_with_infinite_positions_is_a_format_error(tmp_path) -> None:
     data[at:at + 4] = np.array([np.inf], "<f4").tobytes()
     bad = tmp_path / "inf.glb"
     bad.write_bytes(bytes(data))
-    with pytest.raises(FormatError, match=r"inf\.glb: non-finite numbers"):
+    with pytest.raises(FormatError, match=r"inf\.glb: .*positions: 1 non-finite"):
         animkit.load(bad)
 
 

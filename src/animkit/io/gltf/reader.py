@@ -530,9 +530,16 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
     if not data:
         raise FormatError("the file is empty", p, offset=0)
     try:
-        return read_document(data, p)
+        scene = read_document(data, p)
     except (FormatError, UnsupportedFeatureError):
         raise
     except (TypeError, ValueError, AttributeError, KeyError, IndexError, OverflowError) as exc:
         # JSON fields of the wrong type (a string where a list of numbers belongs ...)
         raise FormatError(f"malformed glTF structure ({type(exc).__name__}: {exc})", p) from None
+    from animkit.scene.validate import validate
+
+    findings = validate(scene, raise_errors=False)  # indices, weights and channels the file got wrong (fuzz)
+    if findings:
+        more = f" (and {len(findings) - 1} more)" if len(findings) > 1 else ""
+        raise FormatError(f"the file's data breaks scene invariants: {findings[0]}{more}", p)
+    return scene
