@@ -16,6 +16,7 @@ from helpers import load_direct
 from test_gltf_reader import document, write
 from test_md2 import write_md2
 from test_md3 import surface, write_md3
+from test_md3_player import CFG_EXAMPLE, write_player
 
 
 def _valid(scene: animkit.Scene) -> animkit.Scene:
@@ -36,6 +37,30 @@ def test_md3_tag_axes_through_zero_load_with_unit_rotations(tmp_path, axes):
     scene = _valid(load_direct(path, "md3"))
     rotations = [s.values for s in scene.animations[0].samplers if s.values.shape[1:] == (4,)]
     assert rotations and np.allclose(np.linalg.norm(rotations[0], axis=1), 1.0, atol=1e-6)
+
+
+# -- Quake 3 player: animation.cfg numbers Quake 3 cannot play (harness q3player: a loaded Scene with frame -1) --
+
+
+@pytest.mark.parametrize(("entry", "match"), [
+    ("0 1 1 10", "first frame 0 is before the legs offset 1"),  # found by the fuzzer: a one-hot frame -1
+    ("3 1 1 2000", "fps above 1000"),  # 0 ms frames: times not increasing
+    ("3 1 1 inf", "fps above 1000"),
+    ("3 1 1 nan", "bad numbers 3 1 1 nan"),  # was "unexpected ValueError: cannot convert float NaN to integer"
+])
+def test_player_cfg_entries_quake3_cannot_play_are_format_errors_with_the_line(tmp_path, entry, match):
+    folder = tmp_path / "player"
+    write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", f"{entry} // LEGS_RUN"))
+    with pytest.raises(FormatError, match=match) as info:
+        load_direct(folder, "md3")
+    assert info.value.line == 19 and info.value.path.endswith("animation.cfg")
+
+
+def test_player_cfg_at_1000_fps_still_loads(tmp_path):
+    folder = tmp_path / "player"
+    write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", "3 1 1 1000 // LEGS_RUN"))
+    run = next(a for a in _valid(load_direct(folder, "md3")).animations if a.name == "LEGS_RUN")
+    assert run.extras["clip"]["fps"] == 1000
 
 
 # -- md2: a frame name with a newline inside (harness md2: AttributeError, the clip regex did not match) -------

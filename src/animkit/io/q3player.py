@@ -147,9 +147,10 @@ def parse_animation_cfg(text: str, path: Any = None) -> AnimationConfig:
         first, count, loop = (int(_number(tokens, i + k, what, path, line)) for k, what in
                               enumerate(("firstFrame", "numFrames", "loopFrames")))
         fps = _number(tokens, i + 3, "fps", path, line, True)
-        if first < 0 or count == 0 or not 0 <= loop <= abs(count) or fps < 0:
-            raise FormatError(f"animation.cfg entry {ANIMATION_NAMES[len(raw)]}: bad numbers {first} {count} {loop} {fps:g}",
-                              path, line=line)
+        if first < 0 or count == 0 or not 0 <= loop <= abs(count) or not 0 <= fps <= 1000:  # NaN fails too
+            raise FormatError(f"animation.cfg entry {ANIMATION_NAMES[len(raw)]}: bad numbers {first} {count} {loop} {fps:g}"
+                              + (" (fps above 1000: the frame time, 1000 / fps whole milliseconds, would be 0)"
+                                 if fps > 1000 else ""), path, line=line)
         raw.append([first, count, loop, fps or 1.0, line])
         i += 4
     if len(raw) < REQUIRED_ENTRIES:
@@ -158,6 +159,9 @@ def parse_animation_cfg(text: str, path: Any = None) -> AnimationConfig:
     cfg.skip = raw[LEGS_WALKCR][0] - raw[TORSO_GESTURE][0]
     for k, (first, count, loop, fps, line) in enumerate(raw):
         first -= cfg.skip if LEGS_WALKCR <= k < TORSO_GETFLAG else 0
+        if first < 0:
+            raise FormatError(f"animation.cfg entry {ANIMATION_NAMES[k]}: first frame {first + cfg.skip} is before the legs "
+                              f"offset {cfg.skip} (LEGS_WALKCR's first frame - TORSO_GESTURE's)", path, line=line)
         cfg.entries.append(AnimEntry(k, ANIMATION_NAMES[k], first, abs(count), loop, fps, count < 0, line))
     gesture = cfg.entries[TORSO_GESTURE]
     for k in range(len(raw), len(ANIMATION_NAMES)):  # team gestures default to TORSO_GESTURE
