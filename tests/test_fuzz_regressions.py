@@ -5,6 +5,7 @@ Every case names the harness and the outcome it produced before the fix.
 
 from __future__ import annotations
 
+import struct
 import warnings
 
 import numpy as np
@@ -163,3 +164,24 @@ def test_3ds_aims_over_a_million_frames_bake_in_bounded_memory(tmp_path, cameras
     near_anim = load_direct(near, "3ds").animations[0]
     near_aims = [near_anim.samplers[c.sampler] for c in near_anim.channels if c.path == "rotation"]
     np.testing.assert_allclose([s.values[0] for s in aims], [s.values[0] for s in near_aims], atol=1e-6)
+
+
+# -- 3ds: non-finite numbers named by field and offset (the campaign's errors without a position) ---------------
+
+
+@pytest.mark.parametrize("where", ["camera", "key"])
+def test_3ds_non_finite_numbers_name_the_field_and_offset(tmp_path, where):
+    """They were caught after conversion as "the file's data breaks scene invariants: node 1 ('Cam') translation"."""
+    import tds_writer as w
+
+    bad = float("inf") if where == "camera" else float("nan")
+    cam = w.camera("Cam", (bad if where == "camera" else 0, 0, 0), (0, 10, 0))
+    nodes = [w.node("Cam", w.pos_track([(0, (0, 0, 0)), (10, (0, bad if where == "key" else 0, 0))]), kind=0xB003,
+                    node_id=0), w.node("Cam", w.pos_track([(0, (0, 10, 0))]), kind=0xB004, node_id=1)]
+    path = tmp_path / "bad.3ds"
+    path.write_bytes(w.file([cam], nodes))
+    with pytest.raises(FormatError, match="camera: a non-finite" if where == "camera" else "record 1 holds a non-finite") as info:
+        load_direct(path, "3ds")
+    assert info.value.offset is not None
+    record = struct.unpack_from("<8f" if where == "camera" else "<iH3f", path.read_bytes(), info.value.offset)
+    assert not np.isfinite(record).all()  # the offset is the record's (the camera's / the key's)

@@ -47,8 +47,9 @@ def test_a_3ds_with_nan_vertices_is_a_format_error_naming_the_file(tmp_path, cap
     verts = [[0, 0, 0], [1, 0, 0], [0, float("nan"), 0]]
     path = tmp_path / "nan.3ds"
     path.write_bytes(w.file([w.tri_object("tri", verts, [[0, 1, 2]])]))
-    with pytest.raises(FormatError, match=r"nan\.3ds: .*mesh 0 \('tri'\) positions: 1 non-finite"):
+    with pytest.raises(FormatError, match=r"nan\.3ds, byte \d+: vertex list: record 2 holds a non-finite number") as info:
         animkit.load(path)
+    assert path.read_bytes()[info.value.offset:info.value.offset + 12] == np.array(verts[2], "<f4").tobytes()
     assert main(["convert", str(path), str(tmp_path / "out.glb")]) == 2
     err = capsys.readouterr().err
     assert "nan.3ds" in err and "non-finite" in err and len(err.strip().splitlines()) == 1

@@ -9,6 +9,7 @@ end of the chunk that holds it.
 
 from __future__ import annotations
 
+import math
 import struct
 from collections.abc import Iterator
 from typing import Any, NamedTuple
@@ -93,17 +94,30 @@ def need(chunk: Chunk, offset: int, size: int, what: str, path: Any = None) -> N
 
 
 def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: Any = None) -> tuple[Any, ...]:
-    """Little-endian ``struct`` fields at ``offset``, inside ``chunk``."""
+    """Little-endian ``struct`` fields at ``offset``, inside ``chunk``; a float that is NaN or infinite is a
+    FormatError naming the field and its offset (nothing non-finite gets past the reader)."""
     need(chunk, offset, struct.calcsize("<" + fmt), what, path)
-    return struct.unpack_from("<" + fmt, data, offset)
+    values = struct.unpack_from("<" + fmt, data, offset)
+    if "f" in fmt and not all(math.isfinite(v) for v in values):
+        raise FormatError(f"{what}: a non-finite number", path, offset=offset)
+    return values
 
 
 def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count: int, what: str,
           path: Any = None) -> np.ndarray:
-    """``count`` records of a structured dtype at ``offset``, checked against the chunk before reading."""
+    """``count`` records of a structured dtype at ``offset``, checked against the chunk before reading; a
+    record holding a NaN or infinite float is a FormatError naming the field and the record's offset."""
     dt = np.dtype(dtype)
     need(chunk, offset, count * dt.itemsize, f"{what} ({count} x {dt.itemsize} bytes)", path)
-    return np.frombuffer(data, dtype=dt, count=count, offset=offset)
+    out = np.frombuffer(data, dtype=dt, count=count, offset=offset)
+    for name in dt.names or (None,):
+        field = out if name is None else out[name]
+        if field.dtype.kind == "f":
+            bad = ~np.isfinite(field.reshape(count, -1)).all(axis=1)
+            if bad.any():
+                k = int(np.argmax(bad))
+                raise FormatError(f"{what}: record {k} holds a non-finite number", path, offset=offset + k * dt.itemsize)
+    return out
 
 
 def cstr(data: bytes, chunk: Chunk, offset: int, what: str, path: Any = None) -> tuple[str, int]:

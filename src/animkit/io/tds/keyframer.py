@@ -93,7 +93,9 @@ def _uniform_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path
     if start + n * dt.itemsize > ch.end:
         return None
     keys = np.frombuffer(data, dtype=dt, count=n, offset=start)
-    return keys if np.all(keys["flags"] == flags0) else None
+    if not np.all(keys["flags"] == flags0):
+        return None
+    return c.array(data, ch, start, dt, n, "keys", path)  # the same records, their floats checked
 
 
 def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: Any):
