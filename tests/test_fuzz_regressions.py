@@ -57,6 +57,17 @@ def test_player_cfg_entries_quake3_cannot_play_are_format_errors_with_the_line(t
     assert info.value.line == 19 and info.value.path.endswith("animation.cfg")
 
 
+def test_player_part_without_its_tag_names_the_tags_block(tmp_path):
+    """A FormatError without a position in the campaign's counts: 'lower.md3 has no tag_torso to attach upper.md3'."""
+    folder = tmp_path / "player"
+    write_player(folder)
+    tri = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 3), [(0, 1, 2)])
+    (folder / "lower.md3").write_bytes(write_md3(3, {"tag_other": np.zeros((3, 3))}, [tri]))
+    with pytest.raises(FormatError, match="lower.md3 has no tag_torso") as info:
+        load_direct(folder, "md3")
+    assert info.value.path.endswith("lower.md3") and info.value.offset == 108 + 3 * 56  # header, 3 frames
+
+
 def test_player_cfg_at_1000_fps_still_loads(tmp_path):
     folder = tmp_path / "player"
     write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", "3 1 1 1000 // LEGS_RUN"))

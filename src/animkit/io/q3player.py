@@ -224,13 +224,15 @@ def _assemble(scene: Scene, folder: Path, head_folder: Path, skin: str | None, l
     scene.nodes.append(Node(name=folder.name, rotation=QUAKE_TO_GLTF, extras={"kind": "q3_player", "axes": "Quake Z-up"}))
     parts = {"lower": add_part(scene, read(_part_file(folder, "lower", lod)), "lower", 0, root, _skin(folder, "lower", skin))}
     for part, parent, tag, where in (("upper", "lower", "tag_torso", folder), ("head", "upper", "tag_head", head_folder)):
-        if tag not in parts[parent].tag_nodes:
-            raise FormatError(f"{parent}.md3 has no {tag} to attach {part}.md3 to", _part_file(folder, parent, lod))
+        if tag not in parts[parent].tag_nodes:  # the offset is the tags block's
+            raise FormatError(f"{parent}.md3 has no {tag} to attach {part}.md3 to", _part_file(folder, parent, lod),
+                              offset=parts[parent].md3.header.get("ofs_tags"))
         parts[part] = add_part(scene, read(_part_file(where, part, lod)), part, parts[parent].tag_nodes[tag],
                                tree_root(where), _skin(where, part, skin), skip_tags=(tag,))
     if weapon is not None:
         if "tag_weapon" not in parts["upper"].tag_nodes:
-            raise FormatError("upper.md3 has no tag_weapon to attach the weapon to", _part_file(folder, "upper", lod))
+            raise FormatError("upper.md3 has no tag_weapon to attach the weapon to", _part_file(folder, "upper", lod),
+                              offset=parts["upper"].md3.header.get("ofs_tags"))
         parts["weapon"] = add_part(scene, read(weapon), "weapon", parts["upper"].tag_nodes["tag_weapon"],
                                    tree_root(weapon), skip_tags=("tag_weapon",))
     return parts
