@@ -74,13 +74,17 @@ def fuzzer_command(target: str, work: Path, seconds: int, timeout: int, rss_limi
             "-print_pcs=0", f"-artifact_prefix={findings}/", str(corpus), str(seeds / target)]
 
 
-def finding_files(work: Path, target: str) -> list[str]:
-    """Every finding kept for ``target``: signature folders and libFuzzer's crash / timeout / oom inputs."""
+def finding_files(work: Path, target: str, since: float = 0.0) -> list[str]:
+    """The findings kept for ``target`` (signature folders and libFuzzer's crash / timeout / oom inputs) that were
+    made or hit again after ``since`` (a time.time()); older ones stay on disk for ``replay``."""
     folder = work / "findings" / target
     if not folder.is_dir():
         return []
     out = []
     for entry in sorted(folder.iterdir()):
+        stamp = entry / "count" if entry.is_dir() else entry
+        if not stamp.exists() or stamp.stat().st_mtime < since:
+            continue
         if entry.is_dir() and (entry / "finding.txt").exists():
             out.append(f"{entry}: {(entry / 'finding.txt').read_text().splitlines()[0]}")
         elif entry.name.startswith(("crash-", "timeout-", "oom-", "leak-", "slow-unit-")):
@@ -94,7 +98,7 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
     log_dir = work / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     stats_path = work / "stats" / f"{target}.json"
-    start = time.monotonic()
+    start, since = time.monotonic(), time.time()
     while (left := seconds - int(time.monotonic() - start)) > 0:
         stats_path.unlink(missing_ok=True)
         log = log_dir / f"{target}-{time.strftime('%Y%m%d-%H%M%S')}.log"
@@ -116,7 +120,7 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
             if not tail and b"INITED" not in text:
                 break  # it did not even start: do not spin
     result.seconds = round(time.monotonic() - start, 1)
-    result.findings = finding_files(work, target)
+    result.findings = finding_files(work, target, since)
     return result
 
 
