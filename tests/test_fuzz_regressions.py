@@ -75,6 +75,24 @@ def test_player_cfg_at_1000_fps_still_loads(tmp_path):
     assert run.extras["clip"]["fps"] == 1000
 
 
+# -- BVH: numbers past float32 (the campaign's errors without a line: "non-finite numbers: animation 0 ...") ------
+
+
+@pytest.mark.parametrize(("where", "value"), [("motion", "1e39"), ("motion", "-4e38"), ("motion", "nan"),
+                                              ("offset", "1e39")])
+def test_bvh_numbers_past_float32_name_their_line(tmp_path, where, value):
+    """1e39 is finite as a float64 but became infinity in the float32 keys; only the registry's check caught it."""
+    offset = value if where == "offset" else "0"
+    motion = value if where == "motion" else "0"
+    text = (f"HIERARCHY\nROOT Hips\n{{\n OFFSET 0 {offset} 0\n CHANNELS 2 Xposition Zrotation\n}}\nMOTION\n"
+            f"Frames: 2\nFrame Time: 0.5\n1 2\n3 {motion}\n")
+    path = tmp_path / "big.bvh"
+    path.write_text(text)
+    with pytest.raises(FormatError, match=rf"'{value}' is not a finite number \(as a 32-bit float\)") as info:
+        load_direct(path, "bvh")
+    assert info.value.line == (4 if where == "offset" else 11)
+
+
 # -- md2: a frame name with a newline inside (harness md2: AttributeError, the clip regex did not match) -------
 
 

@@ -16,7 +16,7 @@ not say; Y up is usual).  No mesh: BVH carries none.
 
 from __future__ import annotations
 
-import math
+import itertools
 import re
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -29,6 +29,7 @@ from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 from animkit.scene.transforms import quat_from_axis_angle, quat_mul
 
 MAX_CHANNELS = 6
+F32_MAX = float(np.finfo(np.float32).max)  # keys are stored as float32: a larger number would become infinity
 MAX_JOINTS = 100_000
 AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 TOKEN = re.compile(r"\{|\}|[^\s{}]+")
@@ -86,9 +87,9 @@ class _Tokens:
         except ValueError:
             self.i -= 1
             raise self.error(f"{what}: {tok[:40]!r} is not a number") from None
-        if not math.isfinite(value):  # 'inf' and 'nan' parse as floats but are no numbers of a skeleton
+        if not abs(value) <= F32_MAX:  # 'inf' and 'nan' parse as floats but are no numbers of a skeleton
             self.i -= 1
-            raise self.error(f"{what}: {tok[:40]!r} is not a finite number")
+            raise self.error(f"{what}: {tok[:40]!r} is not a finite number (as a 32-bit float)")
         return value
 
 
@@ -195,8 +196,11 @@ def parse_motion(text: str, start: int, num_channels: int, path: Path) -> tuple[
         bad = next(w for w in words[:need] if not _is_number(w))
         raise FormatError(f"motion value {bad[:40]!r} is not a number", path,
                           line=_line(text, head.end() + body.find(bad))) from None
-    if not np.all(np.isfinite(values)):
-        raise FormatError("motion has non-finite values", path, line=_line(text, head.end()))
+    bad = ~(np.abs(values) <= F32_MAX)  # NaN, infinity, or past float32 (1e39 would become inf in the keys)
+    if bad.any():
+        word = next(itertools.islice(re.finditer(r"\S+", body), int(np.argmax(bad)), None))
+        raise FormatError(f"motion value {word.group(0)[:40]!r} is not a finite number (as a 32-bit float)", path,
+                          line=_line(text, head.end() + word.start()))
     return values.reshape(frames, num_channels), frame_time
 
 
