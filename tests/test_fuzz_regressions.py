@@ -139,6 +139,77 @@ def test_gltf_cubic_rotation_tangents_scale_with_their_key(tmp_path):
     np.testing.assert_allclose(smp.in_tangents[1], [0, 0, 2, 0])
 
 
+def _buffers(*arrays: np.ndarray) -> tuple[bytes, list[dict], list[dict]]:
+    """One buffer, a view and an accessor per (count, width) array (float32, or uint8 for integer arrays)."""
+    blob, views, accessors = b"", [], []
+    for a in arrays:
+        kind = "<f4" if a.dtype.kind == "f" else "<u1"
+        raw = a.astype(kind).tobytes()
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(raw)})
+        accessors.append({"bufferView": len(views) - 1, "componentType": 5126 if kind == "<f4" else 5121,
+                          "count": len(a), "type": {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}[a.shape[1]]})
+        blob += raw + b"\0" * (-len(raw) % 4)
+    return blob, views, accessors
+
+
+TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+
+
+def _skinned_doc(joints: np.ndarray, weights: np.ndarray) -> dict:
+    blob, views, accessors = _buffers(TRI, joints, weights)
+    prim = {"attributes": {"POSITION": 0, "JOINTS_0": 1, "WEIGHTS_0": 2}}
+    return document(blob, bufferViews=views, accessors=accessors, meshes=[{"primitives": [prim]}],
+                    skins=[{"joints": [1, 2]}], nodes=[{"mesh": 0, "skin": 0}, {"children": [2]}, {}])
+
+
+def test_gltf_position_must_be_vec3_and_a_vec3_texcoord_keeps_two_columns(tmp_path):
+    """A VEC2 POSITION or VEC3 TEXCOORD_0 was reshaped into a different number of vertices (harness gltf)."""
+    blob, views, accessors = _buffers(TRI[:, :2], TRI)
+    doc = document(blob, bufferViews=views, accessors=accessors, meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}],
+                   nodes=[{"mesh": 0}])
+    with pytest.raises(FormatError, match="POSITION has 2 components, not 3"):
+        load_direct(write(tmp_path, doc), "gltf")
+    doc["meshes"][0]["primitives"][0]["attributes"] = {"POSITION": 1, "TEXCOORD_0": 1}
+    mesh = _valid(load_direct(write(tmp_path, doc), "gltf")).meshes[0]
+    np.testing.assert_array_equal(mesh.uvs, TRI[:, :2])
+
+
+def test_gltf_skin_weights_are_normalised_and_an_unweighted_vertex_gets_its_first_joint(tmp_path):
+    joints = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]])
+    weights = np.array([[2, 2, 0, 0], [0, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.warns(LossyConversionWarning, match="1 vertices normalised.*1 unweighted vertices given to their first"):
+        mesh = _valid(load_direct(write(tmp_path, _skinned_doc(joints, weights)), "gltf")).meshes[0]
+    np.testing.assert_allclose(mesh.weights, [[0.5, 0.5, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]])
+
+
+def test_gltf_negative_weights_and_weighted_joints_past_the_skin_are_format_errors(tmp_path):
+    joints = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 5, 0, 0]])
+    negative = np.array([[1.5, -0.5, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.raises(FormatError, match="negative skin weights"):
+        load_direct(write(tmp_path, _skinned_doc(joints, negative)), "gltf")
+    past = np.array([[1, 0, 0, 0], [1, 0, 0, 0], [0.5, 0.5, 0, 0]], np.float32)
+    with pytest.raises(FormatError, match="weights joint 5 of skin 0, which has 2"):
+        load_direct(write(tmp_path, _skinned_doc(joints, past)), "gltf")
+    unweighted = np.array([[1, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.warns(LossyConversionWarning, match="1 unweighted joint indices past skin 0 set to 0"):
+        mesh = _valid(load_direct(write(tmp_path, _skinned_doc(joints, unweighted)), "gltf")).meshes[0]
+    assert mesh.joints[2].tolist() == [0, 0, 0, 0]
+
+
+def test_gltf_weights_channels_need_morph_targets_of_their_width(tmp_path):
+    times, keys = np.array([[0.0], [1.0]], np.float32), np.array([[0.0], [1.0], [0.5], [0.5]], np.float32)
+    blob, views, accessors = _buffers(TRI, times, keys)
+    anim = {"samplers": [{"input": 1, "output": 2}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}
+    doc = document(blob, bufferViews=views, accessors=accessors, animations=[anim],
+                   meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}], nodes=[{"mesh": 0}])
+    with pytest.warns(LossyConversionWarning, match="no morph targets; dropped"):
+        scene = _valid(load_direct(write(tmp_path, doc), "gltf"))
+    assert scene.animations[0].channels == []
+    doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 0}]  # one target, two weights per key
+    with pytest.raises(FormatError, match="2 weights per key for the 1 morph targets of node 0"):
+        load_direct(write(tmp_path, doc), "gltf")
+
+
 @pytest.mark.parametrize("where", ["node", "key"])
 def test_gltf_zero_rotation_is_a_format_error(tmp_path, where):
     node = [0, 0, 0, 0] if where == "node" else [0, 0, 0, 1]

@@ -35,11 +35,11 @@ import numpy as np
 from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
 from animkit.io.gltf.accessors import read_accessor
 from animkit.io.gltf.animation import read_sampler
+from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -177,18 +177,6 @@ class Reader:
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
 
-    def unit_scale(self, q: np.ndarray, what: str) -> np.ndarray | None:
-        """1 / length of each (..., 4) rotation quaternion when any is off unit length (glTF requires unit
-        rotations; exporters round), else None; a zero quaternion is no rotation at all: FormatError."""
-        norms = np.linalg.norm(np.asarray(q, np.float64), axis=-1, keepdims=True)
-        if np.any(norms == 0):
-            raise FormatError(f"{what} has a zero-length rotation quaternion", self.path)
-        off = np.abs(norms - 1.0) > QUAT_TOL
-        if not off.any():
-            return None
-        self.warn(f"{what}: {int(off.sum())} rotation(s) not of unit length; normalised")
-        return 1.0 / norms
-
     # -- meshes ---------------------------------------------------------------------------------
 
     def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
@@ -198,6 +186,8 @@ class Reader:
             self.warn(f"{label} has no POSITION; skipped")
             return None
         positions = self.accessor(attrs.POSITION, f"{label} POSITION")
+        if positions.shape[1] != 3:
+            raise FormatError(f"{label} POSITION has {positions.shape[1]} components, not 3 (VEC3)", self.path)
         v = positions.shape[0]
         indices = self.triangles(prim, v, label)
         if indices is None:
@@ -241,8 +231,8 @@ class Reader:
                 raise FormatError(f"{label} {name} has {a.shape} elements for {v} vertices", self.path)
             return a
 
-        out.normals = _f32(get("NORMAL", 3))
-        out.uvs = _f32(get("TEXCOORD_0", 2))
+        out.normals = _f32(get("NORMAL", 3), 3)
+        out.uvs = _f32(get("TEXCOORD_0", 2), 2)
         colors = get("COLOR_0", 3)
         if colors is not None:
             c = colors.astype(np.float32)
@@ -256,6 +246,7 @@ class Reader:
             out.joints = np.concatenate(joints, axis=1).astype(np.uint16)
             out.weights = np.concatenate(weights, axis=1)
         out.__post_init__()
+        normalise_weights(out, label, self.path, self.warn)
 
     def morph_targets(self, out: Mesh, prim: Any, mesh: Any, v: int, label: str) -> None:
         targets = prim.targets or []
@@ -317,7 +308,7 @@ class Reader:
                     if len(value) != size:
                         raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
                     setattr(node, attr, np.asarray(value, np.float64))
-        scale = self.unit_scale(node.rotation, f"node {i}")
+        scale = unit_scale(node.rotation, f"node {i}", self.path, self.warn)
         if scale is not None:
             node.rotation = node.rotation * scale
         if isinstance(gn.extras, dict) and gn.extras:
@@ -383,7 +374,8 @@ class Reader:
                 smp = read_sampler(times, output, mode, target.path)
             except ValueError as exc:
                 raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
-            scale = self.unit_scale(smp.values, f"animation {a} sampler {ch.sampler}") if target.path == "rotation" else None
+            label = f"animation {a} sampler {ch.sampler}"
+            scale = unit_scale(smp.values, label, self.path, self.warn) if target.path == "rotation" else None
             if scale is not None:  # tangents scale with their key, so the curve keeps its shape
                 for attr in ("values", "in_tangents", "out_tangents"):
                     if getattr(smp, attr) is not None:
@@ -463,8 +455,9 @@ def _identity(node: Node) -> bool:
     return bool(np.allclose(node.translation, 0) and np.allclose(node.scale, 1) and np.allclose(np.abs(node.rotation[3]), 1))
 
 
-def _f32(a: np.ndarray | None) -> np.ndarray | None:
-    return None if a is None else np.ascontiguousarray(a[:, : (3 if a.shape[1] >= 3 else 2)], np.float32)
+def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
+    """The first ``width`` columns (a VEC3 TEXCOORD keeps two: its rows are still vertices)."""
+    return None if a is None else np.ascontiguousarray(a[:, :width], np.float32)
 
 
 def read_document(data: bytes, path: Path) -> Scene:
@@ -485,6 +478,8 @@ def read_document(data: bytes, path: Path) -> Scene:
         if mesh.material is not None and not 0 <= mesh.material < len(r.scene.materials):
             raise FormatError(f"mesh {mesh.name!r} names material {mesh.material}", path)
     r.fold_holders()
+    check_skin_joints(r.scene, path, r.warn)
+    check_weights_channels(r.scene, path, r.warn)
     scenes = gltf.scenes or []
     r.scene.name = (scenes[0].name or "") if scenes else path.stem
     r.scene.extras["info"] = {"glTF": {"generator": gltf.asset.generator or "", "version": gltf.asset.version}}
