@@ -210,6 +210,23 @@ def test_gltf_weights_channels_need_morph_targets_of_their_width(tmp_path):
         load_direct(write(tmp_path, doc), "gltf")
 
 
+def test_gltf_invalid_json_names_the_byte_and_line(tmp_path):
+    """The campaign's most common errors without a position: 'invalid JSON: Expecting ...' with no offset."""
+    text = b'{"asset": {"version": "2.0"},\n "nodes": [x]}'
+    path = tmp_path / "bad.gltf"
+    path.write_bytes(text)
+    with pytest.raises(FormatError, match="invalid JSON") as info:
+        load_direct(path, "gltf")
+    assert (info.value.line, info.value.offset) == (2, text.index(b"x"))
+    chunk = b'{"asset": {"version": "2.0"}, "n\xffodes": []}  '
+    glb = struct.pack("<4sII", b"glTF", 2, 20 + len(chunk)) + struct.pack("<II", len(chunk), 0x4E4F534A) + chunk
+    path = tmp_path / "bad.glb"
+    path.write_bytes(glb)
+    with pytest.raises(FormatError, match="can't decode byte 0xff") as info:
+        load_direct(path, "gltf")
+    assert info.value.offset == glb.index(b"\xff") and info.value.line is None
+
+
 @pytest.mark.parametrize("where", ["node", "key"])
 def test_gltf_zero_rotation_is_a_format_error(tmp_path, where):
     node = [0, 0, 0, 0] if where == "node" else [0, 0, 0, 1]

@@ -95,15 +95,24 @@ def _wrap(value: Any) -> Any:
     return value
 
 
-def parse_document(text: bytes, path: Any) -> JsonObject:
-    """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object."""
+def parse_document(text: bytes, path: Any, base: int | None = None) -> JsonObject:
+    """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object.
+
+    ``base``: the byte offset of the text in a GLB (errors then name that offset), None for a .gltf
+    (errors name the line and the byte offset)."""
+    start = 3 if text.startswith(b"\xef\xbb\xbf") else 0
     try:
-        decoded = text.decode("utf-8-sig")
+        decoded = text[start:].decode("utf-8")
         obj = json.loads(decoded)
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise FormatError(f"invalid JSON: {exc}", path) from None
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"invalid JSON: {exc}", path, offset=(base or 0) + start + exc.start) from None
+    except json.JSONDecodeError as exc:
+        at = (base or 0) + start + len(decoded[:exc.pos].encode("utf-8"))
+        raise FormatError(f"invalid JSON: {exc}", path, offset=at, line=exc.lineno if base is None else None) from None
+    except RecursionError:
+        raise FormatError("invalid JSON: nested too deeply", path, offset=base or 0) from None
     if not isinstance(obj, dict) or not isinstance(obj.get("asset"), dict):
-        raise FormatError("not a glTF document (no 'asset' object)", path)
+        raise FormatError("not a glTF document (no 'asset' object)", path, offset=base or 0)
     version = str(obj["asset"].get("version", ""))
     if not version.startswith("2."):
         raise UnsupportedFeatureError(f"{path}: glTF version {version!r} (only 2.0 is read)")
@@ -466,7 +475,7 @@ def read_document(data: bytes, path: Path) -> Scene:
         text, glb_bin = split_glb(data, path)
     else:
         text, glb_bin = data, None
-    gltf = parse_document(text, path)
+    gltf = parse_document(text, path, 20 if data[:4] == GLB_MAGIC else None)  # a GLB's JSON chunk starts at byte 20
     buffers = load_buffers(gltf, path.parent, glb_bin, path)
     r = Reader(gltf, buffers, path.parent, path)
     r.meshes()
