@@ -54,6 +54,12 @@ def scratch_root() -> str | None:
     return str(shm) if shm.is_dir() and os.access(shm, os.W_OK) else None
 
 
+def scratch_prefix(target_name: str, pid: int) -> str:
+    """The name start of a harness process's scratch folder (``fuzz.run`` removes it when the process ends:
+    libFuzzer leaves through C's exit(), past Python's clean-up)."""
+    return f"animkit-fuzz-{target_name}-{pid}-"
+
+
 def signature(exc: BaseException) -> str:
     """Where a finding comes from: the root exception's type and its innermost animkit frame."""
     root = exc.__cause__ or exc
@@ -73,7 +79,7 @@ class Campaign:
         self.stats_path = work / "stats" / f"{target_name}.json"
         self.findings.mkdir(parents=True, exist_ok=True)
         self.stats_path.parent.mkdir(parents=True, exist_ok=True)
-        self.scratch = Path(tempfile.mkdtemp(prefix=f"animkit-fuzz-{target_name}-", dir=scratch_root()))
+        self.scratch = Path(tempfile.mkdtemp(prefix=scratch_prefix(target_name, os.getpid()), dir=scratch_root()))
         self.counts: dict[str, int] = {"execs": 0, "loaded": 0, "error": 0, "unsupported": 0, "findings": 0}
         self.signatures: dict[str, int] = {}
         self.started = self.flushed = time.monotonic()

@@ -92,6 +92,17 @@ def finding_files(work: Path, target: str, since: float = 0.0) -> list[str]:
     return out
 
 
+def remove_scratch(target: str, pid: int) -> None:
+    """Delete the scratch folder of the harness process ``pid``."""
+    import shutil
+    import tempfile
+
+    from fuzz.harness import scratch_prefix, scratch_root
+
+    for folder in Path(scratch_root() or tempfile.gettempdir()).glob(scratch_prefix(target, pid) + "*"):
+        shutil.rmtree(folder, ignore_errors=True)
+
+
 def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int) -> Result:
     """Fuzz ``target`` for ``seconds`` of wall time (restarting after a libFuzzer stop)."""
     result = Result(target)
@@ -103,8 +114,10 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
         stats_path.unlink(missing_ok=True)
         log = log_dir / f"{target}-{time.strftime('%Y%m%d-%H%M%S')}.log"
         with open(log, "wb") as fh:
-            rc = subprocess.call(fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb), cwd=REPO,
-                                 env=environment(), stdout=fh, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb), cwd=REPO,
+                                    env=environment(), stdout=fh, stderr=subprocess.STDOUT)
+            rc = proc.wait()
+        remove_scratch(target, proc.pid)
         text = log.read_bytes()
         execs, cov, ft = parse_log(text)
         stats = json.loads(stats_path.read_text()) if stats_path.exists() else {}

@@ -9,6 +9,7 @@ Scene, no input over 2 s or over the memory bound.
 from __future__ import annotations
 
 import os
+import shutil
 import sys
 import time
 
@@ -48,12 +49,13 @@ def test_parts_and_compressed_forms():
     assert x_compressed_file(b"") == b""
 
 
-def test_findings_slow_inputs_and_counts_are_recorded(tmp_path, monkeypatch):
+def test_findings_slow_inputs_and_counts_are_recorded(tmp_path, monkeypatch, request):
     """The harness's own checks, without atheris: an exception, a load past the CPU limit, the stats file."""
     import fuzz.harness as harness
     import fuzz.targets as targets
 
     campaign = harness.Campaign("bvh", tmp_path)
+    request.addfinalizer(lambda: shutil.rmtree(campaign.scratch, ignore_errors=True))
     campaign.one(b"HIERARCHY\nROOT")
     assert campaign.counts == {"execs": 1, "loaded": 0, "error": 1, "unsupported": 0, "findings": 0}
 
