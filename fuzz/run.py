@@ -74,18 +74,33 @@ def fuzzer_command(target: str, work: Path, seconds: int, timeout: int, rss_limi
             "-print_pcs=0", f"-artifact_prefix={findings}/", str(corpus), str(seeds / target)]
 
 
-def finding_files(work: Path, target: str) -> list[str]:
-    """Every finding kept for ``target``: signature folders and libFuzzer's crash / timeout / oom inputs."""
+def finding_files(work: Path, target: str, since: float = 0.0) -> list[str]:
+    """The findings kept for ``target`` (signature folders and libFuzzer's crash / timeout / oom inputs) that were
+    made or hit again after ``since`` (a time.time()); older ones stay on disk for ``replay``."""
     folder = work / "findings" / target
     if not folder.is_dir():
         return []
     out = []
     for entry in sorted(folder.iterdir()):
+        stamp = entry / "count" if entry.is_dir() else entry
+        if not stamp.exists() or stamp.stat().st_mtime < since:
+            continue
         if entry.is_dir() and (entry / "finding.txt").exists():
             out.append(f"{entry}: {(entry / 'finding.txt').read_text().splitlines()[0]}")
         elif entry.name.startswith(("crash-", "timeout-", "oom-", "leak-", "slow-unit-")):
             out.append(str(entry))
     return out
+
+
+def remove_scratch(target: str, pid: int) -> None:
+    """Delete the scratch folder of the harness process ``pid``."""
+    import shutil
+    import tempfile
+
+    from fuzz.harness import scratch_prefix, scratch_root
+
+    for folder in Path(scratch_root() or tempfile.gettempdir()).glob(scratch_prefix(target, pid) + "*"):
+        shutil.rmtree(folder, ignore_errors=True)
 
 
 def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int) -> Result:
@@ -94,13 +109,15 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
     log_dir = work / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     stats_path = work / "stats" / f"{target}.json"
-    start = time.monotonic()
+    start, since = time.monotonic(), time.time()
     while (left := seconds - int(time.monotonic() - start)) > 0:
         stats_path.unlink(missing_ok=True)
         log = log_dir / f"{target}-{time.strftime('%Y%m%d-%H%M%S')}.log"
         with open(log, "wb") as fh:
-            rc = subprocess.call(fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb), cwd=REPO,
-                                 env=environment(), stdout=fh, stderr=subprocess.STDOUT)
+            proc = subprocess.Popen(fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb), cwd=REPO,
+                                    env=environment(), stdout=fh, stderr=subprocess.STDOUT)
+            rc = proc.wait()
+        remove_scratch(target, proc.pid)
         text = log.read_bytes()
         execs, cov, ft = parse_log(text)
         stats = json.loads(stats_path.read_text()) if stats_path.exists() else {}
@@ -116,7 +133,7 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
             if not tail and b"INITED" not in text:
                 break  # it did not even start: do not spin
     result.seconds = round(time.monotonic() - start, 1)
-    result.findings = finding_files(work, target)
+    result.findings = finding_files(work, target, since)
     return result
 
 

@@ -5,6 +5,7 @@ Every case names the harness and the outcome it produced before the fix.
 
 from __future__ import annotations
 
+import struct
 import warnings
 
 import numpy as np
@@ -16,6 +17,7 @@ from helpers import load_direct
 from test_gltf_reader import document, write
 from test_md2 import write_md2
 from test_md3 import surface, write_md3
+from test_md3_player import CFG_EXAMPLE, write_player
 
 
 def _valid(scene: animkit.Scene) -> animkit.Scene:
@@ -36,6 +38,59 @@ def test_md3_tag_axes_through_zero_load_with_unit_rotations(tmp_path, axes):
     scene = _valid(load_direct(path, "md3"))
     rotations = [s.values for s in scene.animations[0].samplers if s.values.shape[1:] == (4,)]
     assert rotations and np.allclose(np.linalg.norm(rotations[0], axis=1), 1.0, atol=1e-6)
+
+
+# -- Quake 3 player: animation.cfg numbers Quake 3 cannot play (harness q3player: a loaded Scene with frame -1) --
+
+
+@pytest.mark.parametrize(("entry", "match"), [
+    ("0 1 1 10", "first frame 0 is before the legs offset 1"),  # found by the fuzzer: a one-hot frame -1
+    ("3 1 1 2000", "fps above 1000"),  # 0 ms frames: times not increasing
+    ("3 1 1 inf", "fps above 1000"),
+    ("3 1 1 nan", "bad numbers 3 1 1 nan"),  # was "unexpected ValueError: cannot convert float NaN to integer"
+])
+def test_player_cfg_entries_quake3_cannot_play_are_format_errors_with_the_line(tmp_path, entry, match):
+    folder = tmp_path / "player"
+    write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", f"{entry} // LEGS_RUN"))
+    with pytest.raises(FormatError, match=match) as info:
+        load_direct(folder, "md3")
+    assert info.value.line == 19 and info.value.path.endswith("animation.cfg")
+
+
+def test_player_part_without_its_tag_names_the_tags_block(tmp_path):
+    """A FormatError without a position in the campaign's counts: 'lower.md3 has no tag_torso to attach upper.md3'."""
+    folder = tmp_path / "player"
+    write_player(folder)
+    tri = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 3), [(0, 1, 2)])
+    (folder / "lower.md3").write_bytes(write_md3(3, {"tag_other": np.zeros((3, 3))}, [tri]))
+    with pytest.raises(FormatError, match="lower.md3 has no tag_torso") as info:
+        load_direct(folder, "md3")
+    assert info.value.path.endswith("lower.md3") and info.value.offset == 108 + 3 * 56  # header, 3 frames
+
+
+def test_player_cfg_at_1000_fps_still_loads(tmp_path):
+    folder = tmp_path / "player"
+    write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", "3 1 1 1000 // LEGS_RUN"))
+    run = next(a for a in _valid(load_direct(folder, "md3")).animations if a.name == "LEGS_RUN")
+    assert run.extras["clip"]["fps"] == 1000
+
+
+# -- BVH: numbers past float32 (the campaign's errors without a line: "non-finite numbers: animation 0 ...") ------
+
+
+@pytest.mark.parametrize(("where", "value"), [("motion", "1e39"), ("motion", "-4e38"), ("motion", "nan"),
+                                              ("offset", "1e39")])
+def test_bvh_numbers_past_float32_name_their_line(tmp_path, where, value):
+    """1e39 is finite as a float64 but became infinity in the float32 keys; only the registry's check caught it."""
+    offset = value if where == "offset" else "0"
+    motion = value if where == "motion" else "0"
+    text = (f"HIERARCHY\nROOT Hips\n{{\n OFFSET 0 {offset} 0\n CHANNELS 2 Xposition Zrotation\n}}\nMOTION\n"
+            f"Frames: 2\nFrame Time: 0.5\n1 2\n3 {motion}\n")
+    path = tmp_path / "big.bvh"
+    path.write_text(text)
+    with pytest.raises(FormatError, match=rf"'{value}' is not a finite number \(as a 32-bit float\)") as info:
+        load_direct(path, "bvh")
+    assert info.value.line == (4 if where == "offset" else 11)
 
 
 # -- md2: a frame name with a newline inside (harness md2: AttributeError, the clip regex did not match) -------
@@ -82,6 +137,94 @@ def test_gltf_cubic_rotation_tangents_scale_with_their_key(tmp_path):
     np.testing.assert_allclose(smp.values, [[0, 0, 0, 1], [0, 1, 0, 0]])
     np.testing.assert_allclose(smp.out_tangents[0], [0, 0, 1, 0])
     np.testing.assert_allclose(smp.in_tangents[1], [0, 0, 2, 0])
+
+
+def _buffers(*arrays: np.ndarray) -> tuple[bytes, list[dict], list[dict]]:
+    """One buffer, a view and an accessor per (count, width) array (float32, or uint8 for integer arrays)."""
+    blob, views, accessors = b"", [], []
+    for a in arrays:
+        kind = "<f4" if a.dtype.kind == "f" else "<u1"
+        raw = a.astype(kind).tobytes()
+        views.append({"buffer": 0, "byteOffset": len(blob), "byteLength": len(raw)})
+        accessors.append({"bufferView": len(views) - 1, "componentType": 5126 if kind == "<f4" else 5121,
+                          "count": len(a), "type": {1: "SCALAR", 2: "VEC2", 3: "VEC3", 4: "VEC4"}[a.shape[1]]})
+        blob += raw + b"\0" * (-len(raw) % 4)
+    return blob, views, accessors
+
+
+TRI = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32)
+
+
+def _skinned_doc(joints: np.ndarray, weights: np.ndarray) -> dict:
+    blob, views, accessors = _buffers(TRI, joints, weights)
+    prim = {"attributes": {"POSITION": 0, "JOINTS_0": 1, "WEIGHTS_0": 2}}
+    return document(blob, bufferViews=views, accessors=accessors, meshes=[{"primitives": [prim]}],
+                    skins=[{"joints": [1, 2]}], nodes=[{"mesh": 0, "skin": 0}, {"children": [2]}, {}])
+
+
+def test_gltf_position_must_be_vec3_and_a_vec3_texcoord_keeps_two_columns(tmp_path):
+    """A VEC2 POSITION or VEC3 TEXCOORD_0 was reshaped into a different number of vertices (harness gltf)."""
+    blob, views, accessors = _buffers(TRI[:, :2], TRI)
+    doc = document(blob, bufferViews=views, accessors=accessors, meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}],
+                   nodes=[{"mesh": 0}])
+    with pytest.raises(FormatError, match="POSITION has 2 components, not 3"):
+        load_direct(write(tmp_path, doc), "gltf")
+    doc["meshes"][0]["primitives"][0]["attributes"] = {"POSITION": 1, "TEXCOORD_0": 1}
+    mesh = _valid(load_direct(write(tmp_path, doc), "gltf")).meshes[0]
+    np.testing.assert_array_equal(mesh.uvs, TRI[:, :2])
+
+
+def test_gltf_skin_weights_are_normalised_and_an_unweighted_vertex_gets_its_first_joint(tmp_path):
+    joints = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 1, 0, 0]])
+    weights = np.array([[2, 2, 0, 0], [0, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.warns(LossyConversionWarning, match="1 vertices normalised.*1 unweighted vertices given to their first"):
+        mesh = _valid(load_direct(write(tmp_path, _skinned_doc(joints, weights)), "gltf")).meshes[0]
+    np.testing.assert_allclose(mesh.weights, [[0.5, 0.5, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]])
+
+
+def test_gltf_negative_weights_and_weighted_joints_past_the_skin_are_format_errors(tmp_path):
+    joints = np.array([[0, 1, 0, 0], [1, 0, 0, 0], [0, 5, 0, 0]])
+    negative = np.array([[1.5, -0.5, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.raises(FormatError, match="negative skin weights"):
+        load_direct(write(tmp_path, _skinned_doc(joints, negative)), "gltf")
+    past = np.array([[1, 0, 0, 0], [1, 0, 0, 0], [0.5, 0.5, 0, 0]], np.float32)
+    with pytest.raises(FormatError, match="weights joint 5 of skin 0, which has 2"):
+        load_direct(write(tmp_path, _skinned_doc(joints, past)), "gltf")
+    unweighted = np.array([[1, 0, 0, 0], [1, 0, 0, 0], [1, 0, 0, 0]], np.float32)
+    with pytest.warns(LossyConversionWarning, match="1 unweighted joint indices past skin 0 set to 0"):
+        mesh = _valid(load_direct(write(tmp_path, _skinned_doc(joints, unweighted)), "gltf")).meshes[0]
+    assert mesh.joints[2].tolist() == [0, 0, 0, 0]
+
+
+def test_gltf_weights_channels_need_morph_targets_of_their_width(tmp_path):
+    times, keys = np.array([[0.0], [1.0]], np.float32), np.array([[0.0], [1.0], [0.5], [0.5]], np.float32)
+    blob, views, accessors = _buffers(TRI, times, keys)
+    anim = {"samplers": [{"input": 1, "output": 2}], "channels": [{"sampler": 0, "target": {"node": 0, "path": "weights"}}]}
+    doc = document(blob, bufferViews=views, accessors=accessors, animations=[anim],
+                   meshes=[{"primitives": [{"attributes": {"POSITION": 0}}]}], nodes=[{"mesh": 0}])
+    with pytest.warns(LossyConversionWarning, match="no morph targets; dropped"):
+        scene = _valid(load_direct(write(tmp_path, doc), "gltf"))
+    assert scene.animations[0].channels == []
+    doc["meshes"][0]["primitives"][0]["targets"] = [{"POSITION": 0}]  # one target, two weights per key
+    with pytest.raises(FormatError, match="2 weights per key for the 1 morph targets of node 0"):
+        load_direct(write(tmp_path, doc), "gltf")
+
+
+def test_gltf_invalid_json_names_the_byte_and_line(tmp_path):
+    """The campaign's most common errors without a position: 'invalid JSON: Expecting ...' with no offset."""
+    text = b'{"asset": {"version": "2.0"},\n "nodes": [x]}'
+    path = tmp_path / "bad.gltf"
+    path.write_bytes(text)
+    with pytest.raises(FormatError, match="invalid JSON") as info:
+        load_direct(path, "gltf")
+    assert (info.value.line, info.value.offset) == (2, text.index(b"x"))
+    chunk = b'{"asset": {"version": "2.0"}, "n\xffodes": []}  '
+    glb = struct.pack("<4sII", b"glTF", 2, 20 + len(chunk)) + struct.pack("<II", len(chunk), 0x4E4F534A) + chunk
+    path = tmp_path / "bad.glb"
+    path.write_bytes(glb)
+    with pytest.raises(FormatError, match="can't decode byte 0xff") as info:
+        load_direct(path, "gltf")
+    assert info.value.offset == glb.index(b"\xff") and info.value.line is None
 
 
 @pytest.mark.parametrize("where", ["node", "key"])
@@ -138,3 +281,24 @@ def test_3ds_aims_over_a_million_frames_bake_in_bounded_memory(tmp_path, cameras
     near_anim = load_direct(near, "3ds").animations[0]
     near_aims = [near_anim.samplers[c.sampler] for c in near_anim.channels if c.path == "rotation"]
     np.testing.assert_allclose([s.values[0] for s in aims], [s.values[0] for s in near_aims], atol=1e-6)
+
+
+# -- 3ds: non-finite numbers named by field and offset (the campaign's errors without a position) ---------------
+
+
+@pytest.mark.parametrize("where", ["camera", "key"])
+def test_3ds_non_finite_numbers_name_the_field_and_offset(tmp_path, where):
+    """They were caught after conversion as "the file's data breaks scene invariants: node 1 ('Cam') translation"."""
+    import tds_writer as w
+
+    bad = float("inf") if where == "camera" else float("nan")
+    cam = w.camera("Cam", (bad if where == "camera" else 0, 0, 0), (0, 10, 0))
+    nodes = [w.node("Cam", w.pos_track([(0, (0, 0, 0)), (10, (0, bad if where == "key" else 0, 0))]), kind=0xB003,
+                    node_id=0), w.node("Cam", w.pos_track([(0, (0, 10, 0))]), kind=0xB004, node_id=1)]
+    path = tmp_path / "bad.3ds"
+    path.write_bytes(w.file([cam], nodes))
+    with pytest.raises(FormatError, match="camera: a non-finite" if where == "camera" else "record 1 holds a non-finite") as info:
+        load_direct(path, "3ds")
+    assert info.value.offset is not None
+    record = struct.unpack_from("<8f" if where == "camera" else "<iH3f", path.read_bytes(), info.value.offset)
+    assert not np.isfinite(record).all()  # the offset is the record's (the camera's / the key's)

@@ -35,11 +35,11 @@ import numpy as np
 from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
 from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor, read_plain
 from animkit.io.gltf.animation import read_sampler
+from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -102,15 +102,24 @@ def _wrap(value: Any) -> Any:
     return value
 
 
-def parse_document(text: bytes, path: Any) -> JsonObject:
-    """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object."""
+def parse_document(text: bytes, path: Any, base: int | None = None) -> JsonObject:
+    """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object.
+
+    ``base``: the byte offset of the text in a GLB (errors then name that offset), None for a .gltf
+    (errors name the line and the byte offset)."""
+    start = 3 if text.startswith(b"\xef\xbb\xbf") else 0
     try:
-        decoded = text.decode("utf-8-sig")
+        decoded = text[start:].decode("utf-8")
         obj = json.loads(decoded)
-    except (UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
-        raise FormatError(f"invalid JSON: {exc}", path) from None
+    except UnicodeDecodeError as exc:
+        raise FormatError(f"invalid JSON: {exc}", path, offset=(base or 0) + start + exc.start) from None
+    except json.JSONDecodeError as exc:
+        at = (base or 0) + start + len(decoded[:exc.pos].encode("utf-8"))
+        raise FormatError(f"invalid JSON: {exc}", path, offset=at, line=exc.lineno if base is None else None) from None
+    except RecursionError:
+        raise FormatError("invalid JSON: nested too deeply", path, offset=base or 0) from None
     if not isinstance(obj, dict) or not isinstance(obj.get("asset"), dict):
-        raise FormatError("not a glTF document (no 'asset' object)", path)
+        raise FormatError("not a glTF document (no 'asset' object)", path, offset=base or 0)
     version = str(obj["asset"].get("version", ""))
     if not version.startswith("2."):
         raise UnsupportedFeatureError(f"{path}: glTF version {version!r} (only 2.0 is read)")
@@ -188,18 +197,6 @@ class Reader:
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
 
-    def unit_scale(self, q: np.ndarray, what: str) -> np.ndarray | None:
-        """1 / length of each (..., 4) rotation quaternion when any is off unit length (glTF requires unit
-        rotations; exporters round), else None; a zero quaternion is no rotation at all: FormatError."""
-        norms = np.linalg.norm(np.asarray(q, np.float64), axis=-1, keepdims=True)
-        if np.any(norms == 0):
-            raise FormatError(f"{what} has a zero-length rotation quaternion", self.path)
-        off = np.abs(norms - 1.0) > QUAT_TOL
-        if not off.any():
-            return None
-        self.warn(f"{what}: {int(off.sum())} rotation(s) not of unit length; normalised")
-        return 1.0 / norms
-
     # -- meshes ---------------------------------------------------------------------------------
 
     def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
@@ -209,6 +206,8 @@ class Reader:
             self.warn(f"{label} has no POSITION; skipped")
             return None
         positions = self.accessor(attrs.POSITION, f"{label} POSITION")
+        if positions.shape[1] != 3:
+            raise FormatError(f"{label} POSITION has {positions.shape[1]} components, not 3 (VEC3)", self.path)
         v = positions.shape[0]
         indices = self.triangles(prim, v, label)
         if indices is None:
@@ -252,8 +251,8 @@ class Reader:
                 raise FormatError(f"{label} {name} has {a.shape} elements for {v} vertices", self.path)
             return a
 
-        out.normals = _f32(get("NORMAL", 3))
-        out.uvs = _f32(get("TEXCOORD_0", 2))
+        out.normals = _f32(get("NORMAL", 3), 3)
+        out.uvs = _f32(get("TEXCOORD_0", 2), 2)
         colors = get("COLOR_0", 3)
         if colors is not None:
             c = colors.astype(np.float32)
@@ -267,6 +266,7 @@ class Reader:
             out.joints = np.concatenate(joints, axis=1).astype(np.uint16)
             out.weights = np.concatenate(weights, axis=1)
         out.__post_init__()
+        normalise_weights(out, label, self.path, self.warn)
 
     def morph_targets(self, out: Mesh, prim: Any, mesh: Any, v: int, label: str) -> None:
         targets = prim.targets or []
@@ -333,7 +333,7 @@ class Reader:
                     if len(value) != size:
                         raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
                     setattr(node, attr, np.asarray(value, np.float64))
-        scale = self.unit_scale(node.rotation, f"node {i}")
+        scale = unit_scale(node.rotation, f"node {i}", self.path, self.warn)
         if scale is not None:
             node.rotation = node.rotation * scale
         if isinstance(gn.extras, dict) and gn.extras:
@@ -400,7 +400,8 @@ class Reader:
                 smp = read_sampler(times, output, mode, target.path)
             except ValueError as exc:
                 raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
-            scale = self.unit_scale(smp.values, f"animation {a} sampler {ch.sampler}") if target.path == "rotation" else None
+            label = f"animation {a} sampler {ch.sampler}"
+            scale = unit_scale(smp.values, label, self.path, self.warn) if target.path == "rotation" else None
             if scale is not None:  # tangents scale with their key, so the curve keeps its shape
                 for attr in ("values", "in_tangents", "out_tangents"):
                     if getattr(smp, attr) is not None:
@@ -486,8 +487,9 @@ def _identity(node: Node) -> bool:
             and abs(abs(float(node.rotation[3])) - 1.0) <= close)
 
 
-def _f32(a: np.ndarray | None) -> np.ndarray | None:
-    return None if a is None else np.ascontiguousarray(a[:, : (3 if a.shape[1] >= 3 else 2)], np.float32)
+def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
+    """The first ``width`` columns (a VEC3 TEXCOORD keeps two: its rows are still vertices)."""
+    return None if a is None else np.ascontiguousarray(a[:, :width], np.float32)
 
 
 def read_document(data: bytes, path: Path) -> Scene:
@@ -496,7 +498,7 @@ def read_document(data: bytes, path: Path) -> Scene:
         text, glb_bin = split_glb(data, path)
     else:
         text, glb_bin = data, None
-    gltf = parse_document(text, path)
+    gltf = parse_document(text, path, 20 if data[:4] == GLB_MAGIC else None)  # a GLB's JSON chunk starts at byte 20
     buffers = load_buffers(gltf, path.parent, glb_bin, path)
     r = Reader(gltf, buffers, path.parent, path)
     r.meshes()
@@ -508,6 +510,8 @@ def read_document(data: bytes, path: Path) -> Scene:
         if mesh.material is not None and not 0 <= mesh.material < len(r.scene.materials):
             raise FormatError(f"mesh {mesh.name!r} names material {mesh.material}", path)
     r.fold_holders()
+    check_skin_joints(r.scene, path, r.warn)
+    check_weights_channels(r.scene, path, r.warn)
     scenes = gltf.scenes or []
     r.scene.name = (scenes[0].name or "") if scenes else path.stem
     r.scene.extras["info"] = {"glTF": {"generator": gltf.asset.generator or "", "version": gltf.asset.version}}
