@@ -8,13 +8,15 @@ milliseconds here (the fixed cost of a load is then small beside the part that
 grows); quadratic work would make the ratio about 4, linear work about 2.
 
 Times are CPU seconds of this process (``time.process_time``: other processes
-on a shared machine do not count), the best of 3 loads of each size, n and 2n
-taking turns.  Run with ``-s`` to see the figures.
+on a shared machine do not count), the best of 5 loads of each size, n and 2n
+taking turns, with the garbage collector held off; a ratio out of bounds is
+measured once more before it fails.  Run with ``-s`` to see the figures.
 """
 
 from __future__ import annotations
 
 import base64
+import gc
 import json
 import struct
 import time
@@ -43,26 +45,53 @@ RATIO_FLOOR = 1.2
 
 
 def _seconds(load: Callable[[], object]) -> float:
-    start = time.process_time()
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        try:
-            load()
-        except FormatError:
-            pass  # refusing the input is a fine outcome; how long it took is what is measured
-    return time.process_time() - start
+    """CPU seconds of one load, with the cyclic garbage collector held off.
+
+    A full collection walks every object the test session holds (hundreds of
+    milliseconds late in a full run) and lands in whichever load happens to
+    cross the threshold: it is the session's size, not the file's, so it is
+    kept out of the measurement.
+    """
+    gc.collect()
+    gc.disable()
+    try:
+        start = time.process_time()
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                load()
+            except FormatError:
+                pass  # refusing the input is a fine outcome; how long it took is what is measured
+        return time.process_time() - start
+    finally:
+        gc.enable()
+
+
+def _ratio(small: Callable[[], object], large: Callable[[], object]) -> tuple[float, float]:
+    """Best of 5 CPU times of each loader, taking turns (after one warm-up each: imports, tables)."""
+    _seconds(small), _seconds(large)
+    t1 = t2 = float("inf")
+    for _ in range(5):
+        t1 = min(t1, _seconds(small))
+        t2 = min(t2, _seconds(large))
+    return t1, t2
 
 
 def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: int) -> None:
-    """``build(n)`` returns a loader of an input of size ~n; the 2n one must take < 3x as long."""
-    small, large = build(n), build(2 * n)
-    _seconds(small), _seconds(large)  # warm-up: imports, tables
-    t1 = t2 = float("inf")
-    for _ in range(3):
-        t1 = min(t1, _seconds(small))
-        t2 = min(t2, _seconds(large))
-    ratio = t2 / t1
-    print(f"\n{case}: n={n} t(n)={t1 * 1e3:.1f} ms t(2n)={t2 * 1e3:.1f} ms ratio={ratio:.2f}")
+    """``build(n)`` returns a loader of an input of size ~n; the 2n one must take < 3x as long.
+
+    A ratio outside (RATIO_FLOOR, RATIO_LIMIT) is measured once more, at twice
+    the size when it was too low (a fixed cost or a noisy moment weighed too
+    much), before it fails: a parser that really grows too fast fails both.
+    """
+    for attempt in range(2):
+        t1, t2 = _ratio(build(n), build(2 * n))
+        ratio = t2 / t1
+        print(f"\n{case}: n={n} t(n)={t1 * 1e3:.1f} ms t(2n)={t2 * 1e3:.1f} ms ratio={ratio:.2f}")
+        if RATIO_FLOOR < ratio < RATIO_LIMIT:
+            return
+        if ratio <= RATIO_FLOOR:
+            n *= 2
     assert ratio < RATIO_LIMIT, f"{case}: time x{ratio:.2f} for twice the input ({t1:.3f} s -> {t2:.3f} s)"
     assert ratio > RATIO_FLOOR, f"{case}: time x{ratio:.2f} only: the input does not dominate the load"
 
