@@ -72,7 +72,7 @@ def mp4_time(scene: object, clip: object, size: int, seconds: float) -> dict[str
     with tempfile.TemporaryDirectory() as tmp:
         t0 = time.perf_counter()
         report = render_to_file([Panel(scene, clip)], Path(tmp) / "bench.mp4", times, size=(size, size), fps=fps,
-                                view="orbit", progress=False)
+                                view="orbit")
         wall = time.perf_counter() - t0
         size_bytes = (Path(tmp) / "bench.mp4").stat().st_size
     return {"seconds": wall, "frames": report["frames"], "frames_per_second": report["frames"] / wall,

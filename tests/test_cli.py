@@ -155,7 +155,7 @@ def test_info_text_counts_joints_singulars_and_skips_empty_tables(tmp_path, caps
 
 
 def test_tables_are_never_cut_and_format_numbers(capsys):
-    from animkit.cli import cell_text, print_table
+    from animkit.cli.tables import cell_text, print_table
 
     headers = [f"a_rather_long_column_name_{i}" for i in range(8)]  # ~260 columns wide
     print_table("wide", headers, [[1891440, 53.33333206176758, 45.000001072883634, True, "x", 0.033333, 2e-7, 0]])

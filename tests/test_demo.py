@@ -100,7 +100,7 @@ def test_skeletal_and_baked_agree_at_frame_times(scene: animkit.Scene, clip: str
 
 
 def test_run_demo_report_and_files(tmp_path) -> None:
-    report = run_demo(tmp_path, "walk", 30.0, force=False, quiet=True, repeats=1, video=False)
+    report = run_demo(tmp_path, "walk", 30.0, force=False, repeats=1, video=False)
     assert report["num_vertices"] >= 2000 and report["num_frames"] == 31 and report["num_joints"] == 19
     d = report["max_distance"]
     assert d["at_frames_m"] <= 1e-4 * report["height_m"]
@@ -126,7 +126,7 @@ def test_run_demo_report_and_files(tmp_path) -> None:
     assert json.loads((tmp_path / "report.json").read_text())["num_frames"] == 31
     assert report["video"] is None
     with pytest.raises(FileExistsError, match="--force"):
-        run_demo(tmp_path, quiet=True, repeats=1, video=False)
+        run_demo(tmp_path, repeats=1, video=False)
 
 
 def test_cli_demo_writes_and_refuses_to_overwrite(tmp_path, capsys) -> None:
@@ -171,6 +171,6 @@ def test_an_old_video_alone_stops_the_demo_before_it_writes_anything(tmp_path) -
 
     (tmp_path / VIDEO).write_bytes(b"an earlier video")
     with pytest.raises(FileExistsError, match=VIDEO):
-        run_demo(tmp_path, quiet=True, repeats=1, video=True)
+        run_demo(tmp_path, repeats=1, video=True)
     assert sorted(p.name for p in tmp_path.iterdir()) == [VIDEO]
     assert (tmp_path / VIDEO).read_bytes() == b"an earlier video"

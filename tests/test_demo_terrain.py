@@ -33,7 +33,7 @@ def soles(world: np.ndarray, ankles: list[int], foot_height: float = 0.09) -> np
 @pytest.fixture(scope="module")
 def report_and_files(tmp_path_factory) -> tuple[dict, Path]:
     out = tmp_path_factory.mktemp("terrain")
-    return run_terrain_demo(out, quiet=True, video=False), out
+    return run_terrain_demo(out, video=False), out
 
 
 def test_the_grid_is_the_hills():
@@ -86,7 +86,7 @@ def test_the_files_tell_the_same_story(report_and_files):
 def test_demo_refuses_to_overwrite(report_and_files):
     _, out = report_and_files
     with pytest.raises(FileExistsError, match="--force"):
-        run_terrain_demo(out, quiet=True, video=False)
+        run_terrain_demo(out, video=False)
 
 
 def test_cli_demo_terrain(tmp_path, capsys):
@@ -139,7 +139,7 @@ def test_sample_terrain_needs_legs(tmp_path, capsys):
 
 def test_video_side_by_side(gl: None, tmp_path: Path):
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="pip install imageio-ffmpeg")
-    report = run_terrain_demo(tmp_path, seconds=0.4, fps=10.0, quiet=True, size=(160, 96))
+    report = run_terrain_demo(tmp_path, seconds=0.4, fps=10.0, size=(160, 96))
     assert report["video"] == str(tmp_path / VIDEO)
     reader = imageio_ffmpeg.read_frames(report["video"])
     meta = next(reader)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import io
 
 from animkit.cli import main
-from animkit.progress import frames, steps
+from animkit.cli.progress import frames, steps
 
 
 class Terminal(io.StringIO):

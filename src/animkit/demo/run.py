@@ -35,14 +35,12 @@ from animkit.compare import (
     explicit_jobs,
     explicit_memory,
     median_times,
-    memory_rows,
     skeletal_jobs,
     skeletal_memory,
 )
 from animkit.demo.character import build_character
 from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
-from animkit.progress import steps
 from animkit.scene.model import Animation, Mesh, Scene
 
 OUTPUTS = ("skeletal.npz", "baked.npz", "report.json")
@@ -165,57 +163,31 @@ def measure(scene: Scene, anim: Animation, frames: BakedFrames, baked: Scene, re
     }
 
 
-def print_report(report: dict[str, Any]) -> None:
-    """Readable tables of the report (rich)."""
-    from animkit.cli import print_table
-
-    d, mem, us = report["max_distance"], report["memory_bytes"], report["time_per_frame_us"]
-    h = report["height_m"]
-    print(f"demo character: {report['num_vertices']:,} vertices, {report['num_triangles']:,} triangles, "
-          f"{report['num_joints']} joints, {h:.2f} m; animation {report['animation']!r} "
-          f"{report['duration_s']:.2f} s baked at {report['fps']:g} fps = {report['num_frames']} frames")
-    print_table("skeletal vs explicit: largest vertex distance", ["what", "metres", "of height"], [
-        ["at the baked frame times", f"{d['at_frames_m']:.3g}", f"{d['at_frames_m'] / h:.2e}"],
-        ["half-way between frames (frame lerp)", f"{d['between_frames_m']:.3g}", f"{d['between_frames_m'] / h:.2e}"],
-        ["baked Scene vs raw frame lerp", f"{d['baked_scene_vs_frame_lerp_m']:.3g}",
-         f"{d['baked_scene_vs_frame_lerp_m'] / h:.2e}"]])
-    rows = memory_rows(mem["skeletal"], mem["explicit"], mem["baked_scene"])
-    print_table("memory", ["method", "what", "bytes"], [[m, w, f"{b:,}"] for m, w, b in rows])
-    print_table(f"CPU time per evaluated frame (median of {report['timed_frames']})", ["method", "what", "us"], [
-        ["skeletal", "Player.evaluate (sample + hierarchy + skin positions and normals)", f"{us['skeletal_evaluate']:.1f}"],
-        ["skeletal", "  pose only (sample + hierarchy + palette)", f"{us['skeletal_pose']:.1f}"],
-        ["skeletal", "  linear_blend positions only", f"{us['skeletal_skin_positions']:.1f}"],
-        ["explicit", "frame_lerp positions (interval search + lerp of 2 frames)", f"{us['explicit_frame_lerp']:.1f}"],
-        ["explicit", "Player.evaluate of the baked Scene (weights + morph)", f"{us['explicit_evaluate']:.1f}"]])
-    print(f"conclusion: {report['conclusion']['line']}")
-    files = ", ".join(report["files"].values())
-    print(f"wrote {files}" + (f", video {report['video']}" if report["video"]
-                              else " (no video: --no-video, or rendering is not available here)"))
-
-
 def run_demo(
     out_dir: Path | str = "demo-out",
     animation: str = "walk",
     fps: float = 30.0,
     force: bool = False,
-    quiet: bool = False,
     repeats: int = 5,
     video: bool = True,
+    step: Callable[[str], None] | None = None,
 ) -> dict[str, Any]:
     """Animate the demo character skeletally and as baked frames; compare; write the frames.
 
     Returns the report (also written as ``report.json``): sizes, ``max_distance``
     (metres), ``memory_bytes``, ``time_per_frame_us``, ``files``, ``video``.
     ``repeats``: timing rounds; ``video=False`` skips the video (``--no-video``).
+    ``step(description)`` is called as each stage ends (``stages(video)`` of them: progress).
     """
     started = time.perf_counter()
     out_dir = Path(out_dir)
     check_outputs(out_dir, OUTPUTS + ((VIDEO,) if video else ()), force)  # before anything is written
-    with steps("demo", 5 + int(video), enabled=not quiet) as step:
-        report = _run(out_dir, animation, fps, force, repeats, video, step, started)
-    if not quiet:
-        print_report(report)
-    return report
+    return _run(out_dir, animation, fps, force, repeats, video, step or (lambda _stage: None), started)
+
+
+def stages(video: bool = True) -> int:
+    """How many times ``run_demo`` calls ``step``."""
+    return 5 + int(video)
 
 
 def _run(out_dir: Path, animation: str, fps: float, force: bool, repeats: int, video: bool,

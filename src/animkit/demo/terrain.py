@@ -25,6 +25,7 @@ from __future__ import annotations
 
 import json
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +41,6 @@ from animkit.demo.character import _grid_indices, build_character
 from animkit.demo.run import check_outputs
 from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
-from animkit.progress import steps
 from animkit.scene.model import Animation, Mesh, Node, Scene
 
 AMPLITUDE = 0.20  # metres: the hills go 20 cm up and down
@@ -201,7 +201,7 @@ def write_video(out_dir: Path, planter: FootPlanter, clock: np.ndarray, res: Pla
     try:
         report = render_to_file([Panel(adapted_scene, 0, "skeletal + foot IK"), Panel(baked_scene, 0, "baked frames")],
                                 out_dir / VIDEO, clock, size=size, fps=fps, view="side", ground=False,
-                                force=force, progress=False)
+                                force=force)
     except (MissingDependencyError, OpenGLUnavailableError) as exc:
         warnings.warn(f"terrain video not written: {exc}", stacklevel=2)
         return None
@@ -230,72 +230,51 @@ def _report(planter: FootPlanter, res: Planted, measured: dict[str, Any], second
 
 
 def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", fps: float = 30.0,
-                     seconds: float = 3.0, force: bool = False, quiet: bool = False, video: bool = True,
-                     size: tuple[int, int] = (640, 288)) -> dict[str, Any]:
+                     seconds: float = 3.0, force: bool = False, video: bool = True,
+                     size: tuple[int, int] = (640, 288), step: Callable[[str], None] | None = None) -> dict[str, Any]:
     """Walk the demo character across the hills, adapted and baked; measure; write the files.
 
     Returns the report (also ``terrain_report.json``): ``gap_cm`` per method and foot (the largest
     sole-ground distance over the stance frames), ``knee_max_deg``, ``pelvis_offset_m``,
     ``ik_time_per_frame_us``, ``files``, ``video``.  ``size``: pixels of each of the two video panels.
+    ``step(description)`` is called as each stage ends (``terrain_stages(video)`` of them: progress).
     """
     started = time.perf_counter()
     if not fps > 0 or not seconds > 0:
         raise ValueError(f"run_terrain_demo: fps and seconds must be > 0, got {fps}, {seconds}")
     out_dir = Path(out_dir)
     check_outputs(out_dir, (REPORT, NPZ) + ((VIDEO,) if video else ()), force)  # before anything is written
-    with steps("demo --terrain", 3 + int(video), enabled=not quiet) as step:
-        planter = terrain_walk(animation=animation)
-        clock = np.arange(int(round(seconds * fps))) / fps
-        res = adapted(planter, clock)
-        step(f"adapted {clock.size} frames of {planter.animation.name!r} to the hills")
-        baked, clip_world = baked_world(planter, clock)
-        report = _report(planter, res, gaps(planter, res, baked, clip_world), seconds, fps, clock)
-        step("measured the soles of both methods")
-        with Outputs(overwrite=force) as outputs:  # the files appear together, or (error, Ctrl-C) not at all
-            report_tmp = outputs.reserve(out_dir / REPORT)  # reserved first: moved into place last
-            with open(outputs.reserve(out_dir / NPZ), "wb") as fh:
-                terrain = planter.terrain
-                np.savez(fh, times=clock, clip_times=walk_clock(planter, clock)[0], terrain_heights=terrain.heights,
-                         terrain_extent=np.array(terrain.extent),
-                         node_names=np.array([n.name for n in planter.scene.nodes], dtype=str),
-                         adapted_node_world=res.world, baked_node_world=baked, adapted_gap=res.gap,
-                         baked_gap=report.pop("baked_gap"), planted=res.planted)
-            step("wrote the frames")
-            path = write_video(out_dir, planter, clock, res, baked, fps, force, size) if video else None
-            if video:
-                step("rendered the video" if path else "no video (rendering is not available here)")
-            report["video"] = None if path is None else str(path)
-            report["files"] = {"report": str(out_dir / REPORT), "frames": str(out_dir / NPZ)}
-            report["elapsed_s"] = time.perf_counter() - started
-            report_tmp.write_text(json.dumps(report, indent=2) + "\n")
-    if not quiet:
-        print_terrain_report(report)
+    step = step or (lambda _stage: None)
+    planter = terrain_walk(animation=animation)
+    clock = np.arange(int(round(seconds * fps))) / fps
+    res = adapted(planter, clock)
+    step(f"adapted {clock.size} frames of {planter.animation.name!r} to the hills")
+    baked, clip_world = baked_world(planter, clock)
+    report = _report(planter, res, gaps(planter, res, baked, clip_world), seconds, fps, clock)
+    step("measured the soles of both methods")
+    with Outputs(overwrite=force) as outputs:  # the files appear together, or (error, Ctrl-C) not at all
+        report_tmp = outputs.reserve(out_dir / REPORT)  # reserved first: moved into place last
+        with open(outputs.reserve(out_dir / NPZ), "wb") as fh:
+            terrain = planter.terrain
+            np.savez(fh, times=clock, clip_times=walk_clock(planter, clock)[0], terrain_heights=terrain.heights,
+                     terrain_extent=np.array(terrain.extent),
+                     node_names=np.array([n.name for n in planter.scene.nodes], dtype=str),
+                     adapted_node_world=res.world, baked_node_world=baked, adapted_gap=res.gap,
+                     baked_gap=report.pop("baked_gap"), planted=res.planted)
+        step("wrote the frames")
+        path = write_video(out_dir, planter, clock, res, baked, fps, force, size) if video else None
+        if video:
+            step("rendered the video" if path else "no video (rendering is not available here)")
+        report["video"] = None if path is None else str(path)
+        report["files"] = {"report": str(out_dir / REPORT), "frames": str(out_dir / NPZ)}
+        report["elapsed_s"] = time.perf_counter() - started
+        report_tmp.write_text(json.dumps(report, indent=2) + "\n")
     return report
 
 
-def print_terrain_report(report: dict[str, Any]) -> None:
-    """The report as tables (rich)."""
-    from animkit.cli import print_table
-
-    t = report["terrain"]
-    print(f"demo character walking {report['seconds']:g} s at {report['walk_speed_m_s']:.2f} m/s across hills of "
-          f"+-{100 * t['amplitude_m']:.0f} cm ({t['wavelength_m'][1]:g} m apart), {report['frames']} frames at "
-          f"{report['fps']:g} fps")
-    gap, legs = report["gap_cm"], list(report["stance_frames"])
-    print_table("largest sole-ground gap in stance (cm)",
-                ["method", *legs], [["adapted (skeletal + foot IK)", *(f"{gap['adapted'][k]:.3f}" for k in legs)],
-                                    ["baked frames (moved as a whole)", *(f"{gap['baked'][k]:.1f}" for k in legs)],
-                                    ["  of which sunk in", *(f"{report['baked_sinks_cm'][k]:.1f}" for k in legs)],
-                                    ["  of which floating", *(f"{report['baked_floats_cm'][k]:.1f}" for k in legs)],
-                                    ["the walk on its own flat floor", *(f"{gap['clip_on_flat'][k]:.1f}" for k in legs)],
-                                    ["stance frames", *(str(report["stance_frames"][k]) for k in legs)]])
-    knee = report["knee_max_deg"]
-    print(f"knees: largest interior angle {knee['adapted']:.1f} deg adapted, {knee['baked']:.1f} deg baked "
-          "(180 = straight, never past it); pelvis moved "
-          f"{100 * report['pelvis_offset_m'][0]:+.1f} to {100 * report['pelvis_offset_m'][1]:+.1f} cm; "
-          f"foot IK {report['ik_time_per_frame_us']:.0f} us per frame")
-    print(f"wrote {', '.join(report['files'].values())}" + (f", video {report['video']}" if report["video"]
-                                                             else " (no video: --no-video, or no rendering here)"))
+def terrain_stages(video: bool = True) -> int:
+    """How many times ``run_terrain_demo`` calls ``step``."""
+    return 3 + int(video)
 
 
 def sample_terrain(scene: Scene, animation: Animation | str | int | None, t: float) -> tuple[Planted, list, Terrain]:

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import contextlib
 import os
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -19,7 +19,6 @@ import numpy as np
 
 from animkit.errors import require
 from animkit.io.atomic import Outputs
-from animkit.progress import frames
 from animkit.render.camera import animation_bounds, framed_camera
 from animkit.render.context import offscreen_context
 from animkit.render.renderer import Renderer
@@ -147,12 +146,12 @@ def caption(image: np.ndarray, text: str) -> np.ndarray:
 def render_to_file(
     panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray, *, size: tuple[int, int] = (512, 512),
     fps: float = 30.0, view: str = "front", skeleton: bool = False, skinning: str = "gpu", ground: bool = True,
-    force: bool = False, progress: bool = True, textures: bool = True, method: str = "lbs",
+    force: bool = False, on_frame: Callable[[], None] | None = None, textures: bool = True, method: str = "lbs",
 ) -> dict[str, Any]:
     """Render ``panels`` side by side (each ``size``) at clip ``times`` (seconds) into ``out``.
 
     Returns a small report: path, files (what was written: ``[path]``, or each numbered PNG), frames,
-    seconds, frames per second achieved.
+    seconds, frames per second achieved.  ``on_frame()`` is called as each frame is written (progress).
     """
     import time as clock
 
@@ -172,17 +171,17 @@ def render_to_file(
             bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
             views.append((p, renderer, bounds))
         started = clock.perf_counter()
-        with frames(f"rendering {path.name}", int(times.size), enabled=progress) as advance:
-            for k, t in enumerate(times):
-                images = []
-                for p, renderer, bounds in views:
-                    az = None if view != "orbit" else 35.0 + 360.0 * k / max(times.size - 1, 1)  # once around
-                    cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az)
-                    img = renderer.render(renderer.frame(p.animation, float(t)), cam, skeleton=skeleton,
-                                          ground=ground, bounds=bounds)
-                    images.append(caption(img, p.label))
-                writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
-                advance()
+        for k, t in enumerate(times):
+            images = []
+            for p, renderer, bounds in views:
+                az = None if view != "orbit" else 35.0 + 360.0 * k / max(times.size - 1, 1)  # once around
+                cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az)
+                img = renderer.render(renderer.frame(p.animation, float(t)), cam, skeleton=skeleton,
+                                      ground=ground, bounds=bounds)
+                images.append(caption(img, p.label))
+            writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
+            if on_frame is not None:
+                on_frame()
         writer.finish()
     except BaseException:  # any error or Ctrl-C: no half-written video or frame run stays
         writer.abort()
@@ -211,7 +210,7 @@ def clip_times(animation: Animation | None, fps: float, start: float | None = No
 
 def write_demo_video(out_dir: str | os.PathLike[str], scene: Scene, animation: Animation, baked: Scene, *,
                      fps: float = 30.0, seconds: float = 3.0, size: tuple[int, int] = (320, 320), force: bool = False,
-                     progress: bool = False, name: str = "skeletal_vs_baked.mp4") -> Path | None:
+                     name: str = "skeletal_vs_baked.mp4") -> Path | None:
     """Side-by-side MP4 of skeletal playback (left) and the baked vertex animation (right), looping the clip.
 
     Returns the path, or None (with a warning) when rendering is not available here.
@@ -227,7 +226,7 @@ def write_demo_video(out_dir: str | os.PathLike[str], scene: Scene, animation: A
     panels = [Panel(scene, animation, "skeletal"), Panel(baked, baked_clip, "baked (explicit)")]
     try:
         report = render_to_file(panels, Path(out_dir) / name, times, size=size, fps=fps, view="orbit",
-                                force=force, progress=progress)
+                                force=force)
     except (MissingDependencyError, OpenGLUnavailableError) as exc:
         warnings.warn(f"demo video not written: {exc}", stacklevel=2)
         return None

@@ -1,19 +1,74 @@
-"""What ``animkit render`` and ``animkit view`` do, given their parsed arguments (see ``animkit.cli``).
-
-Kept out of ``cli.py`` so the command line stays a thin table of options; every
-problem is raised as an ``AnimkitError`` / ``OSError`` / ``ValueError`` that the
-CLI prints as one line with exit status 2.
-"""
+"""``animkit render`` and ``animkit view``: options shared by both; the work is in ``render/``."""
 
 from __future__ import annotations
 
 import argparse
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
-from animkit.cli import open_scene, pick_animation, plural
+from animkit.cli.common import UsageError, add_source, arguments, clip_warning, command, finite_float, open_scene, pick_animation
+from animkit.cli.progress import frames
+from animkit.cli.tables import plural
 from animkit.errors import AnimkitError
-from animkit.scene.model import Animation, Scene
+
+if TYPE_CHECKING:
+    from animkit.scene.model import Animation, Scene
+
+def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
+    """Options shared by render and view: source, clip, Quake 3 player parts, size, skinning."""
+    add_source(p)
+    p.add_argument("--animation", help="animation name or index (default: the first)")
+    p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
+    p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
+    p.add_argument("--weapon", help="Quake 3 player: an .md3 weapon to attach at tag_weapon")
+    p.add_argument("--size", default=size, help=f"picture size WxH in pixels (default {size})")
+    p.add_argument("--skeleton", action="store_true", help="draw the skeleton and tags over the meshes")
+    p.add_argument("--skinning", choices=["gpu", "cpu"], default="gpu",
+                   help="skin and lerp frames in the vertex shader (gpu, default) or on the CPU (cpu)")
+    p.add_argument("--skinning-method", choices=["lbs", "dqs"], default="lbs",
+                   help="linear blend (lbs, default) or dual-quaternion skinning (dqs: no candy-wrapper collapse "
+                        "on twisted joints)")
+    p.add_argument("--force", action="store_true", help="overwrite the output if it exists")
+
+
+def _render_args(p: argparse.ArgumentParser) -> None:
+    _picture_args(p, "512x512")
+    p.add_argument("-o", "--out", required=True, help="output .png (one time, or numbered frames), .gif or .mp4")
+    when = p.add_mutually_exclusive_group()
+    when.add_argument("--time", type=finite_float, help="one clip time in seconds")
+    when.add_argument("--start", type=finite_float, help="first clip time of a range (default: clip start)")
+    p.add_argument("--end", type=finite_float, help="last clip time of a range (default: clip end)")
+    p.add_argument("--fps", type=finite_float, default=30.0, help="frames per second of a range / video (default 30)")
+    p.add_argument("--view", choices=["front", "side", "orbit"], default="front",
+                   help="camera: front (+Z), side (+X) or orbit (turns once around over a video)")
+    p.add_argument("--no-ground", action="store_true", help="no checker floor")
+    p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+
+
+@command("render", "draw a model offscreen (EGL, no display needed) to a PNG, GIF or MP4")
+@arguments(_render_args)
+def cmd_render(args: argparse.Namespace) -> int:
+    if args.time is not None and args.end is not None:
+        raise UsageError("--time and --end do not go together (use --start/--end for a range)")
+    return run_render(args)
+
+
+def _view_args(p: argparse.ArgumentParser) -> None:
+    _picture_args(p, "960x720")
+    p.add_argument("--speed", type=finite_float, default=1.0, help="playback speed (default 1)")
+    p.add_argument("--frames", type=int, help="stop after this many frames (scripted runs, tests)")
+    p.add_argument("--screenshot", help="with --frames: save the last frame to this PNG")
+
+
+@command("view", "play a model's animations in a window (keys: space, N/P, +/-, arrows, S, L, C, G, H, Q)")
+@arguments(_view_args)
+def cmd_view(args: argparse.Namespace) -> int:
+    if args.screenshot and args.frames is None:
+        raise UsageError("--screenshot needs --frames N")
+    return run_view(args)
+
+
+# -- the work ---------------------------------------------------------------------------------
 
 STILL_VIDEO_SECONDS = 4.0
 
@@ -58,8 +113,6 @@ def render_times(args: argparse.Namespace, animation: Animation | None, suffix: 
     from animkit.render.video import clip_times
 
     if args.time is not None:
-        from animkit.cli import clip_warning
-
         clip_warning(animation, args.time)
         return np.array([args.time])
     start = animation.start if animation is not None else 0.0
@@ -81,9 +134,11 @@ def run_render(args: argparse.Namespace) -> int:
     warn_without_skeleton(args, scene, path)
     anim = pick_animation(scene, args)
     times = render_times(args, anim, out.suffix.lower())
-    report = render_to_file([Panel(scene, anim, model_path=path)], out, times, size=size, fps=args.fps,
-                            view=args.view, skeleton=args.skeleton, skinning=args.skinning, ground=not args.no_ground,
-                            force=args.force, progress=not args.quiet, method=args.skinning_method)
+    with frames(f"rendering {out.name}", int(times.size), enabled=not args.quiet) as advance:
+        report = render_to_file([Panel(scene, anim, model_path=path)], out, times, size=size, fps=args.fps,
+                                view=args.view, skeleton=args.skeleton, skinning=args.skinning,
+                                ground=not args.no_ground, force=args.force, on_frame=advance,
+                                method=args.skinning_method)
     if not args.quiet:
         clip = anim.name if anim is not None else "rest pose"
         files = report["files"]

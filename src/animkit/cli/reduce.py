@@ -1,4 +1,4 @@
-"""The bodies of ``animkit reduce`` and of ``animkit convert`` to .md2 / .md3 (argparse stays in cli.py).
+"""``animkit reduce``.
 
 ``animkit reduce IN OUT``: every skeletal clip through ``ops.compress`` (one
 hierarchical error bound), every vertex-animated clip through
@@ -12,17 +12,13 @@ skeleton's (or model's) size; default 0.03 %.
 from __future__ import annotations
 
 import argparse
-import json
 from pathlib import Path
 from typing import Any
 
-from animkit.errors import AnimkitError
+from animkit.cli.common import UsageError, arguments, command, print_json
+from animkit.cli.tables import print_table
 
 DEFAULT_ERROR = "0.03%"
-
-
-class ReduceUsageError(AnimkitError):
-    """A bad ``animkit reduce`` argument."""
 
 
 def parse_length(text: str, size: float, what: str) -> float:
@@ -31,10 +27,10 @@ def parse_length(text: str, size: float, what: str) -> float:
     try:
         value = float(raw[:-1]) / 100.0 * size if raw.endswith("%") else float(raw) / 1000.0
     except ValueError:
-        raise ReduceUsageError(f"{what} {text!r}: give millimetres (e.g. 0.5) or a percentage of the "
+        raise UsageError(f"{what} {text!r}: give millimetres (e.g. 0.5) or a percentage of the "
                                "skeleton's size (e.g. 0.03%)") from None
     if not value > 0:
-        raise ReduceUsageError(f"{what} {text!r} must be positive")
+        raise UsageError(f"{what} {text!r} must be positive")
     return value
 
 
@@ -60,7 +56,7 @@ def run_reduce(args: argparse.Namespace) -> int:
 
     src, out = Path(args.input), Path(args.output)
     if out.suffix.lower() not in (".glb", ".gltf"):
-        raise ReduceUsageError(f"{out}: OUT must end in .glb or .gltf")
+        raise UsageError(f"{out}: OUT must end in .glb or .gltf")
     check_target(out, args.force)
     scene = animkit.load(src)
     from animkit.ops.pose_error import skeleton_size
@@ -75,25 +71,13 @@ def run_reduce(args: argparse.Namespace) -> int:
     summary = {"input": str(src), "output": str(out), "bytes_written": export.bytes, "size": size,
                "max_error": bound, **result.as_dict()}
     if args.json:
-        print(json.dumps(summary, indent=2, default=_plain))
+        print_json(summary)
     else:
         print_summary(summary)
     return 0
 
 
-def _plain(obj: Any) -> Any:
-    import numpy as np
-
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, tuple):
-        return list(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
-
-
 def print_summary(s: dict[str, Any]) -> None:
-    from animkit.cli import print_table
-
     size = s["size"]
     print(f"wrote {s['output']}: {s['bytes_written']:,} bytes; error bound {s['max_error']:.4g} "
           f"({100 * s['max_error'] / size:.4f} % of the size {size:.4g})")
@@ -131,55 +115,7 @@ def compare_rows(report: dict[str, Any]) -> list[list[str]]:
             ["explicit reduced", "Player.evaluate of the frames lerp still needs", f"{us['explicit_reduced']:.1f}"]]
 
 
-# -- convert to .md2 / .md3 -------------------------------------------------------------------------
-
-
-def quake_arguments(p: argparse.ArgumentParser) -> None:
-    """The options of ``animkit convert`` that only .md2 / .md3 outputs read."""
-    p.add_argument("--fps", type=float, help=".md2/.md3: frames per second of the bake (default 10 / 15)")
-    p.add_argument("--animation", action="append", help=".md2/.md3: a clip to bake (repeatable; default: all)")
-    p.add_argument("--scale", type=float, default=1.0, help=".md2/.md3: Quake units per scene unit (default 1)")
-    p.add_argument("--tag", action="append", metavar="NODE=NAME",
-                   help=".md3: also write node NODE as tag NAME (nodes named tag_* always are)")
-
-
-def run_quake_convert(args: argparse.Namespace) -> int:
-    """``animkit convert IN out.md2|out.md3``: bake every clip and write the Quake file atomically."""
-    import animkit
-    from animkit.io.atomic import check_target
-
-    src, out = Path(args.input), Path(args.output)
-    check_target(out, args.force)
-    if not src.exists():
-        raise ReduceUsageError(f"{src}: no such file or folder")
-    md3 = out.suffix.lower() == ".md3"
-    fps = args.fps if args.fps is not None else (15.0 if md3 else 10.0)
-    if not fps > 0 or not args.scale > 0:
-        raise ReduceUsageError("--fps and --scale must be positive")
-    scene = animkit.load(src)
-    tags = dict(_tag_option(t) for t in args.tag or [])
-    if md3:
-        from animkit.io.md3_write import save
-
-        baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
-    else:
-        if tags:
-            raise ReduceUsageError("--tag is for .md3 (MD2 has no tags)")
-        from animkit.io.md2_write import save
-
-        baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
-    verts = sum(s.positions.shape[1] for s in baked.surfaces)
-    tris = sum(s.triangles.shape[0] for s in baked.surfaces)
-    clips = ", ".join(f"{name} ({count})" for name, _, count in baked.clips)
-    print(f"wrote {out}: {out.stat().st_size:,} bytes, {baked.num_frames} frames at {fps:g} fps, {verts} vertices, "
-          f"{tris} triangles in {len(baked.surfaces) if md3 else 1} surface(s)"
-          + (f", tags {', '.join(baked.tags)}" if md3 and baked.tags else ""))
-    print(f"clips: {clips}")
-    return 0
-
-
-def _tag_option(text: str) -> tuple[str, str]:
-    node, sep, name = text.partition("=")
-    if not sep or not node or not name:
-        raise ReduceUsageError(f"--tag {text!r}: give NODE=NAME, e.g. RightHand=tag_weapon")
-    return node, name
+@command("reduce", "compress every clip under one error bound (virtual vertices through the hierarchy) to glTF")
+@arguments(reduce_arguments)
+def cmd_reduce(args: argparse.Namespace) -> int:
+    return run_reduce(args)

@@ -1,0 +1,162 @@
+"""What every ``animkit`` command shares: the command table, model loading, argument types, errors, JSON."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from pathlib import Path
+from typing import TYPE_CHECKING, Any, NoReturn
+
+from animkit.errors import AnimkitError
+
+if TYPE_CHECKING:
+    from animkit.scene.model import Animation, Scene
+
+COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
+
+
+def command(name: str, help_text: str):  # noqa: ANN201 - decorator factory
+    """Register ``fn(args) -> int`` as a sub-command with its argument builder."""
+
+    def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+        builder = getattr(fn, "_arguments", lambda p: None)
+        COMMANDS[name] = (builder, fn)
+        fn._help = help_text  # type: ignore[attr-defined]
+        return fn
+
+    return wrap
+
+
+def arguments(builder: Callable[[argparse.ArgumentParser], None]):  # noqa: ANN201
+    def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+        fn._arguments = builder  # type: ignore[attr-defined]
+        return fn
+
+    return wrap
+
+
+def add_source(p: argparse.ArgumentParser) -> None:
+    """FILE or --demo, shared by every command that reads a model."""
+    p.add_argument("file", nargs="?", help="model file (or a Quake 3 player folder)")
+    p.add_argument("--demo", action="store_true", help="use the built-in demo character instead of FILE")
+    add_load_options(p)
+
+
+def add_load_options(p: argparse.ArgumentParser) -> None:
+    """Loader options a command passes on to ``animkit.load`` (see ``load_model``)."""
+    p.add_argument("--ticks-per-second", type=finite_float, metavar="N",
+                   help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
+
+
+def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scene
+    import animkit
+
+    if getattr(args, "demo", False):
+        if args.file:
+            raise UsageError(f"give FILE or --demo, not both (FILE {args.file!r} would be ignored)")
+        return animkit.demo_character()
+    if not args.file:
+        raise UsageError("give a model FILE or --demo")
+    return load_model(args.file, args, **options)
+
+
+def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Scene:
+    """``animkit.load(path)`` with the command's loader options; one the file's format does not take is a UsageError."""
+    import animkit
+    from animkit.io.registry import detect, formats
+
+    rate = getattr(args, "ticks_per_second", None)
+    if rate is not None:
+        if not rate > 0:
+            raise UsageError(f"--ticks-per-second must be positive, got {rate:g}")
+        fmt = detect(path) if Path(path).exists() else None
+        if fmt is not None and "ticks_per_second" not in fmt.options:
+            takers = ", ".join(f.extensions[0] for f in formats().values() if "ticks_per_second" in f.options)
+            raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
+        options["ticks_per_second"] = rate
+    return animkit.load(path, **options)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse with its errors as one line (and where to find the usage), exit status 2."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
+
+
+def finite_float(text: str) -> float:
+    """An argparse type: a finite number (``nan`` and ``inf`` parse as floats, but are no times or rates)."""
+    import math
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(value):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a finite number")
+    return value
+
+
+def clip_warning(animation: Any, time: float) -> None:
+    """Say once (a warning) when ``time`` lies outside the clip: sampling holds the first / last key there."""
+    import warnings
+
+    if animation is None or not animation.samplers:
+        return
+    start, end = animation.start, animation.duration
+    if time < start - 1e-9 or time > end + 1e-9:
+        held = "first" if time < start else "last"
+        warnings.warn(f"--time {time:g} s is outside the clip {animation.name!r} ({start:g}..{end:g} s): "
+                      f"clamped, the {held} key's pose is shown", UserWarning, stacklevel=2)
+
+
+class UsageError(AnimkitError):
+    """A command-line mistake (exit status 2)."""
+
+
+def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
+    """--legs/--torso (Quake 3 players), else --animation (name or index), else the first clip."""
+    if getattr(args, "legs", None) or getattr(args, "torso", None):
+        if "q3_player" not in scene.extras:
+            raise UsageError("--legs/--torso need a Quake 3 player folder (lower/upper/head.md3 + animation.cfg)")
+        from animkit.io.md3 import player_animation
+
+        return player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
+    name: str | int | None = args.animation
+    if isinstance(name, str) and name.isdigit():
+        name = int(name)
+    if isinstance(name, int) and not 0 <= name < len(scene.animations):
+        raise UsageError(f"--animation {name}: the scene has {len(scene.animations)} animations")
+    names = [a.name for a in scene.animations]
+    if isinstance(name, str) and names and name not in names:
+        import difflib
+
+        by_lower = {n.lower(): n for n in reversed(names)}
+        close = difflib.get_close_matches(name.lower(), list(by_lower), n=1)
+        hint = f"; did you mean {by_lower[close[0]]!r}?" if close else ""
+        raise UsageError(f"no animation named {name!r}{hint} (the scene has: {', '.join(names)})")
+    return scene.animation(name)
+
+
+def add_json(p: argparse.ArgumentParser) -> None:
+    """``--json``: the command's report as one JSON object on stdout instead of tables."""
+    p.add_argument("--json", action="store_true", help="one JSON object")
+
+
+def print_json(obj: Any) -> None:
+    """``obj`` as indented JSON on stdout (NumPy scalars and arrays, paths as plain values)."""
+    import json
+
+    print(json.dumps(obj, indent=2, default=json_default))
+
+
+def json_default(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
