@@ -22,8 +22,8 @@ import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import animkit  # noqa: E402
-from _common import corpus, table, timeit, write_json  # noqa: E402
+import animkit
+from _common import corpus, table, timeit, write_json
 
 FILES = ("MD5/nonbsd/Bob.md5mesh", "Collada/COLLADA.dae", "Collada/duck.dae", "Collada/box_nested_animation.dae",
          "Collada/library_animation_clips.dae", "Collada/duck_nomanifest.zae")

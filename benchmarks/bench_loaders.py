@@ -34,7 +34,7 @@ import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _common import SRC, corpus, table, write_json  # noqa: E402
+from _common import SRC, corpus, table, write_json
 
 TINY = Path("assimp/X/test_cube_text.x")
 GENERATED = (("assimp/X/BCN_Epileptic.X", ".glb"), ("openarena/models/players/gargoyle/upper.md3", ".glb"),

@@ -21,9 +21,9 @@ from typing import Any
 import animkit
 from _common import machine, timeit
 from animkit.anim.pose import PosePlan
-from animkit.io import md3
-from animkit.io.q3player import parse_animation_cfg
-from animkit.io.quake import TAG_MAX_STEP_DEG, tag_lerp_deviation, tag_samplers
+from animkit.io.quake import md3
+from animkit.io.quake.player import parse_animation_cfg
+from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_lerp_deviation, tag_samplers
 
 
 def median_time(fn: Any, repeat: int = 7) -> dict[str, float]:

@@ -26,10 +26,10 @@ import warnings
 from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-import animkit  # noqa: E402
-from _common import table, timeit, write_json  # noqa: E402
-from animkit.io.x import read_x  # noqa: E402
-from animkit.io.x.transcode import text_to_binary  # noqa: E402
+import animkit
+from _common import table, timeit, write_json
+from animkit.io.x import read_x
+from animkit.io.x.transcode import text_to_binary
 
 LARGEST = ("Testwuson.X", "anim_test.x", "BCN_Epileptic.X")
 

@@ -35,7 +35,7 @@ class CpuLimit(BaseException):
     """Raised by the SIGPROF timer inside a load past ``CPU_LIMIT_S`` (a BaseException: no loader catches it)."""
 
 
-def _cpu_limit(signum: int, frame: object) -> None:  # noqa: ARG001
+def _cpu_limit(signum: int, frame: object) -> None:
     raise CpuLimit(f"more than {CPU_LIMIT_S} s of CPU time")
 
 
@@ -155,8 +155,8 @@ def main(argv: list[str]) -> None:
     with atheris.instrument_imports(include=["animkit"], exclude=uninstrumented(TARGETS[name], animkit_modules())):
         import animkit
         import animkit.io.gltf.reader
-        import animkit.io.q3player
-        import animkit.scene.validate  # noqa: F401
+        import animkit.io.quake.player
+        import animkit.scene.validate
 
         animkit.formats()
     campaign = Campaign(name, work)

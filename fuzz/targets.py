@@ -120,7 +120,7 @@ def _player(data: bytes, folder: Path) -> Path:
 COMMON_CODE = ("animkit.io.registry", "animkit.io.binary", "animkit.io.paths", "animkit.scene.validate",
                "animkit.scene.normalize")
 X_CODE = ("animkit.io.x",)
-QUAKE_CODE = ("animkit.io.md3", "animkit.io.quake")
+QUAKE_CODE = ("animkit.io.quake",)
 TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("x-text", "x", _x_with_head(X_TEXT_HEAD), 16384, "DirectX .x text body (after xof 0303txt 0032)", X_CODE),
     Target("x-binary", "x", _x_with_head(X_BINARY_HEAD), 16384, "DirectX .x binary token body (after xof 0303bin 0032)",
@@ -128,10 +128,10 @@ TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("x-compressed", "x", _x_compressed, 16384, "DirectX .x tzip / bzip: a mutated file or a body compressed here",
            X_CODE),
     Target("3ds", "3ds", _file("model.3ds"), 16384, "3D Studio .3ds chunks", ("animkit.io.tds",)),
-    Target("md2", "md2", _file("model.md2"), 16384, "Quake 2 .md2", ("animkit.io.md2", "animkit.io.quake")),
+    Target("md2", "md2", _file("model.md2"), 16384, "Quake 2 .md2", QUAKE_CODE),
     Target("md3", "md3", _file("model.md3"), 16384, "Quake 3 .md3", QUAKE_CODE),
-    Target("q3player", "md3", _player, 32768, "Quake 3 player folder: animation.cfg + lower/upper/head.md3 (+ skin)",
-           (*QUAKE_CODE, "animkit.io.q3player")),
+    Target("q3player", "q3player", _player, 32768, "Quake 3 player folder: animation.cfg + lower/upper/head.md3 (+ skin)",
+           QUAKE_CODE),
     Target("bvh", "bvh", _file("model.bvh"), 16384, "Biovision .bvh text", ("animkit.io.bvh",)),
     Target("gltf", "gltf", _gltf, 16384, "glTF JSON (+ model.bin after the part separator)", ("animkit.io.gltf",)),
     Target("glb", "gltf", _file("model.glb"), 16384, "binary glTF (.glb)", ("animkit.io.gltf",)),

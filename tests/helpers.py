@@ -55,7 +55,7 @@ def bbox_diagonal(points: np.ndarray) -> float:
     return float(np.linalg.norm(p.max(axis=0) - p.min(axis=0)))
 
 
-def load_direct(path, format_name: str, **options):  # noqa: ANN001, ANN201
+def load_direct(path, format_name: str, **options):
     """Call a format's own loader, bypassing the registry's safety net that wraps stray exceptions.
 
     Fuzz and bad-input tests use this so that an IndexError from a loader fails the test.

@@ -67,7 +67,7 @@ def hermite_value(v0: float, b0: float, v1: float, a1: float, s: float, dt: floa
     return h00 * v0 + h10 * dt * b0 + h01 * v1 + h11 * dt * a1
 
 
-def sample(sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:  # noqa: ANN001 - a Sampler
+def sample(sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:
     """(T, C) values of a Sampler at times t, one time and one component at a time."""
     times = [float(x) for x in sampler.times]
     vals = [[float(x) for x in row] for row in sampler.dense_values()]
@@ -130,7 +130,7 @@ def inverse3(m: list[list[float]]) -> list[list[float]]:
 # --------------------------------------------------------------------------- pose and hierarchy
 
 
-def pose(scene, animation, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[int, np.ndarray]]:  # noqa: ANN001
+def pose(scene, animation, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray, dict[int, np.ndarray]]:
     """Local translation (N,3), rotation (N,4), scale (N,3) and morph weights at one time.
 
     The rest pose of every node, overridden by the channels in order (a later
@@ -173,14 +173,14 @@ def world_matrices(local: np.ndarray, parents: np.ndarray) -> np.ndarray:
     return np.array([world(i) for i in range(len(local_l))])
 
 
-def pose_world(scene, animation, t: float) -> np.ndarray:  # noqa: ANN001
+def pose_world(scene, animation, t: float) -> np.ndarray:
     """(N, 4, 4) world matrices of every node at clip time t."""
     tr, rot, sc, _ = pose(scene, animation, t)
     local = np.array([trs_matrix(list(tr[i]), list(rot[i]), list(sc[i])) for i in range(len(scene.nodes))])
     return world_matrices(local, scene.parents)
 
 
-def shell_error(scene, reference, approximation, t: float, shell: float) -> list[float]:  # noqa: ANN001
+def shell_error(scene, reference, approximation, t: float, shell: float) -> list[float]:
     """Per node at one time: the largest distance between its virtual vertices (origin and the points
     at ``shell`` on its local X, Y, Z axes, carried into object space) under two clips."""
     a, b = pose_world(scene, reference, t), pose_world(scene, approximation, t)

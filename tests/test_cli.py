@@ -192,12 +192,12 @@ def test_a_near_miss_clip_name_gets_did_you_mean(tmp_path, capsys):
 def test_formats_lists_readers_writers_and_extras(capsys):
     assert main(["formats", "--json"]) == 0
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["formats"]}
-    assert set(rows) == {"x", "3ds", "md2", "md3", "bvh", "gltf", "md5", "collada"}
+    assert set(rows) == {"x", "3ds", "md2", "md3", "q3player", "bvh", "gltf", "md5", "collada"}
     assert {n for n, r in rows.items() if r["writes"]} == {"gltf", "md2", "md3"} and all(r["reads"] for r in rows.values())
     assert rows["gltf"]["write_needs"] == {"extra": "gltf", "module": "pygltflib",
                                            "installed": importlib.util.find_spec("pygltflib") is not None}
     assert rows["gltf"]["read_needs"] is None and rows["gltf"]["extensions"] == [".gltf", ".glb"]
-    assert rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
+    assert rows["q3player"]["reads_folders"] and not rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
     assert rows["x"]["options"] == ["max_inflated_bytes", "ticks_per_second"]
     assert main(["formats"]) == 0
     lines = capsys.readouterr().out.splitlines()

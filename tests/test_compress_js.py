@@ -34,7 +34,7 @@ def compressed_scene(scene: Scene, max_error: float | None = None) -> tuple[Scen
     return Scene(scene.nodes, scene.meshes, scene.skins, out, scene.materials, scene.name), reports
 
 
-def write(scene: Scene, path: Path):  # noqa: ANN201 - ExportReport
+def write(scene: Scene, path: Path):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         return write_gltf(scene, path)

@@ -20,8 +20,8 @@ from helpers import REPO
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
-from fuzz.seeds import write_seeds  # noqa: E402
-from fuzz.targets import PART_SEPARATOR, TARGETS, check, split_parts, x_compressed_file  # noqa: E402
+from fuzz.seeds import write_seeds
+from fuzz.targets import PART_SEPARATOR, TARGETS, check, split_parts, x_compressed_file
 
 
 @pytest.fixture(scope="module")

@@ -53,7 +53,7 @@ def test_player_cfg_entries_quake3_cannot_play_are_format_errors_with_the_line(t
     folder = tmp_path / "player"
     write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", f"{entry} // LEGS_RUN"))
     with pytest.raises(FormatError, match=match) as info:
-        load_direct(folder, "md3")
+        load_direct(folder, "q3player")
     assert info.value.line == 19 and info.value.path.endswith("animation.cfg")
 
 
@@ -64,14 +64,14 @@ def test_player_part_without_its_tag_names_the_tags_block(tmp_path):
     tri = surface("body", np.array([[[0, 0, 0], [64, 0, 0], [0, 64, 0]]] * 3), [(0, 1, 2)])
     (folder / "lower.md3").write_bytes(write_md3(3, {"tag_other": np.zeros((3, 3))}, [tri]))
     with pytest.raises(FormatError, match="lower.md3 has no tag_torso") as info:
-        load_direct(folder, "md3")
+        load_direct(folder, "q3player")
     assert info.value.path.endswith("lower.md3") and info.value.offset == 108 + 3 * 56  # header, 3 frames
 
 
 def test_player_cfg_at_1000_fps_still_loads(tmp_path):
     folder = tmp_path / "player"
     write_player(folder, CFG_EXAMPLE.replace("3 1 1 10 // LEGS_RUN", "3 1 1 1000 // LEGS_RUN"))
-    run = next(a for a in _valid(load_direct(folder, "md3")).animations if a.name == "LEGS_RUN")
+    run = next(a for a in _valid(load_direct(folder, "q3player")).animations if a.name == "LEGS_RUN")
     assert run.extras["clip"]["fps"] == 1000
 
 

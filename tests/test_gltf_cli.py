@@ -76,7 +76,7 @@ def test_convert_shows_progress_when_asked(tmp_path: Path, source: Path, capsys:
 
 
 def test_convert_player_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    scene, path = load_corpus("openarena/models/players/major", "animkit.io.md3")
+    scene, path = load_corpus("openarena/models/players/major", "q3player")
     out = tmp_path / "major.glb"
     assert main(["convert", str(path), str(out)]) == 0
     back = animkit.load(out)

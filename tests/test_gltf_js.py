@@ -23,6 +23,7 @@ import pytest
 
 import animkit
 from animkit.io.gltf.writer import ExportReport, write_gltf
+from animkit.io.registry import detect
 from animkit.scene.transforms import quat_from_axis_angle
 from helpers import REPO, corpus_dir
 
@@ -249,40 +250,39 @@ def test_demo_character_validates_and_plays(tmp_path: Path) -> None:
 
 # (relative path, loader module): every animated or skinned corpus file
 CORPUS = [
-    ("assimp/X/BCN_Epileptic.X", "animkit.io.x"),
-    ("assimp/X/Testwuson.X", "animkit.io.x"),
-    ("assimp/X/anim_test.x", "animkit.io.x"),
-    ("assimp/X/test_cube_text.x", "animkit.io.x"),
-    ("assimp/X/test_cube_binary.x", "animkit.io.x"),
-    ("assimp/X/test_cube_compressed.x", "animkit.io.x"),
-    ("assimp/3DS/CameraRollAnim.3ds", "animkit.io.tds"),
-    ("assimp/3DS/CameraRollAnimWithChildObject.3ds", "animkit.io.tds"),
-    ("assimp/MD2/faerie.md2", "animkit.io.md2"),
-    ("assimp/MD2/sydney.md2", "animkit.io.md2"),
-    ("assimp/MD2/nonbsd/dolphin.md2", "animkit.io.md2"),
-    ("assimp/MD2/nonbsd/flag.md2", "animkit.io.md2"),
-    ("assimp/BVH/01_01.bvh", "animkit.io.bvh"),
-    ("assimp/BVH/Boxing_Toes.bvh", "animkit.io.bvh"),
-    ("assimp/MD5/nonbsd/Bob.md5mesh", "animkit.io.md5"),
-    ("assimp/MD5/nonbsd/Bob.md5anim", "animkit.io.md5"),
-    ("assimp/Collada/box_nested_animation.dae", "animkit.io.collada"),
-    ("assimp/Collada/library_animation_clips.dae", "animkit.io.collada"),
-    ("assimp/Collada/duck_nomanifest.zae", "animkit.io.collada"),
-    ("openarena/models/players/major", "animkit.io.md3"),
-    ("openarena/models/players/gargoyle", "animkit.io.md3"),
-    ("openarena/models/weapons2/shotgun/shotgun.md3", "animkit.io.md3"),
+    ("assimp/X/BCN_Epileptic.X", "x"),
+    ("assimp/X/Testwuson.X", "x"),
+    ("assimp/X/anim_test.x", "x"),
+    ("assimp/X/test_cube_text.x", "x"),
+    ("assimp/X/test_cube_binary.x", "x"),
+    ("assimp/X/test_cube_compressed.x", "x"),
+    ("assimp/3DS/CameraRollAnim.3ds", "3ds"),
+    ("assimp/3DS/CameraRollAnimWithChildObject.3ds", "3ds"),
+    ("assimp/MD2/faerie.md2", "md2"),
+    ("assimp/MD2/sydney.md2", "md2"),
+    ("assimp/MD2/nonbsd/dolphin.md2", "md2"),
+    ("assimp/MD2/nonbsd/flag.md2", "md2"),
+    ("assimp/BVH/01_01.bvh", "bvh"),
+    ("assimp/BVH/Boxing_Toes.bvh", "bvh"),
+    ("assimp/MD5/nonbsd/Bob.md5mesh", "md5"),
+    ("assimp/MD5/nonbsd/Bob.md5anim", "md5"),
+    ("assimp/Collada/box_nested_animation.dae", "collada"),
+    ("assimp/Collada/library_animation_clips.dae", "collada"),
+    ("assimp/Collada/duck_nomanifest.zae", "collada"),
+    ("openarena/models/players/major", "q3player"),
+    ("openarena/models/players/gargoyle", "q3player"),
+    ("openarena/models/weapons2/shotgun/shotgun.md3", "md3"),
 ]
 
 
-def load_corpus(rel: str, module: str) -> tuple[animkit.Scene, Path]:
+def load_corpus(rel: str, format_name: str) -> tuple[animkit.Scene, Path]:
+    """The corpus model at ``rel``, loaded through the registry (which must find it to be ``format_name``)."""
     path = corpus_dir() / rel
-    mod = pytest.importorskip(module)
-    if not isinstance(getattr(mod, "FORMAT", None), animkit.Format) or mod.FORMAT.load is None:
-        pytest.skip(f"{module} does not register a loader yet")
     if not path.exists():
         pytest.skip(f"{rel} is not in the corpus")
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
+        assert detect(path).name == format_name
         return animkit.load(path), path
 
 
@@ -299,7 +299,7 @@ def test_corpus_file_validates_and_plays_like_animkit(tmp_path: Path, rel: str, 
 
 
 def test_player_converts_to_one_gltf_with_textures_beside_it(tmp_path: Path) -> None:
-    scene, path = load_corpus("openarena/models/players/major", "animkit.io.md3")
+    scene, path = load_corpus("openarena/models/players/major", "q3player")
     out = tmp_path / "major.gltf"
     report = convert(scene, out, origin=path)
     assert_valid(out)

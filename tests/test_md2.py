@@ -11,8 +11,9 @@ import pytest
 
 import animkit
 from animkit.anim.evaluate import evaluate
-from animkit.io import md2
-from animkit.io.quake import ANORMS, with_interpolation
+from animkit.io.quake import md2
+from animkit.io.quake.common import with_interpolation
+from animkit.io.quake.normals import ANORMS
 from helpers import bbox_diagonal, corpus_dir, fuzz_examples, point_set_distance
 
 MD2_FILES = ("faerie.md2", "sydney.md2", "nonbsd/dolphin.md2", "nonbsd/flag.md2")

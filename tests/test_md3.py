@@ -12,8 +12,9 @@ import pytest
 import animkit
 from animkit.anim.evaluate import evaluate
 from animkit.anim.morph import morph
-from animkit.io import md3, quake
-from animkit.io.quake import Clip, q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
+from animkit.io.quake import md3, normals, tags
+from animkit.io.quake.common import Clip
+from animkit.io.quake.tags import q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
 from animkit.scene.transforms import quat_to_matrix3
 from helpers import corpus_dir, fuzz_examples
 
@@ -120,7 +121,7 @@ def test_latlong_table_is_the_per_vertex_trigonometry():
     lat = (codes >> 8).astype(np.float64) * (2.0 * np.pi / 256.0)
     lng = (codes & 0xFF).astype(np.float64) * (2.0 * np.pi / 256.0)
     slow = np.stack([np.cos(lat) * np.sin(lng), np.sin(lat) * np.sin(lng), np.cos(lng)], -1).astype(np.float32)
-    table = quake.latlong_normals()
+    table = normals.latlong_normals()
     assert table.dtype == np.float32 and not table.flags.writeable
     assert table.tobytes() == slow.tobytes()
     np.testing.assert_allclose(table[(64 << 8) | 64], [0.0, 1.0, 0.0], atol=1e-7)  # lat 90, lng 90: +Y
@@ -137,8 +138,8 @@ def test_nearest_rotations_match_the_svd():
     wild[1, 2] = wild[1, 1]  # rank 2
     wild[2] = np.diag([1.0, 1.0, -1.0])  # a mirror: its nearest rotation is not its polar factor
     for m in (nearly, wild, wild[:5]):
-        got = quake.nearest_rotations(m)
-        expected = quake._svd_rotations(m.copy())
+        got = tags.nearest_rotations(m)
+        expected = tags._svd_rotations(m.copy())
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.einsum("nji,njk->nik", got, got), np.broadcast_to(IDENTITY, got.shape), atol=1e-12)
         assert np.all(np.linalg.det(got) > 0)

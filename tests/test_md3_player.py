@@ -11,9 +11,11 @@ import pytest
 import animkit
 from animkit import cli
 from animkit.anim.evaluate import evaluate
-from animkit.io import md3, q3player
-from animkit.io.q3player import parse_animation_cfg
-from animkit.io.quake import Clip, tag_lerp_deviation
+from animkit.io.quake import md3
+from animkit.io.quake import player as q3player
+from animkit.io.quake.common import Clip
+from animkit.io.quake.player import parse_animation_cfg
+from animkit.io.quake.tags import tag_lerp_deviation
 from helpers import corpus_dir
 from test_md3 import surface, write_md3
 
@@ -148,7 +150,7 @@ def test_synthetic_player_assembles_as_the_fact_sheet_says(tmp_path):
         np.testing.assert_allclose(world[scene.node_index(node)][:3, 3], _quake_to_gltf(np.array(expected)), atol=1e-6)
     assert [n.name for n in scene.nodes].count("upper:tag_torso") == 0  # the child's own copy is dropped
     # LEGS_RUN plays lower frame 2, where tag_torso moves to (1, 0, 5); TORSO_STAND plays upper frame 2
-    frame = evaluate(scene, md3.player_animation(scene, "LEGS_RUN", "TORSO_STAND"), 0.0)
+    frame = evaluate(scene, q3player.player_animation(scene, "LEGS_RUN", "TORSO_STAND"), 0.0)
     np.testing.assert_allclose(frame.node_world[scene.node_index("weapon")][:3, 3], _quake_to_gltf([3, 1, 8]), atol=1e-6)
 
 
@@ -190,7 +192,7 @@ def _part_positions(scene: animkit.Scene, frame: animkit.Frame, part: str) -> np
 
 def test_standing_player_feet_on_floor_head_above_chest(player):
     _, scene = player
-    frame = evaluate(scene, md3.player_animation(scene, "LEGS_IDLE", "TORSO_STAND"), 0.0)
+    frame = evaluate(scene, q3player.player_animation(scene, "LEGS_IDLE", "TORSO_STAND"), 0.0)
     legs = _part_positions(scene, frame, "lower")
     torso = _part_positions(scene, frame, "upper")
     head = _part_positions(scene, frame, "head")
@@ -202,8 +204,8 @@ def test_standing_player_feet_on_floor_head_above_chest(player):
 
 def test_legs_and_torso_play_different_clips(player):
     _, scene = player
-    run = md3.player_animation(scene, legs="LEGS_RUN", torso="TORSO_ATTACK")
-    idle = md3.player_animation(scene, legs="LEGS_IDLE", torso="TORSO_STAND")
+    run = q3player.player_animation(scene, legs="LEGS_RUN", torso="TORSO_ATTACK")
+    idle = q3player.player_animation(scene, legs="LEGS_IDLE", torso="TORSO_STAND")
     t = 0.15
     a, b = evaluate(scene, run, t), evaluate(scene, idle, t)
     for part in ("lower", "upper", "head"):
@@ -216,15 +218,15 @@ def test_legs_and_torso_play_different_clips(player):
     assert {c.node for c in run.channels} == legs_nodes | torso_nodes
     assert run.extras["legs"]["name"] == "LEGS_RUN" and run.extras["torso"]["name"] == "TORSO_ATTACK"
     with pytest.raises(ValueError, match="lower"):
-        md3.player_animation(scene, legs="TORSO_ATTACK", torso="TORSO_STAND")
+        q3player.player_animation(scene, legs="TORSO_ATTACK", torso="TORSO_STAND")
 
 
 def test_shotgun_follows_the_torso_animation(player):
     _, scene = player
     weapon = scene.node_index("weapon")
     tag = scene.node_index("upper:tag_weapon")
-    attack = md3.player_animation(scene, "LEGS_IDLE", "TORSO_ATTACK")
-    stand = md3.player_animation(scene, "LEGS_IDLE", "TORSO_STAND")
+    attack = q3player.player_animation(scene, "LEGS_IDLE", "TORSO_ATTACK")
+    stand = q3player.player_animation(scene, "LEGS_IDLE", "TORSO_STAND")
     seen = []
     for t in (0.0, 0.1, 0.2, 0.3):
         frame = evaluate(scene, attack, t)

@@ -18,7 +18,7 @@ import pytest
 import animkit
 from animkit.anim.sampling import one_hot_frames, sample
 from animkit.io.gltf.writer import write_gltf
-from animkit.io.md3 import player_animation
+from animkit.io.quake.player import player_animation
 from animkit.ops.bake import bake
 from animkit.ops.reduce import keep_mask, one_hot_keep_mask, reduce_animation
 from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene

@@ -200,7 +200,7 @@ def test_tcb_clips_play_through_the_numpy_pose_path() -> None:
     scene.animations[0].samplers.append(tcb)
     scene.animations[0].channels.append(Channel(len(scene.animations[0].samplers) - 1, 1, "translation"))
     player = Player(scene)
-    assert player._pose is None  # noqa: SLF001 - the documented fallback
+    assert player._pose is None
     ref = Player(scene, backend="numpy")
     assert max_diff(player.evaluate(0.7), ref.evaluate(0.7)) <= 1e-5 * size_of(scene)
 

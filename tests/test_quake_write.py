@@ -21,9 +21,9 @@ import pytest
 
 import animkit
 from animkit.errors import FormatLimitError
-from animkit.io import md2, md2_write, md3, md3_write
-from animkit.io.quake import ANORMS
-from animkit.io.quake_bake import TO_QUAKE, bake_quake, clip_stem, frame_names
+from animkit.io.quake import md2, md2_write, md3, md3_write
+from animkit.io.quake.bake import TO_QUAKE, bake_quake, clip_stem, frame_names
+from animkit.io.quake.normals import ANORMS
 from animkit.ops.bake import frame_times, sample_instances
 from helpers import corpus_dir
 

@@ -118,7 +118,7 @@ def test_missing_opengl_is_one_line_naming_the_packages(monkeypatch: pytest.Monk
     moderngl = pytest.importorskip("moderngl")
 
     def fail(*args: object, **kwargs: object) -> None:
-        raise Exception("eglGetDisplay failed\n(no EGL)")  # noqa: TRY002 - what glcontext raises
+        raise Exception("eglGetDisplay failed\n(no EGL)")
 
     monkeypatch.setattr(moderngl, "create_context", fail)
     monkeypatch.delenv("ANIMKIT_GL_BACKEND", raising=False)
@@ -307,7 +307,7 @@ def test_md2_with_bmp_skin_shows_the_skin_colours(gl: None) -> None:
 def test_quake3_player_with_weapon_renders_tags_and_textures(gl: None) -> None:
     root = corpus_dir() / "openarena" / "models"
     player = animkit.load(root / "players" / "major", weapon=str(root / "weapons2" / "shotgun" / "shotgun.md3"))
-    from animkit.io.md3 import player_animation
+    from animkit.io.quake.player import player_animation
 
     anim = player_animation(player, "LEGS_RUN", "TORSO_STAND")
     textures = load_textures(player, root / "players" / "major")

@@ -252,7 +252,7 @@ def demo_name(name: str) -> str:
     return DEMO_NAMES[name]
 
 
-def skeleton(table: list, axes: np.ndarray | None = None, names=lambda n: n) -> Scene:  # noqa: ANN001
+def skeleton(table: list, axes: np.ndarray | None = None, names=lambda n: n) -> Scene:
     """Nodes from world rest positions; ``axes`` (N, 4) world rest rotations (the bone axes), identity if None."""
     index = {name: i for i, (name, _, _) in enumerate(table)}
     world = np.tile([0.0, 0.0, 0.0, 1.0], (len(table), 1)) if axes is None else axes

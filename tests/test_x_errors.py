@@ -192,7 +192,7 @@ def time_limit(seconds: int):
         yield
         return
 
-    def fire(signum, frame):  # noqa: ARG001
+    def fire(signum, frame):
         raise _Timeout(f"a load took more than {seconds} s")
 
     old = signal.signal(signal.SIGALRM, fire)

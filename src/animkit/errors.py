@@ -99,7 +99,7 @@ class SlowPathWarning(RuntimeWarning):
     """animkit's compiled kernels are not available here, so the (slower) NumPy code runs; said once."""
 
 
-def require(module: str, feature: str, extra: str):  # noqa: ANN201 - returns a module
+def require(module: str, feature: str, extra: str):
     """Import an optional dependency or raise MissingDependencyError."""
     import importlib
 

@@ -133,7 +133,7 @@ def f32(a: np.ndarray) -> np.ndarray:
 
 def skin_job(positions: np.ndarray, normals: np.ndarray | None, joints: np.ndarray, weights: np.ndarray,
              palette34: np.ndarray, out: np.ndarray, out_normals: np.ndarray | None, method: str = "lbs",
-             characters: int = 1):  # noqa: ANN201
+             characters: int = 1):
     """A skinning job: ``job.run(threads)`` skins ``positions`` (and normals) with the (C, J, 3, 4) float32
     ``palette34`` as it is at run time into (C, V, 3) ``out`` / ``out_normals``, C = ``characters``
     (a crowd: each character with its own palette).
@@ -148,7 +148,7 @@ def skin_job(positions: np.ndarray, normals: np.ndarray | None, joints: np.ndarr
 
 def pose_job(packed: tuple, times: np.ndarray, world: np.ndarray | None, joints: np.ndarray | None,
              inverse_bind: np.ndarray | None, palette34: np.ndarray | None, palette44: np.ndarray | None,
-             threads: int = 1):  # noqa: ANN201
+             threads: int = 1):
     """A posing job over the clip of ``pack_clip``: ``job.run(threads)`` poses C characters at ``times`` (C,)
     into world (C, N, 4, 4) float64 and / or palettes (C, J, 3, 4) float32 / (C, J, 4, 4) float64;
     ``job.run1(t)`` poses character 0 at ``t``.  joints (J,) int64, inverse_bind (J, 4, 4) float64.
@@ -156,13 +156,13 @@ def pose_job(packed: tuple, times: np.ndarray, world: np.ndarray | None, joints:
     return _native.pose_job(*packed, times, world, joints, inverse_bind, palette34, palette44, threads)
 
 
-def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool = False):  # noqa: ANN201
+def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool = False):
     """``job.run(f0, w0, f1, w1, threads)``: out = base + w0 * targets[f0] + w1 * targets[f1] (f < 0: unused)."""
     return _native.morph_job(base, targets, out, renormalize)
 
 
 def rigid_job(positions: np.ndarray, normals: np.ndarray | None, world: np.ndarray, node: int, out: np.ndarray,
-              out_normals: np.ndarray | None):  # noqa: ANN201
+              out_normals: np.ndarray | None):
     """``job.run()``: the (4, 4) matrix ``world[node]`` (of an (N, 4, 4) float64 array, as it is at run time) applied."""
     return _native.rigid_job(positions, normals, world, node, out, out_normals)
 

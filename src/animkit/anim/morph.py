@@ -24,7 +24,7 @@ def active_targets(weights: np.ndarray, eps: float = 0.0) -> tuple[np.ndarray, n
 MIN_KERNEL_SIZE = 30_000
 
 
-def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int, ...]):  # noqa: ANN202
+def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int, ...]):
     """The kernels module for this call, or None for NumPy (small inputs, odd ``out``)."""
     if backend == "numpy":
         return None

@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from animkit.anim import kernels as _kernels
-from animkit.anim.evaluate import Frame, MeshFrame, resolve_animation
+from animkit.anim.frame import Frame, MeshFrame, resolve_animation
 from animkit.anim.morph import morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import one_hot_frames, sample

@@ -183,15 +183,15 @@ def mode(name: str) -> Mode:
     return MODES[name]
 
 
-def _step_kernel(values, _tin, _tout, i0, _i1, _alpha, _dt, _rotation):  # noqa: ANN001, ANN202
+def _step_kernel(values, _tin, _tout, i0, _i1, _alpha, _dt, _rotation):
     return step(values, i0)
 
 
-def _linear_kernel(values, _tin, _tout, i0, i1, alpha, _dt, rotation):  # noqa: ANN001, ANN202
+def _linear_kernel(values, _tin, _tout, i0, i1, alpha, _dt, rotation):
     return slerp(_rows(values, i0), _rows(values, i1), alpha) if rotation else lerp(values, i0, i1, alpha)
 
 
-def _cubic_kernel(values, tin, tout, i0, i1, alpha, dt, rotation):  # noqa: ANN001, ANN202
+def _cubic_kernel(values, tin, tout, i0, i1, alpha, dt, rotation):
     out = hermite(values, tin, tout, i0, i1, alpha, dt)
     if rotation:
         out /= np.linalg.norm(out, axis=-1, keepdims=True)

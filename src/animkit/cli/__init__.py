@@ -70,7 +70,7 @@ def main(argv: Sequence[str] | None = None) -> int:
         except KeyboardInterrupt:
             print("animkit: interrupted", file=sys.stderr)
             return 130
-        except Exception as exc:  # noqa: BLE001 - a bug: one line and status 1, the traceback with --debug
+        except Exception as exc:
             if debug:
                 traceback.print_exc()
             print(unexpected(args, exc), file=sys.stderr)

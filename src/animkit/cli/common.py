@@ -15,7 +15,7 @@ if TYPE_CHECKING:
 COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
 
 
-def command(name: str, help_text: str):  # noqa: ANN201 - decorator factory
+def command(name: str, help_text: str):
     """Register ``fn(args) -> int`` as a sub-command with its argument builder."""
 
     def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
@@ -27,7 +27,7 @@ def command(name: str, help_text: str):  # noqa: ANN201 - decorator factory
     return wrap
 
 
-def arguments(builder: Callable[[argparse.ArgumentParser], None]):  # noqa: ANN201
+def arguments(builder: Callable[[argparse.ArgumentParser], None]):
     def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
         fn._arguments = builder  # type: ignore[attr-defined]
         return fn
@@ -48,7 +48,7 @@ def add_load_options(p: argparse.ArgumentParser) -> None:
                    help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
 
 
-def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scene
+def open_scene(args: argparse.Namespace, **options: Any):
     import animkit
 
     if getattr(args, "demo", False):
@@ -116,12 +116,14 @@ class UsageError(AnimkitError):
 
 def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
     """--legs/--torso (Quake 3 players), else --animation (name or index), else the first clip."""
-    if getattr(args, "legs", None) or getattr(args, "torso", None):
-        if "q3_player" not in scene.extras:
-            raise UsageError("--legs/--torso need a Quake 3 player folder (lower/upper/head.md3 + animation.cfg)")
-        from animkit.io.md3 import player_animation
+    chosen = {part: getattr(args, part) for part in ("legs", "torso") if getattr(args, part, None)}
+    if chosen:
+        from animkit.io.registry import format_of
 
-        return player_animation(scene, args.legs or "LEGS_IDLE", args.torso or "TORSO_STAND")
+        fmt = format_of(scene)
+        if fmt is None or fmt.combine_clips is None or not set(chosen) <= set(fmt.part_clips):
+            raise UsageError("--legs/--torso need a Quake 3 player folder (lower/upper/head.md3 + animation.cfg)")
+        return fmt.combine_clips(scene, **{**fmt.part_clips, **chosen})
     name: str | int | None = args.animation
     if isinstance(name, str) and name.isdigit():
         name = int(name)

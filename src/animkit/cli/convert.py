@@ -66,7 +66,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - ExportReport
+def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):
     from animkit.errors import UnsupportedFeatureError
     from animkit.io.gltf.writer import write_gltf
 
@@ -118,13 +118,13 @@ def run_quake_convert(args: argparse.Namespace) -> int:
     scene = animkit.load(src)
     tags = dict(_tag_option(t) for t in args.tag or [])
     if md3:
-        from animkit.io.md3_write import save
+        from animkit.io.quake.md3_write import save
 
         baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
     else:
         if tags:
             raise UsageError("--tag is for .md3 (MD2 has no tags)")
-        from animkit.io.md2_write import save
+        from animkit.io.quake.md2_write import save
 
         baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
     verts = sum(s.positions.shape[1] for s in baked.surfaces)

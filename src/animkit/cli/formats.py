@@ -25,7 +25,8 @@ def cmd_formats(args: argparse.Namespace) -> int:
         return ", ".join(parts) or "-"
 
     print_table("formats", ["format", "extensions", "reads", "writes", "needs", "load options", "what"], [
-        [r["name"], " ".join(r["extensions"]) + (" or a folder" if r["reads_folders"] else ""),
+        [r["name"], " ".join([*r["extensions"], *(["or a folder"] if r["extensions"] else ["a folder"])] if r["reads_folders"]
+                 else r["extensions"]),
          "yes" if r["reads"] else "-", "yes" if r["writes"] else "-", needs(r), ", ".join(r["options"]) or "-",
          r["description"]] for r in rows])
     for p in PICTURE_OUTPUTS:

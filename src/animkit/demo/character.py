@@ -48,7 +48,7 @@ class Piece:
     color: tuple[float, float, float, float]
 
 
-def _grid_indices(rows: int, cols: int) -> np.ndarray:
+def grid_indices(rows: int, cols: int) -> np.ndarray:
     """Two counter-clockwise triangles per quad of a rows x cols vertex grid (row-major)."""
     r, c = np.meshgrid(np.arange(rows - 1), np.arange(cols - 1), indexing="ij")
     a = (r * cols + c).ravel()
@@ -97,7 +97,7 @@ def capsule(a, b, radius: float, color: tuple, segments: int = 16, rings: int = 
     uv = np.stack(np.meshgrid(theta / (2 * np.pi), 1.0 - arc / arc[-1], indexing="xy"), -1)
     direction = (b - a) / length if length > 0 else np.array([0.0, 1.0, 0.0])
     linear = _align_y(direction) @ np.diag(scale)
-    p, idx = p.reshape(-1, 3), _grid_indices(y.size, theta.size)
+    p, idx = p.reshape(-1, 3), grid_indices(y.size, theta.size)
     keep = np.linalg.norm(np.cross(p[idx[:, 1]] - p[idx[:, 0]], p[idx[:, 2]] - p[idx[:, 0]]), axis=1) > 1e-12
     return _placed(p, n.reshape(-1, 3), uv.reshape(-1, 2), idx[keep], linear, a, color)  # no pole slivers
 
@@ -125,7 +125,7 @@ def box(center, size, color: tuple, subdivisions: int = 2) -> Piece:
         normal[:, na] = sign
         uv = np.stack([(gu.ravel() + 1) / 2, 1 - (gv.ravel() + 1) / 2], 1)
         parts.append((local, normal, uv))
-    idx = _grid_indices(subdivisions + 1, subdivisions + 1)
+    idx = grid_indices(subdivisions + 1, subdivisions + 1)
     count = (subdivisions + 1) ** 2
     indices = np.concatenate([idx + k * count for k in range(6)])
     p, n, uv = (np.concatenate([part[i] for part in parts]) for i in range(3))

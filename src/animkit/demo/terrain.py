@@ -37,7 +37,7 @@ from animkit.anim.morph import frame_lerp
 from animkit.anim.playback import clip_time
 from animkit.anim.sampling import segments
 from animkit.anim.terrain import Terrain
-from animkit.demo.character import _grid_indices, build_character
+from animkit.demo.character import build_character, grid_indices
 from animkit.demo.run import check_outputs
 from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
@@ -156,7 +156,7 @@ def terrain_mesh(terrain: Terrain, xrange: tuple[float, float] = (-0.8, 0.8)) ->
     shade = (0.85 + 0.15 * check + 0.4 * heights).reshape(-1, 1)
     colors = np.concatenate([np.clip(np.asarray(GROUND_COLOR[:3]) * shade, 0, 1), np.ones((positions.shape[0], 1))], 1)
     return Mesh(name="terrain", positions=positions, normals=normals, colors=colors,
-                indices=_grid_indices(h, cols.size), material=0)
+                indices=grid_indices(h, cols.size), material=0)
 
 
 def recording(scene: Scene, clock: np.ndarray, positions: np.ndarray, normals: np.ndarray, terrain: Mesh,

@@ -1,6 +1,6 @@
 """The format registry: detection by content, then by extension; lazy loading.
 
-A format module defines ``FORMAT = Format(...)``.  Built-in modules are listed
+A format module defines ``FORMAT = Format(...)`` (or ``FORMATS``, a tuple of them).  Built-in modules are listed
 in ``BUILTIN_MODULES`` and imported on first use, so a format whose module (or
 optional dependency) is missing costs nothing until it is asked for.
 """
@@ -17,15 +17,14 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import AnimkitError, FormatError, UnsupportedFeatureError
-from animkit.scene.model import Scene
+from animkit.scene.model import Animation, Scene
 
 SNIFF_BYTES = 64
 
 BUILTIN_MODULES = (
     "animkit.io.x",
     "animkit.io.tds",
-    "animkit.io.md2",
-    "animkit.io.md3",
+    "animkit.io.quake.formats",
     "animkit.io.bvh",
     "animkit.io.md5",
     "animkit.io.collada",
@@ -42,6 +41,9 @@ class Format:
     ``accepts_dir`` marks formats that load a folder (Quake 3 players).
     ``load_needs`` / ``save_needs``: (module, extra) of an optional dependency
     that reading / writing imports, empty when NumPy is enough.
+    ``part_clips``: a format whose scenes play a clip per body part (Quake 3
+    players: legs and torso) names the parts and their default clips, and
+    ``combine_clips(scene, **{part: clip name})`` builds the Animation playing them.
     """
 
     name: str
@@ -54,6 +56,8 @@ class Format:
     options: dict[str, str] = field(default_factory=dict)
     load_needs: tuple[str, str] | tuple[()] = ()
     save_needs: tuple[str, str] | tuple[()] = ()
+    part_clips: dict[str, str] = field(default_factory=dict)
+    combine_clips: Callable[..., Animation] | None = None
 
 
 _FORMATS: dict[str, Format] = {}
@@ -96,9 +100,9 @@ def _ensure_builtins() -> None:
             if exc.name == name:
                 continue  # this format is not part of the installed package
             raise
-        fmt = getattr(module, "FORMAT", None)
-        if isinstance(fmt, Format):
-            register(fmt)
+        for fmt in getattr(module, "FORMATS", (getattr(module, "FORMAT", None),)):
+            if isinstance(fmt, Format):
+                register(fmt)
 
 
 def formats() -> dict[str, Format]:
@@ -126,6 +130,12 @@ def describe_formats() -> list[dict[str, Any]]:
              "reads": f.load is not None, "writes": f.save is not None, "reads_folders": f.accepts_dir is not None,
              "read_needs": need(f.load_needs), "write_needs": need(f.save_needs), "options": sorted(f.options)}
             for f in formats().values()]
+
+
+def format_of(scene: Scene) -> Format | None:
+    """The registered format ``scene`` was loaded from (``scene.source_format``), or None."""
+    _ensure_builtins()
+    return _FORMATS.get(scene.source_format or "")
 
 
 def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:

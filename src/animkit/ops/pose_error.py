@@ -194,7 +194,7 @@ class ErrorMeter:
         err = np.concatenate([e.ravel() for e in errors])
         return float(err.max()), float(np.percentile(err, 99))
 
-    def _instance_error(self, world: np.ndarray, node_index: int, mesh) -> np.ndarray:  # noqa: ANN001
+    def _instance_error(self, world: np.ndarray, node_index: int, mesh) -> np.ndarray:
         """(T, V) vertex displacements of one mesh instance, in blocks of times."""
         node = self.scene.nodes[node_index]
         skin = self.scene.skins[node.skin] if node.skin is not None and mesh.skinned else None
@@ -208,7 +208,7 @@ class ErrorMeter:
         return out
 
 
-def posed_vertices(world: np.ndarray, node_index: int, mesh, skin) -> np.ndarray:  # noqa: ANN001
+def posed_vertices(world: np.ndarray, node_index: int, mesh, skin) -> np.ndarray:
     """(T, V, 3) object-space vertices of one mesh instance for (T, N, 4, 4) world matrices.
 
     Skinned: sum_k w_k palette[joint_k] @ p (glTF: the node's own transform is not

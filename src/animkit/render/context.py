@@ -50,7 +50,7 @@ def offscreen_context(backend: str | None = None) -> Any:
                 ctx = moderngl.create_context(standalone=True, require=REQUIRED_VERSION, backend="egl")
             else:
                 ctx = moderngl.create_context(standalone=True, require=REQUIRED_VERSION)
-        except Exception as exc:  # noqa: BLE001 - moderngl/glcontext raise bare Exceptions
+        except Exception as exc:
             failures.append(f"{name}: {_one_line(exc)}")
             continue
         return ctx
@@ -63,7 +63,7 @@ def window_context() -> Any:
     moderngl = moderngl_module()
     try:
         return moderngl.create_context(require=REQUIRED_VERSION)
-    except Exception as exc:  # noqa: BLE001
+    except Exception as exc:
         raise OpenGLUnavailableError(f"the window has no usable OpenGL 3.3 ({_one_line(exc)}); {_INSTALL_HINT}") from exc
 
 

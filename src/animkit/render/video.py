@@ -119,7 +119,7 @@ def _pil() -> Any:
     return require("PIL.Image", "image output", "render")
 
 
-def _font(size: int) -> Any:
+def caption_font(size: int) -> Any:
     """Pillow's default font at ``size`` pixels (a fixed small bitmap font before Pillow 10.1)."""
     from PIL import ImageFont
 
@@ -138,7 +138,7 @@ def caption(image: np.ndarray, text: str) -> np.ndarray:
 
     im = pil.fromarray(image)
     draw = ImageDraw.Draw(im)
-    font = _font(max(12, image.shape[0] // 28))
+    font = caption_font(max(12, image.shape[0] // 28))
     draw.text((10, 8), text, fill=(235, 235, 235), font=font, stroke_width=2, stroke_fill=(20, 20, 20))
     return np.asarray(im)
 

@@ -49,10 +49,10 @@ class TextOverlay:
             return
         from PIL import Image, ImageDraw
 
-        from animkit.render.video import _font
+        from animkit.render.video import caption_font
 
         self.text = lines
-        font = _font(scale)
+        font = caption_font(scale)
         width = max(int(font.getlength(s)) for s in lines) + 16
         height = (scale + 5) * len(lines) + 10
         im = Image.new("RGBA", (width, height), (0, 0, 0, 110))
@@ -107,7 +107,7 @@ def open_window(size: tuple[int, int], title: str) -> Any:
 
         displays = getattr(pyglet, "display", None) or pyglet.canvas  # pyglet 2.1 / 2.0
         displays.get_display()
-    except Exception as exc:  # noqa: BLE001 - pyglet raises its own types (NoSuchDisplayException ...)
+    except Exception as exc:
         raise AnimkitError(f"no display for a window ({' '.join(str(exc).split())}); "
                            "set DISPLAY, run under xvfb-run, or use `animkit render` for files") from exc
     return _make_window(pyglet, size, title)

@@ -18,16 +18,19 @@ dense (K, M) matrix: see ``Sampler.one_hot``.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Literal
+from typing import Any, Literal, get_args
 
 import numpy as np
 
-Path = Literal["translation", "rotation", "scale", "weights"]
+ChannelPath = Literal["translation", "rotation", "scale", "weights"]
+"""What a channel animates (glTF's ``target.path``)."""
 Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE", "TCB"]
-PATHS: tuple[str, ...] = ("translation", "rotation", "scale", "weights")
-INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR", "CUBICSPLINE", "TCB")
-PATH_WIDTH = {"translation": 3, "rotation": 4, "scale": 3}
-ONE_HOT_INTERPOLATIONS: tuple[str, ...] = ("STEP", "LINEAR")
+"""How a sampler's keys are joined (glTF's three, and 3D Studio's Kochanek-Bartels TCB)."""
+PATHS: tuple[ChannelPath, ...] = get_args(ChannelPath)
+INTERPOLATIONS: tuple[Interpolation, ...] = get_args(Interpolation)
+PATH_WIDTH: dict[ChannelPath, int] = {"translation": 3, "rotation": 4, "scale": 3}
+"""Values per key of each TRS path (weights: one per morph target, so the mesh says)."""
+ONE_HOT_INTERPOLATIONS: tuple[Interpolation, ...] = ("STEP", "LINEAR")
 
 
 def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
@@ -216,7 +219,7 @@ class Sampler:
 
     times: np.ndarray
     values: np.ndarray
-    interpolation: str = "LINEAR"
+    interpolation: Interpolation = "LINEAR"
     in_tangents: np.ndarray | None = None
     out_tangents: np.ndarray | None = None
     tcb: np.ndarray | None = None
@@ -250,7 +253,7 @@ class Sampler:
         self.values = np.zeros((self.times.shape[0], 0), np.float32)
 
     @classmethod
-    def one_hot(cls, times: Any, frames: Any, num_targets: int, interpolation: str = "LINEAR") -> Sampler:
+    def one_hot(cls, times: Any, frames: Any, num_targets: int, interpolation: Interpolation = "LINEAR") -> Sampler:
         """Morph weights where key k selects target ``frames[k]`` of ``num_targets``.
 
         times : (K,) seconds; frames : (K,) target indices in [0, num_targets).
@@ -281,7 +284,7 @@ class Sampler:
         w[np.arange(frames.shape[0]), frames] = 1.0
         return w
 
-    def with_interpolation(self, interpolation: str) -> Sampler:
+    def with_interpolation(self, interpolation: Interpolation) -> Sampler:
         """The same keys (arrays shared, not copied) under another interpolation; tangents are dropped."""
         if self.frames is not None:
             return Sampler.one_hot(self.times, self.frames, self.num_targets, interpolation)
@@ -299,7 +302,7 @@ class Channel:
 
     sampler: int
     node: int
-    path: str
+    path: ChannelPath
 
 
 @dataclass

@@ -18,6 +18,7 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.collada.animdefs import AnimationDef, Clip, read_animations, read_clips
+from animkit.io.collada.materials import EffectDef, read_effect, read_image
 from animkit.io.collada.reader import ARRAYS, Input, Reader, Source, child, children, read_inputs, read_source, source_map
 from animkit.io.collada.xmlsafe import describe
 
@@ -104,20 +105,6 @@ class NodeDef:
     transforms: list[Transform]
     instances: list[Instance]
     children: list[NodeDef] = field(default_factory=list)
-
-
-@dataclass
-class EffectDef:
-    diffuse: np.ndarray | None = None
-    diffuse_texture: str = ""
-    specular: np.ndarray | None = None
-    emission: np.ndarray | None = None
-    ambient: np.ndarray | None = None
-    shininess: float | None = None
-    transparency: float | None = None
-    transparent: np.ndarray | None = None
-    opaque: str = "A_ONE"
-    double_sided: bool = False
 
 
 @dataclass
@@ -312,8 +299,6 @@ def _controllers(r: Reader, doc: Document, library: Element) -> None:
 
 def read_document(root: Element, path: Any = None) -> Document:
     """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms."""
-    from animkit.io.collada.materials import read_effect, read_image
-
     if root.tag != "COLLADA":
         raise FormatError(f"the root element is <{root.tag}>, not <COLLADA>", path)
     r = Reader(root, path)

@@ -11,13 +11,13 @@ export).  Other profiles (GLSL, CG, GLES) are not read.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
 from pathlib import Path
 from urllib.parse import unquote
 from xml.etree.ElementTree import Element
 
 import numpy as np
 
-from animkit.io.collada.document import EffectDef
 from animkit.io.collada.reader import Reader, child
 from animkit.io.paths import resolve_inside
 from animkit.scene.model import Material
@@ -25,6 +25,21 @@ from animkit.scene.model import Material
 SHADERS = ("phong", "blinn", "lambert", "constant")
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 JPEG_MAGIC = b"\xff\xd8\xff"
+
+
+@dataclass
+class EffectDef:
+    diffuse: np.ndarray | None = None
+    diffuse_texture: str = ""
+    specular: np.ndarray | None = None
+    emission: np.ndarray | None = None
+    ambient: np.ndarray | None = None
+    shininess: float | None = None
+    transparency: float | None = None
+    transparent: np.ndarray | None = None
+    opaque: str = "A_ONE"
+    double_sided: bool = False
+
 
 
 def read_image(r: Reader, el: Element) -> tuple[str, str]:

@@ -131,7 +131,7 @@ def _int_field(value: Any, what: str, path: Any, default: int | None = None) -> 
     return value
 
 
-def _view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> tuple[memoryview, int | None]:
+def view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> tuple[memoryview, int | None]:
     view = _item(gltf.bufferViews, view_index, "bufferView", path)
     data = buffers[_int_field(view.buffer, "bufferView.buffer", path)] if isinstance(view.buffer, int) and \
         0 <= view.buffer < len(buffers) else None
@@ -210,7 +210,7 @@ def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None,
             raise FormatError(f"{label}: {count} zero-filled elements are more than the file could describe", path)
         out = np.zeros((count, width), dtype)
     else:
-        data, stride = _view_bytes(gltf, buffers, acc.bufferView, path)
+        data, stride = view_bytes(gltf, buffers, acc.bufferView, path)
         offset = _int_field(acc.byteOffset, f"{label} byteOffset", path, default=0)
         out = _strided(data, offset, count, dtype, width, stride, label, path, copy or acc.sparse is not None)
     if acc.sparse is not None:
@@ -227,10 +227,10 @@ def _apply_sparse(gltf: Any, buffers: list[bytes], acc: Any, out: np.ndarray, dt
     idx_dtype = COMPONENT_DTYPES.get(sp.indices.componentType)
     if idx_dtype is None or idx_dtype.kind != "u":
         raise FormatError(f"{label} sparse indices have componentType {sp.indices.componentType!r}", path)
-    data, _ = _view_bytes(gltf, buffers, sp.indices.bufferView, path)
+    data, _ = view_bytes(gltf, buffers, sp.indices.bufferView, path)
     idx = _strided(data, _int_field(sp.indices.byteOffset, "sparse byteOffset", path, 0), n, idx_dtype, 1, None,
                    f"{label} sparse indices", path)[:, 0].astype(np.int64)
-    data, _ = _view_bytes(gltf, buffers, sp.values.bufferView, path)
+    data, _ = view_bytes(gltf, buffers, sp.values.bufferView, path)
     vals = _strided(data, _int_field(sp.values.byteOffset, "sparse byteOffset", path, 0), n, dtype, width, None,
                     f"{label} sparse values", path)
     if idx.size and (idx.max() >= out.shape[0]):

@@ -429,9 +429,9 @@ class Reader:
                 return name, None, None, ""
             return name, (target if target.is_file() else None), None, img.mimeType or ""
         if img.bufferView is not None:
-            from animkit.io.gltf.accessors import _view_bytes
+            from animkit.io.gltf.accessors import view_bytes
 
-            data, _ = _view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
+            data, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
             return img.name or f"image_{index}", None, bytes(data), img.mimeType or "image/png"
         return img.name or f"image_{index}", None, None, ""
 

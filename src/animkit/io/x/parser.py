@@ -274,7 +274,7 @@ def parse_objects(ts: TokenStream) -> tuple[list[XObject], int]:
 
 
 @dataclass
-class _Numbers:
+class Numbers:
     """An object's flat number stream and what to say when it runs short."""
 
     values: np.ndarray
@@ -308,8 +308,8 @@ class _Numbers:
         return raw.astype(np.int64)
 
 
-def _nums(ts: TokenStream, obj: XObject) -> _Numbers:
-    return _Numbers(tk.numbers(ts, obj.nums), ts, obj)
+def numbers_of(ts: TokenStream, obj: XObject) -> Numbers:
+    return Numbers(tk.numbers(ts, obj.nums), ts, obj)
 
 
 def record_starts(values: np.ndarray, start: int, count: int, extra: int = 0) -> np.ndarray | None:
@@ -348,7 +348,7 @@ def record_starts(values: np.ndarray, start: int, count: int, extra: int = 0) ->
     return starts + start
 
 
-def read_polygons(nums: _Numbers, i: int, count: int, bound: int, what: str) -> tuple[np.ndarray, np.ndarray, int]:
+def read_polygons(nums: Numbers, i: int, count: int, bound: int, what: str) -> tuple[np.ndarray, np.ndarray, int]:
     """``count`` MeshFace records at ``i``: (sizes (F,), indices (sum,), next position)."""
     starts = record_starts(nums.values, i, count)
     if starts is None:
@@ -367,5 +367,5 @@ def read_polygons(nums: _Numbers, i: int, count: int, bound: int, what: str) -> 
     return sizes, raw.astype(np.int64), end
 
 
-def _matrix(nums: _Numbers, i: int, what: str) -> np.ndarray:
+def matrix_values(nums: Numbers, i: int, what: str) -> np.ndarray:
     return nums.take(i, 16, what).reshape(4, 4).copy()

@@ -22,6 +22,7 @@ from animkit.errors import LossyConversionWarning
 from animkit.io.x import tokens as tk
 from animkit.io.x.keys import batch_keys
 from animkit.io.x.parser import (
+    Numbers,
     XAnimation,
     XAnimationSet,
     XBone,
@@ -31,9 +32,8 @@ from animkit.io.x.parser import (
     XMaterial,
     XMesh,
     XObject,
-    _matrix,
-    _Numbers,
-    _nums,
+    matrix_values,
+    numbers_of,
     read_polygons,
     record_starts,
 )
@@ -54,7 +54,7 @@ def _warn(ts: TokenStream, obj: XObject, what: str) -> None:
 
 def read_material(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMaterial:
     """Material: RGBA face colour, power, specular RGB, emissive RGB; TextureFilename children."""
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     v = nums.take(0, 11, "the colours")
     mat = XMaterial(obj.name, v[0:4].copy(), float(v[4]), v[5:8].copy(), v[8:11].copy())
     for child in obj.children:
@@ -69,7 +69,7 @@ def read_material(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMa
 
 
 def read_normals(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     count = nums.count(0, "nNormals", limit=(nums.values.shape[0] - 1) // 3)
     normals = nums.take(1, 3 * count, "normals").reshape(count, 3)
     nfaces = nums.count(1 + 3 * count, "nFaceNormals")
@@ -81,7 +81,7 @@ def read_normals(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
 
 
 def read_uvs(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     count = nums.count(0, "nTextureCoords")
     nv = mesh.positions.shape[0]
     if count != nv:
@@ -91,18 +91,18 @@ def read_uvs(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
 
 def read_colors(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
     """MeshVertexColors: (index, r, g, b, a) entries; unlisted vertices stay opaque white."""
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     count = nums.count(0, "nVertexColors", limit=(nums.values.shape[0] - 1) // 5)
     entries = nums.take(1, 5 * count, "vertex colours").reshape(count, 5)
     nv = mesh.positions.shape[0]
-    idx = _Numbers(entries[:, 0].copy(), ts, obj).indices(0, count, nv, "vertex colour index")
+    idx = Numbers(entries[:, 0].copy(), ts, obj).indices(0, count, nv, "vertex colour index")
     colors = np.ones((nv, 4))
     colors[idx] = entries[:, 1:5]
     mesh.colors = colors
 
 
 def read_material_list(ts: TokenStream, obj: XObject, mesh: XMesh, skipped: dict[str, int]) -> None:
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     nmat = nums.count(0, "nMaterials", limit=1 << 24)
     nidx = nums.count(1, "nFaceIndexes")
     idx = nums.indices(2, nidx, nmat, "face material")
@@ -123,14 +123,14 @@ def read_material_list(ts: TokenStream, obj: XObject, mesh: XMesh, skipped: dict
 
 
 def read_skin_weights(ts: TokenStream, obj: XObject, mesh: XMesh) -> None:
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     if not obj.strings:
         raise nums.fail("no transformNodeName string")
     count = nums.count(0, "nWeights", limit=max(0, (nums.values.shape[0] - 17) // 2))
     nv = mesh.positions.shape[0]
     vertices = nums.indices(1, count, nv, "skin weight vertex")
     weights = nums.take(1 + count, count, "weights").copy()
-    offset = _matrix(nums, 1 + 2 * count, "matrixOffset")
+    offset = matrix_values(nums, 1 + 2 * count, "matrixOffset")
     mesh.bones.append(XBone(obj.strings[0], vertices, weights, offset))
 
 
@@ -181,10 +181,10 @@ def _mesh_child(ts: TokenStream, child: XObject, mesh: XMesh, skipped: dict[str,
         else:
             read_skin_weights(ts, child, mesh)
     elif t == "xskinmeshheader":
-        nums = _nums(ts, child)
+        nums = numbers_of(ts, child)
         mesh.skin_header = tuple(int(x) for x in nums.take(0, 3, "XSkinMeshHeader"))
     elif t == "vertexduplicationindices":
-        nums = _nums(ts, child)
+        nums = numbers_of(ts, child)
         count = nums.count(0, "nIndices")
         nums.count(1, "nOriginalVertices", limit=1 << 31)
         raw = nums.take(2, count, "duplication indices")
@@ -196,7 +196,7 @@ def _mesh_child(ts: TokenStream, child: XObject, mesh: XMesh, skipped: dict[str,
 
 def read_mesh(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMesh:
     """Mesh: vertices, polygons of any size, then its child objects."""
-    nums = _nums(ts, obj)
+    nums = numbers_of(ts, obj)
     nv = nums.count(0, "nVertices", limit=(nums.values.shape[0] - 1) // 3)
     positions = nums.take(1, 3 * nv, "vertices").reshape(nv, 3).copy()
     nf = nums.count(1 + 3 * nv, "nFaces")
@@ -223,7 +223,7 @@ def read_frames(ts: TokenStream, root: XObject, out: XFile) -> None:
             if t == "frame":
                 subframes.append(child)
             elif t == "frametransformmatrix":
-                frame.matrix = _matrix(_nums(ts, child), 0, "frameMatrix")
+                frame.matrix = matrix_values(numbers_of(ts, child), 0, "frameMatrix")
             elif t == "mesh":
                 frame.meshes.append(read_mesh(ts, child, out.skipped))
             else:
@@ -233,7 +233,7 @@ def read_frames(ts: TokenStream, root: XObject, out: XFile) -> None:
 
 def read_keys(ts: TokenStream, obj: XObject, values: np.ndarray | None = None) -> XKeys:
     """AnimationKey: keyType; nKeys; nKeys x (time; nValues; values).  ``values``: its numbers, if read already."""
-    nums = _nums(ts, obj) if values is None else _Numbers(values, ts, obj)
+    nums = numbers_of(ts, obj) if values is None else Numbers(values, ts, obj)
     key_type = nums.take(0, 1, "keyType")[0]
     if key_type not in KEY_WIDTH:
         raise nums.fail(f"unknown key type {key_type:g} (0 rotation, 1 scale, 2 position, 3/4 matrix)")
@@ -279,7 +279,7 @@ def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
                 done = read_keys(ts, child, None if numbers is None else numbers.get(id(child)))
             anim.keys.append(done)
         elif t == "animationoptions":
-            v = _nums(ts, child).take(0, 2, "AnimationOptions")
+            v = numbers_of(ts, child).take(0, 2, "AnimationOptions")
             anim.open_closed, anim.position_quality = int(v[0]), int(v[1])
         else:
             _skip(skipped, child)
@@ -300,7 +300,7 @@ def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skippe
 
 
 def _ticks(ts: TokenStream, obj: XObject) -> float | None:
-    v = float(_nums(ts, obj).take(0, 1, "AnimTicksPerSecond")[0])
+    v = float(numbers_of(ts, obj).take(0, 1, "AnimTicksPerSecond")[0])
     if not (v > 0 and np.isfinite(v)):
         _warn(ts, obj, f"AnimTicksPerSecond {v:g} ignored")
         return None

@@ -19,7 +19,7 @@ with a one-hot ``weights`` channel, LINEAR (Quake 2's lerp) unless
 ``interpolation="STEP"`` (frame animation).  Triangles are reversed to the Scene's
 counter-clockwise front faces (Quake 2 draws clockwise ones).
 
-Writing: ``animkit.io.md2_write`` (``animkit.save(scene, "x.md2", fps=10)``)
+Writing: ``animkit.io.quake.md2_write`` (``animkit.save(scene, "x.md2", fps=10)``)
 bakes any animated Scene into frames.
 """
 
@@ -35,18 +35,9 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.binary import read_array
-from animkit.io.quake import (
-    ANORMS_BYTE,
-    IMAGE_EXTENSIONS,
-    QUAKE_TO_GLTF,
-    Clip,
-    memory_comparison,
-    read_header,
-    texture_material,
-    tree_root,
-    weights_sampler,
-)
-from animkit.io.registry import Format
+from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
+from animkit.io.quake.normals import ANORMS_BYTE
+from animkit.io.quake.skins import texture_material, tree_root
 from animkit.scene.model import Animation, Channel, Mesh, Node, Scene
 
 MAGIC = b"IDP2"
@@ -317,26 +308,3 @@ def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "L
     except FormatError as exc:
         raise exc if exc.path else exc.with_path(p) from None
     return to_scene(md2, p, fps, interpolation, clips, skin)
-
-
-def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
-    """Registry entry point: ``animkit.io.md2_write.save`` (bake every clip at ``fps``, default 10)."""
-    from animkit.io.md2_write import save as write
-
-    write(scene, path, **options)
-
-
-def sniff(head: bytes) -> bool:
-    return head[:4] == MAGIC
-
-
-FORMAT = Format(
-    name="md2",
-    extensions=(".md2",),
-    sniff=sniff,
-    load=load,
-    save=save,
-    description="Quake 2 model: vertex-animated frames grouped into named clips",
-    options={"fps": "frames per second (10)", "interpolation": "LINEAR (lerp) or STEP (frames)",
-             "clips": "[(name, first, count)] instead of grouping by frame names", "skin": "texture to use"},
-)

@@ -19,7 +19,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from animkit.anim.pose import PosePlan
-from animkit.io.quake import QUAKE_TO_GLTF
+from animkit.io.quake.common import QUAKE_TO_GLTF
 from animkit.ops.bake import frame_times, sample_instances
 from animkit.scene.model import Animation, Scene
 from animkit.scene.transforms import quat_to_matrix3

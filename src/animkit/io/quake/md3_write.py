@@ -1,4 +1,4 @@
-"""Quake 3 ``.md3`` writer: any animated Scene baked into frames (``animkit.io.quake_bake``).
+"""Quake 3 ``.md3`` writer: any animated Scene baked into frames (``animkit.io.quake.bake``).
 
 Layout (docs/formats.md section 4, ioq3's ``qfiles.h``): the 108-byte header,
 one frame record per frame (bounds, origin 0, radius, name), the tags frame by
@@ -27,7 +27,8 @@ from pathlib import Path
 import numpy as np
 
 from animkit.errors import FormatLimitError
-from animkit.io.md3 import (
+from animkit.io.quake.bake import QuakeBake, Surface, bake_quake
+from animkit.io.quake.md3 import (
     FRAME,
     HEADER,
     MAGIC,
@@ -43,7 +44,6 @@ from animkit.io.md3 import (
     XYZ_NORMAL,
     XYZ_SCALE,
 )
-from animkit.io.quake_bake import QuakeBake, Surface, bake_quake
 from animkit.scene.model import Scene
 
 IOQ3_MAX_VERTS, IOQ3_MAX_TRIANGLES = 1000, 2000

@@ -32,9 +32,11 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import FormatError
-from animkit.io.md3 import Part, _weightless, add_part, part_channels, read, surface_info
 from animkit.io.paths import resolve_inside
-from animkit.io.quake import QUAKE_TO_GLTF, TAG_MAX_STEP_DEG, Clip, memory_comparison, parse_skin, tree_root
+from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison
+from animkit.io.quake.md3 import Part, add_part, drop_weightless, part_channels, read, surface_info
+from animkit.io.quake.skins import parse_skin, tree_root
+from animkit.io.quake.tags import TAG_MAX_STEP_DEG
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 
 ANIMATION_NAMES = (
@@ -215,7 +217,7 @@ def _entry_animation(scene: Scene, parts: dict[str, Part], entry: AnimEntry, int
     channels: list[Channel] = []
     for part in (("lower", "upper") if entry.part == "both" else ("lower",) if entry.part == "legs" else ("upper",)):
         channels += part_channels(parts[part], clip, interpolation, tags[0], samplers, tags[1])[1]
-    return Animation(clip.name, samplers, _weightless(scene, channels), extras={"clip": clip.info(), "part": entry.part})
+    return Animation(clip.name, samplers, drop_weightless(scene, channels), extras={"clip": clip.info(), "part": entry.part})
 
 
 def _assemble(scene: Scene, folder: Path, head_folder: Path, skin: str | None, lod: int,
@@ -276,7 +278,7 @@ def load_player(folder: str | os.PathLike[str], skin: str | None = "default", lo
     if cfg_path is None:
         raise FileNotFoundError(f"{folder}: no animation.cfg")
     cfg = parse_animation_cfg(cfg_path.read_text("latin-1"), cfg_path)
-    scene = Scene(name=folder.name, source_format="md3")
+    scene = Scene(name=folder.name, source_format="q3player")
     parts = _assemble(scene, folder, Path(head) if head else folder, skin, lod, Path(weapon) if weapon else None)
     _check_ranges(cfg, {k: parts[k].md3.num_frames for k in ("lower", "upper")}, cfg_path)
     tags = (tag_substeps, tag_max_step_deg)

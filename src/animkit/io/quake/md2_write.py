@@ -1,4 +1,4 @@
-"""Quake 2 ``.md2`` writer: any animated Scene baked into frames (``animkit.io.quake_bake``).
+"""Quake 2 ``.md2`` writer: any animated Scene baked into frames (``animkit.io.quake.bake``).
 
 Layout (docs/formats.md section 3, id's ``qfiles.h``): the 68-byte header, one
 skin name, texture coordinates in skin pixels, triangles (clockwise, position and
@@ -24,9 +24,9 @@ from pathlib import Path
 import numpy as np
 
 from animkit.errors import FormatLimitError, LossyConversionWarning
-from animkit.io.md2 import HEADER, MAGIC, ST, TRIANGLE, VERSION
-from animkit.io.quake import ANORMS
-from animkit.io.quake_bake import QuakeBake, bake_quake
+from animkit.io.quake.bake import QuakeBake, bake_quake
+from animkit.io.quake.md2 import HEADER, MAGIC, ST, TRIANGLE, VERSION
+from animkit.io.quake.normals import ANORMS
 from animkit.scene.model import Scene
 
 MAX_VERTS, MAX_TRIANGLES, MAX_FRAMES, MAX_SKIN_HEIGHT, MAX_SKINNAME = 2048, 4096, 512, 480, 64

@@ -1,4 +1,4 @@
-"""Quake 3 ``.md3`` models and (with ``animkit.io.q3player``) players built from parts.
+"""Quake 3 ``.md3`` models and (with ``animkit.io.quake.player``) players built from parts.
 
 Spec: ioquake3 ``code/qcommon/qfiles.h`` (md3Header_t, md3Frame_t, md3Tag_t,
 md3Surface_t), ``renderergl1/tr_model.c`` (R_LoadMD3, R_LerpTag) and
@@ -10,7 +10,7 @@ frame bounds, tags per frame, several surfaces, shaders (resolved through the
 tree's ``scripts/*.shader`` or as image names with .tga/.jpg fallback), tag-only
 files (no surfaces) and surfaces with 0 vertices.  A folder with ``lower.md3``,
 ``upper.md3``, ``head.md3`` and ``animation.cfg`` is a Quake 3 player (see
-``animkit.io.q3player``; ``player_animation`` combines a legs and a torso clip).
+``animkit.io.quake.player``; ``player_animation`` combines a legs and a torso clip).
 Not read: the per-surface ``numSkins`` field (unused by ioq3), LOD switching at run
 time (pick a LOD with ``lod=``).
 
@@ -22,7 +22,7 @@ and one child node per tag (translation / rotation keys per frame).  With more
 than one frame there is one Animation ``frames`` playing them all at ``fps``.
 Triangles are reversed to counter-clockwise front faces (Quake 3 culls GL_FRONT).
 
-Writing: ``animkit.io.md3_write`` (``animkit.save(scene, "x.md3", fps=15)``)
+Writing: ``animkit.io.quake.md3_write`` (``animkit.save(scene, "x.md3", fps=15)``)
 bakes any animated Scene into frames, with tags.
 """
 
@@ -37,21 +37,10 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.binary import read_array
-from animkit.io.quake import (
-    QUAKE_TO_GLTF,
-    TAG_MAX_STEP_DEG,
-    Clip,
-    latlong_normals,
-    memory_comparison,
-    read_header,
-    surface_key,
-    tag_rotations,
-    tag_samplers,
-    texture_material,
-    tree_root,
-    weights_sampler,
-)
-from animkit.io.registry import Format
+from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
+from animkit.io.quake.normals import latlong_normals
+from animkit.io.quake.skins import surface_key, texture_material, tree_root
+from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_rotations, tag_samplers
 from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
 
 MAGIC = b"IDP3"
@@ -321,7 +310,7 @@ def part_channels(part: Part, clip: Clip, interpolation: str, substeps: int = 1,
     return samplers, channels
 
 
-def _weightless(scene: Scene, channels: list[Channel]) -> list[Channel]:
+def drop_weightless(scene: Scene, channels: list[Channel]) -> list[Channel]:
     """Drop weights channels of meshes without morph targets (0-vertex surfaces)."""
     return [c for c in channels if c.path != "weights" or scene.meshes[scene.nodes[c.node].mesh].num_morph_targets]
 
@@ -340,7 +329,7 @@ def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "L
     clip = Clip("frames", 0, md3.num_frames, 0, 1.0 / fps, False, fps)
     samplers, channels = part_channels(part, clip, interpolation, tag_substeps, None, tag_max_step_deg)
     if channels:
-        scene.animations.append(Animation("frames", samplers, _weightless(scene, channels), extras={"clip": clip.info()}))
+        scene.animations.append(Animation("frames", samplers, drop_weightless(scene, channels), extras={"clip": clip.info()}))
     render_verts = sum(s.xyz.shape[1] for s in md3.surfaces)
     scene.extras["info"] = {
         "md3": {"name": md3.name or "-", "frames": md3.num_frames, "tags": ", ".join(md3.tag_names) or "-",
@@ -362,66 +351,15 @@ def read(path: str | os.PathLike[str]) -> MD3File:
 
 
 def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "LINEAR", tag_substeps: int = 1,
-         tag_max_step_deg: float | None = TAG_MAX_STEP_DEG, **player_options: Any) -> Scene:
-    """Read an .md3 file, or assemble the Quake 3 player in a folder.
+         tag_max_step_deg: float | None = TAG_MAX_STEP_DEG) -> Scene:
+    """Read an .md3 file (a player folder is the ``q3player`` format: ``animkit.io.quake.player``).
 
-    fps : rate of a single file's ``frames`` clip; interpolation : LINEAR (lerp)
+    fps : rate of the file's ``frames`` clip; interpolation : LINEAR (lerp)
     or STEP (frame animation); tag_substeps : tag keys per frame step computed
     with Quake 3's tag lerp (1 = keys at frames only); tag_max_step_deg : a frame
     step turning a tag more than this gets extra Quake 3 keys (None = never).
-    For a folder, the options
-    of ``animkit.io.q3player.load_player`` apply (skin, lod, weapon, head ...).
     """
     p = Path(path)
     if interpolation not in ("STEP", "LINEAR"):
         raise ValueError(f"interpolation must be STEP or LINEAR, not {interpolation!r}")
-    if p.is_dir():
-        from animkit.io.q3player import load_player
-
-        return load_player(p, interpolation=interpolation, tag_substeps=tag_substeps,
-                           tag_max_step_deg=tag_max_step_deg, **player_options)
-    if player_options:
-        raise TypeError(f"unknown option(s) for one .md3 file: {', '.join(player_options)}")
     return to_scene(read(p), p, fps, interpolation, tag_substeps, tag_max_step_deg)
-
-
-def player_animation(scene: Scene, legs: str = "LEGS_IDLE", torso: str = "TORSO_STAND") -> Animation:
-    """One Animation playing ``legs`` on the lower body and ``torso`` on the upper (see q3player)."""
-    from animkit.io.q3player import player_animation as combine
-
-    return combine(scene, legs, torso)
-
-
-def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
-    """Registry entry point: ``animkit.io.md3_write.save`` (bake every clip at ``fps``, default 15)."""
-    from animkit.io.md3_write import save as write
-
-    write(scene, path, **options)
-
-
-def sniff(head: bytes) -> bool:
-    return head[:4] == MAGIC
-
-
-def accepts_dir(path: Path) -> bool:
-    """A Quake 3 player folder: lower.md3, upper.md3 and head.md3 (any case) side by side."""
-    try:
-        names = {e.name.lower() for e in os.scandir(path)}
-    except OSError:
-        return False
-    return {"lower.md3", "upper.md3", "head.md3"} <= names
-
-
-FORMAT = Format(
-    name="md3",
-    extensions=(".md3",),
-    sniff=sniff,
-    load=load,
-    save=save,
-    accepts_dir=accepts_dir,
-    description="Quake 3 model (vertex frames, tags) or a player folder (lower/upper/head + animation.cfg)",
-    options={"fps": "rate of a single file's frames (15)", "interpolation": "LINEAR or STEP",
-             "tag_substeps": "tag keys per frame (1)", "tag_max_step_deg": "densify tag keys past this turn (10)",
-             "skin": "player skin (default)", "lod": "0, 1 or 2",
-             "weapon": "an .md3 to attach at tag_weapon", "head": "folder of another player's head"},
-)

@@ -1,0 +1,126 @@
+"""Conventions and pieces every Quake reader shares: axes, clips as frame ranges, one-hot frame
+samplers (vertex animation as morph weights), headers, and the study's memory comparison
+(file frames / float32 frames / skeleton).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+from animkit.io.binary import read_array
+from animkit.scene.model import Animation, Sampler
+
+# -- conventions ---------------------------------------------------------------------------------
+
+#: xyzw root rotation from Quake's model space (Z up, facing +X, left +Y) to glTF's
+#: convention (Y up, facing +Z, left +X): -90 degrees about X (assimp's root turn, y' = z),
+#: then -90 degrees about Y so the character faces +Z like every glTF asset.
+QUAKE_TO_GLTF = np.array([-0.5, -0.5, -0.5, 0.5])
+
+#: image extensions tried, in order, when a texture name's own file is missing (ioq3 R_FindImageFile).
+IMAGE_EXTENSIONS = (".tga", ".jpg", ".jpeg", ".png", ".pcx", ".bmp")
+
+#: joints assumed for the "same motion as a skeleton" figure of the memory comparison.
+SKELETON_JOINTS = 20
+
+
+@dataclass(frozen=True)
+class Clip:
+    """A named run of model frames played at a fixed rate.
+
+    first : first model frame; count : frames (> 0); loop : frames at the end that
+    loop (0 = play once, hold the last); frame_s : seconds per frame; reversed :
+    played last to first (Quake 3 negative numFrames).
+    """
+
+    name: str
+    first: int
+    count: int
+    loop: int = 0
+    frame_s: float = 0.1
+    reversed: bool = False
+    fps: float = 10.0
+
+    def keys(self) -> tuple[np.ndarray, np.ndarray]:
+        """times (K,) seconds and model frames (K,) int64 of the clip as played.
+
+        A looping clip gets one more key, one frame after the last, holding the
+        frame the loop returns to, so keyframe lerp blends across the wrap.
+        """
+        steps = np.arange(self.count + (1 if self.loop > 0 else 0), dtype=np.int64)
+        n = steps.copy()
+        if self.loop > 0:
+            n[-1] = self.count - self.loop
+        frames = self.first + (self.count - 1 - n if self.reversed else n)
+        return steps.astype(np.float64) * self.frame_s, frames
+
+    def info(self) -> dict[str, Any]:
+        """A row of the ``clips`` table shown by ``animkit info``."""
+        return {"name": self.name, "first": self.first, "last": self.first + self.count - 1,
+                "frames": self.count, "loop": self.loop, "fps": self.fps,
+                "reversed": self.reversed, "duration_s": round(self.duration, 6)}
+
+    @property
+    def duration(self) -> float:
+        """Seconds of the last key, ``keys()[0][-1]`` (= Animation.duration), without building the keys."""
+        return float(self.count - 1 + (1 if self.loop > 0 else 0)) * self.frame_s
+
+
+def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler:
+    """The one-hot ``weights`` sampler playing ``clip`` over a mesh whose targets are its frames.
+
+    Stored compact (``Sampler.one_hot``: the (K,) model frames, no (K, M) matrix).
+    STEP gives frame animation (a stored frame exactly), LINEAR keyframe lerp.
+    """
+    times, frames = clip.keys()
+    return Sampler.one_hot(times, frames, num_targets, interpolation)
+
+
+def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: Any = None) -> np.void:
+    """The fixed header record of an MD2/MD3 file, after the empty-file and magic checks."""
+    if not data:
+        raise FormatError("the file is empty", path, offset=0)
+    if data[:4] != magic:
+        raise FormatError(f"not an {what} file (magic {bytes(data[:4])!r}, expected {magic!r})", path, offset=0)
+    return read_array(data, 0, header, 1, f"{what} header", path)[0]
+
+
+# -- the study's memory comparison ---------------------------------------------------------------
+
+
+def memory_comparison(file_frame_bytes: int, num_frames: int, render_vertices: int,
+                      joints: int = SKELETON_JOINTS) -> dict[str, Any]:
+    """Bytes of the same motion three ways (the explicit-vs-skeletal study).
+
+    file_frame_bytes : the file's own packed frames; float32 frames : positions
+    and normals of every render vertex in every frame, (F, V, 6) float32; as a
+    skeleton : one rotation (4 floats) and translation (3 floats) key per joint
+    per frame, plus the binding (4 influences per vertex: float32 weight and
+    uint16 index) and a 4x4 float32 inverse bind matrix per joint.
+    """
+    float_frames = num_frames * render_vertices * 6 * 4
+    keys = num_frames * joints * 7 * 4
+    binding = render_vertices * 4 * (4 + 2) + joints * 64
+    return {
+        "frames": num_frames,
+        "render_vertices": render_vertices,
+        "file_frames_bytes": int(file_frame_bytes),
+        "float32_frames_bytes": int(float_frames),
+        "skeleton_joints_assumed": joints,
+        "skeleton_bytes": int(keys + binding),
+        "float32_vs_file": round(float_frames / max(file_frame_bytes, 1), 2),
+        "float32_vs_skeleton": round(float_frames / max(keys + binding, 1), 2),
+    }
+
+
+def with_interpolation(animation: Animation, interpolation: str) -> Animation:
+    """A copy of ``animation`` whose samplers use ``interpolation`` (STEP = frame animation, LINEAR = lerp).
+
+    Key times, values and frames are shared with the original (data is shared, not copied).
+    """
+    samplers = [s.with_interpolation(interpolation) for s in animation.samplers]
+    return Animation(animation.name, samplers, list(animation.channels), dict(animation.extras))

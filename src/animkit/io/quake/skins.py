@@ -1,0 +1,122 @@
+"""``.skin`` files, ``.shader`` scripts and texture resolution inside the model's tree (never outside it)."""
+
+from __future__ import annotations
+
+import os
+import re
+from functools import lru_cache
+from pathlib import Path
+
+from animkit.io.paths import resolve_inside
+from animkit.io.quake.common import IMAGE_EXTENSIONS
+from animkit.scene.model import Material
+
+# -- skins, shaders, textures --------------------------------------------------------------------
+
+
+def surface_key(name: str) -> str:
+    """ioq3's surface name for skin matching: lower case, a final ``_x`` cut off."""
+    key = name.lower()
+    if len(key) > 2 and key[-2] == "_":
+        key = key[:-2]
+    return key
+
+
+def parse_skin(text: str) -> dict[str, str]:
+    """``.skin`` lines ``surface,texture`` -> {surface_key: texture}; tag lines are skipped."""
+    out: dict[str, str] = {}
+    for line in text.replace("\r", "\n").split("\n"):
+        name, sep, tex = line.strip().partition(",")
+        name, tex = name.strip(), tex.strip().strip('"')
+        if not sep or not tex or name.lower().startswith("tag_"):
+            continue
+        out[surface_key(name)] = tex
+    return out
+
+
+def tree_root(path: str | os.PathLike[str]) -> Path:
+    """The game-data root above a model (the folder holding ``models/``), else its folder.
+
+    Texture names in Quake files are relative to that root; they are resolved
+    only inside it.
+    """
+    p = Path(path).resolve()
+    folder = p if p.is_dir() else p.parent
+    for parent in (folder, *folder.parents):
+        if parent.name.lower() == "models":
+            return parent.parent
+    return folder
+
+
+_SHADER_TOKENS = re.compile(r'"[^"]*"|[{}]|[^\s{}]+')
+
+
+def _shader_images(text: str) -> dict[str, str]:
+    """{shader name (lower): first stage image} of one .shader script."""
+    text = re.sub(r"/\*.*?\*/", " ", re.sub(r"//[^\n]*", " ", text), flags=re.S)
+    out: dict[str, str] = {}
+    depth, name, tokens = 0, "", _SHADER_TOKENS.findall(text)
+    for i, tok in enumerate(tokens):
+        if tok == "{":
+            depth += 1
+        elif tok == "}":
+            depth = max(depth - 1, 0)
+        elif depth == 0:
+            name = tok.strip('"').lower()
+        elif depth == 2 and tok.lower() in ("map", "clampmap", "animmap") and i + 1 < len(tokens):
+            args = tokens[i + 1:i + 3]
+            image = args[1] if tok.lower() == "animmap" and len(args) > 1 else args[0]
+            if not image.startswith("$") and name and name not in out:
+                out[name] = image.strip('"')
+    return out
+
+
+@lru_cache(maxsize=16)
+def shader_table(root: str) -> dict[str, str]:
+    """Every ``scripts/*.shader`` under ``root``: {shader name: image}."""
+    out: dict[str, str] = {}
+    folders = [e for e in Path(root).iterdir() if e.name.lower() == "scripts" and e.is_dir()]
+    for folder in folders:
+        for f in sorted(folder.iterdir()):
+            if f.suffix.lower() == ".shader" and f.is_file():
+                for k, v in _shader_images(f.read_text("latin-1")).items():
+                    out.setdefault(k, v)
+    return out
+
+
+def resolve_texture(root: Path, name: str) -> tuple[str, Path | None]:
+    """A skin/shader name -> (image name, file inside ``root`` or None).
+
+    Like ioq3: a shader script of that name (extension dropped) gives its first
+    stage image; otherwise the name is an image, tried as given and then with
+    .tga / .jpg (and the other usual extensions).
+    """
+    if not name:
+        return name, None
+    stem = re.sub(r"\.[A-Za-z0-9]{2,4}$", "", name.replace("\\", "/")).lower()
+    image = shader_table(str(root)).get(stem, name)
+    found = resolve_inside(root, image, IMAGE_EXTENSIONS)
+    if found is None and image != name:
+        found = resolve_inside(root, name, IMAGE_EXTENSIONS)
+    return image, found
+
+
+def texture_material(root: Path, surface: str, name: str,
+                     resolved: dict[str, tuple[str, Path | None]] | None = None) -> Material:
+    """A Material for ``surface`` showing texture ``name`` resolved inside ``root``.
+
+    ``resolved``: a dict kept by the caller for one file, so that surfaces naming
+    the same texture look it up on disk once.
+    """
+    if resolved is None:
+        image, found = resolve_texture(root, name)
+    else:
+        if name not in resolved:
+            resolved[name] = resolve_texture(root, name)
+        image, found = resolved[name]
+    mat = Material(name=surface, textures={"diffuse": image} if image else {})
+    if found is not None:
+        mat.texture_paths["diffuse"] = str(found)
+    if image != name:
+        mat.extras["shader"] = name
+    return mat

@@ -1,0 +1,161 @@
+"""Quake 3 tags: ``q3_lerp_tag`` (Quake 3's R_LerpTag), the tag -> TRS conversion (nearest rotations of
+the lerped, unnormalised axes), the substeps that keep a fast-turning tag on Quake 3's path, and
+how far our keys depart from it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animkit.io.quake.common import Clip
+from animkit.scene.model import Sampler
+from animkit.scene.transforms import matrix3_to_quat
+
+# -- tags ----------------------------------------------------------------------------------------
+
+
+def q3_lerp_tag(origin0: np.ndarray, axes0: np.ndarray, origin1: np.ndarray, axes1: np.ndarray,
+                frac: np.ndarray | float) -> tuple[np.ndarray, np.ndarray]:
+    """Quake 3's R_LerpTag: lerp origin and the three axis rows, then normalise each row.
+
+    origin : (..., 3); axes : (..., 3, 3) rows axis[0..2]; frac in [0, 1] (the
+    renderer's ``1 - backlerp``).  Returns origin (..., 3), axes (..., 3, 3).
+    """
+    f = np.asarray(frac, dtype=np.float64)
+    origin = (1.0 - f[..., None]) * origin0 + f[..., None] * origin1
+    axes = (1.0 - f[..., None, None]) * axes0 + f[..., None, None] * axes1
+    norms = np.linalg.norm(axes, axis=-1, keepdims=True)
+    np.divide(axes, norms, out=axes, where=norms > 0)  # as VectorNormalize: a zero row stays zero (not NaN)
+    return origin, axes
+
+
+def _svd_rotations(m: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) -> the nearest rotations, ``u @ diag(1, 1, d) @ vt`` of the SVD (d flips a reflection)."""
+    u, _, vt = np.linalg.svd(m)
+    d = np.sign(np.linalg.det(u @ vt))
+    u[..., :, 2] *= np.where(d == 0, 1.0, d)[..., None]
+    return u @ vt
+
+
+_NEXT, _AFTER = [1, 2, 0], [2, 0, 1]
+NEWTON_MIN = 32
+"""Smallest batch ``nearest_rotations`` orthonormalises by Newton steps rather than one batched SVD."""
+
+
+def _cofactors(r: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) -> (N, 3, 3) cofactor matrices: row i is r[i+1] x r[i+2] (all rows, all N at once)."""
+    x, y = r[:, _NEXT], r[:, _AFTER]
+    return x[..., _NEXT] * y[..., _AFTER] - x[..., _AFTER] * y[..., _NEXT]
+
+
+def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
+    """(N, 3, 3) float64 matrices -> (N, 3, 3) the nearest rotation of each (least squares).
+
+    Newton's iteration for the polar factor, ``R <- (R + R^-T) / 2`` (R^-T is
+    the cofactor matrix over the determinant), vectorised over N; it converges
+    quadratically to the SVD's ``u @ vt`` (within a few ulps; tag axes take 3
+    steps), several times faster than a batched SVD.  Matrices that do not
+    converge, are singular or mirror (negative determinant: then the nearest
+    rotation is not the polar factor) take the SVD, and so do batches under
+    ``NEWTON_MIN`` (there the SVD's one call costs less than the steps).
+    """
+    if m.shape[0] < NEWTON_MIN:
+        return _svd_rotations(m.copy())
+    r = m.copy()
+    done = np.zeros(r.shape[0], bool)
+    with np.errstate(all="ignore"):  # singular rows turn to NaN here and go to the SVD below
+        det0 = np.einsum("ij,ij->i", r[:, 0], _cofactors(r)[:, 0])
+        for _ in range(iterations):
+            cof = _cofactors(r)
+            det = np.einsum("ij,ij->i", r[:, 0], cof[:, 0])
+            step = 0.5 * (cof / det[:, None, None] - r)
+            r += step
+            done = np.abs(step).max(axis=(1, 2), initial=0.0) <= 1e-15
+            if done.all():
+                break
+    redo = ~(done & (det0 > 0) & np.isfinite(r).all(axis=(1, 2)))
+    if redo.any():
+        r[redo] = _svd_rotations(m[redo])
+    return r
+
+
+def tag_rotations(axes: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) tag axis rows -> (..., 4) xyzw quaternions, hemisphere-continuous.
+
+    The rotation's columns are axis[0], axis[1], axis[2] (formats.md 4.3); axes
+    that are not exactly orthonormal are replaced by the nearest rotation (SVD).
+    """
+    m = np.swapaxes(np.asarray(axes, dtype=np.float64), -1, -2)
+    q = matrix3_to_quat(nearest_rotations(m.reshape(-1, 3, 3)).reshape(m.shape))
+    if q.ndim == 2 and len(q) > 1:  # keep neighbouring keys on one hemisphere
+        flips = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=-1) < 0, -1.0, 1.0))
+        q[1:] *= flips[:, None]
+    return q
+
+
+#: default largest rotation (degrees) between two tag keys; bigger frame steps get Quake 3 keys in between.
+TAG_MAX_STEP_DEG = 10.0
+
+
+def segment_substeps(axes: np.ndarray, frames: np.ndarray, substeps: int, max_step_deg: float | None) -> np.ndarray:
+    """(K-1,) keys per segment: at least ``substeps``, more where the tag turns more than ``max_step_deg``."""
+    n = np.full(len(frames) - 1, max(int(substeps), 1), dtype=np.int64)
+    if max_step_deg:
+        q = tag_rotations(axes[frames])
+        step = np.degrees(2.0 * np.arccos(np.clip(np.abs(np.sum(q[1:] * q[:-1], axis=-1)), 0.0, 1.0)))
+        n = np.maximum(n, np.ceil(step / max_step_deg).astype(np.int64))
+    return n
+
+
+def tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolation: str,
+                 substeps: int = 1, max_step_deg: float | None = TAG_MAX_STEP_DEG) -> tuple[Sampler, Sampler]:
+    """Translation and rotation samplers of one tag playing ``clip``.
+
+    origins : (F, 3), axes : (F, 3, 3) of every model frame.  Keys sit at the
+    clip's frames, so evaluation is exact there.  Between frames the Scene slerps
+    the orthonormalised rotation while Quake 3 lerps and normalises the axis rows
+    (``q3_lerp_tag``); the two agree closely for small turns but not for large
+    ones (a 150 degree step differs by up to ~57 degrees halfway).  So a LINEAR
+    segment gets ``max(substeps, ceil(turn / max_step_deg))`` keys computed with
+    ``q3_lerp_tag`` at k/n of the segment: exact there, and within a fraction of
+    a degree of Quake 3 in between (see benchmarks/bench_quake.py).  Origins
+    are lerped by both, so they match Quake 3 at every time.
+    """
+    times, frames = clip.keys()
+    if interpolation != "LINEAR" or len(times) < 2:
+        return Sampler(times, origins[frames], interpolation), Sampler(times, tag_rotations(axes[frames]), interpolation)
+    n = segment_substeps(axes, frames, substeps, max_step_deg)
+    seg = np.repeat(np.arange(len(n)), n)
+    frac = (np.arange(seg.shape[0]) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
+    a, b = frames[:-1][seg], frames[1:][seg]
+    o, x = q3_lerp_tag(origins[a], axes[a], origins[b], axes[b], frac)
+    t = np.append(times[:-1][seg] + frac * np.diff(times)[seg], times[-1])
+    o = np.vstack([o, origins[frames[-1]][None]])
+    x = np.concatenate([x, axes[frames[-1]][None]])
+    return Sampler(t, o, interpolation), Sampler(t, tag_rotations(x), interpolation)
+
+
+def tag_lerp_deviation(origins: np.ndarray, axes: np.ndarray, clip: Clip, translation: Sampler, rotation: Sampler,
+                       fractions: np.ndarray | None = None) -> tuple[float, float]:
+    """How far a tag's samplers are from Quake 3's R_LerpTag while ``clip`` plays.
+
+    Samples every frame step of the clip at ``fractions`` (default 0, 1/8 ... 7/8)
+    and returns (largest origin distance in Quake units, largest angle in degrees
+    between the sampled rotation and the normalised-lerp axes, orthonormalised).
+    """
+    from animkit.anim.sampling import sample
+    from animkit.scene.transforms import quat_to_matrix3
+
+    times, frames = clip.keys()
+    if len(times) < 2:
+        return 0.0, 0.0
+    f = np.arange(8) / 8.0 if fractions is None else np.asarray(fractions, dtype=np.float64)
+    seg = np.repeat(np.arange(len(times) - 1), len(f))
+    frac = np.tile(f, len(times) - 1)
+    t = times[seg] + frac * np.diff(times)[seg]
+    o, x = q3_lerp_tag(origins[frames[seg]], axes[frames[seg]], origins[frames[seg + 1]], axes[frames[seg + 1]], frac)
+    ref = quat_to_matrix3(tag_rotations(x))
+    got = quat_to_matrix3(sample(rotation, t, rotation=True))
+    cos = (np.einsum("nij,nij->n", got, ref) - 1.0) / 2.0
+    dist = np.linalg.norm(sample(translation, t) - o, axis=1)
+    return float(dist.max()), float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max())
