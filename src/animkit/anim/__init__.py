@@ -1,7 +1,8 @@
 """The runtime: array-in / array-out sampling, posing, skinning and morphing; IK and foot placement."""
 
-from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+from animkit.anim.evaluate import evaluate
 from animkit.anim.footplant import FootPlanter, Planted
+from animkit.anim.frame import Frame, MeshFrame
 from animkit.anim.hierarchy import world_matrices
 from animkit.anim.ik import aim, apply_corrections, chain_corrections, fabrik, two_bone_ik
 from animkit.anim.morph import frame_lerp, morph

@@ -34,7 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
-from animkit.anim.evaluate import resolve_animation
+from animkit.anim.frame import resolve_animation
 from animkit.anim.ik import apply_corrections, joint_angle, shortest_arc, two_bone_ik, world_rotations
 from animkit.anim.legs import Leg, find_legs, foot_up_world, is_ancestor, measure_legs, pelvis_of
 from animkit.anim.pose import Pose, PosePlan
@@ -72,10 +72,11 @@ class Planted:
 
 def soft_minimum(values: np.ndarray, softness: float) -> np.ndarray:
     """(...,) a smooth minimum over the last axis, never above the true minimum (-k log sum exp(-v / k))."""
-    low = values.min(axis=-1)
+    low: np.ndarray = values.min(axis=-1)
     if softness <= 0:
         return low
-    return low - softness * np.log(np.sum(np.exp(-(values - low[..., None]) / softness), axis=-1))
+    result: np.ndarray = low - softness * np.log(np.sum(np.exp(-(values - low[..., None]) / softness), axis=-1))
+    return result
 
 
 class FootPlanter:
@@ -92,7 +93,7 @@ class FootPlanter:
     """
 
     def __init__(self, scene: Scene, animation: Animation | str | int | None, terrain: Terrain,
-                 legs: Sequence | None = None, *, velocity: np.ndarray | None = None,
+                 legs: Sequence[Leg | Sequence[str | int]] | None = None, *, velocity: np.ndarray | None = None,
                  foot_height: float | Sequence[float] | None = None, ground: float | None = None,
                  stance: Stance | None = None, blend_time: float = 0.08, rate: float = 120.0,
                  pelvis_speed: float = 1.0, pelvis_window: float = 0.35) -> None:
@@ -132,7 +133,7 @@ class FootPlanter:
         pose = self.plan.sample(times)
         world = self.plan.world(pose)
         measure_legs(self.scene, self.legs, pose.rotation, world, foot_height)
-        self.knee_axes = np.stack([leg.knee_axis for leg in self.legs])
+        self.knee_axes = np.stack([leg.measured("knee_axis") for leg in self.legs])
         self.foot_heights = np.array([leg.foot_height for leg in self.legs])
         self.leg_length = float(np.mean([leg.length for leg in self.legs]))
         hip, ankle = world[:, self.hips][..., :3, 3], world[:, self.ankles][..., :3, 3]  # (T, F, 3)
@@ -212,14 +213,16 @@ class FootPlanter:
         ground, normal = self.terrain.under(ankle)
         carried = ankle + (ground[..., 1:2] - self.ground) * UP
         planted = ground + normal * self.foot_heights[:, None]
-        return carried + weights[..., None] * (planted - carried)
+        result: np.ndarray = carried + weights[..., None] * (planted - carried)
+        return result
 
     def _allowed(self, hip: np.ndarray, ankle: np.ndarray, targets: np.ndarray) -> np.ndarray:
         """(..., F) the highest pelvis lift (metres) at which each leg reaches its target without
         stretching beyond its animated hip-ankle distance (hip, ankle, targets (..., F, 3))."""
         reach = np.linalg.norm(hip - ankle, axis=-1)
         d = targets - hip
-        return d[..., 1] + np.sqrt(np.maximum(reach**2 - d[..., 0] ** 2 - d[..., 2] ** 2, 0.0))
+        result: np.ndarray = d[..., 1] + np.sqrt(np.maximum(reach**2 - d[..., 0] ** 2 - d[..., 2] ** 2, 0.0))
+        return result
 
     def _pelvis_lift(self, world: np.ndarray, targets: np.ndarray, weights: np.ndarray, times: np.ndarray,
                      offsets: np.ndarray) -> np.ndarray:
@@ -235,7 +238,8 @@ class FootPlanter:
         planted = np.min(np.where(weights >= 1.0 - 1e-9, bound, np.inf), axis=-1)
         soft = 0.01 * self.leg_length
         if self.pelvis_window <= 0 or self.track.times.size < 2:
-            return np.minimum(soft_minimum(bound + (1.0 - weights) * self.leg_length, soft), planted)
+            still: np.ndarray = np.minimum(soft_minimum(bound + (1.0 - weights) * self.leg_length, soft), planted)
+            return still
         dt = 1.0 / 10.0  # the same samples serve every frame: the envelope is continuous in time
         first = np.floor((times - self.pelvis_window) / dt) * dt
         when = first[:, None] + np.arange(int(np.ceil(2.0 * self.pelvis_window / dt)) + 2) * dt  # (C, K) clip s
@@ -250,7 +254,8 @@ class FootPlanter:
         w_s = self.stance(when.reshape(-1)).reshape(when.shape + (len(self.legs),))
         around = soft_minimum(self._allowed(hip_s, ankle_s, self._targets(ankle_s, w_s)) + (1.0 - w_s) * self.leg_length,
                               soft)
-        return np.minimum(np.min(around + self.pelvis_speed * self.leg_length * np.abs(step), axis=1), planted)
+        result: np.ndarray = np.minimum(np.min(around + self.pelvis_speed * self.leg_length * np.abs(step), axis=1), planted)
+        return result
 
     def _legs_at(self, when: np.ndarray) -> np.ndarray:
         """Hip then ankle positions (..., 2F, 3) in the clip's frame at clip times ``when`` (...), linear
@@ -264,7 +269,8 @@ class FootPlanter:
         f = (u - i)[..., None]
         rows = table.reshape(table.shape[0], -1)
         out = np.take(rows, i, axis=0) * (1.0 - f) + np.take(rows, i + 1, axis=0) * f
-        return out.reshape(when.shape + table.shape[1:])
+        result: np.ndarray = out.reshape(when.shape + table.shape[1:])
+        return result
 
     def _lift(self, pose: Pose, world: np.ndarray, lift: np.ndarray) -> None:
         """Move the pelvis up by ``lift`` (C,) metres in the Pose and (its subtree) in ``world``, in place."""
@@ -288,7 +294,8 @@ class FootPlanter:
     def soles(self, world: np.ndarray) -> np.ndarray:
         """(C, F, 3) sole points (each ankle ``foot_height`` down its foot's up axis) of world matrices (C, N, 4, 4)."""
         ankle = world[:, self.ankles]
-        return ankle[..., :3, 3] - self.foot_heights[:, None] * foot_up_world(world_rotations(ankle), self.legs)
+        result: np.ndarray = ankle[..., :3, 3] - self.foot_heights[:, None] * foot_up_world(world_rotations(ankle), self.legs)
+        return result
 
     def sole_gap(self, world: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Sole points (C, F, 3) and their gap (C, F) metres above the terrain for any world matrices

@@ -42,11 +42,18 @@ class Frame:
     @property
     def pose(self) -> Pose | None:
         """Local TRS of all nodes at ``time`` (None for a Frame made without a plan)."""
+        if self._pose is not None and self._pose[0] == self.time:
+            return self._pose[1]
         if self.plan is None:
             return None
         if self._pose is None or self._pose[0] != self.time:
             self._pose = (self.time, self.plan.sample(self.time))
         return self._pose[1]
+
+    @classmethod
+    def of_pose(cls, time: float, node_world: np.ndarray, meshes: list[MeshFrame], pose: Pose) -> Frame:
+        """A Frame of a pose already sampled (a Mixer's blend): ``pose`` and its weights are the Frame's."""
+        return cls(time, node_world, meshes, pose.weights, None, (time, pose))
 
     def copy(self) -> Frame:
         """A Frame with arrays of its own (a Player's Frame is overwritten by its next evaluate)."""

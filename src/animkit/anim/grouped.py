@@ -51,11 +51,15 @@ class TrackGroup:
         dt = self.times[g1] - self.times[g0]
         alpha = np.where(dt > 0, (q - self.times[g0]) / np.where(dt > 0, dt, 1.0), 0.0)
         i0, i1, a, d = g0.ravel(), g1.ravel(), np.clip(alpha, 0.0, 1.0).ravel(), dt.ravel()
-        out = MODES[self.mode].kernel(self.values, self.in_tangents, self.out_tangents, i0, i1, a, d, self.rotation)
+        kernel = MODES[self.mode].kernel
+        if kernel is None:
+            raise ValueError(f"track group: mode {self.mode} has no interval kernel")
+        out = kernel(self.values, self.in_tangents, self.out_tangents, i0, i1, a, d, self.rotation)
         return out.reshape(q.shape + (self.values.shape[1],))
 
 
-def group_channels(channels: list[tuple[Sampler, int, str]]) -> tuple[list[tuple[TrackGroup, np.ndarray, str]], list]:
+def group_channels(channels: list[tuple[Sampler, int, str]]) -> tuple[list[tuple[TrackGroup, np.ndarray, str]],
+                                                                                        list[tuple[Sampler, int, str]]]:
     """Split (sampler, node, path) channels into packed groups and the rest.
 
     Returns [(group, nodes, path)] for the TRS channels the groups handle (the

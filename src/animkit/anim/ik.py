@@ -25,6 +25,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numpy.typing import ArrayLike
 
 from animkit.scene.transforms import cross3, matrix3_to_quat, quat_conjugate, quat_mul, quat_normalize, quat_rotate
 
@@ -135,7 +136,8 @@ def joint_angle(start: np.ndarray, mid: np.ndarray, end: np.ndarray, axis: np.nd
         sin = np.sum(cross * normalize(axis)[0], axis=-1)
         scale = np.linalg.norm(u, axis=-1) * np.linalg.norm(v, axis=-1)
         sin = np.where(np.abs(sin) <= 1e-12 * scale, 0.0, sin)  # straight to rounding: exactly pi, not pi + 4e-16
-    return np.pi - np.arctan2(sin, np.sum(u * v, axis=-1))
+    result: np.ndarray = np.pi - np.arctan2(sin, np.sum(u * v, axis=-1))
+    return result
 
 
 # -- two-bone IK ----------------------------------------------------------------------------------
@@ -161,7 +163,8 @@ class TwoBoneIK:
     reached: np.ndarray
 
 
-def _bend_plane(p0, p1, p2, to_target, pole, hinge):
+def _bend_plane(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray, to_target: np.ndarray, pole: np.ndarray | None,
+                hinge: np.ndarray | None) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(unit direction to the target, unit bend direction perpendicular to it, old hinge) for two_bone_ik."""
     t_hat, dist = normalize(to_target)
     current, _ = normalize(p2 - p0)
@@ -236,8 +239,8 @@ class Aim:
 
 
 def aim(
-    joint: np.ndarray, target: np.ndarray, forward: np.ndarray = (0.0, 0.0, 1.0), up: np.ndarray = (0.0, 1.0, 0.0),
-    pole: np.ndarray = (0.0, 1.0, 0.0), *, weight: np.ndarray | float = 1.0,
+    joint: np.ndarray, target: np.ndarray, forward: ArrayLike = (0.0, 0.0, 1.0), up: ArrayLike = (0.0, 1.0, 0.0),
+    pole: ArrayLike = (0.0, 1.0, 0.0), *, weight: np.ndarray | float = 1.0,
 ) -> Aim:
     """Turn a joint (..., 4, 4 world) so its local ``forward`` axis points at ``target`` (..., 3).
 
@@ -278,7 +281,8 @@ class Fabrik:
 
 def _place(anchor: np.ndarray, toward: np.ndarray, length: np.ndarray) -> np.ndarray:
     """The point ``length`` from ``anchor`` on the line to ``toward`` (..., 3)."""
-    return anchor + normalize(toward - anchor)[0] * length[..., None]
+    result: np.ndarray = anchor + normalize(toward - anchor)[0] * length[..., None]
+    return result
 
 
 def fabrik(positions: np.ndarray, target: np.ndarray, *, iterations: int = 32, tolerance: float = 1e-9) -> Fabrik:

@@ -44,13 +44,22 @@ class Leg:
     foot_height: float = 0.0
     length: float = 0.0
 
+    def measured(self, name: str) -> np.ndarray:
+        """``knee_axis`` or ``foot_up``, which ``measure_legs`` fills (a ValueError before it has)."""
+        value: np.ndarray | None = getattr(self, name)
+        if value is None:
+            raise ValueError(f"leg {self.name!r}: {name} is not measured yet (see measure_legs)")
+        return value
+
 
 def _by_name(scene: Scene) -> list[Leg] | None:
     """Both legs from the humanoid roles found by name, or None when either is missing."""
     roles = humanoid_roles(scene)
     if not all(f"{side}{part}" in roles for side in SIDES for part in LEG[:3]):
         return None
-    return [Leg(side.lower(), *(roles[f"{side}{part}"] for part in LEG[:3]), roles.get(f"{side}Toes")) for side in SIDES]
+    hip, knee, ankle = LEG[:3]
+    return [Leg(side.lower(), roles[f"{side}{hip}"], roles[f"{side}{knee}"], roles[f"{side}{ankle}"],
+                roles.get(f"{side}Toes")) for side in SIDES]
 
 
 def _index(scene: Scene, ref: str | int) -> int:
@@ -135,7 +144,8 @@ def knee_axis(scene: Scene, leg: Leg, local_rotations: np.ndarray) -> np.ndarray
     axis = cross3(forward, thigh)
     basis = world[leg.knee, :3, :3] / np.linalg.norm(world[leg.knee, :3, :3], axis=0)
     local = basis.T @ axis
-    return local / max(float(np.linalg.norm(local)), 1e-12)
+    result: np.ndarray = local / max(float(np.linalg.norm(local)), 1e-12)
+    return result
 
 
 def mesh_foot_height(scene: Scene, leg: Leg) -> float | None:
@@ -147,6 +157,8 @@ def mesh_foot_height(scene: Scene, leg: Leg) -> float | None:
             continue
         mesh, skin = scene.meshes[node.mesh], scene.skins[node.skin]
         joints = np.asarray(skin.joints)
+        if mesh.joints is None or mesh.weights is None:
+            continue
         strongest = joints[mesh.joints[np.arange(mesh.num_vertices), np.argmax(mesh.weights, axis=1)]]
         mask = np.isin(strongest, list(foot))
         slot = np.flatnonzero(joints == leg.ankle)
@@ -165,7 +177,8 @@ def measure_legs(scene: Scene, legs: Sequence[Leg], local_rotations: np.ndarray,
     skeleton without a skinned mesh.
     """
     rest = rest_world(scene)
-    heights = [None] * len(legs) if foot_height is None else list(np.broadcast_to(foot_height, (len(legs),)))
+    heights: list[float | None] = ([None] * len(legs) if foot_height is None
+                                   else [float(h) for h in np.broadcast_to(foot_height, (len(legs),))])
     for k, leg in enumerate(legs):
         leg.knee_axis = knee_axis(scene, leg, local_rotations[:, leg.knee])
         up = np.linalg.inv(rest[leg.ankle, :3, :3]) @ np.array([0.0, 1.0, 0.0])
@@ -178,7 +191,7 @@ def measure_legs(scene: Scene, legs: Sequence[Leg], local_rotations: np.ndarray,
         guessed = clip_foot_heights(scene, legs, world)
         heights = [g if h is None else h for h, g in zip(heights, guessed, strict=True)]
     for leg, height in zip(legs, heights, strict=True):
-        leg.foot_height = max(float(height), 0.0)
+        leg.foot_height = max(float(height or 0.0), 0.0)
 
 
 def clip_foot_heights(scene: Scene, legs: Sequence[Leg], world: np.ndarray) -> list[float]:
@@ -195,4 +208,4 @@ def clip_foot_heights(scene: Scene, legs: Sequence[Leg], world: np.ndarray) -> l
 
 def foot_up_world(world_rotation: np.ndarray, legs: Sequence[Leg]) -> np.ndarray:
     """(..., F, 3) each foot's up axis in world space from ankle world rotations (..., F, 4)."""
-    return quat_rotate(world_rotation, np.stack([leg.foot_up for leg in legs]))
+    return quat_rotate(world_rotation, np.stack([leg.measured("foot_up") for leg in legs]))

@@ -24,7 +24,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animkit.anim.evaluate import Frame, deform_meshes
+from animkit.anim.evaluate import deform_meshes
+from animkit.anim.frame import Frame
 from animkit.anim.playback import clip_time
 from animkit.anim.pose import Pose, PosePlan
 from animkit.anim.sampling import slerp
@@ -113,6 +114,8 @@ class Mixer:
              speed: float = 1.0, mask: np.ndarray | None = None, additive: bool = False) -> Action:
         """Start a clip (fading its weight in over ``fade_in`` seconds); returns its Action."""
         anim = animation if isinstance(animation, Animation) else self.scene.animation(animation)
+        if anim is None:
+            raise ValueError("play: the scene has no animation to play")
         if mask is not None:
             mask = np.asarray(mask, dtype=np.float64).reshape(-1)
             if mask.shape[0] != len(self.scene.nodes):
@@ -167,6 +170,4 @@ class Mixer:
         pose = self.pose()
         world = self._rest.world(pose)
         time = self.actions[0].time if self.actions else 0.0
-        frame = Frame(time, world, deform_meshes(self.scene, pose.weights, world), pose.weights)
-        frame._pose = pose
-        return frame
+        return Frame.of_pose(time, world, deform_meshes(self.scene, pose.weights, world), pose)

@@ -63,7 +63,8 @@ class StanceTrack:
 def smoothstep(x: np.ndarray) -> np.ndarray:
     """3x^2 - 2x^3 of x clipped to [0, 1]: 0 and 1 with zero slope at both ends."""
     u = np.clip(x, 0.0, 1.0)
-    return u * u * (3.0 - 2.0 * u)
+    result: np.ndarray = u * u * (3.0 - 2.0 * u)
+    return result
 
 
 def hysteresis(on: np.ndarray, off: np.ndarray, loop: bool) -> np.ndarray:
@@ -104,8 +105,10 @@ def velocities(points: np.ndarray, times: np.ndarray, loop: bool) -> np.ndarray:
     if times.size < 2:
         return np.zeros_like(points)
     if loop:
-        return (np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)) / (2.0 * (times[1] - times[0]))
-    return np.gradient(points, times, axis=0)
+        wrapped: np.ndarray = (np.roll(points, -1, axis=0) - np.roll(points, 1, axis=0)) / (2.0 * (times[1] - times[0]))
+        return wrapped
+    result: np.ndarray = np.gradient(points, times, axis=0)
+    return result
 
 
 def ground_velocity(height: np.ndarray, velocity: np.ndarray, length: float, thresholds: Stance = Stance()) -> np.ndarray:

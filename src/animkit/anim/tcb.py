@@ -41,7 +41,7 @@ TWO_PI = 2.0 * np.pi
 SMOOTH_FLAG = 0x0002  # track flag: wrap neighbours around the loop
 
 
-def _neighbours(frames: np.ndarray, values: np.ndarray, smooth: bool):
+def _neighbours(frames: np.ndarray, values: np.ndarray, smooth: bool) -> tuple[np.ndarray, ...]:
     """Previous / next frames and values of every key, and which exist.
 
     frames : (K,) float64; values : (K, C).  With ``smooth`` (and K > 2) the
@@ -68,7 +68,8 @@ def _neighbours(frames: np.ndarray, values: np.ndarray, smooth: bool):
     return pf, nf, pv, nv, has_p, has_n
 
 
-def _weights(frames, pf, nf, has_p, has_n, tcb):
+def _weights(frames: np.ndarray, pf: np.ndarray, nf: np.ndarray, has_p: np.ndarray, has_n: np.ndarray,
+             tcb: np.ndarray) -> tuple[np.ndarray, ...]:
     """lib3ds time-adjusted TCB weights: tm*cm*bp*fp ... as (K,) arrays (tm, cm, cp, bm, bp, fp, fn)."""
     tens, cont, bias = tcb[:, 0], tcb[:, 1], tcb[:, 2]
     both = has_p & has_n
@@ -85,7 +86,8 @@ def _weights(frames, pf, nf, has_p, has_n, tcb):
     return tm, cm, 2.0 - cm, bm, 2.0 - bm, fp, fn
 
 
-def vector_tangents(frames: np.ndarray, values: np.ndarray, tcb: np.ndarray, smooth: bool = False):
+def vector_tangents(frames: np.ndarray, values: np.ndarray, tcb: np.ndarray,
+                    smooth: bool = False) -> tuple[np.ndarray, np.ndarray]:
     """lib3ds ``pos_key_setup`` for every key at once.
 
     frames : (K,) key times (frames or seconds; only ratios matter);
@@ -248,13 +250,15 @@ def slerp_long(a: np.ndarray, b: np.ndarray, t: np.ndarray) -> np.ndarray:
     sp = np.where(opposite, np.sin((1.0 - t) * np.pi / 2), sp)
     sq_b = np.where(opposite, np.sin(t * np.pi / 2), sq)
     other = np.where(opposite, perp, b)
-    return sp * a + sq_b * other
+    result: np.ndarray = sp * a + sq_b * other
+    return result
 
 
-def squad(q0, a0, b1, q1, u):
+def squad(q0: np.ndarray, a0: np.ndarray, b1: np.ndarray, q1: np.ndarray, u: np.ndarray) -> np.ndarray:
     """lib3ds_quat_squad: slerp(slerp(q0, q1, u), slerp(a0, b1, u), 2u(1-u)), normalised."""
     out = slerp_long(slerp_long(q0, q1, u), slerp_long(a0, b1, u), 2.0 * u * (1.0 - u))
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    unit: np.ndarray = out / np.linalg.norm(out, axis=-1, keepdims=True)
+    return unit
 
 
 def sample_tcb(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> np.ndarray:
@@ -274,7 +278,8 @@ def sample_tcb(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) 
     v = sampler.values.astype(np.float64)
     a = sampler.out_tangents.astype(np.float64)
     b = sampler.in_tangents.astype(np.float64)
-    return squad(v[i0], a[i0], b[i1], v[i1], u)
+    result: np.ndarray = squad(v[i0], a[i0], b[i1], v[i1], u)
+    return result
 
 
 def make_vector_sampler(times: np.ndarray, values: np.ndarray, tcb: np.ndarray, smooth: bool = False) -> Sampler:

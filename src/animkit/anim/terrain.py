@@ -27,10 +27,13 @@ class Terrain:
                  *, step: float = 1e-3) -> None:
         self.function: HeightFunction | None = None
         self.step = float(step)
+        self.heights: np.ndarray | None = None
+        self.extent: tuple[float, float, float, float] | None = None
         if callable(heights):
             self.function = heights
-            self.heights = None
-            self.extent = None if extent is None else tuple(float(e) for e in extent)
+            if extent is not None:
+                xmin, xmax, zmin, zmax = (float(e) for e in extent)
+                self.extent = (xmin, xmax, zmin, zmax)
             return
         grid = np.asarray(heights, dtype=np.float64)
         if grid.ndim != 2 or grid.shape[0] < 2 or grid.shape[1] < 2:
@@ -65,11 +68,18 @@ class Terrain:
         x, z = np.meshgrid(np.linspace(xmin, xmax, shape[1]), np.linspace(zmin, zmax, shape[0]), indexing="xy")
         return Terrain(self.height(x, z), extent)
 
+    def _grid(self) -> tuple[np.ndarray, tuple[float, float, float, float]]:
+        """The height grid and its extent (a grid Terrain has both)."""
+        if self.heights is None or self.extent is None:
+            raise ValueError("Terrain: this terrain is a function, not a grid")
+        return self.heights, self.extent
+
     def _cells(self, x: np.ndarray, z: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """Cell indices (row, column) and fractions (fz, fx) of points, clamped to the grid."""
-        h, w = self.heights.shape
-        u = np.clip((np.asarray(x, np.float64) - self.extent[0]) / self.cell[0], 0.0, w - 1.0)
-        v = np.clip((np.asarray(z, np.float64) - self.extent[2]) / self.cell[1], 0.0, h - 1.0)
+        heights, extent = self._grid()
+        h, w = heights.shape
+        u = np.clip((np.asarray(x, np.float64) - extent[0]) / self.cell[0], 0.0, w - 1.0)
+        v = np.clip((np.asarray(z, np.float64) - extent[2]) / self.cell[1], 0.0, h - 1.0)
         j = np.minimum(np.floor(u).astype(np.int64), w - 2)
         i = np.minimum(np.floor(v).astype(np.int64), h - 2)
         return i, j, v - i, u - j
@@ -82,7 +92,7 @@ class Terrain:
         k = i * w + j
         a, b, c, d = (np.take(flat, k + o, axis=0) for o in (0, 1, w, w + 1))
         fz, fx = fz[..., None], fx[..., None]
-        out = (a * (1.0 - fx) + b * fx) * (1.0 - fz) + (c * (1.0 - fx) + d * fx) * fz
+        out: np.ndarray = (a * (1.0 - fx) + b * fx) * (1.0 - fz) + (c * (1.0 - fx) + d * fx) * fz
         return out[..., 0] if grid.ndim == 2 else out
 
     def height(self, x: np.ndarray | float, z: np.ndarray | float) -> np.ndarray:
@@ -90,7 +100,7 @@ class Terrain:
         x, z = np.broadcast_arrays(np.asarray(x, np.float64), np.asarray(z, np.float64))
         if self.function is not None:
             return np.broadcast_to(np.asarray(self.function(x, z), dtype=np.float64), x.shape)
-        return self._bilinear(self.heights, x, z)
+        return self._bilinear(self._grid()[0], x, z)
 
     def normal(self, x: np.ndarray | float, z: np.ndarray | float) -> np.ndarray:
         """Unit ground normals (..., 3) at points x, z (...); y > 0."""
@@ -102,7 +112,8 @@ class Terrain:
             n = np.stack([-gx, np.ones_like(gx), -gz], axis=-1)
         else:
             n = self._bilinear(self.grid_normals, x, z)
-        return n / np.linalg.norm(n, axis=-1, keepdims=True)
+        unit: np.ndarray = n / np.linalg.norm(n, axis=-1, keepdims=True)
+        return unit
 
     def under(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Ground points (..., 3) straight below / above ``points`` (..., 3), and the unit normals there."""

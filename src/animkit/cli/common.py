@@ -69,11 +69,14 @@ def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Sc
     if rate is not None:
         if not rate > 0:
             raise UsageError(f"--ticks-per-second must be positive, got {rate:g}")
-        fmt = detect(path) if Path(path).exists() else None
-        if fmt is not None and "ticks_per_second" not in fmt.options:
-            takers = ", ".join(f.extensions[0] for f in formats().values() if "ticks_per_second" in f.options)
-            raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
         options["ticks_per_second"] = rate
+    fmt = detect(path) if options and Path(path).exists() else None
+    for name in options:
+        if fmt is not None and name not in fmt.options:
+            takers = ", ".join(f"{f.extensions[0]} files" if f.extensions else f"{f.name} folders"
+                               for f in formats().values() if name in f.options)
+            raise UsageError(f"{path}: --{name.replace('_', '-')} is for {takers}; this is a {fmt.name} "
+                             f"{'folder' if fmt.accepts_dir and Path(path).is_dir() else 'file'}")
     return animkit.load(path, **options)
 
 

@@ -25,7 +25,7 @@ def topological_order(parents: np.ndarray) -> np.ndarray:
     if bad.size:
         raise ValidationError([f"node {int(bad[0])} has parent {int(parents[bad[0]])} out of range"])
     children: list[list[int]] = [[] for _ in range(n)]
-    roots = []
+    roots: list[int] = []
     for i, p in enumerate(parents.tolist()):
         (roots if p < 0 else children[p]).append(i)
     order: list[int] = []

@@ -70,7 +70,8 @@ def quat_rotate(q: np.ndarray, v: np.ndarray) -> np.ndarray:
     u = q[..., :3]
     w = q[..., 3:4]
     t = 2.0 * cross3(u, v)
-    return v + w * t + cross3(u, t)
+    out: np.ndarray = v + w * t + cross3(u, t)
+    return out
 
 
 def quat_to_matrix3(q: np.ndarray) -> np.ndarray:
@@ -169,4 +170,5 @@ def transform_points(m: np.ndarray, p: np.ndarray) -> np.ndarray:
     """Apply (..., 4, 4) matrices to (..., 3) points."""
     m = np.asarray(m)
     p = np.asarray(p)
-    return np.einsum("...ij,...j->...i", m[..., :3, :3], p) + m[..., :3, 3]
+    out: np.ndarray = np.einsum("...ij,...j->...i", m[..., :3, :3], p) + m[..., :3, 3]
+    return out

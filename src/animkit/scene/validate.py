@@ -42,7 +42,7 @@ def _check_meshes(scene: Scene) -> Iterator[str]:
                 yield f"mesh {i} ({mesh.name!r}) {attr} has {a.shape[0]} rows for {v} vertices"
         if (mesh.joints is None) != (mesh.weights is None):
             yield f"mesh {i} ({mesh.name!r}) has joints without weights or weights without joints"
-        elif mesh.weights is not None and mesh.weights.shape[0] == v:
+        elif mesh.joints is not None and mesh.weights is not None and mesh.weights.shape[0] == v:
             if mesh.joints.shape != mesh.weights.shape:
                 yield f"mesh {i} ({mesh.name!r}) joints {mesh.joints.shape} and weights {mesh.weights.shape} differ"
             sums = mesh.weights.sum(axis=1, dtype=np.float64)
@@ -76,6 +76,8 @@ def _check_skins(scene: Scene) -> Iterator[str]:
 
 def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
     """A one-hot sampler: one frame per key, each naming one of its ``num_targets`` targets."""
+    if smp.frames is None:
+        return
     if smp.frames.shape[0] != smp.num_keys:
         yield f"{label} has {smp.frames.shape[0]} one-hot frames for {smp.num_keys} keys"
     if smp.frames.size and (smp.frames.min() < 0 or smp.frames.max() >= smp.num_targets):
