@@ -1,5 +1,7 @@
 import sys
+from collections.abc import Generator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -29,3 +31,35 @@ def tokenizer(request: pytest.FixtureRequest, monkeypatch: pytest.MonkeyPatch) -
         pytest.skip("the compiled tokenizer is not built")
     monkeypatch.setattr(tokens, "COMPILED", request.param == "compiled")
     return request.param
+
+
+EXTRA_MODULES = {"gltf": ("pygltflib",), "render": ("moderngl", "PIL", "imageio"), "view": ("pyglet", "moderngl")}
+"""The modules of each optional extra (pyproject.toml's [project.optional-dependencies])."""
+
+
+def pytest_runtest_setup(item: pytest.Item) -> None:
+    """``@pytest.mark.extra("gltf")``: skip, naming the install command, unless the extra's modules are there."""
+    import importlib.util
+
+    for mark in item.iter_markers("extra"):
+        for name in mark.args:
+            missing = [m for m in EXTRA_MODULES[name] if importlib.util.find_spec(m) is None]
+            if missing:
+                pytest.skip(f"needs animkit[{name}] ({', '.join(missing)} not installed): pip install 'animkit[{name}]'")
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_makereport(item: pytest.Item, call: pytest.CallInfo[None]) -> Generator[None, Any, None]:
+    """A test that reaches an optional extra that is not installed is skipped with the library's own hint.
+
+    animkit raises ``MissingDependencyError`` ("... needs the optional package 'pygltflib': pip install
+    'animkit[gltf]'") where it imports an extra; with only the core dependencies installed
+    (``tools/core-tests.sh``) every such test reports that line as its skip reason, not a failure.
+    """
+    outcome = yield
+    report = outcome.get_result()
+    from animkit.errors import MissingDependencyError
+
+    if call.excinfo is not None and report.failed and call.excinfo.errisinstance(MissingDependencyError):
+        report.outcome = "skipped"
+        report.longrepr = (str(item.path), item.location[1] or 0, f"Skipped: {call.excinfo.value}")

@@ -291,6 +291,7 @@ def test_mesh_vertices_are_measured_on_a_skinned_character():
     assert report.mesh_error[0] < 10 * report.bound
 
 
+@pytest.mark.extra("gltf")
 def test_reduce_command_prints_the_figures_and_writes_atomically(tmp_path, capsys: pytest.CaptureFixture):
     from animkit.cli import main
 

@@ -111,6 +111,7 @@ def test_baked_skeletal_frames_and_the_scene_report():
     assert json.loads(json.dumps(result.as_dict()))["frames"][0]["ratio"] == pytest.approx(31 / 27)
 
 
+@pytest.mark.extra("gltf")
 def test_reduce_command_on_frames(tmp_path, capsys: pytest.CaptureFixture):
     from animkit.cli import main
 

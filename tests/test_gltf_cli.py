@@ -75,6 +75,7 @@ def test_convert_shows_progress_when_asked(tmp_path: Path, source: Path, capsys:
     assert "wrote" in capsys.readouterr().out
 
 
+@pytest.mark.extra("gltf")
 def test_convert_player_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     scene, path = load_corpus("openarena/models/players/major", "q3player")
     out = tmp_path / "major.glb"

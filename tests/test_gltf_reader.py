@@ -114,6 +114,7 @@ def test_separate_bin_and_textures_next_to_a_gltf(tmp_path: Path) -> None:
     assert back.meshes[0].num_vertices == 16 and back.skins[0].num_joints == 3
 
 
+@pytest.mark.extra("gltf")
 def test_textures_embedded_in_glb_survive_a_round_trip(tmp_path: Path) -> None:
     from PIL import Image
 

@@ -148,6 +148,7 @@ def test_morph_frame_lerp_is_exact(tmp_path: Path) -> None:
     np.testing.assert_allclose(step, (mesh.positions + mesh.morph_targets[2]) @ world[:3, :3].T + world[:3, 3], atol=1e-6)
 
 
+@pytest.mark.extra("gltf")
 def test_more_than_four_influences_become_two_sets(tmp_path: Path) -> None:
     import pygltflib
 
@@ -171,6 +172,7 @@ def test_influence_sets_merge_repeats_and_sort() -> None:
     assert any("no joint weights" in line for line in lost)
 
 
+@pytest.mark.extra("gltf")
 def test_unsupported_interpolation_is_resampled(tmp_path: Path) -> None:
     from animkit import Animation, Channel, Node, Sampler, Scene
 

@@ -232,6 +232,7 @@ def test_gltf_round_trip_stays_compact(tmp_path: Path, mode: str) -> None:
     assert_valid(path)
 
 
+@pytest.mark.extra("gltf")
 def test_gltf_writes_dense_one_hot_weights(tmp_path: Path) -> None:
     import pygltflib
 

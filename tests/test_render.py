@@ -269,6 +269,7 @@ def test_textured_quad_shows_its_texture_colours(gl: None, tmp_path: object, suf
     assert right[1] > 100 and right[0] < 40 and right[2] < 40, right
 
 
+@pytest.mark.extra("render")
 def test_unreadable_texture_warns_and_draws_base_colour(tmp_path: object) -> None:
     bad = tmp_path / "broken.tga"  # type: ignore[operator]
     bad.write_bytes(b"not an image")

@@ -368,6 +368,7 @@ def validator_reports(path: Path) -> list[dict] | None:
     return validate(path)
 
 
+@pytest.mark.extra("gltf")
 def test_cli_writes_the_demo_character_with_the_clip(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     bvh = corpus_dir() / "assimp" / "BVH" / "01_01.bvh"
     out = tmp_path / "jumps.glb"

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import LossyConversionWarning
+from animkit.errors import LossyConversionWarning, require
 from animkit.io.atomic import Outputs
 from animkit.io.gltf.accessors import ARRAY_BUFFER, ELEMENT_ARRAY_BUFFER, BufferBuilder
 from animkit.io.gltf.animation import write_animations
@@ -344,7 +344,7 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
     integers (True), float32 (False), or as each clip says (None: its
     ``extras["quantized_rotations"]``, set by ``animkit.ops.compress``).
     """
-    import pygltflib
+    pygltflib = require("pygltflib", "writing glTF", "gltf")  # a MissingDependencyError with the install hint
 
     path = Path(path)
     binary = path.suffix.lower() == ".glb"
