@@ -55,6 +55,8 @@ def test_gif_has_one_frame_per_step(gl: None, tmp_path: Path, capsys: pytest.Cap
         assert im.info["duration"] == 100
 
 
+# imageio_ffmpeg.read_frames leaves ffmpeg's pipe to the collector
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_mp4_frames_size_and_rate(gl: None, tmp_path: Path) -> None:
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="pip install imageio-ffmpeg")
     out = tmp_path / "wave.mp4"

@@ -58,6 +58,7 @@ def main(argv: Sequence[str] | None = None) -> int:
 
     debug = getattr(args, "debug", False)
     with warnings.catch_warnings():  # restores showwarning afterwards
+        warnings.simplefilter("default")  # each warning once, as a line: a caller's "error" filter would turn them into failures
         warnings.showwarning = show_warning(args.command)
         try:
             return int(args.func(args))
