@@ -105,7 +105,9 @@ def test_mistakes_are_one_line_errors(gl: None, tmp_path: Path, capsys: pytest.C
 
 def test_weapon_on_a_single_md3_is_a_one_line_error(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     model = corpus_dir() / "assimp" / "MD3" / "nonbsd" / "watercan.md3"
-    one_line_error(capsys, ["render", str(model), "-o", str(tmp_path / "w.png"), "--weapon", "gun.md3"], "unknown option")
+    one_line_error(capsys, ["render", str(model), "-o", str(tmp_path / "w.png"), "--weapon", "gun.md3"],
+                   f"{model}: --weapon is for Quake 3 player folders (lower/upper/head.md3 + animation.cfg); "
+                   "this is an .md3 file")
 
 
 def test_quake3_player_legs_torso_weapon(gl: None, tmp_path: Path) -> None:

@@ -48,12 +48,21 @@ def add_load_options(p: argparse.ArgumentParser) -> None:
                    help=".x files: ticks per second of animation sets without AnimTicksPerSecond (default 4800)")
 
 
+def add_player_options(p: argparse.ArgumentParser) -> None:
+    """``--skin`` and ``--weapon``: Quake 3 player folders only (``load_model`` refuses them for anything else)."""
+    p.add_argument("--skin", metavar="NAME", help="Quake 3 player: the skin (<part>_NAME.skin: default, red, blue ...)")
+    p.add_argument("--weapon", metavar="PATH", help="Quake 3 player: an .md3 weapon to attach at tag_weapon")
+
+
 def open_scene(args: argparse.Namespace, **options: Any):  # noqa: ANN201 - Scene
     import animkit
 
     if getattr(args, "demo", False):
         if args.file:
             raise UsageError(f"give FILE or --demo, not both (FILE {args.file!r} would be ignored)")
+        given = _player_flags(args)
+        if given:
+            raise UsageError(f"{given}: for Quake 3 player folders; the demo character is not one")
         return animkit.demo_character()
     if not args.file:
         raise UsageError("give a model FILE or --demo")
@@ -74,7 +83,46 @@ def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Sc
             takers = ", ".join(f.extensions[0] for f in formats().values() if "ticks_per_second" in f.options)
             raise UsageError(f"{path}: --ticks-per-second is for {takers} files; this is a {fmt.name} file")
         options["ticks_per_second"] = rate
+    options.update(player_options(path, args))
     return animkit.load(path, **options)
+
+
+def _player_flags(args: argparse.Namespace) -> str:
+    """'--skin', '--weapon', '--skin and --weapon' or '' for the player options given."""
+    return " and ".join(f"--{n}" for n in ("skin", "weapon") if getattr(args, n, None) is not None)
+
+
+def player_options(path: str | Path, args: argparse.Namespace) -> dict[str, Any]:
+    """``skin`` / ``weapon`` loader options from --skin / --weapon, checked: a player folder, a weapon file,
+    a skin the folder has (the error lists those it has)."""
+    import re
+
+    from animkit.io.registry import detect
+
+    given = _player_flags(args)
+    if not given:
+        return {}
+    folder = Path(path)
+    try:
+        fmt = detect(folder) if folder.exists() else None
+    except AnimkitError:  # a folder no format loads
+        fmt = None
+    if not folder.is_dir() or fmt is None or "skin" not in fmt.options:
+        what = "a folder without lower/upper/head.md3" if folder.is_dir() else (
+            f"an {fmt.extensions[0]} file" if fmt is not None else "not a model file")
+        raise UsageError(f"{path}: {given} {'are' if ' and ' in given else 'is'} for Quake 3 player folders "
+                         f"(lower/upper/head.md3 + animation.cfg); this is {what}")
+    options: dict[str, Any] = {}
+    if args.weapon is not None:
+        if not Path(args.weapon).is_file():
+            raise UsageError(f"--weapon {args.weapon}: no such file")
+        options["weapon"] = args.weapon
+    if args.skin is not None:
+        skins = sorted({m.group(1) for f in folder.iterdir() if (m := re.fullmatch(r"lower_(.+)\.skin", f.name, re.I))})
+        if args.skin.lower() not in {s.lower() for s in skins} and args.skin != "default":
+            raise UsageError(f"{path}: no skin {args.skin!r} (the folder has: {', '.join(skins) or 'none'})")
+        options["skin"] = args.skin
+    return options
 
 
 class OneLineParser(argparse.ArgumentParser):
@@ -140,7 +188,12 @@ def pick_animation(scene: Scene, args: argparse.Namespace) -> Animation | None:
 
 def add_json(p: argparse.ArgumentParser) -> None:
     """``--json``: the command's report as one JSON object on stdout instead of tables."""
-    p.add_argument("--json", action="store_true", help="one JSON object")
+    p.add_argument("--json", action="store_true", help="one JSON object on stdout (and nothing else there)")
+
+
+def written(paths: Any) -> list[dict[str, Any]]:
+    """[{path, bytes}] of the files a command wrote (for its --json report)."""
+    return [{"path": str(f), "bytes": Path(f).stat().st_size} for f in paths]
 
 
 def print_json(obj: Any) -> None:

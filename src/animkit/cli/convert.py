@@ -4,8 +4,19 @@ from __future__ import annotations
 
 import argparse
 from pathlib import Path
+from typing import Any
 
-from animkit.cli.common import UsageError, add_load_options, arguments, command, load_model
+from animkit.cli.common import (
+    UsageError,
+    add_json,
+    add_load_options,
+    add_player_options,
+    arguments,
+    command,
+    load_model,
+    print_json,
+    written,
+)
 
 CONVERT_PROGRESS_BYTES = 1 << 20  # show a progress bar from 1 MiB of input on
 
@@ -20,7 +31,8 @@ def _convert_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--progress", action=argparse.BooleanOptionalAction, default=None,
                    help="show progress (default: on for inputs of 1 MiB or more)")
     add_load_options(p)
-
+    add_player_options(p)
+    add_json(p)
     quake_arguments(p)
 
 
@@ -52,9 +64,18 @@ def cmd_convert(args: argparse.Namespace) -> int:
     start = time.perf_counter()
     with warnings.catch_warnings(record=True) as caught:
         warnings.simplefilter("always", LossyConversionWarning)
-        report = _run_convert(src, out, args, show)
+        report, scene, loaded = _run_convert(src, out, args, show and not args.json)
+    for w in caught:  # the other warnings still print, one line each
+        if not issubclass(w.category, LossyConversionWarning):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
     lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
     lost += [line for line in report.lost if line not in lost]
+    if args.json:
+        done = time.perf_counter()
+        print_json({"command": "convert", "source": str(src), "files": written(report.files), **scene_counts(scene),
+                    "lost": lost, "seconds": {"load": round(loaded - start, 4), "write": round(done - loaded, 4),
+                                              "total": round(done - start, 4)}})
+        return 0
     scene_note = f"{report.bytes:,} bytes in {time.perf_counter() - start:.2f} s"
     print(f"wrote {out}: {scene_note}")
     if lost:
@@ -66,28 +87,45 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - ExportReport
+def scene_counts(scene: Any) -> dict[str, int]:
+    """What a converted scene held: nodes, meshes, vertices, triangles, skins, joints, animations, materials."""
+    return {"nodes": len(scene.nodes), "meshes": len(scene.meshes),
+            "vertices": sum(m.num_vertices for m in scene.meshes), "triangles": sum(m.num_triangles for m in scene.meshes),
+            "skins": len(scene.skins), "joints": sum(s.num_joints for s in scene.skins),
+            "animations": len(scene.animations), "materials": len(scene.materials)}
+
+
+def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool) -> tuple[Any, Any, float]:
+    """(ExportReport, the Scene, when loading ended) of writing ``src`` as glTF."""
+    import time
+
     from animkit.errors import UnsupportedFeatureError
     from animkit.io.gltf.writer import write_gltf
 
     max_influences = args.max_influences
     if not show:
-        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src, overwrite=args.force)
+        scene = load_model(src, args)
+        loaded = time.perf_counter()
+        return (write_gltf(scene, out, max_influences=max_influences, source=src, overwrite=args.force), scene, loaded)
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TimeElapsedColumn())
-    with Progress(*columns, transient=True) as bar:
+    from rich.console import Console
+
+    with Progress(*columns, console=Console(stderr=True), transient=True) as bar:  # stdout is for the report
         task = bar.add_task("reading", total=1)
         scene = load_model(src, args)
         if scene is None:
             raise UnsupportedFeatureError(f"{src}: nothing to convert")
+        loaded = time.perf_counter()
         bar.update(task, completed=1)
 
         def progress(stage: str, done: int, total: int) -> None:
             bar.update(task, description=stage, completed=done, total=max(total, 1))
 
-        return write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress, overwrite=args.force)
+        return (write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress,
+                           overwrite=args.force), scene, loaded)
 
 
 # -- to .md2 / .md3 ------------------------------------------------------------------------------
@@ -104,9 +142,11 @@ def quake_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_quake_convert(args: argparse.Namespace) -> int:
     """``animkit convert IN out.md2|out.md3``: bake every clip and write the Quake file atomically."""
-    import animkit
+    import time
+
     from animkit.io.atomic import check_target
 
+    start = time.perf_counter()
     src, out = Path(args.input), Path(args.output)
     check_target(out, args.force)
     if not src.exists():
@@ -115,7 +155,8 @@ def run_quake_convert(args: argparse.Namespace) -> int:
     fps = args.fps if args.fps is not None else (15.0 if md3 else 10.0)
     if not fps > 0 or not args.scale > 0:
         raise UsageError("--fps and --scale must be positive")
-    scene = animkit.load(src)
+    scene = load_model(src, args)
+    loaded = time.perf_counter()
     tags = dict(_tag_option(t) for t in args.tag or [])
     if md3:
         from animkit.io.md3_write import save
@@ -129,6 +170,15 @@ def run_quake_convert(args: argparse.Namespace) -> int:
         baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
     verts = sum(s.positions.shape[1] for s in baked.surfaces)
     tris = sum(s.triangles.shape[0] for s in baked.surfaces)
+    if args.json:
+        done = time.perf_counter()
+        print_json({"command": "convert", "source": str(src), "files": written([out]), "frames": baked.num_frames,
+                    "fps": fps, "vertices": verts, "triangles": tris, "surfaces": len(baked.surfaces) if md3 else 1,
+                    "tags": list(baked.tags) if md3 else [],
+                    "clips": [{"name": name, "frames": count} for name, _, count in baked.clips],
+                    "lost": [], "seconds": {"load": round(loaded - start, 4), "write": round(done - loaded, 4),
+                                            "total": round(done - start, 4)}})
+        return 0
     clips = ", ".join(f"{name} ({count})" for name, _, count in baked.clips)
     print(f"wrote {out}: {out.stat().st_size:,} bytes, {baked.num_frames} frames at {fps:g} fps, {verts} vertices, "
           f"{tris} triangles in {len(baked.surfaces) if md3 else 1} surface(s)"

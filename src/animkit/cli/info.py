@@ -5,12 +5,18 @@ from __future__ import annotations
 import argparse
 from typing import Any
 
-from animkit.cli.common import add_source, arguments, command, open_scene, print_json
+from animkit.cli.common import add_json, add_player_options, add_source, arguments, command, open_scene, print_json
 from animkit.cli.tables import plural, print_table
 
 
+def _info_args(p: argparse.ArgumentParser) -> None:
+    add_source(p)
+    add_player_options(p)
+    add_json(p)
+
+
 @command("info", "describe a model: meshes, skeleton, animations, materials, memory")
-@arguments(lambda p: (add_source(p), p.add_argument("--json", action="store_true", help="one JSON object")))
+@arguments(_info_args)
 def cmd_info(args: argparse.Namespace) -> int:
     from animkit.info import describe
 

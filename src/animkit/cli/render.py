@@ -6,22 +6,43 @@ import argparse
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from animkit.cli.common import UsageError, add_source, arguments, clip_warning, command, finite_float, open_scene, pick_animation
+from animkit.cli.common import (
+    UsageError,
+    add_json,
+    add_player_options,
+    add_source,
+    arguments,
+    clip_warning,
+    command,
+    finite_float,
+    open_scene,
+    pick_animation,
+    print_json,
+    written,
+)
 from animkit.cli.progress import frames
 from animkit.cli.tables import plural
-from animkit.errors import AnimkitError
 
 if TYPE_CHECKING:
     from animkit.scene.model import Animation, Scene
 
-def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
-    """Options shared by render and view: source, clip, Quake 3 player parts, size, skinning."""
+def _picture_args(p: argparse.ArgumentParser, size: str, yaw: str) -> None:
+    """Options shared by render and view: source, clip, Quake 3 player parts, size, camera, skinning."""
     add_source(p)
     p.add_argument("--animation", help="animation name or index (default: the first)")
     p.add_argument("--legs", help="Quake 3 player: legs clip (e.g. LEGS_RUN), combined with --torso")
     p.add_argument("--torso", help="Quake 3 player: torso clip (e.g. TORSO_ATTACK), combined with --legs")
-    p.add_argument("--weapon", help="Quake 3 player: an .md3 weapon to attach at tag_weapon")
+    add_player_options(p)
     p.add_argument("--size", default=size, help=f"picture size WxH in pixels (default {size})")
+    p.add_argument("--yaw", type=finite_float, metavar="DEG",
+                   help=f"camera turn about the vertical axis in degrees, 0 = from the front (+Z), 90 = from +X (default {yaw})")
+    p.add_argument("--pitch", type=finite_float, default=12.0, metavar="DEG",
+                   help="camera height as degrees above the horizon, -89 to 89 (default 12)")
+    p.add_argument("--distance", type=finite_float, metavar="M",
+                   help="camera distance from the centre of the clip's bounds, in scene units (default: fitted)")
+    p.add_argument("--fov", type=finite_float, default=35.0, metavar="DEG", help="vertical field of view (default 35)")
+    p.add_argument("--shadow", action=argparse.BooleanOptionalAction, default=True,
+                   help="a soft contact shadow on the floor under the model (default on)")
     p.add_argument("--skeleton", action="store_true", help="draw the skeleton and tags over the meshes")
     p.add_argument("--skinning", choices=["gpu", "cpu"], default="gpu",
                    help="skin and lerp frames in the vertex shader (gpu, default) or on the CPU (cpu)")
@@ -32,7 +53,7 @@ def _picture_args(p: argparse.ArgumentParser, size: str) -> None:
 
 
 def _render_args(p: argparse.ArgumentParser) -> None:
-    _picture_args(p, "512x512")
+    _picture_args(p, "512x512", "0; side 90, orbit starts at 35")
     p.add_argument("-o", "--out", required=True, help="output .png (one time, or numbered frames), .gif or .mp4")
     when = p.add_mutually_exclusive_group()
     when.add_argument("--time", type=finite_float, help="one clip time in seconds")
@@ -41,8 +62,14 @@ def _render_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--fps", type=finite_float, default=30.0, help="frames per second of a range / video (default 30)")
     p.add_argument("--view", choices=["front", "side", "orbit"], default="front",
                    help="camera: front (+Z), side (+X) or orbit (turns once around over a video)")
-    p.add_argument("--no-ground", action="store_true", help="no checker floor")
+    p.add_argument("--loops", type=int, default=1, metavar="N", help="GIF / MP4: play the frames N times over (default 1)")
+    p.add_argument("--background", type=colour, metavar="COLOR",
+                   help="a colour name or #rrggbb, or 'transparent' (PNG: RGBA, alpha 0 where nothing is drawn; "
+                        "no floor unless --ground)")
+    p.add_argument("--ground", action=argparse.BooleanOptionalAction, default=None,
+                   help="the checker floor (default on; off with a transparent background)")
     p.add_argument("--quiet", action="store_true", help="no progress bar or summary line")
+    add_json(p)
 
 
 @command("render", "draw a model offscreen (EGL, no display needed) to a PNG, GIF or MP4")
@@ -50,11 +77,15 @@ def _render_args(p: argparse.ArgumentParser) -> None:
 def cmd_render(args: argparse.Namespace) -> int:
     if args.time is not None and args.end is not None:
         raise UsageError("--time and --end do not go together (use --start/--end for a range)")
+    check_camera(args)
+    if args.loops < 1:
+        raise UsageError(f"--loops must be 1 or more, got {args.loops}")
     return run_render(args)
 
 
 def _view_args(p: argparse.ArgumentParser) -> None:
-    _picture_args(p, "960x720")
+    _picture_args(p, "960x720", "20")
+    p.add_argument("--background", type=opaque_colour, metavar="COLOR", help="a colour name or #rrggbb")
     p.add_argument("--speed", type=finite_float, default=1.0, help="playback speed (default 1)")
     p.add_argument("--frames", type=int, help="stop after this many frames (scripted runs, tests)")
     p.add_argument("--screenshot", help="with --frames: save the last frame to this PNG")
@@ -65,7 +96,49 @@ def _view_args(p: argparse.ArgumentParser) -> None:
 def cmd_view(args: argparse.Namespace) -> int:
     if args.screenshot and args.frames is None:
         raise UsageError("--screenshot needs --frames N")
+    check_camera(args)
     return run_view(args)
+
+
+# -- camera and background -----------------------------------------------------------------------
+
+
+def colour(text: str) -> tuple[float, float, float] | str:
+    """An argparse type: 'transparent', or a colour name / #rrggbb as RGB in 0..1."""
+    if text.strip().lower() == "transparent":
+        return "transparent"
+    return opaque_colour(text)
+
+
+def opaque_colour(text: str) -> tuple[float, float, float]:
+    """An argparse type: a colour name (white, navy ...) or #rrggbb / #rgb, as RGB in 0..1."""
+    from PIL import ImageColor
+
+    try:
+        rgb = ImageColor.getrgb(text.strip())
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a colour (a name such as white, or #rrggbb)") from None
+    return (rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0)
+
+
+def check_camera(args: argparse.Namespace) -> None:
+    """--pitch, --fov and --distance within what a camera can be."""
+    if not -89.0 <= args.pitch <= 89.0:
+        raise UsageError(f"--pitch must be between -89 and 89 degrees, got {args.pitch:g}")
+    if not 1.0 <= args.fov <= 170.0:
+        raise UsageError(f"--fov must be between 1 and 170 degrees, got {args.fov:g}")
+    if args.distance is not None and not args.distance > 0:
+        raise UsageError(f"--distance must be positive, got {args.distance:g}")
+
+
+def camera_options(args: argparse.Namespace) -> dict[str, float]:
+    """``framed_camera`` keywords from --yaw / --pitch / --fov / --distance (unset ones keep the framing)."""
+    options = {"elevation": args.pitch, "fov_y": args.fov}
+    if args.yaw is not None:
+        options["azimuth"] = args.yaw
+    if args.distance is not None:
+        options["distance"] = args.distance
+    return options
 
 
 # -- the work ---------------------------------------------------------------------------------
@@ -85,14 +158,8 @@ def parse_size(text: str) -> tuple[int, int]:
 
 
 def load_for_render(args: argparse.Namespace) -> tuple[Scene, str | None]:
-    """The scene (with --weapon attached to a Quake 3 player) and the file it came from."""
-    options: dict[str, Any] = {}
-    if getattr(args, "weapon", None) and not args.demo:
-        options["weapon"] = args.weapon
-    try:
-        return open_scene(args, **options), None if args.demo else args.file
-    except TypeError as exc:  # an option this format does not take (e.g. --weapon on one .md3 file)
-        raise AnimkitError(f"{args.file}: {exc}") from None
+    """The scene (a Quake 3 player with its --skin and --weapon) and the file it came from."""
+    return open_scene(args), None if args.demo else args.file
 
 
 def warn_without_skeleton(args: argparse.Namespace, scene: Scene, path: str | None) -> None:
@@ -124,28 +191,70 @@ def render_times(args: argparse.Namespace, animation: Animation | None, suffix: 
     return clip_times(animation, args.fps, args.start, args.end)
 
 
+def picture_options(args: argparse.Namespace, suffix: str) -> dict[str, Any]:
+    """``render_to_file`` keywords for the background, floor, shadow and camera."""
+    from animkit.render.renderer import BACKGROUND
+
+    transparent = args.background == "transparent"
+    if transparent and suffix != ".png":
+        raise UsageError(f"--background transparent needs a .png output ({suffix} has no alpha here)")
+    if args.loops > 1 and suffix == ".png":
+        raise UsageError("--loops is for .gif and .mp4 outputs")
+    ground = args.ground if args.ground is not None else not transparent
+    background = BACKGROUND if args.background in (None, "transparent") else args.background
+    return {"background": background, "transparent": transparent, "ground": ground, "shadow": args.shadow,
+            "camera": camera_options(args)}
+
+
 def run_render(args: argparse.Namespace) -> int:
     """``animkit render``: one PNG, numbered PNGs, a GIF or an MP4."""
+    import time
+
+    import numpy as np
+
     from animkit.render.video import Panel, check_output, render_to_file
 
+    started = time.perf_counter()
     out = check_output(args.out, args.force)
     size = parse_size(args.size)
+    options = picture_options(args, out.suffix.lower())
     scene, path = load_for_render(args)
+    loaded = time.perf_counter()
     warn_without_skeleton(args, scene, path)
     anim = pick_animation(scene, args)
-    times = render_times(args, anim, out.suffix.lower())
-    with frames(f"rendering {out.name}", int(times.size), enabled=not args.quiet) as advance:
+    times = np.tile(render_times(args, anim, out.suffix.lower()), args.loops)
+    quiet = args.quiet or args.json
+    with frames(f"rendering {out.name}", int(times.size), enabled=not quiet) as advance:
         report = render_to_file([Panel(scene, anim, model_path=path)], out, times, size=size, fps=args.fps,
-                                view=args.view, skeleton=args.skeleton, skinning=args.skinning,
-                                ground=not args.no_ground, force=args.force, on_frame=advance,
-                                method=args.skinning_method)
-    if not args.quiet:
+                                view=args.view, skeleton=args.skeleton, skinning=args.skinning, force=args.force,
+                                on_frame=advance, method=args.skinning_method, **options)
+    if args.json:
+        print_json(render_report(args, report, anim, times, options, (loaded - started, time.perf_counter() - started)))
+    elif not args.quiet:
         clip = anim.name if anim is not None else "rest pose"
         files = report["files"]
         written = files[0] if len(files) == 1 else f"{len(files)} files {files[0]} ... {files[-1]}"
         print(f"wrote {written}: {plural(report['frames'], 'frame')} of {clip!r} at {report['size'][0]}x{report['size'][1]}, "
               f"{report['frames_per_second']:.1f} frames/s")
     return 0
+
+
+def render_report(args: argparse.Namespace, report: dict[str, Any], anim: Animation | None, times: Any,
+                  options: dict[str, Any], seconds: tuple[float, float]) -> dict[str, Any]:
+    """The ``animkit render --json`` object: files written with their sizes, counts, camera, timings."""
+    return {
+        "command": "render", "source": args.file if not args.demo else "demo character",
+        "files": written(report["files"]), "frames": report["frames"], "size": report["size"],
+        "animation": anim.name if anim is not None else None,
+        "times_s": [float(times[0]), float(times[-1])], "loops": args.loops, "fps": args.fps,
+        "camera": {"view": args.view, "yaw_deg": args.yaw, "pitch_deg": args.pitch, "fov_deg": args.fov,
+                   "distance": args.distance},
+        "background": "transparent" if options["transparent"] else "#{:02x}{:02x}{:02x}".format(
+            *(round(255 * c) for c in options["background"])),
+        "ground": options["ground"], "shadow": options["shadow"],
+        "seconds": {"load": round(seconds[0], 4), "render": round(report["seconds"], 4), "total": round(seconds[1], 4)},
+        "frames_per_second": round(report["frames_per_second"], 2),
+    }
 
 
 def run_view(args: argparse.Namespace) -> int:
@@ -165,7 +274,8 @@ def run_view(args: argparse.Namespace) -> int:
     index = next((i for i, a in enumerate(clips) if a is first), 0)
     title = f"animkit view - {Path(path).name if path else 'demo character'}"
     viewer = Viewer(scene, clips, size, skinning=args.skinning, textures=load_textures(scene, path), title=title,
-                    start_index=index, speed=args.speed, method=args.skinning_method)
+                    start_index=index, speed=args.speed, method=args.skinning_method, shadow=args.shadow,
+                    background=args.background, camera=camera_options(args))
     if args.skeleton:
         viewer.skeleton = True
     viewer.run(max_frames=args.frames, screenshot=args.screenshot)

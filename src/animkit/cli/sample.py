@@ -5,7 +5,20 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from animkit.cli.common import UsageError, add_source, arguments, clip_warning, command, finite_float, open_scene, pick_animation
+from animkit.cli.common import (
+    UsageError,
+    add_json,
+    add_player_options,
+    add_source,
+    arguments,
+    clip_warning,
+    command,
+    finite_float,
+    open_scene,
+    pick_animation,
+    print_json,
+    written,
+)
 from animkit.cli.tables import plural
 
 
@@ -20,19 +33,25 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
     p.add_argument("--terrain", action="store_true",
                    help="walk the clip across the demo's hills, feet adapted by IK (adds terrain_heights/_extent)")
+    add_player_options(p)
+    add_json(p)
 
 
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
 @arguments(_sample_args)
 def cmd_sample(args: argparse.Namespace) -> int:
+    import time
+
     import numpy as np
 
     from animkit.anim.evaluate import Frame, evaluate
 
+    started = time.perf_counter()
     out = Path(args.out)
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
+    loaded = time.perf_counter()
     anim = pick_animation(scene, args)
     if args.terrain:  # the walk loops on across the hills: any time is inside it
         from animkit.demo.terrain import sample_terrain
@@ -46,6 +65,7 @@ def cmd_sample(args: argparse.Namespace) -> int:
               "time": np.float64(args.time)}
     if args.terrain:
         arrays.update(terrain_heights=terrain.heights, terrain_extent=np.array(terrain.extent))
+    evaluated = time.perf_counter()
     for i, mf in enumerate(frame.meshes):
         arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
         arrays[f"mesh_{i}_positions"] = mf.positions
@@ -56,6 +76,19 @@ def cmd_sample(args: argparse.Namespace) -> int:
 
     with atomic_file(out, overwrite=args.force) as tmp, open(tmp, "wb") as fh:  # np.savez would add .npz to a name
         np.savez(fh, **arrays)
+    if args.json:
+        done = time.perf_counter()
+        print_json({
+            "command": "sample", "source": "demo character" if args.demo else args.file, "files": written([out]),
+            "animation": anim.name if anim is not None else None, "time_s": args.time, "terrain": args.terrain,
+            "nodes": int(frame.node_world.shape[0]), "meshes": len(frame.meshes),
+            "vertices": sum(int(mf.positions.shape[0]) for mf in frame.meshes),
+            "triangles": sum(int(scene.meshes[mf.mesh].num_triangles) for mf in frame.meshes),
+            "arrays": sorted(arrays),
+            "seconds": {"load": round(loaded - started, 4), "evaluate": round(evaluated - loaded, 4),
+                        "write": round(done - evaluated, 4), "total": round(done - started, 4)},
+        })
+        return 0
     kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
     print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
           f"{plural(frame.node_world.shape[0], 'node')} at t={args.time:g} s")

@@ -238,7 +238,8 @@ def _assemble(scene: Scene, folder: Path, head_folder: Path, skin: str | None, l
     return parts
 
 
-def _info(folder: Path, cfg: AnimationConfig, parts: dict[str, Part], skin: str | None, lod: int) -> dict[str, Any]:
+def _info(folder: Path, cfg: AnimationConfig, parts: dict[str, Part], skin: str | None, lod: int,
+          weapon: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     clips = []
     for e in cfg.entries:
         row = {"name": e.name, "part": e.part, **{k: v for k, v in e.clip().info().items() if k != "name"}}
@@ -247,7 +248,8 @@ def _info(folder: Path, cfg: AnimationConfig, parts: dict[str, Part], skin: str 
                                                   sum(s.xyz.shape[1] for s in p.md3.surfaces))}
               for name, p in parts.items()]
     return {
-        "player": {"model": folder.name, "skin": skin or "(shaders)", "lod": lod, "sex": cfg.sex,
+        "player": {"model": folder.name, "skin": skin or "(shaders)", "weapon": str(weapon) if weapon else "-",
+                   "lod": lod, "sex": cfg.sex,
                    "footsteps": cfg.footsteps, "headoffset": " ".join(f"{v:g}" for v in cfg.headoffset),
                    "fixedlegs": cfg.fixedlegs, "fixedtorso": cfg.fixedtorso, "legs_frame_skip": cfg.skip,
                    **{f"{k}_frames": p.md3.num_frames for k, p in parts.items()}},
@@ -286,7 +288,7 @@ def load_player(folder: str | os.PathLike[str], skin: str | None = "default", lo
         scene.animations.append(_entry_animation(scene, parts, entry, interpolation, tags, derived, not entry.reversed))
     scene.extras["q3_player"] = {"parts": {k: p.nodes for k, p in parts.items()}, "config": cfg}
     scene.animations.insert(0, player_animation(scene, "LEGS_IDLE", "TORSO_STAND"))
-    scene.extras["info"] = _info(folder, cfg, parts, skin, lod)
+    scene.extras["info"] = _info(folder, cfg, parts, skin, lod, weapon)
     return scene
 
 

@@ -135,18 +135,26 @@ def fit_distance(lo: np.ndarray, hi: np.ndarray, azimuth: float, elevation: floa
 def framed_camera(
     lo: np.ndarray, hi: np.ndarray, view: str = "front", aspect: float = 1.0, *,
     azimuth: float | None = None, elevation: float = 12.0, fov_y: float = 35.0, zoom: float = 1.0,
+    distance: float | None = None,
 ) -> Camera:
     """A camera looking at the box centre from ``view`` (front = from +Z, side = from +X).
 
-    ``azimuth`` (degrees about +Y) overrides the view's; for ``orbit`` the
-    distance fits the box at every azimuth, so a turning camera never cuts it.
-    ``zoom`` > 1 moves closer.
+    ``azimuth`` (degrees about +Y, 0 = from +Z, 90 = from +X) overrides the view's;
+    ``elevation`` (degrees above the horizon) and ``fov_y`` (vertical, degrees) as named.
+    The distance from the box centre fits the box (for ``orbit`` at every azimuth, so a
+    turning camera never cuts it), or ``distance`` (scene units), divided by ``zoom``.
     """
     if view not in VIEWS:
         raise ValueError(f"framed_camera: view must be one of {VIEWS}, got {view!r}")
+    if not 0.0 < fov_y < 180.0:
+        raise ValueError(f"framed_camera: fov_y must be between 0 and 180 degrees, got {fov_y:g}")
+    if distance is not None and not distance > 0.0:
+        raise ValueError(f"framed_camera: distance must be positive, got {distance:g}")
     lo, hi = np.asarray(lo, float), np.asarray(hi, float)
     az = VIEW_AZIMUTH[view] if azimuth is None else float(azimuth)
-    if view == "orbit":
+    if distance is not None:
+        dist = float(distance)
+    elif view == "orbit":
         dist = max(fit_distance(lo, hi, a, elevation, fov_y, aspect) for a in range(0, 360, 15))
     else:
         dist = fit_distance(lo, hi, az, elevation, fov_y, aspect)

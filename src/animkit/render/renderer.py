@@ -15,7 +15,9 @@ are skipped (see ``camera.drawable``); a scene with nothing to draw gives the fl
 and one warning (a scene without meshes, such as BVH, is drawn as its skeleton).
 Textures come in as arrays (``material index -> (H, W, 4) uint8``, see
 ``animkit.render.textures``).
-Output images are (H, W, 3) uint8, row 0 at the top.
+Output images are (H, W, 3) uint8, row 0 at the top; with ``transparent`` (H, W, 4) RGBA,
+alpha 0 where nothing is drawn (straight, not premultiplied, colour).  ``draw(shadow=True)``
+adds a soft contact shadow on the floor plane (``animkit.render.shadow``).
 """
 
 from __future__ import annotations
@@ -32,6 +34,8 @@ from animkit.anim.skinning import normal_palette, palette_dual_quaternions, rigi
 from animkit.render import shaders
 from animkit.render.camera import Camera, drawable
 from animkit.render.context import offscreen_context
+from animkit.render.shadow import AMBIENT_HEIGHT, CONTACT_HEIGHT, ContactShadow
+from animkit.render.shadow import STRENGTH as SHADOW_STRENGTH
 from animkit.scene.model import Animation, Scene
 
 SKINNING_MODES = ("gpu", "cpu")
@@ -77,12 +81,13 @@ class OffscreenTarget:
             self.ctx.copy_framebuffer(self.resolved, self.msaa)
         return self.resolved
 
-    def read(self) -> np.ndarray:
-        """(H, W, 3) uint8, row 0 at the top."""
+    def read(self, alpha: bool = False) -> np.ndarray:
+        """(H, W, 3) uint8, row 0 at the top; ``alpha``: (H, W, 4), the colour un-premultiplied."""
         self.resolve()
         w, h = self.size
-        data = np.frombuffer(self.resolved.read(components=3, alignment=1), dtype=np.uint8)
-        return data.reshape(h, w, 3)[::-1].copy()
+        k = 4 if alpha else 3
+        data = np.frombuffer(self.resolved.read(components=k, alignment=1), dtype=np.uint8).reshape(h, w, k)[::-1]
+        return unpremultiply(data) if alpha else data.copy()
 
     def release(self) -> None:
         for fbo in {id(self.msaa): self.msaa, id(self.resolved): self.resolved}.values():
@@ -90,6 +95,13 @@ class OffscreenTarget:
                 if att is not None:
                     att.release()
             fbo.release()
+
+
+def unpremultiply(rgba: np.ndarray) -> np.ndarray:
+    """(H, W, 4) uint8 premultiplied (what blending over a clear (0, 0, 0, 0) and MSAA resolving give) -> straight."""
+    a = rgba[..., 3:].astype(np.float32)
+    rgb = np.where(a > 0, rgba[..., :3] * (255.0 / np.maximum(a, 1.0)), 0.0)
+    return np.concatenate([np.clip(np.round(rgb), 0, 255).astype(np.uint8), rgba[..., 3:]], axis=-1)
 
 
 class _MeshDraw:
@@ -169,18 +181,21 @@ class Renderer:
     size : (width, height) pixels of the offscreen image; skinning : "gpu" or
     "cpu" (where it runs); method : "lbs" (linear blend) or "dqs" (dual quaternions);
     textures : material index -> (H, W, 4) uint8 RGBA, row 0 = image top;
+    background : (3,) RGB in 0..1; transparent : clear to alpha 0 (``render`` then gives RGBA);
     ctx : an existing moderngl context, else a new standalone (EGL) one;
     window : draw into the caller's framebuffer (``draw``) instead of an offscreen target.
     """
 
     def __init__(self, scene: Scene, size: tuple[int, int] = (512, 512), *, skinning: str = "gpu",
                  textures: dict[int, np.ndarray] | None = None, ctx: Any = None, window: bool = False,
-                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND, method: str = "lbs") -> None:
+                 samples: int = 4, background: tuple[float, float, float] = BACKGROUND, method: str = "lbs",
+                 transparent: bool = False) -> None:
         if skinning not in SKINNING_MODES:
             raise ValueError(f"Renderer: skinning must be one of {SKINNING_MODES}, got {skinning!r}")
         if method not in SKINNING_METHODS:
             raise ValueError(f"Renderer: method must be one of {SKINNING_METHODS}, got {method!r}")
-        self.scene, self.skinning, self.background, self.method = scene, skinning, background, method
+        self.scene, self.skinning, self.background, self.method = scene, skinning, tuple(background), method
+        self.transparent = transparent
         self.owns_ctx = ctx is None
         self.ctx = ctx if ctx is not None else offscreen_context()
         self.size = (int(size[0]), int(size[1]))
@@ -204,6 +219,7 @@ class Renderer:
         self._plans: dict[tuple[int, str], PosePlan] = {}
         self._ground: tuple[Any, np.ndarray, np.ndarray] | None = None
         self._lines = c.buffer(reserve=64, dynamic=True)
+        self._shadow: ContactShadow | None = None
         placed = len({n.mesh for n in scene.nodes if n.mesh is not None})
         self.skeleton_only = not placed  # a scene without meshes (BVH, a tag-only .md3) is drawn as its skeleton
         if not self.draws:
@@ -257,36 +273,56 @@ class Renderer:
         with self.ctx:
             self.target.use()
             self.draw(frame, camera, viewport=(0, 0, *self.size), **options)
-            return self.target.read()
+            return self.target.read(alpha=self.transparent)
 
     def draw(self, frame: Frame, camera: Camera, viewport: tuple[int, int, int, int] | None = None, *,
              skeleton: bool = False, ground: bool = True, bounds: tuple[np.ndarray, np.ndarray] | None = None,
-             clear: bool = True) -> None:
-        """Draw into the bound framebuffer.  bounds: (lo, hi) of the animation, for the ground."""
+             clear: bool = True, shadow: bool = False) -> None:
+        """Draw into the bound framebuffer.  bounds: (lo, hi) of the animation, for the ground and the shadow;
+        shadow: a soft contact shadow on the floor plane (drawn with or without the floor)."""
         c = self.ctx
         vp = viewport or (0, 0, *self.size)
+        c.disable(c.CULL_FACE | c.BLEND)
+        cpu_meshes = self._cpu_meshes(frame)
+        uploaded: set[int] = set()  # skin palettes written this frame (both passes use them)
+        shadow = shadow and bounds is not None and bool(self.draws)
+        if shadow:
+            self._update_shadow(frame, bounds, cpu_meshes, uploaded)
         c.viewport = vp
         if clear:
             c.scissor = vp
-            c.clear(*self.background, 1.0, depth=1.0)
+            c.clear(*self.background, 0.0 if self.transparent else 1.0, depth=1.0)
             c.scissor = None
         view_proj = camera.projection(vp[2] / max(vp[3], 1)) @ camera.view()
         c.enable(c.DEPTH_TEST)
-        c.disable(c.CULL_FACE | c.BLEND)
-        if ground and bounds is not None:
-            self._draw_ground(view_proj, bounds)
-        self._draw_meshes(frame, view_proj, np.asarray(camera.eye, np.float64))
+        if (ground or shadow) and bounds is not None:
+            self._draw_ground(view_proj, bounds, ground, shadow)
+        self._draw_meshes(frame, view_proj, np.asarray(camera.eye, np.float64), cpu_meshes, uploaded)
         if skeleton or self.skeleton_only:
             self.draw_skeleton(frame.node_world, view_proj, bounds)
 
-    def _draw_meshes(self, frame: Frame, view_proj: np.ndarray, eye: np.ndarray) -> None:
+    def _update_shadow(self, frame: Frame, bounds: tuple[np.ndarray, np.ndarray], cpu_meshes: dict[int, MeshFrame],
+                       uploaded: set[int]) -> None:
+        """Draw the meshes from above into the contact-shadow mask (see ``animkit.render.shadow``)."""
+        if self._shadow is None:
+            self._shadow = ContactShadow(self.ctx)
+        lo, hi = bounds
+        height = max(float(hi[1] - lo[1]), 1e-6)
+        self.prog["u_shadow_heights"].value = (float(lo[1]), CONTACT_HEIGHT * height, AMBIENT_HEIGHT * height)
+
+        def draw(view_proj: np.ndarray) -> None:
+            self._draw_meshes(frame, view_proj, np.array([0.0, 1e6, 0.0]), cpu_meshes, uploaded, shadow_pass=True)
+
+        self._shadow.update(bounds, draw)
+
+    def _draw_meshes(self, frame: Frame, view_proj: np.ndarray, eye: np.ndarray, cpu_meshes: dict[int, MeshFrame],
+                     uploaded: set[int], shadow_pass: bool = False) -> None:
         p = self.prog
         p["u_view_proj"].write(gl_matrix(view_proj))
         p["u_light_dir"].value = tuple(LIGHT_DIR)
         p["u_eye"].value = tuple(eye)
-        cpu_meshes = self._cpu_meshes(frame)
+        p["u_shadow"].value = int(shadow_pass)
         weights = frame.weights
-        uploaded: set[int] = set()
         for d in self.draws:
             if d.node in cpu_meshes:
                 mf = cpu_meshes[d.node]
@@ -397,7 +433,8 @@ class Renderer:
 
     # -- ground and skeleton -----------------------------------------------------------------
 
-    def _draw_ground(self, view_proj: np.ndarray, bounds: tuple[np.ndarray, np.ndarray]) -> None:
+    def _draw_ground(self, view_proj: np.ndarray, bounds: tuple[np.ndarray, np.ndarray], floor: bool = True,
+                     shadow: bool = False) -> None:
         lo, hi = (np.asarray(b, np.float64) for b in bounds)
         if self._ground is None or not (np.array_equal(self._ground[1], lo) and np.array_equal(self._ground[2], hi)):
             centre = (lo + hi) / 2.0
@@ -414,6 +451,13 @@ class Renderer:
         g = self.ground_prog
         g["u_background"].value = tuple(self.background)
         g["u_view_proj"].write(gl_matrix(view_proj))
+        g["u_floor"].value = int(floor)
+        g["u_transparent"].value = int(self.transparent)
+        g["u_shadow_strength"].value = SHADOW_STRENGTH if shadow and self._shadow is not None else 0.0
+        if shadow and self._shadow is not None and self._shadow.box is not None:
+            self._shadow.soft.use(location=2)
+            g["u_shadow"].value = 2
+            g["u_shadow_box"].value = self._shadow.box[:3]
         self.ctx.polygon_offset = (1.0, 1.0)
         self._ground[0].render(self.ctx.TRIANGLES)
         self.ctx.polygon_offset = (0.0, 0.0)
@@ -449,6 +493,10 @@ class Renderer:
             with self.ctx:
                 self.target.release()
             self.target = None
+        if self._shadow is not None:
+            with self.ctx:
+                self._shadow.release()
+            self._shadow = None
         if self.owns_ctx:
             self.ctx.release()
             self.owns_ctx = False

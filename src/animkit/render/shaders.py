@@ -129,6 +129,8 @@ uniform int u_has_colors;
 uniform sampler2D u_texture;
 uniform vec3 u_light_dir;
 uniform vec3 u_eye;
+uniform int u_shadow;           // 1: the contact-shadow pass (see animkit.render.shadow)
+uniform vec3 u_shadow_heights;  // floor y, contact height, ambient height
 
 out vec4 f_color;
 
@@ -142,6 +144,13 @@ void main() {
     if (u_has_colors == 1) base *= v_col;
     if (u_has_texture == 1) base *= texture(u_texture, v_uv);
     if (base.a < 0.1) discard;
+    if (u_shadow == 1) {   // how near the floor: 1 on it, fading out above
+        float dy = max(v_pos.y - u_shadow_heights.x, 0.0);
+        float near_floor = 0.7 * (1.0 - smoothstep(0.0, u_shadow_heights.y, dy))
+                         + 0.3 * (1.0 - smoothstep(0.0, u_shadow_heights.z, dy));
+        f_color = vec4(near_floor, 0.0, 0.0, 1.0);
+        return;
+    }
     vec3 l = normalize(u_light_dir);
     float key = max(dot(n, l), 0.0);
     float fill = 0.25 * max(dot(n, normalize(vec3(-0.6, 0.2, -0.5))), 0.0);
@@ -166,13 +175,24 @@ uniform vec3 u_centre;
 uniform float u_cell;
 uniform float u_radius;
 uniform vec3 u_background;
+uniform int u_floor;              // 1: the checker floor, 0: the shadow alone
+uniform int u_transparent;        // 1: premultiplied colour and coverage; 0: over u_background
+uniform sampler2D u_shadow;       // the blurred contact-shadow mask
+uniform vec3 u_shadow_box;        // x0, z0, size of the mask's square on the floor
+uniform float u_shadow_strength;  // 0: no shadow
 out vec4 f_color;
 void main() {
     vec2 c = floor((v_pos.xz - u_centre.xz) / u_cell);
     float checker = mod(c.x + c.y, 2.0);
     vec3 col = mix(vec3(0.55, 0.57, 0.60), vec3(0.68, 0.70, 0.73), checker);
     float fade = clamp(length(v_pos.xz - u_centre.xz) / u_radius, 0.0, 1.0);
-    f_color = vec4(mix(col, u_background, fade * fade), 1.0);
+    float floor_a = u_floor == 1 ? 1.0 - fade * fade : 0.0;
+    vec2 uv = (v_pos.xz - u_shadow_box.xy) / u_shadow_box.z;
+    bool inside = all(greaterThanEqual(uv, vec2(0.0))) && all(lessThanEqual(uv, vec2(1.0)));
+    float s = u_shadow_strength > 0.0 && inside ? u_shadow_strength * texture(u_shadow, uv).r : 0.0;
+    vec3 rgb = col * floor_a * (1.0 - s);   // premultiplied: the floor darkened by the shadow
+    float a = s + floor_a * (1.0 - s);
+    f_color = u_transparent == 1 ? vec4(rgb, a) : vec4(rgb + u_background * (1.0 - a), 1.0);
 }
 """
 

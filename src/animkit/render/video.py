@@ -19,9 +19,9 @@ import numpy as np
 
 from animkit.errors import require
 from animkit.io.atomic import Outputs
-from animkit.render.camera import animation_bounds, framed_camera
+from animkit.render.camera import VIEW_AZIMUTH, animation_bounds, framed_camera
 from animkit.render.context import offscreen_context
-from animkit.render.renderer import Renderer
+from animkit.render.renderer import BACKGROUND, Renderer
 from animkit.render.textures import load_textures
 from animkit.scene.model import Animation, Scene
 
@@ -49,7 +49,7 @@ def check_output(out: str | os.PathLike[str], force: bool = False) -> Path:
 
 
 class _Writer:
-    """Streams (H, W, 3) uint8 frames to PNG(s), GIF or MP4."""
+    """Streams (H, W, 3) uint8 frames (PNGs also (H, W, 4) RGBA) to PNG(s), GIF or MP4."""
 
     def __init__(self, path: Path, fps: float, count: int, size: tuple[int, int], force: bool = False) -> None:
         self.path, self.fps, self.count, self.kind = path, fps, count, path.suffix.lower()
@@ -147,15 +147,24 @@ def render_to_file(
     panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray, *, size: tuple[int, int] = (512, 512),
     fps: float = 30.0, view: str = "front", skeleton: bool = False, skinning: str = "gpu", ground: bool = True,
     force: bool = False, on_frame: Callable[[], None] | None = None, textures: bool = True, method: str = "lbs",
+    background: tuple[float, float, float] = BACKGROUND, transparent: bool = False, shadow: bool = False,
+    camera: dict[str, float] | None = None,
 ) -> dict[str, Any]:
     """Render ``panels`` side by side (each ``size``) at clip ``times`` (seconds) into ``out``.
 
+    background : RGB in 0..1; transparent : PNG only, RGBA with alpha 0 where nothing is drawn;
+    shadow : a soft contact shadow on the floor plane; camera : ``framed_camera`` keywords
+    (azimuth, elevation, fov_y, distance; with ``view="orbit"`` the turn starts at ``azimuth``).
     Returns a small report: path, files (what was written: ``[path]``, or each numbered PNG), frames,
     seconds, frames per second achieved.  ``on_frame()`` is called as each frame is written (progress).
     """
     import time as clock
 
     path = check_output(out, force)
+    if transparent and path.suffix.lower() != ".png":
+        raise ValueError(f"{path}: a transparent background needs PNG output (GIF and MP4 have no alpha here)")
+    camera = dict(camera or {})
+    turn_from = camera.pop("azimuth", None)
     times = np.atleast_1d(np.asarray(times, dtype=np.float64))
     if times.size == 0:
         raise ValueError("render: no times to render")
@@ -167,17 +176,20 @@ def render_to_file(
         ctx = offscreen_context()
         for p in panels:
             images = load_textures(p.scene, p.model_path) if textures else None
-            renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx, method=method)
+            renderer = Renderer(p.scene, size, skinning=skinning, textures=images, ctx=ctx, method=method,
+                                background=background, transparent=transparent)
             bounds = animation_bounds(p.scene, p.animation, start=float(times.min()), end=float(times.max()))
             views.append((p, renderer, bounds))
         started = clock.perf_counter()
         for k, t in enumerate(times):
             images = []
             for p, renderer, bounds in views:
-                az = None if view != "orbit" else 35.0 + 360.0 * k / max(times.size - 1, 1)  # once around
-                cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az)
+                az = turn_from
+                if view == "orbit":  # once around
+                    az = (VIEW_AZIMUTH["orbit"] if turn_from is None else turn_from) + 360.0 * k / max(times.size - 1, 1)
+                cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az, **camera)
                 img = renderer.render(renderer.frame(p.animation, float(t)), cam, skeleton=skeleton,
-                                      ground=ground, bounds=bounds)
+                                      ground=ground, bounds=bounds, shadow=shadow)
                 images.append(caption(img, p.label))
             writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
             if on_frame is not None:
@@ -226,7 +238,7 @@ def write_demo_video(out_dir: str | os.PathLike[str], scene: Scene, animation: A
     panels = [Panel(scene, animation, "skeletal"), Panel(baked, baked_clip, "baked (explicit)")]
     try:
         report = render_to_file(panels, Path(out_dir) / name, times, size=size, fps=fps, view="orbit",
-                                force=force)
+                                force=force, shadow=True)
     except (MissingDependencyError, OpenGLUnavailableError) as exc:
         warnings.warn(f"demo video not written: {exc}", stacklevel=2)
         return None

@@ -23,7 +23,7 @@ from animkit.errors import AnimkitError, require
 from animkit.render import shaders
 from animkit.render.camera import animation_bounds, framed_camera
 from animkit.render.context import OpenGLUnavailableError, window_context
-from animkit.render.renderer import Renderer
+from animkit.render.renderer import BACKGROUND, Renderer
 from animkit.scene.model import Animation, Scene
 
 SCRUB_STEP = 1.0 / 30.0
@@ -118,18 +118,23 @@ class Viewer:
 
     def __init__(self, scene: Scene, animations: list[Animation], size: tuple[int, int] = (960, 720), *,
                  skinning: str = "gpu", textures: dict[int, np.ndarray] | None = None, title: str = "animkit",
-                 start_index: int = 0, speed: float = 1.0, method: str = "lbs") -> None:
+                 start_index: int = 0, speed: float = 1.0, method: str = "lbs", shadow: bool = True,
+                 background: tuple[float, float, float] | None = None, camera: dict[str, float] | None = None) -> None:
         self.window = open_window(size, title)
         self.ctx = window_context()
         self.scene, self.animations = scene, animations
         software = any(n in self.ctx.info.get("GL_RENDERER", "").lower() for n in ("llvmpipe", "softpipe", "swiftshader"))
         self.renderer = Renderer(scene, self.window.get_framebuffer_size(), ctx=self.ctx, skinning=skinning,
-                                 textures=textures, samples=0 if software else 4, method=method)  # MSAA halves a CPU rasteriser
+                                 textures=textures, samples=0 if software else 4, method=method,  # MSAA halves a CPU rasteriser
+                                 background=BACKGROUND if background is None else background)
+        self.shadow = shadow
         self.hud, self.help = TextOverlay(self.ctx), TextOverlay(self.ctx)
         self.index, self.speed, self.clock, self.playing = start_index, speed, 0.0, True
         self.skeleton, self.ground, self.show_help = self.renderer.skeleton_only, True, True
         self.morph_mode = "source"
-        self.azimuth, self.elevation, self.zoom = 20.0, 12.0, 1.0
+        camera = dict(camera or {})  # framed_camera keywords: the start of the orbit
+        self.azimuth, self.elevation = camera.pop("azimuth", 20.0), camera.pop("elevation", 12.0)
+        self.zoom, self.camera = 1.0, camera
         self._bounds: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self.fps, self._fps_frames, self._fps_since = 0.0, 0, time.perf_counter()
         self.window.push_handlers(on_key_press=self.on_key_press, on_mouse_drag=self.on_mouse_drag,
@@ -230,9 +235,10 @@ class Viewer:
         self.renderer.target.use()
         lo, hi = self.bounds()
         cam = framed_camera(lo, hi, "orbit", viewport[2] / viewport[3], azimuth=self.azimuth,
-                            elevation=self.elevation, zoom=self.zoom)
+                            elevation=self.elevation, zoom=self.zoom, **self.camera)
         frame = self.renderer.frame(self.animation, self.clip_seconds(), self.morph_mode)
-        self.renderer.draw(frame, cam, viewport, skeleton=self.skeleton, ground=self.ground, bounds=(lo, hi))
+        self.renderer.draw(frame, cam, viewport, skeleton=self.skeleton, ground=self.ground, bounds=(lo, hi),
+                           shadow=self.shadow)
         picture = self.renderer.target.resolve()
         picture.use()
         self.hud.set_text(self.hud_lines())

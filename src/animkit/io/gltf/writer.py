@@ -50,7 +50,8 @@ class ExportReport:
 
     lost : one line per dropped or approximated thing; holders : glTF node index
     -> Scene node index for the extra skinned-mesh nodes; animations : the Scene
-    index of each glTF animation; bytes : file size.
+    index of each glTF animation; bytes : file size; files : every file written, ``path`` first
+    (a .gltf's .bin and textures after it).
     """
 
     path: Path
@@ -58,6 +59,7 @@ class ExportReport:
     holders: dict[int, int] = field(default_factory=dict)
     animations: list[int] = field(default_factory=list)
     bytes: int = 0
+    files: list[Path] = field(default_factory=list)
 
 
 def _identity(node: Any) -> bool:
@@ -374,6 +376,7 @@ def write_gltf(scene: Scene, path: str | os.PathLike[str], max_influences: int |
                 gltf.buffers[0].uri = bin_name
             tmp.write_text(gltf.to_json(separators=(",", ":")), encoding="utf-8")
     report.bytes = path.stat().st_size
+    report.files = [path, *(f for f in outputs.written if f != path)]
     if progress:
         progress("writing", 1, 1)
     return report
