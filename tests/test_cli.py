@@ -204,3 +204,16 @@ def test_formats_lists_readers_writers_and_extras(capsys):
     gltf = next(line for line in lines if line.startswith("│ gltf "))
     assert ".gltf .glb" in gltf and "write: animkit[gltf]" in gltf
     assert "animkit render writes .png .gif .mp4: needs animkit[render]" in lines
+
+
+def test_sample_json_names_the_file_its_size_and_counts(tmp_path, capsys):
+    out = tmp_path / "pose.npz"
+    assert main(["sample", "--demo", "--time", "0.5", "-o", str(out), "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)  # the one object on stdout
+    assert report["files"] == [{"path": str(out), "bytes": out.stat().st_size}]
+    data = np.load(out)
+    assert report["nodes"] == data["node_world"].shape[0] == 20 and report["meshes"] == 1
+    assert report["vertices"] == data["mesh_0_positions"].shape[0]
+    assert report["triangles"] == data["mesh_0_triangles"].shape[0]
+    assert sorted(data.files) == report["arrays"] and report["animation"] == "walk" and report["time_s"] == 0.5
+    assert set(report["seconds"]) == {"load", "evaluate", "write", "total"}

@@ -92,3 +92,34 @@ def test_convert_makes_a_missing_output_folder(tmp_path: Path, source: Path, cap
     assert capsys.readouterr().out.startswith(f"wrote {out}: ")
     assert sorted(p.name for p in out.parent.iterdir()) == written
     assert animkit.load(out).meshes[0].num_vertices == 16
+
+
+def test_convert_json_lists_every_file_with_its_size_and_the_losses(tmp_path: Path, source: Path,
+                                                                    capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    out = tmp_path / "out.gltf"
+    assert main(["convert", str(source), str(out), "--max-influences", "4", "--progress", "--json"]) == 0
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)  # the one object: nothing else on stdout, no progress bar there
+    assert [Path(f["path"]).name for f in report["files"]] == ["out.gltf", "out.bin"]
+    assert [f["bytes"] for f in report["files"]] == [(tmp_path / n).stat().st_size for n in ("out.gltf", "out.bin")]
+    scene = animkit.load(source)
+    assert (report["nodes"], report["meshes"], report["skins"], report["joints"]) == (
+        len(scene.nodes), 1, 1, scene.skins[0].num_joints)
+    assert report["vertices"] == 16 and report["triangles"] == scene.meshes[0].num_triangles
+    assert report["lost"] == ["mesh 0 ('strip'): 16 vertices had more than 4 joint influences; kept the strongest 4 "
+                              "and renormalised"]
+    assert set(report["seconds"]) == {"load", "write", "total"} and report["seconds"]["total"] > 0
+
+
+def test_convert_json_to_md2(tmp_path: Path, source: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    out = tmp_path / "strip.md2"
+    assert main(["convert", str(source), str(out), "--fps", "10", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    assert report["files"] == [{"path": str(out), "bytes": out.stat().st_size}]
+    back = animkit.load(out)
+    assert report["vertices"] == back.meshes[0].num_vertices and report["frames"] == back.meshes[0].num_morph_targets
+    assert sum(c["frames"] for c in report["clips"]) == report["frames"] and report["fps"] == 10

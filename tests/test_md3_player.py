@@ -312,3 +312,61 @@ def test_cli_sample_legs_torso_and_info(tmp_path, capsys):
     assert {"player", "clips", "surfaces", "memory"} <= set(info["details"])
     md2 = str(corpus_dir() / "assimp" / "MD2" / "faerie.md2")
     assert cli.main(["sample", md2, "--animation", "run", "--time", "0.25", "-o", str(out), "--force"]) == 0
+
+
+# -- --skin and --weapon on the command line (issue 14) -------------------------------------------------------
+
+
+def test_cli_skin_and_weapon_in_info(capsys):
+    folder = str(_players() / "major")
+    assert cli.main(["info", folder, "--skin", "red", "--weapon", str(_shotgun()), "--json"]) == 0
+    info = json.loads(capsys.readouterr().out)
+    assert info["details"]["player"]["skin"] == "red" and info["details"]["player"]["weapon"] == str(_shotgun())
+    assert "w_shotgun" in [m["name"] for m in info["meshes"]]
+    assert {m["textures"]["diffuse"] for m in info["materials"] if m["name"].startswith("lower:")} == {
+        "models/players/major/lowerred.tga"}
+    assert cli.main(["info", folder, "--skin", "blue"]) == 0
+    text = capsys.readouterr().out
+    assert "│ skin            │ blue" in text and "│ weapon          │ -" in text
+
+
+@pytest.mark.parametrize(("argv", "message"), [
+    (["info", "{md2}", "--skin", "red"],
+     "{md2}: --skin is for Quake 3 player folders (lower/upper/head.md3 + animation.cfg); this is an .md2 file"),
+    (["convert", "{md2}", "{t}/f.glb", "--skin", "red", "--weapon", "{gun}"],
+     "{md2}: --skin and --weapon are for Quake 3 player folders (lower/upper/head.md3 + animation.cfg); "
+     "this is an .md2 file"),
+    (["sample", "{gun}", "--time", "0", "-o", "{t}/s.npz", "--weapon", "{gun}"], "this is an .md3 file"),
+    (["render", "--demo", "-o", "{t}/d.png", "--skin", "red"],
+     "--skin: for Quake 3 player folders; the demo character is not one"),
+    (["view", "--demo", "--weapon", "{gun}"], "--weapon: for Quake 3 player folders; the demo character is not one"),
+    (["info", "{major}", "--skin", "green"], "{major}: no skin 'green' (the folder has: blue, default, leth, red)"),
+    (["render", "{major}", "-o", "{t}/m.png", "--weapon", "{t}/none.md3"], "--weapon {t}/none.md3: no such file"),
+    (["info", "{players}", "--skin", "red"], "this is a folder without lower/upper/head.md3"),
+])
+def test_cli_player_options_refused_elsewhere_in_one_line(tmp_path, capsys, argv, message):
+    names = {"md2": corpus_dir() / "assimp" / "MD2" / "faerie.md2", "gun": _shotgun(), "major": _players() / "major",
+             "players": _players(), "t": tmp_path}
+    assert cli.main([a.format(**names) for a in argv]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and err.startswith(f"animkit {argv[0]}: error: ") and message.format(**names) in err, err
+    assert not list(tmp_path.iterdir())
+
+
+def test_cli_convert_and_render_take_the_skin(gl, tmp_path, capsys):
+    from PIL import Image
+
+    folder = str(_players() / "major")
+    out = tmp_path / "red" / "major.gltf"
+    assert cli.main(["convert", folder, str(out), "--skin", "red", "--json"]) == 0
+    files = {Path(f["path"]).name for f in json.loads(capsys.readouterr().out)["files"]}
+    assert {"lowerred.png", "torsored.png"} <= files and "lower.png" not in files
+    pictures = {}
+    for skin in ("default", "red"):
+        shot = tmp_path / f"{skin}.png"
+        assert cli.main(["render", folder, "--skin", skin, "-o", str(shot), "--size", "96x96", "--quiet"]) == 0
+        pictures[skin] = np.asarray(Image.open(shot)).astype(int)
+    figure = np.abs(pictures["red"] - pictures["default"]).max(-1) > 24
+    assert figure.mean() > 0.03  # the same figure, other colours
+    red = pictures["red"][figure]
+    assert np.mean(red[:, 0] > red[:, 2] + 20) > 0.5  # mostly red where they differ
