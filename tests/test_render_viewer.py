@@ -149,3 +149,23 @@ def test_view_player_with_an_empty_surface_shows_its_other_surfaces(display: str
     picture = im[60:190]  # below the status text, above the help text
     grey = (np.abs(picture - picture.mean(-1, keepdims=True)).max(-1) < 6) & (picture.min(-1) > 90)
     assert grey.mean() > 0.1  # the lit quads: about 0.3 of it (the floor alone, 0.01; the background is blue-grey)
+
+
+def test_view_camera_and_background_options(display: str, tmp_path: Path) -> None:
+    """--background paints the window, --yaw turns the opening orbit (the demo from its side: a narrower figure)."""
+    from PIL import Image
+
+    shots = {}
+    for yaw in ("0", "90"):
+        shot = tmp_path / f"view{yaw}.png"
+        result = run(display, ["-m", "animkit", "view", "--demo", "--frames", "3", "--screenshot", str(shot), "--size",
+                               "320x240", "--background", "#ffffff", "--yaw", yaw, "--pitch", "5", "--no-shadow"],
+                     tmp_path)
+        if result.returncode != 0 and "no usable OpenGL" in result.stderr:
+            pytest.skip(result.stderr.strip())
+        assert result.returncode == 0, result.stderr
+        shots[yaw] = np.asarray(Image.open(shot)).astype(int)
+    for im in shots.values():
+        assert (im[0, -1] == 255).all() and (im[60, -1] == 255).all()  # the top-right corner: no text there
+    widths = {yaw: np.ptp(np.flatnonzero((np.abs(im[60:150] - 255).max(-1) > 12).any(axis=0))) for yaw, im in shots.items()}
+    assert widths["90"] < 0.8 * widths["0"]  # arms out to the sides from the front; from the side, not
