@@ -32,12 +32,13 @@ def _model(tmp_path: Path) -> Path:
 # command, where the failure is injected, argv after the command ({m}: the model, {t}: tmp_path), what is named
 COMMANDS = [
     ("info", "animkit.info.describe", ["{m}"], "{m}"),
-    ("sample", "animkit.anim.evaluate.evaluate", ["{m}", "--time", "0", "-o", "{t}/pose.npz"], "{m}"),
+    ("sample", "animkit.anim.evaluate.evaluate", ["{m}", "--time", "0", "-o", "{t}/pose.npz", "--json"], "{m}"),
     ("demo", "animkit.demo.run.build_character", ["--out", "{t}/demo", "--no-video", "--json"], "the demo character"),
     ("compare", "animkit.compare.compare_scene", ["{m}", "--repeats", "1"], "{m}"),
-    ("convert", "animkit.io.gltf.writer.write_gltf", ["{m}", "{t}/m.glb"], "{m}"),
-    ("render", "animkit.render.video.check_output", ["{m}", "-o", "{t}/m.png", "--quiet"], "{m}"),
-    ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1"], "{m}"),
+    ("convert", "animkit.io.gltf.writer.write_gltf", ["{m}", "{t}/m.glb", "--json"], "{m}"),
+    ("render", "animkit.render.video.check_output", ["{m}", "-o", "{t}/m.png", "--json", "--yaw", "30",
+                                                     "--background", "transparent"], "{m}"),
+    ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1", "--yaw", "30", "--background", "white"], "{m}"),
     ("formats", "animkit.io.registry.describe_formats", [], "no model"),
     ("retarget", "animkit.ops.retarget.retarget", ["{m}", "--demo", "{t}/r.glb"], "{m}"),
     ("reduce", "animkit.ops.frames.compress_scene", ["{m}", "{t}/r.glb"], "{m}"),
@@ -57,7 +58,8 @@ def test_unexpected_failure_is_one_line_with_status_1(tmp_path: Path, capsys: py
     module, name = target.rsplit(".", 1)
     monkeypatch.setattr(importlib.import_module(module), name, _fail)  # animkit.anim.evaluate is also a function
     assert main([command, *args]) == 1
-    err = capsys.readouterr().err
+    out, err = capsys.readouterr()
+    assert out == ""  # with --json too: no half report on stdout
     lines = err.strip().splitlines()
     assert len(lines) == 1, err
     assert lines[0].startswith(f"animkit {command}: unexpected error on {named.format(m=model)}: {INJECTED} (at animkit/")

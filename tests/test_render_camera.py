@@ -16,7 +16,7 @@ import pytest
 import animkit
 from animkit.cli import main
 from animkit.render.renderer import BACKGROUND, unpremultiply
-from animkit.render.shadow import STRENGTH, gaussian_rows, shadow_box, top_view
+from animkit.render.shadow import STRENGTH, blur, gaussian_taps, shadow_box, top_view
 
 BG = np.round(np.asarray(BACKGROUND) * 255).astype(int)
 MAGENTA = np.array([255, 0, 255])
@@ -196,9 +196,13 @@ def test_shadow_square_and_top_view_by_hand() -> None:
     m = top_view((x0, z0, size, floor_y, height))
     for world, clip in (((-1.5, 9.0, -1.5), (-1, -1)), ((1.5, -3.0, 1.5), (1, 1)), ((0.0, 1.0, 0.75), (0, 0.5))):
         np.testing.assert_allclose((m @ [*world, 1.0])[[0, 1, 3]], [*clip, 1.0], atol=1e-12)
-    k = gaussian_rows(16, 2.0)
-    np.testing.assert_allclose(k.sum(axis=1), 1.0)
-    assert k[8, 8] > k[8, 10] > k[8, 12] and k[8, 6] == pytest.approx(k[8, 10])
+    taps = gaussian_taps(2.0)
+    assert taps.size == 13 and taps.sum() == pytest.approx(1.0) and taps[4] == pytest.approx(taps[8])
+    dot = np.zeros((32, 32), np.float32)
+    dot[10, 20] = 1.0
+    soft = blur(dot, taps)  # a point spreads into the outer product of the taps, centred on it
+    np.testing.assert_allclose(soft[4:17, 14:27], np.outer(taps, taps), atol=1e-7)
+    assert soft.sum() == pytest.approx(1.0) and soft[:3].max() == 0.0
 
 
 def test_unpremultiply_by_hand() -> None:

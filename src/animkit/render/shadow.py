@@ -6,7 +6,8 @@ over the floor under the clip's bounds).  Each fragment writes how close it is t
 the floor (1 on the floor, falling to 0 at ``CONTACT_HEIGHT`` of the model's height,
 with a faint tail up to ``AMBIENT_HEIGHT``) and the mask keeps the maximum, so a foot
 on the floor marks a dark spot and a body above it a faint one.  The mask is
-blurred on the CPU (a separable Gaussian, two small matrix products) and the floor
+blurred on the CPU (a separable Gaussian: one shifted add per tap and axis, not a
+matrix product, whose BLAS threads fight the software rasteriser's) and the floor
 shader darkens by it (``STRENGTH`` at most).  The floor drawn or not, the shadow
 lies on its plane (``y`` = the bottom of the bounds).
 """
@@ -48,11 +49,25 @@ def top_view(box: tuple[float, float, float, float, float]) -> np.ndarray:
     return m
 
 
-def gaussian_rows(n: int, sigma: float) -> np.ndarray:
-    """(n, n) row-normalised Gaussian blur matrix: ``K @ mask @ K.T`` blurs both axes."""
-    i = np.arange(n, dtype=np.float64)
-    k = np.exp(-0.5 * ((i[:, None] - i[None, :]) / max(sigma, 0.5)) ** 2)
-    return k / k.sum(axis=1, keepdims=True)
+def gaussian_taps(sigma: float) -> np.ndarray:
+    """(2r + 1,) normalised Gaussian weights, r = ceil(3 sigma) pixels (sigma at least half a pixel)."""
+    sigma = max(sigma, 0.5)
+    offsets = np.arange(-int(np.ceil(3.0 * sigma)), int(np.ceil(3.0 * sigma)) + 1)
+    taps = np.exp(-0.5 * (offsets / sigma) ** 2)
+    return taps / taps.sum()
+
+
+def blur(mask: np.ndarray, taps: np.ndarray) -> np.ndarray:
+    """(n, n) ``mask`` convolved with ``taps`` along both axes, zero past the edges (the same size back)."""
+    r, n = taps.size // 2, mask.shape[0]
+    out = mask
+    for axis in (0, 1):
+        padded = np.pad(out, [(r, r) if a == axis else (0, 0) for a in (0, 1)])
+        acc = np.zeros_like(mask)
+        for k, w in enumerate(taps):  # one shifted add per tap (2r + 1 of them), not per pixel
+            acc += w * (padded[k:k + n] if axis == 0 else padded[:, k:k + n])
+        out = acc
+    return out
 
 
 class ContactShadow:
@@ -65,14 +80,14 @@ class ContactShadow:
         self.soft = ctx.texture((resolution, resolution), 1, dtype="f4")
         self.soft.repeat_x = self.soft.repeat_y = False
         self.box: tuple[float, float, float, float, float] | None = None
-        self._blur: np.ndarray | None = None
+        self._taps = gaussian_taps(1.0)
 
     def update(self, bounds: tuple[np.ndarray, np.ndarray], draw: Callable[[np.ndarray], None]) -> None:
         """Redraw the mask: ``draw(view_proj)`` draws the meshes (the mesh shader in its shadow mode)."""
         c, n = self.ctx, self.resolution
         box = shadow_box(*bounds)
         if box != self.box:
-            self.box, self._blur = box, gaussian_rows(n, BLUR * box[4] / box[2] * n)
+            self.box, self._taps = box, gaussian_taps(BLUR * box[4] / box[2] * n)
         previous = c.fbo
         self.fbo.use()
         c.viewport = (0, 0, n, n)
@@ -88,8 +103,8 @@ class ContactShadow:
             c.enable(c.DEPTH_TEST)
             if previous is not None:
                 previous.use()
-        raw = np.frombuffer(self.fbo.read(components=1, alignment=1), np.uint8).reshape(n, n) / 255.0
-        soft = self._blur @ raw @ self._blur.T
+        raw = np.frombuffer(self.fbo.read(components=1, alignment=1), np.uint8).reshape(n, n).astype(np.float32) / 255
+        soft = blur(raw, self._taps)
         soft[[0, -1], :] = soft[:, [0, -1]] = 0.0  # clamped sampling past the square reads 0
         self.soft.write(soft.astype(np.float32).tobytes())
 
