@@ -50,7 +50,8 @@ def display() -> Iterator[str]:
 
 
 def run(display: str, args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
-    env = dict(os.environ, DISPLAY=display)
+    src = str(Path(__file__).resolve().parent.parent / "src")  # this checkout's animkit, not an installed one
+    env = dict(os.environ, DISPLAY=display, PYTHONPATH=os.pathsep.join(filter(None, [src, os.environ.get("PYTHONPATH")])))
     return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT)
 
 
