@@ -15,8 +15,9 @@ import pytest
 
 import animkit
 from animkit.cli import main
-from animkit.render.renderer import BACKGROUND, unpremultiply
+from animkit.render.renderer import BACKGROUND
 from animkit.render.shadow import STRENGTH, blur, gaussian_taps, shadow_box, top_view
+from animkit.render.target import unpremultiply
 
 BG = np.round(np.asarray(BACKGROUND) * 255).astype(int)
 MAGENTA = np.array([255, 0, 255])
