@@ -123,3 +123,25 @@ def test_convert_json_to_md2(tmp_path: Path, source: Path, capsys: pytest.Captur
     back = animkit.load(out)
     assert report["vertices"] == back.meshes[0].num_vertices and report["frames"] == back.meshes[0].num_morph_targets
     assert sum(c["frames"] for c in report["clips"]) == report["frames"] and report["fps"] == 10
+
+
+def test_convert_json_to_md2_lists_what_the_bake_lost(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from test_cli import FRAMES_X
+
+    long_name = "skins/" + "x" * 70 + ".tga"
+    material = ("  MeshMaterialList { 1; 1; 0;;\n   Material M { 1;1;1;1;; 1; 0;0;0;; 0;0;0;; "
+                f'TextureFilename {{ "{long_name}"; }} }}\n  }}\n')
+    source = tmp_path / "tri.x"
+    source.write_text(FRAMES_X.replace("0,1,2;; }", "0,1,2;;\n" + material + " }"))
+    out = tmp_path / "tri.md2"
+    assert main(["convert", str(source), str(out), "--json"]) == 0
+    captured = capsys.readouterr()
+    report = json.loads(captured.out)
+    assert len(report["lost"]) == 2 and "no AnimTicksPerSecond; using 4800" in report["lost"][0]  # the loader's
+    assert report["lost"][1] == f"skin name {long_name!r} is longer than MD2's 63 characters; written without a skin"
+    assert captured.err == ""  # in the report, not also as warning lines
+    assert main(["convert", str(source), str(out), "--force"]) == 0  # without --json: warning lines
+    err = capsys.readouterr().err.splitlines()
+    assert len(err) == 2 and all(line.startswith("animkit convert: warning: ") for line in err)

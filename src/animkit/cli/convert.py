@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import argparse
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -47,9 +49,6 @@ def _input_bytes(path: Path) -> int:
 @arguments(_convert_args)
 def cmd_convert(args: argparse.Namespace) -> int:
     import time
-    import warnings
-
-    from animkit.errors import LossyConversionWarning
 
     src, out = Path(args.input), Path(args.output)
     if out.suffix.lower() in (".md2", ".md3"):
@@ -62,13 +61,8 @@ def cmd_convert(args: argparse.Namespace) -> int:
         raise UsageError(f"{src}: no such file or folder")
     show = args.progress if args.progress is not None else _input_bytes(src) >= CONVERT_PROGRESS_BYTES
     start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", LossyConversionWarning)
+    with collect_losses() as lost:
         report, scene, loaded = _run_convert(src, out, args, show and not args.json)
-    for w in caught:  # the other warnings still print, one line each
-        if not issubclass(w.category, LossyConversionWarning):
-            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
-    lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
     lost += [line for line in report.lost if line not in lost]
     if args.json:
         done = time.perf_counter()
@@ -85,6 +79,27 @@ def cmd_convert(args: argparse.Namespace) -> int:
     else:
         print("everything was carried over")
     return 0
+
+
+@contextmanager
+def collect_losses(enabled: bool = True) -> Iterator[list[str]]:
+    """Yields a list that ends up holding each distinct LossyConversionWarning raised inside, in order;
+    other warnings print as usual (one ``warning:`` line each) once the block ends."""
+    import warnings
+
+    from animkit.errors import LossyConversionWarning
+
+    lines: list[str] = []
+    if not enabled:
+        yield lines
+        return
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always", LossyConversionWarning)
+        yield lines
+    for w in caught:
+        if not issubclass(w.category, LossyConversionWarning):
+            warnings.showwarning(w.message, w.category, w.filename, w.lineno)
+    lines += dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning))
 
 
 def scene_counts(scene: Any) -> dict[str, int]:
@@ -155,19 +170,20 @@ def run_quake_convert(args: argparse.Namespace) -> int:
     fps = args.fps if args.fps is not None else (15.0 if md3 else 10.0)
     if not fps > 0 or not args.scale > 0:
         raise UsageError("--fps and --scale must be positive")
-    scene = load_model(src, args)
-    loaded = time.perf_counter()
     tags = dict(_tag_option(t) for t in args.tag or [])
-    if md3:
-        from animkit.io.md3_write import save
+    if tags and not md3:
+        raise UsageError("--tag is for .md3 (MD2 has no tags)")
+    with collect_losses(enabled=args.json) as lost:  # without --json they print as warning lines
+        scene = load_model(src, args)
+        loaded = time.perf_counter()
+        if md3:
+            from animkit.io.md3_write import save
 
-        baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
-    else:
-        if tags:
-            raise UsageError("--tag is for .md3 (MD2 has no tags)")
-        from animkit.io.md2_write import save
+            baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
+        else:
+            from animkit.io.md2_write import save
 
-        baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
+            baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
     verts = sum(s.positions.shape[1] for s in baked.surfaces)
     tris = sum(s.triangles.shape[0] for s in baked.surfaces)
     if args.json:
@@ -176,7 +192,7 @@ def run_quake_convert(args: argparse.Namespace) -> int:
                     "fps": fps, "vertices": verts, "triangles": tris, "surfaces": len(baked.surfaces) if md3 else 1,
                     "tags": list(baked.tags) if md3 else [],
                     "clips": [{"name": name, "frames": count} for name, _, count in baked.clips],
-                    "lost": [], "seconds": {"load": round(loaded - start, 4), "write": round(done - loaded, 4),
+                    "lost": lost, "seconds": {"load": round(loaded - start, 4), "write": round(done - loaded, 4),
                                             "total": round(done - start, 4)}})
         return 0
     clips = ", ".join(f"{name} ({count})" for name, _, count in baked.clips)
