@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from pathlib import Path
 from typing import Any
 
 from animkit.scene.model import Scene
@@ -49,3 +50,22 @@ def describe(scene: Scene) -> dict[str, Any]:
     if details:
         out["details"] = details
     return out
+
+
+def json_text(obj: Any) -> str:
+    """``obj`` as indented JSON (NumPy scalars and arrays, paths as plain values): ``animkit info --json``'s text."""
+    import json
+
+    return json.dumps(obj, indent=2, default=json_default)
+
+
+def json_default(obj: Any) -> Any:
+    import numpy as np
+
+    if isinstance(obj, np.generic):
+        return obj.item()
+    if isinstance(obj, np.ndarray):
+        return obj.tolist()
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")

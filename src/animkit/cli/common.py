@@ -145,18 +145,12 @@ def add_json(p: argparse.ArgumentParser) -> None:
 
 def print_json(obj: Any) -> None:
     """``obj`` as indented JSON on stdout (NumPy scalars and arrays, paths as plain values)."""
-    import json
+    from animkit.info import json_text
 
-    print(json.dumps(obj, indent=2, default=json_default))
+    print(json_text(obj))
 
 
 def json_default(obj: Any) -> Any:
-    import numpy as np
+    from animkit.info import json_default as default
 
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"not JSON serialisable: {type(obj).__name__}")
+    return default(obj)

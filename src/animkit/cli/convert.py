@@ -35,9 +35,6 @@ def _input_bytes(path: Path) -> int:
 @arguments(_convert_args)
 def cmd_convert(args: argparse.Namespace) -> int:
     import time
-    import warnings
-
-    from animkit.errors import LossyConversionWarning
 
     src, out = Path(args.input), Path(args.output)
     if out.suffix.lower() in (".md2", ".md3"):
@@ -50,11 +47,7 @@ def cmd_convert(args: argparse.Namespace) -> int:
         raise UsageError(f"{src}: no such file or folder")
     show = args.progress if args.progress is not None else _input_bytes(src) >= CONVERT_PROGRESS_BYTES
     start = time.perf_counter()
-    with warnings.catch_warnings(record=True) as caught:
-        warnings.simplefilter("always", LossyConversionWarning)
-        report = _run_convert(src, out, args, show)
-    lost = list(dict.fromkeys(str(w.message) for w in caught if issubclass(w.category, LossyConversionWarning)))
-    lost += [line for line in report.lost if line not in lost]
+    report, lost = _run_convert(src, out, args, show)
     scene_note = f"{report.bytes:,} bytes in {time.perf_counter() - start:.2f} s"
     print(f"wrote {out}: {scene_note}")
     if lost:
@@ -66,28 +59,25 @@ def cmd_convert(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - ExportReport
-    from animkit.errors import UnsupportedFeatureError
-    from animkit.io.gltf.writer import write_gltf
+def _run_convert(src: Path, out: Path, args: argparse.Namespace, show: bool):  # noqa: ANN202 - (ExportReport, lost)
+    from animkit.io.convert import convert_to_gltf
 
-    max_influences = args.max_influences
+    options = {"load": lambda path: load_model(path, args), "max_influences": args.max_influences, "force": args.force}
     if not show:
-        return write_gltf(load_model(src, args), out, max_influences=max_influences, source=src, overwrite=args.force)
+        done = convert_to_gltf(src, out, **options)
+        return done.report, done.lost
     from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
     columns = (TextColumn("{task.description:<12}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
                TimeElapsedColumn())
     with Progress(*columns, transient=True) as bar:
         task = bar.add_task("reading", total=1)
-        scene = load_model(src, args)
-        if scene is None:
-            raise UnsupportedFeatureError(f"{src}: nothing to convert")
-        bar.update(task, completed=1)
 
         def progress(stage: str, done: int, total: int) -> None:
             bar.update(task, description=stage, completed=done, total=max(total, 1))
 
-        return write_gltf(scene, out, max_influences=max_influences, source=src, progress=progress, overwrite=args.force)
+        done = convert_to_gltf(src, out, progress=progress, loaded=lambda _scene: bar.update(task, completed=1), **options)
+        return done.report, done.lost
 
 
 # -- to .md2 / .md3 ------------------------------------------------------------------------------
@@ -104,29 +94,17 @@ def quake_arguments(p: argparse.ArgumentParser) -> None:
 
 def run_quake_convert(args: argparse.Namespace) -> int:
     """``animkit convert IN out.md2|out.md3``: bake every clip and write the Quake file atomically."""
-    import animkit
     from animkit.io.atomic import check_target
+    from animkit.io.convert import convert_to_quake, quake_fps
 
     src, out = Path(args.input), Path(args.output)
     check_target(out, args.force)
     if not src.exists():
         raise UsageError(f"{src}: no such file or folder")
     md3 = out.suffix.lower() == ".md3"
-    fps = args.fps if args.fps is not None else (15.0 if md3 else 10.0)
-    if not fps > 0 or not args.scale > 0:
-        raise UsageError("--fps and --scale must be positive")
-    scene = animkit.load(src)
+    fps = quake_fps(out, args.fps)
     tags = dict(_tag_option(t) for t in args.tag or [])
-    if md3:
-        from animkit.io.md3_write import save
-
-        baked = save(scene, out, fps, args.animation, args.scale, tags, force=args.force)
-    else:
-        if tags:
-            raise UsageError("--tag is for .md3 (MD2 has no tags)")
-        from animkit.io.md2_write import save
-
-        baked = save(scene, out, fps, args.animation, args.scale, force=args.force)
+    baked = convert_to_quake(src, out, fps=fps, animations=args.animation, scale=args.scale, tags=tags, force=args.force)
     verts = sum(s.positions.shape[1] for s in baked.surfaces)
     tris = sum(s.triangles.shape[0] for s in baked.surfaces)
     clips = ", ".join(f"{name} ({count})" for name, _, count in baked.clips)

@@ -25,38 +25,18 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
 @command("sample", "evaluate a model at one time and write positions and matrices to .npz")
 @arguments(_sample_args)
 def cmd_sample(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from animkit.anim.evaluate import Frame, evaluate
+    from animkit.sample import count_meshes, pose_arrays, write_npz
 
     out = Path(args.out)
     if out.exists() and not args.force:
         raise UsageError(f"{out} exists; pass --force to overwrite it")
     scene = open_scene(args)
     anim = pick_animation(scene, args)
-    if args.terrain:  # the walk loops on across the hills: any time is inside it
-        from animkit.demo.terrain import sample_terrain
-
-        planted, meshes, terrain = sample_terrain(scene, anim, args.time)
-        frame = Frame(args.time, planted.world[0], meshes)
-    else:
+    if not args.terrain:
         clip_warning(anim, args.time)
-        frame = evaluate(scene, anim, args.time)
-    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
-              "time": np.float64(args.time)}
-    if args.terrain:
-        arrays.update(terrain_heights=terrain.heights, terrain_extent=np.array(terrain.extent))
-    for i, mf in enumerate(frame.meshes):
-        arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
-        arrays[f"mesh_{i}_positions"] = mf.positions
-        arrays[f"mesh_{i}_triangles"] = scene.meshes[mf.mesh].indices
-        if mf.normals is not None:
-            arrays[f"mesh_{i}_normals"] = mf.normals
-    from animkit.io.atomic import atomic_file
-
-    with atomic_file(out, overwrite=args.force) as tmp, open(tmp, "wb") as fh:  # np.savez would add .npz to a name
-        np.savez(fh, **arrays)
+    arrays = pose_arrays(scene, anim, args.time, terrain=args.terrain)
+    write_npz(out, arrays, force=args.force)
     kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
-    print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
-          f"{plural(frame.node_world.shape[0], 'node')} at t={args.time:g} s")
+    print(f"wrote {out}{kind}: {plural(count_meshes(arrays), 'mesh', 'meshes')}, "
+          f"{plural(arrays['node_world'].shape[0], 'node')} at t={args.time:g} s")
     return 0
