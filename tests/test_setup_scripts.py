@@ -126,6 +126,6 @@ def test_install_test_deps_adds_the_test_packages_and_extras(tmp_path):
     log = run_script(root, env, "tools/install-test-deps.sh")
     apt = next(line for line in log if line.startswith("apt-get install")).split()[4:]
     assert apt == ["python3-venv", "python3-dev", "libegl1", "libegl-mesa0", "libgl1-mesa-dri", "libgl1", "libgles2",
-                   "xvfb", "xauth", "assimp-utils", "nodejs", "npm"]
+                   "xvfb", "xauth", "assimp-utils", "chromium", "chromium-driver", "nodejs", "npm"]
     assert 'venv -m pip install -q --disable-pip-version-check -e .[all,test]' in log
     assert log[-1].startswith("npm ci --prefix tests/js")

@@ -4,7 +4,7 @@ Errors are one clear line on stderr with exit status 2.  Every command that
 reports something prints a readable table, or one JSON object with ``--json``.
 
 One module per command (``info``, ``sample``, ``demo``, ``convert``, ``render``
-for render and view, ``compare``, ``formats``, ``retarget``, ``reduce``) registers
+for render and view, ``compare``, ``formats``, ``retarget``, ``reduce``, ``batch``) registers
 itself in ``common.COMMANDS``; ``tables``, ``messages`` and ``progress`` are how
 every command prints.  The library below (``render/``, ``demo/``, ``io/``...)
 prints nothing: it returns reports, and takes progress callbacks.
@@ -16,7 +16,7 @@ import argparse
 import sys
 from collections.abc import Sequence
 
-from animkit.cli import compare, convert, demo, formats, info, reduce, render, retarget, sample  # noqa: F401 - register
+from animkit.cli import batch, compare, convert, demo, formats, info, reduce, render, retarget, sample  # noqa: F401 - register
 from animkit.cli.common import COMMANDS, OneLineParser
 from animkit.cli.messages import show_warning, unexpected
 from animkit.errors import AnimkitError

@@ -75,3 +75,49 @@ def _bar(what: str, total: int, out: TextIO) -> Iterator[tuple[Any, Any]]:
                    console=Console(file=out), transient=True)
     with bar:
         yield bar, bar.add_task(what, total=total)
+
+
+@contextmanager
+def throughput(what: str, total: int, total_bytes: int, enabled: bool = True,
+               stream: TextIO | None = None) -> Iterator[Callable[[int], None]]:
+    """Yields ``advance(nbytes)``: one call per item of ``total`` (``total_bytes`` in all), showing
+    files and bytes per second and the time left; a pipe gets a line at every 10 %."""
+    out = stream or sys.stderr
+    if not enabled or total < 1:
+        yield lambda _nbytes: None
+        return
+    started = time.perf_counter()
+    done = [0, 0]
+
+    def rates() -> str:
+        elapsed = max(time.perf_counter() - started, 1e-9)
+        files, nbytes = done[0] / elapsed, done[1] / elapsed
+        left = (total - done[0]) / files if files > 0 else float("inf")
+        eta = f"{left:.0f} s left" if left != float("inf") else "time left unknown"
+        return f"{files:.1f} files/s, {nbytes / 1e6:.2f} MB/s, {eta}"
+
+    if _terminal(out):
+        from rich.console import Console
+        from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn
+
+        bar = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(), TextColumn("{task.fields[rates]}"),
+                       TimeElapsedColumn(), console=Console(file=out), transient=True)
+        with bar:
+            task = bar.add_task(what, total=total, rates="")
+
+            def advance_bar(nbytes: int) -> None:
+                done[0] += 1
+                done[1] += nbytes
+                bar.update(task, advance=1, rates=rates())
+
+            yield advance_bar
+        return
+    marks = {max(1, (total * k) // 10) for k in range(1, 11)}
+
+    def advance(nbytes: int) -> None:
+        done[0] += 1
+        done[1] += nbytes
+        if done[0] in marks:
+            print(f"{what}: {done[0]}/{total} ({rates()})", file=out, flush=True)
+
+    yield advance

@@ -1,0 +1,128 @@
+"""One model's work on a Dask worker: ``run_job(job) -> row``.
+
+A job is a plain dict (the item, the operation, its options, the outputs and whether they
+may be replaced); the row that comes back is what the manifest stores.  Every failure is a
+row, never an exception: a ``FormatError`` keeps its message (an archive member's names the
+member, not the temporary folder it was extracted to), and anything unexpected is a row too,
+with the exception's type.  The work itself is the library functions the single-file
+commands call (``animkit.io.convert``, ``animkit.sample``, ``animkit.info``), so a file gives
+the same bytes alone and in a batch.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from animkit.batch.discover import Item, extract, source_hash
+
+OPERATIONS = ("convert", "info", "sample")
+
+
+def outputs_for(item: Item, op: str, options: dict[str, Any]) -> list[str]:
+    """The files (relative to OUT) that ``op`` writes for ``item``: the source's path with the output's suffix added."""
+    if op == "convert":
+        return [f"{item.rel}.{options['to']}"]
+    if op == "sample":
+        return [f"{item.rel}@{t:g}s.npz" for t in options["times"]]
+    return [f"{item.rel}.json"] if options.get("write") else []
+
+
+def run_job(job: dict[str, Any]) -> dict[str, Any]:
+    """Do ``job`` (see the module's docstring); returns its manifest row (status "done" or "failed")."""
+    import warnings
+
+    item = Item(**{**job["item"], "files": tuple(job["item"]["files"])})
+    started = time.time()
+    clock = time.perf_counter()
+    row: dict[str, Any] = {"source": item.rel, "status": "failed", "worker": f"{os.uname().nodename}:{os.getpid()}",
+                           "started_at": started}
+    scratch = None
+    try:
+        row["sha256"] = source_hash(item)
+        if item.kind in ("member", "member-folder"):
+            scratch = tempfile.mkdtemp(prefix="animkit-batch.")
+            path = extract(item, scratch)
+        else:
+            path = Path(item.path)
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            result = _OPERATIONS[job["op"]](path, job, item)
+        row.update(result)
+        row["warnings"] = list(dict.fromkeys([*result.get("warnings", []), *(str(w.message) for w in caught)]))
+        row["status"] = "done"
+    except Exception as exc:  # noqa: BLE001 - every failure is data: the row says what and why
+        from animkit.errors import AnimkitError
+
+        expected = isinstance(exc, AnimkitError | OSError | ValueError | KeyError)
+        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
+        if scratch is not None:
+            message = str(message).replace(str(Path(scratch).resolve()) + os.sep, Path(item.path).name + "/")
+        row["error"] = " ".join(str(message).split()) or type(exc).__name__
+        row["reason"] = type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
+    finally:
+        if scratch is not None:
+            shutil.rmtree(scratch, ignore_errors=True)
+    row["seconds"] = time.perf_counter() - clock
+    return row
+
+
+def _load(path: Path, options: dict[str, Any]):  # noqa: ANN202 - Scene
+    """``animkit.load`` with the loader options this file's format takes (the others are for other formats)."""
+    import animkit
+    from animkit.io.registry import detect
+
+    fmt = detect(path)
+    return animkit.load(path, **{k: v for k, v in options.items() if k in fmt.options})
+
+
+def _convert(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
+    from animkit.io.convert import convert_to_gltf, convert_to_quake
+
+    opts, force = job["options"], job["force"]
+    out = Path(job["out"]) / job["outputs"][0]
+    load_options = opts.get("load", {})
+    if opts["to"] in ("glb", "gltf"):
+        done = convert_to_gltf(path, out, load=lambda p: _load(p, load_options), max_influences=opts.get("max_influences"),
+                               force=force)
+        return {"bytes_out": done.report.bytes, "warnings": done.lost}
+    baked = convert_to_quake(path, out, load=lambda p: _load(p, load_options), fps=opts.get("fps"),
+                             animations=opts.get("animations"), scale=opts.get("scale", 1.0), force=force)
+    return {"bytes_out": out.stat().st_size, "frames": baked.num_frames}
+
+
+def _sample(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
+    from animkit.sample import pose_arrays, write_npz
+
+    opts = job["options"]
+    scene = _load(path, opts.get("load", {}))
+    animation = scene.animation(opts.get("animation"))
+    written = 0
+    for t, rel in zip(opts["times"], job["outputs"], strict=True):
+        out = write_npz(Path(job["out"]) / rel, pose_arrays(scene, animation, t), force=job["force"])
+        written += out.stat().st_size
+    return {"bytes_out": written, "animation": None if animation is None else animation.name}
+
+
+def _info(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
+    from animkit.info import describe, json_text
+
+    info = describe(_load(path, job["options"].get("load", {})))
+    summary = {"format": info["format"], "nodes": info["num_nodes"], "meshes": len(info["meshes"]),
+               "vertices": sum(m["num_vertices"] for m in info["meshes"]),
+               "triangles": sum(m["num_triangles"] for m in info["meshes"]),
+               "joints": sum(s["num_joints"] for s in info["skins"]), "animations": len(info["animations"]),
+               "duration_s": max((a["duration_s"] for a in info["animations"]), default=0.0)}
+    if job["outputs"]:
+        from animkit.io.atomic import atomic_bytes
+
+        text = json_text(info) + "\n"  # what `animkit info FILE --json` prints
+        atomic_bytes(Path(job["out"]) / job["outputs"][0], text.encode(), force=job["force"])
+    return {"info": summary}
+
+
+_OPERATIONS = {"convert": _convert, "sample": _sample, "info": _info}
