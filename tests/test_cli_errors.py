@@ -41,14 +41,20 @@ COMMANDS = [
     ("formats", "animkit.io.registry.describe_formats", [], "no model"),
     ("retarget", "animkit.ops.retarget.retarget", ["{m}", "--demo", "{t}/r.glb"], "{m}"),
     ("reduce", "animkit.ops.frames.compress_scene", ["{m}", "{t}/r.glb"], "{m}"),
+    ("batch", "animkit.batch.engine.discover", ["convert", "{m}", "{t}/b", "--to", "glb", "--in-process"], "{m}"),
+    ("batch", "animkit.batch.engine.discover", ["info", "{m}", "--in-process"], "{m}"),
+    ("batch", "animkit.batch.engine.discover", ["sample", "{m}", "{t}/b", "--times", "0", "--in-process"], "{m}"),
+    ("batch", "animkit.batch.report.write_report", ["report", "{m}"], "{m}"),
 ]
+IDS = [f"batch {c[2][0]}" if c[0] == "batch" else c[0] for c in COMMANDS]  # batch ACTION
 
 
 def test_every_command_is_covered() -> None:
-    assert sorted(animkit.cli.COMMANDS) == sorted(c[0] for c in COMMANDS)
+    assert sorted(animkit.cli.COMMANDS) == sorted({c[0] for c in COMMANDS})
+    assert sorted(i.removeprefix("batch ") for i in IDS if i.startswith("batch ")) == ["convert", "info", "report", "sample"]
 
 
-@pytest.mark.parametrize(("command", "target", "argv", "named"), COMMANDS, ids=[c[0] for c in COMMANDS])
+@pytest.mark.parametrize(("command", "target", "argv", "named"), COMMANDS, ids=IDS)
 def test_unexpected_failure_is_one_line_with_status_1(tmp_path: Path, capsys: pytest.CaptureFixture[str],
                                                       monkeypatch: pytest.MonkeyPatch, command: str, target: str,
                                                       argv: list[str], named: str) -> None:

@@ -10,7 +10,7 @@ and maps the work over a Dask cluster; ``report`` writes the HTML page.  Dask
 
 from __future__ import annotations
 
-from animkit.batch.discover import Item, discover
+from animkit.batch.discover import Item
 from animkit.batch.engine import require_dask, run_batch
 
-__all__ = ["Item", "discover", "require_dask", "run_batch"]
+__all__ = ["Item", "require_dask", "run_batch"]

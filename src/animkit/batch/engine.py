@@ -19,6 +19,7 @@ import logging
 import os
 import re
 import time
+import uuid
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import asdict
@@ -68,7 +69,8 @@ def plan(items: list[Item], op: str, options: dict[str, Any], out: Path | None, 
     for item in items:
         outputs = outputs_for(item, op, options)
         base = {"source": item.rel, "kind": item.kind, "format": item.format, "size": item.size,
-                "mtime_ns": item.mtime_ns, "op": op, "key": key, "outputs": outputs}
+                "mtime_ns": item.mtime_ns, "op": op, "key": key, "outputs": outputs,
+                "path": item.path, "member": item.member, "files": list(item.files)}
         prev = state.get(item.rel, {})
         same_work = prev.get("key") == key and prev.get("size") == item.size
         present = out is not None and all((out / o).exists() for o in outputs)
@@ -130,7 +132,6 @@ def run_batch(src: str | os.PathLike[str], op: str, options: dict[str, Any], *, 
     is in the manifest, the summary says ``interrupted`` and KeyboardInterrupt is raised again
     after it is written (``summary`` attribute on the exception).
     """
-    require_dask()
     started = time.perf_counter()
     out_path = None if out is None else Path(out)
     items, notes = discover(src, exclude=out_path)
@@ -142,6 +143,8 @@ def run_batch(src: str | os.PathLike[str], op: str, options: dict[str, Any], *, 
             notes.append(f"removed {stale} unfinished temporary file(s) an earlier run left in {out_path}")
     state = manifest.latest() if manifest is not None else {}
     jobs, skipped, refused = plan(items, op, options, out_path, force, state)
+    if jobs and client is None:
+        require_dask()  # discovery and planning need no Dask: a run with nothing to do runs without it
     rows: list[dict[str, Any]] = [*skipped]
     for row in refused:
         _record(manifest, row, rows, on_result)
@@ -195,7 +198,7 @@ def _run_jobs(client: Any, jobs: list[dict[str, Any]], manifest: Manifest | None
 
     from animkit.batch.tasks import run_job
 
-    run = f"{time.time():.0f}-{os.getpid()}"
+    run = uuid.uuid4().hex[:12]  # keys unique per run: a key cancelled by an interrupted run is never reused
     payloads = [{k: v for k, v in j.items() if k != "base"} for j in jobs]
     keys = [f"animkit-{j['op']}-{run}-{i}" for i, j in enumerate(jobs)]
     if manifest is not None:

@@ -15,6 +15,8 @@ import os
 import shutil
 import tempfile
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -41,34 +43,48 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
     clock = time.perf_counter()
     row: dict[str, Any] = {"source": item.rel, "status": "failed", "worker": f"{os.uname().nodename}:{os.getpid()}",
                            "started_at": started}
-    scratch = None
+    scratch: list[str] = []
     try:
         row["sha256"] = source_hash(item)
-        if item.kind in ("member", "member-folder"):
-            scratch = tempfile.mkdtemp(prefix="animkit-batch.")
-            path = extract(item, scratch)
-        else:
-            path = Path(item.path)
-        with warnings.catch_warnings(record=True) as caught:
+        with materialise(item, scratch) as path, warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
             result = _OPERATIONS[job["op"]](path, job, item)
         row.update(result)
         row["warnings"] = list(dict.fromkeys([*result.get("warnings", []), *(str(w.message) for w in caught)]))
         row["status"] = "done"
     except Exception as exc:  # noqa: BLE001 - every failure is data: the row says what and why
-        from animkit.errors import AnimkitError
-
-        expected = isinstance(exc, AnimkitError | OSError | ValueError | KeyError)
-        message = exc.args[0] if isinstance(exc, KeyError) and exc.args else str(exc)
-        if scratch is not None:
-            message = str(message).replace(str(Path(scratch).resolve()) + os.sep, Path(item.path).name + "/")
-        row["error"] = " ".join(str(message).split()) or type(exc).__name__
-        row["reason"] = type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
-    finally:
-        if scratch is not None:
-            shutil.rmtree(scratch, ignore_errors=True)
+        row["error"], row["reason"] = describe_failure(exc, item, scratch)
     row["seconds"] = time.perf_counter() - clock
     return row
+
+
+@contextmanager
+def materialise(item: Item, scratch: list[str] | None = None) -> Iterator[Path]:
+    """The model's path on disk: the file or folder itself, or an archive's members extracted to a
+    temporary folder (removed afterwards; its name is appended to ``scratch``, for messages)."""
+    if item.kind not in ("member", "member-folder"):
+        yield Path(item.path)
+        return
+    folder = tempfile.mkdtemp(prefix="animkit-batch.")
+    if scratch is not None:
+        scratch.append(folder)
+    try:
+        yield extract(item, folder)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def describe_failure(exc: BaseException, item: Item, scratch: list[str]) -> tuple[str, str]:
+    """(message, reason) of a failed model: the exception's one-line message (an extracted member's
+    temporary folder replaced by the archive's name) and its type ("unexpected TYPE" for a bug)."""
+    from animkit.errors import AnimkitError
+
+    expected = isinstance(exc, AnimkitError | OSError | ValueError | KeyError)
+    message = str(exc.args[0] if isinstance(exc, KeyError) and exc.args else exc)
+    for folder in scratch:
+        message = message.replace(str(Path(folder).resolve()) + os.sep, Path(item.path).name + "/")
+        message = message.replace(folder + os.sep, Path(item.path).name + "/")
+    return " ".join(message.split()) or type(exc).__name__, type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
 
 
 def _load(path: Path, options: dict[str, Any]):  # noqa: ANN202 - Scene

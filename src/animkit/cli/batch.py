@@ -88,9 +88,8 @@ def cmd_batch(args: argparse.Namespace) -> int:
         options.update(times=list(dict.fromkeys(args.times)), animation=_animation_option(args.animation))
     else:
         options["write"] = args.out is not None
-    from animkit.batch.engine import require_dask, run_batch
+    from animkit.batch.engine import run_batch
 
-    require_dask()
     show = not (args.quiet or args.json)
     summary = _run(run_batch, src, args, options, show)
     if args.json:
@@ -159,10 +158,7 @@ def _print_summary(s: dict[str, Any]) -> None:
 def _report(args: argparse.Namespace) -> int:
     from animkit.batch.report import write_report
 
-    out = Path(args.input)
-    if not out.is_dir():
-        raise UsageError(f"{out}: no such folder")
-    report = write_report(out, thumbnails=not args.no_thumbnails, size=args.size, force=args.force,
+    report = write_report(Path(args.input), thumbnails=not args.no_thumbnails, size=args.size, force=args.force,
                           progress=not (args.quiet or args.json))
     if args.json:
         print_json(report)
