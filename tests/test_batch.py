@@ -280,13 +280,24 @@ def test_a_killed_worker_loses_nothing(dask: None, tmp_path: Path) -> None:
 
         with pytest.raises(KeyboardInterrupt):
             run_batch(src, "convert", {"to": "glb"}, out=out, client=client, on_result=kill_then_stop)
+        wait_idle(client)  # a cancelled task already running still finishes (its atomic write, same bytes)
         resumed = run_batch(src, "convert", {"to": "glb"}, out=out, client=client)
+        wait_idle(client)
     assert resumed["failed"] == 0 and resumed["skipped"] + resumed["done"] == 8, resumed["failures"]
     assert_complete(out, 8)
     for k in range(8):  # the scene is named after the file: each is compared with its own conversion
         reference = tmp_path / f"alone{k}.glb"
         assert main(["convert", str(src / f"dolphin{k}.md2"), str(reference)]) == 0
         assert (out / f"dolphin{k}.md2.glb").read_bytes() == reference.read_bytes(), k
+
+
+def wait_idle(client, timeout: float = 60.0) -> None:  # noqa: ANN001 - a dask Client
+    import time
+
+    deadline = time.monotonic() + timeout
+    while any(client.processing().values()) and time.monotonic() < deadline:
+        time.sleep(0.1)
+    assert not any(client.processing().values()), "the cluster is still busy"
 
 
 def test_batch_command_line(dask: None, src: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
@@ -316,8 +327,8 @@ def test_without_dask_the_command_says_how_to_install_it(src: Path, tmp_path: Pa
     monkeypatch.setitem(sys.modules, "dask.distributed", None)  # import fails as if not installed
     assert main(["batch", "convert", str(src), str(tmp_path / "out"), "--to", "glb"]) == 2
     err = capsys.readouterr().err.strip()
-    assert err == ("animkit batch: error: animkit batch needs Dask's distributed scheduler: "
-                   "pip install 'animkit[batch]' (dask[distributed])")
+    assert err == ("animkit batch: error: animkit batch needs the optional package 'dask.distributed': "
+                   "pip install 'animkit[batch]'")
 
 
 def test_the_batch_extra_is_installed_by_the_test_installer() -> None:
@@ -327,3 +338,18 @@ def test_the_batch_extra_is_installed_by_the_test_installer() -> None:
     assert any(d.startswith("dask[distributed]") for d in project["optional-dependencies"]["batch"])
     assert "batch" in project["optional-dependencies"]["all"][0]  # tools/install-test-deps.sh installs all,test
     assert "all,test" in (REPO / "tools/install-test-deps.sh").read_text()
+
+
+def test_scheduler_address_runs_on_an_existing_cluster(dask: None, src: Path, tmp_path: Path,
+                                                       capsys: pytest.CaptureFixture[str]) -> None:
+    from dask.distributed import LocalCluster
+
+    out = tmp_path / "out"
+    with LocalCluster(n_workers=1, threads_per_worker=1, processes=False, protocol="tcp", host="127.0.0.1",
+                      dashboard_address=None, silence_logs=50) as cluster:
+        assert cluster.scheduler_address.startswith("tcp://127.0.0.1:")
+        assert main(["batch", "info", str(src), str(out), "--scheduler", cluster.scheduler_address, "--json"]) == 0
+        summary = json.loads(capsys.readouterr().out)
+        assert summary["workers"] == 1 and summary["done"] == len(EXPECTED) - 2
+        assert len(cluster.scheduler.workers) == 1  # the cluster is left running for its owner
+    assert (out / "flag.md2.json").is_file()

@@ -40,8 +40,7 @@ def require_dask() -> None:
     try:
         import dask.distributed  # noqa: F401
     except ImportError as exc:
-        raise MissingDependencyError("animkit batch needs Dask's distributed scheduler: "
-                                     "pip install 'animkit[batch]' (dask[distributed])") from exc
+        raise MissingDependencyError("animkit batch", "batch", "dask.distributed") from exc
 
 
 def options_key(op: str, options: dict[str, Any]) -> str:

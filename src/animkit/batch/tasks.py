@@ -116,7 +116,10 @@ def _sample(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
 
     opts = job["options"]
     scene = _load(path, opts.get("load", {}))
-    animation = scene.animation(opts.get("animation"))
+    wanted = opts.get("animation")
+    if isinstance(wanted, int) and not 0 <= wanted < len(scene.animations):
+        raise KeyError(f"--animation {wanted}: the scene has {len(scene.animations)} animations")
+    animation = scene.animation(wanted)
     written = 0
     for t, rel in zip(opts["times"], job["outputs"], strict=True):
         out = write_npz(Path(job["out"]) / rel, pose_arrays(scene, animation, t), force=job["force"])
