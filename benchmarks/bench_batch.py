@@ -78,7 +78,7 @@ def batch(src: Path, out: Path, to: str, workers: int) -> dict:
 
     t0 = time.perf_counter()
     with LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
-                      silence_logs=logging.ERROR) as cluster, Client(cluster) as client:
+                      silence_logs=logging.CRITICAL) as cluster, Client(cluster) as client:
         client.wait_for_workers(workers)
         client.run(lambda: __import__("animkit.batch.tasks"))  # each worker imports animkit once: start-up, not work
         startup = time.perf_counter() - t0

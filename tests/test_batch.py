@@ -353,3 +353,18 @@ def test_scheduler_address_runs_on_an_existing_cluster(dask: None, src: Path, tm
         assert summary["workers"] == 1 and summary["done"] == len(EXPECTED) - 2
         assert len(cluster.scheduler.workers) == 1  # the cluster is left running for its owner
     assert (out / "flag.md2.json").is_file()
+
+
+def test_throughput_in_a_pipe_prints_a_line_every_tenth_with_rates_and_time_left() -> None:
+    import io
+
+    from animkit.cli.progress import throughput
+
+    stream = io.StringIO()
+    with throughput("batch convert", 20, 20 * 1_000_000, stream=stream) as advance:
+        for _ in range(20):
+            advance(1_000_000)
+    lines = stream.getvalue().splitlines()
+    assert [line.split(" (")[0] for line in lines] == [f"batch convert: {k}/20" for k in range(2, 21, 2)]
+    assert all(" files/s, " in line and " MB/s, " in line and " s left)" in line for line in lines)
+    assert lines[-1].endswith(", 0 s left)")

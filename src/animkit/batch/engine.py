@@ -98,12 +98,14 @@ def start_client(workers: int | None = None, scheduler: str | None = None, in_pr
     if scheduler:
         return Client(scheduler, timeout="30s"), None
     dashboard = "127.0.0.1:0"  # distributed serves its status routes even without bokeh: on loopback, any free port
+    # Dask's own logging stays quiet (a worker's heartbeat after the scheduler closed logs a traceback at ERROR):
+    # every model's failure is a row of the run, not a log line
     if in_process:
         cluster = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address=dashboard,
-                               silence_logs=logging.ERROR)
+                               silence_logs=logging.CRITICAL)
     else:
         cluster = LocalCluster(n_workers=workers or os.cpu_count() or 1, threads_per_worker=1, processes=True,
-                               host="127.0.0.1", dashboard_address=dashboard, silence_logs=logging.ERROR)
+                               host="127.0.0.1", dashboard_address=dashboard, silence_logs=logging.CRITICAL)
     return Client(cluster), cluster
 
 
