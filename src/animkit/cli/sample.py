@@ -42,9 +42,7 @@ def _sample_args(p: argparse.ArgumentParser) -> None:
 def cmd_sample(args: argparse.Namespace) -> int:
     import time
 
-    import numpy as np
-
-    from animkit.anim.evaluate import Frame, evaluate
+    from animkit.sample import count_meshes, pose_arrays, write_npz
 
     started = time.perf_counter()
     out = Path(args.out)
@@ -53,43 +51,27 @@ def cmd_sample(args: argparse.Namespace) -> int:
     scene = open_scene(args)
     loaded = time.perf_counter()
     anim = pick_animation(scene, args)
-    if args.terrain:  # the walk loops on across the hills: any time is inside it
-        from animkit.demo.terrain import sample_terrain
-
-        planted, meshes, terrain = sample_terrain(scene, anim, args.time)
-        frame = Frame(args.time, planted.world[0], meshes)
-    else:
+    if not args.terrain:
         clip_warning(anim, args.time)
-        frame = evaluate(scene, anim, args.time)
-    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
-              "time": np.float64(args.time)}
-    if args.terrain:
-        arrays.update(terrain_heights=terrain.heights, terrain_extent=np.array(terrain.extent))
+    loaded_anim = time.perf_counter()
+    arrays = pose_arrays(scene, anim, args.time, terrain=args.terrain)
     evaluated = time.perf_counter()
-    for i, mf in enumerate(frame.meshes):
-        arrays[f"mesh_{i}_name"] = np.array(scene.meshes[mf.mesh].name)
-        arrays[f"mesh_{i}_positions"] = mf.positions
-        arrays[f"mesh_{i}_triangles"] = scene.meshes[mf.mesh].indices
-        if mf.normals is not None:
-            arrays[f"mesh_{i}_normals"] = mf.normals
-    from animkit.io.atomic import atomic_file
-
-    with atomic_file(out, overwrite=args.force) as tmp, open(tmp, "wb") as fh:  # np.savez would add .npz to a name
-        np.savez(fh, **arrays)
+    write_npz(out, arrays, force=args.force)
     if args.json:
         done = time.perf_counter()
+        meshes = count_meshes(arrays)
         print_json({
             "command": "sample", "source": "demo character" if args.demo else args.file, "files": written([out]),
             "animation": anim.name if anim is not None else None, "time_s": args.time, "terrain": args.terrain,
-            "nodes": int(frame.node_world.shape[0]), "meshes": len(frame.meshes),
-            "vertices": sum(int(mf.positions.shape[0]) for mf in frame.meshes),
-            "triangles": sum(int(scene.meshes[mf.mesh].num_triangles) for mf in frame.meshes),
+            "nodes": int(arrays["node_world"].shape[0]), "meshes": meshes,
+            "vertices": sum(int(arrays[f"mesh_{i}_positions"].shape[0]) for i in range(meshes)),
+            "triangles": sum(int(arrays[f"mesh_{i}_triangles"].shape[0]) for i in range(meshes)),
             "arrays": sorted(arrays),
-            "seconds": {"load": round(loaded - started, 4), "evaluate": round(evaluated - loaded, 4),
+            "seconds": {"load": round(loaded - started, 4), "evaluate": round(evaluated - loaded_anim, 4),
                         "write": round(done - evaluated, 4), "total": round(done - started, 4)},
         })
         return 0
     kind = "" if out.suffix.lower() == ".npz" else " (an .npz archive)"
-    print(f"wrote {out}{kind}: {plural(len(frame.meshes), 'mesh', 'meshes')}, "
-          f"{plural(frame.node_world.shape[0], 'node')} at t={args.time:g} s")
+    print(f"wrote {out}{kind}: {plural(count_meshes(arrays), 'mesh', 'meshes')}, "
+          f"{plural(arrays['node_world'].shape[0], 'node')} at t={args.time:g} s")
     return 0
