@@ -68,11 +68,10 @@ def discover(src: str | os.PathLike[str], exclude: str | os.PathLike[str] | None
         dirs[:] = sorted(d for d in dirs if skip is None or Path(here, d).resolve() != skip)
         folder = Path(here)
         rel_folder = folder.relative_to(root).as_posix()
-        consumed = ""
         fmt = _folder_format(folder) if folder != root else None
         if fmt is not None:
             items.append(Item(rel_folder, "folder", str(folder), fmt, *_folder_stat(folder)))
-            consumed = fmt
+        consumed = _members(fmt)
         for name in sorted(names):
             path = folder / name
             rel = name if rel_folder == "." else f"{rel_folder}/{name}"
@@ -80,7 +79,7 @@ def discover(src: str | os.PathLike[str], exclude: str | os.PathLike[str] | None
                 items.extend(_archive_items(path, rel, notes))
                 continue
             item = _file_item(path, rel, notes)
-            if item is not None and item.format != consumed:
+            if item is not None and item.format not in consumed:
                 items.append(item)
     return sorted(items, key=lambda i: i.rel), notes
 
@@ -122,6 +121,15 @@ def _folder_format(folder: Path) -> str | None:
         if fmt.accepts_dir is not None and fmt.load is not None and fmt.accepts_dir(folder):
             return fmt.name
     return None
+
+
+def _members(folder_format: str | None) -> tuple[str, ...]:
+    """The formats of the files a model folder is made of (``Format.folder_members``; default its own)."""
+    from animkit.io.registry import formats
+
+    if folder_format is None:
+        return ()
+    return formats()[folder_format].folder_members or (folder_format,)
 
 
 def _folder_stat(folder: Path) -> tuple[int, int]:
@@ -180,19 +188,20 @@ def _archive_models(zf: zipfile.ZipFile, path: Path, rel: str, mtime_ns: int,
     for folder, names in sorted(by_folder.items()):
         names.sort()
         siblings = tuple(str(n) for n in names)
-        consumed = None
+        model = None
         if folder != PurePosixPath("."):
-            consumed = _member_folder_format([n.name for n in names])
-            if consumed is not None:
+            model = _member_folder_format([n.name for n in names])
+            if model is not None:
                 size = sum(safe[n].file_size for n in names)
-                items.append(Item(f"{rel}/{folder}", "member-folder", str(path), consumed, size, mtime_ns, str(folder),
+                items.append(Item(f"{rel}/{folder}", "member-folder", str(path), model, size, mtime_ns, str(folder),
                                   siblings))
+        consumed = _members(model)
         for name in names:
             info = safe[name]
             with zf.open(info) as fh:
                 head = fh.read(64)
             fmt = _format_of(PurePosixPath(name.name), head) if head else _format_of_empty(name)
-            if fmt is not None and fmt != consumed:
+            if fmt is not None and fmt not in consumed:
                 items.append(Item(f"{rel}/{name}", "member", str(path), fmt, info.file_size, mtime_ns, str(name), siblings))
     return items
 

@@ -41,6 +41,8 @@ class Format:
     ``accepts_dir`` marks formats that load a folder (Quake 3 players).
     ``load_needs`` / ``save_needs``: (module, extra) of an optional dependency
     that reading / writing imports, empty when NumPy is enough.
+    ``folder_members``: the formats of the files a folder of this format is
+    made of (they are parts there, not models of their own; default: its own).
     ``part_clips``: a format whose scenes play a clip per body part (Quake 3
     players: legs and torso) names the parts and their default clips, and
     ``combine_clips(scene, **{part: clip name})`` builds the Animation playing them.
@@ -56,6 +58,7 @@ class Format:
     options: dict[str, str] = field(default_factory=dict)
     load_needs: tuple[str, str] | tuple[()] = ()
     save_needs: tuple[str, str] | tuple[()] = ()
+    folder_members: tuple[str, ...] = ()
     part_clips: dict[str, str] = field(default_factory=dict)
     combine_clips: Callable[..., Animation] | None = None
 

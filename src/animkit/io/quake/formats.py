@@ -94,6 +94,7 @@ PLAYER = Format(
     extensions=(),
     load=load_player,
     accepts_dir=is_player_folder,
+    folder_members=("md3",),
     description="Quake 3 player: a folder of lower/upper/head .md3 + animation.cfg (a clip per part)",
     options={"interpolation": "LINEAR or STEP", "tag_substeps": "tag keys per frame (1)",
              "tag_max_step_deg": "densify tag keys past this turn (10)", "skin": "player skin (default)",
