@@ -29,6 +29,7 @@ BUILTIN_MODULES = (
     "animkit.io.bvh",
     "animkit.io.md5",
     "animkit.io.collada",
+    "animkit.io.fbx",
     "animkit.io.gltf",
 )
 

@@ -1,0 +1,245 @@
+"""FBX animation: ``AnimationStack`` -> ``AnimationLayer`` -> ``AnimationCurveNode`` ->
+``AnimationCurve`` [A-FBXANIM, B-EXP, ADSK-CURVE], baked into glTF channels.
+
+Curves: ``KeyTime`` (int64 ticks; 46186158000 a second, 141120000 from FBX 8000 or with
+``TCDefinition`` 0), ``KeyValueFloat`` (rotations in degrees), ``KeyAttrFlags`` /
+``KeyAttrDataFloat`` (4 floats an attribute: right slope, next-left slope, weights, velocity) /
+``KeyAttrRefCount`` (how many consecutive keys share an attribute).  Interpolation per key:
+0x2 constant (0x100 with it: the next key's value), 0x8 cubic (Hermite with the right and next-left
+slopes as values per second; weights and velocities are not applied), else linear.  Before the
+first key and after the last the end values hold.  Keys out of order are sorted (a repeated time
+keeps its last value), as Blender repairs such curves.
+
+Channels: a curve node OP-linked to a Model's ``Lcl Translation`` / ``Lcl Rotation`` /
+``Lcl Scaling`` animates its ``d|X|Y|Z`` components (a component without a curve keeps the curve
+node's value, else the Model's).  The Model's full local matrix (pivots, offsets, pre / post
+rotation, rotation order: ``transform``) is rebuilt at the union of its key times and decomposed
+into T R S; the COLLADA reader's ``bake_node`` then probes every segment at its quarter points and
+adds keys where the rebuilt matrix is more than ``tolerance`` away from what glTF's lerp / slerp
+of the keys plays (rotation / scale entries; translation relative to the largest translation), up
+to 8 rounds.  So Euler curves in any rotation order become quaternion tracks within
+``tolerance`` (default 1e-5); a Model whose every key is constant gets STEP keys (exact); a
+constant key among linear ones becomes a ramp no longer than 1e-4 s.  A curve node linked to a
+``BlendShapeChannel``'s ``DeformPercent`` animates that morph weight (/ 100).
+
+Clips: one per stack with channels, named after it; only the first layer is read (the others are
+counted); keys kept in ``[LocalStart, LocalStop]`` (the keys' own range when both are 0) and the
+start shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+
+from animkit.io.collada.animation import bake_node
+from animkit.io.collada.clips import window_keys
+from animkit.io.fbx.document import Document, Obj
+from animkit.io.fbx.transform import ModelTransform
+from animkit.io.fbx.tree import array_of
+from animkit.scene.model import Animation, Channel, Sampler
+
+PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
+COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
+MODE_NAMES = np.array(["STEP", "LINEAR", "BEZIER"])
+
+
+@dataclass
+class Curve:
+    times: np.ndarray  # (K,) seconds
+    values: np.ndarray  # (K,)
+    mode: np.ndarray  # (K,) 0 constant, 1 linear, 2 cubic
+    next_value: np.ndarray  # (K,) bool: constant keys that hold the next key's value
+    slopes: np.ndarray  # (K, 2) right slope, next-left slope (values per second)
+
+    def input_names(self) -> list[str]:
+        return MODE_NAMES[self.mode].tolist()
+
+    def __call__(self, t: np.ndarray) -> np.ndarray:
+        k = self.times.shape[0]
+        if k == 1:
+            return np.full(t.shape, self.values[0])
+        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, k - 2)
+        t0, t1 = self.times[i], self.times[i + 1]
+        h = t1 - t0
+        u = np.clip((t - t0) / h, 0.0, 1.0)
+        v0, v1 = self.values[i], self.values[i + 1]
+        out = v0 + (v1 - v0) * u
+        const = self.mode[i] == 0
+        out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
+        cubic = self.mode[i] == 2
+        if cubic.any():
+            uu, hh = u[cubic], h[cubic]
+            m0, m1 = self.slopes[i[cubic], 0] * hh, self.slopes[i[cubic], 1] * hh
+            u2, u3 = uu * uu, uu * uu * uu
+            out[cubic] = ((2 * u3 - 3 * u2 + 1) * v0[cubic] + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * v1[cubic]
+                          + (u3 - u2) * m1)
+        out[t <= self.times[0]] = self.values[0]
+        out[t >= self.times[-1]] = self.values[-1]
+        return out
+
+
+def read_curve(doc: Document, obj: Obj) -> Curve | None:
+    where, node = doc.where, obj.node
+    ticks = array_of(node.child("KeyTime"), np.int64, where, "KeyTime")
+    values = array_of(node.child("KeyValueFloat") or node.child("KeyValueDouble"), np.float64, where, "KeyValueFloat")
+    if ticks.shape != values.shape:
+        raise where.error(f"curve {obj.name!r}: {ticks.shape[0]} key times, {values.shape[0]} values", node.where)
+    k = ticks.shape[0]
+    if k == 0:
+        return None
+    flags = array_of(node.child("KeyAttrFlags"), np.int64, where, "KeyAttrFlags")
+    refs = array_of(node.child("KeyAttrRefCount"), np.int64, where, "KeyAttrRefCount")
+    data = array_of(node.child("KeyAttrDataFloat"), np.float64, where, "KeyAttrDataFloat")
+    if flags.size == 0:
+        flags = np.full(1, 4, np.int64)
+    if refs.shape != flags.shape:
+        refs = np.full(flags.shape, k, np.int64)
+    attr = np.minimum(np.searchsorted(np.cumsum(np.clip(refs, 0, k)), np.arange(k), side="right"), flags.size - 1)
+    f = flags[attr]
+    mode = np.where(f & 0x2, 0, np.where(f & 0x8, 2, 1)).astype(np.int64)
+    rows = data.shape[0] // 4
+    slopes = data[:rows * 4].reshape(rows, 4)[np.minimum(attr, rows - 1), :2] if rows else np.zeros((k, 2))
+    if rows == 0:
+        mode[mode == 2] = 1
+    order = np.argsort(ticks, kind="stable")
+    ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
+    keep = np.append(ticks[1:] != ticks[:-1], True)
+    curve = Curve(ticks[keep] / doc.ticks_per_second, values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep])
+    return curve
+
+
+class ModelTrack:
+    """One Model's curves, in the shape ``bake_node`` reads: ``samplers()``, ``single_matrix()``, ``local(t)``."""
+
+    def __init__(self, mt: ModelTransform, curves: dict[tuple[int, int], Curve], statics: dict[int, np.ndarray]) -> None:
+        self.mt, self.curves, self.statics = mt, curves, statics
+
+    def samplers(self) -> list[SimpleNamespace]:
+        return [SimpleNamespace(input=c.times, interpolation=c.input_names()) for c in self.curves.values()]
+
+    def single_matrix(self) -> bool:
+        return False
+
+    def local(self, t: np.ndarray) -> np.ndarray:
+        parts = []
+        for path in range(3):
+            v = np.repeat(self.statics[path][None, :], t.shape[0], axis=0)
+            for comp in range(3):
+                c = self.curves.get((path, comp))
+                if c is not None:
+                    v[:, comp] = c(t)
+            parts.append(v)
+        return self.mt.local(*parts)
+
+
+def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
+    start, stop = stack.prop("LocalStart", 0), stack.prop("LocalStop", 0)
+    if isinstance(start, (int, float)) and isinstance(stop, (int, float)) and (start or stop) and stop >= start:
+        return start / doc.ticks_per_second, stop / doc.ticks_per_second
+    lo = min(float(c.times[0]) for c in curves)
+    hi = max(float(c.times[-1]) for c in curves)
+    return lo, hi
+
+
+@dataclass
+class Targets:
+    """What curve nodes can drive: Model id -> node index; BlendShapeChannel id -> (mesh nodes, target, defaults)."""
+
+    nodes: dict[Any, int]
+    transforms: dict[Any, ModelTransform]
+    morphs: dict[Any, list[tuple[int, int, np.ndarray]]]
+
+
+def _static(cn: Obj, mt: ModelTransform, path: int) -> np.ndarray:
+    rest = (mt.translation, mt.rotation, mt.scaling)[path].copy()
+    for name, comp in (("d|X", 0), ("d|Y", 1), ("d|Z", 2)):
+        v = cn.prop(name)
+        if isinstance(v, (int, float)):
+            rest[comp] = float(v)
+    return rest
+
+
+def _layer_curves(doc: Document, layer: Obj, targets: Targets) -> tuple[dict, dict]:
+    models: dict[Any, tuple[dict, dict]] = {}
+    morphs: dict[Any, Curve] = {}
+    for cn, _ in doc.kids(layer.id, "AnimationCurveNode"):
+        curves = {COMPONENTS.get(p or "", -1): read_curve(doc, c) for c, p in doc.kids(cn.id, "AnimationCurve")}
+        for owner, prop in doc.owners(cn.id):
+            if prop in PATHS and owner in targets.nodes:
+                path = PATHS[prop]
+                found, statics = models.setdefault(owner, ({}, {}))
+                statics[path] = _static(cn, targets.transforms[owner], path)
+                for comp, c in curves.items():
+                    if c is not None and comp >= 0:
+                        found[(path, comp)] = c
+            elif prop == "DeformPercent" and owner in targets.morphs:
+                c = next((c for c in curves.values() if c is not None), None)
+                if c is not None:
+                    morphs[owner] = c
+    return models, morphs
+
+
+def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
+                    report: dict[str, int]) -> Animation | None:
+    layers = doc.kids(stack.id, "AnimationLayer")
+    if not layers:
+        return None
+    report["layers_dropped"] += len(layers) - 1
+    models, morphs = _layer_curves(doc, layers[0][0], targets)
+    every = [c for found, _ in models.values() for c in found.values()] + list(morphs.values())
+    if not every:
+        return None
+    window = _window(stack, doc, every)
+    anim = Animation(stack.name, extras={"fbx_start_seconds": window[0]})
+    for owner, (found, statics) in models.items():
+        if not found:
+            continue
+        mt = targets.transforms[owner]
+        for path in range(3):
+            statics.setdefault(path, (mt.translation, mt.rotation, mt.scaling)[path])
+        track = ModelTrack(mt, found, statics)
+        times, t, r, s, interp, added = bake_node(track, tolerance)
+        report["keys_added_by_resampling"] += added
+        times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
+        for path, values, index in (("translation", t, 0), ("rotation", r, 1), ("scale", s, 2)):
+            animated = any(p == index for p, _ in found) or np.ptp(values, axis=0).max(initial=0) > 1e-9
+            if animated:
+                anim.samplers.append(Sampler(times, values, interp))
+                anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], path))
+    _morph_channels(anim, morphs, targets, window)
+    return anim if anim.channels else None
+
+
+def _morph_channels(anim: Animation, morphs: dict[Any, Curve], targets: Targets, window: tuple[float, float]) -> None:
+    by_node: dict[int, tuple[np.ndarray, dict[int, Curve]]] = {}
+    for channel, curve in morphs.items():
+        for node, target, defaults in targets.morphs[channel]:
+            by_node.setdefault(node, (defaults, {}))[1][target] = curve
+    for node, (defaults, curves) in by_node.items():
+        times = np.unique(np.concatenate([c.times for c in curves.values()]))
+        values = np.repeat(defaults[None, :], times.shape[0], axis=0)
+        for target, c in curves.items():
+            values[:, target] = c(times) / 100.0
+        step = all((c.mode[:-1] == 0).all() for c in curves.values())
+        times, (values,) = window_keys(times, [(values, False)], step, window)
+        anim.samplers.append(Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR"))
+        anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))
+
+
+def build_animations(doc: Document, targets: Targets, tolerance: float) -> tuple[list[Animation], dict[str, int]]:
+    report = {"layers_dropped": 0, "keys_added_by_resampling": 0, "empty_stacks": 0}
+    out = []
+    for sid in doc.order:
+        stack = doc.objects[sid]
+        if stack.cls != "AnimationStack":
+            continue
+        anim = build_animation(doc, stack, targets, tolerance, report)
+        if anim is None:
+            report["empty_stacks"] += 1
+        else:
+            out.append(anim)
+    return out, report

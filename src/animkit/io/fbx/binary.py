@@ -1,0 +1,162 @@
+"""Binary FBX (7.x) records -> ``FBXNode`` tree.
+
+Layout [B-PARSE, A-FBXBIN]: a 27-byte header (``Kaydara FBX Binary  \\0\\x1a\\0`` + u32 version),
+then node records ``EndOffset, NumProperties, PropertyListLen`` (u32 each below version 7500,
+u64 from 7500), ``NameLen`` u8, the name, the properties, then the children closed by a null
+record (13 or 25 zero bytes).  The top level ends with a null record too; the footer after it is
+ignored.  A record whose properties end before ``EndOffset`` has children.
+
+Checks, before anything is allocated: every end offset lies inside its parent record and past
+its own header; the properties fit ``PropertyListLen``; an array's declared size is
+``count x element size`` bytes and, for a zlib array (encoding 1), at most ``MAX_ZLIB_RATIO``
+times its compressed length (zlib cannot do better), inflated with that declared size as the
+cap and required to give exactly that many bytes; all inflated arrays together stay under
+``max_inflated_bytes``.  Any violation is a ``FormatError`` naming its byte offset.  The walk
+is an explicit stack, so nesting costs no recursion, and every step consumes bytes: time is
+linear in the file.
+"""
+
+from __future__ import annotations
+
+import struct
+import zlib
+from typing import Any
+
+import numpy as np
+
+from animkit.io.fbx.tree import FBXNode, Where
+
+MAGIC = b"Kaydara FBX Binary  \x00"
+HEADER = 27
+MAX_ZLIB_RATIO = 1100  # deflate's best is about 1032:1
+DEFAULT_MAX_INFLATED = 1 << 30
+SCALARS = {"Y": ("<h", 2), "C": ("<B", 1), "B": ("<B", 1), "Z": ("<b", 1), "I": ("<i", 4), "F": ("<f", 4),
+           "D": ("<d", 8), "L": ("<q", 8)}
+ARRAYS = {"f": "<f4", "d": "<f8", "l": "<i8", "i": "<i4", "b": "u1", "c": "u1"}
+
+
+def is_binary(head: bytes) -> bool:
+    return head[:18] == MAGIC[:18]
+
+
+class _Reader:
+    """Property decoding with the file's bounds and the inflation budget."""
+
+    def __init__(self, data: bytes, where: Where, max_inflated: int) -> None:
+        self.data, self.where, self.budget = data, where, max_inflated
+
+    def fail(self, reason: str, offset: int) -> Exception:
+        return self.where.error(reason, offset)
+
+    def props(self, pos: int, count: int, end: int) -> list[Any]:
+        if count > end - pos:
+            raise self.fail(f"{count} properties cannot fit in {end - pos} bytes", pos)
+        out = []
+        data = self.data
+        for _ in range(count):
+            if pos >= end:
+                raise self.fail("property list ends before its properties", pos)
+            code = chr(data[pos])
+            pos += 1
+            if code in SCALARS:
+                fmt, size = SCALARS[code]
+                if pos + size > end:
+                    raise self.fail(f"property {code!r} runs past its record", pos)
+                value = struct.unpack_from(fmt, data, pos)[0]
+                out.append(value != 0 if code in "CB" else value)
+                pos += size
+            elif code in "SR":
+                if pos + 4 > end:
+                    raise self.fail("string length runs past its record", pos)
+                (n,) = struct.unpack_from("<I", data, pos)
+                if pos + 4 + n > end:
+                    raise self.fail(f"string of {n} bytes runs past its record", pos)
+                raw = data[pos + 4:pos + 4 + n]
+                out.append(raw.decode("utf-8", "replace") if code == "S" else bytes(raw))
+                pos += 4 + n
+            elif code in ARRAYS:
+                value, pos = self.array(code, pos, end)
+                out.append(value)
+            else:
+                raise self.fail(f"unknown property type {code!r}", pos - 1)
+        if pos != end:
+            raise self.fail(f"property list is {end - pos} bytes longer than its properties", pos)
+        return out
+
+    def array(self, code: str, pos: int, end: int) -> tuple[np.ndarray, int]:
+        if pos + 12 > end:
+            raise self.fail("array header runs past its record", pos)
+        count, encoding, stored = struct.unpack_from("<III", self.data, pos)
+        dtype = np.dtype(ARRAYS[code])
+        size = count * dtype.itemsize
+        body = pos + 12
+        if body + stored > end:
+            raise self.fail(f"array of {stored} stored bytes runs past its record", pos)
+        if encoding == 0:
+            if stored != size:
+                raise self.fail(f"raw array of {count} x {dtype.itemsize} bytes stores {stored}", pos)
+            raw = self.data[body:body + stored]
+        elif encoding == 1:
+            if size > MAX_ZLIB_RATIO * stored + 64:
+                raise self.fail(f"zlib array declares {size} bytes from {stored}: more than zlib can inflate", pos)
+            if size > self.budget:
+                raise self.fail("zlib arrays inflate past the cap of max_inflated_bytes", pos)
+            self.budget -= size
+            z = zlib.decompressobj()
+            try:
+                raw = z.decompress(self.data[body:body + stored], size)
+            except zlib.error as exc:
+                raise self.fail(f"zlib array: {exc}", body) from None
+            if len(raw) != size or z.unconsumed_tail:
+                raise self.fail(f"zlib array inflates to other than its declared {size} bytes", body)
+        else:
+            raise self.fail(f"array encoding {encoding} (0 raw, 1 zlib)", pos + 4)
+        arr = np.frombuffer(raw, dtype=dtype, count=count)
+        if code in "bc":
+            arr = arr.astype(bool) if code == "b" else arr
+        return arr, body + stored
+
+
+def parse_binary(data: bytes, path: Any = None, max_inflated_bytes: int | None = None) -> tuple[FBXNode, int]:
+    """(root node holding the top-level records, FBX version) of a binary FBX file."""
+    where = Where(path, True)
+    if len(data) < HEADER or not is_binary(data):
+        raise where.error("not a binary FBX file (no 'Kaydara FBX Binary' header)", 0)
+    (version,) = struct.unpack_from("<I", data, 23)
+    wide = version >= 7500
+    head = struct.Struct("<QQQB" if wide else "<IIIB")
+    reader = _Reader(data, where, DEFAULT_MAX_INFLATED if max_inflated_bytes is None else max_inflated_bytes)
+    root = FBXNode("", [], [], 0)
+    stack: list[tuple[FBXNode, int]] = [(root, len(data))]
+    pos = HEADER
+    while True:
+        parent, end = stack[-1]
+        if parent is not root and pos == end:  # children without a closing null record
+            stack.pop()
+            continue
+        if pos + head.size > end:
+            if parent is root:
+                break  # no top-level null record (nor footer): the records read so far are the file
+            raise where.error(f"record header needs {head.size} bytes, {end - pos} left in {parent.name!r}", pos)
+        stop, count, length, name_len = head.unpack_from(data, pos)
+        if stop == 0:
+            if count or length or name_len:
+                raise where.error("record with end offset 0 that is not a null record", pos)
+            pos += head.size
+            if parent is root:
+                break
+            if pos != end:
+                raise where.error(f"{parent.name!r} ends at byte {end}, its children at {pos}", pos)
+            stack.pop()
+            continue
+        name_at = pos + head.size
+        props_at = name_at + name_len
+        if not props_at + length <= stop <= end:
+            raise where.error(f"record end offset {stop} outside its parent (bytes {props_at + length}..{end})", pos)
+        node = FBXNode(data[name_at:props_at].decode("latin-1"), [], [], pos)
+        node.props = reader.props(props_at, count, props_at + length)
+        parent.children.append(node)
+        pos = props_at + length
+        if pos < stop:
+            stack.append((node, stop))
+    return root, version

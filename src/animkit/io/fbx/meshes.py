@@ -1,0 +1,192 @@
+"""A Model's geometry -> Scene meshes: geometric transform, material parts, skin, blend shapes.
+
+* The geometric transform G is baked into positions (normals by its inverse transpose, blend-shape
+  deltas by its 3x3 part; the winding reversed when det G < 0), never into a node [B-IMP].
+* One ``Mesh`` per material slot used (``LayerElementMaterial`` indices into the Model's
+  connected materials, in connection order).
+* Skin [B-IMP, T-FBX]: ``Deformer "Skin"`` -> ``Cluster``s, each with its bone Model, ``Indexes``
+  (control points), ``Weights`` and ``TransformLink`` (the bone's global matrix at bind time,
+  column-major 4x4); ``inverse_bind = inv(TransformLink) @ global(mesh Model)``, Assimp's recipe.
+  ``Transform`` is not used: exporters disagree on it (the SDK's meaning is the mesh's global
+  matrix at bind time; Blender writes ``inv(TransformLink) @ global(mesh)``, as
+  animation_with_skeleton.fbx shows), while the recipe holds for both when the mesh sits where it
+  was bound; every influence kept (K = the most any control point has), rows normalised (glTF's
+  rule; Blender's armature deform normalises too, Assimp keeps the raw weights): the sums as
+  stored are in ``mesh.extras["fbx_weight_sums"]``.  Control
+  points no cluster weights get the mesh's own node as a joint, so they follow it rigidly (what
+  Assimp's pose evaluation does with them).
+* Blend shapes [B-IMP, T-FBX]: ``BlendShape`` -> ``BlendShapeChannel`` -> ``Shape`` (``Indexes``,
+  ``Vertices`` deltas, optional ``Normals`` deltas): one morph target per channel (its first
+  shape; in-between shapes are dropped and counted), default weight ``DeformPercent / 100``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from animkit.io.fbx.document import Document, Obj
+from animkit.io.fbx.geometry import MeshData
+from animkit.io.fbx.tree import Where, array_of
+from animkit.scene.model import Mesh
+
+
+@dataclass
+class SkinData:
+    bones: list[Any]  # Model ids
+    inverse_bind: np.ndarray  # (J, 4, 4), file space
+    joints: np.ndarray  # (CP, K) index into bones; len(bones) marks "the mesh node itself"
+    weights: np.ndarray  # (CP, K)
+    rigid: bool  # some control point has no weight: joint len(bones) is the mesh node
+    sums: np.ndarray  # (CP,) the weights' sum as the file gives them (before normalising)
+
+
+@dataclass
+class MorphData:
+    channels: list[Any]  # BlendShapeChannel ids
+    names: list[str]
+    deltas: np.ndarray  # (M, CP, 3)
+    normals: np.ndarray | None
+    defaults: np.ndarray  # (M,)
+    report: dict[str, int] = field(default_factory=dict)
+
+
+def matrix16(obj: Obj, name: str, where: Where) -> np.ndarray | None:
+    node = obj.node.child(name)
+    if node is None:
+        return None
+    a = array_of(node, np.float64, where, name)
+    if a.shape[0] != 16:
+        raise where.error(f"{name} holds {a.shape[0]} numbers, not 16", node.where)
+    return a.reshape(4, 4).T
+
+
+def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray) -> SkinData | None:
+    where = doc.where
+    bones, ibms, rows = [], [], []
+    for skin, _ in doc.kids(geo.id, "Deformer", "Skin"):
+        for cluster, _ in doc.kids(skin.id, "Deformer", "Cluster"):
+            models = doc.kids(cluster.id, "Model")
+            if not models:
+                continue
+            idx = array_of(cluster.node.child("Indexes"), np.int64, where, "Indexes")
+            w = array_of(cluster.node.child("Weights"), np.float64, where, "Weights")
+            if idx.shape != w.shape:
+                raise where.error(f"cluster {cluster.name!r}: {idx.shape[0]} indexes, {w.shape[0]} weights",
+                                  cluster.node.where)
+            if idx.size and (idx.min() < 0 or idx.max() >= num_points):
+                raise where.error(f"cluster {cluster.name!r}: index past the {num_points} control points",
+                                  cluster.node.where)
+            link = matrix16(cluster, "TransformLink", where)
+            link = np.eye(4) if link is None else link
+            try:
+                ibms.append(np.linalg.inv(link) @ mesh_global)
+            except np.linalg.LinAlgError:
+                raise where.error(f"cluster {cluster.name!r}: TransformLink is singular", cluster.node.where) from None
+            rows.append((idx, np.full(idx.shape, len(bones)), w))
+            bones.append(models[0][0].id)
+    if not bones:
+        return None
+    cp = np.concatenate([r[0] for r in rows])
+    joint = np.concatenate([r[1] for r in rows])
+    weight = np.concatenate([r[2] for r in rows])
+    keep = weight > 0
+    cp, joint, weight = cp[keep], joint[keep], weight[keep]
+    order = np.argsort(cp, kind="stable")
+    cp, joint, weight = cp[order], joint[order], weight[order]
+    counts = np.bincount(cp, minlength=num_points)
+    k = max(int(counts.max(initial=0)), 1)
+    slot = np.arange(cp.shape[0]) - (np.cumsum(counts) - counts)[cp]
+    joints = np.zeros((num_points, k), np.int64)
+    weights = np.zeros((num_points, k))
+    joints[cp, slot], weights[cp, slot] = joint, weight
+    empty = counts == 0
+    joints[empty, 0], weights[empty, 0] = len(bones), 1.0
+    sums = weights.sum(axis=1)
+    weights /= sums[:, None]
+    sums[empty] = 0.0
+    return SkinData(bones, np.array(ibms), joints, weights, bool(empty.any()), sums)
+
+
+def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
+    where = doc.where
+    ids, names, deltas, normals, defaults = [], [], [], [], []
+    report = {"inbetween_shapes_dropped": 0}
+    for bs, _ in doc.kids(geo.id, "Deformer", "BlendShape"):
+        for channel, _ in doc.kids(bs.id, "Deformer", "BlendShapeChannel"):
+            shapes = doc.kids(channel.id, "Geometry")
+            if not shapes:
+                continue
+            report["inbetween_shapes_dropped"] += len(shapes) - 1
+            shape = shapes[0][0]
+            idx = array_of(shape.node.child("Indexes"), np.int64, where, "Indexes")
+            d = array_of(shape.node.child("Vertices"), np.float64, where, "Vertices")
+            n = array_of(shape.node.child("Normals"), np.float64, where, "Normals")
+            if d.shape[0] != 3 * idx.shape[0] or (idx.size and (idx.min() < 0 or idx.max() >= num_points)):
+                raise where.error(f"shape {shape.name!r}: {idx.shape[0]} indexes for {d.shape[0]} numbers "
+                                  f"or past the {num_points} control points", shape.node.where)
+            full = np.zeros((num_points, 3))
+            full[idx] = d.reshape(-1, 3)
+            deltas.append(full)
+            if n.shape[0] == d.shape[0]:
+                fn = np.zeros((num_points, 3))
+                fn[idx] = n.reshape(-1, 3)
+                normals.append(fn)
+            ids.append(channel.id)
+            names.append(channel.name)
+            pct = channel.prop("DeformPercent", 0.0)
+            defaults.append(float(pct) / 100.0 if isinstance(pct, (int, float)) else 0.0)
+    if not ids:
+        return None
+    return MorphData(ids, names, np.array(deltas), np.array(normals) if len(normals) == len(ids) else None,
+                     np.array(defaults), report)
+
+
+def _normal_matrix(g3: np.ndarray) -> np.ndarray:
+    try:
+        return np.linalg.inv(g3).T
+    except np.linalg.LinAlgError:
+        return g3
+
+
+def bake_geometric(md: MeshData, morph: MorphData | None, g: np.ndarray) -> None:
+    """Apply the geometric transform G to the mesh data in place."""
+    g3 = g[:3, :3]
+    md.positions = md.positions @ g3.T + g[:3, 3]
+    if md.normals is not None:
+        n = md.normals @ _normal_matrix(g3).T
+        md.normals = n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), 1e-30)
+    if morph is not None:
+        morph.deltas = morph.deltas @ g3.T
+        if morph.normals is not None:
+            morph.normals = morph.normals @ _normal_matrix(g3).T
+    if np.linalg.det(g3) < 0:
+        md.triangles = md.triangles[:, ::-1].copy()
+
+
+def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData | None) -> list[tuple[int, Mesh]]:
+    """(material slot, Mesh) for every slot the triangles use; vertices compacted per part."""
+    out = []
+    slots = np.unique(md.material) if md.material.size else np.zeros(1, np.int64)
+    for slot in slots.tolist():
+        tri = md.triangles[md.material == slot] if md.material.size else md.triangles
+        used, local = np.unique(tri, return_inverse=True)
+        pts = md.points[used]
+        mesh = Mesh(name if len(slots) == 1 else f"{name}_{slot}", md.positions[used], local.reshape(-1, 3),
+                    normals=None if md.normals is None else md.normals[used],
+                    uvs=md.uvs[0][1][used] if md.uvs else None,
+                    colors=None if md.colors is None else md.colors[used])
+        if len(md.uvs) > 1:
+            mesh.extras["uv_sets"] = {n or str(i): uv[used].astype(np.float32) for i, (n, uv) in enumerate(md.uvs[1:], 1)}
+        if skin is not None:
+            mesh.joints, mesh.weights = skin.joints[pts], skin.weights[pts]
+            mesh.extras["fbx_weight_sums"] = skin.sums[pts].astype(np.float32)
+        if morph is not None:
+            mesh.morph_targets = morph.deltas[:, pts]
+            mesh.morph_normals = None if morph.normals is None else morph.normals[:, pts]
+            mesh.target_names = list(morph.names)
+            mesh.extras["default_weights"] = morph.defaults.tolist()
+        out.append((int(slot), mesh))
+    return out

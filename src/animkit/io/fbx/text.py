@@ -1,0 +1,121 @@
+"""ASCII FBX (6.1 and 7.x) text -> ``FBXNode`` tree.
+
+Grammar [A-FBXTOK, T-FBX]: ``Key: value, value, ... { children }``; ``;`` starts a comment to
+the end of the line; strings are double-quoted (no escapes); 7.x arrays are
+``Name: *N { a: v, v, ... }`` with ``N`` checked against the values read; bare words (``T``,
+``Y``, ``W``) are strings.  A comma-separated run of numbers, over any number of lines, is one
+token and becomes one NumPy array (int64 when it has no fraction or exponent, else float64),
+so a mesh of a million numbers costs one regular-expression match and one ``np.fromstring``.
+
+One pass of one regular expression (possessive and atomic, so it never backtracks) and a
+stack of open nodes: time linear in the text.  Errors name the 1-based line.
+"""
+
+from __future__ import annotations
+
+import re
+from typing import Any
+
+import numpy as np
+
+from animkit.io.fbx.tree import FBXNode, Where
+
+_NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
+TOKEN = re.compile(rf"""
+    (?P<skip>(?>[ \t\r\n\x00]++|;[^\n]*+)++)
+  | (?P<key>[A-Za-z_][\w|.\-]*+)[ \t]*+:
+  | (?P<str>"[^"]*+")
+  | (?P<num>{_NUM}(?>[ \t\r\n]*+,[ \t\r\n]*+{_NUM})*+)
+  | (?P<star>\*\d++)
+  | (?P<open>\{{) | (?P<close>\}}) | (?P<comma>,)
+  | (?P<word>[A-Za-z_]\w*+)
+""", re.X)
+FLOATISH = re.compile(r"[.eE]|\d{19}")
+
+
+def is_ascii_fbx(head: bytes) -> bool:
+    """Text that starts (after blanks and ``;`` comments) with an FBX top-level section."""
+    text = head.lstrip(b"\xef\xbb\xbf \t\r\n")
+    if text.startswith(b"; FBX") or text.startswith(b";FBX"):
+        return True
+    while text.startswith(b";"):
+        text = text.partition(b"\n")[2].lstrip()
+    return text.startswith((b"FBXHeaderExtension:", b"FBXHeaderExtension :"))
+
+
+def _numbers(text: str) -> np.ndarray:
+    kind = np.float64 if FLOATISH.search(text) else np.int64
+    return np.fromstring(text, dtype=kind, sep=",")
+
+
+def parse_text(data: bytes, path: Any = None) -> tuple[FBXNode, int]:
+    """(root node holding the top-level sections, FBX version) of an ASCII FBX file."""
+    where = Where(path, False)
+    text = data.decode("utf-8", "replace")
+    if text.startswith("\ufeff"):
+        text = text[1:]
+    root = FBXNode("", [], [], 0)
+    stack = [root]
+    current: FBXNode | None = None
+    declared: dict[int, tuple[FBXNode, int]] = {}
+    line, seen = 1, 0
+    pos, end = 0, len(text)
+    match = TOKEN.match
+    while pos < end:
+        m = match(text, pos)
+        if m is None:
+            line += text.count("\n", seen, pos)
+            raise where.error(f"unexpected character {text[pos]!r}", line)
+        kind = m.lastgroup
+        value = m.group(kind)
+        start, pos = pos, m.end()
+        if kind == "skip" or kind == "comma":
+            continue
+        if kind == "key":
+            line += text.count("\n", seen, start)
+            seen = start
+            current = FBXNode(value, [], [], line)
+            stack[-1].children.append(current)
+        elif kind == "open":
+            if current is None:
+                line += text.count("\n", seen, start)
+                raise where.error("'{' without a key before it", line)
+            stack.append(current)
+            current = None
+        elif kind == "close":
+            if len(stack) == 1:
+                line += text.count("\n", seen, start)
+                raise where.error("'}' closes nothing", line)
+            _check_count(stack.pop(), declared, where)
+            current = None
+        elif current is None:
+            line += text.count("\n", seen, start)
+            raise where.error(f"value {value[:40]!r} outside any key", line)
+        elif kind == "str":
+            current.props.append(value[1:-1])
+        elif kind == "num":
+            current.props.append(_numbers(value))
+        elif kind == "star":
+            declared[id(current)] = (current, int(value[1:]))
+        else:
+            current.props.append(value)
+    if len(stack) > 1:
+        raise where.error(f"{stack[-1].name!r} (line {stack[-1].where}) is not closed", line + text.count("\n", seen))
+    return root, _version(root)
+
+
+def _check_count(node: FBXNode, declared: dict[int, tuple[FBXNode, int]], where: Where) -> None:
+    entry = declared.pop(id(node), None)
+    if entry is None:
+        return
+    a = node.child("a")
+    got = sum(p.shape[0] if isinstance(p, np.ndarray) else 1 for p in (a.props if a is not None else []))
+    if got != entry[1]:
+        raise where.error(f"{node.name} declares *{entry[1]} values and holds {got}", node.where)
+
+
+def _version(root: FBXNode) -> int:
+    head = root.child("FBXHeaderExtension")
+    ver = head.child("FBXVersion") if head is not None else None
+    value = ver.scalar() if ver is not None else None
+    return int(value) if isinstance(value, (int, float)) else 0

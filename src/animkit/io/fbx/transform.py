@@ -1,0 +1,109 @@
+"""The FBX model transform [B-IMP, T-FBX, A-FBXCONV], vectorised over sample times.
+
+``L = T Roff Rp Rpre R Rpost^-1 Rp^-1 Soff Sp S Sp^-1`` (column vectors), R from ``Lcl Rotation``
+(degrees) in the model's ``RotationOrder`` (``EulerXYZ``: X first, ``R = Rz Ry Rx``); Pre / Post
+rotations in XYZ, as Blender (citing the Autodesk formula) applies them, and only when
+``RotationActive`` is set, as Blender does; without it the order is XYZ and there is no pre / post
+rotation.  The 3x3 part of L is ``Rpre R Rpost^-1 S``, so L always decomposes into T R S exactly.
+The geometric transform ``G = Tgeo Rgeo Sgeo`` belongs to the geometry only (not inherited).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from animkit.io.fbx.document import Obj
+
+ORDERS = ("XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX", "XYZ")  # 6 = SphericXYZ: read as XYZ, as Blender does
+
+
+def axis_rotations(angles: np.ndarray, axis: int) -> np.ndarray:
+    """(n, 3, 3) rotations by ``angles`` (n,) radians about axis 0/1/2."""
+    c, s = np.cos(angles), np.sin(angles)
+    m = np.zeros(angles.shape + (3, 3))
+    a, b = [(1, 2), (2, 0), (0, 1)][axis]
+    m[..., axis, axis] = 1.0
+    m[..., a, a], m[..., a, b], m[..., b, a], m[..., b, b] = c, -s, s, c
+    return m
+
+
+def euler_matrices(degrees: np.ndarray, order: int = 0) -> np.ndarray:
+    """(n, 3, 3) from (n, 3) Euler angles in degrees; ``order`` is the FBX RotationOrder enum."""
+    rad = np.radians(np.asarray(degrees, dtype=np.float64).reshape(-1, 3))
+    name = ORDERS[order] if 0 <= order < len(ORDERS) else "XYZ"
+    m = np.broadcast_to(np.eye(3), (rad.shape[0], 3, 3)).copy()
+    for letter in name:  # first axis applied first: M = R_last ... R_first
+        axis = "XYZ".index(letter)
+        m = axis_rotations(rad[:, axis], axis) @ m
+    return m
+
+
+def _translate(m: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """m @ translation(v), broadcast over m's leading axis."""
+    out = m.copy()
+    out[..., :3, 3] += m[..., :3, :3] @ v
+    return out
+
+
+@dataclass
+class ModelTransform:
+    """The static transform properties of one Model (degrees for rotations)."""
+
+    translation: np.ndarray
+    rotation: np.ndarray
+    scaling: np.ndarray
+    pre: np.ndarray
+    post: np.ndarray
+    rotation_offset: np.ndarray
+    rotation_pivot: np.ndarray
+    scaling_offset: np.ndarray
+    scaling_pivot: np.ndarray
+    order: int
+    inherit: int
+    geo_translation: np.ndarray
+    geo_rotation: np.ndarray
+    geo_scaling: np.ndarray
+
+    @classmethod
+    def of(cls, model: Obj) -> ModelTransform:
+        def v(name: str, default: float = 0.0) -> np.ndarray:
+            return np.array(model.vec(name, (default,) * 3))
+
+        active = bool(model.prop("RotationActive", 0))
+        order = model.prop("RotationOrder", 0)
+        order = int(order) if isinstance(order, (int, float)) and active else 0
+        pre, post = (v("PreRotation"), v("PostRotation")) if active else (np.zeros(3), np.zeros(3))
+        inherit = model.prop("InheritType", 0)
+        return cls(v("Lcl Translation"), v("Lcl Rotation"), v("Lcl Scaling", 1.0), pre, post,
+                   v("RotationOffset"), v("RotationPivot"), v("ScalingOffset"), v("ScalingPivot"), order,
+                   int(inherit) if isinstance(inherit, (int, float)) else 0,
+                   v("GeometricTranslation"), v("GeometricRotation"), v("GeometricScaling", 1.0))
+
+    def local(self, t: np.ndarray | None = None, r: np.ndarray | None = None, s: np.ndarray | None = None) -> np.ndarray:
+        """(n, 4, 4) local matrices for (n, 3) translations, rotations (degrees), scales (defaults: the rest values)."""
+        n = max(x.shape[0] for x in (t, r, s) if x is not None) if any(x is not None for x in (t, r, s)) else 1
+        t = np.broadcast_to(self.translation if t is None else t, (n, 3))
+        r = np.broadcast_to(self.rotation if r is None else r, (n, 3))
+        s = np.broadcast_to(self.scaling if s is None else s, (n, 3))
+        rot = euler_matrices(self.pre)[0] @ euler_matrices(r, self.order) @ euler_matrices(self.post)[0].T
+        m = np.zeros((n, 4, 4))
+        m[:, 3, 3] = 1.0
+        m[:, :3, :3] = rot
+        # T Roff Rp [rot] Rp^-1 Soff Sp S Sp^-1: translation part = t + roff + rp - rot rp + rot (soff + sp - S sp)
+        tail = self.scaling_offset + self.scaling_pivot - s * self.scaling_pivot
+        m[:, :3, 3] = t + self.rotation_offset + self.rotation_pivot + np.einsum(
+            "nij,nj->ni", rot, tail - self.rotation_pivot)
+        m[:, :3, :3] = rot * s[:, None, :]
+        return m
+
+    def geometric(self) -> np.ndarray:
+        """(4, 4) G = Tgeo Rgeo Sgeo."""
+        g = np.eye(4)
+        g[:3, :3] = euler_matrices(self.geo_rotation)[0] * self.geo_scaling[None, :]
+        g[:3, 3] = self.geo_translation
+        return g
+
+    def has_geometric(self) -> bool:
+        return bool(np.any(self.geo_translation) or np.any(self.geo_rotation) or np.any(self.geo_scaling != 1))

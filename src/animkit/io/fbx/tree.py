@@ -1,0 +1,114 @@
+"""The FBX node tree both tokenizers produce, and the accessors the document layer uses.
+
+A node is ``name`` + ``props`` (a list of values) + ``children``.  Values are ``int``,
+``float``, ``bool``, ``str``, ``bytes`` (binary ``R`` raw data) or NumPy arrays (binary array
+properties; in ASCII a comma-separated run of numbers, ``a: 1,2,3``, is one int64 or float64
+array).  ``where`` is the byte offset (binary) or the 1-based line (ASCII) of the node, so
+that an error found later still names its place in the file.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from animkit.errors import FormatError
+
+
+@dataclass
+class Where:
+    """The file and place every error names: ``binary`` places are byte offsets, else lines."""
+
+    path: Any
+    binary: bool
+
+    def error(self, reason: str, place: int | None) -> FormatError:
+        if self.binary:
+            return FormatError(reason, self.path, offset=place)
+        return FormatError(reason, self.path, line=place)
+
+
+@dataclass
+class FBXNode:
+    name: str
+    props: list[Any] = field(default_factory=list)
+    children: list[FBXNode] = field(default_factory=list)
+    where: int = 0
+
+    def child(self, name: str) -> FBXNode | None:
+        for c in self.children:
+            if c.name == name:
+                return c
+        return None
+
+    def all(self, name: str) -> list[FBXNode]:
+        return [c for c in self.children if c.name == name]
+
+    def values(self) -> list[Any]:
+        """The properties with ASCII number runs flattened into scalars (short lists only)."""
+        out: list[Any] = []
+        for p in self.props:
+            if isinstance(p, np.ndarray) and p.ndim == 1 and p.shape[0] <= 64:
+                out.extend(p.tolist())
+            else:
+                out.append(p)
+        return out
+
+    def scalar(self, default: Any = None) -> Any:
+        vals = self.values()
+        return vals[0] if vals else default
+
+
+def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.ndarray:
+    """The numbers a data node holds (``Vertices``, ``KeyTime`` ...) as one 1-D array of ``dtype``.
+
+    Binary: the array property; ASCII 7.x: the ``a:`` child; ASCII 6.x: the values themselves.
+    """
+    if node is None:
+        return np.zeros(0, dtype)
+    a = node.child("a")
+    src = a if a is not None else node
+    parts = []
+    for p in src.props:
+        if isinstance(p, np.ndarray):
+            parts.append(p.reshape(-1))
+        elif isinstance(p, (int, float, bool)) and not isinstance(p, str):
+            parts.append(np.array([p]))
+        else:
+            raise where.error(f"{node.name} holds {type(p).__name__} where numbers belong ({what})", src.where)
+    if not parts:
+        return np.zeros(0, dtype)
+    out = parts[0] if len(parts) == 1 else np.concatenate(parts)
+    try:
+        return out.astype(dtype, copy=False)
+    except (TypeError, ValueError):
+        raise where.error(f"{node.name}: values are not numbers ({what})", src.where) from None
+
+
+def properties(node: FBXNode | None) -> dict[str, list[Any]]:
+    """``Properties70`` (``P: name, type, label, flags, values...``) or ``Properties60``
+    (``Property: name, type, flags, values...``) as name -> values."""
+    out: dict[str, list[Any]] = {}
+    if node is None:
+        return out
+    for block, skip in (("Properties70", 4), ("Properties60", 3)):
+        props = node.child(block)
+        if props is None:
+            continue
+        for p in props.children:
+            vals = p.values()
+            if vals and isinstance(vals[0], str):
+                out[vals[0]] = vals[skip:]
+    return out
+
+
+def split_name(raw: Any) -> tuple[str, str]:
+    """(class, name) of an object name: binary ``"Name\\x00\\x01Class"`` or ASCII ``"Class::Name"``."""
+    text = raw if isinstance(raw, str) else str(raw)
+    if "\x00\x01" in text:
+        name, _, cls = text.partition("\x00\x01")
+        return cls, name
+    cls, sep, name = text.partition("::")
+    return (cls, name) if sep else ("", text)
