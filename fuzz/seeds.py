@@ -32,6 +32,12 @@ GLTF_WORDS = ("asset", "version", "2.0", "scene", "scenes", "nodes", "children",
               "input", "output", "interpolation", "STEP", "LINEAR", "CUBICSPLINE", "matrix", "materials",
               "pbrMetallicRoughness", "baseColorFactor", "baseColorTexture", "textures", "images", "source",
               "extensionsRequired", "extensionsUsed", "data:application/octet-stream;base64,")
+FBX_WORDS = ("Objects", "Connections", "GlobalSettings", "Properties70", "Model", "Geometry", "Vertices",
+             "PolygonVertexIndex", "LayerElementNormal", "LayerElementUV", "LayerElementMaterial",
+             "MappingInformationType", "ReferenceInformationType", "ByPolygonVertex", "ByVertice", "IndexToDirect",
+             "Deformer", "Cluster", "Indexes", "Weights", "TransformLink", "AnimationStack", "AnimationLayer",
+             "AnimationCurveNode", "AnimationCurve", "KeyTime", "KeyValueFloat", "KeyAttrFlags", "KeyAttrRefCount",
+             "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor")
 CFG_WORDS = ("sex", "footsteps", "headoffset", "fixedlegs", "fixedtorso", "tag_torso", "tag_head", "tag_weapon",
              "IDP3", "//")
 
@@ -132,6 +138,22 @@ def gltf_seeds(loaded: dict[str, Path]) -> Iterator[tuple[str, str, bytes]]:
             yield "gltf", name, gltf.read_bytes() + PART_SEPARATOR + (gltf.parent / "model.bin").read_bytes()
 
 
+def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
+    """(target, name, bytes): the hand-made files of tests/test_fbx.py, binary (7400 / 7500, zlib) and ASCII."""
+    _tests_on_path()
+    import fbx_writer as fw
+    import test_fbx as t
+
+    rotation = [("Lcl Rotation", "d|X", t._curve(0, [0.0, 1.0], [0.0, 120.0])),
+                ("Lcl Translation", "d|Y", t._curve(0, [0.0, 0.5, 1.0], [0.0, 2.0, 1.0], flags=8))]
+    yield "fbx-binary", "cube7400", t.cube_file()
+    yield "fbx-binary", "cube7500z", t.cube_file(version=7500, compress=True)
+    yield "fbx-binary", "animated", t._animated(rotation, order=4)
+    yield "fbx-binary", "skinned", fw.binary(t._skinned_nodes())
+    yield "fbx-ascii", "cube", t.cube_file("ascii")
+    yield "fbx-ascii", "skinned", fw.ascii(t._skinned_nodes())
+
+
 def _dict_line(word: bytes) -> str:
     return '"' + "".join(chr(b) if 32 <= b < 127 and b not in b'"\\' else f"\\x{b:02x}" for b in word) + '"'
 
@@ -150,6 +172,8 @@ def dictionaries() -> dict[str, list[bytes]]:
         "md2": [b"IDP2"], "md3": [b"IDP3"], "q3player": [w.encode() for w in CFG_WORDS] + [PART_SEPARATOR],
         "bvh": [w.encode() for w in BVH_WORDS],
         "gltf": [f'"{w}"'.encode() for w in GLTF_WORDS] + [PART_SEPARATOR], "glb": [b"glTF", b"JSON", b"BIN\0"],
+        "fbx-binary": [w.encode() for w in FBX_WORDS] + [b"Kaydara FBX Binary  \x00\x1a\x00", b"\0" * 13],
+        "fbx-ascii": [f"{w}:".encode() for w in FBX_WORDS] + [b"{", b"}", b"*", b"a:", b'P: "'],
     }
 
 
@@ -165,7 +189,7 @@ def write_seeds(out: Path) -> dict[str, int]:
         counts[target] = counts.get(target, 0) + 1
         return folder / name
 
-    for group in (x_seeds(), tds_seeds(), quake_seeds(), bvh_seeds()):
+    for group in (x_seeds(), tds_seeds(), quake_seeds(), bvh_seeds(), fbx_seeds()):
         for target, name, data in group:
             put(target, name, data)
     with tempfile.TemporaryDirectory() as tmp:

@@ -135,6 +135,9 @@ TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("bvh", "bvh", _file("model.bvh"), 16384, "Biovision .bvh text", ("animkit.io.bvh",)),
     Target("gltf", "gltf", _gltf, 16384, "glTF JSON (+ model.bin after the part separator)", ("animkit.io.gltf",)),
     Target("glb", "gltf", _file("model.glb"), 16384, "binary glTF (.glb)", ("animkit.io.gltf",)),
+    Target("fbx-binary", "fbx", _file("model.fbx"), 16384, "binary FBX 7.x (32- and 64-bit records, zlib arrays)",
+           ("animkit.io.fbx",)),
+    Target("fbx-ascii", "fbx", _file("model.fbx"), 16384, "ASCII FBX 7.x", ("animkit.io.fbx",)),
 )}
 
 

@@ -192,7 +192,7 @@ def test_a_near_miss_clip_name_gets_did_you_mean(tmp_path, capsys):
 def test_formats_lists_readers_writers_and_extras(capsys):
     assert main(["formats", "--json"]) == 0
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["formats"]}
-    assert set(rows) == {"x", "3ds", "md2", "md3", "bvh", "gltf", "md5", "collada"}
+    assert set(rows) == {"x", "3ds", "md2", "md3", "bvh", "gltf", "md5", "collada", "fbx"}
     assert {n for n, r in rows.items() if r["writes"]} == {"gltf", "md2", "md3"} and all(r["reads"] for r in rows.values())
     assert rows["gltf"]["write_needs"] == {"extra": "gltf", "module": "pygltflib",
                                            "installed": importlib.util.find_spec("pygltflib") is not None}

@@ -363,7 +363,7 @@ def test_ascii_errors_name_the_line() -> None:
     with pytest.raises(FormatError, match=r"declares \*25") as err:
         load(bad.encode())
     assert err.value.line == next(i for i, line in enumerate(bad.splitlines(), 1) if "Vertices:" in line)
-    with pytest.raises(FormatError, match="unexpected character"):
+    with pytest.raises(FormatError, match="stray character"):
         load(good.replace("Objects:  {", "Objects: @ {").replace("Objects: {", "Objects: @ {").encode())
 
 

@@ -325,3 +325,32 @@ def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"
     assert_linear(f"{ext} {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}{ext}".replace(" ", "_"),
                                                          _gltf_file(kind, size, glb)), n)
+
+
+# -- FBX: ASCII numbers and comments, binary records, many Models -------------------------------------------
+
+
+def _fbx(kind: str, n: int) -> bytes:
+    import fbx_writer as fw
+    from test_fbx import model
+
+    if kind == "ascii mesh":  # one mesh of n control points in triangles; long number runs over many lines
+        v = np.arange(3 * n, dtype=np.float64) * 0.5
+        pvi = np.arange(n - n % 3, dtype=np.int32).reshape(-1, 3)
+        pvi[:, 2] = ~pvi[:, 2]
+        geo = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", v), fw.arr("PolygonVertexIndex", pvi, "i4"))
+        text = fw.ascii(fw.scene([model(10, "M"), geo], [(10, 0), (20, 10)])).decode()
+        return text.replace(",", ",\n ;c\n", n // 4).encode()  # comments and line breaks inside the first run
+    if kind == "binary records":  # n small unknown objects (each a record with children and a null record)
+        objs = [("Junk", [fw.L(1000 + i), "j\x00\x01Junk", ""], [fw.field("V", 1.5)]) for i in range(n)]
+        return fw.binary(fw.scene([model(10, "M"), *objs], [(10, 0)]), 7500)
+    if kind == "models":  # n Models in a chain of parents, the deepest first in the file
+        objs = [model(10 + i, f"m{i}", fw.P("Lcl Translation", "Lcl Translation", 1.0, 0.0, 0.0)) for i in range(n)]
+        conns = [(10 + i, 10 + i - 1 if i else 0) for i in range(n)]
+        return fw.binary(fw.scene(objs[::-1], conns[::-1]))
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400)])
+def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)

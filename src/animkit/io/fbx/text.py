@@ -45,7 +45,10 @@ def is_ascii_fbx(head: bytes) -> bool:
 
 def _numbers(text: str) -> np.ndarray:
     kind = np.float64 if FLOATISH.search(text) else np.int64
-    return np.fromstring(text, dtype=kind, sep=",")
+    try:
+        return np.fromstring(text, dtype=kind, sep=",")
+    except ValueError:  # a form np.fromstring refuses (e.g. "+.5"): Python's float reads it
+        return np.array([float(v) for v in text.split(",")], np.float64)
 
 
 def parse_text(data: bytes, path: Any = None) -> tuple[FBXNode, int]:
@@ -65,7 +68,7 @@ def parse_text(data: bytes, path: Any = None) -> tuple[FBXNode, int]:
         m = match(text, pos)
         if m is None:
             line += text.count("\n", seen, pos)
-            raise where.error(f"unexpected character {text[pos]!r}", line)
+            raise where.error(f"stray character {text[pos]!r} where a token belongs", line)
         kind = m.lastgroup
         value = m.group(kind)
         start, pos = pos, m.end()
@@ -94,7 +97,11 @@ def parse_text(data: bytes, path: Any = None) -> tuple[FBXNode, int]:
         elif kind == "str":
             current.props.append(value[1:-1])
         elif kind == "num":
-            current.props.append(_numbers(value))
+            try:
+                current.props.append(_numbers(value))
+            except ValueError:
+                line += text.count("\n", seen, start)
+                raise where.error(f"numbers {value[:40]!r} do not parse", line) from None
         elif kind == "star":
             declared[id(current)] = (current, int(value[1:]))
         else:
