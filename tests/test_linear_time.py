@@ -84,7 +84,7 @@ def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: in
     the size when it was too low (a fixed cost or a noisy moment weighed too
     much), before it fails: a parser that really grows too fast fails both.
     """
-    for attempt in range(2):
+    for _attempt in range(2):
         t1, t2 = _ratio(build(n), build(2 * n))
         ratio = t2 / t1
         print(f"\n{case}: n={n} t(n)={t1 * 1e3:.1f} ms t(2n)={t2 * 1e3:.1f} ms ratio={ratio:.2f}")

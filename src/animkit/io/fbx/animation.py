@@ -55,6 +55,9 @@ class Curve:
     next_value: np.ndarray  # (K,) bool: constant keys that hold the next key's value
     slopes: np.ndarray  # (K, 2) right slope, next-left slope (values per second)
 
+    def __post_init__(self) -> None:
+        self.all_linear = bool((self.mode[:-1] == 1).all())
+
     def input_names(self) -> list[str]:
         return MODE_NAMES[self.mode].tolist()
 
@@ -62,6 +65,8 @@ class Curve:
         k = self.times.shape[0]
         if k == 1:
             return np.full(t.shape, self.values[0])
+        if self.all_linear:
+            return np.interp(t, self.times, self.values)
         i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, k - 2)
         t0, t1 = self.times[i], self.times[i + 1]
         h = t1 - t0

@@ -30,7 +30,7 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.geometry import read_mesh
 from animkit.io.fbx.materials import make_material
 from animkit.io.fbx.meshes import bake_geometric, mesh_parts, read_morphs, read_skin
-from animkit.io.fbx.transform import ModelTransform
+from animkit.io.fbx.transform import ModelTransform, rest_locals
 from animkit.scene.model import Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
@@ -69,6 +69,7 @@ class Builder:
                                        "inbetween_shapes_dropped": 0}
         self.node_of: dict[Any, int] = {}
         self.transforms: dict[Any, ModelTransform] = {}
+        self.rest: dict[Any, np.ndarray] = {}
         self.globals: dict[Any, np.ndarray] = {}
         self.material_of: dict[Any, int] = {}
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
@@ -91,13 +92,15 @@ class Builder:
 
     def add_models(self) -> None:
         models = [self.doc.objects[i] for i in self.doc.order if self.doc.objects[i].cls == "Model" and i != 0]
-        for model in models:
-            mt = ModelTransform.of(model)
+        mts = [ModelTransform.of(model) for model in models]
+        locals_ = rest_locals(mts) if mts else np.zeros((0, 4, 4))
+        trs = decompose(locals_)
+        for k, (model, mt) in enumerate(zip(models, mts, strict=True)):
             self.transforms[model.id] = mt
-            t, r, s = decompose(mt.local()[0])
+            self.rest[model.id] = locals_[k]
             extras = {"kind": "fbx_model", "fbx_id": model.id, "fbx_type": model.kind}
             self.node_of[model.id] = len(self.scene.nodes)
-            self.scene.nodes.append(Node(model.name, -1, t, r, s, extras=extras))
+            self.scene.nodes.append(Node(model.name, -1, trs[0][k], trs[1][k], trs[2][k], extras=extras))
         for model in models:
             self.scene.nodes[self.node_of[model.id]].parent = self.node_of.get(self.parent_of(model), 0)
         for model in models:
@@ -112,7 +115,7 @@ class Builder:
             chain.append(mid)
             mid = self.parent_of(self.doc.objects[mid])
         for cid in reversed(chain):
-            self.globals[cid] = self.globals[mid] @ self.transforms[cid].local()[0]
+            self.globals[cid] = self.globals[mid] @ self.rest[cid]
             mid = cid
         return self.globals[chain[0]] if chain else self.globals[mid]
 

@@ -47,6 +47,36 @@ def _translate(m: np.ndarray, v: np.ndarray) -> np.ndarray:
     return out
 
 
+def local_matrices(t: np.ndarray, r: np.ndarray, s: np.ndarray, pre: np.ndarray, post_inv: np.ndarray,
+                   roff: np.ndarray, rp: np.ndarray, soff: np.ndarray, sp: np.ndarray, order: int) -> np.ndarray:
+    """(n, 4, 4) ``T Roff Rp Rpre R Rpost^-1 Rp^-1 Soff Sp S Sp^-1``; (n, 3) or (3,) vectors, rotations in
+    degrees, ``pre`` and ``post_inv`` (n, 3, 3) or (3, 3) matrices, one rotation order for all."""
+    rot = pre @ euler_matrices(r, order) @ post_inv
+    n = rot.shape[0]
+    m = np.zeros((n, 4, 4))
+    m[:, 3, 3] = 1.0
+    # translation part = t + roff + rp + rot (soff + sp - S sp - rp); 3x3 part = rot S
+    tail = soff + sp - s * sp - rp
+    m[:, :3, 3] = t + roff + rp + np.einsum("nij,nj->ni", rot, np.broadcast_to(tail, (n, 3)))
+    m[:, :3, :3] = rot * np.broadcast_to(s, (n, 3))[:, None, :]
+    return m
+
+
+def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
+    """(N, 4, 4) rest local matrices of many Models at once (one batch per rotation order)."""
+    out = np.zeros((len(mts), 4, 4))
+    orders = np.array([mt.order for mt in mts], np.int64)
+    fields = ("translation", "rotation", "scaling", "pre", "post", "rotation_offset", "rotation_pivot",
+              "scaling_offset", "scaling_pivot")
+    for order in np.unique(orders).tolist():
+        pick = np.flatnonzero(orders == order)
+        v = {f: np.array([getattr(mts[i], f) for i in pick.tolist()], np.float64).reshape(-1, 3) for f in fields}
+        pre, post_inv = euler_matrices(v["pre"]), euler_matrices(v["post"]).transpose(0, 2, 1)
+        out[pick] = local_matrices(v["translation"], v["rotation"], v["scaling"], pre, post_inv, v["rotation_offset"],
+                                   v["rotation_pivot"], v["scaling_offset"], v["scaling_pivot"], order)
+    return out
+
+
 @dataclass
 class ModelTransform:
     """The static transform properties of one Model (degrees for rotations)."""
@@ -87,16 +117,17 @@ class ModelTransform:
         t = np.broadcast_to(self.translation if t is None else t, (n, 3))
         r = np.broadcast_to(self.rotation if r is None else r, (n, 3))
         s = np.broadcast_to(self.scaling if s is None else s, (n, 3))
-        rot = euler_matrices(self.pre)[0] @ euler_matrices(r, self.order) @ euler_matrices(self.post)[0].T
-        m = np.zeros((n, 4, 4))
-        m[:, 3, 3] = 1.0
-        m[:, :3, :3] = rot
-        # T Roff Rp [rot] Rp^-1 Soff Sp S Sp^-1: translation part = t + roff + rp - rot rp + rot (soff + sp - S sp)
-        tail = self.scaling_offset + self.scaling_pivot - s * self.scaling_pivot
-        m[:, :3, 3] = t + self.rotation_offset + self.rotation_pivot + np.einsum(
-            "nij,nj->ni", rot, tail - self.rotation_pivot)
-        m[:, :3, :3] = rot * s[:, None, :]
-        return m
+        pre, post = self.pre_post
+        return local_matrices(t, r, s, pre, post, self.rotation_offset, self.rotation_pivot, self.scaling_offset,
+                              self.scaling_pivot, self.order)
+
+    @property
+    def pre_post(self) -> tuple[np.ndarray, np.ndarray]:
+        """(Rpre, Rpost^-1) as 3x3 matrices, computed once."""
+        cached = self.__dict__.get("_pre_post")
+        if cached is None:
+            cached = self.__dict__["_pre_post"] = (euler_matrices(self.pre)[0], euler_matrices(self.post)[0].T)
+        return cached
 
     def geometric(self) -> np.ndarray:
         """(4, 4) G = Tgeo Rgeo Sgeo."""
