@@ -380,3 +380,63 @@ def test_registry_sniffs_both_encodings(tmp_path) -> None:
         (tmp_path / name).write_bytes(data)
         assert animkit.io.registry.detect(tmp_path / name).name == "fbx"
         assert animkit.load(tmp_path / name).meshes[0].num_triangles == 12
+
+
+FBX61 = """; FBX 6.1.0 project file
+; ----------------------------------------------------
+FBXHeaderExtension:  {
+	FBXHeaderVersion: 1003
+	FBXVersion: 6100
+}
+Objects:  {
+	Model: "Model::Tri", "Mesh" {
+		Version: 232
+		Properties60:  {
+			Property: "Lcl Translation", "Lcl Translation", "A+",1,2,3
+			Property: "Lcl Rotation", "Lcl Rotation", "A+",0,0,90
+			Property: "Lcl Scaling", "Lcl Scaling", "A+",2,2,2
+		}
+		Vertices: 0,0,0,1,0,0,
+		          1,1,0,0,1,0
+		PolygonVertexIndex: 0,1,2,-4
+		LayerElementUV: 0 {
+			Name: "map1"
+			MappingInformationType: "ByPolygonVertex"
+			ReferenceInformationType: "IndexToDirect"
+			UV: 0,0,1,0,1,1,0,1
+			UVIndex: 0,1,2,3
+		}
+	}
+	Material: "Material::Red", "" {
+		Properties60:  {
+			Property: "DiffuseColor", "ColorRGB", "",1,0,0
+		}
+	}
+	GlobalSettings:  {
+		Version: 1000
+		Properties60:  {
+			Property: "UnitScaleFactor", "double", "",100
+		}
+	}
+}
+Connections:  {
+	Connect: "OO", "Model::Tri", "Model::Scene"
+	Connect: "OO", "Material::Red", "Model::Tri"
+}
+"""
+
+
+def test_fbx_6_1_objects_by_name_properties60_and_connect() -> None:
+    """6.1: objects keyed by name, the mesh inside its Model, Properties60, Connect links, plain number lists."""
+    scene = load(FBX61.encode())
+    assert scene.extras["info"]["fbx"]["version"] == 6100
+    assert [n.name for n in scene.nodes] == ["RootNode", "Tri"]
+    np.testing.assert_allclose(scene.nodes[0].scale, [1.0] * 3)  # UnitScaleFactor 100: metres
+    tri = scene.nodes[1]
+    m = compose(tri.translation, tri.rotation, tri.scale)
+    np.testing.assert_allclose(m[:3, 3], [1, 2, 3])
+    np.testing.assert_allclose(m[:3, :3], [[0, -2, 0], [2, 0, 0], [0, 0, 2]], atol=1e-12)
+    (mesh,) = scene.meshes
+    assert mesh.num_triangles == 2 and scene.materials[mesh.material].name == "Red"
+    np.testing.assert_allclose(scene.materials[0].base_color, [1, 0, 0, 1])
+    np.testing.assert_allclose(mesh.uvs[np.argmax(mesh.positions.sum(axis=1))], [1, 0])  # (1, 1) with v flipped
