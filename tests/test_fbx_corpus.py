@@ -193,3 +193,27 @@ def test_units_and_embedded_texture() -> None:
     # Z-up (UpAxis 2, FrontAxis 1 sign -1): the root turns (x, y, z) -> (x, z, -y), centimetres to metres
     frame = animkit.evaluate(box, animkit.Animation("rest"), 0.0)
     np.testing.assert_allclose(frame.node_world[0][:3, :3], np.array([[1, 0, 0], [0, 0, 1], [0, -1, 0]]), atol=1e-12)
+
+
+def test_stack_keys_match_oracle_channels() -> None:
+    """Box001's local T and R at each channel's last key (and anim 1's first) equal Assimp's key values.
+
+    Assimp's keys hold the whole local rotation, PreRotation (-90 degrees about X) included, and its
+    ``Box001_$AssimpFbx$_PreRotation`` helper applies PreRotation once more above them: its animated Box001
+    lies 90 degrees off (the pivot-helper problem of assimp/assimp#1068, #4005).  animkit applies it once.
+    Assimp also keeps keys before LocalStart at negative ticks (anim 2 from -25, spin from -45), where
+    animkit's clips start at LocalStart."""
+    scene = load("nonbsd/2013_BINARY/multiple_animations_test.fbx")
+    ref = oracle("nonbsd/2013_BINARY/multiple_animations_test.fbx")
+    box = scene.node_index("Box001")
+    for anim, theirs in zip(scene.animations, ref["animations"], strict=True):
+        (ch,) = theirs["channels"]
+        keys = [ch["position"]["last"], ch["rotation"]["last"]]
+        if ch["position"]["first"][0] == 0:
+            keys += [ch["position"]["first"], ch["rotation"]["first"]]
+        for k in range(0, len(keys), 2):
+            (tick, position), (_, wxyz) = keys[k], keys[k + 1]
+            pose = animkit.evaluate(scene, anim, tick / theirs["ticks_per_second"]).pose
+            np.testing.assert_allclose(pose.translation[box], position, atol=1e-4)
+            q = np.array([*wxyz[1:], wxyz[0]])
+            assert abs(float(np.dot(pose.rotation[box], q))) == pytest.approx(1.0, abs=1e-6)
