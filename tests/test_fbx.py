@@ -397,7 +397,7 @@ Objects:  {
 			Property: "Lcl Scaling", "Lcl Scaling", "A+",2,2,2
 		}
 		Vertices: 0,0,0,1,0,0,
-		          1,1,0,0,1,0
+			1,1,0,0,1,0
 		PolygonVertexIndex: 0,1,2,-4
 		LayerElementUV: 0 {
 			Name: "map1"
@@ -440,3 +440,40 @@ def test_fbx_6_1_objects_by_name_properties60_and_connect() -> None:
     assert mesh.num_triangles == 2 and scene.materials[mesh.material].name == "Red"
     np.testing.assert_allclose(scene.materials[0].base_color, [1, 0, 0, 1])
     np.testing.assert_allclose(mesh.uvs[np.argmax(mesh.positions.sum(axis=1))], [1, 0])  # (1, 1) with v flipped
+
+
+def test_model_parent_cycle_is_a_format_error() -> None:
+    nodes = fw.scene([model(10, "A"), model(11, "B")], [(10, 11), (11, 10)])
+    with pytest.raises(FormatError, match="its own ancestor|not a tree"):
+        load(fw.binary(nodes))
+
+
+def test_influences_past_the_cap_keep_the_largest(monkeypatch) -> None:
+    from animkit.io.fbx import meshes
+
+    monkeypatch.setattr(meshes, "MAX_INFLUENCES", 2)
+    objs = [model(10, "Box"), fw.cube_geometry(20), fw.obj("Deformer", 40, "", "Skin")]
+    conns = [(10, 0), (20, 10), (40, 20)]
+    for j, w in enumerate([0.1, 0.6, 0.3]):  # three bones on every control point
+        objs += [model(11 + j, f"b{j}", kind="LimbNode"),
+                 fw.obj("Deformer", 41 + j, "", "Cluster", fw.arr("Indexes", range(8), "i4"), fw.arr("Weights", [w] * 8))]
+        conns += [(41 + j, 40), (11 + j, 41 + j)]
+    scene = load(fw.binary(fw.scene(objs, conns)))
+    mesh = scene.meshes[0]
+    assert mesh.joints.shape[1] == 2
+    np.testing.assert_allclose(mesh.weights[0], [2 / 3, 1 / 3])  # 0.6 and 0.3, normalised
+    assert [scene.nodes[scene.skins[0].joints[j]].name for j in mesh.joints[0]] == ["b1", "b2"]
+    assert scene.extras["info"]["fbx"]["report"]["influences_dropped"] == 8
+
+
+def test_instanced_geometry_is_read_once_and_capped(monkeypatch) -> None:
+    from animkit.io.fbx import convert
+
+    objs = [fw.cube_geometry(20)] + [model(100 + i, f"m{i}") for i in range(5)]
+    conns = [c for i in range(5) for c in ((100 + i, 0), (20, 100 + i))]
+    data = fw.binary(fw.scene(objs, conns))
+    scene = load(data)
+    assert len(scene.meshes) == 5 and all(m.num_vertices == 8 for m in scene.meshes)
+    monkeypatch.setattr(convert, "MAX_VERTICES", 30)
+    with pytest.raises(FormatError, match="more than 30 vertices"):
+        load(data)

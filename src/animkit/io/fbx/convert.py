@@ -19,6 +19,7 @@ scales non-uniformly.  Meshes, skins and blend shapes: ``meshes``; materials: ``
 
 from __future__ import annotations
 
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -27,13 +28,15 @@ import numpy as np
 from animkit.errors import FormatError, ValidationError
 from animkit.io.fbx.animation import Targets, build_animations
 from animkit.io.fbx.document import Document, Obj
-from animkit.io.fbx.geometry import read_mesh
+from animkit.io.fbx.geometry import MeshData, read_mesh
 from animkit.io.fbx.materials import make_material
 from animkit.io.fbx.meshes import bake_geometric, mesh_parts, read_morphs, read_skin
 from animkit.io.fbx.transform import ModelTransform, rest_locals
 from animkit.scene.model import Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
+
+MAX_VERTICES = 1 << 26  # all meshes together
 
 
 def axis_basis(doc: Document, report: dict[str, Any]) -> np.ndarray:
@@ -66,14 +69,15 @@ class Builder:
         self.doc, self.folder = doc, folder
         self.scene = Scene(source_format="fbx")
         self.report: dict[str, Any] = {"inherit_type_approximated": 0, "dropped_polygons": 0, "ear_clipped": 0,
-                                       "inbetween_shapes_dropped": 0}
+                                       "inbetween_shapes_dropped": 0, "influences_dropped": 0}
         self.node_of: dict[Any, int] = {}
         self.transforms: dict[Any, ModelTransform] = {}
         self.rest: dict[Any, np.ndarray] = {}
         self.globals: dict[Any, np.ndarray] = {}
         self.material_of: dict[Any, int] = {}
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
-        self.pending_skins: list[tuple[int, Any]] = []
+        self.mesh_cache: dict[Any, MeshData] = {}
+        self.vertices = 0
 
     def parent_of(self, model: Obj) -> Any:
         for pid, prop in self.doc.owners(model.id):
@@ -145,10 +149,18 @@ class Builder:
                 self.add_mesh(model, node_index, geo, mats)
 
     def add_mesh(self, model: Obj, node_index: int, geo: Obj, mats: list[Obj]) -> None:
-        md = read_mesh(geo, self.doc.where)
-        for key in ("dropped_polygons", "ear_clipped"):
-            self.report[key] += md.report.get(key, 0)
+        if geo.id not in self.mesh_cache:  # a geometry instanced by many Models is read once
+            self.mesh_cache[geo.id] = read_mesh(geo, self.doc.where)
+            for key in ("dropped_polygons", "ear_clipped"):
+                self.report[key] += self.mesh_cache[geo.id].report.get(key, 0)
+        md = replace(self.mesh_cache[geo.id])  # baking reassigns fields, never writes into the cached arrays
+        self.vertices += md.points.shape[0]
+        if self.vertices > MAX_VERTICES:
+            raise FormatError(f"the meshes hold more than {MAX_VERTICES} vertices in all (instanced geometry?)",
+                              self.doc.where.path)
         skin = read_skin(self.doc, geo, md.num_points, self.globals[model.id])
+        if skin is not None:
+            self.report["influences_dropped"] += skin.dropped
         morph = read_morphs(self.doc, geo, md.num_points)
         if morph is not None:
             self.report["inbetween_shapes_dropped"] += morph.report["inbetween_shapes_dropped"]

@@ -10,7 +10,8 @@
   ``Transform`` is not used: exporters disagree on it (the SDK's meaning is the mesh's global
   matrix at bind time; Blender writes ``inv(TransformLink) @ global(mesh)``, as
   animation_with_skeleton.fbx shows), while the recipe holds for both when the mesh sits where it
-  was bound; every influence kept (K = the most any control point has), rows normalised (glTF's
+  was bound; every influence kept (K = the most any control point has, at most ``MAX_INFLUENCES``:
+  the smallest past it are dropped and counted), rows normalised (glTF's
   rule; Blender's armature deform normalises too, Assimp keeps the raw weights): the sums as
   stored are in ``mesh.extras["fbx_weight_sums"]``.  Control
   points no cluster weights get the mesh's own node as a joint, so they follow it rigidly (what
@@ -32,6 +33,9 @@ from animkit.io.fbx.geometry import MeshData
 from animkit.io.fbx.tree import Where, array_of
 from animkit.scene.model import Mesh
 
+MAX_INFLUENCES = 32  # a control point keeps its 32 largest weights (hostile files name thousands)
+MAX_MORPH_VALUES = 1 << 25  # morph targets x control points x 3 of one geometry
+
 
 @dataclass
 class SkinData:
@@ -41,6 +45,7 @@ class SkinData:
     weights: np.ndarray  # (CP, K)
     rigid: bool  # some control point has no weight: joint len(bones) is the mesh node
     sums: np.ndarray  # (CP,) the weights' sum as the file gives them (before normalising)
+    dropped: int = 0  # influences past MAX_INFLUENCES of a control point (the smallest ones)
 
 
 @dataclass
@@ -94,11 +99,15 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
     weight = np.concatenate([r[2] for r in rows])
     keep = weight > 0
     cp, joint, weight = cp[keep], joint[keep], weight[keep]
-    order = np.argsort(cp, kind="stable")
+    order = np.lexsort((-weight, cp))  # by control point, the largest weights first
     cp, joint, weight = cp[order], joint[order], weight[order]
     counts = np.bincount(cp, minlength=num_points)
-    k = max(int(counts.max(initial=0)), 1)
     slot = np.arange(cp.shape[0]) - (np.cumsum(counts) - counts)[cp]
+    kept = slot < MAX_INFLUENCES
+    dropped = int(cp.shape[0] - np.count_nonzero(kept))
+    cp, joint, weight, slot = cp[kept], joint[kept], weight[kept], slot[kept]
+    counts = np.minimum(counts, MAX_INFLUENCES)
+    k = max(int(counts.max(initial=0)), 1)
     joints = np.zeros((num_points, k), np.int64)
     weights = np.zeros((num_points, k))
     joints[cp, slot], weights[cp, slot] = joint, weight
@@ -107,7 +116,7 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
     sums = weights.sum(axis=1)
     weights /= sums[:, None]
     sums[empty] = 0.0
-    return SkinData(bones, np.array(ibms), joints, weights, bool(empty.any()), sums)
+    return SkinData(bones, np.array(ibms), joints, weights, bool(empty.any()), sums, dropped)
 
 
 def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
@@ -121,6 +130,9 @@ def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
                 continue
             report["inbetween_shapes_dropped"] += len(shapes) - 1
             shape = shapes[0][0]
+            if (len(ids) + 1) * num_points * 3 > MAX_MORPH_VALUES:
+                raise where.error(f"{len(ids) + 1} blend shapes of {num_points} control points need more than "
+                                  f"{MAX_MORPH_VALUES} values", shape.node.where)
             idx = array_of(shape.node.child("Indexes"), np.int64, where, "Indexes")
             d = array_of(shape.node.child("Vertices"), np.float64, where, "Vertices")
             n = array_of(shape.node.child("Normals"), np.float64, where, "Normals")
