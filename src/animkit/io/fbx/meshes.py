@@ -87,9 +87,12 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
             link = matrix16(cluster, "TransformLink", where)
             link = np.eye(4) if link is None else link
             try:
-                ibms.append(np.linalg.inv(link) @ mesh_global)
+                ibm = np.linalg.inv(link) @ mesh_global
             except np.linalg.LinAlgError:
-                raise where.error(f"cluster {cluster.name!r}: TransformLink is singular", cluster.node.where) from None
+                ibm = np.full((4, 4), np.inf)
+            if not (np.abs(ibm) < 1e30).all():
+                raise where.error(f"cluster {cluster.name!r}: TransformLink has no usable inverse", cluster.node.where)
+            ibms.append(ibm)
             rows.append((idx, np.full(idx.shape, len(bones)), w))
             bones.append(models[0][0].id)
     if not bones:

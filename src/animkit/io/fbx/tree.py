@@ -16,6 +16,8 @@ import numpy as np
 
 from animkit.errors import FormatError
 
+FLOAT32_MAX = float(np.finfo(np.float32).max)
+
 
 @dataclass
 class Where:
@@ -82,9 +84,13 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
         return np.zeros(0, dtype)
     out = parts[0] if len(parts) == 1 else np.concatenate(parts)
     try:
-        return out.astype(dtype, copy=False)
-    except (TypeError, ValueError):
+        out = out.astype(dtype, copy=False)
+    except (TypeError, ValueError, OverflowError):
         raise where.error(f"{node.name}: values are not numbers ({what})", src.where) from None
+    if out.dtype.kind == "f" and out.size and not (np.abs(out) <= FLOAT32_MAX).all():
+        bad = int(np.flatnonzero(~(np.abs(out) <= FLOAT32_MAX))[0])
+        raise where.error(f"{node.name}[{bad}] = {out[bad]!r}: not a finite float32 ({what})", src.where)
+    return out
 
 
 def properties(node: FBXNode | None) -> dict[str, list[Any]]:
