@@ -117,6 +117,14 @@ def read_curve(doc: Document, obj: Obj) -> Curve | None:
     return curve
 
 
+def distinct_f32(times: np.ndarray, tracks: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Keys whose times stay strictly increasing in float32 (glTF's time type): of keys closer than that
+    (a window end a tick's rounding away from a key), the later is kept."""
+    t32 = times.astype(np.float32)
+    keep = np.append(t32[1:] > t32[:-1], True)
+    return times[keep], [v[keep] for v in tracks]
+
+
 class ModelTrack:
     """One Model's curves, in the shape ``bake_node`` reads: ``samplers()``, ``single_matrix()``, ``local(t)``."""
 
@@ -209,7 +217,8 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         track = ModelTrack(mt, found, statics)
         times, t, r, s, interp, added = bake_node(track, tolerance)
         report["keys_added_by_resampling"] += added
-        times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
+        times, (t, r, s) = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP",
+                                                     window))
         for path, values, index in (("translation", t, 0), ("rotation", r, 1), ("scale", s, 2)):
             animated = any(p == index for p, _ in found) or np.ptp(values, axis=0).max(initial=0) > 1e-9
             if animated:
@@ -230,7 +239,7 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve], targets: Targets,
         for target, c in curves.items():
             values[:, target] = c(times) / 100.0
         step = all((c.mode[:-1] == 0).all() for c in curves.values())
-        times, (values,) = window_keys(times, [(values, False)], step, window)
+        times, (values,) = distinct_f32(*window_keys(times, [(values, False)], step, window))
         anim.samplers.append(Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR"))
         anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))
 
