@@ -291,7 +291,7 @@ def test_a_killed_worker_loses_nothing(dask: None, tmp_path: Path) -> None:
         assert (out / f"dolphin{k}.md2.glb").read_bytes() == reference.read_bytes(), k
 
 
-def wait_idle(client, timeout: float = 60.0) -> None:  # noqa: ANN001 - a dask Client
+def wait_idle(client, timeout: float = 60.0) -> None:
     import time
 
     deadline = time.monotonic() + timeout

@@ -18,7 +18,7 @@ CHROMEDRIVER = shutil.which("chromedriver")
 
 
 @pytest.fixture
-def browser():  # noqa: ANN201 - a selenium WebDriver
+def browser():
     webdriver = pytest.importorskip("selenium.webdriver", reason="selenium not installed: pip install 'animkit[test]'")
     if CHROMIUM is None or CHROMEDRIVER is None:
         pytest.skip("no headless browser: apt-get install chromium chromium-driver (tools/install-test-deps.sh does)")

@@ -91,7 +91,7 @@ def plan(items: list[Item], op: str, options: dict[str, Any], out: Path | None, 
     return jobs, skipped, refused
 
 
-def start_client(workers: int | None = None, scheduler: str | None = None, in_process: bool = False):  # noqa: ANN201
+def start_client(workers: int | None = None, scheduler: str | None = None, in_process: bool = False):
     """(client, cluster or None): a Dask client on an existing scheduler, in this process, or on a new LocalCluster."""
     from dask.distributed import Client, LocalCluster
 
@@ -115,7 +115,7 @@ def dashboard_link(client: Any, local: bool) -> str | None:
 
     try:
         port = client.scheduler_info().get("services", {}).get("dashboard")
-    except Exception:  # noqa: BLE001 - no dashboard is no error
+    except Exception:
         return None
     if port is None or (local and find_spec("bokeh") is None):
         return None
@@ -213,7 +213,7 @@ def _run_jobs(client: Any, jobs: list[dict[str, Any]], manifest: Manifest | None
             base = base_of[future.key]
             try:
                 row = {**base, **future.result()}
-            except Exception as exc:  # noqa: BLE001 - KilledWorker and the like: the model's row says so
+            except Exception as exc:
                 reason = "worker died" if type(exc).__name__ == "KilledWorker" else f"dask {type(exc).__name__}"
                 row = {**base, "status": "failed", "reason": reason, "error": " ".join(str(exc).split())[:500]}
             row["run"] = run

@@ -56,7 +56,7 @@ class Manifest:
     def append(self, row: dict[str, Any]) -> None:
         if self._fh is None:
             self.path.parent.mkdir(parents=True, exist_ok=True)
-            self._fh = open(self.path, "a", encoding="utf-8")  # noqa: SIM115 - kept open for the run, closed in close()
+            self._fh = open(self.path, "a", encoding="utf-8")
         self._fh.write(json.dumps(row, default=str, separators=(",", ":")) + "\n")
         self._fh.flush()
         if time.monotonic() - self._synced > 1.0:

@@ -99,7 +99,7 @@ def _render(row: dict[str, Any], target: Path, size: int) -> bool:
             clip = scene.animation()
             t = 0.0 if clip is None else 0.5 * (clip.start + clip.duration)
             render_to_file([Panel(scene, clip, "", str(path))], target, [t], size=(size, size), force=False)
-    except Exception:  # noqa: BLE001 - a model that cannot be drawn gets a card without a picture
+    except Exception:
         return False
     return True
 

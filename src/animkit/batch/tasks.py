@@ -52,7 +52,7 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
         row.update(result)
         row["warnings"] = list(dict.fromkeys([*result.get("warnings", []), *(str(w.message) for w in caught)]))
         row["status"] = "done"
-    except Exception as exc:  # noqa: BLE001 - every failure is data: the row says what and why
+    except Exception as exc:
         row["error"], row["reason"] = describe_failure(exc, item, scratch)
     row["seconds"] = time.perf_counter() - clock
     return row
@@ -87,7 +87,7 @@ def describe_failure(exc: BaseException, item: Item, scratch: list[str]) -> tupl
     return " ".join(message.split()) or type(exc).__name__, type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
 
 
-def _load(path: Path, options: dict[str, Any]):  # noqa: ANN202 - Scene
+def _load(path: Path, options: dict[str, Any]):
     """``animkit.load`` with the loader options this file's format takes (the others are for other formats)."""
     import animkit
     from animkit.io.registry import detect
