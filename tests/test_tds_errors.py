@@ -136,3 +136,11 @@ def test_fuzz_mutated_corpus_files(tmp_path):
         except animkit.FormatError:
             pass
         assert time.perf_counter() - start < 5.0, f"example {i} took too long"
+
+
+def test_an_object_with_no_vertices_loads_as_an_empty_mesh(tmp_path):
+    # found by the 3ds fuzz harness: a 0-record float array was reshaped to (0, -1) in the finiteness check
+    path = tmp_path / "empty.3ds"
+    path.write_bytes(w.file([w.tri_object("e", [], []), w.cube("c")]))
+    scene = animkit.load(path)
+    assert [(m.num_vertices, m.num_triangles) for m in scene.meshes] == [(0, 0), (24, 12)]

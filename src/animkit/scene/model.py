@@ -161,6 +161,15 @@ class Mesh:
     def skinned(self) -> bool:
         return self.joints is not None and self.weights is not None
 
+    def set_influences(self, joints: Any, weights: Any) -> None:
+        """Bind the mesh to its skin: joints (V, K) indices into ``Skin.joints`` (stored uint16) and weights
+        (V, K) (stored float32), as the constructor stores them."""
+        j, w = np.asarray(joints), np.asarray(weights)
+        if j.size and (int(j.min()) < 0 or int(j.max()) > np.iinfo(np.uint16).max):
+            raise ValueError(f"joint indices {int(j.min())}..{int(j.max())} do not fit uint16 (a skin of 65,536 joints at most)")
+        self.joints = np.ascontiguousarray(j.reshape(j.shape[0], -1), dtype=np.uint16)
+        self.weights = _f32(w.reshape(w.shape[0], -1))
+
     def nbytes(self) -> int:
         """Bytes of all vertex and index arrays held by this mesh."""
         arrays = (self.positions, self.indices, self.normals, self.uvs, self.colors,

@@ -283,8 +283,7 @@ class Builder:
             rows = mesh.extras["source_vertex"]
             if rows.size and rows.max() >= table_j.shape[0]:
                 raise FormatError(f"skin {skin.id!r} weighs {table_j.shape[0]} vertices, the mesh has more", self.path)
-            mesh.joints = np.ascontiguousarray(table_j[rows], dtype=np.uint16)
-            mesh.weights = np.ascontiguousarray(table_w[rows], dtype=np.float32)
+            mesh.set_influences(table_j[rows], table_w[rows])
         self.skins.append(Skin(np.array(joints), ibm, name=skin.name, skeleton=0))
         return len(self.skins) - 1
 

@@ -196,7 +196,7 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
         if len(md.uvs) > 1:
             mesh.extras["uv_sets"] = {n or str(i): uv[used].astype(np.float32) for i, (n, uv) in enumerate(md.uvs[1:], 1)}
         if skin is not None:
-            mesh.joints, mesh.weights = skin.joints[pts], skin.weights[pts]
+            mesh.set_influences(skin.joints[pts], skin.weights[pts])
             mesh.extras["fbx_weight_sums"] = skin.sums[pts].astype(np.float32)
         if morph is not None:
             mesh.morph_targets = morph.deltas[:, pts]

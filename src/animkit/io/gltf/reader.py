@@ -263,8 +263,7 @@ class Reader:
             weights.append(get(f"WEIGHTS_{s}", 4).astype(np.float32))
             s += 1
         if joints:
-            out.joints = np.concatenate(joints, axis=1).astype(np.uint16)
-            out.weights = np.concatenate(weights, axis=1)
+            out.set_influences(np.concatenate(joints, axis=1), np.concatenate(weights, axis=1))
         out.__post_init__()
         normalise_weights(out, label, self.path, self.warn)
 

@@ -110,6 +110,8 @@ def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count:
     dt = np.dtype(dtype)
     need(chunk, offset, count * dt.itemsize, f"{what} ({count} x {dt.itemsize} bytes)", path)
     out = np.frombuffer(data, dtype=dt, count=count, offset=offset)
+    if count == 0:  # nothing to check (and no rows to reshape into)
+        return out
     for name in dt.names or (None,):
         field = out if name is None else out[name]
         if field.dtype.kind == "f":

@@ -301,7 +301,7 @@ class _Builder:
             raise FormatError(f"mesh {xm.name!r} has {len(nodes)} bones; at most 65535 are supported", self.path)
         for mesh_index, _slot, src in parts:
             mesh = self.scene.meshes[mesh_index]
-            mesh.joints, mesh.weights = joints[src].astype(np.uint16), weights[src].astype(np.float32)
+            mesh.set_influences(joints[src], weights[src])
         self.scene.skins.append(Skin(np.array(nodes), offsets, name=xm.name))
         return len(self.scene.skins) - 1
 
