@@ -161,6 +161,13 @@ class Mesh:
     def skinned(self) -> bool:
         return self.joints is not None and self.weights is not None
 
+    def set_morph_targets(self, targets: Any, normals: Any = None, names: list[str] | None = None) -> None:
+        """Give the mesh morph targets: (M, V, 3) position deltas (stored float32), normal deltas or None,
+        and their names, as the constructor stores them."""
+        self.morph_targets = _targets(targets, self.positions.shape[0])
+        self.morph_normals = None if normals is None else _targets(normals, self.positions.shape[0])
+        self.target_names = list(names) if names is not None else []
+
     def set_influences(self, joints: Any, weights: Any) -> None:
         """Bind the mesh to its skin: joints (V, K) indices into ``Skin.joints`` (stored uint16) and weights
         (V, K) (stored float32), as the constructor stores them."""

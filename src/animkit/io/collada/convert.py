@@ -228,8 +228,7 @@ class Builder:
                                   self.path)
             d = pos - base if morph.method == "NORMALIZED" else pos
             deltas.append(d[part.source_vertex])
-        mesh.morph_targets = np.asarray(deltas, np.float32).reshape(len(deltas), -1, 3)
-        mesh.target_names = list(morph.targets)
+        mesh.set_morph_targets(np.asarray(deltas, np.float32).reshape(len(deltas), -1, 3), None, list(morph.targets))
         mesh.extras["default_weights"] = morph.weights.tolist()
         mesh.extras["morph_method"] = morph.method
 

@@ -199,9 +199,8 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
             mesh.set_influences(skin.joints[pts], skin.weights[pts])
             mesh.extras["fbx_weight_sums"] = skin.sums[pts].astype(np.float32)
         if morph is not None:
-            mesh.morph_targets = morph.deltas[:, pts]
-            mesh.morph_normals = None if morph.normals is None else morph.normals[:, pts]
-            mesh.target_names = list(morph.names)
+            mesh.set_morph_targets(morph.deltas[:, pts], None if morph.normals is None else morph.normals[:, pts],
+                                   list(morph.names))
             mesh.extras["default_weights"] = morph.defaults.tolist()
         out.append((int(slot), mesh))
     return out
