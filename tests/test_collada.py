@@ -443,8 +443,12 @@ def test_deep_nesting_and_many_nodes_do_not_recurse() -> None:
 def test_truncated_documents_raise_format_errors() -> None:
     good = skinned_doc(w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "BEZIER")).encode()
     for cut in range(0, len(good) - 12, 61):
-        with pytest.raises(animkit.FormatError):
+        with pytest.raises(animkit.FormatError) as err:
             from_bytes(good[:cut], "cut.dae")
+        if cut == 0:
+            assert err.value.offset == 0 and "empty" in err.value.reason
+        else:  # expat stops at the end of what is there: a line the cut still holds
+            assert err.value.line is not None and 1 <= err.value.line <= good[:cut].count(b"\n") + 1, err.value
 
 
 def test_fuzzed_documents_raise_only_format_errors() -> None:

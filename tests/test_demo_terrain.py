@@ -9,8 +9,14 @@ import numpy as np
 import pytest
 
 from animkit.cli import main
-from animkit.demo.terrain import NPZ, REPORT, VIDEO, demo_terrain, hills, run_terrain_demo
+from animkit.demo.terrain import CELL, NPZ, REPORT, VIDEO, demo_terrain, hills, run_terrain_demo
 from test_bvh import MINIMAL
+from test_demo import NODES
+
+SECONDS, FPS = 3.0, 30.0  # run_terrain_demo's defaults
+FRAMES = round(SECONDS * FPS)  # clock times k / fps for k < seconds * fps (no closing frame)
+EXTENT = (-1.2, 1.2, -1.0, 5.0)  # xmin, xmax, zmin, zmax of the hills (metres)
+GRID = (round((EXTENT[3] - EXTENT[2]) / CELL) + 1, round((EXTENT[1] - EXTENT[0]) / CELL) + 1)  # (H, W) at 5 cm
 
 
 def grid_height(heights: np.ndarray, extent: np.ndarray, x: np.ndarray, z: np.ndarray) -> np.ndarray:
@@ -38,7 +44,7 @@ def report_and_files(tmp_path_factory) -> tuple[dict, Path]:
 
 def test_the_grid_is_the_hills():
     terrain = demo_terrain()
-    assert terrain.extent == (-1.2, 1.2, -1.0, 5.0) and terrain.heights.shape == (121, 49)
+    assert terrain.extent == EXTENT and terrain.heights.shape == GRID
     assert terrain.heights.max() == pytest.approx(0.2) and terrain.heights.min() == pytest.approx(-0.2)
     x, z = np.array([0.1, -0.33, 0.7]), np.array([0.75, 2.1, 4.4])
     np.testing.assert_allclose(terrain.height(x, z), hills(x, z), atol=2e-3)  # 5 cm cells: bilinear within 2 mm
@@ -47,7 +53,7 @@ def test_the_grid_is_the_hills():
 def test_adapted_feet_rest_on_the_ground_baked_ones_do_not(report_and_files):
     report, _ = report_and_files
     gap = report["gap_cm"]
-    assert report["frames"] == 90 and report["stance_frames"] == {"left": 45, "right": 45}
+    assert report["frames"] == FRAMES and report["stance_frames"] == {"left": 45, "right": 45}  # found: half the walk
     for leg in ("left", "right"):
         assert gap["adapted"][leg] < 1e-4  # the goal is 1 cm; the solver puts the sole on the ground
         assert 15.0 < gap["baked"][leg] < 25.0  # 20.1 and 21.3 cm: the hills are +-20 cm
@@ -70,7 +76,7 @@ def test_the_files_tell_the_same_story(report_and_files):
     names = list(data["node_names"])
     ankles = [names.index("foot_l"), names.index("foot_r")]
     heights, extent = data["terrain_heights"], data["terrain_extent"]
-    assert heights.shape == (121, 49) and extent.tolist() == [-1.2, 1.2, -1.0, 5.0]
+    assert heights.shape == GRID and extent.tolist() == list(EXTENT)
     for method, limit in (("adapted", 1e-6), ("baked", None)):
         sole = soles(data[f"{method}_node_world"], ankles)
         gap = sole[..., 1] - grid_height(heights, extent, sole[..., 0], sole[..., 2])
@@ -80,7 +86,7 @@ def test_the_files_tell_the_same_story(report_and_files):
             assert worst < limit
         else:
             assert worst == pytest.approx(max(report["gap_cm"]["baked"].values()) / 100.0)
-    assert data["times"].shape == (90,) and data["adapted_node_world"].shape == (90, 20, 4, 4)
+    assert data["times"].shape == (FRAMES,) and data["adapted_node_world"].shape == (FRAMES, NODES, 4, 4)
 
 
 def test_demo_refuses_to_overwrite(report_and_files):
@@ -105,9 +111,9 @@ def test_cli_sample_terrain(tmp_path):
     assert main(["sample", "--demo", "--animation", "walk", "--terrain", "--time", "1.5", "-o", str(out)]) == 0
     data = np.load(out)
     names = list(data["node_names"])
-    assert names[:2] == ["pelvis", "spine"] and len(names) == 20
+    assert names[:2] == ["pelvis", "spine"] and len(names) == NODES
     heights, extent = data["terrain_heights"], data["terrain_extent"]
-    assert heights.shape == (121, 49) and extent.shape == (4,)
+    assert heights.shape == GRID and extent.shape == (4,)
     world = data["node_world"]
     left = soles(world[None], [names.index("foot_l")])[0, 0]
     assert left[1] == pytest.approx(float(grid_height(heights, extent, left[0], left[2])), abs=1e-6)
@@ -139,11 +145,12 @@ def test_sample_terrain_needs_legs(tmp_path, capsys):
 
 def test_video_side_by_side(gl: None, tmp_path: Path):
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="pip install imageio-ffmpeg")
-    report = run_terrain_demo(tmp_path, seconds=0.4, fps=10.0, size=(160, 96))
+    seconds, fps, (width, height) = 0.4, 10.0, (160, 96)  # each panel; adapted and baked side by side
+    report = run_terrain_demo(tmp_path, seconds=seconds, fps=fps, size=(width, height))
     assert report["video"] == str(tmp_path / VIDEO)
     reader = imageio_ffmpeg.read_frames(report["video"])
     meta = next(reader)
-    frames = [np.frombuffer(f, np.uint8).reshape(96, 320, 3) for f in reader]
-    assert meta["size"] == (320, 96) and len(frames) == 4
+    frames = [np.frombuffer(f, np.uint8).reshape(height, 2 * width, 3) for f in reader]
+    assert meta["size"] == (2 * width, height) and len(frames) == round(seconds * fps)
     green = (frames[0][..., 1].astype(int) - frames[0][..., 0] > 20) & (frames[0][..., 1] > 80)
-    assert green[:, :160].sum() > 200 and green[:, 160:].sum() > 200  # the hills in both panels
+    assert green[:, :width].sum() > 200 and green[:, width:].sum() > 200  # the hills in both panels

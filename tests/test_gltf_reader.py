@@ -210,8 +210,11 @@ def test_truncated_glb_every_cut(tmp_path: Path) -> None:
     cuts = sorted(set(range(0, 40)) | set(range(40, len(data), max(1, len(data) // 60))))
     for cut in cuts:
         (tmp_path / "cut.glb").write_bytes(data[:cut])
-        with pytest.raises(FormatError):
+        with pytest.raises(FormatError) as err:
             read_gltf(tmp_path / "cut.glb")
+        assert err.value.offset is not None and 0 <= err.value.offset <= cut, (cut, err.value.offset)
+        if cut >= 20:  # the 12-byte header and a chunk header are there: the length field (byte 8) is at fault
+            assert err.value.offset == 8 and f"says {len(data)} bytes" in err.value.reason, err.value.reason
 
 
 def test_malformed_structures(tmp_path: Path) -> None:

@@ -278,7 +278,7 @@ def test_truncation_at_every_byte_is_a_format_error(tmp_path):
     for n in range(len(data)):
         with pytest.raises(animkit.FormatError) as info:
             md2.parse(data[:n], "x.md2")
-        assert info.value.offset is not None, n
+        assert info.value.offset is not None and 0 <= info.value.offset <= n, (n, info.value.offset)
 
 
 @pytest.mark.parametrize(("offset", "fmt", "value", "match"), [

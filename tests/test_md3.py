@@ -294,7 +294,7 @@ def test_truncation_at_every_byte():
     for n in range(len(data)):
         with pytest.raises(animkit.FormatError) as info:
             md3.parse(data[:n], "x.md3")
-        assert info.value.offset is not None, n
+        assert info.value.offset is not None and 0 <= info.value.offset <= n, (n, info.value.offset)
 
 
 @pytest.mark.parametrize(("offset", "fmt", "value", "match"), [

@@ -378,15 +378,18 @@ def test_empty_and_binary_files(tmp_path: Path) -> None:
 
 
 def test_truncation_at_every_token_gives_a_format_error() -> None:
+    """Every cut between tokens is an error naming a line the cut still holds (or the line after its end)."""
     cuts = [i for i, ch in enumerate(MESH) if ch in " \n\t"]
     for cut in cuts[:-2]:
-        with pytest.raises(animkit.FormatError):
+        with pytest.raises(animkit.FormatError) as err:
             read_md5mesh(MESH[:cut], "cut.md5mesh")
+        assert err.value.line is not None and 1 <= err.value.line <= MESH[:cut].count("\n") + 1, (cut, err.value)
     for cut in (i for i, ch in enumerate(ANIM) if ch in " \n\t"):
         if ANIM[:cut].rstrip() == ANIM.rstrip():
             continue
-        with pytest.raises(animkit.FormatError):
+        with pytest.raises(animkit.FormatError) as err:
             read_md5anim(ANIM[:cut], "cut.md5anim")
+        assert err.value.line is not None and 1 <= err.value.line <= ANIM[:cut].count("\n") + 1, (cut, err.value)
 
 
 def test_fuzzed_files_raise_only_format_errors(tmp_path: Path) -> None:

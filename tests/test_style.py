@@ -12,15 +12,24 @@ import pytest
 from helpers import REPO
 
 
-def test_ruff_is_clean():
-    # the ruff beside this Python (.venv/bin/python -m pytest runs without .venv/bin on PATH), else PATH's
+def ruff_command() -> list[str]:
+    """The ruff beside this Python (.venv/bin/python -m pytest runs without .venv/bin on PATH), else PATH's.
+
+    ruff is a test dependency (the ``test`` extra pins it), so a missing ruff fails the run instead of
+    skipping the style check: a skip here would let an unchecked tree pass.
+    """
     if importlib.util.find_spec("ruff") is not None:
-        ruff = [sys.executable, "-m", "ruff"]
-    elif shutil.which("ruff"):
-        ruff = [shutil.which("ruff")]
-    else:
-        pytest.skip("ruff is not installed (bash tools/install-test-deps.sh)")
-    proc = subprocess.run([*ruff, "check", "src", "tests", "benchmarks", "fuzz"], cwd=REPO, capture_output=True, text=True)
+        return [sys.executable, "-m", "ruff"]
+    found = shutil.which("ruff")
+    if found is None:
+        pytest.fail("ruff is not installed, and it is a test dependency: pip install -e '.[test]' "
+                    "(or bash tools/install-test-deps.sh)", pytrace=False)
+    return [found]
+
+
+def test_ruff_is_clean():
+    proc = subprocess.run([*ruff_command(), "check", "src", "tests", "benchmarks", "fuzz"], cwd=REPO,
+                          capture_output=True, text=True)
     assert proc.returncode == 0, proc.stdout[-4000:]
 
 
@@ -38,6 +47,14 @@ def test_no_machine_paths_in_tracked_files():
             if needle in text:
                 bad.append(f"{name}: {needle}")
     assert not bad, bad
+
+
+def test_a_missing_ruff_fails_the_style_check(monkeypatch):
+    """No ruff module and none on PATH: the style test fails (it used to skip)."""
+    monkeypatch.setattr(importlib.util, "find_spec", lambda name, *args: None)
+    monkeypatch.setattr(shutil, "which", lambda name, *args, **kwargs: None)
+    with pytest.raises(pytest.fail.Exception, match="test dependency"):
+        ruff_command()
 
 
 def test_python_version_is_supported():

@@ -33,24 +33,50 @@ def test_empty_file(tmp_path):
 
 
 def test_truncation_at_every_byte():
+    """The root chunk claims the whole file: every cut is an error at a byte the cut still holds."""
     for cut in range(len(SMALL)):
-        with pytest.raises(animkit.FormatError):
+        with pytest.raises(animkit.FormatError) as err:
             parse(SMALL[:cut])
+        assert err.value.offset is not None and 0 <= err.value.offset <= cut, cut
 
 
-def test_truncation_with_a_consistent_root_length():
-    """Cut the file and fix the root length: the inner chunks now run past their parents."""
-    outcomes = set()
+def top_level_chunks(data: bytes) -> list[tuple[int, int, int]]:
+    """(offset, id, end) of the chunks directly inside the 0x4D4D root, read with struct alone."""
+    out, at = [], 6
+    while at + 6 <= len(data):
+        cid, length = struct.unpack_from("<HI", data, at)
+        out.append((at, cid, at + length))
+        at += length
+    return out
+
+
+def test_truncation_with_a_consistent_root_length(tmp_path):
+    """Cut the file and fix the root length: a cut between the root's chunks is a smaller valid file,
+    one inside a chunk leaves it running past its parent (an error at that chunk's offset)."""
+    chunks = top_level_chunks(SMALL)
+    assert [cid for _, cid, _ in chunks] == [0x0002, 0x3D3D, 0xB000]  # version, editor, keyframer
+    assert chunks[-1][2] == len(SMALL)
+    loaded = {}
     for cut in range(8, len(SMALL)):
         data = bytearray(SMALL[:cut])
         data[2:6] = struct.pack("<I", cut)
         try:
-            parse(bytes(data))
-            outcomes.add("ok")
+            loaded[cut] = load_bytes(tmp_path, bytes(data))
         except animkit.FormatError as exc:
-            assert exc.offset is not None
-            outcomes.add("error")
-    assert "error" in outcomes
+            inside = next(start for start, _, end in chunks if start <= cut < end)
+            assert exc.offset is not None and inside <= exc.offset < cut, (cut, exc.offset)
+            assert "past its parent" in exc.reason or "header" in exc.reason, exc.reason
+    version_end, editor_end = chunks[0][2], chunks[1][2]
+    assert sorted(loaded) == [version_end, editor_end]
+    for scene in loaded.values():
+        animkit.validate(scene)
+        assert scene.animations == []  # the keyframer is the last chunk: never in a prefix
+    assert loaded[version_end].meshes == []
+    (cube,) = loaded[editor_end].meshes  # the editor chunk holds the one cube, flat-shaded:
+    corners_per_vertex = 3  # each corner is split once per face it touches (three normals differ)
+    assert (cube.num_vertices, cube.num_triangles) == (corners_per_vertex * len(w.CUBE_VERTICES), len(w.CUBE_FACES))
+    full = load_bytes(tmp_path, SMALL)
+    assert len(full.meshes) == 1 and len(full.animations) == 1
 
 
 def test_chunk_longer_than_its_parent(tmp_path):
