@@ -5,7 +5,7 @@ gives them (column vectors, a rotation times a uniform scale) and return **local
 unit quaternions (..., 4) xyzw to multiply onto each joint's local rotation,
 ``rotation[..., j] = quat_mul(rotation[..., j], correction)`` (``apply_corrections``), after which
 ``plan.world(pose)`` gives the solved pose.  So IK composes with sampling and blending, as in
-ozz-animation's IKTwoBoneJob / IKAimJob (docs: techniques.md, section 3).  Every leading axis is a
+ozz-animation's IKTwoBoneJob / IKAimJob (``ik_two_bone_job.h``, ``ik_aim_job.h``).  Every leading axis is a
 batch axis (characters, legs, times); nothing loops in Python over it.
 
 - ``two_bone_ik``: hip-knee-ankle or shoulder-elbow-wrist.  The mid joint is placed by the law of

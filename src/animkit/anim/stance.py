@@ -6,7 +6,7 @@ ankle is within ``height_on`` of its flat-foot height *and* slower than ``speed_
 until it rises above ``height_off`` or moves faster than ``speed_off`` (hysteresis: no chatter at
 the thresholds).  Heights are in leg lengths, speeds in leg lengths per second (``Stance``), so the
 same thresholds serve a 1.8 m character in metres and a mocap skeleton in inches; their shape
-follows the common foot-contact rule "slow and low" (techniques.md, section 3).
+follows the common foot-contact rule "slow and low" (foot speed and height both under a threshold).
 
 The ground speed adds ``velocity``, the speed at which the clip's origin moves over the ground: an
 in-place walk carries no root motion, so its planted foot slides back under the body at walking

@@ -1,8 +1,8 @@
 """Kochanek-Bartels (TCB) keys as the 3D Studio keyframer uses them.
 
 Spec: lib3ds 2.0 ``lib3ds_track.c`` (key set-up), ``lib3ds_quat.c`` (squad)
-and lib3ds 1.x ``lib3ds_ease.c`` (ease curve); formulas restated in
-docs/formats.md section 2.4.
+and lib3ds 1.x ``lib3ds_ease.c`` (ease curve); how .3ds keys become these
+samplers: docs/formats/3ds.md.
 
 * Vector and scalar tracks (position, scale, roll, FOV, colour): each key gets
   an incoming tangent ``ds`` and an outgoing tangent ``dd`` from its tension T,

@@ -2,7 +2,7 @@
 
 Spec: the Biovision BVH description (research.cs.wisc.edu/graphics/Courses/
 cs-838-1999/Jeff/BVH.html) as implemented by Assimp's BVHLoader and Blender's
-import_bvh; see ../shared/docs/formats.md section 5.
+import_bvh; the format page is docs/formats/bvh.md.
 
 Supported: one or more ROOT hierarchies, JOINT and End Site (an End Site becomes a
 node named ``EndSite_<parent>``, as Assimp names it), any channel order per joint,

@@ -1,8 +1,8 @@
 """COLLADA 1.4 / 1.5: ``.dae`` documents and ``.zae`` zip archives.
 
 Spec: the COLLADA 1.4.1 / 1.5 schema as Assimp's ColladaParser / ColladaLoader and
-three.js's ColladaLoader read it, cited in ``../shared/docs/formats-fbx-collada-md5.md``
-part 2.  Python's expat reads the XML; a ``<!DOCTYPE`` is refused (so no entity can be
+three.js's ColladaLoader read it; the format page is ``docs/formats/collada.md``.
+Python's expat reads the XML; a ``<!DOCTYPE`` is refused (so no entity can be
 declared), and a ``.zae`` is inflated with a size cap (``xmlsafe``).
 
 Supported

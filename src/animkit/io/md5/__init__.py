@@ -1,8 +1,8 @@
 """Doom 3 MD5: ``.md5mesh`` skeletal meshes with every ``.md5anim`` beside them.
 
 Spec: id Software's DOOM-3 source (``neo/renderer/Model_md5.cpp``, ``neo/d3xp/anim/Anim.cpp``,
-``idlib/math/Quat.cpp``, ``JointTransform.h``) and Assimp's MD5 loader, as
-``../shared/docs/formats-fbx-collada-md5.md`` part 3 cites them.
+``idlib/math/Quat.cpp``, ``JointTransform.h``) and Assimp's MD5 loader; what is read and
+how it maps to the Scene: docs/formats/md5.md.
 
 Supported
     * ``.md5mesh`` (MD5Version 10): joints (object space, made parent-relative),

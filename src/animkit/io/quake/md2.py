@@ -2,7 +2,7 @@
 
 Spec: id Software's Quake 2 source (``qcommon/qfiles.h`` dmdl_t, ``ref_gl/gl_model.c``
 Mod_LoadAliasModel, ``ref_gl/gl_mesh.c`` frame lerp) and assimp's MD2 loader; the
-facts used are in docs/formats.md section 3.
+format page is docs/formats/md2.md.
 
 Supported: the header validated field by field against the file size, skins (64-byte
 names, resolved inside the model's tree), texture coordinates (pixels / skin size),
@@ -12,7 +12,8 @@ table), frames grouped into named clips by their names at Quake 2's 10 frames pe
 second (both overridable).  Not read: the GL command list (the triangle list is
 complete without it); skins are not decoded (PCX images are only named).
 
-Scene: one root node (turning Quake's Z-up into +Y up, like assimp) holding one mesh
+Scene: one root node (turning Quake's Z-up into +Y up as assimp does, then facing the model
++Z as glTF assets face) holding one mesh
 whose base positions are frame 0 and whose morph targets are every frame's
 displacement from it (``target_names`` = frame names); each clip is an Animation
 with a one-hot ``weights`` channel, LINEAR (Quake 2's lerp) unless

@@ -1,6 +1,6 @@
 """Quake 2 ``.md2`` writer: any animated Scene baked into frames (``animkit.io.quake.bake``).
 
-Layout (docs/formats.md section 3, id's ``qfiles.h``): the 68-byte header, one
+Layout (id's ``qfiles.h``; docs/formats/md2.md): the 68-byte header, one
 skin name, texture coordinates in skin pixels, triangles (clockwise, position and
 texture indices the same), the frames (scale and translate so that each frame's
 box spans the bytes 0..255 per axis, the nearest of the 162 table normals by

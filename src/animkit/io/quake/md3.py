@@ -2,8 +2,8 @@
 
 Spec: ioquake3 ``code/qcommon/qfiles.h`` (md3Header_t, md3Frame_t, md3Tag_t,
 md3Surface_t), ``renderergl1/tr_model.c`` (R_LoadMD3, R_LerpTag) and
-``tr_surface.c`` (lat/long normals), and assimp's MD3 loader; the facts used are in
-docs/formats.md section 4.
+``tr_surface.c`` (lat/long normals), and assimp's MD3 loader; the format page is
+docs/formats/md3.md.
 
 Supported: every frame of every surface (int16 positions / 64, lat/long normals),
 frame bounds, tags per frame, several surfaces, shaders (resolved through the
@@ -14,7 +14,7 @@ files (no surfaces) and surfaces with 0 vertices.  A folder with ``lower.md3``,
 Not read: the per-surface ``numSkins`` field (unused by ioq3), LOD switching at run
 time (pick a LOD with ``lod=``).
 
-Scene of one file: a root node turning Quake's Z-up into +Y up, a part node (its
+Scene of one file: a root node turning Quake's Z-up into +Y up (facing +Z), a part node (its
 extras hold the frame bounds: ``frame_mins`` / ``frame_maxs`` / ``frame_origin`` (F, 3),
 ``frame_radius`` (F,)), under it one node per
 surface (a Mesh whose morph targets are every frame's displacement from frame 0)

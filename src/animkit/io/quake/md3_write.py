@@ -1,6 +1,6 @@
 """Quake 3 ``.md3`` writer: any animated Scene baked into frames (``animkit.io.quake.bake``).
 
-Layout (docs/formats.md section 4, ioq3's ``qfiles.h``): the 108-byte header,
+Layout (ioq3's ``qfiles.h``; docs/formats/md3.md): the 108-byte header,
 one frame record per frame (bounds, origin 0, radius, name), the tags frame by
 frame, then one surface per mesh instance (its header, one shader naming the
 texture, triangles clockwise, texture coordinates, and per frame the int16

@@ -2,7 +2,7 @@
 
 Spec: ioquake3 ``code/cgame/cg_players.c`` (CG_ParseAnimationFile, CG_RegisterClientModelname,
 CG_Player's tag chain), ``cg_ents.c`` (CG_PositionEntityOnTag), ``game/bg_public.h``
-(animNumber_t) and assimp's multipart MD3 loading; facts in docs/formats.md 4.3.
+(animNumber_t) and assimp's multipart MD3 loading; the format page is docs/formats/md3.md.
 
 Assembly (one Scene, Quake Z-up turned to +Y up at the root)::
 

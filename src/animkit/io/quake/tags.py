@@ -82,7 +82,7 @@ def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
 def tag_rotations(axes: np.ndarray) -> np.ndarray:
     """(..., 3, 3) tag axis rows -> (..., 4) xyzw quaternions, hemisphere-continuous.
 
-    The rotation's columns are axis[0], axis[1], axis[2] (formats.md 4.3); axes
+    The rotation's columns are axis[0], axis[1], axis[2] (ioq3's R_LerpTag; docs/formats/md3.md); axes
     that are not exactly orthonormal are replaced by the nearest rotation (SVD).
     """
     m = np.swapaxes(np.asarray(axes, dtype=np.float64), -1, -2)

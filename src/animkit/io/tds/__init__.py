@@ -1,7 +1,7 @@
 """3D Studio ``.3ds`` reader: the chunk tree, the 3D editor data and the keyframer.
 
-Spec: docs/formats.md section 2, after lib3ds (chunk ids, key layout, TCB
-set-up, node matrices), assimp's 3DS loader and Blender's importer.
+Spec: lib3ds (chunk ids, key layout, TCB set-up, node matrices), assimp's 3DS
+loader and Blender's importer; the format page is docs/formats/3ds.md.
 
 Supported
     * every chunk length checked against its parent; unknown chunks skipped;

@@ -1,8 +1,8 @@
 """DirectX .x: text, binary and MSZIP-compressed files with frames, skinned meshes and animation sets.
 
 Spec: Microsoft's DirectX file format (text / binary encodings, standard
-templates), read as ``docs/formats.md`` section 1 describes it, cross-checked
-with Wine's d3dxof and assimp's XFileParser.
+templates), cross-checked with Wine's d3dxof and assimp's XFileParser; the
+format page is ``docs/formats/x.md``.
 
 Supported: headers ``xof 03xx`` with ``txt `` / ``bin `` / ``tzip`` / ``bzip``
 and 32- or 64-bit floats; Header, Frame (nested), FrameTransformMatrix, Mesh

@@ -1,4 +1,4 @@
-"""Binary .x tokenizer (formats.md 1.3) and the conversion of all its number lists in one step.
+"""Binary .x tokenizer (Microsoft's "Binary Encoding": tokens, token records) and its number lists converted in one step.
 
 Tokens are 2 bytes; names and strings carry a u32 length; integer lists are
 u32, float lists f32 or f64 (header ``0032`` / ``0064``).  A run of list
@@ -102,7 +102,7 @@ def _bin_text(data: bytes, p: int, ts: TokenStream, what: str) -> tuple[str, int
         raise error(ts, p - 4, f"{what} of {count} bytes runs past the end of the file")
     return _decode(data[p:p + count]), p + count
 def tokenize_binary(data: bytes, float_size: int, path: Any = None, compressed: bool = False) -> TokenStream:
-    """Tokens of a binary .x body: 2-byte tokens, records as in formats.md 1.3."""
+    """Tokens of a binary .x body: 2-byte tokens, records as Microsoft's binary encoding gives them."""
     ts = TokenStream(data, True, compressed=compressed, path=path, float_bits=float_size)
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
     fsize = 4 if float_size == 32 else 8

@@ -1,6 +1,6 @@
 """MSZIP decompression of ``tzip`` / ``bzip`` .x bodies.
 
-Layout (formats.md 1.4, [MS-MCI]): after the 16-byte header a u32 gives the
+Layout ([MS-MCI] MSZIP blocks, as Wine's d3dxof reads them): after the 16-byte header a u32 gives the
 size of the decompressed file *including* the header; then blocks back to
 back, each ``u16 uncompressed size (<= 32768), u16 compressed size C (counting
 the 2 signature bytes), b"CK", C - 2 bytes of raw deflate``.  Blocks share the

@@ -1,6 +1,6 @@
 """Readers for the standard .x templates: generic ``XObject`` -> typed records.
 
-Member layouts follow Microsoft's template reference (formats.md 1.5) and the
+Member layouts follow Microsoft's DirectX 9 template reference (docs/formats/x.md) and the
 reading order of assimp's XFileParser.  What is checked (each a FormatError
 naming the object and line / byte): counts against the numbers present, face
 and normal indices against the vertex / normal counts, SkinWeights vertex

@@ -1,7 +1,7 @@
 """DirectX .x token stream; the text tokenizer (the binary one is ``bintokens``).
 
-Spec: Microsoft "DirectX File Format" (text and binary encodings), read with
-the pitfalls of ``docs/formats.md`` section 1.
+Spec: Microsoft "DirectX File Format" (text and binary encodings), read as
+``docs/formats/x.md`` describes (real exporters' separators, padding, comments).
 
 Both tokenizers return a ``TokenStream`` of parallel lists (``kinds``,
 ``values``, ``offsets``).  Numbers are never tokenized one by one: in text, a

@@ -1,6 +1,6 @@
 """Text .x -> binary / compressed .x (for tests and benchmarks; not a general .x writer).
 
-Every token of the text becomes its binary form (formats.md 1.3): names as
+Every token of the text becomes its binary form (Microsoft's binary encoding, "Token Records"): names as
 TOKEN_NAME, strings as TOKEN_STRING with a ``;`` terminator token, braces,
 GUIDs, and each run of numbers as alternating TOKEN_INTEGER_LIST /
 TOKEN_FLOAT_LIST records -- a number is a float when its text has a ``.``,
