@@ -110,7 +110,9 @@ def test_wave(scene: animkit.Scene) -> None:
     assert wave.duration == pytest.approx(WAVE_S)
     rest = world_of(scene, "wave", 0.0, "hand_r")
     up = world_of(scene, "wave", 1.0, "hand_r")
-    np.testing.assert_allclose(rest, [-0.371, 0.922, 0.0], atol=2e-3)
+    # the right wrist at rest: shoulder (-0.19, 1.42, 0) + upper arm 0.28 m + forearm 0.25 m, 20 degrees from the body
+    arm, spread = 0.28 + 0.25, np.radians(20.0)
+    np.testing.assert_allclose(rest, [-(0.19 + arm * np.sin(spread)), 1.42 - arm * np.cos(spread), 0.0], atol=1e-6)
     assert up[1] > 1.6  # the right hand is up at head height
     np.testing.assert_allclose(world_of(scene, "wave", 1.0, "hand_l"), world_of(scene, "wave", 0.0, "hand_l"), atol=0.08)
 

@@ -60,7 +60,8 @@ def test_adapted_feet_rest_on_the_ground_baked_ones_do_not(report_and_files):
         assert 5.0 < report["baked_sinks_cm"][leg] < 12.0 and report["baked_floats_cm"][leg] > 15.0
         assert gap["clip_on_flat"][leg] == pytest.approx(5.33, abs=0.05)  # the walk's heel lifts before toe-off
     assert report["knee_max_deg"]["adapted"] <= 180.0 + 1e-6  # never past straight
-    assert report["knee_max_deg"]["baked"] == pytest.approx(175.0, abs=1e-4)  # the clip's knees bend 5..55 degrees
+    least_bend = 5.0  # walk_clip's knees bend 5 + 50 max(0, cos)^2 degrees: 5..55
+    assert report["knee_max_deg"]["baked"] == pytest.approx(180.0 - least_bend, abs=1e-4)
     assert report["knee_min_deg"]["adapted"] > 60.0
     low, high = report["pelvis_offset_m"]
     assert -0.3 < low < -0.15 and 0.1 < high < 0.25
