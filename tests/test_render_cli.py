@@ -55,6 +55,8 @@ def test_gif_has_one_frame_per_step(gl: None, tmp_path: Path, capsys: pytest.Cap
         assert im.info["duration"] == 100
 
 
+# imageio_ffmpeg.read_frames leaves ffmpeg's pipe to the collector
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_mp4_frames_size_and_rate(gl: None, tmp_path: Path) -> None:
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="pip install imageio-ffmpeg")
     out = tmp_path / "wave.mp4"
@@ -106,7 +108,8 @@ def test_mistakes_are_one_line_errors(gl: None, tmp_path: Path, capsys: pytest.C
 def test_weapon_on_a_single_md3_is_a_one_line_error(gl: None, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     model = corpus_dir() / "assimp" / "MD3" / "nonbsd" / "watercan.md3"
     one_line_error(capsys, ["render", str(model), "-o", str(tmp_path / "w.png"), "--weapon", "gun.md3"],
-                   "--weapon is for q3player folders; this is a md3 file")
+                   f"{model}: --weapon is for Quake 3 player folders (lower/upper/head.md3 + animation.cfg); "
+                   "this is an .md3 file")
 
 
 def test_quake3_player_legs_torso_weapon(gl: None, tmp_path: Path) -> None:
