@@ -1,8 +1,8 @@
 """Autodesk FBX: binary 7.x (32- and 64-bit record offsets, zlib arrays) and ASCII 6.1 / 7.x.
 
-Spec: the readers cited in ``../shared/docs/formats-fbx-collada-md5.md`` part 1 (Blender's
-``parse_fbx.py`` / ``import_fbx.py``, Assimp's FBX importer, three.js's FBXLoader, Autodesk's
-FbxAnimCurveDef reference).
+Spec: no public one; the readers real files are written for (Blender's ``parse_fbx.py`` /
+``import_fbx.py``, Assimp's FBX importer, three.js's FBXLoader) and Autodesk's FbxAnimCurveDef
+reference.  The format page is ``docs/formats/fbx.md``.
 
 Supported
     * binary (``binary``) and ASCII (``text``) files into one node tree (``tree``); hostile input
