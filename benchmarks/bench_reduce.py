@@ -9,8 +9,12 @@ animation (sydney.md2, the baked demo walk) through ``ops.frames.compress_frames
 wall and CPU seconds of the reduction (median of ``--repeats``; the machine is shared, so CPU
 seconds are the steadier figure), keys, bytes per second of animation as raw float32 keys, as
 glTF before and after, the ratio, the max / p99 error as a fraction of the size, and RDP's keys
-against the exact optimum.  ``--curve`` adds the ratio of 01_01.bvh at looser bounds (the
-optimum skipped there: it is the slow part when segments get long).
+against the exact optimum, and where the bytes go (times, rotations, translations).  ``--curve``
+adds the ratio of 01_01.bvh at looser bounds (the optimum skipped there: it is the slow part when
+segments get long); ``--compensate`` a row per CMU clip with ``compensate=True``; ``--floor`` the
+single-track floor of 01_01.bvh: per track, the keys it needs when it alone is reduced and has the
+whole bound to itself (every other track exact), summed -- no allocation of the bound among the
+tracks can need fewer, so keys x 8 bytes (a 16-bit quaternion) bounds the ratio from above.
 """
 
 from __future__ import annotations
@@ -57,7 +61,39 @@ def clip_row(scene: animkit.Scene, anim: animkit.Animation, repeats: int, **opti
         "max_error_fraction": report.max_error / report.size, "p99_error_fraction": report.p99_error / report.size,
         "keys_rdp": report.keys_rdp, "keys_optimal": report.keys_optimal, "gap_to_optimal": report.gap_to_optimal,
         "tracks_dense": report.tracks_dense, "tracks": report.tracks, "evaluations": report.evaluations,
+        "bytes_by_kind": report.bytes_by_kind, "tracks_rest_dropped": report.tracks_rest,
+        "compensated": report.compensated, "keys_by_path": report.by_path,
     }
+
+
+def single_track_floor(scene: animkit.Scene, anim: animkit.Animation, steps: int = 12) -> dict[str, Any]:
+    """Per track, the most keys it can drop alone within the bound (bisection on its tolerance, the
+    others exact, measured through the hierarchy); the sum and the ratio it caps."""
+    from animkit.ops.compress import Search, _kept, make_tracks
+    from animkit.ops.pose_error import ErrorMeter
+
+    meter = ErrorMeter(scene, anim)
+    bound = ERROR_FRACTION * meter.size
+    tracks = make_tracks(scene, anim, meter, True)
+    search = Search(anim, tracks, meter, bound, True)
+    full = [np.ones(t.keys.num_keys, bool) for t in tracks]
+    keys, floor_bytes = [], 0
+    for i, track in enumerate(tracks):
+        lo, hi, best = 0.0, (10.0 if track.rotation else 10 * bound), full[i]
+        for _ in range(steps):
+            mid = 0.5 * (lo + hi)
+            masks = list(full)
+            masks[i] = _kept(track, mid)
+            if meter.measure(search.build((tracks, masks))[0]).max <= bound:
+                lo, best = mid, masks[i]
+            else:
+                hi = mid
+        keys.append(int(best.sum()))
+        floor_bytes += keys[-1] * (8 if track.rotation else 4 * track.keys.values.shape[1])
+    from animkit.ops.compress import raw_bytes
+
+    return {"keys": sum(keys), "keys_per_track": keys, "value_bytes": floor_bytes,
+            "ratio_cap": raw_bytes(anim) / max(floor_bytes, 1)}
 
 
 def frames_row(scene: animkit.Scene, bound: float, repeats: int) -> dict[str, Any]:
@@ -76,14 +112,31 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--out", help="write the JSON report here too")
     parser.add_argument("--repeats", type=int, default=1)
     parser.add_argument("--curve", action="store_true", help="01_01.bvh at looser bounds as well")
+    parser.add_argument("--compensate", action="store_true", help="CMU clips with compensate=True as well")
+    parser.add_argument("--floor", action="store_true", help="the single-track floor of 01_01.bvh")
+    parser.add_argument("--only-bvh", action="store_true", help="the CMU clips only")
     args = parser.parse_args(argv)
     root = Path(args.corpus)
     report: dict[str, Any] = {"machine": machine(), "skeletal": {}, "frames": {}}
     warnings.simplefilter("ignore")
-    for rel, name in CLIPS:
+    for rel, name in CLIPS[:2] if args.only_bvh else CLIPS:
         scene = animkit.load(root / rel)
         anim = scene.animation(name)
         report["skeletal"][f"{Path(rel).name}:{anim.name}"] = clip_row(scene, anim, args.repeats)
+        if args.compensate and rel.endswith(".bvh"):
+            report["skeletal"][f"{Path(rel).name}:{anim.name} compensated"] = \
+                clip_row(scene, anim, args.repeats, compensate=True)
+    if args.floor:
+        scene = animkit.load(root / "assimp" / "BVH" / "01_01.bvh")
+        report["floor_01_01"] = single_track_floor(scene, scene.animations[0])
+    if args.curve:
+        scene = animkit.load(root / "assimp" / "BVH" / "01_01.bvh")
+        size = skeleton_size(scene, scene.animations[0])
+        report["curve_01_01"] = {f"{100 * f:g} %": clip_row(scene, scene.animations[0], 1, max_error=f * size,
+                                                           optimal=False)
+                                 for f in (1e-3, 3e-3, 1e-2, 3e-2)}
+    if args.only_bvh:
+        return finish(report, args)
     demo = animkit.demo_character()
     for anim in demo.animations:
         report["skeletal"][f"demo:{anim.name}"] = clip_row(demo, anim, args.repeats)
@@ -95,12 +148,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     for fraction in (ERROR_FRACTION, 3e-3):
         report["frames"][f"demo walk baked at 30 fps, {100 * fraction:g} %"] = \
             frames_row(walk, fraction * skeleton_size(demo), args.repeats)
-    if args.curve:
-        scene = animkit.load(root / "assimp" / "BVH" / "01_01.bvh")
-        size = skeleton_size(scene, scene.animations[0])
-        report["curve_01_01"] = {f"{100 * f:g} %": clip_row(scene, scene.animations[0], 1, max_error=f * size,
-                                                           optimal=False)
-                                 for f in (1e-3, 3e-3, 1e-2, 3e-2)}
+    return finish(report, args)
+
+
+def finish(report: dict[str, Any], args: argparse.Namespace) -> dict[str, Any]:
     text = json.dumps(report, indent=2)
     print(text)
     if args.out:

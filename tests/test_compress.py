@@ -215,19 +215,76 @@ def test_constant_and_spline_tracks():
     scene = chain(3, keys=101)
     anim = scene.animations[0]
     times = anim.samplers[0].times
-    flat = Sampler(times, np.tile([0.0, 0.0, 0.0, 1.0], (101, 1)))
+    turned = quat_from_axis_angle([0, 0, 1], 0.3)
+    flat = Sampler(times, np.tile(turned, (101, 1)))  # constant, but not the node's rest rotation
     line = np.stack([times, times, times], 1)
     cubic = Sampler(times, line, "CUBICSPLINE", np.ones((101, 3)), np.ones((101, 3)))  # a straight line
     anim.samplers[1] = flat
     anim.samplers[3] = cubic
     reduced, report = compress_clip(scene, anim, 1e-3)
-    assert reduced.samplers[1].num_keys == 1 and report.tracks_constant == 1
+    assert reduced.samplers[1].num_keys == 1 and report.tracks_constant == 1 and report.tracks_rest == 0
     assert reduced.samplers[3].interpolation == "LINEAR" and reduced.samplers[3].num_keys == 2
     bend = np.array([[2.0, 0, 0], [0, 0, 0], [-2.0, 0, 0]])
     few = Sampler([0.0, 1.0, 2.0], [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "CUBICSPLINE", bend, bend)
     anim.samplers[3] = few  # 3 keys of an arch: smaller than the LINEAR keys that follow it within 1e-3
     reduced, report = compress_clip(scene, anim, 1e-3)
     assert reduced.samplers[3] is few and report.tracks_spline_kept == 1
+
+
+def test_a_track_at_the_rest_value_loses_its_channel():
+    scene = chain(3, keys=101)
+    anim = scene.animations[0]
+    times = anim.samplers[1].times
+    wobble = quat_from_axis_angle([0, 0, 1], 1e-5 * np.sin(7 * times))  # 1e-5 rad: within any tolerance here
+    anim.samplers[1] = Sampler(times, wobble)  # node j1 rests unturned (identity)
+    reduced, report = compress_clip(scene, anim, 1e-3)
+    assert report.tracks_rest == 1 and len(reduced.channels) == len(anim.channels) - 1
+    assert not [c for c in reduced.channels if c.node == 1 and c.path == "rotation"]
+    assert report.by_path["rotation"][1] == sum(reduced.samplers[c.sampler].num_keys for c in reduced.channels
+                                                if c.path == "rotation")
+    assert ErrorMeter(scene, anim).measure(reduced).max <= 1e-3  # node 1 now shows its rest rotation
+    assert report.bytes_after == animation_bytes(reduced, True) == sum(report.bytes_by_kind.values())
+
+
+def jitter_pair(keys: int = 241, amplitude_deg: float = 0.5, seed: int = 0) -> Scene:
+    """A parent swinging with jitter and a child that takes the jitter back (mocap's local angles):
+    the child's world rotation, and so the 10-unit bone below it, is smooth."""
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, 2.0, keys)
+    jitter = np.radians(amplitude_deg) * rng.uniform(-1.0, 1.0, keys)
+    swing = 0.4 * np.sin(2.0 * times)
+    nodes = [Node("root"), Node("parent", 0, translation=[0, 1.0, 0]), Node("child", 1, translation=[0.05, 0, 0]),
+             Node("tip", 2, translation=[10.0, 0, 0])]
+    samplers = [Sampler(times, quat_from_axis_angle([0, 0, 1], swing + jitter)),
+                Sampler(times, quat_from_axis_angle([0, 0, 1], -jitter))]
+    channels = [Channel(0, 1, "rotation"), Channel(1, 2, "rotation")]
+    return Scene(nodes, animations=[Animation("jitter", samplers, channels)])
+
+
+def test_children_absorb_their_parents_error(tmp_path):
+    scene = jitter_pair()
+    anim = scene.animations[0]
+    plain, report_plain = compress_clip(scene, anim, 0.01, compensate=False, optimal=False)
+    # 0.5 degrees of jitter on a 10-unit lever is 0.087 > 0.01: without compensation every key stays
+    assert [s.num_keys for s in plain.samplers] == [241, 241] and not report_plain.compensated
+    reduced, report = compress_clip(scene, anim, 0.01, optimal=False, compensate=True)
+    assert report.compensated and reduced.num_keys < 60 and report.ratio > 10  # 5 + 31 keys, 17.9:1
+    # the child's keys are its world rotation against the parent as approximated, not its own jitter
+    assert report.max_error <= 0.01
+    for t in (*reference_times(anim), report.worst[0]):
+        assert max(reference.shell_error(scene, anim, reduced, t, report.shell_distance)) <= 0.01 * (1 + 1e-9)
+    out = tmp_path / "jitter.glb"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # decoded 16-bit values are written as they are
+        animkit.save(Scene(scene.nodes, animations=[reduced]), out)
+    back = animkit.load(out)  # the written file, measured against the original keys
+    assert [n.name for n in back.nodes] == [n.name for n in scene.nodes]
+    assert ErrorMeter(back, anim).measure(back.animations[0]).max <= 0.01
+
+
+def reference_times(anim: Animation) -> list[float]:
+    times = anim.samplers[0].times
+    return [float(times[k]) for k in (0, 17, 120, 239)]
 
 
 CMU = {"01_01.bvh": 2.4, "Boxing_Toes.bvh": 1.85}  # measured 2.51 and 1.90: noise keeps most keys

@@ -62,6 +62,17 @@ def test_quantised_skinned_clips_validate_and_play_as_animkit_plays_them(tmp_pat
     assert all(r.max_error <= r.bound for r in reports)
 
 
+def threejs_error(scene: Scene, anim, glb: Path, times: np.ndarray) -> np.ndarray:
+    """(T, N) virtual-vertex errors of three.js's playback of ``glb`` against ``anim``'s original keys."""
+    times = times[times <= anim.duration].astype(np.float32).astype(np.float64)
+    played = run_node("play.mjs", str(glb), json.dumps([times.tolist()]))
+    frames = played["animations"][0]["frames"]
+    world = np.array([[np.asarray(f["nodes"][str(n)]).reshape(4, 4).T for n in range(len(scene.nodes))]
+                      for f in frames])
+    meter = ErrorMeter(scene, anim, times=np.array([f["time"] for f in frames]))
+    return shell_error(world, meter.world_ref, meter.shell)
+
+
 def test_threejs_keeps_the_cmu_clip_within_the_bound(tmp_path: Path):
     scene = animkit.load(corpus_dir() / "assimp" / "BVH" / "01_01.bvh")
     anim = scene.animations[0]
@@ -72,15 +83,25 @@ def test_threejs_keeps_the_cmu_clip_within_the_bound(tmp_path: Path):
     assert reports[0]["info"]["animationCount"] == 1
     keys = anim.samplers[0].times
     times = np.unique(np.concatenate([keys[::37], keys[1::91] + 0.3 * np.diff(keys)[0], [report.worst[0]]]))
-    times = times[times <= anim.duration].astype(np.float32).astype(np.float64)
-    played = run_node("play.mjs", str(glb), json.dumps([times.tolist()]))
-    frames = played["animations"][0]["frames"]
-    world = np.array([[np.asarray(f["nodes"][str(n)]).reshape(4, 4).T for n in range(len(scene.nodes))]
-                      for f in frames])
-    meter = ErrorMeter(scene, anim, times=np.array([f["time"] for f in frames]))
-    err = shell_error(world, meter.world_ref, meter.shell)  # three.js's pose against the original keys
+    err = threejs_error(scene, anim, glb, times)  # three.js's pose against the original keys
     assert err.max() <= report.bound * 1.001, (err.max(), report.bound)  # float32 matrices in three.js
     assert err.max() > 0.5 * report.bound  # the worst time is among them: the bound is used, not loose
+
+
+def test_threejs_plays_a_compensated_clip_within_the_bound(tmp_path: Path):
+    from test_compress import jitter_pair
+
+    scene = jitter_pair()
+    anim = scene.animations[0]
+    reduced, report = compress_clip(scene, anim, 0.01, optimal=False, compensate=True)
+    assert report.compensated and reduced.num_keys < 60
+    glb = tmp_path / "jitter.glb"
+    write(Scene(scene.nodes, animations=[reduced]), glb)
+    assert_valid(glb)
+    times = np.unique(np.concatenate([anim.samplers[0].times, anim.samplers[0].times[:-1] + 0.004, [report.worst[0]]]))
+    err = threejs_error(scene, anim, glb, times)
+    assert err.max() <= report.bound * 1.001, (err.max(), report.bound)
+    assert err.max() > 0.5 * report.bound
 
 
 def test_float_rotations_stay_float_when_not_quantised(tmp_path: Path):

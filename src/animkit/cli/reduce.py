@@ -44,6 +44,8 @@ def reduce_arguments(p: argparse.ArgumentParser) -> None:
                                                  "(default 1.76%%: ACL's 3 cm on a 1.7 m character)")
     p.add_argument("--no-quantize", action="store_true", help="keep rotations float32 (default: 16-bit)")
     p.add_argument("--no-optimal", action="store_true", help="skip the exact optimal-key comparison (faster)")
+    p.add_argument("--compensate", action="store_true",
+                   help="also try children re-targeted to their parent's approximation (slower; kept where smaller)")
     p.add_argument("--json", action="store_true", help="one JSON object")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
 
@@ -65,7 +67,7 @@ def run_reduce(args: argparse.Namespace) -> int:
     bound = parse_length(args.max_error, size, "--max-error")
     shell = None if args.shell is None else parse_length(args.shell, size, "--shell")
     reduced, result = compress_scene(scene, bound, shell_distance=shell, quantize=not args.no_quantize,
-                                     optimal=not args.no_optimal)
+                                     optimal=not args.no_optimal, compensate=args.compensate)
     with atomic_folder(out, args.force) as folder:
         export = write_gltf(reduced, folder / out.name, source=src)
     summary = {"input": str(src), "output": str(out), "bytes_written": export.bytes, "size": size,
@@ -92,6 +94,11 @@ def print_summary(s: dict[str, Any]) -> None:
                       f"{c['keys_rdp']:,} / {c['keys_optimal']:,} ({100 * c['gap_to_optimal']:+.1f} %)"]
                      for c in clips])
         for c in clips:
+            kinds = ", ".join(f"{k} {v:,}" for k, v in c["bytes_by_kind"].items())
+            print(f"  {c['name']}: bytes written by kind: {kinds}; {c['ratio_qvv']:.2f}:1 over ACL's raw size "
+                  f"({c['qvv_bytes']:,} B: 10 float32 per animated joint per sample); {c['tracks_rest']} tracks at "
+                  f"their rest value dropped, {c['tracks_constant']} held by one key"
+                  + ("; children compensated" if c["compensated"] else ""))
             if c["mesh_error"]:
                 print(f"  {c['name']}: mesh vertices move up to {c['mesh_error'][0]:.4g} (p99 {c['mesh_error'][1]:.4g})")
     frames = s["frames"]

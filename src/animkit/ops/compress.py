@@ -42,11 +42,13 @@ from typing import Any
 
 import numpy as np
 
+from animkit.anim.hierarchy import depth_levels
 from animkit.anim.sampling import sample
 from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
 from animkit.ops.quantize import quantized
-from animkit.ops.reduce import constant_within, keep_mask, optimal_keep, rdp_thresholds
+from animkit.ops.reduce import constant_within, keep_mask, optimal_keep, quat_angle_deg, rdp_thresholds
 from animkit.scene.model import Animation, Sampler, Scene
+from animkit.scene.transforms import matrix3_to_quat
 
 TRS = ("translation", "rotation", "scale")
 SEARCH_STEPS = 6  # bisection steps of the budget scale
@@ -164,6 +166,7 @@ class ClipReport:
     tracks_dense: int = 0
     tracks_constant: int = 0
     tracks_spline_kept: int = 0
+    tracks_rest: int = 0
     optimal_used: bool = False
     budget_scale: float = 1.0
     evaluations: int = 0
@@ -171,6 +174,8 @@ class ClipReport:
     mesh_error: tuple[float, float] | None = None
     worst: tuple[float, int] | None = None
     by_path: dict[str, tuple[int, int]] = field(default_factory=dict)
+    compensated: bool = False
+    bytes_by_kind: dict[str, int] = field(default_factory=dict)
 
     @property
     def ratio(self) -> float:
@@ -214,6 +219,27 @@ def animation_bytes(animation: Animation, quantize: bool = False) -> int:
     return int(sum(len(b) for b in inputs) + outputs)
 
 
+def bytes_by_kind(animation: Animation, quantize: bool = False) -> dict[str, int]:
+    """``animation_bytes`` split into ``times`` (each distinct set once) and the outputs of each path."""
+    paths = {c.sampler: c.path for c in animation.channels}
+    out: dict[str, int] = {"times": 0}
+    seen: set[bytes] = set()
+    for i, smp in enumerate(animation.samplers):
+        if i not in paths:
+            continue
+        key = smp.times.astype(np.float32).tobytes()
+        if key not in seen:
+            seen.add(key)
+            out["times"] += len(key)
+        out[paths[i]] = out.get(paths[i], 0) + output_bytes(smp, paths[i], quantize)
+    return out
+
+
+def qvv_bytes(animation: Animation, samples: int) -> int:
+    """ACL's raw size: 10 float32 (rotation, translation, scale) per animated node per sample time."""
+    return 40 * len({c.node for c in animation.channels if c.path in TRS}) * samples
+
+
 def raw_bytes(animation: Animation) -> int:
     """float32 values of every key of every channel's sampler, no times (the uncompressed clip)."""
     used = {c.sampler for c in animation.channels}
@@ -253,8 +279,11 @@ def _as_linear(smp: Sampler, rotation: bool, rate: float) -> Sampler:
     return Sampler(times, sample(smp, times, rotation=rotation), "LINEAR")
 
 
-def make_tracks(scene: Scene, animation: Animation, meter: ErrorMeter, quantize: bool) -> list[Track]:
-    """The TRS tracks of ``animation`` (one per sampler; a sampler on several nodes takes the strictest)."""
+def make_tracks(scene: Scene, animation: Animation, meter: ErrorMeter, quantize: bool,
+                compensate: bool = False) -> list[Track]:
+    """The TRS tracks of ``animation`` (one per sampler; a sampler on several nodes takes the strictest).
+
+    compensate : rotation levers stop at the children that ``Compensation`` re-targets."""
     nodes: dict[int, list[int]] = {}
     paths: dict[int, str] = {}
     for ch in animation.channels:
@@ -263,7 +292,7 @@ def make_tracks(scene: Scene, animation: Animation, meter: ErrorMeter, quantize:
             paths[ch.sampler] = ch.path
     order = sorted(nodes)
     shares = budget_shares(scene, [nodes[i] for i in order])
-    lever = meter.lever_lengths()
+    lever = meter.lever_lengths(compensating_nodes(scene, animation, meter) if compensate else None)
     world_scale = np.linalg.norm(meter.world_ref[..., :3, :3], axis=-2).max(axis=(0, 2))
     parents = scene.parents
     time_sets: dict[bytes, int] = {}
@@ -285,45 +314,155 @@ def make_tracks(scene: Scene, animation: Animation, meter: ErrorMeter, quantize:
     return tracks
 
 
+# -- compensation -----------------------------------------------------------------------------------
+
+#: world scales this close to uniform let a child's rotation be re-derived from its parent's (R = Rp^T Rc)
+UNIFORM_SCALE = 1e-6
+
+
+def compensable(scene: Scene, animation: Animation, meter: ErrorMeter) -> dict[int, tuple[int, int, np.ndarray]]:
+    """sampler -> (node, parent, indices of its key times in ``meter.times``) of the rotation tracks
+    ``Compensation`` re-targets: LINEAR, on one node with a parent, not constant in the source, keyed
+    at sample times; none when some world matrix has a non-uniform scale."""
+    norms = np.linalg.norm(meter.world_ref[..., :3, :3], axis=-2)
+    if not np.allclose(norms, norms[..., :1], rtol=UNIFORM_SCALE, atol=0.0):
+        return {}
+    uses: dict[int, list[int]] = {}
+    for ch in animation.channels:
+        uses.setdefault(ch.sampler, []).append(ch.node if ch.path == "rotation" else -1)
+    parents = scene.parents
+    out = {}
+    for i, nodes in uses.items():
+        smp = animation.samplers[i]
+        if len(nodes) != 1 or nodes[0] < 0 or parents[nodes[0]] < 0 or smp.interpolation != "LINEAR":
+            continue
+        if smp.num_keys < 3 or not np.ptp(smp.values, axis=0).max() > 0:
+            continue
+        idx = np.clip(np.searchsorted(meter.times, smp.times), 0, meter.times.shape[0] - 1)
+        if np.array_equal(meter.times[idx], smp.times):
+            out[i] = (nodes[0], int(parents[nodes[0]]), idx)
+    return out
+
+
+def compensating_nodes(scene: Scene, animation: Animation, meter: ErrorMeter) -> np.ndarray:
+    """(N,) bool: the nodes whose rotation ``Compensation`` re-targets."""
+    mask = np.zeros(len(scene.nodes), dtype=bool)
+    for node, _, _ in compensable(scene, animation, meter).values():
+        mask[node] = True
+    return mask
+
+
+def unit_rotations(world: np.ndarray) -> np.ndarray:
+    """(..., 3, 3) rotations of uniformly scaled (..., 4, 4) matrices."""
+    m = world[..., :3, :3]
+    return m / np.linalg.norm(m[..., :, :1], axis=-2, keepdims=True)
+
+
+class Compensation:
+    """Children re-targeted to their parent's approximation (Unreal's "retarget" of linear key removal).
+
+    Motion capture stores each joint relative to its parent, and the solver's
+    jitter of a parent comes back, opposite, in its children (their world
+    rotations are steadier than their local ones).  Reducing tracks parents
+    first, each child's target becomes ``R^_parent(t)^T R_child(t)`` (the parent's
+    rotation as approximated, quantised values included, against the child's
+    original world rotation), so a parent's error turns its child's origin only
+    and the rest of the subtree follows the original; levers stop at those
+    children (``ErrorMeter.lever_lengths(blocked)``).
+    """
+
+    def __init__(self, meter: ErrorMeter, tracks: list[Track], quantize: bool) -> None:
+        self.meter, self.quantize = meter, quantize
+        scene, animation = meter.scene, meter.reference
+        self.tracks = compensable(scene, animation, meter)
+        levels = depth_levels(scene.parents)
+        depth = np.zeros(len(scene.nodes), dtype=np.int64)
+        for d, nodes in enumerate(levels):
+            depth[nodes] = d
+        by_depth: dict[int, list[int]] = {}
+        for k, track in enumerate(tracks):
+            if track.sampler in self.tracks:
+                by_depth.setdefault(int(depth[self.tracks[track.sampler][0]]), []).append(k)
+        self.levels = [by_depth[d] for d in sorted(by_depth)]
+
+    def target(self, world: np.ndarray, track: Track) -> Track:
+        """``track`` with its values re-derived from the approximated parent rotations in ``world``."""
+        node, parent, idx = self.tracks[track.sampler]
+        rel = np.swapaxes(unit_rotations(world[idx, parent]), -1, -2) @ unit_rotations(self.meter.world_ref[idx, node])
+        q = matrix3_to_quat(rel)
+        q *= np.where(np.einsum("ki,ki->k", q, track.keys.values) < 0, -1.0, 1.0)[:, None]
+        stored = quantized(q) if self.quantize else q.astype(np.float32)
+        return replace(track, stored=stored, thresholds=None)
+
+    def candidate(self, search: Search, scale: float) -> Candidate:
+        tracks = list(search.tracks)
+        masks = [np.ones(t.keys.num_keys, dtype=bool) for t in tracks]
+        for k, track in enumerate(tracks):
+            if track.sampler not in self.tracks:
+                masks[k] = _kept(track, search.tolerance(track, scale))
+        for level in self.levels:
+            world = self.meter.world(search.build((tracks, masks))[0])
+            for k in level:
+                tracks[k] = self.target(world, tracks[k])
+                masks[k] = _kept(tracks[k], search.tolerance(tracks[k], scale))
+        return tracks, masks
+
+
 # -- the search ------------------------------------------------------------------------------------
 
 
+Candidate = tuple[list["Track"], list[np.ndarray]]  # the tracks as written (values) and their key masks
+
+
 class Search:
-    """Candidate clips for a budget scale, each measured through the hierarchy (measured once per key set)."""
+    """Candidate clips for a budget scale, each measured through the hierarchy (measured once per key set).
+
+    compensate : children's rotation targets re-derived from their parent's
+    *approximated* world rotation (``compensated``), so a parent's error is
+    absorbed below it instead of swinging the whole subtree.
+    """
 
     def __init__(self, animation: Animation, tracks: list[Track], meter: ErrorMeter, bound: float,
-                 quantize: bool) -> None:
+                 quantize: bool, compensate: bool = False) -> None:
         self.animation, self.tracks, self.meter = animation, tracks, meter
         self.bound, self.quantize = bound, quantize
         self.evaluations = 0
         self._seen: dict[bytes, bool] = {}
+        self.compensation = Compensation(meter, tracks, quantize) if compensate else None
+        if self.compensation is not None and not self.compensation.tracks:
+            self.compensation = None
 
     def tolerance(self, track: Track, scale: float) -> float:
         return track.tolerance(scale * track.factor * track.share * self.bound)
 
-    def masks(self, scale: float) -> list[np.ndarray]:
-        return [_kept(t, self.tolerance(t, scale)) for t in self.tracks]
+    def candidate(self, scale: float) -> Candidate:
+        """The tracks (re-targeted where compensated) and their key masks for a budget scale."""
+        if self.compensation is not None:
+            return self.compensation.candidate(self, scale)
+        return self.tracks, [_kept(t, self.tolerance(t, scale)) for t in self.tracks]
 
-    def build(self, masks: list[np.ndarray]) -> tuple[Animation, int]:
-        """The clip for per-track key masks, and its glTF bytes."""
+    def build(self, cand: Candidate) -> tuple[Animation, int]:
+        """The clip for a candidate, and its glTF bytes."""
         samplers = list(self.animation.samplers)
-        for track, mask in zip(self.tracks, masks, strict=True):
+        for track, mask in zip(*cand, strict=True):
             samplers[track.sampler] = _choice(track, mask, self.quantize)[0]
         extras = dict(self.animation.extras, quantized_rotations=self.quantize)
         anim = Animation(self.animation.name, samplers, list(self.animation.channels), extras)
         return anim, animation_bytes(anim, self.quantize)
 
-    def passes(self, masks: list[np.ndarray]) -> bool:
-        """Whether the clip for ``masks`` keeps every virtual vertex within the bound."""
-        key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8)]) for m in masks)
+    def passes(self, cand: Candidate) -> bool:
+        """Whether the clip for ``cand`` keeps every virtual vertex within the bound."""
+        key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8)]) for m in cand[1])
+        if self.compensation is not None:
+            key += b"".join(t.stored.tobytes() for t in cand[0] if t.sampler in self.compensation.tracks)
         if key not in self._seen:
             self.evaluations += 1
-            self._seen[key] = self.meter.measure(self.build(masks)[0]).max <= PLAYER_MARGIN * self.bound
+            self._seen[key] = self.meter.measure(self.build(cand)[0]).max <= PLAYER_MARGIN * self.bound
         return self._seen[key]
 
     def best_scale(self) -> float | None:
         """The largest budget scale whose clip passes (doubling, then bisection); None if none does."""
-        ok = lambda s: self.passes(self.masks(s))  # noqa: E731
+        ok = lambda s: self.passes(self.candidate(s))  # noqa: E731
         lo, hi = None, None
         s = 1.0
         if ok(s):
@@ -351,25 +490,25 @@ class Search:
 
     def refine(self, scale: float) -> None:
         """Per track, most bytes first: loosen its tolerance alone while the measured bound holds."""
-        masks = self.masks(scale)
-        cost = [_choice(t, m, self.quantize)[1] for t, m in zip(self.tracks, masks, strict=True)]
-        best = self.build(masks)[1]
+        cand = self.candidate(scale)
+        cost = [_choice(t, m, self.quantize)[1] for t, m in zip(*cand, strict=True)]
+        best = self.build(cand)[1]
         for i in np.argsort(cost)[::-1]:
             track = self.tracks[i]
-            if masks[i].sum() <= 1:
+            if cand[1][i].sum() <= 1:
                 continue
             for f in REFINE_FACTORS:
                 old = track.factor
                 track.factor = old * f
-                trial = self.masks(scale)
+                trial = self.candidate(scale)
                 size = self.build(trial)[1]
                 if size < best and self.passes(trial):
-                    masks, best = trial, size
+                    cand, best = trial, size
                     break
                 track.factor = old
 
 
-def optimum(search: Search, scale: float, masks: list[np.ndarray]) -> tuple[list[np.ndarray | None], int, int, int]:
+def optimum(search: Search, scale: float, cand: Candidate) -> tuple[list[np.ndarray | None], int, int, int]:
     """Per track the exact fewest keys under its final tolerance (None where not computed).
 
     Returns (masks, keys by RDP, keys of the optimum, tracks computed), the counts
@@ -377,7 +516,7 @@ def optimum(search: Search, scale: float, masks: list[np.ndarray]) -> tuple[list
     """
     out: list[np.ndarray | None] = []
     rdp = best = computed = 0
-    for track, mask in zip(search.tracks, masks, strict=True):
+    for track, mask in zip(*cand, strict=True):
         keys = track.keys
         if mask.sum() <= 1:  # held constant: one key is the least there is
             opt = mask
@@ -390,27 +529,28 @@ def optimum(search: Search, scale: float, masks: list[np.ndarray]) -> tuple[list
     return out, rdp, best, computed
 
 
-def take_optimal(search: Search, masks: list[np.ndarray], opt: list[np.ndarray | None]) -> list[np.ndarray]:
+def take_optimal(search: Search, cand: Candidate, opt: list[np.ndarray | None]) -> Candidate:
     """The optimum's keys where they are fewer: all tracks at once when the bound holds so, else
     track by track (most keys saved first), each kept only if the measured bound still holds."""
+    tracks, masks = cand
     fewer = [i for i, (o, m) in enumerate(zip(opt, masks, strict=True)) if o is not None and o.sum() < m.sum()]
     if not fewer:
-        return masks
-    trial = [opt[i] if i in fewer else m for i, m in enumerate(masks)]
+        return cand
+    trial = (tracks, [opt[i] if i in fewer else m for i, m in enumerate(masks)])
     if search.passes(trial):
         return trial
     out = list(masks)
     for i in sorted(fewer, key=lambda i: int(opt[i].sum()) - int(masks[i].sum())):
         candidate = out[:i] + [opt[i]] + out[i + 1:]
-        if search.passes(candidate):
+        if search.passes((tracks, candidate)):
             out = candidate
-    return out
+    return tracks, out
 
 
 def compress_clip(scene: Scene, animation: Animation, max_error: float | None = None,
                   shell_distance: float | np.ndarray | None = None, quantize: bool = True,
                   refine: bool = True, optimal: bool = True, mesh: bool = True,
-                  times: np.ndarray | None = None) -> tuple[Animation, ClipReport]:
+                  times: np.ndarray | None = None, compensate: bool = False) -> tuple[Animation, ClipReport]:
     """``animation`` compressed so that no virtual vertex moves more than ``max_error`` (see the module docstring).
 
     max_error : scene units (default 0.03 % of ``pose_error.skeleton_size``);
@@ -419,56 +559,113 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
     refine : the per-track loosening pass; optimal : find the exact optimum under
     the final per-track tolerances, report it, and write its keys where the bound
     holds with them; mesh : also measure mesh vertices; times : sample times
-    (default: every key time, ``pose_error.evaluation_times``).
+    (default: every key time, ``pose_error.evaluation_times``); compensate :
+    children re-targeted to their parent's approximation (``Compensation``), where
+    the skeleton allows it and it writes fewer bytes.
     """
     start = time.perf_counter()
     meter = ErrorMeter(scene, animation, times, shell_distance)
     bound = ERROR_FRACTION * meter.size if max_error is None else float(max_error)
     if not bound > 0:
         raise ValueError(f"compress_clip: max_error must be > 0, got {bound}")
-    for q in ((True, False) if quantize else (False,)):
-        search = Search(animation, make_tracks(scene, animation, meter, q), meter, bound, q)
-        scale = search.best_scale()
-        if scale is not None:
-            break
-    if scale is None:  # not even every key passes: the source is kept (error 0)
+    best: tuple[int, Search, float, Candidate] | None = None
+    searches: list[Search] = []
+    for comp in ((True, False) if compensate else (False,)):
+        for q in ((True, False) if quantize else (False,)):
+            search = Search(animation, make_tracks(scene, animation, meter, q, comp), meter, bound, q, comp)
+            if comp and search.compensation is None:
+                break
+            searches.append(search)
+            scale = search.best_scale()
+            if scale is not None:
+                if refine and search.tracks:
+                    search.refine(scale)
+                cand = search.candidate(scale)
+                size = search.build(cand)[1]
+                if best is None or size < best[0]:
+                    best = (size, search, scale, cand)
+                break
+    if best is None:  # not even every key passes: the source is kept (error 0)
         search, scale = Search(animation, [], meter, bound, False), 0.0
-    if refine and search.tracks:
-        search.refine(scale)
-    masks = search.masks(scale) if search.tracks else []
-    if optimal:
-        opt, keys_rdp, keys_opt, computed = optimum(search, scale, masks)
-        written = take_optimal(search, masks, opt) if computed else masks
+        cand: Candidate = ([], [])
     else:
-        keys_rdp, keys_opt, computed, written = int(sum(int(m.sum()) for m in masks)), 0, 0, masks
+        _, search, scale, cand = best
+    masks = cand[1]
+    if optimal and search.tracks:
+        opt, keys_rdp, keys_opt, computed = optimum(search, scale, cand)
+        written = take_optimal(search, cand, opt) if computed else cand
+    else:
+        keys_rdp, keys_opt, computed, written = int(sum(int(m.sum()) for m in masks)), 0, 0, cand
     result, after = search.build(written)
+    full = result
+    rest = rest_tracks(scene, search, written, scale)
+    if rest:
+        trial = without_samplers(result, rest)
+        if meter.measure(trial).max <= PLAYER_MARGIN * bound:
+            result, after = trial, animation_bytes(trial, search.quantize)
+        else:
+            rest = set()
     error = meter.measure(result, mesh=mesh)
     report = ClipReport(
         animation.name, animation.num_keys, result.num_keys, raw_bytes(animation),
-        40 * len({c.node for c in animation.channels if c.path in TRS}) * meter.times.shape[0],
+        qvv_bytes(animation, meter.times.shape[0]),
         animation_bytes(animation),
         after, bound, error.max, error.p99, meter.size, float(meter.shell.max(initial=0.0)), search.quantize,
         keys_rdp=keys_rdp, keys_optimal=keys_opt if computed else None,
         keys_written_rdp=int(sum(int(m.sum()) for m in masks)), tracks=len(search.tracks), tracks_optimal=computed,
-        optimal_used=any(w is not m for w, m in zip(written, masks, strict=True)), budget_scale=scale,
-        evaluations=search.evaluations,
-        mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None)
-    _count_kinds(report, search, written, result)
+        optimal_used=any(w is not m for w, m in zip(written[1], masks, strict=True)), budget_scale=scale,
+        evaluations=sum(s.evaluations for s in searches) + (search not in searches) * search.evaluations,
+        compensated=search.compensation is not None,
+        mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
+        bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest))
+    _count_kinds(report, search, written, full, rest)
     report.seconds = time.perf_counter() - start
     return result, report
 
 
-def _count_kinds(report: ClipReport, search: Search, masks: list[np.ndarray], result: Animation) -> None:
-    """Fill the report's per-path key counts and how many tracks were dense, constant or kept as splines."""
+def _count_kinds(report: ClipReport, search: Search, cand: Candidate, result: Animation, rest: set[int]) -> None:
+    """Fill the report's per-path key counts and how many tracks were dense, constant or kept as splines
+    (``result`` before the ``rest`` samplers' channels were dropped: they count 0 keys)."""
     paths = {c.sampler: c.path for c in result.channels}
     for i, (a, b) in enumerate(zip(search.animation.samplers, result.samplers, strict=True)):
         before, after = report.by_path.get(paths.get(i, "?"), (0, 0))
-        report.by_path[paths.get(i, "?")] = (before + a.num_keys, after + b.num_keys)
-    for track, mask in zip(search.tracks, masks, strict=True):
+        report.by_path[paths.get(i, "?")] = (before + a.num_keys, after + (0 if i in rest else b.num_keys))
+    for track, mask in zip(*cand, strict=True):
         written = result.samplers[track.sampler]
-        report.tracks_constant += int(written.num_keys == 1)
+        report.tracks_constant += int(written.num_keys == 1 and track.sampler not in rest)
         report.tracks_spline_kept += int(written is track.source and track.keys is not track.source)
         report.tracks_dense += int(written.num_keys == track.keys.num_keys > mask.sum())
+
+
+def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:
+    """Samplers of the tracks written as one key whose every node's rest value is within the track's
+    tolerance of all its keys: their channels can go (the node then shows its rest value)."""
+    nodes: dict[int, list[int]] = {}
+    for ch in search.animation.channels:
+        nodes.setdefault(ch.sampler, []).append(ch.node)
+    out = set()
+    for track, mask in zip(*cand, strict=True):
+        if int(mask.sum()) != 1:
+            continue
+        tol = search.tolerance(track, scale)
+        ok = True
+        for n in nodes[track.sampler]:
+            rest = np.asarray(getattr(scene.nodes[n], track.path), np.float64)[None]
+            err = quat_angle_deg(track.stored, rest) if track.rotation else np.linalg.norm(track.stored - rest, axis=1)
+            ok = ok and bool(err.max(initial=0.0) <= tol)
+        if ok:
+            out.add(track.sampler)
+    if len(out) == len({c.sampler for c in search.animation.channels}):  # the clip would vanish: keep one
+        out.discard(min(out))
+    return out
+
+
+def without_samplers(animation: Animation, drop: set[int]) -> Animation:
+    """``animation`` without the samplers ``drop`` and their channels (the others re-indexed)."""
+    keep = [i for i in range(len(animation.samplers)) if i not in drop]
+    index = {old: new for new, old in enumerate(keep)}
+    channels = [replace(c, sampler=index[c.sampler]) for c in animation.channels if c.sampler not in drop]
+    return Animation(animation.name, [animation.samplers[i] for i in keep], channels, dict(animation.extras))
 
 
 def with_animations(scene: Scene, animations: list[Animation]) -> Scene:

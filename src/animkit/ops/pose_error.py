@@ -163,21 +163,28 @@ class ErrorMeter:
         return PoseError(self.times, shell_error(world, self.world_ref, self.shell),
                          self.mesh_error(world) if mesh else None)
 
-    def lever_lengths(self) -> np.ndarray:
+    def lever_lengths(self, blocked: np.ndarray | None = None) -> np.ndarray:
         """(N,) the farthest any virtual vertex of a node's subtree gets from the node's origin (over all times).
 
         A rotation error of angle a at node n moves the vertices below it by at
         most 2 sin(a / 2) times this length (ozz's hierarchy length, measured).
+        blocked : (N,) bool, nodes whose rotation is re-derived from their parent's
+        approximation (``ops.compress.Compensation``): an ancestor's error moves
+        their origin only, and nothing below them.
         """
         parents = self.scene.parents
         origin = self.world_ref[..., :3, 3]
         reach = np.linalg.norm(self.points_ref - origin[:, :, None, :], axis=-1).max(axis=(0, 2))
         lever = reach.copy()
+        stop = np.zeros(len(parents), dtype=bool) if blocked is None else np.asarray(blocked, dtype=bool)
         for node in range(len(parents)):  # O(N x depth) distance arrays of length T
+            points = self.points_ref[:, node, :1] if stop[node] else self.points_ref[:, node]
             a = parents[node]
             while a >= 0:
-                dist = np.linalg.norm(self.points_ref[:, node] - origin[:, a, None, :], axis=-1).max()
+                dist = np.linalg.norm(points - origin[:, a, None, :], axis=-1).max()
                 lever[a] = max(lever[a], dist)
+                if stop[a]:
+                    break
                 a = parents[a]
         return lever
 
