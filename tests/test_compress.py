@@ -246,6 +246,25 @@ def test_a_track_at_the_rest_value_loses_its_channel():
     assert report.bytes_after == animation_bytes(reduced, True) == sum(report.bytes_by_kind.values())
 
 
+def test_tracks_with_their_own_times_share_keys_chosen_jointly(tmp_path):
+    scene = chain(6, keys=241)
+    anim = scene.animations[0]
+    alone, report_alone = compress_clip(scene, anim, 0.02, optimal=False, share=False)
+    reduced, report = compress_clip(scene, anim, 0.02, optimal=False)
+    assert report_alone.tracks_joint == 0 and report.tracks_joint >= 2  # 4 of the 6 rotations: 42-49 keys -> 57 each
+    assert report.bytes_after < report_alone.bytes_after  # 3,060 against 3,180
+    assert report.bytes_by_kind["times"] < report_alone.bytes_by_kind["times"]  # 552 against 1,048
+    assert report.max_error <= 0.02 and ErrorMeter(scene, anim).measure(reduced).max <= 0.02
+    out = tmp_path / "joint.glb"
+    animkit.save(Scene(scene.nodes, animations=[reduced]), out)
+    import pygltflib
+
+    gltf = pygltflib.GLTF2().load(str(out))
+    inputs = [s.input for s in gltf.animations[0].samplers]
+    assert len(set(inputs)) == len({s.times.tobytes() for s in reduced.samplers}) < len(inputs)
+    assert max(inputs.count(i) for i in inputs) >= report.tracks_joint  # the joint keys: one time accessor
+
+
 def jitter_pair(keys: int = 241, amplitude_deg: float = 0.5, seed: int = 0) -> Scene:
     """A parent swinging with jitter and a child that takes the jitter back (mocap's local angles):
     the child's world rotation, and so the 10-unit bone below it, is smooth."""

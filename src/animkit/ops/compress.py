@@ -26,7 +26,17 @@ through the whole chain, at every original sample time) stay within
    equal quaternions; the chain sum is a worst case, so s usually ends above 1), by doubling and
    bisection; then, per track, largest first, a looser tolerance is kept where
    the measured bound still holds.  Each check evaluates the whole clip at once.
-5. Optimum.  Under the final per-track tolerances the fewest keys per track are
+5. Rest values.  A track written as one key whose nodes' rest value is within
+   its tolerance of every key loses its channel (the node shows its rest
+   value), kept only if the measured bound still holds.
+6. Compensation (``compensate=True``, opt-in).  Tracks are reduced parents first
+   and each child's rotation target is re-derived from its parent as
+   approximated (``Compensation``), so a parent's error moves its child's origin
+   and no further; levers stop there.  Both ways are searched and the smaller
+   kept.  It pays where children take back their parent's jitter (a jitter
+   pair: 482 -> 36 keys); on CMU 01_01 it is 3 % smaller at several times the
+   time (the targets change with every budget, so RDP runs afresh each time).
+7. Optimum.  Under the final per-track tolerances the fewest keys per track are
    found exactly (``reduce.optimal_keep``, a dynamic programme); where that is
    fewer than RDP's and the measured bound still holds, they are written.  The
    report gives both counts, so the gap of the greedy method is a number.
@@ -46,7 +56,14 @@ from animkit.anim.hierarchy import depth_levels
 from animkit.anim.sampling import sample
 from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
 from animkit.ops.quantize import quantized
-from animkit.ops.reduce import constant_within, keep_mask, optimal_keep, quat_angle_deg, rdp_thresholds
+from animkit.ops.reduce import (
+    constant_within,
+    joint_keep_mask,
+    keep_mask,
+    optimal_keep,
+    quat_angle_deg,
+    rdp_thresholds,
+)
 from animkit.scene.model import Animation, Sampler, Scene
 from animkit.scene.transforms import matrix3_to_quat
 
@@ -54,6 +71,7 @@ TRS = ("translation", "rotation", "scale")
 SEARCH_STEPS = 6  # bisection steps of the budget scale
 SCALE_RANGE = (2.0 ** -8, 2.0 ** 10)
 REFINE_FACTORS = (4.0, 2.0)
+SHARE_ROUNDS = 3  # rounds of ``shared_keys``: joint keys, then the tracks they cost more leave
 #: the search keeps the measured error within this fraction of the bound: animkit lerps and normalises
 #: quaternions less than 3.6 degrees apart where an exact slerp (three.js) differs by up to ~0.2 % of the error
 PLAYER_MARGIN = 0.998
@@ -80,6 +98,7 @@ class Track:
     thresholds: np.ndarray | None = None
     factor: float = 1.0
     shared_times: bool = False
+    joint: bool = False  # on keys chosen with other tracks (``shared_keys``): its own keys, times shared
 
     @property
     def rotation(self) -> bool:
@@ -116,6 +135,8 @@ def _choice(track: Track, mask: np.ndarray, quantize: bool) -> tuple[Sampler, in
     """The sampler written for ``mask`` and its bytes: own keys, all keys on shared times, or the spline."""
     vb = track.value_bytes(quantize)
     n = int(mask.sum())
+    if track.joint:
+        return Sampler(track.keys.times[mask], track.stored[mask], track.keys.interpolation), n * vb
     own = n * (4 + vb)
     options = [(own, "own")]
     if track.shared_times:
@@ -142,7 +163,10 @@ class ClipReport:
     p99_error : virtual-vertex error (``pose_error``), ``mesh_error`` (max, p99)
     on mesh vertices; keys_rdp / keys_optimal : keys needed per track under the
     final per-track tolerances by RDP and by the exact optimum (over the tracks
-    where the optimum was computed, ``tracks_optimal`` of them).
+    where the optimum was computed, ``tracks_optimal`` of them); bytes_by_kind :
+    bytes_after split into times and each path's outputs; tracks_rest : channels
+    dropped at their rest value; compensated : the written clip is the
+    compensated one.
     """
 
     name: str
@@ -167,6 +191,7 @@ class ClipReport:
     tracks_constant: int = 0
     tracks_spline_kept: int = 0
     tracks_rest: int = 0
+    tracks_joint: int = 0
     optimal_used: bool = False
     budget_scale: float = 1.0
     evaluations: int = 0
@@ -452,7 +477,7 @@ class Search:
 
     def passes(self, cand: Candidate) -> bool:
         """Whether the clip for ``cand`` keeps every virtual vertex within the bound."""
-        key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8)]) for m in cand[1])
+        key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8), t.joint]) for t, m in zip(*cand, strict=True))
         if self.compensation is not None:
             key += b"".join(t.stored.tobytes() for t in cand[0] if t.sampler in self.compensation.tracks)
         if key not in self._seen:
@@ -550,7 +575,8 @@ def take_optimal(search: Search, cand: Candidate, opt: list[np.ndarray | None]) 
 def compress_clip(scene: Scene, animation: Animation, max_error: float | None = None,
                   shell_distance: float | np.ndarray | None = None, quantize: bool = True,
                   refine: bool = True, optimal: bool = True, mesh: bool = True,
-                  times: np.ndarray | None = None, compensate: bool = False) -> tuple[Animation, ClipReport]:
+                  times: np.ndarray | None = None, compensate: bool = False,
+                  share: bool = True) -> tuple[Animation, ClipReport]:
     """``animation`` compressed so that no virtual vertex moves more than ``max_error`` (see the module docstring).
 
     max_error : scene units (default 0.03 % of ``pose_error.skeleton_size``);
@@ -561,7 +587,9 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
     holds with them; mesh : also measure mesh vertices; times : sample times
     (default: every key time, ``pose_error.evaluation_times``); compensate :
     children re-targeted to their parent's approximation (``Compensation``), where
-    the skeleton allows it and it writes fewer bytes.
+    the skeleton allows it and it writes fewer bytes; share : the tracks that keep
+    their own key times moved onto keys chosen jointly (``shared_keys``) where
+    that writes fewer bytes and the bound holds.
     """
     start = time.perf_counter()
     meter = ErrorMeter(scene, animation, times, shell_distance)
@@ -596,6 +624,10 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         written = take_optimal(search, cand, opt) if computed else cand
     else:
         keys_rdp, keys_opt, computed, written = int(sum(int(m.sum()) for m in masks)), 0, 0, cand
+    if share and search.tracks:
+        grouped = shared_keys(search, scale, written)
+        if grouped is not written and search.build(grouped)[1] < search.build(written)[1] and search.passes(grouped):
+            written = grouped
     result, after = search.build(written)
     full = result
     rest = rest_tracks(scene, search, written, scale)
@@ -617,7 +649,8 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         evaluations=sum(s.evaluations for s in searches) + (search not in searches) * search.evaluations,
         compensated=search.compensation is not None,
         mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
-        bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest))
+        bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest),
+        tracks_joint=sum(t.joint for t in written[0]))
     _count_kinds(report, search, written, full, rest)
     report.seconds = time.perf_counter() - start
     return result, report
@@ -635,6 +668,46 @@ def _count_kinds(report: ClipReport, search: Search, cand: Candidate, result: An
         report.tracks_constant += int(written.num_keys == 1 and track.sampler not in rest)
         report.tracks_spline_kept += int(written is track.source and track.keys is not track.source)
         report.tracks_dense += int(written.num_keys == track.keys.num_keys > mask.sum())
+
+
+def shared_keys(search: Search, scale: float, cand: Candidate) -> Candidate:
+    """The tracks that write their own key times, per set of source times, moved onto one set of keys
+    chosen for all of them (``reduce.joint_keep_mask``: each within its own tolerance), so they share
+    one time accessor; a track leaves the set when the joint keys cost it more than its own keys and
+    times did.  ``cand`` itself where no set writes fewer bytes."""
+    tracks, masks = list(cand[0]), list(cand[1])
+    vb = [t.value_bytes(search.quantize) for t in tracks]
+    groups: dict[bytes, list[int]] = {}
+    for k, (track, mask) in enumerate(zip(tracks, masks, strict=True)):
+        n = int(mask.sum())
+        if n <= 1 or track.keys.interpolation not in ("LINEAR", "STEP"):
+            continue
+        written = _choice(track, mask, search.quantize)[0]
+        if written is track.source and track.keys is not track.source or written.num_keys == track.keys.num_keys > n:
+            continue  # a spline kept as it is, or all keys on the shared clip times
+        groups.setdefault(track.keys.times.tobytes() + track.keys.interpolation.encode(), []).append(k)
+    changed = False
+    for members in groups.values():
+        joint = None
+        for _ in range(SHARE_ROUNDS):
+            if len(members) < 2:
+                break
+            first = tracks[members[0]].keys
+            joint = joint_keep_mask(first.times, [(tracks[k].stored, search.tolerance(tracks[k], scale),
+                                                   tracks[k].rotation) for k in members], first.interpolation == "STEP")
+            n = int(joint.sum())
+            stay = [k for k in members if n * vb[k] < int(masks[k].sum()) * (4 + vb[k])]
+            if stay == members:
+                break
+            members, joint = stay, None
+        if joint is None or len(members) < 2:
+            continue
+        n = int(joint.sum())
+        if 4 * n + sum(n * vb[k] for k in members) < sum(int(masks[k].sum()) * (4 + vb[k]) for k in members):
+            for k in members:
+                tracks[k], masks[k] = replace(tracks[k], joint=True), joint
+            changed = True
+    return (tracks, masks) if changed else cand
 
 
 def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:

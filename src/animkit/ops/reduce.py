@@ -124,6 +124,23 @@ def one_hot_keep_mask(times: np.ndarray, frames: np.ndarray, tolerance: float, s
                  tolerance, step)
 
 
+def joint_keep_mask(times: np.ndarray, tracks: list[tuple[np.ndarray, float, bool]], step: bool = False) -> np.ndarray:
+    """(K,) bool: one set of keys for several tracks on the same key times, each within its own tolerance.
+
+    tracks : (values (K, C), tolerance, rotation) each; the RDP loop runs on the
+    largest of the tracks' errors over their tolerances, so every track is
+    reproduced within its tolerance at every key (a key kept for one is kept for
+    all: the tracks can share one time accessor).
+    """
+    times = np.asarray(times, dtype=np.float64)
+    prepared = [(np.asarray(v, dtype=np.float64), max(float(tol), 1e-300), rot) for v, tol, rot in tracks]
+
+    def errors(lo: np.ndarray, hi: np.ndarray, st: bool) -> np.ndarray:
+        return np.max([_errors(times, v, lo, hi, rot, st) / tol for v, tol, rot in prepared], axis=0)
+
+    return keep_by_error(times.shape[0], errors, 1.0, step)
+
+
 def keep_by_error(k: int, errors: ErrorFn, tolerance: float, step: bool) -> np.ndarray:
     """(K,) bool: the RDP loop over K keys (STEP: a new key where the held value is off), any error measure.
 
