@@ -306,7 +306,7 @@ def reference_times(anim: Animation) -> list[float]:
     return [float(times[k]) for k in (0, 17, 120, 239)]
 
 
-CMU = {"01_01.bvh": 2.4, "Boxing_Toes.bvh": 1.85}  # measured 2.51 and 1.90: noise keeps most keys
+CMU = {"01_01.bvh": 2.45, "Boxing_Toes.bvh": 1.85}  # measured 2.50 and 1.90: noise keeps most keys
 
 
 @pytest.fixture(scope="module", params=sorted(CMU))
@@ -351,6 +351,14 @@ def test_cmu_clip_round_trips_through_gltf(cmu: tuple, tmp_path) -> None:
     assert quats and all(a.componentType == 5122 and a.normalized for a in quats)
     views = {a.bufferView for a in outputs} | {gltf.accessors[s.input].bufferView for s in gltf.animations[0].samplers}
     assert sum(gltf.bufferViews[v].byteLength for v in views) == report.bytes_after
+    kinds = {"times": sum(gltf.bufferViews[gltf.accessors[i].bufferView].byteLength
+                          for i in {s.input for s in gltf.animations[0].samplers})}
+    for ch in gltf.animations[0].channels:  # where the bytes go, read from the file
+        view = gltf.bufferViews[gltf.accessors[gltf.animations[0].samplers[ch.sampler].output].bufferView]
+        kinds[ch.target.path] = kinds.get(ch.target.path, 0) + view.byteLength
+    assert kinds == report.bytes_by_kind
+    rest = {c.node for c in scene.animations[0].channels} - {c.target.node for c in gltf.animations[0].channels}
+    assert len(rest) == report.tracks_rest  # 01_01: the hip joints and shoulders, which never turn
 
 
 def test_mesh_vertices_are_measured_on_a_skinned_character():
