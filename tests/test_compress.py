@@ -244,6 +244,10 @@ def test_a_track_at_the_rest_value_loses_its_channel():
                                                 if c.path == "rotation")
     assert ErrorMeter(scene, anim).measure(reduced).max <= 1e-3  # node 1 now shows its rest rotation
     assert report.bytes_after == animation_bytes(reduced, True) == sum(report.bytes_by_kind.values())
+    still = Animation("still", [Sampler(times, np.tile([0.0, 0, 0, 1], (101, 1))) for _ in range(2)],
+                      [Channel(0, 1, "rotation"), Channel(1, 2, "rotation")])
+    reduced, report = compress_clip(scene, still, 1e-3)  # every track at rest: one channel stays, or the clip vanishes
+    assert report.tracks_rest == 1 and len(reduced.channels) == 1 and reduced.num_keys == 1
 
 
 def test_tracks_with_their_own_times_share_keys_chosen_jointly(tmp_path):

@@ -624,6 +624,7 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         written = take_optimal(search, cand, opt) if computed else cand
     else:
         keys_rdp, keys_opt, computed, written = int(sum(int(m.sum()) for m in masks)), 0, 0, cand
+    optimal_used = any(w is not m for w, m in zip(written[1], masks, strict=True))
     if share and search.tracks:
         grouped = shared_keys(search, scale, written)
         if grouped is not written and search.build(grouped)[1] < search.build(written)[1] and search.passes(grouped):
@@ -645,7 +646,7 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         after, bound, error.max, error.p99, meter.size, float(meter.shell.max(initial=0.0)), search.quantize,
         keys_rdp=keys_rdp, keys_optimal=keys_opt if computed else None,
         keys_written_rdp=int(sum(int(m.sum()) for m in masks)), tracks=len(search.tracks), tracks_optimal=computed,
-        optimal_used=any(w is not m for w, m in zip(written[1], masks, strict=True)), budget_scale=scale,
+        optimal_used=optimal_used, budget_scale=scale,
         evaluations=sum(s.evaluations for s in searches) + (search not in searches) * search.evaluations,
         compensated=search.compensation is not None,
         mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
@@ -728,7 +729,7 @@ def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> 
             ok = ok and bool(err.max(initial=0.0) <= tol)
         if ok:
             out.add(track.sampler)
-    if len(out) == len({c.sampler for c in search.animation.channels}):  # the clip would vanish: keep one
+    if out and len(out) == len({c.sampler for c in search.animation.channels}):  # the clip would vanish: keep one
         out.discard(min(out))
     return out
 
