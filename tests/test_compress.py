@@ -215,13 +215,14 @@ def test_constant_and_spline_tracks():
     scene = chain(3, keys=101)
     anim = scene.animations[0]
     times = anim.samplers[0].times
-    flat = Sampler(times, np.tile([0.0, 0.0, 0.0, 1.0], (101, 1)))
+    turned = quat_from_axis_angle([0, 0, 1], 0.3)
+    flat = Sampler(times, np.tile(turned, (101, 1)))  # constant, but not the node's rest rotation
     line = np.stack([times, times, times], 1)
     cubic = Sampler(times, line, "CUBICSPLINE", np.ones((101, 3)), np.ones((101, 3)))  # a straight line
     anim.samplers[1] = flat
     anim.samplers[3] = cubic
     reduced, report = compress_clip(scene, anim, 1e-3)
-    assert reduced.samplers[1].num_keys == 1 and report.tracks_constant == 1
+    assert reduced.samplers[1].num_keys == 1 and report.tracks_constant == 1 and report.tracks_rest == 0
     assert reduced.samplers[3].interpolation == "LINEAR" and reduced.samplers[3].num_keys == 2
     bend = np.array([[2.0, 0, 0], [0, 0, 0], [-2.0, 0, 0]])
     few = Sampler([0.0, 1.0, 2.0], [[0, 0, 0], [1, 0, 0], [0, 0, 0]], "CUBICSPLINE", bend, bend)
@@ -230,7 +231,86 @@ def test_constant_and_spline_tracks():
     assert reduced.samplers[3] is few and report.tracks_spline_kept == 1
 
 
-CMU = {"01_01.bvh": 2.4, "Boxing_Toes.bvh": 1.85}  # measured 2.51 and 1.90: noise keeps most keys
+def test_a_track_at_the_rest_value_loses_its_channel():
+    scene = chain(3, keys=101)
+    anim = scene.animations[0]
+    times = anim.samplers[1].times
+    wobble = quat_from_axis_angle([0, 0, 1], 1e-5 * np.sin(7 * times))  # 1e-5 rad: within any tolerance here
+    anim.samplers[1] = Sampler(times, wobble)  # node j1 rests unturned (identity)
+    reduced, report = compress_clip(scene, anim, 1e-3)
+    assert report.tracks_rest == 1 and len(reduced.channels) == len(anim.channels) - 1
+    assert not [c for c in reduced.channels if c.node == 1 and c.path == "rotation"]
+    assert report.by_path["rotation"][1] == sum(reduced.samplers[c.sampler].num_keys for c in reduced.channels
+                                                if c.path == "rotation")
+    assert ErrorMeter(scene, anim).measure(reduced).max <= 1e-3  # node 1 now shows its rest rotation
+    assert report.bytes_after == animation_bytes(reduced, True) == sum(report.bytes_by_kind.values())
+    still = Animation("still", [Sampler(times, np.tile([0.0, 0, 0, 1], (101, 1))) for _ in range(2)],
+                      [Channel(0, 1, "rotation"), Channel(1, 2, "rotation")])
+    reduced, report = compress_clip(scene, still, 1e-3)  # every track at rest: one channel stays, or the clip vanishes
+    assert report.tracks_rest == 1 and len(reduced.channels) == 1 and reduced.num_keys == 1
+
+
+def test_tracks_with_their_own_times_share_keys_chosen_jointly(tmp_path):
+    scene = chain(6, keys=241)
+    anim = scene.animations[0]
+    alone, report_alone = compress_clip(scene, anim, 0.02, optimal=False, share=False)
+    reduced, report = compress_clip(scene, anim, 0.02, optimal=False)
+    assert report_alone.tracks_joint == 0 and report.tracks_joint >= 2  # 4 of the 6 rotations: 42-49 keys -> 57 each
+    assert report.bytes_after < report_alone.bytes_after  # 3,060 against 3,180
+    assert report.bytes_by_kind["times"] < report_alone.bytes_by_kind["times"]  # 552 against 1,048
+    assert report.max_error <= 0.02 and ErrorMeter(scene, anim).measure(reduced).max <= 0.02
+    out = tmp_path / "joint.glb"
+    animkit.save(Scene(scene.nodes, animations=[reduced]), out)
+    import pygltflib
+
+    gltf = pygltflib.GLTF2().load(str(out))
+    inputs = [s.input for s in gltf.animations[0].samplers]
+    assert len(set(inputs)) == len({s.times.tobytes() for s in reduced.samplers}) < len(inputs)
+    assert max(inputs.count(i) for i in inputs) >= report.tracks_joint  # the joint keys: one time accessor
+
+
+def jitter_pair(keys: int = 241, amplitude_deg: float = 0.5, seed: int = 0) -> Scene:
+    """A parent swinging with jitter and a child that takes the jitter back (mocap's local angles):
+    the child's world rotation, and so the 10-unit bone below it, is smooth."""
+    rng = np.random.default_rng(seed)
+    times = np.linspace(0.0, 2.0, keys)
+    jitter = np.radians(amplitude_deg) * rng.uniform(-1.0, 1.0, keys)
+    swing = 0.4 * np.sin(2.0 * times)
+    nodes = [Node("root"), Node("parent", 0, translation=[0, 1.0, 0]), Node("child", 1, translation=[0.05, 0, 0]),
+             Node("tip", 2, translation=[10.0, 0, 0])]
+    samplers = [Sampler(times, quat_from_axis_angle([0, 0, 1], swing + jitter)),
+                Sampler(times, quat_from_axis_angle([0, 0, 1], -jitter))]
+    channels = [Channel(0, 1, "rotation"), Channel(1, 2, "rotation")]
+    return Scene(nodes, animations=[Animation("jitter", samplers, channels)])
+
+
+def test_children_absorb_their_parents_error(tmp_path):
+    scene = jitter_pair()
+    anim = scene.animations[0]
+    plain, report_plain = compress_clip(scene, anim, 0.01, compensate=False, optimal=False)
+    # 0.5 degrees of jitter on a 10-unit lever is 0.087 > 0.01: without compensation every key stays
+    assert [s.num_keys for s in plain.samplers] == [241, 241] and not report_plain.compensated
+    reduced, report = compress_clip(scene, anim, 0.01, optimal=False, compensate=True)
+    assert report.compensated and reduced.num_keys < 60 and report.ratio > 10  # 5 + 31 keys, 17.9:1
+    # the child's keys are its world rotation against the parent as approximated, not its own jitter
+    assert report.max_error <= 0.01
+    for t in (*reference_times(anim), report.worst[0]):
+        assert max(reference.shell_error(scene, anim, reduced, t, report.shell_distance)) <= 0.01 * (1 + 1e-9)
+    out = tmp_path / "jitter.glb"
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")  # decoded 16-bit values are written as they are
+        animkit.save(Scene(scene.nodes, animations=[reduced]), out)
+    back = animkit.load(out)  # the written file, measured against the original keys
+    assert [n.name for n in back.nodes] == [n.name for n in scene.nodes]
+    assert ErrorMeter(back, anim).measure(back.animations[0]).max <= 0.01
+
+
+def reference_times(anim: Animation) -> list[float]:
+    times = anim.samplers[0].times
+    return [float(times[k]) for k in (0, 17, 120, 239)]
+
+
+CMU = {"01_01.bvh": 2.45, "Boxing_Toes.bvh": 1.85}  # measured 2.50 and 1.90: noise keeps most keys
 
 
 @pytest.fixture(scope="module", params=sorted(CMU))
@@ -275,6 +355,14 @@ def test_cmu_clip_round_trips_through_gltf(cmu: tuple, tmp_path) -> None:
     assert quats and all(a.componentType == 5122 and a.normalized for a in quats)
     views = {a.bufferView for a in outputs} | {gltf.accessors[s.input].bufferView for s in gltf.animations[0].samplers}
     assert sum(gltf.bufferViews[v].byteLength for v in views) == report.bytes_after
+    kinds = {"times": sum(gltf.bufferViews[gltf.accessors[i].bufferView].byteLength
+                          for i in {s.input for s in gltf.animations[0].samplers})}
+    for ch in gltf.animations[0].channels:  # where the bytes go, read from the file
+        view = gltf.bufferViews[gltf.accessors[gltf.animations[0].samplers[ch.sampler].output].bufferView]
+        kinds[ch.target.path] = kinds.get(ch.target.path, 0) + view.byteLength
+    assert kinds == report.bytes_by_kind
+    rest = {c.node for c in scene.animations[0].channels} - {c.target.node for c in gltf.animations[0].channels}
+    assert len(rest) == report.tracks_rest  # 01_01: the hip joints and shoulders, which never turn
 
 
 def test_mesh_vertices_are_measured_on_a_skinned_character():
