@@ -144,6 +144,8 @@ def test_sample_terrain_needs_legs(tmp_path, capsys):
     assert "no legs found by name" in capsys.readouterr().err
 
 
+# imageio_ffmpeg.read_frames leaves ffmpeg's pipes to the collector
+@pytest.mark.filterwarnings("ignore::pytest.PytestUnraisableExceptionWarning")
 def test_video_side_by_side(gl: None, tmp_path: Path):
     imageio_ffmpeg = pytest.importorskip("imageio_ffmpeg", reason="pip install imageio-ffmpeg")
     seconds, fps, (width, height) = 0.4, 10.0, (160, 96)  # each panel; adapted and baked side by side
