@@ -192,6 +192,53 @@ def test_crowd_equals_characters_one_by_one() -> None:
     np.testing.assert_allclose(again.world[0], PosePlan(scene, scene.animations[0]).world_batch(times[-1:])[0], atol=SLERP_F32)
 
 
+@pytest.mark.parametrize("backend", ["auto", "numpy"])
+def test_crowd_world_layouts_hold_the_same_matrices(backend: str) -> None:
+    """world="3x4" writes the float32 rows of the (4, 4) matrices, world=None only the palettes; the palettes
+    are the same whatever the layout, and 1 or 2 threads give the same bits."""
+    rng = np.random.default_rng(6)
+    scene = random_rig(rng, joints=24, vertices=50)
+    player = Player(scene, backend=backend)
+    times = rng.uniform(-0.2, 2.2, 33)
+    ref = PosePlan(scene, scene.animations[0]).world_batch(times, backend="numpy")
+    full = player.pose_batch(times, world="4x4")
+    pal = full.palettes[0].copy()
+    rows = player.pose_batch(times, threads=1, world="3x4")
+    assert rows.world.shape == (33, len(scene.nodes), 3, 4) and rows.world.dtype == np.float32
+    np.testing.assert_allclose(rows.world, ref[:, :, :3, :], rtol=1e-6, atol=SLERP_F32)
+    np.testing.assert_array_equal(rows.palettes[0], pal)
+    w1 = rows.world.copy()
+    np.testing.assert_array_equal(player.pose_batch(times, threads=2, world="3x4").world, w1)
+    bare = player.pose_batch(times, world=None)
+    assert bare.world is None
+    np.testing.assert_array_equal(bare.palettes[0], pal)
+    with pytest.raises(ValueError, match="world"):
+        player.pose_batch(times, world="4x3")
+
+
+@needs_native
+def test_cached_key_intervals_do_not_change_results() -> None:
+    """The pose job starts its search from each character's last key interval: times moving forward by a
+    frame, jumping back, repeating or landing on a key give the bits of a fresh job (which searches)."""
+    rng = np.random.default_rng(7)
+    scene = random_rig(rng, joints=16, vertices=20)
+    plan = PosePlan(scene, scene.animations[0])
+    keys = plan.channels[0][0].times
+    times = rng.uniform(0.0, 2.0, 12)
+    job_times, world = times.copy(), np.empty((12, len(scene.nodes), 4, 4))
+    job = kernels.pose_job(plan.packed(), job_times, world, None, None, None, None, 2)
+    steps = [1 / 60] * 5 + [-1.3, 0.0, 2.5, -5.0, 0.31]
+    for k, step in enumerate(steps):
+        job_times += step
+        if k == 6:
+            job_times[:3] = keys[[0, 4, -1]]  # exactly on keys: the interval after the key (side="right")
+        job.run(2 if k % 2 else 1)
+        fresh = np.empty_like(world)
+        kernels.pose_job(plan.packed(), job_times.copy(), fresh, None, None, None, None, 1).run(1)
+        np.testing.assert_array_equal(world, fresh)
+    np.testing.assert_allclose(world, plan.world_batch(job_times, backend="numpy"), atol=SLERP_F32)
+
+
 def test_tcb_clips_play_through_the_numpy_pose_path() -> None:
     """3D Studio TCB keys are not packed for the compiled pose: the Player poses in NumPy, skins compiled."""
     scene = random_rig(np.random.default_rng(5), joints=3, vertices=50)

@@ -55,9 +55,12 @@ typedef struct {
     const int64_t *parents, *track_of, *starts, *modes;
     const uint8_t *is_rot;
     const double *ktimes, *rest_t, *rest_r, *rest_s;
-    const float *ktimes32, *kv, *kin, *kout; /* kv (keys, 8): value xyzw | slerp constants */
+    const float *ktimes32, *kv, *kin, *kout; /* kv: each track's keys at voff[track], track_width() floats each */
+    const int64_t *voff;
     const double *times;       /* (C,) */
     double *world;             /* (C, N, 4, 4) or NULL */
+    float *world34;            /* (C, N, 3, 4) float32 or NULL (the crowd's compact world rows) */
+    int32_t *cursor;           /* (C, tracks) owned: per character and track, the key interval found last */
     const int64_t *joints;     /* (J,) */
     const double *ibind;       /* (J, 4, 4) */
     float *pal34;              /* (C, J, 3, 4) or NULL */
@@ -138,6 +141,7 @@ static Job *job_new(int kind) {
 static void job_dealloc(Job *j) {
     for (int i = 0; i < j->nb; i++) PyBuffer_Release(&j->b[i]);
     free(j->scratch);
+    free(j->cursor);
     free(j->nmat);
     free(j->dq);
     free(j->cmodes);
@@ -148,19 +152,30 @@ static int clamp_threads(int64_t t) { return t < 1 ? 1 : (t > 256 ? 256 : (int)t
 
 /* ------------------------------------------------------------------ pose */
 
-/* Key interval of t among keys [lo, hi): the search runs on the float32 copy of the times (half the
- * cache footprint), then at most a step or two on the float64 times makes it exact (searchsorted
- * side="right" on the float64 times, as the NumPy path). */
-static void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi, double t, int64_t *i0, int64_t *i1,
-                    double *alpha, double *dt) {
-    int64_t a = lo, b = hi;
-    const float tf = (float)t;
-    while (a < b) { /* first key > t in float32 */
-        int64_t m = (a + b) >> 1;
-        if (kt32[m] <= tf) a = m + 1; else b = m;
+/* Key interval of t among keys [lo, hi): ``a`` = the first key after t (searchsorted side="right" on the
+ * float64 times, as the NumPy path).  The character's cursor (the ``a`` found last, relative to lo) is
+ * tried first, then the key after it (playback moves forward: a game frame is shorter than most key
+ * intervals); otherwise the search runs on the float32 copy of the times (half the cache footprint) and a
+ * step or two on the float64 times makes it exact.  Every path gives the same interval. */
+static inline void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi, double t, int32_t *cur,
+                           int64_t *i0, int64_t *i1, double *alpha, double *dt) {
+    int64_t a = lo + *cur;
+    if ((a == lo || kt[a - 1] <= t) && (a == hi || kt[a] > t)) {
+        /* the last interval again */
+    } else if (a < hi && kt[a] <= t && (a + 1 == hi || kt[a + 1] > t)) {
+        a++;
+    } else {
+        int64_t b = hi;
+        const float tf = (float)t;
+        a = lo;
+        while (a < b) { /* first key > t in float32 */
+            int64_t m = (a + b) >> 1;
+            if (kt32[m] <= tf) a = m + 1; else b = m;
+        }
+        while (a < hi && kt[a] <= t) a++;
+        while (a > lo && kt[a - 1] > t) a--;
     }
-    while (a < hi && kt[a] <= t) a++;
-    while (a > lo && kt[a - 1] > t) a--;
+    *cur = (int32_t)(a - lo);
     int64_t k0 = a - 1 < lo ? lo : a - 1;
     int64_t k1 = k0 + 1 > hi - 1 ? hi - 1 : k0 + 1;
     double d = kt[k1] - kt[k0], al = 0.0;
@@ -172,22 +187,40 @@ static void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi,
     *i0 = k0; *i1 = k1; *alpha = al; *dt = d;
 }
 
-static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
+/* sin and cos of x in [0, pi/2] (a slerp's angle: acos of |dot| times alpha in [0, 1]) by their Taylor
+ * series to x^15 / x^16: error below 1e-11 there, a fraction of libm's sincos (no range reduction). */
+static inline void sincos_quadrant(double x, double *s, double *c) {
+    const double x2 = x * x;
+    *s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
+         x2 * (1.0 / 6227020800.0 + x2 * (-1.0 / 1307674368000.0))))))));
+    *c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+         x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200.0 + x2 * (1.0 / 20922789888000.0))))))));
+}
+
+/* Floats per key of a track in kv (kernels.pack_clip): 3 for a translation or scale, 4 for a rotation,
+ * 8 for a slerped rotation (its segment's constants after the value): nothing padded, so a crowd's
+ * keys take the least cache. */
+static inline int64_t track_width(int64_t mode, int is_rot) { return is_rot ? (mode == LINEAR ? 8 : 4) : 3; }
+
+static void sample_track(const Job *J, int64_t tr, double t, int32_t *cursor, double o[4]) {
     int64_t i0, i1;
     double a, dt;
-    segment(J->ktimes, J->ktimes32, J->starts[tr], J->starts[tr + 1], t, &i0, &i1, &a, &dt);
-    const float *v0 = J->kv + 8 * i0, *v1 = J->kv + 8 * i1;
-    int64_t mode = J->modes[tr];
+    const int64_t lo = J->starts[tr], mode = J->modes[tr];
+    segment(J->ktimes, J->ktimes32, lo, J->starts[tr + 1], t, cursor + tr, &i0, &i1, &a, &dt);
+    const int rot = J->is_rot[tr], nc = rot ? 4 : 3;
+    const int64_t width = track_width(mode, rot);
+    const float *v0 = J->kv + J->voff[tr] + width * (i0 - lo), *v1 = J->kv + J->voff[tr] + width * (i1 - lo);
     if (mode == STEP) {
-        o[0] = v0[0]; o[1] = v0[1]; o[2] = v0[2]; o[3] = v0[3];
+        for (int c = 0; c < nc; c++) o[c] = v0[c];
         return;
     }
-    if (mode == LINEAR && J->is_rot[tr]) { /* slerp with the segment's constants (kernels.slerp_segments) */
+    if (mode == LINEAR && rot) { /* slerp with the segment's constants (kernels.slerp_segments) */
         const float *s = v0 + 4;
         double a0, a1;
         if (s[1] == 0.0) { a0 = 1.0 - a; a1 = a; }
         else {
-            double sa = sin(a * s[0]), ca = cos(a * s[0]);
+            double sa, ca;
+            sincos_quadrant(a * s[0], &sa, &ca);
             a0 = ca - s[2] * sa * s[1];
             a1 = sa * s[1];
         }
@@ -201,14 +234,14 @@ static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
     }
     if (mode == LINEAR) {
         double b = 1.0 - a;
-        for (int c = 0; c < 4; c++) o[c] = v0[c] * b + v1[c] * a;
+        for (int c = 0; c < 3; c++) o[c] = v0[c] * b + v1[c] * a;
         return;
     }
     double s2 = a * a, s3 = s2 * a;
     double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + a) * dt, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * dt;
     const float *b0 = J->kout + 4 * i0, *a1 = J->kin + 4 * i1;
-    for (int c = 0; c < 4; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
-    if (J->is_rot[tr]) {
+    for (int c = 0; c < nc; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
+    if (rot) {
         double n = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
         n = n > 0 ? 1.0 / n : 0.0;
         for (int c = 0; c < 4; c++) o[c] *= n;
@@ -217,15 +250,15 @@ static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
 
 /* World rows of one character at clip time t into w: node i's 3x4 rows at w + stride * i (12: packed
  * scratch; 16: straight into a (N, 4, 4) output, whose last rows the caller sets). */
-static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
+static void pose_one(const Job *J, double t, int32_t *cursor, double *w, const int64_t stride) {
     for (int64_t i = 0; i < J->nn; i++) {
         double tv[4] = {J->rest_t[3 * i], J->rest_t[3 * i + 1], J->rest_t[3 * i + 2], 0};
         double q[4] = {J->rest_r[4 * i], J->rest_r[4 * i + 1], J->rest_r[4 * i + 2], J->rest_r[4 * i + 3]};
         double s[4] = {J->rest_s[3 * i], J->rest_s[3 * i + 1], J->rest_s[3 * i + 2], 0};
         const int64_t *to = J->track_of + 3 * i;
-        if (to[0] >= 0) sample_track(J, to[0], t, tv);
-        if (to[1] >= 0) sample_track(J, to[1], t, q);
-        if (to[2] >= 0) sample_track(J, to[2], t, s);
+        if (to[0] >= 0) sample_track(J, to[0], t, cursor, tv);
+        if (to[1] >= 0) sample_track(J, to[1], t, cursor, q);
+        if (to[2] >= 0) sample_track(J, to[2], t, cursor, s);
         double x = q[0], y = q[1], z = q[2], ww = q[3];
         double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z;
         double wx = ww * x, wy = ww * y, wz = ww * z;
@@ -250,16 +283,22 @@ static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
 static void pose_character(const Job *J, int64_t ch, double t, double *scratch) {
     const double *w = scratch;
     int64_t stride = 12;
+    int32_t *cursor = J->cursor + ch * J->nt;
     if (J->world) {
         double *o = J->world + ch * J->nn * 16;
-        pose_one(J, t, o, 16);
+        pose_one(J, t, cursor, o, 16);
         for (int64_t i = 0; i < J->nn; i++) {
             o[16 * i + 12] = 0.0; o[16 * i + 13] = 0.0; o[16 * i + 14] = 0.0; o[16 * i + 15] = 1.0;
         }
         w = o;
         stride = 16;
     } else {
-        pose_one(J, t, scratch, 12);
+        pose_one(J, t, cursor, scratch, 12);
+    }
+    if (J->world34) {
+        float *o = J->world34 + ch * J->nn * 12;
+        for (int64_t i = 0; i < J->nn; i++)
+            for (int c = 0; c < 12; c++) o[12 * i + c] = (float)w[stride * i + c];
     }
     if (!J->pal34 && !J->pal44) return;
     for (int64_t j = 0; j < J->nj; j++) {
@@ -292,18 +331,18 @@ static void run_pose(const Job *J, const double *times, int64_t nc, int threads)
     }
 }
 
-/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, ktimes32, kv, kin, kout, rest_t, rest_r, rest_s,
- *          times, world, joints, ibind, pal34, pal44, max_threads) */
+/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, ktimes32, kv, voff, kin, kout, rest_t, rest_r,
+ *          rest_s, times, world, joints, ibind, pal34, pal44, world34, max_threads) */
 static PyObject *pose_job(PyObject *self, PyObject *args) {
-    PyObject *o[19];
+    PyObject *o[21], *ov;
     long long max_threads;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOOOOL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
-                          &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18],
-                          &max_threads))
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOOOOOOL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                          &ov, &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18],
+                          &o[19], &max_threads))
         return NULL;
     Job *J = job_new(K_POSE);
     if (!J) return NULL;
-    Py_ssize_t nn, nt1, nk, nc, nj;
+    Py_ssize_t nn, nt1, nk, nc, nj, nkv;
     void *p;
     if (take(J, o[0], "parents", 'i', 8, -1, 0, 0, &p, &nn) < 0) goto fail;
     J->parents = p; J->nn = nn;
@@ -321,8 +360,10 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
     J->ktimes = p; J->nk = nk;
     if (take(J, o[6], "ktimes32", 'f', 4, nk, 0, 0, &p, NULL) < 0) goto fail;
     J->ktimes32 = p;
-    if (take(J, o[7], "kv", 'f', 4, 8 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    if (take(J, o[7], "kv", 'f', 4, -1, 0, 0, &p, &nkv) < 0) goto fail;
     J->kv = p;
+    if (take(J, ov, "voff", 'i', 8, J->nt, 0, 0, &p, NULL) < 0) goto fail;
+    J->voff = p;
     if (take(J, o[8], "kin", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
     J->kin = p;
     if (take(J, o[9], "kout", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
@@ -345,6 +386,8 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
     J->pal34 = p;
     if (take(J, o[18], "pal44", 'f', 8, nc * nj * 16, 1, 1, &p, NULL) < 0) goto fail;
     J->pal44 = p;
+    if (take(J, o[19], "world34", 'f', 4, nc * nn * 12, 1, 1, &p, NULL) < 0) goto fail;
+    J->world34 = p;
     /* every index checked once, so the kernels never read outside an array */
     for (int64_t i = 0; i < nn; i++) {
         if (J->parents[i] >= i || J->parents[i] < -1) {
@@ -362,6 +405,10 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
         if (J->starts[k] < 0 || J->starts[k + 1] <= J->starts[k] || J->starts[k + 1] > nk || J->modes[k] < 0 || J->modes[k] > 2) {
             PyErr_Format(PyExc_ValueError, "track %lld: empty, out of the key arrays or of unknown mode", (long long)k);
             goto fail;
+        } else if (J->voff[k] < 0 ||
+                   J->voff[k] + track_width(J->modes[k], J->is_rot[k]) * (J->starts[k + 1] - J->starts[k]) > nkv) {
+            PyErr_Format(PyExc_ValueError, "voff: track %lld's values lie outside kv", (long long)k);
+            goto fail;
         }
     for (int64_t k = 0; k < nj; k++)
         if (J->joints[k] < 0 || J->joints[k] >= nn) {
@@ -370,7 +417,8 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
         }
     J->max_threads = clamp_threads(max_threads);
     J->scratch = malloc(sizeof(double) * 12 * (size_t)(nn > 0 ? nn : 1) * (size_t)J->max_threads);
-    if (!J->scratch) { PyErr_NoMemory(); goto fail; }
+    J->cursor = calloc((size_t)(nc > 0 ? nc : 1) * (size_t)(J->nt > 0 ? J->nt : 1), sizeof(int32_t));
+    if (!J->scratch || !J->cursor) { PyErr_NoMemory(); goto fail; }
     return (PyObject *)J;
 fail:
     Py_DECREF(J);

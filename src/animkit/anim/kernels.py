@@ -148,12 +148,15 @@ def skin_job(positions: np.ndarray, normals: np.ndarray | None, joints: np.ndarr
 
 def pose_job(packed: tuple, times: np.ndarray, world: np.ndarray | None, joints: np.ndarray | None,
              inverse_bind: np.ndarray | None, palette34: np.ndarray | None, palette44: np.ndarray | None,
-             threads: int = 1):  # noqa: ANN201
+             threads: int = 1, *, world34: np.ndarray | None = None):  # noqa: ANN201
     """A posing job over the clip of ``pack_clip``: ``job.run(threads)`` poses C characters at ``times`` (C,)
-    into world (C, N, 4, 4) float64 and / or palettes (C, J, 3, 4) float32 / (C, J, 4, 4) float64;
-    ``job.run1(t)`` poses character 0 at ``t``.  joints (J,) int64, inverse_bind (J, 4, 4) float64.
+    into world (C, N, 4, 4) float64 and / or world34 (C, N, 3, 4) float32 (the rows a crowd needs) and / or
+    palettes (C, J, 3, 4) float32 / (C, J, 4, 4) float64; ``job.run1(t)`` poses character 0 at ``t``.
+    joints (J,) int64, inverse_bind (J, 4, 4) float64.  The job keeps, per character and track, the key
+    interval it found last and tries it (and the next one) before searching: playback that moves
+    forward by less than a key interval per call costs no search; results do not depend on it.
     """
-    return _native.pose_job(*packed, times, world, joints, inverse_bind, palette34, palette44, threads)
+    return _native.pose_job(*packed, times, world, joints, inverse_bind, palette34, palette44, world34, threads)
 
 
 def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool = False):  # noqa: ANN201
@@ -196,8 +199,10 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     (parents (N,) int64, track_of (N, 3) int64 track per node and path (-1: rest
     pose), starts (tracks + 1,) key offsets, modes (tracks,) int64, is_rot (tracks,)
     uint8, ktimes (keys,) float64 and its float32 copy (the search runs on it: half the
-    cache footprint for crowds), kv (keys, 8) float32 values (as stored in the Sampler)
-    and slerp constants side by side, kin / kout (keys, 4) float32 tangents, rest_t /
+    cache footprint for crowds), kv flat float32 values (as stored in the Sampler; a
+    slerped rotation's segment constants beside each key), voff (tracks,) int64 where each
+    track's values start in kv (``track_width`` floats per key, nothing padded: a crowd's
+    keys take the least cache), kin / kout (keys, 4) float32 tangents, rest_t /
     rest_r / rest_s (N, 3|4|3) float64), or None when the clip holds something only
     the NumPy path handles (or reports): an empty sampler, TCB keys, missing tangents,
     a value width that does not match its path, a bad node index.
@@ -222,23 +227,34 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     counts = np.array([0] + [s.num_keys for s, _ in used], dtype=np.int64)
     starts = np.cumsum(counts)
     total = int(starts[-1])
+    modes = np.array([codes[s.interpolation] for s, _ in used], dtype=np.int64)
+    is_rot = np.array([p == "rotation" for _, p in used], dtype=np.uint8)
+    widths = np.array([track_width(s.interpolation, p) for s, p in used], dtype=np.int64)
+    voff = np.concatenate([[0], np.cumsum(widths * counts[1:])]).astype(np.int64)
     ktimes = np.zeros(total)
-    kv = np.zeros((total, 8), np.float32)  # per key: value (xyzw, vectors padded) | slerp constants
+    kv = np.zeros(int(voff[-1]), np.float32)
     kin, kout = np.zeros((total, 4), np.float32), np.zeros((total, 4), np.float32)
-    for k, (smp, path) in enumerate(used):
+    for k, (smp, _path) in enumerate(used):
         lo, hi, width = starts[k], starts[k + 1], smp.values.shape[1]
         ktimes[lo:hi] = smp.times
-        kv[lo:hi, :width] = smp.values
+        rows = kv[voff[k]:voff[k + 1]].reshape(-1, widths[k])
+        rows[:, :width] = smp.values
         if MODES[smp.interpolation].tangents:
             kin[lo:hi, :width] = smp.in_tangents
             kout[lo:hi, :width] = smp.out_tangents
-        elif smp.interpolation == "LINEAR" and path == "rotation":
-            kv[lo:hi, 4:] = slerp_segments(smp.values.astype(np.float64))
-    modes = np.array([codes[s.interpolation] for s, _ in used], dtype=np.int64)
-    is_rot = np.array([p == "rotation" for _, p in used], dtype=np.uint8)
+        elif widths[k] == 8:
+            rows[:, 4:] = slerp_segments(smp.values.astype(np.float64))
     rest_t, rest_r, rest_s = (np.ascontiguousarray(a, dtype=np.float64) for a in rest)
     return (np.ascontiguousarray(parents, dtype=np.int64), track_of, starts, modes, is_rot,
-            ktimes, ktimes.astype(np.float32), kv, kin, kout, rest_t, rest_r, rest_s)
+            ktimes, ktimes.astype(np.float32), kv, voff[:-1].copy(), kin, kout, rest_t, rest_r, rest_s)
+
+
+def track_width(interpolation: str, path: str) -> int:
+    """Floats per key of a track in the packed values (``track_width`` of _native.c): 3 for a translation
+    or scale, 4 for a rotation, 8 for a slerped rotation (value, then its segment's slerp constants)."""
+    if path != "rotation":
+        return 3
+    return 8 if interpolation == "LINEAR" else 4
 
 
 def slerp_segments(q: np.ndarray) -> np.ndarray:

@@ -43,12 +43,18 @@ from animkit.scene.model import Animation, Sampler, Scene
 SKINNING = ("lbs", "dqs")
 
 
+#: world layouts of ``Player.pose_batch``: (C, N, 4, 4) float64, (C, N, 3, 4) float32 rows, or none
+CROWD_WORLD = ("4x4", "3x4", None)
+
+
 @dataclass
 class Crowd:
-    """Poses of C characters: world (C, N, 4, 4) float64; palettes[s] (C, J_s, 3, 4) float32 for skin s."""
+    """Poses of C characters: world (C, N, 4, 4) float64 (``world="4x4"``), (C, N, 3, 4) float32 rows
+    (``"3x4"``: the affine rows, as a GPU reads them) or None (``world=None``: palettes only);
+    palettes[s] (C, J_s, 3, 4) float32 for skin s."""
 
     times: np.ndarray
-    world: np.ndarray
+    world: np.ndarray | None
     palettes: list[np.ndarray]
 
 
@@ -320,36 +326,54 @@ class Player:
 
     # ------------------------------------------------------------------ crowds
 
-    def pose_batch(self, times: np.ndarray, threads: int | None = None) -> Crowd:
+    def pose_batch(self, times: np.ndarray, threads: int | None = None, world: str | None = "4x4") -> Crowd:
         """World matrices and palettes of C characters, each at its own clip time (C,), on threads.
 
-        The buffers are owned and reused while C stays the same (copy what you keep).
+        world : "4x4" (C, N, 4, 4) float64 world matrices, "3x4" (C, N, 3, 4) float32 rows (the
+        same matrices without their constant last row: less than a third of the bytes to write)
+        or None (only the skinning palettes).  The buffers are owned and reused while C and the
+        layout stay the same (copy what you keep).  The compiled job remembers each character's
+        key intervals, so a crowd advanced by a frame per call finds its keys without a search.
         """
+        if world not in CROWD_WORLD:
+            raise ValueError(f"pose_batch: world must be one of {CROWD_WORLD}, got {world!r}")
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(times)):
             raise ValueError("Player.pose_batch: times must be finite")
         c = times.shape[0]
         crowd = getattr(self, "_crowd", None)
-        if crowd is None or crowd[0].times.shape[0] != c:
-            rows = self._skin_rows[-1] if self._skin_rows else 0
-            buf = Crowd(np.zeros(c), np.zeros((c, self.plan.num_nodes, 4, 4)), [])
-            pal = np.zeros((c, rows, 3, 4), dtype=np.float32)
-            buf.palettes = [pal[:, self._skin_rows[k]:self._skin_rows[k + 1]] for k in range(len(self._skins))]
-            job = None
-            if self._packed is not None:
-                joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
-                ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
-                job = _kernels.pose_job(self._packed, buf.times, buf.world, joints, ibind, pal, None, _kernels.max_threads())
-            self._crowd = crowd = (buf, pal, job)
-        buf, pal, job = crowd
+        if crowd is None or crowd[0].times.shape[0] != c or crowd[3] != world:
+            crowd = self._crowd = self._crowd_buffers(c, world)
+        buf, pal, job, _layout = crowd
         buf.times[:] = times
         if job is not None:
             job.run(threads if threads is not None else _kernels.threads_for(c, _kernels.PARALLEL_MIN_CHARACTERS))
-        else:
-            buf.world[...] = self.plan.world(self.plan.sample(times))
-            for k, skin in enumerate(self._skins):
-                buf.palettes[k][...] = skin_palette(buf.world, skin.joints, skin.inverse_bind)[..., :3, :]
+            return buf
+        world4 = self.plan.world(self.plan.sample(times))
+        if world == "4x4":
+            buf.world[...] = world4
+        elif world == "3x4":
+            buf.world[...] = world4[..., :3, :]
+        for k, skin in enumerate(self._skins):
+            buf.palettes[k][...] = skin_palette(world4, skin.joints, skin.inverse_bind)[..., :3, :]
         return buf
+
+    def _crowd_buffers(self, c: int, world: str | None) -> tuple:
+        """(Crowd, palette array, compiled job or None, world layout) for C characters."""
+        n = self.plan.num_nodes
+        rows = self._skin_rows[-1] if self._skin_rows else 0
+        w44 = np.zeros((c, n, 4, 4)) if world == "4x4" else None
+        w34 = np.zeros((c, n, 3, 4), dtype=np.float32) if world == "3x4" else None
+        buf = Crowd(np.zeros(c), w44 if w34 is None else w34, [])
+        pal = np.zeros((c, rows, 3, 4), dtype=np.float32)
+        buf.palettes = [pal[:, self._skin_rows[k]:self._skin_rows[k + 1]] for k in range(len(self._skins))]
+        job = None
+        if self._packed is not None:
+            joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
+            ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
+            job = _kernels.pose_job(self._packed, buf.times, w44, joints, ibind, pal, None, _kernels.max_threads(),
+                                    world34=w34)
+        return buf, pal, job, world
 
     def skin_batch(self, crowd: Crowd, mesh_instance: int = 0, out: np.ndarray | None = None,
                    normals: bool = True, threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
