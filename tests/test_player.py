@@ -108,9 +108,11 @@ def test_evaluate_notices_replaced_arrays() -> None:
 
 
 @needs_native
-def test_no_allocation_per_frame() -> None:
+@pytest.mark.parametrize("explicit", [False, True])
+def test_no_allocation_per_frame(explicit: bool) -> None:
     scene = build_character()
-    player = Player(scene, "walk")
+    player = Player(bake(scene, scene.animation("walk"), fps=30.0)) if explicit else Player(scene, "walk")
+    assert bool(player._frame_runs) == explicit  # noqa: SLF001 - baked frames play through one frames job
     player.evaluate(0.05)
     tracemalloc.start()
     try:
@@ -138,6 +140,56 @@ def test_vertex_animation_costs_the_two_frames_in_play() -> None:
         (w,) = frame.weights.values()
         assert 1 <= np.count_nonzero(w) <= 2 and abs(w.sum() - 1.0) < 1e-9
         assert max_diff(frame, ref.evaluate(t)) <= 1e-5 * size_of(scene)
+
+
+@needs_native
+@pytest.mark.parametrize("linear", [True, False])
+def test_frames_job_equals_numpy_lerp_of_two_frames(linear: bool) -> None:
+    """The frames job's weights, positions and unit normals against NumPy at times forward, back, on keys
+    and outside the clip; 1 and 3 threads give the same bits (1,003 rows: not a multiple of 4)."""
+    rng = np.random.default_rng(8)
+    m, v = 7, 1003
+    base, nbase = rng.normal(size=(2, v, 3)).astype(np.float32)
+    targets, ntargets = rng.normal(size=(2, m, v, 3)).astype(np.float32)
+    ntargets[3, :5] = -nbase[:5]  # rows that lerp to zero length stay zero
+    times = np.array([0.0, 0.1, 0.1, 0.25, 0.5, 0.8])  # a repeated key time
+    frames = np.array([0, 3, 5, 1, 6, 2])
+    results = []
+    for threads in (1, 3):
+        weights = np.full(m, 0.5)  # a default that the first run clears
+        out, nout = np.empty((v, 3), np.float32), np.empty((v, 3), np.float32)
+        job = kernels.frames_job(times, frames, linear, weights, base, targets, out, nbase, ntargets, nout)
+        runs = []
+        for t in (0.05, 0.06, 0.1, 0.3, 0.0, 0.7, -1.0, 0.8, 2.0, 0.12, 0.1 + 1 / 60):
+            job.run(t, threads)
+            i0 = min(max(int(np.searchsorted(times, t, side="right")) - 1, 0), len(times) - 1)
+            i1 = min(i0 + 1, len(times) - 1)
+            dt = times[i1] - times[i0]
+            a = min(max((t - times[i0]) / dt, 0.0), 1.0) if dt > 0 and linear else 0.0
+            expect_w = np.zeros(m)
+            expect_w[frames[i0]] += 1.0 - a
+            expect_w[frames[i1]] += a if frames[i1] != frames[i0] else 0.0
+            if frames[i1] == frames[i0]:
+                expect_w[frames[i0]] = 1.0
+            np.testing.assert_allclose(weights, expect_w, atol=1e-12)
+            p = base + (1.0 - a) * targets[frames[i0]] + a * targets[frames[i1]]
+            n = nbase + (1.0 - a) * ntargets[frames[i0]] + a * ntargets[frames[i1]]
+            length = np.linalg.norm(n, axis=1, keepdims=True)
+            n = np.where(length > 1e-6, n / np.where(length > 0, length, 1.0), n)
+            np.testing.assert_allclose(out, p, atol=2e-6)
+            np.testing.assert_allclose(nout, n, atol=2e-6)
+            runs.append((out.copy(), nout.copy(), weights.copy()))
+        results.append(runs)
+    for one, three in zip(*results, strict=True):
+        for x, y in zip(one, three, strict=True):
+            np.testing.assert_array_equal(x, y)
+    w, o = np.zeros(m), np.empty((v, 3), np.float32)
+    with pytest.raises(ValueError, match="frames"):
+        kernels.frames_job(times, np.array([0, 1, 2, 3, 4, m]), True, w, base, targets, o)
+    with pytest.raises(ValueError, match="decrease"):
+        kernels.frames_job(times[::-1].copy(), frames, True, w, base, targets, o)
+    with pytest.raises(ValueError, match="targets"):
+        kernels.frames_job(times, frames, True, np.zeros(m + 1), base, targets, o)
 
 
 def random_rig(rng: np.random.Generator, joints: int = 12, vertices: int = 500) -> Scene:

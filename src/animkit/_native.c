@@ -17,7 +17,9 @@
  *           every joint is a rotation times one common uniform scale, else through the
  *           inverse-transpose matrices; renormalised); or dual-quaternion skinning;
  *   morph - base + w0 * target[f0] + w1 * target[f1] (vertex animation: two frames in play);
- *   rigid - one node's world matrix applied to a mesh.
+ *   rigid - one node's world matrix applied to a mesh;
+ *   frames - vertex animation from the clip time: the key interval (cached), the weights of the two
+ *           frames in play, positions and normals lerped and the normals renormalised in one call.
  * Conventions: column vectors, xyzw quaternions, T @ R @ S, parents before children;
  * matrices float64 (palettes for skinning float32 3x4 rows), vertices float32.
  */
@@ -41,7 +43,7 @@
 #else
 #define NOINLINE
 #endif
-enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID };
+enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID, K_FRAMES };
 enum { STEP = 0, LINEAR = 1, CUBIC = 2 };
 enum { SKIN_LBS = 0, SKIN_DQS = 1 };
 
@@ -73,6 +75,12 @@ typedef struct {
     const uint16_t *jidx;
     const double *mat;         /* rigid: (N, 4, 4) world of the pose job, row ``node`` used */
     float *opos, *onrm;
+    /* frames: kframes (keys,) target per key; ntarg (M, V, 3) normal targets; wout (M,) weights written */
+    const int64_t *kframes;
+    const float *ntarg;
+    double *wout;
+    int64_t nw, prev0, prev1;
+    int fresh;
     float *nmat;               /* (C, J, 12) owned scratch: normal matrices as 3x4 rows */
     float *dq;                 /* (C, J, 12) owned scratch: dual quaternions and scales */
     int *cmodes;               /* (C,) owned scratch: normal path per character */
@@ -869,6 +877,141 @@ static NOINLINE void renorm_rows(float *rows, int64_t n3) {
     for (; v + 2 < n3; v += 3) renorm3(rows + v);
 }
 
+
+/* ------------------------------------------------------------------ frames (vertex animation) */
+
+/* frames_job(times, times32, frames, linear, weights, base, targets, out, nbase, ntargets, nout): a weights
+ * channel whose key k selects morph target frames[k] (one-hot keys, Sampler.frames), bound with its mesh:
+ * run(t, threads) finds t's key interval (the one found last is tried first), writes the (M,) weights
+ * (1 - a for the first frame in play, a for the second, 0 elsewhere), and
+ *   out  = base + (1 - a) * targets[f0] + a * targets[f1]
+ *   nout = unit(nbase + (1 - a) * ntargets[f0] + a * ntargets[f1])   (nbase None: no normals)
+ * the same arithmetic as a morph job pair and renorm_rows, in one pass over each array. */
+static PyObject *frames_job(PyObject *self, PyObject *args) {
+    PyObject *o[10];
+    int linear;
+    if (!PyArg_ParseTuple(args, "OOOpOOOOOOO", &o[0], &o[1], &o[2], &linear, &o[3], &o[4], &o[5], &o[6], &o[7], &o[8],
+                          &o[9]))
+        return NULL;
+    Job *J = job_new(K_FRAMES);
+    if (!J) return NULL;
+    Py_ssize_t nk, nw, nv3;
+    void *p;
+    if (take(J, o[0], "times", 'f', 8, -1, 0, 0, &p, &nk) < 0) goto fail;
+    J->ktimes = p; J->nk = nk;
+    if (nk < 1) { PyErr_SetString(PyExc_ValueError, "times: at least one key"); goto fail; }
+    if (take(J, o[1], "times32", 'f', 4, nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->ktimes32 = p;
+    if (take(J, o[2], "frames", 'i', 8, nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kframes = p;
+    J->method = linear;
+    if (take(J, o[3], "weights", 'f', 8, -1, 1, 0, &p, &nw) < 0) goto fail;
+    J->wout = p; J->nw = nw;
+    if (take(J, o[4], "base", 'f', 4, -1, 0, 0, &p, &nv3) < 0) goto fail;
+    J->pos = p; J->nv = nv3;
+    if (nv3 % 3) { PyErr_SetString(PyExc_ValueError, "base: must be (V, 3)"); goto fail; }
+    if (take(J, o[5], "targets", 'f', 4, nw * nv3, 0, 0, &p, NULL) < 0) goto fail;
+    J->targets = p; J->ntargets = nw;
+    if (take(J, o[6], "out", 'f', 4, nv3, 1, 0, &p, NULL) < 0) goto fail;
+    J->opos = p;
+    if (take(J, o[7], "nbase", 'f', 4, nv3, 0, 1, &p, NULL) < 0) goto fail;
+    J->nrm = p;
+    if (take(J, o[8], "ntargets", 'f', 4, nw * nv3, 0, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->ntarg = J->nrm ? p : NULL;
+    if (take(J, o[9], "nout", 'f', 4, nv3, 1, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->onrm = J->nrm ? p : NULL;
+    for (int64_t k = 0; k < nk; k++)
+        if (J->kframes[k] < 0 || J->kframes[k] >= nw) {
+            PyErr_Format(PyExc_ValueError, "frames: key %lld selects target %lld of %lld", (long long)k,
+                         (long long)J->kframes[k], (long long)nw);
+            goto fail;
+        }
+    for (int64_t k = 1; k < nk; k++)
+        if (!(J->ktimes[k] >= J->ktimes[k - 1])) { PyErr_SetString(PyExc_ValueError, "times: must not decrease"); goto fail; }
+    J->cursor = calloc(1, sizeof(int32_t));
+    if (!J->cursor) { PyErr_NoMemory(); goto fail; }
+    J->fresh = 1;
+    J->prev0 = J->prev1 = -1;
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+/* out = unit(base + w0 * t0 (+ w1 * t1)) over rows [lo, hi) (multiples of 4 rows but the last piece):
+ * four rows (12 floats, three vectors) at a time, the squared lengths gathered with shuffles. */
+static NOINLINE void lerp_unit_range(const float *restrict base, const float *restrict t0, const float *restrict t1,
+                                     float w0, float w1, float *restrict out, int64_t lo, int64_t hi) {
+    int64_t v = lo;
+#if defined(__GNUC__) || defined(__clang__)
+    const v4f W0 = splat4(w0), W1 = splat4(w1);
+    for (; v + 4 <= hi; v += 4) {
+        const int64_t i = 3 * v;
+        v4f p[3];
+        for (int r = 0; r < 3; r++) {
+            p[r] = ld4(base + i + 4 * r) + W0 * ld4(t0 + i + 4 * r);
+            if (t1) p[r] = p[r] + W1 * ld4(t1 + i + 4 * r);
+        }
+        const v4f s0 = p[0] * p[0], s1 = p[1] * p[1], s2 = p[2] * p[2];
+        const v4f a = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){0, 3, 6, 7}), s2, (v4i){0, 1, 2, 5});
+        const v4f b = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){1, 4, 7, 7}), s2, (v4i){0, 1, 2, 6});
+        const v4f c = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){2, 5, 5, 5}), s2, (v4i){0, 1, 4, 7});
+        const v4f inv = inv_length((a + b) + c);
+        p[0] *= __builtin_shuffle(inv, (v4i){0, 0, 0, 1});
+        p[1] *= __builtin_shuffle(inv, (v4i){1, 1, 2, 2});
+        p[2] *= __builtin_shuffle(inv, (v4i){2, 3, 3, 3});
+        memcpy(out + i, &p[0], 16);
+        memcpy(out + i + 4, &p[1], 16);
+        memcpy(out + i + 8, &p[2], 16);
+    }
+#endif
+    for (; v < hi; v++) {
+        float *o = out + 3 * v;
+        for (int c = 0; c < 3; c++) {
+            const int64_t i = 3 * v + c;
+            o[c] = t1 ? (base[i] + w0 * t0[i]) + w1 * t1[i] : base[i] + w0 * t0[i];
+        }
+        renorm3(o);
+    }
+}
+
+static void run_frames(Job *J, double t, int threads) {
+    int64_t i0, i1;
+    double a, dt;
+    segment(J->ktimes, J->ktimes32, 0, J->nk, t, J->cursor, &i0, &i1, &a, &dt);
+    if (!J->method) a = 0.0;
+    const int64_t f0 = J->kframes[i0], f1 = J->kframes[i1];
+    if (J->fresh) { for (int64_t m = 0; m < J->nw; m++) J->wout[m] = 0.0; J->fresh = 0; }
+    if (J->prev0 >= 0) J->wout[J->prev0] = 0.0;
+    if (J->prev1 >= 0) J->wout[J->prev1] = 0.0;
+    const float *t0 = J->targets + f0 * J->nv, *t1 = NULL, *n0 = J->ntarg ? J->ntarg + f0 * J->nv : NULL, *n1 = NULL;
+    float w0 = 1.0f, w1 = 0.0f;
+    if (a == 0.0 || f0 == f1) {
+        J->wout[f0] = 1.0;
+        J->prev0 = f0; J->prev1 = -1;
+    } else {
+        J->wout[f0] = 1.0 - a;
+        J->wout[f1] = a;
+        J->prev0 = f0; J->prev1 = f1;
+        w0 = (float)(1.0 - a); w1 = (float)a;
+        t1 = J->targets + f1 * J->nv;
+        if (n0) n1 = J->ntarg + f1 * J->nv;
+    }
+    const int64_t rows = J->nv / 3;
+    if (threads <= 1) {
+        morph_range(J->pos, t0, t1, w0, w1, J->opos, 0, 3 * rows);
+        if (n0) lerp_unit_range(J->nrm, n0, n1, w0, w1, J->onrm, 0, rows);
+        return;
+    }
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int c = 0; c < threads; c++) { /* pieces of whole 4-row blocks: the same bits as one thread */
+        const int64_t lo = (rows * c / threads) & ~(int64_t)3;
+        const int64_t hi = c + 1 == threads ? rows : (rows * (c + 1) / threads) & ~(int64_t)3;
+        morph_range(J->pos, t0, t1, w0, w1, J->opos, 3 * lo, 3 * hi);
+        if (n0) lerp_unit_range(J->nrm, n0, n1, w0, w1, J->onrm, lo, hi);
+    }
+}
+
 /* rigid_job(positions, normals, world, node, out_pos, out_nrm): the node's world matrix applied. */
 static PyObject *rigid_job(PyObject *self, PyObject *args) {
     PyObject *o[5];
@@ -985,6 +1128,21 @@ static PyObject *job_run(Job *J, PyObject *const *args, Py_ssize_t n) {
         }
         if (J->method) renorm_rows(J->opos, nv);
         Py_END_ALLOW_THREADS
+        Py_RETURN_NONE;
+    }
+    if (J->kind == K_FRAMES) {
+        double t;
+        if (n < 1 || n > 2) { PyErr_SetString(PyExc_TypeError, "run(t, threads=1)"); return NULL; }
+        if (arg_float(args[0], &t) < 0 || (n == 2 && arg_int(args[1], &threads) < 0)) return NULL;
+        if (t != t) { PyErr_SetString(PyExc_ValueError, "frames: time is NaN"); return NULL; }
+        const int th = clamp_threads(threads);
+        if (th > 1) {
+            Py_BEGIN_ALLOW_THREADS
+            run_frames(J, t, th);
+            Py_END_ALLOW_THREADS
+        } else {
+            run_frames(J, t, 1); /* a few microseconds: not worth releasing the GIL */
+        }
         Py_RETURN_NONE;
     }
     if (J->kind == K_RIGID) {
@@ -1106,6 +1264,7 @@ static PyMethodDef module_methods[] = {
     {"skin_job", skin_job, METH_VARARGS, "Bind a skinned mesh, its palette and its outputs."},
     {"morph_job", morph_job, METH_VARARGS, "Bind a morph base, its targets and an output."},
     {"rigid_job", rigid_job, METH_VARARGS, "Bind a rigid mesh to one node's world matrix."},
+    {"frames_job", frames_job, METH_VARARGS, "Bind a one-hot weights channel (vertex animation) and its mesh."},
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
     {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},

@@ -164,6 +164,21 @@ def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormaliz
     return _native.morph_job(base, targets, out, renormalize)
 
 
+def frames_job(times: np.ndarray, frames: np.ndarray, linear: bool, weights: np.ndarray, base: np.ndarray,
+               targets: np.ndarray, out: np.ndarray, normals: np.ndarray | None = None,
+               normal_targets: np.ndarray | None = None, out_normals: np.ndarray | None = None):  # noqa: ANN201
+    """Vertex animation in one call per frame: ``job.run(t, threads=1)`` finds clip time ``t`` among the
+    (K,) float64 key ``times`` (the interval found last is tried first), writes the (M,) float64
+    ``weights`` (1 - a and a for the two frames in play, 0 elsewhere; ``linear`` False: STEP, a = 0) and
+    out = base + (1 - a) * targets[frames[i0]] + a * targets[frames[i1]] ((M, V, 3) float32 targets),
+    normals likewise and made unit length in the same pass.  Raises ValueError for a key selecting a
+    target outside ``targets`` or times that decrease.
+    """
+    times = np.ascontiguousarray(times, dtype=np.float64)
+    return _native.frames_job(times, times.astype(np.float32), np.ascontiguousarray(frames, dtype=np.int64), linear,
+                              weights, base, targets, out, normals, normal_targets, out_normals)
+
+
 def rigid_job(positions: np.ndarray, normals: np.ndarray | None, world: np.ndarray, node: int, out: np.ndarray,
               out_normals: np.ndarray | None):  # noqa: ANN201
     """``job.run()``: the (4, 4) matrix ``world[node]`` (of an (N, 4, 4) float64 array, as it is at run time) applied."""

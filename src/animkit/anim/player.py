@@ -144,6 +144,8 @@ class Player:
         self.frame = Frame(0.0, self._world4[0], [], {}, self.plan)
         self._weights = self._weights_in_play()
         self.frame.weights = {w.node: w.values for w in self._weights.values()}
+        self._py_weights = list(self._weights.values())  # updated in Python each frame (the rest by frames jobs)
+        self._frame_runs: list = []  # (frames job's run, threads): run(t, threads)
         self._pose = None
         if self._packed is not None:
             joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
@@ -223,10 +225,17 @@ class Player:
         fixed = not skinned and i in self._identity_nodes  # world = identity at every time: no transform to run
         if weights is not None and mesh.morph_targets is not None and self._native:
             src_p = out_p if fixed else np.zeros((v, 3), dtype=np.float32)  # baked frames: morph straight into the Frame
-            morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
-            if src_n is not None and mesh.morph_normals is not None:
+            morph_n = src_n is not None and mesh.morph_normals is not None
+            if morph_n:
                 src_n = out_n if fixed else np.zeros((v, 3), dtype=np.float32)
-                morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
+            job = self._frames_job(weights, mesh, src_p, src_n if morph_n else None)
+            if job is not None:  # one-hot frames: weights, positions and normals in one C call per frame
+                self._frame_runs.append((job.run, _kernels.threads_for(6 * v, _kernels.PARALLEL_MIN_FLOATS)))
+                self._py_weights.remove(weights)
+            else:
+                morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
+                if morph_n:
+                    morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
         if not self._native:
             return mf, morphs, None
         if fixed:
@@ -245,6 +254,20 @@ class Player:
         return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
 
     @staticmethod
+    def _frames_job(weights: _Weights, mesh, out: np.ndarray, out_normals: np.ndarray | None):  # noqa: ANN001, ANN205
+        """The compiled frames job of a one-hot weights channel (vertex animation), or None where the
+        general morph jobs run (blend shapes, or frames the job refuses: those report at evaluate)."""
+        if weights.frames is None or weights.values.shape[0] != mesh.morph_targets.shape[0]:
+            return None
+        try:
+            return _kernels.frames_job(weights.sampler.times, weights.frames, weights.linear, weights.values,
+                                       mesh.positions, mesh.morph_targets, out,
+                                       None if out_normals is None else mesh.normals,
+                                       None if out_normals is None else mesh.morph_normals, out_normals)
+        except ValueError:
+            return None
+
+    @staticmethod
     def _morph_jobs(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool) -> tuple:
         """(first pair, first pair renormalised, later pair in place, later pair renormalised): the
         rows are made unit length once, after the last pair in play (normals)."""
@@ -258,13 +281,15 @@ class Player:
         t = float(t)
         if t != t:
             raise ValueError("Player.evaluate: time is NaN")
-        for w in self._weights.values():
+        for w in self._py_weights:
             w.update(t)
         if self._pose is not None:
             self._pose.run1(t)
         else:
             self._pose_numpy(t)
         if self._native:
+            for run, threads in self._frame_runs:
+                run(t, threads)
             for _mf, morphs, (job, threads) in self._steps:
                 for weights, first, first_last, more, more_last in morphs:
                     pairs = weights.pairs
