@@ -2,15 +2,23 @@
 
 Every row times animkit and a C reference kernel of ``../shared/bench`` (``cref.py``;
 gcc -O3 -march=native, OpenMP) round-robin in the same process, so both see the same
-machine noise, and prints the ratio animkit / C (medians).  Beside each compiled row
-the NumPy fallback (``backend="numpy"``) is timed against the same reference.
+machine noise, and prints the ratio animkit / C: of the wall-time medians, of the
+wall-time minima (best of N: the better estimate on a busy machine), and, for
+one-thread rows, of the minima of the calling thread's CPU time (``time.thread_time``:
+not inflated while another process holds the core).  Beside each compiled row the
+NumPy fallback (``backend="numpy"``) is timed against the same reference.
 
 Rows (the goals of the runtime engine):
   anchor pose      one 64-joint pose of the anchor clip (T, R, S x 301 jittered keys):
-                   ``Player.evaluate`` (sample + hierarchy + palettes) vs ``clip_sample``.
+                   ``Player.evaluate`` (sample + hierarchy + palettes) vs ``clip_sample``
+                   (one character of ``clip_sample_batch``), the time a game frame later each call.
                    animkit slerps rotations, the C reference nlerps (said in the row).
   crowd 1000       1,000 characters each at its own time: ``Player.pose_batch`` vs
-                   ``clip_sample_batch``, 1 and 2 threads.
+                   ``clip_sample_batch``, 1 and 2 threads.  The times advance by a game frame
+                   (1/60 s) before every call of either side; ``world="3x4"`` writes what the
+                   C reference writes (float32 world rows and palettes), the default (4, 4)
+                   float64 world is beside it.  A last row draws new random times every call
+                   (no key interval is reused: the search's worst case).
   skin 100k        linear blend skinning of 100,000 vertices x 4 influences, positions +
                    normals, rigid palette: a bound skinning job vs ``lbs_v4``; the one-call
                    ``linear_blend`` beside it; a non-rigid palette vs ``lbs_pos_nrm_it``.
@@ -33,6 +41,7 @@ import argparse
 import ctypes
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -67,51 +76,107 @@ def anchor_scene(c: dict) -> Scene:
     return Scene(nodes=nodes, skins=[Skin(np.arange(len(nodes)), ib)], animations=[Animation("anchor", samplers, channels)])
 
 
-def rows_for(stats: dict, ref: str, names: list[tuple[str, str]]) -> list[list[str]]:
-    """Table rows: label, median us, ratio of medians, ratio of minima (the better estimate on a busy machine)."""
-    base, floor = stats[ref]["ns_median"], stats[ref]["ns_min"]
-    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00", "1.00"]]
+def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2) -> dict:
+    """cref.interleaved's round-robin, recording per call the wall time and the calling thread's CPU time.
+
+    Returns name -> {ns_median, ns_min (wall), cpu_ns_median, cpu_ns_min}.
+    """
+    for f in fns.values():
+        for _ in range(warmup):
+            f()
+    wall: dict = {k: [] for k in fns}
+    cpu: dict = {k: [] for k in fns}
+    for _ in range(rounds):
+        for k, f in fns.items():
+            end, n = time.perf_counter() + per_round_time, 0
+            while n < 2 or (time.perf_counter() < end and n < 500):
+                c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
+                f()
+                wall[k].append(time.perf_counter_ns() - w0)
+                cpu[k].append(time.thread_time_ns() - c0)
+                n += 1
+    return {k: {"ns_median": float(np.median(wall[k])), "ns_min": float(np.min(wall[k])),
+                "cpu_ns_median": float(np.median(cpu[k])), "cpu_ns_min": float(np.min(cpu[k]))} for k in fns}
+
+
+def rows_for(stats: dict, ref: str, names: list[tuple[str, str]], cpu: bool = True) -> list[list[str]]:
+    """Table rows: label, median us, ratio of medians, ratio of minima (the better estimate on a busy machine),
+    ratio of CPU-time minima (one-thread rows; "-" where the work runs on other threads too)."""
+    base, floor, cfloor = stats[ref]["ns_median"], stats[ref]["ns_min"], stats[ref]["cpu_ns_min"]
+    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00", "1.00", "1.00" if cpu else "-"]]
     for key, label in names:
         if key in stats:
-            m, lo = stats[key]["ns_median"], stats[key]["ns_min"]
-            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}", f"{lo / floor:.2f}"])
+            m, lo, c = stats[key]["ns_median"], stats[key]["ns_min"], stats[key]["cpu_ns_min"]
+            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}", f"{lo / floor:.2f}",
+                        f"{c / cfloor:.2f}" if cpu else "-"])
     return out
+
+
+def keep(stats: dict) -> dict:
+    """The JSON form of one row's stats (ns)."""
+    return {k: {"median": v["ns_median"], "min": v["ns_min"], "cpu_min": v["cpu_ns_min"]} for k, v in stats.items()}
 
 
 def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
     lib, ext = cref.CLib(), cref.CExtra()
     rounds = 3 if quick else 5
     per = 0.04 if quick else 0.08
-    rows: list[list[str]] = [["what", "median us", "x C (median)", "x C (min)"]]
+    rows: list[list[str]] = [["what", "median us", "x C (median)", "x C (min)", "x C (CPU min)"]]
     results: dict = {}
 
-    def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]]) -> None:
-        stats = cref.interleaved(fns, rounds=rounds, per_round_time=per)
-        results[title] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
-        rows.append([title, "", "", ""])
-        rows.extend(rows_for(stats, ref, names))
+    def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]], threads: int = 1) -> None:
+        stats = interleaved(fns, rounds=rounds, per_round_time=per)
+        results[title] = keep(stats)
+        rows.append([title, "", "", "", ""])
+        rows.extend(rows_for(stats, ref, names, cpu=threads == 1))
 
     # ---- anchor pose and crowd
     c = cref.make_clip()
     scene = anchor_scene(c)
     player = Player(scene)
     world, skin = np.zeros((64, 12), np.float32), np.zeros((64, 12), np.float32)
-    fns = {"clip_sample": lib.bind_clip(c, 3.3, world, skin), "player": lambda: player.evaluate(3.3)}
+    t1 = np.array([3.3], np.float32)
+
+    def tick() -> float:  # one character's clip time, a game frame later (both sides read t1)
+        t1[0] = t1[0] + np.float32(1 / 60) if t1[0] < 9.0 else np.float32(0.5)
+        return float(t1[0])
+
+    c_one = lib.bind_clip_batch(c, t1, world[None], skin[None], threads=1)  # clip_sample at t1[0]
+    fns = {"clip_sample": lambda: (tick(), c_one()), "player": lambda: player.evaluate(tick())}
     if numpy_too:
         slow = Player(scene, backend="numpy")
-        fns["numpy"] = lambda: slow.evaluate(3.3)
-    bench("anchor pose, 64 joints (animkit slerp, C nlerp)", fns, "clip_sample",
+        fns["numpy"] = lambda: slow.evaluate(tick())
+    bench("anchor pose, 64 joints, +1/60 s per call (animkit slerp, C nlerp)", fns, "clip_sample",
           [("player", "Player.evaluate"), ("numpy", "NumPy fallback")])
-    ts = np.random.default_rng(0).uniform(0, 10, 1000).astype(np.float32)
+    ts = np.random.default_rng(0).uniform(0, 9, 1000).astype(np.float32)
     t64 = ts.astype(np.float64)
     cw, cs = np.zeros((1000, 64, 12), np.float32), np.zeros((1000, 64, 12), np.float32)
+
+    def advance() -> None:  # a game frame for every character (both sides read these arrays)
+        ts[:] += np.float32(1 / 60)
+        np.subtract(ts, np.float32(9.0), out=ts, where=ts > 9.0)
+        t64[:] = ts
+
     for th in (1, 2):
-        fns = {f"batch_{th}": lib.bind_clip_batch(c, ts, cw, cs, threads=th),
-               "player": lambda th=th: player.pose_batch(t64, threads=th)}
+        c_batch = lib.bind_clip_batch(c, ts, cw, cs, threads=th)
+        fns = {f"batch_{th}": lambda c_batch=c_batch: (advance(), c_batch()),
+               "rows": lambda th=th: (advance(), player.pose_batch(t64, threads=th, world="3x4")),
+               "player": lambda th=th: (advance(), player.pose_batch(t64, threads=th))}
         if numpy_too and th == 1:
-            fns["numpy"] = lambda: slow.pose_batch(t64)
-        bench(f"crowd 1,000 x 64 joints, {th} thread{'s' if th > 1 else ''}", fns, f"batch_{th}",
-              [("player", "Player.pose_batch"), ("numpy", "NumPy fallback")])
+            fns["numpy"] = lambda: (advance(), slow.pose_batch(t64, world="3x4"))
+        bench(f"crowd 1,000 x 64 joints, +1/60 s per call, {th} thread{'s' if th > 1 else ''}", fns, f"batch_{th}",
+              [("rows", 'Player.pose_batch(world="3x4")'), ("player", "Player.pose_batch (4x4 float64 world)"),
+               ("numpy", "NumPy fallback")], threads=th)
+    draw = np.random.default_rng(1)
+
+    def shuffle() -> None:  # new random times: no character's key interval is reused
+        ts[:] = draw.uniform(0, 9, 1000)
+        t64[:] = ts
+
+    c_batch = lib.bind_clip_batch(c, ts, cw, cs, threads=1)
+    bench("crowd 1,000 x 64 joints, new random times every call, 1 thread",
+          {"batch_1": lambda: (shuffle(), c_batch()), "rows": lambda: (shuffle(), player.pose_batch(t64, 1, "3x4"))},
+          "batch_1", [("rows", 'Player.pose_batch(world="3x4")')])
 
     # ---- skinning
     n = 100_000
@@ -132,7 +197,7 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
             fns["numpy"] = lambda: linear_blend(mesh["pos"], mesh["jidx"], mesh["w"], pal44, mesh["nrm"], backend="numpy")
         bench(f"skin 100k x 4, positions + normals, {th} thread{'s' if th > 1 else ''}", fns, f"lbs_v4_{th}",
               [("job", "bound skinning job (Player)"), ("linear_blend", "linear_blend() one call"),
-               ("numpy", "NumPy fallback")])
+               ("numpy", "NumPy fallback")], threads=th)
     scaled = M.copy()
     scaled[:, :, :3] *= np.random.default_rng(1).uniform(0.7, 1.4, (64, 1, 3)).astype(np.float32)
     n9 = np.ascontiguousarray(np.swapaxes(np.linalg.inv(scaled[:, :, :3].astype(np.float64)), 1, 2), np.float32)
@@ -170,17 +235,23 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
         bmesh = cref.make_mesh(nv)
         bo, bn = np.zeros((nv, 3), np.float32), np.zeros((nv, 3), np.float32)
         c_lbs = lib.bind_lbs(bmesh, M, bo, bn, threads=1, fn="lbs_v4")
-        c_pose = lib.bind_clip(c, 3.3, world, skin)
+        span = max(bp.animation.duration if bp.animation is not None else 0.0, 1e-3)
+        bt = [0.5 * span]
+
+        def btick() -> float:  # BCN's clip time a game frame later
+            bt[0] = (bt[0] + 1 / 60) % span
+            return bt[0]
 
         def c_both() -> None:
-            c_pose()
+            tick()
+            c_one()
             c_lbs()
 
-        fns = {"C pose + lbs_v4": c_both, "player": lambda: bp.evaluate(0.5),
-               "evaluate": lambda: animkit.evaluate(bcn, None, 0.5)}
+        fns = {"C pose + lbs_v4": c_both, "player": lambda: bp.evaluate(btick()),
+               "evaluate": lambda: animkit.evaluate(bcn, None, btick())}
         if numpy_too:
             bslow = Player(bcn, backend="numpy")
-            fns["numpy"] = lambda: bslow.evaluate(0.5)
+            fns["numpy"] = lambda: bslow.evaluate(btick())
         bench(f"BCN_Epileptic.X evaluate ({nv} vertices)", fns, "C pose + lbs_v4",
               [("player", "Player.evaluate"), ("evaluate", "animkit.evaluate (cached Player, copied Frame)"),
                ("numpy", "NumPy fallback Player")])
@@ -194,18 +265,18 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
     baked = bake(demo, walk, fps=30.0)
     sk, ex = Player(demo, walk), Player(baked)
     t = 0.5 * walk.duration + 0.013  # between two frames: two frames in play
-    stats = cref.interleaved({"skeletal": lambda: sk.evaluate(t), "explicit": lambda: ex.evaluate(t)},
-                             rounds=rounds, per_round_time=per)
-    results["demo"] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
-    rows.append(["demo walk: explicit (baked, frame lerp) vs skeletal", "", "", ""])
+    stats = interleaved({"skeletal": lambda: sk.evaluate(t), "explicit": lambda: ex.evaluate(t)},
+                        rounds=rounds, per_round_time=per)
+    results["demo"] = keep(stats)
+    rows.append(["demo walk: explicit (baked, frame lerp) vs skeletal, positions + normals", "", "", "", ""])
     rows.extend(rows_for(stats, "skeletal", [("explicit", "explicit Player.evaluate")]))
     rows[-2][0] = "  skeletal Player.evaluate (reference)"
     short, long = bake(demo, walk, fps=300.0 / walk.duration), bake(demo, walk, fps=3000.0 / walk.duration)
     ps, pl = Player(short), Player(long)
-    stats = cref.interleaved({"300": lambda: ps.evaluate(t), "3000": lambda: pl.evaluate(t)}, rounds=rounds, per_round_time=per)
-    results["baked_frames"] = {k: {"median": v["ns_median"], "min": v["ns_min"]} for k, v in stats.items()}
+    stats = interleaved({"300": lambda: ps.evaluate(t), "3000": lambda: pl.evaluate(t)}, rounds=rounds, per_round_time=per)
+    results["baked_frames"] = keep(stats)
     rows.append([f"baked vertex animation: {long.meshes[0].num_morph_targets} vs "
-                 f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", "", ""])
+                 f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", "", "", ""])
     rows.extend(rows_for(stats, "300", [("3000", "3,000 frames")]))
     rows[-2][0] = "  300 frames (reference)"
     return rows, results
@@ -219,7 +290,8 @@ def main() -> None:
     if not kernels.available():
         print("animkit._native is not built: every animkit row is the NumPy fallback", file=sys.stderr)
     rows, results = run(args.quick, not args.no_numpy)
-    print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}")
+    print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}; "
+          f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(table(rows))
     print("wrote", write_json("runtime", {"ns": results}))
 
