@@ -58,11 +58,12 @@ from animkit.anim import kernels  # noqa: E402
 from animkit.anim.morph import frame_lerp  # noqa: E402
 from animkit.anim.player import Player  # noqa: E402
 from animkit.anim.skinning import dual_quaternion, linear_blend  # noqa: E402
-from animkit.scene.model import Animation, Channel, Node, Sampler, Scene, Skin  # noqa: E402
+from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene, Skin  # noqa: E402
 
 
 def anchor_scene(c: dict) -> Scene:
-    """The anchor clip of cref.make_clip as a Scene: 64 joints, one T, R, S LINEAR track each, a skin."""
+    """The anchor clip of cref.make_clip as a Scene: 64 joints, one T, R, S LINEAR track each, a skin and a
+    three-vertex mesh bound to it (the palettes are written only for skins that a mesh uses)."""
     parents = c["parent"]
     nodes = [Node(f"j{i}", int(p)) for i, p in enumerate(parents)]
     samplers, channels = [], []
@@ -73,7 +74,12 @@ def anchor_scene(c: dict) -> Scene:
     ib = np.zeros((len(nodes), 4, 4), np.float32)
     ib[:, :3, :] = c["ib"]
     ib[:, 3, 3] = 1.0
-    return Scene(nodes=nodes, skins=[Skin(np.arange(len(nodes)), ib)], animations=[Animation("anchor", samplers, channels)])
+    # a one-triangle mesh on the skin, so that the Player writes the 64 skin matrices, as the C reference does
+    tri = Mesh("tri", positions=np.eye(3, dtype=np.float32), indices=np.array([[0, 1, 2]]),
+               joints=np.array([[0], [31], [63]], np.uint16), weights=np.ones((3, 1), np.float32))
+    nodes.append(Node("tri", -1, mesh=0, skin=0))
+    return Scene(nodes=nodes, meshes=[tri], skins=[Skin(np.arange(len(nodes) - 1), ib)],
+                 animations=[Animation("anchor", samplers, channels)])
 
 
 def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2) -> dict:

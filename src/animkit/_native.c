@@ -63,6 +63,7 @@ typedef struct {
     double *world;             /* (C, N, 4, 4) or NULL */
     float *world34;            /* (C, N, 3, 4) float32 or NULL (the crowd's compact world rows) */
     int32_t *cursor;           /* (C, tracks) owned: per character and track, the key interval found last */
+    int ibind_affine;          /* every inverse bind's last row is 0 0 0 1 */
     const int64_t *joints;     /* (J,) */
     const double *ibind;       /* (J, 4, 4) */
     float *pal34;              /* (C, J, 3, 4) or NULL */
@@ -210,7 +211,13 @@ static inline void sincos_quadrant(double x, double *s, double *c) {
  * keys take the least cache. */
 static inline int64_t track_width(int64_t mode, int is_rot) { return is_rot ? (mode == LINEAR ? 8 : 4) : 3; }
 
-static void sample_track(const Job *J, int64_t tr, double t, int32_t *cursor, double o[4]) {
+#if defined(__GNUC__) || defined(__clang__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
+static ALWAYS_INLINE void sample_track(const Job *J, int64_t tr, double t, int32_t *cursor, double o[4]) {
     int64_t i0, i1;
     double a, dt;
     const int64_t lo = J->starts[tr], mode = J->modes[tr];
@@ -256,6 +263,31 @@ static void sample_track(const Job *J, int64_t tr, double t, int32_t *cursor, do
     }
 }
 
+/* o = P @ L for 3x4 affine rows (the implied last row 0 0 0 1): two columns per vector where the compiler
+ * has vectors (the same products and sums in the same order as the scalar form, so the same bits). */
+static ALWAYS_INLINE void compose34(const double *P, const double *L, double *o) {
+#if defined(__GNUC__) || defined(__clang__)
+    typedef double v2d __attribute__((vector_size(16)));
+    v2d l[6];
+    memcpy(l, L, sizeof l);
+    for (int r = 0; r < 3; r++) {
+        const v2d a0 = {P[4 * r], P[4 * r]}, a1 = {P[4 * r + 1], P[4 * r + 1]}, a2 = {P[4 * r + 2], P[4 * r + 2]};
+        const v2d lo = a0 * l[0] + a1 * l[2] + a2 * l[4];
+        const v2d hi = a0 * l[1] + a1 * l[3] + a2 * l[5] + (v2d){0.0, P[4 * r + 3]};
+        memcpy(o + 4 * r, &lo, sizeof lo);
+        memcpy(o + 4 * r + 2, &hi, sizeof hi);
+    }
+#else
+    for (int r = 0; r < 3; r++) {
+        const double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
+        o[4 * r + 0] = a0 * L[0] + a1 * L[4] + a2 * L[8];
+        o[4 * r + 1] = a0 * L[1] + a1 * L[5] + a2 * L[9];
+        o[4 * r + 2] = a0 * L[2] + a1 * L[6] + a2 * L[10];
+        o[4 * r + 3] = a0 * L[3] + a1 * L[7] + a2 * L[11] + a3;
+    }
+#endif
+}
+
 /* World rows of one character at clip time t into w: node i's 3x4 rows at w + stride * i (12: packed
  * scratch; 16: straight into a (N, 4, 4) output, whose last rows the caller sets). */
 static void pose_one(const Job *J, double t, int32_t *cursor, double *w, const int64_t stride) {
@@ -276,14 +308,7 @@ static void pose_one(const Job *J, double t, int32_t *cursor, double *w, const i
         double *o = w + stride * i;
         int64_t p = J->parents[i];
         if (p < 0) { memcpy(o, m, sizeof m); continue; }
-        const double *P = w + stride * p;
-        for (int r = 0; r < 3; r++) {
-            double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
-            o[4 * r + 0] = a0 * m[0] + a1 * m[4] + a2 * m[8];
-            o[4 * r + 1] = a0 * m[1] + a1 * m[5] + a2 * m[9];
-            o[4 * r + 2] = a0 * m[2] + a1 * m[6] + a2 * m[10];
-            o[4 * r + 3] = a0 * m[3] + a1 * m[7] + a2 * m[11] + a3;
-        }
+        compose34(w + stride * p, m, o);
     }
 }
 
@@ -305,16 +330,19 @@ static void pose_character(const Job *J, int64_t ch, double t, double *scratch) 
     }
     if (J->world34) {
         float *o = J->world34 + ch * J->nn * 12;
-        for (int64_t i = 0; i < J->nn; i++)
+        if (stride == 12) for (int64_t k = 0; k < 12 * J->nn; k++) o[k] = (float)w[k]; /* one vector loop */
+        else for (int64_t i = 0; i < J->nn; i++)
             for (int c = 0; c < 12; c++) o[12 * i + c] = (float)w[stride * i + c];
     }
     if (!J->pal34 && !J->pal44) return;
     for (int64_t j = 0; j < J->nj; j++) {
         const double *W = w + stride * J->joints[j], *B = J->ibind + 16 * j;
         double r[16];
-        for (int rr = 0; rr < 3; rr++)
-            for (int c = 0; c < 4; c++)
-                r[4 * rr + c] = W[4 * rr] * B[c] + W[4 * rr + 1] * B[4 + c] + W[4 * rr + 2] * B[8 + c] + W[4 * rr + 3] * B[12 + c];
+        if (J->ibind_affine) compose34(W, B, r); /* the last row 0 0 0 1: its products are zeros and ones */
+        else
+            for (int rr = 0; rr < 3; rr++)
+                for (int c = 0; c < 4; c++)
+                    r[4 * rr + c] = W[4 * rr] * B[c] + W[4 * rr + 1] * B[4 + c] + W[4 * rr + 2] * B[8 + c] + W[4 * rr + 3] * B[12 + c];
         for (int c = 0; c < 4; c++) r[12 + c] = B[12 + c];
         if (J->pal34) {
             float *o = J->pal34 + (ch * J->nj + j) * 12;
@@ -423,6 +451,11 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
             PyErr_Format(PyExc_ValueError, "palettes: skin joints must index the %lld nodes", (long long)nn);
             goto fail;
         }
+    J->ibind_affine = 1;
+    for (int64_t k = 0; k < nj; k++) {
+        const double *B = J->ibind + 16 * k;
+        if (B[12] != 0.0 || B[13] != 0.0 || B[14] != 0.0 || B[15] != 1.0) J->ibind_affine = 0;
+    }
     J->max_threads = clamp_threads(max_threads);
     J->scratch = malloc(sizeof(double) * 12 * (size_t)(nn > 0 ? nn : 1) * (size_t)J->max_threads);
     J->cursor = calloc((size_t)(nc > 0 ? nc : 1) * (size_t)(J->nt > 0 ? J->nt : 1), sizeof(int32_t));
