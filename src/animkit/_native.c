@@ -357,7 +357,9 @@ static void run_pose(const Job *J, const double *times, int64_t nc, int threads)
         for (int64_t c = 0; c < nc; c++) pose_character(J, c, times[c], J->scratch);
         return;
     }
-#pragma omp parallel for num_threads(threads) schedule(static)
+    /* dynamic blocks of 16 characters: on a shared machine a thread whose core is taken by another process
+     * leaves its remaining blocks to the others instead of holding the whole call up (static halves) */
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 16)
     for (int64_t c = 0; c < nc; c++) {
         int tid = 0;
 #ifdef _OPENMP
