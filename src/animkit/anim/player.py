@@ -7,9 +7,10 @@ weights) and binds the compiled jobs of ``animkit.anim.kernels`` to those arrays
 - one pose job samples the clip, walks the hierarchy and writes the world matrices
   and the float32 (J, 3, 4) skinning palettes of every skin (meshes that share a
   skin are skinned from one palette);
-- one job per mesh instance: morph (the two frames in play of vertex animation, or
-  the non-zero targets of blend shapes), then skin (linear blend or dual quaternions)
-  or apply the node's world matrix.  Normals go through the palette itself when
+- one job per mesh instance: morph (the two frames in play of vertex animation: one
+  frames job finds the key interval, writes the weights, lerps positions and normals and
+  renormalises the normals in one C call; or the non-zero targets of blend shapes),
+  then skin (linear blend or dual quaternions) or apply the node's world matrix.  Normals go through the palette itself when
   every joint is a rotation times one common uniform scale (exact, cheap), else
   through the inverse-transpose matrices.
 
