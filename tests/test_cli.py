@@ -155,7 +155,7 @@ def test_info_text_counts_joints_singulars_and_skips_empty_tables(tmp_path, caps
 
 
 def test_tables_are_never_cut_and_format_numbers(capsys):
-    from animkit.cli import cell_text, print_table
+    from animkit.cli.tables import cell_text, print_table
 
     headers = [f"a_rather_long_column_name_{i}" for i in range(8)]  # ~260 columns wide
     print_table("wide", headers, [[1891440, 53.33333206176758, 45.000001072883634, True, "x", 0.033333, 2e-7, 0]])
@@ -192,12 +192,12 @@ def test_a_near_miss_clip_name_gets_did_you_mean(tmp_path, capsys):
 def test_formats_lists_readers_writers_and_extras(capsys):
     assert main(["formats", "--json"]) == 0
     rows = {r["name"]: r for r in json.loads(capsys.readouterr().out)["formats"]}
-    assert set(rows) == {"x", "3ds", "md2", "md3", "bvh", "gltf", "md5", "collada"}
+    assert set(rows) == {"x", "3ds", "md2", "md3", "q3player", "bvh", "gltf", "md5", "collada"}
     assert {n for n, r in rows.items() if r["writes"]} == {"gltf", "md2", "md3"} and all(r["reads"] for r in rows.values())
     assert rows["gltf"]["write_needs"] == {"extra": "gltf", "module": "pygltflib",
                                            "installed": importlib.util.find_spec("pygltflib") is not None}
     assert rows["gltf"]["read_needs"] is None and rows["gltf"]["extensions"] == [".gltf", ".glb"]
-    assert rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
+    assert rows["q3player"]["reads_folders"] and not rows["md3"]["reads_folders"] and not rows["md2"]["reads_folders"]
     assert rows["x"]["options"] == ["max_inflated_bytes", "ticks_per_second"]
     assert main(["formats"]) == 0
     lines = capsys.readouterr().out.splitlines()

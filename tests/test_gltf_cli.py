@@ -75,8 +75,9 @@ def test_convert_shows_progress_when_asked(tmp_path: Path, source: Path, capsys:
     assert "wrote" in capsys.readouterr().out
 
 
+@pytest.mark.extra("gltf")
 def test_convert_player_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    scene, path = load_corpus("openarena/models/players/major", "animkit.io.md3")
+    scene, path = load_corpus("openarena/models/players/major", "q3player")
     out = tmp_path / "major.glb"
     assert main(["convert", str(path), str(out)]) == 0
     back = animkit.load(out)

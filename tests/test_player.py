@@ -112,7 +112,7 @@ def test_evaluate_notices_replaced_arrays() -> None:
 def test_no_allocation_per_frame(explicit: bool) -> None:
     scene = build_character()
     player = Player(bake(scene, scene.animation("walk"), fps=30.0)) if explicit else Player(scene, "walk")
-    assert bool(player._frame_runs) == explicit  # noqa: SLF001 - baked frames play through one frames job
+    assert bool(player._frame_runs) == explicit  # baked frames play through one frames job
     player.evaluate(0.05)
     tracemalloc.start()
     try:
@@ -299,7 +299,7 @@ def test_tcb_clips_play_through_the_numpy_pose_path() -> None:
     scene.animations[0].samplers.append(tcb)
     scene.animations[0].channels.append(Channel(len(scene.animations[0].samplers) - 1, 1, "translation"))
     player = Player(scene)
-    assert player._pose is None  # noqa: SLF001 - the documented fallback
+    assert player._pose is None
     ref = Player(scene, backend="numpy")
     assert max_diff(player.evaluate(0.7), ref.evaluate(0.7)) <= 1e-5 * size_of(scene)
 

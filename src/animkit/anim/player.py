@@ -34,12 +34,12 @@ from dataclasses import dataclass
 import numpy as np
 
 from animkit.anim import kernels as _kernels
-from animkit.anim.evaluate import Frame, MeshFrame, resolve_animation
+from animkit.anim.frame import Frame, MeshFrame, resolve_animation
 from animkit.anim.morph import morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import one_hot_frames, sample
 from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
-from animkit.scene.model import Animation, Sampler, Scene
+from animkit.scene.model import Animation, Mesh, Sampler, Scene
 
 SKINNING = ("lbs", "dqs")
 
@@ -255,7 +255,7 @@ class Player:
         return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
 
     @staticmethod
-    def _frames_job(weights: _Weights, mesh, out: np.ndarray, out_normals: np.ndarray | None):  # noqa: ANN001, ANN205
+    def _frames_job(weights: _Weights, mesh: Mesh, out: np.ndarray, out_normals: np.ndarray | None) -> object | None:
         """The compiled frames job of a one-hot weights channel (vertex animation), or None where the
         general morph jobs run (blend shapes, or frames the job refuses: those report at evaluate)."""
         if weights.frames is None or weights.values.shape[0] != mesh.morph_targets.shape[0]:
