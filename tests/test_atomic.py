@@ -155,7 +155,8 @@ def test_two_converts_to_one_output_both_succeed(tmp_path: Path) -> None:
     cmd = [sys.executable, "-m", "animkit", "convert", "m.bvh", "same.glb", "--force"]
     runs = [subprocess.Popen(cmd, cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
             for _ in range(3)]
-    results = [(p.wait(timeout=300), p.stderr.read()) for p in runs]
+    errs = [p.communicate(timeout=300)[1] for p in runs]  # communicate waits and closes both pipes
+    results = [(p.returncode, err) for p, err in zip(runs, errs, strict=True)]
     assert all(code == 0 for code, _ in results), results
     import animkit
 
