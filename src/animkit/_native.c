@@ -17,7 +17,9 @@
  *           every joint is a rotation times one common uniform scale, else through the
  *           inverse-transpose matrices; renormalised); or dual-quaternion skinning;
  *   morph - base + w0 * target[f0] + w1 * target[f1] (vertex animation: two frames in play);
- *   rigid - one node's world matrix applied to a mesh.
+ *   rigid - one node's world matrix applied to a mesh;
+ *   frames - vertex animation from the clip time: the key interval (cached), the weights of the two
+ *           frames in play, positions and normals lerped and the normals renormalised in one call.
  * Conventions: column vectors, xyzw quaternions, T @ R @ S, parents before children;
  * matrices float64 (palettes for skinning float32 3x4 rows), vertices float32.
  */
@@ -41,7 +43,7 @@
 #else
 #define NOINLINE
 #endif
-enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID };
+enum { K_POSE = 1, K_SKIN, K_MORPH, K_RIGID, K_FRAMES };
 enum { STEP = 0, LINEAR = 1, CUBIC = 2 };
 enum { SKIN_LBS = 0, SKIN_DQS = 1 };
 
@@ -55,9 +57,13 @@ typedef struct {
     const int64_t *parents, *track_of, *starts, *modes;
     const uint8_t *is_rot;
     const double *ktimes, *rest_t, *rest_r, *rest_s;
-    const float *ktimes32, *kv, *kin, *kout; /* kv (keys, 8): value xyzw | slerp constants */
+    const float *ktimes32, *kv, *kin, *kout; /* kv: each track's keys at voff[track], track_width() floats each */
+    const int64_t *voff;
     const double *times;       /* (C,) */
     double *world;             /* (C, N, 4, 4) or NULL */
+    float *world34;            /* (C, N, 3, 4) float32 or NULL (the crowd's compact world rows) */
+    int32_t *cursor;           /* (C, tracks) owned: per character and track, the key interval found last */
+    int ibind_affine;          /* every inverse bind's last row is 0 0 0 1 */
     const int64_t *joints;     /* (J,) */
     const double *ibind;       /* (J, 4, 4) */
     float *pal34;              /* (C, J, 3, 4) or NULL */
@@ -70,6 +76,12 @@ typedef struct {
     const uint16_t *jidx;
     const double *mat;         /* rigid: (N, 4, 4) world of the pose job, row ``node`` used */
     float *opos, *onrm;
+    /* frames: kframes (keys,) target per key; ntarg (M, V, 3) normal targets; wout (M,) weights written */
+    const int64_t *kframes;
+    const float *ntarg;
+    double *wout;
+    int64_t nw, prev0, prev1;
+    int fresh;
     float *nmat;               /* (C, J, 12) owned scratch: normal matrices as 3x4 rows */
     float *dq;                 /* (C, J, 12) owned scratch: dual quaternions and scales */
     int *cmodes;               /* (C,) owned scratch: normal path per character */
@@ -138,6 +150,7 @@ static Job *job_new(int kind) {
 static void job_dealloc(Job *j) {
     for (int i = 0; i < j->nb; i++) PyBuffer_Release(&j->b[i]);
     free(j->scratch);
+    free(j->cursor);
     free(j->nmat);
     free(j->dq);
     free(j->cmodes);
@@ -148,19 +161,30 @@ static int clamp_threads(int64_t t) { return t < 1 ? 1 : (t > 256 ? 256 : (int)t
 
 /* ------------------------------------------------------------------ pose */
 
-/* Key interval of t among keys [lo, hi): the search runs on the float32 copy of the times (half the
- * cache footprint), then at most a step or two on the float64 times makes it exact (searchsorted
- * side="right" on the float64 times, as the NumPy path). */
-static void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi, double t, int64_t *i0, int64_t *i1,
-                    double *alpha, double *dt) {
-    int64_t a = lo, b = hi;
-    const float tf = (float)t;
-    while (a < b) { /* first key > t in float32 */
-        int64_t m = (a + b) >> 1;
-        if (kt32[m] <= tf) a = m + 1; else b = m;
+/* Key interval of t among keys [lo, hi): ``a`` = the first key after t (searchsorted side="right" on the
+ * float64 times, as the NumPy path).  The character's cursor (the ``a`` found last, relative to lo) is
+ * tried first, then the key after it (playback moves forward: a game frame is shorter than most key
+ * intervals); otherwise the search runs on the float32 copy of the times (half the cache footprint) and a
+ * step or two on the float64 times makes it exact.  Every path gives the same interval. */
+static inline void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi, double t, int32_t *cur,
+                           int64_t *i0, int64_t *i1, double *alpha, double *dt) {
+    int64_t a = lo + *cur;
+    if ((a == lo || kt[a - 1] <= t) && (a == hi || kt[a] > t)) {
+        /* the last interval again */
+    } else if (a < hi && kt[a] <= t && (a + 1 == hi || kt[a + 1] > t)) {
+        a++;
+    } else {
+        int64_t b = hi;
+        const float tf = (float)t;
+        a = lo;
+        while (a < b) { /* first key > t in float32 */
+            int64_t m = (a + b) >> 1;
+            if (kt32[m] <= tf) a = m + 1; else b = m;
+        }
+        while (a < hi && kt[a] <= t) a++;
+        while (a > lo && kt[a - 1] > t) a--;
     }
-    while (a < hi && kt[a] <= t) a++;
-    while (a > lo && kt[a - 1] > t) a--;
+    *cur = (int32_t)(a - lo);
     int64_t k0 = a - 1 < lo ? lo : a - 1;
     int64_t k1 = k0 + 1 > hi - 1 ? hi - 1 : k0 + 1;
     double d = kt[k1] - kt[k0], al = 0.0;
@@ -172,22 +196,46 @@ static void segment(const double *kt, const float *kt32, int64_t lo, int64_t hi,
     *i0 = k0; *i1 = k1; *alpha = al; *dt = d;
 }
 
-static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
+/* sin and cos of x in [0, pi/2] (a slerp's angle: acos of |dot| times alpha in [0, 1]) by their Taylor
+ * series to x^15 / x^16: error below 1e-11 there, a fraction of libm's sincos (no range reduction). */
+static inline void sincos_quadrant(double x, double *s, double *c) {
+    const double x2 = x * x;
+    *s = x * (1.0 + x2 * (-1.0 / 6 + x2 * (1.0 / 120 + x2 * (-1.0 / 5040 + x2 * (1.0 / 362880 + x2 * (-1.0 / 39916800 +
+         x2 * (1.0 / 6227020800.0 + x2 * (-1.0 / 1307674368000.0))))))));
+    *c = 1.0 + x2 * (-0.5 + x2 * (1.0 / 24 + x2 * (-1.0 / 720 + x2 * (1.0 / 40320 + x2 * (-1.0 / 3628800 +
+         x2 * (1.0 / 479001600 + x2 * (-1.0 / 87178291200.0 + x2 * (1.0 / 20922789888000.0))))))));
+}
+
+/* Floats per key of a track in kv (kernels.pack_clip): 3 for a translation or scale, 4 for a rotation,
+ * 8 for a slerped rotation (its segment's constants after the value): nothing padded, so a crowd's
+ * keys take the least cache. */
+static inline int64_t track_width(int64_t mode, int is_rot) { return is_rot ? (mode == LINEAR ? 8 : 4) : 3; }
+
+#if defined(__GNUC__) || defined(__clang__)
+#define ALWAYS_INLINE inline __attribute__((always_inline))
+#else
+#define ALWAYS_INLINE inline
+#endif
+
+static ALWAYS_INLINE void sample_track(const Job *J, int64_t tr, double t, int32_t *cursor, double o[4]) {
     int64_t i0, i1;
     double a, dt;
-    segment(J->ktimes, J->ktimes32, J->starts[tr], J->starts[tr + 1], t, &i0, &i1, &a, &dt);
-    const float *v0 = J->kv + 8 * i0, *v1 = J->kv + 8 * i1;
-    int64_t mode = J->modes[tr];
+    const int64_t lo = J->starts[tr], mode = J->modes[tr];
+    segment(J->ktimes, J->ktimes32, lo, J->starts[tr + 1], t, cursor + tr, &i0, &i1, &a, &dt);
+    const int rot = J->is_rot[tr], nc = rot ? 4 : 3;
+    const int64_t width = track_width(mode, rot);
+    const float *v0 = J->kv + J->voff[tr] + width * (i0 - lo), *v1 = J->kv + J->voff[tr] + width * (i1 - lo);
     if (mode == STEP) {
-        o[0] = v0[0]; o[1] = v0[1]; o[2] = v0[2]; o[3] = v0[3];
+        for (int c = 0; c < nc; c++) o[c] = v0[c];
         return;
     }
-    if (mode == LINEAR && J->is_rot[tr]) { /* slerp with the segment's constants (kernels.slerp_segments) */
+    if (mode == LINEAR && rot) { /* slerp with the segment's constants (kernels.slerp_segments) */
         const float *s = v0 + 4;
         double a0, a1;
         if (s[1] == 0.0) { a0 = 1.0 - a; a1 = a; }
         else {
-            double sa = sin(a * s[0]), ca = cos(a * s[0]);
+            double sa, ca;
+            sincos_quadrant(a * s[0], &sa, &ca);
             a0 = ca - s[2] * sa * s[1];
             a1 = sa * s[1];
         }
@@ -201,31 +249,56 @@ static void sample_track(const Job *J, int64_t tr, double t, double o[4]) {
     }
     if (mode == LINEAR) {
         double b = 1.0 - a;
-        for (int c = 0; c < 4; c++) o[c] = v0[c] * b + v1[c] * a;
+        for (int c = 0; c < 3; c++) o[c] = v0[c] * b + v1[c] * a;
         return;
     }
     double s2 = a * a, s3 = s2 * a;
     double h00 = 2 * s3 - 3 * s2 + 1, h10 = (s3 - 2 * s2 + a) * dt, h01 = -2 * s3 + 3 * s2, h11 = (s3 - s2) * dt;
     const float *b0 = J->kout + 4 * i0, *a1 = J->kin + 4 * i1;
-    for (int c = 0; c < 4; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
-    if (J->is_rot[tr]) {
+    for (int c = 0; c < nc; c++) o[c] = h00 * v0[c] + h10 * b0[c] + h01 * v1[c] + h11 * a1[c];
+    if (rot) {
         double n = sqrt(o[0] * o[0] + o[1] * o[1] + o[2] * o[2] + o[3] * o[3]);
         n = n > 0 ? 1.0 / n : 0.0;
         for (int c = 0; c < 4; c++) o[c] *= n;
     }
 }
 
+/* o = P @ L for 3x4 affine rows (the implied last row 0 0 0 1): two columns per vector where the compiler
+ * has vectors (the same products and sums in the same order as the scalar form, so the same bits). */
+static ALWAYS_INLINE void compose34(const double *P, const double *L, double *o) {
+#if defined(__GNUC__) || defined(__clang__)
+    typedef double v2d __attribute__((vector_size(16)));
+    v2d l[6];
+    memcpy(l, L, sizeof l);
+    for (int r = 0; r < 3; r++) {
+        const v2d a0 = {P[4 * r], P[4 * r]}, a1 = {P[4 * r + 1], P[4 * r + 1]}, a2 = {P[4 * r + 2], P[4 * r + 2]};
+        const v2d lo = a0 * l[0] + a1 * l[2] + a2 * l[4];
+        const v2d hi = a0 * l[1] + a1 * l[3] + a2 * l[5] + (v2d){0.0, P[4 * r + 3]};
+        memcpy(o + 4 * r, &lo, sizeof lo);
+        memcpy(o + 4 * r + 2, &hi, sizeof hi);
+    }
+#else
+    for (int r = 0; r < 3; r++) {
+        const double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
+        o[4 * r + 0] = a0 * L[0] + a1 * L[4] + a2 * L[8];
+        o[4 * r + 1] = a0 * L[1] + a1 * L[5] + a2 * L[9];
+        o[4 * r + 2] = a0 * L[2] + a1 * L[6] + a2 * L[10];
+        o[4 * r + 3] = a0 * L[3] + a1 * L[7] + a2 * L[11] + a3;
+    }
+#endif
+}
+
 /* World rows of one character at clip time t into w: node i's 3x4 rows at w + stride * i (12: packed
  * scratch; 16: straight into a (N, 4, 4) output, whose last rows the caller sets). */
-static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
+static void pose_one(const Job *J, double t, int32_t *cursor, double *w, const int64_t stride) {
     for (int64_t i = 0; i < J->nn; i++) {
         double tv[4] = {J->rest_t[3 * i], J->rest_t[3 * i + 1], J->rest_t[3 * i + 2], 0};
         double q[4] = {J->rest_r[4 * i], J->rest_r[4 * i + 1], J->rest_r[4 * i + 2], J->rest_r[4 * i + 3]};
         double s[4] = {J->rest_s[3 * i], J->rest_s[3 * i + 1], J->rest_s[3 * i + 2], 0};
         const int64_t *to = J->track_of + 3 * i;
-        if (to[0] >= 0) sample_track(J, to[0], t, tv);
-        if (to[1] >= 0) sample_track(J, to[1], t, q);
-        if (to[2] >= 0) sample_track(J, to[2], t, s);
+        if (to[0] >= 0) sample_track(J, to[0], t, cursor, tv);
+        if (to[1] >= 0) sample_track(J, to[1], t, cursor, q);
+        if (to[2] >= 0) sample_track(J, to[2], t, cursor, s);
         double x = q[0], y = q[1], z = q[2], ww = q[3];
         double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z;
         double wx = ww * x, wy = ww * y, wz = ww * z;
@@ -235,14 +308,7 @@ static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
         double *o = w + stride * i;
         int64_t p = J->parents[i];
         if (p < 0) { memcpy(o, m, sizeof m); continue; }
-        const double *P = w + stride * p;
-        for (int r = 0; r < 3; r++) {
-            double a0 = P[4 * r], a1 = P[4 * r + 1], a2 = P[4 * r + 2], a3 = P[4 * r + 3];
-            o[4 * r + 0] = a0 * m[0] + a1 * m[4] + a2 * m[8];
-            o[4 * r + 1] = a0 * m[1] + a1 * m[5] + a2 * m[9];
-            o[4 * r + 2] = a0 * m[2] + a1 * m[6] + a2 * m[10];
-            o[4 * r + 3] = a0 * m[3] + a1 * m[7] + a2 * m[11] + a3;
-        }
+        compose34(w + stride * p, m, o);
     }
 }
 
@@ -250,24 +316,33 @@ static void pose_one(const Job *J, double t, double *w, const int64_t stride) {
 static void pose_character(const Job *J, int64_t ch, double t, double *scratch) {
     const double *w = scratch;
     int64_t stride = 12;
+    int32_t *cursor = J->cursor + ch * J->nt;
     if (J->world) {
         double *o = J->world + ch * J->nn * 16;
-        pose_one(J, t, o, 16);
+        pose_one(J, t, cursor, o, 16);
         for (int64_t i = 0; i < J->nn; i++) {
             o[16 * i + 12] = 0.0; o[16 * i + 13] = 0.0; o[16 * i + 14] = 0.0; o[16 * i + 15] = 1.0;
         }
         w = o;
         stride = 16;
     } else {
-        pose_one(J, t, scratch, 12);
+        pose_one(J, t, cursor, scratch, 12);
+    }
+    if (J->world34) {
+        float *o = J->world34 + ch * J->nn * 12;
+        if (stride == 12) for (int64_t k = 0; k < 12 * J->nn; k++) o[k] = (float)w[k]; /* one vector loop */
+        else for (int64_t i = 0; i < J->nn; i++)
+            for (int c = 0; c < 12; c++) o[12 * i + c] = (float)w[stride * i + c];
     }
     if (!J->pal34 && !J->pal44) return;
     for (int64_t j = 0; j < J->nj; j++) {
         const double *W = w + stride * J->joints[j], *B = J->ibind + 16 * j;
         double r[16];
-        for (int rr = 0; rr < 3; rr++)
-            for (int c = 0; c < 4; c++)
-                r[4 * rr + c] = W[4 * rr] * B[c] + W[4 * rr + 1] * B[4 + c] + W[4 * rr + 2] * B[8 + c] + W[4 * rr + 3] * B[12 + c];
+        if (J->ibind_affine) compose34(W, B, r); /* the last row 0 0 0 1: its products are zeros and ones */
+        else
+            for (int rr = 0; rr < 3; rr++)
+                for (int c = 0; c < 4; c++)
+                    r[4 * rr + c] = W[4 * rr] * B[c] + W[4 * rr + 1] * B[4 + c] + W[4 * rr + 2] * B[8 + c] + W[4 * rr + 3] * B[12 + c];
         for (int c = 0; c < 4; c++) r[12 + c] = B[12 + c];
         if (J->pal34) {
             float *o = J->pal34 + (ch * J->nj + j) * 12;
@@ -282,7 +357,9 @@ static void run_pose(const Job *J, const double *times, int64_t nc, int threads)
         for (int64_t c = 0; c < nc; c++) pose_character(J, c, times[c], J->scratch);
         return;
     }
-#pragma omp parallel for num_threads(threads) schedule(static)
+    /* dynamic blocks of 16 characters: on a shared machine a thread whose core is taken by another process
+     * leaves its remaining blocks to the others instead of holding the whole call up (static halves) */
+#pragma omp parallel for num_threads(threads) schedule(dynamic, 16)
     for (int64_t c = 0; c < nc; c++) {
         int tid = 0;
 #ifdef _OPENMP
@@ -292,18 +369,18 @@ static void run_pose(const Job *J, const double *times, int64_t nc, int threads)
     }
 }
 
-/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, ktimes32, kv, kin, kout, rest_t, rest_r, rest_s,
- *          times, world, joints, ibind, pal34, pal44, max_threads) */
+/* pose_job(parents, track_of, starts, modes, is_rot, ktimes, ktimes32, kv, voff, kin, kout, rest_t, rest_r,
+ *          rest_s, times, world, joints, ibind, pal34, pal44, world34, max_threads) */
 static PyObject *pose_job(PyObject *self, PyObject *args) {
-    PyObject *o[19];
+    PyObject *o[21], *ov;
     long long max_threads;
-    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOOOOL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
-                          &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18],
-                          &max_threads))
+    if (!PyArg_ParseTuple(args, "OOOOOOOOOOOOOOOOOOOOOL", &o[0], &o[1], &o[2], &o[3], &o[4], &o[5], &o[6], &o[7],
+                          &ov, &o[8], &o[9], &o[10], &o[11], &o[12], &o[13], &o[14], &o[15], &o[16], &o[17], &o[18],
+                          &o[19], &max_threads))
         return NULL;
     Job *J = job_new(K_POSE);
     if (!J) return NULL;
-    Py_ssize_t nn, nt1, nk, nc, nj;
+    Py_ssize_t nn, nt1, nk, nc, nj, nkv;
     void *p;
     if (take(J, o[0], "parents", 'i', 8, -1, 0, 0, &p, &nn) < 0) goto fail;
     J->parents = p; J->nn = nn;
@@ -321,8 +398,10 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
     J->ktimes = p; J->nk = nk;
     if (take(J, o[6], "ktimes32", 'f', 4, nk, 0, 0, &p, NULL) < 0) goto fail;
     J->ktimes32 = p;
-    if (take(J, o[7], "kv", 'f', 4, 8 * nk, 0, 0, &p, NULL) < 0) goto fail;
+    if (take(J, o[7], "kv", 'f', 4, -1, 0, 0, &p, &nkv) < 0) goto fail;
     J->kv = p;
+    if (take(J, ov, "voff", 'i', 8, J->nt, 0, 0, &p, NULL) < 0) goto fail;
+    J->voff = p;
     if (take(J, o[8], "kin", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
     J->kin = p;
     if (take(J, o[9], "kout", 'f', 4, 4 * nk, 0, 0, &p, NULL) < 0) goto fail;
@@ -345,6 +424,8 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
     J->pal34 = p;
     if (take(J, o[18], "pal44", 'f', 8, nc * nj * 16, 1, 1, &p, NULL) < 0) goto fail;
     J->pal44 = p;
+    if (take(J, o[19], "world34", 'f', 4, nc * nn * 12, 1, 1, &p, NULL) < 0) goto fail;
+    J->world34 = p;
     /* every index checked once, so the kernels never read outside an array */
     for (int64_t i = 0; i < nn; i++) {
         if (J->parents[i] >= i || J->parents[i] < -1) {
@@ -362,15 +443,25 @@ static PyObject *pose_job(PyObject *self, PyObject *args) {
         if (J->starts[k] < 0 || J->starts[k + 1] <= J->starts[k] || J->starts[k + 1] > nk || J->modes[k] < 0 || J->modes[k] > 2) {
             PyErr_Format(PyExc_ValueError, "track %lld: empty, out of the key arrays or of unknown mode", (long long)k);
             goto fail;
+        } else if (J->voff[k] < 0 ||
+                   J->voff[k] + track_width(J->modes[k], J->is_rot[k]) * (J->starts[k + 1] - J->starts[k]) > nkv) {
+            PyErr_Format(PyExc_ValueError, "voff: track %lld's values lie outside kv", (long long)k);
+            goto fail;
         }
     for (int64_t k = 0; k < nj; k++)
         if (J->joints[k] < 0 || J->joints[k] >= nn) {
             PyErr_Format(PyExc_ValueError, "palettes: skin joints must index the %lld nodes", (long long)nn);
             goto fail;
         }
+    J->ibind_affine = 1;
+    for (int64_t k = 0; k < nj; k++) {
+        const double *B = J->ibind + 16 * k;
+        if (B[12] != 0.0 || B[13] != 0.0 || B[14] != 0.0 || B[15] != 1.0) J->ibind_affine = 0;
+    }
     J->max_threads = clamp_threads(max_threads);
     J->scratch = malloc(sizeof(double) * 12 * (size_t)(nn > 0 ? nn : 1) * (size_t)J->max_threads);
-    if (!J->scratch) { PyErr_NoMemory(); goto fail; }
+    J->cursor = calloc((size_t)(nc > 0 ? nc : 1) * (size_t)(J->nt > 0 ? J->nt : 1), sizeof(int32_t));
+    if (!J->scratch || !J->cursor) { PyErr_NoMemory(); goto fail; }
     return (PyObject *)J;
 fail:
     Py_DECREF(J);
@@ -821,6 +912,141 @@ static NOINLINE void renorm_rows(float *rows, int64_t n3) {
     for (; v + 2 < n3; v += 3) renorm3(rows + v);
 }
 
+
+/* ------------------------------------------------------------------ frames (vertex animation) */
+
+/* frames_job(times, times32, frames, linear, weights, base, targets, out, nbase, ntargets, nout): a weights
+ * channel whose key k selects morph target frames[k] (one-hot keys, Sampler.frames), bound with its mesh:
+ * run(t, threads) finds t's key interval (the one found last is tried first), writes the (M,) weights
+ * (1 - a for the first frame in play, a for the second, 0 elsewhere), and
+ *   out  = base + (1 - a) * targets[f0] + a * targets[f1]
+ *   nout = unit(nbase + (1 - a) * ntargets[f0] + a * ntargets[f1])   (nbase None: no normals)
+ * the same arithmetic as a morph job pair and renorm_rows, in one pass over each array. */
+static PyObject *frames_job(PyObject *self, PyObject *args) {
+    PyObject *o[10];
+    int linear;
+    if (!PyArg_ParseTuple(args, "OOOpOOOOOOO", &o[0], &o[1], &o[2], &linear, &o[3], &o[4], &o[5], &o[6], &o[7], &o[8],
+                          &o[9]))
+        return NULL;
+    Job *J = job_new(K_FRAMES);
+    if (!J) return NULL;
+    Py_ssize_t nk, nw, nv3;
+    void *p;
+    if (take(J, o[0], "times", 'f', 8, -1, 0, 0, &p, &nk) < 0) goto fail;
+    J->ktimes = p; J->nk = nk;
+    if (nk < 1) { PyErr_SetString(PyExc_ValueError, "times: at least one key"); goto fail; }
+    if (take(J, o[1], "times32", 'f', 4, nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->ktimes32 = p;
+    if (take(J, o[2], "frames", 'i', 8, nk, 0, 0, &p, NULL) < 0) goto fail;
+    J->kframes = p;
+    J->method = linear;
+    if (take(J, o[3], "weights", 'f', 8, -1, 1, 0, &p, &nw) < 0) goto fail;
+    J->wout = p; J->nw = nw;
+    if (take(J, o[4], "base", 'f', 4, -1, 0, 0, &p, &nv3) < 0) goto fail;
+    J->pos = p; J->nv = nv3;
+    if (nv3 % 3) { PyErr_SetString(PyExc_ValueError, "base: must be (V, 3)"); goto fail; }
+    if (take(J, o[5], "targets", 'f', 4, nw * nv3, 0, 0, &p, NULL) < 0) goto fail;
+    J->targets = p; J->ntargets = nw;
+    if (take(J, o[6], "out", 'f', 4, nv3, 1, 0, &p, NULL) < 0) goto fail;
+    J->opos = p;
+    if (take(J, o[7], "nbase", 'f', 4, nv3, 0, 1, &p, NULL) < 0) goto fail;
+    J->nrm = p;
+    if (take(J, o[8], "ntargets", 'f', 4, nw * nv3, 0, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->ntarg = J->nrm ? p : NULL;
+    if (take(J, o[9], "nout", 'f', 4, nv3, 1, J->nrm == NULL, &p, NULL) < 0) goto fail;
+    J->onrm = J->nrm ? p : NULL;
+    for (int64_t k = 0; k < nk; k++)
+        if (J->kframes[k] < 0 || J->kframes[k] >= nw) {
+            PyErr_Format(PyExc_ValueError, "frames: key %lld selects target %lld of %lld", (long long)k,
+                         (long long)J->kframes[k], (long long)nw);
+            goto fail;
+        }
+    for (int64_t k = 1; k < nk; k++)
+        if (!(J->ktimes[k] >= J->ktimes[k - 1])) { PyErr_SetString(PyExc_ValueError, "times: must not decrease"); goto fail; }
+    J->cursor = calloc(1, sizeof(int32_t));
+    if (!J->cursor) { PyErr_NoMemory(); goto fail; }
+    J->fresh = 1;
+    J->prev0 = J->prev1 = -1;
+    return (PyObject *)J;
+fail:
+    Py_DECREF(J);
+    return NULL;
+}
+
+/* out = unit(base + w0 * t0 (+ w1 * t1)) over rows [lo, hi) (multiples of 4 rows but the last piece):
+ * four rows (12 floats, three vectors) at a time, the squared lengths gathered with shuffles. */
+static NOINLINE void lerp_unit_range(const float *restrict base, const float *restrict t0, const float *restrict t1,
+                                     float w0, float w1, float *restrict out, int64_t lo, int64_t hi) {
+    int64_t v = lo;
+#if defined(__GNUC__) || defined(__clang__)
+    const v4f W0 = splat4(w0), W1 = splat4(w1);
+    for (; v + 4 <= hi; v += 4) {
+        const int64_t i = 3 * v;
+        v4f p[3];
+        for (int r = 0; r < 3; r++) {
+            p[r] = ld4(base + i + 4 * r) + W0 * ld4(t0 + i + 4 * r);
+            if (t1) p[r] = p[r] + W1 * ld4(t1 + i + 4 * r);
+        }
+        const v4f s0 = p[0] * p[0], s1 = p[1] * p[1], s2 = p[2] * p[2];
+        const v4f a = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){0, 3, 6, 7}), s2, (v4i){0, 1, 2, 5});
+        const v4f b = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){1, 4, 7, 7}), s2, (v4i){0, 1, 2, 6});
+        const v4f c = __builtin_shuffle(__builtin_shuffle(s0, s1, (v4i){2, 5, 5, 5}), s2, (v4i){0, 1, 4, 7});
+        const v4f inv = inv_length((a + b) + c);
+        p[0] *= __builtin_shuffle(inv, (v4i){0, 0, 0, 1});
+        p[1] *= __builtin_shuffle(inv, (v4i){1, 1, 2, 2});
+        p[2] *= __builtin_shuffle(inv, (v4i){2, 3, 3, 3});
+        memcpy(out + i, &p[0], 16);
+        memcpy(out + i + 4, &p[1], 16);
+        memcpy(out + i + 8, &p[2], 16);
+    }
+#endif
+    for (; v < hi; v++) {
+        float *o = out + 3 * v;
+        for (int c = 0; c < 3; c++) {
+            const int64_t i = 3 * v + c;
+            o[c] = t1 ? (base[i] + w0 * t0[i]) + w1 * t1[i] : base[i] + w0 * t0[i];
+        }
+        renorm3(o);
+    }
+}
+
+static void run_frames(Job *J, double t, int threads) {
+    int64_t i0, i1;
+    double a, dt;
+    segment(J->ktimes, J->ktimes32, 0, J->nk, t, J->cursor, &i0, &i1, &a, &dt);
+    if (!J->method) a = 0.0;
+    const int64_t f0 = J->kframes[i0], f1 = J->kframes[i1];
+    if (J->fresh) { for (int64_t m = 0; m < J->nw; m++) J->wout[m] = 0.0; J->fresh = 0; }
+    if (J->prev0 >= 0) J->wout[J->prev0] = 0.0;
+    if (J->prev1 >= 0) J->wout[J->prev1] = 0.0;
+    const float *t0 = J->targets + f0 * J->nv, *t1 = NULL, *n0 = J->ntarg ? J->ntarg + f0 * J->nv : NULL, *n1 = NULL;
+    float w0 = 1.0f, w1 = 0.0f;
+    if (a == 0.0 || f0 == f1) {
+        J->wout[f0] = 1.0;
+        J->prev0 = f0; J->prev1 = -1;
+    } else {
+        J->wout[f0] = 1.0 - a;
+        J->wout[f1] = a;
+        J->prev0 = f0; J->prev1 = f1;
+        w0 = (float)(1.0 - a); w1 = (float)a;
+        t1 = J->targets + f1 * J->nv;
+        if (n0) n1 = J->ntarg + f1 * J->nv;
+    }
+    const int64_t rows = J->nv / 3;
+    if (threads <= 1) {
+        morph_range(J->pos, t0, t1, w0, w1, J->opos, 0, 3 * rows);
+        if (n0) lerp_unit_range(J->nrm, n0, n1, w0, w1, J->onrm, 0, rows);
+        return;
+    }
+#pragma omp parallel for num_threads(threads) schedule(static)
+    for (int c = 0; c < threads; c++) { /* pieces of whole 4-row blocks: the same bits as one thread */
+        const int64_t lo = (rows * c / threads) & ~(int64_t)3;
+        const int64_t hi = c + 1 == threads ? rows : (rows * (c + 1) / threads) & ~(int64_t)3;
+        morph_range(J->pos, t0, t1, w0, w1, J->opos, 3 * lo, 3 * hi);
+        if (n0) lerp_unit_range(J->nrm, n0, n1, w0, w1, J->onrm, lo, hi);
+    }
+}
+
 /* rigid_job(positions, normals, world, node, out_pos, out_nrm): the node's world matrix applied. */
 static PyObject *rigid_job(PyObject *self, PyObject *args) {
     PyObject *o[5];
@@ -937,6 +1163,21 @@ static PyObject *job_run(Job *J, PyObject *const *args, Py_ssize_t n) {
         }
         if (J->method) renorm_rows(J->opos, nv);
         Py_END_ALLOW_THREADS
+        Py_RETURN_NONE;
+    }
+    if (J->kind == K_FRAMES) {
+        double t;
+        if (n < 1 || n > 2) { PyErr_SetString(PyExc_TypeError, "run(t, threads=1)"); return NULL; }
+        if (arg_float(args[0], &t) < 0 || (n == 2 && arg_int(args[1], &threads) < 0)) return NULL;
+        if (t != t) { PyErr_SetString(PyExc_ValueError, "frames: time is NaN"); return NULL; }
+        const int th = clamp_threads(threads);
+        if (th > 1) {
+            Py_BEGIN_ALLOW_THREADS
+            run_frames(J, t, th);
+            Py_END_ALLOW_THREADS
+        } else {
+            run_frames(J, t, 1); /* a few microseconds: not worth releasing the GIL */
+        }
         Py_RETURN_NONE;
     }
     if (J->kind == K_RIGID) {
@@ -1058,6 +1299,7 @@ static PyMethodDef module_methods[] = {
     {"skin_job", skin_job, METH_VARARGS, "Bind a skinned mesh, its palette and its outputs."},
     {"morph_job", morph_job, METH_VARARGS, "Bind a morph base, its targets and an output."},
     {"rigid_job", rigid_job, METH_VARARGS, "Bind a rigid mesh to one node's world matrix."},
+    {"frames_job", frames_job, METH_VARARGS, "Bind a one-hot weights channel (vertex animation) and its mesh."},
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
     {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},

@@ -7,9 +7,10 @@ weights) and binds the compiled jobs of ``animkit.anim.kernels`` to those arrays
 - one pose job samples the clip, walks the hierarchy and writes the world matrices
   and the float32 (J, 3, 4) skinning palettes of every skin (meshes that share a
   skin are skinned from one palette);
-- one job per mesh instance: morph (the two frames in play of vertex animation, or
-  the non-zero targets of blend shapes), then skin (linear blend or dual quaternions)
-  or apply the node's world matrix.  Normals go through the palette itself when
+- one job per mesh instance: morph (the two frames in play of vertex animation: one
+  frames job finds the key interval, writes the weights, lerps positions and normals and
+  renormalises the normals in one C call; or the non-zero targets of blend shapes),
+  then skin (linear blend or dual quaternions) or apply the node's world matrix.  Normals go through the palette itself when
   every joint is a rotation times one common uniform scale (exact, cheap), else
   through the inverse-transpose matrices.
 
@@ -38,17 +39,23 @@ from animkit.anim.morph import morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import one_hot_frames, sample
 from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
-from animkit.scene.model import Animation, Sampler, Scene
+from animkit.scene.model import Animation, Mesh, Sampler, Scene
 
 SKINNING = ("lbs", "dqs")
 
 
+#: world layouts of ``Player.pose_batch``: (C, N, 4, 4) float64, (C, N, 3, 4) float32 rows, or none
+CROWD_WORLD = ("4x4", "3x4", None)
+
+
 @dataclass
 class Crowd:
-    """Poses of C characters: world (C, N, 4, 4) float64; palettes[s] (C, J_s, 3, 4) float32 for skin s."""
+    """Poses of C characters: world (C, N, 4, 4) float64 (``world="4x4"``), (C, N, 3, 4) float32 rows
+    (``"3x4"``: the affine rows, as a GPU reads them) or None (``world=None``: palettes only);
+    palettes[s] (C, J_s, 3, 4) float32 for skin s."""
 
     times: np.ndarray
-    world: np.ndarray
+    world: np.ndarray | None
     palettes: list[np.ndarray]
 
 
@@ -138,6 +145,8 @@ class Player:
         self.frame = Frame(0.0, self._world4[0], [], {}, self.plan)
         self._weights = self._weights_in_play()
         self.frame.weights = {w.node: w.values for w in self._weights.values()}
+        self._py_weights = list(self._weights.values())  # updated in Python each frame (the rest by frames jobs)
+        self._frame_runs: list = []  # (frames job's run, threads): run(t, threads)
         self._pose = None
         if self._packed is not None:
             joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
@@ -217,10 +226,17 @@ class Player:
         fixed = not skinned and i in self._identity_nodes  # world = identity at every time: no transform to run
         if weights is not None and mesh.morph_targets is not None and self._native:
             src_p = out_p if fixed else np.zeros((v, 3), dtype=np.float32)  # baked frames: morph straight into the Frame
-            morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
-            if src_n is not None and mesh.morph_normals is not None:
+            morph_n = src_n is not None and mesh.morph_normals is not None
+            if morph_n:
                 src_n = out_n if fixed else np.zeros((v, 3), dtype=np.float32)
-                morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
+            job = self._frames_job(weights, mesh, src_p, src_n if morph_n else None)
+            if job is not None:  # one-hot frames: weights, positions and normals in one C call per frame
+                self._frame_runs.append((job.run, _kernels.threads_for(6 * v, _kernels.PARALLEL_MIN_FLOATS)))
+                self._py_weights.remove(weights)
+            else:
+                morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
+                if morph_n:
+                    morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
         if not self._native:
             return mf, morphs, None
         if fixed:
@@ -239,6 +255,20 @@ class Player:
         return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
 
     @staticmethod
+    def _frames_job(weights: _Weights, mesh: Mesh, out: np.ndarray, out_normals: np.ndarray | None) -> object | None:
+        """The compiled frames job of a one-hot weights channel (vertex animation), or None where the
+        general morph jobs run (blend shapes, or frames the job refuses: those report at evaluate)."""
+        if weights.frames is None or weights.values.shape[0] != mesh.morph_targets.shape[0]:
+            return None
+        try:
+            return _kernels.frames_job(weights.sampler.times, weights.frames, weights.linear, weights.values,
+                                       mesh.positions, mesh.morph_targets, out,
+                                       None if out_normals is None else mesh.normals,
+                                       None if out_normals is None else mesh.morph_normals, out_normals)
+        except ValueError:
+            return None
+
+    @staticmethod
     def _morph_jobs(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool) -> tuple:
         """(first pair, first pair renormalised, later pair in place, later pair renormalised): the
         rows are made unit length once, after the last pair in play (normals)."""
@@ -252,13 +282,15 @@ class Player:
         t = float(t)
         if t != t:
             raise ValueError("Player.evaluate: time is NaN")
-        for w in self._weights.values():
+        for w in self._py_weights:
             w.update(t)
         if self._pose is not None:
             self._pose.run1(t)
         else:
             self._pose_numpy(t)
         if self._native:
+            for run, threads in self._frame_runs:
+                run(t, threads)
             for _mf, morphs, (job, threads) in self._steps:
                 for weights, first, first_last, more, more_last in morphs:
                     pairs = weights.pairs
@@ -320,36 +352,54 @@ class Player:
 
     # ------------------------------------------------------------------ crowds
 
-    def pose_batch(self, times: np.ndarray, threads: int | None = None) -> Crowd:
+    def pose_batch(self, times: np.ndarray, threads: int | None = None, world: str | None = "4x4") -> Crowd:
         """World matrices and palettes of C characters, each at its own clip time (C,), on threads.
 
-        The buffers are owned and reused while C stays the same (copy what you keep).
+        world : "4x4" (C, N, 4, 4) float64 world matrices, "3x4" (C, N, 3, 4) float32 rows (the
+        same matrices without their constant last row: less than a third of the bytes to write)
+        or None (only the skinning palettes).  The buffers are owned and reused while C and the
+        layout stay the same (copy what you keep).  The compiled job remembers each character's
+        key intervals, so a crowd advanced by a frame per call finds its keys without a search.
         """
+        if world not in CROWD_WORLD:
+            raise ValueError(f"pose_batch: world must be one of {CROWD_WORLD}, got {world!r}")
         times = np.asarray(times, dtype=np.float64).reshape(-1)
         if not np.all(np.isfinite(times)):
             raise ValueError("Player.pose_batch: times must be finite")
         c = times.shape[0]
         crowd = getattr(self, "_crowd", None)
-        if crowd is None or crowd[0].times.shape[0] != c:
-            rows = self._skin_rows[-1] if self._skin_rows else 0
-            buf = Crowd(np.zeros(c), np.zeros((c, self.plan.num_nodes, 4, 4)), [])
-            pal = np.zeros((c, rows, 3, 4), dtype=np.float32)
-            buf.palettes = [pal[:, self._skin_rows[k]:self._skin_rows[k + 1]] for k in range(len(self._skins))]
-            job = None
-            if self._packed is not None:
-                joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
-                ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
-                job = _kernels.pose_job(self._packed, buf.times, buf.world, joints, ibind, pal, None, _kernels.max_threads())
-            self._crowd = crowd = (buf, pal, job)
-        buf, pal, job = crowd
+        if crowd is None or crowd[0].times.shape[0] != c or crowd[3] != world:
+            crowd = self._crowd = self._crowd_buffers(c, world)
+        buf, pal, job, _layout = crowd
         buf.times[:] = times
         if job is not None:
             job.run(threads if threads is not None else _kernels.threads_for(c, _kernels.PARALLEL_MIN_CHARACTERS))
-        else:
-            buf.world[...] = self.plan.world(self.plan.sample(times))
-            for k, skin in enumerate(self._skins):
-                buf.palettes[k][...] = skin_palette(buf.world, skin.joints, skin.inverse_bind)[..., :3, :]
+            return buf
+        world4 = self.plan.world(self.plan.sample(times))
+        if world == "4x4":
+            buf.world[...] = world4
+        elif world == "3x4":
+            buf.world[...] = world4[..., :3, :]
+        for k, skin in enumerate(self._skins):
+            buf.palettes[k][...] = skin_palette(world4, skin.joints, skin.inverse_bind)[..., :3, :]
         return buf
+
+    def _crowd_buffers(self, c: int, world: str | None) -> tuple:
+        """(Crowd, palette array, compiled job or None, world layout) for C characters."""
+        n = self.plan.num_nodes
+        rows = self._skin_rows[-1] if self._skin_rows else 0
+        w44 = np.zeros((c, n, 4, 4)) if world == "4x4" else None
+        w34 = np.zeros((c, n, 3, 4), dtype=np.float32) if world == "3x4" else None
+        buf = Crowd(np.zeros(c), w44 if w34 is None else w34, [])
+        pal = np.zeros((c, rows, 3, 4), dtype=np.float32)
+        buf.palettes = [pal[:, self._skin_rows[k]:self._skin_rows[k + 1]] for k in range(len(self._skins))]
+        job = None
+        if self._packed is not None:
+            joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
+            ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
+            job = _kernels.pose_job(self._packed, buf.times, w44, joints, ibind, pal, None, _kernels.max_threads(),
+                                    world34=w34)
+        return buf, pal, job, world
 
     def skin_batch(self, crowd: Crowd, mesh_instance: int = 0, out: np.ndarray | None = None,
                    normals: bool = True, threads: int | None = None) -> tuple[np.ndarray, np.ndarray | None]:
