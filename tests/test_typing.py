@@ -1,7 +1,7 @@
 """mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml).
 
-``STRICT`` grows as modules are made clean; the runtime core (player, kernels, sampling,
-pose, morph, skinning, evaluate) is the part still to do.
+``STRICT`` grows as modules are made clean: every module of ``scene/`` and ``anim/`` but
+``anim/player.py`` (the Player's optional buffers and jobs still want their types spelt out).
 """
 
 from __future__ import annotations
@@ -24,6 +24,12 @@ STRICT = [
     "src/animkit/anim/mixer.py",
     "src/animkit/anim/hierarchy.py",
     "src/animkit/anim/playback.py",
+    "src/animkit/anim/sampling.py",
+    "src/animkit/anim/pose.py",
+    "src/animkit/anim/morph.py",
+    "src/animkit/anim/skinning.py",
+    "src/animkit/anim/evaluate.py",
+    "src/animkit/anim/kernels.py",
 ]
 
 

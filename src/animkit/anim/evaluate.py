@@ -40,7 +40,7 @@ def deform_meshes(scene: Scene, weights: Mapping[int, np.ndarray] | Pose, world:
             positions = morph(positions, mesh.morph_targets, w)
             if normals is not None and mesh.morph_normals is not None:
                 normals = morph(normals, mesh.morph_normals, w, renormalize=True)
-        if node.skin is not None and mesh.skinned:
+        if node.skin is not None and mesh.joints is not None and mesh.weights is not None:
             skin = scene.skins[node.skin]
             palette = skin_palette(world, skin.joints, skin.inverse_bind)
             p, n = blend(positions, mesh.joints, mesh.weights, palette, normals)

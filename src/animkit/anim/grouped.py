@@ -11,10 +11,12 @@ tested against; it gives the same numbers as sampling channel by channel.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
+
 import numpy as np
 
 from animkit.anim.sampling import MODES
-from animkit.scene.model import PATH_WIDTH, Sampler
+from animkit.scene.model import PATH_WIDTH, ChannelPath, Sampler
 
 
 def grouped_modes() -> tuple[str, ...]:
@@ -58,19 +60,19 @@ class TrackGroup:
         return out.reshape(q.shape + (self.values.shape[1],))
 
 
-def group_channels(channels: list[tuple[Sampler, int, str]]) -> tuple[list[tuple[TrackGroup, np.ndarray, str]],
-                                                                                        list[tuple[Sampler, int, str]]]:
+def group_channels(channels: Sequence[tuple[Sampler, int, ChannelPath]]
+                   ) -> tuple[list[tuple[TrackGroup, np.ndarray, ChannelPath]], list[tuple[Sampler, int, ChannelPath]]]:
     """Split (sampler, node, path) channels into packed groups and the rest.
 
     Returns [(group, nodes, path)] for the TRS channels the groups handle (the
     last channel on a node and path wins) and the remaining channels (weights,
     TCB, empty samplers, malformed widths) for per-channel sampling.
     """
-    last: dict[tuple[int, str], int] = {}
+    last: dict[tuple[int, ChannelPath], int] = {}
     for k, (_smp, node, path) in enumerate(channels):
         last[(node, path)] = k
-    buckets: dict[tuple[str, str], list[tuple[Sampler, int]]] = {}
-    rest = []
+    buckets: dict[tuple[ChannelPath, str], list[tuple[Sampler, int]]] = {}
+    rest: list[tuple[Sampler, int, ChannelPath]] = []
     modes = grouped_modes()
     for k, (smp, node, path) in enumerate(channels):
         if last[(node, path)] != k:

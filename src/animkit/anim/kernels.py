@@ -25,18 +25,24 @@ import functools
 import os
 import sys
 import warnings
+from collections.abc import Sequence
 from types import ModuleType
+from typing import Any
 
 import numpy as np
 
 from animkit.anim.sampling import MODES
 from animkit.errors import MissingDependencyError, SlowPathWarning
-from animkit.scene.model import PATH_WIDTH
+from animkit.scene.model import PATH_WIDTH, ChannelPath, Sampler
 
 try:
-    from animkit import _native
+    from animkit import _native as _built
 except ImportError:  # not built (no compiler at install time): the NumPy path runs
-    _native = None
+    _built = None
+_native: Any = _built  # the compiled module (a C extension: no type information), or None
+
+Job = Any
+"""A compiled job bound to its arrays (``job.run(...)``); see each factory's docstring."""
 
 BACKENDS = ("auto", "numpy", "native")
 
@@ -133,7 +139,7 @@ def f32(a: np.ndarray) -> np.ndarray:
 
 def skin_job(positions: np.ndarray, normals: np.ndarray | None, joints: np.ndarray, weights: np.ndarray,
              palette34: np.ndarray, out: np.ndarray, out_normals: np.ndarray | None, method: str = "lbs",
-             characters: int = 1):
+             characters: int = 1) -> Job:
     """A skinning job: ``job.run(threads)`` skins ``positions`` (and normals) with the (C, J, 3, 4) float32
     ``palette34`` as it is at run time into (C, V, 3) ``out`` / ``out_normals``, C = ``characters``
     (a crowd: each character with its own palette).
@@ -146,9 +152,9 @@ def skin_job(positions: np.ndarray, normals: np.ndarray | None, joints: np.ndarr
     return _native.skin_job(positions, normals, joints, weights, palette34, out, out_normals, SKIN_METHODS[method], characters)
 
 
-def pose_job(packed: tuple, times: np.ndarray, world: np.ndarray | None, joints: np.ndarray | None,
+def pose_job(packed: tuple[Any, ...], times: np.ndarray, world: np.ndarray | None, joints: np.ndarray | None,
              inverse_bind: np.ndarray | None, palette34: np.ndarray | None, palette44: np.ndarray | None,
-             threads: int = 1, *, world34: np.ndarray | None = None):
+             threads: int = 1, *, world34: np.ndarray | None = None) -> Job:
     """A posing job over the clip of ``pack_clip``: ``job.run(threads)`` poses C characters at ``times`` (C,)
     into world (C, N, 4, 4) float64 and / or world34 (C, N, 3, 4) float32 (the rows a crowd needs) and / or
     palettes (C, J, 3, 4) float32 / (C, J, 4, 4) float64; ``job.run1(t)`` poses character 0 at ``t``.
@@ -159,14 +165,14 @@ def pose_job(packed: tuple, times: np.ndarray, world: np.ndarray | None, joints:
     return _native.pose_job(*packed, times, world, joints, inverse_bind, palette34, palette44, world34, threads)
 
 
-def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool = False):
+def morph_job(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool = False) -> Job:
     """``job.run(f0, w0, f1, w1, threads)``: out = base + w0 * targets[f0] + w1 * targets[f1] (f < 0: unused)."""
     return _native.morph_job(base, targets, out, renormalize)
 
 
 def frames_job(times: np.ndarray, frames: np.ndarray, linear: bool, weights: np.ndarray, base: np.ndarray,
                targets: np.ndarray, out: np.ndarray, normals: np.ndarray | None = None,
-               normal_targets: np.ndarray | None = None, out_normals: np.ndarray | None = None):
+               normal_targets: np.ndarray | None = None, out_normals: np.ndarray | None = None) -> Job:
     """Vertex animation in one call per frame: ``job.run(t, threads=1)`` finds clip time ``t`` among the
     (K,) float64 key ``times`` (the interval found last is tried first), writes the (M,) float64
     ``weights`` (1 - a and a for the two frames in play, 0 elsewhere; ``linear`` False: STEP, a = 0) and
@@ -180,7 +186,7 @@ def frames_job(times: np.ndarray, frames: np.ndarray, linear: bool, weights: np.
 
 
 def rigid_job(positions: np.ndarray, normals: np.ndarray | None, world: np.ndarray, node: int, out: np.ndarray,
-              out_normals: np.ndarray | None):
+              out_normals: np.ndarray | None) -> Job:
     """``job.run()``: the (4, 4) matrix ``world[node]`` (of an (N, 4, 4) float64 array, as it is at run time) applied."""
     return _native.rigid_job(positions, normals, world, node, out, out_normals)
 
@@ -206,7 +212,8 @@ def native_modes() -> dict[str, int]:
     return {name: m.native_code for name, m in MODES.items() if m.native_code is not None}
 
 
-def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], parents: np.ndarray) -> tuple | None:
+def pack_clip(channels: Sequence[tuple[Sampler, int, ChannelPath]], rest: tuple[np.ndarray, np.ndarray, np.ndarray],
+              parents: np.ndarray) -> tuple[Any, ...] | None:
     """Flatten a clip's TRS channels into the arrays a pose job reads.
 
     channels : (Sampler, node, path) triples (a later channel on the same node and
@@ -225,7 +232,7 @@ def pack_clip(channels: list, rest: tuple[np.ndarray, np.ndarray, np.ndarray], p
     n = parents.shape[0]
     codes = native_modes()
     track_of = np.full((n, 3), -1, dtype=np.int64)
-    used: list = []
+    used: list[tuple[Sampler, ChannelPath]] = []
     for smp, node, path in channels:
         if path == "weights":
             continue

@@ -8,6 +8,8 @@ touches only the targets whose weight is non-zero — never all frames.
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 from animkit.anim import kernels
@@ -24,7 +26,7 @@ def active_targets(weights: np.ndarray, eps: float = 0.0) -> tuple[np.ndarray, n
 MIN_KERNEL_SIZE = 30_000
 
 
-def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int, ...]):
+def _compiled(backend: str, size: int, out: np.ndarray | None, shape: tuple[int, ...]) -> ModuleType | None:
     """The kernels module for this call, or None for NumPy (small inputs, odd ``out``)."""
     if backend == "numpy":
         return None
@@ -75,7 +77,8 @@ def morph(
 
 
 def _morph_compiled(
-    kernels, base: np.ndarray, targets: np.ndarray, idx: np.ndarray, w: np.ndarray, renormalize: bool, out: np.ndarray | None
+    kernels: ModuleType, base: np.ndarray, targets: np.ndarray, idx: np.ndarray, w: np.ndarray, renormalize: bool,
+    out: np.ndarray | None,
 ) -> np.ndarray:
     """morph through the one-pass compiled kernel: targets added two at a time, as (base + w0 t0) + w1 t1."""
     result = out if out is not None else np.empty(base.shape, dtype=np.float32)

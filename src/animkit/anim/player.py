@@ -315,7 +315,8 @@ class Player:
             self._pose.run1(t)
         else:
             self._pose_numpy(t)
-        return self._world4[0]
+        result: np.ndarray = self._world4[0]
+        return result
 
     def _pose_numpy(self, t: float) -> None:
         """World matrices and palettes through the NumPy path (TCB clips, or no compiled build)."""

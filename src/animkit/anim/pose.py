@@ -15,15 +15,17 @@ binds all of this once for a character that plays every frame.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from functools import cached_property
+from typing import Any
 
 import numpy as np
 
 from animkit.anim import kernels
-from animkit.anim.grouped import group_channels
+from animkit.anim.grouped import TrackGroup, group_channels
 from animkit.anim.hierarchy import depth_levels, world_matrices
 from animkit.anim.sampling import sample
 from animkit.anim.skinning import skin_palette
-from animkit.scene.model import Animation, Scene, Skin
+from animkit.scene.model import Animation, ChannelPath, Sampler, Scene, Skin
 from animkit.scene.transforms import compose
 
 
@@ -108,27 +110,25 @@ class PosePlan:
                 weights[node] = sample(smp, times)[0]
         return weights
 
-    @property
-    def grouped(self) -> tuple[list, list]:
+    @cached_property
+    def grouped(self) -> tuple[list[tuple[TrackGroup, np.ndarray, ChannelPath]], list[tuple[Sampler, int, ChannelPath]]]:
         """The clip's channels packed by kind for the NumPy path (see animkit.anim.grouped); built once."""
-        if not hasattr(self, "_grouped"):
-            self._grouped = group_channels(self.channels)
-        return self._grouped
+        return group_channels(self.channels)
 
     def world(self, pose: Pose) -> np.ndarray:
         """(..., N, 4, 4) world matrices of a pose."""
         return world_matrices(pose.local_matrices(), self.parents, self.levels)
 
-    def packed(self) -> tuple | None:
+    def packed(self) -> tuple[Any, ...] | None:
         """The clip's TRS keys packed into flat arrays for the compiled kernel (None: NumPy only).
 
         Packed on first use and kept: make a new PosePlan after editing the clip's keys.
         """
-        if not hasattr(self, "_packed"):
-            from animkit.anim.kernels import pack_clip
-
-            self._packed = pack_clip(self.channels, (self.rest_t, self.rest_r, self.rest_s), self.parents)
         return self._packed
+
+    @cached_property
+    def _packed(self) -> tuple[Any, ...] | None:
+        return kernels.pack_clip(self.channels, (self.rest_t, self.rest_r, self.rest_s), self.parents)
 
     def world_batch(self, times: np.ndarray | float, out: np.ndarray | None = None, *, backend: str = "auto") -> np.ndarray:
         """World matrices of C characters, each at its own clip time: (C, N, 4, 4) float64.
@@ -158,7 +158,8 @@ class PosePlan:
             raise ValueError(f"out must have shape {shape}, got {out.shape}")
         compiled = kernels.select(backend)
         packed = None if compiled is None else self.packed()
-        if packed is None or (out is not None and (out.dtype != np.float64 or not out.flags.c_contiguous)):
+        if compiled is None or packed is None or (out is not None and (out.dtype != np.float64
+                                                                       or not out.flags.c_contiguous)):
             if skin is not None and skin.num_joints and not 0 <= skin.joints.min() <= skin.joints.max() < self.num_nodes:
                 raise ValueError(f"palettes: skin joints must index the {self.num_nodes} nodes")
             world = self.world(self.sample(times))  # the NumPy path (it also reports invalid clips)

@@ -48,7 +48,8 @@ def segments(times: np.ndarray, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, 
 
 def _rows(values: np.ndarray, i: np.ndarray) -> np.ndarray:
     """values[i] as float64: the rows in play are converted, never the whole (K, C) array."""
-    return np.asarray(values)[i].astype(np.float64, copy=False)
+    result: np.ndarray = np.asarray(values)[i].astype(np.float64, copy=False)
+    return result
 
 
 def step(values: np.ndarray, i0: np.ndarray) -> np.ndarray:
@@ -59,7 +60,8 @@ def step(values: np.ndarray, i0: np.ndarray) -> np.ndarray:
 def lerp(values: np.ndarray, i0: np.ndarray, i1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     """(1 - a) v[i0] + a v[i1]."""
     a = alpha[:, None]
-    return _rows(values, i0) * (1.0 - a) + _rows(values, i1) * a
+    result: np.ndarray = _rows(values, i0) * (1.0 - a) + _rows(values, i1) * a
+    return result
 
 
 def slerp(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
@@ -82,7 +84,8 @@ def slerp(q0: np.ndarray, q1: np.ndarray, alpha: np.ndarray) -> np.ndarray:
     w0 = np.where(near, 1.0 - a, np.sin((1.0 - a) * theta) / safe)
     w1 = np.where(near, a, np.sin(a * theta) / safe)
     out = w0 * q0 + w1 * q1
-    return out / np.linalg.norm(out, axis=-1, keepdims=True)
+    result: np.ndarray = out / np.linalg.norm(out, axis=-1, keepdims=True)
+    return result
 
 
 def hermite(
@@ -108,7 +111,8 @@ def hermite(
     h11 = s3 - s2
     b0, a1 = _rows(out_tangents, i0), _rows(in_tangents, i1)
     d = dt[:, None]
-    return h00 * _rows(values, i0) + h10 * d * b0 + h01 * _rows(values, i1) + h11 * d * a1
+    result: np.ndarray = h00 * _rows(values, i0) + h10 * d * b0 + h01 * _rows(values, i1) + h11 * d * a1
+    return result
 
 
 def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
@@ -122,7 +126,8 @@ def one_hot_frames(values: np.ndarray) -> np.ndarray | None:
     ones = values == 1.0
     if not (np.all(ones | (values == 0.0)) and np.all(np.count_nonzero(ones, axis=1) == 1)):
         return None
-    return np.argmax(ones, axis=1).astype(np.int32)
+    result: np.ndarray = np.argmax(ones, axis=1).astype(np.int32)
+    return result
 
 
 def one_hot_weights(frames: np.ndarray, num_targets: int, i0: np.ndarray, i1: np.ndarray,
@@ -183,15 +188,18 @@ def mode(name: str) -> Mode:
     return MODES[name]
 
 
-def _step_kernel(values, _tin, _tout, i0, _i1, _alpha, _dt, _rotation):
+def _step_kernel(values: np.ndarray, _tin: np.ndarray | None, _tout: np.ndarray | None, i0: np.ndarray, _i1: np.ndarray,
+                 _alpha: np.ndarray, _dt: np.ndarray, _rotation: bool) -> np.ndarray:
     return step(values, i0)
 
 
-def _linear_kernel(values, _tin, _tout, i0, i1, alpha, _dt, rotation):
+def _linear_kernel(values: np.ndarray, _tin: np.ndarray | None, _tout: np.ndarray | None, i0: np.ndarray,
+                   i1: np.ndarray, alpha: np.ndarray, _dt: np.ndarray, rotation: bool) -> np.ndarray:
     return slerp(_rows(values, i0), _rows(values, i1), alpha) if rotation else lerp(values, i0, i1, alpha)
 
 
-def _cubic_kernel(values, tin, tout, i0, i1, alpha, dt, rotation):
+def _cubic_kernel(values: np.ndarray, tin: np.ndarray, tout: np.ndarray, i0: np.ndarray, i1: np.ndarray,
+                  alpha: np.ndarray, dt: np.ndarray, rotation: bool) -> np.ndarray:
     out = hermite(values, tin, tout, i0, i1, alpha, dt)
     if rotation:
         out /= np.linalg.norm(out, axis=-1, keepdims=True)
@@ -223,4 +231,6 @@ def sample(sampler: Sampler, t: np.ndarray | float, rotation: bool = False) -> n
     if entry.tangents and (sampler.in_tangents is None or sampler.out_tangents is None):
         raise ValueError(f"sample: a {name} sampler needs in_tangents and out_tangents")
     i0, i1, alpha, dt = segments(sampler.times, t)
+    if entry.kernel is None:
+        raise ValueError(f"sample: mode {name} has no interval kernel")
     return entry.kernel(sampler.values, sampler.in_tangents, sampler.out_tangents, i0, i1, alpha, dt, rotation)

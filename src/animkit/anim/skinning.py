@@ -9,6 +9,8 @@ transform is not applied on top (glTF's rule).
 
 from __future__ import annotations
 
+from types import ModuleType
+
 import numpy as np
 
 from animkit.anim import kernels
@@ -100,8 +102,8 @@ def linear_blend(
 
 
 def _linear_blend_compiled(
-    kernels, positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray, normals: np.ndarray | None,
-    method: str = "lbs",
+    kernels: ModuleType, positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette: np.ndarray,
+    normals: np.ndarray | None, method: str = "lbs",
 ) -> tuple[np.ndarray, np.ndarray | None]:
     """Skinning through the compiled kernel, ``method`` "lbs" or "dqs" (the NumPy numbers within float32 rounding)."""
     if joints.dtype.kind == "i" and joints.size and int(joints.min()) < 0:
