@@ -29,7 +29,9 @@ buffers: same numbers, more time.
 from __future__ import annotations
 
 from bisect import bisect_right
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -39,7 +41,7 @@ from animkit.anim.morph import morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import one_hot_frames, sample
 from animkit.anim.skinning import dual_quaternion, linear_blend, rigid, skin_palette
-from animkit.scene.model import Animation, Mesh, Sampler, Scene
+from animkit.scene.model import Animation, Mesh, Sampler, Scene, Skin
 
 SKINNING = ("lbs", "dqs")
 
@@ -71,11 +73,11 @@ class _Weights:
         if frames is None and sampler is not None and sampler.interpolation in ("STEP", "LINEAR"):
             frames = one_hot_frames(sampler.values)
         self.frames = None if frames is None else np.asarray(frames, dtype=np.int64)
-        self.times = None if sampler is None else sampler.times.tolist()  # bisect on a list: no array per frame
-        self.frame_list = None if self.frames is None else self.frames.tolist()
+        self.times: list[float] = [] if sampler is None else sampler.times.tolist()  # bisect on a list: no array per frame
+        self.frame_list: list[int] | None = None if self.frames is None else self.frames.tolist()
         self.linear = sampler is not None and sampler.interpolation != "STEP"
-        self.set_idx: list[int] = []
-        self.pairs: list[tuple[int, float, int, float]] = []
+        self.set_idx: Sequence[int] = []
+        self.pairs: Sequence[tuple[int, float, int, float]] = []
         if sampler is None:
             self._from_values()
 
@@ -83,11 +85,11 @@ class _Weights:
         """Weights and pairs of targets in play at clip time t (O(1) for one-hot frames)."""
         if self.sampler is None:
             return
-        if self.frames is None:  # blend shapes: the (M,) weights sampled (M is small)
-            self.values[:] = sample(self.sampler, t)[0]
+        times, frames, values = self.times, self.frame_list, self.values
+        if frames is None:  # blend shapes: the (M,) weights sampled (M is small)
+            values[:] = sample(self.sampler, t)[0]
             self._from_values()
             return
-        times, frames, values = self.times, self.frame_list, self.values
         k = len(times)
         i0 = min(max(bisect_right(times, t) - 1, 0), k - 1)
         i1 = min(i0 + 1, k - 1)
@@ -146,9 +148,10 @@ class Player:
         self._weights = self._weights_in_play()
         self.frame.weights = {w.node: w.values for w in self._weights.values()}
         self._py_weights = list(self._weights.values())  # updated in Python each frame (the rest by frames jobs)
-        self._frame_runs: list = []  # (frames job's run, threads): run(t, threads)
-        self._pose = None
-        if self._packed is not None:
+        self._frame_runs: list[tuple[Callable[..., object], int]] = []  # (frames job's run, threads): run(t, threads)
+        self._pose: _kernels.Job | None = None
+        self._crowd: tuple[Crowd, np.ndarray, _kernels.Job | None, str | None] | None = None
+        if self._packed is not None and compiled is not None:
             joints = np.concatenate([s.joints for s in self._skins] or [np.zeros(0, np.int64)]).astype(np.int64)
             ibind = np.concatenate([s.inverse_bind.astype(np.float64) for s in self._skins] or [np.zeros((0, 4, 4))])
             self._pose = compiled.pose_job(self._packed, self._times, self._world4, joints, ibind,
@@ -158,7 +161,7 @@ class Player:
         self.frame.meshes = [step[0] for step in self._steps]
         self._fingerprint = self._fingerprint_now()
 
-    def _fingerprint_now(self) -> tuple:
+    def _fingerprint_now(self) -> tuple[Any, ...]:
         """Identities of what the player bound: the meshes' and skins' arrays, the node and clip layout."""
         sc = self.scene
         meshes = tuple((id(m.positions), id(m.normals), id(m.joints), id(m.weights), id(m.morph_targets),
@@ -178,7 +181,7 @@ class Player:
 
     # ------------------------------------------------------------------ set-up
 
-    def _skin_layout(self) -> tuple[list, list[int]]:
+    def _skin_layout(self) -> tuple[list[Skin], list[int]]:
         """Skins used by mesh instances (each once) and their row offsets in the shared palette array."""
         used: list[int] = []
         for node in self.scene.nodes:
@@ -211,22 +214,27 @@ class Player:
                 channels[node] = smp
         return {node: _Weights(node, default, channels.get(node)) for node, default in self.plan.default_weights.items()}
 
-    def _mesh_step(self, i: int) -> tuple:
+    def _mesh_step(self, i: int) -> tuple[Any, ...]:
         """(MeshFrame with owned arrays, morph jobs, final job) for mesh instance ``i``."""
         node = self.scene.nodes[i]
-        mesh = self.scene.meshes[node.mesh]
+        index = node.mesh
+        if index is None:
+            raise ValueError(f"Player: node {i} has no mesh")
+        mesh = self.scene.meshes[index]
         v = mesh.num_vertices
         out_p = np.zeros((v, 3), dtype=np.float32)
         out_n = None if mesh.normals is None else np.zeros((v, 3), dtype=np.float32)
-        mf = MeshFrame(i, node.mesh, out_p, out_n)
+        mf = MeshFrame(i, index, out_p, out_n)
         src_p, src_n = mesh.positions, mesh.normals
         morphs = []
         weights = self._weights.get(i)
-        skinned = node.skin is not None and mesh.skinned and v > 0
+        joints, vertex_weights = mesh.joints, mesh.weights
+        skinned = node.skin is not None and joints is not None and vertex_weights is not None and v > 0
         fixed = not skinned and i in self._identity_nodes  # world = identity at every time: no transform to run
-        if weights is not None and mesh.morph_targets is not None and self._native:
+        targets, normal_targets = mesh.morph_targets, mesh.morph_normals
+        if weights is not None and targets is not None and self._native:
             src_p = out_p if fixed else np.zeros((v, 3), dtype=np.float32)  # baked frames: morph straight into the Frame
-            morph_n = src_n is not None and mesh.morph_normals is not None
+            morph_n = src_n is not None and mesh.normals is not None and normal_targets is not None
             if morph_n:
                 src_n = out_n if fixed else np.zeros((v, 3), dtype=np.float32)
             job = self._frames_job(weights, mesh, src_p, src_n if morph_n else None)
@@ -234,9 +242,9 @@ class Player:
                 self._frame_runs.append((job.run, _kernels.threads_for(6 * v, _kernels.PARALLEL_MIN_FLOATS)))
                 self._py_weights.remove(weights)
             else:
-                morphs.append((weights, *self._morph_jobs(mesh.positions, mesh.morph_targets, src_p, False)))
-                if morph_n:
-                    morphs.append((weights, *self._morph_jobs(mesh.normals, mesh.morph_normals, src_n, True)))
+                morphs.append((weights, *self._morph_jobs(mesh.positions, targets, src_p, False)))
+                if morph_n and mesh.normals is not None and normal_targets is not None and src_n is not None:
+                    morphs.append((weights, *self._morph_jobs(mesh.normals, normal_targets, src_n, True)))
         if not self._native:
             return mf, morphs, None
         if fixed:
@@ -245,31 +253,33 @@ class Player:
             if out_n is not None and src_n is not out_n:
                 out_n[...] = src_n
             return mf, morphs, (None, None)
-        if skinned:
+        if skinned and node.skin is not None and joints is not None and vertex_weights is not None:
             lo, hi = self._skin_rows[self._skin_slot[node.skin]], self._skin_rows[self._skin_slot[node.skin] + 1]
-            if mesh.joints.size and int(mesh.joints.max()) >= hi - lo:
-                raise ValueError(f"mesh {mesh.name!r}: joint index {int(mesh.joints.max())} outside its skin of {hi - lo}")
-            job = _kernels.skin_job(src_p, src_n, mesh.joints, mesh.weights, self._pal34[lo:hi], out_p, out_n,
+            if joints.size and int(joints.max()) >= hi - lo:
+                raise ValueError(f"mesh {mesh.name!r}: joint index {int(joints.max())} outside its skin of {hi - lo}")
+            job = _kernels.skin_job(src_p, src_n, joints, vertex_weights, self._pal34[lo:hi], out_p, out_n,
                                     self.skinning)
             return mf, morphs, (job, _kernels.threads_for(v, _kernels.PARALLEL_MIN_VERTICES))
         return mf, morphs, (_kernels.rigid_job(src_p, src_n, self._world4[0], i, out_p, out_n), None)
 
     @staticmethod
-    def _frames_job(weights: _Weights, mesh: Mesh, out: np.ndarray, out_normals: np.ndarray | None) -> object | None:
+    def _frames_job(weights: _Weights, mesh: Mesh, out: np.ndarray, out_normals: np.ndarray | None) -> _kernels.Job | None:
         """The compiled frames job of a one-hot weights channel (vertex animation), or None where the
         general morph jobs run (blend shapes, or frames the job refuses: those report at evaluate)."""
-        if weights.frames is None or weights.values.shape[0] != mesh.morph_targets.shape[0]:
+        targets = mesh.morph_targets
+        if (weights.frames is None or weights.sampler is None or targets is None
+                or weights.values.shape[0] != targets.shape[0]):
             return None
         try:
             return _kernels.frames_job(weights.sampler.times, weights.frames, weights.linear, weights.values,
-                                       mesh.positions, mesh.morph_targets, out,
+                                       mesh.positions, targets, out,
                                        None if out_normals is None else mesh.normals,
                                        None if out_normals is None else mesh.morph_normals, out_normals)
         except ValueError:
             return None
 
     @staticmethod
-    def _morph_jobs(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool) -> tuple:
+    def _morph_jobs(base: np.ndarray, targets: np.ndarray, out: np.ndarray, renormalize: bool) -> tuple[Any, ...]:
         """(first pair, first pair renormalised, later pair in place, later pair renormalised): the
         rows are made unit length once, after the last pair in play (normals)."""
         return (_kernels.morph_job(base, targets, out, False), _kernels.morph_job(base, targets, out, renormalize),
@@ -368,7 +378,7 @@ class Player:
         if not np.all(np.isfinite(times)):
             raise ValueError("Player.pose_batch: times must be finite")
         c = times.shape[0]
-        crowd = getattr(self, "_crowd", None)
+        crowd = self._crowd
         if crowd is None or crowd[0].times.shape[0] != c or crowd[3] != world:
             crowd = self._crowd = self._crowd_buffers(c, world)
         buf, pal, job, _layout = crowd
@@ -377,15 +387,13 @@ class Player:
             job.run(threads if threads is not None else _kernels.threads_for(c, _kernels.PARALLEL_MIN_CHARACTERS))
             return buf
         world4 = self.plan.world(self.plan.sample(times))
-        if world == "4x4":
-            buf.world[...] = world4
-        elif world == "3x4":
-            buf.world[...] = world4[..., :3, :]
+        if buf.world is not None:  # "4x4" or "3x4"
+            buf.world[...] = world4[..., : buf.world.shape[-2], :]
         for k, skin in enumerate(self._skins):
             buf.palettes[k][...] = skin_palette(world4, skin.joints, skin.inverse_bind)[..., :3, :]
         return buf
 
-    def _crowd_buffers(self, c: int, world: str | None) -> tuple:
+    def _crowd_buffers(self, c: int, world: str | None) -> tuple[Crowd, np.ndarray, _kernels.Job | None, str | None]:
         """(Crowd, palette array, compiled job or None, world layout) for C characters."""
         n = self.plan.num_nodes
         rows = self._skin_rows[-1] if self._skin_rows else 0
@@ -412,14 +420,15 @@ class Player:
         mf = self.frame.meshes[mesh_instance]
         node = self.scene.nodes[mf.node]
         mesh = self.scene.meshes[mf.mesh]
-        if node.skin is None or not mesh.skinned:
+        joints, vertex_weights = mesh.joints, mesh.weights
+        if node.skin is None or joints is None or vertex_weights is None:
             raise ValueError(f"skin_batch: mesh instance {mesh_instance} ({mesh.name!r}) is not skinned")
         pal = crowd.palettes[self._skin_slot[node.skin]]
         c, v = pal.shape[0], mesh.num_vertices
         out = np.empty((c, v, 3), dtype=np.float32) if out is None else out
         nrm = np.empty((c, v, 3), dtype=np.float32) if normals and mesh.normals is not None else None
         if self._native:
-            job = _kernels.skin_job(mesh.positions, None if nrm is None else mesh.normals, mesh.joints, mesh.weights,
+            job = _kernels.skin_job(mesh.positions, None if nrm is None else mesh.normals, joints, vertex_weights,
                                     np.ascontiguousarray(pal), out, nrm, self.skinning, c)
             job.run(threads if threads is not None else _kernels.threads_for(c * v, _kernels.PARALLEL_MIN_VERTICES))
             return out, nrm
@@ -428,7 +437,7 @@ class Player:
             p44 = np.zeros((pal.shape[1], 4, 4))
             p44[:, :3, :] = pal[k]
             p44[:, 3, 3] = 1.0
-            p, n = blend(mesh.positions, mesh.joints, mesh.weights, p44, None if nrm is None else mesh.normals,
+            p, n = blend(mesh.positions, joints, vertex_weights, p44, None if nrm is None else mesh.normals,
                          backend="numpy")
             out[k] = p
             if nrm is not None:
