@@ -30,7 +30,7 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.tds.editor import EditorData
 from animkit.io.tds.keyframer import REPEAT, SMOOTH, Keyframer, KfNode, Track
-from animkit.io.tds.meshes import convert_material, object_meshes
+from animkit.io.tds.meshes import convert_material, object_meshes, with_normals
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 from animkit.scene.transforms import matrix3_to_quat
 
@@ -412,6 +412,7 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
     aimed = b.from_keyframer(kf) if kf is not None and kf.nodes else {}
     aimed.update(b.unreferenced())
     scene = b.scene
+    scene.meshes = with_normals(scene.meshes)
     scene.animations = [b.anim]
     try:
         sort_nodes(scene)

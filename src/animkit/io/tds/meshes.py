@@ -8,6 +8,7 @@ texture V axis is flipped to glTF's (v = 0 at the image top).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -80,16 +81,57 @@ def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: 
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
     more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
-    groups = np.zeros(faces.shape[0], np.int64)  # no smoothing chunk: every face is flat, as in 3D Studio
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
         more["smoothing_groups"] = obj.smoothing[faces].copy()
-        groups = more["smoothing_groups"]
-    mesh = Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
+    # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
+    # all the file's meshes at once: with_normals
+    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
                 material=None if material < 0 else int(material), extras={**extras, **more})
+
+
+def _groups(mesh: Mesh) -> np.ndarray:
+    """(F,) smoothing masks of a mesh from ``_mesh``: every face flat (0) without a smoothing chunk, as in 3D
+    Studio."""
+    groups = mesh.extras.get("smoothing_groups")
+    return np.zeros(mesh.num_triangles, np.int64) if groups is None else groups
+
+
+def with_normals(meshes: list[Mesh]) -> list[Mesh]:
+    """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in one call for all.
+
+    The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
+    and ``compute_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
+    one contiguous run of the result, with the same numbers as a call per mesh (each vertex's sums add
+    the same corners in the same order).  Meshes without faces, or with non-finite positions (the
+    general path, and a FormatError later), get a call of their own.
+    """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
 
-    # normals from the smoothing groups; vertices split where their faces' groups differ
-    return compute_normals(mesh, groups)
+    out = list(meshes)
+    batch = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
+    for i in set(range(len(meshes))) - set(batch):
+        out[i] = compute_normals(meshes[i], _groups(meshes[i]))
+    if not batch:
+        return out
+    nv = np.array([meshes[i].num_vertices for i in batch])
+    nf = np.array([meshes[i].num_triangles for i in batch])
+    v0, f0 = np.concatenate([[0], np.cumsum(nv)]), np.concatenate([[0], np.cumsum(nf)])
+    positions = np.concatenate([meshes[i].positions for i in batch])
+    indices = np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)])
+    whole = compute_normals(Mesh(name="", positions=positions, indices=indices),
+                            np.concatenate([_groups(meshes[i]) for i in batch]))
+    src = whole.extras["source_vertex"]
+    cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
+    for k, i in enumerate(batch):
+        mesh, lo, hi = meshes[i], cut[k], cut[k + 1]
+        mine = src[lo:hi] - v0[k]
+        changes: dict[str, Any] = {"positions": mesh.positions[mine], "normals": whole.normals[lo:hi],
+                                   "indices": whole.indices[f0[k]:f0[k + 1]] - lo,
+                                   "extras": {**mesh.extras, "source_vertex": mine}}
+        if mesh.uvs is not None:
+            changes["uvs"] = mesh.uvs[mine]
+        out[i] = dataclasses.replace(mesh, **changes)
+    return out
 
 
 def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],
