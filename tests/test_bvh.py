@@ -161,3 +161,50 @@ def test_fuzz_mutated_corpus_never_crashes(tmp_path):
             load_direct(path, "bvh")
         except FormatError:
             pass
+
+
+def test_euler_to_quat_equals_the_product_of_axis_rotations():
+    """The one-axis product in euler_to_quat gives, bit for bit, quat_mul of quat_from_axis_angle per axis."""
+    from animkit.io.bvh import euler_to_quat
+    from animkit.scene.transforms import quat_mul
+
+    rng = np.random.default_rng(7)
+    degrees = np.where(rng.random((4000, 3)) < 0.2, rng.choice([0.0, -0.0, 90.0, -180.0], (4000, 3)),
+                       rng.uniform(-720.0, 720.0, (4000, 3)))
+    axes = {"x": [1.0, 0.0, 0.0], "y": [0.0, 1.0, 0.0], "z": [0.0, 0.0, 1.0]}
+    for order in ("zxy", "zyx", "xyz", "yzx", "xxz", "y"):
+        want = np.broadcast_to([0.0, 0.0, 0.0, 1.0], (4000, 4))
+        for k, axis in enumerate(order):
+            want = quat_mul(want, quat_from_axis_angle(np.array(axes[axis]), np.radians(degrees[:, k])))
+        got = euler_to_quat(degrees[:, :len(order)], list(order))
+        assert np.array_equal(got.view(np.int64), want.view(np.int64)), order
+
+
+def test_compiled_motion_numbers_equal_the_numpy_path(monkeypatch):
+    """Motion read by the compiled .x tokenizer (when built) has the NumPy converter's values, bit for bit."""
+    from animkit.io import bvh
+    from animkit.io.x import tokens
+
+    if not tokens.COMPILED:
+        pytest.skip("animkit.io.x._xtext is not built")
+    path = corpus_dir() / "assimp" / "BVH" / "01_01.bvh"
+    text = path.read_text("latin-1")
+    joints, start = bvh.parse_hierarchy(text, path)
+    count = sum(len(j.channels) for j in joints)
+    compiled, _ = bvh.parse_motion(text, start, count, path)
+    monkeypatch.setattr(tokens, "COMPILED", False)
+    reference, _ = bvh.parse_motion(text, start, count, path)
+    assert compiled.shape == (2752, count) and np.array_equal(compiled.view(np.int64), reference.view(np.int64))
+    for junk in ("1e5", "1,5", "0.1234567890123456"):  # not plain decimals: both take the word-by-word path
+        body = "\nFrames: 1\nFrame Time: 0.1\n" + " ".join(["0.5"] * (count - 1) + [junk])
+        monkeypatch.setattr(tokens, "COMPILED", True)
+        try:
+            a = bvh.parse_motion(body, 0, count, path)[0]
+        except FormatError as exc:
+            a = str(exc)
+        monkeypatch.setattr(tokens, "COMPILED", False)
+        try:
+            b = bvh.parse_motion(body, 0, count, path)[0]
+        except FormatError as exc:
+            b = str(exc)
+        assert type(a) is type(b) and (a == b if isinstance(a, str) else np.array_equal(a, b)), junk

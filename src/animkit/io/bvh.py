@@ -25,14 +25,12 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.registry import Format
-from animkit.io.x import decimals
+from animkit.io.x import decimals, tokens
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
-from animkit.scene.transforms import quat_from_axis_angle, quat_mul
 
 MAX_CHANNELS = 6
 F32_MAX = float(np.finfo(np.float32).max)  # keys are stored as float32: a larger number would become infinity
 MAX_JOINTS = 100_000
-AXES = {"x": (1.0, 0.0, 0.0), "y": (0.0, 1.0, 0.0), "z": (0.0, 0.0, 1.0)}
 TOKEN = re.compile(r"\{|\}|[^\s{}]+")
 CHANNEL_NAMES = frozenset(axis + kind for axis in "xyz" for kind in ("position", "rotation"))
 
@@ -226,8 +224,26 @@ def _plain_numbers(body: str, need: int) -> np.ndarray | None:
     chunk = b" " * decimals.PAD + body.encode("latin-1").translate(_BLANKS) + b" "
     if decimals.odd_bytes(chunk).shape[0]:
         return None
-    _, values, bad = decimals.plain_values(chunk)
-    return values[:need] if values.shape[0] >= need and not bad.any() else None
+    values = _compiled_values(chunk)
+    if values is None:
+        _, values, bad = decimals.plain_values(chunk)
+        if bad.any():
+            return None
+    return values[:need] if values.shape[0] >= need else None
+
+
+def _compiled_values(chunk: bytes) -> np.ndarray | None:
+    """Every number of ``chunk`` (plain decimals and spaces only) by the .x reader's compiled tokenizer, when it
+    is built: the body is then one run of numbers, converted in C to the values ``decimals.plain_values``
+    gives (tests/test_x_tokenizer.py compares the two).  None when it is not built, or when some word is not
+    a plain decimal (``plain_values`` then marks it)."""
+    if not tokens.COMPILED:
+        return None
+    ts = tokens.tokenize_text(chunk)
+    if len(ts.kinds) != 1 or ts.kinds[0] != tokens.NUMS:
+        return None
+    span = ts.ranges.get(ts.values[0][0])
+    return None if span is None else ts.every[span[0]:span[1]]
 
 
 def _is_number(word: str) -> bool:
@@ -239,11 +255,33 @@ def _is_number(word: str) -> bool:
 
 
 def euler_to_quat(degrees: np.ndarray, axes: list[str]) -> np.ndarray:
-    """(..., n) Euler angles in degrees, applied as R = R(axes[0]) R(axes[1]) ... -> (..., 4) xyzw."""
-    q = np.broadcast_to([0.0, 0.0, 0.0, 1.0], degrees.shape[:-1] + (4,))
+    """(..., n) Euler angles in degrees, applied as R = R(axes[0]) R(axes[1]) ... -> (..., 4) xyzw.
+
+    ``quat_mul(q, quat_from_axis_angle(axis, angle))`` per axis with the product written for a
+    rotation about one coordinate axis (two of its four components are zero): the same values, in
+    half the arithmetic and without a (..., 4) temporary per step.
+    """
+    q: list[np.ndarray] = []  # x, y, z, w
     for k, axis in enumerate(axes):
-        q = quat_mul(q, quat_from_axis_angle(np.array(AXES[axis]), np.radians(degrees[..., k])))
-    return q
+        half = 0.5 * np.radians(degrees[..., k])
+        s, c = np.sin(half), np.cos(half)
+        a = "xyz".index(axis)
+        i, j = (a + 1) % 3, (a + 2) % 3  # the other two, in cyclic order
+        if k == 0:  # the identity times this rotation is this rotation
+            q = [np.zeros_like(s) for _ in range(3)] + [c]
+            q[a] = s
+            continue
+        out = list(q)
+        out[a] = q[3] * s + q[a] * c
+        out[i] = q[i] * c + q[j] * s
+        out[j] = q[j] * c - q[i] * s
+        out[3] = q[3] * c - q[a] * s
+        q = out
+    if not q:
+        return np.broadcast_to([0.0, 0.0, 0.0, 1.0], degrees.shape[:-1] + (4,))
+    out = np.stack(q, axis=-1)
+    out += 0.0  # -0 as +0, as the four-term products give it (their other two terms are +0)
+    return out
 
 
 def _rotations(joints: list[Joint], values: np.ndarray) -> dict[int, np.ndarray]:
