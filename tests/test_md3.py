@@ -126,6 +126,10 @@ def test_latlong_table_is_the_per_vertex_trigonometry():
     assert table.tobytes() == slow.tobytes()
     np.testing.assert_allclose(table[(64 << 8) | 64], [0.0, 1.0, 0.0], atol=1e-7)  # lat 90, lng 90: +Y
     np.testing.assert_array_equal(table[0], [0.0, 0.0, 1.0])
+    some = np.random.default_rng(3).integers(0, 65536, (40, 7)).astype(np.uint16)  # the loader's 12-byte gather
+    surface = md3.MD3Surface("s", [], np.zeros((0, 3), np.int64), np.zeros((7, 2), np.float32),
+                             np.zeros((40, 7, 3), np.int16), some)
+    assert surface.normals().tobytes() == table[some].tobytes()
 
 
 def test_nearest_rotations_match_the_svd():

@@ -38,7 +38,7 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.binary import read_array
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
-from animkit.io.quake.normals import latlong_normals
+from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import surface_key, texture_material, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_rotations, tag_samplers
 from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
@@ -94,8 +94,13 @@ class MD3Surface:
         return out
 
     def normals(self) -> np.ndarray:
-        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table."""
-        return np.take(latlong_normals(), self.normal, axis=0)
+        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table.
+
+        The table's rows are gathered as 12-byte items (one step per vertex: a 3-wide float gather costs
+        half as much again).
+        """
+        rows = np.take(latlong_rows(), self.normal)
+        return rows.view(np.float32).reshape(self.normal.shape + (3,))
 
 
 @dataclass

@@ -206,3 +206,9 @@ def latlong_normals() -> np.ndarray:
     table = table.reshape(65536, 3)
     table.setflags(write=False)
     return table
+
+
+@lru_cache(maxsize=1)
+def latlong_rows() -> np.ndarray:
+    """(65536,) the rows of ``latlong_normals()`` as 12-byte items (``.view(np.float32)`` gives them back)."""
+    return latlong_normals().view("V12").reshape(-1)

@@ -37,15 +37,37 @@ def _svd_rotations(m: np.ndarray) -> np.ndarray:
     return u @ vt
 
 
-_NEXT, _AFTER = [1, 2, 0], [2, 0, 1]
 NEWTON_MIN = 32
 """Smallest batch ``nearest_rotations`` orthonormalises by Newton steps rather than one batched SVD."""
 
 
-def _cofactors(r: np.ndarray) -> np.ndarray:
-    """(N, 3, 3) -> (N, 3, 3) cofactor matrices: row i is r[i+1] x r[i+2] (all rows, all N at once)."""
-    x, y = r[:, _NEXT], r[:, _AFTER]
-    return x[..., _NEXT] * y[..., _AFTER] - x[..., _AFTER] * y[..., _NEXT]
+def _wrapped(m: np.ndarray) -> np.ndarray:
+    """(N, 3, 3) -> (5, 5, N): component-major (each entry one contiguous run over N), rows and columns 0, 1
+    repeated after 2, so that ``w[a, b] = m[:, a % 3, b % 3]``."""
+    w = np.empty((5, 5, m.shape[0]))
+    w[:3, :3] = m.transpose(1, 2, 0)
+    _wrap(w)
+    return w
+
+
+def _wrap(w: np.ndarray) -> None:
+    """Refresh the repeated rows and columns of ``_wrapped`` after ``w[:3, :3]`` changed."""
+    w[3:, :3] = w[:2, :3]
+    w[:, 3:] = w[:, :2]
+
+
+def _cofactors(w: np.ndarray) -> np.ndarray:
+    """(5, 5, N) from ``_wrapped`` -> (3, 3, N) cofactor matrices: row i is r[i+1] x r[i+2] (all N at once).
+
+    Entry (i, j) is ``r[i+1, j+1] * r[i+2, j+2] - r[i+1, j+2] * r[i+2, j+1]`` (indices mod 3): four shifted
+    views of the wrapped matrix, each a contiguous run per entry, so no gathers and no 3-wide loops.
+    """
+    return w[1:4, 1:4] * w[2:5, 2:5] - w[1:4, 2:5] * w[2:5, 1:4]
+
+
+def _det(r: np.ndarray, cof: np.ndarray) -> np.ndarray:
+    """(N,) determinants: row 0 of ``r`` dotted with row 0 of its cofactors (component-major, left to right)."""
+    return r[0, 0] * cof[0, 0] + r[0, 1] * cof[0, 1] + r[0, 2] * cof[0, 2]
 
 
 def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
@@ -58,25 +80,28 @@ def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
     converge, are singular or mirror (negative determinant: then the nearest
     rotation is not the polar factor) take the SVD, and so do batches under
     ``NEWTON_MIN`` (there the SVD's one call costs less than the steps).
+    The matrices are held component-major (``_wrapped``) while they iterate.
     """
     if m.shape[0] < NEWTON_MIN:
         return _svd_rotations(m.copy())
-    r = m.copy()
-    done = np.zeros(r.shape[0], bool)
+    w = _wrapped(m)
+    r = w[:3, :3]  # a view: each step updates it in place, then refreshes the wrapped copies
+    done = np.zeros(m.shape[0], bool)
     with np.errstate(all="ignore"):  # singular rows turn to NaN here and go to the SVD below
-        det0 = np.einsum("ij,ij->i", r[:, 0], _cofactors(r)[:, 0])
+        det0 = _det(r, _cofactors(w))
         for _ in range(iterations):
-            cof = _cofactors(r)
-            det = np.einsum("ij,ij->i", r[:, 0], cof[:, 0])
-            step = 0.5 * (cof / det[:, None, None] - r)
+            cof = _cofactors(w)
+            step = 0.5 * (cof / _det(r, cof) - r)
             r += step
-            done = np.abs(step).max(axis=(1, 2), initial=0.0) <= 1e-15
+            _wrap(w)
+            done = np.abs(step).max(axis=(0, 1), initial=0.0) <= 1e-15
             if done.all():
                 break
-    redo = ~(done & (det0 > 0) & np.isfinite(r).all(axis=(1, 2)))
+    out = np.ascontiguousarray(r.transpose(2, 0, 1))
+    redo = ~(done & (det0 > 0) & np.isfinite(out).all(axis=(1, 2)))
     if redo.any():
-        r[redo] = _svd_rotations(m[redo])
-    return r
+        out[redo] = _svd_rotations(m[redo])
+    return out
 
 
 def tag_rotations(axes: np.ndarray) -> np.ndarray:
