@@ -96,41 +96,57 @@ def _groups(mesh: Mesh) -> np.ndarray:
     return np.zeros(mesh.num_triangles, np.int64) if groups is None else groups
 
 
+def _uniform(groups: np.ndarray) -> bool:
+    """Every face in one and the same smoothing group mask, not 0: then each vertex's corners share it."""
+    return bool(groups.size) and groups[0] != 0 and bool((groups == groups[0]).all())
+
+
 def with_normals(meshes: list[Mesh]) -> list[Mesh]:
-    """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in one call for all.
+    """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in two calls for all.
 
     The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
     and ``compute_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
     one contiguous run of the result, with the same numbers as a call per mesh (each vertex's sums add
-    the same corners in the same order).  Meshes without faces, or with non-finite positions (the
-    general path, and a FormatError later), get a call of their own.
+    the same corners in the same order).  Meshes whose faces all carry one nonzero mask (the usual
+    case) go in a call without groups: every corner of a vertex then shares its group, the same sums.
+    Meshes without faces, or with non-finite positions (the general path, and a FormatError later),
+    get a call of their own.
     """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
 
     out = list(meshes)
-    batch = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
-    for i in set(range(len(meshes))) - set(batch):
+    usual = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
+    for i in set(range(len(meshes))) - set(usual):
         out[i] = compute_normals(meshes[i], _groups(meshes[i]))
-    if not batch:
-        return out
-    nv = np.array([meshes[i].num_vertices for i in batch])
-    nf = np.array([meshes[i].num_triangles for i in batch])
-    v0, f0 = np.concatenate([[0], np.cumsum(nv)]), np.concatenate([[0], np.cumsum(nf)])
-    positions = np.concatenate([meshes[i].positions for i in batch])
-    indices = np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)])
-    whole = compute_normals(Mesh(name="", positions=positions, indices=indices),
-                            np.concatenate([_groups(meshes[i]) for i in batch]))
+    smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
+    for batch, grouped in ((smooth, False), (sorted(set(usual) - set(smooth)), True)):
+        if batch:
+            nv = np.array([meshes[i].num_vertices for i in batch])
+            v0 = np.concatenate([[0], np.cumsum(nv)])
+            whole = Mesh(name="", positions=np.concatenate([meshes[i].positions for i in batch]),
+                         indices=np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)]))
+            groups = np.concatenate([_groups(meshes[i]) for i in batch]) if grouped else None
+            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], v0, compute_normals(whole, groups)),
+                               strict=True):
+                out[i] = mesh
+    return out
+
+
+def _split_batch(meshes: list[Mesh], v0: np.ndarray, whole: Mesh) -> list[Mesh]:
+    """The meshes laid end to end in ``whole`` (with normals; mesh k's vertices from ``v0[k]``), apart again."""
     src = whole.extras["source_vertex"]
     cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
-    for k, i in enumerate(batch):
-        mesh, lo, hi = meshes[i], cut[k], cut[k + 1]
+    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])])
+    out = []
+    for k, mesh in enumerate(meshes):
+        lo, hi = cut[k], cut[k + 1]
         mine = src[lo:hi] - v0[k]
         changes: dict[str, Any] = {"positions": mesh.positions[mine], "normals": whole.normals[lo:hi],
                                    "indices": whole.indices[f0[k]:f0[k + 1]] - lo,
                                    "extras": {**mesh.extras, "source_vertex": mine}}
         if mesh.uvs is not None:
             changes["uvs"] = mesh.uvs[mine]
-        out[i] = dataclasses.replace(mesh, **changes)
+        out.append(dataclasses.replace(mesh, **changes))
     return out
 
 
