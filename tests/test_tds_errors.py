@@ -92,6 +92,12 @@ def test_face_index_past_the_vertex_count(tmp_path):
         load_bytes(tmp_path, w.file([obj]))
 
 
+def test_an_object_without_vertices_or_faces_loads(tmp_path):
+    """Empty vertex and face lists (counts of 0; a fuzzer's find: the finite check once raised ValueError)."""
+    scene = load_bytes(tmp_path, w.file([w.tri_object("Empty", [], [])]))
+    assert [(m.name, m.num_vertices, m.num_triangles) for m in scene.meshes] == [("Empty", 0, 0)]
+
+
 def test_not_a_3ds_file(tmp_path):
     with pytest.raises(animkit.FormatError, match="not a 3DS file"):
         parse(w.chunk(0x1234, b"abcd"))

@@ -112,11 +112,9 @@ def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count:
     out = np.frombuffer(data, dtype=dt, count=count, offset=offset)
     for name in dt.names or (None,):
         field = out if name is None else out[name]
-        if field.dtype.kind == "f":
-            bad = ~np.isfinite(field.reshape(count, -1)).all(axis=1)
-            if bad.any():
-                k = int(np.argmax(bad))
-                raise FormatError(f"{what}: record {k} holds a non-finite number", path, offset=offset + k * dt.itemsize)
+        if field.dtype.kind == "f" and not np.isfinite(field).all():  # one pass; where only when it fails
+            k = int(np.argmax(~np.isfinite(field.reshape(count, -1)).all(axis=1)))
+            raise FormatError(f"{what}: record {k} holds a non-finite number", path, offset=offset + k * dt.itemsize)
     return out
 
 
