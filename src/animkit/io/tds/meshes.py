@@ -8,6 +8,7 @@ texture V axis is flipped to glTF's (v = 0 at the image top).
 
 from __future__ import annotations
 
+import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -80,16 +81,73 @@ def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: 
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
     more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
-    groups = np.zeros(faces.shape[0], np.int64)  # no smoothing chunk: every face is flat, as in 3D Studio
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
         more["smoothing_groups"] = obj.smoothing[faces].copy()
-        groups = more["smoothing_groups"]
-    mesh = Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
+    # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
+    # all the file's meshes at once: with_normals
+    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
                 material=None if material < 0 else int(material), extras={**extras, **more})
+
+
+def _groups(mesh: Mesh) -> np.ndarray:
+    """(F,) smoothing masks of a mesh from ``_mesh``: every face flat (0) without a smoothing chunk, as in 3D
+    Studio."""
+    groups = mesh.extras.get("smoothing_groups")
+    return np.zeros(mesh.num_triangles, np.int64) if groups is None else groups
+
+
+def _uniform(groups: np.ndarray) -> bool:
+    """Every face in one and the same smoothing group mask, not 0: then each vertex's corners share it."""
+    return bool(groups.size) and groups[0] != 0 and bool((groups == groups[0]).all())
+
+
+def with_normals(meshes: list[Mesh]) -> list[Mesh]:
+    """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in two calls for all.
+
+    The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
+    and ``compute_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
+    one contiguous run of the result, with the same numbers as a call per mesh (each vertex's sums add
+    the same corners in the same order).  Meshes whose faces all carry one nonzero mask (the usual
+    case) go in a call without groups: every corner of a vertex then shares its group, the same sums.
+    Meshes without faces, or with non-finite positions (the general path, and a FormatError later),
+    get a call of their own.
+    """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
 
-    # normals from the smoothing groups; vertices split where their faces' groups differ
-    return compute_normals(mesh, groups)
+    out = list(meshes)
+    usual = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
+    for i in set(range(len(meshes))) - set(usual):
+        out[i] = compute_normals(meshes[i], _groups(meshes[i]))
+    smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
+    for batch, grouped in ((smooth, False), (sorted(set(usual) - set(smooth)), True)):
+        if batch:
+            nv = np.array([meshes[i].num_vertices for i in batch])
+            v0 = np.concatenate([[0], np.cumsum(nv)])
+            whole = Mesh(name="", positions=np.concatenate([meshes[i].positions for i in batch]),
+                         indices=np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)]))
+            groups = np.concatenate([_groups(meshes[i]) for i in batch]) if grouped else None
+            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], v0, compute_normals(whole, groups)),
+                               strict=True):
+                out[i] = mesh
+    return out
+
+
+def _split_batch(meshes: list[Mesh], v0: np.ndarray, whole: Mesh) -> list[Mesh]:
+    """The meshes laid end to end in ``whole`` (with normals; mesh k's vertices from ``v0[k]``), apart again."""
+    src = whole.extras["source_vertex"]
+    cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
+    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])])
+    out = []
+    for k, mesh in enumerate(meshes):
+        lo, hi = cut[k], cut[k + 1]
+        mine = src[lo:hi] - v0[k]
+        changes: dict[str, Any] = {"positions": mesh.positions[mine], "normals": whole.normals[lo:hi],
+                                   "indices": whole.indices[f0[k]:f0[k + 1]] - lo,
+                                   "extras": {**mesh.extras, "source_vertex": mine}}
+        if mesh.uvs is not None:
+            changes["uvs"] = mesh.uvs[mine]
+        out.append(dataclasses.replace(mesh, **changes))
+    return out
 
 
 def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],
