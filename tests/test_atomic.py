@@ -161,3 +161,16 @@ def test_two_converts_to_one_output_both_succeed(tmp_path: Path) -> None:
     import animkit
 
     assert len(animkit.load(tmp_path / "same.glb").nodes) >= 2 and leftovers(tmp_path) == []
+
+
+def test_outputs_get_the_mode_open_gives_not_mkstemps(tmp_path: Path) -> None:
+    from animkit.io.atomic import FILE_MODE, atomic_file
+
+    mask = os.umask(0o022)
+    os.umask(mask)
+    assert FILE_MODE == 0o666 & ~mask
+    with atomic_file(tmp_path / "out.bin") as tmp:
+        tmp.write_bytes(b"x")
+    assert (tmp_path / "out.bin").stat().st_mode & 0o777 == FILE_MODE
+    (tmp_path / "plain.bin").write_bytes(b"x")
+    assert (tmp_path / "plain.bin").stat().st_mode & 0o777 == FILE_MODE  # the same as a plain write

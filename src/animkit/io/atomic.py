@@ -29,6 +29,15 @@ from types import TracebackType
 from animkit.errors import OutputExistsError
 
 
+def _file_mode() -> int:
+    """0o666 less the process's umask: the mode ``open(path, "w")`` gives a new file."""
+    mask = os.umask(0)
+    os.umask(mask)
+    return 0o666 & ~mask
+
+
+FILE_MODE = _file_mode()
+
 class Outputs:
     """Files written together: reserved, written to temporaries, then renamed into place."""
 
@@ -52,6 +61,7 @@ class Outputs:
         path.parent.mkdir(parents=True, exist_ok=True)
         # the target's extension kept last: writers that pick the format by name (ffmpeg, Pillow) still can
         fd, tmp = tempfile.mkstemp(prefix=f".{path.stem}.", suffix=f".part{path.suffix}", dir=path.parent)
+        os.fchmod(fd, FILE_MODE)  # mkstemp makes 0600: the output gets the permissions open() would give it
         os.close(fd)
         self._pending.append((Path(tmp), path))
         return Path(tmp)
