@@ -1,6 +1,6 @@
 """Load time of the corpus .3ds files (largest first); results as JSON on stdout or to --out.
 
-    python benchmarks/bench_tds_load.py [--repeat 20] [--out results.json]
+python benchmarks/bench_tds_load.py [--repeat 20] [--out results.json]
 """
 
 from __future__ import annotations

@@ -1,3 +1,6 @@
+"""Shared fixtures and hooks: this checkout's sources first on the path, OpenGL and tokenizer fixtures,
+and skips (with the install hint) for tests that need an optional extra."""
+
 import sys
 from collections.abc import Generator
 from pathlib import Path

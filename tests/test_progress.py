@@ -9,6 +9,8 @@ from animkit.cli.progress import frames, steps
 
 
 class Terminal(io.StringIO):
+    """A text stream that says it is a terminal (progress draws a bar on it)."""
+
     def isatty(self) -> bool:
         return True
 

@@ -27,6 +27,8 @@ MANIFEST = "animkit-batch.jsonl"
 
 
 class Manifest:
+    """The run's JSON-lines manifest in OUT: a row per model handed out and per result, appended as they come."""
+
     def __init__(self, out: str | os.PathLike[str]) -> None:
         self.path = Path(out) / MANIFEST
         self._fh: Any = None

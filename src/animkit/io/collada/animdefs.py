@@ -29,6 +29,8 @@ class AnimSampler:
 
 @dataclass
 class AnimChannel:
+    """One ``<channel>``: its sampler, the target path it drives (``node/sid.member``) and the animation it is in."""
+
     sampler: AnimSampler
     target: str
     animation: str
@@ -36,6 +38,8 @@ class AnimChannel:
 
 @dataclass
 class AnimationDef:
+    """One ``<animation>`` with its channels and nested animations."""
+
     id: str
     name: str
     channels: list[AnimChannel]
@@ -52,6 +56,8 @@ class AnimationDef:
 
 @dataclass
 class Clip:
+    """One ``<animation_clip>``: a named time window over some animations (end None: to their end)."""
+
     id: str
     name: str
     start: float

@@ -39,6 +39,8 @@ from animkit.scene.model import Animation, Channel, Sampler
 
 @dataclass
 class Group:
+    """The channels that become one Animation, with the clip's time window (None: all of them)."""
+
     name: str
     channels: list[AnimChannel]
     window: tuple[float, float | None] | None = None

@@ -44,6 +44,8 @@ class Primitive:
 
 @dataclass
 class Geometry:
+    """One ``<geometry><mesh>``: its sources, the ``<vertices>`` inputs and its primitives."""
+
     id: str
     name: str
     sources: dict[str, Source]
@@ -71,6 +73,8 @@ class SkinDef:
 
 @dataclass
 class MorphDef:
+    """One ``<morph>`` controller: base mesh, method (NORMALIZED / RELATIVE), target meshes and weights."""
+
     id: str
     name: str
     source: str
@@ -82,6 +86,8 @@ class MorphDef:
 
 @dataclass
 class Transform:
+    """One transform element of a node (matrix, translate, rotate, scale, lookat, skew) in document order."""
+
     kind: str
     sid: str
     values: np.ndarray
@@ -89,6 +95,8 @@ class Transform:
 
 @dataclass
 class Instance:
+    """An ``instance_geometry`` / ``instance_controller`` / ``instance_node`` of a node, with its bindings."""
+
     kind: str
     url: str
     name: str = ""
@@ -98,6 +106,8 @@ class Instance:
 
 @dataclass
 class NodeDef:
+    """One ``<node>`` of a visual scene: ids, type (NODE / JOINT), transforms, instances, children."""
+
     id: str
     sid: str
     name: str
@@ -109,6 +119,8 @@ class NodeDef:
 
 @dataclass
 class Document:
+    """Every library of a COLLADA document in the file's terms (units, axes, geometries, controllers, scenes, animations)."""
+
     meter: float = 1.0
     up_axis: str = "Y_UP"
     geometries: dict[str, Geometry] = field(default_factory=dict)

@@ -29,6 +29,8 @@ JPEG_MAGIC = b"\xff\xd8\xff"
 
 @dataclass
 class EffectDef:
+    """The parts of a ``<profile_COMMON>`` effect a glTF material can carry: colours, texture, shininess, transparency."""
+
     diffuse: np.ndarray | None = None
     diffuse_texture: str = ""
     specular: np.ndarray | None = None

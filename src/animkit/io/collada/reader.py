@@ -36,6 +36,8 @@ class Source:
 
 @dataclass
 class Input:
+    """One ``<input>``: semantic, source id, offset in the index tuple and set number."""
+
     semantic: str
     source: str
     offset: int = 0

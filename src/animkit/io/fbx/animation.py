@@ -49,6 +49,8 @@ MODE_NAMES = np.array(["STEP", "LINEAR", "BEZIER"])
 
 @dataclass
 class Curve:
+    """One AnimationCurve: key times (s), values, per-key mode (constant / linear / cubic) and slopes."""
+
     times: np.ndarray  # (K,) seconds
     values: np.ndarray  # (K,)
     mode: np.ndarray  # (K,) 0 constant, 1 linear, 2 cubic

@@ -65,6 +65,8 @@ def unit_scale(doc: Document, report: dict[str, Any]) -> float:
 
 
 class Builder:
+    """Turns an FBX Document into a Scene: nodes with their full transforms, meshes, skins, morphs and clips."""
+
     def __init__(self, doc: Document, folder: Path | None) -> None:
         self.doc, self.folder = doc, folder
         self.scene = Scene(source_format="fbx")

@@ -50,6 +50,8 @@ class Obj:
 
 @dataclass
 class Document:
+    """An FBX file's node tree with its objects by id and the connection graph (children and parents)."""
+
     version: int
     binary: bool
     where: Where

@@ -43,6 +43,8 @@ class MeshData:
 
 @dataclass
 class Corners:
+    """The polygon-vertex corners of a mesh: each corner's control point and polygon, polygon sizes and starts."""
+
     points: np.ndarray  # (C,) control point of each corner
     polygon: np.ndarray  # (C,) polygon of each corner
     sizes: np.ndarray  # (P,)

@@ -39,6 +39,8 @@ MAX_MORPH_VALUES = 1 << 25  # morph targets x control points x 3 of one geometry
 
 @dataclass
 class SkinData:
+    """A mesh's skin from its clusters: bones, inverse binds, and up to K influences per control point."""
+
     bones: list[Any]  # Model ids
     inverse_bind: np.ndarray  # (J, 4, 4), file space
     joints: np.ndarray  # (CP, K) index into bones; len(bones) marks "the mesh node itself"
@@ -50,6 +52,8 @@ class SkinData:
 
 @dataclass
 class MorphData:
+    """A mesh's blend shapes: one delta set per channel (its full-weight shape), names and default weights."""
+
     channels: list[Any]  # BlendShapeChannel ids
     names: list[str]
     deltas: np.ndarray  # (M, CP, 3)

@@ -34,6 +34,8 @@ class Where:
 
 @dataclass
 class FBXNode:
+    """One record of the FBX node tree (binary or ASCII): name, properties, children and where it starts."""
+
     name: str
     props: list[Any] = field(default_factory=list)
     children: list[FBXNode] = field(default_factory=list)

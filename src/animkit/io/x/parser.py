@@ -126,6 +126,8 @@ class XAnimation:
 
 @dataclass
 class XAnimationSet:
+    """One AnimationSet: its animations and the file's AnimTicksPerSecond (None when the file has none)."""
+
     name: str
     animations: list[XAnimation]
     ticks_per_second: float | None
