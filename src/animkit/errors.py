@@ -25,6 +25,9 @@ from __future__ import annotations
 
 import os
 
+SourcePath = str | os.PathLike[str] | None
+"""The file an error is about, as loaders pass it along (None: not known here; the registry adds it)."""
+
 
 class AnimkitError(Exception):
     """Base of every error animkit raises on purpose."""
@@ -40,7 +43,7 @@ class FormatError(AnimkitError, ValueError):
     def __init__(
         self,
         reason: str,
-        path: str | os.PathLike[str] | None = None,
+        path: SourcePath = None,
         offset: int | None = None,
         line: int | None = None,
     ) -> None:

@@ -12,10 +12,10 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 
-def check_range(data: bytes | memoryview, offset: int, size: int, what: str, path: Any = None) -> None:
+def check_range(data: bytes | memoryview, offset: int, size: int, what: str, path: SourcePath = None) -> None:
     """Raise FormatError unless ``data[offset:offset+size]`` lies inside the data."""
     if offset < 0 or size < 0 or offset + size > len(data):
         raise FormatError(
@@ -24,7 +24,7 @@ def check_range(data: bytes | memoryview, offset: int, size: int, what: str, pat
         )
 
 
-def unpack(fmt: str, data: bytes | memoryview, offset: int, what: str, path: Any = None) -> tuple[Any, ...]:
+def unpack(fmt: str, data: bytes | memoryview, offset: int, what: str, path: SourcePath = None) -> tuple[Any, ...]:
     """struct.unpack_from with a bounds check; ``fmt`` is little-endian unless it says otherwise."""
     if fmt[0] not in "<>!=@":
         fmt = "<" + fmt
@@ -39,7 +39,7 @@ def read_array(
     dtype: np.dtype | str | list[Any],
     count: int,
     what: str,
-    path: Any = None,
+    path: SourcePath = None,
 ) -> np.ndarray:
     """``count`` records of ``dtype`` (give explicit endianness) starting at ``offset``.
 
@@ -52,14 +52,14 @@ def read_array(
     return np.frombuffer(data, dtype=dt, count=count, offset=offset)
 
 
-def cstring(data: bytes | memoryview, offset: int, size: int, what: str, path: Any = None) -> str:
+def cstring(data: bytes | memoryview, offset: int, size: int, what: str, path: SourcePath = None) -> str:
     """A NUL-padded fixed-size byte field decoded as Latin-1 (never fails on odd bytes)."""
     check_range(data, offset, size, what, path)
     raw = bytes(data[offset:offset + size])
     return raw.split(b"\0", 1)[0].decode("latin-1")
 
 
-def zstring(data: bytes | memoryview, offset: int, end: int, what: str, path: Any = None) -> tuple[str, int]:
+def zstring(data: bytes | memoryview, offset: int, end: int, what: str, path: SourcePath = None) -> tuple[str, int]:
     """A NUL-terminated string starting at ``offset`` that must end before ``end``.
 
     Returns the text and the offset just past the terminator.

@@ -22,6 +22,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import SourcePath
 from animkit.io.collada.animation import (
     TOLERANCE,
     Stack,
@@ -46,7 +47,7 @@ class Group:
     window: tuple[float, float | None] | None = None
 
 
-def groups(doc: Document, path: Any) -> list[Group]:
+def groups(doc: Document, path: SourcePath) -> list[Group]:
     """The clips to build, each with its channels and time window."""
     if not doc.clips:
         channels = [c for a in doc.animations for c in a.all_channels()]

@@ -33,7 +33,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError, LossyConversionWarning
+from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
 from animkit.io.collada.geometry import Part, build_parts
 from animkit.io.collada.materials import make_material
@@ -47,7 +47,7 @@ UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
            "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
 
 
-def warn(path: Any, what: str) -> None:
+def warn(path: SourcePath, what: str) -> None:
     warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
 
 
@@ -63,7 +63,7 @@ def local_matrix(node: NodeDef) -> np.ndarray:
 class Builder:
     """The Scene being built, with the lookups animation and skinning need."""
 
-    def __init__(self, doc: Document, path: Any, folder: Path | None, archive: dict[str, bytes] | None,
+    def __init__(self, doc: Document, path: SourcePath, folder: Path | None, archive: dict[str, bytes] | None,
                  node_names: str) -> None:
         self.doc, self.path, self.folder, self.archive = doc, path, folder, archive
         self.node_names = node_names
@@ -287,7 +287,7 @@ class Builder:
         return len(self.skins) - 1
 
 
-def _positions(geom: Any, path: Any) -> np.ndarray:
+def _positions(geom: Any, path: SourcePath) -> np.ndarray:
     src = next((geom.sources.get(i.source) for i in geom.vertices if i.semantic == "POSITION"), None)
     if src is None or src.values is None:
         raise FormatError(f"geometry {geom.id!r} has no POSITION source", path)
@@ -314,7 +314,7 @@ def influence_tables(skin: SkinDef, rigid_joint: int) -> tuple[np.ndarray, np.nd
     return joints, weights, int((~keep).sum())
 
 
-def build_scene(doc: Document, path: Any, folder: Path | None, archive: dict[str, bytes] | None = None,
+def build_scene(doc: Document, path: SourcePath, folder: Path | None, archive: dict[str, bytes] | None = None,
                 node_names: str = "id") -> tuple[Builder, Scene]:
     """The Scene (no animations yet) and the builder holding its lookups."""
     b = Builder(doc, path, folder, archive, node_names)

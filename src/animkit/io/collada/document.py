@@ -11,12 +11,11 @@ stack (animations likewise, in ``animdefs``).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 from xml.etree.ElementTree import Element
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.animdefs import AnimationDef, Clip, read_animations, read_clips
 from animkit.io.collada.materials import EffectDef, read_effect, read_image
 from animkit.io.collada.reader import ARRAYS, Input, Reader, Source, child, children, read_inputs, read_source, source_map
@@ -309,7 +308,7 @@ def _controllers(r: Reader, doc: Document, library: Element) -> None:
             doc.morphs[ctrl.get("id", "")] = read_morph(r, ctrl, morph)
 
 
-def read_document(root: Element, path: Any = None) -> Document:
+def read_document(root: Element, path: SourcePath = None) -> Document:
     """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms."""
     if root.tag != "COLLADA":
         raise FormatError(f"the root element is <{root.tag}>, not <COLLADA>", path)

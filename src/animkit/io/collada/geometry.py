@@ -22,11 +22,10 @@ counter-clockwise, like glTF's.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
 
@@ -49,7 +48,7 @@ class Part:
     report: dict[str, int] = field(default_factory=dict)
 
 
-def _corners(prim: Primitive, stride: int, path: Any) -> tuple[np.ndarray, np.ndarray]:
+def _corners(prim: Primitive, stride: int, path: SourcePath) -> tuple[np.ndarray, np.ndarray]:
     """(N, stride) index rows of all corners and (P,) corners per <p> list."""
     sizes = []
     for p in prim.p:
@@ -80,7 +79,7 @@ def _strips(sizes: np.ndarray) -> np.ndarray:
     return out
 
 
-def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: Any) -> tuple[np.ndarray, np.ndarray | None]:
+def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: SourcePath) -> tuple[np.ndarray, np.ndarray | None]:
     """Triangles (T, 3) as corner numbers, and for polygons the polygon sizes (for the concavity check)."""
     if prim.kind == "triangles":
         if total % 3:
@@ -100,7 +99,7 @@ def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: Any) -> t
     return np.zeros((0, 3), np.int64), None
 
 
-def _gather(src: Source, index: np.ndarray, where: str, path: Any) -> np.ndarray:
+def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.ndarray:
     values = src.values
     if values is None:
         raise FormatError(f"{where}: source {src.id!r} is not numbers", path)
@@ -110,7 +109,7 @@ def _gather(src: Source, index: np.ndarray, where: str, path: Any) -> np.ndarray
     return values[index]
 
 
-def expand_inputs(geom: Geometry, prim: Primitive, path: Any) -> list[Input]:
+def expand_inputs(geom: Geometry, prim: Primitive, path: SourcePath) -> list[Input]:
     """The primitive's inputs with VERTEX replaced by the <vertices> inputs (same offset)."""
     out = []
     for i in prim.inputs:
@@ -140,7 +139,7 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first, inverse.reshape(-1)
 
 
-def build_part(geom: Geometry, prim: Primitive, path: Any) -> Part | None:
+def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None:
     """One primitive -> Part (None for lines and empty primitives)."""
     if prim.kind in ("lines", "linestrips"):
         return None
@@ -250,5 +249,5 @@ def _side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
     return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
 
 
-def build_parts(geom: Geometry, path: Any) -> list[Part]:
+def build_parts(geom: Geometry, path: SourcePath) -> list[Part]:
     return [part for prim in geom.primitives if (part := build_part(geom, prim, path)) is not None]

@@ -10,12 +10,11 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass
-from typing import Any
 from xml.etree.ElementTree import Element
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.xmlsafe import describe
 
 ARRAYS = ("float_array", "Name_array", "IDREF_array", "SIDREF_array", "int_array", "bool_array")
@@ -47,7 +46,7 @@ class Input:
 class Reader:
     """Element-level helpers that know the file (for errors) and the id index."""
 
-    def __init__(self, root: Element, path: Any) -> None:
+    def __init__(self, root: Element, path: SourcePath) -> None:
         self.root = root
         self.path = path
         self.ids = {el.get("id"): el for el in root.iter() if el.get("id")}

@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import io
 import zipfile
-from typing import Any
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
@@ -36,7 +35,7 @@ class _Refused(Exception):
     pass
 
 
-def parse_xml(data: bytes, path: Any = None) -> ET.Element:
+def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
     """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
     parser = ET.XMLParser(target=_NoDoctype())
     try:
@@ -63,7 +62,7 @@ def describe(el: ET.Element) -> str:
     return f"<{el.tag}>"
 
 
-def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path: Any) -> bytes:
+def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path: SourcePath) -> bytes:
     with archive.open(info) as fh:
         data = fh.read(budget + 1)
     if len(data) > budget:
@@ -71,7 +70,7 @@ def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path:
     return data
 
 
-def read_zae(data: bytes, path: Any = None) -> tuple[bytes, str, dict[str, bytes]]:
+def read_zae(data: bytes, path: SourcePath = None) -> tuple[bytes, str, dict[str, bytes]]:
     """(the .dae bytes, its name in the archive, every other member's bytes by name)."""
     budget = min(MAX_INFLATED, MAX_RATIO * max(len(data), 1))
     try:
@@ -97,7 +96,7 @@ def read_zae(data: bytes, path: Any = None) -> tuple[bytes, str, dict[str, bytes
         raise FormatError(f"not a readable .zae (zip) archive: {exc}", path) from None
 
 
-def _dae_root(archive: zipfile.ZipFile, names: dict[str, zipfile.ZipInfo], budget: int, path: Any) -> str:
+def _dae_root(archive: zipfile.ZipFile, names: dict[str, zipfile.ZipInfo], budget: int, path: SourcePath) -> str:
     """The member manifest.xml names (``<dae_root>``), else the first .dae."""
     if "manifest.xml" in names:
         manifest = parse_xml(_inflate(archive, names["manifest.xml"], min(budget, 1 << 20), path), path)

@@ -37,9 +37,8 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import Any
 
-from animkit.errors import FormatError, UnsupportedFeatureError
+from animkit.errors import FormatError, SourcePath, UnsupportedFeatureError
 from animkit.io.collada.animation import TOLERANCE
 from animkit.io.fbx.binary import is_binary, parse_binary
 from animkit.io.fbx.convert import build_scene
@@ -57,7 +56,7 @@ def sniff(head: bytes) -> bool:
     return is_binary(head) or is_ascii_fbx(head)
 
 
-def parse(data: bytes, path: Any = None, max_inflated_bytes: int | None = None) -> Document:
+def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
     """The object graph of FBX bytes (binary or ASCII)."""
     if not data.strip():
         raise FormatError("the file is empty", path, offset=0)

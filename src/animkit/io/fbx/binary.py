@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
 
 MAGIC = b"Kaydara FBX Binary  \x00"
@@ -117,7 +118,7 @@ class _Reader:
         return arr, body + stored
 
 
-def parse_binary(data: bytes, path: Any = None, max_inflated_bytes: int | None = None) -> tuple[FBXNode, int]:
+def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> tuple[FBXNode, int]:
     """(root node holding the top-level records, FBX version) of a binary FBX file."""
     where = Where(path, True)
     if len(data) < HEADER or not is_binary(data):

@@ -14,6 +14,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any
 
+from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where, properties, split_name
 
 TICKS_PER_SECOND = 46186158000
@@ -117,7 +118,7 @@ def _time_base(root: FBXNode, version: int) -> int:
     return TICKS_PER_SECOND
 
 
-def read_document(root: FBXNode, version: int, binary: bool, path: Any) -> Document:
+def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -> Document:
     doc = Document(version, binary, Where(path, binary), root)
     templates = _templates(root)
     objects = root.child("Objects")

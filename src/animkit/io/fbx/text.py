@@ -14,10 +14,10 @@ stack of open nodes: time linear in the text.  Errors name the 1-based line.
 from __future__ import annotations
 
 import re
-from typing import Any
 
 import numpy as np
 
+from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
 
 _NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
@@ -51,7 +51,7 @@ def _numbers(text: str) -> np.ndarray:
         return np.array([float(v) for v in text.split(",")], np.float64)
 
 
-def parse_text(data: bytes, path: Any = None) -> tuple[FBXNode, int]:
+def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
     """(root node holding the top-level sections, FBX version) of an ASCII FBX file."""
     where = Where(path, False)
     text = data.decode("utf-8", "replace")

@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
 
@@ -23,7 +23,7 @@ FLOAT32_MAX = float(np.finfo(np.float32).max)
 class Where:
     """The file and place every error names: ``binary`` places are byte offsets, else lines."""
 
-    path: Any
+    path: SourcePath
     binary: bool
 
     def error(self, reason: str, place: int | None) -> FormatError:

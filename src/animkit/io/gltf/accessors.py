@@ -17,7 +17,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 # componentType -> little-endian dtype
 COMPONENT_DTYPES: dict[int, np.dtype] = {
@@ -116,14 +116,14 @@ def _num(v: Any) -> float | int:
 # -- reading ------------------------------------------------------------------------------------
 
 
-def _item(items: list[Any] | None, index: Any, what: str, path: Any) -> Any:
+def _item(items: list[Any] | None, index: Any, what: str, path: SourcePath) -> Any:
     if not isinstance(index, int) or isinstance(index, bool) or items is None or not 0 <= index < len(items):
         n = 0 if items is None else len(items)
         raise FormatError(f"{what} index {index!r} is out of range (the file has {n})", path)
     return items[index]
 
 
-def _int_field(value: Any, what: str, path: Any, default: int | None = None) -> int:
+def _int_field(value: Any, what: str, path: SourcePath, default: int | None = None) -> int:
     if value is None and default is not None:
         return default
     if not isinstance(value, int) or isinstance(value, bool) or value < 0:
@@ -131,7 +131,7 @@ def _int_field(value: Any, what: str, path: Any, default: int | None = None) -> 
     return value
 
 
-def view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> tuple[memoryview, int | None]:
+def view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: SourcePath) -> tuple[memoryview, int | None]:
     view = _item(gltf.bufferViews, view_index, "bufferView", path)
     data = buffers[_int_field(view.buffer, "bufferView.buffer", path)] if isinstance(view.buffer, int) and \
         0 <= view.buffer < len(buffers) else None
@@ -149,7 +149,7 @@ def view_bytes(gltf: Any, buffers: list[bytes], view_index: int, path: Any) -> t
 
 
 def _strided(data: memoryview, offset: int, count: int, dtype: np.dtype, width: int, stride: int | None,
-             what: str, path: Any, copy: bool = True) -> np.ndarray:
+             what: str, path: SourcePath, copy: bool = True) -> np.ndarray:
     """(count, width) array of ``dtype`` read from ``data`` with bounds checks.
 
     ``copy=False``: tightly packed elements come back as a read-only view of ``data``.
@@ -189,7 +189,7 @@ def dequantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
     return v
 
 
-def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None, what: str = "accessor",
+def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: SourcePath = None, what: str = "accessor",
                   copy: bool = True) -> np.ndarray:
     """Accessor ``index`` as a (count, width) array (float32 when normalized).
 
@@ -221,7 +221,7 @@ def read_accessor(gltf: Any, buffers: list[bytes], index: int, path: Any = None,
 
 
 def _apply_sparse(gltf: Any, buffers: list[bytes], acc: Any, out: np.ndarray, dtype: np.dtype, width: int,
-                  label: str, path: Any) -> np.ndarray:
+                  label: str, path: SourcePath) -> np.ndarray:
     sp = acc.sparse
     n = _int_field(sp.count, f"{label} sparse count", path)
     idx_dtype = COMPONENT_DTYPES.get(sp.indices.componentType)

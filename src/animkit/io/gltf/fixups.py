@@ -14,16 +14,15 @@ campaign: each of these used to load into a Scene that ``validate()`` rejects.
 from __future__ import annotations
 
 from collections.abc import Callable
-from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.scene.model import Mesh, Scene
 from animkit.scene.validate import QUAT_TOL, WEIGHT_TOL
 
 
-def unit_scale(q: np.ndarray, what: str, path: Any, warn: Callable[[str], None]) -> np.ndarray | None:
+def unit_scale(q: np.ndarray, what: str, path: SourcePath, warn: Callable[[str], None]) -> np.ndarray | None:
     """1 / length of each (..., 4) rotation quaternion when any is off unit length, else None;
     a zero quaternion is no rotation at all: FormatError."""
     norms = np.linalg.norm(np.asarray(q, np.float64), axis=-1, keepdims=True)
@@ -36,7 +35,7 @@ def unit_scale(q: np.ndarray, what: str, path: Any, warn: Callable[[str], None])
     return 1.0 / norms
 
 
-def normalise_weights(mesh: Mesh, label: str, path: Any, warn: Callable[[str], None]) -> None:
+def normalise_weights(mesh: Mesh, label: str, path: SourcePath, warn: Callable[[str], None]) -> None:
     """Skin weights (V, K) of ``mesh`` scaled to sum to 1 per vertex; a negative weight is a FormatError."""
     w = mesh.weights
     if w is None or not w.size:
@@ -56,7 +55,7 @@ def normalise_weights(mesh: Mesh, label: str, path: Any, warn: Callable[[str], N
          + (f", {int(none.sum())} unweighted vertices given to their first joint" if none.any() else ""))
 
 
-def check_skin_joints(scene: Scene, path: Any, warn: Callable[[str], None]) -> None:
+def check_skin_joints(scene: Scene, path: SourcePath, warn: Callable[[str], None]) -> None:
     """Joint indices of every skinned mesh inside its node's skin (unweighted ones past it become 0)."""
     for i, node in enumerate(scene.nodes):
         if node.mesh is None or node.skin is None or scene.meshes[node.mesh].joints is None:
@@ -72,7 +71,7 @@ def check_skin_joints(scene: Scene, path: Any, warn: Callable[[str], None]) -> N
         warn(f"mesh {node.mesh} ({mesh.name!r}): {int(past.sum())} unweighted joint indices past skin {node.skin} set to 0")
 
 
-def check_weights_channels(scene: Scene, path: Any, warn: Callable[[str], None]) -> None:
+def check_weights_channels(scene: Scene, path: SourcePath, warn: Callable[[str], None]) -> None:
     """``weights`` channels only on nodes whose mesh has as many morph targets as the sampler has weights."""
     for a, anim in enumerate(scene.animations):
         keep = []

@@ -32,7 +32,7 @@ from urllib.parse import unquote
 
 import numpy as np
 
-from animkit.errors import FormatError, LossyConversionWarning, UnsupportedFeatureError, ValidationError
+from animkit.errors import FormatError, LossyConversionWarning, SourcePath, UnsupportedFeatureError, ValidationError
 from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor, read_plain
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
@@ -48,7 +48,7 @@ UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression",
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 
 
-def split_glb(data: bytes, path: Any) -> tuple[bytes, bytes | None]:
+def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
     """(JSON chunk, BIN chunk or None) of a GLB file, every length checked."""
     if len(data) < 20:
         raise FormatError(f"GLB header needs 20 bytes, the file has {len(data)}", path, offset=0)
@@ -102,7 +102,7 @@ def _wrap(value: Any) -> Any:
     return value
 
 
-def parse_document(text: bytes, path: Any, base: int | None = None) -> JsonObject:
+def parse_document(text: bytes, path: SourcePath, base: int | None = None) -> JsonObject:
     """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object.
 
     ``base``: the byte offset of the text in a GLB (errors then name that offset), None for a .gltf
@@ -129,7 +129,7 @@ def parse_document(text: bytes, path: Any, base: int | None = None) -> JsonObjec
     return JsonObject(obj)
 
 
-def resolve_uri(folder: Path, uri: Any, path: Any, what: str) -> Path:
+def resolve_uri(folder: Path, uri: Any, path: SourcePath, what: str) -> Path:
     """The file a relative URI names inside ``folder``; FormatError (never read) for anything outside."""
     if not isinstance(uri, str) or not uri:
         raise FormatError(f"{what} has an invalid uri {uri!r}", path)
@@ -143,7 +143,7 @@ def resolve_uri(folder: Path, uri: Any, path: Any, what: str) -> Path:
     return target
 
 
-def data_uri(uri: str, path: Any, what: str) -> tuple[bytes, str]:
+def data_uri(uri: str, path: SourcePath, what: str) -> tuple[bytes, str]:
     """(bytes, MIME type) of a base64 ``data:`` URI."""
     head, _, body = uri.partition(",")
     if ";base64" not in head:
@@ -154,7 +154,7 @@ def data_uri(uri: str, path: Any, what: str) -> tuple[bytes, str]:
         raise FormatError(f"{what}: invalid base64 data URI ({exc})", path) from None
 
 
-def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: Any) -> list[bytes]:
+def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePath) -> list[bytes]:
     """Bytes of every buffer (GLB chunk, data URI or file inside the folder), lengths checked."""
     out: list[bytes] = []
     for b, buf in enumerate(gltf.buffers or []):
@@ -181,7 +181,7 @@ def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: Any) -> l
 class Reader:
     """State of one read: the document, its buffers, and where things landed in the Scene."""
 
-    def __init__(self, gltf: Any, buffers: list[bytes], folder: Path, path: Any) -> None:
+    def __init__(self, gltf: Any, buffers: list[bytes], folder: Path, path: SourcePath) -> None:
         self.gltf, self.buffers, self.folder, self.path = gltf, buffers, folder, path
         self.scene = Scene(source_format="gltf")
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)

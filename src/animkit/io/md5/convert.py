@@ -20,7 +20,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import LossyConversionWarning
+from animkit.errors import LossyConversionWarning, SourcePath
 from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
 from animkit.io.paths import resolve_inside
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
@@ -201,7 +201,7 @@ def anim_scene(anim: MD5AnimFile, name: str, scale: float = 1.0) -> Scene:
     return Scene(nodes, animations=[clip], name=name, source_format="md5")
 
 
-def add_animations(scene: Scene, anims: list[tuple[str, MD5AnimFile]], path: Any) -> list[dict[str, Any]]:
+def add_animations(scene: Scene, anims: list[tuple[str, MD5AnimFile]], path: SourcePath) -> list[dict[str, Any]]:
     """Append one clip per anim that fits the skeleton; the others are skipped with a warning."""
     report = []
     for name, anim in anims:

@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 VERSION = 10
 TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
@@ -88,7 +87,7 @@ class MD5AnimFile:
 class Tokens:
     """The file's tokens (comments dropped) and a read position; errors name the token's line."""
 
-    def __init__(self, text: str, path: Any) -> None:
+    def __init__(self, text: str, path: SourcePath) -> None:
         self.text = text
         self.path = path
         self.items = tokenize(text)
@@ -324,7 +323,7 @@ def _mesh(tok: Tokens, shader: str, verts: tuple, tris: tuple, weights: tuple, n
     return MD5Mesh(shader, uv, vi[:, 0], counts, ti, wi[:, 0], wf[:, 0], wf[:, 1:])
 
 
-def read_md5mesh(text: str, path: Any = None) -> MD5MeshFile:
+def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
     """Parse .md5mesh text into ``MD5MeshFile``."""
     tok = Tokens(text, path)
     read_header(tok)
@@ -405,7 +404,7 @@ def _frames(tok: Tokens, count: int, num_components: int) -> np.ndarray:
     return tok.numbers(block, list(range(3, 3 + num_components)), "frame", start)
 
 
-def read_md5anim(text: str, path: Any = None) -> MD5AnimFile:
+def read_md5anim(text: str, path: SourcePath = None) -> MD5AnimFile:
     """Parse .md5anim text into ``MD5AnimFile``."""
     tok = Tokens(text, path)
     read_header(tok)

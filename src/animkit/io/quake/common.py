@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
 from animkit.scene.model import Animation, Sampler
 
@@ -80,7 +80,7 @@ def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler
     return Sampler.one_hot(times, frames, num_targets, interpolation)
 
 
-def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: Any = None) -> np.void:
+def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: SourcePath = None) -> np.void:
     """The fixed header record of an MD2/MD3 file, after the empty-file and magic checks."""
     if not data:
         raise FormatError("the file is empty", path, offset=0)

@@ -34,7 +34,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
 from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import ANORMS_BYTE
@@ -108,7 +108,7 @@ def _field_offset(name: str) -> int:
     return int(HEADER.fields[name][1])
 
 
-def parse_header(data: bytes, path: Any = None) -> dict[str, int]:
+def parse_header(data: bytes, path: SourcePath = None) -> dict[str, int]:
     """The 68-byte header, each field checked against the limits and the file size."""
     h = read_header(data, MAGIC, HEADER, "MD2", path)
     hdr = {name: int(h[name]) for name in HEADER.names[1:]}
@@ -135,7 +135,7 @@ def parse_header(data: bytes, path: Any = None) -> dict[str, int]:
     return hdr
 
 
-def _skins(data: bytes, hdr: dict[str, int], path: Any) -> list[str]:
+def _skins(data: bytes, hdr: dict[str, int], path: SourcePath) -> list[str]:
     raw = read_array(data, hdr["ofs_skins"], "S1", 64 * hdr["num_skins"], "skins", path).tobytes()
     names = []
     for i in range(hdr["num_skins"]):
@@ -146,7 +146,7 @@ def _skins(data: bytes, hdr: dict[str, int], path: Any) -> list[str]:
     return names
 
 
-def _triangles(data: bytes, hdr: dict[str, int], path: Any) -> np.ndarray:
+def _triangles(data: bytes, hdr: dict[str, int], path: SourcePath) -> np.ndarray:
     tris = read_array(data, hdr["ofs_tris"], TRIANGLE, hdr["num_tris"], "triangles", path)
     bad = np.any((tris["xyz"] < 0) | (tris["xyz"] >= hdr["num_xyz"]), axis=1)
     bad |= np.any((tris["st"] < 0) | (tris["st"] >= hdr["num_st"]), axis=1)
@@ -158,7 +158,7 @@ def _triangles(data: bytes, hdr: dict[str, int], path: Any) -> np.ndarray:
     return tris
 
 
-def parse(data: bytes, path: Any = None) -> MD2File:
+def parse(data: bytes, path: SourcePath = None) -> MD2File:
     """Bytes -> MD2File, every block read with one NumPy call; FormatError on any inconsistency."""
     hdr = parse_header(data, path)
     nf, nv, fs = hdr["num_frames"], hdr["num_xyz"], hdr["framesize"]
@@ -214,7 +214,7 @@ def group_clips(names: list[str], fps: float = FPS) -> list[Clip]:
     return clips
 
 
-def _clips(names: list[str], fps: float, clips: Any, path: Any) -> list[Clip]:
+def _clips(names: list[str], fps: float, clips: Any, path: SourcePath) -> list[Clip]:
     if clips is None:
         return group_clips(names, fps)
     out = []

@@ -35,7 +35,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import latlong_rows
@@ -136,19 +136,19 @@ class MD3File:
         return int(self.frames.nbytes + self.tags.size * TAG.itemsize + verts)
 
 
-def _name(raw: bytes, what: str, path: Any, offset: int, strict: bool) -> str:
+def _name(raw: bytes, what: str, path: SourcePath, offset: int, strict: bool) -> str:
     """A fixed char[N] field; ``strict`` names (shaders) must hold a NUL."""
     if strict and b"\0" not in raw and len(raw) >= 64:
         raise FormatError(f"{what} has no terminating NUL within 64 bytes", path, offset=offset)
     return raw.split(b"\0", 1)[0].decode("latin-1")
 
 
-def _check_count(value: int, limit: int, what: str, path: Any, offset: int, minimum: int = 0) -> None:
+def _check_count(value: int, limit: int, what: str, path: SourcePath, offset: int, minimum: int = 0) -> None:
     if not minimum <= value <= limit:
         raise FormatError(f"{what} = {value}, expected {minimum}..{limit}", path, offset=offset)
 
 
-def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
+def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
     h = read_header(data, MAGIC, HEADER, "MD3", path)
     hdr = {n: int(h[n]) for n in HEADER.names if n not in ("ident", "name")}
@@ -163,14 +163,14 @@ def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
     return hdr
 
 
-def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: Any, count: int, path: Any) -> np.ndarray:
+def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: Any, count: int, path: SourcePath) -> np.ndarray:
     ofs = s[key]
     if ofs < 0:
         raise FormatError(f"surface {key} = {ofs} is negative", path, offset=start)
     return read_array(data, start + ofs, dtype, count, f"surface at byte {start}: {key[4:]}", path)
 
 
-def parse_surface(data: bytes, start: int, num_frames: int, path: Any = None) -> tuple[MD3Surface, int]:
+def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = None) -> tuple[MD3Surface, int]:
     """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset."""
     rec = read_array(data, start, SURFACE, 1, "surface header", path)[0]
     s = {n: int(rec[n]) for n in SURFACE.names if n not in ("ident", "name")}
@@ -203,7 +203,7 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: Any = None) ->
     return surf, start + s["ofs_end"]
 
 
-def parse(data: bytes, path: Any = None) -> MD3File:
+def parse(data: bytes, path: SourcePath = None) -> MD3File:
     """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency."""
     hdr = parse_header(data, path)
     nf, nt = hdr["num_frames"], hdr["num_tags"]

@@ -31,7 +31,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.paths import resolve_inside
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison
 from animkit.io.quake.md3 import Part, add_part, drop_weightless, part_channels, read, surface_info
@@ -102,7 +102,7 @@ def _tokens(text: str) -> list[tuple[str, int]]:
     return out
 
 
-def _number(tokens: list[tuple[str, int]], i: int, what: str, path: Any, line: int, real: bool = False) -> float:
+def _number(tokens: list[tuple[str, int]], i: int, what: str, path: SourcePath, line: int, real: bool = False) -> float:
     if i >= len(tokens):
         raise FormatError(f"animation.cfg ends inside an entry: {what} is missing", path, line=line)
     tok, ln = tokens[i]
@@ -112,7 +112,7 @@ def _number(tokens: list[tuple[str, int]], i: int, what: str, path: Any, line: i
         raise FormatError(f"animation.cfg: {what} must be a number, not {tok!r}", path, line=ln) from None
 
 
-def _options(cfg: AnimationConfig, tokens: list[tuple[str, int]], path: Any) -> int:
+def _options(cfg: AnimationConfig, tokens: list[tuple[str, int]], path: SourcePath) -> int:
     """Leading keyword lines; returns the index of the first numeric token."""
     i = 0
     while i < len(tokens) and not tokens[i][0][:1].isdigit() and tokens[i][0][:1] != "-":
@@ -138,7 +138,7 @@ def _options(cfg: AnimationConfig, tokens: list[tuple[str, int]], path: Any) -> 
     return i
 
 
-def parse_animation_cfg(text: str, path: Any = None) -> AnimationConfig:
+def parse_animation_cfg(text: str, path: SourcePath = None) -> AnimationConfig:
     """animation.cfg -> AnimationConfig (CG_ParseAnimationFile, including the legs offset rule)."""
     cfg = AnimationConfig()
     tokens = _tokens(text)
@@ -172,7 +172,7 @@ def parse_animation_cfg(text: str, path: Any = None) -> AnimationConfig:
     return cfg
 
 
-def _check_ranges(cfg: AnimationConfig, frames: dict[str, int], path: Any) -> None:
+def _check_ranges(cfg: AnimationConfig, frames: dict[str, int], path: SourcePath) -> None:
     for e in cfg.entries:
         for part in ("lower", "upper"):
             if e.part in ("both", "legs" if part == "lower" else "torso") and e.first + e.count > frames[part]:

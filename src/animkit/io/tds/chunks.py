@@ -16,7 +16,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 # root and editor
 M3DMAGIC, MLIBMAGIC, CMAGIC = 0x4D4D, 0x3DAA, 0xC23D
@@ -66,7 +66,7 @@ class Chunk(NamedTuple):
         return self.start + HEADER
 
 
-def children(data: bytes, start: int, end: int, path: Any = None) -> Iterator[Chunk]:
+def children(data: bytes, start: int, end: int, path: SourcePath = None) -> Iterator[Chunk]:
     """The chunks laid end to end in ``data[start:end]``.
 
     Raises FormatError for a header that does not fit, a length under 6 bytes
@@ -86,14 +86,14 @@ def children(data: bytes, start: int, end: int, path: Any = None) -> Iterator[Ch
         pos += length
 
 
-def need(chunk: Chunk, offset: int, size: int, what: str, path: Any = None) -> None:
+def need(chunk: Chunk, offset: int, size: int, what: str, path: SourcePath = None) -> None:
     """Raise FormatError unless ``size`` bytes at ``offset`` lie inside ``chunk``."""
     if size < 0 or offset + size > chunk.end:
         raise FormatError(f"{what} needs {size} bytes but chunk 0x{chunk.id:04X} ends {chunk.end - offset} bytes later",
                           path, offset=offset)
 
 
-def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: Any = None) -> tuple[Any, ...]:
+def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: SourcePath = None) -> tuple[Any, ...]:
     """Little-endian ``struct`` fields at ``offset``, inside ``chunk``; a float that is NaN or infinite is a
     FormatError naming the field and its offset (nothing non-finite gets past the reader)."""
     need(chunk, offset, struct.calcsize("<" + fmt), what, path)
@@ -104,7 +104,7 @@ def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: An
 
 
 def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count: int, what: str,
-          path: Any = None) -> np.ndarray:
+          path: SourcePath = None) -> np.ndarray:
     """``count`` records of a structured dtype at ``offset``, checked against the chunk before reading; a
     record holding a NaN or infinite float is a FormatError naming the field and the record's offset."""
     dt = np.dtype(dtype)
@@ -120,7 +120,7 @@ def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count:
     return out
 
 
-def cstr(data: bytes, chunk: Chunk, offset: int, what: str, path: Any = None) -> tuple[str, int]:
+def cstr(data: bytes, chunk: Chunk, offset: int, what: str, path: SourcePath = None) -> tuple[str, int]:
     """A NUL-terminated Latin-1 string inside ``chunk``; returns it and the offset past the NUL."""
     stop = data.find(b"\0", offset, chunk.end)
     if stop < 0:
@@ -128,7 +128,7 @@ def cstr(data: bytes, chunk: Chunk, offset: int, what: str, path: Any = None) ->
     return data[offset:stop].decode("latin-1"), stop + 1
 
 
-def colour(data: bytes, parent: Chunk, path: Any = None) -> np.ndarray | None:
+def colour(data: bytes, parent: Chunk, path: SourcePath = None) -> np.ndarray | None:
     """The RGB colour (3,) float64 in [0, 1] held by a colour chunk's sub-chunks; linear forms win (lib3ds)."""
     found: dict[int, np.ndarray] = {}
     for ch in children(data, parent.body, parent.end, path):
@@ -142,7 +142,7 @@ def colour(data: bytes, parent: Chunk, path: Any = None) -> np.ndarray | None:
     return None
 
 
-def percentage(data: bytes, parent: Chunk, path: Any = None) -> float | None:
+def percentage(data: bytes, parent: Chunk, path: SourcePath = None) -> float | None:
     """A percentage sub-chunk as a fraction: INT_PERCENTAGE / 100, FLOAT_PERCENTAGE as stored (lib3ds)."""
     for ch in children(data, parent.body, parent.end, path):
         if ch.id == INT_PERCENTAGE:

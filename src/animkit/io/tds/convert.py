@@ -27,7 +27,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.tds.editor import EditorData
 from animkit.io.tds.keyframer import REPEAT, SMOOTH, Keyframer, KfNode, Track
 from animkit.io.tds.meshes import convert_material, object_meshes, with_normals
@@ -65,7 +65,7 @@ def aim_rotation(position: np.ndarray, target: np.ndarray, roll_deg: np.ndarray)
     return r @ rz
 
 
-def resolve_parents(nodes: list[KfNode], warnings: list[str], path: Any) -> list[int]:
+def resolve_parents(nodes: list[KfNode], warnings: list[str], path: SourcePath) -> list[int]:
     """Parent position (index into ``nodes``) of each node, -1 for top level; cycles raise FormatError."""
     by_id: dict[int, int] = {}
     for i, n in enumerate(nodes):
@@ -117,7 +117,7 @@ def rotation_sampler(track: Track, fps: float) -> tuple[Sampler, np.ndarray]:
 class Builder:
     """Collects nodes, meshes and channels while the keyframer nodes are converted."""
 
-    def __init__(self, editor: EditorData, fps: float, folder: Path | None, path: Any) -> None:
+    def __init__(self, editor: EditorData, fps: float, folder: Path | None, path: SourcePath) -> None:
         self.editor, self.fps, self.path = editor, fps, path
         self.warnings: list[str] = []
         self.scene = Scene(source_format="3ds")
@@ -390,7 +390,7 @@ def bake_aims(scene: Scene, anim: Animation, aimed: dict[int, tuple[Node, Node |
             node.extras["aim_baked_per_frame"] = True
 
 
-def check_finite(scene: Scene, path: Any) -> None:
+def check_finite(scene: Scene, path: SourcePath) -> None:
     """Non-finite or degenerate numbers from the file are a FormatError, not a later ValidationError."""
     from animkit.scene.validate import validate
 
@@ -401,7 +401,7 @@ def check_finite(scene: Scene, path: Any) -> None:
 
 
 def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS, folder: Path | None = None,
-             path: Any = None) -> Scene:
+             path: SourcePath = None) -> Scene:
     """The Scene for one .3ds file (see the module docstring for the rules)."""
     from animkit.errors import ValidationError
     from animkit.scene.normalize import sort_nodes

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.tds import chunks as c
 
 VERTEX = np.dtype([("xyz", "<f4", (3,))])
@@ -96,12 +96,12 @@ class EditorData:
     ambient: np.ndarray | None = None
 
 
-def _counted(data: bytes, ch: c.Chunk, dtype: np.dtype, what: str, path: Any) -> np.ndarray:
+def _counted(data: bytes, ch: c.Chunk, dtype: np.dtype, what: str, path: SourcePath) -> np.ndarray:
     (n,) = c.unpack("H", data, ch, ch.body, f"{what} count", path)
     return c.array(data, ch, ch.body + 2, dtype, n, what, path)
 
 
-def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: Any) -> None:
+def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: SourcePath) -> None:
     """0x4120: the face list, then its material-group and smoothing sub-chunks."""
     faces = _counted(data, ch, FACE, "face list", path)
     obj.faces = faces["abc"].copy()
@@ -119,7 +119,7 @@ def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: Any) -> None:
             obj.smoothing = c.array(data, sub, sub.body, "<u4", nf, "smoothing groups", path).copy()
 
 
-def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: Any) -> TriObject:
+def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> TriObject:
     """0x4100 and its sub-chunks; face indices are checked against the vertex count."""
     obj = TriObject(name, np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint16), np.zeros(0, np.uint16))
     face_chunk = None
@@ -147,7 +147,7 @@ def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: Any) -> TriObject
     return obj
 
 
-def read_camera(data: bytes, ch: c.Chunk, name: str, path: Any) -> CameraObject:
+def read_camera(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> CameraObject:
     v = c.unpack("8f", data, ch, ch.body, "camera", path)
     cam = CameraObject(name, np.array(v[0:3], np.float64), np.array(v[3:6], np.float64), float(v[6]), float(v[7]))
     for sub in c.children(data, ch.body + 32, ch.end, path):
@@ -157,7 +157,7 @@ def read_camera(data: bytes, ch: c.Chunk, name: str, path: Any) -> CameraObject:
     return cam
 
 
-def read_light(data: bytes, ch: c.Chunk, name: str, path: Any) -> LightObject:
+def read_light(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> LightObject:
     pos = np.array(c.unpack("3f", data, ch, ch.body, "light position", path), np.float64)
     light = LightObject(name, pos)
     for sub in c.children(data, ch.body + 12, ch.end, path):
@@ -171,7 +171,7 @@ def read_light(data: bytes, ch: c.Chunk, name: str, path: Any) -> LightObject:
     return light
 
 
-def read_map(data: bytes, ch: c.Chunk, path: Any) -> dict[str, Any]:
+def read_map(data: bytes, ch: c.Chunk, path: SourcePath) -> dict[str, Any]:
     """A texture map chunk: file name, amount and UV transform parameters."""
     out: dict[str, Any] = {}
     amount = c.percentage(data, ch, path)
@@ -189,7 +189,7 @@ def read_map(data: bytes, ch: c.Chunk, path: Any) -> dict[str, Any]:
     return out
 
 
-def read_material(data: bytes, ch: c.Chunk, path: Any) -> MaterialEntry:
+def read_material(data: bytes, ch: c.Chunk, path: SourcePath) -> MaterialEntry:
     mat = MaterialEntry()
     colours = {c.MAT_AMBIENT: "ambient", c.MAT_DIFFUSE: "diffuse", c.MAT_SPECULAR: "specular"}
     fractions = {c.MAT_SHININESS: "shininess", c.MAT_SHIN2PCT: "shin_strength", c.MAT_TRANSPARENCY: "transparency",
@@ -208,7 +208,7 @@ def read_material(data: bytes, ch: c.Chunk, path: Any) -> MaterialEntry:
     return mat
 
 
-def read_named_object(data: bytes, ch: c.Chunk, out: EditorData, path: Any) -> None:
+def read_named_object(data: bytes, ch: c.Chunk, out: EditorData, path: SourcePath) -> None:
     name, off = c.cstr(data, ch, ch.body, "object name", path)
     for sub in c.children(data, off, ch.end, path):
         if sub.id == c.N_TRI_OBJECT:
@@ -219,7 +219,7 @@ def read_named_object(data: bytes, ch: c.Chunk, out: EditorData, path: Any) -> N
             out.lights.append(read_light(data, sub, name, path))
 
 
-def read_editor(data: bytes, ch: c.Chunk, path: Any) -> EditorData:
+def read_editor(data: bytes, ch: c.Chunk, path: SourcePath) -> EditorData:
     """MDATA (0x3D3D) -> EditorData."""
     out = EditorData()
     for sub in c.children(data, ch.body, ch.end, path):

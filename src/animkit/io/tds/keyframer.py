@@ -14,7 +14,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.tds import chunks as c
 
 TRACK_NAMES = {
@@ -86,7 +86,7 @@ def _key_dtype(spline_flags: int, width: int) -> np.dtype:
     return np.dtype(fields)
 
 
-def _uniform_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: Any) -> np.ndarray | None:
+def _uniform_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: SourcePath) -> np.ndarray | None:
     """All n keys as one structured array if they share the first key's spline flags, else None."""
     (flags0,) = c.unpack("H", data, ch, start + 4, "key spline flags", path)
     dt = _key_dtype(flags0, width)
@@ -98,7 +98,7 @@ def _uniform_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path
     return c.array(data, ch, start, dt, n, "keys", path)  # the same records, their floats checked
 
 
-def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: Any):
+def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: SourcePath):
     """Keys with differing spline flags: walk the offsets (one small step per key), then gather."""
     frames = np.empty(n, np.int64)
     tcb = np.zeros((n, 5))
@@ -115,7 +115,7 @@ def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: A
     return frames, tcb, values
 
 
-def _morph_keys(data: bytes, ch: c.Chunk, start: int, n: int, path: Any):
+def _morph_keys(data: bytes, ch: c.Chunk, start: int, n: int, path: SourcePath):
     frames = np.empty(n, np.int64)
     tcb = np.zeros((n, 5))
     names = []
@@ -131,7 +131,7 @@ def _morph_keys(data: bytes, ch: c.Chunk, start: int, n: int, path: Any):
     return frames, tcb, names
 
 
-def read_track(data: bytes, ch: c.Chunk, kind: str, path: Any) -> Track:
+def read_track(data: bytes, ch: c.Chunk, kind: str, path: SourcePath) -> Track:
     """A track chunk: header, then keys; the key count is checked against the chunk first."""
     flags, _, _, n = c.unpack("HIII", data, ch, ch.body, "track header", path)
     start = ch.body + TRACK_HEAD
@@ -173,7 +173,7 @@ def _sorted_track(track: Track) -> Track:
     return Track(track.flags, f[keep], track.tcb[keep], track.values[keep], names)
 
 
-def read_node(data: bytes, ch: c.Chunk, kind: str, node_id: int, path: Any) -> KfNode:
+def read_node(data: bytes, ch: c.Chunk, kind: str, node_id: int, path: SourcePath) -> KfNode:
     """One node chunk (0xB001..0xB007)."""
     node = KfNode(kind, node_id, offset=ch.start)
     for sub in c.children(data, ch.body, ch.end, path):
@@ -197,7 +197,7 @@ def read_node(data: bytes, ch: c.Chunk, kind: str, node_id: int, path: Any) -> K
     return node
 
 
-def read_keyframer(data: bytes, ch: c.Chunk, path: Any) -> Keyframer:
+def read_keyframer(data: bytes, ch: c.Chunk, path: SourcePath) -> Keyframer:
     """KFDATA -> Keyframer.  Node ids: a running counter over node chunks, overridden by NODE_ID (lib3ds)."""
     kf = Keyframer()
     counter = 0

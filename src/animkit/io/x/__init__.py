@@ -35,7 +35,7 @@ import os
 from pathlib import Path
 from typing import Any
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.registry import Format, gc_paused
 from animkit.io.x import mszip
 from animkit.io.x.bintokens import tokenize_binary
@@ -56,7 +56,7 @@ def sniff(head: bytes) -> bool:
     return len(head) >= 12 and head[:4] == b"xof " and head[8:12] in ENCODINGS
 
 
-def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
+def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     """version (``"03.03"``), encoding, float_bits, compressed, binary from the header."""
     if not data:
         raise FormatError("the file is empty", path, offset=0)
@@ -77,7 +77,7 @@ def parse_header(data: bytes, path: Any = None) -> dict[str, Any]:
             "binary": kind in (b"bin ", b"bzip")}
 
 
-def read_x(data: bytes, path: Any = None, max_inflated_bytes: int | None = None) -> XFile:
+def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> XFile:
     """Parse .x bytes into the file's own structures (no coordinate conversion).
 
     ``max_inflated_bytes``: cap on the decompressed size of a compressed file

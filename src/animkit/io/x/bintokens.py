@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import SourcePath
 from animkit.io.x.tokens import CLOSE, GUID, MAX_NAME_BYTES, NUMS, OPEN, PUNCT, STRING, TEMPLATE, WORD, TokenStream, error
 
 _BIN_PUNCT = {12, 13, 14, 15, 16, 17, 18, 19, 20}
@@ -101,7 +102,7 @@ def _bin_text(data: bytes, p: int, ts: TokenStream, what: str) -> tuple[str, int
     if p + count > len(data):
         raise error(ts, p - 4, f"{what} of {count} bytes runs past the end of the file")
     return _decode(data[p:p + count]), p + count
-def tokenize_binary(data: bytes, float_size: int, path: Any = None, compressed: bool = False) -> TokenStream:
+def tokenize_binary(data: bytes, float_size: int, path: SourcePath = None, compressed: bool = False) -> TokenStream:
     """Tokens of a binary .x body: 2-byte tokens, records as Microsoft's binary encoding gives them."""
     ts = TokenStream(data, True, compressed=compressed, path=path, float_bits=float_size)
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append

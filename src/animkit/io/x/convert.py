@@ -38,7 +38,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError, LossyConversionWarning
+from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
 from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XMaterial, XMesh
@@ -67,11 +67,11 @@ def to_rh_quat(wxyz: np.ndarray) -> np.ndarray:
     return quat_normalize(q / np.where(big > 0, big, 1.0))  # pre-scaled: no overflow in the norm
 
 
-def _warn(path: Any, what: str) -> None:
+def _warn(path: SourcePath, what: str) -> None:
     warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
 
 
-def frame_nodes(frames: list, path: Any) -> list[Node]:
+def frame_nodes(frames: list, path: SourcePath) -> list[Node]:
     """Nodes of all frames: T @ R @ S of the right-handed frame matrices, decomposed in one batch."""
     matrices = np.array([np.eye(4) if f.matrix is None else f.matrix for f in frames]).reshape(-1, 4, 4)
     m = to_rh_matrix(matrices)
@@ -104,7 +104,7 @@ def convert_material(xm: XMaterial, folder: Path | None) -> Material:
 class _Materials:
     """Scene materials in first-use order; references resolved by name to top-level materials."""
 
-    def __init__(self, xf: XFile, folder: Path | None, path: Any) -> None:
+    def __init__(self, xf: XFile, folder: Path | None, path: SourcePath) -> None:
         self.folder, self.path = folder, path
         self.materials: list[Material] = []
         self.by_name: dict[str, int] = {}
@@ -163,7 +163,7 @@ def unique_corners(vertex: np.ndarray, normal: np.ndarray | None, nv: int, nn: i
     return (verts if normal is None else verts * nn + paired[verts]), inverse
 
 
-def build_parts(xm: XMesh, path: Any) -> list[tuple[Mesh, int, np.ndarray]]:
+def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray]]:
     """One Mesh per material used: (mesh, material slot of the XMesh, (V,) source vertex per vertex)."""
     if np.any(xm.face_sizes < 3):
         _warn(path, f"mesh {xm.name!r}: {int(np.sum(xm.face_sizes < 3))} faces with fewer than 3 corners dropped")
@@ -205,7 +205,7 @@ def _weight_triples(xm: XMesh, bone_slot: np.ndarray) -> tuple[np.ndarray, np.nd
     return v[pick], j[pick], w[pick]
 
 
-def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: Any) -> tuple[np.ndarray, np.ndarray, bool]:
+def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePath) -> tuple[np.ndarray, np.ndarray, bool]:
     """Per-vertex (V, K) joints and weights from per-bone SkinWeights.
 
     bone_slot : (B,) skin joint of each bone.  Weights <= 0 are dropped; a
@@ -247,7 +247,7 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: Any) -> 
 class _Builder:
     """Scene under construction: nodes by frame index, extra nodes appended after the frames."""
 
-    def __init__(self, xf: XFile, folder: Path | None, path: Any) -> None:
+    def __init__(self, xf: XFile, folder: Path | None, path: SourcePath) -> None:
         self.xf, self.path = xf, path
         self.scene = Scene(source_format="x")
         self.scene.nodes = frame_nodes(xf.frames, path)
@@ -389,7 +389,7 @@ def set_rate(xs: XAnimationSet, ticks_per_second: float | None) -> float | None:
     return float(xs.ticks_per_second or ticks_per_second or 0) or None
 
 
-def warn_default_rate(anim: Animation, path: Any) -> None:
+def warn_default_rate(anim: Animation, path: SourcePath) -> None:
     """The warning for a set timed at ``DEFAULT_TICKS_PER_SECOND``; a clip that lasts under
     ``FRAMES_HINT_SECONDS`` at that rate was almost surely keyed in frames, and it says so."""
     what = (f"animation set {anim.name!r}: no AnimTicksPerSecond; using {DEFAULT_TICKS_PER_SECOND:g} ticks per "
@@ -430,7 +430,7 @@ def _samplers(tracks: list[list[Any]], rate: float) -> list[Sampler]:
     return [Sampler(t, v, "LINEAR") for t, v in zip(seconds, values, strict=True)]
 
 
-def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: Any) -> Animation:
+def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
     """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations)."""
     anim = Animation(xs.name, extras={"ticks_per_second": rate})
     tracks: list[list[Any]] = []  # [node, path, ticks, values]
@@ -492,7 +492,7 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     return scene
 
 
-def check_finite(scene: Scene, path: Any) -> None:
+def check_finite(scene: Scene, path: SourcePath) -> None:
     """FormatError unless every transform, vertex, weight and key is a finite number.
 
     The other Scene invariants hold by construction (the tests run ``validate``

@@ -26,9 +26,8 @@ from __future__ import annotations
 
 import struct
 import zlib
-from typing import Any
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 
 BLOCK_MAX = 32768
 WINDOW = 32768
@@ -43,7 +42,7 @@ def inflation_cap(file_size: int) -> int:
     return min(MAX_RATIO * file_size, MAX_INFLATED)
 
 
-def _block(data: bytes, p: int, history: memoryview, path: Any) -> tuple[bytes, int]:
+def _block(data: bytes, p: int, history: memoryview, path: SourcePath) -> tuple[bytes, int]:
     """Inflate the block at ``p``; returns its bytes and the offset of the next block."""
     if p + 6 > len(data):
         raise FormatError("the file ends inside an MSZIP block header", path, offset=p)
@@ -67,7 +66,7 @@ def _block(data: bytes, p: int, history: memoryview, path: Any) -> tuple[bytes, 
     return out, end
 
 
-def decompress(data: bytes, path: Any = None, max_inflated: int | None = None) -> bytearray:
+def decompress(data: bytes, path: SourcePath = None, max_inflated: int | None = None) -> bytearray:
     """The body (bytes after the 16-byte header) of a ``tzip`` / ``bzip`` file, in one buffer.
 
     ``max_inflated``: the largest decompressed size (header included) accepted,

@@ -31,7 +31,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.x import decimals
 
 try:  # the compiled tokenizer, built with the package when a C compiler is there
@@ -96,7 +96,7 @@ class TokenStream:
     values: list[Any] = field(default_factory=list)
     offsets: list[int] = field(default_factory=list)
     compressed: bool = False
-    path: Any = None
+    path: SourcePath = None
     float_bits: int = 32
     every: np.ndarray | None = None
     ranges: dict[int, tuple[int, int]] = field(default_factory=dict)
@@ -154,7 +154,7 @@ def content_end(data: bytes | bytearray) -> int:
     return 0
 
 
-def tokenize_text(data: bytes | bytearray, path: Any = None, compressed: bool = False,
+def tokenize_text(data: bytes | bytearray, path: SourcePath = None, compressed: bool = False,
                   compiled: bool | None = None) -> TokenStream:
     """Tokens of a text .x body (the bytes after the 16-byte header; a bytearray is changed in place).
 
