@@ -333,3 +333,29 @@ def test_plain_accessor_reads_equal_read_accessor(tmp_path: Path) -> None:
                    {"byteOffset": -4}, {"count": 10**9}):
         assert accessors.read_plain(([{**first, **change}], tables[1]), buffers, 0) is None
     assert accessors.read_plain(tables, buffers, True) is None and accessors.read_plain(None, buffers, 0) is None
+
+
+@pytest.mark.extra("render")
+def test_gltfs_in_one_folder_share_an_identical_texture_and_never_overwrite_another(tmp_path: Path) -> None:
+    from PIL import Image
+
+    def textured(colour: tuple[int, int, int], folder: Path) -> animkit.Scene:
+        folder.mkdir(exist_ok=True)
+        Image.new("RGB", (4, 2), colour).save(folder / "skin.png")
+        scene = skinned_strip(2)
+        scene.materials = [animkit.Material("m", textures={"diffuse": "skin.png"},
+                                            texture_paths={"diffuse": str(folder / "skin.png")})]
+        scene.meshes[0].material = 0
+        return scene
+
+    out = tmp_path / "out"
+    out.mkdir()
+    write_gltf(textured((200, 10, 10), tmp_path / "a"), out / "a.gltf")
+    first = (out / "skin.png").read_bytes()
+    write_gltf(textured((200, 10, 10), tmp_path / "b"), out / "b.gltf", overwrite=False)  # the same image: shared
+    assert (out / "skin.png").read_bytes() == first and read_gltf(out / "b.gltf").materials
+    write_gltf(textured((10, 200, 10), tmp_path / "c"), out / "c.gltf", overwrite=False)  # another image: a new name
+    assert (out / "skin.png").read_bytes() == first
+    assert json.loads((out / "c.gltf").read_text())["images"][0]["uri"] == "skin_1.png"
+    with Image.open(out / "skin_1.png") as img:
+        assert img.convert("RGB").getpixel((0, 0)) == (10, 200, 10)

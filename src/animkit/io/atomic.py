@@ -38,6 +38,7 @@ def _file_mode() -> int:
 
 FILE_MODE = _file_mode()
 
+
 class Outputs:
     """Files written together: reserved, written to temporaries, then renamed into place."""
 

@@ -92,11 +92,21 @@ class Images:
         if self.binary:
             image = pygltflib.Image(bufferView=self.builder.add_bytes(data), mimeType=mime, name=stem)
         else:
+            copy = source is not None and source.suffix.lower() == ext  # the file as it is, else the converted bytes
+            wanted = source.read_bytes() if copy and source is not None else data
             name = self._file_name(stem, ext)
             target = self.out.parent / name
-            if source is None or source.resolve() != target.resolve():  # else: the texture is already there
+            while (not self.outputs.overwrite and target.exists() and not _holds(target, wanted)
+                   and (source is None or source.resolve() != target.resolve())):
+                name = self._file_name(stem, ext)  # another image holds the name (another model's): the next free one
+                target = self.out.parent / name
+            if source is not None and source.resolve() == target.resolve():
+                pass  # the texture is already there
+            elif _holds(target, wanted):
+                pass  # another model in this folder wrote the same image under this name: shared, not overwritten
+            else:
                 tmp = self.outputs.reserve(target)
-                if source is not None and source.suffix.lower() == ext:
+                if copy and source is not None:
                     shutil.copyfile(source, tmp)
                 else:
                     tmp.write_bytes(data)
@@ -105,6 +115,14 @@ class Images:
         self.gltf.textures.append(pygltflib.Texture(source=len(self.gltf.images) - 1))
         self.by_source[key] = len(self.gltf.textures) - 1
         return self.by_source[key]
+
+
+def _holds(path: Path, data: bytes) -> bool:
+    """Whether ``path`` is a file with exactly the bytes ``data``."""
+    try:
+        return path.stat().st_size == len(data) and path.read_bytes() == data
+    except OSError:
+        return False
 
 
 def locate(path: str, source: Path | None) -> Path:
