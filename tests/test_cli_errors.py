@@ -38,7 +38,7 @@ COMMANDS = [
     ("convert", "animkit.io.gltf.writer.write_gltf", ["{m}", "{t}/m.glb", "--json"], "{m}"),
     ("render", "animkit.render.video.check_output", ["{m}", "-o", "{t}/m.png", "--json", "--yaw", "30",
                                                      "--background", "transparent"], "{m}"),
-    ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1", "--yaw", "30", "--background", "white"], "{m}"),
+    ("view", "animkit.render.viewer.Viewer", ["{m}", "--frames", "1", "--yaw", "30", "--background", "#ffffff"], "{m}"),
     ("formats", "animkit.io.registry.describe_formats", [], "no model"),
     ("retarget", "animkit.ops.retarget.retarget", ["{m}", "--demo", "{t}/r.glb"], "{m}"),
     ("reduce", "animkit.ops.frames.compress_scene", ["{m}", "{t}/r.glb"], "{m}"),

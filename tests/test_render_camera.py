@@ -158,6 +158,7 @@ def test_loops_repeat_the_frames(gl: None, tmp_path: Path) -> None:
     (["--distance", "-1"], "--distance must be positive"),
     (["--background", "nocolour"], "'nocolour' is not a colour"),
 ])
+@pytest.mark.extra("render")  # colour names come from Pillow
 def test_camera_mistakes_are_one_line_errors(tmp_path: Path, capsys: pytest.CaptureFixture[str], argv: list[str],
                                              match: str) -> None:
     out = tmp_path / "x.png"
@@ -220,3 +221,15 @@ def test_framed_camera_distance_is_from_the_box_centre() -> None:
     assert cam.fov_y == 50.0
     with pytest.raises(ValueError, match="distance must be positive"):
         framed_camera(lo, hi, distance=0.0)
+
+
+def test_hex_colours_need_no_pillow(monkeypatch: pytest.MonkeyPatch) -> None:
+    import argparse
+    import sys
+
+    from animkit.cli.render import opaque_colour
+
+    monkeypatch.setitem(sys.modules, "PIL", None)  # as without the render extra: names refused, #hex parsed
+    assert opaque_colour("#ff8000") == (1.0, 128 / 255, 0.0) and opaque_colour(" #f80 ") == (1.0, 136 / 255, 0.0)
+    with pytest.raises(argparse.ArgumentTypeError, match="colour names need Pillow"):
+        opaque_colour("white")

@@ -111,11 +111,21 @@ def colour(text: str) -> tuple[float, float, float] | str:
 
 
 def opaque_colour(text: str) -> tuple[float, float, float]:
-    """An argparse type: a colour name (white, navy ...) or #rrggbb / #rgb, as RGB in 0..1."""
-    from PIL import ImageColor
+    """An argparse type: a colour name (white, navy ...: Pillow's table) or #rrggbb / #rgb, as RGB in 0..1."""
+    import re
 
+    spec = text.strip()
+    if re.fullmatch(r"#([0-9a-fA-F]{3}|[0-9a-fA-F]{6})", spec):  # no Pillow needed
+        digits = spec[1:] if len(spec) == 7 else "".join(2 * c for c in spec[1:])
+        red, green, blue = (int(digits[k:k + 2], 16) / 255.0 for k in (0, 2, 4))
+        return (red, green, blue)
     try:
-        rgb = ImageColor.getrgb(text.strip())
+        from PIL import ImageColor
+    except ImportError:
+        raise argparse.ArgumentTypeError(f"{text!r}: colour names need Pillow (pip install 'animkit[render]'); "
+                                         "give #rrggbb") from None
+    try:
+        rgb = ImageColor.getrgb(spec)
     except ValueError:
         raise argparse.ArgumentTypeError(f"{text!r} is not a colour (a name such as white, or #rrggbb)") from None
     return (rgb[0] / 255.0, rgb[1] / 255.0, rgb[2] / 255.0)
