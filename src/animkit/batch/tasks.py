@@ -87,13 +87,14 @@ def describe_failure(exc: BaseException, item: Item, scratch: list[str]) -> tupl
     return " ".join(message.split()) or type(exc).__name__, type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
 
 
-def _load(path: Path, options: dict[str, Any]):
-    """``animkit.load`` with the loader options this file's format takes (the others are for other formats)."""
+def _load(path: Path, options: dict[str, Any], item: Item):
+    """``animkit.load`` in the format discovery found, with the loader options it takes (the others are for
+    other formats): the file is not sniffed again."""
     import animkit
-    from animkit.io.registry import detect
+    from animkit.io.registry import formats
 
-    fmt = detect(path)
-    return animkit.load(path, **{k: v for k, v in options.items() if k in fmt.options})
+    fmt = formats()[item.format]
+    return animkit.load(path, format=fmt.name, **{k: v for k, v in options.items() if k in fmt.options})
 
 
 def _convert(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
@@ -103,10 +104,10 @@ def _convert(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
     out = Path(job["out"]) / job["outputs"][0]
     load_options = opts.get("load", {})
     if opts["to"] in ("glb", "gltf"):
-        done = convert_to_gltf(path, out, load=lambda p: _load(p, load_options), max_influences=opts.get("max_influences"),
+        done = convert_to_gltf(path, out, load=lambda p: _load(p, load_options, item), max_influences=opts.get("max_influences"),
                                force=force)
         return {"bytes_out": done.report.bytes, "warnings": done.lost}
-    baked = convert_to_quake(path, out, load=lambda p: _load(p, load_options), fps=opts.get("fps"),
+    baked = convert_to_quake(path, out, load=lambda p: _load(p, load_options, item), fps=opts.get("fps"),
                              animations=opts.get("animations"), scale=opts.get("scale", 1.0), force=force)
     return {"bytes_out": out.stat().st_size, "frames": baked.bake.num_frames, "warnings": baked.lost}
 
@@ -115,7 +116,7 @@ def _sample(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
     from animkit.sample import pose_arrays, write_npz
 
     opts = job["options"]
-    scene = _load(path, opts.get("load", {}))
+    scene = _load(path, opts.get("load", {}), item)
     wanted = opts.get("animation")
     if isinstance(wanted, int) and not 0 <= wanted < len(scene.animations):
         raise KeyError(f"--animation {wanted}: the scene has {len(scene.animations)} animations")
@@ -130,7 +131,7 @@ def _sample(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
 def _info(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
     from animkit.info import describe, json_text
 
-    info = describe(_load(path, job["options"].get("load", {})))
+    info = describe(_load(path, job["options"].get("load", {}), item))
     summary = {"format": info["format"], "nodes": info["num_nodes"], "meshes": len(info["meshes"]),
                "vertices": sum(m["num_vertices"] for m in info["meshes"]),
                "triangles": sum(m["num_triangles"] for m in info["meshes"]),

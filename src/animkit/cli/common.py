@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any, NoReturn
 from animkit.errors import AnimkitError
 
 if TYPE_CHECKING:
+    from animkit.io.registry import Format
     from animkit.scene.model import Animation, Scene
 
 COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
@@ -72,15 +73,15 @@ def open_scene(args: argparse.Namespace, **options: Any):
 def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Scene:
     """``animkit.load(path)`` with the command's loader options; one the file's format does not take is a UsageError."""
     import animkit
-    from animkit.io.registry import detect, formats
+    from animkit.io.registry import formats
 
     rate = getattr(args, "ticks_per_second", None)
     if rate is not None:
         if not rate > 0:
             raise UsageError(f"--ticks-per-second must be positive, got {rate:g}")
         options["ticks_per_second"] = rate
-    options.update(player_options(path, args))
-    fmt = detect(path) if options and Path(path).exists() else None
+    fmt = _known_format(path) if options or _player_flags(args) else None  # only what is to be checked
+    options.update(player_options(path, args, fmt))
     for name in options:
         if fmt is not None and name not in fmt.options:
             takers = ", ".join(f"{f.extensions[0]} files" if f.extensions else f"{f.name} folders"
@@ -90,26 +91,31 @@ def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Sc
     return animkit.load(path, **options)
 
 
+def _known_format(path: str | Path) -> Format | None:
+    """The format of ``path`` (sniffed once for all the option checks), None when it is missing or unknown
+    (``animkit.load`` then says so)."""
+    from animkit.io.registry import detect
+
+    try:
+        return detect(path) if Path(path).exists() else None
+    except AnimkitError:  # no format reads it
+        return None
+
+
 def _player_flags(args: argparse.Namespace) -> str:
     """'--skin', '--weapon', '--skin and --weapon' or '' for the player options given."""
     return " and ".join(f"--{n}" for n in ("skin", "weapon") if getattr(args, n, None) is not None)
 
 
-def player_options(path: str | Path, args: argparse.Namespace) -> dict[str, Any]:
-    """``skin`` / ``weapon`` loader options from --skin / --weapon, checked: a player folder, a weapon file,
-    a skin the folder has (the error lists those it has)."""
+def player_options(path: str | Path, args: argparse.Namespace, fmt: Format | None) -> dict[str, Any]:
+    """``skin`` / ``weapon`` loader options from --skin / --weapon, checked: a player folder (``fmt``, the
+    format of ``path``), a weapon file, a skin the folder has (the error lists those it has)."""
     import re
-
-    from animkit.io.registry import detect
 
     given = _player_flags(args)
     if not given:
         return {}
     folder = Path(path)
-    try:
-        fmt = detect(folder) if folder.exists() else None
-    except AnimkitError:  # a folder no format loads
-        fmt = None
     if not folder.is_dir() or fmt is None or "skin" not in fmt.options:
         what = "a folder without lower/upper/head.md3" if folder.is_dir() else (
             f"an {fmt.extensions[0]} file" if fmt is not None else "not a model file")
