@@ -302,3 +302,24 @@ def test_3ds_non_finite_numbers_name_the_field_and_offset(tmp_path, where):
     assert info.value.offset is not None
     record = struct.unpack_from("<8f" if where == "camera" else "<iH3f", path.read_bytes(), info.value.offset)
     assert not np.isfinite(record).all()  # the offset is the record's (the camera's / the key's)
+
+
+# -- FBX: a skinned geometry with no polygons (harness fbx-ascii: ValueError "cannot reshape array of size 0") ---
+
+
+@pytest.mark.parametrize("form", ["ascii", "binary"])
+def test_fbx_skinned_mesh_without_polygons_loads_empty(tmp_path, form):
+    """The part's (0, K) influences went through reshape(0, -1), which cannot infer K from no rows."""
+    import fbx_writer as fw
+
+    geometry = fw.obj("Geometry", 20, "Empty", "Mesh", fw.arr("Vertices", np.zeros(9)),
+                      fw.arr("PolygonVertexIndex", [], "i4"))
+    cluster = fw.obj("Deformer", 41, "", "Cluster", fw.arr("Indexes", [0, 1, 2], "i4"), fw.arr("Weights", [1.0] * 3),
+                     fw.arr("TransformLink", np.eye(4).reshape(-1)))
+    nodes = fw.scene([fw.obj("Model", 10, "Box", "Mesh", fw.props70()), fw.obj("Model", 11, "Bone", "LimbNode", fw.props70()),
+                      geometry, fw.obj("Deformer", 40, "", "Skin"), cluster],
+                     [(10, 0), (11, 0), (20, 10), (40, 20), (41, 40), (11, 41)])
+    path = tmp_path / "empty.fbx"
+    path.write_bytes(fw.ascii(nodes) if form == "ascii" else fw.binary(nodes))
+    scene = _valid(load_direct(path, "fbx"))
+    assert [(m.num_vertices, m.joints.shape, m.weights.shape) for m in scene.meshes] in ([], [(0, (0, 1), (0, 1))])

@@ -40,6 +40,14 @@ def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
     return arr
 
 
+def _rows(a: np.ndarray) -> np.ndarray:
+    """(n, ...) as (n, k): a 2-D view of per-vertex rows, (0, k) for no vertices (reshape's -1 cannot infer it)."""
+    if a.ndim == 2:
+        return a
+    n = a.shape[0] if a.ndim else 0
+    return a.reshape(n, a.size // n if n else int(np.prod(a.shape[1:], dtype=np.int64)))
+
+
 def _targets(a: Any, num_vertices: int) -> np.ndarray:
     """(M, V, 3) float32 morph targets; a flat (M, V*3) array is accepted too."""
     arr = _f32(a)
@@ -174,8 +182,8 @@ class Mesh:
         j, w = np.asarray(joints), np.asarray(weights)
         if j.size and (int(j.min()) < 0 or int(j.max()) > np.iinfo(np.uint16).max):
             raise ValueError(f"joint indices {int(j.min())}..{int(j.max())} do not fit uint16 (a skin of 65,536 joints at most)")
-        self.joints = np.ascontiguousarray(j.reshape(j.shape[0], -1), dtype=np.uint16)
-        self.weights = _f32(w.reshape(w.shape[0], -1))
+        self.joints = np.ascontiguousarray(_rows(j), dtype=np.uint16)
+        self.weights = _f32(_rows(w))
 
     def nbytes(self) -> int:
         """Bytes of all vertex and index arrays held by this mesh."""
