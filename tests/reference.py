@@ -230,6 +230,71 @@ def linear_blend(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray,
     return np.array(out_p), (np.array(out_n) if normals is not None else None)
 
 
+def _matrix_quat(m: list[list[float]]) -> list[float]:
+    """Unit xyzw quaternion of a 3 x 3 rotation (Shepperd: from the largest of w, x, y, z)."""
+    tr = m[0][0] + m[1][1] + m[2][2]
+    cands = [tr, m[0][0], m[1][1], m[2][2]]
+    big = cands.index(max(cands))
+    if big == 0:
+        w = math.sqrt(1.0 + tr) / 2
+        q = [(m[2][1] - m[1][2]) / (4 * w), (m[0][2] - m[2][0]) / (4 * w), (m[1][0] - m[0][1]) / (4 * w), w]
+    else:
+        i = big - 1
+        j, k = (i + 1) % 3, (i + 2) % 3
+        a = math.sqrt(1.0 + m[i][i] - m[j][j] - m[k][k]) / 2
+        q = [0.0, 0.0, 0.0, (m[k][j] - m[j][k]) / (4 * a)]
+        q[i], q[j], q[k] = a, (m[j][i] + m[i][j]) / (4 * a), (m[k][i] + m[i][k]) / (4 * a)
+    n = math.sqrt(sum(c * c for c in q))
+    return [c / n for c in q]
+
+
+def _qmul(a: list[float], b: list[float]) -> list[float]:
+    """Hamilton product of xyzw quaternions."""
+    ax, ay, az, aw = a
+    bx, by, bz, bw = b
+    return [aw * bx + ax * bw + ay * bz - az * by, aw * by - ax * bz + ay * bw + az * bx,
+            aw * bz + ax * by - ay * bx + az * bw, aw * bw - ax * bx - ay * by - az * bz]
+
+
+def dual_quaternion(positions: np.ndarray, joints: np.ndarray, weights: np.ndarray, palette_: np.ndarray,
+                    normals: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray | None]:
+    """Kavan et al. 2007 per vertex, with a uniform scale per joint (the cube root of the determinant,
+    blended linearly and applied first): each joint's rotation r and dual 0.5 * (t, 0) r, blended with the
+    weights (negated where r . r_first < 0), divided by |r|, applied as p' = r (s p) r* + 2 d r*;
+    normals rotated by r and made unit length."""
+    pal = [[[float(x) for x in row] for row in m] for m in np.asarray(palette_, dtype=np.float64)]
+    dqs, scales = [], []
+    for m in pal:
+        a = [row[:3] for row in m[:3]]
+        det = a[0][0] * (a[1][1] * a[2][2] - a[1][2] * a[2][1]) - a[0][1] * (a[1][0] * a[2][2] - a[1][2] * a[2][0]) \
+            + a[0][2] * (a[1][0] * a[2][1] - a[1][1] * a[2][0])
+        s = math.copysign(abs(det) ** (1 / 3), det)
+        r = _matrix_quat([[c / s for c in row] for row in a])
+        dqs.append((r, [0.5 * c for c in _qmul([m[0][3], m[1][3], m[2][3], 0.0], r)]))
+        scales.append(s)
+    out_p, out_n = [], []
+    for v in range(len(positions)):
+        first = dqs[int(joints[v][0])][0]
+        br, bd, sc = [0.0] * 4, [0.0] * 4, 0.0
+        for j, w in zip(joints[v], weights[v], strict=True):
+            r, d = dqs[int(j)]
+            sc += float(w) * scales[int(j)]
+            sw = -float(w) if sum(x * y for x, y in zip(r, first, strict=True)) < 0 else float(w)
+            br = [x + sw * y for x, y in zip(br, r, strict=True)]
+            bd = [x + sw * y for x, y in zip(bd, d, strict=True)]
+        n = math.sqrt(sum(c * c for c in br))
+        br, bd = [c / n for c in br], [c / n for c in bd]
+        conj = [-br[0], -br[1], -br[2], br[3]]
+        t = [2 * c for c in _qmul(bd, conj)[:3]]
+        p = [sc * float(c) for c in positions[v]] + [0.0]
+        out_p.append([a + b for a, b in zip(_qmul(_qmul(br, p), conj)[:3], t, strict=True)])
+        if normals is not None:
+            rn = _qmul(_qmul(br, [float(c) for c in normals[v]] + [0.0]), conj)[:3]
+            length = math.sqrt(sum(c * c for c in rn))
+            out_n.append([c / length if length > 0 else c for c in rn])
+    return np.array(out_p), (np.array(out_n) if normals is not None else None)
+
+
 # --------------------------------------------------------------------------- vertex animation
 
 

@@ -21,7 +21,7 @@ from animkit.anim import kernels, playback, sampling
 from animkit.anim.hierarchy import world_matrices
 from animkit.anim.morph import MIN_KERNEL_SIZE, frame_lerp, morph
 from animkit.anim.pose import PosePlan
-from animkit.anim.skinning import linear_blend, skin_palette
+from animkit.anim.skinning import dual_quaternion, linear_blend, skin_palette
 from animkit.errors import MissingDependencyError
 from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, quat_from_axis_angle
@@ -262,6 +262,36 @@ def test_linear_blend_native_equals_numpy(k: int) -> None:
     np.testing.assert_allclose(auto[0], got[0], atol=1e-6)
 
 
+def rigid_scaled_palette(rng: np.random.Generator, j: int) -> np.ndarray:
+    """(J, 4, 4) rotations times a uniform scale of its own per joint, and translations: what DQS represents."""
+    return compose(rng.normal(size=(j, 3)), rand_quats(rng, j, False), np.repeat(rng.uniform(0.5, 2.0, (j, 1)), 3, axis=1))
+
+
+@pytest.mark.parametrize("backend", BACKENDS)
+@pytest.mark.parametrize("k", [1, 3, 4, 7])
+def test_dual_quaternion_matches_reference(backend: str, k: int) -> None:
+    rng = np.random.default_rng(40 + k)
+    positions, normals, joints, weights, _ = rand_skin_input(rng, 303, k, 9)  # 303: a tail after 4-vertex blocks
+    palette = rigid_scaled_palette(rng, 9)
+    p, n = dual_quaternion(positions, joints, weights, palette, normals, backend=backend)
+    rp, rn = ref.dual_quaternion(positions, joints, weights, palette, normals)
+    assert p.dtype == np.float32 and n is not None and n.dtype == np.float32
+    np.testing.assert_allclose(p, rp, atol=TOL * 10, rtol=TOL)
+    np.testing.assert_allclose(n, rn, atol=TOL)
+
+
+@needs_native
+@pytest.mark.parametrize("k", [2, 4, 5])
+def test_dual_quaternion_native_equals_numpy(k: int) -> None:
+    rng = np.random.default_rng(50 + k)
+    positions, normals, joints, weights, _ = rand_skin_input(rng, 20_003, k, 64)
+    palette = rigid_scaled_palette(rng, 64)
+    got = dual_quaternion(positions, joints, weights, palette, normals, backend="native")
+    want = dual_quaternion(positions, joints, weights, palette, normals, backend="numpy")
+    np.testing.assert_allclose(got[0], want[0], atol=TOL * 10, rtol=TOL)
+    np.testing.assert_allclose(got[1], want[1], atol=TOL)
+
+
 @pytest.mark.parametrize("backend", BACKENDS)
 def test_linear_blend_rejects_bad_joint_indices(backend: str) -> None:
     rng = np.random.default_rng(11)
@@ -408,13 +438,15 @@ def test_serial_and_threaded_kernels_agree() -> None:
         p, pn, n = (np.empty_like(positions) for _ in range(3))
         kernels.skin_job(positions, None, joints, weights, pal, p, None).run(threads)
         assert kernels.skin_job(positions, normals, joints, weights, pal, pn, n).run(threads) == 2  # not rigid
+        dp, dn = np.empty_like(positions), np.empty_like(positions)
+        assert kernels.skin_job(positions, normals, joints, weights, pal, dp, dn, "dqs").run(threads) == 3
         a, b = rng.normal(size=(2, 3001)).astype(np.float32)
         lerp, mix = np.empty_like(a), np.empty_like(a)
         kernels.lerp(a, b, 0.3, lerp, threads)
         kernels.morph_job(a, np.stack([b, a]), mix).run(0, 0.5, 1, -0.25, threads)
         np.testing.assert_allclose(lerp, (b - a) * np.float32(0.3) + a, atol=1e-6)
         np.testing.assert_allclose(mix, a + 0.5 * b - 0.25 * a, atol=1e-6)
-        outs.append((p, pn, n))
+        outs.append((p, pn, n, dp, dn))
     for x, y in zip(*outs, strict=True):
         np.testing.assert_array_equal(x, y)
     np.testing.assert_array_equal(outs[0][0], outs[0][1])  # positions are the same with or without normals

@@ -742,7 +742,7 @@ static void dqs_range(const Job *J, const float *dq, float *opos, float *onrm, i
             const float *q = dq + 12 * ji[k];
             float w = wv[k];
             s += w * q[8];
-            if (q[0] * q0[0] + q[1] * q0[1] + q[2] * q0[2] + q[3] * q0[3] < 0) w = -w;
+            w = q[0] * q0[0] + q[1] * q0[1] + q[2] * q0[2] + q[3] * q0[3] < 0 ? -w : w;
             for (int c = 0; c < 8; c++) b[c] += w * q[c];
         }
         float len = sqrtf(b[0] * b[0] + b[1] * b[1] + b[2] * b[2] + b[3] * b[3]);
@@ -771,6 +771,90 @@ static void dqs_range(const Job *J, const float *dq, float *opos, float *onrm, i
         renorm3(on);
     }
 }
+
+#if defined(__GNUC__) || defined(__clang__)
+/* w with its sign flipped where dot(a, b) < 0, in every lane: compare and mask, no branch (the hemisphere of
+ * random influences is a coin toss that a branch predictor loses half of the time) */
+static inline v4f flip_if_opposite(v4f a, v4f b, float w) {
+    v4f p = a * b;
+    p += __builtin_shuffle(p, (v4i){1, 0, 3, 2});
+    p += __builtin_shuffle(p, (v4i){2, 3, 0, 1});
+    const v4i neg = (p < splat4(0.0f)) & (v4i){INT32_MIN, INT32_MIN, INT32_MIN, INT32_MIN};
+    return (v4f)((v4i)splat4(w) ^ neg);
+}
+
+/* DQS of four vertices at a time: each influence's real and dual quaternion is one vector each (blended
+ * with the weight, its sign taken from the real part's dot with the first influence: a select, not a
+ * branch), the four blended pairs are transposed to lanes = vertices, and normalising, the rotation
+ * matrix, the translation, the scale and both transforms run on the four vertices at once.  The same
+ * quantities as dqs_range (whose sqrt and divide become the reciprocal square root of inv_length). */
+static inline __attribute__((always_inline)) void dqs_rows_body(const Job *J, const float *dq, const int64_t KC,
+                                                                 float *opos, float *onrm, int64_t lo, int64_t hi) {
+    const int64_t K = KC ? KC : J->ninf;
+    const v4f two = splat4(2.0f), one = splat4(1.0f);
+    int64_t i = lo;
+    for (; i + 4 <= hi; i += 4) {
+        v4f R[4], D[4];
+        v4f S;
+        for (int v = 0; v < 4; v++) {
+            const uint16_t *ji = J->jidx + K * (i + v);
+            const float *wv = J->wts + K * (i + v);
+            const float *q0 = dq + 12 * ji[0];
+            const v4f r0 = ld4(q0), w0 = splat4(wv[0]);
+            v4f br = w0 * r0, bd = w0 * ld4(q0 + 4);
+            float s = wv[0] * q0[8];
+            for (int64_t k = 1; k < K; k++) {
+                const float *q = dq + 12 * ji[k];
+                const v4f r = ld4(q);
+                const float w = wv[k];
+                s += w * q[8];
+                const v4f W = flip_if_opposite(r, r0, w);
+                br += W * r;
+                bd += W * ld4(q + 4);
+            }
+            R[v] = br; D[v] = bd; S[v] = s;
+        }
+        transpose4(&R[0], &R[1], &R[2], &R[3]);
+        transpose4(&D[0], &D[1], &D[2], &D[3]);
+        const v4f inv = inv_length(R[0] * R[0] + R[1] * R[1] + R[2] * R[2] + R[3] * R[3]);
+        const v4f x = R[0] * inv, y = R[1] * inv, z = R[2] * inv, w = R[3] * inv;
+        const v4f dx = D[0] * inv, dy = D[1] * inv, dz = D[2] * inv, dw = D[3] * inv;
+        const v4f xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z;
+        const v4f wx = w * x, wy = w * y, wz = w * z;
+        const v4f r00 = one - two * (yy + zz), r01 = two * (xy - wz), r02 = two * (xz + wy);
+        const v4f r10 = two * (xy + wz), r11 = one - two * (xx + zz), r12 = two * (yz - wx);
+        const v4f r20 = two * (xz - wy), r21 = two * (yz + wx), r22 = one - two * (xx + yy);
+        const v4f tx = two * (dx * w - dw * x - dy * z + dz * y);
+        const v4f ty = two * (dx * z - dw * y + dy * w - dz * x);
+        const v4f tz = two * (dy * x - dw * z - dx * y + dz * w);
+        v4f X, Y, Z;
+        load_soa(J->pos + 3 * i, &X, &Y, &Z);
+        X *= S; Y *= S; Z *= S;
+        store_aos(opos + 3 * i, r00 * X + r01 * Y + r02 * Z + tx, r10 * X + r11 * Y + r12 * Z + ty,
+                  r20 * X + r21 * Y + r22 * Z + tz);
+        if (!onrm) continue;
+        load_soa(J->nrm + 3 * i, &X, &Y, &Z);
+        v4f nx = r00 * X + r01 * Y + r02 * Z, ny = r10 * X + r11 * Y + r12 * Z, nz = r20 * X + r21 * Y + r22 * Z;
+        renorm_soa(&nx, &ny, &nz);
+        store_aos(onrm + 3 * i, nx, ny, nz);
+    }
+    if (i < hi) dqs_range(J, dq, opos, onrm, i, hi);
+}
+
+static void dqs_rows(const Job *J, const float *dq, float *opos, float *onrm, int64_t lo, int64_t hi) {
+    switch (J->ninf) {
+    case 4: dqs_rows_body(J, dq, 4, opos, onrm, lo, hi); break;
+    case 3: dqs_rows_body(J, dq, 3, opos, onrm, lo, hi); break;
+    case 2: dqs_rows_body(J, dq, 2, opos, onrm, lo, hi); break;
+    case 1: dqs_rows_body(J, dq, 1, opos, onrm, lo, hi); break;
+    default: dqs_rows_body(J, dq, 0, opos, onrm, lo, hi); break;
+    }
+}
+#else
+static void dqs_rows(const Job *J, const float *dq, float *opos, float *onrm, int64_t lo, int64_t hi) {
+    dqs_range(J, dq, opos, onrm, lo, hi);
+}
+#endif
 
 /* skin_job(positions, normals, joints, weights, palette, out_pos, out_nrm, method, characters):
  * palette (C, J, 3, 4), outputs (C, V, 3): every character skinned with its own palette. */
@@ -837,10 +921,12 @@ static int run_skin(Job *J, int threads) {
     const int64_t pieces = threads <= 1 ? 1 : (int64_t)threads * 4, total = nch * pieces;
 #pragma omp parallel for num_threads(threads) schedule(static) if (threads > 1)
     for (int64_t q = 0; q < total; q++) {
-        const int64_t c = q / pieces, k = q % pieces, lo = n * k / pieces, hi = n * (k + 1) / pieces;
+        /* pieces of whole 4-vertex blocks (the last piece takes the rest): the same bits on any thread count */
+        const int64_t c = q / pieces, k = q % pieces, lo = (n * k / pieces) & ~(int64_t)3;
+        const int64_t hi = k + 1 == pieces ? n : (n * (k + 1) / pieces) & ~(int64_t)3;
         const float *pal = J->pal + c * nj * 12;
         float *opos = J->opos + c * n * 3, *onrm = J->onrm ? J->onrm + c * n * 3 : NULL;
-        if (modes[c] == 3) dqs_range(J, J->dq + c * nj * 12, opos, onrm, lo, hi);
+        if (modes[c] == 3) dqs_rows(J, J->dq + c * nj * 12, opos, onrm, lo, hi);
         else lbs_rows(J, pal, J->nmat + c * nj * 12, modes[c], opos, onrm, lo, hi);
     }
     mode = nch ? modes[nch - 1] : 0;
