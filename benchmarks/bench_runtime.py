@@ -18,7 +18,11 @@ Rows (the goals of the runtime engine):
                    (1/60 s) before every call of either side; ``world="3x4"`` writes what the
                    C reference writes (float32 world rows and palettes), the default (4, 4)
                    float64 world is beside it.  A last row draws new random times every call
-                   (no key interval is reused: the search's worst case).
+                   (no key interval is reused: the search's worst case).  The crowd's
+                   milliseconds are printed too, beside the wall time: the CPU time of the busiest
+                   thread per call (from the scheduler's per-thread clocks), which is what the
+                   call takes when each of its threads has a core, so that the absolute goal
+                   (under 10 ms) can be read on a machine that other jobs load.
   skin 100k        linear blend skinning of 100,000 vertices x 4 influences, positions +
                    normals, rigid palette: a bound skinning job vs ``lbs_v4``; the one-call
                    ``linear_blend`` beside it; a non-rigid palette vs ``lbs_pos_nrm_it``.
@@ -82,27 +86,66 @@ def anchor_scene(c: dict) -> Scene:
                  animations=[Animation("anchor", samplers, channels)])
 
 
-def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2) -> dict:
+def thread_clocks() -> dict[str, tuple[int, int]] | None:
+    """Per thread of this process: (ns it ran on a CPU, ns it was runnable but waited for one), from
+    ``/proc/self/task/*/schedstat`` (Linux); None where that is not readable."""
+    try:
+        tids = os.listdir("/proc/self/task")
+    except OSError:
+        return None
+    out = {}
+    for tid in tids:
+        try:
+            with open(f"/proc/self/task/{tid}/schedstat") as f:
+                run, wait = f.read().split()[:2]
+        except (OSError, ValueError):
+            continue
+        out[tid] = (int(run), int(wait))
+    return out or None
+
+
+def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2, per_thread: bool = False) -> dict:
     """cref.interleaved's round-robin, recording per call the wall time and the calling thread's CPU time.
 
-    Returns name -> {ns_median, ns_min (wall), cpu_ns_median, cpu_ns_min}.
+    Returns name -> {ns_median, ns_min (wall), cpu_ns_median, cpu_ns_min}.  ``per_thread``: also, from every
+    thread's scheduler clocks read before and after each call (outside the timed span), the CPU time of
+    the busiest thread (``busy_ns_*``: what the call takes when each of its threads has a core: OpenMP
+    threads spin at the barrier, so a thread waiting for the others counts as busy), the CPU time of all
+    threads (``total_ns_*``) and the longest wait of a runnable thread for a core (``wait_ns_median``).
     """
     for f in fns.values():
         for _ in range(warmup):
             f()
     wall: dict = {k: [] for k in fns}
     cpu: dict = {k: [] for k in fns}
+    busy: dict = {k: [] for k in fns}
+    total: dict = {k: [] for k in fns}
+    wait: dict = {k: [] for k in fns}
+    per_thread = per_thread and thread_clocks() is not None
     for _ in range(rounds):
         for k, f in fns.items():
             end, n = time.perf_counter() + per_round_time, 0
             while n < 2 or (time.perf_counter() < end and n < 500):
+                s0 = thread_clocks() if per_thread else None
                 c0, w0 = time.thread_time_ns(), time.perf_counter_ns()
                 f()
                 wall[k].append(time.perf_counter_ns() - w0)
                 cpu[k].append(time.thread_time_ns() - c0)
+                s1 = thread_clocks() if s0 is not None else None
+                if s0 is not None and s1 is not None:
+                    d = [(s1[t][0] - s0[t][0], s1[t][1] - s0[t][1]) for t in s1 if t in s0]
+                    busy[k].append(max(r for r, _ in d))
+                    total[k].append(sum(r for r, _ in d))
+                    wait[k].append(max(w for _, w in d))
                 n += 1
-    return {k: {"ns_median": float(np.median(wall[k])), "ns_min": float(np.min(wall[k])),
-                "cpu_ns_median": float(np.median(cpu[k])), "cpu_ns_min": float(np.min(cpu[k]))} for k in fns}
+    out = {k: {"ns_median": float(np.median(wall[k])), "ns_min": float(np.min(wall[k])),
+               "cpu_ns_median": float(np.median(cpu[k])), "cpu_ns_min": float(np.min(cpu[k]))} for k in fns}
+    for k in fns:
+        if busy[k]:
+            out[k].update(busy_ns_min=float(np.min(busy[k])), busy_ns_median=float(np.median(busy[k])),
+                          total_ns_min=float(np.min(total[k])), total_ns_median=float(np.median(total[k])),
+                          wait_ns_median=float(np.median(wait[k])))
+    return out
 
 
 def rows_for(stats: dict, ref: str, names: list[tuple[str, str]], cpu: bool = True) -> list[list[str]]:
@@ -120,7 +163,23 @@ def rows_for(stats: dict, ref: str, names: list[tuple[str, str]], cpu: bool = Tr
 
 def keep(stats: dict) -> dict:
     """The JSON form of one row's stats (ns)."""
-    return {k: {"median": v["ns_median"], "min": v["ns_min"], "cpu_min": v["cpu_ns_min"]} for k, v in stats.items()}
+    extra = ("busy_ns_min", "busy_ns_median", "total_ns_min", "total_ns_median", "wait_ns_median")
+    return {k: {"median": v["ns_median"], "min": v["ns_min"], "cpu_min": v["cpu_ns_min"],
+                **{e.replace("_ns", ""): v[e] for e in extra if e in v}} for k, v in stats.items()}
+
+
+def absolute_rows(title: str, stats: dict, labels: dict[str, str]) -> list[list[str]]:
+    """Milliseconds of one crowd row: wall best / median, the busiest thread's CPU time best / median, all
+    threads' CPU median and the median longest wait for a core (``interleaved(per_thread=True)``)."""
+    out = [[title, "", "", "", "", "", ""]]
+    for key, label in labels.items():
+        v = stats.get(key)
+        if v is None:
+            continue
+        ms = [v["ns_min"], v["ns_median"], v.get("busy_ns_min"), v.get("busy_ns_median"), v.get("total_ns_median"),
+              v.get("wait_ns_median")]
+        out.append([f"  {label}", *("-" if x is None else f"{x / 1e6:.2f}" for x in ms)])
+    return out
 
 
 def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
@@ -130,11 +189,16 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
     rows: list[list[str]] = [["what", "median us", "x C (median)", "x C (min)", "x C (CPU min)"]]
     results: dict = {}
 
-    def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]], threads: int = 1) -> None:
-        stats = interleaved(fns, rounds=rounds, per_round_time=per)
+    absolute: list[list[str]] = [["crowd (ms)", "wall best", "wall median", "busiest thread CPU best",
+                                  "busiest thread CPU median", "all threads CPU median", "wait for a core median"]]
+
+    def bench(title: str, fns: dict, ref: str, names: list[tuple[str, str]], threads: int = 1,
+              per_thread: bool = False) -> dict:
+        stats = interleaved(fns, rounds=rounds, per_round_time=per, per_thread=per_thread)
         results[title] = keep(stats)
         rows.append([title, "", "", "", ""])
         rows.extend(rows_for(stats, ref, names, cpu=threads == 1))
+        return stats
 
     # ---- anchor pose and crowd
     c = cref.make_clip()
@@ -170,9 +234,13 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
                "player": lambda th=th: (advance(), player.pose_batch(t64, threads=th))}
         if numpy_too and th == 1:
             fns["numpy"] = lambda: (advance(), slow.pose_batch(t64, world="3x4"))
-        bench(f"crowd 1,000 x 64 joints, +1/60 s per call, {th} thread{'s' if th > 1 else ''}", fns, f"batch_{th}",
-              [("rows", 'Player.pose_batch(world="3x4")'), ("player", "Player.pose_batch (4x4 float64 world)"),
-               ("numpy", "NumPy fallback")], threads=th)
+        title = f"crowd 1,000 x 64 joints, +1/60 s per call, {th} thread{'s' if th > 1 else ''}"
+        stats = bench(title, fns, f"batch_{th}",
+                      [("rows", 'Player.pose_batch(world="3x4")'), ("player", "Player.pose_batch (4x4 float64 world)"),
+                       ("numpy", "NumPy fallback")], threads=th, per_thread=True)
+        absolute.extend(absolute_rows(title, stats, {f"batch_{th}": "C clip_sample_batch",
+                                                     "rows": 'Player.pose_batch(world="3x4")',
+                                                     "player": "Player.pose_batch (4x4 float64 world)"}))
     draw = np.random.default_rng(1)
 
     def shuffle() -> None:  # new random times: no character's key interval is reused
@@ -285,7 +353,7 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
                  f"{short.meshes[0].num_morph_targets} frames (O(1) in F)", "", "", "", ""])
     rows.extend(rows_for(stats, "300", [("3000", "3,000 frames")]))
     rows[-2][0] = "  300 frames (reference)"
-    return rows, results
+    return rows, absolute, results
 
 
 def main() -> None:
@@ -295,10 +363,15 @@ def main() -> None:
     args = ap.parse_args()
     if not kernels.available():
         print("animkit._native is not built: every animkit row is the NumPy fallback", file=sys.stderr)
-    rows, results = run(args.quick, not args.no_numpy)
+    rows, absolute, results = run(args.quick, not args.no_numpy)
     print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}; "
           f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(table(rows))
+    if len(absolute) > 1:
+        print("\nThe crowd in milliseconds.  On a loaded machine the wall time holds the other jobs' turns; the busiest "
+              "thread's CPU time (scheduler clocks, /proc/self/task/*/schedstat) is what the call costs when each of "
+              "its threads has a core:")
+        print(table(absolute))
     print("wrote", write_json("runtime", {"ns": results}))
 
 

@@ -40,6 +40,7 @@ ROWS = [
     ("crowd 1,000 x 64 joints, new random times every call, 1 thread", "clip_sample_batch random",
      [("rows random", 'Player.pose_batch(world="3x4")')]),
     ("skin 100k x 4, positions + normals, 1 thread", "lbs_v4", [("skin job", "bound skinning job (Player)")]),
+    ("dual-quaternion skin 100k x 4", "dqs", [("dqs job", "bound DQS job")]),
     ("frame lerp 10k vertices (vs a copy of the output's bytes)", "copy_f32", [("frame_lerp", "frame_lerp(out=)")]),
     ("demo walk: explicit (baked, frame lerp) vs skeletal, positions + normals", "skeletal",
      [("explicit", "explicit Player.evaluate")]),
@@ -91,6 +92,8 @@ def child() -> None:
     c_lbs = lib.bind_lbs(mesh, M, opos, onrm, threads=1, fn="lbs_v4")
     apos, anrm = np.zeros_like(opos), np.zeros_like(onrm)
     job = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm)
+    c_dqs = lib.bind_dqs(mesh, M, np.zeros((64, 8), np.float32), opos, onrm, threads=1)
+    job_dq = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm, "dqs")
     frames = np.random.default_rng(2).normal(size=(2, 10_000, 3)).astype(np.float32)
     out = np.zeros((10_000, 3), np.float32)
     src, dst = ctypes.c_void_p(frames[0].ctypes.data), ctypes.c_void_p(out.ctypes.data)
@@ -112,6 +115,7 @@ def child() -> None:
         "clip_sample_batch random": (3, lambda _: (shuffle(), c_batch())),
         "rows random": (3, lambda _: (shuffle(), player.pose_batch(t64, 1, "3x4"))),
         "lbs_v4": (2, lambda _: c_lbs()), "skin job": (2, lambda _: job.run(1)),
+        "dqs": (2, lambda _: c_dqs()), "dqs job": (2, lambda _: job_dq.run(1)),
         "copy_f32": (50, lambda _: ext.lib.copy_f32(30_000, src, dst)),
         "frame_lerp": (50, lambda _: frame_lerp(frames, 0, 1, 0.4, out=out)),
         "skeletal": (50, lambda _: sk.evaluate(demo_t())), "explicit": (50, lambda _: ex.evaluate(demo_t())),
