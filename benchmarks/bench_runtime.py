@@ -104,6 +104,18 @@ def thread_clocks() -> dict[str, tuple[int, int]] | None:
     return out or None
 
 
+def cpu_ticks() -> tuple[int, int] | None:
+    """(all, steal) clock ticks of the machine's CPUs so far, from /proc/stat (Linux), else None: steal is
+    the time a virtual machine's CPUs were runnable but the host ran something else, which no clock of
+    the guest's threads can tell from running."""
+    try:
+        with open("/proc/stat") as f:
+            fields = [int(x) for x in f.readline().split()[1:]]
+    except (OSError, ValueError):
+        return None
+    return (sum(fields[:8]), fields[7]) if len(fields) >= 8 else None
+
+
 def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2, per_thread: bool = False) -> dict:
     """cref.interleaved's round-robin, recording per call the wall time and the calling thread's CPU time.
 
@@ -363,7 +375,12 @@ def main() -> None:
     args = ap.parse_args()
     if not kernels.available():
         print("animkit._native is not built: every animkit row is the NumPy fallback", file=sys.stderr)
+    t0 = cpu_ticks()
     rows, absolute, results = run(args.quick, not args.no_numpy)
+    t1 = cpu_ticks()
+    if t0 is not None and t1 is not None and t1[0] > t0[0]:
+        results["steal_fraction"] = (t1[1] - t0[1]) / (t1[0] - t0[0])
+        print(f"steal (host time taken from this virtual machine's CPUs) during the run: {100 * results['steal_fraction']:.1f} %")
     print(f"threads available: {os.cpu_count()}; OpenMP in animkit's build: {kernels.openmp()}; "
           f"load average at the end: {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
     print(table(rows))
