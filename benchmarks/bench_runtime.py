@@ -5,7 +5,8 @@ gcc -O3 -march=native, OpenMP) round-robin in the same process, so both see the 
 machine noise, and prints the ratio animkit / C: of the wall-time medians, of the
 wall-time minima (best of N: the better estimate on a busy machine), and, for
 one-thread rows, of the minima of the calling thread's CPU time (``time.thread_time``:
-not inflated while another process holds the core).  Beside each compiled row the
+not inflated while another process holds the core; on the two-thread crowd and skinning
+rows the busiest thread's CPU time, from the scheduler's per-thread clocks).  Beside each compiled row the
 NumPy fallback (``backend="numpy"``) is timed against the same reference.
 
 Rows (the goals of the runtime engine):
@@ -162,14 +163,17 @@ def interleaved(fns: dict, rounds: int, per_round_time: float, warmup: int = 2, 
 
 def rows_for(stats: dict, ref: str, names: list[tuple[str, str]], cpu: bool = True) -> list[list[str]]:
     """Table rows: label, median us, ratio of medians, ratio of minima (the better estimate on a busy machine),
-    ratio of CPU-time minima (one-thread rows; "-" where the work runs on other threads too)."""
-    base, floor, cfloor = stats[ref]["ns_median"], stats[ref]["ns_min"], stats[ref]["cpu_ns_min"]
-    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00", "1.00", "1.00" if cpu else "-"]]
+    ratio of CPU-time minima: the calling thread's on one-thread rows, the busiest thread's where the work
+    runs on several and ``interleaved(per_thread=True)`` measured it ("-" where it did not)."""
+    clock = "cpu_ns_min" if cpu else "busy_ns_min"
+    has = clock in stats[ref]
+    base, floor = stats[ref]["ns_median"], stats[ref]["ns_min"]
+    out = [[f"  C {ref}", f"{base / 1e3:.1f}", "1.00", "1.00", "1.00" if has else "-"]]
     for key, label in names:
         if key in stats:
-            m, lo, c = stats[key]["ns_median"], stats[key]["ns_min"], stats[key]["cpu_ns_min"]
-            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}", f"{lo / floor:.2f}",
-                        f"{c / cfloor:.2f}" if cpu else "-"])
+            m, lo = stats[key]["ns_median"], stats[key]["ns_min"]
+            c = f"{stats[key][clock] / stats[ref][clock]:.2f}" if has and clock in stats[key] else "-"
+            out.append([f"  {label}", f"{m / 1e3:.1f}", f"{m / base:.2f}", f"{lo / floor:.2f}", c])
     return out
 
 
@@ -283,7 +287,7 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
             fns["numpy"] = lambda: linear_blend(mesh["pos"], mesh["jidx"], mesh["w"], pal44, mesh["nrm"], backend="numpy")
         bench(f"skin 100k x 4, positions + normals, {th} thread{'s' if th > 1 else ''}", fns, f"lbs_v4_{th}",
               [("job", "bound skinning job (Player)"), ("linear_blend", "linear_blend() one call"),
-               ("numpy", "NumPy fallback")], threads=th)
+               ("numpy", "NumPy fallback")], threads=th, per_thread=th > 1)
     scaled = M.copy()
     scaled[:, :, :3] *= np.random.default_rng(1).uniform(0.7, 1.4, (64, 1, 3)).astype(np.float32)
     n9 = np.ascontiguousarray(np.swapaxes(np.linalg.inv(scaled[:, :, :3].astype(np.float64)), 1, 2), np.float32)
