@@ -92,7 +92,8 @@ def child() -> None:
     c_lbs = lib.bind_lbs(mesh, M, opos, onrm, threads=1, fn="lbs_v4")
     apos, anrm = np.zeros_like(opos), np.zeros_like(onrm)
     job = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm)
-    c_dqs = lib.bind_dqs(mesh, M, np.zeros((64, 8), np.float32), opos, onrm, threads=1)
+    dq_scratch = np.zeros((64, 8), np.float32)  # cref binds raw pointers: the array must outlive the call
+    c_dqs = lib.bind_dqs(mesh, M, dq_scratch, opos, onrm, threads=1)
     job_dq = kernels.skin_job(mesh["pos"], mesh["nrm"], mesh["jidx"], mesh["w"], M, apos, anrm, "dqs")
     frames = np.random.default_rng(2).normal(size=(2, 10_000, 3)).astype(np.float32)
     out = np.zeros((10_000, 3), np.float32)
