@@ -243,11 +243,12 @@ def run(quick: bool, numpy_too: bool) -> tuple[list[list[str]], dict]:
         np.subtract(ts, np.float32(9.0), out=ts, where=ts > 9.0)
         t64[:] = ts
 
+    player44 = Player(scene)  # a Player of its own: one that switches layouts rebuilds its buffers (and key cursors)
     for th in (1, 2):
         c_batch = lib.bind_clip_batch(c, ts, cw, cs, threads=th)
         fns = {f"batch_{th}": lambda c_batch=c_batch: (advance(), c_batch()),
                "rows": lambda th=th: (advance(), player.pose_batch(t64, threads=th, world="3x4")),
-               "player": lambda th=th: (advance(), player.pose_batch(t64, threads=th))}
+               "player": lambda th=th: (advance(), player44.pose_batch(t64, threads=th))}
         if numpy_too and th == 1:
             fns["numpy"] = lambda: (advance(), slow.pose_batch(t64, world="3x4"))
         title = f"crowd 1,000 x 64 joints, +1/60 s per call, {th} thread{'s' if th > 1 else ''}"
