@@ -60,7 +60,7 @@ def test_one_rotate_angle_channel_is_exact(tmp_path: Path) -> None:
     scene = load(doc, tmp_path)
     anim = scene.animations[0]
     assert anim.name == "a" and anim.duration == 1.0
-    assert scene.extras["info"]["collada"]["report"] == {}  # exact: no key added
+    assert scene.source.changes == []  # exact: no key added
     assert {s.num_keys for s in anim.samplers} == {2}
     i = scene.node_index("spin")
     rotation = next(anim.samplers[c.sampler] for c in anim.channels if c.node == i and c.path == "rotation")
@@ -81,7 +81,7 @@ def test_two_axes_at_once_are_resampled_within_the_tolerance() -> None:
              + w.animation("ay", "two/ry.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR"))
     nodes = '<node id="two"><rotate sid="rx">1 0 0 0</rotate><rotate sid="ry">0 1 0 0</rotate></node>'
     scene = load(w.document(animations=anims, nodes=nodes))
-    added = scene.extras["info"]["collada"]["report"]["keys_added_by_resampling"]
+    added = scene.source.count("keys_added_by_resampling")
     assert 5 < added < 400
     anim = scene.animations[0]
     assert anim.name == "default"  # two top-level animations, no clip
@@ -89,7 +89,7 @@ def test_two_axes_at_once_are_resampled_within_the_tolerance() -> None:
                 for t in np.linspace(0, 1, 97))
     assert worst < 3e-5
     coarse = load(w.document(animations=anims, nodes=nodes), tolerance=1e-2)
-    assert coarse.extras["info"]["collada"]["report"]["keys_added_by_resampling"] < added
+    assert coarse.source.count("keys_added_by_resampling") < added
 
 
 def test_resampling_is_bounded() -> None:
@@ -221,8 +221,8 @@ def test_primitives_triangulate_with_fronts_kept() -> None:
              f'<tristrips count="1">{vi}<p>0 1 5 2</p></tristrips>'
              f'<trifans count="1">{vi}<p>0 1 2 3 4</p></trifans><lines count="1">{vi}<p>0 1</p></lines>')
     scene = load(w.document(geometries=w.geometry("g", ell, prims), nodes=INSTANCE_G))
-    report = scene.extras["info"]["collada"]["report"]
-    assert report["ear_clipped"] == 1 and report["holes_dropped"] == 1 and report["lines_dropped"] == 1
+    report = scene.source
+    assert report.count("ear_clipped") == 1 and report.count("holes_dropped") == 1 and report.count("lines_dropped") == 1
     areas = []
     for mesh in scene.meshes:
         p = mesh.positions.astype(np.float64)[mesh.indices.astype(np.int64)]
@@ -270,8 +270,7 @@ def test_skin_joints_by_sid_bind_shape_and_influences() -> None:
     scene = load(skinned_doc())
     skin = scene.skins[0]
     assert [scene.nodes[j].name for j in skin.joints] == ["rootbone", "armbone", "holder"]
-    report = scene.extras["info"]["collada"]["report"]
-    assert report["bind_shape_influences_dropped"] == 1
+    assert scene.source.count("bind_shape_influences_dropped") == 1
     mesh = scene.meshes[0]
     rest = animkit.evaluate(scene, animkit.Animation("rest"), 0.0).meshes[0].positions
     np.testing.assert_allclose(rest, QUAD + [0, 0, 5], atol=1e-6)  # bind shape folded into the inverse binds
@@ -315,7 +314,7 @@ def test_up_axis_and_unit_on_the_root() -> None:
         scene = load(w.document(nodes=nodes, up_axis=axis, meter=0.01))
         world = animkit.evaluate(scene, None, 0).node_world[scene.node_index("n")]
         np.testing.assert_allclose(world[:3, 3], 0.01 * np.array(expected), atol=1e-12)
-        assert scene.nodes[0].name == "vs" and scene.extras["info"]["collada"]["up_axis"] == axis
+        assert scene.nodes[0].name == "vs" and scene.source.up_axis == axis
 
 
 def test_instance_node_copies_and_cycles() -> None:

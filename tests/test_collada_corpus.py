@@ -49,9 +49,9 @@ def file_nodes(scene: animkit.Scene) -> list[animkit.Node]:
 @pytest.mark.parametrize("name", FILES)
 def test_counts_and_meshes_match_oracle(name: str) -> None:
     scene, ref = load(name), oracle(name)
-    report = scene.extras["info"]["collada"]["report"]
-    assert report.get("cameras", 0) == ref["counts"]["cameras"]
-    assert report.get("lights", 0) == ref["counts"]["lights"]
+    report = scene.source
+    assert report.count("cameras") == ref["counts"]["cameras"]
+    assert report.count("lights") == ref["counts"]["lights"]
     assert len(file_nodes(scene)) == ref["counts"]["nodes"]
     if name in NO_GEOMETRY:
         assert not scene.meshes and ref["materials"][0]["name"] == "SkeletonMaterial"
@@ -105,7 +105,7 @@ def test_textures_resolve_inside_the_model_folder_or_the_archive() -> None:
     mat = zae.materials[0]
     assert mat.extras["zae_member"] == "duckzaeCM.png"
     assert mat.extras["embedded_textures"]["diffuse"]["data"][:4] == b"\x89PNG"
-    assert zae.extras["info"]["collada"]["document"] == "duckzae.dae"
+    assert zae.source.document == "duckzae.dae"
 
 
 def test_zae_without_manifest_reads_like_the_duck() -> None:

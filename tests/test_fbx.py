@@ -16,6 +16,7 @@ import fbx_writer as fw
 from animkit.errors import FormatError
 from animkit.io.fbx import from_bytes
 from animkit.io.fbx.transform import euler_matrices
+from animkit.io.report import FBXReport
 from animkit.scene.transforms import compose
 
 TICKS = 46186158000
@@ -57,8 +58,8 @@ def test_cube_loads_the_same_in_every_encoding(fmt: str, version: int, compress:
     normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     centre = p.mean(axis=1)
     assert np.all(np.einsum("ij,ij->i", normal, centre) > 0)  # counter-clockwise: every face looks outwards
-    info = scene.extras["info"]["fbx"]
-    assert info["version"] == version and info["binary"] == (fmt == "binary")
+    info = scene.source
+    assert isinstance(info, FBXReport) and info.version == version and info.binary == (fmt == "binary")
 
 
 def _reference_local(t, r, s, pre, post, roff, rp, soff, sp, order) -> np.ndarray:
@@ -231,7 +232,7 @@ def test_euler_curves_become_quaternions_within_tolerance(order: int) -> None:
         pose = animkit.evaluate(scene, 0, float(t)).pose
         m = compose(pose.translation[node], pose.rotation[node], pose.scale[node])[:3, :3]
         np.testing.assert_allclose(m, _euler([120.0 * t, 0.0, -200.0 * t], order), atol=2e-5)
-    assert scene.extras["info"]["fbx"]["report"]["keys_added_by_resampling"] > 0
+    assert scene.source.count("keys_added_by_resampling") > 0
 
 
 def test_cubic_keys_follow_hermite_slopes() -> None:
@@ -429,7 +430,7 @@ Connections:  {
 def test_fbx_6_1_objects_by_name_properties60_and_connect() -> None:
     """6.1: objects keyed by name, the mesh inside its Model, Properties60, Connect links, plain number lists."""
     scene = load(FBX61.encode())
-    assert scene.extras["info"]["fbx"]["version"] == 6100
+    assert scene.source.version == 6100
     assert [n.name for n in scene.nodes] == ["RootNode", "Tri"]
     np.testing.assert_allclose(scene.nodes[0].scale, [1.0] * 3)  # UnitScaleFactor 100: metres
     tri = scene.nodes[1]
@@ -463,7 +464,8 @@ def test_influences_past_the_cap_keep_the_largest(monkeypatch) -> None:
     assert mesh.joints.shape[1] == 2
     np.testing.assert_allclose(mesh.weights[0], [2 / 3, 1 / 3])  # 0.6 and 0.3, normalised
     assert [scene.nodes[scene.skins[0].joints[j]].name for j in mesh.joints[0]] == ["b1", "b2"]
-    assert scene.extras["info"]["fbx"]["report"]["influences_dropped"] == 8
+    assert scene.source.count("influences_dropped") == 8
+    assert scene.source.to_json()["fbx"]["report"] == {"influences_dropped": 8}  # info --json's layout
 
 
 def test_instanced_geometry_is_read_once_and_capped(monkeypatch) -> None:

@@ -139,8 +139,8 @@ def test_corpus_frame0_matches_oracle(rel):
     # within 1e-4, or the oracle's 6 significant digits for coordinates of magnitude > 100
     np.testing.assert_allclose(mesh.positions.min(axis=0), om["aabb"]["min"], atol=1e-4, rtol=1e-6)
     np.testing.assert_allclose(mesh.positions.max(axis=0), om["aabb"]["max"], atol=1e-4, rtol=1e-6)
-    clips = scene.extras["info"]["clips"]
-    assert sum(c["frames"] for c in clips) == header["num_frames"]
+    clips = scene.source.clips
+    assert sum(c.frames for c in clips) == header["num_frames"]
 
 
 @pytest.mark.parametrize("name", ["faerie.md2", "flag.md2"])
@@ -173,9 +173,9 @@ def test_faerie_clips_are_the_classic_quake2_list():
                 ("wave", 112, 122), ("point", 123, 134), ("crstnd", 135, 153), ("crwalk", 154, 159),
                 ("crattak", 160, 168), ("crpain", 169, 172), ("crdeath", 173, 177), ("death1", 178, 183),
                 ("death2", 184, 189), ("death3", 190, 197)]
-    clips = scene.extras["info"]["clips"]
-    assert [(c["name"], c["first"], c["last"]) for c in clips] == expected
-    assert all(c["fps"] == 10.0 for c in clips)
+    clips = scene.source.clips
+    assert [(c.name, c.first, c.last) for c in clips] == expected
+    assert all(c.fps == 10.0 for c in clips)
     assert [a.name for a in scene.animations] == [e[0] for e in expected]
     run = scene.animation("run")
     np.testing.assert_allclose(run.samplers[0].times, np.arange(6) * 0.1)

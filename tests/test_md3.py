@@ -15,6 +15,7 @@ from animkit.anim.morph import morph
 from animkit.io.quake import md3, normals, tags
 from animkit.io.quake.common import Clip
 from animkit.io.quake.tags import q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
+from animkit.io.report import MD3Report
 from animkit.scene.transforms import quat_to_matrix3
 from helpers import corpus_dir, fuzz_examples
 
@@ -190,7 +191,7 @@ def test_every_corpus_md3_loads_and_frame0_matches_oracle():
         animkit.validate(scene)
         parsed = md3.read(path)
         assert all(m.num_morph_targets in (0, parsed.num_frames) for m in scene.meshes), path
-        assert scene.extras["info"]["md3"]["frames"] == parsed.header["num_frames"]
+        assert isinstance(scene.source, MD3Report) and scene.source.frames == parsed.header["num_frames"]
         oracle = _oracle_for(path)
         if oracle["status"] != "ok":  # assimp rejects the tag-only shotgun_hand.md3; animkit loads it
             assert path.name == "shotgun_hand.md3" and scene.meshes == [] and parsed.num_frames > 1

@@ -174,7 +174,9 @@ def test_an_anim_of_another_skeleton_is_skipped_with_a_warning(tmp_path: Path) -
     with pytest.warns(animkit.LossyConversionWarning, match="other.md5anim skipped: its joint 'leg'"):
         scene = animkit.load(path)
     assert [a.name for a in scene.animations] == ["hand"]
-    assert scene.extras["info"]["md5"]["animations"][1]["skipped"].startswith("its joint")
+    assert scene.source.animations[1].skipped.startswith("its joint")
+    dropped = scene.source.change("other.md5anim")
+    assert dropped.action == "dropped" and dropped.count == 1 and dropped.reason == scene.source.animations[1].skipped
 
 
 def test_registry_detects_md5_by_content(tmp_path: Path) -> None:

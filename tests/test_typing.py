@@ -1,7 +1,7 @@
 """mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml).
 
-``STRICT`` is the data model and the whole runtime; the compiled module is typed ``Any``
-(a C extension), its jobs ``kernels.Job``.
+``STRICT`` is the data model, the whole runtime and the loaders' typed reports (``io/report.py``);
+the compiled module is typed ``Any`` (a C extension), its jobs ``kernels.Job``.
 """
 
 from __future__ import annotations
@@ -11,7 +11,7 @@ import sys
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim"]
+STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io/report.py"]
 
 
 def test_mypy_strict_is_clean() -> None:

@@ -345,9 +345,10 @@ def test_separator_quirks_references_and_unweighted_vertices(tmp_path: Path) -> 
         bone = quad.joints[i, 0]
         expected = (top if skin.joints[bone] == 0 else frame.node_world[1] @ skin.inverse_bind[bone]) @ [*p, 1.0]
         np.testing.assert_allclose(moved[i], expected[:3], atol=1e-5)
-    info = scene.extras["info"]
-    assert info["x_file"]["template_declarations"] == 1
-    assert {"template": "UserThing", "count": 1} in info["x_skipped_objects"]
+    info = scene.source
+    assert info.template_declarations == 1
+    assert info.count("UserThing") == 1 and info.change("UserThing").action == "dropped"
+    assert {"template": "UserThing", "count": 1} in info.to_json()["x_skipped_objects"]  # info --json's layout
     assert load_bytes(tmp_path, QUIRKS.encode(), "g.x", ticks_per_second=10).animations[0].duration == pytest.approx(1.0)
 
 

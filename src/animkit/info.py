@@ -14,9 +14,10 @@ def describe(scene: Scene) -> dict[str, Any]:
     Keys (stable): format, meshes [{name, num_vertices, num_triangles,
     has_normals, has_uvs, skinned, num_morph_targets}], num_nodes,
     skins [{num_joints}], animations [{name, duration_s, num_channels,
-    num_keys}], materials [{name, textures}], memory_bytes.  Loaders may add
-    format-specific facts under ``scene.extras["info"]``; they appear as
-    ``details``.
+    num_keys}], materials [{name, textures}], memory_bytes.  The loader's
+    report (``scene.source``, an ``animkit.io.report`` record) appears as
+    ``details``: its sections and, when anything was dropped or converted,
+    ``changes`` [{what, count, action, reason}].
     """
     out: dict[str, Any] = {
         "format": scene.source_format,
@@ -46,7 +47,7 @@ def describe(scene: Scene) -> dict[str, Any]:
         "materials": [{"name": m.name, "textures": dict(m.textures)} for m in scene.materials],
         "memory_bytes": scene.memory_bytes(),
     }
-    details = scene.extras.get("info")
+    details = scene.source.to_json() if scene.source is not None else None
     if details:
         out["details"] = details
     return out

@@ -42,8 +42,12 @@ def cmd_info(args: argparse.Namespace) -> int:
         print_table("materials", ["name", "textures"],
                     [[m["name"], ", ".join(f"{k}: {v}" for k, v in m["textures"].items()) or "-"]
                      for m in info["materials"]])
-    for key, value in info.get("details", {}).items():
-        _print_detail(key, value)
+    if scene.source is not None:
+        for key, value in scene.source.text_sections().items():
+            _print_detail(key, value)
+        if scene.source.changes:
+            print_table("dropped or converted", ["what", "count", "action", "reason"],
+                        [[c.what, c.count, c.action, c.reason] for c in scene.source.changes])
     return 0
 
 

@@ -25,6 +25,7 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.registry import Format
+from animkit.io.report import BVHReport
 from animkit.io.x import decimals, tokens
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 
@@ -325,9 +326,9 @@ def to_scene(joints: list[Joint], values: np.ndarray, frame_time: float, path: P
             samplers.append(Sampler(times, rotations[index]))
             channels.append(Channel(len(samplers) - 1, index, "rotation"))
     anims = [Animation("Motion", samplers, channels, extras={"fps": 1.0 / frame_time})] if samplers else []
-    info = {"motion": {"frames": int(values.shape[0]), "frame_time_s": frame_time, "fps": round(1.0 / frame_time, 6),
-                       "channels": int(values.shape[1]), "joints": sum(not j.end_site for j in joints)}}
-    return Scene(nodes, animations=anims, name=path.stem, source_format="bvh", extras={"info": info})
+    info = BVHReport(file=str(path), frames=int(values.shape[0]), frame_time_s=frame_time, fps=round(1.0 / frame_time, 6),
+                     channels=int(values.shape[1]), joints=sum(not j.end_site for j in joints))
+    return Scene(nodes, animations=anims, name=path.stem, source_format="bvh", source=info)
 
 
 def load(path: str | Path, **_options: object) -> Scene:

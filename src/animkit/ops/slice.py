@@ -163,5 +163,5 @@ def slice_limb(scene: Scene, joint: int | str, threshold: float = 0.5) -> tuple[
         report.cap_triangles[node.mesh] = cap
         report.holes[node.mesh] = holes
     out = Scene(scene.nodes, meshes, scene.skins, scene.animations, scene.materials, scene.name,
-                scene.source_format, dict(scene.extras))
+                scene.source_format, dict(scene.extras), scene.source)
     return out, report

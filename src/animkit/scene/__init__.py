@@ -11,10 +11,12 @@ from animkit.scene.model import (
     Skin,
 )
 from animkit.scene.normalize import sort_nodes
+from animkit.scene.report import Change, SourceReport
 from animkit.scene.validate import validate
 
 __all__ = [
     "Animation",
+    "Change",
     "Channel",
     "Material",
     "Mesh",
@@ -22,6 +24,7 @@ __all__ = [
     "Sampler",
     "Scene",
     "Skin",
+    "SourceReport",
     "sort_nodes",
     "validate",
 ]

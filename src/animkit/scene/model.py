@@ -22,6 +22,8 @@ from typing import Any, Literal, get_args
 
 import numpy as np
 
+from animkit.scene.report import SourceReport
+
 ChannelPath = Literal["translation", "rotation", "scale", "weights"]
 """What a channel animates (glTF's ``target.path``)."""
 Interpolation = Literal["STEP", "LINEAR", "CUBICSPLINE", "TCB"]
@@ -369,6 +371,9 @@ class Scene:
     name: str = ""
     source_format: str = ""
     extras: dict[str, Any] = field(default_factory=dict)
+    #: what the loader read: the file's facts and what was dropped or converted (``animkit.io.report``); None when
+    #: the Scene was built in code
+    source: SourceReport | None = None
     #: players kept by ``animkit.evaluate`` (animkit.anim.player); not part of the scene's content
     runtime_cache: dict[Any, Any] = field(default_factory=dict, repr=False, compare=False)
 

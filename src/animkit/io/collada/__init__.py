@@ -26,7 +26,7 @@ Supported
     * materials: ``profile_COMMON`` colours and the diffuse texture, resolved inside the
       model's folder or taken from the ``.zae`` (``materials``).
 
-Dropped, and said in ``scene.extras["info"]["collada"]``: cameras and lights (their nodes
+Dropped, and counted in ``scene.source`` (an ``io.report.ColladaReport``): cameras and lights (their nodes
 stay), ``lines`` / ``linestrips``, polygon holes, ``<skew>``, shear, animation targets on
 anything but node transforms and morph weights, other effect profiles, physics, kinematics.
 
@@ -43,13 +43,14 @@ import os
 from pathlib import Path
 from typing import Any
 
-from animkit.errors import FormatError
+from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.animation import TOLERANCE
 from animkit.io.collada.clips import build_animations
 from animkit.io.collada.convert import build_scene, warn
 from animkit.io.collada.document import Document, read_document
 from animkit.io.collada.xmlsafe import parse_xml, read_zae
 from animkit.io.registry import Format
+from animkit.io.report import COLLADA_CHANGES, ColladaReport, changes_from_counts
 from animkit.scene.model import Scene
 
 __all__ = ["FORMAT", "Document", "from_bytes", "load", "read_document", "sniff"]
@@ -68,12 +69,12 @@ def sniff(head: bytes) -> bool:
     return text.startswith("<COLLADA")
 
 
-def _info(doc: Document, b: Any, anim_report: dict[str, int], name: str) -> dict[str, Any]:
-    dropped = {k: v for k, v in {**b.report, **anim_report}.items() if v}
-    return {"collada": {"version": doc.version, "document": name, "up_axis": doc.up_axis, "meter": doc.meter,
-                        "geometries": len(doc.geometries), "skins": len(doc.skins), "morphs": len(doc.morphs),
-                        "clips": len(doc.clips), "library_cameras": len(doc.cameras), "library_lights": len(doc.lights),
-                        "report": dropped}}
+def _info(doc: Document, b: Any, anim_report: dict[str, int], name: str, path: SourcePath = None) -> ColladaReport:
+    return ColladaReport(file="" if path is None else str(path), version=doc.version, document=name,
+                         up_axis=doc.up_axis, meter=doc.meter, geometries=len(doc.geometries), skins=len(doc.skins),
+                         morphs=len(doc.morphs), clips=len(doc.clips), library_cameras=len(doc.cameras),
+                         library_lights=len(doc.lights), changes=changes_from_counts({**b.report, **anim_report},
+                                                                                     COLLADA_CHANGES))
 
 
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, tolerance: float = TOLERANCE,
@@ -96,9 +97,9 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         raise FormatError("the document nests too deeply", path) from None
     except MemoryError:  # pragma: no cover
         raise FormatError("the document's counts need more memory than is available", path) from None
-    scene.extras["info"] = _info(doc, b, anim_report, name)
-    lost = {k: v for k, v in scene.extras["info"]["collada"]["report"].items()
-            if k not in ("cameras", "lights", "keys_added_by_resampling", "ear_clipped", "cubic_translations")}
+    scene.source = _info(doc, b, anim_report, name, path)
+    lost = {c.what: list(c.names) if c.names else c.count for c in scene.source.changes
+            if c.what not in ("cameras", "lights", "keys_added_by_resampling", "ear_clipped", "cubic_translations")}
     if lost:
         warn(path, "not carried over: " + ", ".join(f"{k} {v}" for k, v in lost.items()))
     return scene

@@ -22,7 +22,7 @@ Supported
       in the model's rotation order rebuilt as quaternion tracks within ``tolerance``, morph
       weights from DeformPercent (``animation``).
 
-Dropped, and said in ``scene.extras["info"]["fbx"]``: animation layers after the first, in-between
+Dropped, and counted in ``scene.source`` (an ``io.report.FBXReport``): animation layers after the first, in-between
 blend shapes, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay),
 FBX 6.x ``Takes`` animation, NURBS and other non-mesh geometry.
 
@@ -46,6 +46,7 @@ from animkit.io.fbx.document import Document, read_document
 from animkit.io.fbx.text import is_ascii_fbx, parse_text
 from animkit.io.fbx.tree import FBXNode
 from animkit.io.registry import Format
+from animkit.io.report import FBX_CHANGES, FBXReport, changes_from_counts
 from animkit.scene.model import Scene
 
 __all__ = ["FBXNode", "FORMAT", "Document", "from_bytes", "load", "parse", "read_document", "sniff"]
@@ -83,9 +84,9 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         scene, report = build_scene(doc, folder, tolerance)
     except MemoryError:  # pragma: no cover
         raise FormatError("the file's counts need more memory than is available", path) from None
-    scene.extras["info"] = {"fbx": {"version": doc.version, "binary": doc.binary, "objects": len(doc.objects),
-                                    "ticks_per_second": doc.ticks_per_second,
-                                    "report": {k: v for k, v in report.items() if v}}}
+    scene.source = FBXReport(file="" if path is None else str(path), version=doc.version, binary=doc.binary,
+                             objects=len(doc.objects), ticks_per_second=doc.ticks_per_second,
+                             changes=changes_from_counts(report, FBX_CHANGES))
     return scene
 
 

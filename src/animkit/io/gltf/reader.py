@@ -37,6 +37,7 @@ from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accesso
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
+from animkit.io.report import GLTFReport
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
@@ -513,7 +514,7 @@ def read_document(data: bytes, path: Path) -> Scene:
     check_weights_channels(r.scene, path, r.warn)
     scenes = gltf.scenes or []
     r.scene.name = (scenes[0].name or "") if scenes else path.stem
-    r.scene.extras["info"] = {"glTF": {"generator": gltf.asset.generator or "", "version": gltf.asset.version}}
+    r.scene.source = GLTFReport(file=str(path), generator=gltf.asset.generator or "", version=gltf.asset.version)
     parents = r.scene.parents
     if np.any(parents >= np.arange(parents.shape[0])):  # keep the file's order when it already fits
         try:

@@ -48,6 +48,7 @@ from animkit.errors import FormatError, UnsupportedFeatureError
 from animkit.io.md5.convert import add_animations, anim_scene, mesh_scene
 from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, read_md5anim, read_md5mesh
 from animkit.io.registry import Format
+from animkit.io.report import MD5Anim, MD5Report
 from animkit.scene.model import Scene
 
 __all__ = ["FORMAT", "MD5AnimFile", "MD5MeshFile", "load", "read_md5anim", "read_md5mesh", "sniff"]
@@ -97,8 +98,8 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
         raise UnsupportedFeatureError(f"{p}: .md5camera files are not supported")
     if kind == "anim":
         scene = anim_scene(read_md5anim(text, p), p.stem, scale)
-        scene.extras["info"] = {"md5": {"joints": len(scene.nodes) - 1, "meshes": 0, "animations": [
-            {"name": p.stem, "frames": scene.animations[0].extras["num_frames"]}]}}
+        scene.source = MD5Report(file=str(p), joints=len(scene.nodes) - 1, meshes=0,
+                                 animations=[MD5Anim(p.stem, scene.animations[0].extras["num_frames"])])
         return scene
     md5 = read_md5mesh(text, p)
     scene = mesh_scene(md5, p.parent, scale)
@@ -108,8 +109,8 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
         for a in sorted(q for q in p.parent.iterdir() if q.suffix.lower() == ".md5anim" and q.is_file()):
             anims.append((a.stem, read_md5anim(_text(a), a)))
     report = add_animations(scene, anims, p)
-    scene.extras["info"] = {"md5": {"joints": len(md5.joint_names), "meshes": len(md5.meshes),
-                                    "commandline": md5.commandline, "animations": report}}
+    scene.source = MD5Report(file=str(p), joints=len(md5.joint_names), meshes=len(md5.meshes),
+                             commandline=md5.commandline, animations=[MD5Anim(**a) for a in report])
     return scene
 
 

@@ -39,6 +39,7 @@ from animkit.io.binary import read_array
 from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import texture_material, tree_root
+from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
 from animkit.scene.model import Animation, Channel, Mesh, Node, Scene
 
 MAGIC = b"IDP2"
@@ -282,15 +283,14 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
         sampler = weights_sampler(clip, md2.num_frames, interpolation)
         animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}))
     hdr = md2.header
-    info = {
-        "md2": {"frames": md2.num_frames, "vertices_per_frame": hdr["num_xyz"], "render_vertices": mesh.num_vertices,
-                "triangles": hdr["num_tris"], "skin_size": f"{hdr['skinwidth']}x{hdr['skinheight']}",
-                "skins": ", ".join(md2.skins) or "-", "fps": fps, "interpolation": interpolation},
-        "clips": rows,
-        "memory": memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames, mesh.num_vertices),
-    }
+    report = MD2Report(
+        file=str(path), frames=md2.num_frames, vertices_per_frame=hdr["num_xyz"], render_vertices=mesh.num_vertices,
+        triangles=hdr["num_tris"], skin_size=f"{hdr['skinwidth']}x{hdr['skinheight']}",
+        skins=", ".join(md2.skins) or "-", fps=fps, interpolation=interpolation, clips=[QuakeClip(**r) for r in rows],
+        memory=MemoryComparison(**memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames,
+                                                    mesh.num_vertices)))
     return Scene(nodes=[root], meshes=[mesh], animations=animations, materials=materials, name=path.stem,
-                 source_format="md2", extras={"info": info, "md2_skins": list(md2.skins)})
+                 source_format="md2", extras={"md2_skins": list(md2.skins)}, source=report)
 
 
 def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "LINEAR",

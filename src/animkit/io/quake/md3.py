@@ -41,6 +41,7 @@ from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read
 from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import surface_key, texture_material, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_rotations, tag_samplers
+from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurface
 from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
 
 MAGIC = b"IDP3"
@@ -336,13 +337,11 @@ def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "L
     if channels:
         scene.animations.append(Animation("frames", samplers, drop_weightless(scene, channels), extras={"clip": clip.info()}))
     render_verts = sum(s.xyz.shape[1] for s in md3.surfaces)
-    scene.extras["info"] = {
-        "md3": {"name": md3.name or "-", "frames": md3.num_frames, "tags": ", ".join(md3.tag_names) or "-",
-                "surfaces": len(md3.surfaces), "fps": fps, "interpolation": interpolation},
-        "surfaces": surface_info(md3),
-        "clips": [clip.info()],
-        "memory": memory_comparison(md3.file_frame_bytes(), md3.num_frames, render_verts),
-    }
+    scene.source = MD3Report(
+        file=str(path), name=md3.name or "-", frames=md3.num_frames, tags=", ".join(md3.tag_names) or "-",
+        surfaces=len(md3.surfaces), fps=fps, interpolation=interpolation,
+        surface_rows=[QuakeSurface(**s) for s in surface_info(md3)], clips=[QuakeClip(**clip.info())],
+        memory=MemoryComparison(**memory_comparison(md3.file_frame_bytes(), md3.num_frames, render_verts)))
     return scene
 
 

@@ -37,6 +37,7 @@ from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison
 from animkit.io.quake.md3 import Part, add_part, drop_weightless, part_channels, read, surface_info
 from animkit.io.quake.skins import parse_skin, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG
+from animkit.io.report import MemoryComparison, PlayerReport, QuakeClip, QuakeSurface
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 
 ANIMATION_NAMES = (
@@ -241,24 +242,17 @@ def _assemble(scene: Scene, folder: Path, head_folder: Path, skin: str | None, l
 
 
 def _info(folder: Path, cfg: AnimationConfig, parts: dict[str, Part], skin: str | None, lod: int,
-          weapon: str | os.PathLike[str] | None = None) -> dict[str, Any]:
-    clips = []
-    for e in cfg.entries:
-        row = {"name": e.name, "part": e.part, **{k: v for k, v in e.clip().info().items() if k != "name"}}
-        clips.append(row)
-    memory = [{"part": name, **memory_comparison(p.md3.file_frame_bytes(), p.md3.num_frames,
-                                                  sum(s.xyz.shape[1] for s in p.md3.surfaces))}
+          weapon: str | os.PathLike[str] | None = None) -> PlayerReport:
+    clips = [QuakeClip(**{**e.clip().info(), "name": e.name, "part": e.part}) for e in cfg.entries]
+    memory = [MemoryComparison(**memory_comparison(p.md3.file_frame_bytes(), p.md3.num_frames,
+                                                   sum(s.xyz.shape[1] for s in p.md3.surfaces)), part=name)
               for name, p in parts.items()]
-    return {
-        "player": {"model": folder.name, "skin": skin or "(shaders)", "weapon": str(weapon) if weapon else "-",
-                   "lod": lod, "sex": cfg.sex,
-                   "footsteps": cfg.footsteps, "headoffset": " ".join(f"{v:g}" for v in cfg.headoffset),
-                   "fixedlegs": cfg.fixedlegs, "fixedtorso": cfg.fixedtorso, "legs_frame_skip": cfg.skip,
-                   **{f"{k}_frames": p.md3.num_frames for k, p in parts.items()}},
-        "clips": clips,
-        "surfaces": [{"part": k, **s} for k, p in parts.items() for s in surface_info(p.md3)],
-        "memory": memory,
-    }
+    return PlayerReport(
+        file=str(folder), model=folder.name, skin=skin or "(shaders)", weapon=str(weapon) if weapon else "-",
+        lod=lod, sex=cfg.sex, footsteps=cfg.footsteps, headoffset=" ".join(f"{v:g}" for v in cfg.headoffset),
+        fixedlegs=cfg.fixedlegs, fixedtorso=cfg.fixedtorso, legs_frame_skip=cfg.skip,
+        part_frames={k: p.md3.num_frames for k, p in parts.items()}, clips=clips,
+        surfaces=[QuakeSurface(**s, part=k) for k, p in parts.items() for s in surface_info(p.md3)], memory=memory)
 
 
 def load_player(folder: str | os.PathLike[str], skin: str | None = "default", lod: int = 0,
@@ -290,7 +284,7 @@ def load_player(folder: str | os.PathLike[str], skin: str | None = "default", lo
         scene.animations.append(_entry_animation(scene, parts, entry, interpolation, tags, derived, not entry.reversed))
     scene.extras["q3_player"] = {"parts": {k: p.nodes for k, p in parts.items()}, "config": cfg}
     scene.animations.insert(0, player_animation(scene, "LEGS_IDLE", "TORSO_STAND"))
-    scene.extras["info"] = _info(folder, cfg, parts, skin, lod, weapon)
+    scene.source = _info(folder, cfg, parts, skin, lod, weapon)
     return scene
 
 

@@ -46,6 +46,7 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.registry import Format
+from animkit.io.report import TDSReport
 from animkit.io.tds import chunks as c
 from animkit.io.tds.convert import DEFAULT_FPS, to_scene
 from animkit.io.tds.editor import EditorData, read_editor
@@ -90,7 +91,8 @@ def load(path: str | os.PathLike[str], fps: float = DEFAULT_FPS) -> Scene:
         editor, kf, version = parse(data, p)
         scene = to_scene(editor, kf, fps=fps, folder=p.parent, path=p)
     scene.name = p.stem
-    scene.extras["info"]["3ds"]["version"] = version
+    if isinstance(scene.source, TDSReport):
+        scene.source.version = version
     return scene
 
 

@@ -28,6 +28,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
+from animkit.io.report import TDSCamera, TDSLight, TDSReport
 from animkit.io.tds.editor import EditorData
 from animkit.io.tds.keyframer import REPEAT, SMOOTH, Keyframer, KfNode, Track
 from animkit.io.tds.meshes import convert_material, object_meshes, with_normals
@@ -429,32 +430,27 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
         b.anim.name = kf.scene_name or b.anim.name
         b.anim.extras.update(num_frames=kf.num_frames, segment=kf.segment, current_frame=kf.current_frame)
     scene.extras["warnings"] = b.warnings
-    scene.extras["info"] = describe_3ds(scene, editor, kf, fps)
+    scene.source = describe_3ds(scene, editor, kf, fps, path)
     check_finite(scene, path)
     return scene
 
 
-def describe_3ds(scene: Scene, editor: EditorData, kf: Keyframer | None, fps: float) -> dict[str, Any]:
-    """Format facts for ``animkit info``."""
-    info: dict[str, Any] = {
-        "3ds": {"fps": fps, "master_scale": editor.master_scale, "objects": len(editor.objects),
-                "keyframer_nodes": 0 if kf is None else len(kf.nodes),
-                "frames": None if kf is None else kf.num_frames,
-                "segment": None if kf is None or kf.segment is None else f"{kf.segment[0]}..{kf.segment[1]}"},
-    }
+def describe_3ds(scene: Scene, editor: EditorData, kf: Keyframer | None, fps: float,
+                 path: SourcePath = None) -> TDSReport:
+    """Format facts for ``animkit info`` (``scene.source``)."""
     def rounded(value: float | None) -> float | None:  # float32 in the file: 53.33333206176758 is 53.3333
         return None if value is None else round(float(value), 4)
 
     def name(index: int | None) -> str | None:
         return None if index is None else scene.nodes[index].name
 
-    cams = [{"name": n.name, "lens_mm": rounded(n.extras.get("lens")), "fov_deg": rounded(n.extras.get("fov_deg")),
-             "target": name(n.extras.get("target_node"))}
+    cams = [TDSCamera(n.name, rounded(n.extras.get("lens")), rounded(n.extras.get("fov_deg")),
+                      name(n.extras.get("target_node")))
             for n in scene.nodes if n.extras.get("kind") == "3ds_camera"]
-    lights = [{"name": n.name, "kind": n.extras["kind"][4:]} for n in scene.nodes
+    lights = [TDSLight(n.name, n.extras["kind"][4:]) for n in scene.nodes
               if n.extras.get("kind") in ("3ds_light", "3ds_spotlight")]
-    if cams:
-        info["cameras"] = cams
-    if lights:
-        info["lights"] = lights
-    return info
+    return TDSReport(file="" if path is None else str(path), fps=fps, master_scale=editor.master_scale,
+                     objects=len(editor.objects), keyframer_nodes=0 if kf is None else len(kf.nodes),
+                     frames=None if kf is None else kf.num_frames,
+                     segment=None if kf is None or kf.segment is None else f"{kf.segment[0]}..{kf.segment[1]}",
+                     cameras=cams, lights=lights)

@@ -40,6 +40,7 @@ import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
+from animkit.io.report import XReport
 from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
@@ -460,16 +461,12 @@ def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: flo
     return anim
 
 
-def info(xf: XFile, rates: list[float]) -> dict[str, Any]:
-    """Format facts shown by ``animkit info``."""
-    out: dict[str, Any] = {"x_file": {
-        "version": xf.version, "encoding": xf.encoding, "float_bits": xf.float_bits,
-        "frames": len(xf.frames), "template_declarations": xf.templates,
-        "ticks_per_second": ", ".join(f"{r:g}" for r in rates) if rates else "-",
-    }}
-    if xf.skipped:
-        out["x_skipped_objects"] = [{"template": k, "count": v} for k, v in sorted(xf.skipped.items())]
-    return out
+def info(xf: XFile, rates: list[float], path: SourcePath = None) -> XReport:
+    """Format facts shown by ``animkit info`` (``scene.source``)."""
+    return XReport(file="" if path is None else str(path), version=xf.version, encoding=xf.encoding,
+                   float_bits=xf.float_bits, frames=len(xf.frames), template_declarations=xf.templates,
+                   ticks_per_second=", ".join(f"{r:g}" for r in rates) if rates else "-",
+                   changes=XReport.skipped(xf.skipped))
 
 
 def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None) -> Scene:
@@ -487,7 +484,7 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
         if rate is None:
             warn_default_rate(scene.animations[-1], path)
     scene.name = Path(path).stem if path is not None else ""
-    scene.extras["info"] = info(xf, rates)
+    scene.source = info(xf, rates, path)
     check_finite(scene, path)
     return scene
 
