@@ -1,4 +1,5 @@
-"""mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml).
+"""mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
+default checks are clean on the rest of the package.
 
 ``STRICT`` is the data model, the whole runtime and the loaders' typed reports (``io/report.py``);
 the compiled module is typed ``Any`` (a C extension), its jobs ``kernels.Job``.
@@ -6,8 +7,10 @@ the compiled module is typed ``Any`` (a C extension), its jobs ``kernels.Job``.
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
+from pathlib import Path
 
 from helpers import REPO
 
@@ -19,3 +22,24 @@ def test_mypy_strict_is_clean() -> None:
     proc = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--follow-imports=silent", *STRICT],
                           cwd=REPO, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
+
+
+#: loaders other branches are changing while this was written; their default-mode errors (61 at the time) are
+#: fixed after those land, then the entry goes.  Everything else in the package is clean.
+PENDING = ("src/animkit/io/collada/", "src/animkit/io/fbx/", "src/animkit/io/md5/", "src/animkit/io/x/",
+           "src/animkit/io/tds/", "src/animkit/io/quake/md3.py")
+
+
+def test_mypy_default_is_clean_on_the_package(tmp_path: Path) -> None:
+    """mypy without --strict (its default checks: wrong argument and return types, None where a value is needed,
+    bad indexing ...) on all of ``src/animkit``."""
+    import mypy  # noqa: F401 - a test dependency
+    config = tmp_path / "mypy.ini"
+    config.write_text("[mypy]\npython_version = 3.11\nignore_missing_imports = True\n")
+    proc = subprocess.run([sys.executable, "-m", "mypy", "--config-file", str(config),
+                           "--cache-dir", str(REPO / ".mypy_cache" / "default"), "src/animkit"],
+                          cwd=REPO, capture_output=True, text=True, timeout=900)
+    errors = [line for line in proc.stdout.splitlines() if re.match(r"src/\S+:\d+: error:", line)]
+    assert errors or proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]  # no crash, no usage error
+    left = [e for e in errors if not e.startswith(PENDING)]
+    assert not left, "\n".join(left[:60])

@@ -91,14 +91,17 @@ def skeletal_jobs(scene: Scene, animation: Animation, times: np.ndarray) -> dict
     given), the part that grows with the vertex count.
     """
     player = Player(scene, animation)
-    node = next(i for i, n in enumerate(scene.nodes) if n.mesh is not None and n.skin is not None)
-    mesh, sk = scene.meshes[scene.nodes[node].mesh], scene.skins[scene.nodes[node].skin]
+    node = next(n for n in scene.nodes if n.mesh is not None and n.skin is not None)
+    assert node.mesh is not None and node.skin is not None
+    mesh, sk = scene.meshes[node.mesh], scene.skins[node.skin]
+    joints, weights = mesh.joints, mesh.weights
+    assert joints is not None and weights is not None  # a skinned node's mesh
     ts = [float(t) for t in times]
     palettes = [player.plan.palettes(t, sk)[0] for t in ts]
     return {
         "evaluate": (player.evaluate, ts),
         "pose": (player.pose, ts),
-        "skin": (lambda p: linear_blend(mesh.positions, mesh.joints, mesh.weights, p), palettes),
+        "skin": (lambda p: linear_blend(mesh.positions, joints, weights, p), palettes),
     }
 
 
@@ -158,7 +161,7 @@ def scene_memory(scene: Scene, animation: Animation, frames: list[BakedFrames]) 
     colours and triangles.
     """
     meshes = sorted({f.mesh for f in frames})
-    skins = sorted({scene.nodes[f.node].skin for f in frames if scene.nodes[f.node].skin is not None})
+    skins = sorted({s for f in frames if (s := scene.nodes[f.node].skin) is not None})
     skeletal = {
         "meshes": sum(_nbytes(scene.meshes[m].positions, scene.meshes[m].normals, scene.meshes[m].uvs,
                               scene.meshes[m].colors, scene.meshes[m].indices) for m in meshes),

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -32,7 +32,7 @@ def pose_arrays(scene: Scene, animation: Animation | None, time: float, terrain:
         frame = Frame(time, planted.world[0], meshes)
     else:
         frame = evaluate(scene, animation, time)
-    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
+    arrays: dict[str, Any] = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
               "time": np.float64(time)}
     if terrain:
         arrays.update(terrain_heights=ground.heights, terrain_extent=np.array(ground.extent))

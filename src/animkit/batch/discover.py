@@ -88,7 +88,7 @@ def _is_archive(path: Path) -> bool:
     return path.suffix.lower() in ARCHIVE_SUFFIXES and path.is_file() and zipfile.is_zipfile(path)
 
 
-def _format_of(path: Path | str, head: bytes | None = None) -> str | None:
+def _format_of(path: str | os.PathLike[str], head: bytes | None = None) -> str | None:
     from animkit.io.registry import detect
 
     try:

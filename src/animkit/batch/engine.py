@@ -64,7 +64,9 @@ def plan(items: list[Item], op: str, options: dict[str, Any], out: Path | None, 
          state: dict[str, dict[str, Any]]) -> tuple[list[dict[str, Any]], list[dict[str, Any]], list[dict[str, Any]]]:
     """(jobs to run, rows of models skipped as done and unchanged, rows of models refused: an output exists)."""
     key = options_key(op, options)
-    jobs, skipped, refused = [], [], []
+    jobs: list[dict[str, Any]] = []
+    skipped: list[dict[str, Any]] = []
+    refused: list[dict[str, Any]] = []
     for item in items:
         outputs = outputs_for(item, op, options)
         base = {"source": item.rel, "kind": item.kind, "format": item.format, "size": item.size,
@@ -81,6 +83,7 @@ def plan(items: list[Item], op: str, options: dict[str, Any], out: Path | None, 
         overwrite = force or ours
         existing = [o for o in outputs if out is not None and (out / o).exists()] if not overwrite else []
         if existing:
+            assert out is not None  # outputs exist only under an out folder
             changed = " (its source changed since it was written)" if prev.get("status") == "done" else ""
             refused.append({**base, "status": "failed", "reason": "OutputExistsError",
                             "error": f"{out / existing[0]} exists{changed}; pass --force to overwrite it"})

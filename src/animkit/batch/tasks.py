@@ -87,7 +87,7 @@ def describe_failure(exc: BaseException, item: Item, scratch: list[str]) -> tupl
     return " ".join(message.split()) or type(exc).__name__, type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
 
 
-def _load(path: Path, options: dict[str, Any], item: Item):
+def _load(path: str | os.PathLike[str], options: dict[str, Any], item: Item):
     """``animkit.load`` in the format discovery found, with the loader options it takes (the others are for
     other formats): the file is not sniffed again."""
     import animkit

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NoReturn
@@ -28,7 +29,7 @@ def command(name: str, help_text: str):
     return wrap
 
 
-def arguments(builder: Callable[[argparse.ArgumentParser], None]):
+def arguments(builder: Callable[[argparse.ArgumentParser], object]):
     def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
         fn._arguments = builder  # type: ignore[attr-defined]
         return fn
@@ -70,7 +71,7 @@ def open_scene(args: argparse.Namespace, **options: Any):
     return load_model(args.file, args, **options)
 
 
-def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Scene:
+def load_model(path: str | os.PathLike[str], args: argparse.Namespace, **options: Any) -> Scene:
     """``animkit.load(path)`` with the command's loader options; one the file's format does not take is a UsageError."""
     import animkit
     from animkit.io.registry import formats
@@ -91,7 +92,7 @@ def load_model(path: str | Path, args: argparse.Namespace, **options: Any) -> Sc
     return animkit.load(path, **options)
 
 
-def _known_format(path: str | Path) -> Format | None:
+def _known_format(path: str | os.PathLike[str]) -> Format | None:
     """The format of ``path`` (sniffed once for all the option checks), None when it is missing or unknown
     (``animkit.load`` then says so)."""
     from animkit.io.registry import detect
@@ -107,7 +108,7 @@ def _player_flags(args: argparse.Namespace) -> str:
     return " and ".join(f"--{n}" for n in ("skin", "weapon") if getattr(args, n, None) is not None)
 
 
-def player_options(path: str | Path, args: argparse.Namespace, fmt: Format | None) -> dict[str, Any]:
+def player_options(path: str | os.PathLike[str], args: argparse.Namespace, fmt: Format | None) -> dict[str, Any]:
     """``skin`` / ``weapon`` loader options from --skin / --weapon, checked: a player folder (``fmt``, the
     format of ``path``), a weapon file, a skin the folder has (the error lists those it has)."""
     import re

@@ -37,7 +37,8 @@ def cell_text(value: Any) -> str:
         return str(value)
     if isinstance(value, numbers.Integral):
         return f"{value:,}"
-    return f"{value:,.6g}" if abs(value) >= 1e-4 or value == 0 else f"{value:.3g}"
+    x = float(value)  # type: ignore[arg-type]  # a numbers.Real (NumPy's included) converts
+    return f"{x:,.6g}" if abs(x) >= 1e-4 or x == 0 else f"{x:.3g}"
 
 
 def plural(count: int, noun: str, nouns: str | None = None) -> str:

@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from animkit.ops.weights import apply_auto_weights
-from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import quat_from_axis_angle, quat_mul
 
 HEIGHT = 1.80
@@ -255,7 +255,8 @@ def make_clip(name: str, times: np.ndarray, rotations: dict[str, np.ndarray],
               translations: dict[str, np.ndarray], index: dict[str, int]) -> Animation:
     """An Animation with one LINEAR sampler per track (rotations slerp)."""
     anim = Animation(name=name, extras={"authored": "keyframes"})
-    for path, tracks in (("rotation", rotations), ("translation", translations)):
+    paths: tuple[tuple[ChannelPath, dict[str, np.ndarray]], ...] = (("rotation", rotations), ("translation", translations))
+    for path, tracks in paths:
         for joint, values in tracks.items():
             anim.samplers.append(Sampler(times, values, "LINEAR"))
             anim.channels.append(Channel(len(anim.samplers) - 1, index[joint], path))

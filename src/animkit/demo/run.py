@@ -126,9 +126,10 @@ def write_frames(out_dir: Path, mesh: Mesh, frames: BakedFrames, play: np.ndarra
     with open(outputs.reserve(out_dir / "skeletal.npz"), "wb") as fh:
         np.savez(fh, times=play, positions=skeletal_play, indices=mesh.indices)
     with open(outputs.reserve(out_dir / "baked.npz"), "wb") as fh:
-        np.savez(fh, times=frames.times, positions=frames.positions, normals=frames.normals,
-                 play_times=play, play_positions=lerp_positions(frames, play),
-                 indices=mesh.indices, uvs=mesh.uvs, colors=mesh.colors)
+        arrays: dict[str, Any] = {"times": frames.times, "positions": frames.positions, "normals": frames.normals,
+                                  "play_times": play, "play_positions": lerp_positions(frames, play),
+                                  "indices": mesh.indices, "uvs": mesh.uvs, "colors": mesh.colors}
+        np.savez(fh, **arrays)
     return {"skeletal": str(out_dir / "skeletal.npz"), "baked": str(out_dir / "baked.npz")}
 
 
@@ -195,6 +196,7 @@ def _run(out_dir: Path, animation: str, fps: float, force: bool, repeats: int, v
     """The demo's stages, each reported to ``step`` as it ends."""
     scene = build_character()
     anim = scene.animation(animation)
+    assert anim is not None  # the character has clips; a name it lacks raised KeyError
     step(f"built the character and its {anim.name!r} clip")
     frames = sample_instances(scene, anim, frame_times(0.0, anim.duration, fps))[0]
     baked = bake(scene, anim, fps, frames=[frames])

@@ -27,7 +27,7 @@ import json
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -70,6 +70,7 @@ def walk_clock(planter: FootPlanter, clock: np.ndarray) -> tuple[np.ndarray, np.
     at the clip's ground speed, at clock times ``clock`` (F,) seconds."""
     clock = np.asarray(clock, dtype=np.float64).reshape(-1)
     anim = planter.animation
+    assert anim is not None  # terrain_walk resolved the clip
     clip = clip_time(clock, anim.duration, "loop", start=anim.start)
     offsets = np.zeros((clock.size, 3))
     offsets[:, 2] = START_Z
@@ -144,6 +145,7 @@ def ik_time_us(planter: FootPlanter, clock: np.ndarray, repeats: int = 3) -> flo
 
 def terrain_mesh(terrain: Terrain, xrange: tuple[float, float] = (-0.8, 0.8)) -> Mesh:
     """The terrain grid (only columns within ``xrange``) as a mesh, with 50 cm checks to show motion."""
+    assert terrain.heights is not None and terrain.extent is not None  # a grid terrain
     xmin, _, zmin, _ = terrain.extent
     h, w = terrain.heights.shape
     cx, cz = terrain.cell
@@ -162,8 +164,9 @@ def terrain_mesh(terrain: Terrain, xrange: tuple[float, float] = (-0.8, 0.8)) ->
 def recording(scene: Scene, clock: np.ndarray, positions: np.ndarray, normals: np.ndarray, terrain: Mesh,
               label: str) -> Scene:
     """A Scene playing per-frame vertex positions (F, V, 3) at ``clock`` (F,), with the terrain mesh beside."""
-    node = next(i for i, n in enumerate(scene.nodes) if n.mesh is not None)
-    frames = BakedFrames(clock, positions.astype(np.float32), normals.astype(np.float32), node, scene.nodes[node].mesh)
+    node, mesh = next((i, n.mesh) for i, n in enumerate(scene.nodes) if n.mesh is not None)
+    assert mesh is not None
+    frames = BakedFrames(clock, positions.astype(np.float32), normals.astype(np.float32), node, mesh)
     out = bake(scene, scene.animation("walk"), frames=[frames])
     out.name = label
     out.meshes.append(terrain)
@@ -174,6 +177,7 @@ def recording(scene: Scene, clock: np.ndarray, positions: np.ndarray, normals: n
 def lerp_frames(frames: BakedFrames, times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Positions and normals (T, V, 3) of explicit frames played by frame lerp at clip times (T,)."""
     i0, i1, alpha, _ = segments(frames.times, times)
+    assert frames.normals is not None  # sample_instances keeps the mesh's normals
     p = np.stack([frame_lerp(frames.positions, int(a), int(b), float(t)) for a, b, t in zip(i0, i1, alpha, strict=True)])
     n = np.stack([frame_lerp(frames.normals, int(a), int(b), float(t), renormalize=True)
                   for a, b, t in zip(i0, i1, alpha, strict=True)])
@@ -192,9 +196,12 @@ def write_video(out_dir: Path, planter: FootPlanter, clock: np.ndarray, res: Pla
     scene = planter.scene
     meshes = [deform_meshes(scene, {}, res.world[k])[0] for k in range(clock.size)]  # one pose per frame
     adapted_scene = recording(scene, clock, np.stack([m.positions for m in meshes]),
-                              np.stack([m.normals for m in meshes]), terrain_mesh(planter.terrain), "adapted")
+                              np.stack([cast(np.ndarray, m.normals) for m in meshes]),  # the figure has normals
+                              terrain_mesh(planter.terrain), "adapted")
     clip, _ = walk_clock(planter, clock)
-    stored = sample_instances(scene, planter.animation, frame_times(0.0, planter.animation.duration, fps))[0]
+    anim = planter.animation
+    assert anim is not None  # terrain_walk resolved the clip
+    stored = sample_instances(scene, anim, frame_times(0.0, anim.duration, fps))[0]
     p, n = lerp_frames(stored, clip)
     p += (baked[:, planter.pelvis, :3, 3] - planter.plan.world(planter.plan.sample(clip))[:, planter.pelvis, :3, 3])[:, None]
     baked_scene = recording(scene, clock, p, n, terrain_mesh(planter.terrain), "baked")
@@ -214,9 +221,10 @@ def write_video(out_dir: Path, planter: FootPlanter, clock: np.ndarray, res: Pla
 def _report(planter: FootPlanter, res: Planted, measured: dict[str, Any], seconds: float, fps: float,
             clock: np.ndarray) -> dict[str, Any]:
     """The report's numbers (``baked_gap`` (F, 2) still in it, for the .npz)."""
-    terrain = planter.terrain
+    terrain, anim = planter.terrain, planter.animation
+    assert anim is not None and terrain.heights is not None and terrain.extent is not None  # a clip on a grid
     report: dict[str, Any] = {
-        "animation": planter.animation.name, "seconds": float(seconds), "fps": float(fps), "frames": int(clock.size),
+        "animation": anim.name, "seconds": float(seconds), "fps": float(fps), "frames": int(clock.size),
         "terrain": {"amplitude_m": AMPLITUDE, "wavelength_m": list(WAVELENGTH), "extent": list(terrain.extent),
                     "shape": list(terrain.heights.shape)},
         "walk_speed_m_s": float(np.linalg.norm(planter.velocity)), "foot_height_m": planter.foot_heights.tolist(),
@@ -248,6 +256,7 @@ def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", 
     planter = terrain_walk(animation=animation)
     clock = np.arange(int(round(seconds * fps))) / fps
     res = adapted(planter, clock)
+    assert planter.animation is not None  # terrain_walk resolved the clip
     step(f"adapted {clock.size} frames of {planter.animation.name!r} to the hills")
     baked, clip_world = baked_world(planter, clock)
     report = _report(planter, res, gaps(planter, res, baked, clip_world), seconds, fps, clock)
@@ -256,6 +265,7 @@ def run_terrain_demo(out_dir: Path | str = "demo-out", animation: str = "walk", 
         report_tmp = outputs.reserve(out_dir / REPORT)  # reserved first: moved into place last
         with open(outputs.reserve(out_dir / NPZ), "wb") as fh:
             terrain = planter.terrain
+            assert terrain.heights is not None  # a grid terrain
             np.savez(fh, times=clock, clip_times=walk_clock(planter, clock)[0], terrain_heights=terrain.heights,
                      terrain_extent=np.array(terrain.extent),
                      node_names=np.array([n.name for n in planter.scene.nodes], dtype=str),

@@ -244,7 +244,7 @@ def _compiled_values(chunk: bytes) -> np.ndarray | None:
     if len(ts.kinds) != 1 or ts.kinds[0] != tokens.NUMS:
         return None
     span = ts.ranges.get(ts.values[0][0])
-    return None if span is None else ts.every[span[0]:span[1]]
+    return None if span is None or ts.every is None else ts.every[span[0]:span[1]]
 
 
 def _is_number(word: str) -> bool:
@@ -280,9 +280,9 @@ def euler_to_quat(degrees: np.ndarray, axes: list[str]) -> np.ndarray:
         q = out
     if not q:
         return np.broadcast_to([0.0, 0.0, 0.0, 1.0], degrees.shape[:-1] + (4,))
-    out = np.stack(q, axis=-1)
-    out += 0.0  # -0 as +0, as the four-term products give it (their other two terms are +0)
-    return out
+    quat = np.stack(q, axis=-1)
+    quat += 0.0  # -0 as +0, as the four-term products give it (their other two terms are +0)
+    return quat
 
 
 def _rotations(joints: list[Joint], values: np.ndarray) -> dict[int, np.ndarray]:

@@ -543,9 +543,8 @@ def optimum(search: Search, scale: float, cand: Candidate) -> tuple[list[np.ndar
     rdp = best = computed = 0
     for track, mask in zip(*cand, strict=True):
         keys = track.keys
-        if mask.sum() <= 1:  # held constant: one key is the least there is
-            opt = mask
-        else:
+        opt: np.ndarray | None = mask  # held constant (mask.sum() <= 1): one key is the least there is
+        if mask.sum() > 1:
             opt = optimal_keep(keys.times, track.stored, search.tolerance(track, scale), track.rotation,
                                step=keys.interpolation == "STEP", known=int(mask.sum()))
         out.append(opt)
@@ -558,15 +557,15 @@ def take_optimal(search: Search, cand: Candidate, opt: list[np.ndarray | None]) 
     """The optimum's keys where they are fewer: all tracks at once when the bound holds so, else
     track by track (most keys saved first), each kept only if the measured bound still holds."""
     tracks, masks = cand
-    fewer = [i for i, (o, m) in enumerate(zip(opt, masks, strict=True)) if o is not None and o.sum() < m.sum()]
-    if not fewer:
+    better = {i: o for i, (o, m) in enumerate(zip(opt, masks, strict=True)) if o is not None and o.sum() < m.sum()}
+    if not better:
         return cand
-    trial = (tracks, [opt[i] if i in fewer else m for i, m in enumerate(masks)])
+    trial = (tracks, [better.get(i, m) for i, m in enumerate(masks)])
     if search.passes(trial):
         return trial
     out = list(masks)
-    for i in sorted(fewer, key=lambda i: int(opt[i].sum()) - int(masks[i].sum())):
-        candidate = out[:i] + [opt[i]] + out[i + 1:]
+    for i in sorted(better, key=lambda i: int(better[i].sum()) - int(masks[i].sum())):
+        candidate = out[:i] + [better[i]] + out[i + 1:]
         if search.passes((tracks, candidate)):
             out = candidate
     return tracks, out
@@ -615,7 +614,7 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
                 break
     if best is None:  # not even every key passes: the source is kept (error 0)
         search, scale = Search(animation, [], meter, bound, False), 0.0
-        cand: Candidate = ([], [])
+        cand = ([], [])
     else:
         _, search, scale, cand = best
     masks = cand[1]

@@ -23,7 +23,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field, replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -162,6 +162,7 @@ def _keep_frames(scene: Scene, group: list[int], samplers: list[tuple[int, int]]
         step = smp.interpolation == "STEP"
 
         def errors(left: np.ndarray, right: np.ndarray, st: bool, smp: Sampler = smp, pos: list = pos) -> np.ndarray:
+            assert smp.frames is not None  # a driver is one-hot
             return frame_errors(pos, smp.frames, smp.times, left, right, st)
 
         mask = keep_by_error(smp.num_keys, errors, bound, step) if smp.num_keys > 2 else np.ones(smp.num_keys, bool)
@@ -178,6 +179,7 @@ def _subset_mesh(mesh: Mesh, needed: np.ndarray) -> Mesh:
         if value is not None and len(value) == mesh.num_morph_targets:
             extras[key] = np.asarray(value)[needed]
     names = [mesh.target_names[i] for i in needed] if len(mesh.target_names) == mesh.num_morph_targets else []
+    assert mesh.morph_targets is not None  # a driven mesh has targets
     return replace(mesh, morph_targets=mesh.morph_targets[needed],
                    morph_normals=None if mesh.morph_normals is None else mesh.morph_normals[needed],
                    target_names=names, extras=extras)
@@ -203,8 +205,8 @@ def compress_frames(scene: Scene, max_error: float | None = None) -> tuple[Scene
         if len(counts) != 1 or any(scene.animations[a].samplers[s].num_targets not in counts for a, s in samplers):
             continue
         kept = _keep_frames(scene, group, samplers, bound)
-        needed = np.unique(np.concatenate([scene.animations[a].samplers[s].frames[kept[(a, s)][0]]
-                                           for a, s in samplers]))
+        needed = np.unique(np.concatenate([cast(np.ndarray, scene.animations[a].samplers[s].frames)[kept[(a, s)][0]]
+                                           for a, s in samplers]))  # drivers are one-hot: they have frames
         remap = np.full(counts.pop(), -1, dtype=np.int64)
         remap[needed] = np.arange(needed.size)
         for (a, s), (mask, _) in kept.items():

@@ -17,6 +17,7 @@ at most 32 for one-bit masks), done in blocks of ``BLOCK_ELEMENTS``.
 from __future__ import annotations
 
 import dataclasses
+from typing import Any
 
 import numpy as np
 
@@ -124,8 +125,8 @@ def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> M
         key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
         _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     src = vertex[first]
-    changes: dict[str, object] = {"positions": mesh.positions[src], "normals": normals[first],
-                                  "indices": inverse.reshape(-1, 3)}
+    changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals[first],
+                               "indices": inverse.reshape(-1, 3)}
     for name in ("uvs", "colors", "joints", "weights"):
         a = getattr(mesh, name)
         if a is not None:

@@ -166,9 +166,9 @@ def keep_by_error(k: int, errors: ErrorFn, tolerance: float, step: bool) -> np.n
             keep[np.flatnonzero(bad)[first]] = True
     while True:
         kept = np.flatnonzero(keep)
-        seg = np.clip(np.searchsorted(kept, np.arange(k), side="right") - 1, 0, len(kept) - 2) if len(kept) > 1 else None
-        if seg is None:
+        if len(kept) <= 1:
             return keep
+        seg = np.clip(np.searchsorted(kept, np.arange(k), side="right") - 1, 0, len(kept) - 2)
         left, right = kept[seg], kept[seg + 1]
         err = errors(left, right, False)
         err[keep] = 0.0
@@ -314,7 +314,7 @@ def _segment_ok(times: np.ndarray, values: np.ndarray, starts: np.ndarray, offse
     left = np.broadcast_to(starts[:, None], inner.shape).ravel()
     right = left + offset
     err = _segment_errors(times, values, inner.ravel(), left, right, rotation, componentwise)
-    return (err <= tolerance).reshape(inner.shape).all(axis=1)
+    return np.asarray((err <= tolerance).reshape(inner.shape).all(axis=1))
 
 
 def optimal_keep(times: np.ndarray, values: np.ndarray, tolerance: float, rotation: bool = False,

@@ -141,6 +141,8 @@ class _Rests:
         out = np.tile(IDENTITY_QUAT, (len(self.tgt), 1))
         for k in range(len(self.tgt)):  # once per joint pair, not per key
             aims = self._aims(k)
+            vt: np.ndarray | None
+            vs: np.ndarray | None
             if aims:
                 vt, vs = max(aims, key=lambda a: a[0][1] / np.linalg.norm(a[0]))
             else:
@@ -327,8 +329,9 @@ class _Transfer:
         world = target_world(self.target, local, self.root_t, root_local)
         report = {}
         for side in SIDES:
-            joints = [roles.get(side + part) for part in LEG[:3]]
-            if leg_s is None or any(j is None or j not in pair for j in joints):
+            found = [roles.get(side + part) for part in LEG[:3]]
+            joints = [j for j in found if j is not None and j in pair]
+            if leg_s is None or len(joints) < 3:
                 continue
             k_thigh, k_shin, k_foot = (pair[j] for j in joints)
             ankle_s = self.p_src[:, self.src[k_foot]]

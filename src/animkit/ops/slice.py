@@ -13,6 +13,7 @@ removed joints, which no longer move any vertex).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -72,9 +73,10 @@ def edge_components(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return verts, label[inv[:, 0]]
 
 
-def _carry(mesh: Mesh, keep_v: np.ndarray, extra: int) -> dict[str, np.ndarray | None]:
-    """Vertex attributes of the kept vertices, with ``extra`` rows appended (filled later)."""
-    out: dict[str, np.ndarray | None] = {}
+def _carry(mesh: Mesh, keep_v: np.ndarray, extra: int) -> dict[str, Any]:
+    """Vertex attributes of the kept vertices, with ``extra`` rows appended (filled later); None where the mesh has
+    none (``Mesh`` keyword arguments, so typed Any)."""
+    out: dict[str, Any] = {}
     for name in ("positions", "normals", "uvs", "colors", "joints", "weights"):
         a = getattr(mesh, name)
         if a is None:
@@ -105,7 +107,7 @@ def slice_mesh(mesh: Mesh, removed: np.ndarray, pivot: np.ndarray, parent_joint:
     positions[kept:] = pivot
     if attrs["normals"] is not None:
         attrs["normals"][kept:] = outward
-    if attrs["uvs"] is not None and border.size:
+    if mesh.uvs is not None and border.size:  # attrs["uvs"] too
         uv = mesh.uvs[border[:, 0]]
         sums = np.zeros((holes, 2))
         np.add.at(sums, comp, uv)
@@ -139,6 +141,7 @@ def slice_limb(scene: Scene, joint: int | str, threshold: float = 0.5) -> tuple[
         if node.mesh is None or node.skin is None or not scene.meshes[node.mesh].skinned:
             continue
         mesh, skin = scene.meshes[node.mesh], scene.skins[node.skin]
+        assert mesh.joints is not None and mesh.weights is not None  # mesh.skinned
         in_limb = inside[skin.joints]
         limb_weight = np.where(in_limb[mesh.joints], mesh.weights, 0.0).sum(axis=1)
         removed = limb_weight > threshold

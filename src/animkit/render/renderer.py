@@ -23,7 +23,7 @@ adds a soft contact shadow on the floor plane (``animkit.render.shadow``).
 from __future__ import annotations
 
 import warnings
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from animkit.render.context import offscreen_context
 from animkit.render.shadow import AMBIENT_HEIGHT, CONTACT_HEIGHT, ContactShadow
 from animkit.render.shadow import STRENGTH as SHADOW_STRENGTH
 from animkit.render.target import OffscreenTarget
-from animkit.scene.model import Animation, Scene
+from animkit.scene.model import Animation, Interpolation, Scene
 
 SKINNING_MODES = ("gpu", "cpu")
 SKINNING_METHODS = ("lbs", "dqs")
@@ -58,7 +58,7 @@ def with_morph_interpolation(animation: Animation, interpolation: str) -> Animat
     Shares the key arrays (no copy); used for the viewer's frame-vs-keyframe toggle.
     """
     weight_samplers = {ch.sampler for ch in animation.channels if ch.path == "weights"}
-    samplers = [s.with_interpolation(interpolation) if i in weight_samplers else s
+    samplers = [s.with_interpolation(cast(Interpolation, interpolation)) if i in weight_samplers else s
                 for i, s in enumerate(animation.samplers)]
     return Animation(animation.name, samplers, animation.channels, animation.extras)
 
@@ -68,12 +68,14 @@ class _MeshDraw:
 
     def __init__(self, ctx: Any, prog: Any, scene: Scene, node: int) -> None:
         self.node = node
-        self.mesh_index = scene.nodes[node].mesh
-        mesh = scene.meshes[self.mesh_index]
+        mesh_index = scene.nodes[node].mesh
+        assert mesh_index is not None  # a draw is made for a node with a mesh
+        self.mesh_index = mesh_index
+        mesh = scene.meshes[mesh_index]
         self.mesh = mesh
         v = mesh.num_vertices
         self.skin = scene.nodes[node].skin if mesh.skinned else None
-        self.influences = 0 if self.skin is None else int(mesh.joints.shape[1])
+        self.influences = 0 if self.skin is None or mesh.joints is None else int(mesh.joints.shape[1])
         self.gpu_skinnable = self.influences <= MAX_GPU_INFLUENCES
         self.vao = ctx.vertex_array(prog, [], index_buffer=ctx.buffer(mesh.indices.astype(np.uint32)),
                                     index_element_size=4)
@@ -86,6 +88,7 @@ class _MeshDraw:
         if mesh.colors is not None:
             self.vao.bind(3, "f", ctx.buffer(mesh.colors), "4f")
         if self.skin is not None and self.gpu_skinnable:
+            assert mesh.joints is not None and mesh.weights is not None  # mesh.skinned
             k8 = np.zeros((v, 8), np.uint32)
             w8 = np.zeros((v, 8), np.float32)
             k8[:, : self.influences] = mesh.joints
@@ -245,7 +248,7 @@ class Renderer:
         cpu_meshes = self._cpu_meshes(frame)
         uploaded: set[int] = set()  # skin palettes written this frame (both passes use them)
         shadow = shadow and bounds is not None and bool(self.draws)
-        if shadow:
+        if shadow and bounds is not None:
             self._update_shadow(frame, bounds, cpu_meshes, uploaded)
         c.viewport = vp
         if clear:
@@ -332,6 +335,7 @@ class Renderer:
             else:  # many blend shapes at once: morph on the CPU, skin on the GPU
                 d.dyn_pos.write(morph(mesh.positions, mesh.morph_targets, w))
                 if d.dyn_nrm is not None:
+                    assert mesh.normals is not None  # a normals buffer is made for a mesh with normals
                     nrm = mesh.normals if mesh.morph_normals is None else morph(mesh.normals, mesh.morph_normals, w, True)
                     d.dyn_nrm.write(nrm)
                 d.bind_vertices(dynamic=True)
@@ -375,7 +379,7 @@ class Renderer:
         tex = self.textures.get(d.mesh.material) if d.mesh.material is not None else None
         has_tex = tex is not None and d.mesh.uvs is not None
         p["u_has_texture"].value = int(has_tex)
-        if has_tex:
+        if has_tex and tex is not None:
             tex.use(location=0)
             p["u_texture"].value = 0
         p["u_has_colors"].value = int(d.mesh.colors is not None)

@@ -9,10 +9,12 @@ texture file.  Units are metres, +Y up, the figure faces +Z.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from animkit.anim.evaluate import evaluate
-from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import Animation, Channel, Interpolation, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import quat_from_axis_angle
 
 # name, parent, translation relative to the parent (rest pose: arms down)
@@ -146,7 +148,7 @@ def _wave() -> Animation:
 def walker() -> Scene:
     """The skinned test figure: 13 joints, one mesh (4 influences), clips ``walk`` and ``wave``."""
     rest = rest_world()
-    nodes = [Node(name, parent, translation=t) for name, parent, t in JOINTS]
+    nodes = [Node(name, parent, translation=np.asarray(t, np.float64)) for name, parent, t in JOINTS]
     nodes.append(Node("figure", -1, mesh=0, skin=0))
     inverse_bind = np.tile(np.eye(4, dtype=np.float32), (len(JOINTS), 1, 1))
     inverse_bind[:, :3, 3] = -rest
@@ -157,15 +159,17 @@ def walker() -> Scene:
 def baked(scene: Scene, animation: str = "walk", fps: float = 15.0, interpolation: str = "LINEAR") -> Scene:
     """The clip resampled as vertex animation: one morph target per frame, a one-hot weights channel."""
     anim = scene.animation(animation)
+    assert anim is not None  # the figure has its clips (a name it lacks raised KeyError)
     times = np.arange(int(round(anim.duration * fps)) + 1) / fps
     frames = [evaluate(scene, anim, t).meshes[0] for t in times]
     base = frames[0].positions
     mesh0 = scene.meshes[0]
     mesh = Mesh("figure_baked", base, mesh0.indices, normals=frames[0].normals, colors=mesh0.colors, material=0,
                 morph_targets=np.stack([f.positions - base for f in frames]),
-                morph_normals=np.stack([f.normals - frames[0].normals for f in frames]),
+                morph_normals=np.stack([cast(np.ndarray, f.normals) - cast(np.ndarray, frames[0].normals)
+                                        for f in frames]),  # the figure has normals
                 target_names=[f"frame{k:03d}" for k in range(len(frames))])
-    sampler = Sampler.one_hot(times, np.arange(len(frames)), len(frames), interpolation)
+    sampler = Sampler.one_hot(times, np.arange(len(frames)), len(frames), cast(Interpolation, interpolation))
     clip = Animation(f"{animation}_baked", [sampler], [Channel(0, 0, "weights")])
     return Scene([Node("figure_baked", -1, mesh=0)], [mesh], [], [clip], list(scene.materials),
                  name=f"{scene.name}_baked", source_format="code")

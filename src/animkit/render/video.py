@@ -144,7 +144,8 @@ def caption(image: np.ndarray, text: str) -> np.ndarray:
 
 
 def render_to_file(
-    panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray, *, size: tuple[int, int] = (512, 512),
+    panels: Sequence[Panel], out: str | os.PathLike[str], times: np.ndarray | Sequence[float], *,
+    size: tuple[int, int] = (512, 512),
     fps: float = 30.0, view: str = "front", skeleton: bool = False, skinning: str = "gpu", ground: bool = True,
     force: bool = False, on_frame: Callable[[], None] | None = None, textures: bool = True, method: str = "lbs",
     background: tuple[float, float, float] = BACKGROUND, transparent: bool = False, shadow: bool = False,
@@ -163,8 +164,8 @@ def render_to_file(
     path = check_output(out, force)
     if transparent and path.suffix.lower() != ".png":
         raise ValueError(f"{path}: a transparent background needs PNG output (GIF and MP4 have no alpha here)")
-    camera = dict(camera or {})
-    turn_from = camera.pop("azimuth", None)
+    framing: dict[str, Any] = dict(camera or {})
+    turn_from = framing.pop("azimuth", None)
     times = np.atleast_1d(np.asarray(times, dtype=np.float64))
     if times.size == 0:
         raise ValueError("render: no times to render")
@@ -182,16 +183,16 @@ def render_to_file(
             views.append((p, renderer, bounds))
         started = clock.perf_counter()
         for k, t in enumerate(times):
-            images = []
+            pictures = []
             for p, renderer, bounds in views:
                 az = turn_from
                 if view == "orbit":  # once around
                     az = (VIEW_AZIMUTH["orbit"] if turn_from is None else turn_from) + 360.0 * k / max(times.size - 1, 1)
-                cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az, **camera)
+                cam = framed_camera(*bounds, view, size[0] / size[1], azimuth=az, **framing)
                 img = renderer.render(renderer.frame(p.animation, float(t)), cam, skeleton=skeleton,
                                       ground=ground, bounds=bounds, shadow=shadow)
-                images.append(caption(img, p.label))
-            writer.append(np.concatenate(images, axis=1) if len(images) > 1 else images[0])
+                pictures.append(caption(img, p.label))
+            writer.append(np.concatenate(pictures, axis=1) if len(pictures) > 1 else pictures[0])
             if on_frame is not None:
                 on_frame()
         writer.finish()

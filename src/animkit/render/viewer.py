@@ -232,14 +232,16 @@ class Viewer:
         width, height = self.window.get_framebuffer_size()
         viewport = (0, 0, max(width, 1), max(height, 1))
         self.renderer.resize(viewport[2:])
-        self.renderer.target.use()
+        target = self.renderer.target
+        assert target is not None  # resize made it
+        target.use()
         lo, hi = self.bounds()
         cam = framed_camera(lo, hi, "orbit", viewport[2] / viewport[3], azimuth=self.azimuth,
                             elevation=self.elevation, zoom=self.zoom, **self.camera)
         frame = self.renderer.frame(self.animation, self.clip_seconds(), self.morph_mode)
         self.renderer.draw(frame, cam, viewport, skeleton=self.skeleton, ground=self.ground, bounds=(lo, hi),
                            shadow=self.shadow)
-        picture = self.renderer.target.resolve()
+        picture = target.resolve()
         picture.use()
         self.hud.set_text(self.hud_lines())
         self.hud.draw(viewport)
@@ -251,6 +253,7 @@ class Viewer:
     def screenshot(self) -> np.ndarray:
         """(H, W, 3) uint8 of the last drawn picture with its text, as copied to the window; row 0 at the top."""
         width, height = self.renderer.size
+        assert self.renderer.target is not None  # draw made it
         data = np.frombuffer(self.renderer.target.resolved.read(components=3, alignment=1), np.uint8)
         return data.reshape(height, width, 3)[::-1].copy()
 
@@ -281,7 +284,7 @@ class Viewer:
             if spare > 0:
                 time.sleep(spare)
         _ = self.ctx.error  # clear a pending GL error so pyglet's checks on close do not trip on it
-        if image is not None:
+        if image is not None and screenshot is not None:
             from PIL import Image
 
             Image.fromarray(image).save(screenshot)

@@ -22,6 +22,10 @@ def sniff(head: bytes) -> bool:
     return head[:4] == b"glTF"
 
 
+#: (module, extra) the writer needs
+SAVE_NEEDS = ("pygltflib", "gltf")
+
+
 def load(path: str | os.PathLike[str], **options: Any) -> Scene:
     """Read a .gltf or .glb file (see ``animkit.io.gltf.reader``; needs only NumPy)."""
     from animkit.io.gltf.reader import load as _load
@@ -31,7 +35,7 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
 
 def save(scene: Scene, path: str | os.PathLike[str], **options: Any) -> None:
     """Write .glb or .gltf; options: max_influences (None or 4), resample_rate (keys/s)."""
-    module, extra = FORMAT.save_needs
+    module, extra = SAVE_NEEDS
     require(module, "writing glTF", extra)
     from animkit.io.gltf.writer import save as _save
 
@@ -47,7 +51,7 @@ FORMAT = Format(
     description="Khronos glTF 2.0 (.gltf with .bin or data URIs, .glb)",
     options={"max_influences": "None keeps all joint influences (extra JOINTS_n sets); 4 keeps the strongest four",
              "resample_rate": "keys per second for interpolations glTF lacks (TCB), default 60"},
-    save_needs=("pygltflib", "gltf"),
+    save_needs=SAVE_NEEDS,
 )
 
 __all__ = ["FORMAT", "load", "save", "sniff"]

@@ -13,7 +13,7 @@ and sparse accessors.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -277,6 +277,7 @@ def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     step = offsets[1] - offsets[0] if len(offsets) > 1 else 12 * count
     if offsets[0] % 4 or step % 4 or step <= 0 or offsets != list(range(offsets[0], offsets[0] + step * len(offsets), step)):
         return False
+    assert buffer is not None  # offsets is not empty: the loop above set it
     flat = np.frombuffer(buffers[buffer], np.float32, count=(offsets[-1] - offsets[0]) // 4 + 3 * count,
                          offset=offsets[0])
     out[...] = np.lib.stride_tricks.as_strided(flat, (len(offsets), count, 3), (step, 12, 4))
@@ -285,12 +286,12 @@ def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] |
 
 def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] | None:
     """(accessors, bufferViews) of a document read by the reader (JsonObjects) as their plain JSON dicts, else None."""
-    out = []
+    out: list[list[dict[str, Any]]] = []
     for items in (gltf.accessors or [], gltf.bufferViews or []):
         raw = [getattr(item, "_items", None) for item in items] if isinstance(items, list) else [None]
         if not all(isinstance(r, dict) for r in raw):
             return None
-        out.append(raw)
+        out.append(cast(list[dict[str, Any]], raw))
     return out[0], out[1]
 
 
@@ -306,7 +307,7 @@ def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
     if tables is None or not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(tables[0]):
         return None
     acc = tables[0][index]
-    dtype, width = COMPONENT_DTYPES.get(acc.get("componentType")), TYPE_WIDTH.get(acc.get("type"))
+    dtype, width = COMPONENT_DTYPES.get(acc.get("componentType", -1)), TYPE_WIDTH.get(acc.get("type", ""))
     view_index, count, offset = acc.get("bufferView"), acc.get("count"), acc.get("byteOffset", 0)
     if (dtype is None or width is None or "sparse" in acc or acc.get("normalized") or type(view_index) is not int
             or type(count) is not int or type(offset) is not int or count <= 0 or offset < 0

@@ -20,14 +20,14 @@ from __future__ import annotations
 import warnings
 from collections.abc import Callable
 from dataclasses import replace
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from animkit.anim.sampling import one_hot_frames
 from animkit.errors import LossyConversionWarning
 from animkit.io.gltf.accessors import BufferBuilder
-from animkit.scene.model import ONE_HOT_INTERPOLATIONS, PATH_WIDTH, Animation, Sampler, Scene
+from animkit.scene.model import ONE_HOT_INTERPOLATIONS, PATH_WIDTH, Animation, ChannelPath, Interpolation, Sampler, Scene
 
 GLTF_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
 TCB_TOLERANCE = 5e-5  # of a track's size (radians for rotations) when TCB is turned into CUBICSPLINE
@@ -129,6 +129,7 @@ def sampler_output(smp: Sampler, path: str, label: str, lost: list[str],
     if mode == "CUBICSPLINE" and times.shape[0] < 2:
         mode = "LINEAR"  # one key: the value is all there is
     if mode == "CUBICSPLINE":
+        assert smp.in_tangents is not None and smp.out_tangents is not None  # a CUBICSPLINE sampler has both
         stacked = np.stack([smp.in_tangents[keep], values, smp.out_tangents[keep]], axis=1).astype(np.float32)
         out = stacked.reshape(-1) if path == "weights" else stacked.reshape(-1, values.shape[1])
     else:
@@ -239,7 +240,7 @@ def split_output(output: np.ndarray, count: int, mode: str, path: str) -> tuple[
     if path == "weights":
         width = flat.size // max(count * per_key, 1)
     else:
-        width = PATH_WIDTH[path]
+        width = PATH_WIDTH[cast(ChannelPath, path)]
     if count == 0 or flat.size != count * per_key * width:
         raise ValueError(f"{flat.size} output values for {count} keys of {width} components ({mode})")
     rows = flat.reshape(count, per_key, width)
@@ -253,5 +254,5 @@ def read_sampler(times: np.ndarray, output: np.ndarray, mode: str, path: str) ->
     values, tin, tout = split_output(output, times.shape[0], mode, path)
     frames = one_hot_frames(values) if path == "weights" and mode in ONE_HOT_INTERPOLATIONS else None
     if frames is not None:
-        return Sampler.one_hot(times, frames, values.shape[1], mode)
-    return Sampler(times, values, mode, tin, tout)
+        return Sampler.one_hot(times, frames, values.shape[1], cast(Interpolation, mode))
+    return Sampler(times, values, cast(Interpolation, mode), tin, tout)  # the reader checked mode (Sampler does too)

@@ -61,7 +61,8 @@ def check_skin_joints(scene: Scene, path: SourcePath, warn: Callable[[str], None
         if node.mesh is None or node.skin is None or scene.meshes[node.mesh].joints is None:
             continue
         mesh, count = scene.meshes[node.mesh], scene.skins[node.skin].num_joints
-        past = mesh.joints >= count
+        assert mesh.joints is not None and mesh.weights is not None  # a mesh with joints has weights
+        past = np.asarray(mesh.joints >= count)
         if not past.any():
             continue
         if np.any(mesh.weights[past] > 0):

@@ -198,8 +198,8 @@ def write_materials(gltf: Any, builder: BufferBuilder, scene: Scene, out: Path, 
     dropped = 0
     for m, mat in enumerate(scene.materials):
         gltf.materials.append(write_material(images, m, mat, lost))
-        dropped += any(v is not None for v in (mat.specular, mat.shininess)) or (
-            mat.ambient is not None and np.any(np.asarray(mat.ambient)[:3] != np.asarray(mat.base_color)[:3]))
+        dropped += bool(any(v is not None for v in (mat.specular, mat.shininess)) or (
+            mat.ambient is not None and np.any(np.asarray(mat.ambient)[:3] != np.asarray(mat.base_color)[:3])))
     if dropped:
         lost.append(f"{dropped} materials: ambient / specular colour and shininess have no core glTF slot; not carried")
 

@@ -258,10 +258,14 @@ class Reader:
         if colors is not None:
             c = colors.astype(np.float32)
             out.colors = c if c.shape[1] == 4 else np.concatenate([c, np.ones((v, 1), np.float32)], axis=1)
-        joints, weights, s = [], [], 0
+        joints: list[np.ndarray] = []
+        weights: list[np.ndarray] = []
+        s = 0
         while getattr(attrs, f"JOINTS_{s}", None) is not None and getattr(attrs, f"WEIGHTS_{s}", None) is not None:
-            joints.append(get(f"JOINTS_{s}", 4))
-            weights.append(get(f"WEIGHTS_{s}", 4).astype(np.float32))
+            js, ws = get(f"JOINTS_{s}", 4), get(f"WEIGHTS_{s}", 4)
+            assert js is not None and ws is not None  # both attributes are there
+            joints.append(js)
+            weights.append(ws.astype(np.float32))
             s += 1
         if joints:
             out.set_influences(np.concatenate(joints, axis=1), np.concatenate(weights, axis=1))
@@ -372,7 +376,8 @@ class Reader:
                                       self.path)
                 ibm = np.transpose(raw.reshape(-1, 4, 4), (0, 2, 1))
             skeleton = gs.skeleton if isinstance(gs.skeleton, int) and 0 <= gs.skeleton < n else None
-            self.scene.skins.append(Skin(joints=joints, inverse_bind=ibm, name=gs.name or "", skeleton=skeleton))
+            self.scene.skins.append(Skin(joints=np.asarray(joints, np.int64), inverse_bind=ibm, name=gs.name or "",
+                                         skeleton=skeleton))
 
     # -- animations, materials ------------------------------------------------------------------
 
@@ -431,8 +436,8 @@ class Reader:
         if img.bufferView is not None:
             from animkit.io.gltf.accessors import view_bytes
 
-            data, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
-            return img.name or f"image_{index}", None, bytes(data), img.mimeType or "image/png"
+            view, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
+            return img.name or f"image_{index}", None, bytes(view), img.mimeType or "image/png"
         return img.name or f"image_{index}", None, None, ""
 
     def fold_holders(self) -> None:

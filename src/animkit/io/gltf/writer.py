@@ -244,6 +244,7 @@ def write_mesh(builder: BufferBuilder, scene: Scene, m: int, skinned: bool, opti
     if mesh.colors is not None:
         _add_vec(builder, attrs, "COLOR_0", np.clip(mesh.colors, 0.0, 1.0))
     if skinned and mesh.skinned:
+        assert mesh.joints is not None and mesh.weights is not None  # mesh.skinned
         joints, weights = influence_sets(mesh.joints, mesh.weights, options.get("max_influences"), label, lost)
         jdt = np.uint8 if int(joints.max(initial=0)) < 256 else np.uint16
         for s in range(joints.shape[1] // 4):
@@ -269,7 +270,9 @@ def write_mesh(builder: BufferBuilder, scene: Scene, m: int, skinned: bool, opti
 def _write_targets(builder: BufferBuilder, mesh: Mesh) -> list[Any]:
     import pygltflib
 
-    targets = []
+    targets: list[Any] = []
+    if mesh.morph_targets is None:  # no targets
+        return targets
     for t in range(mesh.num_morph_targets):
         attrs = pygltflib.Attributes()
         _add_vec(builder, attrs, "POSITION", mesh.morph_targets[t], min_max=True)

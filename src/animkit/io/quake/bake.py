@@ -115,7 +115,9 @@ def bake_quake(scene: Scene, fps: float = 10.0, animations: list[str] | None = N
         raise ValueError(f"fps must be positive, got {fps}")
     to_quake = TO_QUAKE * float(scale)
     taken: set[str] = set()
-    names, clips, per_clip = [], [], []
+    names: list[str] = []
+    clips: list[tuple[str, int, int]] = []
+    per_clip = []
     tag_index = tag_nodes(scene, tags)
     tag_parts: dict[str, list] = {name: [] for name in tag_index}
     for anim in _clips(scene, animations):
@@ -133,7 +135,8 @@ def bake_quake(scene: Scene, fps: float = 10.0, animations: list[str] | None = N
     for k, first in enumerate(per_clip[0]):
         pos = np.concatenate([clip[k].positions for clip in per_clip]).astype(np.float64) @ to_quake.T
         nrm = [clip[k].normals for clip in per_clip]
-        normals = np.concatenate(nrm).astype(np.float64) @ TO_QUAKE.T if all(n is not None for n in nrm) else None
+        have = [n for n in nrm if n is not None]
+        normals = np.concatenate(have).astype(np.float64) @ TO_QUAKE.T if len(have) == len(nrm) else None
         mesh = scene.meshes[first.mesh]
         surfaces.append(Surface(mesh.name or scene.nodes[first.node].name or f"surface{k}", pos,
                                 _unit(normals, pos.shape), mesh.indices[:, [0, 2, 1]].astype(np.int64),

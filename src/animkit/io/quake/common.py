@@ -6,13 +6,13 @@ samplers (vertex animation as morph weights), headers, and the study's memory co
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
-from animkit.scene.model import Animation, Sampler
+from animkit.scene.model import Animation, Interpolation, Sampler
 
 # -- conventions ---------------------------------------------------------------------------------
 
@@ -77,7 +77,7 @@ def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler
     STEP gives frame animation (a stored frame exactly), LINEAR keyframe lerp.
     """
     times, frames = clip.keys()
-    return Sampler.one_hot(times, frames, num_targets, interpolation)
+    return Sampler.one_hot(times, frames, num_targets, cast(Interpolation, interpolation))  # Sampler checks it
 
 
 def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: SourcePath = None) -> np.void:
@@ -122,5 +122,5 @@ def with_interpolation(animation: Animation, interpolation: str) -> Animation:
 
     Key times, values and frames are shared with the original (data is shared, not copied).
     """
-    samplers = [s.with_interpolation(interpolation) for s in animation.samplers]
+    samplers = [s.with_interpolation(cast(Interpolation, interpolation)) for s in animation.samplers]
     return Animation(animation.name, samplers, list(animation.channels), dict(animation.extras))

@@ -106,13 +106,14 @@ class MD2File:
 
 
 def _field_offset(name: str) -> int:
+    assert HEADER.fields is not None  # a structured dtype
     return int(HEADER.fields[name][1])
 
 
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, int]:
     """The 68-byte header, each field checked against the limits and the file size."""
     h = read_header(data, MAGIC, HEADER, "MD2", path)
-    hdr = {name: int(h[name]) for name in HEADER.names[1:]}
+    hdr = {name: int(h[name]) for name in (HEADER.names or ())[1:]}
 
     def bad(name: str, why: str) -> FormatError:
         return FormatError(f"MD2 header {name} = {hdr[name]}: {why}", path, offset=_field_offset(name))
@@ -163,7 +164,7 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
     """Bytes -> MD2File, every block read with one NumPy call; FormatError on any inconsistency."""
     hdr = parse_header(data, path)
     nf, nv, fs = hdr["num_frames"], hdr["num_xyz"], hdr["framesize"]
-    block = read_array(data, hdr["ofs_frames"], np.uint8, nf * fs, "frames", path).reshape(nf, fs)
+    block = read_array(data, hdr["ofs_frames"], np.dtype(np.uint8), nf * fs, "frames", path).reshape(nf, fs)
     head = np.ascontiguousarray(block[:, :24]).view("<f4").astype(np.float32)
     # every decoded position (0..255 * scale + translate) must be a finite float32
     with np.errstate(all="ignore"):  # inf and NaN are what this looks for
@@ -193,7 +194,9 @@ def clip_base(frame_name: str) -> str:
     (Quake 2's pain1xx / death3xx convention), so the three pain and death
     sequences stay apart; ``run001`` is still ``run``.
     """
-    prefix, digits = _DIGITS.fullmatch(frame_name.strip()).groups()
+    match = _DIGITS.fullmatch(frame_name.strip())
+    assert match is not None  # the pattern matches every string
+    prefix, digits = match.groups()
     if len(digits) == 3 and digits[0] != "0":
         prefix += digits[0]
     return prefix or frame_name.strip() or "frames"

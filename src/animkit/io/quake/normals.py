@@ -203,9 +203,9 @@ def latlong_normals() -> np.ndarray:
     table[..., 0] = cos[:, None] * sin[None, :]
     table[..., 1] = sin[:, None] * sin[None, :]
     table[..., 2] = cos[None, :]
-    table = table.reshape(65536, 3)
-    table.setflags(write=False)
-    return table
+    flat = table.reshape(65536, 3)
+    flat.setflags(write=False)
+    return flat
 
 
 @lru_cache(maxsize=1)

@@ -125,7 +125,8 @@ def _options(cfg: AnimationConfig, tokens: list[tuple[str, int]], path: SourcePa
                 cfg.warnings.append(f"line {line}: bad footsteps {value!r}")
             i += 2
         elif tok == "headoffset":
-            cfg.headoffset = tuple(_number(tokens, i + k, "headoffset", path, line, True) for k in (1, 2, 3))
+            x, y, z = (_number(tokens, i + k, "headoffset", path, line, True) for k in (1, 2, 3))
+            cfg.headoffset = (x, y, z)
             i += 4
         elif tok == "sex" and i + 1 < len(tokens):
             cfg.sex = tokens[i + 1][0][:1].lower() if tokens[i + 1][0][:1].lower() in "fn" else "m"
@@ -302,6 +303,7 @@ def player_animation(scene: Scene, legs: str = "LEGS_IDLE", torso: str = "TORSO_
     extras: dict[str, Any] = {"kind": "q3_player_combined"}
     for name, part in ((legs, "lower"), (torso, "upper")):
         anim = scene.animation(name)
+        assert anim is not None  # a player has animations, and a name that is none raised KeyError
         nodes = set(player["parts"][part])
         mine = [c for c in anim.channels if c.node in nodes]
         if not mine:

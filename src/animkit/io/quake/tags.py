@@ -5,10 +5,12 @@ how far our keys depart from it.
 
 from __future__ import annotations
 
+from typing import cast
+
 import numpy as np
 
 from animkit.io.quake.common import Clip
-from animkit.scene.model import Sampler
+from animkit.scene.model import Interpolation, Sampler
 from animkit.scene.transforms import matrix3_to_quat
 
 # -- tags ----------------------------------------------------------------------------------------
@@ -148,7 +150,8 @@ def tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolatio
     """
     times, frames = clip.keys()
     if interpolation != "LINEAR" or len(times) < 2:
-        return Sampler(times, origins[frames], interpolation), Sampler(times, tag_rotations(axes[frames]), interpolation)
+        mode = cast(Interpolation, interpolation)  # Sampler checks it
+        return Sampler(times, origins[frames], mode), Sampler(times, tag_rotations(axes[frames]), mode)
     n = segment_substeps(axes, frames, substeps, max_step_deg)
     seg = np.repeat(np.arange(len(n)), n)
     frac = (np.arange(seg.shape[0]) - np.repeat(np.cumsum(n) - n, n)) / np.repeat(n, n)
@@ -157,7 +160,7 @@ def tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolatio
     t = np.append(times[:-1][seg] + frac * np.diff(times)[seg], times[-1])
     o = np.vstack([o, origins[frames[-1]][None]])
     x = np.concatenate([x, axes[frames[-1]][None]])
-    return Sampler(t, o, interpolation), Sampler(t, tag_rotations(x), interpolation)
+    return Sampler(t, o, "LINEAR"), Sampler(t, tag_rotations(x), "LINEAR")
 
 
 def tag_lerp_deviation(origins: np.ndarray, axes: np.ndarray, clip: Clip, translation: Sampler, rotation: Sampler,
