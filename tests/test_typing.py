@@ -1,8 +1,9 @@
 """mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
 default checks are clean on the rest of the package.
 
-``STRICT`` is the data model, the whole runtime and the loaders' typed reports (``io/report.py``);
-the compiled module is typed ``Any`` (a C extension), its jobs ``kernels.Job``.
+``STRICT`` is the data model, the whole runtime, the loaders' typed reports (``io/report.py``), the format
+registry and what ``animkit info`` / ``sample`` print and write; the compiled module is typed ``Any``
+(a C extension), its jobs ``kernels.Job``.
 """
 
 from __future__ import annotations
@@ -14,7 +15,8 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io/report.py"]
+STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io/report.py", "src/animkit/io/registry.py",
+          "src/animkit/info.py", "src/animkit/sample.py", "src/animkit/cli/info.py", "src/animkit/cli/tables.py"]
 
 
 def test_mypy_strict_is_clean() -> None:

@@ -23,7 +23,8 @@ ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 def pose_arrays(scene: Scene, animation: Animation | None, time: float, terrain: bool = False) -> dict[str, np.ndarray]:
     """node_world, node_names, time (+ terrain_heights / _extent) and mesh_<i>_name / _positions / _triangles / _normals."""
-    from animkit.anim.evaluate import Frame, evaluate
+    from animkit.anim.evaluate import evaluate
+    from animkit.anim.frame import Frame
 
     if terrain:  # the walk loops on across the hills: any time is inside it
         from animkit.demo.terrain import sample_terrain

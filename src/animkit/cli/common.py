@@ -14,13 +14,15 @@ if TYPE_CHECKING:
     from animkit.io.registry import Format
     from animkit.scene.model import Animation, Scene
 
-COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], None], Callable[[argparse.Namespace], int]]] = {}
+#: a sub-command: ``fn(args) -> exit status``
+CommandFn = Callable[[argparse.Namespace], int]
+COMMANDS: dict[str, tuple[Callable[[argparse.ArgumentParser], object], CommandFn]] = {}
 
 
-def command(name: str, help_text: str):
+def command(name: str, help_text: str) -> Callable[[CommandFn], CommandFn]:
     """Register ``fn(args) -> int`` as a sub-command with its argument builder."""
 
-    def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+    def wrap(fn: CommandFn) -> CommandFn:
         builder = getattr(fn, "_arguments", lambda p: None)
         COMMANDS[name] = (builder, fn)
         fn._help = help_text  # type: ignore[attr-defined]
@@ -29,8 +31,10 @@ def command(name: str, help_text: str):
     return wrap
 
 
-def arguments(builder: Callable[[argparse.ArgumentParser], object]):
-    def wrap(fn: Callable[[argparse.Namespace], int]) -> Callable[[argparse.Namespace], int]:
+def arguments(builder: Callable[[argparse.ArgumentParser], object]) -> Callable[[CommandFn], CommandFn]:
+    """Attach the argument builder of the sub-command below (``command`` reads it)."""
+
+    def wrap(fn: CommandFn) -> CommandFn:
         fn._arguments = builder  # type: ignore[attr-defined]
         return fn
 

@@ -37,7 +37,7 @@ def cell_text(value: Any) -> str:
         return str(value)
     if isinstance(value, numbers.Integral):
         return f"{value:,}"
-    x = float(value)  # type: ignore[arg-type]  # a numbers.Real (NumPy's included) converts
+    x = float(value)  # a numbers.Real (NumPy's included) converts
     return f"{x:,.6g}" if abs(x) >= 1e-4 or x == 0 else f"{x:.3g}"
 
 
