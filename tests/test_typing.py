@@ -26,7 +26,7 @@ def test_mypy_strict_is_clean() -> None:
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
 
 
-#: loaders other branches are changing while this was written; their default-mode errors (61 at the time) are
+#: loaders other branches are changing while this was written; their default-mode errors (60 at the time) are
 #: fixed after those land, then the entry goes.  Everything else in the package is clean.
 PENDING = ("src/animkit/io/collada/", "src/animkit/io/fbx/", "src/animkit/io/md5/", "src/animkit/io/x/",
            "src/animkit/io/tds/", "src/animkit/io/quake/md3.py")
