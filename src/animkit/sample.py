@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import os
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -23,7 +23,8 @@ ZIP_DATE = (1980, 1, 1, 0, 0, 0)
 
 def pose_arrays(scene: Scene, animation: Animation | None, time: float, terrain: bool = False) -> dict[str, np.ndarray]:
     """node_world, node_names, time (+ terrain_heights / _extent) and mesh_<i>_name / _positions / _triangles / _normals."""
-    from animkit.anim.evaluate import Frame, evaluate
+    from animkit.anim.evaluate import evaluate
+    from animkit.anim.frame import Frame
 
     if terrain:  # the walk loops on across the hills: any time is inside it
         from animkit.demo.terrain import sample_terrain
@@ -32,7 +33,7 @@ def pose_arrays(scene: Scene, animation: Animation | None, time: float, terrain:
         frame = Frame(time, planted.world[0], meshes)
     else:
         frame = evaluate(scene, animation, time)
-    arrays = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
+    arrays: dict[str, Any] = {"node_world": frame.node_world, "node_names": np.array([n.name for n in scene.nodes], dtype=str),
               "time": np.float64(time)}
     if terrain:
         arrays.update(terrain_heights=ground.heights, terrain_extent=np.array(ground.extent))

@@ -25,6 +25,7 @@ import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.registry import Format
+from animkit.io.report import BVHReport
 from animkit.io.x import decimals, tokens
 from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
 
@@ -243,7 +244,7 @@ def _compiled_values(chunk: bytes) -> np.ndarray | None:
     if len(ts.kinds) != 1 or ts.kinds[0] != tokens.NUMS:
         return None
     span = ts.ranges.get(ts.values[0][0])
-    return None if span is None else ts.every[span[0]:span[1]]
+    return None if span is None or ts.every is None else ts.every[span[0]:span[1]]
 
 
 def _is_number(word: str) -> bool:
@@ -279,9 +280,9 @@ def euler_to_quat(degrees: np.ndarray, axes: list[str]) -> np.ndarray:
         q = out
     if not q:
         return np.broadcast_to([0.0, 0.0, 0.0, 1.0], degrees.shape[:-1] + (4,))
-    out = np.stack(q, axis=-1)
-    out += 0.0  # -0 as +0, as the four-term products give it (their other two terms are +0)
-    return out
+    quat = np.stack(q, axis=-1)
+    quat += 0.0  # -0 as +0, as the four-term products give it (their other two terms are +0)
+    return quat
 
 
 def _rotations(joints: list[Joint], values: np.ndarray) -> dict[int, np.ndarray]:
@@ -325,9 +326,9 @@ def to_scene(joints: list[Joint], values: np.ndarray, frame_time: float, path: P
             samplers.append(Sampler(times, rotations[index]))
             channels.append(Channel(len(samplers) - 1, index, "rotation"))
     anims = [Animation("Motion", samplers, channels, extras={"fps": 1.0 / frame_time})] if samplers else []
-    info = {"motion": {"frames": int(values.shape[0]), "frame_time_s": frame_time, "fps": round(1.0 / frame_time, 6),
-                       "channels": int(values.shape[1]), "joints": sum(not j.end_site for j in joints)}}
-    return Scene(nodes, animations=anims, name=path.stem, source_format="bvh", extras={"info": info})
+    info = BVHReport(file=str(path), frames=int(values.shape[0]), frame_time_s=frame_time, fps=round(1.0 / frame_time, 6),
+                     channels=int(values.shape[1]), joints=sum(not j.end_site for j in joints))
+    return Scene(nodes, animations=anims, name=path.stem, source_format="bvh", source=info)
 
 
 def load(path: str | Path, **_options: object) -> Scene:

@@ -37,6 +37,7 @@ from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accesso
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
+from animkit.io.report import GLTFReport
 from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
@@ -257,10 +258,14 @@ class Reader:
         if colors is not None:
             c = colors.astype(np.float32)
             out.colors = c if c.shape[1] == 4 else np.concatenate([c, np.ones((v, 1), np.float32)], axis=1)
-        joints, weights, s = [], [], 0
+        joints: list[np.ndarray] = []
+        weights: list[np.ndarray] = []
+        s = 0
         while getattr(attrs, f"JOINTS_{s}", None) is not None and getattr(attrs, f"WEIGHTS_{s}", None) is not None:
-            joints.append(get(f"JOINTS_{s}", 4))
-            weights.append(get(f"WEIGHTS_{s}", 4).astype(np.float32))
+            js, ws = get(f"JOINTS_{s}", 4), get(f"WEIGHTS_{s}", 4)
+            assert js is not None and ws is not None  # both attributes are there
+            joints.append(js)
+            weights.append(ws.astype(np.float32))
             s += 1
         if joints:
             out.set_influences(np.concatenate(joints, axis=1), np.concatenate(weights, axis=1))
@@ -371,7 +376,8 @@ class Reader:
                                       self.path)
                 ibm = np.transpose(raw.reshape(-1, 4, 4), (0, 2, 1))
             skeleton = gs.skeleton if isinstance(gs.skeleton, int) and 0 <= gs.skeleton < n else None
-            self.scene.skins.append(Skin(joints=joints, inverse_bind=ibm, name=gs.name or "", skeleton=skeleton))
+            self.scene.skins.append(Skin(joints=np.asarray(joints, np.int64), inverse_bind=ibm, name=gs.name or "",
+                                         skeleton=skeleton))
 
     # -- animations, materials ------------------------------------------------------------------
 
@@ -430,8 +436,8 @@ class Reader:
         if img.bufferView is not None:
             from animkit.io.gltf.accessors import view_bytes
 
-            data, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
-            return img.name or f"image_{index}", None, bytes(data), img.mimeType or "image/png"
+            view, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
+            return img.name or f"image_{index}", None, bytes(view), img.mimeType or "image/png"
         return img.name or f"image_{index}", None, None, ""
 
     def fold_holders(self) -> None:
@@ -513,7 +519,7 @@ def read_document(data: bytes, path: Path) -> Scene:
     check_weights_channels(r.scene, path, r.warn)
     scenes = gltf.scenes or []
     r.scene.name = (scenes[0].name or "") if scenes else path.stem
-    r.scene.extras["info"] = {"glTF": {"generator": gltf.asset.generator or "", "version": gltf.asset.version}}
+    r.scene.source = GLTFReport(file=str(path), generator=gltf.asset.generator or "", version=gltf.asset.version)
     parents = r.scene.parents
     if np.any(parents >= np.arange(parents.shape[0])):  # keep the file's order when it already fits
         try:

@@ -39,6 +39,7 @@ from animkit.io.binary import read_array
 from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import texture_material, tree_root
+from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
 from animkit.scene.model import Animation, Channel, Mesh, Node, Scene
 
 MAGIC = b"IDP2"
@@ -105,13 +106,14 @@ class MD2File:
 
 
 def _field_offset(name: str) -> int:
+    assert HEADER.fields is not None  # a structured dtype
     return int(HEADER.fields[name][1])
 
 
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, int]:
     """The 68-byte header, each field checked against the limits and the file size."""
     h = read_header(data, MAGIC, HEADER, "MD2", path)
-    hdr = {name: int(h[name]) for name in HEADER.names[1:]}
+    hdr = {name: int(h[name]) for name in (HEADER.names or ())[1:]}
 
     def bad(name: str, why: str) -> FormatError:
         return FormatError(f"MD2 header {name} = {hdr[name]}: {why}", path, offset=_field_offset(name))
@@ -162,7 +164,7 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
     """Bytes -> MD2File, every block read with one NumPy call; FormatError on any inconsistency."""
     hdr = parse_header(data, path)
     nf, nv, fs = hdr["num_frames"], hdr["num_xyz"], hdr["framesize"]
-    block = read_array(data, hdr["ofs_frames"], np.uint8, nf * fs, "frames", path).reshape(nf, fs)
+    block = read_array(data, hdr["ofs_frames"], np.dtype(np.uint8), nf * fs, "frames", path).reshape(nf, fs)
     head = np.ascontiguousarray(block[:, :24]).view("<f4").astype(np.float32)
     # every decoded position (0..255 * scale + translate) must be a finite float32
     with np.errstate(all="ignore"):  # inf and NaN are what this looks for
@@ -192,7 +194,9 @@ def clip_base(frame_name: str) -> str:
     (Quake 2's pain1xx / death3xx convention), so the three pain and death
     sequences stay apart; ``run001`` is still ``run``.
     """
-    prefix, digits = _DIGITS.fullmatch(frame_name.strip()).groups()
+    match = _DIGITS.fullmatch(frame_name.strip())
+    assert match is not None  # the pattern matches every string
+    prefix, digits = match.groups()
     if len(digits) == 3 and digits[0] != "0":
         prefix += digits[0]
     return prefix or frame_name.strip() or "frames"
@@ -282,15 +286,14 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
         sampler = weights_sampler(clip, md2.num_frames, interpolation)
         animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}))
     hdr = md2.header
-    info = {
-        "md2": {"frames": md2.num_frames, "vertices_per_frame": hdr["num_xyz"], "render_vertices": mesh.num_vertices,
-                "triangles": hdr["num_tris"], "skin_size": f"{hdr['skinwidth']}x{hdr['skinheight']}",
-                "skins": ", ".join(md2.skins) or "-", "fps": fps, "interpolation": interpolation},
-        "clips": rows,
-        "memory": memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames, mesh.num_vertices),
-    }
+    report = MD2Report(
+        file=str(path), frames=md2.num_frames, vertices_per_frame=hdr["num_xyz"], render_vertices=mesh.num_vertices,
+        triangles=hdr["num_tris"], skin_size=f"{hdr['skinwidth']}x{hdr['skinheight']}",
+        skins=", ".join(md2.skins) or "-", fps=fps, interpolation=interpolation, clips=[QuakeClip(**r) for r in rows],
+        memory=MemoryComparison(**memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames,
+                                                    mesh.num_vertices)))
     return Scene(nodes=[root], meshes=[mesh], animations=animations, materials=materials, name=path.stem,
-                 source_format="md2", extras={"info": info, "md2_skins": list(md2.skins)})
+                 source_format="md2", extras={"md2_skins": list(md2.skins)}, source=report)
 
 
 def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "LINEAR",
