@@ -2,8 +2,9 @@
 
 Writes ``DIR/<target>/<name>`` (small valid files, and a few near-valid ones, per target)
 and ``DIR/<target>.dict``.  The files come from the fixture writers the tests already use
-(``tests/tds_writer.py``, the MD2 / MD3 / player writers, the ``.x`` and BVH texts), and
-glTF / GLB from ``animkit.save`` of the scenes those load into; nothing binary is committed.
+(``tests/tds_writer.py``, the MD2 / MD3 / player writers, the ``.x``, BVH and MD5 texts, the FBX
+writer, COLLADA documents from ``tests/dae_writer.py``, zipped here for ``.zae``), and glTF / GLB from
+``animkit.save`` of the scenes those load into; nothing binary is committed.
 """
 
 from __future__ import annotations
@@ -38,6 +39,25 @@ FBX_WORDS = ("Objects", "Connections", "GlobalSettings", "Properties70", "Model"
              "Deformer", "Cluster", "Indexes", "Weights", "TransformLink", "AnimationStack", "AnimationLayer",
              "AnimationCurveNode", "AnimationCurve", "KeyTime", "KeyValueFloat", "KeyAttrFlags", "KeyAttrRefCount",
              "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor")
+MD5_WORDS = ("MD5Version", "commandline", "numJoints", "numMeshes", "joints", "mesh", "shader", "numverts", "vert",
+             "numtris", "tri", "numweights", "weight", "numFrames", "frameRate", "numAnimatedComponents", "hierarchy",
+             "bounds", "baseframe", "frame", "numCuts", "{", "}", "(", ")", "//", '""')
+DAE_WORDS = ("COLLADA", "asset", "unit", "meter", "up_axis", "Z_UP", "X_UP", "library_geometries", "geometry", "mesh",
+             "source", "float_array", "Name_array", "IDREF_array", "int_array", "bool_array", "technique_common",
+             "accessor", "param", "stride", "count", "offset", "vertices", "input", "semantic", "POSITION",
+             "NORMAL", "TEXCOORD", "COLOR", "VERTEX", "set", "triangles", "polylist", "polygons", "tristrips",
+             "trifans", "lines", "vcount", "<p>", "<ph>", "<h>", "library_controllers", "controller", "skin",
+             "bind_shape_matrix", "joints", "JOINT", "INV_BIND_MATRIX", "vertex_weights", "WEIGHT", "<v>", "morph",
+             "targets", "MORPH_TARGET", "MORPH_WEIGHT", "NORMALIZED", "RELATIVE", "library_visual_scenes",
+             "visual_scene", "node", "type", "JOINT", "matrix", "translate", "rotate", "scale", "lookat", "skew",
+             "instance_geometry", "instance_controller", "instance_node", "skeleton", "bind_material",
+             "instance_material", "symbol", "target", "library_animations", "animation", "sampler", "channel",
+             "INPUT", "OUTPUT", "INTERPOLATION", "IN_TANGENT", "OUT_TANGENT", "LINEAR", "STEP", "BEZIER", "HERMITE",
+             ".ANGLE", ".X", "(3)(0)", "library_animation_clips", "animation_clip", "instance_animation", "start",
+             "end", "library_materials", "material", "instance_effect", "library_effects", "effect", "profile_COMMON",
+             "technique", "phong", "diffuse", "texture", "newparam", "sampler2D", "surface", "init_from",
+             "library_images", "image", "transparent", "transparency", "double_sided", "url", "id", "sid", "name",
+             "#", "</", "/>", "dae_root", "manifest.xml", "skin.png", "model.dae")
 CFG_WORDS = ("sex", "footsteps", "headoffset", "fixedlegs", "fixedtorso", "tag_torso", "tag_head", "tag_weapon",
              "IDP3", "//")
 
@@ -154,6 +174,86 @@ def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
     yield "fbx-ascii", "skinned", fw.ascii(t._skinned_nodes())
 
 
+def md5_seeds() -> Iterator[tuple[str, str, bytes]]:
+    """The hand-made mesh and anim of tests/test_md5.py, and variants: every component animated, two meshes."""
+    _tests_on_path()
+    import test_md5 as t
+    from fuzz.targets import PART_SEPARATOR
+
+    every = (t.ANIM.replace("numAnimatedComponents 2", "numAnimatedComponents 8").replace('"arm"\t0 34 0', '"arm"\t0 63 2')
+             .replace('"root"\t-1 0 0', '"root"\t-1 3 0'))
+    for k, values in enumerate(("0 0 0 0 0 0 0 0", "1 2 0 0.5 0.1 0.2 0.3 0.1", "0 0 1 1 0 0 0 0")):
+        every = every.replace(("\t0 0\n", "\t2 0.70710678\n", "\t0 0\n")[k], f"\t{values}\n", 1)
+    two = t.MESH.replace("numMeshes 1", "numMeshes 2") + t.MESH[t.MESH.index("mesh {"):].replace('"skin"', '"other.tga"')
+    yield "md5mesh", "hand", t.MESH.encode()
+    yield "md5mesh", "two-meshes", two.encode()
+    yield "md5", "hand", (t.MESH + PART_SEPARATOR.decode() + t.ANIM).encode()
+    yield "md5", "every-component", (t.MESH + PART_SEPARATOR.decode() + every).encode()
+
+
+def dae_documents() -> dict[str, str]:
+    """COLLADA documents of tests/test_collada.py's kinds: skinned + animated (LINEAR / BEZIER / STEP), a morph
+    with its weight channel, every primitive kind with uv sets, colours, normals and a textured material, clips."""
+    _tests_on_path()
+    import dae_writer as w
+    import test_collada as t
+
+    anim = w.animation("a", "armbone/r.ANGLE", [0.0, 0.5, 1.0], [0.0, 40.0, 90.0], ["LINEAR", "BEZIER", "STEP"],
+                       [[0, 0], [0.4, 30], [1, 90]], [[0.1, 0], [0.6, 50], [1, 90]])
+    morph = w.document(geometries=t.quad_geometry() + t.quad_geometry("quad-up", t.QUAD + [0, 0, 1]),
+                       controllers=w.morph("mo", "quad", ["quad-up"], [0.0]),
+                       animations=w.animation("w", "mo-weights(0)", [0.0, 1.0], [0.0, 1.0], "LINEAR"),
+                       nodes='<node id="n"><instance_controller url="#mo"/></node>')
+    ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], np.float64)
+    vi = w.vertex_input("g")
+    extra = (w.source("uv0", np.tile([0, 0, 1, 1], 3), ("S", "T")) + w.source("col", np.ones(18), ("R", "G", "B"))
+             + w.source("nrm", [0, 0, 1], ("X", "Y", "Z")))
+    more = ('<input semantic="NORMAL" source="#nrm" offset="1"/><input semantic="TEXCOORD" source="#uv0" offset="0" '
+            'set="0"/><input semantic="COLOR" source="#col" offset="0"/>')
+    prims = (f'<polylist count="1" material="m">{vi}{more}<vcount>6</vcount><p>1 0 2 0 3 0 4 0 5 0 0 0</p></polylist>'
+             f'<polygons count="1">{vi}<ph><p>0 1 2 5</p><h>3 4</h></ph></polygons>'
+             f'<tristrips count="1">{vi}<p>0 1 5 2</p></tristrips>'
+             f'<trifans count="1">{vi}<p>0 1 2 3 4</p></trifans><lines count="1">{vi}<p>0 1</p></lines>')
+    materials = ('<library_images><image id="img"><init_from>skin.png</init_from></image></library_images>'
+                 '<library_effects><effect id="fx"><profile_COMMON><newparam sid="surf"><surface type="2D">'
+                 '<init_from>img</init_from></surface></newparam><newparam sid="smp"><sampler2D><source>surf</source>'
+                 '</sampler2D></newparam><technique sid="c"><phong><diffuse><texture texture="smp" texcoord="uv"/>'
+                 '</diffuse><specular><color>1 1 1 1</color></specular><shininess><float>20</float></shininess>'
+                 '<transparent opaque="A_ONE"><color>1 1 1 0.5</color></transparent></phong></technique>'
+                 '</profile_COMMON></effect></library_effects>'
+                 '<library_materials><material id="mat" name="mat"><instance_effect url="#fx"/></material>'
+                 '</library_materials>')
+    shapes = w.document(geometries=w.geometry("g", ell, prims, extra), materials=materials, up_axis="Z_UP", meter=0.01,
+                        nodes='<node id="n"><matrix sid="m">1 0 0 1 0 1 0 0 0 0 1 0 0 0 0 1</matrix>'
+                              '<instance_geometry url="#g"><bind_material><technique_common><instance_material '
+                              'symbol="m" target="#mat"/></technique_common></bind_material></instance_geometry>'
+                              '</node><node id="copy"><instance_node url="#n"/></node>')
+    anims = (w.animation("bx", "mover/t.X", [0.0, 2.0], [0.0, 6.0], "BEZIER", [[0.0], [6.0]], [[4.0], [6.0]])
+             + w.animation("ly", "mover/t.Y", [0.0, 1.0, 2.0], [0.0, 1.0, 0.0], "HERMITE", [[0.0]] * 3, [[1.0]] * 3)
+             + w.animation("mx", "m/transform(3)(0)", [0.0, 1.0], [0.0, 2.0], "LINEAR"))
+    clip = ('<animation_clip id="c" name="c" start="0.5" end="2.0"><instance_animation url="#bx"/>'
+            '<instance_animation url="#ly"/></animation_clip>')
+    nodes = ('<node id="mover"><translate sid="t">0 0 3</translate><rotate sid="r">0 0 1 30</rotate>'
+             '<scale sid="s">1 2 1</scale></node>'
+             f'<node id="m"><matrix sid="transform">{w.nums(np.eye(4))}</matrix></node>')
+    return {"skinned": t.skinned_doc(anim), "morph": morph, "shapes": shapes,
+            "clips": w.document(animations=anims, clips=clip, nodes=nodes)}
+
+
+def collada_seeds() -> Iterator[tuple[str, str, bytes]]:
+    """(target, name, bytes) for dae and zae (a zae seed zipped here, with a manifest and a PNG, and a whole archive)."""
+    from fuzz.targets import PART_SEPARATOR, zae_file
+
+    png = b"\x89PNG\r\n\x1a\n" + b"\0" * 24
+    manifest = b"<dae_root>./model.dae</dae_root>"
+    for name, text in dae_documents().items():
+        yield "dae", name, text.encode()
+    shapes = dae_documents()["shapes"].encode()
+    yield "zae", "shapes-here", b"\0" + PART_SEPARATOR.join([shapes, manifest, png])
+    yield "zae", "skinned-stored", b"\2" + dae_documents()["skinned"].encode()
+    yield "zae", "shapes-archive", b"\1" + zae_file(b"\0" + PART_SEPARATOR.join([shapes, manifest, png]))
+
+
 def _dict_line(word: bytes) -> str:
     return '"' + "".join(chr(b) if 32 <= b < 127 and b not in b'"\\' else f"\\x{b:02x}" for b in word) + '"'
 
@@ -174,6 +274,8 @@ def dictionaries() -> dict[str, list[bytes]]:
         "gltf": [f'"{w}"'.encode() for w in GLTF_WORDS] + [PART_SEPARATOR], "glb": [b"glTF", b"JSON", b"BIN\0"],
         "fbx-binary": [w.encode() for w in FBX_WORDS] + [b"Kaydara FBX Binary  \x00\x1a\x00", b"\0" * 13],
         "fbx-ascii": [f"{w}:".encode() for w in FBX_WORDS] + [b"{", b"}", b"*", b"a:", b'P: "'],
+        "md5mesh": [w.encode() for w in MD5_WORDS], "md5": [w.encode() for w in MD5_WORDS] + [PART_SEPARATOR],
+        "dae": [w.encode() for w in DAE_WORDS], "zae": [w.encode() for w in DAE_WORDS] + [PART_SEPARATOR, b"PK\3\4"],
     }
 
 
@@ -189,7 +291,7 @@ def write_seeds(out: Path) -> dict[str, int]:
         counts[target] = counts.get(target, 0) + 1
         return folder / name
 
-    for group in (x_seeds(), tds_seeds(), quake_seeds(), bvh_seeds(), fbx_seeds()):
+    for group in (x_seeds(), tds_seeds(), quake_seeds(), bvh_seeds(), fbx_seeds(), md5_seeds(), collada_seeds()):
         for target, name, data in group:
             put(target, name, data)
     with tempfile.TemporaryDirectory() as tmp:

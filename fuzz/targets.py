@@ -116,6 +116,44 @@ def _player(data: bytes, folder: Path) -> Path:
     return player
 
 
+def _md5(data: bytes, folder: Path) -> Path:
+    """``model.md5mesh``, then ``PART_SEPARATOR``, then the ``model.md5anim`` beside it (no separator: no anim)."""
+    mesh, anim = split_parts(data, 2)
+    md5 = folder / "md5"
+    md5.mkdir(exist_ok=True)
+    (md5 / "model.md5anim").unlink(missing_ok=True)
+    if PART_SEPARATOR in data:
+        (md5 / "model.md5anim").write_bytes(anim)
+    return _file("model.md5mesh")(mesh, md5)
+
+
+ZAE_NAMES = ("model.dae", "manifest.xml", "skin.png")
+
+
+def zae_file(data: bytes) -> bytes:
+    """Byte 0 picks the form: bit 0 set, the rest is a whole (mutated) archive; clear, the rest is cut at
+    ``PART_SEPARATOR`` into the members of ``ZAE_NAMES`` (an empty one left out), zipped here (stored if bit 1)."""
+    import io
+    import zipfile
+
+    if not data:
+        return data
+    mode, rest = data[0], data[1:]
+    if mode & 1:
+        return rest
+    buf = io.BytesIO()
+    method = zipfile.ZIP_STORED if mode & 2 else zipfile.ZIP_DEFLATED
+    with zipfile.ZipFile(buf, "w", method) as zf:
+        for name, piece in zip(ZAE_NAMES, split_parts(rest, len(ZAE_NAMES)), strict=True):
+            if piece or name == "model.dae":
+                zf.writestr(name, piece)
+    return buf.getvalue()
+
+
+def _zae(data: bytes, folder: Path) -> Path:
+    return _file("model.zae")(zae_file(data), folder)
+
+
 # Instrumenting costs about 8 s of CPU for all of animkit, so each target instruments only its own code.
 COMMON_CODE = ("animkit.io.registry", "animkit.io.binary", "animkit.io.paths", "animkit.scene.validate",
                "animkit.scene.normalize")
@@ -138,6 +176,12 @@ TARGETS: dict[str, Target] = {t.name: t for t in (
     Target("fbx-binary", "fbx", _file("model.fbx"), 16384, "binary FBX 7.x (32- and 64-bit records, zlib arrays)",
            ("animkit.io.fbx",)),
     Target("fbx-ascii", "fbx", _file("model.fbx"), 16384, "ASCII FBX 7.x", ("animkit.io.fbx",)),
+    Target("md5mesh", "md5", _file("model.md5mesh"), 16384, "Doom 3 .md5mesh alone", ("animkit.io.md5",)),
+    Target("md5", "md5", _md5, 32768, "Doom 3 .md5mesh + the .md5anim beside it (after the part separator)",
+           ("animkit.io.md5",)),
+    Target("dae", "collada", _file("model.dae"), 16384, "COLLADA .dae XML", ("animkit.io.collada",)),
+    Target("zae", "collada", _zae, 16384, "COLLADA .zae: a mutated zip or model.dae + manifest.xml + skin.png zipped here",
+           ("animkit.io.collada",)),
 )}
 
 

@@ -21,7 +21,7 @@ if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
 
 from fuzz.seeds import write_seeds
-from fuzz.targets import PART_SEPARATOR, TARGETS, check, split_parts, x_compressed_file
+from fuzz.targets import PART_SEPARATOR, TARGETS, check, split_parts, x_compressed_file, zae_file
 
 
 @pytest.fixture(scope="module")
@@ -47,6 +47,21 @@ def test_parts_and_compressed_forms():
     assert x_compressed_file(b"\x01xof 0303tzip0032") == b"xof 0303tzip0032"
     assert x_compressed_file(b"\x02Frame A { }")[:16] == b"xof 0303bzip0032"
     assert x_compressed_file(b"") == b""
+    assert zae_file(b"\x01PK\x03\x04") == b"PK\x03\x04" and zae_file(b"") == b""
+
+
+def test_md5_and_zae_parts_become_files(tmp_path):
+    import io
+    import zipfile
+
+    md5 = TARGETS["md5"]
+    path = md5.write(b"mesh" + PART_SEPARATOR + b"anim", tmp_path)
+    assert path.read_bytes() == b"mesh" and (path.parent / "model.md5anim").read_bytes() == b"anim"
+    md5.write(b"mesh only", tmp_path)
+    assert not (path.parent / "model.md5anim").exists()  # no separator: the previous input's anim is gone
+    archive = zipfile.ZipFile(io.BytesIO(zae_file(b"\x02<COLLADA/>" + PART_SEPARATOR + PART_SEPARATOR + b"png")))
+    assert {i.filename: i.compress_type for i in archive.infolist()} == {"model.dae": 0, "skin.png": 0}
+    assert archive.read("model.dae") == b"<COLLADA/>" and archive.read("skin.png") == b"png"
 
 
 def test_findings_slow_inputs_and_counts_are_recorded(tmp_path, monkeypatch, request):
