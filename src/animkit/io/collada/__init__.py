@@ -88,6 +88,7 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
     if data[:4] == ZIP_MAGIC:
         data, name, archive = read_zae(data, path)
     doc = read_document(parse_xml(data, path), path)
+    doc.size = len(data)
     folder = Path(path).parent if path is not None else None
     try:
         b, scene = build_scene(doc, path, folder, archive, node_names)

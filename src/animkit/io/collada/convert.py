@@ -7,7 +7,9 @@ X_UP ``(x, y, z) -> (-y, x, z)``.  Below it the visual scene's nodes in document
 each named by its id (else its name, else its sid; ``node_names="name"`` prefers names),
 local transform = the product of its transform elements, decomposed to T R S (a shear,
 from ``<skew>`` or a sheared ``<matrix>``, cannot be held and is reported).
-``<instance_node>`` copies the named subtree (cycles refused, at most ``MAX_NODES`` nodes).
+``<instance_node>`` copies the named subtree (cycles refused; at most ``MAX_NODES`` nodes, and fewer for a
+small document: ``NODES_BASE`` + one a ``BYTES_PER_NODE`` bytes of XML, so that memory stays in proportion to the
+file however the instances nest).
 
 Meshes: one per primitive element (``geometry``), material bound through the instance's
 ``<bind_material>`` symbol.  A node holding one mesh holds it itself; a node holding several
@@ -42,6 +44,10 @@ from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
 
 MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
+# The caps for a document of n bytes: min(MAX, BASE + n // BYTES_PER) -- a node costs about 1.5 KB, a vertex
+# about 50 bytes, while nested instance_node / instance_controller copies cost the file a few bytes each.
+NODES_BASE, BYTES_PER_NODE = 16_384, 64
+VERTICES_BASE, BYTES_PER_VERTEX = 1 << 19, 2
 UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
            "Z_UP": quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2),
            "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
@@ -58,6 +64,12 @@ def local_matrix(node: NodeDef) -> np.ndarray:
     for t in node.transforms:
         m = m @ element_matrices(t.kind, t.values[None, :])[0]
     return m
+
+
+def _trs(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """T, R, S of a local matrix, and whether it has a shear they cannot hold."""
+    t, r, s = decompose(matrix)
+    return t, r, s, bool(np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())))
 
 
 class Builder:
@@ -79,6 +91,9 @@ class Builder:
         self.parts_cache: dict[str, list[Part]] = {}
         self.shared: dict[tuple, list[int]] = {}
         self.vertices = 0
+        self.max_nodes = min(MAX_NODES, NODES_BASE + doc.size // BYTES_PER_NODE)
+        self.max_vertices = min(MAX_VERTICES, VERTICES_BASE + doc.size // BYTES_PER_VERTEX)
+        self.local_trs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}  # id(NodeDef) -> T, R, S, shear
         self.joint_index: dict[tuple[str, ...], list[dict[str, int]]] = {}
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
         self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
@@ -88,12 +103,19 @@ class Builder:
 
     # -- nodes ----------------------------------------------------------------------------
 
-    def add_node(self, name: str, parent: int, matrix: np.ndarray, extras: dict[str, Any]) -> int:
-        if len(self.nodes) >= MAX_NODES:
-            raise FormatError(f"the scene has more than {MAX_NODES} nodes (instance_node loops?)", self.path)
-        t, r, s = decompose(matrix)
-        if np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())):
-            self.report["shear_dropped"] += 1
+    def add_node(self, name: str, parent: int, matrix: np.ndarray | NodeDef, extras: dict[str, Any]) -> int:
+        """A node with the local ``matrix`` (or a NodeDef's, decomposed once however often it is instanced)."""
+        if len(self.nodes) >= self.max_nodes:
+            raise FormatError(f"the scene has more than {self.max_nodes} nodes for a document of {self.doc.size} "
+                              "bytes (instance_node loops?)", self.path)
+        if isinstance(matrix, NodeDef):
+            if id(matrix) not in self.local_trs:
+                self.local_trs[id(matrix)] = _trs(local_matrix(matrix))
+            t, r, s, sheared = self.local_trs[id(matrix)]
+            t, r, s = t.copy(), r.copy(), s.copy()
+        else:
+            t, r, s, sheared = _trs(matrix)
+        self.report["shear_dropped"] += int(sheared)
         self.nodes.append(Node(name, parent, t, r, s, extras=extras))
         self.children.append([])
         if parent >= 0:
@@ -114,7 +136,7 @@ class Builder:
             self.report["skew_ignored"] += sum(t.kind == "skew" for t in nd.transforms)
             extras = {"kind": "collada_node", "collada_id": nd.id, "collada_sid": nd.sid, "collada_name": nd.name,
                       "collada_type": nd.type}
-            index = self.add_node(self.node_name(nd), parent, local_matrix(nd), extras)
+            index = self.add_node(self.node_name(nd), parent, nd, extras)
             self.instances_of.setdefault(id(nd), []).append(index)
             if nd.id:
                 self.by_id.setdefault(nd.id, []).append(index)
@@ -207,9 +229,9 @@ class Builder:
 
     def add_mesh(self, mesh: Mesh) -> int:
         self.vertices += mesh.num_vertices * (1 + mesh.num_morph_targets)
-        if self.vertices > MAX_VERTICES:
-            raise FormatError(f"the meshes need more than {MAX_VERTICES} vertices (a geometry instanced too often?)",
-                              self.path)
+        if self.vertices > self.max_vertices:
+            raise FormatError(f"the meshes need more than {self.max_vertices} vertices for a document of "
+                              f"{self.doc.size} bytes (a controller instanced too often?)", self.path)
         self.meshes.append(mesh)
         return len(self.meshes) - 1
 

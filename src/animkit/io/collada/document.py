@@ -137,6 +137,7 @@ class Document:
     cameras: set[str] = field(default_factory=set)
     lights: set[str] = field(default_factory=set)
     version: str = ""
+    size: int = 0  # bytes of the XML (what the node and vertex caps of ``convert`` scale with)
 
 
 # -- geometry ---------------------------------------------------------------------------------

@@ -145,12 +145,13 @@ def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Sce
     return Scene(nodes, meshes, [skin], [], materials, source_format="md5")
 
 
-def frame_components(anim: MD5AnimFile) -> np.ndarray:
-    """(F, J, 6) tx ty tz qx qy qz of every joint in every frame: the base frame with the animated
-    components (read in the order Tx Ty Tz Qx Qy Qz, skipping clear flag bits) put in."""
-    base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
-    bits = (anim.flags[:, None] & COMPONENT_BITS[None, :]) != 0
-    column = anim.starts[:, None] + np.cumsum(bits, axis=1) - 1
+def frame_components(anim: MD5AnimFile, joints: np.ndarray | None = None) -> np.ndarray:
+    """(F, J, 6) tx ty tz qx qy qz of ``joints`` (default every joint) in every frame: the base frame with the
+    animated components (read in the order Tx Ty Tz Qx Qy Qz, skipping clear flag bits) put in."""
+    joints = np.arange(anim.flags.shape[0]) if joints is None else joints
+    base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)[joints]
+    bits = (anim.flags[joints, None] & COMPONENT_BITS[None, :]) != 0
+    column = anim.starts[joints, None] + np.cumsum(bits, axis=1) - 1
     column = np.where(bits, column, -1)
     out = np.broadcast_to(base, (anim.frames.shape[0], *base.shape)).copy()
     j, c = np.nonzero(bits)
@@ -161,17 +162,23 @@ def frame_components(anim: MD5AnimFile) -> np.ndarray:
 def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animation:
     """One clip: per joint a translation and a rotation sampler (F keys where animated, else one key
     of the base frame), LINEAR (lerp / slerp, as Doom 3 blends), key k at k / frameRate seconds."""
-    comps = frame_components(anim)
-    times = np.arange(comps.shape[0], dtype=np.float64) / anim.frame_rate
+    # only the animated joints get F keys: (F, J, 6) for all of them would grow as frames x joints, not as the file
+    animated = np.flatnonzero(anim.flags != 0)
+    comps = frame_components(anim, animated)
+    row = np.full(anim.flags.shape[0], -1)
+    row[animated] = np.arange(animated.shape[0])
+    base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+    frames = anim.frames.shape[0]
+    times = np.arange(frames, dtype=np.float64) / anim.frame_rate
     samplers: list[Sampler] = []
     channels: list[Channel] = []
     for j, node in enumerate(node_of_joint.tolist()):
         for path, lo, mask in (("translation", 0, 7), ("rotation", 3, 56)):
-            keys = comps[:, j, lo:lo + 3] if anim.flags[j] & mask else comps[:1, j, lo:lo + 3]
+            keys = comps[:, row[j], lo:lo + 3] if anim.flags[j] & mask else base[None, j, lo:lo + 3]
             values = complete_quat(keys) if path == "rotation" else keys
             samplers.append(Sampler(times[:keys.shape[0]], values, "LINEAR"))
             channels.append(Channel(len(samplers) - 1, node, path))
-    extras = {"fps": float(anim.frame_rate), "num_frames": int(comps.shape[0]), "md5_bounds": anim.bounds,
+    extras = {"fps": float(anim.frame_rate), "num_frames": int(frames), "md5_bounds": anim.bounds,
               "loop": "Doom 3 loops over frames 0..F-2: the last frame repeats the first"}
     return Animation(name, samplers, channels, extras)
 

@@ -26,6 +26,11 @@ TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
 STRING_OR_COMMENT = re.compile(r'"[^"\n]*"|//[^\n]*')
 MAX_FLAGS = 63  # ANIM_TX | ANIM_TY | ANIM_TZ | ANIM_QX | ANIM_QY | ANIM_QZ
 COMPONENT_BITS = np.array([1, 2, 4, 8, 16, 32])
+# Every vertex gets K influence slots (K its mesh's largest weight count, ``convert.skin_arrays``): V x K is capped
+# by the records the file holds, so that a few verts with many (or overlapping) weight ranges cannot make memory
+# grow as verts x weights.  Real meshes use far less (K <= 8, most verts 1-4 weights).
+MAX_SLOTS_BASE = 1 << 18
+SLOTS_PER_RECORD = 4
 
 
 @dataclass
@@ -316,6 +321,11 @@ def _mesh(tok: Tokens, shader: str, verts: tuple, tris: tuple, weights: tuple, n
         row = int(over[0])
         raise tok.error(f"vert {row}: weights {int(vi[row, 0])}..{int(vi[row, 0] + counts[row] - 1)} run past "
                         f"the {nw} weights", vstart + row * vwidth + 6)
+    if nv and nv * int(counts.max()) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (nv + nw):
+        row = int(np.argmax(counts))
+        raise tok.error(f"vert {row} has {int(counts[row])} weights: {nv} vertices x {int(counts[row])} influence "
+                        f"slots for {nw} weights (at most {MAX_SLOTS_BASE} + {SLOTS_PER_RECORD} a vert or weight)",
+                        vstart + row * vwidth + 7)
     _check_index(tok, wi[:, 0], 0, num_joints - 1, "weight", wstart, wwidth, 2)
     negative = np.flatnonzero(wf[:, 0] < 0)
     if negative.size:
