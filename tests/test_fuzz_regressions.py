@@ -323,3 +323,35 @@ def test_fbx_skinned_mesh_without_polygons_loads_empty(tmp_path, form):
     path.write_bytes(fw.ascii(nodes) if form == "ascii" else fw.binary(nodes))
     scene = _valid(load_direct(path, "fbx"))
     assert [(m.num_vertices, m.joints.shape, m.weights.shape) for m in scene.meshes] in ([], [(0, (0, 1), (0, 1))])
+
+
+# -- COLLADA: an XML declaration naming an encoding expat cannot use (harness dae: "unexpected LookupError") -----
+
+
+@pytest.mark.parametrize("encoding", ["utf-8PPPP", "rot13", "shift_jis", "utf-32", "idna", "punycode"])
+def test_collada_unreadable_declared_encodings_name_line_1(tmp_path, encoding):
+    """expat asks Python's codecs for an encoding it lacks: LookupError (unknown, not a text codec) or
+    ValueError (multi-byte, or a codec failing on expat's table) came out of the parser."""
+    path = tmp_path / "enc.dae"
+    path.write_text(f'<?xml version="1.0" encoding="{encoding}"?>\n<COLLADA version="1.4.1"/>')
+    with pytest.raises(FormatError, match="the XML declaration's encoding cannot be read") as info:
+        load_direct(path, "collada")
+    assert info.value.line == 1 and info.value.path.endswith("enc.dae")
+
+
+# -- COLLADA: a NORMAL source read through fewer than 3 params (harness dae: "normals has 4 rows for 6 vertices") --
+
+
+@pytest.mark.parametrize("semantic", ["NORMAL", "COLOR"])
+def test_collada_normals_and_colours_of_two_components_are_format_errors(tmp_path, semantic):
+    import dae_writer as w
+
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float64)
+    extra = w.source("two", [0.0, 1.0], ("X", "Y"))  # 2 components a vertex (the fuzzer cut the stride to 2)
+    prim = (f'<triangles count="2">{w.vertex_input("g")}<input semantic="{semantic}" source="#two" offset="1"/>'
+            "<p>0 0 1 0 2 0 0 0 2 0 3 0</p></triangles>")
+    path = tmp_path / "two.dae"
+    path.write_text(w.document(geometries=w.geometry("g", quad, prim, extra),
+                               nodes='<node id="n"><instance_geometry url="#g"/></node>'))
+    with pytest.raises(FormatError, match=rf"<triangles>: the {semantic} input's source 'two' has 2 components"):
+        load_direct(path, "collada")

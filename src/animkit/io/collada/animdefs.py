@@ -102,12 +102,14 @@ def read_animations(r: Reader, library: Element, index: dict[str, AnimationDef])
         sources = source_map(r, el)
         samplers = {s.get("id", ""): s for s in children(el, "sampler")}
         anim = AnimationDef(el.get("id", ""), el.get("name", "") or el.get("id", ""), [])
+        read: dict[str, AnimSampler] = {}  # a sampler several channels share is read once
         for ch in children(el, "channel"):
             sid = r.ref(ch.get("source"))
             if sid not in samplers:
                 raise r.error(ch, f"names sampler {sid!r}, which this animation lacks")
-            anim.channels.append(AnimChannel(read_sampler(r, samplers[sid], sources), ch.get("target", ""),
-                                             anim.id))
+            if sid not in read:
+                read[sid] = read_sampler(r, samplers[sid], sources)
+            anim.channels.append(AnimChannel(read[sid], ch.get("target", ""), anim.id))
         siblings.append(anim)
         if anim.id:
             index.setdefault(anim.id, anim)

@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import SourcePath
+from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.animation import (
     TOLERANCE,
     Stack,
@@ -36,6 +36,10 @@ from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
 from animkit.io.collada.document import Document, NodeDef
 from animkit.scene.model import Animation, Channel, Sampler
+
+# The clips may name an animation any number of times (each a window of it), but not more channels in all than
+# CLIP_CHANNELS_BASE + one a BYTES_PER_CLIP_CHANNEL bytes of the document.
+CLIP_CHANNELS_BASE, BYTES_PER_CLIP_CHANNEL = 8192, 32
 
 
 @dataclass
@@ -55,15 +59,15 @@ def groups(doc: Document, path: SourcePath) -> list[Group]:
         return [Group(name or "default", channels)] if channels else []
     out, used = [], set()
     for clip in doc.clips:
-        channels = []
-        for url in clip.animations:
+        channels: dict[int, AnimChannel] = {}  # each channel once, however often the clip names it
+        for url in dict.fromkeys(clip.animations):
             anim = doc.animations_by_id.get(url)
             if anim is None:
                 warn(path, f"animation_clip {clip.name!r} instances animation {url!r}, which the file lacks")
                 continue
-            channels += anim.all_channels()
-        used.update(id(c) for c in channels)
-        out.append(Group(clip.name, channels, (clip.start, clip.end)))
+            channels.update((id(c), c) for c in anim.all_channels())
+        used.update(channels)
+        out.append(Group(clip.name, list(channels.values()), (clip.start, clip.end)))
     rest = [c for a in doc.animations for c in a.all_channels() if id(c) not in used]
     if rest:
         out.append(Group("default", rest))
@@ -117,13 +121,21 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
     return new_times, out
 
 
-def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int]) -> list[tuple[str, Sampler]]:
+def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
+                  baked: dict[tuple[int, ...], tuple] | None = None) -> list[tuple[str, Sampler]]:
+    """A node's samplers for one clip; ``baked`` keeps each node's bake (by its channels) for the other clips
+    over the same channels, which only cut their windows from it."""
     exact = exact_translation(stack, window)
     if exact is not None:
         times, values, left, right = exact
         report["cubic_translations"] += 1
         return [("translation", Sampler(times, values, "CUBICSPLINE", left, right))]
-    times, t, r, s, interp, added = bake_node(stack, tolerance)
+    key = (id(stack.node), *(id(s) for s in stack.samplers()), *(e for e, _, _ in stack.channels),
+           *(-1 if i is None else i for _, i, _ in stack.channels))
+    baked = {} if baked is None else baked
+    if key not in baked:
+        baked[key] = bake_node(stack, tolerance)
+    times, t, r, s, interp, added = baked[key]
     report["keys_added_by_resampling"] += added
     times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
     return [(path, Sampler(times, v, interp)) for path, v in (("translation", t), ("rotation", r), ("scale", s))]
@@ -143,11 +155,12 @@ def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], wind
     return Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR")
 
 
-def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str, int]) -> Animation | None:
+def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str, int],
+                    baked: dict[tuple[int, ...], tuple] | None = None) -> Animation | None:
     nodes, weights = _resolve(b, group.channels, report)
     anim = Animation(group.name, extras={"collada_window": list(group.window) if group.window else None})
     for nd, chans in nodes.values():
-        for path, sampler in node_samplers(Stack(nd, chans), group.window, tolerance, report):
+        for path, sampler in node_samplers(Stack(nd, chans), group.window, tolerance, report, baked):
             anim.samplers.append(sampler)
             anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(nd), [])]
     for morph_id, by_target in weights.items():
@@ -162,8 +175,15 @@ def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str
 def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Animation], dict[str, int]]:
     report = {"unresolved_targets": 0, "keys_added_by_resampling": 0, "cubic_translations": 0}
     out = []
-    for group in groups(b.doc, b.path):
-        anim = build_animation(b, group, tolerance, report)
+    todo = groups(b.doc, b.path)
+    pairs = sum(len(g.channels) for g in todo)
+    limit = CLIP_CHANNELS_BASE + b.doc.size // BYTES_PER_CLIP_CHANNEL
+    if pairs > limit:  # clips that each name the same big animation: the work grows as clips x channels
+        raise FormatError(f"<library_animation_clips>: the clips name {pairs} channels in all, more than {limit} "
+                          f"for a document of {b.doc.size} bytes", b.path)
+    baked: dict[tuple[int, ...], tuple] = {}
+    for group in todo:
+        anim = build_animation(b, group, tolerance, report, baked)
         if anim is not None:
             out.append(anim)
     return out, report

@@ -30,6 +30,7 @@ Cameras and lights are kept as plain nodes; their optics are dropped (counted in
 from __future__ import annotations
 
 import warnings
+from bisect import bisect_left
 from pathlib import Path
 from typing import Any
 
@@ -46,6 +47,7 @@ MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
 # The caps for a document of n bytes: min(MAX, BASE + n // BYTES_PER) -- a node costs about 1.5 KB, a vertex
 # about 50 bytes, while nested instance_node / instance_controller copies cost the file a few bytes each.
+JOINT_KEYS = ("collada_sid", "collada_id", "collada_name")  # how a skin's Name_array finds its joints, in turn
 NODES_BASE, BYTES_PER_NODE = 16_384, 64
 VERTICES_BASE, BYTES_PER_VERTEX = 1 << 19, 2
 UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
@@ -94,7 +96,7 @@ class Builder:
         self.max_nodes = min(MAX_NODES, NODES_BASE + doc.size // BYTES_PER_NODE)
         self.max_vertices = min(MAX_VERTICES, VERTICES_BASE + doc.size // BYTES_PER_VERTEX)
         self.local_trs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}  # id(NodeDef) -> T, R, S, shear
-        self.joint_index: dict[tuple[str, ...], list[dict[str, int]]] = {}
+        self.joint_index: tuple = ()  # see _index
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
         self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
                                        "lines_dropped": 0, "ear_clipped": 0, "missing_joints": [],
@@ -264,28 +266,48 @@ class Builder:
             stack.extend(self.children[i])
         return out
 
-    def _lookups(self, skeletons: tuple[str, ...]) -> list[dict[str, int]]:
-        """sid / id / name -> first node, under the skeleton roots and then anywhere (built once per root set)."""
-        if skeletons not in self.joint_index:
-            roots = [i for s in skeletons for i in self.by_id.get(s, [])]
-            pools = [[j for r in roots for j in self.subtree(r)], range(len(self.nodes))]
-            tables = []
-            for pool in pools:
-                for key in ("collada_sid", "collada_id", "collada_name"):
-                    table: dict[str, int] = {}
-                    for i in pool:
-                        value = self.nodes[i].extras.get(key)
-                        if value:
-                            table.setdefault(value, i)
-                    tables.append(table)
-            self.joint_index[skeletons] = tables
-        return self.joint_index[skeletons]
+    def _index(self) -> tuple[dict[tuple[int, str], list[int]], list[int], list[int], list[int], list[dict[str, int]]]:
+        """Built once: by (key number in JOINT_KEYS, value), the DFS positions (``subtree``'s order from node 0) of the
+        nodes holding it; each node's DFS position and subtree size; and the first node by index per key and value.
+        A subtree is a run of DFS positions, so a joint under a skeleton root is found by bisection, not by walking
+        the root's subtree for every root set (which grew as instances x nodes)."""
+        if not self.joint_index:
+            order = self.subtree(0)
+            pos, size = [0] * len(self.nodes), [1] * len(self.nodes)
+            for k, i in enumerate(order):
+                pos[i] = k
+            for i in reversed(order):
+                if self.nodes[i].parent >= 0:
+                    size[self.nodes[i].parent] += size[i]
+            by_value: dict[tuple[int, str], list[int]] = {}
+            anywhere: list[dict[str, int]] = [{}, {}, {}]
+            for k, key in enumerate(JOINT_KEYS):
+                for i in order:
+                    value = self.nodes[i].extras.get(key)
+                    if value:
+                        by_value.setdefault((k, value), []).append(pos[i])
+                for i, node in enumerate(self.nodes):
+                    value = node.extras.get(key)
+                    if value:
+                        anywhere[k].setdefault(value, i)
+            self.joint_index = (by_value, pos, size, order, anywhere)
+        return self.joint_index
 
     def find_joint(self, name: str, by_id: bool, skeletons: list[str]) -> int | None:
+        """The joint a skin names: by id (IDREF_array), else by sid, id, name under the skeleton roots (the first
+        root's subtree first, each in DFS order), then anywhere (the first node)."""
         if by_id:
             found = self.by_id.get(name)
             return found[0] if found else None
-        return next((t[name] for t in self._lookups(tuple(skeletons)) if name in t), None)
+        by_value, pos, size, order, anywhere = self._index()
+        roots = [i for s in skeletons for i in self.by_id.get(s, [])]
+        for k in range(len(JOINT_KEYS)):
+            held = by_value.get((k, name), [])
+            for r in roots:
+                at = bisect_left(held, pos[r])
+                if at < len(held) and held[at] < pos[r] + size[r]:
+                    return order[held[at]]
+        return next((t[name] for t in anywhere if name in t), None)
 
     def add_skin(self, skin: SkinDef, inst: Instance, node: int, meshes: list[Mesh]) -> int:
         joints, ibm = [], skin.inverse_binds @ skin.bind_shape

@@ -14,7 +14,7 @@ Vertices: each distinct tuple of the indices a corner uses becomes one vertex.  
 ``VERTEX`` (the ``<vertices>`` inputs: ``POSITION`` and any per-vertex ``NORMAL`` /
 ``TEXCOORD`` / ``COLOR``), ``NORMAL``, ``TEXCOORD`` (the lowest set becomes ``uvs`` with
 v = 1 - t, since COLLADA puts t = 0 at the image bottom; the other sets are kept in
-``extras["uv_sets"]``), ``COLOR`` (RGB gets alpha 1).  ``TEXTANGENT`` / ``TEXBINORMAL``
+``extras["uv_sets"]``; the first ``MAX_UV_SETS`` inputs are read), ``COLOR`` (RGB gets alpha 1).  ``TEXTANGENT`` / ``TEXBINORMAL``
 are dropped.  Every index is checked against its source.  COLLADA fronts are
 counter-clockwise, like glTF's.
 """
@@ -30,6 +30,7 @@ from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
 
 MAX_EAR_CLIP = 256
+MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
 EAR_CLIP_BUDGET = 20_000
 
 
@@ -112,12 +113,15 @@ def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.
 def expand_inputs(geom: Geometry, prim: Primitive, path: SourcePath) -> list[Input]:
     """The primitive's inputs with VERTEX replaced by the <vertices> inputs (same offset)."""
     out = []
+    expanded = False
     for i in prim.inputs:
         if i.semantic == "VERTEX":
             if geom.vertices_id and i.source != geom.vertices_id:
                 raise FormatError(f"{prim.where}: VERTEX names {i.source!r}, not <vertices id={geom.vertices_id!r}>",
                                   path)
-            out += [Input(v.semantic, v.source, i.offset, v.set) for v in geom.vertices]
+            if not expanded:  # another VERTEX input would repeat every <vertices> input (inputs x inputs)
+                out += [Input(v.semantic, v.source, i.offset, v.set) for v in geom.vertices]
+            expanded = True
         else:
             out.append(i)
     if not any(i.semantic == "POSITION" for i in out):
@@ -156,11 +160,18 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
         if src is None:
             raise FormatError(f"{prim.where}: input {i.semantic} names source {i.source!r}, not in the mesh", path)
         if i.semantic in ("POSITION", "NORMAL", "TEXCOORD", "COLOR"):
-            by_semantic.setdefault(i.semantic, []).append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
+            kept = by_semantic.setdefault(i.semantic, [])
+            # only the first POSITION / NORMAL / COLOR is used, and MAX_UV_SETS texture coordinate sets: each one
+            # gathered is a copy per vertex, and an input costs the file a few bytes
+            if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
+                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
     pos_input, positions = by_semantic["POSITION"][0]
     part = Part(prim.material, positions[:, :3], inverse.reshape(-1)[tri], vrows[:, pos_input.offset])
-    if positions.shape[1] < 3:
-        raise FormatError(f"{prim.where}: positions have {positions.shape[1]} components", path)
+    for semantic, least in (("POSITION", 3), ("NORMAL", 3), ("COLOR", 3)):
+        for i, values in by_semantic.get(semantic, []):
+            if values.shape[1] < least:
+                raise FormatError(f"{prim.where}: the {semantic} input's source {i.source!r} has {values.shape[1]} "
+                                  f"components a vertex, not {least}", path)
     _attributes(part, by_semantic)
     if polys is not None:
         part.indices = fix_concave(part.positions, part.indices, polys, part.report)

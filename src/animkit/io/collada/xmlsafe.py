@@ -43,6 +43,9 @@ def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
         root = parser.close()
     except _Refused as exc:
         raise FormatError(f"refused {exc}", path) from None
+    except (LookupError, ValueError) as exc:  # expat asks Python's codecs for an encoding it does not know itself
+        raise FormatError(f"the XML declaration's encoding cannot be read ({type(exc).__name__}: {str(exc)[:80]})",
+                          path, line=1) from None
     except ET.ParseError as exc:
         line, column = exc.position
         raise FormatError(f"not well-formed XML: {exc} (column {column})",
