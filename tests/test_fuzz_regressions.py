@@ -355,3 +355,38 @@ def test_collada_normals_and_colours_of_two_components_are_format_errors(tmp_pat
                                nodes='<node id="n"><instance_geometry url="#g"/></node>'))
     with pytest.raises(FormatError, match=rf"<triangles>: the {semantic} input's source 'two' has 2 components"):
         load_direct(path, "collada")
+
+
+# -- COLLADA .zae: a damaged deflate stream and a member with an empty name (harness zae: zlib.error, IndexError) --
+
+
+def _zae(members: dict[str, bytes]) -> bytes:
+    import io
+    import zipfile
+
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        for name, data in members.items():
+            zf.writestr(zipfile.ZipInfo(name) if name == "" else name, data, zipfile.ZIP_DEFLATED)
+    return buf.getvalue()
+
+
+def test_zae_damaged_deflate_stream_names_the_member_and_its_offset(tmp_path):
+    import dae_writer as w
+
+    data = bytearray(_zae({"skin.png": b"\x89PNG" + bytes(range(256)) * 8, "model.dae": w.document().encode()}))
+    data[30 + len("skin.png")] = 0xFF  # the first byte of the deflate stream: block type 3 (invalid)
+    path = tmp_path / "bad.zae"
+    path.write_bytes(bytes(data))
+    with pytest.raises(FormatError, match=r"member 'skin.png' cannot be read: error: Error -3") as info:
+        load_direct(path, "collada")
+    assert info.value.offset == 0  # the member's local header
+
+
+def test_zae_member_with_an_empty_name_is_skipped(tmp_path):
+    import dae_writer as w
+
+    path = tmp_path / "empty-name.zae"
+    path.write_bytes(_zae({"": b"nothing", "model.dae": w.document().encode()}))
+    scene = _valid(load_direct(path, "collada"))
+    assert scene.extras["info"]["collada"]["document"] == "model.dae"

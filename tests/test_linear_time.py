@@ -354,3 +354,163 @@ def _fbx(kind: str, n: int) -> bytes:
 @pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
+
+
+# -- Doom 3 MD5: blank lines, many joints, frames x joints, weights per vertex -------------------------------
+
+
+def _md5_mesh(kind: str, n: int) -> str:
+    """An .md5mesh with n of something: blank lines before the first key, joints, weights per vertex."""
+    joints = n if kind == "joints" else 2
+    lines = [f'"j{i}" {i - 1} ( {i} 0 0 ) ( 0 0 {0.01 * (i % 50)} )' for i in range(joints)]
+    if kind == "weights":  # n verts of 4 weights each, every weight on its own (cycled) joint
+        verts = [f"vert {i} ( 0.5 0.5 ) {4 * i} 4" for i in range(n)]
+        weights = [f"weight {i} {i % 2} 0.25 ( {i % 7} 1 0 )" for i in range(4 * n)]
+        tris = [f"tri {i} {i} {(i + 1) % n} {(i + 2) % n}" for i in range(n)]
+    else:
+        verts, weights, tris = ["vert 0 ( 0 0 ) 0 1", "vert 1 ( 1 0 ) 0 1", "vert 2 ( 0 1 ) 0 1"], \
+            ["weight 0 0 1 ( 0 0 0 )"], ["tri 0 0 1 2"]
+    blank = "\n \t\n" * (n // 4) if kind == "blank lines" else ""
+    return (f"MD5Version 10\n{blank}commandline \"\"\nnumJoints {joints}\nnumMeshes 1\njoints {{\n" + "\n".join(lines)
+            + f'\n}}\nmesh {{\nshader "s"\nnumverts {len(verts)}\n' + "\n".join(verts) + f"\nnumtris {len(tris)}\n"
+            + "\n".join(tris) + f"\nnumweights {len(weights)}\n" + "\n".join(weights) + "\n}\n")
+
+
+def _md5_anim(joints: int, frames: int, animated: int) -> str:
+    """An .md5anim of a joint chain where the first ``animated`` joints animate Tx and Qz."""
+    hierarchy = "\n".join(f'"j{i}" {i - 1} {33 if i < animated else 0} {2 * i if i < animated else 0}'
+                          for i in range(joints))
+    base = "( 0 0 0 ) ( 0 0 0 )\n" * joints
+    values = " ".join(["0.5 0.1"] * animated)
+    body = "".join(f"frame {k} {{\n{values}\n}}\n" for k in range(frames))
+    return (f"MD5Version 10\nnumFrames {frames}\nnumJoints {joints}\nframeRate 24\nnumAnimatedComponents {2 * animated}\n"
+            f"hierarchy {{\n{hierarchy}\n}}\nbaseframe {{\n{base}}}\n{body}")
+
+
+@pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("joints", 3_000), ("weights", 6_000)])
+def test_md5mesh(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f".md5mesh {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.md5mesh".replace(" ", "_"),
+                                                            _md5_mesh(kind, size).encode()), n)
+
+
+@pytest.mark.parametrize("kind, n", [("frames x joints", 600), ("animated joints", 600)])
+def test_md5anim(kind: str, n: int, tmp_path: Path) -> None:
+    """frames x joints: n joints, n frames, one joint animated (the frame arrays were frames x joints);
+    animated joints: n joints, all animated, 100 frames."""
+    def build(size: int) -> Callable[[], object]:
+        text = _md5_anim(size, size, 1) if kind == "frames x joints" else _md5_anim(size, 100, size)
+        return _on_disk(tmp_path, f"{kind}-{size}.md5anim".replace(" ", "_"), text.encode())
+
+    assert_linear(f".md5anim {kind}", build, n)
+
+
+def test_md5_one_vertex_with_many_weights_is_refused_in_linear_time(tmp_path: Path) -> None:
+    """n verts, the last with n weights: verts x largest weight count grew as n^2 (300 MB at 61 KB); refused."""
+    def text(n: int) -> str:
+        verts = "\n".join(f"vert {i} ( 0 0 ) {i} 1" for i in range(n - 1)) + f"\nvert {n - 1} ( 0 0 ) 0 {n}"
+        weights = "\n".join(f"weight {i} 0 1 ( 0 0 0 )" for i in range(n))
+        return (f'MD5Version 10\nnumJoints 1\nnumMeshes 1\njoints {{\n"r" -1 ( 0 0 0 ) ( 0 0 0 )\n}}\nmesh {{\n'
+                f"numverts {n}\n{verts}\nnumtris 0\nnumweights {n}\n{weights}\n}}\n")
+
+    with pytest.raises(FormatError, match=r"vert 1999 has 2000 weights: 2000 vertices x 2000 influence slots") as info:
+        animkit.load(_write(tmp_path / "many.md5mesh", text(2000).encode()))
+    assert info.value.line == 2008  # the last vert (9 lines of header and joints before vert 0)
+    assert_linear(".md5mesh one vertex, many weights (refused)",
+                  lambda size: _on_disk(tmp_path, f"many-{size}.md5mesh", text(size).encode()), 20_000)
+
+
+def _write(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
+# -- COLLADA: nesting, long arrays, many inputs / sources / nodes, skeleton roots, clips, .zae inflation --------
+
+
+def _dae(kind: str, n: int) -> bytes:
+    import dae_writer as w
+
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float64)
+    tri = f'<triangles count="2">{w.vertex_input("q")}<p>0 1 2 0 2 3</p></triangles>'
+    if kind == "deep nesting":
+        nodes = "".join(f'<node id="n{k}"><translate sid="t">0 1 0</translate>' for k in range(n)) + "</node>" * n
+        return w.document(nodes=nodes).encode()
+    if kind == "long arrays":  # one mesh of n vertices in n - 2 fan triangles, normals and uvs
+        ring = np.column_stack([np.cos(np.arange(n)), np.sin(np.arange(n)), np.zeros(n)])
+        extra = w.source("uv", ring[:, :2], ("S", "T")) + w.source("nrm", np.tile([0.0, 0.0, 1.0], (n, 1)))
+        fan = np.stack([np.zeros(n - 2, int), np.arange(1, n - 1), np.arange(2, n)], axis=1).reshape(-1)
+        p = " ".join(map(str, np.repeat(fan, 3)))
+        prim = (f'<triangles count="{n - 2}">{w.vertex_input("g")}<input semantic="NORMAL" source="#nrm" offset="1"/>'
+                f'<input semantic="TEXCOORD" source="#uv" offset="2" set="0"/><p>{p}</p></triangles>')
+        return w.document(geometries=w.geometry("g", ring, prim, extra),
+                          nodes='<node id="n"><instance_geometry url="#g"/></node>').encode()
+    if kind == "many inputs":  # n VERTEX and n TEXCOORD inputs on one primitive over a <vertices> of n inputs
+        vert = '<vertices id="q-v">' + '<input semantic="POSITION" source="#q-pos"/>' * n + "</vertices>"
+        inputs = (w.vertex_input("q") + '<input semantic="TEXCOORD" source="#q-pos" offset="0"/>') * n
+        geo = (f'<geometry id="q"><mesh>{w.source("q-pos", quad)}{vert}<triangles count="2">{inputs}'
+               "<p>0 1 2 0 2 3</p></triangles></mesh></geometry>")
+        return w.document(geometries=geo, nodes='<node id="n"><instance_geometry url="#q"/></node>').encode()
+    if kind == "many sources":  # n unused sources in a mesh, n geometries each instanced by its own node
+        geos = "".join(w.geometry(f"q{i}", quad, tri.replace('"#q-v"', f'"#q{i}-v"'), w.source(f"s{i}", [i, 0, 0]))
+                       for i in range(n))
+        nodes = "".join(f'<node id="n{i}"><instance_geometry url="#q{i}"/></node>' for i in range(n))
+        return w.document(geometries=geos, nodes=nodes).encode()
+    if kind == "instanced nodes":  # a 3-node subtree instanced n times
+        lib = ('<library_nodes><node id="tree"><translate sid="t">0 1 0</translate><node id="b1"/><node id="b2"/>'
+               "</node></library_nodes>")
+        nodes = "".join(f'<node id="i{k}"><translate sid="t">{k} 0 0</translate><instance_node url="#tree"/></node>'
+                        for k in range(n))
+        return w.document(nodes=nodes).replace("<library_visual_scenes>", lib + "<library_visual_scenes>").encode()
+    if kind == "skeleton roots":  # a chain of n joints, n skin instances each naming another joint as root
+        chain = "".join(f'<node id="b{i}" sid="j{i}" type="JOINT">' for i in range(n)) + "</node>" * n
+        skin = w.skin("sk", "q", ["j0", f"j{n - 1}"], np.stack([np.eye(4)] * 2), [1, 1, 1, 1], [0, 0, 1, 0, 0, 0, 1, 0],
+                      [1.0])
+        holders = "".join(f'<node id="h{i}"><instance_controller url="#sk"><skeleton>#b{i}</skeleton>'
+                          "</instance_controller></node>" for i in range(n))
+        return w.document(geometries=w.geometry("q", quad, tri), controllers=skin, nodes=chain + holders).encode()
+    if kind == "clips":  # n clips, each a window of the same animation of 8 channels
+        anims = "".join(w.animation(f"a{i}", f"m{i}/r.ANGLE", [0.0, 1.0, 2.0], [0.0, 50.0, 10.0], "LINEAR")
+                        for i in range(8))
+        nodes = "".join(f'<node id="m{i}"><translate sid="t">1 0 0</translate><rotate sid="r">0 0 1 0</rotate>'
+                        f'<rotate sid="q">1 0 0 30</rotate></node>' for i in range(8))
+        clips = "".join(f'<animation_clip id="c{k}" start="{k % 7 * 0.1}" end="{1 + k % 5 * 0.1}">'
+                        '<instance_animation url="#all"/><instance_animation url="#all"/></animation_clip>'
+                        for k in range(n))
+        return w.document(animations=f'<animation id="all">{anims}</animation>', clips=clips, nodes=nodes).encode()
+    raise ValueError(kind)
+
+
+@pytest.mark.parametrize("kind, n", [("deep nesting", 800), ("long arrays", 30_000), ("many inputs", 300),
+                                     ("many sources", 150), ("instanced nodes", 500), ("skeleton roots", 600),
+                                     ("clips", 60)])
+def test_collada(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f".dae {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.dae".replace(" ", "_"),
+                                                        _dae(kind, size)), n)
+
+
+def _zae_bomb(n: int) -> bytes:
+    """A .zae whose PNG member inflates to n bytes of zeros (about 1,000 to 1 deflated)."""
+    import io
+    import zipfile
+
+    import dae_writer as w
+
+    buf, mib = io.BytesIO(), bytes(1 << 20)
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("model.dae", w.document())
+        with zf.open("skin.png", "w", force_zip64=True) as fh:
+            for _ in range(n >> 20):
+                fh.write(mib)
+    return buf.getvalue()
+
+
+def test_zae_inflation_is_capped_in_proportion_to_the_archive(tmp_path: Path) -> None:
+    """Inflating stops at MAX_RATIO x the archive's size: the work is the archive's size times a constant."""
+    from animkit.io.collada.xmlsafe import MAX_RATIO
+
+    bomb = _zae_bomb(128 << 20)
+    with pytest.raises(FormatError, match=r"'skin.png' inflates to more than (\d+) bytes; refused") as info:
+        animkit.load(_write(tmp_path / "bomb.zae", bomb))
+    assert int(info.value.reason.split()[-3]) <= MAX_RATIO * len(bomb) and info.value.offset is not None
+    assert_linear(".zae member of zeros (refused)",
+                  lambda size: _on_disk(tmp_path, f"bomb-{size}.zae", _zae_bomb(size)), 128 << 20)

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import zipfile
+import zlib
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
@@ -65,11 +66,22 @@ def describe(el: ET.Element) -> str:
     return f"<{el.tag}>"
 
 
+ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError,
+              OverflowError, zlib.error)
+"""What zipfile raises on a damaged archive (zlib.error: a corrupt deflate stream)."""
+
+
 def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path: SourcePath) -> bytes:
-    with archive.open(info) as fh:
-        data = fh.read(budget + 1)
+    """A member's bytes, at most ``budget``; errors name the member and its local header's offset."""
+    at = max(info.header_offset, 0)
+    try:
+        with archive.open(info) as fh:
+            data = fh.read(budget + 1)
+    except ZIP_ERRORS as exc:
+        raise FormatError(f"member {info.filename!r} cannot be read: {type(exc).__name__}: {str(exc)[:100]}", path,
+                          offset=at) from None
     if len(data) > budget:
-        raise FormatError(f"{info.filename!r} inflates to more than {budget} bytes; refused", path)
+        raise FormatError(f"{info.filename!r} inflates to more than {budget} bytes; refused", path, offset=at)
     return data
 
 
@@ -78,7 +90,7 @@ def read_zae(data: bytes, path: SourcePath = None) -> tuple[bytes, str, dict[str
     budget = min(MAX_INFLATED, MAX_RATIO * max(len(data), 1))
     try:
         archive = zipfile.ZipFile(io.BytesIO(data))
-        infos = [i for i in archive.infolist() if not i.is_dir()]
+        infos = [i for i in archive.infolist() if not i.filename.endswith("/")]  # is_dir(): IndexError on ""
         if len(infos) > MAX_MEMBERS:
             raise FormatError(f"the archive has {len(infos)} members (at most {MAX_MEMBERS})", path)
         names = {i.filename: i for i in infos}
@@ -93,7 +105,7 @@ def read_zae(data: bytes, path: SourcePath = None) -> tuple[bytes, str, dict[str
             elif name != "manifest.xml":
                 members[name] = blob
         return dae, root, members
-    except (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError) as exc:
+    except ZIP_ERRORS as exc:
         if isinstance(exc, FormatError):
             raise
         raise FormatError(f"not a readable .zae (zip) archive: {exc}", path) from None
