@@ -374,7 +374,7 @@ def bad(text: str | bytes, name: str = "bad.dae") -> animkit.FormatError:
 def test_entities_and_doctypes_are_refused() -> None:
     bomb = ('<?xml version="1.0"?><!DOCTYPE COLLADA [<!ENTITY a "aaaaaaaaaa"><!ENTITY b "&a;&a;&a;&a;&a;&a;">]>'
             "<COLLADA><asset><up_axis>&b;</up_axis></asset></COLLADA>")
-    assert "DOCTYPE" in str(bad(bomb))
+    assert "DOCTYPE" in str(bad(bomb)) and bad(bomb).offset == len('<?xml version="1.0"?>')
     external = '<?xml version="1.0"?><!DOCTYPE COLLADA SYSTEM "file:///etc/passwd"><COLLADA/>'
     assert "refused" in str(bad(external))
 
@@ -386,7 +386,8 @@ def test_entities_and_doctypes_are_refused() -> None:
     ('count="4" stride="3"', 'count="5" stride="3"', r"<source id='quad-pos'>: the accessor reads 5 x 3"),
     ('count="4" stride="3"', 'count="99999999999999" stride="3"', "out of range"),
     ('<instance_geometry url="#quad"/>', '<instance_geometry url="http://x/y.dae#quad"/>', "not a local '#id'"),
-    ('<instance_geometry url="#quad"/>', '<instance_geometry url="#nothing"/>', "names geometry 'nothing'"),
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="#nothing"/>',
+     "<geometry id='nothing'>, which an instance or controller names, is not in the file"),
     ("1.0 1.0 0.0", "1.0 1e999 0.0", "non-finite"),
     ("</COLLADA>", "", "not well-formed XML"),
 ])
@@ -397,6 +398,20 @@ def test_bad_documents_name_the_element(old: str, new: str, message: str) -> Non
     assert old in good
     err = bad(good.replace(old, new, 1))
     assert re.search(message, str(err)), err
+
+
+@pytest.mark.parametrize(("old", "new", "element"), [
+    ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2 x</p>", "<p>"),  # read: the element the Reader names
+    ('count="4" stride="3"', 'count="5" stride="3"', '<source id="quad-pos">'),
+    ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2 4</p>", "<triangles"),  # found when the primitive is built
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="http://x/y.dae#quad"/>', "<instance_geometry"),
+])
+def test_element_errors_name_the_elements_line(old: str, new: str, element: str) -> None:
+    """ElementTree keeps no positions: the line is found again, on error only, by counting start tags."""
+    good = w.document(geometries=quad_geometry(), nodes='<node id="n"><instance_geometry url="#quad"/></node>')
+    text = good.replace("><", ">\n<").replace(old, new, 1)
+    err = bad(text)
+    assert err.line == next(k for k, line in enumerate(text.splitlines(), 1) if line.startswith(element)), err
 
 
 def test_bad_skins_and_samplers() -> None:

@@ -48,6 +48,7 @@ from animkit.io.collada.animation import TOLERANCE
 from animkit.io.collada.clips import build_animations
 from animkit.io.collada.convert import build_scene, warn
 from animkit.io.collada.document import Document, read_document
+from animkit.io.collada.reader import element_line
 from animkit.io.collada.xmlsafe import parse_xml, read_zae
 from animkit.io.registry import Format
 from animkit.scene.model import Scene
@@ -87,12 +88,18 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
     name = Path(path).name if path is not None else ""
     if data[:4] == ZIP_MAGIC:
         data, name, archive = read_zae(data, path)
-    doc = read_document(parse_xml(data, path), path)
+    root = parse_xml(data, path)
+    doc = read_document(root, path, data)
     doc.size = len(data)
     folder = Path(path).parent if path is not None else None
     try:
         b, scene = build_scene(doc, path, folder, archive, node_names)
         scene.animations, anim_report = build_animations(b, tolerance)
+    except FormatError as err:  # found after reading: the element it names, when it carries one, gives the line
+        element = getattr(err, "element", None)
+        if err.line is None and err.offset is None and element is not None:
+            err.line = element_line(root, element, data)
+        raise
     except RecursionError:  # pragma: no cover - everything is iterative
         raise FormatError("the document nests too deeply", path) from None
     except MemoryError:  # pragma: no cover

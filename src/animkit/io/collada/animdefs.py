@@ -104,7 +104,7 @@ def read_animations(r: Reader, library: Element, index: dict[str, AnimationDef])
         anim = AnimationDef(el.get("id", ""), el.get("name", "") or el.get("id", ""), [])
         read: dict[str, AnimSampler] = {}  # a sampler several channels share is read once
         for ch in children(el, "channel"):
-            sid = r.ref(ch.get("source"))
+            sid = r.ref(ch.get("source"), ch)
             if sid not in samplers:
                 raise r.error(ch, f"names sampler {sid!r}, which this animation lacks")
             if sid not in read:
@@ -125,7 +125,7 @@ def read_clips(r: Reader, library: Element) -> list[Clip]:
             start, stop = float(el.get("start", "0")), (None if end is None else float(end))
         except ValueError:
             raise r.error(el, "start / end are not numbers") from None
-        urls = [r.ref(i.get("url")) for i in children(el, "instance_animation")]
+        urls = [r.ref(i.get("url"), i) for i in children(el, "instance_animation")]
         clips.append(Clip(el.get("id", ""), el.get("name", "") or el.get("id", ""), start, stop, urls))
     return clips
 

@@ -164,7 +164,8 @@ class Builder:
         if geometry_id not in self.parts_cache:
             geom = self.doc.geometries.get(geometry_id)
             if geom is None:
-                raise FormatError(f"an instance names geometry {geometry_id!r}, which the file lacks", self.path)
+                raise FormatError(f"<geometry id={geometry_id!r}>, which an instance or controller names, is not in "
+                                  "the file", self.path)
             self.parts_cache[geometry_id] = build_parts(geom, self.path)
             prims = geom.primitives
             self.report["lines_dropped"] += sum(p.kind in ("lines", "linestrips") for p in prims)
@@ -245,10 +246,12 @@ class Builder:
         for target in morph.targets:
             geom = self.doc.geometries.get(target)
             if geom is None:
-                raise FormatError(f"morph {morph.id!r} names target geometry {target!r}, which the file lacks", self.path)
+                raise FormatError(f"<controller id={morph.id!r}>: the morph names target geometry {target!r}, which "
+                                  "the file lacks", self.path)
             pos = _positions(geom, self.path)
             if pos.shape != base.shape:
-                raise FormatError(f"morph target {target!r} has {pos.shape[0]} positions, the base {base.shape[0]}",
+                raise FormatError(f"<controller id={morph.id!r}>: morph target {target!r} has {pos.shape[0]} positions, "
+                                  f"the base {base.shape[0]}",
                                   self.path)
             d = pos - base if morph.method == "NORMALIZED" else pos
             deltas.append(d[part.source_vertex])
@@ -325,7 +328,8 @@ class Builder:
         for mesh in meshes:
             rows = mesh.extras["source_vertex"]
             if rows.size and rows.max() >= table_j.shape[0]:
-                raise FormatError(f"skin {skin.id!r} weighs {table_j.shape[0]} vertices, the mesh has more", self.path)
+                raise FormatError(f"<controller id={skin.id!r}>: the skin weighs {table_j.shape[0]} vertices, the mesh "
+                                  "has more", self.path)
             mesh.set_influences(table_j[rows], table_w[rows])
         self.skins.append(Skin(np.array(joints), ibm, name=skin.name, skeleton=0))
         return len(self.skins) - 1
@@ -334,7 +338,7 @@ class Builder:
 def _positions(geom: Any, path: SourcePath) -> np.ndarray:
     src = next((geom.sources.get(i.source) for i in geom.vertices if i.semantic == "POSITION"), None)
     if src is None or src.values is None:
-        raise FormatError(f"geometry {geom.id!r} has no POSITION source", path)
+        raise FormatError(f"<geometry id={geom.id!r}>: has no POSITION source", path)
     return src.values[:, :3]
 
 

@@ -39,6 +39,7 @@ class Primitive:
     vcount: np.ndarray | None
     holes: int
     where: str
+    element: Element | None = None  # for the line of an error found later (``geometry``)
 
 
 @dataclass
@@ -160,7 +161,7 @@ def read_primitive(r: Reader, el: Element) -> Primitive:
         p = [r.ints(x) for x in children(el, "p")]
     vc = child(el, "vcount")
     vcount = r.ints(vc) if vc is not None else None
-    return Primitive(el.tag, el.get("material", ""), count, inputs, p, vcount, holes, describe(el))
+    return Primitive(el.tag, el.get("material", ""), count, inputs, p, vcount, holes, describe(el), el)
 
 
 def read_geometry(r: Reader, el: Element) -> Geometry | None:
@@ -225,7 +226,7 @@ def read_skin(r: Reader, ctrl: Element, el: Element) -> SkinDef:
     if widx.size and weights.values[widx, 0].min() < 0:
         raise r.error(vw, "a skin weight is negative")
     vertex = np.repeat(np.arange(nv), vcount)
-    return SkinDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source")), bsm,
+    return SkinDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source"), el), bsm,
                    list(names.names), names.kind == "idref", ibm.values.reshape(-1, 4, 4), vertex, joint,
                    weights.values[widx, 0], nv)
 
@@ -243,7 +244,7 @@ def read_morph(r: Reader, ctrl: Element, el: Element) -> MorphDef:
     wsrc = next(x for x in children(el, "source") if x.get("id") == weights.id)
     array = next((c for c in wsrc if c.tag in ARRAYS), None)
     ids = (weights.id,) + ((array.get("id"),) if array is not None and array.get("id") else ())
-    return MorphDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source")),
+    return MorphDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source"), el),
                     el.get("method", "NORMALIZED").upper(), list(names.names), weights.values[:, 0], ids)
 
 
@@ -255,10 +256,10 @@ def _instances(r: Reader, el: Element) -> list[Instance]:
     for c in el:
         if not c.tag.startswith("instance_"):
             continue
-        inst = Instance(c.tag[len("instance_"):], r.ref(c.get("url")), c.get("name", ""))
-        inst.skeletons = [r.ref(s.text) for s in children(c, "skeleton") if (s.text or "").strip()]
+        inst = Instance(c.tag[len("instance_"):], r.ref(c.get("url"), c), c.get("name", ""))
+        inst.skeletons = [r.ref(s.text, s) for s in children(c, "skeleton") if (s.text or "").strip()]
         for m in c.iterfind("bind_material/technique_common/instance_material"):
-            inst.materials[m.get("symbol", "")] = r.ref(m.get("target"))
+            inst.materials[m.get("symbol", "")] = r.ref(m.get("target"), m)
         out.append(inst)
     return out
 
@@ -309,11 +310,12 @@ def _controllers(r: Reader, doc: Document, library: Element) -> None:
             doc.morphs[ctrl.get("id", "")] = read_morph(r, ctrl, morph)
 
 
-def read_document(root: Element, path: SourcePath = None) -> Document:
-    """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms."""
+def read_document(root: Element, path: SourcePath = None, data: bytes | None = None) -> Document:
+    """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms; ``data``, the bytes it was
+    parsed from, lets errors name the element's line."""
     if root.tag != "COLLADA":
         raise FormatError(f"the root element is <{root.tag}>, not <COLLADA>", path)
-    r = Reader(root, path)
+    r = Reader(root, path, data)
     doc = Document(version=root.get("version", ""))
     _asset(r, doc)
     for library in root:
@@ -339,7 +341,7 @@ def read_document(root: Element, path: SourcePath = None) -> Document:
             for m in children(library, "material"):
                 effect = m.find("instance_effect")
                 doc.materials[m.get("id", "")] = (m.get("name", "") or m.get("id", ""),
-                                                  r.ref(effect.get("url")) if effect is not None else "")
+                                                  r.ref(effect.get("url"), effect) if effect is not None else "")
         elif tag == "library_effects":
             for e in children(library, "effect"):
                 doc.effects[e.get("id", "")] = read_effect(r, e)
@@ -351,5 +353,5 @@ def read_document(root: Element, path: SourcePath = None) -> Document:
             doc.lights.update(c.get("id", "") for c in children(library, "light"))
         elif tag == "scene":
             vs = child(library, "instance_visual_scene")
-            doc.scene_url = r.ref(vs.get("url")) if vs is not None else ""
+            doc.scene_url = r.ref(vs.get("url"), vs) if vs is not None else ""
     return doc

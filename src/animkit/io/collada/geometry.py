@@ -261,4 +261,14 @@ def _side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
 
 
 def build_parts(geom: Geometry, path: SourcePath) -> list[Part]:
-    return [part for prim in geom.primitives if (part := build_part(geom, prim, path)) is not None]
+    """The parts of a geometry; an error carries its primitive element as ``element`` (``from_bytes`` adds its line)."""
+    parts = []
+    for prim in geom.primitives:
+        try:
+            part = build_part(geom, prim, path)
+        except FormatError as err:
+            err.element = prim.element  # type: ignore[attr-defined]
+            raise
+        if part is not None:
+            parts.append(part)
+    return parts

@@ -11,6 +11,7 @@ from __future__ import annotations
 import warnings
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element
+from xml.parsers import expat
 
 import numpy as np
 
@@ -44,15 +45,18 @@ class Input:
 
 
 class Reader:
-    """Element-level helpers that know the file (for errors) and the id index."""
+    """Element-level helpers that know the file (for errors: its bytes give an element's line) and the id index."""
 
-    def __init__(self, root: Element, path: SourcePath) -> None:
+    def __init__(self, root: Element, path: SourcePath, data: bytes | None = None) -> None:
         self.root = root
         self.path = path
+        self.data = data
         self.ids = {el.get("id"): el for el in root.iter() if el.get("id")}
 
     def error(self, el: Element | None, reason: str) -> FormatError:
-        return FormatError(f"{describe(el)}: {reason}" if el is not None else reason, self.path)
+        if el is None:
+            return FormatError(reason, self.path)
+        return FormatError(f"{describe(el)}: {reason}", self.path, line=element_line(self.root, el, self.data))
 
     def integer(self, el: Element, attr: str, default: int | None = None, low: int = 0) -> int:
         text = el.get(attr)
@@ -88,15 +92,44 @@ class Reader:
             raise self.error(el, f"{bad[:40]!r} is not an integer index")
         return values
 
-    def ref(self, url: str | None) -> str:
-        """A local ``#id`` reference's id (the '#' stripped; an id without it is accepted too)."""
+    def ref(self, url: str | None, el: Element | None = None) -> str:
+        """A local ``#id`` reference's id (the '#' stripped; an id without it is accepted too); ``el`` holds it."""
         url = (url or "").strip()
         if url.startswith("#"):
             return url[1:]
         if ":" in url or "/" in url:
-            raise FormatError(f"the reference {url[:80]!r} is not a local '#id' (external files are not read)",
-                              self.path)
+            raise self.error(el, f"the reference {url[:80]!r} is not a local '#id' (external files are not read)")
         return url
+
+
+class _Found(Exception):
+    pass
+
+
+def element_line(root: Element, el: Element, data: bytes | None) -> int | None:
+    """The 1-based line of ``el``'s start tag in ``data`` (the document ``root`` was parsed from), found again by
+    counting start tags with expat (ElementTree keeps no positions): only errors pay for it."""
+    if data is None:
+        return None
+    index = next((k for k, e in enumerate(root.iter()) if e is el), None)
+    if index is None:
+        return None
+    parser = expat.ParserCreate()
+    seen = [-1]
+
+    def start(name: str, attrs: dict[str, str]) -> None:
+        seen[0] += 1
+        if seen[0] == index:
+            raise _Found
+
+    parser.StartElementHandler = start
+    try:
+        parser.Parse(data, True)
+    except _Found:
+        return parser.CurrentLineNumber
+    except (expat.ExpatError, LookupError, ValueError):
+        pass
+    return None
 
 
 def _parse(text: str, dtype: type) -> np.ndarray | None:
@@ -137,7 +170,7 @@ def read_source(r: Reader, el: Element) -> Source:
     accessor = el.find("technique_common/accessor")
     array = next((c for c in el if c.tag in ARRAYS), None)
     if accessor is not None and accessor.get("source"):
-        target = r.ids.get(r.ref(accessor.get("source")))
+        target = r.ids.get(r.ref(accessor.get("source"), accessor))
         array = target if target is not None and target.tag in ARRAYS else array
     if array is None:
         raise r.error(el, "has no data array")
@@ -189,7 +222,7 @@ def _columns(accessor: Element, stride: int) -> list[int]:
 
 
 def read_inputs(r: Reader, el: Element) -> list[Input]:
-    return [Input(i.get("semantic", ""), r.ref(i.get("source")), r.integer(i, "offset", 0), r.integer(i, "set", 0))
+    return [Input(i.get("semantic", ""), r.ref(i.get("source"), i), r.integer(i, "offset", 0), r.integer(i, "set", 0))
             for i in children(el, "input")]
 
 

@@ -43,7 +43,8 @@ def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
         parser.feed(data)
         root = parser.close()
     except _Refused as exc:
-        raise FormatError(f"refused {exc}", path) from None
+        at = data.find(b"<!DOCTYPE")
+        raise FormatError(f"refused {exc}", path, offset=at if at >= 0 else None) from None
     except (LookupError, ValueError) as exc:  # expat asks Python's codecs for an encoding it does not know itself
         raise FormatError(f"the XML declaration's encoding cannot be read ({type(exc).__name__}: {str(exc)[:80]})",
                           path, line=1) from None
