@@ -406,12 +406,7 @@ def test_md5anim(kind: str, n: int, tmp_path: Path) -> None:
 
 def test_md5_one_vertex_with_many_weights_is_refused_in_linear_time(tmp_path: Path) -> None:
     """n verts, the last with n weights: verts x largest weight count grew as n^2 (300 MB at 61 KB); refused."""
-    def text(n: int) -> str:
-        verts = "\n".join(f"vert {i} ( 0 0 ) {i} 1" for i in range(n - 1)) + f"\nvert {n - 1} ( 0 0 ) 0 {n}"
-        weights = "\n".join(f"weight {i} 0 1 ( 0 0 0 )" for i in range(n))
-        return (f'MD5Version 10\nnumJoints 1\nnumMeshes 1\njoints {{\n"r" -1 ( 0 0 0 ) ( 0 0 0 )\n}}\nmesh {{\n'
-                f"numverts {n}\n{verts}\nnumtris 0\nnumweights {n}\n{weights}\n}}\n")
-
+    text = _one_vertex_many_weights
     with pytest.raises(FormatError, match=r"vert 1999 has 2000 weights: 2000 vertices x 2000 influence slots") as info:
         animkit.load(_write(tmp_path / "many.md5mesh", text(2000).encode()))
     assert info.value.line == 2008  # the last vert (9 lines of header and joints before vert 0)
@@ -422,6 +417,38 @@ def test_md5_one_vertex_with_many_weights_is_refused_in_linear_time(tmp_path: Pa
 def _write(path: Path, data: bytes) -> Path:
     path.write_bytes(data)
     return path
+
+
+def _one_vertex_many_weights(n: int) -> str:
+    verts = "\n".join(f"vert {i} ( 0 0 ) {i} 1" for i in range(n - 1)) + f"\nvert {n - 1} ( 0 0 ) 0 {n}"
+    weights = "\n".join(f"weight {i} 0 1 ( 0 0 0 )" for i in range(n))
+    return (f'MD5Version 10\nnumJoints 1\nnumMeshes 1\njoints {{\n"r" -1 ( 0 0 0 ) ( 0 0 0 )\n}}\nmesh {{\n'
+            f"numverts {n}\n{verts}\nnumtris 0\nnumweights {n}\n{weights}\n}}\n")
+
+
+@pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs"])
+def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> None:
+    """Peak traced memory of a load under 8 MiB + 20x the file.  Before the fixes (same files): 108 MiB for the
+    87 KB anim (frames x joints x 6 float64), 737 MiB for the 99 KB mesh (verts x largest weight count slots),
+    35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input)."""
+    import tracemalloc
+
+    name, data = {"md5anim frames x joints": ("a.md5anim", _md5_anim(1500, 1500, 1).encode()),
+                  "md5mesh one vertex, many weights": ("m.md5mesh", _one_vertex_many_weights(2000).encode()),
+                  "dae many inputs": ("i.dae", _dae("many inputs", 300))}[case]
+    path = _write(tmp_path / name, data)
+    tracemalloc.start()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            try:
+                animkit.load(path)
+            except FormatError:
+                pass  # the weights case is refused (test_md5_one_vertex_with_many_weights_is_refused_in_linear_time)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert peak < (8 << 20) + 20 * len(data), f"{peak >> 20} MiB for a {len(data)}-byte file"
 
 
 # -- COLLADA: nesting, long arrays, many inputs / sources / nodes, skeleton roots, clips, .zae inflation --------
