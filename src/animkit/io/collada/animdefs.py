@@ -102,12 +102,14 @@ def read_animations(r: Reader, library: Element, index: dict[str, AnimationDef])
         sources = source_map(r, el)
         samplers = {s.get("id", ""): s for s in children(el, "sampler")}
         anim = AnimationDef(el.get("id", ""), el.get("name", "") or el.get("id", ""), [])
+        read: dict[str, AnimSampler] = {}  # a sampler several channels share is read once
         for ch in children(el, "channel"):
-            sid = r.ref(ch.get("source"))
+            sid = r.ref(ch.get("source"), ch)
             if sid not in samplers:
                 raise r.error(ch, f"names sampler {sid!r}, which this animation lacks")
-            anim.channels.append(AnimChannel(read_sampler(r, samplers[sid], sources), ch.get("target", ""),
-                                             anim.id))
+            if sid not in read:
+                read[sid] = read_sampler(r, samplers[sid], sources)
+            anim.channels.append(AnimChannel(read[sid], ch.get("target", ""), anim.id))
         siblings.append(anim)
         if anim.id:
             index.setdefault(anim.id, anim)
@@ -123,7 +125,7 @@ def read_clips(r: Reader, library: Element) -> list[Clip]:
             start, stop = float(el.get("start", "0")), (None if end is None else float(end))
         except ValueError:
             raise r.error(el, "start / end are not numbers") from None
-        urls = [r.ref(i.get("url")) for i in children(el, "instance_animation")]
+        urls = [r.ref(i.get("url"), i) for i in children(el, "instance_animation")]
         clips.append(Clip(el.get("id", ""), el.get("name", "") or el.get("id", ""), start, stop, urls))
     return clips
 

@@ -7,7 +7,9 @@ X_UP ``(x, y, z) -> (-y, x, z)``.  Below it the visual scene's nodes in document
 each named by its id (else its name, else its sid; ``node_names="name"`` prefers names),
 local transform = the product of its transform elements, decomposed to T R S (a shear,
 from ``<skew>`` or a sheared ``<matrix>``, cannot be held and is reported).
-``<instance_node>`` copies the named subtree (cycles refused, at most ``MAX_NODES`` nodes).
+``<instance_node>`` copies the named subtree (cycles refused; at most ``MAX_NODES`` nodes, and fewer for a
+small document: ``NODES_BASE`` + one a ``BYTES_PER_NODE`` bytes of XML, so that memory stays in proportion to the
+file however the instances nest).
 
 Meshes: one per primitive element (``geometry``), material bound through the instance's
 ``<bind_material>`` symbol.  A node holding one mesh holds it itself; a node holding several
@@ -28,6 +30,7 @@ Cameras and lights are kept as plain nodes; their optics are dropped (counted in
 from __future__ import annotations
 
 import warnings
+from bisect import bisect_left
 from pathlib import Path
 from typing import Any
 
@@ -42,6 +45,11 @@ from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
 
 MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
+# The caps for a document of n bytes: min(MAX, BASE + n // BYTES_PER) -- a node costs about 1.5 KB, a vertex
+# about 50 bytes, while nested instance_node / instance_controller copies cost the file a few bytes each.
+JOINT_KEYS = ("collada_sid", "collada_id", "collada_name")  # how a skin's Name_array finds its joints, in turn
+NODES_BASE, BYTES_PER_NODE = 16_384, 64
+VERTICES_BASE, BYTES_PER_VERTEX = 1 << 19, 2
 UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
            "Z_UP": quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2),
            "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
@@ -58,6 +66,12 @@ def local_matrix(node: NodeDef) -> np.ndarray:
     for t in node.transforms:
         m = m @ element_matrices(t.kind, t.values[None, :])[0]
     return m
+
+
+def _trs(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
+    """T, R, S of a local matrix, and whether it has a shear they cannot hold."""
+    t, r, s = decompose(matrix)
+    return t, r, s, bool(np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())))
 
 
 class Builder:
@@ -79,7 +93,10 @@ class Builder:
         self.parts_cache: dict[str, list[Part]] = {}
         self.shared: dict[tuple, list[int]] = {}
         self.vertices = 0
-        self.joint_index: dict[tuple[str, ...], list[dict[str, int]]] = {}
+        self.max_nodes = min(MAX_NODES, NODES_BASE + doc.size // BYTES_PER_NODE)
+        self.max_vertices = min(MAX_VERTICES, VERTICES_BASE + doc.size // BYTES_PER_VERTEX)
+        self.local_trs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}  # id(NodeDef) -> T, R, S, shear
+        self.joint_index: tuple = ()  # see _index
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
         self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
                                        "lines_dropped": 0, "ear_clipped": 0, "missing_joints": [],
@@ -88,12 +105,19 @@ class Builder:
 
     # -- nodes ----------------------------------------------------------------------------
 
-    def add_node(self, name: str, parent: int, matrix: np.ndarray, extras: dict[str, Any]) -> int:
-        if len(self.nodes) >= MAX_NODES:
-            raise FormatError(f"the scene has more than {MAX_NODES} nodes (instance_node loops?)", self.path)
-        t, r, s = decompose(matrix)
-        if np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())):
-            self.report["shear_dropped"] += 1
+    def add_node(self, name: str, parent: int, matrix: np.ndarray | NodeDef, extras: dict[str, Any]) -> int:
+        """A node with the local ``matrix`` (or a NodeDef's, decomposed once however often it is instanced)."""
+        if len(self.nodes) >= self.max_nodes:
+            raise FormatError(f"the scene has more than {self.max_nodes} nodes for a document of {self.doc.size} "
+                              "bytes (instance_node loops?)", self.path)
+        if isinstance(matrix, NodeDef):
+            if id(matrix) not in self.local_trs:
+                self.local_trs[id(matrix)] = _trs(local_matrix(matrix))
+            t, r, s, sheared = self.local_trs[id(matrix)]
+            t, r, s = t.copy(), r.copy(), s.copy()
+        else:
+            t, r, s, sheared = _trs(matrix)
+        self.report["shear_dropped"] += int(sheared)
         self.nodes.append(Node(name, parent, t, r, s, extras=extras))
         self.children.append([])
         if parent >= 0:
@@ -114,7 +138,7 @@ class Builder:
             self.report["skew_ignored"] += sum(t.kind == "skew" for t in nd.transforms)
             extras = {"kind": "collada_node", "collada_id": nd.id, "collada_sid": nd.sid, "collada_name": nd.name,
                       "collada_type": nd.type}
-            index = self.add_node(self.node_name(nd), parent, local_matrix(nd), extras)
+            index = self.add_node(self.node_name(nd), parent, nd, extras)
             self.instances_of.setdefault(id(nd), []).append(index)
             if nd.id:
                 self.by_id.setdefault(nd.id, []).append(index)
@@ -140,7 +164,8 @@ class Builder:
         if geometry_id not in self.parts_cache:
             geom = self.doc.geometries.get(geometry_id)
             if geom is None:
-                raise FormatError(f"an instance names geometry {geometry_id!r}, which the file lacks", self.path)
+                raise FormatError(f"<geometry id={geometry_id!r}>, which an instance or controller names, is not in "
+                                  "the file", self.path)
             self.parts_cache[geometry_id] = build_parts(geom, self.path)
             prims = geom.primitives
             self.report["lines_dropped"] += sum(p.kind in ("lines", "linestrips") for p in prims)
@@ -207,9 +232,9 @@ class Builder:
 
     def add_mesh(self, mesh: Mesh) -> int:
         self.vertices += mesh.num_vertices * (1 + mesh.num_morph_targets)
-        if self.vertices > MAX_VERTICES:
-            raise FormatError(f"the meshes need more than {MAX_VERTICES} vertices (a geometry instanced too often?)",
-                              self.path)
+        if self.vertices > self.max_vertices:
+            raise FormatError(f"the meshes need more than {self.max_vertices} vertices for a document of "
+                              f"{self.doc.size} bytes (a controller instanced too often?)", self.path)
         self.meshes.append(mesh)
         return len(self.meshes) - 1
 
@@ -221,10 +246,12 @@ class Builder:
         for target in morph.targets:
             geom = self.doc.geometries.get(target)
             if geom is None:
-                raise FormatError(f"morph {morph.id!r} names target geometry {target!r}, which the file lacks", self.path)
+                raise FormatError(f"<controller id={morph.id!r}>: the morph names target geometry {target!r}, which "
+                                  "the file lacks", self.path)
             pos = _positions(geom, self.path)
             if pos.shape != base.shape:
-                raise FormatError(f"morph target {target!r} has {pos.shape[0]} positions, the base {base.shape[0]}",
+                raise FormatError(f"<controller id={morph.id!r}>: morph target {target!r} has {pos.shape[0]} positions, "
+                                  f"the base {base.shape[0]}",
                                   self.path)
             d = pos - base if morph.method == "NORMALIZED" else pos
             deltas.append(d[part.source_vertex])
@@ -242,28 +269,48 @@ class Builder:
             stack.extend(self.children[i])
         return out
 
-    def _lookups(self, skeletons: tuple[str, ...]) -> list[dict[str, int]]:
-        """sid / id / name -> first node, under the skeleton roots and then anywhere (built once per root set)."""
-        if skeletons not in self.joint_index:
-            roots = [i for s in skeletons for i in self.by_id.get(s, [])]
-            pools = [[j for r in roots for j in self.subtree(r)], range(len(self.nodes))]
-            tables = []
-            for pool in pools:
-                for key in ("collada_sid", "collada_id", "collada_name"):
-                    table: dict[str, int] = {}
-                    for i in pool:
-                        value = self.nodes[i].extras.get(key)
-                        if value:
-                            table.setdefault(value, i)
-                    tables.append(table)
-            self.joint_index[skeletons] = tables
-        return self.joint_index[skeletons]
+    def _index(self) -> tuple[dict[tuple[int, str], list[int]], list[int], list[int], list[int], list[dict[str, int]]]:
+        """Built once: by (key number in JOINT_KEYS, value), the DFS positions (``subtree``'s order from node 0) of the
+        nodes holding it; each node's DFS position and subtree size; and the first node by index per key and value.
+        A subtree is a run of DFS positions, so a joint under a skeleton root is found by bisection, not by walking
+        the root's subtree for every root set (which grew as instances x nodes)."""
+        if not self.joint_index:
+            order = self.subtree(0)
+            pos, size = [0] * len(self.nodes), [1] * len(self.nodes)
+            for k, i in enumerate(order):
+                pos[i] = k
+            for i in reversed(order):
+                if self.nodes[i].parent >= 0:
+                    size[self.nodes[i].parent] += size[i]
+            by_value: dict[tuple[int, str], list[int]] = {}
+            anywhere: list[dict[str, int]] = [{}, {}, {}]
+            for k, key in enumerate(JOINT_KEYS):
+                for i in order:
+                    value = self.nodes[i].extras.get(key)
+                    if value:
+                        by_value.setdefault((k, value), []).append(pos[i])
+                for i, node in enumerate(self.nodes):
+                    value = node.extras.get(key)
+                    if value:
+                        anywhere[k].setdefault(value, i)
+            self.joint_index = (by_value, pos, size, order, anywhere)
+        return self.joint_index
 
     def find_joint(self, name: str, by_id: bool, skeletons: list[str]) -> int | None:
+        """The joint a skin names: by id (IDREF_array), else by sid, id, name under the skeleton roots (the first
+        root's subtree first, each in DFS order), then anywhere (the first node)."""
         if by_id:
             found = self.by_id.get(name)
             return found[0] if found else None
-        return next((t[name] for t in self._lookups(tuple(skeletons)) if name in t), None)
+        by_value, pos, size, order, anywhere = self._index()
+        roots = [i for s in skeletons for i in self.by_id.get(s, [])]
+        for k in range(len(JOINT_KEYS)):
+            held = by_value.get((k, name), [])
+            for r in roots:
+                at = bisect_left(held, pos[r])
+                if at < len(held) and held[at] < pos[r] + size[r]:
+                    return order[held[at]]
+        return next((t[name] for t in anywhere if name in t), None)
 
     def add_skin(self, skin: SkinDef, inst: Instance, node: int, meshes: list[Mesh]) -> int:
         joints, ibm = [], skin.inverse_binds @ skin.bind_shape
@@ -281,7 +328,8 @@ class Builder:
         for mesh in meshes:
             rows = mesh.extras["source_vertex"]
             if rows.size and rows.max() >= table_j.shape[0]:
-                raise FormatError(f"skin {skin.id!r} weighs {table_j.shape[0]} vertices, the mesh has more", self.path)
+                raise FormatError(f"<controller id={skin.id!r}>: the skin weighs {table_j.shape[0]} vertices, the mesh "
+                                  "has more", self.path)
             mesh.set_influences(table_j[rows], table_w[rows])
         self.skins.append(Skin(np.array(joints), ibm, name=skin.name, skeleton=0))
         return len(self.skins) - 1
@@ -290,7 +338,7 @@ class Builder:
 def _positions(geom: Any, path: SourcePath) -> np.ndarray:
     src = next((geom.sources.get(i.source) for i in geom.vertices if i.semantic == "POSITION"), None)
     if src is None or src.values is None:
-        raise FormatError(f"geometry {geom.id!r} has no POSITION source", path)
+        raise FormatError(f"<geometry id={geom.id!r}>: has no POSITION source", path)
     return src.values[:, :3]
 
 
