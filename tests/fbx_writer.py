@@ -1,4 +1,4 @@
-"""A small FBX writer for tests: node trees as binary (7400 / 7500, raw or zlib arrays) or ASCII 7.x.
+"""A small FBX writer for tests: node trees as binary (6100 / 7400 / 7500, raw or zlib arrays) or ASCII.
 
 A node is ``(name, props, children)``; props are int (``I``, or ``L`` when wrapped as ``L(v)``),
 float (``D``), str (``S``), bytes (``R``), bool (``C``) or NumPy arrays (``f d i l b``).
@@ -20,6 +20,10 @@ class L(int):
     """An int written as FBX ``L`` (int64)."""
 
 
+class Char(str):
+    """One letter written as FBX ``C`` (binary) or a bare word (ASCII): the mode letters of 6.x ``Key`` lists."""
+
+
 ARRAY_CODES = {"f8": "d", "f4": "f", "i4": "i", "i8": "l", "b1": "b"}
 
 
@@ -29,6 +33,8 @@ def _prop(v: Any, compress: bool) -> bytes:
         raw = np.ascontiguousarray(v).astype(v.dtype.newbyteorder("<")).tobytes()
         body = zlib.compress(raw) if compress else raw
         return code.encode() + struct.pack("<III", v.shape[0], int(compress), len(body)) + body
+    if isinstance(v, Char):
+        return b"C" + v.encode()
     if isinstance(v, bool):
         return b"C" + bytes([int(v)])
     if isinstance(v, L):
@@ -69,6 +75,8 @@ def binary(nodes: list[tuple], version: int = 7400, compress: bool = False) -> b
 
 
 def _ascii_value(v: Any) -> str:
+    if isinstance(v, Char):
+        return str(v)
     if isinstance(v, str):
         name, sep, cls = v.partition("\x00\x01")
         return f'"{cls}::{name}"' if sep else f'"{v}"'

@@ -20,11 +20,13 @@ Supported
       folder, embedded texture bytes kept (``materials``);
     * every AnimationStack with channels as a clip: constant / linear / cubic keys, Euler curves
       in the model's rotation order rebuilt as quaternion tracks within ``tolerance``, morph
-      weights from DeformPercent (``animation``).
+      weights from DeformPercent (``animation``);
+    * FBX 6.x ``Takes`` (ASCII and binary) as stacks: linear, constant and cubic ``Key`` lists with
+      explicit and automatic slopes, as ufbx reads them (``takes``).
 
 Dropped, and said in ``scene.extras["info"]["fbx"]``: animation layers after the first, in-between
 blend shapes, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay),
-FBX 6.x ``Takes`` animation, NURBS and other non-mesh geometry.
+6.x Take channels other than a Model's T / R / S, NURBS and other non-mesh geometry.
 
 Options: ``tolerance`` (default 1e-5) of the animation resampling; ``max_inflated_bytes``
 (default 1 GiB) for all zlib arrays together.
@@ -79,11 +81,12 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
     if 0 < doc.version < 6000:
         raise UnsupportedFeatureError(f"{path}: FBX version {doc.version} (before 6.0) is not supported")
     folder = Path(path).parent if path is not None else None
+    objects = len(doc.objects)  # the file's own (6.x Takes add stacks and curves)
     try:
         scene, report = build_scene(doc, folder, tolerance)
     except MemoryError:  # pragma: no cover
         raise FormatError("the file's counts need more memory than is available", path) from None
-    scene.extras["info"] = {"fbx": {"version": doc.version, "binary": doc.binary, "objects": len(doc.objects),
+    scene.extras["info"] = {"fbx": {"version": doc.version, "binary": doc.binary, "objects": objects,
                                     "ticks_per_second": doc.ticks_per_second,
                                     "report": {k: v for k, v in report.items() if v}}}
     return scene

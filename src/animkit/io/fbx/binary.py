@@ -64,7 +64,10 @@ class _Reader:
                 if pos + size > end:
                     raise self.fail(f"property {code!r} runs past its record", pos)
                 value = struct.unpack_from(fmt, data, pos)[0]
-                out.append(value != 0 if code in "CB" else value)
+                if code == "C" and value < 128 and chr(value).isalpha():  # a letter (6.x Key modes): kept, as ASCII keeps it
+                    out.append(chr(value))
+                else:
+                    out.append(value != 0 if code in "CB" else value)
                 pos += size
             elif code in "SR":
                 if pos + 4 > end:

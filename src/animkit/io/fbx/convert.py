@@ -31,6 +31,7 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.geometry import MeshData, read_mesh
 from animkit.io.fbx.materials import make_material
 from animkit.io.fbx.meshes import bake_geometric, mesh_parts, read_morphs, read_skin
+from animkit.io.fbx.takes import add_takes
 from animkit.io.fbx.transform import ModelTransform, rest_locals
 from animkit.scene.model import Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
@@ -199,6 +200,7 @@ def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[S
     b.add_root()
     b.add_models()
     b.add_meshes()
+    add_takes(doc)  # 6.x: the Takes section as stacks
     targets = Targets(b.node_of, b.transforms, b.morph_targets)
     b.scene.animations, anim_report = build_animations(doc, targets, tolerance)
     try:

@@ -19,7 +19,7 @@ from animkit.io.fbx.tree import FBXNode, Where, properties, split_name
 
 TICKS_PER_SECOND = 46186158000
 TICKS_PER_SECOND_8000 = 141120000
-SCENE_ROOT_6 = "Model::Scene"
+SCENE_ROOT_6 = ("Model::Scene", "Scene\x00\x01Model")  # ASCII and binary spellings
 
 
 @dataclass
@@ -129,7 +129,7 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
         o = _object(node, templates)
         if o is None:
             continue
-        if o.id == SCENE_ROOT_6:
+        if o.id in SCENE_ROOT_6:
             o.id = 0
         if o.id not in doc.objects:
             doc.order.append(o.id)
@@ -142,7 +142,7 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
         vals = c.values()
         if len(vals) < 3 or not isinstance(vals[0], str):
             continue
-        child, parent = (0 if v == SCENE_ROOT_6 else v for v in vals[1:3])
+        child, parent = (0 if isinstance(v, str) and v in SCENE_ROOT_6 else v for v in vals[1:3])
         prop = vals[3] if len(vals) > 3 and isinstance(vals[3], str) else None
         if vals[0] == "PP":
             continue
