@@ -13,6 +13,9 @@ import animkit
 import fbx_writer as fw
 from animkit.errors import FormatError
 from animkit.io.fbx import from_bytes
+from animkit.io.fbx.layers import euler_from_matrices
+from animkit.io.fbx.transform import euler_matrices
+from animkit.scene.transforms import quat_to_matrix3
 
 TICKS = 46186158000
 C = fw.Char
@@ -141,3 +144,128 @@ def test_7x_takes_section_is_not_read_as_animation() -> None:
     nodes = fw.scene([fw.obj("Model", 10, "Box", "Null")], [(10, 0)])
     nodes.append(("Takes", [], [("Take", ["Take 001"], [fw.field("LocalTime", fw.L(0), fw.L(TICKS))])]))
     assert load(fw.binary(nodes)).animations == []
+
+
+# -- animation layers ----------------------------------------------------------------------------------------
+
+
+def _curve(oid: int, times_s: list[float], values: list[float]) -> tuple:
+    k = len(values)
+    return fw.obj("AnimationCurve", oid, "", "", fw.field("Default", 0.0),
+                  fw.arr("KeyTime", np.round(np.asarray(times_s) * TICKS), "i8"), fw.arr("KeyValueFloat", values, "f4"),
+                  fw.arr("KeyAttrFlags", [4], "i4"), fw.arr("KeyAttrDataFloat", [0.0] * 4, "f4"),
+                  fw.arr("KeyAttrRefCount", [k], "i4"))
+
+
+def _layered(layers: list[tuple[tuple, list[tuple]]], model_props: tuple = (), ascii: bool = False) -> bytes:
+    """Model "Box" and one stack; each layer is (Properties70 entries, [(property, component, times, values)]);
+    a property "Weight" animates the layer's weight.  Curve nodes carry d|X d|Y d|Z = 0 (1 for scaling)."""
+    objs = [fw.obj("Model", 10, "Box", "Null", fw.props70(*model_props)), fw.obj("AnimationStack", 100, "Take", "")]
+    conns: list[tuple] = [(10, 0)]
+    oid = 1000
+    for k, (props, curves) in enumerate(layers):
+        lid = 200 + k
+        objs.append(fw.obj("AnimationLayer", lid, f"L{k}", "", fw.props70(*props)))
+        conns.append((lid, 100))
+        nodes: dict[str, int] = {}
+        for prop, comp, times, values in curves:
+            if prop not in nodes:
+                oid += 1
+                nodes[prop] = oid
+                d = 1.0 if prop == "Lcl Scaling" else 0.0
+                statics = [fw.P(f"d|{prop}", "Number", 100.0)] if prop == "Weight" else \
+                    [fw.P(f"d|{c}", "Number", d) for c in "XYZ"]
+                objs.append(fw.obj("AnimationCurveNode", oid, prop, "", fw.props70(*statics)))
+                conns += [(oid, lid), (oid, lid if prop == "Weight" else 10, prop)]
+            oid += 1
+            objs.append(_curve(oid, times, values))
+            conns.append((oid, nodes[prop], f"d|{comp}"))
+    nodes_ = fw.scene(objs, conns)
+    return fw.ascii(nodes_) if ascii else fw.binary(nodes_)
+
+
+def P(name: str, value: float) -> tuple:
+    return fw.P(name, "Number" if name == "Weight" else "enum", value)
+
+
+def test_layers_additive_passthrough_and_override_translation() -> None:
+    """Base: x 0 -> 10 over 1 s.  Additive at 50 %: x += 0.5 * 4, y += 0.5 * 2.  Passthrough at 25 %:
+    z = 0.75 * 0 + 0.25 * 8.  Override at 10 % on y: y = 7 (an override ignores its weight, as ufbx)."""
+    base = ((), [("Lcl Translation", "X", [0.0, 1.0], [0.0, 10.0])])
+    add = ((P("BlendMode", 0), P("Weight", 50.0)), [("Lcl Translation", "X", [0.0, 1.0], [4.0, 4.0]),
+                                                     ("Lcl Translation", "Y", [0.0, 1.0], [2.0, 2.0])])
+    through = ((P("BlendMode", 2), P("Weight", 25.0)), [("Lcl Translation", "Z", [0.0, 1.0], [8.0, 8.0])])
+    for ascii_ in (False, True):
+        scene = load(_layered([base, add, through], ascii=ascii_))
+        for t in (0.0, 0.3, 1.0):
+            # the passthrough layer's x and y are its curve node's 0: x, y = 0.75 r + 0.25 * 0
+            np.testing.assert_allclose(pose_at(scene, t, "Box")[0], [0.75 * (10 * t + 2), 0.75 * 1.0, 2.0], atol=1e-4)
+        assert "layers_dropped" not in scene.extras["info"]["fbx"]["report"]
+    over = ((P("BlendMode", 1), P("Weight", 10.0)), [("Lcl Translation", "Y", [0.0, 1.0], [7.0, 7.0])])
+    scene = load(_layered([base, add, over]))
+    np.testing.assert_allclose(pose_at(scene, 0.5, "Box")[0], [0.0, 7.0, 0.0], atol=1e-4)  # d|X d|Z = 0 too
+
+
+def test_layer_weight_curve_scales_an_additive_layer() -> None:
+    """Weight 0 -> 100 % over 1 s on an additive x = 4: x = 10 t + 4 t (the static Weight 30 is not used)."""
+    base = ((), [("Lcl Translation", "X", [0.0, 1.0], [0.0, 10.0])])
+    add = ((P("Weight", 30.0),), [("Lcl Translation", "X", [0.0, 1.0], [4.0, 4.0]), ("Weight", "Weight", [0.0, 1.0],
+                                                                                     [0.0, 100.0])])
+    scene = load(_layered([base, add]))
+    for t in (0.0, 0.25, 0.5, 1.0):
+        assert pose_at(scene, t, "Box")[0][0] == pytest.approx(14.0 * t, abs=1e-4)
+
+
+def _rz(deg: float) -> np.ndarray:
+    return euler_matrices(np.array([[0.0, 0.0, deg]]))[0]
+
+
+def _rx(deg: float) -> np.ndarray:
+    return euler_matrices(np.array([[deg, 0.0, 0.0]]))[0]
+
+
+@pytest.mark.parametrize("accumulate", [0, 1])
+def test_layer_rotation_by_layer_composes_quaternions_by_channel_adds_angles(accumulate: int) -> None:
+    """Base: rotation x 90.  Additive z 90 at weight w: by layer (mode 0) R = Rx(90) Rz(90 w) (q_base * slerp(1, q, w));
+    by channel (mode 1) the Euler angles add: (90, 0, 90 w), so R = Rz(90 w) Rx(90) in XYZ order."""
+    base = ((), [("Lcl Rotation", "X", [0.0, 1.0], [90.0, 90.0])])
+    add = ((P("RotationAccumulationMode", accumulate), P("Weight", 50.0)),
+           [("Lcl Rotation", "Z", [0.0, 1.0], [90.0, 90.0])])
+    scene = load(_layered([base, add]))
+    _, q, _ = pose_at(scene, 0.5, "Box")
+    got = quat_to_matrix3(q)
+    want = _rx(90) @ _rz(45) if accumulate == 0 else _rz(45) @ _rx(90)
+    np.testing.assert_allclose(got, want, atol=1e-5)
+    assert not np.allclose(_rx(90) @ _rz(45), _rz(45) @ _rx(90), atol=1e-3)
+
+
+def test_layer_passthrough_rotation_slerps_in_the_model_order() -> None:
+    """Passthrough at 25 % from Rz(0) toward Rz(80) by layer: Rz(20); the Model's order ZXY changes nothing here."""
+    base = ((), [("Lcl Rotation", "Z", [0.0, 1.0], [0.0, 0.0])])
+    through = ((P("BlendMode", 2), P("Weight", 25.0)), [("Lcl Rotation", "Z", [0.0, 1.0], [80.0, 80.0])])
+    scene = load(_layered([base, through], (fw.P("RotationOrder", "enum", 4), fw.P("RotationActive", "bool", 1))))
+    np.testing.assert_allclose(quat_to_matrix3(pose_at(scene, 0.5, "Box")[1]), _rz(20), atol=1e-5)
+
+
+@pytest.mark.parametrize("accumulate, want", [(0, 2.0 * 9.0 ** 0.5), (1, 2.0 + 0.5 * 9.0)])
+def test_layer_scale_multiplies_with_weight_as_exponent_or_adds(accumulate: int, want: float) -> None:
+    """Base scale x 2; additive x = 9 at 50 %: multiply 2 * 9^0.5 = 6, add 2 + 4.5 = 6.5.  y has no curve in
+    the layer: its curve node's 1 (multiply: 2 * 1; add: 2 + 0.5 * 1)."""
+    base = ((), [("Lcl Scaling", "X", [0.0, 1.0], [2.0, 2.0]), ("Lcl Scaling", "Y", [0.0, 1.0], [2.0, 2.0])])
+    add = ((P("ScaleAccumulationMode", accumulate), P("Weight", 50.0)), [("Lcl Scaling", "X", [0.0, 1.0], [9.0, 9.0])])
+    scene = load(_layered([base, add]))
+    s = pose_at(scene, 0.5, "Box")[2]
+    assert s[0] == pytest.approx(want, abs=1e-4)
+    assert s[1] == pytest.approx(2.0 if accumulate == 0 else 2.5, abs=1e-4)
+
+
+def test_euler_from_matrices_inverts_every_order() -> None:
+    rng = np.random.default_rng(3)
+    angles = rng.uniform(-170, 170, (50, 3))
+    angles[:, 1] = rng.uniform(-80, 80, 50)
+    for order in range(6):
+        m = euler_matrices(angles, order)
+        back = euler_from_matrices(m, order)
+        np.testing.assert_allclose(euler_matrices(back, order), m, atol=1e-9)
+    lock = euler_matrices(np.array([[30.0, 90.0, 10.0]]), 0)
+    np.testing.assert_allclose(euler_matrices(euler_from_matrices(lock, 0), 0), lock, atol=1e-9)

@@ -20,13 +20,14 @@ Supported
       folder, embedded texture bytes kept (``materials``);
     * every AnimationStack with channels as a clip: constant / linear / cubic keys, Euler curves
       in the model's rotation order rebuilt as quaternion tracks within ``tolerance``, morph
-      weights from DeformPercent (``animation``);
+      weights from DeformPercent (``animation``); the layers of a stack blended by BlendMode, Weight
+      (animated too) and the rotation / scale accumulation modes, as ufbx does (``layers``);
     * FBX 6.x ``Takes`` (ASCII and binary) as stacks: linear, constant and cubic ``Key`` lists with
       explicit and automatic slopes, as ufbx reads them (``takes``).
 
-Dropped, and said in ``scene.extras["info"]["fbx"]``: animation layers after the first, in-between
-blend shapes, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay),
-6.x Take channels other than a Model's T / R / S, NURBS and other non-mesh geometry.
+Dropped, and said in ``scene.extras["info"]["fbx"]``: in-between blend shapes, polygons of fewer
+than 3 corners, cameras' and lights' optics (their nodes stay), 6.x Take channels other than a
+Model's T / R / S, NURBS and other non-mesh geometry.
 
 Options: ``tolerance`` (default 1e-5) of the animation resampling; ``max_inflated_bytes``
 (default 1 GiB) for all zlib arrays together.

@@ -22,9 +22,10 @@ to 8 rounds.  So Euler curves in any rotation order become quaternion tracks wit
 constant key among linear ones becomes a ramp no longer than 1e-4 s.  A curve node linked to a
 ``BlendShapeChannel``'s ``DeformPercent`` animates that morph weight (/ 100).
 
-Clips: one per stack with channels, named after it; only the first layer is read (the others are
-counted); keys kept in ``[LocalStart, LocalStop]`` (the keys' own range when both are 0) and the
-start shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
+Clips: one per stack with channels, named after it; every layer is read and later layers blend into
+the first by BlendMode, Weight and the accumulation modes, as ufbx evaluates them (``layers``);
+keys kept in ``[LocalStart, LocalStop]`` (the keys' own range when both are 0) and the start
+shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ import numpy as np
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import window_keys
 from animkit.io.fbx.document import Document, Obj
+from animkit.io.fbx.layers import BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform
 from animkit.io.fbx.tree import array_of
 from animkit.scene.model import Animation, Channel, Sampler
@@ -169,8 +171,12 @@ class Targets:
     morphs: dict[Any, list[tuple[int, int, np.ndarray]]]
 
 
-def _static(cn: Obj, mt: ModelTransform, path: int) -> np.ndarray:
-    rest = (mt.translation, mt.rotation, mt.scaling)[path].copy()
+def _static(cn: Obj, mt: ModelTransform, path: int, neutral: bool = False) -> np.ndarray:
+    """The curve node's d|X d|Y d|Z values, else the Model's (``neutral``: 0, or 1 for multiplied scale)."""
+    if neutral:
+        rest = np.ones(3) if path == 2 else np.zeros(3)
+    else:
+        rest = (mt.translation, mt.rotation, mt.scaling)[path].copy()
     for name, comp in (("d|X", 0), ("d|Y", 1), ("d|Z", 2)):
         v = cn.prop(name)
         if isinstance(v, (int, float)):
@@ -178,7 +184,7 @@ def _static(cn: Obj, mt: ModelTransform, path: int) -> np.ndarray:
     return rest
 
 
-def _layer_curves(doc: Document, layer: Obj, targets: Targets) -> tuple[dict, dict]:
+def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo | None = None) -> tuple[dict, dict]:
     models: dict[Any, tuple[dict, dict]] = {}
     morphs: dict[Any, Curve] = {}
     for cn, _ in doc.kids(layer.id, "AnimationCurveNode"):
@@ -187,7 +193,8 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets) -> tuple[dict, di
             if prop in PATHS and owner in targets.nodes:
                 path = PATHS[prop]
                 found, statics = models.setdefault(owner, ({}, {}))
-                statics[path] = _static(cn, targets.transforms[owner], path)
+                neutral = info is not None and info.additive and (path != 2 or info.compose_scale)
+                statics[path] = _static(cn, targets.transforms[owner], path, neutral)
                 for comp, c in curves.items():
                     if c is not None and comp >= 0:
                         found[(path, comp)] = c
@@ -203,20 +210,30 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     layers = doc.kids(stack.id, "AnimationLayer")
     if not layers:
         return None
-    report["layers_dropped"] += len(layers) - 1
-    models, morphs = _layer_curves(doc, layers[0][0], targets)
-    every = [c for found, _ in models.values() for c in found.values()] + list(morphs.values())
+    infos = [None] + [layer_info(doc, layer, read_curve) for layer, _ in layers[1:]]
+    per_layer = [_layer_curves(doc, layer, targets, info) for (layer, _), info in zip(layers, infos, strict=True)]
+    every = [c for models, morphs in per_layer for c in [*(c for f, _ in models.values() for c in f.values()),
+                                                          *morphs.values()]]
     if not every:
         return None
     window = _window(stack, doc, every)
     anim = Animation(stack.name, extras={"fbx_start_seconds": window[0]})
-    for owner, (found, statics) in models.items():
+    model_layers: dict[Any, list[tuple[LayerInfo | None, dict, dict]]] = {}
+    for info, (models, _) in zip(infos, per_layer, strict=True):
+        for owner, (found, statics) in models.items():
+            model_layers.setdefault(owner, []).append((info, found, statics))
+    for owner, entries in model_layers.items():
+        found = {key: c for _, f, _ in entries for key, c in f.items()}
         if not found:
             continue
         mt = targets.transforms[owner]
-        for path in range(3):
-            statics.setdefault(path, (mt.translation, mt.rotation, mt.scaling)[path])
-        track = ModelTrack(mt, found, statics)
+        if len(entries) == 1 and entries[0][0] is None:
+            statics = entries[0][2]
+            for path in range(3):
+                statics.setdefault(path, (mt.translation, mt.rotation, mt.scaling)[path])
+            track: ModelTrack | LayeredTrack = ModelTrack(mt, found, statics)
+        else:
+            track = LayeredTrack(mt, entries)
         times, t, r, s, interp, added = bake_node(track, tolerance)
         report["keys_added_by_resampling"] += added
         times, (t, r, s) = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP",
@@ -226,12 +243,30 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
             if animated:
                 anim.samplers.append(Sampler(times, values, interp))
                 anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], path))
-    _morph_channels(anim, morphs, targets, window)
+    _morph_channels(anim, _blend_morphs(infos, per_layer, targets, tolerance), targets, window)
     return anim if anim.channels else None
 
 
-def _morph_channels(anim: Animation, morphs: dict[Any, Curve], targets: Targets, window: tuple[float, float]) -> None:
-    by_node: dict[int, tuple[np.ndarray, dict[int, Curve]]] = {}
+def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict, dict]], targets: Targets,
+                  tolerance: float) -> dict[Any, Curve | BlendedScalar]:
+    """Each morph channel's DeformPercent: its curve when only the first layer has it, else the layers' blend."""
+    by_channel: dict[Any, list[tuple[LayerInfo | None, Curve]]] = {}
+    for info, (_, morphs) in zip(infos, per_layer, strict=True):
+        for channel, curve in morphs.items():
+            by_channel.setdefault(channel, []).append((info, curve))
+    out: dict[Any, Curve | BlendedScalar] = {}
+    for channel, entries in by_channel.items():
+        if len(entries) == 1 and entries[0][0] is None:
+            out[channel] = entries[0][1]
+        else:
+            _, target, defaults = targets.morphs[channel][0]
+            out[channel] = BlendedScalar(float(defaults[target]) * 100.0, entries, tolerance)
+    return out
+
+
+def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], targets: Targets,
+                    window: tuple[float, float]) -> None:
+    by_node: dict[int, tuple[np.ndarray, dict[int, Curve | BlendedScalar]]] = {}
     for channel, curve in morphs.items():
         for node, target, defaults in targets.morphs[channel]:
             by_node.setdefault(node, (defaults, {}))[1][target] = curve
@@ -247,7 +282,7 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve], targets: Targets,
 
 
 def build_animations(doc: Document, targets: Targets, tolerance: float) -> tuple[list[Animation], dict[str, int]]:
-    report = {"layers_dropped": 0, "keys_added_by_resampling": 0, "empty_stacks": 0}
+    report = {"keys_added_by_resampling": 0, "empty_stacks": 0}
     out = []
     for sid in doc.order:
         stack = doc.objects[sid]
