@@ -269,3 +269,116 @@ def test_euler_from_matrices_inverts_every_order() -> None:
         np.testing.assert_allclose(euler_matrices(back, order), m, atol=1e-9)
     lock = euler_matrices(np.array([[30.0, 90.0, 10.0]]), 0)
     np.testing.assert_allclose(euler_matrices(euler_from_matrices(lock, 0), 0), lock, atol=1e-9)
+
+
+# -- in-between blend shapes -----------------------------------------------------------------------------------
+
+CORNER4 = np.array([-0.5, -0.5, 0.5])  # cube_geometry's control point 4
+
+
+def _inbetween_file(percent: float, animated: list[tuple[tuple, list]] = (), full: tuple = (100.0, 50.0),
+                    shapes: tuple = (53, 52)) -> bytes:
+    """Cube "Box" with channel "Lift": shapes Full (53, moving control point 4 up by 4) and Half (52, by 1),
+    connected in the order ``shapes`` with FullWeights ``full`` in that order (so Half at 50 %, Full at 100 %).
+    ``animated``: layers as in ``_layered`` whose curves are DeformPercent."""
+    shape_objs = [fw.obj("Geometry", 52, "Half", "Shape", fw.arr("Indexes", [4], "i4"), fw.arr("Vertices", [0, 0, 1.0])),
+                  fw.obj("Geometry", 53, "Full", "Shape", fw.arr("Indexes", [4], "i4"), fw.arr("Vertices", [0, 0, 4.0]))]
+    objs = [fw.obj("Model", 10, "Box", "Mesh", fw.props70()), fw.cube_geometry(20),
+            fw.obj("Deformer", 50, "Morph", "BlendShape"),
+            fw.obj("Deformer", 51, "Lift", "BlendShapeChannel", fw.props70(fw.P("DeformPercent", "Number", percent)),
+                   fw.arr("FullWeights", list(full))), *shape_objs]
+    conns: list[tuple] = [(10, 0), (20, 10), (50, 20), (51, 50), *((sid, 51) for sid in shapes)]
+    if animated:
+        objs.append(fw.obj("AnimationStack", 100, "Take", ""))
+        oid = 1000
+        for k, (props, curves) in enumerate(animated):
+            lid = 200 + k
+            objs.append(fw.obj("AnimationLayer", lid, f"L{k}", "", fw.props70(*props)))
+            conns.append((lid, 100))
+            for times, values in curves:
+                objs += [fw.obj("AnimationCurveNode", oid, "DeformPercent", "",
+                                fw.props70(fw.P("d|DeformPercent", "Number", 0.0))), _curve(oid + 1, times, values)]
+                conns += [(oid, lid), (oid, 51, "DeformPercent"), (oid + 1, oid, "d|DeformPercent")]
+                oid += 2
+    return fw.binary(fw.scene(objs, conns))
+
+
+def _lift(scene: animkit.Scene, anim: int | animkit.Animation, t: float) -> float:
+    """How far (file units) control point 4 has moved up at clip time ``t`` (the root scales cm to m)."""
+    frame = animkit.evaluate(scene, anim, t)
+    mesh = scene.meshes[0]
+    at4 = np.all(np.isclose(mesh.positions, CORNER4), axis=1)
+    assert at4.any()
+    rest = mesh.positions[at4] * 0.01
+    moved = frame.meshes[0].positions[at4] - rest
+    np.testing.assert_allclose(moved[:, :2], 0.0, atol=1e-9)
+    np.testing.assert_allclose(moved[:, 2], moved[0, 2], atol=1e-12)
+    others = ~at4
+    np.testing.assert_allclose(frame.meshes[0].positions[others], mesh.positions[others] * 0.01, atol=1e-12)
+    return float(moved[0, 2]) * 100.0
+
+
+@pytest.mark.parametrize("percent, lift", [(0.0, 0.0), (25.0, 0.5), (50.0, 1.0), (75.0, 2.5), (100.0, 4.0),
+                                           (120.0, -0.4 * 1.0 + 1.4 * 4.0), (-10.0, -0.2)])
+def test_inbetween_shapes_blend_piecewise_linearly(percent: float, lift: float) -> None:
+    """Shapes at 50 % (lift 1) and 100 % (lift 4): below 50 the base blends to Half (p / 50), between the two
+    Half -> Full linearly, past 100 the last segment extends (120: t = 1.4), below 0 the first one (-10: -0.2)."""
+    scene = load(_inbetween_file(percent))
+    mesh = scene.meshes[0]
+    assert mesh.target_names == ["Lift@50", "Lift@100"]
+    rest = animkit.Animation("rest")
+    assert _lift(scene, rest, 0.0) == pytest.approx(lift, abs=1e-6)  # float32 positions
+    assert "inbetween_shapes_dropped" not in scene.extras["info"]["fbx"]["report"]
+
+
+def test_inbetween_weights_follow_an_animated_percent_exactly() -> None:
+    """DeformPercent 0 -> 100 over 1 s: the weight tracks get a key where the percent passes 50 (0.5 s), so the
+    glTF lerp between keys is the FBX blend at every time: lift = 2 t below 0.5 s, 1 + 6 (t - 0.5) above."""
+    scene = load(_inbetween_file(0.0, [((), [([0.0, 1.0], [0.0, 100.0])])]))
+    (anim,) = scene.animations
+    (ch,) = anim.channels
+    smp = anim.samplers[ch.sampler]
+    np.testing.assert_allclose(smp.times, [0.0, 0.5, 1.0], atol=1e-7)
+    np.testing.assert_allclose(smp.values, [[0, 0], [1, 0], [0, 1]], atol=1e-6)
+    for t in (0.1, 0.3, 0.5, 0.6, 0.9):
+        want = 2 * t if t <= 0.5 else 1 + 6 * (t - 0.5)
+        assert _lift(scene, 0, t) == pytest.approx(want, abs=1e-5)
+
+
+def test_inbetweens_with_a_blended_percent_layer() -> None:
+    """Base percent 0 -> 100, additive layer 20 at weight 50 %: p = 100 t + 10, passing 50 at t = 0.4."""
+    layers = [((), [([0.0, 1.0], [0.0, 100.0])]), ((P("Weight", 50.0),), [([0.0, 1.0], [20.0, 20.0])])]
+    scene = load(_inbetween_file(0.0, layers))
+    for t in (0.2, 0.4, 0.7):
+        p = 100 * t + 10
+        want = p / 50 if p <= 50 else 1 + 3 * (p - 50) / 50
+        assert _lift(scene, 0, t) == pytest.approx(want, abs=1e-5)
+
+
+def test_single_shape_keeps_its_full_weight_and_repeats_are_dropped() -> None:
+    """One shape (Full) at FullWeights 50: weight p / 50.  Full and Half both at 50: Half, the repeat, is dropped."""
+    for full, shapes, dropped in (((50.0,), (53,), 0), ((50.0, 50.0), (53, 52), 1)):
+        scene = load(_inbetween_file(25.0, full=full, shapes=shapes))
+        assert scene.meshes[0].target_names == ["Lift"]
+        assert scene.extras["info"]["fbx"]["report"].get("inbetween_shapes_dropped", 0) == dropped
+        assert _lift(scene, animkit.Animation("rest"), 0.0) == pytest.approx(25.0 / 50.0 * 4.0, abs=1e-6)
+
+
+def test_features_export_validator_clean_and_play_the_same_in_three_js(tmp_path) -> None:
+    """A 6.x take, a layered stack and animated in-betweens, each written as .glb: the Khronos validator reports
+    nothing and three.js plays the same vertex and node positions as animkit (within 1e-4 of the diagonal)."""
+    from test_gltf_js import TOLERANCE, assert_valid, convert, playback_error
+
+    take = _take61([_axis("X", 1.0, KEYS_X), _axis("Y", 2.0, KEYS_Y), _axis("Z", 3.0, KEYS_Z)],
+                   [_axis("Z", 90.0, [fw.L(0), 90.0, C("L"), fw.L(TICKS), 180.0, C("L")])])
+    layered = _layered([((), [("Lcl Rotation", "X", [0.0, 1.0], [0.0, 90.0])]),
+                        ((P("Weight", 50.0),), [("Lcl Rotation", "Z", [0.0, 1.0], [90.0, 0.0]),
+                                                ("Lcl Scaling", "Y", [0.0, 1.0], [1.0, 3.0])])])
+    morph = _inbetween_file(0.0, [((), [([0.0, 1.0], [0.0, 120.0])])])
+    for name, data in (("take", fw.binary(take, 6100)), ("layers", layered), ("inbetween", morph)):
+        scene = load(data)
+        glb = tmp_path / f"{name}.glb"
+        report = convert(scene, glb)
+        assert_valid(glb)
+        result = playback_error(scene, glb, report)
+        assert result["worst"] < TOLERANCE and result["worst_node"] < TOLERANCE, (name, result)

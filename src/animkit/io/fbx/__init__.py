@@ -16,7 +16,8 @@ Supported
     * meshes: polygons fanned (concave ones ear-clipped), normals, every UV set, colours and
       materials with every mapping and reference mode, split into glTF vertices (``geometry``);
     * skins from clusters (inverse bind ``inv(TransformLink) @ Transform``) and blend shapes as
-      morph targets (``meshes``); materials with colours and textures found inside the model's
+      morph targets, in-between shapes each a target weighted by the channel's percent
+      (``meshes``, ``inbetweens``); materials with colours and textures found inside the model's
       folder, embedded texture bytes kept (``materials``);
     * every AnimationStack with channels as a clip: constant / linear / cubic keys, Euler curves
       in the model's rotation order rebuilt as quaternion tracks within ``tolerance``, morph
@@ -25,8 +26,8 @@ Supported
     * FBX 6.x ``Takes`` (ASCII and binary) as stacks: linear, constant and cubic ``Key`` lists with
       explicit and automatic slopes, as ufbx reads them (``takes``).
 
-Dropped, and said in ``scene.extras["info"]["fbx"]``: in-between blend shapes, polygons of fewer
-than 3 corners, cameras' and lights' optics (their nodes stay), 6.x Take channels other than a
+Dropped, and said in ``scene.extras["info"]["fbx"]``: blend shapes repeating a full weight of their
+channel, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay), 6.x Take channels other than a
 Model's T / R / S, NURBS and other non-mesh geometry.
 
 Options: ``tolerance`` (default 1e-5) of the animation resampling; ``max_inflated_bytes``

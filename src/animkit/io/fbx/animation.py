@@ -30,7 +30,7 @@ shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
 
@@ -39,6 +39,7 @@ import numpy as np
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import window_keys
 from animkit.io.fbx.document import Document, Obj
+from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform
 from animkit.io.fbx.tree import array_of
@@ -169,6 +170,8 @@ class Targets:
     nodes: dict[Any, int]
     transforms: dict[Any, ModelTransform]
     morphs: dict[Any, list[tuple[int, int, np.ndarray]]]
+    # (mesh node, target) -> (the channel's DeformPercent, knots, values): the target's weight of the percent
+    responses: dict[tuple[int, int], tuple[float, np.ndarray, np.ndarray]] = field(default_factory=dict)
 
 
 def _static(cn: Obj, mt: ModelTransform, path: int, neutral: bool = False) -> np.ndarray:
@@ -259,8 +262,9 @@ def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict, dic
         if len(entries) == 1 and entries[0][0] is None:
             out[channel] = entries[0][1]
         else:
-            _, target, defaults = targets.morphs[channel][0]
-            out[channel] = BlendedScalar(float(defaults[target]) * 100.0, entries, tolerance)
+            node, target, defaults = targets.morphs[channel][0]
+            rest = targets.responses.get((node, target), (float(defaults[target]) * 100.0,))[0]
+            out[channel] = BlendedScalar(rest, entries, tolerance)
     return out
 
 
@@ -272,10 +276,15 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
             by_node.setdefault(node, (defaults, {}))[1][target] = curve
     for node, (defaults, curves) in by_node.items():
         times = np.unique(np.concatenate([c.times for c in curves.values()]))
+        step = all((c.mode[:-1] == 0).all() for c in curves.values())
+        shaped = {target: targets.responses[(node, target)][1:] for target in curves
+                  if (node, target) in targets.responses}
+        if not step and shaped:  # in-betweens: add the times a linear percent passes a full weight
+            extra = [crossings(times, curves[target](times), knots) for target, (knots, _) in shaped.items()]
+            times = np.unique(np.concatenate([times, *extra]))
         values = np.repeat(defaults[None, :], times.shape[0], axis=0)
         for target, c in curves.items():
-            values[:, target] = c(times) / 100.0
-        step = all((c.mode[:-1] == 0).all() for c in curves.values())
+            values[:, target] = respond(c(times), *shaped[target]) if target in shaped else c(times) / 100.0
         times, (values,) = distinct_f32(*window_keys(times, [(values, False)], step, window))
         anim.samplers.append(Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR"))
         anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))

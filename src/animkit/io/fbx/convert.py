@@ -79,6 +79,7 @@ class Builder:
         self.globals: dict[Any, np.ndarray] = {}
         self.material_of: dict[Any, int] = {}
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
+        self.morph_responses: dict[tuple[int, int], tuple[float, np.ndarray, np.ndarray]] = {}
         self.mesh_cache: dict[Any, MeshData] = {}
         self.vertices = 0
 
@@ -193,6 +194,7 @@ class Builder:
             if morph is not None:
                 for m, channel in enumerate(morph.channels):
                     self.morph_targets.setdefault(channel, []).append((target, m, morph.defaults))
+                    self.morph_responses[(target, m)] = (morph.percents[m], *morph.responses[m])
 
 
 def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[Scene, dict[str, Any]]:
@@ -201,7 +203,7 @@ def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[S
     b.add_models()
     b.add_meshes()
     add_takes(doc)  # 6.x: the Takes section as stacks
-    targets = Targets(b.node_of, b.transforms, b.morph_targets)
+    targets = Targets(b.node_of, b.transforms, b.morph_targets, b.morph_responses)
     b.scene.animations, anim_report = build_animations(doc, targets, tolerance)
     try:
         sort_nodes(b.scene)

@@ -1,4 +1,4 @@
-"""Animation layers of one FBX stack blended into one pose, as ufbx evaluates them [U-FBX].
+"""Animation layers of one FBX stack blended into one pose, as ufbx evaluates them (ufbx, github.com/ufbx/ufbx ``ufbx.c``).
 
 Of the readers studied, only ufbx blends layers.  Its ``ufbxi_evaluate_props`` and
 ``ufbxi_combine_anim_layer`` are followed here, and Godot bakes its FBX clips the same way.  The

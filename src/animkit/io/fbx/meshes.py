@@ -17,8 +17,9 @@
   points no cluster weights get the mesh's own node as a joint, so they follow it rigidly (what
   Assimp's pose evaluation does with them).
 * Blend shapes [B-IMP, T-FBX]: ``BlendShape`` -> ``BlendShapeChannel`` -> ``Shape`` (``Indexes``,
-  ``Vertices`` deltas, optional ``Normals`` deltas): one morph target per channel (its first
-  shape; in-between shapes are dropped and counted), default weight ``DeformPercent / 100``.
+  ``Vertices`` deltas, optional ``Normals`` deltas): one morph target per shape, in-betweens
+  included, each weighted by a piecewise-linear function of the channel's ``DeformPercent``
+  (``inbetweens``); a channel of one shape at 100 % has default weight ``DeformPercent / 100``.
 """
 
 from __future__ import annotations
@@ -30,6 +31,7 @@ import numpy as np
 
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.geometry import MeshData
+from animkit.io.fbx.inbetweens import channel_shapes, respond, responses
 from animkit.io.fbx.tree import Where, array_of
 from animkit.scene.model import Mesh
 
@@ -52,14 +54,16 @@ class SkinData:
 
 @dataclass
 class MorphData:
-    """A mesh's blend shapes: one delta set per channel (its full-weight shape), names and default weights."""
+    """A mesh's blend shapes: one delta set per shape (in-betweens included), names and default weights."""
 
-    channels: list[Any]  # BlendShapeChannel ids
+    channels: list[Any]  # BlendShapeChannel id of each target (repeated for in-betweens)
     names: list[str]
     deltas: np.ndarray  # (M, CP, 3)
     normals: np.ndarray | None
     defaults: np.ndarray  # (M,)
     report: dict[str, int] = field(default_factory=dict)
+    percents: list[float] = field(default_factory=list)  # (M,) the channel's DeformPercent
+    responses: list[tuple[np.ndarray, np.ndarray]] = field(default_factory=list)  # (M,) weight(percent) knots
 
 
 def matrix16(obj: Obj, name: str, where: Where) -> np.ndarray | None:
@@ -127,40 +131,49 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
 
 
 def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
-    where = doc.where
-    ids, names, deltas, normals, defaults = [], [], [], [], []
+    ids, names, deltas, normals, defaults, percents, curves = [], [], [], [], [], [], []
     report = {"inbetween_shapes_dropped": 0}
     for bs, _ in doc.kids(geo.id, "Deformer", "BlendShape"):
         for channel, _ in doc.kids(bs.id, "Deformer", "BlendShapeChannel"):
-            shapes = doc.kids(channel.id, "Geometry")
+            shapes, dropped = channel_shapes(doc, channel)
+            report["inbetween_shapes_dropped"] += dropped
             if not shapes:
                 continue
-            report["inbetween_shapes_dropped"] += len(shapes) - 1
-            shape = shapes[0][0]
-            if (len(ids) + 1) * num_points * 3 > MAX_MORPH_VALUES:
-                raise where.error(f"{len(ids) + 1} blend shapes of {num_points} control points need more than "
-                                  f"{MAX_MORPH_VALUES} values", shape.node.where)
-            idx = array_of(shape.node.child("Indexes"), np.int64, where, "Indexes")
-            d = array_of(shape.node.child("Vertices"), np.float64, where, "Vertices")
-            n = array_of(shape.node.child("Normals"), np.float64, where, "Normals")
-            if d.shape[0] != 3 * idx.shape[0] or (idx.size and (idx.min() < 0 or idx.max() >= num_points)):
-                raise where.error(f"shape {shape.name!r}: {idx.shape[0]} indexes for {d.shape[0]} numbers "
-                                  f"or past the {num_points} control points", shape.node.where)
-            full = np.zeros((num_points, 3))
-            full[idx] = d.reshape(-1, 3)
-            deltas.append(full)
-            if n.shape[0] == d.shape[0]:
-                fn = np.zeros((num_points, 3))
-                fn[idx] = n.reshape(-1, 3)
-                normals.append(fn)
-            ids.append(channel.id)
-            names.append(channel.name)
             pct = channel.prop("DeformPercent", 0.0)
-            defaults.append(float(pct) / 100.0 if isinstance(pct, (int, float)) else 0.0)
+            pct = float(pct) if isinstance(pct, (int, float)) else 0.0
+            shape_curves = responses([f for _, f in shapes])
+            for (shape, full), (knots, values) in zip(shapes, shape_curves, strict=True):
+                ids.append(channel.id)
+                names.append(channel.name if len(shapes) == 1 else f"{channel.name}@{full:g}")
+                percents.append(pct)
+                curves.append((knots, values))
+                defaults.append(float(respond(np.array(pct), knots, values)))
+                _shape_deltas(doc, shape, num_points, len(ids), deltas, normals)
     if not ids:
         return None
     return MorphData(ids, names, np.array(deltas), np.array(normals) if len(normals) == len(ids) else None,
-                     np.array(defaults), report)
+                     np.array(defaults), report, percents, curves)
+
+
+def _shape_deltas(doc: Document, shape: Obj, num_points: int, count: int, deltas: list, normals: list) -> None:
+    """Append one Shape's position (and normal) deltas scattered to every control point."""
+    where = doc.where
+    if count * num_points * 3 > MAX_MORPH_VALUES:
+        raise where.error(f"{count} blend shapes of {num_points} control points need more than "
+                          f"{MAX_MORPH_VALUES} values", shape.node.where)
+    idx = array_of(shape.node.child("Indexes"), np.int64, where, "Indexes")
+    d = array_of(shape.node.child("Vertices"), np.float64, where, "Vertices")
+    n = array_of(shape.node.child("Normals"), np.float64, where, "Normals")
+    if d.shape[0] != 3 * idx.shape[0] or (idx.size and (idx.min() < 0 or idx.max() >= num_points)):
+        raise where.error(f"shape {shape.name!r}: {idx.shape[0]} indexes for {d.shape[0]} numbers "
+                          f"or past the {num_points} control points", shape.node.where)
+    full = np.zeros((num_points, 3))
+    full[idx] = d.reshape(-1, 3)
+    deltas.append(full)
+    if n.shape[0] == d.shape[0]:
+        fn = np.zeros((num_points, 3))
+        fn[idx] = n.reshape(-1, 3)
+        normals.append(fn)
 
 
 def _normal_matrix(g3: np.ndarray) -> np.ndarray:

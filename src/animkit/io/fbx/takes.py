@@ -1,6 +1,6 @@
 """FBX 6.x ``Takes`` animation -> the 7.x object graph (AnimationStack / Layer / CurveNode / Curve).
 
-Before 7.0 a file keeps its animation in a top-level ``Takes`` section, not in objects [U-FBX]::
+Before 7.0 a file keeps its animation in a top-level ``Takes`` section, not in objects (ufbx, github.com/ufbx/ufbx ``ufbx.c``)::
 
     Takes:  {
         Take: "Walk" {
