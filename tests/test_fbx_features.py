@@ -382,3 +382,14 @@ def test_features_export_validator_clean_and_play_the_same_in_three_js(tmp_path)
         assert_valid(glb)
         result = playback_error(scene, glb, report)
         assert result["worst"] < TOLERANCE and result["worst_node"] < TOLERANCE, (name, result)
+
+
+def test_too_many_layers_is_a_format_error(monkeypatch) -> None:
+    from animkit.io.fbx import animation
+
+    monkeypatch.setattr(animation, "MAX_LAYERS", 2)
+    layer = ((), [("Lcl Translation", "X", [0.0, 1.0], [0.0, 1.0])])
+    assert load(_layered([layer, layer])).animations
+    with pytest.raises(FormatError, match="3 layers, more than 2") as err:
+        load(_layered([layer, layer, layer]))
+    assert err.value.offset is not None

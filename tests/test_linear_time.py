@@ -327,7 +327,7 @@ def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
                                                          _gltf_file(kind, size, glb)), n)
 
 
-# -- FBX: ASCII numbers and comments, binary records, many Models -------------------------------------------
+# -- FBX: ASCII numbers and comments, binary records, many Models, 6.x Take keys -------------------------------------------
 
 
 def _fbx(kind: str, n: int) -> bytes:
@@ -348,9 +348,16 @@ def _fbx(kind: str, n: int) -> bytes:
         objs = [model(10 + i, f"m{i}", fw.P("Lcl Translation", "Lcl Translation", 1.0, 0.0, 0.0)) for i in range(n)]
         conns = [(10 + i, 10 + i - 1 if i else 0) for i in range(n)]
         return fw.binary(fw.scene(objs[::-1], conns[::-1]))
+    if kind == "take keys":  # a 6.1 Take of n keys: linear, constant, cubic with slopes and automatic
+        from test_fbx_features import C, _axis, _take61
+
+        cycle = [[C("L")], [C("C"), C("n")], [C("U"), C("s"), 0.5, -0.5, C("n")], [C("U"), C("a"), C("n")]]
+        keys = [v for i in range(n) for v in (fw.L(i * 1539538600), float(i % 7), *cycle[i % 4])]
+        return fw.ascii(_take61([_axis("X", 0.0, keys)], local=(0, n * 1539538600)), 6100)
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400)])
+@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400),
+                                     ("take keys", 4_000)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)

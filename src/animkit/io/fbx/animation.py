@@ -40,7 +40,7 @@ from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import window_keys
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
-from animkit.io.fbx.layers import BlendedScalar, LayeredTrack, LayerInfo, layer_info
+from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform
 from animkit.io.fbx.tree import array_of
 from animkit.scene.model import Animation, Channel, Sampler
@@ -213,6 +213,8 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     layers = doc.kids(stack.id, "AnimationLayer")
     if not layers:
         return None
+    if len(layers) > MAX_LAYERS:
+        raise doc.where.error(f"stack {stack.name!r} has {len(layers)} layers, more than {MAX_LAYERS}", stack.node.where)
     infos = [None] + [layer_info(doc, layer, read_curve) for layer, _ in layers[1:]]
     per_layer = [_layer_curves(doc, layer, targets, info) for (layer, _), info in zip(layers, infos, strict=True)]
     every = [c for models, morphs in per_layer for c in [*(c for f, _ in models.values() for c in f.values()),

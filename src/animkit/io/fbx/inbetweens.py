@@ -4,9 +4,10 @@ A channel's ``FullWeights`` gives, for each of its Shapes (in connection order),
 ``DeformPercent`` at which that shape is at full strength [T-FBX; ufbx, github.com/ufbx/ufbx ``ufbx.c``].  Between two
 neighbouring full weights the mesh blends linearly from one shape to the next.  Between 0 and
 the nearest full weight it blends from the base mesh (a zero shape at 0 %).  This is how ufbx
-interpolates a channel's keyframes (``ufbx_blend_channel.keyframes``, ``target_weight``), and how
-Maya and Unity play in-betweens.  Past the ends, the end segment is extended: a single shape at
-100 % keeps weight ``DeformPercent / 100``, which is what this reader gave before.
+interpolates a channel's keyframes (``ufbxi_update_blend_channel``: a zero key at 0, the split
+around 0, the two keys around the weight), and how Maya and Unity play in-betweens.  Past the
+ends, the end segment is extended, as in ufbx: a single shape at 100 % keeps weight
+``DeformPercent / 100``, which is what this reader gave before.
 
 glTF has no in-betweens, so each Shape becomes a morph target of its own.  Its weight is a
 piecewise-linear function of the channel's percent (a hat with its peak at its full weight) and

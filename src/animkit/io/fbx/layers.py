@@ -25,10 +25,11 @@ Model's value; each later one is folded into the result ``r`` so far:
 The weight ``w`` is ``Weight / 100``, clamped to [0, 1], and a value above 0.99999 counts as 1.
 A ``Weight`` curve (a curve node OP-linked to the layer's ``Weight``) is used in the additive and
 passthrough modes.  ``Mute``, ``Solo`` and ``BlendModeBypass`` are not read, as ufbx does not read
-them.  The blended local matrix then goes through the same resampling as one layer does
-(``bake_node``, within ``tolerance``).  Morph weights (``DeformPercent``) blend by the same scalar
-rules; they are sampled at every key time and refined where a linear segment misses the blend
-by more than ``tolerance`` (in weight units).
+them.  A stack of more than ``MAX_LAYERS`` (256) layers is a FormatError: each layer is
+evaluated at every sample time, so the work grows with layers x keys.  The blended local matrix
+then goes through the same resampling as one layer does (``bake_node``, within ``tolerance``).
+Morph weights (``DeformPercent``) blend by the same scalar rules; they are sampled at every key
+time and refined where a linear segment misses the blend by more than ``tolerance`` (in weight units).
 """
 
 from __future__ import annotations
@@ -49,6 +50,7 @@ if TYPE_CHECKING:
 
 ADDITIVE, OVERRIDE, PASSTHROUGH = 0, 1, 2
 MAX_REFINE = 8
+MAX_LAYERS = 256  # a stack's layers: each is evaluated at every sample time of the Models it animates
 
 
 @dataclass
