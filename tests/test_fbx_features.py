@@ -393,3 +393,47 @@ def test_too_many_layers_is_a_format_error(monkeypatch) -> None:
     with pytest.raises(FormatError, match="3 layers, more than 2") as err:
         load(_layered([layer, layer, layer]))
     assert err.value.offset is not None
+
+
+def test_take_keys_agree_with_blender_at_every_key(tmp_path) -> None:
+    """Blender 5's FBX importer (ufbx inside) reads the 6.1 take, ASCII and binary, into an action keyed at the
+    union of the key times, linear between (so only the key times compare).  Its location is the FBX
+    translation in metres (x 0.01) and its rotation_euler z the FBX rotation z; animkit's local pose must give
+    the same values there.  Runs when ANIMKIT_BPY_PYTHON names a Python with bpy >= 4.5; skips otherwise."""
+    import json
+    import os
+    import subprocess
+    from pathlib import Path
+
+    python = os.environ.get("ANIMKIT_BPY_PYTHON")
+    if not python:
+        pytest.skip("set ANIMKIT_BPY_PYTHON to a Python with bpy installed to compare with Blender's importer")
+    nodes = _take61([_axis("X", 1.0, KEYS_X), _axis("Y", 2.0, KEYS_Y), _axis("Z", 3.0, KEYS_Z)],
+                    [_axis("Z", 90.0, [fw.L(0), 90.0, C("L"), fw.L(TICKS), 180.0, C("L")])])
+    paths = []
+    for name, data in zip(("take_ascii.fbx", "take_binary.fbx"), _encodings(nodes), strict=True):
+        paths.append(tmp_path / name)
+        paths[-1].write_bytes(data)
+    script = Path(__file__).with_name("blender_fbx_dump.py")
+    run = subprocess.run([python, str(script), "--anim", *map(str, paths)], capture_output=True, text=True,
+                         timeout=600, check=False)
+    line = next((x for x in run.stdout.splitlines() if x.startswith("JSON")), None)
+    assert line is not None, run.stderr[-2000:]
+    for path, objects in json.loads(line[4:]).items():
+        assert "error" not in objects, objects
+        scene = load(Path(path).read_bytes())
+        tri = objects["Tri"]
+        checked = 0
+        for data_path, index, keys in tri["fcurves"]:
+            if data_path not in ("location", "rotation_euler") or (data_path == "rotation_euler" and index != 2):
+                continue
+            for frame, value in keys:
+                t = (frame - 1.0) / tri["fps"]
+                tr, rot, _ = pose_at(scene, t)
+                if data_path == "location":
+                    assert tr[index] * 0.01 == pytest.approx(value, abs=1e-6), (path, data_path, index, frame)
+                else:
+                    angle = 2 * np.degrees(np.arctan2(rot[2], rot[3]))
+                    assert angle == pytest.approx(np.degrees(value), abs=1e-4), (path, frame)
+                checked += 1
+        assert checked == 12  # 3 key times x (x, y, z, rotation z)
