@@ -37,7 +37,9 @@ FBX_WORDS = ("Objects", "Connections", "GlobalSettings", "Properties70", "Model"
              "MappingInformationType", "ReferenceInformationType", "ByPolygonVertex", "ByVertice", "IndexToDirect",
              "Deformer", "Cluster", "Indexes", "Weights", "TransformLink", "AnimationStack", "AnimationLayer",
              "AnimationCurveNode", "AnimationCurve", "KeyTime", "KeyValueFloat", "KeyAttrFlags", "KeyAttrRefCount",
-             "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor")
+             "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor",
+             "Takes", "Take", "Channel", "KeyVer", "KeyCount", "Key", "LocalTime", "BlendShapeChannel", "Shape",
+             "FullWeights", "DeformPercent", "BlendMode", "Weight", "RotationAccumulationMode")
 CFG_WORDS = ("sex", "footsteps", "headoffset", "fixedlegs", "fixedtorso", "tag_torso", "tag_head", "tag_weapon",
              "IDP3", "//")
 
@@ -139,7 +141,8 @@ def gltf_seeds(loaded: dict[str, Path]) -> Iterator[tuple[str, str, bytes]]:
 
 
 def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
-    """(target, name, bytes): the hand-made files of tests/test_fbx.py, binary (7400 / 7500, zlib) and ASCII."""
+    """(target, name, bytes): the hand-made files of tests/test_fbx.py and tests/test_fbx_features.py, binary
+    (6100 / 7400 / 7500, zlib) and ASCII."""
     _tests_on_path()
     import fbx_writer as fw
     import test_fbx as t
@@ -152,6 +155,14 @@ def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
     yield "fbx-binary", "skinned", fw.binary(t._skinned_nodes())
     yield "fbx-ascii", "cube", t.cube_file("ascii")
     yield "fbx-ascii", "skinned", fw.ascii(t._skinned_nodes())
+    import test_fbx_features as f  # 6.x takes, layers, in-between shapes
+
+    take = f._take61([f._axis("X", 1.0, f.KEYS_X), f._axis("Y", 2.0, f.KEYS_Y), f._axis("Z", 3.0, f.KEYS_Z)])
+    yield "fbx-ascii", "take61", fw.ascii(take, 6100)
+    yield "fbx-binary", "take61", fw.binary(take, 6100)
+    yield "fbx-binary", "layers", f._layered([((), [("Lcl Rotation", "X", [0.0, 1.0], [0.0, 90.0])]),
+                                              ((f.P("Weight", 50.0),), [("Lcl Scaling", "Y", [0.0, 1.0], [1.0, 3.0])])])
+    yield "fbx-binary", "inbetween", f._inbetween_file(0.0, [((), [([0.0, 1.0], [0.0, 120.0])])])
 
 
 def _dict_line(word: bytes) -> str:
