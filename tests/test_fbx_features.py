@@ -130,6 +130,7 @@ def test_take_local_time_window_and_old_key_versions() -> None:
     ([fw.L(0), 0.0, C("U"), C("s"), 1.0, C("n"), fw.L(TICKS), 1.0, C("L")], "does not fit"),
     ([fw.L(0), 0.0, C("C"), fw.L(TICKS), 1.0, C("L")], "constant key"),
     ([0.5, fw.L(0), 0.0, C("L")], "does not start"),
+    ([float("inf"), 0.0, C("L"), fw.L(TICKS), 1.0, C("L")], "finite number of ticks|inf. is neither"),
 ])
 def test_take_key_lists_that_do_not_decode_are_format_errors(keys: list, match: str) -> None:
     count = 3 if match == "KeyCount 3" else None

@@ -137,6 +137,8 @@ def decode_keys(node: FBXNode, key_ver: int, count: int | None, ticks_per_second
     length = np.append(starts[1:], n) - starts  # tokens of each key
     mode = mode_at[starts + 2]
     times, values = nums[starts], nums[starts + 1]
+    if not (np.abs(times) < 2.0 ** 62).all():
+        raise ValueError("a key time is not a finite number of ticks")
     flags = np.where(mode == L_, 0x4, np.where(mode == C_, 0x2, 0x8)).astype(np.int64)
     data = np.zeros((k, 4))
     data[:, 2] = WEIGHT
