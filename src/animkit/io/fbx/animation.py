@@ -20,7 +20,8 @@ of the keys plays (rotation / scale entries; translation relative to the largest
 to 8 rounds.  So Euler curves in any rotation order become quaternion tracks within
 ``tolerance`` (default 1e-5); a Model whose every key is constant gets STEP keys (exact); a
 constant key among linear ones becomes a ramp no longer than 1e-4 s.  A curve node linked to a
-``BlendShapeChannel``'s ``DeformPercent`` animates that morph weight (/ 100).
+``BlendShapeChannel``'s ``DeformPercent`` animates that channel's morph weights (/ 100, or through
+the in-between response of ``inbetweens``, with keys added where the percent crosses a full weight).
 
 Clips: one per stack with channels, named after it; every layer is read and later layers blend into
 the first by BlendMode, Weight and the accumulation modes, as ufbx evaluates them (``layers``);
