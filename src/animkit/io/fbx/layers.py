@@ -36,17 +36,26 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from types import SimpleNamespace
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol
 
 import numpy as np
 
 from animkit.anim.sampling import slerp
 from animkit.io.fbx.document import Document, Obj
-from animkit.io.fbx.transform import ModelTransform, euler_matrices
+from animkit.io.fbx.transform import ORDERS, ModelTransform, euler_matrices
 from animkit.scene.transforms import IDENTITY_QUAT, matrix3_to_quat, quat_mul, quat_to_matrix3
 
-if TYPE_CHECKING:
-    from animkit.io.fbx.animation import Curve
+
+class Curve(Protocol):
+    """What is used here of ``animation.Curve`` (that module imports this one)."""
+
+    times: np.ndarray
+    mode: np.ndarray
+
+    def __call__(self, t: np.ndarray) -> np.ndarray: ...
+
+    def input_names(self) -> list[str]: ...
+
 
 ADDITIVE, OVERRIDE, PASSTHROUGH = 0, 1, 2
 MAX_REFINE = 8
@@ -108,8 +117,6 @@ def euler_from_matrices(m: np.ndarray, order: int) -> np.ndarray:
     The order's axes (first applied first) are mapped onto X Y Z by a permutation P, so that
     ``P^T M P = Rz Ry Rx`` of the angles times det P; those are read with the XYZ formulas (at gimbal
     lock the last angle is 0)."""
-    from animkit.io.fbx.transform import ORDERS
-
     name = ORDERS[order] if 0 <= order < len(ORDERS) else "XYZ"
     idx = ["XYZ".index(c) for c in name]
     p = np.eye(3)[:, idx]
