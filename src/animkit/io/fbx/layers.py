@@ -40,7 +40,6 @@ from typing import Any, Protocol
 
 import numpy as np
 
-from animkit.anim.sampling import slerp
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.transform import ORDERS, ModelTransform, euler_matrices
 from animkit.scene.transforms import IDENTITY_QUAT, matrix3_to_quat, quat_mul, quat_to_matrix3
@@ -141,6 +140,8 @@ def pow_abs(v: np.ndarray, e: np.ndarray) -> np.ndarray:
 def combine(info: LayerInfo, w: np.ndarray, path: int, order: int, r: np.ndarray, v: np.ndarray) -> np.ndarray:
     """Fold a later layer's values ``v`` (n, k) into ``r`` (n, k); ``path`` 0 T, 1 R (Euler degrees), 2 S, -1 scalar."""
     wc = w[:, None]
+    if info.compose_rotation and path == 1 and info.blended:
+        from animkit.anim.sampling import slerp  # here: loading the format must not load the runtime
     if info.additive:
         if info.compose_scale and path == 2:
             return r * pow_abs(v, wc)
