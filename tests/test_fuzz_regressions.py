@@ -389,4 +389,4 @@ def test_zae_member_with_an_empty_name_is_skipped(tmp_path):
     path = tmp_path / "empty-name.zae"
     path.write_bytes(_zae({"": b"nothing", "model.dae": w.document().encode()}))
     scene = _valid(load_direct(path, "collada"))
-    assert scene.extras["info"]["collada"]["document"] == "model.dae"
+    assert scene.source.document == "model.dae"

@@ -293,9 +293,8 @@ FBX_CHANGES: dict[str, tuple[Action, str]] = {
                                                "composed as RrSs (glTF's only inheritance)"),
     "dropped_polygons": ("dropped", "polygons of fewer than 3 corners"),
     "ear_clipped": ("converted", "concave polygons triangulated by ear clipping instead of a fan"),
-    "inbetween_shapes_dropped": ("dropped", "in-between blend shapes (a channel keeps its full-weight shape)"),
+    "inbetween_shapes_dropped": ("dropped", "blend shapes repeating a full weight already used in their channel"),
     "influences_dropped": ("dropped", "skin weights past a control point's 32 largest"),
-    "layers_dropped": ("dropped", "animation layers after a stack's first"),
     "keys_added_by_resampling": ("converted", "curves baked to T R S keys: keys added where the rotation order or "
                                               "cubic tangents needed resampling within the tolerance"),
     "empty_stacks": ("dropped", "animation stacks with no curve on any node or blend shape"),

@@ -16,15 +16,19 @@ Supported
     * meshes: polygons fanned (concave ones ear-clipped), normals, every UV set, colours and
       materials with every mapping and reference mode, split into glTF vertices (``geometry``);
     * skins from clusters (inverse bind ``inv(TransformLink) @ Transform``) and blend shapes as
-      morph targets (``meshes``); materials with colours and textures found inside the model's
+      morph targets, in-between shapes each a target weighted by the channel's percent
+      (``meshes``, ``inbetweens``); materials with colours and textures found inside the model's
       folder, embedded texture bytes kept (``materials``);
     * every AnimationStack with channels as a clip: constant / linear / cubic keys, Euler curves
       in the model's rotation order rebuilt as quaternion tracks within ``tolerance``, morph
-      weights from DeformPercent (``animation``).
+      weights from DeformPercent (``animation``); the layers of a stack blended by BlendMode, Weight
+      (animated too) and the rotation / scale accumulation modes, as ufbx does (``layers``);
+    * FBX 6.x ``Takes`` (ASCII and binary) as stacks: linear, constant and cubic ``Key`` lists with
+      explicit and automatic slopes, as ufbx reads them (``takes``).
 
-Dropped, and counted in ``scene.source`` (an ``io.report.FBXReport``): animation layers after the first, in-between
-blend shapes, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay),
-FBX 6.x ``Takes`` animation, NURBS and other non-mesh geometry.
+Dropped, and counted in ``scene.source`` (an ``io.report.FBXReport``): blend shapes repeating a full weight of their
+channel, polygons of fewer than 3 corners, cameras' and lights' optics (their nodes stay), 6.x Take channels other than a
+Model's T / R / S, NURBS and other non-mesh geometry.
 
 Options: ``tolerance`` (default 1e-5) of the animation resampling; ``max_inflated_bytes``
 (default 1 GiB) for all zlib arrays together.
@@ -80,12 +84,13 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
     if 0 < doc.version < 6000:
         raise UnsupportedFeatureError(f"{path}: FBX version {doc.version} (before 6.0) is not supported")
     folder = Path(path).parent if path is not None else None
+    objects = len(doc.objects)  # the file's own (6.x Takes add stacks and curves)
     try:
         scene, report = build_scene(doc, folder, tolerance)
     except MemoryError:  # pragma: no cover
         raise FormatError("the file's counts need more memory than is available", path) from None
     scene.source = FBXReport(file="" if path is None else str(path), version=doc.version, binary=doc.binary,
-                             objects=len(doc.objects), ticks_per_second=doc.ticks_per_second,
+                             objects=objects, ticks_per_second=doc.ticks_per_second,
                              changes=changes_from_counts(report, FBX_CHANGES))
     return scene
 

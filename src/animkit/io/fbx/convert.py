@@ -31,6 +31,7 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.geometry import MeshData, read_mesh
 from animkit.io.fbx.materials import make_material
 from animkit.io.fbx.meshes import bake_geometric, mesh_parts, read_morphs, read_skin
+from animkit.io.fbx.takes import add_takes
 from animkit.io.fbx.transform import ModelTransform, rest_locals
 from animkit.scene.model import Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
@@ -78,6 +79,7 @@ class Builder:
         self.globals: dict[Any, np.ndarray] = {}
         self.material_of: dict[Any, int] = {}
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
+        self.morph_responses: dict[tuple[int, int], tuple[float, np.ndarray, np.ndarray]] = {}
         self.mesh_cache: dict[Any, MeshData] = {}
         self.vertices = 0
 
@@ -192,6 +194,7 @@ class Builder:
             if morph is not None:
                 for m, channel in enumerate(morph.channels):
                     self.morph_targets.setdefault(channel, []).append((target, m, morph.defaults))
+                    self.morph_responses[(target, m)] = (morph.percents[m], *morph.responses[m])
 
 
 def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[Scene, dict[str, Any]]:
@@ -199,7 +202,8 @@ def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[S
     b.add_root()
     b.add_models()
     b.add_meshes()
-    targets = Targets(b.node_of, b.transforms, b.morph_targets)
+    add_takes(doc)  # 6.x: the Takes section as stacks
+    targets = Targets(b.node_of, b.transforms, b.morph_targets, b.morph_responses)
     b.scene.animations, anim_report = build_animations(doc, targets, tolerance)
     try:
         sort_nodes(b.scene)
