@@ -34,6 +34,13 @@ DEFAULT_MAX_INFLATED = 1 << 30
 SCALARS = {"Y": ("<h", 2), "C": ("<B", 1), "B": ("<B", 1), "Z": ("<b", 1), "I": ("<i", 4), "F": ("<f", 4),
            "D": ("<d", 8), "L": ("<q", 8)}
 ARRAYS = {"f": "<f4", "d": "<f8", "l": "<i8", "i": "<i4", "b": "u1", "c": "u1"}
+_SCALARS = {ord(c): (struct.Struct(fmt).unpack_from, size, c in "CB") for c, (fmt, size) in SCALARS.items()}
+"""Type byte -> (unpack, size, is a bool) of the scalar properties."""
+_STRINGS = frozenset(b"SR")
+_ARRAY_CODES = frozenset(ord(c) for c in ARRAYS)
+_U32 = struct.Struct("<I").unpack_from
+_ARRAY_HEAD = struct.Struct("<III").unpack_from
+_DTYPES = {c: np.dtype(t) for c, t in ARRAYS.items()}
 
 
 def is_binary(head: bytes) -> bool:
@@ -52,34 +59,38 @@ class _Reader:
     def props(self, pos: int, count: int, end: int) -> list[Any]:
         if count > end - pos:
             raise self.fail(f"{count} properties cannot fit in {end - pos} bytes", pos)
-        out = []
+        out: list[Any] = []
+        append = out.append
         data = self.data
+        scalars, strings = _SCALARS, _STRINGS
         for _ in range(count):
             if pos >= end:
                 raise self.fail("property list ends before its properties", pos)
-            code = chr(data[pos])
+            code = data[pos]
             pos += 1
-            if code in SCALARS:
-                fmt, size = SCALARS[code]
+            scalar = scalars.get(code)
+            if scalar is not None:
+                unpack, size, flag = scalar
                 if pos + size > end:
-                    raise self.fail(f"property {code!r} runs past its record", pos)
-                value = struct.unpack_from(fmt, data, pos)[0]
-                out.append(value != 0 if code in "CB" else value)
+                    raise self.fail(f"property {chr(code)!r} runs past its record", pos)
+                value = unpack(data, pos)[0]
+                append(value != 0 if flag else value)
                 pos += size
-            elif code in "SR":
+            elif code in strings:
                 if pos + 4 > end:
                     raise self.fail("string length runs past its record", pos)
-                (n,) = struct.unpack_from("<I", data, pos)
-                if pos + 4 + n > end:
+                n = _U32(data, pos)[0]
+                stop = pos + 4 + n
+                if stop > end:
                     raise self.fail(f"string of {n} bytes runs past its record", pos)
-                raw = data[pos + 4:pos + 4 + n]
-                out.append(raw.decode("utf-8", "replace") if code == "S" else bytes(raw))
-                pos += 4 + n
-            elif code in ARRAYS:
-                value, pos = self.array(code, pos, end)
-                out.append(value)
+                raw = data[pos + 4:stop]
+                append(raw.decode("utf-8", "replace") if code == 83 else bytes(raw))
+                pos = stop
+            elif code in _ARRAY_CODES:
+                value, pos = self.array(chr(code), pos, end)
+                append(value)
             else:
-                raise self.fail(f"unknown property type {code!r}", pos - 1)
+                raise self.fail(f"unknown property type {chr(code)!r}", pos - 1)
         if pos != end:
             raise self.fail(f"property list is {end - pos} bytes longer than its properties", pos)
         return out
@@ -87,8 +98,8 @@ class _Reader:
     def array(self, code: str, pos: int, end: int) -> tuple[np.ndarray, int]:
         if pos + 12 > end:
             raise self.fail("array header runs past its record", pos)
-        count, encoding, stored = struct.unpack_from("<III", self.data, pos)
-        dtype = np.dtype(ARRAYS[code])
+        count, encoding, stored = _ARRAY_HEAD(self.data, pos)
+        dtype = _DTYPES[code]
         size = count * dtype.itemsize
         body = pos + 12
         if body + stored > end:
@@ -127,37 +138,42 @@ def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int |
     wide = version >= 7500
     head = struct.Struct("<QQQB" if wide else "<IIIB")
     reader = _Reader(data, where, DEFAULT_MAX_INFLATED if max_inflated_bytes is None else max_inflated_bytes)
+    read_props, unpack, head_size = reader.props, head.unpack_from, head.size
     root = FBXNode("", [], [], 0)
     stack: list[tuple[FBXNode, int]] = [(root, len(data))]
+    parent, end = root, len(data)
     pos = HEADER
     while True:
-        parent, end = stack[-1]
-        if parent is not root and pos == end:  # children without a closing null record
+        if pos == end and parent is not root:  # children without a closing null record
             stack.pop()
+            parent, end = stack[-1]
             continue
-        if pos + head.size > end:
+        if pos + head_size > end:
             if parent is root:
                 break  # no top-level null record (nor footer): the records read so far are the file
-            raise where.error(f"record header needs {head.size} bytes, {end - pos} left in {parent.name!r}", pos)
-        stop, count, length, name_len = head.unpack_from(data, pos)
+            raise where.error(f"record header needs {head_size} bytes, {end - pos} left in {parent.name!r}", pos)
+        stop, count, length, name_len = unpack(data, pos)
         if stop == 0:
             if count or length or name_len:
                 raise where.error("record with end offset 0 that is not a null record", pos)
-            pos += head.size
+            pos += head_size
             if parent is root:
                 break
             if pos != end:
                 raise where.error(f"{parent.name!r} ends at byte {end}, its children at {pos}", pos)
             stack.pop()
+            parent, end = stack[-1]
             continue
-        name_at = pos + head.size
+        name_at = pos + head_size
         props_at = name_at + name_len
-        if not props_at + length <= stop <= end:
-            raise where.error(f"record end offset {stop} outside its parent (bytes {props_at + length}..{end})", pos)
-        node = FBXNode(data[name_at:props_at].decode("latin-1"), [], [], pos)
-        node.props = reader.props(props_at, count, props_at + length)
+        props_end = props_at + length
+        if not props_end <= stop <= end:
+            raise where.error(f"record end offset {stop} outside its parent (bytes {props_end}..{end})", pos)
+        node = FBXNode(data[name_at:props_at].decode("latin-1"), read_props(props_at, count, props_end)
+                       if count or length else [], [], pos)
         parent.children.append(node)
-        pos = props_at + length
+        pos = props_end
         if pos < stop:
             stack.append((node, stop))
+            parent, end = node, stop
     return root, version
