@@ -90,6 +90,11 @@ class Curve:
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
+    return read_curves(doc, [obj])[0]
+
+
+def _curve_arrays(doc: Document, obj: Obj) -> tuple[np.ndarray, ...] | None:
+    """(ticks, values, flags, refs, data) of one curve, checked; None without keys."""
     where, node = doc.where, obj.node
     ticks = array_of(node.child("KeyTime"), np.int64, where, "KeyTime")
     values = array_of(node.child("KeyValueFloat") or node.child("KeyValueDouble"), np.float64, where, "KeyValueFloat")
@@ -102,21 +107,77 @@ def read_curve(doc: Document, obj: Obj) -> Curve | None:
     refs = array_of(node.child("KeyAttrRefCount"), np.int64, where, "KeyAttrRefCount")
     data = array_of(node.child("KeyAttrDataFloat"), np.float64, where, "KeyAttrDataFloat")
     if flags.size == 0:
-        flags = np.full(1, 4, np.int64)
+        flags = _DEFAULT_FLAGS
     if refs.shape != flags.shape:
         refs = np.full(flags.shape, k, np.int64)
-    attr = np.minimum(np.searchsorted(np.cumsum(np.clip(refs, 0, k)), np.arange(k), side="right"), flags.size - 1)
-    f = flags[attr]
+    return ticks, values, flags, refs, data
+
+
+_DEFAULT_FLAGS = np.full(1, 4, np.int64)
+
+
+def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
+    """The Curves of many AnimationCurve objects (None for one without keys), decoded together: the
+    arrays of all curves are concatenated and every step below runs once over all their keys.
+
+    Per curve: key ``j`` takes attribute ``a`` where the running sum of ``KeyAttrRefCount`` (each
+    clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
+    mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
+    (stable) and of a repeated time the last is kept."""
+    arrays = [_curve_arrays(doc, o) for o in objs]
+    live = [a for a in arrays if a is not None]
+    if not live:
+        return [None] * len(objs)
+    ks = np.array([a[0].shape[0] for a in live], np.int64)
+    ticks = np.concatenate([a[0] for a in live])
+    values = np.concatenate([a[1] for a in live])
+    flags = np.concatenate([a[2] for a in live])
+    nflags = np.array([a[2].shape[0] for a in live], np.int64)
+    refs = np.concatenate([a[3] for a in live])
+    data = np.concatenate([a[4] for a in live])
+    rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
+    n = ks.shape[0]
+    key_start = np.cumsum(ks) - ks
+    curve_of_key = np.repeat(np.arange(n), ks)
+    local_key = np.arange(ticks.shape[0]) - key_start[curve_of_key]
+    flag_start = np.cumsum(nflags) - nflags
+    curve_of_ref = np.repeat(np.arange(n), nflags)
+    # running sums of the clipped ref counts, per curve, lifted into disjoint increasing ranges
+    clipped = np.clip(refs, 0, ks[curve_of_ref])
+    cum = np.cumsum(clipped)
+    before = np.concatenate([[0], cum])[flag_start]  # sum of the earlier curves' refs
+    total = cum[flag_start + nflags - 1] - before
+    lift = np.cumsum(total + ks + 1) - (total + ks + 1)
+    lifted = cum - before[curve_of_ref] + lift[curve_of_ref]
+    found = np.searchsorted(lifted, local_key + lift[curve_of_key], side="right") - flag_start[curve_of_key]
+    attr = np.minimum(found, nflags[curve_of_key] - 1)
+    f = flags[flag_start[curve_of_key] + attr]
     mode = np.where(f & 0x2, 0, np.where(f & 0x8, 2, 1)).astype(np.int64)
-    rows = data.shape[0] // 4
-    slopes = data[:rows * 4].reshape(rows, 4)[np.minimum(attr, rows - 1), :2] if rows else np.zeros((k, 2))
-    if rows == 0:
-        mode[mode == 2] = 1
-    order = np.argsort(ticks, kind="stable")
-    ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
-    keep = np.append(ticks[1:] != ticks[:-1], True)
-    curve = Curve(ticks[keep] / doc.ticks_per_second, values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep])
-    return curve
+    key_rows = rows[curve_of_key]
+    has_rows = key_rows > 0
+    data_offset = np.concatenate([[0], np.cumsum([a[4].shape[0] for a in live])])[:-1]
+    at = data_offset[curve_of_key] + 4 * np.minimum(attr, np.maximum(key_rows - 1, 0))
+    slopes = np.zeros((ticks.shape[0], 2))
+    if data.size:
+        pick = np.flatnonzero(has_rows)
+        slopes[pick, 0] = data[at[pick]]
+        slopes[pick, 1] = data[at[pick] + 1]
+    mode[(mode == 2) & ~has_rows] = 1
+    inner = local_key > 0
+    if (ticks[1:] < ticks[:-1])[inner[1:]].any():
+        order = np.lexsort((ticks, curve_of_key))
+        ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
+    last = np.zeros(ticks.shape[0], bool)
+    last[key_start + ks - 1] = True
+    keep = np.append(ticks[1:] != ticks[:-1], True) | last
+    kept = np.add.reduceat(keep.astype(np.int64), key_start)
+    times = ticks[keep] / doc.ticks_per_second
+    values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
+    bounds = np.cumsum(kept).tolist()
+    starts = [0, *bounds[:-1]]
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b])
+                 for a, b in zip(starts, bounds, strict=True)])
+    return [None if a is None else next(done) for a in arrays]
 
 
 def distinct_f32(times: np.ndarray, tracks: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -181,8 +242,10 @@ def _static(cn: Obj, mt: ModelTransform, path: int) -> np.ndarray:
 def _layer_curves(doc: Document, layer: Obj, targets: Targets) -> tuple[dict, dict]:
     models: dict[Any, tuple[dict, dict]] = {}
     morphs: dict[Any, Curve] = {}
-    for cn, _ in doc.kids(layer.id, "AnimationCurveNode"):
-        curves = {COMPONENTS.get(p or "", -1): read_curve(doc, c) for c, p in doc.kids(cn.id, "AnimationCurve")}
+    nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
+    decoded = iter(read_curves(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
+    for cn, kids in nodes:
+        curves = {COMPONENTS.get(p or "", -1): next(decoded) for _, p in kids}
         for owner, prop in doc.owners(cn.id):
             if prop in PATHS and owner in targets.nodes:
                 path = PATHS[prop]
