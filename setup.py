@@ -1,5 +1,6 @@
-"""Build of animkit's compiled code: the runtime kernels (``animkit._native``) and the text .x
-tokenizer (``animkit.io.x._xtext``), plain C through the buffer protocol.
+"""Build of animkit's compiled code: the runtime kernels (``animkit._native``), the text .x
+tokenizer (``animkit.io.x._xtext``) and the binary FBX record walk (``animkit.io.fbx._fbxbin``),
+plain C through the buffer protocol.
 
 The extension is optional: without a C compiler (or Python's headers) the install still
 succeeds and animkit runs its NumPy code, saying so once with a warning.  OpenMP is used
@@ -53,6 +54,7 @@ setup(
     ext_modules=[
         Extension("animkit._native", ["src/animkit/_native.c"], optional=True),
         Extension("animkit.io.x._xtext", ["src/animkit/io/x/_xtext.c"], optional=True),  # the text .x tokenizer
+        Extension("animkit.io.fbx._fbxbin", ["src/animkit/io/fbx/_fbxbin.c"], optional=True),  # binary FBX records
     ],
     cmdclass={"build_ext": OptionalBuildExt},
 )

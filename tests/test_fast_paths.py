@@ -4,15 +4,24 @@ FBX: ``read_curves`` decodes every curve of a layer in one pass over the concate
 curve must come out as the per-key rules of ``animation.read_curve`` give it alone (a key's attribute
 from the running sum of the clipped ref counts, its mode from the flags, its slopes from the data row,
 sorted by time, the last of a repeated time kept), with curves of every shape mixed in one batch.
+
+FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
+file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
 """
 
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
+from animkit.errors import FormatError
+from animkit.io.fbx import binary
 from animkit.io.fbx.animation import read_curves
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.tree import FBXNode, Where
+from helpers import corpus_dir
+
+needs_fbxbin = pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
 
 TICKS = 46186158000
 
@@ -78,3 +87,57 @@ def test_batched_fbx_curves_match_the_per_key_reference() -> None:
             assert got.mode.tolist() == want["mode"]
             assert got.next_value.tolist() == want["next_value"]
             assert got.slopes.tolist() == [list(s) for s in want["slopes"]]
+
+
+def _same_tree(a: FBXNode, b: FBXNode) -> None:
+    assert (a.name, a.where, len(a.props), len(a.children)) == (b.name, b.where, len(b.props), len(b.children))
+    for x, y in zip(a.props, b.props, strict=True):
+        assert type(x) is type(y)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+        else:
+            assert x == y or (x != x and y != y)
+    for x, y in zip(a.children, b.children, strict=True):
+        _same_tree(x, y)
+
+
+def _outcome(data: bytes, compiled: bool) -> FBXNode | str:
+    try:
+        return binary.parse_binary(data, "d.fbx", compiled=compiled)[0]
+    except FormatError as exc:
+        return str(exc)
+
+
+def _binary_corpus() -> list:
+    root = corpus_dir() / "assimp" / "FBX"
+    return sorted(p for p in root.rglob("*") if p.suffix.lower() == ".fbx" and binary.is_binary(p.read_bytes()[:32]))
+
+
+@needs_fbxbin
+def test_compiled_fbx_walk_gives_the_python_tree_on_the_corpus() -> None:
+    files = _binary_corpus()
+    assert files
+    for path in files:
+        data = path.read_bytes()
+        _same_tree(_outcome(data, True), _outcome(data, False))
+
+
+@needs_fbxbin
+def test_compiled_fbx_walk_on_damaged_files_matches_the_python_walk() -> None:
+    rng = np.random.default_rng(3)
+    data = min(_binary_corpus(), key=lambda p: p.stat().st_size).read_bytes()
+    cases = [data[:int(n)] for n in rng.integers(27, len(data), 120)]
+    for _ in range(240):
+        damaged = bytearray(data)
+        at = int(rng.integers(27, len(data)))
+        damaged[at] = int(rng.integers(0, 256)) if rng.random() < 0.7 else damaged[at] ^ 0x80
+        cases.append(bytes(damaged))
+    errors = 0
+    for case in cases:
+        fast, slow = _outcome(case, True), _outcome(case, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow
+        else:
+            _same_tree(fast, slow)
+    assert errors > 50  # the damage reached the checks

@@ -18,6 +18,7 @@ linear in the file.
 
 from __future__ import annotations
 
+import os
 import struct
 import zlib
 from typing import Any
@@ -26,6 +27,14 @@ import numpy as np
 
 from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
+
+try:  # the compiled record walk, built with the package when a C compiler is there
+    from animkit.io.fbx import _fbxbin
+except ImportError:  # pragma: no cover - depends on the build
+    _fbxbin = None
+
+COMPILED = _fbxbin is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether binary FBX records are walked by the compiled ``_fbxbin`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 MAGIC = b"Kaydara FBX Binary  \x00"
 HEADER = 27
@@ -129,15 +138,33 @@ class _Reader:
         return arr, body + stored
 
 
-def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> tuple[FBXNode, int]:
-    """(root node holding the top-level records, FBX version) of a binary FBX file."""
+def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
+                 compiled: bool | None = None) -> tuple[FBXNode, int]:
+    """(root node holding the top-level records, FBX version) of a binary FBX file.
+
+    ``compiled``: None walks the records with the compiled ``_fbxbin`` when it is built (``COMPILED``),
+    True requires it, False uses the Python walk.  Where the compiled walk finds a broken record the
+    Python walk reads the file again, for its error.
+    """
     where = Where(path, True)
     if len(data) < HEADER or not is_binary(data):
         raise where.error("not a binary FBX file (no 'Kaydara FBX Binary' header)", 0)
     (version,) = struct.unpack_from("<I", data, 23)
     wide = version >= 7500
+    budget = DEFAULT_MAX_INFLATED if max_inflated_bytes is None else max_inflated_bytes
+    if COMPILED if compiled is None else compiled:
+        if _fbxbin is None:
+            raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+        root = FBXNode("", [], [], 0)
+        if _fbxbin.tree(data, wide, FBXNode, root, _Reader(data, where, budget).array):
+            return root, version
+    return _walk(data, where, wide, budget), version
+
+
+def _walk(data: bytes, where: Where, wide: bool, budget: int) -> FBXNode:
+    """The Python record walk (the reference of ``_fbxbin``)."""
     head = struct.Struct("<QQQB" if wide else "<IIIB")
-    reader = _Reader(data, where, DEFAULT_MAX_INFLATED if max_inflated_bytes is None else max_inflated_bytes)
+    reader = _Reader(data, where, budget)
     read_props, unpack, head_size = reader.props, head.unpack_from, head.size
     root = FBXNode("", [], [], 0)
     stack: list[tuple[FBXNode, int]] = [(root, len(data))]
@@ -176,4 +203,4 @@ def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int |
         if pos < stop:
             stack.append((node, stop))
             parent, end = node, stop
-    return root, version
+    return root
