@@ -5,11 +5,16 @@ curve must come out as the per-key rules of ``animation.read_curve`` give it alo
 from the running sum of the clipped ref counts, its mode from the flags, its slopes from the data row,
 sorted by time, the last of a repeated time kept), with curves of every shape mixed in one batch.
 
+Baking: the incremental refinement of ``bake_node`` (only new segments probed) gives the keys of probing
+every segment every round, as its docstring states it.
+
 FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
 file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
 """
 
 from __future__ import annotations
+
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -141,3 +146,67 @@ def test_compiled_fbx_walk_on_damaged_files_matches_the_python_walk() -> None:
         else:
             _same_tree(fast, slow)
     assert errors > 50  # the damage reached the checks
+
+
+class _Wobble:
+    """A node whose local matrix turns about two axes at once and moves: keys at ``keys``, truth analytic."""
+
+    def __init__(self, keys: np.ndarray, rates: np.ndarray) -> None:
+        self.keys, self.rates = keys, rates
+
+    def samplers(self) -> list:
+        return [SimpleNamespace(input=self.keys, interpolation=["LINEAR"] * self.keys.shape[0])]
+
+    def single_matrix(self) -> bool:
+        return False
+
+    def local(self, t: np.ndarray) -> np.ndarray:
+        from animkit.io.fbx.transform import euler_matrices
+
+        m = np.zeros((t.shape[0], 4, 4))
+        m[:, :3, :3] = euler_matrices(np.stack([self.rates[0] * t, self.rates[1] * t ** 2, 0 * t], axis=1))
+        m[:, :3, 3] = np.stack([np.sin(t), 3 * t, t ** 3], axis=1) * self.rates[2]
+        m[:, 3, 3] = 1.0
+        return m
+
+
+def _bake_every_round(stack, tolerance: float):
+    """bake_node's refinement as its docstring states it: every round rebuilds every key and probes every segment."""
+    from animkit.io.collada.animation import MAX_KEYS, MAX_REFINE, MIN_SEGMENT, _interpolate, continuous
+    from animkit.scene.transforms import decompose
+
+    times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
+    start = times.shape[0]
+    for _ in range(MAX_REFINE):
+        t, r, s = decompose(stack.local(times))
+        r = continuous(r)
+        span = np.diff(times)
+        probes = (times[:-1, None] + span[:, None] * np.array([0.25, 0.5, 0.75])).reshape(-1)
+        truth, approx = stack.local(probes), _interpolate(times, t, r, s, probes)
+        scale = max(1.0, float(np.abs(t).max(initial=0.0)))
+        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2)),
+                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1) / scale).reshape(-1, 3)
+        bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
+        if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
+            return times, t, r, s
+        times = np.unique(np.concatenate([times, probes.reshape(-1, 3)[bad].reshape(-1)]))
+    t, r, s = decompose(stack.local(times))
+    return times, t, continuous(r), s
+
+
+@pytest.mark.parametrize("max_keys", [4096, 40])  # 40: the key cap stops the refinement
+def test_incremental_refinement_equals_probing_every_segment_every_round(max_keys: int, monkeypatch) -> None:
+    from animkit.io.collada import animation
+    from animkit.io.collada.animation import bake_node
+
+    monkeypatch.setattr(animation, "MAX_KEYS", max_keys)
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        keys = np.unique(rng.uniform(0, 4, int(rng.integers(2, 9))))
+        stack = _Wobble(keys, rng.uniform(-3, 3, 3) * (10.0 if trial % 4 == 0 else 1.0))
+        tolerance = float(rng.choice([1e-2, 1e-4, 1e-5]))
+        times, t, r, s, interp, added = bake_node(stack, tolerance)
+        want = _bake_every_round(stack, tolerance)
+        assert interp == "LINEAR" and added == times.shape[0] - keys.shape[0]
+        for got, ref in zip((times, t, r, s), want, strict=True):
+            assert np.array_equal(got, ref)

@@ -23,6 +23,9 @@ at the quarter points of every segment against lerp / slerp of the keys, and seg
 rebuilt matrix differs by more than ``tolerance`` (rotation / scale entries; translation
 entries relative to the node's largest translation, at least 1) get those points as keys,
 up to ``MAX_REFINE`` rounds and ``MAX_KEYS`` keys a node (16 times its own keys if more).
+A segment once within tolerance is not probed again (its ends, and so its error, cannot change; the
+translation scale only grows), and new keys keep the values found at them as probes: each round
+evaluates only the segments the last one made.
 So LINEAR keys on one rotation axis or a translation come out as they are; several rotation
 axes turning at once, whole-turn rotations (0 -> 360 degrees in one segment), BEZIER and
 HERMITE curves on rotations or with handles that bend time come out resampled within
@@ -337,21 +340,30 @@ def bake_node(stack: Stack, tolerance: float = TOLERANCE) -> tuple[np.ndarray, n
         t, r, s = decompose(stack.local(times))
         return times, t, continuous(r), s, "STEP" if times.shape[0] > 1 else "LINEAR", 0
     start = times.shape[0]
+    t, r_raw, s = decompose(stack.local(times))
+    fresh = np.ones(times.shape[0] - 1, bool)  # segments not probed yet: every one at first
     for _ in range(MAX_REFINE):
-        t, r, s = decompose(stack.local(times))
-        r = continuous(r)
-        span = np.diff(times)
-        probes = (times[:-1, None] + span[:, None] * np.array([0.25, 0.5, 0.75])).reshape(-1)
+        r = continuous(r_raw)
+        # a segment found within tolerance stays so (its ends, and so its keys' lerp / slerp and the truth
+        # between them, do not change; the translation scale only grows): only new segments are probed
+        seg = np.flatnonzero(fresh)
+        span = times[seg + 1] - times[seg]
+        probes = (times[seg, None] + span[:, None] * np.array([0.25, 0.5, 0.75])).reshape(-1)
         truth = stack.local(probes)
         approx = _interpolate(times, t, r, s, probes)
         scale = max(1.0, float(np.abs(t).max(initial=0.0)))
-        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2)),
-                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1) / scale).reshape(-1, 3)
-        bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
+        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2), initial=0.0),
+                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1, initial=0.0) / scale).reshape(-1, 3)
+        bad = (err.max(axis=1, initial=0.0) > tolerance) & (span > MIN_SEGMENT)
         if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
             break
-        times = np.unique(np.concatenate([times, probes.reshape(-1, 3)[bad].reshape(-1)]))
+        pick = np.repeat(bad, 3)
+        nt, nr, ns = decompose(truth[pick])  # the new keys' values: the truth already found there
+        known = times.shape[0]
+        times, first = np.unique(np.concatenate([times, probes[pick]]), return_index=True)
+        t, r_raw, s = (np.concatenate([old, new])[first] for old, new in ((t, nt), (r_raw, nr), (s, ns)))
+        added = first >= known
+        fresh = added[:-1] | added[1:]
     else:
-        t, r, s = decompose(stack.local(times))
-        r = continuous(r)
+        r = continuous(r_raw)
     return times, t, r, s, "LINEAR", int(times.shape[0] - start)
