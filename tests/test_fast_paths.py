@@ -210,3 +210,42 @@ def test_incremental_refinement_equals_probing_every_segment_every_round(max_key
         assert interp == "LINEAR" and added == times.shape[0] - keys.shape[0]
         for got, ref in zip((times, t, r, s), want, strict=True):
             assert np.array_equal(got, ref)
+
+
+def _reference_value(times, values, mode, next_value, slopes, x: float) -> float:
+    """One curve at one time, segment by segment (plain Python)."""
+    if len(times) == 1 or x <= times[0]:
+        return values[0]
+    if x >= times[-1]:
+        return values[-1]
+    j = max(i for i in range(len(times) - 1) if times[i] <= x)
+    h = times[j + 1] - times[j]
+    u = (x - times[j]) / h
+    if mode[j] == 0:
+        return values[j + 1] if next_value[j] and u > 0 else values[j]
+    if mode[j] == 1:
+        return values[j] + (values[j + 1] - values[j]) * u
+    m0, m1 = slopes[j][0] * h, slopes[j][1] * h
+    return ((2 * u**3 - 3 * u**2 + 1) * values[j] + (u**3 - 2 * u**2 + u) * m0 + (-2 * u**3 + 3 * u**2) * values[j + 1]
+            + (u**3 - u**2) * m1)
+
+
+def test_grouped_curve_evaluation_matches_the_per_time_reference() -> None:
+    from animkit.io.fbx.animation import Curve, evaluate
+
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        k = int(rng.integers(1, 7))
+        times = np.unique(rng.uniform(0, 3, k))
+        k = times.shape[0]
+        mode = rng.choice([0, 1, 2], k) if rng.random() < 0.6 else np.full(k, int(rng.integers(0, 3)))
+        next_value = rng.random(k) < 0.5
+        curves = [Curve(times, rng.standard_normal(k), mode, next_value, rng.standard_normal((k, 2)))
+                  for _ in range(int(rng.integers(1, 4)))]
+        t = np.concatenate([rng.uniform(-0.5, 3.5, 50), times])
+        got = evaluate(curves, t)
+        for c, row in zip(curves, got, strict=True):
+            want = [_reference_value(times.tolist(), c.values.tolist(), mode.tolist(), next_value.tolist(),
+                                     c.slopes.tolist(), float(x)) for x in t]
+            np.testing.assert_allclose(row, want, rtol=1e-12, atol=1e-12)
+            np.testing.assert_array_equal(c(t), row)

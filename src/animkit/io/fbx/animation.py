@@ -64,29 +64,49 @@ class Curve:
         return MODE_NAMES[self.mode].tolist()
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
-        k = self.times.shape[0]
-        if k == 1:
-            return np.full(t.shape, self.values[0])
-        if self.all_linear:
-            return np.interp(t, self.times, self.values)
-        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, k - 2)
-        t0, t1 = self.times[i], self.times[i + 1]
-        h = t1 - t0
-        u = np.clip((t - t0) / h, 0.0, 1.0)
-        v0, v1 = self.values[i], self.values[i + 1]
-        out = v0 + (v1 - v0) * u
-        const = self.mode[i] == 0
-        out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
-        cubic = self.mode[i] == 2
-        if cubic.any():
-            uu, hh = u[cubic], h[cubic]
-            m0, m1 = self.slopes[i[cubic], 0] * hh, self.slopes[i[cubic], 1] * hh
-            u2, u3 = uu * uu, uu * uu * uu
-            out[cubic] = ((2 * u3 - 3 * u2 + 1) * v0[cubic] + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * v1[cubic]
-                          + (u3 - u2) * m1)
-        out[t <= self.times[0]] = self.values[0]
-        out[t >= self.times[-1]] = self.values[-1]
-        return out
+        return evaluate([self], t)[0]
+
+
+def evaluate(curves: list[Curve], t: np.ndarray) -> np.ndarray:
+    """(C, T) values of curves that share their key times, modes and next-value flags, at times ``t``: one
+    interval search and one pass for all of them (hold before the first key and after the last; constant,
+    linear and cubic Hermite segments)."""
+    first = curves[0]
+    times = first.times
+    k = times.shape[0]
+    values = np.stack([c.values for c in curves]) if len(curves) > 1 else first.values[None, :]
+    if k == 1:
+        return np.repeat(values, t.shape[0], axis=1)
+    if first.all_linear:
+        return np.stack([np.interp(t, times, c.values) for c in curves])
+    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
+    t0, t1 = times[i], times[i + 1]
+    h = t1 - t0
+    u = np.clip((t - t0) / h, 0.0, 1.0)
+    v0, v1 = values[:, i], values[:, i + 1]
+    segment_mode = first.mode[i]
+    cubic = segment_mode == 2
+    every_cubic = bool(cubic.all())
+    out = np.empty_like(v0) if every_cubic else v0 + (v1 - v0) * u
+    const = segment_mode == 0
+    if const.any():
+        uc = u[const]
+        out[:, const] = np.where(first.next_value[i[const]] & (uc > 0), v1[:, const], v0[:, const])
+    if every_cubic or cubic.any():
+        ic = i if every_cubic else i[cubic]
+        uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
+        slopes = np.stack([c.slopes for c in curves]) if len(curves) > 1 else first.slopes[None]
+        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
+        u2, u3 = uu * uu, uu * uu * uu
+        a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
+        cubic_out = (2 * u3 - 3 * u2 + 1) * a0 + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * a1 + (u3 - u2) * m1
+        if every_cubic:
+            out = cubic_out
+        else:
+            out[:, cubic] = cubic_out
+    out[:, t <= times[0]] = values[:, :1]
+    out[:, t >= times[-1]] = values[:, -1:]
+    return out
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
@@ -201,15 +221,23 @@ class ModelTrack:
         return False
 
     def local(self, t: np.ndarray) -> np.ndarray:
-        parts = []
-        for path in range(3):
-            v = np.repeat(self.statics[path][None, :], t.shape[0], axis=0)
-            for comp in range(3):
-                c = self.curves.get((path, comp))
-                if c is not None:
-                    v[:, comp] = c(t)
-            parts.append(v)
+        parts = [np.repeat(self.statics[path][None, :], t.shape[0], axis=0) for path in range(3)]
+        for keys, curves in self.groups():
+            for (path, comp), values in zip(keys, evaluate(curves, t), strict=True):
+                parts[path][:, comp] = values
         return self.mt.local(*parts)
+
+    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve]]]:
+        """The curves by shared key times, modes and next-value flags (each group evaluated in one pass)."""
+        cached = self.__dict__.get("_groups")
+        if cached is None:
+            by: dict[tuple[bytes, bytes, bytes], tuple[list, list]] = {}
+            for key, c in self.curves.items():
+                group = by.setdefault((c.times.tobytes(), c.mode.tobytes(), c.next_value.tobytes()), ([], []))
+                group[0].append(key)
+                group[1].append(c)
+            cached = self.__dict__["_groups"] = list(by.values())
+        return cached
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
