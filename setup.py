@@ -1,6 +1,6 @@
 """Build of animkit's compiled code: the runtime kernels (``animkit._native``), the text .x
-tokenizer (``animkit.io.x._xtext``) and the binary FBX record walk (``animkit.io.fbx._fbxbin``),
-plain C through the buffer protocol.
+tokenizer (``animkit.io.x._xtext``), the binary FBX record walk (``animkit.io.fbx._fbxbin``) and
+runs of plain decimals in text (``animkit.io._numtext``), plain C through the buffer protocol.
 
 The extension is optional: without a C compiler (or Python's headers) the install still
 succeeds and animkit runs its NumPy code, saying so once with a warning.  OpenMP is used
@@ -55,6 +55,7 @@ setup(
         Extension("animkit._native", ["src/animkit/_native.c"], optional=True),
         Extension("animkit.io.x._xtext", ["src/animkit/io/x/_xtext.c"], optional=True),  # the text .x tokenizer
         Extension("animkit.io.fbx._fbxbin", ["src/animkit/io/fbx/_fbxbin.c"], optional=True),  # binary FBX records
+        Extension("animkit.io._numtext", ["src/animkit/io/_numtext.c"], optional=True),  # plain decimal runs
     ],
     cmdclass={"build_ext": OptionalBuildExt},
 )

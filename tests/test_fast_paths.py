@@ -249,3 +249,34 @@ def test_grouped_curve_evaluation_matches_the_per_time_reference() -> None:
                                      c.slopes.tolist(), float(x)) for x in t]
             np.testing.assert_allclose(row, want, rtol=1e-12, atol=1e-12)
             np.testing.assert_array_equal(c(t), row)
+
+
+needs_numtext = pytest.mark.skipif(__import__("animkit.io.numtext", fromlist=["COMPILED"]).COMPILED is False,
+                                   reason="animkit.io._numtext is not built (or ANIMKIT_NO_NATIVE is set)")
+
+
+@needs_numtext
+def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it() -> None:
+    from animkit.io.numtext import decimals
+
+    rng = np.random.default_rng(9)
+    x = rng.standard_normal(5000) * 10.0 ** rng.integers(-40, 40, 5000)
+    for form in ("{:.6f}", "{:.17g}", "{:.3e}", "{!r}", "{:+.0f}"):
+        words = [form.format(float(v)) for v in x]
+        text = " \n\t".join(words)
+        np.testing.assert_array_equal(decimals(text), np.fromstring(text, sep=" "))
+        commas = " , ".join(words)
+        np.testing.assert_array_equal(decimals(commas, comma=True), np.array([float(w) for w in words]))
+    ints = rng.integers(-(10**18) + 1, 10**18, 3000)
+    got = decimals("  ".join(str(v) for v in ints.tolist()) + "\n", np.int64)
+    assert got.dtype == np.int64 and got.tolist() == ints.tolist()
+    assert decimals(" -0 +.5 1. 3e+2 ").tolist() == [-0.0, 0.5, 1.0, 300.0]
+    assert np.signbit(decimals("-0")[0])
+    for other in ["", " ", "1 nan", "inf", "0x10", "1,2", "1e", "1 .", "abc", "1 2 x", "1_0", "1 ,", '1 "2"']:
+        assert decimals(other) is None, other
+    for other in ["1.5", "1e3", "1234567890123456789", "1 2.0"]:
+        assert decimals(other, np.int64) is None, other
+    for other in ["1,,2", "1 2", ",1", "1,"]:
+        assert decimals(other, comma=True) is None, other
+    arr = decimals("1 2 3")
+    arr[0] = 5.0  # writable, like np.fromstring's arrays

@@ -1,7 +1,7 @@
 """Element-level reading for COLLADA: numbers, ints, attributes, local references, sources.
 
-``Reader`` knows the file (for errors) and the document's id index; arrays are read with
-one ``str.split`` + NumPy conversion each; an accessor's count, stride and offset are
+``Reader`` knows the file (for errors) and the document's id index; arrays are read in one pass
+each (``animkit.io.numtext``, else NumPy's parser); an accessor's count, stride and offset are
 checked against its array before slicing.  Problems raise ``FormatError`` naming the file
 and the element (``<source id='...'>``).
 """
@@ -16,6 +16,7 @@ import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.xmlsafe import describe
+from animkit.io.numtext import decimals
 
 ARRAYS = ("float_array", "Name_array", "IDREF_array", "SIDREF_array", "int_array", "bool_array")
 
@@ -100,7 +101,11 @@ class Reader:
 
 
 def _parse(text: str, dtype: type) -> np.ndarray | None:
-    """Whitespace-separated numbers of ``text`` (NumPy's C parser), None when any word is not one."""
+    """Whitespace-separated numbers of ``text`` (the compiled plain-decimal scan, else NumPy's C parser),
+    None when any word is not one."""
+    fast = decimals(text, dtype)
+    if fast is not None:
+        return fast
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         try:

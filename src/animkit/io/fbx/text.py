@@ -19,6 +19,7 @@ import numpy as np
 
 from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
+from animkit.io.numtext import decimals
 
 _NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
 TOKEN = re.compile(rf"""
@@ -45,6 +46,9 @@ def is_ascii_fbx(head: bytes) -> bool:
 
 def _numbers(text: str) -> np.ndarray:
     kind = np.float64 if FLOATISH.search(text) else np.int64
+    fast = decimals(text, kind, comma=True)  # the compiled scan (None: not built, or a form it leaves to NumPy)
+    if fast is not None:
+        return fast
     try:
         return np.fromstring(text, dtype=kind, sep=",")
     except ValueError:  # a form np.fromstring refuses (e.g. "+.5"): Python's float reads it

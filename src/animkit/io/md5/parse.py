@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
+from animkit.io.numtext import decimals
 
 VERSION = 10
 TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
@@ -172,8 +173,13 @@ class Tokens:
         """float64 values of ``block[:, columns]``; ``start`` is the block's first token index."""
         width = block.shape[1]
         part = block[:, columns]
+        words = part.reshape(-1).tolist()
+        fast = decimals(" ".join(words)) if words else None  # compiled scan; None: NumPy reads (and names) them
         try:
-            values = np.array(part.reshape(-1).tolist(), dtype=np.float64).reshape(part.shape)
+            if fast is not None and fast.shape[0] == part.size:
+                values = fast.reshape(part.shape)
+            else:
+                values = np.array(words, dtype=np.float64).reshape(part.shape)
         except ValueError:
             flat = part.reshape(-1)
             k = next(i for i, s in enumerate(flat.tolist()) if not _is_number(s))
