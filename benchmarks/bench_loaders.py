@@ -3,7 +3,12 @@
     python benchmarks/bench_loaders.py [--rounds 7] [--min-kb 50] [--only SUBSTRING ...]
                                        [--baseline LABEL=SRC_DIR ...] [--no-generated]
 
-Files: every corpus file over ``--min-kb`` KB with an extension a registered format reads,
+e.g. the FBX, COLLADA and MD5 readers beside the commit before a change:
+    git archive OLD src | tar -x -C /tmp/old    (copy the built .so files in as well)
+    python benchmarks/bench_loaders.py --only FBX Collada MD5 --no-generated --baseline old=/tmp/old/src
+
+Files: every corpus file over ``--min-kb`` KB with an extension a registered format reads, the
+small files of ``ALWAYS`` (load paths the big files do not take, e.g. FBX cubic keys resampled),
 and (unless ``--no-generated``) glTF / GLB files written by animkit from corpus models (the
 corpus holds no glTF), so that the glTF reader is timed too.
 
@@ -40,6 +45,8 @@ TINY = Path("assimp/X/test_cube_text.x")
 GENERATED = (("assimp/X/BCN_Epileptic.X", ".glb"), ("openarena/models/players/gargoyle/upper.md3", ".glb"),
              ("assimp/MD2/faerie.md2", ".gltf"), ("assimp/BVH/01_01.bvh", ".glb"))
 """(corpus file, extension): glTF files written by animkit for the glTF rows."""
+ALWAYS = ("assimp/FBX/nonbsd/2013_BINARY/multiple_animations_test.fbx",)
+"""Corpus files timed whatever their size: three stacks of cubic Euler keys, resampled (34 KB)."""
 IMPORT_TOOK = re.compile(r"import took approx\. ([0-9.]+) seconds")
 CLOCKS = ("wall", "cpu")
 
@@ -115,8 +122,9 @@ def extensions() -> set[str]:
 def corpus_files(root: Path, min_bytes: int) -> list[Path]:
     """Corpus model files over ``min_bytes`` that animkit loads (oracle reports excluded)."""
     known = extensions()
+    always = {root / rel for rel in ALWAYS}
     return sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in known
-                  and p.stat().st_size > min_bytes and "oracle" not in p.relative_to(root).parts)
+                  and (p.stat().st_size > min_bytes or p in always) and "oracle" not in p.relative_to(root).parts)
 
 
 def generated_files(root: Path, out: Path) -> list[tuple[str, Path]]:
