@@ -67,14 +67,14 @@ class Curve:
         return evaluate([self], t)[0]
 
 
-def evaluate(curves: list[Curve], t: np.ndarray) -> np.ndarray:
+def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
     """(C, T) values of curves that share their key times, modes and next-value flags, at times ``t``: one
     interval search and one pass for all of them (hold before the first key and after the last; constant,
-    linear and cubic Hermite segments)."""
+    linear and cubic Hermite segments).  ``stacked``: their (C, K) values and (C, K, 2) slopes, if at hand."""
     first = curves[0]
     times = first.times
     k = times.shape[0]
-    values = np.stack([c.values for c in curves]) if len(curves) > 1 else first.values[None, :]
+    values, slopes = stacked if stacked is not None else _stacked(curves)
     if k == 1:
         return np.repeat(values, t.shape[0], axis=1)
     if first.all_linear:
@@ -95,7 +95,6 @@ def evaluate(curves: list[Curve], t: np.ndarray) -> np.ndarray:
     if every_cubic or cubic.any():
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
-        slopes = np.stack([c.slopes for c in curves]) if len(curves) > 1 else first.slopes[None]
         m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
         u2, u3 = uu * uu, uu * uu * uu
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
@@ -107,6 +106,12 @@ def evaluate(curves: list[Curve], t: np.ndarray) -> np.ndarray:
     out[:, t <= times[0]] = values[:, :1]
     out[:, t >= times[-1]] = values[:, -1:]
     return out
+
+
+def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
+    if len(curves) == 1:
+        return curves[0].values[None, :], curves[0].slopes[None]
+    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves])
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
@@ -222,13 +227,14 @@ class ModelTrack:
 
     def local(self, t: np.ndarray) -> np.ndarray:
         parts = [np.repeat(self.statics[path][None, :], t.shape[0], axis=0) for path in range(3)]
-        for keys, curves in self.groups():
-            for (path, comp), values in zip(keys, evaluate(curves, t), strict=True):
+        for keys, curves, stacked in self.groups():
+            for (path, comp), values in zip(keys, evaluate(curves, t, stacked), strict=True):
                 parts[path][:, comp] = values
         return self.mt.local(*parts)
 
-    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve]]]:
-        """The curves by shared key times, modes and next-value flags (each group evaluated in one pass)."""
+    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray]]]:
+        """The curves by shared key times, modes and next-value flags (each group evaluated in one pass),
+        with their stacked values and slopes."""
         cached = self.__dict__.get("_groups")
         if cached is None:
             by: dict[tuple[bytes, bytes, bytes], tuple[list, list]] = {}
@@ -236,7 +242,7 @@ class ModelTrack:
                 group = by.setdefault((c.times.tobytes(), c.mode.tobytes(), c.next_value.tobytes()), ([], []))
                 group[0].append(key)
                 group[1].append(c)
-            cached = self.__dict__["_groups"] = list(by.values())
+            cached = self.__dict__["_groups"] = [(keys, curves, _stacked(curves)) for keys, curves in by.values()]
         return cached
 
 

@@ -72,16 +72,20 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
     """
     if node is None:
         return np.zeros(0, dtype)
-    a = node.child("a")
+    a = node.child("a") if node.children else None
     src = a if a is not None else node
-    parts = []
-    for p in src.props:
-        if isinstance(p, np.ndarray):
-            parts.append(p.reshape(-1))
-        elif isinstance(p, (int, float, bool)) and not isinstance(p, str):
-            parts.append(np.array([p]))
-        else:
-            raise where.error(f"{node.name} holds {type(p).__name__} where numbers belong ({what})", src.where)
+    props = src.props
+    if len(props) == 1 and isinstance(props[0], np.ndarray):  # a binary array, or one ASCII run
+        parts = [props[0].reshape(-1)]
+    else:
+        parts = []
+        for p in props:
+            if isinstance(p, np.ndarray):
+                parts.append(p.reshape(-1))
+            elif isinstance(p, (int, float, bool)) and not isinstance(p, str):
+                parts.append(np.array([p]))
+            else:
+                raise where.error(f"{node.name} holds {type(p).__name__} where numbers belong ({what})", src.where)
     if not parts:
         return np.zeros(0, dtype)
     out = parts[0] if len(parts) == 1 else np.concatenate(parts)
@@ -89,7 +93,7 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
         out = out.astype(dtype, copy=False)
     except (TypeError, ValueError, OverflowError):
         raise where.error(f"{node.name}: values are not numbers ({what})", src.where) from None
-    if out.dtype.kind == "f" and out.size and not (np.abs(out) <= FLOAT32_MAX).all():
+    if out.dtype.kind == "f" and out.size and not np.abs(out).max() <= FLOAT32_MAX:  # NaN fails too
         bad = int(np.flatnonzero(~(np.abs(out) <= FLOAT32_MAX))[0])
         raise where.error(f"{node.name}[{bad}] = {out[bad]!r}: not a finite float32 ({what})", src.where)
     return out
