@@ -45,8 +45,13 @@ def is_ascii_fbx(head: bytes) -> bool:
 
 
 def _numbers(text: str) -> np.ndarray:
+    # the compiled scan first (None: not built, or a form it leaves to NumPy): integers of at most 18 digits
+    # are what FLOATISH calls int64, and a float run fails that scan at its first '.' or 'e'
+    fast = decimals(text, np.int64, comma=True)
+    if fast is not None:
+        return fast
     kind = np.float64 if FLOATISH.search(text) else np.int64
-    fast = decimals(text, kind, comma=True)  # the compiled scan (None: not built, or a form it leaves to NumPy)
+    fast = decimals(text, kind, comma=True) if kind is np.float64 else None
     if fast is not None:
         return fast
     try:

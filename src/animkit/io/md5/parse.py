@@ -153,8 +153,13 @@ class Tokens:
         if count > (len(self.items) - self.i) // max(width, 1):
             raise self.error(f"{count} {what} records need {count * width} tokens; the file has "
                              f"{len(self.items) - self.i} left")
-        block = np.array(self.items[self.i:self.i + count * width], dtype=object).reshape(count, width)
+        flat = self.items[self.i:self.i + count * width]
+        block = np.array(flat, dtype=object).reshape(count, width)
         literal = [c for c, w in enumerate(words) if w not in ("n", "s")]
+        if all(flat[c::width].count(words[c]) == count for c in literal) and all(
+                len(t) > 1 and t[0] == '"' for c, w in enumerate(words) if w == "s" for t in flat[c::width]):
+            self.i += count * width  # every literal and string where it belongs (the usual case)
+            return block
         wrong = (block[:, literal] != np.array([words[c] for c in literal], dtype=object)).astype(bool)
         strings = [c for c, w in enumerate(words) if w == "s"]
         for col in strings:
