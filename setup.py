@@ -1,5 +1,6 @@
-"""Build of animkit's compiled code: the runtime kernels (``animkit._native``) and the text .x
-tokenizer (``animkit.io.x._xtext``), plain C through the buffer protocol.
+"""Build of animkit's compiled code: the runtime kernels (``animkit._native``), the text .x
+tokenizer (``animkit.io.x._xtext``), the binary FBX record walk (``animkit.io.fbx._fbxbin``) and
+runs of plain decimals in text (``animkit.io._numtext``), plain C through the buffer protocol.
 
 The extension is optional: without a C compiler (or Python's headers) the install still
 succeeds and animkit runs its NumPy code, saying so once with a warning.  OpenMP is used
@@ -53,6 +54,8 @@ setup(
     ext_modules=[
         Extension("animkit._native", ["src/animkit/_native.c"], optional=True),
         Extension("animkit.io.x._xtext", ["src/animkit/io/x/_xtext.c"], optional=True),  # the text .x tokenizer
+        Extension("animkit.io.fbx._fbxbin", ["src/animkit/io/fbx/_fbxbin.c"], optional=True),  # binary FBX records
+        Extension("animkit.io._numtext", ["src/animkit/io/_numtext.c"], optional=True),  # plain decimal runs
     ],
     cmdclass={"build_ext": OptionalBuildExt},
 )

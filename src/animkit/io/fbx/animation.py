@@ -68,32 +68,62 @@ class Curve:
         return MODE_NAMES[self.mode].tolist()
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
-        k = self.times.shape[0]
-        if k == 1:
-            return np.full(t.shape, self.values[0])
-        if self.all_linear:
-            return np.interp(t, self.times, self.values)
-        i = np.clip(np.searchsorted(self.times, t, side="right") - 1, 0, k - 2)
-        t0, t1 = self.times[i], self.times[i + 1]
-        h = t1 - t0
-        u = np.clip((t - t0) / h, 0.0, 1.0)
-        v0, v1 = self.values[i], self.values[i + 1]
-        out = v0 + (v1 - v0) * u
-        const = self.mode[i] == 0
-        out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
-        cubic = self.mode[i] == 2
-        if cubic.any():
-            uu, hh = u[cubic], h[cubic]
-            m0, m1 = self.slopes[i[cubic], 0] * hh, self.slopes[i[cubic], 1] * hh
-            u2, u3 = uu * uu, uu * uu * uu
-            out[cubic] = ((2 * u3 - 3 * u2 + 1) * v0[cubic] + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * v1[cubic]
-                          + (u3 - u2) * m1)
-        out[t <= self.times[0]] = self.values[0]
-        out[t >= self.times[-1]] = self.values[-1]
-        return out
+        return evaluate([self], t)[0]
+
+
+def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """(C, T) values of curves that share their key times, modes and next-value flags, at times ``t``: one
+    interval search and one pass for all of them (hold before the first key and after the last; constant,
+    linear and cubic Hermite segments).  ``stacked``: their (C, K) values and (C, K, 2) slopes, if at hand."""
+    first = curves[0]
+    times = first.times
+    k = times.shape[0]
+    values, slopes = stacked if stacked is not None else _stacked(curves)
+    if k == 1:
+        return np.repeat(values, t.shape[0], axis=1)
+    if first.all_linear:
+        return np.stack([np.interp(t, times, c.values) for c in curves])
+    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
+    t0, t1 = times[i], times[i + 1]
+    h = t1 - t0
+    u = np.clip((t - t0) / h, 0.0, 1.0)
+    v0, v1 = values[:, i], values[:, i + 1]
+    segment_mode = first.mode[i]
+    cubic = segment_mode == 2
+    every_cubic = bool(cubic.all())
+    out = np.empty_like(v0) if every_cubic else v0 + (v1 - v0) * u
+    const = segment_mode == 0
+    if const.any():
+        uc = u[const]
+        out[:, const] = np.where(first.next_value[i[const]] & (uc > 0), v1[:, const], v0[:, const])
+    if every_cubic or cubic.any():
+        ic = i if every_cubic else i[cubic]
+        uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
+        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
+        u2, u3 = uu * uu, uu * uu * uu
+        a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
+        cubic_out = (2 * u3 - 3 * u2 + 1) * a0 + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * a1 + (u3 - u2) * m1
+        if every_cubic:
+            out = cubic_out
+        else:
+            out[:, cubic] = cubic_out
+    out[:, t <= times[0]] = values[:, :1]
+    out[:, t >= times[-1]] = values[:, -1:]
+    return out
+
+
+def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
+    if len(curves) == 1:
+        return curves[0].values[None, :], curves[0].slopes[None]
+    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves])
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
+    return read_curves(doc, [obj])[0]
+
+
+def _curve_arrays(doc: Document, obj: Obj) -> tuple[np.ndarray, ...] | None:
+    """(ticks, values, flags, refs, data) of one curve, checked; None without keys."""
     where, node = doc.where, obj.node
     ticks = array_of(node.child("KeyTime"), np.int64, where, "KeyTime")
     values = array_of(node.child("KeyValueFloat") or node.child("KeyValueDouble"), np.float64, where, "KeyValueFloat")
@@ -106,21 +136,77 @@ def read_curve(doc: Document, obj: Obj) -> Curve | None:
     refs = array_of(node.child("KeyAttrRefCount"), np.int64, where, "KeyAttrRefCount")
     data = array_of(node.child("KeyAttrDataFloat"), np.float64, where, "KeyAttrDataFloat")
     if flags.size == 0:
-        flags = np.full(1, 4, np.int64)
+        flags = _DEFAULT_FLAGS
     if refs.shape != flags.shape:
         refs = np.full(flags.shape, k, np.int64)
-    attr = np.minimum(np.searchsorted(np.cumsum(np.clip(refs, 0, k)), np.arange(k), side="right"), flags.size - 1)
-    f = flags[attr]
+    return ticks, values, flags, refs, data
+
+
+_DEFAULT_FLAGS = np.full(1, 4, np.int64)
+
+
+def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
+    """The Curves of many AnimationCurve objects (None for one without keys), decoded together: the
+    arrays of all curves are concatenated and every step below runs once over all their keys.
+
+    Per curve: key ``j`` takes attribute ``a`` where the running sum of ``KeyAttrRefCount`` (each
+    clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
+    mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
+    (stable) and of a repeated time the last is kept."""
+    arrays = [_curve_arrays(doc, o) for o in objs]
+    live = [a for a in arrays if a is not None]
+    if not live:
+        return [None] * len(objs)
+    ks = np.array([a[0].shape[0] for a in live], np.int64)
+    ticks = np.concatenate([a[0] for a in live])
+    values = np.concatenate([a[1] for a in live])
+    flags = np.concatenate([a[2] for a in live])
+    nflags = np.array([a[2].shape[0] for a in live], np.int64)
+    refs = np.concatenate([a[3] for a in live])
+    data = np.concatenate([a[4] for a in live])
+    rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
+    n = ks.shape[0]
+    key_start = np.cumsum(ks) - ks
+    curve_of_key = np.repeat(np.arange(n), ks)
+    local_key = np.arange(ticks.shape[0]) - key_start[curve_of_key]
+    flag_start = np.cumsum(nflags) - nflags
+    curve_of_ref = np.repeat(np.arange(n), nflags)
+    # running sums of the clipped ref counts, per curve, lifted into disjoint increasing ranges
+    clipped = np.clip(refs, 0, ks[curve_of_ref])
+    cum = np.cumsum(clipped)
+    before = np.concatenate([[0], cum])[flag_start]  # sum of the earlier curves' refs
+    total = cum[flag_start + nflags - 1] - before
+    lift = np.cumsum(total + ks + 1) - (total + ks + 1)
+    lifted = cum - before[curve_of_ref] + lift[curve_of_ref]
+    found = np.searchsorted(lifted, local_key + lift[curve_of_key], side="right") - flag_start[curve_of_key]
+    attr = np.minimum(found, nflags[curve_of_key] - 1)
+    f = flags[flag_start[curve_of_key] + attr]
     mode = np.where(f & 0x2, 0, np.where(f & 0x8, 2, 1)).astype(np.int64)
-    rows = data.shape[0] // 4
-    slopes = data[:rows * 4].reshape(rows, 4)[np.minimum(attr, rows - 1), :2] if rows else np.zeros((k, 2))
-    if rows == 0:
-        mode[mode == 2] = 1
-    order = np.argsort(ticks, kind="stable")
-    ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
-    keep = np.append(ticks[1:] != ticks[:-1], True)
-    curve = Curve(ticks[keep] / doc.ticks_per_second, values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep])
-    return curve
+    key_rows = rows[curve_of_key]
+    has_rows = key_rows > 0
+    data_offset = np.concatenate([[0], np.cumsum([a[4].shape[0] for a in live])])[:-1]
+    at = data_offset[curve_of_key] + 4 * np.minimum(attr, np.maximum(key_rows - 1, 0))
+    slopes = np.zeros((ticks.shape[0], 2))
+    if data.size:
+        pick = np.flatnonzero(has_rows)
+        slopes[pick, 0] = data[at[pick]]
+        slopes[pick, 1] = data[at[pick] + 1]
+    mode[(mode == 2) & ~has_rows] = 1
+    inner = local_key > 0
+    if (ticks[1:] < ticks[:-1])[inner[1:]].any():
+        order = np.lexsort((ticks, curve_of_key))
+        ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
+    last = np.zeros(ticks.shape[0], bool)
+    last[key_start + ks - 1] = True
+    keep = np.append(ticks[1:] != ticks[:-1], True) | last
+    kept = np.add.reduceat(keep.astype(np.int64), key_start)
+    times = ticks[keep] / doc.ticks_per_second
+    values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
+    bounds = np.cumsum(kept).tolist()
+    starts = [0, *bounds[:-1]]
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b])
+                 for a, b in zip(starts, bounds, strict=True)])
+    return [None if a is None else next(done) for a in arrays]
 
 
 def distinct_f32(times: np.ndarray, tracks: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -144,15 +230,24 @@ class ModelTrack:
         return False
 
     def local(self, t: np.ndarray) -> np.ndarray:
-        parts = []
-        for path in range(3):
-            v = np.repeat(self.statics[path][None, :], t.shape[0], axis=0)
-            for comp in range(3):
-                c = self.curves.get((path, comp))
-                if c is not None:
-                    v[:, comp] = c(t)
-            parts.append(v)
+        parts = [np.repeat(self.statics[path][None, :], t.shape[0], axis=0) for path in range(3)]
+        for keys, curves, stacked in self.groups():
+            for (path, comp), values in zip(keys, evaluate(curves, t, stacked), strict=True):
+                parts[path][:, comp] = values
         return self.mt.local(*parts)
+
+    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray]]]:
+        """The curves by shared key times, modes and next-value flags (each group evaluated in one pass),
+        with their stacked values and slopes."""
+        cached = self.__dict__.get("_groups")
+        if cached is None:
+            by: dict[tuple[bytes, bytes, bytes], tuple[list, list]] = {}
+            for key, c in self.curves.items():
+                group = by.setdefault((c.times.tobytes(), c.mode.tobytes(), c.next_value.tobytes()), ([], []))
+                group[0].append(key)
+                group[1].append(c)
+            cached = self.__dict__["_groups"] = [(keys, curves, _stacked(curves)) for keys, curves in by.values()]
+        return cached
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
@@ -191,8 +286,10 @@ def _static(cn: Obj, mt: ModelTransform, path: int, neutral: bool = False) -> np
 def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo | None = None) -> tuple[dict, dict]:
     models: dict[Any, tuple[dict, dict]] = {}
     morphs: dict[Any, Curve] = {}
-    for cn, _ in doc.kids(layer.id, "AnimationCurveNode"):
-        curves = {COMPONENTS.get(p or "", -1): read_curve(doc, c) for c, p in doc.kids(cn.id, "AnimationCurve")}
+    nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
+    decoded = iter(read_curves(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
+    for cn, kids in nodes:
+        curves = {COMPONENTS.get(p or "", -1): next(decoded) for _, p in kids}
         for owner, prop in doc.owners(cn.id):
             if prop in PATHS and owner in targets.nodes:
                 path = PATHS[prop]

@@ -20,6 +20,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
+from animkit.io.numtext import decimals
 
 VERSION = 10
 TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
@@ -157,8 +158,13 @@ class Tokens:
         if count > (len(self.items) - self.i) // max(width, 1):
             raise self.error(f"{count} {what} records need {count * width} tokens; the file has "
                              f"{len(self.items) - self.i} left")
-        block = np.array(self.items[self.i:self.i + count * width], dtype=object).reshape(count, width)
+        flat = self.items[self.i:self.i + count * width]
+        block = np.array(flat, dtype=object).reshape(count, width)
         literal = [c for c, w in enumerate(words) if w not in ("n", "s")]
+        if all(flat[c::width].count(words[c]) == count for c in literal) and all(
+                len(t) > 1 and t[0] == '"' for c, w in enumerate(words) if w == "s" for t in flat[c::width]):
+            self.i += count * width  # every literal and string where it belongs (the usual case)
+            return block
         wrong = (block[:, literal] != np.array([words[c] for c in literal], dtype=object)).astype(bool)
         strings = [c for c, w in enumerate(words) if w == "s"]
         for col in strings:
@@ -177,8 +183,13 @@ class Tokens:
         """float64 values of ``block[:, columns]``; ``start`` is the block's first token index."""
         width = block.shape[1]
         part = block[:, columns]
+        words = part.reshape(-1).tolist()
+        fast = decimals(" ".join(words)) if words else None  # compiled scan; None: NumPy reads (and names) them
         try:
-            values = np.array(part.reshape(-1).tolist(), dtype=np.float64).reshape(part.shape)
+            if fast is not None and fast.shape[0] == part.size:
+                values = fast.reshape(part.shape)
+            else:
+                values = np.array(words, dtype=np.float64).reshape(part.shape)
         except ValueError:
             flat = part.reshape(-1)
             k = next(i for i, s in enumerate(flat.tolist()) if not _is_number(s))

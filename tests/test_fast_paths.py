@@ -1,0 +1,282 @@
+"""The readers' batched and compiled paths against plain per-element references written here.
+
+FBX: ``read_curves`` decodes every curve of a layer in one pass over the concatenated arrays; each
+curve must come out as the per-key rules of ``animation.read_curve`` give it alone (a key's attribute
+from the running sum of the clipped ref counts, its mode from the flags, its slopes from the data row,
+sorted by time, the last of a repeated time kept), with curves of every shape mixed in one batch.
+
+Baking: the incremental refinement of ``bake_node`` (only new segments probed) gives the keys of probing
+every segment every round, as its docstring states it.
+
+FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
+file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
+"""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from animkit.errors import FormatError
+from animkit.io.fbx import binary
+from animkit.io.fbx.animation import read_curves
+from animkit.io.fbx.document import Document, Obj
+from animkit.io.fbx.tree import FBXNode, Where
+from helpers import corpus_dir
+
+needs_fbxbin = pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+
+TICKS = 46186158000
+
+
+def _reference_curve(ticks, values, flags, refs, data) -> dict | None:
+    """One curve decoded key by key (plain Python)."""
+    k = len(ticks)
+    if k == 0:
+        return None
+    flags = list(flags) or [4]
+    refs = list(refs) if len(refs) == len(flags) else [k] * len(flags)
+    rows = len(data) // 4
+    keys = []
+    for j in range(k):
+        total, attr = 0, len(flags)
+        for a, r in enumerate(refs):
+            total += min(max(r, 0), k)
+            if total > j:
+                attr = a
+                break
+        attr = min(attr, len(flags) - 1)
+        f = int(flags[attr])
+        mode = 0 if f & 0x2 else 2 if f & 0x8 else 1
+        if rows:
+            row = min(attr, rows - 1)
+            slopes = (float(data[4 * row]), float(data[4 * row + 1]))
+        else:
+            slopes, mode = (0.0, 0.0), 1 if mode == 2 else mode
+        keys.append((int(ticks[j]), j, float(values[j]), mode, bool(f & 0x100), slopes))
+    keys.sort(key=lambda key: (key[0], key[1]))
+    kept = [key for i, key in enumerate(keys) if i == len(keys) - 1 or keys[i + 1][0] != key[0]]
+    return {"times": [key[0] / TICKS for key in kept], "values": [key[2] for key in kept],
+            "mode": [key[3] for key in kept], "next_value": [key[4] for key in kept],
+            "slopes": [key[5] for key in kept]}
+
+
+def test_batched_fbx_curves_match_the_per_key_reference() -> None:
+    rng = np.random.default_rng(7)
+    doc = Document(7400, True, Where("x.fbx", True), FBXNode(""))
+    for _ in range(150):
+        objs, expected = [], []
+        for i in range(int(rng.integers(1, 10))):
+            k = int(rng.integers(0, 7))
+            ticks = (rng.integers(0, 4, k) * TICKS // 30 if rng.random() < 0.5
+                     else np.sort(rng.integers(0, 10**9, k))).astype(np.int64)
+            values = rng.standard_normal(k).astype(np.float32)
+            nf = int(rng.integers(0, 4))
+            flags = rng.choice([2, 4, 8, 0x102, 0x108, 10], nf).astype(np.int32)
+            refs = rng.integers(-2, 5, nf if rng.random() < 0.8 else nf + 1).astype(np.int32)
+            data = rng.standard_normal(int(rng.integers(0, 4 * max(nf, 1) + 3))).astype(np.float32)
+            kids = [FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat", [values]),
+                    FBXNode("KeyAttrFlags", [flags]), FBXNode("KeyAttrRefCount", [refs]),
+                    FBXNode("KeyAttrDataFloat", [data])]
+            objs.append(Obj(i, "AnimationCurve", f"c{i}", "", FBXNode("AnimationCurve", [], kids), {}))
+            expected.append(_reference_curve(ticks.tolist(), values.astype(np.float64).tolist(), flags.tolist(),
+                                             refs.tolist(), data.astype(np.float64).tolist()))
+        for got, want in zip(read_curves(doc, objs), expected, strict=True):
+            assert (got is None) == (want is None)
+            if got is None:
+                continue
+            np.testing.assert_allclose(got.times, want["times"], rtol=1e-15, atol=0)
+            assert got.values.tolist() == want["values"]
+            assert got.mode.tolist() == want["mode"]
+            assert got.next_value.tolist() == want["next_value"]
+            assert got.slopes.tolist() == [list(s) for s in want["slopes"]]
+
+
+def _same_tree(a: FBXNode, b: FBXNode) -> None:
+    assert (a.name, a.where, len(a.props), len(a.children)) == (b.name, b.where, len(b.props), len(b.children))
+    for x, y in zip(a.props, b.props, strict=True):
+        assert type(x) is type(y)
+        if isinstance(x, np.ndarray):
+            assert x.dtype == y.dtype and np.array_equal(x, y)
+        else:
+            assert x == y or (x != x and y != y)
+    for x, y in zip(a.children, b.children, strict=True):
+        _same_tree(x, y)
+
+
+def _outcome(data: bytes, compiled: bool) -> FBXNode | str:
+    try:
+        return binary.parse_binary(data, "d.fbx", compiled=compiled)[0]
+    except FormatError as exc:
+        return str(exc)
+
+
+def _binary_corpus() -> list:
+    root = corpus_dir() / "assimp" / "FBX"
+    return sorted(p for p in root.rglob("*") if p.suffix.lower() == ".fbx" and binary.is_binary(p.read_bytes()[:32]))
+
+
+@needs_fbxbin
+def test_compiled_fbx_walk_gives_the_python_tree_on_the_corpus() -> None:
+    files = _binary_corpus()
+    assert files
+    for path in files:
+        data = path.read_bytes()
+        _same_tree(_outcome(data, True), _outcome(data, False))
+
+
+@needs_fbxbin
+def test_compiled_fbx_walk_on_damaged_files_matches_the_python_walk() -> None:
+    rng = np.random.default_rng(3)
+    data = min(_binary_corpus(), key=lambda p: p.stat().st_size).read_bytes()
+    cases = [data[:int(n)] for n in rng.integers(27, len(data), 120)]
+    for _ in range(240):
+        damaged = bytearray(data)
+        at = int(rng.integers(27, len(data)))
+        damaged[at] = int(rng.integers(0, 256)) if rng.random() < 0.7 else damaged[at] ^ 0x80
+        cases.append(bytes(damaged))
+    errors = 0
+    for case in cases:
+        fast, slow = _outcome(case, True), _outcome(case, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow
+        else:
+            _same_tree(fast, slow)
+    assert errors > 50  # the damage reached the checks
+
+
+class _Wobble:
+    """A node whose local matrix turns about two axes at once and moves: keys at ``keys``, truth analytic."""
+
+    def __init__(self, keys: np.ndarray, rates: np.ndarray) -> None:
+        self.keys, self.rates = keys, rates
+
+    def samplers(self) -> list:
+        return [SimpleNamespace(input=self.keys, interpolation=["LINEAR"] * self.keys.shape[0])]
+
+    def single_matrix(self) -> bool:
+        return False
+
+    def local(self, t: np.ndarray) -> np.ndarray:
+        from animkit.io.fbx.transform import euler_matrices
+
+        m = np.zeros((t.shape[0], 4, 4))
+        m[:, :3, :3] = euler_matrices(np.stack([self.rates[0] * t, self.rates[1] * t ** 2, 0 * t], axis=1))
+        m[:, :3, 3] = np.stack([np.sin(t), 3 * t, t ** 3], axis=1) * self.rates[2]
+        m[:, 3, 3] = 1.0
+        return m
+
+
+def _bake_every_round(stack, tolerance: float):
+    """bake_node's refinement as its docstring states it: every round rebuilds every key and probes every segment."""
+    from animkit.io.collada.animation import MAX_KEYS, MAX_REFINE, MIN_SEGMENT, _interpolate, continuous
+    from animkit.scene.transforms import decompose
+
+    times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
+    start = times.shape[0]
+    for _ in range(MAX_REFINE):
+        t, r, s = decompose(stack.local(times))
+        r = continuous(r)
+        span = np.diff(times)
+        probes = (times[:-1, None] + span[:, None] * np.array([0.25, 0.5, 0.75])).reshape(-1)
+        truth, approx = stack.local(probes), _interpolate(times, t, r, s, probes)
+        scale = max(1.0, float(np.abs(t).max(initial=0.0)))
+        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2)),
+                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1) / scale).reshape(-1, 3)
+        bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
+        if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
+            return times, t, r, s
+        times = np.unique(np.concatenate([times, probes.reshape(-1, 3)[bad].reshape(-1)]))
+    t, r, s = decompose(stack.local(times))
+    return times, t, continuous(r), s
+
+
+@pytest.mark.parametrize("max_keys", [4096, 40])  # 40: the key cap stops the refinement
+def test_incremental_refinement_equals_probing_every_segment_every_round(max_keys: int, monkeypatch) -> None:
+    from animkit.io.collada import animation
+    from animkit.io.collada.animation import bake_node
+
+    monkeypatch.setattr(animation, "MAX_KEYS", max_keys)
+    rng = np.random.default_rng(11)
+    for trial in range(40):
+        keys = np.unique(rng.uniform(0, 4, int(rng.integers(2, 9))))
+        stack = _Wobble(keys, rng.uniform(-3, 3, 3) * (10.0 if trial % 4 == 0 else 1.0))
+        tolerance = float(rng.choice([1e-2, 1e-4, 1e-5]))
+        times, t, r, s, interp, added = bake_node(stack, tolerance)
+        want = _bake_every_round(stack, tolerance)
+        assert interp == "LINEAR" and added == times.shape[0] - keys.shape[0]
+        for got, ref in zip((times, t, r, s), want, strict=True):
+            assert np.array_equal(got, ref)
+
+
+def _reference_value(times, values, mode, next_value, slopes, x: float) -> float:
+    """One curve at one time, segment by segment (plain Python)."""
+    if len(times) == 1 or x <= times[0]:
+        return values[0]
+    if x >= times[-1]:
+        return values[-1]
+    j = max(i for i in range(len(times) - 1) if times[i] <= x)
+    h = times[j + 1] - times[j]
+    u = (x - times[j]) / h
+    if mode[j] == 0:
+        return values[j + 1] if next_value[j] and u > 0 else values[j]
+    if mode[j] == 1:
+        return values[j] + (values[j + 1] - values[j]) * u
+    m0, m1 = slopes[j][0] * h, slopes[j][1] * h
+    return ((2 * u**3 - 3 * u**2 + 1) * values[j] + (u**3 - 2 * u**2 + u) * m0 + (-2 * u**3 + 3 * u**2) * values[j + 1]
+            + (u**3 - u**2) * m1)
+
+
+def test_grouped_curve_evaluation_matches_the_per_time_reference() -> None:
+    from animkit.io.fbx.animation import Curve, evaluate
+
+    rng = np.random.default_rng(5)
+    for _ in range(60):
+        k = int(rng.integers(1, 7))
+        times = np.unique(rng.uniform(0, 3, k))
+        k = times.shape[0]
+        mode = rng.choice([0, 1, 2], k) if rng.random() < 0.6 else np.full(k, int(rng.integers(0, 3)))
+        next_value = rng.random(k) < 0.5
+        curves = [Curve(times, rng.standard_normal(k), mode, next_value, rng.standard_normal((k, 2)))
+                  for _ in range(int(rng.integers(1, 4)))]
+        t = np.concatenate([rng.uniform(-0.5, 3.5, 50), times])
+        got = evaluate(curves, t)
+        for c, row in zip(curves, got, strict=True):
+            want = [_reference_value(times.tolist(), c.values.tolist(), mode.tolist(), next_value.tolist(),
+                                     c.slopes.tolist(), float(x)) for x in t]
+            np.testing.assert_allclose(row, want, rtol=1e-12, atol=1e-12)
+            np.testing.assert_array_equal(c(t), row)
+
+
+needs_numtext = pytest.mark.skipif(__import__("animkit.io.numtext", fromlist=["COMPILED"]).COMPILED is False,
+                                   reason="animkit.io._numtext is not built (or ANIMKIT_NO_NATIVE is set)")
+
+
+@needs_numtext
+def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it() -> None:
+    from animkit.io.numtext import decimals
+
+    rng = np.random.default_rng(9)
+    x = rng.standard_normal(5000) * 10.0 ** rng.integers(-40, 40, 5000)
+    for form in ("{:.6f}", "{:.17g}", "{:.3e}", "{!r}", "{:+.0f}"):
+        words = [form.format(float(v)) for v in x]
+        text = " \n\t".join(words)
+        np.testing.assert_array_equal(decimals(text), np.fromstring(text, sep=" "))
+        commas = " , ".join(words)
+        np.testing.assert_array_equal(decimals(commas, comma=True), np.array([float(w) for w in words]))
+    ints = rng.integers(-(10**18) + 1, 10**18, 3000)
+    got = decimals("  ".join(str(v) for v in ints.tolist()) + "\n", np.int64)
+    assert got.dtype == np.int64 and got.tolist() == ints.tolist()
+    assert decimals(" -0 +.5 1. 3e+2 ").tolist() == [-0.0, 0.5, 1.0, 300.0]
+    assert np.signbit(decimals("-0")[0])
+    for other in ["", " ", "1 nan", "inf", "0x10", "1,2", "1e", "1 .", "abc", "1 2 x", "1_0", "1 ,", '1 "2"']:
+        assert decimals(other) is None, other
+    for other in ["1.5", "1e3", "1234567890123456789", "1 2.0"]:
+        assert decimals(other, np.int64) is None, other
+    for other in ["1,,2", "1 2", ",1", "1,"]:
+        assert decimals(other, comma=True) is None, other
+    arr = decimals("1 2 3")
+    arr[0] = 5.0  # writable, like np.fromstring's arrays
