@@ -368,3 +368,36 @@ def test_throughput_in_a_pipe_prints_a_line_every_tenth_with_rates_and_time_left
     assert [line.split(" (")[0] for line in lines] == [f"batch convert: {k}/20" for k in range(2, 21, 2)]
     assert all(" files/s, " in line and " MB/s, " in line and " s left)" in line for line in lines)
     assert lines[-1].endswith(", 0 s left)")
+
+
+@pytest.mark.parametrize("to", ["glb", "gltf"])
+def test_a_task_run_again_after_its_worker_died_keeps_its_own_outputs(tmp_path: Path, to: str) -> None:
+    """Dask runs a task again when its worker dies; the first attempt may have written (part of) its outputs.
+    The second attempt finds them: the same bytes are its own (kept, the missing sidecar moved into place),
+    different bytes are someone else's (OutputExistsError, nothing touched). This failed the killed-worker
+    test on a loaded machine: 'dolphin1.md2.glb exists; pass --force to overwrite it'."""
+    from animkit.batch.engine import plan
+    from animkit.batch.tasks import run_job
+
+    src = tmp_path / "src"
+    src.mkdir()
+    shutil.copy(corpus_dir() / "assimp/MD2/nonbsd/dolphin.md2", src / "dolphin.md2")
+    out = tmp_path / "out"
+    out.mkdir()
+    (job,), _, _ = plan(discover(src)[0], "convert", {"to": to}, out, False, {})
+    first = run_job(job)
+    assert first["status"] == "done", first
+    files = {p.name: p.read_bytes() for p in out.iterdir()}
+    assert len(files) == (1 if to == "glb" else 2)  # .gltf + .bin
+    if to == "gltf":
+        (out / "dolphin.md2.bin").unlink()  # the worker died between the two writes
+    again = run_job(job)
+    assert again["status"] == "done", again
+    assert {p.name: p.read_bytes() for p in out.iterdir()} == files  # no scratch folder left, the .bin back
+    main_file = out / f"dolphin.md2.{to}"
+    main_file.write_bytes(main_file.read_bytes() + b" ")  # now someone else's file at that path
+    other = main_file.read_bytes()
+    third = run_job(job)
+    assert third["status"] == "failed" and third["reason"] == "OutputExistsError", third
+    assert f"{main_file} exists" in third["error"] and main_file.read_bytes() == other
+    assert sorted(p.name for p in out.iterdir()) == sorted(files)

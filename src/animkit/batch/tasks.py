@@ -7,6 +7,11 @@ member, not the temporary folder it was extracted to), and anything unexpected i
 with the exception's type.  The work itself is the library functions the single-file
 commands call (``animkit.io.convert``, ``animkit.sample``, ``animkit.info``), so a file gives
 the same bytes alone and in a batch.
+
+Dask runs a task again when its worker dies, and the first attempt may have written its outputs
+before the worker went: an output that exists with exactly the bytes the job writes is not a
+conflict (nothing is lost by keeping it), so ``run_job`` redoes the work in a scratch folder and
+compares before it reports "exists".
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from pathlib import Path
 from typing import Any
 
 from animkit.batch.discover import Item, extract, source_hash
+from animkit.errors import OutputExistsError
 
 OPERATIONS = ("convert", "info", "sample")
 
@@ -48,7 +54,10 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
         row["sha256"] = source_hash(item)
         with materialise(item, scratch) as path, warnings.catch_warnings(record=True) as caught:
             warnings.simplefilter("always")
-            result = _OPERATIONS[job["op"]](path, job, item)
+            try:
+                result = _OPERATIONS[job["op"]](path, job, item)
+            except OutputExistsError:
+                result = _same_as_written(path, job, item)  # raises again unless the bytes are the job's own
         row.update(result)
         row["warnings"] = list(dict.fromkeys([*result.get("warnings", []), *(str(w.message) for w in caught)]))
         row["status"] = "done"
@@ -56,6 +65,31 @@ def run_job(job: dict[str, Any]) -> dict[str, Any]:
         row["error"], row["reason"] = describe_failure(exc, item, scratch)
     row["seconds"] = time.perf_counter() - clock
     return row
+
+
+def _same_as_written(path: Path, job: dict[str, Any], item: Item) -> dict[str, Any]:
+    """The job done again into a scratch folder inside OUT. When every file it writes that is already in OUT
+    has the same bytes (an earlier attempt of this job, on a worker that died), the missing ones are moved
+    into place and that is the result; otherwise the OutputExistsError stands: something else is there."""
+    out = Path(job["out"])
+    scratch = Path(tempfile.mkdtemp(prefix=".animkit-again.", dir=out))
+    try:
+        for rel in job["outputs"]:
+            (scratch / rel).parent.mkdir(parents=True, exist_ok=True)
+        result = _OPERATIONS[job["op"]](path, {**job, "out": str(scratch), "force": True}, item)
+        missing = []
+        for f in sorted(f for f in scratch.rglob("*") if f.is_file()):
+            target = out / f.relative_to(scratch)
+            if not target.exists():
+                missing.append((f, target))
+            elif not (target.is_file() and target.read_bytes() == f.read_bytes()):
+                raise OutputExistsError(f"{target} exists; pass --force to overwrite it")
+        for f, target in missing:
+            target.parent.mkdir(parents=True, exist_ok=True)
+            os.replace(f, target)
+        return result
+    finally:
+        shutil.rmtree(scratch, ignore_errors=True)
 
 
 @contextmanager

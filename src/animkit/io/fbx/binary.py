@@ -83,7 +83,7 @@ class _Reader:
                 if pos + size > end:
                     raise self.fail(f"property {chr(code)!r} runs past its record", pos)
                 value = unpack(data, pos)[0]
-                if code == 67 and value < 128 and chr(value).isalpha():  # 'C' holding a letter (6.x Key modes): kept, as ASCII keeps it
+                if code == 67 and value < 128 and chr(value).isalpha():  # a C holding a letter (6.x Key modes), as ASCII
                     append(chr(value))
                 else:
                     append(value != 0 if flag else value)
