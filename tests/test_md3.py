@@ -15,6 +15,7 @@ from animkit.anim.morph import morph
 from animkit.io.quake import md3, normals, tags
 from animkit.io.quake.common import Clip
 from animkit.io.quake.tags import q3_lerp_tag, tag_lerp_deviation, tag_rotations, tag_samplers
+from animkit.scene.model import MorphSource
 from animkit.scene.transforms import quat_to_matrix3
 from helpers import corpus_dir, fuzz_examples
 
@@ -132,6 +133,44 @@ def test_latlong_table_is_the_per_vertex_trigonometry():
     assert surface.normals().tobytes() == table[some].tobytes()
 
 
+def test_morph_targets_decode_on_first_read_and_equal_the_file(tmp_path):
+    """A load decodes frame 0 only; the morph targets decode when first read, to every frame's displacement
+    from frame 0 (int16 / 64 and the per-vertex lat/long trigonometry, computed here from the raw codes)."""
+    rng = np.random.default_rng(11)
+    xyz = rng.integers(-3000, 3000, (5, 4, 3))
+    codes = rng.integers(0, 65536, (5, 4))
+    data = write_md3(5, {"tag_weapon": np.zeros((5, 3))}, [surface("s", xyz, [(0, 1, 2), (1, 2, 3)], normal=codes)])
+    scene = animkit.load(_write(tmp_path, data))
+    mesh = scene.meshes[0]
+    assert mesh.morph_pending and mesh.num_morph_targets == 5 and mesh.target_names == [f"frame{i}" for i in range(5)]
+    lat, lng = (codes >> 8) * (2.0 * np.pi / 256.0), (codes & 0xFF) * (2.0 * np.pi / 256.0)
+    slow = np.stack([np.cos(lat) * np.sin(lng), np.sin(lat) * np.sin(lng), np.cos(lng)], -1).astype(np.float32)
+    np.testing.assert_array_equal(mesh.positions, xyz[0] / 64.0)
+    np.testing.assert_array_equal(mesh.normals, slow[0])
+    np.testing.assert_array_equal(mesh.morph_targets, (xyz / 64.0 - xyz[0] / 64.0).astype(np.float32))
+    assert not mesh.morph_pending
+    np.testing.assert_array_equal(mesh.morph_normals, slow - slow[0])
+    animkit.validate(scene)
+
+
+def test_pending_morph_source_on_a_mesh():
+    """Mesh.set_morph_source: counted without decoding, decoded once, replaced by an assignment."""
+    calls = []
+
+    def decode():
+        calls.append(1)
+        return np.ones((2, 3, 3)), None
+
+    mesh = animkit.Mesh(positions=np.zeros((3, 3)), indices=[[0, 1, 2]])
+    mesh.set_morph_source(MorphSource(2, decode), ["a", "b"])
+    assert mesh.num_morph_targets == 2 and mesh.morph_pending and calls == []
+    assert mesh.morph_normals is None and calls == [1]
+    assert mesh.morph_targets.dtype == np.float32 and mesh.morph_targets.shape == (2, 3, 3) and calls == [1]
+    mesh.set_morph_source(MorphSource(2, decode))
+    mesh.morph_targets = np.zeros((1, 3, 3), np.float32)  # an assignment settles the pending source first
+    assert not mesh.morph_pending and mesh.morph_targets.shape == (1, 3, 3) and mesh.num_morph_targets == 1
+
+
 def test_nearest_rotations_match_the_svd():
     """Newton's polar iteration against the SVD on tag-like, random, mirrored and singular matrices."""
     rng = np.random.default_rng(7)
@@ -147,6 +186,24 @@ def test_nearest_rotations_match_the_svd():
         np.testing.assert_allclose(got, expected, rtol=0, atol=1e-12)
         np.testing.assert_allclose(np.einsum("nji,njk->nik", got, got), np.broadcast_to(IDENTITY, got.shape), atol=1e-12)
         assert np.all(np.linalg.det(got) > 0)
+
+
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_tag_rotations_equal_the_numpy_path():
+    """_native.tag_quats (Newton steps and Shepperd's quaternion per matrix, in C) against the NumPy path on
+    random, nearly orthonormal, mirrored and singular axes, and on every corpus tag."""
+    rng = np.random.default_rng(5)
+    turns = np.swapaxes(quat_to_matrix3(rng.normal(size=(300, 4))), 1, 2)
+    wild = rng.normal(size=(100, 3, 3))
+    wild[0] = 0.0
+    wild[1] = np.diag([1.0, 1.0, -1.0])
+    wild[3] = [[0, 1, 0], [1, 0, 0], [0, 0, 1]]  # a mirror
+    cases = [turns, turns + rng.normal(scale=1e-6, size=turns.shape), wild, turns[:3], turns[0]]
+    cases += [md3.read(p).tags["axis"][:, t].astype(np.float64) for p in _corpus_md3()
+              for t in range(md3.read(p).tags.shape[1])]
+    for axes in cases:
+        got, ref = tags.tag_rotations(axes, compiled=True), tags.tag_rotations(axes, compiled=False)
+        np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
 def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):

@@ -1286,6 +1286,112 @@ static PyObject *frame_lerp(PyObject *self, PyObject *const *args, Py_ssize_t n)
     return res;
 }
 
+/* ------------------------------------------------------------------ Quake 3 tag rotations */
+
+/* Cofactor matrix of r (row i is r[i+1] x r[i+2], indices mod 3) and det = r[0] . cof[0], as
+ * animkit.io.quake.tags._cofactors / _det compute them (same operations, same order). */
+static double tag_cofactors(const double r[3][3], double c[3][3]) {
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) {
+            const int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
+            c[i][j] = r[i1][j1] * r[i2][j2] - r[i1][j2] * r[i2][j1];
+        }
+    return r[0][0] * c[0][0] + r[0][1] * c[0][1] + r[0][2] * c[0][2];
+}
+
+/* One tag: axis rows a (3x3, row-major) -> the xyzw quaternion of the nearest rotation of the matrix whose
+ * columns are the rows (tags.nearest_rotations then transforms.matrix3_to_quat).  Newton's polar iteration
+ * R <- (R + R^-T) / 2, at most 30 steps, done when no entry moves more than 1e-15.  Returns 0, or 1 when the
+ * matrix must take the SVD instead (no convergence, singular, a mirror, or not finite). */
+static int tag_quat(const double *a, double *q) {
+    double r[3][3], c[3][3];
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) r[i][j] = a[3 * j + i];
+    const double det0 = tag_cofactors(r, c);
+    int done = 0;
+    for (int it = 0; it < 30 && !done; it++) {
+        const double d = tag_cofactors(r, c);
+        double most = 0.0;
+        int nan = 0;
+        for (int i = 0; i < 3; i++)
+            for (int j = 0; j < 3; j++) {
+                const double step = 0.5 * (c[i][j] / d - r[i][j]);
+                r[i][j] += step;
+                if (step != step) nan = 1;
+                else if (fabs(step) > most) most = fabs(step);
+            }
+        done = !nan && most <= 1e-15;
+    }
+    int finite = 1;
+    for (int i = 0; i < 3; i++)
+        for (int j = 0; j < 3; j++) finite &= isfinite(r[i][j]) != 0;
+    if (!(done && det0 > 0 && finite)) return 1;
+    /* Shepperd's method as matrix3_to_quat: the largest of trace, m00, m11, m22 (the first on ties) */
+    const double m00 = r[0][0], m11 = r[1][1], m22 = r[2][2], tr = m00 + m11 + m22;
+    const double cand[4] = {tr, m00, m11, m22};
+    int k = 0;
+    for (int i = 1; i < 4; i++)
+        if (cand[i] > cand[k]) k = i;
+    double s, x, y, z, w;
+    if (k == 0) {
+        s = sqrt(fmax(1.0 + tr, 1e-300)) * 2;
+        x = (r[2][1] - r[1][2]) / s, y = (r[0][2] - r[2][0]) / s, z = (r[1][0] - r[0][1]) / s, w = 0.25 * s;
+    } else if (k == 1) {
+        s = sqrt(fmax(1.0 + m00 - m11 - m22, 1e-300)) * 2;
+        x = 0.25 * s, y = (r[0][1] + r[1][0]) / s, z = (r[0][2] + r[2][0]) / s, w = (r[2][1] - r[1][2]) / s;
+    } else if (k == 2) {
+        s = sqrt(fmax(1.0 + m11 - m00 - m22, 1e-300)) * 2;
+        x = (r[0][1] + r[1][0]) / s, y = 0.25 * s, z = (r[1][2] + r[2][1]) / s, w = (r[0][2] - r[2][0]) / s;
+    } else {
+        s = sqrt(fmax(1.0 + m22 - m00 - m11, 1e-300)) * 2;
+        x = (r[0][2] + r[2][0]) / s, y = (r[1][2] + r[2][1]) / s, z = 0.25 * s, w = (r[1][0] - r[0][1]) / s;
+    }
+    const double n = sqrt(x * x + y * y + z * z + w * w);
+    if (n > 1e-300) {
+        x /= n, y /= n, z /= n, w /= n;
+    } else {
+        x = y = z = 0.0, w = 1.0;
+    }
+    if (w < 0) x = -x, y = -y, z = -z, w = -w;
+    q[0] = x, q[1] = y, q[2] = z, q[3] = w;
+    return 0;
+}
+
+/* tag_quats(axes, out, redo): axes (N, 3, 3) float64 tag axis rows, out (N, 4) float64 quaternions,
+ * redo (N,) uint8 set to 1 where the caller must use the SVD (out is then untouched); returns their count. */
+static PyObject *tag_quats(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 3) { PyErr_SetString(PyExc_TypeError, "tag_quats(axes, out, redo)"); return NULL; }
+    Py_buffer b[3];
+    const int flags[3] = {PyBUF_C_CONTIGUOUS | PyBUF_FORMAT, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE,
+                          PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_WRITABLE};
+    int got = 0;
+    PyObject *res = NULL;
+    for (; got < 3; got++)
+        if (PyObject_GetBuffer(args[got], &b[got], flags[got]) < 0) goto done;
+    const Py_ssize_t count = b[2].len;
+    if (b[0].itemsize != 8 || fmt_kind(&b[0]) != 'f' || b[1].itemsize != 8 || fmt_kind(&b[1]) != 'f' ||
+        b[2].itemsize != 1 || b[0].len != count * 72 || b[1].len != count * 32) {
+        PyErr_SetString(PyExc_ValueError, "tag_quats: float64 (N, 3, 3) axes, float64 (N, 4) out, uint8 (N,) redo");
+        goto done;
+    }
+    Py_ssize_t redo = 0;
+    const double *a = b[0].buf;
+    double *q = b[1].buf;
+    unsigned char *flag = b[2].buf;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        flag[i] = (unsigned char)tag_quat(a + 9 * i, q + 4 * i);
+        redo += flag[i];
+    }
+    res = PyLong_FromSsize_t(redo);
+done:
+    if (!res && PyErr_ExceptionMatches(PyExc_BufferError)) {
+        PyErr_Clear();
+        PyErr_SetString(PyExc_ValueError, "tag_quats: needs C-contiguous arrays (out and redo writable)");
+    }
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
 static PyObject *openmp(PyObject *self, PyObject *unused) {
 #ifdef _OPENMP
     return PyLong_FromLong(omp_get_max_threads());
@@ -1302,6 +1408,7 @@ static PyMethodDef module_methods[] = {
     {"frames_job", frames_job, METH_VARARGS, "Bind a one-hot weights channel (vertex animation) and its mesh."},
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
     {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
+    {"tag_quats", (PyCFunction)(void (*)(void))tag_quats, METH_FASTCALL, "Quake 3 tag axes -> nearest-rotation quaternions."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},
 };

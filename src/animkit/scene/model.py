@@ -17,6 +17,7 @@ dense (K, M) matrix: see ``Sampler.one_hot``.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal, get_args
 
@@ -154,6 +155,25 @@ class Mesh:
             self.morph_normals = _targets(self.morph_normals, self.positions.shape[0])
 
     @property
+    def morph_pending(self) -> bool:
+        """True while the morph targets are a ``MorphSource`` not yet decoded (reading them decodes)."""
+        return self.__dict__.get("_morph_source") is not None
+
+    def set_morph_source(self, source: MorphSource, names: list[str] | None = None) -> None:
+        """Give the mesh ``source.count`` morph targets decoded on first read of ``morph_targets`` or
+        ``morph_normals`` (a loader's packed frames: loading costs nothing for them until they are used)."""
+        self.__dict__.pop("_morph_source", None)
+        self.morph_targets = self.morph_normals = None
+        self.__dict__["_morph_source"] = source
+        self.target_names = list(names) if names is not None else []
+
+    def _decode_morph(self) -> None:
+        source = self.__dict__.pop("_morph_source")
+        targets, normals = source.decode()
+        self.__dict__["_morph_targets"] = _targets(targets, self.positions.shape[0])
+        self.__dict__["_morph_normals"] = None if normals is None else _targets(normals, self.positions.shape[0])
+
+    @property
     def num_vertices(self) -> int:
         return int(self.positions.shape[0])
 
@@ -163,6 +183,9 @@ class Mesh:
 
     @property
     def num_morph_targets(self) -> int:
+        source = self.__dict__.get("_morph_source")
+        if source is not None:
+            return int(source.count)
         return 0 if self.morph_targets is None else int(self.morph_targets.shape[0])
 
     @property
@@ -190,6 +213,40 @@ class Mesh:
         arrays = (self.positions, self.indices, self.normals, self.uvs, self.colors,
                   self.joints, self.weights, self.morph_targets, self.morph_normals)
         return int(sum(a.nbytes for a in arrays if a is not None))
+
+
+@dataclass(frozen=True)
+class MorphSource:
+    """Morph targets decoded on first use (``Mesh.set_morph_source``).
+
+    count : M, the number of targets; decode : () -> (targets (M, V, 3), normals (M, V, 3) or None), the
+    deltas from the mesh's base as ``Mesh.set_morph_targets`` takes them.  Only for data that is finite
+    by construction (e.g. MD3's int16 positions and table normals): a load does not look at them.
+    """
+
+    count: int
+    decode: Callable[[], tuple[np.ndarray, np.ndarray | None]]
+
+
+def _morph_property(name: str) -> property:
+    """``Mesh.morph_targets`` / ``morph_normals``: stored arrays, decoded from a pending MorphSource first."""
+    key = f"_{name}"
+
+    def get(self: Mesh) -> np.ndarray | None:
+        if "_morph_source" in self.__dict__:
+            self._decode_morph()
+        return self.__dict__.get(key)
+
+    def set(self: Mesh, value: np.ndarray | None) -> None:
+        if "_morph_source" in self.__dict__:  # an assignment replaces what was pending
+            self._decode_morph()
+        self.__dict__[key] = value
+
+    return property(get, set, doc=f"(M, V, 3) float32 {name.split('_')[1]} displacements, or None")
+
+
+Mesh.morph_targets = _morph_property("morph_targets")  # type: ignore[assignment]
+Mesh.morph_normals = _morph_property("morph_normals")  # type: ignore[assignment]
 
 
 @dataclass

@@ -86,7 +86,41 @@ def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
         yield f"{label} is one-hot with interpolation {smp.interpolation!r} (STEP or LINEAR only)"
 
 
+def surely_unit(rotations: list[np.ndarray]) -> bool:
+    """True when every row of the (K, 4) float32 arrays is a quaternion of length within QUAT_TOL / 2 of 1, so
+    that the exact check (float64 norms, within QUAT_TOL) passes them too; False when any may fail it (or
+    is not finite): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
+    rows = np.concatenate(rotations) if len(rotations) > 1 else rotations[0]
+    if rows.ndim != 2 or rows.shape[1] != 4 or rows.dtype != np.float32:
+        return False
+    if rows.shape[0] == 0:
+        return True
+    squared = np.einsum("ij,ij->i", rows, rows)
+    return bool(squared.min() >= (1.0 - QUAT_TOL / 2) ** 2 and squared.max() <= (1.0 + QUAT_TOL / 2) ** 2)
+
+
+def _keys_and_rotations_ok(scene: Scene) -> bool:
+    """True when every sampler's times strictly increase and every rotation channel's keys are unit
+    quaternions: the two numeric checks of ``_check_animations``, over all samplers at once."""
+    times, rotations = [], []
+    for anim in scene.animations:
+        times.extend(smp.times for smp in anim.samplers if smp.num_keys > 1)
+        for ch in anim.channels:
+            if ch.path == "rotation" and 0 <= ch.sampler < len(anim.samplers):
+                smp = anim.samplers[ch.sampler]
+                if smp.num_keys and smp.frames is None:
+                    rotations.append(smp.values)
+    if times:
+        t = np.concatenate(times)
+        bad = t[1:] - t[:-1] <= 0  # np.diff's numbers
+        bad[np.cumsum([x.shape[0] for x in times])[:-1] - 1] = False  # one sampler's last key to the next's first
+        if bad.any():
+            return False
+    return not rotations or surely_unit(rotations)
+
+
 def _check_animations(scene: Scene) -> Iterator[str]:
+    numbers_ok = _keys_and_rotations_ok(scene)  # then the loop below skips its per-sampler NumPy calls
     for a, anim in enumerate(scene.animations):
         label = f"animation {a} ({anim.name!r})"
         for s, smp in enumerate(anim.samplers):
@@ -94,7 +128,7 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 yield f"{label} sampler {s} has unknown interpolation {smp.interpolation!r}"
             if smp.num_keys == 0:
                 yield f"{label} sampler {s} has no keys"
-            elif np.any(np.diff(smp.times) <= 0):
+            elif not numbers_ok and np.any(np.diff(smp.times) <= 0):
                 yield f"{label} sampler {s} times are not strictly increasing"
             if smp.frames is not None:
                 yield from _check_one_hot(smp, f"{label} sampler {s}")
@@ -118,7 +152,7 @@ def _check_animations(scene: Scene) -> Iterator[str]:
                 yield f"{label} channel {c} drives {ch.path} with a one-hot (morph weights) sampler"
             elif width is not None and smp.width != width:
                 yield f"{label} channel {c} ({ch.path}) values have {smp.width} components"
-            if ch.path == "rotation" and smp.num_keys and smp.frames is None:
+            if not numbers_ok and ch.path == "rotation" and smp.num_keys and smp.frames is None:
                 norms = np.linalg.norm(smp.values.astype(np.float64), axis=1)
                 if np.any(np.abs(norms - 1.0) > QUAT_TOL):
                     yield f"{label} channel {c} has rotation keys that are not unit quaternions"
@@ -155,7 +189,7 @@ def _arrays(scene: Scene) -> Iterator[np.ndarray]:
         yield node.rotation
         yield node.scale
     for mesh in scene.meshes:
-        for attr in MESH_ARRAYS:
+        for attr in MESH_ARRAYS[:-2] if mesh.morph_pending else MESH_ARRAYS:  # pending: finite by construction
             if (a := getattr(mesh, attr)) is not None:
                 yield a
     for skin in scene.skins:

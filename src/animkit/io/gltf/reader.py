@@ -22,6 +22,7 @@ from __future__ import annotations
 import base64
 import binascii
 import json
+import math
 import os
 import re
 import struct
@@ -37,9 +38,10 @@ from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accesso
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
-from animkit.scene.model import PATHS, Animation, Channel, Mesh, Node, Scene, Skin
+from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
+from animkit.scene.validate import QUAT_TOL, surely_unit
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -332,9 +334,11 @@ class Reader:
                     if len(value) != size:
                         raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
                     setattr(node, attr, np.asarray(value, np.float64))
-        scale = unit_scale(node.rotation, f"node {i}", self.path, self.warn)
-        if scale is not None:
-            node.rotation = node.rotation * scale
+        x, y, z, w = node.rotation.tolist()
+        if not abs(math.sqrt(x * x + y * y + z * z + w * w) - 1.0) <= QUAT_TOL / 2:  # else plainly unit: no NumPy
+            scale = unit_scale(node.rotation, f"node {i}", self.path, self.warn)
+            if scale is not None:
+                node.rotation = node.rotation * scale
         if isinstance(gn.extras, dict) and gn.extras:
             node.extras = dict(gn.extras)
         return node
@@ -376,6 +380,84 @@ class Reader:
     # -- animations, materials ------------------------------------------------------------------
 
     def animation(self, a: int, ga: Any) -> Animation:
+        """Animation ``a``: ``plain_animation`` when it applies, else every channel read and checked in turn."""
+        fast = self.plain_animation(a, ga)
+        return fast if fast is not None else self.checked_animation(a, ga)
+
+    def plain_animation(self, a: int, ga: Any) -> Animation | None:
+        """Animation ``a`` when every channel is plain, else None (``checked_animation`` then reads it).
+
+        Plain: each channel targets a node in range with a TRS path (or weights, read as
+        ``read_sampler`` reads them), through a sampler in range whose input is a plain float32
+        scalar accessor and whose output a plain float32 accessor of the path's width
+        (``read_plain``), the keys strictly increasing and the rotations unit quaternions.  The
+        key-time and quaternion checks run once over all the samplers, not once per sampler (a
+        file of many short tracks spends its time in the per-call costs); the Scene is the
+        one ``checked_animation`` builds, and anything it would reject, warn about or fix goes
+        to it, so its errors and warnings are unchanged.
+        """
+        items = getattr(ga, "_items", None)
+        if self.tables is False:
+            self.tables = raw_tables(self.gltf)
+        if not isinstance(items, dict) or self.tables is None:
+            return None
+        channels, samplers = items.get("channels") or [], items.get("samplers")
+        if not isinstance(channels, list) or not isinstance(samplers, list):
+            return None
+        anim = Animation(name=ga.name or f"animation_{a}")
+        n, accessors = len(self.scene.nodes), self.tables[0]
+        times_all, rotations = [], []
+        for ch in channels:
+            target = ch.get("target") if isinstance(ch, dict) else None
+            if not isinstance(target, dict):
+                return None
+            node, path, si = target.get("node"), target.get("path"), ch.get("sampler")
+            if node is None or path not in PATHS:
+                continue  # animation pointers and unknown paths are not ours
+            if (type(node) is not int or not 0 <= node < n or type(si) is not int or not 0 <= si < len(samplers)
+                    or not isinstance(samplers[si], dict)):
+                return None
+            gs = samplers[si]
+            mode, ti, oi = gs.get("interpolation", "LINEAR"), gs.get("input"), gs.get("output")
+            if mode not in ("STEP", "LINEAR", "CUBICSPLINE") or type(ti) is not int or type(oi) is not int:
+                return None
+            times = read_plain(self.tables, self.buffers, ti)
+            output = read_plain(self.tables, self.buffers, oi)
+            if times is None or output is None or accessors[ti].get("type") != "SCALAR" or times.dtype != np.float32:
+                return None
+            times = times.reshape(-1)
+            if path == "weights":
+                try:
+                    smp = read_sampler(times, output, mode, path)
+                except ValueError:
+                    return None
+            else:
+                per_key = 3 if mode == "CUBICSPLINE" else 1
+                if output.dtype != np.float32 or output.shape != (times.shape[0] * per_key, PATH_WIDTH[path]):
+                    return None
+                if per_key == 1:
+                    smp = Sampler(times, output, mode)
+                else:
+                    rows = output.reshape(times.shape[0], 3, -1)
+                    smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
+                if path == "rotation":
+                    rotations.append(smp.values)
+            times_all.append(smp.times)
+            anim.samplers.append(smp)
+            for target_node in [node] + (self.extra_nodes.get(node, []) if path == "weights" else []):
+                anim.channels.append(Channel(len(anim.samplers) - 1, target_node, path))
+        if times_all:
+            t = np.concatenate(times_all)
+            step = t[1:] - t[:-1] <= 0
+            ends = np.cumsum([x.shape[0] for x in times_all])[:-1] - 1  # the step from one sampler to the next
+            step[ends] = False
+            if step.any():
+                return None
+        if rotations and not surely_unit(rotations):
+            return None
+        return anim
+
+    def checked_animation(self, a: int, ga: Any) -> Animation:
         anim = Animation(name=ga.name or f"animation_{a}")
         n = len(self.scene.nodes)
         for c, ch in enumerate(ga.channels or []):

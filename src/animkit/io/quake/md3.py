@@ -41,7 +41,7 @@ from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read
 from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import surface_key, texture_material, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_rotations, tag_samplers
-from animkit.scene.model import Animation, Channel, Mesh, Node, Sampler, Scene
+from animkit.scene.model import Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene
 
 MAGIC = b"IDP3"
 VERSION = 15
@@ -79,28 +79,37 @@ class MD3Surface:
     normal: np.ndarray
     offset: int = 0
 
-    def positions(self) -> np.ndarray:
-        """(F, V, 3) float32 positions in Quake units (Z up).
+    def positions(self, frame: int | None = None) -> np.ndarray:
+        """(F, V, 3) float32 positions in Quake units (Z up); (V, 3) of one ``frame``.
 
         The int16 triples sit in 8-byte records (a normal follows each); they are
         first copied out as 6-byte items (one step per vertex: NumPy's 3-wide
         loops cost several times that), then converted contiguously.
         """
-        xyz = self.xyz
+        xyz = self.xyz if frame is None else self.xyz[frame]
         if xyz.size and xyz.strides[-1] == xyz.itemsize:
             xyz = xyz.view(f"V{3 * xyz.itemsize}").copy().view(xyz.dtype).reshape(xyz.shape)
         out = xyz.astype(np.float32)
         out *= np.float32(XYZ_SCALE)
         return out
 
-    def normals(self) -> np.ndarray:
-        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table.
+    def normals(self, frame: int | None = None) -> np.ndarray:
+        """(F, V, 3) float32 unit normals decoded as tr_surface.c does (lat = high byte), through the table;
+        (V, 3) of one ``frame``.
 
         The table's rows are gathered as 12-byte items (one step per vertex: a 3-wide float gather costs
         half as much again).
         """
-        rows = np.take(latlong_rows(), self.normal)
-        return rows.view(np.float32).reshape(self.normal.shape + (3,))
+        packed = self.normal if frame is None else self.normal[frame]
+        rows = np.take(latlong_rows(), packed)
+        return rows.view(np.float32).reshape(packed.shape + (3,))
+
+    def morph_deltas(self) -> tuple[np.ndarray, np.ndarray]:
+        """(F, V, 3) float32 position and normal displacements of every frame from frame 0 (morph targets)."""
+        frames, normals = self.positions(), self.normals()
+        frames -= frames[0].copy()
+        normals -= normals[0].copy()
+        return frames, normals
 
 
 @dataclass
@@ -239,18 +248,18 @@ class Part:
 
 
 def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None) -> Mesh:
-    """A surface as a Mesh: frame 0 as base, every frame as a morph target (when F > 1 and V > 0)."""
-    frames, normals = surf.positions(), surf.normals()
-    animated = frames.shape[0] > 1 and frames.shape[1] > 0
-    base, base_normals = frames[0].copy(), normals[0].copy()
-    if animated:  # the displacements from frame 0, in place: the decoded frames become the morph targets
-        frames -= base
-        normals -= base_normals
+    """A surface as a Mesh: frame 0 as base, every frame as a morph target (when F > 1 and V > 0).
+
+    Only frame 0 is decoded here; the morph targets are a ``MorphSource`` (``MD3Surface.morph_deltas``)
+    decoded when first read, so a load costs frame 0 whatever the frame count.
+    """
+    base, base_normals = surf.positions(0), surf.normals(0)
+    animated = surf.xyz.shape[0] > 1 and surf.xyz.shape[1] > 0
     mesh = Mesh(name=surf.name, positions=base, normals=base_normals, uvs=surf.st,
                 indices=surf.triangles[:, [0, 2, 1]],  # clockwise in Quake 3 -> counter-clockwise
-                morph_targets=frames if animated else None,
-                morph_normals=normals if animated else None,
-                target_names=list(frame_names) if animated else [], material=material)
+                material=material)
+    if animated:
+        mesh.set_morph_source(MorphSource(int(surf.xyz.shape[0]), surf.morph_deltas), frame_names)
     mesh.extras.update({"kind": "md3_surface", "shaders": list(surf.shaders), "base_frame": 0})
     return mesh
 
@@ -267,6 +276,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
     bounds = {f"frame_{k}": md3.frames[k].astype(np.float32) for k in ("mins", "maxs", "origin", "radius")}
     scene.nodes.append(Node(name=name, parent=parent, extras={"kind": "md3_part", "md3_name": md3.name, **bounds}))
     resolved: dict[str, tuple[str, Path | None]] = {}
+    frame_names = md3.frame_names if md3.surfaces else []  # decoded once for all surfaces
     for surf in md3.surfaces:
         if skin is not None:
             texture = skin.get(surface_key(surf.name), "")
@@ -276,7 +286,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
         if texture:
             material = len(scene.materials)
             scene.materials.append(texture_material(root, f"{name}:{surf.name}", texture, resolved))
-        scene.meshes.append(surface_mesh(surf, md3.frame_names, material))
+        scene.meshes.append(surface_mesh(surf, frame_names, material))
         part.mesh_nodes.append(len(scene.nodes))
         scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,
                                 extras={"kind": "md3_surface"}))

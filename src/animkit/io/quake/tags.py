@@ -5,11 +5,21 @@ how far our keys depart from it.
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 
 from animkit.io.quake.common import Clip
 from animkit.scene.model import Sampler
 from animkit.scene.transforms import matrix3_to_quat
+
+try:
+    from animkit import _native
+except ImportError:  # not built (no compiler at install time): the NumPy path runs
+    _native = None
+
+COMPILED = _native is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether ``tag_rotations`` runs the compiled ``_native.tag_quats`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 # -- tags ----------------------------------------------------------------------------------------
 
@@ -104,14 +114,28 @@ def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
     return out
 
 
-def tag_rotations(axes: np.ndarray) -> np.ndarray:
+def tag_rotations(axes: np.ndarray, compiled: bool | None = None) -> np.ndarray:
     """(..., 3, 3) tag axis rows -> (..., 4) xyzw quaternions, hemisphere-continuous.
 
     The rotation's columns are axis[0], axis[1], axis[2] (ioq3's R_LerpTag; docs/formats/md3.md); axes
-    that are not exactly orthonormal are replaced by the nearest rotation (SVD).
+    that are not exactly orthonormal are replaced by the nearest rotation (SVD).  ``compiled``: None
+    uses ``_native.tag_quats`` (the same Newton steps and quaternion, one matrix at a time in C; the
+    matrices it cannot take go to the NumPy path) when ``COMPILED``; False forces NumPy.
     """
-    m = np.swapaxes(np.asarray(axes, dtype=np.float64), -1, -2)
-    q = matrix3_to_quat(nearest_rotations(m.reshape(-1, 3, 3)).reshape(m.shape))
+    a = np.asarray(axes, dtype=np.float64)
+    if compiled is None:
+        compiled = COMPILED
+    if compiled:
+        flat = np.ascontiguousarray(a).reshape(-1, 3, 3)
+        q = np.empty((flat.shape[0], 4))
+        redo = np.empty(flat.shape[0], np.uint8)
+        if _native.tag_quats(flat, q, redo):
+            bad = redo.view(bool)
+            q[bad] = matrix3_to_quat(_svd_rotations(np.swapaxes(flat[bad], -1, -2).copy()))
+        q = q.reshape(a.shape[:-2] + (4,))
+    else:
+        m = np.swapaxes(a, -1, -2)
+        q = matrix3_to_quat(nearest_rotations(m.reshape(-1, 3, 3)).reshape(m.shape))
     if q.ndim == 2 and len(q) > 1:  # keep neighbouring keys on one hemisphere
         flips = np.cumprod(np.where(np.sum(q[1:] * q[:-1], axis=-1) < 0, -1.0, 1.0))
         q[1:] *= flips[:, None]

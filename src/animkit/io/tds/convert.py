@@ -430,7 +430,8 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
         b.anim.extras.update(num_frames=kf.num_frames, segment=kf.segment, current_frame=kf.current_frame)
     scene.extras["warnings"] = b.warnings
     scene.extras["info"] = describe_3ds(scene, editor, kf, fps)
-    check_finite(scene, path)
+    if any(target is not None for _, target, _ in aimed.values()):  # bake_aims added keys: check them too
+        check_finite(scene, path)
     return scene
 
 
