@@ -335,6 +335,66 @@ def test_plain_accessor_reads_equal_read_accessor(tmp_path: Path) -> None:
     assert accessors.read_plain(tables, buffers, True) is None and accessors.read_plain(None, buffers, 0) is None
 
 
+@pytest.mark.parametrize("model", ["X/BCN_Epileptic.X", "MD2/faerie.md2", "BVH/01_01.bvh"])
+def test_plain_animation_equals_the_checked_read(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, model: str) -> None:
+    """Reader.plain_animation (all samplers' checks at once, shared key times) against checked_animation,
+    channel by channel, bytes for bytes; and files it must leave to checked_animation."""
+    from animkit.io.gltf import reader
+
+    path = tmp_path / "model.glb"
+    write_gltf(animkit.load(corpus_dir() / "assimp" / model), path)
+    fast = read_gltf(path)
+    calls = []
+    monkeypatch.setattr(reader.Reader, "plain_animation", lambda self, a, ga: calls.append(a))
+    slow = read_gltf(path)
+    assert calls and len(fast.animations) == len(slow.animations) > 0
+    for fa, sa in zip(fast.animations, slow.animations, strict=True):
+        assert [(c.sampler, c.node, c.path) for c in fa.channels] == [(c.sampler, c.node, c.path) for c in sa.channels]
+        for f, s in zip(fa.samplers, sa.samplers, strict=True):
+            assert f.interpolation == s.interpolation and f.times.tobytes() == s.times.tobytes()
+            assert f.values.tobytes() == s.values.tobytes() and f.values.dtype == s.values.dtype
+            assert (f.frames is None) == (s.frames is None) and f.num_targets == s.num_targets
+            if f.frames is not None:
+                assert f.frames.tobytes() == s.frames.tobytes()
+
+
+def test_plain_animation_leaves_bad_and_unnormalised_keys_to_the_checked_read(tmp_path: Path) -> None:
+    """Falling times stay a FormatError and off-unit rotations a warning plus normalisation (checked_animation)."""
+    path = tmp_path / "bcn.glb"
+    write_gltf(animkit.load(corpus_dir() / "assimp" / "X" / "BCN_Epileptic.X"), path)
+    from animkit.io.gltf import reader
+
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    samplers = doc["animations"][0]["samplers"]
+    rot = next(c["sampler"] for c in doc["animations"][0]["channels"] if c["target"]["path"] == "rotation"
+               and doc["accessors"][samplers[c["sampler"]]["input"]]["count"] > 2)
+    out = doc["accessors"][doc["animations"][0]["samplers"][rot]["output"]]
+    view = doc["bufferViews"][out["bufferView"]]
+    start = view.get("byteOffset", 0) + out.get("byteOffset", 0)
+    scaled = bytearray(binary)
+    first = np.frombuffer(scaled, np.float32, 4, start).copy()
+    scaled[start:start + 16] = (first * 2).astype(np.float32).tobytes()
+    with pytest.warns(animkit.errors.LossyConversionWarning, match="not of unit length"):
+        scene = reader.read_document(_glb(doc, bytes(scaled)), path)
+    np.testing.assert_allclose(np.linalg.norm(scene.animations[0].samplers[rot].values[0]), 1.0, atol=1e-6)
+    times = doc["accessors"][doc["animations"][0]["samplers"][rot]["input"]]
+    view = doc["bufferViews"][times["bufferView"]]
+    start = view.get("byteOffset", 0) + times.get("byteOffset", 0)
+    falling = bytearray(binary)
+    falling[start + 4:start + 8] = np.float32(-1.0).tobytes()
+    with pytest.raises(FormatError, match="not strictly increasing"):
+        reader.read_document(_glb(doc, bytes(falling)), path)
+
+
+def _glb(doc: dict, binary: bytes) -> bytes:
+    text = json.dumps(doc).encode()
+    text += b" " * (-len(text) % 4)
+    binary += b"\0" * (-len(binary) % 4)
+    body = struct.pack("<II", len(text), 0x4E4F534A) + text + struct.pack("<II", len(binary), 0x004E4942) + binary
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
+
+
 @pytest.mark.extra("render")
 def test_gltfs_in_one_folder_share_an_identical_texture_and_never_overwrite_another(tmp_path: Path) -> None:
     from PIL import Image

@@ -118,6 +118,10 @@ class Mesh:
     morph_targets : (M, V, 3) float32 position displacements, or None
     morph_normals : (M, V, 3) float32 normal displacements, or None
     target_names : M names (frame names for MD2/MD3)
+
+    A loader may give the morph targets as a ``MorphSource`` (``set_morph_source``): they are decoded
+    when ``morph_targets`` or ``morph_normals`` is first read (``morph_pending`` until then), so a load
+    does not pay for frames nobody plays.
     """
 
     name: str = ""
@@ -168,10 +172,15 @@ class Mesh:
         self.target_names = list(names) if names is not None else []
 
     def _decode_morph(self) -> None:
-        source = self.__dict__.pop("_morph_source")
+        """Decode the pending MorphSource; the arrays are stored before the source is dropped, so a thread
+        reading meanwhile decodes again (the same numbers) rather than seeing no targets."""
+        source = self.__dict__.get("_morph_source")
+        if source is None:
+            return
         targets, normals = source.decode()
         self.__dict__["_morph_targets"] = _targets(targets, self.positions.shape[0])
         self.__dict__["_morph_normals"] = None if normals is None else _targets(normals, self.positions.shape[0])
+        self.__dict__.pop("_morph_source", None)
 
     @property
     def num_vertices(self) -> int:

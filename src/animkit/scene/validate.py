@@ -17,7 +17,24 @@ QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
 
 
+def _unsure_rotations(scene: Scene) -> set[int]:
+    """Nodes whose rotation is not plainly of unit length (squared lengths of all nodes at once, within
+    QUAT_TOL / 2 of 1): only these need ``_check_hierarchy``'s exact test."""
+    if not scene.nodes:
+        return set()
+    try:
+        q = np.stack([node.rotation for node in scene.nodes]).astype(np.float64, copy=False)
+    except ValueError:  # a rotation of another shape: test every node
+        return set(range(len(scene.nodes)))
+    if q.ndim != 2 or q.shape[1] != 4:
+        return set(range(len(scene.nodes)))
+    squared = np.einsum("ij,ij->i", q, q)
+    plain = (squared >= (1.0 - QUAT_TOL / 2) ** 2) & (squared <= (1.0 + QUAT_TOL / 2) ** 2)
+    return set(np.flatnonzero(~plain).tolist())
+
+
 def _check_hierarchy(scene: Scene) -> Iterator[str]:
+    unsure = _unsure_rotations(scene)
     for i, node in enumerate(scene.nodes):
         if node.parent >= i:
             yield f"node {i} ({node.name!r}) comes before its parent {node.parent}"
@@ -27,7 +44,7 @@ def _check_hierarchy(scene: Scene) -> Iterator[str]:
             yield f"node {i} ({node.name!r}) names mesh {node.mesh} of {len(scene.meshes)}"
         if node.skin is not None and not 0 <= node.skin < len(scene.skins):
             yield f"node {i} ({node.name!r}) names skin {node.skin} of {len(scene.skins)}"
-        if abs(np.linalg.norm(node.rotation) - 1.0) > QUAT_TOL:
+        if i in unsure and abs(np.linalg.norm(node.rotation) - 1.0) > QUAT_TOL:
             yield f"node {i} ({node.name!r}) rotation is not a unit quaternion"
 
 

@@ -328,8 +328,11 @@ class Reader:
                 raise FormatError(f"node {i} matrix has {m.size} numbers", self.path)
             node.translation, node.rotation, node.scale = decompose(m.reshape(4, 4).T)
         else:
+            items = getattr(gn, "_items", None)
             for attr, size in (("translation", 3), ("rotation", 4), ("scale", 3)):
-                value = getattr(gn, attr)
+                value = items.get(attr) if isinstance(items, dict) else None
+                if not (type(value) is list and all(type(v) is float or type(v) is int for v in value)):
+                    value = getattr(gn, attr)  # the JSON as JsonObject gives it (a plain list of numbers is the same)
                 if value is not None:
                     if len(value) != size:
                         raise FormatError(f"node {i} {attr} has {len(value)} numbers", self.path)
@@ -392,9 +395,10 @@ class Reader:
         scalar accessor and whose output a plain float32 accessor of the path's width
         (``read_plain``), the keys strictly increasing and the rotations unit quaternions.  The
         key-time and quaternion checks run once over all the samplers, not once per sampler (a
-        file of many short tracks spends its time in the per-call costs); the Scene is the
-        one ``checked_animation`` builds, and anything it would reject, warn about or fix goes
-        to it, so its errors and warnings are unchanged.
+        file of many short tracks spends its time in the per-call costs), and samplers with one
+        input accessor share one times array (read once); the numbers are the ones
+        ``checked_animation`` gives, and anything it would reject, warn about or fix goes to it,
+        so its errors and warnings are unchanged.
         """
         items = getattr(ga, "_items", None)
         if self.tables is False:
@@ -406,7 +410,9 @@ class Reader:
             return None
         anim = Animation(name=ga.name or f"animation_{a}")
         n, accessors = len(self.scene.nodes), self.tables[0]
-        times_all, rotations = [], []
+        times_all: list[np.ndarray] = []  # the key times of each input accessor, read once (samplers share it)
+        seen: dict[int, np.ndarray] = {}
+        rotations = []
         for ch in channels:
             target = ch.get("target") if isinstance(ch, dict) else None
             if not isinstance(target, dict):
@@ -421,11 +427,16 @@ class Reader:
             mode, ti, oi = gs.get("interpolation", "LINEAR"), gs.get("input"), gs.get("output")
             if mode not in ("STEP", "LINEAR", "CUBICSPLINE") or type(ti) is not int or type(oi) is not int:
                 return None
-            times = read_plain(self.tables, self.buffers, ti)
+            times = seen.get(ti)
+            if times is None:
+                raw = read_plain(self.tables, self.buffers, ti, copy=False)
+                if raw is None or accessors[ti].get("type") != "SCALAR" or raw.dtype != np.float32:
+                    return None
+                times = seen[ti] = raw.reshape(-1).astype(np.float64)
+                times_all.append(times)
             output = read_plain(self.tables, self.buffers, oi)
-            if times is None or output is None or accessors[ti].get("type") != "SCALAR" or times.dtype != np.float32:
+            if output is None:
                 return None
-            times = times.reshape(-1)
             if path == "weights":
                 try:
                     smp = read_sampler(times, output, mode, path)
@@ -442,7 +453,6 @@ class Reader:
                     smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
                 if path == "rotation":
                     rotations.append(smp.values)
-            times_all.append(smp.times)
             anim.samplers.append(smp)
             for target_node in [node] + (self.extra_nodes.get(node, []) if path == "weights" else []):
                 anim.channels.append(Channel(len(anim.samplers) - 1, target_node, path))

@@ -501,7 +501,7 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
     floats, overflowing text).
     """
     groups = {
-        "node transforms": [np.concatenate([n.translation, n.rotation, n.scale]) for n in scene.nodes],
+        "node transforms": [a for n in scene.nodes for a in (n.translation, n.rotation, n.scale)],  # one concatenate
         "vertices": [a.reshape(-1) for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
                      if a is not None],
         "bone offset matrices": [s.inverse_bind.reshape(-1) for s in scene.skins],
