@@ -270,7 +270,12 @@ class Reader:
         normalise_weights(out, label, self.path, self.warn)
 
     def morph_targets(self, out: Mesh, prim: Any, mesh: Any, v: int, label: str) -> None:
-        targets = prim.targets or []
+        items = getattr(prim, "_items", None)
+        raw = items.get("targets") if isinstance(items, dict) else None
+        # the JSON dicts themselves when they hold accessor indices only (no JsonObject per target: a file
+        # may hold hundreds); anything else as JsonObjects, which the errors below name as before
+        plain = isinstance(raw, list) and all(type(t) is dict and all(type(i) is int for i in t.values()) for t in raw)
+        targets = raw if plain else prim.targets or []
         if not targets:
             return
         pos = np.zeros((len(targets), v, 3), np.float32)
