@@ -119,7 +119,8 @@ def surely_unit(rotations: list[np.ndarray]) -> bool:
 def _keys_and_rotations_ok(scene: Scene) -> bool:
     """True when every sampler's times strictly increase and every rotation channel's keys are unit
     quaternions: the two numeric checks of ``_check_animations``, over all samplers at once."""
-    times, rotations = [], []
+    times: list[np.ndarray] = []
+    rotations: list[np.ndarray] = []
     for anim in scene.animations:
         times.extend(smp.times for smp in anim.samplers if smp.num_keys > 1)
         for ch in anim.channels:

@@ -417,7 +417,7 @@ class Reader:
         n, accessors = len(self.scene.nodes), self.tables[0]
         times_all: list[np.ndarray] = []  # the key times of each input accessor, read once (samplers share it)
         seen: dict[int, np.ndarray] = {}
-        rotations = []
+        rotations: list[np.ndarray] = []
         for ch in channels:
             target = ch.get("target") if isinstance(ch, dict) else None
             if not isinstance(target, dict):
