@@ -46,6 +46,11 @@ def reduce_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-optimal", action="store_true", help="skip the exact optimal-key comparison (faster)")
     p.add_argument("--compensate", action="store_true",
                    help="also try children re-targeted to their parent's approximation (slower; kept where smaller)")
+    p.add_argument("--fit", action="store_true",
+                   help="also try least-squares fitted key values (keys off the samples; slower; kept where smaller)")
+    p.add_argument("--fps", type=float, metavar="N",
+                   help="resample skeletal clips to N fps first (ACL's CMU figures are at 24); the bound then holds "
+                        "against the resampled clip, and the error against the clip as loaded is printed too")
     p.add_argument("--json", action="store_true", help="one JSON object")
     p.add_argument("--force", action="store_true", help="overwrite OUT if it exists")
 
@@ -60,6 +65,8 @@ def run_reduce(args: argparse.Namespace) -> int:
     if out.suffix.lower() not in (".glb", ".gltf"):
         raise UsageError(f"{out}: OUT must end in .glb or .gltf")
     check_target(out, args.force)
+    if args.fps is not None and not (args.fps > 0 and args.fps < 1e6):
+        raise UsageError(f"--fps {args.fps:g} must be a positive rate")
     scene = animkit.load(src)
     from animkit.ops.pose_error import skeleton_size
 
@@ -67,7 +74,8 @@ def run_reduce(args: argparse.Namespace) -> int:
     bound = parse_length(args.max_error, size, "--max-error")
     shell = None if args.shell is None else parse_length(args.shell, size, "--shell")
     reduced, result = compress_scene(scene, bound, shell_distance=shell, quantize=not args.no_quantize,
-                                     optimal=not args.no_optimal, compensate=args.compensate)
+                                     optimal=not args.no_optimal, compensate=args.compensate, fit=args.fit,
+                                     fps=args.fps)
     with atomic_folder(out, args.force) as folder:
         export = write_gltf(reduced, folder / out.name, source=src)
     summary = {"input": str(src), "output": str(out), "bytes_written": export.bytes, "size": size,
@@ -99,6 +107,14 @@ def print_summary(s: dict[str, Any]) -> None:
                   f"({c['qvv_bytes']:,} B: 10 float32 per animated joint per sample); {c['tracks_rest']} tracks at "
                   f"their rest value dropped, {c['tracks_constant']} held by one key"
                   + ("; children compensated" if c["compensated"] else ""))
+            if c["fps"] is not None:
+                src_err = c["source_error"]
+                print(f"  {c['name']}: resampled to {c['fps']:g} fps first: {c['ratio_source']:.2f}:1 over the raw "
+                      f"float32 keys as loaded ({c['raw_bytes_source']:,} B); against the clip as loaded the error "
+                      f"is {100 * src_err[0] / c['size']:.4f} % max, {100 * src_err[1] / c['size']:.4f} % p99 (resampling "
+                      "included)")
+            if c["tracks_fitted"]:
+                print(f"  {c['name']}: {c['tracks_fitted']} tracks written with least-squares fitted keys")
             if c["mesh_error"]:
                 print(f"  {c['name']}: mesh vertices move up to {c['mesh_error'][0]:.4g} (p99 {c['mesh_error'][1]:.4g})")
     frames = s["frames"]

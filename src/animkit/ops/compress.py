@@ -54,6 +54,7 @@ import numpy as np
 
 from animkit.anim.hierarchy import depth_levels
 from animkit.anim.sampling import sample
+from animkit.ops.fit import fit_keys
 from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
 from animkit.ops.quantize import quantized
 from animkit.ops.reduce import (
@@ -99,6 +100,7 @@ class Track:
     factor: float = 1.0
     shared_times: bool = False
     joint: bool = False  # on keys chosen with other tracks (``shared_keys``): its own keys, times shared
+    fitted: bool = False  # keys are least-squares fitted values (``ops.fit``), not samples: stored holds them
 
     @property
     def rotation(self) -> bool:
@@ -192,6 +194,10 @@ class ClipReport:
     tracks_spline_kept: int = 0
     tracks_rest: int = 0
     tracks_joint: int = 0
+    tracks_fitted: int = 0
+    fps: float | None = None
+    raw_bytes_source: int = 0
+    source_error: tuple[float, float] | None = None
     optimal_used: bool = False
     budget_scale: float = 1.0
     evaluations: int = 0
@@ -208,6 +214,11 @@ class ClipReport:
         return self.raw_bytes / max(self.bytes_after, 1)
 
     @property
+    def ratio_source(self) -> float:
+        """raw float32 keys of the clip as loaded (before ``fps`` resampling) / bytes written."""
+        return (self.raw_bytes_source or self.raw_bytes) / max(self.bytes_after, 1)
+
+    @property
     def ratio_qvv(self) -> float:
         """ACL's measure (see ``qvv_bytes``) / bytes written."""
         return self.qvv_bytes / max(self.bytes_after, 1)
@@ -221,7 +232,7 @@ class ClipReport:
 
     def as_dict(self) -> dict[str, Any]:
         out = {k: v for k, v in self.__dict__.items()}
-        out.update(ratio=self.ratio, ratio_qvv=self.ratio_qvv, gap_to_optimal=self.gap_to_optimal,
+        out.update(ratio=self.ratio, ratio_qvv=self.ratio_qvv, ratio_source=self.ratio_source, gap_to_optimal=self.gap_to_optimal,
                    max_error_fraction=self.max_error / self.size, p99_error_fraction=self.p99_error / self.size)
         return out
 
@@ -480,6 +491,7 @@ class Search:
         key = b"".join(np.packbits(m).tobytes() + bytes([int(m.size % 8), t.joint]) for t, m in zip(*cand, strict=True))
         if self.compensation is not None:
             key += b"".join(t.stored.tobytes() for t in cand[0] if t.sampler in self.compensation.tracks)
+        key += b"".join(t.keys.times.tobytes() + t.stored.tobytes() for t in cand[0] if t.fitted)
         if key not in self._seen:
             self.evaluations += 1
             self._seen[key] = self.meter.measure(self.build(cand)[0]).max <= PLAYER_MARGIN * self.bound
@@ -576,7 +588,8 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
                   shell_distance: float | np.ndarray | None = None, quantize: bool = True,
                   refine: bool = True, optimal: bool = True, mesh: bool = True,
                   times: np.ndarray | None = None, compensate: bool = False,
-                  share: bool = True) -> tuple[Animation, ClipReport]:
+                  share: bool = True, fit: bool = False,
+                  fps: float | None = None) -> tuple[Animation, ClipReport]:
     """``animation`` compressed so that no virtual vertex moves more than ``max_error`` (see the module docstring).
 
     max_error : scene units (default 0.03 % of ``pose_error.skeleton_size``);
@@ -589,9 +602,17 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
     children re-targeted to their parent's approximation (``Compensation``), where
     the skeleton allows it and it writes fewer bytes; share : the tracks that keep
     their own key times moved onto keys chosen jointly (``shared_keys``) where
-    that writes fewer bytes and the bound holds.
+    that writes fewer bytes and the bound holds; fit : tracks also tried with
+    least-squares fitted key values (``ops.fit``, ``fit_search``), written where the
+    clip is smaller so and the bound holds; fps : the clip resampled to this rate
+    first (``resampled``; ACL's CMU figures are on 24 fps data), the bound then
+    holds against the resampled clip and the report states the error against
+    the clip as loaded too (``ClipReport.source_error``).
     """
     start = time.perf_counter()
+    source = animation
+    if fps is not None:
+        animation = resampled(animation, fps)
     meter = ErrorMeter(scene, animation, times, shell_distance)
     bound = ERROR_FRACTION * meter.size if max_error is None else float(max_error)
     if not bound > 0:
@@ -629,6 +650,11 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         grouped = shared_keys(search, scale, written)
         if grouped is not written and search.build(grouped)[1] < search.build(written)[1] and search.passes(grouped):
             written = grouped
+    fitted = 0
+    if fit and search.tracks and search.compensation is None:
+        trial = fit_search(search, scale)
+        if trial is not None and search.build(trial)[1] < search.build(written)[1]:
+            written, fitted = trial, sum(t.fitted for t in trial[0])
     result, after = search.build(written)
     full = result
     rest = rest_tracks(scene, search, written, scale)
@@ -651,8 +677,12 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         compensated=search.compensation is not None,
         mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
         bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest),
-        tracks_joint=sum(t.joint for t in written[0]))
+        tracks_joint=sum(t.joint for t in written[0]), tracks_fitted=fitted)
     _count_kinds(report, search, written, full, rest)
+    if fps is not None:
+        against = ErrorMeter(scene, source, None, shell_distance).measure(result)
+        report.fps, report.raw_bytes_source, report.source_error = float(fps), raw_bytes(source), \
+            (against.max, against.p99)
     report.seconds = time.perf_counter() - start
     return result, report
 
@@ -711,6 +741,85 @@ def shared_keys(search: Search, scale: float, cand: Candidate) -> Candidate:
     return (tracks, masks) if changed else cand
 
 
+# -- fitted key values ------------------------------------------------------------------------------
+
+#: the fitted knots start from RDP's keys at this multiple of the track's tolerance (then split where off)
+FIT_START = 1.75
+#: bisection steps of the budget scale of the fitted clip
+FIT_STEPS = 3
+
+
+def fitted_track(track: Track, tol: float, quantize: bool) -> Track | None:
+    """``track`` with least-squares fitted keys within ``tol`` of every sample (``ops.fit.fit_keys``), on
+    its own key times; None where that does not apply (STEP, splines kept, constant, two keys or fewer)."""
+    keys = track.keys
+    if keys.interpolation != "LINEAR" or keys.num_keys <= 2 or constant_within(track.stored, tol, track.rotation):
+        return None
+    loose = FIT_START * tol
+    start = track.thresholds > loose if track.thresholds is not None else \
+        keep_mask(keys.times, track.stored, loose, track.rotation)
+    mask, values = fit_keys(keys.times, keys.values, tol, track.rotation, quantize and track.rotation, start=start)
+    stored = values.astype(np.float32)
+    return replace(track, keys=Sampler(keys.times[mask], stored, "LINEAR"), stored=stored, thresholds=None,
+                   shared_times=False, joint=False, fitted=True)
+
+
+class FitCache:
+    """``fitted_track`` per (sampler, tolerance), so a bisection that comes back to a budget fits once."""
+
+    def __init__(self, quantize: bool) -> None:
+        self.quantize = quantize
+        self._cache: dict[tuple[int, float], Track | None] = {}
+
+    def get(self, track: Track, tol: float) -> Track | None:
+        key = (track.sampler, tol)
+        if key not in self._cache:
+            self._cache[key] = fitted_track(track, tol, self.quantize)
+        return self._cache[key]
+
+
+def fit_candidate(search: Search, scale: float, cache: FitCache) -> Candidate:
+    """The candidate of ``scale`` (RDP keys) with each track replaced by its fitted keys where those write
+    fewer bytes."""
+    tracks, masks = (list(x) for x in search.candidate(scale))
+    for k, (track, mask) in enumerate(zip(tracks, masks, strict=True)):
+        if mask.sum() <= 2:
+            continue
+        fitted = cache.get(track, search.tolerance(track, scale))
+        if fitted is not None and fitted.keys.num_keys * (4 + track.value_bytes(search.quantize)) < \
+                _choice(track, mask, search.quantize)[1]:
+            tracks[k], masks[k] = fitted, np.ones(fitted.keys.num_keys, dtype=bool)
+    return tracks, masks
+
+
+def fit_search(search: Search, scale: float) -> Candidate | None:
+    """The fitted candidate of the largest budget scale near ``scale`` (the RDP search's) whose measured
+    error is within the bound: up by doubling while it passes, else down by halving, then bisection."""
+    cache = FitCache(search.quantize)
+    memo: dict[float, Candidate | None] = {}
+
+    def ok(s: float) -> bool:
+        cand = fit_candidate(search, s, cache)
+        memo[s] = cand if search.passes(cand) else None
+        return memo[s] is not None
+
+    lo: float | None
+    if ok(scale):
+        lo, hi = scale, scale * 2.0
+        if ok(hi):
+            return memo[hi]
+    else:
+        lo, hi = scale / 2.0, scale
+        while not ok(lo):
+            hi, lo = lo, lo / 2.0
+            if lo < scale * 2.0 ** -4:
+                return None
+    for _ in range(FIT_STEPS):
+        mid = float(np.sqrt(lo * hi))
+        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
+    return memo[lo]
+
+
 def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:
     """Samplers of the tracks written as one key whose every node's rest value is within the track's
     tolerance of all its keys: their channels can go (the node then shows its rest value)."""
@@ -745,6 +854,25 @@ def without_samplers(animation: Animation, drop: set[int]) -> Animation:
 def with_animations(scene: Scene, animations: list[Animation]) -> Scene:
     """A shallow copy of ``scene`` holding ``animations`` (nodes, meshes, skins shared)."""
     return replace(scene, animations=animations, runtime_cache={})
+
+
+def resampled(animation: Animation, fps: float) -> Animation:
+    """``animation`` with every TRS sampler of two keys or more sampled at ``fps`` over the clip
+    (``bake.frame_times``: start + k / fps, the end time added), as LINEAR (STEP stays STEP)."""
+    from animkit.ops.bake import frame_times
+
+    if not fps > 0:
+        raise ValueError(f"resampled: fps must be > 0, got {fps}")
+    times = frame_times(animation.start, animation.duration, fps)
+    paths = {c.sampler: c.path for c in animation.channels}
+    samplers = []
+    for i, smp in enumerate(animation.samplers):
+        if paths.get(i) not in TRS or smp.num_keys < 2:
+            samplers.append(smp)
+            continue
+        values = sample(smp, times, rotation=paths[i] == "rotation").astype(np.float32)
+        samplers.append(Sampler(times.copy(), values, "STEP" if smp.interpolation == "STEP" else "LINEAR"))
+    return Animation(animation.name, samplers, list(animation.channels), dict(animation.extras))
 
 
 def compress_animations(scene: Scene, max_error: float | None = None, **options: Any) -> tuple[Scene, list[ClipReport]]:
