@@ -31,9 +31,9 @@ import numpy as np
 import animkit
 from _common import corpus, machine
 from animkit.ops.bake import bake
-from animkit.ops.compress import compress_clip
+from animkit.ops.compress import compress_clip, resampled
 from animkit.ops.frames import compress_frames
-from animkit.ops.pose_error import ERROR_FRACTION, skeleton_size
+from animkit.ops.pose_error import ERROR_FRACTION, ErrorMeter, skeleton_size
 
 CLIPS = [("assimp/BVH/01_01.bvh", None), ("assimp/BVH/Boxing_Toes.bvh", None),
          ("assimp/X/Testwuson.X", "Wuson_Walk"), ("assimp/X/BCN_Epileptic.X", None)]
@@ -50,10 +50,40 @@ def timed(fn: Any, repeats: int) -> tuple[Any, dict[str, float]]:
     return out, {"wall_s": float(np.median(wall)), "cpu_s": float(np.median(cpu))}
 
 
-def clip_row(scene: animkit.Scene, anim: animkit.Animation, repeats: int, **options: Any) -> dict[str, Any]:
-    (_, report), seconds = timed(lambda: compress_clip(scene, anim, **options), repeats)
+def reloaded(scene: animkit.Scene, reduced: animkit.Animation, references: dict[str, animkit.Animation],
+             size: float) -> dict[str, Any]:
+    """The written .glb loaded back and measured against each reference clip: max / p99 as fractions."""
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as folder:
+        path = Path(folder) / "clip.glb"
+        animkit.save(animkit.Scene(scene.nodes, animations=[reduced]), path)
+        back = animkit.load(path)
+        out: dict[str, Any] = {"glb_bytes": path.stat().st_size}
+    for name, ref in references.items():
+        err = ErrorMeter(back, ref).measure(back.animations[0])
+        out[name] = {"max_error_fraction": err.max / size, "p99_error_fraction": err.p99 / size}
+    return out
+
+
+def clip_row(scene: animkit.Scene, anim: animkit.Animation, repeats: int, check: bool = False,
+             **options: Any) -> dict[str, Any]:
+    (reduced, report), seconds = timed(lambda: compress_clip(scene, anim, **options), repeats)
     duration = max(anim.duration, 1e-9)
-    return {
+    extra: dict[str, Any] = {}
+    if report.fps is not None:
+        extra = {"fps": report.fps, "ratio_over_raw_as_loaded": report.ratio_source,
+                 "raw_bytes_resampled": report.raw_bytes, "raw_bytes_as_loaded": report.raw_bytes_source,
+                 "error_against_as_loaded": {"max_fraction": report.source_error[0] / report.size,
+                                             "p99_fraction": report.source_error[1] / report.size}}
+    if report.tracks_fitted:
+        extra["tracks_fitted"] = report.tracks_fitted
+    if check:
+        refs = {"against_source": anim}
+        if report.fps is not None:
+            refs["against_resampled"] = resampled(anim, report.fps)
+        extra["reloaded"] = reloaded(scene, reduced, refs, report.size)
+    return {**extra,
         **seconds, "duration_s": anim.duration, "keys": [report.keys_before, report.keys_after],
         "bytes_per_second": {"raw_float32": report.raw_bytes / duration, "gltf_before": report.bytes_before / duration,
                              "gltf_after": report.bytes_after / duration},
@@ -115,6 +145,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--compensate", action="store_true", help="CMU clips with compensate=True as well")
     parser.add_argument("--floor", action="store_true", help="the single-track floor of 01_01.bvh")
     parser.add_argument("--only-bvh", action="store_true", help="the CMU clips only")
+    parser.add_argument("--fit", action="store_true", help="CMU clips with fitted keys (fit=True) as well")
+    parser.add_argument("--fps", type=float, help="CMU clips resampled to this rate first as well (e.g. 24)")
     args = parser.parse_args(argv)
     root = Path(args.corpus)
     report: dict[str, Any] = {"machine": machine(), "skeletal": {}, "frames": {}}
@@ -123,6 +155,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         scene = animkit.load(root / rel)
         anim = scene.animation(name)
         report["skeletal"][f"{Path(rel).name}:{anim.name}"] = clip_row(scene, anim, args.repeats)
+        if args.fit and rel.endswith(".bvh"):
+            report["skeletal"][f"{Path(rel).name}:{anim.name} fit"] = \
+                clip_row(scene, anim, args.repeats, check=True, fit=True)
+        for fit in ((False, True) if args.fit else (False,)) if args.fps and rel.endswith(".bvh") else ():
+            report["skeletal"][f"{Path(rel).name}:{anim.name} at {args.fps:g} fps" + (" fit" if fit else "")] = \
+                clip_row(scene, anim, args.repeats, check=True, fps=args.fps, fit=fit)
         if args.compensate and rel.endswith(".bvh"):
             report["skeletal"][f"{Path(rel).name}:{anim.name} compensated"] = \
                 clip_row(scene, anim, args.repeats, compensate=True)

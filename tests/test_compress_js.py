@@ -113,3 +113,22 @@ def test_float_rotations_stay_float_when_not_quantised(tmp_path: Path):
     write_gltf(scene, tmp_path / "forced.glb", quantize_rotations=True)  # any clip, on request
     assert all(short_rotation_outputs(tmp_path / "forced.glb"))
     assert_valid(glb, tmp_path / "forced.glb")
+
+
+def test_threejs_plays_a_fitted_clip_resampled_to_24_fps_within_the_bound(tmp_path: Path):
+    from animkit.ops.compress import resampled
+
+    scene = animkit.load(corpus_dir() / "assimp" / "BVH" / "01_01.bvh")
+    anim = scene.animations[0]
+    reduced, report = compress_clip(scene, anim, optimal=False, fit=True, fps=24)
+    assert report.tracks_fitted > 0 and report.fps == 24
+    glb = tmp_path / "walk24.glb"
+    write(Scene(scene.nodes, animations=[reduced]), glb)
+    assert_valid(glb)
+    assert all(short_rotation_outputs(glb))
+    reference = resampled(anim, 24)  # the bound holds against the 24 fps clip, ACL's way
+    keys = reference.samplers[0].times
+    times = np.unique(np.concatenate([keys[::7], keys[1::23] + 0.3 / 24, [report.worst[0]]]))
+    err = threejs_error(scene, reference, glb, times)
+    assert err.max() <= report.bound * 1.001, (err.max(), report.bound)
+    assert err.max() > 0.5 * report.bound

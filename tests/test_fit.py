@@ -109,3 +109,32 @@ def test_fit_writes_fewer_bytes_on_a_jittered_chain_within_the_bound():
     fitted, r1 = compress_clip(scene, anim, bound, optimal=False, share=False, fit=True)
     assert r1.tracks_fitted > 0 and r1.bytes_after < r0.bytes_after
     assert ErrorMeter(scene, anim).measure(fitted).max <= bound  # measured afresh
+
+
+@pytest.mark.extra("gltf")
+def test_reduce_command_fits_and_resamples(tmp_path, capsys: pytest.CaptureFixture):
+    import json
+
+    import animkit
+    from animkit.cli import main
+    from animkit.cli.reduce import print_summary
+    from helpers import corpus_dir
+
+    src = corpus_dir() / "assimp" / "BVH" / "01_01.bvh"
+    out = tmp_path / "walk24.glb"
+    assert main(["reduce", str(src), str(out), "--fit", "--fps", "24", "--no-optimal", "--json"]) == 0
+    report = json.loads(capsys.readouterr().out)
+    clip = report["clips"][0]
+    frames = int(np.floor(22.9249083 * 24 + 1e-9)) + 1 + 1  # k / 24 up to the end, and the end itself
+    assert clip["fps"] == 24 and clip["raw_bytes_source"] == 1398016 and clip["raw_bytes"] == frames * 127 * 4
+    assert clip["ratio_source"] == pytest.approx(clip["ratio"] * 1398016 / clip["raw_bytes"])
+    assert clip["max_error"] <= report["max_error"] and clip["tracks_fitted"] > 0
+    assert clip["source_error"][1] > clip["max_error"]  # 24 fps loses what moved between the samples
+    scene = animkit.load(src)
+    back = animkit.load(out)  # the file against the 24 fps clip, measured afresh
+    assert ErrorMeter(back, resampled(scene.animations[0], 24)).measure(back.animations[0]).max <= report["max_error"]
+    print_summary(report)
+    text = capsys.readouterr().out
+    assert "resampled to 24 fps first" in text and "least-squares fitted keys" in text
+    assert main(["reduce", str(src), str(tmp_path / "x.glb"), "--fps", "0"]) == 2
+    assert "--fps 0 must be a positive rate" in capsys.readouterr().err

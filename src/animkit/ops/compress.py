@@ -745,8 +745,11 @@ def shared_keys(search: Search, scale: float, cand: Candidate) -> Candidate:
 
 #: the fitted knots start from RDP's keys at this multiple of the track's tolerance (then split where off)
 FIT_START = 1.75
-#: bisection steps of the budget scale of the fitted clip
-FIT_STEPS = 3
+#: a fitted track on the chain of the worst error refits at this fraction of its tolerance ...
+FIT_TIGHTEN = 0.75
+#: ... down to this fraction, past which it keeps its RDP keys; and the repairs tried at most
+FIT_LOOSEST = 0.3
+FIT_REPAIRS = 80
 
 
 def fitted_track(track: Track, tol: float, quantize: bool) -> Track | None:
@@ -778,46 +781,59 @@ class FitCache:
         return self._cache[key]
 
 
-def fit_candidate(search: Search, scale: float, cache: FitCache) -> Candidate:
+def fit_candidate(search: Search, scale: float, cache: FitCache, local: np.ndarray | None = None) -> Candidate:
     """The candidate of ``scale`` (RDP keys) with each track replaced by its fitted keys where those write
-    fewer bytes."""
+    fewer bytes; ``local`` (tracks,) multiplies each track's tolerance for its fit (0 keeps it unfitted)."""
     tracks, masks = (list(x) for x in search.candidate(scale))
     for k, (track, mask) in enumerate(zip(tracks, masks, strict=True)):
-        if mask.sum() <= 2:
+        if mask.sum() <= 2 or (local is not None and not local[k] > 0):
             continue
-        fitted = cache.get(track, search.tolerance(track, scale))
+        tol = search.tolerance(track, scale) * (1.0 if local is None else float(local[k]))
+        fitted = cache.get(track, tol)
         if fitted is not None and fitted.keys.num_keys * (4 + track.value_bytes(search.quantize)) < \
                 _choice(track, mask, search.quantize)[1]:
             tracks[k], masks[k] = fitted, np.ones(fitted.keys.num_keys, dtype=bool)
     return tracks, masks
 
 
+def _chains(scene: Scene) -> list[set[int]]:
+    """Per node, the node and its ancestors."""
+    parents = scene.parents
+    out: list[set[int]] = []
+    for n in range(len(parents)):
+        chain, a = set(), n
+        while a >= 0:
+            chain.add(a)
+            a = int(parents[a])
+        out.append(chain)
+    return out
+
+
 def fit_search(search: Search, scale: float) -> Candidate | None:
-    """The fitted candidate of the largest budget scale near ``scale`` (the RDP search's) whose measured
-    error is within the bound: up by doubling while it passes, else down by halving, then bisection."""
+    """The fitted candidate of the RDP search's budget ``scale``, repaired until its measured error is within
+    the bound: the fitted tracks on the chain of the worst (time, node) get a tighter tolerance
+    (``FIT_TIGHTEN``), and fall back to their RDP keys past ``FIT_LOOSEST`` tightenings.  A fitted curve
+    is off by nearly its tolerance at many samples where RDP's is off at a few, so errors down a chain
+    meet more often than the budget of the RDP clip allowed; the repair pays that where it happens."""
     cache = FitCache(search.quantize)
-    memo: dict[float, Candidate | None] = {}
-
-    def ok(s: float) -> bool:
-        cand = fit_candidate(search, s, cache)
-        memo[s] = cand if search.passes(cand) else None
-        return memo[s] is not None
-
-    lo: float | None
-    if ok(scale):
-        lo, hi = scale, scale * 2.0
-        if ok(hi):
-            return memo[hi]
-    else:
-        lo, hi = scale / 2.0, scale
-        while not ok(lo):
-            hi, lo = lo, lo / 2.0
-            if lo < scale * 2.0 ** -4:
-                return None
-    for _ in range(FIT_STEPS):
-        mid = float(np.sqrt(lo * hi))
-        lo, hi = (mid, hi) if ok(mid) else (lo, mid)
-    return memo[lo]
+    local = np.ones(len(search.tracks))
+    chains = _chains(search.meter.scene)
+    nodes: dict[int, set[int]] = {}
+    for ch in search.animation.channels:
+        nodes.setdefault(ch.sampler, set()).add(ch.node)
+    for _ in range(FIT_REPAIRS):
+        cand = fit_candidate(search, scale, cache, local)
+        search.evaluations += 1
+        error = search.meter.measure(search.build(cand)[0])
+        if error.max <= PLAYER_MARGIN * search.bound:
+            return cand
+        chain = chains[error.worst()[1]]
+        guilty = [k for k, t in enumerate(cand[0]) if t.fitted and nodes[t.sampler] & chain]
+        if not guilty:
+            return None
+        for k in guilty:
+            local[k] = local[k] * FIT_TIGHTEN if local[k] * FIT_TIGHTEN >= FIT_LOOSEST else 0.0
+    return None
 
 
 def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:
