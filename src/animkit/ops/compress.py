@@ -744,7 +744,7 @@ def shared_keys(search: Search, scale: float, cand: Candidate) -> Candidate:
 # -- fitted key values ------------------------------------------------------------------------------
 
 #: the fitted knots start from RDP's keys at this multiple of the track's tolerance (then split where off)
-FIT_START = 1.75
+FIT_START = 1.5
 #: a fitted track on the chain of the worst error refits at this fraction of its tolerance ...
 FIT_TIGHTEN = 0.75
 #: ... down to this fraction, past which it keeps its RDP keys; and the repairs tried at most

@@ -32,8 +32,6 @@ plays.  ``quantize`` rounds the knot values to 16-bit codes before the check.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
 import numpy as np
 
 from animkit.anim.sampling import slerp
@@ -229,7 +227,6 @@ def fit_keys(times: np.ndarray, values: np.ndarray, tolerance: float, rotation: 
 
 def _prune(fitter: Fitter, mask: np.ndarray, keys: np.ndarray, tolerance: float) -> tuple[np.ndarray, np.ndarray]:
     """Knots taken out where the re-solved curve still keeps every sample within ``tolerance``."""
-    k = mask.shape[0]
     for _ in range(PRUNE_ROUNDS):
         removed = False
         for parity in (1, 0):
@@ -255,11 +252,10 @@ def _prune(fitter: Fitter, mask: np.ndarray, keys: np.ndarray, tolerance: float)
                 cand[trial_out[ok]] = False
                 ck = np.flatnonzero(cand)
                 ckeys, cerr = fitter.best(ck)
-                if cerr.max(initial=0.0) <= tolerance or cerr.max() <= _known_max(fitter, mask, keys):
+                if cerr.max(initial=0.0) <= max(tolerance, _known_max(fitter, mask, keys)):
                     mask, keys, removed = cand, ckeys, True
         if not removed:
             break
-    del k
     return mask, keys
 
 
@@ -267,5 +263,3 @@ def _known_max(fitter: Fitter, mask: np.ndarray, keys: np.ndarray) -> float:
     """The largest error of the current knots (the prune never makes it worse than this)."""
     return float(fitter.errors(np.flatnonzero(mask), keys).max(initial=0.0))
 
-
-Fitted = Callable[[float], tuple[np.ndarray, np.ndarray]]
