@@ -334,6 +334,7 @@ def bad(tmp_path: Path, text: str, name: str = "bad.md5mesh") -> animkit.FormatE
     ("weight 4 0 1", "weight 4 0 -1", "weight 4 has a negative bias", 24),
     ('"arm"\t0', '"arm"\t5', r"joint 1: index 5 is outside -1..1", 7),
     ('"arm"\t0', '"arm"\t1', "joint 1 is its own parent", 7),
+    ('"root"\t-1', '"root"\t1', "joint 0 has parent 1, not an earlier joint", 6),  # a cycle (fuzz finding md5mesh)
     ("numverts 4", "numverts 2147483647", "2147483647 vert records need", 12),
     ("numverts 4", "numverts -1", "numverts -1 is outside", 11),
     ("( 1 0 ) 1 1", "( 1 zero ) 1 1", "vert 1: 'zero' is not a number", 13),

@@ -272,9 +272,11 @@ def read_joints(tok: Tokens, count: int) -> tuple[list[str], np.ndarray, np.ndar
     tok.expect("}")
     parents = tok.integers(block, [1], "joint", start)[:, 0]
     _check_index(tok, parents, -1, count - 1, "joint", start, 12, 1)
-    own = np.flatnonzero(parents == np.arange(count))
-    if own.size:
-        raise tok.error(f"joint {int(own[0])} is its own parent", start + int(own[0]) * 12 + 1)
+    later = np.flatnonzero(parents >= np.arange(count))  # parents come first (Doom 3 poses joints in file order)
+    if later.size:
+        row = int(later[0])
+        what = "is its own parent" if parents[row] == row else f"has parent {int(parents[row])}, not an earlier joint"
+        raise tok.error(f"joint {row} {what}", start + row * 12 + 1)
     values = tok.numbers(block, [3, 4, 5, 8, 9, 10], "joint", start)
     names = [s[1:-1] for s in block[:, 0].tolist()]
     return names, parents, values[:, :3], values[:, 3:]
