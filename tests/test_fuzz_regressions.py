@@ -390,3 +390,17 @@ def test_zae_member_with_an_empty_name_is_skipped(tmp_path):
     path.write_bytes(_zae({"": b"nothing", "model.dae": w.document().encode()}))
     scene = _valid(load_direct(path, "collada"))
     assert scene.source.document == "model.dae"
+
+
+# -- md5mesh: joints whose parents form a cycle (harness md5mesh: "the loaded scene is invalid: node 1 comes before its parent 2")
+
+
+def test_md5mesh_joint_parent_cycle_is_an_error_on_its_line(tmp_path):
+    from test_md5 import MESH
+
+    text = MESH.replace('"root"\t-1', '"root"\t1', 1)  # root's parent is arm, whose parent is root
+    path = tmp_path / "cycle.md5mesh"
+    path.write_text(text)
+    with pytest.raises(FormatError, match="joint 0 has parent 1, not an earlier joint") as info:
+        load_direct(path, "md5", animations=False)
+    assert info.value.line == text.splitlines().index(next(x for x in text.splitlines() if '"root"' in x)) + 1
