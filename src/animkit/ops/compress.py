@@ -658,9 +658,9 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
     full = result
     rest = rest_tracks(scene, search, written, scale)
     if rest:
-        trial = without_samplers(result, rest)
-        if meter.measure(trial).max <= PLAYER_MARGIN * bound:
-            result, after = trial, animation_bytes(trial, search.quantize)
+        slim = without_samplers(result, rest)
+        if meter.measure(slim).max <= PLAYER_MARGIN * bound:
+            result, after = slim, animation_bytes(slim, search.quantize)
         else:
             rest = set()
     error = meter.measure(result, mesh=mesh)
@@ -783,7 +783,8 @@ class FitCache:
 def fit_candidate(search: Search, scale: float, cache: FitCache, local: np.ndarray | None = None) -> Candidate:
     """The candidate of ``scale`` (RDP keys) with each track replaced by its fitted keys where those write
     fewer bytes; ``local`` (tracks,) multiplies each track's tolerance for its fit (0 keeps it unfitted)."""
-    tracks, masks = (list(x) for x in search.candidate(scale))
+    rdp_tracks, rdp_masks = search.candidate(scale)
+    tracks, masks = list(rdp_tracks), list(rdp_masks)
     for k, (track, mask) in enumerate(zip(tracks, masks, strict=True)):
         if mask.sum() <= 2 or (local is not None and not local[k] > 0):
             continue

@@ -102,7 +102,7 @@ def fit_values(times: np.ndarray, values: np.ndarray, knots: np.ndarray, weights
     seg, alpha = _basis(times, knots)
     w = np.ones(times.shape[0]) if weights is None else weights
     u, v = 1.0 - alpha, alpha
-    diag = np.bincount(seg, w * u * u, minlength=m) + np.bincount(seg + 1, w * v * v, minlength=m)
+    diag: np.ndarray = np.bincount(seg, w * u * u, minlength=m) + np.bincount(seg + 1, w * v * v, minlength=m)
     off = np.bincount(seg, w * u * v, minlength=m)  # between knot seg and seg + 1
     diag = diag + 1e-12 * max(float(diag.max()), 1e-300)  # knots with (nearly) no weight stay solvable
     wu, wv = w * u, w * v
