@@ -65,9 +65,12 @@ CFG_WORDS = ("sex", "footsteps", "headoffset", "fixedlegs", "fixedtorso", "tag_t
 
 
 def _tests_on_path() -> None:
-    tests = str(REPO / "tests")
-    if tests not in sys.path:
-        sys.path.insert(0, tests)
+    """tests/ and its folders (they mirror src/animkit/), so the tests' writers import by module name."""
+    tests = REPO / "tests"
+    for folder in [tests, *(d for d in sorted(tests.rglob("*")) if d.is_dir() and "js" not in d.parts
+                            and d.name != "__pycache__")]:
+        if str(folder) not in sys.path:
+            sys.path.insert(0, str(folder))
 
 
 def x_texts() -> dict[str, bytes]:
@@ -161,7 +164,7 @@ def gltf_seeds(loaded: dict[str, Path]) -> Iterator[tuple[str, str, bytes]]:
 
 
 def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
-    """(target, name, bytes): the hand-made files of tests/test_fbx.py and tests/test_fbx_features.py, binary
+    """(target, name, bytes): the hand-made files of tests/io/fbx/test_fbx.py and tests/io/fbx/test_fbx_features.py, binary
     (6100 / 7400 / 7500, zlib) and ASCII."""
     _tests_on_path()
     import fbx_writer as fw
@@ -186,7 +189,7 @@ def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
 
 
 def md5_seeds() -> Iterator[tuple[str, str, bytes]]:
-    """The hand-made mesh and anim of tests/test_md5.py, and variants: every component animated, two meshes."""
+    """The hand-made mesh and anim of tests/io/md5/test_md5.py, and variants: every component animated, two meshes."""
     _tests_on_path()
     import test_md5 as t
     from fuzz.targets import PART_SEPARATOR
@@ -203,7 +206,7 @@ def md5_seeds() -> Iterator[tuple[str, str, bytes]]:
 
 
 def dae_documents() -> dict[str, str]:
-    """COLLADA documents of tests/test_collada.py's kinds: skinned + animated (LINEAR / BEZIER / STEP), a morph
+    """COLLADA documents of tests/io/collada/test_collada.py's kinds: skinned + animated (LINEAR / BEZIER / STEP), a morph
     with its weight channel, every primitive kind with uv sets, colours, normals and a textured material, clips."""
     _tests_on_path()
     import dae_writer as w

@@ -1,6 +1,7 @@
 """Shared fixtures and hooks: this checkout's sources first on the path, OpenGL and tokenizer fixtures,
 and skips (with the install hint) for tests that need an optional extra."""
 
+import os
 import sys
 from collections.abc import Generator
 from pathlib import Path
@@ -9,6 +10,11 @@ from typing import Any
 import pytest
 
 HERE = Path(__file__).resolve().parent
+# tests/ mirrors src/animkit/; every folder is on the path so a test imports another's builders by module name
+for _root, _dirs, _files in os.walk(HERE):
+    _dirs[:] = sorted(d for d in _dirs if d not in ("js", "__pycache__"))
+    if Path(_root) != HERE:
+        sys.path.insert(0, _root)
 sys.path.insert(0, str(HERE))
 # test this checkout's sources even when another checkout is installed
 sys.path.insert(0, str(HERE.parent / "src"))

@@ -236,7 +236,7 @@ def _plain_numbers(body: str, need: int) -> np.ndarray | None:
 def _compiled_values(chunk: bytes) -> np.ndarray | None:
     """Every number of ``chunk`` (plain decimals and spaces only) by the .x reader's compiled tokenizer, when it
     is built: the body is then one run of numbers, converted in C to the values ``decimals.plain_values``
-    gives (tests/test_x_tokenizer.py compares the two).  None when it is not built, or when some word is not
+    gives (tests/io/x/test_x_tokenizer.py compares the two).  None when it is not built, or when some word is not
     a plain decimal (``plain_values`` then marks it)."""
     if not tokens.COMPILED:
         return None

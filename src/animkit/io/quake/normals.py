@@ -5,7 +5,7 @@ The normal table is transcribed from assimp/assimp ``code/AssetLib/MD2/MD2Normal
 Copyright (c) 2006-2025 assimp team; described there as a slightly modified copy of
 id Software's ``client/anorms.h`` from the Quake 2 source, whose values it matches).
 The order is arbitrary, so the table cannot be computed; do not edit the numbers.
-Checks (unit length, known entries, sums, symmetry, a checksum of the text) are in tests/test_md2.py.
+Checks (unit length, known entries, sums, symmetry, a checksum of the text) are in tests/io/quake/test_md2.py.
 """
 
 from __future__ import annotations

@@ -160,7 +160,7 @@ def tokenize_text(data: bytes | bytearray, path: SourcePath = None, compressed: 
 
     ``compiled``: None uses the compiled tokenizer (``animkit.io.x._xtext``) when
     ``COMPILED``, True requires it, False runs the regular-expression reference;
-    the two give the same tokens and numbers (tests/test_x_tokenizer.py).
+    the two give the same tokens and numbers (tests/io/x/test_x_tokenizer.py).
     """
     data = _nul_to_space(data)  # NUL counts as whitespace (Wine); some writers pad with it
     ts = TokenStream(data, False, compressed=compressed, path=path)

@@ -1,10 +1,10 @@
 """Run with a Python that has bpy (``pip install bpy``): import each FBX named on the command line with Blender's
 importer and print ``JSON`` + {path: {mesh object: world-space vertices (rest, Blender's Z-up metres)}} on one line.
-Used by tests/test_fbx_blender.py; an importer failure is reported as {"error": ...}.
+Used by tests/io/fbx/test_fbx_blender.py; an importer failure is reported as {"error": ...}.
 
 With ``--anim`` first: Blender's C++ importer (``wm.fbx_import``, bpy >= 4.5, built on ufbx; it reads ASCII
 and 6.x files) and {path: {object: {"fps": fps, "fcurves": [[data_path, index, [[frame, value], ...]], ...]}}}
-(tests/test_fbx_features.py)."""
+(tests/io/fbx/test_fbx_features.py)."""
 import json
 import sys
 

@@ -1,5 +1,5 @@
 """Blender's FBX importer as a second reference: every binary corpus FBX (Blender reads no ASCII FBX)
-imported by bpy in a subprocess (tests/blender_fbx_dump.py), its mesh objects' world-space rest vertices
+imported by bpy in a subprocess (tests/io/fbx/blender_fbx_dump.py), its mesh objects' world-space rest vertices
 against animkit's meshes placed by their nodes' rest world matrices, as point sets relative to the bounding-box diagonal.
 
 Runs when ``ANIMKIT_BPY_PYTHON`` names a Python with ``bpy`` installed (``python -m venv bpyenv &&

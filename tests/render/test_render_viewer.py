@@ -19,6 +19,7 @@ import numpy as np
 import pytest
 
 from animkit.render.renderer import BACKGROUND
+from helpers import REPO
 
 BG = np.round(np.asarray(BACKGROUND) * 255).astype(int)
 TIMEOUT = 120
@@ -50,7 +51,7 @@ def display() -> Iterator[str]:
 
 
 def run(display: str, args: list[str], cwd: Path) -> subprocess.CompletedProcess[str]:
-    src = str(Path(__file__).resolve().parent.parent / "src")  # this checkout's animkit, not an installed one
+    src = str(REPO / "src")  # this checkout's animkit, not an installed one
     env = dict(os.environ, DISPLAY=display, PYTHONPATH=os.pathsep.join(filter(None, [src, os.environ.get("PYTHONPATH")])))
     return subprocess.run([sys.executable, *args], cwd=cwd, env=env, capture_output=True, text=True, timeout=TIMEOUT)
 
