@@ -26,12 +26,6 @@ def test_mypy_strict_is_clean() -> None:
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
 
 
-#: loaders other branches are changing while this was written; their default-mode errors (60 at the time) are
-#: fixed after those land, then the entry goes.  Everything else in the package is clean.
-PENDING = ("src/animkit/io/collada/", "src/animkit/io/fbx/", "src/animkit/io/md5/", "src/animkit/io/x/",
-           "src/animkit/io/tds/", "src/animkit/io/quake/md3.py")
-
-
 def test_mypy_default_is_clean_on_the_package(tmp_path: Path) -> None:
     """mypy without --strict (its default checks: wrong argument and return types, None where a value is needed,
     bad indexing ...) on all of ``src/animkit``."""
@@ -43,5 +37,4 @@ def test_mypy_default_is_clean_on_the_package(tmp_path: Path) -> None:
                           cwd=REPO, capture_output=True, text=True, timeout=900)
     errors = [line for line in proc.stdout.splitlines() if re.match(r"src/\S+:\d+: error:", line)]
     assert errors or proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]  # no crash, no usage error
-    left = [e for e in errors if not e.startswith(PENDING)]
-    assert not left, "\n".join(left[:60])
+    assert not errors, "\n".join(errors[:60])

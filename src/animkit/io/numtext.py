@@ -16,7 +16,7 @@ import numpy as np
 try:  # the compiled scanner, built with the package when a C compiler is there
     from animkit.io import _numtext
 except ImportError:  # pragma: no cover - depends on the build
-    _numtext = None
+    _numtext = None  # type: ignore[assignment]  # not built: the Python path runs
 
 COMPILED = _numtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
 """Whether number runs are read by the compiled ``_numtext`` (built, and ANIMKIT_NO_NATIVE unset)."""

@@ -38,12 +38,15 @@ track: exact (``exact_translation``).
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any, Protocol
 
 import numpy as np
 
 from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
+from animkit.scene.model import Interpolation
 from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, quat_to_matrix3
 
 TOLERANCE = 1e-5
@@ -153,7 +156,7 @@ def sample_curve(s: AnimSampler, t: np.ndarray) -> np.ndarray:
     return out
 
 
-def all_step(samplers: list[AnimSampler]) -> bool:
+def all_step(samplers: Sequence[AnimSampler]) -> bool:
     return all(all(name == "STEP" for name in s.interpolation[:-1]) for s in samplers)
 
 
@@ -328,8 +331,19 @@ def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray,
     return compose(t[i0] * (1 - a) + t[i1] * a, slerp(r[i0], r[i1], alpha), s[i0] * (1 - a) + s[i1] * a)
 
 
-def bake_node(stack: Stack, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
-                                                                      str, int]:
+class Track(Protocol):
+    """What ``bake_node`` reads of a node: a ``Stack``, or FBX's ``animation.ModelTrack`` / ``layers.LayeredTrack``
+    (samplers with ``input``, ``output`` and ``interpolation``)."""
+
+    def samplers(self) -> Sequence[Any]: ...
+
+    def single_matrix(self) -> bool: ...
+
+    def local(self, t: np.ndarray) -> np.ndarray: ...
+
+
+def bake_node(stack: Track, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                                                                      Interpolation, int]:
     """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
     times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
     if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays

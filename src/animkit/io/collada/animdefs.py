@@ -71,11 +71,14 @@ class Clip:
 def read_sampler(r: Reader, el: Element, sources: dict[str, Source]) -> AnimSampler:
     inputs = read_inputs(r, el)
     found = {i.semantic: sources.get(i.source) for i in inputs}
+    keyed: list[np.ndarray] = []
     for semantic in ("INPUT", "OUTPUT"):
-        if found.get(semantic) is None or found[semantic].values is None:
+        given = found.get(semantic)
+        if given is None or given.values is None:
             raise r.error(el, f"has no numeric {semantic} source")
-    times = found["INPUT"].values[:, 0]
-    out = found["OUTPUT"].values
+        keyed.append(given.values)
+    times = keyed[0][:, 0]
+    out = keyed[1]
     k = times.shape[0]
     if out.shape[0] != k:
         raise r.error(el, f"INPUT has {k} keys, OUTPUT {out.shape[0]}")
@@ -85,7 +88,7 @@ def read_sampler(r: Reader, el: Element, sources: dict[str, Source]) -> AnimSamp
     names = [n.upper() for n in interp.names] if interp is not None and interp.names is not None else ["LINEAR"] * k
     if len(names) < k:
         names += [names[-1] if names else "LINEAR"] * (k - len(names))
-    tangents = []
+    tangents: list[np.ndarray | None] = []
     for semantic in ("IN_TANGENT", "OUT_TANGENT"):
         t = found.get(semantic)
         if t is not None and (t.values is None or t.values.shape[0] != k):

@@ -35,11 +35,13 @@ from animkit.io.collada.animation import (
 from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
 from animkit.io.collada.document import Document, NodeDef
-from animkit.scene.model import Animation, Channel, Sampler
+from animkit.scene.model import Animation, Channel, ChannelPath, Sampler
 
 # The clips may name an animation any number of times (each a window of it), but not more channels in all than
 # CLIP_CHANNELS_BASE + one a BYTES_PER_CLIP_CHANNEL bytes of the document.
 CLIP_CHANNELS_BASE, BYTES_PER_CLIP_CHANNEL = 8192, 32
+TRS: tuple[ChannelPath, ChannelPath, ChannelPath] = ("translation", "rotation", "scale")
+"""The paths of a baked node's channels, in ``bake_node``'s order (FBX numbers them 0, 1, 2 the same way)."""
 
 
 @dataclass
@@ -54,10 +56,11 @@ class Group:
 def groups(doc: Document, path: SourcePath) -> list[Group]:
     """The clips to build, each with its channels and time window."""
     if not doc.clips:
-        channels = [c for a in doc.animations for c in a.all_channels()]
+        every = [c for a in doc.animations for c in a.all_channels()]
         name = doc.animations[0].name if len(doc.animations) == 1 else "default"
-        return [Group(name or "default", channels)] if channels else []
-    out, used = [], set()
+        return [Group(name or "default", every)] if every else []
+    out: list[Group] = []
+    used: set[int] = set()
     for clip in doc.clips:
         channels: dict[int, AnimChannel] = {}  # each channel once, however often the clip names it
         for url in dict.fromkeys(clip.animations):
@@ -85,10 +88,12 @@ def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) ->
             weights.setdefault(morph_of[target.node], {})[target.index] = ch.sampler
             continue
         nd = b.doc.nodes_by_id.get(target.node) if target is not None else None
-        element = next((e for e, t in enumerate(nd.transforms) if t.sid == target.sid), None) if nd else None
+        sid = target.sid if target is not None else None
+        element = next((e for e, t in enumerate(nd.transforms) if t.sid == sid), None) if nd else None
         if element is None:
             report["unresolved_targets"] += 1
             continue
+        assert nd is not None and target is not None  # an element of nd (target's node) was found
         size = nd.transforms[element].values.shape[0]
         if (target.index is not None and target.index >= size) or (
                 target.index is None and ch.sampler.output.shape[1] < size):
@@ -122,7 +127,7 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
 
 
 def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
-                  baked: dict[tuple[int, ...], tuple] | None = None) -> list[tuple[str, Sampler]]:
+                  baked: dict[tuple[int, ...], tuple] | None = None) -> list[tuple[ChannelPath, Sampler]]:
     """A node's samplers for one clip; ``baked`` keeps each node's bake (by its channels) for the other clips
     over the same channels, which only cut their windows from it."""
     exact = exact_translation(stack, window)
@@ -138,7 +143,7 @@ def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str,
     times, t, r, s, interp, added = baked[key]
     report["keys_added_by_resampling"] += added
     times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
-    return [(path, Sampler(times, v, interp)) for path, v in (("translation", t), ("rotation", r), ("scale", s))]
+    return [(path, Sampler(times, v, interp)) for path, v in zip(TRS, (t, r, s), strict=True)]
 
 
 def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], window: Any) -> Sampler | None:
@@ -164,10 +169,10 @@ def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str
             anim.samplers.append(sampler)
             anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(nd), [])]
     for morph_id, by_target in weights.items():
-        sampler = weight_sampler(b.doc.morphs[morph_id].weights, by_target, group.window)
-        if sampler is None:
+        weights_sampler = weight_sampler(b.doc.morphs[morph_id].weights, by_target, group.window)
+        if weights_sampler is None:
             continue
-        anim.samplers.append(sampler)
+        anim.samplers.append(weights_sampler)
         anim.channels += [Channel(len(anim.samplers) - 1, n, "weights") for n, _ in b.morph_nodes.get(morph_id, [])]
     return anim if anim.channels else None
 

@@ -243,7 +243,8 @@ def read_morph(r: Reader, ctrl: Element, el: Element) -> MorphDef:
         raise r.error(targets_el, "MORPH_TARGET ids and MORPH_WEIGHT numbers must pair up")
     wsrc = next(x for x in children(el, "source") if x.get("id") == weights.id)
     array = next((c for c in wsrc if c.tag in ARRAYS), None)
-    ids = (weights.id,) + ((array.get("id"),) if array is not None and array.get("id") else ())
+    array_id = array.get("id") if array is not None else None
+    ids = (weights.id,) + ((array_id,) if array_id else ())
     return MorphDef(ctrl.get("id", ""), ctrl.get("name", "") or ctrl.get("id", ""), r.ref(el.get("source"), el),
                     el.get("method", "NORMALIZED").upper(), list(names.names), weights.values[:, 0], ids)
 
@@ -289,16 +290,18 @@ def _asset(r: Reader, doc: Document) -> None:
     if asset is None:
         return
     unit = child(asset, "unit")
-    if unit is not None and unit.get("meter"):
+    meter = unit.get("meter") if unit is not None else None
+    if unit is not None and meter:
         try:
-            doc.meter = float(unit.get("meter").strip())
+            doc.meter = float(meter.strip())
         except ValueError:
-            raise r.error(unit, f"meter={unit.get('meter')[:40]!r} is not a number") from None
+            raise r.error(unit, f"meter={meter[:40]!r} is not a number") from None
         if not (np.isfinite(doc.meter) and doc.meter > 0):
             raise r.error(unit, f"meter={doc.meter} is not a positive size")
     up = child(asset, "up_axis")
-    if up is not None and (up.text or "").strip().upper() in ("X_UP", "Z_UP"):
-        doc.up_axis = up.text.strip().upper()
+    axis = (up.text or "").strip().upper() if up is not None else ""
+    if axis in ("X_UP", "Z_UP"):
+        doc.up_axis = axis
 
 
 def _controllers(r: Reader, doc: Document, library: Element) -> None:
@@ -352,6 +355,6 @@ def read_document(root: Element, path: SourcePath = None, data: bytes | None = N
         elif tag == "library_lights":
             doc.lights.update(c.get("id", "") for c in children(library, "light"))
         elif tag == "scene":
-            vs = child(library, "instance_visual_scene")
-            doc.scene_url = r.ref(vs.get("url"), vs) if vs is not None else ""
+            instance = child(library, "instance_visual_scene")
+            doc.scene_url = r.ref(instance.get("url"), instance) if instance is not None else ""
     return doc

@@ -108,8 +108,9 @@ def read_effect(r: Reader, el: Element) -> EffectDef:
     diffuse = child(shader, "diffuse")
     out.diffuse = _color(r, diffuse)
     tex = child(diffuse, "texture") if diffuse is not None else None
-    if tex is not None and tex.get("texture"):
-        out.diffuse_texture = _texture_image(el, tex.get("texture"))
+    texture = tex.get("texture") if tex is not None else None
+    if texture:
+        out.diffuse_texture = _texture_image(el, texture)
     out.specular = _color(r, child(shader, "specular"))
     out.emission = _color(r, child(shader, "emission"))
     out.ambient = _color(r, child(shader, "ambient"))

@@ -180,6 +180,7 @@ def read_source(r: Reader, el: Element) -> Source:
     if array is None:
         raise r.error(el, "has no data array")
     numeric = array.tag in ("float_array", "int_array", "bool_array")
+    flat: np.ndarray | list[str]  # numbers, or the words of a Name / IDREF / SIDREF array
     if array.tag == "bool_array":
         flat = np.array([w.lower() in ("true", "1") for w in (array.text or "").split()], np.float64)
     elif numeric:

@@ -62,8 +62,9 @@ def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
 def describe(el: ET.Element) -> str:
     """``<tag id="...">`` (or sid / name / no attribute) for error messages."""
     for key in ("id", "sid", "name", "symbol", "semantic", "material", "url", "target", "source"):
-        if el.get(key):
-            return f"<{el.tag} {key}={el.get(key)[:60]!r}>"
+        value = el.get(key)
+        if value:
+            return f"<{el.tag} {key}={value[:60]!r}>"
     return f"<{el.tag}>"
 
 
@@ -117,8 +118,9 @@ def _dae_root(archive: zipfile.ZipFile, names: dict[str, zipfile.ZipInfo], budge
     if "manifest.xml" in names:
         manifest = parse_xml(_inflate(archive, names["manifest.xml"], min(budget, 1 << 20), path), path)
         node = manifest if manifest.tag == "dae_root" else manifest.find(".//dae_root")
-        if node is not None and (node.text or "").strip():
-            name = unquote(node.text.strip())
+        text = (node.text or "").strip() if node is not None else ""
+        if text:
+            name = unquote(text)
             name = name[2:] if name.startswith("./") else name
             if name not in names:
                 raise FormatError(f"manifest.xml names {name!r}, which is not in the archive", path)

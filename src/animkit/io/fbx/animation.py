@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from animkit.io.collada.animation import bake_node
-from animkit.io.collada.clips import window_keys
+from animkit.io.collada.clips import TRS, window_keys
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
@@ -332,8 +332,8 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         mt = targets.transforms[owner]
         if len(entries) == 1 and entries[0][0] is None:
             statics = entries[0][2]
-            for path in range(3):
-                statics.setdefault(path, (mt.translation, mt.rotation, mt.scaling)[path])
+            for slot in range(3):
+                statics.setdefault(slot, (mt.translation, mt.rotation, mt.scaling)[slot])
             track: ModelTrack | LayeredTrack = ModelTrack(mt, found, statics)
         else:
             track = LayeredTrack(mt, entries)
@@ -341,7 +341,7 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         report["keys_added_by_resampling"] += added
         times, (t, r, s) = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP",
                                                      window))
-        for path, values, index in (("translation", t, 0), ("rotation", r, 1), ("scale", s, 2)):
+        for index, (path, values) in enumerate(zip(TRS, (t, r, s), strict=True)):
             animated = any(p == index for p, _ in found) or np.ptp(values, axis=0).max(initial=0) > 1e-9
             if animated:
                 anim.samplers.append(Sampler(times, values, interp))

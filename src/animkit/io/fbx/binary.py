@@ -31,7 +31,7 @@ from animkit.io.fbx.tree import FBXNode, Where
 try:  # the compiled record walk, built with the package when a C compiler is there
     from animkit.io.fbx import _fbxbin
 except ImportError:  # pragma: no cover - depends on the build
-    _fbxbin = None
+    _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
 
 COMPILED = _fbxbin is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
 """Whether binary FBX records are walked by the compiled ``_fbxbin`` (built, and ANIMKIT_NO_NATIVE unset)."""

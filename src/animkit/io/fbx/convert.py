@@ -116,7 +116,7 @@ class Builder:
             self.check_inherit(model)
 
     def global_of(self, mid: Any) -> np.ndarray:
-        chain = []
+        chain: list[Any] = []
         while mid not in self.globals:
             if len(chain) > len(self.transforms):
                 raise FormatError(f"Model {self.doc.objects[mid].name!r} is its own ancestor", self.doc.where.path)
@@ -180,7 +180,7 @@ class Builder:
                 joints.append(node_index)
                 ibm.append(np.eye(4))
             skin_index = len(self.scene.skins)
-            self.scene.skins.append(Skin(joints, np.array(ibm), name=geo.name))
+            self.scene.skins.append(Skin(np.array(joints, np.int64), np.array(ibm), name=geo.name))
         for slot, mesh in parts:
             if slot < len(mats):
                 mesh.material = self.material(mats[slot])

@@ -97,6 +97,7 @@ def _object(node: FBXNode, templates: dict[str, dict[str, list[Any]]]) -> Obj | 
     vals = node.values()
     if not vals:
         return None
+    oid: int | float | str
     if isinstance(vals[0], (int, float)) and not isinstance(vals[0], bool):
         oid, raw, kind = vals[0], vals[1] if len(vals) > 1 else "", vals[2] if len(vals) > 2 else ""
     elif isinstance(vals[0], str):

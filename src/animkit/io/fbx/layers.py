@@ -34,6 +34,7 @@ time and refined where a linear segment misses the blend by more than ``toleranc
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 from types import SimpleNamespace
 from typing import Any, Protocol
@@ -193,7 +194,7 @@ class LayeredTrack:
 class BlendedScalar:
     """One morph channel's DeformPercent over several layers: ``times`` (refined), ``mode``, ``__call__``."""
 
-    def __init__(self, rest: float, layers: list[tuple[LayerInfo | None, Curve]], tolerance: float) -> None:
+    def __init__(self, rest: float, layers: Sequence[tuple[LayerInfo | None, Curve]], tolerance: float) -> None:
         self.rest, self.layers = rest, layers  # info None: the stack's first layer (replaces)
         curves = [c for _, c in layers] + [c for info, _ in layers if info is not None for c in info.curves()]
         times = np.unique(np.concatenate([c.times for c in curves]))

@@ -15,7 +15,7 @@ from __future__ import annotations
 import base64
 import binascii
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -62,7 +62,7 @@ def _content(video: Obj) -> bytes | None:
     if isinstance(raw[0], bytes):
         return raw[0] or None
     try:
-        data = base64.b64decode("".join(raw), validate=False)
+        data = base64.b64decode("".join(cast(list[str], raw)), validate=False)  # strings (bytes and str mixed: TypeError)
     except (binascii.Error, ValueError):
         return None
     return data or None

@@ -78,7 +78,9 @@ def matrix16(obj: Obj, name: str, where: Where) -> np.ndarray | None:
 
 def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray) -> SkinData | None:
     where = doc.where
-    bones, ibms, rows = [], [], []
+    bones: list[Any] = []  # Model ids
+    ibms: list[np.ndarray] = []
+    rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
     for skin, _ in doc.kids(geo.id, "Deformer", "Skin"):
         for cluster, _ in doc.kids(skin.id, "Deformer", "Cluster"):
             models = doc.kids(cluster.id, "Model")
@@ -131,7 +133,13 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
 
 
 def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
-    ids, names, deltas, normals, defaults, percents, curves = [], [], [], [], [], [], []
+    ids: list[Any] = []
+    names: list[str] = []
+    deltas: list[np.ndarray] = []
+    normals: list[np.ndarray] = []
+    defaults: list[float] = []
+    percents: list[float] = []
+    curves: list[tuple[np.ndarray, np.ndarray]] = []
     report = {"inbetween_shapes_dropped": 0}
     for bs, _ in doc.kids(geo.id, "Deformer", "BlendShape"):
         for channel, _ in doc.kids(bs.id, "Deformer", "BlendShapeChannel"):

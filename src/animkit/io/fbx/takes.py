@@ -71,7 +71,9 @@ WEIGHT_DATA = {"n": 0, "c": 0, "a": 2, "l": 1, "r": 1}
 
 def _tokens(node: FBXNode) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """(numbers, codes, words) of a ``Key`` node's values: ``codes`` is NUMBER or 100 + word index."""
-    nums, codes, words = [], [], []
+    nums: list[np.ndarray] = []
+    codes: list[np.ndarray] = []
+    words: list[str] = []
     for p in node.props:
         if isinstance(p, np.ndarray):
             a = p.reshape(-1).astype(np.float64)

@@ -79,6 +79,7 @@ def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
             line += text.count("\n", seen, pos)
             raise where.error(f"stray character {text[pos]!r} where a token belongs", line)
         kind = m.lastgroup
+        assert kind is not None  # every alternative of TOKEN is a named group
         value = m.group(kind)
         start, pos = pos, m.end()
         if kind == "skip" or kind == "comma":

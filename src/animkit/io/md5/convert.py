@@ -23,12 +23,14 @@ import numpy as np
 from animkit.errors import LossyConversionWarning, SourcePath
 from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
 from animkit.io.paths import resolve_inside
-from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
 IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
+KEYED: tuple[tuple[ChannelPath, int, int], ...] = (("translation", 0, 7), ("rotation", 3, 56))
+"""Each joint's channels: path, first of its 3 components in a frame row, the joint flags' bits for them."""
 # Assimp's guesses for a shader without an extension: <shader>_d (diffuse), _local (normal), _s, _h
 TEXTURE_SUFFIXES = (("diffuse", "_d"), ("normal", "_local"), ("specular", "_s"), ("height", "_h"))
 
@@ -173,7 +175,7 @@ def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animat
     samplers: list[Sampler] = []
     channels: list[Channel] = []
     for j, node in enumerate(node_of_joint.tolist()):
-        for path, lo, mask in (("translation", 0, 7), ("rotation", 3, 56)):
+        for path, lo, mask in KEYED:
             keys = comps[:, row[j], lo:lo + 3] if anim.flags[j] & mask else base[None, j, lo:lo + 3]
             values = complete_quat(keys) if path == "rotation" else keys
             samplers.append(Sampler(times[:keys.shape[0]], values, "LINEAR"))

@@ -299,6 +299,7 @@ def read_mesh(tok: Tokens, num_joints: int) -> MD5Mesh:
     for name, part in (("numverts", verts), ("numtris", tris), ("numweights", weights)):
         if part is None:
             raise tok.error(f"a mesh has no {name}", tok.i - 1)
+    assert verts is not None and tris is not None and weights is not None  # each checked just above
     return _mesh(tok, shader, verts, tris, weights, num_joints)
 
 

@@ -161,7 +161,7 @@ def _check_count(value: int, limit: int, what: str, path: SourcePath, offset: in
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
     h = read_header(data, MAGIC, HEADER, "MD3", path)
-    hdr = {n: int(h[n]) for n in HEADER.names if n not in ("ident", "name")}
+    hdr = {n: int(h[n]) for n in HEADER.names or () if n not in ("ident", "name")}
     hdr["name"] = h["name"].split(b"\0", 1)[0].decode("latin-1")
     if hdr["version"] != VERSION:
         raise FormatError(f"MD3 version {hdr['version']}, expected {VERSION}", path, offset=4)
@@ -183,7 +183,7 @@ def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: 
 def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = None) -> tuple[MD3Surface, int]:
     """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset."""
     rec = read_array(data, start, SURFACE, 1, "surface header", path)[0]
-    s = {n: int(rec[n]) for n in SURFACE.names if n not in ("ident", "name")}
+    s = {n: int(rec[n]) for n in SURFACE.names or () if n not in ("ident", "name")}
     if rec["ident"] != MAGIC:
         raise FormatError(f"surface magic {bytes(rec['ident'])!r}, expected {MAGIC!r}", path, offset=start)
     if s["num_frames"] != num_frames:
@@ -328,7 +328,11 @@ def part_channels(part: Part, clip: Clip, interpolation: str, substeps: int = 1,
 
 def drop_weightless(scene: Scene, channels: list[Channel]) -> list[Channel]:
     """Drop weights channels of meshes without morph targets (0-vertex surfaces)."""
-    return [c for c in channels if c.path != "weights" or scene.meshes[scene.nodes[c.node].mesh].num_morph_targets]
+    def targets(c: Channel) -> int:
+        mesh = scene.nodes[c.node].mesh
+        assert mesh is not None  # a weights channel drives a mesh's node
+        return scene.meshes[mesh].num_morph_targets
+    return [c for c in channels if c.path != "weights" or targets(c)]
 
 
 def surface_info(md3: MD3File) -> list[dict[str, Any]]:

@@ -128,7 +128,7 @@ def tag_rotations(axes: np.ndarray, compiled: bool | None = None) -> np.ndarray:
         compiled = COMPILED
     if compiled:
         flat = np.ascontiguousarray(a).reshape(-1, 3, 3)
-        q = np.empty((flat.shape[0], 4))
+        q: np.ndarray = np.empty((flat.shape[0], 4))
         redo = np.empty(flat.shape[0], np.uint8)
         if _native.tag_quats(flat, q, redo):
             bad = redo.view(bool)

@@ -103,7 +103,7 @@ def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: So
     return values
 
 
-def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list, count: int, what: str,
+def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list | str, count: int, what: str,
           path: SourcePath = None) -> np.ndarray:
     """``count`` records of a structured dtype at ``offset``, checked against the chunk before reading; a
     record holding a NaN or infinite float is a FormatError naming the field and the record's offset."""

@@ -32,7 +32,7 @@ from animkit.io.report import TDSCamera, TDSLight, TDSReport
 from animkit.io.tds.editor import EditorData
 from animkit.io.tds.keyframer import REPEAT, SMOOTH, Keyframer, KfNode, Track
 from animkit.io.tds.meshes import convert_material, object_meshes, with_normals
-from animkit.scene.model import Animation, Channel, Node, Sampler, Scene
+from animkit.scene.model import Animation, Channel, ChannelPath, Node, Sampler, Scene
 from animkit.scene.transforms import matrix3_to_quat
 
 DEFAULT_FPS = 30.0
@@ -138,7 +138,7 @@ class Builder:
         self.scene.nodes.append(node)
         return len(self.scene.nodes) - 1
 
-    def channel(self, sampler: Sampler, node: int, path: str) -> None:
+    def channel(self, sampler: Sampler, node: int, path: ChannelPath) -> None:
         self.anim.samplers.append(sampler)
         self.anim.channels.append(Channel(len(self.anim.samplers) - 1, node, path))
 

@@ -153,8 +153,9 @@ def read_track(data: bytes, ch: c.Chunk, kind: str, path: SourcePath) -> Track:
         else:
             frames = keys["frame"].astype(np.int64)
             tcb = np.zeros((n, 5))
+            fields = keys.dtype.names or ()  # a structured dtype: its names are there
             for j, name in enumerate(("tension", "continuity", "bias", "ease_to", "ease_from")):
-                if name in keys.dtype.names:
+                if name in fields:
                     tcb[:, j] = keys[name]
             values = keys["value"].astype(np.float64).reshape(n, width) if width else np.zeros((n, 0))
     return _sorted_track(Track(int(flags), frames, tcb, values, names))

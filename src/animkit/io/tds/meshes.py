@@ -138,6 +138,7 @@ def _split_batch(meshes: list[Mesh], v0: np.ndarray, whole: Mesh) -> list[Mesh]:
     cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
     f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])])
     out = []
+    assert whole.normals is not None  # compute_normals gave them
     for k, mesh in enumerate(meshes):
         lo, hi = cut[k], cut[k + 1]
         mine = src[lo:hi] - v0[k]

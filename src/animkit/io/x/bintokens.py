@@ -31,20 +31,20 @@ MAX_KEY_WIDTH = 64
 """Widest key (values per key) the block fast path handles; wider ones take the record-by-record path."""
 
 
-def _decode(raw: bytes) -> str:
+def _decode(raw: bytes | bytearray) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
         return raw.decode("latin-1")
 
 
-def _u32(data: bytes, p: int, ts: TokenStream, what: str) -> int:
+def _u32(data: bytes | bytearray, p: int, ts: TokenStream, what: str) -> int:
     if p + 4 > len(data):
         raise error(ts, p, f"the file ends inside {what}")
     return struct.unpack_from("<I", data, p)[0]
 
 
-def _key_block(data: bytes, r: int, fsize: int) -> tuple[int, int] | None:
+def _key_block(data: bytes | bytearray, r: int, fsize: int) -> tuple[int, int] | None:
     """At ``r`` (an integer-list token of count 2): (repeats, width) of [time, nValues][width floats] records."""
     if data[r + 14:r + 16] != b"\x07\x00" or r + 20 > len(data):
         return None
@@ -59,7 +59,7 @@ def _key_block(data: bytes, r: int, fsize: int) -> tuple[int, int] | None:
     return None if m is None else ((m.end() - r) // (20 + width * fsize), width)
 
 
-def _bin_numbers(data: bytes, p: int, tok: int, ts: TokenStream, fsize: int) -> tuple[list[tuple[Any, ...]], int]:
+def _bin_numbers(data: bytes | bytearray, p: int, tok: int, ts: TokenStream, fsize: int) -> tuple[list[tuple[Any, ...]], int]:
     """Consecutive integer / integer-list / float-list records from ``p`` (just past token ``tok``).
 
     Returns their parts (bounds checked, converted later by ``index_lists``)
@@ -94,7 +94,7 @@ def _bin_numbers(data: bytes, p: int, tok: int, ts: TokenStream, fsize: int) -> 
         p += 2
 
 
-def _bin_text(data: bytes, p: int, ts: TokenStream, what: str) -> tuple[str, int]:
+def _bin_text(data: bytes | bytearray, p: int, ts: TokenStream, what: str) -> tuple[str, int]:
     count = _u32(data, p, ts, what)
     p += 4
     if count > MAX_NAME_BYTES:
@@ -102,7 +102,7 @@ def _bin_text(data: bytes, p: int, ts: TokenStream, what: str) -> tuple[str, int
     if p + count > len(data):
         raise error(ts, p - 4, f"{what} of {count} bytes runs past the end of the file")
     return _decode(data[p:p + count]), p + count
-def tokenize_binary(data: bytes, float_size: int, path: SourcePath = None, compressed: bool = False) -> TokenStream:
+def tokenize_binary(data: bytes | bytearray, float_size: int, path: SourcePath = None, compressed: bool = False) -> TokenStream:
     """Tokens of a binary .x body: 2-byte tokens, records as Microsoft's binary encoding gives them."""
     ts = TokenStream(data, True, compressed=compressed, path=path, float_bits=float_size)
     kind, value, offset = ts.kinds.append, ts.values.append, ts.offsets.append
@@ -178,7 +178,7 @@ def _rows(parts: list[tuple[Any, ...]], fsize: int) -> tuple[np.ndarray, np.ndar
     return base, length, rkind, step
 
 
-def _gather(data: bytes, parts: list[tuple[Any, ...]], fsize: int) -> np.ndarray:
+def _gather(data: bytes | bytearray, parts: list[tuple[Any, ...]], fsize: int) -> np.ndarray:
     """The numbers of ``parts`` (short lists and key blocks) in order, gathered in one vectorised step."""
     base, length, kind, step = _rows(parts, fsize)
     row = np.repeat(np.arange(base.shape[0]), length)

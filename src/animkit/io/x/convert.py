@@ -170,19 +170,20 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
         _warn(path, f"mesh {xm.name!r}: {int(np.sum(xm.face_sizes < 3))} faces with fewer than 3 corners dropped")
     tris, face = triangulate(xm.face_sizes)
     slots = xm.face_materials[face] if xm.face_materials is not None else np.zeros(face.shape[0], np.int64)
-    nn = 0 if xm.normals is None else xm.normals.shape[0]
+    normals, normal_faces = xm.normals, xm.normal_face_indices  # MeshNormals gives both (templates.py)
+    nn = 0 if normals is None else normals.shape[0]
     parts = []
     few = slots.shape[0] < 64 or slots.max() > 65535  # np.unique's values, without its first-call import of np.ma
     for slot in sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist():
         corners = tris[slots == slot].reshape(-1)
-        unique, inverse = unique_corners(xm.face_indices[corners], xm.normal_face_indices[corners] if nn else None,
-                                         xm.positions.shape[0], nn)
+        paired = normal_faces[corners] if normal_faces is not None and nn else None
+        unique, inverse = unique_corners(xm.face_indices[corners], paired, xm.positions.shape[0], nn)
         src = unique // nn if nn else unique
         mesh = Mesh(
             name=xm.name,
             positions=xm.positions[src] * _Z,
             indices=inverse.reshape(-1, 3),
-            normals=None if not nn else xm.normals[unique % nn] * _Z,
+            normals=None if normals is None or not nn else normals[unique % nn] * _Z,
             uvs=xm.uvs[0][src] if xm.uvs else None,
             colors=None if xm.colors is None else xm.colors[src],
             extras={"x_mesh": xm.name, "x_polygons": int(np.sum(xm.face_sizes >= 3))},

@@ -230,13 +230,14 @@ def parse_objects(ts: TokenStream) -> tuple[list[XObject], int]:
             i += 1
         elif k == word_kind:
             if i + 2 < n and kinds[i + 1] == word_kind and kinds[i + 2] == open_kind:  # Template name {
-                head: tuple[str, int] | None = (values[i + 1], i + 3)
+                head: tuple[str, int] = (values[i + 1], i + 3)
             elif i + 1 < n and kinds[i + 1] == open_kind:  # Template {
                 head = ("", i + 2)
             else:
-                head = _header(ts, i)
-                if head is None:
+                header = _header(ts, i)
+                if header is None:
                     raise error(ts, offsets[i], f"expected '{{' after {values[i][:80]!r}")
+                head = header
             if len(stack) > MAX_DEPTH:
                 raise error(ts, offsets[i], f"data objects nested more than {MAX_DEPTH} deep")
             obj = XObject(values[i], head[0], offsets[i])

@@ -27,7 +27,7 @@ import re
 import warnings
 from collections.abc import Iterator
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -37,7 +37,7 @@ from animkit.io.x import decimals
 try:  # the compiled tokenizer, built with the package when a C compiler is there
     from animkit.io.x import _xtext
 except ImportError:  # pragma: no cover - depends on the build
-    _xtext = None
+    _xtext = None  # type: ignore[assignment]  # not built: the Python path runs
 
 COMPILED = _xtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
 """Whether text .x files are tokenized by the compiled ``_xtext`` (built, and ANIMKIT_NO_NATIVE unset)."""
@@ -90,7 +90,7 @@ class TokenStream:
     holding anything else are absent: ``numbers`` parses them itself).
     """
 
-    data: bytes
+    data: bytes | bytearray  # a bytearray: the inflated body of a compressed file
     binary: bool
     kinds: list[int] = field(default_factory=list)
     values: list[Any] = field(default_factory=list)
@@ -116,7 +116,7 @@ def error(ts: TokenStream, offset: int, reason: str) -> FormatError:
     return FormatError(reason, ts.path, line=line)
 
 
-def _decode(raw: bytes) -> str:
+def _decode(raw: bytes | bytearray) -> str:
     try:
         return raw.decode("utf-8")
     except UnicodeDecodeError:
@@ -194,6 +194,7 @@ def _tokenize_regex(ts: TokenStream) -> None:
     # the run -- and finditer would retry from each of its bytes (quadratic time); so stop before it.
     for m in _TEXT.finditer(data, 0, content_end(data)):
         g = m.lastindex  # the one group that matched: 1 num .. 8 word, in _TEXT's order
+        assert g is not None  # every alternative of _TEXT is a group
         start, end = here = m.span(g)
         if g == 4 or g == 5:
             kind(OPEN if g == 4 else CLOSE)
@@ -234,7 +235,7 @@ def _tokenize_regex(ts: TokenStream) -> None:
 _CUT = re.compile(rb"[" + _WS + rb",;]")
 
 
-def _pieces(data: bytes, spans: list[tuple[int, int]], block: int) -> list[list[tuple[int, int, int]]]:
+def _pieces(data: bytes | bytearray, spans: list[tuple[int, int]], block: int) -> list[list[tuple[int, int, int]]]:
     """``(start, end, token)`` sub-spans of ``spans`` in groups of about ``block`` bytes (long runs cut at a separator)."""
     pieces: list[list[tuple[int, int, int]]] = [[]]
     size = 0
@@ -353,13 +354,15 @@ def numbers(ts: TokenStream, parts: list[Any]) -> np.ndarray:
     if not parts:
         return np.zeros(0)
     if ts.binary:  # every binary token is indexed (bintokens.index_lists)
+        assert ts.every is not None  # set by index_lists when the file has NUMS tokens, as parts shows it has
         found = [ts.ranges[p[0][1]] for p in parts]
         if len(found) == 1:
             return ts.every[found[0][0]:found[0][1]]
         return np.concatenate([ts.every[a:b] for a, b in found])
     if ts.every is not None:
-        found = [ts.ranges.get(s) for s, _ in parts]
-        if None not in found:
+        spans = [ts.ranges.get(s) for s, _ in parts]
+        if None not in spans:
+            found = cast(list[tuple[int, int]], spans)
             if len(found) == 1:
                 return ts.every[found[0][0]:found[0][1]]
             return np.concatenate([ts.every[a:b] for a, b in found])

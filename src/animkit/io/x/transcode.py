@@ -22,7 +22,7 @@ from animkit.io.x import tokens as tk
 _NUMBER = re.compile(rb"[^\s,;]+")
 
 
-def _number_lists(text: bytes, float_bits: int) -> bytes:
+def _number_lists(text: bytes | bytearray, float_bits: int) -> bytes:
     out = bytearray()
     words = _NUMBER.findall(text)
     is_float = [any(c in w for c in b".eE#") for w in words]

@@ -1,0 +1,4 @@
+"""Types of the compiled ``animkit.io._numtext`` (src/animkit/io/_numtext.c; read through ``animkit.io.numtext``)."""
+
+def decimals(text: str | bytes, comma: bool, integer: bool, /) -> bytearray | None:
+    """The plain decimal numbers of ``text`` as float64 (int64 with ``integer``) bytes, or None."""
