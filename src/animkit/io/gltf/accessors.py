@@ -183,9 +183,11 @@ def dequantize(values: np.ndarray, dtype: np.dtype) -> np.ndarray:
     if dtype == np.uint16:
         return v / 65535.0
     if dtype == np.int8:
-        return np.maximum(v / 127.0, -1.0)
+        signed: np.ndarray = np.maximum(v / 127.0, -1.0)
+        return signed
     if dtype == np.int16:
-        return np.maximum(v / 32767.0, -1.0)
+        signed = np.maximum(v / 32767.0, -1.0)
+        return signed
     return v
 
 

@@ -166,7 +166,8 @@ def _target(scene: Scene, ch: Any, carrier: dict[int, int], label: str, lost: li
             lost.append(f"{label}: weights channel of node {ch.node} whose mesh has no morph targets; dropped")
             return None
         return carrier[ch.node]
-    return ch.node
+    target: int = ch.node
+    return target
 
 
 def write_animation(gltf: Any, inputs: _Inputs, scene: Scene, a: int, carrier: dict[int, int],

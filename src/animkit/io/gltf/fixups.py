@@ -32,7 +32,8 @@ def unit_scale(q: np.ndarray, what: str, path: SourcePath, warn: Callable[[str],
     if not off.any():
         return None
     warn(f"{what}: {int(off.sum())} rotation(s) not of unit length; normalised")
-    return 1.0 / norms
+    scale: np.ndarray = 1.0 / norms
+    return scale
 
 
 def normalise_weights(mesh: Mesh, label: str, path: SourcePath, warn: Callable[[str], None]) -> None:

@@ -27,6 +27,9 @@ TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
 STRING_OR_COMMENT = re.compile(r'"[^"\n]*"|//[^\n]*')
 MAX_FLAGS = 63  # ANIM_TX | ANIM_TY | ANIM_TZ | ANIM_QX | ANIM_QY | ANIM_QZ
 COMPONENT_BITS = np.array([1, 2, 4, 8, 16, 32])
+Block = tuple[np.ndarray, np.ndarray, int, int, int]
+"""A mesh's ``numverts`` / ``numtris`` / ``numweights`` records (``_block``): float values, int values,
+first token, tokens per record, count."""
 # Every vertex gets K influence slots (K its mesh's largest weight count, ``convert.skin_arrays``): V x K is capped
 # by the records the file holds, so that a few verts with many (or overlapping) weight ranges cannot make memory
 # grow as verts x weights.  Real meshes use far less (K <= 8, most verts 1-4 weights).
@@ -303,7 +306,8 @@ def read_mesh(tok: Tokens, num_joints: int) -> MD5Mesh:
     return _mesh(tok, shader, verts, tris, weights, num_joints)
 
 
-def _block(tok: Tokens, what: str, layout: str, floats: list[int], ints: list[int]) -> tuple:
+def _block(tok: Tokens, what: str, layout: str, floats: list[int],
+           ints: list[int]) -> Block:
     """``num<what>s N`` then N numbered records: (float values, int values, first token, width, N)."""
     count = tok.integer(f"num{what}s")
     start = tok.i
@@ -318,7 +322,7 @@ def _block(tok: Tokens, what: str, layout: str, floats: list[int], ints: list[in
     return f, i[:, 1:], start, width, count
 
 
-def _mesh(tok: Tokens, shader: str, verts: tuple, tris: tuple, weights: tuple, num_joints: int) -> MD5Mesh:
+def _mesh(tok: Tokens, shader: str, verts: Block, tris: Block, weights: Block, num_joints: int) -> MD5Mesh:
     """Cross-checks: triangle -> vertex, vertex -> weight range, weight -> joint."""
     (uv, vi, vstart, vwidth, nv), (_, ti, tstart, twidth, _), (wf, wi, wstart, wwidth, nw) = verts, tris, weights
     for col in range(3):

@@ -119,7 +119,7 @@ def bake_quake(scene: Scene, fps: float = 10.0, animations: list[str] | None = N
     clips: list[tuple[str, int, int]] = []
     per_clip = []
     tag_index = tag_nodes(scene, tags)
-    tag_parts: dict[str, list] = {name: [] for name in tag_index}
+    tag_parts: dict[str, list[np.ndarray]] = {name: [] for name in tag_index}
     for anim in _clips(scene, animations):
         times = frame_times(0.0, 0.0 if anim is None else anim.duration, fps)
         stem = clip_stem("base" if anim is None else anim.name or "clip", taken)

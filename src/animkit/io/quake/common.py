@@ -86,7 +86,8 @@ def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: So
         raise FormatError("the file is empty", path, offset=0)
     if data[:4] != magic:
         raise FormatError(f"not an {what} file (magic {bytes(data[:4])!r}, expected {magic!r})", path, offset=0)
-    return read_array(data, 0, header, 1, f"{what} header", path)[0]
+    record: np.void = read_array(data, 0, header, 1, f"{what} header", path)[0]
+    return record
 
 
 # -- the study's memory comparison ---------------------------------------------------------------

@@ -40,7 +40,7 @@ from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memor
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import texture_material, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
-from animkit.scene.model import Animation, Channel, Mesh, Node, Scene
+from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Scene
 
 MAGIC = b"IDP2"
 VERSION = 8
@@ -97,7 +97,8 @@ class MD2File:
         affine = np.zeros((packed.shape[0], 4, 3), np.float32)
         affine[:, [0, 1, 2], [0, 1, 2]] = self.scale
         affine[:, 3] = self.translate
-        return np.matmul(homogeneous, affine)
+        positions: np.ndarray = np.matmul(homogeneous, affine)
+        return positions
 
     def normals(self, vertices: np.ndarray | None = None) -> np.ndarray:
         """(F, V, 3) float32 unit normals from the table (indices past 161 clamped); ``vertices`` as above."""
@@ -256,7 +257,7 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     return mesh
 
 
-def _materials(md2: MD2File, path: Path, skin: str | None) -> list:
+def _materials(md2: MD2File, path: Path, skin: str | None) -> list[Material]:
     root = tree_root(path)
     names = [skin] if skin else list(md2.skins)
     if not names:  # no skin in the file: an image named after the model beside it, by convention

@@ -46,7 +46,8 @@ def check_limits(num_vertices: int, num_triangles: int, num_frames: int) -> None
 
 def nearest_normal(normals: np.ndarray) -> np.ndarray:
     """(...,) uint8 index of the table normal with the largest dot product with each unit normal."""
-    return np.argmax(np.asarray(normals) @ ANORMS.T, axis=-1).astype(np.uint8)
+    index: np.ndarray = np.argmax(np.asarray(normals) @ ANORMS.T, axis=-1).astype(np.uint8)
+    return index
 
 
 def pack_frames(positions: np.ndarray, normals: np.ndarray, names: list[str]) -> bytes:

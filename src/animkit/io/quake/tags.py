@@ -45,7 +45,8 @@ def _svd_rotations(m: np.ndarray) -> np.ndarray:
     u, _, vt = np.linalg.svd(m)
     d = np.sign(np.linalg.det(u @ vt))
     u[..., :, 2] *= np.where(d == 0, 1.0, d)[..., None]
-    return u @ vt
+    rotations: np.ndarray = u @ vt
+    return rotations
 
 
 NEWTON_MIN = 32
@@ -73,12 +74,14 @@ def _cofactors(w: np.ndarray) -> np.ndarray:
     Entry (i, j) is ``r[i+1, j+1] * r[i+2, j+2] - r[i+1, j+2] * r[i+2, j+1]`` (indices mod 3): four shifted
     views of the wrapped matrix, each a contiguous run per entry, so no gathers and no 3-wide loops.
     """
-    return w[1:4, 1:4] * w[2:5, 2:5] - w[1:4, 2:5] * w[2:5, 1:4]
+    cof: np.ndarray = w[1:4, 1:4] * w[2:5, 2:5] - w[1:4, 2:5] * w[2:5, 1:4]
+    return cof
 
 
 def _det(r: np.ndarray, cof: np.ndarray) -> np.ndarray:
     """(N,) determinants: row 0 of ``r`` dotted with row 0 of its cofactors (component-major, left to right)."""
-    return r[0, 0] * cof[0, 0] + r[0, 1] * cof[0, 1] + r[0, 2] * cof[0, 2]
+    det: np.ndarray = r[0, 0] * cof[0, 0] + r[0, 1] * cof[0, 1] + r[0, 2] * cof[0, 2]
+    return det
 
 
 def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:

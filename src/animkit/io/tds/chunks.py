@@ -103,7 +103,7 @@ def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: So
     return values
 
 
-def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list | str, count: int, what: str,
+def array(data: bytes, chunk: Chunk, offset: int, dtype: np.dtype | list[Any] | str, count: int, what: str,
           path: SourcePath = None) -> np.ndarray:
     """``count`` records of a structured dtype at ``offset``, checked against the chunk before reading; a
     record holding a NaN or infinite float is a FormatError naming the field and the record's offset."""
@@ -146,7 +146,8 @@ def percentage(data: bytes, parent: Chunk, path: SourcePath = None) -> float | N
     """A percentage sub-chunk as a fraction: INT_PERCENTAGE / 100, FLOAT_PERCENTAGE as stored (lib3ds)."""
     for ch in children(data, parent.body, parent.end, path):
         if ch.id == INT_PERCENTAGE:
-            return unpack("h", data, ch, ch.body, "percentage", path)[0] / 100.0
+            percent: float = unpack("h", data, ch, ch.body, "percentage", path)[0] / 100.0
+            return percent
         if ch.id == FLOAT_PERCENTAGE:
             return float(unpack("f", data, ch, ch.body, "percentage", path)[0])
     return None

@@ -98,7 +98,8 @@ def _uniform_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path
     return c.array(data, ch, start, dt, n, "keys", path)  # the same records, their floats checked
 
 
-def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: SourcePath):
+def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int,
+               path: SourcePath) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Keys with differing spline flags: walk the offsets (one small step per key), then gather."""
     frames = np.empty(n, np.int64)
     tcb = np.zeros((n, 5))
@@ -115,7 +116,8 @@ def _walk_keys(data: bytes, ch: c.Chunk, start: int, n: int, width: int, path: S
     return frames, tcb, values
 
 
-def _morph_keys(data: bytes, ch: c.Chunk, start: int, n: int, path: SourcePath):
+def _morph_keys(data: bytes, ch: c.Chunk, start: int, n: int,
+                path: SourcePath) -> tuple[np.ndarray, np.ndarray, list[str]]:
     frames = np.empty(n, np.int64)
     tcb = np.zeros((n, 5))
     names = []

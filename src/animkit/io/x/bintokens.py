@@ -41,7 +41,8 @@ def _decode(raw: bytes | bytearray) -> str:
 def _u32(data: bytes | bytearray, p: int, ts: TokenStream, what: str) -> int:
     if p + 4 > len(data):
         raise error(ts, p, f"the file ends inside {what}")
-    return struct.unpack_from("<I", data, p)[0]
+    value: int = struct.unpack_from("<I", data, p)[0]
+    return value
 
 
 def _key_block(data: bytes | bytearray, r: int, fsize: int) -> tuple[int, int] | None:

@@ -42,7 +42,7 @@ from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
 from animkit.io.report import XReport
 from animkit.io.x.keys import cut
-from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XMaterial, XMesh
+from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
 
@@ -72,7 +72,7 @@ def _warn(path: SourcePath, what: str) -> None:
     warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
 
 
-def frame_nodes(frames: list, path: SourcePath) -> list[Node]:
+def frame_nodes(frames: list[XFrame], path: SourcePath) -> list[Node]:
     """Nodes of all frames: T @ R @ S of the right-handed frame matrices, decomposed in one batch."""
     matrices = np.array([np.eye(4) if f.matrix is None else f.matrix for f in frames]).reshape(-1, 4, 4)
     m = to_rh_matrix(matrices)

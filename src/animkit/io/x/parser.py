@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
 from animkit.io.x import tokens as tk
 from animkit.io.x.tokens import TokenStream, error
 
@@ -284,7 +285,7 @@ class Numbers:
     ts: TokenStream
     obj: XObject
 
-    def fail(self, what: str) -> tk.FormatError:
+    def fail(self, what: str) -> FormatError:
         return error(self.ts, self.obj.offset, f"{self.obj.template} {self.obj.name!r}: {what}")
 
     def take(self, i: int, count: int, what: str) -> np.ndarray:

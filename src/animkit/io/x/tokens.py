@@ -335,7 +335,7 @@ def plain_decimals(chunk: bytes, starts_out: list[np.ndarray] | None = None) -> 
         if np.any(dtok[1:] == dtok[:-1]):
             return None  # two dots in one number
         frac[dtok] = first[dtok] + cnt[dtok] - np.searchsorted(dpos, dotpos)
-    value = mantissa / _POW10[frac]
+    value: np.ndarray = mantissa / _POW10[frac]
     value[minus[starts]] *= -1.0
     if starts_out is not None:
         starts_out.append(starts)
