@@ -1,10 +1,10 @@
 """mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
 default checks are clean on the rest of the package.
 
-``STRICT`` is the data model, the whole runtime, the loaders' typed reports (``io/report.py``), the format
-registry, what ``animkit info`` / ``sample`` print and write, the top-level ``io`` modules and the .x, .3ds,
-MD5, glTF and Quake loaders; the compiled ``_native`` is typed ``Any`` (a C extension), its jobs ``kernels.Job``;
-``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources.
+``STRICT`` is the data model, the whole runtime, all of ``io`` (every loader and writer, the loaders' typed
+reports, the format registry) and what ``animkit info`` / ``sample`` print and write; the compiled ``_native``
+is typed ``Any`` (a C extension), its jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have
+``.pyi`` stubs beside their C sources.
 """
 
 from __future__ import annotations
@@ -16,11 +16,8 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io/report.py", "src/animkit/io/registry.py",
-          "src/animkit/info.py", "src/animkit/sample.py", "src/animkit/cli/info.py", "src/animkit/cli/tables.py",
-          *(f"src/animkit/io/{name}" for name in ("__init__.py", "atomic.py", "binary.py", "bvh.py", "convert.py",
-                                                  "numtext.py", "_numtext.pyi", "paths.py")),
-          "src/animkit/io/x", "src/animkit/io/tds", "src/animkit/io/md5", "src/animkit/io/gltf", "src/animkit/io/quake"]
+STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/info.py", "src/animkit/sample.py",
+          "src/animkit/cli/info.py", "src/animkit/cli/tables.py"]
 
 
 def test_mypy_strict_is_clean() -> None:

@@ -94,7 +94,8 @@ def parse_target(text: str) -> Target | None:
 
 def _bezier(p0: np.ndarray, c0: np.ndarray, c1: np.ndarray, p1: np.ndarray, s: np.ndarray) -> np.ndarray:
     r = 1.0 - s
-    return r * r * r * p0 + 3 * r * r * s * c0 + 3 * r * s * s * c1 + s * s * s * p1
+    point: np.ndarray = r * r * r * p0 + 3 * r * r * s * c0 + 3 * r * s * s * c1 + s * s * s * p1
+    return point
 
 
 def _solve_time(x0: np.ndarray, x1: np.ndarray, x2: np.ndarray, x3: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -106,10 +107,11 @@ def _solve_time(x0: np.ndarray, x1: np.ndarray, x2: np.ndarray, x3: np.ndarray, 
         below = _bezier(x0, x1, x2, x3, mid) < t
         lo = np.where(below, mid, lo)
         hi = np.where(below, hi, mid)
-    return 0.5 * (lo + hi)
+    found: np.ndarray = 0.5 * (lo + hi)
+    return found
 
 
-def _handles(s: AnimSampler, i0: np.ndarray, i1: np.ndarray, n: int) -> tuple:
+def _handles(s: AnimSampler, i0: np.ndarray, i1: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Control points (time, value) of the segments i0 -> i1 for BEZIER / HERMITE keys: (cx0, cy0, cx1, cy1),
     each (T, n); missing tangents give the linear handles."""
     t0, t1 = s.input[i0][:, None], s.input[i1][:, None]
@@ -118,7 +120,8 @@ def _handles(s: AnimSampler, i0: np.ndarray, i1: np.ndarray, n: int) -> tuple:
     in_t = s.in_tangent[i1] if s.in_tangent is not None else None
     hermite = np.array([name == "HERMITE" for name in s.interpolation])[i0][:, None]
 
-    def handle(tangent: np.ndarray | None, p_t: np.ndarray, p_v: np.ndarray, sign: float, third: np.ndarray):
+    def handle(tangent: np.ndarray | None, p_t: np.ndarray, p_v: np.ndarray, sign: float,
+               third: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         if tangent is None:
             return third, p_v + (v1 - v0) * (1 / 3 if sign > 0 else -1 / 3)
         if tangent.shape[1] == 2 * n:
@@ -153,7 +156,8 @@ def sample_curve(s: AnimSampler, t: np.ndarray) -> np.ndarray:
         u = _solve_time(np.broadcast_to(t0, cx0.shape), cx0, cx1, np.broadcast_to(t1, cx0.shape), tt)
         out[curved] = _bezier(values[i0[curved]], cy0, cy1, values[i1[curved]], u)
     out[t >= s.input[-1]] = values[-1]
-    return out
+    sampled: np.ndarray = out
+    return sampled
 
 
 def all_step(samplers: Sequence[AnimSampler]) -> bool:
@@ -293,7 +297,8 @@ class Stack:
         return [s for _, _, s in self.channels]
 
 
-def exact_translation(stack: Stack, window: tuple[float, float | None] | None) -> tuple | None:
+def exact_translation(stack: Stack, window: tuple[float, float | None] | None
+                      ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None:
     """(times, values, in_tangents, out_tangents) of a glTF CUBICSPLINE translation that plays the node
     exactly, or None.  Exact when the only animated element is the first, a ``translate``, and its channels are
     LINEAR or cubic in time: the local matrix is then T(v(t)) times a constant, whose translation is

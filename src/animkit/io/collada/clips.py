@@ -77,9 +77,10 @@ def groups(doc: Document, path: SourcePath) -> list[Group]:
     return out
 
 
-def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) -> tuple[dict, dict]:
+def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) -> tuple[dict[int, tuple[NodeDef, list[Any]]],
+                                                                                 dict[str, dict[int, AnimSampler]]]:
     """Node channels by NodeDef (as Stack input) and morph weight channels by morph id."""
-    nodes: dict[int, tuple[NodeDef, list]] = {}
+    nodes: dict[int, tuple[NodeDef, list[Any]]] = {}
     weights: dict[str, dict[int, AnimSampler]] = {}
     morph_of = {wid: m.id for m in b.doc.morphs.values() for wid in m.weight_ids}
     for ch in channels:
@@ -127,7 +128,7 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
 
 
 def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
-                  baked: dict[tuple[int, ...], tuple] | None = None) -> list[tuple[ChannelPath, Sampler]]:
+                  baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> list[tuple[ChannelPath, Sampler]]:
     """A node's samplers for one clip; ``baked`` keeps each node's bake (by its channels) for the other clips
     over the same channels, which only cut their windows from it."""
     exact = exact_translation(stack, window)
@@ -161,7 +162,7 @@ def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], wind
 
 
 def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str, int],
-                    baked: dict[tuple[int, ...], tuple] | None = None) -> Animation | None:
+                    baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> Animation | None:
     nodes, weights = _resolve(b, group.channels, report)
     anim = Animation(group.name, extras={"collada_window": list(group.window) if group.window else None})
     for nd, chans in nodes.values():
@@ -186,7 +187,7 @@ def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Ani
     if pairs > limit:  # clips that each name the same big animation: the work grows as clips x channels
         raise FormatError(f"<library_animation_clips>: the clips name {pairs} channels in all, more than {limit} "
                           f"for a document of {b.doc.size} bytes", b.path)
-    baked: dict[tuple[int, ...], tuple] = {}
+    baked: dict[tuple[int, ...], tuple[Any, ...]] = {}
     for group in todo:
         anim = build_animation(b, group, tolerance, report, baked)
         if anim is not None:

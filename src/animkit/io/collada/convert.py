@@ -91,12 +91,12 @@ class Builder:
         self.children: list[list[int]] = []
         self.pending: list[tuple[int, Instance]] = []
         self.parts_cache: dict[str, list[Part]] = {}
-        self.shared: dict[tuple, list[int]] = {}
+        self.shared: dict[tuple[Any, ...], list[int]] = {}
         self.vertices = 0
         self.max_nodes = min(MAX_NODES, NODES_BASE + doc.size // BYTES_PER_NODE)
         self.max_vertices = min(MAX_VERTICES, VERTICES_BASE + doc.size // BYTES_PER_VERTEX)
         self.local_trs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}  # id(NodeDef) -> T, R, S, shear
-        self.joint_index: tuple = ()  # see _index
+        self.joint_index: tuple[Any, ...] = ()  # see _index
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)
         self.report: dict[str, Any] = {"shear_dropped": 0, "skew_ignored": 0, "holes_dropped": 0,
                                        "lines_dropped": 0, "ear_clipped": 0, "missing_joints": [],
@@ -339,7 +339,8 @@ def _positions(geom: Any, path: SourcePath) -> np.ndarray:
     src = next((geom.sources.get(i.source) for i in geom.vertices if i.semantic == "POSITION"), None)
     if src is None or src.values is None:
         raise FormatError(f"<geometry id={geom.id!r}>: has no POSITION source", path)
-    return src.values[:, :3]
+    positions: np.ndarray = src.values[:, :3]
+    return positions
 
 
 def influence_tables(skin: SkinDef, rigid_joint: int) -> tuple[np.ndarray, np.ndarray, int]:

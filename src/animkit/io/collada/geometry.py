@@ -107,7 +107,8 @@ def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.
     if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
         bad = int(index[(index < 0) | (index >= values.shape[0])][0])
         raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
-    return values[index]
+    picked: np.ndarray = values[index]
+    return picked
 
 
 def expand_inputs(geom: Geometry, prim: Primitive, path: SourcePath) -> list[Input]:
@@ -257,7 +258,8 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
 
 def _side(u: np.ndarray, v: np.ndarray, w: np.ndarray) -> np.ndarray:
     """Twice the signed area of (u, v, w), broadcast over leading axes: > 0 when w is left of u -> v."""
-    return (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+    area: np.ndarray = (v[..., 0] - u[..., 0]) * (w[..., 1] - u[..., 1]) - (v[..., 1] - u[..., 1]) * (w[..., 0] - u[..., 0])
+    return area
 
 
 def build_parts(geom: Geometry, path: SourcePath) -> list[Part]:

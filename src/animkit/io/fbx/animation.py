@@ -65,10 +65,12 @@ class Curve:
         self.all_linear = bool((self.mode[:-1] == 1).all())
 
     def input_names(self) -> list[str]:
-        return MODE_NAMES[self.mode].tolist()
+        names: list[str] = MODE_NAMES[self.mode].tolist()
+        return names
 
     def __call__(self, t: np.ndarray) -> np.ndarray:
-        return evaluate([self], t)[0]
+        value: np.ndarray = evaluate([self], t)[0]
+        return value
 
 
 def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
@@ -241,7 +243,7 @@ class ModelTrack:
         with their stacked values and slopes."""
         cached = self.__dict__.get("_groups")
         if cached is None:
-            by: dict[tuple[bytes, bytes, bytes], tuple[list, list]] = {}
+            by: dict[tuple[bytes, bytes, bytes], tuple[list[Any], list[Any]]] = {}
             for key, c in self.curves.items():
                 group = by.setdefault((c.times.tobytes(), c.mode.tobytes(), c.next_value.tobytes()), ([], []))
                 group[0].append(key)
@@ -283,8 +285,9 @@ def _static(cn: Obj, mt: ModelTransform, path: int, neutral: bool = False) -> np
     return rest
 
 
-def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo | None = None) -> tuple[dict, dict]:
-    models: dict[Any, tuple[dict, dict]] = {}
+def _layer_curves(doc: Document, layer: Obj, targets: Targets,
+                  info: LayerInfo | None = None) -> tuple[dict[Any, Any], dict[Any, Any]]:
+    models: dict[Any, tuple[dict[Any, Any], dict[Any, Any]]] = {}
     morphs: dict[Any, Curve] = {}
     nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
     decoded = iter(read_curves(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
@@ -321,7 +324,7 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         return None
     window = _window(stack, doc, every)
     anim = Animation(stack.name, extras={"fbx_start_seconds": window[0]})
-    model_layers: dict[Any, list[tuple[LayerInfo | None, dict, dict]]] = {}
+    model_layers: dict[Any, list[tuple[LayerInfo | None, dict[Any, Any], dict[Any, Any]]]] = {}
     for info, (models, _) in zip(infos, per_layer, strict=True):
         for owner, (found, statics) in models.items():
             model_layers.setdefault(owner, []).append((info, found, statics))
@@ -350,7 +353,7 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     return anim if anim.channels else None
 
 
-def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict, dict]], targets: Targets,
+def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]], targets: Targets,
                   tolerance: float) -> dict[Any, Curve | BlendedScalar]:
     """Each morph channel's DeformPercent: its curve when only the first layer has it, else the layers' blend."""
     by_channel: dict[Any, list[tuple[LayerInfo | None, Curve]]] = {}

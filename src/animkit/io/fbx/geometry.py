@@ -163,4 +163,5 @@ def _materials(node: FBXNode, c: Corners, where: Where) -> np.ndarray:
     if m.size and int(m.max()) >= table.shape[0]:
         raise where.error(f"Materials: {table.shape[0]} entries for {int(m.max()) + 1} {mapping}s", le.where)
     per_corner = np.maximum(table[m], 0)
-    return per_corner[c.starts[c.polygon]]
+    out: np.ndarray = per_corner[c.starts[c.polygon]]
+    return out

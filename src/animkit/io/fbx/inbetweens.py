@@ -61,7 +61,8 @@ def respond(p: np.ndarray, knots: np.ndarray, values: np.ndarray) -> np.ndarray:
     seg = np.clip(np.searchsorted(knots, p, side="right") - 1, 0, knots.shape[0] - 2)
     x0, x1 = knots[seg], knots[seg + 1]
     t = (p - x0) / (x1 - x0)
-    return values[seg] + (values[seg + 1] - values[seg]) * t
+    out: np.ndarray = values[seg] + (values[seg + 1] - values[seg]) * t
+    return out
 
 
 def crossings(times: np.ndarray, p: np.ndarray, knots: np.ndarray) -> np.ndarray:
@@ -73,4 +74,5 @@ def crossings(times: np.ndarray, p: np.ndarray, knots: np.ndarray) -> np.ndarray
     inside = ((p0 < k) & (k < p1)) | ((p1 < k) & (k < p0))
     seg, kn = np.nonzero(inside)
     u = (knots[kn] - p[seg]) / (p[seg + 1] - p[seg])
-    return times[seg] + u * (times[seg + 1] - times[seg])
+    out: np.ndarray = times[seg] + u * (times[seg + 1] - times[seg])
+    return out

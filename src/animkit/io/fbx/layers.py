@@ -145,26 +145,30 @@ def combine(info: LayerInfo, w: np.ndarray, path: int, order: int, r: np.ndarray
         from animkit.anim.sampling import slerp  # here: loading the format must not load the runtime
     if info.additive:
         if info.compose_scale and path == 2:
-            return r * pow_abs(v, wc)
+            scaled: np.ndarray = r * pow_abs(v, wc)
+            return scaled
         if info.compose_rotation and path == 1:
             qa = matrix3_to_quat(euler_matrices(r, order))
             qb = slerp(np.broadcast_to(IDENTITY_QUAT, (w.shape[0], 4)), matrix3_to_quat(euler_matrices(v, order)), w)
             return euler_from_matrices(quat_to_matrix3(quat_mul(qa, qb)), order)
-        return r + v * wc
+        added: np.ndarray = r + v * wc
+        return added
     if info.blended:
         if info.compose_scale and path == 2:
-            return pow_abs(r, 1.0 - wc) * pow_abs(v, wc)
+            mixed: np.ndarray = pow_abs(r, 1.0 - wc) * pow_abs(v, wc)
+            return mixed
         if info.compose_rotation and path == 1:
             q = slerp(matrix3_to_quat(euler_matrices(r, order)), matrix3_to_quat(euler_matrices(v, order)), w)
             return euler_from_matrices(quat_to_matrix3(q), order)
-        return r * (1.0 - wc) + v * wc
+        blend: np.ndarray = r * (1.0 - wc) + v * wc
+        return blend
     return v.copy()
 
 
 class LayeredTrack:
     """A Model animated in several layers, in the shape ``bake_node`` reads (``samplers``, ``local``)."""
 
-    def __init__(self, mt: ModelTransform, layers: list[tuple[LayerInfo | None, dict, dict]]) -> None:
+    def __init__(self, mt: ModelTransform, layers: list[tuple[LayerInfo | None, dict[Any, Any], dict[Any, Any]]]) -> None:
         self.mt, self.layers = mt, layers  # info None: the stack's first layer (replaces)
 
     def samplers(self) -> list[SimpleNamespace]:

@@ -163,7 +163,8 @@ def read_morphs(doc: Document, geo: Obj, num_points: int) -> MorphData | None:
                      np.array(defaults), report, percents, curves)
 
 
-def _shape_deltas(doc: Document, shape: Obj, num_points: int, count: int, deltas: list, normals: list) -> None:
+def _shape_deltas(doc: Document, shape: Obj, num_points: int, count: int, deltas: list[np.ndarray],
+                  normals: list[np.ndarray]) -> None:
     """Append one Shape's position (and normal) deltas scattered to every control point."""
     where = doc.where
     if count * num_points * 3 > MAX_MORPH_VALUES:
