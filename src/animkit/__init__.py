@@ -29,7 +29,8 @@ from animkit.errors import (
 )
 
 if TYPE_CHECKING:
-    from animkit.anim.evaluate import Frame, MeshFrame, evaluate
+    from animkit.anim.evaluate import evaluate
+    from animkit.anim.frame import Frame, MeshFrame
     from animkit.anim.player import Crowd, Player
     from animkit.io.registry import Format, formats, load, register, save
     from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin

@@ -231,7 +231,7 @@ def compare_scene(scene: Scene, animation: Animation | str | int | None = None, 
     rows too (``skeletal_reduced``, ``explicit_reduced``) and ``reduced`` says what was dropped.
     ``step(description)`` is called as each of the 3 stages ends (progress).
     """
-    from animkit.anim.evaluate import resolve_animation
+    from animkit.anim.frame import resolve_animation
     from animkit.ops.bake import bake, frame_times, sample_instances
 
     anim = resolve_animation(scene, animation)

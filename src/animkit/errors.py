@@ -24,6 +24,10 @@ The tree::
 from __future__ import annotations
 
 import os
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from types import ModuleType
 
 SourcePath = str | os.PathLike[str] | None
 """The file an error is about, as loaders pass it along (None: not known here; the registry adds it)."""
@@ -102,7 +106,7 @@ class SlowPathWarning(RuntimeWarning):
     """animkit's compiled kernels are not available here, so the (slower) NumPy code runs; said once."""
 
 
-def require(module: str, feature: str, extra: str):
+def require(module: str, feature: str, extra: str) -> ModuleType:
     """Import an optional dependency or raise MissingDependencyError."""
     import importlib
 

@@ -126,14 +126,16 @@ def _run(run_batch: Any, src: Path, args: argparse.Namespace, options: dict[str,
 
     with stack:
         try:
-            return run_batch(src, args.action, options, out=args.out, force=args.force, workers=args.workers,
-                             scheduler=args.scheduler, in_process=args.in_process, on_start=started, on_result=result)
+            summary: dict[str, Any] = run_batch(src, args.action, options, out=args.out, force=args.force,
+                                                workers=args.workers, scheduler=args.scheduler,
+                                                in_process=args.in_process, on_start=started, on_result=result)
+            return summary
         except KeyboardInterrupt as exc:
-            summary = getattr(exc, "summary", None)
-            if summary is None:
+            partial: dict[str, Any] | None = getattr(exc, "summary", None)
+            if partial is None:
                 raise
             print("animkit batch: interrupted; what finished is in the manifest, run again to go on", file=sys.stderr)
-            return summary
+            return partial
 
 
 def _print_summary(s: dict[str, Any]) -> None:

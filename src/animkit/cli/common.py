@@ -60,7 +60,7 @@ def add_player_options(p: argparse.ArgumentParser) -> None:
     p.add_argument("--weapon", metavar="PATH", help="Quake 3 player: an .md3 weapon to attach at tag_weapon")
 
 
-def open_scene(args: argparse.Namespace, **options: Any):
+def open_scene(args: argparse.Namespace, **options: Any) -> Scene:
     import animkit
 
     if getattr(args, "demo", False):
