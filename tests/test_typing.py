@@ -2,7 +2,7 @@
 default checks are clean on the rest of the package.
 
 ``STRICT`` is the data model, the whole runtime, all of ``io`` (every loader and writer, the loaders' typed
-reports, the format registry), the whole CLI and the package's top-level modules; the compiled ``_native``
+reports, the format registry), the whole CLI, the renderer and the package's top-level modules; the compiled ``_native``
 is typed ``Any`` (a C extension), its jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have
 ``.pyi`` stubs beside their C sources.
 """
@@ -16,7 +16,7 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/cli",
+STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/cli", "src/animkit/render",
           *(f"src/animkit/{name}.py" for name in ("__init__", "__main__", "compare", "errors", "info", "sample"))]
 
 

@@ -32,7 +32,7 @@ def render_image(scene: Scene, animation: Animation | str | int | None = None, t
     shadow : a soft contact shadow on the floor plane; camera : ``framed_camera``'s
     azimuth, elevation, fov_y, zoom, distance.
     """
-    from animkit.anim.evaluate import resolve_animation
+    from animkit.anim.frame import resolve_animation
     from animkit.render.renderer import Renderer
     from animkit.render.textures import load_textures
 

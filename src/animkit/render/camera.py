@@ -14,7 +14,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from animkit.anim.evaluate import deform_meshes, resolve_animation
+from animkit.anim.evaluate import deform_meshes
+from animkit.anim.frame import resolve_animation
 from animkit.anim.pose import PosePlan
 from animkit.scene.model import Animation, Mesh, Scene
 

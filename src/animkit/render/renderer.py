@@ -27,7 +27,8 @@ from typing import Any, cast
 
 import numpy as np
 
-from animkit.anim.evaluate import Frame, MeshFrame, deform_meshes
+from animkit.anim.evaluate import deform_meshes
+from animkit.anim.frame import Frame, MeshFrame
 from animkit.anim.morph import active_targets, morph
 from animkit.anim.pose import PosePlan
 from animkit.anim.skinning import normal_palette, palette_dual_quaternions, rigid, skin_palette
@@ -478,7 +479,8 @@ def bone_children(scene: Scene, nodes: np.ndarray) -> np.ndarray:
     parents = scene.parents
     member = np.zeros(len(scene.nodes), bool)
     member[nodes] = True
-    return nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+    children: np.ndarray = nodes[(parents[nodes] >= 0) & member[np.maximum(parents[nodes], 0)]]
+    return children
 
 
 def tag_nodes(scene: Scene) -> list[int]:

@@ -45,7 +45,8 @@ def rest_world() -> np.ndarray:
     return pos
 
 
-def cylinder(p0: np.ndarray, p1: np.ndarray, radius: float, rings: int = 8, segments: int = 14):
+def cylinder(p0: np.ndarray, p1: np.ndarray, radius: float, rings: int = 8,
+             segments: int = 14) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """Closed cylinder from p0 to p1: positions (V, 3), normals (V, 3), indices (F, 3), t (V,) in [0, 1]."""
     axis = p1 - p0
     length = float(np.linalg.norm(axis))

@@ -54,7 +54,8 @@ def gaussian_taps(sigma: float) -> np.ndarray:
     sigma = max(sigma, 0.5)
     offsets = np.arange(-int(np.ceil(3.0 * sigma)), int(np.ceil(3.0 * sigma)) + 1)
     taps = np.exp(-0.5 * (offsets / sigma) ** 2)
-    return taps / taps.sum()
+    weights: np.ndarray = taps / taps.sum()
+    return weights
 
 
 def blur(mask: np.ndarray, taps: np.ndarray) -> np.ndarray:
