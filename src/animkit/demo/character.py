@@ -16,12 +16,16 @@ track): ``walk`` is a 1 s looping walk cycle in place with swinging arms,
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from animkit.ops.weights import apply_auto_weights
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import quat_from_axis_angle, quat_mul
+
+if TYPE_CHECKING:
+    from numpy.typing import ArrayLike
 
 HEIGHT = 1.80
 ARM_ANGLE = np.radians(20.0)
@@ -63,19 +67,20 @@ def _align_y(direction: np.ndarray) -> np.ndarray:
     if c < -1.0 + 1e-9:
         return np.diag([1.0, -1.0, -1.0])
     k = np.array([[0, -v[2], v[1]], [v[2], 0, -v[0]], [-v[1], v[0], 0]])
-    return np.eye(3) + k + k @ k / (1.0 + c)
+    rotation: np.ndarray = np.eye(3) + k + k @ k / (1.0 + c)
+    return rotation
 
 
 def _placed(p: np.ndarray, n: np.ndarray, uv: np.ndarray, idx: np.ndarray, linear: np.ndarray,
-            origin: np.ndarray, color: tuple) -> Piece:
+            origin: np.ndarray, color: tuple[float, float, float, float]) -> Piece:
     """Apply ``linear`` (3, 3) and ``origin`` to local points; normals by the inverse transpose."""
     nn = n @ np.linalg.inv(linear)  # (M^-T n)^T = n^T M^-1
     nn /= np.linalg.norm(nn, axis=1, keepdims=True)
     return Piece(p @ linear.T + origin, nn, uv, idx, color)
 
 
-def capsule(a, b, radius: float, color: tuple, segments: int = 16, rings: int = 6, cap_rings: int = 4,
-            scale=(1.0, 1.0, 1.0)) -> Piece:
+def capsule(a: ArrayLike, b: ArrayLike, radius: float, color: tuple[float, float, float, float], segments: int = 16,
+            rings: int = 6, cap_rings: int = 4, scale: ArrayLike = (1.0, 1.0, 1.0)) -> Piece:
     """A capsule around segment a -> b (a sphere when a == b), built as a lathe around local +Y.
 
     ``scale`` stretches the local frame (x, along-axis y, z) about ``a`` (elliptic sections).
@@ -102,7 +107,8 @@ def capsule(a, b, radius: float, color: tuple, segments: int = 16, rings: int = 
     return _placed(p, n.reshape(-1, 3), uv.reshape(-1, 2), idx[keep], linear, a, color)  # no pole slivers
 
 
-def sphere(center, radius: float, color: tuple, segments: int = 16, rings: int = 6, scale=(1.0, 1.0, 1.0)) -> Piece:
+def sphere(center: ArrayLike, radius: float, color: tuple[float, float, float, float], segments: int = 16, rings: int = 6,
+           scale: ArrayLike = (1.0, 1.0, 1.0)) -> Piece:
     """A UV sphere (an ellipsoid with ``scale``)."""
     return capsule(center, center, radius, color, segments, 0, rings, scale)
 
@@ -110,7 +116,7 @@ def sphere(center, radius: float, color: tuple, segments: int = 16, rings: int =
 FACES = ((0, 1, 2), (0, 1, 2), (1, 2, 0), (1, 2, 0), (2, 0, 1), (2, 0, 1))  # (normal, u, v) axes, +/- faces
 
 
-def box(center, size, color: tuple, subdivisions: int = 2) -> Piece:
+def box(center: ArrayLike, size: ArrayLike, color: tuple[float, float, float, float], subdivisions: int = 2) -> Piece:
     """An axis-aligned box with flat-shaded faces, each a (subdivisions + 1)^2 vertex grid."""
     g = np.linspace(-1.0, 1.0, subdivisions + 1)
     gu, gv = np.meshgrid(g, g, indexing="xy")  # u along grid columns, v along rows
@@ -242,7 +248,7 @@ def body_pieces(joints: dict[str, np.ndarray]) -> list[Piece]:
 # -- animations -------------------------------------------------------------------------------------
 
 
-def euler_keys(x_deg, y_deg=0.0, z_deg=0.0) -> np.ndarray:
+def euler_keys(x_deg: ArrayLike, y_deg: ArrayLike = 0.0, z_deg: ArrayLike = 0.0) -> np.ndarray:
     """(K, 4) xyzw keys of R = Rz @ Ry @ Rx (X first) from per-key angles in degrees."""
     x, y, z = np.broadcast_arrays(*(np.radians(np.asarray(a, float)) for a in (x_deg, y_deg, z_deg)))
     qx = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), x)

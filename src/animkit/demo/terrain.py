@@ -27,7 +27,7 @@ import json
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any, cast
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 
@@ -42,6 +42,9 @@ from animkit.demo.run import check_outputs
 from animkit.io.atomic import Outputs
 from animkit.ops.bake import BakedFrames, bake, frame_times, sample_instances
 from animkit.scene.model import Animation, Mesh, Node, Scene
+
+if TYPE_CHECKING:
+    from animkit.anim.frame import MeshFrame
 
 AMPLITUDE = 0.20  # metres: the hills go 20 cm up and down
 WAVELENGTH = (6.0, 3.0)  # metres across x and along z (the walking direction)
@@ -287,7 +290,7 @@ def terrain_stages(video: bool = True) -> int:
     return 3 + int(video)
 
 
-def sample_terrain(scene: Scene, animation: Animation | str | int | None, t: float) -> tuple[Planted, list, Terrain]:
+def sample_terrain(scene: Scene, animation: Animation | str | int | None, t: float) -> tuple[Planted, list[MeshFrame], Terrain]:
     """The adapted walk of ``scene`` on the demo hills at clock time ``t`` seconds: (Planted with C = 1,
     its deformed meshes (MeshFrame list), the terrain)."""
     planter = terrain_walk(scene, animation)
