@@ -1,10 +1,10 @@
 """mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
 default checks are clean on the rest of the package.
 
-``STRICT`` is all of the package but ``ops/`` and ``batch/``: the data model, the runtime, all of ``io`` (every
-loader and writer, the loaders' typed reports, the format registry), the CLI, the renderer, the demos and the
-top-level modules.  The compiled ``_native`` is typed ``Any`` (a C extension), its jobs ``kernels.Job``;
-``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources.
+``STRICT`` is all of the package but ``batch/`` (Dask ships no types): the data model, the runtime, all of ``io``
+(every loader and writer, the loaders' typed reports, the format registry), the offline operations, the CLI, the
+renderer, the demos and the top-level modules.  The compiled ``_native`` is typed ``Any`` (a C extension), its
+jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources.
 """
 
 from __future__ import annotations
@@ -16,7 +16,8 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/cli", "src/animkit/render", "src/animkit/demo",
+STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/ops", "src/animkit/cli",
+          "src/animkit/render", "src/animkit/demo",
           *(f"src/animkit/{name}.py" for name in ("__init__", "__main__", "compare", "errors", "info", "sample"))]
 
 

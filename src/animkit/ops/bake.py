@@ -22,7 +22,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from animkit.anim.evaluate import evaluate, resolve_animation
+from animkit.anim.evaluate import evaluate
+from animkit.anim.frame import resolve_animation
 from animkit.anim.morph import frame_lerp
 from animkit.anim.pose import PosePlan
 from animkit.anim.sampling import segments

@@ -116,7 +116,8 @@ class Track:
         """Bytes of one key's output: 8 for a 16-bit quaternion, else 4 per float (x3 for a spline)."""
         width = self.keys.values.shape[1]
         per = 2 if quantize and self.rotation else 4
-        return width * per
+        result: int = width * per
+        return result
 
 
 def _kept(track: Track, tol: float) -> np.ndarray:
@@ -380,7 +381,8 @@ def compensating_nodes(scene: Scene, animation: Animation, meter: ErrorMeter) ->
 def unit_rotations(world: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotations of uniformly scaled (..., 4, 4) matrices."""
     m = world[..., :3, :3]
-    return m / np.linalg.norm(m[..., :, :1], axis=-2, keepdims=True)
+    result: np.ndarray = m / np.linalg.norm(m[..., :, :1], axis=-2, keepdims=True)
+    return result
 
 
 class Compensation:
@@ -487,7 +489,9 @@ class Search:
 
     def best_scale(self) -> float | None:
         """The largest budget scale whose clip passes (doubling, then bisection); None if none does."""
-        ok = lambda s: self.passes(self.candidate(s))  # noqa: E731
+        def ok(s: float) -> bool:
+            return self.passes(self.candidate(s))
+
         lo, hi = None, None
         s = 1.0
         if ok(s):

@@ -66,7 +66,8 @@ def phase_weights(times: np.ndarray, phases: list[tuple[int, int]], ramp: float)
         u = np.clip(1.0 - np.maximum(before, after), 0.0, 1.0)
         w[:, p] = u * u * (3.0 - 2.0 * u)
     total = w.sum(axis=1, keepdims=True)
-    return w / np.maximum(total, 1.0)
+    result: np.ndarray = w / np.maximum(total, 1.0)
+    return result
 
 
 def planted_goals(unlocked: np.ndarray, reference: np.ndarray, phases: list[tuple[int, int]],
@@ -82,7 +83,8 @@ def planted_goals(unlocked: np.ndarray, reference: np.ndarray, phases: list[tupl
     error = unlocked - reference
     means = np.array([error[a:b].mean(axis=0) * (1.0, 0.0, 1.0) for a, b in phases]).reshape(len(phases), 3)
     held = weights.sum(axis=1, keepdims=True)
-    return reference + (1.0 - held) * error + weights @ means
+    result: np.ndarray = reference + (1.0 - held) * error + weights @ means
+    return result
 
 
 def arc(a: np.ndarray, b: np.ndarray) -> np.ndarray:

@@ -61,7 +61,7 @@ class FrameReport:
 class SceneReport:
     """``compress_scene``'s reports: one ClipReport per skeletal clip, one FrameReport per morphing mesh."""
 
-    clips: list = field(default_factory=list)
+    clips: list[Any] = field(default_factory=list)  # compress.ClipReport
     frames: list[FrameReport] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
@@ -152,16 +152,20 @@ def _positions(scene: Scene, anim: Animation, s: int, meshes: list[int]) -> list
     return out
 
 
-def _keep_frames(scene: Scene, group: list[int], samplers: list[tuple[int, int]], bound: float) -> dict:
+KeptFrames = dict[tuple[int, int], tuple[np.ndarray, float]]
+"""Per (animation, sampler): the frames' key mask and the error measured with it."""
+
+
+def _keep_frames(scene: Scene, group: list[int], samplers: list[tuple[int, int]], bound: float) -> KeptFrames:
     """Per sampler of the group: (key mask, measured error) within ``bound``."""
-    out = {}
+    out: KeptFrames = {}
     for a, s in samplers:
         anim = scene.animations[a]
         smp = anim.samplers[s]
         pos = _positions(scene, anim, s, group)
         step = smp.interpolation == "STEP"
 
-        def errors(left: np.ndarray, right: np.ndarray, st: bool, smp: Sampler = smp, pos: list = pos) -> np.ndarray:
+        def errors(left: np.ndarray, right: np.ndarray, st: bool, smp: Sampler = smp, pos: list[np.ndarray] = pos) -> np.ndarray:
             assert smp.frames is not None  # a driver is one-hot
             return frame_errors(pos, smp.frames, smp.times, left, right, st)
 
@@ -211,6 +215,7 @@ def compress_frames(scene: Scene, max_error: float | None = None) -> tuple[Scene
         remap[needed] = np.arange(needed.size)
         for (a, s), (mask, _) in kept.items():
             smp = scene.animations[a].samplers[s]
+            assert smp.frames is not None  # a driver is one-hot
             out.animations[a].samplers[s] = Sampler.one_hot(smp.times[mask], remap[smp.frames[mask]], needed.size,
                                                             smp.interpolation)
         error = max(e for _, e in kept.values())

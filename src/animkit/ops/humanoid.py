@@ -147,7 +147,7 @@ def _chains_descend(found: dict[str, int], parents: np.ndarray) -> dict[str, int
     return found
 
 
-def _first_named(scene: Scene, ok: np.ndarray, depth: np.ndarray, pattern: re.Pattern, below: int | None,
+def _first_named(scene: Scene, ok: np.ndarray, depth: np.ndarray, pattern: re.Pattern[str], below: int | None,
                  parents: np.ndarray) -> int | None:
     """The shallowest candidate whose key matches ``pattern`` (below ``below`` when given)."""
     hits = [(int(depth[i]), i) for i, node in enumerate(scene.nodes)

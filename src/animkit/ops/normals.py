@@ -88,7 +88,8 @@ def corner_normals(positions: np.ndarray, indices: np.ndarray, groups: np.ndarra
         out = np.where((mask == 0)[:, None], corner_fn, shared[pair_of])
     length = np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
     out /= np.where(length > 0, length, 1.0)
-    return out.reshape(f, 3, 3)
+    result: np.ndarray = out.reshape(f, 3, 3)
+    return result
 
 
 def _split(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

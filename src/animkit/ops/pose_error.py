@@ -30,7 +30,7 @@ import numpy as np
 
 from animkit.anim.pose import PosePlan
 from animkit.anim.skinning import skin_palette
-from animkit.scene.model import Animation, Scene
+from animkit.scene.model import Animation, Mesh, Scene, Skin
 
 SHELL_FRACTION = 3.0 / 170.0  # ACL's 3 cm shell on a 1.7 m character
 ERROR_FRACTION = 3e-4  # 0.03 % of the skeleton's size: 0.05 cm on a 1.7 m actor
@@ -101,7 +101,8 @@ def shell_error(world: np.ndarray, reference: np.ndarray, shell: np.ndarray) -> 
     local[:, 3, :] = 1.0
     local[:, [0, 1, 2], [1, 2, 3]] = shell[:, None]
     moved = (world[..., :3, :] - reference[..., :3, :]) @ local  # (..., N, 3, 4): one column per point
-    return np.sqrt(np.square(moved).sum(axis=-2).max(axis=-1))
+    result: np.ndarray = np.sqrt(np.square(moved).sum(axis=-2).max(axis=-1))
+    return result
 
 
 @dataclass
@@ -186,7 +187,8 @@ class ErrorMeter:
                 if stop[a]:
                     break
                 a = parents[a]
-        return lever
+        result: np.ndarray = lever
+        return result
 
     def mesh_error(self, world: np.ndarray) -> tuple[float, float] | None:
         """(max, p99) displacement of every mesh instance's vertices (bind-pose positions, no morphs)."""
@@ -201,7 +203,7 @@ class ErrorMeter:
         err = np.concatenate([e.ravel() for e in errors])
         return float(err.max()), float(np.percentile(err, 99))
 
-    def _instance_error(self, world: np.ndarray, node_index: int, mesh) -> np.ndarray:
+    def _instance_error(self, world: np.ndarray, node_index: int, mesh: Mesh) -> np.ndarray:
         """(T, V) vertex displacements of one mesh instance, in blocks of times."""
         node = self.scene.nodes[node_index]
         skin = self.scene.skins[node.skin] if node.skin is not None and mesh.skinned else None
@@ -215,7 +217,7 @@ class ErrorMeter:
         return out
 
 
-def posed_vertices(world: np.ndarray, node_index: int, mesh, skin) -> np.ndarray:
+def posed_vertices(world: np.ndarray, node_index: int, mesh: Mesh, skin: Skin | None) -> np.ndarray:
     """(T, V, 3) object-space vertices of one mesh instance for (T, N, 4, 4) world matrices.
 
     Skinned: sum_k w_k palette[joint_k] @ p (glTF: the node's own transform is not
@@ -224,8 +226,10 @@ def posed_vertices(world: np.ndarray, node_index: int, mesh, skin) -> np.ndarray
     p = mesh.positions.astype(np.float64)
     if skin is None:
         m = world[:, node_index]
-        return np.einsum("tij,vj->tvi", m[:, :3, :3], p) + m[:, None, :3, 3]
+        result: np.ndarray = np.einsum("tij,vj->tvi", m[:, :3, :3], p) + m[:, None, :3, 3]
+        return result
     palette = skin_palette(world, skin.joints, skin.inverse_bind)  # (T, J, 4, 4)
+    assert mesh.joints is not None and mesh.weights is not None  # a skin is given for a skinned mesh only
     out = np.zeros((world.shape[0], p.shape[0], 3))
     for k in range(mesh.joints.shape[1]):  # influences: a handful; vertices and times are vectorised
         m = palette[:, mesh.joints[:, k]]  # (T, V, 4, 4)

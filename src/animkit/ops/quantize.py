@@ -41,7 +41,8 @@ def quantize_unit(values: np.ndarray) -> np.ndarray:
 
 def dequantize_unit(codes: np.ndarray) -> np.ndarray:
     """float32 values of int16 codes, glTF's ``max(c / 32767, -1)``."""
-    return np.maximum(np.asarray(codes, dtype=np.float32) / np.float32(SHORT_MAX), np.float32(-1.0))
+    result: np.ndarray = np.maximum(np.asarray(codes, dtype=np.float32) / np.float32(SHORT_MAX), np.float32(-1.0))
+    return result
 
 
 def quantized(values: np.ndarray) -> np.ndarray:

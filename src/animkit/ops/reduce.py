@@ -58,8 +58,9 @@ def quat_angle_deg(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     b = b / np.sqrt(np.einsum("...i,...i->...", b, b))[..., None]
     b = b * np.where(np.einsum("...i,...i->...", a, b) < 0, -1.0, 1.0)[..., None]
     d, s = a - b, a + b
-    return np.degrees(4.0 * np.arctan2(np.sqrt(np.einsum("...i,...i->...", d, d)),
-                                       np.sqrt(np.einsum("...i,...i->...", s, s))))
+    angle: np.ndarray = np.degrees(4.0 * np.arctan2(np.sqrt(np.einsum("...i,...i->...", d, d)),
+                                                    np.sqrt(np.einsum("...i,...i->...", s, s))))
+    return angle
 
 
 def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.ndarray, rotation: bool,
@@ -75,7 +76,8 @@ def _errors(times: np.ndarray, values: np.ndarray, left: np.ndarray, right: np.n
             approx = values[left] + (values[right] - values[left]) * alpha[:, None]
     if rotation:
         return quat_angle_deg(approx, values)
-    return np.abs(approx - values).max(axis=1) if componentwise else np.linalg.norm(approx - values, axis=1)
+    result: np.ndarray = np.abs(approx - values).max(axis=1) if componentwise else np.linalg.norm(approx - values, axis=1)
+    return result
 
 
 def _one_hot_errors(times: np.ndarray, frames: np.ndarray, left: np.ndarray, right: np.ndarray, step: bool,
@@ -91,12 +93,15 @@ def _one_hot_errors(times: np.ndarray, frames: np.ndarray, left: np.ndarray, rig
 
     def diff(p: np.ndarray) -> np.ndarray:
         vl, vr, vk = (fl == p).astype(np.float64), (fr == p).astype(np.float64), (fk == p).astype(np.float64)
-        return vl + (vr - vl) * a - vk
+        result: np.ndarray = vl + (vr - vl) * a - vk
+        return result
 
     dl, dr, dk = diff(fl), diff(fr), diff(fk)
     if componentwise:
-        return np.maximum(np.maximum(np.abs(dl), np.abs(dr)), np.abs(dk))
-    return np.sqrt(dl * dl + np.where(fr != fl, dr * dr, 0.0) + np.where((fk != fl) & (fk != fr), dk * dk, 0.0))
+        result: np.ndarray = np.maximum(np.maximum(np.abs(dl), np.abs(dr)), np.abs(dk))
+        return result
+    result = np.sqrt(dl * dl + np.where(fr != fl, dr * dr, 0.0) + np.where((fk != fl) & (fk != fr), dk * dk, 0.0))
+    return result
 
 
 ErrorFn = Callable[[np.ndarray, np.ndarray, bool], np.ndarray]  # (left, right, step) -> (K,) errors
@@ -136,7 +141,8 @@ def joint_keep_mask(times: np.ndarray, tracks: list[tuple[np.ndarray, float, boo
     prepared = [(np.asarray(v, dtype=np.float64), max(float(tol), 1e-300), rot) for v, tol, rot in tracks]
 
     def errors(lo: np.ndarray, hi: np.ndarray, st: bool) -> np.ndarray:
-        return np.max([_errors(times, v, lo, hi, rot, st) / tol for v, tol, rot in prepared], axis=0)
+        result: np.ndarray = np.max([_errors(times, v, lo, hi, rot, st) / tol for v, tol, rot in prepared], axis=0)
+        return result
 
     return keep_by_error(times.shape[0], errors, 1.0, step)
 
@@ -269,7 +275,8 @@ def _segment_errors(times: np.ndarray, values: np.ndarray, keys: np.ndarray, lef
     if rotation:
         return quat_angle_deg(slerp(values[left], values[right], alpha), values[keys])
     diff = values[left] + (values[right] - values[left]) * alpha[:, None] - values[keys]
-    return np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+    result: np.ndarray = np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+    return result
 
 
 def constant_within(values: np.ndarray, tolerance: float, rotation: bool = False, componentwise: bool = False) -> bool:
@@ -433,7 +440,8 @@ def _step_error(values: np.ndarray, starts: np.ndarray, keys: np.ndarray, rotati
     if rotation:
         return quat_angle_deg(values[starts], values[keys])
     diff = values[starts] - values[keys]
-    return np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+    result: np.ndarray = np.abs(diff).max(axis=1) if componentwise else np.linalg.norm(diff, axis=1)
+    return result
 
 
 def _shortest_path(k: int, starts: np.ndarray, ends: np.ndarray) -> np.ndarray:

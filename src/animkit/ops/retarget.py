@@ -37,7 +37,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from animkit.anim.evaluate import resolve_animation
+from animkit.anim.frame import resolve_animation
 from animkit.anim.hierarchy import depth_levels
 from animkit.anim.pose import PosePlan
 from animkit.ops.footlock import arc, contact_phases, phase_weights, planted_goals, two_bone
@@ -97,7 +97,8 @@ def _bone_tail(scene: Scene, positions: np.ndarray, rotations: np.ndarray, i: in
         level = [int(c) for c in np.flatnonzero(np.isin(parents, level))]
         for c in level:
             if np.linalg.norm(positions[c] - positions[i]) > eps:
-                return positions[c] - positions[i]
+                result: np.ndarray | None = positions[c] - positions[i]
+                return result
     return None
 
 
@@ -247,7 +248,8 @@ def continuous(q: np.ndarray) -> np.ndarray:
     """(K, ..., 4) quaternion tracks with each key's sign chosen next to the key before it."""
     flip = np.sum(q[1:] * q[:-1], axis=-1) < 0
     sign = np.concatenate([np.ones((1,) + flip.shape[1:]), np.cumprod(np.where(flip, -1.0, 1.0), axis=0)])
-    return q * sign[..., None]
+    result: np.ndarray = q * sign[..., None]
+    return result
 
 
 def target_local_rotations(target: Scene, nodes: np.ndarray, world: np.ndarray) -> np.ndarray:
@@ -289,7 +291,8 @@ def _root_translation(target: Scene, local_rot: np.ndarray, root: int, world_pos
     if parent < 0:
         return world_pos
     above = target_world(target, local_rot, root)[:, parent]
-    return np.einsum("kij,kj->ki", np.linalg.inv(above)[:, :3, :3], world_pos - above[:, :3, 3])
+    result: np.ndarray = np.einsum("kij,kj->ki", np.linalg.inv(above)[:, :3, :3], world_pos - above[:, :3, 3])
+    return result
 
 
 class _Transfer:

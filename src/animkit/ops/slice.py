@@ -53,7 +53,8 @@ def hole_edges(indices: np.ndarray, keep_tri: np.ndarray) -> np.ndarray:
     removed_count = np.bincount(inverse[~kept_edge], minlength=inverse.max() + 1 if inverse.size else 0)
     kept_count = np.bincount(inverse[kept_edge], minlength=removed_count.shape[0])
     border = (kept_count[inverse] == 1) & (removed_count[inverse] >= 1) & kept_edge
-    return edges.reshape(-1, 2)[border]
+    result: np.ndarray = edges.reshape(-1, 2)[border]
+    return result
 
 
 def edge_components(edges: np.ndarray) -> tuple[np.ndarray, np.ndarray]:

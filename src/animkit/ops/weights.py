@@ -45,7 +45,8 @@ def segment_distances(points: np.ndarray, heads: np.ndarray, tails: np.ndarray) 
     t = np.clip(proj / np.where(len2 > 0, len2, 1.0), 0.0, 1.0)
     t[:, len2 <= 0] = 0.0
     dist2 = ph2 - 2.0 * t * proj + t * t * len2[None, :]
-    return np.sqrt(np.maximum(dist2, 0.0))
+    result: np.ndarray = np.sqrt(np.maximum(dist2, 0.0))
+    return result
 
 
 def top_k_weights(raw: np.ndarray, max_influences: int) -> tuple[np.ndarray, np.ndarray]:
