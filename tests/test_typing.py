@@ -1,10 +1,10 @@
-"""mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
-default checks are clean on the rest of the package.
+"""mypy --strict is clean on the whole package (``[tool.mypy]`` in pyproject.toml), and so are mypy's default
+(non-strict) checks run without the project's config.
 
-``STRICT`` is all of the package but ``batch/`` (Dask ships no types): the data model, the runtime, all of ``io``
-(every loader and writer, the loaders' typed reports, the format registry), the offline operations, the CLI, the
-renderer, the demos and the top-level modules.  The compiled ``_native`` is typed ``Any`` (a C extension), its
-jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources.
+``STRICT`` is the whole package: the data model, the runtime, every loader and writer, the offline operations,
+the batch engine, the CLI, the renderer and the demos.  The compiled ``_native`` is typed ``Any`` (a C extension),
+its jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources;
+calls into Dask's ``distributed`` (no annotations) are exempt (``untyped_calls_exclude``).
 """
 
 from __future__ import annotations
@@ -16,9 +16,7 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io", "src/animkit/ops", "src/animkit/cli",
-          "src/animkit/render", "src/animkit/demo",
-          *(f"src/animkit/{name}.py" for name in ("__init__", "__main__", "compare", "errors", "info", "sample"))]
+STRICT = ["src/animkit"]
 
 
 def test_mypy_strict_is_clean() -> None:

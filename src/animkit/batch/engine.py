@@ -94,7 +94,8 @@ def plan(items: list[Item], op: str, options: dict[str, Any], out: Path | None, 
     return jobs, skipped, refused
 
 
-def start_client(workers: int | None = None, scheduler: str | None = None, in_process: bool = False):
+def start_client(workers: int | None = None, scheduler: str | None = None,
+                 in_process: bool = False) -> tuple[Any, Any]:
     """(client, cluster or None): a Dask client on an existing scheduler, in this process, or on a new LocalCluster."""
     from dask.distributed import Client, LocalCluster
 

@@ -23,10 +23,13 @@ import time
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from animkit.batch.discover import Item, extract, source_hash
 from animkit.errors import OutputExistsError
+
+if TYPE_CHECKING:
+    from animkit.scene.model import Scene
 
 OPERATIONS = ("convert", "info", "sample")
 
@@ -121,7 +124,7 @@ def describe_failure(exc: BaseException, item: Item, scratch: list[str]) -> tupl
     return " ".join(message.split()) or type(exc).__name__, type(exc).__name__ if expected else f"unexpected {type(exc).__name__}"
 
 
-def _load(path: str | os.PathLike[str], options: dict[str, Any], item: Item):
+def _load(path: str | os.PathLike[str], options: dict[str, Any], item: Item) -> Scene:
     """``animkit.load`` in the format discovery found, with the loader options it takes (the others are for
     other formats): the file is not sniffed again."""
     import animkit
