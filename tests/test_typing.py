@@ -1,9 +1,10 @@
-"""mypy --strict is clean on the data model and the runtime (``[tool.mypy]`` in pyproject.toml), and mypy's
-default checks are clean on the rest of the package.
+"""mypy --strict is clean on the whole package (``[tool.mypy]`` in pyproject.toml), and so are mypy's default
+(non-strict) checks run without the project's config.
 
-``STRICT`` is the data model, the whole runtime, the loaders' typed reports (``io/report.py``), the format
-registry and what ``animkit info`` / ``sample`` print and write; the compiled module is typed ``Any``
-(a C extension), its jobs ``kernels.Job``.
+``STRICT`` is the whole package: the data model, the runtime, every loader and writer, the offline operations,
+the batch engine, the CLI, the renderer and the demos.  The compiled ``_native`` is typed ``Any`` (a C extension),
+its jobs ``kernels.Job``; ``_numtext``, ``_xtext`` and ``_fbxbin`` have ``.pyi`` stubs beside their C sources;
+calls into Dask's ``distributed`` (no annotations) are exempt (``untyped_calls_exclude``).
 """
 
 from __future__ import annotations
@@ -15,8 +16,7 @@ from pathlib import Path
 
 from helpers import REPO
 
-STRICT = ["src/animkit/scene", "src/animkit/anim", "src/animkit/io/report.py", "src/animkit/io/registry.py",
-          "src/animkit/info.py", "src/animkit/sample.py", "src/animkit/cli/info.py", "src/animkit/cli/tables.py"]
+STRICT = ["src/animkit"]
 
 
 def test_mypy_strict_is_clean() -> None:
@@ -24,12 +24,6 @@ def test_mypy_strict_is_clean() -> None:
     proc = subprocess.run([sys.executable, "-m", "mypy", "--strict", "--follow-imports=silent", *STRICT],
                           cwd=REPO, capture_output=True, text=True, timeout=600)
     assert proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]
-
-
-#: loaders other branches are changing while this was written; their default-mode errors (60 at the time) are
-#: fixed after those land, then the entry goes.  Everything else in the package is clean.
-PENDING = ("src/animkit/io/collada/", "src/animkit/io/fbx/", "src/animkit/io/md5/", "src/animkit/io/x/",
-           "src/animkit/io/tds/", "src/animkit/io/quake/md3.py")
 
 
 def test_mypy_default_is_clean_on_the_package(tmp_path: Path) -> None:
@@ -43,5 +37,4 @@ def test_mypy_default_is_clean_on_the_package(tmp_path: Path) -> None:
                           cwd=REPO, capture_output=True, text=True, timeout=900)
     errors = [line for line in proc.stdout.splitlines() if re.match(r"src/\S+:\d+: error:", line)]
     assert errors or proc.returncode == 0, proc.stdout[-4000:] + proc.stderr[-2000:]  # no crash, no usage error
-    left = [e for e in errors if not e.startswith(PENDING)]
-    assert not left, "\n".join(left[:60])
+    assert not errors, "\n".join(errors[:60])

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
 from animkit.io.x import tokens as tk
 from animkit.io.x.tokens import TokenStream, error
 
@@ -230,13 +231,14 @@ def parse_objects(ts: TokenStream) -> tuple[list[XObject], int]:
             i += 1
         elif k == word_kind:
             if i + 2 < n and kinds[i + 1] == word_kind and kinds[i + 2] == open_kind:  # Template name {
-                head: tuple[str, int] | None = (values[i + 1], i + 3)
+                head: tuple[str, int] = (values[i + 1], i + 3)
             elif i + 1 < n and kinds[i + 1] == open_kind:  # Template {
                 head = ("", i + 2)
             else:
-                head = _header(ts, i)
-                if head is None:
+                header = _header(ts, i)
+                if header is None:
                     raise error(ts, offsets[i], f"expected '{{' after {values[i][:80]!r}")
+                head = header
             if len(stack) > MAX_DEPTH:
                 raise error(ts, offsets[i], f"data objects nested more than {MAX_DEPTH} deep")
             obj = XObject(values[i], head[0], offsets[i])
@@ -283,7 +285,7 @@ class Numbers:
     ts: TokenStream
     obj: XObject
 
-    def fail(self, what: str) -> tk.FormatError:
+    def fail(self, what: str) -> FormatError:
         return error(self.ts, self.obj.offset, f"{self.obj.template} {self.obj.name!r}: {what}")
 
     def take(self, i: int, count: int, what: str) -> np.ndarray:
