@@ -9,14 +9,12 @@ what is wrong, reads the text.  Values are the correctly rounded ones, as float(
 
 from __future__ import annotations
 
-import importlib
 import os
-from typing import Any
 
 import numpy as np
 
-try:  # the compiled scanner, built with the package when a C compiler is there (a C extension: no type information)
-    _numtext: Any = importlib.import_module("animkit.io._numtext")
+try:  # the compiled scanner, built with the package when a C compiler is there
+    from animkit.io import _numtext
 except ImportError:  # pragma: no cover - depends on the build
     _numtext = None  # type: ignore[assignment]  # not built: the Python path runs
 

@@ -155,9 +155,8 @@ class Fitter:
                 approx = slerp(keys[seg], keys[seg + 1], alpha)
             else:
                 approx = keys[seg] + (keys[seg + 1] - keys[seg]) * alpha[:, None]
-        if self.rotation:
-            return quat_angle_deg(approx, self.values)
-        return np.linalg.norm(approx - self.values, axis=1)
+        err: np.ndarray = quat_angle_deg(approx, self.values) if self.rotation else np.linalg.norm(approx - self.values, axis=1)
+        return err
 
     def best(self, knots: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Knot values after the Lawson passes (the pass with the least largest error) and their errors."""
