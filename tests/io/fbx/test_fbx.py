@@ -311,6 +311,20 @@ def test_embedded_texture_and_paths_stay_inside_the_folder(tmp_path) -> None:
     assert mat.extras["embedded_textures"]["diffuse"]["data"] == b"\x89PNGdata"
 
 
+
+@pytest.mark.parametrize(("content", "expected"), [
+    (("iVBORw0KGgo=",), b"\x89PNG\r\n\x1a\n"),  # base64 text (ASCII FBX's form)
+    (("iVBORw0KGgo=", b"\x00raw"), b"\x89PNG\r\n\x1a\n"),  # text then raw bytes: was a TypeError from str.join
+    ((b"\x89PNGdata", "text"), b"\x89PNGdata"),  # raw bytes first: they are the image
+], ids=["text", "text-then-raw", "raw-then-text"])
+def test_embedded_texture_content_of_mixed_property_types(tmp_path, content, expected) -> None:
+    video = fw.obj("Video", 61, "v", "Clip", fw.field("RelativeFilename", "skin.png"), fw.field("Content", *content))
+    objs = [model(10, "Box"), fw.cube_geometry(20), fw.obj("Material", 30, "M", ""),
+            fw.obj("Texture", 60, "t", "", fw.field("RelativeFilename", "skin.png")), video]
+    scene = load(fw.binary(fw.scene(objs, [(10, 0), (20, 10), (30, 10), (60, 30, "DiffuseColor"), (61, 60)])), tmp_path)
+    assert scene.materials[0].extras["embedded_textures"]["diffuse"]["data"] == expected
+
+
 # -- hostile input -------------------------------------------------------------------------------------------
 
 

@@ -15,7 +15,7 @@ from __future__ import annotations
 import base64
 import binascii
 from pathlib import Path
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -61,8 +61,9 @@ def _content(video: Obj) -> bytes | None:
         return None
     if isinstance(raw[0], bytes):
         return raw[0] or None
+    text = [p for p in raw if isinstance(p, str)]  # ASCII Content: base64 in strings (a stray raw value is not text)
     try:
-        data = base64.b64decode("".join(cast(list[str], raw)), validate=False)  # strings (bytes and str mixed: TypeError)
+        data = base64.b64decode("".join(text), validate=False)
     except (binascii.Error, ValueError):
         return None
     return data or None
