@@ -383,6 +383,42 @@ def test_zae_damaged_deflate_stream_names_the_member_and_its_offset(tmp_path):
     assert info.value.offset == 0  # the member's local header
 
 
+def _encrypted(archive: bytes) -> bytes:
+    """Every member flagged encrypted (general purpose bit 0) in the central directory, as a password-protected
+    archive has it; zipfile then refuses to read it with RuntimeError ("password required")."""
+    data = bytearray(archive)
+    at = data.find(b"PK\x01\x02")
+    while at >= 0:
+        data[at + 8] |= 1
+        at = data.find(b"PK\x01\x02", at + 4)
+    return bytes(data)
+
+
+def test_zae_encrypted_member_is_a_format_error(tmp_path):
+    """The CI slice of the zae harness found it: RuntimeError@xmlsafe.py ('File ... is encrypted, password required')."""
+    import dae_writer as w
+
+    path = tmp_path / "locked.zae"
+    path.write_bytes(_encrypted(_zae({"model.dae": w.document().encode()})))
+    with pytest.raises(FormatError, match="member 'model.dae' is encrypted; animkit reads no password-protected") as info:
+        load_direct(path, "collada")
+    assert info.value.offset == 0  # the member's local header
+
+
+def test_batch_discovery_passes_over_an_encrypted_member(tmp_path):
+    import zipfile
+
+    from animkit.batch.discover import discover
+    from test_md2 import minimal_md2
+
+    archive = tmp_path / "pak0.pk3"
+    with zipfile.ZipFile(archive, "w") as zf:
+        zf.writestr("models/a.md2", minimal_md2())
+    archive.write_bytes(_encrypted(archive.read_bytes()))
+    items, notes = discover(tmp_path)
+    assert items == [] and notes == ["pak0.pk3: member 'models/a.md2' passed over (encrypted: no password-protected archives)"]
+
+
 def test_zae_member_with_an_empty_name_is_skipped(tmp_path):
     import dae_writer as w
 

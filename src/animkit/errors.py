@@ -24,6 +24,8 @@ The tree::
 from __future__ import annotations
 
 import os
+import zipfile
+import zlib
 from typing import TYPE_CHECKING
 
 if TYPE_CHECKING:
@@ -122,3 +124,10 @@ class FormatLimitError(AnimkitError, ValueError):
 
 class OutputExistsError(AnimkitError, FileExistsError):
     """An output file exists and overwriting was not asked for (``--force``)."""
+
+
+ZIP_ERRORS: tuple[type[BaseException], ...] = (
+    zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError, OverflowError,
+    zlib.error, RuntimeError)
+"""What ``zipfile`` raises on a damaged or unusable archive: zlib.error for a corrupt deflate stream,
+NotImplementedError for an unknown compression, RuntimeError for an encrypted member (password required)."""

@@ -22,7 +22,7 @@ import zipfile
 from dataclasses import dataclass, field
 from pathlib import Path, PurePosixPath
 
-from animkit.errors import AnimkitError, FormatError
+from animkit.errors import ZIP_ERRORS, AnimkitError, FormatError
 
 ARCHIVE_SUFFIXES = (".pk3", ".zip")
 MAX_MEMBER_BYTES = 256 << 20  # one archive member, uncompressed
@@ -167,11 +167,13 @@ def _archive_items(path: Path, rel: str, notes: list[str]) -> list[Item]:
                     notes.append(f"{rel}: member {info.filename!r} passed over (its path leaves the archive's folder)")
                 elif _is_link(info):
                     notes.append(f"{rel}: member {info.filename!r} passed over (a symbolic link)")
+                elif info.flag_bits & 0x1:
+                    notes.append(f"{rel}: member {info.filename!r} passed over (encrypted: no password-protected archives)")
                 else:
                     safe[name] = info
             return _archive_models(zf, path, rel, st.st_mtime_ns, safe)
-    except (OSError, zipfile.BadZipFile, EOFError) as exc:
-        notes.append(f"{rel}: archive not readable ({exc})")
+    except ZIP_ERRORS as exc:  # damaged, or a member encrypted or compressed in a way zipfile cannot read
+        notes.append(f"{rel}: archive not readable ({type(exc).__name__}: {str(exc)[:100]})")
         return []
 
 

@@ -16,11 +16,10 @@ from __future__ import annotations
 
 import io
 import zipfile
-import zlib
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
-from animkit.errors import FormatError, SourcePath
+from animkit.errors import ZIP_ERRORS, FormatError, SourcePath
 
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
@@ -68,14 +67,14 @@ def describe(el: ET.Element) -> str:
     return f"<{el.tag}>"
 
 
-ZIP_ERRORS = (zipfile.BadZipFile, zipfile.LargeZipFile, NotImplementedError, EOFError, OSError, ValueError,
-              OverflowError, zlib.error)
-"""What zipfile raises on a damaged archive (zlib.error: a corrupt deflate stream)."""
 
 
 def _inflate(archive: zipfile.ZipFile, info: zipfile.ZipInfo, budget: int, path: SourcePath) -> bytes:
     """A member's bytes, at most ``budget``; errors name the member and its local header's offset."""
     at = max(info.header_offset, 0)
+    if info.flag_bits & 0x1:  # zipfile would raise RuntimeError ("password required")
+        raise FormatError(f"member {info.filename!r} is encrypted; animkit reads no password-protected archives", path,
+                          offset=at)
     try:
         with archive.open(info) as fh:
             data = fh.read(budget + 1)
