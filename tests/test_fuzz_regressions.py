@@ -440,3 +440,21 @@ def test_md5mesh_joint_parent_cycle_is_an_error_on_its_line(tmp_path):
     with pytest.raises(FormatError, match="joint 0 has parent 1, not an earlier joint") as info:
         load_direct(path, "md5", animations=False)
     assert info.value.line == text.splitlines().index(next(x for x in text.splitlines() if '"root"' in x)) + 1
+
+
+# -- FBX: a last polygon not terminated by a negative index (harness fbx-binary: IndexError in geometry.py) -------
+
+
+def test_fbx_unterminated_last_polygon_keeps_its_plain_indices(tmp_path):
+    """PolygonVertexIndex [0, 1, ~2, 1, 2, 3]: the last polygon ends at the array's end, its 3 stored plainly.
+    It was complemented like a terminator: ~3 = -4 indexed from the end (a wrong corner), or past it (IndexError)."""
+    import fbx_writer as fw
+
+    square = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], float)
+    geometry = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", square.reshape(-1)),
+                      fw.arr("PolygonVertexIndex", [0, 1, ~2, 1, 2, 3], "i4"))
+    path = tmp_path / "open.fbx"
+    path.write_bytes(fw.binary(fw.scene([fw.obj("Model", 10, "M", "Mesh", fw.props70()), geometry], [(10, 0), (20, 10)])))
+    (mesh,) = _valid(load_direct(path, "fbx")).meshes
+    corners = mesh.positions[mesh.indices]
+    np.testing.assert_allclose(corners, square[[[0, 1, 2], [1, 2, 3]]], atol=1e-7)  # no GlobalSettings: as stored

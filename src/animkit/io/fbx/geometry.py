@@ -53,11 +53,12 @@ class Corners:
 
 def corners_of(pvi: np.ndarray, num_points: int, where: Where, node: FBXNode) -> Corners:
     pvi = pvi.astype(np.int64, copy=False)
-    ends = pvi < 0
-    if pvi.size and not ends[-1]:
+    negative = pvi < 0  # a polygon's last corner is stored as ~index
+    ends = negative
+    if pvi.size and not ends[-1]:  # an unterminated last polygon ends at the array's end; its index is stored plain
         ends = ends.copy()
         ends[-1] = True
-    points = np.where(ends, ~pvi, pvi)
+    points = np.where(negative, ~pvi, pvi)
     if points.size and int(points.max()) >= num_points:
         bad = int(np.argmax(points >= num_points))
         raise where.error(f"PolygonVertexIndex[{bad}] = {int(points[bad])} past the {num_points} vertices", node.where)
