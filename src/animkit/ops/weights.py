@@ -188,5 +188,5 @@ def apply_auto_weights(
     """
     heads, tails = bone_segments(scene, skin)
     m = scene.meshes[mesh]
-    m.joints, m.weights = auto_weights(m.positions, heads, tails, max_influences, power, radii)
+    m.set_influences(*auto_weights(m.positions, heads, tails, max_influences, power, radii))
     return m

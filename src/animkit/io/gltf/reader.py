@@ -299,10 +299,9 @@ class Reader:
                 if a.shape != (v, 3):
                     raise FormatError(f"{label} target {t} {name} has shape {a.shape} for {v} vertices", self.path)
                 dest[t] = a
-        out.morph_targets, out.morph_normals = pos, nrm
         names = (mesh.extras or {}).get("targetNames") if isinstance(mesh.extras, dict) else None
-        if isinstance(names, list) and len(names) == len(targets):
-            out.target_names = [str(n) for n in names]
+        out.set_morph_targets(pos, nrm, [str(n) for n in names] if isinstance(names, list) and len(names) == len(targets)
+                              else None)
         if mesh.weights:
             out.extras["default_weights"] = np.asarray(mesh.weights, np.float64)
 
