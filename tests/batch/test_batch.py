@@ -370,6 +370,7 @@ def test_throughput_in_a_pipe_prints_a_line_every_tenth_with_rates_and_time_left
     assert lines[-1].endswith(", 0 s left)")
 
 
+@pytest.mark.extra("gltf")
 @pytest.mark.parametrize("to", ["glb", "gltf"])
 def test_a_task_run_again_after_its_worker_died_keeps_its_own_outputs(tmp_path: Path, to: str) -> None:
     """Dask runs a task again when its worker dies; the first attempt may have written (part of) its outputs.

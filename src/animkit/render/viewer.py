@@ -12,6 +12,7 @@ and the state are drawn on screen (text rendered with Pillow into a texture).
 
 from __future__ import annotations
 
+import importlib
 import sys
 import time
 from typing import Any
@@ -103,8 +104,7 @@ def open_window(size: tuple[int, int], title: str) -> Any:
     pyglet = require("pyglet", "the window viewer", "view")
     pyglet.options["shadow_window"] = False
     try:
-        import pyglet.window
-
+        importlib.import_module("pyglet.window")  # not `import pyglet.window`: that rebinds the name require() gave
         displays = getattr(pyglet, "display", None) or pyglet.canvas  # pyglet 2.1 / 2.0
         displays.get_display()
     except Exception as exc:
