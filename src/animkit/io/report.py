@@ -13,21 +13,17 @@ turns a loader's counter dict into ``Change`` rows.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field, fields
+from dataclasses import dataclass, field
 from typing import Any, ClassVar
 
 from animkit.scene.report import Action, Change, SourceReport
+from animkit.scene.report import row as _row
 
 __all__ = [
     "COLLADA_CHANGES", "FBX_CHANGES", "BVHReport", "Change", "ColladaReport", "FBXReport", "GLTFReport", "MD2Report",
     "MD3Report", "MD5Anim", "MD5Report", "MemoryComparison", "PlayerReport", "QuakeClip", "QuakeSurface",
     "SourceReport", "TDSCamera", "TDSLight", "TDSReport", "XReport", "changes_from_counts",
 ]
-
-
-def _row(obj: Any) -> dict[str, Any]:
-    """A dataclass as a table row, in field order; optional fields (default None) left out while None."""
-    return {f.name: getattr(obj, f.name) for f in fields(obj) if not (f.default is None and getattr(obj, f.name) is None)}
 
 
 def changes_from_counts(counts: Mapping[str, int | list[str]], reasons: Mapping[str, tuple[Action, str]]) -> list[Change]:
@@ -42,11 +38,6 @@ def changes_from_counts(counts: Mapping[str, int | list[str]], reasons: Mapping[
     return out
 
 
-def _legacy_counts(changes: list[Change]) -> dict[str, int | list[str]]:
-    """The ``report`` section the FBX and COLLADA loaders wrote: key -> count (or the names, where kept)."""
-    return {c.what: list(c.names) if c.names else c.count for c in changes}
-
-
 # --------------------------------------------------------------------------- DirectX .x
 
 
@@ -55,6 +46,7 @@ class XReport(SourceReport):
     """A DirectX .x file: its header, frames and template declarations; skipped objects are ``changes``."""
 
     format: ClassVar[str] = "x"
+    section: ClassVar[str] = "x_file"
     repeats_changes: ClassVar[tuple[str, ...]] = ("x_skipped_objects",)
     version: str
     encoding: str
@@ -72,8 +64,7 @@ class XReport(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``x_file`` and, when objects were skipped, ``x_skipped_objects`` [{template, count}]."""
-        held = {k: v for k, v in super().held_json()["x"].items()}
-        out: dict[str, Any] = {"x_file": held}
+        out = super().held_json()
         if self.changes:
             out["x_skipped_objects"] = [{"template": c.what, "count": c.count} for c in self.changes]
         return out
@@ -119,11 +110,7 @@ class TDSReport(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``3ds`` (``version`` once known), ``cameras`` and ``lights`` when there are any."""
-        held: dict[str, Any] = {"fps": self.fps, "master_scale": self.master_scale, "objects": self.objects,
-                                "keyframer_nodes": self.keyframer_nodes, "frames": self.frames, "segment": self.segment}
-        if self.version is not None:
-            held["version"] = self.version
-        out: dict[str, Any] = {"3ds": held}
+        out: dict[str, Any] = {self.format: self.held_fields("cameras", "lights")}
         if self.cameras:
             out["cameras"] = [_row(c) for c in self.cameras]
         if self.lights:
@@ -193,9 +180,8 @@ class MD2Report(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``md2``, ``clips`` and ``memory``."""
-        held = {f.name: getattr(self, f.name) for f in fields(self)
-                if f.name not in ("file", "changes", "clips", "memory")}
-        return {"md2": held, "clips": [_row(c) for c in self.clips], "memory": _row(self.memory)}
+        return {self.format: self.held_fields("clips", "memory"), "clips": [_row(c) for c in self.clips],
+                "memory": _row(self.memory)}
 
 
 @dataclass(kw_only=True)
@@ -215,9 +201,8 @@ class MD3Report(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``md3``, ``surfaces``, ``clips`` and ``memory``."""
-        held = {"name": self.name, "frames": self.frames, "tags": self.tags, "surfaces": self.surfaces,
-                "fps": self.fps, "interpolation": self.interpolation}
-        return {"md3": held, "surfaces": [_row(s) for s in self.surface_rows], "clips": [_row(c) for c in self.clips],
+        return {self.format: self.held_fields("surface_rows", "clips", "memory"),
+                "surfaces": [_row(s) for s in self.surface_rows], "clips": [_row(c) for c in self.clips],
                 "memory": _row(self.memory)}
 
 
@@ -226,6 +211,7 @@ class PlayerReport(SourceReport):
     """A Quake 3 player folder: animation.cfg's options, the parts' frames, clips, surfaces and memory per part."""
 
     format: ClassVar[str] = "q3player"
+    section: ClassVar[str] = "player"
     model: str
     skin: str
     weapon: str
@@ -244,12 +230,9 @@ class PlayerReport(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``player`` (with ``<part>_frames``), ``clips``, ``surfaces`` and ``memory``."""
-        held: dict[str, Any] = {"model": self.model, "skin": self.skin, "weapon": self.weapon, "lod": self.lod,
-                                "sex": self.sex, "footsteps": self.footsteps, "headoffset": self.headoffset,
-                                "fixedlegs": self.fixedlegs, "fixedtorso": self.fixedtorso,
-                                "legs_frame_skip": self.legs_frame_skip,
-                                **{f"{k}_frames": v for k, v in self.part_frames.items()}}
-        return {"player": held, "clips": [_row(c) for c in self.clips], "surfaces": [_row(s) for s in self.surfaces],
+        held = {**self.held_fields("part_frames", "clips", "surfaces", "memory"),
+                **{f"{k}_frames": v for k, v in self.part_frames.items()}}
+        return {self.section: held, "clips": [_row(c) for c in self.clips], "surfaces": [_row(s) for s in self.surfaces],
                 "memory": [_row(m) for m in self.memory]}
 
 
@@ -261,15 +244,12 @@ class BVHReport(SourceReport):
     """A BVH file's motion section: frames, frame time, channels and joints."""
 
     format: ClassVar[str] = "bvh"
+    section: ClassVar[str] = "motion"
     frames: int
     frame_time_s: float
     fps: float
     channels: int
     joints: int
-
-    def held_json(self) -> dict[str, Any]:
-        """``motion``."""
-        return {"motion": super().held_json()["bvh"]}
 
 
 @dataclass(kw_only=True)
@@ -277,12 +257,9 @@ class GLTFReport(SourceReport):
     """A glTF asset: its generator and version."""
 
     format: ClassVar[str] = "gltf"
+    section: ClassVar[str] = "glTF"
     generator: str
     version: str
-
-    def held_json(self) -> dict[str, Any]:
-        """``glTF``."""
-        return {"glTF": super().held_json()["gltf"]}
 
 
 # --------------------------------------------------------------------------- FBX, COLLADA, MD5
@@ -322,28 +299,34 @@ COLLADA_CHANGES: dict[str, tuple[Action, str]] = {
 
 
 @dataclass(kw_only=True)
-class FBXReport(SourceReport):
+class _CountersReport(SourceReport):
+    """A format whose loader keeps counters (``changes_from_counts``): its section also has them as ``report``."""
+
+    repeats_changes: ClassVar[tuple[str, ...]] = ("report",)
+
+    def held_json(self) -> dict[str, Any]:
+        """The format's section with ``report``: counter -> count (or the names, where kept), the non-zero ones
+        (the layout the FBX and COLLADA loaders wrote)."""
+        counts = {c.what: list(c.names) if c.names else c.count for c in self.changes}
+        return {self.format: {**self.held_fields(), "report": counts}}
+
+
+@dataclass(kw_only=True)
+class FBXReport(_CountersReport):
     """An FBX document: version, encoding, objects, time base; its counters of dropped and converted things."""
 
     format: ClassVar[str] = "fbx"
-    repeats_changes: ClassVar[tuple[str, ...]] = ("report",)
     version: int
     binary: bool
     objects: int
     ticks_per_second: int
 
-    def held_json(self) -> dict[str, Any]:
-        """``fbx`` with ``report`` (counter -> count, the non-zero ones)."""
-        held = super().held_json()["fbx"]
-        return {"fbx": {**held, "report": _legacy_counts(self.changes)}}
-
 
 @dataclass(kw_only=True)
-class ColladaReport(SourceReport):
+class ColladaReport(_CountersReport):
     """A COLLADA document: version, name (inside a .zae), units and its libraries' sizes; counters as changes."""
 
     format: ClassVar[str] = "collada"
-    repeats_changes: ClassVar[tuple[str, ...]] = ("report",)
     version: str
     document: str
     up_axis: str
@@ -354,11 +337,6 @@ class ColladaReport(SourceReport):
     clips: int
     library_cameras: int
     library_lights: int
-
-    def held_json(self) -> dict[str, Any]:
-        """``collada`` with ``report`` (counter -> count or names, the non-zero ones)."""
-        held = super().held_json()["collada"]
-        return {"collada": {**held, "report": _legacy_counts(self.changes)}}
 
 
 @dataclass
@@ -391,8 +369,4 @@ class MD5Report(SourceReport):
 
     def held_json(self) -> dict[str, Any]:
         """``md5``: joints, meshes, commandline (from a mesh), animations."""
-        held: dict[str, Any] = {"joints": self.joints, "meshes": self.meshes}
-        if self.commandline is not None:
-            held["commandline"] = self.commandline
-        held["animations"] = [_row(a) for a in self.animations]
-        return {"md5": held}
+        return {self.format: {**self.held_fields("animations"), "animations": [_row(a) for a in self.animations]}}

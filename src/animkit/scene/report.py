@@ -39,6 +39,13 @@ class Change:
         return out
 
 
+def row(obj: Any, leave_out: tuple[str, ...] = ()) -> dict[str, Any]:
+    """A dataclass as a table row, in field order, less ``leave_out``; optional fields (default None) left out
+    while None."""
+    return {f.name: getattr(obj, f.name) for f in fields(obj)
+            if f.name not in leave_out and not (f.default is None and getattr(obj, f.name) is None)}
+
+
 @dataclass(kw_only=True)
 class SourceReport:
     """The base of every format's report: its format name, the file and the changes.
@@ -54,9 +61,17 @@ class SourceReport:
     file: str = ""
     changes: list[Change] = field(default_factory=list)
 
+    #: the name of the format's own section in ``held_json`` when it is not the format's name (``motion`` ...)
+    section: ClassVar[str] = ""
+
+    def held_fields(self, *tables: str) -> dict[str, Any]:
+        """The format's own section: its fields but file, changes and ``tables`` (those a subclass writes as
+        sections of their own), in field order; one that defaults to None is left out while None."""
+        return row(self, ("file", "changes", *tables))
+
     def held_json(self) -> dict[str, Any]:
-        """The format's own sections: by default one, named after the format, of every field but file and changes."""
-        return {self.format: {f.name: getattr(self, f.name) for f in fields(self) if f.name not in ("file", "changes")}}
+        """The format's own sections: by default one, ``held_fields`` named ``section`` (or after the format)."""
+        return {self.section or self.format: self.held_fields()}
 
     def text_sections(self) -> dict[str, Any]:
         """The sections ``animkit info`` prints as tables (before its ``dropped or converted`` table): ``held_json``
