@@ -133,8 +133,9 @@ def test_md5_skipped_anim_and_replace_do_not_repeat_changes(tmp_path: Path) -> N
     with pytest.warns(animkit.LossyConversionWarning):
         scene = animkit.load(path)
     src = scene.source
-    assert isinstance(src, r.MD5Report) and [c.what for c in src.changes] == ["other.md5anim"]
-    assert replace(src, joints=src.joints).changes == src.changes  # __post_init__ adds each skipped anim once
+    assert isinstance(src, r.MD5Report)
+    assert src.changes == [Change("other.md5anim", 1, "dropped", src.animations[1].skipped)]
+    assert replace(src, joints=src.joints).changes == src.changes  # a copy repeats no change
     rows = src.to_json()["md5"]["animations"]
     assert "skipped" not in rows[0] and rows[1]["skipped"] == src.animations[1].skipped
 

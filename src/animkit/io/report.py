@@ -361,11 +361,10 @@ class MD5Report(SourceReport):
     commandline: str | None = None
     animations: list[MD5Anim] = field(default_factory=list)
 
-    def __post_init__(self) -> None:
-        """Every skipped anim is a dropped change (once: ``dataclasses.replace`` runs this again)."""
-        have = {c.what for c in self.changes}
-        self.changes += [Change(f"{a.name}.md5anim", 1, "dropped", a.skipped) for a in self.animations
-                         if a.skipped and f"{a.name}.md5anim" not in have]
+    @staticmethod
+    def skipped(animations: list[MD5Anim]) -> list[Change]:
+        """A dropped change per anim that was skipped (it does not fit the skeleton), with why."""
+        return [Change(f"{a.name}.md5anim", 1, "dropped", a.skipped) for a in animations if a.skipped]
 
     def held_json(self) -> dict[str, Any]:
         """``md5``: joints, meshes, commandline (from a mesh), animations."""

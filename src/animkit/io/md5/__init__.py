@@ -109,8 +109,9 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
         for a in sorted(q for q in p.parent.iterdir() if q.suffix.lower() == ".md5anim" and q.is_file()):
             anims.append((a.stem, read_md5anim(_text(a), a)))
     report = add_animations(scene, anims, p)
+    rows = [MD5Anim(**a) for a in report]
     scene.source = MD5Report(file=str(p), joints=len(md5.joint_names), meshes=len(md5.meshes),
-                             commandline=md5.commandline, animations=[MD5Anim(**a) for a in report])
+                             commandline=md5.commandline, animations=rows, changes=MD5Report.skipped(rows))
     return scene
 
 
