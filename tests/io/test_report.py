@@ -155,10 +155,10 @@ def test_bvh_report_numbers(tmp_path: Path) -> None:
     path.write_text(MINIMAL)
     src = animkit.load(path).source
     assert isinstance(src, r.BVHReport)
-    assert src.to_json() == {"motion": {"frames": src.frames, "frame_time_s": src.frame_time_s,
-                                        "fps": round(1 / src.frame_time_s, 6), "channels": src.channels,
-                                        "joints": src.joints}}
-    assert src.joints == 2 and src.changes == []
+    # MINIMAL: 2 frames of 0.0333333 s, Hips' 6 channels and Spine's 3, two joints (the End Site is none)
+    assert src.to_json() == {"motion": {"frames": 2, "frame_time_s": 0.0333333, "fps": 30.00003, "channels": 9,
+                                        "joints": 2}}
+    assert src.changes == []
 
 
 def test_a_scene_built_in_code_has_no_report_and_ops_keep_it(tmp_path: Path) -> None:
