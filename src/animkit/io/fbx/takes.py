@@ -70,27 +70,28 @@ WEIGHT_DATA = {"n": 0, "c": 0, "a": 2, "l": 1, "r": 1}
 
 
 def _tokens(node: FBXNode) -> tuple[np.ndarray, np.ndarray, list[str]]:
-    """(numbers, codes, words) of a ``Key`` node's values: ``codes`` is NUMBER or 100 + word index."""
-    nums: list[np.ndarray] = []
-    codes: list[np.ndarray] = []
+    """(numbers, codes, words) of a ``Key`` node's values: ``codes`` is NUMBER or 100 + word index.
+
+    The values (a binary file's scalars one by one, an ASCII file's short number runs between letters)
+    are gathered in lists that become two arrays once, not an array per value."""
+    nums: list[float] = []
+    codes: list[int] = []
     words: list[str] = []
     for p in node.props:
         if isinstance(p, np.ndarray):
-            a = p.reshape(-1).astype(np.float64)
-            nums.append(a)
-            codes.append(np.zeros(a.shape[0], np.int64))
+            run = p.reshape(-1).astype(np.float64).tolist()
+            nums.extend(run)
+            codes.extend([NUMBER] * len(run))
         elif isinstance(p, str) and len(p) == 1:
-            nums.append(np.zeros(1))
-            codes.append(np.array([100 + len(words)]))
+            nums.append(0.0)
+            codes.append(100 + len(words))
             words.append(p)
         elif isinstance(p, (int, float)) and not isinstance(p, bool):
-            nums.append(np.array([float(p)]))
-            codes.append(np.zeros(1, np.int64))
+            nums.append(float(p))
+            codes.append(NUMBER)
         else:
             raise ValueError(f"{p!r} is neither a number nor a key letter")
-    if not nums:
-        return np.zeros(0), np.zeros(0, np.int64), words
-    return np.concatenate(nums), np.concatenate(codes), words
+    return np.array(nums, np.float64), np.array(codes, np.int64), words
 
 
 def _auto_slopes(t: np.ndarray, v: np.ndarray) -> np.ndarray:
