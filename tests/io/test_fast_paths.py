@@ -10,6 +10,7 @@ every segment every round, as its docstring states it.
 
 FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
 file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
+Both walks state the ``C``-letter rule (6.x Key modes) on their own: each is checked on all 256 bytes.
 """
 
 from __future__ import annotations
@@ -146,6 +147,24 @@ def test_compiled_fbx_walk_on_damaged_files_matches_the_python_walk() -> None:
         else:
             _same_tree(fast, slow)
     assert errors > 50  # the damage reached the checks
+
+
+@pytest.mark.parametrize("compiled", [pytest.param(True, marks=needs_fbxbin), False], ids=["compiled", "python"])
+def test_both_fbx_walks_keep_a_c_property_holding_a_letter_as_that_letter(compiled: bool) -> None:
+    """The rule both walks state on their own (6.x Key modes): a ``C`` byte that is an ASCII letter is that
+    one-letter string, any other byte a bool (0 False, else True)."""
+    import string
+    import struct
+
+    props = b"".join(b"C" + bytes([c]) for c in range(256))
+    name = b"Key"
+    end = 27 + 13 + len(name) + len(props)
+    data = (binary.MAGIC + b"\x1a\x00" + struct.pack("<I", 7400) + struct.pack("<IIIB", end, 256, len(props), len(name))
+            + name + props + bytes(13))
+    (key,) = binary.parse_binary(data, "k.fbx", compiled=compiled)[0].children
+    expected = [chr(c) if chr(c) in string.ascii_letters else c != 0 for c in range(256)]
+    assert key.props == expected and [type(p) for p in key.props] == [type(e) for e in expected]
+    assert key.props[ord("C")] == "C" and key.props[0] is False and key.props[ord("@")] is True  # '@' | 32 is '`'
 
 
 class _Wobble:
