@@ -12,8 +12,9 @@ import pytest
 import animkit
 import fbx_writer as fw
 from animkit.errors import FormatError
-from animkit.io.fbx import from_bytes
+from animkit.io.fbx import from_bytes, parse
 from animkit.io.fbx.layers import euler_from_matrices
+from animkit.io.fbx.takes import add_takes
 from animkit.io.fbx.transform import euler_matrices
 from animkit.scene.transforms import quat_to_matrix3
 
@@ -144,6 +145,8 @@ def test_7x_takes_section_is_not_read_as_animation() -> None:
     nodes = fw.scene([fw.obj("Model", 10, "Box", "Null")], [(10, 0)])
     nodes.append(("Takes", [], [("Take", ["Take 001"], [fw.field("LocalTime", fw.L(0), fw.L(TICKS))])]))
     assert load(fw.binary(nodes)).animations == []
+    doc = parse(fw.binary(nodes))  # the Take alone would give no clip anyway: add_takes must not read it
+    assert add_takes(doc) == 0 and not any(o.cls == "AnimationStack" for o in doc.objects.values())
 
 
 # -- animation layers ----------------------------------------------------------------------------------------
