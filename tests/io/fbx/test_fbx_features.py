@@ -440,3 +440,18 @@ def test_take_keys_agree_with_blender_at_every_key(tmp_path) -> None:
                     assert angle == pytest.approx(np.degrees(value), abs=1e-4), (path, frame)
                 checked += 1
         assert checked == 12  # 3 key times x (x, y, z, rotation z)
+
+
+def test_layered_morph_refinement_keeps_bake_nodes_key_cap() -> None:
+    """A fast percentage curve under a cubic layer stops refining at max(MAX_KEYS, 16 x its keys), as node tracks
+    do (it grew 101 keys to 22,961), and keeps refining where the cap allows: within tolerance on a gentle curve."""
+    from animkit.io.collada.animation import MAX_KEYS
+    from animkit.io.fbx.layers import refine
+
+    times = np.linspace(0.0, 1.0, 101)
+    fast = refine(times, lambda t: 100.0 * np.sin(40 * np.pi * t), 1e-5 * 100.0)
+    assert times.shape[0] < fast.shape[0] <= MAX_KEYS
+    gentle = refine(np.array([0.0, 1.0]), lambda t: np.sin(np.pi * t), 1e-3)
+    probe = np.linspace(0.0, 1.0, 1001)
+    assert 10 < gentle.shape[0] < 200
+    assert np.abs(np.interp(probe, gentle, np.sin(np.pi * gentle)) - np.sin(np.pi * probe)).max() < 2e-3

@@ -41,6 +41,7 @@ from typing import Any, Protocol
 
 import numpy as np
 
+from animkit.io.collada.animation import MAX_KEYS, MAX_REFINE, MIN_SEGMENT
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.transform import ORDERS, ModelTransform, euler_matrices
 from animkit.scene.transforms import IDENTITY_QUAT, matrix3_to_quat, quat_mul, quat_to_matrix3
@@ -58,7 +59,6 @@ class Curve(Protocol):
 
 
 ADDITIVE, OVERRIDE, PASSTHROUGH = 0, 1, 2
-MAX_REFINE = 8
 MAX_LAYERS = 256  # a stack's layers: each is evaluated at every sample time of the Models it animates
 
 
@@ -218,15 +218,19 @@ class BlendedScalar:
 
 
 def refine(times: np.ndarray, f: Any, tolerance: float) -> np.ndarray:
-    """Key times where lerping ``f``'s samples stays within ``tolerance`` of ``f`` at every segment's quarter points."""
+    """Key times where lerping ``f``'s samples stays within ``tolerance`` of ``f`` at every segment's quarter points,
+    under the limits ``bake_node`` keeps for node tracks: segments of ``MIN_SEGMENT`` are not split, and refinement
+    stops before a curve passes max(``MAX_KEYS``, 16 x its own keys)."""
+    start = times.shape[0]
     for _ in range(MAX_REFINE):
         if times.shape[0] < 2:
             break
         vals = f(times)
-        probes = (times[:-1, None] + np.diff(times)[:, None] * np.array([0.25, 0.5, 0.75]))
+        span = np.diff(times)
+        probes = (times[:-1, None] + span[:, None] * np.array([0.25, 0.5, 0.75]))
         err = np.abs(f(probes.reshape(-1)) - np.interp(probes.reshape(-1), times, vals)).reshape(-1, 3)
-        bad = err.max(axis=1) > tolerance
-        if not bad.any():
+        bad = (err.max(axis=1) > tolerance) & (span > MIN_SEGMENT)
+        if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
             break
         times = np.unique(np.concatenate([times, probes[bad].reshape(-1)]))
     return times
