@@ -55,6 +55,7 @@ import numpy as np
 from animkit.anim.hierarchy import depth_levels
 from animkit.anim.sampling import sample
 from animkit.ops.fit import fit_keys
+from animkit.ops.humanoid import ancestors
 from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
 from animkit.ops.quantize import quantized
 from animkit.ops.reduce import (
@@ -800,19 +801,6 @@ def fit_candidate(search: Search, scale: float, cache: FitCache, local: np.ndarr
     return tracks, masks
 
 
-def _chains(scene: Scene) -> list[set[int]]:
-    """Per node, the node and its ancestors."""
-    parents = scene.parents
-    out: list[set[int]] = []
-    for n in range(len(parents)):
-        chain, a = set(), n
-        while a >= 0:
-            chain.add(a)
-            a = int(parents[a])
-        out.append(chain)
-    return out
-
-
 def fit_search(search: Search, scale: float) -> Candidate | None:
     """The fitted candidate of the RDP search's budget ``scale``, repaired until its measured error is within
     the bound: the fitted tracks on the chain of the worst (time, node) get a tighter tolerance
@@ -821,7 +809,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
     meet more often than the budget of the RDP clip allowed; the repair pays that where it happens."""
     cache = FitCache(search.quantize)
     local = np.ones(len(search.tracks))
-    chains = _chains(search.meter.scene)
+    parents = search.meter.scene.parents
     nodes: dict[int, set[int]] = {}
     for ch in search.animation.channels:
         nodes.setdefault(ch.sampler, set()).add(ch.node)
@@ -831,7 +819,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
         error = search.meter.measure(search.build(cand)[0])
         if error.max <= PLAYER_MARGIN * search.bound:
             return cand
-        chain = chains[error.worst()[1]]
+        chain = set(ancestors(parents, error.worst()[1]))
         guilty = [k for k, t in enumerate(cand[0]) if t.fitted and nodes[t.sampler] & chain]
         if not guilty:
             return None
