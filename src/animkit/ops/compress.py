@@ -801,6 +801,14 @@ def fit_candidate(search: Search, scale: float, cache: FitCache, local: np.ndarr
     return tracks, masks
 
 
+def sampler_nodes(animation: Animation) -> dict[int, list[int]]:
+    """sampler -> the nodes its channels drive (channel order)."""
+    nodes: dict[int, list[int]] = {}
+    for ch in animation.channels:
+        nodes.setdefault(ch.sampler, []).append(ch.node)
+    return nodes
+
+
 def fit_search(search: Search, scale: float) -> Candidate | None:
     """The fitted candidate of the RDP search's budget ``scale``, repaired until its measured error is within
     the bound: the fitted tracks on the chain of the worst (time, node) get a tighter tolerance
@@ -810,9 +818,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
     cache = FitCache(search.quantize)
     local = np.ones(len(search.tracks))
     parents = search.meter.scene.parents
-    nodes: dict[int, set[int]] = {}
-    for ch in search.animation.channels:
-        nodes.setdefault(ch.sampler, set()).add(ch.node)
+    nodes = sampler_nodes(search.animation)
     for _ in range(FIT_REPAIRS):
         cand = fit_candidate(search, scale, cache, local)
         search.evaluations += 1
@@ -820,7 +826,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
         if error.max <= PLAYER_MARGIN * search.bound:
             return cand
         chain = set(ancestors(parents, error.worst()[1]))
-        guilty = [k for k, t in enumerate(cand[0]) if t.fitted and nodes[t.sampler] & chain]
+        guilty = [k for k, t in enumerate(cand[0]) if t.fitted and not chain.isdisjoint(nodes[t.sampler])]
         if not guilty:
             return None
         for k in guilty:
@@ -831,9 +837,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
 def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:
     """Samplers of the tracks written as one key whose every node's rest value is within the track's
     tolerance of all its keys: their channels can go (the node then shows its rest value)."""
-    nodes: dict[int, list[int]] = {}
-    for ch in search.animation.channels:
-        nodes.setdefault(ch.sampler, []).append(ch.node)
+    nodes = sampler_nodes(search.animation)
     out = set()
     for track, mask in zip(*cand, strict=True):
         if int(mask.sum()) != 1:
