@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from animkit.anim.sampling import slerp
+from animkit.anim.sampling import sample, slerp
 from animkit.ops.compress import FIT_START, compress_clip, raw_bytes, resampled
 from animkit.ops.fit import Fitter, fit_keys, fit_values, tridiagonal_solve
 from animkit.ops.pose_error import ErrorMeter
@@ -98,7 +98,8 @@ def test_resampling_keeps_the_curve_and_states_the_error_against_the_source():
     _, report = compress_clip(scene, anim, 1e-4, fps=24, optimal=False)
     assert report.fps == 24 and report.raw_bytes_source == raw_bytes(anim) == 121 * 12
     assert report.raw_bytes == 25 * 12 and report.source_error is not None
-    assert report.source_error[0] <= report.bound  # a straight line loses nothing at 24 fps
+    assert report.source_error[0] < 1e-6  # a straight line loses nothing at 24 fps (measured 6e-8)
+    assert report.keys_after == 2  # and is written as its two ends
 
 
 def test_fit_writes_fewer_bytes_on_a_jittered_chain_within_the_bound():
@@ -107,8 +108,11 @@ def test_fit_writes_fewer_bytes_on_a_jittered_chain_within_the_bound():
     bound = 0.01
     plain, r0 = compress_clip(scene, anim, bound, optimal=False, share=False)
     fitted, r1 = compress_clip(scene, anim, bound, optimal=False, share=False, fit=True)
-    assert r1.tracks_fitted > 0 and r1.bytes_after < r0.bytes_after
+    assert r1.tracks_fitted == 3 and r1.bytes_after <= 0.96 * r0.bytes_after  # measured 7,208 B against 7,608 B
     assert ErrorMeter(scene, anim).measure(fitted).max <= bound  # measured afresh
+    # the fitted tracks' keys are off the samples (more than the 16-bit rounding, 1.5e-5, every track has)
+    off = [float(np.abs(sample(a, b.times) - b.values).max()) for a, b in zip(anim.samplers, fitted.samplers, strict=True)]
+    assert sum(d > 1e-4 for d in off) == r1.tracks_fitted, off
 
 
 @pytest.mark.extra("gltf")
