@@ -654,11 +654,10 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         grouped = shared_keys(search, scale, written)
         if grouped is not written and search.build(grouped)[1] < search.build(written)[1] and search.passes(grouped):
             written = grouped
-    fitted = 0
     if fit and search.tracks and search.compensation is None:
         trial = fit_search(search, scale)
         if trial is not None and search.build(trial)[1] < search.build(written)[1]:
-            written, fitted = trial, sum(t.fitted for t in trial[0])
+            written = trial
     result, after = search.build(written)
     full = result
     rest = rest_tracks(scene, search, written, scale)
@@ -681,7 +680,7 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         compensated=search.compensation is not None,
         mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
         bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest),
-        tracks_joint=sum(t.joint for t in written[0]), tracks_fitted=fitted)
+        tracks_joint=sum(t.joint for t in written[0]), tracks_fitted=sum(t.fitted for t in written[0]))
     _count_kinds(report, search, written, full, rest)
     if fps is not None:
         against = ErrorMeter(scene, source, None, shell_distance).measure(result)
