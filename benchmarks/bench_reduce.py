@@ -31,7 +31,7 @@ import numpy as np
 import animkit
 from _common import corpus, machine
 from animkit.ops.bake import bake
-from animkit.ops.compress import compress_clip, resampled
+from animkit.ops.compress import Search, _kept, compress_clip, make_tracks, raw_bytes, resampled
 from animkit.ops.frames import compress_frames
 from animkit.ops.pose_error import ERROR_FRACTION, ErrorMeter, skeleton_size
 
@@ -99,9 +99,6 @@ def clip_row(scene: animkit.Scene, anim: animkit.Animation, repeats: int, check:
 def single_track_floor(scene: animkit.Scene, anim: animkit.Animation, steps: int = 12) -> dict[str, Any]:
     """Per track, the most keys it can drop alone within the bound (bisection on its tolerance, the
     others exact, measured through the hierarchy); the sum and the ratio it caps."""
-    from animkit.ops.compress import Search, _kept, make_tracks
-    from animkit.ops.pose_error import ErrorMeter
-
     meter = ErrorMeter(scene, anim)
     bound = ERROR_FRACTION * meter.size
     tracks = make_tracks(scene, anim, meter, True)
@@ -119,8 +116,7 @@ def single_track_floor(scene: animkit.Scene, anim: animkit.Animation, steps: int
             else:
                 hi = mid
         keys.append(int(best.sum()))
-        floor_bytes += keys[-1] * (8 if track.rotation else 4 * track.keys.values.shape[1])
-    from animkit.ops.compress import raw_bytes
+        floor_bytes += keys[-1] * track.value_bytes(quantize=True)
 
     return {"keys": sum(keys), "keys_per_track": keys, "value_bytes": floor_bytes,
             "ratio_cap": raw_bytes(anim) / max(floor_bytes, 1)}
