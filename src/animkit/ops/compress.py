@@ -55,6 +55,7 @@ import numpy as np
 from animkit.anim.hierarchy import depth_levels
 from animkit.anim.sampling import sample
 from animkit.ops.fit import fit_keys
+from animkit.ops.humanoid import ancestors
 from animkit.ops.pose_error import ERROR_FRACTION, SPLINE_RATE, ErrorMeter, evaluation_times
 from animkit.ops.quantize import quantized
 from animkit.ops.reduce import (
@@ -653,11 +654,10 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         grouped = shared_keys(search, scale, written)
         if grouped is not written and search.build(grouped)[1] < search.build(written)[1] and search.passes(grouped):
             written = grouped
-    fitted = 0
     if fit and search.tracks and search.compensation is None:
         trial = fit_search(search, scale)
         if trial is not None and search.build(trial)[1] < search.build(written)[1]:
-            written, fitted = trial, sum(t.fitted for t in trial[0])
+            written = trial
     result, after = search.build(written)
     full = result
     rest = rest_tracks(scene, search, written, scale)
@@ -680,7 +680,7 @@ def compress_clip(scene: Scene, animation: Animation, max_error: float | None = 
         compensated=search.compensation is not None,
         mesh_error=error.mesh, worst=error.worst() if error.per_node.size else None,
         bytes_by_kind=bytes_by_kind(result, search.quantize), tracks_rest=len(rest),
-        tracks_joint=sum(t.joint for t in written[0]), tracks_fitted=fitted)
+        tracks_joint=sum(t.joint for t in written[0]), tracks_fitted=sum(t.fitted for t in written[0]))
     _count_kinds(report, search, written, full, rest)
     if fps is not None:
         against = ErrorMeter(scene, source, None, shell_distance).measure(result)
@@ -800,17 +800,12 @@ def fit_candidate(search: Search, scale: float, cache: FitCache, local: np.ndarr
     return tracks, masks
 
 
-def _chains(scene: Scene) -> list[set[int]]:
-    """Per node, the node and its ancestors."""
-    parents = scene.parents
-    out: list[set[int]] = []
-    for n in range(len(parents)):
-        chain, a = set(), n
-        while a >= 0:
-            chain.add(a)
-            a = int(parents[a])
-        out.append(chain)
-    return out
+def sampler_nodes(animation: Animation) -> dict[int, list[int]]:
+    """sampler -> the nodes its channels drive (channel order)."""
+    nodes: dict[int, list[int]] = {}
+    for ch in animation.channels:
+        nodes.setdefault(ch.sampler, []).append(ch.node)
+    return nodes
 
 
 def fit_search(search: Search, scale: float) -> Candidate | None:
@@ -821,18 +816,16 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
     meet more often than the budget of the RDP clip allowed; the repair pays that where it happens."""
     cache = FitCache(search.quantize)
     local = np.ones(len(search.tracks))
-    chains = _chains(search.meter.scene)
-    nodes: dict[int, set[int]] = {}
-    for ch in search.animation.channels:
-        nodes.setdefault(ch.sampler, set()).add(ch.node)
+    parents = search.meter.scene.parents
+    nodes = sampler_nodes(search.animation)
     for _ in range(FIT_REPAIRS):
         cand = fit_candidate(search, scale, cache, local)
         search.evaluations += 1
         error = search.meter.measure(search.build(cand)[0])
         if error.max <= PLAYER_MARGIN * search.bound:
             return cand
-        chain = chains[error.worst()[1]]
-        guilty = [k for k, t in enumerate(cand[0]) if t.fitted and nodes[t.sampler] & chain]
+        chain = set(ancestors(parents, error.worst()[1]))
+        guilty = [k for k, t in enumerate(cand[0]) if t.fitted and not chain.isdisjoint(nodes[t.sampler])]
         if not guilty:
             return None
         for k in guilty:
@@ -843,9 +836,7 @@ def fit_search(search: Search, scale: float) -> Candidate | None:
 def rest_tracks(scene: Scene, search: Search, cand: Candidate, scale: float) -> set[int]:
     """Samplers of the tracks written as one key whose every node's rest value is within the track's
     tolerance of all its keys: their channels can go (the node then shows its rest value)."""
-    nodes: dict[int, list[int]] = {}
-    for ch in search.animation.channels:
-        nodes.setdefault(ch.sampler, []).append(ch.node)
+    nodes = sampler_nodes(search.animation)
     out = set()
     for track, mask in zip(*cand, strict=True):
         if int(mask.sum()) != 1:
