@@ -4,6 +4,9 @@ from __future__ import annotations
 
 import dataclasses
 import os
+import time
+import warnings
+from collections.abc import Callable, Iterable
 from pathlib import Path
 
 import numpy as np
@@ -29,6 +32,27 @@ def corpus_dir() -> Path:
 def fuzz_examples(default: int = 200) -> int:
     """How many fuzz cases to run: ANIMKIT_FUZZ_EXAMPLES, else a CI-sized default."""
     return int(os.environ.get("ANIMKIT_FUZZ_EXAMPLES", default))
+
+
+def assert_scenes_or_format_errors(loads: Iterable[Callable[[], object]], seconds: float = 60.0) -> dict[str, int]:
+    """Run each load (of a mutated file): a Scene that validates, or a FormatError; any other exception fails the
+    test.  Both outcomes must occur, all within ``seconds``; returns the counts {"ok": ..., "error": ...}."""
+    import animkit
+
+    outcomes = {"ok": 0, "error": 0}
+    start = time.perf_counter()
+    for load in loads:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                scene = load()
+            animkit.validate(scene)
+            outcomes["ok"] += 1
+        except animkit.FormatError:
+            outcomes["error"] += 1
+    assert outcomes["ok"] > 0 and outcomes["error"] > 0, outcomes
+    assert time.perf_counter() - start < seconds
+    return outcomes
 
 
 def assert_quat_close(a: np.ndarray, b: np.ndarray, atol: float = 1e-6) -> None:

@@ -7,6 +7,7 @@ import io
 import time
 import warnings
 import zipfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import dae_writer as w
 from animkit.io.collada import from_bytes
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_from_axis_angle, quat_to_matrix3
-from helpers import assert_quat_close, fuzz_examples
+from helpers import assert_quat_close, assert_scenes_or_format_errors, fuzz_examples
 
 INSTANCE_G = '<node id="n"><instance_geometry url="#g"/></node>'
 TRANSLATED_N = '<node id="n"><translate sid="t">0 0 0</translate></node>'
@@ -473,21 +474,14 @@ def test_fuzzed_documents_raise_only_format_errors() -> None:
     pieces = [b"0", b"1", b"-1", b"99999", b"1e308", b"nan", b"", b"<", b">", b'"', b"#", b"/", b"(3)(0)", b".ANGLE",
               b"STEP", b"<node>", b"</node>", b"&amp;", b"&x;", b" "]
     rng = np.random.default_rng(11)
-    outcomes = {"ok": 0, "error": 0}
-    start = time.perf_counter()
-    for _ in range(fuzz_examples(150)):
-        data = bytearray(source)
-        for _ in range(int(rng.integers(1, 4))):
-            at = int(rng.integers(len(data)))
-            span = int(rng.integers(0, 6))
-            data[at:at + span] = pieces[int(rng.integers(len(pieces)))]
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                scene = from_bytes(bytes(data), "fuzz.dae")
-            animkit.validate(scene)
-            outcomes["ok"] += 1
-        except animkit.FormatError:
-            outcomes["error"] += 1
-    assert outcomes["ok"] > 0 and outcomes["error"] > 0
-    assert time.perf_counter() - start < 60
+
+    def loads() -> Iterator[Callable[[], object]]:
+        for _ in range(fuzz_examples(150)):
+            data = bytearray(source)
+            for _ in range(int(rng.integers(1, 4))):
+                at = int(rng.integers(len(data)))
+                span = int(rng.integers(0, 6))
+                data[at:at + span] = pieces[int(rng.integers(len(pieces)))]
+            yield lambda mutated=bytes(data): from_bytes(mutated, "fuzz.dae")
+
+    assert_scenes_or_format_errors(loads())

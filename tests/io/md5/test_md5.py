@@ -12,8 +12,7 @@ from __future__ import annotations
 
 import json
 import re
-import time
-import warnings
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -23,7 +22,15 @@ import animkit
 from animkit.io.md5 import read_md5anim, read_md5mesh
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_to_matrix3
-from helpers import assert_quat_close, bbox_diagonal, corpus_dir, fuzz_examples, load_direct, point_set_distance
+from helpers import (
+    assert_quat_close,
+    assert_scenes_or_format_errors,
+    bbox_diagonal,
+    corpus_dir,
+    fuzz_examples,
+    load_direct,
+    point_set_distance,
+)
 
 # root at the origin; "arm" at (1, 0, 0) turned by stored (0, 0, 0.7071068): -90 degrees about Z in standard terms
 MESH = """MD5Version 10 // a comment
@@ -400,23 +407,16 @@ def test_fuzzed_files_raise_only_format_errors(tmp_path: Path) -> None:
     rng = np.random.default_rng(5)
     pieces = ["-1", "0", "1", "2", "99", "2147483647", "1e309", "(", ")", "{", "}", '"', '"x"', "vert", "mesh",
               "numverts", "numJoints", "frame", "//", "0.5", "-0.0", "\n"]
-    start = time.perf_counter()
-    outcomes = {"ok": 0, "error": 0}
-    for case in range(fuzz_examples(150)):
-        source, suffix = (MESH, "md5mesh") if case % 2 else (ANIM, "md5anim")
-        words = source.split(" ")
-        for _ in range(int(rng.integers(1, 4))):
-            k = int(rng.integers(len(words)))
-            words[k] = str(rng.choice(pieces)) if rng.random() < 0.8 else ""
-        p = tmp_path / f"f{case}.{suffix}"
-        p.write_text(" ".join(words))
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                scene = load_direct(p, "md5", animations=False)
-            animkit.validate(scene)
-            outcomes["ok"] += 1
-        except animkit.FormatError:
-            outcomes["error"] += 1
-    assert outcomes["ok"] > 0 and outcomes["error"] > 0
-    assert time.perf_counter() - start < 60
+
+    def loads() -> Iterator[Callable[[], object]]:
+        for case in range(fuzz_examples(150)):
+            source, suffix = (MESH, "md5mesh") if case % 2 else (ANIM, "md5anim")
+            words = source.split(" ")
+            for _ in range(int(rng.integers(1, 4))):
+                k = int(rng.integers(len(words)))
+                words[k] = str(rng.choice(pieces)) if rng.random() < 0.8 else ""
+            p = tmp_path / f"f{case}.{suffix}"
+            p.write_text(" ".join(words))
+            yield lambda p=p: load_direct(p, "md5", animations=False)
+
+    assert_scenes_or_format_errors(loads())
