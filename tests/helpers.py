@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import json
 import os
 import time
 import warnings
@@ -27,6 +28,20 @@ def corpus_dir() -> Path:
     if not path.is_dir():
         pytest.skip(f"shared corpus not found at {path} (set ANIMKIT_CORPUS to its folder)")
     return path
+
+
+def assimp_scene(folder: str, name: str):
+    """``animkit.load`` of ``assimp/<folder>/<name>`` in the corpus, its warnings silenced."""
+    import animkit
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        return animkit.load(corpus_dir() / "assimp" / folder / name)
+
+
+def assimp_oracle(folder: str, name: str) -> dict:
+    """Assimp's view of ``assimp/<folder>/<name>`` (``oracle/assimp/<folder>/<name>.json``; see the oracle's README)."""
+    return json.loads((corpus_dir() / "oracle" / "assimp" / folder / f"{name}.json").read_text())
 
 
 def fuzz_examples(default: int = 200) -> int:

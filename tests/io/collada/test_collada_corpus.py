@@ -17,14 +17,14 @@ Assimp's view differs from animkit's in known ways, handled here explicitly:
 from __future__ import annotations
 
 import json
-import warnings
+from functools import partial
 
 import numpy as np
 import pytest
 
 import animkit
 from animkit.scene.transforms import compose
-from helpers import bbox_diagonal, corpus_dir, point_set_distance
+from helpers import assimp_oracle, assimp_scene, bbox_diagonal, corpus_dir, point_set_distance
 
 FILES = ["COLLADA.dae", "Cinema4D.dae", "ConcavePolygon.dae", "box_nested_animation.dae", "cameras.dae",
          "cube_UTF8BOM.dae", "cube_emptyTags.dae", "cube_triangulate.dae", "cube_tristrips.dae", "cube_with_2UVs.DAE",
@@ -32,14 +32,8 @@ FILES = ["COLLADA.dae", "Cinema4D.dae", "ConcavePolygon.dae", "box_nested_animat
 NO_GEOMETRY = {"cameras.dae", "lights.dae"}
 
 
-def load(name: str) -> animkit.Scene:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return animkit.load(corpus_dir() / "assimp" / "Collada" / name)
-
-
-def oracle(name: str) -> dict:
-    return json.loads((corpus_dir() / "oracle" / "assimp" / "Collada" / f"{name}.json").read_text())
+load = partial(assimp_scene, "Collada")
+oracle = partial(assimp_oracle, "Collada")
 
 
 def file_nodes(scene: animkit.Scene) -> list[animkit.Node]:

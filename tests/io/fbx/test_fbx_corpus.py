@@ -19,13 +19,13 @@ Assimp 5.2's view differs from animkit's in known ways, handled here explicitly:
 from __future__ import annotations
 
 import json
-import warnings
+from functools import partial
 
 import numpy as np
 import pytest
 
 import animkit
-from helpers import bbox_diagonal, corpus_dir, point_set_distance
+from helpers import assimp_oracle, assimp_scene, bbox_diagonal, corpus_dir, point_set_distance
 
 FILES = ["animation_with_skeleton.fbx", "box.fbx", "boxWithCompressedCTypeArray.FBX",
          "boxWithUncompressedCTypeArray.FBX", "close_to_identity_transforms.fbx", "cubes_with_mirroring_and_pivot.fbx",
@@ -40,14 +40,8 @@ ASSIMP_OFF = {"embedded_ascii/box.FBX": 2e-4}
 (cause not found; it is 1.1e-4 file units, 1e-4 of the box), so the match is that close."""
 
 
-def load(name: str) -> animkit.Scene:
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        return animkit.load(corpus_dir() / "assimp" / "FBX" / name)
-
-
-def oracle(name: str) -> dict:
-    return json.loads((corpus_dir() / "oracle" / "assimp" / "FBX" / f"{name}.json").read_text())
+load = partial(assimp_scene, "FBX")
+oracle = partial(assimp_oracle, "FBX")
 
 
 def assimp_worlds(ref: dict) -> list[np.ndarray]:
