@@ -91,7 +91,6 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         data, name, archive = read_zae(data, path)
     root = parse_xml(data, path)
     doc = read_document(root, path, data)
-    doc.size = len(data)
     folder = Path(path).parent if path is not None else None
     try:
         b, scene = build_scene(doc, path, folder, archive, node_names)

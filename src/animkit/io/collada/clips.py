@@ -183,7 +183,7 @@ def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Ani
     out = []
     todo = groups(b.doc, b.path)
     pairs = sum(len(g.channels) for g in todo)
-    limit = CLIP_CHANNELS_BASE + b.doc.size // BYTES_PER_CLIP_CHANNEL
+    limit = b.doc.cap(CLIP_CHANNELS_BASE, BYTES_PER_CLIP_CHANNEL)
     if pairs > limit:  # clips that each name the same big animation: the work grows as clips x channels
         raise FormatError(f"<library_animation_clips>: the clips name {pairs} channels in all, more than {limit} "
                           f"for a document of {b.doc.size} bytes", b.path)

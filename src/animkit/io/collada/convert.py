@@ -45,11 +45,12 @@ from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
 
 MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
-# The caps for a document of n bytes: min(MAX, BASE + n // BYTES_PER) -- a node costs about 1.5 KB, a vertex
-# about 50 bytes, while nested instance_node / instance_controller copies cost the file a few bytes each.
-JOINT_KEYS = ("collada_sid", "collada_id", "collada_name")  # how a skin's Name_array finds its joints, in turn
+# The caps for a document of n bytes (``Document.cap``): min(MAX, BASE + n // BYTES_PER) -- a node costs about
+# 1.5 KB, a vertex about 50 bytes, while nested instance_node / instance_controller copies cost the file a few
+# bytes each.
 NODES_BASE, BYTES_PER_NODE = 16_384, 64
 VERTICES_BASE, BYTES_PER_VERTEX = 1 << 19, 2
+JOINT_KEYS = ("collada_sid", "collada_id", "collada_name")  # how a skin's Name_array finds its joints, in turn
 UP_AXES = {"Y_UP": np.array([0.0, 0.0, 0.0, 1.0]),
            "Z_UP": quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2),
            "X_UP": quat_from_axis_angle(np.array([0.0, 0.0, 1.0]), np.pi / 2)}
@@ -93,8 +94,8 @@ class Builder:
         self.parts_cache: dict[str, list[Part]] = {}
         self.shared: dict[tuple[Any, ...], list[int]] = {}
         self.vertices = 0
-        self.max_nodes = min(MAX_NODES, NODES_BASE + doc.size // BYTES_PER_NODE)
-        self.max_vertices = min(MAX_VERTICES, VERTICES_BASE + doc.size // BYTES_PER_VERTEX)
+        self.max_nodes = doc.cap(NODES_BASE, BYTES_PER_NODE, MAX_NODES)
+        self.max_vertices = doc.cap(VERTICES_BASE, BYTES_PER_VERTEX, MAX_VERTICES)
         self.local_trs: dict[int, tuple[np.ndarray, np.ndarray, np.ndarray, bool]] = {}  # id(NodeDef) -> T, R, S, shear
         self.joint_index: tuple[Any, ...] = ()  # see _index
         self.morph_nodes: dict[str, list[tuple[int, int]]] = {}  # morph id -> (node, mesh)

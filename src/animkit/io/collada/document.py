@@ -138,7 +138,14 @@ class Document:
     cameras: set[str] = field(default_factory=set)
     lights: set[str] = field(default_factory=set)
     version: str = ""
-    size: int = 0  # bytes of the XML (what the node and vertex caps of ``convert`` scale with)
+    size: int = 0  # bytes of the XML (what ``cap`` scales with)
+
+    def cap(self, base: int, bytes_per: int, most: int | None = None) -> int:
+        """A count the document may reach: ``base`` + one a ``bytes_per`` bytes of its XML, at most ``most`` (the
+        node and vertex caps of ``convert``, the clip channels of ``clips``), so memory stays in proportion to the
+        file however its instances and clips multiply what it holds."""
+        allowed = base + self.size // bytes_per
+        return allowed if most is None else min(most, allowed)
 
 
 # -- geometry ---------------------------------------------------------------------------------
@@ -315,11 +322,11 @@ def _controllers(r: Reader, doc: Document, library: Element) -> None:
 
 def read_document(root: Element, path: SourcePath = None, data: bytes | None = None) -> Document:
     """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms; ``data``, the bytes it was
-    parsed from, lets errors name the element's line."""
+    parsed from, gives the document's size (``Document.cap``) and lets errors name the element's line."""
     if root.tag != "COLLADA":
         raise FormatError(f"the root element is <{root.tag}>, not <COLLADA>", path)
     r = Reader(root, path, data)
-    doc = Document(version=root.get("version", ""))
+    doc = Document(version=root.get("version", ""), size=0 if data is None else len(data))
     _asset(r, doc)
     for library in root:
         tag = library.tag
