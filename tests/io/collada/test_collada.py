@@ -485,3 +485,28 @@ def test_fuzzed_documents_raise_only_format_errors() -> None:
             yield lambda mutated=bytes(data): from_bytes(mutated, "fuzz.dae")
 
     assert_scenes_or_format_errors(loads())
+
+
+def test_node_cap_scales_with_the_document() -> None:
+    """Twenty levels of a node instanced twice: 2^20 nodes from 2 KB; refused at NODES_BASE + a node per 64 bytes."""
+    levels = "".join(f'<node id="l{k}"><instance_node url="#l{k - 1}"/><instance_node url="#l{k - 1}"/></node>'
+                     for k in range(1, 21))
+    lib = f'<library_nodes><node id="l0"/>{levels}</library_nodes>'
+    data = w.document(nodes='<node id="top"><instance_node url="#l20"/></node>').replace(
+        "<library_visual_scenes>", lib + "<library_visual_scenes>").encode()
+    cap = 16_384 + len(data) // 64
+    err = bad(data)
+    assert err.reason == f"the scene has more than {cap} nodes for a document of {len(data)} bytes (instance_node loops?)"
+
+
+def test_clip_channel_cap_scales_with_the_document() -> None:
+    """200 clips, each naming one animation of 64 channels: 12,800 clip channels, over 8192 + one per 32 bytes."""
+    anims = "".join(w.animation(f"a{i}", f"m{i}/r.ANGLE", [0.0, 1.0], [0.0, 50.0], "LINEAR") for i in range(64))
+    nodes = "".join(f'<node id="m{i}"><rotate sid="r">0 0 1 0</rotate></node>' for i in range(64))
+    clips = "".join(f'<animation_clip id="c{k}"><instance_animation url="#all"/></animation_clip>' for k in range(200))
+    data = w.document(animations=f'<animation id="all">{anims}</animation>', clips=clips, nodes=nodes).encode()
+    limit = 8192 + len(data) // 32
+    assert 64 * 200 > limit
+    err = bad(data)
+    assert err.reason == (f"<library_animation_clips>: the clips name 12800 channels in all, more than {limit} for a "
+                          f"document of {len(data)} bytes")
