@@ -38,7 +38,7 @@ FBX_WORDS = ("Objects", "Connections", "GlobalSettings", "Properties70", "Model"
              "MappingInformationType", "ReferenceInformationType", "ByPolygonVertex", "ByVertice", "IndexToDirect",
              "Deformer", "Cluster", "Indexes", "Weights", "TransformLink", "AnimationStack", "AnimationLayer",
              "AnimationCurveNode", "AnimationCurve", "KeyTime", "KeyValueFloat", "KeyAttrFlags", "KeyAttrRefCount",
-                          "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor",
+             "Lcl Translation", "Lcl Rotation", "Lcl Scaling", "RotationPivot", "PreRotation", "UnitScaleFactor",
              "Takes", "Take", "Channel", "KeyVer", "KeyCount", "Key", "LocalTime", "BlendShapeChannel", "Shape",
              "FullWeights", "DeformPercent", "BlendMode", "Weight", "RotationAccumulationMode")
 MD5_WORDS = ("MD5Version", "commandline", "numJoints", "numMeshes", "joints", "mesh", "shader", "numverts", "vert",
@@ -188,17 +188,29 @@ def fbx_seeds() -> Iterator[tuple[str, str, bytes]]:
     yield "fbx-binary", "inbetween", f._inbetween_file(0.0, [((), [([0.0, 1.0], [0.0, 120.0])])])
 
 
+def _swapped(text: str, *edits: tuple[str, str]) -> str:
+    """``text`` with each (old, new) made, the first occurrence of each; an ``old`` it lacks (the fixture changed)
+    is an error, not a seed quietly left unedited."""
+    for old, new in edits:
+        if old not in text:
+            raise ValueError(f"the fixture no longer holds {old!r}")
+        text = text.replace(old, new, 1)
+    return text
+
+
 def md5_seeds() -> Iterator[tuple[str, str, bytes]]:
     """The hand-made mesh and anim of tests/io/md5/test_md5.py, and variants: every component animated, two meshes."""
     _tests_on_path()
     import test_md5 as t
     from fuzz.targets import PART_SEPARATOR
 
-    every = (t.ANIM.replace("numAnimatedComponents 2", "numAnimatedComponents 8").replace('"arm"\t0 34 0', '"arm"\t0 63 2')
-             .replace('"root"\t-1 0 0', '"root"\t-1 3 0'))
-    for k, values in enumerate(("0 0 0 0 0 0 0 0", "1 2 0 0.5 0.1 0.2 0.3 0.1", "0 0 1 1 0 0 0 0")):
-        every = every.replace(("\t0 0\n", "\t2 0.70710678\n", "\t0 0\n")[k], f"\t{values}\n", 1)
-    two = t.MESH.replace("numMeshes 1", "numMeshes 2") + t.MESH[t.MESH.index("mesh {"):].replace('"skin"', '"other.tga"')
+    # root animates Tx Ty, arm all six: 8 components a frame, the fixture's 3 frames rewritten
+    head = _swapped(t.ANIM[:t.ANIM.index("frame 0 {")], ("numAnimatedComponents 2", "numAnimatedComponents 8"),
+                    ('"arm"\t0 34 0', '"arm"\t0 63 2'), ('"root"\t-1 0 0', '"root"\t-1 3 0'))
+    every = head + "".join(f"frame {k} {{\n\t{values}\n}}\n" for k, values in
+                           enumerate(("0 0 0 0 0 0 0 0", "1 2 0 0.5 0.1 0.2 0.3 0.1", "0 0 1 1 0 0 0 0")))
+    mesh = t.MESH[t.MESH.index("mesh {"):]
+    two = _swapped(t.MESH, ("numMeshes 1", "numMeshes 2")) + _swapped(mesh, ('"skin"', '"other.tga"'))
     yield "md5mesh", "hand", t.MESH.encode()
     yield "md5mesh", "two-meshes", two.encode()
     yield "md5", "hand", (t.MESH + PART_SEPARATOR.decode() + t.ANIM).encode()
@@ -260,11 +272,12 @@ def collada_seeds() -> Iterator[tuple[str, str, bytes]]:
 
     png = b"\x89PNG\r\n\x1a\n" + b"\0" * 24
     manifest = b"<dae_root>./model.dae</dae_root>"
-    for name, text in dae_documents().items():
+    documents = dae_documents()
+    for name, text in documents.items():
         yield "dae", name, text.encode()
-    shapes = dae_documents()["shapes"].encode()
+    shapes = documents["shapes"].encode()
     yield "zae", "shapes-here", b"\0" + PART_SEPARATOR.join([shapes, manifest, png])
-    yield "zae", "skinned-stored", b"\2" + dae_documents()["skinned"].encode()
+    yield "zae", "skinned-stored", b"\2" + documents["skinned"].encode()
     yield "zae", "shapes-archive", b"\1" + zae_file(b"\0" + PART_SEPARATOR.join([shapes, manifest, png]))
 
 
