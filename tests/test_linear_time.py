@@ -96,10 +96,14 @@ def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: in
     assert ratio > RATIO_FLOOR, f"{case}: time x{ratio:.2f} only: the input does not dominate the load"
 
 
+def _write(path: Path, data: bytes) -> Path:
+    path.write_bytes(data)
+    return path
+
+
 def _on_disk(tmp_path: Path, name: str, data: bytes) -> Callable[[], object]:
     """A loader of ``data`` written to ``tmp_path / name`` (through the registry, as a user loads it)."""
-    path = tmp_path / name
-    path.write_bytes(data)
+    path = _write(tmp_path / name, data)
     return lambda: animkit.load(path)
 
 
@@ -419,11 +423,6 @@ def test_md5_one_vertex_with_many_weights_is_refused_in_linear_time(tmp_path: Pa
     assert info.value.line == 2008  # the last vert (9 lines of header and joints before vert 0)
     assert_linear(".md5mesh one vertex, many weights (refused)",
                   lambda size: _on_disk(tmp_path, f"many-{size}.md5mesh", text(size).encode()), 20_000)
-
-
-def _write(path: Path, data: bytes) -> Path:
-    path.write_bytes(data)
-    return path
 
 
 def _one_vertex_many_weights(n: int) -> str:
