@@ -164,15 +164,14 @@ class Tokens:
         flat = self.items[self.i:self.i + count * width]
         block = np.array(flat, dtype=object).reshape(count, width)
         literal = [c for c, w in enumerate(words) if w not in ("n", "s")]
-        if all(flat[c::width].count(words[c]) == count for c in literal) and all(
-                len(t) > 1 and t[0] == '"' for c, w in enumerate(words) if w == "s" for t in flat[c::width]):
+        strings = [c for c, w in enumerate(words) if w == "s"]
+        quoted = np.array([[len(t) > 1 and t[0] == '"' for t in flat[c::width]] for c in strings],
+                          bool).reshape(len(strings), count)
+        if all(flat[c::width].count(words[c]) == count for c in literal) and quoted.all():
             self.i += count * width  # every literal and string where it belongs (the usual case)
             return block
-        wrong = (block[:, literal] != np.array([words[c] for c in literal], dtype=object)).astype(bool)
-        strings = [c for c, w in enumerate(words) if w == "s"]
-        for col in strings:
-            wrong = np.concatenate([wrong, np.array([[not (len(t) > 1 and t[0] == '"')]
-                                                     for t in block[:, col].tolist()], bool).reshape(count, 1)], axis=1)
+        wrong = np.concatenate([(block[:, literal] != np.array([words[c] for c in literal], dtype=object)).astype(bool),
+                                ~quoted.T], axis=1)
         columns = literal + strings
         if wrong.any():  # the first wrong token in file order
             row, k = min((int(r), columns[int(c)]) for r, c in zip(*np.nonzero(wrong), strict=True))
