@@ -110,7 +110,7 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
             anims.append((a.stem, read_md5anim(_text(a), a)))
     report = add_animations(scene, anims, p)
     scene.source = MD5Report(file=str(p), joints=len(md5.joint_names), meshes=len(md5.meshes),
-                             commandline=md5.commandline, animations=[MD5Anim(**a) for a in report])
+                             commandline=md5.commandline, animations=report)
     return scene
 
 

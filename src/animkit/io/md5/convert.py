@@ -16,13 +16,13 @@ from __future__ import annotations
 
 import warnings
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 
 from animkit.errors import LossyConversionWarning, SourcePath
 from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
 from animkit.io.paths import resolve_inside
+from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
@@ -211,16 +211,15 @@ def anim_scene(anim: MD5AnimFile, name: str, scale: float = 1.0) -> Scene:
     return Scene(nodes, animations=[clip], name=name, source_format="md5")
 
 
-def add_animations(scene: Scene, anims: list[tuple[str, MD5AnimFile]], path: SourcePath) -> list[dict[str, Any]]:
+def add_animations(scene: Scene, anims: list[tuple[str, MD5AnimFile]], path: SourcePath) -> list[MD5Anim]:
     """Append one clip per anim that fits the skeleton; the others are skipped with a warning."""
     report = []
     for name, anim in anims:
         nodes = match_joints(scene, anim)
-        entry = {"name": name, "frames": int(anim.frames.shape[0]), "frame_rate": anim.frame_rate,
-                 "animated_components": int(anim.frames.shape[1])}
+        entry = MD5Anim(name, int(anim.frames.shape[0]), anim.frame_rate, int(anim.frames.shape[1]))
         if isinstance(nodes, str):
             warnings.warn(f"{path}: {name}.md5anim skipped: {nodes}", LossyConversionWarning, stacklevel=3)
-            entry["skipped"] = nodes
+            entry.skipped = nodes
         else:
             scene.animations.append(animation(anim, nodes, name))
         report.append(entry)
