@@ -107,6 +107,13 @@ def _on_disk(tmp_path: Path, name: str, data: bytes) -> Callable[[], object]:
     return lambda: animkit.load(path)
 
 
+def _assert_kind_linear(tmp_path: Path, ext: str, kind: str, data: Callable[[int], bytes], n: int) -> None:
+    """``assert_linear`` of a parametrized ``kind``: ``data(size)`` loaded from ``<kind>-<size><ext>`` (spaces as
+    '_'), reported as '<ext> <kind>'."""
+    assert_linear(f"{ext} {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}{ext}".replace(" ", "_"), data(size)),
+                  n)
+
+
 # -- DirectX .x: text (both tokenizers), binary, MSZIP ----------------------------------------------------
 
 
@@ -400,19 +407,17 @@ def _md5_anim(joints: int, frames: int, animated: int) -> str:
 
 @pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("joints", 3_000), ("weights", 6_000)])
 def test_md5mesh(kind: str, n: int, tmp_path: Path) -> None:
-    assert_linear(f".md5mesh {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.md5mesh".replace(" ", "_"),
-                                                            _md5_mesh(kind, size).encode()), n)
+    _assert_kind_linear(tmp_path, ".md5mesh", kind, lambda size: _md5_mesh(kind, size).encode(), n)
 
 
 @pytest.mark.parametrize("kind, n", [("frames x joints", 600), ("animated joints", 600)])
 def test_md5anim(kind: str, n: int, tmp_path: Path) -> None:
     """frames x joints: n joints, n frames, one joint animated (the frame arrays were frames x joints);
     animated joints: n joints, all animated, 100 frames."""
-    def build(size: int) -> Callable[[], object]:
-        text = _md5_anim(size, size, 1) if kind == "frames x joints" else _md5_anim(size, 100, size)
-        return _on_disk(tmp_path, f"{kind}-{size}.md5anim".replace(" ", "_"), text.encode())
+    def text(size: int) -> bytes:
+        return (_md5_anim(size, size, 1) if kind == "frames x joints" else _md5_anim(size, 100, size)).encode()
 
-    assert_linear(f".md5anim {kind}", build, n)
+    _assert_kind_linear(tmp_path, ".md5anim", kind, text, n)
 
 
 def test_md5_one_vertex_with_many_weights_is_refused_in_linear_time(tmp_path: Path) -> None:
@@ -517,8 +522,7 @@ def _dae(kind: str, n: int) -> bytes:
                                      ("many sources", 150), ("instanced nodes", 500), ("skeleton roots", 600),
                                      ("clips", 60)])
 def test_collada(kind: str, n: int, tmp_path: Path) -> None:
-    assert_linear(f".dae {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.dae".replace(" ", "_"),
-                                                        _dae(kind, size)), n)
+    _assert_kind_linear(tmp_path, ".dae", kind, lambda size: _dae(kind, size), n)
 
 
 def _zae_bomb(n: int) -> bytes:
