@@ -7,6 +7,7 @@ import io
 import time
 import warnings
 import zipfile
+from collections.abc import Callable, Iterator
 from pathlib import Path
 
 import numpy as np
@@ -17,7 +18,7 @@ import dae_writer as w
 from animkit.io.collada import from_bytes
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_from_axis_angle, quat_to_matrix3
-from helpers import assert_quat_close, fuzz_examples
+from helpers import assert_quat_close, assert_scenes_or_format_errors, fuzz_examples
 
 INSTANCE_G = '<node id="n"><instance_geometry url="#g"/></node>'
 TRANSLATED_N = '<node id="n"><translate sid="t">0 0 0</translate></node>'
@@ -473,21 +474,39 @@ def test_fuzzed_documents_raise_only_format_errors() -> None:
     pieces = [b"0", b"1", b"-1", b"99999", b"1e308", b"nan", b"", b"<", b">", b'"', b"#", b"/", b"(3)(0)", b".ANGLE",
               b"STEP", b"<node>", b"</node>", b"&amp;", b"&x;", b" "]
     rng = np.random.default_rng(11)
-    outcomes = {"ok": 0, "error": 0}
-    start = time.perf_counter()
-    for _ in range(fuzz_examples(150)):
-        data = bytearray(source)
-        for _ in range(int(rng.integers(1, 4))):
-            at = int(rng.integers(len(data)))
-            span = int(rng.integers(0, 6))
-            data[at:at + span] = pieces[int(rng.integers(len(pieces)))]
-        try:
-            with warnings.catch_warnings():
-                warnings.simplefilter("ignore")
-                scene = from_bytes(bytes(data), "fuzz.dae")
-            animkit.validate(scene)
-            outcomes["ok"] += 1
-        except animkit.FormatError:
-            outcomes["error"] += 1
-    assert outcomes["ok"] > 0 and outcomes["error"] > 0
-    assert time.perf_counter() - start < 60
+
+    def loads() -> Iterator[Callable[[], object]]:
+        for _ in range(fuzz_examples(150)):
+            data = bytearray(source)
+            for _ in range(int(rng.integers(1, 4))):
+                at = int(rng.integers(len(data)))
+                span = int(rng.integers(0, 6))
+                data[at:at + span] = pieces[int(rng.integers(len(pieces)))]
+            yield lambda mutated=bytes(data): from_bytes(mutated, "fuzz.dae")
+
+    assert_scenes_or_format_errors(loads())
+
+
+def test_node_cap_scales_with_the_document() -> None:
+    """Twenty levels of a node instanced twice: 2^20 nodes from 2 KB; refused at NODES_BASE + a node per 64 bytes."""
+    levels = "".join(f'<node id="l{k}"><instance_node url="#l{k - 1}"/><instance_node url="#l{k - 1}"/></node>'
+                     for k in range(1, 21))
+    lib = f'<library_nodes><node id="l0"/>{levels}</library_nodes>'
+    data = w.document(nodes='<node id="top"><instance_node url="#l20"/></node>').replace(
+        "<library_visual_scenes>", lib + "<library_visual_scenes>").encode()
+    cap = 16_384 + len(data) // 64
+    err = bad(data)
+    assert err.reason == f"the scene has more than {cap} nodes for a document of {len(data)} bytes (instance_node loops?)"
+
+
+def test_clip_channel_cap_scales_with_the_document() -> None:
+    """200 clips, each naming one animation of 64 channels: 12,800 clip channels, over 8192 + one per 32 bytes."""
+    anims = "".join(w.animation(f"a{i}", f"m{i}/r.ANGLE", [0.0, 1.0], [0.0, 50.0], "LINEAR") for i in range(64))
+    nodes = "".join(f'<node id="m{i}"><rotate sid="r">0 0 1 0</rotate></node>' for i in range(64))
+    clips = "".join(f'<animation_clip id="c{k}"><instance_animation url="#all"/></animation_clip>' for k in range(200))
+    data = w.document(animations=f'<animation id="all">{anims}</animation>', clips=clips, nodes=nodes).encode()
+    limit = 8192 + len(data) // 32
+    assert 64 * 200 > limit
+    err = bad(data)
+    assert err.reason == (f"<library_animation_clips>: the clips name 12800 channels in all, more than {limit} for a "
+                          f"document of {len(data)} bytes")
