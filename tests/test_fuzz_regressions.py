@@ -322,7 +322,9 @@ def test_fbx_skinned_mesh_without_polygons_loads_empty(tmp_path, form):
     path = tmp_path / "empty.fbx"
     path.write_bytes(fw.ascii(nodes) if form == "ascii" else fw.binary(nodes))
     scene = _valid(load_direct(path, "fbx"))
-    assert [(m.num_vertices, m.joints.shape, m.weights.shape) for m in scene.meshes] in ([], [(0, (0, 1), (0, 1))])
+    # one part with no vertices, still bound to its skin: (0, 1) influences (K = 1: the reader's narrowest)
+    assert [(m.num_vertices, m.joints.shape, m.weights.shape) for m in scene.meshes] == [(0, (0, 1), (0, 1))]
+    assert [scene.nodes[j].name for j in scene.skins[0].joints] == ["Bone"]  # every control point weighted
 
 
 # -- COLLADA: an XML declaration naming an encoding expat cannot use (harness dae: "unexpected LookupError") -----
