@@ -47,6 +47,8 @@ def test_valid_scene_has_no_findings():
         (lambda s: setattr(s.animations[0].channels[0], "path", "color"), "unknown path"),
         (lambda s: setattr(s.nodes[0], "rotation", np.array([0, 0, 0, 3.0])), "not a unit quaternion"),
         (lambda s: setattr(s.meshes[0], "joints", np.array([[0], [1], [5]], np.uint16)), "uses joint 5"),
+        (lambda s: s.animations[0].samplers.append(Sampler([0.0, 1.0], np.zeros((2, 3))))  # rotations 4 and 3 wide
+         or s.animations[0].channels.append(Channel(1, 0, "rotation")), "values have 3 components"),
     ],
 )
 def test_each_invariant_is_checked(breaker, message):

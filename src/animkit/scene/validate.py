@@ -17,9 +17,16 @@ QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
 
 
+def _plainly_unit(q: np.ndarray) -> np.ndarray:
+    """Per row of the (n, 4) quaternions ``q``: True when its length is within QUAT_TOL / 2 of 1 (squared lengths,
+    in q's dtype), so that the exact check (float64 norms, within QUAT_TOL) passes it too; False for NaN."""
+    squared: np.ndarray = np.einsum("ij,ij->i", q, q)
+    return (squared >= (1.0 - QUAT_TOL / 2) ** 2) & (squared <= (1.0 + QUAT_TOL / 2) ** 2)
+
+
 def _unsure_rotations(scene: Scene) -> set[int]:
-    """Nodes whose rotation is not plainly of unit length (squared lengths of all nodes at once, within
-    QUAT_TOL / 2 of 1): only these need ``_check_hierarchy``'s exact test."""
+    """Nodes whose rotation is not plainly of unit length (``_plainly_unit``, all nodes at once): only these
+    need ``_check_hierarchy``'s exact test."""
     if not scene.nodes:
         return set()
     try:
@@ -28,9 +35,7 @@ def _unsure_rotations(scene: Scene) -> set[int]:
         return set(range(len(scene.nodes)))
     if q.ndim != 2 or q.shape[1] != 4:
         return set(range(len(scene.nodes)))
-    squared = np.einsum("ij,ij->i", q, q)
-    plain = (squared >= (1.0 - QUAT_TOL / 2) ** 2) & (squared <= (1.0 + QUAT_TOL / 2) ** 2)
-    return set(np.flatnonzero(~plain).tolist())
+    return set(np.flatnonzero(~_plainly_unit(q)).tolist())
 
 
 def _check_hierarchy(scene: Scene) -> Iterator[str]:
@@ -104,16 +109,25 @@ def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
 
 
 def surely_unit(rotations: list[np.ndarray]) -> bool:
-    """True when every row of the (K, 4) float32 arrays is a quaternion of length within QUAT_TOL / 2 of 1, so
-    that the exact check (float64 norms, within QUAT_TOL) passes them too; False when any may fail it (or
-    is not finite): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
-    rows = np.concatenate(rotations) if len(rotations) > 1 else rotations[0]
-    if rows.ndim != 2 or rows.shape[1] != 4 or rows.dtype != np.float32:
+    """True when every row of the (K, 4) float32 arrays is plainly a unit quaternion (``_plainly_unit``), so
+    that the exact check passes them too; False when any may fail it (or is not finite, or any array is not
+    (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
+    if any(r.ndim != 2 or r.shape[1] != 4 or r.dtype != np.float32 for r in rotations):
         return False
-    if rows.shape[0] == 0:
+    rows = np.concatenate(rotations) if len(rotations) > 1 else rotations[0]
+    return bool(_plainly_unit(rows).all())
+
+
+def strictly_increasing(times: list[np.ndarray]) -> bool:
+    """True when every one of the 1-D key time arrays strictly increases (``np.diff(t) > 0``, the rule of
+    ``_check_animations``), all of them in one pass rather than one NumPy call per sampler."""
+    times = [x for x in times if x.shape[0] > 1]
+    if not times:
         return True
-    squared = np.einsum("ij,ij->i", rows, rows)
-    return bool(squared.min() >= (1.0 - QUAT_TOL / 2) ** 2 and squared.max() <= (1.0 + QUAT_TOL / 2) ** 2)
+    t = np.concatenate(times)
+    bad = t[1:] - t[:-1] <= 0  # np.diff's numbers
+    bad[np.cumsum([x.shape[0] for x in times])[:-1] - 1] = False  # one array's last key to the next's first
+    return not bad.any()
 
 
 def _keys_and_rotations_ok(scene: Scene) -> bool:
@@ -122,19 +136,13 @@ def _keys_and_rotations_ok(scene: Scene) -> bool:
     times: list[np.ndarray] = []
     rotations: list[np.ndarray] = []
     for anim in scene.animations:
-        times.extend(smp.times for smp in anim.samplers if smp.num_keys > 1)
+        times.extend(smp.times for smp in anim.samplers)
         for ch in anim.channels:
             if ch.path == "rotation" and 0 <= ch.sampler < len(anim.samplers):
                 smp = anim.samplers[ch.sampler]
                 if smp.num_keys and smp.frames is None:
                     rotations.append(smp.values)
-    if times:
-        t = np.concatenate(times)
-        bad = t[1:] - t[:-1] <= 0  # np.diff's numbers
-        bad[np.cumsum([x.shape[0] for x in times])[:-1] - 1] = False  # one sampler's last key to the next's first
-        if bad.any():
-            return False
-    return not rotations or surely_unit(rotations)
+    return strictly_increasing(times) and (not rotations or surely_unit(rotations))
 
 
 def _check_animations(scene: Scene) -> Iterator[str]:

@@ -42,7 +42,7 @@ from animkit.io.report import GLTFReport
 from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL, surely_unit
+from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
 
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
@@ -466,14 +466,7 @@ class Reader:
             anim.samplers.append(smp)
             for target_node in [node] + (self.extra_nodes.get(node, []) if path == "weights" else []):
                 anim.channels.append(Channel(len(anim.samplers) - 1, target_node, path))
-        if times_all:
-            t = np.concatenate(times_all)
-            step = t[1:] - t[:-1] <= 0
-            ends = np.cumsum([x.shape[0] for x in times_all])[:-1] - 1  # the step from one sampler to the next
-            step[ends] = False
-            if step.any():
-                return None
-        if rotations and not surely_unit(rotations):
+        if not strictly_increasing(times_all) or (rotations and not surely_unit(rotations)):
             return None
         return anim
 
