@@ -106,6 +106,27 @@ class Material:
     extras: dict[str, Any] = field(default_factory=dict)
 
 
+class _MorphArray:
+    """``Mesh.morph_targets`` / ``morph_normals``, the default of a dataclass field (which asks the class for
+    it: None): the stored array, decoded from a pending ``MorphSource`` first; an assignment settles a
+    pending source before it replaces the array (so the other of the two keeps its decoded value)."""
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.key = f"_{name}"
+
+    def __get__(self, mesh: Mesh | None, owner: type | None = None) -> np.ndarray | None:
+        if mesh is None:
+            return None  # the field's default
+        if "_morph_source" in mesh.__dict__:
+            mesh._decode_morph()
+        return mesh.__dict__.get(self.key)
+
+    def __set__(self, mesh: Mesh, value: np.ndarray | None) -> None:
+        if "_morph_source" in mesh.__dict__:
+            mesh._decode_morph()
+        mesh.__dict__[self.key] = value
+
+
 @dataclass
 class Mesh:
     """Triangle mesh in its node's local space (bind space when skinned).
@@ -134,8 +155,9 @@ class Mesh:
     colors: np.ndarray | None = None
     joints: np.ndarray | None = None
     weights: np.ndarray | None = None
-    morph_targets: np.ndarray | None = None
-    morph_normals: np.ndarray | None = None
+    # stored arrays (default None) read through the descriptor, which decodes a pending MorphSource first
+    morph_targets: np.ndarray | None = _MorphArray()  # type: ignore[assignment]
+    morph_normals: np.ndarray | None = _MorphArray()  # type: ignore[assignment]
     target_names: list[str] = field(default_factory=list)
     material: int | None = None
     extras: dict[str, Any] = field(default_factory=dict)
@@ -237,27 +259,6 @@ class MorphSource:
 
     count: int
     decode: Callable[[], tuple[np.ndarray, np.ndarray | None]]
-
-
-def _morph_property(name: str) -> property:
-    """``Mesh.morph_targets`` / ``morph_normals``: stored arrays, decoded from a pending MorphSource first."""
-    key = f"_{name}"
-
-    def get(self: Mesh) -> np.ndarray | None:
-        if "_morph_source" in self.__dict__:
-            self._decode_morph()
-        return self.__dict__.get(key)
-
-    def set(self: Mesh, value: np.ndarray | None) -> None:
-        if "_morph_source" in self.__dict__:  # an assignment replaces what was pending
-            self._decode_morph()
-        self.__dict__[key] = value
-
-    return property(get, set, doc=f"(M, V, 3) float32 {name.split('_')[1]} displacements, or None")
-
-
-Mesh.morph_targets = _morph_property("morph_targets")  # type: ignore[assignment]
-Mesh.morph_normals = _morph_property("morph_normals")  # type: ignore[assignment]
 
 
 @dataclass
