@@ -39,7 +39,7 @@ from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
 from animkit.io.report import GLTFReport
-from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, ChannelPath, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
 from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
@@ -463,12 +463,17 @@ class Reader:
                     smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
                 if path == "rotation":
                     rotations.append(smp.values)
-            anim.samplers.append(smp)
-            for target_node in [node] + (self.extra_nodes.get(node, []) if path == "weights" else []):
-                anim.channels.append(Channel(len(anim.samplers) - 1, target_node, path))
+            self.add_track(anim, smp, node, path)
         if not strictly_increasing(times_all) or (rotations and not surely_unit(rotations)):
             return None
         return anim
+
+    def add_track(self, anim: Animation, smp: Sampler, node: int, path: ChannelPath) -> None:
+        """Append ``smp`` and its channel to ``node``; a weights channel goes to the nodes that carry the
+        node's extra primitives too (``extra_nodes``), all through the one sampler."""
+        anim.samplers.append(smp)
+        for target in [node] + (self.extra_nodes.get(node, []) if path == "weights" else []):
+            anim.channels.append(Channel(len(anim.samplers) - 1, target, path))
 
     def checked_animation(self, a: int, ga: Any) -> Animation:
         anim = Animation(name=ga.name or f"animation_{a}")
@@ -500,9 +505,7 @@ class Reader:
                 for attr in ("values", "in_tangents", "out_tangents"):
                     if getattr(smp, attr) is not None:
                         setattr(smp, attr, (getattr(smp, attr) * scale).astype(np.float32))
-            anim.samplers.append(smp)
-            for node in [target.node] + (self.extra_nodes.get(target.node, []) if target.path == "weights" else []):
-                anim.channels.append(Channel(len(anim.samplers) - 1, node, target.path))
+            self.add_track(anim, smp, target.node, target.path)
         return anim
 
     def image(self, index: int) -> tuple[str, Path | None, bytes | None, str]:
