@@ -60,6 +60,18 @@ def test_each_invariant_is_checked(breaker, message):
         animkit.validate(scene)
 
 
+def test_influences_of_no_vertices_are_kept_by_the_constructor_as_by_set_influences():
+    """(0, K) joints and weights: the constructor stores them as ``set_influences`` does (reshape(0, -1) raised)."""
+    built = Mesh(positions=np.zeros((0, 3)), joints=np.zeros((0, 4), np.int64), weights=np.zeros((0, 4)))
+    bound = Mesh(positions=np.zeros((0, 3)))
+    bound.set_influences(np.zeros((0, 4), np.int64), np.zeros((0, 4)))
+    for mesh in (built, bound):
+        assert (mesh.joints.shape, mesh.joints.dtype, mesh.weights.shape, mesh.weights.dtype) == (
+            (0, 4), np.uint16, (0, 4), np.float32)
+    assert Mesh(positions=np.zeros((2, 3)), joints=[[0, 1, 2, 3], [4, 5, 6, 7]]).joints.tolist() == [[0, 1, 2, 3],
+                                                                                                   [4, 5, 6, 7]]
+
+
 def test_sort_nodes_puts_parents_first_and_remaps_references():
     nodes = [Node("hand", parent=2), Node("root"), Node("arm", parent=1), Node("mesh", mesh=0, skin=0)]
     mesh = Mesh("m", positions=np.zeros((1, 3)), indices=np.zeros((0, 3)), joints=[[1]], weights=[[1]])

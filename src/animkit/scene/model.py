@@ -172,11 +172,9 @@ class Mesh:
         if self.colors is not None:
             self.colors = _f32(self.colors).reshape(-1, 4)
         if self.joints is not None:
-            j = np.asarray(self.joints)
-            self.joints = np.ascontiguousarray(j.reshape(j.shape[0], -1), dtype=np.uint16)
+            self.joints = np.ascontiguousarray(_rows(np.asarray(self.joints)), dtype=np.uint16)
         if self.weights is not None:
-            w = np.asarray(self.weights)
-            self.weights = _f32(w.reshape(w.shape[0], -1))
+            self.weights = _f32(_rows(np.asarray(self.weights)))
         if self.morph_targets is not None:
             self.morph_targets = _targets(self.morph_targets, self.positions.shape[0])
         if self.morph_normals is not None:
