@@ -200,8 +200,7 @@ def test_compiled_tag_rotations_equal_the_numpy_path():
     wild[1] = np.diag([1.0, 1.0, -1.0])
     wild[3] = [[0, 1, 0], [1, 0, 0], [0, 0, 1]]  # a mirror
     cases = [turns, turns + rng.normal(scale=1e-6, size=turns.shape), wild, turns[:3], turns[0]]
-    cases += [md3.read(p).tags["axis"][:, t].astype(np.float64) for p in _corpus_md3()
-              for t in range(md3.read(p).tags.shape[1])]
+    cases += [f.tags["axis"][:, t].astype(np.float64) for f in map(md3.read, _corpus_md3()) for t in range(f.tags.shape[1])]
     for axes in cases:
         got, ref = tags.tag_rotations(axes, compiled=True), tags.tag_rotations(axes, compiled=False)
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
