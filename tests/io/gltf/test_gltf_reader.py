@@ -343,7 +343,11 @@ def test_plain_animation_equals_the_checked_read(tmp_path: Path, monkeypatch: py
 
     path = tmp_path / "model.glb"
     write_gltf(animkit.load(corpus_dir() / "assimp" / model), path)
+    plain = reader.Reader.plain_animation
+    read: list[animkit.Animation | None] = []
+    monkeypatch.setattr(reader.Reader, "plain_animation", lambda self, a, ga: read.append(plain(self, a, ga)) or read[-1])
     fast = read_gltf(path)
+    assert read and None not in read  # every animation came from plain_animation, not the checked read
     calls = []
     monkeypatch.setattr(reader.Reader, "plain_animation", lambda self, a, ga: calls.append(a))
     slow = read_gltf(path)
