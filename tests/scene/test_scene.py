@@ -47,6 +47,8 @@ def test_valid_scene_has_no_findings():
         (lambda s: setattr(s.animations[0].channels[0], "path", "color"), "unknown path"),
         (lambda s: setattr(s.nodes[0], "rotation", np.array([0, 0, 0, 3.0])), "not a unit quaternion"),
         (lambda s: setattr(s.meshes[0], "joints", np.array([[0], [1], [5]], np.uint16)), "uses joint 5"),
+        (lambda s: s.animations[0].samplers.append(Sampler([0.0, 1.0], np.zeros((2, 3))))  # rotations 4 and 3 wide
+         or s.animations[0].channels.append(Channel(1, 0, "rotation")), "values have 3 components"),
     ],
 )
 def test_each_invariant_is_checked(breaker, message):
@@ -56,6 +58,18 @@ def test_each_invariant_is_checked(breaker, message):
     assert any(message in f for f in findings), findings
     with pytest.raises(ValidationError, match=message):
         animkit.validate(scene)
+
+
+def test_influences_of_no_vertices_are_kept_by_the_constructor_as_by_set_influences():
+    """(0, K) joints and weights: the constructor stores them as ``set_influences`` does (reshape(0, -1) raised)."""
+    built = Mesh(positions=np.zeros((0, 3)), joints=np.zeros((0, 4), np.int64), weights=np.zeros((0, 4)))
+    bound = Mesh(positions=np.zeros((0, 3)))
+    bound.set_influences(np.zeros((0, 4), np.int64), np.zeros((0, 4)))
+    for mesh in (built, bound):
+        assert (mesh.joints.shape, mesh.joints.dtype, mesh.weights.shape, mesh.weights.dtype) == (
+            (0, 4), np.uint16, (0, 4), np.float32)
+    assert Mesh(positions=np.zeros((2, 3)), joints=[[0, 1, 2, 3], [4, 5, 6, 7]]).joints.tolist() == [[0, 1, 2, 3],
+                                                                                                   [4, 5, 6, 7]]
 
 
 def test_sort_nodes_puts_parents_first_and_remaps_references():
