@@ -439,7 +439,15 @@ def test_zip_bombs_and_broken_archives_are_refused() -> None:
     start = time.perf_counter()
     assert "inflates to more than" in str(bad(buf.getvalue(), "bomb.zae"))
     assert time.perf_counter() - start < 10
-    assert "not a readable .zae" in str(bad(buf.getvalue()[:200], "cut.zae"))
+    cut = bad(buf.getvalue()[:200], "cut.zae")
+    assert "not a readable .zae" in str(cut) and "no end of central directory record" in str(cut)
+    assert cut.offset == 200  # where the record was looked for: the end
+    whole = buf.getvalue()
+    end = whole.rfind(b"PK\x05\x06")
+    cd = int.from_bytes(whole[end + 16:end + 20], "little")  # the central directory's first header
+    damaged = whole[:cd] + b"XXXX" + whole[cd + 4:]  # its signature broken
+    broken = bad(damaged, "damaged.zae")
+    assert "not a readable .zae" in str(broken) and broken.offset == end
     empty = io.BytesIO()
     with zipfile.ZipFile(empty, "w") as zf:
         zf.writestr("readme.txt", "no document")
@@ -510,3 +518,38 @@ def test_clip_channel_cap_scales_with_the_document() -> None:
     err = bad(data)
     assert err.reason == (f"<library_animation_clips>: the clips name 12800 channels in all, more than {limit} for a "
                           f"document of {len(data)} bytes")
+
+
+@pytest.mark.parametrize("body, per_element", [(b"<a/>", 86), (b'<a b="1"/>', 339), (b'<a b="1" c="2" d="3" e="4" f="5"/>', 370),
+                                               (b"<a>1.5</a>", 143), (b"<a><b/></a>", 237), (b"<a/>x1", 142)])
+def test_the_tree_estimate_bounds_what_elementtree_takes(body: bytes, per_element: int) -> None:
+    """tree_estimate is an upper bound of ElementTree's traced memory for each element shape (measured here: the
+    figures given are CPython 3.11's, per repeated body)."""
+    import tracemalloc
+    from xml.etree import ElementTree as ET
+
+    from animkit.io.collada.xmlsafe import tree_estimate
+
+    data = b"<C>" + body * 20_000 + b"</C>"
+    tracemalloc.start()
+    try:
+        root = ET.fromstring(data)
+        peak = tracemalloc.get_traced_memory()[1]
+    finally:
+        tracemalloc.stop()
+    assert len(root) == 20_000
+    assert peak < tree_estimate(data)[2], f"{peak / 20_000:.0f} B a body (about {per_element} when measured)"
+
+
+def test_a_document_of_tiny_elements_is_refused_before_it_is_parsed() -> None:
+    """4 MB of <a b="1"/> would take 136 MiB as a tree (34 x the file): refused from its counts, in well under the
+    seconds the parse takes; 1 MB of them (34 MiB of tree) is below the bound and reads as a document."""
+    from animkit.io.collada.xmlsafe import TREE_PER_BYTE, TREE_SLACK, parse_xml
+
+    big = b"<COLLADA>" + b'<a b="1"/>' * 400_000 + b"</COLLADA>"
+    start = time.perf_counter()
+    err = bad(big, "tiny.dae")
+    assert time.perf_counter() - start < 0.5
+    assert "400001 elements and 400000 attributes in 4000019 bytes" in str(err)
+    assert f"over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB" in str(err)
+    assert len(parse_xml(b"<COLLADA>" + b'<a b="1"/>' * 100_000 + b"</COLLADA>")) == 100_000

@@ -6,6 +6,15 @@ external entities; COLLADA documents never need one).  Namespaces are stripped f
 the tags (COLLADA 1.4 and 1.5 read the same).  Encodings: whatever the XML declaration
 or a byte-order mark says (UTF-8, UTF-16, Latin-1), as expat reads them.
 
+Memory: an ElementTree element costs about 90 bytes, 340 with an attribute dict, so a document of
+tiny elements (``<a b="1"/>``, 10 bytes) would take 34 times its size.  Before parsing, the
+tree's size is estimated from the counts of start tags and attributes (``tree_estimate``: an
+upper bound, measured per element shape in ``tests/io/collada``), and a document whose tree would
+pass ``TREE_PER_BYTE`` x its size + ``TREE_SLACK`` is refused: that keeps the tree within the
+loaders' bound (20 x the file + 64 MiB, ``tests/test_linear_time.py``) with room for the arrays
+read from it.  Real documents are far below it (their bytes are mostly number arrays: a few
+bytes of tree per byte).
+
 ``read_zae(data)``: the ``.dae`` inside a ``.zae`` zip, named by ``manifest.xml``'s
 ``<dae_root>`` (URI-decoded) or else the first ``.dae`` in the archive; every member is
 inflated with a cap (``MAX_INFLATED``, and at most ``MAX_RATIO`` times the archive size),
@@ -24,6 +33,8 @@ from animkit.errors import ZIP_ERRORS, FormatError, SourcePath
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
 MAX_MEMBERS = 10_000
+TREE_PER_BYTE = 16
+TREE_SLACK = 48 << 20
 
 
 class _NoDoctype(ET.TreeBuilder):
@@ -35,8 +46,25 @@ class _Refused(Exception):
     pass
 
 
+def tree_estimate(data: bytes) -> tuple[int, int, int]:
+    """(start tags, attributes, bytes): an upper bound on the memory ElementTree takes for the document.
+
+    Start tags are the ``<`` not followed by ``/`` (comments and processing instructions count too,
+    and cost less); attributes the ``="`` / ``='``.  An element costs at most 150 bytes (with its
+    text or tail), its attribute dict 250 with the first entry and 30 a further one."""
+    starts = data.count(b"<") - data.count(b"</")
+    attrs = data.count(b'="') + data.count(b"='")
+    first = min(attrs, starts)
+    return starts, attrs, 150 * starts + 250 * first + 30 * (attrs - first)
+
+
 def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
     """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
+    starts, attrs, tree = tree_estimate(data)
+    if tree > TREE_PER_BYTE * len(data) + TREE_SLACK:
+        raise FormatError(f"{starts} elements and {attrs} attributes in {len(data)} bytes would take about "
+                          f"{tree >> 20} MiB as a tree, over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB",
+                          path)
     parser = ET.XMLParser(target=_NoDoctype())
     try:
         parser.feed(data)
@@ -109,7 +137,10 @@ def read_zae(data: bytes, path: SourcePath = None) -> tuple[bytes, str, dict[str
     except ZIP_ERRORS as exc:
         if isinstance(exc, FormatError):
             raise
-        raise FormatError(f"not a readable .zae (zip) archive: {exc}", path) from None
+        end = data.rfind(b"PK\x05\x06")  # the end of central directory record, where zipfile starts reading
+        where = f"end of central directory at byte {end}" if end >= 0 else "no end of central directory record"
+        raise FormatError(f"not a readable .zae (zip) archive: {exc} ({where})", path,
+                          offset=end if end >= 0 else len(data)) from None
 
 
 def _dae_root(archive: zipfile.ZipFile, names: dict[str, zipfile.ZipInfo], budget: int, path: SourcePath) -> str:
