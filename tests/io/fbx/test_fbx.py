@@ -14,6 +14,7 @@ import pytest
 import animkit
 import fbx_writer as fw
 from animkit.errors import FormatError
+from animkit.io.fbx import animation as fbx_animation
 from animkit.io.fbx import from_bytes
 from animkit.io.fbx.transform import euler_matrices
 from animkit.io.report import FBXReport
@@ -244,6 +245,73 @@ def test_cubic_keys_follow_hermite_slopes() -> None:
     for u in (0.25, 0.5, 0.8):
         x = animkit.evaluate(scene, 0, u).pose.translation[node][0]
         assert x == pytest.approx(3 * u * u - 2 * u ** 3, abs=1e-5)
+
+
+def _sloped_curve(times_s, values, slopes) -> tuple:
+    """A cubic curve, one attribute a key: (right slope, next-left slope) per key, values per second."""
+    k = len(values)
+    data = np.concatenate([[a, b, 0.0, 0.0] for a, b in slopes])
+    return fw.obj("AnimationCurve", 0, "", "", fw.field("Default", 0.0),
+                  fw.arr("KeyTime", np.round(np.asarray(times_s) * TICKS), "i8"), fw.arr("KeyValueFloat", values, "f4"),
+                  fw.arr("KeyAttrFlags", [8] * k, "i4"), fw.arr("KeyAttrDataFloat", data, "f4"),
+                  fw.arr("KeyAttrRefCount", [1] * k, "i4"))
+
+
+def _hermite(times, values, slopes, t: np.ndarray) -> np.ndarray:
+    """The curve at ``t``, written out here: per segment p0 h00 + h m0 h10 + p1 h01 + h m1 h11."""
+    out = np.empty_like(t)
+    for j in range(len(times) - 1):
+        at = (t >= times[j]) & (t <= times[j + 1])
+        h = times[j + 1] - times[j]
+        u = (t[at] - times[j]) / h
+        out[at] = ((2 * u**3 - 3 * u**2 + 1) * values[j] + (u**3 - 2 * u**2 + u) * h * slopes[j][0]
+                   + (-2 * u**3 + 3 * u**2) * values[j + 1] + (u**3 - u**2) * h * slopes[j][1])
+    return out
+
+
+@pytest.mark.parametrize("order", [0, 4])
+def test_cubic_euler_curves_become_cubicspline_keys_within_tolerance(order: int, monkeypatch) -> None:
+    """Cubic X (two turns and back) and Z curves with slopes, a cubic translation: CUBICSPLINE T R S keys whose
+    played matrix (Hermite, quaternion normalised) is within the tolerance of the Euler truth at 1,001 times,
+    with far fewer keys than the LINEAR bake needs for the same tolerance (measured: 99 against 2,557)."""
+    times = [0.0, 0.4, 1.0, 1.5]
+    x, x_slopes = [0.0, 300.0, 720.0, 0.0], [(900.0, 600.0), (800.0, 500.0), (0.0, -1000.0), (0.0, 0.0)]
+    z, z_slopes = [0.0, -45.0, 10.0, 90.0], [(-200.0, 0.0), (50.0, 100.0), (100.0, 400.0), (0.0, 0.0)]
+    tx, tx_slopes = [0.0, 2.0, -1.0, 0.5], [(5.0, 0.0), (-3.0, -4.0), (0.0, 2.0), (0.0, 0.0)]
+    data = _animated([("Lcl Rotation", "d|X", _sloped_curve(times, x, x_slopes)),
+                      ("Lcl Rotation", "d|Z", _sloped_curve(times, z, z_slopes)),
+                      ("Lcl Translation", "d|X", _sloped_curve(times, tx, tx_slopes))], order)
+    scene = load(data, tolerance=1e-5)
+    (anim,) = scene.animations
+    samplers = [anim.samplers[c.sampler] for c in anim.channels]
+    assert {s.interpolation for s in samplers} == {"CUBICSPLINE"} and {c.path for c in anim.channels} == {
+        "translation", "rotation"}
+    node = scene.node_index("Box")
+    t = np.linspace(0.0, 1.5, 1001)
+    for ti, xi, zi, txi in zip(t, _hermite(times, x, x_slopes, t), _hermite(times, z, z_slopes, t),
+                               _hermite(times, tx, tx_slopes, t), strict=True):
+        pose = animkit.evaluate(scene, anim, float(ti)).pose
+        m = compose(pose.translation[node], pose.rotation[node], pose.scale[node])
+        np.testing.assert_allclose(m[:3, :3], _euler([xi, 0.0, zi], order), atol=1e-5)
+        np.testing.assert_allclose(m[:3, 3], [txi, 0.0, 0.0], atol=1e-5 * 2.0)  # relative to the largest, 2
+    keys = samplers[0].times.shape[0]
+    monkeypatch.setattr(fbx_animation, "eligible", lambda modes: False)  # the LINEAR bake of the same curves
+    linear = load(data, tolerance=1e-5).animations[0].samplers[0].times.shape[0]
+    assert keys * 10 < linear
+
+
+def test_cubicspline_tangents_are_the_quaternion_derivative() -> None:
+    """X alone, 0 -> 180 degrees in one cubic segment of 1 s with slopes 90 and 270 degrees a second:
+    q = (sin a/2, 0, 0, cos a/2), so the tangents at the ends are a'/2 (cos a/2, 0, 0, -sin a/2)."""
+    data = _animated([("Lcl Rotation", "d|X", _sloped_curve([0.0, 1.0], [0.0, 180.0], [(90.0, 270.0), (0.0, 0.0)]))])
+    (anim,) = load(data, tolerance=1e-5).animations
+    (rot,) = [anim.samplers[c.sampler] for c in anim.channels if c.path == "rotation"]
+    a = np.radians(np.array([0.0, 180.0]))
+    rate = np.radians(np.array([90.0, 270.0])) / 2
+    want = rate[:, None] * np.stack([np.cos(a / 2), 0 * a, 0 * a, -np.sin(a / 2)], axis=1)
+    sign = np.sign(rot.values[[0, -1], 3] + rot.values[[0, -1], 0])[:, None]  # the key's hemisphere
+    np.testing.assert_allclose(rot.out_tangents[0] * sign[0], want[0], atol=1e-5)  # one-sided differences: ~1e-6
+    np.testing.assert_allclose(rot.in_tangents[-1] * sign[1], want[1], atol=1e-5)
 
 
 def _skinned_nodes() -> list[tuple]:

@@ -174,6 +174,42 @@ def test_three_stacks_of_multiple_animations_test() -> None:
         assert {scene.nodes[c.node].name for c in anim.channels} == {"Box001"}
 
 
+def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) -> None:
+    """multiple_animations_test's Box001 in each clip, baked to CUBICSPLINE keys (cubic Euler curves; the
+    only corpus FBX with cubic curves: animation_with_skeleton's are linear and keep LINEAR keys): the
+    scene's float32 samplers, played as glTF plays them (``animkit.anim.sampling``: Hermite, quaternion
+    normalised), against the Model's full local matrix from its curves at 4,000 times a clip: within the
+    tolerance 1e-5 (rotation / scale entries; translation relative to the largest).  The spin clip takes
+    17 keys where LINEAR keys took 731."""
+    from animkit.anim.sampling import sample
+    from animkit.io.fbx import animation
+    from animkit.scene.transforms import compose
+
+    baked = []
+    real = animation._bake
+
+    def spy(track, found, window, tolerance, report):
+        out = real(track, found, window, tolerance, report)
+        baked.append((track, window, out))
+        return out
+
+    monkeypatch.setattr(animation, "_bake", spy)
+    scene = load("nonbsd/2013_BINARY/multiple_animations_test.fbx")
+    channels = {id(a.samplers[c.sampler]): c for a in scene.animations for c in a.channels}
+    assert all(s.interpolation == "CUBICSPLINE" for _, _, out in baked for s in out)
+    for track, (start, end), samplers in baked:
+        node = next(channels[id(s)].node for s in samplers if id(s) in channels)
+        rest = (scene.nodes[node].translation, scene.nodes[node].rotation, scene.nodes[node].scale)
+        t = np.linspace(0.0, end - start, 4000)
+        played = compose(*[sample(s, t, rotation=i == 1) if id(s) in channels else np.broadcast_to(rest[i], (4000, 3 + (i == 1)))
+                           for i, s in enumerate(samplers)])
+        truth = track.local(t + start)
+        scale = max(1.0, float(np.abs(truth[:, :3, 3]).max()))
+        assert np.abs(played[:, :3, :3] - truth[:, :3, :3]).max() < 1e-5
+        assert np.abs(played[:, :3, 3] - truth[:, :3, 3]).max() / scale < 1e-5
+    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [2, 4, 17]
+
+
 def test_units_and_embedded_texture() -> None:
     gs = load("global_settings.fbx")
     np.testing.assert_allclose(gs.nodes[0].scale, [5.0] * 3)  # UnitScaleFactor 500: 5 m a unit

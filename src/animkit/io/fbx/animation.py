@@ -39,6 +39,7 @@ import numpy as np
 
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
+from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
@@ -340,17 +341,30 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
             track: ModelTrack | LayeredTrack = ModelTrack(mt, found, statics)
         else:
             track = LayeredTrack(mt, entries)
-        times, t, r, s, interp, added = bake_node(track, tolerance)
-        report["keys_added_by_resampling"] += added
-        times, (t, r, s) = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP",
-                                                     window))
-        for index, (path, values) in enumerate(zip(TRS, (t, r, s), strict=True)):
-            animated = any(p == index for p, _ in found) or np.ptp(values, axis=0).max(initial=0) > 1e-9
+        for index, sampler in enumerate(_bake(track, found, window, tolerance, report)):
+            animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
-                anim.samplers.append(Sampler(times, values, interp))
-                anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], path))
+                anim.samplers.append(sampler)
+                anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], TRS[index]))
     _morph_channels(anim, _blend_morphs(infos, per_layer, targets, tolerance), targets, window)
     return anim if anim.channels else None
+
+
+def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
+          tolerance: float, report: dict[str, int]) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window: CUBICSPLINE keys with the truth's derivatives
+    when it has one layer of cubic (and linear) curves (``cubic.eligible``), else ``bake_node``'s LINEAR / STEP keys."""
+    curves = list(found.values())
+    if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
+        keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
+        times, tracks, added = bake_cubic(track.local, keys, tolerance)
+        report["keys_added_by_resampling"] += added
+        times, flat = distinct_f32(times - window[0], [x for triple in tracks for x in triple])
+        return [Sampler(times, flat[3 * i], "CUBICSPLINE", flat[3 * i + 1], flat[3 * i + 2]) for i in range(3)]
+    times, t, r, s, interp, added = bake_node(track, tolerance)
+    report["keys_added_by_resampling"] += added
+    times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
+    return [Sampler(times, values, interp) for values in trs]
 
 
 def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]], targets: Targets,

@@ -1,0 +1,131 @@
+"""A Model's cubic / linear FBX curves baked into glTF CUBICSPLINE T R S keys within a tolerance.
+
+The FBX local matrix of Euler curves (``transform``) is not a polynomial in time, so some
+resampling is needed; LINEAR keys converge as O(h^2) and need hundreds of keys a second for a
+spin.  Here every key carries the truth's value *and* its time derivative (glTF in- / out-tangents),
+and a Hermite segment whose ends match value and slope converges as O(h^4): far fewer keys for the
+same tolerance.  What is checked is what a player does: component-wise Hermite of the translation,
+the scale and the xyzw quaternion, the quaternion then normalised (glTF's rule; three.js and
+Blender play it so, as does ``animkit.anim.sampling``).
+
+Used for a Model with one layer whose curves have a cubic segment and no constant one (``eligible``).
+Keys: the window's ends and the curves' key times inside it (the truth is smooth between those).  Derivatives: second-order
+one-sided differences inside the segment on each side of a key, with a step of 1/1024 of that
+segment (truncation ~ (h / 1024)^2 f''' / 3, far below the tolerance; a key where the curves'
+slopes jump gets its left and right derivatives as in- and out-tangents).  Refinement: every new
+segment is probed at its quarter points; where the played matrix is more than ``tolerance`` from the
+truth (rotation / scale entries; translation relative to the largest translation, as
+``collada.animation.bake_node`` measures it) the segment is split at its midpoint, up to
+``MAX_ROUNDS`` rounds and ``MAX_KEYS`` keys (16 times the starting keys if more); segments shorter
+than ``MIN_SEGMENT`` are not split.  One ``local`` call a round evaluates the probes and the
+would-be midpoints with their difference stencils together.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous
+from animkit.scene.transforms import compose, decompose
+
+MAX_ROUNDS = 12
+STEP = 1.0 / 1024.0  # difference step, as a fraction of the segment beside the key
+QUARTERS = np.array([0.25, 0.5, 0.75])
+_OFFSETS = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # stencil points, in steps
+
+
+def eligible(modes: list[np.ndarray]) -> bool:
+    """Whether some segment is cubic and every segment of every curve linear or cubic (mode 2 or 1; the last
+    key's mode is unused).  Linear curves alone keep ``bake_node``'s LINEAR keys (exact for a translation)."""
+    inner = [m[:-1] for m in modes]
+    return any(bool((m == 2).any()) for m in inner) and all(bool(np.isin(m, (1, 2)).all()) for m in inner)
+
+
+def window_times(times: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """The window's ends and the key times strictly inside it (one key when the window is empty)."""
+    start, end = window[0], max(window[1], window[0])
+    inside = times[(times > start) & (times < end)]
+    return np.concatenate([[start], inside, [end]]) if end > start else np.array([start])
+
+
+def _steps(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) difference steps left and right of each key: ``STEP`` of the segment on that side."""
+    span = np.diff(times)
+    if span.size == 0:
+        return np.ones(1), np.ones(1)  # one key: no segment; its derivatives are not played
+    return np.concatenate([span[:1], span]) * STEP, np.concatenate([span, span[-1:]]) * STEP
+
+
+def _stencils(at: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(K, 5) times t - 2dl, t - dl, t, t + dr, t + 2dr."""
+    return at[:, None] + _OFFSETS * np.where(_OFFSETS < 0, left[:, None], right[:, None])
+
+
+def _keys(local: np.ndarray, left_step: np.ndarray, right_step: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(value, left derivative, right derivative) of T, R, S in turn, from (K, 5, 4, 4) stencil matrices;
+    the stencil's quaternions are aligned to the key's sign first."""
+    t, r, s = decompose(local)
+    r = r * np.where(np.einsum("kpi,ki->kp", r, r[:, 2]) < 0, -1.0, 1.0)[..., None]
+    dl, dr = left_step[:, None], right_step[:, None]
+    out: list[np.ndarray] = []
+    for f in (t, r, s):
+        out += [f[:, 2], (3 * f[:, 2] - 4 * f[:, 1] + f[:, 0]) / (2 * dl), (-3 * f[:, 2] + 4 * f[:, 3] - f[:, 4]) / (2 * dr)]
+    return tuple(out)
+
+
+def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(P, 4, 4) what a glTF player plays at fraction ``u`` of segments ``seg`` (normalised quaternion)."""
+    h = (times[seg + 1] - times[seg])[:, None]
+    uu = u[:, None]
+    u2, u3 = uu * uu, uu * uu * uu
+    b = (2 * u3 - 3 * u2 + 1, (u3 - 2 * u2 + uu) * h, -2 * u3 + 3 * u2, (u3 - u2) * h)
+    parts = []
+    for v, left, right in (keys[0:3], keys[3:6], keys[6:9]):
+        parts.append(b[0] * v[seg] + b[1] * right[seg] + b[2] * v[seg + 1] + b[3] * left[seg + 1])
+    q = parts[1] / np.linalg.norm(parts[1], axis=1, keepdims=True)
+    return compose(parts[0], q, parts[2])
+
+
+def _error(truth: np.ndarray, played: np.ndarray, scale: float) -> np.ndarray:
+    return np.maximum(np.abs(truth[:, :3, :3] - played[:, :3, :3]).max(axis=(1, 2), initial=0.0),
+                      np.abs(truth[:, :3, 3] - played[:, :3, 3]).max(axis=1, initial=0.0) / scale)
+
+
+def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float
+               ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]], int]:
+    """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
+    from the key ``times`` (strictly increasing; the truth smooth between them)."""
+    start = times.shape[0]
+    left, right = _steps(times)
+    keys = _continuous(_keys(local(_stencils(times, left, right).reshape(-1)).reshape(-1, 5, 4, 4), left, right))
+    fresh = np.ones(start - 1, bool)
+    for _ in range(MAX_ROUNDS if start > 1 else 0):
+        seg = np.flatnonzero(fresh)
+        span = times[seg + 1] - times[seg]
+        probes = times[seg, None] + span[:, None] * QUARTERS
+        half = span / 2 * STEP
+        both = local(np.concatenate([probes.reshape(-1), _stencils(probes[:, 1], half, half).reshape(-1)]))
+        scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
+        played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
+        err = _error(both[:probes.size], played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        bad = (err > tolerance) & (span > MIN_SEGMENT)
+        if not bad.any() or times.shape[0] + int(bad.sum()) > max(MAX_KEYS, 16 * start):
+            break
+        new = _keys(both[probes.size:].reshape(-1, 5, 4, 4)[bad], half[bad], half[bad])
+        order = np.argsort(np.concatenate([times, probes[bad, 1]]), kind="stable")
+        known = times.shape[0]
+        times = np.concatenate([times, probes[bad, 1]])[order]
+        keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
+        added = order >= known
+        fresh = added[:-1] | added[1:]
+    return times, [keys[0:3], keys[3:6], keys[6:9]], int(times.shape[0] - start)
+
+
+def _continuous(keys: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The keys with quaternions (and their derivatives) flipped so that neighbours share a hemisphere."""
+    r = keys[3]
+    flipped = continuous(r)
+    sign = np.where(np.einsum("ki,ki->k", flipped, r) < 0, -1.0, 1.0)[:, None]
+    return (*keys[:3], flipped, keys[4] * sign, keys[5] * sign, *keys[6:])
