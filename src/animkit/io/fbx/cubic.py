@@ -60,7 +60,8 @@ def _steps(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def _stencils(at: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
     """(K, 5) times t - 2dl, t - dl, t, t + dr, t + 2dr."""
-    return at[:, None] + _OFFSETS * np.where(_OFFSETS < 0, left[:, None], right[:, None])
+    points: np.ndarray = at[:, None] + _OFFSETS * np.where(_OFFSETS < 0, left[:, None], right[:, None])
+    return points
 
 
 def _keys(local: np.ndarray, left_step: np.ndarray, right_step: np.ndarray) -> tuple[np.ndarray, ...]:
@@ -89,8 +90,9 @@ def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u:
 
 
 def _error(truth: np.ndarray, played: np.ndarray, scale: float) -> np.ndarray:
-    return np.maximum(np.abs(truth[:, :3, :3] - played[:, :3, :3]).max(axis=(1, 2), initial=0.0),
-                      np.abs(truth[:, :3, 3] - played[:, :3, 3]).max(axis=1, initial=0.0) / scale)
+    err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - played[:, :3, :3]).max(axis=(1, 2), initial=0.0),
+                                 np.abs(truth[:, :3, 3] - played[:, :3, 3]).max(axis=1, initial=0.0) / scale)
+    return err
 
 
 def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float
