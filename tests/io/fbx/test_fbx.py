@@ -273,7 +273,7 @@ def _hermite(times, values, slopes, t: np.ndarray) -> np.ndarray:
 def test_cubic_euler_curves_become_cubicspline_keys_within_tolerance(order: int, monkeypatch) -> None:
     """Cubic X (two turns and back) and Z curves with slopes, a cubic translation: CUBICSPLINE T R S keys whose
     played matrix (Hermite, quaternion normalised) is within the tolerance of the Euler truth at 1,001 times,
-    with far fewer keys than the LINEAR bake needs for the same tolerance (measured: 99 against 2,557)."""
+    with far fewer keys than the LINEAR bake needs for the same tolerance (measured: 98 against 2,557)."""
     times = [0.0, 0.4, 1.0, 1.5]
     x, x_slopes = [0.0, 300.0, 720.0, 0.0], [(900.0, 600.0), (800.0, 500.0), (0.0, -1000.0), (0.0, 0.0)]
     z, z_slopes = [0.0, -45.0, 10.0, 90.0], [(-200.0, 0.0), (50.0, 100.0), (100.0, 400.0), (0.0, 0.0)]

@@ -180,7 +180,7 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
     scene's float32 samplers, played as glTF plays them (``animkit.anim.sampling``: Hermite, quaternion
     normalised), against the Model's full local matrix from its curves at 4,000 times a clip: within the
     tolerance 1e-5 (rotation / scale entries; translation relative to the largest).  The spin clip takes
-    17 keys where LINEAR keys took 731."""
+    20 keys where LINEAR keys took 731."""
     from animkit.anim.sampling import sample
     from animkit.io.fbx import animation
     from animkit.scene.transforms import compose
@@ -207,7 +207,7 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
         scale = max(1.0, float(np.abs(truth[:, :3, 3]).max()))
         assert np.abs(played[:, :3, :3] - truth[:, :3, :3]).max() < 1e-5
         assert np.abs(played[:, :3, 3] - truth[:, :3, 3]).max() / scale < 1e-5
-    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [2, 4, 17]
+    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [2, 4, 20]
 
 
 def test_units_and_embedded_texture() -> None:

@@ -15,10 +15,11 @@ segment (truncation ~ (h / 1024)^2 f''' / 3, far below the tolerance; a key wher
 slopes jump gets its left and right derivatives as in- and out-tangents).  Refinement: every new
 segment is probed at its quarter points; where the played matrix is more than ``tolerance`` from the
 truth (rotation / scale entries; translation relative to the largest translation, as
-``collada.animation.bake_node`` measures it) the segment is split at its midpoint, up to
-``MAX_ROUNDS`` rounds and ``MAX_KEYS`` keys (16 times the starting keys if more); segments shorter
-than ``MIN_SEGMENT`` are not split.  One ``local`` call a round evaluates the probes and the
-would-be midpoints with their difference stencils together.
+``collada.animation.bake_node`` measures it) the segment is cut into ``(err / tolerance)^(1/4)``
+equal pieces (Hermite's error falls as h^4; 20 % more, 2 to ``MAX_PIECES``), so that one or two
+rounds mostly suffice, up to ``MAX_ROUNDS`` rounds and ``MAX_KEYS`` keys (16 times the starting keys
+if more); segments shorter than ``MIN_SEGMENT`` are not cut.  Two ``local`` calls a round: the
+probes, then the new keys with their difference stencils.
 """
 
 from __future__ import annotations
@@ -30,7 +31,8 @@ import numpy as np
 from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous
 from animkit.scene.transforms import compose, decompose
 
-MAX_ROUNDS = 12
+MAX_ROUNDS = 8
+MAX_PIECES = 64  # a bad segment is cut into at most this many pieces a round
 STEP = 1.0 / 1024.0  # difference step, as a fraction of the segment beside the key
 QUARTERS = np.array([0.25, 0.5, 0.75])
 _OFFSETS = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # stencil points, in steps
@@ -100,29 +102,48 @@ def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tol
     """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
     from the key ``times`` (strictly increasing; the truth smooth between them)."""
     start = times.shape[0]
-    left, right = _steps(times)
-    keys = _continuous(_keys(local(_stencils(times, left, right).reshape(-1)).reshape(-1, 5, 4, 4), left, right))
+    keys = _new_keys(local, times, *_steps(times))
     fresh = np.ones(start - 1, bool)
     for _ in range(MAX_ROUNDS if start > 1 else 0):
         seg = np.flatnonzero(fresh)
         span = times[seg + 1] - times[seg]
-        probes = times[seg, None] + span[:, None] * QUARTERS
-        half = span / 2 * STEP
-        both = local(np.concatenate([probes.reshape(-1), _stencils(probes[:, 1], half, half).reshape(-1)]))
+        probes = (times[seg, None] + span[:, None] * QUARTERS).reshape(-1)
         scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
         played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
-        err = _error(both[:probes.size], played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        err = _error(local(probes), played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
         bad = (err > tolerance) & (span > MIN_SEGMENT)
-        if not bad.any() or times.shape[0] + int(bad.sum()) > max(MAX_KEYS, 16 * start):
+        pieces = _pieces(err[bad], tolerance)
+        if not bad.any() or times.shape[0] + int((pieces - 1).sum()) > max(MAX_KEYS, 16 * start):
             break
-        new = _keys(both[probes.size:].reshape(-1, 5, 4, 4)[bad], half[bad], half[bad])
-        order = np.argsort(np.concatenate([times, probes[bad, 1]]), kind="stable")
+        at = np.repeat(times[seg[bad]], pieces - 1) + np.repeat(span[bad] / pieces, pieces - 1) * _ranks(pieces)
+        step = np.repeat(span[bad] / pieces * STEP, pieces - 1)
+        new = _new_keys(local, at, step, step)
+        order = np.argsort(np.concatenate([times, at]), kind="stable")
         known = times.shape[0]
-        times = np.concatenate([times, probes[bad, 1]])[order]
+        times = np.concatenate([times, at])[order]
         keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
         added = order >= known
         fresh = added[:-1] | added[1:]
     return times, [keys[0:3], keys[3:6], keys[6:9]], int(times.shape[0] - start)
+
+
+def _new_keys(local: Callable[[np.ndarray], np.ndarray], at: np.ndarray, left: np.ndarray,
+              right: np.ndarray) -> tuple[np.ndarray, ...]:
+    return _continuous(_keys(local(_stencils(at, left, right).reshape(-1)).reshape(-1, 5, 4, 4), left, right))
+
+
+def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
+    """Into how many equal pieces to cut a segment whose Hermite error is ``err``: the error falls as h^4,
+    so (err / tolerance)^(1/4) pieces, 20 % more for safety, at least 2 and at most ``MAX_PIECES``."""
+    want = np.ceil(1.2 * (np.maximum(err, tolerance) / tolerance) ** 0.25)
+    return np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+
+
+def _ranks(pieces: np.ndarray) -> np.ndarray:
+    """1 .. n - 1 for each n of ``pieces``, concatenated."""
+    total = int((pieces - 1).sum())
+    first = np.repeat(np.cumsum(pieces - 1) - (pieces - 1), pieces - 1)
+    return (np.arange(total) - first + 1).astype(np.float64)
 
 
 def _continuous(keys: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
