@@ -299,3 +299,32 @@ def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it(
         assert decimals(other, comma=True) is None, other
     arr = decimals("1 2 3")
     arr[0] = 5.0  # writable, like np.fromstring's arrays
+
+
+def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
+    """Models whose curves hold one value (13 of animation_with_skeleton's 15) are posed in one batch
+    (``transform.held_poses``) instead of one ``bake_node`` each: every sampler of every corpus FBX with
+    animation comes out as ``bake_node`` gives it (times equal, float32 values within one rounding)."""
+    import warnings
+
+    import animkit
+    from animkit.io.fbx import animation
+
+    names = ["animation_with_skeleton.fbx", "nonbsd/2013_BINARY/multiple_animations_test.fbx"]
+    real = animation.held_poses
+    batched = []
+    monkeypatch.setattr(animation, "held_poses", lambda held: batched.append(sum(h is not None for h in held))
+                        or real(held))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
+        monkeypatch.setattr(animation, "held_poses", lambda held: [None] * len(held))
+        slow = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
+    assert batched == [13, 0, 0, 0]
+    for a, b in zip(fast, slow, strict=True):
+        pairs = [(x, y) for p, q in zip(a.animations, b.animations, strict=True)
+                 for x, y in zip(p.samplers, q.samplers, strict=True)]
+        assert len(pairs) == sum(len(p.samplers) for p in b.animations) > 0
+        for x, y in pairs:
+            assert x.interpolation == y.interpolation and np.array_equal(x.times, y.times)
+            np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)

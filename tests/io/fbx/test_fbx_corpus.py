@@ -188,8 +188,8 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
     baked = []
     real = animation._bake
 
-    def spy(track, found, window, tolerance, report):
-        out = real(track, found, window, tolerance, report)
+    def spy(track, found, window, tolerance, report, pose):
+        out = real(track, found, window, tolerance, report, pose)
         baked.append((track, window, out))
         return out
 

@@ -43,7 +43,7 @@ from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
-from animkit.io.fbx.transform import ModelTransform
+from animkit.io.fbx.transform import ModelTransform, held_poses
 from animkit.io.fbx.tree import array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
@@ -239,6 +239,16 @@ class ModelTrack:
                 parts[path][:, comp] = values
         return self.mt.local(*parts)
 
+    def held(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """(T, R, S) Lcl vectors when every curve holds one value at all times (equal values; cubic keys with
+        zero slopes), else None."""
+        parts = [self.statics[path].copy() for path in range(3)]
+        for (path, comp), c in self.curves.items():
+            if not ((c.values == c.values[0]).all() and (c.slopes[c.mode == 2] == 0).all()):
+                return None
+            parts[path][comp] = c.values[0]
+        return parts[0], parts[1], parts[2]
+
     def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray]]]:
         """The curves by shared key times, modes and next-value flags (each group evaluated in one pass),
         with their stacked values and slopes."""
@@ -329,6 +339,7 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     for info, (models, _) in zip(infos, per_layer, strict=True):
         for owner, (found, statics) in models.items():
             model_layers.setdefault(owner, []).append((info, found, statics))
+    tracks = []
     for owner, entries in model_layers.items():
         found = {key: c for _, f, _ in entries for key, c in f.items()}
         if not found:
@@ -341,7 +352,10 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
             track: ModelTrack | LayeredTrack = ModelTrack(mt, found, statics)
         else:
             track = LayeredTrack(mt, entries)
-        for index, sampler in enumerate(_bake(track, found, window, tolerance, report)):
+        tracks.append((owner, track, found))
+    held = held_poses([_held(t) for _, t, _ in tracks])
+    for (owner, track, found), pose in zip(tracks, held, strict=True):
+        for index, sampler in enumerate(_bake(track, found, window, tolerance, report, pose)):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
                 anim.samplers.append(sampler)
@@ -350,11 +364,24 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     return anim if anim.channels else None
 
 
+def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.ndarray, ...]] | None:
+    parts = track.held() if isinstance(track, ModelTrack) else None
+    return None if parts is None else (track.mt, parts)
+
+
 def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int]) -> list[Sampler]:
-    """The T, R, S samplers of one Model in the clip's window: CUBICSPLINE keys with the truth's derivatives
-    when it has one layer of cubic (and linear) curves (``cubic.eligible``), else ``bake_node``'s LINEAR / STEP keys."""
+          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window: ``pose`` (T, R, S) at every key when its curves
+    hold one value (``ModelTrack.held``: what ``bake_node`` gives them, without probing); CUBICSPLINE keys with
+    the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
+    ``bake_node``'s LINEAR / STEP keys."""
     curves = list(found.values())
+    if pose is not None:
+        times = np.unique(np.concatenate([c.times for c in curves]))
+        step = times.shape[0] > 1 and all(bool((c.mode[:-1] == 0).all()) for c in curves)
+        t, r, s = (np.repeat(v[None, :], times.shape[0], axis=0) for v in pose)
+        times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], step, window))
+        return [Sampler(times, values, "STEP" if step else "LINEAR") for values in trs]
     if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
         keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
         times, tracks, added = bake_cubic(track.local, keys, tolerance)

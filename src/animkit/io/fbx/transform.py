@@ -10,11 +10,12 @@ The geometric transform ``G = Tgeo Rgeo Sgeo`` belongs to the geometry only (not
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from animkit.io.fbx.document import Obj
+from animkit.scene.transforms import decompose
 
 ORDERS = ("XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX", "XYZ")  # 6 = SphericXYZ: read as XYZ, as Blender does
 
@@ -74,6 +75,20 @@ def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
         pre, post_inv = euler_matrices(v["pre"]), euler_matrices(v["post"]).transpose(0, 2, 1)
         out[pick] = local_matrices(v["translation"], v["rotation"], v["scaling"], pre, post_inv, v["rotation_offset"],
                                    v["rotation_pivot"], v["scaling_offset"], v["scaling_pivot"], order)
+    return out
+
+
+def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None]) -> list[tuple[np.ndarray, ...] | None]:
+    """(T, R xyzw, S) of the local matrix of each (Model, (Lcl T, R, S)) given (None stays None), all in one
+    ``rest_locals`` batch and one decomposition."""
+    given = [i for i, h in enumerate(held) if h is not None]
+    out: list[tuple[np.ndarray, ...] | None] = [None] * len(held)
+    if given:
+        mts = [replace(h[0], translation=h[1][0], rotation=h[1][1], scaling=h[1][2])
+               for h in (held[i] for i in given) if h is not None]
+        t, r, s = decompose(rest_locals(mts))
+        for k, i in enumerate(given):
+            out[i] = (t[k], r[k], s[k])
     return out
 
 
