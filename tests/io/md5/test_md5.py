@@ -420,3 +420,40 @@ def test_fuzzed_files_raise_only_format_errors(tmp_path: Path) -> None:
             yield lambda p=p: load_direct(p, "md5", animations=False)
 
     assert_scenes_or_format_errors(loads())
+
+
+def _regex_tokens(text: str) -> list[str]:
+    """The tokens as the regular expressions cut them (the reference of ``parse.tokenize``): strings and
+    comments by ``STRING_OR_COMMENT``, the text between split; a quote left over: all by ``TOKEN``."""
+    from animkit.io.md5 import parse
+
+    out: list[str] = []
+    last = 0
+    for m in parse.STRING_OR_COMMENT.finditer(text):
+        if '"' in text[last:m.start()]:
+            return [t for t in parse.TOKEN.findall(text) if not t.startswith("//")]
+        out += parse._split(text[last:m.start()]) + ([m.group(0)] if m.group(0)[0] == '"' else [])
+        last = m.end()
+    if '"' in text[last:]:
+        return [t for t in parse.TOKEN.findall(text) if not t.startswith("//")]
+    return out + parse._split(text[last:])
+
+
+def test_tokenize_equals_the_regular_expressions_on_corpus_and_random_texts() -> None:
+    """``tokenize`` finds strings and comments with str.find and splits the text between; it must cut every
+    corpus MD5 file and 20,000 random texts of quotes, slashes, brackets, words and newlines as the regular
+    expressions did (an unclosed quote: ``TOKEN``'s lone '"' token, which the reader reports)."""
+    import random
+
+    from animkit.io.md5.parse import tokenize
+
+    files = sorted(corpus_dir().glob("**/*.md5*"))
+    assert len(files) >= 4
+    for f in files:
+        text = f.read_text("latin-1")
+        assert tokenize(text) == _regex_tokens(text), f.name
+    rng = random.Random(3)
+    pieces = ["ab", "1.5", "(", ")", "{", "}", '"', "//", "/", "x", " ", "\n", "\t"]
+    for _ in range(20000):
+        text = "".join(rng.choice(pieces) for _ in range(rng.randint(0, 30)))
+        assert tokenize(text) == _regex_tokens(text), repr(text)

@@ -136,14 +136,16 @@ def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
     """Into how many equal pieces to cut a segment whose Hermite error is ``err``: the error falls as h^4,
     so (err / tolerance)^(1/4) pieces, 20 % more for safety, at least 2 and at most ``MAX_PIECES``."""
     want = np.ceil(1.2 * (np.maximum(err, tolerance) / tolerance) ** 0.25)
-    return np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+    pieces: np.ndarray = np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+    return pieces
 
 
 def _ranks(pieces: np.ndarray) -> np.ndarray:
     """1 .. n - 1 for each n of ``pieces``, concatenated."""
     total = int((pieces - 1).sum())
     first = np.repeat(np.cumsum(pieces - 1) - (pieces - 1), pieces - 1)
-    return (np.arange(total) - first + 1).astype(np.float64)
+    ranks: np.ndarray = (np.arange(total) - first + 1).astype(np.float64)
+    return ranks
 
 
 def _continuous(keys: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:

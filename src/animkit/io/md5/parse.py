@@ -15,6 +15,7 @@ w is implied (``animkit.io.md5.convert`` completes them).
 from __future__ import annotations
 
 import re
+from collections.abc import Iterator
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -225,18 +226,37 @@ def tokenize(text: str) -> list[str]:
     """
     out: list[str] = []
     last = 0
-    for m in STRING_OR_COMMENT.finditer(text):
-        between = text[last:m.start()]
-        if '"' in between:
+    for start, end in _strings_and_comments(text):
+        if end < 0:  # a quote not closed on its line
             return [t for t in TOKEN.findall(text) if not t.startswith("//")]
-        out += _split(between)
-        if m.group(0)[0] == '"':
-            out.append(m.group(0))
-        last = m.end()
-    if '"' in text[last:]:
-        return [t for t in TOKEN.findall(text) if not t.startswith("//")]
+        out += _split(text[last:start])
+        if text[start] == '"':
+            out.append(text[start:end])
+        last = end
     out += _split(text[last:])
     return out
+
+
+def _strings_and_comments(text: str) -> Iterator[tuple[int, int]]:
+    """(start, end) of each string and ``//`` comment of ``STRING_OR_COMMENT`` in order, found with ``str.find``
+    (a few in a file: the text between is not scanned character by character); end -1 for a string not
+    closed on its line (and nothing after it)."""
+    at = 0
+    while True:
+        quote, comment = text.find('"', at), text.find("//", at)
+        if quote < 0 and comment < 0:
+            return
+        if comment < 0 or 0 <= quote < comment:
+            close, line = text.find('"', quote + 1), text.find("\n", quote + 1)
+            if close < 0 or 0 <= line < close:
+                yield quote, -1
+                return
+            yield quote, close + 1
+            at = close + 1
+        else:
+            line = text.find("\n", comment)
+            at = len(text) if line < 0 else line
+            yield comment, at
 
 
 def _is_number(s: str) -> bool:
