@@ -18,8 +18,8 @@ truth (rotation / scale entries; translation relative to the largest translation
 ``collada.animation.bake_node`` measures it) the segment is cut into ``(err / tolerance)^(1/4)``
 equal pieces (Hermite's error falls as h^4; 20 % more, 2 to ``MAX_PIECES``), so that one or two
 rounds mostly suffice, up to ``MAX_ROUNDS`` rounds and ``MAX_KEYS`` keys (16 times the starting keys
-if more); segments shorter than ``MIN_SEGMENT`` are not cut.  Two ``local`` calls a round: the
-probes, then the new keys with their difference stencils.
+if more); segments shorter than ``MIN_SEGMENT`` are not cut.  One ``local`` call a round: the new
+keys with their difference stencils and the probes of the segments beside them.
 """
 
 from __future__ import annotations
@@ -102,34 +102,39 @@ def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tol
     """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
     from the key ``times`` (strictly increasing; the truth smooth between them)."""
     start = times.shape[0]
-    keys = _new_keys(local, times, *_steps(times))
     fresh = np.ones(start - 1, bool)
+    keys, truth = _evaluate(local, times, *_steps(times), times, fresh)
     for _ in range(MAX_ROUNDS if start > 1 else 0):
         seg = np.flatnonzero(fresh)
         span = times[seg + 1] - times[seg]
-        probes = (times[seg, None] + span[:, None] * QUARTERS).reshape(-1)
         scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
         played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
-        err = _error(local(probes), played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        err = _error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
         bad = (err > tolerance) & (span > MIN_SEGMENT)
         pieces = _pieces(err[bad], tolerance)
         if not bad.any() or times.shape[0] + int((pieces - 1).sum()) > max(MAX_KEYS, 16 * start):
             break
         at = np.repeat(times[seg[bad]], pieces - 1) + np.repeat(span[bad] / pieces, pieces - 1) * _ranks(pieces)
         step = np.repeat(span[bad] / pieces * STEP, pieces - 1)
-        new = _new_keys(local, at, step, step)
         order = np.argsort(np.concatenate([times, at]), kind="stable")
         known = times.shape[0]
         times = np.concatenate([times, at])[order]
-        keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
         added = order >= known
         fresh = added[:-1] | added[1:]
+        new, truth = _evaluate(local, at, step, step, times, fresh)
+        keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
     return times, [keys[0:3], keys[3:6], keys[6:9]], int(times.shape[0] - start)
 
 
-def _new_keys(local: Callable[[np.ndarray], np.ndarray], at: np.ndarray, left: np.ndarray,
-              right: np.ndarray) -> tuple[np.ndarray, ...]:
-    return _continuous(_keys(local(_stencils(at, left, right).reshape(-1)).reshape(-1, 5, 4, 4), left, right))
+def _evaluate(local: Callable[[np.ndarray], np.ndarray], at: np.ndarray, left: np.ndarray, right: np.ndarray,
+              times: np.ndarray, fresh: np.ndarray) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """(the keys at ``at`` with their derivatives, the truth at the quarter points of the ``fresh`` segments of
+    ``times``): one ``local`` call for both."""
+    seg = np.flatnonzero(fresh)
+    probes = (times[seg, None] + (times[seg + 1] - times[seg])[:, None] * QUARTERS).reshape(-1)
+    both = local(np.concatenate([_stencils(at, left, right).reshape(-1), probes]))
+    cut = 5 * at.shape[0]
+    return _continuous(_keys(both[:cut].reshape(-1, 5, 4, 4), left, right)), both[cut:]
 
 
 def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
