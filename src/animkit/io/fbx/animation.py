@@ -376,11 +376,11 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
     the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
     ``bake_node``'s LINEAR / STEP keys."""
     curves = list(found.values())
-    if pose is not None:
+    if pose is not None:  # the keys window_keys keeps (the window's ends and the keys inside), one value
         times = np.unique(np.concatenate([c.times for c in curves]))
         step = times.shape[0] > 1 and all(bool((c.mode[:-1] == 0).all()) for c in curves)
-        t, r, s = (np.repeat(v[None, :], times.shape[0], axis=0) for v in pose)
-        times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], step, window))
+        times = window_times(times, window) - window[0]
+        times, trs = distinct_f32(times, [np.repeat(v[None, :], times.shape[0], axis=0) for v in pose])
         return [Sampler(times, values, "STEP" if step else "LINEAR") for values in trs]
     if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
         keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
