@@ -41,8 +41,8 @@ _OFFSETS = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # stencil points, in steps
 def eligible(modes: list[np.ndarray]) -> bool:
     """Whether some segment is cubic and every segment of every curve linear or cubic (mode 2 or 1; the last
     key's mode is unused).  Linear curves alone keep ``bake_node``'s LINEAR keys (exact for a translation)."""
-    inner = [m[:-1] for m in modes]
-    return any(bool((m == 2).any()) for m in inner) and all(bool(np.isin(m, (1, 2)).all()) for m in inner)
+    inner = np.concatenate([m[:-1] for m in modes]) if modes else np.zeros(0, np.int64)
+    return bool((inner == 2).any()) and bool(((inner == 1) | (inner == 2)).all())
 
 
 def window_times(times: np.ndarray, window: tuple[float, float]) -> np.ndarray:
