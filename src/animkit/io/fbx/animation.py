@@ -19,7 +19,10 @@ adds keys where the rebuilt matrix is more than ``tolerance`` away from what glT
 of the keys plays (rotation / scale entries; translation relative to the largest translation), up
 to 8 rounds.  So Euler curves in any rotation order become quaternion tracks within
 ``tolerance`` (default 1e-5); a Model whose every key is constant gets STEP keys (exact); a
-constant key among linear ones becomes a ramp no longer than 1e-4 s.  A curve node linked to a
+constant key among linear ones becomes a ramp no longer than 1e-4 s.  A Model of one layer with cubic
+curves and no constant segment is baked by ``cubic`` instead (glTF CUBICSPLINE T R S keys with the
+truth's derivatives as tangents, in the clip's window: O(h^4), far fewer keys); Models whose curves
+hold one value are posed together (``transform.held_poses``) without probing.  A curve node linked to a
 ``BlendShapeChannel``'s ``DeformPercent`` animates that channel's morph weights (/ 100, or through
 the in-between response of ``inbetweens``, with keys added where the percent crosses a full weight).
 
