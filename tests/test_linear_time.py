@@ -378,7 +378,7 @@ def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
 
 
 def _md5_mesh(kind: str, n: int) -> str:
-    """An .md5mesh with n of something: blank lines before the first key, joints, weights per vertex."""
+    """An .md5mesh with n of something: blank lines or comments before the first key, joints, weights per vertex."""
     joints = n if kind == "joints" else 2
     lines = [f'"j{i}" {i - 1} ( {i} 0 0 ) ( 0 0 {0.01 * (i % 50)} )' for i in range(joints)]
     if kind == "weights":  # n verts of 4 weights each, every weight on its own (cycled) joint
@@ -388,7 +388,7 @@ def _md5_mesh(kind: str, n: int) -> str:
     else:
         verts, weights, tris = ["vert 0 ( 0 0 ) 0 1", "vert 1 ( 1 0 ) 0 1", "vert 2 ( 0 1 ) 0 1"], \
             ["weight 0 0 1 ( 0 0 0 )"], ["tri 0 0 1 2"]
-    blank = "\n \t\n" * (n // 4) if kind == "blank lines" else ""
+    blank = {"blank lines": "\n \t\n" * (n // 4), "comments": "// c\n" * (n // 5)}.get(kind, "")  # comments: then a string
     return (f"MD5Version 10\n{blank}commandline \"\"\nnumJoints {joints}\nnumMeshes 1\njoints {{\n" + "\n".join(lines)
             + f'\n}}\nmesh {{\nshader "s"\nnumverts {len(verts)}\n' + "\n".join(verts) + f"\nnumtris {len(tris)}\n"
             + "\n".join(tris) + f"\nnumweights {len(weights)}\n" + "\n".join(weights) + "\n}\n")
@@ -405,7 +405,8 @@ def _md5_anim(joints: int, frames: int, animated: int) -> str:
             f"hierarchy {{\n{hierarchy}\n}}\nbaseframe {{\n{base}}}\n{body}")
 
 
-@pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("joints", 3_000), ("weights", 6_000)])
+@pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("comments", 400_000), ("joints", 3_000),
+                                     ("weights", 6_000)])
 def test_md5mesh(kind: str, n: int, tmp_path: Path) -> None:
     _assert_kind_linear(tmp_path, ".md5mesh", kind, lambda size: _md5_mesh(kind, size).encode(), n)
 

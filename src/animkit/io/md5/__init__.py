@@ -74,7 +74,7 @@ def _text(path: Path) -> str:
 def _kind(text: str, path: Path) -> str:
     """``mesh``, ``anim`` or ``camera`` from the keys the file has (else from its extension)."""
     for word, kind in (("numCuts", "camera"), ("numMeshes", "mesh"), ("numFrames", "anim")):
-        if re.search(rf"^[^\S\n]*{word}\b", text, re.M):  # not \s*: from every line start over blank lines
+        if word in text and re.search(rf"^[^\S\n]*{word}\b", text, re.M):  # not \s*: from every line start; `in` first
             return kind
     return "anim" if path.suffix.lower() == ".md5anim" else "mesh"
 

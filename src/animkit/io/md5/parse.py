@@ -241,14 +241,11 @@ def _strings_and_comments(text: str) -> Iterator[tuple[int, int]]:
     """(start, end) of each string and ``//`` comment of ``STRING_OR_COMMENT`` in order, found with ``str.find``
     (a few in a file: the text between is not scanned character by character); end -1 for a string not
     closed on its line (and nothing after it)."""
-    at = 0
-    while True:
-        quote, comment = text.find('"', at), text.find("//", at)
-        if quote < 0 and comment < 0:
-            return
+    at, quote, comment = 0, text.find('"'), text.find("//")
+    while quote >= 0 or comment >= 0:
         if comment < 0 or 0 <= quote < comment:
-            close, line = text.find('"', quote + 1), text.find("\n", quote + 1)
-            if close < 0 or 0 <= line < close:
+            close = text.find('"', quote + 1)
+            if close < 0 or text.find("\n", quote + 1, close) >= 0:
                 yield quote, -1
                 return
             yield quote, close + 1
@@ -257,6 +254,9 @@ def _strings_and_comments(text: str) -> Iterator[tuple[int, int]]:
             line = text.find("\n", comment)
             at = len(text) if line < 0 else line
             yield comment, at
+        # each position is searched for again only once passed: the text is scanned about twice in all
+        quote = text.find('"', at) if 0 <= quote < at else quote
+        comment = text.find("//", at) if 0 <= comment < at else comment
 
 
 def _is_number(s: str) -> bool:
