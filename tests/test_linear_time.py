@@ -352,6 +352,9 @@ def _fbx(kind: str, n: int) -> bytes:
         geo = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", v), fw.arr("PolygonVertexIndex", pvi, "i4"))
         text = fw.ascii(fw.scene([model(10, "M"), geo], [(10, 0), (20, 10)])).decode()
         return text.replace(",", ",\n ;c\n", n // 4).encode()  # comments and line breaks inside the first run
+    if kind == "ascii blank-separated":  # n numbers without commas: each its own token after a failed run scan
+        text = fw.ascii(fw.scene([model(10, "M")], [(10, 0)])).decode()
+        return (text + "\nJunk: " + "1 " * n + "\n").encode()
     if kind == "binary records":  # n small unknown objects (each a record with children and a null record)
         objs = [("Junk", [fw.L(1000 + i), "j\x00\x01Junk", ""], [fw.field("V", 1.5)]) for i in range(n)]
         return fw.binary(fw.scene([model(10, "M"), *objs], [(10, 0)]), 7500)
@@ -368,8 +371,8 @@ def _fbx(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400),
-                                     ("take keys", 4_000)])
+@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("ascii blank-separated", 20_000), ("binary records", 4_000),
+                                     ("models", 400), ("take keys", 4_000)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
 

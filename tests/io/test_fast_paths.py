@@ -328,3 +328,47 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
         for x, y in pairs:
             assert x.interpolation == y.interpolation and np.array_equal(x.times, y.times)
             np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)
+
+
+def _same_tree(a: FBXNode, b: FBXNode) -> bool:
+    if (a.name, a.where, len(a.props), len(a.children)) != (b.name, b.where, len(b.props), len(b.children)):
+        return False
+    for x, y in zip(a.props, b.props, strict=True):
+        if isinstance(x, np.ndarray) != isinstance(y, np.ndarray) or type(x) is not type(y):
+            return False
+        if isinstance(x, np.ndarray) and not (x.dtype == y.dtype and np.array_equal(x, y)) or (
+                not isinstance(x, np.ndarray) and x != y):
+            return False
+    return all(_same_tree(c, d) for c, d in zip(a.children, b.children, strict=True))
+
+
+def _parse_or_error(data: bytes):
+    from animkit.io.fbx.text import parse_text
+
+    try:
+        return parse_text(data, "model.fbx")
+    except FormatError as exc:
+        return str(exc)
+
+
+def test_ascii_number_runs_read_at_once_equal_the_token_path(monkeypatch) -> None:
+    """ASCII FBX: a number run found by one charset scan and read by the compiled scan (``text.RUN``) gives the
+    tree of TOKEN's ``num`` match on every ASCII corpus FBX, and on 3,000 random texts of number pieces, signs,
+    exponents, commas, blanks, words and comments the same tree or the same FormatError."""
+    from animkit.io.fbx import text
+
+    files = [p for p in sorted((corpus_dir() / "assimp" / "FBX").rglob("*")) if p.suffix.lower() == ".fbx"
+             and text.is_ascii_fbx(p.read_bytes()[:4096])]
+    assert len(files) >= 8
+    rng = np.random.default_rng(8)
+    pieces = ["1", "-2.5", ".5", "1e", "e5", "E-3", ",", ", ", " ", "\n", "+", "x", "1.", "7" * 19, ";c\n", "}", "K:"]
+    texts = [b"A: {\n" + "".join(rng.choice(pieces, int(rng.integers(1, 12)))).encode() + b"\n}\n" for _ in range(3000)]
+    fast = [_parse_or_error(p.read_bytes()) for p in files] + [_parse_or_error(t) for t in texts]
+    monkeypatch.setattr(text, "NUMBER_START", frozenset())  # every run through TOKEN, the reference
+    slow = [_parse_or_error(p.read_bytes()) for p in files] + [_parse_or_error(t) for t in texts]
+    for got, want in zip(fast, slow, strict=True):
+        if isinstance(want, str):
+            assert got == want
+        else:
+            assert not isinstance(got, str) and got[1] == want[1] and _same_tree(got[0], want[0])
+    assert sum(isinstance(w, str) for w in slow) > 100 and sum(not isinstance(w, str) for w in slow) > 100

@@ -8,7 +8,9 @@ token and becomes one NumPy array (int64 when it has no fraction or exponent, el
 so a mesh of a million numbers costs one regular-expression match and one ``np.fromstring``.
 
 One pass of one regular expression (possessive and atomic, so it never backtracks) and a
-stack of open nodes: time linear in the text.  Errors name the 1-based line.
+stack of open nodes: time linear in the text.  Errors name the 1-based line.  A number run is
+first tried as one charset scan (``RUN``) read by the compiled scan; where that fails, TOKEN reads on
+and no run scan starts again before the failed one's end (each character scanned once by it).
 """
 
 from __future__ import annotations
@@ -32,6 +34,11 @@ TOKEN = re.compile(rf"""
   | (?P<word>[A-Za-z_]\w*+)
 """, re.X)
 FLOATISH = re.compile(r"[.eE]|\d{19}")
+NUMBER_START = frozenset("+-.0123456789")
+RUN = re.compile(r"[-+.\deE, \t\r\n]*+")
+"""The characters a number run can hold: where the compiled scan reads all of them (trailing blanks
+dropped) as one comma-separated run, that is the ``num`` token TOKEN would match (the same number grammar
+and separators), so TOKEN's character-by-character match is skipped; anything else goes to TOKEN."""
 
 
 def is_ascii_fbx(head: bytes) -> bool:
@@ -44,16 +51,21 @@ def is_ascii_fbx(head: bytes) -> bool:
     return text.startswith((b"FBXHeaderExtension:", b"FBXHeaderExtension :"))
 
 
-def _numbers(text: str) -> np.ndarray:
-    # the compiled scan first (None: not built, or a form it leaves to NumPy): integers of at most 18 digits
-    # are what FLOATISH calls int64, and a float run fails that scan at its first '.' or 'e'
+def _compiled_run(text: str) -> np.ndarray | None:
+    """The compiled scan of a comma-separated number run (None: not built, or a form it leaves to NumPy):
+    integers of at most 18 digits are what FLOATISH calls int64, and a float run fails that scan at its
+    first '.' or 'e'."""
     fast = decimals(text, np.int64, comma=True)
+    if fast is None and FLOATISH.search(text):
+        fast = decimals(text, np.float64, comma=True)
+    return fast
+
+
+def _numbers(text: str) -> np.ndarray:
+    fast = _compiled_run(text)
     if fast is not None:
         return fast
     kind = np.float64 if FLOATISH.search(text) else np.int64
-    fast = decimals(text, kind, comma=True) if kind is np.float64 else None
-    if fast is not None:
-        return fast
     try:
         return np.fromstring(text, dtype=kind, sep=",")
     except ValueError:  # a form np.fromstring refuses (e.g. "+.5"): Python's float reads it
@@ -72,8 +84,18 @@ def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
     declared: dict[int, tuple[FBXNode, int]] = {}
     line, seen = 1, 0
     pos, end = 0, len(text)
-    match = TOKEN.match
+    match, run = TOKEN.match, RUN.match
+    scanned = 0  # where the last run scan ended: inside it TOKEN reads on (each character scanned once)
     while pos < end:
+        if pos >= scanned and text[pos] in NUMBER_START and current is not None:  # one charset scan, one read
+            chars = run(text, pos).group()  # type: ignore[union-attr]  # '*': always matches
+            scanned = pos + len(chars)
+            chars = chars.rstrip(" \t\r\n")
+            numbers = _compiled_run(chars)
+            if numbers is not None:
+                current.props.append(numbers)
+                pos += len(chars)
+                continue
         m = match(text, pos)
         if m is None:
             line += text.count("\n", seen, pos)
