@@ -352,6 +352,9 @@ def _fbx(kind: str, n: int) -> bytes:
         geo = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", v), fw.arr("PolygonVertexIndex", pvi, "i4"))
         text = fw.ascii(fw.scene([model(10, "M"), geo], [(10, 0), (20, 10)])).decode()
         return text.replace(",", ",\n ;c\n", n // 4).encode()  # comments and line breaks inside the first run
+    if kind == "ascii blank-separated":  # n numbers without commas: each its own token after a failed run scan
+        text = fw.ascii(fw.scene([model(10, "M")], [(10, 0)])).decode()
+        return (text + "\nJunk: " + "1 " * n + "\n").encode()
     if kind == "binary records":  # n small unknown objects (each a record with children and a null record)
         objs = [("Junk", [fw.L(1000 + i), "j\x00\x01Junk", ""], [fw.field("V", 1.5)]) for i in range(n)]
         return fw.binary(fw.scene([model(10, "M"), *objs], [(10, 0)]), 7500)
@@ -368,8 +371,8 @@ def _fbx(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("binary records", 4_000), ("models", 400),
-                                     ("take keys", 4_000)])
+@pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("ascii blank-separated", 20_000), ("binary records", 4_000),
+                                     ("models", 400), ("take keys", 4_000)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
 
@@ -378,7 +381,7 @@ def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
 
 
 def _md5_mesh(kind: str, n: int) -> str:
-    """An .md5mesh with n of something: blank lines before the first key, joints, weights per vertex."""
+    """An .md5mesh with n of something: blank lines or comments before the first key, joints, weights per vertex."""
     joints = n if kind == "joints" else 2
     lines = [f'"j{i}" {i - 1} ( {i} 0 0 ) ( 0 0 {0.01 * (i % 50)} )' for i in range(joints)]
     if kind == "weights":  # n verts of 4 weights each, every weight on its own (cycled) joint
@@ -388,7 +391,7 @@ def _md5_mesh(kind: str, n: int) -> str:
     else:
         verts, weights, tris = ["vert 0 ( 0 0 ) 0 1", "vert 1 ( 1 0 ) 0 1", "vert 2 ( 0 1 ) 0 1"], \
             ["weight 0 0 1 ( 0 0 0 )"], ["tri 0 0 1 2"]
-    blank = "\n \t\n" * (n // 4) if kind == "blank lines" else ""
+    blank = {"blank lines": "\n \t\n" * (n // 4), "comments": "// c\n" * (n // 5)}.get(kind, "")  # comments: then a string
     return (f"MD5Version 10\n{blank}commandline \"\"\nnumJoints {joints}\nnumMeshes 1\njoints {{\n" + "\n".join(lines)
             + f'\n}}\nmesh {{\nshader "s"\nnumverts {len(verts)}\n' + "\n".join(verts) + f"\nnumtris {len(tris)}\n"
             + "\n".join(tris) + f"\nnumweights {len(weights)}\n" + "\n".join(weights) + "\n}\n")
@@ -405,7 +408,8 @@ def _md5_anim(joints: int, frames: int, animated: int) -> str:
             f"hierarchy {{\n{hierarchy}\n}}\nbaseframe {{\n{base}}}\n{body}")
 
 
-@pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("joints", 3_000), ("weights", 6_000)])
+@pytest.mark.parametrize("kind, n", [("blank lines", 400_000), ("comments", 400_000), ("joints", 3_000),
+                                     ("weights", 6_000)])
 def test_md5mesh(kind: str, n: int, tmp_path: Path) -> None:
     _assert_kind_linear(tmp_path, ".md5mesh", kind, lambda size: _md5_mesh(kind, size).encode(), n)
 

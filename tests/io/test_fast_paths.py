@@ -299,3 +299,76 @@ def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it(
         assert decimals(other, comma=True) is None, other
     arr = decimals("1 2 3")
     arr[0] = 5.0  # writable, like np.fromstring's arrays
+
+
+def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
+    """Models whose curves hold one value (13 of animation_with_skeleton's 15) are posed in one batch
+    (``transform.held_poses``) instead of one ``bake_node`` each: every sampler of every corpus FBX with
+    animation comes out as ``bake_node`` gives it (times equal, float32 values within one rounding)."""
+    import warnings
+
+    import animkit
+    from animkit.io.fbx import animation
+
+    names = ["animation_with_skeleton.fbx", "nonbsd/2013_BINARY/multiple_animations_test.fbx"]
+    real = animation.held_poses
+    batched = []
+    monkeypatch.setattr(animation, "held_poses", lambda held: batched.append(sum(h is not None for h in held))
+                        or real(held))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
+        monkeypatch.setattr(animation, "held_poses", lambda held: [None] * len(held))
+        slow = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
+    assert batched == [13, 0, 0, 0]
+    for a, b in zip(fast, slow, strict=True):
+        pairs = [(x, y) for p, q in zip(a.animations, b.animations, strict=True)
+                 for x, y in zip(p.samplers, q.samplers, strict=True)]
+        assert len(pairs) == sum(len(p.samplers) for p in b.animations) > 0
+        for x, y in pairs:
+            assert x.interpolation == y.interpolation and np.array_equal(x.times, y.times)
+            np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)
+
+
+def _same_tree(a: FBXNode, b: FBXNode) -> bool:
+    if (a.name, a.where, len(a.props), len(a.children)) != (b.name, b.where, len(b.props), len(b.children)):
+        return False
+    for x, y in zip(a.props, b.props, strict=True):
+        if isinstance(x, np.ndarray) != isinstance(y, np.ndarray) or type(x) is not type(y):
+            return False
+        if isinstance(x, np.ndarray) and not (x.dtype == y.dtype and np.array_equal(x, y)) or (
+                not isinstance(x, np.ndarray) and x != y):
+            return False
+    return all(_same_tree(c, d) for c, d in zip(a.children, b.children, strict=True))
+
+
+def _parse_or_error(data: bytes):
+    from animkit.io.fbx.text import parse_text
+
+    try:
+        return parse_text(data, "model.fbx")
+    except FormatError as exc:
+        return str(exc)
+
+
+def test_ascii_number_runs_read_at_once_equal_the_token_path(monkeypatch) -> None:
+    """ASCII FBX: a number run found by one charset scan and read by the compiled scan (``text.RUN``) gives the
+    tree of TOKEN's ``num`` match on every ASCII corpus FBX, and on 3,000 random texts of number pieces, signs,
+    exponents, commas, blanks, words and comments the same tree or the same FormatError."""
+    from animkit.io.fbx import text
+
+    files = [p for p in sorted((corpus_dir() / "assimp" / "FBX").rglob("*")) if p.suffix.lower() == ".fbx"
+             and text.is_ascii_fbx(p.read_bytes()[:4096])]
+    assert len(files) >= 8
+    rng = np.random.default_rng(8)
+    pieces = ["1", "-2.5", ".5", "1e", "e5", "E-3", ",", ", ", " ", "\n", "+", "x", "1.", "7" * 19, ";c\n", "}", "K:"]
+    texts = [b"A: {\n" + "".join(rng.choice(pieces, int(rng.integers(1, 12)))).encode() + b"\n}\n" for _ in range(3000)]
+    fast = [_parse_or_error(p.read_bytes()) for p in files] + [_parse_or_error(t) for t in texts]
+    monkeypatch.setattr(text, "NUMBER_START", frozenset())  # every run through TOKEN, the reference
+    slow = [_parse_or_error(p.read_bytes()) for p in files] + [_parse_or_error(t) for t in texts]
+    for got, want in zip(fast, slow, strict=True):
+        if isinstance(want, str):
+            assert got == want
+        else:
+            assert not isinstance(got, str) and got[1] == want[1] and _same_tree(got[0], want[0])
+    assert sum(isinstance(w, str) for w in slow) > 100 and sum(not isinstance(w, str) for w in slow) > 100

@@ -1,0 +1,161 @@
+"""A Model's cubic / linear FBX curves baked into glTF CUBICSPLINE T R S keys within a tolerance.
+
+The FBX local matrix of Euler curves (``transform``) is not a polynomial in time, so some
+resampling is needed; LINEAR keys converge as O(h^2) and need hundreds of keys a second for a
+spin.  Here every key carries the truth's value *and* its time derivative (glTF in- / out-tangents),
+and a Hermite segment whose ends match value and slope converges as O(h^4): far fewer keys for the
+same tolerance.  What is checked is what a player does: component-wise Hermite of the translation,
+the scale and the xyzw quaternion, the quaternion then normalised (glTF's rule; three.js and
+Blender play it so, as does ``animkit.anim.sampling``).
+
+Used for a Model with one layer whose curves have a cubic segment and no constant one (``eligible``).
+Keys: the window's ends and the curves' key times inside it (the truth is smooth between those).  Derivatives: second-order
+one-sided differences inside the segment on each side of a key, with a step of 1/1024 of that
+segment (truncation ~ (h / 1024)^2 f''' / 3, far below the tolerance; a key where the curves'
+slopes jump gets its left and right derivatives as in- and out-tangents).  Refinement: every new
+segment is probed at its quarter points; where the played matrix is more than ``tolerance`` from the
+truth (rotation / scale entries; translation relative to the largest translation, as
+``collada.animation.bake_node`` measures it) the segment is cut into ``(err / tolerance)^(1/4)``
+equal pieces (Hermite's error falls as h^4; 20 % more, 2 to ``MAX_PIECES``), so that one or two
+rounds mostly suffice, up to ``MAX_ROUNDS`` rounds and ``MAX_KEYS`` keys (16 times the starting keys
+if more); segments shorter than ``MIN_SEGMENT`` are not cut.  One ``local`` call a round: the new
+keys with their difference stencils and the probes of the segments beside them.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+
+import numpy as np
+
+from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous
+from animkit.scene.transforms import compose, decompose
+
+MAX_ROUNDS = 8
+MAX_PIECES = 64  # a bad segment is cut into at most this many pieces a round
+STEP = 1.0 / 1024.0  # difference step, as a fraction of the segment beside the key
+QUARTERS = np.array([0.25, 0.5, 0.75])
+_OFFSETS = np.array([-2.0, -1.0, 0.0, 1.0, 2.0])  # stencil points, in steps
+
+
+def eligible(modes: list[np.ndarray]) -> bool:
+    """Whether some segment is cubic and every segment of every curve linear or cubic (mode 2 or 1; the last
+    key's mode is unused).  Linear curves alone keep ``bake_node``'s LINEAR keys (exact for a translation)."""
+    inner = np.concatenate([m[:-1] for m in modes]) if modes else np.zeros(0, np.int64)
+    return bool((inner == 2).any()) and bool(((inner == 1) | (inner == 2)).all())
+
+
+def window_times(times: np.ndarray, window: tuple[float, float]) -> np.ndarray:
+    """The window's ends and the key times strictly inside it (one key when the window is empty)."""
+    start, end = window[0], max(window[1], window[0])
+    inside = times[(times > start) & (times < end)]
+    return np.concatenate([[start], inside, [end]]) if end > start else np.array([start])
+
+
+def _steps(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) difference steps left and right of each key: ``STEP`` of the segment on that side."""
+    span = np.diff(times)
+    if span.size == 0:
+        return np.ones(1), np.ones(1)  # one key: no segment; its derivatives are not played
+    return np.concatenate([span[:1], span]) * STEP, np.concatenate([span, span[-1:]]) * STEP
+
+
+def _stencils(at: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """(K, 5) times t - 2dl, t - dl, t, t + dr, t + 2dr."""
+    points: np.ndarray = at[:, None] + _OFFSETS * np.where(_OFFSETS < 0, left[:, None], right[:, None])
+    return points
+
+
+def _keys(local: np.ndarray, left_step: np.ndarray, right_step: np.ndarray) -> tuple[np.ndarray, ...]:
+    """(value, left derivative, right derivative) of T, R, S in turn, from (K, 5, 4, 4) stencil matrices;
+    the stencil's quaternions are aligned to the key's sign first."""
+    t, r, s = decompose(local)
+    r = r * np.where(np.einsum("kpi,ki->kp", r, r[:, 2]) < 0, -1.0, 1.0)[..., None]
+    dl, dr = left_step[:, None], right_step[:, None]
+    out: list[np.ndarray] = []
+    for f in (t, r, s):
+        out += [f[:, 2], (3 * f[:, 2] - 4 * f[:, 1] + f[:, 0]) / (2 * dl), (-3 * f[:, 2] + 4 * f[:, 3] - f[:, 4]) / (2 * dr)]
+    return tuple(out)
+
+
+def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """(P, 4, 4) what a glTF player plays at fraction ``u`` of segments ``seg`` (normalised quaternion)."""
+    h = (times[seg + 1] - times[seg])[:, None]
+    uu = u[:, None]
+    u2, u3 = uu * uu, uu * uu * uu
+    b = (2 * u3 - 3 * u2 + 1, (u3 - 2 * u2 + uu) * h, -2 * u3 + 3 * u2, (u3 - u2) * h)
+    parts = []
+    for v, left, right in (keys[0:3], keys[3:6], keys[6:9]):
+        parts.append(b[0] * v[seg] + b[1] * right[seg] + b[2] * v[seg + 1] + b[3] * left[seg + 1])
+    q = parts[1] / np.linalg.norm(parts[1], axis=1, keepdims=True)
+    return compose(parts[0], q, parts[2])
+
+
+def _error(truth: np.ndarray, played: np.ndarray, scale: float) -> np.ndarray:
+    err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - played[:, :3, :3]).max(axis=(1, 2), initial=0.0),
+                                 np.abs(truth[:, :3, 3] - played[:, :3, 3]).max(axis=1, initial=0.0) / scale)
+    return err
+
+
+def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float
+               ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]], int]:
+    """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
+    from the key ``times`` (strictly increasing; the truth smooth between them)."""
+    start = times.shape[0]
+    fresh = np.ones(start - 1, bool)
+    keys, truth = _evaluate(local, times, *_steps(times), times, fresh)
+    for _ in range(MAX_ROUNDS if start > 1 else 0):
+        seg = np.flatnonzero(fresh)
+        span = times[seg + 1] - times[seg]
+        scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
+        played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
+        err = _error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        bad = (err > tolerance) & (span > MIN_SEGMENT)
+        pieces = _pieces(err[bad], tolerance)
+        if not bad.any() or times.shape[0] + int((pieces - 1).sum()) > max(MAX_KEYS, 16 * start):
+            break
+        at = np.repeat(times[seg[bad]], pieces - 1) + np.repeat(span[bad] / pieces, pieces - 1) * _ranks(pieces)
+        step = np.repeat(span[bad] / pieces * STEP, pieces - 1)
+        order = np.argsort(np.concatenate([times, at]), kind="stable")
+        known = times.shape[0]
+        times = np.concatenate([times, at])[order]
+        added = order >= known
+        fresh = added[:-1] | added[1:]
+        new, truth = _evaluate(local, at, step, step, times, fresh)
+        keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
+    return times, [keys[0:3], keys[3:6], keys[6:9]], int(times.shape[0] - start)
+
+
+def _evaluate(local: Callable[[np.ndarray], np.ndarray], at: np.ndarray, left: np.ndarray, right: np.ndarray,
+              times: np.ndarray, fresh: np.ndarray) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """(the keys at ``at`` with their derivatives, the truth at the quarter points of the ``fresh`` segments of
+    ``times``): one ``local`` call for both."""
+    seg = np.flatnonzero(fresh)
+    probes = (times[seg, None] + (times[seg + 1] - times[seg])[:, None] * QUARTERS).reshape(-1)
+    both = local(np.concatenate([_stencils(at, left, right).reshape(-1), probes]))
+    cut = 5 * at.shape[0]
+    return _continuous(_keys(both[:cut].reshape(-1, 5, 4, 4), left, right)), both[cut:]
+
+
+def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
+    """Into how many equal pieces to cut a segment whose Hermite error is ``err``: the error falls as h^4,
+    so (err / tolerance)^(1/4) pieces, 20 % more for safety, at least 2 and at most ``MAX_PIECES``."""
+    want = np.ceil(1.2 * (np.maximum(err, tolerance) / tolerance) ** 0.25)
+    pieces: np.ndarray = np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+    return pieces
+
+
+def _ranks(pieces: np.ndarray) -> np.ndarray:
+    """1 .. n - 1 for each n of ``pieces``, concatenated."""
+    total = int((pieces - 1).sum())
+    first = np.repeat(np.cumsum(pieces - 1) - (pieces - 1), pieces - 1)
+    ranks: np.ndarray = (np.arange(total) - first + 1).astype(np.float64)
+    return ranks
+
+
+def _continuous(keys: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
+    """The keys with quaternions (and their derivatives) flipped so that neighbours share a hemisphere."""
+    r = keys[3]
+    flipped = continuous(r)
+    sign = np.where(np.einsum("ki,ki->k", flipped, r) < 0, -1.0, 1.0)[:, None]
+    return (*keys[:3], flipped, keys[4] * sign, keys[5] * sign, *keys[6:])
