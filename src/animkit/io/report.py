@@ -275,6 +275,8 @@ FBX_CHANGES: dict[str, tuple[Action, str]] = {
     "keys_added_by_resampling": ("converted", "curves baked to T R S keys: keys added where the rotation order or "
                                               "cubic tangents needed resampling within the tolerance"),
     "empty_stacks": ("dropped", "animation stacks with no curve on any node or blend shape"),
+    "channels_dropped": ("dropped", "animated properties with no glTF target (visibility, camera, light and custom "
+                                    "properties)"),
     "axes_replaced": ("converted", "GlobalSettings axes are not a permutation of X, Y, Z: +Y up assumed"),
     "unit_scale_replaced": ("converted", "UnitScaleFactor is not a positive number: centimetres assumed"),
 }

@@ -455,3 +455,36 @@ def test_layered_morph_refinement_keeps_bake_nodes_key_cap() -> None:
     probe = np.linspace(0.0, 1.0, 1001)
     assert 10 < gentle.shape[0] < 200
     assert np.abs(np.interp(probe, gentle, np.sin(np.pi * gentle)) - np.sin(np.pi * probe)).max() < 2e-3
+
+
+# -- animated properties with no glTF target -------------------------------------------------------------------
+
+
+def test_channels_with_no_gltf_target_are_reported_by_name() -> None:
+    """7.x: a Visibility curve node on the Model is named in channels_dropped (a layer's animated Weight is not: the
+    layer reads it); 6.x: a keyed Visibility channel beside Transform and a keyed channel inside Transform other than
+    T / R / S are named too, and unkeyed ones are not."""
+    base = ((), [("Lcl Translation", "X", [0.0, 1.0], [0.0, 10.0]), ("Visibility", "Visibility", [0.0, 1.0], [1.0, 0.0])])
+    add = ((P("Weight", 30.0),), [("Lcl Translation", "X", [0.0, 1.0], [4.0, 4.0]),
+                                  ("Weight", "Weight", [0.0, 1.0], [0.0, 100.0])])
+    for ascii_ in (False, True):
+        scene = load(_layered([base, add], ascii=ascii_))
+        (change,) = [c for c in scene.source.changes if c.what == "channels_dropped"]
+        assert change.names == ("Box.Visibility",) and change.count == 1 and change.action == "dropped"
+        np.testing.assert_allclose(pose_at(scene, 1.0, "Box")[0], [14.0, 0.0, 0.0], atol=1e-4)  # the rest plays
+    assert load(_layered([((), [("Lcl Translation", "X", [0.0, 1.0], [0.0, 10.0])])])).source.count("channels_dropped") == 0
+
+    nodes = _take61([_axis("X", 1.0, KEYS_X)])
+    model = nodes[3][2][1][2][2]  # Takes > Take "Walk" > Model "Tri"
+    keyed = [fw.L(0), 1.0, C("L"), fw.L(TICKS), 0.0, C("L")]
+    model[2].append(("Channel", ["Visibility"], [fw.field("Default", 1.0), fw.field("KeyVer", 4005),
+                                                 fw.field("KeyCount", 2), ("Key", keyed, [])]))
+    model[2].append(("Channel", ["Unkeyed"], [fw.field("Default", 1.0)]))
+    transform = model[2][1]
+    transform[2].append(("Channel", ["Q"], [_axis("X", 0.0, keyed)]))
+    for data in _encodings(nodes):
+        scene = load(data)
+        (change,) = [c for c in scene.source.changes if c.what == "channels_dropped"]
+        assert change.names == ("Tri.Visibility", "Tri.Transform.Q")
+        tr, _, _ = pose_at(scene, 0.25)
+        np.testing.assert_allclose(tr, [3.0, 2.0, 3.0], atol=2e-5)  # the T channel still plays

@@ -299,8 +299,10 @@ def _static(cn: Obj, mt: ModelTransform, path: int, neutral: bool = False) -> np
     return rest
 
 
-def _layer_curves(doc: Document, layer: Obj, targets: Targets,
-                  info: LayerInfo | None = None) -> tuple[dict[Any, Any], dict[Any, Any]]:
+def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo | None = None,
+                  dropped: list[str] | None = None) -> tuple[dict[Any, Any], dict[Any, Any]]:
+    """The layer's curves by Model ((path, component) -> Curve, and the static values) and by morph channel;
+    curve nodes with a curve on any other property are named in ``dropped`` as ``Owner.Property``."""
     models: dict[Any, tuple[dict[Any, Any], dict[Any, Any]]] = {}
     morphs: dict[Any, Curve] = {}
     nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
@@ -320,18 +322,23 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets,
                 c = next((c for c in curves.values() if c is not None), None)
                 if c is not None:
                     morphs[owner] = c
+            elif prop is not None and dropped is not None and any(c is not None for c in curves.values()):
+                obj = doc.objects.get(owner)
+                if obj is None or obj.cls != "AnimationLayer":  # a layer's Weight is read by layers.layer_info
+                    dropped.append(f"{obj.name if obj is not None else owner}.{prop}")
     return models, morphs
 
 
 def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
-                    report: dict[str, int]) -> Animation | None:
+                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
     layers = doc.kids(stack.id, "AnimationLayer")
     if not layers:
         return None
     if len(layers) > MAX_LAYERS:
         raise doc.where.error(f"stack {stack.name!r} has {len(layers)} layers, more than {MAX_LAYERS}", stack.node.where)
     infos = [None] + [layer_info(doc, layer, read_curve) for layer, _ in layers[1:]]
-    per_layer = [_layer_curves(doc, layer, targets, info) for (layer, _), info in zip(layers, infos, strict=True)]
+    per_layer = [_layer_curves(doc, layer, targets, info, dropped)
+                 for (layer, _), info in zip(layers, infos, strict=True)]
     every = [c for models, morphs in per_layer for c in [*(c for f, _ in models.values() for c in f.values()),
                                                           *morphs.values()]]
     if not every:
@@ -437,16 +444,21 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
         anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))
 
 
-def build_animations(doc: Document, targets: Targets, tolerance: float) -> tuple[list[Animation], dict[str, int]]:
-    report = {"keys_added_by_resampling": 0, "empty_stacks": 0}
+def build_animations(doc: Document, targets: Targets, tolerance: float,
+                     dropped: list[str] | None = None) -> tuple[list[Animation], dict[str, Any]]:
+    """Every stack with a curve as a clip; the counters, and ``channels_dropped``: the distinct names in ``dropped``
+    (6.x Takes channels) and of every curve node on a property with no glTF target."""
+    report: dict[str, Any] = {"keys_added_by_resampling": 0, "empty_stacks": 0}
+    dropped = [] if dropped is None else dropped
     out = []
     for sid in doc.order:
         stack = doc.objects[sid]
         if stack.cls != "AnimationStack":
             continue
-        anim = build_animation(doc, stack, targets, tolerance, report)
+        anim = build_animation(doc, stack, targets, tolerance, report, dropped)
         if anim is None:
             report["empty_stacks"] += 1
         else:
             out.append(anim)
+    report["channels_dropped"] = list(dict.fromkeys(dropped))
     return out, report

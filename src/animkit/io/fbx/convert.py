@@ -202,9 +202,10 @@ def build_scene(doc: Document, folder: Path | None, tolerance: float) -> tuple[S
     b.add_root()
     b.add_models()
     b.add_meshes()
-    add_takes(doc)  # 6.x: the Takes section as stacks
+    dropped: list[str] = []
+    add_takes(doc, dropped)  # 6.x: the Takes section as stacks
     targets = Targets(b.node_of, b.transforms, b.morph_targets, b.morph_responses)
-    b.scene.animations, anim_report = build_animations(doc, targets, tolerance)
+    b.scene.animations, anim_report = build_animations(doc, targets, tolerance, dropped)
     try:
         sort_nodes(b.scene)
     except ValidationError as exc:

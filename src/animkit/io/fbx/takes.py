@@ -18,7 +18,8 @@ Each ``Model: "Model::Name"`` names the 6.x object with that full name.  Its ``T
 holds ``T`` / ``R`` / ``S``, each with ``X`` / ``Y`` / ``Z`` curves, and these become curve nodes on
 ``Lcl Translation`` / ``Lcl Rotation`` / ``Lcl Scaling``.  A component's ``Default`` is the curve
 node's ``d|X`` value.  Other channels (``Visibility``, 6.x blend-shape names, camera and light
-properties) have no glTF target and are skipped.
+properties) have no glTF target: those with keys are listed as ``Model.Channel`` in ``dropped``
+(the loader reports them as ``channels_dropped``).
 
 ``Key`` is a flat list: ``time, value, mode`` and then data that depends on the mode:
 
@@ -250,7 +251,13 @@ def _add(doc: Document, obj: Obj) -> None:
     doc.order.append(obj.id)
 
 
-def add_takes(doc: Document) -> int:
+def _keyed(channel: FBXNode) -> bool:
+    """True when the channel or a channel inside it holds at least one key."""
+    key = channel.child("Key")
+    return (key is not None and bool(key.props)) or any(_keyed(c) for c in channel.all("Channel"))
+
+
+def add_takes(doc: Document, dropped: list[str] | None = None) -> int:
     """Turn a pre-7.0 file's ``Takes`` into stacks in ``doc``; returns how many takes were read."""
     takes = doc.root.child("Takes")
     if doc.version >= 7000 or takes is None:
@@ -271,10 +278,18 @@ def add_takes(doc: Document) -> int:
             target = model.scalar()
             if target not in doc.objects:
                 continue
-            transform = next((c for c in model.all("Channel") if c.scalar() == "Transform"), None)
+            name = doc.objects[target].name
+            transform = None
+            for channel in model.all("Channel"):
+                if channel.scalar() == "Transform" and transform is None:
+                    transform = channel
+                elif dropped is not None and _keyed(channel):
+                    dropped.append(f"{name}.{channel.scalar('')}")
             for channel in transform.all("Channel") if transform is not None else []:
                 prop = PATHS.get(str(channel.scalar("")))
                 if prop is None:
+                    if dropped is not None and _keyed(channel):
+                        dropped.append(f"{name}.Transform.{channel.scalar('')}")
                     continue
                 values, curves = _curve_node(doc, channel, f"{target}/{channel.scalar('')}")
                 if not curves:
