@@ -1478,6 +1478,177 @@ done:
     return res;
 }
 
+/* Hemisphere continuity of tags.tag_rotations on one run of keys: the sign flips with each negative dot product of
+ * neighbouring quaternions as computed (unflipped; summed left to right as np.sum does). */
+static double tag_dot(const double *p, const double *q) {
+    return ((p[0] * q[0] + p[1] * q[1]) + p[2] * q[2]) + p[3] * q[3];
+}
+
+/* Take the buffers of a tag kernel: each C-contiguous with items of ``size`` bytes (kind 'f' or 'i') and ``len``
+ * bytes (len < 0: any); outputs writable.  Returns 0, or -1 with ValueError set (the taken ones stay in *got). */
+static int tag_buffers(PyObject *const *args, Py_buffer *b, const char *kinds, const Py_ssize_t *sizes,
+                       const Py_ssize_t *lens, int count, int first_out, int *got, const char *usage) {
+    for (*got = 0; *got < count; (*got)++) {
+        const int i = *got, flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (i >= first_out ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(args[i], &b[i], flags) < 0) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s: argument %d needs a C-contiguous%s array", usage, i,
+                         i >= first_out ? " writable" : "");
+            return -1;
+        }
+        if (b[i].itemsize != sizes[i] || fmt_kind(&b[i]) != kinds[i] || (lens[i] >= 0 && b[i].len != lens[i])) {
+            (*got)++;
+            PyErr_Format(PyExc_ValueError, "%s: argument %d has the wrong item type or size", usage, i);
+            return -1;
+        }
+    }
+    return 0;
+}
+
+/* tag_steps(axes, frames, counts, substeps, max_step_deg): keys per frame step of every tag, as
+ * tags.segment_substeps computes them.  axes (F, T, 3, 3) float64 tag axis rows; frames (K,) int64 model frames
+ * of the clip's keys, each in [0, F); counts (T, K - 1) int64 out: max(substeps, ceil(turn / max_step_deg)) where
+ * turn is the angle (degrees) between the hemisphere-continuous quaternions of neighbouring keys (max_step_deg
+ * <= 0 or NaN: substeps).  Returns the keys of all tags, sum(counts) + T, or -1 where a rotation needs the SVD or
+ * a count is out of range (over 2**30): the caller then takes the NumPy path. */
+static PyObject *tag_steps(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "tag_steps(axes, frames, counts, substeps, max_step_deg)";
+    if (n != 5) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    const long long substeps = PyLong_AsLongLong(args[3]);
+    const double max_step = PyFloat_AsDouble(args[4]);
+    if (PyErr_Occurred()) return NULL;
+    Py_buffer b[3];
+    int got = 0;
+    PyObject *res = NULL;
+    const char kinds[3] = {'f', 'i', 'i'};
+    const Py_ssize_t sizes[3] = {8, 8, 8}, lens[3] = {-1, -1, -1};
+    if (tag_buffers(args, b, kinds, sizes, lens, 3, 2, &got, usage) < 0) goto done;
+    const Py_ssize_t k = b[1].len / 8, segs = k - 1, nt = segs > 0 ? b[2].len / 8 / segs : 0;
+    const Py_ssize_t nf = nt > 0 ? b[0].len / (72 * nt) : 0;
+    if (k < 2 || nt < 1 || b[2].len != 8 * nt * segs || b[0].len != 72 * nt * nf) {
+        PyErr_SetString(PyExc_ValueError, "tag_steps: axes (F, T, 3, 3), frames (K,) with K >= 2, counts (T, K - 1)");
+        goto done;
+    }
+    const double *axes = b[0].buf;
+    const long long *frames = b[1].buf;
+    long long *counts = b[2].buf;
+    for (Py_ssize_t i = 0; i < k; i++)
+        if (frames[i] < 0 || frames[i] >= nf) {
+            PyErr_SetString(PyExc_ValueError, "tag_steps: a frame index is outside the axes");
+            goto done;
+        }
+    const long long least = substeps > 1 ? substeps : 1;
+    long long total = nt;
+    for (Py_ssize_t t = 0; t < nt; t++) {
+        double prev[4] = {0.0, 0.0, 0.0, 1.0}, q[4] = {0.0, 0.0, 0.0, 1.0};
+        for (Py_ssize_t i = 0; i < k; i++) {
+            if (max_step > 0 && tag_quat(axes + 9 * (frames[i] * nt + t), q)) { total = -1; break; }
+            long long c = least;
+            if (max_step > 0 && i > 0) {
+                const double d = fmin(fmax(fabs(tag_dot(q, prev)), 0.0), 1.0);
+                const double turn = (2.0 * acos(d)) * (180.0 / 3.141592653589793238462643383279502884), need = ceil(turn / max_step);
+                if (!(need <= 1073741824.0)) { total = -1; break; }
+                if ((long long)need > c) c = (long long)need;
+            }
+            if (i > 0) {
+                counts[t * segs + i - 1] = c;
+                total += c;
+            }
+            memcpy(prev, q, sizeof prev);
+        }
+        if (total < 0 || total > 1073741824LL) { total = -1; break; }
+    }
+    res = PyLong_FromLongLong(total);
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
+/* One key of tag_fill: the origin and axes of frames a, b lerped at frac and the rows normalised (tags.q3_lerp_tag,
+ * the same operations in the same order), or frame a as stored (raw != 0: the clip's last key). */
+static void tag_key(const double *oa, const double *ob, const double *xa, const double *xb, double frac, int raw,
+                    double origin[3], double axes[9]) {
+    if (raw) {
+        memcpy(origin, oa, 3 * sizeof(double));
+        memcpy(axes, xa, 9 * sizeof(double));
+        return;
+    }
+    const double g = 1.0 - frac;
+    for (int i = 0; i < 3; i++) origin[i] = g * oa[i] + frac * ob[i];
+    for (int i = 0; i < 9; i++) axes[i] = g * xa[i] + frac * xb[i];
+    for (int r = 0; r < 3; r++) {
+        double *row = axes + 3 * r;
+        const double norm = sqrt((row[0] * row[0] + row[1] * row[1]) + row[2] * row[2]);
+        if (norm > 0)
+            for (int i = 0; i < 3; i++) row[i] /= norm;
+    }
+}
+
+/* tag_fill(origins, axes, frames, times, counts, out_times, out_origins, out_quats): the keys of tags.tag_samplers
+ * (LINEAR) for every tag, tag after tag: per frame step k, counts[t, k] keys at fractions j / counts[t, k] lerped
+ * as Quake 3's R_LerpTag does, then the last frame as stored; quaternions as tags.tag_rotations gives them
+ * (nearest rotation, hemisphere-continuous per tag).  origins (F, T, 3) and axes (F, T, 3, 3) float64, frames (K,)
+ * int64, times (K,) float64 seconds, counts (T, K - 1) int64 from tag_steps; out_times (N,) float64, out_origins
+ * (N, 3) and out_quats (N, 4) float32 with N = sum(counts) + T.  Returns 0, or -1 where a rotation needs the SVD
+ * (the caller then takes the NumPy path). */
+static PyObject *tag_fill(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "tag_fill(origins, axes, frames, times, counts, out_times, out_origins, out_quats)";
+    if (n != 8) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    Py_buffer b[8];
+    int got = 0;
+    PyObject *res = NULL;
+    const char kinds[8] = {'f', 'f', 'i', 'f', 'i', 'f', 'f', 'f'};
+    const Py_ssize_t sizes[8] = {8, 8, 8, 8, 8, 8, 4, 4}, lens[8] = {-1, -1, -1, -1, -1, -1, -1, -1};
+    if (tag_buffers(args, b, kinds, sizes, lens, 8, 5, &got, usage) < 0) goto done;
+    const Py_ssize_t k = b[2].len / 8, segs = k - 1, nt = segs > 0 ? b[4].len / 8 / segs : 0;
+    const Py_ssize_t nf = nt > 0 ? b[1].len / (72 * nt) : 0, keys = b[5].len / 8;
+    if (k < 2 || nt < 1 || b[4].len != 8 * nt * segs || b[1].len != 72 * nt * nf || b[0].len != 24 * nt * nf ||
+        b[3].len != 8 * k || b[6].len != 12 * keys || b[7].len != 16 * keys) {
+        PyErr_SetString(PyExc_ValueError, "tag_fill: origins (F, T, 3), axes (F, T, 3, 3), frames and times (K,) with "
+                                          "K >= 2, counts (T, K - 1), out_times (N,), out_origins (N, 3), out_quats (N, 4)");
+        goto done;
+    }
+    const double *origins = b[0].buf, *axes = b[1].buf, *times = b[3].buf;
+    const long long *frames = b[2].buf, *counts = b[4].buf;
+    double *out_t = b[5].buf;
+    float *out_o = b[6].buf, *out_q = b[7].buf;
+    long long need = nt;
+    for (Py_ssize_t i = 0; i < nt * segs; i++) {
+        if (counts[i] < 1 || counts[i] > keys) { need = -1; break; }
+        need += counts[i];
+    }
+    for (Py_ssize_t i = 0; i < k && need >= 0; i++)
+        if (frames[i] < 0 || frames[i] >= nf) need = -1;
+    if (need != keys) {
+        PyErr_SetString(PyExc_ValueError, "tag_fill: counts, frames and the outputs do not agree (use tag_steps)");
+        goto done;
+    }
+    int redo = 0;
+    Py_ssize_t at = 0;
+    for (Py_ssize_t t = 0; t < nt && !redo; t++) {
+        double prev[4] = {0.0, 0.0, 0.0, 1.0}, q[4], origin[3], x[9], sign = 1.0;
+        for (Py_ssize_t s = 0; s <= segs && !redo; s++) {
+            const long long c = s < segs ? counts[t * segs + s] : 1;
+            const Py_ssize_t fa = frames[s], fb = frames[s < segs ? s + 1 : s];
+            for (long long j = 0; j < c; j++, at++) {
+                const double frac = s < segs ? (double)j / (double)c : 0.0;
+                tag_key(origins + 3 * (fa * nt + t), origins + 3 * (fb * nt + t), axes + 9 * (fa * nt + t),
+                        axes + 9 * (fb * nt + t), frac, s == segs, origin, x);
+                out_t[at] = s < segs ? times[s] + frac * (times[s + 1] - times[s]) : times[s];
+                if (tag_quat(x, q)) { redo = 1; break; }
+                if ((s > 0 || j > 0) && tag_dot(q, prev) < 0) sign = -sign;
+                memcpy(prev, q, sizeof prev);
+                for (int i = 0; i < 3; i++) out_o[3 * at + i] = (float)origin[i];
+                for (int i = 0; i < 4; i++) out_q[4 * at + i] = (float)(q[i] * sign);
+            }
+        }
+    }
+    res = PyLong_FromLong(redo ? -1 : 0);
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
 static PyObject *openmp(PyObject *self, PyObject *unused) {
 #ifdef _OPENMP
     return PyLong_FromLong(omp_get_max_threads());
@@ -1495,6 +1666,8 @@ static PyMethodDef module_methods[] = {
     {"lerp", (PyCFunction)(void (*)(void))lerp, METH_FASTCALL, "out = (f1 - f0) * alpha + f0 (float32)."},
     {"frame_lerp", (PyCFunction)(void (*)(void))frame_lerp, METH_FASTCALL, "out = lerp of frames[i0], frames[i1]."},
     {"tag_quats", (PyCFunction)(void (*)(void))tag_quats, METH_FASTCALL, "Quake 3 tag axes -> nearest-rotation quaternions."},
+    {"tag_steps", (PyCFunction)(void (*)(void))tag_steps, METH_FASTCALL, "Quake 3 tag keys per frame step."},
+    {"tag_fill", (PyCFunction)(void (*)(void))tag_fill, METH_FASTCALL, "Quake 3 tag keys: times, origins, quaternions."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},
 };

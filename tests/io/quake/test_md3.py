@@ -206,6 +206,74 @@ def test_compiled_tag_rotations_equal_the_numpy_path():
         np.testing.assert_allclose(got, ref, rtol=0, atol=1e-12)
 
 
+def _part_clips(num_frames: int) -> list[Clip]:
+    clips = [Clip("frames", 0, num_frames, 0, 1 / 15, False, 15), Clip("short", 0, min(5, num_frames), 0, 0.05, False, 20)]
+    if num_frames >= 5:
+        clips.append(Clip("loop", 1, num_frames - 3, 2, 0.1, True, 10))
+    return clips
+
+
+def _same_samplers(got: list, ref: list) -> None:
+    assert len(got) == len(ref)
+    for pair, want in zip(got, ref, strict=True):
+        for g, r in zip(pair, want, strict=True):
+            assert g.interpolation == r.interpolation
+            for a, b in ((g.times, r.times), (g.values, r.values)):
+                assert a.dtype == b.dtype and a.shape == b.shape
+                assert np.array_equal(a, b)  # the same operations in the same order: the same numbers
+
+
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_part_tag_samplers_equal_the_per_tag_numpy_path_on_the_corpus():
+    """_native.tag_steps / tag_fill (every tag of a part in two calls) against ``tag_samplers`` tag by tag, on
+    every corpus tag, for whole, short and reversed looping clips and several key densities: equal to the bit."""
+    checked = 0
+    for path in _corpus_md3():
+        f = md3.read(path)
+        if not f.tag_names:
+            continue
+        origins, axes = f.tags_float64(f.tag_names)
+        for clip in _part_clips(f.num_frames):
+            for substeps, max_step in ((1, tags.TAG_MAX_STEP_DEG), (3, 2.0), (1, None), (2, 0.0)):
+                got = tags.part_tag_samplers(origins, axes, clip, "LINEAR", substeps, max_step, compiled=True)
+                ref = tags.part_tag_samplers(origins, axes, clip, "LINEAR", substeps, max_step, compiled=False)
+                _same_samplers(got, ref)
+                checked += len(got)
+    assert checked > 200
+    # a subset of the tags (a player part skipping the tag it hangs from) takes the same columns
+    f = md3.read(corpus_dir() / "openarena/models/players/gargoyle/upper.md3")
+    origins, axes = f.tags_float64(["tag_weapon"])
+    assert origins.shape[1:] == (1, 3)
+    np.testing.assert_array_equal(axes[:, 0], f.tag("tag_weapon")[1])
+
+
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_part_tag_samplers_leave_mirrors_and_bad_arguments_to_numpy_or_refuse():
+    """A mirrored or singular frame (the SVD's case) sends the whole part to the NumPy path (same samplers);
+    frames outside the axes and mismatched buffers are refused with ValueError, never read out of bounds."""
+    rng = np.random.default_rng(11)
+    axes = np.swapaxes(quat_to_matrix3(rng.normal(size=(12, 4))), 1, 2).reshape(6, 2, 3, 3).copy()
+    axes[3, 1] = np.diag([1.0, 1.0, -1.0])
+    origins = rng.normal(size=(6, 2, 3))
+    clip = Clip("frames", 0, 6, 0, 0.1, False, 10)
+    _same_samplers(tags.part_tag_samplers(origins, axes, clip, "LINEAR", compiled=True),
+                   tags.part_tag_samplers(origins, axes, clip, "LINEAR", compiled=False))
+    counts = np.empty((2, 5), np.int64)
+    frames = np.array([0, 1, 2, 3, 4, 6])
+    with pytest.raises(ValueError, match="outside"):
+        tags._native.tag_steps(axes, frames, counts, 1, 10.0)
+    with pytest.raises(ValueError):
+        tags._native.tag_steps(axes, frames[:5], counts, 1, 10.0)
+    frames = np.arange(6)
+    total = tags._native.tag_steps(axes, frames, counts, 1, 0.0)
+    assert total == 12 and counts.tolist() == [[1] * 5] * 2
+    outs = np.empty(total), np.empty((total, 3), np.float32), np.empty((total, 4), np.float32)
+    with pytest.raises(ValueError, match="do not agree"):
+        tags._native.tag_fill(origins, axes, frames, np.arange(6.0), counts * 2, *outs)
+    with pytest.raises(ValueError):
+        tags._native.tag_fill(origins.astype(np.float32), axes, frames, np.arange(6.0), counts, *outs)
+
+
 def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):
     tags = {"tag_weapon": np.array([[0, 0, 0], [1, 2, 3]])}
     scene = animkit.load(_write(tmp_path, write_md3(2, tags, [])))

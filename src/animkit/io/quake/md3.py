@@ -40,7 +40,7 @@ from animkit.io.binary import read_array
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import surface_key, texture_material, tree_root
-from animkit.io.quake.tags import TAG_MAX_STEP_DEG, tag_rotations, tag_samplers
+from animkit.io.quake.tags import TAG_MAX_STEP_DEG, part_tag_samplers, tag_rotations
 from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurface
 from animkit.scene.model import Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene
 
@@ -139,6 +139,18 @@ class MD3File:
         """origins (F, 3) and axis rows (F, 3, 3) float64 of the tag called ``name``."""
         t = self.tag_names.index(name)
         return self.tags["origin"][:, t].astype(np.float64), self.tags["axis"][:, t].astype(np.float64)
+
+    def tags_float64(self, names: list[str]) -> tuple[np.ndarray, np.ndarray]:
+        """origins (F, T, 3) and axis rows (F, T, 3, 3) float64 of the tags ``names`` (all tags: kept for
+        the next call, e.g. the next clip of a player)."""
+        cached = self.__dict__.get("_tags_float64")
+        if cached is None:
+            cached = self.__dict__["_tags_float64"] = (self.tags["origin"].astype(np.float64),
+                                                       self.tags["axis"].astype(np.float64))
+        if names == self.tag_names:
+            return cached
+        cols = [self.tag_names.index(n) for n in names]
+        return cached[0][:, cols], cached[1][:, cols]
 
     def file_frame_bytes(self) -> int:
         """Bytes of the file's own animation data: frames, tags and packed vertices."""
@@ -318,9 +330,11 @@ def part_channels(part: Part, clip: Clip, interpolation: str, substeps: int = 1,
             samplers.append(weights_sampler(clip, part.md3.num_frames, interpolation))
             weights = len(samplers) - 1
         channels.append(Channel(weights, node, "weights"))
-    for tag, node in part.tag_nodes.items():
-        origins, axes = part.md3.tag(tag)
-        trans, rot = tag_samplers(origins, axes, clip, interpolation, substeps, max_step_deg)
+    if not part.tag_nodes:
+        return samplers, channels
+    origins, axes = part.md3.tags_float64(list(part.tag_nodes))
+    pairs = part_tag_samplers(origins, axes, clip, interpolation, substeps, max_step_deg)
+    for node, (trans, rot) in zip(part.tag_nodes.values(), pairs, strict=True):
         samplers.extend([trans, rot])
         channels.extend([Channel(len(samplers) - 2, node, "translation"), Channel(len(samplers) - 1, node, "rotation")])
     return samplers, channels

@@ -189,6 +189,43 @@ def tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolatio
     return Sampler(t, o, "LINEAR"), Sampler(t, tag_rotations(x), "LINEAR")
 
 
+def part_tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolation: str, substeps: int = 1,
+                      max_step_deg: float | None = TAG_MAX_STEP_DEG,
+                      compiled: bool | None = None) -> list[tuple[Sampler, Sampler]]:
+    """``tag_samplers`` of every tag of a part: origins (F, T, 3), axes (F, T, 3, 3) float64 -> T pairs.
+
+    ``compiled``: None runs ``_native.tag_steps`` / ``tag_fill`` (the keys of all tags in two calls, the
+    same operations in the same order as ``tag_samplers``) when ``COMPILED`` and the clip is LINEAR with
+    two keys or more; False (or a rotation the C path leaves to the SVD) runs ``tag_samplers`` per tag.
+    """
+    if compiled is None:
+        compiled = COMPILED
+    times, frames = clip.keys()
+    if compiled and interpolation == "LINEAR" and len(times) >= 2 and origins.shape[1]:
+        done = _compiled_tag_samplers(origins, axes, times, frames, substeps, max_step_deg)
+        if done is not None:
+            return done
+    return [tag_samplers(origins[:, t], axes[:, t], clip, interpolation, substeps, max_step_deg)
+            for t in range(origins.shape[1])]
+
+
+def _compiled_tag_samplers(origins: np.ndarray, axes: np.ndarray, times: np.ndarray, frames: np.ndarray,
+                           substeps: int, max_step_deg: float | None) -> list[tuple[Sampler, Sampler]] | None:
+    """The C path of ``part_tag_samplers``; None where a rotation needs the SVD (then NumPy runs)."""
+    num_tags = origins.shape[1]
+    counts = np.empty((num_tags, len(frames) - 1), np.int64)
+    origins, axes = np.ascontiguousarray(origins, np.float64), np.ascontiguousarray(axes, np.float64)
+    total = _native.tag_steps(axes, frames, counts, max(int(substeps), 1), float(max_step_deg or 0.0))
+    if total < 0:
+        return None
+    out_t, out_o, out_q = np.empty(total), np.empty((total, 3), np.float32), np.empty((total, 4), np.float32)
+    if _native.tag_fill(origins, axes, frames, times, counts, out_t, out_o, out_q) < 0:
+        return None
+    ends = np.cumsum(counts.sum(axis=1) + 1).tolist()
+    return [(Sampler(out_t[a:b], out_o[a:b], "LINEAR"), Sampler(out_t[a:b], out_q[a:b], "LINEAR"))
+            for a, b in zip([0, *ends[:-1]], ends, strict=True)]
+
+
 def tag_lerp_deviation(origins: np.ndarray, axes: np.ndarray, clip: Clip, translation: Sampler, rotation: Sampler,
                        fractions: np.ndarray | None = None) -> tuple[float, float]:
     """How far a tag's samplers are from Quake 3's R_LerpTag while ``clip`` plays.
