@@ -8,7 +8,7 @@ import pytest
 import animkit
 from animkit import Animation, Channel, FormatError, Mesh, Node, Sampler, Scene, Skin, ValidationError
 from animkit.io.binary import read_array, unpack, zstring
-from animkit.io.paths import resolve_inside
+from animkit.io.paths import Listings, resolve_inside
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import compose, decompose, matrix3_to_quat, quat_from_axis_angle, quat_to_matrix3
 
@@ -142,6 +142,27 @@ def test_resolve_inside_never_escapes(tmp_path):
     assert resolve_inside(model, "../secret.png") is None
     assert resolve_inside(model, str(tmp_path / "secret.png")) is None
     assert resolve_inside(model, "skin.tga", search=("textures",)) == (model / "textures" / "Skin.TGA").resolve()
+
+
+def test_resolve_inside_follows_links_only_to_inside_and_shares_listings(tmp_path):
+    """A name reached through a symbolic link is resolved and kept only inside the root (a link out is refused,
+    a folder link in is followed); a shared ``Listings`` gives what separate calls give, reading each folder once."""
+    model = tmp_path / "model"
+    (model / "real").mkdir(parents=True)
+    (model / "real" / "Skin.tga").write_bytes(b"x")
+    (tmp_path / "outside.tga").write_bytes(b"x")
+    (model / "out.tga").symlink_to(tmp_path / "outside.tga")
+    (model / "alias").symlink_to(model / "real", target_is_directory=True)
+    (model / "in.tga").symlink_to(model / "real" / "Skin.tga")
+    assert resolve_inside(model, "out.tga") is None
+    assert resolve_inside(model, "alias/skin.tga") == (model / "real" / "Skin.tga").resolve()
+    assert resolve_inside(model, "in.jpg", extensions=(".tga",)) == (model / "real" / "Skin.tga").resolve()
+    assert resolve_inside(model, "real/skin.tga") == model.resolve() / "real" / "Skin.tga"
+    shared = Listings()
+    names = ["out.tga", "alias/skin.tga", "real/SKIN.TGA", "missing.tga", "in.tga", "skin", "../outside.tga"]
+    assert [resolve_inside(model, n, (".tga",), ("real",), listings=shared) for n in names] == \
+        [resolve_inside(model, n, (".tga",), ("real",)) for n in names]
+    assert set(shared.folders) == {str(model.resolve()), str(model.resolve() / "real"), str(model.resolve() / "alias")}
 
 
 def test_registry_rejects_unknown_and_empty_files(tmp_path):

@@ -13,24 +13,48 @@ import os
 from pathlib import Path
 
 
-def _index(folder: Path) -> dict[str, str]:
-    try:
-        return {e.name.lower(): e.name for e in os.scandir(folder)}
-    except OSError:
-        return {}
+class Listings:
+    """Folder listings (and resolved roots) read once for many ``resolve_inside`` calls, e.g. every texture
+    of one load.  Holds what the disk said when first asked: make a new one for each load."""
+
+    def __init__(self) -> None:
+        self.roots: dict[str, Path] = {}
+        self.folders: dict[str, dict[str, tuple[str, bool]]] = {}
+
+    def root(self, root: str | os.PathLike[str]) -> Path:
+        """``Path(root).resolve()``, once per root."""
+        key = os.fspath(root)
+        if key not in self.roots:
+            self.roots[key] = Path(root).resolve()
+        return self.roots[key]
+
+    def folder(self, folder: str) -> dict[str, tuple[str, bool]]:
+        """{lower-case name: (name, is a symbolic link)} of the entries of ``folder`` ({} when unreadable)."""
+        listing = self.folders.get(folder)
+        if listing is None:
+            try:
+                with os.scandir(folder) as entries:
+                    listing = {e.name.lower(): (e.name, e.is_symlink()) for e in entries}
+            except OSError:
+                listing = {}
+            self.folders[folder] = listing
+        return listing
 
 
-def _walk(root: Path, parts: list[str], listings: dict[Path, dict[str, str]]) -> Path | None:
-    """``root / parts`` matched case-insensitively, folder listings read once per call of resolve_inside."""
-    here = root
+def _folder(root: str, parts: list[str], listings: Listings) -> tuple[str, bool] | None:
+    """The folder ``root / parts`` matched case-insensitively (and whether a link was passed), or None."""
+    here, linked = root, False
     for part in parts:
-        if here not in listings:
-            listings[here] = _index(here)
-        real = listings[here].get(part.lower())
-        if real is None:
+        entry = listings.folder(here).get(part.lower())
+        if entry is None:
             return None
-        here = here / real
-    return here if here.is_file() else None
+        here, linked = os.path.join(here, entry[0]), linked or entry[1]
+    return here, linked
+
+
+def _inside(found: Path, root: Path) -> bool:
+    text, top = str(found), str(root)
+    return text == top or text.startswith(top.rstrip(os.sep) + os.sep)
 
 
 def resolve_inside(
@@ -38,15 +62,20 @@ def resolve_inside(
     name: str,
     extensions: tuple[str, ...] = (),
     search: tuple[str | os.PathLike[str], ...] = (),
+    listings: Listings | None = None,
 ) -> Path | None:
     """The file ``name`` refers to, inside ``root``, or None.
 
     Tries the relative path as given (if it stays inside ``root``), then the
     bare file name in ``root`` and each folder of ``search`` (relative to root);
     for each, the name itself and then the name with each of ``extensions``
-    in place of its own.
+    in place of its own.  ``listings``: folder listings shared by the calls of
+    one load (each folder read once); by default each call reads its own.
+    A path reached through a symbolic link is resolved and kept only when it
+    still lies inside ``root``; one reached without links is already resolved.
     """
-    root = Path(root).resolve()
+    listings = Listings() if listings is None else listings
+    real_root = listings.root(root)
     text = name.replace("\\", "/").strip().strip("\0")
     if not text:
         return None
@@ -64,14 +93,22 @@ def resolve_inside(
             sub = [p for p in str(folder).replace("\\", "/").split("/") if p not in ("", ".")]
             if ".." not in sub:
                 candidates.append(sub + [base])
-    listings: dict[Path, dict[str, str]] = {}
+    top = str(real_root)
     for parts in candidates:
         stem, _, _ = parts[-1].rpartition(".")
         variants = [parts[-1]] + [(stem or parts[-1]) + ext for ext in extensions]
+        folder = _folder(top, parts[:-1], listings)
+        if folder is None:
+            continue
+        listing = listings.folder(folder[0])
         for leaf in variants:
-            found = _walk(root, parts[:-1] + [leaf], listings)
-            if found is not None:
-                resolved = found.resolve()
-                if resolved == root or root in resolved.parents:
-                    return resolved
+            entry = listing.get(leaf.lower())
+            found = None if entry is None else os.path.join(folder[0], entry[0])
+            if found is None or not os.path.isfile(found):
+                continue
+            if not (folder[1] or entry[1]):  # below a resolved root, through real names only: resolved already
+                return Path(found)
+            resolved = Path(found).resolve()
+            if _inside(resolved, real_root):
+                return resolved
     return None

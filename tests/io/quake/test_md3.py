@@ -274,6 +274,25 @@ def test_compiled_part_tag_samplers_leave_mirrors_and_bad_arguments_to_numpy_or_
         tags._native.tag_fill(origins.astype(np.float32), axes, frames, np.arange(6.0), counts, *outs)
 
 
+def test_tree_root_is_the_folder_above_models_of_the_resolved_path(tmp_path):
+    """tree_root (os.path) against its pathlib statement, for corpus files, a folder, a file outside any
+    models/ folder and a link from outside into the corpus (the link is resolved first)."""
+    from animkit.io.quake.skins import tree_root
+
+    def by_pathlib(path: Path) -> Path:
+        p = path.resolve()
+        folder = p if p.is_dir() else p.parent
+        return next((q.parent for q in (folder, *folder.parents) if q.name.lower() == "models"), folder)
+
+    link = tmp_path / "linked.md3"
+    link.symlink_to(_corpus_md3()[-1])
+    (tmp_path / "loose.md3").write_bytes(b"")
+    cases = [*_corpus_md3(), corpus_dir() / "openarena/models/players/gargoyle", link, tmp_path / "loose.md3", tmp_path]
+    for path in cases:
+        assert tree_root(path) == by_pathlib(path)
+    assert tree_root(link).name != tmp_path.name
+
+
 def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):
     tags = {"tag_weapon": np.array([[0, 0, 0], [1, 2, 3]])}
     scene = animkit.load(_write(tmp_path, write_md3(2, tags, [])))

@@ -38,7 +38,7 @@ from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
 from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import ANORMS_BYTE
-from animkit.io.quake.skins import texture_material, tree_root
+from animkit.io.quake.skins import Textures, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
 from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Scene
 
@@ -267,7 +267,8 @@ def _materials(md2: MD2File, path: Path, skin: str | None) -> list[Material]:
         names = beside[:1]
     if not names:
         return []
-    return [texture_material(root, f"skin{i}", n) for i, n in enumerate(names)]
+    textures = Textures(root)
+    return [textures.material(f"skin{i}", n) for i, n in enumerate(names)]
 
 
 def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "LINEAR",

@@ -29,6 +29,7 @@ bakes any animated Scene into frames, with tags.
 from __future__ import annotations
 
 import os
+import struct
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -36,10 +37,10 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
-from animkit.io.binary import read_array
+from animkit.io.binary import check_range, read_array
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import latlong_rows
-from animkit.io.quake.skins import surface_key, texture_material, tree_root
+from animkit.io.quake.skins import Textures, surface_key, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, part_tag_samplers, tag_rotations
 from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurface
 from animkit.scene.model import Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene
@@ -64,6 +65,10 @@ SURFACE = np.dtype([
     ("ofs_st", "<i4"), ("ofs_xyznormals", "<i4"), ("ofs_end", "<i4"),
 ])
 SHADER = np.dtype([("name", "S64"), ("index", "<i4")])
+HEADER_STRUCT, SURFACE_STRUCT = struct.Struct("<4si64s9i"), struct.Struct("<4s64s10i")
+"""HEADER and SURFACE as struct formats: one unpack gives every field as a Python int."""
+HEADER_INTS = tuple(n for n in HEADER.names or () if n not in ("ident", "name"))
+SURFACE_INTS = tuple(n for n in SURFACE.names or () if n not in ("ident", "name"))
 XYZ_NORMAL = np.dtype([("xyz", "<i2", 3), ("normal", "<u2")])
 
 
@@ -133,7 +138,12 @@ class MD3File:
 
     @property
     def frame_names(self) -> list[str]:
-        return [n.decode("latin-1") for n in self.frames["name"]]
+        """The frames' names (char[16], up to the trailing NULs), latin-1."""
+        names = self.frames["name"].tolist()
+        joined = b"\0".join(names)
+        if joined.count(b"\0") == len(names) - 1:  # no NUL inside a name: one decode and one split
+            return joined.decode("latin-1").split("\0") if names else []
+        return [n.decode("latin-1") for n in names]
 
     def tag(self, name: str) -> tuple[np.ndarray, np.ndarray]:
         """origins (F, 3) and axis rows (F, 3, 3) float64 of the tag called ``name``."""
@@ -172,9 +182,10 @@ def _check_count(value: int, limit: int, what: str, path: SourcePath, offset: in
 
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
-    h = read_header(data, MAGIC, HEADER, "MD3", path)
-    hdr = {n: int(h[n]) for n in HEADER.names or () if n not in ("ident", "name")}
-    hdr["name"] = h["name"].split(b"\0", 1)[0].decode("latin-1")
+    read_header(data, MAGIC, HEADER, "MD3", path)  # the empty-file, magic and size checks
+    _, version, name, *counts = HEADER_STRUCT.unpack_from(data, 0)
+    hdr = {"version": version, **dict(zip(HEADER_INTS[1:], counts, strict=True))}
+    hdr["name"] = name.split(b"\0", 1)[0].decode("latin-1")
     if hdr["version"] != VERSION:
         raise FormatError(f"MD3 version {hdr['version']}, expected {VERSION}", path, offset=4)
     _check_count(hdr["num_frames"], MAX_FRAMES, "numFrames", path, 76, 1)
@@ -194,10 +205,12 @@ def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: 
 
 def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = None) -> tuple[MD3Surface, int]:
     """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset."""
-    rec = read_array(data, start, SURFACE, 1, "surface header", path)[0]
-    s = {n: int(rec[n]) for n in SURFACE.names or () if n not in ("ident", "name")}
-    if rec["ident"] != MAGIC:
-        raise FormatError(f"surface magic {bytes(rec['ident'])!r}, expected {MAGIC!r}", path, offset=start)
+    check_range(data, start, SURFACE.itemsize, f"surface header (1 x {SURFACE.itemsize} bytes)", path)
+    ident, _, *ints = SURFACE_STRUCT.unpack_from(data, start)
+    s = dict(zip(SURFACE_INTS, ints, strict=True))
+    if ident != MAGIC:
+        shown = ident.rstrip(b"\0")  # as NumPy's S4 shows it
+        raise FormatError(f"surface magic {shown!r}, expected {MAGIC!r}", path, offset=start)
     if s["num_frames"] != num_frames:
         raise FormatError(f"surface numFrames = {s['num_frames']}, header says {num_frames}", path, offset=start + 72)
     _check_count(s["num_shaders"], MAX_SHADERS, "surface numShaders", path, start + 76)
@@ -211,7 +224,7 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = N
     shaders = [_name(bytes(data[base + 68 * i:base + 68 * i + 64]), "shader name", path, base + 68 * i, True)
                for i in range(len(shaders_raw))]
     tris = _surface_block(data, start, s, "ofs_triangles", "<i4", 3 * nt, path).reshape(nt, 3)
-    if nt and (tris.min() < 0 or tris.max() >= nv):
+    if nt and int(tris.view(np.uint32).max()) >= nv:  # a negative index reads as 2**31 or more
         i = int(np.argmax(np.any((tris < 0) | (tris >= nv), axis=1)))
         why = "the surface has no vertices" if nv == 0 else f"outside its {nv} vertices"
         raise FormatError(f"triangle {i} indexes {tris[i].tolist()}: {why}", path,
@@ -288,7 +301,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
     part = Part(name, md3, len(scene.nodes))
     bounds = {f"frame_{k}": md3.frames[k].astype(np.float32) for k in ("mins", "maxs", "origin", "radius")}
     scene.nodes.append(Node(name=name, parent=parent, extras={"kind": "md3_part", "md3_name": md3.name, **bounds}))
-    resolved: dict[str, tuple[str, Path | None]] = {}
+    textures = Textures(root)
     frame_names = md3.frame_names if md3.surfaces else []  # decoded once for all surfaces
     for surf in md3.surfaces:
         if skin is not None:
@@ -298,7 +311,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
         material = None
         if texture:
             material = len(scene.materials)
-            scene.materials.append(texture_material(root, f"{name}:{surf.name}", texture, resolved))
+            scene.materials.append(textures.material(f"{name}:{surf.name}", texture))
         scene.meshes.append(surface_mesh(surf, frame_names, material))
         part.mesh_nodes.append(len(scene.nodes))
         scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,

@@ -7,7 +7,7 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-from animkit.io.paths import resolve_inside
+from animkit.io.paths import Listings, resolve_inside
 from animkit.io.quake.common import IMAGE_EXTENSIONS
 from animkit.scene.model import Material
 
@@ -40,12 +40,16 @@ def tree_root(path: str | os.PathLike[str]) -> Path:
     Texture names in Quake files are relative to that root; they are resolved
     only inside it.
     """
-    p = Path(path).resolve()
-    folder = p if p.is_dir() else p.parent
-    for parent in (folder, *folder.parents):
-        if parent.name.lower() == "models":
-            return parent.parent
-    return folder
+    real = os.path.realpath(path)
+    folder = real if os.path.isdir(real) else os.path.dirname(real)
+    here = folder
+    while True:
+        up, leaf = os.path.split(here)
+        if leaf.lower() == "models":
+            return Path(up)
+        if up == here:
+            return Path(folder)
+        here = up
 
 
 _SHADER_TOKENS = re.compile(r'"[^"]*"|[{}]|[^\s{}]+')
@@ -84,39 +88,46 @@ def shader_table(root: str) -> dict[str, str]:
     return out
 
 
-def resolve_texture(root: Path, name: str) -> tuple[str, Path | None]:
+def resolve_texture(root: Path, name: str, listings: Listings | None = None) -> tuple[str, Path | None]:
     """A skin/shader name -> (image name, file inside ``root`` or None).
 
     Like ioq3: a shader script of that name (extension dropped) gives its first
     stage image; otherwise the name is an image, tried as given and then with
-    .tga / .jpg (and the other usual extensions).
+    .tga / .jpg (and the other usual extensions).  ``listings``: folder listings
+    shared by the lookups of one load.
     """
     if not name:
         return name, None
     stem = re.sub(r"\.[A-Za-z0-9]{2,4}$", "", name.replace("\\", "/")).lower()
     image = shader_table(str(root)).get(stem, name)
-    found = resolve_inside(root, image, IMAGE_EXTENSIONS)
+    found = resolve_inside(root, image, IMAGE_EXTENSIONS, listings=listings)
     if found is None and image != name:
-        found = resolve_inside(root, name, IMAGE_EXTENSIONS)
+        found = resolve_inside(root, name, IMAGE_EXTENSIONS, listings=listings)
     return image, found
 
 
-def texture_material(root: Path, surface: str, name: str,
-                     resolved: dict[str, tuple[str, Path | None]] | None = None) -> Material:
-    """A Material for ``surface`` showing texture ``name`` resolved inside ``root``.
+class Textures:
+    """Texture names resolved inside one tree ``root`` for one load: each name, and each folder listing,
+    looked up once whatever the number of surfaces naming it."""
 
-    ``resolved``: a dict kept by the caller for one file, so that surfaces naming
-    the same texture look it up on disk once.
-    """
-    if resolved is None:
-        image, found = resolve_texture(root, name)
-    else:
-        if name not in resolved:
-            resolved[name] = resolve_texture(root, name)
-        image, found = resolved[name]
-    mat = Material(name=surface, textures={"diffuse": image} if image else {})
-    if found is not None:
-        mat.texture_paths["diffuse"] = str(found)
-    if image != name:
-        mat.extras["shader"] = name
-    return mat
+    def __init__(self, root: Path) -> None:
+        self.root = root
+        self.listings = Listings()
+        self.found: dict[str, tuple[str, Path | None]] = {}
+
+    def material(self, surface: str, name: str) -> Material:
+        """A Material for ``surface`` showing texture ``name``."""
+        if name not in self.found:
+            self.found[name] = resolve_texture(self.root, name, self.listings)
+        image, found = self.found[name]
+        mat = Material(name=surface, textures={"diffuse": image} if image else {})
+        if found is not None:
+            mat.texture_paths["diffuse"] = str(found)
+        if image != name:
+            mat.extras["shader"] = name
+        return mat
+
+
+def texture_material(root: Path, surface: str, name: str) -> Material:
+    """A Material for ``surface`` showing texture ``name`` resolved inside ``root`` (one lookup; many: ``Textures``)."""
+    return Textures(root).material(surface, name)
