@@ -3,6 +3,8 @@ loaded, validated and then failed in the JSON writer with no file name).  Every 
 
 from __future__ import annotations
 
+import importlib
+
 import numpy as np
 import pytest
 
@@ -11,6 +13,8 @@ import tds_writer as w
 from animkit.cli import main
 from animkit.errors import FormatError, ValidationError
 from animkit.scene.validate import nonfinite, validate
+
+validate_module = importlib.import_module("animkit.scene.validate")  # the package re-exports the function
 
 
 def cube_scene() -> animkit.Scene:
@@ -101,3 +105,33 @@ def test_a_time_outside_the_clip_says_once_that_it_was_clamped(tmp_path, capsys)
     assert len(err) == 1 and "--time 99 s is outside the clip 'walk'" in err[0] and "clamped, the last key" in err[0]
     assert main(["sample", "--demo", "--animation", "walk", "--time", "0.5", "-o", str(out), "--force"]) == 0
     assert capsys.readouterr().err == ""
+
+
+@pytest.mark.skipif(validate_module._native is None, reason="animkit._native is not built")
+def test_compiled_all_finite_agrees_with_numpy_on_every_place_and_kind() -> None:
+    """_native.all_finite (every array of the scene in one call) against the NumPy path: a NaN or an infinity in
+    each array a scene has (node, mesh, sampler; float32 and float64; small and large), integer arrays, and the
+    arrays it leaves to NumPy (float16, a strided view) that NumPy then judges."""
+    def scenes():
+        yield cube_scene()
+        for where in ("translation", "positions", "times", "values", "big"):
+            for bad in (np.nan, np.inf, -np.inf):
+                scene = cube_scene()
+                big = np.zeros((5000, 3), np.float32)
+                scene.animations.append(animkit.Animation("a", [animkit.Sampler(np.arange(5000.0), big)],
+                                                          [animkit.Channel(0, 0, "translation")]))
+                smp = scene.animations[0].samplers[0]
+                target = {"translation": scene.nodes[0].translation, "positions": scene.meshes[0].positions,
+                          "times": smp.times, "values": smp.values[:3], "big": smp.values}[where]
+                target.reshape(-1)[-1] = bad
+                yield scene
+        half = cube_scene()
+        half.meshes[0].colors = np.full((4, 4), np.inf, np.float16)  # not a float width the C path reads
+        yield half
+        strided = cube_scene()
+        strided.nodes[0].scale = np.array([1.0, 9.0, 1.0, 9.0, np.nan, 9.0])[::2]
+        yield strided
+    verdicts = [(validate_module.all_finite(s, compiled=True), validate_module.all_finite(s, compiled=False))
+                for s in scenes()]
+    assert all(a == b for a, b in verdicts)
+    assert [a for a, _ in verdicts].count(True) == 1 and len(verdicts) == 18

@@ -1649,6 +1649,44 @@ done:
     return res;
 }
 
+/* ------------------------------------------------------------------ finite check */
+
+/* all_finite(arrays): 1 when no float32 / float64 item of the C-contiguous arrays is NaN or infinite (integer and
+ * bool arrays hold none), 0 when one is; -1 when an array is something else (another float width, not contiguous,
+ * not a buffer): the caller then asks NumPy.  One call over a scene's many small arrays (validate.all_finite). */
+static PyObject *all_finite(PyObject *self, PyObject *arrays) {
+    PyObject *seq = PySequence_Fast(arrays, "all_finite: a sequence of arrays");
+    if (!seq) return NULL;
+    const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    long verdict = 1;
+    for (Py_ssize_t i = 0; i < n && verdict == 1; i++) {
+        Py_buffer v;
+        if (PyObject_GetBuffer(items[i], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+            PyErr_Clear();
+            verdict = -1;
+            break;
+        }
+        const char kind = fmt_kind(&v);
+        if (kind == 'f' && v.itemsize == 4) {
+            const float *f = v.buf;
+            const Py_ssize_t m = v.len / 4;
+            for (Py_ssize_t k = 0; k < m && verdict == 1; k++)
+                if (!isfinite(f[k])) verdict = 0;
+        } else if (kind == 'f' && v.itemsize == 8) {
+            const double *d = v.buf;
+            const Py_ssize_t m = v.len / 8;
+            for (Py_ssize_t k = 0; k < m && verdict == 1; k++)
+                if (!isfinite(d[k])) verdict = 0;
+        } else if (kind != 'i' && kind != 'u') {
+            verdict = -1;
+        }
+        PyBuffer_Release(&v);
+    }
+    Py_DECREF(seq);
+    return PyLong_FromLong(verdict);
+}
+
 static PyObject *openmp(PyObject *self, PyObject *unused) {
 #ifdef _OPENMP
     return PyLong_FromLong(omp_get_max_threads());
@@ -1668,6 +1706,7 @@ static PyMethodDef module_methods[] = {
     {"tag_quats", (PyCFunction)(void (*)(void))tag_quats, METH_FASTCALL, "Quake 3 tag axes -> nearest-rotation quaternions."},
     {"tag_steps", (PyCFunction)(void (*)(void))tag_steps, METH_FASTCALL, "Quake 3 tag keys per frame step."},
     {"tag_fill", (PyCFunction)(void (*)(void))tag_fill, METH_FASTCALL, "Quake 3 tag keys: times, origins, quaternions."},
+    {"all_finite", all_finite, METH_O, "1 when no float item of the arrays is NaN or infinite, 0 if one is, -1: ask NumPy."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},
 };

@@ -7,12 +7,35 @@ description of what is read, checks the range against the data's length
 
 from __future__ import annotations
 
+import os
 import struct
 from typing import Any
 
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
+
+
+def read_file(path: str | os.PathLike[str], limit: int | None = None) -> bytes:
+    """The bytes of the file at ``path`` (the first ``limit`` at most), as ``Path.read_bytes`` gives them.
+
+    Through ``os.open`` / ``os.read``: a buffered file object costs several times the read of a small
+    file or a head (the format sniff, a loader's per-load fixed cost).
+    """
+    fd = os.open(path, os.O_RDONLY | getattr(os, "O_BINARY", 0))
+    try:
+        want = os.fstat(fd).st_size if limit is None else limit
+        chunks: list[bytes] = []
+        got = 0
+        while limit is None or got < limit:  # until the end (a short read, a file that grew) or the limit
+            chunk = os.read(fd, max(want - got, 1 << 16) if limit is None else limit - got)
+            if not chunk:
+                break
+            chunks.append(chunk)
+            got += len(chunk)
+        return chunks[0] if len(chunks) == 1 else b"".join(chunks)
+    finally:
+        os.close(fd)
 
 
 def check_range(data: bytes | memoryview, offset: int, size: int, what: str, path: SourcePath = None) -> None:

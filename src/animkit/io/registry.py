@@ -17,6 +17,7 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import AnimkitError, FormatError, UnsupportedFeatureError
+from animkit.io.binary import read_file
 from animkit.scene.model import Animation, Scene
 
 SNIFF_BYTES = 64
@@ -146,14 +147,13 @@ def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:
     """The format of ``path``: by content first, then by extension."""
     _ensure_builtins()
     p = Path(path)
-    if p.is_dir():
+    if os.path.isdir(p):
         for fmt in _FORMATS.values():
             if fmt.accepts_dir is not None and fmt.accepts_dir(p):
                 return fmt
         raise UnsupportedFeatureError(f"{p}: no format loads a folder like this one")
     if head is None:
-        with open(p, "rb") as fh:
-            head = fh.read(SNIFF_BYTES)
+        head = read_file(p, SNIFF_BYTES)
     for fmt in _FORMATS.values():
         if fmt.sniff is not None and fmt.sniff(head):
             return fmt
@@ -171,7 +171,7 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
     """Load a model file (or a Quake 3 player folder) into a Scene."""
     _ensure_builtins()
     p = Path(path)
-    if not p.exists():
+    if not os.path.exists(p):
         raise FileNotFoundError(f"{p}: no such file or folder")
     if format is not None:
         try:

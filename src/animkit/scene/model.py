@@ -36,6 +36,11 @@ PATH_WIDTH: dict[ChannelPath, int] = {"translation": 3, "rotation": 4, "scale": 
 ONE_HOT_INTERPOLATIONS: tuple[Interpolation, ...] = ("STEP", "LINEAR")
 
 
+_F64 = np.dtype(np.float64)
+_ZERO3, _ONE3, _UNIT_QUAT = np.zeros(3), np.ones(3), np.array([0.0, 0.0, 0.0, 1.0])
+"""Node's defaults (each Node gets its own copy)."""
+
+
 def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
     arr = np.ascontiguousarray(a, dtype=np.float32)
     if shape_tail and arr.shape[1:] != shape_tail:
@@ -71,17 +76,21 @@ class Node:
 
     name: str = ""
     parent: int = -1
-    translation: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    rotation: np.ndarray = field(default_factory=lambda: np.array([0.0, 0.0, 0.0, 1.0]))
-    scale: np.ndarray = field(default_factory=lambda: np.ones(3))
+    translation: np.ndarray = field(default_factory=_ZERO3.copy)
+    rotation: np.ndarray = field(default_factory=_UNIT_QUAT.copy)
+    scale: np.ndarray = field(default_factory=_ONE3.copy)
     mesh: int | None = None
     skin: int | None = None
     extras: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
-        self.translation = np.asarray(self.translation, dtype=np.float64).reshape(3)
-        self.rotation = np.asarray(self.rotation, dtype=np.float64).reshape(4)
-        self.scale = np.asarray(self.scale, dtype=np.float64).reshape(3)
+        t, r, s = self.translation, self.rotation, self.scale
+        if not (type(t) is np.ndarray and t.dtype == _F64 and t.shape == (3,)):  # else asarray would keep it
+            self.translation = np.asarray(t, dtype=np.float64).reshape(3)
+        if not (type(r) is np.ndarray and r.dtype == _F64 and r.shape == (4,)):
+            self.rotation = np.asarray(r, dtype=np.float64).reshape(4)
+        if not (type(s) is np.ndarray and s.dtype == _F64 and s.shape == (3,)):
+            self.scale = np.asarray(s, dtype=np.float64).reshape(3)
 
 
 @dataclass

@@ -13,6 +13,11 @@ import numpy as np
 from animkit.errors import ValidationError
 from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
 
+try:
+    from animkit import _native
+except ImportError:  # not built: the NumPy path runs
+    _native = None
+
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
 
@@ -194,6 +199,12 @@ MESH_ARRAYS = ("positions", "normals", "uvs", "colors", "weights", "morph_target
 SAMPLER_ARRAYS = ("times", "values", "in_tangents", "out_tangents", "tcb")
 
 
+def _native_disabled() -> bool:
+    from animkit.anim import kernels
+
+    return kernels.disabled()
+
+
 def _first_bad(a: np.ndarray) -> str | None:
     """'N non-finite values (first at row R)' for an array with NaN or infinity, else None (one pass)."""
     ok = np.isfinite(a)
@@ -227,14 +238,23 @@ def _arrays(scene: Scene) -> Iterator[np.ndarray]:
                     yield a
 
 
-def all_finite(scene: Scene) -> bool:
+def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
     """True when no array of the scene holds NaN or infinity (large arrays one by one, small ones together).
 
     One check per scene rather than per array: a file has thousands of small
     node and key arrays, where the per-call cost of isfinite is the whole cost.
+    ``compiled``: None runs ``_native.all_finite`` (every array in one call) when it is built and
+    ANIMKIT_NO_NATIVE is unset, False the NumPy path (also where the C call declines an array).
     """
+    arrays = list(_arrays(scene))
+    if compiled is None:
+        compiled = _native is not None and not _native_disabled()
+    if compiled:
+        verdict = _native.all_finite(arrays)
+        if verdict >= 0:
+            return bool(verdict)
     small = []
-    for a in _arrays(scene):
+    for a in arrays:
         if a.size >= SMALL:
             if not np.isfinite(a).all():
                 return False

@@ -37,7 +37,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
-from animkit.io.binary import check_range, read_array
+from animkit.io.binary import check_range, read_array, read_file
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import Textures, surface_key, tree_root
@@ -390,7 +390,7 @@ def read(path: str | os.PathLike[str]) -> MD3File:
     """Parse the .md3 at ``path`` (FormatError names the file)."""
     p = Path(path)
     try:
-        return parse(p.read_bytes(), p)
+        return parse(read_file(p), p)
     except FormatError as exc:
         raise exc if exc.path else exc.with_path(p) from None
 
