@@ -73,6 +73,12 @@ def test_a_glb_with_infinite_positions_is_a_format_error(tmp_path) -> None:
     bad.write_bytes(bytes(data))
     with pytest.raises(FormatError, match=r"inf\.glb: .*positions: 1 non-finite"):
         animkit.load(bad)
+    # the registry leaves the check to the reader (checks_finite): the reader alone refuses the file
+    from animkit.io import gltf
+
+    assert gltf.FORMAT.checks_finite
+    with pytest.raises(FormatError, match=r"inf\.glb: .*positions: 1 non-finite"):
+        gltf.load(bad)
 
 
 @pytest.mark.parametrize("value", ["inf", "nan", "-inf", "1e999"])

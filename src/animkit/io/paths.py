@@ -13,6 +13,11 @@ import os
 from pathlib import Path
 
 
+def as_path(path: str | os.PathLike[str]) -> Path:
+    """``path`` as a Path: itself when it is one (``Path(p)`` parses it again, a per-load cost)."""
+    return path if isinstance(path, Path) else Path(path)
+
+
 class Listings:
     """Folder listings (and resolved roots) read once for many ``resolve_inside`` calls, e.g. every texture
     of one load.  Holds what the disk said when first asked: make a new one for each load."""

@@ -18,6 +18,7 @@ from typing import Any
 
 from animkit.errors import AnimkitError, FormatError, UnsupportedFeatureError
 from animkit.io.binary import read_file
+from animkit.io.paths import as_path
 from animkit.scene.model import Animation, Scene
 
 SNIFF_BYTES = 64
@@ -48,6 +49,8 @@ class Format:
     ``part_clips``: a format whose scenes play a clip per body part (Quake 3
     players: legs and torso) names the parts and their default clips, and
     ``combine_clips(scene, **{part: clip name})`` builds the Animation playing them.
+    ``checks_finite``: ``load`` itself rejects non-finite numbers (e.g. it runs ``validate``, whose
+    first check is ``nonfinite``), so ``animkit.load`` does not look at every array a second time.
     """
 
     name: str
@@ -63,6 +66,7 @@ class Format:
     folder_members: tuple[str, ...] = ()
     part_clips: dict[str, str] = field(default_factory=dict)
     combine_clips: Callable[..., Animation] | None = None
+    checks_finite: bool = False
 
 
 _FORMATS: dict[str, Format] = {}
@@ -146,7 +150,7 @@ def format_of(scene: Scene) -> Format | None:
 def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:
     """The format of ``path``: by content first, then by extension."""
     _ensure_builtins()
-    p = Path(path)
+    p = as_path(path)
     if os.path.isdir(p):
         for fmt in _FORMATS.values():
             if fmt.accepts_dir is not None and fmt.accepts_dir(p):
@@ -170,7 +174,7 @@ def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:
 def load(path: str | os.PathLike[str], format: str | None = None, **options: Any) -> Scene:
     """Load a model file (or a Quake 3 player folder) into a Scene."""
     _ensure_builtins()
-    p = Path(path)
+    p = as_path(path)
     if not os.path.exists(p):
         raise FileNotFoundError(f"{p}: no such file or folder")
     if format is not None:
@@ -191,6 +195,8 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
         raise
     except Exception as exc:  # a loader bug must still name the file
         raise FormatError(f"unexpected {type(exc).__name__}: {exc}", p) from exc
+    if fmt.checks_finite:
+        return scene
     from animkit.scene.validate import nonfinite
 
     bad = next(nonfinite(scene), None)  # one pass over the arrays; NaN or infinity is a broken file

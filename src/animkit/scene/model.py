@@ -36,7 +36,7 @@ PATH_WIDTH: dict[ChannelPath, int] = {"translation": 3, "rotation": 4, "scale": 
 ONE_HOT_INTERPOLATIONS: tuple[Interpolation, ...] = ("STEP", "LINEAR")
 
 
-_F64 = np.dtype(np.float64)
+_F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
 _ZERO3, _ONE3, _UNIT_QUAT = np.zeros(3), np.ones(3), np.array([0.0, 0.0, 0.0, 1.0])
 """Node's defaults (each Node gets its own copy)."""
 
@@ -327,12 +327,17 @@ class Sampler:
     num_targets: int = 0
 
     def __post_init__(self) -> None:
-        self.times = np.ascontiguousarray(self.times, dtype=np.float64).reshape(-1)
+        t = self.times
+        if not (type(t) is np.ndarray and t.dtype == _F64 and t.ndim == 1 and t.flags.c_contiguous):
+            self.times = np.ascontiguousarray(t, dtype=np.float64).reshape(-1)
         if self.frames is not None:
             self._one_hot_post_init()
             return
-        v = np.asarray(self.values)
-        self.values = _f32(v.reshape(self.times.shape[0], -1) if v.size else v.reshape(0, 1))
+        v = self.values
+        if not (type(v) is np.ndarray and v.dtype == _F32 and v.ndim == 2 and v.size and v.flags.c_contiguous
+                and v.shape[0] == self.times.shape[0]):  # else the conversions below would keep it as it is
+            v = np.asarray(v)
+            self.values = _f32(v.reshape(self.times.shape[0], -1) if v.size else v.reshape(0, 1))
         if self.in_tangents is not None:
             self.in_tangents = _f32(self.in_tangents).reshape(self.values.shape)
         if self.out_tangents is not None:

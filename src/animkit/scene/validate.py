@@ -25,7 +25,10 @@ WEIGHT_TOL = 1e-3
 def _plainly_unit(q: np.ndarray) -> np.ndarray:
     """Per row of the (n, 4) quaternions ``q``: True when its length is within QUAT_TOL / 2 of 1 (squared lengths,
     in q's dtype), so that the exact check (float64 norms, within QUAT_TOL) passes it too; False for NaN."""
-    squared: np.ndarray = np.einsum("ij,ij->i", q, q)
+    c = q.T  # four column views: four products and three sums over the rows (einsum's 4-wide rows cost more)
+    squared: np.ndarray = c[0] * c[0]
+    for k in (1, 2, 3):
+        squared += c[k] * c[k]
     return (squared >= (1.0 - QUAT_TOL / 2) ** 2) & (squared <= (1.0 + QUAT_TOL / 2) ** 2)
 
 
@@ -119,6 +122,8 @@ def surely_unit(rotations: list[np.ndarray]) -> bool:
     (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
     if any(r.ndim != 2 or r.shape[1] != 4 or r.dtype != np.float32 for r in rotations):
         return False
+    if sum(r.shape[0] for r in rotations) >= 1024 * len(rotations):  # long tracks: no copy into one array
+        return all(bool(_plainly_unit(r).all()) for r in rotations)
     rows = np.concatenate(rotations) if len(rotations) > 1 else rotations[0]
     return bool(_plainly_unit(rows).all())
 

@@ -52,6 +52,7 @@ FORMAT = Format(
     options={"max_influences": "None keeps all joint influences (extra JOINTS_n sets); 4 keeps the strongest four",
              "resample_rate": "keys per second for interpolations glTF lacks (TCB), default 60"},
     save_needs=SAVE_NEEDS,
+    checks_finite=True,  # the reader runs validate, non-finite numbers first
 )
 
 __all__ = ["FORMAT", "load", "save", "sniff"]

@@ -38,6 +38,7 @@ from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accesso
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
+from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, ChannelPath, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.normalize import sort_nodes
@@ -320,7 +321,11 @@ class Reader:
         gnodes = self.gltf.nodes or []
         parents = np.full(len(gnodes), -1, np.int64)
         for i, gn in enumerate(gnodes):
-            for c in gn.children or []:
+            items = getattr(gn, "_items", None)
+            kids = items.get("children") if isinstance(items, dict) else None
+            if not (type(kids) is list and all(type(c) is int for c in kids)):
+                kids = gn.children  # as JsonObject wraps it (a plain list of ints is the same)
+            for c in kids or []:
                 if not isinstance(c, int) or not 0 <= c < len(gnodes) or parents[c] >= 0 or c == i:
                     raise FormatError(f"node {i} has an invalid or second-parent child {c!r}", self.path)
                 parents[c] = i
@@ -330,14 +335,17 @@ class Reader:
             self.attach_mesh(i, gn)
 
     def node(self, i: int, gn: Any, parent: int) -> Node:
-        node = Node(name=gn.name or "", parent=parent)
-        if gn.matrix is not None:
+        items = getattr(gn, "_items", None)
+        name = items.get("name") if isinstance(items, dict) else None
+        if not (type(name) is str or (name is None and isinstance(items, dict))):
+            name = gn.name  # as JsonObject wraps it (a string or None is the same)
+        node = Node(name=name or "", parent=parent)
+        if (items.get("matrix") if isinstance(items, dict) else gn.matrix) is not None:
             m = np.asarray(gn.matrix, np.float64)
             if m.shape != (16,):
                 raise FormatError(f"node {i} matrix has {m.size} numbers", self.path)
             node.translation, node.rotation, node.scale = decompose(m.reshape(4, 4).T)
         else:
-            items = getattr(gn, "_items", None)
             for attr, size in (("translation", 3), ("rotation", 4), ("scale", 3)):
                 value = items.get(attr) if isinstance(items, dict) else None
                 if not (type(value) is list and all(type(v) is float or type(v) is int for v in value)):
@@ -351,8 +359,9 @@ class Reader:
             scale = unit_scale(node.rotation, f"node {i}", self.path, self.warn)
             if scale is not None:
                 node.rotation = node.rotation * scale
-        if isinstance(gn.extras, dict) and gn.extras:
-            node.extras = dict(gn.extras)
+        extras = items.get("extras") if isinstance(items, dict) else gn.extras  # extras are not wrapped
+        if isinstance(extras, dict) and extras:
+            node.extras = dict(extras)
         return node
 
     def attach_mesh(self, i: int, gn: Any) -> None:
@@ -623,7 +632,7 @@ def read_document(data: bytes, path: Path) -> Scene:
 
 def load(path: str | os.PathLike[str], **options: Any) -> Scene:
     """Read a .gltf or .glb file into a Scene (no options yet)."""
-    p = Path(path)
+    p = as_path(path)
     try:
         data = p.read_bytes()
     except IsADirectoryError:

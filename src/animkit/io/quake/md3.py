@@ -38,6 +38,7 @@ import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import check_range, read_array, read_file
+from animkit.io.paths import as_path
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
 from animkit.io.quake.normals import latlong_rows
 from animkit.io.quake.skins import Textures, surface_key, tree_root
@@ -294,9 +295,10 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
              skin: dict[str, str] | None = None, skip_tags: tuple[str, ...] = ()) -> Part:
     """Append one .md3 to ``scene`` under node ``parent``: part node, surface nodes, tag nodes.
 
-    ``skin`` maps surface keys to textures (a .skin file); otherwise a surface
-    shows its first shader.  ``skip_tags`` are the part's own copies of the tag it
-    hangs from (ioq3 ignores them; assimp removes them).
+    ``root``: the tree root as ``tree_root`` gives it.  ``skin`` maps surface keys to
+    textures (a .skin file); otherwise a surface shows its first shader.  ``skip_tags``
+    are the part's own copies of the tag it hangs from (ioq3 ignores them; assimp
+    removes them).
     """
     part = Part(name, md3, len(scene.nodes))
     bounds = {f"frame_{k}": md3.frames[k].astype(np.float32) for k in ("mins", "maxs", "origin", "radius")}
@@ -388,7 +390,7 @@ def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "L
 
 def read(path: str | os.PathLike[str]) -> MD3File:
     """Parse the .md3 at ``path`` (FormatError names the file)."""
-    p = Path(path)
+    p = as_path(path)
     try:
         return parse(read_file(p), p)
     except FormatError as exc:
@@ -404,7 +406,7 @@ def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "L
     with Quake 3's tag lerp (1 = keys at frames only); tag_max_step_deg : a frame
     step turning a tag more than this gets extra Quake 3 keys (None = never).
     """
-    p = Path(path)
+    p = as_path(path)
     if interpolation not in ("STEP", "LINEAR"):
         raise ValueError(f"interpolation must be STEP or LINEAR, not {interpolation!r}")
     return to_scene(read(p), p, fps, interpolation, tag_substeps, tag_max_step_deg)

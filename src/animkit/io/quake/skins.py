@@ -108,11 +108,13 @@ def resolve_texture(root: Path, name: str, listings: Listings | None = None) -> 
 
 class Textures:
     """Texture names resolved inside one tree ``root`` for one load: each name, and each folder listing,
-    looked up once whatever the number of surfaces naming it."""
+    looked up once whatever the number of surfaces naming it.  ``root`` as ``tree_root`` gives it
+    (resolved already: it is not resolved again)."""
 
     def __init__(self, root: Path) -> None:
         self.root = root
         self.listings = Listings()
+        self.listings.roots[os.fspath(root)] = root
         self.found: dict[str, tuple[str, Path | None]] = {}
 
     def material(self, surface: str, name: str) -> Material:
@@ -130,4 +132,4 @@ class Textures:
 
 def texture_material(root: Path, surface: str, name: str) -> Material:
     """A Material for ``surface`` showing texture ``name`` resolved inside ``root`` (one lookup; many: ``Textures``)."""
-    return Textures(root).material(surface, name)
+    return Textures(root.resolve()).material(surface, name)
