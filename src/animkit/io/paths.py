@@ -102,16 +102,18 @@ def resolve_inside(
     for parts in candidates:
         stem, _, _ = parts[-1].rpartition(".")
         variants = [parts[-1]] + [(stem or parts[-1]) + ext for ext in extensions]
-        folder = _folder(top, parts[:-1], listings)
-        if folder is None:
+        place = _folder(top, parts[:-1], listings)
+        if place is None:
             continue
-        listing = listings.folder(folder[0])
+        listing = listings.folder(place[0])
         for leaf in variants:
             entry = listing.get(leaf.lower())
-            found = None if entry is None else os.path.join(folder[0], entry[0])
-            if found is None or not os.path.isfile(found):
+            if entry is None:
                 continue
-            if not (folder[1] or entry[1]):  # below a resolved root, through real names only: resolved already
+            found = os.path.join(place[0], entry[0])
+            if not os.path.isfile(found):
+                continue
+            if not (place[1] or entry[1]):  # below a resolved root, through real names only: resolved already
                 return Path(found)
             resolved = Path(found).resolve()
             if _inside(resolved, real_root):

@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
@@ -14,9 +15,10 @@ from animkit.errors import ValidationError
 from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
 
 try:
-    from animkit import _native
+    from animkit import _native as _built
 except ImportError:  # not built: the NumPy path runs
-    _native = None
+    _built = None
+_native: Any = _built  # the compiled module (a C extension: no type information), or None
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
