@@ -6,6 +6,7 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator
 from typing import Any
 
@@ -19,6 +20,8 @@ try:
 except ImportError:  # not built: the NumPy path runs
     _built = None
 _native: Any = _built  # the compiled module (a C extension: no type information), or None
+COMPILED = _native is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether ``all_finite`` runs ``_native.all_finite`` (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
@@ -206,12 +209,6 @@ MESH_ARRAYS = ("positions", "normals", "uvs", "colors", "weights", "morph_target
 SAMPLER_ARRAYS = ("times", "values", "in_tangents", "out_tangents", "tcb")
 
 
-def _native_disabled() -> bool:
-    from animkit.anim import kernels
-
-    return kernels.disabled()
-
-
 def _first_bad(a: np.ndarray) -> str | None:
     """'N non-finite values (first at row R)' for an array with NaN or infinity, else None (one pass)."""
     ok = np.isfinite(a)
@@ -250,12 +247,12 @@ def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
 
     One check per scene rather than per array: a file has thousands of small
     node and key arrays, where the per-call cost of isfinite is the whole cost.
-    ``compiled``: None runs ``_native.all_finite`` (every array in one call) when it is built and
-    ANIMKIT_NO_NATIVE is unset, False the NumPy path (also where the C call declines an array).
+    ``compiled``: None runs ``_native.all_finite`` (every array in one call) when ``COMPILED``,
+    False the NumPy path (also where the C call declines an array).
     """
     arrays = list(_arrays(scene))
     if compiled is None:
-        compiled = _native is not None and not _native_disabled()
+        compiled = COMPILED
     if compiled:
         verdict = _native.all_finite(arrays)
         if verdict >= 0:
