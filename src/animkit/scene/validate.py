@@ -6,12 +6,22 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Callable, Iterator
+from typing import Any
 
 import numpy as np
 
 from animkit.errors import ValidationError
 from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built: the NumPy path runs
+    _built = None
+_native: Any = _built  # the compiled module (a C extension: no type information), or None
+COMPILED = _native is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+"""Whether ``all_finite`` runs ``_native.all_finite`` (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
@@ -20,7 +30,10 @@ WEIGHT_TOL = 1e-3
 def _plainly_unit(q: np.ndarray) -> np.ndarray:
     """Per row of the (n, 4) quaternions ``q``: True when its length is within QUAT_TOL / 2 of 1 (squared lengths,
     in q's dtype), so that the exact check (float64 norms, within QUAT_TOL) passes it too; False for NaN."""
-    squared: np.ndarray = np.einsum("ij,ij->i", q, q)
+    c = q.T  # four column views: four products and three sums over the rows (einsum's 4-wide rows cost more)
+    squared: np.ndarray = c[0] * c[0]
+    for k in (1, 2, 3):
+        squared += c[k] * c[k]
     return (squared >= (1.0 - QUAT_TOL / 2) ** 2) & (squared <= (1.0 + QUAT_TOL / 2) ** 2)
 
 
@@ -114,6 +127,8 @@ def surely_unit(rotations: list[np.ndarray]) -> bool:
     (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
     if any(r.ndim != 2 or r.shape[1] != 4 or r.dtype != np.float32 for r in rotations):
         return False
+    if sum(r.shape[0] for r in rotations) >= 1024 * len(rotations):  # long tracks: no copy into one array
+        return all(bool(_plainly_unit(r).all()) for r in rotations)
     rows = np.concatenate(rotations) if len(rotations) > 1 else rotations[0]
     return bool(_plainly_unit(rows).all())
 
@@ -227,14 +242,23 @@ def _arrays(scene: Scene) -> Iterator[np.ndarray]:
                     yield a
 
 
-def all_finite(scene: Scene) -> bool:
+def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
     """True when no array of the scene holds NaN or infinity (large arrays one by one, small ones together).
 
     One check per scene rather than per array: a file has thousands of small
     node and key arrays, where the per-call cost of isfinite is the whole cost.
+    ``compiled``: None runs ``_native.all_finite`` (every array in one call) when ``COMPILED``,
+    False the NumPy path (also where the C call declines an array).
     """
+    arrays = list(_arrays(scene))
+    if compiled is None:
+        compiled = COMPILED
+    if compiled:
+        verdict = _native.all_finite(arrays)
+        if verdict >= 0:
+            return bool(verdict)
     small = []
-    for a in _arrays(scene):
+    for a in arrays:
         if a.size >= SMALL:
             if not np.isfinite(a).all():
                 return False
