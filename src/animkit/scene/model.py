@@ -352,6 +352,24 @@ class Sampler:
         """
         return cls(times, np.zeros((0, 0), np.float32), interpolation, frames=frames, num_targets=num_targets)
 
+    @classmethod
+    def from_blocks(cls, times: list[np.ndarray], values: list[np.ndarray],
+                    interpolation: Interpolation = "LINEAR") -> list[Sampler]:
+        """Samplers of arrays already in their stored form, without the per-sampler conversion of ``__init__``.
+
+        For loaders that cut thousands of samplers out of a few converted blocks:
+        times[i] must be a (K,) C-contiguous float64 array and values[i] a (K, C)
+        C-contiguous float32 array (views of one block are); what ``__init__``
+        would make of them is then the same arrays, so nothing is checked here.
+        """
+        made = []
+        for t, v in zip(times, values, strict=True):
+            s = cls.__new__(cls)
+            s.__dict__.update(times=t, values=v, interpolation=interpolation, in_tangents=None, out_tangents=None,
+                              tcb=None, frames=None, num_targets=0)
+            made.append(s)
+        return made
+
     @property
     def num_keys(self) -> int:
         return int(self.times.shape[0])

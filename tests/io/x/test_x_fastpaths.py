@@ -119,3 +119,84 @@ def test_skin_weights_batch_matches_the_per_object_reader() -> None:
     assert tiny == {}
     short = ts.values[ts.kinds.index(tk.NUMS)]
     assert batch_skin_weights(ts, [XObject("SkinWeights", "", 0, nums=[short], strings=["b"])], nv) == {}
+
+
+def _x_variants() -> list[tuple[str, bytes]]:
+    """Every corpus .x file as it is, and as binary (32- and 64-bit floats) and compressed binary / text."""
+    out = []
+    for path in sorted((corpus_dir() / "assimp" / "X").glob("*.[xX]")):
+        data = path.read_bytes()
+        out.append((path.name, data))
+        if data[8:12] == b"txt ":
+            out += [(f"{path.name} bin32", text_to_binary(data, 32)), (f"{path.name} bin64", text_to_binary(data, 64)),
+                    (f"{path.name} bzip", text_to_binary(data, 32, compressed=True))]
+    return out
+
+
+def test_set_wide_animation_paths_equal_the_per_object_ones(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The bulk AnimationKey / AnimationOptions reads and the whole-set conversion change no record or array."""
+    import x_reference
+    from animkit.io.x import templates
+    from animkit.io.x.convert import convert_animation
+
+    variants = _x_variants()
+    assert len(variants) >= 12
+    fast = [_read(data) for _, data in variants]
+    monkeypatch.setattr(templates, "batch_keys_flat", lambda flat, lens: [None] * len(lens))
+    monkeypatch.setattr(templates, "_bulk_options", lambda ts, objs: [None] * len(objs))
+    sampled = 0
+    for (name, data), xf in zip(variants, fast, strict=True):
+        assert same_records(xf, _read(data)), name  # every key and option read object by object
+        names: dict[str, int] = {}
+        for i, f in enumerate(xf.frames):
+            names.setdefault(f.name, i)
+        for xs in xf.animation_sets:
+            new = convert_animation(xs, names, 30.0, None)
+            assert same_records(new, x_reference.convert_animation(xs, names, 30.0, None)), name
+            sampled += len(new.samplers)
+    assert sampled > 1000
+
+
+def test_whole_set_conversion_of_merged_matrix_and_unsorted_keys() -> None:
+    """Key lists off the usual path (matrix keys, two lists of one type, keys out of order) convert as before."""
+    import x_reference
+    from animkit.io.x.convert import convert_animation
+    from animkit.io.x.parser import XAnimation, XAnimationSet, XKeys
+
+    rng = np.random.default_rng(3)
+
+    def keys(kind: int, times: list[float]) -> XKeys:
+        width = {0: 4, 1: 3, 2: 3, 4: 16}[kind]
+        values = rng.normal(size=(len(times), width))
+        if kind == 4:
+            values = np.tile(np.eye(4).reshape(1, 16), (len(times), 1)) + 0.1 * values
+        return XKeys(kind, np.array(times), values)
+
+    xs = XAnimationSet("s", [
+        XAnimation("a", "A", [keys(2, [0, 10]), keys(0, [0, 5, 10]), keys(2, [20, 30]), keys(1, [3, 1, 2, 2])],
+                   open_closed=1, position_quality=0),
+        XAnimation("b", "B", [keys(4, [0, 4, 8]), keys(0, [0, 8])]),
+        XAnimation("c", "nowhere", [keys(1, [0])]),
+        XAnimation("d", "A", [keys(1, [7, 9]), keys(2, [2, 1]), keys(0, [4])]),
+    ], 100.0)
+    names = {"A": 0, "B": 1}
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        new = convert_animation(xs, names, 100.0, None)
+        old = x_reference.convert_animation(xs, names, 100.0, None)
+    assert [c.path for c in new.channels] == ["translation", "rotation", "scale", "translation", "scale", "rotation",
+                                              "scale", "translation", "rotation"]
+    assert same_records(new, old)
+    assert new.samplers[2].times.tolist() == [0.01, 0.02, 0.03]  # sorted, the last key at tick 2 kept
+
+
+def test_samplers_from_blocks_are_what_init_makes() -> None:
+    from animkit.scene.model import Sampler
+
+    times = np.arange(6.0)
+    values = np.arange(18, dtype=np.float32).reshape(6, 3)
+    fast = Sampler.from_blocks([times[:2], times[2:]], [values[:2], values[2:]], "STEP")
+    slow = [Sampler(times[:2], values[:2], "STEP"), Sampler(times[2:], values[2:], "STEP")]
+    assert vars(fast[1]).keys() == vars(slow[1]).keys()
+    assert all(same_records(a, b) for a, b in zip(fast, slow, strict=True))
+    assert np.shares_memory(fast[1].values, values) and np.shares_memory(slow[1].values, values)  # views, not copies

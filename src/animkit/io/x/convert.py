@@ -43,7 +43,7 @@ from animkit.io.paths import resolve_inside
 from animkit.io.report import XReport
 from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
-from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
 
 DEFAULT_TICKS_PER_SECOND = 4800.0
@@ -405,60 +405,106 @@ def warn_default_rate(anim: Animation, path: SourcePath) -> None:
     _warn(path, what)
 
 
-def _sort_tracks(tracks: list[list[Any]]) -> int:
-    """Sort the keys of every track whose times do not rise (``_sorted_keys``); returns how many were.
+_PATH_OF_CODE: tuple[ChannelPath, ...] = ("rotation", "scale", "translation", "translation", "rotation")
+"""Channel path of each track code: 0 rotation keys as stored (w, x, y, z), 1 scale, 2 position keys as stored
+(left-handed), 3 translation and 4 rotation (xyzw) already right-handed (from matrix keys or merged key lists)."""
+_CODE_OF_PATH = {"rotation_wxyz": 0, "scale": 1, "translation": 3, "rotation": 4}
 
-    One comparison over all tracks' times finds them; only those are touched.
+
+def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animation,
+                   path: SourcePath) -> tuple[list[int], list[int], list[np.ndarray], list[np.ndarray]]:
+    """(node, track code, ticks, values) of every non-empty track of a set, in ``key_tracks`` order.
+
+    The usual Animation (key lists of distinct types 0, 1, 2) is taken as
+    stored, without a NumPy call: its values are converted for the whole set
+    at once by ``convert_animation``.  Any other goes through ``key_tracks``.
     """
-    ticks = np.concatenate([t[2] for t in tracks])
-    ends = np.cumsum([t[2].shape[0] for t in tracks])
-    falls = np.flatnonzero(~(ticks[1:] > ticks[:-1]))
-    owner = np.searchsorted(ends, falls, side="right")
-    falling = sorted(set(owner[falls + 1 < ends[owner]].tolist()))
-    for i in falling:
-        tracks[i][2], tracks[i][3], _ = _sorted_keys(tracks[i][2], tracks[i][3])
-    return len(falling)
-
-
-def _samplers(tracks: list[list[Any]], rate: float) -> list[Sampler]:
-    """LINEAR samplers of all tracks: seconds and float32 values converted in one step per width, then cut."""
-    seconds = cut(np.concatenate([t[2] for t in tracks]) / rate, [t[2].shape[0] for t in tracks])
-    values: list[Any] = [None] * len(tracks)
-    for width in sorted({t[3].shape[1] for t in tracks}):
-        pick = [i for i, t in enumerate(tracks) if t[3].shape[1] == width]
-        block = np.concatenate([tracks[i][3] for i in pick]).astype(np.float32)
-        for i, v in zip(pick, cut(block, [tracks[i][3].shape[0] for i in pick]), strict=True):
-            values[i] = v
-    return [Sampler(t, v, "LINEAR") for t, v in zip(seconds, values, strict=True)]
-
-
-def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
-    """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations)."""
-    anim = Animation(xs.name, extras={"ticks_per_second": rate})
-    tracks: list[list[Any]] = []  # [node, path, ticks, values]
+    nodes: list[int] = []
+    codes: list[int] = []
+    ticks: list[np.ndarray] = []
+    values: list[np.ndarray] = []
     for xa in xs.animations:
         node = node_by_name.get(xa.frame) if xa.frame is not None else None
         if node is None:
             _warn(path, f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
             continue
-        tracks.extend([node, target, ticks, values] for target, (ticks, values) in key_tracks(xa).items()
-                      if ticks.shape[0])
+        types = [k.key_type for k in xa.keys]
+        if max(types, default=0) <= 2 and len(set(types)) == len(types):
+            for k in xa.keys:
+                if k.times.shape[0]:
+                    nodes.append(node)
+                    codes.append(k.key_type)
+                    ticks.append(k.times)
+                    values.append(k.values)
+        else:
+            for target, (t, v) in key_tracks(xa).items():
+                if t.shape[0]:
+                    nodes.append(node)
+                    codes.append(_CODE_OF_PATH[target])
+                    ticks.append(t)
+                    values.append(v)
         if xa.open_closed is not None:
             anim.extras.setdefault("x_options", []).append(
                 {"node": node, "open_closed": xa.open_closed, "position_quality": xa.position_quality})
-    if not tracks:
+    return nodes, codes, ticks, values
+
+
+def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> int:
+    """Sort (in the lists) the keys of every track whose times do not rise (``_sorted_keys``); how many were.
+
+    One comparison over all tracks' times finds them; only those are touched.
+    """
+    every = np.concatenate(ticks)
+    ends = np.cumsum(lens)
+    falls = np.flatnonzero(~(every[1:] > every[:-1]))
+    owner = np.searchsorted(ends, falls, side="right")
+    falling = sorted(set(owner[falls + 1 < ends[owner]].tolist()))
+    for i in falling:
+        ticks[i], values[i], _ = _sorted_keys(ticks[i], values[i])
+    return len(falling)
+
+
+def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, picked: np.ndarray) -> np.ndarray:
+    """The tracks ``picked`` (all of one width) stacked, right-handed, float32: one conversion per kind of track."""
+    block = np.concatenate([values[i] for i in picked.tolist()])
+    row_code = np.repeat(codes[picked], lens[picked])
+    for code, convert in ((0, to_rh_quat), (2, lambda v: v * _Z)):
+        rows = row_code == code
+        if rows.all():
+            block = convert(block)
+        elif rows.any():
+            block[rows] = convert(block[rows])
+    return block.astype(np.float32)
+
+
+def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
+    """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations).
+
+    All tracks of the set are converted together: one concatenation of the
+    times and one per value width, converted by kind of track, then cut into
+    the samplers' views (``Sampler.from_blocks``); no NumPy call per track.
+    """
+    anim = Animation(xs.name, extras={"ticks_per_second": rate})
+    nodes, code_list, ticks, values = _gather_tracks(xs, node_by_name, anim, path)
+    if not nodes:
         return anim
-    reordered = _sort_tracks(tracks)
+    lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
+    reordered = _sort_tracks(ticks, values, lens)
     if reordered:
         _warn(path, f"animation set {xs.name!r}: {reordered} key lists were out of order or repeated a time; "
               "sorted, last key per time kept")
-    raw = [t[3] for t in tracks if t[1] == "rotation_wxyz"]
-    quats = iter(cut(to_rh_quat(np.concatenate(raw)), [len(r) for r in raw]) if raw else [])
-    for t in tracks:
-        if t[1] == "rotation_wxyz":
-            t[1], t[3] = "rotation", next(quats)
-    anim.samplers = _samplers(tracks, rate)
-    anim.channels = [Channel(i, t[0], t[1]) for i, t in enumerate(tracks)]
+        lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
+    codes = np.array(code_list, np.int64)
+    wide = (codes == 0) | (codes == 4)
+    out: list[Any] = [None] * len(ticks)
+    for picked in (np.flatnonzero(wide), np.flatnonzero(~wide)):
+        if picked.shape[0]:
+            pieces = cut(_converted(values, codes, lens, picked), lens[picked].tolist())
+            for i, piece in zip(picked.tolist(), pieces, strict=True):
+                out[i] = piece
+    seconds = cut(np.concatenate(ticks) / rate, lens.tolist())
+    anim.samplers = Sampler.from_blocks(seconds, out, "LINEAR")
+    anim.channels = [Channel(i, n, _PATH_OF_CODE[c]) for i, (n, c) in enumerate(zip(nodes, code_list, strict=True))]
     return anim
 
 

@@ -19,10 +19,9 @@ from animkit.io.x.parser import XKeys
 _WIDTHS = np.array([4, 3, 3, 16, 16], np.int64)
 
 
-def _layout(arrays: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(flat numbers, offset of each key list, key type (-1 if not 0..4), nKeys, ok) of the usual layout's header."""
-    lens = np.fromiter((a.shape[0] for a in arrays), np.int64, len(arrays))
-    flat = np.concatenate(arrays + [np.zeros(2)])
+def _layout(flat: np.ndarray, lens: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(flat numbers padded, offset of each key list, key type (-1 if not 0..4), nKeys, ok) of the usual layout's header."""
+    flat = np.concatenate([flat, np.zeros(2)])
     off = np.cumsum(lens) - lens
     key_type, count = flat[off], flat[off + 1]
     kind = np.where((key_type >= 0) & (key_type <= 4) & (key_type == np.floor(key_type)), key_type, -1).astype(np.int64)
@@ -43,10 +42,16 @@ def batch_keys(arrays: list[np.ndarray]) -> list[XKeys | None]:
 
     times (K,) and values (K, C) are the same numbers ``templates.read_keys`` gives.
     """
-    out: list[XKeys | None] = [None] * len(arrays)
-    if not arrays:
+    lens = np.fromiter((a.shape[0] for a in arrays), np.int64, len(arrays))
+    return batch_keys_flat(np.concatenate(arrays + [np.zeros(0)]), lens)
+
+
+def batch_keys_flat(numbers: np.ndarray, lens: np.ndarray) -> list[XKeys | None]:
+    """``batch_keys`` of key lists given back to back: ``numbers`` holds ``lens[i]`` numbers of list i in turn."""
+    out: list[XKeys | None] = [None] * lens.shape[0]
+    if not lens.shape[0]:
         return out
-    flat, off, kind, count, ok = _layout(arrays)
+    flat, off, kind, count, ok = _layout(numbers, lens)
     keys = np.flatnonzero(ok)
     if not keys.shape[0]:
         return out

@@ -14,13 +14,14 @@ single index for all faces, MeshNormals whose faces do not match the mesh
 from __future__ import annotations
 
 import warnings
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 
 from animkit.errors import LossyConversionWarning
 from animkit.io.x import tokens as tk
-from animkit.io.x.keys import batch_keys
+from animkit.io.x.keys import batch_keys_flat
 from animkit.io.x.parser import (
     Numbers,
     XAnimation,
@@ -262,11 +263,13 @@ def read_keys(ts: TokenStream, obj: XObject, values: np.ndarray | None = None) -
 
 
 def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
-                   numbers: dict[int, np.ndarray] | None = None, ready: dict[int, XKeys] | None = None) -> XAnimation:
+                   ready: Iterator[XKeys | None] | None = None,
+                   options: Iterator[tuple[int, int] | None] | None = None) -> XAnimation:
     """Animation: one ``{frame}`` reference (before or after the keys), AnimationKey, AnimationOptions.
 
-    ``numbers`` maps ``id(key object)`` to its numbers when they were read in
-    bulk, ``ready`` to its XKeys when ``keys.batch_keys`` read it.
+    ``ready`` yields, for each AnimationKey child in turn, its XKeys when
+    ``keys.batch_keys_flat`` read it (else None); ``options`` likewise the two
+    values of each AnimationOptions child read in bulk.  The others are read here.
     """
     anim = XAnimation(obj.name, obj.refs[0] if obj.refs else None)
     if len(obj.refs) > 1:
@@ -274,29 +277,51 @@ def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
     for child in obj.children:
         t = child.template.lower()
         if t == "animationkey":
-            done = None if ready is None else ready.get(id(child))
-            if done is None:
-                done = read_keys(ts, child, None if numbers is None else numbers.get(id(child)))
-            anim.keys.append(done)
+            done = None if ready is None else next(ready)
+            anim.keys.append(read_keys(ts, child) if done is None else done)
         elif t == "animationoptions":
-            v = numbers_of(ts, child).take(0, 2, "AnimationOptions")
-            anim.open_closed, anim.position_quality = int(v[0]), int(v[1])
+            pair = None if options is None else next(options)
+            if pair is None:
+                v = numbers_of(ts, child).take(0, 2, "AnimationOptions")
+                pair = int(v[0]), int(v[1])
+            anim.open_closed, anim.position_quality = pair
         else:
             _skip(skipped, child)
     return anim
 
 
+def _bulk_options(ts: TokenStream, objs: list[XObject]) -> list[tuple[int, int] | None]:
+    """(openclosed, positionquality) of each AnimationOptions object with two finite numbers or more, else None."""
+    flat, lens = tk.numbers_flat(ts, [o.nums for o in objs])
+    first = np.cumsum(lens) - lens
+    ok = lens >= 2
+    pairs = flat[np.stack([first, first + 1], axis=1)[ok]].reshape(-1, 2)
+    good = np.isfinite(pairs).all(axis=1)
+    out: list[tuple[int, int] | None] = [None] * len(objs)
+    for i, (x, y) in zip(np.flatnonzero(ok)[good].tolist(), pairs[good].tolist(), strict=True):
+        out[i] = int(x), int(y)
+    return out
+
+
 def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skipped: dict[str, int]) -> XAnimationSet:
-    """AnimationSet: its Animation objects; the numbers of all their keys are read in one step."""
-    anims = [c for c in obj.children if c.template.lower() == "animation"]
+    """AnimationSet: its Animation objects; the numbers of all their keys (and options) are read in one step."""
+    anims = []
     for child in obj.children:
-        if child.template.lower() != "animation":
+        if child.template.lower() == "animation":
+            anims.append(child)
+        else:
             _skip(skipped, child)
-    keys = [k for a in anims for k in a.children if k.template.lower() == "animationkey"]
-    arrays = tk.numbers_many(ts, [k.nums for k in keys])
-    numbers = dict(zip(map(id, keys), arrays, strict=True))
-    ready = {id(k): x for k, x in zip(keys, batch_keys(arrays), strict=True) if x is not None}
-    return XAnimationSet(obj.name, [read_animation(ts, a, skipped, numbers, ready) for a in anims], rate)
+    keys, options = [], []
+    for a in anims:
+        for k in a.children:
+            t = k.template.lower()
+            if t == "animationkey":
+                keys.append(k.nums)
+            elif t == "animationoptions":
+                options.append(k)
+    ready = iter(batch_keys_flat(*tk.numbers_flat(ts, keys)))
+    bulk = iter(_bulk_options(ts, options) if options else [])
+    return XAnimationSet(obj.name, [read_animation(ts, a, skipped, ready, bulk) for a in anims], rate)
 
 
 def _ticks(ts: TokenStream, obj: XObject) -> float | None:

@@ -389,3 +389,29 @@ def strict_numbers() -> Iterator[None]:
 def numbers_many(ts: TokenStream, objects_parts: list[list[Any]]) -> list[np.ndarray]:
     """``numbers`` of many objects (e.g. every AnimationKey of a set): slices of ``ts.every`` when indexed."""
     return [numbers(ts, parts) for parts in objects_parts]
+
+
+def numbers_flat(ts: TokenStream, objects_parts: list[list[Any]]) -> tuple[np.ndarray, np.ndarray]:
+    """``numbers`` of many objects back to back, and how many each has: (flat (L,) float64, lengths (N,) int64).
+
+    When every NUMS token of them is indexed (``ts.ranges``), one gather from
+    ``ts.every`` without a NumPy call per object; else ``numbers_many``, joined.
+    """
+    n = len(objects_parts)
+    spans: list[tuple[int, int] | None] = []
+    if ts.every is not None:
+        get = ts.ranges.get
+        if ts.binary:
+            spans = [get(p[0][1]) for parts in objects_parts for p in parts]
+        else:
+            spans = [get(p[0]) for parts in objects_parts for p in parts]
+    if ts.every is None or None in spans:
+        arrays = numbers_many(ts, objects_parts)
+        lens = np.fromiter((a.shape[0] for a in arrays), np.int64, n)
+        return np.concatenate(arrays + [np.zeros(0)]), lens
+    found = np.array(spans, np.int64).reshape(-1, 2)
+    size = found[:, 1] - found[:, 0]
+    owner = np.repeat(np.arange(n), [len(parts) for parts in objects_parts])
+    lens = np.bincount(owner, weights=size, minlength=n).astype(np.int64)
+    index = np.repeat(found[:, 0] - (np.cumsum(size) - size), size) + np.arange(int(size.sum()))
+    return ts.every[index], lens
