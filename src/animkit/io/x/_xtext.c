@@ -94,12 +94,12 @@ static Py_ssize_t number_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t en
 
 typedef struct {
     double *v;
-    Py_ssize_t n, cap;
+    Py_ssize_t n, cap, hint; /* hint: first capacity (numbers) */
 } Values;
 
 static int values_push(Values *out, double x) {
     if (out->n == out->cap) {
-        Py_ssize_t cap = out->cap ? 2 * out->cap : 4096;
+        Py_ssize_t cap = out->cap ? 2 * out->cap : (out->hint > 4096 ? out->hint : 4096);
         double *v = (double *)realloc(out->v, (size_t)cap * sizeof(double));
         if (v == NULL) return -1;
         out->v = v;
@@ -147,6 +147,71 @@ static int plain_run(const unsigned char *d, Py_ssize_t s, Py_ssize_t e, Values 
     return 1;
 }
 
+/* The run of numbers starting at p in one pass: its end (number_run's) and, on the way, its plain decimals
+ * appended to out (plain_run's numbers and rules; kept only when the whole run is plain, *plain says so).
+ * Returns -1 where number_run would (no number starts at p), and -2, with nothing kept, when the run holds
+ * an exponent or a 1.#IND-style value or a name is glued on: then number_run and plain_run decide, as they
+ * backtrack.  -3 on memory failure. */
+static Py_ssize_t fused_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t end, Values *out, int *plain) {
+    Py_ssize_t i = p;
+    if (i < end && (d[i] == '-' || d[i] == '+')) i++;
+    if (i < end && d[i] == '.') i++;
+    if (i >= end || !(cls[d[i]] & C_DIGIT)) return -1;
+    Py_ssize_t mark = out->n;
+    int ok = 1, in_num = 0, neg = 0, digits = 0, dot = -1;
+    uint64_t mant = 0;
+    for (i = p; i < end; i++) {
+        unsigned char c = d[i], k = cls[c];
+        if (!(k & C_RUN)) break;
+        if (k & C_DIGIT) {
+            if (digits < 15) mant = mant * 10 + (uint64_t)(c - '0');
+            digits++;
+            in_num = 1;
+        } else if (k & C_NUMSEP) {
+            if (in_num) {
+                if (digits < 1 || digits > 15) ok = 0;
+                if (ok) {
+                    double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
+                    if (values_push(out, neg ? -x : x) < 0) return -3;
+                }
+                in_num = neg = digits = 0;
+                dot = -1;
+                mant = 0;
+            }
+        } else if (c == '.') {
+            if (dot < 0) dot = digits;
+            else ok = 0; /* a second '.' */
+            in_num = 1;
+        } else if (c == '-' && !in_num) {
+            neg = in_num = 1;
+        } else {
+            ok = 0; /* '+', a '-' inside a number, \f, \v */
+            in_num = 1;
+        }
+    }
+    if (i < end && (cls[d[i]] & C_NOTAFTER)) {
+        /* a name follows: the run ends before its last byte when that is a separator (the usual
+         * "...;\n Name"), whose number was finished there; an exponent or 1.#IND may continue the
+         * run, and anything else backtracks further */
+        unsigned char c = d[i];
+        if (c == 'e' || c == 'E' || c == '#' || !(cls[d[i - 1]] & C_NUMSEP) || in_num) {
+            out->n = mark;
+            return -2;
+        }
+        i--;
+    }
+    if (in_num) {
+        if (digits < 1 || digits > 15) ok = 0;
+        if (ok) {
+            double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
+            if (values_push(out, neg ? -x : x) < 0) return -3;
+        }
+    }
+    if (!ok) out->n = mark;
+    *plain = ok;
+    return i;
+}
+
 static PyObject *decode(const char *s, Py_ssize_t n) {
     PyObject *u = PyUnicode_DecodeUTF8(s, n, "strict");
     if (u == NULL && PyErr_ExceptionMatches(PyExc_UnicodeDecodeError)) {
@@ -184,13 +249,9 @@ static int emit(Out *o, int kind, PyObject *value, Py_ssize_t offset) {
     return bad ? -1 : 0;
 }
 
-static int emit_numbers(Out *o, const unsigned char *d, Py_ssize_t s, Py_ssize_t e) {
-    Py_ssize_t lo = o->every.n;
-    int plain = plain_run(d, s, e, &o->every);
-    if (plain < 0) {
-        PyErr_NoMemory();
-        return -1;
-    }
+/* A NUMS token for the run d[s:e]; its plain decimals, when ``plain`` says they were appended to
+ * o->every from ``lo`` on, get their slice in o->ranges. */
+static int emit_numbers(Out *o, Py_ssize_t s, Py_ssize_t e, int plain, Py_ssize_t lo) {
     if (plain) {
         PyObject *key = PyLong_FromSsize_t(s), *slice = Py_BuildValue("(nn)", lo, o->every.n);
         int bad = key == NULL || slice == NULL || PyDict_SetItem(o->ranges, key, slice) < 0;
@@ -213,9 +274,21 @@ static PyObject *scan(const unsigned char *d, Py_ssize_t n, Out *o) {
     while (p < end) {
         while (cls[d[p]] & C_SEP) p++; /* end is not a separator: stops there at the latest */
         unsigned char c = d[p];
-        Py_ssize_t q = (c == '-' || c == '+' || c == '.' || (cls[c] & C_DIGIT)) ? number_run(d, p, end) : -1;
+        Py_ssize_t q = -1, lo = o->every.n;
+        int plain = 0;
+        if (c == '-' || c == '+' || c == '.' || (cls[c] & C_DIGIT)) {
+            q = fused_run(d, p, end, &o->every, &plain);
+            if (q == -2) { /* the rare run that needs backtracking: the two-step reference */
+                q = number_run(d, p, end);
+                if (q >= 0) plain = plain_run(d, p, q, &o->every);
+            }
+            if (q == -3 || plain < 0) {
+                PyErr_NoMemory();
+                return NULL;
+            }
+        }
         if (q >= 0) {
-            if (emit_numbers(o, d, p, q) < 0) return NULL;
+            if (emit_numbers(o, p, q, plain, lo) < 0) return NULL;
             p = q;
         } else if (c == '#' || (c == '/' && p + 1 < end && d[p + 1] == '/')) {
             const unsigned char *nl = memchr(d + p, '\n', (size_t)(end - p));
@@ -259,7 +332,7 @@ static PyObject *tokenize(PyObject *self, PyObject *arg) {
     (void)self;
     Py_buffer view;
     if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
-    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0}};
+    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0, view.len / 8}};
     PyObject *result = NULL;
     if (o.kinds && o.values && o.offsets && o.ranges) result = scan((const unsigned char *)view.buf, view.len, &o);
     free(o.every.v);
