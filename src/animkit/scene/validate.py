@@ -6,7 +6,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 
 import numpy as np
 
@@ -227,20 +227,43 @@ def _arrays(scene: Scene) -> Iterator[np.ndarray]:
                     yield a
 
 
-def all_finite(scene: Scene) -> bool:
-    """True when no array of the scene holds NaN or infinity (large arrays one by one, small ones together).
+def finite_arrays(arrays: Iterable[np.ndarray]) -> bool:
+    """True when none of ``arrays`` holds NaN or infinity (large arrays one by one, small ones together).
 
-    One check per scene rather than per array: a file has thousands of small
-    node and key arrays, where the per-call cost of isfinite is the whole cost.
+    Views are checked through the array that owns their memory, once for all
+    its views (a loader that cuts thousands of samplers out of one block has
+    one check to make, not thousands); that owner is a superset, so when it
+    is not all finite the arrays themselves are checked, exactly.
     """
+    arrays = list(arrays)
+    owners: dict[int, np.ndarray] = {}
+    for a in arrays:
+        b = a.base
+        if type(b) is np.ndarray and b.dtype == a.dtype:  # base is the memory's owner, not an intermediate view
+            owners[id(b)] = b
+        else:
+            owners[id(a)] = a
+    return _finite(owners.values()) or _finite(arrays)
+
+
+def _finite(arrays: Iterable[np.ndarray]) -> bool:
     small = []
-    for a in _arrays(scene):
+    for a in arrays:
         if a.size >= SMALL:
             if not np.isfinite(a).all():
                 return False
         elif a.size:
             small.append(a.reshape(-1))
     return not small or bool(np.isfinite(np.concatenate(small, dtype=np.float64)).all())
+
+
+def all_finite(scene: Scene) -> bool:
+    """True when no array of the scene holds NaN or infinity (``finite_arrays``).
+
+    One check per scene rather than per array: a file has thousands of small
+    node and key arrays, where the per-call cost of isfinite is the whole cost.
+    """
+    return finite_arrays(_arrays(scene))
 
 
 def nonfinite(scene: Scene) -> Iterator[str]:

@@ -45,6 +45,7 @@ from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
+from animkit.scene.validate import finite_arrays
 
 DEFAULT_TICKS_PER_SECOND = 4800.0
 FRAMES_HINT_SECONDS = 0.1
@@ -545,12 +546,12 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
     floats, overflowing text).
     """
     groups = {
-        "node transforms": [a for n in scene.nodes for a in (n.translation, n.rotation, n.scale)],  # one concatenate
-        "vertices": [a.reshape(-1) for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
+        "node transforms": [a for n in scene.nodes for a in (n.translation, n.rotation, n.scale)],
+        "vertices": [a for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
                      if a is not None],
-        "bone offset matrices": [s.inverse_bind.reshape(-1) for s in scene.skins],
-        "animation keys": [s.values.reshape(-1) for a in scene.animations for s in a.samplers],
+        "bone offset matrices": [s.inverse_bind for s in scene.skins],
+        "animation keys": [s.values for a in scene.animations for s in a.samplers],
     }
     for what, arrays in groups.items():
-        if arrays and not np.all(np.isfinite(np.concatenate(arrays))):
+        if not finite_arrays(arrays):  # views of one block: one check of the block
             raise FormatError(f"the file's {what} hold numbers that are not finite", path)
