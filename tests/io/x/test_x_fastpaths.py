@@ -17,7 +17,7 @@ import pytest
 from animkit.io.x import bintokens, decimals, read_x
 from animkit.io.x import tokens as tk
 from animkit.io.x.transcode import text_to_binary
-from helpers import corpus_dir, same_records
+from helpers import corpus_dir, fuzz_examples, same_records
 
 
 def _read(data: bytes) -> object:
@@ -200,3 +200,44 @@ def test_samplers_from_blocks_are_what_init_makes() -> None:
     assert vars(fast[1]).keys() == vars(slow[1]).keys()
     assert all(same_records(a, b) for a, b in zip(fast, slow, strict=True))
     assert np.shares_memory(fast[1].values, values) and np.shares_memory(slow[1].values, values)  # views, not copies
+
+
+def test_compiled_object_tree_equals_the_python_one() -> None:
+    """``_xtext.objects`` builds parse_objects' tree (corpus files in every encoding), or leaves it to Python."""
+    from animkit.errors import FormatError
+    from animkit.io.x import mszip, parse_header
+    from animkit.io.x.parser import MAX_DEPTH, XObject, _xtext, parse_objects, parse_objects_py
+
+    if _xtext is None:
+        pytest.skip("the compiled tokenizer is not built")
+    for name, data in _x_variants():
+        head = parse_header(data)
+        body = mszip.decompress(data, None, None) if head["compressed"] else data[16:]
+        ts = (bintokens.tokenize_binary(body, head["float_bits"], None, head["compressed"]) if head["binary"]
+              else tk.tokenize_text(body))
+        fast = _xtext.objects(ts.kinds, ts.values, ts.offsets, XObject, MAX_DEPTH)
+        assert fast is not None, name
+        assert same_records(list(fast), list(parse_objects_py(ts))), name
+        assert same_records(list(parse_objects(ts, compiled=False)), list(fast)), name
+    rng = random.Random(11)
+    kinds = [tk.WORD] * 6 + [tk.OPEN] * 3 + [tk.CLOSE] * 3 + [tk.NUMS, tk.NUMS, tk.STRING, tk.GUID, tk.TEMPLATE,
+                                                              tk.PUNCT]
+    built = 0
+    for _ in range(fuzz_examples(3000)):
+        ts = tk.TokenStream(b"", False)
+        for i in range(rng.randint(0, 40)):
+            k = rng.choice(kinds)
+            ts.kinds.append(k)
+            ts.values.append({tk.WORD: rng.choice(["Frame", "Mesh", "a", "b"]), tk.STRING: "s", tk.GUID: "g-1",
+                              tk.NUMS: (i, i + 1), tk.PUNCT: "["}.get(k))
+            ts.offsets.append(i)
+        fast = _xtext.objects(ts.kinds, ts.values, ts.offsets, XObject, 3)
+        try:
+            ref = parse_objects_py(ts)
+        except FormatError:
+            assert fast is None
+            continue
+        if fast is not None:
+            built += 1
+            assert same_records(list(fast), list(ref))
+    assert built > 50

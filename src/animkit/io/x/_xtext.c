@@ -344,8 +344,195 @@ static PyObject *tokenize(PyObject *self, PyObject *arg) {
     return result;
 }
 
+/* ---- objects(kinds, values, offsets, XObject, max_depth): parser.parse_objects' usual path ----
+ *
+ * The tree of data objects of a token stream, built as parser.parse_objects builds it, or None
+ * wherever that function would do anything else than the plain steps below (an error, a name
+ * made of digits, nesting past max_depth): then the Python function runs and decides.  XObject
+ * instances are made with the type's allocator and their seven fields set by name (the
+ * dataclass has no __post_init__). */
+
+static PyObject *S_template, *S_name, *S_offset, *S_nums, *S_strings, *S_refs, *S_children, *S_empty;
+
+static PyObject *new_object(PyTypeObject *cls, PyObject *template, PyObject *name, PyObject *offset) {
+    PyObject *obj = cls->tp_alloc(cls, 0);
+    if (obj == NULL) return NULL;
+    PyObject *lists[4] = {PyList_New(0), PyList_New(0), PyList_New(0), PyList_New(0)};
+    PyObject *names[4] = {S_nums, S_strings, S_refs, S_children};
+    int bad = PyObject_SetAttr(obj, S_template, template) < 0 || PyObject_SetAttr(obj, S_name, name) < 0 ||
+              PyObject_SetAttr(obj, S_offset, offset) < 0;
+    for (int k = 0; k < 4; k++) {
+        bad = bad || lists[k] == NULL || PyObject_SetAttr(obj, names[k], lists[k]) < 0;
+        Py_XDECREF(lists[k]);
+    }
+    if (bad) {
+        Py_DECREF(obj);
+        return NULL;
+    }
+    return obj;
+}
+
+/* the list attribute ``attr`` of obj (a borrowed-like new reference the caller drops) */
+static PyObject *member(PyObject *obj, PyObject *attr) { return PyObject_GetAttr(obj, attr); }
+
+static PyObject *objects(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *kinds, *values, *offsets, *clsobj;
+    Py_ssize_t max_depth;
+    if (!PyArg_ParseTuple(args, "O!O!O!O!n", &PyList_Type, &kinds, &PyList_Type, &values, &PyList_Type, &offsets,
+                          &PyType_Type, &clsobj, &max_depth))
+        return NULL;
+    PyTypeObject *cls = (PyTypeObject *)clsobj;
+    Py_ssize_t n = PyList_GET_SIZE(kinds);
+    if (PyList_GET_SIZE(values) != n || PyList_GET_SIZE(offsets) != n) Py_RETURN_NONE;
+    int *kind = (int *)malloc((size_t)(n + 1) * sizeof(int));
+    if (kind == NULL) return PyErr_NoMemory();
+    for (Py_ssize_t i = 0; i < n; i++) {
+        long k = PyLong_AsLong(PyList_GET_ITEM(kinds, i));
+        if (k == -1 && PyErr_Occurred()) {
+            free(kind);
+            return NULL;
+        }
+        kind[i] = (int)k;
+    }
+    /* stack[d]: the object at depth d and its nums / strings / children lists (new references) */
+    Py_ssize_t cap = 64, depth = 0, templates = 0;
+    PyObject **stack = (PyObject **)malloc((size_t)cap * 4 * sizeof(PyObject *));
+    PyObject *top = PyList_New(0), *result = NULL;
+    int fallback = 0;
+    if (stack == NULL || top == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    stack[0] = NULL; /* the top level: only children */
+    stack[1] = NULL;
+    stack[2] = NULL;
+    stack[3] = Py_NewRef(top);
+    Py_ssize_t i = 0;
+    while (i < n) {
+        int k = kind[i];
+        PyObject **cur = stack + 4 * depth;
+        if (k == NUMS || k == STRING) {
+            PyObject *into = k == NUMS ? cur[1] : cur[2];
+            if (into == NULL) { /* numbers or strings at the top level: parse_objects keeps them on a dummy */
+                fallback = 1;
+                break;
+            }
+            if (PyList_Append(into, PyList_GET_ITEM(values, i)) < 0) goto done;
+            i++;
+        } else if (k == WORD) {
+            PyObject *name;
+            Py_ssize_t next;
+            if (i + 2 < n && kind[i + 1] == WORD && kind[i + 2] == OPEN) {
+                name = PyList_GET_ITEM(values, i + 1);
+                next = i + 3;
+            } else if (i + 1 < n && kind[i + 1] == OPEN) {
+                name = S_empty;
+                next = i + 2;
+            } else {
+                fallback = 1;
+                break;
+            }
+            if (depth + 1 > max_depth) {
+                fallback = 1;
+                break;
+            }
+            PyObject *obj = new_object(cls, PyList_GET_ITEM(values, i), name, PyList_GET_ITEM(offsets, i));
+            if (obj == NULL) goto done;
+            if (PyList_Append(cur[3], obj) < 0) {
+                Py_DECREF(obj);
+                goto done;
+            }
+            if (depth + 1 >= cap) {
+                PyObject **grown = (PyObject **)realloc(stack, (size_t)cap * 2 * 4 * sizeof(PyObject *));
+                if (grown == NULL) {
+                    Py_DECREF(obj);
+                    PyErr_NoMemory();
+                    goto done;
+                }
+                stack = grown;
+                cap *= 2;
+            }
+            depth++;
+            PyObject **at = stack + 4 * depth;
+            at[0] = obj;
+            at[1] = member(obj, S_nums);
+            at[2] = member(obj, S_strings);
+            at[3] = member(obj, S_children);
+            if (at[1] == NULL || at[2] == NULL || at[3] == NULL) goto done;
+            i = next;
+        } else if (k == CLOSE) {
+            if (depth == 0) {
+                fallback = 1;
+                break;
+            }
+            for (int m = 0; m < 4; m++) Py_XDECREF(cur[m]);
+            depth--;
+            i++;
+        } else if (k == OPEN) {
+            Py_ssize_t j = i + 1;
+            PyObject *word = NULL, *guid = NULL;
+            if (j < n && kind[j] == WORD) word = PyList_GET_ITEM(values, j++);
+            if (j < n && kind[j] == GUID) guid = PyList_GET_ITEM(values, j++);
+            int named = (word != NULL && PyUnicode_GET_LENGTH(word) > 0) || guid != NULL;
+            if (!named || j >= n || kind[j] != CLOSE || cur[0] == NULL) { /* an error, or a reference at the top */
+                fallback = 1;
+                break;
+            }
+            PyObject *name = (word != NULL && PyUnicode_GET_LENGTH(word) > 0) ? Py_NewRef(word)
+                                                                               : PyUnicode_FromFormat("<%U>", guid);
+            if (name == NULL) goto done;
+            PyObject *refs = member(cur[0], S_refs);
+            PyObject *obj = refs == NULL ? NULL : new_object(cls, S_empty, name, PyList_GET_ITEM(offsets, i));
+            int bad = obj == NULL || PyList_Append(refs, name) < 0 || PyList_Append(cur[3], obj) < 0;
+            Py_XDECREF(refs);
+            Py_XDECREF(obj);
+            Py_DECREF(name);
+            if (bad) goto done;
+            i = j + 1;
+        } else if (k == TEMPLATE) {
+            Py_ssize_t j = i + 1, open = 0, closed = -1;
+            for (; j < n; j++) {
+                if (kind[j] == OPEN) {
+                    open++;
+                } else if (kind[j] == CLOSE) {
+                    open--;
+                    if (open <= 0) {
+                        closed = open == 0 ? j : -1;
+                        break;
+                    }
+                }
+            }
+            if (closed < 0) {
+                fallback = 1;
+                break;
+            }
+            i = closed + 1;
+            templates++;
+        } else {
+            i++;
+        }
+    }
+    if (!fallback && depth != 0) fallback = 1;
+    if (fallback) {
+        result = Py_NewRef(Py_None);
+    } else {
+        result = Py_BuildValue("(On)", top, templates);
+    }
+done:
+    if (stack != NULL) {
+        for (Py_ssize_t d = 0; d <= depth; d++)
+            for (int m = 0; m < 4; m++) Py_XDECREF(stack[4 * d + m]);
+        free(stack);
+    }
+    Py_XDECREF(top);
+    free(kind);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"tokenize", tokenize, METH_O, "Tokens and plain numbers of a text .x body (see the module source)."},
+    {"objects", objects, METH_VARARGS, "parser.parse_objects' tree on its usual path, or None (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -354,5 +541,11 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_xtext", "Compiled t
 
 PyMODINIT_FUNC PyInit__xtext(void) {
     init_classes();
+    const char *attrs[] = {"template", "name", "offset", "nums", "strings", "refs", "children", ""};
+    PyObject **slots[] = {&S_template, &S_name, &S_offset, &S_nums, &S_strings, &S_refs, &S_children, &S_empty};
+    for (int k = 0; k < 8; k++) {
+        *slots[k] = PyUnicode_InternFromString(attrs[k]);
+        if (*slots[k] == NULL) return NULL;
+    }
     return PyModule_Create(&module);
 }

@@ -4,3 +4,6 @@ from typing import Any
 
 def tokenize(data: bytes | bytearray, /) -> tuple[Any, ...]:
     """``(kinds, values, offsets, numbers, ranges)`` of a text .x body, or ``(None, offset, code, length)``."""
+
+def objects(kinds: list[int], values: list[Any], offsets: list[int], cls: type, max_depth: int, /) -> Any:
+    """``(objects, templates)`` as ``parser.parse_objects`` builds them, or None where that function must decide."""

@@ -20,13 +20,18 @@ Coordinates stay as the file has them (left-handed, row vectors): see
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
 from animkit.errors import FormatError
 from animkit.io.x import tokens as tk
 from animkit.io.x.tokens import TokenStream, error
+
+try:  # the compiled object tree, built with the tokenizer
+    from animkit.io.x import _xtext
+except ImportError:  # pragma: no cover - depends on the build
+    _xtext = None  # type: ignore[assignment]  # not built: parse_objects_py runs
 
 MAX_DEPTH = 1000
 """Deepest nesting of data objects accepted."""
@@ -211,12 +216,26 @@ def _header(ts: TokenStream, i: int) -> tuple[str, int] | None:
     return None
 
 
-def parse_objects(ts: TokenStream) -> tuple[list[XObject], int]:
+def parse_objects(ts: TokenStream, compiled: bool | None = None) -> tuple[list[XObject], int]:
     """Top-level data objects of a token stream, and the number of template declarations.
 
-    One pass over the tokens; the current object's lists are held in locals
-    (this loop runs once per token, the most frequent step of a text load).
+    ``compiled``: None builds the tree with the compiled ``_xtext.objects``
+    when ``tokens.COMPILED`` (falling back here wherever that returns None: any
+    error, a name made of digits, stray top-level data), True requires it,
+    False runs ``parse_objects_py``, the reference; both give the same tree.
     """
+    if compiled or (compiled is None and tk.COMPILED):
+        if _xtext is None:
+            raise ImportError("animkit.io.x._xtext is not built (it is compiled when animkit is installed)")
+        found = _xtext.objects(ts.kinds, ts.values, ts.offsets, XObject, MAX_DEPTH)
+        if found is not None:
+            return cast(tuple[list[XObject], int], found)
+    return parse_objects_py(ts)
+
+
+def parse_objects_py(ts: TokenStream) -> tuple[list[XObject], int]:
+    """``parse_objects`` in Python: one pass over the tokens; the current object's lists are held in locals
+    (this loop runs once per token, the most frequent step of a text load)."""
     kinds, values, offsets = ts.kinds, ts.values, ts.offsets
     nums_kind, string_kind, word_kind, open_kind, close_kind = tk.NUMS, tk.STRING, tk.WORD, tk.OPEN, tk.CLOSE
     top = XObject("", "", 0)
