@@ -94,7 +94,7 @@ static Py_ssize_t number_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t en
 
 typedef struct {
     double *v;
-    Py_ssize_t n, cap, hint; /* hint: first capacity (numbers) */
+    Py_ssize_t n, cap, hint; /* hint: first capacity (numbers; a quarter of the bytes: one number per 4 bytes is dense) */
 } Values;
 
 static int values_push(Values *out, double x) {
@@ -332,7 +332,7 @@ static PyObject *tokenize(PyObject *self, PyObject *arg) {
     (void)self;
     Py_buffer view;
     if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
-    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0, view.len / 8}};
+    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0, view.len / 4 + 16}};
     PyObject *result = NULL;
     if (o.kinds && o.values && o.offsets && o.ranges) result = scan((const unsigned char *)view.buf, view.len, &o);
     free(o.every.v);
