@@ -158,54 +158,49 @@ static Py_ssize_t fused_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t end
     if (i < end && d[i] == '.') i++;
     if (i >= end || !(cls[d[i]] & C_DIGIT)) return -1;
     Py_ssize_t mark = out->n;
-    int ok = 1, in_num = 0, neg = 0, digits = 0, dot = -1;
-    uint64_t mant = 0;
-    for (i = p; i < end; i++) {
-        unsigned char c = d[i], k = cls[c];
-        if (!(k & C_RUN)) break;
-        if (k & C_DIGIT) {
-            if (digits < 15) mant = mant * 10 + (uint64_t)(c - '0');
-            digits++;
-            in_num = 1;
-        } else if (k & C_NUMSEP) {
-            if (in_num) {
-                if (digits < 1 || digits > 15) ok = 0;
-                if (ok) {
-                    double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
-                    if (values_push(out, neg ? -x : x) < 0) return -3;
-                }
-                in_num = neg = digits = 0;
-                dot = -1;
-                mant = 0;
-            }
-        } else if (c == '.') {
-            if (dot < 0) dot = digits;
-            else ok = 0; /* a second '.' */
-            in_num = 1;
-        } else if (c == '-' && !in_num) {
-            neg = in_num = 1;
-        } else {
-            ok = 0; /* '+', a '-' inside a number, \f, \v */
-            in_num = 1;
+    int ok = 1;
+    i = p;
+    while (i < end) {
+        unsigned char k = cls[d[i]];
+        if (k & C_NUMSEP) {
+            i++;
+            continue;
         }
+        if (!(k & C_RUN)) break;
+        /* a number: [-] digits, at most one '.', then a separator or the run's end */
+        int neg = d[i] == '-', digits = 0, dot = -1;
+        if (neg) i++;
+        uint64_t mant = 0;
+        while (i < end) {
+            unsigned v = (unsigned)d[i] - '0';
+            if (v < 10) {
+                if (digits < 15) mant = mant * 10 + v;
+                digits++;
+            } else if (d[i] == '.' && dot < 0) {
+                dot = digits;
+            } else {
+                break;
+            }
+            i++;
+        }
+        if (digits < 1 || digits > 15 || (i < end && (cls[d[i]] & C_RUN) && !(cls[d[i]] & C_NUMSEP))) {
+            ok = 0; /* not plain: the rest of the run only needs its end */
+            while (i < end && (cls[d[i]] & C_RUN)) i++;
+            break;
+        }
+        double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
+        if (values_push(out, neg ? -x : x) < 0) return -3;
     }
     if (i < end && (cls[d[i]] & C_NOTAFTER)) {
         /* a name follows: the run ends before its last byte when that is a separator (the usual
          * "...;\n Name"), whose number was finished there; an exponent or 1.#IND may continue the
          * run, and anything else backtracks further */
         unsigned char c = d[i];
-        if (c == 'e' || c == 'E' || c == '#' || !(cls[d[i - 1]] & C_NUMSEP) || in_num) {
+        if (c == 'e' || c == 'E' || c == '#' || !(cls[d[i - 1]] & C_NUMSEP)) {
             out->n = mark;
             return -2;
         }
         i--;
-    }
-    if (in_num) {
-        if (digits < 1 || digits > 15) ok = 0;
-        if (ok) {
-            double x = (double)mant / POW10[dot < 0 ? 0 : digits - dot];
-            if (values_push(out, neg ? -x : x) < 0) return -3;
-        }
     }
     if (!ok) out->n = mark;
     *plain = ok;
