@@ -7,7 +7,7 @@
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import numpy as np
@@ -242,21 +242,35 @@ def _arrays(scene: Scene) -> Iterator[np.ndarray]:
                     yield a
 
 
-def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
-    """True when no array of the scene holds NaN or infinity (large arrays one by one, small ones together).
+def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) -> bool:
+    """True when none of ``arrays`` holds NaN or infinity.
 
-    One check per scene rather than per array: a file has thousands of small
-    node and key arrays, where the per-call cost of isfinite is the whole cost.
+    Views are checked through the array that owns their memory, once for all
+    its views (a loader that cuts thousands of samplers out of one block has
+    one check to make, not thousands); that owner is a superset, so when it
+    is not all finite the arrays themselves are checked, exactly.
     ``compiled``: None runs ``_native.all_finite`` (every array in one call) when ``COMPILED``,
     False the NumPy path (also where the C call declines an array).
     """
-    arrays = list(_arrays(scene))
-    if compiled is None:
-        compiled = COMPILED
-    if compiled:
-        verdict = _native.all_finite(arrays)
-        if verdict >= 0:
-            return bool(verdict)
+    arrays = list(arrays)
+    owners: dict[int, np.ndarray] = {}
+    for a in arrays:
+        b = a.base
+        if type(b) is np.ndarray and b.dtype == a.dtype:  # base is the memory's owner, not an intermediate view
+            owners[id(b)] = b
+        else:
+            owners[id(a)] = a
+    check = _finite_compiled if (COMPILED if compiled is None else compiled) else _finite
+    return check(list(owners.values())) or check(arrays)
+
+
+def _finite_compiled(arrays: list[np.ndarray]) -> bool:
+    verdict = _native.all_finite(arrays)
+    return bool(verdict) if verdict >= 0 else _finite(arrays)
+
+
+def _finite(arrays: Iterable[np.ndarray]) -> bool:
+    """The NumPy path: large arrays one by one, small ones together."""
     small = []
     for a in arrays:
         if a.size >= SMALL:
@@ -265,6 +279,15 @@ def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
         elif a.size:
             small.append(a.reshape(-1))
     return not small or bool(np.isfinite(np.concatenate(small, dtype=np.float64)).all())
+
+
+def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
+    """True when no array of the scene holds NaN or infinity (``finite_arrays``; ``compiled`` as there).
+
+    One check per scene rather than per array: a file has thousands of small
+    node and key arrays, where the per-call cost of isfinite is the whole cost.
+    """
+    return finite_arrays(_arrays(scene), compiled)
 
 
 def nonfinite(scene: Scene) -> Iterator[str]:
