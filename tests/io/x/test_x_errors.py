@@ -263,3 +263,15 @@ def test_errors_in_compressed_files_name_the_decompressed_position(tmp_path: Pat
     text = b"Frame A {\n Mesh {\n  5; 0;0;0;;\n 0;;\n }\n}\n"
     err = assert_format_error(tmp_path, x_file(text, b"tzip"), "in the decompressed data")
     assert err.line == 2
+
+
+def test_non_finite_keys_name_the_array(tmp_path: Path) -> None:
+    """A key value overflowing float64 in text (1e999 reads as infinity) is a FormatError naming the sampler (not yet
+    the line: the check runs on the Scene, after the tokens' offsets are gone)."""
+    from test_x_encodings import MINIMAL
+
+    text = MINIMAL.replace("30;3;1.0,2.0,0.0;;;", "30;3;1e999,2.0,0.0;;;")
+    assert text != MINIMAL
+    with pytest.raises(FormatError, match="animation keys hold numbers that are not finite") as info:
+        load_quietly(write(tmp_path, text.encode()))
+    assert "animation 0 ('Walk') sampler 1 values: 1 non-finite values (first at row 1)" in str(info.value)

@@ -45,7 +45,7 @@ from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
-from animkit.scene.validate import finite_arrays
+from animkit.scene.validate import finite_arrays, nonfinite
 
 DEFAULT_TICKS_PER_SECOND = 4800.0
 FRAMES_HINT_SECONDS = 0.1
@@ -554,4 +554,5 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
     }
     for what, arrays in groups.items():
         if not finite_arrays(arrays):  # views of one block: one check of the block
-            raise FormatError(f"the file's {what} hold numbers that are not finite", path)
+            first = next(nonfinite(scene), "")  # the error path only: name the array
+            raise FormatError(f"the file's {what} hold numbers that are not finite ({first})", path)
