@@ -241,3 +241,42 @@ def test_compiled_object_tree_equals_the_python_one() -> None:
             built += 1
             assert same_records(list(fast), list(ref))
     assert built > 50
+
+
+def _influences_by_loop(xm: object, frame_slot: int) -> list[list[tuple[int, float]]]:
+    """Per vertex, its (joint, weight) pairs heaviest first: a plain loop over the bones (last weight per pair)."""
+    per: list[dict[int, float]] = [{} for _ in range(xm.positions.shape[0])]  # type: ignore[attr-defined]
+    for slot, bone in enumerate(xm.bones):  # type: ignore[attr-defined]
+        for v, w in zip(bone.vertices.tolist(), bone.weights.tolist(), strict=True):
+            per[v].pop(slot, None)
+            if w > 0:
+                per[v][slot] = w
+    out = []
+    for d in per:
+        pairs = sorted(d.items(), key=lambda p: -p[1]) or [(frame_slot, 1.0)]
+        total = sum(w for _, w in pairs)
+        out.append([(j, w / total if abs(total - 1.0) > 1e-3 else w) for j, w in pairs])
+    return out
+
+
+@pytest.mark.parametrize("name", ["BCN_Epileptic.X", "Testwuson.X", "anim_test.x"])
+def test_influences_equal_a_per_vertex_loop(name: str) -> None:
+    """convert.influences (vertices without weights set after the sort) against a loop, on every skinned corpus mesh."""
+    from animkit.io.x.convert import influences
+
+    xf = _read((corpus_dir() / "assimp" / "X" / name).read_bytes())
+    meshes = list(xf.meshes) + [m for frame in xf.frames for m in frame.meshes]  # type: ignore[attr-defined]
+    skinned = [m for m in meshes if m.bones]
+    assert skinned or name == "anim_test.x"
+    for xm in skinned:
+        nb = len(xm.bones)
+        joints, weights, lonely = influences(xm, np.arange(nb), nb, None)
+        expected = _influences_by_loop(xm, nb)
+        assert lonely == any(pairs == [(nb, 1.0)] for pairs in expected)
+        for v, pairs in enumerate(expected):
+            k = len(pairs)
+            np.testing.assert_allclose(weights[v, :k], [w for _, w in pairs], rtol=1e-12)
+            assert not weights[v, k:].any() and not joints[v, k:].any()
+            got = sorted(zip(weights[v, :k].tolist(), joints[v, :k].tolist(), strict=True))
+            want = sorted((w, j) for j, w in pairs)  # ties in weight may come in either order
+            assert [j for _, j in got] == [j for _, j in want], v

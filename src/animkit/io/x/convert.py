@@ -219,14 +219,11 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePa
     """
     nv = xm.positions.shape[0]
     v, j, w = _weight_triples(xm, bone_slot)
-    lonely = np.flatnonzero(np.bincount(v, minlength=nv) == 0)
-    v = np.concatenate([v, lonely])
-    j = np.concatenate([j, np.full(lonely.shape[0], frame_slot)])
-    w = np.concatenate([w, np.ones(lonely.shape[0])])
     order = np.lexsort((-w, v))  # by vertex, heaviest influence first
     v, j, w = v[order], j[order], w[order]
     counts = np.bincount(v, minlength=nv)
-    rank = np.arange(v.shape[0]) - np.repeat(np.cumsum(counts) - counts, counts)
+    lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
+    rank = np.arange(v.shape[0]) - (np.cumsum(counts) - counts)[v]
     trimmed = counts > MAX_INFLUENCES
     if np.any(trimmed):
         _warn(path, f"mesh {xm.name!r}: vertices with up to {int(counts.max())} influences keep their "
@@ -239,12 +236,14 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePa
     weights = np.zeros((nv, k))
     joints[v, rank] = j
     weights[v, rank] = w
+    joints[lonely, 0] = frame_slot
+    weights[lonely, 0] = 1.0
     total = weights.sum(axis=1)
     off = np.abs(total - 1.0) > 1e-3
     if np.any(off & ~trimmed):
         _warn(path, f"mesh {xm.name!r}: {int(off.sum())} vertices have skin weights not summing to 1; rescaled")
     weights[off] /= total[off, None]
-    return joints, weights, bool(lonely.shape[0])
+    return joints, weights, bool(lonely.any())
 
 
 class _Builder:
