@@ -259,9 +259,11 @@ def _influences_by_loop(xm: object, frame_slot: int) -> list[list[tuple[int, flo
     return out
 
 
+@pytest.mark.parametrize("compiled", [False, True] if tk.COMPILED else [False])
 @pytest.mark.parametrize("name", ["BCN_Epileptic.X", "Testwuson.X", "anim_test.x"])
-def test_influences_equal_a_per_vertex_loop(name: str) -> None:
-    """convert.influences (vertices without weights set after the sort) against a loop, on every skinned corpus mesh."""
+def test_influences_equal_a_per_vertex_loop(name: str, compiled: bool) -> None:
+    """convert.influences, NumPy's sort and the compiled placement, against a loop on every skinned corpus mesh;
+    the two paths give identical arrays."""
     from animkit.io.x.convert import influences
 
     xf = _read((corpus_dir() / "assimp" / "X" / name).read_bytes())
@@ -270,7 +272,10 @@ def test_influences_equal_a_per_vertex_loop(name: str) -> None:
     assert skinned or name == "anim_test.x"
     for xm in skinned:
         nb = len(xm.bones)
-        joints, weights, lonely = influences(xm, np.arange(nb), nb, None)
+        joints, weights, lonely = influences(xm, np.arange(nb), nb, None, compiled)
+        reference = influences(xm, np.arange(nb), nb, None, False)
+        np.testing.assert_array_equal(joints, reference[0])
+        np.testing.assert_array_equal(weights, reference[1])
         expected = _influences_by_loop(xm, nb)
         assert lonely == any(pairs == [(nb, 1.0)] for pairs in expected)
         for v, pairs in enumerate(expected):
@@ -280,3 +285,19 @@ def test_influences_equal_a_per_vertex_loop(name: str) -> None:
             got = sorted(zip(weights[v, :k].tolist(), joints[v, :k].tolist(), strict=True))
             want = sorted((w, j) for j, w in pairs)  # ties in weight may come in either order
             assert [j for _, j in got] == [j for _, j in want], v
+
+
+@pytest.mark.skipif(not tk.COMPILED, reason="compiled _xtext not built")
+def test_compiled_influences_decline_what_they_cannot_place() -> None:
+    """A vertex past the rows, more triples than a row holds, or arrays of another type: 0, and NumPy decides."""
+    from animkit.io.x import _xtext
+
+    v, j, w = np.array([0, 1, 1]), np.array([2, 0, 1]), np.array([0.5, 0.25, 0.75])
+    joints, weights = np.zeros((2, 2), np.int64), np.zeros((2, 2))
+    assert _xtext.influences(v, j, w, joints, weights) == 1
+    np.testing.assert_array_equal(joints, [[2, 0], [1, 0]])
+    np.testing.assert_array_equal(weights, [[0.5, 0], [0.75, 0.25]])
+    assert _xtext.influences(np.array([0, 2, 0]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(np.array([1, 1, 1]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(v.astype(np.int32), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(v, j, w, np.zeros((2, 2), np.int64), np.zeros((2, 3))) == 0

@@ -525,9 +525,80 @@ done:
     return result;
 }
 
+/* influences(v, j, w, joints, weights) -> 1, or 0 where the NumPy path must decide (nothing is promised then).
+ * v, j: int64 (n,), w: float64 (n,) the (vertex, joint, weight) triples of a mesh in file order; joints int64 and
+ * weights float64 (nv, k), C-contiguous and zero.  Each triple goes to its vertex's row, heaviest first, equal
+ * weights in file order (convert.influences' lexsort((-w, v)) and rank).  Declines (returns 0) a vertex outside
+ * 0..nv-1 or one with more than k triples, so the work is at most n * k moves: linear for a bounded k. */
+static PyObject *influences(PyObject *self, PyObject *args) {
+    PyObject *ov, *oj, *ow, *oJ, *oW;
+    if (!PyArg_ParseTuple(args, "OOOOO", &ov, &oj, &ow, &oJ, &oW)) return NULL;
+    Py_buffer bv = {0}, bj = {0}, bw = {0}, bJ = {0}, bW = {0};
+    PyObject *result = NULL;
+    Py_ssize_t *fill = NULL;
+    if (PyObject_GetBuffer(ov, &bv, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    if (PyObject_GetBuffer(oj, &bj, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    if (PyObject_GetBuffer(ow, &bw, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) goto done;
+    if (PyObject_GetBuffer(oJ, &bJ, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) goto done;
+    if (PyObject_GetBuffer(oW, &bW, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE | PyBUF_FORMAT) < 0) goto done;
+    Py_buffer *ints[] = {&bv, &bj, &bJ}, *reals[] = {&bw, &bW};
+    for (int b = 0; b < 3; b++)
+        if (ints[b]->itemsize != 8 || (ints[b]->format[0] != 'l' && ints[b]->format[0] != 'q') || ints[b]->format[1]) {
+            result = PyLong_FromLong(0);
+            goto done;
+        }
+    for (int b = 0; b < 2; b++)
+        if (reals[b]->itemsize != 8 || reals[b]->format[0] != 'd' || reals[b]->format[1]) {
+            result = PyLong_FromLong(0);
+            goto done;
+        }
+    Py_ssize_t n = bv.len / 8, cells = bJ.len / 8;
+    if (bj.len / 8 != n || bw.len / 8 != n || bW.len / 8 != cells || bJ.ndim != 2 || bW.ndim != 2 ||
+        bJ.shape[0] != bW.shape[0] || bJ.shape[1] != bW.shape[1] || bJ.shape[1] < 1) {
+        result = PyLong_FromLong(0);
+        goto done;
+    }
+    Py_ssize_t nv = bJ.shape[0], k = bJ.shape[1];
+    const int64_t *v = (const int64_t *)bv.buf, *j = (const int64_t *)bj.buf;
+    const double *w = (const double *)bw.buf;
+    int64_t *J = (int64_t *)bJ.buf;
+    double *W = (double *)bW.buf;
+    fill = (Py_ssize_t *)calloc((size_t)(nv > 0 ? nv : 1), sizeof(Py_ssize_t));
+    if (fill == NULL) {
+        PyErr_NoMemory();
+        goto done;
+    }
+    int ok = 1;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int64_t r = v[i];
+        if (r < 0 || r >= nv || fill[r] >= k) {
+            ok = 0;
+            break;
+        }
+        int64_t *row_j = J + r * k;
+        double *row_w = W + r * k;
+        Py_ssize_t p = fill[r]++;
+        while (p > 0 && row_w[p - 1] < w[i]) { /* strictly lighter ones move right: ties keep file order */
+            row_w[p] = row_w[p - 1];
+            row_j[p] = row_j[p - 1];
+            p--;
+        }
+        row_w[p] = w[i];
+        row_j[p] = j[i];
+    }
+    result = PyLong_FromLong(ok);
+done:
+    free(fill);
+    Py_buffer *all[] = {&bv, &bj, &bw, &bJ, &bW};
+    for (int b = 0; b < 5; b++)
+        if (all[b]->obj != NULL) PyBuffer_Release(all[b]);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"tokenize", tokenize, METH_O, "Tokens and plain numbers of a text .x body (see the module source)."},
     {"objects", objects, METH_VARARGS, "parser.parse_objects' tree on its usual path, or None (see the module source)."},
+    {"influences", influences, METH_VARARGS, "Skin weights placed per vertex, heaviest first, or 0 (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -7,3 +7,6 @@ def tokenize(data: bytes | bytearray, /) -> tuple[Any, ...]:
 
 def objects(kinds: list[int], values: list[Any], offsets: list[int], cls: type, max_depth: int, /) -> Any:
     """``(objects, templates)`` as ``parser.parse_objects`` builds them, or None where that function must decide."""
+
+def influences(v: Any, j: Any, w: Any, joints: Any, weights: Any, /) -> int:
+    """1 after placing the (vertex, joint, weight) triples in the zeroed (nv, k) rows heaviest first, else 0."""

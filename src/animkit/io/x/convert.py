@@ -41,11 +41,17 @@ import numpy as np
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
 from animkit.io.report import XReport
+from animkit.io.x import tokens as tk
 from animkit.io.x.keys import cut
 from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
 from animkit.scene.validate import finite_arrays, nonfinite
+
+try:
+    from animkit.io.x import _xtext
+except ImportError:  # pragma: no cover - not built: the NumPy path runs
+    _xtext = None  # type: ignore[assignment]
 
 DEFAULT_TICKS_PER_SECOND = 4800.0
 FRAMES_HINT_SECONDS = 0.1
@@ -208,7 +214,8 @@ def _weight_triples(xm: XMesh, bone_slot: np.ndarray) -> tuple[np.ndarray, np.nd
     return v[pick], j[pick], w[pick]
 
 
-def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePath) -> tuple[np.ndarray, np.ndarray, bool]:
+def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePath,
+               compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray, bool]:
     """Per-vertex (V, K) joints and weights from per-bone SkinWeights.
 
     bone_slot : (B,) skin joint of each bone.  Weights <= 0 are dropped; a
@@ -216,26 +223,32 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePa
     Vertices without weights get ``frame_slot`` with weight 1.  Influences
     are ordered heaviest first; beyond ``MAX_INFLUENCES`` the lightest are
     dropped (warned).  Returns joints, weights and whether ``frame_slot`` was used.
+    ``compiled``: None places the weights with ``_xtext.influences`` when ``tokens.COMPILED``
+    (one pass, no sort), False by NumPy's sort (also where the C call declines).
     """
     nv = xm.positions.shape[0]
     v, j, w = _weight_triples(xm, bone_slot)
-    order = np.lexsort((-w, v))  # by vertex, heaviest influence first
-    v, j, w = v[order], j[order], w[order]
     counts = np.bincount(v, minlength=nv)
     lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
-    rank = np.arange(v.shape[0]) - (np.cumsum(counts) - counts)[v]
     trimmed = counts > MAX_INFLUENCES
-    if np.any(trimmed):
-        _warn(path, f"mesh {xm.name!r}: vertices with up to {int(counts.max())} influences keep their "
-              f"{MAX_INFLUENCES} largest (rescaled to sum 1)")
-        keep = rank < MAX_INFLUENCES
-        v, j, w, rank = v[keep], j[keep], w[keep], rank[keep]
-        counts = np.minimum(counts, MAX_INFLUENCES)
     k = max(int(counts.max(initial=0)), 1)
-    joints = np.zeros((nv, k), np.int64)
-    weights = np.zeros((nv, k))
-    joints[v, rank] = j
-    weights[v, rank] = w
+    placed = False
+    if not trimmed.any() and (tk.COMPILED if compiled is None else compiled):
+        joints, weights = np.zeros((nv, k), np.int64), np.zeros((nv, k))
+        placed = _xtext.influences(v, j, w, joints, weights) == 1
+    if not placed:
+        order = np.lexsort((-w, v))  # by vertex, heaviest influence first
+        v, j, w = v[order], j[order], w[order]
+        rank = np.arange(v.shape[0]) - (np.cumsum(counts) - counts)[v]
+        if np.any(trimmed):
+            _warn(path, f"mesh {xm.name!r}: vertices with up to {int(counts.max())} influences keep their "
+                  f"{MAX_INFLUENCES} largest (rescaled to sum 1)")
+            keep = rank < MAX_INFLUENCES
+            v, j, w, rank = v[keep], j[keep], w[keep], rank[keep]
+            k = MAX_INFLUENCES
+        joints, weights = np.zeros((nv, k), np.int64), np.zeros((nv, k))
+        joints[v, rank] = j
+        weights[v, rank] = w
     joints[lonely, 0] = frame_slot
     weights[lonely, 0] = 1.0
     total = weights.sum(axis=1)
