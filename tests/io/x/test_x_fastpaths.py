@@ -241,3 +241,63 @@ def test_compiled_object_tree_equals_the_python_one() -> None:
             built += 1
             assert same_records(list(fast), list(ref))
     assert built > 50
+
+
+def _influences_by_loop(xm: object, frame_slot: int) -> list[list[tuple[int, float]]]:
+    """Per vertex, its (joint, weight) pairs heaviest first: a plain loop over the bones (last weight per pair)."""
+    per: list[dict[int, float]] = [{} for _ in range(xm.positions.shape[0])]  # type: ignore[attr-defined]
+    for slot, bone in enumerate(xm.bones):  # type: ignore[attr-defined]
+        for v, w in zip(bone.vertices.tolist(), bone.weights.tolist(), strict=True):
+            per[v].pop(slot, None)
+            if w > 0:
+                per[v][slot] = w
+    out = []
+    for d in per:
+        pairs = sorted(d.items(), key=lambda p: -p[1]) or [(frame_slot, 1.0)]
+        total = sum(w for _, w in pairs)
+        out.append([(j, w / total if abs(total - 1.0) > 1e-3 else w) for j, w in pairs])
+    return out
+
+
+@pytest.mark.parametrize("compiled", [False, True] if tk.COMPILED else [False])
+@pytest.mark.parametrize("name", ["BCN_Epileptic.X", "Testwuson.X", "anim_test.x"])
+def test_influences_equal_a_per_vertex_loop(name: str, compiled: bool) -> None:
+    """convert.influences, NumPy's sort and the compiled placement, against a loop on every skinned corpus mesh;
+    the two paths give identical arrays."""
+    from animkit.io.x.convert import influences
+
+    xf = _read((corpus_dir() / "assimp" / "X" / name).read_bytes())
+    meshes = list(xf.meshes) + [m for frame in xf.frames for m in frame.meshes]  # type: ignore[attr-defined]
+    skinned = [m for m in meshes if m.bones]
+    assert skinned or name == "anim_test.x"
+    for xm in skinned:
+        nb = len(xm.bones)
+        joints, weights, lonely = influences(xm, np.arange(nb), nb, None, compiled)
+        reference = influences(xm, np.arange(nb), nb, None, False)
+        np.testing.assert_array_equal(joints, reference[0])
+        np.testing.assert_array_equal(weights, reference[1])
+        expected = _influences_by_loop(xm, nb)
+        assert lonely == any(pairs == [(nb, 1.0)] for pairs in expected)
+        for v, pairs in enumerate(expected):
+            k = len(pairs)
+            np.testing.assert_allclose(weights[v, :k], [w for _, w in pairs], rtol=1e-12)
+            assert not weights[v, k:].any() and not joints[v, k:].any()
+            got = sorted(zip(weights[v, :k].tolist(), joints[v, :k].tolist(), strict=True))
+            want = sorted((w, j) for j, w in pairs)  # ties in weight may come in either order
+            assert [j for _, j in got] == [j for _, j in want], v
+
+
+@pytest.mark.skipif(not tk.COMPILED, reason="compiled _xtext not built")
+def test_compiled_influences_decline_what_they_cannot_place() -> None:
+    """A vertex past the rows, more triples than a row holds, or arrays of another type: 0, and NumPy decides."""
+    from animkit.io.x import _xtext
+
+    v, j, w = np.array([0, 1, 1]), np.array([2, 0, 1]), np.array([0.5, 0.25, 0.75])
+    joints, weights = np.zeros((2, 2), np.int64), np.zeros((2, 2))
+    assert _xtext.influences(v, j, w, joints, weights) == 1
+    np.testing.assert_array_equal(joints, [[2, 0], [1, 0]])
+    np.testing.assert_array_equal(weights, [[0.5, 0], [0.75, 0.25]])
+    assert _xtext.influences(np.array([0, 2, 0]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(np.array([1, 1, 1]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(v.astype(np.int32), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
+    assert _xtext.influences(v, j, w, np.zeros((2, 2), np.int64), np.zeros((2, 3))) == 0
