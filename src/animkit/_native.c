@@ -1396,7 +1396,7 @@ static int tag_quat(const double *a, double *q) {
     const double det0 = tag_cofactors(r, c);
     int done = 0;
     for (int it = 0; it < 30 && !done; it++) {
-        const double d = tag_cofactors(r, c);
+        const double d = it ? tag_cofactors(r, c) : det0;  /* the first step's cofactors are det0's */
         double most = 0.0;
         int nan = 0;
         for (int i = 0; i < 3; i++)

@@ -71,6 +71,7 @@ HEADER_STRUCT, SURFACE_STRUCT = struct.Struct("<4si64s9i"), struct.Struct("<4s64
 HEADER_INTS = tuple(n for n in HEADER.names or () if n not in ("ident", "name"))
 SURFACE_INTS = tuple(n for n in SURFACE.names or () if n not in ("ident", "name"))
 XYZ_NORMAL = np.dtype([("xyz", "<i2", 3), ("normal", "<u2")])
+_I4, _F4 = np.dtype("<i4"), np.dtype("<f4")
 
 
 @dataclass
@@ -197,11 +198,16 @@ def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     return hdr
 
 
-def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: Any, count: int, path: SourcePath) -> np.ndarray:
+def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: np.dtype, count: int,
+                   path: SourcePath) -> np.ndarray:
+    """``count`` records of ``dtype`` at ``start + s[key]`` (a view); the error message is built only on failure."""
     ofs = s[key]
     if ofs < 0:
         raise FormatError(f"surface {key} = {ofs} is negative", path, offset=start)
-    return read_array(data, start + ofs, dtype, count, f"surface at byte {start}: {key[4:]}", path)
+    at = start + ofs
+    if 0 <= count and at + count * dtype.itemsize <= len(data):
+        return np.frombuffer(data, dtype=dtype, count=count, offset=at)
+    return read_array(data, at, dtype, count, f"surface at byte {start}: {key[4:]}", path)  # raises
 
 
 def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = None) -> tuple[MD3Surface, int]:
@@ -224,17 +230,17 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = N
     base = start + s["ofs_shaders"]
     shaders = [_name(bytes(data[base + 68 * i:base + 68 * i + 64]), "shader name", path, base + 68 * i, True)
                for i in range(len(shaders_raw))]
-    tris = _surface_block(data, start, s, "ofs_triangles", "<i4", 3 * nt, path).reshape(nt, 3)
+    tris = _surface_block(data, start, s, "ofs_triangles", _I4, 3 * nt, path).reshape(nt, 3)
     if nt and int(tris.view(np.uint32).max()) >= nv:  # a negative index reads as 2**31 or more
         i = int(np.argmax(np.any((tris < 0) | (tris >= nv), axis=1)))
         why = "the surface has no vertices" if nv == 0 else f"outside its {nv} vertices"
         raise FormatError(f"triangle {i} indexes {tris[i].tolist()}: {why}", path,
                           offset=start + s["ofs_triangles"] + 12 * i)
-    st = _surface_block(data, start, s, "ofs_st", "<f4", 2 * nv, path).reshape(nv, 2)
+    st = _surface_block(data, start, s, "ofs_st", _F4, 2 * nv, path).reshape(nv, 2)
     xn = _surface_block(data, start, s, "ofs_xyznormals", XYZ_NORMAL, nv * num_frames, path).reshape(num_frames, nv)
     name = _name(bytes(data[start + 4:start + 68]), "surface name", path, start + 4, False)
     surf = MD3Surface(name, shaders, tris.astype(np.int64), st.astype(np.float32), xn["xyz"], xn["normal"], start)
-    if not np.all(np.isfinite(surf.st)):
+    if not np.isfinite(surf.st).all():
         raise FormatError("surface texture coordinates are not finite", path, offset=start + s["ofs_st"])
     return surf, start + s["ofs_end"]
 
@@ -247,7 +253,7 @@ def parse(data: bytes, path: SourcePath = None) -> MD3File:
     tags = read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path).reshape(nf, nt).copy()
     for arr, what, ofs in ((frames["mins"], "frame bounds", hdr["ofs_frames"]), (tags["origin"], "tag origins", hdr["ofs_tags"]),
                            (tags["axis"], "tag axes", hdr["ofs_tags"])):
-        if not np.all(np.isfinite(arr)):
+        if not np.isfinite(arr).all():
             raise FormatError(f"{what} are not finite", path, offset=ofs)
     surfaces, at = [], hdr["ofs_surfaces"]
     for _ in range(hdr["num_surfaces"]):
