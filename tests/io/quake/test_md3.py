@@ -509,3 +509,35 @@ def test_fuzzed_corpus_files_raise_only_format_errors(tmp_path):
             md3.load(_write(tmp_path, bytes(data), "fuzz.md3"))
         except animkit.FormatError:
             pass
+
+
+def test_surface_blocks_read_in_place_equal_read_array_on_the_corpus(monkeypatch):
+    """parse_surface's blocks (np.frombuffer after its own range check) are the arrays read_array gives."""
+    from animkit.io.binary import read_array
+
+    fast = {p: md3.read(p) for p in _corpus_md3()}
+
+    def reference(data, start, s, key, dtype, count, path):
+        if s[key] < 0:
+            raise animkit.FormatError(f"surface {key} = {s[key]} is negative", path, offset=start)
+        return read_array(data, start + s[key], dtype, count, f"surface at byte {start}: {key[4:]}", path)
+
+    monkeypatch.setattr(md3, "_surface_block", reference)
+    checked = 0
+    for path, got in fast.items():
+        ref = md3.read(path)
+        assert len(got.surfaces) == len(ref.surfaces), path
+        for a, b in zip(got.surfaces, ref.surfaces, strict=True):
+            for attr in ("triangles", "st", "xyz", "normal"):
+                x, y = getattr(a, attr), getattr(b, attr)
+                assert x.dtype == y.dtype and np.array_equal(x, y), (path, attr)
+                checked += 1
+            assert a.shaders == b.shaders and a.name == b.name
+    assert checked >= 4 * 20
+
+
+def test_a_surface_block_past_the_end_names_its_range():
+    want = rf"surface at byte {SURF}: st \(6 x 4 bytes\) needs 24 bytes at byte {SURF + 100000}"
+    with pytest.raises(animkit.FormatError, match=want) as info:
+        md3.parse(_patch(minimal_md3(), SURF + 96, "<i", 100000), "x.md3")
+    assert info.value.offset == SURF + 100000
