@@ -31,6 +31,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.anim.sampling import MODES
 from animkit.errors import MissingDependencyError, SlowPathWarning
 from animkit.scene.model import PATH_WIDTH, ChannelPath, Sampler
@@ -57,7 +58,7 @@ _warned = False
 
 
 def _env_disabled() -> bool:
-    return os.environ.get("ANIMKIT_NO_NATIVE", "").strip() not in ("", "0")
+    return native_disabled()
 
 
 _disabled = _env_disabled()

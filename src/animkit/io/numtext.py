@@ -9,16 +9,16 @@ what is wrong, reads the text.  Values are the correctly rounded ones, as float(
 
 from __future__ import annotations
 
-import os
-
 import numpy as np
+
+from animkit._env import native_disabled
 
 try:  # the compiled scanner, built with the package when a C compiler is there
     from animkit.io import _numtext
 except ImportError:  # pragma: no cover - depends on the build
     _numtext = None  # type: ignore[assignment]  # not built: the Python path runs
 
-COMPILED = _numtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+COMPILED = _numtext is not None and not native_disabled()
 """Whether number runs are read by the compiled ``_numtext`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 

@@ -6,12 +6,12 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import ValidationError
 from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
 
@@ -20,7 +20,7 @@ try:
 except ImportError:  # not built: the NumPy path runs
     _built = None
 _native: Any = _built  # the compiled module (a C extension: no type information), or None
-COMPILED = _native is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+COMPILED = _native is not None and not native_disabled()
 """Whether ``all_finite`` runs ``_native.all_finite`` (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 QUAT_TOL = 1e-3

@@ -18,13 +18,13 @@ linear in the file.
 
 from __future__ import annotations
 
-import os
 import struct
 import zlib
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
 
@@ -33,7 +33,7 @@ try:  # the compiled record walk, built with the package when a C compiler is th
 except ImportError:  # pragma: no cover - depends on the build
     _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
 
-COMPILED = _fbxbin is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+COMPILED = _fbxbin is not None and not native_disabled()
 """Whether binary FBX records are walked by the compiled ``_fbxbin`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 MAGIC = b"Kaydara FBX Binary  \x00"

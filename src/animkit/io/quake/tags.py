@@ -5,11 +5,11 @@ how far our keys depart from it.
 
 from __future__ import annotations
 
-import os
 from typing import cast
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.io.quake.common import Clip
 from animkit.scene.model import Interpolation, Sampler
 from animkit.scene.transforms import matrix3_to_quat
@@ -19,7 +19,7 @@ try:
 except ImportError:  # not built (no compiler at install time): the NumPy path runs
     _native = None
 
-COMPILED = _native is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+COMPILED = _native is not None and not native_disabled()
 """Whether ``tag_rotations`` runs the compiled ``_native.tag_quats`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 # -- tags ----------------------------------------------------------------------------------------

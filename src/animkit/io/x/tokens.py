@@ -22,7 +22,6 @@ same tokens, numbers and errors.  Both take time linear in the body.
 from __future__ import annotations
 
 import contextlib
-import os
 import re
 import warnings
 from collections.abc import Iterator
@@ -31,6 +30,7 @@ from typing import Any, cast
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.x import decimals
 
@@ -39,7 +39,7 @@ try:  # the compiled tokenizer, built with the package when a C compiler is ther
 except ImportError:  # pragma: no cover - depends on the build
     _xtext = None  # type: ignore[assignment]  # not built: the Python path runs
 
-COMPILED = _xtext is not None and os.environ.get("ANIMKIT_NO_NATIVE", "").strip() in ("", "0")
+COMPILED = _xtext is not None and not native_disabled()
 """Whether text .x files are tokenized by the compiled ``_xtext`` (built, and ANIMKIT_NO_NATIVE unset)."""
 
 # token kinds
