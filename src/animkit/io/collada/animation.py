@@ -336,6 +336,14 @@ def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray,
     return compose(t[i0] * (1 - a) + t[i1] * a, slerp(r[i0], r[i1], alpha), s[i0] * (1 - a) + s[i1] * a)
 
 
+def matrix_error(truth: np.ndarray, approx: np.ndarray, scale: float) -> np.ndarray:
+    """Per (4, 4) matrix: the largest rotation / scale entry difference, or translation difference over ``scale``
+    (the node's largest translation, at least 1), whichever is larger: the error the bakes hold under tolerance."""
+    err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2), initial=0.0),
+                                 np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1, initial=0.0) / scale)
+    return err
+
+
 class Track(Protocol):
     """What ``bake_node`` reads of a node: a ``Stack``, or FBX's ``animation.ModelTrack`` / ``layers.LayeredTrack``
     (samplers with ``input``, ``output`` and ``interpolation``)."""
@@ -371,8 +379,7 @@ def bake_node(stack: Track, tolerance: float = TOLERANCE) -> tuple[np.ndarray, n
         truth = stack.local(probes)
         approx = _interpolate(times, t, r, s, probes)
         scale = max(1.0, float(np.abs(t).max(initial=0.0)))
-        err = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2), initial=0.0),
-                         np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1, initial=0.0) / scale).reshape(-1, 3)
+        err = matrix_error(truth, approx, scale).reshape(-1, 3)
         bad = (err.max(axis=1, initial=0.0) > tolerance) & (span > MIN_SEGMENT)
         if not bad.any() or times.shape[0] + 3 * int(bad.sum()) > max(MAX_KEYS, 16 * start):
             break

@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous
+from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous, matrix_error
 from animkit.scene.transforms import compose, decompose
 
 MAX_ROUNDS = 8
@@ -91,12 +91,6 @@ def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u:
     return compose(parts[0], q, parts[2])
 
 
-def _error(truth: np.ndarray, played: np.ndarray, scale: float) -> np.ndarray:
-    err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - played[:, :3, :3]).max(axis=(1, 2), initial=0.0),
-                                 np.abs(truth[:, :3, 3] - played[:, :3, 3]).max(axis=1, initial=0.0) / scale)
-    return err
-
-
 def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float
                ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]], int]:
     """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
@@ -109,7 +103,7 @@ def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tol
         span = times[seg + 1] - times[seg]
         scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
         played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
-        err = _error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        err = matrix_error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
         bad = (err > tolerance) & (span > MIN_SEGMENT)
         pieces = _pieces(err[bad], tolerance)
         if not bad.any() or times.shape[0] + int((pieces - 1).sum()) > max(MAX_KEYS, 16 * start):
