@@ -1,11 +1,11 @@
-"""Run fuzz campaigns for a set time: ``python -m fuzz run [TARGET ...] --seconds N [--jobs 1]``.
+"""Run fuzz campaigns for a set time: ``python -m fuzz run [TARGET ...] --seconds N [--runs M] [--jobs 1]``.
 
-Each target runs as its own ``fuzz.harness`` process for N seconds (restarted if libFuzzer
-stops early on a hang or the memory limit) over ``WORK/corpus/TARGET`` (grown by the fuzzer)
-and the generated seeds in ``WORK/seeds/TARGET``.  Printed per target: executions, coverage
-(libFuzzer's ``cov:`` edges and ``ft:`` features at the end), outcomes and findings.  Findings
-and libFuzzer's ``timeout-*`` / ``oom-*`` inputs go under ``WORK/findings/TARGET``; the totals
-over every run so far are kept in ``WORK/totals.json``.  WORK defaults to ``fuzz/runs``
+Each target runs as its own ``fuzz.harness`` process for N seconds, or until M executions
+when ``--runs`` is given (restarted if libFuzzer stops early on a hang or the memory limit),
+over ``WORK/corpus/TARGET`` (grown by the fuzzer) and the generated seeds in ``WORK/seeds/TARGET``.
+Printed per target: executions, coverage (libFuzzer's ``cov:`` edges and ``ft:`` features at the
+end), outcomes and findings.  Findings and libFuzzer's ``timeout-*`` / ``oom-*`` inputs go under
+``WORK/findings/TARGET``; the totals over every run so far are kept in ``WORK/totals.json``.  WORK defaults to ``fuzz/runs``
 (git-ignored).  ``python -m fuzz replay TARGET FILE ...`` runs saved inputs through the check.
 """
 
@@ -62,7 +62,8 @@ def environment() -> dict[str, str]:
     return env
 
 
-def fuzzer_command(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int) -> list[str]:
+def fuzzer_command(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int,
+                   runs: int | None = None) -> list[str]:
     seeds = work / "seeds"
     findings = work / "findings" / target
     corpus = work / "corpus" / target
@@ -71,7 +72,8 @@ def fuzzer_command(target: str, work: Path, seconds: int, timeout: int, rss_limi
     return [sys.executable, "-m", "fuzz.harness", target, "--work", str(work),
             f"-max_total_time={seconds}", f"-timeout={timeout}", f"-rss_limit_mb={rss_limit_mb}",
             f"-max_len={TARGETS[target].max_len}", f"-dict={seeds / f'{target}.dict'}", "-print_final_stats=1",
-            "-print_pcs=0", f"-artifact_prefix={findings}/", str(corpus), str(seeds / target)]
+            "-print_pcs=0", f"-artifact_prefix={findings}/", *([f"-runs={runs}"] if runs else []),
+            str(corpus), str(seeds / target)]
 
 
 def finding_files(work: Path, target: str, since: float = 0.0) -> list[str]:
@@ -103,18 +105,22 @@ def remove_scratch(target: str, pid: int) -> None:
         shutil.rmtree(folder, ignore_errors=True)
 
 
-def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int) -> Result:
-    """Fuzz ``target`` for ``seconds`` of wall time (restarting after a libFuzzer stop)."""
+def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb: int,
+               runs: int | None = None) -> Result:
+    """Fuzz ``target`` for ``seconds`` of wall time, or until ``runs`` executions when given, whichever comes
+    first (restarting after a libFuzzer stop)."""
     result = Result(target)
     log_dir = work / "logs"
     log_dir.mkdir(parents=True, exist_ok=True)
     stats_path = work / "stats" / f"{target}.json"
     start, since = time.monotonic(), time.time()
-    while (left := seconds - int(time.monotonic() - start)) > 0:
+    while (left := seconds - int(time.monotonic() - start)) > 0 and (runs is None or result.execs < runs):
         stats_path.unlink(missing_ok=True)
         log = log_dir / f"{target}-{time.strftime('%Y%m%d-%H%M%S')}.log"
         with open(log, "wb") as fh:
-            proc = subprocess.Popen(fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb), cwd=REPO,
+            command = fuzzer_command(target, work, max(left, 1), timeout, rss_limit_mb,
+                                     None if runs is None else runs - result.execs)
+            proc = subprocess.Popen(command, cwd=REPO,
                                     env=environment(), stdout=fh, stderr=subprocess.STDOUT)
             rc = proc.wait()
         remove_scratch(target, proc.pid)
@@ -171,13 +177,14 @@ def report(results: list[Result], totals: dict[str, dict[str, float]]) -> str:
 
 
 def run(targets: list[str], seconds: int, jobs: int = 1, work: Path = DEFAULT_WORK, timeout: int = 2,
-        rss_limit_mb: int = 2048) -> list[Result]:
-    """Fuzz each target for ``seconds`` (``jobs`` targets at a time); seeds are regenerated first."""
+        rss_limit_mb: int = 2048, runs: int | None = None) -> list[Result]:
+    """Fuzz each target for ``seconds`` (or ``runs`` executions, the first reached; ``jobs`` targets at a time);
+    seeds are regenerated first."""
     from fuzz.seeds import write_seeds
 
     write_seeds(work / "seeds")
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        return list(pool.map(lambda t: run_target(t, work, seconds, timeout, rss_limit_mb), targets))
+        return list(pool.map(lambda t: run_target(t, work, seconds, timeout, rss_limit_mb, runs), targets))
 
 
 def replay(target: str, files: list[Path]) -> int:
@@ -206,6 +213,8 @@ def main(argv: list[str] | None = None) -> int:
     go = sub.add_parser("run", help="fuzz targets for a set time")
     go.add_argument("targets", nargs="*", metavar="TARGET", help=f"default: all ({', '.join(TARGETS)})")
     go.add_argument("--seconds", type=int, default=60, help="wall-clock seconds per target (default 60)")
+    go.add_argument("--runs", type=int, default=None,
+                    help="stop a target after this many executions (or --seconds, the first reached)")
     go.add_argument("--jobs", type=int, default=1, help="targets fuzzed at the same time (default 1)")
     go.add_argument("--work", type=Path, default=DEFAULT_WORK, help="corpora, findings, logs (default fuzz/runs)")
     go.add_argument("--timeout", type=int, default=2, help="libFuzzer -timeout, seconds per input (default 2)")
@@ -219,6 +228,7 @@ def main(argv: list[str] | None = None) -> int:
     unknown = [t for t in args.targets if t not in TARGETS]
     if unknown:
         parser.error(f"unknown target(s) {', '.join(unknown)}; known: {', '.join(TARGETS)}")
-    results = run(args.targets or list(TARGETS), args.seconds, args.jobs, args.work, args.timeout, args.rss_limit_mb)
+    results = run(args.targets or list(TARGETS), args.seconds, args.jobs, args.work, args.timeout, args.rss_limit_mb,
+                  args.runs)
     print(report(results, add_totals(args.work, results)))
     return 1 if any(r.findings for r in results) else 0

@@ -110,3 +110,13 @@ def test_every_harness_runs_briefly_and_finds_nothing(tmp_path):
         assert r.cov > 0 and r.ft > 0, r.target
         assert not r.stops, f"{r.target}: {r.stops}"
         assert not r.findings, f"{r.target}: {r.findings}"
+
+
+def test_runs_stops_a_target_after_that_many_executions(tmp_path):
+    pytest.importorskip("atheris", reason="atheris is not installed (pip install atheris; it is in the test extra)")
+    from fuzz.run import run
+
+    [result] = run(["bvh"], seconds=120, work=tmp_path, timeout=30, runs=300)
+    assert not result.stops and not result.findings
+    assert 300 <= result.execs < 400, result.execs  # libFuzzer's -runs counts the corpus' first pass too
+    assert result.seconds < 100
