@@ -460,3 +460,41 @@ def test_fbx_unterminated_last_polygon_keeps_its_plain_indices(tmp_path):
     (mesh,) = _valid(load_direct(path, "fbx")).meshes
     corners = mesh.positions[mesh.indices]
     np.testing.assert_allclose(corners, square[[[0, 1, 2], [1, 2, 3]]], atol=1e-7)  # no GlobalSettings: as stored
+
+
+# -- text formats checked by the registry: non-finite numbers named without a line (dae, md5 campaigns) --------
+
+
+def test_registry_names_the_line_of_a_non_finite_number_in_text_formats(tmp_path):
+    """The registry's finiteness check runs on the Scene; for a text file it finds the first such number again."""
+    import dae_writer as w
+    from test_collada import quad_geometry
+    from test_md5 import MESH
+
+    text = MESH.replace("weight 4 0 1 ( 0 1 0 )", "weight 4 0 1 ( 0 4e38 0 )")
+    path = tmp_path / "hand.md5mesh"
+    path.write_text(text)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        with pytest.raises(FormatError, match="non-finite numbers: mesh 0 .*positions.*past float32's range") as info:
+            animkit.load(path, animations=False)
+    assert info.value.line == next(k for k, row in enumerate(text.splitlines(), 1) if "4e38" in row)
+    text = w.document(geometries=quad_geometry(), nodes='<node id="n"><instance_geometry url="#quad"/></node>')
+    text = text.replace("><", ">\n<").replace("1.0 1.0 0.0", "1.0 4e38 0.0", 1)
+    path = tmp_path / "quad.dae"
+    path.write_text(text)
+    with warnings.catch_warnings(), pytest.raises(FormatError, match="mesh 0 .*positions.*past float32") as info:
+        warnings.simplefilter("ignore")
+        animkit.load(path)  # COLLADA and md5 name a 1e999 themselves
+    assert info.value.line == next(k for k, row in enumerate(text.splitlines(), 1) if "4e38" in row)
+
+
+def test_registry_leaves_binary_files_unplaced_rather_than_guess(tmp_path):
+    from animkit.io.registry import nonfinite_error
+
+    path = tmp_path / "model.bin"
+    path.write_bytes(b"\0\1 1e999 nan")
+    assert nonfinite_error("x", path).line is None
+    path.write_bytes(b"a\n b 1e999")
+    assert nonfinite_error("x", path).line == 2
+    assert nonfinite_error("x", tmp_path).line is None  # a folder (player, md5 folder): nothing to search

@@ -9,6 +9,9 @@ what is wrong, reads the text.  Values are the correctly rounded ones, as float(
 
 from __future__ import annotations
 
+import math
+import re
+
 import numpy as np
 
 from animkit._env import native_disabled
@@ -29,3 +32,31 @@ def decimals(text: str | bytes, dtype: type = np.float64, comma: bool = False) -
         return None
     out = _numtext.decimals(text, comma, np.dtype(dtype) == np.int64)
     return None if out is None else np.frombuffer(out, dtype)
+
+
+_CANDIDATE = re.compile(rb"(?<![\w.#])[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+|#\w+)|\d{39,}(?:\.\d*)?"
+                        rb"|(?i:nan|inf(?:inity)?))(?![\w.#])")
+"""The words that can be a number past float32's range: an exponent, 39 or more digits, NaN / infinity,
+MSVC's ``1.#INF`` / ``-1.#IND``."""
+
+
+NOT_FINITE = "the first number that is not finite is here"
+PAST_FLOAT32 = "the file has no number that is not finite; the first past float32's range is here"
+
+
+def nonfinite_at(text: bytes | bytearray) -> tuple[int, str] | None:
+    """(offset, what) of the first number in ``text`` that is not finite (``nan``, ``inf``, ``1e999``,
+    ``1.#INF``): ``NOT_FINITE``; else of the first past float32's range (a conversion makes it infinite):
+    ``PAST_FLOAT32``; else None.
+
+    The error path of the text loaders' finiteness checks (a FormatError then names its line): only a
+    broken file pays for the scan, one regular-expression pass over the candidates."""
+    beyond = None
+    top = float(np.finfo(np.float32).max)
+    for m in _CANDIDATE.finditer(text):
+        word = m.group()
+        if b"#" in word or not math.isfinite(value := float(word)):
+            return m.start(), NOT_FINITE
+        if beyond is None and abs(value) > top:
+            beyond = m.start()
+    return None if beyond is None else (beyond, PAST_FLOAT32)

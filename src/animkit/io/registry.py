@@ -186,12 +186,18 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
         fmt = detect(p)
     if fmt.load is None:
         raise UnsupportedFeatureError(f"{p}: animkit cannot read {fmt.name} files")
+    import numpy as np  # here, not at the top: ``animkit --help`` does not import NumPy
+
     try:
-        with gc_paused():
+        # a number past float32's range cast to float32 overflows: the finiteness check below names it (a
+        # RuntimeWarning made an error by ``-W error`` would otherwise surface as an "unexpected" FormatError)
+        with gc_paused(), np.errstate(over="ignore"):
             scene = fmt.load(p, **options)
     except AnimkitError:
         raise
     except (OSError, TypeError):
+        raise
+    except Warning:  # a warning the caller's filters made an error (``-W error``) stays what it is
         raise
     except Exception as exc:  # a loader bug must still name the file
         raise FormatError(f"unexpected {type(exc).__name__}: {exc}", p) from exc
@@ -201,8 +207,28 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
 
     bad = next(nonfinite(scene), None)  # one pass over the arrays; NaN or infinity is a broken file
     if bad is not None:
-        raise FormatError(f"non-finite numbers: {bad}", p)
+        raise nonfinite_error(f"non-finite numbers: {bad}", p)
     return scene
+
+
+TEXT_SCAN_LIMIT = 256 << 20
+"""Files up to this size are searched for the line of a non-finite number on the error path."""
+
+
+def nonfinite_error(reason: str, path: Path) -> FormatError:
+    """The FormatError for a Scene array holding NaN / infinity, with the line of the file's first number that is
+    not finite (else of the first past float32's range) when the file is text (no NUL in its first 4 KiB): found
+    again on the error path only, the check having run on the Scene."""
+    from animkit.io.numtext import nonfinite_at
+
+    try:
+        data = path.read_bytes() if path.is_file() and path.stat().st_size <= TEXT_SCAN_LIMIT else b""
+    except OSError:
+        data = b""
+    at = nonfinite_at(data) if data and b"\0" not in data[:4096] else None
+    if at is None:
+        return FormatError(reason, path)
+    return FormatError(f"{reason}; {at[1]}", path, line=data.count(b"\n", 0, at[0]) + 1)
 
 
 def save(scene: Scene, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:

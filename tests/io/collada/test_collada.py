@@ -405,6 +405,10 @@ def test_bad_documents_name_the_element(old: str, new: str, message: str) -> Non
     ('count="4" stride="3"', 'count="5" stride="3"', '<source id="quad-pos">'),
     ("<p>0 1 2 0 2 3</p>", "<p>0 1 2 0 2 4</p>", "<triangles"),  # found when the primitive is built
     ('<instance_geometry url="#quad"/>', '<instance_geometry url="http://x/y.dae#quad"/>', "<instance_geometry"),
+    # found when the scene is built, the message naming the element: the line of that element
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="#quad"/>\n<instance_node url="#ghost"/>',
+     '<instance_node url="#ghost"/>'),
+    ('<instance_geometry url="#quad"/>', '<instance_controller url="#quad"/>', '<instance_controller'),
 ])
 def test_element_errors_name_the_elements_line(old: str, new: str, element: str) -> None:
     """ElementTree keeps no positions: the line is found again, on error only, by counting start tags."""

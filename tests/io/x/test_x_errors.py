@@ -265,9 +265,9 @@ def test_errors_in_compressed_files_name_the_decompressed_position(tmp_path: Pat
     assert err.line == 2
 
 
-def test_non_finite_keys_name_the_array(tmp_path: Path) -> None:
-    """A key value overflowing float64 in text (1e999 reads as infinity) is a FormatError naming the sampler (not yet
-    the line: the check runs on the Scene, after the tokens' offsets are gone)."""
+def test_non_finite_keys_name_the_array_and_its_line(tmp_path: Path) -> None:
+    """A key value overflowing float64 in text (1e999 reads as infinity) is a FormatError naming the sampler and the
+    number's line (found again on the error path: the check runs on the Scene, after the tokens' offsets are gone)."""
     from test_x_encodings import MINIMAL
 
     text = MINIMAL.replace("30;3;1.0,2.0,0.0;;;", "30;3;1e999,2.0,0.0;;;")
@@ -275,3 +275,35 @@ def test_non_finite_keys_name_the_array(tmp_path: Path) -> None:
     with pytest.raises(FormatError, match="animation keys hold numbers that are not finite") as info:
         load_quietly(write(tmp_path, text.encode()))
     assert "animation 0 ('Walk') sampler 1 values: 1 non-finite values (first at row 1)" in str(info.value)
+    assert info.value.line == next(k for k, line in enumerate(text.splitlines(), 1) if "1e999" in line)
+
+
+@pytest.mark.parametrize(("old", "new"), [
+    ("0.0;1.0;0.0;;", "0.0;-1e400;0.0;;"),  # past float64 (a 'nan' word is a syntax error; '#' starts a comment)
+    ("0.0;1.0;0.0;;", "0.0;1e39;0.0;;"),  # finite in the file, past float32: the vertex is infinite
+])
+def test_non_finite_vertices_name_their_line_in_text_and_compressed_text(tmp_path: Path, old: str, new: str) -> None:
+    from test_x_encodings import MINIMAL, x_file
+
+    text = MINIMAL.replace(old, new, 1)
+    assert text != MINIMAL
+    line = next(k for k, row in enumerate(text.splitlines(), 1) if new in row)
+    err = assert_format_error(tmp_path, text.encode(), r"vertices hold numbers that are not finite")
+    assert err.line == line, err
+    body = text.encode()[16:]
+    err = assert_format_error(tmp_path, x_file(body, b"tzip"), r"not finite.*\(in the decompressed data\)")
+    assert err.line == line, err
+
+
+@pytest.mark.parametrize("float_bits", [32, 64])
+def test_non_finite_floats_name_their_byte_in_binary_and_compressed_binary(tmp_path: Path, float_bits: int) -> None:
+    from test_x_encodings import MINIMAL_TOKENS, binary_body, x_file
+
+    tokens = [("F", [1.0, float("inf"), 0.0]) if t == ("F", [1, 2, 0]) else t for t in MINIMAL_TOKENS]
+    assert tokens != MINIMAL_TOKENS
+    body = binary_body(tokens, float_bits)
+    size = float_bits // 8
+    inf = struct.pack("<f" if size == 4 else "<d", float("inf"))
+    for kind in (b"bin ", b"bzip"):
+        err = assert_format_error(tmp_path, x_file(body, kind, float_bits), "animation keys hold numbers that are not")
+        assert err.offset == 16 + body.index(inf), (kind, err)

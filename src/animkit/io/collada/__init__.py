@@ -48,7 +48,7 @@ from animkit.io.collada.animation import TOLERANCE
 from animkit.io.collada.clips import build_animations
 from animkit.io.collada.convert import build_scene, warn
 from animkit.io.collada.document import Document, read_document
-from animkit.io.collada.reader import element_line
+from animkit.io.collada.reader import element_line, named_element
 from animkit.io.collada.xmlsafe import parse_xml, read_zae
 from animkit.io.registry import Format
 from animkit.io.report import COLLADA_CHANGES, ColladaReport, changes_from_counts
@@ -97,6 +97,8 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         scene.animations, anim_report = build_animations(b, tolerance)
     except FormatError as err:  # found after reading: the element it names, when it carries one, gives the line
         element = getattr(err, "element", None)
+        if element is None and err.line is None and err.offset is None:
+            element = named_element(root, err.reason)
         if err.line is None and err.offset is None and element is not None:
             err.line = element_line(root, element, data)
         raise

@@ -8,6 +8,7 @@ and the element (``<source id='...'>``).
 
 from __future__ import annotations
 
+import re
 import warnings
 from dataclasses import dataclass
 from xml.etree.ElementTree import Element
@@ -105,6 +106,19 @@ class Reader:
 
 class _Found(Exception):
     pass
+
+
+_NAMED = re.compile(r"""<(\w+) (\w+)=(['"])(.*?)\3>""")
+
+
+def named_element(root: Element, reason: str) -> Element | None:
+    """The element a message starts with, as ``describe`` writes it (``<geometry id='g'>``,
+    ``<instance_node url='#n'>``): the first of that tag whose attribute has that value."""
+    m = _NAMED.match(reason)
+    if m is None:
+        return None
+    tag, key, value = m.group(1), m.group(2), m.group(4)
+    return next((el for el in root.iter(tag) if el.get(key) == value), None)
 
 
 def element_line(root: Element, el: Element, data: bytes | None) -> int | None:

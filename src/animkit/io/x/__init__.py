@@ -36,13 +36,14 @@ from pathlib import Path
 from typing import Any
 
 from animkit.errors import FormatError, SourcePath
+from animkit.io.numtext import nonfinite_at
 from animkit.io.registry import Format, gc_paused
 from animkit.io.x import mszip
-from animkit.io.x.bintokens import tokenize_binary
-from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, to_scene
+from animkit.io.x.bintokens import nonfinite_offset, tokenize_binary
+from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, NonFiniteData, to_scene
 from animkit.io.x.parser import XFile, parse_objects
 from animkit.io.x.templates import read_file
-from animkit.io.x.tokens import strict_numbers, tokenize_text
+from animkit.io.x.tokens import TokenStream, error, strict_numbers, tokenize_text
 from animkit.scene.model import Scene
 
 ENCODINGS = {b"txt ": "text", b"bin ": "binary", b"tzip": "text (MSZIP)", b"bzip": "binary (MSZIP)"}
@@ -96,12 +97,28 @@ def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None 
     return xf
 
 
+def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | None = None) -> FormatError:
+    """``err`` with the line (text) or byte (binary; of the decompressed data when compressed) of the file's
+    first number that is not finite, else of the first past float32's range: found again, on error only."""
+    head = parse_header(data, err.path)
+    body = mszip.decompress(data, err.path, max_inflated_bytes) if head["compressed"] else data[16:]
+    if head["binary"]:
+        ts = tokenize_binary(body, head["float_bits"], err.path, head["compressed"])
+        at = nonfinite_offset(ts)
+    else:
+        ts = TokenStream(body, False, compressed=head["compressed"], path=err.path)
+        at = nonfinite_at(body)
+    return err if at is None else error(ts, at[0], f"{err.reason}; {at[1]}")
+
+
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None,
                max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
     try:
         with gc_paused():
             return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
+    except NonFiniteData as err:
+        raise place_nonfinite(err, data, max_inflated_bytes) from None
     except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
         raise FormatError("the file nests too deeply", path) from None
     except MemoryError:  # pragma: no cover

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import SourcePath
+from animkit.io.numtext import NOT_FINITE, PAST_FLOAT32
 from animkit.io.x.tokens import CLOSE, GUID, MAX_NAME_BYTES, NUMS, OPEN, PUNCT, STRING, TEMPLATE, WORD, TokenStream, error
 
 _BIN_PUNCT = {12, 13, 14, 15, 16, 17, 18, 19, 20}
@@ -179,8 +180,8 @@ def _rows(parts: list[tuple[Any, ...]], fsize: int) -> tuple[np.ndarray, np.ndar
     return base, length, rkind, step
 
 
-def _gather(data: bytes | bytearray, parts: list[tuple[Any, ...]], fsize: int) -> np.ndarray:
-    """The numbers of ``parts`` (short lists and key blocks) in order, gathered in one vectorised step."""
+def _offsets(parts: list[tuple[Any, ...]], fsize: int) -> tuple[np.ndarray, np.ndarray]:
+    """(byte offset in the body, is a float) of every number of ``parts`` (lists and key blocks), in order."""
     base, length, kind, step = _rows(parts, fsize)
     row = np.repeat(np.arange(base.shape[0]), length)
     col = np.arange(row.shape[0]) - (np.cumsum(length) - length)[row]
@@ -190,6 +191,27 @@ def _gather(data: bytes | bytearray, parts: list[tuple[Any, ...]], fsize: int) -
     if keyed.any():  # timed keys: ints at +6, +10 (set by base and step 4); floats from +20 at fsize each
         late = np.flatnonzero(keyed & (col >= 2))
         offset[late] += 14 - 2 * fsize + (fsize - 4) * col[late]
+    return offset, is_float
+
+
+def nonfinite_offset(ts: TokenStream) -> tuple[int, str] | None:
+    """(body offset, what) of the first float of the file that is not finite, else of the first past float32's
+    range (a conversion makes it infinite), else None: the error path of the finiteness check (``what``:
+    ``numtext.NOT_FINITE`` / ``PAST_FLOAT32``)."""
+    if ts.every is None:
+        return None
+    fsize = 4 if ts.float_bits == 32 else 8
+    offset, is_float = _offsets([p for k, v in zip(ts.kinds, ts.values, strict=True) if k == NUMS for p in v], fsize)
+    for bad, what in ((~np.isfinite(ts.every), NOT_FINITE), (np.abs(ts.every) > np.finfo(np.float32).max, PAST_FLOAT32)):
+        at = np.flatnonzero(bad & is_float)
+        if at.shape[0]:
+            return int(offset[at[0]]), what
+    return None
+
+
+def _gather(data: bytes | bytearray, parts: list[tuple[Any, ...]], fsize: int) -> np.ndarray:
+    """The numbers of ``parts`` (short lists and key blocks) in order, gathered in one vectorised step."""
+    offset, is_float = _offsets(parts, fsize)
     out = np.empty(offset.shape[0])
     at = np.flatnonzero(~is_float)
     out[at] = np.ndarray((len(data) - 3,), "<u4", buffer=data, strides=(1,))[offset[at]]

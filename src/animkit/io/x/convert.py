@@ -549,6 +549,10 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     return scene
 
 
+class NonFiniteData(FormatError):
+    """``check_finite``'s error; ``read_x``'s caller adds the line or byte of the first such number."""
+
+
 def check_finite(scene: Scene, path: SourcePath) -> None:
     """FormatError unless every transform, vertex, weight and key is a finite number.
 
@@ -567,4 +571,4 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
     for what, arrays in groups.items():
         if not finite_arrays(arrays):  # views of one block: one check of the block
             first = next(nonfinite(scene), "")  # the error path only: name the array
-            raise FormatError(f"the file's {what} hold numbers that are not finite ({first})", path)
+            raise NonFiniteData(f"the file's {what} hold numbers that are not finite ({first})", path)
