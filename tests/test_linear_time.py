@@ -267,6 +267,41 @@ def test_md3_frames_and_spinning_tags(tmp_path: Path) -> None:
     assert_linear(".md3 frames + 16 spinning tags", lambda size: _on_disk(tmp_path, f"m{size}.md3", _md3(size)), 100)
 
 
+# -- Quake 3 player folders: animation.cfg and .skin text -----------------------------------------------------
+
+
+def _player(tmp_path: Path, kind: str, n: int) -> Callable[[], object]:
+    """A synthetic player folder whose animation.cfg (comment and blank-line padding, many unknown option words)
+    or lower_default.skin (many surface lines) holds about n bytes."""
+    from test_md3_player import CFG_EXAMPLE, write_player
+
+    folder = tmp_path / f"{kind}-{n}".replace(" ", "_")
+    cfg = CFG_EXAMPLE
+    if kind == "cfg comments":
+        cfg = CFG_EXAMPLE.replace("sex m\n", "sex m\n" + ("// " + "c" * 40 + "\n\n  \t\n") * (n // 48), 1)
+    elif kind == "cfg words":  # each one an unknown option word, skipped (one warning for all)
+        cfg = CFG_EXAMPLE.replace("sex m\n", "sex m\n" + "junk " * (n // 5) + "\n", 1)
+    write_player(folder, cfg)
+    if kind == "skin lines":
+        (folder / "lower_default.skin").write_text("".join(f"s{i},models/players/x/t{i}.tga\n" for i in range(n // 28)))
+    return lambda: animkit.load(folder)
+
+
+@pytest.mark.parametrize("kind, n", [("cfg comments", 400_000), ("cfg words", 200_000), ("skin lines", 400_000)])
+def test_q3player(kind: str, n: int, tmp_path: Path) -> None:
+    assert_linear(f"q3player {kind}", lambda size: _player(tmp_path, kind, size), n)
+
+
+def test_q3player_text_files_past_the_cap_are_refused(tmp_path: Path) -> None:
+    from animkit.io.quake.player import MAX_TEXT_FILE
+    from test_md3_player import CFG_EXAMPLE, write_player
+
+    write_player(tmp_path / "p", CFG_EXAMPLE + "//" * MAX_TEXT_FILE)
+    with pytest.raises(FormatError, match=r"animation.cfg is \d+ bytes; animkit reads at most") as info:
+        animkit.load(tmp_path / "p")
+    assert info.value.offset == MAX_TEXT_FILE
+
+
 # -- Biovision .bvh -----------------------------------------------------------------------------------------
 
 

@@ -372,3 +372,19 @@ def test_cli_convert_and_render_take_the_skin(gl, tmp_path, capsys):
     assert figure.mean() > 0.03  # the same figure, other colours
     red = pictures["red"][figure]
     assert np.mean(red[:, 0] > red[:, 2] + 20) > 0.5  # mostly red where they differ
+
+
+def test_unknown_cfg_words_are_skipped_with_one_warning(tmp_path):
+    folder = tmp_path / "p"
+    write_player(folder, CFG_EXAMPLE.replace("sex m\n", "sex m\nshadow\nfootsteps squeaky\nbogus\n", 1))
+    with pytest.warns(animkit.LossyConversionWarning) as record:
+        scene = animkit.load(folder)
+    [warning] = [w for w in record if "animation.cfg" in str(w.message)]
+    assert "skipped line 3: unknown token 'shadow' (and 2 more)" in str(warning.message)
+    config = scene.extras["q3_player"]["config"]
+    assert config.warnings == ["line 3: unknown token 'shadow'", "line 4: bad footsteps 'squeaky'",
+                               "line 5: unknown token 'bogus'"]
+    write_player(tmp_path / "plain")
+    plain = animkit.load(tmp_path / "plain").extras["q3_player"]["config"]
+    assert config.footsteps == "normal" and [(e.name, e.first) for e in config.entries] == [
+        (e.name, e.first) for e in plain.entries]  # the rest of the cfg reads as without the junk

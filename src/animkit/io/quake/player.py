@@ -135,7 +135,7 @@ def _options(cfg: AnimationConfig, tokens: list[tuple[str, int]], path: SourcePa
             setattr(cfg, tok, True)
             i += 1
         else:
-            cfg.warnings.append(f"line {line}: unknown token {tokens[i][0]!r} skipped")
+            cfg.warnings.append(f"line {line}: unknown token {tokens[i][0]!r}")
             i += 1
     return i
 
@@ -197,6 +197,20 @@ def _part_file(folder: Path, part: str, lod: int) -> Path:
     raise FileNotFoundError(f"{folder}: no {part}.md3")
 
 
+MAX_TEXT_FILE = 1 << 20
+"""animation.cfg and .skin files larger than this are refused (Quake 3 reads an animation.cfg of at most
+20,000 bytes and a skin of at most 32 surfaces; real ones are a few hundred bytes to a few KB)."""
+
+
+def read_text_file(path: Path) -> str:
+    """A player's animation.cfg or .skin as text (Latin-1, as Quake 3 reads bytes), at most ``MAX_TEXT_FILE``."""
+    size = path.stat().st_size
+    if size > MAX_TEXT_FILE:
+        raise FormatError(f"{path.name} is {size} bytes; animkit reads at most {MAX_TEXT_FILE} "
+                          "(Quake 3 reads an animation.cfg of at most 20,000)", path, offset=MAX_TEXT_FILE)
+    return path.read_text("latin-1")
+
+
 def _skin(folder: Path, part: str, skin: str | None) -> dict[str, str] | None:
     """The ``<part>_<skin>.skin`` mapping, or None (surfaces then use their shaders)."""
     if skin is None:
@@ -206,7 +220,7 @@ def _skin(folder: Path, part: str, skin: str | None) -> dict[str, str] | None:
         if skin == "default":
             return None
         raise FileNotFoundError(f"{folder}: no {part}_{skin}.skin")
-    return parse_skin(found.read_text("latin-1"))
+    return parse_skin(read_text_file(found))
 
 
 # -- assembly -----------------------------------------------------------------------------------
@@ -274,7 +288,14 @@ def load_player(folder: str | os.PathLike[str], skin: str | None = "default", lo
     cfg_path = _find(folder, "animation.cfg")
     if cfg_path is None:
         raise FileNotFoundError(f"{folder}: no animation.cfg")
-    cfg = parse_animation_cfg(cfg_path.read_text("latin-1"), cfg_path)
+    cfg = parse_animation_cfg(read_text_file(cfg_path), cfg_path)
+    if cfg.warnings:  # one warning however many (all of them stay in scene.extras["q3_player"]["config"])
+        import warnings
+
+        from animkit.errors import LossyConversionWarning
+
+        more = f" (and {len(cfg.warnings) - 1} more)" if len(cfg.warnings) > 1 else ""
+        warnings.warn(f"{cfg_path}: skipped {cfg.warnings[0]}{more}", LossyConversionWarning, stacklevel=2)
     scene = Scene(name=folder.name, source_format="q3player")
     parts = _assemble(scene, folder, Path(head) if head else folder, skin, lod, Path(weapon) if weapon else None)
     _check_ranges(cfg, {k: parts[k].md3.num_frames for k in ("lower", "upper")}, cfg_path)
