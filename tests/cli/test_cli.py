@@ -217,3 +217,24 @@ def test_sample_json_names_the_file_its_size_and_counts(tmp_path, capsys):
     assert report["triangles"] == data["mesh_0_triangles"].shape[0]
     assert sorted(data.files) == report["arrays"] and report["animation"] == "walk" and report["time_s"] == 0.5
     assert set(report["seconds"]) == {"load", "evaluate", "write", "total"}
+
+
+def test_every_command_and_subcommand_prints_its_help(capsys):
+    """argparse expands '%' in help texts only when --help is asked for: a stray one fails there and nowhere else."""
+    import argparse
+
+    from animkit.cli import build_parser, main
+
+    def commands(parser: argparse.ArgumentParser, path: tuple[str, ...]):
+        for action in parser._actions:
+            if isinstance(action, argparse._SubParsersAction):
+                for name, sub in action.choices.items():
+                    yield (*path, name)
+                    yield from commands(sub, (*path, name))
+
+    found = list(commands(build_parser(), ()))
+    assert {("reduce",), ("batch", "convert"), ("render",)} <= set(found), found
+    for path in found:
+        assert main([*path, "--help"]) == 0, path
+        out = capsys.readouterr().out
+        assert out.startswith(f"usage: animkit {' '.join(path)}"), (path, out[:200])

@@ -39,7 +39,7 @@ def reduce_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("output", metavar="OUT", help="output .glb or .gltf")
     p.add_argument("--max-error", metavar="MM", default=DEFAULT_ERROR,
                    help="largest virtual-vertex error: millimetres (scene units as metres) or N%% of the "
-                        f"skeleton's size (default {DEFAULT_ERROR})")
+                        f"skeleton's size (default {DEFAULT_ERROR.replace('%', '%%')})")
     p.add_argument("--shell", metavar="MM", help="shell distance of the virtual vertices: millimetres or N%% "
                                                  "(default 1.76%%: ACL's 3 cm on a 1.7 m character)")
     p.add_argument("--no-quantize", action="store_true", help="keep rotations float32 (default: 16-bit)")
