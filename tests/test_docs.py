@@ -104,3 +104,35 @@ def test_documentation_points_inside_the_repository():
     named = {m for p in sorted((REPO / "src").rglob("*.py"))
              for m in re.findall(r"\bdocs/[\w./-]+\.md", p.read_text(encoding="utf-8"))}
     assert named and all((REPO / m).is_file() for m in named), sorted(m for m in named if not (REPO / m).is_file())
+
+
+SHELL_FENCE = re.compile(r"^```(?:sh|bash|console|shell)?[ \t]*\n(.*?)^```[ \t]*$", re.S | re.M)
+
+
+def animkit_commands(page: Path) -> list[str]:
+    """The ``animkit ...`` command lines of a page's shell code blocks (continuations joined, comments, pipes and
+    redirections cut off)."""
+    out = []
+    for block in SHELL_FENCE.findall(page.read_text(encoding="utf-8")):
+        for line in block.replace("\\\n", " ").splitlines():
+            line = re.sub(r"^\s*\$ ", "", line).strip()
+            if line.startswith("animkit "):
+                out.append(re.split(r" #| \| |&&| > | 2>|;", line)[0].strip())
+    return out
+
+
+def test_every_animkit_command_in_the_docs_parses(capsys):
+    """The commands the README and docs show use options that exist (argparse reads each; nothing runs)."""
+    import shlex
+
+    from animkit.cli import build_parser
+
+    commands = [(page, c) for page in PAGES for c in animkit_commands(page)]
+    assert len(commands) >= 30, commands
+    failed = []
+    for page, command in commands:
+        try:
+            build_parser().parse_args(shlex.split(command)[1:])
+        except SystemExit:
+            failed.append(f"{page.relative_to(REPO)}: {command}: {capsys.readouterr().err.strip()}")
+    assert not failed, "\n".join(failed)
