@@ -144,16 +144,23 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
 
 
 def add_totals(work: Path, results: list[Result]) -> dict[str, dict[str, float]]:
-    """Add these runs to ``WORK/totals.json`` (executions and seconds per target, best coverage) and return it."""
+    """Add these runs to ``WORK/totals.json`` (executions and seconds per target, best coverage) and return it.
+    Campaigns running side by side on one WORK take turns (a lock file), and the file is replaced whole."""
+    import fcntl
+
     path = work / "totals.json"
-    totals = json.loads(path.read_text()) if path.exists() else {}
-    for r in results:
-        row = totals.setdefault(r.target, {"execs": 0, "seconds": 0.0, "cov": 0, "ft": 0, "runs": 0})
-        row["execs"] += r.execs
-        row["seconds"] = round(row["seconds"] + r.seconds, 1)
-        row["cov"], row["ft"] = max(row["cov"], r.cov), max(row["ft"], r.ft)
-        row["runs"] += 1
-    path.write_text(json.dumps(totals, indent=1, sort_keys=True))
+    with open(work / "totals.lock", "w") as lock:
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        totals = json.loads(path.read_text()) if path.exists() else {}
+        for r in results:
+            row = totals.setdefault(r.target, {"execs": 0, "seconds": 0.0, "cov": 0, "ft": 0, "runs": 0})
+            row["execs"] += r.execs
+            row["seconds"] = round(row["seconds"] + r.seconds, 1)
+            row["cov"], row["ft"] = max(row["cov"], r.cov), max(row["ft"], r.ft)
+            row["runs"] += 1
+        tmp = path.with_suffix(".tmp")
+        tmp.write_text(json.dumps(totals, indent=1, sort_keys=True))
+        os.replace(tmp, path)
     return totals
 
 
