@@ -285,7 +285,7 @@ def test_non_finite_keys_name_the_array_and_its_line(tmp_path: Path) -> None:
 def test_non_finite_vertices_name_their_line_in_text_and_compressed_text(tmp_path: Path, old: str, new: str) -> None:
     from test_x_encodings import MINIMAL, x_file
 
-    text = MINIMAL.replace(old, new, 1)
+    text = MINIMAL.replace(old, new, 1).replace("// minimal", "// inf nan 1e999 minimal")  # comments are skipped
     assert text != MINIMAL
     line = next(k for k, row in enumerate(text.splitlines(), 1) if new in row)
     err = assert_format_error(tmp_path, text.encode(), r"vertices hold numbers that are not finite")

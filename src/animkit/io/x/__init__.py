@@ -32,6 +32,7 @@ Pipeline: ``read_x(bytes) -> XFile`` (faithful), ``convert.to_scene(XFile) -> Sc
 from __future__ import annotations
 
 import os
+import re
 from pathlib import Path
 from typing import Any
 
@@ -97,6 +98,10 @@ def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None 
     return xf
 
 
+_COMMENT = re.compile(rb"(?://|#)[^\n]*")
+"""A .x comment (``//`` or ``#`` to the end of the line): MSVC's ``1.#INF`` reads as ``1.`` and a comment."""
+
+
 def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | None = None) -> FormatError:
     """``err`` with the line (text) or byte (binary; of the decompressed data when compressed) of the file's
     first number that is not finite, else of the first past float32's range: found again, on error only."""
@@ -107,7 +112,7 @@ def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | Non
         at = nonfinite_offset(ts)
     else:
         ts = TokenStream(body, False, compressed=head["compressed"], path=err.path)
-        at = nonfinite_at(body)
+        at = nonfinite_at(_COMMENT.sub(lambda m: b" " * len(m.group()), body))  # offsets kept
     return err if at is None else error(ts, at[0], f"{err.reason}; {at[1]}")
 
 
