@@ -6,7 +6,8 @@ over ``WORK/corpus/TARGET`` (grown by the fuzzer) and the generated seeds in ``W
 Printed per target: executions, coverage (libFuzzer's ``cov:`` edges and ``ft:`` features at the
 end), outcomes and findings.  Findings and libFuzzer's ``timeout-*`` / ``oom-*`` inputs go under
 ``WORK/findings/TARGET``; the totals over every run so far are kept in ``WORK/totals.json``.  WORK defaults to ``fuzz/runs``
-(git-ignored).  ``python -m fuzz replay TARGET FILE ...`` runs saved inputs through the check.
+(git-ignored).  Ctrl-C stops every harness; what ran is counted and reported (exit status 130).
+``python -m fuzz replay TARGET FILE ...`` runs saved inputs through the check.
 """
 
 from __future__ import annotations
@@ -15,8 +16,10 @@ import argparse
 import json
 import os
 import re
+import signal
 import subprocess
 import sys
+import threading
 import time
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
@@ -30,6 +33,11 @@ DEFAULT_WORK = HERE / "runs"
 _COV = re.compile(rb"cov: (\d+) ft: (\d+)")
 _EXECS = re.compile(rb"stat::number_of_executed_units: (\d+)")
 _DONE = re.compile(rb"Done (\d+) runs")
+
+
+STOP = threading.Event()
+"""Set on Ctrl-C: every target stops after its harness has, and what ran is counted."""
+RUNNING: set[subprocess.Popen[bytes]] = set()
 
 
 @dataclass
@@ -114,7 +122,8 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
     log_dir.mkdir(parents=True, exist_ok=True)
     stats_path = work / "stats" / f"{target}.json"
     start, since = time.monotonic(), time.time()
-    while (left := seconds - int(time.monotonic() - start)) > 0 and (runs is None or result.execs < runs):
+    while ((left := seconds - int(time.monotonic() - start)) > 0 and (runs is None or result.execs < runs)
+           and not STOP.is_set()):
         stats_path.unlink(missing_ok=True)
         log = log_dir / f"{target}-{time.strftime('%Y%m%d-%H%M%S')}.log"
         with open(log, "wb") as fh:
@@ -122,7 +131,9 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
                                      None if runs is None else runs - result.execs)
             proc = subprocess.Popen(command, cwd=REPO,
                                     env=environment(), stdout=fh, stderr=subprocess.STDOUT)
+            RUNNING.add(proc)
             rc = proc.wait()
+            RUNNING.discard(proc)
         remove_scratch(target, proc.pid)
         text = log.read_bytes()
         execs, cov, ft = parse_log(text)
@@ -133,6 +144,9 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
             result.outcomes[key] = result.outcomes.get(key, 0) + stats.get(key, 0)
         for reason, n in stats.get("unplaced_errors", {}).items():
             result.unplaced[reason] = result.unplaced.get(reason, 0) + n
+        if STOP.is_set():
+            result.stops.append("interrupted (Ctrl-C)")
+            break
         if rc != 0:
             tail = [line for line in text.decode(errors="replace").splitlines() if "ERROR" in line or "Error" in line]
             result.stops.append(f"rc {rc}: {tail[-1] if tail else 'see ' + str(log)}")
@@ -191,7 +205,16 @@ def run(targets: list[str], seconds: int, jobs: int = 1, work: Path = DEFAULT_WO
 
     write_seeds(work / "seeds")
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
-        return list(pool.map(lambda t: run_target(t, work, seconds, timeout, rss_limit_mb, runs), targets))
+        futures = [pool.submit(run_target, t, work, seconds, timeout, rss_limit_mb, runs) for t in targets]
+        try:
+            return [f.result() for f in futures]
+        except KeyboardInterrupt:  # stop the harnesses (libFuzzer prints its final stats) and keep what ran
+            STOP.set()
+            for f in futures:
+                f.cancel()
+            for proc in list(RUNNING):
+                proc.send_signal(signal.SIGINT)
+            return [f.result() for f in futures if not f.cancelled()]
 
 
 def replay(target: str, files: list[Path]) -> int:
@@ -238,4 +261,6 @@ def main(argv: list[str] | None = None) -> int:
     results = run(args.targets or list(TARGETS), args.seconds, args.jobs, args.work, args.timeout, args.rss_limit_mb,
                   args.runs)
     print(report(results, add_totals(args.work, results)))
+    if STOP.is_set():
+        return 130
     return 1 if any(r.findings for r in results) else 0

@@ -120,3 +120,28 @@ def test_runs_stops_a_target_after_that_many_executions(tmp_path):
     assert not result.stops and not result.findings
     assert 300 <= result.execs < 400, result.execs  # libFuzzer's -runs counts the corpus' first pass too
     assert result.seconds < 100
+
+
+def test_ctrl_c_stops_the_campaign_and_keeps_what_ran(tmp_path):
+    """Ctrl-C reaches the whole process group: the harness stops, is not restarted, and its executions are
+    counted in totals.json; targets not started yet are not run."""
+    pytest.importorskip("atheris", reason="atheris is not installed (pip install atheris; it is in the test extra)")
+    import json
+    import signal
+    import subprocess
+
+    from fuzz.run import environment
+
+    proc = subprocess.Popen([sys.executable, "-m", "fuzz", "run", "bvh", "md2", "--seconds", "300", "--timeout", "30",
+                             "--work", str(tmp_path)], cwd=REPO, env=environment(), stdout=subprocess.PIPE,
+                            stderr=subprocess.STDOUT, start_new_session=True)
+    stats = tmp_path / "stats" / "bvh.json"
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and not (stats.exists() and json.loads(stats.read_text())["execs"] > 0):
+        time.sleep(0.5)
+    os.killpg(proc.pid, signal.SIGINT)
+    out, _ = proc.communicate(timeout=120)
+    assert proc.returncode == 130, out.decode()[-2000:]
+    totals = json.loads((tmp_path / "totals.json").read_text())
+    assert totals["bvh"]["execs"] > 0 and "md2" not in totals, totals
+    assert b"interrupted (Ctrl-C)" in out
