@@ -1376,7 +1376,7 @@ static PyObject *frame_lerp(PyObject *self, PyObject *const *args, Py_ssize_t n)
 
 /* Cofactor matrix of r (row i is r[i+1] x r[i+2], indices mod 3) and det = r[0] . cof[0], as
  * animkit.io.quake.tags._cofactors / _det compute them (same operations, same order). */
-static double tag_cofactors(const double r[3][3], double c[3][3]) {
+static inline double tag_cofactors(const double r[3][3], double c[3][3]) {
     for (int i = 0; i < 3; i++)
         for (int j = 0; j < 3; j++) {
             const int i1 = (i + 1) % 3, i2 = (i + 2) % 3, j1 = (j + 1) % 3, j2 = (j + 2) % 3;
@@ -1387,8 +1387,13 @@ static double tag_cofactors(const double r[3][3], double c[3][3]) {
 
 /* One tag: axis rows a (3x3, row-major) -> the xyzw quaternion of the nearest rotation of the matrix whose
  * columns are the rows (tags.nearest_rotations then transforms.matrix3_to_quat).  Newton's polar iteration
- * R <- (R + R^-T) / 2, at most 30 steps, done when no entry moves more than 1e-15.  Returns 0, or 1 when the
- * matrix must take the SVD instead (no convergence, singular, a mirror, or not finite). */
+ * R <- (R + R^-T) / 2 (R^-T as the cofactors times 1 / det), at most 30 steps, done after a step of at most
+ * tags.NEWTON_DONE in every entry: the iteration then stands within 1e-15 of the polar factor (see there).
+ * Returns 0, or 1 when the matrix must take the SVD instead (no convergence, singular, a mirror, or not finite). */
+#define TAG_NEWTON_DONE 1.49e-8
+
+/* a > b ? a : b: fmax where a is NaN (b is never), inlined (fmax itself is a library call here). */
+static inline double tag_larger(double a, double b) { return a > b ? a : b; }
 static int tag_quat(const double *a, double *q) {
     double r[3][3], c[3][3];
     for (int i = 0; i < 3; i++)
@@ -1396,17 +1401,16 @@ static int tag_quat(const double *a, double *q) {
     const double det0 = tag_cofactors(r, c);
     int done = 0;
     for (int it = 0; it < 30 && !done; it++) {
-        const double d = it ? tag_cofactors(r, c) : det0;  /* the first step's cofactors are det0's */
-        double most = 0.0;
-        int nan = 0;
+        const double inv = 1.0 / (it ? tag_cofactors(r, c) : det0);  /* the first step's cofactors are det0's */
+        double most = 0.0, sum = 0.0;
         for (int i = 0; i < 3; i++)
             for (int j = 0; j < 3; j++) {
-                const double step = 0.5 * (c[i][j] / d - r[i][j]);
+                const double step = 0.5 * (c[i][j] * inv - r[i][j]);
                 r[i][j] += step;
-                if (step != step) nan = 1;
-                else if (fabs(step) > most) most = fabs(step);
+                sum += step;  /* NaN when a step is */
+                most = tag_larger(fabs(step), most);
             }
-        done = !nan && most <= 1e-15;
+        done = sum == sum && most <= TAG_NEWTON_DONE;
     }
     int finite = 1;
     for (int i = 0; i < 3; i++)
@@ -1420,16 +1424,16 @@ static int tag_quat(const double *a, double *q) {
         if (cand[i] > cand[k]) k = i;
     double s, x, y, z, w;
     if (k == 0) {
-        s = sqrt(fmax(1.0 + tr, 1e-300)) * 2;
+        s = sqrt(tag_larger(1.0 + tr, 1e-300)) * 2;
         x = (r[2][1] - r[1][2]) / s, y = (r[0][2] - r[2][0]) / s, z = (r[1][0] - r[0][1]) / s, w = 0.25 * s;
     } else if (k == 1) {
-        s = sqrt(fmax(1.0 + m00 - m11 - m22, 1e-300)) * 2;
+        s = sqrt(tag_larger(1.0 + m00 - m11 - m22, 1e-300)) * 2;
         x = 0.25 * s, y = (r[0][1] + r[1][0]) / s, z = (r[0][2] + r[2][0]) / s, w = (r[2][1] - r[1][2]) / s;
     } else if (k == 2) {
-        s = sqrt(fmax(1.0 + m11 - m00 - m22, 1e-300)) * 2;
+        s = sqrt(tag_larger(1.0 + m11 - m00 - m22, 1e-300)) * 2;
         x = (r[0][1] + r[1][0]) / s, y = 0.25 * s, z = (r[1][2] + r[2][1]) / s, w = (r[0][2] - r[2][0]) / s;
     } else {
-        s = sqrt(fmax(1.0 + m22 - m00 - m11, 1e-300)) * 2;
+        s = sqrt(tag_larger(1.0 + m22 - m00 - m11, 1e-300)) * 2;
         x = (r[0][2] + r[2][0]) / s, y = (r[1][2] + r[2][1]) / s, z = 0.25 * s, w = (r[1][0] - r[0][1]) / s;
     }
     const double n = sqrt(x * x + y * y + z * z + w * w);
@@ -1545,7 +1549,7 @@ static PyObject *tag_steps(PyObject *self, PyObject *const *args, Py_ssize_t n) 
             if (max_step > 0 && tag_quat(axes + 9 * (frames[i] * nt + t), q)) { total = -1; break; }
             long long c = least;
             if (max_step > 0 && i > 0) {
-                const double d = fmin(fmax(fabs(tag_dot(q, prev)), 0.0), 1.0);
+                const double d = -tag_larger(-tag_larger(fabs(tag_dot(q, prev)), 0.0), -1.0);  /* fmin(fmax(.., 0), 1) */
                 const double turn = (2.0 * acos(d)) * (180.0 / 3.141592653589793238462643383279502884), need = ceil(turn / max_step);
                 if (!(need <= 1073741824.0)) { total = -1; break; }
                 if ((long long)need > c) c = (long long)need;

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import struct
+from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -213,6 +214,14 @@ def _part_clips(num_frames: int) -> list[Clip]:
     return clips
 
 
+def _corpus_tags() -> Iterator[tuple[md3.MD3File, np.ndarray, np.ndarray]]:
+    """(file, origins (F, T, 3), axes (F, T, 3, 3) float64) of every corpus .md3 with tags."""
+    for path in _corpus_md3():
+        f = md3.read(path)
+        if f.tag_names:
+            yield (f, *f.tags_float64(f.tag_names))
+
+
 def _same_samplers(got: list, ref: list) -> None:
     assert len(got) == len(ref)
     for pair, want in zip(got, ref, strict=True):
@@ -228,11 +237,7 @@ def test_compiled_part_tag_samplers_equal_the_per_tag_numpy_path_on_the_corpus()
     """_native.tag_steps / tag_fill (every tag of a part in two calls) against ``tag_samplers`` tag by tag, on
     every corpus tag, for whole, short and reversed looping clips and several key densities: equal to the bit."""
     checked = 0
-    for path in _corpus_md3():
-        f = md3.read(path)
-        if not f.tag_names:
-            continue
-        origins, axes = f.tags_float64(f.tag_names)
+    for f, origins, axes in _corpus_tags():
         for clip in _part_clips(f.num_frames):
             for substeps, max_step in ((1, tags.TAG_MAX_STEP_DEG), (3, 2.0), (1, None), (2, 0.0)):
                 got = tags.part_tag_samplers(origins, axes, clip, "LINEAR", substeps, max_step, compiled=True)
@@ -245,6 +250,57 @@ def test_compiled_part_tag_samplers_equal_the_per_tag_numpy_path_on_the_corpus()
     origins, axes = f.tags_float64(["tag_weapon"])
     assert origins.shape[1:] == (1, 3)
     np.testing.assert_array_equal(axes[:, 0], f.tag("tag_weapon")[1])
+
+
+def _newton_to_1e15(m: np.ndarray) -> np.ndarray:
+    """The polar iteration as it stood before ``tags.NEWTON_DONE``: divide by the determinant, iterate every matrix
+    until no entry of any moves more than 1e-15 (one step past convergence), the SVD for the rest."""
+    m = np.asarray(m, dtype=np.float64)
+    if m.shape[0] < tags.NEWTON_MIN:
+        return tags._svd_rotations(m.copy())
+    r = m.copy()
+    det0 = np.linalg.det(r)
+    done = np.zeros(len(r), bool)
+    with np.errstate(all="ignore"):
+        for _ in range(30):
+            cof = np.stack([np.cross(r[:, (i + 1) % 3], r[:, (i + 2) % 3]) for i in range(3)], axis=1)
+            det = np.einsum("nj,nj->n", r[:, 0], cof[:, 0])
+            step = 0.5 * (cof / det[:, None, None] - r)
+            r += step
+            done = np.abs(step).max(axis=(1, 2)) <= 1e-15
+            if done.all():
+                break
+    redo = ~(done & (det0 > 0) & np.isfinite(r).all(axis=(1, 2)))
+    r[redo] = tags._svd_rotations(m[redo])
+    return r
+
+
+def test_newton_stop_after_a_small_step_stays_within_1e_15_of_iterating_to_1e_15(monkeypatch):
+    """``NEWTON_DONE`` (stop after a step of 1.49e-8: quadratic convergence leaves at most 4.5 x 1.49e-8^2 = 1e-15)
+    against the iteration run to a step of 1e-15, on every corpus tag: the frames' axes, the lerped keys of every
+    clip (compiled and NumPy paths, float32 samplers within 1e-7), and random near-rotations (well conditioned: in
+    an ill-conditioned matrix both stand some ulps times its condition number off the SVD, see the test above)."""
+    rng = np.random.default_rng(3)
+    turns = quat_to_matrix3(rng.normal(size=(400, 4)))
+    for scale in (1e-7, 1e-4, 1e-2):
+        m = turns + rng.normal(scale=scale, size=turns.shape)
+        np.testing.assert_allclose(tags.nearest_rotations(m), _newton_to_1e15(m), rtol=0, atol=1e-15)
+    checked = 0
+    for f, origins, axes in _corpus_tags():
+        flat = np.swapaxes(axes.reshape(-1, 3, 3), 1, 2)
+        np.testing.assert_allclose(tags.nearest_rotations(flat), _newton_to_1e15(flat), rtol=0, atol=1e-15)
+        for clip in _part_clips(f.num_frames):
+            with monkeypatch.context() as patch:
+                patch.setattr(tags, "nearest_rotations", lambda m, iterations=30: _newton_to_1e15(m))
+                ref = tags.part_tag_samplers(origins, axes, clip, "LINEAR", compiled=False)
+            for compiled in (False, True) if tags.COMPILED else (False,):
+                got = tags.part_tag_samplers(origins, axes, clip, "LINEAR", compiled=compiled)
+                for pair, want in zip(got, ref, strict=True):
+                    for g, r in zip(pair, want, strict=True):
+                        np.testing.assert_array_equal(g.times, r.times)
+                        np.testing.assert_allclose(g.values, r.values, rtol=0, atol=1e-7)
+                        checked += len(g.times)
+    assert checked > 10000
 
 
 @pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")

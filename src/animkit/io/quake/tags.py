@@ -52,6 +52,14 @@ def _svd_rotations(m: np.ndarray) -> np.ndarray:
 NEWTON_MIN = 32
 """Smallest batch ``nearest_rotations`` orthonormalises by Newton steps rather than one batched SVD."""
 
+NEWTON_DONE = 1.49e-8
+"""A matrix is done after a Newton step of at most this in every entry: it then stands within 1e-15 of the polar
+factor.  Each step maps the singular values s to (s + 1/s) / 2, so an error e = s - 1 becomes e^2 / (2 (1 + e)),
+and a step of size d = |e (2 + e)| / (2 (1 + e)) leaves at most d^2 / 2 (the ratio peaks at e = 0); a step
+whose entries are at most m has a spectral norm of at most 3 m, so what is left is at most 4.5 m^2 <= 1e-15.
+Stopping there rather than after a step of 1e-15 saves the last step, which only confirmed convergence (tag
+axes, orthonormal to float32 rounding, take 2 steps instead of 3; lerped ones 3 to 4 instead of 4 to 5)."""
+
 
 def _wrapped(m: np.ndarray) -> np.ndarray:
     """(N, 3, 3) -> (5, 5, N): component-major (each entry one contiguous run over N), rows and columns 0, 1
@@ -89,8 +97,9 @@ def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
 
     Newton's iteration for the polar factor, ``R <- (R + R^-T) / 2`` (R^-T is
     the cofactor matrix over the determinant), vectorised over N; it converges
-    quadratically to the SVD's ``u @ vt`` (within a few ulps; tag axes take 3
-    steps), several times faster than a batched SVD.  Matrices that do not
+    quadratically to the SVD's ``u @ vt`` (within a few ulps; a matrix stops after a
+    step of at most ``NEWTON_DONE``, then stays where it is, as in the compiled
+    ``_native.tag_quats``), several times faster than a batched SVD.  Matrices that do not
     converge, are singular or mirror (negative determinant: then the nearest
     rotation is not the polar factor) take the SVD, and so do batches under
     ``NEWTON_MIN`` (there the SVD's one call costs less than the steps).
@@ -105,10 +114,11 @@ def nearest_rotations(m: np.ndarray, iterations: int = 30) -> np.ndarray:
         det0 = _det(r, _cofactors(w))
         for _ in range(iterations):
             cof = _cofactors(w)
-            step = 0.5 * (cof / _det(r, cof) - r)
+            step = 0.5 * (cof * (1.0 / _det(r, cof)) - r)
+            step[:, :, done] = 0.0  # a matrix that is done stays where it stopped
             r += step
             _wrap(w)
-            done = np.abs(step).max(axis=(0, 1), initial=0.0) <= 1e-15
+            done |= np.abs(step).max(axis=(0, 1), initial=0.0) <= NEWTON_DONE  # NaN: never done
             if done.all():
                 break
     out = np.ascontiguousarray(r.transpose(2, 0, 1))
