@@ -14,6 +14,7 @@ import warnings
 import numpy as np
 import pytest
 
+from animkit.errors import FormatError
 from animkit.io.x import bintokens, decimals, read_x
 from animkit.io.x import tokens as tk
 from animkit.io.x.transcode import text_to_binary
@@ -301,3 +302,26 @@ def test_compiled_influences_decline_what_they_cannot_place() -> None:
     assert _xtext.influences(np.array([1, 1, 1]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
     assert _xtext.influences(v.astype(np.int32), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
     assert _xtext.influences(v, j, w, np.zeros((2, 2), np.int64), np.zeros((2, 3))) == 0
+
+
+@pytest.mark.parametrize("name", ["Testwuson.X", "test_cube_binary.x", "test_cube_compressed.x", "test_cube_text.x"])
+def test_body_read_apart_from_the_header_gives_the_same_file(name: str, tmp_path) -> None:
+    """``x.load`` reads the 16-byte header and the body apart (no copy of the body out of the file's bytes):
+    the same XFile as ``read_x`` of the whole bytes, for text, binary and MSZIP files, and the same errors for
+    files shorter than the header (their bytes are then the header alone, no body)."""
+    import animkit.io.x as xio
+
+    path = corpus_dir() / "assimp" / "X" / name
+    data = path.read_bytes()
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        apart = read_x(data[:16], None, None, data[16:])
+        assert same_records(apart, _read(data))
+        assert same_records(xio.load(path), xio.from_bytes(data, path))
+    for short in (b"", b"xof 0303txt 003"):
+        (tmp_path / "short.x").write_bytes(short)
+        with pytest.raises(FormatError) as got:
+            xio.load(tmp_path / "short.x")
+        with pytest.raises(FormatError) as want:
+            xio.from_bytes(short, tmp_path / "short.x")
+        assert str(got.value) == str(want.value)

@@ -77,14 +77,20 @@ def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
             "binary": kind in (b"bin ", b"bzip")}
 
 
-def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> XFile:
+def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
+           body: bytes | None = None) -> XFile:
     """Parse .x bytes into the file's own structures (no coordinate conversion).
 
     ``max_inflated_bytes``: cap on the decompressed size of a compressed file
-    (header included); None for ``mszip.inflation_cap(len(data))``.
+    (header included); None for ``mszip.inflation_cap(len(data))``.  ``body``: the
+    bytes after the 16-byte header when the caller read them apart (``data`` is then
+    the header alone), so that the body is not copied out of ``data``.
     """
     head = parse_header(data, path)
-    body = mszip.decompress(data, path, max_inflated_bytes) if head["compressed"] else data[16:]
+    if head["compressed"]:
+        body = mszip.decompress(data if body is None else data[:16] + body, path, max_inflated_bytes)
+    elif body is None:
+        body = data[16:]
     if head["binary"]:
         ts = tokenize_binary(body, head["float_bits"], path, head["compressed"])
     else:
@@ -97,11 +103,12 @@ def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None 
 
 
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None,
-               max_inflated_bytes: int | None = None) -> Scene:
-    """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
+               max_inflated_bytes: int | None = None, body: bytes | None = None) -> Scene:
+    """A Scene from .x bytes; ``path`` names the file in errors and locates its textures (``body`` as for
+    ``read_x``)."""
     try:
         with gc_paused():
-            return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
+            return to_scene(read_x(data, path, max_inflated_bytes, body), path, ticks_per_second)
     except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
         raise FormatError("the file nests too deeply", path) from None
     except MemoryError:  # pragma: no cover
@@ -117,7 +124,10 @@ def load(path: str | os.PathLike[str], ticks_per_second: float | None = None,
     (default: 64x the file size or 512 MiB, the smaller).
     """
     p = Path(path)
-    return from_bytes(p.read_bytes(), p, ticks_per_second, max_inflated_bytes)
+    with open(p, "rb", buffering=0) as f:  # the header and the body apart: the body is tokenized as read
+        head = f.read(16)
+        body = f.read() if len(head) == 16 else None
+    return from_bytes(head, p, ticks_per_second, max_inflated_bytes, body)
 
 
 FORMAT = Format(

@@ -93,20 +93,39 @@ static Py_ssize_t number_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t en
 }
 
 typedef struct {
+    PyObject *bytes; /* the numbers are written straight into the bytes object handed back (no copy at the end) */
     double *v;
     Py_ssize_t n, cap, hint; /* hint: first capacity (numbers; a quarter of the bytes: one number per 4 bytes is dense) */
 } Values;
 
+#define VALUES_FIRST_MAX ((Py_ssize_t)1 << 18) /* numbers: a first buffer of 2 MiB at most (a body of 1 MiB), then doubled */
+
 static int values_push(Values *out, double x) {
     if (out->n == out->cap) {
         Py_ssize_t cap = out->cap ? 2 * out->cap : (out->hint > 4096 ? out->hint : 4096);
-        double *v = (double *)realloc(out->v, (size_t)cap * sizeof(double));
-        if (v == NULL) return -1;
-        out->v = v;
+        if (!out->cap && cap > VALUES_FIRST_MAX) cap = VALUES_FIRST_MAX;  /* the hint is a bound, the buffer is traced */
+        if (cap > PY_SSIZE_T_MAX / (Py_ssize_t)sizeof(double)) return -1;
+        if (out->bytes == NULL) out->bytes = PyBytes_FromStringAndSize(NULL, cap * (Py_ssize_t)sizeof(double));
+        else if (_PyBytes_Resize(&out->bytes, cap * (Py_ssize_t)sizeof(double)) < 0) out->bytes = NULL;  /* freed */
+        if (out->bytes == NULL) {
+            PyErr_Clear();
+            return -1;
+        }
+        out->v = (double *)PyBytes_AS_STRING(out->bytes);  /* ob_sval sits 8-byte aligned */
         out->cap = cap;
     }
     out->v[out->n++] = x;
     return 0;
+}
+
+/* The bytes of the n numbers written (a new reference; the buffer is cut to size, or made empty), or NULL. */
+static PyObject *values_take(Values *out) {
+    PyObject *bytes = out->bytes;
+    out->bytes = NULL;
+    out->v = NULL;
+    if (bytes == NULL) return PyBytes_FromStringAndSize(NULL, 0);
+    if (_PyBytes_Resize(&bytes, out->n * (Py_ssize_t)sizeof(double)) < 0) return NULL;
+    return bytes;
 }
 
 /* The plain decimals of the run d[s:e] appended to out; 0 when the run holds anything else
@@ -316,7 +335,7 @@ static PyObject *scan(const unsigned char *d, Py_ssize_t n, Out *o) {
             p = q;
         }
     }
-    PyObject *every = PyBytes_FromStringAndSize((const char *)o->every.v, o->every.n * (Py_ssize_t)sizeof(double));
+    PyObject *every = values_take(&o->every);
     if (every == NULL) return NULL;
     PyObject *result = PyTuple_Pack(5, o->kinds, o->values, o->offsets, every, o->ranges);
     Py_DECREF(every);
@@ -327,10 +346,10 @@ static PyObject *tokenize(PyObject *self, PyObject *arg) {
     (void)self;
     Py_buffer view;
     if (PyObject_GetBuffer(arg, &view, PyBUF_SIMPLE) < 0) return NULL;
-    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, 0, 0, view.len / 4 + 16}};
+    Out o = {PyList_New(0), PyList_New(0), PyList_New(0), PyDict_New(), {NULL, NULL, 0, 0, view.len / 4 + 16}};
     PyObject *result = NULL;
     if (o.kinds && o.values && o.offsets && o.ranges) result = scan((const unsigned char *)view.buf, view.len, &o);
-    free(o.every.v);
+    Py_XDECREF(o.every.bytes);
     Py_XDECREF(o.kinds);
     Py_XDECREF(o.values);
     Py_XDECREF(o.offsets);
