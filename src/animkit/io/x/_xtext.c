@@ -100,20 +100,24 @@ typedef struct {
 
 #define VALUES_FIRST_MAX ((Py_ssize_t)1 << 18) /* numbers: a first buffer of 2 MiB at most (a body of 1 MiB), then doubled */
 
-static int values_push(Values *out, double x) {
-    if (out->n == out->cap) {
-        Py_ssize_t cap = out->cap ? 2 * out->cap : (out->hint > 4096 ? out->hint : 4096);
-        if (!out->cap && cap > VALUES_FIRST_MAX) cap = VALUES_FIRST_MAX;  /* the hint is a bound, the buffer is traced */
-        if (cap > PY_SSIZE_T_MAX / (Py_ssize_t)sizeof(double)) return -1;
-        if (out->bytes == NULL) out->bytes = PyBytes_FromStringAndSize(NULL, cap * (Py_ssize_t)sizeof(double));
-        else if (_PyBytes_Resize(&out->bytes, cap * (Py_ssize_t)sizeof(double)) < 0) out->bytes = NULL;  /* freed */
-        if (out->bytes == NULL) {
-            PyErr_Clear();
-            return -1;
-        }
-        out->v = (double *)PyBytes_AS_STRING(out->bytes);  /* ob_sval sits 8-byte aligned */
-        out->cap = cap;
+/* Room for more numbers (the buffer made or doubled); -1 on memory failure. */
+static __attribute__((noinline)) int values_grow(Values *out) {
+    Py_ssize_t cap = out->cap ? 2 * out->cap : (out->hint > 4096 ? out->hint : 4096);
+    if (!out->cap && cap > VALUES_FIRST_MAX) cap = VALUES_FIRST_MAX;  /* the hint is a bound, the buffer is traced */
+    if (cap > PY_SSIZE_T_MAX / (Py_ssize_t)sizeof(double)) return -1;
+    if (out->bytes == NULL) out->bytes = PyBytes_FromStringAndSize(NULL, cap * (Py_ssize_t)sizeof(double));
+    else if (_PyBytes_Resize(&out->bytes, cap * (Py_ssize_t)sizeof(double)) < 0) out->bytes = NULL;  /* freed */
+    if (out->bytes == NULL) {
+        PyErr_Clear();
+        return -1;
     }
+    out->v = (double *)PyBytes_AS_STRING(out->bytes);  /* ob_sval sits 8-byte aligned */
+    out->cap = cap;
+    return 0;
+}
+
+static inline int values_push(Values *out, double x) {
+    if (out->n == out->cap && values_grow(out) < 0) return -1;
     out->v[out->n++] = x;
     return 0;
 }
