@@ -87,14 +87,15 @@ def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None 
     the header alone), so that the body is not copied out of ``data``.
     """
     head = parse_header(data, path)
+    text: bytes | bytearray
     if head["compressed"]:
-        body = mszip.decompress(data if body is None else data[:16] + body, path, max_inflated_bytes)
-    elif body is None:
-        body = data[16:]
-    if head["binary"]:
-        ts = tokenize_binary(body, head["float_bits"], path, head["compressed"])
+        text = mszip.decompress(data if body is None else data[:16] + body, path, max_inflated_bytes)
     else:
-        ts = tokenize_text(body, path, head["compressed"])
+        text = data[16:] if body is None else body
+    if head["binary"]:
+        ts = tokenize_binary(text, head["float_bits"], path, head["compressed"])
+    else:
+        ts = tokenize_text(text, path, head["compressed"])
     objects, templates = parse_objects(ts)
     with strict_numbers():
         xf = read_file(ts, objects, head)
