@@ -1653,6 +1653,33 @@ done:
     return res;
 }
 
+/* ------------------------------------------------------------------ real paths */
+
+/* realpath(path): bytes -> libc realpath(3) of it (symbolic links, '.', '..' and repeated slashes resolved, made
+ * absolute) as bytes, or None where libc gives nothing (a missing component, a loop, a NUL inside, no realpath on
+ * this system): the caller then asks os.path.realpath.  One C call instead of Python's walk (an lstat per
+ * component), e.g. tree_root's per load. */
+static PyObject *real_path(PyObject *self, PyObject *arg) {
+    if (!PyBytes_Check(arg)) {
+        PyErr_SetString(PyExc_TypeError, "realpath(path: bytes)");
+        return NULL;
+    }
+#ifdef _WIN32
+    Py_RETURN_NONE;
+#else
+    const char *path = PyBytes_AS_STRING(arg);
+    if ((Py_ssize_t)strlen(path) != PyBytes_GET_SIZE(arg)) Py_RETURN_NONE;
+    char *out;
+    Py_BEGIN_ALLOW_THREADS
+    out = realpath(path, NULL);
+    Py_END_ALLOW_THREADS
+    if (out == NULL) Py_RETURN_NONE;
+    PyObject *res = PyBytes_FromString(out);
+    free(out);
+    return res;
+#endif
+}
+
 /* ------------------------------------------------------------------ finite check */
 
 /* all_finite(arrays): 1 when no float32 / float64 item of the C-contiguous arrays is NaN or infinite (integer and
@@ -1710,6 +1737,7 @@ static PyMethodDef module_methods[] = {
     {"tag_quats", (PyCFunction)(void (*)(void))tag_quats, METH_FASTCALL, "Quake 3 tag axes -> nearest-rotation quaternions."},
     {"tag_steps", (PyCFunction)(void (*)(void))tag_steps, METH_FASTCALL, "Quake 3 tag keys per frame step."},
     {"tag_fill", (PyCFunction)(void (*)(void))tag_fill, METH_FASTCALL, "Quake 3 tag keys: times, origins, quaternions."},
+    {"realpath", real_path, METH_O, "libc realpath(3) of a bytes path, or None (then ask os.path.realpath)."},
     {"all_finite", all_finite, METH_O, "1 when no float item of the arrays is NaN or infinite, 0 if one is, -1: ask NumPy."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
     {NULL, NULL, 0, NULL},

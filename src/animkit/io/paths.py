@@ -12,6 +12,26 @@ from __future__ import annotations
 import os
 from pathlib import Path
 
+from animkit._env import native_disabled
+
+try:
+    from animkit import _native
+except ImportError:  # not built: os.path.realpath runs
+    _native = None
+
+_C_REALPATH = _native.realpath if _native is not None and not native_disabled() else None
+
+
+def real_path(path: str | os.PathLike[str]) -> str:
+    """``os.path.realpath(path)`` of an existing path, through libc's realpath(3) when compiled (one C call;
+    Python's own walks the path with an lstat per component); ``os.path.realpath`` wherever libc gives nothing
+    (a path that does not exist, a loop) or when not compiled (ANIMKIT_NO_NATIVE)."""
+    if _C_REALPATH is not None:
+        got = _C_REALPATH(os.fsencode(path))
+        if got is not None:
+            return os.fsdecode(got)
+    return os.path.realpath(path)
+
 
 def as_path(path: str | os.PathLike[str]) -> Path:
     """``path`` as a Path: itself when it is one (``Path(p)`` parses it again, a per-load cost)."""

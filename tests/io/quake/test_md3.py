@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import os
 import struct
 from collections.abc import Iterator
 from pathlib import Path
@@ -347,6 +348,29 @@ def test_tree_root_is_the_folder_above_models_of_the_resolved_path(tmp_path):
     for path in cases:
         assert tree_root(path) == by_pathlib(path)
     assert tree_root(link).name != tmp_path.name
+
+
+def test_real_path_is_os_path_realpath(tmp_path, monkeypatch):
+    """paths.real_path (libc realpath(3) when compiled) gives what os.path.realpath gives: corpus files, relative
+    paths, '..', repeated slashes, a folder with a trailing slash, links to a file and to a folder, a link loop
+    and missing paths (these two fall back to os.path.realpath), and the same without the C call."""
+    from animkit.io import paths
+
+    (tmp_path / "sub").mkdir()
+    (tmp_path / "sub" / "f.md3").write_bytes(b"")
+    (tmp_path / "to_sub").symlink_to(tmp_path / "sub")
+    (tmp_path / "to_f").symlink_to(tmp_path / "sub" / "f.md3")
+    (tmp_path / "loop").symlink_to(tmp_path / "loop")
+    corpus = _corpus_md3()
+    assert (paths._C_REALPATH is not None) == tags.COMPILED  # the C call is there whenever _native is
+    cases = [*corpus, os.path.relpath(corpus[0]), f"{tmp_path}//sub/../sub/./f.md3", f"{tmp_path}/sub/",
+             tmp_path / "to_sub" / "f.md3", tmp_path / "to_f", tmp_path / "loop", tmp_path / "missing" / "x.md3"]
+    for compiled in (True, False):
+        if not compiled:
+            monkeypatch.setattr(paths, "_C_REALPATH", None)
+        for path in cases:
+            assert paths.real_path(path) == os.path.realpath(path), path
+    assert paths.real_path(tmp_path / "to_f") == str(tmp_path.resolve() / "sub" / "f.md3")
 
 
 def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):

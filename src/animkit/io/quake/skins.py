@@ -7,7 +7,7 @@ import re
 from functools import lru_cache
 from pathlib import Path
 
-from animkit.io.paths import Listings, resolve_inside
+from animkit.io.paths import Listings, real_path, resolve_inside
 from animkit.io.quake.common import IMAGE_EXTENSIONS
 from animkit.scene.model import Material
 
@@ -40,7 +40,7 @@ def tree_root(path: str | os.PathLike[str]) -> Path:
     Texture names in Quake files are relative to that root; they are resolved
     only inside it.
     """
-    real = os.path.realpath(path)
+    real = real_path(path)
     folder = real if os.path.isdir(real) else os.path.dirname(real)
     here = folder
     while True:
