@@ -90,11 +90,17 @@ class MD3Surface:
     def positions(self, frame: int | None = None) -> np.ndarray:
         """(F, V, 3) float32 positions in Quake units (Z up); (V, 3) of one ``frame``.
 
-        The int16 triples sit in 8-byte records (a normal follows each); they are
-        first copied out as 6-byte items (one step per vertex: NumPy's 3-wide
-        loops cost several times that), then converted contiguously.
+        The int16 triples sit in 8-byte records (a normal follows each); those of
+        every frame are first copied out as 6-byte items (one step per vertex:
+        NumPy's 3-wide loops cost several times that), then converted
+        contiguously.  One frame (a few hundred vertices, where the calls cost
+        more than the loops) takes one multiply, cast to float32 on the way (the
+        same numbers: int16 and the scale 1/64 are exact in float32).
         """
-        xyz = self.xyz if frame is None else self.xyz[frame]
+        if frame is not None:
+            one: np.ndarray = np.multiply(self.xyz[frame], np.float32(XYZ_SCALE), dtype=np.float32)
+            return one
+        xyz = self.xyz
         if xyz.size and xyz.strides[-1] == xyz.itemsize:
             xyz = xyz.view(f"V{3 * xyz.itemsize}").copy().view(xyz.dtype).reshape(xyz.shape)
         out = xyz.astype(np.float32)
