@@ -79,18 +79,29 @@ def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
             "binary": kind in (b"bin ", b"bzip")}
 
 
-def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> XFile:
+def _body(data: bytes, head: dict[str, Any], path: SourcePath, max_inflated_bytes: int | None,
+          body: bytes | None) -> bytes | bytearray:
+    """The bytes after the header, inflated when the file is compressed (``read_x``'s arguments)."""
+    if head["compressed"]:
+        return mszip.decompress(data if body is None else data[:16] + body, path, max_inflated_bytes)
+    return data[16:] if body is None else body
+
+
+def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
+           body: bytes | None = None) -> XFile:
     """Parse .x bytes into the file's own structures (no coordinate conversion).
 
     ``max_inflated_bytes``: cap on the decompressed size of a compressed file
-    (header included); None for ``mszip.inflation_cap(len(data))``.
+    (header included); None for ``mszip.inflation_cap(len(data))``.  ``body``: the
+    bytes after the 16-byte header when the caller read them apart (``data`` is then
+    the header alone), so that the body is not copied out of ``data``.
     """
     head = parse_header(data, path)
-    body = mszip.decompress(data, path, max_inflated_bytes) if head["compressed"] else data[16:]
+    text = _body(data, head, path, max_inflated_bytes, body)
     if head["binary"]:
-        ts = tokenize_binary(body, head["float_bits"], path, head["compressed"])
+        ts = tokenize_binary(text, head["float_bits"], path, head["compressed"])
     else:
-        ts = tokenize_text(body, path, head["compressed"])
+        ts = tokenize_text(text, path, head["compressed"])
     objects, templates = parse_objects(ts)
     with strict_numbers():
         xf = read_file(ts, objects, head)
@@ -102,28 +113,31 @@ _COMMENT = re.compile(rb"(?://|#)[^\n]*")
 """A .x comment (``//`` or ``#`` to the end of the line): MSVC's ``1.#INF`` reads as ``1.`` and a comment."""
 
 
-def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | None = None) -> FormatError:
+def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | None = None,
+                    body: bytes | None = None) -> FormatError:
     """``err`` with the line (text) or byte (binary; of the decompressed data when compressed) of the file's
-    first number that is not finite, else of the first past float32's range: found again, on error only."""
+    first number that is not finite, else of the first past float32's range: found again, on error only
+    (``read_x``'s arguments)."""
     head = parse_header(data, err.path)
-    body = mszip.decompress(data, err.path, max_inflated_bytes) if head["compressed"] else data[16:]
+    text = _body(data, head, err.path, max_inflated_bytes, body)
     if head["binary"]:
-        ts = tokenize_binary(body, head["float_bits"], err.path, head["compressed"])
+        ts = tokenize_binary(text, head["float_bits"], err.path, head["compressed"])
         at = nonfinite_offset(ts)
     else:
-        ts = TokenStream(body, False, compressed=head["compressed"], path=err.path)
-        at = nonfinite_at(_COMMENT.sub(lambda m: b" " * len(m.group()), body))  # offsets kept
+        ts = TokenStream(text, False, compressed=head["compressed"], path=err.path)
+        at = nonfinite_at(_COMMENT.sub(lambda m: b" " * len(m.group()), text))  # offsets kept
     return err if at is None else error(ts, at[0], f"{err.reason}; {at[1]}")
 
 
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, ticks_per_second: float | None = None,
-               max_inflated_bytes: int | None = None) -> Scene:
-    """A Scene from .x bytes; ``path`` names the file in errors and locates its textures."""
+               max_inflated_bytes: int | None = None, body: bytes | None = None) -> Scene:
+    """A Scene from .x bytes; ``path`` names the file in errors and locates its textures (``body`` as for
+    ``read_x``)."""
     try:
         with gc_paused():
-            return to_scene(read_x(data, path, max_inflated_bytes), path, ticks_per_second)
+            return to_scene(read_x(data, path, max_inflated_bytes, body), path, ticks_per_second)
     except NonFiniteData as err:
-        raise place_nonfinite(err, data, max_inflated_bytes) from None
+        raise place_nonfinite(err, data, max_inflated_bytes, body) from None
     except RecursionError:  # pragma: no cover - everything is iterative; a safety net with a clear reason
         raise FormatError("the file nests too deeply", path) from None
     except MemoryError:  # pragma: no cover
@@ -139,7 +153,10 @@ def load(path: str | os.PathLike[str], ticks_per_second: float | None = None,
     (default: 64x the file size or 512 MiB, the smaller).
     """
     p = Path(path)
-    return from_bytes(p.read_bytes(), p, ticks_per_second, max_inflated_bytes)
+    with open(p, "rb", buffering=0) as f:  # the header and the body apart: the body is tokenized as read
+        head = f.read(16)
+        body = f.read() if len(head) == 16 else None
+    return from_bytes(head, p, ticks_per_second, max_inflated_bytes, body)
 
 
 FORMAT = Format(
