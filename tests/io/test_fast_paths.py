@@ -9,7 +9,8 @@ Baking: the incremental refinement of ``bake_node`` (only new segments probed) g
 every segment every round, as its docstring states it.
 
 FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
-file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
+file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.  FBX ASCII: the
+compiled tokenizer (``_fbxbin.text``) likewise, on every ASCII corpus file and on random and damaged texts.
 Both walks state the ``C``-letter rule (6.x Key modes) on their own: each is checked on all 256 bytes.
 """
 
@@ -330,7 +331,7 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
             np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)
 
 
-def _same_tree(a: FBXNode, b: FBXNode) -> bool:
+def _trees_equal(a: FBXNode, b: FBXNode) -> bool:
     if (a.name, a.where, len(a.props), len(a.children)) != (b.name, b.where, len(b.props), len(b.children)):
         return False
     for x, y in zip(a.props, b.props, strict=True):
@@ -339,14 +340,14 @@ def _same_tree(a: FBXNode, b: FBXNode) -> bool:
         if isinstance(x, np.ndarray) and not (x.dtype == y.dtype and np.array_equal(x, y)) or (
                 not isinstance(x, np.ndarray) and x != y):
             return False
-    return all(_same_tree(c, d) for c, d in zip(a.children, b.children, strict=True))
+    return all(_trees_equal(c, d) for c, d in zip(a.children, b.children, strict=True))
 
 
-def _parse_or_error(data: bytes):
+def _parse_or_error(data: bytes, compiled: bool = False):
     from animkit.io.fbx.text import parse_text
 
     try:
-        return parse_text(data, "model.fbx")
+        return parse_text(data, "model.fbx", compiled=compiled)
     except FormatError as exc:
         return str(exc)
 
@@ -370,5 +371,77 @@ def test_ascii_number_runs_read_at_once_equal_the_token_path(monkeypatch) -> Non
         if isinstance(want, str):
             assert got == want
         else:
-            assert not isinstance(got, str) and got[1] == want[1] and _same_tree(got[0], want[0])
+            assert not isinstance(got, str) and got[1] == want[1] and _trees_equal(got[0], want[0])
     assert sum(isinstance(w, str) for w in slow) > 100 and sum(not isinstance(w, str) for w in slow) > 100
+
+
+needs_fbxtext = pytest.mark.skipif(not __import__("animkit.io.fbx.text", fromlist=["COMPILED"]).COMPILED,
+                                   reason="animkit.io.fbx._fbxbin / _numtext not built (or ANIMKIT_NO_NATIVE is set)")
+
+
+def _ascii_corpus() -> list:
+    from animkit.io.fbx import text
+
+    return [p for p in sorted((corpus_dir() / "assimp" / "FBX").rglob("*")) if p.suffix.lower() == ".fbx"
+            and text.is_ascii_fbx(p.read_bytes()[:4096])]
+
+
+@needs_fbxtext
+def test_compiled_fbx_tokenizer_gives_the_python_tree_on_the_corpus() -> None:
+    """Every ASCII corpus FBX: ``_fbxbin.text`` reads it through (no fallback) into the Python tokenizer's tree."""
+    from animkit.io.fbx import text
+
+    files = _ascii_corpus()
+    assert len(files) >= 8
+    for path in files:
+        data = path.read_bytes()
+        root = FBXNode("", [], [], 0)
+        assert text._fbxbin.text(data, FBXNode, root, text._compiled_run, text._numbers) is not None, path
+        fast, slow = _parse_or_error(data, True), _parse_or_error(data, False)
+        assert not isinstance(slow, str) and not isinstance(fast, str) and fast[1] == slow[1] > 0
+        _same_tree(fast[0], slow[0])
+        _same_tree(root, slow[0])
+
+
+@needs_fbxtext
+def test_compiled_fbx_tokenizer_on_random_and_damaged_texts_matches_the_python_one() -> None:
+    """Random texts of every token kind (keys, words, strings with UTF-8 and broken bytes, number pieces, ``*N``
+    counts right and wrong, braces, comments, NUL, a BOM, bytes over 0x7f where tokens go) and damaged copies of
+    the smallest ASCII corpus file: the compiled tokenizer gives the Python one's tree or its FormatError."""
+    rng = np.random.default_rng(11)
+    pieces = [b"1", b"-2.5", b".5", b"1e", b"e5", b"E-3", b",", b", ", b" ", b"\n", b"\r\n", b"+", b"x", b"1.",
+              b"7" * 19, b";c\n", b"; \xc3\xa9\n", b"{", b"}", b"K:", b"Ab|c.d-e :", b"a: ", b"T", b'"s"', b'""',
+              b'"\xc3\xa9\xff"', b'"a\nb"', b"*2", b"*3 ", b"*" + b"9" * 20, b"\x00", b"\t", b"\xd9\xa3", b"\xc3\xa9",
+              b"_w", b"-", b".", b"a: *2 {\na: 1,2\n}\n", b"a: *2 {\na: 1\n}\n", b"\x0c", b'"open']
+    cases = [(b"\xef\xbb\xbf" if rng.random() < 0.1 else b"") + b"A: {\n" + b"".join(
+        rng.choice(pieces, int(rng.integers(1, 16)))) + (b"\n}\n" if rng.random() < 0.9 else b"") for _ in range(4000)]
+    values = [b"1", b"-2.5", b".5", b"1e5", b"+3", b"2.", b'"s"', b'"\xc3\xa9\xff"', b'""', b"T", b"7" * 19, b"1,\n 2"]
+    for _ in range(1500):  # well-formed nodes of random values, some nested, some with a comment
+        lines = [b"A: {"]
+        for _ in range(int(rng.integers(1, 6))):
+            vals = b", ".join(rng.choice(values, int(rng.integers(1, 5))))
+            note = b" ; note" if rng.random() < 0.3 else b""
+            kids = b" {\n}" if rng.random() < 0.3 else b""
+            lines.append(b"K" + str(int(rng.integers(0, 9))).encode() + b": " + vals + note + kids)
+        cases.append(b"\n".join(lines) + b"\n}\n")
+    data = min(_ascii_corpus(), key=lambda p: p.stat().st_size).read_bytes()
+    cases += [data[:int(n)] for n in rng.integers(1, len(data), 100)]
+    for _ in range(200):
+        damaged = bytearray(data)
+        at = int(rng.integers(0, len(data)))
+        damaged[at] = int(rng.choice(list(b'{}",;*:.-+e 0a\n\x80\xff')))
+        cases.append(bytes(damaged))
+    from animkit.io.fbx import text
+
+    errors = trees = read_through = 0
+    for case in cases:
+        read_through += text._fbxbin.text(case, FBXNode, FBXNode("", [], [], 0), text._compiled_run, text._numbers) is not None
+        fast, slow = _parse_or_error(case, True), _parse_or_error(case, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow
+        else:
+            trees += 1
+            assert not isinstance(fast, str) and fast[1] == slow[1]
+            _same_tree(fast[0], slow[0])
+    assert errors > 500 and trees > 1000 and read_through > 1000  # the compiled tokenizer read most trees itself

@@ -15,6 +15,20 @@
  * runs the Python walk, whose FormatError names the place.  The Python code is the reference and
  * the fallback; tests compare the two trees on the corpus and on damaged files.  Plain CPython C
  * API and the buffer protocol; time linear in the input (every step consumes bytes).
+ *
+ *   text(data, node_cls, root, run, numbers) -> [(node, declared count), ...]   every token read
+ *                                            -> None                             anything else
+ *
+ * The tokenizer of animkit/io/fbx/text.py (``parse_text``, the reference) over the file's UTF-8 bytes:
+ * the same tokens (blanks and ``;`` comments skipped, ``key:``, quoted strings, number runs, ``*N``,
+ * braces, commas, bare words), the same nodes (``node_cls(name, props, children, line)``, the line of
+ * the key) and the same values: strings decoded from UTF-8 with replacement, number runs handed to the
+ * Python side as str, first the charset scan to ``run`` (an array, or None: then the number token to
+ * ``numbers``, which returns an array or raises ValueError).  The ``*N`` counts of the nodes closed are
+ * returned for text.py to check.  None, before anything past it is trusted, at anything the Python
+ * tokenizer would refuse or read otherwise: a byte over 0x7f outside a string or comment (the Python
+ * classes are Unicode-aware), a token error, a count of over 18 digits, a ValueError; the caller then
+ * runs the Python tokenizer on the file, for its tree or its FormatError.  Linear in the input.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -176,12 +190,234 @@ done:
     return result;
 }
 
+
+/* -- ASCII FBX ------------------------------------------------------------------------------------- */
+
+static int is_digit_b(unsigned char c) { return c >= '0' && c <= '9'; }
+static int is_word_b(unsigned char c) { return is_digit_b(c) || ((c | 32) >= 'a' && (c | 32) <= 'z') || c == '_'; }
+
+/* End of one _NUM of text.py at p (``[-+]?+(?>D++(?:\.D*+)?+|\.D++)(?:[eE][-+]?+D++)?+``), or -1. */
+static Py_ssize_t num_end(const unsigned char *d, Py_ssize_t p, Py_ssize_t n) {
+    if (p < n && (d[p] == '+' || d[p] == '-')) p++;
+    if (p < n && is_digit_b(d[p])) {
+        while (p < n && is_digit_b(d[p])) p++;
+        if (p < n && d[p] == '.') { p++; while (p < n && is_digit_b(d[p])) p++; }
+    } else if (p + 1 < n && d[p] == '.' && is_digit_b(d[p + 1])) {
+        p++;
+        while (p < n && is_digit_b(d[p])) p++;
+    } else {
+        return -1;
+    }
+    if (p < n && (d[p] == 'e' || d[p] == 'E')) {
+        Py_ssize_t q = p + 1;
+        if (q < n && (d[q] == '+' || d[q] == '-')) q++;
+        if (q < n && is_digit_b(d[q])) { while (q < n && is_digit_b(d[q])) q++; p = q; }
+    }
+    return p;
+}
+
+static int is_blank_b(unsigned char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+/* End of the ``num`` token at p (numbers joined by commas with blanks around them), or -1. */
+static Py_ssize_t run_end(const unsigned char *d, Py_ssize_t p, Py_ssize_t n) {
+    Py_ssize_t end = num_end(d, p, n);
+    if (end < 0) return -1;
+    for (;;) {
+        Py_ssize_t q = end;
+        while (q < n && is_blank_b(d[q])) q++;
+        if (q >= n || d[q] != ',') return end;
+        q++;
+        while (q < n && is_blank_b(d[q])) q++;
+        Py_ssize_t next = num_end(d, q, n);
+        if (next < 0) return end;
+        end = next;
+    }
+}
+
+typedef struct { PyObject *node, *children; long long declared; } TFrame;
+
+/* Appends a new reference ``v`` (NULL: an error is set) to ``list``; -1 on error. */
+static int append_new(PyObject *list, PyObject *v) {
+    if (!v) return -1;
+    int rc = PyList_Append(list, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/* ``cb(d[a:b])`` as str; a new reference, or NULL with an exception. */
+static PyObject *call_str(PyObject *cb, const unsigned char *d, Py_ssize_t a, Py_ssize_t b) {
+    PyObject *s = PyUnicode_DecodeLatin1((const char *)d + a, b - a, NULL);
+    if (!s) return NULL;
+    PyObject *out = PyObject_CallOneArg(cb, s);
+    Py_DECREF(s);
+    return out;
+}
+
+static PyObject *text(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer view;
+    PyObject *node_cls, *root, *run_cb, *numbers_cb;
+    if (!PyArg_ParseTuple(args, "y*OOOO", &view, &node_cls, &root, &run_cb, &numbers_cb)) return NULL;
+    const unsigned char *d = (const unsigned char *)view.buf;
+    Py_ssize_t n = view.len, pos = 0, seen = 0, scanned = 0, line = 1;
+    if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF) pos = seen = 3;
+    PyObject *result = NULL, *checks = PyList_New(0);
+    PyObject *cur = NULL, *cur_props = NULL, *cur_kids = NULL;  /* the key being read (owned), or NULL */
+    long long cur_declared = -1;
+    int broken = 0;
+    Py_ssize_t depth = -1, cap = MAX_DEPTH_INIT;
+    TFrame *stack = PyMem_Malloc(sizeof(TFrame) * cap);
+    PyObject *root_children = PyObject_GetAttrString(root, "children");
+    if (!checks || !stack || !root_children || !PyList_Check(root_children)) goto done;
+    depth = 0;
+    stack[0].node = root;
+    Py_INCREF(root);
+    stack[0].children = root_children;
+    Py_INCREF(root_children);
+    stack[0].declared = -1;
+#define DROP_CURRENT() do { Py_CLEAR(cur); Py_CLEAR(cur_props); Py_CLEAR(cur_kids); cur_declared = -1; } while (0)
+#define BREAK_BROKEN() do { broken = 1; goto finish; } while (0)
+    while (pos < n) {
+        unsigned char c = d[pos];
+        if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == 0) { pos++; continue; }
+        if (c == ';') { while (pos < n && d[pos] != '\n') pos++; continue; }
+        if (c == ',') { pos++; continue; }
+        if (c == '+' || c == '-' || c == '.' || is_digit_b(c)) {
+            if (!cur) BREAK_BROKEN();  /* a value outside any key */
+            if (pos >= scanned) {  /* text.py's charset scan, read by ``run`` */
+                Py_ssize_t q = pos;
+                while (q < n && (is_digit_b(d[q]) || d[q] == '-' || d[q] == '+' || d[q] == '.' || d[q] == 'e' ||
+                                 d[q] == 'E' || d[q] == ',' || is_blank_b(d[q]))) q++;
+                if (q < n && d[q] > 0x7f) BREAK_BROKEN();
+                scanned = q;
+                while (q > pos && is_blank_b(d[q - 1])) q--;
+                PyObject *got = call_str(run_cb, d, pos, q);
+                if (!got) goto done;
+                if (got != Py_None) {
+                    if (PyList_Append(cur_props, got) < 0) { Py_DECREF(got); goto done; }
+                    Py_DECREF(got);
+                    pos = q;
+                    continue;
+                }
+                Py_DECREF(got);
+            }
+            Py_ssize_t end = run_end(d, pos, n);
+            if (end < 0 || (end < n && d[end] > 0x7f)) BREAK_BROKEN();
+            PyObject *got = call_str(numbers_cb, d, pos, end);
+            if (!got) {
+                if (PyErr_ExceptionMatches(PyExc_ValueError)) { PyErr_Clear(); BREAK_BROKEN(); }
+                goto done;
+            }
+            if (append_new(cur_props, got) < 0) goto done;
+            pos = end;
+            continue;
+        }
+        if (c == '"') {
+            const unsigned char *q = memchr(d + pos + 1, '"', (size_t)(n - pos - 1));
+            if (!q) BREAK_BROKEN();
+            Py_ssize_t stop = q - d;
+            if (!cur) BREAK_BROKEN();
+            if (append_new(cur_props, PyUnicode_DecodeUTF8((const char *)d + pos + 1, stop - pos - 1, "replace")) < 0)
+                goto done;
+            pos = stop + 1;
+            continue;
+        }
+        if (is_word_b(c) && !is_digit_b(c)) {
+            Py_ssize_t q = pos + 1;
+            while (q < n && (is_word_b(d[q]) || d[q] == '|' || d[q] == '.' || d[q] == '-')) q++;
+            if (q < n && d[q] > 0x7f) BREAK_BROKEN();
+            Py_ssize_t colon = q;
+            while (colon < n && (d[colon] == ' ' || d[colon] == '\t')) colon++;
+            if (colon < n && d[colon] == ':') {  /* a key: a new node */
+                for (Py_ssize_t i = seen; i < pos; i++) line += d[i] == '\n';
+                seen = pos;
+                DROP_CURRENT();
+                PyObject *name = PyUnicode_DecodeLatin1((const char *)d + pos, q - pos, NULL);
+                cur_props = PyList_New(0);
+                cur_kids = PyList_New(0);
+                if (!name || !cur_props || !cur_kids) { Py_XDECREF(name); goto done; }
+                cur = PyObject_CallFunction(node_cls, "OOOn", name, cur_props, cur_kids, line);
+                Py_DECREF(name);
+                if (!cur || PyList_Append(stack[depth].children, cur) < 0) goto done;
+                pos = colon + 1;
+                continue;
+            }
+            q = pos + 1;  /* a bare word */
+            while (q < n && is_word_b(d[q])) q++;
+            if ((q < n && d[q] > 0x7f) || !cur) BREAK_BROKEN();
+            if (append_new(cur_props, PyUnicode_DecodeLatin1((const char *)d + pos, q - pos, NULL)) < 0) goto done;
+            pos = q;
+            continue;
+        }
+        if (c == '*') {
+            Py_ssize_t q = pos + 1;
+            long long count = 0;
+            while (q < n && is_digit_b(d[q]) && q - pos <= 18) count = count * 10 + (d[q++] - '0');
+            if (q == pos + 1 || (q < n && (is_digit_b(d[q]) || d[q] > 0x7f)) || !cur) BREAK_BROKEN();
+            cur_declared = count;
+            pos = q;
+            continue;
+        }
+        if (c == '{') {
+            if (!cur) BREAK_BROKEN();
+            if (depth + 1 >= cap) {
+                TFrame *grown = PyMem_Realloc(stack, sizeof(TFrame) * cap * 2);
+                if (!grown) { PyErr_NoMemory(); goto done; }
+                stack = grown;
+                cap *= 2;
+            }
+            depth++;
+            stack[depth].node = cur;  /* the references move to the frame */
+            stack[depth].children = cur_kids;
+            stack[depth].declared = cur_declared;
+            cur = NULL;
+            cur_kids = NULL;
+            Py_CLEAR(cur_props);
+            cur_declared = -1;
+            pos++;
+            continue;
+        }
+        if (c == '}') {
+            if (depth == 0) BREAK_BROKEN();
+            DROP_CURRENT();
+            TFrame *top = &stack[depth];
+            if (top->declared >= 0) {
+                PyObject *pair = Py_BuildValue("(OL)", top->node, top->declared);
+                if (append_new(checks, pair) < 0) goto done;
+            }
+            Py_DECREF(top->node);
+            Py_DECREF(top->children);
+            depth--;
+            pos++;
+            continue;
+        }
+        BREAK_BROKEN();  /* a stray character, or a byte over 0x7f */
+    }
+    if (depth > 0) broken = 1;  /* a node left open */
+finish:
+    if (broken) { result = Py_None; Py_INCREF(result); }
+    else { result = checks; Py_INCREF(result); }
+done:
+    DROP_CURRENT();
+#undef DROP_CURRENT
+#undef BREAK_BROKEN
+    if (stack) {
+        for (Py_ssize_t i = 0; i <= depth; i++) { Py_DECREF(stack[i].node); Py_DECREF(stack[i].children); }
+        PyMem_Free(stack);
+    }
+    Py_XDECREF(checks);
+    Py_XDECREF(root_children);
+    PyBuffer_Release(&view);
+    return result;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
+    {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fbxbin", "Compiled binary FBX record walk (optional).",
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fbxbin", "Compiled binary FBX record walk and ASCII FBX tokenizer (optional).",
                                     -1, methods, NULL, NULL, NULL, NULL};
 
 PyMODINIT_FUNC PyInit__fbxbin(void) { return PyModule_Create(&module); }

@@ -1,7 +1,13 @@
-"""Types of the compiled ``animkit.io.fbx._fbxbin`` (src/animkit/io/fbx/_fbxbin.c; used by ``animkit.io.fbx.binary``)."""
+"""Types of the compiled ``animkit.io.fbx._fbxbin`` (src/animkit/io/fbx/_fbxbin.c; used by ``animkit.io.fbx.binary``
+and ``animkit.io.fbx.text``)."""
 
 from collections.abc import Callable
 from typing import Any
 
 def tree(data: bytes, wide: bool, node_type: type, root: Any, array: Callable[..., Any], /) -> bool:
     """Walks the binary records into ``root``'s children; False where the Python walk must read the file again."""
+
+def text(data: bytes, node_type: type, root: Any, run: Callable[[str], Any], numbers: Callable[[str], Any], /
+         ) -> list[tuple[Any, int]] | None:
+    """Tokenizes ASCII FBX into ``root``'s children: the (node, ``*N``) pairs to check, or None where the Python
+    tokenizer must read the file again."""

@@ -19,9 +19,19 @@ import re
 
 import numpy as np
 
-from animkit.errors import SourcePath
+from animkit._env import native_disabled
+from animkit.errors import FormatError, SourcePath
 from animkit.io.fbx.tree import FBXNode, Where
+from animkit.io.numtext import COMPILED as NUMTEXT_COMPILED
 from animkit.io.numtext import decimals
+
+try:  # the compiled tokenizer (beside the binary record walk), built with the package when a C compiler is there
+    from animkit.io.fbx import _fbxbin
+except ImportError:  # pragma: no cover - depends on the build
+    _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
+
+COMPILED = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
+"""Whether ASCII FBX is tokenized by the compiled ``_fbxbin.text`` (built with ``_numtext``, ANIMKIT_NO_NATIVE unset)."""
 
 _NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
 TOKEN = re.compile(rf"""
@@ -72,9 +82,28 @@ def _numbers(text: str) -> np.ndarray:
         return np.array([float(v) for v in text.split(",")], np.float64)
 
 
-def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
-    """(root node holding the top-level sections, FBX version) of an ASCII FBX file."""
+def parse_text(data: bytes, path: SourcePath = None, compiled: bool | None = None) -> tuple[FBXNode, int]:
+    """(root node holding the top-level sections, FBX version) of an ASCII FBX file.
+
+    ``compiled``: None tokenizes with the compiled ``_fbxbin.text`` when it is built (``COMPILED``), True
+    requires it, False uses the Python tokenizer.  Where the compiled one stops (a token error, a byte over
+    0x7f outside strings and comments, a ``*N`` count that does not hold) the Python one reads the file again,
+    for its tree or its error.
+    """
     where = Where(path, False)
+    if COMPILED if compiled is None else compiled:
+        if _fbxbin is None:
+            raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+        root = FBXNode("", [], [], 0)
+        checks = _fbxbin.text(data, FBXNode, root, _compiled_run, _numbers)
+        if checks is not None:
+            try:
+                for node, count in checks:
+                    _check_count(node, count, where)
+            except FormatError:
+                pass  # the Python tokenizer raises the file's first error
+            else:
+                return root, _version(root)
     text = data.decode("utf-8", "replace")
     if text.startswith("\ufeff"):
         text = text[1:]
@@ -121,7 +150,10 @@ def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
             if len(stack) == 1:
                 line += text.count("\n", seen, start)
                 raise where.error("'}' closes nothing", line)
-            _check_count(stack.pop(), declared, where)
+            node = stack.pop()
+            entry = declared.pop(id(node), None)
+            if entry is not None:
+                _check_count(node, entry[1], where)
             current = None
         elif current is None:
             line += text.count("\n", seen, start)
@@ -143,14 +175,12 @@ def parse_text(data: bytes, path: SourcePath = None) -> tuple[FBXNode, int]:
     return root, _version(root)
 
 
-def _check_count(node: FBXNode, declared: dict[int, tuple[FBXNode, int]], where: Where) -> None:
-    entry = declared.pop(id(node), None)
-    if entry is None:
-        return
+def _check_count(node: FBXNode, count: int, where: Where) -> None:
+    """A node's ``*N`` against the values of its ``a:`` child."""
     a = node.child("a")
     got = sum(p.shape[0] if isinstance(p, np.ndarray) else 1 for p in (a.props if a is not None else []))
-    if got != entry[1]:
-        raise where.error(f"{node.name} declares *{entry[1]} values and holds {got}", node.where)
+    if got != count:
+        raise where.error(f"{node.name} declares *{count} values and holds {got}", node.where)
 
 
 def _version(root: FBXNode) -> int:
