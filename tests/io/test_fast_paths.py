@@ -94,6 +94,52 @@ def test_batched_fbx_curves_match_the_per_key_reference() -> None:
             assert got.mode.tolist() == want["mode"]
             assert got.next_value.tolist() == want["next_value"]
             assert got.slopes.tolist() == [list(s) for s in want["slopes"]]
+            assert got.all_linear == all(m == 1 for m in want["mode"][:-1])
+            slopes_zero = all(s == (0.0, 0.0) for s, m in zip(want["slopes"], want["mode"], strict=True) if m == 2)
+            assert got.flat == (len(set(want["values"])) == 1 and slopes_zero)
+
+
+def test_raw_fbx_curve_arrays_equal_the_checked_reads_and_fail_as_they_do(monkeypatch) -> None:
+    """read_curves takes binary curves' arrays as they are and converts / checks them concatenated
+    (``_raw_curve_arrays``); the per-array ``array_of`` reads (the reference) give the same curves, mixed dtypes
+    (float32 / float64 values, int32 / int64 ticks and flags) and curves the raw path leaves to the reference
+    (ASCII ``a:`` children, scalars) included, and a non-finite value anywhere raises the reference's error."""
+    from animkit.io.fbx import animation
+
+    rng = np.random.default_rng(12)
+    doc = Document(7400, True, Where("x.fbx", True), FBXNode(""))
+
+    def curve(i: int, k: int) -> Obj:
+        ticks = np.sort(rng.integers(0, 10**12, k)).astype(rng.choice([np.int64, np.int32]))
+        values = rng.standard_normal(k).astype(rng.choice([np.float32, np.float64]))
+        kids = [FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat" if rng.random() < 0.8 else "KeyValueDouble", [values]),
+                FBXNode("KeyAttrFlags", [np.array([8, 4], rng.choice([np.int32, np.int64]))]),
+                FBXNode("KeyAttrRefCount", [np.array([1, k], np.int32)]),
+                FBXNode("KeyAttrDataFloat", [rng.standard_normal(8).astype(np.float32)])]
+        if rng.random() < 0.05:
+            kids[0] = FBXNode("KeyTime", [], [FBXNode("a", [ticks.astype(np.int64)])])  # ASCII 7.x
+        return Obj(i, "AnimationCurve", f"c{i}", "", FBXNode("AnimationCurve", [], kids, 100 + i), {})
+
+    batches = [[curve(i, int(rng.integers(0, 6))) for i in range(int(rng.integers(1, 12)))] for _ in range(60)]
+    fast = [read_curves(doc, objs) for objs in batches]
+    monkeypatch.setattr(animation, "_raw_curve_arrays", lambda objs: None)
+    slow = [read_curves(doc, objs) for objs in batches]
+    for a, b in zip((c for batch in fast for c in batch), (c for batch in slow for c in batch), strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            for name in ("times", "values", "mode", "next_value", "slopes"):
+                x, y = getattr(a, name), getattr(b, name)
+                assert x.dtype == y.dtype and np.array_equal(x, y)
+            assert (a.all_linear, a.flat) == (b.all_linear, b.flat)
+    monkeypatch.undo()
+    objs = [curve(i, 4) for i in range(5)]
+    objs[3].node.children[4].props[0][2] = np.nan
+    with pytest.raises(FormatError) as raw:
+        read_curves(doc, objs)
+    monkeypatch.setattr(animation, "_raw_curve_arrays", lambda objs: None)
+    with pytest.raises(FormatError) as checked:
+        read_curves(doc, objs)
+    assert str(raw.value) == str(checked.value) and "KeyAttrDataFloat[2]" in str(raw.value)
 
 
 def _same_tree(a: FBXNode, b: FBXNode) -> None:

@@ -47,7 +47,7 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform, held_poses
-from animkit.io.fbx.tree import array_of
+from animkit.io.fbx.tree import FLOAT32_MAX, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
@@ -65,8 +65,14 @@ class Curve:
     next_value: np.ndarray  # (K,) bool: constant keys that hold the next key's value
     slopes: np.ndarray  # (K, 2) right slope, next-left slope (values per second)
 
+    all_linear: bool | None = None  # every segment linear (the last key's mode unused); computed when not given
+    flat: bool | None = None  # one value at all times (equal values, cubic keys with zero slopes); likewise
+
     def __post_init__(self) -> None:
-        self.all_linear = bool((self.mode[:-1] == 1).all())
+        if self.all_linear is None:
+            self.all_linear = bool((self.mode[:-1] == 1).all())
+        if self.flat is None:
+            self.flat = bool((self.values == self.values[0]).all() and (self.slopes[self.mode == 2] == 0).all())
 
     def input_names(self) -> list[str]:
         names: list[str] = MODE_NAMES[self.mode].tolist()
@@ -159,17 +165,22 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
     mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
     (stable) and of a repeated time the last is kept."""
-    arrays = [_curve_arrays(doc, o) for o in objs]
+    arrays = _raw_curve_arrays(objs)
+    if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
+        arrays = [_curve_arrays(doc, o) for o in objs]
     live = [a for a in arrays if a is not None]
     if not live:
         return [None] * len(objs)
     ks = np.array([a[0].shape[0] for a in live], np.int64)
-    ticks = np.concatenate([a[0] for a in live])
-    values = np.concatenate([a[1] for a in live])
-    flags = np.concatenate([a[2] for a in live])
+    ticks = np.concatenate([a[0] for a in live]).astype(np.int64, copy=False)
+    values = np.concatenate([a[1] for a in live]).astype(np.float64, copy=False)
+    flags = np.concatenate([a[2] for a in live]).astype(np.int64, copy=False)
     nflags = np.array([a[2].shape[0] for a in live], np.int64)
-    refs = np.concatenate([a[3] for a in live])
-    data = np.concatenate([a[4] for a in live])
+    refs = np.concatenate([a[3] for a in live]).astype(np.int64, copy=False)
+    data = np.concatenate([a[4] for a in live]).astype(np.float64, copy=False)
+    if not (_finite32(values) and _finite32(data)):  # the reference names the curve and the value
+        for o in objs:
+            _curve_arrays(doc, o)
     rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
     n = ks.shape[0]
     key_start = np.cumsum(ks) - ks
@@ -210,9 +221,62 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
     bounds = np.cumsum(kept).tolist()
     starts = [0, *bounds[:-1]]
-    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b])
-                 for a, b in zip(starts, bounds, strict=True)])
+    first = np.asarray(starts, np.int64)
+    curve_of = np.repeat(np.arange(n), kept)
+    last_key = np.zeros(times.shape[0], bool)
+    last_key[np.asarray(bounds, np.int64) - 1] = True
+    # per curve, over its keys at once: every segment linear; one value at all times (cubic slopes zero)
+    linear = np.logical_and.reduceat((mode == 1) | last_key, first).tolist()
+    flat = np.logical_and.reduceat((values == values[first][curve_of]) & ((mode != 2) | (slopes == 0).all(axis=1)),
+                                   first).tolist()
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl)
+                 for a, b, lin, fl in zip(starts, bounds, linear, flat, strict=True)])
     return [None if a is None else next(done) for a in arrays]
+
+
+_KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
+               "KeyAttrDataFloat": 4}
+_FIELD_KINDS = ("iu", "f", "iu", "iu", "f", "f")  # KeyTime, values, flags, refs, data, KeyValueDouble
+
+
+def _raw_curve_arrays(objs: list[Obj]) -> list[tuple[np.ndarray, ...] | None] | None:
+    """``_curve_arrays`` of binary curves, unconverted and unchecked (read_curves converts and checks them
+    concatenated): each field the one 1-D array of its record; None where any curve holds other data (ASCII
+    ``a:`` children, scalars, other types) or does not hold together, for the reference to read."""
+    out: list[tuple[np.ndarray, ...] | None] = []
+    for o in objs:
+        got: list[Any] = [None] * 6
+        for c in o.node.children:
+            slot = _KEY_FIELDS.get(c.name)
+            if slot is None or got[slot] is not None:
+                continue
+            props = c.props
+            if c.children or len(props) != 1:
+                return None
+            a = props[0]
+            if type(a) is not np.ndarray or a.ndim != 1 or a.dtype.kind not in _FIELD_KINDS[slot] or a.dtype.itemsize > 8 or (
+                    a.dtype.kind == "u" and a.dtype.itemsize == 8):
+                return None
+            got[slot] = a
+        ticks, values = got[0], got[1] if got[1] is not None else got[5]
+        k = 0 if ticks is None else ticks.shape[0]
+        if k != (0 if values is None else values.shape[0]):
+            return None  # the reference's error
+        if k == 0:
+            out.append(None)
+            continue
+        flags = got[2] if got[2] is not None and got[2].shape[0] else _DEFAULT_FLAGS
+        refs = got[3] if got[3] is not None and got[3].shape == flags.shape else np.full(flags.shape, k, np.int64)
+        out.append((ticks, values, flags, refs, got[4] if got[4] is not None else _NO_DATA))
+    return out
+
+
+_NO_DATA = np.zeros(0)
+
+
+def _finite32(a: np.ndarray) -> bool:
+    """Whether every value is finite within float32's range (array_of's check)."""
+    return not a.size or bool(np.abs(a).max() <= FLOAT32_MAX)
 
 
 def distinct_f32(times: np.ndarray, tracks: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -247,7 +311,7 @@ class ModelTrack:
         zero slopes), else None."""
         parts = [self.statics[path].copy() for path in range(3)]
         for (path, comp), c in self.curves.items():
-            if not ((c.values == c.values[0]).all() and (c.slopes[c.mode == 2] == 0).all()):
+            if not c.flat:
                 return None
             parts[path][comp] = c.values[0]
         return parts[0], parts[1], parts[2]

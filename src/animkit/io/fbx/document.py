@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from animkit.errors import SourcePath
-from animkit.io.fbx.tree import FBXNode, Where, properties, split_name
+from animkit.io.fbx.tree import FBXNode, Where, flat, properties, split_name
 
 TICKS_PER_SECOND = 46186158000
 TICKS_PER_SECOND_8000 = 141120000
@@ -94,7 +94,7 @@ def _templates(root: FBXNode) -> dict[str, dict[str, list[Any]]]:
 
 
 def _object(node: FBXNode, templates: dict[str, dict[str, list[Any]]]) -> Obj | None:
-    vals = node.values()
+    vals = flat(node.props)
     if not vals:
         return None
     oid: int | float | str
@@ -140,7 +140,7 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
         doc.settings = properties(settings)
     conns = root.child("Connections")
     for c in conns.children if conns is not None else []:
-        vals = c.values()
+        vals = flat(c.props)
         if len(vals) < 3 or not isinstance(vals[0], str):
             continue
         child, parent = (0 if isinstance(v, str) and v in SCENE_ROOT_6 else v for v in vals[1:3])

@@ -52,17 +52,27 @@ class FBXNode:
 
     def values(self) -> list[Any]:
         """The properties with ASCII number runs flattened into scalars (short lists only)."""
-        out: list[Any] = []
-        for p in self.props:
-            if isinstance(p, np.ndarray) and p.ndim == 1 and p.shape[0] <= 64:
-                out.extend(p.tolist())
-            else:
-                out.append(p)
-        return out
+        return list(flat(self.props))
 
     def scalar(self, default: Any = None) -> Any:
-        vals = self.values()
+        vals = flat(self.props)
         return vals[0] if vals else default
+
+
+def flat(props: list[Any]) -> list[Any]:
+    """``FBXNode.values`` of these props, read-only: the list itself when it holds no array (binary records)."""
+    for p in props:
+        if isinstance(p, np.ndarray):
+            break
+    else:
+        return props
+    out: list[Any] = []
+    for p in props:
+        if isinstance(p, np.ndarray) and p.ndim == 1 and p.shape[0] <= 64:
+            out.extend(p.tolist())
+        else:
+            out.append(p)
+    return out
 
 
 def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.ndarray:
@@ -105,12 +115,16 @@ def properties(node: FBXNode | None) -> dict[str, list[Any]]:
     out: dict[str, list[Any]] = {}
     if node is None:
         return out
-    for block, skip in (("Properties70", 4), ("Properties60", 3)):
-        props = node.child(block)
-        if props is None:
+    blocks: dict[str, FBXNode] = {}
+    for c in node.children:  # the first block of each name
+        if (c.name == "Properties70" or c.name == "Properties60") and c.name not in blocks:
+            blocks[c.name] = c
+    for name, skip in (("Properties70", 4), ("Properties60", 3)):
+        block = blocks.get(name)
+        if block is None:
             continue
-        for p in props.children:
-            vals = p.values()
+        for p in block.children:
+            vals = flat(p.props)
             if vals and isinstance(vals[0], str):
                 out[vals[0]] = vals[skip:]
     return out
