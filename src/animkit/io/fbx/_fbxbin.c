@@ -1,15 +1,19 @@
 /* animkit.io.fbx._fbxbin: the binary FBX record walk of animkit/io/fbx/binary.py in C (optional, compiled).
  *
- *   tree(data, wide, node_cls, root, array) -> True    every record read into root's children
- *                                           -> False   a record breaks a rule of the format
+ *   tree(data, wide, node_cls, root, array, frombuffer, dtypes) -> True    every record read into root's children
+ *                                                               -> False   a record breaks a rule of the format
  *
  * The same walk as binary.parse_binary: records EndOffset, NumProperties, PropertyListLen (u32, or
  * u64 when ``wide``), NameLen u8, name, properties, children closed by a null record; the top level
  * ends with a null record or where no record header fits.  Nodes are made by calling
  * ``node_cls(name, props, children, offset)`` and appended to their parent's ``children`` list.
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
- * replacement, bytes for R); array properties are handed to ``array(code, pos, end)``, the Python
- * reader (its bounds, zlib and inflation-budget checks), which returns (value, next pos) or raises.
+ * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
+ * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
+ * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are), and
+ * every other array property (zlib, bool, empty, or ``data`` not bytes) is handed to ``array(code, pos,
+ * end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns (value, next
+ * pos) or raises.
  *
  * False is returned at the first broken rule, before anything past it is read: the caller then
  * runs the Python walk, whose FormatError names the place.  The Python code is the reference and
@@ -42,8 +46,32 @@ static uint64_t rd_u64(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); r
 
 /* Properties of one record into a new list; NULL with an exception set (from ``array``), or
  * NULL with *broken = 1 and no exception when the property list breaks a rule. */
+typedef struct { PyObject *data, *frombuffer, *dtypes; } Raw;  /* data NULL: every array to ``array`` */
+
+static const char ARRAY_CODES[] = "fdlibc";
+static const int ARRAY_SIZES[] = {4, 8, 8, 4, 1, 1};
+
+/* A raw array at d[pos] (its code read) as frombuffer(...): a new reference; NULL with an exception; or
+ * NULL with *skip = 1 (no exception) when it is left to ``array`` (zlib, bool, empty) or *broken = 1. */
+static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t end, unsigned char code, const Raw *raw,
+                           Py_ssize_t *next, int *skip, int *broken) {
+    const char *at = strchr(ARRAY_CODES, code);
+    if (!raw->data || code == 'b' || !at) { *skip = 1; return NULL; }
+    if (end - pos < 12) { *broken = 1; return NULL; }
+    uint32_t count = rd_u32(d + pos), encoding = rd_u32(d + pos + 4), stored = rd_u32(d + pos + 8);
+    int index = (int)(at - ARRAY_CODES);
+    if (encoding != 0 || count == 0) { *skip = 1; return NULL; }
+    Py_ssize_t body = pos + 12;
+    if ((Py_ssize_t)stored > end - body || (uint64_t)stored != (uint64_t)count * (uint64_t)ARRAY_SIZES[index]) {
+        *broken = 1;
+        return NULL;
+    }
+    *next = body + (Py_ssize_t)stored;
+    return PyObject_CallFunction(raw->frombuffer, "OOIn", raw->data, PyTuple_GET_ITEM(raw->dtypes, index), count, body);
+}
+
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
-                       PyObject *array, int *broken) {
+                       PyObject *array, const Raw *raw, int *broken) {
     if (count > end - pos) { *broken = 1; return NULL; }
     PyObject *out = PyList_New(0);
     if (!out) return NULL;
@@ -75,6 +103,12 @@ static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count,
             break;
         }
         case 'f': case 'd': case 'l': case 'i': case 'b': case 'c': {
+            int skip = 0;
+            Py_ssize_t after = 0;
+            v = raw_array(d, pos, end, code, raw, &after, &skip, broken);
+            if (v) { pos = after; break; }
+            if (*broken) { Py_DECREF(out); return NULL; }
+            if (!skip) { Py_DECREF(out); return NULL; }  /* frombuffer raised */
             PyObject *got = PyObject_CallFunction(array, "Cnn", (int)code, pos, end);
             if (!got) { Py_DECREF(out); return NULL; }
             Py_ssize_t next = -1;
@@ -109,8 +143,15 @@ static PyObject *tree(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer view;
     int wide;
-    PyObject *node_cls, *root, *array;
-    if (!PyArg_ParseTuple(args, "y*pOOO", &view, &wide, &node_cls, &root, &array)) return NULL;
+    PyObject *node_cls, *root, *array, *frombuffer, *dtypes;
+    if (!PyArg_ParseTuple(args, "y*pOOOOO!", &view, &wide, &node_cls, &root, &array, &frombuffer, &PyTuple_Type, &dtypes))
+        return NULL;
+    if (PyTuple_GET_SIZE(dtypes) != 6) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
+        return NULL;
+    }
+    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes};
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
     PyObject *result = NULL;
@@ -152,7 +193,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         if (!name) goto done;
         PyObject *plist;
         if (count || length) {
-            plist = props(d, props_at, (Py_ssize_t)count, props_end, array, &broken);
+            plist = props(d, props_at, (Py_ssize_t)count, props_end, array, &raw, &broken);
             if (!plist) { Py_DECREF(name); if (broken) break; goto done; }
         } else {
             plist = PyList_New(0);

@@ -50,6 +50,7 @@ _ARRAY_CODES = frozenset(ord(c) for c in ARRAYS)
 _U32 = struct.Struct("<I").unpack_from
 _ARRAY_HEAD = struct.Struct("<III").unpack_from
 _DTYPES = {c: np.dtype(t) for c, t in ARRAYS.items()}
+_RAW_DTYPES = tuple(_DTYPES[c] for c in "fdlibc")  # the order _fbxbin.tree reads them in
 
 
 def is_binary(head: bytes) -> bool:
@@ -159,7 +160,7 @@ def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int |
         if _fbxbin is None:
             raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
         root = FBXNode("", [], [], 0)
-        if _fbxbin.tree(data, wide, FBXNode, root, _Reader(data, where, budget).array):
+        if _fbxbin.tree(data, wide, FBXNode, root, _Reader(data, where, budget).array, np.frombuffer, _RAW_DTYPES):
             return root, version
     return _walk(data, where, wide, budget), version
 
