@@ -21,6 +21,7 @@ counter-clockwise, like glTF's.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -134,10 +135,15 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(first occurrence of each distinct row, row -> distinct number): one 1-D key when it fits in int64."""
     if rows.shape[0] == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    span = rows.max(axis=0).astype(object) - rows.min(axis=0).astype(object) + 1
-    if int(np.prod(span)) < 2**62:
-        base = np.cumprod([1, *span[:-1].tolist()]).astype(np.int64)
-        key = (rows - rows.min(axis=0)) @ base
+    low = rows.min(axis=0)
+    span = [hi - lo + 1 for hi, lo in zip(rows.max(axis=0).tolist(), low.tolist(), strict=True)]  # exact ints
+    if math.prod(span) < 2**62:
+        shifted = rows - low
+        key = shifted[:, 0].copy()  # sum of column * (product of the spans before it): exact, below 2**62
+        base = 1
+        for j in range(1, rows.shape[1]):
+            base *= span[j - 1]
+            key += shifted[:, j] * base
         _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
     else:
         _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
@@ -203,7 +209,7 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         return tri
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    p = positions[tri].astype(np.float64)
+    p = positions[tri].astype(np.float64, copy=False)
     fan_n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
     facing = np.einsum("ij,ij->i", fan_n, face_n[face])

@@ -33,6 +33,7 @@ from animkit.io.fbx.materials import make_material
 from animkit.io.fbx.meshes import bake_geometric, mesh_parts, read_morphs, read_skin
 from animkit.io.fbx.takes import add_takes
 from animkit.io.fbx.transform import ModelTransform, rest_locals
+from animkit.io.paths import Listings
 from animkit.scene.model import Node, Scene, Skin
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
@@ -81,6 +82,7 @@ class Builder:
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
         self.morph_responses: dict[tuple[int, int], tuple[float, np.ndarray, np.ndarray]] = {}
         self.mesh_cache: dict[Any, MeshData] = {}
+        self.listings = Listings()  # the texture folders, read once a load
         self.vertices = 0
 
     def parent_of(self, model: Obj) -> Any:
@@ -137,7 +139,7 @@ class Builder:
     def material(self, m: Obj) -> int:
         if m.id not in self.material_of:
             self.material_of[m.id] = len(self.scene.materials)
-            self.scene.materials.append(make_material(self.doc, m, self.folder))
+            self.scene.materials.append(make_material(self.doc, m, self.folder, self.listings))
         return self.material_of[m.id]
 
     def add_meshes(self) -> None:

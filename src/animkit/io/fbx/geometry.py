@@ -62,7 +62,7 @@ def corners_of(pvi: np.ndarray, num_points: int, where: Where, node: FBXNode) ->
     if points.size and int(points.max()) >= num_points:
         bad = int(np.argmax(points >= num_points))
         raise where.error(f"PolygonVertexIndex[{bad}] = {int(points[bad])} past the {num_points} vertices", node.where)
-    polygon = np.concatenate([[0], np.cumsum(ends)[:-1]]).astype(np.int64) if pvi.size else np.zeros(0, np.int64)
+    polygon = np.cumsum(ends, dtype=np.int64) - ends  # the polygon ends before each corner
     stops = np.flatnonzero(ends) + 1
     starts = np.concatenate([[0], stops[:-1]]).astype(np.int64) if stops.size else np.zeros(0, np.int64)
     return Corners(points, polygon, stops - starts, starts)
@@ -91,13 +91,15 @@ def _layer(le: FBXNode, c: Corners, names: tuple[str, ...], width: int,
     if mapping is None or mapping == "edge":
         raise where.error(f"{le.name}: mapping {_text(le, 'MappingInformationType')!r} is not supported", le.where)
     n = c.points.shape[0]
-    m = {"corner": np.arange(n), "point": c.points, "polygon": c.polygon, "all": np.zeros(n, np.int64)}[mapping]
+    m = c.points if mapping == "point" else c.polygon if mapping == "polygon" else np.arange(n) if mapping == "corner" \
+        else np.zeros(n, np.int64)
     index_node = next((le.child(n) for n in names[-2:] if le.child(n) is not None), None)
     if str(_text(le, "ReferenceInformationType")).startswith("Index") and index_node is not None:
         table = array_of(index_node, np.int64, where, le.name)
         m = _take(table, m, le, where, "index")
-    idx = _take(np.arange(data.shape[0] - 1), m, le, where, "value", missing=data.shape[0] - 1)
-    return data, idx
+    if m.size and int(m.max()) >= data.shape[0] - 1:
+        raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0] - 1} entries", le.where)
+    return data, np.where(m >= 0, m, data.shape[0] - 1)  # _take of arange(D): m itself, D (the zero row) for -1
 
 
 def _take(table: np.ndarray, m: np.ndarray, le: FBXNode, where: Where, what: str, missing: int = -1) -> np.ndarray:

@@ -20,7 +20,7 @@ from typing import Any
 import numpy as np
 
 from animkit.io.fbx.document import Document, Obj
-from animkit.io.paths import resolve_inside
+from animkit.io.paths import Listings, resolve_inside
 from animkit.scene.model import Material
 
 SLOTS = {"DiffuseColor": "diffuse", "Diffuse": "diffuse", "NormalMap": "normal", "Bump": "bump",
@@ -69,7 +69,8 @@ def _content(video: Obj) -> bytes | None:
     return data or None
 
 
-def make_material(doc: Document, m: Obj, folder: Path | None) -> Material:
+def make_material(doc: Document, m: Obj, folder: Path | None, listings: Listings | None = None) -> Material:
+    """The Material of ``m``; ``listings``: the folder listings of this load's texture look-ups (one made here by default)."""
     diffuse = _color(m, "DiffuseColor", "Diffuse")
     opacity = _number(m, "Opacity")
     if opacity is None and "TransparencyFactor" in m.props and _color(m, "TransparentColor") is not None:
@@ -87,7 +88,7 @@ def make_material(doc: Document, m: Obj, folder: Path | None) -> Material:
         slot = SLOTS.get(prop or "DiffuseColor", (prop or "").lower())
         if slot in mat.textures:
             continue
-        _attach(doc, mat, slot, tex, folder)
+        _attach(doc, mat, slot, tex, folder, listings)
     return mat
 
 
@@ -95,7 +96,7 @@ def _rgba(c: np.ndarray | None) -> np.ndarray | None:
     return None if c is None else np.append(c, 1.0)
 
 
-def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | None) -> None:
+def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | None, listings: Listings | None) -> None:
     relative, absolute = _text(tex.node, "RelativeFilename"), _text(tex.node, "FileName") or _text(tex.node, "Filename")
     videos = [v for v, _ in doc.kids(tex.id, "Video")]
     for v in videos:
@@ -106,8 +107,9 @@ def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | No
         return
     mat.textures[slot] = name
     if folder is not None:
-        found = resolve_inside(folder, relative) if relative else None
-        found = found or (resolve_inside(folder, absolute) if absolute else None)
+        listings = Listings() if listings is None else listings
+        found = resolve_inside(folder, relative, listings=listings) if relative else None
+        found = found or (resolve_inside(folder, absolute, listings=listings) if absolute else None)
         if found is not None:
             mat.texture_paths[slot] = str(found)
     for v in videos:
