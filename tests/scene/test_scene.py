@@ -172,3 +172,46 @@ def test_registry_rejects_unknown_and_empty_files(tmp_path):
         animkit.load(unknown)
     with pytest.raises(FileNotFoundError):
         animkit.load(tmp_path / "missing.x")
+
+
+def _shepperd(m: list[list[float]]) -> list[float]:
+    """One rotation matrix -> xyzw, w >= 0, by Shepperd's method in plain Python floats (the reference)."""
+    import math
+
+    tr = m[0][0] + m[1][1] + m[2][2]
+    cand = [tr, m[0][0], m[1][1], m[2][2]]
+    k = cand.index(max(cand))  # the first largest, as argmax
+    if k == 0:
+        s = math.sqrt(max(1.0 + tr, 1e-300)) * 2
+        q = [(m[2][1] - m[1][2]) / s, (m[0][2] - m[2][0]) / s, (m[1][0] - m[0][1]) / s, 0.25 * s]
+    elif k == 1:
+        s = math.sqrt(max(1.0 + m[0][0] - m[1][1] - m[2][2], 1e-300)) * 2
+        q = [0.25 * s, (m[0][1] + m[1][0]) / s, (m[0][2] + m[2][0]) / s, (m[2][1] - m[1][2]) / s]
+    elif k == 2:
+        s = math.sqrt(max(1.0 + m[1][1] - m[0][0] - m[2][2], 1e-300)) * 2
+        q = [(m[0][1] + m[1][0]) / s, 0.25 * s, (m[1][2] + m[2][1]) / s, (m[0][2] - m[2][0]) / s]
+    else:
+        s = math.sqrt(max(1.0 + m[2][2] - m[0][0] - m[1][1], 1e-300)) * 2
+        q = [(m[0][2] + m[2][0]) / s, (m[1][2] + m[2][1]) / s, 0.25 * s, (m[1][0] - m[0][1]) / s]
+    n = math.sqrt(((q[0] * q[0] + q[1] * q[1]) + q[2] * q[2]) + q[3] * q[3])
+    q = [v / n for v in q] if n > 1e-300 else [0.0, 0.0, 0.0, 1.0]
+    return [-v for v in q] if q[3] < 0 else q
+
+
+def test_matrix3_to_quat_computes_each_candidate_as_shepperds_method_does() -> None:
+    """The vectorised conversion (only the chosen candidate computed) gives, bit for bit, what the per-matrix
+    method gives: random rotations of every size, half turns about each axis (ties between candidates), the
+    identity, scaled and sheared matrices, and leading batch axes."""
+    from animkit.io.fbx.transform import euler_matrices
+
+    rng = np.random.default_rng(21)
+    mats = [euler_matrices(rng.uniform(-720, 720, (400, 3)), order) for order in range(6)]
+    mats += [rng.standard_normal((300, 3, 3)), np.eye(3)[None], np.diag([1.0, -1, -1])[None], np.diag([-1.0, 1, -1])[None],
+             np.diag([-1.0, -1, 1])[None], euler_matrices(np.array([[180.0, 0, 0], [0, 180, 0], [0, 0, 180], [90, 90, 0]]))]
+    for batch in mats:
+        got = matrix3_to_quat(batch)
+        want = np.array([_shepperd(m) for m in batch.tolist()])
+        assert got.shape == want.shape and np.array_equal(got, want)
+    stacked = rng.standard_normal((2, 5, 3, 3))
+    assert np.array_equal(matrix3_to_quat(stacked).reshape(10, 4), matrix3_to_quat(stacked.reshape(10, 3, 3)))
+    assert matrix3_to_quat(np.eye(3)).tolist() == [0.0, 0.0, 0.0, 1.0]

@@ -12,10 +12,17 @@ import numpy as np
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
 
 
+def norm(x: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.ndarray:
+    """``np.linalg.norm(x, axis=axis, keepdims=keepdims)`` of a real float array, as it computes it
+    (the square root of ``np.add.reduce(x * x)``), without its argument handling: the same values."""
+    out: np.ndarray = np.sqrt(np.add.reduce(x * x, axis=axis, keepdims=keepdims))
+    return out
+
+
 def quat_normalize(q: np.ndarray) -> np.ndarray:
     """Unit quaternions; a zero quaternion becomes the identity."""
     q = np.asarray(q, dtype=np.float64)
-    n = np.linalg.norm(q, axis=-1, keepdims=True)
+    n = norm(q, axis=-1, keepdims=True)
     out = np.where(n > 1e-300, q / np.where(n > 1e-300, n, 1.0), IDENTITY_QUAT)
     return out
 
@@ -94,34 +101,40 @@ def quat_to_matrix3(q: np.ndarray) -> np.ndarray:
     return m
 
 
+_M2Q_LEFT = np.array([7, 2, 3, 1, 2, 5])  # m21 m02 m10 | m01 m02 m12 (flat 3x3 indices)
+_M2Q_RIGHT = np.array([5, 6, 1, 3, 6, 7])  # m12 m20 m01 | m10 m20 m21
+_M2Q_TERMS = np.array([[0, 1, 2, 6], [6, 3, 4, 0], [3, 6, 5, 1], [4, 5, 6, 2]])
+"""Per candidate (w, x, y, z largest), the numerator of each xyzw component: the differences m21 - m12, m02 - m20,
+m10 - m01 (0..2), the sums m01 + m10, m02 + m20, m12 + m21 (3..5), or 6: the component that is s / 4."""
+_M2Q_QUARTER = np.array([3, 0, 1, 2])  # the s / 4 component of each candidate
+
+
 def matrix3_to_quat(m: np.ndarray) -> np.ndarray:
     """(..., 3, 3) rotation matrices -> (..., 4) unit quaternions with w >= 0.
 
     Shepperd's method: take the largest of the four diagonal combinations so
-    the square root never sees a tiny argument.
+    the square root never sees a tiny argument.  Only the chosen candidate is
+    computed, each component by the one subtraction or addition and division it
+    takes (s = 2 sqrt(max(1 + tr, 1e-300)) for w, 2 sqrt(max(1 + m00 - m11 - m22,
+    1e-300)) for x, and so on).
     """
     m = np.asarray(m, dtype=np.float64)
-    m00, m11, m22 = m[..., 0, 0], m[..., 1, 1], m[..., 2, 2]
+    f = m.reshape(-1, 9)
+    m00, m11, m22 = f[:, 0], f[:, 4], f[:, 8]
     tr = m00 + m11 + m22
-    cand = np.stack([tr, m00, m11, m22], axis=-1)
-    k = np.argmax(cand, axis=-1)
-    q = np.empty(m.shape[:-2] + (4,))
-    # w largest
-    s = np.sqrt(np.maximum(1.0 + tr, 1e-300)) * 2
-    qw = np.stack([(m[..., 2, 1] - m[..., 1, 2]) / s, (m[..., 0, 2] - m[..., 2, 0]) / s,
-                   (m[..., 1, 0] - m[..., 0, 1]) / s, 0.25 * s], axis=-1)
-    s = np.sqrt(np.maximum(1.0 + m00 - m11 - m22, 1e-300)) * 2
-    qx = np.stack([0.25 * s, (m[..., 0, 1] + m[..., 1, 0]) / s, (m[..., 0, 2] + m[..., 2, 0]) / s,
-                   (m[..., 2, 1] - m[..., 1, 2]) / s], axis=-1)
-    s = np.sqrt(np.maximum(1.0 + m11 - m00 - m22, 1e-300)) * 2
-    qy = np.stack([(m[..., 0, 1] + m[..., 1, 0]) / s, 0.25 * s, (m[..., 1, 2] + m[..., 2, 1]) / s,
-                   (m[..., 0, 2] - m[..., 2, 0]) / s], axis=-1)
-    s = np.sqrt(np.maximum(1.0 + m22 - m00 - m11, 1e-300)) * 2
-    qz = np.stack([(m[..., 0, 2] + m[..., 2, 0]) / s, (m[..., 1, 2] + m[..., 2, 1]) / s, 0.25 * s,
-                   (m[..., 1, 0] - m[..., 0, 1]) / s], axis=-1)
-    q = np.choose(k[..., None], [qw, qx, qy, qz])
+    cand = np.stack([tr, m00, m11, m22], axis=1)
+    k = np.argmax(cand, axis=1)
+    # 1 + tr, 1 + m00 - m11 - m22, 1 + m11 - m00 - m22, 1 + m22 - m00 - m11 (in that order of operations)
+    zero = np.zeros_like(tr)
+    diag = 1.0 + cand - np.stack([zero, m11, m00, m00], axis=1) - np.stack([zero, m22, m22, m11], axis=1)
+    rows = np.arange(f.shape[0])
+    s = np.sqrt(np.maximum(diag[rows, k], 1e-300)) * 2
+    left, right = f[:, _M2Q_LEFT], f[:, _M2Q_RIGHT]
+    terms = np.concatenate([left[:, :3] - right[:, :3], left[:, 3:] + right[:, 3:], zero[:, None]], axis=1)
+    q = terms[rows[:, None], _M2Q_TERMS[k]] / s[:, None]
+    q[rows, _M2Q_QUARTER[k]] = 0.25 * s
     q = quat_normalize(q)
-    return np.where(q[..., 3:4] < 0, -q, q)
+    return np.where(q[:, 3:4] < 0, -q, q).reshape(m.shape[:-2] + (4,))
 
 
 def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) -> np.ndarray:
@@ -146,7 +159,7 @@ def decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     m = np.asarray(matrix, dtype=np.float64)
     t = m[..., :3, 3].copy()
     basis = m[..., :3, :3]
-    s = np.linalg.norm(basis, axis=-2)
+    s = norm(basis, axis=-2)
     det = np.linalg.det(basis)
     s[..., 0] = np.where(det < 0, -s[..., 0], s[..., 0])
     safe = np.where(np.abs(s) > 1e-300, s, 1.0)

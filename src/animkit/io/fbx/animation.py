@@ -53,6 +53,7 @@ from animkit.scene.model import Animation, Channel, Sampler
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
 MODE_NAMES = np.array(["STEP", "LINEAR", "BEZIER"])
+_CLIP = (np._core.umath if hasattr(np, "_core") else np.core.umath).clip  # np.clip's ufunc, without its wrapper
 
 
 @dataclass
@@ -67,10 +68,14 @@ class Curve:
 
     all_linear: bool | None = None  # every segment linear (the last key's mode unused); computed when not given
     flat: bool | None = None  # one value at all times (equal values, cubic keys with zero slopes); likewise
+    cubic_segments: bool | None = None  # every segment cubic; found by the first ``evaluate``
+    all_step: bool | None = None  # every segment constant (the last key's mode unused); computed when not given
 
     def __post_init__(self) -> None:
         if self.all_linear is None:
             self.all_linear = bool((self.mode[:-1] == 1).all())
+        if self.all_step is None:
+            self.all_step = bool((self.mode[:-1] == 0).all())
         if self.flat is None:
             self.flat = bool((self.values == self.values[0]).all() and (self.slopes[self.mode == 2] == 0).all())
 
@@ -95,17 +100,24 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
         return np.repeat(values, t.shape[0], axis=1)
     if first.all_linear:
         return np.stack([np.interp(t, times, c.values) for c in curves])
-    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
-    t0, t1 = times[i], times[i + 1]
-    h = t1 - t0
-    u = np.clip((t - t0) / h, 0.0, 1.0)
-    v0, v1 = values[:, i], values[:, i + 1]
-    segment_mode = first.mode[i]
-    cubic = segment_mode == 2
-    every_cubic = bool(cubic.all())
+    i = _CLIP(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
+    i1 = i + 1
+    t0 = times[i]
+    h = times[i1] - t0
+    u = _CLIP((t - t0) / h, 0.0, 1.0)
+    v0, v1 = values[:, i], values[:, i1]
+    inner = first.mode[:-1]
+    if first.cubic_segments is None:
+        first.cubic_segments = bool((inner == 2).all())
+    if first.cubic_segments:  # every segment cubic, whichever are sampled
+        segment_mode, cubic, every_cubic, const = None, None, True, None
+    else:
+        segment_mode = first.mode[i]
+        cubic = segment_mode == 2
+        every_cubic = bool(cubic.all())
+        const = segment_mode == 0
     out = np.empty_like(v0) if every_cubic else v0 + (v1 - v0) * u
-    const = segment_mode == 0
-    if const.any():
+    if const is not None and const.any():
         uc = u[const]
         out[:, const] = np.where(first.next_value[i[const]] & (uc > 0), v1[:, const], v0[:, const])
     if every_cubic or cubic.any():
@@ -227,10 +239,11 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     last_key[np.asarray(bounds, np.int64) - 1] = True
     # per curve, over its keys at once: every segment linear; one value at all times (cubic slopes zero)
     linear = np.logical_and.reduceat((mode == 1) | last_key, first).tolist()
+    step = np.logical_and.reduceat((mode == 0) | last_key, first).tolist()
     flat = np.logical_and.reduceat((values == values[first][curve_of]) & ((mode != 2) | (slopes == 0).all(axis=1)),
                                    first).tolist()
-    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl)
-                 for a, b, lin, fl in zip(starts, bounds, linear, flat, strict=True)])
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st)
+                 for a, b, lin, fl, st in zip(starts, bounds, linear, flat, step, strict=True)])
     return [None if a is None else next(done) for a in arrays]
 
 
@@ -452,7 +465,7 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
     curves = list(found.values())
     if pose is not None:  # the keys window_keys keeps (the window's ends and the keys inside), one value
         times = np.unique(np.concatenate([c.times for c in curves]))
-        step = times.shape[0] > 1 and all(bool((c.mode[:-1] == 0).all()) for c in curves)
+        step = times.shape[0] > 1 and all(c.all_step for c in curves)
         times = window_times(times, window) - window[0]
         times, trs = distinct_f32(times, [np.repeat(v[None, :], times.shape[0], axis=0) for v in pose])
         return [Sampler(times, values, "STEP" if step else "LINEAR") for values in trs]
@@ -494,7 +507,7 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
             by_node.setdefault(node, (defaults, {}))[1][target] = curve
     for node, (defaults, curves) in by_node.items():
         times = np.unique(np.concatenate([c.times for c in curves.values()]))
-        step = all((c.mode[:-1] == 0).all() for c in curves.values())
+        step = all(c.all_step if isinstance(c, Curve) else (c.mode[:-1] == 0).all() for c in curves.values())
         shaped = {target: targets.responses[(node, target)][1:] for target in curves
                   if (node, target) in targets.responses}
         if not step and shaped:  # in-betweens: add the times a linear percent passes a full weight

@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous, matrix_error
-from animkit.scene.transforms import compose, decompose
+from animkit.scene.transforms import compose, decompose, norm
 
 MAX_ROUNDS = 8
 MAX_PIECES = 64  # a bad segment is cut into at most this many pieces a round
@@ -87,7 +87,7 @@ def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u:
     parts = []
     for v, left, right in (keys[0:3], keys[3:6], keys[6:9]):
         parts.append(b[0] * v[seg] + b[1] * right[seg] + b[2] * v[seg + 1] + b[3] * left[seg + 1])
-    q = parts[1] / np.linalg.norm(parts[1], axis=1, keepdims=True)
+    q = parts[1] / norm(parts[1], axis=1, keepdims=True)
     return compose(parts[0], q, parts[2])
 
 

@@ -20,9 +20,9 @@ from animkit.scene.transforms import decompose
 ORDERS = ("XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX", "XYZ")  # 6 = SphericXYZ: read as XYZ, as Blender does
 
 
-def axis_rotations(angles: np.ndarray, axis: int) -> np.ndarray:
-    """(n, 3, 3) rotations by ``angles`` (n,) radians about axis 0/1/2."""
-    c, s = np.cos(angles), np.sin(angles)
+def axis_rotations(angles: np.ndarray, axis: int, cos_sin: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """(n, 3, 3) rotations by ``angles`` (n,) radians about axis 0/1/2 (``cos_sin``: their cosines and sines, if at hand)."""
+    c, s = (np.cos(angles), np.sin(angles)) if cos_sin is None else cos_sin
     m = np.zeros(angles.shape + (3, 3))
     a, b = [(1, 2), (2, 0), (0, 1)][axis]
     m[..., axis, axis] = 1.0
@@ -35,9 +35,10 @@ def euler_matrices(degrees: np.ndarray, order: int = 0) -> np.ndarray:
     rad = np.radians(np.asarray(degrees, dtype=np.float64).reshape(-1, 3))
     name = ORDERS[order] if 0 <= order < len(ORDERS) else "XYZ"
     m = np.broadcast_to(np.eye(3), (rad.shape[0], 3, 3)).copy()
+    cos, sin = np.cos(rad), np.sin(rad)  # all three axes at once (elementwise: the same values)
     for letter in name:  # first axis applied first: M = R_last ... R_first
         axis = "XYZ".index(letter)
-        m = axis_rotations(rad[:, axis], axis) @ m
+        m = axis_rotations(rad[:, axis], axis, (cos[:, axis], sin[:, axis])) @ m
     return m
 
 
