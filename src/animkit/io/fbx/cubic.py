@@ -135,7 +135,8 @@ def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
     """Into how many equal pieces to cut a segment whose Hermite error is ``err``: the error falls as h^4,
     so (err / tolerance)^(1/4) pieces, 20 % more for safety, at least 2 and at most ``MAX_PIECES``."""
     want = np.ceil(1.2 * (np.maximum(err, tolerance) / tolerance) ** 0.25)
-    pieces: np.ndarray = np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+    want = np.where(np.isnan(want), 2.0, want)  # an infinite error is clipped to MAX_PIECES below
+    pieces: np.ndarray = np.clip(want, 2, MAX_PIECES).astype(np.int64)
     return pieces
 
 

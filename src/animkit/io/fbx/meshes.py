@@ -210,10 +210,12 @@ def bake_geometric(md: MeshData, morph: MorphData | None, g: np.ndarray) -> None
 def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData | None) -> list[tuple[int, Mesh]]:
     """(material slot, Mesh) for every slot the triangles use; vertices compacted per part."""
     out = []
-    slots = np.unique(md.material) if md.material.size else np.zeros(1, np.int64)
+    one = not md.material.size or bool((md.material == md.material[0]).all())
+    slots = md.material[:1] if md.material.size and one else np.unique(md.material) if md.material.size \
+        else np.zeros(1, np.int64)
     for slot in slots.tolist():
-        tri = md.triangles[md.material == slot] if md.material.size else md.triangles
-        used, local = np.unique(tri, return_inverse=True)
+        tri = md.triangles if one else md.triangles[md.material == slot]
+        used, local = _used(tri, md.positions.shape[0])
         pts = md.points[used]
         mesh = Mesh(name if len(slots) == 1 else f"{name}_{slot}", md.positions[used], local.reshape(-1, 3),
                     normals=None if md.normals is None else md.normals[used],
@@ -230,3 +232,14 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
             mesh.extras["default_weights"] = morph.defaults.tolist()
         out.append((int(slot), mesh))
     return out
+
+
+def _used(tri: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(tri, return_inverse=True)`` (the vertices the triangles use, and each corner's number among
+    them, flat): when they use every one of the ``count`` vertices, that is arange(count) and the corners themselves."""
+    seen = np.zeros(count, bool)
+    seen[tri.reshape(-1)] = True
+    if seen.all():
+        return np.arange(count), tri.reshape(-1).copy()
+    used, local = np.unique(tri, return_inverse=True)
+    return used, local.reshape(-1)

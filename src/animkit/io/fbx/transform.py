@@ -59,9 +59,14 @@ def local_matrices(t: np.ndarray, r: np.ndarray, s: np.ndarray, pre: np.ndarray,
     m[:, 3, 3] = 1.0
     # translation part = t + roff + rp + rot (soff + sp - S sp - rp); 3x3 part = rot S
     tail = soff + sp - s * sp - rp
-    m[:, :3, 3] = t + roff + rp + np.einsum("nij,nj->ni", rot, np.broadcast_to(tail, (n, 3)))
-    m[:, :3, :3] = rot * np.broadcast_to(s, (n, 3))[:, None, :]
+    m[:, :3, 3] = t + roff + rp + np.einsum("nij,nj->ni", rot, _rows(tail, n))
+    m[:, :3, :3] = rot * _rows(s, n)[:, None, :]
     return m
+
+
+def _rows(v: np.ndarray, n: int) -> np.ndarray:
+    """``v`` broadcast to (n, 3) (itself when it has that shape)."""
+    return v if v.shape == (n, 3) else np.broadcast_to(v, (n, 3))
 
 
 def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
@@ -130,9 +135,9 @@ class ModelTransform:
     def local(self, t: np.ndarray | None = None, r: np.ndarray | None = None, s: np.ndarray | None = None) -> np.ndarray:
         """(n, 4, 4) local matrices for (n, 3) translations, rotations (degrees), scales (defaults: the rest values)."""
         n = max(x.shape[0] for x in (t, r, s) if x is not None) if any(x is not None for x in (t, r, s)) else 1
-        t = np.broadcast_to(self.translation if t is None else t, (n, 3))
-        r = np.broadcast_to(self.rotation if r is None else r, (n, 3))
-        s = np.broadcast_to(self.scaling if s is None else s, (n, 3))
+        t = _rows(self.translation if t is None else t, n)
+        r = _rows(self.rotation if r is None else r, n)
+        s = _rows(self.scaling if s is None else s, n)
         pre, post = self.pre_post
         return local_matrices(t, r, s, pre, post, self.rotation_offset, self.rotation_pivot, self.scaling_offset,
                               self.scaling_pivot, self.order)
