@@ -491,3 +491,43 @@ def test_compiled_fbx_tokenizer_on_random_and_damaged_texts_matches_the_python_o
             assert not isinstance(fast, str) and fast[1] == slow[1]
             _same_tree(fast[0], slow[0])
     assert errors > 500 and trees > 1000 and read_through > 1000  # the compiled tokenizer read most trees itself
+
+
+def test_fbx_clusters_read_at_once_equal_the_one_by_one_reads_and_fail_as_they_do() -> None:
+    """A skin's clusters, checked together (index range, one stacked inverse, finiteness), give the bones,
+    inverse binds and rows of reading them one by one, bit for bit (animation_with_skeleton.fbx); a broken
+    cluster (an index past the control points, a singular TransformLink, unequal arrays, a NaN weight) after
+    the first ones gives the one-by-one read's error, naming that cluster."""
+    import copy
+
+    from animkit.io.fbx import meshes, parse
+
+    doc = parse((corpus_dir() / "assimp" / "FBX" / "animation_with_skeleton.fbx").read_bytes(), "s.fbx")
+    geo = next(o for o in doc.objects.values() if o.cls == "Geometry" and doc.kids(o.id, "Deformer", "Skin"))
+    clusters = [(c, doc.kids(c.id, "Model")[0][0].id) for skin, _ in doc.kids(geo.id, "Deformer", "Skin")
+                for c, _ in doc.kids(skin.id, "Deformer", "Cluster") if doc.kids(c.id, "Model")]
+    assert len(clusters) > 5
+    points = int(meshes.array_of(geo.node.child("Vertices"), np.float64, doc.where, "Vertices").shape[0] // 3)
+    mesh_global = np.diag([2.0, 1.0, 0.5, 1.0])
+    fast = meshes._clusters_at_once(doc, clusters, points, mesh_global)
+    slow = meshes._clusters_one_by_one(doc, clusters, points, mesh_global)
+    assert fast is not None and fast[0] == slow[0]
+    assert all(np.array_equal(a, b) for a, b in zip(fast[1], slow[1], strict=True))
+    assert all(all(np.array_equal(x, y) and x.dtype == y.dtype for x, y in zip(a, b, strict=True))
+               for a, b in zip(fast[2], slow[2], strict=True))
+
+    def broken(k: int, name: str, value) -> list:
+        out = [(copy.deepcopy(c), m) if i == k else (c, m) for i, (c, m) in enumerate(clusters)]
+        node = out[k][0].node.child(name)
+        node.props = [value(np.array(node.props[0]))]
+        return out
+
+    cases = [broken(3, "Indexes", lambda a: np.append(a[:-1], points)),
+             broken(4, "TransformLink", lambda a: np.zeros(16)),
+             broken(2, "Weights", lambda a: a[:-1]),
+             broken(5, "Weights", lambda a: np.append(a[:-1], np.nan))]
+    for case in cases:
+        assert meshes._clusters_at_once(doc, case, points, mesh_global) is None
+        with pytest.raises(FormatError) as want:
+            meshes._clusters_one_by_one(doc, case, points, mesh_global)
+        assert "cluster" in str(want.value) or "Weights" in str(want.value)

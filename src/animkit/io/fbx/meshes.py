@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.geometry import MeshData
 from animkit.io.fbx.inbetweens import channel_shapes, respond, responses
@@ -76,37 +77,80 @@ def matrix16(obj: Obj, name: str, where: Where) -> np.ndarray | None:
     return a.reshape(4, 4).T
 
 
-def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray) -> SkinData | None:
+def _clusters_at_once(doc: Document, clusters: list[tuple[Obj, Any]], num_points: int, mesh_global: np.ndarray
+                      ) -> tuple[list[Any], list[np.ndarray], list[tuple[np.ndarray, np.ndarray, np.ndarray]]] | None:
+    """``_clusters_one_by_one``'s (bones, inverse binds, rows) with its checks made once over all clusters (the
+    index range, one stacked inverse, finiteness); None where any check fails, for it to name the cluster."""
+    where = doc.where
+    idxs, ws, links = [], [], []
+    for cluster, _ in clusters:
+        try:  # read in another order than the reference checks them: its error is the one raised
+            idx = array_of(cluster.node.child("Indexes"), np.int64, where, "Indexes")
+            w = array_of(cluster.node.child("Weights"), np.float64, where, "Weights")
+            link = matrix16(cluster, "TransformLink", where)
+        except FormatError:
+            return None
+        if idx.shape != w.shape:
+            return None
+        idxs.append(idx)
+        ws.append(w)
+        links.append(np.eye(4) if link is None else link)
+    every = np.concatenate(idxs)
+    if every.size and (every.min() < 0 or every.max() >= num_points):
+        return None
+    try:
+        inverse = np.linalg.inv(np.array(links))  # per matrix, as one inv each computes it
+    except np.linalg.LinAlgError:
+        return None
+    ibms = [m @ mesh_global for m in inverse]
+    if not (np.abs(np.array(ibms)) < 1e30).all():
+        return None
+    rows = [(idx, np.full(idx.shape, bone), w) for bone, (idx, w) in enumerate(zip(idxs, ws, strict=True))]
+    return [model for _, model in clusters], ibms, rows
+
+
+def _clusters_one_by_one(doc: Document, clusters: list[tuple[Obj, Any]], num_points: int, mesh_global: np.ndarray
+                         ) -> tuple[list[Any], list[np.ndarray], list[tuple[np.ndarray, np.ndarray, np.ndarray]]]:
+    """(bone Model ids, inverse bind matrices, (control points, bone, weights) rows) of the clusters, each read and
+    checked in turn (the reference: its errors name the cluster)."""
     where = doc.where
     bones: list[Any] = []  # Model ids
     ibms: list[np.ndarray] = []
     rows: list[tuple[np.ndarray, np.ndarray, np.ndarray]] = []
+    for cluster, model in clusters:
+        idx = array_of(cluster.node.child("Indexes"), np.int64, where, "Indexes")
+        w = array_of(cluster.node.child("Weights"), np.float64, where, "Weights")
+        if idx.shape != w.shape:
+            raise where.error(f"cluster {cluster.name!r}: {idx.shape[0]} indexes, {w.shape[0]} weights",
+                              cluster.node.where)
+        if idx.size and (idx.min() < 0 or idx.max() >= num_points):
+            raise where.error(f"cluster {cluster.name!r}: index past the {num_points} control points",
+                              cluster.node.where)
+        link = matrix16(cluster, "TransformLink", where)
+        link = np.eye(4) if link is None else link
+        try:
+            ibm = np.linalg.inv(link) @ mesh_global
+        except np.linalg.LinAlgError:
+            ibm = np.full((4, 4), np.inf)
+        if not (np.abs(ibm) < 1e30).all():
+            raise where.error(f"cluster {cluster.name!r}: TransformLink has no usable inverse", cluster.node.where)
+        ibms.append(ibm)
+        rows.append((idx, np.full(idx.shape, len(bones)), w))
+        bones.append(model)
+    return bones, ibms, rows
+
+
+def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray) -> SkinData | None:
+    clusters = []  # (cluster, its bone's Model id)
     for skin, _ in doc.kids(geo.id, "Deformer", "Skin"):
         for cluster, _ in doc.kids(skin.id, "Deformer", "Cluster"):
             models = doc.kids(cluster.id, "Model")
-            if not models:
-                continue
-            idx = array_of(cluster.node.child("Indexes"), np.int64, where, "Indexes")
-            w = array_of(cluster.node.child("Weights"), np.float64, where, "Weights")
-            if idx.shape != w.shape:
-                raise where.error(f"cluster {cluster.name!r}: {idx.shape[0]} indexes, {w.shape[0]} weights",
-                                  cluster.node.where)
-            if idx.size and (idx.min() < 0 or idx.max() >= num_points):
-                raise where.error(f"cluster {cluster.name!r}: index past the {num_points} control points",
-                                  cluster.node.where)
-            link = matrix16(cluster, "TransformLink", where)
-            link = np.eye(4) if link is None else link
-            try:
-                ibm = np.linalg.inv(link) @ mesh_global
-            except np.linalg.LinAlgError:
-                ibm = np.full((4, 4), np.inf)
-            if not (np.abs(ibm) < 1e30).all():
-                raise where.error(f"cluster {cluster.name!r}: TransformLink has no usable inverse", cluster.node.where)
-            ibms.append(ibm)
-            rows.append((idx, np.full(idx.shape, len(bones)), w))
-            bones.append(models[0][0].id)
-    if not bones:
+            if models:
+                clusters.append((cluster, models[0][0].id))
+    if not clusters:
         return None
+    read = _clusters_at_once(doc, clusters, num_points, mesh_global)
+    bones, ibms, rows = read if read is not None else _clusters_one_by_one(doc, clusters, num_points, mesh_global)
     cp = np.concatenate([r[0] for r in rows])
     joint = np.concatenate([r[1] for r in rows])
     weight = np.concatenate([r[2] for r in rows])
