@@ -5,8 +5,9 @@
  *
  * The same walk as binary.parse_binary: records EndOffset, NumProperties, PropertyListLen (u32, or
  * u64 when ``wide``), NameLen u8, name, properties, children closed by a null record; the top level
- * ends with a null record or where no record header fits.  Nodes are made by calling
- * ``node_cls(name, props, children, offset)`` and appended to their parent's ``children`` list.
+ * ends with a null record or where no record header fits.  Nodes are made as
+ * ``node_cls(name, props, children, offset)`` makes them (a type: object.__new__ and the four attributes
+ * set as its dataclass __init__ sets them) and appended to their parent's ``children`` list.
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
  * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
  * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
@@ -46,6 +47,25 @@ static uint64_t rd_u64(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); r
 
 /* Properties of one record into a new list; NULL with an exception set (from ``array``), or
  * NULL with *broken = 1 and no exception when the property list breaks a rule. */
+static PyObject *S_NAME, *S_PROPS, *S_CHILDREN, *S_WHERE, *EMPTY_TUPLE;  /* made at import */
+
+/* A node: ``node_cls(name, props, children, where)`` as its dataclass __init__ makes it (the four attributes
+ * set in that order) without running that __init__ in Python: object.__new__ then the attributes. */
+static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, PyObject *kids, Py_ssize_t where) {
+    if (!PyType_Check(node_cls)) return PyObject_CallFunction(node_cls, "OOOn", name, props, kids, where);
+    PyObject *node = PyBaseObject_Type.tp_new((PyTypeObject *)node_cls, EMPTY_TUPLE, NULL);
+    if (!node) return NULL;
+    PyObject *at = PyLong_FromSsize_t(where);
+    if (!at || PyObject_SetAttr(node, S_NAME, name) < 0 || PyObject_SetAttr(node, S_PROPS, props) < 0 ||
+        PyObject_SetAttr(node, S_CHILDREN, kids) < 0 || PyObject_SetAttr(node, S_WHERE, at) < 0) {
+        Py_XDECREF(at);
+        Py_DECREF(node);
+        return NULL;
+    }
+    Py_DECREF(at);
+    return node;
+}
+
 typedef struct { PyObject *data, *frombuffer, *dtypes; } Raw;  /* data NULL: every array to ``array`` */
 
 static const char ARRAY_CODES[] = "fdlibc";
@@ -200,7 +220,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
             if (!plist) { Py_DECREF(name); goto done; }
         }
         PyObject *kids = PyList_New(0);
-        PyObject *node = kids ? PyObject_CallFunction(node_cls, "OOOn", name, plist, kids, pos) : NULL;
+        PyObject *node = kids ? make_node(node_cls, name, plist, kids, pos) : NULL;
         Py_DECREF(name);
         Py_DECREF(plist);
         if (!node || PyList_Append(top->children, node) < 0) { Py_XDECREF(node); Py_XDECREF(kids); goto done; }
@@ -377,7 +397,7 @@ static PyObject *text(PyObject *self, PyObject *args) {
                 cur_props = PyList_New(0);
                 cur_kids = PyList_New(0);
                 if (!name || !cur_props || !cur_kids) { Py_XDECREF(name); goto done; }
-                cur = PyObject_CallFunction(node_cls, "OOOn", name, cur_props, cur_kids, line);
+                cur = make_node(node_cls, name, cur_props, cur_kids, line);
                 Py_DECREF(name);
                 if (!cur || PyList_Append(stack[depth].children, cur) < 0) goto done;
                 pos = colon + 1;
@@ -461,4 +481,12 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fbxbin", "Compiled binary FBX record walk and ASCII FBX tokenizer (optional).",
                                     -1, methods, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__fbxbin(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__fbxbin(void) {
+    S_NAME = PyUnicode_InternFromString("name");
+    S_PROPS = PyUnicode_InternFromString("props");
+    S_CHILDREN = PyUnicode_InternFromString("children");
+    S_WHERE = PyUnicode_InternFromString("where");
+    EMPTY_TUPLE = PyTuple_New(0);
+    if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
+    return PyModule_Create(&module);
+}
