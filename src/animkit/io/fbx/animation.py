@@ -441,8 +441,9 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
             track = LayeredTrack(mt, entries)
         tracks.append((owner, track, found))
     held = held_poses([_held(t) for _, t, _ in tracks])
+    held_keys: dict[Any, tuple[np.ndarray, bool]] = {}
     for (owner, track, found), pose in zip(tracks, held, strict=True):
-        for index, sampler in enumerate(_bake(track, found, window, tolerance, report, pose)):
+        for index, sampler in enumerate(_bake(track, found, window, tolerance, report, pose, held_keys)):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
                 anim.samplers.append(sampler)
@@ -457,18 +458,26 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None) -> list[Sampler]:
+          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None,
+          held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
     """The T, R, S samplers of one Model in the clip's window: ``pose`` (T, R, S) at every key when its curves
     hold one value (``ModelTrack.held``: what ``bake_node`` gives them, without probing); CUBICSPLINE keys with
     the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
     ``bake_node``'s LINEAR / STEP keys."""
     curves = list(found.values())
     if pose is not None:  # the keys window_keys keeps (the window's ends and the keys inside), one value
-        times = np.unique(np.concatenate([c.times for c in curves]))
-        step = times.shape[0] > 1 and all(c.all_step for c in curves)
-        times = window_times(times, window) - window[0]
-        times, trs = distinct_f32(times, [np.repeat(v[None, :], times.shape[0], axis=0) for v in pose])
-        return [Sampler(times, values, "STEP" if step else "LINEAR") for values in trs]
+        key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
+        known = held_keys.get(key) if held_keys is not None else None
+        if known is None:  # Models keyed at the same times (most of a rig) share the key times found once
+            times = np.unique(np.concatenate([c.times for c in curves]))
+            step = times.shape[0] > 1 and key[1]
+            times = window_times(times, window) - window[0]
+            known = (distinct_f32(times, [])[0], step)
+            if held_keys is not None:
+                held_keys[key] = known
+        times, step = known[0].copy(), known[1]  # distinct_f32's times; the pose's values at each
+        return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR")
+                for v in pose]
     if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
         keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
         times, tracks, added = bake_cubic(track.local, keys, tolerance)
