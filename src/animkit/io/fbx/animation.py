@@ -443,7 +443,9 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     held = held_poses([_held(t) for _, t, _ in tracks])
     held_keys: dict[Any, tuple[np.ndarray, bool]] = {}
     for (owner, track, found), pose in zip(tracks, held, strict=True):
-        for index, sampler in enumerate(_bake(track, found, window, tolerance, report, pose, held_keys)):
+        samplers = (_bake(track, found, window, tolerance, report, pose) if pose is None
+                    else _held_samplers(list(found.values()), window, pose, held_keys))
+        for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
                 anim.samplers.append(sampler)
@@ -458,26 +460,14 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None,
-          held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
+          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None) -> list[Sampler]:
     """The T, R, S samplers of one Model in the clip's window: ``pose`` (T, R, S) at every key when its curves
     hold one value (``ModelTrack.held``: what ``bake_node`` gives them, without probing); CUBICSPLINE keys with
     the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
     ``bake_node``'s LINEAR / STEP keys."""
     curves = list(found.values())
-    if pose is not None:  # the keys window_keys keeps (the window's ends and the keys inside), one value
-        key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
-        known = held_keys.get(key) if held_keys is not None else None
-        if known is None:  # Models keyed at the same times (most of a rig) share the key times found once
-            times = np.unique(np.concatenate([c.times for c in curves]))
-            step = times.shape[0] > 1 and key[1]
-            times = window_times(times, window) - window[0]
-            known = (distinct_f32(times, [])[0], step)
-            if held_keys is not None:
-                held_keys[key] = known
-        times, step = known[0].copy(), known[1]  # distinct_f32's times; the pose's values at each
-        return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR")
-                for v in pose]
+    if pose is not None:
+        return _held_samplers(curves, window, pose)
     if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
         keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
         times, tracks, added = bake_cubic(track.local, keys, tolerance)
@@ -488,6 +478,23 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
     return [Sampler(times, values, interp) for values in trs]
+
+
+def _held_samplers(curves: list[Curve], window: tuple[float, float], pose: tuple[np.ndarray, ...],
+                   held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
+    """The T, R, S samplers of a Model whose curves hold one value: ``pose`` at the keys window_keys keeps (the
+    window's ends and the keys inside); ``held_keys``: those keys by the curves' key times, for the Models of a
+    clip keyed alike (most of a rig), each found once."""
+    key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
+    known = held_keys.get(key) if held_keys is not None else None
+    if known is None:
+        times = np.unique(np.concatenate([c.times for c in curves]))
+        step = times.shape[0] > 1 and key[1]
+        known = (distinct_f32(window_times(times, window) - window[0], [])[0], step)
+        if held_keys is not None:
+            held_keys[key] = known
+    times, step = known[0].copy(), known[1]  # distinct_f32's times (the pose repeated: its values at each)
+    return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR") for v in pose]
 
 
 def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]], targets: Targets,
