@@ -531,3 +531,33 @@ def test_fbx_clusters_read_at_once_equal_the_one_by_one_reads_and_fail_as_they_d
         with pytest.raises(FormatError) as want:
             meshes._clusters_one_by_one(doc, case, points, mesh_global)
         assert "cluster" in str(want.value) or "Weights" in str(want.value)
+
+
+@needs_fbxbin
+def test_compiled_fbx_properties_equal_the_python_ones_on_the_corpus() -> None:
+    """``_fbxbin.properties`` (the P records of a node's first Properties70, then its first Properties60) gives
+    ``tree.python_properties`` for every node of every corpus FBX, binary and ASCII (number runs flattened by
+    ``flat``), and for nodes built here: both blocks, repeated blocks, tuples for props, records without a name."""
+    from animkit.io.fbx import tree
+    from animkit.io.fbx.text import is_ascii_fbx, parse_text
+
+    files = sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx")
+    nodes = 0
+    for path in files:
+        data = path.read_bytes()
+        root = binary.parse_binary(data)[0] if binary.is_binary(data[:32]) else parse_text(data)[0] if is_ascii_fbx(
+            data[:4096]) else None
+        stack = [root] if root is not None else []
+        while stack:
+            node = stack.pop()
+            stack.extend(node.children)
+            got, want = tree._fbxbin_properties(node), tree.python_properties(node)
+            assert list(got.items()) == list(want.items())
+            nodes += bool(want)
+    assert nodes > 300
+    p70 = FBXNode("Properties70", [], [FBXNode("P", ["a", "t", "", "", 1.0]), FBXNode("P", [3, "x"]),
+                                       FBXNode("P", ("b", "t", "", "A", np.array([1.0, 2.0]), "z")), FBXNode("P", [])])
+    p60 = FBXNode("Properties60", [], [FBXNode("Property", ["a", "t", "", 7]), FBXNode("Property", ["c", "t", ""])])
+    made = FBXNode("Model", [], [p60, FBXNode("Properties70", [], [FBXNode("P", ["q", "", "", "", 0])]), p70, p60])
+    assert list(tree._fbxbin_properties(made).items()) == list(tree.python_properties(made).items())
+    assert tree._fbxbin_properties(made)["a"] == [7] and tree._fbxbin_properties(made)["q"] == [0]

@@ -34,6 +34,13 @@
  * tokenizer would refuse or read otherwise: a byte over 0x7f outside a string or comment (the Python
  * classes are Unicode-aware), a token error, a count of over 18 digits, a ValueError; the caller then
  * runs the Python tokenizer on the file, for its tree or its FormatError.  Linear in the input.
+ *
+ *   properties(node, ndarray, flat) -> {name: values}
+ *
+ * animkit/io/fbx/tree.py's ``properties`` (the reference): the P records of the node's first
+ * ``Properties70`` child (values from the 5th) and then of its first ``Properties60`` (from the 4th), each
+ * record's values its props, or ``flat(props)`` where they hold an ``ndarray`` (ASCII number runs), kept
+ * where the first is a str.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -472,9 +479,87 @@ done:
     return result;
 }
 
+/* -- Properties70 / Properties60 ------------------------------------------------------------------- */
+
+/* The values of one P record: its props, or ``flat(props)`` when they hold an array (or are not a list). */
+static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *flat) {
+    int plain = PyList_Check(props);
+    for (Py_ssize_t i = 0; plain && i < PyList_GET_SIZE(props); i++) {
+        int is_array = PyObject_IsInstance(PyList_GET_ITEM(props, i), ndarray);
+        if (is_array < 0) return NULL;
+        if (is_array) plain = 0;
+    }
+    if (plain) { Py_INCREF(props); return props; }
+    return PyObject_CallOneArg(flat, props);
+}
+
+static PyObject *properties(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *node, *ndarray, *flat;
+    if (!PyArg_ParseTuple(args, "OOO", &node, &ndarray, &flat)) return NULL;
+    PyObject *out = PyDict_New(), *children = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *blocks[2] = {NULL, NULL};  /* the first Properties70, the first Properties60 */
+    static const char *NAMES[2] = {"Properties70", "Properties60"};
+    static const Py_ssize_t SKIP[2] = {4, 3};
+    if (!out || !children) goto fail;
+    PyObject *seq = PySequence_Fast(children, "children is not a sequence");
+    if (!seq) goto fail;
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        if (!name) { Py_DECREF(seq); goto fail; }
+        for (int b = 0; b < 2; b++) {
+            if (!blocks[b] && PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, NAMES[b]) == 0) {
+                blocks[b] = c;
+                Py_INCREF(c);
+            }
+        }
+        Py_DECREF(name);
+    }
+    Py_DECREF(seq);
+    for (int b = 0; b < 2; b++) {
+        if (!blocks[b]) continue;
+        PyObject *kids = PyObject_GetAttr(blocks[b], S_CHILDREN);
+        PyObject *records = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
+        Py_XDECREF(kids);
+        if (!records) goto fail;
+        for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(records); i++) {
+            PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(records, i), S_PROPS);
+            PyObject *vals = props ? record_values(props, ndarray, flat) : NULL;
+            Py_XDECREF(props);
+            if (!vals) { Py_DECREF(records); goto fail; }
+            Py_ssize_t n = PySequence_Size(vals);
+            int rc = n < 0 ? -1 : 0;
+            if (n > 0) {
+                PyObject *key = PySequence_GetItem(vals, 0);
+                if (!key) rc = -1;
+                else if (PyUnicode_Check(key)) {
+                    PyObject *rest = PySequence_GetSlice(vals, SKIP[b], n);
+                    rc = rest ? PyDict_SetItem(out, key, rest) : -1;
+                    Py_XDECREF(rest);
+                }
+                Py_XDECREF(key);
+            }
+            Py_DECREF(vals);
+            if (rc < 0) { Py_DECREF(records); goto fail; }
+        }
+        Py_DECREF(records);
+    }
+    Py_XDECREF(blocks[0]);
+    Py_XDECREF(blocks[1]);
+    Py_DECREF(children);
+    return out;
+fail:
+    Py_XDECREF(blocks[0]);
+    Py_XDECREF(blocks[1]);
+    Py_XDECREF(children);
+    Py_XDECREF(out);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
+    {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -12,3 +12,6 @@ def text(data: bytes, node_type: type, root: Any, run: Callable[[str], Any], num
          ) -> list[tuple[Any, int]] | None:
     """Tokenizes ASCII FBX into ``root``'s children: the (node, ``*N``) pairs to check, or None where the Python
     tokenizer must read the file again."""
+
+def properties(node: Any, ndarray: type, flat: Callable[[Any], Any], /) -> dict[str, list[Any]]:
+    """``tree.properties`` of a node: its Properties70 / Properties60 records as name -> values."""

@@ -9,14 +9,23 @@ that an error found later still names its place in the file.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+_COMPILED_PROPERTIES: Callable[..., dict[str, list[Any]]] | None
+try:  # the compiled P-record reading, beside the binary record walk
+    from animkit.io.fbx._fbxbin import properties as _compiled_properties
+    _COMPILED_PROPERTIES = None if native_disabled() else _compiled_properties
+except ImportError:  # pragma: no cover - depends on the build
+    _COMPILED_PROPERTIES = None
 
 
 @dataclass
@@ -111,10 +120,26 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
 
 def properties(node: FBXNode | None) -> dict[str, list[Any]]:
     """``Properties70`` (``P: name, type, label, flags, values...``) or ``Properties60``
-    (``Property: name, type, flags, values...``) as name -> values."""
-    out: dict[str, list[Any]] = {}
+    (``Property: name, type, flags, values...``) as name -> values (``_fbxbin.properties`` when built)."""
     if node is None:
-        return out
+        return {}
+    if _COMPILED_PROPERTIES is not None:
+        found: dict[str, list[Any]] = _COMPILED_PROPERTIES(node, np.ndarray, flat)
+        return found
+    return python_properties(node)
+
+
+def _fbxbin_properties(node: FBXNode) -> dict[str, list[Any]]:
+    """The compiled ``properties`` (for tests; ImportError where it is not built)."""
+    from animkit.io.fbx._fbxbin import properties as compiled
+
+    out: dict[str, list[Any]] = compiled(node, np.ndarray, flat)
+    return out
+
+
+def python_properties(node: FBXNode) -> dict[str, list[Any]]:
+    """``properties`` in Python: the reference of the compiled one."""
+    out: dict[str, list[Any]] = {}
     blocks: dict[str, FBXNode] = {}
     for c in node.children:  # the first block of each name
         if (c.name == "Properties70" or c.name == "Properties60") and c.name not in blocks:
