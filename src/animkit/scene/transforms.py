@@ -7,15 +7,18 @@ Every function broadcasts over leading axes and never loops in Python.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 IDENTITY_QUAT = np.array([0.0, 0.0, 0.0, 1.0])
+_ADD_REDUCE: Any = np.add.reduce
 
 
 def norm(x: np.ndarray, axis: int = -1, keepdims: bool = False) -> np.ndarray:
     """``np.linalg.norm(x, axis=axis, keepdims=keepdims)`` of a real float array, as it computes it
     (the square root of ``np.add.reduce(x * x)``), without its argument handling: the same values."""
-    out: np.ndarray = np.sqrt(np.add.reduce(x * x, axis=axis, keepdims=keepdims))
+    out: np.ndarray = np.sqrt(_ADD_REDUCE(x * x, axis=axis, keepdims=keepdims))
     return out
 
 

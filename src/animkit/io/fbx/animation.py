@@ -53,7 +53,8 @@ from animkit.scene.model import Animation, Channel, Sampler
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
 MODE_NAMES = np.array(["STEP", "LINEAR", "BEZIER"])
-_CLIP = (np._core.umath if hasattr(np, "_core") else np.core.umath).clip  # np.clip's ufunc, without its wrapper
+_CLIP: Any = getattr(np, "_core", None) or np.core  # np.clip's ufunc (below), without its wrapper
+_CLIP = _CLIP.umath.clip
 
 
 @dataclass
@@ -120,7 +121,7 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
     if const is not None and const.any():
         uc = u[const]
         out[:, const] = np.where(first.next_value[i[const]] & (uc > 0), v1[:, const], v0[:, const])
-    if every_cubic or cubic.any():
+    if every_cubic or (cubic is not None and cubic.any()):
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
         m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
