@@ -34,12 +34,13 @@ shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
 from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
@@ -384,7 +385,7 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo |
     models: dict[Any, tuple[dict[Any, Any], dict[Any, Any]]] = {}
     morphs: dict[Any, Curve] = {}
     nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
-    decoded = iter(read_curves(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
+    decoded = iter(_decoded(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
     for cn, kids in nodes:
         curves = {COMPONENTS.get(p or "", -1): next(decoded) for _, p in kids}
         for owner, prop in doc.owners(cn.id):
@@ -538,12 +539,34 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
         anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))
 
 
+def _stack_curves(doc: Document) -> list[Obj]:
+    """The AnimationCurves the stacks' layers read (``_layer_curves``), stack by stack, layer by layer."""
+    return [c for sid in doc.order if doc.objects[sid].cls == "AnimationStack"
+            for layer, _ in doc.kids(sid, "AnimationLayer") for cn, _ in doc.kids(layer.id, "AnimationCurveNode")
+            for c, _ in doc.kids(cn.id, "AnimationCurve")]
+
+
+def _decoded(doc: Document, objs: list[Obj]) -> list[Curve | None]:
+    """``read_curves(doc, objs)``: from the curves ``build_animations`` decoded at once when it holds them all (each
+    a Curve of its own, as read_curves makes one a call), else decoded now."""
+    cache = doc.curves
+    if not objs or any(o.id not in cache for o in objs):
+        return read_curves(doc, objs)
+    return [None if (c := cache[o.id]) is None else replace(c) for o in objs]
+
+
 def build_animations(doc: Document, targets: Targets, tolerance: float,
                      dropped: list[str] | None = None) -> tuple[list[Animation], dict[str, Any]]:
     """Every stack with a curve as a clip; the counters, and ``channels_dropped``: the distinct names in ``dropped``
-    (6.x Takes channels) and of every curve node on a property with no glTF target."""
+    (6.x Takes channels) and of every curve node on a property with no glTF target.  The curves of all stacks are
+    decoded in one ``read_curves`` first (where that fails, each layer decodes its own, raising in their order)."""
     report: dict[str, Any] = {"keys_added_by_resampling": 0, "empty_stacks": 0}
     dropped = [] if dropped is None else dropped
+    objs = list({o.id: o for o in _stack_curves(doc)}.values())
+    try:
+        doc.curves = dict(zip((o.id for o in objs), read_curves(doc, objs), strict=True))
+    except FormatError:
+        doc.curves = {}
     out = []
     for sid in doc.order:
         stack = doc.objects[sid]

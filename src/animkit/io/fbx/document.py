@@ -63,6 +63,7 @@ class Document:
     parents: dict[Any, list[tuple[Any, str | None]]] = field(default_factory=dict)
     settings: dict[str, list[Any]] = field(default_factory=dict)
     ticks_per_second: int = TICKS_PER_SECOND
+    curves: dict[Any, Any] = field(default_factory=dict)  # AnimationCurve id -> Curve, by animation.build_animations
 
     def kids(self, parent: Any, cls: str | None = None, kind: str | None = None) -> list[tuple[Obj, str | None]]:
         """Objects connected into ``parent`` (in connection order), optionally of a class / subtype."""
