@@ -9,7 +9,8 @@ Baking: the incremental refinement of ``bake_node`` (only new segments probed) g
 every segment every round, as its docstring states it.
 
 FBX binary: the compiled record walk (``_fbxbin``) gives the Python walk's tree on every binary corpus
-file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.
+file, and on damaged copies (truncated, bytes changed) the same tree or the same FormatError.  FBX ASCII: the
+compiled tokenizer (``_fbxbin.text``) likewise, on every ASCII corpus file and on random and damaged texts.
 Both walks state the ``C``-letter rule (6.x Key modes) on their own: each is checked on all 256 bytes.
 """
 
@@ -93,6 +94,52 @@ def test_batched_fbx_curves_match_the_per_key_reference() -> None:
             assert got.mode.tolist() == want["mode"]
             assert got.next_value.tolist() == want["next_value"]
             assert got.slopes.tolist() == [list(s) for s in want["slopes"]]
+            assert got.all_linear == all(m == 1 for m in want["mode"][:-1])
+            slopes_zero = all(s == (0.0, 0.0) for s, m in zip(want["slopes"], want["mode"], strict=True) if m == 2)
+            assert got.flat == (len(set(want["values"])) == 1 and slopes_zero)
+
+
+def test_raw_fbx_curve_arrays_equal_the_checked_reads_and_fail_as_they_do(monkeypatch) -> None:
+    """read_curves takes binary curves' arrays as they are and converts / checks them concatenated
+    (``_raw_curve_arrays``); the per-array ``array_of`` reads (the reference) give the same curves, mixed dtypes
+    (float32 / float64 values, int32 / int64 ticks and flags) and curves the raw path leaves to the reference
+    (ASCII ``a:`` children, scalars) included, and a non-finite value anywhere raises the reference's error."""
+    from animkit.io.fbx import animation
+
+    rng = np.random.default_rng(12)
+    doc = Document(7400, True, Where("x.fbx", True), FBXNode(""))
+
+    def curve(i: int, k: int) -> Obj:
+        ticks = np.sort(rng.integers(0, 10**12, k)).astype(rng.choice([np.int64, np.int32]))
+        values = rng.standard_normal(k).astype(rng.choice([np.float32, np.float64]))
+        kids = [FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat" if rng.random() < 0.8 else "KeyValueDouble", [values]),
+                FBXNode("KeyAttrFlags", [np.array([8, 4], rng.choice([np.int32, np.int64]))]),
+                FBXNode("KeyAttrRefCount", [np.array([1, k], np.int32)]),
+                FBXNode("KeyAttrDataFloat", [rng.standard_normal(8).astype(np.float32)])]
+        if rng.random() < 0.05:
+            kids[0] = FBXNode("KeyTime", [], [FBXNode("a", [ticks.astype(np.int64)])])  # ASCII 7.x
+        return Obj(i, "AnimationCurve", f"c{i}", "", FBXNode("AnimationCurve", [], kids, 100 + i), {})
+
+    batches = [[curve(i, int(rng.integers(0, 6))) for i in range(int(rng.integers(1, 12)))] for _ in range(60)]
+    fast = [read_curves(doc, objs) for objs in batches]
+    monkeypatch.setattr(animation, "_raw_curve_arrays", lambda objs: None)
+    slow = [read_curves(doc, objs) for objs in batches]
+    for a, b in zip((c for batch in fast for c in batch), (c for batch in slow for c in batch), strict=True):
+        assert (a is None) == (b is None)
+        if a is not None:
+            for name in ("times", "values", "mode", "next_value", "slopes"):
+                x, y = getattr(a, name), getattr(b, name)
+                assert x.dtype == y.dtype and np.array_equal(x, y)
+            assert (a.all_linear, a.flat) == (b.all_linear, b.flat)
+    monkeypatch.undo()
+    objs = [curve(i, 4) for i in range(5)]
+    objs[3].node.children[4].props[0][2] = np.nan
+    with pytest.raises(FormatError) as raw:
+        read_curves(doc, objs)
+    monkeypatch.setattr(animation, "_raw_curve_arrays", lambda objs: None)
+    with pytest.raises(FormatError) as checked:
+        read_curves(doc, objs)
+    assert str(raw.value) == str(checked.value) and "KeyAttrDataFloat[2]" in str(raw.value)
 
 
 def _same_tree(a: FBXNode, b: FBXNode) -> None:
@@ -330,7 +377,7 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
             np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)
 
 
-def _same_tree(a: FBXNode, b: FBXNode) -> bool:
+def _trees_equal(a: FBXNode, b: FBXNode) -> bool:
     if (a.name, a.where, len(a.props), len(a.children)) != (b.name, b.where, len(b.props), len(b.children)):
         return False
     for x, y in zip(a.props, b.props, strict=True):
@@ -339,14 +386,14 @@ def _same_tree(a: FBXNode, b: FBXNode) -> bool:
         if isinstance(x, np.ndarray) and not (x.dtype == y.dtype and np.array_equal(x, y)) or (
                 not isinstance(x, np.ndarray) and x != y):
             return False
-    return all(_same_tree(c, d) for c, d in zip(a.children, b.children, strict=True))
+    return all(_trees_equal(c, d) for c, d in zip(a.children, b.children, strict=True))
 
 
-def _parse_or_error(data: bytes):
+def _parse_or_error(data: bytes, compiled: bool = False):
     from animkit.io.fbx.text import parse_text
 
     try:
-        return parse_text(data, "model.fbx")
+        return parse_text(data, "model.fbx", compiled=compiled)
     except FormatError as exc:
         return str(exc)
 
@@ -370,5 +417,147 @@ def test_ascii_number_runs_read_at_once_equal_the_token_path(monkeypatch) -> Non
         if isinstance(want, str):
             assert got == want
         else:
-            assert not isinstance(got, str) and got[1] == want[1] and _same_tree(got[0], want[0])
+            assert not isinstance(got, str) and got[1] == want[1] and _trees_equal(got[0], want[0])
     assert sum(isinstance(w, str) for w in slow) > 100 and sum(not isinstance(w, str) for w in slow) > 100
+
+
+needs_fbxtext = pytest.mark.skipif(not __import__("animkit.io.fbx.text", fromlist=["COMPILED"]).COMPILED,
+                                   reason="animkit.io.fbx._fbxbin / _numtext not built (or ANIMKIT_NO_NATIVE is set)")
+
+
+def _ascii_corpus() -> list:
+    from animkit.io.fbx import text
+
+    return [p for p in sorted((corpus_dir() / "assimp" / "FBX").rglob("*")) if p.suffix.lower() == ".fbx"
+            and text.is_ascii_fbx(p.read_bytes()[:4096])]
+
+
+@needs_fbxtext
+def test_compiled_fbx_tokenizer_gives_the_python_tree_on_the_corpus() -> None:
+    """Every ASCII corpus FBX: ``_fbxbin.text`` reads it through (no fallback) into the Python tokenizer's tree."""
+    from animkit.io.fbx import text
+
+    files = _ascii_corpus()
+    assert len(files) >= 8
+    for path in files:
+        data = path.read_bytes()
+        root = FBXNode("", [], [], 0)
+        assert text._fbxbin.text(data, FBXNode, root, text._compiled_run, text._numbers) is not None, path
+        fast, slow = _parse_or_error(data, True), _parse_or_error(data, False)
+        assert not isinstance(slow, str) and not isinstance(fast, str) and fast[1] == slow[1] > 0
+        _same_tree(fast[0], slow[0])
+        _same_tree(root, slow[0])
+
+
+@needs_fbxtext
+def test_compiled_fbx_tokenizer_on_random_and_damaged_texts_matches_the_python_one() -> None:
+    """Random texts of every token kind (keys, words, strings with UTF-8 and broken bytes, number pieces, ``*N``
+    counts right and wrong, braces, comments, NUL, a BOM, bytes over 0x7f where tokens go) and damaged copies of
+    the smallest ASCII corpus file: the compiled tokenizer gives the Python one's tree or its FormatError."""
+    rng = np.random.default_rng(11)
+    pieces = [b"1", b"-2.5", b".5", b"1e", b"e5", b"E-3", b",", b", ", b" ", b"\n", b"\r\n", b"+", b"x", b"1.",
+              b"7" * 19, b";c\n", b"; \xc3\xa9\n", b"{", b"}", b"K:", b"Ab|c.d-e :", b"a: ", b"T", b'"s"', b'""',
+              b'"\xc3\xa9\xff"', b'"a\nb"', b"*2", b"*3 ", b"*" + b"9" * 20, b"\x00", b"\t", b"\xd9\xa3", b"\xc3\xa9",
+              b"_w", b"-", b".", b"a: *2 {\na: 1,2\n}\n", b"a: *2 {\na: 1\n}\n", b"\x0c", b'"open']
+    cases = [(b"\xef\xbb\xbf" if rng.random() < 0.1 else b"") + b"A: {\n" + b"".join(
+        rng.choice(pieces, int(rng.integers(1, 16)))) + (b"\n}\n" if rng.random() < 0.9 else b"") for _ in range(4000)]
+    values = [b"1", b"-2.5", b".5", b"1e5", b"+3", b"2.", b'"s"', b'"\xc3\xa9\xff"', b'""', b"T", b"7" * 19, b"1,\n 2"]
+    for _ in range(1500):  # well-formed nodes of random values, some nested, some with a comment
+        lines = [b"A: {"]
+        for _ in range(int(rng.integers(1, 6))):
+            vals = b", ".join(rng.choice(values, int(rng.integers(1, 5))))
+            note = b" ; note" if rng.random() < 0.3 else b""
+            kids = b" {\n}" if rng.random() < 0.3 else b""
+            lines.append(b"K" + str(int(rng.integers(0, 9))).encode() + b": " + vals + note + kids)
+        cases.append(b"\n".join(lines) + b"\n}\n")
+    data = min(_ascii_corpus(), key=lambda p: p.stat().st_size).read_bytes()
+    cases += [data[:int(n)] for n in rng.integers(1, len(data), 100)]
+    for _ in range(200):
+        damaged = bytearray(data)
+        at = int(rng.integers(0, len(data)))
+        damaged[at] = int(rng.choice(list(b'{}",;*:.-+e 0a\n\x80\xff')))
+        cases.append(bytes(damaged))
+    from animkit.io.fbx import text
+
+    errors = trees = read_through = 0
+    for case in cases:
+        read_through += text._fbxbin.text(case, FBXNode, FBXNode("", [], [], 0), text._compiled_run, text._numbers) is not None
+        fast, slow = _parse_or_error(case, True), _parse_or_error(case, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow
+        else:
+            trees += 1
+            assert not isinstance(fast, str) and fast[1] == slow[1]
+            _same_tree(fast[0], slow[0])
+    assert errors > 500 and trees > 1000 and read_through > 1000  # the compiled tokenizer read most trees itself
+
+
+def test_fbx_clusters_read_at_once_equal_the_one_by_one_reads_and_fail_as_they_do() -> None:
+    """A skin's clusters, checked together (index range, one stacked inverse, finiteness), give the bones,
+    inverse binds and rows of reading them one by one, bit for bit (animation_with_skeleton.fbx); a broken
+    cluster (an index past the control points, a singular TransformLink, unequal arrays, a NaN weight) after
+    the first ones gives the one-by-one read's error, naming that cluster."""
+    import copy
+
+    from animkit.io.fbx import meshes, parse
+
+    doc = parse((corpus_dir() / "assimp" / "FBX" / "animation_with_skeleton.fbx").read_bytes(), "s.fbx")
+    geo = next(o for o in doc.objects.values() if o.cls == "Geometry" and doc.kids(o.id, "Deformer", "Skin"))
+    clusters = [(c, doc.kids(c.id, "Model")[0][0].id) for skin, _ in doc.kids(geo.id, "Deformer", "Skin")
+                for c, _ in doc.kids(skin.id, "Deformer", "Cluster") if doc.kids(c.id, "Model")]
+    assert len(clusters) > 5
+    points = int(meshes.array_of(geo.node.child("Vertices"), np.float64, doc.where, "Vertices").shape[0] // 3)
+    mesh_global = np.diag([2.0, 1.0, 0.5, 1.0])
+    fast = meshes._clusters_at_once(doc, clusters, points, mesh_global)
+    slow = meshes._clusters_one_by_one(doc, clusters, points, mesh_global)
+    assert fast is not None and fast[0] == slow[0]
+    assert all(np.array_equal(a, b) for a, b in zip(fast[1], slow[1], strict=True))
+    assert all(all(np.array_equal(x, y) and x.dtype == y.dtype for x, y in zip(a, b, strict=True))
+               for a, b in zip(fast[2], slow[2], strict=True))
+
+    def broken(k: int, name: str, value) -> list:
+        out = [(copy.deepcopy(c), m) if i == k else (c, m) for i, (c, m) in enumerate(clusters)]
+        node = out[k][0].node.child(name)
+        node.props = [value(np.array(node.props[0]))]
+        return out
+
+    cases = [broken(3, "Indexes", lambda a: np.append(a[:-1], points)),
+             broken(4, "TransformLink", lambda a: np.zeros(16)),
+             broken(2, "Weights", lambda a: a[:-1]),
+             broken(5, "Weights", lambda a: np.append(a[:-1], np.nan))]
+    for case in cases:
+        assert meshes._clusters_at_once(doc, case, points, mesh_global) is None
+        with pytest.raises(FormatError) as want:
+            meshes._clusters_one_by_one(doc, case, points, mesh_global)
+        assert "cluster" in str(want.value) or "Weights" in str(want.value)
+
+
+@needs_fbxbin
+def test_compiled_fbx_properties_equal_the_python_ones_on_the_corpus() -> None:
+    """``_fbxbin.properties`` (the P records of a node's first Properties70, then its first Properties60) gives
+    ``tree.python_properties`` for every node of every corpus FBX, binary and ASCII (number runs flattened by
+    ``flat``), and for nodes built here: both blocks, repeated blocks, tuples for props, records without a name."""
+    from animkit.io.fbx import tree
+    from animkit.io.fbx.text import is_ascii_fbx, parse_text
+
+    files = sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx")
+    nodes = 0
+    for path in files:
+        data = path.read_bytes()
+        root = binary.parse_binary(data)[0] if binary.is_binary(data[:32]) else parse_text(data)[0] if is_ascii_fbx(
+            data[:4096]) else None
+        stack = [root] if root is not None else []
+        while stack:
+            node = stack.pop()
+            stack.extend(node.children)
+            got, want = tree._fbxbin_properties(node), tree.python_properties(node)
+            assert list(got.items()) == list(want.items())
+            nodes += bool(want)
+    assert nodes > 300
+    p70 = FBXNode("Properties70", [], [FBXNode("P", ["a", "t", "", "", 1.0]), FBXNode("P", [3, "x"]),
+                                       FBXNode("P", ("b", "t", "", "A", np.array([1.0, 2.0]), "z")), FBXNode("P", [])])
+    p60 = FBXNode("Properties60", [], [FBXNode("Property", ["a", "t", "", 7]), FBXNode("Property", ["c", "t", ""])])
+    made = FBXNode("Model", [], [p60, FBXNode("Properties70", [], [FBXNode("P", ["q", "", "", "", 0])]), p70, p60])
+    assert list(tree._fbxbin_properties(made).items()) == list(tree.python_properties(made).items())
+    assert tree._fbxbin_properties(made)["a"] == [7] and tree._fbxbin_properties(made)["q"] == [0]

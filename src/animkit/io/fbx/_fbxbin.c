@@ -1,20 +1,46 @@
 /* animkit.io.fbx._fbxbin: the binary FBX record walk of animkit/io/fbx/binary.py in C (optional, compiled).
  *
- *   tree(data, wide, node_cls, root, array) -> True    every record read into root's children
- *                                           -> False   a record breaks a rule of the format
+ *   tree(data, wide, node_cls, root, array, frombuffer, dtypes) -> True    every record read into root's children
+ *                                                               -> False   a record breaks a rule of the format
  *
  * The same walk as binary.parse_binary: records EndOffset, NumProperties, PropertyListLen (u32, or
  * u64 when ``wide``), NameLen u8, name, properties, children closed by a null record; the top level
- * ends with a null record or where no record header fits.  Nodes are made by calling
- * ``node_cls(name, props, children, offset)`` and appended to their parent's ``children`` list.
+ * ends with a null record or where no record header fits.  Nodes are made as
+ * ``node_cls(name, props, children, offset)`` makes them (a type: object.__new__ and the four attributes
+ * set as its dataclass __init__ sets them) and appended to their parent's ``children`` list.
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
- * replacement, bytes for R); array properties are handed to ``array(code, pos, end)``, the Python
- * reader (its bounds, zlib and inflation-budget checks), which returns (value, next pos) or raises.
+ * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
+ * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
+ * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are), and
+ * every other array property (zlib, bool, empty, or ``data`` not bytes) is handed to ``array(code, pos,
+ * end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns (value, next
+ * pos) or raises.
  *
  * False is returned at the first broken rule, before anything past it is read: the caller then
  * runs the Python walk, whose FormatError names the place.  The Python code is the reference and
  * the fallback; tests compare the two trees on the corpus and on damaged files.  Plain CPython C
  * API and the buffer protocol; time linear in the input (every step consumes bytes).
+ *
+ *   text(data, node_cls, root, run, numbers) -> [(node, declared count), ...]   every token read
+ *                                            -> None                             anything else
+ *
+ * The tokenizer of animkit/io/fbx/text.py (``parse_text``, the reference) over the file's UTF-8 bytes:
+ * the same tokens (blanks and ``;`` comments skipped, ``key:``, quoted strings, number runs, ``*N``,
+ * braces, commas, bare words), the same nodes (``node_cls(name, props, children, line)``, the line of
+ * the key) and the same values: strings decoded from UTF-8 with replacement, number runs handed to the
+ * Python side as str, first the charset scan to ``run`` (an array, or None: then the number token to
+ * ``numbers``, which returns an array or raises ValueError).  The ``*N`` counts of the nodes closed are
+ * returned for text.py to check.  None, before anything past it is trusted, at anything the Python
+ * tokenizer would refuse or read otherwise: a byte over 0x7f outside a string or comment (the Python
+ * classes are Unicode-aware), a token error, a count of over 18 digits, a ValueError; the caller then
+ * runs the Python tokenizer on the file, for its tree or its FormatError.  Linear in the input.
+ *
+ *   properties(node, ndarray, flat) -> {name: values}
+ *
+ * animkit/io/fbx/tree.py's ``properties`` (the reference): the P records of the node's first
+ * ``Properties70`` child (values from the 5th) and then of its first ``Properties60`` (from the 4th), each
+ * record's values its props, or ``flat(props)`` where they hold an ``ndarray`` (ASCII number runs), kept
+ * where the first is a str.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -28,8 +54,51 @@ static uint64_t rd_u64(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); r
 
 /* Properties of one record into a new list; NULL with an exception set (from ``array``), or
  * NULL with *broken = 1 and no exception when the property list breaks a rule. */
+static PyObject *S_NAME, *S_PROPS, *S_CHILDREN, *S_WHERE, *EMPTY_TUPLE;  /* made at import */
+
+/* A node: ``node_cls(name, props, children, where)`` as its dataclass __init__ makes it (the four attributes
+ * set in that order) without running that __init__ in Python: object.__new__ then the attributes. */
+static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, PyObject *kids, Py_ssize_t where) {
+    if (!PyType_Check(node_cls)) return PyObject_CallFunction(node_cls, "OOOn", name, props, kids, where);
+    PyObject *node = PyBaseObject_Type.tp_new((PyTypeObject *)node_cls, EMPTY_TUPLE, NULL);
+    if (!node) return NULL;
+    PyObject *at = PyLong_FromSsize_t(where);
+    if (!at || PyObject_SetAttr(node, S_NAME, name) < 0 || PyObject_SetAttr(node, S_PROPS, props) < 0 ||
+        PyObject_SetAttr(node, S_CHILDREN, kids) < 0 || PyObject_SetAttr(node, S_WHERE, at) < 0) {
+        Py_XDECREF(at);
+        Py_DECREF(node);
+        return NULL;
+    }
+    Py_DECREF(at);
+    return node;
+}
+
+typedef struct { PyObject *data, *frombuffer, *dtypes; } Raw;  /* data NULL: every array to ``array`` */
+
+static const char ARRAY_CODES[] = "fdlibc";
+static const int ARRAY_SIZES[] = {4, 8, 8, 4, 1, 1};
+
+/* A raw array at d[pos] (its code read) as frombuffer(...): a new reference; NULL with an exception; or
+ * NULL with *skip = 1 (no exception) when it is left to ``array`` (zlib, bool, empty) or *broken = 1. */
+static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t end, unsigned char code, const Raw *raw,
+                           Py_ssize_t *next, int *skip, int *broken) {
+    const char *at = strchr(ARRAY_CODES, code);
+    if (!raw->data || code == 'b' || !at) { *skip = 1; return NULL; }
+    if (end - pos < 12) { *broken = 1; return NULL; }
+    uint32_t count = rd_u32(d + pos), encoding = rd_u32(d + pos + 4), stored = rd_u32(d + pos + 8);
+    int index = (int)(at - ARRAY_CODES);
+    if (encoding != 0 || count == 0) { *skip = 1; return NULL; }
+    Py_ssize_t body = pos + 12;
+    if ((Py_ssize_t)stored > end - body || (uint64_t)stored != (uint64_t)count * (uint64_t)ARRAY_SIZES[index]) {
+        *broken = 1;
+        return NULL;
+    }
+    *next = body + (Py_ssize_t)stored;
+    return PyObject_CallFunction(raw->frombuffer, "OOIn", raw->data, PyTuple_GET_ITEM(raw->dtypes, index), count, body);
+}
+
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
-                       PyObject *array, int *broken) {
+                       PyObject *array, const Raw *raw, int *broken) {
     if (count > end - pos) { *broken = 1; return NULL; }
     PyObject *out = PyList_New(0);
     if (!out) return NULL;
@@ -61,6 +130,12 @@ static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count,
             break;
         }
         case 'f': case 'd': case 'l': case 'i': case 'b': case 'c': {
+            int skip = 0;
+            Py_ssize_t after = 0;
+            v = raw_array(d, pos, end, code, raw, &after, &skip, broken);
+            if (v) { pos = after; break; }
+            if (*broken) { Py_DECREF(out); return NULL; }
+            if (!skip) { Py_DECREF(out); return NULL; }  /* frombuffer raised */
             PyObject *got = PyObject_CallFunction(array, "Cnn", (int)code, pos, end);
             if (!got) { Py_DECREF(out); return NULL; }
             Py_ssize_t next = -1;
@@ -95,8 +170,15 @@ static PyObject *tree(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer view;
     int wide;
-    PyObject *node_cls, *root, *array;
-    if (!PyArg_ParseTuple(args, "y*pOOO", &view, &wide, &node_cls, &root, &array)) return NULL;
+    PyObject *node_cls, *root, *array, *frombuffer, *dtypes;
+    if (!PyArg_ParseTuple(args, "y*pOOOOO!", &view, &wide, &node_cls, &root, &array, &frombuffer, &PyTuple_Type, &dtypes))
+        return NULL;
+    if (PyTuple_GET_SIZE(dtypes) != 6) {
+        PyBuffer_Release(&view);
+        PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
+        return NULL;
+    }
+    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes};
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
     PyObject *result = NULL;
@@ -138,14 +220,14 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         if (!name) goto done;
         PyObject *plist;
         if (count || length) {
-            plist = props(d, props_at, (Py_ssize_t)count, props_end, array, &broken);
+            plist = props(d, props_at, (Py_ssize_t)count, props_end, array, &raw, &broken);
             if (!plist) { Py_DECREF(name); if (broken) break; goto done; }
         } else {
             plist = PyList_New(0);
             if (!plist) { Py_DECREF(name); goto done; }
         }
         PyObject *kids = PyList_New(0);
-        PyObject *node = kids ? PyObject_CallFunction(node_cls, "OOOn", name, plist, kids, pos) : NULL;
+        PyObject *node = kids ? make_node(node_cls, name, plist, kids, pos) : NULL;
         Py_DECREF(name);
         Py_DECREF(plist);
         if (!node || PyList_Append(top->children, node) < 0) { Py_XDECREF(node); Py_XDECREF(kids); goto done; }
@@ -176,12 +258,320 @@ done:
     return result;
 }
 
+
+/* -- ASCII FBX ------------------------------------------------------------------------------------- */
+
+static int is_digit_b(unsigned char c) { return c >= '0' && c <= '9'; }
+static int is_word_b(unsigned char c) { return is_digit_b(c) || ((c | 32) >= 'a' && (c | 32) <= 'z') || c == '_'; }
+
+/* End of one _NUM of text.py at p (``[-+]?+(?>D++(?:\.D*+)?+|\.D++)(?:[eE][-+]?+D++)?+``), or -1. */
+static Py_ssize_t num_end(const unsigned char *d, Py_ssize_t p, Py_ssize_t n) {
+    if (p < n && (d[p] == '+' || d[p] == '-')) p++;
+    if (p < n && is_digit_b(d[p])) {
+        while (p < n && is_digit_b(d[p])) p++;
+        if (p < n && d[p] == '.') { p++; while (p < n && is_digit_b(d[p])) p++; }
+    } else if (p + 1 < n && d[p] == '.' && is_digit_b(d[p + 1])) {
+        p++;
+        while (p < n && is_digit_b(d[p])) p++;
+    } else {
+        return -1;
+    }
+    if (p < n && (d[p] == 'e' || d[p] == 'E')) {
+        Py_ssize_t q = p + 1;
+        if (q < n && (d[q] == '+' || d[q] == '-')) q++;
+        if (q < n && is_digit_b(d[q])) { while (q < n && is_digit_b(d[q])) q++; p = q; }
+    }
+    return p;
+}
+
+static int is_blank_b(unsigned char c) { return c == ' ' || c == '\t' || c == '\r' || c == '\n'; }
+
+/* End of the ``num`` token at p (numbers joined by commas with blanks around them), or -1. */
+static Py_ssize_t run_end(const unsigned char *d, Py_ssize_t p, Py_ssize_t n) {
+    Py_ssize_t end = num_end(d, p, n);
+    if (end < 0) return -1;
+    for (;;) {
+        Py_ssize_t q = end;
+        while (q < n && is_blank_b(d[q])) q++;
+        if (q >= n || d[q] != ',') return end;
+        q++;
+        while (q < n && is_blank_b(d[q])) q++;
+        Py_ssize_t next = num_end(d, q, n);
+        if (next < 0) return end;
+        end = next;
+    }
+}
+
+typedef struct { PyObject *node, *children; long long declared; } TFrame;
+
+/* Appends a new reference ``v`` (NULL: an error is set) to ``list``; -1 on error. */
+static int append_new(PyObject *list, PyObject *v) {
+    if (!v) return -1;
+    int rc = PyList_Append(list, v);
+    Py_DECREF(v);
+    return rc;
+}
+
+/* ``cb(d[a:b])`` as str; a new reference, or NULL with an exception. */
+static PyObject *call_str(PyObject *cb, const unsigned char *d, Py_ssize_t a, Py_ssize_t b) {
+    PyObject *s = PyUnicode_DecodeLatin1((const char *)d + a, b - a, NULL);
+    if (!s) return NULL;
+    PyObject *out = PyObject_CallOneArg(cb, s);
+    Py_DECREF(s);
+    return out;
+}
+
+static PyObject *text(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer view;
+    PyObject *node_cls, *root, *run_cb, *numbers_cb;
+    if (!PyArg_ParseTuple(args, "y*OOOO", &view, &node_cls, &root, &run_cb, &numbers_cb)) return NULL;
+    const unsigned char *d = (const unsigned char *)view.buf;
+    Py_ssize_t n = view.len, pos = 0, seen = 0, scanned = 0, line = 1;
+    if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF) pos = seen = 3;
+    PyObject *result = NULL, *checks = PyList_New(0);
+    PyObject *cur = NULL, *cur_props = NULL, *cur_kids = NULL;  /* the key being read (owned), or NULL */
+    long long cur_declared = -1;
+    int broken = 0;
+    Py_ssize_t depth = -1, cap = MAX_DEPTH_INIT;
+    TFrame *stack = PyMem_Malloc(sizeof(TFrame) * cap);
+    PyObject *root_children = PyObject_GetAttrString(root, "children");
+    if (!checks || !stack || !root_children || !PyList_Check(root_children)) goto done;
+    depth = 0;
+    stack[0].node = root;
+    Py_INCREF(root);
+    stack[0].children = root_children;
+    Py_INCREF(root_children);
+    stack[0].declared = -1;
+#define DROP_CURRENT() do { Py_CLEAR(cur); Py_CLEAR(cur_props); Py_CLEAR(cur_kids); cur_declared = -1; } while (0)
+#define BREAK_BROKEN() do { broken = 1; goto finish; } while (0)
+    while (pos < n) {
+        unsigned char c = d[pos];
+        if (c == ' ' || c == '\t' || c == '\r' || c == '\n' || c == 0) { pos++; continue; }
+        if (c == ';') { while (pos < n && d[pos] != '\n') pos++; continue; }
+        if (c == ',') { pos++; continue; }
+        if (c == '+' || c == '-' || c == '.' || is_digit_b(c)) {
+            if (!cur) BREAK_BROKEN();  /* a value outside any key */
+            if (pos >= scanned) {  /* text.py's charset scan, read by ``run`` */
+                Py_ssize_t q = pos;
+                while (q < n && (is_digit_b(d[q]) || d[q] == '-' || d[q] == '+' || d[q] == '.' || d[q] == 'e' ||
+                                 d[q] == 'E' || d[q] == ',' || is_blank_b(d[q]))) q++;
+                if (q < n && d[q] > 0x7f) BREAK_BROKEN();
+                scanned = q;
+                while (q > pos && is_blank_b(d[q - 1])) q--;
+                PyObject *got = call_str(run_cb, d, pos, q);
+                if (!got) goto done;
+                if (got != Py_None) {
+                    if (PyList_Append(cur_props, got) < 0) { Py_DECREF(got); goto done; }
+                    Py_DECREF(got);
+                    pos = q;
+                    continue;
+                }
+                Py_DECREF(got);
+            }
+            Py_ssize_t end = run_end(d, pos, n);
+            if (end < 0 || (end < n && d[end] > 0x7f)) BREAK_BROKEN();
+            PyObject *got = call_str(numbers_cb, d, pos, end);
+            if (!got) {
+                if (PyErr_ExceptionMatches(PyExc_ValueError)) { PyErr_Clear(); BREAK_BROKEN(); }
+                goto done;
+            }
+            if (append_new(cur_props, got) < 0) goto done;
+            pos = end;
+            continue;
+        }
+        if (c == '"') {
+            const unsigned char *q = memchr(d + pos + 1, '"', (size_t)(n - pos - 1));
+            if (!q) BREAK_BROKEN();
+            Py_ssize_t stop = q - d;
+            if (!cur) BREAK_BROKEN();
+            if (append_new(cur_props, PyUnicode_DecodeUTF8((const char *)d + pos + 1, stop - pos - 1, "replace")) < 0)
+                goto done;
+            pos = stop + 1;
+            continue;
+        }
+        if (is_word_b(c) && !is_digit_b(c)) {
+            Py_ssize_t q = pos + 1;
+            while (q < n && (is_word_b(d[q]) || d[q] == '|' || d[q] == '.' || d[q] == '-')) q++;
+            if (q < n && d[q] > 0x7f) BREAK_BROKEN();
+            Py_ssize_t colon = q;
+            while (colon < n && (d[colon] == ' ' || d[colon] == '\t')) colon++;
+            if (colon < n && d[colon] == ':') {  /* a key: a new node */
+                for (Py_ssize_t i = seen; i < pos; i++) line += d[i] == '\n';
+                seen = pos;
+                DROP_CURRENT();
+                PyObject *name = PyUnicode_DecodeLatin1((const char *)d + pos, q - pos, NULL);
+                cur_props = PyList_New(0);
+                cur_kids = PyList_New(0);
+                if (!name || !cur_props || !cur_kids) { Py_XDECREF(name); goto done; }
+                cur = make_node(node_cls, name, cur_props, cur_kids, line);
+                Py_DECREF(name);
+                if (!cur || PyList_Append(stack[depth].children, cur) < 0) goto done;
+                pos = colon + 1;
+                continue;
+            }
+            q = pos + 1;  /* a bare word */
+            while (q < n && is_word_b(d[q])) q++;
+            if ((q < n && d[q] > 0x7f) || !cur) BREAK_BROKEN();
+            if (append_new(cur_props, PyUnicode_DecodeLatin1((const char *)d + pos, q - pos, NULL)) < 0) goto done;
+            pos = q;
+            continue;
+        }
+        if (c == '*') {
+            Py_ssize_t q = pos + 1;
+            long long count = 0;
+            while (q < n && is_digit_b(d[q]) && q - pos <= 18) count = count * 10 + (d[q++] - '0');
+            if (q == pos + 1 || (q < n && (is_digit_b(d[q]) || d[q] > 0x7f)) || !cur) BREAK_BROKEN();
+            cur_declared = count;
+            pos = q;
+            continue;
+        }
+        if (c == '{') {
+            if (!cur) BREAK_BROKEN();
+            if (depth + 1 >= cap) {
+                TFrame *grown = PyMem_Realloc(stack, sizeof(TFrame) * cap * 2);
+                if (!grown) { PyErr_NoMemory(); goto done; }
+                stack = grown;
+                cap *= 2;
+            }
+            depth++;
+            stack[depth].node = cur;  /* the references move to the frame */
+            stack[depth].children = cur_kids;
+            stack[depth].declared = cur_declared;
+            cur = NULL;
+            cur_kids = NULL;
+            Py_CLEAR(cur_props);
+            cur_declared = -1;
+            pos++;
+            continue;
+        }
+        if (c == '}') {
+            if (depth == 0) BREAK_BROKEN();
+            DROP_CURRENT();
+            TFrame *top = &stack[depth];
+            if (top->declared >= 0) {
+                PyObject *pair = Py_BuildValue("(OL)", top->node, top->declared);
+                if (append_new(checks, pair) < 0) goto done;
+            }
+            Py_DECREF(top->node);
+            Py_DECREF(top->children);
+            depth--;
+            pos++;
+            continue;
+        }
+        BREAK_BROKEN();  /* a stray character, or a byte over 0x7f */
+    }
+    if (depth > 0) broken = 1;  /* a node left open */
+finish:
+    if (broken) { result = Py_None; Py_INCREF(result); }
+    else { result = checks; Py_INCREF(result); }
+done:
+    DROP_CURRENT();
+#undef DROP_CURRENT
+#undef BREAK_BROKEN
+    if (stack) {
+        for (Py_ssize_t i = 0; i <= depth; i++) { Py_DECREF(stack[i].node); Py_DECREF(stack[i].children); }
+        PyMem_Free(stack);
+    }
+    Py_XDECREF(checks);
+    Py_XDECREF(root_children);
+    PyBuffer_Release(&view);
+    return result;
+}
+
+/* -- Properties70 / Properties60 ------------------------------------------------------------------- */
+
+/* The values of one P record: its props, or ``flat(props)`` when they hold an array (or are not a list). */
+static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *flat) {
+    int plain = PyList_Check(props);
+    for (Py_ssize_t i = 0; plain && i < PyList_GET_SIZE(props); i++) {
+        int is_array = PyObject_IsInstance(PyList_GET_ITEM(props, i), ndarray);
+        if (is_array < 0) return NULL;
+        if (is_array) plain = 0;
+    }
+    if (plain) { Py_INCREF(props); return props; }
+    return PyObject_CallOneArg(flat, props);
+}
+
+static PyObject *properties(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *node, *ndarray, *flat;
+    if (!PyArg_ParseTuple(args, "OOO", &node, &ndarray, &flat)) return NULL;
+    PyObject *out = PyDict_New(), *children = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *blocks[2] = {NULL, NULL};  /* the first Properties70, the first Properties60 */
+    static const char *NAMES[2] = {"Properties70", "Properties60"};
+    static const Py_ssize_t SKIP[2] = {4, 3};
+    if (!out || !children) goto fail;
+    PyObject *seq = PySequence_Fast(children, "children is not a sequence");
+    if (!seq) goto fail;
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        if (!name) { Py_DECREF(seq); goto fail; }
+        for (int b = 0; b < 2; b++) {
+            if (!blocks[b] && PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, NAMES[b]) == 0) {
+                blocks[b] = c;
+                Py_INCREF(c);
+            }
+        }
+        Py_DECREF(name);
+    }
+    Py_DECREF(seq);
+    for (int b = 0; b < 2; b++) {
+        if (!blocks[b]) continue;
+        PyObject *kids = PyObject_GetAttr(blocks[b], S_CHILDREN);
+        PyObject *records = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
+        Py_XDECREF(kids);
+        if (!records) goto fail;
+        for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(records); i++) {
+            PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(records, i), S_PROPS);
+            PyObject *vals = props ? record_values(props, ndarray, flat) : NULL;
+            Py_XDECREF(props);
+            if (!vals) { Py_DECREF(records); goto fail; }
+            Py_ssize_t n = PySequence_Size(vals);
+            int rc = n < 0 ? -1 : 0;
+            if (n > 0) {
+                PyObject *key = PySequence_GetItem(vals, 0);
+                if (!key) rc = -1;
+                else if (PyUnicode_Check(key)) {
+                    PyObject *rest = PySequence_GetSlice(vals, SKIP[b], n);
+                    rc = rest ? PyDict_SetItem(out, key, rest) : -1;
+                    Py_XDECREF(rest);
+                }
+                Py_XDECREF(key);
+            }
+            Py_DECREF(vals);
+            if (rc < 0) { Py_DECREF(records); goto fail; }
+        }
+        Py_DECREF(records);
+    }
+    Py_XDECREF(blocks[0]);
+    Py_XDECREF(blocks[1]);
+    Py_DECREF(children);
+    return out;
+fail:
+    Py_XDECREF(blocks[0]);
+    Py_XDECREF(blocks[1]);
+    Py_XDECREF(children);
+    Py_XDECREF(out);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
+    {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
+    {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 
-static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fbxbin", "Compiled binary FBX record walk (optional).",
+static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_fbxbin", "Compiled binary FBX record walk and ASCII FBX tokenizer (optional).",
                                     -1, methods, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__fbxbin(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__fbxbin(void) {
+    S_NAME = PyUnicode_InternFromString("name");
+    S_PROPS = PyUnicode_InternFromString("props");
+    S_CHILDREN = PyUnicode_InternFromString("children");
+    S_WHERE = PyUnicode_InternFromString("where");
+    EMPTY_TUPLE = PyTuple_New(0);
+    if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
+    return PyModule_Create(&module);
+}

@@ -34,12 +34,13 @@ shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
 from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
@@ -47,12 +48,14 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform, held_poses
-from animkit.io.fbx.tree import array_of
+from animkit.io.fbx.tree import FLOAT32_MAX, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
 MODE_NAMES = np.array(["STEP", "LINEAR", "BEZIER"])
+_CLIP: Any = getattr(np, "_core", None) or np.core  # np.clip's ufunc (below), without its wrapper
+_CLIP = _CLIP.umath.clip
 
 
 @dataclass
@@ -65,8 +68,18 @@ class Curve:
     next_value: np.ndarray  # (K,) bool: constant keys that hold the next key's value
     slopes: np.ndarray  # (K, 2) right slope, next-left slope (values per second)
 
+    all_linear: bool | None = None  # every segment linear (the last key's mode unused); computed when not given
+    flat: bool | None = None  # one value at all times (equal values, cubic keys with zero slopes); likewise
+    cubic_segments: bool | None = None  # every segment cubic; found by the first ``evaluate``
+    all_step: bool | None = None  # every segment constant (the last key's mode unused); computed when not given
+
     def __post_init__(self) -> None:
-        self.all_linear = bool((self.mode[:-1] == 1).all())
+        if self.all_linear is None:
+            self.all_linear = bool((self.mode[:-1] == 1).all())
+        if self.all_step is None:
+            self.all_step = bool((self.mode[:-1] == 0).all())
+        if self.flat is None:
+            self.flat = bool((self.values == self.values[0]).all() and (self.slopes[self.mode == 2] == 0).all())
 
     def input_names(self) -> list[str]:
         names: list[str] = MODE_NAMES[self.mode].tolist()
@@ -89,20 +102,27 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
         return np.repeat(values, t.shape[0], axis=1)
     if first.all_linear:
         return np.stack([np.interp(t, times, c.values) for c in curves])
-    i = np.clip(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
-    t0, t1 = times[i], times[i + 1]
-    h = t1 - t0
-    u = np.clip((t - t0) / h, 0.0, 1.0)
-    v0, v1 = values[:, i], values[:, i + 1]
-    segment_mode = first.mode[i]
-    cubic = segment_mode == 2
-    every_cubic = bool(cubic.all())
+    i = _CLIP(np.searchsorted(times, t, side="right") - 1, 0, k - 2)
+    i1 = i + 1
+    t0 = times[i]
+    h = times[i1] - t0
+    u = _CLIP((t - t0) / h, 0.0, 1.0)
+    v0, v1 = values[:, i], values[:, i1]
+    inner = first.mode[:-1]
+    if first.cubic_segments is None:
+        first.cubic_segments = bool((inner == 2).all())
+    if first.cubic_segments:  # every segment cubic, whichever are sampled
+        segment_mode, cubic, every_cubic, const = None, None, True, None
+    else:
+        segment_mode = first.mode[i]
+        cubic = segment_mode == 2
+        every_cubic = bool(cubic.all())
+        const = segment_mode == 0
     out = np.empty_like(v0) if every_cubic else v0 + (v1 - v0) * u
-    const = segment_mode == 0
-    if const.any():
+    if const is not None and const.any():
         uc = u[const]
         out[:, const] = np.where(first.next_value[i[const]] & (uc > 0), v1[:, const], v0[:, const])
-    if every_cubic or cubic.any():
+    if every_cubic or (cubic is not None and cubic.any()):
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
         m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
@@ -159,17 +179,22 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
     mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
     (stable) and of a repeated time the last is kept."""
-    arrays = [_curve_arrays(doc, o) for o in objs]
+    arrays = _raw_curve_arrays(objs)
+    if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
+        arrays = [_curve_arrays(doc, o) for o in objs]
     live = [a for a in arrays if a is not None]
     if not live:
         return [None] * len(objs)
     ks = np.array([a[0].shape[0] for a in live], np.int64)
-    ticks = np.concatenate([a[0] for a in live])
-    values = np.concatenate([a[1] for a in live])
-    flags = np.concatenate([a[2] for a in live])
+    ticks = np.concatenate([a[0] for a in live]).astype(np.int64, copy=False)
+    values = np.concatenate([a[1] for a in live]).astype(np.float64, copy=False)
+    flags = np.concatenate([a[2] for a in live]).astype(np.int64, copy=False)
     nflags = np.array([a[2].shape[0] for a in live], np.int64)
-    refs = np.concatenate([a[3] for a in live])
-    data = np.concatenate([a[4] for a in live])
+    refs = np.concatenate([a[3] for a in live]).astype(np.int64, copy=False)
+    data = np.concatenate([a[4] for a in live]).astype(np.float64, copy=False)
+    if not (_finite32(values) and _finite32(data)):  # the reference names the curve and the value
+        for o in objs:
+            _curve_arrays(doc, o)
     rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
     n = ks.shape[0]
     key_start = np.cumsum(ks) - ks
@@ -210,9 +235,63 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
     bounds = np.cumsum(kept).tolist()
     starts = [0, *bounds[:-1]]
-    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b])
-                 for a, b in zip(starts, bounds, strict=True)])
+    first = np.asarray(starts, np.int64)
+    curve_of = np.repeat(np.arange(n), kept)
+    last_key = np.zeros(times.shape[0], bool)
+    last_key[np.asarray(bounds, np.int64) - 1] = True
+    # per curve, over its keys at once: every segment linear; one value at all times (cubic slopes zero)
+    linear = np.logical_and.reduceat((mode == 1) | last_key, first).tolist()
+    step = np.logical_and.reduceat((mode == 0) | last_key, first).tolist()
+    flat = np.logical_and.reduceat((values == values[first][curve_of]) & ((mode != 2) | (slopes == 0).all(axis=1)),
+                                   first).tolist()
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st)
+                 for a, b, lin, fl, st in zip(starts, bounds, linear, flat, step, strict=True)])
     return [None if a is None else next(done) for a in arrays]
+
+
+_KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
+               "KeyAttrDataFloat": 4}
+_FIELD_KINDS = ("iu", "f", "iu", "iu", "f", "f")  # KeyTime, values, flags, refs, data, KeyValueDouble
+
+
+def _raw_curve_arrays(objs: list[Obj]) -> list[tuple[np.ndarray, ...] | None] | None:
+    """``_curve_arrays`` of binary curves, unconverted and unchecked (read_curves converts and checks them
+    concatenated): each field the one 1-D array of its record; None where any curve holds other data (ASCII
+    ``a:`` children, scalars, other types) or does not hold together, for the reference to read."""
+    out: list[tuple[np.ndarray, ...] | None] = []
+    for o in objs:
+        got: list[Any] = [None] * 6
+        for c in o.node.children:
+            slot = _KEY_FIELDS.get(c.name)
+            if slot is None or got[slot] is not None:
+                continue
+            props = c.props
+            if c.children or len(props) != 1:
+                return None
+            a = props[0]
+            if type(a) is not np.ndarray or a.ndim != 1 or a.dtype.kind not in _FIELD_KINDS[slot] or a.dtype.itemsize > 8 or (
+                    a.dtype.kind == "u" and a.dtype.itemsize == 8):
+                return None
+            got[slot] = a
+        ticks, values = got[0], got[1] if got[1] is not None else got[5]
+        k = 0 if ticks is None else ticks.shape[0]
+        if k != (0 if values is None else values.shape[0]):
+            return None  # the reference's error
+        if k == 0:
+            out.append(None)
+            continue
+        flags = got[2] if got[2] is not None and got[2].shape[0] else _DEFAULT_FLAGS
+        refs = got[3] if got[3] is not None and got[3].shape == flags.shape else np.full(flags.shape, k, np.int64)
+        out.append((ticks, values, flags, refs, got[4] if got[4] is not None else _NO_DATA))
+    return out
+
+
+_NO_DATA = np.zeros(0)
+
+
+def _finite32(a: np.ndarray) -> bool:
+    """Whether every value is finite within float32's range (array_of's check)."""
+    return not a.size or bool(np.abs(a).max() <= FLOAT32_MAX)
 
 
 def distinct_f32(times: np.ndarray, tracks: list[np.ndarray]) -> tuple[np.ndarray, list[np.ndarray]]:
@@ -247,7 +326,7 @@ class ModelTrack:
         zero slopes), else None."""
         parts = [self.statics[path].copy() for path in range(3)]
         for (path, comp), c in self.curves.items():
-            if not ((c.values == c.values[0]).all() and (c.slopes[c.mode == 2] == 0).all()):
+            if not c.flat:
                 return None
             parts[path][comp] = c.values[0]
         return parts[0], parts[1], parts[2]
@@ -306,7 +385,7 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo |
     models: dict[Any, tuple[dict[Any, Any], dict[Any, Any]]] = {}
     morphs: dict[Any, Curve] = {}
     nodes = [(cn, doc.kids(cn.id, "AnimationCurve")) for cn, _ in doc.kids(layer.id, "AnimationCurveNode")]
-    decoded = iter(read_curves(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
+    decoded = iter(_decoded(doc, [c for _, kids in nodes for c, _ in kids]))  # all the layer's curves at once
     for cn, kids in nodes:
         curves = {COMPONENTS.get(p or "", -1): next(decoded) for _, p in kids}
         for owner, prop in doc.owners(cn.id):
@@ -364,8 +443,11 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
             track = LayeredTrack(mt, entries)
         tracks.append((owner, track, found))
     held = held_poses([_held(t) for _, t, _ in tracks])
+    held_keys: dict[Any, tuple[np.ndarray, bool]] = {}
     for (owner, track, found), pose in zip(tracks, held, strict=True):
-        for index, sampler in enumerate(_bake(track, found, window, tolerance, report, pose)):
+        samplers = (_bake(track, found, window, tolerance, report, pose) if pose is None
+                    else _held_samplers(list(found.values()), window, pose, held_keys))
+        for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
                 anim.samplers.append(sampler)
@@ -386,12 +468,8 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
     the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
     ``bake_node``'s LINEAR / STEP keys."""
     curves = list(found.values())
-    if pose is not None:  # the keys window_keys keeps (the window's ends and the keys inside), one value
-        times = np.unique(np.concatenate([c.times for c in curves]))
-        step = times.shape[0] > 1 and all(bool((c.mode[:-1] == 0).all()) for c in curves)
-        times = window_times(times, window) - window[0]
-        times, trs = distinct_f32(times, [np.repeat(v[None, :], times.shape[0], axis=0) for v in pose])
-        return [Sampler(times, values, "STEP" if step else "LINEAR") for values in trs]
+    if pose is not None:
+        return _held_samplers(curves, window, pose)
     if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
         keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
         times, tracks, added = bake_cubic(track.local, keys, tolerance)
@@ -402,6 +480,23 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
     return [Sampler(times, values, interp) for values in trs]
+
+
+def _held_samplers(curves: list[Curve], window: tuple[float, float], pose: tuple[np.ndarray, ...],
+                   held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
+    """The T, R, S samplers of a Model whose curves hold one value: ``pose`` at the keys window_keys keeps (the
+    window's ends and the keys inside); ``held_keys``: those keys by the curves' key times, for the Models of a
+    clip keyed alike (most of a rig), each found once."""
+    key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
+    known = held_keys.get(key) if held_keys is not None else None
+    if known is None:
+        times = np.unique(np.concatenate([c.times for c in curves]))
+        step = times.shape[0] > 1 and key[1]
+        known = (distinct_f32(window_times(times, window) - window[0], [])[0], step)
+        if held_keys is not None:
+            held_keys[key] = known
+    times, step = known[0].copy(), known[1]  # distinct_f32's times (the pose repeated: its values at each)
+    return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR") for v in pose]
 
 
 def _blend_morphs(infos: list[LayerInfo | None], per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]], targets: Targets,
@@ -430,7 +525,7 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
             by_node.setdefault(node, (defaults, {}))[1][target] = curve
     for node, (defaults, curves) in by_node.items():
         times = np.unique(np.concatenate([c.times for c in curves.values()]))
-        step = all((c.mode[:-1] == 0).all() for c in curves.values())
+        step = all(c.all_step if isinstance(c, Curve) else (c.mode[:-1] == 0).all() for c in curves.values())
         shaped = {target: targets.responses[(node, target)][1:] for target in curves
                   if (node, target) in targets.responses}
         if not step and shaped:  # in-betweens: add the times a linear percent passes a full weight
@@ -444,12 +539,34 @@ def _morph_channels(anim: Animation, morphs: dict[Any, Curve | BlendedScalar], t
         anim.channels.append(Channel(len(anim.samplers) - 1, node, "weights"))
 
 
+def _stack_curves(doc: Document) -> list[Obj]:
+    """The AnimationCurves the stacks' layers read (``_layer_curves``), stack by stack, layer by layer."""
+    return [c for sid in doc.order if doc.objects[sid].cls == "AnimationStack"
+            for layer, _ in doc.kids(sid, "AnimationLayer") for cn, _ in doc.kids(layer.id, "AnimationCurveNode")
+            for c, _ in doc.kids(cn.id, "AnimationCurve")]
+
+
+def _decoded(doc: Document, objs: list[Obj]) -> list[Curve | None]:
+    """``read_curves(doc, objs)``: from the curves ``build_animations`` decoded at once when it holds them all (each
+    a Curve of its own, as read_curves makes one a call), else decoded now."""
+    cache = doc.curves
+    if not objs or any(o.id not in cache for o in objs):
+        return read_curves(doc, objs)
+    return [None if (c := cache[o.id]) is None else replace(c) for o in objs]
+
+
 def build_animations(doc: Document, targets: Targets, tolerance: float,
                      dropped: list[str] | None = None) -> tuple[list[Animation], dict[str, Any]]:
     """Every stack with a curve as a clip; the counters, and ``channels_dropped``: the distinct names in ``dropped``
-    (6.x Takes channels) and of every curve node on a property with no glTF target."""
+    (6.x Takes channels) and of every curve node on a property with no glTF target.  The curves of all stacks are
+    decoded in one ``read_curves`` first (where that fails, each layer decodes its own, raising in their order)."""
     report: dict[str, Any] = {"keys_added_by_resampling": 0, "empty_stacks": 0}
     dropped = [] if dropped is None else dropped
+    objs = list({o.id: o for o in _stack_curves(doc)}.values())
+    try:
+        doc.curves = dict(zip((o.id for o in objs), read_curves(doc, objs), strict=True))
+    except FormatError:
+        doc.curves = {}
     out = []
     for sid in doc.order:
         stack = doc.objects[sid]

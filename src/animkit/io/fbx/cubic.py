@@ -29,7 +29,7 @@ from collections.abc import Callable
 import numpy as np
 
 from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous, matrix_error
-from animkit.scene.transforms import compose, decompose
+from animkit.scene.transforms import compose, decompose, norm
 
 MAX_ROUNDS = 8
 MAX_PIECES = 64  # a bad segment is cut into at most this many pieces a round
@@ -87,7 +87,7 @@ def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u:
     parts = []
     for v, left, right in (keys[0:3], keys[3:6], keys[6:9]):
         parts.append(b[0] * v[seg] + b[1] * right[seg] + b[2] * v[seg + 1] + b[3] * left[seg + 1])
-    q = parts[1] / np.linalg.norm(parts[1], axis=1, keepdims=True)
+    q = parts[1] / norm(parts[1], axis=1, keepdims=True)
     return compose(parts[0], q, parts[2])
 
 
@@ -135,7 +135,8 @@ def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
     """Into how many equal pieces to cut a segment whose Hermite error is ``err``: the error falls as h^4,
     so (err / tolerance)^(1/4) pieces, 20 % more for safety, at least 2 and at most ``MAX_PIECES``."""
     want = np.ceil(1.2 * (np.maximum(err, tolerance) / tolerance) ** 0.25)
-    pieces: np.ndarray = np.clip(np.nan_to_num(want, nan=2.0), 2, MAX_PIECES).astype(np.int64)
+    want = np.where(np.isnan(want), 2.0, want)  # an infinite error is clipped to MAX_PIECES below
+    pieces: np.ndarray = np.clip(want, 2, MAX_PIECES).astype(np.int64)
     return pieces
 
 

@@ -20,9 +20,9 @@ from animkit.scene.transforms import decompose
 ORDERS = ("XYZ", "XZY", "YZX", "YXZ", "ZXY", "ZYX", "XYZ")  # 6 = SphericXYZ: read as XYZ, as Blender does
 
 
-def axis_rotations(angles: np.ndarray, axis: int) -> np.ndarray:
-    """(n, 3, 3) rotations by ``angles`` (n,) radians about axis 0/1/2."""
-    c, s = np.cos(angles), np.sin(angles)
+def axis_rotations(angles: np.ndarray, axis: int, cos_sin: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+    """(n, 3, 3) rotations by ``angles`` (n,) radians about axis 0/1/2 (``cos_sin``: their cosines and sines, if at hand)."""
+    c, s = (np.cos(angles), np.sin(angles)) if cos_sin is None else cos_sin
     m = np.zeros(angles.shape + (3, 3))
     a, b = [(1, 2), (2, 0), (0, 1)][axis]
     m[..., axis, axis] = 1.0
@@ -35,9 +35,10 @@ def euler_matrices(degrees: np.ndarray, order: int = 0) -> np.ndarray:
     rad = np.radians(np.asarray(degrees, dtype=np.float64).reshape(-1, 3))
     name = ORDERS[order] if 0 <= order < len(ORDERS) else "XYZ"
     m = np.broadcast_to(np.eye(3), (rad.shape[0], 3, 3)).copy()
+    cos, sin = np.cos(rad), np.sin(rad)  # all three axes at once (elementwise: the same values)
     for letter in name:  # first axis applied first: M = R_last ... R_first
         axis = "XYZ".index(letter)
-        m = axis_rotations(rad[:, axis], axis) @ m
+        m = axis_rotations(rad[:, axis], axis, (cos[:, axis], sin[:, axis])) @ m
     return m
 
 
@@ -58,9 +59,14 @@ def local_matrices(t: np.ndarray, r: np.ndarray, s: np.ndarray, pre: np.ndarray,
     m[:, 3, 3] = 1.0
     # translation part = t + roff + rp + rot (soff + sp - S sp - rp); 3x3 part = rot S
     tail = soff + sp - s * sp - rp
-    m[:, :3, 3] = t + roff + rp + np.einsum("nij,nj->ni", rot, np.broadcast_to(tail, (n, 3)))
-    m[:, :3, :3] = rot * np.broadcast_to(s, (n, 3))[:, None, :]
+    m[:, :3, 3] = t + roff + rp + np.einsum("nij,nj->ni", rot, _rows(tail, n))
+    m[:, :3, :3] = rot * _rows(s, n)[:, None, :]
     return m
+
+
+def _rows(v: np.ndarray, n: int) -> np.ndarray:
+    """``v`` broadcast to (n, 3) (itself when it has that shape)."""
+    return v if v.shape == (n, 3) else np.broadcast_to(v, (n, 3))
 
 
 def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
@@ -129,9 +135,9 @@ class ModelTransform:
     def local(self, t: np.ndarray | None = None, r: np.ndarray | None = None, s: np.ndarray | None = None) -> np.ndarray:
         """(n, 4, 4) local matrices for (n, 3) translations, rotations (degrees), scales (defaults: the rest values)."""
         n = max(x.shape[0] for x in (t, r, s) if x is not None) if any(x is not None for x in (t, r, s)) else 1
-        t = np.broadcast_to(self.translation if t is None else t, (n, 3))
-        r = np.broadcast_to(self.rotation if r is None else r, (n, 3))
-        s = np.broadcast_to(self.scaling if s is None else s, (n, 3))
+        t = _rows(self.translation if t is None else t, n)
+        r = _rows(self.rotation if r is None else r, n)
+        s = _rows(self.scaling if s is None else s, n)
         pre, post = self.pre_post
         return local_matrices(t, r, s, pre, post, self.rotation_offset, self.rotation_pivot, self.scaling_offset,
                               self.scaling_pivot, self.order)

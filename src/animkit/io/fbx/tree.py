@@ -9,14 +9,23 @@ that an error found later still names its place in the file.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 
 FLOAT32_MAX = float(np.finfo(np.float32).max)
+
+_COMPILED_PROPERTIES: Callable[..., dict[str, list[Any]]] | None
+try:  # the compiled P-record reading, beside the binary record walk
+    from animkit.io.fbx._fbxbin import properties as _compiled_properties
+    _COMPILED_PROPERTIES = None if native_disabled() else _compiled_properties
+except ImportError:  # pragma: no cover - depends on the build
+    _COMPILED_PROPERTIES = None
 
 
 @dataclass
@@ -52,17 +61,27 @@ class FBXNode:
 
     def values(self) -> list[Any]:
         """The properties with ASCII number runs flattened into scalars (short lists only)."""
-        out: list[Any] = []
-        for p in self.props:
-            if isinstance(p, np.ndarray) and p.ndim == 1 and p.shape[0] <= 64:
-                out.extend(p.tolist())
-            else:
-                out.append(p)
-        return out
+        return list(flat(self.props))
 
     def scalar(self, default: Any = None) -> Any:
-        vals = self.values()
+        vals = flat(self.props)
         return vals[0] if vals else default
+
+
+def flat(props: list[Any]) -> list[Any]:
+    """``FBXNode.values`` of these props, read-only: the list itself when it holds no array (binary records)."""
+    for p in props:
+        if isinstance(p, np.ndarray):
+            break
+    else:
+        return props
+    out: list[Any] = []
+    for p in props:
+        if isinstance(p, np.ndarray) and p.ndim == 1 and p.shape[0] <= 64:
+            out.extend(p.tolist())
+        else:
+            out.append(p)
+    return out
 
 
 def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.ndarray:
@@ -101,16 +120,36 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
 
 def properties(node: FBXNode | None) -> dict[str, list[Any]]:
     """``Properties70`` (``P: name, type, label, flags, values...``) or ``Properties60``
-    (``Property: name, type, flags, values...``) as name -> values."""
-    out: dict[str, list[Any]] = {}
+    (``Property: name, type, flags, values...``) as name -> values (``_fbxbin.properties`` when built)."""
     if node is None:
-        return out
-    for block, skip in (("Properties70", 4), ("Properties60", 3)):
-        props = node.child(block)
-        if props is None:
+        return {}
+    if _COMPILED_PROPERTIES is not None:
+        found: dict[str, list[Any]] = _COMPILED_PROPERTIES(node, np.ndarray, flat)
+        return found
+    return python_properties(node)
+
+
+def _fbxbin_properties(node: FBXNode) -> dict[str, list[Any]]:
+    """The compiled ``properties`` (for tests; ImportError where it is not built)."""
+    from animkit.io.fbx._fbxbin import properties as compiled
+
+    out: dict[str, list[Any]] = compiled(node, np.ndarray, flat)
+    return out
+
+
+def python_properties(node: FBXNode) -> dict[str, list[Any]]:
+    """``properties`` in Python: the reference of the compiled one."""
+    out: dict[str, list[Any]] = {}
+    blocks: dict[str, FBXNode] = {}
+    for c in node.children:  # the first block of each name
+        if (c.name == "Properties70" or c.name == "Properties60") and c.name not in blocks:
+            blocks[c.name] = c
+    for name, skip in (("Properties70", 4), ("Properties60", 3)):
+        block = blocks.get(name)
+        if block is None:
             continue
-        for p in props.children:
-            vals = p.values()
+        for p in block.children:
+            vals = flat(p.props)
             if vals and isinstance(vals[0], str):
                 out[vals[0]] = vals[skip:]
     return out
