@@ -30,8 +30,13 @@ try:  # the compiled tokenizer (beside the binary record walk), built with the p
 except ImportError:  # pragma: no cover - depends on the build
     _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
 
-COMPILED = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
-"""Whether ASCII FBX is tokenized by the compiled ``_fbxbin.text`` (built with ``_numtext``, ANIMKIT_NO_NATIVE unset)."""
+COMPILED = False
+"""Whether ``parse_text`` tokenizes with the compiled ``_fbxbin.text`` by default.  Off: on a fresh install the
+comparison with the Python tokenizer over random damaged texts found one input (a number run ending in
+``+1e``) that the compiled one reads as a tree and the Python one refuses; until that is found and fixed the
+Python tokenizer, the reference, reads every file (``compiled=True`` still asks for the compiled one)."""
+AVAILABLE = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
+"""Whether the compiled tokenizer could run (built with ``_numtext``, ANIMKIT_NO_NATIVE unset)."""
 
 _NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
 TOKEN = re.compile(rf"""
