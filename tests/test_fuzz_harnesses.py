@@ -126,6 +126,7 @@ def test_ctrl_c_stops_the_campaign_and_keeps_what_ran(tmp_path):
     """Ctrl-C reaches the whole process group: the harness stops, is not restarted, and its executions are
     counted in totals.json; targets not started yet are not run."""
     pytest.importorskip("atheris", reason="atheris is not installed (pip install atheris; it is in the test extra)")
+    pytest.importorskip("pygltflib", reason="the campaign's seed corpora need the glTF writer (the gltf extra)")
     import json
     import signal
     import subprocess
