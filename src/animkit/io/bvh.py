@@ -24,6 +24,7 @@ from pathlib import Path
 import numpy as np
 
 from animkit.errors import FormatError
+from animkit.io.numtext import line_at
 from animkit.io.registry import Format
 from animkit.io.report import BVHReport
 from animkit.io.x import decimals, tokens
@@ -47,10 +48,6 @@ class Joint:
     end_site: bool = False
 
 
-def _line(text: str, pos: int) -> int:
-    return text.count("\n", 0, pos) + 1
-
-
 class _Tokens:
     """Tokens of the HIERARCHY part with their character positions (for line numbers)."""
 
@@ -65,14 +62,14 @@ class _Tokens:
 
     def next(self, what: str) -> str:
         if self.i >= len(self.items):
-            raise FormatError(f"file ends where {what} was expected", self.path, line=_line(self.text, len(self.text)))
+            raise FormatError(f"file ends where {what} was expected", self.path, line=line_at(self.text, len(self.text)))
         tok = self.items[self.i][0]
         self.i += 1
         return tok
 
     def error(self, reason: str) -> FormatError:
         pos = self.items[min(self.i, len(self.items) - 1)][1] if self.items else 0
-        return FormatError(reason, self.path, line=_line(self.text, pos))
+        return FormatError(reason, self.path, line=line_at(self.text, pos))
 
     def expect(self, word: str) -> None:
         tok = self.next(repr(word))
@@ -158,7 +155,7 @@ def parse_hierarchy(text: str, path: Path) -> tuple[list[Joint], int]:
     # run's end before failing, which took time quadratic in the run; [^\S\n]* stops at the line's end.
     motion = re.search(r"^[^\S\n]*MOTION\b", text, re.M | re.I)
     if motion is None:
-        raise FormatError("no MOTION section", path, line=_line(text, len(text)))
+        raise FormatError("no MOTION section", path, line=line_at(text, len(text)))
     tok = _Tokens(text[: motion.start()], path)
     tok.expect("HIERARCHY")
     joints: list[Joint] = []
@@ -174,38 +171,38 @@ def parse_motion(text: str, start: int, num_channels: int, path: Path) -> tuple[
     """(F, C) channel values and the frame time in seconds."""
     head = re.compile(r"\s*Frames\s*:\s*(\S+)\s+Frame\s+Time\s*:\s*(\S+)", re.I).match(text, start)
     if head is None:
-        raise FormatError("MOTION must be followed by 'Frames: N' and 'Frame Time: T'", path, line=_line(text, start))
+        raise FormatError("MOTION must be followed by 'Frames: N' and 'Frame Time: T'", path, line=line_at(text, start))
     try:
         frames = int(head.group(1))
         frame_time = float(head.group(2))
     except ValueError:
-        raise FormatError("bad Frames or Frame Time value", path, line=_line(text, head.start(1))) from None
+        raise FormatError("bad Frames or Frame Time value", path, line=line_at(text, head.start(1))) from None
     if frames < 0 or not np.isfinite(frame_time) or frame_time <= 0:
-        raise FormatError(f"Frames {frames} / Frame Time {frame_time} out of range", path, line=_line(text, head.start(1)))
+        raise FormatError(f"Frames {frames} / Frame Time {frame_time} out of range", path, line=line_at(text, head.start(1)))
     body = text[head.end():]
     need = frames * num_channels
     # each value takes at least 2 characters ("0 "): reject absurd counts before allocating
     if need > len(body) // 2 + 1:
         raise FormatError(f"{frames} frames x {num_channels} channels need more numbers than the file holds",
-                          path, line=_line(text, head.start(1)))
+                          path, line=line_at(text, head.start(1)))
     values = _plain_numbers(body, need)
     if values is not None:
         return values.reshape(frames, num_channels), frame_time  # plain decimals of <= 15 digits: finite in float32
     words = body.split()
     if len(words) < need:
         raise FormatError(f"motion has {len(words)} numbers, {frames} frames x {num_channels} channels need {need}",
-                          path, line=_line(text, len(text)))
+                          path, line=line_at(text, len(text)))
     try:
         values = np.array(words[:need], dtype=np.float64)
     except ValueError:
         bad = next(w for w in words[:need] if not _is_number(w))
         raise FormatError(f"motion value {bad[:40]!r} is not a number", path,
-                          line=_line(text, head.end() + body.find(bad))) from None
+                          line=line_at(text, head.end() + body.find(bad))) from None
     bad = ~(np.abs(values) <= F32_MAX)  # NaN, infinity, or past float32 (1e39 would become inf in the keys)
     if bad.any():
         word = next(itertools.islice(re.finditer(r"\S+", body), int(np.argmax(bad)), None))
         raise FormatError(f"motion value {word.group(0)[:40]!r} is not a finite number (as a 32-bit float)", path,
-                          line=_line(text, head.end() + word.start()))
+                          line=line_at(text, head.end() + word.start()))
     return values.reshape(frames, num_channels), frame_time
 
 

@@ -40,6 +40,12 @@ _CANDIDATE = re.compile(rb"(?<![\w.#])[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+
 MSVC's ``1.#INF`` / ``-1.#IND``."""
 
 
+def line_at(text: str | bytes | bytearray, offset: int) -> int:
+    """The 1-based line of ``offset`` in ``text`` (error paths only: it counts newlines from the start)."""
+    newline = "\n" if isinstance(text, str) else b"\n"
+    return text.count(newline, 0, max(0, offset)) + 1  # type: ignore[arg-type]
+
+
 NOT_FINITE = "the first number that is not finite is here"
 PAST_FLOAT32 = "the file has no number that is not finite; the first past float32's range is here"
 

@@ -219,7 +219,7 @@ def nonfinite_error(reason: str, path: Path) -> FormatError:
     """The FormatError for a Scene array holding NaN / infinity, with the line of the file's first number that is
     not finite (else of the first past float32's range) when the file is text (no NUL in its first 4 KiB): found
     again on the error path only, the check having run on the Scene."""
-    from animkit.io.numtext import nonfinite_at
+    from animkit.io.numtext import line_at, nonfinite_at
 
     try:
         data = path.read_bytes() if path.is_file() and path.stat().st_size <= TEXT_SCAN_LIMIT else b""
@@ -228,7 +228,7 @@ def nonfinite_error(reason: str, path: Path) -> FormatError:
     at = nonfinite_at(data) if data and b"\0" not in data[:4096] else None
     if at is None:
         return FormatError(reason, path)
-    return FormatError(f"{reason}; {at[1]}", path, line=data.count(b"\n", 0, at[0]) + 1)
+    return FormatError(f"{reason}; {at[1]}", path, line=line_at(data, at[0]))
 
 
 def save(scene: Scene, path: str | os.PathLike[str], format: str | None = None, **options: Any) -> None:

@@ -32,6 +32,7 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
+from animkit.io.numtext import line_at
 from animkit.io.x import decimals
 
 try:  # the compiled tokenizer, built with the package when a C compiler is there
@@ -112,8 +113,7 @@ def error(ts: TokenStream, offset: int, reason: str) -> FormatError:
         reason = f"{reason} (in the decompressed data)"
     if ts.binary:
         return FormatError(reason, ts.path, offset=offset + 16)
-    line = ts.data.count(b"\n", 0, max(0, offset)) + 1
-    return FormatError(reason, ts.path, line=line)
+    return FormatError(reason, ts.path, line=line_at(ts.data, offset))
 
 
 def _decode(raw: bytes | bytearray) -> str:
