@@ -12,6 +12,7 @@ from __future__ import annotations
 import base64
 import json
 import struct
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -145,6 +146,62 @@ def test_invalid_json(tmp_path: Path) -> None:
         read_gltf(path)
     with pytest.raises(FormatError):
         animkit.load(path)
+
+
+@pytest.mark.parametrize("text", [
+    b'{"asset": {"version": "2.0"}, "nodes": [{"name": "\\u00e9", "translation": [1e-310, -0.0, 3]}]}',
+    b'\xef\xbb\xbf{"asset": {"version": "2.0"}, "nodes": [{"translation": [0.1, 2.5e3, 17]}]}',
+    b'{"asset": {"version": "2.0"}, "extras": {"a": NaN, "b": 1e400}}',  # only json reads these
+    b'{"asset": {"version": "2.0"}, "extras": {"s": "\\ud800"}}',  # a lone surrogate
+    b'{"asset": {"version": "2.0"}, "nodes": [',
+    b'{"asset": {"version": "2.0"}, "extras": ' + b"[" * 1100 + b"]" * 1100 + b"}",  # past orjson's depth
+    b'{"asset": {"version": "2.0"}, "name": "\xff"}',
+])
+def test_orjson_reads_what_json_reads_and_leaves_every_error_to_it(
+        text: bytes, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fast JSON path (orjson) gives the document, or the FormatError, the standard json module gives."""
+    from animkit.io.gltf import reader
+
+    def parse() -> object:
+        try:
+            return reader.parse_document(text, Path("t.gltf"))._items
+        except FormatError as exc:
+            return str(exc)
+
+    assert reader._orjson is not None, "orjson is a core dependency"
+    fast = parse()
+    monkeypatch.setattr(reader, "_orjson", None)
+    slow = parse()
+    limit = sys.getrecursionlimit()
+    sys.setrecursionlimit(max(limit, 5000))  # repr of the 1,100 nested lists
+    try:
+        assert repr(fast) == repr(slow)  # repr: NaN != NaN
+    finally:
+        sys.setrecursionlimit(limit)
+
+
+def test_extras_nested_a_thousand_levels_are_read_and_written_without_them(tmp_path: Path) -> None:
+    """A node's extras nested 1,020 levels (orjson reads up to 1,024): the writer used to recurse past the
+    interpreter's limit (RecursionError); it now leaves out what nests past EXTRAS_DEPTH, and keeps the rest."""
+    from animkit.io.gltf.writer import EXTRAS_DEPTH
+
+    doc = {"asset": {"version": "2.0"}, "nodes": [{"name": "n", "extras": {"deep": "DEEP", "kept": [1, {"a": 2}]}}],
+           "scenes": [{"nodes": [0]}]}
+    path = tmp_path / "deep.gltf"
+    path.write_text(json.dumps(doc).replace('"DEEP"', "[" * 1020 + "]" * 1020))
+    scene = animkit.load(path)
+    depth, value = 0, scene.nodes[0].extras["deep"]
+    while value:
+        depth, value = depth + 1, value[0]
+    assert depth == 1019
+    animkit.save(scene, tmp_path / "out.glb")
+    back = animkit.load(tmp_path / "out.glb")
+    assert back.nodes[0].extras["kept"] == [1, {"a": 2}] and "deep" not in back.nodes[0].extras
+    shallow = {"x": "SHALLOW"}
+    scene.nodes[0].extras = json.loads(json.dumps(shallow).replace('"SHALLOW"', "[" * (EXTRAS_DEPTH - 2) + "1" +
+                                                                   "]" * (EXTRAS_DEPTH - 2)))
+    animkit.save(scene, tmp_path / "shallow.glb")
+    assert animkit.load(tmp_path / "shallow.glb").nodes[0].extras == scene.nodes[0].extras
 
 
 def test_empty_file_and_wrong_version(tmp_path: Path) -> None:

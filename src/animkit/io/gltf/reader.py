@@ -45,6 +45,11 @@ from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
 from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
 
+try:
+    import orjson as _orjson
+except ImportError:  # pragma: no cover - a core dependency; the standard json module reads the same documents
+    _orjson = None  # type: ignore[assignment]
+
 GLB_MAGIC = b"glTF"
 CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
@@ -106,15 +111,33 @@ def _wrap(value: Any) -> Any:
     return value
 
 
+def fast_json(text: bytes, start: int) -> Any:
+    """``text[start:]`` decoded by orjson (about 3x the standard library's speed on glTF), or None where the
+    standard ``json`` module must read it: orjson is not installed, or it refuses the text (every error, and
+    what only ``json`` accepts: ``NaN``, ``1e400``, lone surrogates, nesting past 1,024, are then ``json``'s).
+    Two differences are left.  An integer past 64 bits becomes a float (``json`` keeps an int), the reading a
+    browser's ``JSON.parse`` (three.js) gives every number; such an index or count is refused either way.
+    Nesting of about 990 to 1,024 levels is read (``json`` runs out of Python frames a little sooner);
+    the glTF writer drops extras nested past ``writer.EXTRAS_DEPTH``."""
+    if _orjson is None:
+        return None
+    try:
+        return _orjson.loads(memoryview(text)[start:])
+    except _orjson.JSONDecodeError:
+        return None
+
+
 def parse_document(text: bytes, path: SourcePath, base: int | None = None) -> JsonObject:
     """The glTF document of a JSON text; FormatError for anything but a glTF 2.0 object.
 
     ``base``: the byte offset of the text in a GLB (errors then name that offset), None for a .gltf
     (errors name the line and the byte offset)."""
     start = 3 if text.startswith(b"\xef\xbb\xbf") else 0
+    obj = fast_json(text, start)
     try:
-        decoded = text[start:].decode("utf-8")
-        obj = json.loads(decoded)
+        if obj is None:
+            decoded = text[start:].decode("utf-8")
+            obj = json.loads(decoded)
     except UnicodeDecodeError as exc:
         raise FormatError(f"invalid JSON: {exc}", path, offset=(base or 0) + start + exc.start) from None
     except json.JSONDecodeError as exc:

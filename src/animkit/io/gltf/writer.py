@@ -67,19 +67,26 @@ def _identity(node: Any) -> bool:
             and np.allclose(np.abs(node.rotation[3]), 1.0))
 
 
-def json_safe(value: Any) -> Any:
-    """``value`` reduced to what JSON can hold (None where nothing is left)."""
+EXTRAS_DEPTH = 64
+"""Lists and dicts nested deeper than this in ``extras`` are not written (a file's extras can nest a thousand
+levels; writing them would take one Python frame a level, past the interpreter's recursion limit)."""
+
+
+def json_safe(value: Any, depth: int = 0) -> Any:
+    """``value`` reduced to what JSON can hold (None where nothing is left: what nests past ``EXTRAS_DEPTH``)."""
     if isinstance(value, bool | int | float | str) or value is None:
         return value
     if isinstance(value, np.generic):
         return value.item()
+    if depth >= EXTRAS_DEPTH:
+        return None
     if isinstance(value, np.ndarray) and value.size <= 64:
         return value.tolist()
     if isinstance(value, list | tuple):
-        items = [json_safe(v) for v in value]
+        items = [json_safe(v, depth + 1) for v in value]
         return items if all(v is not None for v in items) else None
     if isinstance(value, dict):
-        out = {str(k): json_safe(v) for k, v in value.items()}
+        out = {str(k): json_safe(v, depth + 1) for k, v in value.items()}
         return {k: v for k, v in out.items() if v is not None} or None
     return None
 
