@@ -13,7 +13,7 @@ and sparse accessors.
 
 from __future__ import annotations
 
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 
@@ -287,13 +287,18 @@ def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] |
 
 
 def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] | None:
-    """(accessors, bufferViews) of a document read by the reader (JsonObjects) as their plain JSON dicts, else None."""
+    """(accessors, bufferViews) of a document read by the reader (JsonObjects) as their plain JSON dicts, else None.
+
+    Taken from the parsed JSON under the wrapper (``_items``), without wrapping each entry first."""
+    items = getattr(gltf, "_items", None)
+    if not isinstance(items, dict):
+        return None
     out: list[list[dict[str, Any]]] = []
-    for items in (gltf.accessors or [], gltf.bufferViews or []):
-        raw = [getattr(item, "_items", None) for item in items] if isinstance(items, list) else [None]
-        if not all(isinstance(r, dict) for r in raw):
+    for key in ("accessors", "bufferViews"):
+        raw = items.get(key) or []
+        if not isinstance(raw, list) or not all(type(r) is dict for r in raw):
             return None
-        out.append(cast(list[dict[str, Any]], raw))
+        out.append(raw)
     return out[0], out[1]
 
 
