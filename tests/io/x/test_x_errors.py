@@ -281,6 +281,7 @@ def test_non_finite_keys_name_the_array_and_its_line(tmp_path: Path) -> None:
 @pytest.mark.parametrize(("old", "new"), [
     ("0.0;1.0;0.0;;", "0.0;-1e400;0.0;;"),  # past float64 (a 'nan' word is a syntax error; '#' starts a comment)
     ("0.0;1.0;0.0;;", "0.0;1e39;0.0;;"),  # finite in the file, past float32: the vertex is infinite
+    ("0.0;1.0;0.0;;", "1.#IND;1e999;0.0;;"),  # MSVC's 1.#IND reads as 0.0: the rest of its line is searched
 ])
 def test_non_finite_vertices_name_their_line_in_text_and_compressed_text(tmp_path: Path, old: str, new: str) -> None:
     from test_x_encodings import MINIMAL, x_file

@@ -74,7 +74,7 @@ def test_backtracking_inputs_fail_quickly(tokenizer: str) -> None:
         result, seconds = _timed_load(cube + b"\nHeader {" + junk + b"}\n")
         assert seconds < QUICK_S
         assert isinstance(result, (animkit.Scene, FormatError))
-    ind = tokens._IND.sub(b"0", b"1" * 100000 + b" -1.#IND00 2")
+    ind = tokens.IND_VALUE.sub(b"0", b"1" * 100000 + b" -1.#IND00 2")
     assert ind.endswith(b" 0 2")  # the value itself is still replaced
 
 

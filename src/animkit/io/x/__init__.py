@@ -44,7 +44,7 @@ from animkit.io.x.bintokens import nonfinite_offset, tokenize_binary
 from animkit.io.x.convert import DEFAULT_TICKS_PER_SECOND, NonFiniteData, to_scene
 from animkit.io.x.parser import XFile, parse_objects
 from animkit.io.x.templates import read_file
-from animkit.io.x.tokens import TokenStream, error, strict_numbers, tokenize_text
+from animkit.io.x.tokens import IND_VALUE, TokenStream, error, strict_numbers, tokenize_text
 from animkit.scene.model import Scene
 
 ENCODINGS = {b"txt ": "text", b"bin ": "binary", b"tzip": "text (MSZIP)", b"bzip": "binary (MSZIP)"}
@@ -109,8 +109,9 @@ def read_x(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None 
     return xf
 
 
-_COMMENT = re.compile(rb"(?://|#)[^\n]*")
-"""A .x comment (``//`` or ``#`` to the end of the line): MSVC's ``1.#INF`` reads as ``1.`` and a comment."""
+_NOT_A_NUMBER = re.compile(IND_VALUE.pattern + rb"|(?://|#)[^\n]*")
+"""What ``place_nonfinite`` blanks in text: MSVC's ``1.#INF``-style values (they read as 0.0, see
+``tokens.numbers``; the rest of their line is still searched) and comments (``//`` or ``#`` to the end of the line)."""
 
 
 def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | None = None,
@@ -125,7 +126,7 @@ def place_nonfinite(err: FormatError, data: bytes, max_inflated_bytes: int | Non
         at = nonfinite_offset(ts)
     else:
         ts = TokenStream(text, False, compressed=head["compressed"], path=err.path)
-        at = nonfinite_at(_COMMENT.sub(lambda m: b" " * len(m.group()), text))  # offsets kept
+        at = nonfinite_at(_NOT_A_NUMBER.sub(lambda m: b" " * len(m.group()), text))  # offsets kept
     return err if at is None else error(ts, at[0], f"{err.reason}; {at[1]}")
 
 

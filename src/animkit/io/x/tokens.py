@@ -73,7 +73,7 @@ _TEXT = re.compile(
 _SEPARATORS = bytes.maketrans(b",;\t\r\n", b"     ")
 # MSVC's 1.#IND00-style values.  Possessive, and a match starts at a sign or at the first digit of a run: as
 # ``[-+]?\d+\.?\d*\#[A-Z]+\d*`` it matched the same text but retried every split of every digit run (cubic time).
-_IND = re.compile(rb"(?:[-+]|(?<![0-9]))\d++\.?+\d*+\#[A-Z]++\d*+")
+IND_VALUE = re.compile(rb"(?:[-+]|(?<![0-9]))\d++\.?+\d*+\#[A-Z]++\d*+")
 
 
 @dataclass
@@ -368,7 +368,7 @@ def numbers(ts: TokenStream, parts: list[Any]) -> np.ndarray:
             return np.concatenate([ts.every[a:b] for a, b in found])
     chunk = b" ".join(ts.data[s:e] for s, e in parts).translate(_SEPARATORS)
     if b"#" in chunk:
-        chunk = _IND.sub(b"0", chunk)
+        chunk = IND_VALUE.sub(b"0", chunk)
     fast = plain_decimals(chunk) if len(chunk) > 256 else None
     if fast is not None:
         return fast

@@ -32,7 +32,7 @@ def _number_lists(text: bytes | bytearray, float_bits: int) -> bytes:
         while j < len(words) and is_float[j] == is_float[i]:
             j += 1
         chunk = b" ".join(words[i:j])
-        values = np.fromstring(tk._IND.sub(b"0", chunk), dtype=np.float64, sep=" ")
+        values = np.fromstring(tk.IND_VALUE.sub(b"0", chunk), dtype=np.float64, sep=" ")
         if is_float[i]:
             out += struct.pack("<HI", 7, j - i) + values.astype("<f4" if float_bits == 32 else "<f8").tobytes()
         else:
