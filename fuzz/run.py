@@ -132,6 +132,8 @@ def run_target(target: str, work: Path, seconds: int, timeout: int, rss_limit_mb
             proc = subprocess.Popen(command, cwd=REPO,
                                     env=environment(), stdout=fh, stderr=subprocess.STDOUT)
             RUNNING.add(proc)
+            if STOP.is_set():  # Ctrl-C came while it started: run()'s SIGINT to the harnesses running missed it
+                proc.send_signal(signal.SIGINT)
             rc = proc.wait()
             RUNNING.discard(proc)
         remove_scratch(target, proc.pid)

@@ -146,3 +146,36 @@ def test_ctrl_c_stops_the_campaign_and_keeps_what_ran(tmp_path):
     totals = json.loads((tmp_path / "totals.json").read_text())
     assert totals["bvh"]["execs"] > 0 and "md2" not in totals, totals
     assert b"interrupted (Ctrl-C)" in out
+
+
+def test_ctrl_c_while_a_harness_starts_still_stops_it(tmp_path, monkeypatch):
+    """Ctrl-C between a target's check of the stop and its harness entering RUNNING (run()'s SIGINT to the running
+    harnesses then misses it, and so does the terminal's, sent before it existed): the target sends the SIGINT
+    itself, once, and starts no other harness."""
+    import signal
+    import threading
+
+    import fuzz.run as fuzz_run
+
+    monkeypatch.setattr(fuzz_run, "STOP", threading.Event())
+    started = []
+
+    class Harness:  # Ctrl-C lands while it starts; it runs until it gets a SIGINT
+        pid = 0
+
+        def __init__(self, command, **options):
+            fuzz_run.STOP.set()
+            self.signals: list[int] = []
+            started.append(self)
+
+        def send_signal(self, sig: int) -> None:
+            self.signals.append(sig)
+
+        def wait(self) -> int:
+            return -signal.SIGINT if self.signals else 0
+
+    monkeypatch.setattr(fuzz_run.subprocess, "Popen", Harness)
+    result = fuzz_run.run_target("bvh", tmp_path, 300, 30, 2048)
+    assert [h.signals for h in started] == [[signal.SIGINT]]
+    assert result.stops == ["interrupted (Ctrl-C)"] and result.execs == 0
+
