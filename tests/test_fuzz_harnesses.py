@@ -179,3 +179,18 @@ def test_ctrl_c_while_a_harness_starts_still_stops_it(tmp_path, monkeypatch):
     assert [h.signals for h in started] == [[signal.SIGINT]]
     assert result.stops == ["interrupted (Ctrl-C)"] and result.execs == 0
 
+
+def test_campaigns_side_by_side_count_every_run_in_totals(tmp_path):
+    """Four processes add 25 runs each to one totals.json at the same time (the lock file): all 100 are counted."""
+    import json
+    import subprocess
+
+    from fuzz.run import environment
+
+    script = ("import sys; from pathlib import Path; from fuzz.run import Result, add_totals\n"
+              "for _ in range(25): add_totals(Path(sys.argv[1]), [Result('bvh', execs=3, seconds=0.5)])")
+    procs = [subprocess.Popen([sys.executable, "-c", script, str(tmp_path)], cwd=REPO, env=environment())
+             for _ in range(4)]
+    assert [p.wait(timeout=120) for p in procs] == [0] * 4
+    row = json.loads((tmp_path / "totals.json").read_text())["bvh"]
+    assert (row["runs"], row["execs"], row["seconds"]) == (100, 300, 50.0)
