@@ -365,6 +365,10 @@ def test_real_path_is_os_path_realpath(tmp_path, monkeypatch):
     assert (paths._C_REALPATH is not None) == tags.COMPILED  # the C call is there whenever _native is
     cases = [*corpus, os.path.relpath(corpus[0]), f"{tmp_path}//sub/../sub/./f.md3", f"{tmp_path}/sub/",
              tmp_path / "to_sub" / "f.md3", tmp_path / "to_f", tmp_path / "loop", tmp_path / "missing" / "x.md3"]
+    if paths._C_REALPATH is not None:  # libc answers all but the loop and the missing path itself
+        answered = [paths._C_REALPATH(os.fsencode(p)) for p in cases]
+        assert [a is None for a in answered] == [False] * (len(cases) - 2) + [True, True]
+        assert [os.fsdecode(a) for a in answered[:-2]] == [os.path.realpath(p) for p in cases[:-2]]
     for compiled in (True, False):
         if not compiled:
             monkeypatch.setattr(paths, "_C_REALPATH", None)
