@@ -400,6 +400,21 @@ def _corpus_md3() -> list[Path]:
     return sorted(p for p in root.rglob("*.md3") if "oracle" not in p.parts)
 
 
+def test_one_frame_positions_are_those_of_all_frames_to_the_bit():
+    """``positions(frame)`` (one multiply cast to float32) against ``positions()`` (6-byte copy-out, then converted)
+    on every frame of every corpus surface."""
+    checked = 0
+    for path in _corpus_md3():
+        for surf in md3.read(path).surfaces:
+            every = surf.positions()
+            assert every.dtype == np.float32 and every.shape == (*surf.xyz.shape[:2], 3)
+            for frame in range(every.shape[0]):
+                one = surf.positions(frame)
+                assert one.dtype == np.float32 and one.tobytes() == every[frame].tobytes(), (path, surf.name, frame)
+            checked += every.shape[0]
+    assert checked > 1000, checked
+
+
 def _oracle_for(path: Path) -> dict:
     root = corpus_dir()
     rel = path.relative_to(root)
