@@ -57,11 +57,7 @@ SKIN_METHODS = {"lbs": LBS, "dqs": DQS}
 _warned = False
 
 
-def _env_disabled() -> bool:
-    return native_disabled()
-
-
-_disabled = _env_disabled()
+_disabled = native_disabled()
 
 
 def disabled() -> bool:
@@ -72,7 +68,7 @@ def disabled() -> bool:
 def refresh() -> None:
     """Read ``ANIMKIT_NO_NATIVE`` again (it is read once, at import: hot paths do not look it up)."""
     global _disabled
-    _disabled = _env_disabled()
+    _disabled = native_disabled()
 
 
 def select(backend: str = "auto") -> ModuleType | None:
