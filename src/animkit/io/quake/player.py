@@ -24,7 +24,6 @@ keeps first frame, count, looping frames and fps.
 
 from __future__ import annotations
 
-import bisect
 import os
 import re
 from dataclasses import dataclass, field
@@ -93,13 +92,15 @@ class AnimationConfig:
 
 def _tokens(text: str) -> list[tuple[str, int]]:
     """COM_ParseExt-like tokens with their 1-based line; comments dropped."""
-    newlines = [i for i, c in enumerate(text) if c == "\n"]
     out = []
+    line, seen = 1, 0  # the newlines before ``seen`` are counted in ``line``
     for m in _TOKENS.finditer(text):
         tok = m.group(0)
         if tok.startswith("//") or tok.startswith("/*"):
             continue
-        out.append((tok.strip('"'), bisect.bisect_left(newlines, m.start()) + 1))
+        line += text.count("\n", seen, m.start())
+        seen = m.start()
+        out.append((tok.strip('"'), line))
     return out
 
 
