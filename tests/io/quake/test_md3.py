@@ -365,6 +365,10 @@ def test_real_path_is_os_path_realpath(tmp_path, monkeypatch):
     assert (paths._C_REALPATH is not None) == tags.COMPILED  # the C call is there whenever _native is
     cases = [*corpus, os.path.relpath(corpus[0]), f"{tmp_path}//sub/../sub/./f.md3", f"{tmp_path}/sub/",
              tmp_path / "to_sub" / "f.md3", tmp_path / "to_f", tmp_path / "loop", tmp_path / "missing" / "x.md3"]
+    if paths._C_REALPATH is not None:  # libc answers all but the loop and the missing path itself
+        answered = [paths._C_REALPATH(os.fsencode(p)) for p in cases]
+        assert [a is None for a in answered] == [False] * (len(cases) - 2) + [True, True]
+        assert [os.fsdecode(a) for a in answered[:-2]] == [os.path.realpath(p) for p in cases[:-2]]
     for compiled in (True, False):
         if not compiled:
             monkeypatch.setattr(paths, "_C_REALPATH", None)
@@ -394,6 +398,21 @@ def test_tag_only_file_and_zero_vertex_surface_load(tmp_path):
 def _corpus_md3() -> list[Path]:
     root = corpus_dir()
     return sorted(p for p in root.rglob("*.md3") if "oracle" not in p.parts)
+
+
+def test_one_frame_positions_are_those_of_all_frames_to_the_bit():
+    """``positions(frame)`` (one multiply cast to float32) against ``positions()`` (6-byte copy-out, then converted)
+    on every frame of every corpus surface."""
+    checked = 0
+    for path in _corpus_md3():
+        for surf in md3.read(path).surfaces:
+            every = surf.positions()
+            assert every.dtype == np.float32 and every.shape == (*surf.xyz.shape[:2], 3)
+            for frame in range(every.shape[0]):
+                one = surf.positions(frame)
+                assert one.dtype == np.float32 and one.tobytes() == every[frame].tobytes(), (path, surf.name, frame)
+            checked += every.shape[0]
+    assert checked > 1000, checked
 
 
 def _oracle_for(path: Path) -> dict:
