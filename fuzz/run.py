@@ -205,6 +205,7 @@ def run(targets: list[str], seconds: int, jobs: int = 1, work: Path = DEFAULT_WO
     seeds are regenerated first."""
     from fuzz.seeds import write_seeds
 
+    STOP.clear()  # a Ctrl-C of an earlier campaign in this process stopped that one only
     write_seeds(work / "seeds")
     with ThreadPoolExecutor(max_workers=max(1, jobs)) as pool:
         futures = [pool.submit(run_target, t, work, seconds, timeout, rss_limit_mb, runs) for t in targets]
