@@ -16,6 +16,15 @@ import pytest
 REPO = Path(__file__).resolve().parent.parent
 
 
+def default_sigint() -> None:
+    """``preexec_fn`` of a subprocess that must be stopped by SIGINT: its default action back.  A shell starts a
+    background job (``cmd &``) with SIGINT ignored, which its children inherit and Python then keeps (no
+    KeyboardInterrupt), so the Ctrl-C tests would fail when the suite itself runs in the background."""
+    import signal
+
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def corpus_path() -> Path:
     """Where the shared corpus should be: $ANIMKIT_CORPUS, else ../shared/corpus beside the repo."""
     env = os.environ.get("ANIMKIT_CORPUS")

@@ -15,7 +15,7 @@ import time
 
 import pytest
 
-from helpers import REPO
+from helpers import REPO, default_sigint
 
 if str(REPO) not in sys.path:
     sys.path.insert(0, str(REPO))
@@ -135,7 +135,7 @@ def test_ctrl_c_stops_the_campaign_and_keeps_what_ran(tmp_path):
 
     proc = subprocess.Popen([sys.executable, "-m", "fuzz", "run", "bvh", "md2", "--seconds", "300", "--timeout", "30",
                              "--work", str(tmp_path)], cwd=REPO, env=environment(), stdout=subprocess.PIPE,
-                            stderr=subprocess.STDOUT, start_new_session=True)
+                            stderr=subprocess.STDOUT, start_new_session=True, preexec_fn=default_sigint)
     stats = tmp_path / "stats" / "bvh.json"
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and not (stats.exists() and json.loads(stats.read_text())["execs"] > 0):

@@ -18,7 +18,7 @@ import pytest
 
 from animkit.cli import main
 from animkit.io.atomic import Outputs, atomic_file
-from helpers import REPO
+from helpers import REPO, default_sigint
 
 MINIMAL_BVH = """HIERARCHY
 ROOT Hips
@@ -101,7 +101,7 @@ def interrupted(code: str, tmp_path: Path) -> subprocess.CompletedProcess[str]:
     """Run ``code`` (which runs an animkit command that sends itself SIGINT mid-write) in a subprocess."""
     env = {**os.environ, "PYTHONPATH": str(REPO / "src")}
     return subprocess.run([sys.executable, "-c", textwrap.dedent(code)], capture_output=True, text=True, env=env,
-                          cwd=tmp_path, timeout=300, check=False)
+                          cwd=tmp_path, timeout=300, check=False, preexec_fn=default_sigint)
 
 
 def test_sigint_during_convert_leaves_the_old_file_and_no_temporary(tmp_path: Path) -> None:
