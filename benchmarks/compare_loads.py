@@ -1,0 +1,132 @@
+"""The Scenes two animkit source trees load from the same files, compared field by field.
+
+    python benchmarks/compare_loads.py --old /tmp/old/src [--new src] [--ext .dae .zae] [--atol 1e-6] [FILE ...]
+
+A speed change to a reader must not change what it reads.  Each tree loads every corpus file with one of
+``--ext`` (or the FILEs) in a process of its own; every Scene is flattened to named arrays and values
+(``flatten``: node names, parents, T R S, mesh positions / indices / normals / uvs / colours / joints /
+weights / morph targets, skins, materials, every animation sampler and channel, extras, the source
+report) and the two are compared: strings, ints and shapes exactly, floats within ``--atol``.  Prints one
+line per file and every difference; exits 1 when any file differs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import pickle
+import subprocess
+import sys
+import tempfile
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _common import SRC, corpus
+
+_WORKER = r"""
+import pickle, sys, warnings
+sys.path.insert(0, sys.argv[1])
+sys.path.insert(0, sys.argv[2])
+import animkit
+from compare_loads import flatten
+warnings.simplefilter("ignore")
+out = {}
+for path in sys.argv[4:]:
+    try:
+        out[path] = flatten(animkit.load(path))
+    except Exception as exc:
+        out[path] = {"error": type(exc).__name__ + ": " + str(exc)}
+with open(sys.argv[3], "wb") as fh:
+    pickle.dump(out, fh)
+"""
+
+
+def _plain(value: Any, prefix: str, out: dict[str, Any]) -> None:
+    """``value`` (dataclass, dict, list, array, scalar) as ``out[prefix.key...] = leaf``."""
+    if hasattr(value, "__dataclass_fields__"):
+        for name in value.__dataclass_fields__:
+            if name != "runtime_cache":
+                _plain(getattr(value, name), f"{prefix}.{name}", out)
+    elif isinstance(value, dict):
+        out[f"{prefix}#keys"] = sorted(map(str, value))
+        for k, v in value.items():
+            _plain(v, f"{prefix}[{k}]", out)
+    elif isinstance(value, (list, tuple)):
+        out[f"{prefix}#len"] = len(value)
+        for k, v in enumerate(value):
+            _plain(v, f"{prefix}[{k}]", out)
+    elif isinstance(value, np.ndarray):
+        out[prefix] = np.array(value)
+    else:
+        out[prefix] = value
+
+
+def flatten(scene: Any) -> dict[str, Any]:
+    """Every field of a Scene (morph targets decoded) as a flat {name: leaf} dict."""
+    out: dict[str, Any] = {}
+    for k, mesh in enumerate(scene.meshes):
+        out[f"meshes[{k}].morph_targets"] = None if mesh.morph_targets is None else np.array(mesh.morph_targets)
+        out[f"meshes[{k}].morph_normals"] = None if mesh.morph_normals is None else np.array(mesh.morph_normals)
+    _plain(scene, "scene", out)
+    return out
+
+
+def differences(old: dict[str, Any], new: dict[str, Any], atol: float) -> list[str]:
+    """What differs between two flattened Scenes (floats within ``atol``)."""
+    found = [f"{k}: only in the old" for k in old.keys() - new.keys()]
+    found += [f"{k}: only in the new" for k in new.keys() - old.keys()]
+    for k in sorted(old.keys() & new.keys()):
+        a, b = old[k], new[k]
+        if isinstance(a, np.ndarray) or isinstance(b, np.ndarray):
+            a, b = np.asarray(a), np.asarray(b)
+            if a.shape != b.shape or a.dtype.kind != b.dtype.kind or (a.dtype.kind in "fc" and a.dtype != b.dtype):
+                found.append(f"{k}: {a.dtype}{a.shape} vs {b.dtype}{b.shape}")
+            elif a.dtype.kind in "fc":
+                if not np.allclose(a, b, rtol=0.0, atol=atol, equal_nan=True):
+                    found.append(f"{k}: largest difference {np.nanmax(np.abs(a - b)):.3g}")
+            elif not np.array_equal(a, b):
+                found.append(f"{k}: values differ")
+        elif isinstance(a, float) and isinstance(b, float):
+            if not abs(a - b) <= atol:
+                found.append(f"{k}: {a!r} vs {b!r}")
+        elif type(a) is not type(b) or a != b:
+            found.append(f"{k}: {a!r} vs {b!r}")
+    return found
+
+
+def load_all(src: Path, files: list[Path]) -> dict[str, Any]:
+    with tempfile.TemporaryDirectory() as tmp:
+        out = Path(tmp) / "scenes.pickle"
+        subprocess.run([sys.executable, "-c", _WORKER, str(src), str(Path(__file__).resolve().parent), str(out),
+                        *map(str, files)], check=True)
+        with out.open("rb") as fh:
+            loaded: dict[str, Any] = pickle.load(fh)
+    return loaded
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("files", nargs="*", type=Path)
+    ap.add_argument("--old", type=Path, required=True, help="the animkit src tree of the old version")
+    ap.add_argument("--new", type=Path, default=SRC, help="the animkit src tree of the new version (this checkout's)")
+    ap.add_argument("--ext", nargs="*", default=[".dae", ".zae"], help="corpus files with these extensions")
+    ap.add_argument("--atol", type=float, default=1e-6)
+    args = ap.parse_args()
+    files = args.files or sorted(p for p in corpus().rglob("*") if p.suffix.lower() in args.ext and p.is_file())
+    old, new = load_all(args.old, files), load_all(args.new, files)
+    failed = 0
+    for f in files:
+        diff = differences(old[str(f)], new[str(f)], args.atol)
+        print(f"{'same' if not diff else 'DIFFERS'}  {f.relative_to(corpus()) if f.is_relative_to(corpus()) else f}"
+              f"  ({len(new[str(f)])} fields)")
+        for d in diff[:20]:
+            print("    " + d)
+        failed += bool(diff)
+    print(f"{len(files) - failed} of {len(files)} files load the same")
+    sys.exit(1 if failed else 0)
+
+
+if __name__ == "__main__":
+    main()
