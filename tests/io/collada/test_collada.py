@@ -377,6 +377,24 @@ def test_entities_and_doctypes_are_refused() -> None:
     assert "DOCTYPE" in str(bad(bomb)) and bad(bomb).offset == len('<?xml version="1.0"?>')
     external = '<?xml version="1.0"?><!DOCTYPE COLLADA SYSTEM "file:///etc/passwd"><COLLADA/>'
     assert "refused" in str(bad(external))
+    # the same in the forms ElementTree's own parser must not read (UTF-16, another encoding, behind comments)
+    for doc in (bomb.replace('"1.0"?>', '"1.0" encoding="UTF-16"?>').encode("utf-16"),
+                bomb.replace('"1.0"?>', '"1.0" encoding="cp1252"?>').encode(),
+                bomb.replace('"1.0"?>', '"1.0"?><!-- c --><?pi x?>\n').encode(), b"\xef\xbb\xbf" + bomb.encode()):
+        assert "refused a <!DOCTYPE COLLADA>" in str(bad(doc))
+
+
+def test_no_doctype_reads_the_prolog_only_where_it_is_sure() -> None:
+    """``no_doctype`` lets ElementTree's own (faster) parser read a document only when its prolog reaches the root
+    element in an encoding expat reads natively; every other document goes through the refusing tree builder."""
+    from animkit.io.collada.xmlsafe import no_doctype
+
+    assert no_doctype(b'<?xml version="1.0" encoding="utf-8"?>\n<!-- c -->\n<?pi x?> <COLLADA/>')
+    assert no_doctype(b"\xef\xbb\xbf<COLLADA/>") and no_doctype(b"<?xml version='1.0' encoding='ISO-8859-1'?><a/>")
+    for doc in (b"<!DOCTYPE a><a/>", b"<!-- <a> --><!DOCTYPE a><a/>", b'<?xml version="1.0" encoding="UTF-16"?><a/>',
+                b'<?xml version="1.0" encoding="cp500"?><a/>', "<a/>".encode("utf-16"), b"<\x00a\x00/\x00>\x00",
+                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>"):
+        assert not no_doctype(doc), doc
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [

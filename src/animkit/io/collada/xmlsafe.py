@@ -24,6 +24,7 @@ so a zip bomb stops with a ``FormatError`` instead of filling memory.
 from __future__ import annotations
 
 import io
+import re
 import zipfile
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
@@ -46,6 +47,38 @@ class _Refused(Exception):
     pass
 
 
+_DECLARATION = re.compile(rb"""<\?xml\s[^>]*?\bencoding\s*=\s*["']([A-Za-z0-9._-]*)["']""")
+_PLAIN_ENCODINGS = {b"utf-8", b"utf8", b"us-ascii", b"ascii", b"iso-8859-1", b"latin-1", b"latin1"}
+_SPACE = b" \t\r\n"
+
+
+def no_doctype(data: bytes) -> bool:
+    """Whether the document surely declares no ``<!DOCTYPE`` (so ElementTree's own parser, without the refusing
+    tree builder's Python-level callbacks, may read it): in an ASCII-compatible encoding it expat reads natively
+    (UTF-8, with or without a BOM, ASCII, Latin-1), the prolog -- the XML declaration, comments, processing
+    instructions and white space -- reaches the root element's start tag (a DOCTYPE can stand nowhere else; expat
+    refuses one after it).  False (the refusing builder then reads it): anything else, a DOCTYPE included."""
+    at = 3 if data[:3] == b"\xef\xbb\xbf" else 0
+    if data.startswith(b"<?xml", at):
+        end = data.find(b"?>", at)
+        m = _DECLARATION.match(data, at, end + 2 if end >= 0 else at)
+        if end < 0 or (m is not None and m.group(1).lower() not in _PLAIN_ENCODINGS):
+            return False
+        at = end + 2
+    while True:
+        while at < len(data) and data[at] in _SPACE:
+            at += 1
+        if data.startswith(b"<!--", at):
+            end = data.find(b"-->", at + 4)
+        elif data.startswith(b"<?", at):
+            end = data.find(b"?>", at + 2)
+        else:
+            return data[at:at + 1] == b"<" and data[at + 1:at + 2].isalpha()
+        if end < 0:
+            return False
+        at = end + 3 if data[end:end + 1] == b"-" else end + 2
+
+
 def tree_estimate(data: bytes) -> tuple[int, int, int]:
     """(start tags, attributes, bytes): an upper bound on the memory ElementTree takes for the document.
 
@@ -58,14 +91,27 @@ def tree_estimate(data: bytes) -> tuple[int, int, int]:
     return starts, attrs, 150 * starts + 250 * first + 30 * (attrs - first)
 
 
+def _estimate_within(data: bytes) -> bool:
+    """Whether ``tree_estimate(data)`` is surely within the bound, from cheaper counts: below 150 bytes a byte of the
+    document (every byte a start tag) and, past that size, for ``<`` and ``=`` counted in place of start tags and
+    attributes (one-byte counts, several times faster than the two-byte ones; the estimate only grows with its
+    counts).  False: count exactly."""
+    limit = TREE_PER_BYTE * len(data) + TREE_SLACK
+    if 150 * len(data) <= limit:
+        return True
+    starts, attrs = data.count(b"<"), data.count(b"=")
+    first = min(attrs, starts)
+    return 150 * starts + 250 * first + 30 * (attrs - first) <= limit
+
+
 def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
     """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
-    starts, attrs, tree = tree_estimate(data)
+    starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
     if tree > TREE_PER_BYTE * len(data) + TREE_SLACK:
         raise FormatError(f"{starts} elements and {attrs} attributes in {len(data)} bytes would take about "
                           f"{tree >> 20} MiB as a tree, over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB",
                           path)
-    parser = ET.XMLParser(target=_NoDoctype())
+    parser = ET.XMLParser() if no_doctype(data) else ET.XMLParser(target=_NoDoctype())
     try:
         parser.feed(data)
         root = parser.close()
