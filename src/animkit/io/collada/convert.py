@@ -37,6 +37,7 @@ from typing import Any
 import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath
+from animkit.io.collada.animation import element_matrices
 from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
 from animkit.io.collada.geometry import Part, build_parts
 from animkit.io.collada.materials import make_material
@@ -60,19 +61,35 @@ def warn(path: SourcePath, what: str) -> None:
     warnings.warn(f"{path}: {what}" if path else what, LossyConversionWarning, stacklevel=4)
 
 
-def local_matrix(node: NodeDef) -> np.ndarray:
-    from animkit.io.collada.animation import element_matrices
-
-    m = np.eye(4)
-    for t in node.transforms:
-        m = m @ element_matrices(t.kind, t.values[None, :])[0]
+def local_matrices(nodes: list[NodeDef]) -> np.ndarray:
+    """(N, 4, 4) local matrices of the nodes, each the product of its transform elements in document order
+    (``M = E1 E2 ...``), every node at once: one ``element_matrices`` call per element kind, then one batched
+    product per stack depth over the nodes that deep (nodes sorted by depth: a prefix, so the work is the number
+    of elements, however the depths are spread)."""
+    flat = [t for nd in nodes for t in nd.transforms]
+    lengths = np.array([len(nd.transforms) for nd in nodes], np.int64)
+    elements = np.empty((len(flat), 4, 4))
+    kinds: dict[str, list[int]] = {}
+    for i, t in enumerate(flat):
+        kinds.setdefault(t.kind, []).append(i)
+    for kind, at in kinds.items():
+        elements[at] = element_matrices(kind, np.array([flat[i].values for i in at]))
+    m = np.broadcast_to(np.eye(4), (len(nodes), 4, 4)).copy()
+    if flat:
+        order = np.argsort(-lengths, kind="stable")
+        first = (np.cumsum(lengths) - lengths)[order]
+        deep = np.searchsorted(-lengths[order], -np.arange(int(lengths.max())), side="left")  # nodes deeper than p
+        for p, count in enumerate(deep.tolist()):
+            rows = order[:count]
+            m[rows] = m[rows] @ elements[first[:count] + p]
     return m
 
 
-def _trs(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, bool]:
-    """T, R, S of a local matrix, and whether it has a shear they cannot hold."""
-    t, r, s = decompose(matrix)
-    return t, r, s, bool(np.abs(compose(t, r, s) - matrix).max() > 1e-5 * max(1.0, float(np.abs(matrix).max())))
+def local_trs(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """T, R, S of (N, 4, 4) local matrices, and (N,) whether each has a shear they cannot hold."""
+    t, r, s = decompose(matrices)
+    error = np.abs(compose(t, r, s) - matrices).max(axis=(1, 2), initial=0.0)
+    return t, r, s, error > 1e-5 * np.maximum(1.0, np.abs(matrices).max(axis=(1, 2), initial=0.0))
 
 
 class Builder:
@@ -106,18 +123,28 @@ class Builder:
 
     # -- nodes ----------------------------------------------------------------------------
 
-    def add_node(self, name: str, parent: int, matrix: np.ndarray | NodeDef, extras: dict[str, Any]) -> int:
-        """A node with the local ``matrix`` (or a NodeDef's, decomposed once however often it is instanced)."""
+    def decompose_nodes(self, nodes: list[NodeDef]) -> None:
+        """The local T, R, S of every NodeDef in one batch (``local_matrices``, ``local_trs``), for ``add_node``."""
+        if nodes:
+            t, r, s, sheared = local_trs(local_matrices(nodes))
+            self.local_trs.update((id(nd), (tk, rk, sk, hk)) for nd, tk, rk, sk, hk in zip(
+                nodes, t, r, s, sheared.tolist(), strict=True))
+
+    def add_node(self, name: str, parent: int, matrix: np.ndarray | NodeDef | None, extras: dict[str, Any]) -> int:
+        """A node with the local ``matrix`` (None: the identity; a NodeDef: its own, decomposed once however often
+        it is instanced)."""
         if len(self.nodes) >= self.max_nodes:
             raise FormatError(f"the scene has more than {self.max_nodes} nodes for a document of {self.doc.size} "
                               "bytes (instance_node loops?)", self.path)
-        if isinstance(matrix, NodeDef):
+        if matrix is None:
+            t, r, s, sheared = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), np.ones(3), False
+        elif isinstance(matrix, NodeDef):
             if id(matrix) not in self.local_trs:
-                self.local_trs[id(matrix)] = _trs(local_matrix(matrix))
+                self.decompose_nodes([matrix])
             t, r, s, sheared = self.local_trs[id(matrix)]
             t, r, s = t.copy(), r.copy(), s.copy()
         else:
-            t, r, s, sheared = _trs(matrix)
+            (t,), (r,), (s,), (sheared,) = local_trs(matrix[None])
         self.report["shear_dropped"] += int(sheared)
         self.nodes.append(Node(name, parent, t, r, s, extras=extras))
         self.children.append([])
@@ -202,7 +229,7 @@ class Builder:
             return [node]
         holders = []
         for k, m in enumerate(meshes):
-            child = self.add_node(f"{self.nodes[node].name}_mesh{k}", node, np.eye(4), {"kind": "collada_mesh_part"})
+            child = self.add_node(f"{self.nodes[node].name}_mesh{k}", node, None, {"kind": "collada_mesh_part"})
             self.nodes[child].mesh, self.nodes[child].skin = m, skin
             holders.append(child)
         return holders
@@ -371,8 +398,9 @@ def build_scene(doc: Document, path: SourcePath, folder: Path | None, archive: d
     chosen = next((vs for vs in doc.visual_scenes if vs[0] == doc.scene_url), None) or (
         doc.visual_scenes[0] if doc.visual_scenes else ("", "", []))
     vid, vname, top = chosen
-    root = b.add_node(vid or vname or "collada_root", -1, np.eye(4), {"kind": "collada_root",
-                                                                      "up_axis": doc.up_axis, "meter": doc.meter})
+    b.decompose_nodes(doc.all_nodes)
+    root = b.add_node(vid or vname or "collada_root", -1, None, {"kind": "collada_root",
+                                                                 "up_axis": doc.up_axis, "meter": doc.meter})
     b.nodes[root].rotation = UP_AXES[doc.up_axis].copy()
     b.nodes[root].scale = np.full(3, doc.meter)
     b.walk(top, root)

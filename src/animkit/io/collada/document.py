@@ -129,6 +129,7 @@ class Document:
     visual_scenes: list[tuple[str, str, list[NodeDef]]] = field(default_factory=list)
     scene_url: str = ""
     nodes_by_id: dict[str, NodeDef] = field(default_factory=dict)
+    all_nodes: list[NodeDef] = field(default_factory=list)  # every <node> read, in document order
     animations: list[AnimationDef] = field(default_factory=list)
     animations_by_id: dict[str, AnimationDef] = field(default_factory=dict)
     clips: list[Clip] = field(default_factory=list)
@@ -272,8 +273,10 @@ def _instances(r: Reader, el: Element) -> list[Instance]:
     return out
 
 
-def read_nodes(r: Reader, parent: Element, index: dict[str, NodeDef]) -> list[NodeDef]:
-    """The ``<node>`` children of ``parent`` and their subtrees (explicit stack); ids go into ``index``."""
+def read_nodes(r: Reader, parent: Element, index: dict[str, NodeDef], every: list[NodeDef] | None = None
+               ) -> list[NodeDef]:
+    """The ``<node>`` children of ``parent`` and their subtrees (explicit stack); ids go into ``index``, every node
+    read onto ``every``."""
     top: list[NodeDef] = []
     stack = [(el, top) for el in reversed(children(parent, "node"))]
     while stack:
@@ -283,6 +286,8 @@ def read_nodes(r: Reader, parent: Element, index: dict[str, NodeDef]) -> list[No
         node = NodeDef(el.get("id", ""), el.get("sid", ""), el.get("name", "") or el.get("id", ""),
                        el.get("type", "NODE").upper(), transforms, _instances(r, el))
         siblings.append(node)
+        if every is not None:
+            every.append(node)
         if node.id:
             index.setdefault(node.id, node)
         stack.extend((c, node.children) for c in reversed(children(el, "node")))
@@ -340,9 +345,9 @@ def read_document(root: Element, path: SourcePath = None, data: bytes | None = N
         elif tag == "library_visual_scenes":
             for vs in children(library, "visual_scene"):
                 doc.visual_scenes.append((vs.get("id", ""), vs.get("name", "") or vs.get("id", ""),
-                                          read_nodes(r, vs, doc.nodes_by_id)))
+                                          read_nodes(r, vs, doc.nodes_by_id, doc.all_nodes)))
         elif tag == "library_nodes":
-            read_nodes(r, library, doc.nodes_by_id)
+            read_nodes(r, library, doc.nodes_by_id, doc.all_nodes)
         elif tag == "library_animations":
             doc.animations += read_animations(r, library, doc.animations_by_id)
         elif tag == "library_animation_clips":
