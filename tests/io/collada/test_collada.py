@@ -575,3 +575,39 @@ def test_a_document_of_tiny_elements_is_refused_before_it_is_parsed() -> None:
     assert "400001 elements and 400000 attributes in 4000019 bytes" in str(err)
     assert f"over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB" in str(err)
     assert len(parse_xml(b"<COLLADA>" + b'<a b="1"/>' * 100_000 + b"</COLLADA>")) == 100_000
+
+
+def test_union_times_is_np_unique_of_the_key_times() -> None:
+    from animkit.io.collada.animation import union_times
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        arrays = [np.sort(rng.choice([0.0, 0.5, 1.0, 2.0, 1 / 3], int(rng.integers(0, 6)))) if rng.random() < 0.5
+                  else np.cumsum(rng.random(int(rng.integers(0, 6)))) for _ in range(int(rng.integers(1, 4)))]
+        if rng.random() < 0.3:  # a column of a (K, 2) block: a strided view
+            arrays[0] = np.repeat(arrays[0], 2).reshape(-1, 2)[:, 0]
+        got = union_times(arrays)
+        assert got.dtype == np.float64 and np.array_equal(got, np.unique(np.concatenate(arrays)))
+        assert got.base is None or not any(np.shares_memory(got, a) for a in arrays)
+
+
+def test_batched_local_matrices_are_the_products_of_each_stack() -> None:
+    """``convert.local_matrices`` (every node at once) against each node's elements multiplied in order, on stacks
+    of every element kind and depth."""
+    from animkit.io.collada.animation import element_matrices
+    from animkit.io.collada.convert import local_matrices
+    from animkit.io.collada.document import TRANSFORM_SIZES, NodeDef, Transform
+
+    rng = np.random.default_rng(5)
+    kinds = ["matrix", "translate", "rotate", "scale", "lookat", "skew"]
+    nodes = []
+    for _ in range(60):
+        elements = [Transform(kind, "", rng.standard_normal(TRANSFORM_SIZES[kind]))
+                    for kind in rng.choice(kinds, int(rng.integers(0, 7)))]
+        nodes.append(NodeDef("", "", "", "NODE", elements, []))
+    got = local_matrices(nodes)
+    for nd, m in zip(nodes, got, strict=True):
+        want = np.eye(4)
+        for t in nd.transforms:
+            want = want @ element_matrices(t.kind, t.values[None, :])[0]
+        np.testing.assert_allclose(m, want, rtol=1e-12, atol=1e-12)

@@ -206,6 +206,23 @@ def cubic_values(s: AnimSampler, t: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return values, out[0], out[1]
 
 
+def union_times(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """``np.unique(np.concatenate(arrays))`` of finite key times (sorted, each once) with fewer NumPy calls: one
+    strictly increasing array is copied as it is, else one sort and one comparison of neighbours."""
+    if len(arrays) == 1:
+        x = np.asarray(arrays[0], np.float64)
+        if x.ndim == 1 and (x.shape[0] < 2 or bool((x[1:] > x[:-1]).all())):
+            return x.copy()
+    c = np.sort(np.concatenate(arrays).astype(np.float64, copy=False))
+    if c.shape[0] < 2:
+        return c
+    keep = np.empty(c.shape[0], bool)
+    keep[0] = True
+    np.not_equal(c[1:], c[:-1], out=keep[1:])
+    out: np.ndarray = c[keep]
+    return out
+
+
 # -- transform stacks -------------------------------------------------------------------------
 
 
@@ -311,7 +328,7 @@ def exact_translation(stack: Stack, window: tuple[float, float | None] | None
     if all(all(CODES.get(n, 0) == 0 for n in s.interpolation[:-1]) for s in samplers) or not all(
             _pieces(s) for s in samplers):
         return None  # all LINEAR: the general path already keeps the keys as they are; STEP: not cubic
-    times = np.unique(np.concatenate([s.input for s in samplers]))
+    times = union_times([s.input for s in samplers])
     if window is not None:
         end = float(times[-1]) if window[1] is None else max(window[1], window[0])
         times = np.unique(np.concatenate([times[(times > window[0]) & (times < end)], [window[0], end]]))
@@ -358,7 +375,7 @@ class Track(Protocol):
 def bake_node(stack: Track, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                                                       Interpolation, int]:
     """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
-    times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
+    times = union_times([s.input for s in stack.samplers()])
     if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays
         (sampler,) = stack.samplers()
         t, r, s = decompose(sampler.output.reshape(-1, 4, 4))

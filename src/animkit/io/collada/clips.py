@@ -31,6 +31,7 @@ from animkit.io.collada.animation import (
     exact_translation,
     parse_target,
     sample_curve,
+    union_times,
 )
 from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
@@ -106,24 +107,35 @@ def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) ->
 
 def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
                 window: tuple[float, float | None] | None) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0."""
-    from animkit.anim.sampling import segments, slerp  # lazy: loading a file does not load the runtime
+    """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0.
+
+    ``times`` are sorted, so the keys inside are one slice; the boundaries' key intervals are
+    ``anim.sampling.segments``' (the same arithmetic, in Python floats for the one or two boundaries)."""
+    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
     if window is None:
         return times, [v for v, _ in tracks]
     start, end = window
     end = float(times[-1]) if end is None else end
     if end < start:
         end = start
-    inside = np.flatnonzero((times > start) & (times < end))
-    bounds = np.array([start, end]) if end > start else np.array([start])
-    i0, i1, alpha, _ = segments(times, bounds)
-    alpha = np.zeros_like(alpha) if step else alpha
+    bounds = [start, end] if end > start else [start]
+    lo, hi = int(np.searchsorted(times, start, side="right")), int(np.searchsorted(times, end, side="left"))
+    k = times.shape[0]
+    i0, i1, alpha = [], [], []
+    for b, at in zip(bounds, np.searchsorted(times, bounds, side="right").tolist(), strict=True):
+        a = min(max(at - 1, 0), k - 1)
+        z = min(a + 1, k - 1)
+        t0, dt = float(times[a]), float(times[z]) - float(times[a])
+        i0.append(a)
+        i1.append(z)
+        alpha.append(0.0 if step or not dt > 0 else min(max((b - t0) / (dt if dt > 0 else 1.0), 0.0), 1.0))
+    weight = np.array(alpha)
     out = []
     for values, rotation in tracks:
-        edge = slerp(values[i0], values[i1], alpha) if rotation else (
-            values[i0] * (1 - alpha[:, None]) + values[i1] * alpha[:, None])
-        out.append(np.concatenate([edge[:1], values[inside], edge[1:]]))
-    new_times = np.concatenate([bounds[:1], times[inside], bounds[1:]]) - start
+        edge = slerp(values[i0], values[i1], weight) if rotation else (
+            values[i0] * (1 - weight[:, None]) + values[i1] * weight[:, None])
+        out.append(np.concatenate([edge[:1], values[lo:max(hi, lo)], edge[1:]]))
+    new_times = np.concatenate([bounds[:1], times[lo:max(hi, lo)], bounds[1:]]) - start
     return new_times, out
 
 
@@ -151,7 +163,7 @@ def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], wind
     keys = [s for k, s in by_target.items() if k < defaults.shape[0]]
     if not keys:
         return None
-    times = np.unique(np.concatenate([s.input for s in keys]))
+    times = union_times([s.input for s in keys])
     values = np.repeat(defaults[None, :], times.shape[0], axis=0)
     for k, s in by_target.items():
         if k < defaults.shape[0]:

@@ -29,6 +29,7 @@ import numpy as np
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
+from animkit.scene.transforms import cross3, norm
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -210,11 +211,13 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
     p = positions[tri].astype(np.float64, copy=False)
-    fan_n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    fan_n = cross3(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
     facing = np.einsum("ij,ij->i", fan_n, face_n[face])
-    scale = np.linalg.norm(fan_n, axis=1) * np.linalg.norm(face_n[face], axis=1)
-    folded = np.unique(face[facing < -1e-9 * scale])
+    scale = norm(fan_n, axis=1) * norm(face_n[face], axis=1)
+    marked = np.zeros(sizes.shape[0], bool)
+    marked[face[facing < -1e-9 * scale]] = True
+    folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET

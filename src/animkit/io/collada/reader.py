@@ -53,7 +53,7 @@ class Reader:
         self.root = root
         self.path = path
         self.data = data
-        self.ids = {el.get("id"): el for el in root.iter() if el.get("id")}
+        self.ids = {key: el for el in root.iter() if (key := el.get("id"))}
 
     def error(self, el: Element | None, reason: str) -> FormatError:
         if el is None:
@@ -80,7 +80,7 @@ class Reader:
         if values is None:
             bad = next(w for w in (el.text or "").split() if not _is_float(w))
             raise self.error(el, f"{bad[:40]!r} is not a number")
-        if not np.all(np.isfinite(values)):
+        if not np.isfinite(values).all():
             raise self.error(el, "holds a non-finite number")
         if expect is not None and values.shape[0] != expect:
             raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
@@ -186,7 +186,7 @@ def child(el: Element, tag: str) -> Element | None:
 def read_source(r: Reader, el: Element) -> Source:
     """A ``<source>``: its array read through the accessor (count, stride, offset, named params)."""
     sid = el.get("id", "")
-    accessor = el.find("technique_common/accessor")
+    accessor = next((a for tc in el if tc.tag == "technique_common" for a in tc if a.tag == "accessor"), None)
     array = next((c for c in el if c.tag in ARRAYS), None)
     if accessor is not None and accessor.get("source"):
         target = r.ids.get(r.ref(accessor.get("source"), accessor))
@@ -215,7 +215,9 @@ def read_source(r: Reader, el: Element) -> Source:
             raise r.error(el, f"the accessor reads {count} x {stride} values from {offset}, the array has {len(flat)}")
     keep = _columns(accessor, stride) if accessor is not None else [0]
     if numeric:
-        block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)[:, keep]
+        block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)
+        if len(keep) != stride or keep != list(range(stride)):  # else every column, as it is
+            block = block[:, keep]
         return Source(sid, block, None, len(keep), params, "float")
     names = list(flat[offset:offset + count * stride])
     kind = "idref" if array.tag == "IDREF_array" else "name"
