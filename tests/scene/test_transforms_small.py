@@ -83,3 +83,17 @@ def test_non_finite_rows_are_left_to_numpy() -> None:
                 assert np.array_equal(a, b, equal_nan=True)
             r = x[None, :3, :3]
             assert np.array_equal(tf.matrix3_to_quat(r), _batched(tf.matrix3_to_quat, r), equal_nan=True)
+
+
+def test_quat_from_axis_angle_and_identities_are_unchanged() -> None:
+    """``quat_from_axis_angle`` normalises with ``norm`` (what ``np.linalg.norm`` computes): the same bits as the
+    formula with ``np.linalg.norm``; ``identities`` is ``np.eye(4)`` broadcast."""
+    rng = np.random.default_rng(4)
+    axis = rng.standard_normal((500, 3)) * rng.choice([0.0, 1e-3, 1.0, 1e3], (500, 1))
+    angle = rng.uniform(-10, 10, 500)
+    n = np.linalg.norm(axis, axis=-1, keepdims=True)
+    unit = axis / np.where(n > 0, n, 1.0)
+    want = np.concatenate([unit * np.sin(0.5 * angle[:, None]), np.cos(0.5 * angle[:, None])], axis=-1)
+    assert np.array_equal(tf.quat_from_axis_angle(axis, angle), want)
+    for shape in ((), (3,), (2, 5)):
+        assert np.array_equal(tf.identities(shape), np.broadcast_to(np.eye(4), shape + (4, 4)))

@@ -74,7 +74,7 @@ def quat_conjugate(q: np.ndarray) -> np.ndarray:
 def quat_from_axis_angle(axis: np.ndarray, angle: np.ndarray | float) -> np.ndarray:
     """Rotation of ``angle`` radians about ``axis`` (normalised here)."""
     axis = np.asarray(axis, dtype=np.float64)
-    n = np.linalg.norm(axis, axis=-1, keepdims=True)
+    n = norm(axis, axis=-1, keepdims=True)
     axis = axis / np.where(n > 0, n, 1.0)
     half = 0.5 * np.asarray(angle, dtype=np.float64)[..., None]
     return np.concatenate([axis * np.sin(half), np.cos(half)], axis=-1)
@@ -281,9 +281,17 @@ def invert_affine(m: np.ndarray) -> np.ndarray:
     return np.linalg.inv(np.asarray(m, dtype=np.float64))
 
 
+def identities(shape: tuple[int, ...]) -> np.ndarray:
+    """``shape + (4, 4)`` identity matrices (a new array): ``np.broadcast_to(np.eye(4), ...).copy()`` without
+    ``broadcast_to``'s cost on few matrices."""
+    m = np.zeros(shape + (16,))
+    m[..., ::5] = 1.0
+    return m.reshape(shape + (4, 4))
+
+
 def translation_matrix(t: np.ndarray) -> np.ndarray:
     t = np.asarray(t, dtype=np.float64)
-    m = np.broadcast_to(np.eye(4), t.shape[:-1] + (4, 4)).copy()
+    m = identities(t.shape[:-1])
     m[..., :3, 3] = t
     return m
 

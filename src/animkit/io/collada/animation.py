@@ -47,7 +47,15 @@ import numpy as np
 from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
 from animkit.scene.model import Interpolation
-from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, quat_to_matrix3
+from animkit.scene.transforms import (
+    compose,
+    cross3,
+    decompose,
+    identities,
+    norm,
+    quat_from_axis_angle,
+    quat_to_matrix3,
+)
 
 TOLERANCE = 1e-5
 MAX_REFINE = 8
@@ -228,7 +236,7 @@ def union_times(arrays: Sequence[np.ndarray]) -> np.ndarray:
 
 def element_matrices(kind: str, v: np.ndarray) -> np.ndarray:
     """(T, 4, 4) matrices of one transform element from its (T, size) values."""
-    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    m = identities((v.shape[0],))
     if kind == "translate":
         m[:, :3, 3] = v[:, :3]
     elif kind == "scale":
@@ -246,11 +254,11 @@ def _lookat(v: np.ndarray) -> np.ndarray:
     """COLLADA <lookat> (eye, interest, up): the object sits at eye with -Z towards the interest point."""
     eye, target, up = v[:, 0:3], v[:, 3:6], v[:, 6:9]
     back = eye - target
-    back /= np.maximum(np.linalg.norm(back, axis=1, keepdims=True), 1e-300)
-    side = np.cross(up, back)
-    side /= np.maximum(np.linalg.norm(side, axis=1, keepdims=True), 1e-300)
-    upward = np.cross(back, side)
-    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    back /= np.maximum(norm(back, axis=1, keepdims=True), 1e-300)
+    side = cross3(up, back)
+    side /= np.maximum(norm(side, axis=1, keepdims=True), 1e-300)
+    upward = cross3(back, side)
+    m = identities((v.shape[0],))
     m[:, :3, 0], m[:, :3, 1], m[:, :3, 2], m[:, :3, 3] = side, upward, back, eye
     return m
 
@@ -300,7 +308,7 @@ class Stack:
         return out
 
     def local(self, t: np.ndarray) -> np.ndarray:
-        m = np.broadcast_to(np.eye(4), (t.shape[0], 4, 4)).copy()
+        m = identities((t.shape[0],))
         for e, el in enumerate(self.node.transforms):
             m = m @ element_matrices(el.kind, self.values(e, t))
         return m

@@ -42,7 +42,7 @@ from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
 from animkit.io.collada.geometry import Part, build_parts
 from animkit.io.collada.materials import make_material
 from animkit.scene.model import Material, Mesh, Node, Scene, Skin
-from animkit.scene.transforms import compose, decompose, quat_from_axis_angle
+from animkit.scene.transforms import compose, decompose, identities, quat_from_axis_angle
 
 MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
@@ -74,7 +74,7 @@ def local_matrices(nodes: list[NodeDef]) -> np.ndarray:
         kinds.setdefault(t.kind, []).append(i)
     for kind, at in kinds.items():
         elements[at] = element_matrices(kind, np.array([flat[i].values for i in at]))
-    m = np.broadcast_to(np.eye(4), (len(nodes), 4, 4)).copy()
+    m = identities((len(nodes),))
     if flat:
         order = np.argsort(-lengths, kind="stable")
         first = (np.cumsum(lengths) - lengths)[order]
