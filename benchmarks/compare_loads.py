@@ -4,10 +4,11 @@
 
 A speed change to a reader must not change what it reads.  Each tree loads every corpus file with one of
 ``--ext`` (or the FILEs) in a process of its own; every Scene is flattened to named arrays and values
-(``flatten``: node names, parents, T R S, mesh positions / indices / normals / uvs / colours / joints /
+(``tests/scene_fingerprint.flatten``: node names, parents, T R S, mesh positions / indices / normals / uvs / colours / joints /
 weights / morph targets, skins, materials, every animation sampler and channel, extras, the source
 report) and the two are compared: strings, ints and shapes exactly, floats within ``--atol``.  Prints one
-line per file and every difference; exits 1 when any file differs.
+line per file and every difference; exits 1 when any file differs.  ``--write-fingerprints JSON`` also writes
+the old tree's fingerprints of the files (what tests/io/collada/test_collada_same_scenes.py checks against).
 """
 
 from __future__ import annotations
@@ -23,14 +24,16 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
+sys.path.insert(0, str(Path(__file__).resolve().parent.parent / "tests"))
 from _common import SRC, corpus
+from scene_fingerprint import dumps, fingerprint
 
 _WORKER = r"""
 import pickle, sys, warnings
 sys.path.insert(0, sys.argv[1])
 sys.path.insert(0, sys.argv[2])
 import animkit
-from compare_loads import flatten
+from scene_fingerprint import flatten
 warnings.simplefilter("ignore")
 out = {}
 for path in sys.argv[4:]:
@@ -41,36 +44,6 @@ for path in sys.argv[4:]:
 with open(sys.argv[3], "wb") as fh:
     pickle.dump(out, fh)
 """
-
-
-def _plain(value: Any, prefix: str, out: dict[str, Any]) -> None:
-    """``value`` (dataclass, dict, list, array, scalar) as ``out[prefix.key...] = leaf``."""
-    if hasattr(value, "__dataclass_fields__"):
-        for name in value.__dataclass_fields__:
-            if name != "runtime_cache":
-                _plain(getattr(value, name), f"{prefix}.{name}", out)
-    elif isinstance(value, dict):
-        out[f"{prefix}#keys"] = sorted(map(str, value))
-        for k, v in value.items():
-            _plain(v, f"{prefix}[{k}]", out)
-    elif isinstance(value, (list, tuple)):
-        out[f"{prefix}#len"] = len(value)
-        for k, v in enumerate(value):
-            _plain(v, f"{prefix}[{k}]", out)
-    elif isinstance(value, np.ndarray):
-        out[prefix] = np.array(value)
-    else:
-        out[prefix] = value
-
-
-def flatten(scene: Any) -> dict[str, Any]:
-    """Every field of a Scene (morph targets decoded) as a flat {name: leaf} dict."""
-    out: dict[str, Any] = {}
-    for k, mesh in enumerate(scene.meshes):
-        out[f"meshes[{k}].morph_targets"] = None if mesh.morph_targets is None else np.array(mesh.morph_targets)
-        out[f"meshes[{k}].morph_normals"] = None if mesh.morph_normals is None else np.array(mesh.morph_normals)
-    _plain(scene, "scene", out)
-    return out
 
 
 def differences(old: dict[str, Any], new: dict[str, Any], atol: float) -> list[str]:
@@ -99,7 +72,8 @@ def differences(old: dict[str, Any], new: dict[str, Any], atol: float) -> list[s
 def load_all(src: Path, files: list[Path]) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as tmp:
         out = Path(tmp) / "scenes.pickle"
-        subprocess.run([sys.executable, "-c", _WORKER, str(src), str(Path(__file__).resolve().parent), str(out),
+        subprocess.run([sys.executable, "-c", _WORKER, str(src), str(Path(__file__).resolve().parent.parent / "tests"),
+                        str(out),
                         *map(str, files)], check=True)
         with out.open("rb") as fh:
             loaded: dict[str, Any] = pickle.load(fh)
@@ -113,9 +87,14 @@ def main() -> None:
     ap.add_argument("--new", type=Path, default=SRC, help="the animkit src tree of the new version (this checkout's)")
     ap.add_argument("--ext", nargs="*", default=[".dae", ".zae"], help="corpus files with these extensions")
     ap.add_argument("--atol", type=float, default=1e-6)
+    ap.add_argument("--write-fingerprints", type=Path, metavar="JSON",
+                    help="also write the old tree's fingerprints (tests/scene_fingerprint.py) of the files there")
     args = ap.parse_args()
     files = args.files or sorted(p for p in corpus().rglob("*") if p.suffix.lower() in args.ext and p.is_file())
     old, new = load_all(args.old, files), load_all(args.new, files)
+    if args.write_fingerprints:
+        prints = {f.relative_to(corpus()).as_posix(): fingerprint(old[str(f)]) for f in files}
+        args.write_fingerprints.write_text(dumps(prints))
     failed = 0
     for f in files:
         diff = differences(old[str(f)], new[str(f)], args.atol)

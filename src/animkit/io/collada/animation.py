@@ -383,11 +383,11 @@ class Track(Protocol):
 def bake_node(stack: Track, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                                                       Interpolation, int]:
     """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
-    times = union_times([s.input for s in stack.samplers()])
     if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays
         (sampler,) = stack.samplers()
         t, r, s = decompose(sampler.output.reshape(-1, 4, 4))
         return sampler.input, t, continuous(r), s, "STEP" if all_step([sampler]) else "LINEAR", 0
+    times = union_times([s.input for s in stack.samplers()])
     if all_step(stack.samplers()) or times.shape[0] < 2:
         t, r, s = decompose(stack.local(times))
         return times, t, continuous(r), s, "STEP" if times.shape[0] > 1 else "LINEAR", 0
