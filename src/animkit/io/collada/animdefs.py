@@ -82,7 +82,7 @@ def read_sampler(r: Reader, el: Element, sources: dict[str, Source]) -> AnimSamp
     k = times.shape[0]
     if out.shape[0] != k:
         raise r.error(el, f"INPUT has {k} keys, OUTPUT {out.shape[0]}")
-    if k and np.any(np.diff(times) < 0):
+    if k > 1 and bool((times[1:] < times[:-1]).any()):
         raise r.error(el, "INPUT times decrease")
     interp = found.get("INTERPOLATION")
     names = [n.upper() for n in interp.names] if interp is not None and interp.names is not None else ["LINEAR"] * k

@@ -66,7 +66,11 @@ def _color(r: Reader, el: Element | None) -> np.ndarray | None:
     if c is None:
         return None
     values = r.floats(c)
-    return np.resize(np.append(values, [1.0] * (4 - min(len(values), 4))), 4) if values.size else None
+    if not values.size:
+        return None
+    rgba = np.ones(4)  # the first four numbers, alpha 1 when only three
+    rgba[:min(values.size, 4)] = values[:4]
+    return rgba
 
 
 def _float(r: Reader, el: Element | None) -> float | None:

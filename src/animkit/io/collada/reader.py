@@ -204,16 +204,18 @@ def read_source(r: Reader, el: Element) -> Source:
     declared = r.integer(array, "count", len(flat))
     if declared > len(flat):
         raise r.error(array, f"count={declared} but it holds {len(flat)} values")
+    param_els: list[Element] = []
     if accessor is None:
         stride, count, offset, params = 1, len(flat), 0, []
     else:
         stride = r.integer(accessor, "stride", 1, low=1)
         count = r.integer(accessor, "count")
         offset = r.integer(accessor, "offset", 0)
-        params = [p.get("name", "") for p in children(accessor, "param") if p.get("name")]
+        param_els = children(accessor, "param")
+        params = [p.get("name", "") for p in param_els if p.get("name")]
         if offset + count * stride > len(flat):
             raise r.error(el, f"the accessor reads {count} x {stride} values from {offset}, the array has {len(flat)}")
-    keep = _columns(accessor, stride) if accessor is not None else [0]
+    keep = _columns(param_els, stride) if accessor is not None else [0]
     if numeric:
         block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)
         if len(keep) != stride or keep != list(range(stride)):  # else every column, as it is
@@ -228,10 +230,9 @@ PARAM_SIZES = {"float2": 2, "float3": 3, "float4": 4, "float2x2": 4, "float3x3":
                "int2": 2, "int3": 3, "int4": 4}
 
 
-def _columns(accessor: Element, stride: int) -> list[int]:
-    """The columns of a stride the accessor's named params read (a param's type may span several,
+def _columns(params: list[Element], stride: int) -> list[int]:
+    """The columns of a stride the accessor's named ``params`` read (a param's type may span several,
     ``float4x4`` 16); without params, every column."""
-    params = children(accessor, "param")
     if not params:
         return list(range(stride))
     out, col = [], 0
