@@ -143,9 +143,9 @@ def matrix3_to_quat(m: np.ndarray) -> np.ndarray:
     m = np.asarray(m, dtype=np.float64)
     f = m.reshape(-1, 9)
     if 0 < f.shape[0] <= SMALL:
-        rows = [_m2q_row(row) for row in f.tolist()]
-        if None not in rows:
-            return np.array(rows).reshape(m.shape[:-2] + (4,))
+        quats = [_m2q_row(row) for row in f.tolist()]
+        if None not in quats:
+            return np.array(quats).reshape(m.shape[:-2] + (4,))
     m00, m11, m22 = f[:, 0], f[:, 4], f[:, 8]
     tr = m00 + m11 + m22
     cand = np.stack([tr, m00, m11, m22], axis=1)
@@ -239,8 +239,9 @@ def decompose(matrix: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """
     m = np.asarray(matrix, dtype=np.float64)
     if 0 < m.size <= 16 * SMALL and m.shape[-2:] == (4, 4):
-        rows = [_decompose_row(row) for row in m.reshape(-1, 16).tolist()]
-        if None not in rows:
+        found = [_decompose_row(row) for row in m.reshape(-1, 16).tolist()]
+        rows = [r for r in found if r is not None]
+        if len(rows) == len(found):
             lead = m.shape[:-2]
             return (np.array([r[0] for r in rows]).reshape(lead + (3,)), np.array([r[1] for r in rows]).reshape(
                 lead + (4,)), np.array([r[2] for r in rows]).reshape(lead + (3,)))

@@ -611,3 +611,15 @@ def test_batched_local_matrices_are_the_products_of_each_stack() -> None:
         for t in nd.transforms:
             want = want @ element_matrices(t.kind, t.values[None, :])[0]
         np.testing.assert_allclose(m, want, rtol=1e-12, atol=1e-12)
+
+
+def test_continuous_runs_is_continuous_of_each_run() -> None:
+    from animkit.io.collada.animation import continuous, continuous_runs
+
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        counts = rng.integers(0, 6, int(rng.integers(1, 6))).tolist()
+        q = rng.standard_normal((sum(counts), 4))
+        got = continuous_runs(q, counts)
+        want = [continuous(part) for part in np.split(q, np.cumsum(counts)[:-1])]
+        assert np.array_equal(got, np.concatenate(want) if want else q)

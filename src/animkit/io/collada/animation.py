@@ -287,6 +287,21 @@ def continuous(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def continuous_runs(q: np.ndarray, counts: Sequence[int]) -> np.ndarray:
+    """``continuous`` of each run of ``counts`` rows of ``q`` (the runs back to back), in one pass: the same signs,
+    a run's first row never flipped by the run before it."""
+    q = np.array(q, dtype=np.float64)
+    if q.shape[0] > 1:
+        flip = np.zeros(q.shape[0], np.int64)
+        flip[1:] = np.einsum("ij,ij->i", q[1:], q[:-1]) < 0
+        starts = np.cumsum(counts) - np.asarray(counts, np.int64)
+        flip[starts[starts < q.shape[0]]] = 0
+        parity = np.cumsum(flip)
+        parity -= np.repeat(parity[starts[starts < q.shape[0]]], np.asarray(counts)[starts < q.shape[0]])
+        q *= np.where(parity % 2 == 1, -1.0, 1.0)[:, None]
+    return q
+
+
 class Stack:
     """One node's transform elements with the channels that drive them; ``local(t)`` -> (T, 4, 4)."""
 

@@ -28,6 +28,7 @@ from animkit.io.collada.animation import (
     Stack,
     all_step,
     bake_node,
+    continuous_runs,
     exact_translation,
     parse_target,
     sample_curve,
@@ -37,6 +38,7 @@ from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
 from animkit.io.collada.document import Document, NodeDef
 from animkit.scene.model import Animation, Channel, ChannelPath, Sampler
+from animkit.scene.transforms import decompose
 
 # The clips may name an animation any number of times (each a window of it), but not more channels in all than
 # CLIP_CHANNELS_BASE + one a BYTES_PER_CLIP_CHANNEL bytes of the document.
@@ -139,6 +141,34 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
     return new_times, out
 
 
+def stack_key(stack: Stack) -> tuple[int, ...]:
+    """What a node's bake depends on: the node and its channels (sampler, element, component)."""
+    return (id(stack.node), *(id(s) for s in stack.samplers()), *(e for e, _, _ in stack.channels),
+            *(-1 if i is None else i for _, i, _ in stack.channels))
+
+
+def bake_lone_matrices(stacks: list[Stack], baked: dict[tuple[int, ...], tuple[Any, ...]]) -> None:
+    """``bake_node`` of every stack that is one ``<matrix>`` driven whole (``Stack.single_matrix``) into ``baked``,
+    all in one batch: every key matrix decomposed by one call and made continuous per node by one pass (the same
+    values as node by node)."""
+    todo: dict[tuple[int, ...], AnimSampler] = {}
+    for stack in stacks:
+        key = stack_key(stack)
+        if key not in baked and key not in todo and stack.single_matrix():
+            todo[key] = stack.channels[0][2]
+    if not todo:
+        return
+    keys = [s.output.reshape(-1, 4, 4) for s in todo.values()]
+    counts = [k.shape[0] for k in keys]
+    t, r, s = decompose(np.concatenate(keys))
+    r = continuous_runs(r, counts)
+    at = 0
+    for (key, sampler), n in zip(todo.items(), counts, strict=True):
+        baked[key] = (sampler.input, t[at:at + n], r[at:at + n], s[at:at + n],
+                      "STEP" if all_step([sampler]) else "LINEAR", 0)
+        at += n
+
+
 def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
                   baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> list[tuple[ChannelPath, Sampler]]:
     """A node's samplers for one clip; ``baked`` keeps each node's bake (by its channels) for the other clips
@@ -148,8 +178,7 @@ def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str,
         times, values, left, right = exact
         report["cubic_translations"] += 1
         return [("translation", Sampler(times, values, "CUBICSPLINE", left, right))]
-    key = (id(stack.node), *(id(s) for s in stack.samplers()), *(e for e, _, _ in stack.channels),
-           *(-1 if i is None else i for _, i, _ in stack.channels))
+    key = stack_key(stack)
     baked = {} if baked is None else baked
     if key not in baked:
         baked[key] = bake_node(stack, tolerance)
@@ -173,14 +202,16 @@ def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], wind
     return Sampler(times, values, "STEP" if step and times.shape[0] > 1 else "LINEAR")
 
 
-def build_animation(b: Builder, group: Group, tolerance: float, report: dict[str, int],
-                    baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> Animation | None:
-    nodes, weights = _resolve(b, group.channels, report)
+def build_animation(b: Builder, group: Group, resolved: tuple[list[Stack], dict[str, dict[int, AnimSampler]]],
+                    tolerance: float, report: dict[str, int], baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None
+                    ) -> Animation | None:
+    """One group's Animation from its ``_resolve``d node channels (as ``Stack``s) and morph weight channels."""
+    stacks, weights = resolved
     anim = Animation(group.name, extras={"collada_window": list(group.window) if group.window else None})
-    for nd, chans in nodes.values():
-        for path, sampler in node_samplers(Stack(nd, chans), group.window, tolerance, report, baked):
+    for stack in stacks:
+        for path, sampler in node_samplers(stack, group.window, tolerance, report, baked):
             anim.samplers.append(sampler)
-            anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(nd), [])]
+            anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(stack.node), [])]
     for morph_id, by_target in weights.items():
         weights_sampler = weight_sampler(b.doc.morphs[morph_id].weights, by_target, group.window)
         if weights_sampler is None:
@@ -200,8 +231,13 @@ def build_animations(b: Builder, tolerance: float = TOLERANCE) -> tuple[list[Ani
         raise FormatError(f"<library_animation_clips>: the clips name {pairs} channels in all, more than {limit} "
                           f"for a document of {b.doc.size} bytes", b.path)
     baked: dict[tuple[int, ...], tuple[Any, ...]] = {}
+    resolved = []
     for group in todo:
-        anim = build_animation(b, group, tolerance, report, baked)
+        nodes, weights = _resolve(b, group.channels, report)
+        resolved.append(([Stack(nd, chans) for nd, chans in nodes.values()], weights))
+    bake_lone_matrices([stack for stacks, _ in resolved for stack in stacks], baked)
+    for group, (stacks, weights) in zip(todo, resolved, strict=True):
+        anim = build_animation(b, group, (stacks, weights), tolerance, report, baked)
         if anim is not None:
             out.append(anim)
     return out, report
