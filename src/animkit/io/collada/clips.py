@@ -37,7 +37,7 @@ from animkit.io.collada.animation import (
 from animkit.io.collada.animdefs import AnimChannel, AnimSampler
 from animkit.io.collada.convert import Builder, warn
 from animkit.io.collada.document import Document, NodeDef
-from animkit.scene.model import Animation, Channel, ChannelPath, Sampler
+from animkit.scene.model import Animation, Channel, ChannelPath, Interpolation, Sampler
 from animkit.scene.transforms import decompose
 
 # The clips may name an animation any number of times (each a window of it), but not more channels in all than
@@ -107,15 +107,11 @@ def _resolve(b: Builder, channels: list[AnimChannel], report: dict[str, int]) ->
     return nodes, weights
 
 
-def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
-                window: tuple[float, float | None] | None) -> tuple[np.ndarray, list[np.ndarray]]:
-    """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0.
-
-    ``times`` are sorted, so the keys inside are one slice; the boundaries' key intervals are
-    ``anim.sampling.segments``' (the same arithmetic, in Python floats for the one or two boundaries)."""
-    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
-    if window is None:
-        return times, [v for v, _ in tracks]
+def _cut(times: np.ndarray, window: tuple[float, float | None], step: bool
+         ) -> tuple[list[float], int, int, list[int], list[int], list[float]]:
+    """Where a window cuts sorted key times: (the boundaries, the slice of keys inside, and for each boundary its
+    key interval i0, i1 and position alpha as ``anim.sampling.segments`` finds them (the same arithmetic, in Python
+    floats), alpha 0 for STEP keys)."""
     start, end = window
     end = float(times[-1]) if end is None else end
     if end < start:
@@ -131,14 +127,54 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
         i0.append(a)
         i1.append(z)
         alpha.append(0.0 if step or not dt > 0 else min(max((b - t0) / (dt if dt > 0 else 1.0), 0.0), 1.0))
+    return bounds, lo, max(hi, lo), i0, i1, alpha
+
+
+def _lerp(values: np.ndarray, i0: Any, i1: Any, weight: np.ndarray) -> np.ndarray:
+    out: np.ndarray = values[i0] * (1 - weight[:, None]) + values[i1] * weight[:, None]
+    return out
+
+
+def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
+                window: tuple[float, float | None] | None) -> tuple[np.ndarray, list[np.ndarray]]:
+    """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0.
+
+    ``times`` are sorted, so the keys inside are one slice (``_cut``)."""
+    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
+    if window is None:
+        return times, [v for v, _ in tracks]
+    bounds, lo, hi, i0, i1, alpha = _cut(times, window, step)
     weight = np.array(alpha)
     out = []
     for values, rotation in tracks:
-        edge = slerp(values[i0], values[i1], weight) if rotation else (
-            values[i0] * (1 - weight[:, None]) + values[i1] * weight[:, None])
-        out.append(np.concatenate([edge[:1], values[lo:max(hi, lo)], edge[1:]]))
-    new_times = np.concatenate([bounds[:1], times[lo:max(hi, lo)], bounds[1:]]) - start
-    return new_times, out
+        edge = slerp(values[i0], values[i1], weight) if rotation else _lerp(values, i0, i1, weight)
+        out.append(np.concatenate([edge[:1], values[lo:hi], edge[1:]]))
+    return np.concatenate([bounds[:1], times[lo:hi], bounds[1:]]) - window[0], out
+
+
+def window_trs(bakes: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, bool]],
+               window: tuple[float, float | None] | None) -> list[tuple[np.ndarray, list[np.ndarray]]]:
+    """``window_keys`` of several nodes' (times, T, R, S, STEP) at once: the same keys and values node by node,
+    the boundary values of every node from one slerp and two lerps."""
+    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
+    if window is None or not bakes:
+        return [(times, [t, r, s]) for times, t, r, s, _ in bakes]
+    cuts = [_cut(times, window, step) for times, _, _, _, step in bakes]
+    offsets = np.cumsum([0] + [t.shape[0] for _, t, _, _, _ in bakes]).tolist()
+    i0 = [o + i for o, c in zip(offsets, cuts, strict=False) for i in c[3]]
+    i1 = [o + i for o, c in zip(offsets, cuts, strict=False) for i in c[4]]
+    weight = np.array([a for c in cuts for a in c[5]])
+    every = [np.concatenate([b[k] for b in bakes]) for k in (1, 2, 3)]
+    edges = [_lerp(every[0], i0, i1, weight), slerp(every[1][i0], every[1][i1], weight),
+             _lerp(every[2], i0, i1, weight)]
+    out, e = [], 0
+    for (times, *trs, _), (bounds, lo, hi, _, _, _) in zip(bakes, cuts, strict=True):
+        n = len(bounds)
+        out.append((np.concatenate([bounds[:1], times[lo:hi], bounds[1:]]) - window[0],
+                    [np.concatenate([edge[e:e + 1], v[lo:hi], edge[e + 1:e + n]]) for edge, v in zip(edges, trs,
+                                                                                                      strict=True)]))
+        e += n
+    return out
 
 
 def stack_key(stack: Stack) -> tuple[int, ...]:
@@ -169,10 +205,12 @@ def bake_lone_matrices(stacks: list[Stack], baked: dict[tuple[int, ...], tuple[A
         at += n
 
 
-def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
-                  baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> list[tuple[ChannelPath, Sampler]]:
-    """A node's samplers for one clip; ``baked`` keeps each node's bake (by its channels) for the other clips
-    over the same channels, which only cut their windows from it."""
+def node_bake(stack: Stack, window: Any, tolerance: float, report: dict[str, int],
+              baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None
+              ) -> list[tuple[ChannelPath, Sampler]] | tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Interpolation]:
+    """A node's exact CUBICSPLINE translation sampler (``exact_translation``), else its baked (times, T, R, S,
+    interpolation) before the clip's window is cut; ``baked`` keeps each node's bake (by its channels) for the
+    other clips over the same channels, which only cut their windows from it."""
     exact = exact_translation(stack, window)
     if exact is not None:
         times, values, left, right = exact
@@ -184,8 +222,23 @@ def node_samplers(stack: Stack, window: Any, tolerance: float, report: dict[str,
         baked[key] = bake_node(stack, tolerance)
     times, t, r, s, interp, added = baked[key]
     report["keys_added_by_resampling"] += added
-    times, (t, r, s) = window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window)
-    return [(path, Sampler(times, v, interp)) for path, v in zip(TRS, (t, r, s), strict=True)]
+    return times, t, r, s, interp
+
+
+def node_samplers(stacks: list[Stack], window: Any, tolerance: float, report: dict[str, int],
+                  baked: dict[tuple[int, ...], tuple[Any, ...]] | None = None) -> list[list[tuple[ChannelPath, Sampler]]]:
+    """The samplers of each node for one clip (``node_bake``, then every bake's window cut at once)."""
+    found = [node_bake(stack, window, tolerance, report, baked) for stack in stacks]
+    bakes = [f for f in found if isinstance(f, tuple)]
+    cut = iter(window_trs([(times, t, r, s, interp == "STEP") for times, t, r, s, interp in bakes], window))
+    out = []
+    for f in found:
+        if isinstance(f, list):
+            out.append(f)
+            continue
+        times, trs = next(cut)
+        out.append([(path, Sampler(times, v, f[4])) for path, v in zip(TRS, trs, strict=True)])
+    return out
 
 
 def weight_sampler(defaults: np.ndarray, by_target: dict[int, AnimSampler], window: Any) -> Sampler | None:
@@ -208,8 +261,8 @@ def build_animation(b: Builder, group: Group, resolved: tuple[list[Stack], dict[
     """One group's Animation from its ``_resolve``d node channels (as ``Stack``s) and morph weight channels."""
     stacks, weights = resolved
     anim = Animation(group.name, extras={"collada_window": list(group.window) if group.window else None})
-    for stack in stacks:
-        for path, sampler in node_samplers(stack, group.window, tolerance, report, baked):
+    for stack, samplers in zip(stacks, node_samplers(stacks, group.window, tolerance, report, baked), strict=True):
+        for path, sampler in samplers:
             anim.samplers.append(sampler)
             anim.channels += [Channel(len(anim.samplers) - 1, n, path) for n in b.instances_of.get(id(stack.node), [])]
     for morph_id, by_target in weights.items():
