@@ -235,6 +235,21 @@ def test_primitives_triangulate_with_fronts_kept() -> None:
     assert [scene.nodes[i].extras["kind"] for i in range(2, 6)] == ["collada_mesh_part"] * 4
 
 
+def test_concave_polygons_among_triangles_are_ear_clipped() -> None:
+    """A polylist of a triangle, the concave L hexagon and another triangle: only the hexagon is ear-clipped (the
+    concavity test skips triangles, which never fold), every face counter-clockwise, area 1 + 3 + 2."""
+    ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], np.float64)
+    vi = w.vertex_input("g")
+    prims = f'<polylist count="3">{vi}<vcount>3 6 3</vcount><p>0 1 2 1 2 3 4 5 0 0 2 5</p></polylist>'
+    scene = load(w.document(geometries=w.geometry("g", ell, prims), nodes=INSTANCE_G))
+    assert scene.source.count("ear_clipped") == 1
+    (mesh,) = scene.meshes
+    p = mesh.positions.astype(np.float64)[mesh.indices.astype(np.int64)]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    assert mesh.indices.shape == (6, 3) and np.all(cross[:, 2] > 0)
+    np.testing.assert_allclose(cross[:, 2].sum() / 2, 1.0 + 3.0 + 2.0)
+
+
 def test_uv_sets_colours_and_normals() -> None:
     g = "g"
     sources = (w.source("uv0", [0, 0, 1, 0, 1, 1, 0, 1], ("S", "T")) + w.source("uv1", [0.5] * 8, ("S", "T"))

@@ -210,7 +210,11 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         return tri
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    p = positions[tri].astype(np.float64, copy=False)
+    fans = tri
+    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
+        bigger = np.flatnonzero(sizes[face] > 3)
+        face, fans = face[bigger], tri[bigger]
+    p = positions[fans].astype(np.float64, copy=False)
     fan_n = cross3(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
     facing = np.einsum("ij,ij->i", fan_n, face_n[face])

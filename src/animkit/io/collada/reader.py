@@ -87,6 +87,9 @@ class Reader:
         return values
 
     def ints(self, el: Element) -> np.ndarray:
+        fast = decimals(el.text or "", np.int64)
+        if fast is not None:  # plain integers of at most 18 digits: all below 2**62
+            return fast
         values = _parse(el.text or "", np.int64)
         if values is None or (values.size and np.abs(values).max() >= 2**62):
             bad = next((w for w in (el.text or "").split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
