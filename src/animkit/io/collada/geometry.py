@@ -254,7 +254,8 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     out = []
     while ring.shape[0] > 3:
         p = uv[ring]
-        a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        step = np.arange(ring.shape[0])
+        a, c = p[step - 1], p[(step + 1) % ring.shape[0]]  # np.roll(p, 1) and np.roll(p, -1), without its overhead
         convex = _side(a, p, c) > 0
         q = p[None, :, :]
         inside = (_side(a[:, None], p[:, None], q) > 0) & (_side(p[:, None], c[:, None], q) > 0) & (
@@ -264,7 +265,7 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
             break
         k = int(ears[0])
         out.append((ring[k - 1], ring[k], ring[(k + 1) % ring.shape[0]]))
-        ring = np.delete(ring, k)
+        ring = np.concatenate([ring[:k], ring[k + 1:]])
     out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, ring.shape[0] - 1)]
     return np.array(out, np.int64).reshape(-1, 3)
 
