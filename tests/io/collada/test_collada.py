@@ -235,6 +235,21 @@ def test_primitives_triangulate_with_fronts_kept() -> None:
     assert [scene.nodes[i].extras["kind"] for i in range(2, 6)] == ["collada_mesh_part"] * 4
 
 
+def test_concave_polygons_among_triangles_are_ear_clipped() -> None:
+    """A polylist of a triangle, the concave L hexagon and another triangle: only the hexagon is ear-clipped (the
+    concavity test skips triangles, which never fold), every face counter-clockwise, area 1 + 3 + 2."""
+    ell = np.array([[0, 0, 0], [2, 0, 0], [2, 1, 0], [1, 1, 0], [1, 2, 0], [0, 2, 0]], np.float64)
+    vi = w.vertex_input("g")
+    prims = f'<polylist count="3">{vi}<vcount>3 6 3</vcount><p>0 1 2 1 2 3 4 5 0 0 2 5</p></polylist>'
+    scene = load(w.document(geometries=w.geometry("g", ell, prims), nodes=INSTANCE_G))
+    assert scene.source.count("ear_clipped") == 1
+    (mesh,) = scene.meshes
+    p = mesh.positions.astype(np.float64)[mesh.indices.astype(np.int64)]
+    cross = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    assert mesh.indices.shape == (6, 3) and np.all(cross[:, 2] > 0)
+    np.testing.assert_allclose(cross[:, 2].sum() / 2, 1.0 + 3.0 + 2.0)
+
+
 def test_uv_sets_colours_and_normals() -> None:
     g = "g"
     sources = (w.source("uv0", [0, 0, 1, 0, 1, 1, 0, 1], ("S", "T")) + w.source("uv1", [0.5] * 8, ("S", "T"))
@@ -377,6 +392,24 @@ def test_entities_and_doctypes_are_refused() -> None:
     assert "DOCTYPE" in str(bad(bomb)) and bad(bomb).offset == len('<?xml version="1.0"?>')
     external = '<?xml version="1.0"?><!DOCTYPE COLLADA SYSTEM "file:///etc/passwd"><COLLADA/>'
     assert "refused" in str(bad(external))
+    # the same in the forms ElementTree's own parser must not read (UTF-16, another encoding, behind comments)
+    for doc in (bomb.replace('"1.0"?>', '"1.0" encoding="UTF-16"?>').encode("utf-16"),
+                bomb.replace('"1.0"?>', '"1.0" encoding="cp1252"?>').encode(),
+                bomb.replace('"1.0"?>', '"1.0"?><!-- c --><?pi x?>\n').encode(), b"\xef\xbb\xbf" + bomb.encode()):
+        assert "refused a <!DOCTYPE COLLADA>" in str(bad(doc))
+
+
+def test_no_doctype_reads_the_prolog_only_where_it_is_sure() -> None:
+    """``no_doctype`` lets ElementTree's own (faster) parser read a document only when its prolog reaches the root
+    element in an encoding expat reads natively; every other document goes through the refusing tree builder."""
+    from animkit.io.collada.xmlsafe import no_doctype
+
+    assert no_doctype(b'<?xml version="1.0" encoding="utf-8"?>\n<!-- c -->\n<?pi x?> <COLLADA/>')
+    assert no_doctype(b"\xef\xbb\xbf<COLLADA/>") and no_doctype(b"<?xml version='1.0' encoding='ISO-8859-1'?><a/>")
+    for doc in (b"<!DOCTYPE a><a/>", b"<!-- <a> --><!DOCTYPE a><a/>", b'<?xml version="1.0" encoding="UTF-16"?><a/>',
+                b'<?xml version="1.0" encoding="cp500"?><a/>', "<a/>".encode("utf-16"), b"<\x00a\x00/\x00>\x00",
+                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>"):
+        assert not no_doctype(doc), doc
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
@@ -557,3 +590,51 @@ def test_a_document_of_tiny_elements_is_refused_before_it_is_parsed() -> None:
     assert "400001 elements and 400000 attributes in 4000019 bytes" in str(err)
     assert f"over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB" in str(err)
     assert len(parse_xml(b"<COLLADA>" + b'<a b="1"/>' * 100_000 + b"</COLLADA>")) == 100_000
+
+
+def test_union_times_is_np_unique_of_the_key_times() -> None:
+    from animkit.io.collada.animation import union_times
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        arrays = [np.sort(rng.choice([0.0, 0.5, 1.0, 2.0, 1 / 3], int(rng.integers(0, 6)))) if rng.random() < 0.5
+                  else np.cumsum(rng.random(int(rng.integers(0, 6)))) for _ in range(int(rng.integers(1, 4)))]
+        if rng.random() < 0.3:  # a column of a (K, 2) block: a strided view
+            arrays[0] = np.repeat(arrays[0], 2).reshape(-1, 2)[:, 0]
+        got = union_times(arrays)
+        assert got.dtype == np.float64 and np.array_equal(got, np.unique(np.concatenate(arrays)))
+        assert got.base is None or not any(np.shares_memory(got, a) for a in arrays)
+
+
+def test_batched_local_matrices_are_the_products_of_each_stack() -> None:
+    """``convert.local_matrices`` (every node at once) against each node's elements multiplied in order, on stacks
+    of every element kind and depth."""
+    from animkit.io.collada.animation import element_matrices
+    from animkit.io.collada.convert import local_matrices
+    from animkit.io.collada.document import TRANSFORM_SIZES, NodeDef, Transform
+
+    rng = np.random.default_rng(5)
+    kinds = ["matrix", "translate", "rotate", "scale", "lookat", "skew"]
+    nodes = []
+    for _ in range(60):
+        elements = [Transform(kind, "", rng.standard_normal(TRANSFORM_SIZES[kind]))
+                    for kind in rng.choice(kinds, int(rng.integers(0, 7)))]
+        nodes.append(NodeDef("", "", "", "NODE", elements, []))
+    got = local_matrices(nodes)
+    for nd, m in zip(nodes, got, strict=True):
+        want = np.eye(4)
+        for t in nd.transforms:
+            want = want @ element_matrices(t.kind, t.values[None, :])[0]
+        np.testing.assert_allclose(m, want, rtol=1e-12, atol=1e-12)
+
+
+def test_continuous_runs_is_continuous_of_each_run() -> None:
+    from animkit.io.collada.animation import continuous, continuous_runs
+
+    rng = np.random.default_rng(8)
+    for _ in range(200):
+        counts = rng.integers(0, 6, int(rng.integers(1, 6))).tolist()
+        q = rng.standard_normal((sum(counts), 4))
+        got = continuous_runs(q, counts)
+        want = [continuous(part) for part in np.split(q, np.cumsum(counts)[:-1])]
+        assert np.array_equal(got, np.concatenate(want) if want else q)

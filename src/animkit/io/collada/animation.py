@@ -47,7 +47,15 @@ import numpy as np
 from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
 from animkit.scene.model import Interpolation
-from animkit.scene.transforms import compose, decompose, quat_from_axis_angle, quat_to_matrix3
+from animkit.scene.transforms import (
+    compose,
+    cross3,
+    decompose,
+    identities,
+    norm,
+    quat_from_axis_angle,
+    quat_to_matrix3,
+)
 
 TOLERANCE = 1e-5
 MAX_REFINE = 8
@@ -206,12 +214,29 @@ def cubic_values(s: AnimSampler, t: np.ndarray) -> tuple[np.ndarray, np.ndarray,
     return values, out[0], out[1]
 
 
+def union_times(arrays: Sequence[np.ndarray]) -> np.ndarray:
+    """``np.unique(np.concatenate(arrays))`` of finite key times (sorted, each once) with fewer NumPy calls: one
+    strictly increasing array is copied as it is, else one sort and one comparison of neighbours."""
+    if len(arrays) == 1:
+        x = np.asarray(arrays[0], np.float64)
+        if x.ndim == 1 and (x.shape[0] < 2 or bool((x[1:] > x[:-1]).all())):
+            return x.copy()
+    c = np.sort(np.concatenate(arrays).astype(np.float64, copy=False))
+    if c.shape[0] < 2:
+        return c
+    keep = np.empty(c.shape[0], bool)
+    keep[0] = True
+    np.not_equal(c[1:], c[:-1], out=keep[1:])
+    out: np.ndarray = c[keep]
+    return out
+
+
 # -- transform stacks -------------------------------------------------------------------------
 
 
 def element_matrices(kind: str, v: np.ndarray) -> np.ndarray:
     """(T, 4, 4) matrices of one transform element from its (T, size) values."""
-    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    m = identities((v.shape[0],))
     if kind == "translate":
         m[:, :3, 3] = v[:, :3]
     elif kind == "scale":
@@ -229,11 +254,11 @@ def _lookat(v: np.ndarray) -> np.ndarray:
     """COLLADA <lookat> (eye, interest, up): the object sits at eye with -Z towards the interest point."""
     eye, target, up = v[:, 0:3], v[:, 3:6], v[:, 6:9]
     back = eye - target
-    back /= np.maximum(np.linalg.norm(back, axis=1, keepdims=True), 1e-300)
-    side = np.cross(up, back)
-    side /= np.maximum(np.linalg.norm(side, axis=1, keepdims=True), 1e-300)
-    upward = np.cross(back, side)
-    m = np.broadcast_to(np.eye(4), (v.shape[0], 4, 4)).copy()
+    back /= np.maximum(norm(back, axis=1, keepdims=True), 1e-300)
+    side = cross3(up, back)
+    side /= np.maximum(norm(side, axis=1, keepdims=True), 1e-300)
+    upward = cross3(back, side)
+    m = identities((v.shape[0],))
     m[:, :3, 0], m[:, :3, 1], m[:, :3, 2], m[:, :3, 3] = side, upward, back, eye
     return m
 
@@ -262,6 +287,21 @@ def continuous(q: np.ndarray) -> np.ndarray:
     return q
 
 
+def continuous_runs(q: np.ndarray, counts: Sequence[int]) -> np.ndarray:
+    """``continuous`` of each run of ``counts`` rows of ``q`` (the runs back to back), in one pass: the same signs,
+    a run's first row never flipped by the run before it."""
+    q = np.array(q, dtype=np.float64)
+    if q.shape[0] > 1:
+        flip = np.zeros(q.shape[0], np.int64)
+        flip[1:] = np.einsum("ij,ij->i", q[1:], q[:-1]) < 0
+        starts = np.cumsum(counts) - np.asarray(counts, np.int64)
+        flip[starts[starts < q.shape[0]]] = 0
+        parity = np.cumsum(flip)
+        parity -= np.repeat(parity[starts[starts < q.shape[0]]], np.asarray(counts)[starts < q.shape[0]])
+        q *= np.where(parity % 2 == 1, -1.0, 1.0)[:, None]
+    return q
+
+
 class Stack:
     """One node's transform elements with the channels that drive them; ``local(t)`` -> (T, 4, 4)."""
 
@@ -283,7 +323,7 @@ class Stack:
         return out
 
     def local(self, t: np.ndarray) -> np.ndarray:
-        m = np.broadcast_to(np.eye(4), (t.shape[0], 4, 4)).copy()
+        m = identities((t.shape[0],))
         for e, el in enumerate(self.node.transforms):
             m = m @ element_matrices(el.kind, self.values(e, t))
         return m
@@ -311,7 +351,7 @@ def exact_translation(stack: Stack, window: tuple[float, float | None] | None
     if all(all(CODES.get(n, 0) == 0 for n in s.interpolation[:-1]) for s in samplers) or not all(
             _pieces(s) for s in samplers):
         return None  # all LINEAR: the general path already keeps the keys as they are; STEP: not cubic
-    times = np.unique(np.concatenate([s.input for s in samplers]))
+    times = union_times([s.input for s in samplers])
     if window is not None:
         end = float(times[-1]) if window[1] is None else max(window[1], window[0])
         times = np.unique(np.concatenate([times[(times > window[0]) & (times < end)], [window[0], end]]))
@@ -358,11 +398,11 @@ class Track(Protocol):
 def bake_node(stack: Track, tolerance: float = TOLERANCE) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                                                                       Interpolation, int]:
     """(times, translations, rotations, scales, interpolation, keys added by refinement) of a node."""
-    times = np.unique(np.concatenate([s.input for s in stack.samplers()]))
     if stack.single_matrix():  # keys of a lone <matrix>, decomposed: exactly what the channel plays
         (sampler,) = stack.samplers()
         t, r, s = decompose(sampler.output.reshape(-1, 4, 4))
         return sampler.input, t, continuous(r), s, "STEP" if all_step([sampler]) else "LINEAR", 0
+    times = union_times([s.input for s in stack.samplers()])
     if all_step(stack.samplers()) or times.shape[0] < 2:
         t, r, s = decompose(stack.local(times))
         return times, t, continuous(r), s, "STEP" if times.shape[0] > 1 else "LINEAR", 0

@@ -29,6 +29,7 @@ import numpy as np
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
+from animkit.scene.transforms import cross3, norm
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -209,12 +210,18 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         return tri
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    p = positions[tri].astype(np.float64, copy=False)
-    fan_n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    fans = tri
+    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
+        bigger = np.flatnonzero(sizes[face] > 3)
+        face, fans = face[bigger], tri[bigger]
+    p = positions[fans].astype(np.float64, copy=False)
+    fan_n = cross3(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
     facing = np.einsum("ij,ij->i", fan_n, face_n[face])
-    scale = np.linalg.norm(fan_n, axis=1) * np.linalg.norm(face_n[face], axis=1)
-    folded = np.unique(face[facing < -1e-9 * scale])
+    scale = norm(fan_n, axis=1) * norm(face_n[face], axis=1)
+    marked = np.zeros(sizes.shape[0], bool)
+    marked[face[facing < -1e-9 * scale]] = True
+    folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -247,7 +254,8 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     out = []
     while ring.shape[0] > 3:
         p = uv[ring]
-        a, c = np.roll(p, 1, axis=0), np.roll(p, -1, axis=0)
+        step = np.arange(ring.shape[0])
+        a, c = p[step - 1], p[(step + 1) % ring.shape[0]]  # np.roll(p, 1) and np.roll(p, -1), without its overhead
         convex = _side(a, p, c) > 0
         q = p[None, :, :]
         inside = (_side(a[:, None], p[:, None], q) > 0) & (_side(p[:, None], c[:, None], q) > 0) & (
@@ -257,7 +265,7 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
             break
         k = int(ears[0])
         out.append((ring[k - 1], ring[k], ring[(k + 1) % ring.shape[0]]))
-        ring = np.delete(ring, k)
+        ring = np.concatenate([ring[:k], ring[k + 1:]])
     out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, ring.shape[0] - 1)]
     return np.array(out, np.int64).reshape(-1, 3)
 

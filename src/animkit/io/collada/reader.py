@@ -53,7 +53,7 @@ class Reader:
         self.root = root
         self.path = path
         self.data = data
-        self.ids = {el.get("id"): el for el in root.iter() if el.get("id")}
+        self.ids = {key: el for el in root.iter() if (key := el.get("id"))}
 
     def error(self, el: Element | None, reason: str) -> FormatError:
         if el is None:
@@ -80,13 +80,16 @@ class Reader:
         if values is None:
             bad = next(w for w in (el.text or "").split() if not _is_float(w))
             raise self.error(el, f"{bad[:40]!r} is not a number")
-        if not np.all(np.isfinite(values)):
+        if not np.isfinite(values).all():
             raise self.error(el, "holds a non-finite number")
         if expect is not None and values.shape[0] != expect:
             raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
         return values
 
     def ints(self, el: Element) -> np.ndarray:
+        fast = decimals(el.text or "", np.int64)
+        if fast is not None:  # plain integers of at most 18 digits: all below 2**62
+            return fast
         values = _parse(el.text or "", np.int64)
         if values is None or (values.size and np.abs(values).max() >= 2**62):
             bad = next((w for w in (el.text or "").split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
@@ -186,7 +189,7 @@ def child(el: Element, tag: str) -> Element | None:
 def read_source(r: Reader, el: Element) -> Source:
     """A ``<source>``: its array read through the accessor (count, stride, offset, named params)."""
     sid = el.get("id", "")
-    accessor = el.find("technique_common/accessor")
+    accessor = next((a for tc in el if tc.tag == "technique_common" for a in tc if a.tag == "accessor"), None)
     array = next((c for c in el if c.tag in ARRAYS), None)
     if accessor is not None and accessor.get("source"):
         target = r.ids.get(r.ref(accessor.get("source"), accessor))
@@ -204,18 +207,22 @@ def read_source(r: Reader, el: Element) -> Source:
     declared = r.integer(array, "count", len(flat))
     if declared > len(flat):
         raise r.error(array, f"count={declared} but it holds {len(flat)} values")
+    param_els: list[Element] = []
     if accessor is None:
         stride, count, offset, params = 1, len(flat), 0, []
     else:
         stride = r.integer(accessor, "stride", 1, low=1)
         count = r.integer(accessor, "count")
         offset = r.integer(accessor, "offset", 0)
-        params = [p.get("name", "") for p in children(accessor, "param") if p.get("name")]
+        param_els = children(accessor, "param")
+        params = [p.get("name", "") for p in param_els if p.get("name")]
         if offset + count * stride > len(flat):
             raise r.error(el, f"the accessor reads {count} x {stride} values from {offset}, the array has {len(flat)}")
-    keep = _columns(accessor, stride) if accessor is not None else [0]
+    keep = _columns(param_els, stride) if accessor is not None else [0]
     if numeric:
-        block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)[:, keep]
+        block = np.asarray(flat[offset:offset + count * stride]).reshape(count, stride)
+        if len(keep) != stride or keep != list(range(stride)):  # else every column, as it is
+            block = block[:, keep]
         return Source(sid, block, None, len(keep), params, "float")
     names = list(flat[offset:offset + count * stride])
     kind = "idref" if array.tag == "IDREF_array" else "name"
@@ -226,10 +233,9 @@ PARAM_SIZES = {"float2": 2, "float3": 3, "float4": 4, "float2x2": 4, "float3x3":
                "int2": 2, "int3": 3, "int4": 4}
 
 
-def _columns(accessor: Element, stride: int) -> list[int]:
-    """The columns of a stride the accessor's named params read (a param's type may span several,
+def _columns(params: list[Element], stride: int) -> list[int]:
+    """The columns of a stride the accessor's named ``params`` read (a param's type may span several,
     ``float4x4`` 16); without params, every column."""
-    params = children(accessor, "param")
     if not params:
         return list(range(stride))
     out, col = [], 0
