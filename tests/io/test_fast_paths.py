@@ -16,6 +16,7 @@ Both walks state the ``C``-letter rule (6.x Key modes) on their own: each is che
 
 from __future__ import annotations
 
+import os
 from types import SimpleNamespace
 
 import numpy as np
@@ -449,21 +450,84 @@ def test_compiled_fbx_tokenizer_gives_the_python_tree_on_the_corpus() -> None:
         _same_tree(root, slow[0])
 
 
+_RANDOM_PIECES = [b"1", b"-2.5", b".5", b"1e", b"e5", b"E-3", b",", b", ", b" ", b"\n", b"\r\n", b"+", b"x", b"1.",
+                  b"7" * 19, b";c\n", b"; \xc3\xa9\n", b"{", b"}", b"K:", b"Ab|c.d-e :", b"a: ", b"T", b'"s"', b'""',
+                  b'"\xc3\xa9\xff"', b'"a\nb"', b"*2", b"*3 ", b"*" + b"9" * 20, b"\x00", b"\t", b"\xd9\xa3", b"\xc3\xa9",
+                  b"_w", b"-", b".", b"a: *2 {\na: 1,2\n}\n", b"a: *2 {\na: 1\n}\n", b"\x0c", b'"open']
+_MORE_PIECES = [*_RANDOM_PIECES, b"1e+", b"e", b"E", b"2.e-", b"inf", b"1e400", b".e1", b"+."]
+
+
+def _random_texts(rng: np.random.Generator, count: int, pieces: list[bytes]) -> list[bytes]:
+    """``count`` random texts of ``pieces`` (see the comparison test below)."""
+    return [(b"\xef\xbb\xbf" if rng.random() < 0.1 else b"") + b"A: {\n" + b"".join(
+        rng.choice(pieces, int(rng.integers(1, 16)))) + (b"\n}\n" if rng.random() < 0.9 else b"")
+        for _ in range(count)]
+
+
+def _compare_tokenizers(cases: list[bytes]) -> tuple[int, int, int]:
+    """(errors, trees, read through by the compiled tokenizer itself) of ``cases``, asserting that the compiled
+    tokenizer gives the Python one's tree or its FormatError on each."""
+    from animkit.io.fbx import text
+
+    errors = trees = read_through = 0
+    for case in cases:
+        read_through += text._fbxbin.text(case, FBXNode, FBXNode("", [], [], 0), text._compiled_run, text._numbers) is not None
+        fast, slow = _parse_or_error(case, True), _parse_or_error(case, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow, case
+        else:
+            trees += 1
+            assert not isinstance(fast, str) and fast[1] == slow[1], (case, fast)
+            _same_tree(fast[0], slow[0])
+    return errors, trees, read_through
+
+
+SEEDS = int(os.environ.get("ANIMKIT_FUZZ_SEEDS", "8"))
+
+
 @needs_fbxtext
-@pytest.mark.xfail(reason="known: on a fresh install one random input (a number run ending in '+1e') is read as a "
-                          "tree by the compiled tokenizer and refused by the Python one; the compiled tokenizer is "
-                          "off by default (fbx.text.COMPILED) until that is fixed", strict=False)
+def test_compiled_fbx_tokenizer_on_number_edges_matches_the_python_one() -> None:
+    """Number runs cut where a sign, exponent or fraction is half written (``1,2,+1e``, ``1e+``, ``-``, ``.e1``), at
+    the end of a value list, of a node and of the file, beside words that look like numbers (``inf``, ``nan``,
+    ``1e400``): the compiled tokenizer gives the Python one's tree or error, and the trees hold what the grammar
+    says (``1e`` is the number 1 then the word ``e``; an exponent needs a digit; 1e400 overflows to inf).  On
+    CPython 3.11.0 - 3.11.4 the possessive groups TOKEN had then matched ``1e`` whole (python/cpython#106052),
+    which is the fresh-install failure of issue 17."""
+    from animkit.io.fbx import text
+
+    runs = [b"1,2,+1e", b"1e+", b"1e-", b"-", b"+", b".", b".e1", b"1e", b"1E", b"+1e", b"1.e", b".5e", b"1.5e+",
+            b"inf", b"-inf", b"nan", b"1e400", b"-1e400", b"1e-400", b"1,2,", b"1 , 2 ,\n3e", b"7" * 19 + b"e",
+            b"1e5e", b"1e+5", b"0x1F", b"1,e", b"1,+", b"2.5,-.5e-1,+.5E+1", b"1e ", b"1,2,+1e:"]
+    cases = []
+    for run in runs:
+        cases += [b"A: {\nK: " + run + b"\n}\n", b"A: {\nK: " + run + b"}", b"K: " + run, b"K: 1," + run,
+                  b"A: {\nK: " + run + b"\nL: 3\n}\n", b"K: " + run + b" ; c"]
+    errors, trees, _ = _compare_tokenizers(cases)
+    assert errors > 20 and trees > 20
+    root, _ = text.parse_text(b"K: 1,2,+1e\nL: 1E, 2\nM: 1e400, -2.5e-1\nN: inf", "e.fbx", compiled=False)
+    k, lkey, m, n = root.children
+    assert np.array_equal(k.props[0], [1, 2, 1]) and k.props[0].dtype == np.int64 and k.props[1:] == ["e"]
+    assert lkey.props[1] == "E" and np.array_equal(lkey.props[0], [1]) and np.array_equal(lkey.props[2], [2])
+    assert m.props[0].dtype == np.float64 and np.array_equal(m.props[0], [np.inf, -0.25])
+    assert n.props == ["inf"]
+    with pytest.raises(FormatError, match="line 2: stray character"):
+        text.parse_text(b"K: 1\nL: 1e+\n+\n", "e.fbx", compiled=False)  # '+' alone after the word 'e'
+    tokens = [(m.lastgroup, m.group()) for m in text.TOKEN.finditer("1,2,+1e 1.5e\n.5E-2, 1e5,2e")]
+    assert tokens == [("num", "1,2,+1"), ("word", "e"), ("skip", " "), ("num", "1.5"), ("word", "e"), ("skip", "\n"),
+                      ("num", ".5E-2, 1e5,2"), ("word", "e")]
+
+
+@needs_fbxtext
 def test_compiled_fbx_tokenizer_on_random_and_damaged_texts_matches_the_python_one() -> None:
     """Random texts of every token kind (keys, words, strings with UTF-8 and broken bytes, number pieces, ``*N``
-    counts right and wrong, braces, comments, NUL, a BOM, bytes over 0x7f where tokens go) and damaged copies of
-    the smallest ASCII corpus file: the compiled tokenizer gives the Python one's tree or its FormatError."""
+    counts right and wrong, braces, comments, NUL, a BOM, bytes over 0x7f where tokens go), well-formed nodes,
+    and truncated and damaged copies of the smallest ASCII corpus file, from 1 + ``SEEDS`` seeds (env
+    ANIMKIT_FUZZ_SEEDS, default 8): the compiled tokenizer gives the Python one's tree or its FormatError."""
     rng = np.random.default_rng(11)
-    pieces = [b"1", b"-2.5", b".5", b"1e", b"e5", b"E-3", b",", b", ", b" ", b"\n", b"\r\n", b"+", b"x", b"1.",
-              b"7" * 19, b";c\n", b"; \xc3\xa9\n", b"{", b"}", b"K:", b"Ab|c.d-e :", b"a: ", b"T", b'"s"', b'""',
-              b'"\xc3\xa9\xff"', b'"a\nb"', b"*2", b"*3 ", b"*" + b"9" * 20, b"\x00", b"\t", b"\xd9\xa3", b"\xc3\xa9",
-              b"_w", b"-", b".", b"a: *2 {\na: 1,2\n}\n", b"a: *2 {\na: 1\n}\n", b"\x0c", b'"open']
-    cases = [(b"\xef\xbb\xbf" if rng.random() < 0.1 else b"") + b"A: {\n" + b"".join(
-        rng.choice(pieces, int(rng.integers(1, 16)))) + (b"\n}\n" if rng.random() < 0.9 else b"") for _ in range(4000)]
+    cases = _random_texts(rng, 4000, _RANDOM_PIECES)  # seed 11 holds the input of issue 17 (see above)
+    for seed in range(SEEDS):
+        cases += _random_texts(np.random.default_rng(1000 + seed), 1000, _MORE_PIECES)
     values = [b"1", b"-2.5", b".5", b"1e5", b"+3", b"2.", b'"s"', b'"\xc3\xa9\xff"', b'""', b"T", b"7" * 19, b"1,\n 2"]
     for _ in range(1500):  # well-formed nodes of random values, some nested, some with a comment
         lines = [b"A: {"]
@@ -480,20 +544,8 @@ def test_compiled_fbx_tokenizer_on_random_and_damaged_texts_matches_the_python_o
         at = int(rng.integers(0, len(data)))
         damaged[at] = int(rng.choice(list(b'{}",;*:.-+e 0a\n\x80\xff')))
         cases.append(bytes(damaged))
-    from animkit.io.fbx import text
-
-    errors = trees = read_through = 0
-    for case in cases:
-        read_through += text._fbxbin.text(case, FBXNode, FBXNode("", [], [], 0), text._compiled_run, text._numbers) is not None
-        fast, slow = _parse_or_error(case, True), _parse_or_error(case, False)
-        if isinstance(slow, str):
-            errors += 1
-            assert fast == slow
-        else:
-            trees += 1
-            assert not isinstance(fast, str) and fast[1] == slow[1]
-            _same_tree(fast[0], slow[0])
-    assert errors > 500 and trees > 1000 and read_through > 1000  # the compiled tokenizer read most trees itself
+    errors, trees, read_through = _compare_tokenizers(cases)
+    assert errors > 5000 and trees > 1500 and read_through > 1500  # the compiled tokenizer read most trees itself
 
 
 def test_fbx_clusters_read_at_once_equal_the_one_by_one_reads_and_fail_as_they_do() -> None:

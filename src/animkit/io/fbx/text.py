@@ -30,20 +30,22 @@ try:  # the compiled tokenizer (beside the binary record walk), built with the p
 except ImportError:  # pragma: no cover - depends on the build
     _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
 
-COMPILED = False
-"""Whether ``parse_text`` tokenizes with the compiled ``_fbxbin.text`` by default.  Off: on a fresh install the
-comparison with the Python tokenizer over random damaged texts found one input (a number run ending in
-``+1e``) that the compiled one reads as a tree and the Python one refuses; until that is found and fixed the
-Python tokenizer, the reference, reads every file (``compiled=True`` still asks for the compiled one)."""
 AVAILABLE = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
 """Whether the compiled tokenizer could run (built with ``_numtext``, ANIMKIT_NO_NATIVE unset)."""
+COMPILED = AVAILABLE
+"""Whether ``parse_text`` tokenizes with the compiled ``_fbxbin.text`` by default (whenever it can run)."""
 
-_NUM = r"[-+]?+(?>\d++(?:\.\d*+)?+|\.\d++)(?:[eE][-+]?+\d++)?+"
+# No quantifier on a group is possessive (``(?:...)?+``, ``(...)*+``): CPython 3.11.0 - 3.11.4 (Debian 12 has
+# 3.11.2) match those wrongly where the group fails part way (python/cpython#106052, fixed in 3.11.5), e.g. the
+# exponent of ``1e`` was kept, so ``1,2,+1e`` was one number that did not parse.  The equivalent atomic forms
+# ``(?>(?:...)?)`` / ``(?>(?:...)*)`` match alike on every 3.11 (what 3.11.5 compiles the possessive ones to);
+# possessive single characters and classes (``\d++``, ``[ \t]*+``) were not affected.
+_NUM = r"[-+]?+(?>\d++(?>(?:\.\d*+)?)|\.\d++)(?>(?:[eE][-+]?+\d++)?)"
 TOKEN = re.compile(rf"""
-    (?P<skip>(?>[ \t\r\n\x00]++|;[^\n]*+)++)
+    (?P<skip>(?>(?:[ \t\r\n\x00]++|;[^\n]*+)+))
   | (?P<key>[A-Za-z_][\w|.\-]*+)[ \t]*+:
   | (?P<str>"[^"]*+")
-  | (?P<num>{_NUM}(?>[ \t\r\n]*+,[ \t\r\n]*+{_NUM})*+)
+  | (?P<num>{_NUM}(?>(?:[ \t\r\n]*+,[ \t\r\n]*+{_NUM})*))
   | (?P<star>\*\d++)
   | (?P<open>\{{) | (?P<close>\}}) | (?P<comma>,)
   | (?P<word>[A-Za-z_]\w*+)
