@@ -349,9 +349,49 @@ def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it(
     arr[0] = 5.0  # writable, like np.fromstring's arrays
 
 
+def test_cubic_bakes_of_all_stacks_at_once_equal_the_bakes_one_by_one(monkeypatch) -> None:
+    """multiple_animations_test's three clips are baked in one ``bake_cubic_many`` refinement loop (one
+    ``TrackBatch.local`` call a round for every stack's samples); with two more tracks of other Models (another
+    rotation order, pivots, a one-key window): every track's times, values, tangents and keys added are those of
+    ``bake_cubic`` of that track alone with its own ``ModelTrack.local``, bit for bit, and ``CurveBatch`` gives
+    ``evaluate``'s values."""
+    import dataclasses
+    import warnings
+
+    import animkit
+    from animkit.io.fbx import animation, cubic
+
+    calls = []
+    real = animation.bake_cubic_many
+    monkeypatch.setattr(animation, "bake_cubic_many", lambda local, starts, tol: calls.append((local, starts, tol))
+                        or real(local, starts, tol))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        animkit.load(corpus_dir() / "assimp" / "FBX" / "nonbsd" / "2013_BINARY" / "multiple_animations_test.fbx")
+    (local, starts, tol), = calls  # one loop for the three stacks
+    tracks = local.__self__.tracks
+    assert len(tracks) == len(starts) == 3
+    other = dataclasses.replace(tracks[2].mt, order=4, rotation_pivot=np.array([1.0, -2.0, 0.5]),
+                                scaling=np.array([1.0, 2.0, 1.0]))
+    tracks = [*tracks, animation.ModelTrack(other, tracks[2].curves, tracks[2].statics), tracks[0]]
+    starts = [*starts, starts[2] + 0.01, starts[0][:1]]
+    together = cubic.bake_cubic_many(animation.TrackBatch(tracks).local, starts, tol)
+    assert [b[0].shape[0] for b in together][:3] == [3, 4, 20] and together[4][2] == 0
+    for track, start, got in zip(tracks, starts, together, strict=True):
+        alone = cubic.bake_cubic(track.local, start, tol)
+        assert np.array_equal(got[0], alone[0]) and got[2] == alone[2]
+        for a, b in zip(got[1], alone[1], strict=True):
+            assert all(np.array_equal(x, y) for x, y in zip(a, b, strict=True))
+    curves = [c for track in tracks[:3] for c in track.curves.values()]
+    batch = animation.CurveBatch(curves)
+    t = np.linspace(-0.5, 2.5, 301)
+    got = batch.at(np.repeat(np.arange(len(curves)), t.size), np.tile(t, len(curves))).reshape(len(curves), -1)
+    assert np.array_equal(got, np.concatenate([animation.evaluate([c], t) for c in curves]))
+
+
 def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
-    """Models whose curves hold one value (13 of animation_with_skeleton's 15) are posed in one batch
-    (``transform.held_poses``) instead of one ``bake_node`` each: every sampler of every corpus FBX with
+    """Models whose curves hold one value (13 of animation_with_skeleton's 15) are posed in one batch a file, for
+    all its stacks (``transform.held_poses``), instead of one ``bake_node`` each: every sampler of every corpus FBX with
     animation comes out as ``bake_node`` gives it (times equal, float32 values within one rounding)."""
     import warnings
 
@@ -368,7 +408,7 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
         fast = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
         monkeypatch.setattr(animation, "held_poses", lambda held: [None] * len(held))
         slow = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
-    assert batched == [13, 0, 0, 0]
+    assert batched == [13, 0]  # one batch a file: every stack's Models together (multiple_animations_test's 3 stacks)
     for a, b in zip(fast, slow, strict=True):
         pairs = [(x, y) for p, q in zip(a.animations, b.animations, strict=True)
                  for x, y in zip(p.samplers, q.samplers, strict=True)]

@@ -186,14 +186,14 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
     from animkit.scene.transforms import compose
 
     baked = []
-    real = animation._bake
+    real = animation._cubic_samplers
 
-    def spy(track, found, window, tolerance, report, pose):
-        out = real(track, found, window, tolerance, report, pose)
+    def spy(track, window, result):
+        out = real(track, window, result)
         baked.append((track, window, out))
         return out
 
-    monkeypatch.setattr(animation, "_bake", spy)
+    monkeypatch.setattr(animation, "_cubic_samplers", spy)
     scene = load("nonbsd/2013_BINARY/multiple_animations_test.fbx")
     channels = {id(a.samplers[c.sampler]): c for a in scene.animations for c in a.channels}
     assert all(s.interpolation == "CUBICSPLINE" for _, _, out in baked for s in out)

@@ -43,7 +43,7 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
-from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
+from animkit.io.fbx.cubic import Baked, bake_cubic_many, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
@@ -125,10 +125,8 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
     if every_cubic or (cubic is not None and cubic.any()):
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
-        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
-        u2, u3 = uu * uu, uu * uu * uu
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
-        cubic_out = (2 * u3 - 3 * u2 + 1) * a0 + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * a1 + (u3 - u2) * m1
+        cubic_out = hermite(a0, a1, slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh, uu)
         if every_cubic:
             out = cubic_out
         else:
@@ -136,6 +134,61 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
     out[:, t <= times[0]] = values[:, :1]
     out[:, t >= times[-1]] = values[:, -1:]
     return out
+
+
+def hermite(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The cubic Hermite segment from ``v0`` to ``v1`` with end tangents ``m0``, ``m1`` (value per segment) at ``u``."""
+    u2, u3 = u * u, u * u * u
+    out: np.ndarray = (2 * u3 - 3 * u2 + 1) * v0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * v1 + (u3 - u2) * m1
+    return out
+
+
+class CurveBatch:
+    """Many curves, each evaluated at its own times in one pass: ``at(curve, t)`` is curve ``curve[i]`` at
+    ``t[i]``, as ``evaluate`` gives it (the interval found by a binary search over each curve's own keys, all
+    searches stepping together: about log2(keys) NumPy steps whatever the number of curves)."""
+
+    def __init__(self, curves: list[Curve]) -> None:
+        k = np.array([c.times.shape[0] for c in curves], np.int64)
+        self.count, self.start = k, np.cumsum(k) - k
+        cat = (lambda name: np.concatenate([getattr(c, name) for c in curves])) if curves else (lambda name: np.zeros(0))
+        self.times, self.values, self.mode = cat("times"), cat("values"), cat("mode").astype(np.int64)
+        self.next_value = cat("next_value").astype(bool)
+        self.slopes = np.concatenate([c.slopes for c in curves]) if curves else np.zeros((0, 2))
+        self.linear = np.array([bool(c.all_linear) for c in curves], bool)
+        self.depth = int(k.max(initial=1)).bit_length()
+
+    def at(self, curve: np.ndarray, t: np.ndarray) -> np.ndarray:
+        a, k = self.start[curve], self.count[curve]
+        times, last = self.times, self.times.shape[0] - 1
+        lo, hi = a.copy(), a + k  # the first key after t lies in [lo, hi]
+        for _ in range(self.depth):
+            mid = (lo + hi) >> 1
+            go = times[np.minimum(mid, last)] <= t
+            live = lo < hi
+            lo = np.where(live & go, mid + 1, lo)
+            hi = np.where(live & ~go, mid, hi)
+        i = np.clip(lo - 1, a, np.maximum(a + k - 2, a))
+        i1 = np.minimum(i + 1, a + k - 1)
+        t0, v0, v1 = times[i], self.values[i], self.values[i1]
+        h = times[i1] - t0
+        safe = np.where(h > 0, h, 1.0)
+        u = _CLIP((t - t0) / safe, 0.0, 1.0)
+        out = v0 + (v1 - v0) * u
+        mode = self.mode[i]
+        lin = self.linear[curve]
+        if lin.any():  # np.interp's formula, as evaluate uses it for an all-linear curve
+            out = np.where(lin, (v1 - v0) / safe * (t - t0) + v0, out)
+        cubic = (mode == 2) & ~lin
+        if cubic.any():
+            out[cubic] = hermite(v0[cubic], v1[cubic], self.slopes[i[cubic], 0] * h[cubic],
+                                 self.slopes[i[cubic], 1] * h[cubic], u[cubic])
+        const = (mode == 0) & ~lin
+        if const.any():
+            out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
+        out = np.where(t <= times[a], self.values[a], out)
+        result: np.ndarray = np.where(t >= times[a + k - 1], self.values[a + k - 1], out)
+        return result
 
 
 def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
@@ -345,6 +398,48 @@ class ModelTrack:
         return cached
 
 
+class TrackBatch:
+    """Many ModelTracks as one ``local(job, t)``: track ``job[i]``'s local matrix at ``t[i]``, every curve of every
+    track evaluated in one ``CurveBatch`` pass and one ``ModelTransform.local`` call a Model."""
+
+    def __init__(self, tracks: list[ModelTrack]) -> None:
+        self.tracks = tracks
+        self.statics = np.array([[t.statics[path] for path in range(3)] for t in tracks], np.float64).reshape(-1, 3, 3)
+        slots = [(j, path, comp, c) for j, t in enumerate(tracks) for (path, comp), c in t.curves.items()]
+        self.curve_job = np.array([x[0] for x in slots], np.int64)
+        self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
+        self.curves = CurveBatch([x[3] for x in slots])
+        models: dict[int, int] = {}
+        self.mts = []
+        for t in tracks:
+            if id(t.mt) not in models:
+                models[id(t.mt)] = len(self.mts)
+                self.mts.append(t.mt)
+        self.model_of = np.array([models[id(t.mt)] for t in tracks], np.int64)
+
+    def local(self, job: np.ndarray, t: np.ndarray) -> np.ndarray:
+        n, jobs = t.shape[0], self.statics.shape[0]
+        parts = self.statics[job].reshape(n, 9)
+        if self.curve_job.size:
+            order = np.argsort(job, kind="stable")
+            per = np.bincount(job, minlength=jobs)
+            first = np.cumsum(per) - per
+            length = per[self.curve_job]  # each curve is read at every sample of its track
+            curve = np.repeat(np.arange(length.shape[0]), length)
+            within = np.arange(curve.shape[0]) - np.repeat(np.cumsum(length) - length, length)
+            sample = order[np.repeat(first[self.curve_job], length) + within]
+            parts[sample, self.curve_slot[curve]] = self.curves.at(curve, t[sample])
+        parts = parts.reshape(n, 3, 3)
+        if len(self.mts) == 1:
+            return self.mts[0].local(parts[:, 0], parts[:, 1], parts[:, 2])
+        out = np.empty((n, 4, 4))
+        model = self.model_of[job]
+        for m, mt in enumerate(self.mts):
+            pick = np.flatnonzero(model == m)
+            out[pick] = mt.local(parts[pick, 0], parts[pick, 1], parts[pick, 2])
+        return out
+
+
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
     start, stop = stack.prop("LocalStart", 0), stack.prop("LocalStop", 0)
     if isinstance(start, (int, float)) and isinstance(stop, (int, float)) and (start or stop) and stop >= start:
@@ -408,8 +503,18 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo |
     return models, morphs
 
 
-def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
-                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
+@dataclass
+class _Plan:
+    """One stack's clip before its Models are baked: its tracks (owner, track, curves) and what its morphs need."""
+
+    anim: Animation
+    window: tuple[float, float]
+    tracks: list[tuple[Any, ModelTrack | LayeredTrack, dict[tuple[int, int], Curve]]]
+    infos: list[LayerInfo | None]
+    per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]]
+
+
+def _plan(doc: Document, stack: Obj, targets: Targets, dropped: list[str] | None) -> _Plan | None:
     layers = doc.kids(stack.id, "AnimationLayer")
     if not layers:
         return None
@@ -423,7 +528,6 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     if not every:
         return None
     window = _window(stack, doc, every)
-    anim = Animation(stack.name, extras={"fbx_start_seconds": window[0]})
     model_layers: dict[Any, list[tuple[LayerInfo | None, dict[Any, Any], dict[Any, Any]]]] = {}
     for info, (models, _) in zip(infos, per_layer, strict=True):
         for owner, (found, statics) in models.items():
@@ -442,18 +546,55 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         else:
             track = LayeredTrack(mt, entries)
         tracks.append((owner, track, found))
-    held = held_poses([_held(t) for _, t, _ in tracks])
-    held_keys: dict[Any, tuple[np.ndarray, bool]] = {}
-    for (owner, track, found), pose in zip(tracks, held, strict=True):
-        samplers = (_bake(track, found, window, tolerance, report, pose) if pose is None
-                    else _held_samplers(list(found.values()), window, pose, held_keys))
+    return _Plan(Animation(stack.name, extras={"fbx_start_seconds": window[0]}), window, tracks, infos, per_layer)
+
+
+def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: float, report: dict[str, int],
+                 dropped: list[str] | None = None) -> list[Animation | None]:
+    """The clip of each stack (None: no channels).  The Models of every stack are baked together: the poses of
+    those whose curves hold one value in one ``held_poses`` batch, and the cubic ones (``cubic.eligible``) in one
+    ``bake_cubic_many`` refinement loop over all their samples; the others by ``bake_node`` one by one."""
+    plans = [_plan(doc, stack, targets, dropped) for stack in stacks]
+    rows = [(plan, row) for plan in plans if plan is not None for row in plan.tracks]
+    poses = held_poses([_held(track) for _, (_, track, _) in rows])
+    cubic = [i for i, ((_, (_, track, found)), pose) in enumerate(zip(rows, poses, strict=True))
+             if pose is None and isinstance(track, ModelTrack) and eligible([c.mode for c in found.values()])]
+    starts = [window_times(np.unique(np.concatenate([c.times for c in rows[i][1][2].values()])), rows[i][0].window)
+              for i in cubic]
+    jobs = [rows[i][1][1] for i in cubic]
+    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
+    held_keys: dict[int, dict[Any, tuple[np.ndarray, bool]]] = {}
+    for i, ((plan, (owner, track, found)), pose) in enumerate(zip(rows, poses, strict=True)):
+        if pose is not None:
+            samplers = _held_samplers(list(found.values()), plan.window, pose, held_keys.setdefault(id(plan), {}))
+        elif i in baked:
+            report["keys_added_by_resampling"] += baked[i][2]
+            samplers = _cubic_samplers(track, plan.window, baked[i])
+        else:
+            samplers = _bake(track, found, plan.window, tolerance, report)
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
-                anim.samplers.append(sampler)
-                anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], TRS[index]))
-    _morph_channels(anim, _blend_morphs(infos, per_layer, targets, tolerance), targets, window)
-    return anim if anim.channels else None
+                plan.anim.samplers.append(sampler)
+                plan.anim.channels.append(Channel(len(plan.anim.samplers) - 1, targets.nodes[owner], TRS[index]))
+    out: list[Animation | None] = []
+    for plan in plans:
+        if plan is not None:
+            _morph_channels(plan.anim, _blend_morphs(plan.infos, plan.per_layer, targets, tolerance), targets, plan.window)
+        out.append(plan.anim if plan is not None and plan.anim.channels else None)
+    return out
+
+
+def _cubic_samplers(track: ModelTrack | LayeredTrack, window: tuple[float, float], baked: Baked) -> list[Sampler]:
+    """The CUBICSPLINE T, R, S samplers of one Model's ``bake_cubic_many`` result, times from the window's start."""
+    times, flat = distinct_f32(baked[0] - window[0], [x for triple in baked[1] for x in triple])
+    return [Sampler(times, flat[3 * k], "CUBICSPLINE", flat[3 * k + 1], flat[3 * k + 2]) for k in range(3)]
+
+
+def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
+                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
+    """The clip of one stack (``build_stacks``)."""
+    return build_stacks(doc, [stack], targets, tolerance, report, dropped)[0]
 
 
 def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.ndarray, ...]] | None:
@@ -462,20 +603,9 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None) -> list[Sampler]:
-    """The T, R, S samplers of one Model in the clip's window: ``pose`` (T, R, S) at every key when its curves
-    hold one value (``ModelTrack.held``: what ``bake_node`` gives them, without probing); CUBICSPLINE keys with
-    the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
-    ``bake_node``'s LINEAR / STEP keys."""
-    curves = list(found.values())
-    if pose is not None:
-        return _held_samplers(curves, window, pose)
-    if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
-        keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
-        times, tracks, added = bake_cubic(track.local, keys, tolerance)
-        report["keys_added_by_resampling"] += added
-        times, flat = distinct_f32(times - window[0], [x for triple in tracks for x in triple])
-        return [Sampler(times, flat[3 * i], "CUBICSPLINE", flat[3 * i + 1], flat[3 * i + 2]) for i in range(3)]
+          tolerance: float, report: dict[str, int]) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
+    poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
     times, t, r, s, interp, added = bake_node(track, tolerance)
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
@@ -567,12 +697,9 @@ def build_animations(doc: Document, targets: Targets, tolerance: float,
         doc.curves = dict(zip((o.id for o in objs), read_curves(doc, objs), strict=True))
     except FormatError:
         doc.curves = {}
+    stacks = [doc.objects[sid] for sid in doc.order if doc.objects[sid].cls == "AnimationStack"]
     out = []
-    for sid in doc.order:
-        stack = doc.objects[sid]
-        if stack.cls != "AnimationStack":
-            continue
-        anim = build_animation(doc, stack, targets, tolerance, report, dropped)
+    for anim in build_stacks(doc, stacks, targets, tolerance, report, dropped):
         if anim is None:
             report["empty_stacks"] += 1
         else:

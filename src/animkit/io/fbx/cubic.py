@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, continuous, matrix_error
+from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, matrix_error
 from animkit.scene.transforms import compose, decompose, norm
 
 MAX_ROUNDS = 8
@@ -52,12 +52,20 @@ def window_times(times: np.ndarray, window: tuple[float, float]) -> np.ndarray:
     return np.concatenate([[start], inside, [end]]) if end > start else np.array([start])
 
 
-def _steps(times: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(K,) difference steps left and right of each key: ``STEP`` of the segment on that side."""
+def _steps(times: np.ndarray, job: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(K,) difference steps left and right of each key: ``STEP`` of the segment on that side (of its own job's
+    keys; the segment on the other side at a job's first and last key; 1 for a job of one key)."""
+    n = times.shape[0]
     span = np.diff(times)
-    if span.size == 0:
-        return np.ones(1), np.ones(1)  # one key: no segment; its derivatives are not played
-    return np.concatenate([span[:1], span]) * STEP, np.concatenate([span, span[-1:]]) * STEP
+    inside = job[1:] == job[:-1]
+    left, right = np.ones(n), np.ones(n)
+    left[1:] = np.where(inside, span, np.nan)
+    right[:-1] = np.where(inside, span, np.nan)
+    left[0] = right[-1] = np.nan
+    left = np.where(np.isnan(left), right, left)
+    right = np.where(np.isnan(right), left, right)
+    alone = np.isnan(left)
+    return np.where(alone, 1.0, left * STEP), np.where(alone, 1.0, right * STEP)
 
 
 def _stencils(at: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
@@ -91,44 +99,79 @@ def _played(times: np.ndarray, keys: tuple[np.ndarray, ...], seg: np.ndarray, u:
     return compose(parts[0], q, parts[2])
 
 
-def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float
-               ) -> tuple[np.ndarray, list[tuple[np.ndarray, ...]], int]:
-    """(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of ``local(t) -> (n, 4, 4)``
-    from the key ``times`` (strictly increasing; the truth smooth between them)."""
-    start = times.shape[0]
-    fresh = np.ones(start - 1, bool)
-    keys, truth = _evaluate(local, times, *_steps(times), times, fresh)
-    for _ in range(MAX_ROUNDS if start > 1 else 0):
+Baked = tuple[np.ndarray, list[tuple[np.ndarray, ...]], int]
+"""(times, [(values, in_tangents, out_tangents) of T, R, S], keys added) of one baked track."""
+
+
+def bake_cubic(local: Callable[[np.ndarray], np.ndarray], times: np.ndarray, tolerance: float) -> Baked:
+    """``bake_cubic_many`` of one track ``local(t) -> (n, 4, 4)``."""
+    return bake_cubic_many(lambda job, t: local(t), [times], tolerance)[0]
+
+
+def bake_cubic_many(local: Callable[[np.ndarray, np.ndarray], np.ndarray], starts: list[np.ndarray],
+                    tolerance: float) -> list[Baked]:
+    """The bakes of many tracks at once from their key ``starts`` (each strictly increasing; the truth smooth
+    between them): ``local(job, t) -> (n, 4, 4)`` is track ``job[i]``'s matrix at ``t[i]``.  One refinement loop for
+    all: each round probes every track's new segments in one ``local`` call; a track stops (as it would alone)
+    when none of its segments is over ``tolerance`` or its cuts would pass its key budget."""
+    count = np.array([s.shape[0] for s in starts], np.int64)
+    job = np.repeat(np.arange(count.shape[0]), count)
+    times = np.concatenate(starts).astype(np.float64, copy=False)
+    budget = np.maximum(MAX_KEYS, 16 * count)
+    done = count <= 1
+    fresh = job[1:] == job[:-1]
+    keys, truth = _evaluate(local, times, job, *_steps(times, job), times, job, fresh)
+    for _ in range(MAX_ROUNDS):
+        if done.all():
+            break
         seg = np.flatnonzero(fresh)
+        seg_job = job[seg]
         span = times[seg + 1] - times[seg]
-        scale = max(1.0, float(np.abs(keys[0]).max(initial=0.0)))
+        first = np.concatenate([[0], np.cumsum(count)[:-1]])
+        big = np.maximum.reduceat(np.abs(keys[0]).max(axis=1, initial=0.0), first) if times.size else np.zeros(0)
+        scale = np.maximum(1.0, big)[np.repeat(seg_job, 3)]
         played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
         err = matrix_error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
         bad = (err > tolerance) & (span > MIN_SEGMENT)
-        pieces = _pieces(err[bad], tolerance)
-        if not bad.any() or times.shape[0] + int((pieces - 1).sum()) > max(MAX_KEYS, 16 * start):
+        pieces = _pieces(err, tolerance)
+        extra = np.bincount(seg_job[bad], weights=(pieces - 1)[bad], minlength=count.shape[0])
+        done |= (np.bincount(seg_job[bad], minlength=count.shape[0]) == 0) | (count + extra > budget)
+        bad &= ~done[seg_job]
+        if not bad.any():
             break
+        pieces = pieces[bad]
         at = np.repeat(times[seg[bad]], pieces - 1) + np.repeat(span[bad] / pieces, pieces - 1) * _ranks(pieces)
+        at_job = np.repeat(seg_job[bad], pieces - 1)
         step = np.repeat(span[bad] / pieces * STEP, pieces - 1)
-        order = np.argsort(np.concatenate([times, at]), kind="stable")
+        order = np.lexsort((np.concatenate([times, at]), np.concatenate([job, at_job])))
         known = times.shape[0]
-        times = np.concatenate([times, at])[order]
+        times, job = np.concatenate([times, at])[order], np.concatenate([job, at_job])[order]
+        count = np.bincount(job, minlength=count.shape[0])
         added = order >= known
-        fresh = added[:-1] | added[1:]
-        new, truth = _evaluate(local, at, step, step, times, fresh)
-        keys = _continuous(tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True)))
-    return times, [keys[0:3], keys[3:6], keys[6:9]], int(times.shape[0] - start)
+        fresh = (added[:-1] | added[1:]) & (job[1:] == job[:-1])
+        new, truth = _evaluate(local, at, at_job, step, step, times, job, fresh)
+        keys = tuple(np.concatenate([old, add])[order] for old, add in zip(keys, new, strict=True))
+        keys = _continuous(keys, job)
+    bounds = np.concatenate([[0], np.cumsum(count)]).tolist()
+    out: list[Baked] = []
+    for j, start in enumerate(starts):
+        a, b = bounds[j], bounds[j + 1]
+        mine = [k[a:b] for k in keys]
+        out.append((times[a:b], [tuple(mine[0:3]), tuple(mine[3:6]), tuple(mine[6:9])], int(b - a - start.shape[0])))
+    return out
 
 
-def _evaluate(local: Callable[[np.ndarray], np.ndarray], at: np.ndarray, left: np.ndarray, right: np.ndarray,
-              times: np.ndarray, fresh: np.ndarray) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
-    """(the keys at ``at`` with their derivatives, the truth at the quarter points of the ``fresh`` segments of
-    ``times``): one ``local`` call for both."""
+def _evaluate(local: Callable[[np.ndarray, np.ndarray], np.ndarray], at: np.ndarray, at_job: np.ndarray,
+              left: np.ndarray, right: np.ndarray, times: np.ndarray, job: np.ndarray, fresh: np.ndarray
+              ) -> tuple[tuple[np.ndarray, ...], np.ndarray]:
+    """(the keys at ``at`` (of tracks ``at_job``) with their derivatives, the truth at the quarter points of the
+    ``fresh`` segments of ``times``): one ``local`` call for both."""
     seg = np.flatnonzero(fresh)
     probes = (times[seg, None] + (times[seg + 1] - times[seg])[:, None] * QUARTERS).reshape(-1)
-    both = local(np.concatenate([_stencils(at, left, right).reshape(-1), probes]))
+    both = local(np.concatenate([np.repeat(at_job, 5), np.repeat(job[seg], 3)]),
+                 np.concatenate([_stencils(at, left, right).reshape(-1), probes]))
     cut = 5 * at.shape[0]
-    return _continuous(_keys(both[:cut].reshape(-1, 5, 4, 4), left, right)), both[cut:]
+    return _continuous(_keys(both[:cut].reshape(-1, 5, 4, 4), left, right), at_job), both[cut:]
 
 
 def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
@@ -148,9 +191,14 @@ def _ranks(pieces: np.ndarray) -> np.ndarray:
     return ranks
 
 
-def _continuous(keys: tuple[np.ndarray, ...]) -> tuple[np.ndarray, ...]:
-    """The keys with quaternions (and their derivatives) flipped so that neighbours share a hemisphere."""
+def _continuous(keys: tuple[np.ndarray, ...], job: np.ndarray) -> tuple[np.ndarray, ...]:
+    """The keys with quaternions (and their derivatives) flipped so that neighbours of one job share a hemisphere
+    (each job's first key keeps its sign, as ``continuous`` keeps the first)."""
     r = keys[3]
-    flipped = continuous(r)
-    sign = np.where(np.einsum("ki,ki->k", flipped, r) < 0, -1.0, 1.0)[:, None]
-    return (*keys[:3], flipped, keys[4] * sign, keys[5] * sign, *keys[6:])
+    flip = np.zeros(r.shape[0], np.int64)
+    if r.shape[0] > 1:
+        flip[1:] = (np.einsum("ij,ij->i", r[1:], r[:-1]) < 0) & (job[1:] == job[:-1])
+    flips = np.cumsum(flip)
+    first = np.searchsorted(job, job)  # the first key of each key's job (job sorted)
+    sign = np.where((flips - flips[first]) % 2 == 1, -1.0, 1.0)[:, None]
+    return (*keys[:3], r * sign, keys[4] * sign, keys[5] * sign, *keys[6:])
