@@ -376,7 +376,7 @@ def test_cubic_bakes_of_all_stacks_at_once_equal_the_bakes_one_by_one(monkeypatc
     tracks = [*tracks, animation.ModelTrack(other, tracks[2].curves, tracks[2].statics), tracks[0]]
     starts = [*starts, starts[2] + 0.01, starts[0][:1]]
     together = cubic.bake_cubic_many(animation.TrackBatch(tracks).local, starts, tol)
-    assert [b[0].shape[0] for b in together][:3] == [3, 4, 20] and together[4][2] == 0
+    assert [b[0].shape[0] for b in together][:3] == [6, 7, 20] and together[4][2] == 0  # weighted tangents: 3, 4, 20 without
     for track, start, got in zip(tracks, starts, together, strict=True):
         alone = cubic.bake_cubic(track.local, start, tol)
         assert np.array_equal(got[0], alone[0]) and got[2] == alone[2]

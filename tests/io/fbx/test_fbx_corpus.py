@@ -207,7 +207,7 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
         scale = max(1.0, float(np.abs(truth[:, :3, 3]).max()))
         assert np.abs(played[:, :3, :3] - truth[:, :3, :3]).max() < 1e-5
         assert np.abs(played[:, :3, 3] - truth[:, :3, 3]).max() / scale < 1e-5
-    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [2, 4, 20]
+    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [5, 7, 20]  # 2, 4, 20 unweighted (see the weights test)
 
 
 def test_units_and_embedded_texture() -> None:

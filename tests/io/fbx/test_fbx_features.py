@@ -17,6 +17,7 @@ from animkit.io.fbx.layers import euler_from_matrices
 from animkit.io.fbx.takes import add_takes
 from animkit.io.fbx.transform import euler_matrices
 from animkit.scene.transforms import quat_to_matrix3
+from helpers import corpus_dir
 
 TICKS = 46186158000
 C = fw.Char
@@ -488,3 +489,106 @@ def test_channels_with_no_gltf_target_are_reported_by_name() -> None:
         assert change.names == ("Tri.Visibility", "Tri.Transform.Q")
         tr, _, _ = pose_at(scene, 0.25)
         np.testing.assert_allclose(tr, [3.0, 2.0, 3.0], atol=2e-5)  # the T channel still plays
+
+
+# -- weighted tangents -----------------------------------------------------------------------------------------
+
+_WEIGHTED_KEYS = ([0.0, 1.0, 3.0], [0.0, 2.0, 1.0], [(1.5, -2.0), (0.5, 1.0), (0.0, 0.0)],
+                  [(0.1, 0.6), (0.7, 0.25), (0.99, 1 / 3)])  # times (s), values, (right, next-left) slopes, weights
+
+
+def _packed(right: float, left: float) -> np.float32:
+    """The 3rd KeyAttrDataFloat of a weighted key: int16 right | int16 next-left << 16, as float32 bits."""
+    return np.array([round(right * 9999), round(left * 9999)], "<i2").view("<f4")[0]
+
+
+def _weighted_file(ascii: bool = False, printed_bits: bool = False, weights: list | None = None) -> bytes:
+    times, values, slopes, weights = *_WEIGHTED_KEYS[:3], weights or _WEIGHTED_KEYS[3]
+    data = []
+    for (sr, sl), (wr, wl) in zip(slopes, weights, strict=True):
+        w = _packed(wr, wl)
+        data += [sr, sl, float(w.view("<i4")) if printed_bits else float(w), 0.0]
+    flags = [0x8 | 0x01000000 | 0x02000000] * 2 + [0x8 | 0x01000000]
+    curve = fw.obj("AnimationCurve", 1002, "", "", fw.field("Default", 0.0),
+                   fw.arr("KeyTime", np.round(np.asarray(times) * TICKS), "i8"), fw.arr("KeyValueFloat", values, "f4"),
+                   fw.arr("KeyAttrFlags", flags, "i4"), fw.arr("KeyAttrDataFloat", data, "f8" if printed_bits else "f4"),
+                   fw.arr("KeyAttrRefCount", [1, 1, 1], "i4"))
+    objs = [fw.obj("Model", 10, "Box", "Null", fw.props70()), fw.obj("AnimationStack", 100, "Take", ""),
+            fw.obj("AnimationLayer", 200, "L0", "", fw.props70()),
+            fw.obj("AnimationCurveNode", 1001, "T", "", fw.props70(*[fw.P(f"d|{c}", "Number", 0.0) for c in "XYZ"])), curve]
+    conns = [(10, 0), (200, 100), (1001, 200), (1001, 10, "Lcl Translation"), (1002, 1001, "d|X")]
+    nodes = fw.scene(objs, conns)
+    return fw.ascii(nodes) if ascii else fw.binary(nodes)
+
+
+def _bezier_points(count: int) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of the hand-made weighted segments at ``count`` curve parameters each, evaluated directly."""
+    times, values, slopes, weights = _WEIGHTED_KEYS
+    ts, vs = [], []
+    u = np.linspace(0.0, 1.0, count)
+    w = 1.0 - u
+    for k in range(2):
+        h = times[k + 1] - times[k]
+        right, left = round(weights[k][0] * 9999) / 9999, round(weights[k][1] * 9999) / 9999
+        p = [(times[k], values[k]), (times[k] + right * h, values[k] + right * h * slopes[k][0]),
+             (times[k + 1] - left * h, values[k + 1] - left * h * slopes[k][1]), (times[k + 1], values[k + 1])]
+        basis = [w**3, 3 * w * w * u, 3 * w * u * u, u**3]
+        ts.append(sum(b * q[0] for b, q in zip(basis, p, strict=True)))
+        vs.append(sum(b * q[1] for b, q in zip(basis, p, strict=True)))
+    return np.concatenate(ts), np.concatenate(vs)
+
+
+def test_weighted_cubic_keys_are_bezier_segments_in_time_and_value() -> None:
+    """Cubic keys with weighted tangents (KeyAttrFlags 0x01000000 / 0x02000000; the weights int16 / 9999 packed in
+    the 3rd data float, low half the right weight): a segment is the cubic Bezier through (t0, v0),
+    (t0 + w_r h, v0 + w_r h s_r), (t1 - w_l h, v1 - w_l h s_l), (t1, v1).  A hand-made curve of 3 keys with weights
+    0.1 / 0.6 and 0.7 / 0.25, against that Bezier evaluated directly at 1,001 parameters a segment: the curve read
+    from the binary file, from an ASCII copy and from one whose packed float is printed as its bits gives the same
+    values at the same times within 1e-9; the baked clip plays them within the bake tolerance (1e-5 of the largest
+    translation); weights of 1/3 give the Hermite segments."""
+    from animkit.anim.sampling import sample
+    from animkit.io.fbx.animation import evaluate, read_curves
+
+    times, want = _bezier_points(1001)
+    assert np.abs(want - np.interp(times, _WEIGHTED_KEYS[0], _WEIGHTED_KEYS[1])).max() > 0.1  # not a lerp
+    for data in (_weighted_file(), _weighted_file(ascii=True), _weighted_file(ascii=True, printed_bits=True)):
+        doc = parse(data)
+        (curve,) = read_curves(doc, [o for o in doc.objects.values() if o.cls == "AnimationCurve"])
+        assert curve.weights is not None
+        np.testing.assert_allclose(curve(times), want, rtol=0, atol=1e-9)
+        np.testing.assert_allclose(evaluate([curve, curve], times)[1], want, rtol=0, atol=1e-9)
+    scene = load(_weighted_file())
+    (anim,) = scene.animations
+    (channel,) = [c for c in anim.channels if c.path == "translation"]
+    sampler = anim.samplers[channel.sampler]
+    assert sampler.interpolation == "CUBICSPLINE"
+    played = sample(sampler, times - times[0])[:, 0]
+    assert np.abs(played - want).max() <= 1e-5 * max(1.0, np.abs(want).max())
+    doc = parse(_weighted_file(weights=[(1 / 3, 1 / 3)] * 3))  # 3333: the Hermite case, no weights kept
+    (plain,) = read_curves(doc, [o for o in doc.objects.values() if o.cls == "AnimationCurve"])
+    assert plain.weights is None
+    u = np.linspace(0.0, 1.0, 101)
+    hermite = (2 * u**3 - 3 * u**2 + 1) * 0.0 + (u**3 - 2 * u**2 + u) * 1.5 + (-2 * u**3 + 3 * u**2) * 2.0 + (u**3 - u**2) * -2.0
+    np.testing.assert_allclose(plain(u), hermite, rtol=0, atol=1e-12)
+
+
+def test_weighted_tangents_of_the_corpus_barely_move_its_poses() -> None:
+    """multiple_animations_test, the corpus file with weighted flags: interior weights 3332 / 9999 (1/3 - 1e-4) and
+    9899 (0.99, the SDK's largest) on last keys, whose right weight has no segment.  Against the same curves
+    unweighted: translations move by at most 5e-4 (of 15) and rotations by at most 0.006 degrees (of 180)."""
+    import dataclasses
+
+    from animkit.io.fbx.animation import read_curves
+
+    data = (corpus_dir() / "assimp" / "FBX" / "nonbsd" / "2013_BINARY" / "multiple_animations_test.fbx").read_bytes()
+    doc = parse(data)
+    curves = read_curves(doc, [o for o in doc.objects.values() if o.cls == "AnimationCurve"])
+    weighted = [c for c in curves if c is not None and c.weights is not None]
+    assert len(weighted) == 27
+    assert all(np.allclose(c.weights[:-1], 3332 / 9999) and np.isclose(c.weights[-1, 0], 9899 / 9999) for c in weighted)
+    moved = []
+    for c in weighted:
+        t = np.linspace(c.times[0], c.times[-1], 5001)
+        moved.append((np.ptp(c.values), np.abs(c(t) - dataclasses.replace(c, weights=None)(t)).max()))
+    assert max(m for r, m in moved if r == 15.0) < 5e-4 and max(m for r, m in moved if r == 180.0) < 6e-3
+    assert all(m < 1e-12 for r, m in moved if r == 0.0)

@@ -6,7 +6,13 @@ Curves: ``KeyTime`` (int64 ticks; 46186158000 a second, 141120000 from FBX 8000 
 ``KeyAttrDataFloat`` (4 floats an attribute: right slope, next-left slope, weights, velocity) /
 ``KeyAttrRefCount`` (how many consecutive keys share an attribute).  Interpolation per key:
 0x2 constant (0x100 with it: the next key's value), 0x8 cubic (Hermite with the right and next-left
-slopes as values per second; weights and velocities are not applied), else linear.  Before the
+slopes as values per second), else linear.  Weighted tangents [ADSK-CURVE]: with 0x01000000 (weighted right) /
+0x02000000 (weighted next-left) a key's attribute carries its right weight and the next key's left weight, two
+int16 over 9999 (the SDK's divider, 1/3 = 3333) packed in the float of the 3rd slot (low half: right); a
+segment with a weight other than 1/3 is the cubic Bezier in (time, value) whose inner control points sit at
+``(t0 + w_r h, v0 + w_r h s_r)`` and ``(t1 - w_l h, v1 - w_l h s_l)`` (weights clipped to the SDK's [1/9999, 0.99]),
+solved for the curve parameter at each time (``bezier``); weight 1/3 is the Hermite case.  Velocities are not
+applied.  Before the
 first key and after the last the end values hold.  Keys out of order are sorted (a repeated time
 keeps its last value), as Blender repairs such curves.
 
@@ -72,6 +78,7 @@ class Curve:
     flat: bool | None = None  # one value at all times (equal values, cubic keys with zero slopes); likewise
     cubic_segments: bool | None = None  # every segment cubic; found by the first ``evaluate``
     all_step: bool | None = None  # every segment constant (the last key's mode unused); computed when not given
+    weights: np.ndarray | None = None  # (K, 2) right, next-left tangent weights of cubic keys; None: all 1/3
 
     def __post_init__(self) -> None:
         if self.all_linear is None:
@@ -90,14 +97,16 @@ class Curve:
         return value
 
 
-def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+             ) -> np.ndarray:
     """(C, T) values of curves that share their key times, modes and next-value flags, at times ``t``: one
     interval search and one pass for all of them (hold before the first key and after the last; constant,
-    linear and cubic Hermite segments).  ``stacked``: their (C, K) values and (C, K, 2) slopes, if at hand."""
+    linear and cubic Hermite or weighted Bezier segments).  ``stacked``: their (C, K) values, (C, K, 2) slopes and
+    (C, K, 2) weights (None: all 1/3), if at hand."""
     first = curves[0]
     times = first.times
     k = times.shape[0]
-    values, slopes = stacked if stacked is not None else _stacked(curves)
+    values, slopes, weights = stacked if stacked is not None else _stacked(curves)
     if k == 1:
         return np.repeat(values, t.shape[0], axis=1)
     if first.all_linear:
@@ -126,7 +135,14 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
-        cubic_out = hermite(a0, a1, slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh, uu)
+        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
+        cubic_out = hermite(a0, a1, m0, m1, uu)
+        if weights is not None:
+            wr, wl = weights[:, ic, 0], weights[:, ic, 1]
+            bent = (wr != THIRD) | (wl != THIRD)
+            if bent.any():
+                cubic_out[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
+                                         np.broadcast_to(uu, a0.shape)[bent])
         if every_cubic:
             out = cubic_out
         else:
@@ -143,6 +159,39 @@ def hermite(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, u: n
     return out
 
 
+THIRD = 1.0 / 3.0  # the tangent weight of a Hermite segment
+WEIGHT_DIVIDER = 9999.0  # a packed weight's unit (FBX SDK: 1/3 is 3333 exactly)
+WEIGHT_RANGE = (1.0 / 9999.0, 0.99)  # the FBX SDK's smallest and largest tangent weight
+WEIGHTED = (0x01000000, 0x02000000)  # KeyAttrFlags: weighted right, weighted next-left
+BEZIER_STEPS = 60  # safeguarded Newton steps at most (bisection where Newton leaves the bracket)
+
+
+def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right: np.ndarray, left: np.ndarray,
+           s: np.ndarray) -> np.ndarray:
+    """Weighted FBX segments at fraction ``s`` of their time span: the cubic Bezier in (time, value) through
+    ``(0, v0)``, ``(right, v0 + right m0)``, ``(1 - left, v1 - left m1)``, ``(1, v1)`` (times as fractions of the
+    segment, ``m0`` / ``m1`` the tangents in value per segment), its parameter found for each ``s`` by Newton's
+    method kept inside a bisection bracket (x(u) is increasing for weights in (0, 1) with right + left <= 1; past
+    that a root in [0, 1] is still found), all samples stepping together."""
+    a, b = right, 1.0 - left
+    u, lo, hi = s.copy(), np.zeros_like(s), np.ones_like(s)
+    for _ in range(BEZIER_STEPS):
+        w = 1.0 - u
+        f = 3 * w * w * u * a + 3 * w * u * u * b + u * u * u - s
+        lo = np.where(f <= 0, u, lo)
+        hi = np.where(f >= 0, u, hi)
+        d = 3 * w * w * a + 6 * w * u * (b - a) + 3 * u * u * (1 - b)
+        step = u - f / np.where(d > 0, d, 1.0)
+        nxt = np.where(f == 0, u, np.where((d > 0) & (step > lo) & (step < hi), step, 0.5 * (lo + hi)))
+        moved = float(np.abs(nxt - u).max(initial=0.0))
+        u = nxt
+        if moved <= 1e-15:
+            break
+    w = 1.0 - u
+    out: np.ndarray = w * w * w * v0 + 3 * w * w * u * (v0 + right * m0) + 3 * w * u * u * (v1 - left * m1) + u * u * u * v1
+    return out
+
+
 class CurveBatch:
     """Many curves, each evaluated at its own times in one pass: ``at(curve, t)`` is curve ``curve[i]`` at
     ``t[i]``, as ``evaluate`` gives it (the interval found by a binary search over each curve's own keys, all
@@ -156,6 +205,9 @@ class CurveBatch:
         self.next_value = cat("next_value").astype(bool)
         self.slopes = np.concatenate([c.slopes for c in curves]) if curves else np.zeros((0, 2))
         self.linear = np.array([bool(c.all_linear) for c in curves], bool)
+        bent = [c for c in curves if c.weights is not None]
+        self.weights = (np.concatenate([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD)
+                                        for c in curves]) if bent else None)
         self.depth = int(k.max(initial=1)).bit_length()
 
     def at(self, curve: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -181,8 +233,15 @@ class CurveBatch:
             out = np.where(lin, (v1 - v0) / safe * (t - t0) + v0, out)
         cubic = (mode == 2) & ~lin
         if cubic.any():
-            out[cubic] = hermite(v0[cubic], v1[cubic], self.slopes[i[cubic], 0] * h[cubic],
-                                 self.slopes[i[cubic], 1] * h[cubic], u[cubic])
+            ic, hc = i[cubic], h[cubic]
+            a0, a1, m0, m1 = v0[cubic], v1[cubic], self.slopes[ic, 0] * hc, self.slopes[ic, 1] * hc
+            got = hermite(a0, a1, m0, m1, u[cubic])
+            if self.weights is not None:
+                wr, wl = self.weights[ic, 0], self.weights[ic, 1]
+                bent = (wr != THIRD) | (wl != THIRD)
+                if bent.any():
+                    got[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent], u[cubic][bent])
+            out[cubic] = got
         const = (mode == 0) & ~lin
         if const.any():
             out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
@@ -191,10 +250,14 @@ class CurveBatch:
         return result
 
 
-def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
+def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(C, K) values, (C, K, 2) slopes and (C, K, 2) weights (None when every curve's are 1/3) of curves alike."""
+    weights = None
+    if any(c.weights is not None for c in curves):
+        weights = np.stack([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD) for c in curves])
     if len(curves) == 1:
-        return curves[0].values[None, :], curves[0].slopes[None]
-    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves])
+        return curves[0].values[None, :], curves[0].slopes[None], weights
+    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves]), weights
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
@@ -276,16 +339,19 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
         slopes[pick, 0] = data[at[pick]]
         slopes[pick, 1] = data[at[pick] + 1]
     mode[(mode == 2) & ~has_rows] = 1
+    weights = _weights(f, data, at, has_rows & (mode == 2))
     inner = local_key > 0
     if (ticks[1:] < ticks[:-1])[inner[1:]].any():
         order = np.lexsort((ticks, curve_of_key))
         ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
+        weights = None if weights is None else weights[order]
     last = np.zeros(ticks.shape[0], bool)
     last[key_start + ks - 1] = True
     keep = np.append(ticks[1:] != ticks[:-1], True) | last
     kept = np.add.reduceat(keep.astype(np.int64), key_start)
     times = ticks[keep] / doc.ticks_per_second
     values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
+    weights = None if weights is None else weights[keep]
     bounds = np.cumsum(kept).tolist()
     starts = [0, *bounds[:-1]]
     first = np.asarray(starts, np.int64)
@@ -297,9 +363,32 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     step = np.logical_and.reduceat((mode == 0) | last_key, first).tolist()
     flat = np.logical_and.reduceat((values == values[first][curve_of]) & ((mode != 2) | (slopes == 0).all(axis=1)),
                                    first).tolist()
-    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st)
-                 for a, b, lin, fl, st in zip(starts, bounds, linear, flat, step, strict=True)])
+    bent = ([False] * len(starts) if weights is None else
+            np.logical_or.reduceat((weights != THIRD).any(axis=1) & (mode == 2) & ~last_key, first).tolist())
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st,
+                       weights=weights[a:b] if bw and weights is not None else None)
+                 for a, b, lin, fl, st, bw in zip(starts, bounds, linear, flat, step, bent, strict=True)])
     return [None if a is None else next(done) for a in arrays]
+
+
+def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndarray) -> np.ndarray | None:
+    """(K, 2) right and next-left tangent weights of every key (1/3 where its flags do not say weighted, or it is
+    not a cubic key with a data row), or None when no key is weighted.  The 3rd float of a data row holds the two
+    as int16 / 9999 (low half: right): its float32 bits in binary files, or (ASCII writers that print the
+    bits) an integer of 65536 or more."""
+    weighted = cubic & ((flags & (WEIGHTED[0] | WEIGHTED[1])) != 0)
+    if not weighted.any():
+        return None
+    pick = np.flatnonzero(weighted)
+    raw = data[at[pick] + 2]
+    printed = (np.abs(raw) >= 65536) & (raw == np.round(raw)) & (np.abs(raw) < 2.0**32)
+    bits = np.where(printed, np.where(printed, raw, 0).astype(np.int64) & 0xFFFFFFFF,
+                    raw.astype(np.float32).view(np.uint32).astype(np.int64))
+    out = np.full((flags.shape[0], 2), THIRD)
+    for side, (flag, half) in enumerate(zip(WEIGHTED, (bits & 0xFFFF, bits >> 16), strict=True)):
+        w = np.clip(half / WEIGHT_DIVIDER, *WEIGHT_RANGE)
+        out[pick, side] = np.where(flags[pick] & flag, np.where(half == 3333, THIRD, w), THIRD)
+    return out
 
 
 _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,

@@ -35,7 +35,7 @@ properties) have no glTF target: those with keys are listed as ``Model.Channel``
 
   Then 0 to 2 weight modes follow (how many depends on the slope mode and KeyVer, as in ufbx):
   ``n`` / ``c`` (none), ``a`` (two numbers), ``l`` / ``r`` (one number).  Weights are read and not
-  applied, as in the 7.x reader.
+  applied (the keys are written unweighted; the 7.x reader applies weighted flags).
 
 Automatic slopes are ufbx's time-independent, progressively clamped ones.  The slope is
 ``(v[i+1] - v[i-1]) / (t[i+1] - t[i-1])``, cut to what keeps the tangent within each
