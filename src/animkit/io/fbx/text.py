@@ -7,8 +7,8 @@ the end of the line; strings are double-quoted (no escapes); 7.x arrays are
 token and becomes one NumPy array (int64 when it has no fraction or exponent, else float64),
 so a mesh of a million numbers costs one regular-expression match and one ``np.fromstring``.
 
-One pass of one regular expression (possessive and atomic, so it never backtracks) and a
-stack of open nodes: time linear in the text.  Errors name the 1-based line.  A number run is
+One pass of one regular expression (possessive and atomic: a failed part of a token is given back at once,
+never retried; see TOKEN) and a stack of open nodes: time linear in the text.  Errors name the 1-based line.  A number run is
 first tried as one charset scan (``RUN``) read by the compiled scan; where that fails, TOKEN reads on
 and no run scan starts again before the failed one's end (each character scanned once by it).
 """
