@@ -473,9 +473,9 @@ class ModelTrack:
             parts[path][comp] = c.values[0]
         return parts[0], parts[1], parts[2]
 
-    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray]]]:
+    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray, np.ndarray | None]]]:
         """The curves by shared key times, modes and next-value flags (each group evaluated in one pass),
-        with their stacked values and slopes."""
+        with their stacked values, slopes and weights."""
         cached = self.__dict__.get("_groups")
         if cached is None:
             by: dict[tuple[bytes, bytes, bytes], tuple[list[Any], list[Any]]] = {}
@@ -499,7 +499,7 @@ class TrackBatch:
         self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
         self.curves = CurveBatch([x[3] for x in slots])
         models: dict[int, int] = {}
-        self.mts = []
+        self.mts: list[ModelTransform] = []
         for t in tracks:
             if id(t.mt) not in models:
                 models[id(t.mt)] = len(self.mts)
@@ -650,7 +650,7 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
              if pose is None and isinstance(track, ModelTrack) and eligible([c.mode for c in found.values()])]
     starts = [window_times(np.unique(np.concatenate([c.times for c in rows[i][1][2].values()])), rows[i][0].window)
               for i in cubic]
-    jobs = [rows[i][1][1] for i in cubic]
+    jobs = [track for i in cubic if isinstance(track := rows[i][1][1], ModelTrack)]
     baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
     held_keys: dict[int, dict[Any, tuple[np.ndarray, bool]]] = {}
     for i, ((plan, (owner, track, found)), pose) in enumerate(zip(rows, poses, strict=True)):
@@ -667,10 +667,11 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
                 plan.anim.samplers.append(sampler)
                 plan.anim.channels.append(Channel(len(plan.anim.samplers) - 1, targets.nodes[owner], TRS[index]))
     out: list[Animation | None] = []
-    for plan in plans:
-        if plan is not None:
-            _morph_channels(plan.anim, _blend_morphs(plan.infos, plan.per_layer, targets, tolerance), targets, plan.window)
-        out.append(plan.anim if plan is not None and plan.anim.channels else None)
+    for planned in plans:
+        if planned is not None:
+            _morph_channels(planned.anim, _blend_morphs(planned.infos, planned.per_layer, targets, tolerance), targets,
+                            planned.window)
+        out.append(planned.anim if planned is not None and planned.anim.channels else None)
     return out
 
 
