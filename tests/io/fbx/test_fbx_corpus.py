@@ -186,14 +186,14 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
     from animkit.scene.transforms import compose
 
     baked = []
-    real = animation._bake
+    real = animation._cubic_samplers
 
-    def spy(track, found, window, tolerance, report, pose):
-        out = real(track, found, window, tolerance, report, pose)
+    def spy(track, window, result):
+        out = real(track, window, result)
         baked.append((track, window, out))
         return out
 
-    monkeypatch.setattr(animation, "_bake", spy)
+    monkeypatch.setattr(animation, "_cubic_samplers", spy)
     scene = load("nonbsd/2013_BINARY/multiple_animations_test.fbx")
     channels = {id(a.samplers[c.sampler]): c for a in scene.animations for c in a.channels}
     assert all(s.interpolation == "CUBICSPLINE" for _, _, out in baked for s in out)
@@ -207,7 +207,7 @@ def test_cubic_curves_play_within_tolerance_of_the_model_transform(monkeypatch) 
         scale = max(1.0, float(np.abs(truth[:, :3, 3]).max()))
         assert np.abs(played[:, :3, :3] - truth[:, :3, :3]).max() < 1e-5
         assert np.abs(played[:, :3, 3] - truth[:, :3, 3]).max() / scale < 1e-5
-    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [2, 4, 20]
+    assert [s.times.shape[0] for _, _, (_, s, _) in baked] == [5, 7, 20]  # 2, 4, 20 unweighted (see the weights test)
 
 
 def test_units_and_embedded_texture() -> None:

@@ -6,7 +6,13 @@ Curves: ``KeyTime`` (int64 ticks; 46186158000 a second, 141120000 from FBX 8000 
 ``KeyAttrDataFloat`` (4 floats an attribute: right slope, next-left slope, weights, velocity) /
 ``KeyAttrRefCount`` (how many consecutive keys share an attribute).  Interpolation per key:
 0x2 constant (0x100 with it: the next key's value), 0x8 cubic (Hermite with the right and next-left
-slopes as values per second; weights and velocities are not applied), else linear.  Before the
+slopes as values per second), else linear.  Weighted tangents [ADSK-CURVE]: with 0x01000000 (weighted right) /
+0x02000000 (weighted next-left) a key's attribute carries its right weight and the next key's left weight, two
+int16 over 9999 (the SDK's divider, 1/3 = 3333) packed in the float of the 3rd slot (low half: right); a
+segment with a weight other than 1/3 is the cubic Bezier in (time, value) whose inner control points sit at
+``(t0 + w_r h, v0 + w_r h s_r)`` and ``(t1 - w_l h, v1 - w_l h s_l)`` (weights clipped to the SDK's [1/9999, 0.99]),
+solved for the curve parameter at each time (``bezier``); weight 1/3 is the Hermite case.  Velocities are not
+applied.  Before the
 first key and after the last the end values hold.  Keys out of order are sorted (a repeated time
 keeps its last value), as Blender repairs such curves.
 
@@ -43,7 +49,7 @@ import numpy as np
 from animkit.errors import FormatError
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
-from animkit.io.fbx.cubic import bake_cubic, eligible, window_times
+from animkit.io.fbx.cubic import Baked, bake_cubic_many, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
@@ -72,6 +78,7 @@ class Curve:
     flat: bool | None = None  # one value at all times (equal values, cubic keys with zero slopes); likewise
     cubic_segments: bool | None = None  # every segment cubic; found by the first ``evaluate``
     all_step: bool | None = None  # every segment constant (the last key's mode unused); computed when not given
+    weights: np.ndarray | None = None  # (K, 2) right, next-left tangent weights of cubic keys; None: all 1/3
 
     def __post_init__(self) -> None:
         if self.all_linear is None:
@@ -90,14 +97,16 @@ class Curve:
         return value
 
 
-def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray] | None = None) -> np.ndarray:
+def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.ndarray, np.ndarray | None] | None = None
+             ) -> np.ndarray:
     """(C, T) values of curves that share their key times, modes and next-value flags, at times ``t``: one
     interval search and one pass for all of them (hold before the first key and after the last; constant,
-    linear and cubic Hermite segments).  ``stacked``: their (C, K) values and (C, K, 2) slopes, if at hand."""
+    linear and cubic Hermite or weighted Bezier segments).  ``stacked``: their (C, K) values, (C, K, 2) slopes and
+    (C, K, 2) weights (None: all 1/3), if at hand."""
     first = curves[0]
     times = first.times
     k = times.shape[0]
-    values, slopes = stacked if stacked is not None else _stacked(curves)
+    values, slopes, weights = stacked if stacked is not None else _stacked(curves)
     if k == 1:
         return np.repeat(values, t.shape[0], axis=1)
     if first.all_linear:
@@ -125,10 +134,15 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
     if every_cubic or (cubic is not None and cubic.any()):
         ic = i if every_cubic else i[cubic]
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
-        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
-        u2, u3 = uu * uu, uu * uu * uu
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
-        cubic_out = (2 * u3 - 3 * u2 + 1) * a0 + (u3 - 2 * u2 + uu) * m0 + (-2 * u3 + 3 * u2) * a1 + (u3 - u2) * m1
+        m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
+        cubic_out = hermite(a0, a1, m0, m1, uu)
+        if weights is not None:
+            wr, wl = weights[:, ic, 0], weights[:, ic, 1]
+            bent = (wr != THIRD) | (wl != THIRD)
+            if bent.any():
+                cubic_out[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
+                                         np.broadcast_to(uu, a0.shape)[bent])
         if every_cubic:
             out = cubic_out
         else:
@@ -138,10 +152,112 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
     return out
 
 
-def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray]:
+def hermite(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, u: np.ndarray) -> np.ndarray:
+    """The cubic Hermite segment from ``v0`` to ``v1`` with end tangents ``m0``, ``m1`` (value per segment) at ``u``."""
+    u2, u3 = u * u, u * u * u
+    out: np.ndarray = (2 * u3 - 3 * u2 + 1) * v0 + (u3 - 2 * u2 + u) * m0 + (-2 * u3 + 3 * u2) * v1 + (u3 - u2) * m1
+    return out
+
+
+THIRD = 1.0 / 3.0  # the tangent weight of a Hermite segment
+WEIGHT_DIVIDER = 9999.0  # a packed weight's unit (FBX SDK: 1/3 is 3333 exactly)
+WEIGHT_RANGE = (1.0 / 9999.0, 0.99)  # the FBX SDK's smallest and largest tangent weight
+WEIGHTED = (0x01000000, 0x02000000)  # KeyAttrFlags: weighted right, weighted next-left
+BEZIER_STEPS = 60  # safeguarded Newton steps at most (bisection where Newton leaves the bracket)
+
+
+def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right: np.ndarray, left: np.ndarray,
+           s: np.ndarray) -> np.ndarray:
+    """Weighted FBX segments at fraction ``s`` of their time span: the cubic Bezier in (time, value) through
+    ``(0, v0)``, ``(right, v0 + right m0)``, ``(1 - left, v1 - left m1)``, ``(1, v1)`` (times as fractions of the
+    segment, ``m0`` / ``m1`` the tangents in value per segment), its parameter found for each ``s`` by Newton's
+    method kept inside a bisection bracket (x(u) is increasing for weights in (0, 1) with right + left <= 1; past
+    that a root in [0, 1] is still found), all samples stepping together."""
+    a, b = right, 1.0 - left
+    u, lo, hi = s.copy(), np.zeros_like(s), np.ones_like(s)
+    for _ in range(BEZIER_STEPS):
+        w = 1.0 - u
+        f = 3 * w * w * u * a + 3 * w * u * u * b + u * u * u - s
+        lo = np.where(f <= 0, u, lo)
+        hi = np.where(f >= 0, u, hi)
+        d = 3 * w * w * a + 6 * w * u * (b - a) + 3 * u * u * (1 - b)
+        step = u - f / np.where(d > 0, d, 1.0)
+        nxt = np.where(f == 0, u, np.where((d > 0) & (step > lo) & (step < hi), step, 0.5 * (lo + hi)))
+        moved = float(np.abs(nxt - u).max(initial=0.0))
+        u = nxt
+        if moved <= 1e-15:
+            break
+    w = 1.0 - u
+    out: np.ndarray = w * w * w * v0 + 3 * w * w * u * (v0 + right * m0) + 3 * w * u * u * (v1 - left * m1) + u * u * u * v1
+    return out
+
+
+class CurveBatch:
+    """Many curves, each evaluated at its own times in one pass: ``at(curve, t)`` is curve ``curve[i]`` at
+    ``t[i]``, as ``evaluate`` gives it (the interval found by a binary search over each curve's own keys, all
+    searches stepping together: about log2(keys) NumPy steps whatever the number of curves)."""
+
+    def __init__(self, curves: list[Curve]) -> None:
+        k = np.array([c.times.shape[0] for c in curves], np.int64)
+        self.count, self.start = k, np.cumsum(k) - k
+        cat = (lambda name: np.concatenate([getattr(c, name) for c in curves])) if curves else (lambda name: np.zeros(0))
+        self.times, self.values, self.mode = cat("times"), cat("values"), cat("mode").astype(np.int64)
+        self.next_value = cat("next_value").astype(bool)
+        self.slopes = np.concatenate([c.slopes for c in curves]) if curves else np.zeros((0, 2))
+        self.linear = np.array([bool(c.all_linear) for c in curves], bool)
+        bent = [c for c in curves if c.weights is not None]
+        self.weights = (np.concatenate([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD)
+                                        for c in curves]) if bent else None)
+        self.depth = int(k.max(initial=1)).bit_length()
+
+    def at(self, curve: np.ndarray, t: np.ndarray) -> np.ndarray:
+        a, k = self.start[curve], self.count[curve]
+        times, last = self.times, self.times.shape[0] - 1
+        lo, hi = a.copy(), a + k  # the first key after t lies in [lo, hi]
+        for _ in range(self.depth):
+            mid = (lo + hi) >> 1
+            go = times[np.minimum(mid, last)] <= t
+            live = lo < hi
+            lo = np.where(live & go, mid + 1, lo)
+            hi = np.where(live & ~go, mid, hi)
+        i = np.clip(lo - 1, a, np.maximum(a + k - 2, a))
+        i1 = np.minimum(i + 1, a + k - 1)
+        t0, v0, v1 = times[i], self.values[i], self.values[i1]
+        h = times[i1] - t0
+        safe = np.where(h > 0, h, 1.0)
+        u = _CLIP((t - t0) / safe, 0.0, 1.0)
+        out = v0 + (v1 - v0) * u
+        mode = self.mode[i]
+        lin = self.linear[curve]
+        if lin.any():  # np.interp's formula, as evaluate uses it for an all-linear curve
+            out = np.where(lin, (v1 - v0) / safe * (t - t0) + v0, out)
+        cubic = (mode == 2) & ~lin
+        if cubic.any():
+            ic, hc = i[cubic], h[cubic]
+            a0, a1, m0, m1 = v0[cubic], v1[cubic], self.slopes[ic, 0] * hc, self.slopes[ic, 1] * hc
+            got = hermite(a0, a1, m0, m1, u[cubic])
+            if self.weights is not None:
+                wr, wl = self.weights[ic, 0], self.weights[ic, 1]
+                bent = (wr != THIRD) | (wl != THIRD)
+                if bent.any():
+                    got[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent], u[cubic][bent])
+            out[cubic] = got
+        const = (mode == 0) & ~lin
+        if const.any():
+            out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
+        out = np.where(t <= times[a], self.values[a], out)
+        result: np.ndarray = np.where(t >= times[a + k - 1], self.values[a + k - 1], out)
+        return result
+
+
+def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray | None]:
+    """(C, K) values, (C, K, 2) slopes and (C, K, 2) weights (None when every curve's are 1/3) of curves alike."""
+    weights = None
+    if any(c.weights is not None for c in curves):
+        weights = np.stack([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD) for c in curves])
     if len(curves) == 1:
-        return curves[0].values[None, :], curves[0].slopes[None]
-    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves])
+        return curves[0].values[None, :], curves[0].slopes[None], weights
+    return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves]), weights
 
 
 def read_curve(doc: Document, obj: Obj) -> Curve | None:
@@ -223,16 +339,19 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
         slopes[pick, 0] = data[at[pick]]
         slopes[pick, 1] = data[at[pick] + 1]
     mode[(mode == 2) & ~has_rows] = 1
+    weights = _weights(f, data, at, has_rows & (mode == 2))
     inner = local_key > 0
     if (ticks[1:] < ticks[:-1])[inner[1:]].any():
         order = np.lexsort((ticks, curve_of_key))
         ticks, values, mode, f, slopes = ticks[order], values[order], mode[order], f[order], slopes[order]
+        weights = None if weights is None else weights[order]
     last = np.zeros(ticks.shape[0], bool)
     last[key_start + ks - 1] = True
     keep = np.append(ticks[1:] != ticks[:-1], True) | last
     kept = np.add.reduceat(keep.astype(np.int64), key_start)
     times = ticks[keep] / doc.ticks_per_second
     values, mode, next_value, slopes = values[keep], mode[keep], (f[keep] & 0x100) != 0, slopes[keep]
+    weights = None if weights is None else weights[keep]
     bounds = np.cumsum(kept).tolist()
     starts = [0, *bounds[:-1]]
     first = np.asarray(starts, np.int64)
@@ -244,9 +363,32 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     step = np.logical_and.reduceat((mode == 0) | last_key, first).tolist()
     flat = np.logical_and.reduceat((values == values[first][curve_of]) & ((mode != 2) | (slopes == 0).all(axis=1)),
                                    first).tolist()
-    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st)
-                 for a, b, lin, fl, st in zip(starts, bounds, linear, flat, step, strict=True)])
+    bent = ([False] * len(starts) if weights is None else
+            np.logical_or.reduceat((weights != THIRD).any(axis=1) & (mode == 2) & ~last_key, first).tolist())
+    done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st,
+                       weights=weights[a:b] if bw and weights is not None else None)
+                 for a, b, lin, fl, st, bw in zip(starts, bounds, linear, flat, step, bent, strict=True)])
     return [None if a is None else next(done) for a in arrays]
+
+
+def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndarray) -> np.ndarray | None:
+    """(K, 2) right and next-left tangent weights of every key (1/3 where its flags do not say weighted, or it is
+    not a cubic key with a data row), or None when no key is weighted.  The 3rd float of a data row holds the two
+    as int16 / 9999 (low half: right): its float32 bits in binary files, or (ASCII writers that print the
+    bits) an integer of 65536 or more."""
+    weighted = cubic & ((flags & (WEIGHTED[0] | WEIGHTED[1])) != 0)
+    if not weighted.any():
+        return None
+    pick = np.flatnonzero(weighted)
+    raw = data[at[pick] + 2]
+    printed = (np.abs(raw) >= 65536) & (raw == np.round(raw)) & (np.abs(raw) < 2.0**32)
+    bits = np.where(printed, np.where(printed, raw, 0).astype(np.int64) & 0xFFFFFFFF,
+                    raw.astype(np.float32).view(np.uint32).astype(np.int64))
+    out = np.full((flags.shape[0], 2), THIRD)
+    for side, (flag, half) in enumerate(zip(WEIGHTED, (bits & 0xFFFF, bits >> 16), strict=True)):
+        w = np.clip(half / WEIGHT_DIVIDER, *WEIGHT_RANGE)
+        out[pick, side] = np.where(flags[pick] & flag, np.where(half == 3333, THIRD, w), THIRD)
+    return out
 
 
 _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
@@ -331,9 +473,9 @@ class ModelTrack:
             parts[path][comp] = c.values[0]
         return parts[0], parts[1], parts[2]
 
-    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray]]]:
+    def groups(self) -> list[tuple[list[tuple[int, int]], list[Curve], tuple[np.ndarray, np.ndarray, np.ndarray | None]]]:
         """The curves by shared key times, modes and next-value flags (each group evaluated in one pass),
-        with their stacked values and slopes."""
+        with their stacked values, slopes and weights."""
         cached = self.__dict__.get("_groups")
         if cached is None:
             by: dict[tuple[bytes, bytes, bytes], tuple[list[Any], list[Any]]] = {}
@@ -343,6 +485,48 @@ class ModelTrack:
                 group[1].append(c)
             cached = self.__dict__["_groups"] = [(keys, curves, _stacked(curves)) for keys, curves in by.values()]
         return cached
+
+
+class TrackBatch:
+    """Many ModelTracks as one ``local(job, t)``: track ``job[i]``'s local matrix at ``t[i]``, every curve of every
+    track evaluated in one ``CurveBatch`` pass and one ``ModelTransform.local`` call a Model."""
+
+    def __init__(self, tracks: list[ModelTrack]) -> None:
+        self.tracks = tracks
+        self.statics = np.array([[t.statics[path] for path in range(3)] for t in tracks], np.float64).reshape(-1, 3, 3)
+        slots = [(j, path, comp, c) for j, t in enumerate(tracks) for (path, comp), c in t.curves.items()]
+        self.curve_job = np.array([x[0] for x in slots], np.int64)
+        self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
+        self.curves = CurveBatch([x[3] for x in slots])
+        models: dict[int, int] = {}
+        self.mts: list[ModelTransform] = []
+        for t in tracks:
+            if id(t.mt) not in models:
+                models[id(t.mt)] = len(self.mts)
+                self.mts.append(t.mt)
+        self.model_of = np.array([models[id(t.mt)] for t in tracks], np.int64)
+
+    def local(self, job: np.ndarray, t: np.ndarray) -> np.ndarray:
+        n, jobs = t.shape[0], self.statics.shape[0]
+        parts = self.statics[job].reshape(n, 9)
+        if self.curve_job.size:
+            order = np.argsort(job, kind="stable")
+            per = np.bincount(job, minlength=jobs)
+            first = np.cumsum(per) - per
+            length = per[self.curve_job]  # each curve is read at every sample of its track
+            curve = np.repeat(np.arange(length.shape[0]), length)
+            within = np.arange(curve.shape[0]) - np.repeat(np.cumsum(length) - length, length)
+            sample = order[np.repeat(first[self.curve_job], length) + within]
+            parts[sample, self.curve_slot[curve]] = self.curves.at(curve, t[sample])
+        parts = parts.reshape(n, 3, 3)
+        if len(self.mts) == 1:
+            return self.mts[0].local(parts[:, 0], parts[:, 1], parts[:, 2])
+        out = np.empty((n, 4, 4))
+        model = self.model_of[job]
+        for m, mt in enumerate(self.mts):
+            pick = np.flatnonzero(model == m)
+            out[pick] = mt.local(parts[pick, 0], parts[pick, 1], parts[pick, 2])
+        return out
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
@@ -408,8 +592,18 @@ def _layer_curves(doc: Document, layer: Obj, targets: Targets, info: LayerInfo |
     return models, morphs
 
 
-def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
-                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
+@dataclass
+class _Plan:
+    """One stack's clip before its Models are baked: its tracks (owner, track, curves) and what its morphs need."""
+
+    anim: Animation
+    window: tuple[float, float]
+    tracks: list[tuple[Any, ModelTrack | LayeredTrack, dict[tuple[int, int], Curve]]]
+    infos: list[LayerInfo | None]
+    per_layer: list[tuple[dict[Any, Any], dict[Any, Any]]]
+
+
+def _plan(doc: Document, stack: Obj, targets: Targets, dropped: list[str] | None) -> _Plan | None:
     layers = doc.kids(stack.id, "AnimationLayer")
     if not layers:
         return None
@@ -423,7 +617,6 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
     if not every:
         return None
     window = _window(stack, doc, every)
-    anim = Animation(stack.name, extras={"fbx_start_seconds": window[0]})
     model_layers: dict[Any, list[tuple[LayerInfo | None, dict[Any, Any], dict[Any, Any]]]] = {}
     for info, (models, _) in zip(infos, per_layer, strict=True):
         for owner, (found, statics) in models.items():
@@ -442,18 +635,56 @@ def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: floa
         else:
             track = LayeredTrack(mt, entries)
         tracks.append((owner, track, found))
-    held = held_poses([_held(t) for _, t, _ in tracks])
-    held_keys: dict[Any, tuple[np.ndarray, bool]] = {}
-    for (owner, track, found), pose in zip(tracks, held, strict=True):
-        samplers = (_bake(track, found, window, tolerance, report, pose) if pose is None
-                    else _held_samplers(list(found.values()), window, pose, held_keys))
+    return _Plan(Animation(stack.name, extras={"fbx_start_seconds": window[0]}), window, tracks, infos, per_layer)
+
+
+def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: float, report: dict[str, int],
+                 dropped: list[str] | None = None) -> list[Animation | None]:
+    """The clip of each stack (None: no channels).  The Models of every stack are baked together: the poses of
+    those whose curves hold one value in one ``held_poses`` batch, and the cubic ones (``cubic.eligible``) in one
+    ``bake_cubic_many`` refinement loop over all their samples; the others by ``bake_node`` one by one."""
+    plans = [_plan(doc, stack, targets, dropped) for stack in stacks]
+    rows = [(plan, row) for plan in plans if plan is not None for row in plan.tracks]
+    poses = held_poses([_held(track) for _, (_, track, _) in rows])
+    cubic = [i for i, ((_, (_, track, found)), pose) in enumerate(zip(rows, poses, strict=True))
+             if pose is None and isinstance(track, ModelTrack) and eligible([c.mode for c in found.values()])]
+    starts = [window_times(np.unique(np.concatenate([c.times for c in rows[i][1][2].values()])), rows[i][0].window)
+              for i in cubic]
+    jobs = [track for i in cubic if isinstance(track := rows[i][1][1], ModelTrack)]
+    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
+    held_keys: dict[int, dict[Any, tuple[np.ndarray, bool]]] = {}
+    for i, ((plan, (owner, track, found)), pose) in enumerate(zip(rows, poses, strict=True)):
+        if pose is not None:
+            samplers = _held_samplers(list(found.values()), plan.window, pose, held_keys.setdefault(id(plan), {}))
+        elif i in baked:
+            report["keys_added_by_resampling"] += baked[i][2]
+            samplers = _cubic_samplers(track, plan.window, baked[i])
+        else:
+            samplers = _bake(track, found, plan.window, tolerance, report)
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
-                anim.samplers.append(sampler)
-                anim.channels.append(Channel(len(anim.samplers) - 1, targets.nodes[owner], TRS[index]))
-    _morph_channels(anim, _blend_morphs(infos, per_layer, targets, tolerance), targets, window)
-    return anim if anim.channels else None
+                plan.anim.samplers.append(sampler)
+                plan.anim.channels.append(Channel(len(plan.anim.samplers) - 1, targets.nodes[owner], TRS[index]))
+    out: list[Animation | None] = []
+    for planned in plans:
+        if planned is not None:
+            _morph_channels(planned.anim, _blend_morphs(planned.infos, planned.per_layer, targets, tolerance), targets,
+                            planned.window)
+        out.append(planned.anim if planned is not None and planned.anim.channels else None)
+    return out
+
+
+def _cubic_samplers(track: ModelTrack | LayeredTrack, window: tuple[float, float], baked: Baked) -> list[Sampler]:
+    """The CUBICSPLINE T, R, S samplers of one Model's ``bake_cubic_many`` result, times from the window's start."""
+    times, flat = distinct_f32(baked[0] - window[0], [x for triple in baked[1] for x in triple])
+    return [Sampler(times, flat[3 * k], "CUBICSPLINE", flat[3 * k + 1], flat[3 * k + 2]) for k in range(3)]
+
+
+def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
+                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
+    """The clip of one stack (``build_stacks``)."""
+    return build_stacks(doc, [stack], targets, tolerance, report, dropped)[0]
 
 
 def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.ndarray, ...]] | None:
@@ -462,20 +693,9 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int], pose: tuple[np.ndarray, ...] | None = None) -> list[Sampler]:
-    """The T, R, S samplers of one Model in the clip's window: ``pose`` (T, R, S) at every key when its curves
-    hold one value (``ModelTrack.held``: what ``bake_node`` gives them, without probing); CUBICSPLINE keys with
-    the truth's derivatives when it has one layer of cubic (and linear) curves (``cubic.eligible``); else
-    ``bake_node``'s LINEAR / STEP keys."""
-    curves = list(found.values())
-    if pose is not None:
-        return _held_samplers(curves, window, pose)
-    if isinstance(track, ModelTrack) and eligible([c.mode for c in curves]):
-        keys = window_times(np.unique(np.concatenate([c.times for c in curves])), window)
-        times, tracks, added = bake_cubic(track.local, keys, tolerance)
-        report["keys_added_by_resampling"] += added
-        times, flat = distinct_f32(times - window[0], [x for triple in tracks for x in triple])
-        return [Sampler(times, flat[3 * i], "CUBICSPLINE", flat[3 * i + 1], flat[3 * i + 2]) for i in range(3)]
+          tolerance: float, report: dict[str, int]) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
+    poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
     times, t, r, s, interp, added = bake_node(track, tolerance)
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
@@ -567,12 +787,9 @@ def build_animations(doc: Document, targets: Targets, tolerance: float,
         doc.curves = dict(zip((o.id for o in objs), read_curves(doc, objs), strict=True))
     except FormatError:
         doc.curves = {}
+    stacks = [doc.objects[sid] for sid in doc.order if doc.objects[sid].cls == "AnimationStack"]
     out = []
-    for sid in doc.order:
-        stack = doc.objects[sid]
-        if stack.cls != "AnimationStack":
-            continue
-        anim = build_animation(doc, stack, targets, tolerance, report, dropped)
+    for anim in build_stacks(doc, stacks, targets, tolerance, report, dropped):
         if anim is None:
             report["empty_stacks"] += 1
         else:
