@@ -9,6 +9,23 @@
  * at most 18 digits.  Anything else (nan, inf, hex, words, empty entries, no number at all, a word
  * over 400 bytes) gives None, and the caller's NumPy / Python path, the reference, reads the text.
  *
+ *
+ *   md5_tokens(text) -> (kinds, starts, ends, values)  the tokens of an id Software text file (MD5)
+ *                    -> None                           when the fast path cannot read it
+ *
+ * ``md5_tokens`` cuts ``text`` (bytes, or a str of one byte a character: offsets are then the str's
+ * own) as animkit/io/md5/parse.py's ``tokenize`` does, the reference: ``//`` comments to the end of
+ * the line dropped, quoted strings (quotes kept, closed on their line), ``( ) { }``, and words (runs
+ * of anything else, ended by blanks, those four, a quote or ``//``).  kinds: bytes, one a token
+ * (0 a word that is a plain decimal, 7 one that is a plain integer ``[+-]?D{1,9}``, 1 another word,
+ * 2 a string, 3 ``(``, 4 ``)``, 5 ``{``, 6 ``}``); starts, ends: native int64 offsets; values (a
+ * bytearray): native float64, the number of a kind-0 or 7 token, for a kind-1 word of at most 6
+ * bytes those bytes as a base-256 number (first byte lowest; exact in a double), NaN for the others.
+ * None for a string not closed on its line, a plain decimal past float64's range, and any byte
+ * outside strings and comments that is a control character other than ASCII blanks or not ASCII
+ * (the reference's ``str.split`` blanks include some of those): the caller's Python tokenizer reads
+ * such a text.
+ *
  * Floats are the correctly rounded value, as Python's float() and NumPy's parsers give it: up to 15
  * significant digits with a decimal exponent within +-22 by one exact multiplication or division
  * (both operands exact doubles, so one rounding), otherwise by PyOS_string_to_double.  Time and
@@ -17,6 +34,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdint.h>
+#include <math.h>
 #include <string.h>
 
 #define MAX_WORD 400
@@ -155,8 +173,134 @@ other:
     Py_RETURN_NONE;
 }
 
+
+enum { T_NUMBER, T_WORD, T_STRING, T_LPAREN, T_RPAREN, T_LBRACE, T_RBRACE, T_INTEGER };
+
+/* Whether a word ends before s[i] (i < n): a blank, ( ) { }, a quote or a comment. */
+static int word_stop(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
+    unsigned char d = s[i];
+    return is_space(d) || d == '(' || d == ')' || d == '{' || d == '}' || d == '"' || (d == '/' && i + 1 < n && s[i + 1] == '/');
+}
+
+typedef struct {
+    char *kinds;
+    int64_t *starts, *ends;
+    double *values;
+    Py_ssize_t count, cap;
+} TokenBuf;
+
+static void token_buf_free(TokenBuf *b) {
+    PyMem_Free(b->kinds);
+    PyMem_Free(b->starts);
+    PyMem_Free(b->ends);
+    PyMem_Free(b->values);
+}
+
+static int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
+    if (b->count == b->cap) {
+        Py_ssize_t cap = b->cap ? 2 * b->cap : 1024;
+        char *k = PyMem_Realloc(b->kinds, (size_t)cap);
+        if (k) b->kinds = k;
+        int64_t *st = k ? PyMem_Realloc(b->starts, (size_t)cap * 8) : NULL;
+        if (st) b->starts = st;
+        int64_t *en = st ? PyMem_Realloc(b->ends, (size_t)cap * 8) : NULL;
+        if (en) b->ends = en;
+        double *v = en ? PyMem_Realloc(b->values, (size_t)cap * 8) : NULL;
+        if (!v) { PyErr_NoMemory(); return -1; }
+        b->values = v;
+        b->cap = cap;
+    }
+    b->kinds[b->count] = kind;
+    b->starts[b->count] = start;
+    b->ends[b->count] = end;
+    b->values[b->count] = value;
+    b->count++;
+    return 0;
+}
+
+static PyObject *md5_tokens(PyObject *self, PyObject *text) {
+    (void)self;
+    const unsigned char *s;
+    Py_ssize_t n;
+    if (PyUnicode_Check(text)) {
+        if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
+        s = PyUnicode_1BYTE_DATA(text);
+        n = PyUnicode_GET_LENGTH(text);
+    } else if (PyBytes_Check(text)) {
+        s = (const unsigned char *)PyBytes_AS_STRING(text);
+        n = PyBytes_GET_SIZE(text);
+    } else {
+        PyErr_SetString(PyExc_TypeError, "md5_tokens: text must be str or bytes");
+        return NULL;
+    }
+    TokenBuf b = {0};
+    Py_ssize_t i = 0;
+    while (i < n) {
+        unsigned char c = s[i];
+        if (is_space(c)) { i++; continue; }
+        int got = 0;
+        switch (c) {
+        case '(': got = token_push(&b, T_LPAREN, i, i + 1, Py_NAN); i++; break;
+        case ')': got = token_push(&b, T_RPAREN, i, i + 1, Py_NAN); i++; break;
+        case '{': got = token_push(&b, T_LBRACE, i, i + 1, Py_NAN); i++; break;
+        case '}': got = token_push(&b, T_RBRACE, i, i + 1, Py_NAN); i++; break;
+        case '"': {
+            Py_ssize_t close = i + 1;
+            while (close < n && s[close] != '"' && s[close] != '\n') close++;
+            if (close >= n || s[close] != '"') goto other;  /* not closed on its line */
+            got = token_push(&b, T_STRING, i, close + 1, Py_NAN);
+            i = close + 1;
+            break;
+        }
+        default:
+            if (c == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
+                while (i < n && s[i] != '\n') i++;
+                continue;
+            }
+            if (c < 0x20 || c >= 0x7f) goto other;
+            Py_ssize_t start = i, p = i;
+            double v = Py_NAN;
+            int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
+            if (plain < 0) { token_buf_free(&b); return NULL; }
+            if (plain == 1 && (p == n || word_stop(s, p, n))) {
+                if (!isfinite(v)) goto other;
+                Py_ssize_t digits = start, stop = p;
+                if (s[digits] == '+' || s[digits] == '-') digits++;
+                while (digits < stop && is_digit(s[digits])) digits++;
+                int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
+                got = token_push(&b, integer ? T_INTEGER : T_NUMBER, start, p, v);
+                i = p;
+                break;
+            }
+            while (i < n && !word_stop(s, i, n)) {
+                if (s[i] < 0x20 || s[i] >= 0x7f) goto other;
+                i++;
+            }
+            double code = Py_NAN;  /* a short word's bytes, for the caller to compare with a literal */
+            if (i - start <= 6) {
+                code = 0;
+                for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
+            }
+            got = token_push(&b, T_WORD, start, i, code);
+        }
+        if (got < 0) { token_buf_free(&b); return NULL; }
+    }
+    static const char none[1] = "";  /* no token: y# needs a pointer */
+    PyObject *values = PyByteArray_FromStringAndSize(b.count ? (const char *)b.values : none, b.count * 8);
+    PyObject *out = !values ? NULL
+                    : b.count == 0 ? Py_BuildValue("(y#y#y#N)", none, 0, none, 0, none, 0, values)
+                    : Py_BuildValue("(y#y#y#N)", b.kinds, b.count, (const char *)b.starts, b.count * 8,
+                                    (const char *)b.ends, b.count * 8, values);
+    token_buf_free(&b);
+    return out;
+other:
+    token_buf_free(&b);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
+    {"md5_tokens", md5_tokens, METH_O, "Tokens of an MD5 text as (kinds, starts, ends, values) bytes, or None."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -10,7 +10,9 @@ counter-clockwise fronts; corner sets and sums do not depend on the order).
 
 from __future__ import annotations
 
+import dataclasses
 import json
+import random
 import re
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -19,7 +21,8 @@ import numpy as np
 import pytest
 
 import animkit
-from animkit.io.md5 import read_md5anim, read_md5mesh
+from animkit.errors import FormatError
+from animkit.io.md5 import parse, read_md5anim, read_md5mesh
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_to_matrix3
 from helpers import (
@@ -457,3 +460,161 @@ def test_tokenize_equals_the_regular_expressions_on_corpus_and_random_texts() ->
     for _ in range(20000):
         text = "".join(rng.choice(pieces) for _ in range(rng.randint(0, 30)))
         assert tokenize(text) == _regex_tokens(text), repr(text)
+
+# -- the compiled token reader ------------------------------------------------------------------
+# ``_numtext.md5_tokens`` + ``parse.CompiledTokens`` against the reference (``parse.tokenize`` + ``parse.Tokens``):
+# the same tokens, and the same files read to the same arrays, on the corpus, the fixtures and random damaged
+# texts; where the compiled reader does not read a text it must give up (``_Fallback``), never read it otherwise
+# than the reference or read a text the reference refuses.
+
+compiled = pytest.mark.skipif(not parse.COMPILED, reason="the compiled _numtext.md5_tokens is not built")
+
+READERS: dict[str, Callable[[parse.Reader], object]] = {"mesh": parse._md5mesh, "anim": parse._md5anim}
+PIECES = ["1.5", "-2", "+3", "1.0", "0", "7", "1e999", "1e5", ".5", "5.", "nan", "0x10", "1_0", "2147483648",
+          "vert", "tri", "weight", "frame", "verts", "(", ")", "{", "}", '"x"', '"', "//c\n", "/", "\n", " ",
+          "\t", "\x0b", "\x1c", "\xa0", "\xe9", "é", "-", "joint", "mesh", "numverts", "12345678901"]
+NUMBERS = ["0", "1", "-1", "2", "3", "1.5", "-0.25", "1.0", "+3", "5.", "1e2", "-0", "0.5e-1"]
+
+
+def _corpus_texts() -> list[tuple[str, str]]:
+    """(kind, text) of every corpus MD5 file and of the test fixtures."""
+    out = [("mesh", MESH), ("anim", ANIM)]
+    for f in sorted(corpus_dir().glob("**/*.md5*")):
+        if f.suffix.lower() in (".md5mesh", ".md5anim"):  # not the oracle's .json views
+            out.append(("mesh" if f.suffix.lower() == ".md5mesh" else "anim", f.read_text("latin-1")))
+    assert len(out) >= 4
+    return out
+
+
+def _compiled_tokens(text: str) -> list[str] | None:
+    scanned = parse.numtext._numtext.md5_tokens(text)
+    if scanned is None:
+        return None
+    tok = parse.CompiledTokens(text, None, scanned)
+    return [tok._token(k) for k in range(tok.size)]
+
+
+def _assert_same(a: object, b: object, where: str) -> None:
+    """Two parse results field by field: arrays within 1e-5 (and of one shape and kind), the rest equal."""
+    assert type(a) is type(b), where
+    for f in dataclasses.fields(a):  # type: ignore[arg-type]
+        x, y = getattr(a, f.name), getattr(b, f.name)
+        if isinstance(x, np.ndarray):
+            assert x.shape == y.shape and x.dtype.kind == y.dtype.kind, f"{where}.{f.name}"
+            np.testing.assert_allclose(x, y, rtol=0, atol=1e-5, err_msg=f"{where}.{f.name}")
+        elif isinstance(x, list) and x and dataclasses.is_dataclass(x[0]):
+            assert len(x) == len(y), f"{where}.{f.name}"
+            for i, (u, v) in enumerate(zip(x, y, strict=True)):
+                _assert_same(u, v, f"{where}.{f.name}[{i}]")
+        else:
+            assert x == y, f"{where}.{f.name}"
+
+
+def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError]:
+    """(the compiled reader's result, None where it gave up; the reference's result or FormatError)."""
+    reader = READERS[kind]
+    scanned = parse.numtext._numtext.md5_tokens(text)
+    fast = None
+    if scanned is not None:
+        try:
+            fast = reader(parse.CompiledTokens(text, None, scanned))
+        except parse._Fallback:
+            fast = None
+    try:
+        ref: object | FormatError = reader(parse.Tokens(text, None))
+    except FormatError as exc:
+        ref = exc
+    return fast, ref
+
+
+@compiled
+def test_corpus_files_read_the_same_by_both_readers() -> None:
+    for kind, text in _corpus_texts():
+        assert _compiled_tokens(text) == parse.tokenize(text)
+        fast, ref = _outcomes(kind, text)
+        assert fast is not None, "the compiled reader gave up on a well-formed file"
+        assert not isinstance(ref, FormatError)
+        _assert_same(fast, ref, kind)
+        public = parse.read_md5mesh if kind == "mesh" else parse.read_md5anim
+        _assert_same(public(text), ref, kind)
+
+
+@compiled
+def test_tokens_equal_the_reference_on_random_texts() -> None:
+    """Where ``md5_tokens`` reads a text (None: the reference tokenizes it), it cuts it as ``tokenize``."""
+    rng = random.Random(17)
+    read = 0
+    for _ in range(20000):
+        text = "".join(rng.choice(PIECES + ["ab", "x"]) for _ in range(rng.randint(0, 30)))
+        got = _compiled_tokens(text)
+        if got is not None:
+            read += 1
+            assert got == parse.tokenize(text), repr(text)
+    assert read > 5000
+
+
+def _damaged(rng: random.Random, text: str) -> str:
+    """``text`` with 1-3 of its tokens replaced, dropped or doubled, or a piece put in."""
+    starts = [i for i in range(1, len(text)) if text[i - 1].isspace() and not text[i].isspace()]
+    for _ in range(rng.randint(1, 3)):
+        at = rng.choice(starts) if starts else 0
+        end = at
+        while end < len(text) and not text[end].isspace():
+            end += 1
+        word = text[at:end]
+        if parse._is_number(word) and rng.random() < 0.6:  # another number: mostly a file still well-formed
+            text = text[:at] + rng.choice(NUMBERS) + text[end:]
+            continue
+        how = rng.randrange(4)
+        new = (rng.choice(PIECES), "", word + " " + word, rng.choice(PIECES) + " " + word)[how]
+        text = text[:at] + new + text[end:]
+    return text
+
+
+@compiled
+def test_damaged_files_are_read_as_the_reference_reads_them_or_left_to_it() -> None:
+    """Random edits of the fixtures and of the start of each corpus file (whole blocks kept small): the
+    compiled reader either gives up or returns what the reference returns; it never reads a file the
+    reference refuses."""
+    rng = random.Random(5)
+    texts = _corpus_texts()
+    small = [(k, t if len(t) < 5000 else _head(k, t)) for k, t in texts]
+    counts = {"same": 0, "gave up": 0, "refused": 0}
+    for case in range(fuzz_examples(500)):
+        kind, text = small[case % len(small)]
+        bad = _damaged(rng, text)
+        fast, ref = _outcomes(kind, bad)
+        if fast is None:
+            counts["gave up"] += 1
+            counts["refused"] += isinstance(ref, FormatError)
+            continue
+        assert not isinstance(ref, FormatError), f"read a text the reference refuses ({ref}): {bad[:3000]!r}"
+        _assert_same(fast, ref, kind)
+        counts["same"] += 1
+    assert counts["same"] > 0 and counts["refused"] > 0, counts
+
+
+def _head(kind: str, text: str) -> str:
+    """A well-formed small version of a big corpus file: the mesh with its first mesh block only, the anim
+    with its first 3 frames (numFrames and the bounds cut to match)."""
+    if kind == "mesh":
+        first = text.index("mesh {")
+        end = text.index("}", text.index("numweights", first)) + 1
+        head = text[:first].replace(text[text.index("numMeshes"):text.index("\n", text.index("numMeshes"))],
+                                    "numMeshes 1")
+        return head + text[first:end] + "\n"
+    frames = text.index("frame 3 ")
+    bounds = text.index("bounds {")
+    bounds_end = text.index("}", bounds) + 1
+    rows = text[bounds:bounds_end].split("\n")
+    cut = "\n".join(rows[:4] + ["}"])
+    line = text[text.index("numFrames"):text.index("\n", text.index("numFrames"))]
+    return (text[:bounds] + cut + text[bounds_end:frames]).replace(line, "numFrames 3")
+
+
+@compiled
+def test_the_heads_of_the_corpus_files_are_well_formed() -> None:
+    for kind, text in _corpus_texts():
+        if len(text) >= 5000:
+            fast, ref = _outcomes(kind, _head(kind, text))
+            assert fast is not None and not isinstance(ref, FormatError)

@@ -8,6 +8,12 @@ as one NumPy array.  Every count is checked against the tokens left before anyth
 is allocated, every index against what it indexes; a problem raises ``FormatError``
 with the file and the 1-based line of the token at fault.
 
+Two token readers run the same block code: ``CompiledTokens`` over the arrays of the compiled
+``_numtext.md5_tokens`` (kinds, offsets and the numbers, read in one pass), the fast path, and
+``Tokens`` over the Python token list, the reference.  The compiled one reads only well-formed
+text: at the first thing it would report (or does not read the way the reference does) it gives
+up, and ``Tokens`` reads the file again and names the problem, so that errors are the reference's.
+
 Quaternions stay as the file writes them, ``(x, y, z)`` of a unit quaternion whose
 w is implied (``animkit.io.md5.convert`` completes them).
 """
@@ -15,12 +21,14 @@ w is implied (``animkit.io.md5.convert`` completes them).
 from __future__ import annotations
 
 import re
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
+from typing import TypeVar
 
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
+from animkit.io import numtext
 from animkit.io.numtext import decimals
 
 VERSION = 10
@@ -28,6 +36,7 @@ TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
 STRING_OR_COMMENT = re.compile(r'"[^"\n]*"|//[^\n]*')
 MAX_FLAGS = 63  # ANIM_TX | ANIM_TY | ANIM_TZ | ANIM_QX | ANIM_QY | ANIM_QZ
 COMPONENT_BITS = np.array([1, 2, 4, 8, 16, 32])
+T = TypeVar("T")
 Block = tuple[np.ndarray, np.ndarray, int, int, int]
 """A mesh's ``numverts`` / ``numtris`` / ``numweights`` records (``_block``): float values, int values,
 first token, tokens per record, count."""
@@ -94,13 +103,48 @@ class MD5AnimFile:
     frames: np.ndarray
 
 
-class Tokens:
-    """The file's tokens (comments dropped) and a read position; errors name the token's line."""
+class _Reader:
+    """What both token readers share: the scalar reads, built on ``next`` and ``error``."""
+
+    i: int
+    size: int
+
+    def error(self, reason: str, index: int | None = None) -> Exception:
+        raise NotImplementedError
+
+    def next(self, what: str) -> str:
+        raise NotImplementedError
+
+    def expect(self, word: str) -> None:
+        tok = self.next(repr(word))
+        if tok != word:
+            raise self.error(f"expected {word!r}, found {tok[:40]!r}", self.i - 1)
+
+    def string(self, what: str) -> str:
+        tok = self.next(what)
+        if len(tok) < 2 or tok[0] != '"':
+            raise self.error(f"{what}: expected a quoted string, found {tok[:40]!r}", self.i - 1)
+        return tok[1:-1]
+
+    def integer(self, what: str, low: int = 0, high: int = 2**31 - 1) -> int:
+        tok = self.next(what)
+        try:
+            value = int(tok)
+        except ValueError:
+            raise self.error(f"{what}: {tok[:40]!r} is not an integer", self.i - 1) from None
+        if not low <= value <= high:
+            raise self.error(f"{what} {value} is outside {low}..{high}", self.i - 1)
+        return value
+
+
+class Tokens(_Reader):
+    """The file's tokens (comments dropped) and a read position; errors name the token's line.  The reference."""
 
     def __init__(self, text: str, path: SourcePath) -> None:
         self.text = text
         self.path = path
         self.items = tokenize(text)
+        self.size = len(self.items)
         self.i = 0
 
     def line_of(self, index: int) -> int:
@@ -130,26 +174,9 @@ class Tokens:
         self.i += 1
         return tok
 
-    def expect(self, word: str) -> None:
-        tok = self.next(repr(word))
-        if tok != word:
-            raise self.error(f"expected {word!r}, found {tok[:40]!r}", self.i - 1)
-
-    def string(self, what: str) -> str:
-        tok = self.next(what)
-        if len(tok) < 2 or tok[0] != '"':
-            raise self.error(f"{what}: expected a quoted string, found {tok[:40]!r}", self.i - 1)
-        return tok[1:-1]
-
-    def integer(self, what: str, low: int = 0, high: int = 2**31 - 1) -> int:
-        tok = self.next(what)
-        try:
-            value = int(tok)
-        except ValueError:
-            raise self.error(f"{what}: {tok[:40]!r} is not an integer", self.i - 1) from None
-        if not low <= value <= high:
-            raise self.error(f"{what} {value} is outside {low}..{high}", self.i - 1)
-        return value
+    def names(self, block: np.ndarray, column: int) -> list[str]:
+        """The quoted strings of ``block[:, column]`` without their quotes."""
+        return [s[1:-1] for s in block[:, column].tolist()]
 
     def records(self, count: int, layout: str, what: str) -> np.ndarray:
         """``count`` records of ``layout`` -> (count, k) str array.
@@ -199,18 +226,144 @@ class Tokens:
             row, col = divmod(k, len(columns))
             raise self.error(f"{what} {row}: {flat[k][:40]!r} is not a number",
                              start + row * width + columns[col]) from None
-        bad = np.flatnonzero(~np.isfinite(values).all(axis=1))
-        if bad.size:
-            raise self.error(f"{what} {int(bad[0])} has a non-finite number", start + int(bad[0]) * width)
+        bad = _first(~np.isfinite(values).all(axis=1))
+        if bad >= 0:
+            raise self.error(f"{what} {bad} has a non-finite number", start + bad * width)
         return values
 
     def integers(self, block: np.ndarray, columns: list[int], what: str, start: int) -> np.ndarray:
         width = block.shape[1]
         values = self.numbers(block, columns, what, start)
-        bad = np.flatnonzero((values != np.round(values)).any(axis=1) | (np.abs(values) > 2**31).any(axis=1))
-        if bad.size:
-            raise self.error(f"{what} {int(bad[0])}: an index is not an integer", start + int(bad[0]) * width)
+        bad = _first((values != np.round(values)).any(axis=1) | (np.abs(values) > 2**31).any(axis=1))
+        if bad >= 0:
+            raise self.error(f"{what} {bad}: an index is not an integer", start + bad * width)
         return values.astype(np.int64)
+
+
+class _Fallback(Exception):
+    """``CompiledTokens`` met something it does not read: ``Tokens`` reads the file (and names the problem)."""
+
+
+_KIND = {"n": 0, "s": 2, "(": 3, ")": 4, "{": 5, "}": 6}
+"""``md5_tokens`` kind of each layout word (any other word: 1, a word token spelled so)."""
+INTEGER_KIND = 7
+"""``md5_tokens`` kind of a plain integer (which ``records`` takes for a number, kind 0)."""
+_AS_NUMBER = bytes.maketrans(bytes([INTEGER_KIND]), b"\0")
+CompiledBlock = tuple[int, int, int]
+"""Records of ``CompiledTokens.records``: first token, count, tokens per record."""
+
+
+def _word_code(word: str) -> float:
+    """``md5_tokens``' value of a word of at most 6 bytes: its bytes as a base-256 number, first byte lowest."""
+    return float(int.from_bytes(word.encode("latin-1"), "little"))
+
+
+class CompiledTokens(_Reader):
+    """The tokens of the compiled ``md5_tokens`` as arrays: kinds, offsets, numbers.  Reads well-formed text
+    only: ``error`` gives ``_Fallback`` (the caller then reads the file with ``Tokens``).
+
+    Its checks are done on bytes where they can (a block's kinds against its layout, a column of
+    integers) and on whole blocks, a few NumPy calls a block whatever its size."""
+
+    _layouts: dict[str, tuple[bytes, list[tuple[int, float]]]] = {}
+
+    def __init__(self, text: str, path: SourcePath, scanned: tuple[bytes, bytes, bytes, bytearray]) -> None:
+        self.text = text
+        self.path = path
+        self.kinds, starts, ends, values = scanned
+        self.starts = np.frombuffer(starts, np.int64)
+        self.ends = np.frombuffer(ends, np.int64)
+        self.values = np.frombuffer(values, np.float64)
+        self.size = len(self.kinds)
+        self.i = 0
+
+    def error(self, reason: str, index: int | None = None) -> Exception:
+        return _Fallback(reason)
+
+    def _token(self, k: int) -> str:
+        return self.text[int(self.starts[k]):int(self.ends[k])]
+
+    def peek(self) -> str | None:
+        return self._token(self.i) if self.i < self.size else None
+
+    def next(self, what: str) -> str:
+        if self.i >= self.size:
+            raise _Fallback(what)
+        self.i += 1
+        return self._token(self.i - 1)
+
+    @classmethod
+    def _layout(cls, layout: str) -> tuple[bytes, list[tuple[int, float]]]:
+        """(kinds of one record, [(column, code)] of its literal words), once per layout."""
+        got = cls._layouts.get(layout)
+        if got is None:
+            words = layout.split()
+            if any(len(w) > 6 for w in words if w not in _KIND):
+                raise ValueError(f"a literal of {layout!r} is longer than md5_tokens' word codes")
+            got = (bytes(_KIND.get(w, 1) for w in words), [(c, _word_code(w)) for c, w in enumerate(words)
+                                                             if w not in _KIND])
+            cls._layouts[layout] = got
+        return got
+
+    def records(self, count: int, layout: str, what: str) -> CompiledBlock:
+        """``count`` records of ``layout`` (as ``Tokens.records``): every token of the kind its word says,
+        every literal word spelled so, else ``_Fallback``."""
+        kinds, literals = self._layout(layout)
+        width = len(kinds)
+        if count > (self.size - self.i) // max(width, 1):
+            raise _Fallback(what)
+        lo, hi = self.i, self.i + count * width
+        if self.kinds[lo:hi].translate(_AS_NUMBER) != kinds * count:
+            raise _Fallback(what)
+        for col, code in literals:
+            if count and (self.values[lo + col:hi:width] != code).any():
+                raise _Fallback(what)
+        self.i = hi
+        return lo, count, width
+
+    def numbers(self, block: CompiledBlock, columns: list[int], what: str, start: int) -> np.ndarray:
+        """float64 values of the number ``columns`` of ``block`` (``md5_tokens`` reads only finite ones)."""
+        lo, count, width = block
+        rows = self.values[lo:lo + count * width].reshape(count, width)
+        if columns == list(range(columns[0], columns[-1] + 1)):
+            return rows[:, columns[0]:columns[-1] + 1]
+        return rows[:, columns]
+
+    def integers(self, block: CompiledBlock, columns: list[int], what: str, start: int) -> np.ndarray:
+        """int64 values of ``columns``, every one a plain integer of at most 9 digits, else ``_Fallback``."""
+        lo, count, width = block
+        whole = bytes([INTEGER_KIND]) * count
+        for col in columns:
+            if self.kinds[lo + col:lo + count * width:width] != whole:
+                raise _Fallback(what)
+        return self.numbers(block, columns, what, start).astype(np.int64)
+
+    def names(self, block: CompiledBlock, column: int) -> list[str]:
+        lo, count, width = block
+        at = slice(lo + column, lo + count * width, width)
+        return [self.text[s + 1:e - 1] for s, e in zip(self.starts[at].tolist(), self.ends[at].tolist(), strict=True)]
+
+
+Reader = Tokens | CompiledTokens
+COMPILED = numtext.COMPILED and hasattr(numtext._numtext, "md5_tokens")
+"""Whether the compiled token reader runs first (``_numtext`` built with ``md5_tokens``, ANIMKIT_NO_NATIVE
+unset); False: ``Tokens`` reads every file."""
+
+
+def _read(reader: Callable[[Reader], T], text: str, path: SourcePath) -> T:
+    """``reader`` over the compiled tokens when they read the file, else over the reference ``Tokens``."""
+    scanned = numtext._numtext.md5_tokens(text) if COMPILED else None
+    if scanned is not None:
+        try:
+            return reader(CompiledTokens(text, path, scanned))
+        except _Fallback:
+            pass
+    return reader(Tokens(text, path))
+
+
+def _first(mask: np.ndarray) -> int:
+    """Index of the first True of a 1-D mask, -1 when none (two array methods: no Python-level NumPy wrapper)."""
+    return int(mask.argmax()) if mask.any() else -1
 
 
 def _split(text: str) -> list[str]:
@@ -267,26 +420,26 @@ def _is_number(s: str) -> bool:
     return True
 
 
-def read_header(tok: Tokens) -> None:
+def read_header(tok: Reader) -> None:
     tok.expect("MD5Version")
     version = tok.integer("MD5Version", -(2**31), 2**31 - 1)
     if version != VERSION:
         raise tok.error(f"MD5Version {version} is not {VERSION} (Doom 3)", tok.i - 1)
 
 
-def _check_index(tok: Tokens, values: np.ndarray, low: int, high: int, what: str, start: int, width: int,
+def _check_index(tok: Reader, values: np.ndarray, low: int, high: int, what: str, start: int, width: int,
                  col: int) -> None:
     """Every ``values`` in low..high, else the record at fault is named."""
-    bad = np.flatnonzero((values < low) | (values > high))
-    if bad.size:
-        row = int(bad[0])
+    bad = _first((values < low) | (values > high))
+    if bad >= 0:
+        row = bad
         raise tok.error(f"{what} {row}: index {int(values[row])} is outside {low}..{high}", start + row * width + col)
 
 
 # -- .md5mesh ---------------------------------------------------------------------------------
 
 
-def read_joints(tok: Tokens, count: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+def read_joints(tok: Reader, count: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
     """``joints { "name" parent ( x y z ) ( qx qy qz ) ... }``."""
     tok.expect("{")
     start = tok.i
@@ -294,17 +447,16 @@ def read_joints(tok: Tokens, count: int) -> tuple[list[str], np.ndarray, np.ndar
     tok.expect("}")
     parents = tok.integers(block, [1], "joint", start)[:, 0]
     _check_index(tok, parents, -1, count - 1, "joint", start, 12, 1)
-    later = np.flatnonzero(parents >= np.arange(count))  # parents come first (Doom 3 poses joints in file order)
-    if later.size:
-        row = int(later[0])
+    later = _first(parents >= np.arange(count))  # parents come first (Doom 3 poses joints in file order)
+    if later >= 0:
+        row = later
         what = "is its own parent" if parents[row] == row else f"has parent {int(parents[row])}, not an earlier joint"
         raise tok.error(f"joint {row} {what}", start + row * 12 + 1)
     values = tok.numbers(block, [3, 4, 5, 8, 9, 10], "joint", start)
-    names = [s[1:-1] for s in block[:, 0].tolist()]
-    return names, parents, values[:, :3], values[:, 3:]
+    return tok.names(block, 0), parents, values[:, :3], values[:, 3:]
 
 
-def read_mesh(tok: Tokens, num_joints: int) -> MD5Mesh:
+def read_mesh(tok: Reader, num_joints: int) -> MD5Mesh:
     """One ``mesh { shader ... numverts ... numtris ... numweights ... }`` block (any key order)."""
     tok.expect("{")
     shader = ""
@@ -327,7 +479,7 @@ def read_mesh(tok: Tokens, num_joints: int) -> MD5Mesh:
     return _mesh(tok, shader, verts, tris, weights, num_joints)
 
 
-def _block(tok: Tokens, what: str, layout: str, floats: list[int],
+def _block(tok: Reader, what: str, layout: str, floats: list[int],
            ints: list[int]) -> Block:
     """``num<what>s N`` then N numbered records: (float values, int values, first token, width, N)."""
     count = tok.integer(f"num{what}s")
@@ -336,26 +488,26 @@ def _block(tok: Tokens, what: str, layout: str, floats: list[int],
     block = tok.records(count, layout, what)
     f = tok.numbers(block, floats, what, start) if floats else np.zeros((count, 0))
     i = tok.integers(block, ints, what, start)
-    order = np.flatnonzero(i[:, 0] != np.arange(count))
-    if order.size:
-        row = int(order[0])
+    order = _first(i[:, 0] != np.arange(count))
+    if order >= 0:
+        row = order
         raise tok.error(f"{what} {row} is numbered {int(i[row, 0])}", start + row * width + 1)
     return f, i[:, 1:], start, width, count
 
 
-def _mesh(tok: Tokens, shader: str, verts: Block, tris: Block, weights: Block, num_joints: int) -> MD5Mesh:
+def _mesh(tok: Reader, shader: str, verts: Block, tris: Block, weights: Block, num_joints: int) -> MD5Mesh:
     """Cross-checks: triangle -> vertex, vertex -> weight range, weight -> joint."""
     (uv, vi, vstart, vwidth, nv), (_, ti, tstart, twidth, _), (wf, wi, wstart, wwidth, nw) = verts, tris, weights
     for col in range(3):
         _check_index(tok, ti[:, col], 0, nv - 1, "tri", tstart, twidth, 2 + col)
     counts = vi[:, 1]
-    empty = np.flatnonzero(counts < 1)
-    if empty.size:
-        raise tok.error(f"vert {int(empty[0])} has {int(counts[empty[0]])} weights", vstart + int(empty[0]) * vwidth + 7)
+    empty = _first(counts < 1)
+    if empty >= 0:
+        raise tok.error(f"vert {empty} has {int(counts[empty])} weights", vstart + empty * vwidth + 7)
     _check_index(tok, vi[:, 0], 0, max(nw - 1, 0), "vert", vstart, vwidth, 6)
-    over = np.flatnonzero(vi[:, 0] + counts > nw)
-    if over.size:
-        row = int(over[0])
+    over = _first(vi[:, 0] + counts > nw)
+    if over >= 0:
+        row = over
         raise tok.error(f"vert {row}: weights {int(vi[row, 0])}..{int(vi[row, 0] + counts[row] - 1)} run past "
                         f"the {nw} weights", vstart + row * vwidth + 6)
     if nv and nv * int(counts.max()) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (nv + nw):
@@ -364,15 +516,18 @@ def _mesh(tok: Tokens, shader: str, verts: Block, tris: Block, weights: Block, n
                         f"slots for {nw} weights (at most {MAX_SLOTS_BASE} + {SLOTS_PER_RECORD} a vert or weight)",
                         vstart + row * vwidth + 7)
     _check_index(tok, wi[:, 0], 0, num_joints - 1, "weight", wstart, wwidth, 2)
-    negative = np.flatnonzero(wf[:, 0] < 0)
-    if negative.size:
-        raise tok.error(f"weight {int(negative[0])} has a negative bias", wstart + int(negative[0]) * wwidth + 3)
+    negative = _first(wf[:, 0] < 0)
+    if negative >= 0:
+        raise tok.error(f"weight {negative} has a negative bias", wstart + negative * wwidth + 3)
     return MD5Mesh(shader, uv, vi[:, 0], counts, ti, wi[:, 0], wf[:, 0], wf[:, 1:])
 
 
 def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
     """Parse .md5mesh text into ``MD5MeshFile``."""
-    tok = Tokens(text, path)
+    return _read(_md5mesh, text, path)
+
+
+def _md5mesh(tok: Reader) -> MD5MeshFile:
     read_header(tok)
     out = MD5MeshFile("", [], np.zeros(0, np.int64), np.zeros((0, 3)), np.zeros((0, 3)))
     num_joints = num_meshes = None
@@ -404,7 +559,7 @@ def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
 # -- .md5anim ---------------------------------------------------------------------------------
 
 
-def _hierarchy(tok: Tokens, count: int, num_components: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
+def _hierarchy(tok: Reader, count: int, num_components: int) -> tuple[list[str], np.ndarray, np.ndarray, np.ndarray]:
     """``hierarchy { "name" parent flags startIndex ... }``: parents before children, flags 0..63,
     every joint's animated components inside the frame."""
     tok.expect("{")
@@ -413,21 +568,21 @@ def _hierarchy(tok: Tokens, count: int, num_components: int) -> tuple[list[str],
     tok.expect("}")
     values = tok.integers(block, [1, 2, 3], "hierarchy joint", start)
     parents, flags, starts = values.T
-    bad = np.flatnonzero((parents < -1) | (parents >= np.arange(count)))
-    if bad.size:
-        row = int(bad[0])
+    bad = _first((parents < -1) | (parents >= np.arange(count)))
+    if bad >= 0:
+        row = bad
         raise tok.error(f"hierarchy joint {row}: parent {int(parents[row])} is not an earlier joint", start + row * 4 + 1)
     _check_index(tok, flags, 0, MAX_FLAGS, "hierarchy joint", start, 4, 2)
     used = (flags[:, None] & COMPONENT_BITS[None, :] != 0).sum(axis=1)
-    over = np.flatnonzero((used > 0) & ((starts < 0) | (starts + used > num_components)))
-    if over.size:
-        row = int(over[0])
+    over = _first((used > 0) & ((starts < 0) | (starts + used > num_components)))
+    if over >= 0:
+        row = over
         raise tok.error(f"hierarchy joint {row}: components {int(starts[row])}..{int(starts[row] + used[row] - 1)} "
                         f"are outside the {num_components} animated components", start + row * 4 + 3)
-    return [s[1:-1] for s in block[:, 0].tolist()], parents, flags, starts
+    return tok.names(block, 0), parents, flags, starts
 
 
-def _vectors(tok: Tokens, count: int, what: str) -> np.ndarray:
+def _vectors(tok: Reader, count: int, what: str) -> np.ndarray:
     """``{ ( a b c ) ( d e f ) ... }`` -> (count, 6) float64."""
     tok.expect("{")
     start = tok.i
@@ -436,24 +591,27 @@ def _vectors(tok: Tokens, count: int, what: str) -> np.ndarray:
     return tok.numbers(block, [1, 2, 3, 6, 7, 8], what, start)
 
 
-def _frames(tok: Tokens, count: int, num_components: int) -> np.ndarray:
+def _frames(tok: Reader, count: int, num_components: int) -> np.ndarray:
     """All ``frame i { C numbers }`` blocks, numbered 0..count-1 in order -> (count, C) float64."""
     start = tok.i
     width = num_components + 4
-    if count * width > len(tok.items) - tok.i:  # before the layout string is built
-        raise tok.error(f"{count} frame records need {count * width} tokens; the file has {len(tok.items) - tok.i} left")
+    if count * width > tok.size - tok.i:  # before the layout string is built
+        raise tok.error(f"{count} frame records need {count * width} tokens; the file has {tok.size - tok.i} left")
     block = tok.records(count, "frame n { " + "n " * num_components + "}", "frame")
     numbers = tok.integers(block, [1], "frame", start)[:, 0]
-    order = np.flatnonzero(numbers != np.arange(count))
-    if order.size:
-        row = int(order[0])
+    order = _first(numbers != np.arange(count))
+    if order >= 0:
+        row = order
         raise tok.error(f"frame {int(numbers[row])} where frame {row} was expected", start + row * width + 1)
     return tok.numbers(block, list(range(3, 3 + num_components)), "frame", start)
 
 
 def read_md5anim(text: str, path: SourcePath = None) -> MD5AnimFile:
     """Parse .md5anim text into ``MD5AnimFile``."""
-    tok = Tokens(text, path)
+    return _read(_md5anim, text, path)
+
+
+def _md5anim(tok: Reader) -> MD5AnimFile:
     read_header(tok)
     head: dict[str, int] = {}
     commandline = ""
