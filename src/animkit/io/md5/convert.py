@@ -20,8 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from animkit.errors import LossyConversionWarning, SourcePath
-from animkit.io.md5.parse import COMPONENT_BITS, MD5AnimFile, MD5Mesh, MD5MeshFile
-from animkit.io.paths import resolve_inside
+from animkit.io.md5.parse import (
+    COMPONENT_BITS,
+    MAX_SLOTS_BASE,
+    SLOTS_PER_RECORD,
+    MD5AnimFile,
+    MD5Mesh,
+    MD5MeshFile,
+)
+from animkit.io.paths import Listings, resolve_inside
 from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
@@ -83,6 +90,44 @@ def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.nd
     return positions, np.where(used, joint, 0), weights
 
 
+def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
+                   quat: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
+    """(positions, indices, normals, joints, weights) of each mesh, as ``skin_arrays``, ``vertex_normals`` and
+    the reversed triangles give them, computed for all meshes at once (a few NumPy calls a file, not a mesh).
+
+    The meshes' records are concatenated (weight ranges and triangle corners shifted by the records before)
+    and every vertex gets the largest weight count K of all; each mesh keeps its own first K columns (the
+    others are 0).  When K x all vertices would exceed the influence slots ``parse.MAX_SLOTS_BASE`` allows for
+    the records (one mesh with many weights a vertex beside big meshes with few), each mesh is done alone."""
+    verts = np.array([m.weight_count.shape[0] for m in meshes], np.int64)
+    weights = np.array([m.weight_bias.shape[0] for m in meshes], np.int64)
+    ks = [int(m.weight_count.max(initial=1)) for m in meshes]
+    total = int(verts.sum())
+    if len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (total + int(weights.sum())):
+        out = []
+        for m in meshes:
+            positions, joints, w = skin_arrays(m, pos, quat)
+            indices = m.tris[:, [0, 2, 1]]
+            out.append((positions, indices, vertex_normals(positions, indices), joints, w))
+        return out
+    first_weight = np.concatenate([[0], np.cumsum(weights)[:-1]])
+    first_vert = np.concatenate([[0], np.cumsum(verts)[:-1]])
+    tris = [m.tris.shape[0] for m in meshes]
+    whole = MD5Mesh("", np.zeros((0, 2)),
+                    np.concatenate([m.weight_start for m in meshes]) + np.repeat(first_weight, verts),
+                    np.concatenate([m.weight_count for m in meshes]),
+                    np.concatenate([m.tris[:, [0, 2, 1]] for m in meshes]) + np.repeat(first_vert, tris)[:, None],
+                    np.concatenate([m.weight_joint for m in meshes]), np.concatenate([m.weight_bias for m in meshes]),
+                    np.concatenate([m.weight_pos for m in meshes]))
+    positions, joints, w = skin_arrays(whole, pos, quat)
+    normals = vertex_normals(positions, whole.tris)
+    cuts = np.cumsum(verts)[:-1]
+    corner_cuts = np.cumsum(tris)[:-1]
+    return [(p, t - v0, n, j[:, :k], x[:, :k]) for p, t, n, j, x, v0, k in
+            zip(np.split(positions, cuts), np.split(whole.tris, corner_cuts), np.split(normals, cuts),
+                np.split(joints, cuts), np.split(w, cuts), first_vert.tolist(), ks, strict=True)]
+
+
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     """(V, 3) area-weighted unit normals (+Z where a vertex has no area around it)."""
     from animkit.ops.normals import face_normals  # lazy: loading a file does not load the runtime
@@ -93,13 +138,13 @@ def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
     return np.where(length > 1e-30, out / np.where(length > 1e-30, length, 1.0), [0.0, 0.0, 1.0])
 
 
-def shader_material(shader: str, folder: Path | None) -> Material:
+def shader_material(shader: str, folder: Path | None, listings: Listings | None = None) -> Material:
     """A material named after the shader; texture files looked for inside ``folder`` only.
 
     The shader is tried as an image path (as given, then with each image extension); a
     shader without an extension is also tried with Assimp's suffixes (``_d`` diffuse,
     ``_local`` normal, ``_s`` specular, ``_h`` height).  Doom 3 ``.mtr`` material scripts
-    are not read.
+    are not read.  ``listings``: the folder listings of one load (read once for all its shaders).
     """
     mat = Material(shader, extras={"md5_shader": shader})
     if not shader:
@@ -107,24 +152,25 @@ def shader_material(shader: str, folder: Path | None) -> Material:
     mat.textures["diffuse"] = shader
     if folder is None:
         return mat
-    found = resolve_inside(folder, shader, IMAGE_EXTENSIONS)
+    found = resolve_inside(folder, shader, IMAGE_EXTENSIONS, listings=listings)
     if found is not None:
         mat.texture_paths["diffuse"] = str(found)
     if "." in shader.replace("\\", "/").rpartition("/")[2]:
         return mat  # a file name: no guessing (Assimp guesses only for names without an extension)
     for slot, suffix in TEXTURE_SUFFIXES:
-        found = resolve_inside(folder, shader + suffix, IMAGE_EXTENSIONS)
+        found = resolve_inside(folder, shader + suffix, IMAGE_EXTENSIONS, listings=listings)
         if found is not None:
             mat.texture_paths.setdefault(slot, str(found))
             mat.textures.setdefault(slot, found.name)
     return mat
 
 
-def convert_mesh(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray, index: int, material: int | None) -> Mesh:
-    """One md5 mesh: object-space bind positions, computed normals, skin joints/weights, uvs as written."""
-    positions, joints, weights = skin_arrays(mesh, pos, quat)
-    indices = mesh.tris[:, [0, 2, 1]]  # Doom 3 fronts are clockwise: reversed to counter-clockwise
-    return Mesh(mesh.shader or f"mesh{index}", positions, indices, normals=vertex_normals(positions, indices),
+def convert_mesh(mesh: MD5Mesh, index: int, material: int | None,
+                 geometry: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]) -> Mesh:
+    """One md5 mesh: object-space bind positions, computed normals, skin joints/weights (``geometry``, from
+    ``skinned_meshes``), uvs as written, triangles reversed (Doom 3 fronts are clockwise)."""
+    positions, indices, normals, joints, weights = geometry
+    return Mesh(mesh.shader or f"mesh{index}", positions, indices, normals=normals,
                 uvs=mesh.uvs, joints=joints, weights=weights, material=material,
                 extras={"md5_shader": mesh.shader, "md5_weights": int(mesh.weight_bias.shape[0])})
 
@@ -139,11 +185,12 @@ def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Sce
     materials: list[Material] = []
     by_shader: dict[str, int] = {}
     meshes = []
-    for i, m in enumerate(md5.meshes):
+    listings = Listings()
+    for i, (m, geometry) in enumerate(zip(md5.meshes, skinned_meshes(md5.meshes, md5.joint_pos, quat), strict=True)):
         if m.shader not in by_shader:
             by_shader[m.shader] = len(materials)
-            materials.append(shader_material(m.shader, folder))
-        meshes.append(convert_mesh(m, md5.joint_pos, quat, i, by_shader[m.shader]))
+            materials.append(shader_material(m.shader, folder, listings))
+        meshes.append(convert_mesh(m, i, by_shader[m.shader], geometry))
         nodes.append(Node(meshes[-1].name, 0, mesh=i, skin=0, extras={"kind": "md5_mesh"}))
     return Scene(nodes, meshes, [skin], [], materials, source_format="md5")
 
@@ -173,14 +220,23 @@ def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animat
     base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
     frames = anim.frames.shape[0]
     times = np.arange(frames, dtype=np.float64) / anim.frame_rate
-    samplers: list[Sampler] = []
+    # every key block converted once (float32, as samplers store them), each sampler a view of one joint's rows
+    moving_t = np.ascontiguousarray(comps[:, :, 0:3].transpose(1, 0, 2), np.float32)
+    moving_r = np.ascontiguousarray(complete_quat(comps[:, :, 3:6]).transpose(1, 0, 2), np.float32)
+    still_t = np.ascontiguousarray(base[:, 0:3], np.float32)
+    still_r = np.ascontiguousarray(complete_quat(base[:, 3:6]), np.float32)
+    one = times[:1]
+    blocks = {"translation": (moving_t, still_t), "rotation": (moving_r, still_r)}
+    key_times: list[np.ndarray] = []
+    key_values: list[np.ndarray] = []
     channels: list[Channel] = []
-    for j, node in enumerate(node_of_joint.tolist()):
-        for path, lo, mask in KEYED:
-            keys = comps[:, row[j], lo:lo + 3] if anim.flags[j] & mask else base[None, j, lo:lo + 3]
-            values = complete_quat(keys) if path == "rotation" else keys
-            samplers.append(Sampler(times[:keys.shape[0]], values, "LINEAR"))
-            channels.append(Channel(len(samplers) - 1, node, path))
+    for j, (node, flags, r) in enumerate(zip(node_of_joint.tolist(), anim.flags.tolist(), row.tolist(), strict=True)):
+        for path, _, mask in KEYED:
+            moving, still = blocks[path]
+            key_times.append(times if flags & mask else one)
+            key_values.append(moving[r] if flags & mask else still[j:j + 1])
+            channels.append(Channel(len(channels), node, path))
+    samplers = Sampler.from_blocks(key_times, key_values, "LINEAR")
     extras = {"fps": float(anim.frame_rate), "num_frames": int(frames), "md5_bounds": anim.bounds,
               "loop": "Doom 3 loops over frames 0..F-2: the last frame repeats the first"}
     return Animation(name, samplers, channels, extras)
