@@ -176,10 +176,53 @@ other:
 
 enum { T_NUMBER, T_WORD, T_STRING, T_LPAREN, T_RPAREN, T_LBRACE, T_RBRACE, T_INTEGER };
 
+/* Byte classes of md5_tokens: STOP ends a word (a blank, ( ) { } or a quote; '/' when a second follows),
+ * SPACE a blank, BAD a byte it leaves to the reference outside strings and comments. */
+enum { C_STOP = 1, C_SPACE = 2, C_BAD = 4, C_SLASH = 8 };
+static unsigned char md5_class[256];
+
+static void md5_classes(void) {
+    for (int c = 0; c < 256; c++) md5_class[c] = (c < 0x20 || c >= 0x7f) ? C_BAD : 0;
+    const char *spaces = " \t\n\r\f\v";
+    for (const char *q = spaces; *q; q++) md5_class[(unsigned char)*q] = C_STOP | C_SPACE;
+    const char *stops = "(){}\"";
+    for (const char *q = stops; *q; q++) md5_class[(unsigned char)*q] = C_STOP;
+    md5_class['/'] = C_SLASH;
+}
+
 /* Whether a word ends before s[i] (i < n): a blank, ( ) { }, a quote or a comment. */
-static int word_stop(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
-    unsigned char d = s[i];
-    return is_space(d) || d == '(' || d == ')' || d == '{' || d == '}' || d == '"' || (d == '/' && i + 1 < n && s[i + 1] == '/');
+static inline int word_stop(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
+    unsigned char k = md5_class[s[i]];
+    return (k & C_STOP) || ((k & C_SLASH) && i + 1 < n && s[i + 1] == '/');
+}
+
+/* The usual number of an MD5 file, [-+]?D+(.D*)? of at most 15 digits ended by a word stop, at s[*i]: 1 with
+ * its value (m / 10^frac with m and the power exact: one rounding, the value read_float gives) and whether
+ * it is a plain integer of at most 9 digits; 0 for anything else (read_float decides). */
+static inline int quick_number(const unsigned char *s, Py_ssize_t *i, Py_ssize_t n, double *out, int *integer) {
+    Py_ssize_t p = *i;
+    int neg = 0;
+    if (p < n && (s[p] == '+' || s[p] == '-')) neg = s[p++] == '-';
+    uint64_t m = 0;
+    int digits = 0, frac = -1;
+    for (; p < n; p++) {
+        unsigned d = (unsigned)s[p] - '0';
+        if (d < 10) {
+            m = m * 10 + d;
+            digits++;
+            if (frac >= 0) frac++;
+        } else if (s[p] == '.' && frac < 0) {
+            frac = 0;
+        } else {
+            break;
+        }
+    }
+    if (digits == 0 || digits > 15 || (p < n && !word_stop(s, p, n))) return 0;
+    double v = frac > 0 ? (double)m / POW10[frac] : (double)m;
+    *out = neg ? -v : v;
+    *integer = frac < 0 && digits <= 9;
+    *i = p;
+    return 1;
 }
 
 typedef struct {
@@ -196,8 +239,8 @@ static void token_buf_free(TokenBuf *b) {
     PyMem_Free(b->values);
 }
 
-static int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
-    if (b->count == b->cap) {
+static int token_grow(TokenBuf *b) {
+    {
         Py_ssize_t cap = b->cap ? 2 * b->cap : 1024;
         char *k = PyMem_Realloc(b->kinds, (size_t)cap);
         if (k) b->kinds = k;
@@ -210,6 +253,26 @@ static int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, 
         b->values = v;
         b->cap = cap;
     }
+    return 0;
+}
+
+static int token_grow_to(TokenBuf *b, Py_ssize_t cap) {
+    b->cap = 0;
+    b->kinds = PyMem_Malloc((size_t)cap);
+    b->starts = PyMem_Malloc((size_t)cap * 8);
+    b->ends = PyMem_Malloc((size_t)cap * 8);
+    b->values = PyMem_Malloc((size_t)cap * 8);
+    if (!b->kinds || !b->starts || !b->ends || !b->values) {
+        token_buf_free(b);
+        PyErr_NoMemory();
+        return -1;
+    }
+    b->cap = cap;
+    return 0;
+}
+
+static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
+    if (b->count == b->cap && token_grow(b) < 0) return -1;
     b->kinds[b->count] = kind;
     b->starts[b->count] = start;
     b->ends[b->count] = end;
@@ -234,10 +297,12 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
         return NULL;
     }
     TokenBuf b = {0};
+    b.cap = n / 5;  /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
+    if (b.cap > 0 && token_grow_to(&b, b.cap) < 0) return NULL;
     Py_ssize_t i = 0;
     while (i < n) {
         unsigned char c = s[i];
-        if (is_space(c)) { i++; continue; }
+        if (md5_class[c] & C_SPACE) { i++; continue; }
         int got = 0;
         switch (c) {
         case '(': got = token_push(&b, T_LPAREN, i, i + 1, Py_NAN); i++; break;
@@ -260,6 +325,12 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
             if (c < 0x20 || c >= 0x7f) goto other;
             Py_ssize_t start = i, p = i;
             double v = Py_NAN;
+            int quick_int = 0;
+            if (quick_number(s, &p, n, &v, &quick_int)) {
+                got = token_push(&b, quick_int ? T_INTEGER : T_NUMBER, start, p, v);
+                i = p;
+                break;
+            }
             int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
             if (plain < 0) { token_buf_free(&b); return NULL; }
             if (plain == 1 && (p == n || word_stop(s, p, n))) {
@@ -307,4 +378,7 @@ static PyMethodDef methods[] = {
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_numtext", "Compiled plain-decimal number runs (optional).",
                                     -1, methods, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__numtext(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__numtext(void) {
+    md5_classes();
+    return PyModule_Create(&module);
+}
