@@ -121,11 +121,13 @@ def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
                     np.concatenate([m.weight_pos for m in meshes]))
     positions, joints, w = skin_arrays(whole, pos, quat)
     normals = vertex_normals(positions, whole.tris)
-    cuts = np.cumsum(verts)[:-1]
-    corner_cuts = np.cumsum(tris)[:-1]
-    return [(p, t - v0, n, j[:, :k], x[:, :k]) for p, t, n, j, x, v0, k in
-            zip(np.split(positions, cuts), np.split(whole.tris, corner_cuts), np.split(normals, cuts),
-                np.split(joints, cuts), np.split(w, cuts), first_vert.tolist(), ks, strict=True)]
+    ends = np.cumsum(verts).tolist()
+    corner_ends = np.cumsum(tris).tolist()
+    out = []
+    for v0, v1, t1, t, k in zip(first_vert.tolist(), ends, corner_ends, tris, ks, strict=True):
+        rows = slice(v0, v1)
+        out.append((positions[rows], whole.tris[t1 - t:t1] - v0, normals[rows], joints[rows, :k], w[rows, :k]))
+    return out
 
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:

@@ -427,12 +427,18 @@ def read_header(tok: Reader) -> None:
         raise tok.error(f"MD5Version {version} is not {VERSION} (Doom 3)", tok.i - 1)
 
 
+def _in_range(values: np.ndarray, low: int, high: int) -> bool:
+    """Whether every ``values`` is in low..high (the quick test of a check; its error path finds the record)."""
+    return not values.size or (values.min() >= low and values.max() <= high)
+
+
 def _check_index(tok: Reader, values: np.ndarray, low: int, high: int, what: str, start: int, width: int,
                  col: int) -> None:
     """Every ``values`` in low..high, else the record at fault is named."""
-    bad = _first((values < low) | (values > high))
-    if bad >= 0:
-        row = bad
+    if _in_range(values, low, high):
+        return
+    row = _first((values < low) | (values > high))
+    if row >= 0:
         raise tok.error(f"{what} {row}: index {int(values[row])} is outside {low}..{high}", start + row * width + col)
 
 
@@ -498,16 +504,16 @@ def _block(tok: Reader, what: str, layout: str, floats: list[int],
 def _mesh(tok: Reader, shader: str, verts: Block, tris: Block, weights: Block, num_joints: int) -> MD5Mesh:
     """Cross-checks: triangle -> vertex, vertex -> weight range, weight -> joint."""
     (uv, vi, vstart, vwidth, nv), (_, ti, tstart, twidth, _), (wf, wi, wstart, wwidth, nw) = verts, tris, weights
-    for col in range(3):
+    for col in range(0 if _in_range(ti, 0, nv - 1) else 3):  # each column in turn only to name the first bad one
         _check_index(tok, ti[:, col], 0, nv - 1, "tri", tstart, twidth, 2 + col)
     counts = vi[:, 1]
-    empty = _first(counts < 1)
+    empty = -1 if _in_range(counts, 1, 2**31) else _first(counts < 1)
     if empty >= 0:
         raise tok.error(f"vert {empty} has {int(counts[empty])} weights", vstart + empty * vwidth + 7)
     _check_index(tok, vi[:, 0], 0, max(nw - 1, 0), "vert", vstart, vwidth, 6)
-    over = _first(vi[:, 0] + counts > nw)
-    if over >= 0:
-        row = over
+    ends = vi[:, 0] + counts
+    row = -1 if _in_range(ends, -2**62, nw) else _first(ends > nw)
+    if row >= 0:
         raise tok.error(f"vert {row}: weights {int(vi[row, 0])}..{int(vi[row, 0] + counts[row] - 1)} run past "
                         f"the {nw} weights", vstart + row * vwidth + 6)
     if nv and nv * int(counts.max()) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (nv + nw):
@@ -516,7 +522,7 @@ def _mesh(tok: Reader, shader: str, verts: Block, tris: Block, weights: Block, n
                         f"slots for {nw} weights (at most {MAX_SLOTS_BASE} + {SLOTS_PER_RECORD} a vert or weight)",
                         vstart + row * vwidth + 7)
     _check_index(tok, wi[:, 0], 0, num_joints - 1, "weight", wstart, wwidth, 2)
-    negative = _first(wf[:, 0] < 0)
+    negative = -1 if _in_range(wf[:, 0], 0, np.inf) else _first(wf[:, 0] < 0)  # type: ignore[arg-type]
     if negative >= 0:
         raise tok.error(f"weight {negative} has a negative bias", wstart + negative * wwidth + 3)
     return MD5Mesh(shader, uv, vi[:, 0], counts, ti, wi[:, 0], wf[:, 0], wf[:, 1:])
