@@ -487,7 +487,7 @@ def _corpus_texts() -> list[tuple[str, str]]:
 
 
 def _compiled_tokens(text: str) -> list[str] | None:
-    scanned = parse.numtext._numtext.md5_tokens(text)
+    scanned = parse._numtext.md5_tokens(text)
     if scanned is None:
         return None
     tok = parse.CompiledTokens(text, None, scanned)
@@ -513,7 +513,7 @@ def _assert_same(a: object, b: object, where: str) -> None:
 def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError]:
     """(the compiled reader's result, None where it gave up; the reference's result or FormatError)."""
     reader = READERS[kind]
-    scanned = parse.numtext._numtext.md5_tokens(text)
+    scanned = parse._numtext.md5_tokens(text)
     fast = None
     if scanned is not None:
         try:

@@ -23,7 +23,7 @@ from __future__ import annotations
 import re
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 
@@ -31,12 +31,20 @@ from animkit.errors import FormatError, SourcePath
 from animkit.io import numtext
 from animkit.io.numtext import decimals
 
+try:  # the compiled tokenizer, built with the package when a C compiler is there
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]  # not built: the reference Tokens reads every file
+
 VERSION = 10
 TOKEN = re.compile(r'//[^\n]*|"[^"\n]*"|[(){}]|[^\s(){}"]+|"')
 STRING_OR_COMMENT = re.compile(r'"[^"\n]*"|//[^\n]*')
 MAX_FLAGS = 63  # ANIM_TX | ANIM_TY | ANIM_TZ | ANIM_QX | ANIM_QY | ANIM_QZ
 COMPONENT_BITS = np.array([1, 2, 4, 8, 16, 32])
 T = TypeVar("T")
+Records = Any
+"""What a reader's ``records`` returns and its ``numbers`` / ``integers`` / ``names`` take: ``Tokens``' (count, k)
+object array of token strings, ``CompiledTokens``' ``CompiledBlock``."""
 Block = tuple[np.ndarray, np.ndarray, int, int, int]
 """A mesh's ``numverts`` / ``numtris`` / ``numweights`` records (``_block``): float values, int values,
 first token, tokens per record, count."""
@@ -174,7 +182,7 @@ class Tokens(_Reader):
         self.i += 1
         return tok
 
-    def names(self, block: np.ndarray, column: int) -> list[str]:
+    def names(self, block: Records, column: int) -> list[str]:
         """The quoted strings of ``block[:, column]`` without their quotes."""
         return [s[1:-1] for s in block[:, column].tolist()]
 
@@ -209,7 +217,7 @@ class Tokens(_Reader):
         self.i += count * width
         return block
 
-    def numbers(self, block: np.ndarray, columns: list[int], what: str, start: int) -> np.ndarray:
+    def numbers(self, block: Records, columns: list[int], what: str, start: int) -> np.ndarray:
         """float64 values of ``block[:, columns]``; ``start`` is the block's first token index."""
         width = block.shape[1]
         part = block[:, columns]
@@ -226,12 +234,12 @@ class Tokens(_Reader):
             row, col = divmod(k, len(columns))
             raise self.error(f"{what} {row}: {flat[k][:40]!r} is not a number",
                              start + row * width + columns[col]) from None
-        bad = _first(~np.isfinite(values).all(axis=1))
+        bad = _first(np.asarray(~np.isfinite(values).all(axis=1)))
         if bad >= 0:
             raise self.error(f"{what} {bad} has a non-finite number", start + bad * width)
         return values
 
-    def integers(self, block: np.ndarray, columns: list[int], what: str, start: int) -> np.ndarray:
+    def integers(self, block: Records, columns: list[int], what: str, start: int) -> np.ndarray:
         width = block.shape[1]
         values = self.numbers(block, columns, what, start)
         bad = _first((values != np.round(values)).any(axis=1) | (np.abs(values) > 2**31).any(axis=1))
@@ -321,7 +329,7 @@ class CompiledTokens(_Reader):
         self.i = hi
         return lo, count, width
 
-    def numbers(self, block: CompiledBlock, columns: list[int], what: str, start: int) -> np.ndarray:
+    def numbers(self, block: Records, columns: list[int], what: str, start: int) -> np.ndarray:
         """float64 values of the number ``columns`` of ``block`` (``md5_tokens`` reads only finite ones)."""
         lo, count, width = block
         rows = self.values[lo:lo + count * width].reshape(count, width)
@@ -329,7 +337,7 @@ class CompiledTokens(_Reader):
             return rows[:, columns[0]:columns[-1] + 1]
         return rows[:, columns]
 
-    def integers(self, block: CompiledBlock, columns: list[int], what: str, start: int) -> np.ndarray:
+    def integers(self, block: Records, columns: list[int], what: str, start: int) -> np.ndarray:
         """int64 values of ``columns``, every one a plain integer of at most 9 digits, else ``_Fallback``."""
         lo, count, width = block
         whole = bytes([INTEGER_KIND]) * count
@@ -338,21 +346,21 @@ class CompiledTokens(_Reader):
                 raise _Fallback(what)
         return self.numbers(block, columns, what, start).astype(np.int64)
 
-    def names(self, block: CompiledBlock, column: int) -> list[str]:
+    def names(self, block: Records, column: int) -> list[str]:
         lo, count, width = block
         at = slice(lo + column, lo + count * width, width)
         return [self.text[s + 1:e - 1] for s, e in zip(self.starts[at].tolist(), self.ends[at].tolist(), strict=True)]
 
 
 Reader = Tokens | CompiledTokens
-COMPILED = numtext.COMPILED and hasattr(numtext._numtext, "md5_tokens")
+COMPILED = numtext.COMPILED and _numtext is not None and hasattr(_numtext, "md5_tokens")
 """Whether the compiled token reader runs first (``_numtext`` built with ``md5_tokens``, ANIMKIT_NO_NATIVE
 unset); False: ``Tokens`` reads every file."""
 
 
 def _read(reader: Callable[[Reader], T], text: str, path: SourcePath) -> T:
     """``reader`` over the compiled tokens when they read the file, else over the reference ``Tokens``."""
-    scanned = numtext._numtext.md5_tokens(text) if COMPILED else None
+    scanned = _numtext.md5_tokens(text) if COMPILED else None
     if scanned is not None:
         try:
             return reader(CompiledTokens(text, path, scanned))
