@@ -9,6 +9,23 @@
  * at most 18 digits.  Anything else (nan, inf, hex, words, empty entries, no number at all, a word
  * over 400 bytes) gives None, and the caller's NumPy / Python path, the reference, reads the text.
  *
+ *
+ *   md5_tokens(text) -> (kinds, starts, ends, values)  the tokens of an id Software text file (MD5)
+ *                    -> None                           when the fast path cannot read it
+ *
+ * ``md5_tokens`` cuts ``text`` (bytes, or a str of one byte a character: offsets are then the str's
+ * own) as animkit/io/md5/parse.py's ``tokenize`` does, the reference: ``//`` comments to the end of
+ * the line dropped, quoted strings (quotes kept, closed on their line), ``( ) { }``, and words (runs
+ * of anything else, ended by blanks, those four, a quote or ``//``).  kinds: bytes, one a token
+ * (0 a word that is a plain decimal, 7 one that is a plain integer ``[+-]?D{1,9}``, 1 another word,
+ * 2 a string, 3 ``(``, 4 ``)``, 5 ``{``, 6 ``}``); starts, ends: native int64 offsets; values (a
+ * bytearray): native float64, the number of a kind-0 or 7 token, for a kind-1 word of at most 6
+ * bytes those bytes as a base-256 number (first byte lowest; exact in a double), NaN for the others.
+ * None for a string not closed on its line, a plain decimal past float64's range, and any byte
+ * outside strings and comments that is a control character other than ASCII blanks or not ASCII
+ * (the reference's ``str.split`` blanks include some of those): the caller's Python tokenizer reads
+ * such a text.
+ *
  * Floats are the correctly rounded value, as Python's float() and NumPy's parsers give it: up to 15
  * significant digits with a decimal exponent within +-22 by one exact multiplication or division
  * (both operands exact doubles, so one rounding), otherwise by PyOS_string_to_double.  Time and
@@ -17,6 +34,7 @@
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
 #include <stdint.h>
+#include <math.h>
 #include <string.h>
 
 #define MAX_WORD 400
@@ -155,12 +173,212 @@ other:
     Py_RETURN_NONE;
 }
 
+
+enum { T_NUMBER, T_WORD, T_STRING, T_LPAREN, T_RPAREN, T_LBRACE, T_RBRACE, T_INTEGER };
+
+/* Byte classes of md5_tokens: STOP ends a word (a blank, ( ) { } or a quote; '/' when a second follows),
+ * SPACE a blank, BAD a byte it leaves to the reference outside strings and comments. */
+enum { C_STOP = 1, C_SPACE = 2, C_BAD = 4, C_SLASH = 8 };
+static unsigned char md5_class[256];
+
+static void md5_classes(void) {
+    for (int c = 0; c < 256; c++) md5_class[c] = (c < 0x20 || c >= 0x7f) ? C_BAD : 0;
+    const char *spaces = " \t\n\r\f\v";
+    for (const char *q = spaces; *q; q++) md5_class[(unsigned char)*q] = C_STOP | C_SPACE;
+    const char *stops = "(){}\"";
+    for (const char *q = stops; *q; q++) md5_class[(unsigned char)*q] = C_STOP;
+    md5_class['/'] = C_SLASH;
+}
+
+/* Whether a word ends before s[i] (i < n): a blank, ( ) { }, a quote or a comment. */
+static inline int word_stop(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
+    unsigned char k = md5_class[s[i]];
+    return (k & C_STOP) || ((k & C_SLASH) && i + 1 < n && s[i + 1] == '/');
+}
+
+/* The usual number of an MD5 file, [-+]?D+(.D*)? of at most 15 digits ended by a word stop, at s[*i]: 1 with
+ * its value (m / 10^frac with m and the power exact: one rounding, the value read_float gives) and whether
+ * it is a plain integer of at most 9 digits; 0 for anything else (read_float decides). */
+static inline int quick_number(const unsigned char *s, Py_ssize_t *i, Py_ssize_t n, double *out, int *integer) {
+    Py_ssize_t p = *i;
+    int neg = 0;
+    if (p < n && (s[p] == '+' || s[p] == '-')) neg = s[p++] == '-';
+    uint64_t m = 0;
+    int digits = 0, frac = -1;
+    for (; p < n; p++) {
+        unsigned d = (unsigned)s[p] - '0';
+        if (d < 10) {
+            m = m * 10 + d;
+            digits++;
+            if (frac >= 0) frac++;
+        } else if (s[p] == '.' && frac < 0) {
+            frac = 0;
+        } else {
+            break;
+        }
+    }
+    if (digits == 0 || digits > 15 || (p < n && !word_stop(s, p, n))) return 0;
+    double v = frac > 0 ? (double)m / POW10[frac] : (double)m;
+    *out = neg ? -v : v;
+    *integer = frac < 0 && digits <= 9;
+    *i = p;
+    return 1;
+}
+
+typedef struct {
+    char *kinds;
+    int64_t *starts, *ends;
+    double *values;
+    Py_ssize_t count, cap;
+} TokenBuf;
+
+static void token_buf_free(TokenBuf *b) {
+    PyMem_Free(b->kinds);
+    PyMem_Free(b->starts);
+    PyMem_Free(b->ends);
+    PyMem_Free(b->values);
+}
+
+static int token_grow(TokenBuf *b) {
+    {
+        Py_ssize_t cap = b->cap ? 2 * b->cap : 1024;
+        char *k = PyMem_Realloc(b->kinds, (size_t)cap);
+        if (k) b->kinds = k;
+        int64_t *st = k ? PyMem_Realloc(b->starts, (size_t)cap * 8) : NULL;
+        if (st) b->starts = st;
+        int64_t *en = st ? PyMem_Realloc(b->ends, (size_t)cap * 8) : NULL;
+        if (en) b->ends = en;
+        double *v = en ? PyMem_Realloc(b->values, (size_t)cap * 8) : NULL;
+        if (!v) { PyErr_NoMemory(); return -1; }
+        b->values = v;
+        b->cap = cap;
+    }
+    return 0;
+}
+
+static int token_grow_to(TokenBuf *b, Py_ssize_t cap) {
+    b->cap = 0;
+    b->kinds = PyMem_Malloc((size_t)cap);
+    b->starts = PyMem_Malloc((size_t)cap * 8);
+    b->ends = PyMem_Malloc((size_t)cap * 8);
+    b->values = PyMem_Malloc((size_t)cap * 8);
+    if (!b->kinds || !b->starts || !b->ends || !b->values) {
+        token_buf_free(b);
+        PyErr_NoMemory();
+        return -1;
+    }
+    b->cap = cap;
+    return 0;
+}
+
+static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
+    if (b->count == b->cap && token_grow(b) < 0) return -1;
+    b->kinds[b->count] = kind;
+    b->starts[b->count] = start;
+    b->ends[b->count] = end;
+    b->values[b->count] = value;
+    b->count++;
+    return 0;
+}
+
+static PyObject *md5_tokens(PyObject *self, PyObject *text) {
+    (void)self;
+    const unsigned char *s;
+    Py_ssize_t n;
+    if (PyUnicode_Check(text)) {
+        if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
+        s = PyUnicode_1BYTE_DATA(text);
+        n = PyUnicode_GET_LENGTH(text);
+    } else if (PyBytes_Check(text)) {
+        s = (const unsigned char *)PyBytes_AS_STRING(text);
+        n = PyBytes_GET_SIZE(text);
+    } else {
+        PyErr_SetString(PyExc_TypeError, "md5_tokens: text must be str or bytes");
+        return NULL;
+    }
+    TokenBuf b = {0};
+    b.cap = n / 5;  /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
+    if (b.cap > 0 && token_grow_to(&b, b.cap) < 0) return NULL;
+    Py_ssize_t i = 0;
+    while (i < n) {
+        unsigned char c = s[i];
+        if (md5_class[c] & C_SPACE) { i++; continue; }
+        int got = 0;
+        switch (c) {
+        case '(': got = token_push(&b, T_LPAREN, i, i + 1, Py_NAN); i++; break;
+        case ')': got = token_push(&b, T_RPAREN, i, i + 1, Py_NAN); i++; break;
+        case '{': got = token_push(&b, T_LBRACE, i, i + 1, Py_NAN); i++; break;
+        case '}': got = token_push(&b, T_RBRACE, i, i + 1, Py_NAN); i++; break;
+        case '"': {
+            Py_ssize_t close = i + 1;
+            while (close < n && s[close] != '"' && s[close] != '\n') close++;
+            if (close >= n || s[close] != '"') goto other;  /* not closed on its line */
+            got = token_push(&b, T_STRING, i, close + 1, Py_NAN);
+            i = close + 1;
+            break;
+        }
+        default:
+            if (c == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
+                while (i < n && s[i] != '\n') i++;
+                continue;
+            }
+            if (c < 0x20 || c >= 0x7f) goto other;
+            Py_ssize_t start = i, p = i;
+            double v = Py_NAN;
+            int quick_int = 0;
+            if (quick_number(s, &p, n, &v, &quick_int)) {
+                got = token_push(&b, quick_int ? T_INTEGER : T_NUMBER, start, p, v);
+                i = p;
+                break;
+            }
+            int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
+            if (plain < 0) { token_buf_free(&b); return NULL; }
+            if (plain == 1 && (p == n || word_stop(s, p, n))) {
+                if (!isfinite(v)) goto other;
+                Py_ssize_t digits = start, stop = p;
+                if (s[digits] == '+' || s[digits] == '-') digits++;
+                while (digits < stop && is_digit(s[digits])) digits++;
+                int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
+                got = token_push(&b, integer ? T_INTEGER : T_NUMBER, start, p, v);
+                i = p;
+                break;
+            }
+            while (i < n && !word_stop(s, i, n)) {
+                if (s[i] < 0x20 || s[i] >= 0x7f) goto other;
+                i++;
+            }
+            double code = Py_NAN;  /* a short word's bytes, for the caller to compare with a literal */
+            if (i - start <= 6) {
+                code = 0;
+                for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
+            }
+            got = token_push(&b, T_WORD, start, i, code);
+        }
+        if (got < 0) { token_buf_free(&b); return NULL; }
+    }
+    static const char none[1] = "";  /* no token: y# needs a pointer */
+    PyObject *values = PyByteArray_FromStringAndSize(b.count ? (const char *)b.values : none, b.count * 8);
+    PyObject *out = !values ? NULL
+                    : b.count == 0 ? Py_BuildValue("(y#y#y#N)", none, 0, none, 0, none, 0, values)
+                    : Py_BuildValue("(y#y#y#N)", b.kinds, b.count, (const char *)b.starts, b.count * 8,
+                                    (const char *)b.ends, b.count * 8, values);
+    token_buf_free(&b);
+    return out;
+other:
+    token_buf_free(&b);
+    Py_RETURN_NONE;
+}
+
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
+    {"md5_tokens", md5_tokens, METH_O, "Tokens of an MD5 text as (kinds, starts, ends, values) bytes, or None."},
     {NULL, NULL, 0, NULL},
 };
 
 static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_numtext", "Compiled plain-decimal number runs (optional).",
                                     -1, methods, NULL, NULL, NULL, NULL};
 
-PyMODINIT_FUNC PyInit__numtext(void) { return PyModule_Create(&module); }
+PyMODINIT_FUNC PyInit__numtext(void) {
+    md5_classes();
+    return PyModule_Create(&module);
+}
