@@ -141,3 +141,14 @@ def test_compiled_all_finite_agrees_with_numpy_on_every_place_and_kind() -> None
                 for s in scenes()]
     assert all(a == b for a, b in verdicts)
     assert [a for a, _ in verdicts].count(True) == 1 and len(verdicts) == 18
+
+
+def test_line_at_counts_the_newlines_before_an_offset_in_str_and_bytes() -> None:
+    """numtext.line_at, the one offset-to-line count of the error paths (registry, .x, BVH)."""
+    from animkit.io.numtext import line_at
+
+    text = "a\nbb\n\nccc"
+    for offset, line in ((0, 1), (1, 1), (2, 2), (5, 3), (6, 4), (9, 4), (100, 4), (-5, 1)):
+        assert line_at(text, offset) == line
+        assert line_at(text.encode(), offset) == line
+        assert line_at(bytearray(text.encode()), offset) == line

@@ -42,8 +42,8 @@ MSVC's ``1.#INF`` / ``-1.#IND``."""
 
 def line_at(text: str | bytes | bytearray, offset: int) -> int:
     """The 1-based line of ``offset`` in ``text`` (error paths only: it counts newlines from the start)."""
-    newline = "\n" if isinstance(text, str) else b"\n"
-    return text.count(newline, 0, max(0, offset)) + 1  # type: ignore[arg-type]
+    at = max(0, offset)
+    return (text.count("\n", 0, at) if isinstance(text, str) else text.count(b"\n", 0, at)) + 1
 
 
 NOT_FINITE = "the first number that is not finite is here"
