@@ -148,19 +148,23 @@ def test_invalid_json(tmp_path: Path) -> None:
         animkit.load(path)
 
 
-@pytest.mark.parametrize("text", [
-    b'{"asset": {"version": "2.0"}, "nodes": [{"name": "\\u00e9", "translation": [1e-310, -0.0, 3]}]}',
-    b'\xef\xbb\xbf{"asset": {"version": "2.0"}, "nodes": [{"translation": [0.1, 2.5e3, 17]}]}',
-    b'{"asset": {"version": "2.0"}, "extras": {"a": NaN, "b": 1e400}}',  # only json reads these
-    b'{"asset": {"version": "2.0"}, "extras": {"s": "\\ud800"}}',  # a lone surrogate
-    b'{"asset": {"version": "2.0"}, "nodes": [',
-    b'{"asset": {"version": "2.0"}, "extras": ' + b"[" * 1100 + b"]" * 1100 + b"}",  # past orjson's depth
-    b'{"asset": {"version": "2.0"}, "name": "\xff"}',
+@pytest.mark.parametrize(("text", "by_orjson"), [
+    (b'{"asset": {"version": "2.0"}, "nodes": [{"name": "\\u00e9", "translation": [1e-310, -0.0, 3]}]}', True),
+    (b'\xef\xbb\xbf{"asset": {"version": "2.0"}, "nodes": [{"translation": [0.1, 2.5e3, 17]}]}', True),
+    (b'{"asset": {"version": "2.0"}, "extras": {"a": NaN, "b": 1e400}}', False),  # only json reads these
+    (b'{"asset": {"version": "2.0"}, "extras": {"s": "\\ud800"}}', False),  # a lone surrogate
+    (b'{"asset": {"version": "2.0"}, "nodes": [', False),
+    (b'{"asset": {"version": "2.0"}, "extras": ' + b"[" * 1100 + b"]" * 1100 + b"}", False),  # past orjson's depth
+    (b'{"asset": {"version": "2.0"}, "name": "\xff"}', False),
 ])
 def test_orjson_reads_what_json_reads_and_leaves_every_error_to_it(
-        text: bytes, monkeypatch: pytest.MonkeyPatch) -> None:
-    """The fast JSON path (orjson) gives the document, or the FormatError, the standard json module gives."""
+        text: bytes, by_orjson: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The fast JSON path (orjson) gives the document, or the FormatError, the standard json module gives; it is
+    the path that reads a valid document (``fast_json`` answers), and leaves every other text to json."""
     from animkit.io.gltf import reader
+
+    start = 3 if text.startswith(b"\xef\xbb\xbf") else 0
+    assert (reader.fast_json(text, start) is not None) == by_orjson
 
     def parse() -> object:
         try:
@@ -169,7 +173,10 @@ def test_orjson_reads_what_json_reads_and_leaves_every_error_to_it(
             return str(exc)
 
     assert reader._orjson is not None, "orjson is a core dependency"
-    fast = parse()
+    with monkeypatch.context() as patch:
+        if by_orjson:  # parse_document takes orjson's answer: json is not asked
+            patch.setattr(reader.json, "loads", lambda *_a, **_k: pytest.fail("json read a document orjson read"))
+        fast = parse()
     monkeypatch.setattr(reader, "_orjson", None)
     slow = parse()
     limit = sys.getrecursionlimit()
