@@ -136,13 +136,7 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
         m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
-        cubic_out = hermite(a0, a1, m0, m1, uu)
-        if weights is not None:
-            wr, wl = weights[:, ic, 0], weights[:, ic, 1]
-            bent = (wr != THIRD) | (wl != THIRD)
-            if bent.any():
-                cubic_out[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
-                                         np.broadcast_to(uu, a0.shape)[bent])
+        cubic_out = _cubic(a0, a1, m0, m1, uu, None if weights is None else weights[:, ic])
         if every_cubic:
             out = cubic_out
         else:
@@ -192,6 +186,25 @@ def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right
     return out
 
 
+def _cubic(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, u: np.ndarray,
+           weights: np.ndarray | None) -> np.ndarray:
+    """Cubic segments at ``u`` (broadcast against ``v0``): ``hermite``, and ``bezier`` where ``weights`` (the
+    segments' (..., 2) right, next-left weights; None: all 1/3) are not 1/3."""
+    out = hermite(v0, v1, m0, m1, u)
+    if weights is not None:
+        wr, wl = weights[..., 0], weights[..., 1]
+        bent = (wr != THIRD) | (wl != THIRD)
+        if bent.any():
+            out[bent] = bezier(v0[bent], v1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
+                               np.broadcast_to(u, v0.shape)[bent])
+    return out
+
+
+def _key_weights(curve: Curve) -> np.ndarray:
+    """The curve's (K, 2) tangent weights, 1/3 where it keeps none."""
+    return curve.weights if curve.weights is not None else np.full((curve.times.shape[0], 2), THIRD)
+
+
 class CurveBatch:
     """Many curves, each evaluated at its own times in one pass: ``at(curve, t)`` is curve ``curve[i]`` at
     ``t[i]``, as ``evaluate`` gives it (the interval found by a binary search over each curve's own keys, all
@@ -205,9 +218,8 @@ class CurveBatch:
         self.next_value = cat("next_value").astype(bool)
         self.slopes = np.concatenate([c.slopes for c in curves]) if curves else np.zeros((0, 2))
         self.linear = np.array([bool(c.all_linear) for c in curves], bool)
-        bent = [c for c in curves if c.weights is not None]
-        self.weights = (np.concatenate([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD)
-                                        for c in curves]) if bent else None)
+        bent = any(c.weights is not None for c in curves)
+        self.weights = np.concatenate([_key_weights(c) for c in curves]) if bent else None
         self.depth = int(k.max(initial=1)).bit_length()
 
     def at(self, curve: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -235,13 +247,7 @@ class CurveBatch:
         if cubic.any():
             ic, hc = i[cubic], h[cubic]
             a0, a1, m0, m1 = v0[cubic], v1[cubic], self.slopes[ic, 0] * hc, self.slopes[ic, 1] * hc
-            got = hermite(a0, a1, m0, m1, u[cubic])
-            if self.weights is not None:
-                wr, wl = self.weights[ic, 0], self.weights[ic, 1]
-                bent = (wr != THIRD) | (wl != THIRD)
-                if bent.any():
-                    got[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent], u[cubic][bent])
-            out[cubic] = got
+            out[cubic] = _cubic(a0, a1, m0, m1, u[cubic], None if self.weights is None else self.weights[ic])
         const = (mode == 0) & ~lin
         if const.any():
             out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
@@ -254,7 +260,7 @@ def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     """(C, K) values, (C, K, 2) slopes and (C, K, 2) weights (None when every curve's are 1/3) of curves alike."""
     weights = None
     if any(c.weights is not None for c in curves):
-        weights = np.stack([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD) for c in curves])
+        weights = np.stack([_key_weights(c) for c in curves])
     if len(curves) == 1:
         return curves[0].values[None, :], curves[0].slopes[None], weights
     return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves]), weights
