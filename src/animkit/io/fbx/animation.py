@@ -687,12 +687,6 @@ def _cubic_samplers(track: ModelTrack | LayeredTrack, window: tuple[float, float
     return [Sampler(times, flat[3 * k], "CUBICSPLINE", flat[3 * k + 1], flat[3 * k + 2]) for k in range(3)]
 
 
-def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
-                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
-    """The clip of one stack (``build_stacks``)."""
-    return build_stacks(doc, [stack], targets, tolerance, report, dropped)[0]
-
-
 def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.ndarray, ...]] | None:
     parts = track.held() if isinstance(track, ModelTrack) else None
     return None if parts is None else (track.mt, parts)
