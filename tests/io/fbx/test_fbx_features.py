@@ -575,7 +575,8 @@ def test_weighted_cubic_keys_are_bezier_segments_in_time_and_value() -> None:
 def test_weighted_tangents_of_the_corpus_barely_move_its_poses() -> None:
     """multiple_animations_test, the corpus file with weighted flags: interior weights 3332 / 9999 (1/3 - 1e-4) and
     9899 (0.99, the SDK's largest) on last keys, whose right weight has no segment.  Against the same curves
-    unweighted: translations move by at most 5e-4 (of 15) and rotations by at most 0.006 degrees (of 180)."""
+    unweighted: translations move by 4.83e-4 at most (of 15) and rotations by 0.0058 degrees (of 180): pinned from
+    below too, so a reader that dropped the weights (moving nothing) fails."""
     import dataclasses
 
     from animkit.io.fbx.animation import read_curves
@@ -590,5 +591,6 @@ def test_weighted_tangents_of_the_corpus_barely_move_its_poses() -> None:
     for c in weighted:
         t = np.linspace(c.times[0], c.times[-1], 5001)
         moved.append((np.ptp(c.values), np.abs(c(t) - dataclasses.replace(c, weights=None)(t)).max()))
-    assert max(m for r, m in moved if r == 15.0) < 5e-4 and max(m for r, m in moved if r == 180.0) < 6e-3
+    assert 4.8e-4 < max(m for r, m in moved if r == 15.0) < 4.9e-4
+    assert 5.7e-3 < max(m for r, m in moved if r == 180.0) < 5.9e-3
     assert all(m < 1e-12 for r, m in moved if r == 0.0)
