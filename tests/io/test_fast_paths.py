@@ -462,7 +462,7 @@ def test_ascii_number_runs_read_at_once_equal_the_token_path(monkeypatch) -> Non
     assert sum(isinstance(w, str) for w in slow) > 100 and sum(not isinstance(w, str) for w in slow) > 100
 
 
-needs_fbxtext = pytest.mark.skipif(not __import__("animkit.io.fbx.text", fromlist=["AVAILABLE"]).AVAILABLE,
+needs_fbxtext = pytest.mark.skipif(not __import__("animkit.io.fbx.text", fromlist=["COMPILED"]).COMPILED,
                                    reason="animkit.io.fbx._fbxbin / _numtext not built (or ANIMKIT_NO_NATIVE is set)")
 
 

@@ -30,10 +30,9 @@ try:  # the compiled tokenizer (beside the binary record walk), built with the p
 except ImportError:  # pragma: no cover - depends on the build
     _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
 
-AVAILABLE = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
-"""Whether the compiled tokenizer could run (built with ``_numtext``, ANIMKIT_NO_NATIVE unset)."""
-COMPILED = AVAILABLE
-"""Whether ``parse_text`` tokenizes with the compiled ``_fbxbin.text`` by default (whenever it can run)."""
+COMPILED = _fbxbin is not None and NUMTEXT_COMPILED and not native_disabled()
+"""Whether ``parse_text`` tokenizes with the compiled ``_fbxbin.text`` by default: whenever it can run (built with
+``_numtext``, ANIMKIT_NO_NATIVE unset)."""
 
 # No quantifier on a group is possessive (``(?:...)?+``, ``(...)*+``): CPython 3.11.0 - 3.11.4 (Debian 12 has
 # 3.11.2) match those wrongly where the group fails part way (python/cpython#106052, fixed in 3.11.5), e.g. the
