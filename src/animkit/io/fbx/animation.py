@@ -666,7 +666,7 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             report["keys_added_by_resampling"] += baked[i][2]
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
-            samplers = _bake(track, found, plan.window, tolerance, report)
+            samplers = _bake(track, plan.window, tolerance, report)
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
@@ -692,8 +692,8 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
     return None if parts is None else (track.mt, parts)
 
 
-def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int]) -> list[Sampler]:
+def _bake(track: ModelTrack | LayeredTrack, window: tuple[float, float], tolerance: float,
+          report: dict[str, int]) -> list[Sampler]:
     """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
     poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
     times, t, r, s, interp, added = bake_node(track, tolerance)
@@ -703,18 +703,17 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
 
 
 def _held_samplers(curves: list[Curve], window: tuple[float, float], pose: tuple[np.ndarray, ...],
-                   held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
+                   held_keys: dict[Any, tuple[np.ndarray, bool]]) -> list[Sampler]:
     """The T, R, S samplers of a Model whose curves hold one value: ``pose`` at the keys window_keys keeps (the
     window's ends and the keys inside); ``held_keys``: those keys by the curves' key times, for the Models of a
     clip keyed alike (most of a rig), each found once."""
     key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
-    known = held_keys.get(key) if held_keys is not None else None
+    known = held_keys.get(key)
     if known is None:
         times = np.unique(np.concatenate([c.times for c in curves]))
         step = times.shape[0] > 1 and key[1]
         known = (distinct_f32(window_times(times, window) - window[0], [])[0], step)
-        if held_keys is not None:
-            held_keys[key] = known
+        held_keys[key] = known
     times, step = known[0].copy(), known[1]  # distinct_f32's times (the pose repeated: its values at each)
     return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR") for v in pose]
 
