@@ -136,13 +136,7 @@ def evaluate(curves: list[Curve], t: np.ndarray, stacked: tuple[np.ndarray, np.n
         uu, hh = (u, h) if every_cubic else (u[cubic], h[cubic])
         a0, a1 = (v0, v1) if every_cubic else (v0[:, cubic], v1[:, cubic])
         m0, m1 = slopes[:, ic, 0] * hh, slopes[:, ic, 1] * hh
-        cubic_out = hermite(a0, a1, m0, m1, uu)
-        if weights is not None:
-            wr, wl = weights[:, ic, 0], weights[:, ic, 1]
-            bent = (wr != THIRD) | (wl != THIRD)
-            if bent.any():
-                cubic_out[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
-                                         np.broadcast_to(uu, a0.shape)[bent])
+        cubic_out = _cubic(a0, a1, m0, m1, uu, None if weights is None else weights[:, ic])
         if every_cubic:
             out = cubic_out
         else:
@@ -192,6 +186,25 @@ def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right
     return out
 
 
+def _cubic(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, u: np.ndarray,
+           weights: np.ndarray | None) -> np.ndarray:
+    """Cubic segments at ``u`` (broadcast against ``v0``): ``hermite``, and ``bezier`` where ``weights`` (the
+    segments' (..., 2) right, next-left weights; None: all 1/3) are not 1/3."""
+    out = hermite(v0, v1, m0, m1, u)
+    if weights is not None:
+        wr, wl = weights[..., 0], weights[..., 1]
+        bent = (wr != THIRD) | (wl != THIRD)
+        if bent.any():
+            out[bent] = bezier(v0[bent], v1[bent], m0[bent], m1[bent], wr[bent], wl[bent],
+                               np.broadcast_to(u, v0.shape)[bent])
+    return out
+
+
+def _key_weights(curve: Curve) -> np.ndarray:
+    """The curve's (K, 2) tangent weights, 1/3 where it keeps none."""
+    return curve.weights if curve.weights is not None else np.full((curve.times.shape[0], 2), THIRD)
+
+
 class CurveBatch:
     """Many curves, each evaluated at its own times in one pass: ``at(curve, t)`` is curve ``curve[i]`` at
     ``t[i]``, as ``evaluate`` gives it (the interval found by a binary search over each curve's own keys, all
@@ -205,9 +218,8 @@ class CurveBatch:
         self.next_value = cat("next_value").astype(bool)
         self.slopes = np.concatenate([c.slopes for c in curves]) if curves else np.zeros((0, 2))
         self.linear = np.array([bool(c.all_linear) for c in curves], bool)
-        bent = [c for c in curves if c.weights is not None]
-        self.weights = (np.concatenate([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD)
-                                        for c in curves]) if bent else None)
+        bent = any(c.weights is not None for c in curves)
+        self.weights = np.concatenate([_key_weights(c) for c in curves]) if bent else None
         self.depth = int(k.max(initial=1)).bit_length()
 
     def at(self, curve: np.ndarray, t: np.ndarray) -> np.ndarray:
@@ -235,13 +247,7 @@ class CurveBatch:
         if cubic.any():
             ic, hc = i[cubic], h[cubic]
             a0, a1, m0, m1 = v0[cubic], v1[cubic], self.slopes[ic, 0] * hc, self.slopes[ic, 1] * hc
-            got = hermite(a0, a1, m0, m1, u[cubic])
-            if self.weights is not None:
-                wr, wl = self.weights[ic, 0], self.weights[ic, 1]
-                bent = (wr != THIRD) | (wl != THIRD)
-                if bent.any():
-                    got[bent] = bezier(a0[bent], a1[bent], m0[bent], m1[bent], wr[bent], wl[bent], u[cubic][bent])
-            out[cubic] = got
+            out[cubic] = _cubic(a0, a1, m0, m1, u[cubic], None if self.weights is None else self.weights[ic])
         const = (mode == 0) & ~lin
         if const.any():
             out[const] = np.where(self.next_value[i[const]] & (u[const] > 0), v1[const], v0[const])
@@ -254,7 +260,7 @@ def _stacked(curves: list[Curve]) -> tuple[np.ndarray, np.ndarray, np.ndarray | 
     """(C, K) values, (C, K, 2) slopes and (C, K, 2) weights (None when every curve's are 1/3) of curves alike."""
     weights = None
     if any(c.weights is not None for c in curves):
-        weights = np.stack([c.weights if c.weights is not None else np.full((c.times.shape[0], 2), THIRD) for c in curves])
+        weights = np.stack([_key_weights(c) for c in curves])
     if len(curves) == 1:
         return curves[0].values[None, :], curves[0].slopes[None], weights
     return np.stack([c.values for c in curves]), np.stack([c.slopes for c in curves]), weights
@@ -660,7 +666,7 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             report["keys_added_by_resampling"] += baked[i][2]
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
-            samplers = _bake(track, found, plan.window, tolerance, report)
+            samplers = _bake(track, plan.window, tolerance, report)
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
@@ -681,19 +687,13 @@ def _cubic_samplers(track: ModelTrack | LayeredTrack, window: tuple[float, float
     return [Sampler(times, flat[3 * k], "CUBICSPLINE", flat[3 * k + 1], flat[3 * k + 2]) for k in range(3)]
 
 
-def build_animation(doc: Document, stack: Obj, targets: Targets, tolerance: float,
-                    report: dict[str, int], dropped: list[str] | None = None) -> Animation | None:
-    """The clip of one stack (``build_stacks``)."""
-    return build_stacks(doc, [stack], targets, tolerance, report, dropped)[0]
-
-
 def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.ndarray, ...]] | None:
     parts = track.held() if isinstance(track, ModelTrack) else None
     return None if parts is None else (track.mt, parts)
 
 
-def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve], window: tuple[float, float],
-          tolerance: float, report: dict[str, int]) -> list[Sampler]:
+def _bake(track: ModelTrack | LayeredTrack, window: tuple[float, float], tolerance: float,
+          report: dict[str, int]) -> list[Sampler]:
     """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
     poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
     times, t, r, s, interp, added = bake_node(track, tolerance)
@@ -703,18 +703,17 @@ def _bake(track: ModelTrack | LayeredTrack, found: dict[tuple[int, int], Curve],
 
 
 def _held_samplers(curves: list[Curve], window: tuple[float, float], pose: tuple[np.ndarray, ...],
-                   held_keys: dict[Any, tuple[np.ndarray, bool]] | None = None) -> list[Sampler]:
+                   held_keys: dict[Any, tuple[np.ndarray, bool]]) -> list[Sampler]:
     """The T, R, S samplers of a Model whose curves hold one value: ``pose`` at the keys window_keys keeps (the
     window's ends and the keys inside); ``held_keys``: those keys by the curves' key times, for the Models of a
     clip keyed alike (most of a rig), each found once."""
     key = (tuple(c.times.tobytes() for c in curves), all(c.all_step for c in curves))
-    known = held_keys.get(key) if held_keys is not None else None
+    known = held_keys.get(key)
     if known is None:
         times = np.unique(np.concatenate([c.times for c in curves]))
         step = times.shape[0] > 1 and key[1]
         known = (distinct_f32(window_times(times, window) - window[0], [])[0], step)
-        if held_keys is not None:
-            held_keys[key] = known
+        held_keys[key] = known
     times, step = known[0].copy(), known[1]  # distinct_f32's times (the pose repeated: its values at each)
     return [Sampler(times, np.repeat(v[None, :], times.shape[0], axis=0), "STEP" if step else "LINEAR") for v in pose]
 
