@@ -126,13 +126,8 @@ def _cut(times: np.ndarray, window: tuple[float, float | None], step: bool
         t0, dt = float(times[a]), float(times[z]) - float(times[a])
         i0.append(a)
         i1.append(z)
-        alpha.append(0.0 if step or not dt > 0 else min(max((b - t0) / (dt if dt > 0 else 1.0), 0.0), 1.0))
+        alpha.append(0.0 if step or not dt > 0 else min(max((b - t0) / dt, 0.0), 1.0))
     return bounds, lo, max(hi, lo), i0, i1, alpha
-
-
-def _lerp(values: np.ndarray, i0: Any, i1: Any, weight: np.ndarray) -> np.ndarray:
-    out: np.ndarray = values[i0] * (1 - weight[:, None]) + values[i1] * weight[:, None]
-    return out
 
 
 def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: bool,
@@ -140,14 +135,14 @@ def window_keys(times: np.ndarray, tracks: list[tuple[np.ndarray, bool]], step: 
     """Keys restricted to [start, end] with the boundary values added, times shifted so that start is 0.
 
     ``times`` are sorted, so the keys inside are one slice (``_cut``)."""
-    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
+    from animkit.anim.sampling import lerp, slerp  # lazy: loading a file does not load the runtime
     if window is None:
         return times, [v for v, _ in tracks]
-    bounds, lo, hi, i0, i1, alpha = _cut(times, window, step)
-    weight = np.array(alpha)
+    bounds, lo, hi, at0, at1, alpha = _cut(times, window, step)
+    i0, i1, weight = np.array(at0, np.int64), np.array(at1, np.int64), np.array(alpha)
     out = []
     for values, rotation in tracks:
-        edge = slerp(values[i0], values[i1], weight) if rotation else _lerp(values, i0, i1, weight)
+        edge = slerp(values[i0], values[i1], weight) if rotation else lerp(values, i0, i1, weight)
         out.append(np.concatenate([edge[:1], values[lo:hi], edge[1:]]))
     return np.concatenate([bounds[:1], times[lo:hi], bounds[1:]]) - window[0], out
 
@@ -156,17 +151,17 @@ def window_trs(bakes: list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray,
                window: tuple[float, float | None] | None) -> list[tuple[np.ndarray, list[np.ndarray]]]:
     """``window_keys`` of several nodes' (times, T, R, S, STEP) at once: the same keys and values node by node,
     the boundary values of every node from one slerp and two lerps."""
-    from animkit.anim.sampling import slerp  # lazy: loading a file does not load the runtime
+    from animkit.anim.sampling import lerp, slerp  # lazy: loading a file does not load the runtime
     if window is None or not bakes:
         return [(times, [t, r, s]) for times, t, r, s, _ in bakes]
     cuts = [_cut(times, window, step) for times, _, _, _, step in bakes]
     offsets = np.cumsum([0] + [t.shape[0] for _, t, _, _, _ in bakes]).tolist()
-    i0 = [o + i for o, c in zip(offsets, cuts, strict=False) for i in c[3]]
-    i1 = [o + i for o, c in zip(offsets, cuts, strict=False) for i in c[4]]
+    i0 = np.array([o + i for o, c in zip(offsets, cuts, strict=False) for i in c[3]], np.int64)
+    i1 = np.array([o + i for o, c in zip(offsets, cuts, strict=False) for i in c[4]], np.int64)
     weight = np.array([a for c in cuts for a in c[5]])
     every = [np.concatenate([b[k] for b in bakes]) for k in (1, 2, 3)]
-    edges = [_lerp(every[0], i0, i1, weight), slerp(every[1][i0], every[1][i1], weight),
-             _lerp(every[2], i0, i1, weight)]
+    edges = [lerp(every[0], i0, i1, weight), slerp(every[1][i0], every[1][i1], weight),
+             lerp(every[2], i0, i1, weight)]
     out, e = [], 0
     for (times, *trs, _), (bounds, lo, hi, _, _, _) in zip(bakes, cuts, strict=True):
         n = len(bounds)
