@@ -408,8 +408,14 @@ def test_no_doctype_reads_the_prolog_only_where_it_is_sure() -> None:
     assert no_doctype(b"\xef\xbb\xbf<COLLADA/>") and no_doctype(b"<?xml version='1.0' encoding='ISO-8859-1'?><a/>")
     for doc in (b"<!DOCTYPE a><a/>", b"<!-- <a> --><!DOCTYPE a><a/>", b'<?xml version="1.0" encoding="UTF-16"?><a/>',
                 b'<?xml version="1.0" encoding="cp500"?><a/>', "<a/>".encode("utf-16"), b"<\x00a\x00/\x00>\x00",
-                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>"):
+                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>",
+                # a DOCTYPE behind prolog items whose text looks like the other kind's end, or behind white space
+                # XML does not count as such, or a BOM with a declaration of another encoding
+                b"<?pi -->?><!DOCTYPE a><a/>", b"<!-- ?> --><!DOCTYPE a><a/>", b"<!--->--><!DOCTYPE a><a/>",
+                b"<?xml-stylesheet x?><!DOCTYPE a><a/>", b"\x0c<!DOCTYPE a><a/>",
+                b'\xef\xbb\xbf<?xml version="1.0" encoding="UTF-16"?><a/>'):
         assert not no_doctype(doc), doc
+    assert no_doctype(b"<?xml version='1.0' encoding = 'US-ASCII' ?>\r\n\t<a/>")
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
