@@ -42,7 +42,7 @@ from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
 from animkit.io.collada.geometry import Part, build_parts
 from animkit.io.collada.materials import make_material
 from animkit.scene.model import Material, Mesh, Node, Scene, Skin
-from animkit.scene.transforms import compose, decompose, identities, quat_from_axis_angle
+from animkit.scene.transforms import IDENTITY_QUAT, compose, decompose, identities, quat_from_axis_angle
 
 MAX_NODES = 200_000
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
@@ -137,7 +137,7 @@ class Builder:
             raise FormatError(f"the scene has more than {self.max_nodes} nodes for a document of {self.doc.size} "
                               "bytes (instance_node loops?)", self.path)
         if matrix is None:
-            t, r, s, sheared = np.zeros(3), np.array([0.0, 0.0, 0.0, 1.0]), np.ones(3), False
+            t, r, s, sheared = np.zeros(3), IDENTITY_QUAT.copy(), np.ones(3), False
         elif isinstance(matrix, NodeDef):
             if id(matrix) not in self.local_trs:
                 self.decompose_nodes([matrix])
