@@ -644,3 +644,38 @@ def test_continuous_runs_is_continuous_of_each_run() -> None:
         got = continuous_runs(q, counts)
         want = [continuous(part) for part in np.split(q, np.cumsum(counts)[:-1])]
         assert np.array_equal(got, np.concatenate(want) if want else q)
+
+
+def test_window_cuts_match_segments_and_batch_per_node() -> None:
+    """``clips._cut`` finds each window boundary's key interval and alpha exactly as ``anim.sampling.segments``
+    does (Python floats, the same arithmetic), and ``window_trs`` of several nodes equals ``window_keys`` of each."""
+    from animkit.anim.sampling import segments
+    from animkit.io.collada.clips import _cut, window_keys, window_trs
+
+    assert _cut(np.array([0.0, 1.0, 2.0]), (0.5, 1.5), False) == ([0.5, 1.5], 1, 2, [0, 1], [1, 2], [0.5, 0.5])
+    assert _cut(np.array([0.0, 1.0, 2.0]), (1.0, 0.5), True) == ([1.0], 2, 2, [1], [2], [0.0])
+    rng = np.random.default_rng(21)
+    for _ in range(300):
+        k = int(rng.integers(1, 7))
+        times = np.unique(rng.choice(np.arange(0.0, 3.0, 0.25), k))
+        start = float(rng.choice([-0.5, 0.0, 0.25, 0.6, 1.0, 3.5]))
+        end = None if rng.random() < 0.2 else float(rng.choice([-1.0, 0.25, 0.6, 1.0, 2.9, 4.0]))
+        step = bool(rng.random() < 0.3)
+        bounds, lo, hi, i0, i1, alpha = _cut(times, (start, end), step)
+        want0, want1, want_alpha, _ = segments(times, np.array(bounds))
+        assert i0 == want0.tolist() and i1 == want1.tolist()
+        assert alpha == (np.zeros_like(want_alpha) if step else want_alpha).tolist()
+        inside = np.flatnonzero((times > bounds[0]) & (times < bounds[-1]))
+        assert list(range(lo, hi)) == inside.tolist()
+    bakes = []
+    for n in (1, 3, 5):
+        times = np.sort(rng.uniform(0, 2, n))
+        q = rng.standard_normal((n, 4))
+        bakes.append((times, rng.standard_normal((n, 3)), q / np.linalg.norm(q, axis=1, keepdims=True),
+                      rng.standard_normal((n, 3)), n == 3))
+    window = (0.5, 1.5)
+    for (times, t, r, s, step), (got_times, got) in zip(bakes, window_trs(bakes, window), strict=True):
+        want_times, want = window_keys(times, [(t, False), (r, True), (s, False)], step, window)
+        assert np.array_equal(got_times, want_times) and got_times[0] == 0.0 and got_times[-1] == 1.0
+        for a, b in zip(got, want, strict=True):
+            assert np.array_equal(a, b)
