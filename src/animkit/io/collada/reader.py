@@ -90,7 +90,7 @@ class Reader:
         fast = decimals(el.text or "", np.int64)
         if fast is not None:  # plain integers of at most 18 digits: all below 2**62
             return fast
-        values = _parse(el.text or "", np.int64)
+        values = _fromstring(el.text or "", np.int64)  # (the compiled scan has just said no)
         if values is None or (values.size and np.abs(values).max() >= 2**62):
             bad = next((w for w in (el.text or "").split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
                        (el.text or "").strip()[:40])
@@ -154,8 +154,11 @@ def _parse(text: str, dtype: type) -> np.ndarray | None:
     """Whitespace-separated numbers of ``text`` (the compiled plain-decimal scan, else NumPy's C parser),
     None when any word is not one."""
     fast = decimals(text, dtype)
-    if fast is not None:
-        return fast
+    return fast if fast is not None else _fromstring(text, dtype)
+
+
+def _fromstring(text: str, dtype: type) -> np.ndarray | None:
+    """``_parse`` past the compiled scan: NumPy's C parser, None when any word is not a number."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         try:
