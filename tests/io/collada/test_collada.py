@@ -679,3 +679,34 @@ def test_window_cuts_match_segments_and_batch_per_node() -> None:
         assert np.array_equal(got_times, want_times) and got_times[0] == 0.0 and got_times[-1] == 1.0
         for a, b in zip(got, want, strict=True):
             assert np.array_equal(a, b)
+
+
+def test_lone_matrices_baked_in_one_batch_equal_bake_node() -> None:
+    """``clips.bake_lone_matrices`` (every lone animated ``<matrix>`` decomposed at once, ``continuous_runs``) keeps
+    for each node what ``bake_node`` gives it alone; stacks that are not a lone matrix are left to ``bake_node``."""
+    from animkit.io.collada.animation import Stack, bake_node
+    from animkit.io.collada.animdefs import AnimSampler
+    from animkit.io.collada.clips import bake_lone_matrices, stack_key
+    from animkit.io.collada.document import NodeDef, Transform
+    from animkit.scene.transforms import compose
+
+    rng = np.random.default_rng(5)
+    stacks = []
+    for n, interp in ((1, "LINEAR"), (4, "STEP"), (7, "LINEAR"), (12, "LINEAR")):
+        q = rng.standard_normal((n, 4))
+        keys = compose(rng.standard_normal((n, 3)), q / np.linalg.norm(q, axis=1, keepdims=True),
+                       rng.uniform(0.5, 2.0, (n, 3)))
+        sampler = AnimSampler("s", np.arange(n) * 0.5, keys.reshape(n, 16), [interp] * n, None, None)
+        node = NodeDef("n", "", "n", "NODE", [Transform("matrix", "m", keys[0].reshape(16))], [])
+        stacks.append(Stack(node, [(0, None, sampler)]))
+    other = Stack(NodeDef("t", "", "t", "NODE", [Transform("translate", "t", np.zeros(3))], []),
+                  [(0, 0, AnimSampler("x", np.array([0.0, 1.0]), np.array([[0.0], [2.0]]), ["LINEAR"] * 2, None, None))])
+    baked: dict = {}
+    bake_lone_matrices([*stacks, other], baked)
+    assert stack_key(other) not in baked and len(baked) == 4
+    for stack in stacks:
+        got, want = baked[stack_key(stack)], bake_node(stack)
+        assert got[4] == want[4] and got[5] == want[5] == 0
+        for a, b in zip(got[:4], want[:4], strict=True):
+            assert np.array_equal(a, b)
+    assert baked[stack_key(stacks[1])][4] == "STEP" and baked[stack_key(stacks[0])][0].tolist() == [0.0]
