@@ -408,8 +408,14 @@ def test_no_doctype_reads_the_prolog_only_where_it_is_sure() -> None:
     assert no_doctype(b"\xef\xbb\xbf<COLLADA/>") and no_doctype(b"<?xml version='1.0' encoding='ISO-8859-1'?><a/>")
     for doc in (b"<!DOCTYPE a><a/>", b"<!-- <a> --><!DOCTYPE a><a/>", b'<?xml version="1.0" encoding="UTF-16"?><a/>',
                 b'<?xml version="1.0" encoding="cp500"?><a/>', "<a/>".encode("utf-16"), b"<\x00a\x00/\x00>\x00",
-                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>"):
+                b"<!-- unclosed", b'<?xml version="1.0"', b"", b"text", b"<1/>",
+                # a DOCTYPE behind prolog items whose text looks like the other kind's end, or behind white space
+                # XML does not count as such, or a BOM with a declaration of another encoding
+                b"<?pi -->?><!DOCTYPE a><a/>", b"<!-- ?> --><!DOCTYPE a><a/>", b"<!--->--><!DOCTYPE a><a/>",
+                b"<?xml-stylesheet x?><!DOCTYPE a><a/>", b"\x0c<!DOCTYPE a><a/>",
+                b'\xef\xbb\xbf<?xml version="1.0" encoding="UTF-16"?><a/>'):
         assert not no_doctype(doc), doc
+    assert no_doctype(b"<?xml version='1.0' encoding = 'US-ASCII' ?>\r\n\t<a/>")
 
 
 @pytest.mark.parametrize(("old", "new", "message"), [
@@ -638,3 +644,69 @@ def test_continuous_runs_is_continuous_of_each_run() -> None:
         got = continuous_runs(q, counts)
         want = [continuous(part) for part in np.split(q, np.cumsum(counts)[:-1])]
         assert np.array_equal(got, np.concatenate(want) if want else q)
+
+
+def test_window_cuts_match_segments_and_batch_per_node() -> None:
+    """``clips._cut`` finds each window boundary's key interval and alpha exactly as ``anim.sampling.segments``
+    does (Python floats, the same arithmetic), and ``window_trs`` of several nodes equals ``window_keys`` of each."""
+    from animkit.anim.sampling import segments
+    from animkit.io.collada.clips import _cut, window_keys, window_trs
+
+    assert _cut(np.array([0.0, 1.0, 2.0]), (0.5, 1.5), False) == ([0.5, 1.5], 1, 2, [0, 1], [1, 2], [0.5, 0.5])
+    assert _cut(np.array([0.0, 1.0, 2.0]), (1.0, 0.5), True) == ([1.0], 2, 2, [1], [2], [0.0])
+    rng = np.random.default_rng(21)
+    for _ in range(300):
+        k = int(rng.integers(1, 7))
+        times = np.unique(rng.choice(np.arange(0.0, 3.0, 0.25), k))
+        start = float(rng.choice([-0.5, 0.0, 0.25, 0.6, 1.0, 3.5]))
+        end = None if rng.random() < 0.2 else float(rng.choice([-1.0, 0.25, 0.6, 1.0, 2.9, 4.0]))
+        step = bool(rng.random() < 0.3)
+        bounds, lo, hi, i0, i1, alpha = _cut(times, (start, end), step)
+        want0, want1, want_alpha, _ = segments(times, np.array(bounds))
+        assert i0 == want0.tolist() and i1 == want1.tolist()
+        assert alpha == (np.zeros_like(want_alpha) if step else want_alpha).tolist()
+        inside = np.flatnonzero((times > bounds[0]) & (times < bounds[-1]))
+        assert list(range(lo, hi)) == inside.tolist()
+    bakes = []
+    for n in (1, 3, 5):
+        times = np.sort(rng.uniform(0, 2, n))
+        q = rng.standard_normal((n, 4))
+        bakes.append((times, rng.standard_normal((n, 3)), q / np.linalg.norm(q, axis=1, keepdims=True),
+                      rng.standard_normal((n, 3)), n == 3))
+    window = (0.5, 1.5)
+    for (times, t, r, s, step), (got_times, got) in zip(bakes, window_trs(bakes, window), strict=True):
+        want_times, want = window_keys(times, [(t, False), (r, True), (s, False)], step, window)
+        assert np.array_equal(got_times, want_times) and got_times[0] == 0.0 and got_times[-1] == 1.0
+        for a, b in zip(got, want, strict=True):
+            assert np.array_equal(a, b)
+
+
+def test_lone_matrices_baked_in_one_batch_equal_bake_node() -> None:
+    """``clips.bake_lone_matrices`` (every lone animated ``<matrix>`` decomposed at once, ``continuous_runs``) keeps
+    for each node what ``bake_node`` gives it alone; stacks that are not a lone matrix are left to ``bake_node``."""
+    from animkit.io.collada.animation import Stack, bake_node
+    from animkit.io.collada.animdefs import AnimSampler
+    from animkit.io.collada.clips import bake_lone_matrices, stack_key
+    from animkit.io.collada.document import NodeDef, Transform
+    from animkit.scene.transforms import compose
+
+    rng = np.random.default_rng(5)
+    stacks = []
+    for n, interp in ((1, "LINEAR"), (4, "STEP"), (7, "LINEAR"), (12, "LINEAR")):
+        q = rng.standard_normal((n, 4))
+        keys = compose(rng.standard_normal((n, 3)), q / np.linalg.norm(q, axis=1, keepdims=True),
+                       rng.uniform(0.5, 2.0, (n, 3)))
+        sampler = AnimSampler("s", np.arange(n) * 0.5, keys.reshape(n, 16), [interp] * n, None, None)
+        node = NodeDef("n", "", "n", "NODE", [Transform("matrix", "m", keys[0].reshape(16))], [])
+        stacks.append(Stack(node, [(0, None, sampler)]))
+    other = Stack(NodeDef("t", "", "t", "NODE", [Transform("translate", "t", np.zeros(3))], []),
+                  [(0, 0, AnimSampler("x", np.array([0.0, 1.0]), np.array([[0.0], [2.0]]), ["LINEAR"] * 2, None, None))])
+    baked: dict = {}
+    bake_lone_matrices([*stacks, other], baked)
+    assert stack_key(other) not in baked and len(baked) == 4
+    for stack in stacks:
+        got, want = baked[stack_key(stack)], bake_node(stack)
+        assert got[4] == want[4] and got[5] == want[5] == 0
+        for a, b in zip(got[:4], want[:4], strict=True):
+            assert np.array_equal(a, b)
+    assert baked[stack_key(stacks[1])][4] == "STEP" and baked[stack_key(stacks[0])][0].tolist() == [0.0]
