@@ -376,9 +376,10 @@ def _interpolate(times: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray,
     return compose(t[i0] * (1 - a) + t[i1] * a, slerp(r[i0], r[i1], alpha), s[i0] * (1 - a) + s[i1] * a)
 
 
-def matrix_error(truth: np.ndarray, approx: np.ndarray, scale: float) -> np.ndarray:
+def matrix_error(truth: np.ndarray, approx: np.ndarray, scale: float | np.ndarray) -> np.ndarray:
     """Per (4, 4) matrix: the largest rotation / scale entry difference, or translation difference over ``scale``
-    (the node's largest translation, at least 1), whichever is larger: the error the bakes hold under tolerance."""
+    (the node's largest translation, at least 1; or one per matrix, an (N,) array), whichever is larger: the error
+    the bakes hold under tolerance."""
     err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2), initial=0.0),
                                  np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1, initial=0.0) / scale)
     return err

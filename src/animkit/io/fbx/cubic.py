@@ -28,7 +28,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT
+from animkit.io.collada.animation import MAX_KEYS, MIN_SEGMENT, matrix_error
 from animkit.scene.transforms import compose, decompose, norm
 
 MAX_ROUNDS = 8
@@ -131,7 +131,7 @@ def bake_cubic_many(local: Callable[[np.ndarray, np.ndarray], np.ndarray], start
         big = np.maximum.reduceat(np.abs(keys[0]).max(axis=1, initial=0.0), first) if times.size else np.zeros(0)
         scale = np.maximum(1.0, big)[np.repeat(seg_job, 3)]
         played = _played(times, keys, np.repeat(seg, 3), np.tile(QUARTERS, seg.size))
-        err = _error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
+        err = matrix_error(truth, played, scale).reshape(-1, 3).max(axis=1, initial=0.0)
         bad = (err > tolerance) & (span > MIN_SEGMENT)
         pieces = _pieces(err, tolerance)
         extra = np.bincount(seg_job[bad], weights=(pieces - 1)[bad], minlength=count.shape[0])
@@ -172,13 +172,6 @@ def _evaluate(local: Callable[[np.ndarray, np.ndarray], np.ndarray], at: np.ndar
                  np.concatenate([_stencils(at, left, right).reshape(-1), probes]))
     cut = 5 * at.shape[0]
     return _continuous(_keys(both[:cut].reshape(-1, 5, 4, 4), left, right), at_job), both[cut:]
-
-
-def _error(truth: np.ndarray, approx: np.ndarray, scale: np.ndarray) -> np.ndarray:
-    """``collada.animation.matrix_error`` with a translation scale per matrix (each track's largest translation)."""
-    err: np.ndarray = np.maximum(np.abs(truth[:, :3, :3] - approx[:, :3, :3]).max(axis=(1, 2), initial=0.0),
-                                 np.abs(truth[:, :3, 3] - approx[:, :3, 3]).max(axis=1, initial=0.0) / scale)
-    return err
 
 
 def _pieces(err: np.ndarray, tolerance: float) -> np.ndarray:
