@@ -116,6 +116,29 @@ static int read_int(const unsigned char *s, Py_ssize_t *i, Py_ssize_t n, int64_t
     return 1;
 }
 
+/* The bytes of a str-or-bytes argument of ``name``: 1 with s, n; -1 with a TypeError (or the UTF-8
+ * encoder's error).  A str is read as UTF-8, or with ``one_byte`` as its own one-byte characters (offsets
+ * are then the str's), 0 for a str of wider characters. */
+static int text_bytes(PyObject *text, const char *name, int one_byte, const unsigned char **s, Py_ssize_t *n) {
+    if (PyUnicode_Check(text)) {
+        if (!one_byte) {
+            *s = (const unsigned char *)PyUnicode_AsUTF8AndSize(text, n);
+            return *s ? 1 : -1;
+        }
+        if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) return 0;
+        *s = PyUnicode_1BYTE_DATA(text);
+        *n = PyUnicode_GET_LENGTH(text);
+        return 1;
+    }
+    if (PyBytes_Check(text)) {
+        *s = (const unsigned char *)PyBytes_AS_STRING(text);
+        *n = PyBytes_GET_SIZE(text);
+        return 1;
+    }
+    PyErr_Format(PyExc_TypeError, "%s: text must be str or bytes", name);
+    return -1;
+}
+
 static PyObject *decimals(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *text;
@@ -123,16 +146,7 @@ static PyObject *decimals(PyObject *self, PyObject *args) {
     if (!PyArg_ParseTuple(args, "Opp", &text, &comma, &integer)) return NULL;
     const unsigned char *s;
     Py_ssize_t n;
-    if (PyUnicode_Check(text)) {
-        s = (const unsigned char *)PyUnicode_AsUTF8AndSize(text, &n);
-        if (!s) return NULL;
-    } else if (PyBytes_Check(text)) {
-        s = (const unsigned char *)PyBytes_AS_STRING(text);
-        n = PyBytes_GET_SIZE(text);
-    } else {
-        PyErr_SetString(PyExc_TypeError, "decimals: text must be str or bytes");
-        return NULL;
-    }
+    if (text_bytes(text, "decimals", 0, &s, &n) < 0) return NULL;
     /* every number takes a byte and every separator one: at most n / 2 + 1 numbers */
     Py_ssize_t cap = n / 2 + 1;
     PyObject *out = PyByteArray_FromStringAndSize(NULL, cap * 8);
@@ -285,17 +299,9 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
     (void)self;
     const unsigned char *s;
     Py_ssize_t n;
-    if (PyUnicode_Check(text)) {
-        if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-        s = PyUnicode_1BYTE_DATA(text);
-        n = PyUnicode_GET_LENGTH(text);
-    } else if (PyBytes_Check(text)) {
-        s = (const unsigned char *)PyBytes_AS_STRING(text);
-        n = PyBytes_GET_SIZE(text);
-    } else {
-        PyErr_SetString(PyExc_TypeError, "md5_tokens: text must be str or bytes");
-        return NULL;
-    }
+    int got_text = text_bytes(text, "md5_tokens", 1, &s, &n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
     TokenBuf b = {0};
     b.cap = n / 5;  /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
     if (b.cap > 0 && token_grow_to(&b, b.cap) < 0) return NULL;
