@@ -253,40 +253,25 @@ static void token_buf_free(TokenBuf *b) {
     PyMem_Free(b->values);
 }
 
-static int token_grow(TokenBuf *b) {
-    {
-        Py_ssize_t cap = b->cap ? 2 * b->cap : 1024;
-        char *k = PyMem_Realloc(b->kinds, (size_t)cap);
-        if (k) b->kinds = k;
-        int64_t *st = k ? PyMem_Realloc(b->starts, (size_t)cap * 8) : NULL;
-        if (st) b->starts = st;
-        int64_t *en = st ? PyMem_Realloc(b->ends, (size_t)cap * 8) : NULL;
-        if (en) b->ends = en;
-        double *v = en ? PyMem_Realloc(b->values, (size_t)cap * 8) : NULL;
-        if (!v) { PyErr_NoMemory(); return -1; }
-        b->values = v;
-        b->cap = cap;
-    }
-    return 0;
-}
-
-static int token_grow_to(TokenBuf *b, Py_ssize_t cap) {
-    b->cap = 0;
-    b->kinds = PyMem_Malloc((size_t)cap);
-    b->starts = PyMem_Malloc((size_t)cap * 8);
-    b->ends = PyMem_Malloc((size_t)cap * 8);
-    b->values = PyMem_Malloc((size_t)cap * 8);
-    if (!b->kinds || !b->starts || !b->ends || !b->values) {
-        token_buf_free(b);
-        PyErr_NoMemory();
-        return -1;
-    }
+/* Room for ``cap`` tokens (the arrays grown by realloc, from NULL the first time); -1 with MemoryError, the
+ * arrays kept for token_buf_free. */
+static int token_reserve(TokenBuf *b, Py_ssize_t cap) {
+    if ((size_t)cap > PY_SSIZE_T_MAX / 8) { PyErr_NoMemory(); return -1; }
+    char *k = PyMem_Realloc(b->kinds, (size_t)cap);
+    if (k) b->kinds = k;
+    int64_t *st = k ? PyMem_Realloc(b->starts, (size_t)cap * 8) : NULL;
+    if (st) b->starts = st;
+    int64_t *en = st ? PyMem_Realloc(b->ends, (size_t)cap * 8) : NULL;
+    if (en) b->ends = en;
+    double *v = en ? PyMem_Realloc(b->values, (size_t)cap * 8) : NULL;
+    if (!v) { PyErr_NoMemory(); return -1; }
+    b->values = v;
     b->cap = cap;
     return 0;
 }
 
 static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
-    if (b->count == b->cap && token_grow(b) < 0) return -1;
+    if (b->count == b->cap && token_reserve(b, b->cap ? 2 * b->cap : 1024) < 0) return -1;
     b->kinds[b->count] = kind;
     b->starts[b->count] = start;
     b->ends[b->count] = end;
@@ -303,8 +288,8 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
     if (got_text < 0) return NULL;
     if (got_text == 0) Py_RETURN_NONE;
     TokenBuf b = {0};
-    b.cap = n / 5;  /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
-    if (b.cap > 0 && token_grow_to(&b, b.cap) < 0) return NULL;
+    /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
+    if (n / 5 > 0 && token_reserve(&b, n / 5) < 0) { token_buf_free(&b); return NULL; }
     Py_ssize_t i = 0;
     while (i < n) {
         unsigned char c = s[i];
