@@ -495,13 +495,14 @@ def _compiled_tokens(text: str) -> list[str] | None:
 
 
 def _assert_same(a: object, b: object, where: str) -> None:
-    """Two parse results field by field: arrays within 1e-5 (and of one shape and kind), the rest equal."""
+    """Two parse results field by field: arrays exactly equal, no tolerance (and of one shape and kind: both
+    readers give the correctly rounded float of each number), the rest equal."""
     assert type(a) is type(b), where
     for f in dataclasses.fields(a):  # type: ignore[arg-type]
         x, y = getattr(a, f.name), getattr(b, f.name)
         if isinstance(x, np.ndarray):
             assert x.shape == y.shape and x.dtype.kind == y.dtype.kind, f"{where}.{f.name}"
-            np.testing.assert_allclose(x, y, rtol=0, atol=1e-5, err_msg=f"{where}.{f.name}")
+            np.testing.assert_array_equal(x, y, err_msg=f"{where}.{f.name}")
         elif isinstance(x, list) and x and dataclasses.is_dataclass(x[0]):
             assert len(x) == len(y), f"{where}.{f.name}"
             for i, (u, v) in enumerate(zip(x, y, strict=True)):
@@ -618,3 +619,4 @@ def test_the_heads_of_the_corpus_files_are_well_formed() -> None:
         if len(text) >= 5000:
             fast, ref = _outcomes(kind, _head(kind, text))
             assert fast is not None and not isinstance(ref, FormatError)
+            _assert_same(fast, ref, kind)
