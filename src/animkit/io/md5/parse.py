@@ -445,9 +445,8 @@ def _check_index(tok: Reader, values: np.ndarray, low: int, high: int, what: str
     """Every ``values`` in low..high, else the record at fault is named."""
     if _in_range(values, low, high):
         return
-    row = _first((values < low) | (values > high))
-    if row >= 0:
-        raise tok.error(f"{what} {row}: index {int(values[row])} is outside {low}..{high}", start + row * width + col)
+    row = _first((values < low) | (values > high))  # one is outside: _in_range said so
+    raise tok.error(f"{what} {row}: index {int(values[row])} is outside {low}..{high}", start + row * width + col)
 
 
 # -- .md5mesh ---------------------------------------------------------------------------------
