@@ -620,3 +620,24 @@ def test_the_heads_of_the_corpus_files_are_well_formed() -> None:
             fast, ref = _outcomes(kind, _head(kind, text))
             assert fast is not None and not isinstance(ref, FormatError)
             _assert_same(fast, ref, kind)
+
+
+@compiled
+def test_token_values_are_float_of_the_token() -> None:
+    """Every number ``md5_tokens`` reads (its quick loop up to 15 digits, ``read_float`` past it, exponents) has
+    exactly ``float(token)`` as its value, kind 7 exactly the plain integers of at most 9 digits."""
+    rng = random.Random(3)
+    words = []
+    for _ in range(20000):
+        digits = "".join(rng.choice("0123456789") for _ in range(rng.randint(1, 20)))
+        dot = rng.randint(0, len(digits))
+        word = rng.choice(["", "-", "+"]) + (digits[:dot] + "." + digits[dot:] if rng.random() < 0.8 else digits)
+        words.append(word + (f"e{rng.randint(-30, 30)}" if rng.random() < 0.1 else ""))
+    text = " ".join(words)
+    kinds, starts, ends, values = parse._numtext.md5_tokens(text)
+    got = np.frombuffer(values, np.float64)
+    assert [text[s:e] for s, e in zip(np.frombuffer(starts, np.int64), np.frombuffer(ends, np.int64),
+                                      strict=True)] == words
+    assert got.tolist() == [float(w) for w in words]
+    assert [k == parse.INTEGER_KIND for k in kinds] == [re.fullmatch(r"[-+]?\d{1,9}", w) is not None for w in words]
+    assert set(kinds) <= {0, parse.INTEGER_KIND}
