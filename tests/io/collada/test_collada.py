@@ -467,6 +467,20 @@ def test_bad_skins_and_samplers() -> None:
     assert "INPUT times decrease" in str(bad(w.document(animations=anim, nodes=TRANSLATED_N)))
 
 
+def test_numbers_python_reads_and_numpy_does_not_are_format_errors() -> None:
+    """A float_array word Python's float() reads and NumPy's parser does not ('1_0', Arabic-Indic digits), or a
+    Unicode space str.split() takes and NumPy does not: a FormatError on its line (a fuzz finding: the search for
+    the bad word found none and raised StopIteration, a RuntimeError through the generator that called it)."""
+    doc = w.document(geometries=quad_geometry("g"), nodes=INSTANCE_G)
+    good = ">0.0 0.0 0.0 1.0 0.0 0.0 "
+    assert good in doc and load(doc).meshes[0].positions.shape == (4, 3)
+    for bad_text, message in ((">0.0 0.0 0.0 1_0 0.0 0.0 ", "'1_0' is not a number"),
+                              (">0.0 0.0 0.0 \u0661 0.0 0.0 ", "'\u0661' is not a number"),
+                              (">0.0 0.0 0.0\u20031.0 0.0 0.0 ", "separates its numbers by characters other than spaces")):
+        err = bad(doc.replace(good, bad_text, 1))
+        assert message in str(err) and err.line is not None, err
+
+
 def test_empty_and_not_collada() -> None:
     assert bad(b"").offset == 0
     assert "not <COLLADA>" in str(bad("<?xml version='1.0'?><svg/>"))

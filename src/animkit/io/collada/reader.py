@@ -78,7 +78,12 @@ class Reader:
         """The element's text as float64 numbers (finite), ``expect`` of them when given."""
         values = _parse(el.text or "", np.float64)
         if values is None:
-            bad = next(w for w in (el.text or "").split() if not _is_float(w))
+            words = (el.text or "").split()
+            bad = next((w for w in words if not _is_float(w)), None)
+            if bad is None:  # Python's float reads every word, NumPy's parser not: '1_0', non-ASCII digits ...
+                bad = next((w for w in words if _fromstring(w, np.float64) is None), None)
+            if bad is None:  # ... or str.split's Unicode white space between them
+                raise self.error(el, "separates its numbers by characters other than spaces, tabs and newlines")
             raise self.error(el, f"{bad[:40]!r} is not a number")
         if not np.isfinite(values).all():
             raise self.error(el, "holds a non-finite number")
