@@ -79,3 +79,16 @@ def test_compressed_forms_are_rows_of_the_table(capsys):
     assert main(["compare", "--demo", "--animation", "walk", "--repeats", "1"]) == 0
     out = capsys.readouterr().out
     assert "skeletal reduced" in out and "explicit reduced" in out and "compressed forms within" in out
+
+
+def test_skeletal_jobs_without_a_skinned_mesh_says_so():
+    """A scene with no skinned mesh node is a clear ValueError, not a StopIteration from the node search."""
+    from animkit.compare import skeletal_jobs
+    from animkit.demo.character import build_character
+
+    scene = build_character()
+    anim = scene.animations[0]
+    for node in scene.nodes:
+        node.skin = None
+    with pytest.raises(ValueError, match="skinned mesh"):
+        skeletal_jobs(scene, anim, np.array([0.0]))

@@ -91,8 +91,9 @@ def skeletal_jobs(scene: Scene, animation: Animation, times: np.ndarray) -> dict
     given), the part that grows with the vertex count.
     """
     player = Player(scene, animation)
-    node = next(n for n in scene.nodes if n.mesh is not None and n.skin is not None)
-    assert node.mesh is not None and node.skin is not None
+    node = next((n for n in scene.nodes if n.mesh is not None and n.skin is not None), None)
+    if node is None or node.mesh is None or node.skin is None:
+        raise ValueError("skeletal_jobs needs a node with a skinned mesh; the scene has none")
     mesh, sk = scene.meshes[node.mesh], scene.skins[node.skin]
     joints, weights = mesh.joints, mesh.weights
     assert joints is not None and weights is not None  # a skinned node's mesh
