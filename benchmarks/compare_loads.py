@@ -80,6 +80,12 @@ def load_all(src: Path, files: list[Path]) -> dict[str, Any]:
     return loaded
 
 
+def shown(f: Path) -> Path:
+    """A file's path relative to the corpus folder, or as given when it lies outside it."""
+    full, root = f.resolve(), corpus().resolve()
+    return full.relative_to(root) if full.is_relative_to(root) else f
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("files", nargs="*", type=Path)
@@ -92,13 +98,13 @@ def main() -> None:
     args = ap.parse_args()
     files = args.files or sorted(p for p in corpus().rglob("*") if p.suffix.lower() in args.ext and p.is_file())
     old, new = load_all(args.old, files), load_all(args.new, files)
-    if args.write_fingerprints:
-        prints = {f.relative_to(corpus()).as_posix(): fingerprint(old[str(f)]) for f in files}
+    if args.write_fingerprints:  # keyed by the path in the corpus, or as given for a file outside it
+        prints = {shown(f).as_posix(): fingerprint(old[str(f)]) for f in files}
         args.write_fingerprints.write_text(dumps(prints))
     failed = 0
     for f in files:
         diff = differences(old[str(f)], new[str(f)], args.atol)
-        print(f"{'same' if not diff else 'DIFFERS'}  {f.relative_to(corpus()) if f.is_relative_to(corpus()) else f}"
+        print(f"{'same' if not diff else 'DIFFERS'}  {shown(f)}"
               f"  ({len(new[str(f)])} fields)")
         for d in diff[:20]:
             print("    " + d)
