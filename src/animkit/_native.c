@@ -1726,6 +1726,11 @@ static PyObject *openmp(PyObject *self, PyObject *unused) {
 #endif
 }
 
+static PyObject *unit_rows(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *increasing(PyObject *self, PyObject *arrays);
+static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
+
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
     {"skin_job", skin_job, METH_VARARGS, "Bind a skinned mesh, its palette and its outputs."},
@@ -1740,6 +1745,10 @@ static PyMethodDef module_methods[] = {
     {"realpath", real_path, METH_O, "libc realpath(3) of a bytes path, or None (then ask os.path.realpath)."},
     {"all_finite", all_finite, METH_O, "1 when no float item of the arrays is NaN or infinite, 0 if one is, -1: ask NumPy."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},
+    {"unit_rows", (PyCFunction)(void (*)(void))unit_rows, METH_FASTCALL, "1 when every (K, 4) float32 row's squared length is in [lo, hi], 0 if not, -1: ask NumPy."},
+    {"increasing", increasing, METH_O, "1 when every 1-D float64 array strictly increases, 0 if one does not, -1: ask NumPy."},
+    {"gltf_runs", (PyCFunction)(void (*)(void))gltf_runs, METH_FASTCALL, "Where plain glTF accessors lie (int64 rows), or None: ask accessors.plain_runs."},
+    {"gltf_tracks", (PyCFunction)(void (*)(void))gltf_tracks, METH_FASTCALL, "The plain channels of a glTF animation (int64 rows), or None: ask reader.plain_tracks."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1760,4 +1769,255 @@ PyMODINIT_FUNC PyInit__native(void) {
     }
     PyModule_AddIntConstant(m, "ABI", 1);
     return m;
+}
+
+/* ------------------------------------------------------------------ key checks (validate.surely_unit / strictly_increasing) */
+
+/* The verdict of check over a sequence of arrays: 1 when every C-contiguous buffer passes (check gives 1), 0 at
+ * the first that fails (0), -1 at the first it declines (-1) or that is not such a buffer. */
+typedef int (*array_check)(const Py_buffer *v, const void *ctx);
+
+static PyObject *every_array(PyObject *arrays, const char *what, array_check check, const void *ctx) {
+    PyObject *seq = PySequence_Fast(arrays, what);
+    if (!seq) return NULL;
+    const Py_ssize_t m = PySequence_Fast_GET_SIZE(seq);
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    long verdict = 1;
+    for (Py_ssize_t i = 0; i < m && verdict == 1; i++) {
+        Py_buffer v;
+        if (PyObject_GetBuffer(items[i], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_ND) < 0) {
+            PyErr_Clear();
+            verdict = -1;
+            break;
+        }
+        verdict = check(&v, ctx);
+        PyBuffer_Release(&v);
+    }
+    Py_DECREF(seq);
+    return PyLong_FromLong(verdict);
+}
+
+/* (K, 4) float32 rows whose squared length s = x*x + y*y + z*z + w*w (summed in that order, each step rounded to
+ * float32, as validate._plainly_unit's NumPy computes it) lies in [bounds[0], bounds[1]]; NaN fails. */
+static int unit_check(const Py_buffer *v, const void *ctx) {
+    const float lo = ((const float *)ctx)[0], hi = ((const float *)ctx)[1];
+    if (fmt_kind(v) != 'f' || v->itemsize != 4 || v->ndim != 2 || v->shape[1] != 4) return -1;
+    const float *q = v->buf;
+    int ok = 1;
+    for (Py_ssize_t k = 0; k < v->shape[0]; k++) {
+        const float *r = q + 4 * k;
+        float s = r[0] * r[0];
+        s += r[1] * r[1];
+        s += r[2] * r[2];
+        s += r[3] * r[3];
+        ok &= (s >= lo) & (s <= hi);
+    }
+    return ok;
+}
+
+/* unit_rows(arrays, lo, hi): unit_check over every array (the bounds as float32), -1 for another kind of array
+ * (the caller then asks NumPy).  One call over every rotation track of a file (validate.surely_unit). */
+static PyObject *unit_rows(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    double lo_d, hi_d;
+    if (n != 3 || arg_float(args[1], &lo_d) < 0 || arg_float(args[2], &hi_d) < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "unit_rows(arrays, lo, hi)");
+        return NULL;
+    }
+    const float bounds[2] = {(float)lo_d, (float)hi_d};
+    return every_array(args[0], "unit_rows: a sequence of arrays", unit_check, bounds);
+}
+
+/* A 1-D float64 array with no t[k+1] - t[k] <= 0 (the difference as NumPy computes it: NaN passes, as there). */
+static int increasing_check(const Py_buffer *v, const void *ctx) {
+    (void)ctx;
+    if (fmt_kind(v) != 'f' || v->itemsize != 8 || v->ndim != 1) return -1;
+    const double *t = v->buf;
+    int bad = 0;
+    for (Py_ssize_t k = 1; k < v->shape[0]; k++) bad |= (t[k] - t[k - 1] <= 0);
+    return !bad;
+}
+
+/* increasing(arrays): increasing_check over every array, -1 for another kind of array (the caller then asks
+ * NumPy).  One call over every sampler's key times (validate.strictly_increasing). */
+static PyObject *increasing(PyObject *self, PyObject *arrays) {
+    return every_array(arrays, "increasing: a sequence of arrays", increasing_check, NULL);
+}
+
+/* ------------------------------------------------------------------ glTF accessor runs and animation tracks */
+
+#define GLTF_BIG ((long long)1 << 40)
+
+/* The JSON keys these look up, interned once (a lookup then costs a hash compare, not a new string). */
+static PyObject *gltf_keys[17];
+static const char *const gltf_key_names[17] = {"componentType", "type", "sparse", "normalized", "bufferView", "count", "byteOffset", "buffer", "byteLength", "byteStride", "target", "node", "path", "sampler", "interpolation", "input", "output"};
+enum { K_COMPONENTTYPE, K_TYPE, K_SPARSE, K_NORMALIZED, K_BUFFERVIEW, K_COUNT, K_BYTEOFFSET, K_BUFFER, K_BYTELENGTH, K_BYTESTRIDE, K_TARGET, K_NODE, K_PATH, K_SAMPLER, K_INTERPOLATION, K_INPUT, K_OUTPUT };
+
+static int gltf_init_keys(void) {
+    if (gltf_keys[0] != NULL) return 1;
+    for (int k = 0; k < 17; k++)
+        if ((gltf_keys[k] = PyUnicode_InternFromString(gltf_key_names[k])) == NULL) return 0;
+    return 1;
+}
+
+static PyObject *gltf_get(PyObject *d, int key) { return PyDict_GetItemWithError(d, gltf_keys[key]); }
+
+/* The exact Python int d[key] (``dflt`` when absent and dflt >= 0) into *out, in [0, 2**40) (negative allowed when
+ * ``sign``): 1, or 0 for anything else (absent without default, another type, out of that range). */
+static int gltf_int(PyObject *d, int key, long long dflt, int sign, long long *out) {
+    PyObject *v = gltf_get(d, key);
+    if (v == NULL) {
+        if (dflt < 0) return 0;
+        *out = dflt;
+        return 1;
+    }
+    if (!PyLong_CheckExact(v)) return 0;
+    int overflow = 0;
+    long long x = PyLong_AsLongLongAndOverflow(v, &overflow);
+    if (overflow || (x == -1 && PyErr_Occurred())) {
+        PyErr_Clear();
+        return 0;
+    }
+    if (x >= GLTF_BIG || (!sign && x < 0) || x <= -GLTF_BIG) return 0;
+    *out = x;
+    return 1;
+}
+
+static int gltf_width(PyObject *type) {
+    static const char *names[] = {"SCALAR", "VEC2", "VEC3", "VEC4", "MAT2", "MAT3", "MAT4"};
+    static const int widths[] = {1, 2, 3, 4, 4, 9, 16};
+    if (type == NULL || !PyUnicode_Check(type)) return 0;
+    for (int k = 0; k < 7; k++)
+        if (PyUnicode_CompareWithASCIIString(type, names[k]) == 0) return widths[k];
+    return 0;
+}
+
+static int gltf_itemsize(long long component) {
+    switch (component) {
+    case 5120: case 5121: return 1;
+    case 5122: case 5123: return 2;
+    case 5125: case 5126: return 4;
+    default: return 0;
+    }
+}
+
+/* gltf_runs(accessors, views, buffer_lengths, indices): where each accessor of ``indices`` lies, as bytes of
+ * int64 rows (buffer, first byte, count, width, componentType), when every one is plain by
+ * accessors.read_plain's rules (checked here with exact Python ints only, every number under 2**40); None when
+ * one is not, or is anything this declines (a float count, a huge offset ...): the caller then asks the Python
+ * reference, accessors.plain_runs, which decides. */
+static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 4 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyList_Check(args[2]) || !PyList_Check(args[3])) {
+        PyErr_SetString(PyExc_TypeError, "gltf_runs(accessors: list, views: list, buffer_lengths: list, indices: list)");
+        return NULL;
+    }
+    if (!gltf_init_keys()) return NULL;
+    PyObject *accs = args[0], *views = args[1], *lens = args[2], *idx = args[3];
+    const Py_ssize_t m = PyList_GET_SIZE(idx);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, m * 5 * (Py_ssize_t)sizeof(long long));
+    if (!out) return NULL;
+    long long *row = (long long *)PyBytes_AS_STRING(out);
+    for (Py_ssize_t k = 0; k < m; k++, row += 5) {
+        PyObject *io = PyList_GET_ITEM(idx, k);
+        long long i, component, view_index, count, offset, buffer, start, length, buflen, stride;
+        int overflow = 0;
+        if (!PyLong_CheckExact(io)) goto decline;
+        i = PyLong_AsLongLongAndOverflow(io, &overflow);
+        if (overflow || i < 0 || i >= PyList_GET_SIZE(accs)) goto decline;
+        PyObject *acc = PyList_GET_ITEM(accs, i);
+        if (!PyDict_CheckExact(acc)) goto decline;
+        if (!gltf_int(acc, K_COMPONENTTYPE, -1, 1, &component)) goto decline;
+        const int size = gltf_itemsize(component), width = gltf_width(gltf_get(acc, K_TYPE));
+        if (!size || !width || gltf_get(acc, K_SPARSE) != NULL) goto decline;
+        PyObject *norm = gltf_get(acc, K_NORMALIZED);
+        if (norm != NULL && norm != Py_None && norm != Py_False) goto decline;
+        if (!gltf_int(acc, K_BUFFERVIEW, -1, 0, &view_index) || !gltf_int(acc, K_COUNT, -1, 0, &count)
+            || !gltf_int(acc, K_BYTEOFFSET, 0, 0, &offset) || count <= 0 || view_index >= PyList_GET_SIZE(views))
+            goto decline;
+        PyObject *view = PyList_GET_ITEM(views, view_index);
+        if (!PyDict_CheckExact(view) || !gltf_int(view, K_BUFFER, -1, 0, &buffer) || !gltf_int(view, K_BYTEOFFSET, 0, 0, &start)
+            || !gltf_int(view, K_BYTELENGTH, -1, 0, &length) || buffer >= PyList_GET_SIZE(lens))
+            goto decline;
+        PyObject *bl = PyList_GET_ITEM(lens, buffer);
+        if (!PyLong_CheckExact(bl)) goto decline;
+        buflen = PyLong_AsLongLongAndOverflow(bl, &overflow);
+        if (overflow || buflen < 0) goto decline;
+        const long long elem = (long long)size * width;
+        PyObject *so = gltf_get(view, K_BYTESTRIDE);
+        if (so != NULL && so != Py_None) {
+            if (!gltf_int(view, K_BYTESTRIDE, -1, 0, &stride) || stride != elem) goto decline;
+        }
+        if (offset + elem * count > length || start + length > buflen || (start + offset) % size) goto decline;
+        row[0] = buffer;
+        row[1] = start + offset;
+        row[2] = count;
+        row[3] = width;
+        row[4] = component;
+    }
+    return out;
+decline:
+    PyErr_Clear();
+    Py_DECREF(out);
+    Py_RETURN_NONE;
+}
+
+static int gltf_code(PyObject *s, const char *const *names, int count) {
+    if (s == NULL || !PyUnicode_Check(s)) return -1;
+    for (int k = 0; k < count; k++)
+        if (PyUnicode_CompareWithASCIIString(s, names[k]) == 0) return k;
+    return -1;
+}
+
+/* gltf_tracks(channels, samplers, node_count): the plain channels of a glTF animation as bytes of int64 rows
+ * (node, path: index in model.PATHS, mode: 0 STEP 1 LINEAR 2 CUBICSPLINE, input, output), the channels without
+ * a node or with another path left out, by the rules of reader.plain_tracks (its Python reference); None when a
+ * channel is not plain or holds anything this declines (the caller then asks plain_tracks, which decides). */
+static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    static const char *const paths[] = {"translation", "rotation", "scale", "weights"};
+    static const char *const modes[] = {"STEP", "LINEAR", "CUBICSPLINE"};
+    long long nodes;
+    if (n != 3 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
+        || (nodes = PyLong_AsLongLong(args[2])) < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "gltf_tracks(channels: list, samplers: list, node_count: int)");
+        return NULL;
+    }
+    if (!gltf_init_keys()) return NULL;
+    PyObject *channels = args[0], *samplers = args[1];
+    const Py_ssize_t m = PyList_GET_SIZE(channels);
+    PyObject *out = PyBytes_FromStringAndSize(NULL, m * 5 * (Py_ssize_t)sizeof(long long));
+    if (!out) return NULL;
+    long long *row = (long long *)PyBytes_AS_STRING(out);
+    Py_ssize_t kept = 0;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        PyObject *ch = PyList_GET_ITEM(channels, k), *target, *node_o, *path_o;
+        if (!PyDict_CheckExact(ch) || (target = gltf_get(ch, K_TARGET)) == NULL || !PyDict_CheckExact(target))
+            goto decline;
+        node_o = gltf_get(target, K_NODE);
+        path_o = gltf_get(target, K_PATH);
+        if (node_o == NULL || node_o == Py_None) continue;  /* animation pointers are not ours */
+        if (path_o != NULL && path_o != Py_None && !PyUnicode_CheckExact(path_o)) goto decline;
+        const int path = gltf_code(path_o, paths, 4);
+        if (path < 0) continue;  /* unknown paths are not ours */
+        long long node, si, ti, oi;
+        if (!gltf_int(target, K_NODE, -1, 0, &node) || node >= nodes || !gltf_int(ch, K_SAMPLER, -1, 0, &si)
+            || si >= PyList_GET_SIZE(samplers))
+            goto decline;
+        PyObject *gs = PyList_GET_ITEM(samplers, si);
+        if (!PyDict_CheckExact(gs)) goto decline;
+        PyObject *mode_o = gltf_get(gs, K_INTERPOLATION);
+        const int mode = mode_o == NULL ? 1 : gltf_code(mode_o, modes, 3);
+        if (mode < 0 || !gltf_int(gs, K_INPUT, -1, 1, &ti) || !gltf_int(gs, K_OUTPUT, -1, 1, &oi)) goto decline;
+        row[0] = node;
+        row[1] = path;
+        row[2] = mode;
+        row[3] = ti;
+        row[4] = oi;
+        row += 5;
+        kept++;
+    }
+    if (_PyBytes_Resize(&out, kept * 5 * (Py_ssize_t)sizeof(long long)) < 0) return NULL;
+    return out;
+decline:
+    PyErr_Clear();
+    Py_DECREF(out);
+    Py_RETURN_NONE;
 }

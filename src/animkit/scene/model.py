@@ -92,6 +92,21 @@ class Node:
         if not (type(s) is np.ndarray and s.dtype == _F64 and s.shape == (3,)):
             self.scale = np.asarray(s, dtype=np.float64).reshape(3)
 
+    @classmethod
+    def from_blocks(cls, names: list[str], parents: list[int], translations: np.ndarray, rotations: np.ndarray,
+                    scales: np.ndarray, extras: list[dict[str, Any]]) -> list[Node]:
+        """Nodes whose transforms are the rows of (N, 3) / (N, 4) / (N, 3) float64 C-contiguous blocks (each node
+        gets a view of its row), without the per-node conversions of ``__init__`` (a loader building hundreds of
+        nodes at once); what ``__init__`` would make of the rows is the rows themselves, so nothing is checked
+        here.  ``mesh`` and ``skin`` are None; each node keeps its ``extras`` dict as given."""
+        made = []
+        for name, parent, t, r, s, x in zip(names, parents, translations, rotations, scales, extras, strict=True):
+            node = cls.__new__(cls)
+            node.__dict__.update(name=name, parent=parent, translation=t, rotation=r, scale=s, mesh=None, skin=None,
+                                 extras=x)
+            made.append(node)
+        return made
+
 
 @dataclass
 class Material:
@@ -376,13 +391,15 @@ class Sampler:
         C-contiguous float32 array (views of one block are); what ``__init__``
         would make of them is then the same arrays, so nothing is checked here.
         """
-        made = []
-        for t, v in zip(times, values, strict=True):
-            s = cls.__new__(cls)
-            s.__dict__.update(times=t, values=v, interpolation=interpolation, in_tangents=None, out_tangents=None,
-                              tcb=None, frames=None, num_targets=0)
-            made.append(s)
-        return made
+        return [cls.stored(t, v, interpolation) for t, v in zip(times, values, strict=True)]
+
+    @classmethod
+    def stored(cls, times: np.ndarray, values: np.ndarray, interpolation: Interpolation = "LINEAR") -> Sampler:
+        """One sampler of arrays already in their stored form (as ``from_blocks`` takes them), nothing checked."""
+        s = cls.__new__(cls)
+        s.__dict__.update(times=times, values=values, interpolation=interpolation, in_tangents=None, out_tangents=None,
+                          tcb=None, frames=None, num_targets=0)
+        return s
 
     @property
     def num_keys(self) -> int:

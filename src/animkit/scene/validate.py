@@ -121,10 +121,16 @@ def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
         yield f"{label} is one-hot with interpolation {smp.interpolation!r} (STEP or LINEAR only)"
 
 
-def surely_unit(rotations: list[np.ndarray]) -> bool:
+def surely_unit(rotations: list[np.ndarray], compiled: bool | None = None) -> bool:
     """True when every row of the (K, 4) float32 arrays is plainly a unit quaternion (``_plainly_unit``), so
     that the exact check passes them too; False when any may fail it (or is not finite, or any array is not
-    (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
+    (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys.
+    ``compiled``: None runs ``_native.unit_rows`` (the same float32 sums, every array in one call) when
+    ``COMPILED``, False the NumPy path (also where the C call declines an array)."""
+    if COMPILED if compiled is None else compiled:
+        verdict = _native.unit_rows(rotations, _UNIT_LO, _UNIT_HI)
+        if verdict >= 0:
+            return bool(verdict)
     if any(r.ndim != 2 or r.shape[1] != 4 or r.dtype != np.float32 for r in rotations):
         return False
     if sum(r.shape[0] for r in rotations) >= 1024 * len(rotations):  # long tracks: no copy into one array
@@ -133,9 +139,18 @@ def surely_unit(rotations: list[np.ndarray]) -> bool:
     return bool(_plainly_unit(rows).all())
 
 
-def strictly_increasing(times: list[np.ndarray]) -> bool:
+_UNIT_LO, _UNIT_HI = float(np.float32((1.0 - QUAT_TOL / 2) ** 2)), float(np.float32((1.0 + QUAT_TOL / 2) ** 2))
+"""``_plainly_unit``'s bounds as a float32 array is compared with them (NumPy casts the Python float to float32)."""
+
+
+def strictly_increasing(times: list[np.ndarray], compiled: bool | None = None) -> bool:
     """True when every one of the 1-D key time arrays strictly increases (``np.diff(t) > 0``, the rule of
-    ``_check_animations``), all of them in one pass rather than one NumPy call per sampler."""
+    ``_check_animations``), all of them in one pass rather than one NumPy call per sampler.
+    ``compiled``: as in ``surely_unit`` (``_native.increasing``, for C-contiguous float64 arrays)."""
+    if COMPILED if compiled is None else compiled:
+        verdict = _native.increasing(times)
+        if verdict >= 0:
+            return bool(verdict)
     times = [x for x in times if x.shape[0] > 1]
     if not times:
         return True

@@ -17,7 +17,16 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built: the Python reference runs
+    _built = None
+_native: Any = _built  # the compiled module (a C extension: no type information), or None
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "gltf_runs")
+"""Whether ``plain_runs`` asks ``_native.gltf_runs`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 # componentType -> little-endian dtype
 COMPONENT_DTYPES: dict[int, np.dtype] = {
@@ -302,9 +311,9 @@ def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     return out[0], out[1]
 
 
-def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
-               copy: bool = True) -> np.ndarray | None:
-    """Accessor ``index`` as ``read_accessor`` gives it, when it is plain, else None (then call read_accessor).
+def plain_run(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+              index: Any) -> tuple[int, int, int, int, int] | None:
+    """(buffer, first byte, count, width, componentType) of accessor ``index`` when it is plain, else None.
 
     Plain: a bufferView, tightly packed, aligned, not sparse or normalized,
     every field of the right type and in bounds.  Read from the raw JSON dicts
@@ -314,7 +323,10 @@ def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
     if tables is None or not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(tables[0]):
         return None
     acc = tables[0][index]
-    dtype, width = COMPONENT_DTYPES.get(acc.get("componentType", -1)), TYPE_WIDTH.get(acc.get("type", ""))
+    try:
+        dtype, width = COMPONENT_DTYPES.get(acc.get("componentType", -1)), TYPE_WIDTH.get(acc.get("type", ""))
+    except TypeError:  # a list or object there: read_accessor names it
+        return None
     view_index, count, offset = acc.get("bufferView"), acc.get("count"), acc.get("byteOffset", 0)
     if (dtype is None or width is None or "sparse" in acc or acc.get("normalized") or type(view_index) is not int
             or type(count) is not int or type(offset) is not int or count <= 0 or offset < 0
@@ -327,5 +339,61 @@ def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
             or stride not in (None, elem) or start < 0 or offset + elem * count > length
             or start + length > len(buffers[b]) or (start + offset) % dtype.itemsize):
         return None
-    rows = np.frombuffer(buffers[b], dtype, count * width, start + offset).reshape(count, width)
+    return b, start + offset, count, width, DTYPE_COMPONENTS[dtype]  # (5126.0 and 5126 are one key: the int)
+
+
+def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
+               copy: bool = True) -> np.ndarray | None:
+    """Accessor ``index`` as ``read_accessor`` gives it, when it is plain (``plain_run``), else None (then call
+    read_accessor)."""
+    run = plain_run(tables, buffers, index)
+    if run is None:
+        return None
+    b, first, count, width, component = run
+    rows = np.frombuffer(buffers[b], COMPONENT_DTYPES[component], count * width, first).reshape(count, width)
     return rows.copy() if copy else rows
+
+
+def plain_runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+               indices: list[Any], compiled: bool | None = None) -> list[tuple[int, int, int, int, int]] | None:
+    """``plain_run`` of every accessor of ``indices``, or None when one is not plain.
+
+    ``compiled``: None asks ``_native.gltf_runs`` (the same rules in one C call) when ``COMPILED``, False only
+    the Python reference (which also decides whatever the C call declines)."""
+    if tables is None:
+        return None
+    if (COMPILED if compiled is None else compiled) and type(indices) is list:
+        packed = _native.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
+        if packed is not None:
+            flat = np.frombuffer(packed, np.int64).tolist()
+            return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)]
+    runs = [plain_run(tables, buffers, i) for i in indices]
+    return None if None in runs else runs  # type: ignore[return-value]
+
+
+def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+                    indices: list[Any], compiled: bool | None = None) -> list[np.ndarray] | None:
+    """``[read_plain(tables, buffers, i) for i in indices]`` when every one is plain, else None (``plain_runs``,
+    ``compiled`` as there).
+
+    The accessors of one buffer, component type and width come back as consecutive row ranges of one block
+    (one copy of their runs out of the buffer), with the numbers, dtype and shapes ``read_plain`` gives: a
+    file of many small accessors (animation keys) pays the per-accessor costs once over lists.
+    """
+    runs = plain_runs(tables, buffers, indices, compiled)
+    if runs is None:
+        return None
+    groups: dict[tuple[int, int, int], list[int]] = {}
+    for k, (b, _, _, w, c) in enumerate(runs):
+        groups.setdefault((b, c, w), []).append(k)
+    out: list[np.ndarray] = [None] * len(runs)  # type: ignore[list-item]  # every slot is filled below
+    for (b, c, w), members in groups.items():
+        dtype, data = COMPONENT_DTYPES[c], buffers[b]
+        size = dtype.itemsize
+        flat = np.frombuffer(data, dtype, len(data) // size)
+        block = np.concatenate([flat[runs[k][1] // size:runs[k][1] // size + runs[k][2] * w] for k in members])
+        rows, at = block.reshape(-1, w), 0
+        for k in members:
+            out[k] = rows[at:at + runs[k][2]]
+            at += runs[k][2]
+    return out

@@ -34,13 +34,25 @@ from urllib.parse import unquote
 import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath, UnsupportedFeatureError, ValidationError
-from animkit.io.gltf.accessors import plain_vec3_block, raw_tables, read_accessor, read_plain
+from animkit.io.gltf.accessors import COMPILED, _native, plain_vec3_block, raw_tables, read_accessor, read_plain, read_plain_many
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
 from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
-from animkit.scene.model import PATH_WIDTH, PATHS, Animation, Channel, ChannelPath, Mesh, Node, Sampler, Scene, Skin
+from animkit.scene.model import (
+    PATH_WIDTH,
+    PATHS,
+    Animation,
+    Channel,
+    ChannelPath,
+    Interpolation,
+    Mesh,
+    Node,
+    Sampler,
+    Scene,
+    Skin,
+)
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
 from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
@@ -55,6 +67,8 @@ CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
 UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
+_TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
+"""A node's transform where the file gives none (Node's defaults)."""
 
 
 def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
@@ -205,6 +219,43 @@ def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePat
     return out
 
 
+Track = tuple[int, ChannelPath, Interpolation, int, int]
+"""(node, path, interpolation, input accessor, output accessor) of one glTF animation channel."""
+_MODES: tuple[Interpolation, ...] = ("STEP", "LINEAR", "CUBICSPLINE")
+
+
+def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: bool | None = None) -> list[Track] | None:
+    """The tracks of an animation's raw JSON channels (those without a node or with another path left out: they
+    are not ours) when each targets a node of the ``n`` in range through a sampler in range with one of glTF's
+    interpolations and integer input and output; None when one does not (then ``checked_animation`` reads it).
+
+    ``compiled``: None asks ``_native.gltf_tracks`` (the same rules in one C call) when ``COMPILED``, False only
+    this Python reference (which also decides whatever the C call declines)."""
+    if COMPILED if compiled is None else compiled:
+        packed = _native.gltf_tracks(channels, samplers, n)
+        if packed is not None:
+            flat = np.frombuffer(packed, np.int64).tolist()
+            return [(flat[k], PATHS[flat[k + 1]], _MODES[flat[k + 2]], flat[k + 3], flat[k + 4])
+                    for k in range(0, len(flat), 5)]
+    tracks: list[Track] = []
+    for ch in channels:
+        target = ch.get("target") if isinstance(ch, dict) else None
+        if not isinstance(target, dict):
+            return None
+        node, path, si = target.get("node"), target.get("path"), ch.get("sampler")
+        if node is None or path not in PATHS:
+            continue  # animation pointers and unknown paths are not ours
+        if (type(node) is not int or not 0 <= node < n or type(si) is not int or not 0 <= si < len(samplers)
+                or not isinstance(samplers[si], dict)):
+            return None
+        gs = samplers[si]
+        mode, ti, oi = gs.get("interpolation", "LINEAR"), gs.get("input"), gs.get("output")
+        if mode not in _MODES or type(ti) is not int or type(oi) is not int:
+            return None
+        tracks.append((node, path, mode, ti, oi))
+    return tracks
+
+
 class Reader:
     """State of one read: the document, its buffers, and where things landed in the Scene."""
 
@@ -352,10 +403,56 @@ class Reader:
                 if not isinstance(c, int) or not 0 <= c < len(gnodes) or parents[c] >= 0 or c == i:
                     raise FormatError(f"node {i} has an invalid or second-parent child {c!r}", self.path)
                 parents[c] = i
-        for i, gn in enumerate(gnodes):
-            self.scene.nodes.append(self.node(i, gn, int(parents[i])))
+        made = self.plain_nodes(gnodes, parents.tolist())
+        if made is None:
+            made = [self.node(i, gn, int(parents[i])) for i, gn in enumerate(gnodes)]
+        self.scene.nodes.extend(made)
         for i, gn in enumerate(gnodes):
             self.attach_mesh(i, gn)
+
+    def plain_nodes(self, gnodes: list[Any], parents: list[int]) -> list[Node] | None:
+        """The nodes ``node`` makes of ``gnodes``, all at once, when every one is plain; else None (then ``node``
+        reads them one by one, with its errors in its order).
+
+        Plain: a JSON object with no matrix, a string name or none, translation / rotation / scale each absent
+        or a list of that many items that NumPy reads as numbers (as ``node`` reads them).  The transforms
+        become three blocks (one NumPy conversion each, the nodes' arrays are their rows); the rotations not
+        plainly of unit length (all nodes in one test) go through ``unit_scale`` in node order, as ``node``
+        sends them, so its warnings and errors are the same.
+        """
+        raw = [getattr(gn, "_items", None) for gn in gnodes]
+        if not all(type(it) is dict and it.get("matrix") is None for it in raw):
+            return None
+        items: list[dict[str, Any]] = raw  # type: ignore[assignment]  # every one a dict (checked above)
+        names = [it.get("name") for it in items]
+        if not all(type(name) is str or name is None for name in names):
+            return None
+        n = len(items)
+        blocks = []
+        for attr, default in _TRS_DEFAULTS:
+            values = [it.get(attr) for it in items]
+            given = [i for i, value in enumerate(values) if value is not None]
+            block = np.empty((n, default.shape[0]))
+            block[:] = default
+            if given:
+                rows = [values[i] for i in given]
+                if not all(type(row) is list and len(row) == default.shape[0] for row in rows):
+                    return None
+                try:  # the numbers ``node``'s np.asarray(value, np.float64) makes of each row
+                    block[given] = np.array(rows, np.float64)
+                except (TypeError, ValueError, OverflowError):  # ``node`` names the node in its turn
+                    return None
+            blocks.append(block)
+        rotations = blocks[1]
+        c = rotations.T
+        lengths = np.sqrt(c[0] * c[0] + c[1] * c[1] + c[2] * c[2] + c[3] * c[3])
+        for i in np.flatnonzero(~(np.abs(lengths - 1.0) <= QUAT_TOL / 2)).tolist():  # else plainly unit
+            scale = unit_scale(rotations[i], f"node {i}", self.path, self.warn)
+            if scale is not None:
+                rotations[i] = rotations[i] * scale
+        extras = [it.get("extras") for it in items]  # extras are not wrapped
+        return Node.from_blocks([name or "" for name in names], parents, blocks[0], rotations, blocks[2],
+                                [dict(x) if isinstance(x, dict) and x else {} for x in extras])
 
     def node(self, i: int, gn: Any, parent: int) -> Node:
         items = getattr(gn, "_items", None)
@@ -388,13 +485,15 @@ class Reader:
         return node
 
     def attach_mesh(self, i: int, gn: Any) -> None:
-        if gn.mesh is None:
+        items = getattr(gn, "_items", None)
+        mesh, skin = (items.get("mesh"), items.get("skin")) if isinstance(items, dict) else (gn.mesh, gn.skin)
+        if mesh is None:
             return
-        if not isinstance(gn.mesh, int) or gn.mesh not in self.prim_meshes:
+        if not isinstance(mesh, int) or mesh not in self.prim_meshes:
             raise FormatError(f"node {i} names mesh {gn.mesh!r} of {len(self.prim_meshes)}", self.path)
-        if gn.skin is not None and (not isinstance(gn.skin, int) or not 0 <= gn.skin < len(self.gltf.skins or [])):
+        if skin is not None and (not isinstance(skin, int) or not 0 <= skin < len(self.gltf.skins or [])):
             raise FormatError(f"node {i} names skin {gn.skin!r}", self.path)
-        prims = self.prim_meshes[gn.mesh]
+        prims = self.prim_meshes[mesh]
         node = self.scene.nodes[i]
         for k, sm in enumerate(prims):
             target = node
@@ -402,7 +501,7 @@ class Reader:
                 target = Node(name=f"{node.name}_primitive{k}", parent=i)
                 self.scene.nodes.append(target)
                 self.extra_nodes.setdefault(i, []).append(len(self.scene.nodes) - 1)
-            target.mesh, target.skin = sm, gn.skin
+            target.mesh, target.skin = sm, skin
 
     def skins(self) -> None:
         n = len(self.gltf.nodes or [])
@@ -436,9 +535,10 @@ class Reader:
         ``read_sampler`` reads them), through a sampler in range whose input is a plain float32
         scalar accessor and whose output a plain float32 accessor of the path's width
         (``read_plain``), the keys strictly increasing and the rotations unit quaternions.  The
+        accessors are read together (``read_plain_many``: the TRS outputs in one block, the inputs
+        in another, each input once, samplers with one input sharing its times array), and the
         key-time and quaternion checks run once over all the samplers, not once per sampler (a
-        file of many short tracks spends its time in the per-call costs), and samplers with one
-        input accessor share one times array (read once); the numbers are the ones
+        file of many short tracks spends its time in the per-call costs); the numbers are the ones
         ``checked_animation`` gives, and anything it would reject, warn about or fix goes to it,
         so its errors and warnings are unchanged.
         """
@@ -450,55 +550,59 @@ class Reader:
         channels, samplers = items.get("channels") or [], items.get("samplers")
         if not isinstance(channels, list) or not isinstance(samplers, list):
             return None
+        accessors = self.tables[0]
+        tracks = plain_tracks(channels, samplers, len(self.scene.nodes))
+        if tracks is None:
+            return None
+        inputs = list(dict.fromkeys(track[3] for track in tracks))
+        raw_times = self.plain_many(inputs)
+        if raw_times is None or any(accessors[ti].get("type") != "SCALAR" or raw.dtype != np.float32
+                                    for ti, raw in zip(inputs, raw_times, strict=True)):
+            return None
+        seen = {ti: raw.reshape(-1).astype(np.float64) for ti, raw in zip(inputs, raw_times, strict=True)}
+        outputs = self.plain_many([track[4] for track in tracks if track[1] != "weights"])
+        if outputs is None:
+            return None
         anim = Animation(name=ga.name or f"animation_{a}")
-        n, accessors = len(self.scene.nodes), self.tables[0]
-        times_all: list[np.ndarray] = []  # the key times of each input accessor, read once (samplers share it)
-        seen: dict[int, np.ndarray] = {}
+        made, bound = anim.samplers, anim.channels
         rotations: list[np.ndarray] = []
-        for ch in channels:
-            target = ch.get("target") if isinstance(ch, dict) else None
-            if not isinstance(target, dict):
-                return None
-            node, path, si = target.get("node"), target.get("path"), ch.get("sampler")
-            if node is None or path not in PATHS:
-                continue  # animation pointers and unknown paths are not ours
-            if (type(node) is not int or not 0 <= node < n or type(si) is not int or not 0 <= si < len(samplers)
-                    or not isinstance(samplers[si], dict)):
-                return None
-            gs = samplers[si]
-            mode, ti, oi = gs.get("interpolation", "LINEAR"), gs.get("input"), gs.get("output")
-            if mode not in ("STEP", "LINEAR", "CUBICSPLINE") or type(ti) is not int or type(oi) is not int:
-                return None
-            times = seen.get(ti)
-            if times is None:
-                raw = read_plain(self.tables, self.buffers, ti, copy=False)
-                if raw is None or accessors[ti].get("type") != "SCALAR" or raw.dtype != np.float32:
-                    return None
-                times = seen[ti] = raw.reshape(-1).astype(np.float64)
-                times_all.append(times)
-            output = read_plain(self.tables, self.buffers, oi)
-            if output is None:
-                return None
+        trs = iter(outputs)
+        for node, path, mode, ti, oi in tracks:
+            times = seen[ti]
             if path == "weights":
+                output = read_plain(self.tables, self.buffers, oi)
+                if output is None:
+                    return None
                 try:
-                    smp = read_sampler(times, output, mode, path)
+                    self.add_track(anim, read_sampler(times, output, mode, path), node, path)
                 except ValueError:
                     return None
+                continue
+            output = next(trs)
+            per_key = 3 if mode == "CUBICSPLINE" else 1
+            if output.dtype != np.float32 or output.shape != (times.shape[0] * per_key, PATH_WIDTH[path]):
+                return None
+            if per_key == 1:  # what Sampler(times, output, mode) keeps of them: the arrays themselves
+                smp = Sampler.stored(times, output, mode)
             else:
-                per_key = 3 if mode == "CUBICSPLINE" else 1
-                if output.dtype != np.float32 or output.shape != (times.shape[0] * per_key, PATH_WIDTH[path]):
-                    return None
-                if per_key == 1:
-                    smp = Sampler(times, output, mode)
-                else:
-                    rows = output.reshape(times.shape[0], 3, -1)
-                    smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
-                if path == "rotation":
-                    rotations.append(smp.values)
-            self.add_track(anim, smp, node, path)
-        if not strictly_increasing(times_all) or (rotations and not surely_unit(rotations)):
+                rows = output.reshape(times.shape[0], 3, -1)
+                smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
+            if path == "rotation":
+                rotations.append(smp.values)
+            made.append(smp)
+            bound.append(Channel(len(made) - 1, node, path))
+        if not strictly_increasing(list(seen.values())) or (rotations and not surely_unit(rotations)):
             return None
         return anim
+
+    def plain_many(self, indices: list[int]) -> list[np.ndarray] | None:
+        """``read_plain`` of each accessor of ``indices`` (together: ``read_plain_many``), None when one is not plain."""
+        if not indices:
+            return []
+        arrays = read_plain_many(self.tables, self.buffers, indices)
+        if arrays is None:
+            arrays = [read_plain(self.tables, self.buffers, i) for i in indices]  # type: ignore[misc]
+        return None if any(x is None for x in arrays) else arrays
 
     def add_track(self, anim: Animation, smp: Sampler, node: int, path: ChannelPath) -> None:
         """Append ``smp`` and its channel to ``node``; a weights channel goes to the nodes that carry the

@@ -1,0 +1,185 @@
+"""The glTF reader's batched paths (issue 10: load speed) read what the per-item paths read, bit for bit.
+
+``Reader.plain_nodes`` (every node's transform in three blocks), ``accessors.read_plain_many`` (many plain
+accessors in one block), ``reader.plain_tracks`` / ``accessors.plain_runs`` (the JSON checks of the channels and
+accessors, in C when ``_native`` is built) against ``Reader.node``, ``read_plain`` and the Python references:
+on glTF files animkit writes from corpus models (the corpus holds none), and, for the C calls, on JSON tables
+with fields changed at random (the C call may decline, never disagree).
+"""
+
+from __future__ import annotations
+
+import json
+import random
+import warnings
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+import animkit
+from animkit.errors import FormatError, LossyConversionWarning
+from animkit.io.gltf import accessors, reader
+from animkit.io.gltf.reader import load as read_gltf
+from animkit.io.gltf.writer import write_gltf
+from helpers import corpus_dir, same_records
+
+MODELS = ("assimp/X/BCN_Epileptic.X", "assimp/MD2/faerie.md2", "assimp/BVH/01_01.bvh",
+          "openarena/models/players/gargoyle/upper.md3", "assimp/Collada/library_animation_clips.dae",
+          "assimp/FBX/nonbsd/2013_BINARY/multiple_animations_test.fbx", "assimp/MD5/nonbsd/Bob.md5mesh")
+"""Corpus models whose glTF copies are read: skinned, morph (vertex) animation, long and many short tracks."""
+NATIVE = pytest.mark.skipif(not accessors.COMPILED, reason="animkit._native is not built (or ANIMKIT_NO_NATIVE is set)")
+
+
+def _written(tmp_path: Path, rel: str, suffix: str) -> Path:
+    source = corpus_dir() / rel
+    if not source.exists():
+        pytest.skip(f"{rel} is not in the corpus")
+    path = tmp_path / (source.stem + suffix)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        write_gltf(animkit.load(source), path)
+    return path
+
+
+def _per_item(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The reader as before its batching: node by node, accessor by accessor, the Python checks only."""
+    monkeypatch.setattr(reader.Reader, "plain_nodes", lambda self, gnodes, parents: None)
+    monkeypatch.setattr(reader, "read_plain_many", lambda tables, buffers, indices: None)
+    monkeypatch.setattr(reader, "COMPILED", False)
+    monkeypatch.setattr(accessors, "COMPILED", False)
+
+
+@pytest.mark.parametrize("suffix", [".glb", ".gltf"])
+@pytest.mark.parametrize("rel", MODELS)
+def test_batched_reads_equal_the_per_item_reads(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, rel: str,
+                                                suffix: str) -> None:
+    path = _written(tmp_path, rel, suffix)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = read_gltf(path)
+        _per_item(monkeypatch)
+        slow = read_gltf(path)
+    assert same_records(fast, slow)
+    assert fast.nodes and (fast.animations or fast.meshes)
+
+
+@pytest.mark.parametrize("rel", MODELS[:3])
+def test_animations_are_read_in_blocks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, rel: str) -> None:
+    """Every TRS output of the file comes out of read_plain_many, the views of a few blocks (what the finite
+    check then looks at once), and the node transforms are rows of three blocks."""
+    path = _written(tmp_path, rel, ".glb")
+    calls: list[int] = []
+    many = reader.read_plain_many
+    monkeypatch.setattr(reader, "read_plain_many", lambda t, b, i: calls.append(len(i)) or many(t, b, i))
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        scene = read_gltf(path)
+    trs = [s for a in scene.animations for c, s in zip(a.channels, a.samplers, strict=False) if c.path != "weights"]
+    assert sum(calls) >= len(trs)
+    assert all(s.values.base is not None for s in trs)
+    assert len({id(n.translation.base) for n in scene.nodes if n.translation.base is not None}) <= 2
+
+
+def _nodes_doc(nodes: list[dict[str, Any]]) -> dict[str, Any]:
+    return {"asset": {"version": "2.0"}, "nodes": nodes, "scenes": [{"nodes": list(range(len(nodes)))}]}
+
+
+def test_batched_nodes_keep_the_per_node_errors_and_warnings(tmp_path: Path) -> None:
+    """A zero quaternion is node 1's FormatError whether or not a later node is broken (then the per-node read
+    runs); an off-unit rotation is warned about per node, in order, and normalised; ints, bools and numbers in
+    strings are read as NumPy reads them node by node."""
+    path = tmp_path / "n.gltf"
+    zero = [{"name": "a"}, {"rotation": [0, 0, 0, 0]}, {"translation": [1, 2]}]
+    for nodes in (zero[:2], zero):
+        path.write_text(json.dumps(_nodes_doc(nodes)))
+        with pytest.raises(FormatError, match="node 1 has a zero-length rotation quaternion"):
+            read_gltf(path)
+    path.write_text(json.dumps(_nodes_doc(zero[:1] + [{"translation": [1, 2]}])))
+    with pytest.raises(FormatError, match="node 1 translation has 2 numbers"):
+        read_gltf(path)
+    nodes = [{"rotation": [0, 0, 0, 2]}, {"name": "b", "translation": [1, True, "2.5"], "scale": [2, 2, 2]},
+             {"rotation": [0, 3, 0, 0], "extras": {"k": 1}}]
+    path.write_text(json.dumps(_nodes_doc(nodes)))
+    with pytest.warns(LossyConversionWarning) as caught:
+        scene = read_gltf(path)
+    assert [str(w.message).split(": ", 1)[1] for w in caught] == [
+        "node 0: 1 rotation(s) not of unit length; normalised", "node 2: 1 rotation(s) not of unit length; normalised"]
+    assert scene.nodes[0].rotation.tolist() == [0, 0, 0, 1] and scene.nodes[2].rotation.tolist() == [0, 1, 0, 0]
+    assert scene.nodes[1].translation.tolist() == [1, 1, 2.5] and scene.nodes[1].scale.tolist() == [2, 2, 2]
+    assert scene.nodes[1].name == "b" and scene.nodes[2].extras == {"k": 1} and scene.nodes[0].extras == {}
+
+
+_ODD = (None, -1, 0, 1, 3, 4, 12, 16, 5126, 5123, 2 ** 40, 2 ** 70, -2 ** 70, 1.0, 12.0, True, False, "VEC3", "x",
+        [], {}, "LINEAR", "CUBICSPLINE", "rotation", "weights")
+
+
+def _mutated(base: list[dict[str, Any]], rng: random.Random) -> list[dict[str, Any]]:
+    out = []
+    for item in base:
+        item = dict(item)
+        if rng.random() < 0.05:
+            key = rng.choice(sorted(item) + ["sparse", "normalized", "byteStride", "byteOffset"])
+            if rng.random() < 0.2:
+                item.pop(key, None)
+            else:
+                item[key] = rng.choice(_ODD)
+        out.append(item)
+    return out
+
+
+@NATIVE
+def test_compiled_runs_and_tracks_equal_the_python_references(tmp_path: Path) -> None:
+    """``_native.gltf_runs`` / ``gltf_tracks`` give the Python references' results wherever they answer, on a
+    real file's tables and on thousands of copies with fields changed at random."""
+    path = _written(tmp_path, MODELS[0], ".glb")
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    assert binary is not None
+    buffers = [binary]
+    rng = random.Random(10)
+    answered = agreed_none = 0
+    anim = doc["animations"][0]
+    for trial in range(1500):
+        tables = (doc["accessors"], doc["bufferViews"]) if trial == 0 else (
+            _mutated(doc["accessors"], rng), _mutated(doc["bufferViews"], rng))
+        indices = rng.sample(range(len(tables[0])), 6) + ([rng.choice(_ODD)] if trial % 7 == 3 else [])
+        c = accessors.plain_runs(tables, buffers, indices, compiled=True)
+        py = accessors.plain_runs(tables, buffers, indices, compiled=False)
+        assert c == py
+        answered += py is not None
+        agreed_none += py is None
+        channels, samplers = (anim["channels"], anim["samplers"]) if trial == 0 else (
+            [{**ch, "target": _mutated([ch["target"]], rng)[0]} if isinstance(ch.get("target"), dict) else ch
+             for ch in _mutated(anim["channels"], rng)],
+            _mutated(anim["samplers"], rng))
+        assert reader.plain_tracks(channels, samplers, 60, compiled=True) == reader.plain_tracks(
+            channels, samplers, 60, compiled=False)
+    assert answered > 100 and agreed_none > 100
+    assert accessors.plain_runs((doc["accessors"], doc["bufferViews"]), buffers, list(range(len(doc["accessors"]))),
+                                compiled=True) is not None
+
+
+def test_read_plain_many_equals_read_plain(tmp_path: Path) -> None:
+    """Every accessor of a real file, in one call and in random subsets (shared, repeated, mixed types)."""
+    path = _written(tmp_path, MODELS[0], ".glb")
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    assert binary is not None
+    tables, rng = (doc["accessors"], doc["bufferViews"]), random.Random(3)
+    everything = list(range(len(tables[0])))
+    for indices in [everything] + [[rng.choice(everything) for _ in range(rng.randint(1, 40))] for _ in range(30)]:
+        for compiled in (True, False):
+            many = accessors.read_plain_many(tables, [binary], indices, compiled=compiled)
+            assert many is not None and len(many) == len(indices)
+            for got, i in zip(many, indices, strict=True):
+                want = accessors.read_plain(tables, [binary], i)
+                assert want is not None and got.flags.c_contiguous and got.flags.writeable
+                assert got.dtype == want.dtype and got.shape == want.shape and got.tobytes() == want.tobytes()
+    broken = [dict(a) for a in tables[0]]
+    broken[5]["count"] = 10 ** 9
+    assert accessors.read_plain_many((broken, tables[1]), [binary], [4, 5, 6]) is None
+    assert accessors.read_plain_many(tables, [binary], []) == []
+    first, second = accessors.read_plain_many(tables, [binary], [everything[-1]] * 2) or []
+    assert first.base is second.base is not None and not np.shares_memory(first, second)  # two rows of one block
