@@ -13,7 +13,7 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import ValidationError
-from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
+from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Animation, Sampler, Scene
 
 try:
     from animkit import _native as _built
@@ -175,9 +175,32 @@ def _keys_and_rotations_ok(scene: Scene) -> bool:
     return strictly_increasing(times) and (not rotations or surely_unit(rotations))
 
 
+_PLAIN_INTERPOLATIONS = ("STEP", "LINEAR")
+
+
+def _plainly_fine(anim: Animation, num_nodes: int) -> bool:
+    """True when ``_check_animations`` finds nothing in ``anim`` (given its key times and rotations passed
+    ``_keys_and_rotations_ok``): every sampler has keys and 2-D values, is not one-hot, and is STEP, LINEAR or
+    CUBICSPLINE with both tangents; every channel drives a TRS path of a node in range through a sampler in
+    range whose values have the path's width.  Over plain attribute reads, not a generator step per check
+    (a file has hundreds of samplers); False sends the animation through the checks one by one."""
+    samplers = anim.samplers
+    if not all(s.frames is None and s.times.shape[0] and s.values.ndim == 2
+               and (s.interpolation in _PLAIN_INTERPOLATIONS or (s.interpolation == "CUBICSPLINE"
+                                                                 and s.in_tangents is not None
+                                                                 and s.out_tangents is not None))
+               for s in samplers):
+        return False
+    m = len(samplers)
+    return all(type(c.sampler) is int and 0 <= c.sampler < m and type(c.node) is int and 0 <= c.node < num_nodes
+               and PATH_WIDTH.get(c.path) == samplers[c.sampler].values.shape[1] for c in anim.channels)
+
+
 def _check_animations(scene: Scene) -> Iterator[str]:
     numbers_ok = _keys_and_rotations_ok(scene)  # then the loop below skips its per-sampler NumPy calls
     for a, anim in enumerate(scene.animations):
+        if numbers_ok and _plainly_fine(anim, len(scene.nodes)):
+            continue  # nothing below would be found
         label = f"animation {a} ({anim.name!r})"
         for s, smp in enumerate(anim.samplers):
             if smp.interpolation not in INTERPOLATIONS:
@@ -238,23 +261,26 @@ SMALL = 4096
 """Arrays with fewer elements than this are checked together, one isfinite over their concatenation."""
 
 
-def _arrays(scene: Scene) -> Iterator[np.ndarray]:
-    """Every array ``nonfinite`` looks at."""
+def _arrays(scene: Scene) -> list[np.ndarray]:
+    """Every array ``nonfinite`` looks at (a list built with plain attribute reads: a scene has thousands)."""
+    out: list[np.ndarray] = []
+    add = out.append
     for node in scene.nodes:
-        yield node.translation
-        yield node.rotation
-        yield node.scale
+        add(node.translation)
+        add(node.rotation)
+        add(node.scale)
     for mesh in scene.meshes:
         for attr in MESH_ARRAYS[:-2] if mesh.morph_pending else MESH_ARRAYS:  # pending: finite by construction
             if (a := getattr(mesh, attr)) is not None:
-                yield a
+                add(a)
     for skin in scene.skins:
-        yield skin.inverse_bind
+        add(skin.inverse_bind)
     for anim in scene.animations:
         for smp in anim.samplers:
-            for attr in SAMPLER_ARRAYS:
-                if (a := getattr(smp, attr)) is not None:
-                    yield a
+            for a in (smp.times, smp.values, smp.in_tangents, smp.out_tangents, smp.tcb):  # SAMPLER_ARRAYS
+                if a is not None:
+                    add(a)
+    return out
 
 
 def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) -> bool:
@@ -271,9 +297,11 @@ def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) ->
     owners: dict[int, np.ndarray] = {}
     for a in arrays:
         b = a.base
-        if type(b) is np.ndarray and b.dtype == a.dtype:  # base is the memory's owner, not an intermediate view
+        if b is None:
+            owners[id(a)] = a
+        elif type(b) is np.ndarray and (b.dtype is a.dtype or b.dtype == a.dtype):  # base: the memory's owner
             owners[id(b)] = b
-        else:
+        else:  # an intermediate view, or memory NumPy does not own
             owners[id(a)] = a
     check = _finite_compiled if (COMPILED if compiled is None else compiled) else _finite
     return check(list(owners.values())) or check(arrays)

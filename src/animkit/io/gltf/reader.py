@@ -570,7 +570,7 @@ class Reader:
         for node, path, mode, ti, oi in tracks:
             times = seen[ti]
             if path == "weights":
-                output = read_plain(self.tables, self.buffers, oi)
+                output = read_plain(self.tables, self.buffers, oi, copy=False)  # read_sampler copies what it keeps
                 if output is None:
                     return None
                 try:
@@ -597,9 +597,7 @@ class Reader:
 
     def plain_many(self, indices: list[int]) -> list[np.ndarray] | None:
         """``read_plain`` of each accessor of ``indices`` (together: ``read_plain_many``), None when one is not plain."""
-        if not indices:
-            return []
-        arrays = read_plain_many(self.tables, self.buffers, indices)
+        arrays = read_plain_many(self.tables, self.buffers, indices) if len(indices) > 2 else None  # few: one by one
         if arrays is None:
             arrays = [read_plain(self.tables, self.buffers, i) for i in indices]  # type: ignore[misc]
         return None if any(x is None for x in arrays) else arrays
