@@ -1730,6 +1730,7 @@ static PyObject *unit_rows(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *increasing(PyObject *self, PyObject *arrays);
 static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1749,6 +1750,7 @@ static PyMethodDef module_methods[] = {
     {"increasing", increasing, METH_O, "1 when every 1-D float64 array strictly increases, 0 if one does not, -1: ask NumPy."},
     {"gltf_runs", (PyCFunction)(void (*)(void))gltf_runs, METH_FASTCALL, "Where plain glTF accessors lie (int64 rows), or None: ask accessors.plain_runs."},
     {"gltf_tracks", (PyCFunction)(void (*)(void))gltf_tracks, METH_FASTCALL, "The plain channels of a glTF animation (int64 rows), or None: ask reader.plain_tracks."},
+    {"gltf_gather", (PyCFunction)(void (*)(void))gltf_gather, METH_FASTCALL, "The runs of gltf_runs rows in one buffer, one after another (a bytearray)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2020,4 +2022,41 @@ decline:
     PyErr_Clear();
     Py_DECREF(out);
     Py_RETURN_NONE;
+}
+
+/* gltf_gather(buffer, runs, itemsize): one bytearray holding, one after another, the runs (int64 rows of
+ * gltf_runs: buffer, first byte, count, width, componentType; all of this one buffer) of count * width items
+ * of ``itemsize`` bytes each; ValueError for a run outside the buffer.  One copy for many small accessors
+ * (accessors.read_plain_many). */
+static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    long long size;
+    if (n != 3 || !PyBytes_Check(args[1]) || (size = PyLong_AsLongLong(args[2])) <= 0 || size > 8) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "gltf_gather(buffer, runs: bytes, itemsize: int)");
+        return NULL;
+    }
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_SIMPLE) < 0) return NULL;
+    const long long *row = (const long long *)PyBytes_AS_STRING(args[1]);
+    const Py_ssize_t m = PyBytes_GET_SIZE(args[1]) / (5 * (Py_ssize_t)sizeof(long long));
+    long long total = 0;
+    for (Py_ssize_t k = 0; k < m; k++) {
+        const long long first = row[5 * k + 1], bytes = row[5 * k + 2] * row[5 * k + 3] * size;
+        if (first < 0 || bytes < 0 || row[5 * k + 2] >= GLTF_BIG || row[5 * k + 3] > 16 || first + bytes > v.len) {
+            PyBuffer_Release(&v);
+            PyErr_SetString(PyExc_ValueError, "gltf_gather: a run outside the buffer");
+            return NULL;
+        }
+        total += bytes;
+    }
+    PyObject *out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)total);
+    if (out) {
+        char *dst = PyByteArray_AS_STRING(out);
+        for (Py_ssize_t k = 0; k < m; k++) {
+            const long long bytes = row[5 * k + 2] * row[5 * k + 3] * size;
+            memcpy(dst, (const char *)v.buf + row[5 * k + 1], (size_t)bytes);
+            dst += bytes;
+        }
+    }
+    PyBuffer_Release(&v);
+    return out;
 }

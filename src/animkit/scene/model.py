@@ -397,8 +397,9 @@ class Sampler:
     def stored(cls, times: np.ndarray, values: np.ndarray, interpolation: Interpolation = "LINEAR") -> Sampler:
         """One sampler of arrays already in their stored form (as ``from_blocks`` takes them), nothing checked."""
         s = cls.__new__(cls)
-        s.__dict__.update(times=times, values=values, interpolation=interpolation, in_tangents=None, out_tangents=None,
-                          tcb=None, frames=None, num_targets=0)
+        fields = s.__dict__
+        fields.update(_STORED)  # (a copy of a prepared dict costs half what keyword arguments do)
+        fields["times"], fields["values"], fields["interpolation"] = times, values, interpolation
         return s
 
     @property
@@ -434,6 +435,11 @@ class Sampler:
         """Bytes stored: times, values (empty when one-hot), frames, tangents, tcb."""
         arrays = (self.times, self.values, self.in_tangents, self.out_tangents, self.tcb, self.frames)
         return int(sum(a.nbytes for a in arrays if a is not None))
+
+
+_STORED: dict[str, Any] = {"times": None, "values": None, "interpolation": "LINEAR", "in_tangents": None,
+                           "out_tangents": None, "tcb": None, "frames": None, "num_targets": 0}
+"""The fields of a ``Sampler.stored`` sampler, times and values and interpolation then set (every field, in order)."""
 
 
 @dataclass

@@ -360,15 +360,24 @@ def plain_runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
 
     ``compiled``: None asks ``_native.gltf_runs`` (the same rules in one C call) when ``COMPILED``, False only
     the Python reference (which also decides whatever the C call declines)."""
+    return _runs(tables, buffers, indices, compiled)[0]
+
+
+Run = tuple[int, int, int, int, int]
+
+
+def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], indices: list[Any],
+          compiled: bool | None) -> tuple[list[Run] | None, bytes | None]:
+    """(``plain_runs``, the C call's packed int64 rows of them or None where the Python reference answered)."""
     if tables is None:
-        return None
+        return None, None
     if (COMPILED if compiled is None else compiled) and type(indices) is list:
         packed = _native.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
         if packed is not None:
             flat = np.frombuffer(packed, np.int64).tolist()
-            return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)]
+            return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)], packed
     runs = [plain_run(tables, buffers, i) for i in indices]
-    return None if None in runs else runs  # type: ignore[return-value]
+    return (None if None in runs else runs), None  # type: ignore[return-value]
 
 
 def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
@@ -376,13 +385,22 @@ def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | 
     """``[read_plain(tables, buffers, i) for i in indices]`` when every one is plain, else None (``plain_runs``,
     ``compiled`` as there).
 
-    The accessors of one buffer, component type and width come back as consecutive row ranges of one block
-    (one copy of their runs out of the buffer), with the numbers, dtype and shapes ``read_plain`` gives: a
-    file of many small accessors (animation keys) pays the per-accessor costs once over lists.
+    The accessors come back as consecutive pieces of a few blocks (one copy of their runs out of the buffer:
+    ``_native.gltf_gather`` for accessors of one buffer and component type when compiled, else one block per
+    buffer, component type and width), with the numbers, dtype and shapes ``read_plain`` gives: a file of
+    many small accessors (animation keys) pays the per-accessor costs once over lists.
     """
-    runs = plain_runs(tables, buffers, indices, compiled)
+    runs, packed = _runs(tables, buffers, indices, compiled)
     if runs is None:
         return None
+    if packed is not None and len({(run[0], run[4]) for run in runs}) == 1:
+        dtype = COMPONENT_DTYPES[runs[0][4]]
+        block = np.frombuffer(_native.gltf_gather(buffers[runs[0][0]], packed, dtype.itemsize), dtype)
+        pieces, at = [], 0
+        for _, _, n, w, _ in runs:
+            pieces.append(block[at:at + n * w].reshape(n, w))
+            at += n * w
+        return pieces
     groups: dict[tuple[int, int, int], list[int]] = {}
     for k, (b, _, _, w, c) in enumerate(runs):
         groups.setdefault((b, c, w), []).append(k)

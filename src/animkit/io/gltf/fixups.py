@@ -76,6 +76,8 @@ def check_skin_joints(scene: Scene, path: SourcePath, warn: Callable[[str], None
 def check_weights_channels(scene: Scene, path: SourcePath, warn: Callable[[str], None]) -> None:
     """``weights`` channels only on nodes whose mesh has as many morph targets as the sampler has weights."""
     for a, anim in enumerate(scene.animations):
+        if all(ch.path != "weights" for ch in anim.channels):
+            continue  # nothing below applies: every channel is kept
         keep = []
         for c, ch in enumerate(anim.channels):
             mesh = scene.nodes[ch.node].mesh if ch.path == "weights" else None

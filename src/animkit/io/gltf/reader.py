@@ -67,6 +67,7 @@ CHUNK_JSON = 0x4E4F534A
 CHUNK_BIN = 0x004E4942
 UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
+_F32 = np.dtype(np.float32)
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -302,7 +303,13 @@ class Reader:
         if prim.indices is None:
             idx = np.arange(v, dtype=np.int64)
         else:
-            idx = self.accessor(prim.indices, f"{label} indices").reshape(-1).astype(np.int64)
+            idx = self.accessor(prim.indices, f"{label} indices").reshape(-1)
+            if mode == 4 and idx.dtype.kind == "u":  # no negative index; the int64 copy below gives these numbers
+                if idx.size and idx.max() >= v:
+                    raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices",
+                                      self.path)
+                return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32, copy=False)  # a copy of our own
+            idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= v):
             raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices", self.path)
         if mode == 4:
@@ -342,10 +349,10 @@ class Reader:
             js, ws = get(f"JOINTS_{s}", 4), get(f"WEIGHTS_{s}", 4)
             assert js is not None and ws is not None  # both attributes are there
             joints.append(js)
-            weights.append(ws.astype(np.float32))
+            weights.append(ws.astype(np.float32, copy=False))  # the accessor's own copy
             s += 1
         if joints:
-            out.set_influences(np.concatenate(joints, axis=1), np.concatenate(weights, axis=1))
+            out.set_influences(*(x[0] if len(x) == 1 else np.concatenate(x, axis=1) for x in (joints, weights)))
         out.__post_init__()
         normalise_weights(out, label, self.path, self.warn)
 
@@ -564,6 +571,8 @@ class Reader:
         if outputs is None:
             return None
         anim = Animation(name=ga.name or f"animation_{a}")
+        if all(path != "weights" and mode != "CUBICSPLINE" for _, path, mode, _, _ in tracks):
+            return self.key_tracks(anim, tracks, [seen[track[3]] for track in tracks], outputs)
         made, bound = anim.samplers, anim.channels
         rotations: list[np.ndarray] = []
         trs = iter(outputs)
@@ -592,6 +601,22 @@ class Reader:
             made.append(smp)
             bound.append(Channel(len(made) - 1, node, path))
         if not strictly_increasing(list(seen.values())) or (rotations and not surely_unit(rotations)):
+            return None
+        return anim
+
+    @staticmethod
+    def key_tracks(anim: Animation, tracks: list[Track], times: list[np.ndarray],
+                   outputs: list[np.ndarray]) -> Animation | None:
+        """``anim`` with the STEP / LINEAR TRS ``tracks`` (their key times and outputs), each a sampler and
+        a channel, as ``plain_animation``'s loop makes them, in a few list passes; None where it would."""
+        if not all(out.dtype == _F32 and out.shape == (t.shape[0], PATH_WIDTH[track[1]])
+                   for out, t, track in zip(outputs, times, tracks, strict=True)):
+            return None
+        stored = Sampler.stored  # what Sampler(times, output, mode) keeps of them: the arrays themselves
+        anim.samplers = [stored(t, out, track[2]) for t, out, track in zip(times, outputs, tracks, strict=True)]
+        anim.channels = [Channel(s, track[0], track[1]) for s, track in enumerate(tracks)]
+        rotations = [out for out, track in zip(outputs, tracks, strict=True) if track[1] == "rotation"]
+        if not strictly_increasing(list({id(t): t for t in times}.values())) or (rotations and not surely_unit(rotations)):
             return None
         return anim
 
@@ -670,10 +695,13 @@ class Reader:
         """Undo the writer's glTF-only nodes: move meshes written on ``extras.animkit.mesh_of_node``
         holder nodes back to their own node, and drop ``extras.animkit.synthetic_root`` nodes."""
         nodes, remove = self.scene.nodes, []
+        marks = {h: mark for h, node in enumerate(nodes)
+                 if node.extras and isinstance(node.extras, dict) and isinstance(mark := node.extras.get("animkit"), dict)}
+        if not marks:  # nothing of the writer's: the loops below would find nothing (nodes in order, as they go)
+            return
         has_children = {n.parent for n in nodes}
-        for h, node in enumerate(nodes):
-            mark = node.extras.get("animkit") if isinstance(node.extras, dict) else None
-            target = mark.get("mesh_of_node") if isinstance(mark, dict) else None
+        for h, mark in marks.items():
+            node, target = nodes[h], mark.get("mesh_of_node")
             if (isinstance(target, int) and 0 <= target < len(nodes) and target != h and node.parent < 0
                     and h not in has_children and node.mesh is not None and nodes[target].mesh is None):
                 nodes[target].mesh, nodes[target].skin = node.mesh, node.skin
@@ -682,9 +710,9 @@ class Reader:
         children: dict[int, list[Node]] = {}
         for node in nodes:
             children.setdefault(node.parent, []).append(node)
-        for h, node in enumerate(nodes):
-            mark = node.extras.get("animkit") if isinstance(node.extras, dict) else None
-            if isinstance(mark, dict) and mark.get("synthetic_root") is True and node.parent < 0 \
+        for h, mark in marks.items():
+            node = nodes[h]
+            if mark.get("synthetic_root") is True and node.parent < 0 \
                     and node.mesh is None and h not in moved and _identity(node):
                 for child in children.get(h, []):
                     child.parent = -1
@@ -704,8 +732,8 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
     for node in scene.nodes:
         node.parent = int(new[node.parent]) if node.parent >= 0 else -1
     for anim in scene.animations:
-        for ch in anim.channels:
-            ch.node = int(new[ch.node])
+        for ch, node in zip(anim.channels, new[[ch.node for ch in anim.channels]].tolist(), strict=True):
+            ch.node = node
     for skin in scene.skins:
         skin.joints = new[skin.joints]
         skin.skeleton = None if skin.skeleton is None or new[skin.skeleton] < 0 else int(new[skin.skeleton])
