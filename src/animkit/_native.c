@@ -1731,6 +1731,7 @@ static PyObject *increasing(PyObject *self, PyObject *arrays);
 static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1751,6 +1752,7 @@ static PyMethodDef module_methods[] = {
     {"gltf_runs", (PyCFunction)(void (*)(void))gltf_runs, METH_FASTCALL, "Where plain glTF accessors lie (int64 rows), or None: ask accessors.plain_runs."},
     {"gltf_tracks", (PyCFunction)(void (*)(void))gltf_tracks, METH_FASTCALL, "The plain channels of a glTF animation (int64 rows), or None: ask reader.plain_tracks."},
     {"gltf_gather", (PyCFunction)(void (*)(void))gltf_gather, METH_FASTCALL, "The runs of gltf_runs rows in one buffer, one after another (a bytearray)."},
+    {"one_hot_rows", (PyCFunction)(void (*)(void))one_hot_rows, METH_FASTCALL, "The frame of each key of a one-hot float32 weights output (int32 bytearray), or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2058,5 +2060,56 @@ static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n
         }
     }
     PyBuffer_Release(&v);
+    return out;
+}
+
+/* one_hot_rows(values, count): the key frames (a bytearray of int32) of a C-contiguous float32 weights output of
+ * ``count`` keys (its size a multiple of count, at least one weight a key) when every key is a single 1 and zeros,
+ * the index of its 1 each, as anim.sampling.one_hot_frames gives them; None when a key is not (or for any other
+ * array: the caller then asks NumPy).  One pass, no (K, M) copy (io.gltf.animation.read_sampler). */
+static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    long long count;
+    if (n != 2 || (count = PyLong_AsLongLong(args[1])) <= 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "one_hot_rows(values, count > 0)");
+        return NULL;
+    }
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+        PyErr_Clear();
+        Py_RETURN_NONE;
+    }
+    const Py_ssize_t items = v.len / 4;
+    if (fmt_kind(&v) != 'f' || v.itemsize != 4 || items == 0 || items % count) {
+        PyBuffer_Release(&v);
+        Py_RETURN_NONE;
+    }
+    const Py_ssize_t width = items / (Py_ssize_t)count;
+    PyObject *out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)count * 4);
+    if (!out) {
+        PyBuffer_Release(&v);
+        return NULL;
+    }
+    int32_t *frames = (int32_t *)PyByteArray_AS_STRING(out);
+    const float *w = v.buf;
+    int ok = 1;
+    for (long long k = 0; k < count && ok; k++) {
+        const float *row = w + k * width;
+        Py_ssize_t ones = 0, at = 0;
+        for (Py_ssize_t j = 0; j < width; j++) {
+            if (row[j] == 1.0f) {
+                if (!ones) at = j;
+                ones++;
+            } else if (row[j] != 0.0f) {
+                ok = 0;
+            }
+        }
+        frames[k] = (int32_t)at;
+        ok &= ones == 1;
+    }
+    PyBuffer_Release(&v);
+    if (!ok) {
+        Py_DECREF(out);
+        Py_RETURN_NONE;
+    }
     return out;
 }

@@ -169,7 +169,9 @@ def test_read_plain_many_equals_read_plain(tmp_path: Path) -> None:
     assert binary is not None
     tables, rng = (doc["accessors"], doc["bufferViews"]), random.Random(3)
     everything = list(range(len(tables[0])))
-    for indices in [everything] + [[rng.choice(everything) for _ in range(rng.randint(1, 40))] for _ in range(30)]:
+    floats = [i for i in everything if tables[0][i]["componentType"] == 5126]  # one block (gltf_gather) when compiled
+    subsets = [[rng.choice(pool) for _ in range(rng.randint(1, 40))] for pool in (everything, floats) for _ in range(20)]
+    for indices in [everything, floats] + subsets:
         for compiled in (True, False):
             many = accessors.read_plain_many(tables, [binary], indices, compiled=compiled)
             assert many is not None and len(many) == len(indices)
@@ -183,3 +185,36 @@ def test_read_plain_many_equals_read_plain(tmp_path: Path) -> None:
     assert accessors.read_plain_many(tables, [binary], []) == []
     first, second = accessors.read_plain_many(tables, [binary], [everything[-1]] * 2) or []
     assert first.base is second.base is not None and not np.shares_memory(first, second)  # two rows of one block
+
+
+@NATIVE
+def test_compiled_one_hot_weights_equal_the_numpy_reading() -> None:
+    """``read_sampler``'s one-hot test in C (``_native.one_hot_rows``) against split_output + one_hot_frames:
+    one-hot keys, a half weight, a key of zeros, two ones, NaN, negative zeros, flat and (n, 1) outputs."""
+    from animkit.io.gltf.animation import read_sampler
+
+    rng = np.random.default_rng(2)
+    compact = set()
+    for trial in range(1500):
+        k, m = int(rng.integers(1, 8)), int(rng.integers(1, 6))
+        w = np.zeros((k, m), np.float32)
+        w[np.arange(k), rng.integers(0, m, k)] = 1
+        change = trial % 10
+        if change == 1:
+            w[0, 0] = 0.5
+        elif change == 2:
+            w[rng.integers(k)] = 0
+        elif change == 3:
+            w[rng.integers(k), rng.integers(m)] = 1
+        elif change == 4:
+            w[0, 0] = np.nan
+        elif change == 5:
+            w[0] = -0.0
+            w[0, m - 1] = 1
+        out = w.reshape(-1) if trial % 2 else w.reshape(-1, 1)
+        times = np.arange(k, dtype=np.float64)
+        for mode in ("STEP", "LINEAR"):
+            fast, slow = (read_sampler(times, out, mode, "weights", compiled=c) for c in (True, False))
+            assert same_records(fast, slow)
+            compact.add(fast.frames is not None)
+    assert compact == {True, False}

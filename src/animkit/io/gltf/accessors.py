@@ -266,29 +266,13 @@ def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     """
     if tables is None or not indices or len(indices) != out.shape[0] or count == 0:
         return False
-    accessors, views = tables
-    offsets, buffer = [], None
-    for index in indices:
-        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(accessors):
-            return False
-        acc = accessors[index]
-        view_index, offset = acc.get("bufferView"), acc.get("byteOffset", 0)
-        if (acc.get("componentType") != 5126 or acc.get("type") != "VEC3" or acc.get("count") != count
-                or "sparse" in acc or acc.get("normalized") or not isinstance(view_index, int)
-                or not 0 <= view_index < len(views) or not isinstance(offset, int) or offset < 0):
-            return False
-        view = views[view_index]
-        start, length, b = view.get("byteOffset", 0), view.get("byteLength"), view.get("buffer")
-        if (view.get("byteStride") not in (None, 12) or not isinstance(b, int) or not 0 <= b < len(buffers)
-                or (buffer is not None and b != buffer) or not isinstance(start, int) or not isinstance(length, int)
-                or start < 0 or offset + 12 * count > length or start + length > len(buffers[b])):
-            return False
-        buffer = b
-        offsets.append(start + offset)
+    runs = plain_runs(tables, buffers, indices)  # read_plain's checks of each (in C when compiled)
+    if runs is None or any(c != 5126 or w != 3 or n != count or b != runs[0][0] for b, _, n, w, c in runs):
+        return False
+    buffer, offsets = runs[0][0], [run[1] for run in runs]
     step = offsets[1] - offsets[0] if len(offsets) > 1 else 12 * count
     if offsets[0] % 4 or step % 4 or step <= 0 or offsets != list(range(offsets[0], offsets[0] + step * len(offsets), step)):
         return False
-    assert buffer is not None  # offsets is not empty: the loop above set it
     flat = np.frombuffer(buffers[buffer], np.float32, count=(offsets[-1] - offsets[0]) // 4 + 3 * count,
                          offset=offsets[0])
     out[...] = np.lib.stride_tricks.as_strided(flat, (len(offsets), count, 3), (step, 12, 4))
