@@ -89,3 +89,20 @@ def test_every_defect_is_still_found(monkeypatch: pytest.MonkeyPatch, defect: st
     found = _findings(scene, True, monkeypatch)
     assert found == _findings(scene, False, monkeypatch)
     assert bool(found) is (defect != "numpy int sampler index")
+
+
+def test_row_sums_are_numpys_casting_sums_bit_for_bit() -> None:
+    """``row_sums`` (column additions for fewer than 8 influences) against ``w.sum(axis=1, dtype=np.float64)``:
+    float32 and float64 weights of every width 1..11, tiny and huge values, negative zeros, NaN, strided."""
+    rng = np.random.default_rng(5)
+    for trial in range(2000):
+        k, v = int(rng.integers(1, 12)), int(rng.integers(0, 30))
+        w = (rng.random((v, k)) * rng.choice([1e-8, 1.0, 1e8], size=(v, k))).astype([np.float32, np.float64][trial % 2])
+        if trial % 7 == 0 and v:
+            w[0] = -0.0
+        if trial % 11 == 0 and v:
+            w[-1, 0] = np.nan
+        if trial % 13 == 0:
+            w = w[:, ::-1]
+        got, want = validate.row_sums(w), w.sum(axis=1, dtype=np.float64)
+        assert got.dtype == want.dtype and got.shape == want.shape and got.tobytes() == want.tobytes()

@@ -66,6 +66,19 @@ def _check_hierarchy(scene: Scene) -> Iterator[str]:
             yield f"node {i} ({node.name!r}) rotation is not a unit quaternion"
 
 
+def row_sums(w: np.ndarray) -> np.ndarray:
+    """``w.sum(axis=1, dtype=np.float64)`` of a (V, K) array, the same numbers: for K < 8 (NumPy then adds each
+    row in order, from +0.0) as K column additions in float64, a third of the cost of the casting reduction."""
+    if w.ndim != 2 or not 0 < w.shape[1] < 8:
+        sums: np.ndarray = w.sum(axis=1, dtype=np.float64)
+        return sums
+    columns = w.T
+    sums = np.zeros(w.shape[0])
+    for k in range(w.shape[1]):
+        sums += columns[k]
+    return sums
+
+
 def _check_meshes(scene: Scene) -> Iterator[str]:
     for i, mesh in enumerate(scene.meshes):
         v = mesh.num_vertices
@@ -80,12 +93,12 @@ def _check_meshes(scene: Scene) -> Iterator[str]:
         elif mesh.joints is not None and mesh.weights is not None and mesh.weights.shape[0] == v:
             if mesh.joints.shape != mesh.weights.shape:
                 yield f"mesh {i} ({mesh.name!r}) joints {mesh.joints.shape} and weights {mesh.weights.shape} differ"
-            sums = mesh.weights.sum(axis=1, dtype=np.float64)
+            sums = row_sums(mesh.weights)
             bad = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_TOL)
             if bad.size:
                 yield (f"mesh {i} ({mesh.name!r}) has {bad.size} vertices whose weights do not sum to 1 "
                        f"(vertex {int(bad[0])}: {sums[bad[0]]:.6g})")
-            if np.any(mesh.weights < 0):
+            if (mesh.weights < 0).any():
                 yield f"mesh {i} ({mesh.name!r}) has negative skin weights"
         if mesh.material is not None and not 0 <= mesh.material < len(scene.materials):
             yield f"mesh {i} ({mesh.name!r}) names material {mesh.material} of {len(scene.materials)}"

@@ -19,7 +19,7 @@ import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.scene.model import Mesh, Scene
-from animkit.scene.validate import QUAT_TOL, WEIGHT_TOL
+from animkit.scene.validate import QUAT_TOL, WEIGHT_TOL, row_sums
 
 
 def unit_scale(q: np.ndarray, what: str, path: SourcePath, warn: Callable[[str], None]) -> np.ndarray | None:
@@ -41,9 +41,9 @@ def normalise_weights(mesh: Mesh, label: str, path: SourcePath, warn: Callable[[
     w = mesh.weights
     if w is None or not w.size:
         return
-    if np.any(w < 0):
+    if (w < 0).any():
         raise FormatError(f"{label} has negative skin weights (vertex {int(np.argmax((w < 0).any(axis=1)))})", path)
-    sums = w.sum(axis=1, dtype=np.float64)
+    sums = row_sums(w)
     none = sums == 0
     off = ~none & (np.abs(sums - 1.0) > WEIGHT_TOL)
     if not (none.any() or off.any()):
