@@ -25,6 +25,8 @@ try:
 except ImportError:  # not built: the Python reference runs
     _built = None
 _native: Any = _built  # the compiled module (a C extension: no type information), or None
+NATIVE: Any = _native
+"""animkit._native for the reader's other modules (its glTF kernels: gltf_tracks, one_hot_rows), or None."""
 COMPILED = _native is not None and not native_disabled() and hasattr(_native, "gltf_runs")
 """Whether ``plain_runs`` asks ``_native.gltf_runs`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 

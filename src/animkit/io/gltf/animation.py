@@ -26,7 +26,7 @@ import numpy as np
 
 from animkit.anim.sampling import one_hot_frames
 from animkit.errors import LossyConversionWarning
-from animkit.io.gltf.accessors import COMPILED, BufferBuilder, _native
+from animkit.io.gltf.accessors import COMPILED, NATIVE, BufferBuilder
 from animkit.scene.model import ONE_HOT_INTERPOLATIONS, PATH_WIDTH, Animation, ChannelPath, Interpolation, Sampler, Scene
 
 GLTF_INTERPOLATIONS = ("STEP", "LINEAR", "CUBICSPLINE")
@@ -257,7 +257,7 @@ def read_sampler(times: np.ndarray, output: np.ndarray, mode: str, path: str, co
     it) when ``COMPILED``; False, or where it declines, ``split_output`` and ``one_hot_frames`` decide."""
     count = times.shape[0]
     if (path == "weights" and mode in ONE_HOT_INTERPOLATIONS and count and (COMPILED if compiled is None else compiled)
-            and (found := _native.one_hot_rows(output, count)) is not None):
+            and (found := NATIVE.one_hot_rows(output, count)) is not None):
         return Sampler.one_hot(times, np.frombuffer(found, np.int32), output.size // count, mode)
     values, tin, tout = split_output(output, count, mode, path)
     frames = one_hot_frames(values) if path == "weights" and mode in ONE_HOT_INTERPOLATIONS else None

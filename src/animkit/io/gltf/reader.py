@@ -34,7 +34,7 @@ from urllib.parse import unquote
 import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath, UnsupportedFeatureError, ValidationError
-from animkit.io.gltf.accessors import COMPILED, _native, plain_vec3_block, raw_tables, read_accessor, read_plain, read_plain_many
+from animkit.io.gltf.accessors import COMPILED, NATIVE, plain_vec3_block, raw_tables, read_accessor, read_plain, read_plain_many
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
@@ -233,7 +233,7 @@ def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: boo
     ``compiled``: None asks ``_native.gltf_tracks`` (the same rules in one C call) when ``COMPILED``, False only
     this Python reference (which also decides whatever the C call declines)."""
     if COMPILED if compiled is None else compiled:
-        packed = _native.gltf_tracks(channels, samplers, n)
+        packed = NATIVE.gltf_tracks(channels, samplers, n)
         if packed is not None:
             flat = np.frombuffer(packed, np.int64).tolist()
             return [(flat[k], PATHS[flat[k + 1]], _MODES[flat[k + 2]], flat[k + 3], flat[k + 4])
