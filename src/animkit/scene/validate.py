@@ -13,7 +13,7 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import ValidationError
-from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Sampler, Scene
+from animkit.scene.model import INTERPOLATIONS, ONE_HOT_INTERPOLATIONS, PATH_WIDTH, PATHS, Animation, Sampler, Scene
 
 try:
     from animkit import _native as _built
@@ -66,6 +66,19 @@ def _check_hierarchy(scene: Scene) -> Iterator[str]:
             yield f"node {i} ({node.name!r}) rotation is not a unit quaternion"
 
 
+def row_sums(w: np.ndarray) -> np.ndarray:
+    """``w.sum(axis=1, dtype=np.float64)`` of a (V, K) array, the same numbers: for K < 8 (NumPy then adds each
+    row in order, from +0.0) as K column additions in float64, a third of the cost of the casting reduction."""
+    if w.ndim != 2 or not 0 < w.shape[1] < 8:
+        sums: np.ndarray = w.sum(axis=1, dtype=np.float64)
+        return sums
+    columns = w.T
+    sums = np.zeros(w.shape[0])
+    for k in range(w.shape[1]):
+        sums += columns[k]
+    return sums
+
+
 def _check_meshes(scene: Scene) -> Iterator[str]:
     for i, mesh in enumerate(scene.meshes):
         v = mesh.num_vertices
@@ -80,12 +93,12 @@ def _check_meshes(scene: Scene) -> Iterator[str]:
         elif mesh.joints is not None and mesh.weights is not None and mesh.weights.shape[0] == v:
             if mesh.joints.shape != mesh.weights.shape:
                 yield f"mesh {i} ({mesh.name!r}) joints {mesh.joints.shape} and weights {mesh.weights.shape} differ"
-            sums = mesh.weights.sum(axis=1, dtype=np.float64)
+            sums = row_sums(mesh.weights)
             bad = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_TOL)
             if bad.size:
                 yield (f"mesh {i} ({mesh.name!r}) has {bad.size} vertices whose weights do not sum to 1 "
                        f"(vertex {int(bad[0])}: {sums[bad[0]]:.6g})")
-            if np.any(mesh.weights < 0):
+            if (mesh.weights < 0).any():
                 yield f"mesh {i} ({mesh.name!r}) has negative skin weights"
         if mesh.material is not None and not 0 <= mesh.material < len(scene.materials):
             yield f"mesh {i} ({mesh.name!r}) names material {mesh.material} of {len(scene.materials)}"
@@ -121,10 +134,16 @@ def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:
         yield f"{label} is one-hot with interpolation {smp.interpolation!r} (STEP or LINEAR only)"
 
 
-def surely_unit(rotations: list[np.ndarray]) -> bool:
+def surely_unit(rotations: list[np.ndarray], compiled: bool | None = None) -> bool:
     """True when every row of the (K, 4) float32 arrays is plainly a unit quaternion (``_plainly_unit``), so
     that the exact check passes them too; False when any may fail it (or is not finite, or any array is not
-    (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys."""
+    (K, 4) float32): then ask the exact check.  Squared lengths in float32, one pass over all keys.
+    ``compiled``: None runs ``_native.unit_rows`` (the same float32 sums, every array in one call) when
+    ``COMPILED``, False the NumPy path (also where the C call declines an array)."""
+    if COMPILED if compiled is None else compiled:
+        verdict = _native.unit_rows(rotations, _UNIT_LO, _UNIT_HI)
+        if verdict >= 0:
+            return bool(verdict)
     if any(r.ndim != 2 or r.shape[1] != 4 or r.dtype != np.float32 for r in rotations):
         return False
     if sum(r.shape[0] for r in rotations) >= 1024 * len(rotations):  # long tracks: no copy into one array
@@ -133,9 +152,18 @@ def surely_unit(rotations: list[np.ndarray]) -> bool:
     return bool(_plainly_unit(rows).all())
 
 
-def strictly_increasing(times: list[np.ndarray]) -> bool:
+_UNIT_LO, _UNIT_HI = float(np.float32((1.0 - QUAT_TOL / 2) ** 2)), float(np.float32((1.0 + QUAT_TOL / 2) ** 2))
+"""``_plainly_unit``'s bounds as a float32 array is compared with them (NumPy casts the Python float to float32)."""
+
+
+def strictly_increasing(times: list[np.ndarray], compiled: bool | None = None) -> bool:
     """True when every one of the 1-D key time arrays strictly increases (``np.diff(t) > 0``, the rule of
-    ``_check_animations``), all of them in one pass rather than one NumPy call per sampler."""
+    ``_check_animations``), all of them in one pass rather than one NumPy call per sampler.
+    ``compiled``: as in ``surely_unit`` (``_native.increasing``, for C-contiguous float64 arrays)."""
+    if COMPILED if compiled is None else compiled:
+        verdict = _native.increasing(times)
+        if verdict >= 0:
+            return bool(verdict)
     times = [x for x in times if x.shape[0] > 1]
     if not times:
         return True
@@ -160,9 +188,32 @@ def _keys_and_rotations_ok(scene: Scene) -> bool:
     return strictly_increasing(times) and (not rotations or surely_unit(rotations))
 
 
+_PLAIN_INTERPOLATIONS = ("STEP", "LINEAR")
+
+
+def _plainly_fine(anim: Animation, num_nodes: int) -> bool:
+    """True when ``_check_animations`` finds nothing in ``anim`` (given its key times and rotations passed
+    ``_keys_and_rotations_ok``): every sampler has keys and 2-D values, is not one-hot, and is STEP, LINEAR or
+    CUBICSPLINE with both tangents; every channel drives a TRS path of a node in range through a sampler in
+    range whose values have the path's width.  Over plain attribute reads, not a generator step per check
+    (a file has hundreds of samplers); False sends the animation through the checks one by one."""
+    samplers = anim.samplers
+    if not all(s.frames is None and s.times.shape[0] and s.values.ndim == 2
+               and (s.interpolation in _PLAIN_INTERPOLATIONS or (s.interpolation == "CUBICSPLINE"
+                                                                 and s.in_tangents is not None
+                                                                 and s.out_tangents is not None))
+               for s in samplers):
+        return False
+    m = len(samplers)
+    return all(type(c.sampler) is int and 0 <= c.sampler < m and type(c.node) is int and 0 <= c.node < num_nodes
+               and PATH_WIDTH.get(c.path) == samplers[c.sampler].values.shape[1] for c in anim.channels)
+
+
 def _check_animations(scene: Scene) -> Iterator[str]:
     numbers_ok = _keys_and_rotations_ok(scene)  # then the loop below skips its per-sampler NumPy calls
     for a, anim in enumerate(scene.animations):
+        if numbers_ok and _plainly_fine(anim, len(scene.nodes)):
+            continue  # nothing below would be found
         label = f"animation {a} ({anim.name!r})"
         for s, smp in enumerate(anim.samplers):
             if smp.interpolation not in INTERPOLATIONS:
@@ -223,23 +274,26 @@ SMALL = 4096
 """Arrays with fewer elements than this are checked together, one isfinite over their concatenation."""
 
 
-def _arrays(scene: Scene) -> Iterator[np.ndarray]:
-    """Every array ``nonfinite`` looks at."""
+def _arrays(scene: Scene) -> list[np.ndarray]:
+    """Every array ``nonfinite`` looks at (a list built with plain attribute reads: a scene has thousands)."""
+    out: list[np.ndarray] = []
+    add = out.append
     for node in scene.nodes:
-        yield node.translation
-        yield node.rotation
-        yield node.scale
+        add(node.translation)
+        add(node.rotation)
+        add(node.scale)
     for mesh in scene.meshes:
         for attr in MESH_ARRAYS[:-2] if mesh.morph_pending else MESH_ARRAYS:  # pending: finite by construction
             if (a := getattr(mesh, attr)) is not None:
-                yield a
+                add(a)
     for skin in scene.skins:
-        yield skin.inverse_bind
+        add(skin.inverse_bind)
     for anim in scene.animations:
         for smp in anim.samplers:
-            for attr in SAMPLER_ARRAYS:
-                if (a := getattr(smp, attr)) is not None:
-                    yield a
+            for a in (smp.times, smp.values, smp.in_tangents, smp.out_tangents, smp.tcb):  # SAMPLER_ARRAYS
+                if a is not None:
+                    add(a)
+    return out
 
 
 def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) -> bool:
@@ -256,9 +310,11 @@ def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) ->
     owners: dict[int, np.ndarray] = {}
     for a in arrays:
         b = a.base
-        if type(b) is np.ndarray and b.dtype == a.dtype:  # base is the memory's owner, not an intermediate view
+        if b is None:
+            owners[id(a)] = a
+        elif type(b) is np.ndarray and (b.dtype is a.dtype or b.dtype == a.dtype):  # base: the memory's owner
             owners[id(b)] = b
-        else:
+        else:  # an intermediate view, or memory NumPy does not own
             owners[id(a)] = a
     check = _finite_compiled if (COMPILED if compiled is None else compiled) else _finite
     return check(list(owners.values())) or check(arrays)

@@ -17,7 +17,18 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built: the Python reference runs
+    _built = None
+_native: Any = _built  # the compiled module (a C extension: no type information), or None
+NATIVE: Any = _native
+"""animkit._native for the reader's other modules (its glTF kernels: gltf_tracks, one_hot_rows), or None."""
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "gltf_runs")
+"""Whether ``plain_runs`` asks ``_native.gltf_runs`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 # componentType -> little-endian dtype
 COMPONENT_DTYPES: dict[int, np.dtype] = {
@@ -257,29 +268,13 @@ def plain_vec3_block(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     """
     if tables is None or not indices or len(indices) != out.shape[0] or count == 0:
         return False
-    accessors, views = tables
-    offsets, buffer = [], None
-    for index in indices:
-        if not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(accessors):
-            return False
-        acc = accessors[index]
-        view_index, offset = acc.get("bufferView"), acc.get("byteOffset", 0)
-        if (acc.get("componentType") != 5126 or acc.get("type") != "VEC3" or acc.get("count") != count
-                or "sparse" in acc or acc.get("normalized") or not isinstance(view_index, int)
-                or not 0 <= view_index < len(views) or not isinstance(offset, int) or offset < 0):
-            return False
-        view = views[view_index]
-        start, length, b = view.get("byteOffset", 0), view.get("byteLength"), view.get("buffer")
-        if (view.get("byteStride") not in (None, 12) or not isinstance(b, int) or not 0 <= b < len(buffers)
-                or (buffer is not None and b != buffer) or not isinstance(start, int) or not isinstance(length, int)
-                or start < 0 or offset + 12 * count > length or start + length > len(buffers[b])):
-            return False
-        buffer = b
-        offsets.append(start + offset)
+    runs = plain_runs(tables, buffers, indices)  # read_plain's checks of each (in C when compiled)
+    if runs is None or any(c != 5126 or w != 3 or n != count or b != runs[0][0] for b, _, n, w, c in runs):
+        return False
+    buffer, offsets = runs[0][0], [run[1] for run in runs]
     step = offsets[1] - offsets[0] if len(offsets) > 1 else 12 * count
     if offsets[0] % 4 or step % 4 or step <= 0 or offsets != list(range(offsets[0], offsets[0] + step * len(offsets), step)):
         return False
-    assert buffer is not None  # offsets is not empty: the loop above set it
     flat = np.frombuffer(buffers[buffer], np.float32, count=(offsets[-1] - offsets[0]) // 4 + 3 * count,
                          offset=offsets[0])
     out[...] = np.lib.stride_tricks.as_strided(flat, (len(offsets), count, 3), (step, 12, 4))
@@ -302,9 +297,9 @@ def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     return out[0], out[1]
 
 
-def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
-               copy: bool = True) -> np.ndarray | None:
-    """Accessor ``index`` as ``read_accessor`` gives it, when it is plain, else None (then call read_accessor).
+def plain_run(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+              index: Any) -> tuple[int, int, int, int, int] | None:
+    """(buffer, first byte, count, width, componentType) of accessor ``index`` when it is plain, else None.
 
     Plain: a bufferView, tightly packed, aligned, not sparse or normalized,
     every field of the right type and in bounds.  Read from the raw JSON dicts
@@ -314,7 +309,10 @@ def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
     if tables is None or not isinstance(index, int) or isinstance(index, bool) or not 0 <= index < len(tables[0]):
         return None
     acc = tables[0][index]
-    dtype, width = COMPONENT_DTYPES.get(acc.get("componentType", -1)), TYPE_WIDTH.get(acc.get("type", ""))
+    try:
+        dtype, width = COMPONENT_DTYPES.get(acc.get("componentType", -1)), TYPE_WIDTH.get(acc.get("type", ""))
+    except TypeError:  # a list or object there: read_accessor names it
+        return None
     view_index, count, offset = acc.get("bufferView"), acc.get("count"), acc.get("byteOffset", 0)
     if (dtype is None or width is None or "sparse" in acc or acc.get("normalized") or type(view_index) is not int
             or type(count) is not int or type(offset) is not int or count <= 0 or offset < 0
@@ -327,5 +325,79 @@ def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None,
             or stride not in (None, elem) or start < 0 or offset + elem * count > length
             or start + length > len(buffers[b]) or (start + offset) % dtype.itemsize):
         return None
-    rows = np.frombuffer(buffers[b], dtype, count * width, start + offset).reshape(count, width)
+    return b, start + offset, count, width, DTYPE_COMPONENTS[dtype]  # (5126.0 and 5126 are one key: the int)
+
+
+def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
+               copy: bool = True) -> np.ndarray | None:
+    """Accessor ``index`` as ``read_accessor`` gives it, when it is plain (``plain_run``), else None (then call
+    read_accessor)."""
+    run = plain_run(tables, buffers, index)
+    if run is None:
+        return None
+    b, first, count, width, component = run
+    rows = np.frombuffer(buffers[b], COMPONENT_DTYPES[component], count * width, first).reshape(count, width)
     return rows.copy() if copy else rows
+
+
+def plain_runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+               indices: list[Any], compiled: bool | None = None) -> list[tuple[int, int, int, int, int]] | None:
+    """``plain_run`` of every accessor of ``indices``, or None when one is not plain.
+
+    ``compiled``: None asks ``_native.gltf_runs`` (the same rules in one C call) when ``COMPILED``, False only
+    the Python reference (which also decides whatever the C call declines)."""
+    return _runs(tables, buffers, indices, compiled)[0]
+
+
+Run = tuple[int, int, int, int, int]
+
+
+def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], indices: list[Any],
+          compiled: bool | None) -> tuple[list[Run] | None, bytes | None]:
+    """(``plain_runs``, the C call's packed int64 rows of them or None where the Python reference answered)."""
+    if tables is None:
+        return None, None
+    if (COMPILED if compiled is None else compiled) and type(indices) is list:
+        packed = _native.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
+        if packed is not None:
+            flat = np.frombuffer(packed, np.int64).tolist()
+            return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)], packed
+    runs = [plain_run(tables, buffers, i) for i in indices]
+    return (None if None in runs else runs), None  # type: ignore[return-value]
+
+
+def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
+                    indices: list[Any], compiled: bool | None = None) -> list[np.ndarray] | None:
+    """``[read_plain(tables, buffers, i) for i in indices]`` when every one is plain, else None (``plain_runs``,
+    ``compiled`` as there).
+
+    The accessors come back as consecutive pieces of a few blocks (one copy of their runs out of the buffer:
+    ``_native.gltf_gather`` for accessors of one buffer and component type when compiled, else one block per
+    buffer, component type and width), with the numbers, dtype and shapes ``read_plain`` gives: a file of
+    many small accessors (animation keys) pays the per-accessor costs once over lists.
+    """
+    runs, packed = _runs(tables, buffers, indices, compiled)
+    if runs is None:
+        return None
+    if packed is not None and len({(run[0], run[4]) for run in runs}) == 1:
+        dtype = COMPONENT_DTYPES[runs[0][4]]
+        block = np.frombuffer(_native.gltf_gather(buffers[runs[0][0]], packed, dtype.itemsize), dtype)
+        pieces, at = [], 0
+        for _, _, n, w, _ in runs:
+            pieces.append(block[at:at + n * w].reshape(n, w))
+            at += n * w
+        return pieces
+    groups: dict[tuple[int, int, int], list[int]] = {}
+    for k, (b, _, _, w, c) in enumerate(runs):
+        groups.setdefault((b, c, w), []).append(k)
+    out: list[np.ndarray] = [None] * len(runs)  # type: ignore[list-item]  # every slot is filled below
+    for (b, c, w), members in groups.items():
+        dtype, data = COMPONENT_DTYPES[c], buffers[b]
+        size = dtype.itemsize
+        flat = np.frombuffer(data, dtype, len(data) // size)
+        block = np.concatenate([flat[runs[k][1] // size:runs[k][1] // size + runs[k][2] * w] for k in members])
+        rows, at = block.reshape(-1, w), 0
+        for k in members:
+            out[k] = rows[at:at + runs[k][2]]
+            at += runs[k][2]
+    return out
