@@ -99,3 +99,27 @@ def fingerprint_differences(old: dict[str, Any], new: dict[str, Any], atol: floa
         elif a != b:
             found.append(f"{key}: {a!r} vs {b!r}")
     return found
+
+
+def assert_loads_as_printed(prints: dict[str, Any], name: str, root: Any, atol: float = 1e-6) -> None:
+    """``animkit.load(root / name)`` has the fingerprint ``prints[name]`` (warnings ignored; skipped when the
+    corpus lacks the file), or raises as it says: ``{"error": "FormatError: {path}, byte 0: ..."}``
+    (``{path}`` standing for the file's path)."""
+    import warnings
+
+    import pytest
+
+    import animkit
+
+    path = root / name
+    if not path.is_file():
+        pytest.skip(f"{name} is not in the corpus")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        if "error" in prints[name]:
+            with pytest.raises(Exception) as raised:
+                animkit.load(path)
+            assert f"{raised.type.__name__}: {raised.value}" == prints[name]["error"].replace("{path}", str(path))
+            return
+        scene = animkit.load(path)
+    assert fingerprint_differences(prints[name], fingerprint(flatten(scene)), atol=atol) == []

@@ -191,6 +191,35 @@ def test_whole_set_conversion_of_merged_matrix_and_unsorted_keys() -> None:
     assert new.samplers[2].times.tolist() == [0.01, 0.02, 0.03]  # sorted, the last key at tick 2 kept
 
 
+def test_sets_converted_together_equal_each_alone_and_warn_in_set_order() -> None:
+    """``convert_animations`` of three sets (own rates, a frame missing, keys out of order, one set empty)
+    gives what ``x_reference.convert_animation`` gives for each set alone, and each set's warnings in turn."""
+    import x_reference
+    from animkit.io.x.convert import convert_animations
+    from animkit.io.x.parser import XAnimation, XAnimationSet, XKeys
+
+    rng = np.random.default_rng(8)
+
+    def anim(frame: str, n: int) -> XAnimation:
+        ticks = np.sort(rng.uniform(0, 100, n))
+        return XAnimation(frame, frame, [XKeys(0, ticks, rng.normal(size=(n, 4))),
+                                         XKeys(2, ticks[::-1].copy(), rng.normal(size=(n, 3)))])
+
+    sets = [XAnimationSet("one", [anim("A", 5), anim("gone", 3), anim("B", 4)], 30.0),
+            XAnimationSet("none", [], None),
+            XAnimationSet("two", [anim("B", 6), anim("lost", 2)], 4800.0)]
+    names = {"A": 0, "B": 1}
+    rates = [30.0, 100.0, 4800.0]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        expected = [x_reference.convert_animation(xs, names, r, None) for xs, r in zip(sets, rates, strict=True)]
+    done = convert_animations(sets, names, rates)
+    assert [same_records(anim, want) for (anim, _), want in zip(done, expected, strict=True)] == [True] * 3
+    assert [len(notes) for _, notes in done] == [2, 0, 2]
+    assert "'gone'" in done[0][1][0] and "2 key lists were out of order" in done[0][1][1]
+    assert "'lost'" in done[2][1][0] and "1 key lists were out of order" in done[2][1][1]
+
+
 def test_samplers_from_blocks_are_what_init_makes() -> None:
     from animkit.scene.model import Sampler
 
@@ -302,6 +331,25 @@ def test_compiled_influences_decline_what_they_cannot_place() -> None:
     assert _xtext.influences(np.array([1, 1, 1]), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
     assert _xtext.influences(v.astype(np.int32), j, w, np.zeros((2, 2), np.int64), np.zeros((2, 2))) == 0
     assert _xtext.influences(v, j, w, np.zeros((2, 2), np.int64), np.zeros((2, 3))) == 0
+    # the same (vertex, joint) pair twice: the NumPy path keeps the last weight of it
+    assert _xtext.influences(np.array([0, 0]), np.array([1, 1]), np.array([0.5, 0.25]),
+                             np.zeros((1, 2), np.int64), np.zeros((1, 2))) == 0
+
+
+@pytest.mark.parametrize("compiled", [False, True] if tk.COMPILED else [False])
+def test_a_vertex_a_bone_lists_twice_keeps_its_last_weight(compiled: bool) -> None:
+    """Bone 0 lists vertex 1 twice (0.25 then 0.75; assimp keeps the last): both paths give vertex 1 the
+    weights 0.75 (bone 0) and 0.25 (bone 1); the compiled placement is given every triple and declines."""
+    from animkit.io.x.convert import influences
+    from animkit.io.x.parser import XBone, XMesh
+
+    bones = [XBone("a", np.array([0, 1, 1]), np.array([1.0, 0.25, 0.75]), np.eye(4)),
+             XBone("b", np.array([1]), np.array([0.25]), np.eye(4))]
+    xm = XMesh("m", 0, np.zeros((2, 3)), np.array([3]), np.array([0, 1, 1]), bones=bones)
+    joints, weights, lonely = influences(xm, np.arange(2), 2, None, compiled)
+    np.testing.assert_array_equal(joints, [[0, 0], [0, 1]])
+    np.testing.assert_array_equal(weights, [[1.0, 0.0], [0.75, 0.25]])
+    assert not lonely
 
 
 @pytest.mark.parametrize("name", ["Testwuson.X", "test_cube_binary.x", "test_cube_compressed.x", "test_cube_text.x"])

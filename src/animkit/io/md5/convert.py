@@ -31,7 +31,7 @@ from animkit.io.md5.parse import (
 from animkit.io.paths import Listings, resolve_inside
 from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
-from animkit.scene.transforms import compose, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
+from animkit.scene.transforms import compose, norm, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
@@ -47,7 +47,7 @@ def complete_quat(xyz: np.ndarray) -> np.ndarray:
     xyz = np.asarray(xyz, dtype=np.float64)
     w = -np.sqrt(np.maximum(0.0, 1.0 - np.sum(xyz * xyz, axis=-1, keepdims=True)))
     q = np.concatenate([xyz, w], axis=-1)
-    unit: np.ndarray = q / np.linalg.norm(q, axis=-1, keepdims=True)
+    unit: np.ndarray = q / norm(q, axis=-1, keepdims=True)  # np.linalg.norm's values, without its wrapper
     return unit
 
 
@@ -81,7 +81,8 @@ def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.nd
     index = np.where(used, mesh.weight_start[:, None] + slot, 0)
     joint = mesh.weight_joint[index]
     bias = np.where(used, mesh.weight_bias[index], 0.0)
-    points = pos[joint] + quat_rotate(quat[joint], mesh.weight_pos[index])
+    wj = mesh.weight_joint  # each weight's point once (W rows, not V x K), then gathered: the same numbers
+    points = (pos[wj] + quat_rotate(quat[wj], mesh.weight_pos))[index]
     positions = np.einsum("vk,vkc->vc", bias, points)
     total = bias.sum(axis=1, keepdims=True)
     weights = bias / np.where(total > 0, total, 1.0)

@@ -552,7 +552,8 @@ done:
  * v, j: int64 (n,), w: float64 (n,) the (vertex, joint, weight) triples of a mesh in file order; joints int64 and
  * weights float64 (nv, k), C-contiguous and zero.  Each triple goes to its vertex's row, heaviest first, equal
  * weights in file order (convert.influences' lexsort((-w, v)) and rank).  Declines (returns 0) a vertex outside
- * 0..nv-1 or one with more than k triples, so the work is at most n * k moves: linear for a bounded k. */
+ * 0..nv-1, one with more than k triples or one given the same joint twice (convert._weight_triples keeps the last
+ * of those), so the work is at most 2 * n * k steps: linear for a bounded k. */
 static PyObject *influences(PyObject *self, PyObject *args) {
     PyObject *ov, *oj, *ow, *oJ, *oW;
     if (!PyArg_ParseTuple(args, "OOOOO", &ov, &oj, &ow, &oJ, &oW)) return NULL;
@@ -600,6 +601,9 @@ static PyObject *influences(PyObject *self, PyObject *args) {
         }
         int64_t *row_j = J + r * k;
         double *row_w = W + r * k;
+        for (Py_ssize_t q = 0; q < fill[r]; q++)
+            if (row_j[q] == j[i]) ok = 0; /* a (vertex, joint) pair given twice: the NumPy path keeps the last */
+        if (!ok) break;
         Py_ssize_t p = fill[r]++;
         while (p > 0 && row_w[p - 1] < w[i]) { /* strictly lighter ones move right: ties keep file order */
             row_w[p] = row_w[p - 1];

@@ -144,6 +144,9 @@ def triangulate(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the polygon of each triangle.  Polygons with fewer than 3 corners give none.
     """
     sizes = np.asarray(sizes, dtype=np.int64)
+    if sizes.shape[0] and not (sizes != 3).any():  # triangles only (the usual mesh): the same, without the fan
+        c0 = np.arange(0, 3 * sizes.shape[0], 3, dtype=np.int64)
+        return np.stack([c0, c0 + 2, c0 + 1], axis=1), np.arange(sizes.shape[0])
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
@@ -181,8 +184,9 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
     nn = 0 if normals is None else normals.shape[0]
     parts = []
     few = slots.shape[0] < 64 or slots.max() > 65535  # np.unique's values, without its first-call import of np.ma
-    for slot in sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist():
-        corners = tris[slots == slot].reshape(-1)
+    used = sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist()
+    for slot in used:
+        corners = tris.reshape(-1) if len(used) == 1 else tris[slots == slot].reshape(-1)
         paired = normal_faces[corners] if normal_faces is not None and nn else None
         unique, inverse = unique_corners(xm.face_indices[corners], paired, xm.positions.shape[0], nn)
         src = unique // nn if nn else unique
@@ -201,13 +205,17 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
     return parts
 
 
-def _weight_triples(xm: XMesh, bone_slot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(vertex, joint, weight) of every positive weight of every bone; the last one per (vertex, bone) pair."""
+def _weight_triples(xm: XMesh, bone_slot: np.ndarray,
+                    repeats: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertex, joint, weight) of every positive weight of every bone; the last one per (vertex, bone) pair
+    (``repeats=True``: every one, for a caller that finds repeated pairs itself)."""
     v = np.concatenate([b.vertices for b in xm.bones] + [np.zeros(0, np.int64)])
     j = np.repeat(bone_slot, [b.vertices.shape[0] for b in xm.bones]).astype(np.int64)
     w = np.concatenate([b.weights for b in xm.bones] + [np.zeros(0)])
     keep = w > 0
     v, j, w = v[keep], j[keep], w[keep]
+    if repeats:
+        return v, j, w
     nb = max(len(xm.bones), 1)
     _, last = np.unique((v * nb + j)[::-1], return_index=True)
     pick = np.sort(v.shape[0] - 1 - last)
@@ -224,18 +232,24 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePa
     are ordered heaviest first; beyond ``MAX_INFLUENCES`` the lightest are
     dropped (warned).  Returns joints, weights and whether ``frame_slot`` was used.
     ``compiled``: None places the weights with ``_xtext.influences`` when ``tokens.COMPILED``
-    (one pass, no sort), False by NumPy's sort (also where the C call declines).
+    (one pass, no sort; it is given every triple and declines a repeated (vertex, bone) pair, so the
+    sort that keeps the last of each runs only then), False by NumPy's sort (also where the C call declines).
     """
     nv = xm.positions.shape[0]
-    v, j, w = _weight_triples(xm, bone_slot)
+    native = tk.COMPILED if compiled is None else compiled
+    v, j, w = _weight_triples(xm, bone_slot, repeats=native)
     counts = np.bincount(v, minlength=nv)
-    lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
-    trimmed = counts > MAX_INFLUENCES
     k = max(int(counts.max(initial=0)), 1)
     placed = False
-    if not trimmed.any() and (tk.COMPILED if compiled is None else compiled):
+    if native and k <= MAX_INFLUENCES:
         joints, weights = np.zeros((nv, k), np.int64), np.zeros((nv, k))
         placed = _xtext.influences(v, j, w, joints, weights) == 1
+    if native and not placed:  # the last weight of each repeated pair, as the NumPy path reads them
+        v, j, w = _weight_triples(xm, bone_slot)
+        counts = np.bincount(v, minlength=nv)
+        k = max(int(counts.max(initial=0)), 1)
+    lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
+    trimmed = counts > MAX_INFLUENCES
     if not placed:
         order = np.lexsort((-w, v))  # by vertex, heaviest influence first
         v, j, w = v[order], j[order], w[order]
@@ -425,12 +439,13 @@ _CODE_OF_PATH = {"rotation_wxyz": 0, "scale": 1, "translation": 3, "rotation": 4
 
 
 def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animation,
-                   path: SourcePath) -> tuple[list[int], list[int], list[np.ndarray], list[np.ndarray]]:
+                   notes: list[str]) -> tuple[list[int], list[int], list[np.ndarray], list[np.ndarray]]:
     """(node, track code, ticks, values) of every non-empty track of a set, in ``key_tracks`` order.
 
     The usual Animation (key lists of distinct types 0, 1, 2) is taken as
     stored, without a NumPy call: its values are converted for the whole set
     at once by ``convert_animation``.  Any other goes through ``key_tracks``.
+    What is warned about is appended to ``notes``.
     """
     nodes: list[int] = []
     codes: list[int] = []
@@ -439,7 +454,7 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
     for xa in xs.animations:
         node = node_by_name.get(xa.frame) if xa.frame is not None else None
         if node is None:
-            _warn(path, f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
+            notes.append(f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
             continue
         types = [k.key_type for k in xa.keys]
         if max(types, default=0) <= 2 and len(set(types)) == len(types):
@@ -462,8 +477,8 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
     return nodes, codes, ticks, values
 
 
-def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> int:
-    """Sort (in the lists) the keys of every track whose times do not rise (``_sorted_keys``); how many were.
+def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> list[int]:
+    """Sort (in the lists) the keys of every track whose times do not rise (``_sorted_keys``); which ones were.
 
     One comparison over all tracks' times finds them; only those are touched.
     """
@@ -474,7 +489,7 @@ def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.nda
     falling = sorted(set(owner[falls + 1 < ends[owner]].tolist()))
     for i in falling:
         ticks[i], values[i], _ = _sorted_keys(ticks[i], values[i])
-    return len(falling)
+    return falling
 
 
 def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, picked: np.ndarray) -> np.ndarray:
@@ -490,23 +505,41 @@ def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, pi
     return block.astype(np.float32)
 
 
-def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
-    """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations).
+def convert_animations(sets: list[XAnimationSet], node_by_name: dict[str, int], rates: list[float],
+                       ) -> list[tuple[Animation, list[str]]]:
+    """AnimationSets -> Animations (``rates[i]`` ticks per second for ``sets[i]``), each with what is to be
+    warned about it (in order): a LINEAR sampler per animated path (slerp for rotations).
 
-    All tracks of the set are converted together: one concatenation of the
+    All tracks of all sets are converted together: one concatenation of the
     times and one per value width, converted by kind of track, then cut into
-    the samplers' views (``Sampler.from_blocks``); no NumPy call per track.
+    the samplers' views (``Sampler.from_blocks``); no NumPy call per track or per set.
     """
-    anim = Animation(xs.name, extras={"ticks_per_second": rate})
-    nodes, code_list, ticks, values = _gather_tracks(xs, node_by_name, anim, path)
-    if not nodes:
-        return anim
+    done: list[tuple[Animation, list[str]]] = []
+    nodes: list[int] = []
+    code_list: list[int] = []
+    ticks: list[np.ndarray] = []
+    values: list[np.ndarray] = []
+    first = [0]
+    for xs, rate in zip(sets, rates, strict=True):
+        anim = Animation(xs.name, extras={"ticks_per_second": rate})
+        done.append((anim, []))
+        n, c, t, v = _gather_tracks(xs, node_by_name, anim, done[-1][1])
+        nodes += n
+        code_list += c
+        ticks += t
+        values += v
+        first.append(len(ticks))
+    if not ticks:
+        return done
     lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
     reordered = _sort_tracks(ticks, values, lens)
     if reordered:
-        _warn(path, f"animation set {xs.name!r}: {reordered} key lists were out of order or repeated a time; "
-              "sorted, last key per time kept")
         lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
+        count = np.bincount(np.searchsorted(first, reordered, side="right") - 1, minlength=len(sets)).tolist()
+        for xs, (_, notes), k in zip(sets, done, count, strict=True):
+            if k:
+                notes.append(f"animation set {xs.name!r}: {k} key lists were out of order or repeated a time; "
+                             "sorted, last key per time kept")
     codes = np.array(code_list, np.int64)
     wide = (codes == 0) | (codes == 4)
     out: list[Any] = [None] * len(ticks)
@@ -515,9 +548,22 @@ def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: flo
             pieces = cut(_converted(values, codes, lens, picked), lens[picked].tolist())
             for i, piece in zip(picked.tolist(), pieces, strict=True):
                 out[i] = piece
-    seconds = cut(np.concatenate(ticks) / rate, lens.tolist())
-    anim.samplers = Sampler.from_blocks(seconds, out, "LINEAR")
-    anim.channels = [Channel(i, n, _PATH_OF_CODE[c]) for i, (n, c) in enumerate(zip(nodes, code_list, strict=True))]
+    per_track = np.repeat(rates, np.diff(first))
+    every = np.concatenate(ticks)
+    seconds = cut(every / (per_track[0] if len(sets) == 1 else np.repeat(per_track, lens)), lens.tolist())
+    for (anim, _), a, b in zip(done, first[:-1], first[1:], strict=True):
+        if a < b:
+            anim.samplers = Sampler.from_blocks(seconds[a:b], out[a:b], "LINEAR")
+            anim.channels = [Channel(i, n, _PATH_OF_CODE[c])
+                             for i, (n, c) in enumerate(zip(nodes[a:b], code_list[a:b], strict=True))]
+    return done
+
+
+def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
+    """One AnimationSet -> Animation (``convert_animations`` of one set, its warnings given)."""
+    [(anim, notes)] = convert_animations([xs], node_by_name, [rate])
+    for note in notes:
+        _warn(path, note)
     return anim
 
 
@@ -536,13 +582,14 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     b.meshes()
     scene = b.scene
     scene.materials = b.materials.materials
-    rates = []
-    for xs in xf.animation_sets:
-        rate = set_rate(xs, ticks_per_second)
-        rates.append(rate or DEFAULT_TICKS_PER_SECOND)
-        scene.animations.append(convert_animation(xs, b.node_by_name, rates[-1], path))
+    given = [set_rate(xs, ticks_per_second) for xs in xf.animation_sets]
+    rates = [rate or DEFAULT_TICKS_PER_SECOND for rate in given]
+    for rate, (anim, notes) in zip(given, convert_animations(xf.animation_sets, b.node_by_name, rates), strict=True):
+        for note in notes:  # each set's warnings in turn, as if converted one after the other
+            _warn(path, note)
+        scene.animations.append(anim)
         if rate is None:
-            warn_default_rate(scene.animations[-1], path)
+            warn_default_rate(anim, path)
     scene.name = Path(path).stem if path is not None else ""
     scene.source = info(xf, rates, path)
     check_finite(scene, path)

@@ -380,9 +380,12 @@ def read_polygons(nums: Numbers, i: int, count: int, bound: int, what: str) -> t
     end = int(starts[-1] + sizes[-1] + 1) if count else i
     if end > nums.values.shape[0]:
         raise nums.fail(f"{what}: the last face runs past the data")
-    firsts = np.repeat(starts + 1 - np.concatenate([[0], np.cumsum(sizes)[:-1]]), sizes)
-    flat = firsts + np.arange(int(sizes.sum()))
-    raw = nums.values[flat]
+    k = int(sizes[0]) if count else 0
+    if count and end - i == count * (k + 1) and not (sizes != k).any():  # all faces of k corners: one block
+        raw = nums.values[i:end].reshape(count, k + 1)[:, 1:].reshape(-1)
+    else:
+        firsts = np.repeat(starts + 1 - np.concatenate([[0], np.cumsum(sizes)[:-1]]), sizes)
+        raw = nums.values[firsts + np.arange(int(sizes.sum()))]
     bad = ~((raw >= 0) & (raw < bound) & (raw == np.floor(raw)))
     if np.any(bad):
         first = int(np.flatnonzero(bad)[0])

@@ -19,7 +19,7 @@ from typing import Any
 
 import numpy as np
 
-from animkit.errors import LossyConversionWarning
+from animkit.errors import FormatError, LossyConversionWarning
 from animkit.io.x import tokens as tk
 from animkit.io.x.keys import batch_keys_flat
 from animkit.io.x.parser import (
@@ -303,15 +303,14 @@ def _bulk_options(ts: TokenStream, objs: list[XObject]) -> list[tuple[int, int] 
     return out
 
 
-def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skipped: dict[str, int]) -> XAnimationSet:
-    """AnimationSet: its Animation objects; the numbers of all their keys (and options) are read in one step."""
-    anims = []
+def _set_parts(obj: XObject) -> tuple[list[XObject], list[XObject], list[list[Any]], list[XObject]]:
+    """(Animation children, other children, the numbers of every AnimationKey, every AnimationOptions) of a set."""
+    anims: list[XObject] = []
+    others: list[XObject] = []
+    keys: list[list[Any]] = []
+    options: list[XObject] = []
     for child in obj.children:
-        if child.template.lower() == "animation":
-            anims.append(child)
-        else:
-            _skip(skipped, child)
-    keys, options = [], []
+        (anims if child.template.lower() == "animation" else others).append(child)
     for a in anims:
         for k in a.children:
             t = k.template.lower()
@@ -319,8 +318,44 @@ def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skippe
                 keys.append(k.nums)
             elif t == "animationoptions":
                 options.append(k)
-    ready = iter(batch_keys_flat(*tk.numbers_flat(ts, keys)))
-    bulk = iter(_bulk_options(ts, options) if options else [])
+    return anims, others, keys, options
+
+
+_Batched = tuple[dict[int, tuple[list[XObject], list[XObject], list[list[Any]], list[XObject]]],
+                 Iterator["XKeys | None"], Iterator["tuple[int, int] | None"]]
+"""``batch_sets``: each set's ``_set_parts`` by ``id``, and the batched keys and options of all sets in turn."""
+
+
+def batch_sets(ts: TokenStream, sets: list[XObject]) -> _Batched | None:
+    """The keys and options of every AnimationSet of a file read in one vectorised step (not one per set).
+
+    Nothing is reported here: where a set's numbers are unreadable (a FormatError), None, and each set is
+    read (and that error raised) in its turn.  ``read_animation_set`` takes the sets in the order given.
+    """
+    parts = [_set_parts(s) for s in sets]
+    keys = [k for p in parts for k in p[2]]
+    options = [o for p in parts for o in p[3]]
+    try:
+        ready = batch_keys_flat(*tk.numbers_flat(ts, keys))
+        bulk = _bulk_options(ts, options) if options else []
+    except FormatError:
+        return None
+    return {id(s): p for s, p in zip(sets, parts, strict=True)}, iter(ready), iter(bulk)
+
+
+def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skipped: dict[str, int],
+                       batched: _Batched | None = None) -> XAnimationSet:
+    """AnimationSet: its Animation objects; the numbers of all their keys (and options) are read in one step
+    (``batched``: by ``batch_sets``, with those of the file's other sets)."""
+    if batched is None:
+        anims, others, keys, options = _set_parts(obj)
+        ready = iter(batch_keys_flat(*tk.numbers_flat(ts, keys)))
+        bulk = iter(_bulk_options(ts, options) if options else [])
+    else:
+        anims, others = batched[0][id(obj)][:2]
+        ready, bulk = batched[1], batched[2]
+    for child in others:
+        _skip(skipped, child)
     return XAnimationSet(obj.name, [read_animation(ts, a, skipped, ready, bulk) for a in anims], rate)
 
 
@@ -337,6 +372,8 @@ def read_file(ts: TokenStream, objects: list[XObject], head: dict[str, Any]) -> 
     out = XFile(head["version"], head["encoding"], head["float_bits"])
     current: float | None = None
     loose: list[XAnimation] = []
+    sets = [obj for obj in objects if obj.template.lower() == "animationset"]
+    batched = batch_sets(ts, sets) if sets else None
     for obj in objects:
         t = obj.template.lower()
         if t == "frame":
@@ -346,7 +383,7 @@ def read_file(ts: TokenStream, objects: list[XObject], head: dict[str, Any]) -> 
         elif t == "material":
             out.materials.append(read_material(ts, obj, out.skipped))
         elif t == "animationset":
-            out.animation_sets.append(read_animation_set(ts, obj, current, out.skipped))
+            out.animation_sets.append(read_animation_set(ts, obj, current, out.skipped, batched))
         elif t == "animation":
             loose.append(read_animation(ts, obj, out.skipped))
         elif t == "animtickspersecond":
