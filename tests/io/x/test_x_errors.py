@@ -27,10 +27,10 @@ def write(tmp_path: Path, data: bytes, name: str = "bad.x") -> Path:
     return path
 
 
-def load_quietly(path: Path) -> animkit.Scene:
+def load_quietly(path: Path, **options: object) -> animkit.Scene:
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
-        return animkit.load(path)
+        return animkit.load(path, **options)
 
 
 def from_bytes_quietly(data: bytes) -> animkit.Scene:
@@ -276,6 +276,20 @@ def test_non_finite_keys_name_the_array_and_its_line(tmp_path: Path) -> None:
         load_quietly(write(tmp_path, text.encode()))
     assert "animation 0 ('Walk') sampler 1 values: 1 non-finite values (first at row 1)" in str(info.value)
     assert info.value.line == next(k for k, line in enumerate(text.splitlines(), 1) if "1e999" in line)
+
+
+def test_key_times_past_float64_at_a_tiny_rate_are_the_registrys_error(tmp_path: Path) -> None:
+    """Ticks over a ticks_per_second of 1e-300 overflow to infinity: the .x format checks every array the
+    registry's check would (it says so, ``checks_finite``), key times included, with the registry's message."""
+    text = (b"xof 0303txt 0032\nFrame A { FrameTransformMatrix { 1,0,0,0,0,1,0,0,0,0,1,0,0,0,0,1;; } }\n"
+            b"AnimationSet S { Animation { { A } AnimationKey { 2; 2; 0; 3; 1,2,3;;, 1e300; 3; 1,2,3;;; } } }\n")
+    path = write(tmp_path, text)
+    assert animkit.formats()["x"].checks_finite
+    with pytest.raises(FormatError) as info:
+        load_quietly(path, ticks_per_second=1e-300)
+    assert str(info.value) == (f"{path}, line 3: non-finite numbers: animation 0 ('S') sampler 0 times: 1 non-finite "
+                               "values (first at row 1); the file has no number that is not finite; the first past "
+                               "float32's range is here")
 
 
 @pytest.mark.parametrize(("old", "new"), [

@@ -47,7 +47,7 @@ from typing import Any
 from animkit.errors import FormatError, UnsupportedFeatureError
 from animkit.io.md5.convert import add_animations, anim_scene, mesh_scene
 from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, read_md5anim, read_md5mesh
-from animkit.io.registry import Format, gc_paused
+from animkit.io.registry import Format
 from animkit.io.report import MD5Anim, MD5Report
 from animkit.scene.model import Scene
 
@@ -89,11 +89,7 @@ def _mesh_in(folder: Path) -> Path:
 
 def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1.0) -> Scene:
     """Load an .md5mesh (with every fitting .md5anim beside it), an .md5anim alone, or a folder."""
-    with gc_paused():  # no cyclic collection while the records are built (they make no cycles)
-        return _load(Path(path), animations, scale)
-
-
-def _load(p: Path, animations: bool, scale: float) -> Scene:
+    p = Path(path)
     if p.is_dir():
         p = _mesh_in(p)
     text = _text(p)

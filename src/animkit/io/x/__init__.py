@@ -166,6 +166,7 @@ FORMAT = Format(
     sniff=sniff,
     load=load,
     description="DirectX .x (text, binary, MSZIP-compressed; frames, skinned meshes, animation sets)",
+    checks_finite=True,  # convert.check_finite, every array the registry would check
     options={"ticks_per_second": "rate for animation sets without AnimTicksPerSecond (default 4800)",
              "max_inflated_bytes": "cap on a compressed file's decompressed size (default 64x the file, at most 512 MiB)"},
 )

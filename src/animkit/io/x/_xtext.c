@@ -191,20 +191,26 @@ static Py_ssize_t fused_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t end
         }
         if (!(k & C_RUN)) break;
         /* a number: [-] digits, at most one '.', then a separator or the run's end */
-        int neg = d[i] == '-', digits = 0, dot = -1;
+        int neg = d[i] == '-';
         if (neg) i++;
+        /* the digits before and after the point in two tight loops; the mantissa is used only when there
+         * are at most 15 digits in all (past that it may wrap, and the number is not plain) */
         uint64_t mant = 0;
-        while (i < end) {
-            unsigned v = (unsigned)d[i] - '0';
-            if (v < 10) {
-                if (digits < 15) mant = mant * 10 + v;
-                digits++;
-            } else if (d[i] == '.' && dot < 0) {
-                dot = digits;
-            } else {
-                break;
-            }
+        unsigned v;
+        Py_ssize_t from = i, digits, dot = -1;
+        while (i < end && (v = (unsigned)d[i] - '0') < 10) {
+            mant = mant * 10 + v;
             i++;
+        }
+        digits = i - from;
+        if (i < end && d[i] == '.') {
+            dot = digits;
+            from = ++i;
+            while (i < end && (v = (unsigned)d[i] - '0') < 10) {
+                mant = mant * 10 + v;
+                i++;
+            }
+            digits += i - from;
         }
         if (digits < 1 || digits > 15 || (i < end && (cls[d[i]] & C_RUN) && !(cls[d[i]] & C_NUMSEP))) {
             ok = 0; /* not plain: the rest of the run only needs its end */

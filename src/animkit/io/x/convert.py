@@ -40,6 +40,7 @@ import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
+from animkit.io.registry import nonfinite_error
 from animkit.io.report import XReport
 from animkit.io.x import tokens as tk
 from animkit.io.x.keys import cut
@@ -619,3 +620,8 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
         if not finite_arrays(arrays):  # views of one block: one check of the block
             first = next(nonfinite(scene), "")  # the error path only: name the array
             raise NonFiniteData(f"the file's {what} hold numbers that are not finite ({first})", path)
+    # the one array left of those the registry's check looks at (so that the format can say it checks):
+    # key times, ticks over a rate, overflow only for a tiny ticks_per_second; its error is the registry's
+    if not finite_arrays([s.times for a in scene.animations for s in a.samplers]):
+        bad = f"non-finite numbers: {next(nonfinite(scene), '')}"
+        raise nonfinite_error(bad, Path(path)) if path is not None else FormatError(bad, path)
