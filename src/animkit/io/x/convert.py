@@ -44,7 +44,7 @@ from animkit.io.registry import nonfinite_error
 from animkit.io.report import XReport
 from animkit.io.x import tokens as tk
 from animkit.io.x.keys import cut
-from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
+from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XKeys, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
 from animkit.scene.validate import finite_arrays, nonfinite
@@ -452,6 +452,7 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
     codes: list[int] = []
     ticks: list[np.ndarray] = []
     values: list[np.ndarray] = []
+    usual: list[XKeys] = []  # the key lists taken as stored, in turn; flushed into the lists before any other
     for xa in xs.animations:
         node = node_by_name.get(xa.frame) if xa.frame is not None else None
         if node is None:
@@ -459,13 +460,11 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
             continue
         types = [k.key_type for k in xa.keys]
         if max(types, default=0) <= 2 and len(set(types)) == len(types):
-            for k in xa.keys:
-                if k.times.shape[0]:
-                    nodes.append(node)
-                    codes.append(k.key_type)
-                    ticks.append(k.times)
-                    values.append(k.values)
+            kept = [k for k in xa.keys if k.times.shape[0]]
+            usual += kept
+            nodes += [node] * len(kept)
         else:
+            _flush(usual, codes, ticks, values)
             for target, (t, v) in key_tracks(xa).items():
                 if t.shape[0]:
                     nodes.append(node)
@@ -475,7 +474,16 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
         if xa.open_closed is not None:
             anim.extras.setdefault("x_options", []).append(
                 {"node": node, "open_closed": xa.open_closed, "position_quality": xa.position_quality})
+    _flush(usual, codes, ticks, values)
     return nodes, codes, ticks, values
+
+
+def _flush(keys: list[XKeys], codes: list[int], ticks: list[np.ndarray], values: list[np.ndarray]) -> None:
+    """Append the (key type, times, values) of ``keys`` to the three lists, and empty ``keys``."""
+    codes += [k.key_type for k in keys]
+    ticks += [k.times for k in keys]
+    values += [k.values for k in keys]
+    keys.clear()
 
 
 def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> list[int]:
@@ -507,13 +515,14 @@ def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, pi
 
 
 def convert_animations(sets: list[XAnimationSet], node_by_name: dict[str, int], rates: list[float],
-                       ) -> list[tuple[Animation, list[str]]]:
+                       blocks: list[np.ndarray] | None = None) -> list[tuple[Animation, list[str]]]:
     """AnimationSets -> Animations (``rates[i]`` ticks per second for ``sets[i]``), each with what is to be
     warned about it (in order): a LINEAR sampler per animated path (slerp for rotations).
 
     All tracks of all sets are converted together: one concatenation of the
     times and one per value width, converted by kind of track, then cut into
     the samplers' views (``Sampler.from_blocks``); no NumPy call per track or per set.
+    ``blocks``: a list that receives those arrays (every sampler's times and values are views of them).
     """
     done: list[tuple[Animation, list[str]]] = []
     nodes: list[int] = []
@@ -544,14 +553,16 @@ def convert_animations(sets: list[XAnimationSet], node_by_name: dict[str, int], 
     codes = np.array(code_list, np.int64)
     wide = (codes == 0) | (codes == 4)
     out: list[Any] = [None] * len(ticks)
+    made = [] if blocks is None else blocks
     for picked in (np.flatnonzero(wide), np.flatnonzero(~wide)):
         if picked.shape[0]:
-            pieces = cut(_converted(values, codes, lens, picked), lens[picked].tolist())
-            for i, piece in zip(picked.tolist(), pieces, strict=True):
+            made.append(_converted(values, codes, lens, picked))
+            for i, piece in zip(picked.tolist(), cut(made[-1], lens[picked].tolist()), strict=True):
                 out[i] = piece
     per_track = np.repeat(rates, np.diff(first))
     every = np.concatenate(ticks)
-    seconds = cut(every / (per_track[0] if len(sets) == 1 else np.repeat(per_track, lens)), lens.tolist())
+    made.append(every / (per_track[0] if len(sets) == 1 else np.repeat(per_track, lens)))
+    seconds = cut(made[-1], lens.tolist())
     for (anim, _), a, b in zip(done, first[:-1], first[1:], strict=True):
         if a < b:
             anim.samplers = Sampler.from_blocks(seconds[a:b], out[a:b], "LINEAR")
@@ -585,7 +596,9 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     scene.materials = b.materials.materials
     given = [set_rate(xs, ticks_per_second) for xs in xf.animation_sets]
     rates = [rate or DEFAULT_TICKS_PER_SECOND for rate in given]
-    for rate, (anim, notes) in zip(given, convert_animations(xf.animation_sets, b.node_by_name, rates), strict=True):
+    blocks: list[np.ndarray] = []
+    converted = convert_animations(xf.animation_sets, b.node_by_name, rates, blocks)
+    for rate, (anim, notes) in zip(given, converted, strict=True):
         for note in notes:  # each set's warnings in turn, as if converted one after the other
             _warn(path, note)
         scene.animations.append(anim)
@@ -593,7 +606,7 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
             warn_default_rate(anim, path)
     scene.name = Path(path).stem if path is not None else ""
     scene.source = info(xf, rates, path)
-    check_finite(scene, path)
+    check_finite(scene, path, blocks)
     return scene
 
 
@@ -601,20 +614,23 @@ class NonFiniteData(FormatError):
     """``check_finite``'s error; ``read_x``'s caller adds the line or byte of the first such number."""
 
 
-def check_finite(scene: Scene, path: SourcePath) -> None:
+def check_finite(scene: Scene, path: SourcePath, key_blocks: list[np.ndarray] | None = None) -> None:
     """FormatError unless every transform, vertex, weight and key is a finite number.
 
     The other Scene invariants hold by construction (the tests run ``validate``
     on every corpus file and every fuzzed file that loads); non-finite numbers
     are the one thing the file's data can still bring in (NaN / inf in binary
-    floats, overflowing text).
+    floats, overflowing text).  ``key_blocks``: the arrays every sampler's times
+    and values are views of (``convert_animations``' ``blocks``), checked in their
+    place when they are all finite (else each sampler's arrays are, as without them).
     """
+    keys_checked = key_blocks is not None and finite_arrays(key_blocks)
     groups = {
         "node transforms": [a for n in scene.nodes for a in (n.translation, n.rotation, n.scale)],
         "vertices": [a for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
                      if a is not None],
         "bone offset matrices": [s.inverse_bind for s in scene.skins],
-        "animation keys": [s.values for a in scene.animations for s in a.samplers],
+        "animation keys": [] if keys_checked else [s.values for a in scene.animations for s in a.samplers],
     }
     for what, arrays in groups.items():
         if not finite_arrays(arrays):  # views of one block: one check of the block
@@ -622,6 +638,6 @@ def check_finite(scene: Scene, path: SourcePath) -> None:
             raise NonFiniteData(f"the file's {what} hold numbers that are not finite ({first})", path)
     # the one array left of those the registry's check looks at (so that the format can say it checks):
     # key times, ticks over a rate, overflow only for a tiny ticks_per_second; its error is the registry's
-    if not finite_arrays([s.times for a in scene.animations for s in a.samplers]):
+    if not keys_checked and not finite_arrays([s.times for a in scene.animations for s in a.samplers]):
         bad = f"non-finite numbers: {next(nonfinite(scene), '')}"
         raise nonfinite_error(bad, Path(path)) if path is not None else FormatError(bad, path)

@@ -69,8 +69,9 @@ def batch_keys_flat(numbers: np.ndarray, lens: np.ndarray) -> list[XKeys | None]
         rows = row[chosen[owner]]
         times = flat[rows]
         values = flat[(rows + 2)[:, None] + np.arange(w)]
-        sizes = c[chosen].tolist()
-        kinds = kind[keys[chosen]].tolist()
-        for k, t, v, kt in zip(keys[chosen].tolist(), cut(times, sizes), cut(values, sizes), kinds, strict=True):
-            out[k] = XKeys(kt, t, v)
+        ends = np.cumsum(c[chosen]).tolist()
+        a = 0
+        for k, b, kt in zip(keys[chosen].tolist(), ends, kind[keys[chosen]].tolist(), strict=True):
+            out[k] = XKeys(kt, times[a:b], values[a:b])  # views, as ``cut`` makes them
+            a = b
     return out
