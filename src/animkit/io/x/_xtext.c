@@ -191,20 +191,26 @@ static Py_ssize_t fused_run(const unsigned char *d, Py_ssize_t p, Py_ssize_t end
         }
         if (!(k & C_RUN)) break;
         /* a number: [-] digits, at most one '.', then a separator or the run's end */
-        int neg = d[i] == '-', digits = 0, dot = -1;
+        int neg = d[i] == '-';
         if (neg) i++;
+        /* the digits before and after the point in two tight loops; the mantissa is used only when there
+         * are at most 15 digits in all (past that it may wrap, and the number is not plain) */
         uint64_t mant = 0;
-        while (i < end) {
-            unsigned v = (unsigned)d[i] - '0';
-            if (v < 10) {
-                if (digits < 15) mant = mant * 10 + v;
-                digits++;
-            } else if (d[i] == '.' && dot < 0) {
-                dot = digits;
-            } else {
-                break;
-            }
+        unsigned v;
+        Py_ssize_t from = i, digits, dot = -1;
+        while (i < end && (v = (unsigned)d[i] - '0') < 10) {
+            mant = mant * 10 + v;
             i++;
+        }
+        digits = i - from;
+        if (i < end && d[i] == '.') {
+            dot = digits;
+            from = ++i;
+            while (i < end && (v = (unsigned)d[i] - '0') < 10) {
+                mant = mant * 10 + v;
+                i++;
+            }
+            digits += i - from;
         }
         if (digits < 1 || digits > 15 || (i < end && (cls[d[i]] & C_RUN) && !(cls[d[i]] & C_NUMSEP))) {
             ok = 0; /* not plain: the rest of the run only needs its end */
@@ -552,7 +558,8 @@ done:
  * v, j: int64 (n,), w: float64 (n,) the (vertex, joint, weight) triples of a mesh in file order; joints int64 and
  * weights float64 (nv, k), C-contiguous and zero.  Each triple goes to its vertex's row, heaviest first, equal
  * weights in file order (convert.influences' lexsort((-w, v)) and rank).  Declines (returns 0) a vertex outside
- * 0..nv-1 or one with more than k triples, so the work is at most n * k moves: linear for a bounded k. */
+ * 0..nv-1, one with more than k triples or one given the same joint twice (convert._weight_triples keeps the last
+ * of those), so the work is at most 2 * n * k steps: linear for a bounded k. */
 static PyObject *influences(PyObject *self, PyObject *args) {
     PyObject *ov, *oj, *ow, *oJ, *oW;
     if (!PyArg_ParseTuple(args, "OOOOO", &ov, &oj, &ow, &oJ, &oW)) return NULL;
@@ -600,6 +607,9 @@ static PyObject *influences(PyObject *self, PyObject *args) {
         }
         int64_t *row_j = J + r * k;
         double *row_w = W + r * k;
+        for (Py_ssize_t q = 0; q < fill[r]; q++)
+            if (row_j[q] == j[i]) ok = 0; /* a (vertex, joint) pair given twice: the NumPy path keeps the last */
+        if (!ok) break;
         Py_ssize_t p = fill[r]++;
         while (p > 0 && row_w[p - 1] < w[i]) { /* strictly lighter ones move right: ties keep file order */
             row_w[p] = row_w[p - 1];

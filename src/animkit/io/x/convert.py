@@ -40,10 +40,11 @@ import numpy as np
 
 from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.paths import resolve_inside
+from animkit.io.registry import nonfinite_error
 from animkit.io.report import XReport
 from animkit.io.x import tokens as tk
 from animkit.io.x.keys import cut
-from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XMaterial, XMesh
+from animkit.io.x.parser import XAnimation, XAnimationSet, XFile, XFrame, XKeys, XMaterial, XMesh
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, decompose, quat_normalize
 from animkit.scene.validate import finite_arrays, nonfinite
@@ -144,6 +145,9 @@ def triangulate(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     the polygon of each triangle.  Polygons with fewer than 3 corners give none.
     """
     sizes = np.asarray(sizes, dtype=np.int64)
+    if sizes.shape[0] and not (sizes != 3).any():  # triangles only (the usual mesh): the same, without the fan
+        c0 = np.arange(0, 3 * sizes.shape[0], 3, dtype=np.int64)
+        return np.stack([c0, c0 + 2, c0 + 1], axis=1), np.arange(sizes.shape[0])
     first = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
@@ -181,8 +185,9 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
     nn = 0 if normals is None else normals.shape[0]
     parts = []
     few = slots.shape[0] < 64 or slots.max() > 65535  # np.unique's values, without its first-call import of np.ma
-    for slot in sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist():
-        corners = tris[slots == slot].reshape(-1)
+    used = sorted(set(slots.tolist())) if few else np.flatnonzero(np.bincount(slots)).tolist()
+    for slot in used:
+        corners = tris.reshape(-1) if len(used) == 1 else tris[slots == slot].reshape(-1)
         paired = normal_faces[corners] if normal_faces is not None and nn else None
         unique, inverse = unique_corners(xm.face_indices[corners], paired, xm.positions.shape[0], nn)
         src = unique // nn if nn else unique
@@ -201,13 +206,17 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
     return parts
 
 
-def _weight_triples(xm: XMesh, bone_slot: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(vertex, joint, weight) of every positive weight of every bone; the last one per (vertex, bone) pair."""
+def _weight_triples(xm: XMesh, bone_slot: np.ndarray,
+                    repeats: bool = False) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(vertex, joint, weight) of every positive weight of every bone; the last one per (vertex, bone) pair
+    (``repeats=True``: every one, for a caller that finds repeated pairs itself)."""
     v = np.concatenate([b.vertices for b in xm.bones] + [np.zeros(0, np.int64)])
     j = np.repeat(bone_slot, [b.vertices.shape[0] for b in xm.bones]).astype(np.int64)
     w = np.concatenate([b.weights for b in xm.bones] + [np.zeros(0)])
     keep = w > 0
     v, j, w = v[keep], j[keep], w[keep]
+    if repeats:
+        return v, j, w
     nb = max(len(xm.bones), 1)
     _, last = np.unique((v * nb + j)[::-1], return_index=True)
     pick = np.sort(v.shape[0] - 1 - last)
@@ -224,18 +233,24 @@ def influences(xm: XMesh, bone_slot: np.ndarray, frame_slot: int, path: SourcePa
     are ordered heaviest first; beyond ``MAX_INFLUENCES`` the lightest are
     dropped (warned).  Returns joints, weights and whether ``frame_slot`` was used.
     ``compiled``: None places the weights with ``_xtext.influences`` when ``tokens.COMPILED``
-    (one pass, no sort), False by NumPy's sort (also where the C call declines).
+    (one pass, no sort; it is given every triple and declines a repeated (vertex, bone) pair, so the
+    sort that keeps the last of each runs only then), False by NumPy's sort (also where the C call declines).
     """
     nv = xm.positions.shape[0]
-    v, j, w = _weight_triples(xm, bone_slot)
+    native = tk.COMPILED if compiled is None else compiled
+    v, j, w = _weight_triples(xm, bone_slot, repeats=native)
     counts = np.bincount(v, minlength=nv)
-    lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
-    trimmed = counts > MAX_INFLUENCES
     k = max(int(counts.max(initial=0)), 1)
     placed = False
-    if not trimmed.any() and (tk.COMPILED if compiled is None else compiled):
+    if native and k <= MAX_INFLUENCES:
         joints, weights = np.zeros((nv, k), np.int64), np.zeros((nv, k))
         placed = _xtext.influences(v, j, w, joints, weights) == 1
+    if native and not placed:  # the last weight of each repeated pair, as the NumPy path reads them
+        v, j, w = _weight_triples(xm, bone_slot)
+        counts = np.bincount(v, minlength=nv)
+        k = max(int(counts.max(initial=0)), 1)
+    lonely = counts == 0  # these get (frame_slot, 1) as their one influence, set below
+    trimmed = counts > MAX_INFLUENCES
     if not placed:
         order = np.lexsort((-w, v))  # by vertex, heaviest influence first
         v, j, w = v[order], j[order], w[order]
@@ -425,31 +440,31 @@ _CODE_OF_PATH = {"rotation_wxyz": 0, "scale": 1, "translation": 3, "rotation": 4
 
 
 def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animation,
-                   path: SourcePath) -> tuple[list[int], list[int], list[np.ndarray], list[np.ndarray]]:
+                   notes: list[str]) -> tuple[list[int], list[int], list[np.ndarray], list[np.ndarray]]:
     """(node, track code, ticks, values) of every non-empty track of a set, in ``key_tracks`` order.
 
     The usual Animation (key lists of distinct types 0, 1, 2) is taken as
     stored, without a NumPy call: its values are converted for the whole set
     at once by ``convert_animation``.  Any other goes through ``key_tracks``.
+    What is warned about is appended to ``notes``.
     """
     nodes: list[int] = []
     codes: list[int] = []
     ticks: list[np.ndarray] = []
     values: list[np.ndarray] = []
+    usual: list[XKeys] = []  # the key lists taken as stored, in turn; flushed into the lists before any other
     for xa in xs.animations:
         node = node_by_name.get(xa.frame) if xa.frame is not None else None
         if node is None:
-            _warn(path, f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
+            notes.append(f"animation {xa.name!r} in set {xs.name!r} names no frame ({xa.frame!r}); skipped")
             continue
         types = [k.key_type for k in xa.keys]
         if max(types, default=0) <= 2 and len(set(types)) == len(types):
-            for k in xa.keys:
-                if k.times.shape[0]:
-                    nodes.append(node)
-                    codes.append(k.key_type)
-                    ticks.append(k.times)
-                    values.append(k.values)
+            kept = [k for k in xa.keys if k.times.shape[0]]
+            usual += kept
+            nodes += [node] * len(kept)
         else:
+            _flush(usual, codes, ticks, values)
             for target, (t, v) in key_tracks(xa).items():
                 if t.shape[0]:
                     nodes.append(node)
@@ -459,11 +474,20 @@ def _gather_tracks(xs: XAnimationSet, node_by_name: dict[str, int], anim: Animat
         if xa.open_closed is not None:
             anim.extras.setdefault("x_options", []).append(
                 {"node": node, "open_closed": xa.open_closed, "position_quality": xa.position_quality})
+    _flush(usual, codes, ticks, values)
     return nodes, codes, ticks, values
 
 
-def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> int:
-    """Sort (in the lists) the keys of every track whose times do not rise (``_sorted_keys``); how many were.
+def _flush(keys: list[XKeys], codes: list[int], ticks: list[np.ndarray], values: list[np.ndarray]) -> None:
+    """Append the (key type, times, values) of ``keys`` to the three lists, and empty ``keys``."""
+    codes += [k.key_type for k in keys]
+    ticks += [k.times for k in keys]
+    values += [k.values for k in keys]
+    keys.clear()
+
+
+def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.ndarray) -> list[int]:
+    """Sort (in the lists) the keys of every track whose times do not rise (``_sorted_keys``); which ones were.
 
     One comparison over all tracks' times finds them; only those are touched.
     """
@@ -474,7 +498,7 @@ def _sort_tracks(ticks: list[np.ndarray], values: list[np.ndarray], lens: np.nda
     falling = sorted(set(owner[falls + 1 < ends[owner]].tolist()))
     for i in falling:
         ticks[i], values[i], _ = _sorted_keys(ticks[i], values[i])
-    return len(falling)
+    return falling
 
 
 def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, picked: np.ndarray) -> np.ndarray:
@@ -490,34 +514,68 @@ def _converted(values: list[np.ndarray], codes: np.ndarray, lens: np.ndarray, pi
     return block.astype(np.float32)
 
 
-def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
-    """One AnimationSet -> Animation: a LINEAR sampler per animated path (slerp for rotations).
+def convert_animations(sets: list[XAnimationSet], node_by_name: dict[str, int], rates: list[float],
+                       blocks: list[np.ndarray] | None = None) -> list[tuple[Animation, list[str]]]:
+    """AnimationSets -> Animations (``rates[i]`` ticks per second for ``sets[i]``), each with what is to be
+    warned about it (in order): a LINEAR sampler per animated path (slerp for rotations).
 
-    All tracks of the set are converted together: one concatenation of the
+    All tracks of all sets are converted together: one concatenation of the
     times and one per value width, converted by kind of track, then cut into
-    the samplers' views (``Sampler.from_blocks``); no NumPy call per track.
+    the samplers' views (``Sampler.from_blocks``); no NumPy call per track or per set.
+    ``blocks``: a list that receives those arrays (every sampler's times and values are views of them).
     """
-    anim = Animation(xs.name, extras={"ticks_per_second": rate})
-    nodes, code_list, ticks, values = _gather_tracks(xs, node_by_name, anim, path)
-    if not nodes:
-        return anim
+    done: list[tuple[Animation, list[str]]] = []
+    nodes: list[int] = []
+    code_list: list[int] = []
+    ticks: list[np.ndarray] = []
+    values: list[np.ndarray] = []
+    first = [0]
+    for xs, rate in zip(sets, rates, strict=True):
+        anim = Animation(xs.name, extras={"ticks_per_second": rate})
+        done.append((anim, []))
+        n, c, t, v = _gather_tracks(xs, node_by_name, anim, done[-1][1])
+        nodes += n
+        code_list += c
+        ticks += t
+        values += v
+        first.append(len(ticks))
+    if not ticks:
+        return done
     lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
     reordered = _sort_tracks(ticks, values, lens)
     if reordered:
-        _warn(path, f"animation set {xs.name!r}: {reordered} key lists were out of order or repeated a time; "
-              "sorted, last key per time kept")
         lens = np.fromiter(map(len, ticks), np.int64, len(ticks))
+        count = np.bincount(np.searchsorted(first, reordered, side="right") - 1, minlength=len(sets)).tolist()
+        for xs, (_, notes), k in zip(sets, done, count, strict=True):
+            if k:
+                notes.append(f"animation set {xs.name!r}: {k} key lists were out of order or repeated a time; "
+                             "sorted, last key per time kept")
     codes = np.array(code_list, np.int64)
     wide = (codes == 0) | (codes == 4)
     out: list[Any] = [None] * len(ticks)
+    made = [] if blocks is None else blocks
     for picked in (np.flatnonzero(wide), np.flatnonzero(~wide)):
         if picked.shape[0]:
-            pieces = cut(_converted(values, codes, lens, picked), lens[picked].tolist())
-            for i, piece in zip(picked.tolist(), pieces, strict=True):
+            made.append(_converted(values, codes, lens, picked))
+            for i, piece in zip(picked.tolist(), cut(made[-1], lens[picked].tolist()), strict=True):
                 out[i] = piece
-    seconds = cut(np.concatenate(ticks) / rate, lens.tolist())
-    anim.samplers = Sampler.from_blocks(seconds, out, "LINEAR")
-    anim.channels = [Channel(i, n, _PATH_OF_CODE[c]) for i, (n, c) in enumerate(zip(nodes, code_list, strict=True))]
+    per_track = np.repeat(rates, np.diff(first))
+    every = np.concatenate(ticks)
+    made.append(every / (per_track[0] if len(sets) == 1 else np.repeat(per_track, lens)))
+    seconds = cut(made[-1], lens.tolist())
+    for (anim, _), a, b in zip(done, first[:-1], first[1:], strict=True):
+        if a < b:
+            anim.samplers = Sampler.from_blocks(seconds[a:b], out[a:b], "LINEAR")
+            anim.channels = [Channel(i, n, _PATH_OF_CODE[c])
+                             for i, (n, c) in enumerate(zip(nodes[a:b], code_list[a:b], strict=True))]
+    return done
+
+
+def convert_animation(xs: XAnimationSet, node_by_name: dict[str, int], rate: float, path: SourcePath) -> Animation:
+    """One AnimationSet -> Animation (``convert_animations`` of one set, its warnings given)."""
+    [(anim, notes)] = convert_animations([xs], node_by_name, [rate])
+    for note in notes:
+        _warn(path, note)
     return anim
 
 
@@ -536,16 +594,19 @@ def to_scene(xf: XFile, path: str | os.PathLike[str] | None = None, ticks_per_se
     b.meshes()
     scene = b.scene
     scene.materials = b.materials.materials
-    rates = []
-    for xs in xf.animation_sets:
-        rate = set_rate(xs, ticks_per_second)
-        rates.append(rate or DEFAULT_TICKS_PER_SECOND)
-        scene.animations.append(convert_animation(xs, b.node_by_name, rates[-1], path))
+    given = [set_rate(xs, ticks_per_second) for xs in xf.animation_sets]
+    rates = [rate or DEFAULT_TICKS_PER_SECOND for rate in given]
+    blocks: list[np.ndarray] = []
+    converted = convert_animations(xf.animation_sets, b.node_by_name, rates, blocks)
+    for rate, (anim, notes) in zip(given, converted, strict=True):
+        for note in notes:  # each set's warnings in turn, as if converted one after the other
+            _warn(path, note)
+        scene.animations.append(anim)
         if rate is None:
-            warn_default_rate(scene.animations[-1], path)
+            warn_default_rate(anim, path)
     scene.name = Path(path).stem if path is not None else ""
     scene.source = info(xf, rates, path)
-    check_finite(scene, path)
+    check_finite(scene, path, blocks)
     return scene
 
 
@@ -553,22 +614,30 @@ class NonFiniteData(FormatError):
     """``check_finite``'s error; ``read_x``'s caller adds the line or byte of the first such number."""
 
 
-def check_finite(scene: Scene, path: SourcePath) -> None:
+def check_finite(scene: Scene, path: SourcePath, key_blocks: list[np.ndarray] | None = None) -> None:
     """FormatError unless every transform, vertex, weight and key is a finite number.
 
     The other Scene invariants hold by construction (the tests run ``validate``
     on every corpus file and every fuzzed file that loads); non-finite numbers
     are the one thing the file's data can still bring in (NaN / inf in binary
-    floats, overflowing text).
+    floats, overflowing text).  ``key_blocks``: the arrays every sampler's times
+    and values are views of (``convert_animations``' ``blocks``), checked in their
+    place when they are all finite (else each sampler's arrays are, as without them).
     """
+    keys_checked = key_blocks is not None and finite_arrays(key_blocks)
     groups = {
         "node transforms": [a for n in scene.nodes for a in (n.translation, n.rotation, n.scale)],
         "vertices": [a for m in scene.meshes for a in (m.positions, m.normals, m.uvs, m.colors, m.weights)
                      if a is not None],
         "bone offset matrices": [s.inverse_bind for s in scene.skins],
-        "animation keys": [s.values for a in scene.animations for s in a.samplers],
+        "animation keys": [] if keys_checked else [s.values for a in scene.animations for s in a.samplers],
     }
     for what, arrays in groups.items():
         if not finite_arrays(arrays):  # views of one block: one check of the block
             first = next(nonfinite(scene), "")  # the error path only: name the array
             raise NonFiniteData(f"the file's {what} hold numbers that are not finite ({first})", path)
+    # the one array left of those the registry's check looks at (so that the format can say it checks):
+    # key times, ticks over a rate, overflow only for a tiny ticks_per_second; its error is the registry's
+    if not keys_checked and not finite_arrays([s.times for a in scene.animations for s in a.samplers]):
+        bad = f"non-finite numbers: {next(nonfinite(scene), '')}"
+        raise nonfinite_error(bad, Path(path)) if path is not None else FormatError(bad, path)
