@@ -41,6 +41,15 @@
  * ``Properties70`` child (values from the 5th) and then of its first ``Properties60`` (from the 4th), each
  * record's values its props, or ``flat(props)`` where they hold an ``ndarray`` (ASCII number runs), kept
  * where the first is a str.
+ *
+ *   connections(records, roots, children, parents, ndarray, flat) -> None
+ *
+ * animkit/io/fbx/document.py's connection walk (``python_connections``, the reference): for each record of
+ * ``Connections`` its values (``flat(props)`` where they hold an ndarray), skipped with fewer than 3 or a first
+ * value that is not a str, or a ``PP`` link; child and parent (a str in the tuple ``roots``, the 6.x scene root,
+ * read as 0), the property (the 4th value where it is a str, kept for ``OP`` links only); then
+ * ``children.setdefault(parent, []).append((child, prop))`` and ``parents.setdefault(child, []).append((parent,
+ * prop))``.  Exceptions (an unhashable id) propagate as the reference's would.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -94,7 +103,12 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
         return NULL;
     }
     *next = body + (Py_ssize_t)stored;
-    return PyObject_CallFunction(raw->frombuffer, "OOIn", raw->data, PyTuple_GET_ITEM(raw->dtypes, index), count, body);
+    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(body)};
+    PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
+    Py_XDECREF(args[2]);
+    Py_XDECREF(args[3]);
+    return out;
 }
 
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
@@ -181,6 +195,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
     Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes};
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
+    int collecting = PyGC_Disable();  /* the nodes made here hold no cycles: no collections while they grow */
     PyObject *result = NULL;
     int broken = 0;
     Py_ssize_t depth = -1, cap = MAX_DEPTH_INIT;  /* frames 0..depth hold a reference to their list */
@@ -255,6 +270,7 @@ done:
     }
     Py_XDECREF(root_children);
     PyBuffer_Release(&view);
+    if (collecting) PyGC_Enable();
     return result;
 }
 
@@ -326,6 +342,7 @@ static PyObject *text(PyObject *self, PyObject *args) {
     Py_buffer view;
     PyObject *node_cls, *root, *run_cb, *numbers_cb;
     if (!PyArg_ParseTuple(args, "y*OOOO", &view, &node_cls, &root, &run_cb, &numbers_cb)) return NULL;
+    int collecting = PyGC_Disable();  /* as in tree: the nodes hold no cycles */
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, pos = 0, seen = 0, scanned = 0, line = 1;
     if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF) pos = seen = 3;
@@ -476,6 +493,7 @@ done:
     Py_XDECREF(checks);
     Py_XDECREF(root_children);
     PyBuffer_Release(&view);
+    if (collecting) PyGC_Enable();
     return result;
 }
 
@@ -556,10 +574,79 @@ fail:
     return NULL;
 }
 
+
+/* -- Connections ----------------------------------------------------------------------------------- */
+
+/* ``v``, or 0 where it is a str among ``roots`` (a new reference; NULL with an exception). */
+static PyObject *connection_end(PyObject *v, PyObject *roots) {
+    if (PyUnicode_Check(v)) {
+        int found = PySequence_Contains(roots, v);
+        if (found < 0) return NULL;
+        if (found) return PyLong_FromLong(0);
+    }
+    Py_INCREF(v);
+    return v;
+}
+
+/* ``table.setdefault(key, []).append((a, b))``; -1 with an exception. */
+static int link_into(PyObject *table, PyObject *key, PyObject *a, PyObject *b) {
+    PyObject *list = PyDict_GetItemWithError(table, key);  /* borrowed */
+    if (!list) {
+        if (PyErr_Occurred()) return -1;
+        list = PyList_New(0);
+        if (!list) return -1;
+        int rc = PyDict_SetItem(table, key, list);
+        Py_DECREF(list);  /* the dict holds it */
+        if (rc < 0) return -1;
+    }
+    PyObject *pair = PyTuple_Pack(2, a, b);
+    return append_new(list, pair);
+}
+
+static PyObject *connections(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *records, *roots, *children, *parents, *ndarray, *flat;
+    if (!PyArg_ParseTuple(args, "OO!O!O!OO", &records, &PyTuple_Type, &roots, &PyDict_Type, &children, &PyDict_Type,
+                          &parents, &ndarray, &flat))
+        return NULL;
+    PyObject *seq = PySequence_Fast(records, "records is not a sequence");
+    if (!seq) return NULL;
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(seq, i), S_PROPS);
+        PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
+        Py_XDECREF(props);
+        PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
+        Py_XDECREF(got);
+        if (!vals) goto fail;
+        Py_ssize_t n = PySequence_Fast_GET_SIZE(vals);
+        PyObject **v = PySequence_Fast_ITEMS(vals);
+        if (n < 3 || !PyUnicode_Check(v[0]) || PyUnicode_CompareWithASCIIString(v[0], "PP") == 0) {
+            Py_DECREF(vals);
+            continue;
+        }
+        PyObject *prop = n > 3 && PyUnicode_Check(v[3]) && PyUnicode_CompareWithASCIIString(v[0], "OP") == 0 ? v[3]
+                                                                                                            : Py_None;
+        PyObject *child = connection_end(v[1], roots);
+        PyObject *parent = child ? connection_end(v[2], roots) : NULL;
+        int rc = parent ? link_into(children, parent, child, prop) : -1;
+        if (rc == 0) rc = link_into(parents, child, parent, prop);
+        Py_XDECREF(child);
+        Py_XDECREF(parent);
+        Py_DECREF(vals);
+        if (rc < 0) goto fail;
+    }
+    Py_DECREF(seq);
+    Py_RETURN_NONE;
+fail:
+    Py_DECREF(seq);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
+    {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 

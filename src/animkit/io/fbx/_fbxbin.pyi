@@ -15,3 +15,7 @@ def text(data: bytes, node_type: type, root: Any, run: Callable[[str], Any], num
 
 def properties(node: Any, ndarray: type, flat: Callable[[Any], Any], /) -> dict[str, list[Any]]:
     """``tree.properties`` of a node: its Properties70 / Properties60 records as name -> values."""
+
+def connections(records: Any, roots: tuple[Any, ...], children: dict[Any, Any], parents: dict[Any, Any], ndarray: type,
+                flat: Callable[[Any], Any], /) -> None:
+    """``document.python_connections`` of the ``Connections`` records, into ``children`` and ``parents``."""

@@ -40,7 +40,7 @@ shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
 
@@ -771,7 +771,13 @@ def _decoded(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     cache = doc.curves
     if not objs or any(o.id not in cache for o in objs):
         return read_curves(doc, objs)
-    return [None if (c := cache[o.id]) is None else replace(c) for o in objs]
+    return [None if (c := cache[o.id]) is None else _copy(c) for o in objs]
+
+
+def _copy(c: Curve) -> Curve:
+    """``dataclasses.replace(c)``: every field passed to a new Curve (its ``__post_init__`` finds them all set)."""
+    return Curve(c.times, c.values, c.mode, c.next_value, c.slopes, c.all_linear, c.flat, c.cubic_segments, c.all_step,
+                 c.weights)
 
 
 def build_animations(doc: Document, targets: Targets, tolerance: float,

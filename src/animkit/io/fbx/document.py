@@ -11,11 +11,22 @@ parent [A-FBXDOC].  An object's properties are its ``Properties70`` / ``Properti
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
+from animkit._env import native_disabled
 from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where, flat, properties, split_name
+
+_COMPILED_CONNECTIONS: Callable[..., None] | None
+try:  # the compiled connection walk, beside the binary record walk
+    from animkit.io.fbx._fbxbin import connections as _compiled_connections
+    _COMPILED_CONNECTIONS = None if native_disabled() else _compiled_connections
+except ImportError:  # pragma: no cover - depends on the build
+    _COMPILED_CONNECTIONS = None
 
 TICKS_PER_SECOND = 46186158000
 TICKS_PER_SECOND_8000 = 141120000
@@ -140,7 +151,22 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
     if settings is not None:
         doc.settings = properties(settings)
     conns = root.child("Connections")
-    for c in conns.children if conns is not None else []:
+    if conns is not None:
+        if _COMPILED_CONNECTIONS is not None:
+            _COMPILED_CONNECTIONS(conns.children, SCENE_ROOT_6, doc.children, doc.parents, np.ndarray, flat)
+        else:
+            python_connections(conns.children, doc.children, doc.parents)
+    doc.ticks_per_second = _time_base(root, version)
+    return doc
+
+
+Links = dict[Any, list[tuple[Any, str | None]]]
+
+
+def python_connections(records: list[FBXNode], children: Links, parents: Links) -> None:
+    """The ``OO`` / ``OP`` links of the ``Connections`` records into ``children`` and ``parents`` (the reference of
+    ``_fbxbin.connections``): ``type, child, parent[, property]``, the 6.x scene root read as 0, ``PP`` skipped."""
+    for c in records:
         vals = flat(c.props)
         if len(vals) < 3 or not isinstance(vals[0], str):
             continue
@@ -148,7 +174,5 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
         prop = vals[3] if len(vals) > 3 and isinstance(vals[3], str) else None
         if vals[0] == "PP":
             continue
-        doc.children.setdefault(parent, []).append((child, prop if vals[0] == "OP" else None))
-        doc.parents.setdefault(child, []).append((parent, prop if vals[0] == "OP" else None))
-    doc.ticks_per_second = _time_base(root, version)
-    return doc
+        children.setdefault(parent, []).append((child, prop if vals[0] == "OP" else None))
+        parents.setdefault(child, []).append((parent, prop if vals[0] == "OP" else None))

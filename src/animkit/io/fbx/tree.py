@@ -41,7 +41,7 @@ class Where:
         return FormatError(reason, self.path, line=place)
 
 
-@dataclass
+@dataclass(slots=True)
 class FBXNode:
     """One record of the FBX node tree (binary or ASCII): name, properties, children and where it starts."""
 

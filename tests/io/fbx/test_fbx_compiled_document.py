@@ -1,0 +1,96 @@
+"""The compiled pieces of the FBX document layer (issue 17, load speed) against their Python references:
+``_fbxbin.connections`` against ``document.python_connections`` on every corpus FBX (binary and ASCII) and on
+records built here, and the Curve copy of ``animation._decoded`` against ``dataclasses.replace``."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+import pytest
+
+from animkit.io.fbx import animation, binary, document
+from animkit.io.fbx.text import is_ascii_fbx, parse_text
+from animkit.io.fbx.tree import FBXNode, flat
+from helpers import corpus_dir
+
+needs_fbxbin = pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+
+
+def _corpus_roots() -> list[tuple[str, FBXNode]]:
+    out = []
+    for path in sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx"):
+        data = path.read_bytes()
+        if binary.is_binary(data[:32]):
+            out.append((path.name, binary.parse_binary(data)[0]))
+        elif is_ascii_fbx(data[:4096]):
+            out.append((path.name, parse_text(data)[0]))
+    return out
+
+
+def _both(records: list[FBXNode]) -> tuple[tuple[dict, dict], tuple[dict, dict]]:
+    compiled: tuple[dict, dict] = ({}, {})
+    binary._fbxbin.connections(records, document.SCENE_ROOT_6, *compiled, np.ndarray, flat)
+    python: tuple[dict, dict] = ({}, {})
+    document.python_connections(records, *python)
+    return compiled, python
+
+
+def _same(a: tuple[dict, dict], b: tuple[dict, dict]) -> bool:
+    """Equal dicts in the same key order, lists of equal pairs of the same types."""
+    return all(list(x.keys()) == list(y.keys()) and all(
+        [(type(c), c, type(p), p) for c, p in x[k]] == [(type(c), c, type(p), p) for c, p in y[k]] for k in x)
+        for x, y in zip(a, b, strict=True))
+
+
+@needs_fbxbin
+def test_compiled_connections_equal_the_python_walk_on_the_corpus() -> None:
+    links = 0
+    for name, root in _corpus_roots():
+        conns = root.child("Connections")
+        if conns is None:
+            continue
+        compiled, python = _both(conns.children)
+        assert _same(compiled, python), name
+        links += sum(len(v) for v in python[0].values())
+    assert links > 500
+
+
+@needs_fbxbin
+def test_compiled_connections_equal_the_python_walk_on_made_records() -> None:
+    """OO, OP (property kept), PP (skipped), a property on an OO link (dropped), too few values, a first value
+    that is not a str, the 6.x scene root in both spellings on either end (0), ASCII number runs (flattened),
+    ids of mixed types, repeated links, and an unhashable id (TypeError from both)."""
+    records = [FBXNode("C", ["OO", 5, 0]), FBXNode("C", ["OP", 6, 5, "DiffuseColor"]), FBXNode("C", ["PP", 7, 8, "x"]),
+               FBXNode("C", ["OO", 9, 5, "ignored"]), FBXNode("C", ["OO", 1]), FBXNode("C", [3, 4, 5]),
+               FBXNode("Connect", ["OO", "Model::Box", "Model::Scene"]),
+               FBXNode("Connect", ["OO", "Scene\x00\x01Model", "Model::Box"]),
+               FBXNode("C", ["OO", np.array([11, 12], np.int64)]), FBXNode("C", ["OP", np.array([13, 14]), 7]),
+               FBXNode("C", ["OO", 2.5, "name"]), FBXNode("C", ["OO", 5, 0]), FBXNode("C", ["OP", 6, 5, 3]),
+               FBXNode("C", ("OO", 15, 16)), FBXNode("C", [])]
+    compiled, python = _both(records)
+    assert _same(compiled, python)
+    assert python[0][0] == [(5, None), ("Model::Box", None), (5, None)]
+    assert python[1]["Model::Box"] == [(0, None)] == python[0]["Model::Box"]
+    assert python[0][5] == [(6, "DiffuseColor"), (9, None), (6, None)] and 7 not in python[1]
+    assert python[0][12] == [(11, None)] and python[0][14] == [(13, None)]
+    unhashable = [FBXNode("C", ["OO", 1, 2]), FBXNode("C", ["OO", np.arange(100), 2])]
+    for walk in (lambda c, p: binary._fbxbin.connections(unhashable, document.SCENE_ROOT_6, c, p, np.ndarray, flat),
+                 lambda c, p: document.python_connections(unhashable, c, p)):
+        with pytest.raises(TypeError):
+            walk({}, {})
+
+
+def test_curve_copy_is_dataclasses_replace() -> None:
+    """Every field of the copy is the original's (the same objects), for curves with and without weights and with
+    ``cubic_segments`` found; the copy lists every field of Curve (a new field would need adding there)."""
+    base = animation.Curve(np.array([0.0, 1.0, 2.0]), np.array([1.0, 2.0, 2.0]), np.array([2, 1, 1]),
+                           np.zeros(3, bool), np.zeros((3, 2)))
+    weighted = dataclasses.replace(base, weights=np.full((3, 2), 0.25), cubic_segments=True)
+    for curve in (base, weighted):
+        copied, want = animation._copy(curve), dataclasses.replace(curve)
+        assert copied is not curve
+        assert all(getattr(copied, f.name) is getattr(want, f.name) or getattr(copied, f.name) == getattr(want, f.name)
+                   for f in dataclasses.fields(animation.Curve))
+        assert vars(copied).keys() == vars(want).keys()
+    assert len(dataclasses.fields(animation.Curve)) == 10
