@@ -50,6 +50,16 @@
  * read as 0), the property (the 4th value where it is a str, kept for ``OP`` links only); then
  * ``children.setdefault(parent, []).append((child, prop))`` and ``parents.setdefault(child, []).append((parent,
  * prop))``.  Exceptions (an unhashable id) propagate as the reference's would.
+ *
+ *   unique_corners(columns, first, inverse) -> V, or -1
+ *
+ * animkit/io/collada/geometry.py's ``unique_rows(np.stack(columns, axis=1))`` (the reference) for m int64 columns
+ * of n > 0 values (C-contiguous buffers): each row's key is the sum of ``(column - its minimum) x (product of the
+ * spans before it)``, exact below 2**62; the V distinct keys in increasing order, ``first[r]`` the first row of
+ * the r-th (what np.unique's return_index gives) and ``inverse[i]`` the rank of row i's key, written into the
+ * writable int64 buffers ``first`` and ``inverse`` (n values each).  -1, nothing written, where the spans'
+ * product reaches 2**62 (unique_rows then sorts the rows themselves).  One hashing pass over the rows and a
+ * radix sort of the distinct keys: linear in n.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -642,11 +652,136 @@ fail:
     return NULL;
 }
 
+/* -- Unique corner keys ---------------------------------------------------------------------------- */
+
+static uint64_t mix64(uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    x ^= x >> 33;
+    return x;
+}
+
+#define KEY_LIMIT ((uint64_t)1 << 62)
+
+static PyObject *unique_corners(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *columns, *first_obj, *inverse_obj;
+    if (!PyArg_ParseTuple(args, "OOO", &columns, &first_obj, &inverse_obj)) return NULL;
+    PyObject *seq = PySequence_Fast(columns, "columns is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t m = PySequence_Fast_GET_SIZE(seq), got = 0, n = -1, distinct = -1;
+    Py_buffer *views = m > 0 ? PyMem_Calloc((size_t)m, sizeof(Py_buffer)) : NULL;
+    Py_buffer first_view = {0}, inverse_view = {0};
+    int have_first = 0, have_inverse = 0;
+    int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL, *slot = NULL;
+    if (!views) { if (m > 0) PyErr_NoMemory(); else PyErr_SetString(PyExc_ValueError, "no columns"); goto done; }
+    for (; got < m; got++) {
+        if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &views[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+            goto done;
+        Py_buffer *v = &views[got];
+        if (v->itemsize != 8 || !v->format || (strcmp(v->format, "l") && strcmp(v->format, "q") && strcmp(v->format, "<q") &&
+                                               strcmp(v->format, "<l") && strcmp(v->format, "=q") && strcmp(v->format, "=l"))) {
+            got++;
+            PyErr_SetString(PyExc_ValueError, "columns: int64 buffers");
+            goto done;
+        }
+        if (n < 0) n = v->len / 8;
+        if (v->len / 8 != n) { got++; PyErr_SetString(PyExc_ValueError, "columns of unequal lengths"); goto done; }
+    }
+    if (PyObject_GetBuffer(first_obj, &first_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
+    have_first = 1;
+    if (PyObject_GetBuffer(inverse_obj, &inverse_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
+    have_inverse = 1;
+    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8) {
+        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values");
+        goto done;
+    }
+    /* the spans and their product, as unique_rows finds them (Python ints: exact) */
+    uint64_t product = 1;
+    int64_t lows[64], bases[64];
+    if (m > 64) { PyErr_SetString(PyExc_ValueError, "at most 64 columns"); goto done; }
+    for (Py_ssize_t j = 0; j < m; j++) {
+        const int64_t *c = (const int64_t *)views[j].buf;
+        int64_t lo = c[0], hi = c[0];
+        for (Py_ssize_t i = 1; i < n; i++) { if (c[i] < lo) lo = c[i]; if (c[i] > hi) hi = c[i]; }
+        uint64_t span = (uint64_t)hi - (uint64_t)lo + 1;  /* hi - lo < 2**64; 0 when it wraps */
+        lows[j] = lo;
+        bases[j] = (int64_t)product;
+        if (span == 0 || span >= KEY_LIMIT || product >= (KEY_LIMIT + span - 1) / span) { distinct = -1; goto done; }
+        product *= span;  /* < 2**62 */
+    }
+    keys = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    dkey = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    dfirst = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    Py_ssize_t size = 16;
+    while (size < 2 * n) size *= 2;
+    slot = PyMem_Malloc(sizeof(int64_t) * (size_t)size);
+    if (!keys || !dkey || !dfirst || !slot) { PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t i = 0; i < n; i++) keys[i] = 0;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        const int64_t *c = (const int64_t *)views[j].buf;
+        for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i] - lows[j]) * bases[j];
+    }
+    memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
+    int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
+    uint64_t mask = (uint64_t)size - 1, largest = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int64_t k = keys[i];
+        uint64_t h = mix64((uint64_t)k) & mask;
+        while (slot[h] >= 0 && dkey[slot[h]] != k) h = (h + 1) & mask;
+        if (slot[h] < 0) {
+            slot[h] = count;
+            dkey[count] = k;
+            dfirst[count] = i;
+            if ((uint64_t)k > largest) largest = (uint64_t)k;
+            count++;
+        }
+        id_of[i] = slot[h];
+    }
+    /* the distinct ids in increasing key order: least significant digit first, 11 bits a pass */
+    order = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    tmp = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    rank = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    if (!order || !tmp || !rank) { PyErr_NoMemory(); goto done; }
+    for (int64_t r = 0; r < count; r++) order[r] = r;
+    for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
+        Py_ssize_t hist[2049] = {0};
+        for (int64_t r = 0; r < count; r++) hist[(((uint64_t)dkey[order[r]] >> shift) & 2047) + 1]++;
+        for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
+        for (int64_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[order[r]] >> shift) & 2047]++] = order[r];
+        int64_t *swap = order;
+        order = tmp;
+        tmp = swap;
+    }
+    int64_t *first = (int64_t *)first_view.buf;
+    for (int64_t r = 0; r < count; r++) { rank[order[r]] = r; first[r] = dfirst[order[r]]; }
+    for (Py_ssize_t i = 0; i < n; i++) id_of[i] = rank[id_of[i]];
+    distinct = count;
+done:
+    for (Py_ssize_t j = 0; j < got; j++) PyBuffer_Release(&views[j]);
+    PyMem_Free(views);
+    if (have_first) PyBuffer_Release(&first_view);
+    if (have_inverse) PyBuffer_Release(&inverse_view);
+    PyMem_Free(keys);
+    PyMem_Free(dkey);
+    PyMem_Free(dfirst);
+    PyMem_Free(slot);
+    PyMem_Free(order);
+    PyMem_Free(tmp);
+    PyMem_Free(rank);
+    Py_DECREF(seq);
+    if (PyErr_Occurred()) return NULL;
+    return PyLong_FromSsize_t(distinct);
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
     {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
+    {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -13,14 +13,23 @@ set, colour, material) and equal keys share one vertex.  UV v is flipped (glTF: 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.io.collada.geometry import fix_concave, unique_rows
 from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where, array_of
+
+_COMPILED_UNIQUE: Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None
+try:  # the compiled corner dedup, beside the binary record walk
+    from animkit.io.fbx._fbxbin import unique_corners as _compiled_unique
+    _COMPILED_UNIQUE = None if native_disabled() else _compiled_unique
+except ImportError:  # pragma: no cover - depends on the build
+    _COMPILED_UNIQUE = None
 
 MAPPINGS = {"ByPolygonVertex": "corner", "ByVertice": "point", "ByVertex": "point", "ByControlPoint": "point",
             "ByPolygon": "polygon", "AllSame": "all", "NoMappingInformation": "all", "ByEdge": "edge"}
@@ -138,7 +147,7 @@ def read_mesh(geo: Obj, where: Where) -> MeshData:
     columns.append(material)
     tri, face = fan(c)
     tri = fix_concave(positions[c.points], tri, c.sizes, report := {})
-    first, inverse = unique_rows(np.stack(columns, axis=1))
+    first, inverse = unique_corners(columns)
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
     out = MeshData(positions[c.points[first]], c.points[first], inverse[tri], material[c.starts[face]] if face.size
                    else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
@@ -150,6 +159,21 @@ def read_mesh(geo: Obj, where: Where) -> MeshData:
     if color is not None:
         out.colors = color[0][color[1][first]]
     return out
+
+
+def unique_corners(columns: list[np.ndarray], compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``unique_rows(np.stack(columns, axis=1))``: (first corner of each distinct key, corner -> its number), by
+    ``_fbxbin.unique_corners`` (``compiled`` None: where built; False: the NumPy path) for int64 columns."""
+    n = columns[0].shape[0]
+    use = _COMPILED_UNIQUE is not None if compiled is None else compiled
+    if use and n and all(c.dtype == np.int64 and c.ndim == 1 and c.shape[0] == n for c in columns):
+        if _COMPILED_UNIQUE is None:
+            raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+        first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
+        distinct = _COMPILED_UNIQUE([np.ascontiguousarray(c) for c in columns], first, inverse)
+        if distinct >= 0:
+            return first[:distinct].copy(), inverse
+    return unique_rows(np.stack(columns, axis=1))
 
 
 def _materials(node: FBXNode, c: Corners, where: Where) -> np.ndarray:

@@ -1,6 +1,7 @@
-"""The compiled pieces of the FBX document layer (issue 17, load speed) against their Python references:
-``_fbxbin.connections`` against ``document.python_connections`` on every corpus FBX (binary and ASCII) and on
-records built here, and the Curve copy of ``animation._decoded`` against ``dataclasses.replace``."""
+"""The compiled pieces of the FBX reader added for load speed (issue 17) against their Python references:
+``_fbxbin.connections`` against ``document.python_connections`` and ``_fbxbin.unique_corners`` against
+``collada.geometry.unique_rows``, on every corpus FBX (binary and ASCII) and on inputs built here, and the Curve
+copy of ``animation._decoded`` against ``dataclasses.replace``."""
 
 from __future__ import annotations
 
@@ -9,7 +10,8 @@ import dataclasses
 import numpy as np
 import pytest
 
-from animkit.io.fbx import animation, binary, document
+from animkit.io.collada.geometry import unique_rows
+from animkit.io.fbx import animation, binary, document, geometry, parse
 from animkit.io.fbx.text import is_ascii_fbx, parse_text
 from animkit.io.fbx.tree import FBXNode, flat
 from helpers import corpus_dir
@@ -94,3 +96,49 @@ def test_curve_copy_is_dataclasses_replace() -> None:
                    for f in dataclasses.fields(animation.Curve))
         assert vars(copied).keys() == vars(want).keys()
     assert len(dataclasses.fields(animation.Curve)) == 10
+
+
+_UNIQUE_CORNERS = geometry.unique_corners
+
+
+def _same_unique(columns: list[np.ndarray]) -> bool:
+    got, want = _UNIQUE_CORNERS(columns, compiled=True), unique_rows(np.stack(columns, axis=1))
+    return all(np.array_equal(a, b) and a.dtype == b.dtype for a, b in zip(got, want, strict=True))
+
+
+@needs_fbxbin
+def test_compiled_unique_corners_equal_unique_rows_on_random_columns() -> None:
+    """1 to 6 int64 columns of 1 to 3000 rows, spans from 1 to the whole int64 range (past 2**62 in all: the
+    compiled walk declines and unique_rows sorts the rows), negative and huge minimums, many repeats: the same
+    first rows and inverse, bit for bit; where the spans allow, the compiled path answered itself."""
+    rng = np.random.default_rng(17)
+    answered = 0
+    for _ in range(1500):
+        n, m = int(rng.integers(1, 3000)), int(rng.integers(1, 7))
+        columns = []
+        for span in (int(rng.choice([1, 2, 5, 100, 5000, 2**20, 2**40, 2**62, 2**63])) for _ in range(m)):
+            if span == 2**63:
+                col = rng.integers(-2**63, 2**63 - 1, n, dtype=np.int64)
+            else:
+                low = int(rng.integers(-2**62, 2**62)) if rng.random() < 0.2 else int(rng.integers(-3, 3))
+                col = rng.integers(0, min(span, 2**62), n, dtype=np.int64) + low
+            columns.append(col[rng.integers(0, max(1, n // 4), n)] if rng.random() < 0.5 else col)
+        assert _same_unique(columns)
+        first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
+        answered += binary._fbxbin.unique_corners(columns, first, inverse) >= 0
+    assert answered > 300
+
+
+@needs_fbxbin
+def test_compiled_unique_corners_equal_unique_rows_on_the_corpus_meshes(monkeypatch) -> None:
+    """The corner keys of every mesh of every corpus FBX (control point, normal, UV sets, colour, material)."""
+    seen: list[list[np.ndarray]] = []
+    monkeypatch.setattr(geometry, "unique_corners", lambda columns: (seen.append(columns), unique_rows(
+        np.stack(columns, axis=1)))[1])
+    for path in sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx"):
+        doc = parse(path.read_bytes(), path)
+        for geo in (o for o in doc.objects.values() if o.cls == "Geometry" and o.kind in ("Mesh", "")):
+            if geo.node.child("Vertices") is not None:
+                geometry.read_mesh(geo, doc.where)
+    assert len(seen) > 30 and sum(c[0].shape[0] for c in seen) > 50000
+    assert all(_same_unique(columns) for columns in seen)
