@@ -1,7 +1,7 @@
 """The compiled pieces of the FBX reader added for load speed (issue 17) against their Python references:
-``_fbxbin.connections`` against ``document.python_connections`` and ``_fbxbin.unique_corners`` against
-``collada.geometry.unique_rows``, on every corpus FBX (binary and ASCII) and on inputs built here, and the Curve
-copy of ``animation._decoded`` against ``dataclasses.replace``."""
+``_fbxbin.objects`` / ``connections`` against ``document.python_objects`` / ``python_connections`` and
+``_fbxbin.unique_corners`` against ``collada.geometry.unique_rows``, on every corpus FBX (binary and ASCII) and
+on inputs built here, and the Curve copy of ``animation._decoded`` against ``dataclasses.replace``."""
 
 from __future__ import annotations
 
@@ -81,6 +81,66 @@ def test_compiled_connections_equal_the_python_walk_on_made_records() -> None:
                  lambda c, p: document.python_connections(unhashable, c, p)):
         with pytest.raises(TypeError):
             walk({}, {})
+
+
+def _same_value(a: object, b: object) -> bool:
+    if isinstance(a, np.ndarray):
+        return isinstance(b, np.ndarray) and a.dtype == b.dtype and np.array_equal(a, b, equal_nan=True)
+    if isinstance(a, (list, tuple)):
+        return type(a) is type(b) and len(a) == len(b) and all(_same_value(x, y) for x, y in zip(a, b, strict=True))
+    return type(a) is type(b) and (a == b or a != a)
+
+
+def _objects_both(records: list[FBXNode], templates: dict) -> None:
+    """Both object walks over ``records``: the same ids in the same order, objects field by field (the same node,
+    equal properties in the same order), the same GlobalSettings record."""
+    compiled: tuple[dict, list] = ({}, [])
+    got = binary._fbxbin.objects(records, templates, document.Obj, document.SCENE_ROOT_6, np.ndarray, flat, *compiled)
+    python: tuple[dict, list] = ({}, [])
+    want = document.python_objects(records, templates, *python)
+    assert got is want
+    assert compiled[1] == python[1] and [type(i) for i in compiled[1]] == [type(i) for i in python[1]]
+    assert list(compiled[0]) == list(python[0])
+    for oid, b in python[0].items():
+        a = compiled[0][oid]
+        assert type(a) is document.Obj and vars(a).keys() == vars(b).keys()
+        assert _same_value([a.id, a.cls, a.name, a.kind], [b.id, b.cls, b.name, b.kind]) and a.node is b.node
+        assert list(a.props) == list(b.props) and all(_same_value(a.props[k], b.props[k]) for k in b.props)
+
+
+@needs_fbxbin
+def test_compiled_objects_equal_the_python_walk_on_the_corpus() -> None:
+    count = 0
+    for _, root in _corpus_roots():
+        objects = root.child("Objects")
+        if objects is not None:
+            _objects_both(objects.children, document._templates(root))
+            count += len(objects.children)
+    assert count > 400
+
+
+@needs_fbxbin
+def test_compiled_objects_equal_the_python_walk_on_made_records() -> None:
+    """7.x ids with binary and ASCII names, 6.x names, a raw name that is not a str, a subtype that is not one, too
+    few values, a bool or an array first (skipped), GlobalSettings twice (the last kept), the scene root in both
+    spellings, a repeated id (listed once, the last kept), properties over a template and without one."""
+    p70 = FBXNode("Properties70", [], [FBXNode("P", ["Lcl Translation", "t", "", "A", 1.0, 2.0, 3.0]),
+                                       FBXNode("P", ["Visibility", "b", "", "", 0])])
+    records = [FBXNode("Model", [10, "Box\x00\x01Model", "Mesh"], [p70]), FBXNode("Model", [11, "Model::Cone", 5]),
+               FBXNode("Geometry", [12.5]), FBXNode("Material", ["Material::Red"]),
+               FBXNode("Model", ["Model::Scene", "Null"]), FBXNode("Model", ["Scene\x00\x01Model"]),
+               FBXNode("GlobalSettings", [], [p70]), FBXNode("Deformer", [True, "x", "y"]), FBXNode("Pose", []),
+               FBXNode("Video", [np.arange(3), "v"]), FBXNode("NodeAttribute", [13, 77, ("t",)]),
+               FBXNode("Model", [10, "Again", "Null"], [p70]), FBXNode("GlobalSettings", [1]),
+               FBXNode("Texture", [14, "a::b::c"]), FBXNode("Texture", [15, "plain"])]
+    templates = {"Model": {"Visibility": [1], "Lcl Scaling": [1.0, 1.0, 1.0]}, "Geometry": {}}
+    _objects_both(records, templates)
+    objects: dict = {}
+    order: list = []
+    assert document.python_objects(records, templates, objects, order) is records[12]
+    assert order == [10, 11, 12.5, "Material::Red", 0, 13, 14, 15] and objects[10].name == "Again"
+    assert list(objects[10].props) == ["Visibility", "Lcl Scaling", "Lcl Translation"] and objects[10].props["Visibility"] == [0]
+    assert objects[11].kind == "" and objects[13].name == "77" and objects[14].name == "b::c" and objects[15].name == "plain"
 
 
 def test_curve_copy_is_dataclasses_replace() -> None:

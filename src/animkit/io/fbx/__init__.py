@@ -63,7 +63,7 @@ def sniff(head: bytes) -> bool:
 
 def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
     """The object graph of FBX bytes (binary or ASCII)."""
-    if not data.strip():
+    if not data[:64].strip() and not data.strip():  # (the whole file copied only where it starts blank)
         raise FormatError("the file is empty", path, offset=0)
     binary = is_binary(data[:64])
     if binary:

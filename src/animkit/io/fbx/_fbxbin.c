@@ -60,6 +60,17 @@
  * writable int64 buffers ``first`` and ``inverse`` (n values each).  -1, nothing written, where the spans'
  * product reaches 2**62 (unique_rows then sorts the rows themselves).  One hashing pass over the rows and a
  * radix sort of the distinct keys: linear in n.
+ *
+ *   objects(records, templates, obj_cls, roots, ndarray, flat, objects, order) -> the last GlobalSettings record, or None
+ *
+ * animkit/io/fbx/document.py's object walk (``python_objects`` with ``_object``, the reference): for each record
+ * of ``Objects`` but GlobalSettings, its values (as in ``connections``); none, or a first value neither a number
+ * (int or float, not bool) nor a str: skipped; a number: id, raw name (2nd, else ""), subtype (3rd, else ""); a
+ * str: id and raw name, subtype the 2nd; the name ``split_name``'s (the text before "\x00\x01", else after the
+ * first "::", else all of it; a raw name not a str is str() first); the subtype "" where it is not a str; the
+ * properties ``properties(record)`` over a copy of ``templates[record name]`` where there is one; an id among
+ * ``roots`` read as 0.  ``obj_cls(id, cls, name, kind, node, props)`` made as make_node makes nodes, then
+ * ``order.append(id)`` where ``id not in objects`` and ``objects[id] = obj``.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -521,10 +532,16 @@ static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *fla
     return PyObject_CallOneArg(flat, props);
 }
 
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat);
+
 static PyObject *properties(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *node, *ndarray, *flat;
     if (!PyArg_ParseTuple(args, "OOO", &node, &ndarray, &flat)) return NULL;
+    return properties_of(node, ndarray, flat);
+}
+
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat) {
     PyObject *out = PyDict_New(), *children = PyObject_GetAttr(node, S_CHILDREN);
     PyObject *blocks[2] = {NULL, NULL};  /* the first Properties70, the first Properties60 */
     static const char *NAMES[2] = {"Properties70", "Properties60"};
@@ -776,11 +793,138 @@ done:
     return PyLong_FromSsize_t(distinct);
 }
 
+/* -- Objects --------------------------------------------------------------------------------------- */
+
+static PyObject *S_ID, *S_CLS, *S_KIND, *S_NODE, *S_OBJ_PROPS, *SEP_BINARY, *SEP_ASCII;  /* made at import */
+
+/* split_name(raw)[1]: a new reference, or NULL with an exception. */
+static PyObject *object_name(PyObject *raw) {
+    PyObject *text = PyUnicode_Check(raw) ? (Py_INCREF(raw), raw) : PyObject_Str(raw);
+    if (!text) return NULL;
+    Py_ssize_t n = PyUnicode_GET_LENGTH(text), at = PyUnicode_Find(text, SEP_BINARY, 0, n, 1);
+    PyObject *out = NULL;
+    if (at == -2) goto done;
+    if (at >= 0) { out = PyUnicode_Substring(text, 0, at); goto done; }
+    at = PyUnicode_Find(text, SEP_ASCII, 0, n, 1);
+    if (at == -2) goto done;
+    if (at >= 0) out = PyUnicode_Substring(text, at + 2, n);
+    else { out = text; Py_INCREF(out); }
+done:
+    Py_DECREF(text);
+    return out;
+}
+
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat);
+
+/* _object(node, templates) set into objects / order; 0, or -1 with an exception. */
+static int read_object(PyObject *node, PyObject *name, PyObject *templates, PyObject *obj_cls, PyObject *roots,
+                       PyObject *ndarray, PyObject *flat, PyObject *objects, PyObject *order) {
+    PyObject *props = PyObject_GetAttr(node, S_PROPS);
+    PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
+    Py_XDECREF(props);
+    PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
+    Py_XDECREF(got);
+    if (!vals) return -1;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(vals);
+    PyObject **v = PySequence_Fast_ITEMS(vals), *empty = PyUnicode_New(0, 0);
+    PyObject *oid, *raw, *kind;
+    int rc = -1;
+    if (!empty) { Py_DECREF(vals); return -1; }
+    if (n == 0) { rc = 0; goto out; }
+    if ((PyLong_Check(v[0]) || PyFloat_Check(v[0])) && !PyBool_Check(v[0])) {
+        oid = v[0];
+        raw = n > 1 ? v[1] : empty;
+        kind = n > 2 ? v[2] : empty;
+    } else if (PyUnicode_Check(v[0])) {
+        oid = v[0];
+        raw = v[0];
+        kind = n > 1 ? v[1] : empty;
+    } else {
+        rc = 0;
+        goto out;
+    }
+    if (!PyUnicode_Check(kind)) kind = empty;
+    PyObject *label = object_name(raw);
+    PyObject *own = label ? properties_of(node, ndarray, flat) : NULL;
+    PyObject *merged = NULL, *id = NULL, *obj = NULL;
+    if (!own) goto fail;
+    PyObject *template = PyDict_GetItemWithError(templates, name);  /* borrowed */
+    if (template) {
+        merged = PyDict_Copy(template);
+        if (!merged || PyDict_Update(merged, own) < 0) goto fail;
+    } else if (PyErr_Occurred()) {
+        goto fail;
+    } else {
+        merged = own;
+        Py_INCREF(merged);
+    }
+    int root = PyUnicode_Check(oid) ? PySequence_Contains(roots, oid) : 0;
+    if (root < 0) goto fail;
+    id = root ? PyLong_FromLong(0) : (Py_INCREF(oid), oid);
+    if (!id) goto fail;
+    if (PyType_Check(obj_cls)) {
+        obj = PyBaseObject_Type.tp_new((PyTypeObject *)obj_cls, EMPTY_TUPLE, NULL);
+        if (obj && (PyObject_SetAttr(obj, S_ID, id) < 0 || PyObject_SetAttr(obj, S_CLS, name) < 0 ||
+                    PyObject_SetAttr(obj, S_NAME, label) < 0 || PyObject_SetAttr(obj, S_KIND, kind) < 0 ||
+                    PyObject_SetAttr(obj, S_NODE, node) < 0 || PyObject_SetAttr(obj, S_OBJ_PROPS, merged) < 0))
+            Py_CLEAR(obj);
+    } else {
+        obj = PyObject_CallFunctionObjArgs(obj_cls, id, name, label, kind, node, merged, NULL);
+    }
+    if (!obj) goto fail;
+    int seen = PyDict_Contains(objects, id);
+    if (seen < 0 || (!seen && PyList_Append(order, id) < 0) || PyDict_SetItem(objects, id, obj) < 0) goto fail;
+    rc = 0;
+fail:
+    Py_XDECREF(label);
+    Py_XDECREF(own);
+    Py_XDECREF(merged);
+    Py_XDECREF(id);
+    Py_XDECREF(obj);
+out:
+    Py_DECREF(empty);
+    Py_DECREF(vals);
+    return rc;
+}
+
+static PyObject *objects(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *records, *templates, *obj_cls, *roots, *ndarray, *flat, *table, *order;
+    if (!PyArg_ParseTuple(args, "OO!OO!OOO!O!", &records, &PyDict_Type, &templates, &obj_cls, &PyTuple_Type, &roots,
+                          &ndarray, &flat, &PyDict_Type, &table, &PyList_Type, &order))
+        return NULL;
+    PyObject *seq = PySequence_Fast(records, "records is not a sequence");
+    if (!seq) return NULL;
+    PyObject *settings = Py_None;
+    Py_INCREF(settings);
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *node = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(node, S_NAME);
+        if (!name) goto fail;
+        int rc = 0;
+        if (PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, "GlobalSettings") == 0) {
+            Py_DECREF(settings);
+            settings = node;
+            Py_INCREF(settings);
+        } else {
+            rc = read_object(node, name, templates, obj_cls, roots, ndarray, flat, table, order);
+        }
+        Py_DECREF(name);
+        if (rc < 0) goto fail;
+    }
+    Py_DECREF(seq);
+    return settings;
+fail:
+    Py_DECREF(settings);
+    Py_DECREF(seq);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
     {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
+    {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
@@ -794,6 +938,14 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
     S_CHILDREN = PyUnicode_InternFromString("children");
     S_WHERE = PyUnicode_InternFromString("where");
     EMPTY_TUPLE = PyTuple_New(0);
+    S_ID = PyUnicode_InternFromString("id");
+    S_CLS = PyUnicode_InternFromString("cls");
+    S_KIND = PyUnicode_InternFromString("kind");
+    S_NODE = PyUnicode_InternFromString("node");
+    S_OBJ_PROPS = S_PROPS;
+    SEP_BINARY = PyUnicode_FromStringAndSize("\x00\x01", 2);
+    SEP_ASCII = PyUnicode_FromString("::");
+    if (!S_ID || !S_CLS || !S_KIND || !S_NODE || !SEP_BINARY || !SEP_ASCII) return NULL;
     if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
     return PyModule_Create(&module);
 }

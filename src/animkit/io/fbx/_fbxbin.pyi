@@ -19,3 +19,10 @@ def properties(node: Any, ndarray: type, flat: Callable[[Any], Any], /) -> dict[
 def connections(records: Any, roots: tuple[Any, ...], children: dict[Any, Any], parents: dict[Any, Any], ndarray: type,
                 flat: Callable[[Any], Any], /) -> None:
     """``document.python_connections`` of the ``Connections`` records, into ``children`` and ``parents``."""
+
+def objects(records: Any, templates: dict[str, Any], obj_cls: type, roots: tuple[Any, ...], ndarray: type,
+            flat: Callable[[Any], Any], objects: dict[Any, Any], order: list[Any], /) -> Any:
+    """``document.python_objects`` of the ``Objects`` records: the last GlobalSettings record, or None."""
+
+def unique_corners(columns: list[Any], first: Any, inverse: Any, /) -> int:
+    """``unique_rows`` of int64 columns into ``first`` / ``inverse``: the number of distinct rows, or -1 (spans past 2**62)."""

@@ -22,11 +22,14 @@ from animkit.errors import SourcePath
 from animkit.io.fbx.tree import FBXNode, Where, flat, properties, split_name
 
 _COMPILED_CONNECTIONS: Callable[..., None] | None
-try:  # the compiled connection walk, beside the binary record walk
+_COMPILED_OBJECTS: Callable[..., FBXNode | None] | None
+try:  # the compiled object and connection walks, beside the binary record walk
     from animkit.io.fbx._fbxbin import connections as _compiled_connections
+    from animkit.io.fbx._fbxbin import objects as _compiled_objects
     _COMPILED_CONNECTIONS = None if native_disabled() else _compiled_connections
+    _COMPILED_OBJECTS = None if native_disabled() else _compiled_objects
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_CONNECTIONS = None
+    _COMPILED_CONNECTIONS = _COMPILED_OBJECTS = None
 
 TICKS_PER_SECOND = 46186158000
 TICKS_PER_SECOND_8000 = 141120000
@@ -122,6 +125,27 @@ def _object(node: FBXNode, templates: dict[str, dict[str, list[Any]]]) -> Obj | 
     return Obj(oid, node.name, name, kind if isinstance(kind, str) else "", node, props)
 
 
+def python_objects(records: list[FBXNode], templates: dict[str, dict[str, list[Any]]], objects: dict[Any, Obj],
+                   order: list[Any]) -> FBXNode | None:
+    """The objects of the ``Objects`` records into ``objects`` (by id, the 6.x scene root as 0) and ``order`` (ids
+    in file order, each once); the last GlobalSettings record there (6.x), or None.  The reference of
+    ``_fbxbin.objects``."""
+    settings = None
+    for node in records:
+        if node.name == "GlobalSettings":
+            settings = node
+            continue
+        o = _object(node, templates)
+        if o is None:
+            continue
+        if o.id in SCENE_ROOT_6:
+            o.id = 0
+        if o.id not in objects:
+            order.append(o.id)
+        objects[o.id] = o
+    return settings
+
+
 def _time_base(root: FBXNode, version: int) -> int:
     head = root.child("FBXHeaderExtension")
     other = head.child("OtherFlags") if head is not None else None
@@ -135,18 +159,14 @@ def read_document(root: FBXNode, version: int, binary: bool, path: SourcePath) -
     doc = Document(version, binary, Where(path, binary), root)
     templates = _templates(root)
     objects = root.child("Objects")
-    for node in objects.children if objects is not None else []:
-        if node.name == "GlobalSettings":  # 6.x keeps it among the objects
-            doc.settings = properties(node)
-            continue
-        o = _object(node, templates)
-        if o is None:
-            continue
-        if o.id in SCENE_ROOT_6:
-            o.id = 0
-        if o.id not in doc.objects:
-            doc.order.append(o.id)
-        doc.objects[o.id] = o
+    if objects is not None:
+        if _COMPILED_OBJECTS is not None:
+            inner = _COMPILED_OBJECTS(objects.children, templates, Obj, SCENE_ROOT_6, np.ndarray, flat, doc.objects,
+                                      doc.order)
+        else:
+            inner = python_objects(objects.children, templates, doc.objects, doc.order)
+        if inner is not None:  # 6.x keeps GlobalSettings among the objects
+            doc.settings = properties(inner)
     settings = root.child("GlobalSettings")
     if settings is not None:
         doc.settings = properties(settings)
