@@ -202,3 +202,52 @@ def test_compiled_unique_corners_equal_unique_rows_on_the_corpus_meshes(monkeypa
                 geometry.read_mesh(geo, doc.where)
     assert len(seen) > 30 and sum(c[0].shape[0] for c in seen) > 50000
     assert all(_same_unique(columns) for columns in seen)
+
+
+def _curves_of(root: FBXNode) -> list[document.Obj]:
+    objects = root.child("Objects")
+    return [document.Obj(i, "AnimationCurve", "", "", n, {})
+            for i, n in enumerate(objects.children if objects is not None else []) if n.name == "AnimationCurve"]
+
+
+def _same_raw(objs: list[document.Obj]) -> bool:
+    got, want = animation._raw_curve_arrays(objs, compiled=True), animation._raw_curve_arrays(objs, compiled=False)
+    if got is None or want is None:
+        return got is want
+    return len(got) == len(want) and all(a is b or (a is not None and b is not None and all(
+        x is y or _same_value(x, y) for x, y in zip(a, b, strict=True))) for a, b in zip(got, want, strict=True))
+
+
+@needs_fbxbin
+def test_compiled_curve_fields_equal_the_python_search_on_the_corpus_and_odd_records() -> None:
+    """Every corpus file's AnimationCurves (binary: read by the compiled search; ASCII: ``a:`` children, left to the
+    reference), and curves whose fields hold big-endian, uint64, 2-D, bool or object arrays, tuples of one array,
+    scalars, two values or children, repeated fields, no keys: the same arrays (the very objects) or None."""
+    decided = 0
+    for _, root in _corpus_roots():
+        objs = _curves_of(root)
+        assert _same_raw(objs)
+        nodes = [o.node for o in objs]
+        decided += binary._fbxbin.curve_fields(nodes, animation._KEY_FIELDS, animation._FAST_DTYPES, np.ndarray) \
+            is not None and len(nodes) > 0
+    assert decided >= 2
+    ticks = np.array([0, 10, 20], np.int64)
+
+    def curve(*fields: FBXNode) -> document.Obj:
+        return document.Obj(1, "AnimationCurve", "", "", FBXNode("AnimationCurve", [], list(fields)), {})
+
+    good = [FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat", [np.array([1, 2, 3], np.float32)]),
+            FBXNode("KeyAttrFlags", [np.array([8], np.int32)]), FBXNode("KeyAttrRefCount", [np.array([3], np.int32)]),
+            FBXNode("KeyAttrDataFloat", [np.zeros(4, np.float32)]), FBXNode("Other", [np.zeros(2, bool)])]
+    odd = [[ticks.astype(">i8")], [ticks.astype(np.uint64)], [ticks.reshape(1, 3)], [ticks.astype(bool)],
+           [ticks.astype(object)], (ticks,), [5], [ticks, ticks], [ticks.astype(np.float64)], [ticks.astype(np.uint32)],
+           [ticks.astype(np.int8)], [ticks[::-1]], [np.zeros(0, np.int64)]]
+    cases = [[curve(*good)], [curve(*good[1:])], [curve(*good, FBXNode("KeyTime", [np.zeros(2)]))],
+             [curve(*good), curve(FBXNode("KeyTime", [ticks], [FBXNode("a", [1])]), *good[1:])],
+             [curve(FBXNode("KeyTime", [ticks]), FBXNode("KeyValueDouble", [np.ones(3)]))],
+             [curve(FBXNode("KeyTime", [ticks[:2]]), *good[1:])]]
+    cases += [[curve(*good), curve(FBXNode("KeyTime", props), *good[1:])] for props in odd]
+    cases += [[curve(FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat", props))] for props in odd]
+    for objs in cases:
+        assert _same_raw(objs)
+    assert animation._raw_curve_arrays(cases[0], compiled=True)[0][0] is ticks

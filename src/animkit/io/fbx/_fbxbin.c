@@ -71,6 +71,14 @@
  * properties ``properties(record)`` over a copy of ``templates[record name]`` where there is one; an id among
  * ``roots`` read as 0.  ``obj_cls(id, cls, name, kind, node, props)`` made as make_node makes nodes, then
  * ``order.append(id)`` where ``id not in objects`` and ``objects[id] = obj``.
+ *
+ *   curve_fields(nodes, fields, dtypes, ndarray) -> [[6 arrays or None] for each node], or None
+ *
+ * The field search of animkit/io/fbx/animation.py's ``_raw_fields`` (the reference) over many AnimationCurve
+ * nodes: per node, the first child of each name in ``fields`` (name -> slot 0..5) whose only value is a 1-D
+ * ndarray of one of the dtypes ``dtypes[slot]`` (a tuple of dtype objects, compared by identity: the builtin
+ * dtypes the binary walk gives).  None, for the reference to decide, where any such child has children, other
+ * than one value, or a value that is not such an array.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -919,12 +927,86 @@ fail:
     return NULL;
 }
 
+/* -- AnimationCurve fields ------------------------------------------------------------------------- */
+
+static PyObject *S_DTYPE, *S_NDIM;  /* made at import */
+
+/* The 6 fields of one curve node into ``got`` (a list of 6 None); 1 found, 0 undecided, -1 with an exception. */
+static int curve_node_fields(PyObject *node, PyObject *fields, PyObject *dtypes, PyObject *ndarray, PyObject *got) {
+    PyObject *kids = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *seq = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
+    Py_XDECREF(kids);
+    if (!seq) return -1;
+    int rc = 1;
+    for (Py_ssize_t i = 0; rc == 1 && i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        if (!name) { rc = -1; break; }
+        PyObject *slot_obj = PyDict_GetItemWithError(fields, name);  /* borrowed */
+        Py_DECREF(name);
+        if (!slot_obj) { if (PyErr_Occurred()) rc = -1; continue; }
+        long slot = PyLong_AsLong(slot_obj);
+        if (slot < 0 || slot > 5) { if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "field slots are 0..5"); rc = -1; break; }
+        if (PyList_GET_ITEM(got, slot) != Py_None) continue;
+        PyObject *grand = PyObject_GetAttr(c, S_CHILDREN);
+        int nested = grand ? PyObject_IsTrue(grand) : -1;
+        Py_XDECREF(grand);
+        if (nested != 0) { rc = nested < 0 ? -1 : 0; break; }
+        PyObject *props = PyObject_GetAttr(c, S_PROPS);
+        if (!props) { rc = -1; break; }
+        PyObject *a = PyList_Check(props) && PyList_GET_SIZE(props) == 1 ? PyList_GET_ITEM(props, 0) : NULL;
+        if (!a || (PyObject *)Py_TYPE(a) != ndarray) { Py_DECREF(props); rc = 0; break; }
+        Py_INCREF(a);
+        Py_DECREF(props);
+        PyObject *dtype = PyObject_GetAttr(a, S_DTYPE), *ndim = dtype ? PyObject_GetAttr(a, S_NDIM) : NULL;
+        int fits = 0;
+        PyObject *allowed = PyTuple_GET_ITEM(dtypes, slot);
+        for (Py_ssize_t k = 0; dtype && PyTuple_Check(allowed) && k < PyTuple_GET_SIZE(allowed); k++)
+            fits |= PyTuple_GET_ITEM(allowed, k) == dtype;
+        if (ndim) fits = fits && PyLong_Check(ndim) && PyLong_AsLong(ndim) == 1;
+        Py_XDECREF(dtype);
+        Py_XDECREF(ndim);
+        if (!ndim) { Py_DECREF(a); rc = -1; break; }
+        if (!fits) { Py_DECREF(a); rc = 0; break; }
+        PyList_SetItem(got, slot, a);  /* steals a; drops the None */
+    }
+    Py_DECREF(seq);
+    return rc;
+}
+
+static PyObject *curve_fields(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *nodes, *fields, *dtypes, *ndarray;
+    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, &fields, &PyTuple_Type, &dtypes, &ndarray)) return NULL;
+    if (PyTuple_GET_SIZE(dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
+    PyObject *seq = PySequence_Fast(nodes, "nodes is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    PyObject *out = PyList_New(n);
+    if (!out) { Py_DECREF(seq); return NULL; }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *got = PyList_New(6);
+        if (!got) goto fail;
+        for (int k = 0; k < 6; k++) { Py_INCREF(Py_None); PyList_SET_ITEM(got, k, Py_None); }
+        PyList_SET_ITEM(out, i, got);
+        int rc = curve_node_fields(PySequence_Fast_GET_ITEM(seq, i), fields, dtypes, ndarray, got);
+        if (rc < 0) goto fail;
+        if (rc == 0) { Py_DECREF(out); Py_DECREF(seq); Py_RETURN_NONE; }
+    }
+    Py_DECREF(seq);
+    return out;
+fail:
+    Py_DECREF(out);
+    Py_DECREF(seq);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
     {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
     {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
+    {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
@@ -945,6 +1027,9 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
     S_OBJ_PROPS = S_PROPS;
     SEP_BINARY = PyUnicode_FromStringAndSize("\x00\x01", 2);
     SEP_ASCII = PyUnicode_FromString("::");
+    S_DTYPE = PyUnicode_InternFromString("dtype");
+    S_NDIM = PyUnicode_InternFromString("ndim");
+    if (!S_DTYPE || !S_NDIM) return NULL;
     if (!S_ID || !S_CLS || !S_KIND || !S_NODE || !SEP_BINARY || !SEP_ASCII) return NULL;
     if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
     return PyModule_Create(&module);

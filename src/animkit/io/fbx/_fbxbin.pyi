@@ -26,3 +26,7 @@ def objects(records: Any, templates: dict[str, Any], obj_cls: type, roots: tuple
 
 def unique_corners(columns: list[Any], first: Any, inverse: Any, /) -> int:
     """``unique_rows`` of int64 columns into ``first`` / ``inverse``: the number of distinct rows, or -1 (spans past 2**62)."""
+
+def curve_fields(nodes: Any, fields: dict[str, int], dtypes: tuple[tuple[Any, ...], ...], ndarray: type, /
+                 ) -> list[list[Any]] | None:
+    """``animation._raw_fields`` of each AnimationCurve node, or None where the reference must decide."""

@@ -40,12 +40,14 @@ shifted to time 0, as Assimp does (``extras["fbx_start_seconds"]`` keeps it).
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from types import SimpleNamespace
 from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError
 from animkit.io.collada.animation import bake_node
 from animkit.io.collada.clips import TRS, window_keys
@@ -54,8 +56,15 @@ from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
 from animkit.io.fbx.transform import ModelTransform, held_poses
-from animkit.io.fbx.tree import FLOAT32_MAX, array_of
+from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, array_of
 from animkit.scene.model import Animation, Channel, Sampler
+
+_COMPILED_FIELDS: Callable[..., list[list[Any]] | None] | None
+try:  # the compiled field search of the curves, beside the binary record walk
+    from animkit.io.fbx._fbxbin import curve_fields as _compiled_fields
+    _COMPILED_FIELDS = None if native_disabled() else _compiled_fields
+except ImportError:  # pragma: no cover - depends on the build
+    _COMPILED_FIELDS = None
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
@@ -402,25 +411,22 @@ _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFl
 _FIELD_KINDS = ("iu", "f", "iu", "iu", "f", "f")  # KeyTime, values, flags, refs, data, KeyValueDouble
 
 
-def _raw_curve_arrays(objs: list[Obj]) -> list[tuple[np.ndarray, ...] | None] | None:
+def _raw_curve_arrays(objs: list[Obj], compiled: bool | None = None) -> list[tuple[np.ndarray, ...] | None] | None:
     """``_curve_arrays`` of binary curves, unconverted and unchecked (read_curves converts and checks them
     concatenated): each field the one 1-D array of its record; None where any curve holds other data (ASCII
-    ``a:`` children, scalars, other types) or does not hold together, for the reference to read."""
+    ``a:`` children, scalars, other types) or does not hold together, for the reference to read.  The fields are
+    found by ``_fbxbin.curve_fields`` (``compiled`` None: where built) where it decides, else by ``_raw_fields``."""
+    found = None
+    if _COMPILED_FIELDS is not None if compiled is None else compiled:
+        if _COMPILED_FIELDS is None:
+            raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+        found = _COMPILED_FIELDS([o.node for o in objs], _KEY_FIELDS, _FAST_DTYPES, np.ndarray)
+    if found is None:
+        found = [_raw_fields(o.node) for o in objs]
     out: list[tuple[np.ndarray, ...] | None] = []
-    for o in objs:
-        got: list[Any] = [None] * 6
-        for c in o.node.children:
-            slot = _KEY_FIELDS.get(c.name)
-            if slot is None or got[slot] is not None:
-                continue
-            props = c.props
-            if c.children or len(props) != 1:
-                return None
-            a = props[0]
-            if type(a) is not np.ndarray or a.ndim != 1 or a.dtype.kind not in _FIELD_KINDS[slot] or a.dtype.itemsize > 8 or (
-                    a.dtype.kind == "u" and a.dtype.itemsize == 8):
-                return None
-            got[slot] = a
+    for got in found:
+        if got is None:
+            return None
         ticks, values = got[0], got[1] if got[1] is not None else got[5]
         k = 0 if ticks is None else ticks.shape[0]
         if k != (0 if values is None else values.shape[0]):
@@ -432,6 +438,33 @@ def _raw_curve_arrays(objs: list[Obj]) -> list[tuple[np.ndarray, ...] | None] | 
         refs = got[3] if got[3] is not None and got[3].shape == flags.shape else np.full(flags.shape, k, np.int64)
         out.append((ticks, values, flags, refs, got[4] if got[4] is not None else _NO_DATA))
     return out
+
+
+def _raw_fields(node: FBXNode) -> list[Any] | None:
+    """The 6 ``_KEY_FIELDS`` arrays of one curve node (None where absent): the first record of each name, which
+    must hold one 1-D array of its kinds (``_FIELD_KINDS``, at most 8 bytes an element, no uint64); None where
+    one does not."""
+    got: list[Any] = [None] * 6
+    for c in node.children:
+        slot = _KEY_FIELDS.get(c.name)
+        if slot is None or got[slot] is not None:
+            continue
+        props = c.props
+        if c.children or len(props) != 1:
+            return None
+        a = props[0]
+        if type(a) is not np.ndarray or a.ndim != 1 or a.dtype.kind not in _FIELD_KINDS[slot] or a.dtype.itemsize > 8 or (
+                a.dtype.kind == "u" and a.dtype.itemsize == 8):
+            return None
+        got[slot] = a
+    return got
+
+
+_INT_DTYPES = tuple(np.dtype(t) for t in ("i1", "i2", "i4", "i8", "u1", "u2", "u4"))
+_FLOAT_DTYPES = tuple(np.dtype(t) for t in ("f2", "f4", "f8"))
+_FAST_DTYPES = tuple(_INT_DTYPES if kinds == "iu" else _FLOAT_DTYPES for kinds in _FIELD_KINDS)
+"""The native dtypes of each field ``_fbxbin.curve_fields`` takes (as ``_raw_fields`` does); others it leaves to
+``_raw_fields``."""
 
 
 _NO_DATA = np.zeros(0)
