@@ -57,10 +57,7 @@ class Obj:
         vals = self.props.get(name)
         if vals is None or len(vals) < len(default):
             return list(default)
-        out = []
-        for v, d in zip(vals, default, strict=False):
-            out.append(float(v) if isinstance(v, (int, float)) else d)
-        return out
+        return [float(v) if isinstance(v, (int, float)) else d for v, d in zip(vals, default, strict=False)]
 
 
 @dataclass
