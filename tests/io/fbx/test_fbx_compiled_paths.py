@@ -251,3 +251,25 @@ def test_compiled_curve_fields_equal_the_python_search_on_the_corpus_and_odd_rec
     for objs in cases:
         assert _same_raw(objs)
     assert animation._raw_curve_arrays(cases[0], compiled=True)[0][0] is ticks
+
+
+@needs_fbxbin
+def test_compiled_properties_flatten_number_runs_as_flat_does() -> None:
+    """P records whose values hold arrays (ASCII number runs): 1-D runs of up to 64 values spread into their
+    Python numbers (an empty one into none), longer and 2-D ones kept as arrays, an ndarray subclass as an ndarray,
+    int and float runs; a record whose name is a run is dropped by both."""
+    from animkit.io.fbx import tree
+
+    class Sub(np.ndarray):
+        pass
+
+    records = [FBXNode("P", ["a", "t", "", "A", np.arange(3)]), FBXNode("P", ["b", "t", "", "", np.arange(64.0), "x"]),
+               FBXNode("P", ["c", "t", "", "", np.arange(65)]), FBXNode("P", ["d", "", "", "", np.zeros((2, 2))]),
+               FBXNode("P", ["e", "", "", "", np.zeros(0), 7, np.arange(2).view(Sub)]), FBXNode("P", [np.arange(2), "f"]),
+               FBXNode("P", ["g", np.array([1.5]), "", "", np.array([2.5, 3.5])])]
+    node = FBXNode("Model", [], [FBXNode("Properties70", [], records)])
+    got, want = tree._fbxbin_properties(node), tree.python_properties(node)
+    assert list(got) == list(want) == ["a", "b", "c", "d", "e", "g"]
+    assert all(_same_value(got[k], want[k]) for k in want)
+    assert want["a"] == [0, 1, 2] and type(want["a"][0]) is int and len(want["b"]) == 65 and want["g"] == [2.5, 3.5]
+    assert isinstance(want["c"][0], np.ndarray) and isinstance(want["d"][0], np.ndarray) and want["e"] == [7, 0, 1]

@@ -528,6 +528,40 @@ done:
 
 /* -- Properties70 / Properties60 ------------------------------------------------------------------- */
 
+static PyObject *S_TOLIST, *S_SHAPE_ATTR, *S_NDIM_ATTR;  /* made at import */
+
+/* ``flat(props)`` of a list holding an array: each 1-D array of at most 64 values by its ``tolist()``. */
+static PyObject *flat_list(PyObject *props, PyObject *ndarray) {
+    PyObject *out = PyList_New(0);
+    for (Py_ssize_t i = 0; out && i < PyList_GET_SIZE(props); i++) {
+        PyObject *p = PyList_GET_ITEM(props, i);
+        int is_array = PyObject_IsInstance(p, ndarray), short_run = 0;
+        if (is_array < 0) { Py_CLEAR(out); break; }
+        if (is_array) {
+            PyObject *ndim = PyObject_GetAttr(p, S_NDIM_ATTR), *shape = ndim ? PyObject_GetAttr(p, S_SHAPE_ATTR) : NULL;
+            if (shape) {
+                long dims = PyLong_AsLong(ndim);
+                if (dims == 1 && PyTuple_Check(shape) && PyTuple_GET_SIZE(shape) == 1) {
+                    long long count = PyLong_AsLongLong(PyTuple_GET_ITEM(shape, 0));
+                    short_run = count <= 64;
+                }
+            }
+            Py_XDECREF(ndim);
+            Py_XDECREF(shape);
+            if (!shape || PyErr_Occurred()) { Py_CLEAR(out); break; }
+        }
+        if (short_run) {
+            PyObject *values = PyObject_CallMethodNoArgs(p, S_TOLIST);
+            int rc = values ? PyList_SetSlice(out, PyList_GET_SIZE(out), PyList_GET_SIZE(out), values) : -1;
+            Py_XDECREF(values);
+            if (rc < 0) Py_CLEAR(out);
+        } else if (PyList_Append(out, p) < 0) {
+            Py_CLEAR(out);
+        }
+    }
+    return out;
+}
+
 /* The values of one P record: its props, or ``flat(props)`` when they hold an array (or are not a list). */
 static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *flat) {
     int plain = PyList_Check(props);
@@ -537,6 +571,7 @@ static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *fla
         if (is_array) plain = 0;
     }
     if (plain) { Py_INCREF(props); return props; }
+    if (PyList_Check(props) && PyType_Check(ndarray)) return flat_list(props, ndarray);
     return PyObject_CallOneArg(flat, props);
 }
 
@@ -1027,6 +1062,10 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
     S_OBJ_PROPS = S_PROPS;
     SEP_BINARY = PyUnicode_FromStringAndSize("\x00\x01", 2);
     SEP_ASCII = PyUnicode_FromString("::");
+    S_TOLIST = PyUnicode_InternFromString("tolist");
+    S_SHAPE_ATTR = PyUnicode_InternFromString("shape");
+    S_NDIM_ATTR = PyUnicode_InternFromString("ndim");
+    if (!S_TOLIST || !S_SHAPE_ATTR || !S_NDIM_ATTR) return NULL;
     S_DTYPE = PyUnicode_InternFromString("dtype");
     S_NDIM = PyUnicode_InternFromString("ndim");
     if (!S_DTYPE || !S_NDIM) return NULL;

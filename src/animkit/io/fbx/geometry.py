@@ -146,7 +146,9 @@ def read_mesh(geo: Obj, where: Where) -> MeshData:
     material = _materials(node, c, where)
     columns.append(material)
     tri, face = fan(c)
-    tri = fix_concave(positions[c.points], tri, c.sizes, report := {})
+    report: dict[str, int] = {}
+    if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
+        tri = fix_concave(positions[c.points], tri, c.sizes, report)
     first, inverse = unique_corners(columns)
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
     out = MeshData(positions[c.points[first]], c.points[first], inverse[tri], material[c.starts[face]] if face.size
