@@ -416,7 +416,7 @@ def _raw_curve_arrays(objs: list[Obj], compiled: bool | None = None) -> list[tup
     concatenated): each field the one 1-D array of its record; None where any curve holds other data (ASCII
     ``a:`` children, scalars, other types) or does not hold together, for the reference to read.  The fields are
     found by ``_fbxbin.curve_fields`` (``compiled`` None: where built) where it decides, else by ``_raw_fields``."""
-    found = None
+    found: list[list[Any]] | list[list[Any] | None] | None = None
     if _COMPILED_FIELDS is not None if compiled is None else compiled:
         if _COMPILED_FIELDS is None:
             raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
