@@ -41,6 +41,44 @@
  * ``Properties70`` child (values from the 5th) and then of its first ``Properties60`` (from the 4th), each
  * record's values its props, or ``flat(props)`` where they hold an ``ndarray`` (ASCII number runs), kept
  * where the first is a str.
+ *
+ *   connections(records, roots, children, parents, ndarray, flat) -> None
+ *
+ * animkit/io/fbx/document.py's connection walk (``python_connections``, the reference): for each record of
+ * ``Connections`` its values (``flat(props)`` where they hold an ndarray), skipped with fewer than 3 or a first
+ * value that is not a str, or a ``PP`` link; child and parent (a str in the tuple ``roots``, the 6.x scene root,
+ * read as 0), the property (the 4th value where it is a str, kept for ``OP`` links only); then
+ * ``children.setdefault(parent, []).append((child, prop))`` and ``parents.setdefault(child, []).append((parent,
+ * prop))``.  Exceptions (an unhashable id) propagate as the reference's would.
+ *
+ *   unique_corners(columns, first, inverse) -> V, or -1
+ *
+ * animkit/io/collada/geometry.py's ``unique_rows(np.stack(columns, axis=1))`` (the reference) for m int64 columns
+ * of n > 0 values (C-contiguous buffers): each row's key is the sum of ``(column - its minimum) x (product of the
+ * spans before it)``, exact below 2**62; the V distinct keys in increasing order, ``first[r]`` the first row of
+ * the r-th (what np.unique's return_index gives) and ``inverse[i]`` the rank of row i's key, written into the
+ * writable int64 buffers ``first`` and ``inverse`` (n values each).  -1, nothing written, where the spans'
+ * product reaches 2**62 (unique_rows then sorts the rows themselves).  One hashing pass over the rows and a
+ * radix sort of the distinct keys: linear in n.
+ *
+ *   objects(records, templates, obj_cls, roots, ndarray, flat, objects, order) -> the last GlobalSettings record, or None
+ *
+ * animkit/io/fbx/document.py's object walk (``python_objects`` with ``_object``, the reference): for each record
+ * of ``Objects`` but GlobalSettings, its values (as in ``connections``); none, or a first value neither a number
+ * (int or float, not bool) nor a str: skipped; a number: id, raw name (2nd, else ""), subtype (3rd, else ""); a
+ * str: id and raw name, subtype the 2nd; the name ``split_name``'s (the text before "\x00\x01", else after the
+ * first "::", else all of it; a raw name not a str is str() first); the subtype "" where it is not a str; the
+ * properties ``properties(record)`` over a copy of ``templates[record name]`` where there is one; an id among
+ * ``roots`` read as 0.  ``obj_cls(id, cls, name, kind, node, props)`` made as make_node makes nodes, then
+ * ``order.append(id)`` where ``id not in objects`` and ``objects[id] = obj``.
+ *
+ *   curve_fields(nodes, fields, dtypes, ndarray) -> [[6 arrays or None] for each node], or None
+ *
+ * The field search of animkit/io/fbx/animation.py's ``_raw_fields`` (the reference) over many AnimationCurve
+ * nodes: per node, the first child of each name in ``fields`` (name -> slot 0..5) whose only value is a 1-D
+ * ndarray of one of the dtypes ``dtypes[slot]`` (a tuple of dtype objects, compared by identity: the builtin
+ * dtypes the binary walk gives).  None, for the reference to decide, where any such child has children, other
+ * than one value, or a value that is not such an array.
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -94,7 +132,12 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
         return NULL;
     }
     *next = body + (Py_ssize_t)stored;
-    return PyObject_CallFunction(raw->frombuffer, "OOIn", raw->data, PyTuple_GET_ITEM(raw->dtypes, index), count, body);
+    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(body)};
+    PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
+    Py_XDECREF(args[2]);
+    Py_XDECREF(args[3]);
+    return out;
 }
 
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
@@ -181,6 +224,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
     Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes};
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
+    int collecting = PyGC_Disable();  /* the nodes made here hold no cycles: no collections while they grow */
     PyObject *result = NULL;
     int broken = 0;
     Py_ssize_t depth = -1, cap = MAX_DEPTH_INIT;  /* frames 0..depth hold a reference to their list */
@@ -255,6 +299,7 @@ done:
     }
     Py_XDECREF(root_children);
     PyBuffer_Release(&view);
+    if (collecting) PyGC_Enable();
     return result;
 }
 
@@ -326,6 +371,7 @@ static PyObject *text(PyObject *self, PyObject *args) {
     Py_buffer view;
     PyObject *node_cls, *root, *run_cb, *numbers_cb;
     if (!PyArg_ParseTuple(args, "y*OOOO", &view, &node_cls, &root, &run_cb, &numbers_cb)) return NULL;
+    int collecting = PyGC_Disable();  /* as in tree: the nodes hold no cycles */
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, pos = 0, seen = 0, scanned = 0, line = 1;
     if (n >= 3 && d[0] == 0xEF && d[1] == 0xBB && d[2] == 0xBF) pos = seen = 3;
@@ -476,10 +522,45 @@ done:
     Py_XDECREF(checks);
     Py_XDECREF(root_children);
     PyBuffer_Release(&view);
+    if (collecting) PyGC_Enable();
     return result;
 }
 
 /* -- Properties70 / Properties60 ------------------------------------------------------------------- */
+
+static PyObject *S_TOLIST, *S_SHAPE_ATTR, *S_NDIM_ATTR;  /* made at import */
+
+/* ``flat(props)`` of a list holding an array: each 1-D array of at most 64 values by its ``tolist()``. */
+static PyObject *flat_list(PyObject *props, PyObject *ndarray) {
+    PyObject *out = PyList_New(0);
+    for (Py_ssize_t i = 0; out && i < PyList_GET_SIZE(props); i++) {
+        PyObject *p = PyList_GET_ITEM(props, i);
+        int is_array = PyObject_IsInstance(p, ndarray), short_run = 0;
+        if (is_array < 0) { Py_CLEAR(out); break; }
+        if (is_array) {
+            PyObject *ndim = PyObject_GetAttr(p, S_NDIM_ATTR), *shape = ndim ? PyObject_GetAttr(p, S_SHAPE_ATTR) : NULL;
+            if (shape) {
+                long dims = PyLong_AsLong(ndim);
+                if (dims == 1 && PyTuple_Check(shape) && PyTuple_GET_SIZE(shape) == 1) {
+                    long long count = PyLong_AsLongLong(PyTuple_GET_ITEM(shape, 0));
+                    short_run = count <= 64;
+                }
+            }
+            Py_XDECREF(ndim);
+            Py_XDECREF(shape);
+            if (!shape || PyErr_Occurred()) { Py_CLEAR(out); break; }
+        }
+        if (short_run) {
+            PyObject *values = PyObject_CallMethodNoArgs(p, S_TOLIST);
+            int rc = values ? PyList_SetSlice(out, PyList_GET_SIZE(out), PyList_GET_SIZE(out), values) : -1;
+            Py_XDECREF(values);
+            if (rc < 0) Py_CLEAR(out);
+        } else if (PyList_Append(out, p) < 0) {
+            Py_CLEAR(out);
+        }
+    }
+    return out;
+}
 
 /* The values of one P record: its props, or ``flat(props)`` when they hold an array (or are not a list). */
 static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *flat) {
@@ -490,13 +571,20 @@ static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *fla
         if (is_array) plain = 0;
     }
     if (plain) { Py_INCREF(props); return props; }
+    if (PyList_Check(props) && PyType_Check(ndarray)) return flat_list(props, ndarray);
     return PyObject_CallOneArg(flat, props);
 }
+
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat);
 
 static PyObject *properties(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *node, *ndarray, *flat;
     if (!PyArg_ParseTuple(args, "OOO", &node, &ndarray, &flat)) return NULL;
+    return properties_of(node, ndarray, flat);
+}
+
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat) {
     PyObject *out = PyDict_New(), *children = PyObject_GetAttr(node, S_CHILDREN);
     PyObject *blocks[2] = {NULL, NULL};  /* the first Properties70, the first Properties60 */
     static const char *NAMES[2] = {"Properties70", "Properties60"};
@@ -556,10 +644,405 @@ fail:
     return NULL;
 }
 
+
+/* -- Connections ----------------------------------------------------------------------------------- */
+
+/* ``v``, or 0 where it is a str among ``roots`` (a new reference; NULL with an exception). */
+static PyObject *connection_end(PyObject *v, PyObject *roots) {
+    if (PyUnicode_Check(v)) {
+        int found = PySequence_Contains(roots, v);
+        if (found < 0) return NULL;
+        if (found) return PyLong_FromLong(0);
+    }
+    Py_INCREF(v);
+    return v;
+}
+
+/* ``table.setdefault(key, []).append((a, b))``; -1 with an exception. */
+static int link_into(PyObject *table, PyObject *key, PyObject *a, PyObject *b) {
+    PyObject *list = PyDict_GetItemWithError(table, key);  /* borrowed */
+    if (!list) {
+        if (PyErr_Occurred()) return -1;
+        list = PyList_New(0);
+        if (!list) return -1;
+        int rc = PyDict_SetItem(table, key, list);
+        Py_DECREF(list);  /* the dict holds it */
+        if (rc < 0) return -1;
+    }
+    PyObject *pair = PyTuple_Pack(2, a, b);
+    return append_new(list, pair);
+}
+
+static PyObject *connections(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *records, *roots, *children, *parents, *ndarray, *flat;
+    if (!PyArg_ParseTuple(args, "OO!O!O!OO", &records, &PyTuple_Type, &roots, &PyDict_Type, &children, &PyDict_Type,
+                          &parents, &ndarray, &flat))
+        return NULL;
+    PyObject *seq = PySequence_Fast(records, "records is not a sequence");
+    if (!seq) return NULL;
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(seq, i), S_PROPS);
+        PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
+        Py_XDECREF(props);
+        PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
+        Py_XDECREF(got);
+        if (!vals) goto fail;
+        Py_ssize_t n = PySequence_Fast_GET_SIZE(vals);
+        PyObject **v = PySequence_Fast_ITEMS(vals);
+        if (n < 3 || !PyUnicode_Check(v[0]) || PyUnicode_CompareWithASCIIString(v[0], "PP") == 0) {
+            Py_DECREF(vals);
+            continue;
+        }
+        PyObject *prop = n > 3 && PyUnicode_Check(v[3]) && PyUnicode_CompareWithASCIIString(v[0], "OP") == 0 ? v[3]
+                                                                                                            : Py_None;
+        PyObject *child = connection_end(v[1], roots);
+        PyObject *parent = child ? connection_end(v[2], roots) : NULL;
+        int rc = parent ? link_into(children, parent, child, prop) : -1;
+        if (rc == 0) rc = link_into(parents, child, parent, prop);
+        Py_XDECREF(child);
+        Py_XDECREF(parent);
+        Py_DECREF(vals);
+        if (rc < 0) goto fail;
+    }
+    Py_DECREF(seq);
+    Py_RETURN_NONE;
+fail:
+    Py_DECREF(seq);
+    return NULL;
+}
+
+/* -- Unique corner keys ---------------------------------------------------------------------------- */
+
+static uint64_t mix64(uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    x ^= x >> 33;
+    return x;
+}
+
+#define KEY_LIMIT ((uint64_t)1 << 62)
+
+static PyObject *unique_corners(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *columns, *first_obj, *inverse_obj;
+    if (!PyArg_ParseTuple(args, "OOO", &columns, &first_obj, &inverse_obj)) return NULL;
+    PyObject *seq = PySequence_Fast(columns, "columns is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t m = PySequence_Fast_GET_SIZE(seq), got = 0, n = -1, distinct = -1;
+    Py_buffer *views = m > 0 ? PyMem_Calloc((size_t)m, sizeof(Py_buffer)) : NULL;
+    Py_buffer first_view = {0}, inverse_view = {0};
+    int have_first = 0, have_inverse = 0;
+    int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL, *slot = NULL;
+    if (!views) { if (m > 0) PyErr_NoMemory(); else PyErr_SetString(PyExc_ValueError, "no columns"); goto done; }
+    for (; got < m; got++) {
+        if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &views[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+            goto done;
+        Py_buffer *v = &views[got];
+        if (v->itemsize != 8 || !v->format || (strcmp(v->format, "l") && strcmp(v->format, "q") && strcmp(v->format, "<q") &&
+                                               strcmp(v->format, "<l") && strcmp(v->format, "=q") && strcmp(v->format, "=l"))) {
+            got++;
+            PyErr_SetString(PyExc_ValueError, "columns: int64 buffers");
+            goto done;
+        }
+        if (n < 0) n = v->len / 8;
+        if (v->len / 8 != n) { got++; PyErr_SetString(PyExc_ValueError, "columns of unequal lengths"); goto done; }
+    }
+    if (PyObject_GetBuffer(first_obj, &first_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
+    have_first = 1;
+    if (PyObject_GetBuffer(inverse_obj, &inverse_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
+    have_inverse = 1;
+    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8) {
+        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values");
+        goto done;
+    }
+    /* the spans and their product, as unique_rows finds them (Python ints: exact) */
+    uint64_t product = 1;
+    int64_t lows[64], bases[64];
+    if (m > 64) { PyErr_SetString(PyExc_ValueError, "at most 64 columns"); goto done; }
+    for (Py_ssize_t j = 0; j < m; j++) {
+        const int64_t *c = (const int64_t *)views[j].buf;
+        int64_t lo = c[0], hi = c[0];
+        for (Py_ssize_t i = 1; i < n; i++) { if (c[i] < lo) lo = c[i]; if (c[i] > hi) hi = c[i]; }
+        uint64_t span = (uint64_t)hi - (uint64_t)lo + 1;  /* hi - lo < 2**64; 0 when it wraps */
+        lows[j] = lo;
+        bases[j] = (int64_t)product;
+        if (span == 0 || span >= KEY_LIMIT || product >= (KEY_LIMIT + span - 1) / span) { distinct = -1; goto done; }
+        product *= span;  /* < 2**62 */
+    }
+    keys = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    dkey = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    dfirst = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
+    Py_ssize_t size = 16;
+    while (size < 2 * n) size *= 2;
+    slot = PyMem_Malloc(sizeof(int64_t) * (size_t)size);
+    if (!keys || !dkey || !dfirst || !slot) { PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t i = 0; i < n; i++) keys[i] = 0;
+    for (Py_ssize_t j = 0; j < m; j++) {
+        const int64_t *c = (const int64_t *)views[j].buf;
+        for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i] - lows[j]) * bases[j];
+    }
+    memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
+    int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
+    uint64_t mask = (uint64_t)size - 1, largest = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int64_t k = keys[i];
+        uint64_t h = mix64((uint64_t)k) & mask;
+        while (slot[h] >= 0 && dkey[slot[h]] != k) h = (h + 1) & mask;
+        if (slot[h] < 0) {
+            slot[h] = count;
+            dkey[count] = k;
+            dfirst[count] = i;
+            if ((uint64_t)k > largest) largest = (uint64_t)k;
+            count++;
+        }
+        id_of[i] = slot[h];
+    }
+    /* the distinct ids in increasing key order: least significant digit first, 11 bits a pass */
+    order = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    tmp = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    rank = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
+    if (!order || !tmp || !rank) { PyErr_NoMemory(); goto done; }
+    for (int64_t r = 0; r < count; r++) order[r] = r;
+    for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
+        Py_ssize_t hist[2049] = {0};
+        for (int64_t r = 0; r < count; r++) hist[(((uint64_t)dkey[order[r]] >> shift) & 2047) + 1]++;
+        for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
+        for (int64_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[order[r]] >> shift) & 2047]++] = order[r];
+        int64_t *swap = order;
+        order = tmp;
+        tmp = swap;
+    }
+    int64_t *first = (int64_t *)first_view.buf;
+    for (int64_t r = 0; r < count; r++) { rank[order[r]] = r; first[r] = dfirst[order[r]]; }
+    for (Py_ssize_t i = 0; i < n; i++) id_of[i] = rank[id_of[i]];
+    distinct = count;
+done:
+    for (Py_ssize_t j = 0; j < got; j++) PyBuffer_Release(&views[j]);
+    PyMem_Free(views);
+    if (have_first) PyBuffer_Release(&first_view);
+    if (have_inverse) PyBuffer_Release(&inverse_view);
+    PyMem_Free(keys);
+    PyMem_Free(dkey);
+    PyMem_Free(dfirst);
+    PyMem_Free(slot);
+    PyMem_Free(order);
+    PyMem_Free(tmp);
+    PyMem_Free(rank);
+    Py_DECREF(seq);
+    if (PyErr_Occurred()) return NULL;
+    return PyLong_FromSsize_t(distinct);
+}
+
+/* -- Objects --------------------------------------------------------------------------------------- */
+
+static PyObject *S_ID, *S_CLS, *S_KIND, *S_NODE, *S_OBJ_PROPS, *SEP_BINARY, *SEP_ASCII;  /* made at import */
+
+/* split_name(raw)[1]: a new reference, or NULL with an exception. */
+static PyObject *object_name(PyObject *raw) {
+    PyObject *text = PyUnicode_Check(raw) ? (Py_INCREF(raw), raw) : PyObject_Str(raw);
+    if (!text) return NULL;
+    Py_ssize_t n = PyUnicode_GET_LENGTH(text), at = PyUnicode_Find(text, SEP_BINARY, 0, n, 1);
+    PyObject *out = NULL;
+    if (at == -2) goto done;
+    if (at >= 0) { out = PyUnicode_Substring(text, 0, at); goto done; }
+    at = PyUnicode_Find(text, SEP_ASCII, 0, n, 1);
+    if (at == -2) goto done;
+    if (at >= 0) out = PyUnicode_Substring(text, at + 2, n);
+    else { out = text; Py_INCREF(out); }
+done:
+    Py_DECREF(text);
+    return out;
+}
+
+static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat);
+
+/* _object(node, templates) set into objects / order; 0, or -1 with an exception. */
+static int read_object(PyObject *node, PyObject *name, PyObject *templates, PyObject *obj_cls, PyObject *roots,
+                       PyObject *ndarray, PyObject *flat, PyObject *objects, PyObject *order) {
+    PyObject *props = PyObject_GetAttr(node, S_PROPS);
+    PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
+    Py_XDECREF(props);
+    PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
+    Py_XDECREF(got);
+    if (!vals) return -1;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(vals);
+    PyObject **v = PySequence_Fast_ITEMS(vals), *empty = PyUnicode_New(0, 0);
+    PyObject *oid, *raw, *kind;
+    int rc = -1;
+    if (!empty) { Py_DECREF(vals); return -1; }
+    if (n == 0) { rc = 0; goto out; }
+    if ((PyLong_Check(v[0]) || PyFloat_Check(v[0])) && !PyBool_Check(v[0])) {
+        oid = v[0];
+        raw = n > 1 ? v[1] : empty;
+        kind = n > 2 ? v[2] : empty;
+    } else if (PyUnicode_Check(v[0])) {
+        oid = v[0];
+        raw = v[0];
+        kind = n > 1 ? v[1] : empty;
+    } else {
+        rc = 0;
+        goto out;
+    }
+    if (!PyUnicode_Check(kind)) kind = empty;
+    PyObject *label = object_name(raw);
+    PyObject *own = label ? properties_of(node, ndarray, flat) : NULL;
+    PyObject *merged = NULL, *id = NULL, *obj = NULL;
+    if (!own) goto fail;
+    PyObject *template = PyDict_GetItemWithError(templates, name);  /* borrowed */
+    if (template) {
+        merged = PyDict_Copy(template);
+        if (!merged || PyDict_Update(merged, own) < 0) goto fail;
+    } else if (PyErr_Occurred()) {
+        goto fail;
+    } else {
+        merged = own;
+        Py_INCREF(merged);
+    }
+    int root = PyUnicode_Check(oid) ? PySequence_Contains(roots, oid) : 0;
+    if (root < 0) goto fail;
+    id = root ? PyLong_FromLong(0) : (Py_INCREF(oid), oid);
+    if (!id) goto fail;
+    if (PyType_Check(obj_cls)) {
+        obj = PyBaseObject_Type.tp_new((PyTypeObject *)obj_cls, EMPTY_TUPLE, NULL);
+        if (obj && (PyObject_SetAttr(obj, S_ID, id) < 0 || PyObject_SetAttr(obj, S_CLS, name) < 0 ||
+                    PyObject_SetAttr(obj, S_NAME, label) < 0 || PyObject_SetAttr(obj, S_KIND, kind) < 0 ||
+                    PyObject_SetAttr(obj, S_NODE, node) < 0 || PyObject_SetAttr(obj, S_OBJ_PROPS, merged) < 0))
+            Py_CLEAR(obj);
+    } else {
+        obj = PyObject_CallFunctionObjArgs(obj_cls, id, name, label, kind, node, merged, NULL);
+    }
+    if (!obj) goto fail;
+    int seen = PyDict_Contains(objects, id);
+    if (seen < 0 || (!seen && PyList_Append(order, id) < 0) || PyDict_SetItem(objects, id, obj) < 0) goto fail;
+    rc = 0;
+fail:
+    Py_XDECREF(label);
+    Py_XDECREF(own);
+    Py_XDECREF(merged);
+    Py_XDECREF(id);
+    Py_XDECREF(obj);
+out:
+    Py_DECREF(empty);
+    Py_DECREF(vals);
+    return rc;
+}
+
+static PyObject *objects(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *records, *templates, *obj_cls, *roots, *ndarray, *flat, *table, *order;
+    if (!PyArg_ParseTuple(args, "OO!OO!OOO!O!", &records, &PyDict_Type, &templates, &obj_cls, &PyTuple_Type, &roots,
+                          &ndarray, &flat, &PyDict_Type, &table, &PyList_Type, &order))
+        return NULL;
+    PyObject *seq = PySequence_Fast(records, "records is not a sequence");
+    if (!seq) return NULL;
+    PyObject *settings = Py_None;
+    Py_INCREF(settings);
+    for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *node = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(node, S_NAME);
+        if (!name) goto fail;
+        int rc = 0;
+        if (PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, "GlobalSettings") == 0) {
+            Py_DECREF(settings);
+            settings = node;
+            Py_INCREF(settings);
+        } else {
+            rc = read_object(node, name, templates, obj_cls, roots, ndarray, flat, table, order);
+        }
+        Py_DECREF(name);
+        if (rc < 0) goto fail;
+    }
+    Py_DECREF(seq);
+    return settings;
+fail:
+    Py_DECREF(settings);
+    Py_DECREF(seq);
+    return NULL;
+}
+
+/* -- AnimationCurve fields ------------------------------------------------------------------------- */
+
+static PyObject *S_DTYPE, *S_NDIM;  /* made at import */
+
+/* The 6 fields of one curve node into ``got`` (a list of 6 None); 1 found, 0 undecided, -1 with an exception. */
+static int curve_node_fields(PyObject *node, PyObject *fields, PyObject *dtypes, PyObject *ndarray, PyObject *got) {
+    PyObject *kids = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *seq = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
+    Py_XDECREF(kids);
+    if (!seq) return -1;
+    int rc = 1;
+    for (Py_ssize_t i = 0; rc == 1 && i < PySequence_Fast_GET_SIZE(seq); i++) {
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        if (!name) { rc = -1; break; }
+        PyObject *slot_obj = PyDict_GetItemWithError(fields, name);  /* borrowed */
+        Py_DECREF(name);
+        if (!slot_obj) { if (PyErr_Occurred()) rc = -1; continue; }
+        long slot = PyLong_AsLong(slot_obj);
+        if (slot < 0 || slot > 5) { if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "field slots are 0..5"); rc = -1; break; }
+        if (PyList_GET_ITEM(got, slot) != Py_None) continue;
+        PyObject *grand = PyObject_GetAttr(c, S_CHILDREN);
+        int nested = grand ? PyObject_IsTrue(grand) : -1;
+        Py_XDECREF(grand);
+        if (nested != 0) { rc = nested < 0 ? -1 : 0; break; }
+        PyObject *props = PyObject_GetAttr(c, S_PROPS);
+        if (!props) { rc = -1; break; }
+        PyObject *a = PyList_Check(props) && PyList_GET_SIZE(props) == 1 ? PyList_GET_ITEM(props, 0) : NULL;
+        if (!a || (PyObject *)Py_TYPE(a) != ndarray) { Py_DECREF(props); rc = 0; break; }
+        Py_INCREF(a);
+        Py_DECREF(props);
+        PyObject *dtype = PyObject_GetAttr(a, S_DTYPE), *ndim = dtype ? PyObject_GetAttr(a, S_NDIM) : NULL;
+        int fits = 0;
+        PyObject *allowed = PyTuple_GET_ITEM(dtypes, slot);
+        for (Py_ssize_t k = 0; dtype && PyTuple_Check(allowed) && k < PyTuple_GET_SIZE(allowed); k++)
+            fits |= PyTuple_GET_ITEM(allowed, k) == dtype;
+        if (ndim) fits = fits && PyLong_Check(ndim) && PyLong_AsLong(ndim) == 1;
+        Py_XDECREF(dtype);
+        Py_XDECREF(ndim);
+        if (!ndim) { Py_DECREF(a); rc = -1; break; }
+        if (!fits) { Py_DECREF(a); rc = 0; break; }
+        PyList_SetItem(got, slot, a);  /* steals a; drops the None */
+    }
+    Py_DECREF(seq);
+    return rc;
+}
+
+static PyObject *curve_fields(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *nodes, *fields, *dtypes, *ndarray;
+    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, &fields, &PyTuple_Type, &dtypes, &ndarray)) return NULL;
+    if (PyTuple_GET_SIZE(dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
+    PyObject *seq = PySequence_Fast(nodes, "nodes is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
+    PyObject *out = PyList_New(n);
+    if (!out) { Py_DECREF(seq); return NULL; }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        PyObject *got = PyList_New(6);
+        if (!got) goto fail;
+        for (int k = 0; k < 6; k++) { Py_INCREF(Py_None); PyList_SET_ITEM(got, k, Py_None); }
+        PyList_SET_ITEM(out, i, got);
+        int rc = curve_node_fields(PySequence_Fast_GET_ITEM(seq, i), fields, dtypes, ndarray, got);
+        if (rc < 0) goto fail;
+        if (rc == 0) { Py_DECREF(out); Py_DECREF(seq); Py_RETURN_NONE; }
+    }
+    Py_DECREF(seq);
+    return out;
+fail:
+    Py_DECREF(out);
+    Py_DECREF(seq);
+    return NULL;
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
     {"properties", properties, METH_VARARGS, "tree.properties of a node (see the module source)."},
+    {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
+    {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
+    {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
+    {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -572,6 +1055,21 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
     S_CHILDREN = PyUnicode_InternFromString("children");
     S_WHERE = PyUnicode_InternFromString("where");
     EMPTY_TUPLE = PyTuple_New(0);
+    S_ID = PyUnicode_InternFromString("id");
+    S_CLS = PyUnicode_InternFromString("cls");
+    S_KIND = PyUnicode_InternFromString("kind");
+    S_NODE = PyUnicode_InternFromString("node");
+    S_OBJ_PROPS = S_PROPS;
+    SEP_BINARY = PyUnicode_FromStringAndSize("\x00\x01", 2);
+    SEP_ASCII = PyUnicode_FromString("::");
+    S_TOLIST = PyUnicode_InternFromString("tolist");
+    S_SHAPE_ATTR = PyUnicode_InternFromString("shape");
+    S_NDIM_ATTR = PyUnicode_InternFromString("ndim");
+    if (!S_TOLIST || !S_SHAPE_ATTR || !S_NDIM_ATTR) return NULL;
+    S_DTYPE = PyUnicode_InternFromString("dtype");
+    S_NDIM = PyUnicode_InternFromString("ndim");
+    if (!S_DTYPE || !S_NDIM) return NULL;
+    if (!S_ID || !S_CLS || !S_KIND || !S_NODE || !SEP_BINARY || !SEP_ASCII) return NULL;
     if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
     return PyModule_Create(&module);
 }
