@@ -360,9 +360,12 @@ other:
     Py_RETURN_NONE;
 }
 
+static PyObject *dae_strip(PyObject *self, PyObject *args);  /* COLLADA: at the end of the file */
+
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
     {"md5_tokens", md5_tokens, METH_O, "Tokens of an MD5 text as (kinds, starts, ends, values) bytes, or None."},
+    {"dae_strip", dae_strip, METH_VARARGS, "A COLLADA document with its long number runs cut out, and where they were."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -372,4 +375,195 @@ static struct PyModuleDef module = {PyModuleDef_HEAD_INIT, "_numtext", "Compiled
 PyMODINIT_FUNC PyInit__numtext(void) {
     md5_classes();
     return PyModule_Create(&module);
+}
+
+
+/* -- COLLADA: number runs cut out before expat reads the document ---------------------------------------------
+ *
+ *   dae_strip(data, marker, min_run) -> (stripped, runs)  or  None
+ *
+ * ``data``: the bytes of an XML document in an ASCII-compatible encoding with no DOCTYPE (the caller checks both).
+ * A light lexer walks its markup (comments, CDATA sections, processing instructions, end tags, start tags with
+ * their quoted attribute values) and, in the content of a start tag named float_array, int_array, p, v or vcount
+ * (no prefix, not empty-element), finds a run of number bytes ``[0-9+-.eE]`` and XML blanks that reaches that
+ * element's end tag (``</name>``, blanks allowed before ``>``) and is at least ``min_run`` bytes long.  In
+ * ``stripped`` each such run is replaced by ``marker`` followed by the run's number (0, 1, ...) in decimal, and every
+ * default namespace declaration (an attribute ``xmlns``) is left out; ``runs``: native int64 (start, end) offsets of
+ * the runs in ``data``, two a run.  Expat then reads ``stripped`` into the same tree as ``data`` less the runs'
+ * text (a run holds no markup and no reference: its text is its bytes, line ends normalized) and with no namespace
+ * on any tag (no tag has a prefix, and no default namespace is declared any more).
+ *
+ * None (the caller reads ``data`` as it is) where the lexer would have to guess: a tag name with a prefix (``:``),
+ * markup not closed, ``<!`` other than a comment or CDATA section, an attribute without ``=`` and a quoted value,
+ * a default namespace declared twice in a tag or to a value other than printable ASCII without ``<`` or ``&`` (or to
+ * the xml / xmlns namespaces: expat's errors), ``marker`` shorter than 1 byte or ``min_run`` too short for the
+ * marker and a number (the output would grow).
+ * A document the lexer takes wrongly for well-formed makes expat fail on ``stripped``; the caller then reads
+ * ``data``, and expat's error on it is the one reported.  Time linear in ``data``: every byte is passed once. */
+
+static int dae_number_byte(unsigned char c) {
+    return (c >= '0' && c <= '9') || c == '+' || c == '-' || c == '.' || c == 'e' || c == 'E' || c == ' ' ||
+           c == '\t' || c == '\n' || c == '\r';
+}
+
+static int dae_blank(unsigned char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
+
+/* Whether a tag name (s, len) is one whose number text is cut out. */
+static int dae_number_tag(const unsigned char *s, Py_ssize_t len) {
+    static const char *names[] = {"float_array", "int_array", "p", "v", "vcount"};
+    for (size_t k = 0; k < sizeof names / sizeof names[0]; k++) {
+        size_t l = strlen(names[k]);
+        if ((size_t)len == l && memcmp(s, names[k], l) == 0) return 1;
+    }
+    return 0;
+}
+
+/* Whether a default namespace declaration's value is one expat accepts, whatever else the document holds (printable
+ * ASCII, no markup or reference, not the xml / xmlns namespaces), so that leaving it out hides no error of it. */
+static int dae_plain_uri(const unsigned char *v, Py_ssize_t len) {
+    for (Py_ssize_t k = 0; k < len; k++)
+        if (v[k] < 0x20 || v[k] > 0x7e || v[k] == '<' || v[k] == '&') return 0;
+    static const char *reserved[] = {"http://www.w3.org/XML/1998/namespace", "http://www.w3.org/2000/xmlns/"};
+    for (size_t k = 0; k < 2; k++)
+        if ((size_t)len == strlen(reserved[k]) && memcmp(v, reserved[k], (size_t)len) == 0) return 0;
+    return 1;
+}
+
+static const unsigned char *dae_find(const unsigned char *s, Py_ssize_t from, Py_ssize_t n, const char *what) {
+    size_t w = strlen(what);
+    if (from > n || (size_t)(n - from) < w) return NULL;
+    const unsigned char *end = s + n - w;
+    for (const unsigned char *p = s + from; p <= end;) {
+        p = memchr(p, what[0], (size_t)(end - p) + 1);
+        if (!p) return NULL;
+        if (memcmp(p, what, w) == 0) return p;
+        p++;
+    }
+    return NULL;
+}
+
+static PyObject *dae_strip(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer data, marker;
+    Py_ssize_t min_run;
+    if (!PyArg_ParseTuple(args, "y*y*n", &data, &marker, &min_run)) return NULL;
+    const unsigned char *s = data.buf, *mk = marker.buf;
+    Py_ssize_t n = data.len, mlen = marker.len;
+    PyObject *result = NULL, *out = NULL;
+    int64_t *runs = NULL;
+    Py_ssize_t nruns = 0, cap = 0, w = 0, copied = 0;  /* w: bytes written; copied: data consumed */
+    if (mlen < 1 || min_run < mlen + 20) goto other;
+    out = PyBytes_FromStringAndSize(NULL, n);
+    if (!out) goto done;
+    unsigned char *o = (unsigned char *)PyBytes_AS_STRING(out);
+#define DAE_COPY(upto) do { memcpy(o + w, s + copied, (size_t)((upto) - copied)); w += (upto) - copied; copied = (upto); } while (0)
+    Py_ssize_t i = 0;
+    for (;;) {
+        const unsigned char *lt = i < n ? memchr(s + i, '<', (size_t)(n - i)) : NULL;
+        if (!lt) break;
+        i = lt - s;
+        const unsigned char *close;
+        if (i + 1 < n && s[i + 1] == '?') {
+            if (!(close = dae_find(s, i + 2, n, "?>"))) goto other;
+            i = close - s + 2;
+            continue;
+        }
+        if (i + 1 < n && s[i + 1] == '!') {
+            if (i + 4 <= n && memcmp(s + i, "<!--", 4) == 0) {
+                if (!(close = dae_find(s, i + 4, n, "-->"))) goto other;
+                i = close - s + 3;
+            } else if (i + 9 <= n && memcmp(s + i, "<![CDATA[", 9) == 0) {
+                if (!(close = dae_find(s, i + 9, n, "]]>"))) goto other;
+                i = close - s + 3;
+            } else {
+                goto other;
+            }
+            continue;
+        }
+        if (i + 1 < n && s[i + 1] == '/') {
+            const unsigned char *gt = memchr(s + i, '>', (size_t)(n - i));
+            if (!gt) goto other;
+            i = gt - s + 1;
+            continue;
+        }
+        /* a start tag: its name, its attributes, then > or /> */
+        Py_ssize_t name = i + 1, p = name;
+        while (p < n && !dae_blank(s[p]) && s[p] != '>' && s[p] != '/' && s[p] != '<') {
+            if (s[p] == ':') goto other;
+            p++;
+        }
+        Py_ssize_t name_len = p - name;
+        if (name_len == 0) goto other;
+        int xmlns = 0;  /* default namespace declarations of the tag */
+        for (;;) {
+            Py_ssize_t before = p;  /* the blanks before an attribute go with it */
+            while (p < n && dae_blank(s[p])) p++;
+            if (p >= n) goto other;
+            if (s[p] == '>' || s[p] == '/') break;
+            if (p == before) goto other;
+            Py_ssize_t attr = p;
+            while (p < n && !dae_blank(s[p]) && s[p] != '=' && s[p] != '>' && s[p] != '/' && s[p] != '<') p++;
+            Py_ssize_t attr_len = p - attr;
+            while (p < n && dae_blank(s[p])) p++;
+            if (p >= n || s[p] != '=' || attr_len == 0) goto other;
+            p++;
+            while (p < n && dae_blank(s[p])) p++;
+            if (p >= n || (s[p] != '"' && s[p] != '\'')) goto other;
+            const unsigned char *q = memchr(s + p + 1, s[p], (size_t)(n - p - 1));
+            if (!q) goto other;
+            Py_ssize_t value = p + 1, value_end = q - s;
+            p = value_end + 1;
+            if (attr_len == 5 && memcmp(s + attr, "xmlns", 5) == 0) {  /* left out, where expat surely accepts it */
+                if (xmlns++ || !dae_plain_uri(s + value, value_end - value)) goto other;
+                DAE_COPY(before);
+                copied = p;
+            }
+        }
+        if (s[p] == '/') {  /* an empty element */
+            if (p + 1 >= n || s[p + 1] != '>') goto other;
+            i = p + 2;
+            continue;
+        }
+        i = p + 1;  /* after the > */
+        if (!dae_number_tag(s + name, name_len)) continue;
+        Py_ssize_t end = i;
+        while (end < n && dae_number_byte(s[end])) end++;
+        if (end - i < min_run || end + 2 + name_len >= n || s[end] != '<' || s[end + 1] != '/' ||
+            memcmp(s + end + 2, s + name, (size_t)name_len) != 0)
+            continue;
+        Py_ssize_t gt = end + 2 + name_len;
+        while (gt < n && dae_blank(s[gt])) gt++;
+        if (gt >= n || s[gt] != '>') continue;
+        if (nruns == cap) {
+            Py_ssize_t grown = cap ? 2 * cap : 64;
+            int64_t *more = PyMem_Realloc(runs, (size_t)grown * 2 * sizeof(int64_t));
+            if (!more) { PyErr_NoMemory(); goto done; }
+            runs = more;
+            cap = grown;
+        }
+        runs[2 * nruns] = i;
+        runs[2 * nruns + 1] = end;
+        DAE_COPY(i);
+        memcpy(o + w, mk, (size_t)mlen);  /* the marker and the number fit in the run (min_run) */
+        w += mlen;
+        w += sprintf((char *)o + w, "%zd", nruns);
+        nruns++;
+        copied = end;
+        i = gt + 1;
+    }
+    DAE_COPY(n);
+#undef DAE_COPY
+    if (_PyBytes_Resize(&out, w) < 0) goto done;  /* (frees out on failure) */
+    static const char none[1] = "";
+    result = Py_BuildValue("(Oy#)", out, nruns ? (const char *)runs : none, nruns * 2 * (Py_ssize_t)sizeof(int64_t));
+    goto done;
+other:
+    result = Py_None;
+    Py_INCREF(result);
+done:
+    Py_XDECREF(out);
+    PyMem_Free(runs);
+    PyBuffer_Release(&data);
+    PyBuffer_Release(&marker);
+    return result;
 }

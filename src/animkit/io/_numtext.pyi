@@ -5,3 +5,7 @@ def decimals(text: str | bytes, comma: bool, integer: bool, /) -> bytearray | No
 
 def md5_tokens(text: str | bytes, /) -> tuple[bytes, bytes, bytes, bytearray] | None:
     """(kinds, int64 starts, int64 ends, float64 values) of the tokens of an MD5 text, or None."""
+
+def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes] | None:
+    """A COLLADA document with its long number runs replaced by ``marker`` + their number, and the runs' int64
+    (start, end) offsets; or None."""

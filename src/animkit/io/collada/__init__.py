@@ -33,7 +33,8 @@ anything but node transforms and morph weights, other effect profiles, physics, 
 Options: ``tolerance`` (default 1e-5) of the resampling; ``node_names`` ``"id"`` (Assimp's
 choice, default) or ``"name"``.
 
-Pipeline: ``xmlsafe.parse_xml(bytes) -> Element``, ``document.read_document -> Document``
+Pipeline: ``xmlsafe.parse_document(bytes) -> Element`` (long number runs cut out first, read from the bytes),
+``document.read_document -> Document``
 (the file's terms), ``convert`` + ``clips`` -> Scene.
 """
 
@@ -49,7 +50,7 @@ from animkit.io.collada.clips import build_animations
 from animkit.io.collada.convert import build_scene, warn
 from animkit.io.collada.document import Document, read_document
 from animkit.io.collada.reader import element_line, named_element
-from animkit.io.collada.xmlsafe import parse_xml, read_zae
+from animkit.io.collada.xmlsafe import parse_document, read_zae
 from animkit.io.registry import Format
 from animkit.io.report import COLLADA_CHANGES, ColladaReport, changes_from_counts
 from animkit.scene.model import Scene
@@ -89,8 +90,8 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
     name = Path(path).name if path is not None else ""
     if data[:4] == ZIP_MAGIC:
         data, name, archive = read_zae(data, path)
-    root = parse_xml(data, path)
-    doc = read_document(root, path, data)
+    root, cut = parse_document(data, path)
+    doc = read_document(root, path, data, cut)
     folder = Path(path).parent if path is not None else None
     try:
         b, scene = build_scene(doc, path, folder, archive, node_names)

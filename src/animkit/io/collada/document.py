@@ -19,7 +19,7 @@ from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.animdefs import AnimationDef, Clip, read_animations, read_clips
 from animkit.io.collada.materials import EffectDef, read_effect, read_image
 from animkit.io.collada.reader import ARRAYS, Input, Reader, Source, child, children, read_inputs, read_source, source_map
-from animkit.io.collada.xmlsafe import describe
+from animkit.io.collada.xmlsafe import Cut, describe
 
 PRIMITIVES = ("triangles", "polylist", "polygons", "tristrips", "trifans", "lines", "linestrips")
 TRANSFORMS = ("matrix", "translate", "rotate", "scale", "lookat", "skew")
@@ -325,12 +325,14 @@ def _controllers(r: Reader, doc: Document, library: Element) -> None:
             doc.morphs[ctrl.get("id", "")] = read_morph(r, ctrl, morph)
 
 
-def read_document(root: Element, path: SourcePath = None, data: bytes | None = None) -> Document:
+def read_document(root: Element, path: SourcePath = None, data: bytes | None = None, cut: Cut | None = None
+                  ) -> Document:
     """Every library of a COLLADA document (a ``<COLLADA>`` root) in the file's terms; ``data``, the bytes it was
-    parsed from, gives the document's size (``Document.cap``) and lets errors name the element's line."""
+    parsed from, gives the document's size (``Document.cap``) and lets errors name the element's line; ``cut``, the
+    number runs ``xmlsafe.parse_document`` cut out of it, gives their elements' texts."""
     if root.tag != "COLLADA":
         raise FormatError(f"the root element is <{root.tag}>, not <COLLADA>", path)
-    r = Reader(root, path, data)
+    r = Reader(root, path, data, cut)
     doc = Document(version=root.get("version", ""), size=0 if data is None else len(data))
     _asset(r, doc)
     for library in root:

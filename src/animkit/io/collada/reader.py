@@ -17,7 +17,7 @@ from xml.parsers import expat
 import numpy as np
 
 from animkit.errors import FormatError, SourcePath
-from animkit.io.collada.xmlsafe import describe
+from animkit.io.collada.xmlsafe import Cut, as_text, describe
 from animkit.io.numtext import decimals
 
 ARRAYS = ("float_array", "Name_array", "IDREF_array", "SIDREF_array", "int_array", "bool_array")
@@ -49,10 +49,12 @@ class Input:
 class Reader:
     """Element-level helpers that know the file (for errors: its bytes give an element's line) and the id index."""
 
-    def __init__(self, root: Element, path: SourcePath, data: bytes | None = None) -> None:
+    def __init__(self, root: Element, path: SourcePath, data: bytes | None = None, cut: Cut | None = None) -> None:
         self.root = root
         self.path = path
         self.data = data
+        self.text = cut.text if cut is not None else _text
+        """An element's text: a str, or the bytes of a number run ``parse_document`` cut out."""
         self.ids = {key: el for el in root.iter() if (key := el.get("id"))}
 
     def error(self, el: Element | None, reason: str) -> FormatError:
@@ -76,29 +78,39 @@ class Reader:
 
     def floats(self, el: Element, expect: int | None = None) -> np.ndarray:
         """The element's text as float64 numbers (finite), ``expect`` of them when given."""
-        values = _parse(el.text or "", np.float64)
-        if values is None:
-            words = (el.text or "").split()
-            bad = next((w for w in words if not _is_float(w)), None)
-            if bad is None:  # Python's float reads every word, NumPy's parser not: '1_0', non-ASCII digits ...
-                bad = next((w for w in words if _fromstring(w, np.float64) is None), None)
-            if bad is None:  # ... or str.split's Unicode white space between them
-                raise self.error(el, "separates its numbers by characters other than spaces, tabs and newlines")
-            raise self.error(el, f"{bad[:40]!r} is not a number")
+        raw = self.text(el)
+        values = decimals(raw, np.float64)
+        if values is None:  # (the compiled scan has just said no)
+            values = self._floats_past_scan(el, as_text(raw))
         if not np.isfinite(values).all():
             raise self.error(el, "holds a non-finite number")
         if expect is not None and values.shape[0] != expect:
             raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
         return values
 
+    def _floats_past_scan(self, el: Element, text: str) -> np.ndarray:
+        """NumPy's parser on a text the compiled scan does not read; the error names the first bad word."""
+        values = _fromstring(text, np.float64)
+        if values is not None:
+            return values
+        words = text.split()
+        bad = next((w for w in words if not _is_float(w)), None)
+        if bad is None:  # Python's float reads every word, NumPy's parser not: '1_0', non-ASCII digits ...
+            bad = next((w for w in words if _fromstring(w, np.float64) is None), None)
+        if bad is None:  # ... or str.split's Unicode white space between them
+            raise self.error(el, "separates its numbers by characters other than spaces, tabs and newlines")
+        raise self.error(el, f"{bad[:40]!r} is not a number")
+
     def ints(self, el: Element) -> np.ndarray:
-        fast = decimals(el.text or "", np.int64)
+        raw = self.text(el)
+        fast = decimals(raw, np.int64)
         if fast is not None:  # plain integers of at most 18 digits: all below 2**62
             return fast
-        values = _fromstring(el.text or "", np.int64)  # (the compiled scan has just said no)
+        text = as_text(raw)
+        values = _fromstring(text, np.int64)  # (the compiled scan has just said no)
         if values is None or (values.size and np.abs(values).max() >= 2**62):
-            bad = next((w for w in (el.text or "").split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
-                       (el.text or "").strip()[:40])
+            bad = next((w for w in text.split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
+                       text.strip()[:40])
             raise self.error(el, f"{bad[:40]!r} is not an integer index")
         return values
 
@@ -155,15 +167,12 @@ def element_line(root: Element, el: Element, data: bytes | None) -> int | None:
     return None
 
 
-def _parse(text: str, dtype: type) -> np.ndarray | None:
-    """Whitespace-separated numbers of ``text`` (the compiled plain-decimal scan, else NumPy's C parser),
-    None when any word is not one."""
-    fast = decimals(text, dtype)
-    return fast if fast is not None else _fromstring(text, dtype)
+def _text(el: Element) -> str:
+    return el.text or ""
 
 
 def _fromstring(text: str, dtype: type) -> np.ndarray | None:
-    """``_parse`` past the compiled scan: NumPy's C parser, None when any word is not a number."""
+    """Numbers past the compiled scan: NumPy's C parser, None when any word is not a number."""
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         try:

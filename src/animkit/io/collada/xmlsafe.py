@@ -24,12 +24,24 @@ so a zip bomb stops with a ``FormatError`` instead of filling memory.
 from __future__ import annotations
 
 import io
+import os
 import re
 import zipfile
+from collections.abc import Callable
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
 from animkit.errors import ZIP_ERRORS, FormatError, SourcePath
+from animkit.io.numtext import COMPILED
+
+try:
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]
+
+_STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes] | None] | None = (
+    getattr(_numtext, "dae_strip", None) if COMPILED else None)
+"""The compiled number-run cutter (``_numtext.dae_strip``), when built and not disabled."""
 
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
@@ -104,13 +116,21 @@ def _estimate_within(data: bytes) -> bool:
     return 150 * starts + 250 * first + 30 * (attrs - first) <= limit
 
 
-def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
-    """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
+def _check_size(data: bytes, path: SourcePath) -> None:
     starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
     if tree > TREE_PER_BYTE * len(data) + TREE_SLACK:
         raise FormatError(f"{starts} elements and {attrs} attributes in {len(data)} bytes would take about "
                           f"{tree >> 20} MiB as a tree, over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB",
                           path)
+
+
+def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
+    """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
+    _check_size(data, path)
+    return _parse_whole(data, path)
+
+
+def _parse_whole(data: bytes, path: SourcePath) -> ET.Element:
     parser = ET.XMLParser() if no_doctype(data) else ET.XMLParser(target=_NoDoctype())
     try:
         parser.feed(data)
@@ -130,6 +150,58 @@ def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
         if isinstance(tag, str) and tag[:1] == "{":
             el.tag = tag.rpartition("}")[2]
     return root
+
+
+MIN_RUN = 64
+"""Number runs shorter than this (bytes) stay in the document expat reads (``parse_document``)."""
+
+
+class Cut:
+    """The number runs ``parse_document`` cut out of a document: ``text(el)`` is an element's text, the run's bytes
+    of the original document for one that held a run (its text is then the marker and the run's number)."""
+
+    def __init__(self, data: bytes, marker: str, runs: bytes) -> None:
+        self.data = data
+        self.marker = marker
+        self.runs = memoryview(runs).cast("q")
+
+    def text(self, el: ET.Element) -> str | bytes:
+        text = el.text
+        if text is None:
+            return ""
+        if not text.startswith(self.marker):
+            return text
+        k = 2 * int(text[len(self.marker):])
+        return self.data[self.runs[k]:self.runs[k + 1]]
+
+
+def as_text(raw: str | bytes) -> str:
+    """``Cut.text``'s value as the str expat gives for it (a run's bytes are ASCII; its line ends read as ``\\n``)."""
+    if isinstance(raw, str):
+        return raw
+    return raw.decode("ascii").replace("\r\n", "\n").replace("\r", "\n")
+
+
+def parse_document(data: bytes, path: SourcePath = None) -> tuple[ET.Element, Cut | None]:
+    """``parse_xml``'s root, and its number runs when they were cut out first (the compiled ``dae_strip``: expat
+    then reads a document of a few KB of markup; ``Cut.text`` gives the elements' texts back); None: the whole
+    document was read, as ``parse_xml`` reads it (no compiled scanner, or a document it leaves to expat: its
+    errors are then expat's on the original bytes)."""
+    _check_size(data, path)
+    if _STRIP is not None and no_doctype(data):
+        marker = "~" + os.urandom(6).hex() + "~"  # text no document can hold by chance
+        got = _STRIP(data, marker.encode("ascii"), MIN_RUN)
+        if got is not None:
+            stripped, runs = got
+            parser = ET.XMLParser()
+            try:
+                parser.feed(stripped)
+                root = parser.close()
+            except (ET.ParseError, LookupError, ValueError):
+                pass  # the original's own error, below
+            else:
+                return root, Cut(data, marker, runs)
+    return _parse_whole(data, path), None
 
 
 def describe(el: ET.Element) -> str:

@@ -1,0 +1,153 @@
+"""``xmlsafe.parse_document`` (number runs cut out by the compiled ``dae_strip`` before expat reads the document)
+gives the tree ``parse_xml`` (expat on the whole document, the reference) gives: the same tags, attributes, tails,
+and texts through ``Cut.text``; the same FormatError where the document is not well-formed; the same Scene,
+bit for bit, from every corpus file; on corpus documents and on random edits of them (comments, CDATA, processing
+instructions, prefixed tags, namespace declarations, quotes and ``>`` in attribute values, CR line ends, broken
+markup, words that are not numbers inside the runs)."""
+
+from __future__ import annotations
+
+import random
+import re
+import warnings
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import pytest
+
+import animkit
+from animkit.errors import FormatError
+from animkit.io.collada import xmlsafe
+from helpers import corpus_dir, same_records
+
+pytestmark = pytest.mark.skipif(xmlsafe._STRIP is None, reason="the compiled _numtext.dae_strip is not built")
+
+
+def corpus_files() -> list[Path]:
+    folder = corpus_dir() / "assimp" / "Collada"
+    return sorted(p for p in folder.glob("*") if p.suffix.lower() in (".dae", ".zae")) if folder.is_dir() else []
+
+
+def document(path: Path) -> bytes:
+    data = path.read_bytes()
+    return xmlsafe.read_zae(data)[0] if data[:4] == b"PK\x03\x04" else data
+
+
+def outcome(parse, data: bytes) -> object:
+    """The tree as (tag, attributes, text, tail) rows in document order, or the FormatError's message and line."""
+    try:
+        got = parse(data)
+    except FormatError as err:
+        return ("error", str(err), err.line, err.offset)
+    root, cut = got if isinstance(got, tuple) else (got, None)
+    return [(el.tag, dict(el.attrib), xmlsafe.as_text(cut.text(el)) if cut is not None else el.text or "", el.tail)
+            for el in root.iter()]
+
+
+def runs_cut(data: bytes) -> int:
+    got = xmlsafe.parse_document(data)
+    root, cut = got
+    return 0 if cut is None else sum(isinstance(cut.text(el), bytes) for el in root.iter())
+
+
+@pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
+def test_corpus_documents_parse_to_the_same_tree(path: Path) -> None:
+    data = document(path)
+    assert outcome(xmlsafe.parse_document, data) == outcome(xmlsafe.parse_xml, data)
+
+
+def test_the_big_corpus_documents_have_their_arrays_cut_out() -> None:
+    folder = corpus_dir() / "assimp" / "Collada"
+    if not (folder / "COLLADA.dae").is_file():
+        pytest.skip("no COLLADA corpus")
+    # every float_array / int_array / p / v / vcount whose text is numbers and blanks, 64 bytes or more
+    for name in ("COLLADA.dae", "duck.dae", "library_animation_clips.dae"):
+        data = (folder / name).read_bytes()
+        expected = sum(len(m.group(2)) >= xmlsafe.MIN_RUN for m in re.finditer(
+            rb"<(float_array|int_array|p|v|vcount)(?:\s[^>]*)?>([0-9eE+\-. \t\r\n]*)</\1>", data))
+        assert expected > 0
+        assert runs_cut(data) == expected, name
+
+
+@pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
+def test_corpus_files_load_the_same_scene_with_and_without_the_cut(path: Path, monkeypatch: pytest.MonkeyPatch
+                                                                  ) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = animkit.load(path)
+        monkeypatch.setattr(xmlsafe, "_STRIP", None)
+        whole = animkit.load(path)
+    assert same_records(fast, whole)
+
+
+NUMBERS = "1.5 -2 3e4 +0.25 " * 8
+
+TRICKY = [
+    f'<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema"><float_array id="a">{NUMBERS}</float_array>'
+    f'</COLLADA>',
+    f'<COLLADA><!-- <float_array>{NUMBERS}</float_array> --><p>{NUMBERS}</p></COLLADA>',
+    f'<COLLADA><x><![CDATA[<float_array>{NUMBERS}</float_array>]]></x><v>{NUMBERS}</v></COLLADA>',
+    f'<COLLADA><?pi <p>{NUMBERS}</p> ?><p a=">" b=\'"<\'>{NUMBERS}</p ></COLLADA>',
+    f'<COLLADA xmlns:c="urn:c"><c:float_array>{NUMBERS}</c:float_array></COLLADA>',
+    f'<COLLADA xmlns="urn:a"><x xmlns="urn:b"><p>{NUMBERS}</p></x><y xmlns=""><vcount>{NUMBERS}</vcount></y></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}<q/></p><p>{NUMBERS}<!--c-->1</p><p>{NUMBERS}&#32;1</p></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</pp></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p>',
+    f'<COLLADA><p>{NUMBERS}\r\n{NUMBERS}\r{NUMBERS}</p><float_array count="2">{NUMBERS}nan</float_array></COLLADA>',
+    f'<COLLADA><p/><p >{NUMBERS}</p><p\n>{NUMBERS}</p\n><int_array\tid="i">{NUMBERS}</int_array></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p></COLLADA><!-- after -->',
+    f'<COLLADA a="1" a="2"><p>{NUMBERS}</p></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p><x:y/></COLLADA>',
+    f'<?xml version="1.0" encoding="UTF-8"?>\n<COLLADA><p x="\u00e9">{NUMBERS}</p>\u00e9</COLLADA>',
+]
+
+
+BAD_NAMESPACES = [b'xmlns="http:\x9f//u"', b'xmlns="a<b"', b'xmlns="a&amp;b"', b'xmlns="&#1;"', b'xmlns="a" xmlns="a"',
+                  b'xmlns="http://www.w3.org/XML/1998/namespace"', b'xmlns="http://www.w3.org/2000/xmlns/"',
+                  b"xmlns='\t'", b'xmlns=""', b'xmlns = "u"', b'xmlns="u"x="1"', b'xmlns="u\xc3\xa9"']
+"""Default namespace declarations the cut leaves out only where expat accepts them (an error in one is expat's)."""
+
+
+@pytest.mark.parametrize("data", [t.encode("utf-8") for t in TRICKY] + [
+    b'<COLLADA ' + ns + b'><p>' + NUMBERS.encode() + b'</p></COLLADA>' for ns in BAD_NAMESPACES])
+def test_tricky_documents_parse_to_the_same_tree_or_error(data: bytes) -> None:
+    assert outcome(xmlsafe.parse_document, data) == outcome(xmlsafe.parse_xml, data)
+
+
+EDITS = [b"<!--x-->", b"<![CDATA[<p>]]>", b"<?p q?>", b"<", b">", b"&", b"&amp;", b"\r\n", b"\r", b'"', b"'",
+         b"</p>", b"<p>", b"</float_array>", b" xmlns=\"urn:q\"", b" xmlns:q=\"urn:q\"", b"q:", b"x", b"nan", b"1e",
+         b"--", b"=", b" a='>'", b"/", b"\t", b"\xc3\xa9", b"\xff", b"]]>", b"-->", b"<!DOCTYPE x>"]
+
+
+def test_random_edits_of_corpus_documents_parse_to_the_same_tree_or_error() -> None:
+    docs = [document(p) for p in corpus_files()]
+    if not docs:
+        pytest.skip("no COLLADA corpus")
+    rng = random.Random(17)
+    checked = cut = 0
+    for _ in range(300):
+        data = bytearray(rng.choice(docs))
+        for _ in range(rng.randint(1, 4)):
+            at = rng.randrange(len(data))
+            if rng.random() < 0.5:  # near a tag, where the lexer decides
+                lt = data.find(b"<", at)
+                at = lt + rng.randint(0, 12) if lt >= 0 else at
+            edit = rng.choice(EDITS)
+            data[at:at + (rng.randint(0, 3) if rng.random() < 0.3 else 0)] = edit
+        blob = bytes(data)
+        assert outcome(xmlsafe.parse_document, blob) == outcome(xmlsafe.parse_xml, blob)
+        checked += 1
+        cut += runs_cut(blob) > 0 if not isinstance(outcome(xmlsafe.parse_xml, blob), tuple) else 0
+    assert checked == 300 and cut >= 25  # and a tenth of the edits leave a readable document with runs cut out
+
+
+def test_an_element_whose_text_looks_like_the_marker_is_its_own_text() -> None:
+    """The marker is random to each document: a text that held another document's marker is read as it is."""
+    first = f"<COLLADA><p>{NUMBERS}</p></COLLADA>".encode()
+    root, cut = xmlsafe.parse_document(first)
+    assert cut is not None
+    marker = root.find("p").text
+    second = f"<COLLADA><p>{marker}</p><p>{NUMBERS}</p></COLLADA>".encode()
+    root2, cut2 = xmlsafe.parse_document(second)
+    assert cut2 is not None and cut2.text(root2[0]) == marker and isinstance(cut2.text(root2[1]), bytes)
+    assert ET.fromstring(second)[0].text == marker
