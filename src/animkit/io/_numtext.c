@@ -361,11 +361,15 @@ other:
 }
 
 static PyObject *dae_strip(PyObject *self, PyObject *args);  /* COLLADA: at the end of the file */
+static PyObject *dae_numbers(PyObject *self, PyObject *args);
+static PyObject *xml_counts(PyObject *self, PyObject *data);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
     {"md5_tokens", md5_tokens, METH_O, "Tokens of an MD5 text as (kinds, starts, ends, values) bytes, or None."},
     {"dae_strip", dae_strip, METH_VARARGS, "A COLLADA document with its long number runs cut out, and where they were."},
+    {"dae_numbers", dae_numbers, METH_VARARGS, "decimals(data[start:end], False, integer), read in place."},
+    {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -401,9 +405,11 @@ PyMODINIT_FUNC PyInit__numtext(void) {
  * A document the lexer takes wrongly for well-formed makes expat fail on ``stripped``; the caller then reads
  * ``data``, and expat's error on it is the one reported.  Time linear in ``data``: every byte is passed once. */
 
-static int dae_number_byte(unsigned char c) {
-    return (c >= '0' && c <= '9') || c == '+' || c == '-' || c == '.' || c == 'e' || c == 'E' || c == ' ' ||
-           c == '\t' || c == '\n' || c == '\r';
+static unsigned char dae_number_bytes[256];  /* [0-9+-.eE] and XML blanks: 1 */
+
+static void dae_tables(void) {
+    if (dae_number_bytes['0']) return;
+    for (const char *c = "0123456789+-.eE \t\n\r"; *c; c++) dae_number_bytes[(unsigned char)*c] = 1;
 }
 
 static int dae_blank(unsigned char c) { return c == ' ' || c == '\t' || c == '\n' || c == '\r'; }
@@ -453,6 +459,7 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
     int64_t *runs = NULL;
     Py_ssize_t nruns = 0, cap = 0, w = 0, copied = 0;  /* w: bytes written; copied: data consumed */
     if (mlen < 1 || min_run < mlen + 20) goto other;
+    dae_tables();
     out = PyBytes_FromStringAndSize(NULL, n);
     if (!out) goto done;
     unsigned char *o = (unsigned char *)PyBytes_AS_STRING(out);
@@ -527,7 +534,10 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
         i = p + 1;  /* after the > */
         if (!dae_number_tag(s + name, name_len)) continue;
         Py_ssize_t end = i;
-        while (end < n && dae_number_byte(s[end])) end++;
+        while (end + 4 <= n && dae_number_bytes[s[end]] & dae_number_bytes[s[end + 1]] & dae_number_bytes[s[end + 2]] &
+               dae_number_bytes[s[end + 3]])
+            end += 4;
+        while (end < n && dae_number_bytes[s[end]]) end++;
         if (end - i < min_run || end + 2 + name_len >= n || s[end] != '<' || s[end + 1] != '/' ||
             memcmp(s + end + 2, s + name, (size_t)name_len) != 0)
             continue;
@@ -566,4 +576,118 @@ done:
     PyBuffer_Release(&data);
     PyBuffer_Release(&marker);
     return result;
+}
+
+
+/*   dae_numbers(data, start, end, integer) -> bytearray or None: exactly ``decimals(data[start:end], False, integer)``
+ *
+ * (a number run ``dae_strip`` found), read in place and faster: a float of at most 15 digits in all with a decimal
+ * exponent within +-22 is read in one loop (its digits are exact in m, the value the one multiplication or division
+ * ``read_float`` does), any other word by ``read_float`` / ``read_int`` themselves. */
+
+static unsigned char dae_space[256];
+
+static PyObject *dae_numbers(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer data;
+    Py_ssize_t start, end;
+    int integer;
+    if (!PyArg_ParseTuple(args, "y*nnp", &data, &start, &end, &integer)) return NULL;
+    PyObject *out = NULL;
+    if (start < 0 || end > data.len || start > end) {
+        PyErr_SetString(PyExc_ValueError, "dae_numbers: the range is outside the data");
+        goto done;
+    }
+    if (!dae_space[' ']) dae_space[' '] = dae_space['\t'] = dae_space['\n'] = dae_space['\r'] = dae_space['\f'] =
+        dae_space['\v'] = 1;  /* is_space's blanks */
+    const unsigned char *s = (const unsigned char *)data.buf;
+    Py_ssize_t n = end, i = start;
+    Py_ssize_t cap = (n - i) / 2 + 1;
+    out = PyByteArray_FromStringAndSize(NULL, cap * 8);
+    if (!out) goto done;
+    char *buf = PyByteArray_AS_STRING(out);
+    Py_ssize_t count = 0;
+    while (i < n && dae_space[s[i]]) i++;
+    if (i == n) goto other;
+    for (;;) {
+        Py_ssize_t p = i;
+        int got = 0;
+        if (integer) {
+            int64_t v;
+            got = read_int(s, &p, n, &v);
+            if (got == 1) memcpy(buf + 8 * count, &v, 8);
+        } else {
+            int neg = 0;
+            if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
+            uint64_t m = 0;
+            int digits = 0, frac = 0;
+            unsigned d;
+            while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; p++; }
+            if (p < n && s[p] == '.') {
+                p++;
+                while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; frac++; p++; }
+            }
+            if (digits > 0 && digits <= 15 && (p == n || dae_space[s[p]]) && frac <= 22) {
+                double v = (double)m / POW10[frac];  /* (the exponent of read_float's one operation is -frac) */
+                if (frac == 0) v = (double)m;
+                if (neg) v = -v;
+                memcpy(buf + 8 * count, &v, 8);
+                got = 1;
+            } else {  /* an exponent, more digits, or not a number: read_float decides */
+                double v;
+                p = i;
+                got = read_float(s, &p, n, &v);
+                if (got == 1) memcpy(buf + 8 * count, &v, 8);
+            }
+        }
+        if (got < 0) { Py_CLEAR(out); goto done; }
+        if (got == 0) goto other;
+        count++;
+        i = p;
+        Py_ssize_t before = i;
+        while (i < n && dae_space[s[i]]) i++;
+        if (i == n) break;
+        if (i == before) goto other;  /* a number runs into another character */
+    }
+    if (PyByteArray_Resize(out, count * 8) < 0) Py_CLEAR(out);
+    goto done;
+other:
+    Py_CLEAR(out);
+    out = Py_None;
+    Py_INCREF(out);
+done:
+    PyBuffer_Release(&data);
+    return out;
+}
+
+
+/*   xml_counts(data) -> (data.count(b"<"), data.count(b"</"), data.count(b'="'), data.count(b"='"))
+ *
+ * (what collada/xmlsafe.py's tree_estimate counts), by memchr from one ``<`` or ``=`` to the next. */
+
+static Py_ssize_t count_pairs(const unsigned char *s, Py_ssize_t n, unsigned char first, unsigned char a,
+                              unsigned char b, Py_ssize_t *with_a, Py_ssize_t *with_b) {
+    Py_ssize_t total = 0;
+    *with_a = *with_b = 0;
+    for (const unsigned char *p = s, *end = s + n; p < end; p++) {
+        p = memchr(p, first, (size_t)(end - p));
+        if (!p) break;
+        total++;
+        if (p + 1 < end) {
+            *with_a += p[1] == a;
+            *with_b += p[1] == b;
+        }
+    }
+    return total;
+}
+
+static PyObject *xml_counts(PyObject *self, PyObject *arg) {
+    (void)self;
+    Py_buffer data;
+    if (PyObject_GetBuffer(arg, &data, PyBUF_SIMPLE) < 0) return NULL;
+    Py_ssize_t closes, unused, dq, sq;
+    Py_ssize_t lt = count_pairs(data.buf, data.len, '<', '/', '/', &closes, &unused);
+    count_pairs(data.buf, data.len, '=', '"', '\'', &dq, &sq);
+    PyBuffer_Release(&data);
+    return Py_BuildValue("(nnnn)", lt, closes, dq, sq);
 }

@@ -9,3 +9,9 @@ def md5_tokens(text: str | bytes, /) -> tuple[bytes, bytes, bytes, bytearray] | 
 def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes] | None:
     """A COLLADA document with its long number runs replaced by ``marker`` + their number, and the runs' int64
     (start, end) offsets; or None."""
+
+def dae_numbers(data: bytes, start: int, end: int, integer: bool, /) -> bytearray | None:
+    """Exactly ``decimals(data[start:end], False, integer)``, read in place."""
+
+def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
+    """``data.count`` of ``<``, ``</``, ``="`` and ``='``."""

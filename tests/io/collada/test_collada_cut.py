@@ -151,3 +151,58 @@ def test_an_element_whose_text_looks_like_the_marker_is_its_own_text() -> None:
     root2, cut2 = xmlsafe.parse_document(second)
     assert cut2 is not None and cut2.text(root2[0]) == marker and isinstance(cut2.text(root2[1]), bytes)
     assert ET.fromstring(second)[0].text == marker
+
+
+def random_number_text(rng: random.Random) -> bytes:
+    """Words of number bytes, mostly numbers (short and long, exponents, signs, zeros), some not."""
+    words = []
+    for _ in range(rng.randint(0, 40)):
+        kind = rng.random()
+        if kind < 0.5:
+            word = repr(round(rng.uniform(-1e3, 1e3), rng.randint(0, 8)))
+        elif kind < 0.7:
+            word = f"{rng.uniform(-1, 1) * 10 ** rng.randint(-30, 30):.{rng.randint(0, 17)}e}"
+        elif kind < 0.97:
+            word = str(rng.randint(-10**rng.randint(0, 20), 10**rng.randint(0, 20)))
+        else:
+            word = "".join(rng.choice("0123456789+-.eE") for _ in range(rng.randint(1, 8)))
+        words.append(("0" * rng.randint(0, 3) if rng.random() < 0.1 else "") + word)
+    blanks = [" ", "\t", "\n", "\r\n", "  ", "\r"]
+    text = "".join(w + rng.choice(blanks) for w in words)
+    return (rng.choice(["", " ", "\n"]) + text).encode()
+
+
+def test_dae_numbers_reads_exactly_what_decimals_reads() -> None:
+    """``_numtext.dae_numbers(data, start, end, integer)`` is ``decimals(data[start:end], False, integer)``, the bytes
+    of the result included (and None together), on random number texts and every corpus run."""
+    from animkit.io import _numtext
+
+    rng = random.Random(3)
+    texts = [random_number_text(rng) for _ in range(3000)]
+    for p in corpus_files():
+        data = document(p)
+        got = _numtext.dae_strip(data, b"~m~", xmlsafe.MIN_RUN)
+        if got is not None:
+            runs = memoryview(got[1]).cast("q")
+            texts += [data[runs[k]:runs[k + 1]] for k in range(0, len(runs), 2)]
+    read = 0
+    for text in texts:
+        framed = b"<p>" + text + b"</p>"
+        for integer in (False, True):
+            expected = _numtext.decimals(text, False, integer)
+            assert _numtext.dae_numbers(framed, 3, 3 + len(text), integer) == expected, (text, integer)
+            read += expected is not None
+    assert read > 1000  # (a text with one word that is not a number is None)
+    with pytest.raises(ValueError):
+        _numtext.dae_numbers(b"1 2", 0, 4, False)
+
+
+def test_xml_counts_are_the_counts_of_tree_estimate() -> None:
+    from animkit.io import _numtext
+
+    rng = random.Random(5)
+    blobs = [document(p) for p in corpus_files()]
+    blobs += [bytes(rng.choice(b"<>/=\"'a ") for _ in range(rng.randint(0, 50))) for _ in range(500)]
+    for blob in blobs:
+        assert _numtext.xml_counts(blob) == (blob.count(b"<"), blob.count(b"</"), blob.count(b'="'),
+                                             blob.count(b"='"))

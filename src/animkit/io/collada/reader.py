@@ -55,6 +55,8 @@ class Reader:
         self.data = data
         self.text = cut.text if cut is not None else _text
         """An element's text: a str, or the bytes of a number run ``parse_document`` cut out."""
+        self.numbers = cut.numbers if cut is not None else _numbers
+        """``numtext.decimals`` of an element's text: (element, integer) -> int64 / float64 array, or None."""
         self.ids = {key: el for el in root.iter() if (key := el.get("id"))}
 
     def error(self, el: Element | None, reason: str) -> FormatError:
@@ -78,10 +80,9 @@ class Reader:
 
     def floats(self, el: Element, expect: int | None = None) -> np.ndarray:
         """The element's text as float64 numbers (finite), ``expect`` of them when given."""
-        raw = self.text(el)
-        values = decimals(raw, np.float64)
+        values = self.numbers(el, False)
         if values is None:  # (the compiled scan has just said no)
-            values = self._floats_past_scan(el, as_text(raw))
+            values = self._floats_past_scan(el, as_text(self.text(el)))
         if not np.isfinite(values).all():
             raise self.error(el, "holds a non-finite number")
         if expect is not None and values.shape[0] != expect:
@@ -102,11 +103,10 @@ class Reader:
         raise self.error(el, f"{bad[:40]!r} is not a number")
 
     def ints(self, el: Element) -> np.ndarray:
-        raw = self.text(el)
-        fast = decimals(raw, np.int64)
+        fast = self.numbers(el, True)
         if fast is not None:  # plain integers of at most 18 digits: all below 2**62
             return fast
-        text = as_text(raw)
+        text = as_text(self.text(el))
         values = _fromstring(text, np.int64)  # (the compiled scan has just said no)
         if values is None or (values.size and np.abs(values).max() >= 2**62):
             bad = next((w for w in text.split() if not w.lstrip("-").isdigit() or abs(int(w)) >= 2**62),
@@ -169,6 +169,10 @@ def element_line(root: Element, el: Element, data: bytes | None) -> int | None:
 
 def _text(el: Element) -> str:
     return el.text or ""
+
+
+def _numbers(el: Element, integer: bool) -> np.ndarray | None:
+    return decimals(el.text or "", np.int64 if integer else np.float64)
 
 
 def _fromstring(text: str, dtype: type) -> np.ndarray | None:

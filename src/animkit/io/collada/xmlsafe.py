@@ -31,8 +31,10 @@ from collections.abc import Callable
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
+import numpy as np
+
 from animkit.errors import ZIP_ERRORS, FormatError, SourcePath
-from animkit.io.numtext import COMPILED
+from animkit.io.numtext import COMPILED, decimals
 
 try:
     from animkit.io import _numtext
@@ -42,6 +44,9 @@ except ImportError:  # pragma: no cover - depends on the build
 _STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes] | None] | None = (
     getattr(_numtext, "dae_strip", None) if COMPILED else None)
 """The compiled number-run cutter (``_numtext.dae_strip``), when built and not disabled."""
+_NUMBERS: Callable[[bytes, int, int, bool], bytearray | None] | None = (
+    getattr(_numtext, "dae_numbers", None) if COMPILED else None)
+_COUNTS: Callable[[bytes], tuple[int, int, int, int]] | None = getattr(_numtext, "xml_counts", None) if COMPILED else None
 
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
@@ -97,10 +102,16 @@ def tree_estimate(data: bytes) -> tuple[int, int, int]:
     Start tags are the ``<`` not followed by ``/`` (comments and processing instructions count too,
     and cost less); attributes the ``="`` / ``='``.  An element costs at most 150 bytes (with its
     text or tail), its attribute dict 250 with the first entry and 30 a further one."""
-    starts = data.count(b"<") - data.count(b"</")
-    attrs = data.count(b'="') + data.count(b"='")
+    return _estimate(data.count(b"<") - data.count(b"</"), data.count(b'="') + data.count(b"='"))
+
+
+def _estimate(starts: int, attrs: int) -> tuple[int, int, int]:
     first = min(attrs, starts)
     return starts, attrs, 150 * starts + 250 * first + 30 * (attrs - first)
+
+
+_SMALL = (TREE_SLACK // (150 - TREE_PER_BYTE))
+"""Documents up to this size are within the bound whatever they hold (``_estimate_within``'s first test)."""
 
 
 def _estimate_within(data: bytes) -> bool:
@@ -117,7 +128,11 @@ def _estimate_within(data: bytes) -> bool:
 
 
 def _check_size(data: bytes, path: SourcePath) -> None:
-    starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
+    if _COUNTS is not None and len(data) > _SMALL:  # the exact counts, in one memchr pass
+        lt, closes, dq, sq = _COUNTS(data)
+        starts, attrs, tree = _estimate(lt - closes, dq + sq)
+    else:
+        starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
     if tree > TREE_PER_BYTE * len(data) + TREE_SLACK:
         raise FormatError(f"{starts} elements and {attrs} attributes in {len(data)} bytes would take about "
                           f"{tree >> 20} MiB as a tree, over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB",
@@ -173,6 +188,15 @@ class Cut:
             return text
         k = 2 * int(text[len(self.marker):])
         return self.data[self.runs[k]:self.runs[k + 1]]
+
+    def numbers(self, el: ET.Element, integer: bool) -> np.ndarray | None:
+        """``numtext.decimals`` of the element's text (int64 with ``integer``, else float64), a run read in place."""
+        text = el.text
+        if text is None or not text.startswith(self.marker) or _NUMBERS is None:
+            return decimals(self.text(el), np.int64 if integer else np.float64)
+        k = 2 * int(text[len(self.marker):])
+        out = _NUMBERS(self.data, self.runs[k], self.runs[k + 1], integer)
+        return None if out is None else np.frombuffer(out, np.int64 if integer else np.float64)
 
 
 def as_text(raw: str | bytes) -> str:
