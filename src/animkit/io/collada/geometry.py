@@ -109,7 +109,7 @@ def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.
     if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
         bad = int(index[(index < 0) | (index >= values.shape[0])][0])
         raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
-    picked: np.ndarray = values[index]
+    picked: np.ndarray = values.take(index, axis=0)  # values[index], several times faster for rows
     return picked
 
 
@@ -161,7 +161,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
     used_offsets = sorted({i.offset for i in inputs})
     first, inverse = unique_rows(rows[:, used_offsets])
-    vrows = rows[first]
+    vrows = rows.take(first, axis=0)
     by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}
     for i in inputs:
         src = geom.sources.get(i.source)
@@ -213,12 +213,13 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     fans = tri
     if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
         bigger = np.flatnonzero(sizes[face] > 3)
-        face, fans = face[bigger], tri[bigger]
-    p = positions[fans].astype(np.float64, copy=False)
+        face, fans = face[bigger], tri.take(bigger, axis=0)
+    p = positions.take(fans, axis=0).astype(np.float64, copy=False)
     fan_n = cross3(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
     face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
-    facing = np.einsum("ij,ij->i", fan_n, face_n[face])
-    scale = norm(fan_n, axis=1) * norm(face_n[face], axis=1)
+    face_of_fan = face_n.take(face, axis=0)
+    facing = np.einsum("ij,ij->i", fan_n, face_of_fan)
+    scale = norm(fan_n, axis=1) * norm(face_of_fan, axis=1)
     marked = np.zeros(sizes.shape[0], bool)
     marked[face[facing < -1e-9 * scale]] = True
     folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
