@@ -581,9 +581,11 @@ done:
 
 /*   dae_numbers(data, start, end, integer) -> bytearray or None: exactly ``decimals(data[start:end], False, integer)``
  *
- * (a number run ``dae_strip`` found), read in place and faster: a float of at most 15 digits in all with a decimal
- * exponent within +-22 is read in one loop (its digits are exact in m, the value the one multiplication or division
- * ``read_float`` does), any other word by ``read_float`` / ``read_int`` themselves. */
+ * (a number run ``dae_strip`` found), read in place and faster: a float of at most 19 digits whose digits make an
+ * integer m <= 2**53 and whose decimal exponent (less its fraction digits) is within +-22 is read in one loop as
+ * m times or over that power of ten (both exact doubles: one correctly rounded operation, so the value read_float
+ * gives, by the same operation or PyOS_string_to_double, correctly rounded too), any other word by ``read_float`` /
+ * ``read_int`` themselves. */
 
 static unsigned char dae_space[256];
 
@@ -620,20 +622,34 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args) {
             int neg = 0;
             if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
             uint64_t m = 0;
-            int digits = 0, frac = 0;
+            int digits = 0, frac = 0, plain = 1;
             unsigned d;
             while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; p++; }
             if (p < n && s[p] == '.') {
                 p++;
                 while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; frac++; p++; }
             }
-            if (digits > 0 && digits <= 15 && (p == n || dae_space[s[p]]) && frac <= 22) {
-                double v = (double)m / POW10[frac];  /* (the exponent of read_float's one operation is -frac) */
-                if (frac == 0) v = (double)m;
+            long e = 0;
+            if (p < n && (s[p] == 'e' || s[p] == 'E')) {
+                p++;
+                int eneg = 0;
+                if (p < n && (s[p] == '+' || s[p] == '-')) eneg = s[p++] == '-';
+                plain = p < n && is_digit(s[p]);
+                while (p < n && (d = (unsigned)s[p] - '0') < 10) { if (e < 100000) e = e * 10 + d; p++; }
+                if (eneg) e = -e;
+            }
+            long e10 = e - frac;
+            /* m exact in a double (at most 19 digits, so no overflow, and at most 2**53) times or over an exact power
+             * of ten: one correctly rounded operation, the value read_float's (the same operation, or the
+             * correctly rounded PyOS_string_to_double) */
+            if (plain && digits > 0 && digits <= 19 && m <= (UINT64_C(1) << 53) && e10 >= -22 && e10 <= 22 &&
+                p - i <= MAX_WORD && (p == n || dae_space[s[p]])) {
+                double v = (double)m;
+                v = e10 >= 0 ? v * POW10[e10] : v / POW10[-e10];
                 if (neg) v = -v;
                 memcpy(buf + 8 * count, &v, 8);
                 got = 1;
-            } else {  /* an exponent, more digits, or not a number: read_float decides */
+            } else {  /* more digits, a wider exponent, or not a number: read_float decides */
                 double v;
                 p = i;
                 got = read_float(s, &p, n, &v);

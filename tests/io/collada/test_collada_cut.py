@@ -158,8 +158,10 @@ def random_number_text(rng: random.Random) -> bytes:
     words = []
     for _ in range(rng.randint(0, 40)):
         kind = rng.random()
-        if kind < 0.5:
+        if kind < 0.3:
             word = repr(round(rng.uniform(-1e3, 1e3), rng.randint(0, 8)))
+        elif kind < 0.5:  # Python's shortest repr: up to 17 digits, exponents past +-22 (Blender writes these)
+            word = repr(rng.uniform(-1, 1) * 10.0 ** rng.randint(-30, 30))
         elif kind < 0.7:
             word = f"{rng.uniform(-1, 1) * 10 ** rng.randint(-30, 30):.{rng.randint(0, 17)}e}"
         elif kind < 0.97:
@@ -172,13 +174,20 @@ def random_number_text(rng: random.Random) -> bytes:
     return (rng.choice(["", " ", "\n"]) + text).encode()
 
 
+EDGE_WORDS = ["9007199254740992", "9007199254740993", "900719925474099.3", "9.007199254740993e15", "1e22", "1e23",
+              "1.5e-22", "15e-23", "0.0000000000000000001", "1234567890123456789", "12345678901234567890", "-0",
+              "-0.0e-30", "0e400", "1e-400", "1e" + "0" * 500 + "1", "1." + "0" * 450, "+.5", "5.", ".e1", "1e+", "1e-",
+              "--1", "1.2.3", "1e5e5", "4.9406564584124654e-324", "1.7976931348623157e308", "2.2250738585072014e-308"]
+
+
 def test_dae_numbers_reads_exactly_what_decimals_reads() -> None:
     """``_numtext.dae_numbers(data, start, end, integer)`` is ``decimals(data[start:end], False, integer)``, the bytes
     of the result included (and None together), on random number texts and every corpus run."""
     from animkit.io import _numtext
 
     rng = random.Random(3)
-    texts = [random_number_text(rng) for _ in range(3000)]
+    texts = [random_number_text(rng) for _ in range(3000)] + [w.encode() for w in EDGE_WORDS] + [
+        " ".join(EDGE_WORDS).encode()]
     for p in corpus_files():
         data = document(p)
         got = _numtext.dae_strip(data, b"~m~", xmlsafe.MIN_RUN)
