@@ -7,9 +7,11 @@ markup, words that are not numbers inside the runs)."""
 
 from __future__ import annotations
 
+import math
 import random
 import re
 import warnings
+from fractions import Fraction
 from pathlib import Path
 from xml.etree import ElementTree as ET
 
@@ -215,3 +217,29 @@ def test_xml_counts_are_the_counts_of_tree_estimate() -> None:
     for blob in blobs:
         assert _numtext.xml_counts(blob) == (blob.count(b"<"), blob.count(b"</"), blob.count(b'="'),
                                              blob.count(b"='"))
+
+
+def test_dae_numbers_rounds_long_floats_as_decimals_does() -> None:
+    """Floats of 16 to 19 digits over the whole exponent range (the Eisel-Lemire path of ``dae_numbers``; subnormal,
+    overflowing and halfway cases included): the values ``decimals`` (PyOS_string_to_double) gives, bit for bit."""
+    from animkit.io import _numtext
+
+    rng = random.Random(11)
+    words = []
+    for _ in range(60000):
+        kind = rng.random()
+        if kind < 0.4:
+            words.append(repr(rng.uniform(-1, 1) * 10.0 ** rng.randint(-320, 308)))
+        elif kind < 0.7:
+            words.append(f"{rng.randint(0, 10**19 - 1)}e{rng.randint(-370, 330)}")
+        elif kind < 0.85:  # halfway between two doubles, and next to it
+            x = rng.uniform(0.5, 2) * 2.0 ** rng.randint(-1070, 1020)
+            mid = (Fraction(x) + Fraction(math.nextafter(x, math.inf))) / 2
+            exp10 = math.floor(math.log10(x)) - 18  # 19 digits of the midpoint, and its neighbours
+            words.append(f"{round(mid / Fraction(10) ** exp10) + rng.randint(-1, 1)}e{exp10}")
+        else:
+            words.append(f"{rng.randint(0, 10**rng.randint(16, 19) - 1)}e{rng.randint(-30, 30)}")
+    text = " ".join(words).encode()
+    expected = _numtext.decimals(text, False, False)
+    assert expected is not None and len(expected) == 8 * len(words)
+    assert _numtext.dae_numbers(text, 0, len(text), False) == expected
