@@ -29,7 +29,6 @@ import numpy as np
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
-from animkit.scene.transforms import cross3, norm
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -214,12 +213,7 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
         bigger = np.flatnonzero(sizes[face] > 3)
         face, fans = face[bigger], tri.take(bigger, axis=0)
-    p = positions.take(fans, axis=0).astype(np.float64, copy=False)
-    fan_n = cross3(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
-    face_n = np.stack([np.bincount(face, fan_n[:, c], sizes.shape[0]) for c in range(3)], axis=1)  # Newell
-    face_of_fan = face_n.take(face, axis=0)
-    facing = np.einsum("ij,ij->i", fan_n, face_of_fan)
-    scale = norm(fan_n, axis=1) * norm(face_of_fan, axis=1)
+    face_n, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
     marked = np.zeros(sizes.shape[0], bool)
     marked[face[facing < -1e-9 * scale]] = True
     folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
@@ -238,6 +232,26 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], face_n[f])]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
+
+
+def fan_normals(positions: np.ndarray, fans: np.ndarray, face: np.ndarray, faces: int
+                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(F, 3) polygon (Newell) normals, the sums of their (T, 3) fan triangles' normals; (T,) each fan normal dotted
+    with its polygon's; (T,) the product of their lengths.  The values of ``cross3`` / ``norm`` over (T, 3) rows, computed
+    over (T,) columns (the same operations in the same order, so the same bits, several times faster)."""
+    cols = np.ascontiguousarray(positions.T, dtype=np.float64)
+    a, b, c = (cols.take(fans[:, k], axis=1) for k in range(3))
+    u, v = b - a, c - a
+    n0 = u[1] * v[2] - u[2] * v[1]
+    n1 = u[2] * v[0] - u[0] * v[2]
+    n2 = u[0] * v[1] - u[1] * v[0]
+    fan_n = np.stack([n0, n1, n2], axis=1)
+    face_n = np.stack([np.bincount(face, n, faces) for n in (n0, n1, n2)], axis=1)  # Newell
+    face_of_fan = face_n.take(face, axis=0)
+    facing = np.einsum("ij,ij->i", fan_n, face_of_fan)
+    f0, f1, f2 = (face_of_fan[:, k] for k in range(3))
+    scale = np.sqrt(n0 * n0 + n1 * n1 + n2 * n2) * np.sqrt(f0 * f0 + f1 * f1 + f2 * f2)
+    return face_n, facing, scale
 
 
 def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
