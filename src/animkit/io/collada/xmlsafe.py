@@ -15,6 +15,13 @@ loaders' bound (20 x the file + 64 MiB, ``tests/test_linear_time.py``) with room
 read from it.  Real documents are far below it (their bytes are mostly number arrays: a few
 bytes of tree per byte).
 
+``parse_document(data)``: the same tree, faster (what the loader uses): the compiled ``_numtext.dae_strip`` first
+cuts the long number runs (``float_array``, ``int_array``, ``p``, ``v``, ``vcount`` texts of numbers and blanks,
+``MIN_RUN`` bytes and more) out of the document and leaves out its default namespace declarations, so expat reads a
+few KB of markup; ``Cut`` gives the elements' texts back from the file's bytes (``Cut.numbers``: read in place by
+``_numtext.dae_numbers``, exactly as ``numtext.decimals`` reads them).  Where the cut document is not one expat
+reads, the original is read as ``parse_xml`` reads it, so errors are expat's own on the file.
+
 ``read_zae(data)``: the ``.dae`` inside a ``.zae`` zip, named by ``manifest.xml``'s
 ``<dae_root>`` (URI-decoded) or else the first ``.dae`` in the archive; every member is
 inflated with a cap (``MAX_INFLATED``, and at most ``MAX_RATIO`` times the archive size),
