@@ -15,6 +15,13 @@ loaders' bound (20 x the file + 64 MiB, ``tests/test_linear_time.py``) with room
 read from it.  Real documents are far below it (their bytes are mostly number arrays: a few
 bytes of tree per byte).
 
+``parse_document(data)``: the same tree, faster (what the loader uses): the compiled ``_numtext.dae_strip`` first
+cuts the long number runs (``float_array``, ``int_array``, ``p``, ``v``, ``vcount`` texts of numbers and blanks,
+``MIN_RUN`` bytes and more) out of the document and leaves out its default namespace declarations, so expat reads a
+few KB of markup; ``Cut`` gives the elements' texts back from the file's bytes (``Cut.numbers``: read in place by
+``_numtext.dae_numbers``, exactly as ``numtext.decimals`` reads them).  Where the cut document is not one expat
+reads, the original is read as ``parse_xml`` reads it, so errors are expat's own on the file.
+
 ``read_zae(data)``: the ``.dae`` inside a ``.zae`` zip, named by ``manifest.xml``'s
 ``<dae_root>`` (URI-decoded) or else the first ``.dae`` in the archive; every member is
 inflated with a cap (``MAX_INFLATED``, and at most ``MAX_RATIO`` times the archive size),
@@ -24,12 +31,29 @@ so a zip bomb stops with a ``FormatError`` instead of filling memory.
 from __future__ import annotations
 
 import io
+import os
 import re
 import zipfile
+from collections.abc import Callable
 from urllib.parse import unquote
 from xml.etree import ElementTree as ET
 
+import numpy as np
+
 from animkit.errors import ZIP_ERRORS, FormatError, SourcePath
+from animkit.io.numtext import COMPILED, decimals
+
+try:
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]
+
+_STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes] | None] | None = (
+    getattr(_numtext, "dae_strip", None) if COMPILED else None)
+"""The compiled number-run cutter (``_numtext.dae_strip``), when built and not disabled."""
+_NUMBERS: Callable[[bytes, int, int, bool], bytearray | None] | None = (
+    getattr(_numtext, "dae_numbers", None) if COMPILED else None)
+_COUNTS: Callable[[bytes], tuple[int, int, int, int]] | None = getattr(_numtext, "xml_counts", None) if COMPILED else None
 
 MAX_INFLATED = 1 << 30
 MAX_RATIO = 200
@@ -85,10 +109,16 @@ def tree_estimate(data: bytes) -> tuple[int, int, int]:
     Start tags are the ``<`` not followed by ``/`` (comments and processing instructions count too,
     and cost less); attributes the ``="`` / ``='``.  An element costs at most 150 bytes (with its
     text or tail), its attribute dict 250 with the first entry and 30 a further one."""
-    starts = data.count(b"<") - data.count(b"</")
-    attrs = data.count(b'="') + data.count(b"='")
+    return _estimate(data.count(b"<") - data.count(b"</"), data.count(b'="') + data.count(b"='"))
+
+
+def _estimate(starts: int, attrs: int) -> tuple[int, int, int]:
     first = min(attrs, starts)
     return starts, attrs, 150 * starts + 250 * first + 30 * (attrs - first)
+
+
+_SMALL = (TREE_SLACK // (150 - TREE_PER_BYTE))
+"""Documents up to this size are within the bound whatever they hold (``_estimate_within``'s first test)."""
 
 
 def _estimate_within(data: bytes) -> bool:
@@ -104,13 +134,25 @@ def _estimate_within(data: bytes) -> bool:
     return 150 * starts + 250 * first + 30 * (attrs - first) <= limit
 
 
-def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
-    """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
-    starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
+def _check_size(data: bytes, path: SourcePath) -> None:
+    if _COUNTS is not None and len(data) > _SMALL:  # the exact counts, in one memchr pass
+        lt, closes, dq, sq = _COUNTS(data)
+        starts, attrs, tree = _estimate(lt - closes, dq + sq)
+    else:
+        starts, attrs, tree = (0, 0, 0) if _estimate_within(data) else tree_estimate(data)
     if tree > TREE_PER_BYTE * len(data) + TREE_SLACK:
         raise FormatError(f"{starts} elements and {attrs} attributes in {len(data)} bytes would take about "
                           f"{tree >> 20} MiB as a tree, over {TREE_PER_BYTE} x the document + {TREE_SLACK >> 20} MiB",
                           path)
+
+
+def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
+    """The document's root element with namespace-free tags; FormatError with line and column on bad XML."""
+    _check_size(data, path)
+    return _parse_whole(data, path)
+
+
+def _parse_whole(data: bytes, path: SourcePath) -> ET.Element:
     parser = ET.XMLParser() if no_doctype(data) else ET.XMLParser(target=_NoDoctype())
     try:
         parser.feed(data)
@@ -130,6 +172,67 @@ def parse_xml(data: bytes, path: SourcePath = None) -> ET.Element:
         if isinstance(tag, str) and tag[:1] == "{":
             el.tag = tag.rpartition("}")[2]
     return root
+
+
+MIN_RUN = 64
+"""Number runs shorter than this (bytes) stay in the document expat reads (``parse_document``)."""
+
+
+class Cut:
+    """The number runs ``parse_document`` cut out of a document: ``text(el)`` is an element's text, the run's bytes
+    of the original document for one that held a run (its text is then the marker and the run's number)."""
+
+    def __init__(self, data: bytes, marker: str, runs: bytes) -> None:
+        self.data = data
+        self.marker = marker
+        self.runs = memoryview(runs).cast("q")
+
+    def text(self, el: ET.Element) -> str | bytes:
+        text = el.text
+        if text is None:
+            return ""
+        if not text.startswith(self.marker):
+            return text
+        k = 2 * int(text[len(self.marker):])
+        return self.data[self.runs[k]:self.runs[k + 1]]
+
+    def numbers(self, el: ET.Element, integer: bool) -> np.ndarray | None:
+        """``numtext.decimals`` of the element's text (int64 with ``integer``, else float64), a run read in place."""
+        text = el.text
+        if text is None or not text.startswith(self.marker) or _NUMBERS is None:
+            return decimals(self.text(el), np.int64 if integer else np.float64)
+        k = 2 * int(text[len(self.marker):])
+        out = _NUMBERS(self.data, self.runs[k], self.runs[k + 1], integer)
+        return None if out is None else np.frombuffer(out, np.int64 if integer else np.float64)
+
+
+def as_text(raw: str | bytes) -> str:
+    """``Cut.text``'s value as the str expat gives for it (a run's bytes are ASCII; its line ends read as ``\\n``)."""
+    if isinstance(raw, str):
+        return raw
+    return raw.decode("ascii").replace("\r\n", "\n").replace("\r", "\n")
+
+
+def parse_document(data: bytes, path: SourcePath = None) -> tuple[ET.Element, Cut | None]:
+    """``parse_xml``'s root, and its number runs when they were cut out first (the compiled ``dae_strip``: expat
+    then reads a document of a few KB of markup; ``Cut.text`` gives the elements' texts back); None: the whole
+    document was read, as ``parse_xml`` reads it (no compiled scanner, or a document it leaves to expat: its
+    errors are then expat's on the original bytes)."""
+    _check_size(data, path)
+    if _STRIP is not None and no_doctype(data):
+        marker = "~" + os.urandom(6).hex() + "~"  # text no document can hold by chance
+        got = _STRIP(data, marker.encode("ascii"), MIN_RUN)
+        if got is not None:
+            stripped, runs = got
+            parser = ET.XMLParser()
+            try:
+                parser.feed(stripped)
+                root = parser.close()
+            except (ET.ParseError, LookupError, ValueError):
+                pass  # the original's own error, below
+            else:
+                return root, Cut(data, marker, runs)
+    return _parse_whole(data, path), None
 
 
 def describe(el: ET.Element) -> str:

@@ -1,0 +1,245 @@
+"""``xmlsafe.parse_document`` (number runs cut out by the compiled ``dae_strip`` before expat reads the document)
+gives the tree ``parse_xml`` (expat on the whole document, the reference) gives: the same tags, attributes, tails,
+and texts through ``Cut.text``; the same FormatError where the document is not well-formed; the same Scene,
+bit for bit, from every corpus file; on corpus documents and on random edits of them (comments, CDATA, processing
+instructions, prefixed tags, namespace declarations, quotes and ``>`` in attribute values, CR line ends, broken
+markup, words that are not numbers inside the runs)."""
+
+from __future__ import annotations
+
+import math
+import random
+import re
+import warnings
+from fractions import Fraction
+from pathlib import Path
+from xml.etree import ElementTree as ET
+
+import pytest
+
+import animkit
+from animkit.errors import FormatError
+from animkit.io.collada import xmlsafe
+from helpers import corpus_dir, same_records
+
+pytestmark = pytest.mark.skipif(xmlsafe._STRIP is None, reason="the compiled _numtext.dae_strip is not built")
+
+
+def corpus_files() -> list[Path]:
+    folder = corpus_dir() / "assimp" / "Collada"
+    return sorted(p for p in folder.glob("*") if p.suffix.lower() in (".dae", ".zae")) if folder.is_dir() else []
+
+
+def document(path: Path) -> bytes:
+    data = path.read_bytes()
+    return xmlsafe.read_zae(data)[0] if data[:4] == b"PK\x03\x04" else data
+
+
+def outcome(parse, data: bytes) -> object:
+    """The tree as (tag, attributes, text, tail) rows in document order, or the FormatError's message and line."""
+    try:
+        got = parse(data)
+    except FormatError as err:
+        return ("error", str(err), err.line, err.offset)
+    root, cut = got if isinstance(got, tuple) else (got, None)
+    return [(el.tag, dict(el.attrib), xmlsafe.as_text(cut.text(el)) if cut is not None else el.text or "", el.tail)
+            for el in root.iter()]
+
+
+def runs_cut(data: bytes) -> int:
+    got = xmlsafe.parse_document(data)
+    root, cut = got
+    return 0 if cut is None else sum(isinstance(cut.text(el), bytes) for el in root.iter())
+
+
+@pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
+def test_corpus_documents_parse_to_the_same_tree(path: Path) -> None:
+    data = document(path)
+    assert outcome(xmlsafe.parse_document, data) == outcome(xmlsafe.parse_xml, data)
+
+
+def test_the_big_corpus_documents_have_their_arrays_cut_out() -> None:
+    folder = corpus_dir() / "assimp" / "Collada"
+    if not (folder / "COLLADA.dae").is_file():
+        pytest.skip("no COLLADA corpus")
+    # every float_array / int_array / p / v / vcount whose text is numbers and blanks, 64 bytes or more
+    for name in ("COLLADA.dae", "duck.dae", "library_animation_clips.dae"):
+        data = (folder / name).read_bytes()
+        expected = sum(len(m.group(2)) >= xmlsafe.MIN_RUN for m in re.finditer(
+            rb"<(float_array|int_array|p|v|vcount)(?:\s[^>]*)?>([0-9eE+\-. \t\r\n]*)</\1>", data))
+        assert expected > 0
+        assert runs_cut(data) == expected, name
+
+
+@pytest.mark.parametrize("path", corpus_files(), ids=lambda p: p.name)
+def test_corpus_files_load_the_same_scene_with_and_without_the_cut(path: Path, monkeypatch: pytest.MonkeyPatch
+                                                                  ) -> None:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        fast = animkit.load(path)
+        monkeypatch.setattr(xmlsafe, "_STRIP", None)
+        whole = animkit.load(path)
+    assert same_records(fast, whole)
+
+
+NUMBERS = "1.5 -2 3e4 +0.25 " * 8
+
+TRICKY = [
+    f'<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema"><float_array id="a">{NUMBERS}</float_array>'
+    f'</COLLADA>',
+    f'<COLLADA><!-- <float_array>{NUMBERS}</float_array> --><p>{NUMBERS}</p></COLLADA>',
+    f'<COLLADA><x><![CDATA[<float_array>{NUMBERS}</float_array>]]></x><v>{NUMBERS}</v></COLLADA>',
+    f'<COLLADA><?pi <p>{NUMBERS}</p> ?><p a=">" b=\'"<\'>{NUMBERS}</p ></COLLADA>',
+    f'<COLLADA xmlns:c="urn:c"><c:float_array>{NUMBERS}</c:float_array></COLLADA>',
+    f'<COLLADA xmlns="urn:a"><x xmlns="urn:b"><p>{NUMBERS}</p></x><y xmlns=""><vcount>{NUMBERS}</vcount></y></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}<q/></p><p>{NUMBERS}<!--c-->1</p><p>{NUMBERS}&#32;1</p></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</pp></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p>',
+    f'<COLLADA><p>{NUMBERS}\r\n{NUMBERS}\r{NUMBERS}</p><float_array count="2">{NUMBERS}nan</float_array></COLLADA>',
+    f'<COLLADA><p/><p >{NUMBERS}</p><p\n>{NUMBERS}</p\n><int_array\tid="i">{NUMBERS}</int_array></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p></COLLADA><!-- after -->',
+    f'<COLLADA a="1" a="2"><p>{NUMBERS}</p></COLLADA>',
+    f'<COLLADA><p>{NUMBERS}</p><x:y/></COLLADA>',
+    f'<?xml version="1.0" encoding="UTF-8"?>\n<COLLADA><p x="\u00e9">{NUMBERS}</p>\u00e9</COLLADA>',
+]
+
+
+BAD_NAMESPACES = [b'xmlns="http:\x9f//u"', b'xmlns="a<b"', b'xmlns="a&amp;b"', b'xmlns="&#1;"', b'xmlns="a" xmlns="a"',
+                  b'xmlns="http://www.w3.org/XML/1998/namespace"', b'xmlns="http://www.w3.org/2000/xmlns/"',
+                  b"xmlns='\t'", b'xmlns=""', b'xmlns = "u"', b'xmlns="u"x="1"', b'xmlns="u\xc3\xa9"']
+"""Default namespace declarations the cut leaves out only where expat accepts them (an error in one is expat's)."""
+
+
+@pytest.mark.parametrize("data", [t.encode("utf-8") for t in TRICKY] + [
+    b'<COLLADA ' + ns + b'><p>' + NUMBERS.encode() + b'</p></COLLADA>' for ns in BAD_NAMESPACES])
+def test_tricky_documents_parse_to_the_same_tree_or_error(data: bytes) -> None:
+    assert outcome(xmlsafe.parse_document, data) == outcome(xmlsafe.parse_xml, data)
+
+
+EDITS = [b"<!--x-->", b"<![CDATA[<p>]]>", b"<?p q?>", b"<", b">", b"&", b"&amp;", b"\r\n", b"\r", b'"', b"'",
+         b"</p>", b"<p>", b"</float_array>", b" xmlns=\"urn:q\"", b" xmlns:q=\"urn:q\"", b"q:", b"x", b"nan", b"1e",
+         b"--", b"=", b" a='>'", b"/", b"\t", b"\xc3\xa9", b"\xff", b"]]>", b"-->", b"<!DOCTYPE x>"]
+
+
+def test_random_edits_of_corpus_documents_parse_to_the_same_tree_or_error() -> None:
+    docs = [document(p) for p in corpus_files()]
+    if not docs:
+        pytest.skip("no COLLADA corpus")
+    rng = random.Random(17)
+    checked = cut = 0
+    for _ in range(300):
+        data = bytearray(rng.choice(docs))
+        for _ in range(rng.randint(1, 4)):
+            at = rng.randrange(len(data))
+            if rng.random() < 0.5:  # near a tag, where the lexer decides
+                lt = data.find(b"<", at)
+                at = lt + rng.randint(0, 12) if lt >= 0 else at
+            edit = rng.choice(EDITS)
+            data[at:at + (rng.randint(0, 3) if rng.random() < 0.3 else 0)] = edit
+        blob = bytes(data)
+        assert outcome(xmlsafe.parse_document, blob) == outcome(xmlsafe.parse_xml, blob)
+        checked += 1
+        cut += runs_cut(blob) > 0 if not isinstance(outcome(xmlsafe.parse_xml, blob), tuple) else 0
+    assert checked == 300 and cut >= 25  # and a tenth of the edits leave a readable document with runs cut out
+
+
+def test_an_element_whose_text_looks_like_the_marker_is_its_own_text() -> None:
+    """The marker is random to each document: a text that held another document's marker is read as it is."""
+    first = f"<COLLADA><p>{NUMBERS}</p></COLLADA>".encode()
+    root, cut = xmlsafe.parse_document(first)
+    assert cut is not None
+    marker = root.find("p").text
+    second = f"<COLLADA><p>{marker}</p><p>{NUMBERS}</p></COLLADA>".encode()
+    root2, cut2 = xmlsafe.parse_document(second)
+    assert cut2 is not None and cut2.text(root2[0]) == marker and isinstance(cut2.text(root2[1]), bytes)
+    assert ET.fromstring(second)[0].text == marker
+
+
+def random_number_text(rng: random.Random) -> bytes:
+    """Words of number bytes, mostly numbers (short and long, exponents, signs, zeros), some not."""
+    words = []
+    for _ in range(rng.randint(0, 40)):
+        kind = rng.random()
+        if kind < 0.3:
+            word = repr(round(rng.uniform(-1e3, 1e3), rng.randint(0, 8)))
+        elif kind < 0.5:  # Python's shortest repr: up to 17 digits, exponents past +-22 (Blender writes these)
+            word = repr(rng.uniform(-1, 1) * 10.0 ** rng.randint(-30, 30))
+        elif kind < 0.7:
+            word = f"{rng.uniform(-1, 1) * 10 ** rng.randint(-30, 30):.{rng.randint(0, 17)}e}"
+        elif kind < 0.97:
+            word = str(rng.randint(-10**rng.randint(0, 20), 10**rng.randint(0, 20)))
+        else:
+            word = "".join(rng.choice("0123456789+-.eE") for _ in range(rng.randint(1, 8)))
+        words.append(("0" * rng.randint(0, 3) if rng.random() < 0.1 else "") + word)
+    blanks = [" ", "\t", "\n", "\r\n", "  ", "\r"]
+    text = "".join(w + rng.choice(blanks) for w in words)
+    return (rng.choice(["", " ", "\n"]) + text).encode()
+
+
+EDGE_WORDS = ["9007199254740992", "9007199254740993", "900719925474099.3", "9.007199254740993e15", "1e22", "1e23",
+              "1.5e-22", "15e-23", "0.0000000000000000001", "1234567890123456789", "12345678901234567890", "-0",
+              "-0.0e-30", "0e400", "1e-400", "1e" + "0" * 500 + "1", "1." + "0" * 450, "+.5", "5.", ".e1", "1e+", "1e-",
+              "--1", "1.2.3", "1e5e5", "4.9406564584124654e-324", "1.7976931348623157e308", "2.2250738585072014e-308"]
+
+
+def test_dae_numbers_reads_exactly_what_decimals_reads() -> None:
+    """``_numtext.dae_numbers(data, start, end, integer)`` is ``decimals(data[start:end], False, integer)``, the bytes
+    of the result included (and None together), on random number texts and every corpus run."""
+    from animkit.io import _numtext
+
+    rng = random.Random(3)
+    texts = [random_number_text(rng) for _ in range(3000)] + [w.encode() for w in EDGE_WORDS] + [
+        " ".join(EDGE_WORDS).encode()]
+    for p in corpus_files():
+        data = document(p)
+        got = _numtext.dae_strip(data, b"~m~", xmlsafe.MIN_RUN)
+        if got is not None:
+            runs = memoryview(got[1]).cast("q")
+            texts += [data[runs[k]:runs[k + 1]] for k in range(0, len(runs), 2)]
+    read = 0
+    for text in texts:
+        framed = b"<p>" + text + b"</p>"
+        for integer in (False, True):
+            expected = _numtext.decimals(text, False, integer)
+            assert _numtext.dae_numbers(framed, 3, 3 + len(text), integer) == expected, (text, integer)
+            read += expected is not None
+    assert read > 1000  # (a text with one word that is not a number is None)
+    with pytest.raises(ValueError):
+        _numtext.dae_numbers(b"1 2", 0, 4, False)
+
+
+def test_xml_counts_are_the_counts_of_tree_estimate() -> None:
+    from animkit.io import _numtext
+
+    rng = random.Random(5)
+    blobs = [document(p) for p in corpus_files()]
+    blobs += [bytes(rng.choice(b"<>/=\"'a ") for _ in range(rng.randint(0, 50))) for _ in range(500)]
+    for blob in blobs:
+        assert _numtext.xml_counts(blob) == (blob.count(b"<"), blob.count(b"</"), blob.count(b'="'),
+                                             blob.count(b"='"))
+
+
+def test_dae_numbers_rounds_long_floats_as_decimals_does() -> None:
+    """Floats of 16 to 19 digits over the whole exponent range (the Eisel-Lemire path of ``dae_numbers``; subnormal,
+    overflowing and halfway cases included): the values ``decimals`` (PyOS_string_to_double) gives, bit for bit."""
+    from animkit.io import _numtext
+
+    rng = random.Random(11)
+    words = []
+    for _ in range(60000):
+        kind = rng.random()
+        if kind < 0.4:
+            words.append(repr(rng.uniform(-1, 1) * 10.0 ** rng.randint(-320, 308)))
+        elif kind < 0.7:
+            words.append(f"{rng.randint(0, 10**19 - 1)}e{rng.randint(-370, 330)}")
+        elif kind < 0.85:  # halfway between two doubles, and next to it
+            x = rng.uniform(0.5, 2) * 2.0 ** rng.randint(-1070, 1020)
+            mid = (Fraction(x) + Fraction(math.nextafter(x, math.inf))) / 2
+            exp10 = math.floor(math.log10(x)) - 18  # 19 digits of the midpoint, and its neighbours
+            words.append(f"{round(mid / Fraction(10) ** exp10) + rng.randint(-1, 1)}e{exp10}")
+        else:
+            words.append(f"{rng.randint(0, 10**rng.randint(16, 19) - 1)}e{rng.randint(-30, 30)}")
+    text = " ".join(words).encode()
+    expected = _numtext.decimals(text, False, False)
+    assert expected is not None and len(expected) == 8 * len(words)
+    assert _numtext.dae_numbers(text, 0, len(text), False) == expected
