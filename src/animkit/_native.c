@@ -1685,37 +1685,31 @@ static PyObject *real_path(PyObject *self, PyObject *arg) {
 /* all_finite(arrays): 1 when no float32 / float64 item of the C-contiguous arrays is NaN or infinite (integer and
  * bool arrays hold none), 0 when one is; -1 when an array is something else (another float width, not contiguous,
  * not a buffer): the caller then asks NumPy.  One call over a scene's many small arrays (validate.all_finite). */
-static PyObject *all_finite(PyObject *self, PyObject *arrays) {
-    PyObject *seq = PySequence_Fast(arrays, "all_finite: a sequence of arrays");
-    if (!seq) return NULL;
-    const Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
-    PyObject **items = PySequence_Fast_ITEMS(seq);
-    long verdict = 1;
-    for (Py_ssize_t i = 0; i < n && verdict == 1; i++) {
-        Py_buffer v;
-        if (PyObject_GetBuffer(items[i], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
-            PyErr_Clear();
-            verdict = -1;
-            break;
-        }
-        const char kind = fmt_kind(&v);
-        if (kind == 'f' && v.itemsize == 4) {
-            const float *f = v.buf;
-            const Py_ssize_t m = v.len / 4;
-            for (Py_ssize_t k = 0; k < m && verdict == 1; k++)
-                if (!isfinite(f[k])) verdict = 0;
-        } else if (kind == 'f' && v.itemsize == 8) {
-            const double *d = v.buf;
-            const Py_ssize_t m = v.len / 8;
-            for (Py_ssize_t k = 0; k < m && verdict == 1; k++)
-                if (!isfinite(d[k])) verdict = 0;
-        } else if (kind != 'i' && kind != 'u') {
-            verdict = -1;
-        }
-        PyBuffer_Release(&v);
+typedef int (*array_check)(const Py_buffer *v, const void *ctx);
+static PyObject *every_array(PyObject *arrays, const char *what, array_check check, const void *ctx);
+
+static int finite_check(const Py_buffer *v, const void *ctx) {
+    (void)ctx;
+    const char kind = fmt_kind(v);
+    if (kind == 'f' && v->itemsize == 4) {
+        const float *f = v->buf;
+        const Py_ssize_t m = v->len / 4;
+        for (Py_ssize_t k = 0; k < m; k++)
+            if (!isfinite(f[k])) return 0;
+        return 1;
     }
-    Py_DECREF(seq);
-    return PyLong_FromLong(verdict);
+    if (kind == 'f' && v->itemsize == 8) {
+        const double *d = v->buf;
+        const Py_ssize_t m = v->len / 8;
+        for (Py_ssize_t k = 0; k < m; k++)
+            if (!isfinite(d[k])) return 0;
+        return 1;
+    }
+    return (kind == 'i' || kind == 'u') ? 1 : -1;
+}
+
+static PyObject *all_finite(PyObject *self, PyObject *arrays) {
+    return every_array(arrays, "all_finite: a sequence of arrays", finite_check, NULL);
 }
 
 static PyObject *openmp(PyObject *self, PyObject *unused) {
@@ -1779,8 +1773,6 @@ PyMODINIT_FUNC PyInit__native(void) {
 
 /* The verdict of check over a sequence of arrays: 1 when every C-contiguous buffer passes (check gives 1), 0 at
  * the first that fails (0), -1 at the first it declines (-1) or that is not such a buffer. */
-typedef int (*array_check)(const Py_buffer *v, const void *ctx);
-
 static PyObject *every_array(PyObject *arrays, const char *what, array_check check, const void *ctx) {
     PyObject *seq = PySequence_Fast(arrays, what);
     if (!seq) return NULL;
