@@ -229,6 +229,26 @@ def test_decoded_positions_and_normals_are_the_plain_formula():
     np.testing.assert_array_equal(mesh.morph_normals[0], 0.0)
 
 
+@pytest.mark.parametrize("path", sorted((corpus_dir() / "assimp" / "MD2").rglob("*.md2")), ids=lambda p: p.name)
+def test_load_decodes_frame0_and_the_morph_targets_on_first_read_bit_for_bit(path):
+    """A load decodes frame 0 only (the morph targets are pending); when read they equal the eager decode of
+    every frame (x * scale + translate and the table normals, from the raw bytes here), bit for bit."""
+    parsed = md2.parse(path.read_bytes())
+    packed = parsed.packed
+    slow = packed[..., :3].astype(np.float32) * parsed.scale[:, None, :] + parsed.translate[:, None, :]
+    table = ANORMS[np.minimum(packed[..., 3], 161)].astype(np.float32)
+    mesh = animkit.load(path).meshes[0]
+    assert mesh.morph_pending and mesh.num_morph_targets == parsed.num_frames
+    assert mesh.target_names == parsed.names
+    source = mesh.extras["source_vertex"]
+    assert mesh.positions.tobytes() == slow[0, source].tobytes()
+    assert mesh.normals.tobytes() == table[0, source].tobytes()
+    assert mesh.morph_targets.tobytes() == (slow[:, source] - slow[0, source]).tobytes()
+    assert not mesh.morph_pending
+    assert mesh.morph_normals.tobytes() == (table[:, source] - table[0, source]).tobytes()
+    assert mesh.morph_targets.shape == mesh.morph_normals.shape == (parsed.num_frames, mesh.num_vertices, 3)
+
+
 def test_frame_animation_returns_a_stored_frame_exactly():
     path = corpus_dir() / "assimp" / "MD2" / "faerie.md2"
     scene = animkit.load(path, interpolation="STEP")
@@ -330,9 +350,11 @@ def test_fuzzed_corpus_files_raise_only_format_errors(tmp_path):
         else:  # cut short
             data = data[: int(rng.integers(0, len(data)))]
         try:
-            _load_bytes(tmp_path, bytes(data), "fuzz.md2")
+            mesh = _load_bytes(tmp_path, bytes(data), "fuzz.md2").meshes[0]
         except animkit.FormatError:
-            pass
+            continue
+        # the deferred frames decode without error, finite (what MorphSource promises: a load does not look)
+        assert np.isfinite(mesh.morph_targets).all() and np.isfinite(mesh.morph_normals).all()
 
 
 def test_frame_scale_that_overflows_float32_is_a_format_error(tmp_path):

@@ -15,7 +15,8 @@ complete without it); skins are not decoded (PCX images are only named).
 Scene: one root node (turning Quake's Z-up into +Y up as assimp does, then facing the model
 +Z as glTF assets face) holding one mesh
 whose base positions are frame 0 and whose morph targets are every frame's
-displacement from it (``target_names`` = frame names); each clip is an Animation
+displacement from it (``target_names`` = frame names; a load decodes frame 0 only, the
+targets when first read); each clip is an Animation
 with a one-hot ``weights`` channel, LINEAR (Quake 2's lerp) unless
 ``interpolation="STEP"`` (frame animation).  Triangles are reversed to the Scene's
 counter-clockwise front faces (Quake 2 draws clockwise ones).
@@ -29,6 +30,7 @@ from __future__ import annotations
 import os
 import re
 from dataclasses import dataclass
+from functools import partial
 from pathlib import Path
 from typing import Any
 
@@ -40,7 +42,7 @@ from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memor
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import Textures, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
-from animkit.scene.model import Animation, Channel, Material, Mesh, Node, Scene
+from animkit.scene.model import Animation, Channel, Material, Mesh, MorphSource, Node, Scene
 
 MAGIC = b"IDP2"
 VERSION = 8
@@ -237,24 +239,34 @@ def _clips(names: list[str], fps: float, clips: Any, path: SourcePath) -> list[C
 def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     """Unify (position, texture) index pairs into render vertices; every frame as a morph target.
 
-    Only the render vertices are decoded (one gather of the packed bytes), and
-    the frame-0 displacements are taken in place: the morph targets are the
-    decoded frames themselves, frame 0 subtracted.
+    Only frame 0 is decoded here (the base); the morph targets are a ``MorphSource``
+    (``_morph_deltas``) decoded when first read, so a load costs frame 0 whatever the
+    frame count.  The positions are finite by construction: ``parse`` checked every
+    frame's scale and translate.
     """
     hdr = md2.header
     corners = md2.tris["xyz"].astype(np.int64) * hdr["num_st"] + md2.tris["st"]
     keys, inverse = np.unique(corners.reshape(-1), return_inverse=True)
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
-    frames, normals = md2.positions(xyz), md2.normals(xyz)
-    base, base_normals = frames[0].copy(), normals[0].copy()
-    frames -= base
-    normals -= base_normals
+    frame0 = MD2File(hdr, md2.skins, md2.st, md2.tris, md2.scale[:1], md2.translate[:1], md2.names[:1],
+                     md2.packed[:1])
+    base, base_normals = frame0.positions(xyz)[0], frame0.normals(xyz)[0]
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
     indices = inverse.reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
     mesh = Mesh(name=name, positions=base, normals=base_normals, uvs=uvs, indices=indices,
-                morph_targets=frames, morph_normals=normals, material=0, target_names=list(md2.names))
+                material=0)
+    mesh.set_morph_source(MorphSource(md2.num_frames, partial(_morph_deltas, md2, xyz)), list(md2.names))
     mesh.extras.update({"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0})
     return mesh
+
+
+def _morph_deltas(md2: MD2File, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(F, V, 3) float32 position and normal displacements of the render vertices ``xyz`` from frame 0:
+    the decoded frames themselves, frame 0 subtracted in place."""
+    frames, normals = md2.positions(xyz), md2.normals(xyz)
+    frames -= frames[0].copy()
+    normals -= normals[0].copy()
+    return frames, normals
 
 
 def _materials(md2: MD2File, path: Path, skin: str | None) -> list[Material]:
