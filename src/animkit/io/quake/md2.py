@@ -85,26 +85,27 @@ class MD2File:
     def num_frames(self) -> int:
         return int(self.packed.shape[0])
 
-    def positions(self, vertices: np.ndarray | None = None) -> np.ndarray:
+    def positions(self, vertices: np.ndarray | None = None, frames: slice = slice(None)) -> np.ndarray:
         """(F, V, 3) float32 decoded positions: packed * scale + translate (Quake units, Z up).
 
-        ``vertices``: decode only these (V',) vertices, in that order.  One batched
+        ``vertices``: decode only these (V',) vertices, in that order; ``frames``: only these frames.  One batched
         matrix product per frame, ``[x, y, z, 1] @ [diag(scale); translate]``:
         the same float32 roundings as ``x * scale + translate`` (the other terms
         are exact zeros), without the slow 3-wide broadcast loops.
         """
-        packed = self.packed if vertices is None else np.take(self.packed, vertices, axis=1)
+        packed = self.packed[frames] if vertices is None else np.take(self.packed[frames], vertices, axis=1)
         homogeneous = packed.astype(np.float32)
         homogeneous[..., 3] = 1.0
         affine = np.zeros((packed.shape[0], 4, 3), np.float32)
-        affine[:, [0, 1, 2], [0, 1, 2]] = self.scale
-        affine[:, 3] = self.translate
+        affine[:, [0, 1, 2], [0, 1, 2]] = self.scale[frames]
+        affine[:, 3] = self.translate[frames]
         positions: np.ndarray = np.matmul(homogeneous, affine)
         return positions
 
-    def normals(self, vertices: np.ndarray | None = None) -> np.ndarray:
-        """(F, V, 3) float32 unit normals from the table (indices past 161 clamped); ``vertices`` as above."""
-        index = self.packed[..., 3] if vertices is None else np.take(self.packed[..., 3], vertices, axis=1)
+    def normals(self, vertices: np.ndarray | None = None, frames: slice = slice(None)) -> np.ndarray:
+        """(F, V, 3) float32 unit normals from the table (indices past 161 clamped); ``vertices``, ``frames`` as above."""
+        index = self.packed[frames, :, 3]
+        index = index if vertices is None else np.take(index, vertices, axis=1)
         return np.take(ANORMS_BYTE, index, axis=0)
 
 
@@ -248,9 +249,7 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     corners = md2.tris["xyz"].astype(np.int64) * hdr["num_st"] + md2.tris["st"]
     keys, inverse = np.unique(corners.reshape(-1), return_inverse=True)
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
-    frame0 = MD2File(hdr, md2.skins, md2.st, md2.tris, md2.scale[:1], md2.translate[:1], md2.names[:1],
-                     md2.packed[:1])
-    base, base_normals = frame0.positions(xyz)[0], frame0.normals(xyz)[0]
+    base, base_normals = md2.positions(xyz, slice(0, 1))[0], md2.normals(xyz, slice(0, 1))[0]
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
     indices = inverse.reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
     mesh = Mesh(name=name, positions=base, normals=base_normals, uvs=uvs, indices=indices,
