@@ -129,9 +129,7 @@ def _estimate_within(data: bytes) -> bool:
     limit = TREE_PER_BYTE * len(data) + TREE_SLACK
     if 150 * len(data) <= limit:
         return True
-    starts, attrs = data.count(b"<"), data.count(b"=")
-    first = min(attrs, starts)
-    return 150 * starts + 250 * first + 30 * (attrs - first) <= limit
+    return _estimate(data.count(b"<"), data.count(b"="))[2] <= limit
 
 
 def _check_size(data: bytes, path: SourcePath) -> None:
@@ -187,22 +185,25 @@ class Cut:
         self.marker = marker
         self.runs = memoryview(runs).cast("q")
 
-    def text(self, el: ET.Element) -> str | bytes:
-        text = el.text
-        if text is None:
-            return ""
-        if not text.startswith(self.marker):
-            return text
+    def _span(self, text: str | None) -> tuple[int, int] | None:
+        """(start, end) in the original bytes of the run an element's text marks, None for any other text."""
+        if text is None or not text.startswith(self.marker):
+            return None
         k = 2 * int(text[len(self.marker):])
-        return self.data[self.runs[k]:self.runs[k + 1]]
+        return self.runs[k], self.runs[k + 1]
+
+    def text(self, el: ET.Element) -> str | bytes:
+        span = self._span(el.text)
+        if span is None:
+            return el.text or ""
+        return self.data[span[0]:span[1]]
 
     def numbers(self, el: ET.Element, integer: bool) -> np.ndarray | None:
         """``numtext.decimals`` of the element's text (int64 with ``integer``, else float64), a run read in place."""
-        text = el.text
-        if text is None or not text.startswith(self.marker) or _NUMBERS is None:
+        span = self._span(el.text)
+        if span is None or _NUMBERS is None:
             return decimals(self.text(el), np.int64 if integer else np.float64)
-        k = 2 * int(text[len(self.marker):])
-        out = _NUMBERS(self.data, self.runs[k], self.runs[k + 1], integer)
+        out = _NUMBERS(self.data, span[0], span[1], integer)
         return None if out is None else np.frombuffer(out, np.int64 if integer else np.float64)
 
 
