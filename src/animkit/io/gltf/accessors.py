@@ -24,10 +24,10 @@ try:
     from animkit import _native as _built
 except ImportError:  # not built: the Python reference runs
     _built = None
-_native: Any = _built  # the compiled module (a C extension: no type information), or None
-NATIVE: Any = _native
-"""animkit._native for the reader's other modules (its glTF kernels: gltf_tracks, one_hot_rows), or None."""
-COMPILED = _native is not None and not native_disabled() and hasattr(_native, "gltf_runs")
+NATIVE: Any = _built  # the compiled module (a C extension: no type information), or None
+"""animkit._native for the reader's modules (its glTF kernels: gltf_runs, gltf_gather, gltf_tracks, one_hot_rows), or
+None."""
+COMPILED = NATIVE is not None and not native_disabled() and hasattr(NATIVE, "gltf_runs")
 """Whether ``plain_runs`` asks ``_native.gltf_runs`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 # componentType -> little-endian dtype
@@ -358,7 +358,7 @@ def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buff
     if tables is None:
         return None, None
     if (COMPILED if compiled is None else compiled) and type(indices) is list:
-        packed = _native.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
+        packed = NATIVE.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
         if packed is not None:
             flat = np.frombuffer(packed, np.int64).tolist()
             return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)], packed
@@ -381,7 +381,7 @@ def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | 
         return None
     if packed is not None and len({(run[0], run[4]) for run in runs}) == 1:
         dtype = COMPONENT_DTYPES[runs[0][4]]
-        block = np.frombuffer(_native.gltf_gather(buffers[runs[0][0]], packed, dtype.itemsize), dtype)
+        block = np.frombuffer(NATIVE.gltf_gather(buffers[runs[0][0]], packed, dtype.itemsize), dtype)
         pieces, at = [], 0
         for _, _, n, w, _ in runs:
             pieces.append(block[at:at + n * w].reshape(n, w))
