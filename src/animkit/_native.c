@@ -2034,13 +2034,15 @@ static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n
     const Py_ssize_t m = PyBytes_GET_SIZE(args[1]) / (5 * (Py_ssize_t)sizeof(long long));
     long long total = 0;
     for (Py_ssize_t k = 0; k < m; k++) {
-        const long long first = row[5 * k + 1], bytes = row[5 * k + 2] * row[5 * k + 3] * size;
-        if (first < 0 || bytes < 0 || row[5 * k + 2] >= GLTF_BIG || row[5 * k + 3] > 16 || first + bytes > v.len) {
+        const long long first = row[5 * k + 1], count = row[5 * k + 2], width = row[5 * k + 3];
+        /* the bounds before the product: count < 2**40, width <= 16 and size <= 8 keep it below 2**47 */
+        if (first < 0 || count < 0 || count >= GLTF_BIG || width < 0 || width > 16 || first > v.len
+            || count * width * size > v.len - first) {
             PyBuffer_Release(&v);
             PyErr_SetString(PyExc_ValueError, "gltf_gather: a run outside the buffer");
             return NULL;
         }
-        total += bytes;
+        total += count * width * size;
     }
     PyObject *out = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)total);
     if (out) {

@@ -218,3 +218,23 @@ def test_compiled_one_hot_weights_equal_the_numpy_reading() -> None:
             assert same_records(fast, slow)
             compact.add(fast.frames is not None)
     assert compact == {True, False}
+
+
+@NATIVE
+def test_gltf_gather_refuses_runs_outside_the_buffer_before_multiplying():
+    """A run's count and width are bounded before their product is formed: a negative count with a negative
+    width (a positive product), a count past 2**40 and a run past the end are refused; in-range runs copy."""
+    import struct
+
+    from animkit import _native
+
+    buf = bytes(range(64))
+
+    def gather(*rows: tuple[int, int, int, int, int]) -> bytes:
+        return bytes(_native.gltf_gather(buf, b"".join(struct.pack("<5q", *r) for r in rows), 1))
+
+    assert gather((0, 60, 1, 4, 0)) == buf[60:64]
+    assert gather((0, 0, 2, 16, 0), (0, 32, 1, 3, 0)) == buf[:32] + buf[32:35]
+    for bad in [(0, 0, -1, -3, 0), (0, 0, 1 << 39, 16, 0), (0, 61, 1, 4, 0), (0, -1, 1, 1, 0), (0, 0, 1, 17, 0)]:
+        with pytest.raises(ValueError, match="outside the buffer"):
+            gather(bad)
