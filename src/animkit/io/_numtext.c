@@ -399,8 +399,8 @@ PyMODINIT_FUNC PyInit__numtext(void) {
  *
  * None (the caller reads ``data`` as it is) where the lexer would have to guess: a tag name with a prefix (``:``),
  * markup not closed, ``<!`` other than a comment or CDATA section, an attribute without ``=`` and a quoted value,
- * a default namespace declared twice in a tag or to a value other than printable ASCII without ``<`` or ``&`` (or to
- * the xml / xmlns namespaces: expat's errors), ``marker`` shorter than 1 byte or ``min_run`` too short for the
+ * a default namespace declared twice in a tag or to a value other than printable ASCII without ``<``, ``&`` or ``}``
+ * (or to the xml / xmlns namespaces: expat's errors), ``marker`` shorter than 1 byte or ``min_run`` too short for the
  * marker and a number (the output would grow).
  * A document the lexer takes wrongly for well-formed makes expat fail on ``stripped``; the caller then reads
  * ``data``, and expat's error on it is the one reported.  Time linear in ``data``: every byte is passed once. */
@@ -425,10 +425,11 @@ static int dae_number_tag(const unsigned char *s, Py_ssize_t len) {
 }
 
 /* Whether a default namespace declaration's value is one expat accepts, whatever else the document holds (printable
- * ASCII, no markup or reference, not the xml / xmlns namespaces), so that leaving it out hides no error of it. */
+ * ASCII, no markup or reference, no '}': ElementTree's namespace separator, refused in a namespace by expat 2.4.5 and
+ * later; not the xml / xmlns namespaces), so that leaving it out hides no error of it. */
 static int dae_plain_uri(const unsigned char *v, Py_ssize_t len) {
     for (Py_ssize_t k = 0; k < len; k++)
-        if (v[k] < 0x20 || v[k] > 0x7e || v[k] == '<' || v[k] == '&') return 0;
+        if (v[k] < 0x20 || v[k] > 0x7e || v[k] == '<' || v[k] == '&' || v[k] == '}') return 0;
     static const char *reserved[] = {"http://www.w3.org/XML/1998/namespace", "http://www.w3.org/2000/xmlns/"};
     for (size_t k = 0; k < 2; k++)
         if ((size_t)len == strlen(reserved[k]) && memcmp(v, reserved[k], (size_t)len) == 0) return 0;

@@ -106,8 +106,10 @@ TRICKY = [
 
 BAD_NAMESPACES = [b'xmlns="http:\x9f//u"', b'xmlns="a<b"', b'xmlns="a&amp;b"', b'xmlns="&#1;"', b'xmlns="a" xmlns="a"',
                   b'xmlns="http://www.w3.org/XML/1998/namespace"', b'xmlns="http://www.w3.org/2000/xmlns/"',
-                  b"xmlns='\t'", b'xmlns=""', b'xmlns = "u"', b'xmlns="u"x="1"', b'xmlns="u\xc3\xa9"']
-"""Default namespace declarations the cut leaves out only where expat accepts them (an error in one is expat's)."""
+                  b"xmlns='\t'", b'xmlns=""', b'xmlns = "u"', b'xmlns="u"x="1"', b'xmlns="u\xc3\xa9"',
+                  b'xmlns="urn:a}b"', b"xmlns='}'", b'xmlns="urn:{a}"']
+"""Default namespace declarations the cut leaves out only where expat accepts them (an error in one is expat's;
+expat 2.4.5 and later refuse a namespace holding ``}``, the separator ElementTree asks it for)."""
 
 
 @pytest.mark.parametrize("data", [t.encode("utf-8") for t in TRICKY] + [
