@@ -52,7 +52,7 @@ static int read_float(const unsigned char *s, Py_ssize_t *i, Py_ssize_t n, doubl
     int neg = 0;
     if (p < n && (s[p] == '+' || s[p] == '-')) neg = s[p++] == '-';
     uint64_t m = 0;
-    int sig = 0, digits = 0, frac = 0;
+    Py_ssize_t sig = 0, digits = 0, frac = 0;  /* (a word may be longer than INT_MAX: counted past MAX_WORD) */
     while (p < n && is_digit(s[p])) {
         if (m || s[p] != '0') { if (++sig <= 19) m = m * 10 + (uint64_t)(s[p] - '0'); }
         digits++;
@@ -218,7 +218,7 @@ static inline int quick_number(const unsigned char *s, Py_ssize_t *i, Py_ssize_t
     int neg = 0;
     if (p < n && (s[p] == '+' || s[p] == '-')) neg = s[p++] == '-';
     uint64_t m = 0;
-    int digits = 0, frac = -1;
+    Py_ssize_t digits = 0, frac = -1;  /* (a word may be longer than INT_MAX) */
     for (; p < n; p++) {
         unsigned d = (unsigned)s[p] - '0';
         if (d < 10) {
@@ -992,7 +992,8 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args) {
             int neg = 0;
             if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
             uint64_t m = 0;
-            int digits = 0, frac = 0, plain = 1;
+            Py_ssize_t digits = 0, frac = 0;  /* (a word may be longer than INT_MAX) */
+            int plain = 1;
             unsigned d;
             while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; p++; }
             if (p < n && s[p] == '.') {
