@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import random
 import re
+import struct
 import warnings
 from fractions import Fraction
 from pathlib import Path
@@ -245,3 +246,26 @@ def test_dae_numbers_rounds_long_floats_as_decimals_does() -> None:
     expected = _numtext.decimals(text, False, False)
     assert expected is not None and len(expected) == 8 * len(words)
     assert _numtext.dae_numbers(text, 0, len(text), False) == expected
+
+
+HOSTILE_WORDS = ["1e", "-", ".", "1.e5", "+.5", "-.5e-3", "infinity", "inf", "nan", "0x10", "1_0", "e5", "+", "-.",
+                 "1" * 400, "0." + "7" * 398, "1" * 401, "9" * 19 + "." + "9" * 380, "1e99999999999",
+                 "-1e99999999999", "1e-99999999999", "-0e99999999999", "1e+0000000000000000000000005",
+                 "1" * 19 + "e-343", "1" * 19 + "e-342", "1" * 19 + "e308", "18446744073709551615",
+                 "18446744073709551616", "2.4703282292062327e-324", "2.4703282292062328e-324",
+                 "1.7976931348623158e308", "1.7976931348623159e308", "2.2250738585072011e-308"]
+_PLAIN = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+
+
+def test_dae_numbers_reads_hostile_words_as_float_does() -> None:
+    """Each word alone, at the very end of the data and followed by other digits past the range: float()'s value bit
+    for bit where the word is a plain decimal of at most 400 bytes, else None (the reference path reads it)."""
+    from animkit.io import _numtext
+
+    for word in HOSTILE_WORDS:
+        plain = _PLAIN.fullmatch(word) is not None and len(word) <= 400
+        expected = struct.pack("d", float(word)) if plain else None
+        raw = word.encode()
+        for data, start, end in ((raw, 0, len(raw)), (raw + b"7", 0, len(raw)), (b"5 " + raw + b"\r\n9", 1, len(raw) + 4)):
+            got = _numtext.dae_numbers(data, start, end, False)
+            assert (None if got is None else bytes(got)) == expected, (word, data[:40])
