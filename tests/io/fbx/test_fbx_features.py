@@ -521,9 +521,11 @@ def _weighted_file(ascii: bool = False, printed_bits: bool = False, weights: lis
     return fw.ascii(nodes) if ascii else fw.binary(nodes)
 
 
-def _bezier_points(count: int) -> tuple[np.ndarray, np.ndarray]:
-    """(times, values) of the hand-made weighted segments at ``count`` curve parameters each, evaluated directly."""
-    times, values, slopes, weights = _WEIGHTED_KEYS
+def _bezier_points(count: int, weights: list | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """(times, values) of the hand-made weighted segments at ``count`` curve parameters each, evaluated directly
+    (``weights``: other (right, next-left) weights than ``_WEIGHTED_KEYS``')."""
+    times, values, slopes, default = _WEIGHTED_KEYS
+    weights = weights or default
     ts, vs = [], []
     u = np.linspace(0.0, 1.0, count)
     w = 1.0 - u
@@ -570,6 +572,69 @@ def test_weighted_cubic_keys_are_bezier_segments_in_time_and_value() -> None:
     u = np.linspace(0.0, 1.0, 101)
     hermite = (2 * u**3 - 3 * u**2 + 1) * 0.0 + (u**3 - 2 * u**2 + u) * 1.5 + (-2 * u**3 + 3 * u**2) * 2.0 + (u**3 - u**2) * -2.0
     np.testing.assert_allclose(plain(u), hermite, rtol=0, atol=1e-12)
+
+
+def _weighted_take(modes: list[list], binary: bool = False) -> bytes:
+    """The hand-made weighted keys as a 6.1 take (ASCII, or binary): ``U,s`` with their slopes, then ``modes[k]``
+    (a weight mode and its numbers) after key k."""
+    times, values, slopes, _ = _WEIGHTED_KEYS
+    keys = []
+    for t, v, (sr, sl), mode in zip(times, values, slopes, modes, strict=True):
+        keys += [fw.L(round(t * TICKS)), v, C("U"), C("s"), sr, sl, C(mode[0]), *mode[1:]]
+    nodes = _take61([_axis("X", 0.0, keys)], local=(0, 3 * TICKS))
+    return fw.binary(nodes, 6100) if binary else fw.ascii(nodes, 6100)
+
+
+def _take_curve(data: bytes):
+    from animkit.io.fbx.animation import read_curves
+
+    doc = parse(data)
+    add_takes(doc)
+    (curve,) = read_curves(doc, [o for o in doc.objects.values() if o.cls == "AnimationCurve"])
+    return curve
+
+
+def test_take_weight_modes_give_the_bezier_segments_of_weighted_7x_keys() -> None:
+    """6.x weight modes after a cubic key (KeyVer 4005: one after ``s``): ``a`` gives the right and the next key's
+    left weight, ``r`` the right one, ``l`` the next-left one, ``n`` neither (1/3), as ufbx reads them.  The
+    hand-made keys of the 7.x test, written as a take, play the same Bezier segments within 1e-9 at 1,001
+    parameters a segment (weights quantised to 1/9999 as the SDK stores them, as the 7.x keys are); the ``r`` /
+    ``l`` forms weigh their side only.  The binary encoding of the take reads the same curve."""
+    times, want = _bezier_points(1001)
+    assert np.abs(want - _bezier_points(1001, [(1 / 3, 1 / 3)] * 3)[1]).max() > 0.05  # the weights matter
+    weights = _WEIGHTED_KEYS[3]
+    for binary in (False, True):
+        curve = _take_curve(_weighted_take([["a", *w] for w in weights], binary))
+        assert curve.weights is not None
+        np.testing.assert_allclose(curve(times), want, rtol=0, atol=1e-9)
+    sides = [(weights[0][0], 1 / 3), (1 / 3, weights[1][1]), (1 / 3, 1 / 3)]
+    times, want = _bezier_points(1001, sides)
+    curve = _take_curve(_weighted_take([["r", weights[0][0]], ["l", weights[1][1]], ["n"]]))
+    np.testing.assert_allclose(curve(times), want, rtol=0, atol=1e-9)
+    plain = _take_curve(_weighted_take([["n"]] * 3))
+    assert plain.weights is None  # no weight given: the Hermite segments, as before
+
+
+def test_take_automatic_slope_is_clamped_by_the_given_weights() -> None:
+    """ufbx clamps an automatic slope so the tangent stays within the neighbours' values over the key's left and
+    right weights of the segments.  Keys (0, 0) (1 s, 1) (2 s, 4), the middle automatic: slope (4 - 0) / 2 = 2,
+    under 1 / (1/3) = 3, so unclamped with default weights; with the previous key's next-left weight 0.6 (``l``)
+    the bound is 1 / 0.6, which clamps it.  Both segments against the Bezier / Hermite evaluated directly."""
+    w = round(0.6 * 9999) / 9999  # 0.6 as stored: 5999 / 9999
+    slope = 1.0 / w
+    keys = [fw.L(0), 0.0, C("U"), C("s"), 0.0, 0.0, C("l"), 0.6, fw.L(TICKS), 1.0, C("U"), C("a"), C("n"),
+            fw.L(2 * TICKS), 4.0, C("L")]
+    curve = _take_curve(fw.ascii(_take61([_axis("X", 0.0, keys)], local=(0, 2 * TICKS)), 6100))
+    u = np.linspace(0.0, 1.0, 1001)
+    b = [(1 - u) ** 3, 3 * (1 - u) ** 2 * u, 3 * (1 - u) * u * u, u**3]
+    points = [(0.0, 0.0), (1 / 3, 0.0), (1.0 - w, 1.0 - w * slope), (1.0, 1.0)]  # key 0 right slope 0, key 1 left
+    t0 = sum(bi * p[0] for bi, p in zip(b, points, strict=True))
+    v0 = sum(bi * p[1] for bi, p in zip(b, points, strict=True))
+    np.testing.assert_allclose(curve(t0), v0, rtol=0, atol=1e-9)
+    hermite = (2 * u**3 - 3 * u**2 + 1) * 1.0 + (u**3 - 2 * u**2 + u) * slope + (-2 * u**3 + 3 * u**2) * 4.0
+    np.testing.assert_allclose(curve(1.0 + u), hermite, rtol=0, atol=1e-9)  # into the linear key: its left slope 0
+    unclamped = (u**3 - 2 * u**2 + u) * 2.0 - (u**3 - 2 * u**2 + u) * slope
+    assert np.abs(unclamped).max() > 0.045  # slope 2 would play visibly otherwise (0.049)
 
 
 def test_weighted_tangents_of_the_corpus_barely_move_its_poses() -> None:

@@ -34,12 +34,18 @@ properties) have no glTF target: those with keys are listed as ``Model.Channel``
     ufbx does (it calls their meaning unknown).
 
   Then 0 to 2 weight modes follow (how many depends on the slope mode and KeyVer, as in ufbx):
-  ``n`` / ``c`` (none), ``a`` (two numbers), ``l`` / ``r`` (one number).  Weights are read and not
-  applied (the keys are written unweighted; the 7.x reader applies weighted flags).
+  ``n`` / ``c`` (none: 1/3), ``a`` (two numbers: the right weight and the next key's left weight),
+  ``r`` (one: the right weight) and ``l`` (one: the next key's left weight); a later mode overrides
+  an earlier one.  A segment with weights is the cubic Bezier in (time, value) whose inner control
+  points sit at ``w_r h`` and ``h - w_l h`` along the segment, as ufbx builds its tangents.  The
+  weights are written as the 7.x weighted flags (0x01000000 right, 0x02000000 next-left) and
+  int16 / 9999 packed in the 3rd data float, as the FBX SDK stores them (so 0.3333 is 1/3 exactly,
+  and a weight is clipped to the SDK's [1/9999, 0.99]); the 7.x curve code then evaluates them.
+  Velocities have no place in a 6.x key (ufbx reads none either).
 
 Automatic slopes are ufbx's time-independent, progressively clamped ones.  The slope is
 ``(v[i+1] - v[i-1]) / (t[i+1] - t[i-1])``, cut to what keeps the tangent within each
-neighbouring key's value over a third of the segment.  The first key's automatic slope is 0.
+neighbouring key's value over the key's tangent weight of the segment (1/3 unless given).  The first key's automatic slope is 0.
 The keys are then written as the 7.x arrays: ``KeyTime``, ``KeyValueFloat``, ``KeyAttrFlags``
 (0x2 constant, 0x100 next, 0x4 linear, 0x8 cubic) and ``KeyAttrDataFloat``.  From there they go
 through the 7.x curve code unchanged.
@@ -62,7 +68,10 @@ from animkit.io.fbx.tree import FBXNode
 
 PATHS = {"T": "Lcl Translation", "R": "Lcl Rotation", "S": "Lcl Scaling"}
 AXES = {"X": "d|X", "Y": "d|Y", "Z": "d|Z"}
-WEIGHT = 1.0 / 3.0  # the default Bezier weight ufbx uses for the clamp
+WEIGHT = 1.0 / 3.0  # the default tangent weight (ufbx: 0.333333)
+WEIGHTED = (0x01000000, 0x02000000)  # 7.x KeyAttrFlags: weighted right, weighted next-left
+WEIGHT_DIVIDER = 9999  # the FBX SDK's unit of a stored weight (1/3 is 3333)
+WEIGHT_RANGE = (1.0 / 9999.0, 0.99)  # the SDK's smallest and largest tangent weight
 # letters -> small codes; numbers are coded NUMBER
 NUMBER, L_, C_, U_ = 0, 1, 2, 3
 LETTERS = {"L": L_, "C": C_, "U": U_}
@@ -95,8 +104,9 @@ def _tokens(node: FBXNode) -> tuple[np.ndarray, np.ndarray, list[str]]:
     return np.array(nums, np.float64), np.array(codes, np.int64), words
 
 
-def _auto_slopes(t: np.ndarray, v: np.ndarray) -> np.ndarray:
-    """ufbx's automatic slope of every key (time independent, progressively clamped; 0 at the ends)."""
+def _auto_slopes(t: np.ndarray, v: np.ndarray, left: np.ndarray, right: np.ndarray) -> np.ndarray:
+    """ufbx's automatic slope of every key (time independent, progressively clamped by the key's left and right
+    tangent weights ``left`` / ``right`` (K,); 0 at the ends)."""
     k = t.shape[0]
     out = np.zeros(k)
     if k < 3:
@@ -106,8 +116,8 @@ def _auto_slopes(t: np.ndarray, v: np.ndarray) -> np.ndarray:
     slope = np.where(span > 0, (vn - vp) / np.where(span > 0, span, 1.0), 0.0)
     sign = np.sign(slope)
     with np.errstate(divide="ignore", invalid="ignore"):
-        max_left = (vc - vp) * sign / (WEIGHT * (tc - tp))
-        max_right = (vn - vc) * sign / (WEIGHT * (tn - tc))
+        max_left = (vc - vp) * sign / (left[1:-1] * (tc - tp))
+        max_right = (vn - vc) * sign / (right[1:-1] * (tn - tc))
     max_left = np.where(np.isfinite(max_left) & (max_left > 0), max_left, 0.0)
     max_right = np.where(np.isfinite(max_right) & (max_right > 0), max_right, 0.0)
     out[1:-1] = sign * np.minimum(np.abs(slope), np.minimum(max_left, max_right))
@@ -156,12 +166,15 @@ def decode_keys(node: FBXNode, key_ver: int, count: int | None, ticks_per_second
         raise ValueError("a linear key has values after L")
     cubic = np.flatnonzero(mode == U_)
     auto = np.zeros(k, bool)
+    given = np.full((k, 2), np.nan)  # (right, next-left) weights the keys give
     if cubic.size:
-        _cubic(cubic, starts, length, nums, is_num, word, key_ver, data, auto)
+        _cubic(cubic, starts, length, nums, is_num, word, key_ver, data, auto, given)
     order = np.argsort(times, kind="stable")  # out of order: sorted, as the 7.x reader sorts
     times, values, flags, data, auto = times[order], values[order], flags[order], data[order], auto[order]
+    weights = _pack_weights(given[order], flags, data)
     if auto.any():  # an automatic key: both its slopes; its left one is the previous key's next-left slot
-        slopes = _auto_slopes(times / ticks_per_second, values)  # value per second, as KeyAttrDataFloat
+        left = np.concatenate([[WEIGHT], weights[:-1, 1]])  # a key's left weight is the previous key's next-left
+        slopes = _auto_slopes(times / ticks_per_second, values, left, weights[:, 0])  # value per second
         data[auto, 0] = slopes[auto]
         prev = np.flatnonzero(auto[1:])
         data[prev, 1] = slopes[prev + 1]
@@ -169,9 +182,26 @@ def decode_keys(node: FBXNode, key_ver: int, count: int | None, ticks_per_second
             "KeyAttrDataFloat": data.reshape(-1), "KeyAttrRefCount": np.ones(k, np.int64)}
 
 
+def _pack_weights(given: np.ndarray, flags: np.ndarray, data: np.ndarray) -> np.ndarray:
+    """(K, 2) right and next-left weights of the keys, 1/3 where ``given`` (K, 2) is NaN; the given ones set the
+    keys' 7.x weighted flags and are packed in their 3rd data float (int16 / 9999, low half: right, as float32
+    bits), so that they read back as the SDK's quantised weights, which are returned."""
+    has = ~np.isnan(given)
+    if not has.any():
+        return np.full(given.shape, WEIGHT)
+    units = np.rint(np.clip(np.where(has, given, WEIGHT), *WEIGHT_RANGE) * WEIGHT_DIVIDER).astype(np.uint32)
+    rows = has.any(axis=1)
+    flags[has[:, 0]] |= WEIGHTED[0]
+    flags[has[:, 1]] |= WEIGHTED[1]
+    data[rows, 2] = (units[rows, 0] | units[rows, 1] << 16).view(np.float32)
+    out: np.ndarray = np.where(has & (units != 3333), units / WEIGHT_DIVIDER, WEIGHT)
+    return out
+
+
 def _cubic(cubic: np.ndarray, starts: np.ndarray, length: np.ndarray, nums: np.ndarray, is_num: np.ndarray,
-           word: np.ndarray, key_ver: int, data: np.ndarray, auto: np.ndarray) -> None:
-    """Slope and weight data of the cubic keys (``U``), checked to fill each key exactly."""
+           word: np.ndarray, key_ver: int, data: np.ndarray, auto: np.ndarray, given: np.ndarray) -> None:
+    """Slope and weight data of the cubic keys (``U``), checked to fill each key exactly; the weights the weight
+    modes give go to ``given`` (K, 2: right, next-left), the others stay NaN."""
     n = nums.shape[0]
     first, end = starts[cubic], starts[cubic] + length[cubic]
     s = first + 3
@@ -190,15 +220,21 @@ def _cubic(cubic: np.ndarray, starts: np.ndarray, length: np.ndarray, nums: np.n
         pos = np.minimum(s + 1 + j, n - 1)
         ok &= (j >= extra) | ((s + 1 + j < end) & is_num[pos])
     pos = s + 1 + extra
+    right, next_left = np.full(cubic.shape[0], np.nan), np.full(cubic.shape[0], np.nan)
     for j in range(2):  # weight modes and their numbers
         take = (j < weights) & ok & (pos < end)
         ok &= ~((j < weights) & (pos >= end))
         here = np.minimum(pos, n - 1)
         size = np.where(take & ~is_num[here], _lookup(word[here], WEIGHT_DATA), -1)
         ok &= ~take | (size >= 0)
+        first_number, second_number = nums[np.minimum(here + 1, n - 1)], nums[np.minimum(here + 2, n - 1)]
+        mode_here = np.where(take & (size > 0), word[here], "")
+        right = np.where((mode_here == "a") | (mode_here == "r"), first_number, right)
+        next_left = np.where(mode_here == "a", second_number, np.where(mode_here == "l", first_number, next_left))
         pos = np.where(take, pos + 1 + np.maximum(size, 0), pos)
     if not (ok & (pos == end)).all():
         raise ValueError("a cubic key's slope or weight data does not fit the key")
+    given[cubic, 0], given[cubic, 1] = right, next_left
     rows = cubic[explicit]
     data[rows, 0] = nums[s[explicit] + 1]
     data[rows, 1] = nums[s[explicit] + 2]
