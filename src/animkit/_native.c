@@ -1726,6 +1726,8 @@ static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1747,6 +1749,8 @@ static PyMethodDef module_methods[] = {
     {"gltf_tracks", (PyCFunction)(void (*)(void))gltf_tracks, METH_FASTCALL, "The plain channels of a glTF animation (int64 rows), or None: ask reader.plain_tracks."},
     {"gltf_gather", (PyCFunction)(void (*)(void))gltf_gather, METH_FASTCALL, "The runs of gltf_runs rows in one buffer, one after another (a bytearray)."},
     {"one_hot_rows", (PyCFunction)(void (*)(void))one_hot_rows, METH_FASTCALL, "The frame of each key of a one-hot float32 weights output (int32 bytearray), or None."},
+    {"instances", (PyCFunction)(void (*)(void))instances, METH_FASTCALL, "Objects of a class made without __init__, their __dict__ a template and columns."},
+    {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2106,4 +2110,129 @@ static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t 
         Py_RETURN_NONE;
     }
     return out;
+}
+
+/* ------------------------------------------------------------------ scene objects in bulk (scene.model) */
+
+/* instances(cls, template, names, columns): for each k, cls.__new__(cls) whose __dict__ is updated with the dict
+ * ``template`` and then gets names[j] = columns[j][k] for every j, in that order: what
+ * ``obj = cls.__new__(cls); obj.__dict__.update(template); obj.__dict__[name] = value ...`` makes (a dataclass
+ * built without its __init__, scene.model's Sampler / Channel / Node in bulk).  ``names`` a tuple of str,
+ * ``columns`` a tuple of as many lists, all of one length (ValueError otherwise, as zip(strict=True)). */
+static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    if (n != 4 || !PyType_Check(args[0]) || !PyDict_Check(args[1]) || !PyTuple_CheckExact(args[2])
+        || !PyTuple_CheckExact(args[3]) || PyTuple_GET_SIZE(args[2]) != PyTuple_GET_SIZE(args[3])) {
+        PyErr_SetString(PyExc_TypeError, "instances(cls, template: dict, names: tuple, columns: tuple of as many lists)");
+        return NULL;
+    }
+    PyTypeObject *cls = (PyTypeObject *)args[0];
+    PyObject *template = args[1], *names = args[2], *columns = args[3];
+    const Py_ssize_t width = PyTuple_GET_SIZE(names);
+    Py_ssize_t m = -1;
+    for (Py_ssize_t j = 0; j < width; j++) {
+        PyObject *col = PyTuple_GET_ITEM(columns, j);
+        if (!PyUnicode_Check(PyTuple_GET_ITEM(names, j)) || !PyList_CheckExact(col)) {
+            PyErr_SetString(PyExc_TypeError, "instances: names are str, columns are lists");
+            return NULL;
+        }
+        if (m >= 0 && PyList_GET_SIZE(col) != m) {
+            PyErr_SetString(PyExc_ValueError, "instances: columns of different lengths");
+            return NULL;
+        }
+        m = PyList_GET_SIZE(col);
+    }
+    if (m < 0 || cls->tp_new == NULL) {
+        PyErr_SetString(PyExc_TypeError, "instances: at least one column, of a class that can be made");
+        return NULL;
+    }
+    PyObject *empty = PyTuple_New(0);
+    PyObject *out = empty ? PyList_New(m) : NULL;
+    if (!out) {
+        Py_XDECREF(empty);
+        return NULL;
+    }
+    for (Py_ssize_t k = 0; k < m; k++) {
+        PyObject *obj = cls->tp_new(cls, empty, NULL);
+        if (!obj) goto fail;
+        PyList_SET_ITEM(out, k, obj);
+        PyObject *d = PyObject_GenericGetDict(obj, NULL);
+        if (!d) goto fail;
+        int bad = PyDict_Update(d, template);
+        for (Py_ssize_t j = 0; j < width && !bad; j++)
+            bad = PyDict_SetItem(d, PyTuple_GET_ITEM(names, j), PyList_GET_ITEM(PyTuple_GET_ITEM(columns, j), k));
+        Py_DECREF(d);
+        if (bad) goto fail;
+    }
+    Py_DECREF(empty);
+    return out;
+fail:
+    Py_DECREF(empty);
+    Py_DECREF(out);
+    return NULL;
+}
+
+/* owners_finite(arrays, ndarray): 1 when every distinct owner of the arrays' memory is a C-contiguous buffer whose
+ * float items are all finite (finite_check), where an array's owner is its ``base`` when that is an exact
+ * ``ndarray`` of an equal dtype, else the array itself (validate.finite_arrays' rule); -1 otherwise (an owner with
+ * NaN or infinity, one that finite_check declines, an attribute missing): the caller then runs its own path.
+ * Owners are told apart by identity (an open-addressing set of pointers). */
+static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    static PyObject *base_name, *dtype_name;
+    if (n != 2 || !PyType_Check(args[1])) {
+        PyErr_SetString(PyExc_TypeError, "owners_finite(arrays, ndarray)");
+        return NULL;
+    }
+    if (!base_name && !(base_name = PyUnicode_InternFromString("base"))) return NULL;
+    if (!dtype_name && !(dtype_name = PyUnicode_InternFromString("dtype"))) return NULL;
+    PyObject *seq = PySequence_Fast(args[0], "owners_finite: a sequence of arrays");
+    if (!seq) return NULL;
+    const Py_ssize_t m = PySequence_Fast_GET_SIZE(seq);
+    PyObject **items = PySequence_Fast_ITEMS(seq);
+    size_t cap = 16;
+    while (cap < 2 * (size_t)m) cap <<= 1;
+    PyObject **seen = calloc(cap, sizeof(PyObject *));
+    if (!seen) {
+        Py_DECREF(seq);
+        return PyErr_NoMemory();
+    }
+    long verdict = 1;
+    for (Py_ssize_t i = 0; i < m && verdict == 1; i++) {
+        PyObject *a = items[i], *owner = a;
+        PyObject *b = PyObject_GetAttr(a, base_name);
+        if (!b) {
+            PyErr_Clear();
+            verdict = -1;
+            break;
+        }
+        if (b != Py_None && Py_TYPE(b) == (PyTypeObject *)args[1]) {
+            PyObject *bt = PyObject_GetAttr(b, dtype_name), *at = bt ? PyObject_GetAttr(a, dtype_name) : NULL;
+            int same = at ? (at == bt ? 1 : PyObject_RichCompareBool(bt, at, Py_EQ)) : -1;
+            Py_XDECREF(bt);
+            Py_XDECREF(at);
+            if (same < 0) {
+                PyErr_Clear();
+                Py_DECREF(b);
+                verdict = -1;
+                break;
+            }
+            if (same) owner = b;
+        }
+        size_t h = ((size_t)owner >> 4) & (cap - 1);
+        while (seen[h] && seen[h] != owner) h = (h + 1) & (cap - 1);
+        if (!seen[h]) {
+            seen[h] = owner;
+            Py_buffer v;
+            if (PyObject_GetBuffer(owner, &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_ND) < 0) {
+                PyErr_Clear();
+                verdict = -1;
+            } else {
+                verdict = finite_check(&v, NULL) == 1 ? 1 : -1;
+                PyBuffer_Release(&v);
+            }
+        }
+        Py_DECREF(b);  /* owner (a or b) stays alive: a is held by seq, and a holds b */
+    }
+    free(seen);
+    Py_DECREF(seq);
+    return PyLong_FromLong(verdict);
 }

@@ -19,11 +19,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Literal, get_args
+from typing import Any, Literal, TypeVar, get_args
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.scene.report import SourceReport
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built: the Python loops of ``instances`` run
+    _built = None
+_NATIVE: Any = _built if _built is not None and not native_disabled() and hasattr(_built, "instances") else None
+"""animkit._native when ``instances`` runs its C call (built, ANIMKIT_NO_NATIVE unset at import), else None."""
 
 ChannelPath = Literal["translation", "rotation", "scale", "weights"]
 """What a channel animates (glTF's ``target.path``)."""
@@ -39,6 +47,31 @@ ONE_HOT_INTERPOLATIONS: tuple[Interpolation, ...] = ("STEP", "LINEAR")
 _F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
 _ZERO3, _ONE3, _UNIT_QUAT = np.zeros(3), np.ones(3), np.array([0.0, 0.0, 0.0, 1.0])
 """Node's defaults (each Node gets its own copy)."""
+
+
+_T = TypeVar("_T")
+
+
+def instances(cls: type[_T], template: dict[str, Any], names: tuple[str, ...], columns: tuple[list[Any], ...],
+              compiled: bool | None = None) -> list[_T]:
+    """For each k, ``obj = cls.__new__(cls)``, then ``obj.__dict__.update(template)`` and
+    ``obj.__dict__[names[j]] = columns[j][k]`` for every j in order: dataclass objects made without ``__init__``
+    (fields already in their stored form), in bulk.  ``columns``: lists of one length (ValueError otherwise).
+    ``compiled``: None runs ``_native.instances`` (the same steps in one C call) when built, False this loop."""
+    if (_NATIVE is not None) if compiled is None else compiled:
+        made: list[_T] = _NATIVE.instances(cls, template, names, columns)
+        return made
+    if len({len(c) for c in columns}) > 1:
+        raise ValueError("instances: columns of different lengths")
+    made = []
+    for row in zip(*columns, strict=True):
+        obj = cls.__new__(cls)
+        fields = obj.__dict__
+        fields.update(template)
+        for name, value in zip(names, row, strict=True):
+            fields[name] = value
+        made.append(obj)
+    return made
 
 
 def _f32(a: Any, shape_tail: tuple[int, ...] = ()) -> np.ndarray:
@@ -99,13 +132,14 @@ class Node:
         gets a view of its row), without the per-node conversions of ``__init__`` (a loader building hundreds of
         nodes at once); what ``__init__`` would make of the rows is the rows themselves, so nothing is checked
         here.  ``mesh`` and ``skin`` are None; each node keeps its ``extras`` dict as given."""
-        made = []
-        for name, parent, t, r, s, x in zip(names, parents, translations, rotations, scales, extras, strict=True):
-            node = cls.__new__(cls)
-            node.__dict__.update(name=name, parent=parent, translation=t, rotation=r, scale=s, mesh=None, skin=None,
-                                 extras=x)
-            made.append(node)
-        return made
+        return instances(cls, _NODE_STORED, _NODE_NAMES, (
+            list(names), list(parents), list(translations), list(rotations), list(scales), list(extras)))
+
+
+_NODE_STORED: dict[str, Any] = {"name": "", "parent": -1, "translation": None, "rotation": None, "scale": None,
+                                "mesh": None, "skin": None, "extras": None}
+"""The fields of a ``Node.from_blocks`` node, in order (mesh and skin None, the others then set)."""
+_NODE_NAMES = ("name", "parent", "translation", "rotation", "scale", "extras")
 
 
 @dataclass
@@ -391,7 +425,15 @@ class Sampler:
         C-contiguous float32 array (views of one block are); what ``__init__``
         would make of them is then the same arrays, so nothing is checked here.
         """
-        return [cls.stored(t, v, interpolation) for t, v in zip(times, values, strict=True)]
+        times, values = list(times), list(values)
+        return cls.stored_many(times, values, [interpolation] * len(times))
+
+    @classmethod
+    def stored_many(cls, times: list[np.ndarray], values: list[np.ndarray],
+                    interpolations: list[Interpolation]) -> list[Sampler]:
+        """``[Sampler.stored(t, v, i) for t, v, i in zip(times, values, interpolations)]`` (lists of one length),
+        in one ``instances`` call."""
+        return instances(cls, _STORED, _STORED_NAMES, (times, values, interpolations))
 
     @classmethod
     def stored(cls, times: np.ndarray, values: np.ndarray, interpolation: Interpolation = "LINEAR") -> Sampler:
@@ -440,6 +482,7 @@ class Sampler:
 _STORED: dict[str, Any] = {"times": None, "values": None, "interpolation": "LINEAR", "in_tangents": None,
                            "out_tangents": None, "tcb": None, "frames": None, "num_targets": 0}
 """The fields of a ``Sampler.stored`` sampler, times and values and interpolation then set (every field, in order)."""
+_STORED_NAMES = ("times", "values", "interpolation")
 
 
 @dataclass
@@ -449,6 +492,15 @@ class Channel:
     sampler: int
     node: int
     path: ChannelPath
+
+    @classmethod
+    def many(cls, samplers: list[int], nodes: list[int], paths: list[ChannelPath]) -> list[Channel]:
+        """``[Channel(s, n, p) for s, n, p in zip(samplers, nodes, paths)]`` (lists of one length), in one
+        ``instances`` call (``__init__`` only stores its three arguments, in that order)."""
+        return instances(cls, {}, _CHANNEL_NAMES, (samplers, nodes, paths))
+
+
+_CHANNEL_NAMES = ("sampler", "node", "path")
 
 
 @dataclass

@@ -22,6 +22,8 @@ except ImportError:  # not built: the NumPy path runs
 _native: Any = _built  # the compiled module (a C extension: no type information), or None
 COMPILED = _native is not None and not native_disabled()
 """Whether ``all_finite`` runs ``_native.all_finite`` (built, and ANIMKIT_NO_NATIVE unset at import)."""
+_OWNERS = COMPILED and hasattr(_native, "owners_finite")
+"""Whether ``finite_arrays`` asks ``_native.owners_finite`` first."""
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
@@ -307,6 +309,8 @@ def finite_arrays(arrays: Iterable[np.ndarray], compiled: bool | None = None) ->
     False the NumPy path (also where the C call declines an array).
     """
     arrays = list(arrays)
+    if (_OWNERS if compiled is None else compiled) and _native.owners_finite(arrays, np.ndarray) == 1:
+        return True  # the owners, found and checked in one C call (any other verdict: the path below decides)
     owners: dict[int, np.ndarray] = {}
     for a in arrays:
         b = a.base

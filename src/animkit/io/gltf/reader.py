@@ -612,9 +612,10 @@ class Reader:
         if not all(out.dtype == _F32 and out.shape == (t.shape[0], PATH_WIDTH[track[1]])
                    for out, t, track in zip(outputs, times, tracks, strict=True)):
             return None
-        stored = Sampler.stored  # what Sampler(times, output, mode) keeps of them: the arrays themselves
-        anim.samplers = [stored(t, out, track[2]) for t, out, track in zip(times, outputs, tracks, strict=True)]
-        anim.channels = [Channel(s, track[0], track[1]) for s, track in enumerate(tracks)]
+        # what Sampler(times, output, mode) keeps of them: the arrays themselves
+        anim.samplers = Sampler.stored_many(times, outputs, [track[2] for track in tracks])
+        anim.channels = Channel.many(list(range(len(tracks))), [track[0] for track in tracks],
+                                     [track[1] for track in tracks])
         rotations = [out for out, track in zip(outputs, tracks, strict=True) if track[1] == "rotation"]
         if not strictly_increasing(list({id(t): t for t in times}.values())) or (rotations and not surely_unit(rotations)):
             return None
