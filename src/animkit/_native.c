@@ -1728,6 +1728,7 @@ static PyObject *gltf_gather(PyObject *self, PyObject *const *args, Py_ssize_t n
 static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1751,6 +1752,7 @@ static PyMethodDef module_methods[] = {
     {"one_hot_rows", (PyCFunction)(void (*)(void))one_hot_rows, METH_FASTCALL, "The frame of each key of a one-hot float32 weights output (int32 bytearray), or None."},
     {"instances", (PyCFunction)(void (*)(void))instances, METH_FASTCALL, "Objects of a class made without __init__, their __dict__ a template and columns."},
     {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
+    {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2235,4 +2237,39 @@ static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t
     free(seen);
     Py_DECREF(seq);
     return PyLong_FromLong(verdict);
+}
+
+/* weights_ok(w, tol): 1 when the C-contiguous (V, K) float32 skin weights, 0 < K < 8, hold no item below 0 and
+ * every row's sum s (float64, the row's items added in order from 0.0: validate.row_sums' numbers) is neither
+ * 0 nor further than tol from 1 (NaN is neither, as NumPy's comparisons have it); 0 when one is; -1 for any
+ * other array (the caller then asks NumPy).  One pass (fixups.normalise_weights, validate._check_meshes). */
+static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    double tol;
+    if (n != 2 || ((tol = PyFloat_AsDouble(args[1])) == -1.0 && PyErr_Occurred())) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "weights_ok(w, tol)");
+        return NULL;
+    }
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | PyBUF_ND) < 0) {
+        PyErr_Clear();
+        return PyLong_FromLong(-1);
+    }
+    if (fmt_kind(&v) != 'f' || v.itemsize != 4 || v.ndim != 2 || v.shape[1] < 1 || v.shape[1] >= 8) {
+        PyBuffer_Release(&v);
+        return PyLong_FromLong(-1);
+    }
+    const float *w = v.buf;
+    const Py_ssize_t rows = v.shape[0], k = v.shape[1];
+    int ok = 1;
+    for (Py_ssize_t r = 0; r < rows && ok; r++) {
+        const float *row = w + r * k;
+        double s = 0.0;
+        for (Py_ssize_t j = 0; j < k; j++) {
+            ok &= !(row[j] < 0.0f);
+            s += (double)row[j];
+        }
+        ok &= !(s == 0.0) && !(fabs(s - 1.0) > tol);
+    }
+    PyBuffer_Release(&v);
+    return PyLong_FromLong(ok);
 }

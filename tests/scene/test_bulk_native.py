@@ -120,3 +120,33 @@ def test_owners_finite_verdicts_equal_the_numpy_path() -> None:
     strided = np.lib.stride_tricks.as_strided(np.zeros(4), (2,), (16,))  # its own owner, not contiguous: declined
     assert validate._native.owners_finite([strided], np.ndarray) == -1
     assert validate.finite_arrays([strided], compiled=True) is True
+
+
+@NATIVE
+def test_plain_weights_is_the_numpy_checks_verdict() -> None:
+    """``plain_weights`` (C) is True exactly when the NumPy checks of _check_meshes and normalise_weights find
+    nothing: no weight below 0, no row sum 0 or off 1 by more than WEIGHT_TOL (sums at the very edge, NaN)."""
+    rng = np.random.default_rng(12)
+    verdicts = set()
+    tol = validate.WEIGHT_TOL
+    for trial in range(3000):
+        v, k = int(rng.integers(0, 20)), int(rng.integers(1, 8))
+        w = rng.random((v, k))
+        w /= np.where(w.sum(axis=1, keepdims=True) > 0, w.sum(axis=1, keepdims=True), 1)
+        w *= 1 + rng.choice([0.0, tol, -tol, 0.999 * tol, 1.001 * tol], size=(v, 1), p=[0.8, 0.05, 0.05, 0.05, 0.05])
+        w = w.astype(np.float32)
+        if v and trial % 7 == 0:
+            w[int(rng.integers(v)), int(rng.integers(k))] = rng.choice([-0.0, -1e-9, 0.0, np.nan])
+        if v and trial % 11 == 0:
+            w[int(rng.integers(v))] = 0.0
+        sums = validate.row_sums(w)
+        fine = not ((w < 0).any() or (sums == 0).any() or (np.abs(sums - 1.0) > tol).any())
+        got = validate.plain_weights(w)
+        assert got == fine
+        assert validate.plain_weights(w, compiled=False) is False
+        verdicts.add(got)
+    assert verdicts == {True, False}
+    good = np.full((3, 4), 0.25, np.float32)
+    for declined in (good.astype(np.float64), np.full((3, 8), 0.125, np.float32), good.T.copy().T, good.reshape(-1)):
+        assert validate._native.weights_ok(declined, tol) == -1 and not validate.plain_weights(declined)
+    assert validate._native.weights_ok(good, tol) == 1

@@ -45,6 +45,8 @@ ONE_HOT_INTERPOLATIONS: tuple[Interpolation, ...] = ("STEP", "LINEAR")
 
 
 _F64, _F32 = np.dtype(np.float64), np.dtype(np.float32)
+_NARROW_UNSIGNED = (np.dtype(np.uint8), np.dtype(np.uint16))
+"""Joint index types whose every value fits uint16 (``set_influences`` need not look at them)."""
 _ZERO3, _ONE3, _UNIT_QUAT = np.zeros(3), np.ones(3), np.array([0.0, 0.0, 0.0, 1.0])
 """Node's defaults (each Node gets its own copy)."""
 
@@ -292,7 +294,7 @@ class Mesh:
         """Bind the mesh to its skin: joints (V, K) indices into ``Skin.joints`` (stored uint16) and weights
         (V, K) (stored float32), as the constructor stores them."""
         j, w = np.asarray(joints), np.asarray(weights)
-        if j.size and (int(j.min()) < 0 or int(j.max()) > np.iinfo(np.uint16).max):
+        if j.size and j.dtype not in _NARROW_UNSIGNED and (int(j.min()) < 0 or int(j.max()) > np.iinfo(np.uint16).max):
             raise ValueError(f"joint indices {int(j.min())}..{int(j.max())} do not fit uint16 (a skin of 65,536 joints at most)")
         self.joints = np.ascontiguousarray(_rows(j), dtype=np.uint16)
         self.weights = _f32(_rows(w))

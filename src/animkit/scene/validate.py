@@ -7,6 +7,7 @@
 from __future__ import annotations
 
 from collections.abc import Callable, Iterable, Iterator
+from operator import attrgetter
 from typing import Any
 
 import numpy as np
@@ -24,6 +25,8 @@ COMPILED = _native is not None and not native_disabled()
 """Whether ``all_finite`` runs ``_native.all_finite`` (built, and ANIMKIT_NO_NATIVE unset at import)."""
 _OWNERS = COMPILED and hasattr(_native, "owners_finite")
 """Whether ``finite_arrays`` asks ``_native.owners_finite`` first."""
+_WEIGHTS = COMPILED and hasattr(_native, "weights_ok")
+"""Whether ``plain_weights`` asks ``_native.weights_ok``."""
 
 QUAT_TOL = 1e-3
 WEIGHT_TOL = 1e-3
@@ -81,6 +84,15 @@ def row_sums(w: np.ndarray) -> np.ndarray:
     return sums
 
 
+def plain_weights(w: np.ndarray, compiled: bool | None = None) -> bool:
+    """True when the (V, K) skin weights ``w`` plainly need nothing: no weight below 0 and every row sum
+    (``row_sums``) neither 0 nor further than WEIGHT_TOL from 1; then ``_check_meshes`` finds nothing in them and
+    ``fixups.normalise_weights`` changes nothing.  False: ask those checks (any other array, or without C).
+    ``compiled``: None runs ``_native.weights_ok`` (one pass, float32 (V, K < 8) only) when built, False answers
+    False."""
+    return bool((_WEIGHTS if compiled is None else compiled) and _native.weights_ok(w, WEIGHT_TOL) == 1)
+
+
 def _check_meshes(scene: Scene) -> Iterator[str]:
     for i, mesh in enumerate(scene.meshes):
         v = mesh.num_vertices
@@ -95,13 +107,14 @@ def _check_meshes(scene: Scene) -> Iterator[str]:
         elif mesh.joints is not None and mesh.weights is not None and mesh.weights.shape[0] == v:
             if mesh.joints.shape != mesh.weights.shape:
                 yield f"mesh {i} ({mesh.name!r}) joints {mesh.joints.shape} and weights {mesh.weights.shape} differ"
-            sums = row_sums(mesh.weights)
-            bad = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_TOL)
-            if bad.size:
-                yield (f"mesh {i} ({mesh.name!r}) has {bad.size} vertices whose weights do not sum to 1 "
-                       f"(vertex {int(bad[0])}: {sums[bad[0]]:.6g})")
-            if (mesh.weights < 0).any():
-                yield f"mesh {i} ({mesh.name!r}) has negative skin weights"
+            if not plain_weights(mesh.weights):  # else neither check below finds anything
+                sums = row_sums(mesh.weights)
+                bad = np.flatnonzero(np.abs(sums - 1.0) > WEIGHT_TOL)
+                if bad.size:
+                    yield (f"mesh {i} ({mesh.name!r}) has {bad.size} vertices whose weights do not sum to 1 "
+                           f"(vertex {int(bad[0])}: {sums[bad[0]]:.6g})")
+                if (mesh.weights < 0).any():
+                    yield f"mesh {i} ({mesh.name!r}) has negative skin weights"
         if mesh.material is not None and not 0 <= mesh.material < len(scene.materials):
             yield f"mesh {i} ({mesh.name!r}) names material {mesh.material} of {len(scene.materials)}"
         if mesh.morph_targets is not None and mesh.morph_targets.shape[1:] != (v, 3):
@@ -181,7 +194,7 @@ def _keys_and_rotations_ok(scene: Scene) -> bool:
     times: list[np.ndarray] = []
     rotations: list[np.ndarray] = []
     for anim in scene.animations:
-        times.extend(smp.times for smp in anim.samplers)
+        times.extend(map(_TIMES, anim.samplers))  # smp.times of each
         for ch in anim.channels:
             if ch.path == "rotation" and 0 <= ch.sampler < len(anim.samplers):
                 smp = anim.samplers[ch.sampler]
@@ -191,6 +204,7 @@ def _keys_and_rotations_ok(scene: Scene) -> bool:
 
 
 _PLAIN_INTERPOLATIONS = ("STEP", "LINEAR")
+_TIMES = attrgetter("times")
 
 
 def _plainly_fine(anim: Animation, num_nodes: int) -> bool:

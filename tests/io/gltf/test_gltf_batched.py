@@ -148,6 +148,10 @@ def test_compiled_runs_and_tracks_equal_the_python_references(tmp_path: Path) ->
         c = accessors.plain_runs(tables, buffers, indices, compiled=True)
         py = accessors.plain_runs(tables, buffers, indices, compiled=False)
         assert c == py
+        for i in indices:  # one accessor (read_plain asks gltf_runs too)
+            one, ref = (accessors.read_plain(tables, buffers, i, compiled=flag) for flag in (True, False))
+            assert (one is None and ref is None) or (one is not None and ref is not None and one.dtype == ref.dtype
+                                                     and one.shape == ref.shape and one.tobytes() == ref.tobytes())
         answered += py is not None
         agreed_none += py is None
         channels, samplers = (anim["channels"], anim["samplers"]) if trial == 0 else (

@@ -329,10 +329,13 @@ def plain_run(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, 
 
 
 def read_plain(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes], index: Any,
-               copy: bool = True) -> np.ndarray | None:
+               copy: bool = True, compiled: bool | None = None) -> np.ndarray | None:
     """Accessor ``index`` as ``read_accessor`` gives it, when it is plain (``plain_run``), else None (then call
-    read_accessor)."""
-    run = plain_run(tables, buffers, index)
+    read_accessor).  ``compiled``: None asks ``_native.gltf_runs`` (plain_run's rules in C) first when ``COMPILED``,
+    False only ``plain_run`` (which also decides whatever the C call declines)."""
+    packed = NATIVE.gltf_runs(tables[0], tables[1], [len(x) for x in buffers], [index]) \
+        if (COMPILED if compiled is None else compiled) and tables is not None else None
+    run = plain_run(tables, buffers, index) if packed is None else memoryview(packed).cast("q").tolist()
     if run is None:
         return None
     b, first, count, width, component = run
@@ -360,7 +363,7 @@ def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buff
     if (COMPILED if compiled is None else compiled) and type(indices) is list:
         packed = NATIVE.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
         if packed is not None:
-            flat = np.frombuffer(packed, np.int64).tolist()
+            flat = memoryview(packed).cast("q").tolist()  # the int64 rows (a memoryview costs a tenth of NumPy's)
             return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)], packed
     runs = [plain_run(tables, buffers, i) for i in indices]
     return (None if None in runs else runs), None  # type: ignore[return-value]

@@ -19,7 +19,7 @@ import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.scene.model import Mesh, Scene
-from animkit.scene.validate import QUAT_TOL, WEIGHT_TOL, row_sums
+from animkit.scene.validate import QUAT_TOL, WEIGHT_TOL, plain_weights, row_sums
 
 
 def unit_scale(q: np.ndarray, what: str, path: SourcePath, warn: Callable[[str], None]) -> np.ndarray | None:
@@ -39,7 +39,7 @@ def unit_scale(q: np.ndarray, what: str, path: SourcePath, warn: Callable[[str],
 def normalise_weights(mesh: Mesh, label: str, path: SourcePath, warn: Callable[[str], None]) -> None:
     """Skin weights (V, K) of ``mesh`` scaled to sum to 1 per vertex; a negative weight is a FormatError."""
     w = mesh.weights
-    if w is None or not w.size:
+    if w is None or not w.size or plain_weights(w):  # plain: no negative weight, every sum 1 within WEIGHT_TOL
         return
     if (w < 0).any():
         raise FormatError(f"{label} has negative skin weights (vertex {int(np.argmax((w < 0).any(axis=1)))})", path)

@@ -235,7 +235,7 @@ def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: boo
     if COMPILED if compiled is None else compiled:
         packed = NATIVE.gltf_tracks(channels, samplers, n)
         if packed is not None:
-            flat = np.frombuffer(packed, np.int64).tolist()
+            flat = memoryview(packed).cast("q").tolist()  # the int64 rows
             return [(flat[k], PATHS[flat[k + 1]], _MODES[flat[k + 2]], flat[k + 3], flat[k + 4])
                     for k in range(0, len(flat), 5)]
     tracks: list[Track] = []
@@ -303,12 +303,13 @@ class Reader:
         if prim.indices is None:
             idx = np.arange(v, dtype=np.int64)
         else:
-            idx = self.accessor(prim.indices, f"{label} indices").reshape(-1)
+            # (a view of the file may come back: each branch below copies, astype(uint32) or astype(int64))
+            idx = self.accessor(prim.indices, f"{label} indices", copy=False).reshape(-1)
             if mode == 4 and idx.dtype.kind == "u":  # no negative index; the int64 copy below gives these numbers
                 if idx.size and idx.max() >= v:
                     raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices",
                                       self.path)
-                return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32, copy=False)  # a copy of our own
+                return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32)  # a copy of our own
             idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= v):
             raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices", self.path)
