@@ -9,6 +9,7 @@ with fields changed at random (the C call may decline, never disagree).
 
 from __future__ import annotations
 
+import importlib
 import json
 import random
 import warnings
@@ -49,6 +50,10 @@ def _per_item(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(reader, "read_plain_many", lambda tables, buffers, indices: None)
     monkeypatch.setattr(reader, "COMPILED", False)
     monkeypatch.setattr(accessors, "COMPILED", False)
+    monkeypatch.setattr(importlib.import_module("animkit.scene.model"), "_NATIVE", None)  # instances: the Python loop
+    validate = importlib.import_module("animkit.scene.validate")
+    for switch in ("_OWNERS", "_WEIGHTS"):  # the NumPy checks of the finite arrays and skin weights
+        monkeypatch.setattr(validate, switch, False)
 
 
 @pytest.mark.parametrize("suffix", [".glb", ".gltf"])

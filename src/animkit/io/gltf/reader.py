@@ -401,7 +401,7 @@ class Reader:
 
     def nodes(self) -> None:
         gnodes = self.gltf.nodes or []
-        parents = np.full(len(gnodes), -1, np.int64)
+        parents = [-1] * len(gnodes)  # (a list: item reads and writes cost a tenth of an int64 array's)
         for i, gn in enumerate(gnodes):
             items = getattr(gn, "_items", None)
             kids = items.get("children") if isinstance(items, dict) else None
@@ -411,9 +411,9 @@ class Reader:
                 if not isinstance(c, int) or not 0 <= c < len(gnodes) or parents[c] >= 0 or c == i:
                     raise FormatError(f"node {i} has an invalid or second-parent child {c!r}", self.path)
                 parents[c] = i
-        made = self.plain_nodes(gnodes, parents.tolist())
+        made = self.plain_nodes(gnodes, parents)
         if made is None:
-            made = [self.node(i, gn, int(parents[i])) for i, gn in enumerate(gnodes)]
+            made = [self.node(i, gn, parents[i]) for i, gn in enumerate(gnodes)]
         self.scene.nodes.extend(made)
         for i, gn in enumerate(gnodes):
             self.attach_mesh(i, gn)
@@ -731,8 +731,9 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
     for old, tgt in redirect.items():
         new[old] = new[tgt] if tgt >= 0 else -1
     scene.nodes = [scene.nodes[i] for i in keep]
+    moved = new.tolist()  # the same ints as int(new[i]), without a NumPy scalar per node
     for node in scene.nodes:
-        node.parent = int(new[node.parent]) if node.parent >= 0 else -1
+        node.parent = moved[node.parent] if node.parent >= 0 else -1
     for anim in scene.animations:
         for ch, node in zip(anim.channels, new[[ch.node for ch in anim.channels]].tolist(), strict=True):
             ch.node = node
