@@ -364,7 +364,8 @@ def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buff
         packed = NATIVE.gltf_runs(tables[0], tables[1], [len(b) for b in buffers], indices)
         if packed is not None:
             flat = memoryview(packed).cast("q").tolist()  # the int64 rows (a memoryview costs a tenth of NumPy's)
-            return [(flat[k], flat[k + 1], flat[k + 2], flat[k + 3], flat[k + 4]) for k in range(0, len(flat), 5)], packed
+            rows = iter(flat)
+            return list(zip(rows, rows, rows, rows, rows, strict=True)), packed  # its 5-tuples (one iterator)
     runs = [plain_run(tables, buffers, i) for i in indices]
     return (None if None in runs else runs), None  # type: ignore[return-value]
 

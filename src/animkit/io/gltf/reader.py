@@ -236,8 +236,8 @@ def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: boo
         packed = NATIVE.gltf_tracks(channels, samplers, n)
         if packed is not None:
             flat = memoryview(packed).cast("q").tolist()  # the int64 rows
-            return [(flat[k], PATHS[flat[k + 1]], _MODES[flat[k + 2]], flat[k + 3], flat[k + 4])
-                    for k in range(0, len(flat), 5)]
+            return list(zip(flat[0::5], map(PATHS.__getitem__, flat[1::5]), map(_MODES.__getitem__, flat[2::5]),
+                            flat[3::5], flat[4::5], strict=True))  # (node, path, mode, input, output) of each row
     tracks: list[Track] = []
     for ch in channels:
         target = ch.get("target") if isinstance(ch, dict) else None
