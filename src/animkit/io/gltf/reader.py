@@ -416,7 +416,9 @@ class Reader:
             made = [self.node(i, gn, parents[i]) for i, gn in enumerate(gnodes)]
         self.scene.nodes.extend(made)
         for i, gn in enumerate(gnodes):
-            self.attach_mesh(i, gn)
+            items = getattr(gn, "_items", None)
+            if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
+                self.attach_mesh(i, gn)
 
     def plain_nodes(self, gnodes: list[Any], parents: list[int]) -> list[Node] | None:
         """The nodes ``node`` makes of ``gnodes``, all at once, when every one is plain; else None (then ``node``
