@@ -9,6 +9,7 @@ with fields changed at random (the C call may decline, never disagree).
 
 from __future__ import annotations
 
+import importlib
 import json
 import random
 import warnings
@@ -49,6 +50,10 @@ def _per_item(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(reader, "read_plain_many", lambda tables, buffers, indices: None)
     monkeypatch.setattr(reader, "COMPILED", False)
     monkeypatch.setattr(accessors, "COMPILED", False)
+    monkeypatch.setattr(importlib.import_module("animkit.scene.model"), "_NATIVE", None)  # instances: the Python loop
+    validate = importlib.import_module("animkit.scene.validate")
+    for switch in ("_OWNERS", "_WEIGHTS"):  # the NumPy checks of the finite arrays and skin weights
+        monkeypatch.setattr(validate, switch, False)
 
 
 @pytest.mark.parametrize("suffix", [".glb", ".gltf"])
@@ -148,6 +153,10 @@ def test_compiled_runs_and_tracks_equal_the_python_references(tmp_path: Path) ->
         c = accessors.plain_runs(tables, buffers, indices, compiled=True)
         py = accessors.plain_runs(tables, buffers, indices, compiled=False)
         assert c == py
+        for i in indices:  # one accessor (read_plain asks gltf_runs too)
+            one, ref = (accessors.read_plain(tables, buffers, i, compiled=flag) for flag in (True, False))
+            assert (one is None and ref is None) or (one is not None and ref is not None and one.dtype == ref.dtype
+                                                     and one.shape == ref.shape and one.tobytes() == ref.tobytes())
         answered += py is not None
         agreed_none += py is None
         channels, samplers = (anim["channels"], anim["samplers"]) if trial == 0 else (

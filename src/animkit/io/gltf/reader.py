@@ -235,9 +235,9 @@ def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: boo
     if COMPILED if compiled is None else compiled:
         packed = NATIVE.gltf_tracks(channels, samplers, n)
         if packed is not None:
-            flat = np.frombuffer(packed, np.int64).tolist()
-            return [(flat[k], PATHS[flat[k + 1]], _MODES[flat[k + 2]], flat[k + 3], flat[k + 4])
-                    for k in range(0, len(flat), 5)]
+            flat = memoryview(packed).cast("q").tolist()  # the int64 rows
+            return list(zip(flat[0::5], map(PATHS.__getitem__, flat[1::5]), map(_MODES.__getitem__, flat[2::5]),
+                            flat[3::5], flat[4::5], strict=True))  # (node, path, mode, input, output) of each row
     tracks: list[Track] = []
     for ch in channels:
         target = ch.get("target") if isinstance(ch, dict) else None
@@ -303,12 +303,13 @@ class Reader:
         if prim.indices is None:
             idx = np.arange(v, dtype=np.int64)
         else:
-            idx = self.accessor(prim.indices, f"{label} indices").reshape(-1)
+            # (a view of the file may come back: each branch below copies, astype(uint32) or astype(int64))
+            idx = self.accessor(prim.indices, f"{label} indices", copy=False).reshape(-1)
             if mode == 4 and idx.dtype.kind == "u":  # no negative index; the int64 copy below gives these numbers
                 if idx.size and idx.max() >= v:
                     raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices",
                                       self.path)
-                return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32, copy=False)  # a copy of our own
+                return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32)  # a copy of our own
             idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= v):
             raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices", self.path)
@@ -400,7 +401,7 @@ class Reader:
 
     def nodes(self) -> None:
         gnodes = self.gltf.nodes or []
-        parents = np.full(len(gnodes), -1, np.int64)
+        parents = [-1] * len(gnodes)  # (a list: item reads and writes cost a tenth of an int64 array's)
         for i, gn in enumerate(gnodes):
             items = getattr(gn, "_items", None)
             kids = items.get("children") if isinstance(items, dict) else None
@@ -410,12 +411,14 @@ class Reader:
                 if not isinstance(c, int) or not 0 <= c < len(gnodes) or parents[c] >= 0 or c == i:
                     raise FormatError(f"node {i} has an invalid or second-parent child {c!r}", self.path)
                 parents[c] = i
-        made = self.plain_nodes(gnodes, parents.tolist())
+        made = self.plain_nodes(gnodes, parents)
         if made is None:
-            made = [self.node(i, gn, int(parents[i])) for i, gn in enumerate(gnodes)]
+            made = [self.node(i, gn, parents[i]) for i, gn in enumerate(gnodes)]
         self.scene.nodes.extend(made)
         for i, gn in enumerate(gnodes):
-            self.attach_mesh(i, gn)
+            items = getattr(gn, "_items", None)
+            if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
+                self.attach_mesh(i, gn)
 
     def plain_nodes(self, gnodes: list[Any], parents: list[int]) -> list[Node] | None:
         """The nodes ``node`` makes of ``gnodes``, all at once, when every one is plain; else None (then ``node``
@@ -612,9 +615,10 @@ class Reader:
         if not all(out.dtype == _F32 and out.shape == (t.shape[0], PATH_WIDTH[track[1]])
                    for out, t, track in zip(outputs, times, tracks, strict=True)):
             return None
-        stored = Sampler.stored  # what Sampler(times, output, mode) keeps of them: the arrays themselves
-        anim.samplers = [stored(t, out, track[2]) for t, out, track in zip(times, outputs, tracks, strict=True)]
-        anim.channels = [Channel(s, track[0], track[1]) for s, track in enumerate(tracks)]
+        # what Sampler(times, output, mode) keeps of them: the arrays themselves
+        anim.samplers = Sampler.stored_many(times, outputs, [track[2] for track in tracks])
+        anim.channels = Channel.many(list(range(len(tracks))), [track[0] for track in tracks],
+                                     [track[1] for track in tracks])
         rotations = [out for out, track in zip(outputs, tracks, strict=True) if track[1] == "rotation"]
         if not strictly_increasing(list({id(t): t for t in times}.values())) or (rotations and not surely_unit(rotations)):
             return None
@@ -729,8 +733,9 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
     for old, tgt in redirect.items():
         new[old] = new[tgt] if tgt >= 0 else -1
     scene.nodes = [scene.nodes[i] for i in keep]
+    moved = new.tolist()  # the same ints as int(new[i]), without a NumPy scalar per node
     for node in scene.nodes:
-        node.parent = int(new[node.parent]) if node.parent >= 0 else -1
+        node.parent = moved[node.parent] if node.parent >= 0 else -1
     for anim in scene.animations:
         for ch, node in zip(anim.channels, new[[ch.node for ch in anim.channels]].tolist(), strict=True):
             ch.node = node
