@@ -27,10 +27,29 @@ class OptionalBuildExt(build_ext):
         omp = self._openmp_flags()
         ext.extra_compile_args = [*flags, *omp[0]]
         ext.extra_link_args = list(omp[1])
+        if ext.name == "animkit.io.fbx._fbxbin" and self._links("#include <zlib.h>\nint main(void) { return !zlibVersion(); }\n",
+                                                                ["z"]):
+            ext.define_macros = [*ext.define_macros, ("ANIMKIT_ZLIB", "1")]  # zlib arrays inflated in C
+            ext.libraries = [*ext.libraries, "z"]
         try:
             super().build_extension(ext)
         except Exception as exc:  # noqa: BLE001 - any build failure leaves the NumPy path
             print(f"animkit: building {ext.name} failed ({exc}); the NumPy fallback will be used", file=sys.stderr)
+
+    def _links(self, source: str, libraries: list[str]) -> bool:
+        """Whether a test program of ``source`` compiles and links with ``libraries``."""
+        import tempfile
+
+        with tempfile.TemporaryDirectory() as tmp:
+            src = os.path.join(tmp, "probe.c")
+            with open(src, "w") as f:
+                f.write(source)
+            try:
+                objs = self.compiler.compile([src], output_dir=tmp)
+                self.compiler.link_executable(objs, os.path.join(tmp, "probe"), libraries=libraries)
+            except Exception:  # noqa: BLE001 - not there: the code built without it
+                return False
+        return True
 
     def _openmp_flags(self) -> tuple[list[str], list[str]]:
         """(compile, link) flags for OpenMP, or ([], []) when a test compile fails."""

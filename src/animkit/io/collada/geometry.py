@@ -216,11 +216,18 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     face_n, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
     marked = np.zeros(sizes.shape[0], bool)
     marked[face[facing < -1e-9 * scale]] = True
-    folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
+    return clip_folded(positions, tri, sizes, np.flatnonzero(marked), face_n, report)  # (flatnonzero: np.unique's faces)
+
+
+def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray, face_n: np.ndarray,
+                report: dict[str, int]) -> np.ndarray:
+    """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
+    triangles about their Newell normals ``face_n`` (P, 3)."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
     out = tri.copy()
+    ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
     for f in folded.tolist():
         fan = tri[starts[f]:starts[f] + ntri[f]]

@@ -79,9 +79,32 @@
  * ndarray of one of the dtypes ``dtypes[slot]`` (a tuple of dtype objects, compared by identity: the builtin
  * dtypes the binary walk gives).  None, for the reference to decide, where any such child has children, other
  * than one value, or a value that is not such an array.
+ *
+ *   mesh_columns(pvi, num_points, layers, material, block) -> (P, T), or None
+ *
+ * animkit/io/fbx/geometry.py's corner split (``corners_of``, ``fan``, ``_layer_index`` of each layer and
+ * ``_material_index``: the references, which read the mesh again for their FormatError where this returns None)
+ * over ``pvi`` (int64, n > 0 values; a negative ``~v`` closes a polygon, an unclosed last one is closed),
+ * ``layers`` a sequence of (mapping, table, rows) -- mapping 0 corner, 1 control point, 2 polygon, 3 all; table
+ * an int64 buffer (IndexToDirect) or None; rows the layer's D value rows -- and ``material`` (mapping, table)
+ * (table None: slot 0 everywhere), into the writable int64 ``block`` of (9 + len(layers)) x n values: points,
+ * polygon, starts (P), sizes (P), face (T), triangles (3T, corner numbers), one index column per layer (its
+ * value row, D for a missing value), the material slot of each corner.  None, nothing trusted, where a control
+ * point reaches ``num_points``, an index passes its table or its D rows, or a mapping or buffer is out of range.
+ *
+ *   folded_faces(positions, points, tri, face, sizes, face_n, marked) -> the number of folded polygons, or -1
+ *
+ * The fold test of animkit/io/collada/geometry.py's ``fix_concave`` (``fan_normals``, the reference) over the
+ * polygons of more than 3 corners: each fan triangle's normal (corner positions ``positions[points[corner]]``,
+ * float64 (V, 3)), the polygon's Newell normal their sum in fan order, into ``face_n`` (float64 (P, 3), zero for
+ * the other polygons), and ``marked[p]`` (uint8) 1 where a fan's normal dotted with its polygon's is below -1e-9
+ * times the product of their lengths: the same operations in the same order, so the same bits.  ``tri`` (3T
+ * corner numbers) and ``face`` (T) are the fans in polygon order.  -1, nothing trusted, where a number is out of
+ * range (the reference then runs).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <math.h>
 #include <stdint.h>
 #include <string.h>
 
@@ -111,22 +134,33 @@ static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, 
     return node;
 }
 
-typedef struct { PyObject *data, *frombuffer, *dtypes; } Raw;  /* data NULL: every array to ``array`` */
+typedef struct {
+    PyObject *data, *frombuffer, *dtypes;  /* data NULL: every array to ``array`` */
+    PyObject *reader;  /* ``array``'s _Reader, whose ``budget`` zlib arrays inflated here draw on; NULL: none here */
+    long long budget;
+} Raw;
+
+static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t stored, uint32_t count, int index,
+                            Py_ssize_t end, Raw *raw, Py_ssize_t *next, int *skip);
+static int zlib_reader(PyObject *array, Raw *raw);
+static int budget_to(Raw *raw);
+static int budget_from(Raw *raw);
 
 static const char ARRAY_CODES[] = "fdlibc";
 static const int ARRAY_SIZES[] = {4, 8, 8, 4, 1, 1};
 
 /* A raw array at d[pos] (its code read) as frombuffer(...): a new reference; NULL with an exception; or
  * NULL with *skip = 1 (no exception) when it is left to ``array`` (zlib, bool, empty) or *broken = 1. */
-static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t end, unsigned char code, const Raw *raw,
+static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t end, unsigned char code, Raw *raw,
                            Py_ssize_t *next, int *skip, int *broken) {
     const char *at = strchr(ARRAY_CODES, code);
     if (!raw->data || code == 'b' || !at) { *skip = 1; return NULL; }
     if (end - pos < 12) { *broken = 1; return NULL; }
     uint32_t count = rd_u32(d + pos), encoding = rd_u32(d + pos + 4), stored = rd_u32(d + pos + 8);
     int index = (int)(at - ARRAY_CODES);
-    if (encoding != 0 || count == 0) { *skip = 1; return NULL; }
+    if (count == 0 || (encoding != 0 && (encoding != 1 || !raw->reader))) { *skip = 1; return NULL; }
     Py_ssize_t body = pos + 12;
+    if (encoding == 1) return zlib_array(d, body, stored, count, index, end, raw, next, skip);
     if ((Py_ssize_t)stored > end - body || (uint64_t)stored != (uint64_t)count * (uint64_t)ARRAY_SIZES[index]) {
         *broken = 1;
         return NULL;
@@ -141,7 +175,7 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
 }
 
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
-                       PyObject *array, const Raw *raw, int *broken) {
+                       PyObject *array, Raw *raw, int *broken) {
     if (count > end - pos) { *broken = 1; return NULL; }
     PyObject *out = PyList_New(0);
     if (!out) return NULL;
@@ -179,8 +213,9 @@ static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count,
             if (v) { pos = after; break; }
             if (*broken) { Py_DECREF(out); return NULL; }
             if (!skip) { Py_DECREF(out); return NULL; }  /* frombuffer raised */
+            if (raw->reader && budget_to(raw) < 0) { Py_DECREF(out); return NULL; }
             PyObject *got = PyObject_CallFunction(array, "Cnn", (int)code, pos, end);
-            if (!got) { Py_DECREF(out); return NULL; }
+            if (!got || (raw->reader && budget_from(raw) < 0)) { Py_XDECREF(got); Py_DECREF(out); return NULL; }
             Py_ssize_t next = -1;
             if (PyTuple_Check(got) && PyTuple_GET_SIZE(got) == 2) {
                 next = PyLong_AsSsize_t(PyTuple_GET_ITEM(got, 1));
@@ -221,7 +256,8 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
         return NULL;
     }
-    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes};
+    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes, NULL, 0};
+    if (zlib_reader(array, &raw) < 0) { PyBuffer_Release(&view); return NULL; }
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
     int collecting = PyGC_Disable();  /* the nodes made here hold no cycles: no collections while they grow */
@@ -298,6 +334,8 @@ done:
         PyMem_Free(stack);
     }
     Py_XDECREF(root_children);
+    if (raw.reader && budget_to(&raw) < 0) Py_CLEAR(result);  /* the reader's budget as spent here */
+    Py_XDECREF(raw.reader);
     PyBuffer_Release(&view);
     if (collecting) PyGC_Enable();
     return result;
@@ -1035,6 +1073,222 @@ fail:
     return NULL;
 }
 
+/* -- Mesh corner columns --------------------------------------------------------------------------- */
+
+static int int64_view(PyObject *obj, Py_buffer *view) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) return -1;
+    const char *f = view->format;
+    if (view->itemsize != 8 || !f || (strcmp(f, "l") && strcmp(f, "q") && strcmp(f, "<q") && strcmp(f, "<l") &&
+                                      strcmp(f, "=q") && strcmp(f, "=l"))) {
+        PyBuffer_Release(view);
+        PyErr_SetString(PyExc_ValueError, "int64 buffers expected");
+        return -1;
+    }
+    return 0;
+}
+
+#define MESH_LAYERS 64
+
+/* base[i] of a mapping: the corner itself, its control point, its polygon, or 0 (all); -1 for a code out of range */
+static int64_t mapped(int code, Py_ssize_t i, const int64_t *points, const int64_t *polygon) {
+    return code == 0 ? (int64_t)i : code == 1 ? points[i] : code == 2 ? polygon[i] : code == 3 ? 0 : -1;
+}
+
+static PyObject *mesh_columns(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *pvi_obj, *layers_obj, *material_obj, *block_obj;
+    Py_ssize_t num_points;
+    if (!PyArg_ParseTuple(args, "OnOOO", &pvi_obj, &num_points, &layers_obj, &material_obj, &block_obj)) return NULL;
+    PyObject *seq = PySequence_Fast(layers_obj, "layers is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t L = PySequence_Fast_GET_SIZE(seq);
+    Py_buffer pvi = {0}, block = {0}, tables[MESH_LAYERS + 1];
+    int have_pvi = 0, have_block = 0, has_table[MESH_LAYERS + 1] = {0}, codes[MESH_LAYERS + 1] = {0};
+    Py_ssize_t rows[MESH_LAYERS + 1], P = 0, T = 0;
+    PyObject *result = NULL;
+    int ok = 0;
+    if (L > MESH_LAYERS) { result = Py_None; Py_INCREF(result); goto done; }
+    if (int64_view(pvi_obj, &pvi) < 0) goto done;
+    have_pvi = 1;
+    if (PyObject_GetBuffer(block_obj, &block, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
+    have_block = 1;
+    Py_ssize_t n = pvi.len / 8;
+    if (n <= 0 || num_points < 0 || block.len / 8 / (9 + L) < n) {
+        PyErr_SetString(PyExc_ValueError, "mesh_columns: n > 0 corners and a block of (9 + layers) x n int64 values");
+        goto done;
+    }
+    for (Py_ssize_t j = 0; j <= L; j++) {  /* layer j < L, then the material (j == L) */
+        PyObject *spec = j < L ? PySequence_Fast_GET_ITEM(seq, j) : material_obj;
+        Py_ssize_t want = j < L ? 3 : 2;
+        if (!PyTuple_Check(spec) || PyTuple_GET_SIZE(spec) != want) {
+            PyErr_SetString(PyExc_TypeError, "mesh_columns: a layer is (mapping, table, rows), the material (mapping, table)");
+            goto done;
+        }
+        long code = PyLong_AsLong(PyTuple_GET_ITEM(spec, 0));
+        if (code == -1 && PyErr_Occurred()) goto done;
+        codes[j] = code < 0 || code > 3 ? -1 : (int)code;
+        rows[j] = -1;
+        if (j < L) {
+            rows[j] = PyLong_AsSsize_t(PyTuple_GET_ITEM(spec, 2));
+            if (rows[j] == -1 && PyErr_Occurred()) goto done;
+        }
+        PyObject *table = PyTuple_GET_ITEM(spec, 1);
+        if (table != Py_None) {
+            if (int64_view(table, &tables[j]) < 0) goto done;
+            has_table[j] = 1;
+        }
+    }
+    if (codes[L] < 0) { result = Py_None; Py_INCREF(result); goto done; }
+    for (Py_ssize_t j = 0; j < L; j++)
+        if (codes[j] < 0 || rows[j] < 0) { result = Py_None; Py_INCREF(result); goto done; }
+    const int64_t *v = (const int64_t *)pvi.buf;
+    int64_t *out = (int64_t *)block.buf;
+    int64_t *points = out, *polygon = out + n, *starts = out + 2 * n, *sizes = out + 3 * n, *face = out + 4 * n,
+            *tri = out + 5 * n, *columns = out + 8 * n, *material = out + (8 + L) * n;
+    /* corners: control point and polygon of each; polygon starts and sizes */
+    Py_ssize_t start = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int64_t x = v[i];
+        int end = x < 0 || i == n - 1;
+        int64_t point = x < 0 ? ~x : x;
+        if (point >= (int64_t)num_points) { result = Py_None; Py_INCREF(result); goto done; }
+        points[i] = point;
+        polygon[i] = (int64_t)P;
+        if (end) {
+            starts[P] = (int64_t)start;
+            sizes[P] = (int64_t)(i + 1 - start);
+            P++;
+            start = i + 1;
+        }
+    }
+    /* fans: corner numbers (first, first + k, first + k + 1), k = 1 .. size - 2 */
+    for (Py_ssize_t p = 0; p < P; p++) {
+        for (int64_t k = 1; k + 1 < sizes[p]; k++) {
+            face[T] = (int64_t)p;
+            tri[3 * T] = starts[p];
+            tri[3 * T + 1] = starts[p] + k;
+            tri[3 * T + 2] = starts[p] + k + 1;
+            T++;
+        }
+    }
+    /* each layer's value row of each corner */
+    for (Py_ssize_t j = 0; j < L; j++) {
+        int64_t *col = columns + j * n, D = (int64_t)rows[j];
+        const int64_t *tab = has_table[j] ? (const int64_t *)tables[j].buf : NULL;
+        int64_t tn = has_table[j] ? (int64_t)(tables[j].len / 8) : 0;
+        for (Py_ssize_t i = 0; i < n; i++) {
+            int64_t m = mapped(codes[j], i, points, polygon);
+            if (tab) {
+                if (m >= tn) { result = Py_None; Py_INCREF(result); goto done; }
+                m = tab[m];
+            }
+            if (m >= D) { result = Py_None; Py_INCREF(result); goto done; }
+            col[i] = m >= 0 ? m : D;
+        }
+    }
+    /* material slot: its polygon's first corner's entry, negative ones 0 */
+    if (!has_table[L]) {
+        memset(material, 0, sizeof(int64_t) * (size_t)n);
+    } else {
+        const int64_t *tab = (const int64_t *)tables[L].buf;
+        int64_t tn = (int64_t)(tables[L].len / 8);
+        if (tn == 0 || codes[L] == 3) {
+            int64_t slot = tn ? (tab[0] > 0 ? tab[0] : 0) : 0;
+            for (Py_ssize_t i = 0; i < n; i++) material[i] = slot;
+        } else {
+            for (Py_ssize_t i = 0; i < n; i++)
+                if (mapped(codes[L], i, points, polygon) >= tn) { result = Py_None; Py_INCREF(result); goto done; }
+            for (Py_ssize_t i = 0; i < n; i++) {
+                Py_ssize_t c = (Py_ssize_t)starts[polygon[i]];
+                int64_t s = tab[mapped(codes[L], c, points, polygon)];
+                material[i] = s > 0 ? s : 0;
+            }
+        }
+    }
+    ok = 1;
+done:
+    for (Py_ssize_t j = 0; j <= MESH_LAYERS; j++)
+        if (has_table[j]) PyBuffer_Release(&tables[j]);
+    if (have_pvi) PyBuffer_Release(&pvi);
+    if (have_block) PyBuffer_Release(&block);
+    Py_DECREF(seq);
+    if (ok) return Py_BuildValue("nn", P, T);
+    return result;
+}
+
+/* -- Folded polygons ------------------------------------------------------------------------------- */
+
+static PyObject *folded_faces(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *objs[7];
+    if (!PyArg_ParseTuple(args, "OOOOOOO", &objs[0], &objs[1], &objs[2], &objs[3], &objs[4], &objs[5], &objs[6]))
+        return NULL;
+    Py_buffer v[7];
+    int got = 0;
+    Py_ssize_t result = -1;
+    static const int sizes_of[7] = {8, 8, 8, 8, 8, 8, 1};
+    for (; got < 7; got++) {
+        int flags = PyBUF_C_CONTIGUOUS | (got >= 5 ? PyBUF_WRITABLE : 0);
+        if (PyObject_GetBuffer(objs[got], &v[got], flags) < 0) goto done;
+        if (v[got].itemsize != sizes_of[got]) {
+            got++;
+            PyErr_SetString(PyExc_ValueError, "folded_faces: float64 / int64 buffers and a uint8 one");
+            goto done;
+        }
+    }
+    {
+        const double *pos = (const double *)v[0].buf;
+        const int64_t *points = (const int64_t *)v[1].buf, *tri = (const int64_t *)v[2].buf,
+                      *face = (const int64_t *)v[3].buf, *sizes = (const int64_t *)v[4].buf;
+        double *fn = (double *)v[5].buf;
+        unsigned char *marked = (unsigned char *)v[6].buf;
+        int64_t V = (int64_t)(v[0].len / 24), C = (int64_t)(v[1].len / 8), T = (int64_t)(v[3].len / 8),
+                P = (int64_t)(v[4].len / 8);
+        if (v[2].len / 24 < T || v[5].len / 24 < P || v[6].len < P) {
+            PyErr_SetString(PyExc_ValueError, "folded_faces: tri of 3T values, face_n of 3P and marked of P");
+            goto done;
+        }
+        for (int64_t t = 0; t < T; t++) {
+            if (face[t] < 0 || face[t] >= P) goto done;
+            for (int k = 0; k < 3; k++) {
+                int64_t corner = tri[3 * t + k];
+                if (corner < 0 || corner >= C || points[corner] < 0 || points[corner] >= V) goto done;
+            }
+        }
+        memset(fn, 0, sizeof(double) * 3 * (size_t)P);
+        memset(marked, 0, (size_t)P);
+        /* pass 1: the Newell normals (fan normals summed in fan order); pass 2: each fan against its polygon's */
+        for (int pass = 0; pass < 2; pass++) {
+            for (int64_t t = 0; t < T; t++) {
+                int64_t f = face[t];
+                if (sizes[f] <= 3) continue;
+                const double *a = pos + 3 * points[tri[3 * t]], *b = pos + 3 * points[tri[3 * t + 1]],
+                             *c = pos + 3 * points[tri[3 * t + 2]];
+                double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
+                double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
+                double n0 = u1 * v2 - u2 * v1, n1 = u2 * v0 - u0 * v2, n2 = u0 * v1 - u1 * v0;
+                double *g = fn + 3 * f;
+                if (pass == 0) {
+                    g[0] += n0;
+                    g[1] += n1;
+                    g[2] += n2;
+                } else {
+                    double facing = n0 * g[0] + n1 * g[1];
+                    facing = facing + n2 * g[2];
+                    double scale = sqrt(n0 * n0 + n1 * n1 + n2 * n2) * sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
+                    if (facing < -1e-9 * scale) marked[f] = 1;
+                }
+            }
+        }
+        result = 0;
+        for (int64_t f = 0; f < P; f++) result += marked[f];
+    }
+done:
+    for (int j = 0; j < got; j++) PyBuffer_Release(&v[j]);
+    if (PyErr_Occurred()) return NULL;
+    return PyLong_FromSsize_t(result);
+}
+
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
@@ -1043,6 +1297,8 @@ static PyMethodDef methods[] = {
     {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
     {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
+    {"mesh_columns", mesh_columns, METH_VARARGS, "geometry.py's corner split of a mesh (see the module source)."},
+    {"folded_faces", folded_faces, METH_VARARGS, "collada.geometry.fix_concave's fold test (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1072,4 +1328,101 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
     if (!S_ID || !S_CLS || !S_KIND || !S_NODE || !SEP_BINARY || !SEP_ASCII) return NULL;
     if (!S_NAME || !S_PROPS || !S_CHILDREN || !S_WHERE || !EMPTY_TUPLE) return NULL;
     return PyModule_Create(&module);
+}
+
+
+/* -- zlib arrays inflated here --------------------------------------------------------------------- */
+
+#ifdef ANIMKIT_ZLIB
+#include <zlib.h>
+#endif
+
+static PyObject *S_BUDGET, *S_SELF;  /* made on first use */
+
+/* raw->reader and raw->budget from ``array`` (a bound _Reader.array with an int ``budget``); none (no error)
+ * where zlib is not built in or ``array`` is something else: every zlib array then goes to ``array``. */
+static int zlib_reader(PyObject *array, Raw *raw) {
+#ifndef ANIMKIT_ZLIB
+    (void)array; (void)raw;
+    return 0;
+#else
+    if (!S_BUDGET && !(S_BUDGET = PyUnicode_InternFromString("budget"))) return -1;
+    if (!S_SELF && !(S_SELF = PyUnicode_InternFromString("__self__"))) return -1;
+    if (!raw->data || !PyMethod_Check(array)) return 0;
+    PyObject *reader = PyObject_GetAttr(array, S_SELF);
+    if (!reader) { PyErr_Clear(); return 0; }
+    PyObject *b = PyObject_GetAttr(reader, S_BUDGET);
+    if (!b || !PyLong_CheckExact(b)) { Py_XDECREF(b); PyErr_Clear(); Py_DECREF(reader); return 0; }
+    int overflow = 0;
+    long long v = PyLong_AsLongLongAndOverflow(b, &overflow);
+    Py_DECREF(b);
+    if (v == -1 && PyErr_Occurred()) { PyErr_Clear(); Py_DECREF(reader); return 0; }
+    if (overflow) { Py_DECREF(reader); return 0; }  /* a budget past 2**63: left to the Python reader */
+    raw->reader = reader;
+    raw->budget = v;
+    return 0;
+#endif
+}
+
+/* The budget spent here written to the reader (before ``array`` runs, and at the end), and read back after. */
+static int budget_to(Raw *raw) {
+    PyObject *b = PyLong_FromLongLong(raw->budget);
+    int rc = b ? PyObject_SetAttr(raw->reader, S_BUDGET, b) : -1;
+    Py_XDECREF(b);
+    return rc;
+}
+
+static int budget_from(Raw *raw) {
+    PyObject *b = PyObject_GetAttr(raw->reader, S_BUDGET);
+    if (!b) return -1;
+    int overflow = 0;
+    long long v = PyLong_AsLongLongAndOverflow(b, &overflow);
+    Py_DECREF(b);
+    if (v == -1 && PyErr_Occurred()) return -1;
+    if (overflow) { PyErr_SetString(PyExc_OverflowError, "budget past 2**63"); return -1; }
+    raw->budget = v;
+    return 0;
+}
+
+/* A zlib (encoding 1) array inflated straight into the bytes object its ndarray views (binary.py's _Reader.array
+ * inflates into blocks it then joins): frombuffer(bytes, dtype, count, 0), the budget drawn on.  *skip = 1
+ * (nothing spent, no exception) wherever _Reader.array might decide otherwise -- a check it makes fails, zlib
+ * reports an error, the output is not exactly the declared size, input is left over before the stream's end --
+ * so that it reads the array again for its value or its FormatError. */
+static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t stored, uint32_t count, int index,
+                            Py_ssize_t end, Raw *raw, Py_ssize_t *next, int *skip) {
+#ifndef ANIMKIT_ZLIB
+    (void)d; (void)body; (void)stored; (void)count; (void)index; (void)end; (void)raw; (void)next;
+    *skip = 1;
+    return NULL;
+#else
+    uint64_t size = (uint64_t)count * (uint64_t)ARRAY_SIZES[index];
+    if ((Py_ssize_t)stored > end - body || size > 1100ULL * (uint64_t)stored + 64 || size > (uint64_t)raw->budget ||
+        raw->budget < 0 || size > (uint64_t)UINT32_MAX || (uint64_t)stored > (uint64_t)UINT32_MAX) {
+        *skip = 1;
+        return NULL;
+    }
+    PyObject *buf = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
+    if (!buf) { PyErr_Clear(); *skip = 1; return NULL; }
+    z_stream zs;
+    memset(&zs, 0, sizeof zs);
+    if (inflateInit(&zs) != Z_OK) { Py_DECREF(buf); *skip = 1; return NULL; }
+    zs.next_in = (Bytef *)(d + body);
+    zs.avail_in = (uInt)stored;
+    zs.next_out = (Bytef *)PyBytes_AS_STRING(buf);
+    zs.avail_out = (uInt)size;
+    int rc = inflate(&zs, Z_SYNC_FLUSH);
+    int ok = (rc == Z_OK || rc == Z_STREAM_END || rc == Z_BUF_ERROR) && (uint64_t)zs.total_out == size &&
+             (rc == Z_STREAM_END || zs.avail_in == 0);
+    inflateEnd(&zs);
+    if (!ok) { Py_DECREF(buf); *skip = 1; return NULL; }
+    raw->budget -= (long long)size;
+    *next = body + (Py_ssize_t)stored;
+    PyObject *args[4] = {buf, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count), PyLong_FromLong(0)};
+    PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
+    Py_DECREF(buf);
+    Py_XDECREF(args[2]);
+    Py_XDECREF(args[3]);
+    return out;
+#endif
 }

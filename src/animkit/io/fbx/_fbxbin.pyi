@@ -30,3 +30,10 @@ def unique_corners(columns: list[Any], first: Any, inverse: Any, /) -> int:
 def curve_fields(nodes: Any, fields: dict[str, int], dtypes: tuple[tuple[Any, ...], ...], ndarray: type, /
                  ) -> list[list[Any]] | None:
     """``animation._raw_fields`` of each AnimationCurve node, or None where the reference must decide."""
+
+def mesh_columns(pvi: Any, num_points: int, layers: list[tuple[int, Any, int]], material: tuple[int, Any], block: Any, /
+                 ) -> tuple[int, int] | None:
+    """``geometry``'s corner split into ``block``: (polygons, triangles), or None where the NumPy path must decide."""
+
+def folded_faces(positions: Any, points: Any, tri: Any, face: Any, sizes: Any, face_n: Any, marked: Any, /) -> int:
+    """``fix_concave``'s fold test into ``face_n`` / ``marked``: the number of folded polygons, or -1 (out of range)."""

@@ -20,19 +20,28 @@ from typing import Any
 import numpy as np
 
 from animkit._env import native_disabled
-from animkit.io.collada.geometry import fix_concave, unique_rows
+from animkit.errors import FormatError
+from animkit.io.collada.geometry import clip_folded, fix_concave, unique_rows
 from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where, array_of
 
 _COMPILED_UNIQUE: Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None
-try:  # the compiled corner dedup, beside the binary record walk
+_COMPILED_MESH: Callable[..., tuple[int, int] | None] | None
+_COMPILED_FOLDED: Callable[..., int] | None
+try:  # the compiled corner dedup, corner split and fold test, beside the binary record walk
+    from animkit.io.fbx._fbxbin import folded_faces as _compiled_folded
+    from animkit.io.fbx._fbxbin import mesh_columns as _compiled_mesh
     from animkit.io.fbx._fbxbin import unique_corners as _compiled_unique
     _COMPILED_UNIQUE = None if native_disabled() else _compiled_unique
+    _COMPILED_MESH = None if native_disabled() else _compiled_mesh
+    _COMPILED_FOLDED = None if native_disabled() else _compiled_folded
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_UNIQUE = None
+    _COMPILED_UNIQUE = _COMPILED_MESH = _COMPILED_FOLDED = None
 
 MAPPINGS = {"ByPolygonVertex": "corner", "ByVertice": "point", "ByVertex": "point", "ByControlPoint": "point",
             "ByPolygon": "polygon", "AllSame": "all", "NoMappingInformation": "all", "ByEdge": "edge"}
+_CODES = {"corner": 0, "point": 1, "polygon": 2, "all": 3}
+"""A mapping's number in ``_fbxbin.mesh_columns``."""
 
 
 @dataclass
@@ -86,9 +95,17 @@ def fan(c: Corners) -> tuple[np.ndarray, np.ndarray]:
     return np.stack([first, first + k, first + k + 1], axis=1), face
 
 
-def _layer(le: FBXNode, c: Corners, names: tuple[str, ...], width: int,
-           where: Where) -> tuple[np.ndarray, np.ndarray] | None:
-    """(data (D + 1, width) with a zero row last, index (C,) into it) of one layer element; None when it has no data."""
+@dataclass
+class LayerSpec:
+    """One layer element's values: ``data`` (D + 1, width) with a zero row last, its mapping, its index table."""
+
+    data: np.ndarray
+    mapping: str
+    table: np.ndarray | None
+
+
+def _layer_spec(le: FBXNode, names: tuple[str, ...], width: int, where: Where) -> LayerSpec | None:
+    """The values, mapping and index table of one layer element; None when it has no data."""
     data_node = next((le.child(n) for n in names[:-2] if le.child(n) is not None), None)
     data = array_of(data_node, np.float64, where, le.name)
     if data.size == 0:
@@ -99,16 +116,24 @@ def _layer(le: FBXNode, c: Corners, names: tuple[str, ...], width: int,
     mapping = MAPPINGS.get(str(_text(le, "MappingInformationType")), None)
     if mapping is None or mapping == "edge":
         raise where.error(f"{le.name}: mapping {_text(le, 'MappingInformationType')!r} is not supported", le.where)
-    n = c.points.shape[0]
-    m = c.points if mapping == "point" else c.polygon if mapping == "polygon" else np.arange(n) if mapping == "corner" \
-        else np.zeros(n, np.int64)
     index_node = next((le.child(n) for n in names[-2:] if le.child(n) is not None), None)
+    table = None
     if str(_text(le, "ReferenceInformationType")).startswith("Index") and index_node is not None:
         table = array_of(index_node, np.int64, where, le.name)
-        m = _take(table, m, le, where, "index")
+    return LayerSpec(data, mapping, table)
+
+
+def _layer_index(spec: LayerSpec, le: FBXNode, c: Corners, where: Where) -> np.ndarray:
+    """(C,) the value row (into ``spec.data``) of each corner: the reference of ``_fbxbin.mesh_columns``'s."""
+    n = c.points.shape[0]
+    mapping, data = spec.mapping, spec.data
+    m = c.points if mapping == "point" else c.polygon if mapping == "polygon" else np.arange(n) if mapping == "corner" \
+        else np.zeros(n, np.int64)
+    if spec.table is not None:
+        m = _take(spec.table, m, le, where, "index")
     if m.size and int(m.max()) >= data.shape[0] - 1:
         raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0] - 1} entries", le.where)
-    return data, np.where(m >= 0, m, data.shape[0] - 1)  # _take of arange(D): m itself, D (the zero row) for -1
+    return np.where(m >= 0, m, data.shape[0] - 1)  # _take of arange(D): m itself, D (the zero row) for -1
 
 
 def _take(table: np.ndarray, m: np.ndarray, le: FBXNode, where: Where, what: str, missing: int = -1) -> np.ndarray:
@@ -123,44 +148,128 @@ def _text(node: FBXNode, name: str) -> Any:
     return c.scalar("") if c is not None else ""
 
 
-def read_mesh(geo: Obj, where: Where) -> MeshData:
-    node = geo.node
+_Layers = list[tuple[str, FBXNode, LayerSpec, np.ndarray | None]]
+
+
+def _layers(node: FBXNode, where: Where, c: Corners | None = None) -> _Layers:
+    """("normal" / "uv" / "color", element, values, index column) of the mesh's layers with data, in the order of
+    their columns: the first normal element, every UV set, the first colour element.  The index columns (given
+    ``c``; else None) are each found right after its element is read, the first error raised as the reference's."""
+    found: dict[str, list[tuple[str, FBXNode, LayerSpec, np.ndarray | None]]] = {"normal": [], "uv": [], "color": []}
+
+    def read(kind: str, le: FBXNode, names: tuple[str, ...], width: int) -> None:
+        spec = _layer_spec(le, names, width, where)
+        if spec is not None:
+            found[kind].append((kind, le, spec, None if c is None else _layer_index(spec, le, c, where)))
+
+    normal, col = node.child("LayerElementNormal"), node.child("LayerElementColor")
+    if normal:
+        read("normal", normal, ("Normals", "Normal", "NormalsIndex", "NormalIndex"), 3)
+    if col:
+        read("color", col, ("Colors", "ColorIndex", "ColorsIndex"), 4)
+    for le in node.all("LayerElementUV"):
+        read("uv", le, ("UV", "UVIndex", "UVIndices"), 2)
+    return found["normal"] + found["uv"] + found["color"]
+
+
+def read_mesh(geo: Obj, where: Where, compiled: bool | None = None) -> MeshData:
+    """The mesh of a Geometry split into vertices; the corner split by ``_fbxbin.mesh_columns`` (``compiled`` None:
+    where built; False: the NumPy path, the reference, which also gives every FormatError)."""
+    use = _COMPILED_MESH is not None if compiled is None else compiled
+    if use:
+        if _COMPILED_MESH is None:
+            raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+        try:
+            out = _read_mesh_compiled(geo, where)
+        except FormatError:  # the reference finds the file's first error
+            out = None
+        if out is not None:
+            return out
+    return _read_mesh_python(geo, where)
+
+
+def _positions(node: FBXNode, where: Where) -> np.ndarray:
     positions = array_of(node.child("Vertices"), np.float64, where, "Vertices")
     if positions.shape[0] % 3:
         raise where.error(f"Vertices holds {positions.shape[0]} numbers, not xyz triples", node.where)
-    positions = positions.reshape(-1, 3)
+    return positions.reshape(-1, 3)
+
+
+def _read_mesh_python(geo: Obj, where: Where) -> MeshData:
+    node = geo.node
+    positions = _positions(node, where)
     c = corners_of(array_of(node.child("PolygonVertexIndex"), np.int64, where, "PolygonVertexIndex"),
                    positions.shape[0], where, node)
-    columns = [c.points]
-    normal, col = node.child("LayerElementNormal"), node.child("LayerElementColor")
-    normals = _layer(normal, c, ("Normals", "Normal", "NormalsIndex", "NormalIndex"), 3, where) if normal else None
-    color = _layer(col, c, ("Colors", "ColorIndex", "ColorsIndex"), 4, where) if col else None
-    uv_sets = []
-    for le in node.all("LayerElementUV"):
-        uv = _layer(le, c, ("UV", "UVIndex", "UVIndices"), 2, where)
-        if uv is not None:
-            uv_sets.append((str(_text(le, "Name")), uv))
-    for layer in [normals, *(uv for _, uv in uv_sets), color]:
-        if layer is not None:
-            columns.append(layer[1])
-    material = _materials(node, c, where)
-    columns.append(material)
+    layers = _layers(node, where, c)
+    columns = [c.points] + [index for *_, index in layers if index is not None]
+    material = _material_index(_material_spec(node, where), c, node, where)
     tri, face = fan(c)
+    return _split(positions, c, layers, columns, material, tri, face)
+
+
+def _read_mesh_compiled(geo: Obj, where: Where) -> MeshData | None:
+    """``_read_mesh_python`` with the corners, fans and index columns from ``_fbxbin.mesh_columns``; None where the
+    reference must read the mesh (an index out of range, an empty polygon list)."""
+    assert _COMPILED_MESH is not None
+    node = geo.node
+    positions = _positions(node, where)
+    pvi = array_of(node.child("PolygonVertexIndex"), np.int64, where, "PolygonVertexIndex")
+    layers = _layers(node, where)
+    mat = _material_spec(node, where)
+    n, k = pvi.shape[0], len(layers)
+    if n == 0:
+        return None
+    block = np.empty((9 + k) * n, np.int64)
+    got = _COMPILED_MESH(np.ascontiguousarray(pvi), positions.shape[0],
+                         [(_CODES[spec.mapping], spec.table, spec.data.shape[0] - 1) for _, _, spec, _ in layers],
+                         (3, None) if mat is None else (_CODES.get(mat[0], 2), mat[1]), block)
+    if got is None:
+        return None
+    p, t = got
+    c = Corners(block[:n], block[n:2 * n], block[3 * n:3 * n + p], block[2 * n:2 * n + p])
+    columns = [c.points] + [block[(8 + j) * n:(9 + j) * n] for j in range(k)]
+    tri = block[5 * n:5 * n + 3 * t].reshape(t, 3)
+    return _split(positions, c, layers, columns, block[(8 + k) * n:], tri, block[4 * n:4 * n + t], True)
+
+
+def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.ndarray], material: np.ndarray,
+           tri: np.ndarray, face: np.ndarray, compiled: bool = False) -> MeshData:
+    """The vertices (distinct corner keys) and triangles of a mesh from its corner columns (the fold test of
+    ``fix_concave`` by ``_fbxbin.folded_faces`` where ``compiled``)."""
+    columns = [*columns, material]
     report: dict[str, int] = {}
     if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
-        tri = fix_concave(positions[c.points], tri, c.sizes, report)
+        tri = concave_fixed(positions, c, tri, face, report, compiled)
     first, inverse = unique_corners(columns)
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
     out = MeshData(positions[c.points[first]], c.points[first], inverse[tri], material[c.starts[face]] if face.size
                    else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
-    if normals is not None:
-        out.normals = normals[0][normals[1][first]]
-    for name, (data, index) in uv_sets:
-        uv = data[index[first]]
-        out.uvs.append((name, np.stack([uv[:, 0], 1.0 - uv[:, 1]], axis=1)))
-    if color is not None:
-        out.colors = color[0][color[1][first]]
+    for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
+        values = spec.data[index[first]]
+        if kind == "normal":
+            out.normals = values
+        elif kind == "uv":
+            out.uvs.append((str(_text(le, "Name")), np.stack([values[:, 0], 1.0 - values[:, 1]], axis=1)))
+        else:
+            out.colors = values
     return out
+
+
+def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, face: np.ndarray, report: dict[str, int],
+                  compiled: bool) -> np.ndarray:
+    """``fix_concave(positions[c.points], tri, c.sizes, report)``, its fold test by ``_fbxbin.folded_faces`` where
+    ``compiled`` (and built): the corner positions gathered only when a polygon folds."""
+    if compiled and _COMPILED_FOLDED is not None:
+        p = c.sizes.shape[0]
+        face_n, marked = np.empty((p, 3)), np.empty(p, np.uint8)
+        folded = _COMPILED_FOLDED(np.ascontiguousarray(positions, np.float64), np.ascontiguousarray(c.points),
+                                  np.ascontiguousarray(tri), np.ascontiguousarray(face), np.ascontiguousarray(c.sizes),
+                                  face_n, marked)
+        if folded == 0:
+            return tri
+        if folded > 0:
+            return clip_folded(positions[c.points], tri, c.sizes, np.flatnonzero(marked), face_n, report)
+    return fix_concave(positions[c.points], tri, c.sizes, report)
 
 
 def unique_corners(columns: list[np.ndarray], compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:
@@ -178,19 +287,30 @@ def unique_corners(columns: list[np.ndarray], compiled: bool | None = None) -> t
     return unique_rows(np.stack(columns, axis=1))
 
 
-def _materials(node: FBXNode, c: Corners, where: Where) -> np.ndarray:
-    """(C,) material slot of each corner (its polygon's), 0 without a material layer."""
+def _material_spec(node: FBXNode, where: Where) -> tuple[str, np.ndarray] | None:
+    """(mapping, slot table) of the mesh's material layer; None without one."""
     le = node.child("LayerElementMaterial")
-    n = c.points.shape[0]
     if le is None:
-        return np.zeros(n, np.int64)
+        return None
     table = array_of(le.child("Materials"), np.int64, where, "Materials")
     mapping = MAPPINGS.get(str(_text(le, "MappingInformationType")), "all")
+    return mapping, table
+
+
+def _material_index(spec: tuple[str, np.ndarray] | None, c: Corners, node: FBXNode, where: Where) -> np.ndarray:
+    """(C,) material slot of each corner (its polygon's), 0 without a material layer: the reference of
+    ``_fbxbin.mesh_columns``'s."""
+    n = c.points.shape[0]
+    if spec is None:
+        return np.zeros(n, np.int64)
+    mapping, table = spec
     if table.size == 0 or mapping == "all":
         return np.full(n, max(int(table[0]), 0) if table.size else 0, np.int64)
     m = {"polygon": c.polygon, "corner": np.arange(n), "point": c.points}.get(mapping, c.polygon)
     if m.size and int(m.max()) >= table.shape[0]:
-        raise where.error(f"Materials: {table.shape[0]} entries for {int(m.max()) + 1} {mapping}s", le.where)
+        le = node.child("LayerElementMaterial")
+        raise where.error(f"Materials: {table.shape[0]} entries for {int(m.max()) + 1} {mapping}s",
+                          le.where if le is not None else node.where)
     per_corner = np.maximum(table[m], 0)
     out: np.ndarray = per_corner[c.starts[c.polygon]]
     return out

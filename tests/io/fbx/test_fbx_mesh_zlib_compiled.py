@@ -1,0 +1,279 @@
+"""``_fbxbin.mesh_columns`` (the corner split of ``geometry.read_mesh``) against the NumPy path, and the zlib
+arrays ``_fbxbin.tree`` inflates itself against ``binary._Reader.array``: on every corpus mesh and file, and on
+meshes and files built here (random polygons, layers of every mapping and reference mode, indices out of range;
+zlib streams whole, cut, damaged, padded, of the wrong size, past ``max_inflated_bytes``): the same MeshData or
+tree, bit for bit, or the same FormatError."""
+
+from __future__ import annotations
+
+import struct
+import zlib
+
+import numpy as np
+import pytest
+
+from animkit.errors import FormatError
+from animkit.io.fbx import binary, geometry, parse
+from animkit.io.fbx.document import Obj
+from animkit.io.fbx.tree import FBXNode, Where
+from helpers import corpus_dir
+
+needs_mesh = pytest.mark.skipif(geometry._COMPILED_MESH is None, reason="animkit.io.fbx._fbxbin is not built")
+WHERE = Where("m.fbx", True)
+MESH_FIELDS = ("positions", "points", "triangles", "material", "normals", "colors")
+
+
+def _same_mesh(a: geometry.MeshData, b: geometry.MeshData) -> None:
+    for f in MESH_FIELDS:
+        x, y = getattr(a, f), getattr(b, f)
+        assert (x is None) == (y is None), f
+        if x is not None:
+            assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), f
+    assert (a.num_points, a.report) == (b.num_points, b.report)
+    assert [n for n, _ in a.uvs] == [n for n, _ in b.uvs]
+    assert all(u.dtype == v.dtype and u.tobytes() == v.tobytes() for (_, u), (_, v) in zip(a.uvs, b.uvs, strict=True))
+
+
+def _outcome(geo: Obj, compiled: bool) -> geometry.MeshData | str:
+    try:
+        return geometry.read_mesh(geo, WHERE, compiled=compiled)
+    except FormatError as exc:
+        return str(exc)
+
+
+@needs_mesh
+def test_compiled_corner_split_equals_the_numpy_path_on_the_corpus_meshes() -> None:
+    meshes = corners = 0
+    for path in sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx"):
+        doc = parse(path.read_bytes(), path)
+        for geo in doc.objects.values():
+            if geo.node.child("Vertices") is None or geo.node.child("PolygonVertexIndex") is None:
+                continue
+            assert geometry._read_mesh_compiled(geo, doc.where) is not None, (path.name, geo.name)  # answered itself
+            _same_mesh(geometry.read_mesh(geo, doc.where, compiled=True), geometry.read_mesh(geo, doc.where, compiled=False))
+            meshes += 1
+            corners += geo.node.child("PolygonVertexIndex").props[0].shape[0] if doc.binary else 0
+    assert meshes > 40 and corners > 40000
+
+
+def _element(name: str, mapping: str, reference: str, values: list[tuple[str, np.ndarray]], extra: tuple = ()) -> FBXNode:
+    kids = [FBXNode("MappingInformationType", [mapping]), FBXNode("ReferenceInformationType", [reference]), *extra]
+    return FBXNode(name, [0], kids + [FBXNode(n, [a]) for n, a in values])
+
+
+def _random_mesh(rng: np.random.Generator) -> Obj:
+    points = int(rng.integers(3, 40))
+    sizes = rng.integers(1, 7, int(rng.integers(1, 30)))
+    corners = int(sizes.sum())
+    pvi = rng.integers(0, points, corners)
+    ends = np.cumsum(sizes) - 1
+    pvi[ends] = ~pvi[ends]
+    if rng.random() < 0.15:
+        pvi[-1] = ~pvi[-1]  # an unclosed last polygon
+    if rng.random() < 0.05:
+        pvi[int(rng.integers(0, corners))] = points + int(rng.integers(0, 3))  # past the control points
+    kids = [FBXNode("Vertices", [rng.standard_normal(points * 3)]),
+            FBXNode("PolygonVertexIndex", [pvi.astype(rng.choice([np.int32, np.int64]))])]
+    polygons = sizes.shape[0]
+
+    def mapped() -> tuple[str, int]:
+        mapping = str(rng.choice(["ByPolygonVertex", "ByVertice", "ByControlPoint", "ByPolygon", "AllSame",
+                                  "NoMappingInformation"] + (["ByEdge"] if rng.random() < 0.05 else [])))
+        return mapping, {"ByPolygonVertex": corners, "ByPolygon": polygons, "AllSame": 1,
+                         "NoMappingInformation": 1}.get(mapping, points)
+
+    def layer(name: str, data: str, index: str, width: int) -> FBXNode:
+        mapping, count = mapped()
+        direct = rng.random() < 0.4
+        rows = count if direct else int(rng.integers(1, 12))
+        rows += int(rng.random() < 0.05)  # one row past the direct count: still in range
+        values = [(data, rng.standard_normal(rows * width).round(3))]
+        if not direct:
+            table = rng.integers(-2 if rng.random() < 0.3 else 0, rows + (rng.random() < 0.05), count + int(rng.random() < 0.05))
+            values.append((index, table.astype(np.int32)))
+        elif rng.random() < 0.05:
+            values[0] = (data, np.zeros(0))
+        return _element(name, mapping, "Direct" if direct else "IndexToDirect", values,
+                        (FBXNode("Name", [f"set{len(kids)}"]),))
+
+    if rng.random() < 0.8:
+        kids.append(layer("LayerElementNormal", "Normals", "NormalsIndex", 3))
+    for _ in range(int(rng.integers(0, 3))):
+        kids.append(layer("LayerElementUV", "UV", "UVIndex", 2))
+    if rng.random() < 0.4:
+        kids.append(layer("LayerElementColor", "Colors", "ColorIndex", 4))
+    if rng.random() < 0.7:
+        mapping, count = mapped()
+        slots = rng.integers(-1, 4, count + int(rng.random() < 0.05) - int(rng.random() < 0.05))
+        kids.append(_element("LayerElementMaterial", mapping, "IndexToDirect", [("Materials", slots.astype(np.int32))]))
+    return Obj(1, "Geometry", "m", "Mesh", FBXNode("Geometry", [1, "m", "Mesh"], kids, 40), {})
+
+
+@needs_mesh
+def test_compiled_corner_split_equals_the_numpy_path_on_random_meshes() -> None:
+    """Polygons of 1 to 6 corners (an unclosed last one), normals / UV sets / colours / materials of every mapping,
+    Direct and IndexToDirect (-1 and other negative indices, an index or a value past its table): the same
+    MeshData, or the same FormatError, both ways; most meshes answered by the compiled split itself."""
+    rng = np.random.default_rng(24)
+    errors = answered = 0
+    for _ in range(600):
+        geo = _random_mesh(rng)
+        fast, slow = _outcome(geo, True), _outcome(geo, False)
+        if isinstance(slow, str):
+            errors += 1
+            assert fast == slow
+        else:
+            assert not isinstance(fast, str)
+            _same_mesh(fast, slow)
+            answered += geometry._read_mesh_compiled(geo, WHERE) is not None
+    assert errors > 30 and answered > 300
+
+
+@needs_mesh
+def test_compiled_corner_split_refuses_bad_block_and_specs() -> None:
+    pvi = np.array([0, 1, ~2], np.int64)
+    with pytest.raises(ValueError):
+        geometry._COMPILED_MESH(pvi, 3, [], (3, None), np.empty(8 * 3, np.int64))  # one column short
+    with pytest.raises(TypeError):
+        geometry._COMPILED_MESH(pvi, 3, [(0, None)], (3, None), np.empty(10 * 3, np.int64))
+    with pytest.raises(ValueError):
+        geometry._COMPILED_MESH(pvi.astype(np.int32), 3, [], (3, None), np.empty(9 * 3, np.int64))
+    assert geometry._COMPILED_MESH(pvi, 3, [(7, None, 1)], (3, None), np.empty(10 * 3, np.int64)) is None
+    assert geometry._COMPILED_MESH(pvi, 2, [], (3, None), np.empty(9 * 3, np.int64)) is None  # point 2 of 2
+    block = np.empty(9 * 3, np.int64)
+    assert geometry._COMPILED_MESH(pvi, 3, [], (2, np.array([5], np.int64)), block) == (1, 1)
+    assert block[:3].tolist() == [0, 1, 2] and block[15:18].tolist() == [0, 1, 2] and block[24:].tolist() == [5, 5, 5]
+
+
+# -- zlib arrays ------------------------------------------------------------------------------------------------
+
+
+def _fbx(arrays: list[bytes]) -> bytes:
+    """A binary FBX 7.4 file of one record ``A`` per array property (code + header + payload)."""
+    out = bytearray(binary.MAGIC + b"\x1a\x00" + struct.pack("<I", 7400))
+    for prop in arrays:
+        end = len(out) + 13 + 1 + len(prop)
+        out += struct.pack("<IIIB", end, 1, len(prop), 1) + b"A" + prop
+    return bytes(out + bytes(13))
+
+
+def _zarray(code: str, values: np.ndarray, stream: bytes | None = None, count: int | None = None) -> bytes:
+    raw = values.astype(binary.ARRAYS[code]).tobytes()
+    z = zlib.compress(raw) if stream is None else stream
+    return code.encode() + struct.pack("<III", values.shape[0] if count is None else count, 1, len(z)) + z
+
+
+def _tree(data: bytes, compiled: bool, cap: int | None = None) -> FBXNode | str:
+    try:
+        return binary.parse_binary(data, "z.fbx", cap, compiled=compiled)[0]
+    except FormatError as exc:
+        return str(exc)
+
+
+def _same_tree(a: FBXNode | str, b: FBXNode | str) -> None:
+    assert type(a) is type(b), (a, b)
+    if isinstance(a, str):
+        assert a == b
+        return
+    assert isinstance(b, FBXNode)
+    assert [(c.name, c.where) for c in a.children] == [(c.name, c.where) for c in b.children]
+    for x, y in zip(a.children, b.children, strict=True):
+        (p,), (q,) = x.props, y.props
+        assert p.dtype == q.dtype and p.tobytes() == q.tobytes() and p.flags.writeable == q.flags.writeable
+
+
+@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
+    """Whole streams of every array type (levels 0 to 9), streams cut short or without their checksum, with bytes
+    past their end, with a byte changed, raw deflate (no zlib header), a declared count above or below the
+    inflated one, empty: the same arrays (read-only, same dtype and bytes) or the same FormatError."""
+    rng = np.random.default_rng(5)
+    cases: list[bytes] = []
+    for code in "fdlibc":
+        values = rng.integers(-50, 50, int(rng.integers(1, 4000)))
+        raw = values.astype(binary.ARRAYS[code]).tobytes()
+        good = zlib.compress(raw, int(rng.integers(0, 10)))
+        cases.append(_fbx([_zarray(code, values, good)]))
+        cases.append(_fbx([_zarray(code, values, good + b"tail")]))  # past the stream's end: unused
+        cases.append(_fbx([_zarray(code, values, good[:-4])]))  # no checksum
+        cases.append(_fbx([_zarray(code, values, good[:int(rng.integers(2, len(good)))])]))
+        cases.append(_fbx([_zarray(code, values, good, values.shape[0] + 1)]))
+        cases.append(_fbx([_zarray(code, values, good, values.shape[0] - 1)]))
+        raw_deflate = zlib.compressobj(6, zlib.DEFLATED, -15)
+        cases.append(_fbx([_zarray(code, values, raw_deflate.compress(raw) + raw_deflate.flush())]))
+        for _ in range(6):
+            bad = bytearray(good)
+            bad[int(rng.integers(0, len(bad)))] ^= 1 << int(rng.integers(0, 8))
+            cases.append(_fbx([_zarray(code, values, bytes(bad))]))
+    cases.append(_fbx([_zarray("d", np.zeros(0))]))
+    errors = 0
+    for case in cases:
+        slow = _tree(case, False)
+        errors += isinstance(slow, str)
+        _same_tree(_tree(case, True), slow)
+    assert errors > 40
+
+
+@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+def test_zlib_arrays_inflated_in_c_draw_on_max_inflated_bytes_as_the_python_reader() -> None:
+    """Three zlib arrays (one of them bool, inflated by the Python reader) under caps from 0 to past their sum:
+    the same tree or the same error, at the array that passes the cap."""
+    parts = [_zarray("d", np.arange(100.0)), _zarray("b", np.ones(50)), _zarray("i", np.arange(70))]
+    data = _fbx(parts)
+    total = 800 + 50 + 280
+    outcomes = []
+    for cap in (0, 799, 800, 849, 850, 851, total - 1, total, total + 1, None):
+        fast, slow = _tree(data, True, cap), _tree(data, False, cap)
+        _same_tree(fast, slow)
+        outcomes.append(isinstance(slow, str))
+    assert outcomes == [True] * 6 + [True, False, False, False]
+    assert "max_inflated_bytes" in str(_tree(data, True, total - 1))
+
+
+@needs_mesh
+def test_compiled_fold_test_equals_fan_normals_bit_for_bit() -> None:
+    """Random polygons of 3 to 9 corners (points random, on a plane, collinear, repeated, of tiny and huge
+    magnitudes): the same Newell normals, bit for bit, and the same polygons marked as ``fix_concave`` marks them;
+    out-of-range numbers refused (-1)."""
+    from animkit.io.collada.geometry import fan_normals
+
+    rng = np.random.default_rng(9)
+    marked_total = 0
+    for _ in range(400):
+        sizes = rng.integers(3, 10, int(rng.integers(1, 25)))
+        c = geometry.corners_of(_pvi(sizes, rng), 10**6, WHERE, FBXNode("Geometry"))
+        n = c.points.shape[0]
+        kind = rng.integers(0, 4)
+        positions = rng.standard_normal((n, 3)) * float(10.0 ** rng.integers(-30, 30))
+        if kind == 1:
+            positions[:, 2] = 0.5  # planar
+        elif kind == 2:
+            positions = np.outer(rng.standard_normal(n), [1.0, 2.0, 3.0])  # collinear
+        elif kind == 3:
+            positions = positions.round(0)[rng.integers(0, max(1, n // 2), n)]  # repeated points
+        c.points = np.arange(n, dtype=np.int64)
+        tri, face = geometry.fan(c)
+        face_n, marked = np.empty((sizes.shape[0], 3)), np.empty(sizes.shape[0], np.uint8)
+        count = geometry._COMPILED_FOLDED(positions, c.points, tri, face, c.sizes, face_n, marked)
+        big = sizes[face] > 3
+        want_n, facing, scale = fan_normals(positions, tri[big], face[big], sizes.shape[0])
+        want = np.zeros(sizes.shape[0], bool)
+        want[face[big][facing < -1e-9 * scale]] = True
+        assert count == int(want.sum()) and np.array_equal(marked.astype(bool), want)
+        assert want_n[sizes > 3].tobytes() == face_n[sizes > 3].tobytes()
+        marked_total += count
+    assert marked_total > 100
+    face_n, marked = np.empty((1, 3)), np.empty(1, np.uint8)
+    one = np.array([4], np.int64)
+    tri = np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+    args = (np.zeros((4, 3)), np.arange(4, dtype=np.int64), tri, np.zeros(2, np.int64), one, face_n, marked)
+    assert geometry._COMPILED_FOLDED(*args) == 0
+    assert geometry._COMPILED_FOLDED(args[0][:3], *args[1:]) == -1  # a point past the positions
+    assert geometry._COMPILED_FOLDED(args[0], args[1], tri + 1, *args[3:]) == -1  # a corner past the points
+
+
+def _pvi(sizes: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    pvi = np.arange(int(sizes.sum()), dtype=np.int64)
+    ends = np.cumsum(sizes) - 1
+    pvi[ends] = ~pvi[ends]
+    return pvi
