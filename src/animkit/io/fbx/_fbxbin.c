@@ -1275,6 +1275,7 @@ static PyObject *folded_faces(PyObject *self, PyObject *args) {
                 } else {
                     double facing = n0 * g[0] + n1 * g[1];
                     facing = facing + n2 * g[2];
+                    if (!(facing < 0.0) || marked[f]) continue;  /* scale >= 0 (or NaN): only a negative one can mark */
                     double scale = sqrt(n0 * n0 + n1 * n1 + n2 * n2) * sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
                     if (facing < -1e-9 * scale) marked[f] = 1;
                 }

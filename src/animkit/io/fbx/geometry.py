@@ -242,10 +242,11 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
         tri = concave_fixed(positions, c, tri, face, report, compiled)
     first, inverse = unique_corners(columns)
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
-    out = MeshData(positions[c.points[first]], c.points[first], inverse[tri], material[c.starts[face]] if face.size
+    points = c.points[first]  # (row gathers by take(axis=0): the values of fancy indexing, several times faster)
+    out = MeshData(positions.take(points, axis=0), points, inverse[tri], material[c.starts[face]] if face.size
                    else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
     for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
-        values = spec.data[index[first]]
+        values = spec.data.take(index[first], axis=0)
         if kind == "normal":
             out.normals = values
         elif kind == "uv":
@@ -268,8 +269,8 @@ def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, face: np.n
         if folded == 0:
             return tri
         if folded > 0:
-            return clip_folded(positions[c.points], tri, c.sizes, np.flatnonzero(marked), face_n, report)
-    return fix_concave(positions[c.points], tri, c.sizes, report)
+            return clip_folded(positions.take(c.points, axis=0), tri, c.sizes, np.flatnonzero(marked), face_n, report)
+    return fix_concave(positions.take(c.points, axis=0), tri, c.sizes, report)
 
 
 def unique_corners(columns: list[np.ndarray], compiled: bool | None = None) -> tuple[np.ndarray, np.ndarray]:

@@ -24,6 +24,7 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -261,21 +262,28 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
         tri = md.triangles if one else md.triangles[md.material == slot]
         used, local = _used(tri, md.positions.shape[0])
         pts = md.points[used]
-        mesh = Mesh(name if len(slots) == 1 else f"{name}_{slot}", md.positions[used], local.reshape(-1, 3),
-                    normals=None if md.normals is None else md.normals[used],
-                    uvs=md.uvs[0][1][used] if md.uvs else None,
-                    colors=None if md.colors is None else md.colors[used])
+        rows = _rows(used)
+        mesh = Mesh(name if len(slots) == 1 else f"{name}_{slot}", rows(md.positions), local.reshape(-1, 3),
+                    normals=None if md.normals is None else rows(md.normals),
+                    uvs=rows(md.uvs[0][1]) if md.uvs else None,
+                    colors=None if md.colors is None else rows(md.colors))
         if len(md.uvs) > 1:
-            mesh.extras["uv_sets"] = {n or str(i): uv[used].astype(np.float32) for i, (n, uv) in enumerate(md.uvs[1:], 1)}
+            mesh.extras["uv_sets"] = {n or str(i): rows(uv).astype(np.float32) for i, (n, uv) in enumerate(md.uvs[1:], 1)}
         if skin is not None:
-            mesh.set_influences(skin.joints[pts], skin.weights[pts])
-            mesh.extras["fbx_weight_sums"] = skin.sums[pts].astype(np.float32)
+            at = _rows(pts)
+            mesh.set_influences(at(skin.joints), at(skin.weights))
+            mesh.extras["fbx_weight_sums"] = at(skin.sums).astype(np.float32)
         if morph is not None:
-            mesh.set_morph_targets(morph.deltas[:, pts], None if morph.normals is None else morph.normals[:, pts],
-                                   list(morph.names))
+            mesh.set_morph_targets(morph.deltas.take(pts, axis=1),
+                                   None if morph.normals is None else morph.normals.take(pts, axis=1), list(morph.names))
             mesh.extras["default_weights"] = morph.defaults.tolist()
         out.append((int(slot), mesh))
     return out
+
+
+def _rows(index: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
+    """``a[index]`` of arrays' first axis, by ``take`` (the same values, several times faster on 2-D rows)."""
+    return lambda a: a.take(index, axis=0)
 
 
 def _used(tri: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
