@@ -98,6 +98,12 @@ def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None])
     return out
 
 
+_VECTORS = (("Lcl Translation", 0.0), ("Lcl Rotation", 0.0), ("Lcl Scaling", 1.0), ("PreRotation", 0.0),
+            ("PostRotation", 0.0), ("RotationOffset", 0.0), ("RotationPivot", 0.0), ("ScalingOffset", 0.0),
+            ("ScalingPivot", 0.0), ("GeometricTranslation", 0.0), ("GeometricRotation", 0.0), ("GeometricScaling", 1.0))
+"""The vector properties of ``ModelTransform.of``, in its field order, with their defaults."""
+
+
 @dataclass
 class ModelTransform:
     """The static transform properties of one Model (degrees for rotations)."""
@@ -119,18 +125,16 @@ class ModelTransform:
 
     @classmethod
     def of(cls, model: Obj) -> ModelTransform:
-        def v(name: str, default: float = 0.0) -> np.ndarray:
-            return np.array(model.vec(name, (default,) * 3))
-
+        rows = np.array([model.vec(name, (default,) * 3) for name, default in _VECTORS], np.float64).reshape(-1, 3)
+        t, r, s, pre, post, ro, rp, so, sp, gt, gr, gs = rows  # (one array, its rows: one conversion, not twelve)
         active = bool(model.prop("RotationActive", 0))
         order = model.prop("RotationOrder", 0)
         order = int(order) if isinstance(order, (int, float)) and active else 0
-        pre, post = (v("PreRotation"), v("PostRotation")) if active else (np.zeros(3), np.zeros(3))
+        if not active:
+            pre, post = np.zeros(3), np.zeros(3)
         inherit = model.prop("InheritType", 0)
-        return cls(v("Lcl Translation"), v("Lcl Rotation"), v("Lcl Scaling", 1.0), pre, post,
-                   v("RotationOffset"), v("RotationPivot"), v("ScalingOffset"), v("ScalingPivot"), order,
-                   int(inherit) if isinstance(inherit, (int, float)) else 0,
-                   v("GeometricTranslation"), v("GeometricRotation"), v("GeometricScaling", 1.0))
+        return cls(t, r, s, pre, post, ro, rp, so, sp, order, int(inherit) if isinstance(inherit, (int, float)) else 0,
+                   gt, gr, gs)
 
     def local(self, t: np.ndarray | None = None, r: np.ndarray | None = None, s: np.ndarray | None = None) -> np.ndarray:
         """(n, 4, 4) local matrices for (n, 3) translations, rotations (degrees), scales (defaults: the rest values)."""
