@@ -101,11 +101,11 @@ def run_script(root, env, script: str) -> list[str]:
     return log.read_text().splitlines() if log.exists() else []
 
 
-def test_setup_on_plain_debian_installs_venv_headers_compiler_then_the_package(tmp_path):
+def test_setup_on_plain_debian_installs_venv_headers_compiler_zlib_then_the_package(tmp_path):
     env, root = fake_machine(tmp_path, debian_python=True, cc=False)
     log = run_script(root, env, "tools/setup.sh")
     apt = [line for line in log if line.startswith("apt-get install")]
-    assert apt == ["apt-get install -y -qq python3-venv python3-dev build-essential"]
+    assert apt == ["apt-get install -y -qq python3-venv python3-dev build-essential zlib1g-dev"]
     assert "python3 -m venv --clear .venv" in log
     assert log[-1] == 'venv -m pip install -q --disable-pip-version-check -e .[all]'
 

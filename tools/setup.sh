@@ -2,7 +2,7 @@
 # Makes (or reuses) the virtualenv .venv in the repository and installs animkit into it, editable.
 #   usage: bash tools/setup.sh [EXTRAS [APT_PACKAGE...]]      EXTRAS defaults to "all"
 # On Debian/Ubuntu it first installs, as root or with sudo, what is missing of: python3-venv
-# (`python3 -m venv`), python3-dev and build-essential (the compiled kernels), and any
+# (`python3 -m venv`), python3-dev, build-essential and zlib1g-dev (the compiled kernels), and any
 # APT_PACKAGE given. Only python3 is used, never `python`; nothing is installed outside .venv
 # but those system packages.
 set -euo pipefail
@@ -18,6 +18,8 @@ python3 -c 'import ensurepip' 2>/dev/null || wanted+=(python3-venv)
 python3 -c 'import os, sysconfig; assert os.path.exists(os.path.join(sysconfig.get_paths()["include"], "Python.h"))' \
   2>/dev/null || wanted+=(python3-dev)
 command -v cc >/dev/null 2>&1 || command -v gcc >/dev/null 2>&1 || wanted+=(build-essential)
+# zlib's header: FBX's zlib arrays are inflated in the compiled reader with it (without it, in Python)
+printf '#include <zlib.h>\n' | cc -E - >/dev/null 2>&1 || wanted+=(zlib1g-dev)
 wanted+=("${@:2}")
 
 missing=()
