@@ -7,11 +7,11 @@ optional dependency) is missing costs nothing until it is asked for.
 
 from __future__ import annotations
 
-import contextlib
 import gc
 import importlib
 import os
-from collections.abc import Callable, Iterator
+import stat
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -73,21 +73,24 @@ _FORMATS: dict[str, Format] = {}
 _loaded_builtins = False
 
 
-@contextlib.contextmanager
-def gc_paused() -> Iterator[None]:
+class gc_paused:  # used as a function: ``with gc_paused():``
     """No cyclic garbage collection inside (restored after, also on errors).
 
     A load builds tens of thousands of small objects (tokens, records, arrays)
     and keeps them; the collector would walk them again and again (in a text
     .x of many small objects, that was half the parse time, and it grew faster
-    than the file).  Loaders make no reference cycles to wait for.
+    than the file).  Loaders make no reference cycles to wait for.  A class rather than a generator
+    context manager: entering and leaving it is a per-load cost.
     """
-    was_enabled = gc.isenabled()
-    gc.disable()
-    try:
-        yield
-    finally:
-        if was_enabled:
+
+    __slots__ = ("_was_enabled",)
+
+    def __enter__(self) -> None:
+        self._was_enabled = gc.isenabled()
+        gc.disable()
+
+    def __exit__(self, *exc: object) -> None:
+        if self._was_enabled:
             gc.enable()
 
 
@@ -151,7 +154,12 @@ def detect(path: str | os.PathLike[str], head: bytes | None = None) -> Format:
     """The format of ``path``: by content first, then by extension."""
     _ensure_builtins()
     p = as_path(path)
-    if os.path.isdir(p):
+    return _detect(p, os.path.isdir(p), head)
+
+
+def _detect(p: Path, is_dir: bool, head: bytes | None = None) -> Format:
+    """``detect`` of ``p``, told whether it is a folder (``load`` has its mode already)."""
+    if is_dir:
         for fmt in _FORMATS.values():
             if fmt.accepts_dir is not None and fmt.accepts_dir(p):
                 return fmt
@@ -175,7 +183,11 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
     """Load a model file (or a Quake 3 player folder) into a Scene."""
     _ensure_builtins()
     p = as_path(path)
-    if not os.path.exists(p):
+    try:  # one stat for os.path.exists here and os.path.isdir in detect
+        mode: int | None = os.stat(p).st_mode
+    except (OSError, ValueError):
+        mode = None
+    if mode is None:
         raise FileNotFoundError(f"{p}: no such file or folder")
     if format is not None:
         try:
@@ -183,7 +195,7 @@ def load(path: str | os.PathLike[str], format: str | None = None, **options: Any
         except KeyError:
             raise UnsupportedFeatureError(f"unknown format {format!r}; known: {', '.join(_FORMATS)}") from None
     else:
-        fmt = detect(p)
+        fmt = _detect(p, stat.S_ISDIR(mode))
     if fmt.load is None:
         raise UnsupportedFeatureError(f"{p}: animkit cannot read {fmt.name} files")
     import numpy as np  # here, not at the top: ``animkit --help`` does not import NumPy

@@ -70,13 +70,15 @@ class Clip:
         return float(self.count - 1 + (1 if self.loop > 0 else 0)) * self.frame_s
 
 
-def weights_sampler(clip: Clip, num_targets: int, interpolation: str) -> Sampler:
+def weights_sampler(clip: Clip, num_targets: int, interpolation: str,
+                    keys: tuple[np.ndarray, np.ndarray] | None = None) -> Sampler:
     """The one-hot ``weights`` sampler playing ``clip`` over a mesh whose targets are its frames.
 
     Stored compact (``Sampler.one_hot``: the (K,) model frames, no (K, M) matrix).
     STEP gives frame animation (a stored frame exactly), LINEAR keyframe lerp.
+    ``keys``: ``clip.keys()`` when the caller has them already (the sampler keeps the times array).
     """
-    times, frames = clip.keys()
+    times, frames = clip.keys() if keys is None else keys
     return Sampler.one_hot(times, frames, num_targets, cast(Interpolation, interpolation))  # Sampler checks it
 
 

@@ -72,6 +72,11 @@ HEADER_INTS = tuple(n for n in HEADER.names or () if n not in ("ident", "name"))
 SURFACE_INTS = tuple(n for n in SURFACE.names or () if n not in ("ident", "name"))
 XYZ_NORMAL = np.dtype([("xyz", "<i2", 3), ("normal", "<u2")])
 _I4, _F4 = np.dtype("<i4"), np.dtype("<f4")
+CCW = np.array([0, 2, 1])
+"""A triangle's corners in counter-clockwise order (Quake 3's are clockwise)."""
+SURFACE_SIZE, HEADER_SIZE = SURFACE.itemsize, HEADER.itemsize
+_SCALE = np.float32(XYZ_SCALE)
+SURFACE_WHAT = f"surface header (1 x {SURFACE_SIZE} bytes)"
 
 
 @dataclass
@@ -98,7 +103,7 @@ class MD3Surface:
         same numbers: int16 and the scale 1/64 are exact in float32).
         """
         if frame is not None:
-            one: np.ndarray = np.multiply(self.xyz[frame], np.float32(XYZ_SCALE), dtype=np.float32)
+            one: np.ndarray = np.multiply(self.xyz[frame], _SCALE, dtype=np.float32)
             return one
         xyz = self.xyz
         if xyz.size and xyz.strides[-1] == xyz.itemsize:
@@ -115,7 +120,7 @@ class MD3Surface:
         half as much again).
         """
         packed = self.normal if frame is None else self.normal[frame]
-        rows = np.take(latlong_rows(), packed)
+        rows = latlong_rows().take(packed)
         return rows.view(np.float32).reshape(packed.shape + (3,))
 
     def morph_deltas(self) -> tuple[np.ndarray, np.ndarray]:
@@ -142,7 +147,7 @@ class MD3File:
 
     @property
     def tag_names(self) -> list[str]:
-        return [n.decode("latin-1") for n in self.tags["name"][0]] if self.tags.size else []
+        return [n.decode("latin-1") for n in self.tags["name"][0].tolist()] if self.tags.size else []
 
     @property
     def frame_names(self) -> list[str]:
@@ -190,7 +195,8 @@ def _check_count(value: int, limit: int, what: str, path: SourcePath, offset: in
 
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, Any]:
     """The 108-byte header, each count checked against ioq3's limits and each block against the file size."""
-    read_header(data, MAGIC, HEADER, "MD3", path)  # the empty-file, magic and size checks
+    if not data or data[:4] != MAGIC or len(data) < HEADER_SIZE:
+        read_header(data, MAGIC, HEADER, "MD3", path)  # the empty-file, magic and size checks: raises
     _, version, name, *counts = HEADER_STRUCT.unpack_from(data, 0)
     hdr = {"version": version, **dict(zip(HEADER_INTS[1:], counts, strict=True))}
     hdr["name"] = name.split(b"\0", 1)[0].decode("latin-1")
@@ -217,38 +223,50 @@ def _surface_block(data: bytes, start: int, s: dict[str, int], key: str, dtype: 
 
 
 def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = None) -> tuple[MD3Surface, int]:
-    """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset."""
-    check_range(data, start, SURFACE.itemsize, f"surface header (1 x {SURFACE.itemsize} bytes)", path)
+    """One surface at ``start`` (its offsets are relative to it); returns it and the next surface's offset.
+
+    The header's fields are unpacked to locals and each block is taken where it fits; the dict and the
+    messages of ``_surface_block`` are made only when a check fails (the same checks, in the same order).
+    """
+    if start < 0 or start + SURFACE_SIZE > len(data):
+        check_range(data, start, SURFACE_SIZE, SURFACE_WHAT, path)  # raises
     ident, _, *ints = SURFACE_STRUCT.unpack_from(data, start)
-    s = dict(zip(SURFACE_INTS, ints, strict=True))
+    _, frames, num_shaders, nv, nt, ofs_tris, ofs_shaders, ofs_st, ofs_xyz, ofs_end = ints
     if ident != MAGIC:
         shown = ident.rstrip(b"\0")  # as NumPy's S4 shows it
         raise FormatError(f"surface magic {shown!r}, expected {MAGIC!r}", path, offset=start)
-    if s["num_frames"] != num_frames:
-        raise FormatError(f"surface numFrames = {s['num_frames']}, header says {num_frames}", path, offset=start + 72)
-    _check_count(s["num_shaders"], MAX_SHADERS, "surface numShaders", path, start + 76)
-    _check_count(s["num_verts"], MAX_VERTS, "surface numVerts", path, start + 80)
-    _check_count(s["num_triangles"], MAX_TRIANGLES, "surface numTriangles", path, start + 84)
-    if s["ofs_end"] < SURFACE.itemsize:
-        raise FormatError(f"surface ofsEnd = {s['ofs_end']} is inside its own header", path, offset=start + 104)
-    nv, nt = s["num_verts"], s["num_triangles"]
-    shaders_raw = _surface_block(data, start, s, "ofs_shaders", SHADER, s["num_shaders"], path)
-    base = start + s["ofs_shaders"]
+    if frames != num_frames:
+        raise FormatError(f"surface numFrames = {frames}, header says {num_frames}", path, offset=start + 72)
+    if not (0 <= num_shaders <= MAX_SHADERS and 0 <= nv <= MAX_VERTS and 0 <= nt <= MAX_TRIANGLES):
+        _check_count(num_shaders, MAX_SHADERS, "surface numShaders", path, start + 76)
+        _check_count(nv, MAX_VERTS, "surface numVerts", path, start + 80)
+        _check_count(nt, MAX_TRIANGLES, "surface numTriangles", path, start + 84)
+    if ofs_end < SURFACE_SIZE:
+        raise FormatError(f"surface ofsEnd = {ofs_end} is inside its own header", path, offset=start + 104)
+    size = len(data)
+
+    def block(ofs: int, key: str, dtype: np.dtype, count: int) -> np.ndarray:
+        at = start + ofs
+        if ofs >= 0 and at + count * dtype.itemsize <= size:
+            return np.frombuffer(data, dtype=dtype, count=count, offset=at)
+        return _surface_block(data, start, dict(zip(SURFACE_INTS, ints, strict=True)), key, dtype, count, path)
+
+    shaders_raw = block(ofs_shaders, "ofs_shaders", SHADER, num_shaders)
+    base = start + ofs_shaders
     shaders = [_name(bytes(data[base + 68 * i:base + 68 * i + 64]), "shader name", path, base + 68 * i, True)
                for i in range(len(shaders_raw))]
-    tris = _surface_block(data, start, s, "ofs_triangles", _I4, 3 * nt, path).reshape(nt, 3)
+    tris = block(ofs_tris, "ofs_triangles", _I4, 3 * nt).reshape(nt, 3)
     if nt and int(tris.view(np.uint32).max()) >= nv:  # a negative index reads as 2**31 or more
         i = int(np.argmax(np.any((tris < 0) | (tris >= nv), axis=1)))
         why = "the surface has no vertices" if nv == 0 else f"outside its {nv} vertices"
-        raise FormatError(f"triangle {i} indexes {tris[i].tolist()}: {why}", path,
-                          offset=start + s["ofs_triangles"] + 12 * i)
-    st = _surface_block(data, start, s, "ofs_st", _F4, 2 * nv, path).reshape(nv, 2)
-    xn = _surface_block(data, start, s, "ofs_xyznormals", XYZ_NORMAL, nv * num_frames, path).reshape(num_frames, nv)
+        raise FormatError(f"triangle {i} indexes {tris[i].tolist()}: {why}", path, offset=start + ofs_tris + 12 * i)
+    st = block(ofs_st, "ofs_st", _F4, 2 * nv).reshape(nv, 2)
+    xn = block(ofs_xyz, "ofs_xyznormals", XYZ_NORMAL, nv * num_frames).reshape(num_frames, nv)
     name = _name(bytes(data[start + 4:start + 68]), "surface name", path, start + 4, False)
     surf = MD3Surface(name, shaders, tris.astype(np.int64), st.astype(np.float32), xn["xyz"], xn["normal"], start)
     if not np.isfinite(surf.st).all():
-        raise FormatError("surface texture coordinates are not finite", path, offset=start + s["ofs_st"])
-    return surf, start + s["ofs_end"]
+        raise FormatError("surface texture coordinates are not finite", path, offset=start + ofs_st)
+    return surf, start + ofs_end
 
 
 def parse(data: bytes, path: SourcePath = None) -> MD3File:
@@ -295,7 +313,7 @@ def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None)
     base, base_normals = surf.positions(0), surf.normals(0)
     animated = surf.xyz.shape[0] > 1 and surf.xyz.shape[1] > 0
     mesh = Mesh(name=surf.name, positions=base, normals=base_normals, uvs=surf.st,
-                indices=surf.triangles[:, [0, 2, 1]],  # clockwise in Quake 3 -> counter-clockwise
+                indices=surf.triangles[:, CCW],  # clockwise in Quake 3 -> counter-clockwise
                 material=material)
     if animated:
         mesh.set_morph_source(MorphSource(int(surf.xyz.shape[0]), surf.morph_deltas), frame_names)
@@ -330,12 +348,15 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
         part.mesh_nodes.append(len(scene.nodes))
         scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,
                                 extras={"kind": "md3_surface"}))
-    for t, tag in enumerate(md3.tag_names):
+    names = md3.tag_names
+    if names:
+        axes, origins = md3.tags["axis"][0], md3.tags["origin"][0]
+    for t, tag in enumerate(names):
         if tag in skip_tags:
             continue
-        rot = tag_rotations(md3.tags["axis"][0, t].astype(np.float64))
+        rot = tag_rotations(axes[t].astype(np.float64))
         part.tag_nodes[tag] = len(scene.nodes)
-        scene.nodes.append(Node(name=f"{name}:{tag}", parent=part.node, translation=md3.tags["origin"][0, t],
+        scene.nodes.append(Node(name=f"{name}:{tag}", parent=part.node, translation=origins[t],
                                 rotation=rot, extras={"kind": "md3_tag", "tag": tag}))
     return part
 
@@ -352,15 +373,16 @@ def part_channels(part: Part, clip: Clip, interpolation: str, substeps: int = 1,
     if part.md3.num_frames < 2:
         return samplers, channels
     weights = None
+    keys = clip.keys()  # the weights' and the tags' (read there, not kept)
     for node in part.mesh_nodes:
         if weights is None:
-            samplers.append(weights_sampler(clip, part.md3.num_frames, interpolation))
+            samplers.append(weights_sampler(clip, part.md3.num_frames, interpolation, keys))
             weights = len(samplers) - 1
         channels.append(Channel(weights, node, "weights"))
     if not part.tag_nodes:
         return samplers, channels
     origins, axes = part.md3.tags_float64(list(part.tag_nodes))
-    pairs = part_tag_samplers(origins, axes, clip, interpolation, substeps, max_step_deg)
+    pairs = part_tag_samplers(origins, axes, clip, interpolation, substeps, max_step_deg, keys=keys)
     for node, (trans, rot) in zip(part.tag_nodes.values(), pairs, strict=True):
         samplers.extend([trans, rot])
         channels.extend([Channel(len(samplers) - 2, node, "translation"), Channel(len(samplers) - 1, node, "rotation")])
@@ -389,13 +411,14 @@ def to_scene(md3: MD3File, path: Path, fps: float = FPS, interpolation: str = "L
     part = add_part(scene, md3, path.stem, 0, tree_root(path))
     clip = Clip("frames", 0, md3.num_frames, 0, 1.0 / fps, False, fps)
     samplers, channels = part_channels(part, clip, interpolation, tag_substeps, None, tag_max_step_deg)
+    info = clip.info()
     if channels:
-        scene.animations.append(Animation("frames", samplers, drop_weightless(scene, channels), extras={"clip": clip.info()}))
+        scene.animations.append(Animation("frames", samplers, drop_weightless(scene, channels), extras={"clip": info}))
     render_verts = sum(s.xyz.shape[1] for s in md3.surfaces)
     scene.source = MD3Report(
         file=str(path), name=md3.name or "-", frames=md3.num_frames, tags=", ".join(md3.tag_names) or "-",
         surfaces=len(md3.surfaces), fps=fps, interpolation=interpolation,
-        surface_rows=[QuakeSurface(**s) for s in surface_info(md3)], clips=[QuakeClip(**clip.info())],
+        surface_rows=[QuakeSurface(**s) for s in surface_info(md3)], clips=[QuakeClip(**info)],
         memory=MemoryComparison(**memory_comparison(md3.file_frame_bytes(), md3.num_frames, render_verts)))
     return scene
 

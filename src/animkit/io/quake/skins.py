@@ -38,10 +38,16 @@ def tree_root(path: str | os.PathLike[str]) -> Path:
     """The game-data root above a model (the folder holding ``models/``), else its folder.
 
     Texture names in Quake files are relative to that root; they are resolved
-    only inside it.
+    only inside it.  The path is resolved (and looked at: a folder or a file) on every call; the walk up
+    its resolved text is a function of that text, kept for the next load.
     """
     real = real_path(path)
-    folder = real if os.path.isdir(real) else os.path.dirname(real)
+    return _root_above(real if os.path.isdir(real) else os.path.dirname(real))
+
+
+@lru_cache(maxsize=256)
+def _root_above(folder: str) -> Path:
+    """``tree_root`` of a resolved folder: the folder above the last ``models`` in it (any case), else itself."""
     here = folder
     while True:
         up, leaf = os.path.split(here)
@@ -52,6 +58,8 @@ def tree_root(path: str | os.PathLike[str]) -> Path:
         here = up
 
 
+_IMAGE_EXTENSION = re.compile(r"\.[A-Za-z0-9]{2,4}$")
+"""A name's extension, dropped to look the name up as a shader."""
 _SHADER_TOKENS = re.compile(r'"[^"]*"|[{}]|[^\s{}]+')
 
 
@@ -98,7 +106,7 @@ def resolve_texture(root: Path, name: str, listings: Listings | None = None) -> 
     """
     if not name:
         return name, None
-    stem = re.sub(r"\.[A-Za-z0-9]{2,4}$", "", name.replace("\\", "/")).lower()
+    stem = _IMAGE_EXTENSION.sub("", name.replace("\\", "/")).lower()
     image = shader_table(str(root)).get(stem, name)
     found = resolve_inside(root, image, IMAGE_EXTENSIONS, listings=listings)
     if found is None and image != name:

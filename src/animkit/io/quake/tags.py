@@ -5,6 +5,7 @@ how far our keys depart from it.
 
 from __future__ import annotations
 
+from itertools import accumulate
 from typing import cast
 
 import numpy as np
@@ -200,17 +201,18 @@ def tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolatio
 
 
 def part_tag_samplers(origins: np.ndarray, axes: np.ndarray, clip: Clip, interpolation: str, substeps: int = 1,
-                      max_step_deg: float | None = TAG_MAX_STEP_DEG,
-                      compiled: bool | None = None) -> list[tuple[Sampler, Sampler]]:
+                      max_step_deg: float | None = TAG_MAX_STEP_DEG, compiled: bool | None = None,
+                      keys: tuple[np.ndarray, np.ndarray] | None = None) -> list[tuple[Sampler, Sampler]]:
     """``tag_samplers`` of every tag of a part: origins (F, T, 3), axes (F, T, 3, 3) float64 -> T pairs.
 
     ``compiled``: None runs ``_native.tag_steps`` / ``tag_fill`` (the keys of all tags in two calls, the
     same operations in the same order as ``tag_samplers``) when ``COMPILED`` and the clip is LINEAR with
     two keys or more; False (or a rotation the C path leaves to the SVD) runs ``tag_samplers`` per tag.
+    ``keys``: ``clip.keys()`` when the caller has them already (only read here).
     """
     if compiled is None:
         compiled = COMPILED
-    times, frames = clip.keys()
+    times, frames = clip.keys() if keys is None else keys
     if compiled and interpolation == "LINEAR" and len(times) >= 2 and origins.shape[1]:
         done = _compiled_tag_samplers(origins, axes, times, frames, substeps, max_step_deg)
         if done is not None:
@@ -231,8 +233,9 @@ def _compiled_tag_samplers(origins: np.ndarray, axes: np.ndarray, times: np.ndar
     out_t, out_o, out_q = np.empty(total), np.empty((total, 3), np.float32), np.empty((total, 4), np.float32)
     if _native.tag_fill(origins, axes, frames, times, counts, out_t, out_o, out_q) < 0:
         return None
-    ends = np.cumsum(counts.sum(axis=1) + 1).tolist()
-    return [(Sampler(out_t[a:b], out_o[a:b], "LINEAR"), Sampler(out_t[a:b], out_q[a:b], "LINEAR"))
+    ends = list(accumulate(n + 1 for n in counts.sum(axis=1).tolist()))
+    stored = Sampler.stored  # the rows of C-contiguous float64 / float32 blocks: what __init__ would keep
+    return [(stored(out_t[a:b], out_o[a:b], "LINEAR"), stored(out_t[a:b], out_q[a:b], "LINEAR"))
             for a, b in zip([0, *ends[:-1]], ends, strict=True)]
 
 
