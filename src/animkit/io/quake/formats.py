@@ -87,6 +87,7 @@ MD3 = Format(
     description="Quake 3 model: vertex frames and tags",
     options={"fps": "rate of a single file's frames (15)", "interpolation": "LINEAR or STEP",
              "tag_substeps": "tag keys per frame (1)", "tag_max_step_deg": "densify tag keys past this turn (10)"},
+    checks_finite=True,  # md3.checked_finite: the arrays that can hold NaN or infinity
 )
 
 PLAYER = Format(

@@ -270,20 +270,31 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = N
 
 
 def parse(data: bytes, path: SourcePath = None) -> MD3File:
-    """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency."""
+    """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency.
+
+    The tags' float64 origins and axes (``MD3File.tags_float64``) are made here: their finiteness is the
+    tags' (one check of both), and the scene's tag keys read them.
+    """
+    from animkit.scene.validate import finite_arrays
+
     hdr = parse_header(data, path)
     nf, nt = hdr["num_frames"], hdr["num_tags"]
     frames = read_array(data, hdr["ofs_frames"], FRAME, nf, "frames", path).copy()
     tags = read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path).reshape(nf, nt).copy()
-    for arr, what, ofs in ((frames["mins"], "frame bounds", hdr["ofs_frames"]), (tags["origin"], "tag origins", hdr["ofs_tags"]),
-                           (tags["axis"], "tag axes", hdr["ofs_tags"])):
-        if not np.isfinite(arr).all():
-            raise FormatError(f"{what} are not finite", path, offset=ofs)
+    if not np.isfinite(frames["mins"]).all():
+        raise FormatError("frame bounds are not finite", path, offset=hdr["ofs_frames"])
+    tags64 = (tags["origin"].astype(np.float64), tags["axis"].astype(np.float64))
+    if not finite_arrays(tags64):
+        for arr, what in zip(tags64, ("tag origins", "tag axes"), strict=True):
+            if not np.isfinite(arr).all():
+                raise FormatError(f"{what} are not finite", path, offset=hdr["ofs_tags"])
     surfaces, at = [], hdr["ofs_surfaces"]
     for _ in range(hdr["num_surfaces"]):
         surf, at = parse_surface(data, at, nf, path)
         surfaces.append(surf)
-    return MD3File(hdr["name"], frames, tags, surfaces, hdr)
+    md3 = MD3File(hdr["name"], frames, tags, surfaces, hdr)
+    md3.__dict__["_tags_float64"] = tags64
+    return md3
 
 
 # -- Scene building blocks (also used by q3player) ------------------------------------------------
@@ -444,4 +455,24 @@ def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "L
     p = as_path(path)
     if interpolation not in ("STEP", "LINEAR"):
         raise ValueError(f"interpolation must be STEP or LINEAR, not {interpolation!r}")
-    return to_scene(read(p), p, fps, interpolation, tag_substeps, tag_max_step_deg)
+    return checked_finite(to_scene(read(p), p, fps, interpolation, tag_substeps, tag_max_step_deg), p)
+
+
+def checked_finite(scene: Scene, path: Path) -> Scene:
+    """``scene``, after ``animkit.load``'s check for NaN and infinity (the md3 format's ``checks_finite``), with the
+    error that check gives.  Looked at: the node rotations and every sampler's times and values.  The rest is finite
+    by construction or checked by ``parse``: positions (int16 / 64), normals (the lat/long table), texture
+    coordinates and tag origins (the node translations; checked), default translations and scales, indices."""
+    from animkit.io.registry import nonfinite_error
+    from animkit.scene.validate import finite_arrays, nonfinite
+
+    arrays = [node.rotation for node in scene.nodes]
+    for anim in scene.animations:
+        for smp in anim.samplers:
+            arrays += (smp.times, smp.values)
+    if finite_arrays(arrays):
+        return scene
+    bad = next(nonfinite(scene), None)  # names the array, as animkit.load does
+    if bad is None:  # pragma: no cover - nonfinite looks at a superset of these arrays
+        return scene
+    raise nonfinite_error(f"non-finite numbers: {bad}", path)
