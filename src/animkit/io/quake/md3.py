@@ -324,7 +324,9 @@ def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None)
     base, base_normals = surf.positions(0), surf.normals(0)
     animated = surf.xyz.shape[0] > 1 and surf.xyz.shape[1] > 0
     mesh = Mesh(name=surf.name, positions=base, normals=base_normals, uvs=surf.st,
-                indices=surf.triangles[:, CCW],  # clockwise in Quake 3 -> counter-clockwise
+                # clockwise in Quake 3 -> counter-clockwise; uint32 and C-contiguous, as Mesh keeps them (a column
+                # gather gives Fortran order, which Mesh would convert element by element)
+                indices=surf.triangles.astype(np.uint32).take(CCW, axis=1),
                 material=material)
     if animated:
         mesh.set_morph_source(MorphSource(int(surf.xyz.shape[0]), surf.morph_deltas), frame_names)
