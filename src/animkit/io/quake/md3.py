@@ -269,6 +269,13 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = N
     return surf, start + ofs_end
 
 
+def _copied(records: np.ndarray) -> np.ndarray:
+    """A copy of a 1-D run of packed records, made as one copy of its bytes (``copy`` of a structured array
+    goes field by field, twice the time; the same bytes)."""
+    copy: np.ndarray = records.view(np.uint8).copy().view(records.dtype)
+    return copy
+
+
 def parse(data: bytes, path: SourcePath = None) -> MD3File:
     """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency.
 
@@ -279,8 +286,8 @@ def parse(data: bytes, path: SourcePath = None) -> MD3File:
 
     hdr = parse_header(data, path)
     nf, nt = hdr["num_frames"], hdr["num_tags"]
-    frames = read_array(data, hdr["ofs_frames"], FRAME, nf, "frames", path).copy()
-    tags = read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path).reshape(nf, nt).copy()
+    frames = _copied(read_array(data, hdr["ofs_frames"], FRAME, nf, "frames", path))
+    tags = _copied(read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path)).reshape(nf, nt)
     if not np.isfinite(frames["mins"]).all():
         raise FormatError("frame bounds are not finite", path, offset=hdr["ofs_frames"])
     tags64 = (tags["origin"].astype(np.float64), tags["axis"].astype(np.float64))
