@@ -42,3 +42,26 @@ def test_tree_root_is_the_walk_up_to_models(tmp_path, rel: str):
     real = os.path.realpath(folder)
     assert str(skins.tree_root(model)) == _walk(real) == str(skins.tree_root(folder))
     assert str(skins.tree_root(model)) == _walk(real)  # the kept walk, asked again
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf")])
+def test_a_texture_coordinate_that_is_not_finite_is_named_at_its_block(monkeypatch, compiled: bool, bad: float):
+    import importlib
+
+    from animkit.io.binary import read_file
+    from helpers import corpus_dir
+
+    validate = importlib.import_module("animkit.scene.validate")  # the module (the package exports a function so named)
+
+    path = corpus_dir() / "assimp" / "MD3" / "nonbsd" / "watercan.md3"
+    if not path.is_file():
+        pytest.skip("watercan.md3 is not in the corpus")
+    data = bytearray(read_file(path))
+    surface = md3.parse_header(bytes(data))["ofs_surfaces"]
+    ofs_st = int(np.frombuffer(bytes(data), "<i4", 1, surface + 96)[0])
+    np.frombuffer(data, "<f4", 2, surface + ofs_st + 8 * 5)[1:] = bad  # vertex 5's v
+    monkeypatch.setattr(validate, "COMPILED", compiled and validate.COMPILED)
+    with pytest.raises(md3.FormatError, match="surface texture coordinates are not finite") as info:
+        md3.parse(bytes(data), path)
+    assert info.value.offset == surface + ofs_st

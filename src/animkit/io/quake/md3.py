@@ -45,6 +45,7 @@ from animkit.io.quake.skins import Textures, surface_key, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, part_tag_samplers, tag_rotations
 from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurface
 from animkit.scene.model import Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene
+from animkit.scene.validate import finite_arrays
 
 MAGIC = b"IDP3"
 VERSION = 15
@@ -264,7 +265,7 @@ def parse_surface(data: bytes, start: int, num_frames: int, path: SourcePath = N
     xn = block(ofs_xyz, "ofs_xyznormals", XYZ_NORMAL, nv * num_frames).reshape(num_frames, nv)
     name = _name(bytes(data[start + 4:start + 68]), "surface name", path, start + 4, False)
     surf = MD3Surface(name, shaders, tris.astype(np.int64), st.astype(np.float32), xn["xyz"], xn["normal"], start)
-    if not np.isfinite(surf.st).all():
+    if not finite_arrays((surf.st,)):  # one C call where compiled (a fresh float32 copy: the C path takes it)
         raise FormatError("surface texture coordinates are not finite", path, offset=start + ofs_st)
     return surf, start + ofs_end
 
@@ -282,8 +283,6 @@ def parse(data: bytes, path: SourcePath = None) -> MD3File:
     The tags' float64 origins and axes (``MD3File.tags_float64``) are made here: their finiteness is the
     tags' (one check of both), and the scene's tag keys read them.
     """
-    from animkit.scene.validate import finite_arrays
-
     hdr = parse_header(data, path)
     nf, nt = hdr["num_frames"], hdr["num_tags"]
     frames = _copied(read_array(data, hdr["ofs_frames"], FRAME, nf, "frames", path))
