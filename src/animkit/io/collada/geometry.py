@@ -66,9 +66,21 @@ def _fan(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     first = np.cumsum(sizes) - sizes
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    j = np.arange(face.shape[0]) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
-    base = first[face]
-    return np.stack([base, base + j, base + j + 1], axis=1), face
+    return _fan_rows(first, ntri, face), face
+
+
+def _fan_rows(first: np.ndarray, ntri: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """(T, 3) fan triangles of the polygons ``face`` numbers (its first corner ``first``, ``ntri`` triangles)."""
+    out = np.empty((face.shape[0], 3), np.int64)
+    base = first.take(face)
+    out[:, 0] = base
+    j = np.arange(1, face.shape[0] + 1)  # 1, 2 ... within each polygon: less the fans before it
+    j -= np.repeat(np.cumsum(ntri) - ntri, ntri)
+    j += base
+    out[:, 1] = j
+    j += 1
+    out[:, 2] = j
+    return out
 
 
 def _strips(sizes: np.ndarray) -> np.ndarray:
@@ -144,10 +156,25 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         for j in range(1, rows.shape[1]):
             base *= span[j - 1]
             key += shifted[:, j] * base
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    else:
-        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+        return _unique_keys(key)
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
     return first, inverse.reshape(-1)
+
+
+def _unique_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(key, return_index=True, return_inverse=True)``'s index and inverse (its own steps, less its
+    overhead); keys already strictly increasing (a corner per row, in order: the common case) are each their own."""
+    n = key.shape[0]
+    if n < 2 or bool((key[1:] > key[:-1]).all()):
+        return np.arange(n, dtype=np.intp), np.arange(n, dtype=np.intp)
+    perm = key.argsort(kind="stable")
+    aux = key.take(perm)
+    mask = np.empty(n, bool)
+    mask[0] = True
+    np.not_equal(aux[1:], aux[:-1], out=mask[1:])
+    inverse = np.empty(n, np.intp)
+    inverse[perm] = np.cumsum(mask) - 1
+    return perm[mask], inverse
 
 
 def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None:
@@ -208,11 +235,15 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     if not (sizes > 3).any():
         return tri
     ntri = np.maximum(sizes - 2, 0)
-    face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    fans = tri
+    starts = np.cumsum(ntri) - ntri
     if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
-        bigger = np.flatnonzero(sizes[face] > 3)
-        face, fans = face[bigger], tri.take(bigger, axis=0)
+        big = np.flatnonzero(sizes > 3)
+        nbig = ntri.take(big)
+        face = np.repeat(big, nbig)  # their fans' rows of tri: starts[f], starts[f] + 1 ... for each f in big
+        rows = np.arange(face.shape[0]) + np.repeat(starts.take(big) - (np.cumsum(nbig) - nbig), nbig)
+        fans = tri.take(rows, axis=0)
+    else:
+        face, fans = np.repeat(np.arange(sizes.shape[0]), ntri), tri
     face_n, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
     marked = np.zeros(sizes.shape[0], bool)
     marked[face[facing < -1e-9 * scale]] = True
@@ -221,7 +252,6 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         return tri
     budget = EAR_CLIP_BUDGET
     out = tri.copy()
-    starts = np.cumsum(ntri) - ntri
     for f in folded.tolist():
         fan = tri[starts[f]:starts[f] + ntri[f]]
         if sizes[f] > MAX_EAR_CLIP or sizes[f] > budget:
@@ -239,8 +269,8 @@ def fan_normals(positions: np.ndarray, fans: np.ndarray, face: np.ndarray, faces
     """(F, 3) polygon (Newell) normals, the sums of their (T, 3) fan triangles' normals; (T,) each fan normal dotted
     with its polygon's; (T,) the product of their lengths.  The values of ``cross3`` / ``norm`` over (T, 3) rows, computed
     over (T,) columns (the same operations in the same order, so the same bits, several times faster)."""
-    cols = np.ascontiguousarray(positions.T, dtype=np.float64)
-    a, b, c = (cols.take(fans[:, k], axis=1) for k in range(3))
+    cols = positions.take(fans.T, axis=0).astype(np.float64, copy=False).T  # (3 corners, T, 3 axes) -> by axis
+    a, b, c = (np.ascontiguousarray(cols[:, :, k]) for k in range(3))
     u, v = b - a, c - a
     n0 = u[1] * v[2] - u[2] * v[1]
     n1 = u[2] * v[0] - u[0] * v[2]

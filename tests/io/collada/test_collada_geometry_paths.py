@@ -1,0 +1,94 @@
+"""``geometry``'s leaner steps give what the steps before them gave: ``_unique_keys`` np.unique's index and inverse
+(keys increasing, repeated, shuffled), ``fix_concave`` (fans of the bigger polygons picked without the per-triangle
+face array) the triangles of the earlier code, kept here as the reference, on random mixed polygons."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from animkit.io.collada import geometry
+from animkit.io.collada.geometry import _fan, _unique_keys, fix_concave, unique_rows
+
+
+def test_unique_keys_equal_numpy_unique() -> None:
+    rng = np.random.default_rng(5)
+    cases = [np.arange(7, dtype=np.int64), np.zeros(1, np.int64), np.zeros(5, np.int64), np.array([3, 3], np.int64),
+             np.array([1, 2, 2, 3], np.int64), np.arange(10, dtype=np.int64)[::-1].copy()]
+    for _ in range(200):
+        n = int(rng.integers(1, 300))
+        key = rng.integers(0, int(rng.integers(1, 2 * n + 2)), n).astype(np.int64)
+        if rng.random() < 0.3:
+            key = np.sort(key)
+        cases.append(key)
+    for key in cases:
+        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
+        got_first, got_inverse = _unique_keys(key)
+        assert got_first.dtype == first.dtype and got_inverse.dtype == inverse.dtype
+        assert np.array_equal(got_first, first) and np.array_equal(got_inverse, inverse.reshape(-1))
+
+
+def test_unique_rows_of_two_columns() -> None:
+    rows = np.array([[2, 0], [1, 1], [2, 0], [0, 5], [1, 1]], np.int64)
+    first, inverse = unique_rows(rows)
+    assert first.tolist() == [0, 1, 3] and inverse.tolist() == [0, 1, 0, 2, 1]  # keys c0 + 3 c1: 2, 4, 2, 15, 4
+
+
+def reference_fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int]
+                          ) -> np.ndarray:
+    """fix_concave as it was (commit 7b6e25c)."""
+    if not (sizes > 3).any():
+        return tri
+    ntri = np.maximum(sizes - 2, 0)
+    face = np.repeat(np.arange(sizes.shape[0]), ntri)
+    fans = tri
+    if (sizes == 3).any():
+        bigger = np.flatnonzero(sizes[face] > 3)
+        face, fans = face[bigger], tri.take(bigger, axis=0)
+    face_n, facing, scale = geometry.fan_normals(positions, fans, face, sizes.shape[0])
+    marked = np.zeros(sizes.shape[0], bool)
+    marked[face[facing < -1e-9 * scale]] = True
+    folded = np.flatnonzero(marked)
+    if folded.size == 0:
+        return tri
+    budget = geometry.EAR_CLIP_BUDGET
+    out = tri.copy()
+    starts = np.cumsum(ntri) - ntri
+    for f in folded.tolist():
+        fan = tri[starts[f]:starts[f] + ntri[f]]
+        if sizes[f] > geometry.MAX_EAR_CLIP or sizes[f] > budget:
+            report["concave_fans_kept"] = report.get("concave_fans_kept", 0) + 1
+            continue
+        budget -= int(sizes[f])
+        ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])
+        out[starts[f]:starts[f] + ntri[f]] = ring[geometry.ear_clip(positions[ring], face_n[f])]
+        report["ear_clipped"] = report.get("ear_clipped", 0) + 1
+    return out
+
+
+def test_fix_concave_equals_the_earlier_code_on_mixed_polygons() -> None:
+    rng = np.random.default_rng(11)
+    clipped = 0
+    for trial in range(150):
+        sizes = rng.choice([3, 3, 3, 4, 5, 7], int(rng.integers(1, 60))).astype(np.int64)
+        if trial % 4 == 0:
+            sizes[:] = 3
+        if trial % 5 == 0:
+            sizes[sizes == 3] = 4
+        corners = int(sizes.sum())
+        angles = rng.random(corners) * 6.3
+        radius = rng.random(corners) + 0.2  # star-shaped rings: concave ones too
+        positions = np.stack([radius * np.cos(angles), radius * np.sin(angles), rng.random(corners) * 0.01], axis=1)
+        tri, _ = _fan(sizes)
+        mine: dict[str, int] = {}
+        theirs: dict[str, int] = {}
+        got = fix_concave(positions, tri, sizes, mine)
+        want = reference_fix_concave(positions, tri, sizes, theirs)
+        assert got.dtype == want.dtype and np.array_equal(got, want) and mine == theirs
+        clipped += mine.get("ear_clipped", 0)
+    assert clipped > 50
+
+
+def test_fan_rows() -> None:
+    tri, face = _fan(np.array([3, 5, 0, 4], np.int64))
+    assert tri.tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [3, 6, 7], [8, 9, 10], [8, 10, 11]]
+    assert face.tolist() == [0, 1, 1, 1, 3, 3]
