@@ -4,10 +4,16 @@ face array) the triangles of the earlier code, kept here as the reference, on ra
 
 from __future__ import annotations
 
-import numpy as np
+import warnings
+from pathlib import Path
 
-from animkit.io.collada import geometry
+import numpy as np
+import pytest
+
+from animkit.io.collada import geometry, xmlsafe
+from animkit.io.collada.document import read_document
 from animkit.io.collada.geometry import _fan, _unique_keys, fix_concave, unique_rows
+from helpers import corpus_dir
 
 
 def test_unique_keys_equal_numpy_unique() -> None:
@@ -92,3 +98,61 @@ def test_fan_rows() -> None:
     tri, face = _fan(np.array([3, 5, 0, 4], np.int64))
     assert tri.tolist() == [[0, 1, 2], [3, 4, 5], [3, 5, 6], [3, 6, 7], [8, 9, 10], [8, 10, 11]]
     assert face.tolist() == [0, 1, 1, 1, 3, 3]
+
+
+def test_distinct_rows_equal_unique_rows() -> None:
+    """Rows in order (each its own vertex: one arange for both), shuffled, repeated, with spans past 2**62 (the
+    compiled dedup declines, unique_rows sorts the rows) and negative: unique_rows' values."""
+    rng = np.random.default_rng(23)
+    cases = [np.stack([np.arange(50), np.arange(50) * 3], axis=1), np.array([[5, -2**61], [4, 2**61]], np.int64)]
+    for _ in range(150):
+        n, m = int(rng.integers(1, 400)), int(rng.integers(1, 5))
+        rows = rng.integers(-5, int(rng.integers(1, 60)), (n, m)).astype(np.int64)
+        if rng.random() < 0.3:
+            rows = rows[np.lexsort(rows.T)]  # (repeats stay: not strictly in order)
+        if rng.random() < 0.2:
+            rows[:, 0] *= 2**40
+        cases.append(rows)
+    for rows in cases:
+        want_first, want_inverse = unique_rows(rows)
+        first, inverse = geometry.distinct_rows(rows)
+        assert np.array_equal(first, want_first) and np.array_equal(inverse, want_inverse)
+        assert first.dtype.kind == inverse.dtype.kind == "i"
+    same = geometry.distinct_rows(cases[0])
+    assert same[0] is same[1] and same[0].tolist() == list(range(50))
+
+
+def test_build_part_is_the_same_without_the_compiled_dedup(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every corpus primitive: the same part with ``distinct_rows``' compiled dedup and with unique_rows alone."""
+    folder = corpus_dir() / "assimp" / "Collada"
+    files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".dae", ".zae")) if folder.is_dir() else []
+    if not files:
+        pytest.skip("no COLLADA corpus")
+    built = 0
+    for path in files:
+        data = Path(path).read_bytes()
+        if data[:4] == b"PK\x03\x04":
+            data = xmlsafe.read_zae(data, path)[0]
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            root, cut = xmlsafe.parse_document(data, path)
+            doc = read_document(root, path, data, cut)
+        for geom in doc.geometries.values():
+            for prim in geom.primitives:
+                with monkeypatch.context() as m:
+                    m.setattr(geometry, "_COMPILED", [None])
+                    want = geometry.build_part(geom, prim, path)
+                got = geometry.build_part(geom, prim, path)
+                if want is None:
+                    assert got is None
+                    continue
+                assert got is not None
+                built += 1
+                for name in ("positions", "indices", "source_vertex", "normals", "uvs", "colors"):
+                    a, b = getattr(got, name), getattr(want, name)
+                    assert (a is None) == (b is None), name
+                    if a is not None:
+                        assert a.dtype == b.dtype and a.shape == b.shape and a.tobytes() == b.tobytes(), name
+                assert [(k, v.tobytes()) for k, v in got.uv_sets] == [(k, v.tobytes()) for k, v in want.uv_sets]
+                assert got.report == want.report
+    assert built >= 15

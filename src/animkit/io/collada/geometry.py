@@ -22,10 +22,12 @@ counter-clockwise, like glTF's.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
@@ -147,25 +149,72 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(first occurrence of each distinct row, row -> distinct number): one 1-D key when it fits in int64."""
     if rows.shape[0] == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
-    low = rows.min(axis=0)
-    span = [hi - lo + 1 for hi, lo in zip(rows.max(axis=0).tolist(), low.tolist(), strict=True)]  # exact ints
-    if math.prod(span) < 2**62:
-        shifted = rows - low
-        key = shifted[:, 0].copy()  # sum of column * (product of the spans before it): exact, below 2**62
-        base = 1
-        for j in range(1, rows.shape[1]):
-            base *= span[j - 1]
-            key += shifted[:, j] * base
+    key = _row_keys(rows)
+    if key is not None:
         return _unique_keys(key)
     _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
     return first, inverse.reshape(-1)
+
+
+def distinct_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``unique_rows(rows)`` (int64 rows), by the compiled ``_fbxbin.unique_corners`` (a hash and a radix sort) where
+    it is built and the rows are not in order already (each then its own, found from their keys: first and inverse
+    are then one array, ``arange(n)``, so that the caller may skip the gathers it would do with them)."""
+    compiled = _compiled_unique()
+    if compiled is None or rows.shape[0] == 0 or rows.dtype != np.int64:
+        return unique_rows(rows)
+    key = _row_keys(rows)
+    if key is not None and _increasing(key):
+        same = np.arange(rows.shape[0], dtype=np.intp)
+        return same, same
+    n = rows.shape[0]
+    first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
+    distinct = compiled([np.ascontiguousarray(c) for c in rows.T], first, inverse)
+    if distinct < 0:  # (the spans' product reaches 2**62)
+        return unique_rows(rows)
+    return first[:distinct].copy(), inverse
+
+
+_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None] = []
+
+
+def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None:
+    """``_fbxbin.unique_corners`` when built and not disabled (imported at first use: animkit.io.fbx imports this
+    module)."""
+    if not _COMPILED:
+        try:
+            from animkit.io.fbx._fbxbin import unique_corners
+            _COMPILED.append(None if native_disabled() else unique_corners)
+        except ImportError:  # pragma: no cover - depends on the build
+            _COMPILED.append(None)
+    return _COMPILED[0]
+
+
+def _row_keys(rows: np.ndarray) -> np.ndarray | None:
+    """Each (non-empty) row's key, the sum of (column - its minimum) x (product of the spans before it): exact,
+    below 2**62; None where the spans' product reaches that."""
+    low = rows.min(axis=0)
+    span = [hi - lo + 1 for hi, lo in zip(rows.max(axis=0).tolist(), low.tolist(), strict=True)]  # exact ints
+    if math.prod(span) >= 2**62:
+        return None
+    shifted = rows - low
+    key: np.ndarray = shifted[:, 0].copy()
+    base = 1
+    for j in range(1, rows.shape[1]):
+        base *= span[j - 1]
+        key += shifted[:, j] * base
+    return key
+
+
+def _increasing(key: np.ndarray) -> bool:
+    return key.shape[0] < 2 or bool((key[1:] > key[:-1]).all())
 
 
 def _unique_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """``np.unique(key, return_index=True, return_inverse=True)``'s index and inverse (its own steps, less its
     overhead); keys already strictly increasing (a corner per row, in order: the common case) are each their own."""
     n = key.shape[0]
-    if n < 2 or bool((key[1:] > key[:-1]).all()):
+    if _increasing(key):
         return np.arange(n, dtype=np.intp), np.arange(n, dtype=np.intp)
     perm = key.argsort(kind="stable")
     aux = key.take(perm)
@@ -186,8 +235,9 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     rows, sizes = _corners(prim, stride, path)
     tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
     used_offsets = sorted({i.offset for i in inputs})
-    first, inverse = unique_rows(rows[:, used_offsets])
-    vrows = rows.take(first, axis=0)
+    first, inverse = distinct_rows(rows[:, used_offsets])
+    in_order = first is inverse  # (distinct_rows: each row is its own vertex, in order)
+    vrows = rows if in_order else rows.take(first, axis=0)
     by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}
     for i in inputs:
         src = geom.sources.get(i.source)
@@ -200,7 +250,8 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
             if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
                 kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
     pos_input, positions = by_semantic["POSITION"][0]
-    part = Part(prim.material, positions[:, :3], inverse.reshape(-1)[tri], vrows[:, pos_input.offset])
+    part = Part(prim.material, positions[:, :3], tri if in_order else inverse.reshape(-1)[tri],
+                vrows[:, pos_input.offset])
     for semantic, least in (("POSITION", 3), ("NORMAL", 3), ("COLOR", 3)):
         for i, values in by_semantic.get(semantic, []):
             if values.shape[1] < least:
