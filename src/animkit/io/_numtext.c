@@ -363,6 +363,7 @@ other:
 static PyObject *dae_strip(PyObject *self, PyObject *args);  /* COLLADA: at the end of the file */
 static PyObject *dae_numbers(PyObject *self, PyObject *args);
 static PyObject *xml_counts(PyObject *self, PyObject *data);
+static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of the file */
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -370,6 +371,7 @@ static PyMethodDef methods[] = {
     {"dae_strip", dae_strip, METH_VARARGS, "A COLLADA document with its long number runs cut out, and where they were."},
     {"dae_numbers", dae_numbers, METH_VARARGS, "decimals(data[start:end], False, integer), read in place."},
     {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
+    {"dae_folded", dae_folded, METH_VARARGS, "The polygons whose fan folds over itself (collada.geometry.fix_concave)."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1080,4 +1082,75 @@ static PyObject *xml_counts(PyObject *self, PyObject *arg) {
     count_pairs(data.buf, data.len, '=', '"', '\'', &dq, &sq);
     PyBuffer_Release(&data);
     return Py_BuildValue("(nnnn)", lt, closes, dq, sq);
+}
+
+
+/*   dae_folded(positions, tri, sizes) -> bytearray of F flags (1: the polygon's fan folds over itself), or None
+ *
+ * animkit/io/collada/geometry.py's ``fix_concave`` test (the reference: ``fan_normals`` and ``facing < -1e-9 *
+ * scale``): positions a C-contiguous float64 (V, 3) buffer, tri a C-contiguous int64 (T, 3) buffer of the polygons'
+ * fan triangles (vertex numbers, back to back in polygon order: polygon f's ntri = max(sizes[f] - 2, 0) rows), sizes
+ * int64 (F,).  For every polygon of more than 3 corners (a triangle never folds: its normal is its own), each fan
+ * triangle's normal n = (b - a) x (c - a) (the components as fan_normals writes them), their sum N in fan order
+ * (np.bincount's), and the polygon is flagged where some fan has n . N (summed in component order, as np.einsum
+ * does) < -1e-9 x |n| |N| (each length the sqrt of its squares summed in component order): the same operations
+ * in the same order, so the same bits and the same flags.  None where the rows do not add up to T or a vertex
+ * number is outside 0 ... V - 1 (the caller's NumPy path decides); TypeError / ValueError for other buffers. */
+
+static PyObject *dae_folded(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer pos, tri, sizes;
+    if (!PyArg_ParseTuple(args, "y*y*y*", &pos, &tri, &sizes)) return NULL;
+    PyObject *out = NULL;
+    int declined = 0;  /* None: the NumPy path decides */
+    if (pos.len % 24 || tri.len % 24 || sizes.len % 8) {
+        PyErr_SetString(PyExc_ValueError, "dae_folded: (V, 3) float64, (T, 3) int64 and (F,) int64 buffers");
+        goto done;
+    }
+    Py_ssize_t nv = pos.len / 24, nt = tri.len / 24, nf = sizes.len / 8, row = 0;
+    const double *P = pos.buf;
+    const int64_t *R = tri.buf, *S = sizes.buf;
+    out = PyByteArray_FromStringAndSize(NULL, nf);
+    if (!out) goto done;
+    char *flag = PyByteArray_AS_STRING(out);
+    memset(flag, 0, (size_t)nf);
+    for (Py_ssize_t f = 0; f < nf; f++) {
+        int64_t k = S[f] > 2 ? S[f] - 2 : 0;
+        if (k > nt - row) { declined = 1; goto done; }
+        if (S[f] > 3) {
+            double F0 = 0.0, F1 = 0.0, F2 = 0.0;
+            for (Py_ssize_t pass = 0; pass < 2; pass++) {
+                for (Py_ssize_t t = row; t < row + k; t++) {
+                    int64_t ia = R[3 * t], ib = R[3 * t + 1], ic = R[3 * t + 2];
+                    if (ia < 0 || ia >= nv || ib < 0 || ib >= nv || ic < 0 || ic >= nv) { declined = 1; goto done; }
+                    const double *a = P + 3 * ia, *b = P + 3 * ib, *c = P + 3 * ic;
+                    double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
+                    double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
+                    double n0 = u1 * v2 - u2 * v1, n1 = u2 * v0 - u0 * v2, n2 = u0 * v1 - u1 * v0;
+                    if (pass == 0) {
+                        F0 += n0;
+                        F1 += n1;
+                        F2 += n2;
+                    } else {
+                        double facing = n0 * F0;
+                        facing += n1 * F1;
+                        facing += n2 * F2;
+                        double scale = sqrt(n0 * n0 + n1 * n1 + n2 * n2) * sqrt(F0 * F0 + F1 * F1 + F2 * F2);
+                        if (facing < -1e-9 * scale) flag[f] = 1;
+                    }
+                }
+            }
+        }
+        row += k;
+    }
+    declined = row != nt;
+done:
+    PyBuffer_Release(&pos);
+    PyBuffer_Release(&tri);
+    PyBuffer_Release(&sizes);
+    if (declined) {
+        Py_XDECREF(out);
+        Py_RETURN_NONE;
+    }
+    return out;
 }

@@ -156,3 +156,67 @@ def test_build_part_is_the_same_without_the_compiled_dedup(monkeypatch: pytest.M
                 assert [(k, v.tobytes()) for k, v in got.uv_sets] == [(k, v.tobytes()) for k, v in want.uv_sets]
                 assert got.report == want.report
     assert built >= 15
+
+
+def _random_polygons(rng: np.random.Generator, trial: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(positions, fan triangles, sizes): star-shaped rings (concave ones too), some flat, tiny or huge, some
+    with repeated corners (degenerate fans), float32 at times, and polygons of fewer than 3 corners."""
+    sizes = rng.choice([0, 1, 2, 3, 3, 4, 4, 5, 6, 9], int(rng.integers(1, 80))).astype(np.int64)
+    corners = int(sizes.sum())
+    angles = rng.random(corners) * 6.3
+    radius = rng.random(corners) + (0.05 if trial % 2 else 0.6)
+    z = rng.random(corners) * (0.0 if trial % 3 == 0 else 10.0 ** rng.integers(-12, 1))
+    positions = np.stack([radius * np.cos(angles), radius * np.sin(angles), z], axis=1) * 10.0 ** rng.integers(-20, 20)
+    if trial % 5 == 0:
+        positions[rng.integers(0, max(corners, 1), 4) % max(corners, 1)] = 0.0
+    if trial % 4 == 0:
+        positions = positions.astype(np.float32)
+    tri, _ = _fan(np.where(sizes >= 3, sizes, 0))
+    return positions, tri, np.where(sizes >= 3, sizes, 0)
+
+
+def test_compiled_fold_test_flags_the_polygons_the_reference_flags() -> None:
+    """``_numtext.dae_folded`` against ``folded_polygons`` (fan_normals, np.bincount / np.einsum sums), and
+    ``fix_concave`` with and without it, on random polygons: the same polygons, triangles and report."""
+    if geometry._FOLDED is None:
+        pytest.skip("animkit.io._numtext is not built")
+    rng = np.random.default_rng(29)
+    flagged = 0
+    for trial in range(120):
+        positions, tri, sizes = _random_polygons(rng, trial)
+        ntri = np.maximum(sizes - 2, 0)
+        starts = np.cumsum(ntri) - ntri
+        want = geometry.folded_polygons(positions, tri, sizes, ntri, starts)
+        got = geometry._folded_compiled(positions, tri, sizes)
+        assert got is not None and np.array_equal(got, want), trial
+        flagged += want.size
+        mine: dict[str, int] = {}
+        theirs: dict[str, int] = {}
+        a = fix_concave(positions, tri, sizes, mine)
+        b = fix_concave(positions, tri, sizes, theirs, compiled=False)
+        assert a.dtype == b.dtype and np.array_equal(a, b) and mine == theirs
+    assert flagged > 60
+
+
+def test_compiled_fold_test_declines_what_it_cannot_read() -> None:
+    """Vertex numbers outside the positions, or fans that do not add up to the sizes: None (the NumPy path reads
+    them, and names the problem); buffers of the wrong shapes: ValueError; no polygon over 3 corners: no flag."""
+    from animkit.io import _numtext
+
+    if geometry._FOLDED is None:
+        pytest.skip("animkit.io._numtext is not built")
+    positions = np.zeros((4, 3))
+    quad = np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+    four = np.array([4], np.int64)
+    assert _numtext.dae_folded(positions, quad, four) == bytearray(1)
+    assert _numtext.dae_folded(positions, np.array([[0, 1, 2], [0, 2, 4]], np.int64), four) is None
+    assert _numtext.dae_folded(positions, np.array([[0, 1, 2], [0, 2, -1]], np.int64), four) is None
+    assert _numtext.dae_folded(positions, quad[:1], four) is None  # 2 fans wanted, 1 there
+    assert _numtext.dae_folded(positions, quad, np.array([3], np.int64)) is None  # 1 wanted, 2 there
+    assert _numtext.dae_folded(positions, quad, np.array([2**62], np.int64)) is None
+    assert _numtext.dae_folded(positions, quad[:1], np.array([-5, 3], np.int64)) == bytearray(2)
+    with pytest.raises(ValueError):
+        _numtext.dae_folded(positions[:, :2].copy(), quad, four)
+    dart = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 0.2, 0]], np.float64)  # its second fan faces down
+    assert _numtext.dae_folded(dart, quad, four) == bytearray(b"\x01")
+    assert geometry.folded_polygons(dart, quad, four, four - 2, four * 0).tolist() == [0]

@@ -31,6 +31,16 @@ from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
+from animkit.io.numtext import COMPILED
+
+try:
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]
+
+_FOLDED: Callable[[np.ndarray, np.ndarray, np.ndarray], bytearray | None] | None = (
+    getattr(_numtext, "dae_folded", None) if COMPILED else None)
+"""The compiled fold test of ``fix_concave`` (``_numtext.dae_folded``), when built and not disabled."""
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -280,25 +290,18 @@ def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]
 # -- concave polygons ---------------------------------------------------------------------------
 
 
-def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int]) -> np.ndarray:
+def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int],
+                compiled: bool = True) -> np.ndarray:
     """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
-    by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped."""
+    by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped.  The test is the
+    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference."""
     if not (sizes > 3).any():
         return tri
     ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
-    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
-        big = np.flatnonzero(sizes > 3)
-        nbig = ntri.take(big)
-        face = np.repeat(big, nbig)  # their fans' rows of tri: starts[f], starts[f] + 1 ... for each f in big
-        rows = np.arange(face.shape[0]) + np.repeat(starts.take(big) - (np.cumsum(nbig) - nbig), nbig)
-        fans = tri.take(rows, axis=0)
-    else:
-        face, fans = np.repeat(np.arange(sizes.shape[0]), ntri), tri
-    face_n, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
-    marked = np.zeros(sizes.shape[0], bool)
-    marked[face[facing < -1e-9 * scale]] = True
-    folded = np.flatnonzero(marked)  # np.unique of the faces, without its sort
+    folded = _folded_compiled(positions, tri, sizes) if compiled else None
+    if folded is None:
+        folded = folded_polygons(positions, tri, sizes, ntri, starts)
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -310,9 +313,37 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
             continue
         budget -= int(sizes[f])
         ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
-        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], face_n[f])]
+        # its Newell normal, as fan_normals over every polygon gives it (np.bincount sums each polygon's own fans)
+        normal = fan_normals(positions, fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], normal)]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
+
+
+def folded_polygons(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, ntri: np.ndarray, starts: np.ndarray
+                    ) -> np.ndarray:
+    """The polygons (numbers, increasing) some fan triangle of which faces against the polygon's Newell normal."""
+    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
+        big = np.flatnonzero(sizes > 3)
+        nbig = ntri.take(big)
+        face = np.repeat(big, nbig)  # their fans' rows of tri: starts[f], starts[f] + 1 ... for each f in big
+        rows = np.arange(face.shape[0]) + np.repeat(starts.take(big) - (np.cumsum(nbig) - nbig), nbig)
+        fans = tri.take(rows, axis=0)
+    else:
+        face, fans = np.repeat(np.arange(sizes.shape[0]), ntri), tri
+    _, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
+    marked = np.zeros(sizes.shape[0], bool)
+    marked[face[facing < -1e-9 * scale]] = True
+    return np.flatnonzero(marked)  # np.unique of the faces, without its sort
+
+
+def _folded_compiled(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray) -> np.ndarray | None:
+    """``folded_polygons`` by ``_numtext.dae_folded``; None where it is not built (or disabled) or declines."""
+    if _FOLDED is None or tri.ndim != 2 or tri.shape[1] != 3 or positions.ndim != 2 or positions.shape[1] != 3:
+        return None
+    flags = _FOLDED(np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(tri, dtype=np.int64),
+                    np.ascontiguousarray(sizes, dtype=np.int64))
+    return None if flags is None else np.flatnonzero(np.frombuffer(flags, np.uint8))
 
 
 def fan_normals(positions: np.ndarray, fans: np.ndarray, face: np.ndarray, faces: int
