@@ -220,3 +220,29 @@ def test_compiled_fold_test_declines_what_it_cannot_read() -> None:
     dart = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [2, 0.2, 0]], np.float64)  # its second fan faces down
     assert _numtext.dae_folded(dart, quad, four) == bytearray(b"\x01")
     assert geometry.folded_polygons(dart, quad, four, four - 2, four * 0).tolist() == [0]
+
+
+def test_small_rings_are_clipped_as_the_array_loop_clips_them(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``ear_clip`` of rings of at most ``SMALL_RING`` corners (Python floats) against its NumPy loop: random
+    star-shaped, self-intersecting, degenerate, float32 and repeated-corner rings, every normal direction."""
+    rng = np.random.default_rng(31)
+    cases = []
+    for trial in range(600):
+        n = int(rng.integers(3, geometry.SMALL_RING + 1))
+        angles = np.sort(rng.random(n) * 6.3) if trial % 3 else rng.random(n) * 6.3
+        radius = rng.random(n) + 0.1
+        points = np.stack([radius * np.cos(angles), radius * np.sin(angles), rng.random(n) * 0.1], axis=1)
+        points = points[:, rng.permutation(3)] * 10.0 ** rng.integers(-8, 8)
+        if trial % 7 == 0:
+            points[rng.integers(0, n)] = points[rng.integers(0, n)]
+        if trial % 4 == 0:
+            points = points.astype(np.float32)
+        normal = rng.standard_normal(3)
+        cases.append((points, normal))
+    got = [geometry.ear_clip(p, nrm) for p, nrm in cases]
+    monkeypatch.setattr(geometry, "SMALL_RING", 0)
+    want = [geometry.ear_clip(p, nrm) for p, nrm in cases]
+    for a, b in zip(got, want, strict=True):
+        assert a.dtype == b.dtype and a.shape == b.shape and np.array_equal(a, b)
+    assert sum(not np.array_equal(a, np.stack([np.zeros(len(a), int), np.arange(1, len(a) + 1),
+                                               np.arange(2, len(a) + 2)], axis=1)) for a in got) > 100

@@ -377,6 +377,8 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     uv = points[:, [a for a in range(3) if a != axis]].astype(np.float64)
     if normal[axis] * (1 if axis != 1 else -1) < 0:  # keep the projection counter-clockwise
         uv = uv[:, ::-1]
+    if points.shape[0] <= SMALL_RING:
+        return _ear_clip_small(uv.tolist())
     ring = np.arange(points.shape[0])
     out = []
     while ring.shape[0] > 3:
@@ -394,6 +396,36 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
         out.append((ring[k - 1], ring[k], ring[(k + 1) % ring.shape[0]]))
         ring = np.concatenate([ring[:k], ring[k + 1:]])
     out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, ring.shape[0] - 1)]
+    return np.array(out, np.int64).reshape(-1, 3)
+
+
+SMALL_RING = 8
+"""Polygons of at most this many corners are ear-clipped in plain Python floats (``_ear_clip_small``)."""
+
+
+def _ear_clip_small(uv: list[list[float]]) -> np.ndarray:
+    """``ear_clip``'s loop over a small ring of projected corners in Python floats: the same products and
+    differences, each rounded once as NumPy's float64 arrays round them, so the same ears in the same order."""
+
+    def side(u: list[float], v: list[float], w: list[float]) -> float:
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+
+    ring = list(range(len(uv)))
+    out = []
+    while len(ring) > 3:
+        m = len(ring)
+        p = [uv[r] for r in ring]
+        ear = -1
+        for i in range(m):
+            a, b, c = p[i - 1], p[i], p[(i + 1) % m]
+            if side(a, b, c) > 0 and not any(side(a, b, q) > 0 and side(b, c, q) > 0 and side(c, a, q) > 0 for q in p):
+                ear = i
+                break
+        if ear < 0:
+            break
+        out.append((ring[ear - 1], ring[ear], ring[(ear + 1) % m]))
+        del ring[ear]
+    out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, len(ring) - 1)]
     return np.array(out, np.int64).reshape(-1, 3)
 
 
