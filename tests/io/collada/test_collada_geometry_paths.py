@@ -122,8 +122,9 @@ def test_distinct_rows_equal_unique_rows() -> None:
     assert same[0] is same[1] and same[0].tolist() == list(range(50))
 
 
-def test_build_part_is_the_same_without_the_compiled_dedup(monkeypatch: pytest.MonkeyPatch) -> None:
-    """Every corpus primitive: the same part with ``distinct_rows``' compiled dedup and with unique_rows alone."""
+def test_build_part_is_the_same_without_the_compiled_steps(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every corpus primitive: the same part with the compiled steps (``distinct_rows``' dedup, ``fix_concave``'s
+    fold test) and with the NumPy references alone."""
     folder = corpus_dir() / "assimp" / "Collada"
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".dae", ".zae")) if folder.is_dir() else []
     if not files:
@@ -141,6 +142,7 @@ def test_build_part_is_the_same_without_the_compiled_dedup(monkeypatch: pytest.M
             for prim in geom.primitives:
                 with monkeypatch.context() as m:
                     m.setattr(geometry, "_COMPILED", [None])
+                    m.setattr(geometry, "_FOLDED", None)
                     want = geometry.build_part(geom, prim, path)
                 got = geometry.build_part(geom, prim, path)
                 if want is None:
