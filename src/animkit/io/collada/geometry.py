@@ -22,13 +22,25 @@ counter-clockwise, like glTF's.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.document import Geometry, Primitive
 from animkit.io.collada.reader import Input, Source
+from animkit.io.numtext import COMPILED
+
+try:
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]
+
+_FOLDED: Callable[[np.ndarray, np.ndarray, np.ndarray], bytearray | None] | None = (
+    getattr(_numtext, "dae_folded", None) if COMPILED else None)
+"""The compiled fold test of ``fix_concave`` (``_numtext.dae_folded``), when built and not disabled."""
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -66,9 +78,21 @@ def _fan(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     first = np.cumsum(sizes) - sizes
     ntri = np.maximum(sizes - 2, 0)
     face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    j = np.arange(face.shape[0]) - np.repeat(np.cumsum(ntri) - ntri, ntri) + 1
-    base = first[face]
-    return np.stack([base, base + j, base + j + 1], axis=1), face
+    return _fan_rows(first, ntri, face), face
+
+
+def _fan_rows(first: np.ndarray, ntri: np.ndarray, face: np.ndarray) -> np.ndarray:
+    """(T, 3) fan triangles of the polygons ``face`` numbers (its first corner ``first``, ``ntri`` triangles)."""
+    out = np.empty((face.shape[0], 3), np.int64)
+    base = first.take(face)
+    out[:, 0] = base
+    j = np.arange(1, face.shape[0] + 1)  # 1, 2 ... within each polygon: less the fans before it
+    j -= np.repeat(np.cumsum(ntri) - ntri, ntri)
+    j += base
+    out[:, 1] = j
+    j += 1
+    out[:, 2] = j
+    return out
 
 
 def _strips(sizes: np.ndarray) -> np.ndarray:
@@ -135,19 +159,81 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(first occurrence of each distinct row, row -> distinct number): one 1-D key when it fits in int64."""
     if rows.shape[0] == 0:
         return np.zeros(0, np.int64), np.zeros(0, np.int64)
+    key = _row_keys(rows)
+    if key is not None:
+        return _unique_keys(key)
+    _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
+    return first, inverse.reshape(-1)
+
+
+def distinct_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``unique_rows(rows)`` (int64 rows), by the compiled ``_fbxbin.unique_corners`` (a hash and a radix sort) where
+    it is built and the rows are not in order already (each then its own, found from their keys: first and inverse
+    are then one array, ``arange(n)``, so that the caller may skip the gathers it would do with them)."""
+    compiled = _compiled_unique()
+    if compiled is None or rows.shape[0] == 0 or rows.dtype != np.int64:
+        return unique_rows(rows)
+    key = _row_keys(rows)
+    if key is not None and _increasing(key):
+        same = np.arange(rows.shape[0], dtype=np.intp)
+        return same, same
+    n = rows.shape[0]
+    first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
+    distinct = compiled([np.ascontiguousarray(c) for c in rows.T], first, inverse)
+    if distinct < 0:  # (the spans' product reaches 2**62)
+        return unique_rows(rows)
+    return first[:distinct].copy(), inverse
+
+
+_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None] = []
+
+
+def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None:
+    """``_fbxbin.unique_corners`` when built and not disabled (imported at first use: animkit.io.fbx imports this
+    module)."""
+    if not _COMPILED:
+        try:
+            from animkit.io.fbx._fbxbin import unique_corners
+            _COMPILED.append(None if native_disabled() else unique_corners)
+        except ImportError:  # pragma: no cover - depends on the build
+            _COMPILED.append(None)
+    return _COMPILED[0]
+
+
+def _row_keys(rows: np.ndarray) -> np.ndarray | None:
+    """Each (non-empty) row's key, the sum of (column - its minimum) x (product of the spans before it): exact,
+    below 2**62; None where the spans' product reaches that."""
     low = rows.min(axis=0)
     span = [hi - lo + 1 for hi, lo in zip(rows.max(axis=0).tolist(), low.tolist(), strict=True)]  # exact ints
-    if math.prod(span) < 2**62:
-        shifted = rows - low
-        key = shifted[:, 0].copy()  # sum of column * (product of the spans before it): exact, below 2**62
-        base = 1
-        for j in range(1, rows.shape[1]):
-            base *= span[j - 1]
-            key += shifted[:, j] * base
-        _, first, inverse = np.unique(key, return_index=True, return_inverse=True)
-    else:
-        _, first, inverse = np.unique(rows, axis=0, return_index=True, return_inverse=True)
-    return first, inverse.reshape(-1)
+    if math.prod(span) >= 2**62:
+        return None
+    shifted = rows - low
+    key: np.ndarray = shifted[:, 0].copy()
+    base = 1
+    for j in range(1, rows.shape[1]):
+        base *= span[j - 1]
+        key += shifted[:, j] * base
+    return key
+
+
+def _increasing(key: np.ndarray) -> bool:
+    return key.shape[0] < 2 or bool((key[1:] > key[:-1]).all())
+
+
+def _unique_keys(key: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(key, return_index=True, return_inverse=True)``'s index and inverse (its own steps, less its
+    overhead); keys already strictly increasing (a corner per row, in order: the common case) are each their own."""
+    n = key.shape[0]
+    if _increasing(key):
+        return np.arange(n, dtype=np.intp), np.arange(n, dtype=np.intp)
+    perm = key.argsort(kind="stable")
+    aux = key.take(perm)
+    mask = np.empty(n, bool)
+    mask[0] = True
+    np.not_equal(aux[1:], aux[:-1], out=mask[1:])
+    inverse = np.empty(n, np.intp)
+    inverse[perm] = np.cumsum(mask) - 1
+    return perm[mask], inverse
 
 
 def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None:
@@ -159,8 +245,9 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     rows, sizes = _corners(prim, stride, path)
     tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
     used_offsets = sorted({i.offset for i in inputs})
-    first, inverse = unique_rows(rows[:, used_offsets])
-    vrows = rows.take(first, axis=0)
+    first, inverse = distinct_rows(rows[:, used_offsets])
+    in_order = first is inverse  # (distinct_rows: each row is its own vertex, in order)
+    vrows = rows if in_order else rows.take(first, axis=0)
     by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}
     for i in inputs:
         src = geom.sources.get(i.source)
@@ -173,7 +260,8 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
             if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
                 kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
     pos_input, positions = by_semantic["POSITION"][0]
-    part = Part(prim.material, positions[:, :3], inverse.reshape(-1)[tri], vrows[:, pos_input.offset])
+    part = Part(prim.material, positions[:, :3], tri if in_order else inverse.reshape(-1)[tri],
+                vrows[:, pos_input.offset])
     for semantic, least in (("POSITION", 3), ("NORMAL", 3), ("COLOR", 3)):
         for i, values in by_semantic.get(semantic, []):
             if values.shape[1] < least:
@@ -202,27 +290,25 @@ def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]
 # -- concave polygons ---------------------------------------------------------------------------
 
 
-def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int]) -> np.ndarray:
+def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int],
+                compiled: bool = True) -> np.ndarray:
     """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
-    by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped."""
+    by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped.  The test is the
+    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference."""
     if not (sizes > 3).any():
         return tri
     ntri = np.maximum(sizes - 2, 0)
-    face = np.repeat(np.arange(sizes.shape[0]), ntri)
-    fans = tri
-    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
-        bigger = np.flatnonzero(sizes[face] > 3)
-        face, fans = face[bigger], tri.take(bigger, axis=0)
-    face_n, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
-    marked = np.zeros(sizes.shape[0], bool)
-    marked[face[facing < -1e-9 * scale]] = True
-    return clip_folded(positions, tri, sizes, np.flatnonzero(marked), face_n, report)  # (flatnonzero: np.unique's faces)
+    starts = np.cumsum(ntri) - ntri
+    folded = _folded_compiled(positions, tri, sizes) if compiled else None
+    if folded is None:
+        folded = folded_polygons(positions, tri, sizes, ntri, starts)
+    return clip_folded(positions, tri, sizes, folded, report)
 
 
-def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray, face_n: np.ndarray,
+def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray,
                 report: dict[str, int]) -> np.ndarray:
     """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
-    triangles about their Newell normals ``face_n`` (P, 3)."""
+    triangles about their Newell normals."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -236,9 +322,37 @@ def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folde
             continue
         budget -= int(sizes[f])
         ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
-        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], face_n[f])]
+        # its Newell normal, as fan_normals over every polygon gives it (np.bincount sums each polygon's own fans)
+        normal = fan_normals(positions, fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], normal)]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
+
+
+def folded_polygons(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, ntri: np.ndarray, starts: np.ndarray
+                    ) -> np.ndarray:
+    """The polygons (numbers, increasing) some fan triangle of which faces against the polygon's Newell normal."""
+    if (sizes == 3).any():  # a triangle never folds (its Newell normal is its own): test the bigger polygons only
+        big = np.flatnonzero(sizes > 3)
+        nbig = ntri.take(big)
+        face = np.repeat(big, nbig)  # their fans' rows of tri: starts[f], starts[f] + 1 ... for each f in big
+        rows = np.arange(face.shape[0]) + np.repeat(starts.take(big) - (np.cumsum(nbig) - nbig), nbig)
+        fans = tri.take(rows, axis=0)
+    else:
+        face, fans = np.repeat(np.arange(sizes.shape[0]), ntri), tri
+    _, facing, scale = fan_normals(positions, fans, face, sizes.shape[0])
+    marked = np.zeros(sizes.shape[0], bool)
+    marked[face[facing < -1e-9 * scale]] = True
+    return np.flatnonzero(marked)  # np.unique of the faces, without its sort
+
+
+def _folded_compiled(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray) -> np.ndarray | None:
+    """``folded_polygons`` by ``_numtext.dae_folded``; None where it is not built (or disabled) or declines."""
+    if _FOLDED is None or tri.ndim != 2 or tri.shape[1] != 3 or positions.ndim != 2 or positions.shape[1] != 3:
+        return None
+    flags = _FOLDED(np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(tri, dtype=np.int64),
+                    np.ascontiguousarray(sizes, dtype=np.int64))
+    return None if flags is None else np.flatnonzero(np.frombuffer(flags, np.uint8))
 
 
 def fan_normals(positions: np.ndarray, fans: np.ndarray, face: np.ndarray, faces: int
@@ -246,8 +360,8 @@ def fan_normals(positions: np.ndarray, fans: np.ndarray, face: np.ndarray, faces
     """(F, 3) polygon (Newell) normals, the sums of their (T, 3) fan triangles' normals; (T,) each fan normal dotted
     with its polygon's; (T,) the product of their lengths.  The values of ``cross3`` / ``norm`` over (T, 3) rows, computed
     over (T,) columns (the same operations in the same order, so the same bits, several times faster)."""
-    cols = np.ascontiguousarray(positions.T, dtype=np.float64)
-    a, b, c = (cols.take(fans[:, k], axis=1) for k in range(3))
+    cols = positions.take(fans.T, axis=0).astype(np.float64, copy=False).T  # (3 corners, T, 3 axes) -> by axis
+    a, b, c = (np.ascontiguousarray(cols[:, :, k]) for k in range(3))
     u, v = b - a, c - a
     n0 = u[1] * v[2] - u[2] * v[1]
     n1 = u[2] * v[0] - u[0] * v[2]
@@ -272,6 +386,8 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
     uv = points[:, [a for a in range(3) if a != axis]].astype(np.float64)
     if normal[axis] * (1 if axis != 1 else -1) < 0:  # keep the projection counter-clockwise
         uv = uv[:, ::-1]
+    if points.shape[0] <= SMALL_RING:
+        return _ear_clip_small(uv.tolist())
     ring = np.arange(points.shape[0])
     out = []
     while ring.shape[0] > 3:
@@ -289,6 +405,36 @@ def ear_clip(points: np.ndarray, normal: np.ndarray) -> np.ndarray:
         out.append((ring[k - 1], ring[k], ring[(k + 1) % ring.shape[0]]))
         ring = np.concatenate([ring[:k], ring[k + 1:]])
     out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, ring.shape[0] - 1)]
+    return np.array(out, np.int64).reshape(-1, 3)
+
+
+SMALL_RING = 8
+"""Polygons of at most this many corners are ear-clipped in plain Python floats (``_ear_clip_small``)."""
+
+
+def _ear_clip_small(uv: list[list[float]]) -> np.ndarray:
+    """``ear_clip``'s loop over a small ring of projected corners in Python floats: the same products and
+    differences, each rounded once as NumPy's float64 arrays round them, so the same ears in the same order."""
+
+    def side(u: list[float], v: list[float], w: list[float]) -> float:
+        return (v[0] - u[0]) * (w[1] - u[1]) - (v[1] - u[1]) * (w[0] - u[0])
+
+    ring = list(range(len(uv)))
+    out = []
+    while len(ring) > 3:
+        m = len(ring)
+        p = [uv[r] for r in ring]
+        ear = -1
+        for i in range(m):
+            a, b, c = p[i - 1], p[i], p[(i + 1) % m]
+            if side(a, b, c) > 0 and not any(side(a, b, q) > 0 and side(b, c, q) > 0 and side(c, a, q) > 0 for q in p):
+                ear = i
+                break
+        if ear < 0:
+            break
+        out.append((ring[ear - 1], ring[ear], ring[(ear + 1) % m]))
+        del ring[ear]
+    out += [(ring[0], ring[k], ring[k + 1]) for k in range(1, len(ring) - 1)]
     return np.array(out, np.int64).reshape(-1, 3)
 
 

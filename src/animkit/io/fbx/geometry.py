@@ -269,7 +269,7 @@ def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, face: np.n
         if folded == 0:
             return tri
         if folded > 0:
-            return clip_folded(positions.take(c.points, axis=0), tri, c.sizes, np.flatnonzero(marked), face_n, report)
+            return clip_folded(positions.take(c.points, axis=0), tri, c.sizes, np.flatnonzero(marked), report)
     return fix_concave(positions.take(c.points, axis=0), tri, c.sizes, report)
 
 
