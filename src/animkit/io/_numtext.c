@@ -1087,7 +1087,7 @@ static PyObject *xml_counts(PyObject *self, PyObject *arg) {
 }
 
 
-/*   dae_folded(positions, tri, sizes) -> bytearray of F flags (1: the polygon's fan folds over itself), or None
+/*   dae_folded(positions, tri, sizes[, points]) -> bytearray of F flags (1: the polygon's fan folds over itself), or None
  *
  * animkit/io/collada/geometry.py's ``fix_concave`` test (the reference: ``fan_normals`` and ``facing < -1e-9 *
  * scale``): positions a C-contiguous float64 (V, 3) buffer, tri a C-contiguous int64 (T, 3) buffer of the polygons'
@@ -1096,22 +1096,25 @@ static PyObject *xml_counts(PyObject *self, PyObject *arg) {
  * triangle's normal n = (b - a) x (c - a) (the components as fan_normals writes them), their sum N in fan order
  * (np.bincount's), and the polygon is flagged where some fan has n . N (summed in component order, as np.einsum
  * does) < -1e-9 x |n| |N| (each length the sqrt of its squares summed in component order): the same operations
- * in the same order, so the same bits and the same flags.  None where the rows do not add up to T or a vertex
- * number is outside 0 ... V - 1 (the caller's NumPy path decides); TypeError / ValueError for other buffers. */
+ * in the same order, so the same bits and the same flags.  With ``points`` (int64 (C,), the FBX reader's corners'
+ * control points) tri's numbers are corners and a corner's position is positions[points[corner]]: the test of
+ * fix_concave(positions[points], tri, sizes) without that gather.  None where the rows do not add up to T or a
+ * number is outside 0 ... V - 1 (or a corner outside 0 ... C - 1, or its point outside 0 ... V - 1): the caller's
+ * NumPy path decides; TypeError / ValueError for other buffers. */
 
 static PyObject *dae_folded(PyObject *self, PyObject *args) {
     (void)self;
-    Py_buffer pos, tri, sizes;
-    if (!PyArg_ParseTuple(args, "y*y*y*", &pos, &tri, &sizes)) return NULL;
+    Py_buffer pos, tri, sizes, points = {0};
+    if (!PyArg_ParseTuple(args, "y*y*y*|y*", &pos, &tri, &sizes, &points)) return NULL;
     PyObject *out = NULL;
     int declined = 0;  /* None: the NumPy path decides */
-    if (pos.len % 24 || tri.len % 24 || sizes.len % 8) {
-        PyErr_SetString(PyExc_ValueError, "dae_folded: (V, 3) float64, (T, 3) int64 and (F,) int64 buffers");
+    if (pos.len % 24 || tri.len % 24 || sizes.len % 8 || points.len % 8) {
+        PyErr_SetString(PyExc_ValueError, "dae_folded: (V, 3) float64, (T, 3) int64, (F,) and (C,) int64 buffers");
         goto done;
     }
-    Py_ssize_t nv = pos.len / 24, nt = tri.len / 24, nf = sizes.len / 8, row = 0;
+    Py_ssize_t nv = pos.len / 24, nt = tri.len / 24, nf = sizes.len / 8, nc = points.len / 8, row = 0;
     const double *P = pos.buf;
-    const int64_t *R = tri.buf, *S = sizes.buf;
+    const int64_t *R = tri.buf, *S = sizes.buf, *C = points.buf;
     out = PyByteArray_FromStringAndSize(NULL, nf);
     if (!out) goto done;
     char *flag = PyByteArray_AS_STRING(out);
@@ -1124,6 +1127,10 @@ static PyObject *dae_folded(PyObject *self, PyObject *args) {
             for (Py_ssize_t pass = 0; pass < 2; pass++) {
                 for (Py_ssize_t t = row; t < row + k; t++) {
                     int64_t ia = R[3 * t], ib = R[3 * t + 1], ic = R[3 * t + 2];
+                    if (C) {  /* corners -> their points */
+                        if (ia < 0 || ia >= nc || ib < 0 || ib >= nc || ic < 0 || ic >= nc) { declined = 1; goto done; }
+                        ia = C[ia], ib = C[ib], ic = C[ic];
+                    }
                     if (ia < 0 || ia >= nv || ib < 0 || ib >= nv || ic < 0 || ic >= nv) { declined = 1; goto done; }
                     const double *a = P + 3 * ia, *b = P + 3 * ib, *c = P + 3 * ic;
                     double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
@@ -1147,6 +1154,7 @@ static PyObject *dae_folded(PyObject *self, PyObject *args) {
     }
     declined = row != nt;
 done:
+    if (points.obj) PyBuffer_Release(&points);
     PyBuffer_Release(&pos);
     PyBuffer_Release(&tri);
     PyBuffer_Release(&sizes);

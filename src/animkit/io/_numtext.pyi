@@ -16,5 +16,5 @@ def dae_numbers(data: bytes, start: int, end: int, integer: bool, /) -> bytearra
 def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
     """``data.count`` of ``<``, ``</``, ``="`` and ``='``."""
 
-def dae_folded(positions: bytes, tri: bytes, sizes: bytes, /) -> bytearray | None:
+def dae_folded(positions: bytes, tri: bytes, sizes: bytes, points: bytes = ..., /) -> bytearray | None:
     """One flag a polygon: whether its fan folds over itself (``collada.geometry.fix_concave``'s test), or None."""

@@ -189,7 +189,7 @@ def test_compiled_fold_test_flags_the_polygons_the_reference_flags() -> None:
         ntri = np.maximum(sizes - 2, 0)
         starts = np.cumsum(ntri) - ntri
         want = geometry.folded_polygons(positions, tri, sizes, ntri, starts)
-        got = geometry._folded_compiled(positions, tri, sizes)
+        got = geometry.folded_compiled(positions, tri, sizes)
         assert got is not None and np.array_equal(got, want), trial
         flagged += want.size
         mine: dict[str, int] = {}

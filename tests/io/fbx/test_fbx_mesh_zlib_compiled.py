@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from animkit.errors import FormatError
+from animkit.io.collada.geometry import folded_compiled
 from animkit.io.fbx import binary, geometry, parse
 from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where
@@ -230,11 +231,13 @@ def test_zlib_arrays_inflated_in_c_draw_on_max_inflated_bytes_as_the_python_read
     assert "max_inflated_bytes" in str(_tree(data, True, total - 1))
 
 
-@needs_mesh
-def test_compiled_fold_test_equals_fan_normals_bit_for_bit() -> None:
+@pytest.mark.skipif(folded_compiled(np.zeros((3, 3)), np.zeros((1, 3), np.int64), np.array([3])) is None,
+                    reason="animkit.io._numtext is not built")
+def test_compiled_fold_test_through_the_corners_points_equals_fan_normals() -> None:
     """Random polygons of 3 to 9 corners (points random, on a plane, collinear, repeated, of tiny and huge
-    magnitudes): the same Newell normals, bit for bit, and the same polygons marked as ``fix_concave`` marks them;
-    out-of-range numbers refused (-1)."""
+    magnitudes), their corners mapped to control points in random order: ``_numtext.dae_folded`` through the points
+    marks the polygons ``fix_concave`` marks on the gathered positions (``fan_normals``); a corner past the points or a
+    point past the positions declined (None)."""
     from animkit.io.collada.geometry import fan_normals
 
     rng = np.random.default_rng(9)
@@ -251,25 +254,22 @@ def test_compiled_fold_test_equals_fan_normals_bit_for_bit() -> None:
             positions = np.outer(rng.standard_normal(n), [1.0, 2.0, 3.0])  # collinear
         elif kind == 3:
             positions = positions.round(0)[rng.integers(0, max(1, n // 2), n)]  # repeated points
-        c.points = np.arange(n, dtype=np.int64)
+        c.points = rng.permutation(n).astype(np.int64)
         tri, face = geometry.fan(c)
-        face_n, marked = np.empty((sizes.shape[0], 3)), np.empty(sizes.shape[0], np.uint8)
-        count = geometry._COMPILED_FOLDED(positions, c.points, tri, face, c.sizes, face_n, marked)
+        got = folded_compiled(positions, tri, c.sizes, c.points)
         big = sizes[face] > 3
-        want_n, facing, scale = fan_normals(positions, tri[big], face[big], sizes.shape[0])
+        _, facing, scale = fan_normals(positions.take(c.points, axis=0), tri[big], face[big], sizes.shape[0])
         want = np.zeros(sizes.shape[0], bool)
         want[face[big][facing < -1e-9 * scale]] = True
-        assert count == int(want.sum()) and np.array_equal(marked.astype(bool), want)
-        assert want_n[sizes > 3].tobytes() == face_n[sizes > 3].tobytes()
-        marked_total += count
+        assert got is not None and np.array_equal(got, np.flatnonzero(want))
+        marked_total += got.shape[0]
     assert marked_total > 100
-    face_n, marked = np.empty((1, 3)), np.empty(1, np.uint8)
     one = np.array([4], np.int64)
     tri = np.array([[0, 1, 2], [0, 2, 3]], np.int64)
-    args = (np.zeros((4, 3)), np.arange(4, dtype=np.int64), tri, np.zeros(2, np.int64), one, face_n, marked)
-    assert geometry._COMPILED_FOLDED(*args) == 0
-    assert geometry._COMPILED_FOLDED(args[0][:3], *args[1:]) == -1  # a point past the positions
-    assert geometry._COMPILED_FOLDED(args[0], args[1], tri + 1, *args[3:]) == -1  # a corner past the points
+    points = np.arange(4, dtype=np.int64)
+    assert folded_compiled(np.zeros((4, 3)), tri, one, points).size == 0
+    assert folded_compiled(np.zeros((3, 3)), tri, one, points) is None  # a point past the positions
+    assert folded_compiled(np.zeros((4, 3)), tri + 1, one, points) is None  # a corner past the points
 
 
 def _pvi(sizes: np.ndarray, rng: np.random.Generator) -> np.ndarray:

@@ -38,7 +38,7 @@ try:
 except ImportError:  # pragma: no cover - depends on the build
     _numtext = None  # type: ignore[assignment]
 
-_FOLDED: Callable[[np.ndarray, np.ndarray, np.ndarray], bytearray | None] | None = (
+_FOLDED: Callable[..., bytearray | None] | None = (
     getattr(_numtext, "dae_folded", None) if COMPILED else None)
 """The compiled fold test of ``fix_concave`` (``_numtext.dae_folded``), when built and not disabled."""
 
@@ -299,7 +299,7 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
         return tri
     ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
-    folded = _folded_compiled(positions, tri, sizes) if compiled else None
+    folded = folded_compiled(positions, tri, sizes) if compiled else None
     if folded is None:
         folded = folded_polygons(positions, tri, sizes, ntri, starts)
     return clip_folded(positions, tri, sizes, folded, report)
@@ -346,12 +346,15 @@ def folded_polygons(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, n
     return np.flatnonzero(marked)  # np.unique of the faces, without its sort
 
 
-def _folded_compiled(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray) -> np.ndarray | None:
-    """``folded_polygons`` by ``_numtext.dae_folded``; None where it is not built (or disabled) or declines."""
+def folded_compiled(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, points: np.ndarray | None = None
+                     ) -> np.ndarray | None:
+    """``folded_polygons`` by ``_numtext.dae_folded``; None where it is not built (or disabled) or declines.  With
+    ``points`` (the FBX reader's corners' control points) ``tri`` holds corners: the test of ``positions[points]``."""
     if _FOLDED is None or tri.ndim != 2 or tri.shape[1] != 3 or positions.ndim != 2 or positions.shape[1] != 3:
         return None
+    more = () if points is None else (np.ascontiguousarray(points, dtype=np.int64),)
     flags = _FOLDED(np.ascontiguousarray(positions, dtype=np.float64), np.ascontiguousarray(tri, dtype=np.int64),
-                    np.ascontiguousarray(sizes, dtype=np.int64))
+                    np.ascontiguousarray(sizes, dtype=np.int64), *more)
     return None if flags is None else np.flatnonzero(np.frombuffer(flags, np.uint8))
 
 

@@ -91,16 +91,6 @@
  * polygon, starts (P), sizes (P), face (T), triangles (3T, corner numbers), one index column per layer (its
  * value row, D for a missing value), the material slot of each corner.  None, nothing trusted, where a control
  * point reaches ``num_points``, an index passes its table or its D rows, or a mapping or buffer is out of range.
- *
- *   folded_faces(positions, points, tri, face, sizes, face_n, marked) -> the number of folded polygons, or -1
- *
- * The fold test of animkit/io/collada/geometry.py's ``fix_concave`` (``fan_normals``, the reference) over the
- * polygons of more than 3 corners: each fan triangle's normal (corner positions ``positions[points[corner]]``,
- * float64 (V, 3)), the polygon's Newell normal their sum in fan order, into ``face_n`` (float64 (P, 3), zero for
- * the other polygons), and ``marked[p]`` (uint8) 1 where a fan's normal dotted with its polygon's is below -1e-9
- * times the product of their lengths: the same operations in the same order, so the same bits.  ``tri`` (3T
- * corner numbers) and ``face`` (T) are the fans in polygon order.  -1, nothing trusted, where a number is out of
- * range (the reference then runs).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -1216,80 +1206,6 @@ done:
     return result;
 }
 
-/* -- Folded polygons ------------------------------------------------------------------------------- */
-
-static PyObject *folded_faces(PyObject *self, PyObject *args) {
-    (void)self;
-    PyObject *objs[7];
-    if (!PyArg_ParseTuple(args, "OOOOOOO", &objs[0], &objs[1], &objs[2], &objs[3], &objs[4], &objs[5], &objs[6]))
-        return NULL;
-    Py_buffer v[7];
-    int got = 0;
-    Py_ssize_t result = -1;
-    static const int sizes_of[7] = {8, 8, 8, 8, 8, 8, 1};
-    for (; got < 7; got++) {
-        int flags = PyBUF_C_CONTIGUOUS | (got >= 5 ? PyBUF_WRITABLE : 0);
-        if (PyObject_GetBuffer(objs[got], &v[got], flags) < 0) goto done;
-        if (v[got].itemsize != sizes_of[got]) {
-            got++;
-            PyErr_SetString(PyExc_ValueError, "folded_faces: float64 / int64 buffers and a uint8 one");
-            goto done;
-        }
-    }
-    {
-        const double *pos = (const double *)v[0].buf;
-        const int64_t *points = (const int64_t *)v[1].buf, *tri = (const int64_t *)v[2].buf,
-                      *face = (const int64_t *)v[3].buf, *sizes = (const int64_t *)v[4].buf;
-        double *fn = (double *)v[5].buf;
-        unsigned char *marked = (unsigned char *)v[6].buf;
-        int64_t V = (int64_t)(v[0].len / 24), C = (int64_t)(v[1].len / 8), T = (int64_t)(v[3].len / 8),
-                P = (int64_t)(v[4].len / 8);
-        if (v[2].len / 24 < T || v[5].len / 24 < P || v[6].len < P) {
-            PyErr_SetString(PyExc_ValueError, "folded_faces: tri of 3T values, face_n of 3P and marked of P");
-            goto done;
-        }
-        for (int64_t t = 0; t < T; t++) {
-            if (face[t] < 0 || face[t] >= P) goto done;
-            for (int k = 0; k < 3; k++) {
-                int64_t corner = tri[3 * t + k];
-                if (corner < 0 || corner >= C || points[corner] < 0 || points[corner] >= V) goto done;
-            }
-        }
-        memset(fn, 0, sizeof(double) * 3 * (size_t)P);
-        memset(marked, 0, (size_t)P);
-        /* pass 1: the Newell normals (fan normals summed in fan order); pass 2: each fan against its polygon's */
-        for (int pass = 0; pass < 2; pass++) {
-            for (int64_t t = 0; t < T; t++) {
-                int64_t f = face[t];
-                if (sizes[f] <= 3) continue;
-                const double *a = pos + 3 * points[tri[3 * t]], *b = pos + 3 * points[tri[3 * t + 1]],
-                             *c = pos + 3 * points[tri[3 * t + 2]];
-                double u0 = b[0] - a[0], u1 = b[1] - a[1], u2 = b[2] - a[2];
-                double v0 = c[0] - a[0], v1 = c[1] - a[1], v2 = c[2] - a[2];
-                double n0 = u1 * v2 - u2 * v1, n1 = u2 * v0 - u0 * v2, n2 = u0 * v1 - u1 * v0;
-                double *g = fn + 3 * f;
-                if (pass == 0) {
-                    g[0] += n0;
-                    g[1] += n1;
-                    g[2] += n2;
-                } else {
-                    double facing = n0 * g[0] + n1 * g[1];
-                    facing = facing + n2 * g[2];
-                    if (!(facing < 0.0) || marked[f]) continue;  /* scale >= 0 (or NaN): only a negative one can mark */
-                    double scale = sqrt(n0 * n0 + n1 * n1 + n2 * n2) * sqrt(g[0] * g[0] + g[1] * g[1] + g[2] * g[2]);
-                    if (facing < -1e-9 * scale) marked[f] = 1;
-                }
-            }
-        }
-        result = 0;
-        for (int64_t f = 0; f < P; f++) result += marked[f];
-    }
-done:
-    for (int j = 0; j < got; j++) PyBuffer_Release(&v[j]);
-    if (PyErr_Occurred()) return NULL;
-    return PyLong_FromSsize_t(result);
-}
-
 static PyMethodDef methods[] = {
     {"tree", tree, METH_VARARGS, "Binary FBX records into an FBXNode tree (see the module source)."},
     {"text", text, METH_VARARGS, "ASCII FBX text into an FBXNode tree (see the module source)."},
@@ -1299,7 +1215,6 @@ static PyMethodDef methods[] = {
     {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {"mesh_columns", mesh_columns, METH_VARARGS, "geometry.py's corner split of a mesh (see the module source)."},
-    {"folded_faces", folded_faces, METH_VARARGS, "collada.geometry.fix_concave's fold test (see the module source)."},
     {NULL, NULL, 0, NULL},
 };
 

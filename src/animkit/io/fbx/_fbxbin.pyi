@@ -35,5 +35,3 @@ def mesh_columns(pvi: Any, num_points: int, layers: list[tuple[int, Any, int]], 
                  ) -> tuple[int, int] | None:
     """``geometry``'s corner split into ``block``: (polygons, triangles), or None where the NumPy path must decide."""
 
-def folded_faces(positions: Any, points: Any, tri: Any, face: Any, sizes: Any, face_n: Any, marked: Any, /) -> int:
-    """``fix_concave``'s fold test into ``face_n`` / ``marked``: the number of folded polygons, or -1 (out of range)."""

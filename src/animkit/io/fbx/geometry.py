@@ -21,22 +21,19 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import FormatError
-from animkit.io.collada.geometry import clip_folded, fix_concave, unique_rows
+from animkit.io.collada.geometry import clip_folded, fix_concave, folded_compiled, unique_rows
 from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where, array_of
 
 _COMPILED_UNIQUE: Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None
 _COMPILED_MESH: Callable[..., tuple[int, int] | None] | None
-_COMPILED_FOLDED: Callable[..., int] | None
-try:  # the compiled corner dedup, corner split and fold test, beside the binary record walk
-    from animkit.io.fbx._fbxbin import folded_faces as _compiled_folded
+try:  # the compiled corner dedup and corner split, beside the binary record walk
     from animkit.io.fbx._fbxbin import mesh_columns as _compiled_mesh
     from animkit.io.fbx._fbxbin import unique_corners as _compiled_unique
     _COMPILED_UNIQUE = None if native_disabled() else _compiled_unique
     _COMPILED_MESH = None if native_disabled() else _compiled_mesh
-    _COMPILED_FOLDED = None if native_disabled() else _compiled_folded
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_UNIQUE = _COMPILED_MESH = _COMPILED_FOLDED = None
+    _COMPILED_UNIQUE = _COMPILED_MESH = None
 
 MAPPINGS = {"ByPolygonVertex": "corner", "ByVertice": "point", "ByVertex": "point", "ByControlPoint": "point",
             "ByPolygon": "polygon", "AllSame": "all", "NoMappingInformation": "all", "ByEdge": "edge"}
@@ -235,11 +232,11 @@ def _read_mesh_compiled(geo: Obj, where: Where) -> MeshData | None:
 def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.ndarray], material: np.ndarray,
            tri: np.ndarray, face: np.ndarray, compiled: bool = False) -> MeshData:
     """The vertices (distinct corner keys) and triangles of a mesh from its corner columns (the fold test of
-    ``fix_concave`` by ``_fbxbin.folded_faces`` where ``compiled``)."""
+    ``fix_concave`` compiled where ``compiled``: ``concave_fixed``)."""
     columns = [*columns, material]
     report: dict[str, int] = {}
     if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
-        tri = concave_fixed(positions, c, tri, face, report, compiled)
+        tri = concave_fixed(positions, c, tri, report, compiled)
     first, inverse = unique_corners(columns)
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
     points = c.points[first]  # (row gathers by take(axis=0): the values of fancy indexing, several times faster)
@@ -256,20 +253,14 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
     return out
 
 
-def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, face: np.ndarray, report: dict[str, int],
-                  compiled: bool) -> np.ndarray:
-    """``fix_concave(positions[c.points], tri, c.sizes, report)``, its fold test by ``_fbxbin.folded_faces`` where
-    ``compiled`` (and built): the corner positions gathered only when a polygon folds."""
-    if compiled and _COMPILED_FOLDED is not None:
-        p = c.sizes.shape[0]
-        face_n, marked = np.empty((p, 3)), np.empty(p, np.uint8)
-        folded = _COMPILED_FOLDED(np.ascontiguousarray(positions, np.float64), np.ascontiguousarray(c.points),
-                                  np.ascontiguousarray(tri), np.ascontiguousarray(face), np.ascontiguousarray(c.sizes),
-                                  face_n, marked)
-        if folded == 0:
-            return tri
-        if folded > 0:
-            return clip_folded(positions.take(c.points, axis=0), tri, c.sizes, np.flatnonzero(marked), report)
+def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, report: dict[str, int], compiled: bool
+                  ) -> np.ndarray:
+    """``fix_concave(positions[c.points], tri, c.sizes, report)``, its fold test compiled where ``compiled`` (and
+    built: ``_numtext.dae_folded`` through the corners' points): the corner positions gathered only when a polygon
+    folds."""
+    folded = folded_compiled(positions, tri, c.sizes, c.points) if compiled else None
+    if folded is not None:
+        return tri if folded.size == 0 else clip_folded(positions.take(c.points, axis=0), tri, c.sizes, folded, report)
     return fix_concave(positions.take(c.points, axis=0), tri, c.sizes, report)
 
 
