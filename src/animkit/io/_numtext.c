@@ -280,16 +280,13 @@ static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_
     return 0;
 }
 
-static PyObject *md5_tokens(PyObject *self, PyObject *text) {
-    (void)self;
-    const unsigned char *s;
-    Py_ssize_t n;
-    int got_text = text_bytes(text, "md5_tokens", 1, &s, &n);
-    if (got_text < 0) return NULL;
-    if (got_text == 0) Py_RETURN_NONE;
-    TokenBuf b = {0};
+/* The tokens of s[0..n) into ``b`` (md5_tokens' cut): 1 when read, 0 when the text is one md5_tokens leaves to
+ * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case. */
+static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
+    TokenBuf b = *bp;
+    int status = 1;
     /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
-    if (n / 5 > 0 && token_reserve(&b, n / 5) < 0) { token_buf_free(&b); return NULL; }
+    if (n / 5 > 0 && token_reserve(&b, n / 5) < 0) { status = -1; goto done; }
     Py_ssize_t i = 0;
     while (i < n) {
         unsigned char c = s[i];
@@ -323,7 +320,7 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
                 break;
             }
             int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
-            if (plain < 0) { token_buf_free(&b); return NULL; }
+            if (plain < 0) { status = -1; goto done; }
             if (plain == 1 && (p == n || word_stop(s, p, n))) {
                 if (!isfinite(v)) goto other;
                 Py_ssize_t digits = start, stop = p;
@@ -345,8 +342,27 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
             }
             got = token_push(&b, T_WORD, start, i, code);
         }
-        if (got < 0) { token_buf_free(&b); return NULL; }
+        if (got < 0) { status = -1; goto done; }
     }
+    goto done;
+other:
+    status = 0;
+done:
+    *bp = b;
+    return status;
+}
+
+static PyObject *md5_tokens(PyObject *self, PyObject *text) {
+    (void)self;
+    const unsigned char *s;
+    Py_ssize_t n;
+    int got_text = text_bytes(text, "md5_tokens", 1, &s, &n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
+    TokenBuf b = {0};
+    int scanned = md5_scan(s, n, &b);
+    if (scanned < 0) { token_buf_free(&b); return NULL; }
+    if (scanned == 0) { token_buf_free(&b); Py_RETURN_NONE; }
     static const char none[1] = "";  /* no token: y# needs a pointer */
     PyObject *values = PyByteArray_FromStringAndSize(b.count ? (const char *)b.values : none, b.count * 8);
     PyObject *out = !values ? NULL
@@ -355,14 +371,12 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
                                     (const char *)b.ends, b.count * 8, values);
     token_buf_free(&b);
     return out;
-other:
-    token_buf_free(&b);
-    Py_RETURN_NONE;
 }
 
 static PyObject *dae_strip(PyObject *self, PyObject *args);  /* COLLADA: at the end of the file */
 static PyObject *dae_numbers(PyObject *self, PyObject *args);
 static PyObject *xml_counts(PyObject *self, PyObject *data);
+static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -370,6 +384,7 @@ static PyMethodDef methods[] = {
     {"dae_strip", dae_strip, METH_VARARGS, "A COLLADA document with its long number runs cut out, and where they were."},
     {"dae_numbers", dae_numbers, METH_VARARGS, "decimals(data[start:end], False, integer), read in place."},
     {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
+    {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1080,4 +1095,259 @@ static PyObject *xml_counts(PyObject *self, PyObject *arg) {
     count_pairs(data.buf, data.len, '=', '"', '\'', &dq, &sq);
     PyBuffer_Release(&data);
     return Py_BuildValue("(nnnn)", lt, closes, dq, sq);
+}
+
+
+/*   md5_mesh(text, max_slots_base, slots_per_record) -> (commandline, names, parents, joints, meshes)
+ *                                                    -> None   when the fast path does not read the text
+ *
+ * A whole .md5mesh read in one call: the tokens of md5_scan, walked as animkit/io/md5/parse.py's ``_md5mesh``
+ * (the reference) walks them, every record checked there as the reference checks it.  It reads a subset of
+ * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
+ * given twice, an index or count not a plain integer of at most 9 digits, a str of more than one byte a
+ * character), gives None and the caller's Python readers read (and report) the text.  Every count is checked
+ * against the tokens left before its arrays are allocated, every index against what it indexes.
+ *
+ * commandline: str ("" when absent); names: list of str; parents: bytearray of J int64; joints: bytearray of
+ * J x 6 float64 (position, orientation x y z); meshes: list of (shader, uvs (V x 2 float64), verts (V x 2
+ * int64: first weight, weight count), tris (T x 3 int64), weight_joint (W int64), weights (W x 4 float64:
+ * bias, position)), each a bytearray. */
+
+typedef struct {
+    PyObject *text;
+    const unsigned char *s;
+    TokenBuf b;
+    Py_ssize_t i;
+} MeshWalk;
+
+/* Whether token k is the word ``word`` (md5_tokens kind 1 spelled so). */
+static int walk_word(const MeshWalk *w, Py_ssize_t k, const char *word) {
+    if (k >= w->b.count || w->b.kinds[k] != T_WORD) return 0;
+    size_t len = strlen(word);
+    return (size_t)(w->b.ends[k] - w->b.starts[k]) == len && memcmp(w->s + w->b.starts[k], word, len) == 0;
+}
+
+/* The next token as a plain integer of at least ``low`` (``_Reader.integer``), or -1 past the tokens / not one. */
+static int64_t walk_integer(MeshWalk *w, int64_t low) {
+    if (w->i >= w->b.count || w->b.kinds[w->i] != T_INTEGER) return -1;
+    int64_t v = (int64_t)w->b.values[w->i++];
+    return v >= low ? v : -1;
+}
+
+/* The next token if it is of ``kind``: 1 and one token on, else 0. */
+static int walk_kind(MeshWalk *w, char kind) {
+    if (w->i >= w->b.count || w->b.kinds[w->i] != kind) return 0;
+    w->i++;
+    return 1;
+}
+
+/* The string token k without its quotes (a new reference), NULL with an exception set. */
+static PyObject *walk_string(const MeshWalk *w, Py_ssize_t k) {
+    return PyUnicode_Substring(w->text, (Py_ssize_t)w->b.starts[k] + 1, (Py_ssize_t)w->b.ends[k] - 1);
+}
+
+/* ``count`` records of ``layout`` from the read position (as ``CompiledTokens.records``): a layout char a
+ * token, 'n' a number (kind 0 or 7), 'i' a plain integer (kind 7), 's' a string, '(' ')' those, 'w' the word
+ * ``literal``; 1 and the position past them, else 0. */
+static int walk_records(MeshWalk *w, Py_ssize_t count, const char *layout, const char *literal) {
+    Py_ssize_t width = (Py_ssize_t)strlen(layout);
+    if (count > (w->b.count - w->i) / width) return 0;
+    const char *kinds = w->b.kinds + w->i;
+    for (Py_ssize_t r = 0; r < count; r++, kinds += width) {
+        for (Py_ssize_t c = 0; c < width; c++) {
+            char k = kinds[c];
+            int ok;
+            switch (layout[c]) {
+            case 'n': ok = k == T_NUMBER || k == T_INTEGER; break;
+            case 'i': ok = k == T_INTEGER; break;
+            case 's': ok = k == T_STRING; break;
+            case '(': ok = k == T_LPAREN; break;
+            case ')': ok = k == T_RPAREN; break;
+            default: ok = walk_word(w, w->i + r * width + c, literal); break;
+            }
+            if (!ok) return 0;
+        }
+    }
+    return 1;
+}
+
+/* A new bytearray of n items of 8 bytes (n checked against the tokens already: no overflow), NULL on error. */
+static PyObject *walk_array(Py_ssize_t n, void **data) {
+    PyObject *out = PyByteArray_FromStringAndSize(NULL, n * 8);
+    if (out) *data = PyByteArray_AS_STRING(out);
+    return out;
+}
+
+/* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1: the ``columns`` of ``layout`` (digits, in
+ * order) into a new bytearray of N x len(columns) 8-byte slots, a float64 for an 'n' column, an int64 for an 'i'
+ * one; *count N.  NULL where the reference would not read it so (no exception set), or on error. */
+static PyObject *walk_block(MeshWalk *w, const char *layout, const char *literal, const char *columns,
+                            Py_ssize_t *count) {
+    int64_t n = walk_integer(w, 0);
+    if (n < 0 || !walk_records(w, (Py_ssize_t)n, layout, literal)) return NULL;
+    Py_ssize_t width = (Py_ssize_t)strlen(layout), cols = (Py_ssize_t)strlen(columns);
+    const double *v = w->b.values + w->i;
+    for (Py_ssize_t r = 0; r < n; r++) {
+        if (v[r * width + 1] != (double)r) return NULL;  /* vert / tri / weight r numbered r */
+    }
+    void *data = NULL;
+    PyObject *out = walk_array((Py_ssize_t)n * cols, &data);
+    if (!out) return NULL;
+    double *f = data;
+    int64_t *k = data;
+    for (Py_ssize_t r = 0; r < n; r++, v += width) {
+        for (Py_ssize_t c = 0; c < cols; c++) {
+            Py_ssize_t at = columns[c] - '0';
+            if (layout[at] == 'i') k[r * cols + c] = (int64_t)v[at];
+            else f[r * cols + c] = v[at];
+        }
+    }
+    w->i += (Py_ssize_t)n * width;
+    *count = (Py_ssize_t)n;
+    return out;
+}
+
+static int64_t slot_int(const void *data, Py_ssize_t k) {
+    int64_t v;
+    memcpy(&v, (const char *)data + 8 * k, 8);
+    return v;
+}
+
+static double slot_float(const void *data, Py_ssize_t k) {
+    double v;
+    memcpy(&v, (const char *)data + 8 * k, 8);
+    return v;
+}
+
+/* One ``mesh { }`` block (``parse.read_mesh`` + ``parse._mesh``'s checks): a new (shader, verts, tris, weights)
+ * tuple, verts V x (u, v, first weight, weight count), tris T x 3, weights W x (joint, bias, x, y, z) (the slots
+ * of walk_block); NULL where the reference would not read it so (no exception set), or on error. */
+static PyObject *walk_mesh(MeshWalk *w, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
+    if (!walk_kind(w, T_LBRACE)) return NULL;
+    Py_ssize_t shader = -1, nv = -1, nt = -1, nw = -1;
+    PyObject *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
+    while (!walk_kind(w, T_RBRACE)) {
+        Py_ssize_t key = w->i++;
+        if (walk_word(w, key, "shader") && shader < 0) {
+            if (!walk_kind(w, T_STRING)) goto done;
+            shader = w->i - 1;
+        } else if (walk_word(w, key, "numverts") && !verts) {
+            if (!(verts = walk_block(w, "wi(nn)ii", "vert", "3467", &nv))) goto done;
+        } else if (walk_word(w, key, "numtris") && !tris) {
+            if (!(tris = walk_block(w, "wiiii", "tri", "234", &nt))) goto done;
+        } else if (walk_word(w, key, "numweights") && !weights) {
+            if (!(weights = walk_block(w, "wiin(nnn)", "weight", "23567", &nw))) goto done;
+        } else {
+            goto done;  /* an unknown key, a key given twice, the end of the tokens */
+        }
+    }
+    if (!verts || !tris || !weights) goto done;
+    const void *vd = PyByteArray_AS_STRING(verts), *td = PyByteArray_AS_STRING(tris);
+    const void *wd = PyByteArray_AS_STRING(weights);
+    for (Py_ssize_t t = 0; t < nt * 3; t++) {
+        int64_t corner = slot_int(td, t);
+        if (corner < 0 || corner >= nv) goto done;
+    }
+    int64_t most = 0;
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        int64_t first = slot_int(vd, 4 * v + 2), count = slot_int(vd, 4 * v + 3);
+        if (count < 1 || first < 0 || first > (nw > 0 ? nw - 1 : 0) || first + count > nw) goto done;
+        if (count > most) most = count;
+    }
+    if (nv && (nv > INT64_MAX / most || nv * most > slots_base + slots_per_record * (nv + nw))) goto done;
+    for (Py_ssize_t k = 0; k < nw; k++) {
+        int64_t joint = slot_int(wd, 5 * k);
+        if (joint < 0 || joint >= num_joints || slot_float(wd, 5 * k + 1) < 0) goto done;
+    }
+    PyObject *name = shader < 0 ? PyUnicode_FromStringAndSize("", 0) : walk_string(w, shader);
+    if (name) out = Py_BuildValue("(NOOO)", name, verts, tris, weights);
+done:
+    Py_XDECREF(verts);
+    Py_XDECREF(tris);
+    Py_XDECREF(weights);
+    return out;
+}
+
+/* ``joints { "name" parent ( x y z ) ( qx qy qz ) ... }`` (``parse.read_joints``): names, parents and the 6
+ * numbers of each joint into ``*names`` / ``*parents`` / ``*values`` (new references); 0 where the reference
+ * would not read it so, -1 on error. */
+static int walk_joints(MeshWalk *w, Py_ssize_t count, PyObject **names, PyObject **parents, PyObject **values) {
+    if (!walk_kind(w, T_LBRACE) || !walk_records(w, count, "si(nnn)(nnn)", "")) return 0;
+    Py_ssize_t lo = w->i;
+    w->i += count * 12;
+    if (!walk_kind(w, T_RBRACE)) return 0;
+    const double *v = w->b.values + lo;
+    for (Py_ssize_t r = 0; r < count; r++) {
+        double parent = v[r * 12 + 1];
+        if (parent < -1 || parent >= (double)r) return 0;  /* parents come first */
+    }
+    void *pd = NULL, *vd = NULL;
+    *names = PyList_New(count);
+    *parents = *names ? walk_array(count, &pd) : NULL;
+    *values = *parents ? walk_array(count * 6, &vd) : NULL;
+    if (!*values) return -1;
+    int64_t *p = pd;
+    double *x = vd;
+    static const int columns[6] = {3, 4, 5, 8, 9, 10};
+    for (Py_ssize_t r = 0; r < count; r++, v += 12) {
+        PyObject *name = walk_string(w, lo + r * 12);
+        if (!name) return -1;
+        PyList_SET_ITEM(*names, r, name);
+        p[r] = (int64_t)v[1];
+        for (int c = 0; c < 6; c++) x[r * 6 + c] = v[columns[c]];
+    }
+    return 1;
+}
+
+static PyObject *md5_mesh(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *text;
+    long long slots_base, slots_per_record;
+    if (!PyArg_ParseTuple(args, "ULL", &text, &slots_base, &slots_per_record)) return NULL;
+    MeshWalk w = {text, NULL, {0}, 0};
+    Py_ssize_t n;
+    if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
+    w.s = PyUnicode_1BYTE_DATA(text);
+    n = PyUnicode_GET_LENGTH(text);
+    PyObject *commandline = NULL, *names = NULL, *parents = NULL, *values = NULL, *meshes = NULL, *out = NULL;
+    int scanned = md5_scan(w.s, n, &w.b);
+    if (scanned <= 0) goto done;
+    /* MD5Version 10, then the keys in any order (``parse._md5mesh``) */
+    if (!walk_word(&w, 0, "MD5Version")) goto done;
+    w.i = 1;
+    if (walk_integer(&w, 0) != 10) goto done;
+    int64_t num_joints = -1, num_meshes = -1;
+    if (!(meshes = PyList_New(0))) goto done;
+    while (w.i < w.b.count) {
+        Py_ssize_t key = w.i++;
+        if (walk_word(&w, key, "commandline") && !commandline) {
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, w.i - 1))) goto done;
+        } else if (walk_word(&w, key, "numJoints") && num_joints < 0) {
+            if ((num_joints = walk_integer(&w, 1)) < 0) goto done;
+        } else if (walk_word(&w, key, "numMeshes") && num_meshes < 0) {
+            if ((num_meshes = walk_integer(&w, 0)) < 0) goto done;
+        } else if (walk_word(&w, key, "joints") && num_joints > 0 && !names) {
+            if (walk_joints(&w, (Py_ssize_t)num_joints, &names, &parents, &values) <= 0) goto done;
+        } else if (walk_word(&w, key, "mesh") && names) {
+            if (num_meshes >= 0 && PyList_GET_SIZE(meshes) >= num_meshes) goto done;
+            PyObject *mesh = walk_mesh(&w, num_joints, slots_base, slots_per_record);
+            int added = mesh ? PyList_Append(meshes, mesh) : -1;
+            Py_XDECREF(mesh);
+            if (added < 0) goto done;
+        } else {
+            goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
+        }
+    }
+    if (!names || (num_meshes >= 0 && PyList_GET_SIZE(meshes) != num_meshes)) goto done;
+    if (!commandline && !(commandline = PyUnicode_FromStringAndSize("", 0))) goto done;
+    out = Py_BuildValue("(OOOOO)", commandline, names, parents, values, meshes);
+done:
+    token_buf_free(&w.b);
+    Py_XDECREF(commandline);
+    Py_XDECREF(names);
+    Py_XDECREF(parents);
+    Py_XDECREF(values);
+    Py_XDECREF(meshes);
+    if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
+    return out;
 }

@@ -15,3 +15,8 @@ def dae_numbers(data: bytes, start: int, end: int, integer: bool, /) -> bytearra
 
 def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
     """``data.count`` of ``<``, ``</``, ``="`` and ``='``."""
+
+def md5_mesh(text: str, max_slots_base: int, slots_per_record: int, /) -> tuple[
+        str, list[str], bytearray, bytearray, list[tuple[str, bytearray, bytearray, bytearray]]] | None:
+    """(commandline, names, int64 parents, float64 joints, [(shader, verts, tris, weights)]) of a whole .md5mesh
+    as ``parse.compiled_mesh_file`` reads them, or None (the Python readers read the text)."""

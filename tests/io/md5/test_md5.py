@@ -525,7 +525,20 @@ def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError
         ref: object | FormatError = reader(parse.Tokens(text, None))
     except FormatError as exc:
         ref = exc
+    if kind == "mesh":
+        _whole_mesh(text, ref)
     return fast, ref
+
+
+def _whole_mesh(text: str, ref: object | FormatError) -> bool:
+    """Whether the compiled whole-file reader ``md5_mesh`` read ``text``; where it did, the reference read it
+    (no FormatError) to exactly the same arrays."""
+    got = parse._numtext.md5_mesh(text, parse.MAX_SLOTS_BASE, parse.SLOTS_PER_RECORD) if parse.MESH_COMPILED else None
+    if got is None:
+        return False
+    assert not isinstance(ref, FormatError), f"md5_mesh read a text the reference refuses ({ref}): {text[:3000]!r}"
+    _assert_same(parse.compiled_mesh_file(got), ref, "md5_mesh")
+    return True
 
 
 @compiled
@@ -538,6 +551,67 @@ def test_corpus_files_read_the_same_by_both_readers() -> None:
         _assert_same(fast, ref, kind)
         public = parse.read_md5mesh if kind == "mesh" else parse.read_md5anim
         _assert_same(public(text), ref, kind)
+
+
+@compiled
+def test_the_whole_file_mesh_reader_reads_the_corpus_as_the_reference() -> None:
+    for kind, text in _corpus_texts():
+        if kind == "mesh":
+            assert _whole_mesh(text, parse._md5mesh(parse.Tokens(text, None))), "md5_mesh gave up on a corpus file"
+            _assert_same(read_md5mesh(text), parse._md5mesh(parse.Tokens(text, None)), "read_md5mesh")
+
+
+# MESH edits the reference reports or reads in a less usual way: md5_mesh must leave each to the Python readers
+UNUSUAL_MESHES = [
+    ("numverts 4", "numverts 2000000000"), ("numtris 2", "numtris 999999999"), ("numweights 5", "numweights 9"),
+    ("tri 1 0 2 3", "tri 1 0 2 4"), ("tri 1 0 2 3", "tri 1 0 -2 3"), ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) 4 2"),
+    ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) 4 0"), ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) 5 1"),
+    ("vert 3 ( 0 1 ) 4 1", "vert 3 ( 0 1 ) -1 1"), ("weight 4 0 1", "weight 4 2 1"), ("weight 4 0 1", "weight 4 -1 1"),
+    ("weight 4 0 1", "weight 4 0 -1"), ('"arm"\t0', '"arm"\t1'), ('"root"\t-1', '"root"\t-2'),
+    ('"arm"\t0', '"arm"\t0.0'), ("vert 1 (", "vert 7 ("), ("tri 1 0", "tri 1.0 0"), ("numMeshes 1", "numMeshes 2"),
+    ("numMeshes 1", "numMeshes 0"), ("numMeshes 1", "numMeshes 1\nnumMeshes 1"), ("mesh {", "mush {"),
+    ("numverts 4", "numverts 04.0"), ("MD5Version 10", "MD5Version 11"), ("joints {", "joints {\n}\njoints {"),
+    ('commandline "made by hand"', 'commandline "a"\ncommandline "b"'), ('shader "skin"', 'shader "a" shader "b"'),
+    ("numtris 2", "numtris +2"), ("\tnumtris 2\n\ttri 0 0 1 2\n\ttri 1 0 2 3\n", ""), ("numJoints 2", "numJoints 3"),
+]
+
+
+@compiled
+@pytest.mark.parametrize(("old", "new"), UNUSUAL_MESHES)
+def test_the_whole_file_mesh_reader_leaves_unusual_files_to_the_reference(old: str, new: str) -> None:
+    """Each edit is reported by the reference or read only by it; md5_mesh gives up (None) on all but '+2' (a
+    plain integer to md5_tokens too, which it then reads as the reference does)."""
+    assert old in MESH
+    text = MESH.replace(old, new, 1)
+    try:
+        ref: object | FormatError = parse._md5mesh(parse.Tokens(text, None))
+    except FormatError as exc:
+        ref = exc
+    assert _whole_mesh(text, ref) is (new == "numtris +2"), new
+    if not isinstance(ref, FormatError):
+        _assert_same(read_md5mesh(text), ref, new)
+
+
+@compiled
+def test_damaged_meshes_are_read_by_md5_mesh_as_the_reference_reads_them_or_left_to_it() -> None:
+    """Random edits of the mesh fixture and of the first mesh of each corpus mesh, whole files and cut short:
+    md5_mesh reads a text to the reference's arrays or leaves it (``_whole_mesh`` asserts), never a text the
+    reference refuses."""
+    rng = random.Random(11)
+    meshes = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == "mesh"]
+    counts = {"read": 0, "left": 0, "refused": 0}
+    for case in range(fuzz_examples(600)):
+        text = _damaged(rng, meshes[case % len(meshes)])
+        if case % 5 == 0:
+            text = text[:rng.randrange(len(text) + 1)]
+        try:
+            ref: object | FormatError = parse._md5mesh(parse.Tokens(text, None))
+        except FormatError as exc:
+            ref = exc
+        read = _whole_mesh(text, ref)
+        counts["read" if read else "left"] += 1
+        counts["refused"] += isinstance(ref, FormatError)
+    assert counts["read"] > 0 and counts["refused"] > 0, counts
 
 
 @compiled

@@ -536,8 +536,33 @@ def _mesh(tok: Reader, shader: str, verts: Block, tris: Block, weights: Block, n
 
 
 def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
-    """Parse .md5mesh text into ``MD5MeshFile``."""
+    """Parse .md5mesh text into ``MD5MeshFile``: the compiled ``md5_mesh`` when it reads the text, else
+    ``_md5mesh`` over the compiled tokens or the reference ``Tokens`` (which names a problem)."""
+    got = _numtext.md5_mesh(text, MAX_SLOTS_BASE, SLOTS_PER_RECORD) if MESH_COMPILED else None
+    if got is not None:
+        return compiled_mesh_file(got)
     return _read(_md5mesh, text, path)
+
+
+MESH_COMPILED = COMPILED and hasattr(_numtext, "md5_mesh")
+"""Whether ``read_md5mesh`` tries the compiled whole-file reader ``_numtext.md5_mesh`` first."""
+
+
+def compiled_mesh_file(got: tuple[str, list[str], bytearray, bytearray,
+                                     list[tuple[str, bytearray, bytearray, bytearray]]]) -> MD5MeshFile:
+    """``MD5MeshFile`` of ``md5_mesh``'s result, its arrays views of the returned bytearrays: a mesh's
+    verts hold u, v (float64) then first weight and weight count (int64) a vertex, its weights the joint
+    (int64) then bias, x, y, z (float64) a weight."""
+    commandline, names, parents, joints, meshes = got
+    values = np.frombuffer(joints, np.float64).reshape(-1, 6)
+    out = MD5MeshFile(commandline, names, np.frombuffer(parents, np.int64), values[:, :3], values[:, 3:])
+    for shader, verts, tris, weights in meshes:
+        vf = np.frombuffer(verts, np.float64).reshape(-1, 4)
+        vi = np.frombuffer(verts, np.int64).reshape(-1, 4)
+        wf = np.frombuffer(weights, np.float64).reshape(-1, 5)
+        out.meshes.append(MD5Mesh(shader, vf[:, :2], vi[:, 2], vi[:, 3], np.frombuffer(tris, np.int64).reshape(-1, 3),
+                                  np.frombuffer(weights, np.int64)[::5], wf[:, 1], wf[:, 2:]))
+    return out
 
 
 def _md5mesh(tok: Reader) -> MD5MeshFile:
