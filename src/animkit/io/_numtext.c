@@ -212,24 +212,22 @@ static inline int word_stop(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) 
 
 /* The usual number of an MD5 file, [-+]?D+(.D*)? of at most 15 digits ended by a word stop, at s[*i]: 1 with
  * its value (m / 10^frac with m and the power exact: one rounding, the value read_float gives) and whether
- * it is a plain integer of at most 9 digits; 0 for anything else (read_float decides). */
+ * it is a plain integer of at most 9 digits; 0 for anything else (read_float decides).  The digits before and
+ * after the point are read by two tight loops. */
 static inline int quick_number(const unsigned char *s, Py_ssize_t *i, Py_ssize_t n, double *out, int *integer) {
     Py_ssize_t p = *i;
     int neg = 0;
-    if (p < n && (s[p] == '+' || s[p] == '-')) neg = s[p++] == '-';
+    if (s[p] == '+' || s[p] == '-') neg = s[p++] == '-';
     uint64_t m = 0;
-    int digits = 0, frac = -1;
-    for (; p < n; p++) {
-        unsigned d = (unsigned)s[p] - '0';
-        if (d < 10) {
-            m = m * 10 + d;
-            digits++;
-            if (frac >= 0) frac++;
-        } else if (s[p] == '.' && frac < 0) {
-            frac = 0;
-        } else {
-            break;
-        }
+    Py_ssize_t first = p;
+    unsigned d;
+    while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; p++; }
+    Py_ssize_t digits = p - first, frac = -1;
+    if (p < n && s[p] == '.') {
+        Py_ssize_t point = ++p;
+        while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; p++; }
+        frac = p - point;
+        digits += frac;
     }
     if (digits == 0 || digits > 15 || (p < n && !word_stop(s, p, n))) return 0;
     double v = frac > 0 ? (double)m / POW10[frac] : (double)m;
@@ -281,27 +279,43 @@ static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_
 }
 
 /* The tokens of s[0..n) into ``b`` (md5_tokens' cut): 1 when read, 0 when the text is one md5_tokens leaves to
- * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case. */
+ * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case.  The arrays and
+ * the count are held in locals (a store through ``kinds`` may alias anything: kept in ``b`` they would be read
+ * again after every store), put back in ``b`` to grow and at the end. */
 static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
     TokenBuf b = *bp;
     int status = 1;
+    Py_ssize_t count = b.count;
     /* a token every 5 bytes or so (Bob's files): one allocation, grown by doubling */
     if (n / 5 > 0 && token_reserve(&b, n / 5) < 0) { status = -1; goto done; }
+    char *kinds = b.kinds;
+    int64_t *starts = b.starts, *ends = b.ends;
+    double *values = b.values;
+    Py_ssize_t cap = b.cap;
+#define MD5_PUSH(kind, start, end, value)                                                       \
+    do {                                                                                        \
+        if (count == cap) {                                                                     \
+            b.count = count;                                                                    \
+            if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }         \
+            kinds = b.kinds, starts = b.starts, ends = b.ends, values = b.values, cap = b.cap;  \
+        }                                                                                       \
+        kinds[count] = (kind), starts[count] = (start), ends[count] = (end), values[count] = (value); \
+        count++;                                                                                \
+    } while (0)
     Py_ssize_t i = 0;
     while (i < n) {
         unsigned char c = s[i];
         if (md5_class[c] & C_SPACE) { i++; continue; }
-        int got = 0;
         switch (c) {
-        case '(': got = token_push(&b, T_LPAREN, i, i + 1, Py_NAN); i++; break;
-        case ')': got = token_push(&b, T_RPAREN, i, i + 1, Py_NAN); i++; break;
-        case '{': got = token_push(&b, T_LBRACE, i, i + 1, Py_NAN); i++; break;
-        case '}': got = token_push(&b, T_RBRACE, i, i + 1, Py_NAN); i++; break;
+        case '(': MD5_PUSH(T_LPAREN, i, i + 1, Py_NAN); i++; break;
+        case ')': MD5_PUSH(T_RPAREN, i, i + 1, Py_NAN); i++; break;
+        case '{': MD5_PUSH(T_LBRACE, i, i + 1, Py_NAN); i++; break;
+        case '}': MD5_PUSH(T_RBRACE, i, i + 1, Py_NAN); i++; break;
         case '"': {
             Py_ssize_t close = i + 1;
             while (close < n && s[close] != '"' && s[close] != '\n') close++;
             if (close >= n || s[close] != '"') goto other;  /* not closed on its line */
-            got = token_push(&b, T_STRING, i, close + 1, Py_NAN);
+            MD5_PUSH(T_STRING, i, close + 1, Py_NAN);
             i = close + 1;
             break;
         }
@@ -315,7 +329,7 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
             double v = Py_NAN;
             int quick_int = 0;
             if (quick_number(s, &p, n, &v, &quick_int)) {
-                got = token_push(&b, quick_int ? T_INTEGER : T_NUMBER, start, p, v);
+                MD5_PUSH(quick_int ? T_INTEGER : T_NUMBER, start, p, v);
                 i = p;
                 break;
             }
@@ -327,7 +341,7 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
                 if (s[digits] == '+' || s[digits] == '-') digits++;
                 while (digits < stop && is_digit(s[digits])) digits++;
                 int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
-                got = token_push(&b, integer ? T_INTEGER : T_NUMBER, start, p, v);
+                MD5_PUSH(integer ? T_INTEGER : T_NUMBER, start, p, v);
                 i = p;
                 break;
             }
@@ -340,14 +354,15 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
                 code = 0;
                 for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
             }
-            got = token_push(&b, T_WORD, start, i, code);
+            MD5_PUSH(T_WORD, start, i, code);
         }
-        if (got < 0) { status = -1; goto done; }
     }
+#undef MD5_PUSH
     goto done;
 other:
     status = 0;
 done:
+    b.count = count;
     *bp = b;
     return status;
 }
