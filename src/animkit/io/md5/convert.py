@@ -58,9 +58,13 @@ def root_node(scale: float) -> Node:
 
 
 def joint_nodes(names: list[str], parents: np.ndarray, pos: np.ndarray, quat: np.ndarray, first: int) -> list[Node]:
-    """Nodes of joints given parent-relative (pos, quat); joint i becomes node ``first + i``, roots hang from node 0."""
-    return [Node(name, 0 if p < 0 else first + int(p), pos[i], quat[i], extras={"kind": "md5_joint"})
-            for i, (name, p) in enumerate(zip(names, parents.tolist(), strict=True))]
+    """Nodes of joints given parent-relative (pos, quat); joint i becomes node ``first + i``, roots hang from node 0.
+    Each node's transform is a row of one block (``Node.from_blocks``: no per-node conversion)."""
+    count = len(names)
+    return Node.from_blocks(names, np.where(parents < 0, 0, parents + first).tolist(),
+                            np.ascontiguousarray(pos, np.float64).reshape(count, 3),
+                            np.ascontiguousarray(quat, np.float64).reshape(count, 4), np.ones((count, 3)),
+                            [{"kind": "md5_joint"} for _ in range(count)])
 
 
 def relative_joints(pos: np.ndarray, quat: np.ndarray, parents: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
