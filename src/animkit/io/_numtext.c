@@ -242,40 +242,37 @@ typedef struct {
     int64_t *starts, *ends;
     double *values;
     Py_ssize_t count, cap;
+    PyObject *arrays[4];  /* the bytearrays holding kinds, starts, ends, values (md5_tokens returns them: no copy) */
 } TokenBuf;
 
 static void token_buf_free(TokenBuf *b) {
-    PyMem_Free(b->kinds);
-    PyMem_Free(b->starts);
-    PyMem_Free(b->ends);
-    PyMem_Free(b->values);
+    for (int k = 0; k < 4; k++) Py_CLEAR(b->arrays[k]);
 }
 
-/* Room for ``cap`` tokens (the arrays grown by realloc, from NULL the first time); -1 with MemoryError, the
- * arrays kept for token_buf_free. */
-static int token_reserve(TokenBuf *b, Py_ssize_t cap) {
+static const Py_ssize_t TOKEN_BYTES[4] = {1, 8, 8, 8};
+
+/* The four arrays resized to ``cap`` tokens (made the first time); -1 with an exception set, what was made
+ * kept for token_buf_free. */
+static int token_resize(TokenBuf *b, Py_ssize_t cap) {
     if ((size_t)cap > PY_SSIZE_T_MAX / 8) { PyErr_NoMemory(); return -1; }
-    char *k = PyMem_Realloc(b->kinds, (size_t)cap);
-    if (k) b->kinds = k;
-    int64_t *st = k ? PyMem_Realloc(b->starts, (size_t)cap * 8) : NULL;
-    if (st) b->starts = st;
-    int64_t *en = st ? PyMem_Realloc(b->ends, (size_t)cap * 8) : NULL;
-    if (en) b->ends = en;
-    double *v = en ? PyMem_Realloc(b->values, (size_t)cap * 8) : NULL;
-    if (!v) { PyErr_NoMemory(); return -1; }
-    b->values = v;
+    for (int k = 0; k < 4; k++) {
+        if (!b->arrays[k]) {
+            if (!(b->arrays[k] = PyByteArray_FromStringAndSize(NULL, cap * TOKEN_BYTES[k]))) return -1;
+        } else if (PyByteArray_Resize(b->arrays[k], cap * TOKEN_BYTES[k]) < 0) {
+            return -1;
+        }
+    }
+    b->kinds = PyByteArray_AS_STRING(b->arrays[0]);
+    b->starts = (int64_t *)PyByteArray_AS_STRING(b->arrays[1]);
+    b->ends = (int64_t *)PyByteArray_AS_STRING(b->arrays[2]);
+    b->values = (double *)PyByteArray_AS_STRING(b->arrays[3]);
     b->cap = cap;
     return 0;
 }
 
-static inline int token_push(TokenBuf *b, char kind, Py_ssize_t start, Py_ssize_t end, double value) {
-    if (b->count == b->cap && token_reserve(b, b->cap ? 2 * b->cap : 1024) < 0) return -1;
-    b->kinds[b->count] = kind;
-    b->starts[b->count] = start;
-    b->ends[b->count] = end;
-    b->values[b->count] = value;
-    b->count++;
-    return 0;
+/* Room for ``cap`` tokens: token_resize when more than the arrays hold. */
+static int token_reserve(TokenBuf *b, Py_ssize_t cap) {
+    return cap <= b->cap && b->arrays[0] ? 0 : token_resize(b, cap);
 }
 
 /* The tokens of s[0..n) into ``b`` (md5_tokens' cut): 1 when read, 0 when the text is one md5_tokens leaves to
@@ -378,12 +375,9 @@ static PyObject *md5_tokens(PyObject *self, PyObject *text) {
     int scanned = md5_scan(s, n, &b);
     if (scanned < 0) { token_buf_free(&b); return NULL; }
     if (scanned == 0) { token_buf_free(&b); Py_RETURN_NONE; }
-    static const char none[1] = "";  /* no token: y# needs a pointer */
-    PyObject *values = PyByteArray_FromStringAndSize(b.count ? (const char *)b.values : none, b.count * 8);
-    PyObject *out = !values ? NULL
-                    : b.count == 0 ? Py_BuildValue("(y#y#y#N)", none, 0, none, 0, none, 0, values)
-                    : Py_BuildValue("(y#y#y#N)", b.kinds, b.count, (const char *)b.starts, b.count * 8,
-                                    (const char *)b.ends, b.count * 8, values);
+    /* the arrays cut to the tokens read and returned as they are */
+    PyObject *out = token_resize(&b, b.count) < 0 ? NULL
+                    : PyTuple_Pack(4, b.arrays[0], b.arrays[1], b.arrays[2], b.arrays[3]);
     token_buf_free(&b);
     return out;
 }

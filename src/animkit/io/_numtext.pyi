@@ -3,7 +3,7 @@
 def decimals(text: str | bytes, comma: bool, integer: bool, /) -> bytearray | None:
     """The plain decimal numbers of ``text`` as float64 (int64 with ``integer``) bytes, or None."""
 
-def md5_tokens(text: str | bytes, /) -> tuple[bytes, bytes, bytes, bytearray] | None:
+def md5_tokens(text: str | bytes, /) -> tuple[bytearray, bytearray, bytearray, bytearray] | None:
     """(kinds, int64 starts, int64 ends, float64 values) of the tokens of an MD5 text, or None."""
 
 def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes] | None:

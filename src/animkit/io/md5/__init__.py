@@ -64,7 +64,7 @@ def sniff(head: bytes) -> bool:
 
 def _text(path: Path) -> str:
     data = path.read_bytes()
-    if not data.strip():
+    if not data or data.isspace():  # not data.strip(): a copy of the whole file
         raise FormatError("the file is empty", path, offset=0)
     if b"\0" in data:
         raise FormatError("binary data in a text MD5 file", path, offset=data.index(b"\0"))

@@ -275,7 +275,7 @@ class CompiledTokens(_Reader):
 
     _layouts: dict[str, tuple[bytes, list[tuple[int, float]]]] = {}
 
-    def __init__(self, text: str, path: SourcePath, scanned: tuple[bytes, bytes, bytes, bytearray]) -> None:
+    def __init__(self, text: str, path: SourcePath, scanned: tuple[bytearray, bytearray, bytearray, bytearray]) -> None:
         self.text = text
         self.path = path
         self.kinds, starts, ends, values = scanned
