@@ -47,10 +47,10 @@ class Listings:
         self.folders: dict[str, dict[str, tuple[str, bool]]] = {}
 
     def root(self, root: str | os.PathLike[str]) -> Path:
-        """``Path(root).resolve()``, once per root."""
+        """``Path(root).resolve()`` (by ``real_path``: one libc call where compiled), once per root."""
         key = os.fspath(root)
         if key not in self.roots:
-            self.roots[key] = Path(root).resolve()
+            self.roots[key] = Path(real_path(root))
         return self.roots[key]
 
     def folder(self, folder: str) -> dict[str, tuple[str, bool]]:
@@ -135,7 +135,7 @@ def resolve_inside(
                 continue
             if not (place[1] or entry[1]):  # below a resolved root, through real names only: resolved already
                 return Path(found)
-            resolved = Path(found).resolve()
+            resolved = Path(real_path(found))
             if _inside(resolved, real_root):
                 return resolved
     return None
