@@ -63,15 +63,13 @@ from typing import Any
 
 import numpy as np
 
+from animkit.io.fbx.animation import THIRD as WEIGHT  # the default tangent weight (ufbx: 0.333333)
+from animkit.io.fbx.animation import WEIGHT_DIVIDER, WEIGHT_RANGE, WEIGHTED
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.tree import FBXNode
 
 PATHS = {"T": "Lcl Translation", "R": "Lcl Rotation", "S": "Lcl Scaling"}
 AXES = {"X": "d|X", "Y": "d|Y", "Z": "d|Z"}
-WEIGHT = 1.0 / 3.0  # the default tangent weight (ufbx: 0.333333)
-WEIGHTED = (0x01000000, 0x02000000)  # 7.x KeyAttrFlags: weighted right, weighted next-left
-WEIGHT_DIVIDER = 9999  # the FBX SDK's unit of a stored weight (1/3 is 3333)
-WEIGHT_RANGE = (1.0 / 9999.0, 0.99)  # the SDK's smallest and largest tangent weight
 # letters -> small codes; numbers are coded NUMBER
 NUMBER, L_, C_, U_ = 0, 1, 2, 3
 LETTERS = {"L": L_, "C": C_, "U": U_}

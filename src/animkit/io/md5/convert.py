@@ -14,7 +14,6 @@ joint matrices, so skinned vertices come out +Y up through the root node.
 
 from __future__ import annotations
 
-import os
 import warnings
 from pathlib import Path
 
@@ -29,7 +28,7 @@ from animkit.io.md5.parse import (
     MD5Mesh,
     MD5MeshFile,
 )
-from animkit.io.paths import Listings, real_path, resolve_inside
+from animkit.io.paths import Listings, resolve_inside
 from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, norm, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
@@ -193,9 +192,7 @@ def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Sce
     materials: list[Material] = []
     by_shader: dict[str, int] = {}
     meshes = []
-    listings = Listings()
-    if folder is not None:  # the root resolve_inside resolves, by one realpath(3) (Path.resolve: an lstat a part)
-        listings.roots[os.fspath(folder)] = Path(real_path(folder))
+    listings = Listings()  # (its roots resolved by real_path: one realpath(3) where compiled)
     for i, (m, geometry) in enumerate(zip(md5.meshes, skinned_meshes(md5.meshes, md5.joint_pos, quat), strict=True)):
         if m.shader not in by_shader:
             by_shader[m.shader] = len(materials)
