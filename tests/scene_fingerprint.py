@@ -123,3 +123,20 @@ def assert_loads_as_printed(prints: dict[str, Any], name: str, root: Any, atol: 
             return
         scene = animkit.load(path)
     assert fingerprint_differences(prints[name], fingerprint(flatten(scene)), atol=atol) == []
+
+
+def same_scenes_test(prints_file: Any, atol: float) -> Any:
+    """The test that every corpus file named in ``prints_file`` (a JSON of fingerprints beside the test module,
+    written by ``benchmarks/compare_loads.py --write-fingerprints``) loads to its fingerprint within ``atol``
+    (``assert_loads_as_printed``), parametrised by file name; a test module binds it to a ``test_`` name."""
+    import pytest
+
+    from helpers import corpus_dir
+
+    prints = json.loads(prints_file.read_text())
+
+    @pytest.mark.parametrize("name", sorted(prints))
+    def test(name: str) -> None:
+        assert_loads_as_printed(prints, name, corpus_dir(), atol=atol)
+
+    return test

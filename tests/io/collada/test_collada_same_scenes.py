@@ -10,31 +10,17 @@ source trees field by field, element by element.
 
 from __future__ import annotations
 
-import json
 import warnings
 from pathlib import Path
 
 import numpy as np
-import pytest
 
 import animkit
 from helpers import corpus_dir
-from scene_fingerprint import fingerprint, fingerprint_differences, flatten
+from scene_fingerprint import fingerprint, fingerprint_differences, flatten, same_scenes_test
 
-PRINTS = Path(__file__).with_name("corpus_scenes_e6b937c.json")
-FILES = sorted(json.loads(PRINTS.read_text()))
-
-
-@pytest.mark.parametrize("name", FILES)
-def test_corpus_file_loads_the_scene_it_loaded_before(name: str) -> None:
-    path = corpus_dir() / name
-    if not path.is_file():
-        pytest.skip(f"{name} is not in the corpus")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        scene = animkit.load(path)
-    expected = json.loads(PRINTS.read_text())[name]
-    assert fingerprint_differences(expected, fingerprint(flatten(scene)), atol=1e-6) == []
+test_corpus_file_loads_the_scene_it_loaded_before = same_scenes_test(
+    Path(__file__).with_name("corpus_scenes_e6b937c.json"), atol=1e-6)
 
 
 def test_fingerprints_tell_changed_scenes_apart() -> None:

@@ -6,24 +6,9 @@ sums of every node, mesh array, skin, material, sampler, channel, extra and the 
 
 from __future__ import annotations
 
-import json
-import warnings
 from pathlib import Path
 
-import pytest
+from scene_fingerprint import same_scenes_test
 
-import animkit
-from helpers import corpus_dir
-from scene_fingerprint import fingerprint, fingerprint_differences, flatten
-
-PRINTS = json.loads(Path(__file__).with_name("corpus_scenes_7d6eb83.json").read_text())
-
-
-@pytest.mark.parametrize("name", sorted(PRINTS))
-def test_corpus_fbx_loads_the_scene_7d6eb83_loaded(name: str) -> None:
-    if not (corpus_dir() / name).is_file():
-        pytest.skip(f"{name} is not in the corpus")
-    with warnings.catch_warnings():
-        warnings.simplefilter("ignore")
-        found = fingerprint(flatten(animkit.load(corpus_dir() / name)))
-    assert fingerprint_differences(PRINTS[name], found, atol=1e-9) == []
+test_corpus_file_loads_the_scene_it_loaded_before = same_scenes_test(
+    Path(__file__).with_name("corpus_scenes_7d6eb83.json"), atol=1e-9)

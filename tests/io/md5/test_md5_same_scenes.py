@@ -8,17 +8,9 @@ script with ``--atol 0`` compared the two trees element by element (every file t
 
 from __future__ import annotations
 
-import json
 from pathlib import Path
 
-import pytest
+from scene_fingerprint import same_scenes_test
 
-from helpers import corpus_dir
-from scene_fingerprint import assert_loads_as_printed
-
-PRINTS = json.loads(Path(__file__).with_name("corpus_scenes_7d6eb83.json").read_text())
-
-
-@pytest.mark.parametrize("name", sorted(PRINTS))
-def test_corpus_file_loads_the_scene_it_loaded_before(name: str) -> None:
-    assert_loads_as_printed(PRINTS, name, corpus_dir(), atol=1e-9)
+test_corpus_file_loads_the_scene_it_loaded_before = same_scenes_test(
+    Path(__file__).with_name("corpus_scenes_7d6eb83.json"), atol=1e-9)
