@@ -418,6 +418,18 @@ class Sampler:
         return cls(times, np.zeros((0, 0), np.float32), interpolation, frames=frames, num_targets=num_targets)
 
     @classmethod
+    def one_hot_many(cls, times: list[np.ndarray], frames: list[np.ndarray], num_targets: int,
+                     interpolation: Interpolation = "LINEAR") -> list[Sampler]:
+        """``[Sampler.one_hot(t, f, num_targets, interpolation) for t, f in zip(times, frames)]`` of arrays already in
+        their stored form ((K,) C-contiguous float64 times, (K,) C-contiguous int32 frames; views of one block are),
+        in one ``instances`` call."""
+        if interpolation not in ONE_HOT_INTERPOLATIONS:
+            raise ValueError(f"a one-hot sampler is STEP or LINEAR, not {interpolation!r}")
+        template = {**_STORED, "interpolation": interpolation, "num_targets": int(num_targets)}
+        empty = [np.zeros((t.shape[0], 0), np.float32) for t in times]
+        return instances(cls, template, _ONE_HOT_NAMES, (times, empty, frames))
+
+    @classmethod
     def from_blocks(cls, times: list[np.ndarray], values: list[np.ndarray],
                     interpolation: Interpolation = "LINEAR") -> list[Sampler]:
         """Samplers of arrays already in their stored form, without the per-sampler conversion of ``__init__``.
@@ -485,6 +497,7 @@ _STORED: dict[str, Any] = {"times": None, "values": None, "interpolation": "LINE
                            "out_tangents": None, "tcb": None, "frames": None, "num_targets": 0}
 """The fields of a ``Sampler.stored`` sampler, times and values and interpolation then set (every field, in order)."""
 _STORED_NAMES = ("times", "values", "interpolation")
+_ONE_HOT_NAMES = ("times", "values", "frames")
 
 
 @dataclass

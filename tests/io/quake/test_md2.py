@@ -197,6 +197,58 @@ def test_clip_base_keeps_pain_and_death_sequences_apart():
     assert md2.clip_base("death308") == "death3"
     assert md2.clip_base("run001") == "run"
     assert md2.clip_base("crattak9") == "crattak"
+    assert md2.clip_base(" 042 ") == "042" and md2.clip_base("") == "frames" and md2.clip_base("a\n1\n") == "a\n"
+
+
+def test_clip_base_is_the_frame_number_rule_on_random_names():
+    """The rstrip form against the rule written as a regular expression (digits: the ASCII run ending the name)."""
+    import random
+    import re
+
+    rule = re.compile(r"(.*?)([0-9]*)", re.DOTALL)
+
+    def reference(name: str) -> str:
+        match = rule.fullmatch(name.strip())
+        assert match is not None
+        prefix, digits = match.groups()
+        if len(digits) == 3 and digits[0] != "0":
+            prefix += digits[0]
+        return prefix or name.strip() or "frames"
+
+    rng = random.Random(7)
+    alphabet = "ab0123456789 \t\n\x00\xa0\u0663_"  # \u0663: a digit to str.isdigit, not to [0-9]
+    for _ in range(5000):
+        name = "".join(rng.choice(alphabet) for _ in range(rng.randint(0, 9)))
+        assert md2.clip_base(name) == reference(name), repr(name)
+
+
+def test_one_hot_samplers_in_bulk_are_the_samplers_one_by_one():
+    """weights_samplers (all clips' keys in one block) gives what weights_sampler gives per clip, field for field."""
+    import random
+
+    from animkit.io.quake.common import Clip, weights_sampler, weights_samplers
+
+    rng = random.Random(3)
+    assert weights_samplers([], 5, "LINEAR") == []
+    for _ in range(200):
+        clips = []
+        for k in range(rng.randint(1, 8)):
+            count = rng.randint(1, 40)
+            clips.append(Clip(f"c{k}", rng.randint(0, 100), count, rng.choice([0, 0, rng.randint(1, count)]),
+                              rng.choice([0.1, 1 / 15, 0.05, 1 / 7]), rng.random() < 0.3, 10.0))
+        for interpolation in ("LINEAR", "STEP"):
+            one = [weights_sampler(c, 200, interpolation) for c in clips]
+            bulk = weights_samplers(clips, 200, interpolation)
+            for a, b in zip(one, bulk, strict=True):
+                assert list(a.__dict__) == list(b.__dict__)
+                for name in ("times", "values", "frames"):
+                    x, y = getattr(a, name), getattr(b, name)
+                    assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), name
+                    assert y.flags.c_contiguous
+                assert (a.interpolation, a.num_targets, a.in_tangents, a.out_tangents, a.tcb) == \
+                    (b.interpolation, b.num_targets, b.in_tangents, b.out_tangents, b.tcb)
+    with pytest.raises(ValueError, match="STEP or LINEAR"):
+        weights_samplers(clips, 200, "CUBICSPLINE")
 
 
 # -- playback -------------------------------------------------------------------------------------------

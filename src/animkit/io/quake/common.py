@@ -82,6 +82,29 @@ def weights_sampler(clip: Clip, num_targets: int, interpolation: str,
     return Sampler.one_hot(times, frames, num_targets, cast(Interpolation, interpolation))  # Sampler checks it
 
 
+def weights_samplers(clips: list[Clip], num_targets: int, interpolation: str) -> list[Sampler]:
+    """``[weights_sampler(c, num_targets, interpolation) for c in clips]``, the keys of all clips made at once.
+
+    Each sampler's times and frames are views of one (sum K,) block, equal to ``clip.keys()`` element for element
+    (the same integer steps times the same ``frame_s``).
+    """
+    if not clips:
+        return []
+    count, loop, first, reverse = np.array([(c.count, c.loop, c.first, c.reversed) for c in clips], np.int64).T
+    keys = count + (loop > 0)  # a looping clip's extra key returns to its loop frame
+    ends = np.cumsum(keys)
+    starts = ends - keys
+    steps = np.arange(ends[-1]) - np.repeat(starts, keys)
+    n = steps.copy()
+    n[ends[loop > 0] - 1] = (count - loop)[loop > 0]
+    frames = (np.repeat(first, keys) + np.where(np.repeat(reverse, keys) != 0, np.repeat(count - 1, keys) - n, n))
+    frames = frames.astype(np.int32)
+    times = steps.astype(np.float64) * np.repeat(np.array([c.frame_s for c in clips], np.float64), keys)
+    cuts = list(zip(starts.tolist(), ends.tolist(), strict=True))
+    return Sampler.one_hot_many([times[a:b] for a, b in cuts], [frames[a:b] for a, b in cuts], num_targets,
+                                cast(Interpolation, interpolation))
+
+
 def read_header(data: bytes, magic: bytes, header: np.dtype, what: str, path: SourcePath = None) -> np.void:
     """The fixed header record of an MD2/MD3 file, after the empty-file and magic checks."""
     if not data:

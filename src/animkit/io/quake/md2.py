@@ -28,9 +28,9 @@ bakes any animated Scene into frames.
 from __future__ import annotations
 
 import os
-import re
 from dataclasses import dataclass
 from functools import partial
+from itertools import groupby
 from pathlib import Path
 from typing import Any
 
@@ -38,7 +38,7 @@ import numpy as np
 
 from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
-from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
+from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_samplers
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import Textures, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
@@ -188,7 +188,7 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
 
 # -- clips --------------------------------------------------------------------------------------
 
-_DIGITS = re.compile(r"(.*?)([0-9]*)", re.DOTALL)  # fullmatch: a name may hold any byte, a newline too
+_DIGIT_CHARS = "0123456789"  # ASCII only, as a frame number is
 
 
 def clip_base(frame_name: str) -> str:
@@ -198,27 +198,24 @@ def clip_base(frame_name: str) -> str:
     (Quake 2's pain1xx / death3xx convention), so the three pain and death
     sequences stay apart; ``run001`` is still ``run``.
     """
-    match = _DIGITS.fullmatch(frame_name.strip())
-    assert match is not None  # the pattern matches every string
-    prefix, digits = match.groups()
-    if len(digits) == 3 and digits[0] != "0":
-        prefix += digits[0]
-    return prefix or frame_name.strip() or "frames"
+    name = frame_name.strip()
+    prefix = name.rstrip(_DIGIT_CHARS)  # the frame number is the run of digits that ends the name
+    if len(name) - len(prefix) == 3 and name[len(prefix)] != "0":
+        prefix = name[:len(prefix) + 1]
+    return prefix or name or "frames"
 
 
 def group_clips(names: list[str], fps: float = FPS) -> list[Clip]:
     """Runs of consecutive frames with the same ``clip_base`` -> Clips at ``fps``."""
-    bases = [clip_base(n) for n in names]
     clips: list[Clip] = []
     seen: dict[str, int] = {}
     start = 0
-    for i in range(1, len(bases) + 1):
-        if i == len(bases) or bases[i] != bases[start]:
-            base = bases[start]
-            seen[base] = seen.get(base, 0) + 1
-            name = base if seen[base] == 1 else f"{base}_{seen[base]}"
-            clips.append(Clip(name, start, i - start, 0, 1.0 / fps, False, fps))
-            start = i
+    for base, run in groupby(map(clip_base, names)):
+        count = len(list(run))
+        seen[base] = seen.get(base, 0) + 1
+        name = base if seen[base] == 1 else f"{base}_{seen[base]}"
+        clips.append(Clip(name, start, count, 0, 1.0 / fps, False, fps))
+        start += count
     return clips
 
 
@@ -293,11 +290,10 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
         mesh.material = None
     root = Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
     clip_list = _clips(md2.names, fps, clips, path)
-    animations = []
     rows = [c.info() for c in clip_list]
-    for clip, row in zip(clip_list, rows, strict=True):
-        sampler = weights_sampler(clip, md2.num_frames, interpolation)
-        animations.append(Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}))
+    samplers = weights_samplers(clip_list, md2.num_frames, interpolation)
+    animations = [Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)})
+                  for clip, sampler, row in zip(clip_list, samplers, rows, strict=True)]
     hdr = md2.header
     report = MD2Report(
         file=str(path), frames=md2.num_frames, vertices_per_frame=hdr["num_xyz"], render_vertices=mesh.num_vertices,
