@@ -275,7 +275,85 @@ static int token_reserve(TokenBuf *b, Py_ssize_t cap) {
     return cap <= b->cap && b->arrays[0] ? 0 : token_resize(b, cap);
 }
 
-/* The tokens of s[0..n) into ``b`` (md5_tokens' cut): 1 when read, 0 when the text is one md5_tokens leaves to
+/* One token of md5_tokens' cut. */
+typedef struct {
+    int kind;
+    Py_ssize_t start, end;
+    double value;
+} Md5Token;
+
+enum { MD5_END = 0, MD5_TOKEN = 1, MD5_OTHER = -2 };
+
+/* The next token of s[0..n) from *ip (blanks and comments skipped) into *t, *ip past it: MD5_TOKEN, MD5_END at the
+ * end of the text, MD5_OTHER for a text md5_tokens leaves to the reference, -1 with an exception set. */
+static inline int md5_next(const unsigned char *s, Py_ssize_t *ip, Py_ssize_t n, Md5Token *t) {
+    Py_ssize_t i = *ip;
+    for (;;) {
+        while (i < n && (md5_class[s[i]] & C_SPACE)) i++;
+        if (i >= n) { *ip = i; return MD5_END; }
+        if (s[i] == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
+            while (i < n && s[i] != '\n') i++;
+            continue;
+        }
+        break;
+    }
+    unsigned char c = s[i];
+    t->start = i;
+    t->value = Py_NAN;
+    switch (c) {
+    case '(': t->kind = T_LPAREN; t->end = *ip = i + 1; return MD5_TOKEN;
+    case ')': t->kind = T_RPAREN; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '{': t->kind = T_LBRACE; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '}': t->kind = T_RBRACE; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '"': {
+        Py_ssize_t close = i + 1;
+        while (close < n && s[close] != '"' && s[close] != '\n') close++;
+        if (close >= n || s[close] != '"') return MD5_OTHER;  /* not closed on its line */
+        t->kind = T_STRING;
+        t->end = *ip = close + 1;
+        return MD5_TOKEN;
+    }
+    default:
+        break;
+    }
+    if (c < 0x20 || c >= 0x7f) return MD5_OTHER;
+    Py_ssize_t start = i, p = i;
+    double v = Py_NAN;
+    int quick_int = 0;
+    if (quick_number(s, &p, n, &v, &quick_int)) {
+        t->kind = quick_int ? T_INTEGER : T_NUMBER;
+        t->value = v;
+        t->end = *ip = p;
+        return MD5_TOKEN;
+    }
+    int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
+    if (plain < 0) return -1;
+    if (plain == 1 && (p == n || word_stop(s, p, n))) {
+        if (!isfinite(v)) return MD5_OTHER;
+        Py_ssize_t digits = start, stop = p;
+        if (s[digits] == '+' || s[digits] == '-') digits++;
+        while (digits < stop && is_digit(s[digits])) digits++;
+        int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
+        t->kind = integer ? T_INTEGER : T_NUMBER;
+        t->value = v;
+        t->end = *ip = p;
+        return MD5_TOKEN;
+    }
+    while (i < n && !word_stop(s, i, n)) {
+        if (s[i] < 0x20 || s[i] >= 0x7f) return MD5_OTHER;
+        i++;
+    }
+    if (i - start <= 6) {  /* a short word's bytes, for the caller to compare with a literal */
+        double code = 0;
+        for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
+        t->value = code;
+    }
+    t->kind = T_WORD;
+    t->end = *ip = i;
+    return MD5_TOKEN;
+}
+
+/* The tokens of s[0..n) into ``b`` (md5_next's cut): 1 when read, 0 when the text is one md5_tokens leaves to
  * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case.  The arrays and
  * the count are held in locals (a store through ``kinds`` may alias anything: kept in ``b`` they would be read
  * again after every store), put back in ``b`` to grow and at the end. */
@@ -289,75 +367,19 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
     int64_t *starts = b.starts, *ends = b.ends;
     double *values = b.values;
     Py_ssize_t cap = b.cap;
-#define MD5_PUSH(kind, start, end, value)                                                       \
-    do {                                                                                        \
-        if (count == cap) {                                                                     \
-            b.count = count;                                                                    \
-            if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }         \
-            kinds = b.kinds, starts = b.starts, ends = b.ends, values = b.values, cap = b.cap;  \
-        }                                                                                       \
-        kinds[count] = (kind), starts[count] = (start), ends[count] = (end), values[count] = (value); \
-        count++;                                                                                \
-    } while (0)
     Py_ssize_t i = 0;
-    while (i < n) {
-        unsigned char c = s[i];
-        if (md5_class[c] & C_SPACE) { i++; continue; }
-        switch (c) {
-        case '(': MD5_PUSH(T_LPAREN, i, i + 1, Py_NAN); i++; break;
-        case ')': MD5_PUSH(T_RPAREN, i, i + 1, Py_NAN); i++; break;
-        case '{': MD5_PUSH(T_LBRACE, i, i + 1, Py_NAN); i++; break;
-        case '}': MD5_PUSH(T_RBRACE, i, i + 1, Py_NAN); i++; break;
-        case '"': {
-            Py_ssize_t close = i + 1;
-            while (close < n && s[close] != '"' && s[close] != '\n') close++;
-            if (close >= n || s[close] != '"') goto other;  /* not closed on its line */
-            MD5_PUSH(T_STRING, i, close + 1, Py_NAN);
-            i = close + 1;
-            break;
+    Md5Token t;
+    int got;
+    while ((got = md5_next(s, &i, n, &t)) == MD5_TOKEN) {
+        if (count == cap) {
+            b.count = count;
+            if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }
+            kinds = b.kinds, starts = b.starts, ends = b.ends, values = b.values, cap = b.cap;
         }
-        default:
-            if (c == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
-                while (i < n && s[i] != '\n') i++;
-                continue;
-            }
-            if (c < 0x20 || c >= 0x7f) goto other;
-            Py_ssize_t start = i, p = i;
-            double v = Py_NAN;
-            int quick_int = 0;
-            if (quick_number(s, &p, n, &v, &quick_int)) {
-                MD5_PUSH(quick_int ? T_INTEGER : T_NUMBER, start, p, v);
-                i = p;
-                break;
-            }
-            int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
-            if (plain < 0) { status = -1; goto done; }
-            if (plain == 1 && (p == n || word_stop(s, p, n))) {
-                if (!isfinite(v)) goto other;
-                Py_ssize_t digits = start, stop = p;
-                if (s[digits] == '+' || s[digits] == '-') digits++;
-                while (digits < stop && is_digit(s[digits])) digits++;
-                int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
-                MD5_PUSH(integer ? T_INTEGER : T_NUMBER, start, p, v);
-                i = p;
-                break;
-            }
-            while (i < n && !word_stop(s, i, n)) {
-                if (s[i] < 0x20 || s[i] >= 0x7f) goto other;
-                i++;
-            }
-            double code = Py_NAN;  /* a short word's bytes, for the caller to compare with a literal */
-            if (i - start <= 6) {
-                code = 0;
-                for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
-            }
-            MD5_PUSH(T_WORD, start, i, code);
-        }
+        kinds[count] = (char)t.kind, starts[count] = t.start, ends[count] = t.end, values[count] = t.value;
+        count++;
     }
-#undef MD5_PUSH
-    goto done;
-other:
-    status = 0;
+    if (got != MD5_END) status = got == MD5_OTHER ? 0 : -1;
 done:
     b.count = count;
     *bp = b;
@@ -387,6 +409,7 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args);
 static PyObject *xml_counts(PyObject *self, PyObject *data);
 static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of the file */
 static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
+static PyObject *md5_anim(PyObject *self, PyObject *text);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -396,6 +419,7 @@ static PyMethodDef methods[] = {
     {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
     {"dae_folded", dae_folded, METH_VARARGS, "The polygons whose fan folds over itself (collada.geometry.fix_concave)."},
     {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
+    {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1440,6 +1464,171 @@ done:
     Py_XDECREF(parents);
     Py_XDECREF(values);
     Py_XDECREF(meshes);
+    if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
+    return out;
+}
+
+
+/*   md5_anim(text) -> (commandline, frame_rate, names, hierarchy, bounds, base, frames)
+ *                  -> None   when the fast path does not read the text
+ *
+ * A whole .md5anim read in one pass over its tokens (md5_next: no token arrays), as animkit/io/md5/parse.py's
+ * ``_md5anim`` (the reference) reads it, every record checked as the reference checks it.  It reads a subset of
+ * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
+ * given twice, a count, index or frame number not a plain integer of at most 9 digits, a str of more than one
+ * byte a character), gives None and the caller's Python readers read (and report) the text.  Every count is
+ * checked against the bytes left (a token takes at least one) before its array is allocated.
+ *
+ * commandline: str ("" when absent); frame_rate, num_frames (F): int; names: list of str; hierarchy: bytearray of J x 3 int64
+ * (parent, flags, start index); bounds: bytearray of F x 6 float64 (min, max), None when the file has no bounds
+ * block; base: bytearray of J x 6 float64 (position, orientation x y z); frames: bytearray of F x C float64. */
+
+typedef struct {
+    const unsigned char *s;
+    Py_ssize_t i, n;
+    Md5Token t;
+} AnimWalk;
+
+/* The next token into w->t: MD5_TOKEN, MD5_END, MD5_OTHER, -1 with an exception set. */
+static inline int anim_next(AnimWalk *w) { return md5_next(w->s, &w->i, w->n, &w->t); }
+
+/* Whether the next token is of ``kind`` (read into w->t); 0 also at the end, for a text to leave and on error. */
+static inline int anim_kind(AnimWalk *w, int kind) { return anim_next(w) == MD5_TOKEN && w->t.kind == kind; }
+
+/* Whether the current token w->t is the word ``word``. */
+static int anim_word(const AnimWalk *w, const char *word) {
+    size_t len = strlen(word);
+    return w->t.kind == T_WORD && (size_t)(w->t.end - w->t.start) == len && memcmp(w->s + w->t.start, word, len) == 0;
+}
+
+/* The next token as a plain integer of at least ``low``, or -1 (past the tokens, not one, below ``low``). */
+static int64_t anim_integer(AnimWalk *w, int64_t low) {
+    if (!anim_kind(w, T_INTEGER)) return -1;
+    int64_t v = (int64_t)w->t.value;
+    return v >= low ? v : -1;
+}
+
+/* Whether ``count`` records of ``per`` tokens can be in the text left (a token takes a byte at least). */
+static int anim_fits(const AnimWalk *w, int64_t count, int64_t per) {
+    return count <= (int64_t)(w->n - w->i) / per;
+}
+
+/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0. */
+static inline int anim_numbers(AnimWalk *w, double *out, Py_ssize_t n) {
+    for (Py_ssize_t k = 0; k < n; k++) {
+        if (anim_next(w) != MD5_TOKEN || (w->t.kind != T_NUMBER && w->t.kind != T_INTEGER)) return 0;
+        out[k] = w->t.value;
+    }
+    return 1;
+}
+
+/* ``{ ( a b c ) ( d e f ) ... }`` (``parse._vectors``): ``count`` records into a new bytearray of count x 6 float64;
+ * NULL where the reference would not read it so (no exception set), or on error. */
+static PyObject *anim_vectors(AnimWalk *w, int64_t count) {
+    if (!anim_kind(w, T_LBRACE) || !anim_fits(w, count, 8)) return NULL;
+    void *data = NULL;
+    PyObject *out = walk_array((Py_ssize_t)count * 6, &data);
+    if (!out) return NULL;
+    double *v = data;
+    for (int64_t r = 0; r < count; r++, v += 6) {
+        if (!anim_kind(w, T_LPAREN) || !anim_numbers(w, v, 3) || !anim_kind(w, T_RPAREN) ||
+            !anim_kind(w, T_LPAREN) || !anim_numbers(w, v + 3, 3) || !anim_kind(w, T_RPAREN)) {
+            Py_DECREF(out);
+            return NULL;
+        }
+    }
+    if (!anim_kind(w, T_RBRACE)) { Py_DECREF(out); return NULL; }
+    return out;
+}
+
+/* ``hierarchy { "name" parent flags startIndex ... }`` (``parse._hierarchy``): names (a list of str) and a
+ * bytearray of count x 3 int64 into *names / *values (new references); 0 where the reference would not read it
+ * so, -1 on error. */
+static int anim_hierarchy(AnimWalk *w, PyObject *text, int64_t count, int64_t components, PyObject **names,
+                          PyObject **values) {
+    if (!anim_kind(w, T_LBRACE) || !anim_fits(w, count, 4)) return 0;
+    void *data = NULL;
+    if (!(*names = PyList_New((Py_ssize_t)count)) || !(*values = walk_array((Py_ssize_t)count * 3, &data))) return -1;
+    int64_t *v = data;
+    for (int64_t r = 0; r < count; r++, v += 3) {
+        if (!anim_kind(w, T_STRING)) return 0;
+        PyObject *name = PyUnicode_Substring(text, w->t.start + 1, w->t.end - 1);
+        if (!name) return -1;
+        PyList_SET_ITEM(*names, r, name);
+        for (int c = 0; c < 3; c++) {
+            if (!anim_kind(w, T_INTEGER)) return 0;
+            v[c] = (int64_t)w->t.value;
+        }
+        int64_t used = 0;
+        for (int bit = 0; bit < 6; bit++) used += (v[1] >> bit) & 1;
+        if (v[0] < -1 || v[0] >= r || v[1] < 0 || v[1] > 63) return 0;  /* parents first, flags 0..63 */
+        if (used > 0 && (v[2] < 0 || v[2] + used > components)) return 0;  /* its components in the frame */
+    }
+    return anim_kind(w, T_RBRACE) ? 1 : 0;
+}
+
+/* All ``frame i { C numbers }`` blocks (``parse._frames``), the first ``frame`` word read: a new bytearray of
+ * count x components float64; NULL where the reference would not read them so (no exception set), or on error. */
+static PyObject *anim_frames(AnimWalk *w, int64_t count, int64_t components) {
+    if (!anim_fits(w, count, components + 4)) return NULL;
+    void *data = NULL;
+    PyObject *out = walk_array((Py_ssize_t)(count * components), &data);
+    if (!out) return NULL;
+    double *v = data;
+    for (int64_t r = 0; r < count; r++, v += components) {
+        if ((r > 0 && !(anim_next(w) == MD5_TOKEN && anim_word(w, "frame"))) || anim_integer(w, 0) != r ||
+            !anim_kind(w, T_LBRACE) || !anim_numbers(w, v, (Py_ssize_t)components) || !anim_kind(w, T_RBRACE)) {
+            Py_DECREF(out);
+            return NULL;
+        }
+    }
+    return out;
+}
+
+static PyObject *md5_anim(PyObject *self, PyObject *text) {
+    (void)self;
+    if (!PyUnicode_Check(text) || PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
+    AnimWalk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
+    PyObject *commandline = NULL, *names = NULL, *hierarchy = NULL, *bounds = NULL, *base = NULL, *frames = NULL;
+    PyObject *out = NULL;
+    /* MD5Version 10, then the keys in any order (``parse._md5anim``) */
+    if (!(anim_next(&w) == MD5_TOKEN && anim_word(&w, "MD5Version")) || anim_integer(&w, 0) != 10) goto done;
+    static const char *const heads[4] = {"numFrames", "numJoints", "frameRate", "numAnimatedComponents"};
+    int64_t head[4] = {-1, -1, -1, -1};  /* numFrames, numJoints, frameRate >= 1, numAnimatedComponents >= 0 */
+    int got;
+    while ((got = anim_next(&w)) == MD5_TOKEN) {
+        int known = -1;
+        for (int k = 0; k < 4 && known < 0; k++) known = anim_word(&w, heads[k]) ? k : -1;
+        int all = head[0] >= 0 && head[1] >= 0 && head[2] >= 0 && head[3] >= 0;
+        if (known >= 0 && head[known] < 0) {
+            if ((head[known] = anim_integer(&w, known < 3 ? 1 : 0)) < 0) goto done;
+        } else if (anim_word(&w, "commandline") && !commandline) {
+            if (!anim_kind(&w, T_STRING) || !(commandline = PyUnicode_Substring(text, w.t.start + 1, w.t.end - 1))) {
+                goto done;
+            }
+        } else if (all && anim_word(&w, "hierarchy") && !names) {
+            if (anim_hierarchy(&w, text, head[1], head[3], &names, &hierarchy) <= 0) goto done;
+        } else if (all && anim_word(&w, "bounds") && !bounds) {
+            if (!(bounds = anim_vectors(&w, head[0]))) goto done;
+        } else if (all && anim_word(&w, "baseframe") && !base) {
+            if (!(base = anim_vectors(&w, head[1]))) goto done;
+        } else if (all && anim_word(&w, "frame") && !frames) {
+            if (!(frames = anim_frames(&w, head[0], head[3]))) goto done;
+        } else {
+            goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
+        }
+    }
+    if (got != MD5_END || !names || !base || !frames || head[3] > 6 * head[1]) goto done;
+    if (!commandline && !(commandline = PyUnicode_FromStringAndSize("", 0))) goto done;
+    out = Py_BuildValue("(OLLOOOOO)", commandline, (long long)head[2], (long long)head[0], names, hierarchy, bounds ? bounds : Py_None,
+                        base, frames);
+done:
+    Py_XDECREF(commandline);
+    Py_XDECREF(names);
+    Py_XDECREF(hierarchy);
+    Py_XDECREF(bounds);
+    Py_XDECREF(base);
+    Py_XDECREF(frames);
     if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
     return out;
 }

@@ -46,7 +46,7 @@ from typing import Any
 
 from animkit.errors import FormatError, UnsupportedFeatureError
 from animkit.io.md5.convert import add_animations, anim_scene, mesh_scene
-from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, read_md5anim, read_md5mesh
+from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, compiled_anim, compiled_mesh, read_md5anim, read_md5mesh
 from animkit.io.registry import Format
 from animkit.io.report import MD5Anim, MD5Report
 from animkit.scene.model import Scene
@@ -93,15 +93,20 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
     if p.is_dir():
         p = _mesh_in(p)
     text = _text(p)
-    kind = _kind(text, p)
+    # The compiled whole-file reader of the kind the suffix names first: a text it reads has no line that starts
+    # with numCuts, nor numFrames (mesh) / numMeshes (anim), as those words would be tokens it refuses, so
+    # ``_kind`` would name that kind too (and is not run: it searches the whole text).
+    by_suffix = p.suffix.lower() == ".md5anim"
+    fast: MD5AnimFile | MD5MeshFile | None = compiled_anim(text) if by_suffix else compiled_mesh(text)
+    kind = _kind(text, p) if fast is None else ("anim" if by_suffix else "mesh")
     if kind == "camera":
         raise UnsupportedFeatureError(f"{p}: .md5camera files are not supported")
     if kind == "anim":
-        scene = anim_scene(read_md5anim(text, p), p.stem, scale)
+        scene = anim_scene(fast if isinstance(fast, MD5AnimFile) else read_md5anim(text, p), p.stem, scale)
         scene.source = MD5Report(file=str(p), joints=len(scene.nodes) - 1, meshes=0,
                                  animations=[MD5Anim(p.stem, scene.animations[0].extras["num_frames"])])
         return scene
-    md5 = read_md5mesh(text, p)
+    md5 = fast if isinstance(fast, MD5MeshFile) else read_md5mesh(text, p)
     scene = mesh_scene(md5, p.parent, scale)
     scene.name = p.stem
     anims = []

@@ -333,7 +333,7 @@ class CompiledTokens(_Reader):
         """float64 values of the number ``columns`` of ``block`` (``md5_tokens`` reads only finite ones)."""
         lo, count, width = block
         rows = self.values[lo:lo + count * width].reshape(count, width)
-        if columns == list(range(columns[0], columns[-1] + 1)):
+        if columns and columns == list(range(columns[0], columns[-1] + 1)):  # [] (no animated components): rows[:, []]
             return rows[:, columns[0]:columns[-1] + 1]
         return rows[:, columns]
 
@@ -538,10 +538,14 @@ def _mesh(tok: Reader, shader: str, verts: Block, tris: Block, weights: Block, n
 def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
     """Parse .md5mesh text into ``MD5MeshFile``: the compiled ``md5_mesh`` when it reads the text, else
     ``_md5mesh`` over the compiled tokens or the reference ``Tokens`` (which names a problem)."""
+    got = compiled_mesh(text)
+    return got if got is not None else _read(_md5mesh, text, path)
+
+
+def compiled_mesh(text: str) -> MD5MeshFile | None:
+    """``MD5MeshFile`` of the compiled ``md5_mesh`` (``compiled_mesh_file``), None where it does not read the text."""
     got = _numtext.md5_mesh(text, MAX_SLOTS_BASE, SLOTS_PER_RECORD) if MESH_COMPILED else None
-    if got is not None:
-        return compiled_mesh_file(got)
-    return _read(_md5mesh, text, path)
+    return None if got is None else compiled_mesh_file(got)
 
 
 MESH_COMPILED = COMPILED and hasattr(_numtext, "md5_mesh")
@@ -645,8 +649,30 @@ def _frames(tok: Reader, count: int, num_components: int) -> np.ndarray:
 
 
 def read_md5anim(text: str, path: SourcePath = None) -> MD5AnimFile:
-    """Parse .md5anim text into ``MD5AnimFile``."""
-    return _read(_md5anim, text, path)
+    """Parse .md5anim text into ``MD5AnimFile``: the compiled ``md5_anim`` when it reads the text, else
+    ``_md5anim`` over the compiled tokens or the reference ``Tokens`` (which names a problem)."""
+    got = compiled_anim(text)
+    return got if got is not None else _read(_md5anim, text, path)
+
+
+ANIM_COMPILED = COMPILED and hasattr(_numtext, "md5_anim")
+"""Whether ``read_md5anim`` tries the compiled whole-file reader ``_numtext.md5_anim`` first."""
+
+
+def compiled_anim(text: str) -> MD5AnimFile | None:
+    """``MD5AnimFile`` of the compiled ``md5_anim``, its arrays views of the returned bytearrays (the hierarchy's
+    parent, flags and start index (int64) a joint, the bounds' and base frame's 6 float64 a row, the frames' C
+    float64 a frame); None where it does not read the text."""
+    got = _numtext.md5_anim(text) if ANIM_COMPILED else None
+    if got is None:
+        return None
+    commandline, frame_rate, count, names, hierarchy, bounds, base, frames = got
+    parents, flags, starts = np.frombuffer(hierarchy, np.int64).reshape(-1, 3).T
+    base_rows = np.frombuffer(base, np.float64).reshape(-1, 6)
+    box = np.zeros((count, 6)) if bounds is None else np.frombuffer(bounds, np.float64)
+    return MD5AnimFile(commandline, frame_rate, names, parents, flags, starts, box.reshape(-1, 2, 3),
+                       base_rows[:, :3], base_rows[:, 3:], np.frombuffer(frames, np.float64).reshape(count, -1)
+                       if len(frames) else np.zeros((count, 0)))
 
 
 def _md5anim(tok: Reader) -> MD5AnimFile:
