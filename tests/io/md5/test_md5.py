@@ -22,6 +22,7 @@ import pytest
 
 import animkit
 from animkit.errors import FormatError
+from animkit.io.md5 import _kind as md5_kind
 from animkit.io.md5 import parse, read_md5anim, read_md5mesh
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_to_matrix3
@@ -527,6 +528,8 @@ def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError
         ref = exc
     if kind == "mesh":
         _whole_mesh(text, ref)
+    else:
+        _whole_anim(text, ref)
     return fast, ref
 
 
@@ -538,6 +541,19 @@ def _whole_mesh(text: str, ref: object | FormatError) -> bool:
         return False
     assert not isinstance(ref, FormatError), f"md5_mesh read a text the reference refuses ({ref}): {text[:3000]!r}"
     _assert_same(parse.compiled_mesh_file(got), ref, "md5_mesh")
+    assert md5_kind(text, Path("x.md5mesh")) == "mesh"
+    return True
+
+
+def _whole_anim(text: str, ref: object | FormatError) -> bool:
+    """Whether the compiled whole-file reader ``md5_anim`` read ``text``; where it did, the reference read it
+    (no FormatError) to exactly the same arrays, and ``_kind`` names it an anim (``load`` does not ask it)."""
+    got = parse.compiled_anim(text)
+    if got is None:
+        return False
+    assert not isinstance(ref, FormatError), f"md5_anim read a text the reference refuses ({ref}): {text[:3000]!r}"
+    _assert_same(got, ref, "md5_anim")
+    assert md5_kind(text, Path("x.md5anim")) == "anim"
     return True
 
 
@@ -559,6 +575,92 @@ def test_the_whole_file_mesh_reader_reads_the_corpus_as_the_reference() -> None:
         if kind == "mesh":
             assert _whole_mesh(text, parse._md5mesh(parse.Tokens(text, None))), "md5_mesh gave up on a corpus file"
             _assert_same(read_md5mesh(text), parse._md5mesh(parse.Tokens(text, None)), "read_md5mesh")
+
+
+@compiled
+def test_the_whole_file_anim_reader_reads_the_corpus_as_the_reference() -> None:
+    for kind, text in _corpus_texts():
+        if kind == "anim":
+            assert _whole_anim(text, parse._md5anim(parse.Tokens(text, None))), "md5_anim gave up on a corpus file"
+            _assert_same(read_md5anim(text), parse._md5anim(parse.Tokens(text, None)), "read_md5anim")
+
+
+# ANIM edits the reference reads in the usual way (md5_anim reads each as it does), then edits it reports or reads in
+# a less usual way (md5_anim leaves each to the Python readers)
+READ_ANIMS = [
+    ("bounds {", "//\nbounds {"), ("\t2 0.70710678", "\t2e0 +.5"),
+    ("bounds {\n" + "\t( -1 -1 -1 ) ( 1 1 1 )\n" * 3 + "}\n", ""), ('commandline ""', ""), ("frame 0 {", "frame 0{"),
+    ('\t"arm"\t0 34 0', '\t"arm"\t0 32 1'), ('\t"root"\t-1 0 0', '\t"root"\t-1 0 -7'), ("frameRate 10", "frameRate +10"),
+    ('"arm"', '"arm\xe9"'),
+]
+UNUSUAL_ANIMS = [
+    ("numFrames 3", "numFrames 2000000000"), ("numFrames 3", "numFrames 4"), ("numFrames 3", "numFrames 2"),
+    ("numJoints 2", "numJoints 3"), ("numJoints 2", "numJoints 0"), ("frameRate 10", "frameRate 0"),
+    ("numAnimatedComponents 2", "numAnimatedComponents 1"), ("numAnimatedComponents 2", "numAnimatedComponents 13"),
+    ("numAnimatedComponents 2", "numAnimatedComponents 2.0"), ("numAnimatedComponents 2", "numAnimatedComponents -1"),
+    ("numFrames 3", "numFrames 3\nnumFrames 3"), ('commandline ""', 'commandline "a"\ncommandline "b"'),
+    ('\t"arm"\t0 34 0', '\t"arm"\t1 34 0'), ('\t"arm"\t0 34 0', '\t"arm"\t0 64 0'), ('\t"arm"\t0 34 0', '\t"arm"\t0 34 1'),
+    ('\t"arm"\t0 34 0', '\t"arm"\t0 34 -1'), ('\t"arm"\t0 34 0', '\t"arm"\t0.0 34 0'), ('\t"root"\t-1', '\t"root"\t-2'),
+    ('\t"root"', "\troot"), ("frame 1 {", "frame 2 {"), ("frame 1 {", "frame 1.0 {"), ("frame 1 {", "frames 1 {"),
+    ("\t2 0.70710678", "\t2 nan"), ("\t2 0.70710678", "\t2 1e999"), ("\t2 0.70710678", "\t2 0.7 0.7"),
+    ("\t( 1 0 0 ) ( 0 0 0 )", "\t( 1 0 0 ) ( 0 0 )"), ("hierarchy {", "hierarchy {\n}\nhierarchy {"),
+    ("bounds {", "bounds {\n" + "( 0 0 0 ) ( 0 0 0 )\n" * 3 + "}\nbounds {"), ("baseframe {", "basefrme {"),
+    ("MD5Version 10", "MD5Version 11"), ("numFrames 3\n", ""), ("frame 2 {\n\t0 0\n}\n", ""),
+    ("frame 0 {\n\t0 0\n}\n" "frame 1 {\n\t2 0.70710678\n}\nframe 2 {\n\t0 0\n}\n", ""), ("baseframe {", "mesh {"),
+    ("hierarchy {", "numMeshes 1\nhierarchy {"), ("hierarchy {", "numCuts 1\nhierarchy {"),
+]
+
+
+@compiled
+@pytest.mark.parametrize(("old", "new"), READ_ANIMS + UNUSUAL_ANIMS)
+def test_the_whole_file_anim_reader_reads_usual_files_and_leaves_unusual_ones_to_the_reference(old: str,
+                                                                                              new: str) -> None:
+    """Each READ_ANIMS edit is read by md5_anim to the reference's arrays; each UNUSUAL_ANIMS one is reported by the
+    reference or read only by it, and md5_anim gives up (None)."""
+    assert old in ANIM
+    text = ANIM.replace(old, new, 1)
+    try:
+        ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
+    except FormatError as exc:
+        ref = exc
+    assert _whole_anim(text, ref) is ((old, new) in READ_ANIMS), new
+    if not isinstance(ref, FormatError):
+        _assert_same(read_md5anim(text), ref, new)
+        fallback = parse._read(parse._md5anim, text, None)  # the compiled tokens' reader, where md5_anim gives up
+        _assert_same(fallback, ref, new)
+
+
+def test_an_anim_with_no_animated_components_is_read_by_every_reader() -> None:
+    """numAnimatedComponents 0 (no joint animated): (F, 0) frames from md5_anim, the compiled tokens and ``Tokens``."""
+    text = ANIM.replace("numAnimatedComponents 2", "numAnimatedComponents 0").replace("\t0 34 0", "\t0 0 0")
+    text = text.replace("\t0 0\n", "\n").replace("\t2 0.70710678\n", "\n")
+    ref = parse._md5anim(parse.Tokens(text, None))
+    assert ref.frames.shape == (3, 0)
+    _assert_same(parse._read(parse._md5anim, text, None), ref, "compiled tokens")
+    _assert_same(read_md5anim(text), ref, "read_md5anim")
+    assert parse.compiled_anim(text) is not None or not parse.ANIM_COMPILED
+
+
+@compiled
+def test_damaged_anims_are_read_by_md5_anim_as_the_reference_reads_them_or_left_to_it() -> None:
+    """Random edits of the anim fixture and of the head of each corpus anim, whole files and cut short: md5_anim
+    reads a text to the reference's arrays or leaves it (``_whole_anim`` asserts), never a text the reference
+    refuses."""
+    rng = random.Random(13)
+    anims = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == "anim"]
+    counts = {"read": 0, "left": 0, "refused": 0}
+    for case in range(fuzz_examples(600)):
+        text = _damaged(rng, anims[case % len(anims)])
+        if case % 5 == 0:
+            text = text[:rng.randrange(len(text) + 1)]
+        try:
+            ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
+        except FormatError as exc:
+            ref = exc
+        read = _whole_anim(text, ref)
+        counts["read" if read else "left"] += 1
+        counts["refused"] += isinstance(ref, FormatError)
+    assert counts["read"] > 0 and counts["left"] > 0 and counts["refused"] > 0, counts
 
 
 # MESH edits the reference reports or reads in a less usual way: md5_mesh must leave each to the Python readers
