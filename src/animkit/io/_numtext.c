@@ -410,6 +410,7 @@ static PyObject *xml_counts(PyObject *self, PyObject *data);
 static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of the file */
 static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
 static PyObject *md5_anim(PyObject *self, PyObject *text);
+static PyObject *md5_tracks(PyObject *self, PyObject *args);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -420,6 +421,7 @@ static PyMethodDef methods[] = {
     {"dae_folded", dae_folded, METH_VARARGS, "The polygons whose fan folds over itself (collada.geometry.fix_concave)."},
     {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
     {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
+    {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1630,5 +1632,80 @@ done:
     Py_XDECREF(base);
     Py_XDECREF(frames);
     if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
+    return out;
+}
+
+
+/*   md5_tracks(flags, starts, base, frames, num_frames, moving_t, moving_r, still_r) -> True, or None
+ *
+ * The key blocks of an md5anim clip (animkit/io/md5/convert.py's ``animation``, the reference: ``frame_components``
+ * then ``complete_quat``) in one pass.  flags, starts: J int64 (the hierarchy); base: J x 6 float64 (the base
+ * frame); frames: num_frames (F) x C float64.  Written: moving_t, A x F x 3 float32, and moving_r, A x F x 4 float32,
+ * the translations and completed rotations of the A joints with flags (in joint order) in every frame (the base
+ * frame with the animated components put in, read from the joint's start index in the order Tx Ty Tz Qx Qy Qz);
+ * still_r, J x 4 float64, the completed rotation of every joint's base frame.  Each quaternion is computed with the
+ * operations of ``complete_quat`` in its order (np.sum and np.add.reduce of 3 and 4 terms add left to right), so
+ * the values are the reference's to the bit.  None (nothing written) where the sizes do not fit or a component
+ * lies outside the frame: the caller's NumPy path then runs. */
+
+static void md5_quat(double x, double y, double z, double *q) {
+    double rest = 1.0 - ((x * x + y * y) + z * z);
+    double w = -sqrt(rest < 0.0 ? 0.0 : rest);
+    double n = sqrt(((x * x + y * y) + z * z) + w * w);
+    q[0] = x / n, q[1] = y / n, q[2] = z / n, q[3] = w / n;
+}
+
+static PyObject *md5_tracks(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer b[7];
+    Py_ssize_t num_frames;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*nw*w*w*", &b[0], &b[1], &b[2], &b[3], &num_frames, &b[4], &b[5], &b[6])) {
+        return NULL;
+    }
+    PyObject *out = Py_None;
+    const int64_t *flags = b[0].buf, *starts = b[1].buf;
+    const double *base = b[2].buf, *frames = b[3].buf;
+    float *moving_t = b[4].buf, *moving_r = b[5].buf;
+    double *still_r = b[6].buf;
+    Py_ssize_t joints = b[0].len / 8, animated = 0;
+    if (num_frames < 1 || b[0].len % 8 || b[1].len != b[0].len || b[2].len != joints * 48 || b[3].len % (8 * num_frames) ||
+        b[6].len != joints * 32) {
+        goto done;
+    }
+    Py_ssize_t components = b[3].len / 8 / num_frames;
+    for (Py_ssize_t j = 0; j < joints; j++) {
+        if (flags[j] < 0 || flags[j] > 63) goto done;
+        if (!flags[j]) continue;
+        animated++;
+        int64_t used = 0;
+        for (int k = 0; k < 6; k++) used += (flags[j] >> k) & 1;
+        if (starts[j] < 0 || starts[j] > (int64_t)components - used) goto done;
+    }
+    Py_ssize_t keys = b[4].len / 12;  /* A x F, compared by division (no product to overflow) */
+    if (b[4].len % 12 || b[5].len % 16 || b[5].len / 16 != keys ||
+        (animated ? keys % animated || keys / animated != num_frames : keys != 0)) {
+        goto done;
+    }
+    for (Py_ssize_t j = 0, a = 0; j < joints; j++) {
+        const double *row = base + 6 * j;
+        md5_quat(row[3], row[4], row[5], still_r + 4 * j);
+        if (!flags[j]) continue;
+        Py_ssize_t column[6];
+        for (int k = 0, next = 0; k < 6; k++) column[k] = (flags[j] >> k) & 1 ? (Py_ssize_t)starts[j] + next++ : -1;
+        float *t = moving_t + a * num_frames * 3, *r = moving_r + a * num_frames * 4;
+        for (Py_ssize_t f = 0; f < num_frames; f++, t += 3, r += 4) {
+            const double *frame = frames + f * components;
+            double c[6], q[4];
+            for (int k = 0; k < 6; k++) c[k] = column[k] < 0 ? row[k] : frame[column[k]];
+            md5_quat(c[3], c[4], c[5], q);
+            for (int k = 0; k < 3; k++) t[k] = (float)c[k];
+            for (int k = 0; k < 4; k++) r[k] = (float)q[k];
+        }
+        a++;
+    }
+    out = Py_True;
+done:
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
+    Py_INCREF(out);
     return out;
 }

@@ -817,3 +817,51 @@ def test_token_values_are_float_of_the_token() -> None:
     assert got.tolist() == [float(w) for w in words]
     assert [k == parse.INTEGER_KIND for k in kinds] == [re.fullmatch(r"[-+]?\d{1,9}", w) is not None for w in words]
     assert set(kinds) <= {0, parse.INTEGER_KIND}
+
+
+def _random_anim(rng: np.random.Generator, joints: int, frames: int) -> parse.MD5AnimFile:
+    """An MD5AnimFile of random flags, start indices inside the frame and values of every size (tiny, about 1 so
+    that a quaternion's x² + y² + z² passes 1, huge, past float32), as the parser would give it."""
+    flags = rng.integers(0, 64, joints) * (rng.random(joints) < 0.8)
+    used = np.array([bin(int(f)).count("1") for f in flags])
+    components = int(used.sum()) + int(rng.integers(0, 4))
+    starts = np.array([int(rng.integers(0, components - u + 1)) if u else int(rng.integers(-5, 5)) for u in used])
+    scale = rng.choice([1e-30, 0.3, 0.7, 1.0, 1e3, 1e200], size=(frames, components))
+    values = (rng.random((frames, components)) * 2 - 1) * scale
+    base = (rng.random((joints, 6)) * 2 - 1) * rng.choice([0.5, 0.8, 1e40], size=(joints, 6))
+    parents = np.arange(joints) - 1
+    return parse.MD5AnimFile("", 24, [f"j{i}" for i in range(joints)], parents, flags, starts,
+                             np.zeros((frames, 2, 3)), base[:, :3], base[:, 3:], values)
+
+
+def test_compiled_key_blocks_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.key_blocks`` through ``md5_tracks`` and through NumPy (``frame_components`` + ``complete_quat``, the
+    reference): the same float32 bits on the corpus anim and on random anims; inconsistent hierarchies are left to
+    NumPy (None)."""
+    from animkit.io.md5 import convert
+
+    if not convert.TRACKS_COMPILED:
+        pytest.skip("the compiled _numtext.md5_tracks is not built")
+    rng = np.random.default_rng(7)
+    anims = [read_md5anim(t) for k, t in _corpus_texts() if k == "anim"]
+    anims += [_random_anim(rng, int(rng.integers(1, 40)), int(rng.integers(1, 30))) for _ in range(200)]
+    for i, anim in enumerate(anims):
+        animated = np.flatnonzero(anim.flags != 0)
+        base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+        fast = convert.key_blocks(anim, animated, base)
+        with monkeypatch.context() as m, np.errstate(over="ignore"):  # (NumPy warns of values past float32)
+            m.setattr(convert, "TRACKS_COMPILED", False)
+            ref = convert.key_blocks(anim, animated, base)
+        for a, b in zip(fast, ref, strict=True):
+            assert a.dtype == b.dtype == np.float32 and a.shape == b.shape, i
+            assert a.tobytes() == b.tobytes(), i
+    anim = anims[-1]
+    frames = anim.frames.shape[0]
+    for flags, starts in ((anim.flags * 0 + 63, anim.starts * 0 + anim.frames.shape[1] - 5), (anim.flags * 0 + 64, anim.starts),
+                          (anim.flags, anim.starts * 0 - 1)):
+        animated = np.flatnonzero(flags != 0)
+        out = (np.empty((len(animated), frames, 3), np.float32), np.empty((len(animated), frames, 4), np.float32),
+               np.empty((len(flags), 4)))
+        base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+        assert convert._numtext.md5_tracks(np.ascontiguousarray(flags, np.int64), np.ascontiguousarray(starts, np.int64),
+                                           base, anim.frames, frames, *out) is None

@@ -28,11 +28,19 @@ from animkit.io.md5.parse import (
     MD5Mesh,
     MD5MeshFile,
 )
+from animkit.io.numtext import COMPILED
 from animkit.io.paths import Listings, resolve_inside
 from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, norm, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
+try:  # the compiled key blocks, built with the package when a C compiler is there
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]  # not built: NumPy computes them
+
+TRACKS_COMPILED = COMPILED and _numtext is not None and hasattr(_numtext, "md5_tracks")
+"""Whether ``key_blocks`` runs the compiled ``_numtext.md5_tracks`` (ANIMKIT_NO_NATIVE unset)."""
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
 IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
@@ -216,22 +224,37 @@ def frame_components(anim: MD5AnimFile, joints: np.ndarray | None = None) -> np.
     return out
 
 
+def key_blocks(anim: MD5AnimFile, animated: np.ndarray, base: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The clip's key blocks, converted once (float32, as samplers store them; each sampler is a view of one
+    joint's rows): (A, F, 3) translations and (A, F, 4) rotations of the ``animated`` joints in every frame, (J, 4)
+    rotations of the base frame.  The compiled ``md5_tracks`` computes them in one pass, to the bit what
+    ``frame_components`` and ``complete_quat`` give (the reference, and the path where it is not built)."""
+    frames = anim.frames.shape[0]
+    if TRACKS_COMPILED:
+        moving_t = np.empty((animated.shape[0], frames, 3), np.float32)
+        moving_r = np.empty((animated.shape[0], frames, 4), np.float32)
+        still = np.empty((base.shape[0], 4))
+        if _numtext.md5_tracks(np.ascontiguousarray(anim.flags, np.int64), np.ascontiguousarray(anim.starts, np.int64),
+                               base, np.ascontiguousarray(anim.frames, np.float64), frames, moving_t, moving_r, still):
+            return moving_t, moving_r, still.astype(np.float32)
+    comps = frame_components(anim, animated)
+    return (np.ascontiguousarray(comps[:, :, 0:3].transpose(1, 0, 2), np.float32),
+            np.ascontiguousarray(complete_quat(comps[:, :, 3:6]).transpose(1, 0, 2), np.float32),
+            np.ascontiguousarray(complete_quat(base[:, 3:6]), np.float32))
+
+
 def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animation:
     """One clip: per joint a translation and a rotation sampler (F keys where animated, else one key
     of the base frame), LINEAR (lerp / slerp, as Doom 3 blends), key k at k / frameRate seconds."""
     # only the animated joints get F keys: (F, J, 6) for all of them would grow as frames x joints, not as the file
     animated = np.flatnonzero(anim.flags != 0)
-    comps = frame_components(anim, animated)
     row = np.full(anim.flags.shape[0], -1)
     row[animated] = np.arange(animated.shape[0])
     base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
     frames = anim.frames.shape[0]
     times = np.arange(frames, dtype=np.float64) / anim.frame_rate
-    # every key block converted once (float32, as samplers store them), each sampler a view of one joint's rows
-    moving_t = np.ascontiguousarray(comps[:, :, 0:3].transpose(1, 0, 2), np.float32)
-    moving_r = np.ascontiguousarray(complete_quat(comps[:, :, 3:6]).transpose(1, 0, 2), np.float32)
+    moving_t, moving_r, still_r = key_blocks(anim, animated, base)
     still_t = np.ascontiguousarray(base[:, 0:3], np.float32)
-    still_r = np.ascontiguousarray(complete_quat(base[:, 3:6]), np.float32)
     one = times[:1]
     blocks = {"translation": (moving_t, still_t), "rotation": (moving_r, still_r)}
     key_times: list[np.ndarray] = []
