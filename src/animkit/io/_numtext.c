@@ -411,6 +411,7 @@ static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of t
 static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
 static PyObject *md5_anim(PyObject *self, PyObject *text);
 static PyObject *md5_tracks(PyObject *self, PyObject *args);
+static PyObject *md5_skin(PyObject *self, PyObject *args);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -422,6 +423,7 @@ static PyMethodDef methods[] = {
     {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
     {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
     {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
+    {"md5_skin", md5_skin, METH_VARARGS, "The bind-pose positions, normals and skin weights of md5 mesh records, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1707,5 +1709,105 @@ static PyObject *md5_tracks(PyObject *self, PyObject *args) {
 done:
     for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
     Py_INCREF(out);
+    return out;
+}
+
+
+/*   md5_skin(start, count, tris, joint, bias, offset, joint_pos, joint_quat, positions, normals, joints, weights)
+ *       -> True, or None
+ *
+ * The bind pose of md5 mesh records (animkit/io/md5/convert.py's ``skin_arrays`` and ``vertex_normals``, the
+ * reference) in one pass.  In: start, count: V int64 (each vertex's weight range); tris: T x 3 int64 vertex indices
+ * (the corners in the order the normals are summed); joint: W int64, bias: W float64, offset: W x 3 float64 (the
+ * weights); joint_pos: J x 3 and joint_quat: J x 4 float64 (object space, xyzw).  Written: positions and normals,
+ * V x 3 float64; joints (int64) and weights (float64), V x K, K the influence slots a vertex.  Each weight's point
+ * is its joint's position plus the offset turned as ``quat_rotate`` turns it; a vertex's position is the sum over
+ * its K slots of bias x point (unused slots: bias 0 and the point of weight 0, as the reference gathers them); its
+ * weights the biases over their sum (all 0: equal shares); its normal the sum of the cross products of the faces
+ * around it, in corner order, over its length (+Z where that is not over 1e-30).  Every sum is made left to right
+ * from +0, as NumPy makes them for these shapes (einsum, np.sum over at most 7 terms, np.bincount), so the values
+ * are the reference's to the bit.  None (nothing written) where the sizes do not fit, an index or weight range
+ * points outside its array, K is over 7 or less than a vertex's weight count: the caller's NumPy path then runs. */
+
+static PyObject *md5_skin(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer b[12];
+    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*w*w*w*w*", &b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &b[7],
+                          &b[8], &b[9], &b[10], &b[11])) {
+        return NULL;
+    }
+    PyObject *out = Py_None;
+    double *points = NULL;
+    const int64_t *start = b[0].buf, *count = b[1].buf, *tris = b[2].buf, *joint = b[3].buf;
+    const double *bias = b[4].buf, *offset = b[5].buf, *jpos = b[6].buf, *jquat = b[7].buf;
+    double *positions = b[8].buf, *normals = b[9].buf, *weights = b[11].buf;
+    int64_t *joints = b[10].buf;
+    Py_ssize_t nv = b[0].len / 8, nt = b[2].len / 24, nw = b[3].len / 8, nj = b[6].len / 24;
+    if (b[0].len % 8 || b[1].len != b[0].len || b[2].len % 24 || b[3].len % 8 || b[4].len != b[3].len ||
+        b[5].len / 24 != nw || b[5].len % 24 || b[6].len % 24 || b[7].len / 32 != nj || b[7].len % 32 ||
+        b[8].len / 24 != nv || b[8].len % 24 || b[9].len != b[8].len || b[11].len != b[10].len || !nv ||
+        b[10].len % (8 * nv)) {
+        goto done;
+    }
+    Py_ssize_t slots = b[10].len / 8 / nv;
+    if (slots < 1 || slots > 7) goto done;
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        if (count[v] < 1 || count[v] > slots || start[v] < 0 || start[v] > (int64_t)nw - count[v]) goto done;
+    }
+    for (Py_ssize_t k = 0; k < nw; k++) {
+        if (joint[k] < 0 || joint[k] >= nj) goto done;
+    }
+    for (Py_ssize_t k = 0; k < nt * 3; k++) {
+        if (tris[k] < 0 || tris[k] >= nv) goto done;
+    }
+    if (!(points = PyMem_Malloc((size_t)nw * 3 * sizeof(double)))) { out = PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t k = 0; k < nw; k++) {  /* joint position + the offset turned: v + w t + u x t, t = 2 u x v */
+        const double *q = jquat + 4 * joint[k], *p = jpos + 3 * joint[k], *o = offset + 3 * k;
+        double t[3] = {2.0 * (q[1] * o[2] - q[2] * o[1]), 2.0 * (q[2] * o[0] - q[0] * o[2]),
+                       2.0 * (q[0] * o[1] - q[1] * o[0])};
+        double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
+        for (int c = 0; c < 3; c++) points[3 * k + c] = p[c] + ((o[c] + q[3] * t[c]) + ut[c]);
+    }
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        double sum[3] = {0.0, 0.0, 0.0}, total = 0.0, share[7];
+        for (Py_ssize_t k = 0; k < slots; k++) {
+            int used = k < count[v];
+            Py_ssize_t at = used ? (Py_ssize_t)(start[v] + k) : 0;
+            double weight = used ? bias[at] : 0.0;
+            for (int c = 0; c < 3; c++) sum[c] += weight * points[3 * at + c];
+            total += weight;
+            share[k] = weight;
+            joints[v * slots + k] = used ? joint[at] : 0;
+        }
+        for (int c = 0; c < 3; c++) positions[3 * v + c] = sum[c];
+        for (Py_ssize_t k = 0; k < slots; k++) {
+            weights[v * slots + k] = total > 0 ? share[k] / total : (k < count[v] ? 1.0 / (double)count[v] : 0.0);
+        }
+    }
+    memset(normals, 0, (size_t)nv * 3 * sizeof(double));
+    for (Py_ssize_t f = 0; f < nt; f++) {
+        const double *p0 = positions + 3 * tris[3 * f], *p1 = positions + 3 * tris[3 * f + 1];
+        const double *p2 = positions + 3 * tris[3 * f + 2];
+        double a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, e[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+        double n[3] = {a[1] * e[2] - a[2] * e[1], a[2] * e[0] - a[0] * e[2], a[0] * e[1] - a[1] * e[0]};
+        for (int corner = 0; corner < 3; corner++) {
+            double *sum = normals + 3 * tris[3 * f + corner];
+            for (int c = 0; c < 3; c++) sum[c] += n[c];
+        }
+    }
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        double *m = normals + 3 * v;
+        double length = sqrt((m[0] * m[0] + m[1] * m[1]) + m[2] * m[2]);
+        if (length > 1e-30) {
+            for (int c = 0; c < 3; c++) m[c] /= length;
+        } else {
+            m[0] = 0.0, m[1] = 0.0, m[2] = 1.0;
+        }
+    }
+    out = Py_True;
+done:
+    PyMem_Free(points);
+    for (int k = 0; k < 12; k++) PyBuffer_Release(&b[k]);
+    Py_XINCREF(out);
     return out;
 }

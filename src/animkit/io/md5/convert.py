@@ -41,6 +41,8 @@ except ImportError:  # pragma: no cover - depends on the build
 
 TRACKS_COMPILED = COMPILED and _numtext is not None and hasattr(_numtext, "md5_tracks")
 """Whether ``key_blocks`` runs the compiled ``_numtext.md5_tracks`` (ANIMKIT_NO_NATIVE unset)."""
+SKIN_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_skin")
+"""Whether ``bind_pose`` runs the compiled ``_numtext.md5_skin``."""
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
 IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
@@ -119,9 +121,9 @@ def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
     if len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (total + int(weights.sum())):
         out = []
         for m in meshes:
-            positions, joints, w = skin_arrays(m, pos, quat)
             indices = m.tris[:, [0, 2, 1]]
-            out.append((positions, indices, vertex_normals(positions, indices), joints, w))
+            positions, normals, joints, w = bind_pose(m, indices, pos, quat)
+            out.append((positions, indices, normals, joints, w))
         return out
     first_weight = np.concatenate([[0], np.cumsum(weights)[:-1]])
     first_vert = np.concatenate([[0], np.cumsum(verts)[:-1]])
@@ -132,8 +134,7 @@ def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
                     np.concatenate([m.tris[:, [0, 2, 1]] for m in meshes]) + np.repeat(first_vert, tris)[:, None],
                     np.concatenate([m.weight_joint for m in meshes]), np.concatenate([m.weight_bias for m in meshes]),
                     np.concatenate([m.weight_pos for m in meshes]))
-    positions, joints, w = skin_arrays(whole, pos, quat)
-    normals = vertex_normals(positions, whole.tris)
+    positions, normals, joints, w = bind_pose(whole, whole.tris, pos, quat)
     ends = np.cumsum(verts).tolist()
     corner_ends = np.cumsum(tris).tolist()
     out = []
@@ -141,6 +142,24 @@ def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
         rows = slice(v0, v1)
         out.append((positions[rows], whole.tris[t1 - t:t1] - v0, normals[rows], joints[rows, :k], w[rows, :k]))
     return out
+
+
+def bind_pose(mesh: MD5Mesh, indices: np.ndarray, pos: np.ndarray,
+              quat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(positions, normals, joints, weights) of ``mesh``'s records: ``skin_arrays`` and ``vertex_normals`` over the
+    triangles ``indices``, the reference, or the compiled ``md5_skin`` in one pass (to the bit the same values)."""
+    if SKIN_COMPILED:
+        count = mesh.weight_count.shape[0]
+        out = (np.empty((count, 3)), np.empty((count, 3)),
+               np.empty((count, int(mesh.weight_count.max(initial=1))), np.int64),
+               np.empty((count, int(mesh.weight_count.max(initial=1)))))
+        ints = [np.ascontiguousarray(a, np.int64) for a in (mesh.weight_start, mesh.weight_count, indices,
+                                                            mesh.weight_joint)]
+        floats = [np.ascontiguousarray(a, np.float64) for a in (mesh.weight_bias, mesh.weight_pos, pos, quat)]
+        if _numtext.md5_skin(*ints, *floats, *out):
+            return out
+    positions, joints, weights = skin_arrays(mesh, pos, quat)
+    return positions, vertex_normals(positions, indices), joints, weights
 
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
