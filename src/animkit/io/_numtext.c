@@ -369,8 +369,18 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
     Py_ssize_t cap = b.cap;
     Py_ssize_t i = 0;
     Md5Token t;
-    int got;
-    while ((got = md5_next(s, &i, n, &t)) == MD5_TOKEN) {
+    int got = MD5_END;
+    for (;;) {
+        /* the usual number by quick_number where it starts (as md5_next would read it), any other token by md5_next */
+        while (i < n && (md5_class[s[i]] & C_SPACE)) i++;
+        int integer;
+        t.start = i;
+        if (i < n && quick_number(s, &i, n, &t.value, &integer)) {
+            t.kind = integer ? T_INTEGER : T_NUMBER;
+            t.end = i;
+        } else if ((got = md5_next(s, &i, n, &t)) != MD5_TOKEN) {
+            break;
+        }
         if (count == cap) {
             b.count = count;
             if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }
@@ -1517,12 +1527,22 @@ static int anim_fits(const AnimWalk *w, int64_t count, int64_t per) {
     return count <= (int64_t)(w->n - w->i) / per;
 }
 
-/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0. */
+/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0.  The usual number is read by quick_number where it
+ * starts (md5_next would read it so: a number starts with none of the bytes it looks at first), any other token
+ * by md5_next. */
 static inline int anim_numbers(AnimWalk *w, double *out, Py_ssize_t n) {
+    const unsigned char *s = w->s;
+    Py_ssize_t i = w->i, end = w->n;
     for (Py_ssize_t k = 0; k < n; k++) {
+        while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
+        int integer;
+        if (i < end && quick_number(s, &i, end, out + k, &integer)) continue;
+        w->i = i;
         if (anim_next(w) != MD5_TOKEN || (w->t.kind != T_NUMBER && w->t.kind != T_INTEGER)) return 0;
         out[k] = w->t.value;
+        i = w->i;
     }
+    w->i = i;
     return 1;
 }
 
