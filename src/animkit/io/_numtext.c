@@ -422,6 +422,7 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end o
 static PyObject *md5_anim(PyObject *self, PyObject *text);
 static PyObject *md5_tracks(PyObject *self, PyObject *args);
 static PyObject *md5_skin(PyObject *self, PyObject *args);
+static PyObject *md5_joints(PyObject *self, PyObject *args);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -434,6 +435,7 @@ static PyMethodDef methods[] = {
     {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
     {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
     {"md5_skin", md5_skin, METH_VARARGS, "The bind-pose positions, normals and skin weights of md5 mesh records, or None."},
+    {"md5_joints", md5_joints, METH_VARARGS, "An md5mesh's completed, parent-relative and bind joints, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1829,5 +1831,71 @@ done:
     PyMem_Free(points);
     for (int k = 0; k < 12; k++) PyBuffer_Release(&b[k]);
     Py_XINCREF(out);
+    return out;
+}
+
+
+/*   md5_joints(position, orientation, parents, quat, rel_t, rel_q, bind) -> True, or None
+ *
+ * An md5mesh's joints (animkit/io/md5/convert.py's ``mesh_scene``, the reference: ``complete_quat``,
+ * ``relative_joints``, ``transforms.compose``) in one pass.  In: position, orientation (x y z): J x 3 float64 in
+ * object space; parents: J int64 (-1 for a root, else an earlier joint).  Written: quat, J x 4 float64, the
+ * completed rotations; rel_t, J x 3, and rel_q, J x 4 float64, each joint relative to its parent (a root as it is):
+ * q_rel = conj(q_p) q, t_rel = conj(q_p) (t - t_p) turned as ``quat_rotate`` turns it; bind, J x 4 x 4 float64, the
+ * object-space matrices T R (unit scale).  The operations are the reference's in its order (``quat_mul``'s sums and
+ * ``quat_to_matrix3``'s terms left to right), so the values are its own to the bit.  None (nothing written) where
+ * the sizes do not fit or a parent is not an earlier joint: the caller's NumPy path then runs. */
+
+static void md5_turn(const double *q, const double *v, double *out) {  /* transforms.quat_rotate */
+    double t[3] = {2.0 * (q[1] * v[2] - q[2] * v[1]), 2.0 * (q[2] * v[0] - q[0] * v[2]), 2.0 * (q[0] * v[1] - q[1] * v[0])};
+    double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
+    for (int c = 0; c < 3; c++) out[c] = (v[c] + q[3] * t[c]) + ut[c];
+}
+
+static PyObject *md5_joints(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer b[7];
+    if (!PyArg_ParseTuple(args, "y*y*y*w*w*w*w*", &b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &b[6])) return NULL;
+    PyObject *out = Py_None;
+    const double *pos = b[0].buf, *orient = b[1].buf;
+    const int64_t *parents = b[2].buf;
+    double *quat = b[3].buf, *rel_t = b[4].buf, *rel_q = b[5].buf, *bind = b[6].buf;
+    Py_ssize_t nj = b[2].len / 8;
+    if (b[2].len % 8 || b[0].len / 24 != nj || b[0].len % 24 || b[1].len != b[0].len || b[3].len / 32 != nj ||
+        b[3].len % 32 || b[4].len != b[0].len || b[5].len != b[3].len || b[6].len / 128 != nj || b[6].len % 128) {
+        goto done;
+    }
+    for (Py_ssize_t j = 0; j < nj; j++) {
+        if (parents[j] < -1 || parents[j] >= j) goto done;
+    }
+    for (Py_ssize_t j = 0; j < nj; j++) md5_quat(orient[3 * j], orient[3 * j + 1], orient[3 * j + 2], quat + 4 * j);
+    for (Py_ssize_t j = 0; j < nj; j++) {
+        const double *q = quat + 4 * j, *t = pos + 3 * j;
+        double *rq = rel_q + 4 * j, *rt = rel_t + 3 * j;
+        if (parents[j] < 0) {
+            for (int c = 0; c < 4; c++) rq[c] = q[c];
+            for (int c = 0; c < 3; c++) rt[c] = t[c];
+        } else {
+            const double *p = quat + 4 * parents[j], *tp = pos + 3 * parents[j];
+            double a[4] = {p[0] * -1.0, p[1] * -1.0, p[2] * -1.0, p[3]};  /* quat_conjugate */
+            rq[0] = ((a[3] * q[0] + a[0] * q[3]) + a[1] * q[2]) - a[2] * q[1];  /* quat_mul(a, q) */
+            rq[1] = ((a[3] * q[1] - a[0] * q[2]) + a[1] * q[3]) + a[2] * q[0];
+            rq[2] = ((a[3] * q[2] + a[0] * q[1]) - a[1] * q[0]) + a[2] * q[3];
+            rq[3] = ((a[3] * q[3] - a[0] * q[0]) - a[1] * q[1]) - a[2] * q[2];
+            double d[3] = {t[0] - tp[0], t[1] - tp[1], t[2] - tp[2]};
+            md5_turn(a, d, rt);
+        }
+        double x = q[0], y = q[1], z = q[2], w = q[3];  /* quat_to_matrix3, then the translation */
+        double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+        double m[16] = {1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), t[0],
+                        2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx), t[1],
+                        2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy), t[2],
+                        0.0, 0.0, 0.0, 1.0};
+        memcpy(bind + 16 * j, m, sizeof m);
+    }
+    out = Py_True;
+done:
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
+    Py_INCREF(out);
     return out;
 }

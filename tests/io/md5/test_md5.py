@@ -924,3 +924,34 @@ def test_compiled_bind_pose_is_the_numpy_one_to_the_bit(monkeypatch: pytest.Monk
         args = [np.ascontiguousarray(a) for a in (bad.weight_start, bad.weight_count, tris, bad.weight_joint,
                                                   bad.weight_bias, bad.weight_pos, pos, quat)]
         assert convert._numtext.md5_skin(*args, *out) is None
+
+
+def test_compiled_mesh_joints_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.mesh_joints`` through ``md5_joints`` and through NumPy (``complete_quat``, ``relative_joints``,
+    ``compose``: its Python-float rows up to ``transforms.SMALL`` joints, NumPy past them): the same float64 bits on
+    the corpus meshes and 300 random skeletons; a parent that is not an earlier joint is left to NumPy."""
+    from animkit.io.md5 import convert
+
+    if not convert.JOINTS_COMPILED:
+        pytest.skip("the compiled _numtext.md5_joints is not built")
+    rng = np.random.default_rng(11)
+    files = [read_md5mesh(t) for k, t in _corpus_texts() if k == "mesh"]
+    for _ in range(300):
+        count = int(rng.integers(1, 40))
+        parents = np.array([int(rng.integers(-1, j)) if j else -1 for j in range(count)])
+        pos = (rng.random((count, 3)) * 2 - 1) * rng.choice([1e-30, 1.0, 100.0, 1e150], size=(count, 1))
+        orient = (rng.random((count, 3)) * 2 - 1) * rng.choice([0.3, 0.6, 1.0, 1e3], size=(count, 1))
+        files.append(parse.MD5MeshFile("", [f"j{i}" for i in range(count)], parents, pos, orient))
+    for i, md5 in enumerate(files):
+        fast = convert.mesh_joints(md5)
+        with monkeypatch.context() as m, np.errstate(all="ignore"):
+            m.setattr(convert, "JOINTS_COMPILED", False)
+            ref = convert.mesh_joints(md5)
+        for a, b in zip(fast, ref, strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape, i
+            assert a.tobytes() == np.ascontiguousarray(b).tobytes(), i
+    md5 = files[-1]
+    count = md5.joint_parents.shape[0]
+    out = (np.empty((count, 4)), np.empty((count, 3)), np.empty((count, 4)), np.empty((count, 4, 4)))
+    bad = np.arange(count, dtype=np.int64)  # every joint its own parent
+    assert convert._numtext.md5_joints(md5.joint_pos, md5.joint_orient, bad, *out) is None

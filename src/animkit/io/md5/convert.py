@@ -43,6 +43,8 @@ TRACKS_COMPILED = COMPILED and _numtext is not None and hasattr(_numtext, "md5_t
 """Whether ``key_blocks`` runs the compiled ``_numtext.md5_tracks`` (ANIMKIT_NO_NATIVE unset)."""
 SKIN_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_skin")
 """Whether ``bind_pose`` runs the compiled ``_numtext.md5_skin``."""
+JOINTS_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_joints")
+"""Whether ``mesh_joints`` runs the compiled ``_numtext.md5_joints``."""
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
 IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
@@ -209,12 +211,26 @@ def convert_mesh(mesh: MD5Mesh, index: int, material: int | None,
                 extras={"md5_shader": mesh.shader, "md5_weights": int(mesh.weight_bias.shape[0])})
 
 
-def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Scene:
-    """The bind-pose scene of an .md5mesh (no animation)."""
+def mesh_joints(md5: MD5MeshFile) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The joints' completed rotations (J, 4), parent-relative translations (J, 3) and rotations (J, 4), and
+    object-space bind matrices (J, 4, 4): ``complete_quat``, ``relative_joints`` and ``compose``, the reference, or
+    the compiled ``md5_joints`` in one pass (to the bit the same values)."""
+    if JOINTS_COMPILED:
+        count = md5.joint_parents.shape[0]
+        out = (np.empty((count, 4)), np.empty((count, 3)), np.empty((count, 4)), np.empty((count, 4, 4)))
+        if _numtext.md5_joints(np.ascontiguousarray(md5.joint_pos, np.float64),
+                               np.ascontiguousarray(md5.joint_orient, np.float64),
+                               np.ascontiguousarray(md5.joint_parents, np.int64), *out):
+            return out
     quat = complete_quat(md5.joint_orient)
     rel_t, rel_q = relative_joints(md5.joint_pos, quat, md5.joint_parents)
+    return quat, rel_t, rel_q, compose(md5.joint_pos, quat, np.ones_like(md5.joint_pos))
+
+
+def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Scene:
+    """The bind-pose scene of an .md5mesh (no animation)."""
+    quat, rel_t, rel_q, bind = mesh_joints(md5)
     nodes = [root_node(scale), *joint_nodes(md5.joint_names, md5.joint_parents, rel_t, rel_q, 1)]
-    bind = compose(md5.joint_pos, quat, np.ones_like(md5.joint_pos))
     skin = Skin(np.arange(1, len(md5.joint_names) + 1), np.linalg.inv(bind), name="md5_skeleton", skeleton=0)
     materials: list[Material] = []
     by_shader: dict[str, int] = {}
