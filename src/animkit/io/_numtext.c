@@ -353,7 +353,32 @@ static inline int md5_next(const unsigned char *s, Py_ssize_t *ip, Py_ssize_t n,
     return MD5_TOKEN;
 }
 
-/* The tokens of s[0..n) into ``b`` (md5_next's cut): 1 when read, 0 when the text is one md5_tokens leaves to
+/* A walk over a text's tokens (md5_scan, md5_mesh, md5_anim): the text and a read position, the token last read. */
+typedef struct {
+    const unsigned char *s;
+    Py_ssize_t i, n;
+    Md5Token t;
+} Walk;
+
+/* The next token into w->t (md5_next's, the usual number read by quick_number where it starts: md5_next would read
+ * it so, as a number starts with none of the bytes it looks at first): MD5_TOKEN, MD5_END, MD5_OTHER, -1 with an
+ * exception set. */
+static inline int walk_next(Walk *w) {
+    const unsigned char *s = w->s;
+    Py_ssize_t i = w->i, end = w->n;
+    while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
+    int integer;
+    w->t.start = i;
+    if (i < end && quick_number(s, &i, end, &w->t.value, &integer)) {
+        w->t.kind = integer ? T_INTEGER : T_NUMBER;
+        w->t.end = w->i = i;
+        return MD5_TOKEN;
+    }
+    w->i = i;
+    return md5_next(s, &w->i, end, &w->t);
+}
+
+/* The tokens of s[0..n) into ``b`` (walk_next's cut): 1 when read, 0 when the text is one md5_tokens leaves to
  * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case.  The arrays and
  * the count are held in locals (a store through ``kinds`` may alias anything: kept in ``b`` they would be read
  * again after every store), put back in ``b`` to grow and at the end. */
@@ -367,20 +392,10 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
     int64_t *starts = b.starts, *ends = b.ends;
     double *values = b.values;
     Py_ssize_t cap = b.cap;
-    Py_ssize_t i = 0;
-    Md5Token t;
-    int got = MD5_END;
-    for (;;) {
-        /* the usual number by quick_number where it starts (as md5_next would read it), any other token by md5_next */
-        while (i < n && (md5_class[s[i]] & C_SPACE)) i++;
-        int integer;
-        t.start = i;
-        if (i < n && quick_number(s, &i, n, &t.value, &integer)) {
-            t.kind = integer ? T_INTEGER : T_NUMBER;
-            t.end = i;
-        } else if ((got = md5_next(s, &i, n, &t)) != MD5_TOKEN) {
-            break;
-        }
+    Walk w = {s, 0, n, {0}};
+    int got;
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
+        const Md5Token t = w.t;
         if (count == cap) {
             b.count = count;
             if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }
@@ -1233,73 +1248,55 @@ done:
 /*   md5_mesh(text, max_slots_base, slots_per_record) -> (commandline, names, parents, joints, meshes)
  *                                                    -> None   when the fast path does not read the text
  *
- * A whole .md5mesh read in one call: the tokens of md5_scan, walked as animkit/io/md5/parse.py's ``_md5mesh``
+ * A whole .md5mesh read in one pass over its tokens (walk_next: no token arrays), as animkit/io/md5/parse.py's ``_md5mesh``
  * (the reference) walks them, every record checked there as the reference checks it.  It reads a subset of
  * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
  * given twice, an index or count not a plain integer of at most 9 digits, a str of more than one byte a
  * character), gives None and the caller's Python readers read (and report) the text.  Every count is checked
- * against the tokens left before its arrays are allocated, every index against what it indexes.
+ * against the bytes left (a token takes one at least) before its arrays are allocated, every index against what
+ * it indexes.
  *
  * commandline: str ("" when absent); names: list of str; parents: bytearray of J int64; joints: bytearray of
- * J x 6 float64 (position, orientation x y z); meshes: list of (shader, uvs (V x 2 float64), verts (V x 2
- * int64: first weight, weight count), tris (T x 3 int64), weight_joint (W int64), weights (W x 4 float64:
- * bias, position)), each a bytearray. */
+ * J x 6 float64 (position, orientation x y z); meshes: list of (shader, verts, tris, weights), the last three
+ * bytearrays of 8-byte slots: verts V x (u, v float64, first weight, weight count int64), tris T x 3 int64,
+ * weights W x (joint int64, bias, x, y, z float64). */
 
-typedef struct {
-    PyObject *text;
-    const unsigned char *s;
-    TokenBuf b;
-    Py_ssize_t i;
-} MeshWalk;
+/* Whether the next token is of ``kind`` (read into w->t); 0 also at the end, for a text to leave and on error. */
+static inline int walk_kind(Walk *w, int kind) { return walk_next(w) == MD5_TOKEN && w->t.kind == kind; }
 
-/* Whether token k is the word ``word`` (md5_tokens kind 1 spelled so). */
-static int walk_word(const MeshWalk *w, Py_ssize_t k, const char *word) {
-    if (k >= w->b.count || w->b.kinds[k] != T_WORD) return 0;
+/* Whether the current token w->t is the word ``word``. */
+static int walk_word(const Walk *w, const char *word) {
     size_t len = strlen(word);
-    return (size_t)(w->b.ends[k] - w->b.starts[k]) == len && memcmp(w->s + w->b.starts[k], word, len) == 0;
+    return w->t.kind == T_WORD && (size_t)(w->t.end - w->t.start) == len && memcmp(w->s + w->t.start, word, len) == 0;
 }
 
-/* The next token as a plain integer of at least ``low`` (``_Reader.integer``), or -1 past the tokens / not one. */
-static int64_t walk_integer(MeshWalk *w, int64_t low) {
-    if (w->i >= w->b.count || w->b.kinds[w->i] != T_INTEGER) return -1;
-    int64_t v = (int64_t)w->b.values[w->i++];
+/* The next token as a plain integer of at least ``low``, or -1 (past the tokens, not one, below ``low``). */
+static int64_t walk_integer(Walk *w, int64_t low) {
+    if (!walk_kind(w, T_INTEGER)) return -1;
+    int64_t v = (int64_t)w->t.value;
     return v >= low ? v : -1;
 }
 
-/* The next token if it is of ``kind``: 1 and one token on, else 0. */
-static int walk_kind(MeshWalk *w, char kind) {
-    if (w->i >= w->b.count || w->b.kinds[w->i] != kind) return 0;
-    w->i++;
-    return 1;
+/* Whether ``count`` records of ``per`` tokens can be in the text left (a token takes a byte at least). */
+static int walk_fits(const Walk *w, int64_t count, int64_t per) {
+    return count <= (int64_t)(w->n - w->i) / per;
 }
 
-/* The string token k without its quotes (a new reference), NULL with an exception set. */
-static PyObject *walk_string(const MeshWalk *w, Py_ssize_t k) {
-    return PyUnicode_Substring(w->text, (Py_ssize_t)w->b.starts[k] + 1, (Py_ssize_t)w->b.ends[k] - 1);
-}
-
-/* ``count`` records of ``layout`` from the read position (as ``CompiledTokens.records``): a layout char a
- * token, 'n' a number (kind 0 or 7), 'i' a plain integer (kind 7), 's' a string, '(' ')' those, 'w' the word
- * ``literal``; 1 and the position past them, else 0. */
-static int walk_records(MeshWalk *w, Py_ssize_t count, const char *layout, const char *literal) {
-    Py_ssize_t width = (Py_ssize_t)strlen(layout);
-    if (count > (w->b.count - w->i) / width) return 0;
-    const char *kinds = w->b.kinds + w->i;
-    for (Py_ssize_t r = 0; r < count; r++, kinds += width) {
-        for (Py_ssize_t c = 0; c < width; c++) {
-            char k = kinds[c];
-            int ok;
-            switch (layout[c]) {
-            case 'n': ok = k == T_NUMBER || k == T_INTEGER; break;
-            case 'i': ok = k == T_INTEGER; break;
-            case 's': ok = k == T_STRING; break;
-            case '(': ok = k == T_LPAREN; break;
-            case ')': ok = k == T_RPAREN; break;
-            default: ok = walk_word(w, w->i + r * width + c, literal); break;
-            }
-            if (!ok) return 0;
-        }
+/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0 (walk_next's tokens, the usual number's value written
+ * where it is read). */
+static inline int walk_numbers(Walk *w, double *out, Py_ssize_t n) {
+    const unsigned char *s = w->s;
+    Py_ssize_t i = w->i, end = w->n;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
+        int integer;
+        if (i < end && quick_number(s, &i, end, out + k, &integer)) continue;
+        w->i = i;
+        if (walk_next(w) != MD5_TOKEN || (w->t.kind != T_NUMBER && w->t.kind != T_INTEGER)) return 0;
+        out[k] = w->t.value;
+        i = w->i;
     }
+    w->i = i;
     return 1;
 }
 
@@ -1310,33 +1307,53 @@ static PyObject *walk_array(Py_ssize_t n, void **data) {
     return out;
 }
 
-/* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1: the ``columns`` of ``layout`` (digits, in
- * order) into a new bytearray of N x len(columns) 8-byte slots, a float64 for an 'n' column, an int64 for an 'i'
- * one; *count N.  NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *walk_block(MeshWalk *w, const char *layout, const char *literal, const char *columns,
-                            Py_ssize_t *count) {
+/* The string token w->t without its quotes (a new reference), NULL with an exception set. */
+static PyObject *walk_string(const Walk *w, PyObject *text) {
+    return PyUnicode_Substring(text, w->t.start + 1, w->t.end - 1);
+}
+
+/* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1, each of ``layout`` (a char a token: 'n' a
+ * number (kind 0 or 7), 'i' a plain integer (kind 7), '(' ')' those, 'w' the word ``literal``): the ``columns``
+ * of ``layout`` (digits, in order) into a new bytearray of N x len(columns) 8-byte slots, a float64 for an 'n'
+ * column, an int64 for an 'i' one; *count N.  NULL where the reference would not read it so (no exception set),
+ * or on error. */
+static PyObject *walk_block(Walk *w, const char *layout, const char *literal, const char *columns, Py_ssize_t *count) {
     int64_t n = walk_integer(w, 0);
-    if (n < 0 || !walk_records(w, (Py_ssize_t)n, layout, literal)) return NULL;
     Py_ssize_t width = (Py_ssize_t)strlen(layout), cols = (Py_ssize_t)strlen(columns);
-    const double *v = w->b.values + w->i;
-    for (Py_ssize_t r = 0; r < n; r++) {
-        if (v[r * width + 1] != (double)r) return NULL;  /* vert / tri / weight r numbered r */
-    }
+    if (n < 0 || !walk_fits(w, n, width)) return NULL;
+    Py_ssize_t slot[16];
+    for (Py_ssize_t c = 0; c < width; c++) slot[c] = -1;
+    for (Py_ssize_t c = 0; c < cols; c++) slot[columns[c] - '0'] = c;
     void *data = NULL;
     PyObject *out = walk_array((Py_ssize_t)n * cols, &data);
     if (!out) return NULL;
-    double *f = data;
-    int64_t *k = data;
-    for (Py_ssize_t r = 0; r < n; r++, v += width) {
-        for (Py_ssize_t c = 0; c < cols; c++) {
-            Py_ssize_t at = columns[c] - '0';
-            if (layout[at] == 'i') k[r * cols + c] = (int64_t)v[at];
-            else f[r * cols + c] = v[at];
+    char *row = data;
+    for (int64_t r = 0; r < n; r++, row += 8 * cols) {
+        for (Py_ssize_t c = 0; c < width; c++) {
+            if (walk_next(w) != MD5_TOKEN) goto other;
+            int k = w->t.kind, ok;
+            switch (layout[c]) {
+            case 'n': ok = k == T_NUMBER || k == T_INTEGER; break;
+            case 'i': ok = k == T_INTEGER; break;
+            case '(': ok = k == T_LPAREN; break;
+            case ')': ok = k == T_RPAREN; break;
+            default: ok = walk_word(w, literal); break;
+            }
+            if (!ok || (c == 1 && w->t.value != (double)r)) goto other;  /* vert / tri / weight r numbered r */
+            if (slot[c] < 0) continue;
+            if (layout[c] == 'i') {
+                int64_t v = (int64_t)w->t.value;
+                memcpy(row + 8 * slot[c], &v, 8);
+            } else {
+                memcpy(row + 8 * slot[c], &w->t.value, 8);
+            }
         }
     }
-    w->i += (Py_ssize_t)n * width;
     *count = (Py_ssize_t)n;
     return out;
+other:
+    Py_DECREF(out);
+    return NULL;
 }
 
 static int64_t slot_int(const void *data, Py_ssize_t k) {
@@ -1354,23 +1371,23 @@ static double slot_float(const void *data, Py_ssize_t k) {
 /* One ``mesh { }`` block (``parse.read_mesh`` + ``parse._mesh``'s checks): a new (shader, verts, tris, weights)
  * tuple, verts V x (u, v, first weight, weight count), tris T x 3, weights W x (joint, bias, x, y, z) (the slots
  * of walk_block); NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *walk_mesh(MeshWalk *w, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
+static PyObject *walk_mesh(Walk *w, PyObject *text, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
     if (!walk_kind(w, T_LBRACE)) return NULL;
-    Py_ssize_t shader = -1, nv = -1, nt = -1, nw = -1;
-    PyObject *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
-    while (!walk_kind(w, T_RBRACE)) {
-        Py_ssize_t key = w->i++;
-        if (walk_word(w, key, "shader") && shader < 0) {
-            if (!walk_kind(w, T_STRING)) goto done;
-            shader = w->i - 1;
-        } else if (walk_word(w, key, "numverts") && !verts) {
+    Py_ssize_t nv = -1, nt = -1, nw = -1;
+    PyObject *shader = NULL, *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
+    for (;;) {
+        if (walk_next(w) != MD5_TOKEN) goto done;
+        if (w->t.kind == T_RBRACE) break;
+        if (walk_word(w, "shader") && !shader) {
+            if (!walk_kind(w, T_STRING) || !(shader = walk_string(w, text))) goto done;
+        } else if (walk_word(w, "numverts") && !verts) {
             if (!(verts = walk_block(w, "wi(nn)ii", "vert", "3467", &nv))) goto done;
-        } else if (walk_word(w, key, "numtris") && !tris) {
+        } else if (walk_word(w, "numtris") && !tris) {
             if (!(tris = walk_block(w, "wiiii", "tri", "234", &nt))) goto done;
-        } else if (walk_word(w, key, "numweights") && !weights) {
+        } else if (walk_word(w, "numweights") && !weights) {
             if (!(weights = walk_block(w, "wiin(nnn)", "weight", "23567", &nw))) goto done;
         } else {
-            goto done;  /* an unknown key, a key given twice, the end of the tokens */
+            goto done;  /* an unknown key, a key given twice */
         }
     }
     if (!verts || !tris || !weights) goto done;
@@ -1391,9 +1408,10 @@ static PyObject *walk_mesh(MeshWalk *w, int64_t num_joints, int64_t slots_base, 
         int64_t joint = slot_int(wd, 5 * k);
         if (joint < 0 || joint >= num_joints || slot_float(wd, 5 * k + 1) < 0) goto done;
     }
-    PyObject *name = shader < 0 ? PyUnicode_FromStringAndSize("", 0) : walk_string(w, shader);
-    if (name) out = Py_BuildValue("(NOOO)", name, verts, tris, weights);
+    if (!shader && !(shader = PyUnicode_FromStringAndSize("", 0))) goto done;
+    out = PyTuple_Pack(4, shader, verts, tris, weights);
 done:
+    Py_XDECREF(shader);
     Py_XDECREF(verts);
     Py_XDECREF(tris);
     Py_XDECREF(weights);
@@ -1403,32 +1421,30 @@ done:
 /* ``joints { "name" parent ( x y z ) ( qx qy qz ) ... }`` (``parse.read_joints``): names, parents and the 6
  * numbers of each joint into ``*names`` / ``*parents`` / ``*values`` (new references); 0 where the reference
  * would not read it so, -1 on error. */
-static int walk_joints(MeshWalk *w, Py_ssize_t count, PyObject **names, PyObject **parents, PyObject **values) {
-    if (!walk_kind(w, T_LBRACE) || !walk_records(w, count, "si(nnn)(nnn)", "")) return 0;
-    Py_ssize_t lo = w->i;
-    w->i += count * 12;
-    if (!walk_kind(w, T_RBRACE)) return 0;
-    const double *v = w->b.values + lo;
-    for (Py_ssize_t r = 0; r < count; r++) {
-        double parent = v[r * 12 + 1];
-        if (parent < -1 || parent >= (double)r) return 0;  /* parents come first */
-    }
+static int walk_joints(Walk *w, PyObject *text, int64_t count, PyObject **names, PyObject **parents,
+                       PyObject **values) {
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 12)) return 0;
     void *pd = NULL, *vd = NULL;
-    *names = PyList_New(count);
-    *parents = *names ? walk_array(count, &pd) : NULL;
-    *values = *parents ? walk_array(count * 6, &vd) : NULL;
-    if (!*values) return -1;
+    if (!(*names = PyList_New((Py_ssize_t)count)) || !(*parents = walk_array((Py_ssize_t)count, &pd)) ||
+        !(*values = walk_array((Py_ssize_t)count * 6, &vd))) {
+        return -1;
+    }
     int64_t *p = pd;
     double *x = vd;
-    static const int columns[6] = {3, 4, 5, 8, 9, 10};
-    for (Py_ssize_t r = 0; r < count; r++, v += 12) {
-        PyObject *name = walk_string(w, lo + r * 12);
+    for (int64_t r = 0; r < count; r++, x += 6) {
+        if (!walk_kind(w, T_STRING)) return 0;
+        PyObject *name = walk_string(w, text);
         if (!name) return -1;
         PyList_SET_ITEM(*names, r, name);
-        p[r] = (int64_t)v[1];
-        for (int c = 0; c < 6; c++) x[r * 6 + c] = v[columns[c]];
+        if (!walk_kind(w, T_INTEGER)) return 0;
+        p[r] = (int64_t)w->t.value;
+        if (p[r] < -1 || p[r] >= r) return 0;  /* parents come first */
+        if (!walk_kind(w, T_LPAREN) || !walk_numbers(w, x, 3) || !walk_kind(w, T_RPAREN) ||
+            !walk_kind(w, T_LPAREN) || !walk_numbers(w, x + 3, 3) || !walk_kind(w, T_RPAREN)) {
+            return 0;
+        }
     }
-    return 1;
+    return walk_kind(w, T_RBRACE) ? 1 : 0;
 }
 
 static PyObject *md5_mesh(PyObject *self, PyObject *args) {
@@ -1436,33 +1452,26 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
     PyObject *text;
     long long slots_base, slots_per_record;
     if (!PyArg_ParseTuple(args, "ULL", &text, &slots_base, &slots_per_record)) return NULL;
-    MeshWalk w = {text, NULL, {0}, 0};
-    Py_ssize_t n;
     if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-    w.s = PyUnicode_1BYTE_DATA(text);
-    n = PyUnicode_GET_LENGTH(text);
+    Walk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
     PyObject *commandline = NULL, *names = NULL, *parents = NULL, *values = NULL, *meshes = NULL, *out = NULL;
-    int scanned = md5_scan(w.s, n, &w.b);
-    if (scanned <= 0) goto done;
     /* MD5Version 10, then the keys in any order (``parse._md5mesh``) */
-    if (!walk_word(&w, 0, "MD5Version")) goto done;
-    w.i = 1;
-    if (walk_integer(&w, 0) != 10) goto done;
+    if (!(walk_next(&w) == MD5_TOKEN && walk_word(&w, "MD5Version")) || walk_integer(&w, 0) != 10) goto done;
     int64_t num_joints = -1, num_meshes = -1;
     if (!(meshes = PyList_New(0))) goto done;
-    while (w.i < w.b.count) {
-        Py_ssize_t key = w.i++;
-        if (walk_word(&w, key, "commandline") && !commandline) {
-            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, w.i - 1))) goto done;
-        } else if (walk_word(&w, key, "numJoints") && num_joints < 0) {
+    int got;
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
+        if (walk_word(&w, "commandline") && !commandline) {
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, text))) goto done;
+        } else if (walk_word(&w, "numJoints") && num_joints < 0) {
             if ((num_joints = walk_integer(&w, 1)) < 0) goto done;
-        } else if (walk_word(&w, key, "numMeshes") && num_meshes < 0) {
+        } else if (walk_word(&w, "numMeshes") && num_meshes < 0) {
             if ((num_meshes = walk_integer(&w, 0)) < 0) goto done;
-        } else if (walk_word(&w, key, "joints") && num_joints > 0 && !names) {
-            if (walk_joints(&w, (Py_ssize_t)num_joints, &names, &parents, &values) <= 0) goto done;
-        } else if (walk_word(&w, key, "mesh") && names) {
+        } else if (walk_word(&w, "joints") && num_joints > 0 && !names) {
+            if (walk_joints(&w, text, num_joints, &names, &parents, &values) <= 0) goto done;
+        } else if (walk_word(&w, "mesh") && names) {
             if (num_meshes >= 0 && PyList_GET_SIZE(meshes) >= num_meshes) goto done;
-            PyObject *mesh = walk_mesh(&w, num_joints, slots_base, slots_per_record);
+            PyObject *mesh = walk_mesh(&w, text, num_joints, slots_base, slots_per_record);
             int added = mesh ? PyList_Append(meshes, mesh) : -1;
             Py_XDECREF(mesh);
             if (added < 0) goto done;
@@ -1470,11 +1479,10 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
             goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
         }
     }
-    if (!names || (num_meshes >= 0 && PyList_GET_SIZE(meshes) != num_meshes)) goto done;
+    if (got != MD5_END || !names || (num_meshes >= 0 && PyList_GET_SIZE(meshes) != num_meshes)) goto done;
     if (!commandline && !(commandline = PyUnicode_FromStringAndSize("", 0))) goto done;
-    out = Py_BuildValue("(OOOOO)", commandline, names, parents, values, meshes);
+    out = PyTuple_Pack(5, commandline, names, parents, values, meshes);
 done:
-    token_buf_free(&w.b);
     Py_XDECREF(commandline);
     Py_XDECREF(names);
     Py_XDECREF(parents);
@@ -1488,7 +1496,7 @@ done:
 /*   md5_anim(text) -> (commandline, frame_rate, names, hierarchy, bounds, base, frames)
  *                  -> None   when the fast path does not read the text
  *
- * A whole .md5anim read in one pass over its tokens (md5_next: no token arrays), as animkit/io/md5/parse.py's
+ * A whole .md5anim read in one pass over its tokens (walk_next: no token arrays), as animkit/io/md5/parse.py's
  * ``_md5anim`` (the reference) reads it, every record checked as the reference checks it.  It reads a subset of
  * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
  * given twice, a count, index or frame number not a plain integer of at most 9 digits, a str of more than one
@@ -1499,90 +1507,41 @@ done:
  * (parent, flags, start index); bounds: bytearray of F x 6 float64 (min, max), None when the file has no bounds
  * block; base: bytearray of J x 6 float64 (position, orientation x y z); frames: bytearray of F x C float64. */
 
-typedef struct {
-    const unsigned char *s;
-    Py_ssize_t i, n;
-    Md5Token t;
-} AnimWalk;
-
-/* The next token into w->t: MD5_TOKEN, MD5_END, MD5_OTHER, -1 with an exception set. */
-static inline int anim_next(AnimWalk *w) { return md5_next(w->s, &w->i, w->n, &w->t); }
-
-/* Whether the next token is of ``kind`` (read into w->t); 0 also at the end, for a text to leave and on error. */
-static inline int anim_kind(AnimWalk *w, int kind) { return anim_next(w) == MD5_TOKEN && w->t.kind == kind; }
-
-/* Whether the current token w->t is the word ``word``. */
-static int anim_word(const AnimWalk *w, const char *word) {
-    size_t len = strlen(word);
-    return w->t.kind == T_WORD && (size_t)(w->t.end - w->t.start) == len && memcmp(w->s + w->t.start, word, len) == 0;
-}
-
-/* The next token as a plain integer of at least ``low``, or -1 (past the tokens, not one, below ``low``). */
-static int64_t anim_integer(AnimWalk *w, int64_t low) {
-    if (!anim_kind(w, T_INTEGER)) return -1;
-    int64_t v = (int64_t)w->t.value;
-    return v >= low ? v : -1;
-}
-
-/* Whether ``count`` records of ``per`` tokens can be in the text left (a token takes a byte at least). */
-static int anim_fits(const AnimWalk *w, int64_t count, int64_t per) {
-    return count <= (int64_t)(w->n - w->i) / per;
-}
-
-/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0.  The usual number is read by quick_number where it
- * starts (md5_next would read it so: a number starts with none of the bytes it looks at first), any other token
- * by md5_next. */
-static inline int anim_numbers(AnimWalk *w, double *out, Py_ssize_t n) {
-    const unsigned char *s = w->s;
-    Py_ssize_t i = w->i, end = w->n;
-    for (Py_ssize_t k = 0; k < n; k++) {
-        while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
-        int integer;
-        if (i < end && quick_number(s, &i, end, out + k, &integer)) continue;
-        w->i = i;
-        if (anim_next(w) != MD5_TOKEN || (w->t.kind != T_NUMBER && w->t.kind != T_INTEGER)) return 0;
-        out[k] = w->t.value;
-        i = w->i;
-    }
-    w->i = i;
-    return 1;
-}
-
 /* ``{ ( a b c ) ( d e f ) ... }`` (``parse._vectors``): ``count`` records into a new bytearray of count x 6 float64;
  * NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *anim_vectors(AnimWalk *w, int64_t count) {
-    if (!anim_kind(w, T_LBRACE) || !anim_fits(w, count, 8)) return NULL;
+static PyObject *anim_vectors(Walk *w, int64_t count) {
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 8)) return NULL;
     void *data = NULL;
     PyObject *out = walk_array((Py_ssize_t)count * 6, &data);
     if (!out) return NULL;
     double *v = data;
     for (int64_t r = 0; r < count; r++, v += 6) {
-        if (!anim_kind(w, T_LPAREN) || !anim_numbers(w, v, 3) || !anim_kind(w, T_RPAREN) ||
-            !anim_kind(w, T_LPAREN) || !anim_numbers(w, v + 3, 3) || !anim_kind(w, T_RPAREN)) {
+        if (!walk_kind(w, T_LPAREN) || !walk_numbers(w, v, 3) || !walk_kind(w, T_RPAREN) ||
+            !walk_kind(w, T_LPAREN) || !walk_numbers(w, v + 3, 3) || !walk_kind(w, T_RPAREN)) {
             Py_DECREF(out);
             return NULL;
         }
     }
-    if (!anim_kind(w, T_RBRACE)) { Py_DECREF(out); return NULL; }
+    if (!walk_kind(w, T_RBRACE)) { Py_DECREF(out); return NULL; }
     return out;
 }
 
 /* ``hierarchy { "name" parent flags startIndex ... }`` (``parse._hierarchy``): names (a list of str) and a
  * bytearray of count x 3 int64 into *names / *values (new references); 0 where the reference would not read it
  * so, -1 on error. */
-static int anim_hierarchy(AnimWalk *w, PyObject *text, int64_t count, int64_t components, PyObject **names,
+static int anim_hierarchy(Walk *w, PyObject *text, int64_t count, int64_t components, PyObject **names,
                           PyObject **values) {
-    if (!anim_kind(w, T_LBRACE) || !anim_fits(w, count, 4)) return 0;
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 4)) return 0;
     void *data = NULL;
     if (!(*names = PyList_New((Py_ssize_t)count)) || !(*values = walk_array((Py_ssize_t)count * 3, &data))) return -1;
     int64_t *v = data;
     for (int64_t r = 0; r < count; r++, v += 3) {
-        if (!anim_kind(w, T_STRING)) return 0;
-        PyObject *name = PyUnicode_Substring(text, w->t.start + 1, w->t.end - 1);
+        if (!walk_kind(w, T_STRING)) return 0;
+        PyObject *name = walk_string(w, text);
         if (!name) return -1;
         PyList_SET_ITEM(*names, r, name);
         for (int c = 0; c < 3; c++) {
-            if (!anim_kind(w, T_INTEGER)) return 0;
+            if (!walk_kind(w, T_INTEGER)) return 0;
             v[c] = (int64_t)w->t.value;
         }
         int64_t used = 0;
@@ -1590,20 +1549,20 @@ static int anim_hierarchy(AnimWalk *w, PyObject *text, int64_t count, int64_t co
         if (v[0] < -1 || v[0] >= r || v[1] < 0 || v[1] > 63) return 0;  /* parents first, flags 0..63 */
         if (used > 0 && (v[2] < 0 || v[2] + used > components)) return 0;  /* its components in the frame */
     }
-    return anim_kind(w, T_RBRACE) ? 1 : 0;
+    return walk_kind(w, T_RBRACE) ? 1 : 0;
 }
 
 /* All ``frame i { C numbers }`` blocks (``parse._frames``), the first ``frame`` word read: a new bytearray of
  * count x components float64; NULL where the reference would not read them so (no exception set), or on error. */
-static PyObject *anim_frames(AnimWalk *w, int64_t count, int64_t components) {
-    if (!anim_fits(w, count, components + 4)) return NULL;
+static PyObject *anim_frames(Walk *w, int64_t count, int64_t components) {
+    if (!walk_fits(w, count, components + 4)) return NULL;
     void *data = NULL;
     PyObject *out = walk_array((Py_ssize_t)(count * components), &data);
     if (!out) return NULL;
     double *v = data;
     for (int64_t r = 0; r < count; r++, v += components) {
-        if ((r > 0 && !(anim_next(w) == MD5_TOKEN && anim_word(w, "frame"))) || anim_integer(w, 0) != r ||
-            !anim_kind(w, T_LBRACE) || !anim_numbers(w, v, (Py_ssize_t)components) || !anim_kind(w, T_RBRACE)) {
+        if ((r > 0 && !(walk_next(w) == MD5_TOKEN && walk_word(w, "frame"))) || walk_integer(w, 0) != r ||
+            !walk_kind(w, T_LBRACE) || !walk_numbers(w, v, (Py_ssize_t)components) || !walk_kind(w, T_RBRACE)) {
             Py_DECREF(out);
             return NULL;
         }
@@ -1614,31 +1573,29 @@ static PyObject *anim_frames(AnimWalk *w, int64_t count, int64_t components) {
 static PyObject *md5_anim(PyObject *self, PyObject *text) {
     (void)self;
     if (!PyUnicode_Check(text) || PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-    AnimWalk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
+    Walk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
     PyObject *commandline = NULL, *names = NULL, *hierarchy = NULL, *bounds = NULL, *base = NULL, *frames = NULL;
     PyObject *out = NULL;
     /* MD5Version 10, then the keys in any order (``parse._md5anim``) */
-    if (!(anim_next(&w) == MD5_TOKEN && anim_word(&w, "MD5Version")) || anim_integer(&w, 0) != 10) goto done;
+    if (!(walk_next(&w) == MD5_TOKEN && walk_word(&w, "MD5Version")) || walk_integer(&w, 0) != 10) goto done;
     static const char *const heads[4] = {"numFrames", "numJoints", "frameRate", "numAnimatedComponents"};
     int64_t head[4] = {-1, -1, -1, -1};  /* numFrames, numJoints, frameRate >= 1, numAnimatedComponents >= 0 */
     int got;
-    while ((got = anim_next(&w)) == MD5_TOKEN) {
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
         int known = -1;
-        for (int k = 0; k < 4 && known < 0; k++) known = anim_word(&w, heads[k]) ? k : -1;
+        for (int k = 0; k < 4 && known < 0; k++) known = walk_word(&w, heads[k]) ? k : -1;
         int all = head[0] >= 0 && head[1] >= 0 && head[2] >= 0 && head[3] >= 0;
         if (known >= 0 && head[known] < 0) {
-            if ((head[known] = anim_integer(&w, known < 3 ? 1 : 0)) < 0) goto done;
-        } else if (anim_word(&w, "commandline") && !commandline) {
-            if (!anim_kind(&w, T_STRING) || !(commandline = PyUnicode_Substring(text, w.t.start + 1, w.t.end - 1))) {
-                goto done;
-            }
-        } else if (all && anim_word(&w, "hierarchy") && !names) {
+            if ((head[known] = walk_integer(&w, known < 3 ? 1 : 0)) < 0) goto done;
+        } else if (walk_word(&w, "commandline") && !commandline) {
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, text))) goto done;
+        } else if (all && walk_word(&w, "hierarchy") && !names) {
             if (anim_hierarchy(&w, text, head[1], head[3], &names, &hierarchy) <= 0) goto done;
-        } else if (all && anim_word(&w, "bounds") && !bounds) {
+        } else if (all && walk_word(&w, "bounds") && !bounds) {
             if (!(bounds = anim_vectors(&w, head[0]))) goto done;
-        } else if (all && anim_word(&w, "baseframe") && !base) {
+        } else if (all && walk_word(&w, "baseframe") && !base) {
             if (!(base = anim_vectors(&w, head[1]))) goto done;
-        } else if (all && anim_word(&w, "frame") && !frames) {
+        } else if (all && walk_word(&w, "frame") && !frames) {
             if (!(frames = anim_frames(&w, head[0], head[3]))) goto done;
         } else {
             goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
