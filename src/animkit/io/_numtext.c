@@ -1307,9 +1307,10 @@ static PyObject *walk_array(Py_ssize_t n, void **data) {
     return out;
 }
 
-/* The string token w->t without its quotes (a new reference), NULL with an exception set. */
-static PyObject *walk_string(const Walk *w, PyObject *text) {
-    return PyUnicode_Substring(text, w->t.start + 1, w->t.end - 1);
+/* The string token w->t without its quotes, its bytes as Latin-1 characters (a new reference: of a str of one
+ * byte a character, the str's own characters), NULL with an exception set. */
+static PyObject *walk_string(const Walk *w) {
+    return PyUnicode_DecodeLatin1((const char *)w->s + w->t.start + 1, w->t.end - w->t.start - 2, NULL);
 }
 
 /* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1, each of ``layout`` (a char a token: 'n' a
@@ -1371,7 +1372,7 @@ static double slot_float(const void *data, Py_ssize_t k) {
 /* One ``mesh { }`` block (``parse.read_mesh`` + ``parse._mesh``'s checks): a new (shader, verts, tris, weights)
  * tuple, verts V x (u, v, first weight, weight count), tris T x 3, weights W x (joint, bias, x, y, z) (the slots
  * of walk_block); NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *walk_mesh(Walk *w, PyObject *text, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
+static PyObject *walk_mesh(Walk *w, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
     if (!walk_kind(w, T_LBRACE)) return NULL;
     Py_ssize_t nv = -1, nt = -1, nw = -1;
     PyObject *shader = NULL, *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
@@ -1379,7 +1380,7 @@ static PyObject *walk_mesh(Walk *w, PyObject *text, int64_t num_joints, int64_t 
         if (walk_next(w) != MD5_TOKEN) goto done;
         if (w->t.kind == T_RBRACE) break;
         if (walk_word(w, "shader") && !shader) {
-            if (!walk_kind(w, T_STRING) || !(shader = walk_string(w, text))) goto done;
+            if (!walk_kind(w, T_STRING) || !(shader = walk_string(w))) goto done;
         } else if (walk_word(w, "numverts") && !verts) {
             if (!(verts = walk_block(w, "wi(nn)ii", "vert", "3467", &nv))) goto done;
         } else if (walk_word(w, "numtris") && !tris) {
@@ -1421,7 +1422,7 @@ done:
 /* ``joints { "name" parent ( x y z ) ( qx qy qz ) ... }`` (``parse.read_joints``): names, parents and the 6
  * numbers of each joint into ``*names`` / ``*parents`` / ``*values`` (new references); 0 where the reference
  * would not read it so, -1 on error. */
-static int walk_joints(Walk *w, PyObject *text, int64_t count, PyObject **names, PyObject **parents,
+static int walk_joints(Walk *w, int64_t count, PyObject **names, PyObject **parents,
                        PyObject **values) {
     if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 12)) return 0;
     void *pd = NULL, *vd = NULL;
@@ -1433,7 +1434,7 @@ static int walk_joints(Walk *w, PyObject *text, int64_t count, PyObject **names,
     double *x = vd;
     for (int64_t r = 0; r < count; r++, x += 6) {
         if (!walk_kind(w, T_STRING)) return 0;
-        PyObject *name = walk_string(w, text);
+        PyObject *name = walk_string(w);
         if (!name) return -1;
         PyList_SET_ITEM(*names, r, name);
         if (!walk_kind(w, T_INTEGER)) return 0;
@@ -1451,9 +1452,11 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *text;
     long long slots_base, slots_per_record;
-    if (!PyArg_ParseTuple(args, "ULL", &text, &slots_base, &slots_per_record)) return NULL;
-    if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-    Walk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
+    if (!PyArg_ParseTuple(args, "OLL", &text, &slots_base, &slots_per_record)) return NULL;
+    Walk w = {NULL, 0, 0, {0}};
+    int got_text = text_bytes(text, "md5_mesh", 1, &w.s, &w.n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
     PyObject *commandline = NULL, *names = NULL, *parents = NULL, *values = NULL, *meshes = NULL, *out = NULL;
     /* MD5Version 10, then the keys in any order (``parse._md5mesh``) */
     if (!(walk_next(&w) == MD5_TOKEN && walk_word(&w, "MD5Version")) || walk_integer(&w, 0) != 10) goto done;
@@ -1462,16 +1465,16 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
     int got;
     while ((got = walk_next(&w)) == MD5_TOKEN) {
         if (walk_word(&w, "commandline") && !commandline) {
-            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, text))) goto done;
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w))) goto done;
         } else if (walk_word(&w, "numJoints") && num_joints < 0) {
             if ((num_joints = walk_integer(&w, 1)) < 0) goto done;
         } else if (walk_word(&w, "numMeshes") && num_meshes < 0) {
             if ((num_meshes = walk_integer(&w, 0)) < 0) goto done;
         } else if (walk_word(&w, "joints") && num_joints > 0 && !names) {
-            if (walk_joints(&w, text, num_joints, &names, &parents, &values) <= 0) goto done;
+            if (walk_joints(&w, num_joints, &names, &parents, &values) <= 0) goto done;
         } else if (walk_word(&w, "mesh") && names) {
             if (num_meshes >= 0 && PyList_GET_SIZE(meshes) >= num_meshes) goto done;
-            PyObject *mesh = walk_mesh(&w, text, num_joints, slots_base, slots_per_record);
+            PyObject *mesh = walk_mesh(&w, num_joints, slots_base, slots_per_record);
             int added = mesh ? PyList_Append(meshes, mesh) : -1;
             Py_XDECREF(mesh);
             if (added < 0) goto done;
@@ -1529,7 +1532,7 @@ static PyObject *anim_vectors(Walk *w, int64_t count) {
 /* ``hierarchy { "name" parent flags startIndex ... }`` (``parse._hierarchy``): names (a list of str) and a
  * bytearray of count x 3 int64 into *names / *values (new references); 0 where the reference would not read it
  * so, -1 on error. */
-static int anim_hierarchy(Walk *w, PyObject *text, int64_t count, int64_t components, PyObject **names,
+static int anim_hierarchy(Walk *w, int64_t count, int64_t components, PyObject **names,
                           PyObject **values) {
     if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 4)) return 0;
     void *data = NULL;
@@ -1537,7 +1540,7 @@ static int anim_hierarchy(Walk *w, PyObject *text, int64_t count, int64_t compon
     int64_t *v = data;
     for (int64_t r = 0; r < count; r++, v += 3) {
         if (!walk_kind(w, T_STRING)) return 0;
-        PyObject *name = walk_string(w, text);
+        PyObject *name = walk_string(w);
         if (!name) return -1;
         PyList_SET_ITEM(*names, r, name);
         for (int c = 0; c < 3; c++) {
@@ -1572,8 +1575,10 @@ static PyObject *anim_frames(Walk *w, int64_t count, int64_t components) {
 
 static PyObject *md5_anim(PyObject *self, PyObject *text) {
     (void)self;
-    if (!PyUnicode_Check(text) || PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-    Walk w = {PyUnicode_1BYTE_DATA(text), 0, PyUnicode_GET_LENGTH(text), {0}};
+    Walk w = {NULL, 0, 0, {0}};
+    int got_text = text_bytes(text, "md5_anim", 1, &w.s, &w.n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
     PyObject *commandline = NULL, *names = NULL, *hierarchy = NULL, *bounds = NULL, *base = NULL, *frames = NULL;
     PyObject *out = NULL;
     /* MD5Version 10, then the keys in any order (``parse._md5anim``) */
@@ -1588,9 +1593,9 @@ static PyObject *md5_anim(PyObject *self, PyObject *text) {
         if (known >= 0 && head[known] < 0) {
             if ((head[known] = walk_integer(&w, known < 3 ? 1 : 0)) < 0) goto done;
         } else if (walk_word(&w, "commandline") && !commandline) {
-            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, text))) goto done;
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w))) goto done;
         } else if (all && walk_word(&w, "hierarchy") && !names) {
-            if (anim_hierarchy(&w, text, head[1], head[3], &names, &hierarchy) <= 0) goto done;
+            if (anim_hierarchy(&w, head[1], head[3], &names, &hierarchy) <= 0) goto done;
         } else if (all && walk_word(&w, "bounds") && !bounds) {
             if (!(bounds = anim_vectors(&w, head[0]))) goto done;
         } else if (all && walk_word(&w, "baseframe") && !base) {

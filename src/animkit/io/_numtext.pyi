@@ -18,7 +18,25 @@ def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
 
 def dae_folded(positions: bytes, tri: bytes, sizes: bytes, points: bytes = ..., /) -> bytearray | None:
     """One flag a polygon: whether its fan folds over itself (``collada.geometry.fix_concave``'s test), or None."""
-def md5_mesh(text: str, max_slots_base: int, slots_per_record: int, /) -> tuple[
+def md5_mesh(text: str | bytes, max_slots_base: int, slots_per_record: int, /) -> tuple[
         str, list[str], bytearray, bytearray, list[tuple[str, bytearray, bytearray, bytearray]]] | None:
     """(commandline, names, int64 parents, float64 joints, [(shader, verts, tris, weights)]) of a whole .md5mesh
     as ``parse.compiled_mesh_file`` reads them, or None (the Python readers read the text)."""
+
+def md5_anim(text: str | bytes, /) -> tuple[str, int, int, list[str], bytearray, bytearray | None, bytearray,
+                                            bytearray] | None:
+    """(commandline, frame rate, frames, names, int64 hierarchy, float64 bounds or None, base frame, frames) of a
+    whole .md5anim as ``parse.compiled_anim`` reads them, or None (the Python readers read the text)."""
+
+def md5_tracks(flags: object, starts: object, base: object, frames: object, num_frames: int, moving_t: object,
+               moving_r: object, still_r: object, /) -> bool | None:
+    """The key blocks of ``convert.key_blocks`` written into moving_t, moving_r, still_r: True, or None."""
+
+def md5_skin(start: object, count: object, tris: object, joint: object, bias: object, offset: object,
+             joint_pos: object, joint_quat: object, positions: object, normals: object, joints: object,
+             weights: object, /) -> bool | None:
+    """``convert.bind_pose``'s arrays written into positions, normals, joints, weights: True, or None."""
+
+def md5_joints(position: object, orientation: object, parents: object, quat: object, rel_t: object, rel_q: object,
+               bind: object, /) -> bool | None:
+    """``convert.mesh_joints``' arrays written into quat, rel_t, rel_q, bind: True, or None."""

@@ -533,10 +533,19 @@ def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError
     return fast, ref
 
 
+def _same_of_bytes(reader: Callable[[str | bytes], object | None], text: str) -> None:
+    """A compiled whole-file reader gives of the file's bytes (``load`` passes them) what it gives of the text."""
+    of_text, of_bytes = reader(text), reader(text.encode("latin-1"))
+    assert (of_text is None) is (of_bytes is None), text[:3000]
+    if of_text is not None:
+        _assert_same(of_bytes, of_text, "of bytes")
+
+
 def _whole_mesh(text: str, ref: object | FormatError) -> bool:
     """Whether the compiled whole-file reader ``md5_mesh`` read ``text``; where it did, the reference read it
     (no FormatError) to exactly the same arrays."""
     got = parse._numtext.md5_mesh(text, parse.MAX_SLOTS_BASE, parse.SLOTS_PER_RECORD) if parse.MESH_COMPILED else None
+    _same_of_bytes(parse.compiled_mesh, text)
     if got is None:
         return False
     assert not isinstance(ref, FormatError), f"md5_mesh read a text the reference refuses ({ref}): {text[:3000]!r}"
@@ -549,6 +558,7 @@ def _whole_anim(text: str, ref: object | FormatError) -> bool:
     """Whether the compiled whole-file reader ``md5_anim`` read ``text``; where it did, the reference read it
     (no FormatError) to exactly the same arrays, and ``_kind`` names it an anim (``load`` does not ask it)."""
     got = parse.compiled_anim(text)
+    _same_of_bytes(parse.compiled_anim, text)
     if got is None:
         return False
     assert not isinstance(ref, FormatError), f"md5_anim read a text the reference refuses ({ref}): {text[:3000]!r}"

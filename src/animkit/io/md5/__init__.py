@@ -62,13 +62,21 @@ def sniff(head: bytes) -> bool:
     return text.startswith(b"MD5Version")
 
 
-def _text(path: Path) -> str:
+def _data(path: Path) -> bytes:
+    """The file's bytes (the compiled readers take them as they are), checked for what no MD5 file holds."""
     data = path.read_bytes()
     if not data or data.isspace():  # not data.strip(): a copy of the whole file
         raise FormatError("the file is empty", path, offset=0)
     if b"\0" in data:
         raise FormatError("binary data in a text MD5 file", path, offset=data.index(b"\0"))
-    return data.decode("latin-1")
+    return data
+
+
+def _anim(path: Path) -> MD5AnimFile:
+    """The .md5anim at ``path``: its bytes read by the compiled ``md5_anim``, else its text by ``read_md5anim``."""
+    data = _data(path)
+    got = compiled_anim(data)
+    return got if got is not None else read_md5anim(data.decode("latin-1"), path)
 
 
 def _kind(text: str, path: Path) -> str:
@@ -92,12 +100,13 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
     p = Path(path)
     if p.is_dir():
         p = _mesh_in(p)
-    text = _text(p)
-    # The compiled whole-file reader of the kind the suffix names first: a text it reads has no line that starts
-    # with numCuts, nor numFrames (mesh) / numMeshes (anim), as those words would be tokens it refuses, so
-    # ``_kind`` would name that kind too (and is not run: it searches the whole text).
+    data = _data(p)
+    # The compiled whole-file reader of the kind the suffix names first, on the bytes (no text made): a file it
+    # reads has no line that starts with numCuts, nor numFrames (mesh) / numMeshes (anim), as those words would be
+    # tokens it refuses, so ``_kind`` would name that kind too (and is not run: it searches the whole text).
     by_suffix = p.suffix.lower() == ".md5anim"
-    fast: MD5AnimFile | MD5MeshFile | None = compiled_anim(text) if by_suffix else compiled_mesh(text)
+    fast: MD5AnimFile | MD5MeshFile | None = compiled_anim(data) if by_suffix else compiled_mesh(data)
+    text = "" if fast is not None else data.decode("latin-1")
     kind = _kind(text, p) if fast is None else ("anim" if by_suffix else "mesh")
     if kind == "camera":
         raise UnsupportedFeatureError(f"{p}: .md5camera files are not supported")
@@ -112,7 +121,7 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
     anims = []
     if animations:
         for a in sorted(q for q in p.parent.iterdir() if q.suffix.lower() == ".md5anim" and q.is_file()):
-            anims.append((a.stem, read_md5anim(_text(a), a)))
+            anims.append((a.stem, _anim(a)))
     report = add_animations(scene, anims, p)
     scene.source = MD5Report(file=str(p), joints=len(md5.joint_names), meshes=len(md5.meshes),
                              commandline=md5.commandline, animations=report, changes=MD5Report.skipped(report))

@@ -542,8 +542,9 @@ def read_md5mesh(text: str, path: SourcePath = None) -> MD5MeshFile:
     return got if got is not None else _read(_md5mesh, text, path)
 
 
-def compiled_mesh(text: str) -> MD5MeshFile | None:
-    """``MD5MeshFile`` of the compiled ``md5_mesh`` (``compiled_mesh_file``), None where it does not read the text."""
+def compiled_mesh(text: str | bytes) -> MD5MeshFile | None:
+    """``MD5MeshFile`` of the compiled ``md5_mesh`` (``compiled_mesh_file``), None where it does not read the text
+    (a str, or the file's bytes: read as the Latin-1 text they decode to)."""
     got = _numtext.md5_mesh(text, MAX_SLOTS_BASE, SLOTS_PER_RECORD) if MESH_COMPILED else None
     return None if got is None else compiled_mesh_file(got)
 
@@ -659,8 +660,8 @@ ANIM_COMPILED = COMPILED and hasattr(_numtext, "md5_anim")
 """Whether ``read_md5anim`` tries the compiled whole-file reader ``_numtext.md5_anim`` first."""
 
 
-def compiled_anim(text: str) -> MD5AnimFile | None:
-    """``MD5AnimFile`` of the compiled ``md5_anim``, its arrays views of the returned bytearrays (the hierarchy's
+def compiled_anim(text: str | bytes) -> MD5AnimFile | None:
+    """``MD5AnimFile`` of the compiled ``md5_anim`` (of a str, or the file's bytes as ``compiled_mesh`` takes them), its arrays views of the returned bytearrays (the hierarchy's
     parent, flags and start index (int64) a joint, the bounds' and base frame's 6 float64 a row, the frames' C
     float64 a frame); None where it does not read the text."""
     got = _numtext.md5_anim(text) if ANIM_COMPILED else None
