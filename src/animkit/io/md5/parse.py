@@ -661,9 +661,9 @@ ANIM_COMPILED = COMPILED and hasattr(_numtext, "md5_anim")
 
 
 def compiled_anim(text: str | bytes) -> MD5AnimFile | None:
-    """``MD5AnimFile`` of the compiled ``md5_anim`` (of a str, or the file's bytes as ``compiled_mesh`` takes them), its arrays views of the returned bytearrays (the hierarchy's
-    parent, flags and start index (int64) a joint, the bounds' and base frame's 6 float64 a row, the frames' C
-    float64 a frame); None where it does not read the text."""
+    """``MD5AnimFile`` of the compiled ``md5_anim`` (of a str, or the file's bytes as ``compiled_mesh`` takes them),
+    its arrays views of the returned bytearrays (the hierarchy's parent, flags and start index (int64) a joint, the
+    bounds' and base frame's 6 float64 a row, the frames' C float64 a frame); None where it does not read the text."""
     got = _numtext.md5_anim(text) if ANIM_COMPILED else None
     if got is None:
         return None
