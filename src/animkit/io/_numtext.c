@@ -1697,105 +1697,200 @@ done:
 }
 
 
-/*   md5_skin(start, count, tris, joint, bias, offset, joint_pos, joint_quat, positions, normals, joints, weights)
- *       -> True, or None
+/* The vector v turned by the unit quaternion q (xyzw), as ``transforms.quat_rotate`` turns it: v + w t + u x t,
+ * t = 2 u x v, each sum left to right. */
+static void md5_turn(const double *q, const double *v, double *out) {
+    double t[3] = {2.0 * (q[1] * v[2] - q[2] * v[1]), 2.0 * (q[2] * v[0] - q[0] * v[2]), 2.0 * (q[0] * v[1] - q[1] * v[0])};
+    double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
+    for (int c = 0; c < 3; c++) out[c] = (v[c] + q[3] * t[c]) + ut[c];
+}
+
+/*   md5_skin(meshes, joint_pos, joint_quat, positions, normals, joints, weights, indices) -> True, or None
  *
- * The bind pose of md5 mesh records (animkit/io/md5/convert.py's ``skin_arrays`` and ``vertex_normals``, the
- * reference) in one pass.  In: start, count: V int64 (each vertex's weight range); tris: T x 3 int64 vertex indices
- * (the corners in the order the normals are summed); joint: W int64, bias: W float64, offset: W x 3 float64 (the
- * weights); joint_pos: J x 3 and joint_quat: J x 4 float64 (object space, xyzw).  Written: positions and normals,
- * V x 3 float64; joints (int64) and weights (float64), V x K, K the influence slots a vertex.  Each weight's point
- * is its joint's position plus the offset turned as ``quat_rotate`` turns it; a vertex's position is the sum over
- * its K slots of bias x point (unused slots: bias 0 and the point of weight 0, as the reference gathers them); its
- * weights the biases over their sum (all 0: equal shares); its normal the sum of the cross products of the faces
- * around it, in corner order, over its length (+Z where that is not over 1e-30).  Every sum is made left to right
- * from +0, as NumPy makes them for these shapes (einsum, np.sum over at most 7 terms, np.bincount), so the values
- * are the reference's to the bit.  None (nothing written) where the sizes do not fit, an index or weight range
- * points outside its array, K is over 7 or less than a vertex's weight count: the caller's NumPy path then runs. */
+ * The bind pose of md5 meshes (animkit/io/md5/convert.py's ``skin_group``: ``skin_arrays`` and ``vertex_normals``
+ * over the meshes' records put end to end, the reference) in one pass.  meshes: a list of (start, count, tris,
+ * joint, bias, offset) of each mesh, any strides: start, count V int64 (each vertex's weight range in the mesh's
+ * weights); tris T x 3 int64 (its vertices, in file order); joint W int64, bias W float64, offset W x 3 float64
+ * (its weights).  joint_pos J x 3 and joint_quat J x 4 float64 (object space, xyzw).  Written, the meshes' rows end
+ * to end: positions and normals, V x 3 float64; joints (int64) and weights (float64), V x K, K the influence slots
+ * a vertex; indices, T x 3 int64, each triangle's corners 0, 2, 1 (counter-clockwise).  Each weight's point is
+ * its joint's position plus the offset turned as ``quat_rotate`` turns it; a vertex's position is the sum over its
+ * K slots of bias x point (an unused slot: bias 0 and the point of the first mesh's weight 0, as the reference
+ * gathers it); its weights the biases over their sum (all 0: equal shares); its normal the sum of the cross
+ * products of its mesh's faces around it, in corner order, over its length (+Z where that is not over 1e-30).  Every
+ * sum is made left to right from +0, as NumPy makes them for these shapes (einsum, np.sum over at most 7 terms,
+ * np.bincount), so the values are the reference's to the bit.  None (nothing written) where an array is not what
+ * it should be, an index or weight range points outside its mesh, K is over 7 or less than a vertex's weight count:
+ * the caller's NumPy path then runs. */
+
+/* A 1-D (cols 0) or 2-D (N x cols) array of 8-byte items of ``kind`` ('f' float64, 'i' int64), any strides. */
+typedef struct {
+    Py_buffer view;
+    int taken;
+    Py_ssize_t rows, step, col;
+} Strided;
+
+static int strided_take(PyObject *obj, char kind, int cols, Strided *a) {
+    if (PyObject_GetBuffer(obj, &a->view, PyBUF_STRIDES | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
+    a->taken = 1;
+    const char *f = a->view.format ? a->view.format : "B";
+    while (*f == '<' || *f == '=' || *f == '@') f++;
+    int ok = a->view.itemsize == 8 && (kind == 'f' ? *f == 'd' : (*f == 'l' || *f == 'q')) && f[1] == '\0' &&
+             a->view.ndim == (cols ? 2 : 1) && (!cols || a->view.shape[1] == cols);
+    if (!ok) return 0;
+    a->rows = a->view.shape[0];
+    a->step = a->view.strides[0];
+    a->col = cols ? a->view.strides[1] : 0;
+    return 1;
+}
+
+static inline int64_t strided_int(const Strided *a, Py_ssize_t r, Py_ssize_t c) {
+    int64_t v;
+    memcpy(&v, (const char *)a->view.buf + r * a->step + c * a->col, 8);
+    return v;
+}
+
+static inline double strided_float(const Strided *a, Py_ssize_t r, Py_ssize_t c) {
+    double v;
+    memcpy(&v, (const char *)a->view.buf + r * a->step + c * a->col, 8);
+    return v;
+}
+
+enum { SKIN_START, SKIN_COUNT, SKIN_TRIS, SKIN_JOINT, SKIN_BIAS, SKIN_OFFSET, SKIN_ARRAYS };
 
 static PyObject *md5_skin(PyObject *self, PyObject *args) {
     (void)self;
-    Py_buffer b[12];
-    if (!PyArg_ParseTuple(args, "y*y*y*y*y*y*y*y*w*w*w*w*", &b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &b[6], &b[7],
-                          &b[8], &b[9], &b[10], &b[11])) {
+    PyObject *meshes;
+    Py_buffer b[7];
+    if (!PyArg_ParseTuple(args, "O!y*y*w*w*w*w*w*", &PyList_Type, &meshes, &b[0], &b[1], &b[2], &b[3], &b[4], &b[5],
+                          &b[6])) {
         return NULL;
     }
     PyObject *out = Py_None;
+    Py_ssize_t nm = PyList_GET_SIZE(meshes);
+    Strided *m = PyMem_Calloc((size_t)(nm ? nm : 1) * SKIN_ARRAYS, sizeof(Strided));
     double *points = NULL;
-    const int64_t *start = b[0].buf, *count = b[1].buf, *tris = b[2].buf, *joint = b[3].buf;
-    const double *bias = b[4].buf, *offset = b[5].buf, *jpos = b[6].buf, *jquat = b[7].buf;
-    double *positions = b[8].buf, *normals = b[9].buf, *weights = b[11].buf;
-    int64_t *joints = b[10].buf;
-    Py_ssize_t nv = b[0].len / 8, nt = b[2].len / 24, nw = b[3].len / 8, nj = b[6].len / 24;
-    if (b[0].len % 8 || b[1].len != b[0].len || b[2].len % 24 || b[3].len % 8 || b[4].len != b[3].len ||
-        b[5].len / 24 != nw || b[5].len % 24 || b[6].len % 24 || b[7].len / 32 != nj || b[7].len % 32 ||
-        b[8].len / 24 != nv || b[8].len % 24 || b[9].len != b[8].len || b[11].len != b[10].len || !nv ||
-        b[10].len % (8 * nv)) {
+    if (!m) { out = PyErr_NoMemory(); goto done; }
+    static const char kinds[SKIN_ARRAYS] = {'i', 'i', 'i', 'i', 'f', 'f'};
+    static const int cols[SKIN_ARRAYS] = {0, 0, 3, 0, 0, 3};
+    Py_ssize_t nv = 0, nt = 0, nw = 0;
+    for (Py_ssize_t k = 0; k < nm; k++) {
+        PyObject *mesh = PyList_GET_ITEM(meshes, k);
+        if (!PyTuple_Check(mesh) || PyTuple_GET_SIZE(mesh) != SKIN_ARRAYS) goto done;
+        Strided *a = m + k * SKIN_ARRAYS;
+        for (int c = 0; c < SKIN_ARRAYS; c++) {
+            if (!strided_take(PyTuple_GET_ITEM(mesh, c), kinds[c], cols[c], a + c)) goto done;
+        }
+        if (a[SKIN_COUNT].rows != a[SKIN_START].rows || a[SKIN_BIAS].rows != a[SKIN_JOINT].rows ||
+            a[SKIN_OFFSET].rows != a[SKIN_JOINT].rows) {
+            goto done;
+        }
+        nv += a[SKIN_START].rows, nt += a[SKIN_TRIS].rows, nw += a[SKIN_JOINT].rows;
+    }
+    const double *jpos = b[0].buf, *jquat = b[1].buf;
+    double *positions = b[2].buf, *normals = b[3].buf, *weights = b[5].buf;
+    int64_t *joints = b[4].buf, *indices = b[6].buf;
+    Py_ssize_t nj = b[0].len / 24;
+    if (!nv || b[0].len % 24 || b[1].len / 32 != nj || b[1].len % 32 || b[2].len / 24 != nv || b[2].len % 24 ||
+        b[3].len != b[2].len || b[5].len != b[4].len || b[4].len % (8 * nv) || b[6].len / 24 != nt || b[6].len % 24) {
         goto done;
     }
-    Py_ssize_t slots = b[10].len / 8 / nv;
+    Py_ssize_t slots = b[4].len / 8 / nv;
     if (slots < 1 || slots > 7) goto done;
-    for (Py_ssize_t v = 0; v < nv; v++) {
-        if (count[v] < 1 || count[v] > slots || start[v] < 0 || start[v] > (int64_t)nw - count[v]) goto done;
-    }
-    for (Py_ssize_t k = 0; k < nw; k++) {
-        if (joint[k] < 0 || joint[k] >= nj) goto done;
-    }
-    for (Py_ssize_t k = 0; k < nt * 3; k++) {
-        if (tris[k] < 0 || tris[k] >= nv) goto done;
+    for (Py_ssize_t k = 0; k < nm; k++) {  /* every index inside its mesh */
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t v = 0; v < a[SKIN_START].rows; v++) {
+            int64_t first = strided_int(a + SKIN_START, v, 0), count = strided_int(a + SKIN_COUNT, v, 0);
+            if (count < 1 || count > slots || first < 0 || first > (int64_t)a[SKIN_JOINT].rows - count) goto done;
+        }
+        for (Py_ssize_t w = 0; w < a[SKIN_JOINT].rows; w++) {
+            int64_t joint = strided_int(a + SKIN_JOINT, w, 0);
+            if (joint < 0 || joint >= nj) goto done;
+        }
+        for (Py_ssize_t t = 0; t < a[SKIN_TRIS].rows; t++) {
+            for (int c = 0; c < 3; c++) {
+                int64_t corner = strided_int(a + SKIN_TRIS, t, c);
+                if (corner < 0 || corner >= a[SKIN_START].rows) goto done;
+            }
+        }
     }
     if (!(points = PyMem_Malloc((size_t)nw * 3 * sizeof(double)))) { out = PyErr_NoMemory(); goto done; }
-    for (Py_ssize_t k = 0; k < nw; k++) {  /* joint position + the offset turned: v + w t + u x t, t = 2 u x v */
-        const double *q = jquat + 4 * joint[k], *p = jpos + 3 * joint[k], *o = offset + 3 * k;
-        double t[3] = {2.0 * (q[1] * o[2] - q[2] * o[1]), 2.0 * (q[2] * o[0] - q[0] * o[2]),
-                       2.0 * (q[0] * o[1] - q[1] * o[0])};
-        double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
-        for (int c = 0; c < 3; c++) points[3 * k + c] = p[c] + ((o[c] + q[3] * t[c]) + ut[c]);
+    for (Py_ssize_t k = 0, at = 0; k < nm; k++) {  /* joint position + the offset turned: v + w t + u x t, t = 2 u x v */
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t w = 0; w < a[SKIN_JOINT].rows; w++, at++) {
+            int64_t joint = strided_int(a + SKIN_JOINT, w, 0);
+            double o[3] = {strided_float(a + SKIN_OFFSET, w, 0), strided_float(a + SKIN_OFFSET, w, 1),
+                           strided_float(a + SKIN_OFFSET, w, 2)}, turned[3];
+            md5_turn(jquat + 4 * joint, o, turned);
+            for (int c = 0; c < 3; c++) points[3 * at + c] = jpos[3 * joint + c] + turned[c];
+        }
     }
-    for (Py_ssize_t v = 0; v < nv; v++) {
-        double sum[3] = {0.0, 0.0, 0.0}, total = 0.0, share[7];
-        for (Py_ssize_t k = 0; k < slots; k++) {
-            int used = k < count[v];
-            Py_ssize_t at = used ? (Py_ssize_t)(start[v] + k) : 0;
-            double weight = used ? bias[at] : 0.0;
-            for (int c = 0; c < 3; c++) sum[c] += weight * points[3 * at + c];
-            total += weight;
-            share[k] = weight;
-            joints[v * slots + k] = used ? joint[at] : 0;
+    for (Py_ssize_t k = 0, v0 = 0, w0 = 0, t0 = 0; k < nm; k++) {
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t r = 0; r < a[SKIN_START].rows; r++) {
+            Py_ssize_t v = v0 + r;
+            int64_t first = strided_int(a + SKIN_START, r, 0), count = strided_int(a + SKIN_COUNT, r, 0);
+            double sum[3] = {0.0, 0.0, 0.0}, total = 0.0, share[7];
+            for (Py_ssize_t s = 0; s < slots; s++) {
+                int used = s < count;
+                Py_ssize_t at = used ? w0 + (Py_ssize_t)(first + s) : 0;  /* (the first mesh's weight 0) */
+                double weight = used ? strided_float(a + SKIN_BIAS, (Py_ssize_t)(first + s), 0) : 0.0;
+                for (int c = 0; c < 3; c++) sum[c] += weight * points[3 * at + c];
+                total += weight;
+                share[s] = weight;
+                joints[v * slots + s] = used ? strided_int(a + SKIN_JOINT, (Py_ssize_t)(first + s), 0) : 0;
+            }
+            for (int c = 0; c < 3; c++) positions[3 * v + c] = sum[c];
+            for (Py_ssize_t s = 0; s < slots; s++) {
+                weights[v * slots + s] = total > 0 ? share[s] / total : (s < count ? 1.0 / (double)count : 0.0);
+            }
         }
-        for (int c = 0; c < 3; c++) positions[3 * v + c] = sum[c];
-        for (Py_ssize_t k = 0; k < slots; k++) {
-            weights[v * slots + k] = total > 0 ? share[k] / total : (k < count[v] ? 1.0 / (double)count[v] : 0.0);
+        for (Py_ssize_t t = 0; t < a[SKIN_TRIS].rows; t++) {  /* corners 0, 2, 1 */
+            int64_t *corner = indices + 3 * (t0 + t);
+            corner[0] = strided_int(a + SKIN_TRIS, t, 0), corner[1] = strided_int(a + SKIN_TRIS, t, 2);
+            corner[2] = strided_int(a + SKIN_TRIS, t, 1);
         }
+        v0 += a[SKIN_START].rows, w0 += a[SKIN_JOINT].rows, t0 += a[SKIN_TRIS].rows;
     }
     memset(normals, 0, (size_t)nv * 3 * sizeof(double));
-    for (Py_ssize_t f = 0; f < nt; f++) {
-        const double *p0 = positions + 3 * tris[3 * f], *p1 = positions + 3 * tris[3 * f + 1];
-        const double *p2 = positions + 3 * tris[3 * f + 2];
-        double a[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]}, e[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
-        double n[3] = {a[1] * e[2] - a[2] * e[1], a[2] * e[0] - a[0] * e[2], a[0] * e[1] - a[1] * e[0]};
-        for (int corner = 0; corner < 3; corner++) {
-            double *sum = normals + 3 * tris[3 * f + corner];
-            for (int c = 0; c < 3; c++) sum[c] += n[c];
+    for (Py_ssize_t k = 0, v0 = 0, t0 = 0; k < nm; k++) {
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t t = t0; t < t0 + a[SKIN_TRIS].rows; t++) {
+            const int64_t *corner = indices + 3 * t;
+            const double *p0 = positions + 3 * (v0 + corner[0]), *p1 = positions + 3 * (v0 + corner[1]);
+            const double *p2 = positions + 3 * (v0 + corner[2]);
+            double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+            double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+            double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+            for (int c3 = 0; c3 < 3; c3++) {
+                double *sum = normals + 3 * (v0 + corner[c3]);
+                for (int c = 0; c < 3; c++) sum[c] += n[c];
+            }
         }
+        v0 += a[SKIN_START].rows, t0 += a[SKIN_TRIS].rows;
     }
     for (Py_ssize_t v = 0; v < nv; v++) {
-        double *m = normals + 3 * v;
-        double length = sqrt((m[0] * m[0] + m[1] * m[1]) + m[2] * m[2]);
+        double *n = normals + 3 * v;
+        double length = sqrt((n[0] * n[0] + n[1] * n[1]) + n[2] * n[2]);
         if (length > 1e-30) {
-            for (int c = 0; c < 3; c++) m[c] /= length;
+            for (int c = 0; c < 3; c++) n[c] /= length;
         } else {
-            m[0] = 0.0, m[1] = 0.0, m[2] = 1.0;
+            n[0] = 0.0, n[1] = 0.0, n[2] = 1.0;
         }
     }
     out = Py_True;
 done:
     PyMem_Free(points);
-    for (int k = 0; k < 12; k++) PyBuffer_Release(&b[k]);
+    if (m) {
+        for (Py_ssize_t k = 0; k < nm * SKIN_ARRAYS; k++) {
+            if (m[k].taken) PyBuffer_Release(&m[k].view);
+        }
+    }
+    PyMem_Free(m);
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
     Py_XINCREF(out);
     return out;
 }
-
 
 /*   md5_joints(position, orientation, parents, quat, rel_t, rel_q, bind) -> True, or None
  *
@@ -1808,11 +1903,6 @@ done:
  * ``quat_to_matrix3``'s terms left to right), so the values are its own to the bit.  None (nothing written) where
  * the sizes do not fit or a parent is not an earlier joint: the caller's NumPy path then runs. */
 
-static void md5_turn(const double *q, const double *v, double *out) {  /* transforms.quat_rotate */
-    double t[3] = {2.0 * (q[1] * v[2] - q[2] * v[1]), 2.0 * (q[2] * v[0] - q[0] * v[2]), 2.0 * (q[0] * v[1] - q[1] * v[0])};
-    double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
-    for (int c = 0; c < 3; c++) out[c] = (v[c] + q[3] * t[c]) + ut[c];
-}
 
 static PyObject *md5_joints(PyObject *self, PyObject *args) {
     (void)self;

@@ -32,10 +32,10 @@ def md5_tracks(flags: object, starts: object, base: object, frames: object, num_
                moving_r: object, still_r: object, /) -> bool | None:
     """The key blocks of ``convert.key_blocks`` written into moving_t, moving_r, still_r: True, or None."""
 
-def md5_skin(start: object, count: object, tris: object, joint: object, bias: object, offset: object,
-             joint_pos: object, joint_quat: object, positions: object, normals: object, joints: object,
-             weights: object, /) -> bool | None:
-    """``convert.bind_pose``'s arrays written into positions, normals, joints, weights: True, or None."""
+def md5_skin(meshes: list[tuple[object, object, object, object, object, object]], joint_pos: object,
+             joint_quat: object, positions: object, normals: object, joints: object, weights: object, indices: object,
+             /) -> bool | None:
+    """``convert.skin_group``'s arrays written into positions, normals, joints, weights, indices: True, or None."""
 
 def md5_joints(position: object, orientation: object, parents: object, quat: object, rel_t: object, rel_q: object,
                bind: object, /) -> bool | None:

@@ -879,7 +879,8 @@ def test_compiled_key_blocks_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.M
 
 def _random_mesh(rng: np.random.Generator, joints: int) -> parse.MD5Mesh:
     """Mesh records of 1-7 weights a vertex, biases of every kind (0 for some vertices' every weight, tiny, huge),
-    offsets of every size and random triangles (degenerate ones too), as the parser would give them."""
+    offsets of every size (now and then one past float64's range once turned) and random triangles (degenerate ones
+    too), as the parser would give them."""
     verts = int(rng.integers(1, 60))
     counts = rng.integers(1, int(rng.integers(1, 8)) + 1, verts)
     spare = int(rng.integers(0, 5))
@@ -888,15 +889,18 @@ def _random_mesh(rng: np.random.Generator, joints: int) -> parse.MD5Mesh:
     starts = np.minimum(starts, weights - counts)
     bias = rng.random(weights) * rng.choice([0.0, 1e-300, 0.25, 1.0, 1e300], size=weights, p=[0.1, 0.05, 0.5, 0.3, 0.05])
     offset = (rng.random((weights, 3)) * 2 - 1) * rng.choice([1e-20, 1.0, 50.0, 1e150], size=(weights, 1))
+    if rng.random() < 0.1:  # a point past float64 (weight 0's: every unused slot's, where 0 x inf is NaN)
+        offset[0] = 1.7e308
     tris = rng.integers(0, verts, (int(rng.integers(0, 80)), 3))
     return parse.MD5Mesh("", np.zeros((verts, 2)), starts, counts, tris, rng.integers(0, joints, weights), bias,
                          offset)
 
 
-def test_compiled_bind_pose_is_the_numpy_one_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
-    """``convert.bind_pose`` through ``md5_skin`` and through NumPy (``skin_arrays`` + ``vertex_normals``, the
-    reference): the same float64 bits on the corpus meshes (alone and merged as ``skinned_meshes`` merges them) and
-    on 300 random meshes; records it does not take (more than 7 slots, an index outside) are left to NumPy."""
+def test_compiled_skin_groups_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.skin_group`` through ``md5_skin`` and through NumPy (the records concatenated, ``skin_arrays`` +
+    ``vertex_normals``, the reference): the same bits on the corpus meshes (each alone and all together, as
+    ``skinned_meshes`` groups them) and on 300 groups of 1-3 random meshes; records it does not take (more than 7
+    slots, an index outside its mesh, an array of another type) are left to NumPy."""
     from animkit.io.md5 import convert
 
     if not convert.SKIN_COMPILED:
@@ -907,33 +911,35 @@ def test_compiled_bind_pose_is_the_numpy_one_to_the_bit(monkeypatch: pytest.Monk
         if kind == "mesh":
             md5 = read_md5mesh(text)
             quat = convert.complete_quat(md5.joint_orient)
-            cases += [(m, m.tris[:, [0, 2, 1]], md5.joint_pos, quat) for m in md5.meshes]
+            cases += [([m], md5.joint_pos, quat) for m in md5.meshes] + [(md5.meshes, md5.joint_pos, quat)]
+            ref_md5 = parse._md5mesh(parse.Tokens(text, None))  # the Python reader's strided views
+            cases.append((ref_md5.meshes, md5.joint_pos, quat))
     for _ in range(300):
         joints = int(rng.integers(1, 20))
         pos = (rng.random((joints, 3)) * 2 - 1) * rng.choice([1.0, 1e3, 1e200])
         quat = convert.complete_quat((rng.random((joints, 3)) * 2 - 1) * 0.7)
-        mesh = _random_mesh(rng, joints)
-        cases.append((mesh, mesh.tris, pos, quat))
-    for i, (mesh, indices, pos, quat) in enumerate(cases):
-        fast = convert.bind_pose(mesh, indices, pos, quat)
+        cases.append(([_random_mesh(rng, joints) for _ in range(int(rng.integers(1, 4)))], pos, quat))
+    for i, (group, pos, quat) in enumerate(cases):
+        fast = convert.skin_group(group, pos, quat)
         with monkeypatch.context() as m, np.errstate(all="ignore"):  # (huge values overflow in both)
             m.setattr(convert, "SKIN_COMPILED", False)
-            ref = convert.bind_pose(mesh, indices, pos, quat)
+            ref = convert.skin_group(group, pos, quat)
         for a, b in zip(fast, ref, strict=True):
             assert a.dtype == b.dtype and a.shape == b.shape, i
             assert np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes(), i
-    mesh, indices, pos, quat = cases[-1]
+    group, pos, quat = cases[-1]
+    mesh = group[0]
     wide = dataclasses.replace(mesh, weight_count=mesh.weight_count * 0 + 8, weight_start=mesh.weight_start * 0)
-    outside = dataclasses.replace(mesh, weight_joint=mesh.weight_joint + pos.shape[0])
-    for bad, tris in ((wide, indices), (outside, indices), (mesh, indices + mesh.weight_count.shape[0])):
-        if bad is wide and mesh.weight_bias.shape[0] < 8:
+    for bad in (wide, dataclasses.replace(mesh, weight_joint=mesh.weight_joint + pos.shape[0]),
+                dataclasses.replace(mesh, tris=mesh.tris + mesh.weight_count.shape[0]),
+                dataclasses.replace(mesh, weight_bias=np.ones_like(mesh.weight_bias, dtype=np.float32))):
+        if bad is wide and mesh.weight_bias.shape[0] < 8 or bad.tris.shape[0] == 0:
             continue
-        count = bad.weight_count.shape[0]
-        k = int(bad.weight_count.max())
-        out = (np.empty((count, 3)), np.empty((count, 3)), np.empty((count, k), np.int64), np.empty((count, k)))
-        args = [np.ascontiguousarray(a) for a in (bad.weight_start, bad.weight_count, tris, bad.weight_joint,
-                                                  bad.weight_bias, bad.weight_pos, pos, quat)]
-        assert convert._numtext.md5_skin(*args, *out) is None
+        count, k = bad.weight_count.shape[0], int(bad.weight_count.max())
+        out = (np.empty((count, 3)), np.empty((count, 3)), np.empty((count, k), np.int64), np.empty((count, k)),
+               np.empty((bad.tris.shape[0], 3), np.int64))
+        arrays = [(bad.weight_start, bad.weight_count, bad.tris, bad.weight_joint, bad.weight_bias, bad.weight_pos)]
+        assert convert._numtext.md5_skin(arrays, pos, quat, *out) is None
 
 
 def test_compiled_mesh_joints_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:

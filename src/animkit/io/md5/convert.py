@@ -42,7 +42,7 @@ except ImportError:  # pragma: no cover - depends on the build
 TRACKS_COMPILED = COMPILED and _numtext is not None and hasattr(_numtext, "md5_tracks")
 """Whether ``key_blocks`` runs the compiled ``_numtext.md5_tracks`` (ANIMKIT_NO_NATIVE unset)."""
 SKIN_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_skin")
-"""Whether ``bind_pose`` runs the compiled ``_numtext.md5_skin``."""
+"""Whether ``skin_group`` runs the compiled ``_numtext.md5_skin``."""
 JOINTS_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_joints")
 """Whether ``mesh_joints`` runs the compiled ``_numtext.md5_joints``."""
 ROOT_NAME = "<MD5_Root>"
@@ -110,58 +110,55 @@ def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.nd
 def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
                    quat: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """(positions, indices, normals, joints, weights) of each mesh, as ``skin_arrays``, ``vertex_normals`` and
-    the reversed triangles give them, computed for all meshes at once (a few NumPy calls a file, not a mesh).
+    the reversed triangles give them, computed for all meshes at once (``skin_group``: one pass a file, not a mesh).
 
-    The meshes' records are concatenated (weight ranges and triangle corners shifted by the records before)
-    and every vertex gets the largest weight count K of all; each mesh keeps its own first K columns (the
-    others are 0).  When K x all vertices would exceed the influence slots ``parse.MAX_SLOTS_BASE`` allows for
-    the records (one mesh with many weights a vertex beside big meshes with few), each mesh is done alone."""
-    verts = np.array([m.weight_count.shape[0] for m in meshes], np.int64)
-    weights = np.array([m.weight_bias.shape[0] for m in meshes], np.int64)
+    Every vertex gets the largest weight count K of all; each mesh keeps its own first K columns (the others are
+    0).  When K x all vertices would exceed the influence slots ``parse.MAX_SLOTS_BASE`` allows for the records
+    (one mesh with many weights a vertex beside big meshes with few), each mesh is done alone."""
+    verts = [m.weight_count.shape[0] for m in meshes]
     ks = [int(m.weight_count.max(initial=1)) for m in meshes]
-    total = int(verts.sum())
-    if len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (total + int(weights.sum())):
-        out = []
-        for m in meshes:
-            indices = m.tris[:, [0, 2, 1]]
-            positions, normals, joints, w = bind_pose(m, indices, pos, quat)
-            out.append((positions, indices, normals, joints, w))
-        return out
-    first_weight = np.concatenate([[0], np.cumsum(weights)[:-1]])
-    first_vert = np.concatenate([[0], np.cumsum(verts)[:-1]])
-    tris = [m.tris.shape[0] for m in meshes]
-    whole = MD5Mesh("", np.zeros((0, 2)),
-                    np.concatenate([m.weight_start for m in meshes]) + np.repeat(first_weight, verts),
-                    np.concatenate([m.weight_count for m in meshes]),
-                    np.concatenate([m.tris[:, [0, 2, 1]] for m in meshes]) + np.repeat(first_vert, tris)[:, None],
-                    np.concatenate([m.weight_joint for m in meshes]), np.concatenate([m.weight_bias for m in meshes]),
-                    np.concatenate([m.weight_pos for m in meshes]))
-    positions, normals, joints, w = bind_pose(whole, whole.tris, pos, quat)
-    ends = np.cumsum(verts).tolist()
-    corner_ends = np.cumsum(tris).tolist()
+    total = sum(verts)
+    alone = len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (
+        total + sum(m.weight_bias.shape[0] for m in meshes))
     out = []
-    for v0, v1, t1, t, k in zip(first_vert.tolist(), ends, corner_ends, tris, ks, strict=True):
-        rows = slice(v0, v1)
-        out.append((positions[rows], whole.tris[t1 - t:t1] - v0, normals[rows], joints[rows, :k], w[rows, :k]))
+    for group in ([[m] for m in meshes] if alone else [meshes]):
+        positions, indices, normals, joints, w = skin_group(group, pos, quat)
+        v0 = t0 = 0
+        for m in group:
+            v1, t1, k = v0 + m.weight_count.shape[0], t0 + m.tris.shape[0], int(m.weight_count.max(initial=1))
+            out.append((positions[v0:v1], indices[t0:t1], normals[v0:v1], joints[v0:v1, :k], w[v0:v1, :k]))
+            v0, t0 = v1, t1
     return out
 
 
-def bind_pose(mesh: MD5Mesh, indices: np.ndarray, pos: np.ndarray,
-              quat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(positions, normals, joints, weights) of ``mesh``'s records: ``skin_arrays`` and ``vertex_normals`` over the
-    triangles ``indices``, the reference, or the compiled ``md5_skin`` in one pass (to the bit the same values)."""
+def skin_group(meshes: list[MD5Mesh], pos: np.ndarray,
+               quat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(positions, indices, normals, joints, weights) of ``meshes`` end to end, K influence slots a vertex (the
+    largest weight count): their records concatenated (weight ranges shifted by the weights before, triangle
+    corners reversed) through ``skin_arrays`` and ``vertex_normals``, the reference, or the compiled ``md5_skin``
+    in one pass (to the bit the same values); indices stay each mesh's own."""
     if SKIN_COMPILED:
-        count = mesh.weight_count.shape[0]
-        out = (np.empty((count, 3)), np.empty((count, 3)),
-               np.empty((count, int(mesh.weight_count.max(initial=1))), np.int64),
-               np.empty((count, int(mesh.weight_count.max(initial=1)))))
-        ints = [np.ascontiguousarray(a, np.int64) for a in (mesh.weight_start, mesh.weight_count, indices,
-                                                            mesh.weight_joint)]
-        floats = [np.ascontiguousarray(a, np.float64) for a in (mesh.weight_bias, mesh.weight_pos, pos, quat)]
-        if _numtext.md5_skin(*ints, *floats, *out):
-            return out
-    positions, joints, weights = skin_arrays(mesh, pos, quat)
-    return positions, vertex_normals(positions, indices), joints, weights
+        count, tris = sum(m.weight_count.shape[0] for m in meshes), sum(m.tris.shape[0] for m in meshes)
+        k = max(int(m.weight_count.max(initial=1)) for m in meshes)
+        out = (np.empty((count, 3)), np.empty((count, 3)), np.empty((count, k), np.int64), np.empty((count, k)),
+               np.empty((tris, 3), np.int64))
+        if _numtext.md5_skin([(m.weight_start, m.weight_count, m.tris, m.weight_joint, m.weight_bias, m.weight_pos)
+                              for m in meshes], np.ascontiguousarray(pos, np.float64),
+                             np.ascontiguousarray(quat, np.float64), *out):
+            positions, normals, joints, weights, indices = out
+            return positions, indices, normals, joints, weights
+    verts = np.array([m.weight_count.shape[0] for m in meshes], np.int64)
+    first_weight = np.cumsum([0] + [m.weight_bias.shape[0] for m in meshes])[:-1]
+    first_vert = np.concatenate([[0], np.cumsum(verts)[:-1]])
+    reversed_tris = [m.tris[:, [0, 2, 1]] for m in meshes]
+    whole = MD5Mesh("", np.zeros((0, 2)),
+                    np.concatenate([m.weight_start for m in meshes]) + np.repeat(first_weight, verts),
+                    np.concatenate([m.weight_count for m in meshes]),
+                    np.concatenate([t + v0 for t, v0 in zip(reversed_tris, first_vert.tolist(), strict=True)]),
+                    np.concatenate([m.weight_joint for m in meshes]), np.concatenate([m.weight_bias for m in meshes]),
+                    np.concatenate([m.weight_pos for m in meshes]))
+    positions, joints, weights = skin_arrays(whole, pos, quat)
+    return positions, np.concatenate(reversed_tris), vertex_normals(positions, whole.tris), joints, weights
 
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
