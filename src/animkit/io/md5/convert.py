@@ -288,17 +288,20 @@ def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animat
     moving_t, moving_r, still_r = key_blocks(anim, animated, base)
     still_t = np.ascontiguousarray(base[:, 0:3], np.float32)
     one = times[:1]
-    blocks = {"translation": (moving_t, still_t), "rotation": (moving_r, still_r)}
+    # each sampler's keys a view of one row of its block (the rows listed once: no NumPy indexing a sampler)
+    (_, _, mask_t), (_, _, mask_r) = KEYED
+    blocks = ((list(moving_t), list(still_t.reshape(-1, 1, 3)), mask_t),
+              (list(moving_r), list(still_r.reshape(-1, 1, 4)), mask_r))
     key_times: list[np.ndarray] = []
     key_values: list[np.ndarray] = []
-    channels: list[Channel] = []
-    for j, (node, flags, r) in enumerate(zip(node_of_joint.tolist(), anim.flags.tolist(), row.tolist(), strict=True)):
-        for path, _, mask in KEYED:
-            moving, still = blocks[path]
+    for j, (flags, r) in enumerate(zip(anim.flags.tolist(), row.tolist(), strict=True)):
+        for moving, still, mask in blocks:
             key_times.append(times if flags & mask else one)
-            key_values.append(moving[r] if flags & mask else still[j:j + 1])
-            channels.append(Channel(len(channels), node, path))
+            key_values.append(moving[r] if flags & mask else still[j])
     samplers = Sampler.from_blocks(key_times, key_values, "LINEAR")
+    paths: list[ChannelPath] = [path for path, _, _ in KEYED]
+    channels = Channel.many(list(range(len(samplers))), [n for n in node_of_joint.tolist() for _ in KEYED],
+                            paths * len(node_of_joint))
     extras = {"fps": float(anim.frame_rate), "num_frames": int(frames), "md5_bounds": anim.bounds,
               "loop": "Doom 3 loops over frames 0..F-2: the last frame repeats the first"}
     return Animation(name, samplers, channels, extras)
