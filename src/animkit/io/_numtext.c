@@ -275,7 +275,110 @@ static int token_reserve(TokenBuf *b, Py_ssize_t cap) {
     return cap <= b->cap && b->arrays[0] ? 0 : token_resize(b, cap);
 }
 
-/* The tokens of s[0..n) into ``b`` (md5_tokens' cut): 1 when read, 0 when the text is one md5_tokens leaves to
+/* One token of md5_tokens' cut. */
+typedef struct {
+    int kind;
+    Py_ssize_t start, end;
+    double value;
+} Md5Token;
+
+enum { MD5_END = 0, MD5_TOKEN = 1, MD5_OTHER = -2 };
+
+/* The next token of s[0..n) from *ip (blanks and comments skipped) into *t, *ip past it: MD5_TOKEN, MD5_END at the
+ * end of the text, MD5_OTHER for a text md5_tokens leaves to the reference, -1 with an exception set. */
+static inline int md5_next(const unsigned char *s, Py_ssize_t *ip, Py_ssize_t n, Md5Token *t) {
+    Py_ssize_t i = *ip;
+    for (;;) {
+        while (i < n && (md5_class[s[i]] & C_SPACE)) i++;
+        if (i >= n) { *ip = i; return MD5_END; }
+        if (s[i] == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
+            while (i < n && s[i] != '\n') i++;
+            continue;
+        }
+        break;
+    }
+    unsigned char c = s[i];
+    t->start = i;
+    t->value = Py_NAN;
+    switch (c) {
+    case '(': t->kind = T_LPAREN; t->end = *ip = i + 1; return MD5_TOKEN;
+    case ')': t->kind = T_RPAREN; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '{': t->kind = T_LBRACE; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '}': t->kind = T_RBRACE; t->end = *ip = i + 1; return MD5_TOKEN;
+    case '"': {
+        Py_ssize_t close = i + 1;
+        while (close < n && s[close] != '"' && s[close] != '\n') close++;
+        if (close >= n || s[close] != '"') return MD5_OTHER;  /* not closed on its line */
+        t->kind = T_STRING;
+        t->end = *ip = close + 1;
+        return MD5_TOKEN;
+    }
+    default:
+        break;
+    }
+    if (c < 0x20 || c >= 0x7f) return MD5_OTHER;
+    Py_ssize_t start = i, p = i;
+    double v = Py_NAN;
+    int quick_int = 0;
+    if (quick_number(s, &p, n, &v, &quick_int)) {
+        t->kind = quick_int ? T_INTEGER : T_NUMBER;
+        t->value = v;
+        t->end = *ip = p;
+        return MD5_TOKEN;
+    }
+    int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
+    if (plain < 0) return -1;
+    if (plain == 1 && (p == n || word_stop(s, p, n))) {
+        if (!isfinite(v)) return MD5_OTHER;
+        Py_ssize_t digits = start, stop = p;
+        if (s[digits] == '+' || s[digits] == '-') digits++;
+        while (digits < stop && is_digit(s[digits])) digits++;
+        int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
+        t->kind = integer ? T_INTEGER : T_NUMBER;
+        t->value = v;
+        t->end = *ip = p;
+        return MD5_TOKEN;
+    }
+    while (i < n && !word_stop(s, i, n)) {
+        if (s[i] < 0x20 || s[i] >= 0x7f) return MD5_OTHER;
+        i++;
+    }
+    if (i - start <= 6) {  /* a short word's bytes, for the caller to compare with a literal */
+        double code = 0;
+        for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
+        t->value = code;
+    }
+    t->kind = T_WORD;
+    t->end = *ip = i;
+    return MD5_TOKEN;
+}
+
+/* A walk over a text's tokens (md5_scan, md5_mesh, md5_anim): the text and a read position, the token last read. */
+typedef struct {
+    const unsigned char *s;
+    Py_ssize_t i, n;
+    Md5Token t;
+} Walk;
+
+/* The next token into w->t (md5_next's, the usual number read by quick_number where it starts: md5_next would read
+ * it so, as a number starts with none of the bytes it looks at first): MD5_TOKEN, MD5_END, MD5_OTHER, -1 with an
+ * exception set. */
+static inline int walk_next(Walk *w) {
+    const unsigned char *s = w->s;
+    Py_ssize_t i = w->i, end = w->n;
+    while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
+    int integer;
+    w->t.start = i;
+    if (i < end && quick_number(s, &i, end, &w->t.value, &integer)) {
+        w->t.kind = integer ? T_INTEGER : T_NUMBER;
+        w->t.end = w->i = i;
+        return MD5_TOKEN;
+    }
+    w->i = i;
+    return md5_next(s, &w->i, end, &w->t);
+}
+
+/* The tokens of s[0..n) into ``b`` (walk_next's cut): 1 when read, 0 when the text is one md5_tokens leaves to
  * the reference, -1 with an exception set; the arrays are left for token_buf_free in every case.  The arrays and
  * the count are held in locals (a store through ``kinds`` may alias anything: kept in ``b`` they would be read
  * again after every store), put back in ``b`` to grow and at the end. */
@@ -289,75 +392,19 @@ static int md5_scan(const unsigned char *s, Py_ssize_t n, TokenBuf *bp) {
     int64_t *starts = b.starts, *ends = b.ends;
     double *values = b.values;
     Py_ssize_t cap = b.cap;
-#define MD5_PUSH(kind, start, end, value)                                                       \
-    do {                                                                                        \
-        if (count == cap) {                                                                     \
-            b.count = count;                                                                    \
-            if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }         \
-            kinds = b.kinds, starts = b.starts, ends = b.ends, values = b.values, cap = b.cap;  \
-        }                                                                                       \
-        kinds[count] = (kind), starts[count] = (start), ends[count] = (end), values[count] = (value); \
-        count++;                                                                                \
-    } while (0)
-    Py_ssize_t i = 0;
-    while (i < n) {
-        unsigned char c = s[i];
-        if (md5_class[c] & C_SPACE) { i++; continue; }
-        switch (c) {
-        case '(': MD5_PUSH(T_LPAREN, i, i + 1, Py_NAN); i++; break;
-        case ')': MD5_PUSH(T_RPAREN, i, i + 1, Py_NAN); i++; break;
-        case '{': MD5_PUSH(T_LBRACE, i, i + 1, Py_NAN); i++; break;
-        case '}': MD5_PUSH(T_RBRACE, i, i + 1, Py_NAN); i++; break;
-        case '"': {
-            Py_ssize_t close = i + 1;
-            while (close < n && s[close] != '"' && s[close] != '\n') close++;
-            if (close >= n || s[close] != '"') goto other;  /* not closed on its line */
-            MD5_PUSH(T_STRING, i, close + 1, Py_NAN);
-            i = close + 1;
-            break;
+    Walk w = {s, 0, n, {0}};
+    int got;
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
+        const Md5Token t = w.t;
+        if (count == cap) {
+            b.count = count;
+            if (token_reserve(&b, cap ? 2 * cap : 1024) < 0) { status = -1; goto done; }
+            kinds = b.kinds, starts = b.starts, ends = b.ends, values = b.values, cap = b.cap;
         }
-        default:
-            if (c == '/' && i + 1 < n && s[i + 1] == '/') {  /* a comment, to the end of its line */
-                while (i < n && s[i] != '\n') i++;
-                continue;
-            }
-            if (c < 0x20 || c >= 0x7f) goto other;
-            Py_ssize_t start = i, p = i;
-            double v = Py_NAN;
-            int quick_int = 0;
-            if (quick_number(s, &p, n, &v, &quick_int)) {
-                MD5_PUSH(quick_int ? T_INTEGER : T_NUMBER, start, p, v);
-                i = p;
-                break;
-            }
-            int plain = read_float(s, &p, n, &v);  /* the usual word: a number, then a word stop */
-            if (plain < 0) { status = -1; goto done; }
-            if (plain == 1 && (p == n || word_stop(s, p, n))) {
-                if (!isfinite(v)) goto other;
-                Py_ssize_t digits = start, stop = p;
-                if (s[digits] == '+' || s[digits] == '-') digits++;
-                while (digits < stop && is_digit(s[digits])) digits++;
-                int integer = digits == stop && stop - start - (s[start] == '+' || s[start] == '-') <= 9;
-                MD5_PUSH(integer ? T_INTEGER : T_NUMBER, start, p, v);
-                i = p;
-                break;
-            }
-            while (i < n && !word_stop(s, i, n)) {
-                if (s[i] < 0x20 || s[i] >= 0x7f) goto other;
-                i++;
-            }
-            double code = Py_NAN;  /* a short word's bytes, for the caller to compare with a literal */
-            if (i - start <= 6) {
-                code = 0;
-                for (Py_ssize_t k = i; k-- > start;) code = code * 256 + s[k];
-            }
-            MD5_PUSH(T_WORD, start, i, code);
-        }
+        kinds[count] = (char)t.kind, starts[count] = t.start, ends[count] = t.end, values[count] = t.value;
+        count++;
     }
-#undef MD5_PUSH
-    goto done;
-other:
-    status = 0;
+    if (got != MD5_END) status = got == MD5_OTHER ? 0 : -1;
 done:
     b.count = count;
     *bp = b;
@@ -387,6 +434,10 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args);
 static PyObject *xml_counts(PyObject *self, PyObject *data);
 static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of the file */
 static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
+static PyObject *md5_anim(PyObject *self, PyObject *text);
+static PyObject *md5_tracks(PyObject *self, PyObject *args);
+static PyObject *md5_skin(PyObject *self, PyObject *args);
+static PyObject *md5_joints(PyObject *self, PyObject *args);
 
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
@@ -396,6 +447,10 @@ static PyMethodDef methods[] = {
     {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
     {"dae_folded", dae_folded, METH_VARARGS, "The polygons whose fan folds over itself (collada.geometry.fix_concave)."},
     {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
+    {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
+    {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
+    {"md5_skin", md5_skin, METH_VARARGS, "The bind-pose positions, normals and skin weights of md5 mesh records, or None."},
+    {"md5_joints", md5_joints, METH_VARARGS, "An md5mesh's completed, parent-relative and bind joints, or None."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1193,73 +1248,55 @@ done:
 /*   md5_mesh(text, max_slots_base, slots_per_record) -> (commandline, names, parents, joints, meshes)
  *                                                    -> None   when the fast path does not read the text
  *
- * A whole .md5mesh read in one call: the tokens of md5_scan, walked as animkit/io/md5/parse.py's ``_md5mesh``
+ * A whole .md5mesh read in one pass over its tokens (walk_next: no token arrays), as animkit/io/md5/parse.py's ``_md5mesh``
  * (the reference) walks them, every record checked there as the reference checks it.  It reads a subset of
  * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
  * given twice, an index or count not a plain integer of at most 9 digits, a str of more than one byte a
  * character), gives None and the caller's Python readers read (and report) the text.  Every count is checked
- * against the tokens left before its arrays are allocated, every index against what it indexes.
+ * against the bytes left (a token takes one at least) before its arrays are allocated, every index against what
+ * it indexes.
  *
  * commandline: str ("" when absent); names: list of str; parents: bytearray of J int64; joints: bytearray of
- * J x 6 float64 (position, orientation x y z); meshes: list of (shader, uvs (V x 2 float64), verts (V x 2
- * int64: first weight, weight count), tris (T x 3 int64), weight_joint (W int64), weights (W x 4 float64:
- * bias, position)), each a bytearray. */
+ * J x 6 float64 (position, orientation x y z); meshes: list of (shader, verts, tris, weights), the last three
+ * bytearrays of 8-byte slots: verts V x (u, v float64, first weight, weight count int64), tris T x 3 int64,
+ * weights W x (joint int64, bias, x, y, z float64). */
 
-typedef struct {
-    PyObject *text;
-    const unsigned char *s;
-    TokenBuf b;
-    Py_ssize_t i;
-} MeshWalk;
+/* Whether the next token is of ``kind`` (read into w->t); 0 also at the end, for a text to leave and on error. */
+static inline int walk_kind(Walk *w, int kind) { return walk_next(w) == MD5_TOKEN && w->t.kind == kind; }
 
-/* Whether token k is the word ``word`` (md5_tokens kind 1 spelled so). */
-static int walk_word(const MeshWalk *w, Py_ssize_t k, const char *word) {
-    if (k >= w->b.count || w->b.kinds[k] != T_WORD) return 0;
+/* Whether the current token w->t is the word ``word``. */
+static int walk_word(const Walk *w, const char *word) {
     size_t len = strlen(word);
-    return (size_t)(w->b.ends[k] - w->b.starts[k]) == len && memcmp(w->s + w->b.starts[k], word, len) == 0;
+    return w->t.kind == T_WORD && (size_t)(w->t.end - w->t.start) == len && memcmp(w->s + w->t.start, word, len) == 0;
 }
 
-/* The next token as a plain integer of at least ``low`` (``_Reader.integer``), or -1 past the tokens / not one. */
-static int64_t walk_integer(MeshWalk *w, int64_t low) {
-    if (w->i >= w->b.count || w->b.kinds[w->i] != T_INTEGER) return -1;
-    int64_t v = (int64_t)w->b.values[w->i++];
+/* The next token as a plain integer of at least ``low``, or -1 (past the tokens, not one, below ``low``). */
+static int64_t walk_integer(Walk *w, int64_t low) {
+    if (!walk_kind(w, T_INTEGER)) return -1;
+    int64_t v = (int64_t)w->t.value;
     return v >= low ? v : -1;
 }
 
-/* The next token if it is of ``kind``: 1 and one token on, else 0. */
-static int walk_kind(MeshWalk *w, char kind) {
-    if (w->i >= w->b.count || w->b.kinds[w->i] != kind) return 0;
-    w->i++;
-    return 1;
+/* Whether ``count`` records of ``per`` tokens can be in the text left (a token takes a byte at least). */
+static int walk_fits(const Walk *w, int64_t count, int64_t per) {
+    return count <= (int64_t)(w->n - w->i) / per;
 }
 
-/* The string token k without its quotes (a new reference), NULL with an exception set. */
-static PyObject *walk_string(const MeshWalk *w, Py_ssize_t k) {
-    return PyUnicode_Substring(w->text, (Py_ssize_t)w->b.starts[k] + 1, (Py_ssize_t)w->b.ends[k] - 1);
-}
-
-/* ``count`` records of ``layout`` from the read position (as ``CompiledTokens.records``): a layout char a
- * token, 'n' a number (kind 0 or 7), 'i' a plain integer (kind 7), 's' a string, '(' ')' those, 'w' the word
- * ``literal``; 1 and the position past them, else 0. */
-static int walk_records(MeshWalk *w, Py_ssize_t count, const char *layout, const char *literal) {
-    Py_ssize_t width = (Py_ssize_t)strlen(layout);
-    if (count > (w->b.count - w->i) / width) return 0;
-    const char *kinds = w->b.kinds + w->i;
-    for (Py_ssize_t r = 0; r < count; r++, kinds += width) {
-        for (Py_ssize_t c = 0; c < width; c++) {
-            char k = kinds[c];
-            int ok;
-            switch (layout[c]) {
-            case 'n': ok = k == T_NUMBER || k == T_INTEGER; break;
-            case 'i': ok = k == T_INTEGER; break;
-            case 's': ok = k == T_STRING; break;
-            case '(': ok = k == T_LPAREN; break;
-            case ')': ok = k == T_RPAREN; break;
-            default: ok = walk_word(w, w->i + r * width + c, literal); break;
-            }
-            if (!ok) return 0;
-        }
+/* ``n`` numbers (kind 0 or 7) into out[0..n); 1, else 0 (walk_next's tokens, the usual number's value written
+ * where it is read). */
+static inline int walk_numbers(Walk *w, double *out, Py_ssize_t n) {
+    const unsigned char *s = w->s;
+    Py_ssize_t i = w->i, end = w->n;
+    for (Py_ssize_t k = 0; k < n; k++) {
+        while (i < end && (md5_class[s[i]] & C_SPACE)) i++;
+        int integer;
+        if (i < end && quick_number(s, &i, end, out + k, &integer)) continue;
+        w->i = i;
+        if (walk_next(w) != MD5_TOKEN || (w->t.kind != T_NUMBER && w->t.kind != T_INTEGER)) return 0;
+        out[k] = w->t.value;
+        i = w->i;
     }
+    w->i = i;
     return 1;
 }
 
@@ -1270,33 +1307,54 @@ static PyObject *walk_array(Py_ssize_t n, void **data) {
     return out;
 }
 
-/* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1: the ``columns`` of ``layout`` (digits, in
- * order) into a new bytearray of N x len(columns) 8-byte slots, a float64 for an 'n' column, an int64 for an 'i'
- * one; *count N.  NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *walk_block(MeshWalk *w, const char *layout, const char *literal, const char *columns,
-                            Py_ssize_t *count) {
+/* The string token w->t without its quotes, its bytes as Latin-1 characters (a new reference: of a str of one
+ * byte a character, the str's own characters), NULL with an exception set. */
+static PyObject *walk_string(const Walk *w) {
+    return PyUnicode_DecodeLatin1((const char *)w->s + w->t.start + 1, w->t.end - w->t.start - 2, NULL);
+}
+
+/* ``num<what>s N`` then N records (``parse._block``), numbered 0..N-1, each of ``layout`` (a char a token: 'n' a
+ * number (kind 0 or 7), 'i' a plain integer (kind 7), '(' ')' those, 'w' the word ``literal``): the ``columns``
+ * of ``layout`` (digits, in order) into a new bytearray of N x len(columns) 8-byte slots, a float64 for an 'n'
+ * column, an int64 for an 'i' one; *count N.  NULL where the reference would not read it so (no exception set),
+ * or on error. */
+static PyObject *walk_block(Walk *w, const char *layout, const char *literal, const char *columns, Py_ssize_t *count) {
     int64_t n = walk_integer(w, 0);
-    if (n < 0 || !walk_records(w, (Py_ssize_t)n, layout, literal)) return NULL;
     Py_ssize_t width = (Py_ssize_t)strlen(layout), cols = (Py_ssize_t)strlen(columns);
-    const double *v = w->b.values + w->i;
-    for (Py_ssize_t r = 0; r < n; r++) {
-        if (v[r * width + 1] != (double)r) return NULL;  /* vert / tri / weight r numbered r */
-    }
+    if (n < 0 || !walk_fits(w, n, width)) return NULL;
+    Py_ssize_t slot[16];
+    for (Py_ssize_t c = 0; c < width; c++) slot[c] = -1;
+    for (Py_ssize_t c = 0; c < cols; c++) slot[columns[c] - '0'] = c;
     void *data = NULL;
     PyObject *out = walk_array((Py_ssize_t)n * cols, &data);
     if (!out) return NULL;
-    double *f = data;
-    int64_t *k = data;
-    for (Py_ssize_t r = 0; r < n; r++, v += width) {
-        for (Py_ssize_t c = 0; c < cols; c++) {
-            Py_ssize_t at = columns[c] - '0';
-            if (layout[at] == 'i') k[r * cols + c] = (int64_t)v[at];
-            else f[r * cols + c] = v[at];
+    char *row = data;
+    for (int64_t r = 0; r < n; r++, row += 8 * cols) {
+        for (Py_ssize_t c = 0; c < width; c++) {
+            if (walk_next(w) != MD5_TOKEN) goto other;
+            int k = w->t.kind, ok;
+            switch (layout[c]) {
+            case 'n': ok = k == T_NUMBER || k == T_INTEGER; break;
+            case 'i': ok = k == T_INTEGER; break;
+            case '(': ok = k == T_LPAREN; break;
+            case ')': ok = k == T_RPAREN; break;
+            default: ok = walk_word(w, literal); break;
+            }
+            if (!ok || (c == 1 && w->t.value != (double)r)) goto other;  /* vert / tri / weight r numbered r */
+            if (slot[c] < 0) continue;
+            if (layout[c] == 'i') {
+                int64_t v = (int64_t)w->t.value;
+                memcpy(row + 8 * slot[c], &v, 8);
+            } else {
+                memcpy(row + 8 * slot[c], &w->t.value, 8);
+            }
         }
     }
-    w->i += (Py_ssize_t)n * width;
     *count = (Py_ssize_t)n;
     return out;
+other:
+    Py_DECREF(out);
+    return NULL;
 }
 
 static int64_t slot_int(const void *data, Py_ssize_t k) {
@@ -1314,23 +1372,23 @@ static double slot_float(const void *data, Py_ssize_t k) {
 /* One ``mesh { }`` block (``parse.read_mesh`` + ``parse._mesh``'s checks): a new (shader, verts, tris, weights)
  * tuple, verts V x (u, v, first weight, weight count), tris T x 3, weights W x (joint, bias, x, y, z) (the slots
  * of walk_block); NULL where the reference would not read it so (no exception set), or on error. */
-static PyObject *walk_mesh(MeshWalk *w, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
+static PyObject *walk_mesh(Walk *w, int64_t num_joints, int64_t slots_base, int64_t slots_per_record) {
     if (!walk_kind(w, T_LBRACE)) return NULL;
-    Py_ssize_t shader = -1, nv = -1, nt = -1, nw = -1;
-    PyObject *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
-    while (!walk_kind(w, T_RBRACE)) {
-        Py_ssize_t key = w->i++;
-        if (walk_word(w, key, "shader") && shader < 0) {
-            if (!walk_kind(w, T_STRING)) goto done;
-            shader = w->i - 1;
-        } else if (walk_word(w, key, "numverts") && !verts) {
+    Py_ssize_t nv = -1, nt = -1, nw = -1;
+    PyObject *shader = NULL, *verts = NULL, *tris = NULL, *weights = NULL, *out = NULL;
+    for (;;) {
+        if (walk_next(w) != MD5_TOKEN) goto done;
+        if (w->t.kind == T_RBRACE) break;
+        if (walk_word(w, "shader") && !shader) {
+            if (!walk_kind(w, T_STRING) || !(shader = walk_string(w))) goto done;
+        } else if (walk_word(w, "numverts") && !verts) {
             if (!(verts = walk_block(w, "wi(nn)ii", "vert", "3467", &nv))) goto done;
-        } else if (walk_word(w, key, "numtris") && !tris) {
+        } else if (walk_word(w, "numtris") && !tris) {
             if (!(tris = walk_block(w, "wiiii", "tri", "234", &nt))) goto done;
-        } else if (walk_word(w, key, "numweights") && !weights) {
+        } else if (walk_word(w, "numweights") && !weights) {
             if (!(weights = walk_block(w, "wiin(nnn)", "weight", "23567", &nw))) goto done;
         } else {
-            goto done;  /* an unknown key, a key given twice, the end of the tokens */
+            goto done;  /* an unknown key, a key given twice */
         }
     }
     if (!verts || !tris || !weights) goto done;
@@ -1351,9 +1409,10 @@ static PyObject *walk_mesh(MeshWalk *w, int64_t num_joints, int64_t slots_base, 
         int64_t joint = slot_int(wd, 5 * k);
         if (joint < 0 || joint >= num_joints || slot_float(wd, 5 * k + 1) < 0) goto done;
     }
-    PyObject *name = shader < 0 ? PyUnicode_FromStringAndSize("", 0) : walk_string(w, shader);
-    if (name) out = Py_BuildValue("(NOOO)", name, verts, tris, weights);
+    if (!shader && !(shader = PyUnicode_FromStringAndSize("", 0))) goto done;
+    out = PyTuple_Pack(4, shader, verts, tris, weights);
 done:
+    Py_XDECREF(shader);
     Py_XDECREF(verts);
     Py_XDECREF(tris);
     Py_XDECREF(weights);
@@ -1363,64 +1422,57 @@ done:
 /* ``joints { "name" parent ( x y z ) ( qx qy qz ) ... }`` (``parse.read_joints``): names, parents and the 6
  * numbers of each joint into ``*names`` / ``*parents`` / ``*values`` (new references); 0 where the reference
  * would not read it so, -1 on error. */
-static int walk_joints(MeshWalk *w, Py_ssize_t count, PyObject **names, PyObject **parents, PyObject **values) {
-    if (!walk_kind(w, T_LBRACE) || !walk_records(w, count, "si(nnn)(nnn)", "")) return 0;
-    Py_ssize_t lo = w->i;
-    w->i += count * 12;
-    if (!walk_kind(w, T_RBRACE)) return 0;
-    const double *v = w->b.values + lo;
-    for (Py_ssize_t r = 0; r < count; r++) {
-        double parent = v[r * 12 + 1];
-        if (parent < -1 || parent >= (double)r) return 0;  /* parents come first */
-    }
+static int walk_joints(Walk *w, int64_t count, PyObject **names, PyObject **parents,
+                       PyObject **values) {
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 12)) return 0;
     void *pd = NULL, *vd = NULL;
-    *names = PyList_New(count);
-    *parents = *names ? walk_array(count, &pd) : NULL;
-    *values = *parents ? walk_array(count * 6, &vd) : NULL;
-    if (!*values) return -1;
+    if (!(*names = PyList_New((Py_ssize_t)count)) || !(*parents = walk_array((Py_ssize_t)count, &pd)) ||
+        !(*values = walk_array((Py_ssize_t)count * 6, &vd))) {
+        return -1;
+    }
     int64_t *p = pd;
     double *x = vd;
-    static const int columns[6] = {3, 4, 5, 8, 9, 10};
-    for (Py_ssize_t r = 0; r < count; r++, v += 12) {
-        PyObject *name = walk_string(w, lo + r * 12);
+    for (int64_t r = 0; r < count; r++, x += 6) {
+        if (!walk_kind(w, T_STRING)) return 0;
+        PyObject *name = walk_string(w);
         if (!name) return -1;
         PyList_SET_ITEM(*names, r, name);
-        p[r] = (int64_t)v[1];
-        for (int c = 0; c < 6; c++) x[r * 6 + c] = v[columns[c]];
+        if (!walk_kind(w, T_INTEGER)) return 0;
+        p[r] = (int64_t)w->t.value;
+        if (p[r] < -1 || p[r] >= r) return 0;  /* parents come first */
+        if (!walk_kind(w, T_LPAREN) || !walk_numbers(w, x, 3) || !walk_kind(w, T_RPAREN) ||
+            !walk_kind(w, T_LPAREN) || !walk_numbers(w, x + 3, 3) || !walk_kind(w, T_RPAREN)) {
+            return 0;
+        }
     }
-    return 1;
+    return walk_kind(w, T_RBRACE) ? 1 : 0;
 }
 
 static PyObject *md5_mesh(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *text;
     long long slots_base, slots_per_record;
-    if (!PyArg_ParseTuple(args, "ULL", &text, &slots_base, &slots_per_record)) return NULL;
-    MeshWalk w = {text, NULL, {0}, 0};
-    Py_ssize_t n;
-    if (PyUnicode_KIND(text) != PyUnicode_1BYTE_KIND) Py_RETURN_NONE;
-    w.s = PyUnicode_1BYTE_DATA(text);
-    n = PyUnicode_GET_LENGTH(text);
+    if (!PyArg_ParseTuple(args, "OLL", &text, &slots_base, &slots_per_record)) return NULL;
+    Walk w = {NULL, 0, 0, {0}};
+    int got_text = text_bytes(text, "md5_mesh", 1, &w.s, &w.n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
     PyObject *commandline = NULL, *names = NULL, *parents = NULL, *values = NULL, *meshes = NULL, *out = NULL;
-    int scanned = md5_scan(w.s, n, &w.b);
-    if (scanned <= 0) goto done;
     /* MD5Version 10, then the keys in any order (``parse._md5mesh``) */
-    if (!walk_word(&w, 0, "MD5Version")) goto done;
-    w.i = 1;
-    if (walk_integer(&w, 0) != 10) goto done;
+    if (!(walk_next(&w) == MD5_TOKEN && walk_word(&w, "MD5Version")) || walk_integer(&w, 0) != 10) goto done;
     int64_t num_joints = -1, num_meshes = -1;
     if (!(meshes = PyList_New(0))) goto done;
-    while (w.i < w.b.count) {
-        Py_ssize_t key = w.i++;
-        if (walk_word(&w, key, "commandline") && !commandline) {
-            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w, w.i - 1))) goto done;
-        } else if (walk_word(&w, key, "numJoints") && num_joints < 0) {
+    int got;
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
+        if (walk_word(&w, "commandline") && !commandline) {
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w))) goto done;
+        } else if (walk_word(&w, "numJoints") && num_joints < 0) {
             if ((num_joints = walk_integer(&w, 1)) < 0) goto done;
-        } else if (walk_word(&w, key, "numMeshes") && num_meshes < 0) {
+        } else if (walk_word(&w, "numMeshes") && num_meshes < 0) {
             if ((num_meshes = walk_integer(&w, 0)) < 0) goto done;
-        } else if (walk_word(&w, key, "joints") && num_joints > 0 && !names) {
-            if (walk_joints(&w, (Py_ssize_t)num_joints, &names, &parents, &values) <= 0) goto done;
-        } else if (walk_word(&w, key, "mesh") && names) {
+        } else if (walk_word(&w, "joints") && num_joints > 0 && !names) {
+            if (walk_joints(&w, num_joints, &names, &parents, &values) <= 0) goto done;
+        } else if (walk_word(&w, "mesh") && names) {
             if (num_meshes >= 0 && PyList_GET_SIZE(meshes) >= num_meshes) goto done;
             PyObject *mesh = walk_mesh(&w, num_joints, slots_base, slots_per_record);
             int added = mesh ? PyList_Append(meshes, mesh) : -1;
@@ -1430,16 +1482,472 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
             goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
         }
     }
-    if (!names || (num_meshes >= 0 && PyList_GET_SIZE(meshes) != num_meshes)) goto done;
+    if (got != MD5_END || !names || (num_meshes >= 0 && PyList_GET_SIZE(meshes) != num_meshes)) goto done;
     if (!commandline && !(commandline = PyUnicode_FromStringAndSize("", 0))) goto done;
-    out = Py_BuildValue("(OOOOO)", commandline, names, parents, values, meshes);
+    out = PyTuple_Pack(5, commandline, names, parents, values, meshes);
 done:
-    token_buf_free(&w.b);
     Py_XDECREF(commandline);
     Py_XDECREF(names);
     Py_XDECREF(parents);
     Py_XDECREF(values);
     Py_XDECREF(meshes);
     if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
+    return out;
+}
+
+
+/*   md5_anim(text) -> (commandline, frame_rate, names, hierarchy, bounds, base, frames)
+ *                  -> None   when the fast path does not read the text
+ *
+ * A whole .md5anim read in one pass over its tokens (walk_next: no token arrays), as animkit/io/md5/parse.py's
+ * ``_md5anim`` (the reference) reads it, every record checked as the reference checks it.  It reads a subset of
+ * what the reference reads: anything the reference reports, and anything it reads in a less usual way (a key
+ * given twice, a count, index or frame number not a plain integer of at most 9 digits, a str of more than one
+ * byte a character), gives None and the caller's Python readers read (and report) the text.  Every count is
+ * checked against the bytes left (a token takes at least one) before its array is allocated.
+ *
+ * commandline: str ("" when absent); frame_rate, num_frames (F): int; names: list of str; hierarchy: bytearray of J x 3 int64
+ * (parent, flags, start index); bounds: bytearray of F x 6 float64 (min, max), None when the file has no bounds
+ * block; base: bytearray of J x 6 float64 (position, orientation x y z); frames: bytearray of F x C float64. */
+
+/* ``{ ( a b c ) ( d e f ) ... }`` (``parse._vectors``): ``count`` records into a new bytearray of count x 6 float64;
+ * NULL where the reference would not read it so (no exception set), or on error. */
+static PyObject *anim_vectors(Walk *w, int64_t count) {
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 8)) return NULL;
+    void *data = NULL;
+    PyObject *out = walk_array((Py_ssize_t)count * 6, &data);
+    if (!out) return NULL;
+    double *v = data;
+    for (int64_t r = 0; r < count; r++, v += 6) {
+        if (!walk_kind(w, T_LPAREN) || !walk_numbers(w, v, 3) || !walk_kind(w, T_RPAREN) ||
+            !walk_kind(w, T_LPAREN) || !walk_numbers(w, v + 3, 3) || !walk_kind(w, T_RPAREN)) {
+            Py_DECREF(out);
+            return NULL;
+        }
+    }
+    if (!walk_kind(w, T_RBRACE)) { Py_DECREF(out); return NULL; }
+    return out;
+}
+
+/* ``hierarchy { "name" parent flags startIndex ... }`` (``parse._hierarchy``): names (a list of str) and a
+ * bytearray of count x 3 int64 into *names / *values (new references); 0 where the reference would not read it
+ * so, -1 on error. */
+static int anim_hierarchy(Walk *w, int64_t count, int64_t components, PyObject **names,
+                          PyObject **values) {
+    if (!walk_kind(w, T_LBRACE) || !walk_fits(w, count, 4)) return 0;
+    void *data = NULL;
+    if (!(*names = PyList_New((Py_ssize_t)count)) || !(*values = walk_array((Py_ssize_t)count * 3, &data))) return -1;
+    int64_t *v = data;
+    for (int64_t r = 0; r < count; r++, v += 3) {
+        if (!walk_kind(w, T_STRING)) return 0;
+        PyObject *name = walk_string(w);
+        if (!name) return -1;
+        PyList_SET_ITEM(*names, r, name);
+        for (int c = 0; c < 3; c++) {
+            if (!walk_kind(w, T_INTEGER)) return 0;
+            v[c] = (int64_t)w->t.value;
+        }
+        int64_t used = 0;
+        for (int bit = 0; bit < 6; bit++) used += (v[1] >> bit) & 1;
+        if (v[0] < -1 || v[0] >= r || v[1] < 0 || v[1] > 63) return 0;  /* parents first, flags 0..63 */
+        if (used > 0 && (v[2] < 0 || v[2] + used > components)) return 0;  /* its components in the frame */
+    }
+    return walk_kind(w, T_RBRACE) ? 1 : 0;
+}
+
+/* All ``frame i { C numbers }`` blocks (``parse._frames``), the first ``frame`` word read: a new bytearray of
+ * count x components float64; NULL where the reference would not read them so (no exception set), or on error. */
+static PyObject *anim_frames(Walk *w, int64_t count, int64_t components) {
+    if (!walk_fits(w, count, components + 4)) return NULL;
+    void *data = NULL;
+    PyObject *out = walk_array((Py_ssize_t)(count * components), &data);
+    if (!out) return NULL;
+    double *v = data;
+    for (int64_t r = 0; r < count; r++, v += components) {
+        if ((r > 0 && !(walk_next(w) == MD5_TOKEN && walk_word(w, "frame"))) || walk_integer(w, 0) != r ||
+            !walk_kind(w, T_LBRACE) || !walk_numbers(w, v, (Py_ssize_t)components) || !walk_kind(w, T_RBRACE)) {
+            Py_DECREF(out);
+            return NULL;
+        }
+    }
+    return out;
+}
+
+static PyObject *md5_anim(PyObject *self, PyObject *text) {
+    (void)self;
+    Walk w = {NULL, 0, 0, {0}};
+    int got_text = text_bytes(text, "md5_anim", 1, &w.s, &w.n);
+    if (got_text < 0) return NULL;
+    if (got_text == 0) Py_RETURN_NONE;
+    PyObject *commandline = NULL, *names = NULL, *hierarchy = NULL, *bounds = NULL, *base = NULL, *frames = NULL;
+    PyObject *out = NULL;
+    /* MD5Version 10, then the keys in any order (``parse._md5anim``) */
+    if (!(walk_next(&w) == MD5_TOKEN && walk_word(&w, "MD5Version")) || walk_integer(&w, 0) != 10) goto done;
+    static const char *const heads[4] = {"numFrames", "numJoints", "frameRate", "numAnimatedComponents"};
+    int64_t head[4] = {-1, -1, -1, -1};  /* numFrames, numJoints, frameRate >= 1, numAnimatedComponents >= 0 */
+    int got;
+    while ((got = walk_next(&w)) == MD5_TOKEN) {
+        int known = -1;
+        for (int k = 0; k < 4 && known < 0; k++) known = walk_word(&w, heads[k]) ? k : -1;
+        int all = head[0] >= 0 && head[1] >= 0 && head[2] >= 0 && head[3] >= 0;
+        if (known >= 0 && head[known] < 0) {
+            if ((head[known] = walk_integer(&w, known < 3 ? 1 : 0)) < 0) goto done;
+        } else if (walk_word(&w, "commandline") && !commandline) {
+            if (!walk_kind(&w, T_STRING) || !(commandline = walk_string(&w))) goto done;
+        } else if (all && walk_word(&w, "hierarchy") && !names) {
+            if (anim_hierarchy(&w, head[1], head[3], &names, &hierarchy) <= 0) goto done;
+        } else if (all && walk_word(&w, "bounds") && !bounds) {
+            if (!(bounds = anim_vectors(&w, head[0]))) goto done;
+        } else if (all && walk_word(&w, "baseframe") && !base) {
+            if (!(base = anim_vectors(&w, head[1]))) goto done;
+        } else if (all && walk_word(&w, "frame") && !frames) {
+            if (!(frames = anim_frames(&w, head[0], head[3]))) goto done;
+        } else {
+            goto done;  /* what the reference reports, or a key it reads again (the last one counts there) */
+        }
+    }
+    if (got != MD5_END || !names || !base || !frames || head[3] > 6 * head[1]) goto done;
+    if (!commandline && !(commandline = PyUnicode_FromStringAndSize("", 0))) goto done;
+    out = Py_BuildValue("(OLLOOOOO)", commandline, (long long)head[2], (long long)head[0], names, hierarchy, bounds ? bounds : Py_None,
+                        base, frames);
+done:
+    Py_XDECREF(commandline);
+    Py_XDECREF(names);
+    Py_XDECREF(hierarchy);
+    Py_XDECREF(bounds);
+    Py_XDECREF(base);
+    Py_XDECREF(frames);
+    if (!out && !PyErr_Occurred()) Py_RETURN_NONE;
+    return out;
+}
+
+
+/*   md5_tracks(flags, starts, base, frames, num_frames, moving_t, moving_r, still_r) -> True, or None
+ *
+ * The key blocks of an md5anim clip (animkit/io/md5/convert.py's ``animation``, the reference: ``frame_components``
+ * then ``complete_quat``) in one pass.  flags, starts: J int64 (the hierarchy); base: J x 6 float64 (the base
+ * frame); frames: num_frames (F) x C float64.  Written: moving_t, A x F x 3 float32, and moving_r, A x F x 4 float32,
+ * the translations and completed rotations of the A joints with flags (in joint order) in every frame (the base
+ * frame with the animated components put in, read from the joint's start index in the order Tx Ty Tz Qx Qy Qz);
+ * still_r, J x 4 float64, the completed rotation of every joint's base frame.  Each quaternion is computed with the
+ * operations of ``complete_quat`` in its order (np.sum and np.add.reduce of 3 and 4 terms add left to right), so
+ * the values are the reference's to the bit.  None (nothing written) where the sizes do not fit or a component
+ * lies outside the frame: the caller's NumPy path then runs. */
+
+static void md5_quat(double x, double y, double z, double *q) {
+    double rest = 1.0 - ((x * x + y * y) + z * z);
+    double w = -sqrt(rest < 0.0 ? 0.0 : rest);
+    double n = sqrt(((x * x + y * y) + z * z) + w * w);
+    q[0] = x / n, q[1] = y / n, q[2] = z / n, q[3] = w / n;
+}
+
+static PyObject *md5_tracks(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer b[7];
+    Py_ssize_t num_frames;
+    if (!PyArg_ParseTuple(args, "y*y*y*y*nw*w*w*", &b[0], &b[1], &b[2], &b[3], &num_frames, &b[4], &b[5], &b[6])) {
+        return NULL;
+    }
+    PyObject *out = Py_None;
+    const int64_t *flags = b[0].buf, *starts = b[1].buf;
+    const double *base = b[2].buf, *frames = b[3].buf;
+    float *moving_t = b[4].buf, *moving_r = b[5].buf;
+    double *still_r = b[6].buf;
+    Py_ssize_t joints = b[0].len / 8, animated = 0;
+    if (num_frames < 1 || b[0].len % 8 || b[1].len != b[0].len || b[2].len != joints * 48 || b[3].len % (8 * num_frames) ||
+        b[6].len != joints * 32) {
+        goto done;
+    }
+    Py_ssize_t components = b[3].len / 8 / num_frames;
+    for (Py_ssize_t j = 0; j < joints; j++) {
+        if (flags[j] < 0 || flags[j] > 63) goto done;
+        if (!flags[j]) continue;
+        animated++;
+        int64_t used = 0;
+        for (int k = 0; k < 6; k++) used += (flags[j] >> k) & 1;
+        if (starts[j] < 0 || starts[j] > (int64_t)components - used) goto done;
+    }
+    Py_ssize_t keys = b[4].len / 12;  /* A x F, compared by division (no product to overflow) */
+    if (b[4].len % 12 || b[5].len % 16 || b[5].len / 16 != keys ||
+        (animated ? keys % animated || keys / animated != num_frames : keys != 0)) {
+        goto done;
+    }
+    for (Py_ssize_t j = 0, a = 0; j < joints; j++) {
+        const double *row = base + 6 * j;
+        md5_quat(row[3], row[4], row[5], still_r + 4 * j);
+        if (!flags[j]) continue;
+        Py_ssize_t column[6];
+        for (int k = 0, next = 0; k < 6; k++) column[k] = (flags[j] >> k) & 1 ? (Py_ssize_t)starts[j] + next++ : -1;
+        float *t = moving_t + a * num_frames * 3, *r = moving_r + a * num_frames * 4;
+        for (Py_ssize_t f = 0; f < num_frames; f++, t += 3, r += 4) {
+            const double *frame = frames + f * components;
+            double c[6], q[4];
+            for (int k = 0; k < 6; k++) c[k] = column[k] < 0 ? row[k] : frame[column[k]];
+            md5_quat(c[3], c[4], c[5], q);
+            for (int k = 0; k < 3; k++) t[k] = (float)c[k];
+            for (int k = 0; k < 4; k++) r[k] = (float)q[k];
+        }
+        a++;
+    }
+    out = Py_True;
+done:
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
+    Py_INCREF(out);
+    return out;
+}
+
+
+/* The vector v turned by the unit quaternion q (xyzw), as ``transforms.quat_rotate`` turns it: v + w t + u x t,
+ * t = 2 u x v, each sum left to right. */
+static void md5_turn(const double *q, const double *v, double *out) {
+    double t[3] = {2.0 * (q[1] * v[2] - q[2] * v[1]), 2.0 * (q[2] * v[0] - q[0] * v[2]), 2.0 * (q[0] * v[1] - q[1] * v[0])};
+    double ut[3] = {q[1] * t[2] - q[2] * t[1], q[2] * t[0] - q[0] * t[2], q[0] * t[1] - q[1] * t[0]};
+    for (int c = 0; c < 3; c++) out[c] = (v[c] + q[3] * t[c]) + ut[c];
+}
+
+/*   md5_skin(meshes, joint_pos, joint_quat, positions, normals, joints, weights, indices) -> True, or None
+ *
+ * The bind pose of md5 meshes (animkit/io/md5/convert.py's ``skin_group``: ``skin_arrays`` and ``vertex_normals``
+ * over the meshes' records put end to end, the reference) in one pass.  meshes: a list of (start, count, tris,
+ * joint, bias, offset) of each mesh, any strides: start, count V int64 (each vertex's weight range in the mesh's
+ * weights); tris T x 3 int64 (its vertices, in file order); joint W int64, bias W float64, offset W x 3 float64
+ * (its weights).  joint_pos J x 3 and joint_quat J x 4 float64 (object space, xyzw).  Written, the meshes' rows end
+ * to end: positions and normals, V x 3 float64; joints (int64) and weights (float64), V x K, K the influence slots
+ * a vertex; indices, T x 3 int64, each triangle's corners 0, 2, 1 (counter-clockwise).  Each weight's point is
+ * its joint's position plus the offset turned as ``quat_rotate`` turns it; a vertex's position is the sum over its
+ * K slots of bias x point (an unused slot: bias 0 and the point of the first mesh's weight 0, as the reference
+ * gathers it); its weights the biases over their sum (all 0: equal shares); its normal the sum of the cross
+ * products of its mesh's faces around it, in corner order, over its length (+Z where that is not over 1e-30).  Every
+ * sum is made left to right from +0, as NumPy makes them for these shapes (einsum, np.sum over at most 7 terms,
+ * np.bincount), so the values are the reference's to the bit.  None (nothing written) where an array is not what
+ * it should be, an index or weight range points outside its mesh, K is over 7 or less than a vertex's weight count:
+ * the caller's NumPy path then runs. */
+
+/* A 1-D (cols 0) or 2-D (N x cols) array of 8-byte items of ``kind`` ('f' float64, 'i' int64), any strides. */
+typedef struct {
+    Py_buffer view;
+    int taken;
+    Py_ssize_t rows, step, col;
+} Strided;
+
+static int strided_take(PyObject *obj, char kind, int cols, Strided *a) {
+    if (PyObject_GetBuffer(obj, &a->view, PyBUF_STRIDES | PyBUF_FORMAT) < 0) { PyErr_Clear(); return 0; }
+    a->taken = 1;
+    const char *f = a->view.format ? a->view.format : "B";
+    while (*f == '<' || *f == '=' || *f == '@') f++;
+    int ok = a->view.itemsize == 8 && (kind == 'f' ? *f == 'd' : (*f == 'l' || *f == 'q')) && f[1] == '\0' &&
+             a->view.ndim == (cols ? 2 : 1) && (!cols || a->view.shape[1] == cols);
+    if (!ok) return 0;
+    a->rows = a->view.shape[0];
+    a->step = a->view.strides[0];
+    a->col = cols ? a->view.strides[1] : 0;
+    return 1;
+}
+
+static inline int64_t strided_int(const Strided *a, Py_ssize_t r, Py_ssize_t c) {
+    int64_t v;
+    memcpy(&v, (const char *)a->view.buf + r * a->step + c * a->col, 8);
+    return v;
+}
+
+static inline double strided_float(const Strided *a, Py_ssize_t r, Py_ssize_t c) {
+    double v;
+    memcpy(&v, (const char *)a->view.buf + r * a->step + c * a->col, 8);
+    return v;
+}
+
+enum { SKIN_START, SKIN_COUNT, SKIN_TRIS, SKIN_JOINT, SKIN_BIAS, SKIN_OFFSET, SKIN_ARRAYS };
+
+static PyObject *md5_skin(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *meshes;
+    Py_buffer b[7];
+    if (!PyArg_ParseTuple(args, "O!y*y*w*w*w*w*w*", &PyList_Type, &meshes, &b[0], &b[1], &b[2], &b[3], &b[4], &b[5],
+                          &b[6])) {
+        return NULL;
+    }
+    PyObject *out = Py_None;
+    Py_ssize_t nm = PyList_GET_SIZE(meshes);
+    Strided *m = PyMem_Calloc((size_t)(nm ? nm : 1) * SKIN_ARRAYS, sizeof(Strided));
+    double *points = NULL;
+    if (!m) { out = PyErr_NoMemory(); goto done; }
+    static const char kinds[SKIN_ARRAYS] = {'i', 'i', 'i', 'i', 'f', 'f'};
+    static const int cols[SKIN_ARRAYS] = {0, 0, 3, 0, 0, 3};
+    Py_ssize_t nv = 0, nt = 0, nw = 0;
+    for (Py_ssize_t k = 0; k < nm; k++) {
+        PyObject *mesh = PyList_GET_ITEM(meshes, k);
+        if (!PyTuple_Check(mesh) || PyTuple_GET_SIZE(mesh) != SKIN_ARRAYS) goto done;
+        Strided *a = m + k * SKIN_ARRAYS;
+        for (int c = 0; c < SKIN_ARRAYS; c++) {
+            if (!strided_take(PyTuple_GET_ITEM(mesh, c), kinds[c], cols[c], a + c)) goto done;
+        }
+        if (a[SKIN_COUNT].rows != a[SKIN_START].rows || a[SKIN_BIAS].rows != a[SKIN_JOINT].rows ||
+            a[SKIN_OFFSET].rows != a[SKIN_JOINT].rows) {
+            goto done;
+        }
+        nv += a[SKIN_START].rows, nt += a[SKIN_TRIS].rows, nw += a[SKIN_JOINT].rows;
+    }
+    const double *jpos = b[0].buf, *jquat = b[1].buf;
+    double *positions = b[2].buf, *normals = b[3].buf, *weights = b[5].buf;
+    int64_t *joints = b[4].buf, *indices = b[6].buf;
+    Py_ssize_t nj = b[0].len / 24;
+    if (!nv || b[0].len % 24 || b[1].len / 32 != nj || b[1].len % 32 || b[2].len / 24 != nv || b[2].len % 24 ||
+        b[3].len != b[2].len || b[5].len != b[4].len || b[4].len % (8 * nv) || b[6].len / 24 != nt || b[6].len % 24) {
+        goto done;
+    }
+    Py_ssize_t slots = b[4].len / 8 / nv;
+    if (slots < 1 || slots > 7) goto done;
+    for (Py_ssize_t k = 0; k < nm; k++) {  /* every index inside its mesh */
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t v = 0; v < a[SKIN_START].rows; v++) {
+            int64_t first = strided_int(a + SKIN_START, v, 0), count = strided_int(a + SKIN_COUNT, v, 0);
+            if (count < 1 || count > slots || first < 0 || first > (int64_t)a[SKIN_JOINT].rows - count) goto done;
+        }
+        for (Py_ssize_t w = 0; w < a[SKIN_JOINT].rows; w++) {
+            int64_t joint = strided_int(a + SKIN_JOINT, w, 0);
+            if (joint < 0 || joint >= nj) goto done;
+        }
+        for (Py_ssize_t t = 0; t < a[SKIN_TRIS].rows; t++) {
+            for (int c = 0; c < 3; c++) {
+                int64_t corner = strided_int(a + SKIN_TRIS, t, c);
+                if (corner < 0 || corner >= a[SKIN_START].rows) goto done;
+            }
+        }
+    }
+    if (!(points = PyMem_Malloc((size_t)nw * 3 * sizeof(double)))) { out = PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t k = 0, at = 0; k < nm; k++) {  /* joint position + the offset turned: v + w t + u x t, t = 2 u x v */
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t w = 0; w < a[SKIN_JOINT].rows; w++, at++) {
+            int64_t joint = strided_int(a + SKIN_JOINT, w, 0);
+            double o[3] = {strided_float(a + SKIN_OFFSET, w, 0), strided_float(a + SKIN_OFFSET, w, 1),
+                           strided_float(a + SKIN_OFFSET, w, 2)}, turned[3];
+            md5_turn(jquat + 4 * joint, o, turned);
+            for (int c = 0; c < 3; c++) points[3 * at + c] = jpos[3 * joint + c] + turned[c];
+        }
+    }
+    for (Py_ssize_t k = 0, v0 = 0, w0 = 0, t0 = 0; k < nm; k++) {
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t r = 0; r < a[SKIN_START].rows; r++) {
+            Py_ssize_t v = v0 + r;
+            int64_t first = strided_int(a + SKIN_START, r, 0), count = strided_int(a + SKIN_COUNT, r, 0);
+            double sum[3] = {0.0, 0.0, 0.0}, total = 0.0, share[7];
+            for (Py_ssize_t s = 0; s < slots; s++) {
+                int used = s < count;
+                Py_ssize_t at = used ? w0 + (Py_ssize_t)(first + s) : 0;  /* (the first mesh's weight 0) */
+                double weight = used ? strided_float(a + SKIN_BIAS, (Py_ssize_t)(first + s), 0) : 0.0;
+                for (int c = 0; c < 3; c++) sum[c] += weight * points[3 * at + c];
+                total += weight;
+                share[s] = weight;
+                joints[v * slots + s] = used ? strided_int(a + SKIN_JOINT, (Py_ssize_t)(first + s), 0) : 0;
+            }
+            for (int c = 0; c < 3; c++) positions[3 * v + c] = sum[c];
+            for (Py_ssize_t s = 0; s < slots; s++) {
+                weights[v * slots + s] = total > 0 ? share[s] / total : (s < count ? 1.0 / (double)count : 0.0);
+            }
+        }
+        for (Py_ssize_t t = 0; t < a[SKIN_TRIS].rows; t++) {  /* corners 0, 2, 1 */
+            int64_t *corner = indices + 3 * (t0 + t);
+            corner[0] = strided_int(a + SKIN_TRIS, t, 0), corner[1] = strided_int(a + SKIN_TRIS, t, 2);
+            corner[2] = strided_int(a + SKIN_TRIS, t, 1);
+        }
+        v0 += a[SKIN_START].rows, w0 += a[SKIN_JOINT].rows, t0 += a[SKIN_TRIS].rows;
+    }
+    memset(normals, 0, (size_t)nv * 3 * sizeof(double));
+    for (Py_ssize_t k = 0, v0 = 0, t0 = 0; k < nm; k++) {
+        const Strided *a = m + k * SKIN_ARRAYS;
+        for (Py_ssize_t t = t0; t < t0 + a[SKIN_TRIS].rows; t++) {
+            const int64_t *corner = indices + 3 * t;
+            const double *p0 = positions + 3 * (v0 + corner[0]), *p1 = positions + 3 * (v0 + corner[1]);
+            const double *p2 = positions + 3 * (v0 + corner[2]);
+            double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
+            double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
+            double n[3] = {e1[1] * e2[2] - e1[2] * e2[1], e1[2] * e2[0] - e1[0] * e2[2], e1[0] * e2[1] - e1[1] * e2[0]};
+            for (int c3 = 0; c3 < 3; c3++) {
+                double *sum = normals + 3 * (v0 + corner[c3]);
+                for (int c = 0; c < 3; c++) sum[c] += n[c];
+            }
+        }
+        v0 += a[SKIN_START].rows, t0 += a[SKIN_TRIS].rows;
+    }
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        double *n = normals + 3 * v;
+        double length = sqrt((n[0] * n[0] + n[1] * n[1]) + n[2] * n[2]);
+        if (length > 1e-30) {
+            for (int c = 0; c < 3; c++) n[c] /= length;
+        } else {
+            n[0] = 0.0, n[1] = 0.0, n[2] = 1.0;
+        }
+    }
+    out = Py_True;
+done:
+    PyMem_Free(points);
+    if (m) {
+        for (Py_ssize_t k = 0; k < nm * SKIN_ARRAYS; k++) {
+            if (m[k].taken) PyBuffer_Release(&m[k].view);
+        }
+    }
+    PyMem_Free(m);
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
+    Py_XINCREF(out);
+    return out;
+}
+
+/*   md5_joints(position, orientation, parents, quat, rel_t, rel_q, bind) -> True, or None
+ *
+ * An md5mesh's joints (animkit/io/md5/convert.py's ``mesh_scene``, the reference: ``complete_quat``,
+ * ``relative_joints``, ``transforms.compose``) in one pass.  In: position, orientation (x y z): J x 3 float64 in
+ * object space; parents: J int64 (-1 for a root, else an earlier joint).  Written: quat, J x 4 float64, the
+ * completed rotations; rel_t, J x 3, and rel_q, J x 4 float64, each joint relative to its parent (a root as it is):
+ * q_rel = conj(q_p) q, t_rel = conj(q_p) (t - t_p) turned as ``quat_rotate`` turns it; bind, J x 4 x 4 float64, the
+ * object-space matrices T R (unit scale).  The operations are the reference's in its order (``quat_mul``'s sums and
+ * ``quat_to_matrix3``'s terms left to right), so the values are its own to the bit.  None (nothing written) where
+ * the sizes do not fit or a parent is not an earlier joint: the caller's NumPy path then runs. */
+
+
+static PyObject *md5_joints(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer b[7];
+    if (!PyArg_ParseTuple(args, "y*y*y*w*w*w*w*", &b[0], &b[1], &b[2], &b[3], &b[4], &b[5], &b[6])) return NULL;
+    PyObject *out = Py_None;
+    const double *pos = b[0].buf, *orient = b[1].buf;
+    const int64_t *parents = b[2].buf;
+    double *quat = b[3].buf, *rel_t = b[4].buf, *rel_q = b[5].buf, *bind = b[6].buf;
+    Py_ssize_t nj = b[2].len / 8;
+    if (b[2].len % 8 || b[0].len / 24 != nj || b[0].len % 24 || b[1].len != b[0].len || b[3].len / 32 != nj ||
+        b[3].len % 32 || b[4].len != b[0].len || b[5].len != b[3].len || b[6].len / 128 != nj || b[6].len % 128) {
+        goto done;
+    }
+    for (Py_ssize_t j = 0; j < nj; j++) {
+        if (parents[j] < -1 || parents[j] >= j) goto done;
+    }
+    for (Py_ssize_t j = 0; j < nj; j++) md5_quat(orient[3 * j], orient[3 * j + 1], orient[3 * j + 2], quat + 4 * j);
+    for (Py_ssize_t j = 0; j < nj; j++) {
+        const double *q = quat + 4 * j, *t = pos + 3 * j;
+        double *rq = rel_q + 4 * j, *rt = rel_t + 3 * j;
+        if (parents[j] < 0) {
+            for (int c = 0; c < 4; c++) rq[c] = q[c];
+            for (int c = 0; c < 3; c++) rt[c] = t[c];
+        } else {
+            const double *p = quat + 4 * parents[j], *tp = pos + 3 * parents[j];
+            double a[4] = {p[0] * -1.0, p[1] * -1.0, p[2] * -1.0, p[3]};  /* quat_conjugate */
+            rq[0] = ((a[3] * q[0] + a[0] * q[3]) + a[1] * q[2]) - a[2] * q[1];  /* quat_mul(a, q) */
+            rq[1] = ((a[3] * q[1] - a[0] * q[2]) + a[1] * q[3]) + a[2] * q[0];
+            rq[2] = ((a[3] * q[2] + a[0] * q[1]) - a[1] * q[0]) + a[2] * q[3];
+            rq[3] = ((a[3] * q[3] - a[0] * q[0]) - a[1] * q[1]) - a[2] * q[2];
+            double d[3] = {t[0] - tp[0], t[1] - tp[1], t[2] - tp[2]};
+            md5_turn(a, d, rt);
+        }
+        double x = q[0], y = q[1], z = q[2], w = q[3];  /* quat_to_matrix3, then the translation */
+        double xx = x * x, yy = y * y, zz = z * z, xy = x * y, xz = x * z, yz = y * z, wx = w * x, wy = w * y, wz = w * z;
+        double m[16] = {1 - 2 * (yy + zz), 2 * (xy - wz), 2 * (xz + wy), t[0],
+                        2 * (xy + wz), 1 - 2 * (xx + zz), 2 * (yz - wx), t[1],
+                        2 * (xz - wy), 2 * (yz + wx), 1 - 2 * (xx + yy), t[2],
+                        0.0, 0.0, 0.0, 1.0};
+        memcpy(bind + 16 * j, m, sizeof m);
+    }
+    out = Py_True;
+done:
+    for (int k = 0; k < 7; k++) PyBuffer_Release(&b[k]);
+    Py_INCREF(out);
     return out;
 }

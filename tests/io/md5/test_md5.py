@@ -22,6 +22,7 @@ import pytest
 
 import animkit
 from animkit.errors import FormatError
+from animkit.io.md5 import _kind as md5_kind
 from animkit.io.md5 import parse, read_md5anim, read_md5mesh
 from animkit.io.registry import detect
 from animkit.scene.transforms import compose, quat_to_matrix3
@@ -527,17 +528,42 @@ def _outcomes(kind: str, text: str) -> tuple[object | None, object | FormatError
         ref = exc
     if kind == "mesh":
         _whole_mesh(text, ref)
+    else:
+        _whole_anim(text, ref)
     return fast, ref
+
+
+def _same_of_bytes(reader: Callable[[str | bytes], object | None], text: str) -> None:
+    """A compiled whole-file reader gives of the file's bytes (``load`` passes them) what it gives of the text."""
+    of_text, of_bytes = reader(text), reader(text.encode("latin-1"))
+    assert (of_text is None) is (of_bytes is None), text[:3000]
+    if of_text is not None:
+        _assert_same(of_bytes, of_text, "of bytes")
 
 
 def _whole_mesh(text: str, ref: object | FormatError) -> bool:
     """Whether the compiled whole-file reader ``md5_mesh`` read ``text``; where it did, the reference read it
     (no FormatError) to exactly the same arrays."""
     got = parse._numtext.md5_mesh(text, parse.MAX_SLOTS_BASE, parse.SLOTS_PER_RECORD) if parse.MESH_COMPILED else None
+    _same_of_bytes(parse.compiled_mesh, text)
     if got is None:
         return False
     assert not isinstance(ref, FormatError), f"md5_mesh read a text the reference refuses ({ref}): {text[:3000]!r}"
     _assert_same(parse.compiled_mesh_file(got), ref, "md5_mesh")
+    assert md5_kind(text, Path("x.md5mesh")) == "mesh"
+    return True
+
+
+def _whole_anim(text: str, ref: object | FormatError) -> bool:
+    """Whether the compiled whole-file reader ``md5_anim`` read ``text``; where it did, the reference read it
+    (no FormatError) to exactly the same arrays, and ``_kind`` names it an anim (``load`` does not ask it)."""
+    got = parse.compiled_anim(text)
+    _same_of_bytes(parse.compiled_anim, text)
+    if got is None:
+        return False
+    assert not isinstance(ref, FormatError), f"md5_anim read a text the reference refuses ({ref}): {text[:3000]!r}"
+    _assert_same(got, ref, "md5_anim")
+    assert md5_kind(text, Path("x.md5anim")) == "anim"
     return True
 
 
@@ -559,6 +585,92 @@ def test_the_whole_file_mesh_reader_reads_the_corpus_as_the_reference() -> None:
         if kind == "mesh":
             assert _whole_mesh(text, parse._md5mesh(parse.Tokens(text, None))), "md5_mesh gave up on a corpus file"
             _assert_same(read_md5mesh(text), parse._md5mesh(parse.Tokens(text, None)), "read_md5mesh")
+
+
+@compiled
+def test_the_whole_file_anim_reader_reads_the_corpus_as_the_reference() -> None:
+    for kind, text in _corpus_texts():
+        if kind == "anim":
+            assert _whole_anim(text, parse._md5anim(parse.Tokens(text, None))), "md5_anim gave up on a corpus file"
+            _assert_same(read_md5anim(text), parse._md5anim(parse.Tokens(text, None)), "read_md5anim")
+
+
+# ANIM edits the reference reads in the usual way (md5_anim reads each as it does), then edits it reports or reads in
+# a less usual way (md5_anim leaves each to the Python readers)
+READ_ANIMS = [
+    ("bounds {", "//\nbounds {"), ("\t2 0.70710678", "\t2e0 +.5"),
+    ("bounds {\n" + "\t( -1 -1 -1 ) ( 1 1 1 )\n" * 3 + "}\n", ""), ('commandline ""', ""), ("frame 0 {", "frame 0{"),
+    ('\t"arm"\t0 34 0', '\t"arm"\t0 32 1'), ('\t"root"\t-1 0 0', '\t"root"\t-1 0 -7'), ("frameRate 10", "frameRate +10"),
+    ('"arm"', '"arm\xe9"'),
+]
+UNUSUAL_ANIMS = [
+    ("numFrames 3", "numFrames 2000000000"), ("numFrames 3", "numFrames 4"), ("numFrames 3", "numFrames 2"),
+    ("numJoints 2", "numJoints 3"), ("numJoints 2", "numJoints 0"), ("frameRate 10", "frameRate 0"),
+    ("numAnimatedComponents 2", "numAnimatedComponents 1"), ("numAnimatedComponents 2", "numAnimatedComponents 13"),
+    ("numAnimatedComponents 2", "numAnimatedComponents 2.0"), ("numAnimatedComponents 2", "numAnimatedComponents -1"),
+    ("numFrames 3", "numFrames 3\nnumFrames 3"), ('commandline ""', 'commandline "a"\ncommandline "b"'),
+    ('\t"arm"\t0 34 0', '\t"arm"\t1 34 0'), ('\t"arm"\t0 34 0', '\t"arm"\t0 64 0'), ('\t"arm"\t0 34 0', '\t"arm"\t0 34 1'),
+    ('\t"arm"\t0 34 0', '\t"arm"\t0 34 -1'), ('\t"arm"\t0 34 0', '\t"arm"\t0.0 34 0'), ('\t"root"\t-1', '\t"root"\t-2'),
+    ('\t"root"', "\troot"), ("frame 1 {", "frame 2 {"), ("frame 1 {", "frame 1.0 {"), ("frame 1 {", "frames 1 {"),
+    ("\t2 0.70710678", "\t2 nan"), ("\t2 0.70710678", "\t2 1e999"), ("\t2 0.70710678", "\t2 0.7 0.7"),
+    ("\t( 1 0 0 ) ( 0 0 0 )", "\t( 1 0 0 ) ( 0 0 )"), ("hierarchy {", "hierarchy {\n}\nhierarchy {"),
+    ("bounds {", "bounds {\n" + "( 0 0 0 ) ( 0 0 0 )\n" * 3 + "}\nbounds {"), ("baseframe {", "basefrme {"),
+    ("MD5Version 10", "MD5Version 11"), ("numFrames 3\n", ""), ("frame 2 {\n\t0 0\n}\n", ""),
+    ("frame 0 {\n\t0 0\n}\n" "frame 1 {\n\t2 0.70710678\n}\nframe 2 {\n\t0 0\n}\n", ""), ("baseframe {", "mesh {"),
+    ("hierarchy {", "numMeshes 1\nhierarchy {"), ("hierarchy {", "numCuts 1\nhierarchy {"),
+]
+
+
+@compiled
+@pytest.mark.parametrize(("old", "new"), READ_ANIMS + UNUSUAL_ANIMS)
+def test_the_whole_file_anim_reader_reads_usual_files_and_leaves_unusual_ones_to_the_reference(old: str,
+                                                                                              new: str) -> None:
+    """Each READ_ANIMS edit is read by md5_anim to the reference's arrays; each UNUSUAL_ANIMS one is reported by the
+    reference or read only by it, and md5_anim gives up (None)."""
+    assert old in ANIM
+    text = ANIM.replace(old, new, 1)
+    try:
+        ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
+    except FormatError as exc:
+        ref = exc
+    assert _whole_anim(text, ref) is ((old, new) in READ_ANIMS), new
+    if not isinstance(ref, FormatError):
+        _assert_same(read_md5anim(text), ref, new)
+        fallback = parse._read(parse._md5anim, text, None)  # the compiled tokens' reader, where md5_anim gives up
+        _assert_same(fallback, ref, new)
+
+
+def test_an_anim_with_no_animated_components_is_read_by_every_reader() -> None:
+    """numAnimatedComponents 0 (no joint animated): (F, 0) frames from md5_anim, the compiled tokens and ``Tokens``."""
+    text = ANIM.replace("numAnimatedComponents 2", "numAnimatedComponents 0").replace("\t0 34 0", "\t0 0 0")
+    text = text.replace("\t0 0\n", "\n").replace("\t2 0.70710678\n", "\n")
+    ref = parse._md5anim(parse.Tokens(text, None))
+    assert ref.frames.shape == (3, 0)
+    _assert_same(parse._read(parse._md5anim, text, None), ref, "compiled tokens")
+    _assert_same(read_md5anim(text), ref, "read_md5anim")
+    assert parse.compiled_anim(text) is not None or not parse.ANIM_COMPILED
+
+
+@compiled
+def test_damaged_anims_are_read_by_md5_anim_as_the_reference_reads_them_or_left_to_it() -> None:
+    """Random edits of the anim fixture and of the head of each corpus anim, whole files and cut short: md5_anim
+    reads a text to the reference's arrays or leaves it (``_whole_anim`` asserts), never a text the reference
+    refuses."""
+    rng = random.Random(13)
+    anims = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == "anim"]
+    counts = {"read": 0, "left": 0, "refused": 0}
+    for case in range(fuzz_examples(600)):
+        text = _damaged(rng, anims[case % len(anims)])
+        if case % 5 == 0:
+            text = text[:rng.randrange(len(text) + 1)]
+        try:
+            ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
+        except FormatError as exc:
+            ref = exc
+        read = _whole_anim(text, ref)
+        counts["read" if read else "left"] += 1
+        counts["refused"] += isinstance(ref, FormatError)
+    assert counts["read"] > 0 and counts["left"] > 0 and counts["refused"] > 0, counts
 
 
 # MESH edits the reference reports or reads in a less usual way: md5_mesh must leave each to the Python readers
@@ -715,3 +827,147 @@ def test_token_values_are_float_of_the_token() -> None:
     assert got.tolist() == [float(w) for w in words]
     assert [k == parse.INTEGER_KIND for k in kinds] == [re.fullmatch(r"[-+]?\d{1,9}", w) is not None for w in words]
     assert set(kinds) <= {0, parse.INTEGER_KIND}
+
+
+def _random_anim(rng: np.random.Generator, joints: int, frames: int) -> parse.MD5AnimFile:
+    """An MD5AnimFile of random flags, start indices inside the frame and values of every size (tiny, about 1 so
+    that a quaternion's x² + y² + z² passes 1, huge, past float32), as the parser would give it."""
+    flags = rng.integers(0, 64, joints) * (rng.random(joints) < 0.8)
+    used = np.array([bin(int(f)).count("1") for f in flags])
+    components = int(used.sum()) + int(rng.integers(0, 4))
+    starts = np.array([int(rng.integers(0, components - u + 1)) if u else int(rng.integers(-5, 5)) for u in used])
+    scale = rng.choice([1e-30, 0.3, 0.7, 1.0, 1e3, 1e200], size=(frames, components))
+    values = (rng.random((frames, components)) * 2 - 1) * scale
+    base = (rng.random((joints, 6)) * 2 - 1) * rng.choice([0.5, 0.8, 1e40], size=(joints, 6))
+    parents = np.arange(joints) - 1
+    return parse.MD5AnimFile("", 24, [f"j{i}" for i in range(joints)], parents, flags, starts,
+                             np.zeros((frames, 2, 3)), base[:, :3], base[:, 3:], values)
+
+
+def test_compiled_key_blocks_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.key_blocks`` through ``md5_tracks`` and through NumPy (``frame_components`` + ``complete_quat``, the
+    reference): the same float32 bits on the corpus anim and on random anims; inconsistent hierarchies are left to
+    NumPy (None)."""
+    from animkit.io.md5 import convert
+
+    if not convert.TRACKS_COMPILED:
+        pytest.skip("the compiled _numtext.md5_tracks is not built")
+    rng = np.random.default_rng(7)
+    anims = [read_md5anim(t) for k, t in _corpus_texts() if k == "anim"]
+    anims += [_random_anim(rng, int(rng.integers(1, 40)), int(rng.integers(1, 30))) for _ in range(200)]
+    for i, anim in enumerate(anims):
+        animated = np.flatnonzero(anim.flags != 0)
+        base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+        fast = convert.key_blocks(anim, animated, base)
+        with monkeypatch.context() as m, np.errstate(over="ignore"):  # (NumPy warns of values past float32)
+            m.setattr(convert, "TRACKS_COMPILED", False)
+            ref = convert.key_blocks(anim, animated, base)
+        for a, b in zip(fast, ref, strict=True):
+            assert a.dtype == b.dtype == np.float32 and a.shape == b.shape, i
+            assert a.tobytes() == b.tobytes(), i
+    anim = anims[-1]
+    frames = anim.frames.shape[0]
+    for flags, starts in ((anim.flags * 0 + 63, anim.starts * 0 + anim.frames.shape[1] - 5), (anim.flags * 0 + 64, anim.starts),
+                          (anim.flags, anim.starts * 0 - 1)):
+        animated = np.flatnonzero(flags != 0)
+        out = (np.empty((len(animated), frames, 3), np.float32), np.empty((len(animated), frames, 4), np.float32),
+               np.empty((len(flags), 4)))
+        base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+        assert convert._numtext.md5_tracks(np.ascontiguousarray(flags, np.int64), np.ascontiguousarray(starts, np.int64),
+                                           base, anim.frames, frames, *out) is None
+
+
+def _random_mesh(rng: np.random.Generator, joints: int) -> parse.MD5Mesh:
+    """Mesh records of 1-7 weights a vertex, biases of every kind (0 for some vertices' every weight, tiny, huge),
+    offsets of every size (now and then one past float64's range once turned) and random triangles (degenerate ones
+    too), as the parser would give them."""
+    verts = int(rng.integers(1, 60))
+    counts = rng.integers(1, int(rng.integers(1, 8)) + 1, verts)
+    spare = int(rng.integers(0, 5))
+    weights = int(counts.sum()) + spare
+    starts = np.cumsum(counts) - counts + rng.integers(0, spare + 1, verts) * (rng.random(verts) < 0.3)
+    starts = np.minimum(starts, weights - counts)
+    bias = rng.random(weights) * rng.choice([0.0, 1e-300, 0.25, 1.0, 1e300], size=weights, p=[0.1, 0.05, 0.5, 0.3, 0.05])
+    offset = (rng.random((weights, 3)) * 2 - 1) * rng.choice([1e-20, 1.0, 50.0, 1e150], size=(weights, 1))
+    if rng.random() < 0.1:  # a point past float64 (weight 0's: every unused slot's, where 0 x inf is NaN)
+        offset[0] = 1.7e308
+    tris = rng.integers(0, verts, (int(rng.integers(0, 80)), 3))
+    return parse.MD5Mesh("", np.zeros((verts, 2)), starts, counts, tris, rng.integers(0, joints, weights), bias,
+                         offset)
+
+
+def test_compiled_skin_groups_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.skin_group`` through ``md5_skin`` and through NumPy (the records concatenated, ``skin_arrays`` +
+    ``vertex_normals``, the reference): the same bits on the corpus meshes (each alone and all together, as
+    ``skinned_meshes`` groups them) and on 300 groups of 1-3 random meshes; records it does not take (more than 7
+    slots, an index outside its mesh, an array of another type) are left to NumPy."""
+    from animkit.io.md5 import convert
+
+    if not convert.SKIN_COMPILED:
+        pytest.skip("the compiled _numtext.md5_skin is not built")
+    rng = np.random.default_rng(9)
+    cases = []
+    for kind, text in _corpus_texts():
+        if kind == "mesh":
+            md5 = read_md5mesh(text)
+            quat = convert.complete_quat(md5.joint_orient)
+            cases += [([m], md5.joint_pos, quat) for m in md5.meshes] + [(md5.meshes, md5.joint_pos, quat)]
+            ref_md5 = parse._md5mesh(parse.Tokens(text, None))  # the Python reader's strided views
+            cases.append((ref_md5.meshes, md5.joint_pos, quat))
+    for _ in range(300):
+        joints = int(rng.integers(1, 20))
+        pos = (rng.random((joints, 3)) * 2 - 1) * rng.choice([1.0, 1e3, 1e200])
+        quat = convert.complete_quat((rng.random((joints, 3)) * 2 - 1) * 0.7)
+        cases.append(([_random_mesh(rng, joints) for _ in range(int(rng.integers(1, 4)))], pos, quat))
+    for i, (group, pos, quat) in enumerate(cases):
+        fast = convert.skin_group(group, pos, quat)
+        with monkeypatch.context() as m, np.errstate(all="ignore"):  # (huge values overflow in both)
+            m.setattr(convert, "SKIN_COMPILED", False)
+            ref = convert.skin_group(group, pos, quat)
+        for a, b in zip(fast, ref, strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape, i
+            assert np.ascontiguousarray(a).tobytes() == np.ascontiguousarray(b).tobytes(), i
+    group, pos, quat = cases[-1]
+    mesh = group[0]
+    wide = dataclasses.replace(mesh, weight_count=mesh.weight_count * 0 + 8, weight_start=mesh.weight_start * 0)
+    for bad in (wide, dataclasses.replace(mesh, weight_joint=mesh.weight_joint + pos.shape[0]),
+                dataclasses.replace(mesh, tris=mesh.tris + mesh.weight_count.shape[0]),
+                dataclasses.replace(mesh, weight_bias=np.ones_like(mesh.weight_bias, dtype=np.float32))):
+        if bad is wide and mesh.weight_bias.shape[0] < 8 or bad.tris.shape[0] == 0:
+            continue
+        count, k = bad.weight_count.shape[0], int(bad.weight_count.max())
+        out = (np.empty((count, 3)), np.empty((count, 3)), np.empty((count, k), np.int64), np.empty((count, k)),
+               np.empty((bad.tris.shape[0], 3), np.int64))
+        arrays = [(bad.weight_start, bad.weight_count, bad.tris, bad.weight_joint, bad.weight_bias, bad.weight_pos)]
+        assert convert._numtext.md5_skin(arrays, pos, quat, *out) is None
+
+
+def test_compiled_mesh_joints_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``convert.mesh_joints`` through ``md5_joints`` and through NumPy (``complete_quat``, ``relative_joints``,
+    ``compose``: its Python-float rows up to ``transforms.SMALL`` joints, NumPy past them): the same float64 bits on
+    the corpus meshes and 300 random skeletons; a parent that is not an earlier joint is left to NumPy."""
+    from animkit.io.md5 import convert
+
+    if not convert.JOINTS_COMPILED:
+        pytest.skip("the compiled _numtext.md5_joints is not built")
+    rng = np.random.default_rng(11)
+    files = [read_md5mesh(t) for k, t in _corpus_texts() if k == "mesh"]
+    for _ in range(300):
+        count = int(rng.integers(1, 40))
+        parents = np.array([int(rng.integers(-1, j)) if j else -1 for j in range(count)])
+        pos = (rng.random((count, 3)) * 2 - 1) * rng.choice([1e-30, 1.0, 100.0, 1e150], size=(count, 1))
+        orient = (rng.random((count, 3)) * 2 - 1) * rng.choice([0.3, 0.6, 1.0, 1e3], size=(count, 1))
+        files.append(parse.MD5MeshFile("", [f"j{i}" for i in range(count)], parents, pos, orient))
+    for i, md5 in enumerate(files):
+        fast = convert.mesh_joints(md5)
+        with monkeypatch.context() as m, np.errstate(all="ignore"):
+            m.setattr(convert, "JOINTS_COMPILED", False)
+            ref = convert.mesh_joints(md5)
+        for a, b in zip(fast, ref, strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape, i
+            assert a.tobytes() == np.ascontiguousarray(b).tobytes(), i
+    md5 = files[-1]
+    count = md5.joint_parents.shape[0]
+    out = (np.empty((count, 4)), np.empty((count, 3)), np.empty((count, 4)), np.empty((count, 4, 4)))
+    bad = np.arange(count, dtype=np.int64)  # every joint its own parent
+    assert convert._numtext.md5_joints(md5.joint_pos, md5.joint_orient, bad, *out) is None

@@ -46,7 +46,7 @@ from typing import Any
 
 from animkit.errors import FormatError, UnsupportedFeatureError
 from animkit.io.md5.convert import add_animations, anim_scene, mesh_scene
-from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, read_md5anim, read_md5mesh
+from animkit.io.md5.parse import MD5AnimFile, MD5MeshFile, compiled_anim, compiled_mesh, read_md5anim, read_md5mesh
 from animkit.io.registry import Format
 from animkit.io.report import MD5Anim, MD5Report
 from animkit.scene.model import Scene
@@ -62,13 +62,21 @@ def sniff(head: bytes) -> bool:
     return text.startswith(b"MD5Version")
 
 
-def _text(path: Path) -> str:
+def _data(path: Path) -> bytes:
+    """The file's bytes (the compiled readers take them as they are), checked for what no MD5 file holds."""
     data = path.read_bytes()
     if not data or data.isspace():  # not data.strip(): a copy of the whole file
         raise FormatError("the file is empty", path, offset=0)
     if b"\0" in data:
         raise FormatError("binary data in a text MD5 file", path, offset=data.index(b"\0"))
-    return data.decode("latin-1")
+    return data
+
+
+def _anim(path: Path) -> MD5AnimFile:
+    """The .md5anim at ``path``: its bytes read by the compiled ``md5_anim``, else its text by ``read_md5anim``."""
+    data = _data(path)
+    got = compiled_anim(data)
+    return got if got is not None else read_md5anim(data.decode("latin-1"), path)
 
 
 def _kind(text: str, path: Path) -> str:
@@ -92,22 +100,28 @@ def load(path: str | os.PathLike[str], animations: bool = True, scale: float = 1
     p = Path(path)
     if p.is_dir():
         p = _mesh_in(p)
-    text = _text(p)
-    kind = _kind(text, p)
+    data = _data(p)
+    # The compiled whole-file reader of the kind the suffix names first, on the bytes (no text made): a file it
+    # reads has no line that starts with numCuts, nor numFrames (mesh) / numMeshes (anim), as those words would be
+    # tokens it refuses, so ``_kind`` would name that kind too (and is not run: it searches the whole text).
+    by_suffix = p.suffix.lower() == ".md5anim"
+    fast: MD5AnimFile | MD5MeshFile | None = compiled_anim(data) if by_suffix else compiled_mesh(data)
+    text = "" if fast is not None else data.decode("latin-1")
+    kind = _kind(text, p) if fast is None else ("anim" if by_suffix else "mesh")
     if kind == "camera":
         raise UnsupportedFeatureError(f"{p}: .md5camera files are not supported")
     if kind == "anim":
-        scene = anim_scene(read_md5anim(text, p), p.stem, scale)
+        scene = anim_scene(fast if isinstance(fast, MD5AnimFile) else read_md5anim(text, p), p.stem, scale)
         scene.source = MD5Report(file=str(p), joints=len(scene.nodes) - 1, meshes=0,
                                  animations=[MD5Anim(p.stem, scene.animations[0].extras["num_frames"])])
         return scene
-    md5 = read_md5mesh(text, p)
+    md5 = fast if isinstance(fast, MD5MeshFile) else read_md5mesh(text, p)
     scene = mesh_scene(md5, p.parent, scale)
     scene.name = p.stem
     anims = []
     if animations:
         for a in sorted(q for q in p.parent.iterdir() if q.suffix.lower() == ".md5anim" and q.is_file()):
-            anims.append((a.stem, read_md5anim(_text(a), a)))
+            anims.append((a.stem, _anim(a)))
     report = add_animations(scene, anims, p)
     scene.source = MD5Report(file=str(p), joints=len(md5.joint_names), meshes=len(md5.meshes),
                              commandline=md5.commandline, animations=report, changes=MD5Report.skipped(report))

@@ -28,11 +28,23 @@ from animkit.io.md5.parse import (
     MD5Mesh,
     MD5MeshFile,
 )
+from animkit.io.numtext import COMPILED
 from animkit.io.paths import Listings, resolve_inside
 from animkit.io.report import MD5Anim
 from animkit.scene.model import Animation, Channel, ChannelPath, Material, Mesh, Node, Sampler, Scene, Skin
 from animkit.scene.transforms import compose, norm, quat_conjugate, quat_from_axis_angle, quat_mul, quat_rotate
 
+try:  # the compiled key blocks, built with the package when a C compiler is there
+    from animkit.io import _numtext
+except ImportError:  # pragma: no cover - depends on the build
+    _numtext = None  # type: ignore[assignment]  # not built: NumPy computes them
+
+TRACKS_COMPILED = COMPILED and _numtext is not None and hasattr(_numtext, "md5_tracks")
+"""Whether ``key_blocks`` runs the compiled ``_numtext.md5_tracks`` (ANIMKIT_NO_NATIVE unset)."""
+SKIN_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_skin")
+"""Whether ``skin_group`` runs the compiled ``_numtext.md5_skin``."""
+JOINTS_COMPILED = TRACKS_COMPILED and hasattr(_numtext, "md5_joints")
+"""Whether ``mesh_joints`` runs the compiled ``_numtext.md5_joints``."""
 ROOT_NAME = "<MD5_Root>"
 Z_UP_TO_Y_UP = quat_from_axis_angle(np.array([1.0, 0.0, 0.0]), -np.pi / 2)
 IMAGE_EXTENSIONS = (".tga", ".png", ".jpg", ".jpeg", ".dds", ".bmp")
@@ -98,41 +110,55 @@ def skin_arrays(mesh: MD5Mesh, pos: np.ndarray, quat: np.ndarray) -> tuple[np.nd
 def skinned_meshes(meshes: list[MD5Mesh], pos: np.ndarray,
                    quat: np.ndarray) -> list[tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]]:
     """(positions, indices, normals, joints, weights) of each mesh, as ``skin_arrays``, ``vertex_normals`` and
-    the reversed triangles give them, computed for all meshes at once (a few NumPy calls a file, not a mesh).
+    the reversed triangles give them, computed for all meshes at once (``skin_group``: one pass a file, not a mesh).
 
-    The meshes' records are concatenated (weight ranges and triangle corners shifted by the records before)
-    and every vertex gets the largest weight count K of all; each mesh keeps its own first K columns (the
-    others are 0).  When K x all vertices would exceed the influence slots ``parse.MAX_SLOTS_BASE`` allows for
-    the records (one mesh with many weights a vertex beside big meshes with few), each mesh is done alone."""
-    verts = np.array([m.weight_count.shape[0] for m in meshes], np.int64)
-    weights = np.array([m.weight_bias.shape[0] for m in meshes], np.int64)
+    Every vertex gets the largest weight count K of all; each mesh keeps its own first K columns (the others are
+    0).  When K x all vertices would exceed the influence slots ``parse.MAX_SLOTS_BASE`` allows for the records
+    (one mesh with many weights a vertex beside big meshes with few), each mesh is done alone."""
+    verts = [m.weight_count.shape[0] for m in meshes]
     ks = [int(m.weight_count.max(initial=1)) for m in meshes]
-    total = int(verts.sum())
-    if len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (total + int(weights.sum())):
-        out = []
-        for m in meshes:
-            positions, joints, w = skin_arrays(m, pos, quat)
-            indices = m.tris[:, [0, 2, 1]]
-            out.append((positions, indices, vertex_normals(positions, indices), joints, w))
-        return out
-    first_weight = np.concatenate([[0], np.cumsum(weights)[:-1]])
+    total = sum(verts)
+    alone = len(meshes) < 2 or total * max(ks) > MAX_SLOTS_BASE + SLOTS_PER_RECORD * (
+        total + sum(m.weight_bias.shape[0] for m in meshes))
+    out = []
+    for group in ([[m] for m in meshes] if alone else [meshes]):
+        positions, indices, normals, joints, w = skin_group(group, pos, quat)
+        v0 = t0 = 0
+        for m in group:
+            v1, t1, k = v0 + m.weight_count.shape[0], t0 + m.tris.shape[0], int(m.weight_count.max(initial=1))
+            out.append((positions[v0:v1], indices[t0:t1], normals[v0:v1], joints[v0:v1, :k], w[v0:v1, :k]))
+            v0, t0 = v1, t1
+    return out
+
+
+def skin_group(meshes: list[MD5Mesh], pos: np.ndarray,
+               quat: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(positions, indices, normals, joints, weights) of ``meshes`` end to end, K influence slots a vertex (the
+    largest weight count): their records concatenated (weight ranges shifted by the weights before, triangle
+    corners reversed) through ``skin_arrays`` and ``vertex_normals``, the reference, or the compiled ``md5_skin``
+    in one pass (to the bit the same values); indices stay each mesh's own."""
+    if SKIN_COMPILED:
+        count, tris = sum(m.weight_count.shape[0] for m in meshes), sum(m.tris.shape[0] for m in meshes)
+        k = max(int(m.weight_count.max(initial=1)) for m in meshes)
+        out = (np.empty((count, 3)), np.empty((count, 3)), np.empty((count, k), np.int64), np.empty((count, k)),
+               np.empty((tris, 3), np.int64))
+        if _numtext.md5_skin([(m.weight_start, m.weight_count, m.tris, m.weight_joint, m.weight_bias, m.weight_pos)
+                              for m in meshes], np.ascontiguousarray(pos, np.float64),
+                             np.ascontiguousarray(quat, np.float64), *out):
+            positions, normals, joints, weights, indices = out
+            return positions, indices, normals, joints, weights
+    verts = np.array([m.weight_count.shape[0] for m in meshes], np.int64)
+    first_weight = np.cumsum([0] + [m.weight_bias.shape[0] for m in meshes])[:-1]
     first_vert = np.concatenate([[0], np.cumsum(verts)[:-1]])
-    tris = [m.tris.shape[0] for m in meshes]
+    reversed_tris = [m.tris[:, [0, 2, 1]] for m in meshes]
     whole = MD5Mesh("", np.zeros((0, 2)),
                     np.concatenate([m.weight_start for m in meshes]) + np.repeat(first_weight, verts),
                     np.concatenate([m.weight_count for m in meshes]),
-                    np.concatenate([m.tris[:, [0, 2, 1]] for m in meshes]) + np.repeat(first_vert, tris)[:, None],
+                    np.concatenate([t + v0 for t, v0 in zip(reversed_tris, first_vert.tolist(), strict=True)]),
                     np.concatenate([m.weight_joint for m in meshes]), np.concatenate([m.weight_bias for m in meshes]),
                     np.concatenate([m.weight_pos for m in meshes]))
-    positions, joints, w = skin_arrays(whole, pos, quat)
-    normals = vertex_normals(positions, whole.tris)
-    ends = np.cumsum(verts).tolist()
-    corner_ends = np.cumsum(tris).tolist()
-    out = []
-    for v0, v1, t1, t, k in zip(first_vert.tolist(), ends, corner_ends, tris, ks, strict=True):
-        rows = slice(v0, v1)
-        out.append((positions[rows], whole.tris[t1 - t:t1] - v0, normals[rows], joints[rows, :k], w[rows, :k]))
-    return out
+    positions, joints, weights = skin_arrays(whole, pos, quat)
+    return positions, np.concatenate(reversed_tris), vertex_normals(positions, whole.tris), joints, weights
 
 
 def vertex_normals(positions: np.ndarray, indices: np.ndarray) -> np.ndarray:
@@ -182,12 +208,26 @@ def convert_mesh(mesh: MD5Mesh, index: int, material: int | None,
                 extras={"md5_shader": mesh.shader, "md5_weights": int(mesh.weight_bias.shape[0])})
 
 
-def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Scene:
-    """The bind-pose scene of an .md5mesh (no animation)."""
+def mesh_joints(md5: MD5MeshFile) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The joints' completed rotations (J, 4), parent-relative translations (J, 3) and rotations (J, 4), and
+    object-space bind matrices (J, 4, 4): ``complete_quat``, ``relative_joints`` and ``compose``, the reference, or
+    the compiled ``md5_joints`` in one pass (to the bit the same values)."""
+    if JOINTS_COMPILED:
+        count = md5.joint_parents.shape[0]
+        out = (np.empty((count, 4)), np.empty((count, 3)), np.empty((count, 4)), np.empty((count, 4, 4)))
+        if _numtext.md5_joints(np.ascontiguousarray(md5.joint_pos, np.float64),
+                               np.ascontiguousarray(md5.joint_orient, np.float64),
+                               np.ascontiguousarray(md5.joint_parents, np.int64), *out):
+            return out
     quat = complete_quat(md5.joint_orient)
     rel_t, rel_q = relative_joints(md5.joint_pos, quat, md5.joint_parents)
+    return quat, rel_t, rel_q, compose(md5.joint_pos, quat, np.ones_like(md5.joint_pos))
+
+
+def mesh_scene(md5: MD5MeshFile, folder: Path | None, scale: float = 1.0) -> Scene:
+    """The bind-pose scene of an .md5mesh (no animation)."""
+    quat, rel_t, rel_q, bind = mesh_joints(md5)
     nodes = [root_node(scale), *joint_nodes(md5.joint_names, md5.joint_parents, rel_t, rel_q, 1)]
-    bind = compose(md5.joint_pos, quat, np.ones_like(md5.joint_pos))
     skin = Skin(np.arange(1, len(md5.joint_names) + 1), np.linalg.inv(bind), name="md5_skeleton", skeleton=0)
     materials: list[Material] = []
     by_shader: dict[str, int] = {}
@@ -216,34 +256,52 @@ def frame_components(anim: MD5AnimFile, joints: np.ndarray | None = None) -> np.
     return out
 
 
+def key_blocks(anim: MD5AnimFile, animated: np.ndarray, base: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The clip's key blocks, converted once (float32, as samplers store them; each sampler is a view of one
+    joint's rows): (A, F, 3) translations and (A, F, 4) rotations of the ``animated`` joints in every frame, (J, 4)
+    rotations of the base frame.  The compiled ``md5_tracks`` computes them in one pass, to the bit what
+    ``frame_components`` and ``complete_quat`` give (the reference, and the path where it is not built)."""
+    frames = anim.frames.shape[0]
+    if TRACKS_COMPILED:
+        moving_t = np.empty((animated.shape[0], frames, 3), np.float32)
+        moving_r = np.empty((animated.shape[0], frames, 4), np.float32)
+        still = np.empty((base.shape[0], 4))
+        if _numtext.md5_tracks(np.ascontiguousarray(anim.flags, np.int64), np.ascontiguousarray(anim.starts, np.int64),
+                               base, np.ascontiguousarray(anim.frames, np.float64), frames, moving_t, moving_r, still):
+            return moving_t, moving_r, still.astype(np.float32)
+    comps = frame_components(anim, animated)
+    return (np.ascontiguousarray(comps[:, :, 0:3].transpose(1, 0, 2), np.float32),
+            np.ascontiguousarray(complete_quat(comps[:, :, 3:6]).transpose(1, 0, 2), np.float32),
+            np.ascontiguousarray(complete_quat(base[:, 3:6]), np.float32))
+
+
 def animation(anim: MD5AnimFile, node_of_joint: np.ndarray, name: str) -> Animation:
     """One clip: per joint a translation and a rotation sampler (F keys where animated, else one key
     of the base frame), LINEAR (lerp / slerp, as Doom 3 blends), key k at k / frameRate seconds."""
     # only the animated joints get F keys: (F, J, 6) for all of them would grow as frames x joints, not as the file
     animated = np.flatnonzero(anim.flags != 0)
-    comps = frame_components(anim, animated)
     row = np.full(anim.flags.shape[0], -1)
     row[animated] = np.arange(animated.shape[0])
     base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
     frames = anim.frames.shape[0]
     times = np.arange(frames, dtype=np.float64) / anim.frame_rate
-    # every key block converted once (float32, as samplers store them), each sampler a view of one joint's rows
-    moving_t = np.ascontiguousarray(comps[:, :, 0:3].transpose(1, 0, 2), np.float32)
-    moving_r = np.ascontiguousarray(complete_quat(comps[:, :, 3:6]).transpose(1, 0, 2), np.float32)
+    moving_t, moving_r, still_r = key_blocks(anim, animated, base)
     still_t = np.ascontiguousarray(base[:, 0:3], np.float32)
-    still_r = np.ascontiguousarray(complete_quat(base[:, 3:6]), np.float32)
     one = times[:1]
-    blocks = {"translation": (moving_t, still_t), "rotation": (moving_r, still_r)}
+    # each sampler's keys a view of one row of its block (the rows listed once: no NumPy indexing a sampler)
+    (_, _, mask_t), (_, _, mask_r) = KEYED
+    blocks = ((list(moving_t), list(still_t.reshape(-1, 1, 3)), mask_t),
+              (list(moving_r), list(still_r.reshape(-1, 1, 4)), mask_r))
     key_times: list[np.ndarray] = []
     key_values: list[np.ndarray] = []
-    channels: list[Channel] = []
-    for j, (node, flags, r) in enumerate(zip(node_of_joint.tolist(), anim.flags.tolist(), row.tolist(), strict=True)):
-        for path, _, mask in KEYED:
-            moving, still = blocks[path]
+    for j, (flags, r) in enumerate(zip(anim.flags.tolist(), row.tolist(), strict=True)):
+        for moving, still, mask in blocks:
             key_times.append(times if flags & mask else one)
-            key_values.append(moving[r] if flags & mask else still[j:j + 1])
-            channels.append(Channel(len(channels), node, path))
+            key_values.append(moving[r] if flags & mask else still[j])
     samplers = Sampler.from_blocks(key_times, key_values, "LINEAR")
+    paths: list[ChannelPath] = [path for path, _, _ in KEYED]
+    channels = Channel.many(list(range(len(samplers))), [n for n in node_of_joint.tolist() for _ in KEYED],
+                            paths * len(node_of_joint))
     extras = {"fps": float(anim.frame_rate), "num_frames": int(frames), "md5_bounds": anim.bounds,
               "loop": "Doom 3 loops over frames 0..F-2: the last frame repeats the first"}
     return Animation(name, samplers, channels, extras)
