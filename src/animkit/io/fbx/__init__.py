@@ -39,12 +39,13 @@ Pipeline: ``binary.parse_binary`` / ``text.parse_text`` (bytes -> FBXNode tree),
 
 from __future__ import annotations
 
+import mmap
 import os
 from pathlib import Path
 
 from animkit.errors import FormatError, SourcePath, UnsupportedFeatureError
 from animkit.io.collada.animation import TOLERANCE
-from animkit.io.fbx.binary import is_binary, parse_binary
+from animkit.io.fbx.binary import MAGIC, is_binary, parse_binary
 from animkit.io.fbx.convert import build_scene
 from animkit.io.fbx.document import Document, read_document
 from animkit.io.fbx.text import is_ascii_fbx, parse_text
@@ -52,6 +53,10 @@ from animkit.io.fbx.tree import FBXNode
 from animkit.io.registry import Format
 from animkit.io.report import FBX_CHANGES, FBXReport, changes_from_counts
 from animkit.scene.model import Scene
+
+MAP_AT_LEAST = 1 << 18
+"""Binary files from this size (256 KB) are read through a memory map: the whole-file copy and its fresh pages cost
+more than mapping them (a 961 KB file: about 0.5 ms of a 4 ms load)."""
 
 __all__ = ["FBXNode", "FORMAT", "Document", "from_bytes", "load", "parse", "read_document", "sniff"]
 
@@ -61,8 +66,8 @@ def sniff(head: bytes) -> bool:
     return is_binary(head) or is_ascii_fbx(head)
 
 
-def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
-    """The object graph of FBX bytes (binary or ASCII)."""
+def parse(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
+    """The object graph of FBX bytes (binary or ASCII; an mmap of a binary file too)."""
     if not data[:64].strip() and not data.strip():  # (the whole file copied only where it starts blank)
         raise FormatError("the file is empty", path, offset=0)
     binary = is_binary(data[:64])
@@ -80,7 +85,10 @@ def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None =
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, tolerance: float = TOLERANCE,
                max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from FBX bytes; ``path`` names the file in errors and locates its textures."""
-    doc = parse(data, path, max_inflated_bytes)
+    return _scene(parse(data, path, max_inflated_bytes), path, tolerance)
+
+
+def _scene(doc: Document, path: str | os.PathLike[str] | None, tolerance: float) -> Scene:
     if 0 < doc.version < 6000:
         raise UnsupportedFeatureError(f"{path}: FBX version {doc.version} (before 6.0) is not supported")
     folder = Path(path).parent if path is not None else None
@@ -98,9 +106,28 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
 def load(path: str | os.PathLike[str], tolerance: float = TOLERANCE, max_inflated_bytes: int | None = None) -> Scene:
     """Load a .fbx file (binary or ASCII)."""
     p = Path(path)
-    scene = from_bytes(p.read_bytes(), p, tolerance, max_inflated_bytes)
+    scene = _scene(_parse_file(p, max_inflated_bytes), p, tolerance)
     scene.name = p.stem
     return scene
+
+
+def _parse_file(path: Path, max_inflated_bytes: int | None) -> Document:
+    """``parse`` of the file; a binary one of ``MAP_AT_LEAST`` bytes or more read through a read-only memory map (no
+    copy of the whole file, which the tree does not keep: its arrays are inflated or copied out), closed before the
+    document is used; any other file, or where it cannot be mapped, read."""
+    with open(path, "rb") as fh:
+        mapped = None
+        if os.fstat(fh.fileno()).st_size >= MAP_AT_LEAST:
+            try:
+                mapped = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
+            except (OSError, ValueError):  # pragma: no cover - a file system without mmap
+                mapped = None
+        if mapped is not None:
+            with mapped:
+                if is_binary(mapped[:len(MAGIC)]):
+                    return parse(mapped, path, max_inflated_bytes)
+        data = fh.read()
+    return parse(data, path, max_inflated_bytes)
 
 
 FORMAT = Format(

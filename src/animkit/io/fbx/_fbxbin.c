@@ -126,6 +126,7 @@ static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, 
 
 typedef struct {
     PyObject *data, *frombuffer, *dtypes;  /* data NULL: every array to ``array`` */
+    int copy;  /* data is no bytes object (an mmap of the file): raw arrays are copied out, not viewed */
     PyObject *reader;  /* ``array``'s _Reader, whose ``budget`` zlib arrays inflated here draw on; NULL: none here */
     long long budget;
 } Raw;
@@ -156,11 +157,14 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
         return NULL;
     }
     *next = body + (Py_ssize_t)stored;
-    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
-                         PyLong_FromSsize_t(body)};
+    PyObject *src = raw->copy ? PyBytes_FromStringAndSize((const char *)d + body, (Py_ssize_t)stored) : raw->data;
+    if (!src) return NULL;
+    PyObject *args[4] = {src, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(raw->copy ? 0 : body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
     Py_XDECREF(args[2]);
     Py_XDECREF(args[3]);
+    if (raw->copy) Py_DECREF(src);
     return out;
 }
 
@@ -246,7 +250,10 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
         return NULL;
     }
-    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes, NULL, 0};
+    /* a bytes object is viewed by its raw arrays, another read-only buffer (an mmap of the file) copied from (read-only
+     * arrays either way, as the Python reader's slices give); a writable one (bytearray) left to ``array`` */
+    int bytes = view.obj && PyBytes_CheckExact(view.obj);
+    Raw raw = {bytes || view.readonly ? view.obj : NULL, frombuffer, dtypes, !bytes, NULL, 0};
     if (zlib_reader(array, &raw) < 0) { PyBuffer_Release(&view); return NULL; }
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
@@ -1327,7 +1334,7 @@ static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t st
     zs.avail_in = (uInt)stored;
     zs.next_out = (Bytef *)PyBytes_AS_STRING(buf);
     zs.avail_out = (uInt)size;
-    int rc = inflate(&zs, Z_SYNC_FLUSH);
+    int rc = inflate(&zs, Z_FINISH);  /* all of it in one call: no sliding window kept (nor allocated) */
     int ok = (rc == Z_OK || rc == Z_STREAM_END || rc == Z_BUF_ERROR) && (uint64_t)zs.total_out == size &&
              (rc == Z_STREAM_END || zs.avail_in == 0);
     inflateEnd(&zs);

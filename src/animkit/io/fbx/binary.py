@@ -18,6 +18,7 @@ linear in the file.
 
 from __future__ import annotations
 
+import mmap
 import struct
 import zlib
 from typing import Any
@@ -60,7 +61,7 @@ def is_binary(head: bytes) -> bool:
 class _Reader:
     """Property decoding with the file's bounds and the inflation budget."""
 
-    def __init__(self, data: bytes, where: Where, max_inflated: int) -> None:
+    def __init__(self, data: bytes | mmap.mmap, where: Where, max_inflated: int) -> None:
         self.data, self.where, self.budget = data, where, max_inflated
 
     def fail(self, reason: str, offset: int) -> Exception:
@@ -142,7 +143,7 @@ class _Reader:
         return arr, body + stored
 
 
-def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
+def parse_binary(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_bytes: int | None = None,
                  compiled: bool | None = None) -> tuple[FBXNode, int]:
     """(root node holding the top-level records, FBX version) of a binary FBX file.
 
@@ -165,7 +166,7 @@ def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int |
     return _walk(data, where, wide, budget), version
 
 
-def _walk(data: bytes, where: Where, wide: bool, budget: int) -> FBXNode:
+def _walk(data: bytes | mmap.mmap, where: Where, wide: bool, budget: int) -> FBXNode:
     """The Python record walk (the reference of ``_fbxbin``)."""
     head = struct.Struct("<QQQB" if wide else "<IIIB")
     reader = _Reader(data, where, budget)
