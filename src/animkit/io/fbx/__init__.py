@@ -66,20 +66,25 @@ def sniff(head: bytes) -> bool:
     return is_binary(head) or is_ascii_fbx(head)
 
 
-def parse(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
-    """The object graph of FBX bytes (binary or ASCII; an mmap of a binary file too)."""
+def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None) -> Document:
+    """The object graph of FBX bytes (binary or ASCII)."""
     if not data[:64].strip() and not data.strip():  # (the whole file copied only where it starts blank)
         raise FormatError("the file is empty", path, offset=0)
-    binary = is_binary(data[:64])
-    if binary:
-        root, version = parse_binary(data, path, max_inflated_bytes)
-    else:
-        if data[:64].find(b"\0") >= 0 and not data.startswith(b";"):
-            raise FormatError("binary data that is not a binary FBX file", path, offset=0)
-        root, version = parse_text(data, path)
+    if is_binary(data[:64]):
+        return _binary_document(data, path, max_inflated_bytes)
+    if data[:64].find(b"\0") >= 0 and not data.startswith(b";"):
+        raise FormatError("binary data that is not a binary FBX file", path, offset=0)
+    root, version = parse_text(data, path)
     if root.child("Objects") is None:
-        raise FormatError("no Objects section", path, offset=0 if binary else None, line=None if binary else 1)
-    return read_document(root, version, binary, path)
+        raise FormatError("no Objects section", path, line=1)
+    return read_document(root, version, False, path)
+
+
+def _binary_document(data: bytes | mmap.mmap, path: SourcePath, max_inflated_bytes: int | None) -> Document:
+    root, version = parse_binary(data, path, max_inflated_bytes)
+    if root.child("Objects") is None:
+        raise FormatError("no Objects section", path, offset=0)
+    return read_document(root, version, True, path)
 
 
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, tolerance: float = TOLERANCE,
@@ -125,7 +130,7 @@ def _parse_file(path: Path, max_inflated_bytes: int | None) -> Document:
         if mapped is not None:
             with mapped:
                 if is_binary(mapped[:len(MAGIC)]):
-                    return parse(mapped, path, max_inflated_bytes)
+                    return _binary_document(mapped, path, max_inflated_bytes)
         data = fh.read()
     return parse(data, path, max_inflated_bytes)
 

@@ -152,7 +152,7 @@ def parse_binary(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_
     Python walk reads the file again, for its error.
     """
     where = Where(path, True)
-    if len(data) < HEADER or not is_binary(data):
+    if len(data) < HEADER or not is_binary(data[:HEADER]):
         raise where.error("not a binary FBX file (no 'Kaydara FBX Binary' header)", 0)
     (version,) = struct.unpack_from("<I", data, 23)
     wide = version >= 7500
