@@ -95,6 +95,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <structmember.h>
 #include <math.h>
 #include <stdint.h>
 #include <string.h>
@@ -108,13 +109,57 @@ static uint64_t rd_u64(const unsigned char *p) { uint64_t v; memcpy(&v, p, 8); r
  * NULL with *broken = 1 and no exception when the property list breaks a rule. */
 static PyObject *S_NAME, *S_PROPS, *S_CHILDREN, *S_WHERE, *EMPTY_TUPLE;  /* made at import */
 
+/* Where ``cls`` keeps each of name, props, children, where in a plain writable object slot (a slots dataclass, as
+ * FBXNode is: its member descriptors, the generic __setattr__, the type itself of type ``type``), their offsets in
+ * at[] and 1; else 0.  Found once per class, again when the class changes (its version tag). */
+static PyObject *slots_cls;
+static unsigned int slots_tag;
+static Py_ssize_t slots_at[4];
+static int slots_ok;
+
+static int node_slots(PyObject *cls, Py_ssize_t at[4]) {
+    PyTypeObject *t = (PyTypeObject *)cls;
+    if (cls == slots_cls && PyType_HasFeature(t, Py_TPFLAGS_VALID_VERSION_TAG) && t->tp_version_tag == slots_tag) {
+        memcpy(at, slots_at, sizeof slots_at);
+        return slots_ok;
+    }
+    int ok = Py_IS_TYPE(cls, &PyType_Type) && t->tp_setattro == PyObject_GenericSetAttr;
+    PyObject *names[4] = {S_NAME, S_PROPS, S_CHILDREN, S_WHERE};
+    for (int i = 0; i < 4 && ok; i++) {
+        PyObject *d = _PyType_Lookup(t, names[i]);  /* borrowed: what setting the attribute finds */
+        ok = d && Py_IS_TYPE(d, &PyMemberDescr_Type);
+        if (!ok) break;
+        PyMemberDef *m = ((PyMemberDescrObject *)d)->d_member;
+        ok = m->type == T_OBJECT_EX && !(m->flags & READONLY) && m->offset > 0 &&
+             PyType_IsSubtype(t, ((PyMemberDescrObject *)d)->d_common.d_type);
+        at[i] = m->offset;
+    }
+    if (!PyType_HasFeature(t, Py_TPFLAGS_VALID_VERSION_TAG)) return ok;  /* no tag to trust: not cached */
+    Py_XSETREF(slots_cls, Py_NewRef(cls));
+    slots_tag = t->tp_version_tag;
+    slots_ok = ok;
+    memcpy(slots_at, at, sizeof slots_at);
+    return ok;
+}
+
 /* A node: ``node_cls(name, props, children, where)`` as its dataclass __init__ makes it (the four attributes
- * set in that order) without running that __init__ in Python: object.__new__ then the attributes. */
+ * set in that order) without running that __init__ in Python: object.__new__ then the attributes, written straight
+ * into their slots where ``node_slots`` finds them (what setting them would do: the new object's slots are empty). */
 static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, PyObject *kids, Py_ssize_t where) {
     if (!PyType_Check(node_cls)) return PyObject_CallFunction(node_cls, "OOOn", name, props, kids, where);
     PyObject *node = PyBaseObject_Type.tp_new((PyTypeObject *)node_cls, EMPTY_TUPLE, NULL);
     if (!node) return NULL;
     PyObject *at = PyLong_FromSsize_t(where);
+    Py_ssize_t off[4];
+    if (at && node_slots(node_cls, off)) {
+        PyObject *values[4] = {name, props, kids, at};
+        for (int i = 0; i < 4; i++) {
+            PyObject **slot = (PyObject **)((char *)node + off[i]);
+            Py_XSETREF(*slot, Py_NewRef(values[i]));
+        }
+        Py_DECREF(at);
+        return node;
+    }
     if (!at || PyObject_SetAttr(node, S_NAME, name) < 0 || PyObject_SetAttr(node, S_PROPS, props) < 0 ||
         PyObject_SetAttr(node, S_CHILDREN, kids) < 0 || PyObject_SetAttr(node, S_WHERE, at) < 0) {
         Py_XDECREF(at);
