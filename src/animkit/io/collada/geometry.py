@@ -306,9 +306,10 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
 
 
 def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray,
-                report: dict[str, int]) -> np.ndarray:
+                report: dict[str, int], points: np.ndarray | None = None) -> np.ndarray:
     """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
-    triangles about their Newell normals."""
+    triangles about their Newell normals.  With ``points`` (the FBX reader's corners' control points) ``tri`` holds
+    corners of ``positions[points]``, of which only the folded polygons' are gathered (the same values)."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -323,8 +324,9 @@ def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folde
         budget -= int(sizes[f])
         ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
         # its Newell normal, as fan_normals over every polygon gives it (np.bincount sums each polygon's own fans)
-        normal = fan_normals(positions, fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
-        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], normal)]
+        at, ring_at = (fan, ring) if points is None else (points.take(fan), points.take(ring))
+        normal = fan_normals(positions, at, np.zeros(fan.shape[0], np.intp), 1)[0][0]
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring_at], normal)]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
 

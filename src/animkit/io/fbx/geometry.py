@@ -256,11 +256,10 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
 def concave_fixed(positions: np.ndarray, c: Corners, tri: np.ndarray, report: dict[str, int], compiled: bool
                   ) -> np.ndarray:
     """``fix_concave(positions[c.points], tri, c.sizes, report)``, its fold test compiled where ``compiled`` (and
-    built: ``_numtext.dae_folded`` through the corners' points): the corner positions gathered only when a polygon
-    folds."""
+    built: ``_numtext.dae_folded`` through the corners' points): only the folded polygons' corner positions gathered."""
     folded = folded_compiled(positions, tri, c.sizes, c.points) if compiled else None
     if folded is not None:
-        return tri if folded.size == 0 else clip_folded(positions.take(c.points, axis=0), tri, c.sizes, folded, report)
+        return tri if folded.size == 0 else clip_folded(positions, tri, c.sizes, folded, report, c.points)
     return fix_concave(positions.take(c.points, axis=0), tri, c.sizes, report)
 
 
