@@ -119,7 +119,7 @@ def _exact(fields: dict[str, Any]) -> list[Any]:
 
 def test_load_maps_binary_files_and_gives_the_scene_of_their_bytes(monkeypatch: pytest.MonkeyPatch,
                                                                    tmp_path: Path) -> None:
-    """Every corpus FBX (ASCII ones are mapped, then read) and a cut binary one, all mapped (``MAP_AT_LEAST`` 0)."""
+    """Every corpus FBX and a cut binary one, the binary ones all mapped (``MAP_AT_LEAST`` 0), the ASCII ones read."""
     maps = []
     real = mmap.mmap
 
@@ -135,5 +135,5 @@ def test_load_maps_binary_files_and_gives_the_scene_of_their_bytes(monkeypatch: 
     files = [*_corpus_fbx(), cut]
     for path in files:
         assert _load(path) == _from_bytes(path), path
-    assert len(maps) == len(files)
+    assert len(maps) == sum(binary.is_binary(p.read_bytes()[:32]) for p in files) > 10
     assert "offset" in str(_load(cut))

@@ -122,15 +122,15 @@ def _parse_file(path: Path, max_inflated_bytes: int | None) -> Document:
     document is used; any other file, or where it cannot be mapped, read."""
     with open(path, "rb") as fh:
         mapped = None
-        if os.fstat(fh.fileno()).st_size >= MAP_AT_LEAST:
+        if is_binary(fh.read(len(MAGIC))) and os.fstat(fh.fileno()).st_size >= MAP_AT_LEAST:
             try:
                 mapped = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
             except (OSError, ValueError):  # pragma: no cover - a file system without mmap
                 mapped = None
         if mapped is not None:
             with mapped:
-                if is_binary(mapped[:len(MAGIC)]):
-                    return _binary_document(mapped, path, max_inflated_bytes)
+                return _binary_document(mapped, path, max_inflated_bytes)
+        fh.seek(0)
         data = fh.read()
     return parse(data, path, max_inflated_bytes)
 
