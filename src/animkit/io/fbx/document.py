@@ -53,12 +53,6 @@ class Obj:
             return default
         return vals[0] if len(vals) == 1 else vals
 
-    def vec(self, name: str, default: tuple[float, ...]) -> list[float]:
-        vals = self.props.get(name)
-        if vals is None or len(vals) < len(default):
-            return list(default)
-        return [float(v) if isinstance(v, (int, float)) else d for v, d in zip(vals, default, strict=False)]
-
 
 @dataclass
 class Document:

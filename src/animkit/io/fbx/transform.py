@@ -125,7 +125,15 @@ class ModelTransform:
 
     @classmethod
     def of(cls, model: Obj) -> ModelTransform:
-        rows = np.array([model.vec(name, (default,) * 3) for name, default in _VECTORS], np.float64).reshape(-1, 3)
+        props = model.props
+        flat: list[float] = []  # each vector's first 3 values, numbers as floats (else the default); absent: default
+        for name, default in _VECTORS:
+            vals = props.get(name)
+            if vals is None or len(vals) < 3:
+                flat += (default, default, default)
+            else:
+                flat += [float(v) if isinstance(v, (int, float)) else default for v in vals[:3]]
+        rows = np.array(flat, np.float64).reshape(-1, 3)
         t, r, s, pre, post, ro, rp, so, sp, gt, gr, gs = rows  # (one array, its rows: one conversion, not twelve)
         active = bool(model.prop("RotationActive", 0))
         order = model.prop("RotationOrder", 0)
