@@ -1313,7 +1313,7 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
 
 #ifdef ANIMKIT_LIBDEFLATE
 /* libdeflate (about twice zlib's speed on FBX arrays), where the system has it: opened once, by its soname (its ABI
- * of these two calls is stable since 1.0; no header needed), never where ANIMKIT_NO_LIBDEFLATE is set.  Only its
+ * of these two calls is stable since 1.0; no header needed), never where ANIMKIT_NO_LIBDEFLATE is set (not 0).  Only its
  * SUCCESS with exactly the declared size is taken: a whole zlib stream, header and Adler-32 checked, which zlib reads
  * to the same bytes; anything else (damaged, cut short, no checksum, longer or shorter) is inflated by zlib, as
  * before, so that every outcome stays zlib's.  (libdeflate reads a little more than zlib: an incomplete Huffman code
@@ -1328,8 +1328,8 @@ static int ld_tried;
 static int libdeflate_ready(void) {
     if (!ld_tried) {
         ld_tried = 1;
-        const char *off = getenv("ANIMKIT_NO_LIBDEFLATE");
-        if (off && *off) return 0;
+        const char *off = getenv("ANIMKIT_NO_LIBDEFLATE");  /* set to anything but empty or 0, as ANIMKIT_NO_NATIVE */
+        if (off && *off && strcmp(off, "0") != 0) return 0;
         static const char *const names[] = {"libdeflate.so.0", "libdeflate.0.dylib", "libdeflate.dylib"};
         for (size_t i = 0; i < sizeof names / sizeof names[0] && !ld_state; i++) {
             void *lib = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
