@@ -1,5 +1,4 @@
-"""Switches read from the environment, in one place (and ``ANIMKIT_NO_LIBDEFLATE``, read by the compiled
-``animkit.io.fbx._fbxbin`` itself: set to anything but empty or ``0``, its zlib arrays are inflated by zlib alone)."""
+"""Switches read from the environment, in one place."""
 
 from __future__ import annotations
 

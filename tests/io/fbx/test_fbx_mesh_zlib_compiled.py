@@ -183,10 +183,11 @@ def _same_tree(a: FBXNode | str, b: FBXNode | str) -> None:
         assert p.dtype == q.dtype and p.tobytes() == q.tobytes() and p.flags.writeable == q.flags.writeable
 
 
-def _zlib_cases() -> list[bytes]:
+@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
     """Whole streams of every array type (levels 0 to 9), streams cut short or without their checksum, with bytes
     past their end, with a byte changed, raw deflate (no zlib header), a declared count above or below the
-    inflated one, empty."""
+    inflated one, empty: the same arrays (read-only, same dtype and bytes) or the same FormatError."""
     rng = np.random.default_rng(5)
     cases: list[bytes] = []
     for code in "fdlibc":
@@ -206,62 +207,12 @@ def _zlib_cases() -> list[bytes]:
             bad[int(rng.integers(0, len(bad)))] ^= 1 << int(rng.integers(0, 8))
             cases.append(_fbx([_zarray(code, values, bytes(bad))]))
     cases.append(_fbx([_zarray("d", np.zeros(0))]))
-    return cases
-
-
-@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
-def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
-    """The cases of ``_zlib_cases``: the same arrays (read-only, same dtype and bytes) or the same FormatError."""
     errors = 0
-    for case in _zlib_cases():
+    for case in cases:
         slow = _tree(case, False)
         errors += isinstance(slow, str)
         _same_tree(_tree(case, True), slow)
     assert errors > 40
-
-
-def zlib_digests() -> list[str]:
-    """A digest of the compiled tree (or the error) of each of ``_zlib_cases`` and each corpus binary FBX."""
-    import hashlib
-
-    def digest(node: FBXNode | str) -> str:
-        if isinstance(node, str):
-            return node
-        h = hashlib.sha256()
-        stack = [node]
-        while stack:
-            n = stack.pop()
-            h.update(f"{n.name}@{n.where}".encode())
-            for p in n.props:
-                h.update(p.dtype.str.encode() + p.tobytes() if isinstance(p, np.ndarray) else repr(p).encode())
-            stack.extend(n.children)
-        return h.hexdigest()
-
-    files = sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx")
-    cases = [*_zlib_cases(), *(d for d in (p.read_bytes() for p in files) if binary.is_binary(d[:32]))]
-    return [digest(_tree(case, True)) for case in cases]
-
-
-@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
-def test_zlib_arrays_inflated_by_libdeflate_equal_those_inflated_by_zlib() -> None:
-    """The compiled walk with libdeflate (where the system has it) and without (``ANIMKIT_NO_LIBDEFLATE``, in a
-    process of its own): the same trees or errors on ``_zlib_cases`` and on every corpus binary FBX."""
-    import json
-    import os
-    import subprocess
-    import sys
-
-    script = ("import importlib.util, json, sys\n"
-              "spec = importlib.util.spec_from_file_location('zlib_cases', sys.argv[1])\n"
-              "module = importlib.util.module_from_spec(spec)\n"
-              "spec.loader.exec_module(module)\n"
-              "print(json.dumps(module.zlib_digests()))\n")
-    env = {**os.environ, "ANIMKIT_NO_LIBDEFLATE": "1", "PYTHONPATH": os.pathsep.join(p for p in sys.path if p)}
-    run = subprocess.run([sys.executable, "-c", script, __file__], capture_output=True, text=True, env=env,
-                         timeout=600, check=True)
-    without = json.loads(run.stdout)
-    assert without == zlib_digests()
-    assert len(without) > 80
 
 
 @pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")

@@ -39,13 +39,12 @@ Pipeline: ``binary.parse_binary`` / ``text.parse_text`` (bytes -> FBXNode tree),
 
 from __future__ import annotations
 
-import mmap
 import os
 from pathlib import Path
 
 from animkit.errors import FormatError, SourcePath, UnsupportedFeatureError
 from animkit.io.collada.animation import TOLERANCE
-from animkit.io.fbx.binary import MAGIC, is_binary, parse_binary
+from animkit.io.fbx.binary import is_binary, parse_binary
 from animkit.io.fbx.convert import build_scene
 from animkit.io.fbx.document import Document, read_document
 from animkit.io.fbx.text import is_ascii_fbx, parse_text
@@ -53,10 +52,6 @@ from animkit.io.fbx.tree import FBXNode
 from animkit.io.registry import Format
 from animkit.io.report import FBX_CHANGES, FBXReport, changes_from_counts
 from animkit.scene.model import Scene
-
-MAP_AT_LEAST = 1 << 18
-"""Binary files from this size (256 KB) are read through a memory map: the whole-file copy and its fresh pages cost
-more than mapping them (a 961 KB file: about 0.5 ms of a 4 ms load)."""
 
 __all__ = ["FBXNode", "FORMAT", "Document", "from_bytes", "load", "parse", "read_document", "sniff"]
 
@@ -70,30 +65,22 @@ def parse(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None =
     """The object graph of FBX bytes (binary or ASCII)."""
     if not data[:64].strip() and not data.strip():  # (the whole file copied only where it starts blank)
         raise FormatError("the file is empty", path, offset=0)
-    if is_binary(data[:64]):
-        return _binary_document(data, path, max_inflated_bytes)
-    if data[:64].find(b"\0") >= 0 and not data.startswith(b";"):
-        raise FormatError("binary data that is not a binary FBX file", path, offset=0)
-    root, version = parse_text(data, path)
+    binary = is_binary(data[:64])
+    if binary:
+        root, version = parse_binary(data, path, max_inflated_bytes)
+    else:
+        if data[:64].find(b"\0") >= 0 and not data.startswith(b";"):
+            raise FormatError("binary data that is not a binary FBX file", path, offset=0)
+        root, version = parse_text(data, path)
     if root.child("Objects") is None:
-        raise FormatError("no Objects section", path, line=1)
-    return read_document(root, version, False, path)
-
-
-def _binary_document(data: bytes | mmap.mmap, path: SourcePath, max_inflated_bytes: int | None) -> Document:
-    root, version = parse_binary(data, path, max_inflated_bytes)
-    if root.child("Objects") is None:
-        raise FormatError("no Objects section", path, offset=0)
-    return read_document(root, version, True, path)
+        raise FormatError("no Objects section", path, offset=0 if binary else None, line=None if binary else 1)
+    return read_document(root, version, binary, path)
 
 
 def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, tolerance: float = TOLERANCE,
                max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from FBX bytes; ``path`` names the file in errors and locates its textures."""
-    return _scene(parse(data, path, max_inflated_bytes), path, tolerance)
-
-
-def _scene(doc: Document, path: str | os.PathLike[str] | None, tolerance: float) -> Scene:
+    doc = parse(data, path, max_inflated_bytes)
     if 0 < doc.version < 6000:
         raise UnsupportedFeatureError(f"{path}: FBX version {doc.version} (before 6.0) is not supported")
     folder = Path(path).parent if path is not None else None
@@ -111,28 +98,9 @@ def _scene(doc: Document, path: str | os.PathLike[str] | None, tolerance: float)
 def load(path: str | os.PathLike[str], tolerance: float = TOLERANCE, max_inflated_bytes: int | None = None) -> Scene:
     """Load a .fbx file (binary or ASCII)."""
     p = Path(path)
-    scene = _scene(_parse_file(p, max_inflated_bytes), p, tolerance)
+    scene = from_bytes(p.read_bytes(), p, tolerance, max_inflated_bytes)
     scene.name = p.stem
     return scene
-
-
-def _parse_file(path: Path, max_inflated_bytes: int | None) -> Document:
-    """``parse`` of the file; a binary one of ``MAP_AT_LEAST`` bytes or more read through a read-only memory map (no
-    copy of the whole file, which the tree does not keep: its arrays are inflated or copied out), closed before the
-    document is used; any other file, or where it cannot be mapped, read."""
-    with open(path, "rb") as fh:
-        mapped = None
-        if is_binary(fh.read(len(MAGIC))) and os.fstat(fh.fileno()).st_size >= MAP_AT_LEAST:
-            try:
-                mapped = mmap.mmap(fh.fileno(), 0, access=mmap.ACCESS_READ)
-            except (OSError, ValueError):  # pragma: no cover - a file system without mmap
-                mapped = None
-        if mapped is not None:
-            with mapped:
-                return _binary_document(mapped, path, max_inflated_bytes)
-        fh.seek(0)
-        data = fh.read()
-    return parse(data, path, max_inflated_bytes)
 
 
 FORMAT = Format(

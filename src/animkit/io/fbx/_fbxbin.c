@@ -11,11 +11,10 @@
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
  * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
  * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
- * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are; from another
- * read-only buffer, an mmap of the file, the bytes are copied out first), a zlib array is inflated here (below),
- * and every other array property (bool, empty, a zlib array declined below, or ``data`` writable) is handed to
- * ``array(code, pos, end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns
- * (value, next pos) or raises.
+ * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are), and
+ * every other array property (zlib, bool, empty, or ``data`` not bytes) is handed to ``array(code, pos,
+ * end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns (value, next
+ * pos) or raises.
  *
  * False is returned at the first broken rule, before anything past it is read: the caller then
  * runs the Python walk, whose FormatError names the place.  The Python code is the reference and
@@ -172,7 +171,6 @@ static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, 
 
 typedef struct {
     PyObject *data, *frombuffer, *dtypes;  /* data NULL: every array to ``array`` */
-    int copy;  /* data is no bytes object (an mmap of the file): raw arrays are copied out, not viewed */
     PyObject *reader;  /* ``array``'s _Reader, whose ``budget`` zlib arrays inflated here draw on; NULL: none here */
     long long budget;
 } Raw;
@@ -203,14 +201,11 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
         return NULL;
     }
     *next = body + (Py_ssize_t)stored;
-    PyObject *src = raw->copy ? PyBytes_FromStringAndSize((const char *)d + body, (Py_ssize_t)stored) : raw->data;
-    if (!src) return NULL;
-    PyObject *args[4] = {src, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
-                         PyLong_FromSsize_t(raw->copy ? 0 : body)};
+    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
     Py_XDECREF(args[2]);
     Py_XDECREF(args[3]);
-    if (raw->copy) Py_DECREF(src);
     return out;
 }
 
@@ -296,10 +291,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
         return NULL;
     }
-    /* a bytes object is viewed by its raw arrays, another read-only buffer (an mmap of the file) copied from (read-only
-     * arrays either way, as the Python reader's slices give); a writable one (bytearray) left to ``array`` */
-    int bytes = view.obj && PyBytes_CheckExact(view.obj);
-    Raw raw = {bytes || view.readonly ? view.obj : NULL, frombuffer, dtypes, !bytes, NULL, 0};
+    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes, NULL, 0};
     if (zlib_reader(array, &raw) < 0) { PyBuffer_Release(&view); return NULL; }
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
@@ -1305,43 +1297,6 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
 
 #ifdef ANIMKIT_ZLIB
 #include <zlib.h>
-#if defined(__unix__) || defined(__APPLE__)
-#include <dlfcn.h>
-#define ANIMKIT_LIBDEFLATE 1
-#endif
-#endif
-
-#ifdef ANIMKIT_LIBDEFLATE
-/* libdeflate (about twice zlib's speed on FBX arrays), where the system has it: opened once, by its soname (its ABI
- * of these two calls is stable since 1.0; no header needed), never where ANIMKIT_NO_LIBDEFLATE is set (not 0).  Only its
- * SUCCESS with exactly the declared size is taken: a whole zlib stream, header and Adler-32 checked, which zlib reads
- * to the same bytes; anything else (damaged, cut short, no checksum, longer or shorter) is inflated by zlib, as
- * before, so that every outcome stays zlib's.  (libdeflate reads a little more than zlib: an incomplete Huffman code
- * of one codeword used in full, or one in the precode; a stream built for that and carrying the Adler-32 of what
- * libdeflate reads loads here where zlib refuses it.) */
-typedef void *(*ld_alloc_t)(void);
-typedef int (*ld_zlib_t)(void *, const void *, size_t, void *, size_t, size_t *, size_t *);
-static void *ld_state;
-static ld_zlib_t ld_zlib;
-static int ld_tried;
-
-static int libdeflate_ready(void) {
-    if (!ld_tried) {
-        ld_tried = 1;
-        const char *off = getenv("ANIMKIT_NO_LIBDEFLATE");  /* set to anything but empty or 0, as ANIMKIT_NO_NATIVE */
-        if (off && *off && strcmp(off, "0") != 0) return 0;
-        static const char *const names[] = {"libdeflate.so.0", "libdeflate.0.dylib", "libdeflate.dylib"};
-        for (size_t i = 0; i < sizeof names / sizeof names[0] && !ld_state; i++) {
-            void *lib = dlopen(names[i], RTLD_NOW | RTLD_LOCAL);
-            if (!lib) continue;
-            ld_alloc_t alloc = (ld_alloc_t)dlsym(lib, "libdeflate_alloc_decompressor");
-            ld_zlib = (ld_zlib_t)dlsym(lib, "libdeflate_zlib_decompress_ex");
-            if (alloc && ld_zlib) ld_state = alloc();
-            if (!ld_state) dlclose(lib);  /* kept open for the process where it is used */
-        }
-    }
-    return ld_state != NULL;
-}
 #endif
 
 static PyObject *S_BUDGET, *S_SELF;  /* made on first use */
@@ -1411,13 +1366,6 @@ static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t st
     }
     PyObject *buf = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
     if (!buf) { PyErr_Clear(); *skip = 1; return NULL; }
-#ifdef ANIMKIT_LIBDEFLATE
-    if (libdeflate_ready()) {
-        size_t used = 0, got = 0;
-        if (ld_zlib(ld_state, d + body, stored, PyBytes_AS_STRING(buf), (size_t)size, &used, &got) == 0 && got == size)
-            goto inflated;
-    }
-#endif
     z_stream zs;
     memset(&zs, 0, sizeof zs);
     if (inflateInit(&zs) != Z_OK) { Py_DECREF(buf); *skip = 1; return NULL; }
@@ -1430,9 +1378,6 @@ static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t st
              (rc == Z_STREAM_END || zs.avail_in == 0);
     inflateEnd(&zs);
     if (!ok) { Py_DECREF(buf); *skip = 1; return NULL; }
-#ifdef ANIMKIT_LIBDEFLATE
-inflated:
-#endif
     raw->budget -= (long long)size;
     *next = body + (Py_ssize_t)stored;
     PyObject *args[4] = {buf, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count), PyLong_FromLong(0)};

@@ -1,12 +1,11 @@
 """Types of the compiled ``animkit.io.fbx._fbxbin`` (src/animkit/io/fbx/_fbxbin.c; used by ``animkit.io.fbx.binary``
 and ``animkit.io.fbx.text``)."""
 
-import mmap
 from collections.abc import Callable
 from typing import Any
 
-def tree(data: bytes | mmap.mmap, wide: bool, node_type: type, root: Any, array: Callable[..., Any],
-         frombuffer: Callable[..., Any], dtypes: tuple[Any, ...], /) -> bool:
+def tree(data: bytes, wide: bool, node_type: type, root: Any, array: Callable[..., Any], frombuffer: Callable[..., Any],
+         dtypes: tuple[Any, ...], /) -> bool:
     """Walks the binary records into ``root``'s children; False where the Python walk must read the file again."""
 
 def text(data: bytes, node_type: type, root: Any, run: Callable[[str], Any], numbers: Callable[[str], Any], /

@@ -18,7 +18,6 @@ linear in the file.
 
 from __future__ import annotations
 
-import mmap
 import struct
 import zlib
 from typing import Any
@@ -61,7 +60,7 @@ def is_binary(head: bytes) -> bool:
 class _Reader:
     """Property decoding with the file's bounds and the inflation budget."""
 
-    def __init__(self, data: bytes | mmap.mmap, where: Where, max_inflated: int) -> None:
+    def __init__(self, data: bytes, where: Where, max_inflated: int) -> None:
         self.data, self.where, self.budget = data, where, max_inflated
 
     def fail(self, reason: str, offset: int) -> Exception:
@@ -143,7 +142,7 @@ class _Reader:
         return arr, body + stored
 
 
-def parse_binary(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_bytes: int | None = None,
+def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
                  compiled: bool | None = None) -> tuple[FBXNode, int]:
     """(root node holding the top-level records, FBX version) of a binary FBX file.
 
@@ -152,7 +151,7 @@ def parse_binary(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_
     Python walk reads the file again, for its error.
     """
     where = Where(path, True)
-    if len(data) < HEADER or not is_binary(data[:HEADER]):
+    if len(data) < HEADER or not is_binary(data):
         raise where.error("not a binary FBX file (no 'Kaydara FBX Binary' header)", 0)
     (version,) = struct.unpack_from("<I", data, 23)
     wide = version >= 7500
@@ -166,7 +165,7 @@ def parse_binary(data: bytes | mmap.mmap, path: SourcePath = None, max_inflated_
     return _walk(data, where, wide, budget), version
 
 
-def _walk(data: bytes | mmap.mmap, where: Where, wide: bool, budget: int) -> FBXNode:
+def _walk(data: bytes, where: Where, wide: bool, budget: int) -> FBXNode:
     """The Python record walk (the reference of ``_fbxbin``)."""
     head = struct.Struct("<QQQB" if wide else "<IIIB")
     reader = _Reader(data, where, budget)
