@@ -787,9 +787,14 @@ fail:
 
 /* -- Unique corner keys ---------------------------------------------------------------------------- */
 
-/* Fibonacci hashing: the top ``bits`` of k times 2**64 / phi (the ids found do not depend on the hash, only the
- * probes' number). */
-static uint64_t slot_of(int64_t k, int bits) { return ((uint64_t)k * 0x9E3779B97F4A7C15ULL) >> (64 - bits); }
+static uint64_t mix64(uint64_t x) {
+    x ^= x >> 33;
+    x *= 0xff51afd7ed558ccdULL;
+    x ^= x >> 33;
+    x *= 0xc4ceb9fe1a85ec53ULL;
+    x ^= x >> 33;
+    return x;
+}
 
 #define KEY_LIMIT ((uint64_t)1 << 62)
 
@@ -803,8 +808,7 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     Py_buffer *views = m > 0 ? PyMem_Calloc((size_t)m, sizeof(Py_buffer)) : NULL;
     Py_buffer first_view = {0}, inverse_view = {0};
     int have_first = 0, have_inverse = 0;
-    int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL;
-    int32_t *slot = NULL;  /* the hash table of distinct ids (-1: empty) */
+    int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL, *slot = NULL;
     if (!views) { if (m > 0) PyErr_NoMemory(); else PyErr_SetString(PyExc_ValueError, "no columns"); goto done; }
     for (; got < m; got++) {
         if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &views[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
@@ -841,32 +845,27 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         if (span == 0 || span >= KEY_LIMIT || product >= (KEY_LIMIT + span - 1) / span) { distinct = -1; goto done; }
         product *= span;  /* < 2**62 */
     }
-    if (n > INT32_MAX) { distinct = -1; goto done; }  /* the slots below hold int32 ids */
     keys = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
     dkey = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
     dfirst = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
-    Py_ssize_t size = 16;  /* at least 1.5 n slots: half empty or more, whatever the share of distinct keys */
-    int bits = 4;
-    while (size < n + n / 2 + 1) { size *= 2; bits++; }
-    slot = PyMem_Malloc(sizeof(int32_t) * (size_t)size);
+    Py_ssize_t size = 16;
+    while (size < 2 * n) size *= 2;
+    slot = PyMem_Malloc(sizeof(int64_t) * (size_t)size);
     if (!keys || !dkey || !dfirst || !slot) { PyErr_NoMemory(); goto done; }
-    {
-        const int64_t *c = (const int64_t *)views[0].buf;
-        for (Py_ssize_t i = 0; i < n; i++) keys[i] = (c[i] - lows[0]) * bases[0];
-    }
-    for (Py_ssize_t j = 1; j < m; j++) {
+    for (Py_ssize_t i = 0; i < n; i++) keys[i] = 0;
+    for (Py_ssize_t j = 0; j < m; j++) {
         const int64_t *c = (const int64_t *)views[j].buf;
         for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i] - lows[j]) * bases[j];
     }
-    memset(slot, 0xff, sizeof(int32_t) * (size_t)size);
+    memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
     int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
     uint64_t mask = (uint64_t)size - 1, largest = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
         int64_t k = keys[i];
-        uint64_t h = slot_of(k, bits);
+        uint64_t h = mix64((uint64_t)k) & mask;
         while (slot[h] >= 0 && dkey[slot[h]] != k) h = (h + 1) & mask;
         if (slot[h] < 0) {
-            slot[h] = (int32_t)count;
+            slot[h] = count;
             dkey[count] = k;
             dfirst[count] = i;
             if ((uint64_t)k > largest) largest = (uint64_t)k;
