@@ -1729,6 +1729,8 @@ static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t 
 static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *gltf_nodes(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1753,6 +1755,8 @@ static PyMethodDef module_methods[] = {
     {"instances", (PyCFunction)(void (*)(void))instances, METH_FASTCALL, "Objects of a class made without __init__, their __dict__ a template and columns."},
     {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
+    {"gltf_nodes", (PyCFunction)(void (*)(void))gltf_nodes, METH_FASTCALL, "A glTF document's plain nodes and those naming a mesh, or None: ask reader.Reader.nodes."},
+    {"gltf_key_tracks", (PyCFunction)(void (*)(void))gltf_key_tracks, METH_FASTCALL, "A glTF animation's STEP / LINEAR TRS samplers and channels, or None: ask reader.plain_animation."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -1799,14 +1803,11 @@ static PyObject *every_array(PyObject *arrays, const char *what, array_check che
     return PyLong_FromLong(verdict);
 }
 
-/* (K, 4) float32 rows whose squared length s = x*x + y*y + z*z + w*w (summed in that order, each step rounded to
- * float32, as validate._plainly_unit's NumPy computes it) lies in [bounds[0], bounds[1]]; NaN fails. */
-static int unit_check(const Py_buffer *v, const void *ctx) {
-    const float lo = ((const float *)ctx)[0], hi = ((const float *)ctx)[1];
-    if (fmt_kind(v) != 'f' || v->itemsize != 4 || v->ndim != 2 || v->shape[1] != 4) return -1;
-    const float *q = v->buf;
+/* 1 when each of the ``rows`` (x, y, z, w) float32 quaternions of q has a squared length in [lo, hi] (unit_check's
+ * sums), else 0. */
+static int quats_unit(const float *q, Py_ssize_t rows, float lo, float hi) {
     int ok = 1;
-    for (Py_ssize_t k = 0; k < v->shape[0]; k++) {
+    for (Py_ssize_t k = 0; k < rows; k++) {
         const float *r = q + 4 * k;
         float s = r[0] * r[0];
         s += r[1] * r[1];
@@ -1815,6 +1816,14 @@ static int unit_check(const Py_buffer *v, const void *ctx) {
         ok &= (s >= lo) & (s <= hi);
     }
     return ok;
+}
+
+/* (K, 4) float32 rows whose squared length s = x*x + y*y + z*z + w*w (summed in that order, each step rounded to
+ * float32, as validate._plainly_unit's NumPy computes it) lies in [bounds[0], bounds[1]]; NaN fails. */
+static int unit_check(const Py_buffer *v, const void *ctx) {
+    const float lo = ((const float *)ctx)[0], hi = ((const float *)ctx)[1];
+    if (fmt_kind(v) != 'f' || v->itemsize != 4 || v->ndim != 2 || v->shape[1] != 4) return -1;
+    return quats_unit(v->buf, v->shape[0], lo, hi);
 }
 
 /* unit_rows(arrays, lo, hi): unit_check over every array (the bounds as float32), -1 for another kind of array
@@ -1829,14 +1838,18 @@ static PyObject *unit_rows(PyObject *self, PyObject *const *args, Py_ssize_t n) 
     return every_array(args[0], "unit_rows: a sequence of arrays", unit_check, bounds);
 }
 
+/* 1 when no t[k+1] - t[k] <= 0 among the ``count`` float64 times (NaN passes, as NumPy's comparison has it). */
+static int times_increasing(const double *t, Py_ssize_t count) {
+    int bad = 0;
+    for (Py_ssize_t k = 1; k < count; k++) bad |= (t[k] - t[k - 1] <= 0);
+    return !bad;
+}
+
 /* A 1-D float64 array with no t[k+1] - t[k] <= 0 (the difference as NumPy computes it: NaN passes, as there). */
 static int increasing_check(const Py_buffer *v, const void *ctx) {
     (void)ctx;
     if (fmt_kind(v) != 'f' || v->itemsize != 8 || v->ndim != 1) return -1;
-    const double *t = v->buf;
-    int bad = 0;
-    for (Py_ssize_t k = 1; k < v->shape[0]; k++) bad |= (t[k] - t[k - 1] <= 0);
-    return !bad;
+    return times_increasing(v->buf, v->shape[0]);
 }
 
 /* increasing(arrays): increasing_check over every array, -1 for another kind of array (the caller then asks
@@ -1862,6 +1875,54 @@ static int gltf_init_keys(void) {
 }
 
 static PyObject *gltf_get(PyObject *d, int key) { return PyDict_GetItemWithError(d, gltf_keys[key]); }
+
+/* Take the key objects of the dict d (a glTF JSON object) that equal one of the ``count`` keys (interned str
+ * objects, or ones taken before; gltf_learn: gltf_keys) as the keys to look up with:
+ * a JSON parser that gives every "count" of a document one str object (orjson does) then has each lookup find its
+ * key by identity, not by comparing the characters.  The same str values, so every lookup finds what it found. */
+static void gltf_learn_names(PyObject *d, PyObject **keys, int count) {
+    Py_ssize_t pos = 0;
+    PyObject *key, *value;
+    if (d == NULL || !PyDict_CheckExact(d)) return;
+    while (PyDict_Next(d, &pos, &key, &value)) {
+        int k = 0;
+        if (!PyUnicode_CheckExact(key)) continue;
+        while (k < count && keys[k] != key) k++;
+        if (k < count) continue;  /* already the one looked up with */
+        for (k = 0; k < count; k++) {
+            const int cmp = PyUnicode_Compare(key, keys[k]);
+            if (cmp == -1 && PyErr_Occurred()) {
+                PyErr_Clear();
+                return;
+            }
+            if (cmp == 0) {
+                Py_INCREF(key);
+                Py_SETREF(keys[k], key);
+                break;
+            }
+        }
+    }
+}
+
+static void gltf_learn(PyObject *d) { gltf_learn_names(d, gltf_keys, 17); }
+
+static int gltf_int(PyObject *d, int key, long long dflt, int sign, long long *out);
+
+/* gltf_learn of the JSON objects a read looks at first: ``first`` of ``items`` (a list) and, for an accessor, its
+ * bufferView of ``views`` (else NULL), or, for a channel, its target. */
+static void gltf_learn_first(PyObject *items, Py_ssize_t first, PyObject *views) {
+    if (!PyList_Check(items) || first < 0 || first >= PyList_GET_SIZE(items)) return;
+    PyObject *d = PyList_GET_ITEM(items, first);
+    if (!PyDict_CheckExact(d)) return;
+    gltf_learn(d);
+    if (views != NULL) {
+        long long v;
+        if (gltf_int(d, K_BUFFERVIEW, -1, 0, &v) && v < PyList_GET_SIZE(views)) gltf_learn(PyList_GET_ITEM(views, v));
+    } else {
+        gltf_learn(gltf_get(d, K_TARGET));
+    }
+    PyErr_Clear();
+}
 
 /* The exact Python int d[key] (``dflt`` when absent and dflt >= 0) into *out, in [0, 2**40) (negative allowed when
  * ``sign``): 1, or 0 for anything else (absent without default, another type, out of that range). */
@@ -1902,58 +1963,70 @@ static int gltf_itemsize(long long component) {
     }
 }
 
+/* The plain run of accessor ``i`` by accessors.read_plain's rules (exact Python ints only, every number under
+ * 2**40) into row: buffer, first byte, count, width, componentType.  1, or 0 when it is not plain or holds
+ * anything this declines (an error set on the way is the caller's to clear). */
+static int gltf_run(PyObject *accs, PyObject *views, PyObject *lens, long long i, long long *row) {
+    long long component, view_index, count, offset, buffer, start, length, buflen, stride;
+    int overflow = 0;
+    if (i < 0 || i >= PyList_GET_SIZE(accs)) return 0;
+    PyObject *acc = PyList_GET_ITEM(accs, i);
+    if (!PyDict_CheckExact(acc)) return 0;
+    if (!gltf_int(acc, K_COMPONENTTYPE, -1, 1, &component)) return 0;
+    const int size = gltf_itemsize(component), width = gltf_width(gltf_get(acc, K_TYPE));
+    if (!size || !width || gltf_get(acc, K_SPARSE) != NULL) return 0;
+    PyObject *norm = gltf_get(acc, K_NORMALIZED);
+    if (norm != NULL && norm != Py_None && norm != Py_False) return 0;
+    if (!gltf_int(acc, K_BUFFERVIEW, -1, 0, &view_index) || !gltf_int(acc, K_COUNT, -1, 0, &count)
+        || !gltf_int(acc, K_BYTEOFFSET, 0, 0, &offset) || count <= 0 || view_index >= PyList_GET_SIZE(views))
+        return 0;
+    PyObject *view = PyList_GET_ITEM(views, view_index);
+    if (!PyDict_CheckExact(view) || !gltf_int(view, K_BUFFER, -1, 0, &buffer) || !gltf_int(view, K_BYTEOFFSET, 0, 0, &start)
+        || !gltf_int(view, K_BYTELENGTH, -1, 0, &length) || buffer >= PyList_GET_SIZE(lens))
+        return 0;
+    PyObject *bl = PyList_GET_ITEM(lens, buffer);
+    if (!PyLong_CheckExact(bl)) return 0;
+    buflen = PyLong_AsLongLongAndOverflow(bl, &overflow);
+    if (overflow || buflen < 0) return 0;
+    const long long elem = (long long)size * width;
+    PyObject *so = gltf_get(view, K_BYTESTRIDE);
+    if (so != NULL && so != Py_None) {
+        if (!gltf_int(view, K_BYTESTRIDE, -1, 0, &stride) || stride != elem) return 0;
+    }
+    if (offset + elem * count > length || start + length > buflen || (start + offset) % size) return 0;
+    row[0] = buffer;
+    row[1] = start + offset;
+    row[2] = count;
+    row[3] = width;
+    row[4] = component;
+    return 1;
+}
+
 /* gltf_runs(accessors, views, buffer_lengths, indices): where each accessor of ``indices`` lies, as bytes of
- * int64 rows (buffer, first byte, count, width, componentType), when every one is plain by
- * accessors.read_plain's rules (checked here with exact Python ints only, every number under 2**40); None when
- * one is not, or is anything this declines (a float count, a huge offset ...): the caller then asks the Python
- * reference, accessors.plain_runs, which decides. */
+ * int64 rows (gltf_run's), when every one is plain; None when one is not, or is anything this declines (a float
+ * count, a huge offset ...): the caller then asks the Python reference, accessors.plain_runs, which decides. */
 static PyObject *gltf_runs(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     if (n != 4 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyList_Check(args[2]) || !PyList_Check(args[3])) {
         PyErr_SetString(PyExc_TypeError, "gltf_runs(accessors: list, views: list, buffer_lengths: list, indices: list)");
         return NULL;
     }
     if (!gltf_init_keys()) return NULL;
-    PyObject *accs = args[0], *views = args[1], *lens = args[2], *idx = args[3];
+    PyObject *idx = args[3];
     const Py_ssize_t m = PyList_GET_SIZE(idx);
+    if (m && PyLong_CheckExact(PyList_GET_ITEM(idx, 0))) {
+        const Py_ssize_t first = PyLong_AsSsize_t(PyList_GET_ITEM(idx, 0));
+        if (first == -1) PyErr_Clear();
+        gltf_learn_first(args[0], first, args[1]);
+    }
     PyObject *out = PyBytes_FromStringAndSize(NULL, m * 5 * (Py_ssize_t)sizeof(long long));
     if (!out) return NULL;
     long long *row = (long long *)PyBytes_AS_STRING(out);
     for (Py_ssize_t k = 0; k < m; k++, row += 5) {
         PyObject *io = PyList_GET_ITEM(idx, k);
-        long long i, component, view_index, count, offset, buffer, start, length, buflen, stride;
         int overflow = 0;
         if (!PyLong_CheckExact(io)) goto decline;
-        i = PyLong_AsLongLongAndOverflow(io, &overflow);
-        if (overflow || i < 0 || i >= PyList_GET_SIZE(accs)) goto decline;
-        PyObject *acc = PyList_GET_ITEM(accs, i);
-        if (!PyDict_CheckExact(acc)) goto decline;
-        if (!gltf_int(acc, K_COMPONENTTYPE, -1, 1, &component)) goto decline;
-        const int size = gltf_itemsize(component), width = gltf_width(gltf_get(acc, K_TYPE));
-        if (!size || !width || gltf_get(acc, K_SPARSE) != NULL) goto decline;
-        PyObject *norm = gltf_get(acc, K_NORMALIZED);
-        if (norm != NULL && norm != Py_None && norm != Py_False) goto decline;
-        if (!gltf_int(acc, K_BUFFERVIEW, -1, 0, &view_index) || !gltf_int(acc, K_COUNT, -1, 0, &count)
-            || !gltf_int(acc, K_BYTEOFFSET, 0, 0, &offset) || count <= 0 || view_index >= PyList_GET_SIZE(views))
-            goto decline;
-        PyObject *view = PyList_GET_ITEM(views, view_index);
-        if (!PyDict_CheckExact(view) || !gltf_int(view, K_BUFFER, -1, 0, &buffer) || !gltf_int(view, K_BYTEOFFSET, 0, 0, &start)
-            || !gltf_int(view, K_BYTELENGTH, -1, 0, &length) || buffer >= PyList_GET_SIZE(lens))
-            goto decline;
-        PyObject *bl = PyList_GET_ITEM(lens, buffer);
-        if (!PyLong_CheckExact(bl)) goto decline;
-        buflen = PyLong_AsLongLongAndOverflow(bl, &overflow);
-        if (overflow || buflen < 0) goto decline;
-        const long long elem = (long long)size * width;
-        PyObject *so = gltf_get(view, K_BYTESTRIDE);
-        if (so != NULL && so != Py_None) {
-            if (!gltf_int(view, K_BYTESTRIDE, -1, 0, &stride) || stride != elem) goto decline;
-        }
-        if (offset + elem * count > length || start + length > buflen || (start + offset) % size) goto decline;
-        row[0] = buffer;
-        row[1] = start + offset;
-        row[2] = count;
-        row[3] = width;
-        row[4] = component;
+        const long long i = PyLong_AsLongLongAndOverflow(io, &overflow);
+        if (overflow || !gltf_run(args[0], args[1], args[2], i, row)) goto decline;
     }
     return out;
 decline:
@@ -1969,13 +2042,43 @@ static int gltf_code(PyObject *s, const char *const *names, int count) {
     return -1;
 }
 
+static const char *const gltf_paths[] = {"translation", "rotation", "scale", "weights"};
+static const char *const gltf_modes[] = {"STEP", "LINEAR", "CUBICSPLINE"};
+
+/* One channel of a glTF animation by the rules of reader.plain_tracks: 1 with row = (node, path: index in
+ * model.PATHS, mode: 0 STEP 1 LINEAR 2 CUBICSPLINE, input, output), 0 for a channel that is not ours (no node,
+ * another path), -1 for one that is not plain or holds anything this declines. */
+static int gltf_track(PyObject *ch, PyObject *samplers, long long nodes, long long *row) {
+    PyObject *target, *node_o, *path_o;
+    if (!PyDict_CheckExact(ch) || (target = gltf_get(ch, K_TARGET)) == NULL || !PyDict_CheckExact(target)) return -1;
+    node_o = gltf_get(target, K_NODE);
+    path_o = gltf_get(target, K_PATH);
+    if (node_o == NULL || node_o == Py_None) return 0;  /* animation pointers are not ours */
+    if (path_o != NULL && path_o != Py_None && !PyUnicode_CheckExact(path_o)) return -1;
+    const int path = gltf_code(path_o, gltf_paths, 4);
+    if (path < 0) return 0;  /* unknown paths are not ours */
+    long long node, si, ti, oi;
+    if (!gltf_int(target, K_NODE, -1, 0, &node) || node >= nodes || !gltf_int(ch, K_SAMPLER, -1, 0, &si)
+        || si >= PyList_GET_SIZE(samplers))
+        return -1;
+    PyObject *gs = PyList_GET_ITEM(samplers, si);
+    if (!PyDict_CheckExact(gs)) return -1;
+    PyObject *mode_o = gltf_get(gs, K_INTERPOLATION);
+    const int mode = mode_o == NULL ? 1 : gltf_code(mode_o, gltf_modes, 3);
+    if (mode < 0 || !gltf_int(gs, K_INPUT, -1, 1, &ti) || !gltf_int(gs, K_OUTPUT, -1, 1, &oi)) return -1;
+    row[0] = node;
+    row[1] = path;
+    row[2] = mode;
+    row[3] = ti;
+    row[4] = oi;
+    return 1;
+}
+
 /* gltf_tracks(channels, samplers, node_count): the plain channels of a glTF animation as bytes of int64 rows
- * (node, path: index in model.PATHS, mode: 0 STEP 1 LINEAR 2 CUBICSPLINE, input, output), the channels without
- * a node or with another path left out, by the rules of reader.plain_tracks (its Python reference); None when a
- * channel is not plain or holds anything this declines (the caller then asks plain_tracks, which decides). */
+ * (gltf_track's), the channels without a node or with another path left out, by the rules of
+ * reader.plain_tracks (its Python reference); None when a channel is not plain or holds anything this declines
+ * (the caller then asks plain_tracks, which decides). */
 static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    static const char *const paths[] = {"translation", "rotation", "scale", "weights"};
-    static const char *const modes[] = {"STEP", "LINEAR", "CUBICSPLINE"};
     long long nodes;
     if (n != 3 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
         || (nodes = PyLong_AsLongLong(args[2])) < 0) {
@@ -1985,43 +2088,24 @@ static PyObject *gltf_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n
     if (!gltf_init_keys()) return NULL;
     PyObject *channels = args[0], *samplers = args[1];
     const Py_ssize_t m = PyList_GET_SIZE(channels);
+    gltf_learn_first(channels, 0, NULL);
+    gltf_learn_first(samplers, 0, NULL);
     PyObject *out = PyBytes_FromStringAndSize(NULL, m * 5 * (Py_ssize_t)sizeof(long long));
     if (!out) return NULL;
     long long *row = (long long *)PyBytes_AS_STRING(out);
     Py_ssize_t kept = 0;
     for (Py_ssize_t k = 0; k < m; k++) {
-        PyObject *ch = PyList_GET_ITEM(channels, k), *target, *node_o, *path_o;
-        if (!PyDict_CheckExact(ch) || (target = gltf_get(ch, K_TARGET)) == NULL || !PyDict_CheckExact(target))
-            goto decline;
-        node_o = gltf_get(target, K_NODE);
-        path_o = gltf_get(target, K_PATH);
-        if (node_o == NULL || node_o == Py_None) continue;  /* animation pointers are not ours */
-        if (path_o != NULL && path_o != Py_None && !PyUnicode_CheckExact(path_o)) goto decline;
-        const int path = gltf_code(path_o, paths, 4);
-        if (path < 0) continue;  /* unknown paths are not ours */
-        long long node, si, ti, oi;
-        if (!gltf_int(target, K_NODE, -1, 0, &node) || node >= nodes || !gltf_int(ch, K_SAMPLER, -1, 0, &si)
-            || si >= PyList_GET_SIZE(samplers))
-            goto decline;
-        PyObject *gs = PyList_GET_ITEM(samplers, si);
-        if (!PyDict_CheckExact(gs)) goto decline;
-        PyObject *mode_o = gltf_get(gs, K_INTERPOLATION);
-        const int mode = mode_o == NULL ? 1 : gltf_code(mode_o, modes, 3);
-        if (mode < 0 || !gltf_int(gs, K_INPUT, -1, 1, &ti) || !gltf_int(gs, K_OUTPUT, -1, 1, &oi)) goto decline;
-        row[0] = node;
-        row[1] = path;
-        row[2] = mode;
-        row[3] = ti;
-        row[4] = oi;
-        row += 5;
-        kept++;
+        const int got = gltf_track(PyList_GET_ITEM(channels, k), samplers, nodes, row);
+        if (got < 0) {
+            PyErr_Clear();
+            Py_DECREF(out);
+            Py_RETURN_NONE;
+        }
+        row += 5 * got;
+        kept += got;
     }
     if (_PyBytes_Resize(&out, kept * 5 * (Py_ssize_t)sizeof(long long)) < 0) return NULL;
     return out;
-decline:
-    PyErr_Clear();
-    Py_DECREF(out);
-    Py_RETURN_NONE;
 }
 
 /* gltf_gather(buffer, runs, itemsize): one bytearray holding, one after another, the runs (int64 rows of
@@ -2272,4 +2356,373 @@ static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n)
     }
     PyBuffer_Release(&v);
     return PyLong_FromLong(ok);
+}
+
+/* gltf_key_tracks(channels, samplers, node_count, accessors, views, buffers, lo, hi, block, paths, modes,
+ *                 samplers_made, channels_made): reader.plain_animation's STEP / LINEAR translation / rotation /
+ * scale animations in one call: the tracks (gltf_track), the runs of their inputs and outputs (gltf_run: float32
+ * SCALAR inputs, float32 outputs of the path's width and the input's count), each input's key times as float64
+ * (strictly increasing: increasing_check) and the outputs copied (the rotations' rows unit_check'ed within the
+ * float32 bounds lo, hi), then (samplers, channels) as reader.Reader.key_tracks makes them: the lists of
+ * ``instances`` with samplers_made = (Sampler, template, ("times", "values", "interpolation")) and
+ * channels_made = (Channel, template, ("sampler", "node", "path")), sampler k driving the k-th track, ``paths`` /
+ * ``modes`` the str objects of model.PATHS and the glTF interpolations.  The times of an input and the values
+ * of each width are rows of one block each, ``block(bytearray, width)`` (width 0: the float64 times) made into
+ * an array that is sliced here, one view per input (its samplers share it) and per track.  None for anything
+ * else (a weights or CUBICSPLINE track, no track, a check failing, a field this declines): the caller then
+ * runs the Python path, which decides (and gives its errors and warnings). */
+typedef struct {
+    long long track[5];       /* gltf_track's row */
+    long long in[5], out[5];  /* gltf_run's rows of the input and the output */
+    Py_ssize_t slot;          /* the input's index among the distinct inputs */
+} KeyTrack;
+
+/* block[a:b] */
+static PyObject *slice_rows(PyObject *block, long long a, long long b) {
+    PyObject *lo = PyLong_FromLongLong(a), *hi = lo ? PyLong_FromLongLong(b) : NULL;
+    PyObject *sl = hi ? PySlice_New(lo, hi, NULL) : NULL;
+    PyObject *out = sl ? PyObject_GetItem(block, sl) : NULL;
+    Py_XDECREF(lo);
+    Py_XDECREF(hi);
+    Py_XDECREF(sl);
+    return out;
+}
+
+/* ``instances(made[0], made[1], made[2], columns)`` of a tuple ``columns`` (NULL: an error is set): a new
+ * reference, or NULL with an error set. */
+static PyObject *made_of(PyObject *made, PyObject *columns) {
+    if (!columns) return NULL;
+    PyObject *argv[4] = {PyTuple_GET_ITEM(made, 0), PyTuple_GET_ITEM(made, 1), PyTuple_GET_ITEM(made, 2), columns};
+    PyObject *out = instances(NULL, argv, 4);
+    Py_DECREF(columns);
+    return out;
+}
+
+/* Py_XDECREF of each of the ``count`` references. */
+static void drop(PyObject **refs, int count) {
+    for (int k = 0; k < count; k++) Py_XDECREF(refs[k]);
+}
+
+/* None, the error of a declined call cleared (the caller then runs its Python path). */
+static PyObject *declined(void) {
+    PyErr_Clear();
+    Py_RETURN_NONE;
+}
+
+/* The tracks of an animation's channels with their runs (the checks of gltf_key_tracks) into tr, their distinct
+ * inputs' first tracks into first, the counts into *kept / *distinct and the float32 items of each width into
+ * items: 1, or 0 when one is not such a track (or an allocation fails). */
+static int key_tracks_of(PyObject *const *args, long long nodes, PyObject *lens, KeyTrack *tr, Py_ssize_t *first,
+                         Py_ssize_t *kept, Py_ssize_t *distinct, long long *items) {
+    static const int path_width[] = {3, 4, 3};
+    const Py_ssize_t m = PyList_GET_SIZE(args[0]);
+    size_t cap = 16;
+    while (cap < 2 * (size_t)m) cap <<= 1;
+    Py_ssize_t *table = malloc(cap * sizeof(Py_ssize_t));  /* open addressing: the slot of an input, -1 free */
+    if (!table) {
+        PyErr_NoMemory();
+        return 0;
+    }
+    for (size_t h = 0; h < cap; h++) table[h] = -1;
+    int ok = 1;
+    for (Py_ssize_t k = 0; k < m && ok; k++) {
+        KeyTrack *t = tr + *kept;
+        const int got = gltf_track(PyList_GET_ITEM(args[0], k), args[1], nodes, t->track);
+        if (got <= 0) {
+            ok = got == 0;
+            continue;
+        }
+        const long long path = t->track[1], mode = t->track[2];
+        size_t h = ((size_t)t->track[3] * (size_t)0x9E3779B97F4A7C15ull) & (cap - 1);
+        while (table[h] >= 0 && tr[first[table[h]]].track[3] != t->track[3]) h = (h + 1) & (cap - 1);
+        if (table[h] >= 0) {  /* an input seen before: its run */
+            memcpy(t->in, tr[first[table[h]]].in, sizeof t->in);
+        } else if (!gltf_run(args[3], args[4], lens, t->track[3], t->in) || t->in[4] != 5126 || t->in[3] != 1) {
+            ok = 0;
+            continue;
+        }
+        if (path > 2 || mode > 1 || !gltf_run(args[3], args[4], lens, t->track[4], t->out) || t->out[4] != 5126
+            || t->out[3] != path_width[path] || t->out[2] != t->in[2]) {
+            ok = 0;
+            continue;
+        }
+        if (table[h] < 0) {
+            table[h] = *distinct;
+            first[(*distinct)++] = *kept;
+            items[0] += t->in[2];
+        }
+        t->slot = table[h];
+        items[t->out[3]] += t->out[2] * t->out[3];
+        (*kept)++;
+    }
+    free(table);
+    return ok && *kept > 0;
+}
+
+static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    long long nodes;
+    double lo_d, hi_d;
+    if (n != 13 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
+        || (nodes = PyLong_AsLongLong(args[2])) < 0 || !PyList_Check(args[3]) || !PyList_Check(args[4])
+        || !PyList_Check(args[5]) || arg_float(args[6], &lo_d) < 0 || arg_float(args[7], &hi_d) < 0
+        || !PyCallable_Check(args[8]) || !PyTuple_CheckExact(args[9]) || PyTuple_GET_SIZE(args[9]) != 4
+        || !PyTuple_CheckExact(args[10]) || PyTuple_GET_SIZE(args[10]) != 3 || !PyTuple_CheckExact(args[11])
+        || PyTuple_GET_SIZE(args[11]) != 3 || !PyTuple_CheckExact(args[12]) || PyTuple_GET_SIZE(args[12]) != 3) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_TypeError, "gltf_key_tracks(channels, samplers, node_count, accessors, views, buffers, "
+                                             "lo, hi, block, paths, modes, samplers_made, channels_made)");
+        return NULL;
+    }
+    if (!gltf_init_keys()) return NULL;
+    PyObject *buffers = args[5];
+    const float lo = (float)lo_d, hi = (float)hi_d;
+    const Py_ssize_t m = PyList_GET_SIZE(args[0]), nb = PyList_GET_SIZE(buffers);
+    PyObject *result = NULL, *lens = PyList_New(nb), *bytes[5] = {NULL, NULL, NULL, NULL, NULL};
+    PyObject *blocks[5] = {NULL, NULL, NULL, NULL, NULL}, *cols[6] = {NULL, NULL, NULL, NULL, NULL, NULL}, *slots = NULL;
+    KeyTrack *tr = malloc((size_t)(m ? m : 1) * sizeof(KeyTrack));
+    Py_ssize_t *first = malloc((size_t)(m ? m : 1) * sizeof(Py_ssize_t));
+    Py_ssize_t kept = 0, distinct = 0;
+    long long items[5] = {0, 0, 0, 0, 0};  /* [0]: key times, [3] / [4]: the float32 values of width 3 / 4 */
+    int bad = 0;
+    if (!lens || !tr || !first) {
+        if (!PyErr_Occurred()) PyErr_NoMemory();
+        goto fail;
+    }
+    gltf_learn_first(args[0], 0, NULL);
+    gltf_learn_first(args[1], 0, NULL);
+    gltf_learn_first(args[3], 0, args[4]);
+    for (Py_ssize_t b = 0; b < nb; b++) {
+        PyObject *buf = PyList_GET_ITEM(buffers, b), *len;
+        if (!PyBytes_CheckExact(buf)) goto decline;
+        if (!(len = PyLong_FromSsize_t(PyBytes_GET_SIZE(buf)))) goto fail;
+        PyList_SET_ITEM(lens, b, len);
+    }
+    if (!key_tracks_of(args, nodes, lens, tr, first, &kept, &distinct, items)) goto decline;
+    for (int w = 0; w < 5; w++)
+        if ((w == 0 || items[w]) && !(bytes[w] = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(items[w] * (w ? 4 : 8)))))
+            goto fail;
+    double *tt = (double *)PyByteArray_AS_STRING(bytes[0]);
+    for (Py_ssize_t s = 0; s < distinct && !bad; s++) {  /* the key times, float64, strictly increasing */
+        const KeyTrack *t = tr + first[s];
+        const float *src = (const float *)(PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->in[0])) + t->in[1]);
+        for (long long k = 0; k < t->in[2]; k++) tt[k] = (double)src[k];
+        bad |= !times_increasing(tt, (Py_ssize_t)t->in[2]);
+        tt += t->in[2];
+    }
+    float *dst[5] = {NULL, NULL, NULL, NULL, NULL};
+    for (int w = 3; w < 5; w++) dst[w] = bytes[w] ? (float *)PyByteArray_AS_STRING(bytes[w]) : NULL;
+    for (Py_ssize_t k = 0; k < kept && !bad; k++) {  /* the outputs, the rotations plainly of unit length */
+        const KeyTrack *t = tr + k;
+        const long long w = t->out[3];
+        memcpy(dst[w], PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->out[0])) + t->out[1], (size_t)(t->out[2] * w * 4));
+        if (t->track[1] == 1) bad |= !quats_unit(dst[w], (Py_ssize_t)t->out[2], lo, hi);
+        dst[w] += t->out[2] * w;
+    }
+    if (bad) goto decline;
+    for (int w = 0; w < 5; w++)
+        if (bytes[w] && !(blocks[w] = PyObject_CallFunction(args[8], "Oi", bytes[w], w))) goto fail;
+    if (!(slots = PyList_New(distinct))) goto fail;
+    long long at = 0;
+    for (Py_ssize_t s = 0; s < distinct; s++) {  /* one times array per input */
+        const long long count = tr[first[s]].in[2];
+        PyObject *piece = slice_rows(blocks[0], at, at + count);
+        if (!piece) goto fail;
+        PyList_SET_ITEM(slots, s, piece);
+        at += count;
+    }
+    for (int j = 0; j < 6; j++)  /* times, values, interpolation | sampler, node, path */
+        if (!(cols[j] = PyList_New(kept))) goto fail;
+    long long row_at[5] = {0, 0, 0, 0, 0};
+    for (Py_ssize_t k = 0; k < kept; k++) {
+        const KeyTrack *t = tr + k;
+        const long long w = t->out[3];
+        PyObject *fixed[3] = {PyList_GET_ITEM(slots, t->slot), PyTuple_GET_ITEM(args[10], t->track[2]),
+                              PyTuple_GET_ITEM(args[9], t->track[1])};
+        for (int j = 0; j < 3; j++) {
+            Py_INCREF(fixed[j]);
+            PyList_SET_ITEM(cols[j == 0 ? 0 : j == 1 ? 2 : 5], k, fixed[j]);
+        }
+        PyObject *values = slice_rows(blocks[w], row_at[w], row_at[w] + t->out[2]);
+        PyObject *index = values ? PyLong_FromSsize_t(k) : NULL, *node = index ? PyLong_FromLongLong(t->track[0]) : NULL;
+        row_at[w] += t->out[2];
+        if (!node) {
+            Py_XDECREF(values);
+            Py_XDECREF(index);
+            goto fail;  /* (the lists' unset items are NULL: freed as nothing) */
+        }
+        PyList_SET_ITEM(cols[1], k, values);
+        PyList_SET_ITEM(cols[3], k, index);
+        PyList_SET_ITEM(cols[4], k, node);
+    }
+    PyObject *smps = made_of(args[11], PyTuple_Pack(3, cols[0], cols[1], cols[2]));
+    PyObject *chs = smps ? made_of(args[12], PyTuple_Pack(3, cols[3], cols[4], cols[5])) : NULL;
+    if (chs) result = PyTuple_Pack(2, smps, chs);
+    Py_XDECREF(smps);
+    Py_XDECREF(chs);
+    goto done;
+decline:
+    result = declined();
+    goto done;
+fail:
+    Py_CLEAR(result);
+done:
+    free(tr);
+    free(first);
+    Py_XDECREF(lens);
+    Py_XDECREF(slots);
+    drop(bytes, 5);
+    drop(blocks, 5);
+    drop(cols, 6);
+    return result;
+}
+
+/* ------------------------------------------------------------------ glTF nodes (reader.Reader.nodes) */
+
+/* The number of a JSON item into *out as NumPy's float64 conversion makes it: an exact float, or an exact int of
+ * magnitude under 2**53 (exactly a double): 1; 0 for anything else (the caller declines). */
+static int json_number(PyObject *v, double *out) {
+    if (PyFloat_CheckExact(v)) {
+        *out = PyFloat_AS_DOUBLE(v);
+        return 1;
+    }
+    if (PyLong_CheckExact(v)) {
+        int overflow = 0;
+        const long long x = PyLong_AsLongLongAndOverflow(v, &overflow);
+        if (overflow || (x == -1 && PyErr_Occurred()) || x >= ((long long)1 << 53) || x <= -((long long)1 << 53)) {
+            PyErr_Clear();
+            return 0;
+        }
+        *out = (double)x;
+        return 1;
+    }
+    return 0;
+}
+
+/* d[key] as ``size`` numbers into out (left as it is when absent or None): 1, or 0 for anything but an exact list
+ * of ``size`` json_number items. */
+static int json_row(PyObject *d, PyObject *key, int size, double *out) {
+    PyObject *v = PyDict_GetItemWithError(d, key);
+    if (v == NULL) return !PyErr_Occurred();
+    if (v == Py_None) return 1;
+    if (!PyList_CheckExact(v) || PyList_GET_SIZE(v) != size) return 0;
+    for (int j = 0; j < size; j++)
+        if (!json_number(PyList_GET_ITEM(v, j), out + j)) return 0;
+    return 1;
+}
+
+/* gltf_nodes(nodes, rows, made, tol): the Scene nodes of a document's JSON node objects, (nodes, the indices of
+ * those naming a mesh), as reader.Reader.nodes makes them when every node is plain (its parents from the
+ * children lists, then Reader.plain_nodes, its Python reference): every node an exact dict with no matrix (or
+ * null), a str name or none, translation / rotation / scale absent, null or a list of 3 / 4 / 3 exact floats or
+ * ints (under 2**53), children absent, null or a list of exact ints naming nodes in range (no node twice, none
+ * itself), extras an exact dict (copied), another value or none, and every rotation plainly of unit length (its
+ * float64 length within tol of 1).  The transforms are the rows of three blocks, ``rows(bytearray, width)``
+ * making each an (N, width) float64 array; ``made``: (Node, template, names) for ``instances`` (names: name,
+ * parent, translation, rotation, scale, extras).  None for anything else: the caller then reads the nodes in
+ * Python, with its errors and warnings. */
+static PyObject *gltf_nodes(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    static const char *const names[] = {"name", "children", "matrix", "translation", "rotation", "scale", "extras", "mesh"};
+    static PyObject *keys[8];
+    double tol;
+    if (n != 4 || !PyList_Check(args[0]) || !PyCallable_Check(args[1]) || !PyTuple_CheckExact(args[2])
+        || PyTuple_GET_SIZE(args[2]) != 3 || arg_float(args[3], &tol) < 0) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "gltf_nodes(nodes: list, rows, made: tuple, tol)");
+        return NULL;
+    }
+    for (int k = 0; k < 8; k++)
+        if (!keys[k] && !(keys[k] = PyUnicode_InternFromString(names[k]))) return NULL;
+    PyObject *nodes = args[0];
+    const Py_ssize_t m = PyList_GET_SIZE(nodes);
+    if (m == 0) Py_RETURN_NONE;
+    PyObject *result = NULL, *bytes[3] = {NULL, NULL, NULL}, *blocks[3] = {NULL, NULL, NULL}, *cols[6] = {NULL, NULL, NULL, NULL, NULL, NULL};
+    PyObject *meshes = NULL;
+    static const int widths[3] = {3, 4, 3};
+    static const double defaults[3][4] = {{0.0, 0.0, 0.0, 0.0}, {0.0, 0.0, 0.0, 1.0}, {1.0, 1.0, 1.0, 0.0}};
+    Py_ssize_t *parents = malloc((size_t)m * sizeof(Py_ssize_t));
+    if (!parents) return PyErr_NoMemory();
+    for (Py_ssize_t i = 0; i < m; i++) parents[i] = -1;
+    gltf_learn_names(PyList_GET_ITEM(nodes, 0), keys, 8);
+    for (int j = 0; j < 3; j++)
+        if (!(bytes[j] = PyByteArray_FromStringAndSize(NULL, m * widths[j] * (Py_ssize_t)sizeof(double)))) goto fail;
+    if (!(cols[0] = PyList_New(m)) || !(cols[5] = PyList_New(m)) || !(meshes = PyList_New(0))) goto fail;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        PyObject *d = PyList_GET_ITEM(nodes, i), *v;
+        if (!PyDict_CheckExact(d)) goto decline;
+        if ((v = PyDict_GetItemWithError(d, keys[2])) != NULL && v != Py_None) goto decline;  /* a matrix */
+        if ((v = PyDict_GetItemWithError(d, keys[1])) != NULL && v != Py_None) {  /* children */
+            if (!PyList_CheckExact(v)) goto decline;
+            for (Py_ssize_t k = 0; k < PyList_GET_SIZE(v); k++) {
+                PyObject *c = PyList_GET_ITEM(v, k);
+                int overflow = 0;
+                if (!PyLong_CheckExact(c)) goto decline;
+                const long long ci = PyLong_AsLongLongAndOverflow(c, &overflow);
+                if (overflow || ci < 0 || ci >= m || ci == i || parents[ci] >= 0) goto decline;
+                parents[ci] = i;
+            }
+        }
+        PyObject *name = PyDict_GetItemWithError(d, keys[0]);
+        if (name == NULL || name == Py_None || (PyUnicode_CheckExact(name) && PyUnicode_GET_LENGTH(name) == 0)) {
+            name = PyUnicode_FromStringAndSize(NULL, 0);  /* name or "" */
+            if (!name) goto fail;
+        } else if (PyUnicode_CheckExact(name)) {
+            Py_INCREF(name);
+        } else {
+            goto decline;
+        }
+        PyList_SET_ITEM(cols[0], i, name);
+        for (int j = 0; j < 3; j++) {
+            double *row = (double *)PyByteArray_AS_STRING(bytes[j]) + i * widths[j];
+            memcpy(row, defaults[j], (size_t)widths[j] * sizeof(double));
+            if (!json_row(d, keys[3 + j], widths[j], row)) goto decline;
+        }
+        const double *q = (const double *)PyByteArray_AS_STRING(bytes[1]) + i * 4;
+        const double length = sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
+        if (!(fabs(length - 1.0) <= tol)) goto decline;  /* not plainly unit: the Python path warns or refuses */
+        PyObject *extras = PyDict_GetItemWithError(d, keys[6]);
+        if (extras != NULL && PyDict_Check(extras) && !PyDict_CheckExact(extras)) goto decline;
+        extras = extras != NULL && PyDict_CheckExact(extras) && PyDict_GET_SIZE(extras) ? PyDict_Copy(extras) : PyDict_New();
+        if (!extras) goto fail;
+        PyList_SET_ITEM(cols[5], i, extras);
+        if ((v = PyDict_GetItemWithError(d, keys[7])) != NULL && v != Py_None) {
+            PyObject *index = PyLong_FromSsize_t(i);
+            if (!index || PyList_Append(meshes, index) < 0) {
+                Py_XDECREF(index);
+                goto fail;
+            }
+            Py_DECREF(index);
+        }
+        if (PyErr_Occurred()) goto decline;
+    }
+    if (!(cols[1] = PyList_New(m))) goto fail;
+    for (Py_ssize_t i = 0; i < m; i++) {
+        PyObject *p = PyLong_FromSsize_t(parents[i]);
+        if (!p) goto fail;
+        PyList_SET_ITEM(cols[1], i, p);
+    }
+    for (int j = 0; j < 3; j++) {
+        if (!(blocks[j] = PyObject_CallFunction(args[1], "Oi", bytes[j], widths[j]))) goto fail;
+        if (!(cols[2 + j] = PySequence_List(blocks[j]))) goto fail;
+        if (PyList_GET_SIZE(cols[2 + j]) != m) {
+            PyErr_SetString(PyExc_ValueError, "gltf_nodes: rows() gave another number of rows");
+            goto fail;
+        }
+    }
+    PyObject *made = made_of(args[2], PyTuple_Pack(6, cols[0], cols[1], cols[2], cols[3], cols[4], cols[5]));
+    if (made) {
+        result = PyTuple_Pack(2, made, meshes);
+        Py_DECREF(made);
+    }
+    goto done;
+decline:
+    result = declined();
+    goto done;
+fail:
+    Py_CLEAR(result);
+done:
+    free(parents);
+    drop(bytes, 3);
+    drop(blocks, 3);
+    drop(cols, 6);
+    Py_XDECREF(meshes);
+    return result;
 }

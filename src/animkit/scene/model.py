@@ -142,6 +142,8 @@ _NODE_STORED: dict[str, Any] = {"name": "", "parent": -1, "translation": None, "
                                 "mesh": None, "skin": None, "extras": None}
 """The fields of a ``Node.from_blocks`` node, in order (mesh and skin None, the others then set)."""
 _NODE_NAMES = ("name", "parent", "translation", "rotation", "scale", "extras")
+NODES_MADE: tuple[type, dict[str, Any], tuple[str, ...]] = (Node, _NODE_STORED, _NODE_NAMES)
+"""``instances``' (class, template, names) of ``Node.from_blocks`` (for a compiled loader that makes them itself)."""
 
 
 @dataclass
@@ -503,6 +505,10 @@ class Channel:
 
 
 _CHANNEL_NAMES = ("sampler", "node", "path")
+SAMPLERS_STORED: tuple[type, dict[str, Any], tuple[str, ...]] = (Sampler, _STORED, _STORED_NAMES)
+"""``instances``' (class, template, names) of ``Sampler.stored_many`` (for a compiled loader that makes them itself)."""
+CHANNELS_MADE: tuple[type, dict[str, Any], tuple[str, ...]] = (Channel, {}, _CHANNEL_NAMES)
+"""``instances``' (class, template, names) of ``Channel.many``."""
 
 
 @dataclass

@@ -169,6 +169,8 @@ def surely_unit(rotations: list[np.ndarray], compiled: bool | None = None) -> bo
 
 _UNIT_LO, _UNIT_HI = float(np.float32((1.0 - QUAT_TOL / 2) ** 2)), float(np.float32((1.0 + QUAT_TOL / 2) ** 2))
 """``_plainly_unit``'s bounds as a float32 array is compared with them (NumPy casts the Python float to float32)."""
+UNIT_BOUNDS = (_UNIT_LO, _UNIT_HI)
+"""``surely_unit``'s squared-length bounds (for a compiled loader that checks its rotations itself)."""
 
 
 def strictly_increasing(times: list[np.ndarray], compiled: bool | None = None) -> bool:

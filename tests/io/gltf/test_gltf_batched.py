@@ -9,9 +9,11 @@ with fields changed at random (the C call may decline, never disagree).
 
 from __future__ import annotations
 
+import dataclasses
 import importlib
 import json
 import random
+import re
 import warnings
 from pathlib import Path
 from typing import Any
@@ -70,20 +72,28 @@ def test_batched_reads_equal_the_per_item_reads(tmp_path: Path, monkeypatch: pyt
     assert fast.nodes and (fast.animations or fast.meshes)
 
 
+@pytest.mark.parametrize("compiled", [False, True])
 @pytest.mark.parametrize("rel", MODELS[:3])
-def test_animations_are_read_in_blocks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, rel: str) -> None:
-    """Every TRS output of the file comes out of read_plain_many, the views of a few blocks (what the finite
-    check then looks at once), and the node transforms are rows of three blocks."""
+def test_animations_are_read_in_blocks(tmp_path: Path, monkeypatch: pytest.MonkeyPatch, rel: str, compiled: bool) -> None:
+    """Every TRS output of the file is a view of a few blocks (what the finite check then looks at once): out of
+    read_plain_many on the Python path, out of one block per width in ``_native.gltf_key_tracks`` when compiled;
+    the node transforms are rows of three blocks."""
+    if compiled and not accessors.COMPILED:
+        pytest.skip("animkit._native is not built (or ANIMKIT_NO_NATIVE is set)")
     path = _written(tmp_path, rel, ".glb")
     calls: list[int] = []
     many = reader.read_plain_many
     monkeypatch.setattr(reader, "read_plain_many", lambda t, b, i: calls.append(len(i)) or many(t, b, i))
+    monkeypatch.setattr(reader, "COMPILED", compiled)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         scene = read_gltf(path)
     trs = [s for a in scene.animations for c, s in zip(a.channels, a.samplers, strict=False) if c.path != "weights"]
-    assert sum(calls) >= len(trs)
     assert all(s.values.base is not None for s in trs)
+    if compiled:
+        assert not calls and len({id(s.values.base) for s in trs}) <= 2 * len(scene.animations)
+    else:
+        assert sum(calls) >= len(trs)
     assert len({id(n.translation.base) for n in scene.nodes if n.translation.base is not None}) <= 2
 
 
@@ -247,3 +257,122 @@ def test_gltf_gather_refuses_runs_outside_the_buffer_before_multiplying():
     for bad in [(0, 0, -1, -3, 0), (0, 0, 1 << 39, 16, 0), (0, 61, 1, 4, 0), (0, -1, 1, 1, 0), (0, 0, 1, 17, 0)]:
         with pytest.raises(ValueError, match="outside the buffer"):
             gather(bad)
+
+
+def _reader_of(doc: dict[str, Any], binary: bytes, path: Path, nodes: int) -> reader.Reader:
+    """A Reader of the JSON ``doc`` and its binary chunk, with ``nodes`` plain Scene nodes (what the animations
+    then target)."""
+    r = reader.Reader(reader.JsonObject(doc), [binary], path.parent, path)
+    r.scene.nodes = [reader.Node(name=str(i)) for i in range(nodes)]
+    return r
+
+
+def _damaged(binary: bytes, rng: random.Random) -> bytes:
+    """``binary`` with a few float32 items changed: NaN, infinity, a repeated or negative time, a zero."""
+    data = bytearray(binary)
+    for _ in range(rng.randint(1, 4)):
+        at = rng.randrange(0, len(data) - 4) // 4 * 4
+        data[at:at + 4] = np.float32(rng.choice([np.nan, np.inf, -1.0, 0.0, 2.0, 1e-3])).tobytes()
+    return bytes(data)
+
+
+@NATIVE
+def test_compiled_key_tracks_equal_the_python_reading(tmp_path: Path) -> None:
+    """``_native.gltf_key_tracks`` (plain STEP / LINEAR TRS animations in one call) gives what the Python path of
+    ``Reader.plain_animation`` gives wherever it answers: on real files' animations and on thousands of copies
+    with JSON fields changed at random or float items of the binary damaged (NaN, repeated times, off-unit
+    rotations); where it declines, the Python path reads the animation, with its errors and warnings."""
+    args = (accessors.NATIVE, reader.UNIT_BOUNDS, reader._block, reader.PATHS, reader._MODES)
+    native, bounds, block, paths, modes = args
+    rng = random.Random(25)
+    answered = declined = 0
+    for rel in (MODELS[0], MODELS[2]):
+        path = _written(tmp_path, rel, ".glb")
+        text, binary = reader.split_glb(path.read_bytes(), path)
+        doc = json.loads(text)
+        assert binary is not None
+        anim = doc["animations"][0]
+        for trial in range(600):
+            data = binary if trial % 3 else _damaged(binary, rng)
+            mutated = dict(doc)
+            if trial % 2:
+                mutated["accessors"] = _mutated(doc["accessors"], rng)
+                mutated["bufferViews"] = _mutated(doc["bufferViews"], rng)
+                mutated["animations"] = [{**anim, "samplers": _mutated(anim["samplers"], rng), "channels": [
+                    {**ch, "target": _mutated([ch["target"]], rng)[0]} if isinstance(ch.get("target"), dict) else ch
+                    for ch in _mutated(anim["channels"], rng)]}]
+            r = _reader_of(mutated, data, path, len(doc["nodes"]) + 2)
+            ga = r.gltf.animations[0]
+            r.tables = accessors.raw_tables(r.gltf)
+            items = ga._items
+            made = native.gltf_key_tracks(items["channels"], items["samplers"], len(r.scene.nodes), *r.tables,
+                                          r.buffers, *bounds, block, paths, modes, reader.SAMPLERS_STORED,
+                                          reader.CHANNELS_MADE)
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")
+                ref = r.plain_animation(0, ga, compiled=False)
+            if made is None:
+                declined += 1
+                continue
+            answered += 1
+            assert ref is not None
+            assert same_records(made[0], ref.samplers) and same_records(made[1], ref.channels)
+            fast = r.plain_animation(0, ga)
+            assert fast is not None and same_records(fast, ref)
+    assert answered > 200 and declined > 200
+
+
+def _read_nodes(doc: dict[str, Any], binary: bytes, path: Path, compiled: bool) -> list[Any] | tuple[str, str]:
+    """The Scene nodes ``Reader.nodes`` makes of ``doc`` (its meshes read first), or (the exception or the
+    first warning's type, message)."""
+    r = _reader_of(doc, binary, path, 0)
+    r.meshes()
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error")
+            r.nodes(compiled=compiled)
+    except (FormatError, LossyConversionWarning, TypeError, ValueError, AttributeError) as exc:
+        return type(exc).__name__, re.sub(r" at 0x[0-9a-f]+", "", str(exc))  # (a JsonObject's repr names its address)
+    for node in r.scene.nodes:  # a name that is a JSON object comes through wrapped: compare what it wraps
+        node.name = getattr(node.name, "_items", node.name)
+    return r.scene.nodes
+
+
+@NATIVE
+def test_compiled_nodes_equal_the_python_reading(tmp_path: Path) -> None:
+    """``_native.gltf_nodes`` (parents, transforms, names, extras and the nodes naming a mesh, in one call) gives
+    the nodes of the Python path (``Reader.nodes(compiled=False)``) wherever it answers, on a real file's nodes
+    and on thousands of copies with fields changed at random (children naming a node twice, themselves or out of
+    range, matrices, off-unit rotations, ints, bools, strings and huge numbers); it declines where the Python
+    path raises or warns."""
+    path = _written(tmp_path, MODELS[0], ".glb")
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    assert binary is not None
+    odd = _ODD + ([1, 2, 3], [0.0, 0.0, 0.0, 1.0], [0, 0, 0, 2], [1, 2], [1.5, True, 2], [2 ** 53, 0, 0],
+                  [1e308, 1e308, 0], {"k": [1]}, [0, 1], [5], [1, 1], "n", 7.5)
+    rng = random.Random(7)
+    answered = declined = 0
+    for trial in range(1500):
+        nodes = [dict(n) for n in doc["nodes"]]
+        if trial:
+            for _ in range(rng.randint(1, 3)):
+                node = rng.choice(nodes)
+                key = rng.choice(["name", "children", "matrix", "translation", "rotation", "scale", "extras", "mesh"])
+                if rng.random() < 0.2:
+                    node.pop(key, None)
+                else:
+                    node[key] = rng.choice(odd)
+        made = accessors.NATIVE.gltf_nodes(nodes, reader._rows, reader.NODES_MADE, reader.QUAT_TOL / 2)
+        ref, fast = (_read_nodes({**doc, "nodes": nodes}, binary, path, compiled) for compiled in (False, True))
+        assert type(ref) is type(fast) and (same_records(ref, fast) if isinstance(ref, list) else ref == fast)
+        if made is None:
+            declined += 1
+            continue
+        answered += 1
+        assert made[1] == [i for i, n in enumerate(nodes) if n.get("mesh") is not None]
+        if isinstance(ref, list):  # (else a node names a mesh or skin it has not: attach_mesh's error, either way)
+            assert same_records(made[0], [dataclasses.replace(n, mesh=None, skin=None) for n in ref[:len(nodes)]])
+        else:
+            assert "names mesh" in ref[1] or "names skin" in ref[1]
+    assert answered > 200 and declined > 200

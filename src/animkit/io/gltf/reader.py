@@ -41,8 +41,11 @@ from animkit.io.gltf.materials import read_material
 from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import (
+    CHANNELS_MADE,
+    NODES_MADE,
     PATH_WIDTH,
     PATHS,
+    SAMPLERS_STORED,
     Animation,
     Channel,
     ChannelPath,
@@ -55,7 +58,7 @@ from animkit.scene.model import (
 )
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
+from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, strictly_increasing, surely_unit
 
 try:
     import orjson as _orjson
@@ -399,7 +402,18 @@ class Reader:
 
     # -- nodes, skins ---------------------------------------------------------------------------
 
-    def nodes(self) -> None:
+    def nodes(self, compiled: bool | None = None) -> None:
+        """The Scene's nodes, their meshes attached.  ``compiled``: None first asks ``_native.gltf_nodes`` (the
+        parents, ``plain_nodes`` and the nodes naming a mesh, in one C call) when ``COMPILED``; False only the
+        Python path (which also reads whatever the C call declines)."""
+        raw = self.raw_nodes()
+        if (COMPILED if compiled is None else compiled) and raw is not None:
+            made = NATIVE.gltf_nodes(raw, _rows, NODES_MADE, QUAT_TOL / 2)
+            if made is not None:
+                self.scene.nodes.extend(made[0])
+                for i in made[1]:
+                    self.attach_mesh(i, JsonObject(raw[i]))  # (what gltf.nodes[i] wraps)
+                return
         gnodes = self.gltf.nodes or []
         parents = [-1] * len(gnodes)  # (a list: item reads and writes cost a tenth of an int64 array's)
         for i, gn in enumerate(gnodes):
@@ -419,6 +433,12 @@ class Reader:
             items = getattr(gn, "_items", None)
             if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
                 self.attach_mesh(i, gn)
+
+    def raw_nodes(self) -> list[Any] | None:
+        """The document's ``nodes`` as parsed (a list, JSON objects unwrapped), None where it is not a list."""
+        items = getattr(self.gltf, "_items", None)
+        raw = items.get("nodes") if isinstance(items, dict) else None
+        return raw if type(raw) is list else None
 
     def plain_nodes(self, gnodes: list[Any], parents: list[int]) -> list[Node] | None:
         """The nodes ``node`` makes of ``gnodes``, all at once, when every one is plain; else None (then ``node``
@@ -514,7 +534,8 @@ class Reader:
             target.mesh, target.skin = sm, skin
 
     def skins(self) -> None:
-        n = len(self.gltf.nodes or [])
+        listed = self.raw_nodes()
+        n = len(listed) if listed is not None else len(self.gltf.nodes or [])  # (the list, without wrapping its nodes)
         for s, gs in enumerate(self.gltf.skins or []):
             joints = list(gs.joints or [])
             if not all(isinstance(j, int) and 0 <= j < n for j in joints):
@@ -538,7 +559,7 @@ class Reader:
         fast = self.plain_animation(a, ga)
         return fast if fast is not None else self.checked_animation(a, ga)
 
-    def plain_animation(self, a: int, ga: Any) -> Animation | None:
+    def plain_animation(self, a: int, ga: Any, compiled: bool | None = None) -> Animation | None:
         """Animation ``a`` when every channel is plain, else None (``checked_animation`` then reads it).
 
         Plain: each channel targets a node in range with a TRS path (or weights, read as
@@ -551,6 +572,10 @@ class Reader:
         file of many short tracks spends its time in the per-call costs); the numbers are the ones
         ``checked_animation`` gives, and anything it would reject, warn about or fix goes to it,
         so its errors and warnings are unchanged.
+
+        ``compiled``: None first asks ``_native.gltf_key_tracks`` (all of this for STEP / LINEAR TRS tracks, the
+        samplers and channels ``key_tracks`` makes, in one C call) when ``COMPILED``; False only this Python
+        reference (which also decides whatever the C call declines).
         """
         items = getattr(ga, "_items", None)
         if self.tables is False:
@@ -560,6 +585,13 @@ class Reader:
         channels, samplers = items.get("channels") or [], items.get("samplers")
         if not isinstance(channels, list) or not isinstance(samplers, list):
             return None
+        if COMPILED if compiled is None else compiled:
+            made = NATIVE.gltf_key_tracks(channels, samplers, len(self.scene.nodes), *self.tables, self.buffers,
+                                          *UNIT_BOUNDS, _block, PATHS, _MODES, SAMPLERS_STORED, CHANNELS_MADE)
+            if made is not None:
+                anim = Animation(name=ga.name or f"animation_{a}")
+                anim.samplers, anim.channels = made
+                return anim
         accessors = self.tables[0]
         tracks = plain_tracks(channels, samplers, len(self.scene.nodes))
         if tracks is None:
@@ -749,6 +781,17 @@ def _identity(node: Node) -> bool:
     close = 1e-8 + 1e-5  # allclose: |a - b| <= atol + rtol * |b|, b = 1
     return (all(abs(v) <= 1e-8 for v in node.translation.tolist()) and all(abs(v - 1.0) <= close for v in node.scale.tolist())
             and abs(abs(float(node.rotation[3])) - 1.0) <= close)
+
+
+def _block(data: bytearray, width: int) -> np.ndarray:
+    """The array ``_native.gltf_key_tracks`` cuts its views from: float64 key times (``width`` 0), else (R, width)
+    float32 rows."""
+    return np.frombuffer(data, np.float64) if width == 0 else np.frombuffer(data, np.float32).reshape(-1, width)
+
+
+def _rows(data: bytearray, width: int) -> np.ndarray:
+    """The (N, width) float64 block ``_native.gltf_nodes`` gives each node a row of."""
+    return np.frombuffer(data, np.float64).reshape(-1, width)
 
 
 def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
