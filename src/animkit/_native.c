@@ -1688,16 +1688,17 @@ static PyObject *real_path(PyObject *self, PyObject *arg) {
 typedef int (*array_check)(const Py_buffer *v, const void *ctx);
 static PyObject *every_array(PyObject *arrays, const char *what, array_check check, const void *ctx);
 
+/* 1 when none of the m floats is NaN or infinite, else 0. */
+static int floats_finite(const float *f, Py_ssize_t m) {
+    for (Py_ssize_t k = 0; k < m; k++)
+        if (!isfinite(f[k])) return 0;
+    return 1;
+}
+
 static int finite_check(const Py_buffer *v, const void *ctx) {
     (void)ctx;
     const char kind = fmt_kind(v);
-    if (kind == 'f' && v->itemsize == 4) {
-        const float *f = v->buf;
-        const Py_ssize_t m = v->len / 4;
-        for (Py_ssize_t k = 0; k < m; k++)
-            if (!isfinite(f[k])) return 0;
-        return 1;
-    }
+    if (kind == 'f' && v->itemsize == 4) return floats_finite(v->buf, v->len / 4);
     if (kind == 'f' && v->itemsize == 8) {
         const double *d = v->buf;
         const Py_ssize_t m = v->len / 8;
@@ -2363,12 +2364,13 @@ static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n)
  * scale animations in one call: the tracks (gltf_track), the runs of their inputs and outputs (gltf_run: float32
  * SCALAR inputs, float32 outputs of the path's width and the input's count), each input's key times as float64
  * (strictly increasing: increasing_check) and the outputs copied (the rotations' rows unit_check'ed within the
- * float32 bounds lo, hi), then (samplers, channels) as reader.Reader.key_tracks makes them: the lists of
+ * float32 bounds lo, hi), then (samplers, channels, finite) as reader.Reader.key_tracks makes them: the lists of
  * ``instances`` with samplers_made = (Sampler, template, ("times", "values", "interpolation")) and
  * channels_made = (Channel, template, ("sampler", "node", "path")), sampler k driving the k-th track, ``paths`` /
  * ``modes`` the str objects of model.PATHS and the glTF interpolations.  The times of an input and the values
  * of each width are rows of one block each, ``block(bytearray, width)`` (width 0: the float64 times) made into
- * an array that is sliced here, one view per input (its samplers share it) and per track.  None for anything
+ * an array that is sliced here, one view per input (its samplers share it) and per track.  A third item says
+ * whether every key time and value is finite.  None for anything
  * else (a weights or CUBICSPLINE track, no track, a check failing, a field this declines): the caller then
  * runs the Python path, which decides (and gives its errors and warnings). */
 typedef struct {
@@ -2483,7 +2485,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     Py_ssize_t *first = malloc((size_t)(m ? m : 1) * sizeof(Py_ssize_t));
     Py_ssize_t kept = 0, distinct = 0;
     long long items[5] = {0, 0, 0, 0, 0};  /* [0]: key times, [3] / [4]: the float32 values of width 3 / 4 */
-    int bad = 0;
+    int bad = 0, finite = 1;
     if (!lens || !tr || !first) {
         if (!PyErr_Occurred()) PyErr_NoMemory();
         goto fail;
@@ -2507,6 +2509,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
         const float *src = (const float *)(PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->in[0])) + t->in[1]);
         for (long long k = 0; k < t->in[2]; k++) tt[k] = (double)src[k];
         bad |= !times_increasing(tt, (Py_ssize_t)t->in[2]);
+        finite &= floats_finite(src, (Py_ssize_t)t->in[2]);
         tt += t->in[2];
     }
     float *dst[5] = {NULL, NULL, NULL, NULL, NULL};
@@ -2516,6 +2519,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
         const long long w = t->out[3];
         memcpy(dst[w], PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->out[0])) + t->out[1], (size_t)(t->out[2] * w * 4));
         if (t->track[1] == 1) bad |= !quats_unit(dst[w], (Py_ssize_t)t->out[2], lo, hi);
+        finite &= floats_finite(dst[w], (Py_ssize_t)(t->out[2] * w));
         dst[w] += t->out[2] * w;
     }
     if (bad) goto decline;
@@ -2556,7 +2560,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     }
     PyObject *smps = made_of(args[11], PyTuple_Pack(3, cols[0], cols[1], cols[2]));
     PyObject *chs = smps ? made_of(args[12], PyTuple_Pack(3, cols[3], cols[4], cols[5])) : NULL;
-    if (chs) result = PyTuple_Pack(2, smps, chs);
+    if (chs) result = Py_BuildValue("(OOO)", smps, chs, finite ? Py_True : Py_False);
     Py_XDECREF(smps);
     Py_XDECREF(chs);
     goto done;

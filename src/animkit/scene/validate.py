@@ -190,12 +190,15 @@ def strictly_increasing(times: list[np.ndarray], compiled: bool | None = None) -
     return not bad.any()
 
 
-def _keys_and_rotations_ok(scene: Scene) -> bool:
+def _keys_and_rotations_ok(scene: Scene, proven: frozenset[int] = frozenset()) -> bool:
     """True when every sampler's times strictly increase and every rotation channel's keys are unit
-    quaternions: the two numeric checks of ``_check_animations``, over all samplers at once."""
+    quaternions: the two numeric checks of ``_check_animations``, over all samplers at once (of the animations
+    not in ``proven``, whose numbers passed them)."""
     times: list[np.ndarray] = []
     rotations: list[np.ndarray] = []
     for anim in scene.animations:
+        if id(anim) in proven:
+            continue
         times.extend(map(_TIMES, anim.samplers))  # smp.times of each
         for ch in anim.channels:
             if ch.path == "rotation" and 0 <= ch.sampler < len(anim.samplers):
@@ -227,9 +230,18 @@ def _plainly_fine(anim: Animation, num_nodes: int) -> bool:
                and PATH_WIDTH.get(c.path) == samplers[c.sampler].values.shape[1] for c in anim.channels)
 
 
-def _check_animations(scene: Scene) -> Iterator[str]:
-    numbers_ok = _keys_and_rotations_ok(scene)  # then the loop below skips its per-sampler NumPy calls
+def _nodes_in_range(anim: Animation, num_nodes: int) -> bool:
+    """The node part of ``_plainly_fine``: every channel drives a node (an int) in range."""
+    return all(type(c.node) is int and 0 <= c.node < num_nodes for c in anim.channels)
+
+
+def _check_animations(scene: Scene, proven: frozenset[int] = frozenset()) -> Iterator[str]:
+    """``proven``: the ids of animations whose samplers the caller vouches for (``validate``): only their channels'
+    nodes are looked at (``_nodes_in_range``)."""
+    numbers_ok = _keys_and_rotations_ok(scene, proven)  # then the loop below skips its per-sampler NumPy calls
     for a, anim in enumerate(scene.animations):
+        if id(anim) in proven and _nodes_in_range(anim, len(scene.nodes)):
+            continue  # nothing below would be found
         if numbers_ok and _plainly_fine(anim, len(scene.nodes)):
             continue  # nothing below would be found
         label = f"animation {a} ({anim.name!r})"
@@ -292,8 +304,9 @@ SMALL = 4096
 """Arrays with fewer elements than this are checked together, one isfinite over their concatenation."""
 
 
-def _arrays(scene: Scene) -> list[np.ndarray]:
-    """Every array ``nonfinite`` looks at (a list built with plain attribute reads: a scene has thousands)."""
+def _arrays(scene: Scene, proven: frozenset[int] = frozenset()) -> list[np.ndarray]:
+    """Every array ``nonfinite`` looks at (a list built with plain attribute reads: a scene has thousands), but
+    those of the samplers of the animations in ``proven`` (finite, as ``validate``'s caller vouches)."""
     out: list[np.ndarray] = []
     add = out.append
     for node in scene.nodes:
@@ -307,6 +320,8 @@ def _arrays(scene: Scene) -> list[np.ndarray]:
     for skin in scene.skins:
         add(skin.inverse_bind)
     for anim in scene.animations:
+        if id(anim) in proven:
+            continue
         for smp in anim.samplers:
             for a in (smp.times, smp.values, smp.in_tangents, smp.out_tangents, smp.tcb):  # SAMPLER_ARRAYS
                 if a is not None:
@@ -357,20 +372,21 @@ def _finite(arrays: Iterable[np.ndarray]) -> bool:
     return not small or bool(np.isfinite(np.concatenate(small, dtype=np.float64)).all())
 
 
-def all_finite(scene: Scene, compiled: bool | None = None) -> bool:
-    """True when no array of the scene holds NaN or infinity (``finite_arrays``; ``compiled`` as there).
+def all_finite(scene: Scene, compiled: bool | None = None, proven: frozenset[int] = frozenset()) -> bool:
+    """True when no array of the scene holds NaN or infinity (``finite_arrays``; ``compiled`` as there; the
+    samplers of ``proven`` animations are not looked at, see ``validate``).
 
     One check per scene rather than per array: a file has thousands of small
     node and key arrays, where the per-call cost of isfinite is the whole cost.
     """
-    return finite_arrays(_arrays(scene), compiled)
+    return finite_arrays(_arrays(scene, proven), compiled)
 
 
-def nonfinite(scene: Scene) -> Iterator[str]:
+def nonfinite(scene: Scene, proven: frozenset[int] = frozenset()) -> Iterator[str]:
     """Every array of the scene holding NaN or infinity, named: node transforms, mesh vertex data and
     morph targets, inverse bind matrices, key times, values and tangents.  Loaders raise FormatError
     with these, writers refuse to write them."""
-    if all_finite(scene):  # the usual case, in one pass; the loops below name what is not
+    if all_finite(scene, proven=proven):  # the usual case, in one pass; the loops below name what is not
         return
     for i, node in enumerate(scene.nodes):
         for attr in ("translation", "rotation", "scale"):
@@ -408,9 +424,22 @@ CHECKS: tuple[Callable[[Scene], Iterator[str]], ...] = (
 )
 
 
-def validate(scene: Scene, raise_errors: bool = True) -> list[str]:
-    """Run every invariant check; raise ValidationError unless ``raise_errors`` is False."""
-    findings = [f for check in CHECKS for f in check(scene)]
+PROVABLE: tuple[Callable[..., Iterator[str]], ...] = (nonfinite, _check_animations)
+"""The checks that take ``validate``'s ``proven`` animations."""
+
+
+def validate(scene: Scene, raise_errors: bool = True, proven: Iterable[Animation] = ()) -> list[str]:
+    """Run every invariant check; raise ValidationError unless ``raise_errors`` is False.
+
+    ``proven``: animations of the scene whose samplers the caller built and checked itself, so that what the
+    checks find in them is nothing but what their channels' nodes may give: every sampler STEP or LINEAR, not
+    one-hot, with keys, its times strictly increasing, its values 2-D and every number finite, every channel
+    naming a sampler in range with a TRS path of its width and rotations plainly of unit length
+    (``surely_unit``).  Their samplers are not looked at again (a loader's proof, e.g. the glTF reader's compiled
+    animations); the findings are the same."""
+    known = frozenset(map(id, proven))
+    findings = [f for check in CHECKS for f in (check(scene, known) if known and check in PROVABLE  # type: ignore[call-arg]
+                                                  else check(scene))]
     if findings and raise_errors:
         raise ValidationError(findings)
     return findings

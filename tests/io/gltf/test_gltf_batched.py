@@ -376,3 +376,58 @@ def test_compiled_nodes_equal_the_python_reading(tmp_path: Path) -> None:
         else:
             assert "names mesh" in ref[1] or "names skin" in ref[1]
     assert answered > 200 and declined > 200
+
+
+@NATIVE
+@pytest.mark.parametrize("rel", [MODELS[0], MODELS[2], MODELS[4]])
+def test_proven_animations_leave_the_findings_and_errors_as_they_are(tmp_path: Path, monkeypatch: pytest.MonkeyPatch,
+                                                                     rel: str) -> None:
+    """The animations ``_native.gltf_key_tracks`` made (``Reader.proven``) are not checked again by validate but
+    for their channels' nodes: the findings are those of the full checks, on the scene read and with channels
+    sent to nodes out of range; damaged files (NaN, repeated times, off-unit rotations in the binary) raise
+    the errors they raise with every check run."""
+    path = _written(tmp_path, rel, ".glb")
+    validate = importlib.import_module("animkit.scene.validate")
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        r = reader.read(path.read_bytes(), path)
+    assert r.proven and all(any(a is p for a in r.scene.animations) for p in r.proven)
+    assert validate.validate(r.scene, raise_errors=False, proven=r.proven) == validate.validate(r.scene, False) == []
+    rng = random.Random(5)
+    for _ in range(20):
+        anim = rng.choice(r.proven)
+        ch = rng.choice(anim.channels)
+        ch.node = rng.choice([-1, -2, len(r.scene.nodes), len(r.scene.nodes) + 5, 0])
+        assert validate.validate(r.scene, False, r.proven) == validate.validate(r.scene, False)
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    assert binary is not None
+    full = validate.validate
+    damaged = tmp_path / "damaged.glb"
+    outcomes = set()
+    for _ in range(150):
+        data = _damaged(binary, rng)
+        damaged.write_bytes(_glb_of(text, data))
+        got = []
+        for everything in (False, True):
+            if everything:  # every check, whatever the reader proved
+                monkeypatch.setattr(validate, "validate", lambda scene, raise_errors=True, proven=(): full(scene, raise_errors))
+            try:
+                with warnings.catch_warnings():
+                    warnings.simplefilter("ignore")
+                    got.append(("ok", len(read_gltf(damaged).animations)))
+            except FormatError as exc:
+                got.append(("error", str(exc)))
+            monkeypatch.setattr(validate, "validate", full)
+        assert got[0] == got[1]
+        outcomes.add(got[0][0])
+    assert outcomes == {"ok", "error"}
+
+
+def _glb_of(text: bytes, binary: bytes) -> bytes:
+    """A GLB of a JSON chunk and a BIN chunk (each padded to 4 bytes)."""
+    import struct
+
+    text = text + b" " * (-len(text) % 4)
+    binary = binary + b"\0" * (-len(binary) % 4)
+    body = struct.pack("<II", len(text), reader.CHUNK_JSON) + text + struct.pack("<II", len(binary), reader.CHUNK_BIN) + binary
+    return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body

@@ -269,6 +269,7 @@ class Reader:
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
         self.tables: Any = False  # accessors.raw_tables, made when first needed
+        self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
         if self.tables is False:
@@ -590,7 +591,9 @@ class Reader:
                                           *UNIT_BOUNDS, _block, PATHS, _MODES, SAMPLERS_STORED, CHANNELS_MADE)
             if made is not None:
                 anim = Animation(name=ga.name or f"animation_{a}")
-                anim.samplers, anim.channels = made
+                anim.samplers, anim.channels, finite = made
+                if finite:  # what validate's checks of its samplers would find: nothing (see ``load``)
+                    self.proven.append(anim)
                 return anim
         accessors = self.tables[0]
         tracks = plain_tracks(channels, samplers, len(self.scene.nodes))
@@ -801,6 +804,11 @@ def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
 
 def read_document(data: bytes, path: Path) -> Scene:
     """Scene of the glTF / GLB bytes ``data`` of the file ``path`` (its folder holds .bin and images)."""
+    return read(data, path).scene
+
+
+def read(data: bytes, path: Path) -> Reader:
+    """The read of ``read_document`` (its ``scene``, and what it proved: ``proven``)."""
     if data[:4] == GLB_MAGIC:
         text, glb_bin = split_glb(data, path)
     else:
@@ -828,7 +836,7 @@ def read_document(data: bytes, path: Path) -> Scene:
             sort_nodes(r.scene)
         except ValidationError as exc:
             raise FormatError(f"bad node hierarchy: {exc}", path) from None
-    return r.scene
+    return r
 
 
 def load(path: str | os.PathLike[str], **options: Any) -> Scene:
@@ -841,7 +849,8 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
     if not data:
         raise FormatError("the file is empty", p, offset=0)
     try:
-        scene = read_document(data, p)
+        reader = read(data, p)
+        scene = reader.scene
     except (FormatError, UnsupportedFeatureError):
         raise
     except (TypeError, ValueError, AttributeError, KeyError, IndexError, OverflowError) as exc:
@@ -849,7 +858,10 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
         raise FormatError(f"malformed glTF structure ({type(exc).__name__}: {exc})", p) from None
     from animkit.scene.validate import validate
 
-    findings = validate(scene, raise_errors=False)  # indices, weights and channels the file got wrong (fuzz)
+    # indices, weights and channels the file got wrong (fuzz); the animations gltf_key_tracks made, every key
+    # finite, strictly increasing and of the path's width, rotations plainly unit, STEP / LINEAR, channels naming
+    # their own sampler (only their nodes changed since, by fold_holders and sort_nodes): ``proven``
+    findings = validate(scene, raise_errors=False, proven=reader.proven)
     if findings:
         more = f" (and {len(findings) - 1} more)" if len(findings) > 1 else ""
         raise FormatError(f"the file's data breaks scene invariants: {findings[0]}{more}", p)
