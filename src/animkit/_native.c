@@ -1890,7 +1890,9 @@ static void gltf_learn_names(PyObject *d, PyObject **keys, int count) {
         if (!PyUnicode_CheckExact(key)) continue;
         while (k < count && keys[k] != key) k++;
         if (k < count) continue;  /* already the one looked up with */
+        const Py_hash_t hash = PyObject_Hash(key);  /* (cached in the str: an integer compare sorts out the rest) */
         for (k = 0; k < count; k++) {
+            if (hash == -1 || PyObject_Hash(keys[k]) != hash) continue;
             const int cmp = PyUnicode_Compare(key, keys[k]);
             if (cmp == -1 && PyErr_Occurred()) {
                 PyErr_Clear();
@@ -2481,12 +2483,14 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     const Py_ssize_t m = PyList_GET_SIZE(args[0]), nb = PyList_GET_SIZE(buffers);
     PyObject *result = NULL, *lens = PyList_New(nb), *bytes[5] = {NULL, NULL, NULL, NULL, NULL};
     PyObject *blocks[5] = {NULL, NULL, NULL, NULL, NULL}, *cols[6] = {NULL, NULL, NULL, NULL, NULL, NULL}, *slots = NULL;
+    Py_buffer *views = malloc((size_t)(nb ? nb : 1) * sizeof(Py_buffer));  /* the buffers' bytes, held */
+    Py_ssize_t held = 0;
     KeyTrack *tr = malloc((size_t)(m ? m : 1) * sizeof(KeyTrack));
     Py_ssize_t *first = malloc((size_t)(m ? m : 1) * sizeof(Py_ssize_t));
     Py_ssize_t kept = 0, distinct = 0;
     long long items[5] = {0, 0, 0, 0, 0};  /* [0]: key times, [3] / [4]: the float32 values of width 3 / 4 */
     int bad = 0, finite = 1;
-    if (!lens || !tr || !first) {
+    if (!lens || !views || !tr || !first) {
         if (!PyErr_Occurred()) PyErr_NoMemory();
         goto fail;
     }
@@ -2494,9 +2498,10 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     gltf_learn_first(args[1], 0, NULL);
     gltf_learn_first(args[3], 0, args[4]);
     for (Py_ssize_t b = 0; b < nb; b++) {
-        PyObject *buf = PyList_GET_ITEM(buffers, b), *len;
-        if (!PyBytes_CheckExact(buf)) goto decline;
-        if (!(len = PyLong_FromSsize_t(PyBytes_GET_SIZE(buf)))) goto fail;
+        PyObject *len;
+        if (PyObject_GetBuffer(PyList_GET_ITEM(buffers, b), &views[b], PyBUF_SIMPLE) < 0) goto decline;
+        held = b + 1;
+        if (!(len = PyLong_FromSsize_t(views[b].len))) goto fail;
         PyList_SET_ITEM(lens, b, len);
     }
     if (!key_tracks_of(args, nodes, lens, tr, first, &kept, &distinct, items)) goto decline;
@@ -2506,7 +2511,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     double *tt = (double *)PyByteArray_AS_STRING(bytes[0]);
     for (Py_ssize_t s = 0; s < distinct && !bad; s++) {  /* the key times, float64, strictly increasing */
         const KeyTrack *t = tr + first[s];
-        const float *src = (const float *)(PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->in[0])) + t->in[1]);
+        const float *src = (const float *)((const char *)views[t->in[0]].buf + t->in[1]);
         for (long long k = 0; k < t->in[2]; k++) tt[k] = (double)src[k];
         bad |= !times_increasing(tt, (Py_ssize_t)t->in[2]);
         finite &= floats_finite(src, (Py_ssize_t)t->in[2]);
@@ -2517,7 +2522,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     for (Py_ssize_t k = 0; k < kept && !bad; k++) {  /* the outputs, the rotations plainly of unit length */
         const KeyTrack *t = tr + k;
         const long long w = t->out[3];
-        memcpy(dst[w], PyBytes_AS_STRING(PyList_GET_ITEM(buffers, t->out[0])) + t->out[1], (size_t)(t->out[2] * w * 4));
+        memcpy(dst[w], (const char *)views[t->out[0]].buf + t->out[1], (size_t)(t->out[2] * w * 4));
         if (t->track[1] == 1) bad |= !quats_unit(dst[w], (Py_ssize_t)t->out[2], lo, hi);
         finite &= floats_finite(dst[w], (Py_ssize_t)(t->out[2] * w));
         dst[w] += t->out[2] * w;
@@ -2570,6 +2575,8 @@ decline:
 fail:
     Py_CLEAR(result);
 done:
+    for (Py_ssize_t b = 0; b < held; b++) PyBuffer_Release(&views[b]);
+    free(views);
     free(tr);
     free(first);
     Py_XDECREF(lens);

@@ -28,7 +28,7 @@ import re
 import struct
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 from urllib.parse import unquote
 
 import numpy as np
@@ -75,8 +75,9 @@ _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 
 """A node's transform where the file gives none (Node's defaults)."""
 
 
-def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
-    """(JSON chunk, BIN chunk or None) of a GLB file, every length checked."""
+def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, memoryview | None]:
+    """(JSON chunk, BIN chunk or None) of a GLB file, every length checked.  The BIN chunk is a memoryview of
+    ``data`` (a file's worth of bytes not copied again: accessors read it through the buffer protocol)."""
     if len(data) < 20:
         raise FormatError(f"GLB header needs 20 bytes, the file has {len(data)}", path, offset=0)
     _, version, length = struct.unpack_from("<4sII", data, 0)
@@ -90,12 +91,12 @@ def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
         if offset + 8 + size > length:
             raise FormatError(f"truncated GLB: chunk of {size} bytes at {offset} runs past the end ({length})",
                               path, offset=offset)
-        chunks.append((kind, data[offset + 8:offset + 8 + size]))
+        chunks.append((kind, offset + 8, offset + 8 + size))
         offset += 8 + ((size + 3) // 4 * 4)
     if not chunks or chunks[0][0] != CHUNK_JSON:
         raise FormatError("GLB does not start with a JSON chunk", path, offset=12)
-    binary = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
-    return chunks[0][1], binary
+    binary = memoryview(data)[chunks[1][1]:chunks[1][2]] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
+    return data[chunks[0][1]:chunks[0][2]], binary
 
 
 class JsonObject:
@@ -199,7 +200,7 @@ def data_uri(uri: str, path: SourcePath, what: str) -> tuple[bytes, str]:
         raise FormatError(f"{what}: invalid base64 data URI ({exc})", path) from None
 
 
-def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePath) -> list[bytes]:
+def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | memoryview | None, path: SourcePath) -> list[bytes]:
     """Bytes of every buffer (GLB chunk, data URI or file inside the folder), lengths checked."""
     out: list[bytes] = []
     for b, buf in enumerate(gltf.buffers or []):
@@ -207,7 +208,7 @@ def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePat
         if buf.uri is None:
             if b != 0 or glb_bin is None:
                 raise FormatError(f"{what} has no uri and there is no GLB binary chunk", path)
-            data = glb_bin
+            data = cast(bytes, glb_bin)  # (a memoryview of the file: read as bytes are, by len and the buffer protocol)
         elif buf.uri.startswith("data:"):
             data = data_uri(buf.uri, path, what)[0]
         else:
