@@ -291,7 +291,7 @@ def raw_tables(gltf: Any) -> tuple[list[dict[str, Any]], list[dict[str, Any]]] |
     out: list[list[dict[str, Any]]] = []
     for key in ("accessors", "bufferViews"):
         raw = items.get(key) or []
-        if not isinstance(raw, list) or not all(type(r) is dict for r in raw):
+        if not isinstance(raw, list) or not {*map(type, raw)} <= {dict}:  # every entry a dict (a C-level pass)
             return None
         out.append(raw)
     return out[0], out[1]
