@@ -772,9 +772,9 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
     moved = new.tolist()  # the same ints as int(new[i]), without a NumPy scalar per node
     for node in scene.nodes:
         node.parent = moved[node.parent] if node.parent >= 0 else -1
-    for anim in scene.animations:  # (every channel names a node in range: both animation readers check it)
-        for ch in anim.channels:
-            ch.node = moved[ch.node]
+    for anim in scene.animations:
+        for ch, node in zip(anim.channels, new[[ch.node for ch in anim.channels]].tolist(), strict=True):
+            ch.node = node
     for skin in scene.skins:
         skin.joints = new[skin.joints]
         skin.skeleton = None if skin.skeleton is None or new[skin.skeleton] < 0 else int(new[skin.skeleton])
