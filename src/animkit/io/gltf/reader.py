@@ -28,7 +28,7 @@ import re
 import struct
 import warnings
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 from urllib.parse import unquote
 
 import numpy as np
@@ -41,8 +41,11 @@ from animkit.io.gltf.materials import read_material
 from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import (
+    CHANNELS_MADE,
+    NODES_MADE,
     PATH_WIDTH,
     PATHS,
+    SAMPLERS_STORED,
     Animation,
     Channel,
     ChannelPath,
@@ -55,7 +58,7 @@ from animkit.scene.model import (
 )
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL, strictly_increasing, surely_unit
+from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, strictly_increasing, surely_unit
 
 try:
     import orjson as _orjson
@@ -72,8 +75,9 @@ _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 
 """A node's transform where the file gives none (Node's defaults)."""
 
 
-def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
-    """(JSON chunk, BIN chunk or None) of a GLB file, every length checked."""
+def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, memoryview | None]:
+    """(JSON chunk, BIN chunk or None) of a GLB file, every length checked.  The BIN chunk is a memoryview of
+    ``data`` (a file's worth of bytes not copied again: accessors read it through the buffer protocol)."""
     if len(data) < 20:
         raise FormatError(f"GLB header needs 20 bytes, the file has {len(data)}", path, offset=0)
     _, version, length = struct.unpack_from("<4sII", data, 0)
@@ -87,12 +91,12 @@ def split_glb(data: bytes, path: SourcePath) -> tuple[bytes, bytes | None]:
         if offset + 8 + size > length:
             raise FormatError(f"truncated GLB: chunk of {size} bytes at {offset} runs past the end ({length})",
                               path, offset=offset)
-        chunks.append((kind, data[offset + 8:offset + 8 + size]))
+        chunks.append((kind, offset + 8, offset + 8 + size))
         offset += 8 + ((size + 3) // 4 * 4)
     if not chunks or chunks[0][0] != CHUNK_JSON:
         raise FormatError("GLB does not start with a JSON chunk", path, offset=12)
-    binary = chunks[1][1] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
-    return chunks[0][1], binary
+    binary = memoryview(data)[chunks[1][1]:chunks[1][2]] if len(chunks) > 1 and chunks[1][0] == CHUNK_BIN else None
+    return data[chunks[0][1]:chunks[0][2]], binary
 
 
 class JsonObject:
@@ -196,7 +200,7 @@ def data_uri(uri: str, path: SourcePath, what: str) -> tuple[bytes, str]:
         raise FormatError(f"{what}: invalid base64 data URI ({exc})", path) from None
 
 
-def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePath) -> list[bytes]:
+def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | memoryview | None, path: SourcePath) -> list[bytes]:
     """Bytes of every buffer (GLB chunk, data URI or file inside the folder), lengths checked."""
     out: list[bytes] = []
     for b, buf in enumerate(gltf.buffers or []):
@@ -204,7 +208,7 @@ def load_buffers(gltf: Any, folder: Path, glb_bin: bytes | None, path: SourcePat
         if buf.uri is None:
             if b != 0 or glb_bin is None:
                 raise FormatError(f"{what} has no uri and there is no GLB binary chunk", path)
-            data = glb_bin
+            data = cast(bytes, glb_bin)  # (a memoryview of the file: read as bytes are, by len and the buffer protocol)
         elif buf.uri.startswith("data:"):
             data = data_uri(buf.uri, path, what)[0]
         else:
@@ -266,6 +270,7 @@ class Reader:
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
         self.tables: Any = False  # accessors.raw_tables, made when first needed
+        self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
         if self.tables is False:
@@ -399,7 +404,18 @@ class Reader:
 
     # -- nodes, skins ---------------------------------------------------------------------------
 
-    def nodes(self) -> None:
+    def nodes(self, compiled: bool | None = None) -> None:
+        """The Scene's nodes, their meshes attached.  ``compiled``: None first asks ``_native.gltf_nodes`` (the
+        parents, ``plain_nodes`` and the nodes naming a mesh, in one C call) when ``COMPILED``; False only the
+        Python path (which also reads whatever the C call declines)."""
+        raw = self.raw_nodes()
+        if (COMPILED if compiled is None else compiled) and raw is not None:
+            made = NATIVE.gltf_nodes(raw, _rows, NODES_MADE, QUAT_TOL / 2)
+            if made is not None:
+                self.scene.nodes.extend(made[0])
+                for i in made[1]:
+                    self.attach_mesh(i, JsonObject(raw[i]))  # (what gltf.nodes[i] wraps)
+                return
         gnodes = self.gltf.nodes or []
         parents = [-1] * len(gnodes)  # (a list: item reads and writes cost a tenth of an int64 array's)
         for i, gn in enumerate(gnodes):
@@ -419,6 +435,12 @@ class Reader:
             items = getattr(gn, "_items", None)
             if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
                 self.attach_mesh(i, gn)
+
+    def raw_nodes(self) -> list[Any] | None:
+        """The document's ``nodes`` as parsed (a list, JSON objects unwrapped), None where it is not a list."""
+        items = getattr(self.gltf, "_items", None)
+        raw = items.get("nodes") if isinstance(items, dict) else None
+        return raw if type(raw) is list else None
 
     def plain_nodes(self, gnodes: list[Any], parents: list[int]) -> list[Node] | None:
         """The nodes ``node`` makes of ``gnodes``, all at once, when every one is plain; else None (then ``node``
@@ -514,7 +536,8 @@ class Reader:
             target.mesh, target.skin = sm, skin
 
     def skins(self) -> None:
-        n = len(self.gltf.nodes or [])
+        listed = self.raw_nodes()
+        n = len(listed) if listed is not None else len(self.gltf.nodes or [])  # (the list, without wrapping its nodes)
         for s, gs in enumerate(self.gltf.skins or []):
             joints = list(gs.joints or [])
             if not all(isinstance(j, int) and 0 <= j < n for j in joints):
@@ -538,7 +561,7 @@ class Reader:
         fast = self.plain_animation(a, ga)
         return fast if fast is not None else self.checked_animation(a, ga)
 
-    def plain_animation(self, a: int, ga: Any) -> Animation | None:
+    def plain_animation(self, a: int, ga: Any, compiled: bool | None = None) -> Animation | None:
         """Animation ``a`` when every channel is plain, else None (``checked_animation`` then reads it).
 
         Plain: each channel targets a node in range with a TRS path (or weights, read as
@@ -551,6 +574,10 @@ class Reader:
         file of many short tracks spends its time in the per-call costs); the numbers are the ones
         ``checked_animation`` gives, and anything it would reject, warn about or fix goes to it,
         so its errors and warnings are unchanged.
+
+        ``compiled``: None first asks ``_native.gltf_key_tracks`` (all of this for STEP / LINEAR TRS tracks, the
+        samplers and channels ``key_tracks`` makes, in one C call) when ``COMPILED``; False only this Python
+        reference (which also decides whatever the C call declines).
         """
         items = getattr(ga, "_items", None)
         if self.tables is False:
@@ -560,6 +587,15 @@ class Reader:
         channels, samplers = items.get("channels") or [], items.get("samplers")
         if not isinstance(channels, list) or not isinstance(samplers, list):
             return None
+        if COMPILED if compiled is None else compiled:
+            made = NATIVE.gltf_key_tracks(channels, samplers, len(self.scene.nodes), *self.tables, self.buffers,
+                                          *UNIT_BOUNDS, _block, PATHS, _MODES, SAMPLERS_STORED, CHANNELS_MADE)
+            if made is not None:
+                anim = Animation(name=ga.name or f"animation_{a}")
+                anim.samplers, anim.channels, finite = made
+                if finite:  # what validate's checks of its samplers would find: nothing (see ``load``)
+                    self.proven.append(anim)
+                return anim
         accessors = self.tables[0]
         tracks = plain_tracks(channels, samplers, len(self.scene.nodes))
         if tracks is None:
@@ -751,6 +787,17 @@ def _identity(node: Node) -> bool:
             and abs(abs(float(node.rotation[3])) - 1.0) <= close)
 
 
+def _block(data: bytearray, width: int) -> np.ndarray:
+    """The array ``_native.gltf_key_tracks`` cuts its views from: float64 key times (``width`` 0), else (R, width)
+    float32 rows."""
+    return np.frombuffer(data, np.float64) if width == 0 else np.frombuffer(data, np.float32).reshape(-1, width)
+
+
+def _rows(data: bytearray, width: int) -> np.ndarray:
+    """The (N, width) float64 block ``_native.gltf_nodes`` gives each node a row of."""
+    return np.frombuffer(data, np.float64).reshape(-1, width)
+
+
 def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
     """The first ``width`` columns (a VEC3 TEXCOORD keeps two: its rows are still vertices)."""
     return None if a is None else np.ascontiguousarray(a[:, :width], np.float32)
@@ -758,6 +805,11 @@ def _f32(a: np.ndarray | None, width: int) -> np.ndarray | None:
 
 def read_document(data: bytes, path: Path) -> Scene:
     """Scene of the glTF / GLB bytes ``data`` of the file ``path`` (its folder holds .bin and images)."""
+    return read(data, path).scene
+
+
+def read(data: bytes, path: Path) -> Reader:
+    """The read of ``read_document`` (its ``scene``, and what it proved: ``proven``)."""
     if data[:4] == GLB_MAGIC:
         text, glb_bin = split_glb(data, path)
     else:
@@ -785,7 +837,7 @@ def read_document(data: bytes, path: Path) -> Scene:
             sort_nodes(r.scene)
         except ValidationError as exc:
             raise FormatError(f"bad node hierarchy: {exc}", path) from None
-    return r.scene
+    return r
 
 
 def load(path: str | os.PathLike[str], **options: Any) -> Scene:
@@ -798,7 +850,8 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
     if not data:
         raise FormatError("the file is empty", p, offset=0)
     try:
-        scene = read_document(data, p)
+        reader = read(data, p)
+        scene = reader.scene
     except (FormatError, UnsupportedFeatureError):
         raise
     except (TypeError, ValueError, AttributeError, KeyError, IndexError, OverflowError) as exc:
@@ -806,7 +859,10 @@ def load(path: str | os.PathLike[str], **options: Any) -> Scene:
         raise FormatError(f"malformed glTF structure ({type(exc).__name__}: {exc})", p) from None
     from animkit.scene.validate import validate
 
-    findings = validate(scene, raise_errors=False)  # indices, weights and channels the file got wrong (fuzz)
+    # indices, weights and channels the file got wrong (fuzz); the animations gltf_key_tracks made, every key
+    # finite, strictly increasing and of the path's width, rotations plainly unit, STEP / LINEAR, channels naming
+    # their own sampler (only their nodes changed since, by fold_holders and sort_nodes): ``proven``
+    findings = validate(scene, raise_errors=False, proven=reader.proven)
     if findings:
         more = f" (and {len(findings) - 1} more)" if len(findings) > 1 else ""
         raise FormatError(f"the file's data breaks scene invariants: {findings[0]}{more}", p)
