@@ -1729,6 +1729,7 @@ static PyObject *one_hot_rows(PyObject *self, PyObject *const *args, Py_ssize_t 
 static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1753,6 +1754,7 @@ static PyMethodDef module_methods[] = {
     {"instances", (PyCFunction)(void (*)(void))instances, METH_FASTCALL, "Objects of a class made without __init__, their __dict__ a template and columns."},
     {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
+    {"smooth_normals", (PyCFunction)(void (*)(void))smooth_normals, METH_FASTCALL, "Smoothing-group corner normals and the vertex split of ops.normals.compute_normals, or -1: ask NumPy."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2272,4 +2274,159 @@ static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n)
     }
     PyBuffer_Release(&v);
     return PyLong_FromLong(ok);
+}
+
+/* ------------------------------------------------------------------ smoothing-group normals (ops.normals) */
+
+/* Sort idx[0..n) by key[idx] keeping equal keys in their order (np.lexsort's and np.unique's stable order):
+ * insertion sort for short runs, a merge sort through tmp (n items) otherwise, so a vertex of any valence costs
+ * n log n. */
+static void stable_by_key(int64_t *idx, int64_t n, const int64_t *key, int64_t *tmp) {
+    if (n <= 24) {
+        for (int64_t i = 1; i < n; i++) {
+            const int64_t c = idx[i], k = key[c];
+            int64_t j = i;
+            while (j > 0 && key[idx[j - 1]] > k) { idx[j] = idx[j - 1]; j--; }
+            idx[j] = c;
+        }
+        return;
+    }
+    const int64_t half = n / 2;
+    stable_by_key(idx, half, key, tmp);
+    stable_by_key(idx + half, n - half, key, tmp);
+    int64_t a = 0, b = half, o = 0;
+    while (a < half && b < n) tmp[o++] = key[idx[b]] < key[idx[a]] ? idx[b++] : idx[a++];
+    while (a < half) tmp[o++] = idx[a++];
+    while (b < n) tmp[o++] = idx[b++];
+    memcpy(idx, tmp, (size_t)n * sizeof(int64_t));
+}
+
+/* smooth_normals(positions, vertex, groups, normals, first, inverse): compute_normals' corner normals and vertex
+ * split in one pass, with the NumPy code's sums in its order (ops.normals: corner_normals, _shared_sums, _split).
+ * positions (V, 3) float64; vertex (C,) int64 the corners' vertices (C = 3 F); groups (F,) int64 smoothing masks
+ * (the low 32 bits count) or None; out: normals (C, 3) float64 unit corner normals, first (C,) int64 (the first
+ * corner of each new vertex, in its first n items), inverse (C,) int64 (each corner's new vertex).  Returns n, or
+ * -1 where NumPy is to answer: a vertex out of range, a normal that is not finite, memory. */
+static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "smooth_normals(positions, vertex, groups, normals, first, inverse)";
+    if (n != 6) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    const int grouped = args[2] != Py_None;
+    PyObject *arrays[6] = {args[0], args[1], grouped ? args[2] : args[1], args[3], args[4], args[5]};
+    Py_buffer b[6];
+    const char kinds[6] = {'f', 'i', 'i', 'f', 'i', 'i'};
+    const Py_ssize_t sizes[6] = {8, 8, 8, 8, 8, 8}, lens[6] = {-1, -1, -1, -1, -1, -1};
+    int got = 0;
+    PyObject *res = NULL;
+    int64_t *mem = NULL;
+    if (tag_buffers(arrays, b, kinds, sizes, lens, 6, 3, &got, usage) < 0) goto done;
+    const int64_t nv = (int64_t)(b[0].len / 24), nc = (int64_t)(b[1].len / 8), nf = nc / 3;
+    if (b[0].len != nv * 24 || nc != nf * 3 || (grouped && b[2].len != nf * 8) || b[3].len != nc * 24 ||
+        b[4].len != nc * 8 || b[5].len != nc * 8) {
+        PyErr_SetString(PyExc_ValueError, "smooth_normals: (V, 3) positions, (3 F,) vertex, (F,) groups, (3 F, 3) "
+                                          "normals, (3 F,) first and inverse");
+        goto done;
+    }
+    const double *p = b[0].buf;
+    const int64_t *vertex = b[1].buf, *groups = grouped ? b[2].buf : NULL;
+    double *out = b[3].buf;
+    int64_t *first = b[4].buf, *inverse = b[5].buf;
+    long long result = -1;
+    for (int64_t c = 0; c < nc; c++)
+        if (vertex[c] < 0 || vertex[c] >= nv) goto answer;
+    /* scratch: counts (V + 1), order, tmp, key (C each), face normals (3 F doubles), pair sums (3 C doubles) */
+    mem = PyMem_Malloc((size_t)(nv + 1 + 3 * nc + 3 * nf + 3 * nc + 1) * sizeof(int64_t));
+    if (!mem) goto answer;
+    int64_t *start = mem, *order = start + nv + 1, *tmp = order + nc, *key = tmp + nc;
+    double *fn = (double *)(key + nc), *sums = fn + 3 * nf;
+    for (int64_t f = 0; f < nf; f++) { /* face_normals: a = p1 - p0, b = p2 - p0, a x b written out */
+        const double *p0 = p + 3 * vertex[3 * f], *p1 = p + 3 * vertex[3 * f + 1], *p2 = p + 3 * vertex[3 * f + 2];
+        const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];
+        const double b0 = p2[0] - p0[0], b1 = p2[1] - p0[1], b2 = p2[2] - p0[2];
+        fn[3 * f] = a1 * b2 - a2 * b1;
+        fn[3 * f + 1] = a2 * b0 - a0 * b2;
+        fn[3 * f + 2] = a0 * b1 - a1 * b0;
+    }
+    memset(start, 0, (size_t)(nv + 1) * sizeof(int64_t)); /* corners by vertex, each vertex's in corner order */
+    for (int64_t c = 0; c < nc; c++) start[vertex[c] + 1]++;
+    for (int64_t v = 0; v < nv; v++) start[v + 1] += start[v];
+    for (int64_t c = 0; c < nc; c++) order[start[vertex[c]]++] = c;
+    for (int64_t v = nv; v > 0; v--) start[v] = start[v - 1];
+    start[0] = 0;
+    for (int64_t c = 0; c < nc; c++) key[c] = grouped ? (int64_t)((uint64_t)groups[c / 3] & 0xFFFFFFFFu) : 0;
+    for (int64_t v = 0; v < nv; v++) {
+        const int64_t s = start[v], e = start[v + 1];
+        if (s == e) continue;
+        if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order */
+            double x = 0.0, y = 0.0, z = 0.0;
+            for (int64_t i = s; i < e; i++) {
+                const double *g = fn + 3 * (order[i] / 3);
+                x += g[0]; y += g[1]; z += g[2];
+            }
+            for (int64_t i = s; i < e; i++) {
+                double *o = out + 3 * order[i];
+                o[0] = x; o[1] = y; o[2] = z;
+            }
+            continue;
+        }
+        int64_t *run = tmp; /* this vertex's corners by mask, then corner: its (vertex, mask) pairs in np.unique order */
+        memcpy(run, order + s, (size_t)(e - s) * sizeof(int64_t));
+        stable_by_key(run, e - s, key, first); /* first: free scratch until the split */
+        int64_t np_ = 0;
+        int64_t *pair_end = inverse; /* inverse: free scratch too; pair k's corners are run[pair_end[k-1] .. pair_end[k]) */
+        for (int64_t i = 0; i < e - s; np_++) { /* the pair sums: 0.0 + its corners' face normals in corner order */
+            const int64_t m = key[run[i]];
+            double x = 0.0, y = 0.0, z = 0.0;
+            for (; i < e - s && key[run[i]] == m; i++) {
+                const double *g = fn + 3 * (run[i] / 3);
+                x += g[0]; y += g[1]; z += g[2];
+            }
+            sums[3 * np_] = x; sums[3 * np_ + 1] = y; sums[3 * np_ + 2] = z;
+            pair_end[np_] = i;
+        }
+        for (int64_t k = 0, i = 0; k < np_; k++) { /* _shared_sums: 0.0 + the pairs sharing a bit, in mask order */
+            const int64_t m = key[run[i]];
+            double x = 0.0, y = 0.0, z = 0.0;
+            for (int64_t q = 0; q < np_ && m != 0; q++) {
+                if ((key[run[q ? pair_end[q - 1] : 0]] & m) != 0) {
+                    x += sums[3 * q]; y += sums[3 * q + 1]; z += sums[3 * q + 2];
+                }
+            }
+            for (; i < pair_end[k]; i++) {
+                double *o = out + 3 * run[i];
+                if (m == 0) { /* a flat face: its own normal */
+                    const double *g = fn + 3 * (run[i] / 3);
+                    o[0] = g[0]; o[1] = g[1]; o[2] = g[2];
+                } else {
+                    o[0] = x; o[1] = y; o[2] = z;
+                }
+            }
+        }
+    }
+    for (int64_t c = 0; c < nc; c++) { /* unit length: einsum's (x x + z z) + y y, then the split keys */
+        double *o = out + 3 * c;
+        const double len = sqrt((o[0] * o[0] + o[2] * o[2]) + o[1] * o[1]);
+        const double d = len > 0 ? len : 1.0;
+        o[0] /= d; o[1] /= d; o[2] /= d;
+        if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2])) goto answer;
+        const uint64_t r0 = (uint64_t)((int64_t)nearbyint(o[0] * 1e5) + 100000);
+        const uint64_t r1 = (uint64_t)((int64_t)nearbyint(o[1] * 1e5) + 100000);
+        const uint64_t r2 = (uint64_t)((int64_t)nearbyint(o[2] * 1e5) + 100000);
+        key[c] = (int64_t)((r0 << 36) | (r1 << 18) | r2);
+    }
+    int64_t count = 0; /* _split: corners by (vertex, key), ties in corner order; one new vertex per distinct pair */
+    for (int64_t v = 0; v < nv; v++) {
+        const int64_t s = start[v], e = start[v + 1];
+        stable_by_key(order + s, e - s, key, tmp);
+        for (int64_t i = s; i < e; i++) {
+            if (i == s || key[order[i]] != key[order[i - 1]]) first[count++] = order[i];
+            inverse[order[i]] = count - 1;
+        }
+    }
+    result = count;
+answer:
+    res = PyLong_FromLongLong(result);
+done:
+    PyMem_Free(mem);
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
 }

@@ -92,3 +92,60 @@ def test_split_vertices_follow_the_rounded_normals():
     assert out.extras["source_vertex"].tolist() == [r[0] for r in rows]
     np.testing.assert_allclose(out.normals, np.array([r[1:] for r in rows]) / 1e5, atol=2e-5)
     np.testing.assert_allclose(out.positions[out.indices], positions.astype(np.float32)[indices])
+
+
+def _both(mesh: Mesh, groups: np.ndarray | None, monkeypatch) -> tuple[Mesh, Mesh]:
+    """compute_normals compiled (where built) and through NumPy."""
+    got = compute_normals(mesh, groups)
+    with monkeypatch.context() as m:
+        m.setattr(ops_normals, "COMPILED", False)
+        return got, compute_normals(mesh, groups)
+
+
+def _assert_identical(a: Mesh, b: Mesh) -> None:
+    for name in ("positions", "normals", "indices", "uvs"):
+        x, y = getattr(a, name), getattr(b, name)
+        assert (x is None) == (y is None), name
+        if x is not None:
+            assert x.dtype == y.dtype and x.shape == y.shape, name
+            np.testing.assert_array_equal(x, y, err_msg=name, strict=True)
+    np.testing.assert_array_equal(a.extras["source_vertex"], b.extras["source_vertex"], strict=True)
+
+
+def test_compiled_split_is_the_numpy_one_bit_for_bit_on_random_meshes(monkeypatch):
+    """smooth_normals against the NumPy code: random meshes (float32 and float64, degenerate faces, high
+    valence, integer positions giving equal normals), no groups, few masks, one-bit masks and any 64-bit
+    numbers; NaN positions take NumPy's path and give the same."""
+    rng = np.random.default_rng(13)
+    for t in range(400):
+        nv, nf = int(rng.integers(1, 40)), int(rng.integers(1, 90))
+        positions = rng.standard_normal((nv, 3)) * 10.0 ** int(rng.integers(-3, 4))
+        if t % 5 == 0:
+            positions = np.round(positions)
+        if t % 7 == 0:
+            positions = positions.astype(np.float32)
+        if t % 11 == 0:
+            positions[0, 0] = np.nan
+        indices = rng.integers(0, nv, (nf, 3))
+        if t % 3 == 0:
+            indices[:, 1] = indices[:, 0]
+        groups = [None, rng.integers(0, 4, nf), np.left_shift(1, rng.integers(0, 32, nf)) | rng.integers(0, 2, nf),
+                  rng.integers(-2 ** 40, 2 ** 40, nf)][t % 4]
+        mesh = Mesh("m", positions=positions, indices=indices, uvs=rng.random((nv, 2)))
+        with np.errstate(invalid="ignore"):
+            _assert_identical(*_both(mesh, groups, monkeypatch))
+
+
+def test_compiled_split_is_the_numpy_one_bit_for_bit_on_the_3ds_corpus(monkeypatch):
+    from animkit.io.tds import meshes as tds_meshes
+
+    for path in sorted((corpus_dir() / "assimp" / "3DS").rglob("*.[3]*")):
+        if path.suffix.lower() != ".3ds" or path.stat().st_size == 0:
+            continue
+        scene = animkit.load(path)
+        for mesh in scene.meshes:  # the loader's meshes before their split: the source vertices, one per vertex
+            src = mesh.extras["source_vertex"]
+            keep = np.unique(src, return_index=True)[1]
+            base = Mesh("m", positions=mesh.positions[keep], indices=np.searchsorted(src[keep], src[mesh.indices]))
+            for groups in (None, tds_meshes._groups(mesh)):
+                _assert_identical(*_both(base, groups, monkeypatch))

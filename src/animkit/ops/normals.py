@@ -21,7 +21,16 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.scene.model import Mesh
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built (no compiler at install time): the NumPy path runs
+    _built = None
+_native: Any = _built
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "smooth_normals")
+"""Whether ``compute_normals`` asks ``_native.smooth_normals`` first (built, and ANIMKIT_NO_NATIVE unset)."""
 
 BLOCK_ELEMENTS = 4_000_000
 """(pair, pair) combinations of one vertex's distinct masks handled at once."""
@@ -109,6 +118,23 @@ def _split(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndar
     return order[new], inverse
 
 
+def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``corner_normals`` (as (C, 3)) and ``_split`` of the corners ``vertex`` (C,) int64 in one compiled call, the
+    same numbers; None where NumPy is to answer (not built, unusual shapes, an index out of range, a normal
+    that is not finite)."""
+    if not COMPILED:
+        return None
+    p = np.ascontiguousarray(positions, np.float64)
+    if groups is not None:
+        groups = np.ascontiguousarray(groups, np.int64).reshape(-1)
+    if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):
+        return None
+    normals, first, inverse = np.empty((vertex.shape[0], 3)), np.empty(vertex.shape[0], np.int64), np.empty(vertex.shape[0], np.int64)
+    count = _native.smooth_normals(p, np.ascontiguousarray(vertex), groups, normals, first, inverse)
+    return None if count < 0 else (normals, first[:count], inverse)
+
+
 def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> Mesh:
     """A copy of ``mesh`` with normals; vertices are split where their corners' normals differ.
 
@@ -118,13 +144,17 @@ def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> M
     """
     if mesh.num_triangles == 0:
         return dataclasses.replace(mesh, normals=np.zeros((mesh.num_vertices, 3), np.float32))
-    normals = corner_normals(mesh.positions, mesh.indices, smoothing_groups).reshape(-1, 3)
     vertex = mesh.indices.reshape(-1).astype(np.int64)
-    if np.isfinite(normals).all():
-        first, inverse = _split(vertex, normals)
-    else:  # NaN / infinite positions: the general (slower) row comparison
-        key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
-        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    done = compiled_split(mesh.positions, vertex, smoothing_groups)
+    if done is not None:
+        normals, first, inverse = done
+    else:
+        normals = corner_normals(mesh.positions, mesh.indices, smoothing_groups).reshape(-1, 3)
+        if np.isfinite(normals).all():
+            first, inverse = _split(vertex, normals)
+        else:  # NaN / infinite positions: the general (slower) row comparison
+            key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
+            _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
     src = vertex[first]
     changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals[first],
                                "indices": inverse.reshape(-1, 3)}
