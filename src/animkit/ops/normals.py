@@ -130,7 +130,8 @@ def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray
         groups = np.ascontiguousarray(groups, np.int64).reshape(-1)
     if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):
         return None
-    normals, first, inverse = np.empty((vertex.shape[0], 3)), np.empty(vertex.shape[0], np.int64), np.empty(vertex.shape[0], np.int64)
+    corners = vertex.shape[0]
+    normals, first, inverse = np.empty((corners, 3)), np.empty(corners, np.int64), np.empty(corners, np.int64)
     count = _native.smooth_normals(p, np.ascontiguousarray(vertex), groups, normals, first, inverse)
     return None if count < 0 else (normals, first[:count], inverse)
 
