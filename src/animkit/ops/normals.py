@@ -136,6 +136,23 @@ def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray
     return None if count < 0 else (normals, first[:count], inverse)
 
 
+def split_normals(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The corner normals (C, 3) float64 of the triangles ``vertex.reshape(-1, 3)`` (``vertex`` (C,) int64, C > 0)
+    and the split: ``first`` (N,) the first corner of each new vertex, ``inverse`` (C,) each corner's new vertex
+    (compiled where built, the same numbers)."""
+    done = compiled_split(positions, vertex, groups)
+    if done is not None:
+        return done
+    normals = corner_normals(positions, vertex.reshape(-1, 3), groups).reshape(-1, 3)
+    if np.isfinite(normals).all():
+        first, inverse = _split(vertex, normals)
+    else:  # NaN / infinite positions: the general (slower) row comparison
+        key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return normals, first, inverse
+
+
 def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> Mesh:
     """A copy of ``mesh`` with normals; vertices are split where their corners' normals differ.
 
@@ -146,16 +163,7 @@ def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> M
     if mesh.num_triangles == 0:
         return dataclasses.replace(mesh, normals=np.zeros((mesh.num_vertices, 3), np.float32))
     vertex = mesh.indices.reshape(-1).astype(np.int64)
-    done = compiled_split(mesh.positions, vertex, smoothing_groups)
-    if done is not None:
-        normals, first, inverse = done
-    else:
-        normals = corner_normals(mesh.positions, mesh.indices, smoothing_groups).reshape(-1, 3)
-        if np.isfinite(normals).all():
-            first, inverse = _split(vertex, normals)
-        else:  # NaN / infinite positions: the general (slower) row comparison
-            key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
-            _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    normals, first, inverse = split_normals(mesh.positions, vertex, smoothing_groups)
     src = vertex[first]
     changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals[first],
                                "indices": inverse.reshape(-1, 3)}

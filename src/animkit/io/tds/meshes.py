@@ -8,7 +8,6 @@ texture V axis is flipped to glTF's (v = 0 at the image top).
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +15,7 @@ import numpy as np
 
 from animkit.io.paths import resolve_inside
 from animkit.io.tds.editor import MaterialEntry, TriObject
-from animkit.scene.model import Material, Mesh
+from animkit.scene.model import Material, Mesh, instances
 
 
 def convert_material(entry: MaterialEntry, folder: Path | None) -> Material:
@@ -73,20 +72,32 @@ def face_materials(obj: TriObject, material_index: dict[str, int], warnings: lis
     return out
 
 
+_STORED = dict.fromkeys(vars(Mesh()))
+"""Every field a Mesh stores (in ``__dict__``), None unless set: the template of ``_stored``."""
+_MADE = ("name", "positions", "indices", "normals", "uvs", "target_names", "material", "extras")
+
+
+def _stored(columns: tuple[list[Any], ...]) -> list[Mesh]:
+    """Meshes of the ``_MADE`` columns, each array already as ``Mesh.__init__`` stores it (float32 / uint32,
+    C-contiguous, (n, 3) / (n, 2)): made without ``__init__``'s conversions (``model.instances``)."""
+    return instances(Mesh, _STORED, _MADE, columns)
+
+
 def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: np.ndarray, keep: np.ndarray | None,
           material: int, label: str, extras: dict[str, Any]) -> Mesh:
     """The Mesh of ``faces`` (ascending) of ``obj``: all vertices, or only ``keep`` (sorted, unique) renumbered."""
-    indices = obj.faces[faces].astype(np.int64)
+    indices = obj.faces[faces]
     if keep is not None:  # cost of this part only (no array of all the object's vertices per material)
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
-    more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
+    more = {"face_flags": obj.face_flags[faces], "faces": faces}
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
-        more["smoothing_groups"] = obj.smoothing[faces].copy()
+        more["smoothing_groups"] = obj.smoothing[faces]
     # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
     # all the file's meshes at once: with_normals
-    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
-                material=None if material < 0 else int(material), extras={**extras, **more})
+    return _stored(([label], [positions.astype(np.float32)], [indices.astype(np.uint32)], [None],
+                    [None if uvs is None else uvs.astype(np.float32)], [[]],
+                    [None if material < 0 else int(material)], [{**extras, **more}]))[0]
 
 
 def _groups(mesh: Mesh) -> np.ndarray:
@@ -105,7 +116,7 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in two calls for all.
 
     The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
-    and ``compute_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
+    and ``split_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
     one contiguous run of the result, with the same numbers as a call per mesh (each vertex's sums add
     the same corners in the same order).  Meshes whose faces all carry one nonzero mask (the usual
     case) go in a call without groups: every corner of a vertex then shares its group, the same sums.
@@ -121,34 +132,35 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
     for batch, grouped in ((smooth, False), (sorted(set(usual) - set(smooth)), True)):
         if batch:
-            nv = np.array([meshes[i].num_vertices for i in batch])
-            v0 = np.concatenate([[0], np.cumsum(nv)])
-            whole = Mesh(name="", positions=np.concatenate([meshes[i].positions for i in batch]),
-                         indices=np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)]))
-            groups = np.concatenate([_groups(meshes[i]) for i in batch]) if grouped else None
-            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], v0, compute_normals(whole, groups)),
-                               strict=True):
+            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], grouped), strict=True):
                 out[i] = mesh
     return out
 
 
-def _split_batch(meshes: list[Mesh], v0: np.ndarray, whole: Mesh) -> list[Mesh]:
-    """The meshes laid end to end in ``whole`` (with normals; mesh k's vertices from ``v0[k]``), apart again."""
-    src = whole.extras["source_vertex"]
+def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
+    """The meshes laid end to end, their normals in one ``split_normals`` call (with their smoothing groups when
+    ``grouped``), and apart again: what ``compute_normals`` gives for each."""
+    from animkit.ops.normals import split_normals
+
+    v0 = np.concatenate([[0], np.cumsum([m.num_vertices for m in meshes])])
+    vertex = np.concatenate([m.indices.reshape(-1) + v0[k] for k, m in enumerate(meshes)])
+    groups = np.concatenate([_groups(m) for m in meshes]) if grouped else None
+    normals, first, inverse = split_normals(np.concatenate([m.positions for m in meshes]), vertex, groups)
+    src = vertex[first]
+    unit = normals[first].astype(np.float32)
+    indices = inverse.astype(np.uint32).reshape(-1, 3)
     cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
-    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])])
-    out = []
-    assert whole.normals is not None  # compute_normals gave them
+    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])]).tolist()
+    columns: tuple[list[Any], ...] = tuple([] for _ in _MADE)
     for k, mesh in enumerate(meshes):
         lo, hi = cut[k], cut[k + 1]
         mine = src[lo:hi] - v0[k]
-        changes: dict[str, Any] = {"positions": mesh.positions[mine], "normals": whole.normals[lo:hi],
-                                   "indices": whole.indices[f0[k]:f0[k + 1]] - lo,
-                                   "extras": {**mesh.extras, "source_vertex": mine}}
-        if mesh.uvs is not None:
-            changes["uvs"] = mesh.uvs[mine]
-        out.append(dataclasses.replace(mesh, **changes))
-    return out
+        row = (mesh.name, mesh.positions[mine], indices[f0[k]:f0[k + 1]] - lo, unit[lo:hi],
+               None if mesh.uvs is None else mesh.uvs[mine], list(mesh.target_names), mesh.material,
+               {**mesh.extras, "source_vertex": mine})
+        for column, value in zip(columns, row, strict=True):
+            column.append(value)
+    return _stored(columns)
 
 
 def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],
