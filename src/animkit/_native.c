@@ -2301,14 +2301,41 @@ static void stable_by_key(int64_t *idx, int64_t n, const int64_t *key, int64_t *
     memcpy(idx, tmp, (size_t)n * sizeof(int64_t));
 }
 
-/* smooth_normals(positions, vertex, groups, normals, first, inverse): compute_normals' corner normals and vertex
+/* np.rint of |x| < 2**51 (round half to even, the default rounding mode): adding and taking away 1.5 * 2**52
+ * leaves the nearest integer (nearbyint is a library call where SSE4.1 is not assumed); a unit normal's
+ * component times 1e5 is far below that.  Larger or NaN: nearbyint itself. */
+static double round_even(double x) {
+    const double big = 6755399441055744.0;
+    if (!(fabs(x) < 2251799813685248.0)) return nearbyint(x);
+    volatile double y = x + big; /* kept apart from the subtraction whatever the compiler's floating-point flags */
+    return y - big;
+}
+
+/* The unit normal of the sum s as corner_normals makes it (length: einsum's (x x + z z) + y y; a zero length
+ * divides by 1) into u, and its split key (_split: each component rounded to 1e-5, offset by 1e5, packed in 18
+ * bits).  Returns 0 when a component is not finite. */
+static int unit_key(const double *s, double *u, int64_t *key) {
+    const double len = sqrt((s[0] * s[0] + s[2] * s[2]) + s[1] * s[1]);
+    const double d = len > 0 ? len : 1.0;
+    u[0] = s[0] / d; u[1] = s[1] / d; u[2] = s[2] / d;
+    if (!isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2])) return 0;
+    const uint64_t r0 = (uint64_t)((int64_t)round_even(u[0] * 1e5) + 100000);
+    const uint64_t r1 = (uint64_t)((int64_t)round_even(u[1] * 1e5) + 100000);
+    const uint64_t r2 = (uint64_t)((int64_t)round_even(u[2] * 1e5) + 100000);
+    *key = (int64_t)((r0 << 36) | (r1 << 18) | r2);
+    return 1;
+}
+
+/* smooth_normals(positions, vertex, groups, normals, source, inverse): compute_normals' corner normals and vertex
  * split in one pass, with the NumPy code's sums in its order (ops.normals: corner_normals, _shared_sums, _split).
  * positions (V, 3) float64; vertex (C,) int64 the corners' vertices (C = 3 F); groups (F,) int64 smoothing masks
- * (the low 32 bits count) or None; out: normals (C, 3) float64 unit corner normals, first (C,) int64 (the first
- * corner of each new vertex, in its first n items), inverse (C,) int64 (each corner's new vertex).  Returns n, or
- * -1 where NumPy is to answer: a vertex out of range, a normal that is not finite, memory. */
+ * (the low 32 bits count) or None.  Out, in their first n rows: normals (C, 3) float64 the unit normal and source
+ * (C,) int64 the source vertex of each new vertex (ordered by source vertex, then by split key); inverse (C,)
+ * int64 each corner's new vertex.  Each distinct sum (a vertex's without groups, a (vertex, mask) pair's, a flat
+ * face's) is normalised once: corners of one sum have one normal.  Returns n, or -1 where NumPy is to answer: a
+ * vertex out of range, a normal that is not finite, memory. */
 static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    const char *usage = "smooth_normals(positions, vertex, groups, normals, first, inverse)";
+    const char *usage = "smooth_normals(positions, vertex, groups, normals, source, inverse)";
     if (n != 6) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
     const int grouped = args[2] != Py_None;
     PyObject *arrays[6] = {args[0], args[1], grouped ? args[2] : args[1], args[3], args[4], args[5]};
@@ -2323,21 +2350,25 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     if (b[0].len != nv * 24 || nc != nf * 3 || (grouped && b[2].len != nf * 8) || b[3].len != nc * 24 ||
         b[4].len != nc * 8 || b[5].len != nc * 8) {
         PyErr_SetString(PyExc_ValueError, "smooth_normals: (V, 3) positions, (3 F,) vertex, (F,) groups, (3 F, 3) "
-                                          "normals, (3 F,) first and inverse");
+                                          "normals, (3 F,) source and inverse");
         goto done;
     }
     const double *p = b[0].buf;
     const int64_t *vertex = b[1].buf, *groups = grouped ? b[2].buf : NULL;
     double *out = b[3].buf;
-    int64_t *first = b[4].buf, *inverse = b[5].buf;
+    int64_t *source = b[4].buf, *inverse = b[5].buf;
     long long result = -1;
     for (int64_t c = 0; c < nc; c++)
         if (vertex[c] < 0 || vertex[c] >= nv) goto answer;
-    /* scratch: counts (V + 1), order, tmp, key (C each), face normals (3 F doubles), pair sums (3 C doubles) */
-    mem = PyMem_Malloc((size_t)(nv + 1 + 3 * nc + 3 * nf + 3 * nc + 1) * sizeof(int64_t));
+    /* scratch: start (V + 1); order, tmp, key, ref (C each); face normals (3 F); the distinct unit normals (3 C)
+     * and their keys (C); pair sums (3 C) */
+    mem = PyMem_Malloc((size_t)(nv + 1 + 4 * nc + 3 * nf + 3 * nc + nc + 3 * nc + 1) * sizeof(int64_t));
     if (!mem) goto answer;
-    int64_t *start = mem, *order = start + nv + 1, *tmp = order + nc, *key = tmp + nc;
-    double *fn = (double *)(key + nc), *sums = fn + 3 * nf;
+    int64_t *start = mem, *order = start + nv + 1, *tmp = order + nc, *key = tmp + nc, *ref = key + nc;
+    double *fn = (double *)(ref + nc), *unit = fn + 3 * nf;
+    int64_t *ukey = (int64_t *)(unit + 3 * nc);
+    double *sums = (double *)(ukey + nc);
+    int64_t nu = 0; /* distinct unit normals so far */
     for (int64_t f = 0; f < nf; f++) { /* face_normals: a = p1 - p0, b = p2 - p0, a x b written out */
         const double *p0 = p + 3 * vertex[3 * f], *p1 = p + 3 * vertex[3 * f + 1], *p2 = p + 3 * vertex[3 * f + 2];
         const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];
@@ -2352,31 +2383,37 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     for (int64_t c = 0; c < nc; c++) order[start[vertex[c]]++] = c;
     for (int64_t v = nv; v > 0; v--) start[v] = start[v - 1];
     start[0] = 0;
-    for (int64_t c = 0; c < nc; c++) key[c] = grouped ? (int64_t)((uint64_t)groups[c / 3] & 0xFFFFFFFFu) : 0;
-    for (int64_t v = 0; v < nv; v++) {
-        const int64_t s = start[v], e = start[v + 1];
-        if (s == e) continue;
-        if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order */
-            double x = 0.0, y = 0.0, z = 0.0;
+    int64_t count = 0;
+    if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
+        for (int64_t v = 0; v < nv; v++) {
+            const int64_t s = start[v], e = start[v + 1];
+            if (s == e) continue;
+            double sum[3] = {0.0, 0.0, 0.0};
             for (int64_t i = s; i < e; i++) {
                 const double *g = fn + 3 * (order[i] / 3);
-                x += g[0]; y += g[1]; z += g[2];
+                sum[0] += g[0]; sum[1] += g[1]; sum[2] += g[2];
             }
-            for (int64_t i = s; i < e; i++) {
-                double *o = out + 3 * order[i];
-                o[0] = x; o[1] = y; o[2] = z;
-            }
-            continue;
+            int64_t unused;
+            if (!unit_key(sum, out + 3 * count, &unused)) goto answer;
+            source[count] = v;
+            for (int64_t i = s; i < e; i++) inverse[order[i]] = count;
+            count++;
         }
+        result = count;
+        goto answer;
+    }
+    for (int64_t c = 0; c < nc; c++) key[c] = (int64_t)((uint64_t)groups[c / 3] & 0xFFFFFFFFu);
+    for (int64_t v = 0; v < nv; v++) {
+        const int64_t s = start[v], e = start[v + 1], m_ = e - s;
+        if (s == e) continue;
         int64_t *run = tmp; /* this vertex's corners by mask, then corner: its (vertex, mask) pairs in np.unique order */
-        memcpy(run, order + s, (size_t)(e - s) * sizeof(int64_t));
-        stable_by_key(run, e - s, key, first); /* first: free scratch until the split */
-        int64_t np_ = 0;
-        int64_t *pair_end = inverse; /* inverse: free scratch too; pair k's corners are run[pair_end[k-1] .. pair_end[k]) */
-        for (int64_t i = 0; i < e - s; np_++) { /* the pair sums: 0.0 + its corners' face normals in corner order */
+        memcpy(run, order + s, (size_t)m_ * sizeof(int64_t));
+        stable_by_key(run, m_, key, source); /* source, inverse: free scratch until the split */
+        int64_t np_ = 0, *pair_end = inverse; /* pair k's corners: run[pair_end[k - 1] .. pair_end[k]) */
+        for (int64_t i = 0; i < m_; np_++) { /* the pair sums: 0.0 + its corners' face normals in corner order */
             const int64_t m = key[run[i]];
             double x = 0.0, y = 0.0, z = 0.0;
-            for (; i < e - s && key[run[i]] == m; i++) {
+            for (; i < m_ && key[run[i]] == m; i++) {
                 const double *g = fn + 3 * (run[i] / 3);
                 x += g[0]; y += g[1]; z += g[2];
             }
@@ -2385,41 +2422,36 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
         }
         for (int64_t k = 0, i = 0; k < np_; k++) { /* _shared_sums: 0.0 + the pairs sharing a bit, in mask order */
             const int64_t m = key[run[i]];
-            double x = 0.0, y = 0.0, z = 0.0;
-            for (int64_t q = 0; q < np_ && m != 0; q++) {
+            if (m == 0) { /* flat faces: each corner its own face's normal */
+                for (; i < pair_end[k]; i++, nu++) {
+                    if (!unit_key(fn + 3 * (run[i] / 3), unit + 3 * nu, ukey + nu)) goto answer;
+                    ref[run[i]] = nu;
+                }
+                continue;
+            }
+            double sum[3] = {0.0, 0.0, 0.0};
+            for (int64_t q = 0; q < np_; q++) {
                 if ((key[run[q ? pair_end[q - 1] : 0]] & m) != 0) {
-                    x += sums[3 * q]; y += sums[3 * q + 1]; z += sums[3 * q + 2];
+                    sum[0] += sums[3 * q]; sum[1] += sums[3 * q + 1]; sum[2] += sums[3 * q + 2];
                 }
             }
-            for (; i < pair_end[k]; i++) {
-                double *o = out + 3 * run[i];
-                if (m == 0) { /* a flat face: its own normal */
-                    const double *g = fn + 3 * (run[i] / 3);
-                    o[0] = g[0]; o[1] = g[1]; o[2] = g[2];
-                } else {
-                    o[0] = x; o[1] = y; o[2] = z;
-                }
-            }
+            if (!unit_key(sum, unit + 3 * nu, ukey + nu)) goto answer;
+            for (; i < pair_end[k]; i++) ref[run[i]] = nu;
+            nu++;
         }
     }
-    for (int64_t c = 0; c < nc; c++) { /* unit length: einsum's (x x + z z) + y y, then the split keys */
-        double *o = out + 3 * c;
-        const double len = sqrt((o[0] * o[0] + o[2] * o[2]) + o[1] * o[1]);
-        const double d = len > 0 ? len : 1.0;
-        o[0] /= d; o[1] /= d; o[2] /= d;
-        if (!isfinite(o[0]) || !isfinite(o[1]) || !isfinite(o[2])) goto answer;
-        const uint64_t r0 = (uint64_t)((int64_t)nearbyint(o[0] * 1e5) + 100000);
-        const uint64_t r1 = (uint64_t)((int64_t)nearbyint(o[1] * 1e5) + 100000);
-        const uint64_t r2 = (uint64_t)((int64_t)nearbyint(o[2] * 1e5) + 100000);
-        key[c] = (int64_t)((r0 << 36) | (r1 << 18) | r2);
-    }
-    int64_t count = 0; /* _split: corners by (vertex, key), ties in corner order; one new vertex per distinct pair */
-    for (int64_t v = 0; v < nv; v++) {
+    for (int64_t c = 0; c < nc; c++) key[c] = ukey[ref[c]];
+    for (int64_t v = 0; v < nv; v++) { /* _split: corners by (vertex, key), ties in corner order */
         const int64_t s = start[v], e = start[v + 1];
         stable_by_key(order + s, e - s, key, tmp);
         for (int64_t i = s; i < e; i++) {
-            if (i == s || key[order[i]] != key[order[i - 1]]) first[count++] = order[i];
-            inverse[order[i]] = count - 1;
+            const int64_t c = order[i];
+            if (i == s || key[c] != key[order[i - 1]]) {
+                const double *u = unit + 3 * ref[c];
+                out[3 * count] = u[0]; out[3 * count + 1] = u[1]; out[3 * count + 2] = u[2];
+                source[count++] = v;
+            }
+            inverse[c] = count - 1;
         }
     }
     result = count;

@@ -120,9 +120,8 @@ def _split(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndar
 
 def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
-    """``corner_normals`` (as (C, 3)) and ``_split`` of the corners ``vertex`` (C,) int64 in one compiled call, the
-    same numbers; None where NumPy is to answer (not built, unusual shapes, an index out of range, a normal
-    that is not finite)."""
+    """``split_normals`` in one compiled call (``_native.smooth_normals``), the same numbers; None where NumPy is
+    to answer (not built, unusual shapes, an index out of range, a normal that is not finite)."""
     if not COMPILED:
         return None
     p = np.ascontiguousarray(positions, np.float64)
@@ -131,16 +130,16 @@ def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray
     if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):
         return None
     corners = vertex.shape[0]
-    normals, first, inverse = np.empty((corners, 3)), np.empty(corners, np.int64), np.empty(corners, np.int64)
-    count = _native.smooth_normals(p, np.ascontiguousarray(vertex), groups, normals, first, inverse)
-    return None if count < 0 else (normals, first[:count], inverse)
+    normals, source, inverse = np.empty((corners, 3)), np.empty(corners, np.int64), np.empty(corners, np.int64)
+    count = _native.smooth_normals(p, np.ascontiguousarray(vertex), groups, normals, source, inverse)
+    return None if count < 0 else (normals[:count], source[:count], inverse)
 
 
 def split_normals(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None = None
                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The corner normals (C, 3) float64 of the triangles ``vertex.reshape(-1, 3)`` (``vertex`` (C,) int64, C > 0)
-    and the split: ``first`` (N,) the first corner of each new vertex, ``inverse`` (C,) each corner's new vertex
-    (compiled where built, the same numbers)."""
+    """The split of the triangles ``vertex.reshape(-1, 3)`` (``vertex`` (C,) int64, C > 0) by their corner normals:
+    the new vertices' unit normals (N, 3) float64 and source vertices (N,), ordered by source vertex then by
+    rounded normal, and ``inverse`` (C,) each corner's new vertex (compiled where built, the same numbers)."""
     done = compiled_split(positions, vertex, groups)
     if done is not None:
         return done
@@ -150,7 +149,7 @@ def split_normals(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray 
     else:  # NaN / infinite positions: the general (slower) row comparison
         key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
         _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    return normals, first, inverse
+    return normals[first], vertex[first], inverse
 
 
 def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> Mesh:
@@ -163,9 +162,8 @@ def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> M
     if mesh.num_triangles == 0:
         return dataclasses.replace(mesh, normals=np.zeros((mesh.num_vertices, 3), np.float32))
     vertex = mesh.indices.reshape(-1).astype(np.int64)
-    normals, first, inverse = split_normals(mesh.positions, vertex, smoothing_groups)
-    src = vertex[first]
-    changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals[first],
+    normals, src, inverse = split_normals(mesh.positions, vertex, smoothing_groups)
+    changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals,
                                "indices": inverse.reshape(-1, 3)}
     for name in ("uvs", "colors", "joints", "weights"):
         a = getattr(mesh, name)

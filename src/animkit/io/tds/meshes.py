@@ -145,9 +145,8 @@ def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
     v0 = np.concatenate([[0], np.cumsum([m.num_vertices for m in meshes])])
     vertex = np.concatenate([m.indices.reshape(-1) + v0[k] for k, m in enumerate(meshes)])
     groups = np.concatenate([_groups(m) for m in meshes]) if grouped else None
-    normals, first, inverse = split_normals(np.concatenate([m.positions for m in meshes]), vertex, groups)
-    src = vertex[first]
-    unit = normals[first].astype(np.float32)
+    normals, src, inverse = split_normals(np.concatenate([m.positions for m in meshes]), vertex, groups)
+    unit = normals.astype(np.float32)
     indices = inverse.astype(np.uint32).reshape(-1, 3)
     cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
     f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])]).tolist()
