@@ -1730,6 +1730,7 @@ static PyObject *instances(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1755,6 +1756,7 @@ static PyMethodDef module_methods[] = {
     {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
     {"smooth_normals", (PyCFunction)(void (*)(void))smooth_normals, METH_FASTCALL, "Smoothing-group corner normals and the vertex split of ops.normals.compute_normals, or -1: ask NumPy."},
+    {"tds_tri", (PyCFunction)(void (*)(void))tds_tri, METH_FASTCALL, "The sub-chunks of a 3DS triangle object as offsets and counts, or None: ask editor.read_tri_object."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2460,5 +2462,117 @@ answer:
 done:
     PyMem_Free(mem);
     for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
+/* ------------------------------------------------------------------ 3DS triangle objects (io.tds.editor) */
+
+static uint16_t tds_u16(const unsigned char *d) { return (uint16_t)(d[0] | d[1] << 8); }
+static uint32_t tds_u32(const unsigned char *d) {
+    return (uint32_t)d[0] | (uint32_t)d[1] << 8 | (uint32_t)d[2] << 16 | (uint32_t)d[3] << 24;
+}
+
+/* Every little-endian float32 of d[0 .. 4 n) finite (the exponent bits not all ones). */
+static int tds_finite(const unsigned char *d, int64_t n) {
+    for (int64_t k = 0; k < n; k++)
+        if ((tds_u32(d + 4 * k) & 0x7F800000u) == 0x7F800000u) return 0;
+    return 1;
+}
+
+/* The chunk headers laid end to end in d[pos .. end), as chunks.children walks them: 0 where one would raise
+ * (a stray tail, a length under 6, a chunk past end). */
+static int tds_next(const unsigned char *d, int64_t pos, int64_t end, int *id, int64_t *stop) {
+    if (end - pos < 6) return 0;
+    const int64_t length = tds_u32(d + pos + 2);
+    if (length < 6 || pos + length > end) return 0;
+    *id = tds_u16(d + pos);
+    *stop = pos + length;
+    return 1;
+}
+
+/* A counted array in the chunk [s, e): u16 count at the body (s + 6), then count items of size bytes; the offset of
+ * the items and the count, or 0 where editor._counted would raise (the count or the items past the chunk). */
+static int tds_counted(const unsigned char *d, int64_t s, int64_t e, int64_t size, int64_t *off, int64_t *count) {
+    if (s + 8 > e) return 0;
+    *count = tds_u16(d + s + 6);
+    *off = s + 8;
+    return *off + *count * size <= e;
+}
+
+/* tds_tri(data, start, end): the sub-chunks of a 0x4100 triangle object whose body is data[start:end], walked as
+ * editor.read_tri_object walks them, or None where it is to walk them itself (anything it would raise on, a
+ * second face list, a big-endian machine).  Returns (vertices offset, count, vertex flags offset, count, uv offset,
+ * count, mesh matrix offset, mesh colour, faces offset, count, smoothing offset, [(material name, offset,
+ * count), ...]) with -1 for an absent chunk; every array lies inside its chunk, every float in it is finite, every
+ * face index is below the vertex count and every material group's face below the face count. */
+static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    Py_ssize_t start, end;
+    if (n != 3 || (start = PyLong_AsSsize_t(args[1])) == -1 || (end = PyLong_AsSsize_t(args[2])) == -1) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "tds_tri(data, start, end)");
+        return NULL;
+    }
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_SIMPLE) < 0) return NULL;
+    PyObject *res = NULL, *groups = PyList_New(0);
+    if (!groups) goto done;
+    const unsigned char *d = v.buf;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    const int little = 1;
+#else
+    const int little = 0;
+#endif
+    int64_t vo = -1, nv = 0, fo = -1, nfl = 0, uo = -1, nu = 0, mo = -1, color = -1, faces = -1, nf = 0, so = -1;
+    int id, ok = little && start >= 0 && start <= end && end <= v.len;
+    for (int64_t pos = start, stop; ok && pos < end; pos = stop) {
+        if (!tds_next(d, pos, end, &id, &stop)) { ok = 0; break; }
+        if (id == 0x4110) { /* POINT_ARRAY */
+            ok = tds_counted(d, pos, stop, 12, &vo, &nv) && tds_finite(d + vo, 3 * nv);
+        } else if (id == 0x4111) { /* POINT_FLAG_ARRAY */
+            ok = tds_counted(d, pos, stop, 2, &fo, &nfl);
+        } else if (id == 0x4140) { /* TEX_VERTS */
+            ok = tds_counted(d, pos, stop, 8, &uo, &nu) && tds_finite(d + uo, 2 * nu);
+        } else if (id == 0x4160) { /* MESH_MATRIX */
+            mo = pos + 6;
+            ok = mo + 48 <= stop && tds_finite(d + mo, 12);
+        } else if (id == 0x4165) { /* MESH_COLOR */
+            ok = pos + 7 <= stop;
+            if (ok) color = d[pos + 6];
+        } else if (id == 0x4120) { /* FACE_ARRAY: the faces, then their material groups and smoothing */
+            ok = faces < 0 && tds_counted(d, pos, stop, 8, &faces, &nf);
+            for (int64_t sub = faces + 8 * nf, sub_stop; ok && sub < stop; sub = sub_stop) {
+                if (!tds_next(d, sub, stop, &id, &sub_stop)) { ok = 0; break; }
+                if (id == 0x4130) { /* MSH_MAT_GROUP: name, u16 count, count u16 face numbers */
+                    const unsigned char *nul = memchr(d + sub + 6, 0, (size_t)(sub_stop - sub - 6));
+                    if (!nul) { ok = 0; break; }
+                    const int64_t at = nul - d + 1;
+                    if (at + 2 > sub_stop) { ok = 0; break; }
+                    const int64_t count = tds_u16(d + at);
+                    if (at + 2 + 2 * count > sub_stop) { ok = 0; break; }
+                    for (int64_t k = 0; k < count && ok; k++) ok = tds_u16(d + at + 2 + 2 * k) < nf;
+                    if (!ok) break;
+                    PyObject *name = PyUnicode_DecodeLatin1((const char *)d + sub + 6, nul - d - sub - 6, NULL);
+                    PyObject *item = name ? Py_BuildValue("(NLL)", name, (long long)(at + 2), (long long)count) : NULL;
+                    if (!item || PyList_Append(groups, item) < 0) { Py_XDECREF(item); goto done; }
+                    Py_DECREF(item);
+                } else if (id == 0x4150) { /* SMOOTH_GROUP: a u32 mask per face */
+                    so = sub + 6;
+                    ok = so + 4 * nf <= sub_stop;
+                }
+            }
+        }
+    }
+    for (int64_t k = 0; ok && k < nf; k++) /* face indices below the vertex count (read_tri_object's check) */
+        ok = tds_u16(d + faces + 8 * k) < nv && tds_u16(d + faces + 8 * k + 2) < nv && tds_u16(d + faces + 8 * k + 4) < nv;
+    if (!ok) {
+        res = Py_None;
+        Py_INCREF(res);
+        goto done;
+    }
+    res = Py_BuildValue("(LLLLLLLLLLLO)", (long long)vo, (long long)nv, (long long)fo, (long long)nfl, (long long)uo,
+                        (long long)nu, (long long)mo, (long long)color, (long long)faces, (long long)nf, (long long)so,
+                        groups);
+done:
+    Py_XDECREF(groups);
+    PyBuffer_Release(&v);
     return res;
 }

@@ -11,8 +11,17 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.tds import chunks as c
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built (no compiler at install time): the Python walk runs
+    _built = None
+_native: Any = _built
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "tds_tri")
+"""Whether ``read_tri_object`` asks ``_native.tds_tri`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 VERTEX = np.dtype([("xyz", "<f4", (3,))])
 FACE = np.dtype([("abc", "<u2", (3,)), ("flags", "<u2")])
@@ -119,8 +128,41 @@ def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: SourcePath) -> No
             obj.smoothing = c.array(data, sub, sub.body, "<u4", nf, "smoothing groups", path).copy()
 
 
-def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> TriObject:
-    """0x4100 and its sub-chunks; face indices are checked against the vertex count."""
+def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
+    """The TriObject of a ``_native.tds_tri`` walk (offsets and counts of arrays already checked)."""
+    vo, nv, fo, nfl, uo, nu, mo, color, fa, nf, so, groups = walk
+    faces = np.frombuffer(data, "<u2", 4 * nf, fa).reshape(nf, 4) if nf else np.zeros((0, 4), np.uint16)
+    obj = TriObject(name, np.frombuffer(data, "<f4", 3 * nv, vo).reshape(nv, 3).copy() if vo >= 0 else
+                    np.zeros((0, 3), np.float32), faces[:, :3].copy(), faces[:, 3].copy(),
+                    groups=[(g, np.frombuffer(data, "<u2", n, at).astype(np.int64)) for g, at, n in groups],
+                    color=None if color < 0 else color)
+    if uo >= 0:
+        obj.uvs = np.frombuffer(data, "<f4", 2 * nu, uo).reshape(nu, 2).copy()
+    if fo >= 0:
+        obj.vertex_flags = np.frombuffer(data, "<u2", nfl, fo).copy()
+    if so >= 0:
+        obj.smoothing = np.frombuffer(data, "<u4", nf, so).copy()
+    if mo >= 0:
+        obj.matrix = _mesh_matrix(np.frombuffer(data, "<f4", 12, mo).astype(np.float64))
+    return obj
+
+
+def _mesh_matrix(values: np.ndarray) -> np.ndarray:
+    """The (4, 4) local -> world matrix of MESH_MATRIX's 12 floats: rows are the X, Y, Z axes, then the origin."""
+    rows = values.reshape(4, 3)
+    m = np.eye(4)
+    m[:3, :3] = rows[:3].T  # rows are the X, Y, Z axes -> columns
+    m[:3, 3] = rows[3]
+    return m
+
+
+def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath, compiled: bool | None = None) -> TriObject:
+    """0x4100 and its sub-chunks; face indices are checked against the vertex count.  ``compiled``: None walks the
+    chunks in C where built (``_native.tds_tri``; what it declines, and every error, is the walk below), False
+    only below."""
+    walk = _native.tds_tri(data, ch.body, ch.end) if (COMPILED if compiled is None else compiled) else None
+    if walk is not None:
+        return _tri_from(data, name, walk)
     obj = TriObject(name, np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint16), np.zeros(0, np.uint16))
     face_chunk = None
     for sub in c.children(data, ch.body, ch.end, path):
@@ -131,11 +173,7 @@ def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> Tr
         elif sub.id == c.TEX_VERTS:
             obj.uvs = _counted(data, sub, UV, "texture coordinates", path)["uv"].copy()
         elif sub.id == c.MESH_MATRIX:
-            rows = np.array(c.unpack("12f", data, sub, sub.body, "mesh matrix", path), np.float64).reshape(4, 3)
-            m = np.eye(4)
-            m[:3, :3] = rows[:3].T  # rows are the X, Y, Z axes -> columns
-            m[:3, 3] = rows[3]
-            obj.matrix = m
+            obj.matrix = _mesh_matrix(np.array(c.unpack("12f", data, sub, sub.body, "mesh matrix", path), np.float64))
         elif sub.id == c.MESH_COLOR:
             obj.color = c.unpack("B", data, sub, sub.body, "mesh colour", path)[0]
         elif sub.id == c.FACE_ARRAY:
