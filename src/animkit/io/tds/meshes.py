@@ -85,14 +85,15 @@ def _stored(columns: tuple[list[Any], ...]) -> list[Mesh]:
 
 def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: np.ndarray, keep: np.ndarray | None,
           material: int, label: str, extras: dict[str, Any]) -> Mesh:
-    """The Mesh of ``faces`` (ascending) of ``obj``: all vertices, or only ``keep`` (sorted, unique) renumbered."""
-    indices = obj.faces[faces]
+    """The Mesh of ``faces`` (ascending) of ``obj``: only the vertices ``keep`` (sorted, unique) renumbered, or
+    (``keep`` None, ``faces`` every face in order) all of them."""
+    indices = obj.faces[faces] if keep is not None else obj.faces  # all faces in order: the array itself
     if keep is not None:  # cost of this part only (no array of all the object's vertices per material)
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
-    more = {"face_flags": obj.face_flags[faces], "faces": faces}
+    more = {"face_flags": obj.face_flags[faces] if keep is not None else obj.face_flags.copy(), "faces": faces}
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
-        more["smoothing_groups"] = obj.smoothing[faces]
+        more["smoothing_groups"] = obj.smoothing[faces] if keep is not None else obj.smoothing.copy()
     # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
     # all the file's meshes at once: with_normals
     return _stored(([label], [positions.astype(np.float32)], [indices.astype(np.uint32)], [None],
@@ -168,17 +169,19 @@ def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, i
     if obj.uvs is not None and obj.uvs.shape[0] != obj.vertices.shape[0]:
         warnings.append(f"object {obj.name!r}: {obj.uvs.shape[0]} texture coordinates for "
                         f"{obj.vertices.shape[0]} vertices, dropped")
-    positions = local_vertices(obj, pivot, warnings, world_space, mirror_x)
+    # as stored (float32) in world space: what the float64 copy would give once stored as float32
+    positions = obj.vertices if world_space else local_vertices(obj, pivot, warnings, world_space, mirror_x)
     per_face = face_materials(obj, material_index, warnings)
     extras = {"kind": "3ds_object", "object": obj.name, "mesh_matrix": obj.matrix.tolist(),
               "pivot": np.asarray(pivot, np.float64).tolist(), "world_space": world_space, "mirror_x": mirror_x}
     uvs = None
     if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
-        uvs = np.column_stack([obj.uvs[:, 0], 1.0 - obj.uvs[:, 1]])
-    used = np.unique(per_face)
-    if used.shape[0] <= 1:
-        material = int(used[0]) if used.size else -1
+        uvs = obj.uvs.copy()  # v flipped in float32: 1 - v rounded once, as the float64 difference stored as float32
+        uvs[:, 1] = 1.0 - uvs[:, 1]
+    if not per_face.size or (per_face == per_face[0]).all():  # one material (or none): every face, every vertex
+        material = int(per_face[0]) if per_face.size else -1
         return [_mesh(obj, positions, uvs, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
+    used = np.unique(per_face)
     order = np.argsort(per_face, kind="stable")  # the faces of each material together, each run ascending
     bounds = np.searchsorted(per_face[order], used, side="right").tolist()
     out = []
