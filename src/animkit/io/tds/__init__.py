@@ -111,4 +111,5 @@ FORMAT = Format(
     load=load,
     description="3D Studio mesh and keyframer (.3ds)",
     options={"fps": "frames per second of the keyframer (default 30)"},
+    checks_finite=True,  # convert.check_finite runs validate (non-finite numbers first) on every array the registry checks
 )

@@ -91,13 +91,14 @@ def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: 
     if keep is not None:  # cost of this part only (no array of all the object's vertices per material)
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
-    more = {"face_flags": obj.face_flags[faces] if keep is not None else obj.face_flags.copy(), "faces": faces}
+    # all faces: the object's own arrays (nothing writes to them; the file's objects are dropped after the load)
+    more = {"face_flags": obj.face_flags[faces] if keep is not None else obj.face_flags, "faces": faces}
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
-        more["smoothing_groups"] = obj.smoothing[faces] if keep is not None else obj.smoothing.copy()
+        more["smoothing_groups"] = obj.smoothing[faces] if keep is not None else obj.smoothing
     # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
     # all the file's meshes at once: with_normals
-    return _stored(([label], [positions.astype(np.float32)], [indices.astype(np.uint32)], [None],
-                    [None if uvs is None else uvs.astype(np.float32)], [[]],
+    return _stored(([label], [np.ascontiguousarray(positions, np.float32)], [indices.astype(np.uint32)], [None],
+                    [None if uvs is None else np.ascontiguousarray(uvs, np.float32)], [[]],
                     [None if material < 0 else int(material)], [{**extras, **more}]))[0]
 
 
@@ -125,9 +126,12 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     get a call of their own.
     """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
+    from animkit.scene.validate import finite_arrays
 
     out = list(meshes)
-    usual = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
+    usual = [i for i, m in enumerate(meshes) if m.num_triangles]
+    if not finite_arrays([meshes[i].positions for i in usual]):  # one check for all, each only when one fails
+        usual = [i for i in usual if np.isfinite(meshes[i].positions).all()]
     for i in set(range(len(meshes))) - set(usual):
         out[i] = compute_normals(meshes[i], _groups(meshes[i]))
     smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
@@ -155,8 +159,8 @@ def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
     for k, mesh in enumerate(meshes):
         lo, hi = cut[k], cut[k + 1]
         mine = src[lo:hi] - v0[k]
-        row = (mesh.name, mesh.positions[mine], indices[f0[k]:f0[k + 1]] - lo, unit[lo:hi],
-               None if mesh.uvs is None else mesh.uvs[mine], list(mesh.target_names), mesh.material,
+        row = (mesh.name, mesh.positions.take(mine, axis=0), indices[f0[k]:f0[k + 1]] - lo, unit[lo:hi],
+               None if mesh.uvs is None else mesh.uvs.take(mine, axis=0), list(mesh.target_names), mesh.material,
                {**mesh.extras, "source_vertex": mine})
         for column, value in zip(columns, row, strict=True):
             column.append(value)
