@@ -2314,18 +2314,31 @@ static double round_even(double x) {
 }
 
 /* The unit normal of the sum s as corner_normals makes it (length: einsum's (x x + z z) + y y; a zero length
- * divides by 1) into u, and its split key (_split: each component rounded to 1e-5, offset by 1e5, packed in 18
- * bits).  Returns 0 when a component is not finite. */
-static int unit_key(const double *s, double *u, int64_t *key) {
+ * divides by 1) into u; unit_key also its split key (_split: each component rounded to 1e-5, offset by 1e5, packed
+ * in 18 bits).  Both return 0 when a component is not finite. */
+static int unit_normal(const double *s, double *u) {
     const double len = sqrt((s[0] * s[0] + s[2] * s[2]) + s[1] * s[1]);
     const double d = len > 0 ? len : 1.0;
     u[0] = s[0] / d; u[1] = s[1] / d; u[2] = s[2] / d;
-    if (!isfinite(u[0]) || !isfinite(u[1]) || !isfinite(u[2])) return 0;
+    return isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2]);
+}
+
+static int unit_key(const double *s, double *u, int64_t *key) {
+    if (!unit_normal(s, u)) return 0;
     const uint64_t r0 = (uint64_t)((int64_t)round_even(u[0] * 1e5) + 100000);
     const uint64_t r1 = (uint64_t)((int64_t)round_even(u[1] * 1e5) + 100000);
     const uint64_t r2 = (uint64_t)((int64_t)round_even(u[2] * 1e5) + 100000);
     *key = (int64_t)((r0 << 36) | (r1 << 18) | r2);
     return 1;
+}
+
+/* face_normals of one triangle: a = p1 - p0, b = p2 - p0, a x b written out. */
+static void face_normal(const double *p0, const double *p1, const double *p2, double *n) {
+    const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];
+    const double b0 = p2[0] - p0[0], b1 = p2[1] - p0[1], b2 = p2[2] - p0[2];
+    n[0] = a1 * b2 - a2 * b1;
+    n[1] = a2 * b0 - a0 * b2;
+    n[2] = a0 * b1 - a1 * b0;
 }
 
 /* smooth_normals(positions, vertex, groups, normals, source, inverse): compute_normals' corner normals and vertex
@@ -2360,6 +2373,35 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     double *out = b[3].buf;
     int64_t *source = b[4].buf, *inverse = b[5].buf;
     long long result = -1;
+    if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
+        mem = PyMem_Malloc((size_t)(4 * nv + 1) * sizeof(int64_t));
+        if (!mem) goto answer;
+        double *vs = (double *)mem;
+        int64_t *index = (int64_t *)(vs + 3 * nv);
+        memset(mem, 0, (size_t)(4 * nv) * sizeof(int64_t)); /* sums 0.0, every vertex unused (index 0) */
+        for (int64_t f = 0; f < nf; f++) {
+            const int64_t i0 = vertex[3 * f], i1 = vertex[3 * f + 1], i2 = vertex[3 * f + 2];
+            if (i0 < 0 || i0 >= nv || i1 < 0 || i1 >= nv || i2 < 0 || i2 >= nv) goto answer;
+            double g[3];
+            face_normal(p + 3 * i0, p + 3 * i1, p + 3 * i2, g);
+            const int64_t corner[3] = {i0, i1, i2};
+            for (int j = 0; j < 3; j++) {
+                double *o = vs + 3 * corner[j];
+                o[0] += g[0]; o[1] += g[1]; o[2] += g[2];
+                index[corner[j]] = 1;
+            }
+        }
+        int64_t count = 0;
+        for (int64_t v = 0; v < nv; v++) {
+            if (!index[v]) continue;
+            if (!unit_normal(vs + 3 * v, out + 3 * count)) goto answer;
+            source[count] = v;
+            index[v] = count++;
+        }
+        for (int64_t c = 0; c < nc; c++) inverse[c] = index[vertex[c]];
+        result = count;
+        goto answer;
+    }
     for (int64_t c = 0; c < nc; c++)
         if (vertex[c] < 0 || vertex[c] >= nv) goto answer;
     /* scratch: start (V + 1); order, tmp, key, ref (C each); face normals (3 F); the distinct unit normals (3 C)
@@ -2371,14 +2413,8 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     int64_t *ukey = (int64_t *)(unit + 3 * nc);
     double *sums = (double *)(ukey + nc);
     int64_t nu = 0; /* distinct unit normals so far */
-    for (int64_t f = 0; f < nf; f++) { /* face_normals: a = p1 - p0, b = p2 - p0, a x b written out */
-        const double *p0 = p + 3 * vertex[3 * f], *p1 = p + 3 * vertex[3 * f + 1], *p2 = p + 3 * vertex[3 * f + 2];
-        const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];
-        const double b0 = p2[0] - p0[0], b1 = p2[1] - p0[1], b2 = p2[2] - p0[2];
-        fn[3 * f] = a1 * b2 - a2 * b1;
-        fn[3 * f + 1] = a2 * b0 - a0 * b2;
-        fn[3 * f + 2] = a0 * b1 - a1 * b0;
-    }
+    for (int64_t f = 0; f < nf; f++)
+        face_normal(p + 3 * vertex[3 * f], p + 3 * vertex[3 * f + 1], p + 3 * vertex[3 * f + 2], fn + 3 * f);
     memset(start, 0, (size_t)(nv + 1) * sizeof(int64_t)); /* corners by vertex, each vertex's in corner order */
     for (int64_t c = 0; c < nc; c++) start[vertex[c] + 1]++;
     for (int64_t v = 0; v < nv; v++) start[v + 1] += start[v];
@@ -2386,24 +2422,6 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     for (int64_t v = nv; v > 0; v--) start[v] = start[v - 1];
     start[0] = 0;
     int64_t count = 0;
-    if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
-        for (int64_t v = 0; v < nv; v++) {
-            const int64_t s = start[v], e = start[v + 1];
-            if (s == e) continue;
-            double sum[3] = {0.0, 0.0, 0.0};
-            for (int64_t i = s; i < e; i++) {
-                const double *g = fn + 3 * (order[i] / 3);
-                sum[0] += g[0]; sum[1] += g[1]; sum[2] += g[2];
-            }
-            int64_t unused;
-            if (!unit_key(sum, out + 3 * count, &unused)) goto answer;
-            source[count] = v;
-            for (int64_t i = s; i < e; i++) inverse[order[i]] = count;
-            count++;
-        }
-        result = count;
-        goto answer;
-    }
     for (int64_t c = 0; c < nc; c++) key[c] = (int64_t)((uint64_t)groups[c / 3] & 0xFFFFFFFFu);
     for (int64_t v = 0; v < nv; v++) {
         const int64_t s = start[v], e = start[v + 1], m_ = e - s;
