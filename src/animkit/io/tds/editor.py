@@ -132,27 +132,22 @@ def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
     """The TriObject of a ``_native.tds_tri`` walk (offsets and counts of arrays already checked)."""
     vo, nv, fo, nfl, uo, nu, mo, color, fa, nf, so, groups = walk
     faces = np.frombuffer(data, "<u2", 4 * nf, fa).reshape(nf, 4) if nf else np.zeros((0, 4), np.uint16)
-    obj = TriObject(name, np.frombuffer(data, "<f4", 3 * nv, vo).reshape(nv, 3).copy() if vo >= 0 else
-                    np.zeros((0, 3), np.float32), faces[:, :3].copy(), faces[:, 3].copy(),
-                    groups=[(g, np.frombuffer(data, "<u2", n, at).astype(np.int64)) for g, at, n in groups],
-                    color=None if color < 0 else color)
-    if uo >= 0:
-        obj.uvs = np.frombuffer(data, "<f4", 2 * nu, uo).reshape(nu, 2).copy()
-    if fo >= 0:
-        obj.vertex_flags = np.frombuffer(data, "<u2", nfl, fo).copy()
-    if so >= 0:
-        obj.smoothing = np.frombuffer(data, "<u4", nf, so).copy()
-    if mo >= 0:
-        obj.matrix = _mesh_matrix(np.frombuffer(data, "<f4", 12, mo).astype(np.float64))
-    return obj
+    return TriObject(
+        name, np.frombuffer(data, "<f4", 3 * nv, vo).reshape(nv, 3).copy() if vo >= 0 else np.zeros((0, 3), np.float32),
+        faces[:, :3].copy(), faces[:, 3].copy(),
+        uvs=np.frombuffer(data, "<f4", 2 * nu, uo).reshape(nu, 2).copy() if uo >= 0 else None,
+        matrix=_mesh_matrix(np.frombuffer(data, "<f4", 12, mo)) if mo >= 0 else np.eye(4),
+        groups=[(g, np.frombuffer(data, "<u2", n, at).astype(np.int64)) for g, at, n in groups],
+        smoothing=np.frombuffer(data, "<u4", nf, so).copy() if so >= 0 else None,
+        vertex_flags=np.frombuffer(data, "<u2", nfl, fo).copy() if fo >= 0 else None,
+        color=None if color < 0 else color)
 
 
 def _mesh_matrix(values: np.ndarray) -> np.ndarray:
-    """The (4, 4) local -> world matrix of MESH_MATRIX's 12 floats: rows are the X, Y, Z axes, then the origin."""
-    rows = values.reshape(4, 3)
+    """The (4, 4) float64 local -> world matrix of MESH_MATRIX's 12 numbers: rows are the X, Y, Z axes, then the
+    origin (the rows become the columns)."""
     m = np.eye(4)
-    m[:3, :3] = rows[:3].T  # rows are the X, Y, Z axes -> columns
-    m[:3, 3] = rows[3]
+    m[:3] = values.reshape(4, 3).T
     return m
 
 

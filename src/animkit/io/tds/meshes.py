@@ -144,24 +144,29 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
 
 def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
     """The meshes laid end to end, their normals in one ``split_normals`` call (with their smoothing groups when
-    ``grouped``), and apart again: what ``compute_normals`` gives for each."""
+    ``grouped``), and apart again: what ``compute_normals`` gives for each, each array a run of rows of one
+    array for all (gathered, offset and converted once)."""
     from animkit.ops.normals import split_normals
 
-    v0 = np.concatenate([[0], np.cumsum([m.num_vertices for m in meshes])])
-    vertex = np.concatenate([m.indices.reshape(-1) + v0[k] for k, m in enumerate(meshes)])
+    nv, nf = [m.num_vertices for m in meshes], [m.num_triangles for m in meshes]
+    v0 = np.concatenate([[0], np.cumsum(nv)])
+    vertex = np.concatenate([m.indices.reshape(-1) for m in meshes]) + np.repeat(v0[:-1], 3 * np.array(nf))
     groups = np.concatenate([_groups(m) for m in meshes]) if grouped else None
-    normals, src, inverse = split_normals(np.concatenate([m.positions for m in meshes]), vertex, groups)
-    unit = normals.astype(np.float32)
-    indices = inverse.astype(np.uint32).reshape(-1, 3)
-    cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
-    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])]).tolist()
+    positions = np.concatenate([m.positions for m in meshes])
+    normals, src, inverse = split_normals(positions, vertex, groups)
+    cut = np.searchsorted(src, v0)  # new vertices of mesh k: cut[k] .. cut[k + 1]
+    mine = src - np.repeat(v0[:-1], np.diff(cut))  # each new vertex's vertex in its own mesh
+    indices = (inverse - np.repeat(cut[:-1], 3 * np.array(nf))).astype(np.uint32).reshape(-1, 3)
+    unit, moved = normals.astype(np.float32), positions.take(src, axis=0)
+    every_uv = all(m.uvs is not None for m in meshes)
+    uvs = np.concatenate([m.uvs for m in meshes]).take(src, axis=0) if every_uv else None
+    cut_list, f0 = cut.tolist(), np.concatenate([[0], np.cumsum(nf)]).tolist()
     columns: tuple[list[Any], ...] = tuple([] for _ in _MADE)
     for k, mesh in enumerate(meshes):
-        lo, hi = cut[k], cut[k + 1]
-        mine = src[lo:hi] - v0[k]
-        row = (mesh.name, mesh.positions.take(mine, axis=0), indices[f0[k]:f0[k + 1]] - lo, unit[lo:hi],
-               None if mesh.uvs is None else mesh.uvs.take(mine, axis=0), list(mesh.target_names), mesh.material,
-               {**mesh.extras, "source_vertex": mine})
+        lo, hi = cut_list[k], cut_list[k + 1]
+        uv = uvs[lo:hi] if uvs is not None else None if mesh.uvs is None else mesh.uvs.take(mine[lo:hi], axis=0)
+        row = (mesh.name, moved[lo:hi], indices[f0[k]:f0[k + 1]], unit[lo:hi], uv, list(mesh.target_names),
+               mesh.material, {**mesh.extras, "source_vertex": mine[lo:hi]})
         for column, value in zip(columns, row, strict=True):
             column.append(value)
     return _stored(columns)
