@@ -1731,6 +1731,7 @@ static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1757,6 +1758,7 @@ static PyMethodDef module_methods[] = {
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
     {"smooth_normals", (PyCFunction)(void (*)(void))smooth_normals, METH_FASTCALL, "Smoothing-group corner normals and the vertex split of ops.normals.compute_normals, or -1: ask NumPy."},
     {"tds_tri", (PyCFunction)(void (*)(void))tds_tri, METH_FASTCALL, "The sub-chunks of a 3DS triangle object as offsets and counts, or None: ask editor.read_tri_object."},
+    {"tds_chunks", (PyCFunction)(void (*)(void))tds_chunks, METH_FASTCALL, "The 3DS chunks laid end to end in a byte range (chunks.Chunk items), or None: ask chunks.children's generator."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2591,6 +2593,52 @@ static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
                         groups);
 done:
     Py_XDECREF(groups);
+    PyBuffer_Release(&v);
+    return res;
+}
+
+/* tds_chunks(data, start, end, chunk_type): the chunks laid end to end in data[start:end] as chunks.children yields
+ * them, a list of chunk_type (a tuple subclass: chunks.Chunk) items (id, start, end), or None where children would
+ * raise (a stray tail, a length under 6, a chunk past end) or end lies past the data: the generator then walks. */
+static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    Py_ssize_t start, end;
+    if (n != 4 || (start = PyLong_AsSsize_t(args[1])) == -1 || (end = PyLong_AsSsize_t(args[2])) == -1 ||
+        !PyType_Check(args[3]) || !PyType_IsSubtype((PyTypeObject *)args[3], &PyTuple_Type)) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "tds_chunks(data, start, end, chunk_type)");
+        return NULL;
+    }
+    PyTypeObject *type = (PyTypeObject *)args[3];
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_SIMPLE) < 0) return NULL;
+    const unsigned char *d = v.buf;
+    PyObject *res = NULL;
+    Py_ssize_t count = 0;
+    int id, ok = start >= 0 && end <= v.len;
+    int64_t stop;
+    for (int64_t pos = start; ok && pos < end; pos = stop, count++) ok = tds_next(d, pos, end, &id, &stop);
+    if (!ok) {
+        res = Py_None;
+        Py_INCREF(res);
+        goto done;
+    }
+    res = PyList_New(count);
+    if (!res) goto done;
+    Py_ssize_t k = 0;
+    for (int64_t pos = start; pos < end; pos = stop, k++) {
+        tds_next(d, pos, end, &id, &stop);
+        PyObject *item = type->tp_alloc(type, 3), *a = PyLong_FromLong(id), *b = PyLong_FromLongLong(pos),
+                 *c = PyLong_FromLongLong(stop);
+        if (!item || !a || !b || !c) {
+            Py_XDECREF(item); Py_XDECREF(a); Py_XDECREF(b); Py_XDECREF(c);
+            Py_CLEAR(res);
+            goto done;
+        }
+        PyTuple_SET_ITEM(item, 0, a);
+        PyTuple_SET_ITEM(item, 1, b);
+        PyTuple_SET_ITEM(item, 2, c);
+        PyList_SET_ITEM(res, k, item);
+    }
+done:
     PyBuffer_Release(&v);
     return res;
 }

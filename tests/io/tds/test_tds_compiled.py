@@ -86,3 +86,40 @@ def test_compiled_walk_on_damaged_files_gives_the_python_objects_or_error(monkey
                 break
         data = bytes(data)
         assert _parse(data, True, monkeypatch) == _parse(data, False, monkeypatch), t
+
+
+def _chunks(data: bytes, start: int, end: int, compiled: bool, monkeypatch) -> object:
+    from animkit.io.tds import chunks
+
+    with monkeypatch.context() as m:
+        m.setattr(chunks, "COMPILED", compiled)
+        try:
+            return [tuple(ch) + (type(ch).__name__, ch.body) for ch in chunks.children(data, start, end, "f.3ds")]
+        except FormatError as exc:
+            return f"FormatError {exc} @ {exc.offset}"
+
+
+def test_compiled_chunk_list_is_the_generator_walk(monkeypatch):
+    """tds_chunks against chunks.walk: every chunk's children on the corpus and a fixture, and random byte ranges
+    of damaged files (a stray tail, short or overlong lengths), the same chunks or error."""
+    from animkit.io.tds import chunks
+
+    if not chunks.COMPILED:
+        pytest.skip("animkit._native not built")
+    rng = np.random.default_rng(6)
+    for data in [*_corpus(), _fixture()]:
+        todo = [(0, len(data))]
+        while todo:
+            start, end = todo.pop()
+            got = _chunks(data, start, end, True, monkeypatch)
+            assert got == _chunks(data, start, end, False, monkeypatch)
+            if isinstance(got, list):
+                todo.extend((ch[1] + 6, ch[2]) for ch in got[:8] if ch[0] in (0x4D4D, 0x3D3D, 0x4000, 0xAFFF, 0xB000))
+        for _ in range(200):
+            damaged = bytearray(data[: int(rng.integers(0, len(data) + 1))])
+            if damaged:
+                damaged[int(rng.integers(0, len(damaged)))] = int(rng.integers(0, 256))
+            start = int(rng.integers(0, len(damaged) + 1))
+            end = int(rng.integers(start, len(damaged) + 1))
+            assert (_chunks(bytes(damaged), start, end, True, monkeypatch)
+                    == _chunks(bytes(damaged), start, end, False, monkeypatch))

@@ -16,7 +16,16 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built (no compiler at install time): the generator walks
+    _built = None
+_native: Any = _built
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "tds_chunks")
+"""Whether ``children`` asks ``_native.tds_chunks`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 # root and editor
 M3DMAGIC, MLIBMAGIC, CMAGIC = 0x4D4D, 0x3DAA, 0xC23D
@@ -70,8 +79,19 @@ def children(data: bytes, start: int, end: int, path: SourcePath = None) -> Iter
     """The chunks laid end to end in ``data[start:end]``.
 
     Raises FormatError for a header that does not fit, a length under 6 bytes
-    (which would never advance) or a chunk running past ``end`` (its parent).
+    (which would never advance) or a chunk running past ``end`` (its parent),
+    when the walk reaches it.  Where compiled, one C call lists them all when
+    every header is sound (``_native.tds_chunks``); otherwise ``walk`` yields them.
     """
+    if COMPILED:
+        laid = _native.tds_chunks(data, start, end, Chunk)
+        if laid is not None:
+            return iter(laid)
+    return walk(data, start, end, path)
+
+
+def walk(data: bytes, start: int, end: int, path: SourcePath = None) -> Iterator[Chunk]:
+    """``children`` one chunk at a time in Python (the reference, and the path that raises)."""
     pos = start
     while pos < end:
         if end - pos < HEADER:
