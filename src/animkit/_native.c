@@ -25,6 +25,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -1691,18 +1692,27 @@ static PyObject *every_array(PyObject *arrays, const char *what, array_check che
 static int finite_check(const Py_buffer *v, const void *ctx) {
     (void)ctx;
     const char kind = fmt_kind(v);
+    /* blocks of 256 items without an exit inside (a loop the compiler vectorises): |x| <= max is false for NaN */
     if (kind == 'f' && v->itemsize == 4) {
         const float *f = v->buf;
         const Py_ssize_t m = v->len / 4;
-        for (Py_ssize_t k = 0; k < m; k++)
-            if (!isfinite(f[k])) return 0;
+        for (Py_ssize_t k = 0; k < m; k += 256) {
+            const Py_ssize_t stop = m - k < 256 ? m : k + 256;
+            int ok = 1;
+            for (Py_ssize_t j = k; j < stop; j++) ok &= fabsf(f[j]) <= FLT_MAX;
+            if (!ok) return 0;
+        }
         return 1;
     }
     if (kind == 'f' && v->itemsize == 8) {
         const double *d = v->buf;
         const Py_ssize_t m = v->len / 8;
-        for (Py_ssize_t k = 0; k < m; k++)
-            if (!isfinite(d[k])) return 0;
+        for (Py_ssize_t k = 0; k < m; k += 256) {
+            const Py_ssize_t stop = m - k < 256 ? m : k + 256;
+            int ok = 1;
+            for (Py_ssize_t j = k; j < stop; j++) ok &= fabs(d[j]) <= DBL_MAX;
+            if (!ok) return 0;
+        }
         return 1;
     }
     return (kind == 'i' || kind == 'u') ? 1 : -1;

@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -115,6 +116,15 @@ def rotation_sampler(track: Track, fps: float) -> tuple[Sampler, np.ndarray]:
                                      bool(track.flags & SMOOTH)), quats
 
 
+def _rounded(pivot: np.ndarray) -> tuple[float, ...]:
+    """``tuple(np.round(pivot, 9).tolist())`` up to the sign of zero (which a dict key does not see): x * 1e9
+    rounded half to even, / 1e9, in Python floats (np.round's steps; a NumPy call costs more than the key)."""
+    values = np.asarray(pivot, np.float64).tolist()
+    if not all(math.isfinite(v * 1e9) for v in values):
+        return tuple(np.round(np.asarray(pivot, np.float64), 9).tolist())
+    return tuple(round(v * 1e9) / 1e9 for v in values)
+
+
 class Builder:
     """Collects nodes, meshes and channels while the keyframer nodes are converted."""
 
@@ -147,7 +157,7 @@ class Builder:
         """Give node ``index`` the meshes of object ``obj_name`` (cached per pivot); extra materials as children."""
         obj = self.objects[obj_name]
         self.used_objects.add(obj_name)
-        key = (obj_name, tuple(np.round(np.asarray(pivot, np.float64), 9).tolist()) + (world_space, mirror_x))
+        key = (obj_name, *_rounded(pivot), world_space, mirror_x)
         if key not in self.mesh_cache:
             meshes = object_meshes(obj, pivot, self.material_index, self.warnings, world_space, mirror_x)
             first = len(self.scene.meshes)
