@@ -2529,12 +2529,19 @@ static int tds_counted(const unsigned char *d, int64_t s, int64_t e, int64_t siz
     return *off + *count * size <= e;
 }
 
+/* A copy of d[offset .. offset + size) as a bytearray, None where offset < 0 (no such chunk). */
+static PyObject *tds_bytes(const unsigned char *d, int64_t offset, int64_t size) {
+    if (offset < 0) { Py_INCREF(Py_None); return Py_None; }
+    return PyByteArray_FromStringAndSize((const char *)d + offset, (Py_ssize_t)size);
+}
+
 /* tds_tri(data, start, end): the sub-chunks of a 0x4100 triangle object whose body is data[start:end], walked as
  * editor.read_tri_object walks them, or None where it is to walk them itself (anything it would raise on, a
- * second face list, a big-endian machine).  Returns (vertices offset, count, vertex flags offset, count, uv offset,
- * count, mesh matrix offset, mesh colour, faces offset, count, smoothing offset, [(material name, offset,
- * count), ...]) with -1 for an absent chunk; every array lies inside its chunk, every float in it is finite, every
- * face index is below the vertex count and every material group's face below the face count. */
+ * second face list, a big-endian machine).  Returns (vertices, vertex flags, uvs, mesh matrix offset, mesh colour,
+ * face corners, face flags, smoothing masks, [(material name, its faces), ...]): the arrays as bytearrays of their
+ * little-endian items (float32 xyz, u16, float32 uv, -, -, u16 abc, u16, u32, int64 face numbers) or None for an
+ * absent chunk, the offset and colour -1 for an absent chunk; every array lay inside its chunk, every float in it
+ * is finite, every face index is below the vertex count and every material group's face below the face count. */
 static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     Py_ssize_t start, end;
     if (n != 3 || (start = PyLong_AsSsize_t(args[1])) == -1 || (end = PyLong_AsSsize_t(args[2])) == -1) {
@@ -2581,8 +2588,12 @@ static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
                     for (int64_t k = 0; k < count && ok; k++) ok = tds_u16(d + at + 2 + 2 * k) < nf;
                     if (!ok) break;
                     PyObject *name = PyUnicode_DecodeLatin1((const char *)d + sub + 6, nul - d - sub - 6, NULL);
-                    PyObject *item = name ? Py_BuildValue("(NLL)", name, (long long)(at + 2), (long long)count) : NULL;
-                    if (!item || PyList_Append(groups, item) < 0) { Py_XDECREF(item); goto done; }
+                    PyObject *faces_of = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(8 * count));
+                    PyObject *item = name && faces_of ? Py_BuildValue("(NN)", name, faces_of) : NULL;
+                    if (!item) { Py_XDECREF(name); Py_XDECREF(faces_of); goto done; }
+                    int64_t *to = (int64_t *)PyByteArray_AS_STRING(faces_of);
+                    for (int64_t k = 0; k < count; k++) to[k] = tds_u16(d + at + 2 + 2 * k);
+                    if (PyList_Append(groups, item) < 0) { Py_DECREF(item); goto done; }
                     Py_DECREF(item);
                 } else if (id == 0x4150) { /* SMOOTH_GROUP: a u32 mask per face */
                     so = sub + 6;
@@ -2598,9 +2609,26 @@ static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
         Py_INCREF(res);
         goto done;
     }
-    res = Py_BuildValue("(LLLLLLLLLLLO)", (long long)vo, (long long)nv, (long long)fo, (long long)nfl, (long long)uo,
-                        (long long)nu, (long long)mo, (long long)color, (long long)faces, (long long)nf, (long long)so,
-                        groups);
+    /* the arrays copied out of the file into aligned buffers (NumPy then takes them as they are) */
+    PyObject *out[7] = {tds_bytes(d, vo, 12 * nv), tds_bytes(d, fo, 2 * nfl), tds_bytes(d, uo, 8 * nu),
+                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(6 * nf)) : Py_None,
+                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(2 * nf)) : Py_None,
+                        tds_bytes(d, so, 4 * nf), NULL};
+    if (faces < 0) { Py_INCREF(Py_None); Py_INCREF(Py_None); }
+    int made = 1;
+    for (int k = 0; k < 6; k++) made &= out[k] != NULL;
+    if (made && faces >= 0) { /* u16 a, b, c, flags per face: the corners and the flags apart */
+        unsigned char *abc = (unsigned char *)PyByteArray_AS_STRING(out[3]), *fl = (unsigned char *)PyByteArray_AS_STRING(out[4]);
+        for (int64_t k = 0; k < nf; k++) {
+            memcpy(abc + 6 * k, d + faces + 8 * k, 6);
+            memcpy(fl + 2 * k, d + faces + 8 * k + 6, 2);
+        }
+    }
+    if (made)
+        res = Py_BuildValue("(NNNLLNNNO)", out[0], out[1], out[2], (long long)mo, (long long)color, out[3], out[4],
+                            out[5], groups);
+    else
+        for (int k = 0; k < 6; k++) Py_XDECREF(out[k]);
 done:
     Py_XDECREF(groups);
     PyBuffer_Release(&v);

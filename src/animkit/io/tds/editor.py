@@ -129,17 +129,17 @@ def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: SourcePath) -> No
 
 
 def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
-    """The TriObject of a ``_native.tds_tri`` walk (offsets and counts of arrays already checked)."""
-    vo, nv, fo, nfl, uo, nu, mo, color, fa, nf, so, groups = walk
-    faces = np.frombuffer(data, "<u2", 4 * nf, fa).reshape(nf, 4) if nf else np.zeros((0, 4), np.uint16)
+    """The TriObject of a ``_native.tds_tri`` walk (its arrays already copied out, checked, as bytearrays)."""
+    vertices, vertex_flags, uvs, mo, color, faces, face_flags, smoothing, groups = walk
     return TriObject(
-        name, np.frombuffer(data, "<f4", 3 * nv, vo).reshape(nv, 3).copy() if vo >= 0 else np.zeros((0, 3), np.float32),
-        faces[:, :3].copy(), faces[:, 3].copy(),
-        uvs=np.frombuffer(data, "<f4", 2 * nu, uo).reshape(nu, 2).copy() if uo >= 0 else None,
+        name, np.zeros((0, 3), np.float32) if vertices is None else np.frombuffer(vertices, np.float32).reshape(-1, 3),
+        np.zeros((0, 3), np.uint16) if faces is None else np.frombuffer(faces, np.uint16).reshape(-1, 3),
+        np.zeros(0, np.uint16) if face_flags is None else np.frombuffer(face_flags, np.uint16),
+        uvs=None if uvs is None else np.frombuffer(uvs, np.float32).reshape(-1, 2),
         matrix=_mesh_matrix(np.frombuffer(data, "<f4", 12, mo)) if mo >= 0 else np.eye(4),
-        groups=[(g, np.frombuffer(data, "<u2", n, at).astype(np.int64)) for g, at, n in groups],
-        smoothing=np.frombuffer(data, "<u4", nf, so).copy() if so >= 0 else None,
-        vertex_flags=np.frombuffer(data, "<u2", nfl, fo).copy() if fo >= 0 else None,
+        groups=[(g, np.frombuffer(at, np.int64)) for g, at in groups],
+        smoothing=None if smoothing is None else np.frombuffer(smoothing, np.uint32),
+        vertex_flags=None if vertex_flags is None else np.frombuffer(vertex_flags, np.uint16),
         color=None if color < 0 else color)
 
 
