@@ -40,11 +40,11 @@ Axes: the root node turns 3DS's Z-up into +Y up.
 from __future__ import annotations
 
 import os
-from pathlib import Path
 
 import numpy as np
 
 from animkit.errors import FormatError
+from animkit.io.paths import as_path
 from animkit.io.registry import Format
 from animkit.io.report import TDSReport
 from animkit.io.tds import chunks as c
@@ -85,7 +85,7 @@ def parse(data: bytes, path: str | os.PathLike[str] | None = None) -> tuple[Edit
 
 def load(path: str | os.PathLike[str], fps: float = DEFAULT_FPS) -> Scene:
     """Load a .3ds file.  ``fps``: frames per second for the keyframer's frame numbers (default 30)."""
-    p = Path(path)
+    p = as_path(path)
     data = p.read_bytes()
     with np.errstate(all="ignore"):  # non-finite file numbers are reported by to_scene, not as warnings
         editor, kf, version = parse(data, p)

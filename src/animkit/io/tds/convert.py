@@ -42,6 +42,8 @@ MAX_BAKED_FRAMES = 20000
 AIM_BUDGET = 1 << 18  # node-frames of world matrices an aim bake may compute (time and memory)
 AIM_CHUNK = 1 << 15  # node-frames per batch (a (T, N, 4, 4) float64 batch is 4 MiB)
 AIMED = {"camera": "camera_target", "spotlight": "light_target"}
+_NO_PIVOT = np.zeros(3)
+"""The pivot of an object no keyframer node names (read only: meshes keep its values, not the array)."""
 
 
 def aim_rotation(position: np.ndarray, target: np.ndarray, roll_deg: np.ndarray) -> np.ndarray:
@@ -305,7 +307,7 @@ class Builder:
         for obj in self.editor.objects:
             if obj.name not in self.used_objects:
                 index = self.add_node(Node(name=obj.name, parent=0, extras={"kind": "3ds_object", "no_keyframer_node": True}))
-                self.attach_meshes(index, obj.name, np.zeros(3), world_space=True)
+                self.attach_meshes(index, obj.name, _NO_PIVOT, world_space=True)
         for cam in self.editor.cameras:
             if cam.name not in taken:
                 node = Node(name=cam.name, parent=0, translation=cam.position,
