@@ -2386,11 +2386,12 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     int64_t *source = b[4].buf, *inverse = b[5].buf;
     long long result = -1;
     if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
-        mem = PyMem_Malloc((size_t)(4 * nv + 1) * sizeof(int64_t));
+        mem = PyMem_Malloc((size_t)(4 * nv + 1) * sizeof(int64_t) + (size_t)nv);
         if (!mem) goto answer;
         double *vs = (double *)mem;
         int64_t *index = (int64_t *)(vs + 3 * nv);
-        memset(mem, 0, (size_t)(4 * nv) * sizeof(int64_t)); /* sums 0.0, every vertex unused (index 0) */
+        unsigned char *used = (unsigned char *)(index + nv);
+        memset(used, 0, (size_t)nv); /* a vertex's sum starts at 0.0 when its first corner comes */
         for (int64_t f = 0; f < nf; f++) {
             const int64_t i0 = vertex[3 * f], i1 = vertex[3 * f + 1], i2 = vertex[3 * f + 2];
             if (i0 < 0 || i0 >= nv || i1 < 0 || i1 >= nv || i2 < 0 || i2 >= nv) goto answer;
@@ -2399,13 +2400,16 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
             const int64_t corner[3] = {i0, i1, i2};
             for (int j = 0; j < 3; j++) {
                 double *o = vs + 3 * corner[j];
+                if (!used[corner[j]]) {
+                    used[corner[j]] = 1;
+                    o[0] = o[1] = o[2] = 0.0;
+                }
                 o[0] += g[0]; o[1] += g[1]; o[2] += g[2];
-                index[corner[j]] = 1;
             }
         }
         int64_t count = 0;
         for (int64_t v = 0; v < nv; v++) {
-            if (!index[v]) continue;
+            if (!used[v]) continue;
             if (!unit_normal(vs + 3 * v, out + 3 * count)) goto answer;
             source[count] = v;
             index[v] = count++;
@@ -2504,8 +2508,16 @@ static uint32_t tds_u32(const unsigned char *d) {
 
 /* Every little-endian float32 of d[0 .. 4 n) finite (the exponent bits not all ones). */
 static int tds_finite(const unsigned char *d, int64_t n) {
-    for (int64_t k = 0; k < n; k++)
-        if ((tds_u32(d + 4 * k) & 0x7F800000u) == 0x7F800000u) return 0;
+    for (int64_t k = 0; k < n; k += 256) { /* blocks without an exit inside: a loop the compiler vectorises */
+        const int64_t stop = n - k < 256 ? n : k + 256;
+        uint32_t bad = 0;
+        for (int64_t j = k; j < stop; j++) {
+            uint32_t u;
+            memcpy(&u, d + 4 * j, 4); /* little-endian host (tds_tri declines otherwise) */
+            bad |= (uint32_t)((u & 0x7F800000u) == 0x7F800000u);
+        }
+        if (bad) return 0;
+    }
     return 1;
 }
 
