@@ -2355,7 +2355,7 @@ static void face_normal(const double *p0, const double *p1, const double *p2, do
 
 /* smooth_normals(positions, vertex, groups, normals, source, inverse): compute_normals' corner normals and vertex
  * split in one pass, with the NumPy code's sums in its order (ops.normals: corner_normals, _shared_sums, _split).
- * positions (V, 3) float64; vertex (C,) int64 the corners' vertices (C = 3 F); groups (F,) int64 smoothing masks
+ * positions (V, 3) float64 or float32; vertex (C,) int64 the corners' vertices (C = 3 F); groups (F,) int64 smoothing masks
  * (the low 32 bits count) or None.  Out, in their first n rows: normals (C, 3) float64 the unit normal and source
  * (C,) int64 the source vertex of each new vertex (ordered by source vertex, then by split key); inverse (C,)
  * int64 each corner's new vertex.  Each distinct sum (a vertex's without groups, a (vertex, mask) pair's, a flat
@@ -2368,13 +2368,22 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     PyObject *arrays[6] = {args[0], args[1], grouped ? args[2] : args[1], args[3], args[4], args[5]};
     Py_buffer b[6];
     const char kinds[6] = {'f', 'i', 'i', 'f', 'i', 'i'};
-    const Py_ssize_t sizes[6] = {8, 8, 8, 8, 8, 8}, lens[6] = {-1, -1, -1, -1, -1, -1};
+    Py_ssize_t sizes[6] = {8, 8, 8, 8, 8, 8};
+    const Py_ssize_t lens[6] = {-1, -1, -1, -1, -1, -1};
     int got = 0;
     PyObject *res = NULL;
     int64_t *mem = NULL;
+    double *wide = NULL; /* float32 positions as float64 (exactly), as np.asarray(positions, np.float64) */
+    Py_buffer peek;
+    if (PyObject_GetBuffer(args[0], &peek, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+        if (peek.itemsize == 4) sizes[0] = 4;
+        PyBuffer_Release(&peek);
+    } else {
+        PyErr_Clear(); /* tag_buffers says what is wrong */
+    }
     if (tag_buffers(arrays, b, kinds, sizes, lens, 6, 3, &got, usage) < 0) goto done;
-    const int64_t nv = (int64_t)(b[0].len / 24), nc = (int64_t)(b[1].len / 8), nf = nc / 3;
-    if (b[0].len != nv * 24 || nc != nf * 3 || (grouped && b[2].len != nf * 8) || b[3].len != nc * 24 ||
+    const int64_t nv = (int64_t)(b[0].len / (3 * sizes[0])), nc = (int64_t)(b[1].len / 8), nf = nc / 3;
+    if (b[0].len != nv * 3 * sizes[0] || nc != nf * 3 || (grouped && b[2].len != nf * 8) || b[3].len != nc * 24 ||
         b[4].len != nc * 8 || b[5].len != nc * 8) {
         PyErr_SetString(PyExc_ValueError, "smooth_normals: (V, 3) positions, (3 F,) vertex, (F,) groups, (3 F, 3) "
                                           "normals, (3 F,) source and inverse");
@@ -2385,6 +2394,13 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
     double *out = b[3].buf;
     int64_t *source = b[4].buf, *inverse = b[5].buf;
     long long result = -1;
+    if (sizes[0] == 4) {
+        wide = PyMem_Malloc((size_t)(3 * nv + 1) * sizeof(double));
+        if (!wide) goto answer;
+        const float *narrow = b[0].buf;
+        for (int64_t k = 0; k < 3 * nv; k++) wide[k] = (double)narrow[k];
+        p = wide;
+    }
     if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
         mem = PyMem_Malloc((size_t)(4 * nv + 1) * sizeof(int64_t) + (size_t)nv);
         if (!mem) goto answer;
@@ -2494,6 +2510,7 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
 answer:
     res = PyLong_FromLongLong(result);
 done:
+    PyMem_Free(wide);
     PyMem_Free(mem);
     for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
     return res;

@@ -124,7 +124,8 @@ def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray
     to answer (not built, unusual shapes, an index out of range, a normal that is not finite)."""
     if not COMPILED:
         return None
-    p = np.ascontiguousarray(positions, np.float64)
+    p = np.asarray(positions)  # float32 as it is (the C code widens it, exactly), anything else as float64
+    p = np.ascontiguousarray(p, np.float32 if p.dtype == np.float32 else np.float64)
     if groups is not None:
         groups = np.ascontiguousarray(groups, np.int64).reshape(-1)
     if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):

@@ -186,7 +186,7 @@ def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, i
     uvs = None
     if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
         uvs = obj.uvs.copy()  # v flipped in float32: 1 - v rounded once, as the float64 difference stored as float32
-        uvs[:, 1] = 1.0 - uvs[:, 1]
+        np.subtract(1.0, uvs[:, 1], out=uvs[:, 1])
     if not per_face.size or (per_face == per_face[0]).all():  # one material (or none): every face, every vertex
         material = int(per_face[0]) if per_face.size else -1
         return [_mesh(obj, positions, uvs, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
