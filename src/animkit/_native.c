@@ -25,6 +25,7 @@
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
+#include <float.h>
 #include <math.h>
 #include <stddef.h>
 #include <stdint.h>
@@ -1698,12 +1699,27 @@ static int floats_finite(const float *f, Py_ssize_t m) {
 static int finite_check(const Py_buffer *v, const void *ctx) {
     (void)ctx;
     const char kind = fmt_kind(v);
-    if (kind == 'f' && v->itemsize == 4) return floats_finite(v->buf, v->len / 4);
+    /* blocks of 256 items without an exit inside (a loop the compiler vectorises): |x| <= max is false for NaN */
+    if (kind == 'f' && v->itemsize == 4) {
+        const float *f = v->buf;
+        const Py_ssize_t m = v->len / 4;
+        for (Py_ssize_t k = 0; k < m; k += 256) {
+            const Py_ssize_t stop = m - k < 256 ? m : k + 256;
+            int ok = 1;
+            for (Py_ssize_t j = k; j < stop; j++) ok &= fabsf(f[j]) <= FLT_MAX;
+            if (!ok) return 0;
+        }
+        return 1;
+    }
     if (kind == 'f' && v->itemsize == 8) {
         const double *d = v->buf;
         const Py_ssize_t m = v->len / 8;
-        for (Py_ssize_t k = 0; k < m; k++)
-            if (!isfinite(d[k])) return 0;
+        for (Py_ssize_t k = 0; k < m; k += 256) {
+            const Py_ssize_t stop = m - k < 256 ? m : k + 256;
+            int ok = 1;
+            for (Py_ssize_t j = k; j < stop; j++) ok &= fabs(d[j]) <= DBL_MAX;
+            if (!ok) return 0;
+        }
         return 1;
     }
     return (kind == 'i' || kind == 'u') ? 1 : -1;
@@ -1732,6 +1748,9 @@ static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_nodes(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 
 static PyMethodDef module_methods[] = {
     {"pose_job", pose_job, METH_VARARGS, "Bind a packed clip and its outputs (see animkit.anim.kernels.pack_clip)."},
@@ -1758,6 +1777,9 @@ static PyMethodDef module_methods[] = {
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
     {"gltf_nodes", (PyCFunction)(void (*)(void))gltf_nodes, METH_FASTCALL, "A glTF document's plain nodes and those naming a mesh, or None: ask reader.Reader.nodes."},
     {"gltf_key_tracks", (PyCFunction)(void (*)(void))gltf_key_tracks, METH_FASTCALL, "A glTF animation's STEP / LINEAR TRS samplers and channels, or None: ask reader.plain_animation."},
+    {"smooth_normals", (PyCFunction)(void (*)(void))smooth_normals, METH_FASTCALL, "Smoothing-group corner normals and the vertex split of ops.normals.compute_normals, or -1: ask NumPy."},
+    {"tds_tri", (PyCFunction)(void (*)(void))tds_tri, METH_FASTCALL, "The sub-chunks of a 3DS triangle object as offsets and counts, or None: ask editor.read_tri_object."},
+    {"tds_chunks", (PyCFunction)(void (*)(void))tds_chunks, METH_FASTCALL, "The 3DS chunks laid end to end in a byte range (chunks.Chunk items), or None: ask chunks.children's generator."},
     {NULL, NULL, 0, NULL},
 };
 
@@ -2736,4 +2758,424 @@ done:
     drop(cols, 6);
     Py_XDECREF(meshes);
     return result;
+}
+
+/* ------------------------------------------------------------------ smoothing-group normals (ops.normals) */
+
+/* Sort idx[0..n) by key[idx] keeping equal keys in their order (np.lexsort's and np.unique's stable order):
+ * insertion sort for short runs, a merge sort through tmp (n items) otherwise, so a vertex of any valence costs
+ * n log n. */
+static void stable_by_key(int64_t *idx, int64_t n, const int64_t *key, int64_t *tmp) {
+    if (n <= 24) {
+        for (int64_t i = 1; i < n; i++) {
+            const int64_t c = idx[i], k = key[c];
+            int64_t j = i;
+            while (j > 0 && key[idx[j - 1]] > k) { idx[j] = idx[j - 1]; j--; }
+            idx[j] = c;
+        }
+        return;
+    }
+    const int64_t half = n / 2;
+    stable_by_key(idx, half, key, tmp);
+    stable_by_key(idx + half, n - half, key, tmp);
+    int64_t a = 0, b = half, o = 0;
+    while (a < half && b < n) tmp[o++] = key[idx[b]] < key[idx[a]] ? idx[b++] : idx[a++];
+    while (a < half) tmp[o++] = idx[a++];
+    while (b < n) tmp[o++] = idx[b++];
+    memcpy(idx, tmp, (size_t)n * sizeof(int64_t));
+}
+
+/* np.rint of |x| < 2**51 (round half to even, the default rounding mode): adding and taking away 1.5 * 2**52
+ * leaves the nearest integer (nearbyint is a library call where SSE4.1 is not assumed); a unit normal's
+ * component times 1e5 is far below that.  Larger or NaN: nearbyint itself. */
+static double round_even(double x) {
+    const double big = 6755399441055744.0;
+    if (!(fabs(x) < 2251799813685248.0)) return nearbyint(x);
+    volatile double y = x + big; /* kept apart from the subtraction whatever the compiler's floating-point flags */
+    return y - big;
+}
+
+/* The unit normal of the sum s as corner_normals makes it (length: (x x + z z) + y y, its order; a zero length
+ * divides by 1) into u; unit_key also its split key (_split: each component rounded to 1e-5, offset by 1e5, packed
+ * in 18 bits).  Both return 0 when a component is not finite. */
+static int unit_normal(const double *s, double *u) {
+    const double len = sqrt((s[0] * s[0] + s[2] * s[2]) + s[1] * s[1]);
+    const double d = len > 0 ? len : 1.0;
+    u[0] = s[0] / d; u[1] = s[1] / d; u[2] = s[2] / d;
+    return isfinite(u[0]) && isfinite(u[1]) && isfinite(u[2]);
+}
+
+static int unit_key(const double *s, double *u, int64_t *key) {
+    if (!unit_normal(s, u)) return 0;
+    const uint64_t r0 = (uint64_t)((int64_t)round_even(u[0] * 1e5) + 100000);
+    const uint64_t r1 = (uint64_t)((int64_t)round_even(u[1] * 1e5) + 100000);
+    const uint64_t r2 = (uint64_t)((int64_t)round_even(u[2] * 1e5) + 100000);
+    *key = (int64_t)((r0 << 36) | (r1 << 18) | r2);
+    return 1;
+}
+
+/* face_normals of one triangle: a = p1 - p0, b = p2 - p0, a x b written out. */
+static void face_normal(const double *p0, const double *p1, const double *p2, double *n) {
+    const double a0 = p1[0] - p0[0], a1 = p1[1] - p0[1], a2 = p1[2] - p0[2];
+    const double b0 = p2[0] - p0[0], b1 = p2[1] - p0[1], b2 = p2[2] - p0[2];
+    n[0] = a1 * b2 - a2 * b1;
+    n[1] = a2 * b0 - a0 * b2;
+    n[2] = a0 * b1 - a1 * b0;
+}
+
+/* smooth_normals(positions, vertex, groups, normals, source, inverse): compute_normals' corner normals and vertex
+ * split in one pass, with the NumPy code's sums in its order (ops.normals: corner_normals, _shared_sums, _split).
+ * positions (V, 3) float64 or float32; vertex (C,) int64 the corners' vertices (C = 3 F); groups (F,) int64 smoothing masks
+ * (the low 32 bits count) or None.  Out, in their first n rows: normals (C, 3) float64 the unit normal and source
+ * (C,) int64 the source vertex of each new vertex (ordered by source vertex, then by split key); inverse (C,)
+ * int64 each corner's new vertex.  Each distinct sum (a vertex's without groups, a (vertex, mask) pair's, a flat
+ * face's) is normalised once: corners of one sum have one normal.  Returns n, or -1 where NumPy is to answer: a
+ * vertex out of range, a normal that is not finite, memory. */
+static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "smooth_normals(positions, vertex, groups, normals, source, inverse)";
+    if (n != 6) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    const int grouped = args[2] != Py_None;
+    PyObject *arrays[6] = {args[0], args[1], grouped ? args[2] : args[1], args[3], args[4], args[5]};
+    Py_buffer b[6];
+    const char kinds[6] = {'f', 'i', 'i', 'f', 'i', 'i'};
+    Py_ssize_t sizes[6] = {8, 8, 8, 8, 8, 8};
+    const Py_ssize_t lens[6] = {-1, -1, -1, -1, -1, -1};
+    int got = 0;
+    PyObject *res = NULL;
+    int64_t *mem = NULL;
+    double *wide = NULL; /* float32 positions as float64 (exactly), as np.asarray(positions, np.float64) */
+    Py_buffer peek;
+    if (PyObject_GetBuffer(args[0], &peek, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) == 0) {
+        if (peek.itemsize == 4) sizes[0] = 4;
+        PyBuffer_Release(&peek);
+    } else {
+        PyErr_Clear(); /* tag_buffers says what is wrong */
+    }
+    if (tag_buffers(arrays, b, kinds, sizes, lens, 6, 3, &got, usage) < 0) goto done;
+    const int64_t nv = (int64_t)(b[0].len / (3 * sizes[0])), nc = (int64_t)(b[1].len / 8), nf = nc / 3;
+    if (b[0].len != nv * 3 * sizes[0] || nc != nf * 3 || (grouped && b[2].len != nf * 8) || b[3].len != nc * 24 ||
+        b[4].len != nc * 8 || b[5].len != nc * 8) {
+        PyErr_SetString(PyExc_ValueError, "smooth_normals: (V, 3) positions, (3 F,) vertex, (F,) groups, (3 F, 3) "
+                                          "normals, (3 F,) source and inverse");
+        goto done;
+    }
+    const double *p = b[0].buf;
+    const int64_t *vertex = b[1].buf, *groups = grouped ? b[2].buf : NULL;
+    double *out = b[3].buf;
+    int64_t *source = b[4].buf, *inverse = b[5].buf;
+    long long result = -1;
+    if (sizes[0] == 4) {
+        wide = PyMem_Malloc((size_t)(3 * nv + 1) * sizeof(double));
+        if (!wide) goto answer;
+        const float *narrow = b[0].buf;
+        for (int64_t k = 0; k < 3 * nv; k++) wide[k] = (double)narrow[k];
+        p = wide;
+    }
+    if (!grouped) { /* bincount by vertex: 0.0 + each corner's face normal, in corner order; one normal a vertex */
+        mem = PyMem_Malloc((size_t)(4 * nv + 1) * sizeof(int64_t) + (size_t)nv);
+        if (!mem) goto answer;
+        double *vs = (double *)mem;
+        int64_t *index = (int64_t *)(vs + 3 * nv);
+        unsigned char *used = (unsigned char *)(index + nv);
+        memset(used, 0, (size_t)nv); /* a vertex's sum starts at 0.0 when its first corner comes */
+        for (int64_t f = 0; f < nf; f++) {
+            const int64_t i0 = vertex[3 * f], i1 = vertex[3 * f + 1], i2 = vertex[3 * f + 2];
+            if (i0 < 0 || i0 >= nv || i1 < 0 || i1 >= nv || i2 < 0 || i2 >= nv) goto answer;
+            double g[3];
+            face_normal(p + 3 * i0, p + 3 * i1, p + 3 * i2, g);
+            const int64_t corner[3] = {i0, i1, i2};
+            for (int j = 0; j < 3; j++) {
+                double *o = vs + 3 * corner[j];
+                if (!used[corner[j]]) {
+                    used[corner[j]] = 1;
+                    o[0] = o[1] = o[2] = 0.0;
+                }
+                o[0] += g[0]; o[1] += g[1]; o[2] += g[2];
+            }
+        }
+        int64_t count = 0;
+        for (int64_t v = 0; v < nv; v++) {
+            if (!used[v]) continue;
+            if (!unit_normal(vs + 3 * v, out + 3 * count)) goto answer;
+            source[count] = v;
+            index[v] = count++;
+        }
+        for (int64_t c = 0; c < nc; c++) inverse[c] = index[vertex[c]];
+        result = count;
+        goto answer;
+    }
+    for (int64_t c = 0; c < nc; c++)
+        if (vertex[c] < 0 || vertex[c] >= nv) goto answer;
+    /* scratch: start (V + 1); order, tmp, key, ref (C each); face normals (3 F); the distinct unit normals (3 C)
+     * and their keys (C); pair sums (3 C) */
+    mem = PyMem_Malloc((size_t)(nv + 1 + 4 * nc + 3 * nf + 3 * nc + nc + 3 * nc + 1) * sizeof(int64_t));
+    if (!mem) goto answer;
+    int64_t *start = mem, *order = start + nv + 1, *tmp = order + nc, *key = tmp + nc, *ref = key + nc;
+    double *fn = (double *)(ref + nc), *unit = fn + 3 * nf;
+    int64_t *ukey = (int64_t *)(unit + 3 * nc);
+    double *sums = (double *)(ukey + nc);
+    int64_t nu = 0; /* distinct unit normals so far */
+    for (int64_t f = 0; f < nf; f++)
+        face_normal(p + 3 * vertex[3 * f], p + 3 * vertex[3 * f + 1], p + 3 * vertex[3 * f + 2], fn + 3 * f);
+    memset(start, 0, (size_t)(nv + 1) * sizeof(int64_t)); /* corners by vertex, each vertex's in corner order */
+    for (int64_t c = 0; c < nc; c++) start[vertex[c] + 1]++;
+    for (int64_t v = 0; v < nv; v++) start[v + 1] += start[v];
+    for (int64_t c = 0; c < nc; c++) order[start[vertex[c]]++] = c;
+    for (int64_t v = nv; v > 0; v--) start[v] = start[v - 1];
+    start[0] = 0;
+    int64_t count = 0;
+    for (int64_t c = 0; c < nc; c++) key[c] = (int64_t)((uint64_t)groups[c / 3] & 0xFFFFFFFFu);
+    for (int64_t v = 0; v < nv; v++) {
+        const int64_t s = start[v], e = start[v + 1], m_ = e - s;
+        if (s == e) continue;
+        int64_t *run = tmp; /* this vertex's corners by mask, then corner: its (vertex, mask) pairs in np.unique order */
+        memcpy(run, order + s, (size_t)m_ * sizeof(int64_t));
+        stable_by_key(run, m_, key, source); /* source, inverse: free scratch until the split */
+        int64_t np_ = 0, *pair_end = inverse; /* pair k's corners: run[pair_end[k - 1] .. pair_end[k]) */
+        for (int64_t i = 0; i < m_; np_++) { /* the pair sums: 0.0 + its corners' face normals in corner order */
+            const int64_t m = key[run[i]];
+            double x = 0.0, y = 0.0, z = 0.0;
+            for (; i < m_ && key[run[i]] == m; i++) {
+                const double *g = fn + 3 * (run[i] / 3);
+                x += g[0]; y += g[1]; z += g[2];
+            }
+            sums[3 * np_] = x; sums[3 * np_ + 1] = y; sums[3 * np_ + 2] = z;
+            pair_end[np_] = i;
+        }
+        for (int64_t k = 0, i = 0; k < np_; k++) { /* _shared_sums: 0.0 + the pairs sharing a bit, in mask order */
+            const int64_t m = key[run[i]];
+            if (m == 0) { /* flat faces: each corner its own face's normal */
+                for (; i < pair_end[k]; i++, nu++) {
+                    if (!unit_key(fn + 3 * (run[i] / 3), unit + 3 * nu, ukey + nu)) goto answer;
+                    ref[run[i]] = nu;
+                }
+                continue;
+            }
+            double sum[3] = {0.0, 0.0, 0.0};
+            for (int64_t q = 0; q < np_; q++) {
+                if ((key[run[q ? pair_end[q - 1] : 0]] & m) != 0) {
+                    sum[0] += sums[3 * q]; sum[1] += sums[3 * q + 1]; sum[2] += sums[3 * q + 2];
+                }
+            }
+            if (!unit_key(sum, unit + 3 * nu, ukey + nu)) goto answer;
+            for (; i < pair_end[k]; i++) ref[run[i]] = nu;
+            nu++;
+        }
+    }
+    for (int64_t c = 0; c < nc; c++) key[c] = ukey[ref[c]];
+    for (int64_t v = 0; v < nv; v++) { /* _split: corners by (vertex, key), ties in corner order */
+        const int64_t s = start[v], e = start[v + 1];
+        stable_by_key(order + s, e - s, key, tmp);
+        for (int64_t i = s; i < e; i++) {
+            const int64_t c = order[i];
+            if (i == s || key[c] != key[order[i - 1]]) {
+                const double *u = unit + 3 * ref[c];
+                out[3 * count] = u[0]; out[3 * count + 1] = u[1]; out[3 * count + 2] = u[2];
+                source[count++] = v;
+            }
+            inverse[c] = count - 1;
+        }
+    }
+    result = count;
+answer:
+    res = PyLong_FromLongLong(result);
+done:
+    PyMem_Free(wide);
+    PyMem_Free(mem);
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    return res;
+}
+
+/* ------------------------------------------------------------------ 3DS triangle objects (io.tds.editor) */
+
+static uint16_t tds_u16(const unsigned char *d) { return (uint16_t)(d[0] | d[1] << 8); }
+static uint32_t tds_u32(const unsigned char *d) {
+    return (uint32_t)d[0] | (uint32_t)d[1] << 8 | (uint32_t)d[2] << 16 | (uint32_t)d[3] << 24;
+}
+
+/* Every little-endian float32 of d[0 .. 4 n) finite (the exponent bits not all ones). */
+static int tds_finite(const unsigned char *d, int64_t n) {
+    for (int64_t k = 0; k < n; k += 256) { /* blocks without an exit inside: a loop the compiler vectorises */
+        const int64_t stop = n - k < 256 ? n : k + 256;
+        uint32_t bad = 0;
+        for (int64_t j = k; j < stop; j++) {
+            uint32_t u;
+            memcpy(&u, d + 4 * j, 4); /* little-endian host (tds_tri declines otherwise) */
+            bad |= (uint32_t)((u & 0x7F800000u) == 0x7F800000u);
+        }
+        if (bad) return 0;
+    }
+    return 1;
+}
+
+/* The chunk headers laid end to end in d[pos .. end), as chunks.children walks them: 0 where one would raise
+ * (a stray tail, a length under 6, a chunk past end). */
+static int tds_next(const unsigned char *d, int64_t pos, int64_t end, int *id, int64_t *stop) {
+    if (end - pos < 6) return 0;
+    const int64_t length = tds_u32(d + pos + 2);
+    if (length < 6 || pos + length > end) return 0;
+    *id = tds_u16(d + pos);
+    *stop = pos + length;
+    return 1;
+}
+
+/* A counted array in the chunk [s, e): u16 count at the body (s + 6), then count items of size bytes; the offset of
+ * the items and the count, or 0 where editor._counted would raise (the count or the items past the chunk). */
+static int tds_counted(const unsigned char *d, int64_t s, int64_t e, int64_t size, int64_t *off, int64_t *count) {
+    if (s + 8 > e) return 0;
+    *count = tds_u16(d + s + 6);
+    *off = s + 8;
+    return *off + *count * size <= e;
+}
+
+/* A copy of d[offset .. offset + size) as a bytearray, None where offset < 0 (no such chunk). */
+static PyObject *tds_bytes(const unsigned char *d, int64_t offset, int64_t size) {
+    if (offset < 0) { Py_INCREF(Py_None); return Py_None; }
+    return PyByteArray_FromStringAndSize((const char *)d + offset, (Py_ssize_t)size);
+}
+
+/* tds_tri(data, start, end): the sub-chunks of a 0x4100 triangle object whose body is data[start:end], walked as
+ * editor.read_tri_object walks them, or None where it is to walk them itself (anything it would raise on, a
+ * second face list, a big-endian machine).  Returns (vertices, vertex flags, uvs, mesh matrix offset, mesh colour,
+ * face corners, face flags, smoothing masks, [(material name, its faces), ...]): the arrays as bytearrays of their
+ * little-endian items (float32 xyz, u16, float32 uv, -, -, u16 abc, u16, u32, int64 face numbers) or None for an
+ * absent chunk, the offset and colour -1 for an absent chunk; every array lay inside its chunk, every float in it
+ * is finite, every face index is below the vertex count and every material group's face below the face count. */
+static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    Py_ssize_t start, end;
+    if (n != 3 || (start = PyLong_AsSsize_t(args[1])) == -1 || (end = PyLong_AsSsize_t(args[2])) == -1) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "tds_tri(data, start, end)");
+        return NULL;
+    }
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_SIMPLE) < 0) return NULL;
+    PyObject *res = NULL, *groups = PyList_New(0);
+    if (!groups) goto done;
+    const unsigned char *d = v.buf;
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    const int little = 1;
+#else
+    const int little = 0;
+#endif
+    int64_t vo = -1, nv = 0, fo = -1, nfl = 0, uo = -1, nu = 0, mo = -1, color = -1, faces = -1, nf = 0, so = -1;
+    int id, ok = little && start >= 0 && start <= end && end <= v.len;
+    for (int64_t pos = start, stop; ok && pos < end; pos = stop) {
+        if (!tds_next(d, pos, end, &id, &stop)) { ok = 0; break; }
+        if (id == 0x4110) { /* POINT_ARRAY */
+            ok = tds_counted(d, pos, stop, 12, &vo, &nv) && tds_finite(d + vo, 3 * nv);
+        } else if (id == 0x4111) { /* POINT_FLAG_ARRAY */
+            ok = tds_counted(d, pos, stop, 2, &fo, &nfl);
+        } else if (id == 0x4140) { /* TEX_VERTS */
+            ok = tds_counted(d, pos, stop, 8, &uo, &nu) && tds_finite(d + uo, 2 * nu);
+        } else if (id == 0x4160) { /* MESH_MATRIX */
+            mo = pos + 6;
+            ok = mo + 48 <= stop && tds_finite(d + mo, 12);
+        } else if (id == 0x4165) { /* MESH_COLOR */
+            ok = pos + 7 <= stop;
+            if (ok) color = d[pos + 6];
+        } else if (id == 0x4120) { /* FACE_ARRAY: the faces, then their material groups and smoothing */
+            ok = faces < 0 && tds_counted(d, pos, stop, 8, &faces, &nf);
+            for (int64_t sub = faces + 8 * nf, sub_stop; ok && sub < stop; sub = sub_stop) {
+                if (!tds_next(d, sub, stop, &id, &sub_stop)) { ok = 0; break; }
+                if (id == 0x4130) { /* MSH_MAT_GROUP: name, u16 count, count u16 face numbers */
+                    const unsigned char *nul = memchr(d + sub + 6, 0, (size_t)(sub_stop - sub - 6));
+                    if (!nul) { ok = 0; break; }
+                    const int64_t at = nul - d + 1;
+                    if (at + 2 > sub_stop) { ok = 0; break; }
+                    const int64_t count = tds_u16(d + at);
+                    if (at + 2 + 2 * count > sub_stop) { ok = 0; break; }
+                    for (int64_t k = 0; k < count && ok; k++) ok = tds_u16(d + at + 2 + 2 * k) < nf;
+                    if (!ok) break;
+                    PyObject *name = PyUnicode_DecodeLatin1((const char *)d + sub + 6, nul - d - sub - 6, NULL);
+                    PyObject *faces_of = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(8 * count));
+                    PyObject *item = name && faces_of ? Py_BuildValue("(NN)", name, faces_of) : NULL;
+                    if (!item) { Py_XDECREF(name); Py_XDECREF(faces_of); goto done; }
+                    int64_t *to = (int64_t *)PyByteArray_AS_STRING(faces_of);
+                    for (int64_t k = 0; k < count; k++) to[k] = tds_u16(d + at + 2 + 2 * k);
+                    if (PyList_Append(groups, item) < 0) { Py_DECREF(item); goto done; }
+                    Py_DECREF(item);
+                } else if (id == 0x4150) { /* SMOOTH_GROUP: a u32 mask per face */
+                    so = sub + 6;
+                    ok = so + 4 * nf <= sub_stop;
+                }
+            }
+        }
+    }
+    for (int64_t k = 0; ok && k < nf; k++) /* face indices below the vertex count (read_tri_object's check) */
+        ok = tds_u16(d + faces + 8 * k) < nv && tds_u16(d + faces + 8 * k + 2) < nv && tds_u16(d + faces + 8 * k + 4) < nv;
+    if (!ok) {
+        res = Py_None;
+        Py_INCREF(res);
+        goto done;
+    }
+    /* the arrays copied out of the file into aligned buffers (NumPy then takes them as they are) */
+    PyObject *out[7] = {tds_bytes(d, vo, 12 * nv), tds_bytes(d, fo, 2 * nfl), tds_bytes(d, uo, 8 * nu),
+                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(6 * nf)) : Py_None,
+                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(2 * nf)) : Py_None,
+                        tds_bytes(d, so, 4 * nf), NULL};
+    if (faces < 0) { Py_INCREF(Py_None); Py_INCREF(Py_None); }
+    int made = 1;
+    for (int k = 0; k < 6; k++) made &= out[k] != NULL;
+    if (made && faces >= 0) { /* u16 a, b, c, flags per face: the corners and the flags apart */
+        unsigned char *abc = (unsigned char *)PyByteArray_AS_STRING(out[3]), *fl = (unsigned char *)PyByteArray_AS_STRING(out[4]);
+        for (int64_t k = 0; k < nf; k++) {
+            memcpy(abc + 6 * k, d + faces + 8 * k, 6);
+            memcpy(fl + 2 * k, d + faces + 8 * k + 6, 2);
+        }
+    }
+    if (made)
+        res = Py_BuildValue("(NNNLLNNNO)", out[0], out[1], out[2], (long long)mo, (long long)color, out[3], out[4],
+                            out[5], groups);
+    else
+        for (int k = 0; k < 6; k++) Py_XDECREF(out[k]);
+done:
+    Py_XDECREF(groups);
+    PyBuffer_Release(&v);
+    return res;
+}
+
+/* tds_chunks(data, start, end, chunk_type): the chunks laid end to end in data[start:end] as chunks.children yields
+ * them, a list of chunk_type (a tuple subclass: chunks.Chunk) items (id, start, end), or None where children would
+ * raise (a stray tail, a length under 6, a chunk past end) or end lies past the data: the generator then walks. */
+static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    Py_ssize_t start, end;
+    if (n != 4 || (start = PyLong_AsSsize_t(args[1])) == -1 || (end = PyLong_AsSsize_t(args[2])) == -1 ||
+        !PyType_Check(args[3]) || !PyType_IsSubtype((PyTypeObject *)args[3], &PyTuple_Type)) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "tds_chunks(data, start, end, chunk_type)");
+        return NULL;
+    }
+    PyTypeObject *type = (PyTypeObject *)args[3];
+    Py_buffer v;
+    if (PyObject_GetBuffer(args[0], &v, PyBUF_SIMPLE) < 0) return NULL;
+    const unsigned char *d = v.buf;
+    PyObject *res = NULL;
+    Py_ssize_t count = 0;
+    int id, ok = start >= 0 && end <= v.len;
+    int64_t stop;
+    for (int64_t pos = start; ok && pos < end; pos = stop, count++) ok = tds_next(d, pos, end, &id, &stop);
+    if (!ok) {
+        res = Py_None;
+        Py_INCREF(res);
+        goto done;
+    }
+    res = PyList_New(count);
+    if (!res) goto done;
+    Py_ssize_t k = 0;
+    for (int64_t pos = start; pos < end; pos = stop, k++) {
+        tds_next(d, pos, end, &id, &stop);
+        PyObject *item = type->tp_alloc(type, 3), *a = PyLong_FromLong(id), *b = PyLong_FromLongLong(pos),
+                 *c = PyLong_FromLongLong(stop);
+        if (!item || !a || !b || !c) {
+            Py_XDECREF(item); Py_XDECREF(a); Py_XDECREF(b); Py_XDECREF(c);
+            Py_CLEAR(res);
+            goto done;
+        }
+        PyTuple_SET_ITEM(item, 0, a);
+        PyTuple_SET_ITEM(item, 1, b);
+        PyTuple_SET_ITEM(item, 2, c);
+        PyList_SET_ITEM(res, k, item);
+    }
+done:
+    PyBuffer_Release(&v);
+    return res;
 }

@@ -21,7 +21,16 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.scene.model import Mesh
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built (no compiler at install time): the NumPy path runs
+    _built = None
+_native: Any = _built
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "smooth_normals")
+"""Whether ``compute_normals`` asks ``_native.smooth_normals`` first (built, and ANIMKIT_NO_NATIVE unset)."""
 
 BLOCK_ELEMENTS = 4_000_000
 """(pair, pair) combinations of one vertex's distinct masks handled at once."""
@@ -86,7 +95,10 @@ def corner_normals(positions: np.ndarray, indices: np.ndarray, groups: np.ndarra
         pairs, pair_of = np.unique(vertex << 32 | mask, return_inverse=True)
         shared = _shared_sums(pairs >> 32, pairs & 0xFFFFFFFF, _sum_rows(pair_of, corner_fn, pairs.shape[0]))
         out = np.where((mask == 0)[:, None], corner_fn, shared[pair_of])
-    length = np.sqrt(np.einsum("ij,ij->i", out, out))[:, None]
+    x, y, z = out[:, 0], out[:, 1], out[:, 2]
+    # the squared length summed as (x x + z z) + y y, each step rounded: einsum's order here, written out so that
+    # the compiled smooth_normals gives these bits on any machine (einsum's order is its SIMD loop's to choose)
+    length = np.sqrt((x * x + z * z) + y * y)[:, None]
     out /= np.where(length > 0, length, 1.0)
     result: np.ndarray = out.reshape(f, 3, 3)
     return result
@@ -109,6 +121,41 @@ def _split(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndar
     return order[new], inverse
 
 
+def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None
+                   ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """``split_normals`` in one compiled call (``_native.smooth_normals``), the same numbers; None where NumPy is
+    to answer (not built, unusual shapes, an index out of range, a normal that is not finite)."""
+    if not COMPILED:
+        return None
+    p = np.asarray(positions)  # float32 as it is (the C code widens it, exactly), anything else as float64
+    p = np.ascontiguousarray(p, np.float32 if p.dtype == np.float32 else np.float64)
+    if groups is not None:
+        groups = np.ascontiguousarray(groups, np.int64).reshape(-1)
+    if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):
+        return None
+    corners = vertex.shape[0]
+    normals, source, inverse = np.empty((corners, 3)), np.empty(corners, np.int64), np.empty(corners, np.int64)
+    count = _native.smooth_normals(p, np.ascontiguousarray(vertex), groups, normals, source, inverse)
+    return None if count < 0 else (normals[:count], source[:count], inverse)
+
+
+def split_normals(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None = None
+                  ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The split of the triangles ``vertex.reshape(-1, 3)`` (``vertex`` (C,) int64, C > 0) by their corner normals:
+    the new vertices' unit normals (N, 3) float64 and source vertices (N,), ordered by source vertex then by
+    rounded normal, and ``inverse`` (C,) each corner's new vertex (compiled where built, the same numbers)."""
+    done = compiled_split(positions, vertex, groups)
+    if done is not None:
+        return done
+    normals = corner_normals(positions, vertex.reshape(-1, 3), groups).reshape(-1, 3)
+    if np.isfinite(normals).all():
+        first, inverse = _split(vertex, normals)
+    else:  # NaN / infinite positions: the general (slower) row comparison
+        key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
+        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
+    return normals[first], vertex[first], inverse
+
+
 def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> Mesh:
     """A copy of ``mesh`` with normals; vertices are split where their corners' normals differ.
 
@@ -118,15 +165,9 @@ def compute_normals(mesh: Mesh, smoothing_groups: np.ndarray | None = None) -> M
     """
     if mesh.num_triangles == 0:
         return dataclasses.replace(mesh, normals=np.zeros((mesh.num_vertices, 3), np.float32))
-    normals = corner_normals(mesh.positions, mesh.indices, smoothing_groups).reshape(-1, 3)
     vertex = mesh.indices.reshape(-1).astype(np.int64)
-    if np.isfinite(normals).all():
-        first, inverse = _split(vertex, normals)
-    else:  # NaN / infinite positions: the general (slower) row comparison
-        key = np.column_stack([vertex, np.round(normals * _ROUND).astype(np.int64)])
-        _, first, inverse = np.unique(key, axis=0, return_index=True, return_inverse=True)
-    src = vertex[first]
-    changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals[first],
+    normals, src, inverse = split_normals(mesh.positions, vertex, smoothing_groups)
+    changes: dict[str, Any] = {"positions": mesh.positions[src], "normals": normals,
                                "indices": inverse.reshape(-1, 3)}
     for name in ("uvs", "colors", "joints", "weights"):
         a = getattr(mesh, name)

@@ -21,6 +21,7 @@
 
 from __future__ import annotations
 
+import math
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -41,6 +42,8 @@ MAX_BAKED_FRAMES = 20000
 AIM_BUDGET = 1 << 18  # node-frames of world matrices an aim bake may compute (time and memory)
 AIM_CHUNK = 1 << 15  # node-frames per batch (a (T, N, 4, 4) float64 batch is 4 MiB)
 AIMED = {"camera": "camera_target", "spotlight": "light_target"}
+_NO_PIVOT = np.zeros(3)
+"""The pivot of an object no keyframer node names (read only: meshes keep its values, not the array)."""
 
 
 def aim_rotation(position: np.ndarray, target: np.ndarray, roll_deg: np.ndarray) -> np.ndarray:
@@ -115,6 +118,15 @@ def rotation_sampler(track: Track, fps: float) -> tuple[Sampler, np.ndarray]:
                                      bool(track.flags & SMOOTH)), quats
 
 
+def _rounded(pivot: np.ndarray) -> tuple[float, ...]:
+    """``tuple(np.round(pivot, 9).tolist())`` up to the sign of zero (which a dict key does not see): x * 1e9
+    rounded half to even, / 1e9, in Python floats (np.round's steps; a NumPy call costs more than the key)."""
+    values = np.asarray(pivot, np.float64).tolist()
+    if not all(math.isfinite(v * 1e9) for v in values):
+        return tuple(np.round(np.asarray(pivot, np.float64), 9).tolist())
+    return tuple(round(v * 1e9) / 1e9 for v in values)
+
+
 class Builder:
     """Collects nodes, meshes and channels while the keyframer nodes are converted."""
 
@@ -147,7 +159,7 @@ class Builder:
         """Give node ``index`` the meshes of object ``obj_name`` (cached per pivot); extra materials as children."""
         obj = self.objects[obj_name]
         self.used_objects.add(obj_name)
-        key = (obj_name, tuple(np.round(np.asarray(pivot, np.float64), 9).tolist()) + (world_space, mirror_x))
+        key = (obj_name, *_rounded(pivot), world_space, mirror_x)
         if key not in self.mesh_cache:
             meshes = object_meshes(obj, pivot, self.material_index, self.warnings, world_space, mirror_x)
             first = len(self.scene.meshes)
@@ -295,7 +307,7 @@ class Builder:
         for obj in self.editor.objects:
             if obj.name not in self.used_objects:
                 index = self.add_node(Node(name=obj.name, parent=0, extras={"kind": "3ds_object", "no_keyframer_node": True}))
-                self.attach_meshes(index, obj.name, np.zeros(3), world_space=True)
+                self.attach_meshes(index, obj.name, _NO_PIVOT, world_space=True)
         for cam in self.editor.cameras:
             if cam.name not in taken:
                 node = Node(name=cam.name, parent=0, translation=cam.position,

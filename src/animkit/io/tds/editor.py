@@ -11,8 +11,17 @@ from typing import Any
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.tds import chunks as c
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built (no compiler at install time): the Python walk runs
+    _built = None
+_native: Any = _built
+COMPILED = _native is not None and not native_disabled() and hasattr(_native, "tds_tri")
+"""Whether ``read_tri_object`` asks ``_native.tds_tri`` first (built, and ANIMKIT_NO_NATIVE unset at import)."""
 
 VERTEX = np.dtype([("xyz", "<f4", (3,))])
 FACE = np.dtype([("abc", "<u2", (3,)), ("flags", "<u2")])
@@ -119,8 +128,36 @@ def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: SourcePath) -> No
             obj.smoothing = c.array(data, sub, sub.body, "<u4", nf, "smoothing groups", path).copy()
 
 
-def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> TriObject:
-    """0x4100 and its sub-chunks; face indices are checked against the vertex count."""
+def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
+    """The TriObject of a ``_native.tds_tri`` walk (its arrays already copied out, checked, as bytearrays)."""
+    vertices, vertex_flags, uvs, mo, color, faces, face_flags, smoothing, groups = walk
+    return TriObject(
+        name, np.zeros((0, 3), np.float32) if vertices is None else np.frombuffer(vertices, np.float32).reshape(-1, 3),
+        np.zeros((0, 3), np.uint16) if faces is None else np.frombuffer(faces, np.uint16).reshape(-1, 3),
+        np.zeros(0, np.uint16) if face_flags is None else np.frombuffer(face_flags, np.uint16),
+        uvs=None if uvs is None else np.frombuffer(uvs, np.float32).reshape(-1, 2),
+        matrix=_mesh_matrix(np.frombuffer(data, "<f4", 12, mo)) if mo >= 0 else np.eye(4),
+        groups=[(g, np.frombuffer(at, np.int64)) for g, at in groups],
+        smoothing=None if smoothing is None else np.frombuffer(smoothing, np.uint32),
+        vertex_flags=None if vertex_flags is None else np.frombuffer(vertex_flags, np.uint16),
+        color=None if color < 0 else color)
+
+
+def _mesh_matrix(values: np.ndarray) -> np.ndarray:
+    """The (4, 4) float64 local -> world matrix of MESH_MATRIX's 12 numbers: rows are the X, Y, Z axes, then the
+    origin (the rows become the columns)."""
+    m = np.eye(4)
+    m[:3] = values.reshape(4, 3).T
+    return m
+
+
+def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath, compiled: bool | None = None) -> TriObject:
+    """0x4100 and its sub-chunks; face indices are checked against the vertex count.  ``compiled``: None walks the
+    chunks in C where built (``_native.tds_tri``; what it declines, and every error, is the walk below), False
+    only below."""
+    walk = _native.tds_tri(data, ch.body, ch.end) if (COMPILED if compiled is None else compiled) else None
+    if walk is not None:
+        return _tri_from(data, name, walk)
     obj = TriObject(name, np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint16), np.zeros(0, np.uint16))
     face_chunk = None
     for sub in c.children(data, ch.body, ch.end, path):
@@ -131,11 +168,7 @@ def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath) -> Tr
         elif sub.id == c.TEX_VERTS:
             obj.uvs = _counted(data, sub, UV, "texture coordinates", path)["uv"].copy()
         elif sub.id == c.MESH_MATRIX:
-            rows = np.array(c.unpack("12f", data, sub, sub.body, "mesh matrix", path), np.float64).reshape(4, 3)
-            m = np.eye(4)
-            m[:3, :3] = rows[:3].T  # rows are the X, Y, Z axes -> columns
-            m[:3, 3] = rows[3]
-            obj.matrix = m
+            obj.matrix = _mesh_matrix(np.array(c.unpack("12f", data, sub, sub.body, "mesh matrix", path), np.float64))
         elif sub.id == c.MESH_COLOR:
             obj.color = c.unpack("B", data, sub, sub.body, "mesh colour", path)[0]
         elif sub.id == c.FACE_ARRAY:

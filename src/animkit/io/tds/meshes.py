@@ -8,7 +8,6 @@ texture V axis is flipped to glTF's (v = 0 at the image top).
 
 from __future__ import annotations
 
-import dataclasses
 from pathlib import Path
 from typing import Any
 
@@ -16,7 +15,7 @@ import numpy as np
 
 from animkit.io.paths import resolve_inside
 from animkit.io.tds.editor import MaterialEntry, TriObject
-from animkit.scene.model import Material, Mesh
+from animkit.scene.model import Material, Mesh, instances
 
 
 def convert_material(entry: MaterialEntry, folder: Path | None) -> Material:
@@ -73,20 +72,34 @@ def face_materials(obj: TriObject, material_index: dict[str, int], warnings: lis
     return out
 
 
+_STORED = dict.fromkeys(vars(Mesh()))
+"""Every field a Mesh stores (in ``__dict__``), None unless set: the template of ``_stored``."""
+_MADE = ("name", "positions", "indices", "normals", "uvs", "target_names", "material", "extras")
+
+
+def _stored(columns: tuple[list[Any], ...]) -> list[Mesh]:
+    """Meshes of the ``_MADE`` columns, each array already as ``Mesh.__init__`` stores it (float32 / uint32,
+    C-contiguous, (n, 3) / (n, 2)): made without ``__init__``'s conversions (``model.instances``)."""
+    return instances(Mesh, _STORED, _MADE, columns)
+
+
 def _mesh(obj: TriObject, positions: np.ndarray, uvs: np.ndarray | None, faces: np.ndarray, keep: np.ndarray | None,
           material: int, label: str, extras: dict[str, Any]) -> Mesh:
-    """The Mesh of ``faces`` (ascending) of ``obj``: all vertices, or only ``keep`` (sorted, unique) renumbered."""
-    indices = obj.faces[faces].astype(np.int64)
+    """The Mesh of ``faces`` (ascending) of ``obj``: only the vertices ``keep`` (sorted, unique) renumbered, or
+    (``keep`` None, ``faces`` every face in order) all of them."""
+    indices = obj.faces[faces] if keep is not None else obj.faces  # all faces in order: the array itself
     if keep is not None:  # cost of this part only (no array of all the object's vertices per material)
         positions, indices = positions[keep], np.searchsorted(keep, indices)
         uvs = None if uvs is None else uvs[keep]
-    more = {"face_flags": obj.face_flags[faces].copy(), "faces": faces}
+    # all faces: the object's own arrays (nothing writes to them; the file's objects are dropped after the load)
+    more = {"face_flags": obj.face_flags[faces] if keep is not None else obj.face_flags, "faces": faces}
     if obj.smoothing is not None and obj.smoothing.shape[0] == obj.faces.shape[0]:
-        more["smoothing_groups"] = obj.smoothing[faces].copy()
+        more["smoothing_groups"] = obj.smoothing[faces] if keep is not None else obj.smoothing
     # normals (from the smoothing groups; vertices split where their faces' groups differ) come later, for
     # all the file's meshes at once: with_normals
-    return Mesh(name=label, positions=positions, indices=indices, uvs=uvs,
-                material=None if material < 0 else int(material), extras={**extras, **more})
+    return _stored(([label], [np.ascontiguousarray(positions, np.float32)], [indices.astype(np.uint32)], [None],
+                    [None if uvs is None else np.ascontiguousarray(uvs, np.float32)], [[]],
+                    [None if material < 0 else int(material)], [{**extras, **more}]))[0]
 
 
 def _groups(mesh: Mesh) -> np.ndarray:
@@ -105,7 +118,7 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in two calls for all.
 
     The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
-    and ``compute_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
+    and ``split_normals`` orders new vertices by source vertex, so each mesh's vertices and faces are
     one contiguous run of the result, with the same numbers as a call per mesh (each vertex's sums add
     the same corners in the same order).  Meshes whose faces all carry one nonzero mask (the usual
     case) go in a call without groups: every corner of a vertex then shares its group, the same sums.
@@ -113,42 +126,50 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     get a call of their own.
     """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
+    from animkit.scene.validate import finite_arrays
 
     out = list(meshes)
-    usual = [i for i, m in enumerate(meshes) if m.num_triangles and np.isfinite(m.positions).all()]
+    usual = [i for i, m in enumerate(meshes) if m.num_triangles]
+    if not finite_arrays([meshes[i].positions for i in usual]):  # one check for all, each only when one fails
+        usual = [i for i in usual if np.isfinite(meshes[i].positions).all()]
     for i in set(range(len(meshes))) - set(usual):
         out[i] = compute_normals(meshes[i], _groups(meshes[i]))
     smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
     for batch, grouped in ((smooth, False), (sorted(set(usual) - set(smooth)), True)):
         if batch:
-            nv = np.array([meshes[i].num_vertices for i in batch])
-            v0 = np.concatenate([[0], np.cumsum(nv)])
-            whole = Mesh(name="", positions=np.concatenate([meshes[i].positions for i in batch]),
-                         indices=np.concatenate([meshes[i].indices + v0[k] for k, i in enumerate(batch)]))
-            groups = np.concatenate([_groups(meshes[i]) for i in batch]) if grouped else None
-            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], v0, compute_normals(whole, groups)),
-                               strict=True):
+            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], grouped), strict=True):
                 out[i] = mesh
     return out
 
 
-def _split_batch(meshes: list[Mesh], v0: np.ndarray, whole: Mesh) -> list[Mesh]:
-    """The meshes laid end to end in ``whole`` (with normals; mesh k's vertices from ``v0[k]``), apart again."""
-    src = whole.extras["source_vertex"]
-    cut = np.searchsorted(src, v0).tolist()  # new vertices of mesh k: cut[k] .. cut[k + 1]
-    f0 = np.concatenate([[0], np.cumsum([m.num_triangles for m in meshes])])
-    out = []
-    assert whole.normals is not None  # compute_normals gave them
+def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
+    """The meshes laid end to end, their normals in one ``split_normals`` call (with their smoothing groups when
+    ``grouped``), and apart again: what ``compute_normals`` gives for each, each array a run of rows of one
+    array for all (gathered, offset and converted once)."""
+    from animkit.ops.normals import split_normals
+
+    nv, nf = [m.num_vertices for m in meshes], [m.num_triangles for m in meshes]
+    v0 = np.concatenate([[0], np.cumsum(nv)])
+    vertex = np.concatenate([m.indices.reshape(-1) for m in meshes]) + np.repeat(v0[:-1], 3 * np.array(nf))
+    groups = np.concatenate([_groups(m) for m in meshes]) if grouped else None
+    positions = np.concatenate([m.positions for m in meshes])
+    normals, src, inverse = split_normals(positions, vertex, groups)
+    cut = np.searchsorted(src, v0)  # new vertices of mesh k: cut[k] .. cut[k + 1]
+    mine = src - np.repeat(v0[:-1], np.diff(cut))  # each new vertex's vertex in its own mesh
+    indices = (inverse - np.repeat(cut[:-1], 3 * np.array(nf))).astype(np.uint32).reshape(-1, 3)
+    unit, moved = normals.astype(np.float32), positions.take(src, axis=0)
+    every_uv = all(m.uvs is not None for m in meshes)
+    uvs = np.concatenate([m.uvs for m in meshes]).take(src, axis=0) if every_uv else None
+    cut_list, f0 = cut.tolist(), np.concatenate([[0], np.cumsum(nf)]).tolist()
+    columns: tuple[list[Any], ...] = tuple([] for _ in _MADE)
     for k, mesh in enumerate(meshes):
-        lo, hi = cut[k], cut[k + 1]
-        mine = src[lo:hi] - v0[k]
-        changes: dict[str, Any] = {"positions": mesh.positions[mine], "normals": whole.normals[lo:hi],
-                                   "indices": whole.indices[f0[k]:f0[k + 1]] - lo,
-                                   "extras": {**mesh.extras, "source_vertex": mine}}
-        if mesh.uvs is not None:
-            changes["uvs"] = mesh.uvs[mine]
-        out.append(dataclasses.replace(mesh, **changes))
-    return out
+        lo, hi = cut_list[k], cut_list[k + 1]
+        uv = uvs[lo:hi] if uvs is not None else None if mesh.uvs is None else mesh.uvs.take(mine[lo:hi], axis=0)
+        row = (mesh.name, moved[lo:hi], indices[f0[k]:f0[k + 1]], unit[lo:hi], uv, list(mesh.target_names),
+               mesh.material, {**mesh.extras, "source_vertex": mine[lo:hi]})
+        for column, value in zip(columns, row, strict=True):
+            column.append(value)
+    return _stored(columns)
 
 
 def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, int],
@@ -157,17 +178,19 @@ def object_meshes(obj: TriObject, pivot: np.ndarray, material_index: dict[str, i
     if obj.uvs is not None and obj.uvs.shape[0] != obj.vertices.shape[0]:
         warnings.append(f"object {obj.name!r}: {obj.uvs.shape[0]} texture coordinates for "
                         f"{obj.vertices.shape[0]} vertices, dropped")
-    positions = local_vertices(obj, pivot, warnings, world_space, mirror_x)
+    # as stored (float32) in world space: what the float64 copy would give once stored as float32
+    positions = obj.vertices if world_space else local_vertices(obj, pivot, warnings, world_space, mirror_x)
     per_face = face_materials(obj, material_index, warnings)
     extras = {"kind": "3ds_object", "object": obj.name, "mesh_matrix": obj.matrix.tolist(),
               "pivot": np.asarray(pivot, np.float64).tolist(), "world_space": world_space, "mirror_x": mirror_x}
     uvs = None
     if obj.uvs is not None and obj.uvs.shape[0] == obj.vertices.shape[0]:
-        uvs = np.column_stack([obj.uvs[:, 0], 1.0 - obj.uvs[:, 1]])
-    used = np.unique(per_face)
-    if used.shape[0] <= 1:
-        material = int(used[0]) if used.size else -1
+        uvs = obj.uvs.copy()  # v flipped in float32: 1 - v rounded once, as the float64 difference stored as float32
+        np.subtract(1.0, uvs[:, 1], out=uvs[:, 1])
+    if not per_face.size or (per_face == per_face[0]).all():  # one material (or none): every face, every vertex
+        material = int(per_face[0]) if per_face.size else -1
         return [_mesh(obj, positions, uvs, np.arange(per_face.shape[0]), None, material, obj.name, extras)]
+    used = np.unique(per_face)
     order = np.argsort(per_face, kind="stable")  # the faces of each material together, each run ascending
     bounds = np.searchsorted(per_face[order], used, side="right").tolist()
     out = []
