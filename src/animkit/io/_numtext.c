@@ -985,6 +985,79 @@ static int dae_eisel_lemire(uint64_t w, long q, double *out) {
 static int dae_eisel_lemire(uint64_t w, long q, double *out) { (void)w; (void)q; (void)out; return 0; }
 #endif
 
+/* dae_numbers' loop over s[i..n) (i at a word): 1 with the count of numbers written to buf (int64 with ``integer``,
+ * else float64), 0 where the text is not such numbers, -1 with an exception set.  With ``bounded`` 0 the caller has
+ * made sure that s[n] is a byte that ends every loop here -- none of the digits, '.', 'e', 'E' and the blanks -- so
+ * the digit and blank loops need not compare their position with n (a constant: the compiler makes one loop of
+ * each). */
+static inline __attribute__((always_inline)) int dae_scan(const unsigned char *s, Py_ssize_t i, Py_ssize_t n,
+                                                          int integer, int bounded, char *buf, Py_ssize_t *count_out) {
+#define DAE_IN(q) (!bounded || (q) < n)
+    Py_ssize_t count = 0;
+    unsigned d;
+    for (;;) {
+        Py_ssize_t p = i;
+        int neg = 0;
+        if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
+        Py_ssize_t first = p;
+        if (integer) {  /* read_int's: at most 18 digits */
+            uint64_t v = 0;
+            while (DAE_IN(p) && (d = (unsigned)s[p] - '0') < 10) { v = v * 10 + d; p++; }
+            if (p == first || p - first > 18) return 0;  /* (more digits: v is not used) */
+            int64_t value = neg ? -(int64_t)v : (int64_t)v;
+            memcpy(buf + 8 * count, &value, 8);
+        } else {
+            uint64_t m = 0;
+            while (DAE_IN(p) && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; p++; }
+            Py_ssize_t digits = p - first, frac = 0;  /* (a word may be longer than INT_MAX) */
+            if (DAE_IN(p) && s[p] == '.') {
+                p++;
+                Py_ssize_t point = p;
+                while (DAE_IN(p) && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; p++; }
+                frac = p - point;
+                digits += frac;
+            }
+            int plain = 1;
+            long e = 0;
+            if (DAE_IN(p) && (s[p] == 'e' || s[p] == 'E')) {
+                p++;
+                int eneg = 0;
+                if (p < n && (s[p] == '+' || s[p] == '-')) eneg = s[p++] == '-';
+                plain = p < n && is_digit(s[p]);
+                while (p < n && (d = (unsigned)s[p] - '0') < 10) { if (e < 100000) e = e * 10 + d; p++; }
+                if (eneg) e = -e;
+            }
+            long e10 = e - frac;
+            /* m exact in a double (at most 19 digits, so no overflow, and at most 2**53) times or over an exact power
+             * of ten: one correctly rounded operation, the value read_float's (the same operation, or the
+             * correctly rounded PyOS_string_to_double) */
+            double v;
+            int whole = plain && digits > 0 && digits <= 19 && p - i <= MAX_WORD && (p == n || dae_space[s[p]]);
+            if (whole && m <= (UINT64_C(1) << 53) && e10 >= -22 && e10 <= 22) {
+                v = (double)m;
+                v = e10 >= 0 ? v * POW10[e10] : v / POW10[-e10];
+                if (neg) v = -v;
+            } else if (whole && (m == 0 || dae_eisel_lemire(m, e10, &v))) {  /* correctly rounded: read_float's */
+                if (m == 0) v = 0.0;
+                if (neg) v = -v;
+            } else {  /* more digits, a wider exponent, or not a number: read_float decides */
+                p = i;
+                int got = read_float(s, &p, n, &v);
+                if (got != 1) return got;
+            }
+            memcpy(buf + 8 * count, &v, 8);
+        }
+        count++;
+        i = p;
+        while (DAE_IN(i) && dae_space[s[i]]) i++;
+        if (i == n) break;
+        if (i == p) return 0;  /* a number runs into another character */
+    }
+#undef DAE_IN
+    *count_out = count;
+    return 1;
+}
+
 static PyObject *dae_numbers(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer data;
@@ -1007,66 +1080,13 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args) {
     Py_ssize_t count = 0;
     while (i < n && dae_space[s[i]]) i++;
     if (i == n) goto other;
-    for (;;) {
-        Py_ssize_t p = i;
-        int got = 0;
-        if (integer) {
-            int64_t v;
-            got = read_int(s, &p, n, &v);
-            if (got == 1) memcpy(buf + 8 * count, &v, 8);
-        } else {
-            int neg = 0;
-            if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
-            uint64_t m = 0;
-            Py_ssize_t digits = 0, frac = 0;  /* (a word may be longer than INT_MAX) */
-            int plain = 1;
-            unsigned d;
-            while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; p++; }
-            if (p < n && s[p] == '.') {
-                p++;
-                while (p < n && (d = (unsigned)s[p] - '0') < 10) { m = m * 10 + d; digits++; frac++; p++; }
-            }
-            long e = 0;
-            if (p < n && (s[p] == 'e' || s[p] == 'E')) {
-                p++;
-                int eneg = 0;
-                if (p < n && (s[p] == '+' || s[p] == '-')) eneg = s[p++] == '-';
-                plain = p < n && is_digit(s[p]);
-                while (p < n && (d = (unsigned)s[p] - '0') < 10) { if (e < 100000) e = e * 10 + d; p++; }
-                if (eneg) e = -e;
-            }
-            long e10 = e - frac;
-            /* m exact in a double (at most 19 digits, so no overflow, and at most 2**53) times or over an exact power
-             * of ten: one correctly rounded operation, the value read_float's (the same operation, or the
-             * correctly rounded PyOS_string_to_double) */
-            double v;
-            int whole = plain && digits > 0 && digits <= 19 && p - i <= MAX_WORD && (p == n || dae_space[s[p]]);
-            if (whole && m <= (UINT64_C(1) << 53) && e10 >= -22 && e10 <= 22) {
-                v = (double)m;
-                v = e10 >= 0 ? v * POW10[e10] : v / POW10[-e10];
-                if (neg) v = -v;
-                memcpy(buf + 8 * count, &v, 8);
-                got = 1;
-            } else if (whole && (m == 0 || dae_eisel_lemire(m, e10, &v))) {  /* correctly rounded: read_float's value */
-                if (m == 0) v = 0.0;
-                if (neg) v = -v;
-                memcpy(buf + 8 * count, &v, 8);
-                got = 1;
-            } else {  /* more digits, a wider exponent, or not a number: read_float decides */
-                p = i;
-                got = read_float(s, &p, n, &v);
-                if (got == 1) memcpy(buf + 8 * count, &v, 8);
-            }
-        }
-        if (got < 0) { Py_CLEAR(out); goto done; }
-        if (got == 0) goto other;
-        count++;
-        i = p;
-        Py_ssize_t before = i;
-        while (i < n && dae_space[s[i]]) i++;
-        if (i == n) break;
-        if (i == before) goto other;  /* a number runs into another character */
-    }
+    /* a run dae_strip cut ends before its element's end tag: '<' stops every loop, none compares with n */
+    unsigned char after = n < data.len ? s[n] : '0';
+    int stops = !is_digit(after) && after != '.' && after != 'e' && after != 'E' && !dae_space[after];
+    int got = stops ? (integer ? dae_scan(s, i, n, 1, 0, buf, &count) : dae_scan(s, i, n, 0, 0, buf, &count))
+                    : (integer ? dae_scan(s, i, n, 1, 1, buf, &count) : dae_scan(s, i, n, 0, 1, buf, &count));
+    if (got < 0) { Py_CLEAR(out); goto done; }
+    if (got == 0) goto other;
     if (PyByteArray_Resize(out, count * 8) < 0) Py_CLEAR(out);
     goto done;
 other:

@@ -724,3 +724,53 @@ def test_lone_matrices_baked_in_one_batch_equal_bake_node() -> None:
         for a, b in zip(got[:4], want[:4], strict=True):
             assert np.array_equal(a, b)
     assert baked[stack_key(stacks[1])][4] == "STEP" and baked[stack_key(stacks[0])][0].tolist() == [0.0]
+
+
+def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.MonkeyPatch) -> None:
+    """``Reader.floats_of`` (every transform element's numbers in one pass) gives the documents' nodes the values
+    ``Reader.floats`` element by element gives them, and the same first error: on random node trees whose
+    transforms hold plain numbers, blanks of every kind, long runs (cut out of the document before expat reads
+    it), too few or too many numbers, words that are not numbers, non-finite numbers, and instances naming external
+    files."""
+    import random
+
+    from animkit.io.collada import document as d
+    from animkit.io.collada import xmlsafe
+    from animkit.io.collada.reader import Reader
+
+    rng = random.Random(31)
+    sizes = d.TRANSFORM_SIZES
+    words = ["1", "-2.5", "+.5", "3e2", "0.000001", "12345678.87654321", "-0", "0." + "1234567890" * 5]
+    odd = ["nan", "inf", "1e999", "x", "1,0", "0x10", "1.5.5", "\u00a02", "", "1e", "--1"]
+
+    def text(kind: str) -> str:
+        n = sizes[kind] + (rng.choice([-1, 1]) if rng.random() < 0.04 else 0)
+        out = [rng.choice(words) if rng.random() < 0.97 else rng.choice(odd) for _ in range(max(n, 0))]
+        sep = rng.choice([" ", "  ", "\n\t", "\r\n ", "\t"])
+        return rng.choice(["", " ", "\n"]) + sep.join(out) + rng.choice(["", " ", "\n "])
+
+    def node(depth: int) -> str:
+        parts = [f'<{kind} sid="s">{text(kind)}</{kind}>' for kind in rng.choices(list(sizes), k=rng.randrange(4))]
+        if rng.random() < 0.03:
+            parts.append('<instance_node url="other.dae#n"/>')
+        kids = "".join(node(depth + 1) for _ in range(rng.randrange(3))) if depth < 3 else ""
+        return f'<node id="n{rng.randrange(10**6)}">{"".join(parts)}{kids}</node>'
+
+    def outcome(data: bytes) -> object:
+        try:
+            root, cut = xmlsafe.parse_document(data)
+            doc = d.read_document(root, "t.dae", data, cut)
+        except animkit.FormatError as err:
+            return str(err)
+        return [(t.kind, t.sid, t.values.tolist()) for nd in doc.all_nodes for t in nd.transforms]
+
+    errors = 0
+    for _ in range(300):
+        data = w.document(nodes="".join(node(0) for _ in range(rng.randrange(1, 4)))).encode()
+        got = outcome(data)
+        with monkeypatch.context() as m:
+            m.setattr(Reader, "floats_of", lambda r, els, counts: [r.floats(e, c) for e, c in zip(els, counts, strict=True)])
+            want = outcome(data)
+        assert got == want
+        errors += isinstance(got, str)
+    assert 20 < errors < 280

@@ -201,10 +201,12 @@ def test_dae_numbers_reads_exactly_what_decimals_reads() -> None:
             texts += [data[runs[k]:runs[k + 1]] for k in range(0, len(runs), 2)]
     read = 0
     for text in texts:
-        framed = b"<p>" + text + b"</p>"
+        framed = b"<p>" + text + b"</p>"  # (a byte that stops every loop after the run: none compares with the end)
         for integer in (False, True):
             expected = _numtext.decimals(text, False, integer)
             assert _numtext.dae_numbers(framed, 3, 3 + len(text), integer) == expected, (text, integer)
+            for data in (text, text + b"5", text + b"."):  # (the end of the data, or one that does not stop them)
+                assert _numtext.dae_numbers(data, 0, len(text), integer) == expected, (text, integer)
             read += expected is not None
     assert read > 1000  # (a text with one word that is not a number is None)
     with pytest.raises(ValueError):
@@ -266,6 +268,7 @@ def test_dae_numbers_reads_hostile_words_as_float_does() -> None:
         plain = _PLAIN.fullmatch(word) is not None and len(word) <= 400
         expected = struct.pack("d", float(word)) if plain else None
         raw = word.encode()
-        for data, start, end in ((raw, 0, len(raw)), (raw + b"7", 0, len(raw)), (b"5 " + raw + b"\r\n9", 1, len(raw) + 4)):
+        for data, start, end in ((raw, 0, len(raw)), (raw + b"7", 0, len(raw)), (b"5 " + raw + b"\r\n9", 1, len(raw) + 4),
+                                 (raw + b"<", 0, len(raw)), (b"<" + raw + b"\n<", 1, len(raw) + 2)):
             got = _numtext.dae_numbers(data, start, end, False)
             assert (None if got is None else bytes(got)) == expected, (word, data[:40])

@@ -122,6 +122,30 @@ def test_distinct_rows_equal_unique_rows() -> None:
     assert same[0] is same[1] and same[0].tolist() == list(range(50))
 
 
+def test_distinct_rows_of_some_columns_equal_unique_rows_of_them() -> None:
+    """``distinct_rows(rows, used)``, the compiled dedup reading the columns in place (strided views of the index
+    rows, in any order, repeated), is ``unique_rows(rows[:, used])``; rows in order give one arange for both."""
+    rng = np.random.default_rng(29)
+    for k in range(200):
+        n, m = int(rng.integers(1, 300)), int(rng.integers(1, 6))
+        rows = rng.integers(-3, int(rng.integers(1, 40)), (n, m)).astype(np.int64)
+        used = sorted({int(c) for c in rng.integers(0, m, int(rng.integers(1, m + 1)))}) if k % 3 else list(range(m))
+        if k % 7 == 0:
+            rows[:, used[0]] = np.arange(n)  # each row its own
+        if k % 11 == 0:
+            used = used[::-1]
+        want_first, want_inverse = unique_rows(np.ascontiguousarray(rows[:, used]))
+        first, inverse = geometry.distinct_rows(rows, used)
+        assert np.array_equal(first, want_first) and np.array_equal(inverse, want_inverse)
+        if first is inverse:
+            assert _increasing_keys(rows[:, used])
+
+
+def _increasing_keys(rows: np.ndarray) -> bool:
+    key = geometry._row_keys(rows)
+    return key is not None and geometry._increasing(key)
+
+
 def test_build_part_is_the_same_without_the_compiled_steps(monkeypatch: pytest.MonkeyPatch) -> None:
     """Every corpus primitive: the same part with the compiled steps (``distinct_rows``' dedup, ``fix_concave``'s
     fold test) and with the NumPy references alone."""

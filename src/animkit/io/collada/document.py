@@ -279,19 +279,36 @@ def read_nodes(r: Reader, parent: Element, index: dict[str, NodeDef], every: lis
     read onto ``every``."""
     top: list[NodeDef] = []
     stack = [(el, top) for el in reversed(children(parent, "node"))]
+    pending: list[tuple[list[Transform], Element]] = []  # every transform element, in document order: read at the end
     while stack:
         el, siblings = stack.pop()
-        transforms = [Transform(t.tag, t.get("sid", ""), r.floats(t, TRANSFORM_SIZES[t.tag]))
-                      for t in el if t.tag in TRANSFORMS]
+        transforms: list[Transform] = []
+        for t in el:
+            if t.tag in TRANSFORMS:
+                pending.append((transforms, t))
+        try:
+            instances = _instances(r, el)
+        except FormatError:
+            _read_transforms(r, pending)  # (a transform read before this node's instances is the first error)
+            raise
         node = NodeDef(el.get("id", ""), el.get("sid", ""), el.get("name", "") or el.get("id", ""),
-                       el.get("type", "NODE").upper(), transforms, _instances(r, el))
+                       el.get("type", "NODE").upper(), transforms, instances)
         siblings.append(node)
         if every is not None:
             every.append(node)
         if node.id:
             index.setdefault(node.id, node)
         stack.extend((c, node.children) for c in reversed(children(el, "node")))
+    _read_transforms(r, pending)
     return top
+
+
+def _read_transforms(r: Reader, pending: list[tuple[list[Transform], Element]]) -> None:
+    """Each transform element's Transform onto its node's list, their numbers read in one pass (``Reader.floats_of``)."""
+    els = [t for _, t in pending]
+    values = r.floats_of(els, [TRANSFORM_SIZES[t.tag] for t in els])
+    for (transforms, t), v in zip(pending, values, strict=True):
+        transforms.append(Transform(t.tag, t.get("sid", ""), v))
 
 
 # -- the document -----------------------------------------------------------------------------

@@ -166,22 +166,22 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first, inverse.reshape(-1)
 
 
-def distinct_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``unique_rows(rows)`` (int64 rows), by the compiled ``_fbxbin.unique_corners`` (a hash and a radix sort) where
-    it is built and the rows are not in order already (each then its own, found from their keys: first and inverse
-    are then one array, ``arange(n)``, so that the caller may skip the gathers it would do with them)."""
+def distinct_rows(rows: np.ndarray, used: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``unique_rows(rows[:, used])`` (int64 rows; ``used`` None: every column), by the compiled
+    ``_fbxbin.unique_corners`` (a hash and a radix sort, reading the columns in place) where it is built; rows in
+    order already (each then its own, found from their keys) give one array, ``arange(n)``, as first and inverse, so
+    that the caller may skip the gathers it would do with them."""
     compiled = _compiled_unique()
     if compiled is None or rows.shape[0] == 0 or rows.dtype != np.int64:
-        return unique_rows(rows)
-    key = _row_keys(rows)
-    if key is not None and _increasing(key):
-        same = np.arange(rows.shape[0], dtype=np.intp)
-        return same, same
+        return unique_rows(rows if used is None else rows[:, used])
     n = rows.shape[0]
     first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
-    distinct = compiled([np.ascontiguousarray(c) for c in rows.T], first, inverse)
+    distinct = compiled([rows[:, j] for j in (range(rows.shape[1]) if used is None else used)], first, inverse, True)
+    if distinct == -2:  # (the keys strictly increasing)
+        same = np.arange(n, dtype=np.intp)
+        return same, same
     if distinct < 0:  # (the spans' product reaches 2**62)
-        return unique_rows(rows)
+        return unique_rows(rows if used is None else rows[:, used])
     return first[:distinct].copy(), inverse
 
 
@@ -245,7 +245,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     rows, sizes = _corners(prim, stride, path)
     tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
     used_offsets = sorted({i.offset for i in inputs})
-    first, inverse = distinct_rows(rows[:, used_offsets])
+    first, inverse = distinct_rows(rows, used_offsets)
     in_order = first is inverse  # (distinct_rows: each row is its own vertex, in order)
     vrows = rows if in_order else rows.take(first, axis=0)
     by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}

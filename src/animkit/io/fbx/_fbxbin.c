@@ -51,15 +51,17 @@
  * ``children.setdefault(parent, []).append((child, prop))`` and ``parents.setdefault(child, []).append((parent,
  * prop))``.  Exceptions (an unhashable id) propagate as the reference's would.
  *
- *   unique_corners(columns, first, inverse) -> V, or -1
+ *   unique_corners(columns, first, inverse[, in_order]) -> V, -1 or -2
  *
  * animkit/io/collada/geometry.py's ``unique_rows(np.stack(columns, axis=1))`` (the reference) for m int64 columns
- * of n > 0 values (C-contiguous buffers): each row's key is the sum of ``(column - its minimum) x (product of the
- * spans before it)``, exact below 2**62; the V distinct keys in increasing order, ``first[r]`` the first row of
- * the r-th (what np.unique's return_index gives) and ``inverse[i]`` the rank of row i's key, written into the
- * writable int64 buffers ``first`` and ``inverse`` (n values each).  -1, nothing written, where the spans'
- * product reaches 2**62 (unique_rows then sorts the rows themselves).  One hashing pass over the rows and a
- * radix sort of the distinct keys: linear in n.
+ * of n > 0 values (1-D buffers, strided ones too: a column of a 2-D array needs no copy): each row's key is the sum
+ * of ``(column - its minimum) x (product of the spans before it)``, exact below 2**62; the V distinct keys in
+ * increasing order, ``first[r]`` the first row of the r-th (what np.unique's return_index gives) and ``inverse[i]``
+ * the rank of row i's key, written into the writable int64 buffers ``first`` and ``inverse`` (n values each).  -1,
+ * nothing written, where the spans' product reaches 2**62 (unique_rows then sorts the rows themselves); with
+ * ``in_order`` true, -2, nothing written, where the keys are strictly increasing already (each row its own, in
+ * order: first and inverse would both be 0 ... n - 1).  One hashing pass over the rows and a radix sort of the
+ * distinct keys: linear in n.
  *
  *   objects(records, templates, obj_cls, roots, ndarray, flat, objects, order) -> the last GlobalSettings record, or None
  *
@@ -756,7 +758,8 @@ static uint64_t mix64(uint64_t x) {
 static PyObject *unique_corners(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *columns, *first_obj, *inverse_obj;
-    if (!PyArg_ParseTuple(args, "OOO", &columns, &first_obj, &inverse_obj)) return NULL;
+    int in_order = 0;
+    if (!PyArg_ParseTuple(args, "OOO|p", &columns, &first_obj, &inverse_obj, &in_order)) return NULL;
     PyObject *seq = PySequence_Fast(columns, "columns is not a sequence");
     if (!seq) return NULL;
     Py_ssize_t m = PySequence_Fast_GET_SIZE(seq), got = 0, n = -1, distinct = -1;
@@ -764,19 +767,23 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     Py_buffer first_view = {0}, inverse_view = {0};
     int have_first = 0, have_inverse = 0;
     int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL, *slot = NULL;
+    Py_ssize_t steps[64];  /* each column's stride, in int64 values */
     if (!views) { if (m > 0) PyErr_NoMemory(); else PyErr_SetString(PyExc_ValueError, "no columns"); goto done; }
+    if (m > 64) { PyErr_SetString(PyExc_ValueError, "at most 64 columns"); goto done; }
     for (; got < m; got++) {
-        if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &views[got], PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0)
+        if (PyObject_GetBuffer(PySequence_Fast_GET_ITEM(seq, got), &views[got], PyBUF_STRIDES | PyBUF_FORMAT) < 0)
             goto done;
         Py_buffer *v = &views[got];
         if (v->itemsize != 8 || !v->format || (strcmp(v->format, "l") && strcmp(v->format, "q") && strcmp(v->format, "<q") &&
-                                               strcmp(v->format, "<l") && strcmp(v->format, "=q") && strcmp(v->format, "=l"))) {
+                                               strcmp(v->format, "<l") && strcmp(v->format, "=q") && strcmp(v->format, "=l")) ||
+            v->ndim != 1 || v->strides[0] % 8 != 0 || ((uintptr_t)v->buf) % 8 != 0) {
             got++;
-            PyErr_SetString(PyExc_ValueError, "columns: int64 buffers");
+            PyErr_SetString(PyExc_ValueError, "columns: 1-D int64 buffers");
             goto done;
         }
-        if (n < 0) n = v->len / 8;
-        if (v->len / 8 != n) { got++; PyErr_SetString(PyExc_ValueError, "columns of unequal lengths"); goto done; }
+        steps[got] = v->strides[0] / 8;
+        if (n < 0) n = v->shape[0];
+        if (v->shape[0] != n) { got++; PyErr_SetString(PyExc_ValueError, "columns of unequal lengths"); goto done; }
     }
     if (PyObject_GetBuffer(first_obj, &first_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
     have_first = 1;
@@ -789,11 +796,11 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     /* the spans and their product, as unique_rows finds them (Python ints: exact) */
     uint64_t product = 1;
     int64_t lows[64], bases[64];
-    if (m > 64) { PyErr_SetString(PyExc_ValueError, "at most 64 columns"); goto done; }
     for (Py_ssize_t j = 0; j < m; j++) {
         const int64_t *c = (const int64_t *)views[j].buf;
+        Py_ssize_t step = steps[j];
         int64_t lo = c[0], hi = c[0];
-        for (Py_ssize_t i = 1; i < n; i++) { if (c[i] < lo) lo = c[i]; if (c[i] > hi) hi = c[i]; }
+        for (Py_ssize_t i = 1; i < n; i++) { int64_t x = c[i * step]; if (x < lo) lo = x; if (x > hi) hi = x; }
         uint64_t span = (uint64_t)hi - (uint64_t)lo + 1;  /* hi - lo < 2**64; 0 when it wraps */
         lows[j] = lo;
         bases[j] = (int64_t)product;
@@ -810,7 +817,13 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     for (Py_ssize_t i = 0; i < n; i++) keys[i] = 0;
     for (Py_ssize_t j = 0; j < m; j++) {
         const int64_t *c = (const int64_t *)views[j].buf;
-        for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i] - lows[j]) * bases[j];
+        Py_ssize_t step = steps[j];
+        for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i * step] - lows[j]) * bases[j];
+    }
+    if (in_order) {
+        Py_ssize_t i = 1;
+        while (i < n && keys[i] > keys[i - 1]) i++;
+        if (i == n) { distinct = -2; goto done; }
     }
     memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
     int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
