@@ -125,15 +125,20 @@ def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: SourcePat
     return np.zeros((0, 3), np.int64), None
 
 
-def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.ndarray:
+def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath, single: bool = False) -> np.ndarray:
+    """The source's rows ``index`` names (checked against it); with ``single``, as float32 (what the Mesh keeps: the
+    rows of the source cast, the same numbers as the rows cast), the source cast first where it has fewer than twice
+    as many rows (less to write than float64 rows and their cast)."""
     values = src.values
     if values is None:
         raise FormatError(f"{where}: source {src.id!r} is not numbers", path)
     if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
         bad = int(index[(index < 0) | (index >= values.shape[0])][0])
         raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
+    if single and values.shape[0] <= 2 * index.shape[0]:
+        values = values.astype(np.float32)
     picked: np.ndarray = values.take(index, axis=0)  # values[index], several times faster for rows
-    return picked
+    return picked.astype(np.float32, copy=False) if single else picked
 
 
 def expand_inputs(geom: Geometry, prim: Primitive, path: SourcePath) -> list[Input]:
@@ -258,7 +263,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
             # only the first POSITION / NORMAL / COLOR is used, and MAX_UV_SETS texture coordinate sets: each one
             # gathered is a copy per vertex, and an input costs the file a few bytes
             if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
-                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
+                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path, i.semantic == "NORMAL")))
     pos_input, positions = by_semantic["POSITION"][0]
     part = Part(prim.material, positions[:, :3], tri if in_order else inverse.reshape(-1)[tri],
                 vrows[:, pos_input.offset])
