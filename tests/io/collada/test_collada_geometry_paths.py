@@ -221,6 +221,14 @@ def test_compiled_fold_test_flags_the_polygons_the_reference_flags() -> None:
         a = fix_concave(positions, tri, sizes, mine)
         b = fix_concave(positions, tri, sizes, theirs, compiled=False)
         assert a.dtype == b.dtype and np.array_equal(a, b) and mine == theirs
+        # through points (each vertex's row of a shuffled, larger table): the same triangles and report
+        rows = rng.permutation(positions.shape[0] + 7)
+        table = np.zeros((rows.shape[0], 3), positions.dtype)
+        table[rows[:positions.shape[0]]] = positions
+        for compiled in (True, False):
+            through: dict[str, int] = {}
+            c = fix_concave(table, tri, sizes, through, compiled=compiled, points=rows[:positions.shape[0]])
+            assert c.dtype == a.dtype and np.array_equal(c, a) and through == mine
     assert flagged > 60
 
 

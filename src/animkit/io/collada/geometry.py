@@ -263,7 +263,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
             # only the first POSITION / NORMAL / COLOR is used, and MAX_UV_SETS texture coordinate sets: each one
             # gathered is a copy per vertex, and an input costs the file a few bytes
             if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
-                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path, i.semantic == "NORMAL")))
+                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path, i.semantic in ("NORMAL", "POSITION"))))
     pos_input, positions = by_semantic["POSITION"][0]
     part = Part(prim.material, positions[:, :3], tri if in_order else inverse.reshape(-1)[tri],
                 vrows[:, pos_input.offset])
@@ -273,8 +273,10 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
                 raise FormatError(f"{prim.where}: the {semantic} input's source {i.source!r} has {values.shape[1]} "
                                   f"components a vertex, not {least}", path)
     _attributes(part, by_semantic)
-    if polys is not None:
-        part.indices = fix_concave(part.positions, part.indices, polys, part.report)
+    if polys is not None:  # (the fold test in float64: the source's rows, through each vertex's row)
+        source = geom.sources[pos_input.source].values
+        assert source is not None  # (_gather has read it)
+        part.indices = fix_concave(source[:, :3], part.indices, polys, part.report, points=part.source_vertex)
     part.report.update({"triangles": int(part.indices.shape[0]), "holes_dropped": prim.holes})
     return part
 
@@ -296,24 +298,27 @@ def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]
 
 
 def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int],
-                compiled: bool = True) -> np.ndarray:
+                compiled: bool = True, points: np.ndarray | None = None) -> np.ndarray:
     """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
     by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped.  The test is the
-    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference."""
+    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference.  With
+    ``points``, vertex v's position is ``positions[points[v]]`` (no row gathered per vertex for the compiled test)."""
     if not (sizes > 3).any():
         return tri
     ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
-    folded = folded_compiled(positions, tri, sizes) if compiled else None
+    folded = folded_compiled(positions, tri, sizes, points) if compiled else None
     if folded is None:
+        if points is not None:  # (the reference takes each vertex's position)
+            positions, points = positions.take(points, axis=0), None
         folded = folded_polygons(positions, tri, sizes, ntri, starts)
-    return clip_folded(positions, tri, sizes, folded, report)
+    return clip_folded(positions, tri, sizes, folded, report, points)
 
 
 def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray,
-                report: dict[str, int]) -> np.ndarray:
+                report: dict[str, int], points: np.ndarray | None = None) -> np.ndarray:
     """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
-    triangles about their Newell normals."""
+    triangles about their Newell normals; with ``points``, vertex v's position is ``positions[points[v]]``."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -328,8 +333,9 @@ def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folde
         budget -= int(sizes[f])
         ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
         # its Newell normal, as fan_normals over every polygon gives it (np.bincount sums each polygon's own fans)
-        normal = fan_normals(positions, fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
-        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring], normal)]
+        at_fan, at_ring = (fan, ring) if points is None else (points.take(fan), points.take(ring))
+        normal = fan_normals(positions, at_fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[at_ring], normal)]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
 
