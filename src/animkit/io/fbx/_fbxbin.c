@@ -800,7 +800,10 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         const int64_t *c = (const int64_t *)views[j].buf;
         Py_ssize_t step = steps[j];
         int64_t lo = c[0], hi = c[0];
-        for (Py_ssize_t i = 1; i < n; i++) { int64_t x = c[i * step]; if (x < lo) lo = x; if (x > hi) hi = x; }
+        if (step == 1)  /* (a contiguous column: the loop the compiler vectorizes) */
+            for (Py_ssize_t i = 1; i < n; i++) { if (c[i] < lo) lo = c[i]; if (c[i] > hi) hi = c[i]; }
+        else
+            for (Py_ssize_t i = 1; i < n; i++) { int64_t x = c[i * step]; if (x < lo) lo = x; if (x > hi) hi = x; }
         uint64_t span = (uint64_t)hi - (uint64_t)lo + 1;  /* hi - lo < 2**64; 0 when it wraps */
         lows[j] = lo;
         bases[j] = (int64_t)product;
@@ -818,7 +821,10 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     for (Py_ssize_t j = 0; j < m; j++) {
         const int64_t *c = (const int64_t *)views[j].buf;
         Py_ssize_t step = steps[j];
-        for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i * step] - lows[j]) * bases[j];
+        if (step == 1)
+            for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i] - lows[j]) * bases[j];
+        else
+            for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i * step] - lows[j]) * bases[j];
     }
     if (in_order) {
         Py_ssize_t i = 1;
