@@ -727,15 +727,16 @@ def test_lone_matrices_baked_in_one_batch_equal_bake_node() -> None:
 
 
 def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.MonkeyPatch) -> None:
-    """``Reader.floats_of`` (every transform element's numbers in one pass) gives the documents' nodes the values
-    ``Reader.floats`` element by element gives them, and the same first error: on random node trees whose
-    transforms hold plain numbers, blanks of every kind, long runs (cut out of the document before expat reads
-    it), too few or too many numbers, words that are not numbers, non-finite numbers, and instances naming external
-    files."""
+    """``Reader.floats_of`` (every transform element's numbers in one pass, an effect's colours and floats in one)
+    gives the documents' nodes and effects the values ``Reader.floats`` element by element gives them, and the same
+    first error: on random node trees and effects whose numbers are plain, with blanks of every kind, long runs (cut
+    out of the document before expat reads it), too few or too many numbers, words that are not numbers,
+    non-finite numbers, and instances naming external files."""
     import random
 
     from animkit.io.collada import document as d
     from animkit.io.collada import xmlsafe
+    from animkit.io.collada.materials import COLOURED
     from animkit.io.collada.reader import Reader
 
     rng = random.Random(31)
@@ -764,13 +765,29 @@ def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.M
             return str(err)
         return [(t.kind, t.sid, t.values.tolist()) for nd in doc.all_nodes for t in nd.transforms]
 
+    def effect(k: int) -> str:  # colours and floats of any count (a size None)
+        kids = "".join(f'<{name}><{"float" if name in ("shininess", "transparency") else "color"}>{text("scale")}'
+                       f'</{"float" if name in ("shininess", "transparency") else "color"}></{name}>'
+                       for name in rng.sample(COLOURED, rng.randrange(len(COLOURED) + 1)))
+        return f'<effect id="e{k}"><profile_COMMON><technique sid="t"><phong>{kids}</phong></technique></profile_COMMON></effect>'
+
+    def outcome_effects(data: bytes) -> object:
+        try:
+            root, cut = xmlsafe.parse_document(data)
+            doc = d.read_document(root, "t.dae", data, cut)
+        except animkit.FormatError as err:
+            return str(err)
+        return [[None if v is None else np.asarray(v).tolist() for v in vars(e).values()] for e in doc.effects.values()]
+
     errors = 0
-    for _ in range(300):
-        data = w.document(nodes="".join(node(0) for _ in range(rng.randrange(1, 4)))).encode()
-        got = outcome(data)
+    for k in range(300):
+        data = w.document(nodes="".join(node(0) for _ in range(rng.randrange(1, 4))), materials=(
+            f"<library_effects>{''.join(effect(j) for j in range(rng.randrange(3)))}</library_effects>" if k % 2 else
+            "")).encode()
+        got = outcome(data), outcome_effects(data)
         with monkeypatch.context() as m:
             m.setattr(Reader, "floats_of", lambda r, els, counts: [r.floats(e, c) for e, c in zip(els, counts, strict=True)])
-            want = outcome(data)
+            want = outcome(data), outcome_effects(data)
         assert got == want
-        errors += isinstance(got, str)
+        errors += isinstance(got[0], str)
     assert 20 < errors < 280

@@ -59,26 +59,34 @@ def read_image(r: Reader, el: Element) -> tuple[str, str]:
     return el.get("id", ""), text
 
 
-def _color(r: Reader, el: Element | None) -> np.ndarray | None:
-    if el is None:
+def _color(values: np.ndarray | None) -> np.ndarray | None:
+    """A ``<color>``'s numbers as RGBA: the first four, alpha 1 when only three (None: no colour, or no number)."""
+    if values is None or not values.size:
         return None
-    c = child(el, "color")
-    if c is None:
-        return None
-    values = r.floats(c)
-    if not values.size:
-        return None
-    rgba = np.ones(4)  # the first four numbers, alpha 1 when only three
+    rgba = np.ones(4)
     rgba[:min(values.size, 4)] = values[:4]
     return rgba
 
 
-def _float(r: Reader, el: Element | None) -> float | None:
-    f = child(el, "float") if el is not None else None
-    if f is None:
-        return None
-    values = r.floats(f)
-    return float(values[0]) if values.size else None
+def _float(values: np.ndarray | None) -> float | None:
+    return float(values[0]) if values is not None and values.size else None
+
+
+COLOURED = ("diffuse", "specular", "emission", "ambient", "shininess", "transparency", "transparent")
+"""The shader's children read: a ``<color>`` in each, but a ``<float>`` in shininess and transparency."""
+
+
+def _shader_numbers(r: Reader, shader: Element) -> dict[str, np.ndarray]:
+    """The numbers of the ``<color>`` / ``<float>`` of each of ``COLOURED`` the shader holds, read in one pass
+    (``Reader.floats_of``, in that order: the first error is the one reading them in turn gives)."""
+    found = []
+    for name in COLOURED:
+        el = child(shader, name)
+        number = child(el, "float" if name in ("shininess", "transparency") else "color") if el is not None else None
+        if number is not None:
+            found.append((name, number))
+    values = r.floats_of([el for _, el in found], [None] * len(found))
+    return {name: v for (name, _), v in zip(found, values, strict=True)}
 
 
 def _texture_image(effect: Element, texture: str) -> str:
@@ -109,19 +117,20 @@ def read_effect(r: Reader, el: Element) -> EffectDef:
     shader = next((c for c in technique if c.tag in SHADERS), None) if technique is not None else None
     if shader is None:
         return out
+    numbers = _shader_numbers(r, shader)
     diffuse = child(shader, "diffuse")
-    out.diffuse = _color(r, diffuse)
+    out.diffuse = _color(numbers.get("diffuse"))
     tex = child(diffuse, "texture") if diffuse is not None else None
     texture = tex.get("texture") if tex is not None else None
     if texture:
         out.diffuse_texture = _texture_image(el, texture)
-    out.specular = _color(r, child(shader, "specular"))
-    out.emission = _color(r, child(shader, "emission"))
-    out.ambient = _color(r, child(shader, "ambient"))
-    out.shininess = _float(r, child(shader, "shininess"))
-    out.transparency = _float(r, child(shader, "transparency"))
+    out.specular = _color(numbers.get("specular"))
+    out.emission = _color(numbers.get("emission"))
+    out.ambient = _color(numbers.get("ambient"))
+    out.shininess = _float(numbers.get("shininess"))
+    out.transparency = _float(numbers.get("transparency"))
     transparent = child(shader, "transparent")
-    out.transparent = _color(r, transparent)
+    out.transparent = _color(numbers.get("transparent"))
     out.opaque = (transparent.get("opaque", "A_ONE") if transparent is not None else "A_ONE").upper()
     flags = [(d.text or "").strip() for d in el.iter("double_sided")]
     out.double_sided = any(f in ("1", "true") for f in flags)

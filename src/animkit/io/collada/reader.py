@@ -89,18 +89,19 @@ class Reader:
             raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
         return values
 
-    def floats_of(self, els: list[Element], sizes: list[int]) -> list[np.ndarray]:
-        """``[self.floats(el, size) for el, size in zip(els, sizes)]`` (views of one array), read as one text where
-        every element holds plain numbers, ``size`` of them, all finite; else element by element (the same values,
-        and the same error on the first element that has one)."""
+    def floats_of(self, els: list[Element], sizes: list[int | None]) -> list[np.ndarray]:
+        """``[self.floats(el, size) for el, size in zip(els, sizes)]`` (views of one array; a size None: any count),
+        read as one text where every element holds plain numbers, ``size`` of them, all finite; else element by
+        element (the same values, and the same error on the first element that has one)."""
         texts = [as_text(self.text(el)) for el in els]
         values = decimals(" ".join(texts)) if texts else None  # ("1 2" + " " + "3": the words of each, in turn)
-        if values is not None and values.shape[0] == sum(sizes) and np.isfinite(values).all() and all(
-                len(text.split()) == size for text, size in zip(texts, sizes, strict=True)):
+        counts = [len(text.split()) for text in texts] if values is not None else []
+        if values is not None and values.shape[0] == sum(counts) and np.isfinite(values).all() and all(
+                size is None or count == size for count, size in zip(counts, sizes, strict=True)):
             out, at = [], 0
-            for size in sizes:
-                out.append(values[at:at + size])
-                at += size
+            for count in counts:
+                out.append(values[at:at + count])
+                at += count
             return out
         return [self.floats(el, size) for el, size in zip(els, sizes, strict=True)]
 
