@@ -758,12 +758,14 @@ def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.M
         return f'<node id="n{rng.randrange(10**6)}">{"".join(parts)}{kids}</node>'
 
     def outcome(data: bytes) -> object:
+        """The nodes' transforms and the effects' numbers, or the error."""
         try:
             root, cut = xmlsafe.parse_document(data)
             doc = d.read_document(root, "t.dae", data, cut)
         except animkit.FormatError as err:
             return str(err)
-        return [(t.kind, t.sid, t.values.tolist()) for nd in doc.all_nodes for t in nd.transforms]
+        return ([(t.kind, t.sid, t.values.tolist()) for nd in doc.all_nodes for t in nd.transforms],
+                [[None if v is None else np.asarray(v).tolist() for v in vars(e).values()] for e in doc.effects.values()])
 
     def effect(k: int) -> str:  # colours and floats of any count (a size None)
         kids = "".join(f'<{name}><{"float" if name in ("shininess", "transparency") else "color"}>{text("scale")}'
@@ -771,23 +773,15 @@ def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.M
                        for name in rng.sample(COLOURED, rng.randrange(len(COLOURED) + 1)))
         return f'<effect id="e{k}"><profile_COMMON><technique sid="t"><phong>{kids}</phong></technique></profile_COMMON></effect>'
 
-    def outcome_effects(data: bytes) -> object:
-        try:
-            root, cut = xmlsafe.parse_document(data)
-            doc = d.read_document(root, "t.dae", data, cut)
-        except animkit.FormatError as err:
-            return str(err)
-        return [[None if v is None else np.asarray(v).tolist() for v in vars(e).values()] for e in doc.effects.values()]
-
     errors = 0
     for k in range(300):
         data = w.document(nodes="".join(node(0) for _ in range(rng.randrange(1, 4))), materials=(
             f"<library_effects>{''.join(effect(j) for j in range(rng.randrange(3)))}</library_effects>" if k % 2 else
             "")).encode()
-        got = outcome(data), outcome_effects(data)
+        got = outcome(data)
         with monkeypatch.context() as m:
             m.setattr(Reader, "floats_of", lambda r, els, counts: [r.floats(e, c) for e, c in zip(els, counts, strict=True)])
-            want = outcome(data), outcome_effects(data)
+            want = outcome(data)
         assert got == want
-        errors += isinstance(got[0], str)
+        errors += isinstance(got, str)
     assert 20 < errors < 280
