@@ -190,10 +190,10 @@ def distinct_rows(rows: np.ndarray, used: list[int] | None = None) -> tuple[np.n
     return first[:distinct].copy(), inverse
 
 
-_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None] = []
+_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray, bool], int] | None] = []
 
 
-def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None:
+def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray, bool], int] | None:
     """``_fbxbin.unique_corners`` when built and not disabled (imported at first use: animkit.io.fbx imports this
     module)."""
     if not _COMPILED:

@@ -24,8 +24,9 @@ def objects(records: Any, templates: dict[str, Any], obj_cls: type, roots: tuple
             flat: Callable[[Any], Any], objects: dict[Any, Any], order: list[Any], /) -> Any:
     """``document.python_objects`` of the ``Objects`` records: the last GlobalSettings record, or None."""
 
-def unique_corners(columns: list[Any], first: Any, inverse: Any, /) -> int:
-    """``unique_rows`` of int64 columns into ``first`` / ``inverse``: the number of distinct rows, or -1 (spans past 2**62)."""
+def unique_corners(columns: list[Any], first: Any, inverse: Any, in_order: bool = False, /) -> int:
+    """``unique_rows`` of int64 columns (strided too) into ``first`` / ``inverse``: the number of distinct rows, -1 (spans
+    past 2**62), or with ``in_order`` -2 (the keys strictly increasing: nothing written)."""
 
 def curve_fields(nodes: Any, fields: dict[str, int], dtypes: tuple[tuple[Any, ...], ...], ndarray: type, /
                  ) -> list[list[Any]] | None:
