@@ -810,6 +810,17 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         if (span == 0 || span >= KEY_LIMIT || product >= (KEY_LIMIT + span - 1) / span) { distinct = -1; goto done; }
         product *= span;  /* < 2**62 */
     }
+    if (in_order) {  /* row by row, up to the first key not above the one before (soon, for rows out of order) */
+        int64_t before = -1;
+        Py_ssize_t i = 0;
+        for (; i < n; i++) {
+            int64_t k = 0;
+            for (Py_ssize_t j = 0; j < m; j++) k += (((const int64_t *)views[j].buf)[i * steps[j]] - lows[j]) * bases[j];
+            if (k <= before) break;
+            before = k;
+        }
+        if (i == n) { distinct = -2; goto done; }
+    }
     keys = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
     dkey = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
     dfirst = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
@@ -826,11 +837,7 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         else
             for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i * step] - lows[j]) * bases[j];
     }
-    if (in_order) {
-        Py_ssize_t i = 1;
-        while (i < n && keys[i] > keys[i - 1]) i++;
-        if (i == n) { distinct = -2; goto done; }
-    }
+
     memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
     int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
     uint64_t mask = (uint64_t)size - 1, largest = 0;
