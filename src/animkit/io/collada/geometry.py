@@ -125,15 +125,20 @@ def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: SourcePat
     return np.zeros((0, 3), np.int64), None
 
 
-def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath) -> np.ndarray:
+def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath, single: bool = False) -> np.ndarray:
+    """The source's rows ``index`` names (checked against it); with ``single``, as float32 (what the Mesh keeps: the
+    rows of the source cast, the same numbers as the rows cast), the source cast first where it has fewer than twice
+    as many rows (less to write than float64 rows and their cast)."""
     values = src.values
     if values is None:
         raise FormatError(f"{where}: source {src.id!r} is not numbers", path)
     if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
         bad = int(index[(index < 0) | (index >= values.shape[0])][0])
         raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
+    if single and values.shape[0] <= 2 * index.shape[0]:
+        values = values.astype(np.float32)
     picked: np.ndarray = values.take(index, axis=0)  # values[index], several times faster for rows
-    return picked
+    return picked.astype(np.float32, copy=False) if single else picked
 
 
 def expand_inputs(geom: Geometry, prim: Primitive, path: SourcePath) -> list[Input]:
@@ -166,29 +171,29 @@ def unique_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return first, inverse.reshape(-1)
 
 
-def distinct_rows(rows: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """``unique_rows(rows)`` (int64 rows), by the compiled ``_fbxbin.unique_corners`` (a hash and a radix sort) where
-    it is built and the rows are not in order already (each then its own, found from their keys: first and inverse
-    are then one array, ``arange(n)``, so that the caller may skip the gathers it would do with them)."""
+def distinct_rows(rows: np.ndarray, used: list[int] | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """``unique_rows(rows[:, used])`` (int64 rows; ``used`` None: every column), by the compiled
+    ``_fbxbin.unique_corners`` (a hash and a radix sort, reading the columns in place) where it is built; rows in
+    order already (each then its own, found from their keys) give one array, ``arange(n)``, as first and inverse, so
+    that the caller may skip the gathers it would do with them."""
     compiled = _compiled_unique()
     if compiled is None or rows.shape[0] == 0 or rows.dtype != np.int64:
-        return unique_rows(rows)
-    key = _row_keys(rows)
-    if key is not None and _increasing(key):
-        same = np.arange(rows.shape[0], dtype=np.intp)
-        return same, same
+        return unique_rows(rows if used is None else rows[:, used])
     n = rows.shape[0]
     first, inverse = np.empty(n, np.int64), np.empty(n, np.int64)
-    distinct = compiled([np.ascontiguousarray(c) for c in rows.T], first, inverse)
+    distinct = compiled([rows[:, j] for j in (range(rows.shape[1]) if used is None else used)], first, inverse, True)
+    if distinct == -2:  # (the keys strictly increasing)
+        same = np.arange(n, dtype=np.intp)
+        return same, same
     if distinct < 0:  # (the spans' product reaches 2**62)
-        return unique_rows(rows)
+        return unique_rows(rows if used is None else rows[:, used])
     return first[:distinct].copy(), inverse
 
 
-_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None] = []
+_COMPILED: list[Callable[[list[np.ndarray], np.ndarray, np.ndarray, bool], int] | None] = []
 
 
-def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None:
+def _compiled_unique() -> Callable[[list[np.ndarray], np.ndarray, np.ndarray, bool], int] | None:
     """``_fbxbin.unique_corners`` when built and not disabled (imported at first use: animkit.io.fbx imports this
     module)."""
     if not _COMPILED:
@@ -245,7 +250,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     rows, sizes = _corners(prim, stride, path)
     tri, polys = triangles_of(prim, sizes, rows.shape[0], path)
     used_offsets = sorted({i.offset for i in inputs})
-    first, inverse = distinct_rows(rows[:, used_offsets])
+    first, inverse = distinct_rows(rows, used_offsets)
     in_order = first is inverse  # (distinct_rows: each row is its own vertex, in order)
     vrows = rows if in_order else rows.take(first, axis=0)
     by_semantic: dict[str, list[tuple[Input, np.ndarray]]] = {}
@@ -258,7 +263,7 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
             # only the first POSITION / NORMAL / COLOR is used, and MAX_UV_SETS texture coordinate sets: each one
             # gathered is a copy per vertex, and an input costs the file a few bytes
             if not kept or (i.semantic == "TEXCOORD" and len(kept) < MAX_UV_SETS):
-                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path)))
+                kept.append((i, _gather(src, vrows[:, i.offset], prim.where, path, i.semantic in ("NORMAL", "POSITION"))))
     pos_input, positions = by_semantic["POSITION"][0]
     part = Part(prim.material, positions[:, :3], tri if in_order else inverse.reshape(-1)[tri],
                 vrows[:, pos_input.offset])
@@ -268,8 +273,10 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
                 raise FormatError(f"{prim.where}: the {semantic} input's source {i.source!r} has {values.shape[1]} "
                                   f"components a vertex, not {least}", path)
     _attributes(part, by_semantic)
-    if polys is not None:
-        part.indices = fix_concave(part.positions, part.indices, polys, part.report)
+    if polys is not None:  # (the fold test in float64: the source's rows, through each vertex's row)
+        source = geom.sources[pos_input.source].values
+        assert source is not None  # (_gather has read it)
+        part.indices = fix_concave(source[:, :3], part.indices, polys, part.report, points=part.source_vertex)
     part.report.update({"triangles": int(part.indices.shape[0]), "holes_dropped": prim.holes})
     return part
 
@@ -291,25 +298,27 @@ def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]
 
 
 def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int],
-                compiled: bool = True) -> np.ndarray:
+                compiled: bool = True, points: np.ndarray | None = None) -> np.ndarray:
     """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
     by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped.  The test is the
-    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference."""
+    compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference.  With
+    ``points``, vertex v's position is ``positions[points[v]]`` (no row gathered per vertex for the compiled test)."""
     if not (sizes > 3).any():
         return tri
     ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
-    folded = folded_compiled(positions, tri, sizes) if compiled else None
+    folded = folded_compiled(positions, tri, sizes, points) if compiled else None
     if folded is None:
+        if points is not None:  # (the reference takes each vertex's position)
+            positions, points = positions.take(points, axis=0), None
         folded = folded_polygons(positions, tri, sizes, ntri, starts)
-    return clip_folded(positions, tri, sizes, folded, report)
+    return clip_folded(positions, tri, sizes, folded, report, points)
 
 
 def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray,
                 report: dict[str, int], points: np.ndarray | None = None) -> np.ndarray:
     """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
-    triangles about their Newell normals.  With ``points`` (the FBX reader's corners' control points) ``tri`` holds
-    corners of ``positions[points]``, of which only the folded polygons' are gathered (the same values)."""
+    triangles about their Newell normals; with ``points``, vertex v's position is ``positions[points[v]]``."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
@@ -324,9 +333,9 @@ def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folde
         budget -= int(sizes[f])
         ring = np.concatenate([fan[:1, 0], fan[:, 1], fan[-1:, 2]])  # the polygon's vertices in order
         # its Newell normal, as fan_normals over every polygon gives it (np.bincount sums each polygon's own fans)
-        at, ring_at = (fan, ring) if points is None else (points.take(fan), points.take(ring))
-        normal = fan_normals(positions, at, np.zeros(fan.shape[0], np.intp), 1)[0][0]
-        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[ring_at], normal)]
+        at_fan, at_ring = (fan, ring) if points is None else (points.take(fan), points.take(ring))
+        normal = fan_normals(positions, at_fan, np.zeros(fan.shape[0], np.intp), 1)[0][0]
+        out[starts[f]:starts[f] + ntri[f]] = ring[ear_clip(positions[at_ring], normal)]
         report["ear_clipped"] = report.get("ear_clipped", 0) + 1
     return out
 
