@@ -1259,7 +1259,8 @@ done:
  * commandline: str ("" when absent); names: list of str; parents: bytearray of J int64; joints: bytearray of
  * J x 6 float64 (position, orientation x y z); meshes: list of (shader, verts, tris, weights), the last three
  * bytearrays of 8-byte slots: verts V x (u, v float64, first weight, weight count int64), tris T x 3 int64,
- * weights W x (joint int64, bias, x, y, z float64). */
+ * weights W x (joint int64, bias, x, y, z float64).  ValueError for a limit outside 0..2**31 (the caller's
+ * constants: parse.MAX_SLOTS_BASE, SLOTS_PER_RECORD). */
 
 /* Whether the next token is of ``kind`` (read into w->t); 0 also at the end, for a text to leave and on error. */
 static inline int walk_kind(Walk *w, int kind) { return walk_next(w) == MD5_TOKEN && w->t.kind == kind; }
@@ -1453,6 +1454,11 @@ static PyObject *md5_mesh(PyObject *self, PyObject *args) {
     PyObject *text;
     long long slots_base, slots_per_record;
     if (!PyArg_ParseTuple(args, "OLL", &text, &slots_base, &slots_per_record)) return NULL;
+    if (slots_base < 0 || slots_base > INT32_MAX + 1LL || slots_per_record < 0 || slots_per_record > INT32_MAX + 1LL) {
+        /* 0..2**31 each: slots_base + slots_per_record x (verts + weights) then fits int64 (counts <= 10**9) */
+        PyErr_SetString(PyExc_ValueError, "md5_mesh: the influence slot limits must be in 0..2**31");
+        return NULL;
+    }
     Walk w = {NULL, 0, 0, {0}};
     int got_text = text_bytes(text, "md5_mesh", 1, &w.s, &w.n);
     if (got_text < 0) return NULL;
@@ -1496,7 +1502,7 @@ done:
 }
 
 
-/*   md5_anim(text) -> (commandline, frame_rate, names, hierarchy, bounds, base, frames)
+/*   md5_anim(text) -> (commandline, frame_rate, num_frames, names, hierarchy, bounds, base, frames)
  *                  -> None   when the fast path does not read the text
  *
  * A whole .md5anim read in one pass over its tokens (walk_next: no token arrays), as animkit/io/md5/parse.py's
@@ -1654,7 +1660,9 @@ static PyObject *md5_tracks(PyObject *self, PyObject *args) {
     float *moving_t = b[4].buf, *moving_r = b[5].buf;
     double *still_r = b[6].buf;
     Py_ssize_t joints = b[0].len / 8, animated = 0;
-    if (num_frames < 1 || b[0].len % 8 || b[1].len != b[0].len || b[2].len != joints * 48 || b[3].len % (8 * num_frames) ||
+    /* (num_frames past PY_SSIZE_T_MAX / 8: 8 x num_frames would wrap, to 0 for 2**61) */
+    if (num_frames < 1 || num_frames > PY_SSIZE_T_MAX / 8 || b[0].len % 8 || b[1].len != b[0].len ||
+        b[2].len != joints * 48 || b[3].len % (8 * num_frames) ||
         b[6].len != joints * 32) {
         goto done;
     }

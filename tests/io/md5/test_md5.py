@@ -971,3 +971,23 @@ def test_compiled_mesh_joints_are_the_numpy_ones_to_the_bit(monkeypatch: pytest.
     out = (np.empty((count, 4)), np.empty((count, 3)), np.empty((count, 4)), np.empty((count, 4, 4)))
     bad = np.arange(count, dtype=np.int64)  # every joint its own parent
     assert convert._numtext.md5_joints(md5.joint_pos, md5.joint_orient, bad, *out) is None
+
+
+@compiled
+def test_compiled_readers_and_kernels_refuse_sizes_past_their_integers() -> None:
+    """A caller's size past what the C integers hold is refused, not wrapped: ``md5_tracks`` with a frame count
+    whose byte size is past Py_ssize_t gives None (it computed ``len % (8 * F)``: 8 x 2**61 wrapped to 0), and
+    ``md5_mesh``'s influence-slot limits must be 0..2**31 (their products with the record counts fit int64)."""
+    anim = read_md5anim(ANIM)
+    animated = np.flatnonzero(anim.flags != 0)
+    base = np.concatenate([anim.base_pos, anim.base_orient], axis=1)
+    for frames in (2**61, 2**62, 2**63 - 1):
+        out = (np.empty((len(animated), 3, 3), np.float32), np.empty((len(animated), 3, 4), np.float32),
+               np.empty((2, 4)))
+        assert parse._numtext.md5_tracks(np.ascontiguousarray(anim.flags, np.int64),
+                                         np.ascontiguousarray(anim.starts, np.int64), base, anim.frames, frames,
+                                         *out) is None
+    assert parse._numtext.md5_mesh(MESH, 0, 2**31) is not None
+    for limits in ((-1, 4), (1 << 18, -1), (2**31 + 1, 4), (1 << 18, 2**62), (2**62, 2**62)):
+        with pytest.raises(ValueError, match="influence slot"):
+            parse._numtext.md5_mesh(MESH, *limits)
