@@ -1793,6 +1793,8 @@ static PyObject *md5_skin(PyObject *self, PyObject *args) {
             a[SKIN_OFFSET].rows != a[SKIN_JOINT].rows) {
             goto done;
         }
+        const Py_ssize_t most = PY_SSIZE_T_MAX / 64;  /* the sums and their byte sizes fit (zero-stride arrays: any rows) */
+        if (a[SKIN_START].rows > most - nv || a[SKIN_TRIS].rows > most - nt || a[SKIN_JOINT].rows > most - nw) goto done;
         nv += a[SKIN_START].rows, nt += a[SKIN_TRIS].rows, nw += a[SKIN_JOINT].rows;
     }
     const double *jpos = b[0].buf, *jquat = b[1].buf;

@@ -991,3 +991,19 @@ def test_compiled_readers_and_kernels_refuse_sizes_past_their_integers() -> None
     for limits in ((-1, 4), (1 << 18, -1), (2**31 + 1, 4), (1 << 18, 2**62), (2**62, 2**62)):
         with pytest.raises(ValueError, match="influence slot"):
             parse._numtext.md5_mesh(MESH, *limits)
+
+
+@compiled
+def test_compiled_skin_refuses_record_counts_that_would_wrap() -> None:
+    """``md5_skin`` sums the meshes' rows: rows of zero-stride (broadcast) arrays whose sum wraps past Py_ssize_t
+    onto the outputs' size give None at once (before, the sum matched the outputs and the record loops ran over
+    2**63 rows)."""
+    huge = 2**58  # 64 meshes of 2**58 rows: 2**64, wrapped to 0 (each array's bytes still under 2**63)
+    one = np.zeros(1, np.int64)
+    big = (np.broadcast_to(one, (huge,)), np.broadcast_to(one + 1, (huge,)), np.zeros((0, 3), np.int64),
+           np.broadcast_to(one, (huge,)), np.broadcast_to(np.ones(1), (huge,)), np.broadcast_to(np.zeros((1, 3)), (huge, 3)))
+    small = [np.zeros(2, np.int64), np.ones(2, np.int64), np.zeros((0, 3), np.int64), np.zeros(3, np.int64), np.ones(3),
+             np.zeros((3, 3))]
+    out = (np.empty((2, 3)), np.empty((2, 3)), np.empty((2, 1), np.int64), np.empty((2, 1)), np.empty((0, 3), np.int64))
+    assert parse._numtext.md5_skin([big] * 64 + [tuple(small)], np.zeros((1, 3)), np.array([[0.0, 0.0, 0.0, 1.0]]),
+                                   *out) is None
