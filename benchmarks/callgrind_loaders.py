@@ -15,6 +15,7 @@ archive``) gets its own column.  Slow (valgrind runs Python about 50x slower).
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import shutil
 import subprocess
@@ -47,9 +48,12 @@ for _ in range(1 + int(sys.argv[3])):
 
 def instructions(command: list[str]) -> int:
     """Instructions callgrind counts for ``command`` (its children not followed)."""
+    # one thread for NumPy's BLAS and OpenMP: callgrind counts every thread, and an idle BLAS helper thread's spin
+    # moved a load's count by 0.5-3M between runs
+    env = {**os.environ, "OPENBLAS_NUM_THREADS": "1", "OMP_NUM_THREADS": "1"}
     with tempfile.TemporaryDirectory() as tmp:
         done = subprocess.run(["valgrind", "--tool=callgrind", f"--callgrind-out-file={tmp}/out", *command],
-                              capture_output=True, text=True, check=False)
+                              capture_output=True, text=True, check=False, env=env)
     found = COLLECTED.search(done.stderr)
     if found is None:
         raise RuntimeError(f"callgrind counted nothing for {command}: {done.stderr[-400:]}")
