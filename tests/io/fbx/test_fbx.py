@@ -437,6 +437,30 @@ def test_zlib_bomb_is_refused_by_ratio_and_by_cap() -> None:
         load(_with_array(b"d", 1000, 1, zlib.compress(b"\0" * 80)))
 
 
+def test_a_reader_error_inside_the_compiled_walk_reaches_the_caller() -> None:
+    """An array the compiled walk leaves to the reader raises there; its FormatError must come out of the walk.
+    (It once came out as SystemError, "returned NULL without setting an exception": the walk wrote the reader's
+    budget back with the error pending, and where that attribute's entry had left CPython's type cache meanwhile,
+    the lookup cleared the error.  The reader here fills the cache with other types' entries before it raises.)"""
+    from animkit.io.fbx import binary
+
+    if binary._fbxbin is None:
+        pytest.skip("animkit.io.fbx._fbxbin is not built")
+
+    class Evicting(binary._Reader):
+        def array(self, code: str, pos: int, end: int) -> tuple:
+            for i in range(20000):  # new types' lookups: entries that push the reader's out of the cache
+                getattr(type(f"T{i}", (), {}), "budget", None)
+            return super().array(code, pos, end)
+
+    data = _with_array(b"d", 0xFFFFFFFF // 8, 1, zlib.compress(b"\0" * 4096))
+    for _ in range(3):
+        reader = Evicting(data, binary.Where("model.fbx", True), binary.DEFAULT_MAX_INFLATED)
+        root = binary.FBXNode("", [], [], 0)
+        with pytest.raises(FormatError, match="more than zlib can inflate"):
+            binary._fbxbin.tree(data, False, binary.FBXNode, root, reader.array, np.frombuffer, binary._RAW_DTYPES)
+
+
 def test_ascii_errors_name_the_line() -> None:
     good = cube_file("ascii").decode()
     with pytest.raises(FormatError, match="not closed") as err:

@@ -371,7 +371,10 @@ done:
         PyMem_Free(stack);
     }
     Py_XDECREF(root_children);
-    if (raw.reader && budget_to(&raw) < 0) Py_CLEAR(result);  /* the reader's budget as spent here */
+    /* the reader's budget as spent here, after a walk that ends without an exception only: setting an attribute
+     * with one pending can lose it (a type-cache miss in _PyType_Lookup clears it), and the caller then has a NULL
+     * without an error (SystemError) in place of the reader's FormatError */
+    if (result && raw.reader && budget_to(&raw) < 0) Py_CLEAR(result);
     Py_XDECREF(raw.reader);
     PyBuffer_Release(&view);
     if (collecting) PyGC_Enable();
