@@ -19,7 +19,8 @@ python3 -c 'import os, sysconfig; assert os.path.exists(os.path.join(sysconfig.g
   2>/dev/null || wanted+=(python3-dev)
 command -v cc >/dev/null 2>&1 || command -v gcc >/dev/null 2>&1 || wanted+=(build-essential)
 # zlib's header: FBX's zlib arrays are inflated in the compiled reader with it (without it, in Python)
-printf '#include <zlib.h>\n' | cc -E - >/dev/null 2>&1 || wanted+=(zlib1g-dev)
+# (a here-string, not a pipe: under pipefail a cc that exits before reading would fail the pipe with SIGPIPE)
+cc -E - >/dev/null 2>&1 <<<'#include <zlib.h>' || wanted+=(zlib1g-dev)
 wanted+=("${@:2}")
 
 missing=()
