@@ -3086,10 +3086,13 @@ static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
                     if (at + 2 + 2 * count > sub_stop) { ok = 0; break; }
                     for (int64_t k = 0; k < count && ok; k++) ok = tds_u16(d + at + 2 + 2 * k) < nf;
                     if (!ok) break;
+                    /* one call after another, each only without an exception pending; "N" hands both to
+                     * Py_BuildValue, which drops them itself where it fails */
                     PyObject *name = PyUnicode_DecodeLatin1((const char *)d + sub + 6, nul - d - sub - 6, NULL);
-                    PyObject *faces_of = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(8 * count));
-                    PyObject *item = name && faces_of ? Py_BuildValue("(NN)", name, faces_of) : NULL;
-                    if (!item) { Py_XDECREF(name); Py_XDECREF(faces_of); goto done; }
+                    PyObject *faces_of = name ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(8 * count)) : NULL;
+                    if (!faces_of) { Py_XDECREF(name); goto done; }
+                    PyObject *item = Py_BuildValue("(NN)", name, faces_of);
+                    if (!item) goto done;
                     int64_t *to = (int64_t *)PyByteArray_AS_STRING(faces_of);
                     for (int64_t k = 0; k < count; k++) to[k] = tds_u16(d + at + 2 + 2 * k);
                     if (PyList_Append(groups, item) < 0) { Py_DECREF(item); goto done; }
@@ -3109,13 +3112,14 @@ static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n) {
         goto done;
     }
     /* the arrays copied out of the file into aligned buffers (NumPy then takes them as they are) */
-    PyObject *out[7] = {tds_bytes(d, vo, 12 * nv), tds_bytes(d, fo, 2 * nfl), tds_bytes(d, uo, 8 * nu),
-                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(6 * nf)) : Py_None,
-                        faces >= 0 ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(2 * nf)) : Py_None,
-                        tds_bytes(d, so, 4 * nf), NULL};
-    if (faces < 0) { Py_INCREF(Py_None); Py_INCREF(Py_None); }
+    PyObject *out[6] = {NULL, NULL, NULL, NULL, NULL, NULL};
+    const int64_t offsets[6] = {vo, fo, uo, -1, -1, so}, sizes[6] = {12 * nv, 2 * nfl, 8 * nu, 6 * nf, 2 * nf, 4 * nf};
     int made = 1;
-    for (int k = 0; k < 6; k++) made &= out[k] != NULL;
+    for (int k = 0; k < 6 && made; k++) { /* one after another: none asked for with an exception pending */
+        const int apart = (k == 3 || k == 4) && faces >= 0; /* the face corners and flags, filled below */
+        out[k] = apart ? PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)sizes[k]) : tds_bytes(d, offsets[k], sizes[k]);
+        made = out[k] != NULL;
+    }
     if (made && faces >= 0) { /* u16 a, b, c, flags per face: the corners and the flags apart */
         unsigned char *abc = (unsigned char *)PyByteArray_AS_STRING(out[3]), *fl = (unsigned char *)PyByteArray_AS_STRING(out[4]);
         for (int64_t k = 0; k < nf; k++) {
@@ -3163,10 +3167,11 @@ static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n)
     Py_ssize_t k = 0;
     for (int64_t pos = start; pos < end; pos = stop, k++) {
         tds_next(d, pos, end, &id, &stop);
-        PyObject *item = type->tp_alloc(type, 3), *a = PyLong_FromLong(id), *b = PyLong_FromLongLong(pos),
-                 *c = PyLong_FromLongLong(stop);
-        if (!item || !a || !b || !c) {
-            Py_XDECREF(item); Py_XDECREF(a); Py_XDECREF(b); Py_XDECREF(c);
+        /* one after another: none asked for with an exception pending */
+        PyObject *item = type->tp_alloc(type, 3), *a = item ? PyLong_FromLong(id) : NULL;
+        PyObject *b = a ? PyLong_FromLongLong(pos) : NULL, *c = b ? PyLong_FromLongLong(stop) : NULL;
+        if (!c) {
+            Py_XDECREF(item); Py_XDECREF(a); Py_XDECREF(b);
             Py_CLEAR(res);
             goto done;
         }

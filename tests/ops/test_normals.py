@@ -149,3 +149,19 @@ def test_compiled_split_is_the_numpy_one_bit_for_bit_on_the_3ds_corpus(monkeypat
             base = Mesh("m", positions=mesh.positions[keep], indices=np.searchsorted(src[keep], src[mesh.indices]))
             for groups in (None, tds_meshes._groups(mesh)):
                 _assert_identical(*_both(base, groups, monkeypatch))
+
+
+def test_split_normals_of_other_integer_vertex_types_is_the_numpy_split(monkeypatch):
+    """split_normals with the corners' vertices as int32 / uint16 / uint32 (not the int64 smooth_normals takes):
+    the compiled call declines and NumPy answers, rather than smooth_normals raising ValueError."""
+    rng = np.random.default_rng(3)
+    positions = rng.standard_normal((20, 3))
+    vertex = rng.integers(0, 20, 60)
+    groups = rng.integers(0, 4, 20)
+    with monkeypatch.context() as m:
+        m.setattr(ops_normals, "COMPILED", False)
+        want = ops_normals.split_normals(positions, vertex, groups)
+    for dtype in (np.int32, np.uint16, np.uint32):
+        got = ops_normals.split_normals(positions, vertex.astype(dtype), groups)
+        for x, y in zip(got, want, strict=True):
+            np.testing.assert_array_equal(x, y)

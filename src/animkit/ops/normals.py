@@ -124,13 +124,15 @@ def _split(vertex: np.ndarray, normals: np.ndarray) -> tuple[np.ndarray, np.ndar
 def compiled_split(positions: np.ndarray, vertex: np.ndarray, groups: np.ndarray | None
                    ) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
     """``split_normals`` in one compiled call (``_native.smooth_normals``), the same numbers; None where NumPy is
-    to answer (not built, unusual shapes, an index out of range, a normal that is not finite)."""
+    to answer (not built, unusual shapes or types, an index out of range, a normal that is not finite)."""
     if not COMPILED:
         return None
     p = np.asarray(positions)  # float32 as it is (the C code widens it, exactly), anything else as float64
     p = np.ascontiguousarray(p, np.float32 if p.dtype == np.float32 else np.float64)
     if groups is not None:
         groups = np.ascontiguousarray(groups, np.int64).reshape(-1)
+    if vertex.dtype != np.int64 or vertex.ndim != 1:  # smooth_normals takes (C,) int64 only: NumPy answers
+        return None
     if p.ndim != 2 or p.shape[1] != 3 or vertex.shape[0] % 3 or (groups is not None and 3 * groups.shape[0] != vertex.shape[0]):
         return None
     corners = vertex.shape[0]
