@@ -1496,6 +1496,7 @@ static int tag_buffers(PyObject *const *args, Py_buffer *b, const char *kinds, c
     for (*got = 0; *got < count; (*got)++) {
         const int i = *got, flags = PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (i >= first_out ? PyBUF_WRITABLE : 0);
         if (PyObject_GetBuffer(args[i], &b[i], flags) < 0) {
+            if (PyErr_ExceptionMatches(PyExc_MemoryError)) return -1; /* out of memory, not a wrong argument */
             PyErr_Clear();
             PyErr_Format(PyExc_ValueError, "%s: argument %d needs a C-contiguous%s array", usage, i,
                          i >= first_out ? " writable" : "");
@@ -2849,6 +2850,7 @@ static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_
         if (peek.itemsize == 4) sizes[0] = 4;
         PyBuffer_Release(&peek);
     } else {
+        if (PyErr_ExceptionMatches(PyExc_MemoryError)) return NULL; /* not "the wrong item type" of float32 */
         PyErr_Clear(); /* tag_buffers says what is wrong */
     }
     if (tag_buffers(arrays, b, kinds, sizes, lens, 6, 3, &got, usage) < 0) goto done;

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import animkit
 import reference
@@ -165,3 +166,24 @@ def test_split_normals_of_other_integer_vertex_types_is_the_numpy_split(monkeypa
         got = ops_normals.split_normals(positions, vertex.astype(dtype), groups)
         for x, y in zip(got, want, strict=True):
             np.testing.assert_array_equal(x, y)
+
+
+def test_smooth_normals_out_of_memory_is_a_memory_error():
+    """Each allocation in turn made to fail (``_testcapi.set_nomemory``) around smooth_normals: a MemoryError or
+    the answer, never the ValueError of a wrong argument (a failed buffer request lost its MemoryError)."""
+    testcapi = pytest.importorskip("_testcapi")
+    if not ops_normals.COMPILED or not hasattr(testcapi, "set_nomemory"):
+        pytest.skip("animkit._native not built, or no _testcapi.set_nomemory")
+    rng = np.random.default_rng(0)
+    vertex = rng.integers(0, 50, 300)
+    for positions in (rng.standard_normal((50, 3)), rng.standard_normal((50, 3)).astype(np.float32)):
+        for groups in (None, rng.integers(0, 8, 100)):
+            for k in range(24):
+                out = np.empty((300, 3)), np.empty(300, np.int64), np.empty(300, np.int64)
+                testcapi.set_nomemory(k, k + 1)
+                try:
+                    ops_normals._native.smooth_normals(positions, vertex, groups, *out)
+                except MemoryError:
+                    pass
+                finally:
+                    testcapi.remove_mem_hooks()
