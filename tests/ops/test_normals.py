@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import numpy as np
+import pytest
 
 import animkit
 import reference
@@ -149,3 +150,40 @@ def test_compiled_split_is_the_numpy_one_bit_for_bit_on_the_3ds_corpus(monkeypat
             base = Mesh("m", positions=mesh.positions[keep], indices=np.searchsorted(src[keep], src[mesh.indices]))
             for groups in (None, tds_meshes._groups(mesh)):
                 _assert_identical(*_both(base, groups, monkeypatch))
+
+
+def test_split_normals_of_other_integer_vertex_types_is_the_numpy_split(monkeypatch):
+    """split_normals with the corners' vertices as int32 / uint16 / uint32 (not the int64 smooth_normals takes):
+    the compiled call declines and NumPy answers, rather than smooth_normals raising ValueError."""
+    rng = np.random.default_rng(3)
+    positions = rng.standard_normal((20, 3))
+    vertex = rng.integers(0, 20, 60)
+    groups = rng.integers(0, 4, 20)
+    with monkeypatch.context() as m:
+        m.setattr(ops_normals, "COMPILED", False)
+        want = ops_normals.split_normals(positions, vertex, groups)
+    for dtype in (np.int32, np.uint16, np.uint32):
+        got = ops_normals.split_normals(positions, vertex.astype(dtype), groups)
+        for x, y in zip(got, want, strict=True):
+            np.testing.assert_array_equal(x, y)
+
+
+def test_smooth_normals_out_of_memory_is_a_memory_error():
+    """Each allocation in turn made to fail (``_testcapi.set_nomemory``) around smooth_normals: a MemoryError or
+    the answer, never the ValueError of a wrong argument (a failed buffer request lost its MemoryError)."""
+    testcapi = pytest.importorskip("_testcapi")
+    if not ops_normals.COMPILED or not hasattr(testcapi, "set_nomemory"):
+        pytest.skip("animkit._native not built, or no _testcapi.set_nomemory")
+    rng = np.random.default_rng(0)
+    vertex = rng.integers(0, 50, 300)
+    for positions in (rng.standard_normal((50, 3)), rng.standard_normal((50, 3)).astype(np.float32)):
+        for groups in (None, rng.integers(0, 8, 100)):
+            for k in range(24):
+                out = np.empty((300, 3)), np.empty(300, np.int64), np.empty(300, np.int64)
+                testcapi.set_nomemory(k, k + 1)
+                try:
+                    ops_normals._native.smooth_normals(positions, vertex, groups, *out)
+                except MemoryError:
+                    pass
+                finally:
+                    testcapi.remove_mem_hooks()
