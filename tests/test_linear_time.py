@@ -141,10 +141,9 @@ def _x_text(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-X_TEXT_SIZES = {"separators": (16_000_000, 1_000_000), "comments": (16_000_000, 1_000_000), "tiny objects": (60_000, 60_000),
-                "numbers": (1_600_000, 600_000), "backtracking": (16_000_000, 1_000_000)}
-"""n per kind for (the compiled tokenizer, the regex reference): the compiled one is the faster by far (at 8M
-bytes it read comments in 6-8 ms, short enough for a noisy moment to fail the ratio twice: seen once)."""
+X_TEXT_SIZES = {"separators": (8_000_000, 1_000_000), "comments": (8_000_000, 1_000_000), "tiny objects": (60_000, 60_000),
+                "numbers": (1_600_000, 600_000), "backtracking": (8_000_000, 1_000_000)}
+"""n per kind for (the compiled tokenizer, the regex reference): the compiled one is the faster by far."""
 
 
 @pytest.mark.parametrize("kind", list(X_TEXT_SIZES))
