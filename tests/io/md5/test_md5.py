@@ -541,6 +541,14 @@ def _same_of_bytes(reader: Callable[[str | bytes], object | None], text: str) ->
         _assert_same(of_bytes, of_text, "of bytes")
 
 
+def _reference(reader: Callable[[parse.Tokens], object], text: str) -> object | FormatError:
+    """What the Python reader (``parse._md5anim`` / ``parse._md5mesh``) makes of ``text``: its file, or its FormatError."""
+    try:
+        return reader(parse.Tokens(text, None))
+    except FormatError as exc:
+        return exc
+
+
 def _whole_mesh(text: str, ref: object | FormatError) -> bool:
     """Whether the compiled whole-file reader ``md5_mesh`` read ``text``; where it did, the reference read it
     (no FormatError) to exactly the same arrays."""
@@ -629,10 +637,7 @@ def test_the_whole_file_anim_reader_reads_usual_files_and_leaves_unusual_ones_to
     reference or read only by it, and md5_anim gives up (None)."""
     assert old in ANIM
     text = ANIM.replace(old, new, 1)
-    try:
-        ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
-    except FormatError as exc:
-        ref = exc
+    ref = _reference(parse._md5anim, text)
     assert _whole_anim(text, ref) is ((old, new) in READ_ANIMS), new
     if not isinstance(ref, FormatError):
         _assert_same(read_md5anim(text), ref, new)
@@ -649,28 +654,6 @@ def test_an_anim_with_no_animated_components_is_read_by_every_reader() -> None:
     _assert_same(parse._read(parse._md5anim, text, None), ref, "compiled tokens")
     _assert_same(read_md5anim(text), ref, "read_md5anim")
     assert parse.compiled_anim(text) is not None or not parse.ANIM_COMPILED
-
-
-@compiled
-def test_damaged_anims_are_read_by_md5_anim_as_the_reference_reads_them_or_left_to_it() -> None:
-    """Random edits of the anim fixture and of the head of each corpus anim, whole files and cut short: md5_anim
-    reads a text to the reference's arrays or leaves it (``_whole_anim`` asserts), never a text the reference
-    refuses."""
-    rng = random.Random(13)
-    anims = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == "anim"]
-    counts = {"read": 0, "left": 0, "refused": 0}
-    for case in range(fuzz_examples(600)):
-        text = _damaged(rng, anims[case % len(anims)])
-        if case % 5 == 0:
-            text = text[:rng.randrange(len(text) + 1)]
-        try:
-            ref: object | FormatError = parse._md5anim(parse.Tokens(text, None))
-        except FormatError as exc:
-            ref = exc
-        read = _whole_anim(text, ref)
-        counts["read" if read else "left"] += 1
-        counts["refused"] += isinstance(ref, FormatError)
-    assert counts["read"] > 0 and counts["left"] > 0 and counts["refused"] > 0, counts
 
 
 # MESH edits the reference reports or reads in a less usual way: md5_mesh must leave each to the Python readers
@@ -695,35 +678,32 @@ def test_the_whole_file_mesh_reader_leaves_unusual_files_to_the_reference(old: s
     plain integer to md5_tokens too, which it then reads as the reference does)."""
     assert old in MESH
     text = MESH.replace(old, new, 1)
-    try:
-        ref: object | FormatError = parse._md5mesh(parse.Tokens(text, None))
-    except FormatError as exc:
-        ref = exc
+    ref = _reference(parse._md5mesh, text)
     assert _whole_mesh(text, ref) is (new == "numtris +2"), new
     if not isinstance(ref, FormatError):
         _assert_same(read_md5mesh(text), ref, new)
 
 
 @compiled
-def test_damaged_meshes_are_read_by_md5_mesh_as_the_reference_reads_them_or_left_to_it() -> None:
-    """Random edits of the mesh fixture and of the first mesh of each corpus mesh, whole files and cut short:
-    md5_mesh reads a text to the reference's arrays or leaves it (``_whole_mesh`` asserts), never a text the
-    reference refuses."""
-    rng = random.Random(11)
-    meshes = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == "mesh"]
+@pytest.mark.parametrize(("kind", "seed"), [("anim", 13), ("mesh", 11)])
+def test_damaged_files_are_read_by_the_whole_file_reader_as_the_reference_reads_them_or_left_to_it(kind: str,
+                                                                                                  seed: int) -> None:
+    """Random edits of the fixture and of the head of each corpus file of ``kind``, whole files and cut short:
+    md5_anim / md5_mesh reads a text to the reference's arrays or leaves it (``_whole_anim`` / ``_whole_mesh``
+    assert), never a text the reference refuses; some are read, some refused (and, for anims, some left)."""
+    reader, whole = (parse._md5anim, _whole_anim) if kind == "anim" else (parse._md5mesh, _whole_mesh)
+    rng = random.Random(seed)
+    texts = [t if len(t) < 5000 else _head(k, t) for k, t in _corpus_texts() if k == kind]
     counts = {"read": 0, "left": 0, "refused": 0}
     for case in range(fuzz_examples(600)):
-        text = _damaged(rng, meshes[case % len(meshes)])
+        text = _damaged(rng, texts[case % len(texts)])
         if case % 5 == 0:
             text = text[:rng.randrange(len(text) + 1)]
-        try:
-            ref: object | FormatError = parse._md5mesh(parse.Tokens(text, None))
-        except FormatError as exc:
-            ref = exc
-        read = _whole_mesh(text, ref)
-        counts["read" if read else "left"] += 1
+        ref = _reference(reader, text)
+        counts["read" if whole(text, ref) else "left"] += 1
         counts["refused"] += isinstance(ref, FormatError)
     assert counts["read"] > 0 and counts["refused"] > 0, counts
+    assert counts["left"] > 0 or kind == "mesh", counts
 
 
 @compiled
