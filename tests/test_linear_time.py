@@ -142,16 +142,22 @@ def _x_text(kind: str, n: int) -> bytes:
 
 
 X_TEXT_SIZES = {"separators": (8_000_000, 1_000_000), "comments": (8_000_000, 1_000_000), "tiny objects": (60_000, 60_000),
-                "numbers": (1_600_000, 600_000), "backtracking": (8_000_000, 1_000_000)}
-"""n per kind for (the compiled tokenizer, the regex reference): the compiled one is the faster by far."""
+                "numbers": (1_600_000, 600_000), "backtracking": (8_000_000, 250_000)}
+"""n per kind for (the compiled tokenizer, the regex reference): the compiled one is the faster by far.  The regex
+one's backtracking text costs 32 ns a byte up to 500 KB and 51-56 from 1 MB (its token lists outgrow the cache), so
+it is measured below that step: at 1M its t(n) fell on either side of it, ratios 1.9 or 3.5."""
 
 
 @pytest.mark.parametrize("kind", list(X_TEXT_SIZES))
 def test_x_text(kind: str, tokenizer: str) -> None:
     n = X_TEXT_SIZES[kind][tokenizer == "regex"]
     def build(size: int) -> Callable[[], object]:
+        # the header and the body apart, as animkit.load reads a file: from_bytes(data) alone copies data[16:], and
+        # that fresh buffer of 12 MB or more is mapped anew (page faults) on every load past glibc's mmap threshold,
+        # a step in the allocator (3.1x for 2x bytes at 8M here and in CI) and not growth in the tokenizer
         data = _x_text(kind, size)
-        return lambda: x_from_bytes(data)
+        head, body = data[:16], data[16:]
+        return lambda: x_from_bytes(head, body=body)
 
     assert_linear(f".x text {kind} ({tokenizer})", build, n)
 
@@ -557,7 +563,7 @@ def _dae(kind: str, n: int) -> bytes:
     raise ValueError(kind)
 
 
-@pytest.mark.parametrize("kind, n", [("deep nesting", 800), ("long arrays", 30_000), ("many inputs", 300),
+@pytest.mark.parametrize("kind, n", [("deep nesting", 4000), ("long arrays", 30_000), ("many inputs", 300),
                                      ("many sources", 150), ("instanced nodes", 500), ("skeleton roots", 600),
                                      ("clips", 60)])
 def test_collada(kind: str, n: int, tmp_path: Path) -> None:
@@ -588,5 +594,8 @@ def test_zae_inflation_is_capped_in_proportion_to_the_archive(tmp_path: Path) ->
     with pytest.raises(FormatError, match=r"'skin.png' inflates to more than (\d+) bytes; refused") as info:
         animkit.load(_write(tmp_path / "bomb.zae", bomb))
     assert int(info.value.reason.split()[-3]) <= MAX_RATIO * len(bomb) and info.value.offset is not None
+    # 256 MiB: the refused member's buffer (200x the archive: 52 and 104 MB) is past glibc's largest mmap threshold
+    # (32 MB) at both sizes, so it is mapped anew on every load at both; at 128 MiB the 26 MB one was sometimes
+    # reused from the heap and sometimes not, which gave ratios of 2.0 or 3.0 from the allocator alone
     assert_linear(".zae member of zeros (refused)",
-                  lambda size: _on_disk(tmp_path, f"bomb-{size}.zae", _zae_bomb(size)), 128 << 20)
+                  lambda size: _on_disk(tmp_path, f"bomb-{size}.zae", _zae_bomb(size)), 256 << 20)

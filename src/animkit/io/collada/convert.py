@@ -45,6 +45,8 @@ from animkit.scene.model import Material, Mesh, Node, Scene, Skin
 from animkit.scene.transforms import IDENTITY_QUAT, compose, decompose, identities, quat_from_axis_angle
 
 MAX_NODES = 200_000
+_LEAVE = -2
+"""The parent of ``walk``'s stack entry that marks a NodeDef's subtree done (real parents are -1 or an index)."""
 MAX_VERTICES = 1 << 26  # all meshes together: instancing a big controller many times must not exhaust memory
 # The caps for a document of n bytes (``Document.cap``): min(MAX, BASE + n // BYTES_PER) -- a node costs about
 # 1.5 KB, a vertex about 50 bytes, while nested instance_node / instance_controller copies cost the file a few
@@ -157,11 +159,19 @@ class Builder:
         return first[0] or first[1] or nd.sid
 
     def walk(self, top: list[NodeDef], root: int) -> None:
-        """Create the nodes of ``top`` under ``root`` (explicit stack; instance_node expanded, cycles refused)."""
-        stack: list[tuple[NodeDef, int, tuple[int, ...]]] = [(nd, root, ()) for nd in reversed(top)]
+        """Create the nodes of ``top`` under ``root`` (explicit stack; instance_node expanded, cycles refused).
+
+        The NodeDefs on the path from the top to the node being made are a set, each taken out again when its
+        subtree is done (a ``None`` entry after its children): the check is O(1) a node, however deep the nesting.
+        """
+        stack: list[tuple[NodeDef, int]] = [(nd, root) for nd in reversed(top)]
+        on_path: set[int] = set()
         while stack:
-            nd, parent, chain = stack.pop()
-            if id(nd) in chain:
+            nd, parent = stack.pop()
+            if parent == _LEAVE:
+                on_path.discard(id(nd))
+                continue
+            if id(nd) in on_path:
                 raise FormatError(f"<node id={nd.id!r}> instantiates itself (instance_node cycle)", self.path)
             self.report["skew_ignored"] += sum(t.kind == "skew" for t in nd.transforms)
             extras = {"kind": "collada_node", "collada_id": nd.id, "collada_sid": nd.sid, "collada_name": nd.name,
@@ -183,8 +193,9 @@ class Builder:
                     known = self.doc.cameras if inst.kind == "camera" else self.doc.lights
                     self.report[inst.kind + "s" if inst.url in known else "unresolved_instances"] += 1
                     self.nodes[index].extras[f"collada_{inst.kind}"] = inst.url
-            for child_nd in reversed(nd.children + later):
-                stack.append((child_nd, index, (*chain, id(nd))))
+            on_path.add(id(nd))
+            stack.append((nd, _LEAVE))
+            stack.extend((child_nd, index) for child_nd in reversed(nd.children + later))
 
     # -- meshes ---------------------------------------------------------------------------
 
