@@ -349,6 +349,44 @@ def test_compiled_decimals_equal_numpys_parser_and_leave_every_other_form_to_it(
     arr[0] = 5.0  # writable, like np.fromstring's arrays
 
 
+@needs_numtext
+def test_compiled_base64_equals_the_reference_decoder_and_leaves_every_other_form_to_it() -> None:
+    """``_numtext.base64`` decodes the strict form as ``base64.b64decode`` does, in both of its modes (glTF data
+    URIs use validate=True, FBX Content validate=False), and returns None for everything else, never other
+    bytes: random encodings of every length mod 3 (so every padding), then each one damaged in one character."""
+    import base64
+    import binascii
+
+    from animkit.io.numtext import base64_strict
+
+    rng = np.random.default_rng(64)
+    alphabet = b"ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/"
+    odd = b"= \n\r\t-_.,*\x00\x7f\x80\xff\xe9"
+    decoded = declined = 0
+    for k in range(3000):
+        raw = rng.bytes(int(rng.integers(0, 40)) if k % 10 else int(rng.integers(0, 5000)))
+        text = base64.b64encode(raw)
+        assert base64_strict(text) == raw and base64_strict(text.decode()) == raw  # the strict form: always read
+        bad = bytearray(text)
+        if bad:
+            at = int(rng.integers(0, len(bad)))
+            bad[at] = (odd + alphabet)[int(rng.integers(0, len(odd) + len(alphabet)))]
+        if rng.random() < 0.2:  # a cut, or a character more
+            bad = bad[:-1] if rng.random() < 0.5 else bad + bytes([alphabet[int(rng.integers(0, 64))]])
+        fast = base64_strict(bytes(bad))
+        for validate in (True, False):
+            try:
+                want: bytes | None = base64.b64decode(bytes(bad), validate=validate)
+            except (binascii.Error, ValueError):
+                want = None
+            if fast is not None:
+                assert fast == want, (bytes(bad), validate)
+        decoded += fast is not None
+        declined += fast is None
+    assert decoded > 1000 and declined > 300  # both sides of the rule were met
+    assert base64_strict("QUJD\u00e9===") is None and base64_strict(memoryview(b"QUJD")) == b"ABC"
+
+
 def test_cubic_bakes_of_all_stacks_at_once_equal_the_bakes_one_by_one(monkeypatch) -> None:
     """multiple_animations_test's three clips are baked in one ``bake_cubic_many`` refinement loop (one
     ``TrackBatch.local`` call a round for every stack's samples); with two more tracks of other Models (another

@@ -26,6 +26,15 @@
  * (the reference's ``str.split`` blanks include some of those): the caller's Python tokenizer reads
  * such a text.
  *
+ *   base64(text) -> bytes  the standard base64 ``text`` (str of ASCII characters, or bytes) decoded
+ *                -> None   when it is anything else
+ *
+ * Only the strict form: a length that is a multiple of 4, every character in A-Z a-z 0-9 + /, and one or two
+ * ``=`` at the very end only.  For such a text ``binascii.a2b_base64`` gives these bytes in strict mode and not
+ * (the bits a last group leaves over are dropped, as it drops them); for anything else (blanks, line breaks,
+ * other characters, padding elsewhere, a bad length) None, and the caller's ``base64.b64decode``, the reference,
+ * decodes the text or names what is wrong.  Four table look-ups a group of four characters.
+ *
  * Floats are the correctly rounded value, as Python's float() and NumPy's parsers give it: up to 15
  * significant digits with a decimal exponent within +-22 by one exact multiplication or division
  * (both operands exact doubles, so one rounding), otherwise by PyOS_string_to_double.  Time and
@@ -439,6 +448,74 @@ static PyObject *md5_tracks(PyObject *self, PyObject *args);
 static PyObject *md5_skin(PyObject *self, PyObject *args);
 static PyObject *md5_joints(PyObject *self, PyObject *args);
 
+/* base64: four tables, each character's 6 bits already at their place in the group's 24; a character outside
+ * the alphabet has bit 24 set in all four, so one OR of a group's look-ups tells a bad group. */
+static uint32_t B64[4][256];
+static int b64_ready = 0;
+
+static void b64_tables(void) {
+    static const char ALPHABET[] = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+    for (int k = 0; k < 4; k++)
+        for (int c = 0; c < 256; c++) B64[k][c] = 1u << 24;
+    for (uint32_t v = 0; v < 64; v++) {
+        unsigned char c = (unsigned char)ALPHABET[v];
+        B64[0][c] = v << 18;
+        B64[1][c] = v << 12;
+        B64[2][c] = v << 6;
+        B64[3][c] = v;
+    }
+    b64_ready = 1;
+}
+
+static PyObject *base64_decode(PyObject *self, PyObject *text) {
+    const unsigned char *s;
+    Py_ssize_t n;
+    Py_buffer view = {0};
+    int viewed = 0;
+    if (PyUnicode_Check(text)) {  /* an ASCII str's own bytes (no copy); others' UTF-8 bytes are over 0x7f: None */
+        s = (const unsigned char *)PyUnicode_AsUTF8AndSize(text, &n);
+        if (s == NULL) return NULL;
+    } else {
+        if (PyObject_GetBuffer(text, &view, PyBUF_SIMPLE) < 0) return NULL;
+        viewed = 1;
+        s = (const unsigned char *)view.buf;
+        n = view.len;
+    }
+    PyObject *out = NULL;
+    if (n % 4) goto none;
+    Py_ssize_t pad = 0;
+    if (n && s[n - 1] == '=') pad = s[n - 2] == '=' ? 2 : 1;
+    Py_ssize_t groups = n / 4, full = pad ? groups - 1 : groups;
+    out = PyBytes_FromStringAndSize(NULL, groups * 3 - pad);
+    if (out == NULL) goto done;
+    unsigned char *o = (unsigned char *)PyBytes_AS_STRING(out);
+    if (!b64_ready) b64_tables();
+    uint32_t bad = 0;
+    for (Py_ssize_t g = 0; g < full; g++, s += 4, o += 3) {
+        uint32_t v = B64[0][s[0]] | B64[1][s[1]] | B64[2][s[2]] | B64[3][s[3]];
+        bad |= v;
+        o[0] = (unsigned char)(v >> 16);
+        o[1] = (unsigned char)(v >> 8);
+        o[2] = (unsigned char)v;
+    }
+    if (pad) {  /* "xy==" or "xyz=": the padding's own places read as zero bits */
+        uint32_t v = B64[0][s[0]] | B64[1][s[1]] | (pad == 1 ? B64[2][s[2]] : 0);
+        bad |= v;
+        o[0] = (unsigned char)(v >> 16);
+        if (pad == 1) o[1] = (unsigned char)(v >> 8);
+    }
+    if (bad >> 24) {
+        Py_CLEAR(out);
+        goto none;
+    }
+    goto done;
+none:
+    out = Py_NewRef(Py_None);
+done:
+    if (viewed) PyBuffer_Release(&view);
+    return out;
+}
+
 static PyMethodDef methods[] = {
     {"decimals", decimals, METH_VARARGS, "Plain decimal numbers of a text as float64 / int64 bytes, or None."},
     {"md5_tokens", md5_tokens, METH_O, "Tokens of an MD5 text as (kinds, starts, ends, values) bytes, or None."},
@@ -451,6 +528,7 @@ static PyMethodDef methods[] = {
     {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
     {"md5_skin", md5_skin, METH_VARARGS, "The bind-pose positions, normals and skin weights of md5 mesh records, or None."},
     {"md5_joints", md5_joints, METH_VARARGS, "An md5mesh's completed, parent-relative and bind joints, or None."},
+    {"base64", base64_decode, METH_O, "Strict standard base64 text decoded, or None for anything else."},
     {NULL, NULL, 0, NULL},
 };
 

@@ -34,6 +34,13 @@ def decimals(text: str | bytes, dtype: type = np.float64, comma: bool = False) -
     return None if out is None else np.frombuffer(out, dtype)
 
 
+def base64_strict(text: str | bytes) -> bytes | None:
+    """The bytes of standard base64 ``text`` in its strict form (length a multiple of 4, the 64 characters, ``=``
+    padding at the end only) decoded by the compiled ``_numtext.base64``; None when not built or the text is
+    anything else, and the caller's ``base64.b64decode`` (the reference, the same bytes) reads it."""
+    return _numtext.base64(text) if COMPILED else None
+
+
 _CANDIDATE = re.compile(rb"(?<![\w.#])[-+]?(?:(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+|#\w+)|\d{39,}(?:\.\d*)?"
                         rb"|(?i:nan|inf(?:inity)?))(?![\w.#])")
 """The words that can be a number past float32's range: an exponent, 39 or more digits, NaN / infinity,

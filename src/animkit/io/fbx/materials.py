@@ -20,6 +20,7 @@ from typing import Any
 import numpy as np
 
 from animkit.io.fbx.document import Document, Obj
+from animkit.io.numtext import base64_strict
 from animkit.io.paths import Listings, resolve_inside
 from animkit.scene.model import Material
 
@@ -62,10 +63,13 @@ def _content(video: Obj) -> bytes | None:
     if isinstance(raw[0], bytes):
         return raw[0] or None
     text = [p for p in raw if isinstance(p, str)]  # ASCII Content: base64 in strings (a stray raw value is not text)
-    try:
-        data = base64.b64decode("".join(text), validate=False)
-    except (binascii.Error, ValueError):
-        return None
+    joined = "".join(text)
+    data = base64_strict(joined)
+    if data is None:  # blanks, line breaks or anything unusual: the reference decoder skips or refuses them
+        try:
+            data = base64.b64decode(joined, validate=False)
+        except (binascii.Error, ValueError):
+            return None
     return data or None
 
 

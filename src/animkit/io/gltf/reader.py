@@ -38,6 +38,7 @@ from animkit.io.gltf.accessors import COMPILED, NATIVE, plain_vec3_block, raw_ta
 from animkit.io.gltf.animation import read_sampler
 from animkit.io.gltf.fixups import check_skin_joints, check_weights_channels, normalise_weights, unit_scale
 from animkit.io.gltf.materials import read_material
+from animkit.io.numtext import base64_strict
 from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import (
@@ -194,6 +195,9 @@ def data_uri(uri: str, path: SourcePath, what: str) -> tuple[bytes, str]:
     head, _, body = uri.partition(",")
     if ";base64" not in head:
         raise FormatError(f"{what}: only base64 data URIs are supported", path)
+    fast = base64_strict(body)
+    if fast is not None:
+        return fast, head[5:].split(";")[0]
     try:
         return base64.b64decode(body, validate=True), head[5:].split(";")[0]
     except (binascii.Error, ValueError) as exc:
