@@ -40,3 +40,5 @@ def md5_skin(meshes: list[tuple[object, object, object, object, object, object]]
 def md5_joints(position: object, orientation: object, parents: object, quat: object, rel_t: object, rel_q: object,
                bind: object, /) -> bool | None:
     """``convert.mesh_joints``' arrays written into quat, rel_t, rel_q, bind: True, or None."""
+def base64(text: str | bytes | bytearray | memoryview, /) -> bytes | None:
+    """Standard base64 text in its strict form decoded, or None for anything else."""
