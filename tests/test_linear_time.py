@@ -346,6 +346,15 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
         nodes = [{"name": f"n{i}"} for i in range(n)]
         doc = {"bufferViews": views, "accessors": accessors, "nodes": nodes, "scenes": [{"nodes": list(range(n))}],
                "animations": [{"samplers": samplers, "channels": channels}]}
+    elif kind == "shared output":  # n channels of one n-key sampler: each copied n keys (n * n bytes) before
+        times, values = np.arange(n, dtype=np.float32), np.tile(np.float32([1, 2, 3]), (n, 1))
+        buf = times.tobytes() + values.tobytes()
+        views = [{"buffer": 0, "byteOffset": 0, "byteLength": 4 * n}, {"buffer": 0, "byteOffset": 4 * n, "byteLength": 12 * n}]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR", "min": [0], "max": [n - 1]},
+                     {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"}]
+        channels = [{"sampler": 0, "target": {"node": 0, "path": "translation"}}] * n
+        doc = {"bufferViews": views, "accessors": accessors, "nodes": [{"name": "n"}], "scenes": [{"nodes": [0]}],
+               "animations": [{"samplers": [{"input": 0, "output": 1}], "channels": channels}]}
     elif kind == "synthetic roots":  # every node marked as the writer's synthetic root (fold_holders' worst case)
         nodes = [{"name": f"r{i}", "children": [n + i], "extras": {"animkit": {"synthetic_root": True}}} for i in range(n)]
         nodes += [{"name": f"c{i}"} for i in range(n)]
@@ -371,7 +380,8 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
 
 
-@pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000)])
+@pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
+                                     ("shared output", 16_000)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"

@@ -2385,7 +2385,7 @@ static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n)
 }
 
 /* gltf_key_tracks(channels, samplers, node_count, accessors, views, buffers, lo, hi, block, paths, modes,
- *                 samplers_made, channels_made): reader.plain_animation's STEP / LINEAR translation / rotation /
+ *                 samplers_made, channels_made, limit): reader.plain_animation's STEP / LINEAR translation / rotation /
  * scale animations in one call: the tracks (gltf_track), the runs of their inputs and outputs (gltf_run: float32
  * SCALAR inputs, float32 outputs of the path's width and the input's count), each input's key times as float64
  * (strictly increasing: increasing_check) and the outputs copied (the rotations' rows unit_check'ed within the
@@ -2395,9 +2395,11 @@ static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n)
  * ``modes`` the str objects of model.PATHS and the glTF interpolations.  The times of an input and the values
  * of each width are rows of one block each, ``block(bytearray, width)`` (width 0: the float64 times) made into
  * an array that is sliced here, one view per input (its samplers share it) and per track.  A third item says
- * whether every key time and value is finite.  None for anything
- * else (a weights or CUBICSPLINE track, no track, a check failing, a field this declines): the caller then
- * runs the Python path, which decides (and gives its errors and warnings). */
+ * whether every key time and value is finite, a fourth the bytes of the arrays made (8 per key time of each
+ * input, 4 per value of each track: reader.Reader.charge's count), which must not pass ``limit`` (checked as the
+ * tracks are read, before anything is copied: one accessor may be the output of any number of tracks).  None for
+ * anything else (a weights or CUBICSPLINE track, no track, a check failing, more than ``limit`` bytes, a field this
+ * declines): the caller then runs the Python path, which decides (and gives its errors and warnings). */
 typedef struct {
     long long track[5];       /* gltf_track's row */
     long long in[5], out[5];  /* gltf_run's rows of the input and the output */
@@ -2438,9 +2440,11 @@ static PyObject *declined(void) {
 
 /* The tracks of an animation's channels with their runs (the checks of gltf_key_tracks) into tr, their distinct
  * inputs' first tracks into first, the counts into *kept / *distinct and the float32 items of each width into
- * items: 1, or 0 when one is not such a track (or an allocation fails). */
-static int key_tracks_of(PyObject *const *args, long long nodes, PyObject *lens, KeyTrack *tr, Py_ssize_t *first,
-                         Py_ssize_t *kept, Py_ssize_t *distinct, long long *items) {
+ * items: 1, or 0 when one is not such a track, the arrays made of them would pass ``limit`` bytes (8 per key
+ * time, 4 per value; each count below GLTF_BIG, so the sum, stopped once past limit, cannot overflow) or an
+ * allocation fails. */
+static int key_tracks_of(PyObject *const *args, long long nodes, PyObject *lens, long long limit, KeyTrack *tr,
+                         Py_ssize_t *first, Py_ssize_t *kept, Py_ssize_t *distinct, long long *items) {
     static const int path_width[] = {3, 4, 3};
     const Py_ssize_t m = PyList_GET_SIZE(args[0]);
     size_t cap = 16;
@@ -2481,23 +2485,25 @@ static int key_tracks_of(PyObject *const *args, long long nodes, PyObject *lens,
         t->slot = table[h];
         items[t->out[3]] += t->out[2] * t->out[3];
         (*kept)++;
+        ok = 8 * items[0] + 4 * (items[3] + items[4]) <= limit;
     }
     free(table);
     return ok && *kept > 0;
 }
 
 static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
-    long long nodes;
+    long long nodes, limit;
     double lo_d, hi_d;
-    if (n != 13 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
+    if (n != 14 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
         || (nodes = PyLong_AsLongLong(args[2])) < 0 || !PyList_Check(args[3]) || !PyList_Check(args[4])
         || !PyList_Check(args[5]) || arg_float(args[6], &lo_d) < 0 || arg_float(args[7], &hi_d) < 0
         || !PyCallable_Check(args[8]) || !PyTuple_CheckExact(args[9]) || PyTuple_GET_SIZE(args[9]) != 4
         || !PyTuple_CheckExact(args[10]) || PyTuple_GET_SIZE(args[10]) != 3 || !PyTuple_CheckExact(args[11])
-        || PyTuple_GET_SIZE(args[11]) != 3 || !PyTuple_CheckExact(args[12]) || PyTuple_GET_SIZE(args[12]) != 3) {
+        || PyTuple_GET_SIZE(args[11]) != 3 || !PyTuple_CheckExact(args[12]) || PyTuple_GET_SIZE(args[12]) != 3
+        || !PyLong_Check(args[13]) || ((limit = PyLong_AsLongLong(args[13])) == -1 && PyErr_Occurred())) {
         if (!PyErr_Occurred())
             PyErr_SetString(PyExc_TypeError, "gltf_key_tracks(channels, samplers, node_count, accessors, views, buffers, "
-                                             "lo, hi, block, paths, modes, samplers_made, channels_made)");
+                                             "lo, hi, block, paths, modes, samplers_made, channels_made, limit)");
         return NULL;
     }
     if (!gltf_init_keys()) return NULL;
@@ -2527,7 +2533,7 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
         if (!(len = PyLong_FromSsize_t(views[b].len))) goto fail;
         PyList_SET_ITEM(lens, b, len);
     }
-    if (!key_tracks_of(args, nodes, lens, tr, first, &kept, &distinct, items)) goto decline;
+    if (!key_tracks_of(args, nodes, lens, limit, tr, first, &kept, &distinct, items)) goto decline;
     for (int w = 0; w < 5; w++)
         if ((w == 0 || items[w]) && !(bytes[w] = PyByteArray_FromStringAndSize(NULL, (Py_ssize_t)(items[w] * (w ? 4 : 8)))))
             goto fail;
@@ -2588,7 +2594,8 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     }
     PyObject *smps = made_of(args[11], PyTuple_Pack(3, cols[0], cols[1], cols[2]));
     PyObject *chs = smps ? made_of(args[12], PyTuple_Pack(3, cols[3], cols[4], cols[5])) : NULL;
-    if (chs) result = Py_BuildValue("(OOO)", smps, chs, finite ? Py_True : Py_False);
+    if (chs) result = Py_BuildValue("(OOOL)", smps, chs, finite ? Py_True : Py_False,
+                                    8 * items[0] + 4 * (items[3] + items[4]));
     Py_XDECREF(smps);
     Py_XDECREF(chs);
     goto done;

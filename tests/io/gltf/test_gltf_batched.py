@@ -49,7 +49,7 @@ def _written(tmp_path: Path, rel: str, suffix: str) -> Path:
 def _per_item(monkeypatch: pytest.MonkeyPatch) -> None:
     """The reader as before its batching: node by node, accessor by accessor, the Python checks only."""
     monkeypatch.setattr(reader.Reader, "plain_nodes", lambda self, gnodes, parents: None)
-    monkeypatch.setattr(reader, "read_plain_many", lambda tables, buffers, indices: None)
+    monkeypatch.setattr(reader, "read_plain_many", lambda tables, buffers, indices, limit: None)
     monkeypatch.setattr(reader, "COMPILED", False)
     monkeypatch.setattr(accessors, "COMPILED", False)
     monkeypatch.setattr(importlib.import_module("animkit.scene.model"), "_NATIVE", None)  # instances: the Python loop
@@ -83,7 +83,7 @@ def test_animations_are_read_in_blocks(tmp_path: Path, monkeypatch: pytest.Monke
     path = _written(tmp_path, rel, ".glb")
     calls: list[int] = []
     many = reader.read_plain_many
-    monkeypatch.setattr(reader, "read_plain_many", lambda t, b, i: calls.append(len(i)) or many(t, b, i))
+    monkeypatch.setattr(reader, "read_plain_many", lambda t, b, i, limit: calls.append(len(i)) or many(t, b, i, limit=limit))
     monkeypatch.setattr(reader, "COMPILED", compiled)
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
@@ -307,7 +307,8 @@ def test_compiled_key_tracks_equal_the_python_reading(tmp_path: Path) -> None:
             items = ga._items
             made = native.gltf_key_tracks(items["channels"], items["samplers"], len(r.scene.nodes), *r.tables,
                                           r.buffers, *bounds, block, paths, modes, reader.SAMPLERS_STORED,
-                                          reader.CHANNELS_MADE)
+                                          reader.CHANNELS_MADE, r.allowed)
+            before = r.made
             with warnings.catch_warnings():
                 warnings.simplefilter("ignore")
                 ref = r.plain_animation(0, ga, compiled=False)
@@ -315,7 +316,7 @@ def test_compiled_key_tracks_equal_the_python_reading(tmp_path: Path) -> None:
                 declined += 1
                 continue
             answered += 1
-            assert ref is not None
+            assert ref is not None and made[3] == r.made - before  # the bytes Reader.charge counts, the same
             assert same_records(made[0], ref.samplers) and same_records(made[1], ref.channels)
             fast = r.plain_animation(0, ga)
             assert fast is not None and same_records(fast, ref)

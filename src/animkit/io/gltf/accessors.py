@@ -371,9 +371,10 @@ def _runs(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buff
 
 
 def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | None, buffers: list[bytes],
-                    indices: list[Any], compiled: bool | None = None) -> list[np.ndarray] | None:
+                    indices: list[Any], compiled: bool | None = None, limit: int | None = None) -> list[np.ndarray] | None:
     """``[read_plain(tables, buffers, i) for i in indices]`` when every one is plain, else None (``plain_runs``,
-    ``compiled`` as there).
+    ``compiled`` as there); None too, nothing copied, when the accessors come to more than ``limit`` bytes (an
+    accessor named many times counts each time: it is copied each time).
 
     The accessors come back as consecutive pieces of a few blocks (one copy of their runs out of the buffer:
     ``_native.gltf_gather`` for accessors of one buffer and component type when compiled, else one block per
@@ -381,7 +382,7 @@ def read_plain_many(tables: tuple[list[dict[str, Any]], list[dict[str, Any]]] | 
     many small accessors (animation keys) pays the per-accessor costs once over lists.
     """
     runs, packed = _runs(tables, buffers, indices, compiled)
-    if runs is None:
+    if runs is None or (limit is not None and sum(n * w * COMPONENT_DTYPES[c].itemsize for _, _, n, w, c in runs) > limit):
         return None
     if packed is not None and len({(run[0], run[4]) for run in runs}) == 1:
         dtype = COMPONENT_DTYPES[runs[0][4]]

@@ -15,6 +15,19 @@ Safety: the GLB container and every accessor range are checked before use;
 a buffer or image URI that leaves the file's folder (``..``, absolute paths,
 any scheme but ``data:``) is never read (FormatError for buffers).  Invalid
 JSON, out-of-bounds accessors and truncated files raise FormatError.
+
+Memory: one accessor may be named by any number of channels, primitives, morph
+targets and skins, each of which gets a copy of its values (the Scene's arrays
+are its own).  A load therefore keeps a count of the bytes of arrays it makes
+(``Reader.charge``: every accessor read that is copied, each animation sampler's
+times and values, triangle lists, morph target blocks, and ``NODE_BYTES`` /
+``CHANNEL_BYTES`` for each node and channel made for a mesh's extra primitives)
+and refuses, with a FormatError naming what it was reading, past
+``MADE_PER_BYTE`` (64) bytes per byte of the file and its .bin files, plus
+``MADE_SLACK`` (16 MiB).  The charged arrays, the JSON's Python objects (at most
+about 1 KiB per JSON object of the file: one node, sampler, channel ... each)
+and the largest single accessor read bound what a load allocates.  An image
+stored in a bufferView is copied once, however many textures use it.
 """
 
 from __future__ import annotations
@@ -71,6 +84,14 @@ CHUNK_BIN = 0x004E4942
 UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 _F32 = np.dtype(np.float32)
+MADE_PER_BYTE = 64
+"""Bytes of arrays a load may make per byte of the file and of the buffer files it names (``Reader.charge``)."""
+MADE_SLACK = 16 << 20
+"""Bytes of arrays any load may make, on top of ``MADE_PER_BYTE``."""
+NODE_BYTES = 1024
+"""What a node made for a mesh's extra primitive is charged (a Node and its three arrays: about 900 bytes)."""
+CHANNEL_BYTES = 256
+"""What a weights channel made for such a node is charged (a Channel: about 200 bytes)."""
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -264,8 +285,14 @@ def plain_tracks(channels: list[Any], samplers: list[Any], n: int, compiled: boo
 class Reader:
     """State of one read: the document, its buffers, and where things landed in the Scene."""
 
-    def __init__(self, gltf: Any, buffers: list[bytes], folder: Path, path: SourcePath) -> None:
+    def __init__(self, gltf: Any, buffers: list[bytes], folder: Path, path: SourcePath, size: int | None = None) -> None:
+        """``size``: the bytes of the file and of the buffer files it names (None: its buffers'), what ``charge``
+        allows is proportional to."""
         self.gltf, self.buffers, self.folder, self.path = gltf, buffers, folder, path
+        self.size = sum(map(len, buffers)) if size is None else size
+        self.allowed = MADE_PER_BYTE * self.size + MADE_SLACK  # bytes of arrays this read may make
+        self.made = 0  # bytes charged so far
+        self.images: dict[int, bytes] = {}  # bufferView -> the image bytes copied out of it
         self.scene = Scene(source_format="gltf")
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
@@ -273,10 +300,23 @@ class Reader:
         self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
+        """Accessor ``index`` (``read_accessor``); a copy (``copy``) is charged, a view may come back uncharged
+        otherwise (the caller charges what it makes of it)."""
         if self.tables is False:
             self.tables = raw_tables(self.gltf)
         plain = read_plain(self.tables, self.buffers, index, copy)
-        return read_accessor(self.gltf, self.buffers, index, self.path, what, copy) if plain is None else plain
+        out = read_accessor(self.gltf, self.buffers, index, self.path, what, copy) if plain is None else plain
+        if copy:
+            self.charge(out.nbytes, what)
+        return out
+
+    def charge(self, nbytes: int, what: str) -> None:
+        """Count ``nbytes`` more of arrays made; FormatError naming ``what`` once they pass ``allowed``."""
+        self.made += nbytes
+        if self.made > self.allowed:
+            raise FormatError(f"{what}: refused, the arrays read come to {self.made} bytes, more than the "
+                              f"{self.allowed} allowed for a file of {self.size} bytes ({MADE_PER_BYTE} per byte + "
+                              f"{MADE_SLACK >> 20} MiB; one accessor shared by many users?)", self.path)
 
     def warn(self, message: str) -> None:
         warnings.warn(f"{self.path}: {message}", LossyConversionWarning, stacklevel=4)
@@ -314,10 +354,12 @@ class Reader:
                 if idx.size and idx.max() >= v:
                     raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices",
                                       self.path)
+                self.charge(idx.size // 3 * 12, f"{label} indices")
                 return idx[: idx.size // 3 * 3].reshape(-1, 3).astype(np.uint32)  # a copy of our own
             idx = idx.astype(np.int64)
         if idx.size and (idx.min() < 0 or idx.max() >= v):
             raise FormatError(f"{label}: vertex index {int(idx.max())} is out of bounds for {v} vertices", self.path)
+        self.charge(idx.nbytes + (idx.size // 3 if mode == 4 else max(idx.size - 2, 0)) * 12, f"{label} indices")
         if mode == 4:
             tris = idx[: idx.size // 3 * 3].reshape(-1, 3)
         elif mode == 5:
@@ -371,6 +413,7 @@ class Reader:
         targets = raw if plain else prim.targets or []
         if not targets:
             return
+        self.charge(len(targets) * v * 12 * (1 + (out.normals is not None)), f"{label} targets")
         pos = np.zeros((len(targets), v, 3), np.float32)
         nrm = np.zeros((len(targets), v, 3), np.float32) if out.normals is not None else None
         if self.tables is False:
@@ -526,6 +569,8 @@ class Reader:
         if skin is not None and (not isinstance(skin, int) or not 0 <= skin < len(self.gltf.skins or [])):
             raise FormatError(f"node {i} names skin {gn.skin!r}", self.path)
         prims = self.prim_meshes[mesh]
+        if len(prims) > 1:
+            self.charge((len(prims) - 1) * NODE_BYTES, f"node {i} (mesh {mesh}: a node for each of its {len(prims)} primitives)")
         node = self.scene.nodes[i]
         for k, sm in enumerate(prims):
             target = node
@@ -589,10 +634,12 @@ class Reader:
             return None
         if COMPILED if compiled is None else compiled:
             made = NATIVE.gltf_key_tracks(channels, samplers, len(self.scene.nodes), *self.tables, self.buffers,
-                                          *UNIT_BOUNDS, _block, PATHS, _MODES, SAMPLERS_STORED, CHANNELS_MADE)
+                                          *UNIT_BOUNDS, _block, PATHS, _MODES, SAMPLERS_STORED, CHANNELS_MADE,
+                                          self.allowed - self.made)
             if made is not None:
                 anim = Animation(name=ga.name or f"animation_{a}")
-                anim.samplers, anim.channels, finite = made
+                anim.samplers, anim.channels, finite, cost = made
+                self.made += cost
                 if finite:  # what validate's checks of its samplers would find: nothing (see ``load``)
                     self.proven.append(anim)
                 return anim
@@ -600,18 +647,27 @@ class Reader:
         tracks = plain_tracks(channels, samplers, len(self.scene.nodes))
         if tracks is None:
             return None
+        # what the animation's arrays come to (its float64 key times, once per input, and each track's values):
+        # past what is left of ``allowed``, checked_animation reads it and names the channel refused
+        left = self.allowed - self.made
         inputs = list(dict.fromkeys(track[3] for track in tracks))
-        raw_times = self.plain_many(inputs)
+        raw_times = self.plain_many(inputs, left)
         if raw_times is None or any(accessors[ti].get("type") != "SCALAR" or raw.dtype != np.float32
                                     for ti, raw in zip(inputs, raw_times, strict=True)):
             return None
         seen = {ti: raw.reshape(-1).astype(np.float64) for ti, raw in zip(inputs, raw_times, strict=True)}
-        outputs = self.plain_many([track[4] for track in tracks if track[1] != "weights"])
+        cost = sum(t.nbytes for t in seen.values())
+        outputs = self.plain_many([track[4] for track in tracks if track[1] != "weights"], left - cost)
         if outputs is None:
             return None
+        cost += sum(out.nbytes for out in outputs)
         anim = Animation(name=ga.name or f"animation_{a}")
         if all(path != "weights" and mode != "CUBICSPLINE" for _, path, mode, _, _ in tracks):
-            return self.key_tracks(anim, tracks, [seen[track[3]] for track in tracks], outputs)
+            if cost > left:
+                return None
+            made_anim = self.key_tracks(anim, tracks, [seen[track[3]] for track in tracks], outputs)
+            self.made += cost if made_anim is not None else 0
+            return made_anim
         made, bound = anim.samplers, anim.channels
         rotations: list[np.ndarray] = []
         trs = iter(outputs)
@@ -622,9 +678,13 @@ class Reader:
                 if output is None:
                     return None
                 try:
-                    self.add_track(anim, read_sampler(times, output, mode, path), node, path)
+                    smp = read_sampler(times, output, mode, path)
                 except ValueError:
                     return None
+                cost += self.track_cost(smp, node, path) - smp.times.nbytes  # (its times are seen's, counted)
+                if cost > left:
+                    return None
+                self.add_track(anim, smp, node, path)
                 continue
             output = next(trs)
             per_key = 3 if mode == "CUBICSPLINE" else 1
@@ -634,13 +694,17 @@ class Reader:
                 smp = Sampler.stored(times, output, mode)
             else:
                 rows = output.reshape(times.shape[0], 3, -1)
+                cost += output.nbytes  # the three copies
+                if cost > left:
+                    return None
                 smp = Sampler(times, rows[:, 1].copy(), mode, rows[:, 0].copy(), rows[:, 2].copy())
             if path == "rotation":
                 rotations.append(smp.values)
             made.append(smp)
             bound.append(Channel(len(made) - 1, node, path))
-        if not strictly_increasing(list(seen.values())) or (rotations and not surely_unit(rotations)):
+        if cost > left or not strictly_increasing(list(seen.values())) or (rotations and not surely_unit(rotations)):
             return None
+        self.made += cost
         return anim
 
     @staticmethod
@@ -660,12 +724,24 @@ class Reader:
             return None
         return anim
 
-    def plain_many(self, indices: list[int]) -> list[np.ndarray] | None:
-        """``read_plain`` of each accessor of ``indices`` (together: ``read_plain_many``), None when one is not plain."""
-        arrays = read_plain_many(self.tables, self.buffers, indices) if len(indices) > 2 else None  # few: one by one
+    def plain_many(self, indices: list[int], limit: int) -> list[np.ndarray] | None:
+        """``read_plain`` of each accessor of ``indices`` (together: ``read_plain_many``), None when one is not plain
+        or, read together, they pass ``limit`` bytes."""
+        arrays = read_plain_many(self.tables, self.buffers, indices, limit=limit) if len(indices) > 2 else None  # few: one by one
         if arrays is None:
-            arrays = [read_plain(self.tables, self.buffers, i) for i in indices]  # type: ignore[misc]
-        return None if any(x is None for x in arrays) else arrays
+            arrays, size = [], 0
+            for i in indices:
+                one = read_plain(self.tables, self.buffers, i)
+                if one is None or (size := size + one.nbytes) > limit:
+                    return None
+                arrays.append(one)
+        return arrays
+
+    def track_cost(self, smp: Sampler, node: int, path: ChannelPath) -> int:
+        """The bytes ``charge`` counts for ``smp`` and the channels ``add_track`` makes of it."""
+        arrays = (smp.times, smp.values, smp.in_tangents, smp.out_tangents, smp.frames)
+        extra = len(self.extra_nodes.get(node, [])) if path == "weights" else 0
+        return sum(x.nbytes for x in arrays if x is not None) + extra * CHANNEL_BYTES
 
     def add_track(self, anim: Animation, smp: Sampler, node: int, path: ChannelPath) -> None:
         """Append ``smp`` and its channel to ``node``; a weights channel goes to the nodes that carry the
@@ -699,6 +775,7 @@ class Reader:
             except ValueError as exc:
                 raise FormatError(f"animation {a} sampler {ch.sampler}: {exc}", self.path) from None
             label = f"animation {a} sampler {ch.sampler}"
+            self.charge(self.track_cost(smp, target.node, target.path), f"animation {a} channel {c}")
             scale = unit_scale(smp.values, label, self.path, self.warn) if target.path == "rotation" else None
             if scale is not None:  # tangents scale with their key, so the curve keeps its shape
                 for attr in ("values", "in_tangents", "out_tangents"):
@@ -727,8 +804,10 @@ class Reader:
         if img.bufferView is not None:
             from animkit.io.gltf.accessors import view_bytes
 
-            view, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
-            return img.name or f"image_{index}", None, bytes(view), img.mimeType or "image/png"
+            stored = self.images.get(img.bufferView) if type(img.bufferView) is int else None
+            if stored is None:  # (images of one bufferView share its bytes, which cannot change: one copy)
+                stored = self.images[img.bufferView] = bytes(view_bytes(self.gltf, self.buffers, img.bufferView, self.path)[0])
+            return img.name or f"image_{index}", None, stored, img.mimeType or "image/png"
         return img.name or f"image_{index}", None, None, ""
 
     def fold_holders(self) -> None:
@@ -816,7 +895,9 @@ def read(data: bytes, path: Path) -> Reader:
         text, glb_bin = data, None
     gltf = parse_document(text, path, 20 if data[:4] == GLB_MAGIC else None)  # a GLB's JSON chunk starts at byte 20
     buffers = load_buffers(gltf, path.parent, glb_bin, path)
-    r = Reader(gltf, buffers, path.parent, path)
+    files = sum(len(b) for b, buf in zip(buffers, gltf.buffers or [], strict=True)
+                if buf.uri and not buf.uri.startswith("data:"))  # (load_buffers read each uri: a str)
+    r = Reader(gltf, buffers, path.parent, path, len(data) + files)  # the file's bytes and its buffer files'
     r.meshes()
     r.nodes()
     r.skins()
