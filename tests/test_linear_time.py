@@ -346,12 +346,13 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
         nodes = [{"name": f"n{i}"} for i in range(n)]
         doc = {"bufferViews": views, "accessors": accessors, "nodes": nodes, "scenes": [{"nodes": list(range(n))}],
                "animations": [{"samplers": samplers, "channels": channels}]}
-    elif kind == "shared output":  # n channels of one n-key sampler: each copied n keys (n * n bytes) before
-        times, values = np.arange(n, dtype=np.float32), np.tile(np.float32([1, 2, 3]), (n, 1))
+    elif kind == "shared output":  # n channels of one sampler of n / 16 keys: each copied them (n * n bytes) before
+        k = n // 16  # (its arrays stay under glibc's mmap threshold: page faults would weigh on one size only)
+        times, values = np.arange(k, dtype=np.float32), np.tile(np.float32([1, 2, 3]), (k, 1))
         buf = times.tobytes() + values.tobytes()
-        views = [{"buffer": 0, "byteOffset": 0, "byteLength": 4 * n}, {"buffer": 0, "byteOffset": 4 * n, "byteLength": 12 * n}]
-        accessors = [{"bufferView": 0, "componentType": 5126, "count": n, "type": "SCALAR", "min": [0], "max": [n - 1]},
-                     {"bufferView": 1, "componentType": 5126, "count": n, "type": "VEC3"}]
+        views = [{"buffer": 0, "byteOffset": 0, "byteLength": 4 * k}, {"buffer": 0, "byteOffset": 4 * k, "byteLength": 12 * k}]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": k, "type": "SCALAR", "min": [0], "max": [k - 1]},
+                     {"bufferView": 1, "componentType": 5126, "count": k, "type": "VEC3"}]
         channels = [{"sampler": 0, "target": {"node": 0, "path": "translation"}}] * n
         doc = {"bufferViews": views, "accessors": accessors, "nodes": [{"name": "n"}], "scenes": [{"nodes": [0]}],
                "animations": [{"samplers": [{"input": 0, "output": 1}], "channels": channels}]}
@@ -381,7 +382,7 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
-                                     ("shared output", 16_000)])
+                                     ("shared output", 32_000)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"

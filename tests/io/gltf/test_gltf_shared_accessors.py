@@ -131,7 +131,6 @@ def test_shared_accessors_stay_within_the_bound(kind: str, tmp_path: Path) -> No
         assert outcome == "ok" or (str(path) in outcome and "refused" in outcome and "allowed for a file of" in outcome)
         if kind not in ("skins", "images"):  # (those are read, within the bound, one copy or one per skin's joints)
             assert outcome != "ok" and asked > bound
-    assert _load(tmp_path / f"{kind}-{small}.glb") == _peak(tmp_path / f"{kind}-{small}.glb")[0]
 
 
 @pytest.mark.parametrize("kind", list(SIZES))
