@@ -353,6 +353,11 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
     elif kind == "deep chain":
         nodes = [{"name": f"n{i}", "children": [i + 1], "translation": [0, 1, 0]} for i in range(n - 1)] + [{"name": "leaf"}]
         doc, buf = {"nodes": nodes, "scenes": [{"nodes": [0]}]}, b"\0" * 4
+    elif kind == "shared image":  # n materials naming one embedded image of 100n bytes (was a copy per material)
+        buf = bytes(100 * n)
+        mats = [{"name": f"m{i}", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}} for i in range(n)]
+        doc = {"bufferViews": [{"buffer": 0, "byteLength": len(buf)}], "images": [{"bufferView": 0, "mimeType": "image/png"}],
+               "textures": [{"source": 0}], "materials": mats, "nodes": [{"name": "n"}], "scenes": [{"nodes": [0]}]}
     else:
         raise ValueError(kind)
     doc = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": len(buf)}], **doc}
@@ -371,7 +376,8 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
     return struct.pack("<4sII", b"glTF", 2, 12 + len(chunks)) + chunks
 
 
-@pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000)])
+@pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
+                                     ("shared image", 1_000)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"
@@ -482,16 +488,19 @@ def _one_vertex_many_weights(n: int) -> str:
             f"numverts {n}\n{verts}\nnumtris 0\nnumweights {n}\n{weights}\n}}\n")
 
 
-@pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs"])
+@pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs",
+                                  "glb shared image"])
 def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> None:
     """Peak traced memory of a load under 8 MiB + 20x the file.  Before the fixes (same files): 108 MiB for the
     87 KB anim (frames x joints x 6 float64), 737 MiB for the 99 KB mesh (verts x largest weight count slots),
-    35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input)."""
+    35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input), 100 MiB for the 178 KB .glb
+    (a copy of its 100 KB image for each of the 1,000 materials naming it)."""
     import tracemalloc
 
     name, data = {"md5anim frames x joints": ("a.md5anim", _md5_anim(1500, 1500, 1).encode()),
                   "md5mesh one vertex, many weights": ("m.md5mesh", _one_vertex_many_weights(2000).encode()),
-                  "dae many inputs": ("i.dae", _dae("many inputs", 300))}[case]
+                  "dae many inputs": ("i.dae", _dae("many inputs", 300)),
+                  "glb shared image": ("s.glb", _gltf_file("shared image", 1000, True))}[case]
     path = _write(tmp_path / name, data)
     tracemalloc.start()
     try:

@@ -271,6 +271,7 @@ class Reader:
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
         self.tables: Any = False  # accessors.raw_tables, made when first needed
         self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
+        self.embedded: dict[int, tuple[str, None, bytes, str]] = {}  # image -> its decoded bytes, once for all uses
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
         if self.tables is False:
@@ -712,11 +713,14 @@ class Reader:
         images = self.gltf.images or []
         if not 0 <= index < len(images):
             raise FormatError(f"texture names image {index} of {len(images)}", self.path)
+        if index in self.embedded:  # every material naming it shares one bytes object: not a copy per use
+            return self.embedded[index]
         img = images[index]
         if img.uri:
             if img.uri.startswith("data:"):
                 data, mime = data_uri(img.uri, self.path, f"image {index}")
-                return img.name or f"image_{index}", None, data, mime
+                self.embedded[index] = img.name or f"image_{index}", None, data, mime
+                return self.embedded[index]
             name = unquote(img.uri)
             try:
                 target = resolve_uri(self.folder, img.uri, self.path, f"image {index}")
@@ -728,7 +732,8 @@ class Reader:
             from animkit.io.gltf.accessors import view_bytes
 
             view, _ = view_bytes(self.gltf, self.buffers, img.bufferView, self.path)
-            return img.name or f"image_{index}", None, bytes(view), img.mimeType or "image/png"
+            self.embedded[index] = img.name or f"image_{index}", None, bytes(view), img.mimeType or "image/png"
+            return self.embedded[index]
         return img.name or f"image_{index}", None, None, ""
 
     def fold_holders(self) -> None:
