@@ -415,11 +415,20 @@ def _fbx(kind: str, n: int) -> bytes:
         cycle = [[C("L")], [C("C"), C("n")], [C("U"), C("s"), 0.5, -0.5, C("n")], [C("U"), C("a"), C("n")]]
         keys = [v for i in range(n) for v in (fw.L(i * 1539538600), float(i % 7), *cycle[i % 4])]
         return fw.ascii(_take61([_axis("X", 0.0, keys)], local=(0, n * 1539538600)), 6100)
+    if kind == "shared video":  # n Models, each its own Material on one Texture whose Video holds 200n bytes (base64)
+        content = base64.b64encode(b"\x89PNG\r\n\x1a\n" + bytes(200 * n)).decode()
+        objs = [fw.cube_geometry(20), fw.obj("Texture", 60, "t", "", fw.field("RelativeFilename", "skin.png")),
+                fw.obj("Video", 61, "v", "Clip", fw.field("RelativeFilename", "skin.png"), fw.field("Content", content))]
+        conns = [(61, 60)]
+        for i in range(n):
+            objs += [model(1000 + i, f"m{i}"), fw.obj("Material", 100_000 + i, f"M{i}", "")]
+            conns += [(1000 + i, 0), (20, 1000 + i), (100_000 + i, 1000 + i), (60, 100_000 + i, "DiffuseColor")]
+        return fw.ascii(fw.scene(objs, conns))
     raise ValueError(kind)
 
 
 @pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("ascii blank-separated", 20_000), ("binary records", 4_000),
-                                     ("models", 400), ("take keys", 4_000)])
+                                     ("models", 400), ("take keys", 4_000), ("shared video", 300)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
 
@@ -489,7 +498,7 @@ def _one_vertex_many_weights(n: int) -> str:
 
 
 @pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs",
-                                  "glb shared image"])
+                                  "glb shared image", "fbx shared video"])
 def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> None:
     """Peak traced memory of a load under 8 MiB + 20x the file.  Before the fixes (same files): 108 MiB for the
     87 KB anim (frames x joints x 6 float64), 737 MiB for the 99 KB mesh (verts x largest weight count slots),
@@ -500,7 +509,8 @@ def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> No
     name, data = {"md5anim frames x joints": ("a.md5anim", _md5_anim(1500, 1500, 1).encode()),
                   "md5mesh one vertex, many weights": ("m.md5mesh", _one_vertex_many_weights(2000).encode()),
                   "dae many inputs": ("i.dae", _dae("many inputs", 300)),
-                  "glb shared image": ("s.glb", _gltf_file("shared image", 1000, True))}[case]
+                  "glb shared image": ("s.glb", _gltf_file("shared image", 1000, True)),
+                  "fbx shared video": ("v.fbx", _fbx("shared video", 500))}[case]
     path = _write(tmp_path / name, data)
     tracemalloc.start()
     try:

@@ -69,6 +69,7 @@ class Document:
     settings: dict[str, list[Any]] = field(default_factory=dict)
     ticks_per_second: int = TICKS_PER_SECOND
     curves: dict[Any, Any] = field(default_factory=dict)  # AnimationCurve id -> Curve, by animation.build_animations
+    contents: dict[Any, bytes | None] = field(default_factory=dict)  # Video id -> its Content, by materials._attach
 
     def kids(self, parent: Any, cls: str | None = None, kind: str | None = None) -> list[tuple[Obj, str | None]]:
         """Objects connected into ``parent`` (in connection order), optionally of a class / subtype."""

@@ -113,7 +113,9 @@ def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | No
         if found is not None:
             mat.texture_paths[slot] = str(found)
     for v in videos:
-        data = _content(v)
+        if v.id not in doc.contents:  # decoded once: every Texture and Material naming the Video shares the bytes
+            doc.contents[v.id] = _content(v)
+        data = doc.contents[v.id]
         if data is not None:
             mime = next((t for magic, t in MIME.items() if data.startswith(magic)), "application/octet-stream")
             mat.extras.setdefault("embedded_textures", {})[slot] = {"name": name, "mime_type": mime, "data": data}
