@@ -229,13 +229,29 @@ def _tds(kind: str, n: int) -> bytes:
         objs = [tw.tri_object(f"o{i}", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], matrix=mirror) for i in range(n)]
         nodes = [tw.node(f"o{i}", node_id=i, parent=0xFFFF if i == 0 else i - 1) for i in range(n)]
         return tw.file(objs, nodes)
+    if kind == "pivots":  # n keyframer nodes naming one object of n / 2 vertices, each at its own pivot (refused)
+        ring = [(np.cos(a), np.sin(a), 0.1 * a) for a in np.linspace(0, 6.0, n // 2)]
+        obj = tw.tri_object("o", ring, [(0, i + 1, i + 2) for i in range(n // 2 - 2)])
+        return tw.file([obj], [tw.node("o", node_id=i, pivot=(0.01 * i, 0, 0)) for i in range(n)])
     raise ValueError(kind)
 
 
 @pytest.mark.parametrize("kind, n", [("tiny chunks", 15_000), ("objects", 60), ("materials", 60), ("fan", 30_000),
-                                     ("deep mirrored chain", 80)])
+                                     ("deep mirrored chain", 80), ("pivots", 2_000)])
 def test_3ds(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".3ds {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.3ds".replace(" ", "_"), _tds(kind, size)), n)
+
+
+def test_3ds_an_object_at_too_many_pivots_is_refused(tmp_path: Path) -> None:
+    """Each pivot is a copy of the object's vertices: 2,000 pivots of a 1,000-vertex object are refused before any
+    is built; 200 of a 100-vertex one load, a mesh each."""
+    from animkit.io.tds.convert import INSTANCE_BASE
+
+    with pytest.raises(FormatError, match=rf"'o' \(id \d+\): the objects at \d+ distinct pivots need more than "
+                                          rf"{INSTANCE_BASE + 16 * 1000} vertices") as info:
+        animkit.load(_write(tmp_path / "many.3ds", _tds("pivots", 2000)))
+    assert info.value.offset is not None
+    assert len(animkit.load(_write(tmp_path / "some.3ds", _tds("pivots", 200))).meshes) == 200
 
 
 # -- Quake 2 .md2, Quake 3 .md3 -----------------------------------------------------------------------------
@@ -498,19 +514,21 @@ def _one_vertex_many_weights(n: int) -> str:
 
 
 @pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs",
-                                  "glb shared image", "fbx shared video"])
+                                  "glb shared image", "fbx shared video", "3ds pivots"])
 def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> None:
     """Peak traced memory of a load under 8 MiB + 20x the file.  Before the fixes (same files): 108 MiB for the
     87 KB anim (frames x joints x 6 float64), 737 MiB for the 99 KB mesh (verts x largest weight count slots),
     35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input), 100 MiB for the 178 KB .glb
-    (a copy of its 100 KB image for each of the 1,000 materials naming it)."""
+    (a copy of its 100 KB image for each of the 1,000 materials naming it), 56 MiB for the 231 KB .fbx (the same of
+    its Video for 500 Materials), 993 MiB for the 112 KB .3ds (its object built at each of 2,000 pivots)."""
     import tracemalloc
 
     name, data = {"md5anim frames x joints": ("a.md5anim", _md5_anim(1500, 1500, 1).encode()),
                   "md5mesh one vertex, many weights": ("m.md5mesh", _one_vertex_many_weights(2000).encode()),
                   "dae many inputs": ("i.dae", _dae("many inputs", 300)),
                   "glb shared image": ("s.glb", _gltf_file("shared image", 1000, True)),
-                  "fbx shared video": ("v.fbx", _fbx("shared video", 500))}[case]
+                  "fbx shared video": ("v.fbx", _fbx("shared video", 500)),
+                  "3ds pivots": ("p.3ds", _tds("pivots", 2000))}[case]
     path = _write(tmp_path / name, data)
     tracemalloc.start()
     try:

@@ -15,6 +15,9 @@
   ``AIM_BUDGET`` node-frames of the nodes that place the aims, the key frames
   and an even spread are baked instead, so a file's frame numbers cannot make
   the load take more time or memory than its size allows.
+* An object named by keyframer nodes of different pivots is built once per pivot (the pivot goes into its
+  vertices); past ``INSTANCE_BASE`` + ``INSTANCE_FACTOR`` x the vertices the file stores, the file is refused
+  before any is built, so a small object's many pivots cannot make memory grow past the file's size.
 * Frames -> seconds at ``fps`` (default 30, 3D Studio's usual rate; the file
   stores none).
 """
@@ -43,6 +46,8 @@ AIM_BUDGET = 1 << 18  # node-frames of world matrices an aim bake may compute (t
 AIM_CHUNK = 1 << 15  # node-frames per batch (a (T, N, 4, 4) float64 batch is 4 MiB)
 AIMED = {"camera": "camera_target", "spotlight": "light_target"}
 _NO_PIVOT = np.zeros(3)
+INSTANCE_BASE = 1 << 20  # vertices the objects' copies at their keyframer pivots may hold whatever the file's size
+INSTANCE_FACTOR = 16  # ... plus this many times the vertices the file's objects store
 """The pivot of an object no keyframer node names (read only: meshes keep its values, not the array)."""
 
 
@@ -236,11 +241,30 @@ class Builder:
             self.scene.nodes[index].parent = 0 if p < 0 else first + p
             self.apply_tracks(index, kfn)
             self.static_defaults(index, kfn)
+        self.check_instances(kept)
         for i, kfn in enumerate(kept):
             if kfn.kind == "object" and kfn.name in self.objects:
                 mirror = self.mirror_missing(first + i, kfn.name)
                 self.attach_meshes(first + i, kfn.name, kfn.pivot, mirror_x=mirror)
         return self.aim_pairs(kept, first)
+
+    def check_instances(self, kept: list[KfNode]) -> None:
+        """FormatError when the objects' copies at the nodes' distinct pivots hold more vertices than
+        ``INSTANCE_BASE`` + ``INSTANCE_FACTOR`` x the stored ones (mirrored copies can at most double them)."""
+        allowed = INSTANCE_BASE + INSTANCE_FACTOR * sum(o.vertices.shape[0] for o in self.editor.objects)
+        pivots: set[tuple[Any, ...]] = set()
+        total = 0
+        for kfn in kept:
+            obj = self.objects.get(kfn.name) if kfn.kind == "object" else None
+            key = (kfn.name, *_rounded(kfn.pivot))
+            if obj is None or key in pivots:
+                continue
+            pivots.add(key)
+            total += obj.vertices.shape[0]
+            if total > allowed:
+                raise FormatError(f"keyframer node {kfn.name!r} (id {kfn.node_id}): the objects at {len(pivots)} "
+                                  f"distinct pivots need more than {allowed} vertices, {INSTANCE_FACTOR} x the "
+                                  f"file's plus {INSTANCE_BASE}", self.path, offset=kfn.offset)
 
     def mirror_missing(self, index: int, obj_name: str) -> bool:
         """True when the mesh matrix mirrors (det < 0) but the node chain's rest scales do not: then the
