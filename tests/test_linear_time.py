@@ -431,6 +431,13 @@ def _fbx(kind: str, n: int) -> bytes:
         cycle = [[C("L")], [C("C"), C("n")], [C("U"), C("s"), 0.5, -0.5, C("n")], [C("U"), C("a"), C("n")]]
         keys = [v for i in range(n) for v in (fw.L(i * 1539538600), float(i % 7), *cycle[i % 4])]
         return fw.ascii(_take61([_axis("X", 0.0, keys)], local=(0, n * 1539538600)), 6100)
+    if kind == "instanced geometry":  # n Models sharing one Geometry of 3n control points in triangles (refused)
+        v = np.arange(9 * n, dtype=np.float64)
+        pvi = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
+        pvi[:, 2] = ~pvi[:, 2]
+        geo = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", v), fw.arr("PolygonVertexIndex", pvi, "i4"))
+        return fw.binary(fw.scene([geo] + [model(1000 + i, f"m{i}") for i in range(n)],
+                                  [(1000 + i, 0) for i in range(n)] + [(20, 1000 + i) for i in range(n)]))
     if kind == "shared video":  # n Models, each its own Material on one Texture whose Video holds 200n bytes (base64)
         content = base64.b64encode(b"\x89PNG\r\n\x1a\n" + bytes(200 * n)).decode()
         objs = [fw.cube_geometry(20), fw.obj("Texture", 60, "t", "", fw.field("RelativeFilename", "skin.png")),
@@ -444,9 +451,21 @@ def _fbx(kind: str, n: int) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("ascii blank-separated", 20_000), ("binary records", 4_000),
-                                     ("models", 400), ("take keys", 4_000), ("shared video", 300)])
+                                     ("models", 400), ("take keys", 4_000), ("shared video", 300),
+                                     ("instanced geometry", 2_000)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
+
+
+def test_fbx_geometry_instanced_past_its_share_is_refused(tmp_path: Path) -> None:
+    """2,000 Models on one Geometry of 6,000 control points (12M vertices from 500 KB) are refused once the copies
+    pass 2^20 + 16 x 6,000 vertices (the fixed cap was 2^26, some 1.3 GB); 100 Models on 300 load, a mesh each."""
+    from animkit.io.fbx.convert import INSTANCE_BASE
+
+    with pytest.raises(FormatError, match=rf"more than {INSTANCE_BASE + 16 * 6000} vertices in all, 16 x the "
+                                          r"geometries' 6000 plus"):
+        animkit.load(_write(tmp_path / "many.fbx", _fbx("instanced geometry", 2000)))
+    assert len(animkit.load(_write(tmp_path / "some.fbx", _fbx("instanced geometry", 100))).meshes) == 100
 
 
 # -- Doom 3 MD5: blank lines, many joints, frames x joints, weights per vertex -------------------------------

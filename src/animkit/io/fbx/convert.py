@@ -39,6 +39,8 @@ from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
 
 MAX_VERTICES = 1 << 26  # all meshes together
+INSTANCE_BASE = 1 << 20  # the meshes' vertices may reach this plus INSTANCE_FACTOR x the control points of the
+INSTANCE_FACTOR = 16  # geometries read so far: instancing one small geometry many times stays in proportion to it
 
 
 def axis_basis(doc: Document, report: dict[str, Any]) -> np.ndarray:
@@ -84,6 +86,7 @@ class Builder:
         self.mesh_cache: dict[Any, MeshData] = {}
         self.listings = Listings()  # the texture folders, read once a load
         self.vertices = 0
+        self.stored = 0  # control points of the distinct geometries read
 
     def parent_of(self, model: Obj) -> Any:
         for pid, prop in self.doc.owners(model.id):
@@ -157,12 +160,15 @@ class Builder:
     def add_mesh(self, model: Obj, node_index: int, geo: Obj, mats: list[Obj]) -> None:
         if geo.id not in self.mesh_cache:  # a geometry instanced by many Models is read once
             self.mesh_cache[geo.id] = read_mesh(geo, self.doc.where)
+            self.stored += self.mesh_cache[geo.id].points.shape[0]
             for key in ("dropped_polygons", "ear_clipped"):
                 self.report[key] += self.mesh_cache[geo.id].report.get(key, 0)
         md = replace(self.mesh_cache[geo.id])  # baking reassigns fields, never writes into the cached arrays
         self.vertices += md.points.shape[0]
-        if self.vertices > MAX_VERTICES:
-            raise FormatError(f"the meshes hold more than {MAX_VERTICES} vertices in all (instanced geometry?)",
+        allowed = min(MAX_VERTICES, INSTANCE_BASE + INSTANCE_FACTOR * self.stored)
+        if self.vertices > allowed:
+            raise FormatError(f"the meshes hold more than {allowed} vertices in all, {INSTANCE_FACTOR} x the "
+                              f"geometries' {self.stored} plus {INSTANCE_BASE} (instanced geometry?)",
                               self.doc.where.path)
         skin = read_skin(self.doc, geo, md.num_points, self.globals[model.id])
         if skin is not None:
