@@ -626,6 +626,36 @@ def test_collada(kind: str, n: int, tmp_path: Path) -> None:
     _assert_kind_linear(tmp_path, ".dae", kind, lambda size: _dae(kind, size), n)
 
 
+def _zae_members(n: int) -> bytes:
+    """A .zae of 4n empty members and a document of n materials on one effect, whose image no member holds (every
+    material's look-up by file name scanned the members)."""
+    import io
+    import zipfile
+
+    import dae_writer as w
+
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float64)
+    prims = "".join(f'<triangles count="1" material="s{i}">{w.vertex_input("q")}<p>0 1 2</p></triangles>' for i in range(n))
+    effects = ('<effect id="e"><profile_COMMON><technique sid="t"><phong><diffuse><texture texture="d/no.png" '
+               'texcoord="uv"/></diffuse></phong></technique></profile_COMMON></effect>')
+    mats = "".join(f'<material id="m{i}"><instance_effect url="#e"/></material>' for i in range(n))
+    binds = "".join(f'<instance_material symbol="s{i}" target="#m{i}"/>' for i in range(n))
+    node = (f'<node id="n"><instance_geometry url="#q"><bind_material><technique_common>{binds}</technique_common>'
+            "</bind_material></instance_geometry></node>")
+    doc = w.document(geometries=w.geometry("q", quad, prims), nodes=node,
+                     materials=f"<library_effects>{effects}</library_effects><library_materials>{mats}</library_materials>")
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("model.dae", doc)
+        for i in range(4 * n):
+            zf.writestr(f"t/x{i}.bin", b"")
+    return buf.getvalue()
+
+
+def test_zae_many_members_and_materials(tmp_path: Path) -> None:
+    assert_linear(".zae members x materials", lambda size: _on_disk(tmp_path, f"m-{size}.zae", _zae_members(size)), 600)
+
+
 def _zae_bomb(n: int) -> bytes:
     """A .zae whose PNG member inflates to n bytes of zeros (about 1,000 to 1 deflated)."""
     import io

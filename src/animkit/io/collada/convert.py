@@ -40,7 +40,7 @@ from animkit.errors import FormatError, LossyConversionWarning, SourcePath
 from animkit.io.collada.animation import element_matrices
 from animkit.io.collada.document import Document, Instance, NodeDef, SkinDef
 from animkit.io.collada.geometry import Part, build_parts
-from animkit.io.collada.materials import make_material
+from animkit.io.collada.materials import make_material, member_names
 from animkit.scene.model import Material, Mesh, Node, Scene, Skin
 from animkit.scene.transforms import IDENTITY_QUAT, compose, decompose, identities, quat_from_axis_angle
 
@@ -100,6 +100,7 @@ class Builder:
     def __init__(self, doc: Document, path: SourcePath, folder: Path | None, archive: dict[str, bytes] | None,
                  node_names: str) -> None:
         self.doc, self.path, self.folder, self.archive = doc, path, folder, archive
+        self.member_names = member_names(archive) if archive is not None else {}
         self.node_names = node_names
         self.nodes: list[Node] = []
         self.meshes: list[Mesh] = []
@@ -223,7 +224,7 @@ class Builder:
             name, effect = self.doc.materials[target]
             self.material_index[target] = len(self.materials)
             self.materials.append(make_material(name, self.doc.effects.get(effect), self.doc.images, self.folder,
-                                                self.archive))
+                                                self.archive, self.member_names))
         return self.material_index[target]
 
     def mesh(self, name: str, part: Part, inst: Instance) -> Mesh:

@@ -153,8 +153,9 @@ def opacity(effect: EffectDef) -> float:
 
 
 def make_material(name: str, effect: EffectDef | None, images: dict[str, str], folder: Path | None,
-                  archive: dict[str, bytes] | None) -> Material:
-    """A ``Material`` from an effect; the diffuse image resolved inside ``folder`` (or in the .zae's members)."""
+                  archive: dict[str, bytes] | None, by_file_name: dict[str, str]) -> Material:
+    """A ``Material`` from an effect; the diffuse image resolved inside ``folder`` (or in the .zae's members;
+    ``by_file_name``: their ``member_names``)."""
     mat = Material(name)
     if effect is None:
         return mat
@@ -170,13 +171,14 @@ def make_material(name: str, effect: EffectDef | None, images: dict[str, str], f
         image = images.get(effect.diffuse_texture, effect.diffuse_texture)
         if image:
             mat.textures["diffuse"] = image
-            _attach(mat, image, folder, archive)
+            _attach(mat, image, folder, archive, by_file_name)
     return mat
 
 
-def _attach(mat: Material, image: str, folder: Path | None, archive: dict[str, bytes] | None) -> None:
+def _attach(mat: Material, image: str, folder: Path | None, archive: dict[str, bytes] | None,
+            by_file_name: dict[str, str]) -> None:
     if archive is not None:
-        key = _member(image, archive)
+        key = _member(image, archive, by_file_name)
         if key is not None:
             data = archive[key]
             mime = "image/png" if data.startswith(PNG_MAGIC) else "image/jpeg" if data.startswith(JPEG_MAGIC) else ""
@@ -189,13 +191,21 @@ def _attach(mat: Material, image: str, folder: Path | None, archive: dict[str, b
         mat.texture_paths["diffuse"] = str(found)
 
 
-def _member(image: str, archive: dict[str, bytes]) -> str | None:
+def member_names(archive: dict[str, bytes]) -> dict[str, str]:
+    """Each member's file name, lower case -> the first member of that name (made once a load: a scan of the
+    members for every material cost materials x members)."""
+    out: dict[str, str] = {}
+    for k in archive:
+        out.setdefault(k.rpartition("/")[2].lower(), k)
+    return out
+
+
+def _member(image: str, archive: dict[str, bytes], by_file_name: dict[str, str]) -> str | None:
     """The archive member an image name means: the path as written (``./`` dropped), else by file name."""
     name = image.replace("\\", "/")
     while name.startswith("./"):
         name = name[2:]
     if name in archive:
         return name
-    base = name.rpartition("/")[2].lower()
-    return next((k for k in archive if k.rpartition("/")[2].lower() == base), None)
+    return by_file_name.get(name.rpartition("/")[2].lower())
 
