@@ -374,6 +374,26 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
         mats = [{"name": f"m{i}", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}} for i in range(n)]
         doc = {"bufferViews": [{"buffer": 0, "byteLength": len(buf)}], "images": [{"bufferView": 0, "mimeType": "image/png"}],
                "textures": [{"source": 0}], "materials": mats, "nodes": [{"name": "n"}], "scenes": [{"nodes": [0]}]}
+    elif kind == "skinned meshes":  # n one-triangle skinned meshes, a node each, and 8n plain nodes (validate's skin
+        # check looked through every node for each skinned mesh)
+        one = (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes() + bytes(12)
+               + np.tile(np.array([1, 0, 0, 0], np.float32), (3, 1)).tobytes())  # POSITION, JOINTS_0 (u8), WEIGHTS_0
+        buf = np.eye(4, dtype=np.float32).tobytes() + one * n
+        views = [{"buffer": 0, "byteLength": 64}]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": 1, "type": "MAT4"}]
+        for i in range(n):
+            at = 64 + 96 * i
+            views += [{"buffer": 0, "byteOffset": at + a, "byteLength": b} for a, b in ((0, 36), (36, 12), (48, 48))]
+            accessors += [{"bufferView": 3 * i + 1, "componentType": 5126, "count": 3, "type": "VEC3",
+                           "min": [0, 0, 0], "max": [1, 1, 0]},
+                          {"bufferView": 3 * i + 2, "componentType": 5121, "count": 3, "type": "VEC4"},
+                          {"bufferView": 3 * i + 3, "componentType": 5126, "count": 3, "type": "VEC4"}]
+        meshes = [{"primitives": [{"attributes": {"POSITION": 3 * i + 1, "JOINTS_0": 3 * i + 2, "WEIGHTS_0": 3 * i + 3}}]}
+                  for i in range(n)]
+        nodes = ([{"name": "joint"}] + [{"name": f"m{i}", "mesh": i, "skin": 0} for i in range(n)]
+                 + [{"name": f"p{i}"} for i in range(8 * n)])
+        doc = {"bufferViews": views, "accessors": accessors, "meshes": meshes, "nodes": nodes,
+               "skins": [{"joints": [0], "inverseBindMatrices": 0}], "scenes": [{"nodes": list(range(len(nodes)))}]}
     else:
         raise ValueError(kind)
     doc = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": len(buf)}], **doc}
@@ -393,7 +413,7 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
-                                     ("shared image", 1_000)])
+                                     ("shared image", 1_000), ("skinned meshes", 500)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"

@@ -128,11 +128,14 @@ def _check_skins(scene: Scene) -> Iterator[str]:
             yield f"skin {i} names a joint node outside 0..{n - 1}"
         if skin.inverse_bind.shape[0] != skin.joints.shape[0]:
             yield f"skin {i} has {skin.inverse_bind.shape[0]} inverse bind matrices for {skin.joints.shape[0]} joints"
+    users: dict[Any, list[Any]] = {}  # mesh -> the skins of its nodes, in node order (one pass, not one a mesh)
+    for nd in scene.nodes:
+        if nd.mesh is not None and nd.skin is not None:
+            users.setdefault(nd.mesh, []).append(nd.skin)
     for m, mesh in enumerate(scene.meshes):
         if mesh.joints is None or not mesh.joints.size:
             continue
-        users = [nd.skin for nd in scene.nodes if nd.mesh == m and nd.skin is not None]
-        for s in users:
+        for s in users.get(m, ()):
             if int(mesh.joints.max()) >= scene.skins[s].num_joints:
                 yield f"mesh {m} ({mesh.name!r}) uses joint {int(mesh.joints.max())} of skin {s} with {scene.skins[s].num_joints}"
 
