@@ -394,6 +394,20 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
                  + [{"name": f"p{i}"} for i in range(8 * n)])
         doc = {"bufferViews": views, "accessors": accessors, "meshes": meshes, "nodes": nodes,
                "skins": [{"joints": [0], "inverseBindMatrices": 0}], "scenes": [{"nodes": list(range(len(nodes)))}]}
+    elif kind == "shared skinned mesh":  # n nodes on one skinned mesh of 20n vertices (its joints checked per node)
+        v = 20 * n
+        buf = (np.eye(4, dtype=np.float32).tobytes() + bytes(16 * v)  # POSITION (0), JOINTS_0 (u8 0)
+               + np.tile(np.array([1, 0, 0, 0], np.float32), (v, 1)).tobytes())
+        views = [{"buffer": 0, "byteOffset": a, "byteLength": b} for a, b in ((0, 64), (64, 12 * v), (64 + 12 * v, 4 * v),
+                                                                             (64 + 16 * v, 16 * v))]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": 1, "type": "MAT4"},
+                     {"bufferView": 1, "componentType": 5126, "count": v, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]},
+                     {"bufferView": 2, "componentType": 5121, "count": v, "type": "VEC4"},
+                     {"bufferView": 3, "componentType": 5126, "count": v, "type": "VEC4"}]
+        nodes = [{"name": "joint"}] + [{"name": f"m{i}", "mesh": 0, "skin": 0} for i in range(n)]
+        doc = {"bufferViews": views, "accessors": accessors, "nodes": nodes, "scenes": [{"nodes": list(range(n + 1))}],
+               "meshes": [{"primitives": [{"attributes": {"POSITION": 1, "JOINTS_0": 2, "WEIGHTS_0": 3}}]}],
+               "skins": [{"joints": [0], "inverseBindMatrices": 0}]}
     else:
         raise ValueError(kind)
     doc = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": len(buf)}], **doc}
@@ -413,7 +427,8 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
-                                     ("shared image", 1_000), ("skinned meshes", 500)])
+                                     ("shared image", 1_000), ("skinned meshes", 500),
+                                     ("shared skinned mesh", 3_000)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"

@@ -135,9 +135,10 @@ def _check_skins(scene: Scene) -> Iterator[str]:
     for m, mesh in enumerate(scene.meshes):
         if mesh.joints is None or not mesh.joints.size:
             continue
+        top = int(mesh.joints.max())  # once a mesh, however many nodes use it
         for s in users.get(m, ()):
-            if int(mesh.joints.max()) >= scene.skins[s].num_joints:
-                yield f"mesh {m} ({mesh.name!r}) uses joint {int(mesh.joints.max())} of skin {s} with {scene.skins[s].num_joints}"
+            if top >= scene.skins[s].num_joints:
+                yield f"mesh {m} ({mesh.name!r}) uses joint {top} of skin {s} with {scene.skins[s].num_joints}"
 
 
 def _check_one_hot(smp: Sampler, label: str) -> Iterator[str]:

@@ -58,12 +58,17 @@ def normalise_weights(mesh: Mesh, label: str, path: SourcePath, warn: Callable[[
 
 def check_skin_joints(scene: Scene, path: SourcePath, warn: Callable[[str], None]) -> None:
     """Joint indices of every skinned mesh inside its node's skin (unweighted ones past it become 0)."""
+    inside: set[tuple[int, int]] = set()  # (mesh, joint count) known to fit: a mesh on many nodes is looked at once
     for i, node in enumerate(scene.nodes):
         if node.mesh is None or node.skin is None or scene.meshes[node.mesh].joints is None:
             continue
         mesh, count = scene.meshes[node.mesh], scene.skins[node.skin].num_joints
         assert mesh.joints is not None and mesh.weights is not None  # a mesh with joints has weights
+        if (node.mesh, count) in inside:
+            continue
         past = np.asarray(mesh.joints >= count)
+        if count:  # after the fix below too; with no joints every index stays past (and is warned of again)
+            inside.add((node.mesh, count))
         if not past.any():
             continue
         if np.any(mesh.weights[past] > 0):
