@@ -394,6 +394,13 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
                  + [{"name": f"p{i}"} for i in range(8 * n)])
         doc = {"bufferViews": views, "accessors": accessors, "meshes": meshes, "nodes": nodes,
                "skins": [{"joints": [0], "inverseBindMatrices": 0}], "scenes": [{"nodes": list(range(len(nodes)))}]}
+    elif kind == "primitives x nodes":  # n nodes on one mesh of n primitives: n^2 child nodes to make (refused)
+        buf = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes() * n
+        doc = {"bufferViews": [{"buffer": 0, "byteOffset": 36 * i, "byteLength": 36} for i in range(n)],
+               "accessors": [{"bufferView": i, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                              "max": [1, 1, 0]} for i in range(n)],
+               "meshes": [{"primitives": [{"attributes": {"POSITION": i}} for i in range(n)]}],
+               "nodes": [{"name": f"n{i}", "mesh": 0} for i in range(n)], "scenes": [{"nodes": list(range(n))}]}
     elif kind == "shared skinned mesh":  # n nodes on one skinned mesh of 20n vertices (its joints checked per node)
         v = 20 * n
         buf = (np.eye(4, dtype=np.float32).tobytes() + bytes(16 * v)  # POSITION (0), JOINTS_0 (u8 0)
@@ -428,12 +435,22 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
 
 @pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
                                      ("shared image", 1_000), ("skinned meshes", 500),
-                                     ("shared skinned mesh", 3_000)])
+                                     ("shared skinned mesh", 3_000), ("primitives x nodes", 400)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"
     assert_linear(f"{ext} {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}{ext}".replace(" ", "_"),
                                                          _gltf_file(kind, size, glb)), n)
+
+
+def test_gltf_nodes_on_a_mesh_of_many_primitives_past_their_share_are_refused(tmp_path: Path) -> None:
+    """400 nodes on a mesh of 400 primitives (106 KB) would make 159,600 child nodes (0.73 s): refused before any
+    node is made; 100 on 100 load, 9,900 child nodes."""
+    from animkit.io.gltf.reader import PRIMITIVE_NODES_BASE
+
+    with pytest.raises(FormatError, match=rf"need 159600 nodes for them, more than {PRIMITIVE_NODES_BASE + 16 * 800} "):
+        animkit.load(_write(tmp_path / "many.glb", _gltf_file("primitives x nodes", 400, True)))
+    assert len(animkit.load(_write(tmp_path / "some.glb", _gltf_file("primitives x nodes", 100, True))).nodes) == 10_000
 
 
 # -- FBX: ASCII numbers and comments, binary records, many Models, 6.x Take keys -------------------------------------------

@@ -71,6 +71,8 @@ CHUNK_BIN = 0x004E4942
 UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 _F32 = np.dtype(np.float32)
+PRIMITIVE_NODES_BASE = 1 << 16  # the child nodes that carry a mesh's second and later primitives on each node
+PRIMITIVE_NODES_FACTOR = 16  # naming it: at most this base plus this many times the file's nodes and primitives
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -410,6 +412,7 @@ class Reader:
         parents, ``plain_nodes`` and the nodes naming a mesh, in one C call) when ``COMPILED``; False only the
         Python path (which also reads whatever the C call declines)."""
         raw = self.raw_nodes()
+        self.check_primitive_nodes(raw)
         if (COMPILED if compiled is None else compiled) and raw is not None:
             made = NATIVE.gltf_nodes(raw, _rows, NODES_MADE, QUAT_TOL / 2)
             if made is not None:
@@ -436,6 +439,20 @@ class Reader:
             items = getattr(gn, "_items", None)
             if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
                 self.attach_mesh(i, gn)
+
+    def check_primitive_nodes(self, raw: list[Any] | None) -> None:
+        """FormatError, before any node is made, when the nodes naming meshes of several primitives need more
+        child nodes for them than ``PRIMITIVE_NODES_BASE`` + ``PRIMITIVE_NODES_FACTOR`` x the file's nodes and
+        primitives: n nodes on a mesh of n primitives made n^2 nodes of a file of size n."""
+        extra = 0
+        for it in raw or []:
+            mesh = it.get("mesh") if isinstance(it, dict) else None
+            extra += max(len(self.prim_meshes.get(mesh, ())) - 1, 0) if type(mesh) is int else 0
+        allowed = PRIMITIVE_NODES_BASE + PRIMITIVE_NODES_FACTOR * (len(raw or []) + len(self.scene.meshes))
+        if extra > allowed:
+            raise FormatError(f"the nodes on meshes of several primitives need {extra} nodes for them, more than "
+                              f"{allowed} ({PRIMITIVE_NODES_FACTOR} x the file's nodes and primitives plus "
+                              f"{PRIMITIVE_NODES_BASE})", self.path)
 
     def raw_nodes(self) -> list[Any] | None:
         """The document's ``nodes`` as parsed (a list, JSON objects unwrapped), None where it is not a list."""
