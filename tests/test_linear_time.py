@@ -229,13 +229,29 @@ def _tds(kind: str, n: int) -> bytes:
         objs = [tw.tri_object(f"o{i}", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], matrix=mirror) for i in range(n)]
         nodes = [tw.node(f"o{i}", node_id=i, parent=0xFFFF if i == 0 else i - 1) for i in range(n)]
         return tw.file(objs, nodes)
+    if kind == "pivots":  # n keyframer nodes naming one object of n / 2 vertices, each at its own pivot (refused)
+        ring = [(np.cos(a), np.sin(a), 0.1 * a) for a in np.linspace(0, 6.0, n // 2)]
+        obj = tw.tri_object("o", ring, [(0, i + 1, i + 2) for i in range(n // 2 - 2)])
+        return tw.file([obj], [tw.node("o", node_id=i, pivot=(0.01 * i, 0, 0)) for i in range(n)])
     raise ValueError(kind)
 
 
 @pytest.mark.parametrize("kind, n", [("tiny chunks", 15_000), ("objects", 60), ("materials", 60), ("fan", 30_000),
-                                     ("deep mirrored chain", 80)])
+                                     ("deep mirrored chain", 80), ("pivots", 2_000)])
 def test_3ds(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".3ds {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.3ds".replace(" ", "_"), _tds(kind, size)), n)
+
+
+def test_3ds_an_object_at_too_many_pivots_is_refused(tmp_path: Path) -> None:
+    """Each pivot is a copy of the object's vertices: 2,000 pivots of a 1,000-vertex object are refused before any
+    is built; 200 of a 100-vertex one load, a mesh each."""
+    from animkit.io.tds.convert import INSTANCE_BASE
+
+    with pytest.raises(FormatError, match=rf"'o' \(id \d+\): the objects at \d+ distinct pivots need more than "
+                                          rf"{INSTANCE_BASE + 16 * 1000} vertices") as info:
+        animkit.load(_write(tmp_path / "many.3ds", _tds("pivots", 2000)))
+    assert info.value.offset is not None
+    assert len(animkit.load(_write(tmp_path / "some.3ds", _tds("pivots", 200))).meshes) == 200
 
 
 # -- Quake 2 .md2, Quake 3 .md3 -----------------------------------------------------------------------------
@@ -363,6 +379,52 @@ def _gltf_doc(kind: str, n: int) -> tuple[dict, bytes]:
     elif kind == "deep chain":
         nodes = [{"name": f"n{i}", "children": [i + 1], "translation": [0, 1, 0]} for i in range(n - 1)] + [{"name": "leaf"}]
         doc, buf = {"nodes": nodes, "scenes": [{"nodes": [0]}]}, b"\0" * 4
+    elif kind == "shared image":  # n materials naming one embedded image of 100n bytes (was a copy per material)
+        buf = bytes(100 * n)
+        mats = [{"name": f"m{i}", "pbrMetallicRoughness": {"baseColorTexture": {"index": 0}}} for i in range(n)]
+        doc = {"bufferViews": [{"buffer": 0, "byteLength": len(buf)}], "images": [{"bufferView": 0, "mimeType": "image/png"}],
+               "textures": [{"source": 0}], "materials": mats, "nodes": [{"name": "n"}], "scenes": [{"nodes": [0]}]}
+    elif kind == "skinned meshes":  # n one-triangle skinned meshes, a node each, and 8n plain nodes (validate's skin
+        # check looked through every node for each skinned mesh)
+        one = (np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes() + bytes(12)
+               + np.tile(np.array([1, 0, 0, 0], np.float32), (3, 1)).tobytes())  # POSITION, JOINTS_0 (u8), WEIGHTS_0
+        buf = np.eye(4, dtype=np.float32).tobytes() + one * n
+        views = [{"buffer": 0, "byteLength": 64}]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": 1, "type": "MAT4"}]
+        for i in range(n):
+            at = 64 + 96 * i
+            views += [{"buffer": 0, "byteOffset": at + a, "byteLength": b} for a, b in ((0, 36), (36, 12), (48, 48))]
+            accessors += [{"bufferView": 3 * i + 1, "componentType": 5126, "count": 3, "type": "VEC3",
+                           "min": [0, 0, 0], "max": [1, 1, 0]},
+                          {"bufferView": 3 * i + 2, "componentType": 5121, "count": 3, "type": "VEC4"},
+                          {"bufferView": 3 * i + 3, "componentType": 5126, "count": 3, "type": "VEC4"}]
+        meshes = [{"primitives": [{"attributes": {"POSITION": 3 * i + 1, "JOINTS_0": 3 * i + 2, "WEIGHTS_0": 3 * i + 3}}]}
+                  for i in range(n)]
+        nodes = ([{"name": "joint"}] + [{"name": f"m{i}", "mesh": i, "skin": 0} for i in range(n)]
+                 + [{"name": f"p{i}"} for i in range(8 * n)])
+        doc = {"bufferViews": views, "accessors": accessors, "meshes": meshes, "nodes": nodes,
+               "skins": [{"joints": [0], "inverseBindMatrices": 0}], "scenes": [{"nodes": list(range(len(nodes)))}]}
+    elif kind == "primitives x nodes":  # n nodes on one mesh of n primitives: n^2 child nodes to make (refused)
+        buf = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0]], np.float32).tobytes() * n
+        doc = {"bufferViews": [{"buffer": 0, "byteOffset": 36 * i, "byteLength": 36} for i in range(n)],
+               "accessors": [{"bufferView": i, "componentType": 5126, "count": 3, "type": "VEC3", "min": [0, 0, 0],
+                              "max": [1, 1, 0]} for i in range(n)],
+               "meshes": [{"primitives": [{"attributes": {"POSITION": i}} for i in range(n)]}],
+               "nodes": [{"name": f"n{i}", "mesh": 0} for i in range(n)], "scenes": [{"nodes": list(range(n))}]}
+    elif kind == "shared skinned mesh":  # n nodes on one skinned mesh of 20n vertices (its joints checked per node)
+        v = 20 * n
+        buf = (np.eye(4, dtype=np.float32).tobytes() + bytes(16 * v)  # POSITION (0), JOINTS_0 (u8 0)
+               + np.tile(np.array([1, 0, 0, 0], np.float32), (v, 1)).tobytes())
+        views = [{"buffer": 0, "byteOffset": a, "byteLength": b} for a, b in ((0, 64), (64, 12 * v), (64 + 12 * v, 4 * v),
+                                                                             (64 + 16 * v, 16 * v))]
+        accessors = [{"bufferView": 0, "componentType": 5126, "count": 1, "type": "MAT4"},
+                     {"bufferView": 1, "componentType": 5126, "count": v, "type": "VEC3", "min": [0, 0, 0], "max": [0, 0, 0]},
+                     {"bufferView": 2, "componentType": 5121, "count": v, "type": "VEC4"},
+                     {"bufferView": 3, "componentType": 5126, "count": v, "type": "VEC4"}]
+        nodes = [{"name": "joint"}] + [{"name": f"m{i}", "mesh": 0, "skin": 0} for i in range(n)]
+        doc = {"bufferViews": views, "accessors": accessors, "nodes": nodes, "scenes": [{"nodes": list(range(n + 1))}],
+               "meshes": [{"primitives": [{"attributes": {"POSITION": 1, "JOINTS_0": 2, "WEIGHTS_0": 3}}]}],
+               "skins": [{"joints": [0], "inverseBindMatrices": 0}]}
     else:
         raise ValueError(kind)
     doc = {"asset": {"version": "2.0"}, "buffers": [{"byteLength": len(buf)}], **doc}
@@ -382,12 +444,23 @@ def _gltf_file(kind: str, n: int, glb: bool) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("animated nodes", 300), ("synthetic roots", 1_000), ("deep chain", 2_000),
-                                     ("shared output", 32_000)])
+                                     ("shared output", 32_000), ("shared image", 1_000), ("skinned meshes", 500),
+                                     ("shared skinned mesh", 3_000), ("primitives x nodes", 400)])
 @pytest.mark.parametrize("glb", [False, True], ids=["gltf", "glb"])
 def test_gltf(kind: str, n: int, glb: bool, tmp_path: Path) -> None:
     ext = ".glb" if glb else ".gltf"
     assert_linear(f"{ext} {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}{ext}".replace(" ", "_"),
                                                          _gltf_file(kind, size, glb)), n)
+
+
+def test_gltf_nodes_on_a_mesh_of_many_primitives_past_their_share_are_refused(tmp_path: Path) -> None:
+    """400 nodes on a mesh of 400 primitives (106 KB) would make 159,600 child nodes (0.73 s): refused before any
+    node is made; 100 on 100 load, 9,900 child nodes."""
+    from animkit.io.gltf.reader import PRIMITIVE_NODES_BASE
+
+    with pytest.raises(FormatError, match=rf"need 159600 nodes for them, more than {PRIMITIVE_NODES_BASE + 16 * 800} "):
+        animkit.load(_write(tmp_path / "many.glb", _gltf_file("primitives x nodes", 400, True)))
+    assert len(animkit.load(_write(tmp_path / "some.glb", _gltf_file("primitives x nodes", 100, True))).nodes) == 10_000
 
 
 # -- FBX: ASCII numbers and comments, binary records, many Models, 6.x Take keys -------------------------------------------
@@ -420,13 +493,41 @@ def _fbx(kind: str, n: int) -> bytes:
         cycle = [[C("L")], [C("C"), C("n")], [C("U"), C("s"), 0.5, -0.5, C("n")], [C("U"), C("a"), C("n")]]
         keys = [v for i in range(n) for v in (fw.L(i * 1539538600), float(i % 7), *cycle[i % 4])]
         return fw.ascii(_take61([_axis("X", 0.0, keys)], local=(0, n * 1539538600)), 6100)
+    if kind == "instanced geometry":  # n Models sharing one Geometry of 3n control points in triangles (refused)
+        v = np.arange(9 * n, dtype=np.float64)
+        pvi = np.arange(3 * n, dtype=np.int32).reshape(-1, 3)
+        pvi[:, 2] = ~pvi[:, 2]
+        geo = fw.obj("Geometry", 20, "G", "Mesh", fw.arr("Vertices", v), fw.arr("PolygonVertexIndex", pvi, "i4"))
+        return fw.binary(fw.scene([geo] + [model(1000 + i, f"m{i}") for i in range(n)],
+                                  [(1000 + i, 0) for i in range(n)] + [(20, 1000 + i) for i in range(n)]))
+    if kind == "shared video":  # n Models, each its own Material on one Texture whose Video holds 200n bytes (base64)
+        content = base64.b64encode(b"\x89PNG\r\n\x1a\n" + bytes(200 * n)).decode()
+        objs = [fw.cube_geometry(20), fw.obj("Texture", 60, "t", "", fw.field("RelativeFilename", "skin.png")),
+                fw.obj("Video", 61, "v", "Clip", fw.field("RelativeFilename", "skin.png"), fw.field("Content", content))]
+        conns = [(61, 60)]
+        for i in range(n):
+            objs += [model(1000 + i, f"m{i}"), fw.obj("Material", 100_000 + i, f"M{i}", "")]
+            conns += [(1000 + i, 0), (20, 1000 + i), (100_000 + i, 1000 + i), (60, 100_000 + i, "DiffuseColor")]
+        return fw.ascii(fw.scene(objs, conns))
     raise ValueError(kind)
 
 
 @pytest.mark.parametrize("kind, n", [("ascii mesh", 20_000), ("ascii blank-separated", 20_000), ("binary records", 4_000),
-                                     ("models", 400), ("take keys", 4_000)])
+                                     ("models", 400), ("take keys", 4_000), ("shared video", 300),
+                                     ("instanced geometry", 2_000)])
 def test_fbx(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".fbx {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.fbx".replace(" ", "_"), _fbx(kind, size)), n)
+
+
+def test_fbx_geometry_instanced_past_its_share_is_refused(tmp_path: Path) -> None:
+    """2,000 Models on one Geometry of 6,000 control points (12M vertices from 500 KB) are refused once the copies
+    pass 2^20 + 16 x 6,000 vertices (the fixed cap was 2^26, some 1.3 GB); 100 Models on 300 load, a mesh each."""
+    from animkit.io.fbx.convert import INSTANCE_BASE
+
+    with pytest.raises(FormatError, match=rf"more than {INSTANCE_BASE + 16 * 6000} vertices in all, 16 x the "
+                                          r"geometries' 6000 plus"):
+        animkit.load(_write(tmp_path / "many.fbx", _fbx("instanced geometry", 2000)))
+    assert len(animkit.load(_write(tmp_path / "some.fbx", _fbx("instanced geometry", 100))).meshes) == 100
 
 
 # -- Doom 3 MD5: blank lines, many joints, frames x joints, weights per vertex -------------------------------
@@ -493,16 +594,22 @@ def _one_vertex_many_weights(n: int) -> str:
             f"numverts {n}\n{verts}\nnumtris 0\nnumweights {n}\n{weights}\n}}\n")
 
 
-@pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs"])
+@pytest.mark.parametrize("case", ["md5anim frames x joints", "md5mesh one vertex, many weights", "dae many inputs",
+                                  "glb shared image", "fbx shared video", "3ds pivots"])
 def test_memory_stays_in_proportion_to_the_file(case: str, tmp_path: Path) -> None:
     """Peak traced memory of a load under 8 MiB + 20x the file.  Before the fixes (same files): 108 MiB for the
     87 KB anim (frames x joints x 6 float64), 737 MiB for the 99 KB mesh (verts x largest weight count slots),
-    35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input)."""
+    35 MiB for the 46 KB document (every VERTEX input expanding every <vertices> input), 100 MiB for the 178 KB .glb
+    (a copy of its 100 KB image for each of the 1,000 materials naming it), 56 MiB for the 231 KB .fbx (the same of
+    its Video for 500 Materials), 993 MiB for the 112 KB .3ds (its object built at each of 2,000 pivots)."""
     import tracemalloc
 
     name, data = {"md5anim frames x joints": ("a.md5anim", _md5_anim(1500, 1500, 1).encode()),
                   "md5mesh one vertex, many weights": ("m.md5mesh", _one_vertex_many_weights(2000).encode()),
-                  "dae many inputs": ("i.dae", _dae("many inputs", 300))}[case]
+                  "dae many inputs": ("i.dae", _dae("many inputs", 300)),
+                  "glb shared image": ("s.glb", _gltf_file("shared image", 1000, True)),
+                  "fbx shared video": ("v.fbx", _fbx("shared video", 500)),
+                  "3ds pivots": ("p.3ds", _tds("pivots", 2000))}[case]
     path = _write(tmp_path / name, data)
     tracemalloc.start()
     try:
@@ -579,6 +686,36 @@ def _dae(kind: str, n: int) -> bytes:
                                      ("clips", 60)])
 def test_collada(kind: str, n: int, tmp_path: Path) -> None:
     _assert_kind_linear(tmp_path, ".dae", kind, lambda size: _dae(kind, size), n)
+
+
+def _zae_members(n: int) -> bytes:
+    """A .zae of 4n empty members and a document of n materials on one effect, whose image no member holds (every
+    material's look-up by file name scanned the members)."""
+    import io
+    import zipfile
+
+    import dae_writer as w
+
+    quad = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0]], np.float64)
+    prims = "".join(f'<triangles count="1" material="s{i}">{w.vertex_input("q")}<p>0 1 2</p></triangles>' for i in range(n))
+    effects = ('<effect id="e"><profile_COMMON><technique sid="t"><phong><diffuse><texture texture="d/no.png" '
+               'texcoord="uv"/></diffuse></phong></technique></profile_COMMON></effect>')
+    mats = "".join(f'<material id="m{i}"><instance_effect url="#e"/></material>' for i in range(n))
+    binds = "".join(f'<instance_material symbol="s{i}" target="#m{i}"/>' for i in range(n))
+    node = (f'<node id="n"><instance_geometry url="#q"><bind_material><technique_common>{binds}</technique_common>'
+            "</bind_material></instance_geometry></node>")
+    doc = w.document(geometries=w.geometry("q", quad, prims), nodes=node,
+                     materials=f"<library_effects>{effects}</library_effects><library_materials>{mats}</library_materials>")
+    buf = io.BytesIO()
+    with zipfile.ZipFile(buf, "w", zipfile.ZIP_DEFLATED) as zf:
+        zf.writestr("model.dae", doc)
+        for i in range(4 * n):
+            zf.writestr(f"t/x{i}.bin", b"")
+    return buf.getvalue()
+
+
+def test_zae_many_members_and_materials(tmp_path: Path) -> None:
+    assert_linear(".zae members x materials", lambda size: _on_disk(tmp_path, f"m-{size}.zae", _zae_members(size)), 600)
 
 
 def _zae_bomb(n: int) -> bytes:

@@ -93,6 +93,8 @@ NODE_BYTES = 1024
 """What a node made for a mesh's extra primitive is charged (a Node and its three arrays: about 900 bytes)."""
 CHANNEL_BYTES = 256
 """What a weights channel made for such a node is charged (a Channel: about 200 bytes)."""
+PRIMITIVE_NODES_BASE = 1 << 16  # the child nodes that carry a mesh's second and later primitives on each node
+PRIMITIVE_NODES_FACTOR = 16  # naming it: at most this base plus this many times the file's nodes and primitives
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -302,6 +304,7 @@ class Reader:
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
         self.tables: Any = False  # accessors.raw_tables, made when first needed
         self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
+        self.embedded: dict[int, tuple[str, None, bytes, str]] = {}  # image -> its decoded bytes, once for all uses
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
         """Accessor ``index`` (``read_accessor``); a copy (``copy``) is charged, a view may come back uncharged
@@ -456,6 +459,7 @@ class Reader:
         parents, ``plain_nodes`` and the nodes naming a mesh, in one C call) when ``COMPILED``; False only the
         Python path (which also reads whatever the C call declines)."""
         raw = self.raw_nodes()
+        self.check_primitive_nodes(raw)
         if (COMPILED if compiled is None else compiled) and raw is not None:
             made = NATIVE.gltf_nodes(raw, _rows, NODES_MADE, QUAT_TOL / 2)
             if made is not None:
@@ -482,6 +486,20 @@ class Reader:
             items = getattr(gn, "_items", None)
             if not (type(items) is dict and items.get("mesh") is None):  # else attach_mesh returns at once
                 self.attach_mesh(i, gn)
+
+    def check_primitive_nodes(self, raw: list[Any] | None) -> None:
+        """FormatError, before any node is made, when the nodes naming meshes of several primitives need more
+        child nodes for them than ``PRIMITIVE_NODES_BASE`` + ``PRIMITIVE_NODES_FACTOR`` x the file's nodes and
+        primitives: n nodes on a mesh of n primitives made n^2 nodes of a file of size n."""
+        extra = 0
+        for it in raw or []:
+            mesh = it.get("mesh") if isinstance(it, dict) else None
+            extra += max(len(self.prim_meshes.get(mesh, ())) - 1, 0) if type(mesh) is int else 0
+        allowed = PRIMITIVE_NODES_BASE + PRIMITIVE_NODES_FACTOR * (len(raw or []) + len(self.scene.meshes))
+        if extra > allowed:
+            raise FormatError(f"the nodes on meshes of several primitives need {extra} nodes for them, more than "
+                              f"{allowed} ({PRIMITIVE_NODES_FACTOR} x the file's nodes and primitives plus "
+                              f"{PRIMITIVE_NODES_BASE})", self.path)
 
     def raw_nodes(self) -> list[Any] | None:
         """The document's ``nodes`` as parsed (a list, JSON objects unwrapped), None where it is not a list."""
@@ -793,11 +811,14 @@ class Reader:
         images = self.gltf.images or []
         if not 0 <= index < len(images):
             raise FormatError(f"texture names image {index} of {len(images)}", self.path)
+        if index in self.embedded:  # every material naming it shares one bytes object: not a copy per use
+            return self.embedded[index]
         img = images[index]
         if img.uri:
             if img.uri.startswith("data:"):
                 data, mime = data_uri(img.uri, self.path, f"image {index}")
-                return img.name or f"image_{index}", None, data, mime
+                self.embedded[index] = img.name or f"image_{index}", None, data, mime
+                return self.embedded[index]
             name = unquote(img.uri)
             try:
                 target = resolve_uri(self.folder, img.uri, self.path, f"image {index}")
@@ -811,7 +832,8 @@ class Reader:
             stored = self.images.get(img.bufferView) if type(img.bufferView) is int else None
             if stored is None:  # (images of one bufferView share its bytes, which cannot change: one copy)
                 stored = self.images[img.bufferView] = bytes(view_bytes(self.gltf, self.buffers, img.bufferView, self.path)[0])
-            return img.name or f"image_{index}", None, stored, img.mimeType or "image/png"
+            self.embedded[index] = img.name or f"image_{index}", None, stored, img.mimeType or "image/png"
+            return self.embedded[index]
         return img.name or f"image_{index}", None, None, ""
 
     def fold_holders(self) -> None:
