@@ -128,7 +128,10 @@ def test_shared_accessors_stay_within_the_bound(kind: str, tmp_path: Path) -> No
         bound = 2 * (reader.MADE_PER_BYTE * len(data) + reader.MADE_SLACK)
         outcome, peak = _peak(path)
         assert peak < bound, (kind, n, outcome, peak, bound)
-        assert outcome == "ok" or (str(path) in outcome and "refused" in outcome and "allowed for a file of" in outcome)
+        # (a refusal of the bytes' cap says what a file of its size is allowed; n nodes on n primitives each meet
+        # the cap on the nodes made for extra primitives first, which says how many the file's nodes allow)
+        assert outcome == "ok" or (str(path) in outcome and "refused" in outcome and (
+            "allowed for a file of" in outcome or "need" in outcome and "nodes for them" in outcome))
         if kind not in ("skins", "images"):  # (those are read, within the bound, one copy or one per skin's joints)
             assert outcome != "ok" and asked > bound
 

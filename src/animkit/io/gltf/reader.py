@@ -499,7 +499,7 @@ class Reader:
         if extra > allowed:
             raise FormatError(f"the nodes on meshes of several primitives need {extra} nodes for them, more than "
                               f"{allowed} ({PRIMITIVE_NODES_FACTOR} x the file's nodes and primitives plus "
-                              f"{PRIMITIVE_NODES_BASE})", self.path)
+                              f"{PRIMITIVE_NODES_BASE}); refused", self.path)
 
     def raw_nodes(self) -> list[Any] | None:
         """The document's ``nodes`` as parsed (a list, JSON objects unwrapped), None where it is not a list."""
