@@ -368,15 +368,14 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
         scene.nodes.append(Node(name=f"{name}:{surf.name}", parent=part.node, mesh=len(scene.meshes) - 1,
                                 extras={"kind": "md3_surface"}))
     names = md3.tag_names
-    if names:
-        axes, origins = md3.tags["axis"][0], md3.tags["origin"][0]
+    if names:  # frame 0's rotations of all tags in one call, as (T, 1, 4): no hemisphere flips from tag to tag
+        rots, origins = tag_rotations(md3.tags["axis"][0].astype(np.float64)[:, None]), md3.tags["origin"][0]
     for t, tag in enumerate(names):
         if tag in skip_tags:
             continue
-        rot = tag_rotations(axes[t].astype(np.float64))
         part.tag_nodes[tag] = len(scene.nodes)
         scene.nodes.append(Node(name=f"{name}:{tag}", parent=part.node, translation=origins[t],
-                                rotation=rot, extras={"kind": "md3_tag", "tag": tag}))
+                                rotation=rots[t, 0], extras={"kind": "md3_tag", "tag": tag}))
     return part
 
 
