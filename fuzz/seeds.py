@@ -116,6 +116,8 @@ def tds_seeds() -> Iterator[tuple[str, str, bytes]]:
              w.node("Cam", w.pos_track([(0, (0, 0, 0))]), kind=0xB004, node_id=3)]
     yield "3ds", "keyframed", w.file([*mats, box, w.camera("Cam", (0, -9, 0), (0, 0, 0))], nodes)
     yield "3ds", "mesh-only", w.file([w.cube("Plain", uvs=[(0, 0)] * 8)], None)
+    # every face its own smoothing mask round one vertex (40^2 steps, far under the normals' budget)
+    yield "3ds", "mask-fan", w.file([w.fan("Fan", 41, smoothing=list(range(1, 41)))], None)
 
 
 def quake_seeds() -> Iterator[tuple[str, str, bytes]]:

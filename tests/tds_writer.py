@@ -129,3 +129,12 @@ def cube(name: str, center: Sequence[float] = (0, 0, 0), size: float = 1.0, **kw
     m = np.eye(4)
     m[:3, 3] = c
     return tri_object(name, np.asarray(CUBE_VERTICES) * size + c, CUBE_FACES, matrix=m, **kw)
+
+
+def fan(name: str, n: int, **kw) -> bytes:
+    """A triangle object of n - 1 faces (0, i + 1, i + 2) round vertex 0, on a rising ring of n + 1 vertices
+    (n < 65,534); ``kw`` as ``tri_object`` takes them (``smoothing`` n - 1 masks)."""
+    a = np.linspace(0, 6.0, n + 1)
+    ring = np.column_stack([np.cos(a), np.sin(a), 0.1 * a])
+    faces = np.column_stack([np.zeros(n - 1, int), np.arange(1, n), np.arange(2, n + 1)])
+    return tri_object(name, np.vstack([[0, 0, 1], ring]), faces, **kw)

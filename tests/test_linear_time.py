@@ -221,9 +221,9 @@ def _tds(kind: str, n: int) -> bytes:
         mats = [tw.material(f"m{i}") for i in range(n)]
         return tw.file(mats + [tw.tri_object("many", verts, faces, groups=[(f"m{i}", [i]) for i in range(n)])])
     if kind == "fan":  # every face around vertex 0, one smoothing group
-        ring = [(np.cos(a), np.sin(a), 0.1 * a) for a in np.linspace(0, 6.0, n + 1)]
-        faces = [(0, i + 1, i + 2) for i in range(n - 1)]
-        return tw.file([tw.tri_object("fan", [(0, 0, 1)] + ring, faces, smoothing=[1] * len(faces))])
+        return tw.file([tw.fan("fan", n, smoothing=[1] * (n - 1))])
+    if kind == "fan of masks":  # every face around vertex 0, each its own mask: n^2 pairs of masks, refused
+        return tw.file([tw.fan("fan", n, smoothing=np.arange(1, n))])
     if kind == "deep mirrored chain":  # each node a child of the one before, each with a mirrored mesh
         mirror = np.diag([-1.0, 1.0, 1.0, 1.0])
         objs = [tw.tri_object(f"o{i}", [(0, 0, 0), (1, 0, 0), (0, 1, 0)], [(0, 1, 2)], matrix=mirror) for i in range(n)]
@@ -233,7 +233,7 @@ def _tds(kind: str, n: int) -> bytes:
 
 
 @pytest.mark.parametrize("kind, n", [("tiny chunks", 15_000), ("objects", 60), ("materials", 60), ("fan", 30_000),
-                                     ("deep mirrored chain", 80)])
+                                     ("fan of masks", 30_000), ("deep mirrored chain", 80)])
 def test_3ds(kind: str, n: int, tmp_path: Path) -> None:
     assert_linear(f".3ds {kind}", lambda size: _on_disk(tmp_path, f"{kind}-{size}.3ds".replace(" ", "_"), _tds(kind, size)), n)
 

@@ -95,12 +95,12 @@ def test_split_vertices_follow_the_rounded_normals():
     np.testing.assert_allclose(out.positions[out.indices], positions.astype(np.float32)[indices])
 
 
-def _both(mesh: Mesh, groups: np.ndarray | None, monkeypatch) -> tuple[Mesh, Mesh]:
+def _both(mesh: Mesh, groups: np.ndarray | None, monkeypatch, max_steps: float | None = None) -> tuple[Mesh, Mesh]:
     """compute_normals compiled (where built) and through NumPy."""
-    got = compute_normals(mesh, groups)
+    got = compute_normals(mesh, groups, max_steps)
     with monkeypatch.context() as m:
         m.setattr(ops_normals, "COMPILED", False)
-        return got, compute_normals(mesh, groups)
+        return got, compute_normals(mesh, groups, max_steps)
 
 
 def _assert_identical(a: Mesh, b: Mesh) -> None:
@@ -166,6 +166,50 @@ def test_split_normals_of_other_integer_vertex_types_is_the_numpy_split(monkeypa
         got = ops_normals.split_normals(positions, vertex.astype(dtype), groups)
         for x, y in zip(got, want, strict=True):
             np.testing.assert_array_equal(x, y)
+
+
+def _fan_of_masks(n: int) -> tuple[Mesh, np.ndarray]:
+    """n - 1 faces round vertex 0, each its own smoothing mask (1 .. n - 1)."""
+    a = np.linspace(0, 6.0, n + 1)
+    positions = np.vstack([[0, 0, 1], np.column_stack([np.cos(a), np.sin(a), 0.1 * a])])
+    faces = np.column_stack([np.zeros(n - 1, int), np.arange(1, n), np.arange(2, n + 1)])
+    return Mesh("fan", positions=positions, indices=faces), np.arange(1, n)
+
+
+def test_pair_work_past_the_limit_is_a_smoothing_cost_error_compiled_or_not(monkeypatch):
+    """1,499 masks at one vertex: 1,499^2 + 2 + 4 x 1,498 pair steps (the ring's vertices have 1 or 2) pass the
+    default limit (2^20: 4,497 corners x 64 is less), so compute_normals, split_normals and corner_normals raise
+    SmoothingCostError (a ValueError) naming the vertex, with or without the compiled path; with max_steps at the
+    work, or math.inf, the normals are computed, compiled and in NumPy the same."""
+    import math
+
+    mesh, groups = _fan_of_masks(1500)
+    vertex = mesh.indices.reshape(-1).astype(np.int64)
+    steps = 1499 ** 2 + 2 + 4 * 1498
+    for compiled in (True, False):
+        with monkeypatch.context() as m:
+            m.setattr(ops_normals, "COMPILED", compiled and ops_normals.COMPILED)
+            for call in (lambda: compute_normals(mesh, groups), lambda: ops_normals.split_normals(mesh.positions, vertex, groups),
+                         lambda: ops_normals.corner_normals(mesh.positions, mesh.indices, groups),
+                         lambda: compute_normals(mesh, groups, steps - 1)):
+                with pytest.raises(ops_normals.SmoothingCostError) as err:
+                    call()
+                assert isinstance(err.value, ValueError)
+                assert (err.value.vertex, err.value.masks, err.value.steps) == (0, 1499, steps)
+            assert str(err.value) == ("vertex 0 has 1,499 different smoothing masks among its faces; the normals would "
+                                      "take 2.3e6 steps (at most 2.3e6)")
+    _assert_identical(*_both(mesh, groups, monkeypatch, steps))
+    _assert_identical(compute_normals(mesh, groups, steps), compute_normals(mesh, groups, math.inf))
+    assert ops_normals.step_budget(4497) == 1 << 20 and ops_normals.step_budget(20_000) == 1_280_000
+
+
+def test_high_valence_with_few_masks_is_within_the_limit():
+    """5,000 faces round one vertex in two masks: the corners per vertex (25 million squared) do not bound the work
+    under the limit, the distinct pairs (4 at the hub) do: computed, not refused."""
+    mesh, _ = _fan_of_masks(5001)
+    groups = 1 + np.arange(5000) % 2
+    ops_normals.check_steps(mesh.indices.reshape(-1).astype(np.int64), groups, None, mesh.num_vertices)
+    assert compute_normals(mesh, groups).num_vertices > mesh.num_vertices
 
 
 def test_smooth_normals_out_of_memory_is_a_memory_error():

@@ -3,7 +3,7 @@
 from animkit.ops.bake import BakedFrames, bake, bake_frames, frame_times, sample_instances
 from animkit.ops.compress import ClipReport, compress_animations, compress_clip
 from animkit.ops.humanoid import auto_joint_map, humanoid_roles
-from animkit.ops.normals import compute_normals
+from animkit.ops.normals import SmoothingCostError, compute_normals
 from animkit.ops.reduce import ReductionReport, reduce_animation, reduce_sampler
 from animkit.ops.retarget import retarget
 from animkit.ops.slice import SliceReport, slice_limb
@@ -21,6 +21,7 @@ __all__ = [
     "ClipReport",
     "ReductionReport",
     "SliceReport",
+    "SmoothingCostError",
     "apply_auto_weights",
     "auto_joint_map",
     "auto_weights",

@@ -27,7 +27,8 @@ def _parse(data: bytes, compiled: bool, monkeypatch) -> object:
             return f"FormatError {exc} @ {exc.offset}"
     out = []
     for obj in found.objects:
-        row: list[object] = [obj.name, obj.groups and [(g, a.dtype.str, a.tobytes()) for g, a in obj.groups], obj.color]
+        row: list[object] = [obj.name, obj.groups and [(g, a.dtype.str, a.tobytes()) for g, a in obj.groups], obj.color,
+                             obj.offset]
         for name in ("vertices", "faces", "face_flags", "uvs", "matrix", "smoothing", "vertex_flags"):
             a = getattr(obj, name)
             row.append(None if a is None else (a.dtype.str, a.shape, a.flags.c_contiguous, a.tobytes()))

@@ -160,3 +160,14 @@ def test_keyframer_pose_reproduces_every_mesh_matrix(name):
         np.testing.assert_allclose(ours, mesh_matrix, atol=2e-6 * scale + 1e-6)
         checked += 1
     assert checked == len(mesh_nodes(scene)) > 0
+
+
+def test_the_corpus_is_far_from_the_smoothing_budget(monkeypatch):
+    """Every corpus file loads with a sixteenth of the normals' pair-step budget (4 a corner, at least 65,536):
+    they have at most 4 distinct masks at a vertex, 3,280 steps in a file (cart_wheel) and 1.06 a corner."""
+    from animkit.ops import normals
+
+    monkeypatch.setattr(normals, "STEPS_PER_CORNER", normals.STEPS_PER_CORNER // 16)
+    monkeypatch.setattr(normals, "STEPS_FLOOR", normals.STEPS_FLOOR // 16)
+    for name in FILES:
+        assert animkit.load(corpus_dir() / "assimp" / "3DS" / name).meshes

@@ -118,6 +118,39 @@ def test_face_index_past_the_vertex_count(tmp_path):
         load_bytes(tmp_path, w.file([obj]))
 
 
+@pytest.mark.parametrize("compiled", [True, False])
+def test_a_vertex_with_a_smoothing_mask_per_face_is_refused(tmp_path, monkeypatch, compiled):
+    """A fan whose every face has its own mask: vertex 0's 3,999 masks pair up 16 million times, past the file's
+    budget (2^20 steps for its 12,030 smoothed corners), refused before the normals' C or NumPy code runs, naming
+    the object, its 0x4100 chunk and the vertex; 65,533 faces (4.3e9 steps) are refused as soon."""
+    from animkit.ops import normals
+
+    monkeypatch.setattr(normals, "COMPILED", compiled and normals.COMPILED)
+    data = w.file([w.cube("Box01"), w.fan("Fan", 4000, smoothing=np.arange(1, 4000))])
+    with pytest.raises(animkit.FormatError) as err:
+        load_bytes(tmp_path, data)
+    assert err.value.reason == ("object 'Fan': vertex 0 has 3,999 different smoothing masks among its faces; the "
+                                "normals would take 1.6e7 steps (at most 1.0e6 for this file)")
+    assert err.value.offset == data.index(b"Fan\0") + 4  # the 0x4100 chunk after the 0x4000 chunk's name
+    assert data[err.value.offset:err.value.offset + 2] == b"\x00\x41"
+    start = time.process_time()
+    with pytest.raises(animkit.FormatError, match="vertex 0 has 65,532 different .* take 4.3e9 steps .* 1.3e7 for"):
+        load_bytes(tmp_path, w.file([w.fan("Fan", 65_533, smoothing=np.arange(1, 65_533))]))
+    assert time.process_time() - start < 5.0  # 18 s in C, about 20 min in NumPy before the budget
+
+
+def test_the_refused_vertex_is_numbered_as_its_object_numbers_it(tmp_path):
+    """The masks' vertex in a mesh of some of an object's faces (one material's, its vertices renumbered): the
+    message gives the object's vertex (the hub, its last)."""
+    n = 3000
+    ring = [(np.cos(a), np.sin(a), 0.0) for a in np.linspace(0, 6.0, n + 1)]
+    faces = [(i, i + 1, n + 1) for i in range(n)]
+    obj = w.tri_object("Two", ring + [(0, 0, 1)], faces, smoothing=list(range(1, n + 1)),
+                       groups=[("a", list(range(10))), ("b", list(range(10, n)))])
+    with pytest.raises(animkit.FormatError, match=f"object 'Two': vertex {n + 1} has 2,990 different smoothing"):
+        load_bytes(tmp_path, w.file([w.material("a"), w.material("b"), obj]))
+
+
 def test_an_object_without_vertices_or_faces_loads(tmp_path):
     """Empty vertex and face lists (counts of 0; a fuzzer's find: the finite check once raised ValueError)."""
     scene = load_bytes(tmp_path, w.file([w.tri_object("Empty", [], [])]))

@@ -54,7 +54,7 @@ def test_corpus_meshes_equal_one_call_per_mesh(name, monkeypatch):
 
     path = corpus_dir() / "assimp" / "3DS" / name
     batched = animkit.load(path)
-    monkeypatch.setattr(tm, "with_normals", lambda ms: [compute_normals(m, tm._groups(m)) for m in ms])
+    monkeypatch.setattr(tm, "with_normals", lambda ms, *_: [compute_normals(m, tm._groups(m)) for m in ms])
     import animkit.io.tds.convert as conv
 
     monkeypatch.setattr(conv, "with_normals", tm.with_normals)

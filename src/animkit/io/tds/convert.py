@@ -425,7 +425,7 @@ def to_scene(editor: EditorData, kf: Keyframer | None, fps: float = DEFAULT_FPS,
     aimed = b.from_keyframer(kf) if kf is not None and kf.nodes else {}
     aimed.update(b.unreferenced())
     scene = b.scene
-    scene.meshes = with_normals(scene.meshes)
+    scene.meshes = with_normals(scene.meshes, b.objects, path)
     scene.animations = [b.anim]
     try:
         sort_nodes(scene)

@@ -33,7 +33,7 @@ CAM_RANGES = 0x4720
 class TriObject:
     """A 0x4100 triangle mesh.  vertices (V, 3) float32 world space; faces (F, 3) uint16;
     face_flags (F,) uint16; uvs (V, 2) or None; matrix (4, 4) local->world (column vectors);
-    groups: material name -> face indices; smoothing (F,) uint32 or None."""
+    groups: material name -> face indices; smoothing (F,) uint32 or None; offset: the 0x4100 chunk's in the file."""
 
     name: str
     vertices: np.ndarray
@@ -45,6 +45,7 @@ class TriObject:
     smoothing: np.ndarray | None = None
     vertex_flags: np.ndarray | None = None
     color: int | None = None
+    offset: int | None = None
 
 
 @dataclass
@@ -128,8 +129,9 @@ def read_faces(data: bytes, ch: c.Chunk, obj: TriObject, path: SourcePath) -> No
             obj.smoothing = c.array(data, sub, sub.body, "<u4", nf, "smoothing groups", path).copy()
 
 
-def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
-    """The TriObject of a ``_native.tds_tri`` walk (its arrays already copied out, checked, as bytearrays)."""
+def _tri_from(data: bytes, name: str, walk: tuple[Any, ...], offset: int) -> TriObject:
+    """The TriObject of a ``_native.tds_tri`` walk (its arrays already copied out, checked, as bytearrays) of the
+    0x4100 chunk at ``offset``."""
     vertices, vertex_flags, uvs, mo, color, faces, face_flags, smoothing, groups = walk
     return TriObject(
         name, np.zeros((0, 3), np.float32) if vertices is None else np.frombuffer(vertices, np.float32).reshape(-1, 3),
@@ -140,7 +142,7 @@ def _tri_from(data: bytes, name: str, walk: tuple[Any, ...]) -> TriObject:
         groups=[(g, np.frombuffer(at, np.int64)) for g, at in groups],
         smoothing=None if smoothing is None else np.frombuffer(smoothing, np.uint32),
         vertex_flags=None if vertex_flags is None else np.frombuffer(vertex_flags, np.uint16),
-        color=None if color < 0 else color)
+        color=None if color < 0 else color, offset=offset)
 
 
 def _mesh_matrix(values: np.ndarray) -> np.ndarray:
@@ -157,8 +159,9 @@ def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath, compi
     only below."""
     walk = _native.tds_tri(data, ch.body, ch.end) if (COMPILED if compiled is None else compiled) else None
     if walk is not None:
-        return _tri_from(data, name, walk)
-    obj = TriObject(name, np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint16), np.zeros(0, np.uint16))
+        return _tri_from(data, name, walk, ch.start)
+    obj = TriObject(name, np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint16), np.zeros(0, np.uint16),
+                    offset=ch.start)
     face_chunk = None
     for sub in c.children(data, ch.body, ch.end, path):
         if sub.id == c.POINT_ARRAY:

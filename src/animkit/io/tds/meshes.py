@@ -8,11 +8,14 @@ texture V axis is flipped to glTF's (v = 0 at the image top).
 
 from __future__ import annotations
 
+import math
+from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from animkit.errors import FormatError, SourcePath
 from animkit.io.paths import resolve_inside
 from animkit.io.tds.editor import MaterialEntry, TriObject
 from animkit.scene.model import Material, Mesh, instances
@@ -114,7 +117,8 @@ def _uniform(groups: np.ndarray) -> bool:
     return bool(groups.size) and groups[0] != 0 and bool((groups == groups[0]).all())
 
 
-def with_normals(meshes: list[Mesh]) -> list[Mesh]:
+def with_normals(meshes: list[Mesh], objects: Mapping[str, TriObject] | None = None,
+                 path: SourcePath = None) -> list[Mesh]:
     """``compute_normals(mesh, smoothing groups)`` of every mesh from ``object_meshes``, in two calls for all.
 
     The meshes are laid end to end (indices offset) and split again: no vertex is shared between them,
@@ -123,7 +127,9 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     the same corners in the same order).  Meshes whose faces all carry one nonzero mask (the usual
     case) go in a call without groups: every corner of a vertex then shares its group, the same sums.
     Meshes without faces, or with non-finite positions (the general path, and a FormatError later),
-    get a call of their own.
+    get a call of their own.  Before any of it, the pair work of every mesh's groups is checked against
+    one budget for the file (``_check_masks``; ``objects``: the file's objects by name, to name the one
+    refused).
     """
     from animkit.ops.normals import compute_normals  # here: animkit.ops imports the runtime, info needs neither
     from animkit.scene.validate import finite_arrays
@@ -132,28 +138,77 @@ def with_normals(meshes: list[Mesh]) -> list[Mesh]:
     usual = [i for i, m in enumerate(meshes) if m.num_triangles]
     if not finite_arrays([meshes[i].positions for i in usual]):  # one check for all, each only when one fails
         usual = [i for i in usual if np.isfinite(meshes[i].positions).all()]
-    for i in set(range(len(meshes))) - set(usual):
-        out[i] = compute_normals(meshes[i], _groups(meshes[i]))
+    alone = sorted(set(range(len(meshes))) - set(usual))
     smooth = [i for i in usual if _uniform(_groups(meshes[i]))]
-    for batch, grouped in ((smooth, False), (sorted(set(usual) - set(smooth)), True)):
-        if batch:
-            for i, mesh in zip(batch, _split_batch([meshes[i] for i in batch], grouped), strict=True):
-                out[i] = mesh
+    mixed = sorted(set(usual) - set(smooth))
+    checked = [meshes[i] for i in mixed + alone]  # the mixed first: their rows of the laid-out arrays come first
+    if checked:
+        laid = _end_to_end(checked, True)
+        _check_masks(checked, laid, objects or {}, path)
+    for i in alone:
+        out[i] = compute_normals(meshes[i], _groups(meshes[i]), math.inf)  # checked above
+    if smooth:
+        batch = [meshes[i] for i in smooth]
+        for i, mesh in zip(smooth, _split_batch(batch, _end_to_end(batch, False)), strict=True):
+            out[i] = mesh
+    if mixed:
+        if alone:  # the mixed meshes' rows only
+            vertex, v0, nf, groups = laid
+            f = sum(nf[:len(mixed)])
+            laid = vertex[:3 * f], v0[:len(mixed) + 1], nf[:len(mixed)], None if groups is None else groups[:f]
+        for i, mesh in zip(mixed, _split_batch([meshes[i] for i in mixed], laid), strict=True):
+            out[i] = mesh
     return out
 
 
-def _split_batch(meshes: list[Mesh], grouped: bool) -> list[Mesh]:
-    """The meshes laid end to end, their normals in one ``split_normals`` call (with their smoothing groups when
-    ``grouped``), and apart again: what ``compute_normals`` gives for each, each array a run of rows of one
-    array for all (gathered, offset and converted once)."""
+_Laid = tuple[np.ndarray, np.ndarray, list[int], np.ndarray | None]
+"""Meshes laid end to end (``_end_to_end``): corners' vertices, first vertices, face counts, smoothing masks."""
+
+
+def _end_to_end(meshes: list[Mesh], grouped: bool) -> _Laid:
+    """The corners' vertices (C,) int64 of the meshes laid end to end (each mesh's offset by the vertices before it),
+    the first vertex of each mesh and one past the last (M + 1,), each mesh's face count, and (``grouped``) the
+    faces' smoothing masks (F,), else None."""
+    nv, nf = [m.num_vertices for m in meshes], [m.num_triangles for m in meshes]
+    v0 = np.concatenate([[0], np.cumsum(nv)]).astype(np.int64)
+    vertex = np.concatenate([m.indices.reshape(-1) for m in meshes]) + np.repeat(v0[:-1], 3 * np.array(nf))
+    return vertex, v0, nf, np.concatenate([_groups(m) for m in meshes]) if grouped else None
+
+
+def _check_masks(meshes: list[Mesh], laid: _Laid, objects: Mapping[str, TriObject], path: SourcePath) -> None:
+    """FormatError where the smoothing groups of ``meshes`` (``laid`` end to end) would take more pair steps
+    (``ops.normals.check_steps``) than ``step_budget`` of all their corners allows, naming the object, its chunk and
+    its vertex with the most distinct masks (the mesh's own name and vertex where ``objects`` does not hold it)."""
+    from animkit.ops.normals import SmoothingCostError, check_steps, short_count
+
+    vertex, v0, _, groups = laid
+    if groups is None:  # no masks: no pairs of them
+        return
+    try:
+        check_steps(vertex, groups, None, int(v0[-1]))
+    except SmoothingCostError as exc:
+        k = int(np.searchsorted(v0, exc.vertex, side="right")) - 1
+        mesh, where = meshes[k], exc.vertex - int(v0[k])
+        name = mesh.extras.get("object", mesh.name)
+        obj = objects.get(name)
+        if obj is not None:  # the vertex as the object numbers it (a mesh of some of its faces renumbers them)
+            corner = int(np.flatnonzero(mesh.indices.reshape(-1) == where)[0])
+            where = int(obj.faces[mesh.extras["faces"][corner // 3], corner % 3])
+        raise FormatError(f"object {name!r}: vertex {where} has {exc.masks:,} different smoothing masks among its "
+                          f"faces; the normals would take {short_count(exc.steps)} steps (at most "
+                          f"{short_count(exc.limit)} for this file)", path,
+                          offset=None if obj is None else obj.offset) from None
+
+
+def _split_batch(meshes: list[Mesh], laid: _Laid) -> list[Mesh]:
+    """The meshes, ``laid`` end to end, their normals in one ``split_normals`` call (with their smoothing groups
+    where ``laid`` holds them), and apart again: what ``compute_normals`` gives for each, each array a run of rows
+    of one array for all (gathered, offset and converted once)."""
     from animkit.ops.normals import split_normals
 
-    nv, nf = [m.num_vertices for m in meshes], [m.num_triangles for m in meshes]
-    v0 = np.concatenate([[0], np.cumsum(nv)])
-    vertex = np.concatenate([m.indices.reshape(-1) for m in meshes]) + np.repeat(v0[:-1], 3 * np.array(nf))
-    groups = np.concatenate([_groups(m) for m in meshes]) if grouped else None
+    vertex, v0, nf, groups = laid
     positions = np.concatenate([m.positions for m in meshes])
-    normals, src, inverse = split_normals(positions, vertex, groups)
+    normals, src, inverse = split_normals(positions, vertex, groups, math.inf)  # checked: with_normals
     cut = np.searchsorted(src, v0)  # new vertices of mesh k: cut[k] .. cut[k + 1]
     mine = src - np.repeat(v0[:-1], np.diff(cut))  # each new vertex's vertex in its own mesh
     indices = (inverse - np.repeat(cut[:-1], 3 * np.array(nf))).astype(np.uint32).reshape(-1, 3)
