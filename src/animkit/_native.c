@@ -1749,6 +1749,7 @@ static PyObject *owners_finite(PyObject *self, PyObject *const *args, Py_ssize_t
 static PyObject *weights_ok(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *gltf_nodes(PyObject *self, PyObject *const *args, Py_ssize_t n);
+static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *smooth_normals(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *tds_tri(PyObject *self, PyObject *const *args, Py_ssize_t n);
 static PyObject *tds_chunks(PyObject *self, PyObject *const *args, Py_ssize_t n);
@@ -1777,6 +1778,7 @@ static PyMethodDef module_methods[] = {
     {"owners_finite", (PyCFunction)(void (*)(void))owners_finite, METH_FASTCALL, "1 when the memory owners of the arrays are all finite, -1: ask validate.finite_arrays."},
     {"weights_ok", (PyCFunction)(void (*)(void))weights_ok, METH_FASTCALL, "1 when (V, K) float32 skin weights are >= 0 and sum to 1 within tol, 0 if not, -1: ask NumPy."},
     {"gltf_nodes", (PyCFunction)(void (*)(void))gltf_nodes, METH_FASTCALL, "A glTF document's plain nodes and those naming a mesh, or None: ask reader.Reader.nodes."},
+    {"gltf_primitive", (PyCFunction)(void (*)(void))gltf_primitive, METH_FASTCALL, "A glTF primitive's plain Scene mesh (its morph targets not read), or None: ask reader.Reader.primitive."},
     {"gltf_key_tracks", (PyCFunction)(void (*)(void))gltf_key_tracks, METH_FASTCALL, "A glTF animation's STEP / LINEAR TRS samplers and channels, or None: ask reader.plain_animation."},
     {"smooth_normals", (PyCFunction)(void (*)(void))smooth_normals, METH_FASTCALL, "Smoothing-group corner normals and the vertex split of ops.normals.compute_normals, or -1: ask NumPy."},
     {"tds_tri", (PyCFunction)(void (*)(void))tds_tri, METH_FASTCALL, "The sub-chunks of a 3DS triangle object as offsets and counts, or None: ask editor.read_tri_object."},
@@ -2759,6 +2761,261 @@ done:
     drop(cols, 6);
     Py_XDECREF(meshes);
     return result;
+}
+
+/* ------------------------------------------------------------------ glTF primitives (reader.Reader.primitive) */
+
+enum { P_ATTRIBUTES, P_INDICES, P_MODE, P_MATERIAL, P_POSITION, P_NORMAL, P_TEXCOORD_0, P_COLOR_0, P_JOINTS_0,
+       P_WEIGHTS_0, P_JOINTS_1, P_WEIGHTS_1, P_KEYS };
+static PyObject *prim_keys[P_KEYS];
+static const char *const prim_key_names[P_KEYS] = {"attributes", "indices", "mode", "material", "POSITION", "NORMAL",
+                                                   "TEXCOORD_0", "COLOR_0", "JOINTS_0", "WEIGHTS_0", "JOINTS_1",
+                                                   "WEIGHTS_1"};
+
+/* d[key] as an absent value (None or no key: 0), a plain accessor's run into row (gltf_run: 1) or anything else
+ * (another type, an accessor not plain or not of ``count`` elements when count >= 0: -1, the caller declines). */
+static int prim_run(PyObject *d, int key, PyObject *accs, PyObject *views, PyObject *lens, long long count, long long *row) {
+    PyObject *v = PyDict_GetItemWithError(d, prim_keys[key]);
+    int overflow = 0;
+    if (v == NULL) return PyErr_Occurred() ? -1 : 0;
+    if (v == Py_None) return 0;
+    if (!PyLong_CheckExact(v)) return -1;
+    const long long i = PyLong_AsLongLongAndOverflow(v, &overflow);
+    if (overflow || !gltf_run(accs, views, lens, i, row) || (count >= 0 && row[2] != count)) return -1;
+    return 1;
+}
+
+/* A new bytearray of ``bytes`` bytes made an array by ``rows(bytearray, kind, width)`` (kind 0: float32, 1: uint32,
+ * 2: uint16) into *out, its bytes at *data: 1, or 0 with an error set. */
+static int prim_array(PyObject *rows, Py_ssize_t bytes, int kind, int width, PyObject **out, char **data) {
+    PyObject *b = PyByteArray_FromStringAndSize(NULL, bytes);
+    if (!b) return 0;
+    *data = PyByteArray_AS_STRING(b);
+    *out = PyObject_CallFunction(rows, "Oii", b, kind, width);
+    Py_DECREF(b);
+    return *out != NULL;
+}
+
+/* The first ``keep`` of the unsigned indices of ``size`` bytes at src (unaligned) as uint32 into out; 1 when each
+ * of the ``items`` (keep and those after) is below lim, else 0.  Loops of their own, each over one type (their
+ * restrict pointers private: vectorised). */
+static NOINLINE void widen8(const uint8_t *restrict s, long long n, uint32_t *restrict out) {
+    for (long long k = 0; k < n; k++) out[k] = s[k];
+}
+static NOINLINE void widen16(const uint16_t *restrict s, long long n, uint32_t *restrict out) {
+    for (long long k = 0; k < n; k++) out[k] = s[k];
+}
+static NOINLINE int below(const uint32_t *restrict x, long long n, uint32_t lim) {
+    uint32_t bad = 0;
+    for (long long k = 0; k < n; k++) bad |= x[k] >= lim;
+    return !bad;
+}
+static int prim_indices(const char *src, int size, long long items, long long keep, uint32_t *out, long long lim) {
+    uint32_t tail[2] = {0, 0};
+    if (lim > UINT32_MAX) lim = UINT32_MAX;  /* (every uint32 below it, but 2**32 - 1 itself: checked as is) */
+    for (long long k = keep; k < items; k++) {  /* the one or two items past the last whole triangle */
+        if (size == 1) tail[k - keep] = ((const uint8_t *)src)[k];
+        else if (size == 2) { uint16_t u; memcpy(&u, src + 2 * k, 2); tail[k - keep] = u; }
+        else memcpy(&tail[k - keep], src + 4 * k, 4);
+    }
+    if (size == 1) widen8((const uint8_t *)src, keep, out);
+    else if (size == 2 && ((uintptr_t)src & 1) == 0) widen16((const uint16_t *)(const void *)src, keep, out);
+    else if (size == 2) for (long long k = 0; k < keep; k++) { uint16_t u; memcpy(&u, src + 2 * k, 2); out[k] = u; }
+    else memcpy(out, src, (size_t)keep * 4);
+    return below(out, keep, (uint32_t)lim) && below(tail, items - keep, (uint32_t)lim);
+}
+
+/* weights_ok's rule over (rows, 4) float32 weights: 1 when no item is below 0 and every row's float64 sum (from
+ * 0.0, in order) is neither 0 nor further than tol from 1, else 0. */
+static NOINLINE int weights_plain(const float *restrict w, long long rows, double tol) {
+    int bad = 0;
+    for (long long r = 0; r < rows; r++) {
+        const float *x = w + 4 * r;
+        const double s = (((0.0 + (double)x[0]) + (double)x[1]) + (double)x[2]) + (double)x[3];
+        bad |= (x[0] < 0.0f) | (x[1] < 0.0f) | (x[2] < 0.0f) | (x[3] < 0.0f) | (s == 0.0) | (fabs(s - 1.0) > tol);
+    }
+    return !bad;
+}
+
+/* The bytes of each item of the list ``buffers`` held in *views (an array allocated here; *held of them held) and
+ * their lengths as a new list *lens, for gltf_run: 1; 0 when one is not a buffer (the caller declines); -1 when an
+ * allocation fails (an error set).  let_go(*views, *held, *lens) releases them, whatever this returned. */
+static int hold_buffers(PyObject *buffers, Py_buffer **views, Py_ssize_t *held, PyObject **lens) {
+    const Py_ssize_t nb = PyList_GET_SIZE(buffers);
+    *held = 0;
+    *lens = PyList_New(nb);
+    *views = malloc((size_t)(nb ? nb : 1) * sizeof(Py_buffer));
+    if (!*lens || !*views) {
+        if (!PyErr_Occurred()) PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t b = 0; b < nb; b++) {
+        PyObject *len;
+        if (PyObject_GetBuffer(PyList_GET_ITEM(buffers, b), &(*views)[b], PyBUF_SIMPLE) < 0) return 0;
+        *held = b + 1;
+        if (!(len = PyLong_FromSsize_t((*views)[b].len))) return -1;
+        PyList_SET_ITEM(*lens, b, len);
+    }
+    return 1;
+}
+
+static void let_go(Py_buffer *views, Py_ssize_t held, PyObject *lens) {
+    for (Py_ssize_t b = 0; b < held; b++) PyBuffer_Release(&views[b]);
+    free(views);
+    Py_XDECREF(lens);
+}
+
+/* gltf_primitive(prim, name, accessors, views, buffers, tol, rows, made): the Scene mesh Reader.primitive makes of
+ * the JSON primitive ``prim`` (a dict) of a mesh called ``name`` (``mesh.name or ""``) before its morph targets
+ * (which the caller reads), when the primitive is plain: attributes a dict whose POSITION is a plain float32 VEC3
+ * accessor (gltf_run) of V elements and whose NORMAL / TEXCOORD_0 (float32 VEC3 / VEC2), COLOR_0 (float32 VEC3 or
+ * VEC4: a VEC3 gets alpha 1) and JOINTS_0 with WEIGHTS_0 (uint8 or uint16 VEC4, stored uint16, and float32 VEC4,
+ * every weight >= 0 and each row's float64 sum neither 0 nor further than tol from 1: weights_ok's rule, what
+ * fixups.normalise_weights leaves alone) are absent, null or plain accessors of V elements, no JOINTS_1 or
+ * WEIGHTS_1; mode absent, null or 4; indices absent or null (0, 1, 2 ...) or a plain unsigned accessor whose
+ * every item is below V (its items in threes, a last one or two dropped, as uint32); material absent, null or an
+ * exact int.  The arrays are ``rows(bytearray, kind, width)`` (kind 0: float32, 1: uint32, 2: uint16), the mesh
+ * ``made`` = (Mesh, template, names) with names (name, positions, indices, normals, uvs, colors, joints,
+ * weights, target_names, material, extras): its __dict__ the template's keys, in order, then these.  None for
+ * anything else: the caller then runs the Python path, which decides (and gives its errors and warnings). */
+static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    double tol;
+    if (n != 8 || !PyDict_Check(args[0]) || !PyList_Check(args[2]) || !PyList_Check(args[3]) || !PyList_Check(args[4])
+        || arg_float(args[5], &tol) < 0 || !PyCallable_Check(args[6]) || !PyTuple_CheckExact(args[7])
+        || PyTuple_GET_SIZE(args[7]) != 3 || !PyTuple_CheckExact(PyTuple_GET_ITEM(args[7], 2))
+        || PyTuple_GET_SIZE(PyTuple_GET_ITEM(args[7], 2)) != 11 || !PyDict_Check(PyTuple_GET_ITEM(args[7], 1))) {
+        if (!PyErr_Occurred())
+            PyErr_SetString(PyExc_TypeError, "gltf_primitive(prim: dict, name, accessors: list, views: list, buffers: list, "
+                                             "tol, rows, made: (cls, template, 11 names))");
+        return NULL;
+    }
+    if (!gltf_init_keys()) return NULL;
+    for (int k = 0; k < P_KEYS; k++)
+        if (!prim_keys[k] && !(prim_keys[k] = PyUnicode_InternFromString(prim_key_names[k]))) return NULL;
+    PyObject *prim = args[0], *accs = args[2], *views_list = args[3], *buffers = args[4], *rows = args[6];
+    enum { A_POS, A_IDX, A_NRM, A_UV, A_COL, A_JNT, A_WTS, A_COUNT };
+    PyObject *arrays[A_COUNT] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL}, *result = NULL, *lens = NULL;
+    char *data[A_COUNT];
+    long long run[A_COUNT][5];
+    int have[A_COUNT] = {0, 0, 0, 0, 0, 0, 0};
+    Py_buffer *views = NULL;
+    Py_ssize_t held = 0;
+    const int holding = hold_buffers(buffers, &views, &held, &lens);
+    if (holding <= 0) {
+        if (holding == 0) goto decline;
+        goto fail;
+    }
+    gltf_learn_names(prim, prim_keys, P_KEYS);
+    PyObject *attrs = PyDict_GetItemWithError(prim, prim_keys[P_ATTRIBUTES]), *v;
+    if (attrs == NULL || !PyDict_CheckExact(attrs)) goto decline;
+    gltf_learn_names(attrs, prim_keys, P_KEYS);
+    if ((v = PyDict_GetItemWithError(attrs, prim_keys[P_POSITION])) != NULL && PyLong_CheckExact(v)) {
+        const Py_ssize_t first = PyLong_AsSsize_t(v);
+        if (first == -1) PyErr_Clear();
+        gltf_learn_first(accs, first, views_list);
+    }
+    if ((v = PyDict_GetItemWithError(prim, prim_keys[P_MODE])) != NULL && v != Py_None
+        && !(PyLong_CheckExact(v) && PyLong_AsLong(v) == 4))
+        goto decline;
+    PyObject *material = PyDict_GetItemWithError(prim, prim_keys[P_MATERIAL]);
+    if (material == NULL || material == Py_None) material = Py_None;
+    else if (!PyLong_CheckExact(material)) goto decline;
+    if (PyErr_Occurred()) goto decline;
+    static const int keys[A_COUNT] = {P_POSITION, P_INDICES, P_NORMAL, P_TEXCOORD_0, P_COLOR_0, P_JOINTS_0, P_WEIGHTS_0};
+    if (prim_run(attrs, P_POSITION, accs, views_list, lens, -1, run[A_POS]) != 1 || run[A_POS][4] != 5126
+        || run[A_POS][3] != 3)
+        goto decline;
+    const long long nv = run[A_POS][2];
+    for (int a = A_IDX; a < A_COUNT; a++) {
+        have[a] = prim_run(a == A_IDX ? prim : attrs, keys[a], accs, views_list, lens, a == A_IDX ? -1 : nv, run[a]);
+        if (have[a] < 0) goto decline;
+    }
+    long long spare[5];
+    if (prim_run(attrs, P_JOINTS_1, accs, views_list, lens, -1, spare) != 0
+        || prim_run(attrs, P_WEIGHTS_1, accs, views_list, lens, -1, spare) != 0)
+        goto decline;  /* a second set of influences: the Python path reads them */
+    if ((have[A_NRM] && (run[A_NRM][4] != 5126 || run[A_NRM][3] != 3))
+        || (have[A_UV] && (run[A_UV][4] != 5126 || run[A_UV][3] != 2))
+        || (have[A_COL] && (run[A_COL][4] != 5126 || (run[A_COL][3] != 3 && run[A_COL][3] != 4)))
+        || have[A_JNT] != have[A_WTS]
+        || (have[A_JNT] && ((run[A_JNT][4] != 5121 && run[A_JNT][4] != 5123) || run[A_JNT][3] != 4
+                            || run[A_WTS][4] != 5126 || run[A_WTS][3] != 4))
+        || (have[A_IDX] && run[A_IDX][4] != 5121 && run[A_IDX][4] != 5123 && run[A_IDX][4] != 5125))
+        goto decline;
+    /* the arrays (the indices checked against V as they are copied, the weights as weights_ok checks them) */
+    const long long items = have[A_IDX] ? run[A_IDX][2] * run[A_IDX][3] : nv, tri_items = items / 3 * 3;
+    if (!prim_array(rows, (Py_ssize_t)(tri_items * 4), 1, 3, &arrays[A_IDX], &data[A_IDX])) goto fail;
+    uint32_t *tri = (uint32_t *)data[A_IDX];
+    if (have[A_IDX]) {
+        const char *src = (const char *)views[run[A_IDX][0]].buf + run[A_IDX][1];
+        if (!prim_indices(src, gltf_itemsize(run[A_IDX][4]), items, tri_items, tri, nv))
+            goto decline;  /* out of bounds: the Python path's FormatError */
+    } else {
+        for (long long k = 0; k < tri_items; k++) tri[k] = (uint32_t)k;
+    }
+    if (have[A_WTS]) {
+        if (!prim_array(rows, (Py_ssize_t)(nv * 16), 0, 4, &arrays[A_WTS], &data[A_WTS])) goto fail;
+        memcpy(data[A_WTS], (const char *)views[run[A_WTS][0]].buf + run[A_WTS][1], (size_t)(nv * 16));
+        if (!weights_plain((const float *)data[A_WTS], nv, tol)) goto decline;  /* normalise_weights fixes or refuses */
+    }
+    if (!prim_array(rows, (Py_ssize_t)(nv * 12), 0, 3, &arrays[A_POS], &data[A_POS])) goto fail;
+    memcpy(data[A_POS], (const char *)views[run[A_POS][0]].buf + run[A_POS][1], (size_t)(nv * 12));
+    for (int a = A_NRM; a <= A_UV; a++) {
+        if (!have[a]) continue;
+        const Py_ssize_t bytes = (Py_ssize_t)(nv * run[a][3] * 4);
+        if (!prim_array(rows, bytes, 0, (int)run[a][3], &arrays[a], &data[a])) goto fail;
+        memcpy(data[a], (const char *)views[run[a][0]].buf + run[a][1], (size_t)bytes);
+    }
+    if (have[A_COL]) {
+        if (!prim_array(rows, (Py_ssize_t)(nv * 16), 0, 4, &arrays[A_COL], &data[A_COL])) goto fail;
+        const char *src = (const char *)views[run[A_COL][0]].buf + run[A_COL][1];
+        if (run[A_COL][3] == 4) {
+            memcpy(data[A_COL], src, (size_t)(nv * 16));
+        } else {
+            const float one = 1.0f;
+            for (long long r = 0; r < nv; r++) {
+                memcpy(data[A_COL] + 16 * r, src + 12 * r, 12);
+                memcpy(data[A_COL] + 16 * r + 12, &one, 4);
+            }
+        }
+    }
+    if (have[A_JNT]) {
+        if (!prim_array(rows, (Py_ssize_t)(nv * 8), 2, 4, &arrays[A_JNT], &data[A_JNT])) goto fail;
+        const char *src = (const char *)views[run[A_JNT][0]].buf + run[A_JNT][1];
+        uint16_t *dst = (uint16_t *)data[A_JNT];
+        if (run[A_JNT][4] == 5123) memcpy(dst, src, (size_t)(nv * 8));
+        else for (long long k = 0; k < nv * 4; k++) dst[k] = ((const uint8_t *)src)[k];
+    }
+    PyObject *cls = PyTuple_GET_ITEM(args[7], 0), *names = PyTuple_GET_ITEM(args[7], 2);
+    PyObject *target_names = PyList_New(0), *extras = target_names ? PyDict_New() : NULL;
+    PyObject *values[11] = {args[1], arrays[A_POS], arrays[A_IDX], arrays[A_NRM], arrays[A_UV], arrays[A_COL],
+                            arrays[A_JNT], arrays[A_WTS], target_names, material, extras};
+    PyObject *empty = extras ? PyTuple_New(0) : NULL;
+    PyObject *mesh = empty && PyType_Check(cls) && ((PyTypeObject *)cls)->tp_new
+                     ? ((PyTypeObject *)cls)->tp_new((PyTypeObject *)cls, empty, NULL) : NULL;
+    PyObject *d = mesh ? PyObject_GenericGetDict(mesh, NULL) : NULL;
+    int bad = !d || PyDict_Update(d, PyTuple_GET_ITEM(args[7], 1));
+    for (int j = 0; j < 11 && !bad; j++)
+        bad = PyDict_SetItem(d, PyTuple_GET_ITEM(names, j), values[j] ? values[j] : Py_None);
+    Py_XDECREF(d);
+    Py_XDECREF(empty);
+    Py_XDECREF(target_names);
+    Py_XDECREF(extras);
+    if (bad) {
+        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "gltf_primitive: made[0] cannot be made");
+        Py_XDECREF(mesh);
+        goto fail;
+    }
+    result = mesh;
+done:
+    let_go(views, held, lens);
+    for (int a = 0; a < A_COUNT; a++) Py_XDECREF(arrays[a]);
+    return result;
+decline:  /* (result is NULL until the mesh is made) */
+    result = declined();
+    goto done;
+fail:
+    goto done;
 }
 
 /* ------------------------------------------------------------------ smoothing-group normals (ops.normals) */

@@ -308,6 +308,16 @@ class Mesh:
         return int(sum(a.nbytes for a in arrays if a is not None))
 
 
+_MESH_STORED: dict[str, Any] = {"name": "", "positions": None, "indices": None, "normals": None, "uvs": None, "colors": None,
+                                "joints": None, "weights": None, "_morph_targets": None, "_morph_normals": None,
+                                "target_names": None, "material": None, "extras": None}
+"""The ``__dict__`` of a Mesh made by ``__init__``, in order (the morph arrays under their descriptors' keys)."""
+MESH_MADE: tuple[type, dict[str, Any], tuple[str, ...]] = (Mesh, _MESH_STORED, (
+    "name", "positions", "indices", "normals", "uvs", "colors", "joints", "weights", "target_names", "material", "extras"))
+"""``instances``' (class, template, names) of a Mesh whose arrays are in their stored form (for a compiled loader that
+makes meshes itself: ``_native.gltf_primitive``)."""
+
+
 @dataclass(frozen=True)
 class MorphSource:
     """Morph targets decoded on first use (``Mesh.set_morph_source``).

@@ -431,3 +431,103 @@ def _glb_of(text: bytes, binary: bytes) -> bytes:
     binary = binary + b"\0" * (-len(binary) % 4)
     body = struct.pack("<II", len(text), reader.CHUNK_JSON) + text + struct.pack("<II", len(binary), reader.CHUNK_BIN) + binary
     return struct.pack("<4sII", b"glTF", 2, 12 + len(body)) + body
+
+
+def _read_primitives(r: reader.Reader, compiled: bool) -> list[Any]:
+    """What ``Reader.primitive`` gives for each primitive of the document: (mesh or None, the warnings' messages), or
+    (the exception's type, message) where it raises."""
+    out: list[Any] = []
+    for m, mesh in enumerate(r.gltf.meshes or []):
+        for p, prim in enumerate(mesh.primitives or []):
+            try:
+                with warnings.catch_warnings(record=True) as caught:
+                    warnings.simplefilter("always")
+                    made = r.primitive(m, p, prim, mesh, compiled=compiled)
+                out.append((made, [str(w.message) for w in caught]))
+            except (FormatError, TypeError, ValueError, AttributeError, KeyError, IndexError, OverflowError) as exc:
+                out.append((type(exc).__name__, re.sub(r" at 0x[0-9a-f]+", "", str(exc))))
+    return out
+
+
+def _damaged_prims(doc: dict[str, Any], binary: bytes, rng: random.Random) -> bytes:
+    """``binary`` with a few items of the mesh accessors changed: an index past the vertices, a negative, zero or
+    unnormalised weight, a joint, a NaN position."""
+    data = bytearray(binary)
+    prims = [prim for mesh in doc["meshes"] for prim in mesh["primitives"]]
+    for _ in range(rng.randint(1, 3)):
+        prim = rng.choice(prims)
+        attr = rng.choice(["indices", "WEIGHTS_0", "JOINTS_0", "POSITION"])
+        index = prim.get("indices") if attr == "indices" else prim["attributes"].get(attr)
+        if not isinstance(index, int):
+            continue
+        acc = doc["accessors"][index]
+        view = doc["bufferViews"][acc["bufferView"]]
+        size = {5121: 1, 5123: 2, 5125: 4, 5126: 4}[acc["componentType"]]
+        at = view.get("byteOffset", 0) + acc.get("byteOffset", 0) + rng.randrange(acc["count"]) * size
+        value = rng.choice([-1.0, 0.0, 0.5, 2.0, np.nan]) if size == 4 and acc["componentType"] == 5126 else \
+            rng.choice([0, 1, 2 ** (8 * size) - 1, acc["count"]])
+        data[at:at + size] = np.array([value], np.float32).tobytes() if acc["componentType"] == 5126 else \
+            int(value % 2 ** (8 * size)).to_bytes(size, "little")
+    return bytes(data)
+
+
+@NATIVE
+def test_compiled_primitives_equal_the_python_reading(tmp_path: Path) -> None:
+    """``_native.gltf_primitive`` (a primitive's plain mesh in one call; ``Reader.plain_primitive``) gives the mesh of
+    the Python path (``Reader.primitive(compiled=False)``), its ``__dict__`` in the same order, wherever it answers:
+    on real files' primitives (skinned, morph targets) and on thousands of copies with JSON fields changed at random
+    (accessors of other types, widths and counts, modes, materials, a second set of influences) or mesh items of
+    the binary damaged (indices past the vertices, negative, zero or unnormalised weights); it declines where the
+    Python path raises or warns, and the reads with and without it agree, errors and warnings included."""
+    odd = _ODD + (0, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12)
+    rng = random.Random(11)
+    answered = declined = 0
+    for rel in (MODELS[0], MODELS[3], MODELS[6]):
+        path = _written(tmp_path, rel, ".glb")
+        text, binary = reader.split_glb(path.read_bytes(), path)
+        doc = json.loads(text)
+        assert binary is not None
+        for trial in range(400):
+            data, mutated = binary, dict(doc)
+            if trial % 3 == 1:
+                data = _damaged_prims(doc, bytes(binary), rng)
+            elif trial % 3 == 2:
+                mutated["accessors"] = _mutated(doc["accessors"], rng)
+                mutated["bufferViews"] = _mutated(doc["bufferViews"], rng)
+                meshes = json.loads(json.dumps(doc["meshes"]))
+                for _ in range(rng.randint(1, 3)):
+                    prim = rng.choice([prim for mesh in meshes for prim in mesh["primitives"]])
+                    attrs = prim.get("attributes")
+                    where = attrs if isinstance(attrs, dict) and rng.random() < 0.6 else prim
+                    key = rng.choice(["POSITION", "NORMAL", "TEXCOORD_0", "COLOR_0", "JOINTS_0", "WEIGHTS_0",
+                                      "JOINTS_1", "WEIGHTS_1"] if where is not prim else
+                                     ["indices", "mode", "material", "attributes", "targets"])
+                    if rng.random() < 0.2:
+                        where.pop(key, None)
+                    else:
+                        where[key] = rng.choice(odd)
+                mutated["meshes"] = meshes
+            ref, fast = (_read_primitives(_reader_of(mutated, data, path, 0), compiled) for compiled in (False, True))
+            assert len(ref) == len(fast)
+            for want, got in zip(ref, fast, strict=True):
+                assert type(want[0]) is type(got[0]) and (want == got if isinstance(want[0], str) else
+                                                          same_records(want, got))
+                if isinstance(want[0], reader.Mesh):
+                    assert list(vars(want[0])) == list(vars(got[0]))
+            r = _reader_of(mutated, data, path, 0)
+            r.tables = accessors.raw_tables(r.gltf)
+            for m, mesh in enumerate(r.gltf.meshes or []):
+                for p, prim in enumerate(mesh.primitives or []):
+                    try:
+                        made = r.plain_primitive(m, p, prim, mesh) if r.tables is not None else None
+                    except (FormatError, TypeError, ValueError, AttributeError):  # its morph targets' (compared above)
+                        continue
+                    if made is None:
+                        declined += 1
+                        continue
+                    answered += 1
+                    with warnings.catch_warnings():
+                        warnings.simplefilter("error")  # the Python path neither warns nor raises where C answers
+                        want = r.primitive(m, p, prim, mesh, compiled=False)
+                    assert same_records(made, want) and list(vars(made)) == list(vars(want))
+    assert answered > 2000 and declined > 500

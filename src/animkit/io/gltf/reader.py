@@ -42,6 +42,7 @@ from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import (
     CHANNELS_MADE,
+    MESH_MADE,
     NODES_MADE,
     PATH_WIDTH,
     PATHS,
@@ -58,7 +59,7 @@ from animkit.scene.model import (
 )
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, strictly_increasing, surely_unit
+from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, WEIGHT_TOL, strictly_increasing, surely_unit
 
 try:
     import orjson as _orjson
@@ -283,7 +284,14 @@ class Reader:
 
     # -- meshes ---------------------------------------------------------------------------------
 
-    def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
+    def primitive(self, m: int, p: int, prim: Any, mesh: Any, compiled: bool | None = None) -> Mesh | None:
+        """The Scene mesh of primitive ``p`` of mesh ``m``, None where it is skipped (with a warning).  ``compiled``:
+        None first asks ``_native.gltf_primitive`` (``plain_primitive``) when ``COMPILED``; False only the Python path
+        (which also reads whatever the C call declines)."""
+        if COMPILED if compiled is None else compiled:
+            made = self.plain_primitive(m, p, prim, mesh)
+            if made is not None:
+                return made
         label = f"mesh {m} primitive {p}"
         attrs = prim.attributes
         if getattr(attrs, "POSITION", None) is None:
@@ -299,6 +307,22 @@ class Reader:
         out = Mesh(name=mesh.name or "", positions=positions, indices=indices, material=prim.material)
         self.vertex_attributes(out, attrs, v, label)
         self.morph_targets(out, prim, mesh, v, label)
+        return out
+
+    def plain_primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
+        """``primitive``'s mesh made by ``_native.gltf_primitive`` in one call (plain float32 positions, normals, uvs
+        and colours, uint8 / uint16 joints, float32 weights that need no fix, unsigned triangle indices in range,
+        every accessor plain), then its morph targets read by ``morph_targets``; None where the C call declines
+        (then the Python path reads the primitive, with its errors and warnings)."""
+        items = getattr(prim, "_items", None)
+        if self.tables is False:
+            self.tables = raw_tables(self.gltf)
+        if type(items) is not dict or self.tables is None:
+            return None
+        out: Mesh | None = NATIVE.gltf_primitive(items, mesh.name or "", *self.tables, self.buffers, WEIGHT_TOL,
+                                                 _vertex_rows, MESH_MADE)
+        if out is not None and items.get("targets") is not None:  # (else morph_targets finds none)
+            self.morph_targets(out, prim, mesh, out.positions.shape[0], f"mesh {m} primitive {p}")
         return out
 
     def triangles(self, prim: Any, v: int, label: str) -> np.ndarray | None:
@@ -791,6 +815,15 @@ def _block(data: bytearray, width: int) -> np.ndarray:
     """The array ``_native.gltf_key_tracks`` cuts its views from: float64 key times (``width`` 0), else (R, width)
     float32 rows."""
     return np.frombuffer(data, np.float64) if width == 0 else np.frombuffer(data, np.float32).reshape(-1, width)
+
+
+_VERTEX_DTYPES = (_F32, np.dtype(np.uint32), np.dtype(np.uint16))
+
+
+def _vertex_rows(data: bytearray, kind: int, width: int) -> np.ndarray:
+    """The (N, width) array ``_native.gltf_primitive`` makes a mesh array of: ``kind`` 0 float32 (vertex
+    attributes), 1 uint32 (triangles), 2 uint16 (joints)."""
+    return np.frombuffer(data, _VERTEX_DTYPES[kind]).reshape(-1, width)
 
 
 def _rows(data: bytearray, width: int) -> np.ndarray:
