@@ -72,6 +72,8 @@ CHUNK_BIN = 0x004E4942
 UNSUPPORTED_REQUIRED = ("KHR_draco_mesh_compression", "EXT_meshopt_compression", "KHR_texture_basisu")
 _SCHEME = re.compile(r"^[A-Za-z][A-Za-z0-9+.\-]*:")
 _F32 = np.dtype(np.float32)
+_PRIMITIVES = hasattr(NATIVE, "gltf_primitive")
+"""Whether the built ``_native`` has ``gltf_primitive`` (``Reader.primitive`` asks it when ``COMPILED``)."""
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -288,7 +290,7 @@ class Reader:
         """The Scene mesh of primitive ``p`` of mesh ``m``, None where it is skipped (with a warning).  ``compiled``:
         None first asks ``_native.gltf_primitive`` (``plain_primitive``) when ``COMPILED``; False only the Python path
         (which also reads whatever the C call declines)."""
-        if COMPILED if compiled is None else compiled:
+        if (COMPILED and _PRIMITIVES) if compiled is None else compiled:
             made = self.plain_primitive(m, p, prim, mesh)
             if made is not None:
                 return made
