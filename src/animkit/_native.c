@@ -2785,15 +2785,22 @@ static int prim_run(PyObject *d, int key, PyObject *accs, PyObject *views, PyObj
     return 1;
 }
 
-/* A new bytearray of ``bytes`` bytes made an array by ``rows(bytearray, kind, width)`` (kind 0: float32, 1: uint32,
- * 2: uint16) into *out, its bytes at *data: 1, or 0 with an error set. */
-static int prim_array(PyObject *rows, Py_ssize_t bytes, int kind, int width, PyObject **out, char **data) {
-    PyObject *b = PyByteArray_FromStringAndSize(NULL, bytes);
-    if (!b) return 0;
-    *data = PyByteArray_AS_STRING(b);
-    *out = PyObject_CallFunction(rows, "Oii", b, kind, width);
-    Py_DECREF(b);
-    return *out != NULL;
+/* The array ``rows(count, kind, width)`` makes (kind 0: float32, 1: uint32, 2: uint16; a new C-contiguous
+ * (count, width) array of its own memory, Reader's _vertex_rows) into *out, its writable bytes held in *view (the
+ * caller releases them): 1, or 0 with an error set (another object, a buffer of another size). */
+static int prim_array(PyObject *rows, long long count, int kind, int width, PyObject **out, Py_buffer *view) {
+    static const int sizes[3] = {4, 4, 2};
+    view->obj = NULL;
+    if (!(*out = PyObject_CallFunction(rows, "Lii", count, kind, width))) return 0;
+    if (PyObject_GetBuffer(*out, view, PyBUF_WRITABLE | PyBUF_C_CONTIGUOUS) < 0) {
+        view->obj = NULL;
+        return 0;
+    }
+    if (view->len != (Py_ssize_t)(count * width * sizes[kind])) {
+        PyErr_SetString(PyExc_ValueError, "gltf_primitive: rows() gave an array of another size");
+        return 0;
+    }
+    return 1;
 }
 
 /* The first ``keep`` of the unsigned indices of ``size`` bytes at src (unaligned) as uint32 into out; 1 when each
@@ -2874,7 +2881,7 @@ static void let_go(Py_buffer *views, Py_ssize_t held, PyObject *lens) {
  * fixups.normalise_weights leaves alone) are absent, null or plain accessors of V elements, no JOINTS_1 or
  * WEIGHTS_1; mode absent, null or 4; indices absent or null (0, 1, 2 ...) or a plain unsigned accessor whose
  * every item is below V (its items in threes, a last one or two dropped, as uint32); material absent, null or an
- * exact int.  The arrays are ``rows(bytearray, kind, width)`` (kind 0: float32, 1: uint32, 2: uint16), the mesh
+ * exact int.  The arrays are ``rows(count, kind, width)``'s, filled here (prim_array), the mesh
  * ``made`` = (Mesh, template, names) with names (name, positions, indices, normals, uvs, colors, joints,
  * weights, target_names, material, extras): its __dict__ the template's keys, in order, then these.  None for
  * anything else: the caller then runs the Python path, which decides (and gives its errors and warnings). */
@@ -2896,8 +2903,10 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     enum { A_POS, A_IDX, A_NRM, A_UV, A_COL, A_JNT, A_WTS, A_COUNT };
     PyObject *arrays[A_COUNT] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL}, *result = NULL, *lens = NULL;
     char *data[A_COUNT];
+    Py_buffer bufs[A_COUNT];
     long long run[A_COUNT][5];
     int have[A_COUNT] = {0, 0, 0, 0, 0, 0, 0};
+    for (int a = 0; a < A_COUNT; a++) bufs[a].obj = NULL;
     Py_buffer *views = NULL;
     Py_ssize_t held = 0;
     const int holding = hold_buffers(buffers, &views, &held, &lens);
@@ -2944,7 +2953,8 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
         goto decline;
     /* the arrays (the indices checked against V as they are copied, the weights as weights_ok checks them) */
     const long long items = have[A_IDX] ? run[A_IDX][2] * run[A_IDX][3] : nv, tri_items = items / 3 * 3;
-    if (!prim_array(rows, (Py_ssize_t)(tri_items * 4), 1, 3, &arrays[A_IDX], &data[A_IDX])) goto fail;
+    if (!prim_array(rows, tri_items / 3, 1, 3, &arrays[A_IDX], &bufs[A_IDX])) goto fail;
+    data[A_IDX] = bufs[A_IDX].buf;
     uint32_t *tri = (uint32_t *)data[A_IDX];
     if (have[A_IDX]) {
         const char *src = (const char *)views[run[A_IDX][0]].buf + run[A_IDX][1];
@@ -2954,20 +2964,24 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
         for (long long k = 0; k < tri_items; k++) tri[k] = (uint32_t)k;
     }
     if (have[A_WTS]) {
-        if (!prim_array(rows, (Py_ssize_t)(nv * 16), 0, 4, &arrays[A_WTS], &data[A_WTS])) goto fail;
+        if (!prim_array(rows, nv, 0, 4, &arrays[A_WTS], &bufs[A_WTS])) goto fail;
+        data[A_WTS] = bufs[A_WTS].buf;
         memcpy(data[A_WTS], (const char *)views[run[A_WTS][0]].buf + run[A_WTS][1], (size_t)(nv * 16));
         if (!weights_plain((const float *)data[A_WTS], nv, tol)) goto decline;  /* normalise_weights fixes or refuses */
     }
-    if (!prim_array(rows, (Py_ssize_t)(nv * 12), 0, 3, &arrays[A_POS], &data[A_POS])) goto fail;
+    if (!prim_array(rows, nv, 0, 3, &arrays[A_POS], &bufs[A_POS])) goto fail;
+    data[A_POS] = bufs[A_POS].buf;
     memcpy(data[A_POS], (const char *)views[run[A_POS][0]].buf + run[A_POS][1], (size_t)(nv * 12));
     for (int a = A_NRM; a <= A_UV; a++) {
         if (!have[a]) continue;
         const Py_ssize_t bytes = (Py_ssize_t)(nv * run[a][3] * 4);
-        if (!prim_array(rows, bytes, 0, (int)run[a][3], &arrays[a], &data[a])) goto fail;
+        if (!prim_array(rows, nv, 0, (int)run[a][3], &arrays[a], &bufs[a])) goto fail;
+        data[a] = bufs[a].buf;
         memcpy(data[a], (const char *)views[run[a][0]].buf + run[a][1], (size_t)bytes);
     }
     if (have[A_COL]) {
-        if (!prim_array(rows, (Py_ssize_t)(nv * 16), 0, 4, &arrays[A_COL], &data[A_COL])) goto fail;
+        if (!prim_array(rows, nv, 0, 4, &arrays[A_COL], &bufs[A_COL])) goto fail;
+        data[A_COL] = bufs[A_COL].buf;
         const char *src = (const char *)views[run[A_COL][0]].buf + run[A_COL][1];
         if (run[A_COL][3] == 4) {
             memcpy(data[A_COL], src, (size_t)(nv * 16));
@@ -2980,7 +2994,8 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
         }
     }
     if (have[A_JNT]) {
-        if (!prim_array(rows, (Py_ssize_t)(nv * 8), 2, 4, &arrays[A_JNT], &data[A_JNT])) goto fail;
+        if (!prim_array(rows, nv, 2, 4, &arrays[A_JNT], &bufs[A_JNT])) goto fail;
+        data[A_JNT] = bufs[A_JNT].buf;
         const char *src = (const char *)views[run[A_JNT][0]].buf + run[A_JNT][1];
         uint16_t *dst = (uint16_t *)data[A_JNT];
         if (run[A_JNT][4] == 5123) memcpy(dst, src, (size_t)(nv * 8));
@@ -3009,7 +3024,10 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     result = mesh;
 done:
     let_go(views, held, lens);
-    for (int a = 0; a < A_COUNT; a++) Py_XDECREF(arrays[a]);
+    for (int a = 0; a < A_COUNT; a++) {
+        if (bufs[a].obj) PyBuffer_Release(&bufs[a]);
+        Py_XDECREF(arrays[a]);
+    }
     return result;
 decline:  /* (result is NULL until the mesh is made) */
     result = declined();

@@ -822,10 +822,10 @@ def _block(data: bytearray, width: int) -> np.ndarray:
 _VERTEX_DTYPES = (_F32, np.dtype(np.uint32), np.dtype(np.uint16))
 
 
-def _vertex_rows(data: bytearray, kind: int, width: int) -> np.ndarray:
-    """The (N, width) array ``_native.gltf_primitive`` makes a mesh array of: ``kind`` 0 float32 (vertex
-    attributes), 1 uint32 (triangles), 2 uint16 (joints)."""
-    return np.frombuffer(data, _VERTEX_DTYPES[kind]).reshape(-1, width)
+def _vertex_rows(count: int, kind: int, width: int) -> np.ndarray:
+    """A new (count, width) array that ``_native.gltf_primitive`` fills (a mesh array owning its memory, as a copy
+    does): ``kind`` 0 float32 (vertex attributes), 1 uint32 (triangles), 2 uint16 (joints)."""
+    return np.empty((count, width), _VERTEX_DTYPES[kind])
 
 
 def _rows(data: bytearray, width: int) -> np.ndarray:
