@@ -531,3 +531,33 @@ def test_compiled_primitives_equal_the_python_reading(tmp_path: Path) -> None:
                         want = r.primitive(m, p, prim, mesh, compiled=False)
                     assert same_records(made, want) and list(vars(made)) == list(vars(want))
     assert answered > 2000 and declined > 500
+
+
+@NATIVE
+def test_compiled_primitive_out_of_memory_is_a_memory_error(tmp_path: Path) -> None:
+    """Each allocation in turn made to fail (``_testcapi.set_nomemory``) around ``_native.gltf_primitive``: a
+    MemoryError or the mesh, never a decline (None: the error lost) or another error."""
+    testcapi = pytest.importorskip("_testcapi")
+    if not hasattr(testcapi, "set_nomemory"):
+        pytest.skip("no _testcapi.set_nomemory")
+    path = _written(tmp_path, MODELS[0], ".glb")
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    tables, buffers = (doc["accessors"], doc["bufferViews"]), [binary]
+    prim = doc["meshes"][0]["primitives"][0]
+    args = (prim, "m", *tables, buffers, reader.WEIGHT_TOL, reader._vertex_rows, reader.MESH_MADE)
+    want = accessors.NATIVE.gltf_primitive(*args)
+    assert isinstance(want, reader.Mesh)
+    outcomes = set()
+    for k in range(40):
+        got: Any = "not run"
+        testcapi.set_nomemory(k, k + 1)
+        try:
+            got = accessors.NATIVE.gltf_primitive(*args)
+        except MemoryError:
+            got = "MemoryError"
+        finally:
+            testcapi.remove_mem_hooks()
+        assert got == "MemoryError" or same_records(got, want)
+        outcomes.add(got if isinstance(got, str) else "mesh")
+    assert outcomes == {"MemoryError", "mesh"}
