@@ -56,6 +56,7 @@ from animkit.io.paths import as_path
 from animkit.io.report import GLTFReport
 from animkit.scene.model import (
     CHANNELS_MADE,
+    MESH_MADE,
     NODES_MADE,
     PATH_WIDTH,
     PATHS,
@@ -72,7 +73,7 @@ from animkit.scene.model import (
 )
 from animkit.scene.normalize import sort_nodes
 from animkit.scene.transforms import decompose
-from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, strictly_increasing, surely_unit
+from animkit.scene.validate import QUAT_TOL, UNIT_BOUNDS, WEIGHT_TOL, strictly_increasing, surely_unit
 
 try:
     import orjson as _orjson
@@ -95,6 +96,8 @@ CHANNEL_BYTES = 256
 """What a weights channel made for such a node is charged (a Channel: about 200 bytes)."""
 PRIMITIVE_NODES_BASE = 1 << 16  # the child nodes that carry a mesh's second and later primitives on each node
 PRIMITIVE_NODES_FACTOR = 16  # naming it: at most this base plus this many times the file's nodes and primitives
+_PRIMITIVES = hasattr(NATIVE, "gltf_primitive")
+"""Whether the built ``_native`` has ``gltf_primitive`` (``Reader.primitive`` asks it when ``COMPILED``)."""
 _TRS_DEFAULTS = (("translation", np.zeros(3)), ("rotation", np.array([0.0, 0.0, 0.0, 1.0])), ("scale", np.ones(3)))
 """A node's transform where the file gives none (Node's defaults)."""
 
@@ -330,7 +333,14 @@ class Reader:
 
     # -- meshes ---------------------------------------------------------------------------------
 
-    def primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
+    def primitive(self, m: int, p: int, prim: Any, mesh: Any, compiled: bool | None = None) -> Mesh | None:
+        """The Scene mesh of primitive ``p`` of mesh ``m``, None where it is skipped (with a warning).  ``compiled``:
+        None first asks ``_native.gltf_primitive`` (``plain_primitive``) when ``COMPILED``; False only the Python path
+        (which also reads whatever the C call declines)."""
+        if (COMPILED and _PRIMITIVES) if compiled is None else compiled:
+            made = self.plain_primitive(m, p, prim, mesh)
+            if made is not None:
+                return made
         label = f"mesh {m} primitive {p}"
         attrs = prim.attributes
         if getattr(attrs, "POSITION", None) is None:
@@ -347,6 +357,43 @@ class Reader:
         self.vertex_attributes(out, attrs, v, label)
         self.morph_targets(out, prim, mesh, v, label)
         return out
+
+    def plain_primitive(self, m: int, p: int, prim: Any, mesh: Any) -> Mesh | None:
+        """``primitive``'s mesh made by ``_native.gltf_primitive`` in one call (plain float32 positions, normals, uvs
+        and colours, uint8 / uint16 joints, float32 weights that need no fix, unsigned triangle indices in range,
+        every accessor plain), then its morph targets read by ``morph_targets``; None where the C call declines
+        (then the Python path reads the primitive, with its errors and warnings)."""
+        items = getattr(prim, "_items", None)
+        if self.tables is False:
+            self.tables = raw_tables(self.gltf)
+        if type(items) is not dict or self.tables is None:
+            return None
+        out: Mesh | None = NATIVE.gltf_primitive(items, mesh.name or "", *self.tables, self.buffers, WEIGHT_TOL,
+                                                 _vertex_rows, MESH_MADE)
+        if out is None:
+            return None
+        cost = self.primitive_cost(out, items)
+        if self.made + cost > self.allowed:  # the Python path charges the same bytes one by one and names the refusal
+            return None
+        self.charge(cost, f"mesh {m} primitive {p}")
+        if items.get("targets") is not None:  # (else morph_targets finds none)
+            self.morph_targets(out, prim, mesh, out.positions.shape[0], f"mesh {m} primitive {p}")
+        return out
+
+    def primitive_cost(self, out: Mesh, items: dict[str, Any]) -> int:
+        """The bytes the Python path charges for the plain primitive ``out`` that ``gltf_primitive`` made of
+        ``items``: each accessor's copy as read (colours VEC3 or VEC4, joints uint8 or uint16) and the triangles,
+        with the int64 index list it makes where the primitive has no indices."""
+        v = out.positions.shape[0]
+        cost = out.positions.nbytes + out.indices.nbytes + (8 * v if items.get("indices") is None else 0)
+        for array in (out.normals, out.uvs, out.weights):
+            cost += 0 if array is None else array.nbytes
+        attrs, accessors = items["attributes"], self.gltf._items["accessors"]  # (the C call read both: plain)
+        if out.colors is not None:
+            cost += v * (12 if accessors[attrs["COLOR_0"]]["type"] == "VEC3" else 16)
+        if out.joints is not None:
+            cost += out.joints.nbytes // (2 if accessors[attrs["JOINTS_0"]]["componentType"] == 5121 else 1)
+        return cost
 
     def triangles(self, prim: Any, v: int, label: str) -> np.ndarray | None:
         mode = 4 if prim.mode is None else prim.mode
@@ -896,6 +943,15 @@ def _block(data: bytearray, width: int) -> np.ndarray:
     """The array ``_native.gltf_key_tracks`` cuts its views from: float64 key times (``width`` 0), else (R, width)
     float32 rows."""
     return np.frombuffer(data, np.float64) if width == 0 else np.frombuffer(data, np.float32).reshape(-1, width)
+
+
+_VERTEX_DTYPES = (_F32, np.dtype(np.uint32), np.dtype(np.uint16))
+
+
+def _vertex_rows(count: int, kind: int, width: int) -> np.ndarray:
+    """A new (count, width) array that ``_native.gltf_primitive`` fills (a mesh array owning its memory, as a copy
+    does): ``kind`` 0 float32 (vertex attributes), 1 uint32 (triangles), 2 uint16 (joints)."""
+    return np.empty((count, width), _VERTEX_DTYPES[kind])
 
 
 def _rows(data: bytearray, width: int) -> np.ndarray:
