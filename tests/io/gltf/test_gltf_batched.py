@@ -519,6 +519,7 @@ def test_compiled_primitives_equal_the_python_reading(tmp_path: Path) -> None:
             r.tables = accessors.raw_tables(r.gltf)
             for m, mesh in enumerate(r.gltf.meshes or []):
                 for p, prim in enumerate(mesh.primitives or []):
+                    before = r.made
                     try:
                         made = r.plain_primitive(m, p, prim, mesh) if r.tables is not None else None
                     except (FormatError, TypeError, ValueError, AttributeError):  # its morph targets' (compared above)
@@ -527,10 +528,12 @@ def test_compiled_primitives_equal_the_python_reading(tmp_path: Path) -> None:
                         declined += 1
                         continue
                     answered += 1
+                    charged, before = r.made - before, r.made
                     with warnings.catch_warnings():
                         warnings.simplefilter("error")  # the Python path neither warns nor raises where C answers
                         want = r.primitive(m, p, prim, mesh, compiled=False)
                     assert same_records(made, want) and list(vars(made)) == list(vars(want))
+                    assert charged == r.made - before  # the byte cap counts the same bytes on both paths
     assert answered > 2000 and declined > 500
 
 
