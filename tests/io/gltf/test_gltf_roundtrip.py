@@ -223,3 +223,29 @@ def test_corpus_round_trip(tmp_path: Path, rel: str, module: str) -> None:
     # weights that do not sum to 1 in the source are renormalised (reported): then allow 1e-4
     renormalised = any("renormalised" in line for line in report.lost)
     assert_same_motion(scene, back, samples=3, tol=1e-4 if renormalised else 1e-5)
+
+
+def test_image_file_names_are_the_first_free_suffix_in_time_linear_in_the_images() -> None:
+    """``Images._file_name`` gives each image ``stem.ext``, else ``stem_1.ext``, ``stem_2.ext`` ... the first not
+    given out (any case), as trying every suffix from 1 on each time did (the reference below), but resuming where
+    the last image of that name stopped: 20,000 images of one name once took 2 x 10^8 set look-ups."""
+    from animkit.io.gltf.materials import Images
+
+    rng = np.random.default_rng(7)
+    stems = ["tex", "Tex", "tex_1", "tex_2", "skin", "skin_1", "a", "A_3"]
+    exts = [".png", ".PNG", ".jpg"]
+    fast = object.__new__(Images)
+    fast.names, fast.tried = set(), {}
+    given: set[str] = set()
+    for _ in range(4000):
+        stem, ext = stems[int(rng.integers(0, len(stems)))], exts[int(rng.integers(0, len(exts)))]
+        name, n = f"{stem}{ext}", 1
+        while name.lower() in given:
+            name, n = f"{stem}_{n}{ext}", n + 1
+        given.add(name.lower())
+        assert fast._file_name(stem, ext) == name
+    many = object.__new__(Images)
+    many.names, many.tried = set(), {}
+    names = [many._file_name("t", ".png") for _ in range(20_000)]
+    assert names[:3] == ["t.png", "t_1.png", "t_2.png"] and names[-1] == "t_19999.png"
+    assert len(many.names) == 20_000 and many.tried == {"t.png": 20_000}

@@ -75,11 +75,17 @@ class Images:
         self.source = source
         self.by_source: dict[Any, int] = {}
         self.names: set[str] = set()
+        self.tried: dict[str, int] = {}  # stem + ext (lower case) -> the next suffix to try: n images of one name, O(n)
 
     def _file_name(self, stem: str, ext: str) -> str:
-        name, n = f"{stem}{ext}", 1
+        """``stem`` + ``ext``, else ``stem_1`` + ``ext``, ``stem_2`` ...: the first not given out yet (any case)."""
+        key = f"{stem}{ext}".lower()
+        n = self.tried.get(key, 0)
+        name = f"{stem}{ext}" if n == 0 else f"{stem}_{n}{ext}"
         while name.lower() in self.names:
-            name, n = f"{stem}_{n}{ext}", n + 1
+            n += 1
+            name = f"{stem}_{n}{ext}"
+        self.tried[key] = n + 1
         self.names.add(name.lower())
         return name
 
