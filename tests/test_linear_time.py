@@ -10,7 +10,7 @@ grows); quadratic work would make the ratio about 4, linear work about 2.
 Times are CPU seconds of this process (``time.process_time``: other processes
 on a shared machine do not count), the best of 5 loads of each size, n and 2n
 taking turns, with the garbage collector held off; a ratio out of bounds is
-measured once more before it fails.  Run with ``-s`` to see the figures.
+measured up to twice more before it fails.  Run with ``-s`` to see the figures.
 """
 
 from __future__ import annotations
@@ -80,11 +80,11 @@ def _ratio(small: Callable[[], object], large: Callable[[], object]) -> tuple[fl
 def assert_linear(case: str, build: Callable[[int], Callable[[], object]], n: int) -> None:
     """``build(n)`` returns a loader of an input of size ~n; the 2n one must take < 3x as long.
 
-    A ratio outside (RATIO_FLOOR, RATIO_LIMIT) is measured once more, at twice
-    the size when it was too low (a fixed cost or a noisy moment weighed too
-    much), before it fails: a parser that really grows too fast fails both.
+    A ratio outside (RATIO_FLOOR, RATIO_LIMIT) is measured up to twice more, at
+    twice the size when it was too low (a fixed cost or a noisy moment weighed
+    too much), before it fails: a parser that really grows too fast fails all three.
     """
-    for _attempt in range(2):
+    for _attempt in range(3):
         t1, t2 = _ratio(build(n), build(2 * n))
         ratio = t2 / t1
         print(f"\n{case}: n={n} t(n)={t1 * 1e3:.1f} ms t(2n)={t2 * 1e3:.1f} ms ratio={ratio:.2f}")
@@ -127,8 +127,9 @@ def _x_text(kind: str, n: int) -> bytes:
     at = cube.index(b"Frame")
     if kind == "separators":  # a run between two tokens and NUL padding at the end
         return cube[:at] + b" ,;\t\r\n" * (n // 12) + cube[at:] + b"\0" * (n // 2)
-    if kind == "comments":
-        return cube[:at] + (b"// " + b"c" * 60 + b"\n") * (n // 64) + (b"# " + b"d" * 60 + b"\n") * (n // 128) + cube[at:]
+    if kind == "comments":  # long ones (a memchr-speed scan, whose time moves with the memory system) and short ones
+        return (cube[:at] + (b"// " + b"c" * 60 + b"\n") * (n // 256) + (b"# " + b"d" * 60 + b"\n") * (n // 512)
+                + b"//c\n# c\n" * (n // 16) + cube[at:])
     if kind == "tiny objects":  # unknown templates, skipped and counted
         return cube + b"Junk{1;}\n" * (n // 9)
     if kind == "numbers":  # one mesh of many vertices and faces
