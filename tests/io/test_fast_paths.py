@@ -387,6 +387,24 @@ def test_compiled_base64_equals_the_reference_decoder_and_leaves_every_other_for
     assert base64_strict("QUJD\u00e9===") is None and base64_strict(memoryview(b"QUJD")) == b"ABC"
 
 
+@needs_numtext
+def test_compiled_base64_leaves_a_lone_surrogate_to_the_reference(tmp_path) -> None:
+    """A str with a lone surrogate (JSON's ``\\ud800`` in a glTF data URI) is not ASCII: None, so the reference
+    decoder names it and the load's FormatError is the Python path's (not a UnicodeEncodeError of the C call)."""
+    import json
+
+    import animkit
+    from animkit.io.numtext import base64_strict
+
+    for text in ("\ud800AAA", "QUJD\udfff===", "\udc80" * 4):
+        assert base64_strict(text) is None
+    path = tmp_path / "surrogate.gltf"
+    uri = "data:application/octet-stream;base64,\ud800AAA"
+    path.write_text(json.dumps({"asset": {"version": "2.0"}, "buffers": [{"byteLength": 3, "uri": uri}]}))
+    with pytest.raises(FormatError, match="buffer 0: invalid base64 data URI"):
+        animkit.load(path)
+
+
 def test_cubic_bakes_of_all_stacks_at_once_equal_the_bakes_one_by_one(monkeypatch) -> None:
     """multiple_animations_test's three clips are baked in one ``bake_cubic_many`` refinement loop (one
     ``TrackBatch.local`` call a round for every stack's samples); with two more tracks of other Models (another

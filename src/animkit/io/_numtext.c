@@ -472,9 +472,11 @@ static PyObject *base64_decode(PyObject *self, PyObject *text) {
     Py_ssize_t n;
     Py_buffer view = {0};
     int viewed = 0;
-    if (PyUnicode_Check(text)) {  /* an ASCII str's own bytes (no copy); others' UTF-8 bytes are over 0x7f: None */
-        s = (const unsigned char *)PyUnicode_AsUTF8AndSize(text, &n);
-        if (s == NULL) return NULL;
+    if (PyUnicode_Check(text)) {  /* an ASCII str's own bytes (no copy); any other str (a lone surrogate too): None */
+        if (PyUnicode_READY(text) < 0) return NULL;
+        if (!PyUnicode_IS_ASCII(text)) Py_RETURN_NONE;
+        s = (const unsigned char *)PyUnicode_DATA(text);
+        n = PyUnicode_GET_LENGTH(text);
     } else {
         if (PyObject_GetBuffer(text, &view, PyBUF_SIMPLE) < 0) return NULL;
         viewed = 1;
