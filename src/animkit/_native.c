@@ -2493,16 +2493,26 @@ static int key_tracks_of(PyObject *const *args, long long nodes, PyObject *lens,
     return ok && *kept > 0;
 }
 
+/* The Python int o into *v, clamped to the range of long long (a count or a byte budget past it bounds
+ * nothing more): 1; 0 for anything else, no error set (the caller raises TypeError). */
+static int arg_clamped(PyObject *o, long long *v) {
+    int overflow = 0;
+    if (!PyLong_Check(o)) return 0;
+    *v = PyLong_AsLongLongAndOverflow(o, &overflow);
+    if (overflow) *v = overflow > 0 ? LLONG_MAX : LLONG_MIN;
+    return !(*v == -1 && PyErr_Occurred());
+}
+
 static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     long long nodes, limit;
     double lo_d, hi_d;
-    if (n != 14 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !PyLong_Check(args[2])
-        || (nodes = PyLong_AsLongLong(args[2])) < 0 || !PyList_Check(args[3]) || !PyList_Check(args[4])
+    if (n != 14 || !PyList_Check(args[0]) || !PyList_Check(args[1]) || !arg_clamped(args[2], &nodes) || nodes < 0
+        || !PyList_Check(args[3]) || !PyList_Check(args[4])
         || !PyList_Check(args[5]) || arg_float(args[6], &lo_d) < 0 || arg_float(args[7], &hi_d) < 0
         || !PyCallable_Check(args[8]) || !PyTuple_CheckExact(args[9]) || PyTuple_GET_SIZE(args[9]) != 4
         || !PyTuple_CheckExact(args[10]) || PyTuple_GET_SIZE(args[10]) != 3 || !PyTuple_CheckExact(args[11])
         || PyTuple_GET_SIZE(args[11]) != 3 || !PyTuple_CheckExact(args[12]) || PyTuple_GET_SIZE(args[12]) != 3
-        || !PyLong_Check(args[13]) || ((limit = PyLong_AsLongLong(args[13])) == -1 && PyErr_Occurred())) {
+        || !arg_clamped(args[13], &limit)) {
         if (!PyErr_Occurred())
             PyErr_SetString(PyExc_TypeError, "gltf_key_tracks(channels, samplers, node_count, accessors, views, buffers, "
                                              "lo, hi, block, paths, modes, samplers_made, channels_made, limit)");
@@ -2909,6 +2919,7 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     PyObject *prim = args[0], *accs = args[2], *views_list = args[3], *buffers = args[4], *rows = args[6];
     enum { A_POS, A_IDX, A_NRM, A_UV, A_COL, A_JNT, A_WTS, A_COUNT };
     PyObject *arrays[A_COUNT] = {NULL, NULL, NULL, NULL, NULL, NULL, NULL}, *result = NULL, *lens = NULL;
+    PyObject *material = NULL;
     char *data[A_COUNT];
     Py_buffer bufs[A_COUNT];
     long long run[A_COUNT][5];
@@ -2933,9 +2944,10 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     if ((v = PyDict_GetItemWithError(prim, prim_keys[P_MODE])) != NULL && v != Py_None
         && !(PyLong_CheckExact(v) && PyLong_AsLong(v) == 4))
         goto decline;
-    PyObject *material = PyDict_GetItemWithError(prim, prim_keys[P_MATERIAL]);
+    material = PyDict_GetItemWithError(prim, prim_keys[P_MATERIAL]);
     if (material == NULL || material == Py_None) material = Py_None;
     else if (!PyLong_CheckExact(material)) goto decline;
+    Py_INCREF(material);  /* held: rows() below runs Python code, which may drop prim's own reference */
     if (PyErr_Occurred()) goto decline;
     static const int keys[A_COUNT] = {P_POSITION, P_INDICES, P_NORMAL, P_TEXCOORD_0, P_COLOR_0, P_JOINTS_0, P_WEIGHTS_0};
     if (prim_run(attrs, P_POSITION, accs, views_list, lens, -1, run[A_POS]) != 1 || run[A_POS][4] != 5126
@@ -3024,13 +3036,17 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     Py_XDECREF(target_names);
     Py_XDECREF(extras);
     if (bad) {
-        if (!PyErr_Occurred()) PyErr_SetString(PyExc_TypeError, "gltf_primitive: made[0] cannot be made");
+        if (!PyErr_Occurred() || PyErr_ExceptionMatches(PyExc_AttributeError)) {  /* (a class without __dict__) */
+            PyErr_Clear();
+            PyErr_SetString(PyExc_TypeError, "gltf_primitive: made[0] cannot be made");
+        }
         Py_XDECREF(mesh);
         goto fail;
     }
     result = mesh;
 done:
     let_go(views, held, lens);
+    Py_XDECREF(material);
     for (int a = 0; a < A_COUNT; a++) {
         if (bufs[a].obj) PyBuffer_Release(&bufs[a]);
         Py_XDECREF(arrays[a]);

@@ -565,3 +565,42 @@ def test_compiled_primitive_out_of_memory_is_a_memory_error(tmp_path: Path) -> N
         assert got == "MemoryError" or same_records(got, want)
         outcomes.add(got if isinstance(got, str) else "mesh")
     assert outcomes == {"MemoryError", "mesh"}
+
+
+@NATIVE
+def test_compiled_primitive_and_key_tracks_take_abused_arguments(tmp_path: Path) -> None:
+    """``gltf_primitive`` holds the material it read while ``rows()`` runs (a callback that drops the primitive's
+    own reference and makes new ints: the mesh still names that material, not freed memory) and raises TypeError
+    for a made class without ``__dict__``; ``gltf_key_tracks`` reads a node count or byte budget past int64 as
+    int64's end (an answer, or None for a huge negative budget), not an OverflowError."""
+    path = _written(tmp_path, MODELS[0], ".glb")
+    text, binary = reader.split_glb(path.read_bytes(), path)
+    doc = json.loads(text)
+    tables, buffers, native = (doc["accessors"], doc["bufferViews"]), [binary], accessors.NATIVE
+    prim = dict(doc["meshes"][0]["primitives"][0])
+    prim["material"] = int(str(10**6 + 12345))  # an int object of its own: the dict holds its only reference
+    junk: list[int] = []
+
+    def rows(count: int, kind: int, width: int) -> np.ndarray:
+        prim["material"] = None
+        junk.extend(int(str(i + 777)) for i in range(50))  # what would take the freed int's memory
+        return reader._vertex_rows(count, kind, width)
+
+    made = native.gltf_primitive(prim, "m", *tables, buffers, reader.WEIGHT_TOL, rows, reader.MESH_MADE)
+    assert isinstance(made, reader.Mesh) and made.material == 10**6 + 12345
+    with pytest.raises(TypeError):
+        native.gltf_primitive(prim, "m", *tables, buffers, reader.WEIGHT_TOL, reader._vertex_rows,
+                              (int, {}, reader.MESH_MADE[2]))
+    anim = doc["animations"][0]
+    head = (anim["channels"], anim["samplers"])
+    tail = (*tables, buffers, *reader.UNIT_BOUNDS, reader._block, reader.PATHS, reader._MODES, reader.SAMPLERS_STORED,
+            reader.CHANNELS_MADE)
+    want = native.gltf_key_tracks(*head, len(doc["nodes"]), *tail, 1 << 40)
+    assert want is not None
+    for nodes, limit in ((2**64, 1 << 40), (len(doc["nodes"]), 2**64), (2**200, 2**200)):
+        got = native.gltf_key_tracks(*head, nodes, *tail, limit)
+        assert got is not None and same_records(list(got), list(want))
+    assert native.gltf_key_tracks(*head, len(doc["nodes"]), *tail, -(2**64)) is None
+    for nodes in (-1, -(2**64), 1.0, None):
+        with pytest.raises(TypeError):
+            native.gltf_key_tracks(*head, nodes, *tail, 1 << 40)
