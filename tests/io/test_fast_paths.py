@@ -405,6 +405,23 @@ def test_compiled_base64_leaves_a_lone_surrogate_to_the_reference(tmp_path) -> N
         animkit.load(path)
 
 
+@needs_numtext
+def test_compiled_base64_leaves_bytes_likes_of_no_one_piece_to_the_reference() -> None:
+    """A bytes-like that is not one C-contiguous piece (a strided memoryview) or an object that is no buffer: None,
+    so ``base64.b64decode`` reads it (or names what it is), not a BufferError / TypeError of the C call."""
+    import array
+    import base64
+
+    from animkit.io.numtext import base64_strict
+
+    strided = memoryview(b"Q?U?J?D?")[::2]
+    assert base64_strict(strided) is None and base64.b64decode(strided) == b"ABC"  # type: ignore[arg-type]
+    for other in (None, 1, 2.5, [], object()):
+        assert base64_strict(other) is None  # type: ignore[arg-type]
+    for ok in (bytearray(b"QUJD"), memoryview(b"QUJD"), array.array("B", b"QUJD"), array.array("H", b"QUJD")):
+        assert base64_strict(ok) == b"ABC"  # type: ignore[arg-type]
+
+
 def test_cubic_bakes_of_all_stacks_at_once_equal_the_bakes_one_by_one(monkeypatch) -> None:
     """multiple_animations_test's three clips are baked in one ``bake_cubic_many`` refinement loop (one
     ``TrackBatch.local`` call a round for every stack's samples); with two more tracks of other Models (another

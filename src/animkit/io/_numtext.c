@@ -478,7 +478,11 @@ static PyObject *base64_decode(PyObject *self, PyObject *text) {
         s = (const unsigned char *)PyUnicode_DATA(text);
         n = PyUnicode_GET_LENGTH(text);
     } else {
-        if (PyObject_GetBuffer(text, &view, PyBUF_SIMPLE) < 0) return NULL;
+        if (PyObject_GetBuffer(text, &view, PyBUF_SIMPLE) < 0) {  /* no bytes in one piece: b64decode decides */
+            if (!PyErr_ExceptionMatches(PyExc_TypeError) && !PyErr_ExceptionMatches(PyExc_BufferError)) return NULL;
+            PyErr_Clear();
+            Py_RETURN_NONE;
+        }
         viewed = 1;
         s = (const unsigned char *)view.buf;
         n = view.len;
