@@ -2944,10 +2944,10 @@ static PyObject *gltf_primitive(PyObject *self, PyObject *const *args, Py_ssize_
     if ((v = PyDict_GetItemWithError(prim, prim_keys[P_MODE])) != NULL && v != Py_None
         && !(PyLong_CheckExact(v) && PyLong_AsLong(v) == 4))
         goto decline;
-    material = PyDict_GetItemWithError(prim, prim_keys[P_MATERIAL]);
-    if (material == NULL || material == Py_None) material = Py_None;
-    else if (!PyLong_CheckExact(material)) goto decline;
-    Py_INCREF(material);  /* held: rows() below runs Python code, which may drop prim's own reference */
+    PyObject *given = PyDict_GetItemWithError(prim, prim_keys[P_MATERIAL]);
+    if (given == NULL || given == Py_None) given = Py_None;
+    else if (!PyLong_CheckExact(given)) goto decline;
+    material = Py_NewRef(given);  /* held: rows() below runs Python code, which may drop prim's own reference */
     if (PyErr_Occurred()) goto decline;
     static const int keys[A_COUNT] = {P_POSITION, P_INDICES, P_NORMAL, P_TEXCOORD_0, P_COLOR_0, P_JOINTS_0, P_WEIGHTS_0};
     if (prim_run(attrs, P_POSITION, accs, views_list, lens, -1, run[A_POS]) != 1 || run[A_POS][4] != 5126

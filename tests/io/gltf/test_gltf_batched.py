@@ -14,6 +14,7 @@ import importlib
 import json
 import random
 import re
+import sys
 import warnings
 from pathlib import Path
 from typing import Any
@@ -588,6 +589,12 @@ def test_compiled_primitive_and_key_tracks_take_abused_arguments(tmp_path: Path)
 
     made = native.gltf_primitive(prim, "m", *tables, buffers, reader.WEIGHT_TOL, rows, reader.MESH_MADE)
     assert isinstance(made, reader.Mesh) and made.material == 10**6 + 12345
+    declined = dict(prim, material="".join(["not", " an int"]))  # declined: its (borrowed) reference left as it was
+    before = sys.getrefcount(declined["material"])
+    answers = {native.gltf_primitive(declined, "m", *tables, buffers, reader.WEIGHT_TOL, reader._vertex_rows,
+                                     reader.MESH_MADE) for _ in range(50)}
+    after = sys.getrefcount(declined["material"])  # (outside the assert: its rewriting holds what it shows)
+    assert answers == {None} and after == before
     with pytest.raises(TypeError):
         native.gltf_primitive(prim, "m", *tables, buffers, reader.WEIGHT_TOL, reader._vertex_rows,
                               (int, {}, reader.MESH_MADE[2]))
