@@ -473,7 +473,6 @@ static PyObject *base64_decode(PyObject *self, PyObject *text) {
     Py_buffer view = {0};
     int viewed = 0;
     if (PyUnicode_Check(text)) {  /* an ASCII str's own bytes (no copy); any other str (a lone surrogate too): None */
-        if (PyUnicode_READY(text) < 0) return NULL;
         if (!PyUnicode_IS_ASCII(text)) Py_RETURN_NONE;
         s = (const unsigned char *)PyUnicode_DATA(text);
         n = PyUnicode_GET_LENGTH(text);
