@@ -2435,6 +2435,34 @@ static void drop(PyObject **refs, int count) {
 }
 
 /* None, the error of a declined call cleared (the caller then runs its Python path). */
+/* The bytes of each item of the list ``buffers`` held in *views (an array allocated here; *held of them held) and
+ * their lengths as a new list *lens, for gltf_run (gltf_key_tracks, gltf_primitive): 1; 0 when one is not a buffer (the caller declines); -1 when an
+ * allocation fails (an error set).  let_go(*views, *held, *lens) releases them, whatever this returned. */
+static int hold_buffers(PyObject *buffers, Py_buffer **views, Py_ssize_t *held, PyObject **lens) {
+    const Py_ssize_t nb = PyList_GET_SIZE(buffers);
+    *held = 0;
+    *lens = PyList_New(nb);
+    *views = malloc((size_t)(nb ? nb : 1) * sizeof(Py_buffer));
+    if (!*lens || !*views) {
+        if (!PyErr_Occurred()) PyErr_NoMemory();
+        return -1;
+    }
+    for (Py_ssize_t b = 0; b < nb; b++) {
+        PyObject *len;
+        if (PyObject_GetBuffer(PyList_GET_ITEM(buffers, b), &(*views)[b], PyBUF_SIMPLE) < 0) return 0;
+        *held = b + 1;
+        if (!(len = PyLong_FromSsize_t((*views)[b].len))) return -1;
+        PyList_SET_ITEM(*lens, b, len);
+    }
+    return 1;
+}
+
+static void let_go(Py_buffer *views, Py_ssize_t held, PyObject *lens) {
+    for (Py_ssize_t b = 0; b < held; b++) PyBuffer_Release(&views[b]);
+    free(views);
+    Py_XDECREF(lens);
+}
+
 static PyObject *declined(void) {
     PyErr_Clear();
     Py_RETURN_NONE;
@@ -2521,29 +2549,27 @@ static PyObject *gltf_key_tracks(PyObject *self, PyObject *const *args, Py_ssize
     if (!gltf_init_keys()) return NULL;
     PyObject *buffers = args[5];
     const float lo = (float)lo_d, hi = (float)hi_d;
-    const Py_ssize_t m = PyList_GET_SIZE(args[0]), nb = PyList_GET_SIZE(buffers);
-    PyObject *result = NULL, *lens = PyList_New(nb), *bytes[5] = {NULL, NULL, NULL, NULL, NULL};
+    const Py_ssize_t m = PyList_GET_SIZE(args[0]);
+    PyObject *result = NULL, *lens = NULL, *bytes[5] = {NULL, NULL, NULL, NULL, NULL};
     PyObject *blocks[5] = {NULL, NULL, NULL, NULL, NULL}, *cols[6] = {NULL, NULL, NULL, NULL, NULL, NULL}, *slots = NULL;
-    Py_buffer *views = malloc((size_t)(nb ? nb : 1) * sizeof(Py_buffer));  /* the buffers' bytes, held */
+    Py_buffer *views = NULL;  /* the buffers' bytes, held */
     Py_ssize_t held = 0;
     KeyTrack *tr = malloc((size_t)(m ? m : 1) * sizeof(KeyTrack));
     Py_ssize_t *first = malloc((size_t)(m ? m : 1) * sizeof(Py_ssize_t));
     Py_ssize_t kept = 0, distinct = 0;
     long long items[5] = {0, 0, 0, 0, 0};  /* [0]: key times, [3] / [4]: the float32 values of width 3 / 4 */
     int bad = 0, finite = 1;
-    if (!lens || !views || !tr || !first) {
-        if (!PyErr_Occurred()) PyErr_NoMemory();
+    if (!tr || !first) {
+        PyErr_NoMemory();
         goto fail;
     }
     gltf_learn_first(args[0], 0, NULL);
     gltf_learn_first(args[1], 0, NULL);
     gltf_learn_first(args[3], 0, args[4]);
-    for (Py_ssize_t b = 0; b < nb; b++) {
-        PyObject *len;
-        if (PyObject_GetBuffer(PyList_GET_ITEM(buffers, b), &views[b], PyBUF_SIMPLE) < 0) goto decline;
-        held = b + 1;
-        if (!(len = PyLong_FromSsize_t(views[b].len))) goto fail;
-        PyList_SET_ITEM(lens, b, len);
+    const int holding = hold_buffers(buffers, &views, &held, &lens);
+    if (holding <= 0) {
+        if (holding == 0) goto decline;
+        goto fail;
     }
     if (!key_tracks_of(args, nodes, lens, limit, tr, first, &kept, &distinct, items)) goto decline;
     for (int w = 0; w < 5; w++)
@@ -2617,11 +2643,9 @@ decline:
 fail:
     Py_CLEAR(result);
 done:
-    for (Py_ssize_t b = 0; b < held; b++) PyBuffer_Release(&views[b]);
-    free(views);
+    let_go(views, held, lens);
     free(tr);
     free(first);
-    Py_XDECREF(lens);
     Py_XDECREF(slots);
     drop(bytes, 5);
     drop(blocks, 5);
@@ -2859,34 +2883,6 @@ static NOINLINE int weights_plain(const float *restrict w, long long rows, doubl
         bad |= (x[0] < 0.0f) | (x[1] < 0.0f) | (x[2] < 0.0f) | (x[3] < 0.0f) | (s == 0.0) | (fabs(s - 1.0) > tol);
     }
     return !bad;
-}
-
-/* The bytes of each item of the list ``buffers`` held in *views (an array allocated here; *held of them held) and
- * their lengths as a new list *lens, for gltf_run: 1; 0 when one is not a buffer (the caller declines); -1 when an
- * allocation fails (an error set).  let_go(*views, *held, *lens) releases them, whatever this returned. */
-static int hold_buffers(PyObject *buffers, Py_buffer **views, Py_ssize_t *held, PyObject **lens) {
-    const Py_ssize_t nb = PyList_GET_SIZE(buffers);
-    *held = 0;
-    *lens = PyList_New(nb);
-    *views = malloc((size_t)(nb ? nb : 1) * sizeof(Py_buffer));
-    if (!*lens || !*views) {
-        if (!PyErr_Occurred()) PyErr_NoMemory();
-        return -1;
-    }
-    for (Py_ssize_t b = 0; b < nb; b++) {
-        PyObject *len;
-        if (PyObject_GetBuffer(PyList_GET_ITEM(buffers, b), &(*views)[b], PyBUF_SIMPLE) < 0) return 0;
-        *held = b + 1;
-        if (!(len = PyLong_FromSsize_t((*views)[b].len))) return -1;
-        PyList_SET_ITEM(*lens, b, len);
-    }
-    return 1;
-}
-
-static void let_go(Py_buffer *views, Py_ssize_t held, PyObject *lens) {
-    for (Py_ssize_t b = 0; b < held; b++) PyBuffer_Release(&views[b]);
-    free(views);
-    Py_XDECREF(lens);
 }
 
 /* gltf_primitive(prim, name, accessors, views, buffers, tol, rows, made): the Scene mesh Reader.primitive makes of
