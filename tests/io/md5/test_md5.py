@@ -588,19 +588,16 @@ def test_corpus_files_read_the_same_by_both_readers() -> None:
 
 
 @compiled
-def test_the_whole_file_mesh_reader_reads_the_corpus_as_the_reference() -> None:
-    for kind, text in _corpus_texts():
-        if kind == "mesh":
-            assert _whole_mesh(text, parse._md5mesh(parse.Tokens(text, None))), "md5_mesh gave up on a corpus file"
-            _assert_same(read_md5mesh(text), parse._md5mesh(parse.Tokens(text, None)), "read_md5mesh")
-
-
-@compiled
-def test_the_whole_file_anim_reader_reads_the_corpus_as_the_reference() -> None:
-    for kind, text in _corpus_texts():
-        if kind == "anim":
-            assert _whole_anim(text, parse._md5anim(parse.Tokens(text, None))), "md5_anim gave up on a corpus file"
-            _assert_same(read_md5anim(text), parse._md5anim(parse.Tokens(text, None)), "read_md5anim")
+@pytest.mark.parametrize("kind", ["mesh", "anim"])
+def test_the_whole_file_reader_reads_the_corpus_as_the_reference(kind: str) -> None:
+    """md5_mesh / md5_anim read every corpus file of the kind (never giving up) as the token reference does."""
+    whole, reference, public = ((_whole_mesh, parse._md5mesh, read_md5mesh) if kind == "mesh" else
+                                (_whole_anim, parse._md5anim, read_md5anim))
+    texts = [text for k, text in _corpus_texts() if k == kind]
+    assert texts, f"no corpus md5{kind}"
+    for text in texts:
+        assert whole(text, reference(parse.Tokens(text, None))), f"md5_{kind} gave up on a corpus file"
+        _assert_same(public(text), reference(parse.Tokens(text, None)), f"read_md5{kind}")
 
 
 # ANIM edits the reference reads in the usual way (md5_anim reads each as it does), then edits it reports or reads in
