@@ -442,6 +442,7 @@ static PyObject *dae_strip(PyObject *self, PyObject *args);  /* COLLADA: at the 
 static PyObject *dae_numbers(PyObject *self, PyObject *args);
 static PyObject *xml_counts(PyObject *self, PyObject *data);
 static PyObject *dae_folded(PyObject *self, PyObject *args);  /* at the end of the file */
+static PyObject *dae_fan(PyObject *self, PyObject *args);
 static PyObject *md5_mesh(PyObject *self, PyObject *args);  /* MD5: at the end of the file */
 static PyObject *md5_anim(PyObject *self, PyObject *text);
 static PyObject *md5_tracks(PyObject *self, PyObject *args);
@@ -528,6 +529,7 @@ static PyMethodDef methods[] = {
     {"dae_numbers", dae_numbers, METH_VARARGS, "decimals(data[start:end], False, integer), read in place."},
     {"xml_counts", xml_counts, METH_O, "(data.count(b'<'), b'</', b'=\"', b\"='\"): the counts of an XML tree's size."},
     {"dae_folded", dae_folded, METH_VARARGS, "The polygons whose fan folds over itself (collada.geometry.fix_concave)."},
+    {"dae_fan", dae_fan, METH_VARARGS, "The fan triangles of polygons packed back to back (collada.geometry._fan), or None."},
     {"md5_mesh", md5_mesh, METH_VARARGS, "A whole .md5mesh's joints and meshes as bytearrays, or None."},
     {"md5_anim", md5_anim, METH_O, "A whole .md5anim's hierarchy, bounds, base frame and frames as bytearrays, or None."},
     {"md5_tracks", md5_tracks, METH_VARARGS, "An md5anim clip's translation and rotation key blocks, or None."},
@@ -1347,6 +1349,55 @@ done:
     return out;
 }
 
+
+/*   dae_fan(sizes, total) -> bytearray of T x 3 int64 (the fan triangles), or None
+ *
+ * animkit/io/collada/geometry.py's ``_fan(sizes)[0]`` (the reference) for polygons of ``sizes`` (int64 (F,)) corners
+ * packed back to back: polygon f, its first corner c = sizes[0] + ... + sizes[f - 1], gives max(sizes[f] - 2, 0)
+ * triangles (c, c + 1, c + 2), (c, c + 2, c + 3) ...  None where a size is negative or the sizes do not add up to
+ * ``total`` (the caller raises its error; the partial sums are compared with ``total`` as they grow, so none
+ * overflows), or where the triangles' bytes would pass PY_SSIZE_T_MAX (sizes no file's rows reach); ValueError for
+ * a buffer that is not whole int64 values or a negative total. */
+
+static PyObject *dae_fan(PyObject *self, PyObject *args) {
+    (void)self;
+    Py_buffer sizes;
+    Py_ssize_t total;
+    if (!PyArg_ParseTuple(args, "y*n", &sizes, &total)) return NULL;
+    PyObject *out = NULL;
+    if (sizes.len % 8 || total < 0) {
+        PyErr_SetString(PyExc_ValueError, "dae_fan: an int64 (F,) buffer and a total >= 0");
+        goto done;
+    }
+    const int64_t *S = sizes.buf;
+    Py_ssize_t nf = sizes.len / 8, sum = 0, nt = 0;
+    for (Py_ssize_t f = 0; f < nf; f++) {
+        if (S[f] < 0 || S[f] > total - sum) goto declined;
+        sum += (Py_ssize_t)S[f];
+        nt += S[f] > 2 ? (Py_ssize_t)S[f] - 2 : 0;
+    }
+    if (sum != total || nt > PY_SSIZE_T_MAX / 24) goto declined;  /* (nt <= total: the caller's rows) */
+    out = PyByteArray_FromStringAndSize(NULL, nt * 24);
+    if (!out) goto done;
+    int64_t *T = (int64_t *)PyByteArray_AS_STRING(out);
+    int64_t first = 0;
+    for (Py_ssize_t f = 0; f < nf; f++) {
+        for (int64_t k = 1; k + 1 < S[f]; k++) {
+            T[0] = first;
+            T[1] = first + k;
+            T[2] = first + k + 1;
+            T += 3;
+        }
+        first += S[f];
+    }
+    goto done;
+declined:
+    out = Py_None;
+    Py_INCREF(out);
+done:
+    PyBuffer_Release(&sizes);
+    return out;
+}
 
 /*   md5_mesh(text, max_slots_base, slots_per_record) -> (commandline, names, parents, joints, meshes)
  *                                                    -> None   when the fast path does not read the text

@@ -18,6 +18,9 @@ def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
 
 def dae_folded(positions: bytes, tri: bytes, sizes: bytes, points: bytes = ..., /) -> bytearray | None:
     """One flag a polygon: whether its fan folds over itself (``collada.geometry.fix_concave``'s test), or None."""
+
+def dae_fan(sizes: bytes, total: int, /) -> bytearray | None:
+    """``collada.geometry._fan(sizes)[0]``'s int64 (T, 3) triangles, or None (a negative size, or not ``total``)."""
 def md5_mesh(text: str | bytes, max_slots_base: int, slots_per_record: int, /) -> tuple[
         str, list[str], bytearray, bytearray, list[tuple[str, bytearray, bytearray, bytearray]]] | None:
     """(commandline, names, int64 parents, float64 joints, [(shader, verts, tris, weights)]) of a whole .md5mesh

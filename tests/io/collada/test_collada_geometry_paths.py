@@ -10,9 +10,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from animkit.errors import FormatError
 from animkit.io.collada import geometry, xmlsafe
 from animkit.io.collada.document import read_document
 from animkit.io.collada.geometry import _fan, _unique_keys, fix_concave, unique_rows
+from animkit.io.collada.reader import Source
 from helpers import corpus_dir
 
 
@@ -100,6 +102,71 @@ def test_fan_rows() -> None:
     assert face.tolist() == [0, 1, 1, 1, 3, 3]
 
 
+def test_compiled_fan_equals_the_reference_fan() -> None:
+    """``_numtext.dae_fan`` (``fan_triangles``) against ``_fan`` on random polygon sizes (0, 1 and 2 corners among
+    them, runs of triangles, big polygons): the same int64 (T, 3) triangles; a negative size, sizes adding up to
+    another total, or one past it (2**62, which would overflow a sum): None."""
+    if geometry._FAN is None:
+        pytest.skip("animkit.io._numtext is not built")
+    rng = np.random.default_rng(31)
+    cases = [np.zeros(0, np.int64), np.array([3], np.int64), np.array([0, 1, 2], np.int64), np.full(50, 3, np.int64)]
+    for _ in range(200):
+        pool = [0, 1, 2, 3, 3, 3, 4, 5, 8, int(rng.integers(9, 300))]
+        cases.append(rng.choice(pool, int(rng.integers(1, 120))).astype(np.int64))
+    for sizes in cases:
+        want = _fan(sizes)[0]
+        got = geometry.fan_triangles(sizes, int(sizes.sum()))
+        assert got is not None and got.dtype == want.dtype and got.shape == want.shape
+        assert np.array_equal(got, want)
+        if sizes.size:
+            assert geometry.fan_triangles(sizes, int(sizes.sum()) + 1) is None
+            assert geometry.fan_triangles(sizes, int(sizes.sum()) - 1) is None
+    for bad in ([3, -1, 4], [-3, 6], [3, 2**62, -2**62], [2**62, 3]):
+        sizes = np.array(bad, np.int64)
+        assert geometry.fan_triangles(sizes, int(sizes.sum())) is None
+        assert geometry.fan_triangles(sizes, 6) is None
+    assert geometry.fan_triangles(np.array([3, 4], np.int32), 7) is None  # (not int64: the NumPy path)
+    assert geometry.fan_triangles(np.array([3, 9, 4], np.int64)[::2], 7) is None  # (not contiguous)
+
+
+def test_compiled_fan_refuses_wrong_arguments() -> None:
+    """``_numtext.dae_fan`` given what is not an int64 buffer and a count: TypeError / ValueError, never a crash."""
+    from animkit.io import _numtext
+
+    if geometry._FAN is None:
+        pytest.skip("animkit.io._numtext is not built")
+    sizes = np.array([3, 4], np.int64)
+    assert _numtext.dae_fan(sizes, 7) == np.array([[0, 1, 2], [3, 4, 5], [3, 5, 6]], np.int64).tobytes()
+    assert _numtext.dae_fan(sizes.tobytes(), 7) is not None and _numtext.dae_fan(b"", 0) == bytearray()
+    for args in ((sizes,), (sizes, 7, 1), ("3 4", 7), ([3, 4], 7), (None, 7), (sizes, "7"), (sizes, 7.0),
+                 (sizes, 2**70)):
+        with pytest.raises((TypeError, OverflowError)):
+            _numtext.dae_fan(*args)
+    for args in ((sizes.tobytes()[:-1], 7), (sizes, -1)):
+        with pytest.raises(ValueError):
+            _numtext.dae_fan(*args)
+    with pytest.raises((TypeError, BufferError, ValueError)):
+        _numtext.dae_fan(np.array([3, 9, 4], np.int64)[::2], 7)
+
+
+def test_gather_of_every_row_in_order_is_the_cast_source() -> None:
+    """``_gather`` with an index naming every row once, in order (no gather: the source cast), and with any other
+    index: the rows of the source cast, float32, the same bytes; an index outside the source: its error."""
+    rng = np.random.default_rng(37)
+    for n in (0, 1, 2, 7, 40):
+        values = rng.random((n, 3)) * 10.0 ** rng.integers(-30, 30, (n, 3))
+        src = Source("s", values, None, 3, [], "float")
+        for index in (np.arange(n), np.arange(n)[::-1].copy(), np.arange(n)[: max(n - 1, 0)], rng.integers(0, max(n, 1), 3 * n)):
+            if n == 0 and index.size:
+                continue
+            got = geometry._gather(src, index.astype(np.int64), "<p>", None, True)
+            want = values.astype(np.float32).take(index, axis=0)
+            assert got.dtype == want.dtype and got.shape == want.shape and got.tobytes() == want.tobytes()
+            assert np.array_equal(geometry._gather(src, index.astype(np.int64), "<p>", None), values.take(index, axis=0))
+    with pytest.raises(FormatError, match="index 3 is outside"):
+        geometry._gather(Source("s", np.zeros((3, 3)), None, 3, [], "float"), np.array([0, 1, 3]), "<p>", None, True)
+
+
 def test_distinct_rows_equal_unique_rows() -> None:
     """Rows in order (each its own vertex: one arange for both), shuffled, repeated, with spans past 2**62 (the
     compiled dedup declines, unique_rows sorts the rows) and negative: unique_rows' values."""
@@ -148,7 +215,7 @@ def _increasing_keys(rows: np.ndarray) -> bool:
 
 def test_build_part_is_the_same_without_the_compiled_steps(monkeypatch: pytest.MonkeyPatch) -> None:
     """Every corpus primitive: the same part with the compiled steps (``distinct_rows``' dedup, ``fix_concave``'s
-    fold test) and with the NumPy references alone."""
+    fold test, ``fan_triangles``) and with the NumPy references alone."""
     folder = corpus_dir() / "assimp" / "Collada"
     files = sorted(p for p in folder.iterdir() if p.suffix.lower() in (".dae", ".zae")) if folder.is_dir() else []
     if not files:
@@ -167,6 +234,7 @@ def test_build_part_is_the_same_without_the_compiled_steps(monkeypatch: pytest.M
                 with monkeypatch.context() as m:
                     m.setattr(geometry, "_COMPILED", [None])
                     m.setattr(geometry, "_FOLDED", None)
+                    m.setattr(geometry, "_FAN", None)
                     want = geometry.build_part(geom, prim, path)
                 got = geometry.build_part(geom, prim, path)
                 if want is None:

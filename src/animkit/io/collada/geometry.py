@@ -41,6 +41,8 @@ except ImportError:  # pragma: no cover - depends on the build
 _FOLDED: Callable[..., bytearray | None] | None = (
     getattr(_numtext, "dae_folded", None) if COMPILED else None)
 """The compiled fold test of ``fix_concave`` (``_numtext.dae_folded``), when built and not disabled."""
+_FAN: Callable[[np.ndarray, int], bytearray | None] | None = getattr(_numtext, "dae_fan", None) if COMPILED else None
+"""The compiled ``_fan`` triangles (``_numtext.dae_fan``), when built and not disabled."""
 
 MAX_EAR_CLIP = 256
 MAX_UV_SETS = 8  # TEXCOORD inputs a primitive reads (in document order); further ones are not read
@@ -63,14 +65,26 @@ class Part:
 
 
 def _corners(prim: Primitive, stride: int, path: SourcePath) -> tuple[np.ndarray, np.ndarray]:
-    """(N, stride) index rows of all corners and (P,) corners per <p> list."""
+    """(N, stride) index rows of all corners (a view of a lone <p>: no copy) and (P,) corners per <p> list."""
     sizes = []
     for p in prim.p:
         if p.shape[0] % stride:
             raise FormatError(f"{prim.where}: a <p> holds {p.shape[0]} indices, not a multiple of {stride} inputs", path)
         sizes.append(p.shape[0] // stride)
-    rows = np.concatenate(prim.p).reshape(-1, stride) if prim.p else np.zeros((0, stride), np.int64)
+    if len(prim.p) == 1:
+        rows = prim.p[0].reshape(-1, stride)
+    else:
+        rows = np.concatenate(prim.p).reshape(-1, stride) if prim.p else np.zeros((0, stride), np.int64)
     return rows, np.array(sizes, np.int64)
+
+
+def fan_triangles(sizes: np.ndarray, total: int) -> np.ndarray | None:
+    """``_fan(sizes)[0]`` by the compiled ``_numtext.dae_fan`` (int64 sizes); None where it is not built (or
+    disabled) or where a size is negative or the sizes do not add up to ``total`` (the caller's checks then)."""
+    if _FAN is None or sizes.dtype != np.int64 or not sizes.flags.c_contiguous:
+        return None
+    fan = _FAN(sizes, total)
+    return None if fan is None else np.frombuffer(fan, np.int64).reshape(-1, 3)
 
 
 def _fan(sizes: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -115,26 +129,34 @@ def triangles_of(prim: Primitive, sizes: np.ndarray, total: int, path: SourcePat
         polys = sizes if prim.kind == "polygons" else prim.vcount
         if polys is None:
             raise FormatError(f"{prim.where}: a polylist has no <vcount>", path)
+        fan = fan_triangles(polys, total)
+        if fan is not None:
+            return fan, polys
         if (polys < 0).any() or int(polys.sum()) != total:
             raise FormatError(f"{prim.where}: the vcounts add up to {int(polys.sum())} corners, <p> has {total}", path)
         return _fan(polys)[0], polys
     if prim.kind == "tristrips":
         return _strips(sizes), None
     if prim.kind == "trifans":
-        return _fan(sizes)[0], None
+        fan = fan_triangles(sizes, total)
+        return _fan(sizes)[0] if fan is None else fan, None
     return np.zeros((0, 3), np.int64), None
 
 
 def _gather(src: Source, index: np.ndarray, where: str, path: SourcePath, single: bool = False) -> np.ndarray:
     """The source's rows ``index`` names (checked against it); with ``single``, as float32 (what the Mesh keeps: the
     rows of the source cast, the same numbers as the rows cast), the source cast first where it has fewer than twice
-    as many rows (less to write than float64 rows and their cast)."""
+    as many rows (less to write than float64 rows and their cast), and no gather where ``index`` names every row
+    once, in order."""
     values = src.values
     if values is None:
         raise FormatError(f"{where}: source {src.id!r} is not numbers", path)
-    if index.size and (index.min() < 0 or index.max() >= values.shape[0]):
+    low, high = (int(index.min()), int(index.max())) if index.size else (0, -1)
+    if low < 0 or high >= values.shape[0]:
         bad = int(index[(index < 0) | (index >= values.shape[0])][0])
         raise FormatError(f"{where}: index {bad} is outside source {src.id!r} (0..{values.shape[0] - 1})", path)
+    if single and low == 0 and high == index.shape[0] - 1 == values.shape[0] - 1 and _increasing(index):
+        return values.astype(np.float32)  # (every row once, in order: the rows cast, with no gather)
     if single and values.shape[0] <= 2 * index.shape[0]:
         values = values.astype(np.float32)
     picked: np.ndarray = values.take(index, axis=0)  # values[index], several times faster for rows
@@ -305,13 +327,12 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
     ``points``, vertex v's position is ``positions[points[v]]`` (no row gathered per vertex for the compiled test)."""
     if not (sizes > 3).any():
         return tri
-    ntri = np.maximum(sizes - 2, 0)
-    starts = np.cumsum(ntri) - ntri
     folded = folded_compiled(positions, tri, sizes, points) if compiled else None
     if folded is None:
         if points is not None:  # (the reference takes each vertex's position)
             positions, points = positions.take(points, axis=0), None
-        folded = folded_polygons(positions, tri, sizes, ntri, starts)
+        ntri = np.maximum(sizes - 2, 0)
+        folded = folded_polygons(positions, tri, sizes, ntri, np.cumsum(ntri) - ntri)
     return clip_folded(positions, tri, sizes, folded, report, points)
 
 
