@@ -324,6 +324,16 @@ def test_morph_targets_and_weight_channel(method: str, target_z: float, expected
     np.testing.assert_allclose(frame.meshes[0].positions[:, 2], expected_z, atol=1e-6)
 
 
+def test_a_morph_of_no_targets_gives_a_mesh_without_targets() -> None:
+    """A ``<morph>`` naming no target (a fuzz finding: NumPy's reshape of no deltas raised ValueError): the base
+    mesh, its (0, V, 3) targets none."""
+    doc = w.document(geometries=quad_geometry(), controllers=w.morph("mo", "quad", [], [], "NORMALIZED"),
+                     nodes='<node id="n"><instance_controller url="#mo"/></node>')
+    mesh = load(doc).meshes[0]
+    assert mesh.num_vertices == 4 and mesh.num_morph_targets == 0 and mesh.target_names == []
+    np.testing.assert_array_equal(mesh.positions, QUAD.astype(np.float32))
+
+
 def test_up_axis_and_unit_on_the_root() -> None:
     nodes = '<node id="n"><translate sid="t">1 2 3</translate></node>'
     for axis, expected in (("Z_UP", [1, 3, -2]), ("X_UP", [-2, 1, 3]), ("Y_UP", [1, 2, 3])):

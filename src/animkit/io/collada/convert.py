@@ -295,7 +295,8 @@ class Builder:
                                   self.path)
             d = pos - base if morph.method == "NORMALIZED" else pos
             deltas.append(d[part.source_vertex])
-        mesh.set_morph_targets(np.asarray(deltas, np.float32).reshape(len(deltas), -1, 3), None, list(morph.targets))
+        mesh.set_morph_targets(np.asarray(deltas, np.float32).reshape(len(deltas), part.source_vertex.shape[0], 3), None,
+                               list(morph.targets))
         mesh.extras["default_weights"] = morph.weights.tolist()
         mesh.extras["morph_method"] = morph.method
 
