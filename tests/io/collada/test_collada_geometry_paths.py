@@ -271,7 +271,8 @@ def _random_polygons(rng: np.random.Generator, trial: int) -> tuple[np.ndarray, 
 
 def test_compiled_fold_test_flags_the_polygons_the_reference_flags() -> None:
     """``_numtext.dae_folded`` against ``folded_polygons`` (fan_normals, np.bincount / np.einsum sums), and
-    ``fix_concave`` with and without it, on random polygons: the same polygons, triangles and report."""
+    ``fix_concave`` with and without it, in place or not, on random polygons: the same polygons, triangles and
+    report."""
     if geometry._FOLDED is None:
         pytest.skip("animkit.io._numtext is not built")
     rng = np.random.default_rng(29)
@@ -289,6 +290,11 @@ def test_compiled_fold_test_flags_the_polygons_the_reference_flags() -> None:
         a = fix_concave(positions, tri, sizes, mine)
         b = fix_concave(positions, tri, sizes, theirs, compiled=False)
         assert a.dtype == b.dtype and np.array_equal(a, b) and mine == theirs
+        for compiled in (True, False):  # written into the caller's own array: the same triangles and report
+            own = tri.copy()
+            mine_too: dict[str, int] = {}
+            d = fix_concave(positions, own, sizes, mine_too, compiled=compiled, in_place=True)
+            assert d is own and np.array_equal(d, a) and mine_too == mine
         # through points (each vertex's row of a shuffled, larger table): the same triangles and report
         rows = rng.permutation(positions.shape[0] + 7)
         table = np.zeros((rows.shape[0], 3), positions.dtype)

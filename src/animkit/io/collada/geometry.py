@@ -298,7 +298,8 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
     if polys is not None:  # (the fold test in float64: the source's rows, through each vertex's row)
         source = geom.sources[pos_input.source].values
         assert source is not None  # (_gather has read it)
-        part.indices = fix_concave(source[:, :3], part.indices, polys, part.report, points=part.source_vertex)
+        part.indices = fix_concave(source[:, :3], part.indices, polys, part.report, points=part.source_vertex,
+                                   in_place=True)  # (part.indices: this function's own array)
     part.report.update({"triangles": int(part.indices.shape[0]), "holes_dropped": prim.holes})
     return part
 
@@ -320,11 +321,12 @@ def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]
 
 
 def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, report: dict[str, int],
-                compiled: bool = True, points: np.ndarray | None = None) -> np.ndarray:
+                compiled: bool = True, points: np.ndarray | None = None, in_place: bool = False) -> np.ndarray:
     """Replace the fans (``tri``, vertex numbers, in fan order) of polygons that fold over themselves
     by ear-clipped triangles.  At most ``EAR_CLIP_BUDGET`` corners a part are ear-clipped.  The test is the
     compiled ``_numtext.dae_folded`` where built (and ``compiled``), else ``folded_polygons``, the reference.  With
-    ``points``, vertex v's position is ``positions[points[v]]`` (no row gathered per vertex for the compiled test)."""
+    ``points``, vertex v's position is ``positions[points[v]]`` (no row gathered per vertex for the compiled test);
+    with ``in_place`` (the caller's own ``tri``) the clipped triangles are written into ``tri`` (no copy)."""
     if not (sizes > 3).any():
         return tri
     folded = folded_compiled(positions, tri, sizes, points) if compiled else None
@@ -333,17 +335,19 @@ def fix_concave(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, repor
             positions, points = positions.take(points, axis=0), None
         ntri = np.maximum(sizes - 2, 0)
         folded = folded_polygons(positions, tri, sizes, ntri, np.cumsum(ntri) - ntri)
-    return clip_folded(positions, tri, sizes, folded, report, points)
+    return clip_folded(positions, tri, sizes, folded, report, points, in_place)
 
 
 def clip_folded(positions: np.ndarray, tri: np.ndarray, sizes: np.ndarray, folded: np.ndarray,
-                report: dict[str, int], points: np.ndarray | None = None) -> np.ndarray:
+                report: dict[str, int], points: np.ndarray | None = None, in_place: bool = False) -> np.ndarray:
     """``fix_concave`` past its fold test: the fans of the ``folded`` polygons (increasing) replaced by ear-clipped
-    triangles about their Newell normals; with ``points``, vertex v's position is ``positions[points[v]]``."""
+    triangles about their Newell normals; with ``points``, vertex v's position is ``positions[points[v]]``; with
+    ``in_place``, written into ``tri`` (each polygon's fan is read before its own rows, and no other's, are
+    written)."""
     if folded.size == 0:
         return tri
     budget = EAR_CLIP_BUDGET
-    out = tri.copy()
+    out = tri if in_place else tri.copy()
     ntri = np.maximum(sizes - 2, 0)
     starts = np.cumsum(ntri) - ntri
     for f in folded.tolist():
