@@ -191,17 +191,29 @@ def test_compiled_unique_corners_equal_unique_rows_on_random_columns() -> None:
 
 @needs_fbxbin
 def test_compiled_unique_corners_equal_unique_rows_on_the_corpus_meshes(monkeypatch) -> None:
-    """The corner keys of every mesh of every corpus FBX (control point, normal, UV sets, colour, material)."""
-    seen: list[list[np.ndarray]] = []
-    monkeypatch.setattr(geometry, "unique_corners", lambda columns: (seen.append(columns), unique_rows(
-        np.stack(columns, axis=1)))[1])
+    """The corner keys of every mesh of every corpus FBX (control point, normal, UV sets, colour, material): the
+    compiled unique_corners, and the first and inverse ``_fbxbin.mesh_columns`` finds itself (over its own bounds in
+    place of the columns' spans), both equal unique_rows'."""
+    seen: list[tuple[list[np.ndarray], tuple[np.ndarray, np.ndarray] | None]] = []
+    split = geometry._split
+
+    def spy(positions, c, layers, columns, material, tri, face, compiled=False, unique=None):
+        seen.append(([*columns, material], unique))
+        return split(positions, c, layers, columns, material, tri, face, compiled, unique)
+
+    monkeypatch.setattr(geometry, "_split", spy)
     for path in sorted(p for p in (corpus_dir() / "assimp" / "FBX").rglob("*") if p.suffix.lower() == ".fbx"):
         doc = parse(path.read_bytes(), path)
         for geo in (o for o in doc.objects.values() if o.cls == "Geometry" and o.kind in ("Mesh", "")):
             if geo.node.child("Vertices") is not None:
                 geometry.read_mesh(geo, doc.where)
-    assert len(seen) > 30 and sum(c[0].shape[0] for c in seen) > 50000
-    assert all(_same_unique(columns) for columns in seen)
+    assert len(seen) > 30 and sum(c[0].shape[0] for c, _ in seen) > 50000
+    assert all(_same_unique(columns) for columns, _ in seen)
+    found = [(columns, unique) for columns, unique in seen if unique is not None]
+    assert len(found) > 30
+    for columns, (first, inverse) in found:
+        want = unique_rows(np.stack(columns, axis=1))
+        assert np.array_equal(first, want[0]) and np.array_equal(inverse, want[1])
 
 
 def _curves_of(root: FBXNode) -> list[document.Obj]:
@@ -273,3 +285,35 @@ def test_compiled_properties_flatten_number_runs_as_flat_does() -> None:
     assert all(_same_value(got[k], want[k]) for k in want)
     assert want["a"] == [0, 1, 2] and type(want["a"][0]) is int and len(want["b"]) == 65 and want["g"] == [2.5, 3.5]
     assert isinstance(want["c"][0], np.ndarray) and isinstance(want["d"][0], np.ndarray) and want["e"] == [7, 0, 1]
+
+
+@needs_fbxbin
+def test_compiled_node_reads_leave_other_node_classes_to_getattr() -> None:
+    """_fbxbin reads an FBXNode's name, props and children straight from its slots; a subclass whose ``props`` is a
+    property, and a plain namespace, are read by getattr, as ``tree.python_properties`` reads them, and so are the
+    objects and connections of such records."""
+    import types
+
+    from animkit.io.fbx import tree
+
+    class Shown(FBXNode):
+        @property  # type: ignore[override]
+        def props(self) -> list[object]:
+            return ["a", "t", "", "", 5]
+
+        @props.setter
+        def props(self, value: list[object]) -> None:
+            pass
+
+    block = FBXNode("Properties70", [], [Shown("P", ["no", "t", "", "", 1]),
+                                         types.SimpleNamespace(name="P", props=["b", "t", "", "", 2.5], children=[])])
+    node = types.SimpleNamespace(name="Model", props=[1, "M\x00\x01Model", "Mesh"], children=[block])
+    assert tree._fbxbin_properties(node) == tree.python_properties(node) == {"a": [5], "b": [2.5]}  # type: ignore[arg-type]
+    got: dict[object, document.Obj] = {}
+    binary._fbxbin.objects([node], {}, document.Obj, document.SCENE_ROOT_6, np.ndarray, flat, got, [])
+    assert got[1].name == "M" and got[1].props == {"a": [5], "b": [2.5]}
+    links = types.SimpleNamespace(name="C", props=["OO", 1, 0], children=[])
+    children: document.Links = {}
+    parents: document.Links = {}
+    binary._fbxbin.connections([links], document.SCENE_ROOT_6, children, parents, np.ndarray, flat)
+    assert children == {0: [(1, None)]} and parents == {1: [(0, None)]}

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from animkit.errors import FormatError
-from animkit.io.collada.geometry import folded_compiled
+from animkit.io.collada.geometry import folded_compiled, unique_rows
 from animkit.io.fbx import binary, geometry, parse
 from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where
@@ -144,6 +144,25 @@ def test_compiled_corner_split_refuses_bad_block_and_specs() -> None:
     block = np.empty(9 * 3, np.int64)
     assert geometry._COMPILED_MESH(pvi, 3, [], (2, np.array([5], np.int64)), block) == (1, 1)
     assert block[:3].tolist() == [0, 1, 2] and block[15:18].tolist() == [0, 1, 2] and block[24:].tolist() == [5, 5, 5]
+    with pytest.raises(ValueError):
+        geometry._COMPILED_MESH(pvi, 3, [], (3, None), np.empty(10 * 3, np.int64), True)  # dedup: one column short
+
+
+@needs_mesh
+def test_compiled_corner_split_dedup_equals_unique_rows_or_declines() -> None:
+    """With ``dedup`` the corners' first and inverse after the columns, those of unique_rows over the columns points,
+    layers, material; V = -1, nothing written there, where num_points x the layers' rows reach 2**62."""
+    pvi = np.array([0, 1, ~2, 2, 1, ~0, 0, 1, ~2], np.int64)
+    layers = [(1, np.array([1, 0, 1], np.int64), 2), (3, None, 3)]  # control point via a table; all the same
+    block = np.full(13 * 9, 77, np.int64)
+    p, t, v = geometry._COMPILED_MESH(pvi, 3, layers, (2, np.array([4, 0, 4], np.int64)), block, True)
+    assert (p, t, v) == (3, 3, 6)  # the first and last polygons the same corners
+    columns = [block[:9], block[8 * 9:9 * 9], block[9 * 9:10 * 9], block[10 * 9:11 * 9]]
+    first, inverse = unique_rows(np.stack(columns, axis=1))
+    assert block[11 * 9:11 * 9 + v].tolist() == first.tolist() and block[12 * 9:].tolist() == inverse.tolist()
+    block = np.full(12 * 9, 77, np.int64)
+    assert geometry._COMPILED_MESH(pvi, 2**61, [(1, None, 8)], (3, None), block, True) == (3, 3, -1)
+    assert (block[10 * 9:] == 77).all()
 
 
 # -- zlib arrays ------------------------------------------------------------------------------------------------

@@ -82,7 +82,7 @@
  * dtypes the binary walk gives).  None, for the reference to decide, where any such child has children, other
  * than one value, or a value that is not such an array.
  *
- *   mesh_columns(pvi, num_points, layers, material, block) -> (P, T), or None
+ *   mesh_columns(pvi, num_points, layers, material, block[, dedup]) -> (P, T), (P, T, V) with dedup, or None
  *
  * animkit/io/fbx/geometry.py's corner split (``corners_of``, ``fan``, ``_layer_index`` of each layer and
  * ``_material_index``: the references, which read the mesh again for their FormatError where this returns None)
@@ -93,6 +93,11 @@
  * polygon, starts (P), sizes (P), face (T), triangles (3T, corner numbers), one index column per layer (its
  * value row, D for a missing value), the material slot of each corner.  None, nothing trusted, where a control
  * point reaches ``num_points``, an index passes its table or its D rows, or a mapping or buffer is out of range.
+ * With ``dedup`` true the block holds (11 + len(layers)) x n values: after the material slots, ``unique_corners`` of
+ * the columns points, layers, material (first: V values, then inverse: n), its keys summed over the bounds known
+ * here (points below num_points, a layer's rows 0 .. D, slots 0 .. the largest) where unique_corners takes each
+ * column's span: the same order of the same rows, so the same first and inverse; V = -1, those two not written,
+ * where the bounds' product reaches 2**62 (or n 2**31).
  */
 #define PY_SSIZE_T_CLEAN
 #include <Python.h>
@@ -141,6 +146,20 @@ static int node_slots(PyObject *cls, Py_ssize_t at[4]) {
     slots_ok = ok;
     memcpy(slots_at, at, sizeof slots_at);
     return ok;
+}
+
+/* ``node.name`` (field 0), ``.props`` (1), ``.children`` (2) or ``.where`` (3), a new reference: read from its slot where
+ * the node is an instance of the class ``node_slots`` last found slotted (its version tag unchanged, attribute
+ * lookup the generic one: what getattr then reads), else PyObject_GetAttr. */
+static PyObject *node_attr(PyObject *node, int field) {
+    PyTypeObject *t = Py_TYPE(node);
+    if ((PyObject *)t == slots_cls && slots_ok && PyType_HasFeature(t, Py_TPFLAGS_VALID_VERSION_TAG) &&
+        t->tp_version_tag == slots_tag && t->tp_getattro == PyObject_GenericGetAttr) {
+        PyObject *v = *(PyObject **)((char *)node + slots_at[field]);
+        if (v) return Py_NewRef(v);
+    }
+    PyObject *names[4] = {S_NAME, S_PROPS, S_CHILDREN, S_WHERE};
+    return PyObject_GetAttr(node, names[field]);
 }
 
 /* A node: ``node_cls(name, props, children, where)`` as its dataclass __init__ makes it (the four attributes
@@ -608,12 +627,23 @@ done:
 
 static PyObject *S_TOLIST, *S_SHAPE_ATTR, *S_NDIM_ATTR;  /* made at import */
 
+/* isinstance(p, cls), where the values of the trees are mostly exact ints, floats, strs, bytes and bools: for those
+ * and a class whose type is ``type`` (no __instancecheck__ of a metaclass), PyType_IsSubtype, the answer
+ * PyObject_IsInstance gives after looking up ``p.__class__`` (which such instances cannot change) for nothing. */
+static int is_instance(PyObject *p, PyObject *cls) {
+    PyTypeObject *t = Py_TYPE(p);
+    if (PyType_CheckExact(cls) && (t == &PyLong_Type || t == &PyFloat_Type || t == &PyUnicode_Type ||
+                                   t == &PyBytes_Type || t == &PyBool_Type))
+        return PyType_IsSubtype(t, (PyTypeObject *)cls);
+    return PyObject_IsInstance(p, cls);
+}
+
 /* ``flat(props)`` of a list holding an array: each 1-D array of at most 64 values by its ``tolist()``. */
 static PyObject *flat_list(PyObject *props, PyObject *ndarray) {
     PyObject *out = PyList_New(0);
     for (Py_ssize_t i = 0; out && i < PyList_GET_SIZE(props); i++) {
         PyObject *p = PyList_GET_ITEM(props, i);
-        int is_array = PyObject_IsInstance(p, ndarray), short_run = 0;
+        int is_array = is_instance(p, ndarray), short_run = 0;
         if (is_array < 0) { Py_CLEAR(out); break; }
         if (is_array) {
             PyObject *ndim = PyObject_GetAttr(p, S_NDIM_ATTR), *shape = ndim ? PyObject_GetAttr(p, S_SHAPE_ATTR) : NULL;
@@ -644,7 +674,7 @@ static PyObject *flat_list(PyObject *props, PyObject *ndarray) {
 static PyObject *record_values(PyObject *props, PyObject *ndarray, PyObject *flat) {
     int plain = PyList_Check(props);
     for (Py_ssize_t i = 0; plain && i < PyList_GET_SIZE(props); i++) {
-        int is_array = PyObject_IsInstance(PyList_GET_ITEM(props, i), ndarray);
+        int is_array = is_instance(PyList_GET_ITEM(props, i), ndarray);
         if (is_array < 0) return NULL;
         if (is_array) plain = 0;
     }
@@ -663,7 +693,7 @@ static PyObject *properties(PyObject *self, PyObject *args) {
 }
 
 static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat) {
-    PyObject *out = PyDict_New(), *children = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *out = PyDict_New(), *children = node_attr(node, 2);
     PyObject *blocks[2] = {NULL, NULL};  /* the first Properties70, the first Properties60 */
     static const char *NAMES[2] = {"Properties70", "Properties60"};
     static const Py_ssize_t SKIP[2] = {4, 3};
@@ -671,7 +701,7 @@ static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat
     PyObject *seq = PySequence_Fast(children, "children is not a sequence");
     if (!seq) goto fail;
     for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
-        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = node_attr(c, 0);
         if (!name) { Py_DECREF(seq); goto fail; }
         for (int b = 0; b < 2; b++) {
             if (!blocks[b] && PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, NAMES[b]) == 0) {
@@ -684,22 +714,23 @@ static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat
     Py_DECREF(seq);
     for (int b = 0; b < 2; b++) {
         if (!blocks[b]) continue;
-        PyObject *kids = PyObject_GetAttr(blocks[b], S_CHILDREN);
+        PyObject *kids = node_attr(blocks[b], 2);
         PyObject *records = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
         Py_XDECREF(kids);
         if (!records) goto fail;
         for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(records); i++) {
-            PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(records, i), S_PROPS);
+            PyObject *props = node_attr(PySequence_Fast_GET_ITEM(records, i), 1);
             PyObject *vals = props ? record_values(props, ndarray, flat) : NULL;
             Py_XDECREF(props);
             if (!vals) { Py_DECREF(records); goto fail; }
-            Py_ssize_t n = PySequence_Size(vals);
+            int list = PyList_CheckExact(vals);  /* (the values of the binary and ASCII trees: their list fast paths) */
+            Py_ssize_t n = list ? PyList_GET_SIZE(vals) : PySequence_Size(vals);
             int rc = n < 0 ? -1 : 0;
             if (n > 0) {
-                PyObject *key = PySequence_GetItem(vals, 0);
+                PyObject *key = list ? Py_NewRef(PyList_GET_ITEM(vals, 0)) : PySequence_GetItem(vals, 0);
                 if (!key) rc = -1;
                 else if (PyUnicode_Check(key)) {
-                    PyObject *rest = PySequence_GetSlice(vals, SKIP[b], n);
+                    PyObject *rest = list ? PyList_GetSlice(vals, SKIP[b], n) : PySequence_GetSlice(vals, SKIP[b], n);
                     rc = rest ? PyDict_SetItem(out, key, rest) : -1;
                     Py_XDECREF(rest);
                 }
@@ -760,7 +791,7 @@ static PyObject *connections(PyObject *self, PyObject *args) {
     PyObject *seq = PySequence_Fast(records, "records is not a sequence");
     if (!seq) return NULL;
     for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
-        PyObject *props = PyObject_GetAttr(PySequence_Fast_GET_ITEM(seq, i), S_PROPS);
+        PyObject *props = node_attr(PySequence_Fast_GET_ITEM(seq, i), 1);
         PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
         Py_XDECREF(props);
         PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
@@ -803,6 +834,61 @@ static uint64_t mix64(uint64_t x) {
 
 #define KEY_LIMIT ((uint64_t)1 << 62)
 
+/* The distinct values of keys[0 .. n) (each in [0, 2**62)), in increasing order: first[r] the first i of the r-th,
+ * ids[i] the rank of keys[i] (``ids`` may be ``keys`` itself: each key is read before its id is written).  One
+ * hashing pass (open addressing, int32 slots) and a radix sort of the distinct keys, 11 bits a pass.  The count;
+ * -1 with MemoryError; -2 (nothing written) for n of 2**31 or more. */
+static Py_ssize_t rank_keys(int64_t *keys, Py_ssize_t n, int64_t *first, int64_t *ids) {
+    if (n <= 0 || n > INT32_MAX) return n <= 0 ? 0 : -2;
+    Py_ssize_t size = 16;
+    while (size < 2 * n) size *= 2;
+    int64_t *dkey = PyMem_Malloc(sizeof(int64_t) * 2 * (size_t)n), *dfirst = dkey ? dkey + n : NULL;
+    int32_t *slot = PyMem_Malloc(sizeof(int32_t) * (size_t)size);
+    int64_t *order = NULL;
+    Py_ssize_t count = 0;
+    if (!dkey || !slot) goto fail;
+    memset(slot, 0xff, sizeof(int32_t) * (size_t)size);
+    uint64_t mask = (uint64_t)size - 1, largest = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        int64_t k = keys[i];
+        uint64_t h = mix64((uint64_t)k) & mask;
+        while (slot[h] >= 0 && dkey[slot[h]] != k) h = (h + 1) & mask;
+        if (slot[h] < 0) {
+            slot[h] = (int32_t)count;
+            dkey[count] = k;
+            dfirst[count] = i;
+            if ((uint64_t)k > largest) largest = (uint64_t)k;
+            count++;
+        }
+        ids[i] = slot[h];
+    }
+    /* the distinct ids in increasing key order: least significant digit first */
+    order = PyMem_Malloc(sizeof(int64_t) * 3 * (size_t)count);
+    if (!order) goto fail;
+    int64_t *tmp = order + count, *rank = order + 2 * count, *sorted = order;
+    for (Py_ssize_t r = 0; r < count; r++) sorted[r] = r;
+    for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
+        Py_ssize_t hist[2049] = {0};
+        for (Py_ssize_t r = 0; r < count; r++) hist[(((uint64_t)dkey[sorted[r]] >> shift) & 2047) + 1]++;
+        for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
+        for (Py_ssize_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[sorted[r]] >> shift) & 2047]++] = sorted[r];
+        int64_t *swap = sorted;
+        sorted = tmp;
+        tmp = swap;
+    }
+    for (Py_ssize_t r = 0; r < count; r++) { rank[sorted[r]] = r; first[r] = dfirst[sorted[r]]; }
+    for (Py_ssize_t i = 0; i < n; i++) ids[i] = rank[ids[i]];
+    PyMem_Free(order);
+    PyMem_Free(dkey);
+    PyMem_Free(slot);
+    return count;
+fail:
+    PyMem_Free(dkey);
+    PyMem_Free(slot);
+    PyErr_NoMemory();
+    return -1;
+}
+
 static PyObject *unique_corners(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *columns, *first_obj, *inverse_obj;
@@ -814,7 +900,7 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     Py_buffer *views = m > 0 ? PyMem_Calloc((size_t)m, sizeof(Py_buffer)) : NULL;
     Py_buffer first_view = {0}, inverse_view = {0};
     int have_first = 0, have_inverse = 0;
-    int64_t *keys = NULL, *dkey = NULL, *dfirst = NULL, *order = NULL, *tmp = NULL, *rank = NULL, *slot = NULL;
+    int64_t *keys = NULL;
     Py_ssize_t steps[64];  /* each column's stride, in int64 values */
     if (!views) { if (m > 0) PyErr_NoMemory(); else PyErr_SetString(PyExc_ValueError, "no columns"); goto done; }
     if (m > 64) { PyErr_SetString(PyExc_ValueError, "at most 64 columns"); goto done; }
@@ -870,12 +956,7 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         if (i == n) { distinct = -2; goto done; }
     }
     keys = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
-    dkey = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
-    dfirst = PyMem_Malloc(sizeof(int64_t) * (size_t)n);
-    Py_ssize_t size = 16;
-    while (size < 2 * n) size *= 2;
-    slot = PyMem_Malloc(sizeof(int64_t) * (size_t)size);
-    if (!keys || !dkey || !dfirst || !slot) { PyErr_NoMemory(); goto done; }
+    if (!keys) { PyErr_NoMemory(); goto done; }
     for (Py_ssize_t i = 0; i < n; i++) keys[i] = 0;
     for (Py_ssize_t j = 0; j < m; j++) {
         const int64_t *c = (const int64_t *)views[j].buf;
@@ -885,54 +966,14 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
         else
             for (Py_ssize_t i = 0; i < n; i++) keys[i] += (c[i * step] - lows[j]) * bases[j];
     }
-
-    memset(slot, 0xff, sizeof(int64_t) * (size_t)size);
-    int64_t *id_of = (int64_t *)inverse_view.buf, count = 0;
-    uint64_t mask = (uint64_t)size - 1, largest = 0;
-    for (Py_ssize_t i = 0; i < n; i++) {
-        int64_t k = keys[i];
-        uint64_t h = mix64((uint64_t)k) & mask;
-        while (slot[h] >= 0 && dkey[slot[h]] != k) h = (h + 1) & mask;
-        if (slot[h] < 0) {
-            slot[h] = count;
-            dkey[count] = k;
-            dfirst[count] = i;
-            if ((uint64_t)k > largest) largest = (uint64_t)k;
-            count++;
-        }
-        id_of[i] = slot[h];
-    }
-    /* the distinct ids in increasing key order: least significant digit first, 11 bits a pass */
-    order = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
-    tmp = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
-    rank = PyMem_Malloc(sizeof(int64_t) * (size_t)count);
-    if (!order || !tmp || !rank) { PyErr_NoMemory(); goto done; }
-    for (int64_t r = 0; r < count; r++) order[r] = r;
-    for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
-        Py_ssize_t hist[2049] = {0};
-        for (int64_t r = 0; r < count; r++) hist[(((uint64_t)dkey[order[r]] >> shift) & 2047) + 1]++;
-        for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
-        for (int64_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[order[r]] >> shift) & 2047]++] = order[r];
-        int64_t *swap = order;
-        order = tmp;
-        tmp = swap;
-    }
-    int64_t *first = (int64_t *)first_view.buf;
-    for (int64_t r = 0; r < count; r++) { rank[order[r]] = r; first[r] = dfirst[order[r]]; }
-    for (Py_ssize_t i = 0; i < n; i++) id_of[i] = rank[id_of[i]];
-    distinct = count;
+    distinct = rank_keys(keys, n, (int64_t *)first_view.buf, (int64_t *)inverse_view.buf);
+    if (distinct == -2) distinct = -1;  /* (2**31 rows or more: unique_rows) */
 done:
     for (Py_ssize_t j = 0; j < got; j++) PyBuffer_Release(&views[j]);
     PyMem_Free(views);
     if (have_first) PyBuffer_Release(&first_view);
     if (have_inverse) PyBuffer_Release(&inverse_view);
     PyMem_Free(keys);
-    PyMem_Free(dkey);
-    PyMem_Free(dfirst);
-    PyMem_Free(slot);
-    PyMem_Free(order);
-    PyMem_Free(tmp);
-    PyMem_Free(rank);
     Py_DECREF(seq);
     if (PyErr_Occurred()) return NULL;
     return PyLong_FromSsize_t(distinct);
@@ -964,7 +1005,7 @@ static PyObject *properties_of(PyObject *node, PyObject *ndarray, PyObject *flat
 /* _object(node, templates) set into objects / order; 0, or -1 with an exception. */
 static int read_object(PyObject *node, PyObject *name, PyObject *templates, PyObject *obj_cls, PyObject *roots,
                        PyObject *ndarray, PyObject *flat, PyObject *objects, PyObject *order) {
-    PyObject *props = PyObject_GetAttr(node, S_PROPS);
+    PyObject *props = node_attr(node, 1);
     PyObject *got = props ? record_values(props, ndarray, flat) : NULL;
     Py_XDECREF(props);
     PyObject *vals = got ? PySequence_Fast(got, "values are not a sequence") : NULL;
@@ -1043,7 +1084,7 @@ static PyObject *objects(PyObject *self, PyObject *args) {
     PyObject *settings = Py_None;
     Py_INCREF(settings);
     for (Py_ssize_t i = 0; i < PySequence_Fast_GET_SIZE(seq); i++) {
-        PyObject *node = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(node, S_NAME);
+        PyObject *node = PySequence_Fast_GET_ITEM(seq, i), *name = node_attr(node, 0);
         if (!name) goto fail;
         int rc = 0;
         if (PyUnicode_Check(name) && PyUnicode_CompareWithASCIIString(name, "GlobalSettings") == 0) {
@@ -1070,13 +1111,13 @@ static PyObject *S_DTYPE, *S_NDIM;  /* made at import */
 
 /* The 6 fields of one curve node into ``got`` (a list of 6 None); 1 found, 0 undecided, -1 with an exception. */
 static int curve_node_fields(PyObject *node, PyObject *fields, PyObject *dtypes, PyObject *ndarray, PyObject *got) {
-    PyObject *kids = PyObject_GetAttr(node, S_CHILDREN);
+    PyObject *kids = node_attr(node, 2);
     PyObject *seq = kids ? PySequence_Fast(kids, "children is not a sequence") : NULL;
     Py_XDECREF(kids);
     if (!seq) return -1;
     int rc = 1;
     for (Py_ssize_t i = 0; rc == 1 && i < PySequence_Fast_GET_SIZE(seq); i++) {
-        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = PyObject_GetAttr(c, S_NAME);
+        PyObject *c = PySequence_Fast_GET_ITEM(seq, i), *name = node_attr(c, 0);
         if (!name) { rc = -1; break; }
         PyObject *slot_obj = PyDict_GetItemWithError(fields, name);  /* borrowed */
         Py_DECREF(name);
@@ -1084,11 +1125,11 @@ static int curve_node_fields(PyObject *node, PyObject *fields, PyObject *dtypes,
         long slot = PyLong_AsLong(slot_obj);
         if (slot < 0 || slot > 5) { if (!PyErr_Occurred()) PyErr_SetString(PyExc_ValueError, "field slots are 0..5"); rc = -1; break; }
         if (PyList_GET_ITEM(got, slot) != Py_None) continue;
-        PyObject *grand = PyObject_GetAttr(c, S_CHILDREN);
+        PyObject *grand = node_attr(c, 2);
         int nested = grand ? PyObject_IsTrue(grand) : -1;
         Py_XDECREF(grand);
         if (nested != 0) { rc = nested < 0 ? -1 : 0; break; }
-        PyObject *props = PyObject_GetAttr(c, S_PROPS);
+        PyObject *props = node_attr(c, 1);
         if (!props) { rc = -1; break; }
         PyObject *a = PyList_Check(props) && PyList_GET_SIZE(props) == 1 ? PyList_GET_ITEM(props, 0) : NULL;
         if (!a || (PyObject *)Py_TYPE(a) != ndarray) { Py_DECREF(props); rc = 0; break; }
@@ -1161,8 +1202,10 @@ static int64_t mapped(int code, Py_ssize_t i, const int64_t *points, const int64
 static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     (void)self;
     PyObject *pvi_obj, *layers_obj, *material_obj, *block_obj;
-    Py_ssize_t num_points;
-    if (!PyArg_ParseTuple(args, "OnOOO", &pvi_obj, &num_points, &layers_obj, &material_obj, &block_obj)) return NULL;
+    Py_ssize_t num_points, V = -1;
+    int dedup = 0;
+    if (!PyArg_ParseTuple(args, "OnOOO|p", &pvi_obj, &num_points, &layers_obj, &material_obj, &block_obj, &dedup))
+        return NULL;
     PyObject *seq = PySequence_Fast(layers_obj, "layers is not a sequence");
     if (!seq) return NULL;
     Py_ssize_t L = PySequence_Fast_GET_SIZE(seq);
@@ -1177,8 +1220,9 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     if (PyObject_GetBuffer(block_obj, &block, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
     have_block = 1;
     Py_ssize_t n = pvi.len / 8;
-    if (n <= 0 || num_points < 0 || block.len / 8 / (9 + L) < n) {
-        PyErr_SetString(PyExc_ValueError, "mesh_columns: n > 0 corners and a block of (9 + layers) x n int64 values");
+    if (n <= 0 || num_points < 0 || block.len / 8 / (9 + 2 * dedup + L) < n) {
+        PyErr_SetString(PyExc_ValueError, "mesh_columns: n > 0 corners and a block of (9 + layers) x n int64 values "
+                                          "(11 + layers with dedup)");
         goto done;
     }
     for (Py_ssize_t j = 0; j <= L; j++) {  /* layer j < L, then the material (j == L) */
@@ -1269,6 +1313,31 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
             }
         }
     }
+    if (dedup) {
+        /* unique_corners of the columns (points, layers, material), its keys over the bounds known here -- points
+         * below num_points, a layer's rows 0 .. D, slots 0 .. the largest -- in place of the columns' own spans: the
+         * same order of the same rows, so the same first and inverse; -1 where their product reaches 2**62 */
+        int64_t *first = out + (9 + L) * n, *inverse = first + n, bases[MESH_LAYERS + 1], top = 0;
+        for (Py_ssize_t i = 0; i < n; i++) if (material[i] > top) top = material[i];
+        uint64_t product = (uint64_t)num_points;  /* >= 1: every point is below it */
+        int fits = product < KEY_LIMIT;
+        for (Py_ssize_t j = 0; j <= L && fits; j++) {
+            uint64_t span = j < L ? (uint64_t)rows[j] + 1 : (uint64_t)top + 1;
+            bases[j] = (int64_t)product;
+            fits = span < KEY_LIMIT && product < (KEY_LIMIT + span - 1) / span;
+            product *= fits ? span : 1;
+        }
+        if (fits) {
+            memcpy(inverse, points, sizeof(int64_t) * (size_t)n);
+            for (Py_ssize_t j = 0; j <= L; j++) {
+                const int64_t *col = j < L ? columns + j * n : material;
+                for (Py_ssize_t i = 0; i < n; i++) inverse[i] += col[i] * bases[j];
+            }
+            V = rank_keys(inverse, n, first, inverse);
+            if (V == -1) goto done;
+            if (V == -2) V = -1;
+        }
+    }
     ok = 1;
 done:
     for (Py_ssize_t j = 0; j <= MESH_LAYERS; j++)
@@ -1276,7 +1345,7 @@ done:
     if (have_pvi) PyBuffer_Release(&pvi);
     if (have_block) PyBuffer_Release(&block);
     Py_DECREF(seq);
-    if (ok) return Py_BuildValue("nn", P, T);
+    if (ok) return dedup ? Py_BuildValue("nnn", P, T, V) : Py_BuildValue("nn", P, T);
     return result;
 }
 

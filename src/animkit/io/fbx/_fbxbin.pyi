@@ -32,7 +32,8 @@ def curve_fields(nodes: Any, fields: dict[str, int], dtypes: tuple[tuple[Any, ..
                  ) -> list[list[Any]] | None:
     """``animation._raw_fields`` of each AnimationCurve node, or None where the reference must decide."""
 
-def mesh_columns(pvi: Any, num_points: int, layers: list[tuple[int, Any, int]], material: tuple[int, Any], block: Any, /
-                 ) -> tuple[int, int] | None:
-    """``geometry``'s corner split into ``block``: (polygons, triangles), or None where the NumPy path must decide."""
+def mesh_columns(pvi: Any, num_points: int, layers: list[tuple[int, Any, int]], material: tuple[int, Any], block: Any,
+                 dedup: bool = False, /) -> tuple[int, ...] | None:
+    """``geometry``'s corner split into ``block``: (polygons, triangles), with ``dedup`` (polygons, triangles, distinct
+    corners or -1) and the corners' first and inverse after the columns; None where the NumPy path must decide."""
 

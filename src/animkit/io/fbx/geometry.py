@@ -26,7 +26,7 @@ from animkit.io.fbx.document import Obj
 from animkit.io.fbx.tree import FBXNode, Where, array_of
 
 _COMPILED_UNIQUE: Callable[[list[np.ndarray], np.ndarray, np.ndarray], int] | None
-_COMPILED_MESH: Callable[..., tuple[int, int] | None] | None
+_COMPILED_MESH: Callable[..., tuple[int, ...] | None] | None
 try:  # the compiled corner dedup and corner split, beside the binary record walk
     from animkit.io.fbx._fbxbin import mesh_columns as _compiled_mesh
     from animkit.io.fbx._fbxbin import unique_corners as _compiled_unique
@@ -216,34 +216,39 @@ def _read_mesh_compiled(geo: Obj, where: Where) -> MeshData | None:
     n, k = pvi.shape[0], len(layers)
     if n == 0:
         return None
-    block = np.empty((9 + k) * n, np.int64)
+    block = np.empty((11 + k) * n, np.int64)
     got = _COMPILED_MESH(np.ascontiguousarray(pvi), positions.shape[0],
                          [(_CODES[spec.mapping], spec.table, spec.data.shape[0] - 1) for _, _, spec, _ in layers],
-                         (3, None) if mat is None else (_CODES.get(mat[0], 2), mat[1]), block)
+                         (3, None) if mat is None else (_CODES.get(mat[0], 2), mat[1]), block, True)
     if got is None:
         return None
-    p, t = got
+    p, t, v = got
     c = Corners(block[:n], block[n:2 * n], block[3 * n:3 * n + p], block[2 * n:2 * n + p])
     columns = [c.points] + [block[(8 + j) * n:(9 + j) * n] for j in range(k)]
     tri = block[5 * n:5 * n + 3 * t].reshape(t, 3)
-    return _split(positions, c, layers, columns, block[(8 + k) * n:], tri, block[4 * n:4 * n + t], True)
+    at = (9 + k) * n  # first and inverse of the distinct corners, unless v = -1 (unique_corners then finds them)
+    unique = (block[at:at + v], block[at + n:at + 2 * n]) if v >= 0 else None
+    return _split(positions, c, layers, columns, block[(8 + k) * n:at], tri, block[4 * n:4 * n + t], True, unique)
 
 
 def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.ndarray], material: np.ndarray,
-           tri: np.ndarray, face: np.ndarray, compiled: bool = False) -> MeshData:
+           tri: np.ndarray, face: np.ndarray, compiled: bool = False,
+           unique: tuple[np.ndarray, np.ndarray] | None = None) -> MeshData:
     """The vertices (distinct corner keys) and triangles of a mesh from its corner columns (the fold test of
-    ``fix_concave`` compiled where ``compiled``: ``concave_fixed``)."""
+    ``fix_concave`` compiled where ``compiled``: ``concave_fixed``); ``unique``: ``unique_corners`` of the columns
+    and ``material``, where found already."""
     columns = [*columns, material]
     report: dict[str, int] = {}
     if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
         tri = concave_fixed(positions, c, tri, report, compiled)
-    first, inverse = unique_corners(columns)
+    first, inverse = unique_corners(columns) if unique is None else unique
     report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
-    points = c.points[first]  # (row gathers by take(axis=0): the values of fancy indexing, several times faster)
-    out = MeshData(positions.take(points, axis=0), points, inverse[tri], material[c.starts[face]] if face.size
-                   else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
+    # (gathers by take: the values of fancy indexing, several times faster)
+    points = c.points.take(first)
+    out = MeshData(positions.take(points, axis=0), points, inverse.take(tri), material.take(c.starts.take(face))
+                   if face.size else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
     for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
-        values = spec.data.take(index[first], axis=0)
+        values = spec.data.take(index.take(first), axis=0)
         if kind == "normal":
             out.normals = values
         elif kind == "uv":
