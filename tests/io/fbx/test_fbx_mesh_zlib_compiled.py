@@ -235,6 +235,32 @@ def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
 
 
 @pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+def test_short_raw_arrays_do_not_hold_the_files_bytes() -> None:
+    """Raw (encoding 0) arrays of every type up to 4096 bytes view a copy of their bytes, as the Python reader's do,
+    and longer ones the file's bytes in place: the same values, read-only; the file's bytes are freed with the
+    last long array (none here: with the tree)."""
+    import sys
+
+    def raw(code: str, values: np.ndarray) -> bytes:
+        body = values.astype(binary.ARRAYS[code]).tobytes()
+        return code.encode() + struct.pack("<III", values.shape[0], 0, len(body)) + body
+
+    rng = np.random.default_rng(3)
+    short = [raw(code, rng.integers(-9, 9, n)) for code in "fdlic" for n in (1, 4096 // np.dtype(binary.ARRAYS[code])
+                                                                                    .itemsize)]
+    data = _fbx([*short, raw("d", rng.random(513))])  # 4104 bytes: a view
+    fast, slow = _tree(data, True), _tree(data, False)
+    _same_tree(fast, slow)
+    assert isinstance(fast, FBXNode)
+    bases = [c.props[0].base for c in fast.children]
+    assert all(b is not data for b in bases[:-1]) and bases[-1] is data
+    held = _fbx(short)
+    before = sys.getrefcount(held)
+    tree = _tree(held, True)
+    assert isinstance(tree, FBXNode) and sys.getrefcount(held) == before  # no array holds the file's bytes
+
+
+@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
 def test_zlib_arrays_inflated_in_c_draw_on_max_inflated_bytes_as_the_python_reader() -> None:
     """Three zlib arrays (one of them bool, inflated by the Python reader) under caps from 0 to past their sum:
     the same tree or the same error, at the array that passes the cap."""

@@ -81,6 +81,8 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
                max_inflated_bytes: int | None = None) -> Scene:
     """A Scene from FBX bytes; ``path`` names the file in errors and locates its textures."""
     doc = parse(data, path, max_inflated_bytes)
+    del data  # (the tree copies what it keeps but long raw arrays: where no one else holds the file's bytes, they
+    # are freed before the build, whose arrays then reuse that memory in place of growing the heap)
     if 0 < doc.version < 6000:
         raise UnsupportedFeatureError(f"{path}: FBX version {doc.version} (before 6.0) is not supported")
     folder = Path(path).parent if path is not None else None

@@ -11,7 +11,8 @@
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
  * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
  * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
- * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are), and
+ * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are; one of up to
+ * 4096 bytes views a copy of its bytes, as binary.py's do, so that short arrays do not hold the file's bytes), and
  * every other array property (zlib, bool, empty, or ``data`` not bytes) is handed to ``array(code, pos,
  * end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns (value, next
  * pos) or raises.
@@ -202,6 +203,8 @@ static int zlib_reader(PyObject *array, Raw *raw);
 static int budget_to(Raw *raw);
 static int budget_from(Raw *raw);
 
+#define SHORT_RAW 4096  /* bytes: a raw array up to this long is copied out of the file's bytes */
+
 static const char ARRAY_CODES[] = "fdlibc";
 static const int ARRAY_SIZES[] = {4, 8, 8, 4, 1, 1};
 
@@ -222,9 +225,14 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
         return NULL;
     }
     *next = body + (Py_ssize_t)stored;
-    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
-                         PyLong_FromSsize_t(body)};
+    /* a short array views a copy of its bytes, as binary.py's do, so that short arrays do not keep the file's bytes
+     * alive (the caller can let go of them before the build); a longer one views the file's bytes in place */
+    PyObject *copy = (Py_ssize_t)stored <= SHORT_RAW ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
+    if ((Py_ssize_t)stored <= SHORT_RAW && !copy) return NULL;
+    PyObject *args[4] = {copy ? copy : raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(copy ? 0 : body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
+    Py_XDECREF(copy);
     Py_XDECREF(args[2]);
     Py_XDECREF(args[3]);
     return out;
