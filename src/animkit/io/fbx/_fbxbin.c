@@ -876,7 +876,7 @@ static Py_ssize_t rank_keys(int64_t *keys, Py_ssize_t n, int64_t *first, int64_t
     int64_t *tmp = order + count, *rank = order + 2 * count, *sorted = order;
     for (Py_ssize_t r = 0; r < count; r++) sorted[r] = r;
     for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
-        Py_ssize_t hist[2049] = {0};
+        uint32_t hist[2049] = {0};  /* (counts below n < 2**31) */
         for (Py_ssize_t r = 0; r < count; r++) hist[(((uint64_t)dkey[sorted[r]] >> shift) & 2047) + 1]++;
         for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
         for (Py_ssize_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[sorted[r]] >> shift) & 2047]++] = sorted[r];
@@ -1261,6 +1261,25 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     int64_t *out = (int64_t *)block.buf;
     int64_t *points = out, *polygon = out + n, *starts = out + 2 * n, *sizes = out + 3 * n, *face = out + 4 * n,
             *tri = out + 5 * n, *columns = out + 8 * n, *material = out + (8 + L) * n;
+    /* with dedup, unique_corners of the columns (points, layers, material) with its keys summed here as the columns
+     * are written, over the bounds known before -- points below num_points, a layer's rows 0 .. D, slots 0 .. the
+     * largest entry of the material table -- in place of the columns' own spans: the same order of the same rows,
+     * so the same first and inverse; V = -1 where the bounds' product reaches 2**62 */
+    int64_t *first = out + (9 + L) * n, *key = NULL, bases[MESH_LAYERS + 1];
+    if (dedup) {
+        int64_t top = 0;
+        for (Py_ssize_t i = 0; has_table[L] && i < tables[L].len / 8; i++)
+            if (((const int64_t *)tables[L].buf)[i] > top) top = ((const int64_t *)tables[L].buf)[i];
+        uint64_t product = (uint64_t)num_points;
+        int fits = product > 0 && product < KEY_LIMIT;
+        for (Py_ssize_t j = 0; j <= L && fits; j++) {
+            uint64_t span = j < L ? (uint64_t)rows[j] + 1 : (uint64_t)top + 1;
+            bases[j] = (int64_t)product;
+            fits = span < KEY_LIMIT && product < (KEY_LIMIT + span - 1) / span;
+            product *= fits ? span : 1;
+        }
+        key = fits ? first + n : NULL;  /* the keys in the inverse column, ranked there in place */
+    }
     /* corners: control point and polygon of each; polygon starts and sizes */
     Py_ssize_t start = 0;
     for (Py_ssize_t i = 0; i < n; i++) {
@@ -1270,6 +1289,7 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
         if (point >= (int64_t)num_points) { result = Py_None; Py_INCREF(result); goto done; }
         points[i] = point;
         polygon[i] = (int64_t)P;
+        if (key) key[i] = point;
         if (end) {
             starts[P] = (int64_t)start;
             sizes[P] = (int64_t)(i + 1 - start);
@@ -1289,17 +1309,20 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     }
     /* each layer's value row of each corner */
     for (Py_ssize_t j = 0; j < L; j++) {
-        int64_t *col = columns + j * n, D = (int64_t)rows[j];
+        int64_t *col = columns + j * n, D = (int64_t)rows[j], base = key ? bases[j] : 0;
         const int64_t *tab = has_table[j] ? (const int64_t *)tables[j].buf : NULL;
         int64_t tn = has_table[j] ? (int64_t)(tables[j].len / 8) : 0;
+        int code = codes[j];
+        const int64_t *by = code == 1 ? points : code == 2 ? polygon : NULL;  /* else the corner itself or 0 */
         for (Py_ssize_t i = 0; i < n; i++) {
-            int64_t m = mapped(codes[j], i, points, polygon);
+            int64_t m = by ? by[i] : code == 0 ? (int64_t)i : 0;
             if (tab) {
                 if (m >= tn) { result = Py_None; Py_INCREF(result); goto done; }
                 m = tab[m];
             }
             if (m >= D) { result = Py_None; Py_INCREF(result); goto done; }
             col[i] = m >= 0 ? m : D;
+            if (key) key[i] += col[i] * base;
         }
     }
     /* material slot: its polygon's first corner's entry, negative ones 0 */
@@ -1311,6 +1334,7 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
         if (tn == 0 || codes[L] == 3) {
             int64_t slot = tn ? (tab[0] > 0 ? tab[0] : 0) : 0;
             for (Py_ssize_t i = 0; i < n; i++) material[i] = slot;
+            if (key && slot) for (Py_ssize_t i = 0; i < n; i++) key[i] += slot * bases[L];
         } else {
             for (Py_ssize_t i = 0; i < n; i++)
                 if (mapped(codes[L], i, points, polygon) >= tn) { result = Py_None; Py_INCREF(result); goto done; }
@@ -1318,33 +1342,14 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
                 Py_ssize_t c = (Py_ssize_t)starts[polygon[i]];
                 int64_t s = tab[mapped(codes[L], c, points, polygon)];
                 material[i] = s > 0 ? s : 0;
+                if (key) key[i] += material[i] * bases[L];
             }
         }
     }
-    if (dedup) {
-        /* unique_corners of the columns (points, layers, material), its keys over the bounds known here -- points
-         * below num_points, a layer's rows 0 .. D, slots 0 .. the largest -- in place of the columns' own spans: the
-         * same order of the same rows, so the same first and inverse; -1 where their product reaches 2**62 */
-        int64_t *first = out + (9 + L) * n, *inverse = first + n, bases[MESH_LAYERS + 1], top = 0;
-        for (Py_ssize_t i = 0; i < n; i++) if (material[i] > top) top = material[i];
-        uint64_t product = (uint64_t)num_points;  /* >= 1: every point is below it */
-        int fits = product < KEY_LIMIT;
-        for (Py_ssize_t j = 0; j <= L && fits; j++) {
-            uint64_t span = j < L ? (uint64_t)rows[j] + 1 : (uint64_t)top + 1;
-            bases[j] = (int64_t)product;
-            fits = span < KEY_LIMIT && product < (KEY_LIMIT + span - 1) / span;
-            product *= fits ? span : 1;
-        }
-        if (fits) {
-            memcpy(inverse, points, sizeof(int64_t) * (size_t)n);
-            for (Py_ssize_t j = 0; j <= L; j++) {
-                const int64_t *col = j < L ? columns + j * n : material;
-                for (Py_ssize_t i = 0; i < n; i++) inverse[i] += col[i] * bases[j];
-            }
-            V = rank_keys(inverse, n, first, inverse);
-            if (V == -1) goto done;
-            if (V == -2) V = -1;
-        }
+    if (key) {
+        V = rank_keys(key, n, first, key);
+        if (V == -1) goto done;
+        if (V == -2) V = -1;
     }
     ok = 1;
 done:
