@@ -1655,6 +1655,149 @@ done:
     return res;
 }
 
+/* ------------------------------------------------------------------ MD3 records */
+
+/* tag_records(tags, origins, axes): the float32 origins and axis rows of N packed MD3 tags (md3Tag_t: char[64] name,
+ * float32 origin[3], float32 axis[3][3]; 112 bytes each, C-contiguous) into float64 origins (N, 3) and axes (N, 3, 3)
+ * (C-contiguous, writable), as NumPy's astype(float64) of the two fields gives them.  Returns 1 when all are finite,
+ * 0 when one is not, -1 on a big-endian host (the outputs untouched: the caller asks NumPy). */
+static PyObject *tag_records(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "tag_records(tags, origins, axes)";
+    if (n != 3) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    Py_buffer rec, b[2];
+    int got = 0;
+    PyObject *res = NULL;
+    if (PyObject_GetBuffer(args[0], &rec, PyBUF_C_CONTIGUOUS) < 0) {
+        if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s: argument 0 needs a C-contiguous buffer", usage);
+        }
+        return NULL;
+    }
+    const char kinds[2] = {'f', 'f'};
+    const Py_ssize_t sizes[2] = {8, 8}, lens[2] = {-1, -1};
+    if (tag_buffers(args + 1, b, kinds, sizes, lens, 2, 0, &got, usage) < 0) goto done;
+    const Py_ssize_t count = b[0].len / 24;
+    if (b[0].len != 24 * count || b[1].len != 72 * count || rec.len != 112 * count) {
+        PyErr_SetString(PyExc_ValueError, "tag_records: tags (N,) of 112 bytes, origins (N, 3), axes (N, 3, 3)");
+        goto done;
+    }
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    const unsigned char *d = rec.buf;
+    double *origins = b[0].buf, *axes = b[1].buf;
+    int ok = 1;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        float f[12];
+        memcpy(f, d + 112 * i + 64, sizeof f);
+        for (int k = 0; k < 3; k++) origins[3 * i + k] = f[k];
+        for (int k = 0; k < 9; k++) axes[9 * i + k] = f[3 + k];
+        for (int k = 0; k < 12; k++) ok &= fabsf(f[k]) <= FLT_MAX;
+    }
+    res = PyLong_FromLong(ok);
+#else
+    res = PyLong_FromLong(-1);
+#endif
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    PyBuffer_Release(&rec);
+    return res;
+}
+
+/* latin1_names(records, itemsize, offset, width): the char[width] field at ``offset`` of each ``itemsize``-byte
+ * record of a C-contiguous buffer as a list of str, its trailing NULs dropped and decoded latin-1 (NumPy's
+ * S<width> tolist(), then bytes.decode("latin-1") of each): one call for an MD3's frame or tag names. */
+static PyObject *latin1_names(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "latin1_names(records, itemsize, offset, width)";
+    Py_ssize_t v[3] = {0, 0, 0};
+    for (int i = 0; n == 4 && i < 3; i++)
+        if ((v[i] = PyLong_AsSsize_t(args[i + 1])) == -1 && PyErr_Occurred()) return NULL;
+    if (n != 4) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    const Py_ssize_t size = v[0], offset = v[1], width = v[2];
+    if (size < 1 || offset < 0 || width < 0 || offset > size || width > size - offset) {
+        PyErr_Format(PyExc_ValueError, "%s: needs 0 <= offset, 0 <= width, offset + width <= itemsize", usage);
+        return NULL;
+    }
+    Py_buffer rec;
+    if (PyObject_GetBuffer(args[0], &rec, PyBUF_C_CONTIGUOUS) < 0) {
+        if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_TypeError)) {
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s: argument 0 needs a C-contiguous buffer", usage);
+        }
+        return NULL;
+    }
+    PyObject *res = NULL;
+    if (rec.len % size != 0) {
+        PyErr_Format(PyExc_ValueError, "%s: the buffer is not a whole number of records", usage);
+        goto done;
+    }
+    const Py_ssize_t count = rec.len / size;
+    res = PyList_New(count);
+    for (Py_ssize_t i = 0; res && i < count; i++) {
+        const char *s = (const char *)rec.buf + size * i + offset;
+        Py_ssize_t len = width;
+        while (len > 0 && s[len - 1] == 0) len--;
+        PyObject *name = PyUnicode_DecodeLatin1(s, len, NULL);
+        if (!name) Py_CLEAR(res);
+        else PyList_SET_ITEM(res, i, name);
+    }
+done:
+    PyBuffer_Release(&rec);
+    return res;
+}
+
+/* md3_frame(xyz, normal, table, positions, normals): one frame of an MD3 surface decoded as md3.MD3Surface.positions
+ * and normals give it.  xyz (V, 3) int16 and normal (V,) uint16, any strides (the fields of the packed vertex
+ * records); table (65536, 3) float32, C-contiguous (normals.latlong_normals); out: positions (V, 3) float32 =
+ * xyz * float32(1 / 64) (exact) and normals (V, 3) float32 = table[normal], both C-contiguous and writable.  Returns
+ * True, or False on a big-endian host (the outputs untouched: the caller asks NumPy). */
+static PyObject *md3_frame(PyObject *self, PyObject *const *args, Py_ssize_t n) {
+    const char *usage = "md3_frame(xyz, normal, table, positions, normals)";
+    if (n != 5) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
+    Py_buffer in[2], b[3];
+    int took = 0, got = 0;
+    PyObject *res = NULL;
+    for (; took < 2; took++)
+        if (PyObject_GetBuffer(args[took], &in[took], PyBUF_RECORDS_RO) < 0) {
+            if (PyErr_ExceptionMatches(PyExc_MemoryError)) goto done;
+            PyErr_Clear();
+            PyErr_Format(PyExc_ValueError, "%s: argument %d needs an array", usage, took);
+            goto done;
+        }
+    const char kinds[3] = {'f', 'f', 'f'};
+    const Py_ssize_t sizes[3] = {4, 4, 4}, lens[3] = {65536 * 12, -1, -1};
+    if (tag_buffers(args + 2, b, kinds, sizes, lens, 3, 1, &got, usage) < 0) goto done;
+    const Py_buffer *xyz = &in[0], *nrm = &in[1];
+    const Py_ssize_t nv = xyz->ndim == 2 ? xyz->shape[0] : -1;
+    if (nv < 0 || xyz->shape[1] != 3 || xyz->itemsize != 2 || fmt_kind(xyz) != 'i' || nrm->ndim != 1 ||
+        nrm->shape[0] != nv || nrm->itemsize != 2 || fmt_kind(nrm) != 'u' || b[1].len != 12 * nv || b[2].len != 12 * nv) {
+        PyErr_SetString(PyExc_ValueError, "md3_frame: xyz (V, 3) int16, normal (V,) uint16, table (65536, 3) float32, "
+                                          "positions and normals (V, 3) float32");
+        goto done;
+    }
+#if defined(__BYTE_ORDER__) && __BYTE_ORDER__ == __ORDER_LITTLE_ENDIAN__
+    const char *xp = xyz->buf, *np_ = nrm->buf;
+    const float *table = b[0].buf;
+    float *pos = b[1].buf, *out = b[2].buf;
+    for (Py_ssize_t v = 0; v < nv; v++) {
+        for (int k = 0; k < 3; k++) {
+            int16_t x;
+            memcpy(&x, xp + v * xyz->strides[0] + k * xyz->strides[1], 2);
+            pos[3 * v + k] = (float)x * 0.015625f;
+        }
+        uint16_t code;
+        memcpy(&code, np_ + v * nrm->strides[0], 2);
+        memcpy(out + 3 * v, table + 3 * (size_t)code, 12);
+    }
+    res = Py_NewRef(Py_True);
+#else
+    res = Py_NewRef(Py_False);
+#endif
+done:
+    for (int i = 0; i < got; i++) PyBuffer_Release(&b[i]);
+    for (int i = 0; i < took; i++) PyBuffer_Release(&in[i]);
+    return res;
+}
+
 /* ------------------------------------------------------------------ real paths */
 
 /* realpath(path): bytes -> libc realpath(3) of it (symbolic links, '.', '..' and repeated slashes resolved, made
@@ -1765,6 +1908,9 @@ static PyMethodDef module_methods[] = {
     {"tag_quats", (PyCFunction)(void (*)(void))tag_quats, METH_FASTCALL, "Quake 3 tag axes -> nearest-rotation quaternions."},
     {"tag_steps", (PyCFunction)(void (*)(void))tag_steps, METH_FASTCALL, "Quake 3 tag keys per frame step."},
     {"tag_fill", (PyCFunction)(void (*)(void))tag_fill, METH_FASTCALL, "Quake 3 tag keys: times, origins, quaternions."},
+    {"tag_records", (PyCFunction)(void (*)(void))tag_records, METH_FASTCALL, "MD3 tag records -> float64 origins and axes; 1 when finite."},
+    {"md3_frame", (PyCFunction)(void (*)(void))md3_frame, METH_FASTCALL, "One frame of an MD3 surface: float32 positions and normals."},
+    {"latin1_names", (PyCFunction)(void (*)(void))latin1_names, METH_FASTCALL, "Fixed-width NUL-padded names of packed records as str."},
     {"realpath", real_path, METH_O, "libc realpath(3) of a bytes path, or None (then ask os.path.realpath)."},
     {"all_finite", all_finite, METH_O, "1 when no float item of the arrays is NaN or infinite, 0 if one is, -1: ask NumPy."},
     {"openmp_threads", openmp, METH_NOARGS, "OpenMP's thread count, 0 when built without OpenMP."},

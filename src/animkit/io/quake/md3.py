@@ -39,12 +39,13 @@ import numpy as np
 from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import check_range, read_array, read_file
 from animkit.io.paths import as_path
+from animkit.io.quake import tags as _tags
 from animkit.io.quake.common import QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_sampler
-from animkit.io.quake.normals import latlong_rows
+from animkit.io.quake.normals import latlong_normals, latlong_rows
 from animkit.io.quake.skins import Textures, surface_key, tree_root
 from animkit.io.quake.tags import TAG_MAX_STEP_DEG, part_tag_samplers, tag_rotations
 from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurface
-from animkit.scene.model import Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene
+from animkit.scene.model import MESH_MADE, Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene, instances
 from animkit.scene.validate import finite_arrays
 
 MAGIC = b"IDP3"
@@ -124,6 +125,16 @@ class MD3Surface:
         rows = latlong_rows().take(packed)
         return rows.view(np.float32).reshape(packed.shape + (3,))
 
+    def frame(self, frame: int) -> tuple[np.ndarray, np.ndarray]:
+        """``(positions(frame), normals(frame))``: (V, 3) float32 each, decoded in one C call where compiled
+        (``_native.md3_frame``: the same numbers)."""
+        xyz, packed = self.xyz[frame], self.normal[frame]
+        if _tags.COMPILED and xyz.dtype.char == "h" and packed.dtype.char == "H" and xyz.ndim == 2:
+            pos, nrm = np.empty(xyz.shape, np.float32), np.empty(xyz.shape, np.float32)
+            if _tags._native.md3_frame(xyz, packed, latlong_normals(), pos, nrm):
+                return pos, nrm
+        return self.positions(frame), self.normals(frame)
+
     def morph_deltas(self) -> tuple[np.ndarray, np.ndarray]:
         """(F, V, 3) float32 position and normal displacements of every frame from frame 0 (morph targets)."""
         frames, normals = self.positions(), self.normals()
@@ -148,12 +159,23 @@ class MD3File:
 
     @property
     def tag_names(self) -> list[str]:
-        return [n.decode("latin-1") for n in self.tags["name"][0].tolist()] if self.tags.size else []
+        """The tags' names (char[64], up to the trailing NULs), latin-1 (one C call where compiled)."""
+        if not self.tags.size:
+            return []
+        first = self.tags[0]
+        if _tags.COMPILED and first.dtype == TAG and first.flags.c_contiguous:
+            names: list[str] = _tags._native.latin1_names(first, TAG.itemsize, 0, 64)
+            return names
+        return [n.decode("latin-1") for n in self.tags["name"][0].tolist()]
 
     @property
     def frame_names(self) -> list[str]:
-        """The frames' names (char[16], up to the trailing NULs), latin-1."""
-        names = self.frames["name"].tolist()
+        """The frames' names (char[16], up to the trailing NULs), latin-1 (one C call where compiled)."""
+        frames = self.frames
+        if _tags.COMPILED and frames.dtype == FRAME and frames.flags.c_contiguous:
+            compiled: list[str] = _tags._native.latin1_names(frames, FRAME.itemsize, FRAME.fields["name"][1], 16)
+            return compiled
+        names = frames["name"].tolist()
         joined = b"\0".join(names)
         if joined.count(b"\0") == len(names) - 1:  # no NUL inside a name: one decode and one split
             return joined.decode("latin-1").split("\0") if names else []
@@ -277,6 +299,21 @@ def _copied(records: np.ndarray) -> np.ndarray:
     return copy
 
 
+def tag_arrays(tags: np.ndarray, compiled: bool | None = None) -> tuple[tuple[np.ndarray, np.ndarray], bool]:
+    """float64 origins (F, T, 3) and axes (F, T, 3, 3) of C-contiguous TAG records (F, T), and whether all are
+    finite.  ``compiled``: None reads them with ``_native.tag_records`` (one pass) when ``tags.COMPILED``; False
+    takes NumPy's two field casts and ``finite_arrays`` (the same numbers)."""
+    if compiled is None:
+        compiled = _tags.COMPILED
+    if compiled:
+        out = (np.empty(tags.shape + (3,)), np.empty(tags.shape + (3, 3)))
+        finite = _tags._native.tag_records(tags, *out)
+        if finite >= 0:
+            return out, bool(finite)
+    cast = (tags["origin"].astype(np.float64), tags["axis"].astype(np.float64))
+    return cast, finite_arrays(cast)
+
+
 def parse(data: bytes, path: SourcePath = None) -> MD3File:
     """Bytes -> MD3File, each block read with one NumPy call; FormatError on any inconsistency.
 
@@ -289,8 +326,8 @@ def parse(data: bytes, path: SourcePath = None) -> MD3File:
     tags = _copied(read_array(data, hdr["ofs_tags"], TAG, nf * nt, "tags", path)).reshape(nf, nt)
     if not np.isfinite(frames["mins"]).all():
         raise FormatError("frame bounds are not finite", path, offset=hdr["ofs_frames"])
-    tags64 = (tags["origin"].astype(np.float64), tags["axis"].astype(np.float64))
-    if not finite_arrays(tags64):
+    tags64, finite = tag_arrays(tags)
+    if not finite:
         for arr, what in zip(tags64, ("tag origins", "tag axes"), strict=True):
             if not np.isfinite(arr).all():
                 raise FormatError(f"{what} are not finite", path, offset=hdr["ofs_tags"])
@@ -325,15 +362,17 @@ def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None)
     """A surface as a Mesh: frame 0 as base, every frame as a morph target (when F > 1 and V > 0).
 
     Only frame 0 is decoded here; the morph targets are a ``MorphSource`` (``MD3Surface.morph_deltas``)
-    decoded when first read, so a load costs frame 0 whatever the frame count.
+    decoded when first read, so a load costs frame 0 whatever the frame count.  The Mesh is made without its
+    ``__init__`` (``model.instances``), from its arrays in the form ``__init__`` would store them.
     """
-    base, base_normals = surf.positions(0), surf.normals(0)
+    base, base_normals = surf.frame(0)  # (V, 3) float32, C-contiguous
     animated = surf.xyz.shape[0] > 1 and surf.xyz.shape[1] > 0
-    mesh = Mesh(name=surf.name, positions=base, normals=base_normals, uvs=surf.st,
-                # clockwise in Quake 3 -> counter-clockwise; uint32 and C-contiguous, as Mesh keeps them (a column
-                # gather gives Fortran order, which Mesh would convert element by element)
-                indices=surf.triangles.astype(np.uint32).take(CCW, axis=1),
-                material=material)
+    # clockwise in Quake 3 -> counter-clockwise; uint32 and C-contiguous, as Mesh keeps them (a column gather gives
+    # Fortran order, which Mesh would convert element by element)
+    indices = surf.triangles.astype(np.uint32).take(CCW, axis=1)
+    uvs = np.ascontiguousarray(surf.st, dtype=np.float32).reshape(-1, 2)  # as Mesh stores them (the same array here)
+    mesh = instances(*MESH_MADE, ([surf.name], [base], [indices], [base_normals], [uvs], [None], [None], [None], [[]],
+                                  [material], [{}]))[0]
     if animated:
         mesh.set_morph_source(MorphSource(int(surf.xyz.shape[0]), surf.morph_deltas), frame_names)
     mesh.extras.update({"kind": "md3_surface", "shaders": list(surf.shaders), "base_frame": 0})
@@ -369,7 +408,7 @@ def add_part(scene: Scene, md3: MD3File, name: str, parent: int, root: Path,
                                 extras={"kind": "md3_surface"}))
     names = md3.tag_names
     if names:  # frame 0's rotations of all tags in one call, as (T, 1, 4): no hemisphere flips from tag to tag
-        rots, origins = tag_rotations(md3.tags["axis"][0].astype(np.float64)[:, None]), md3.tags["origin"][0]
+        rots, origins = tag_rotations(md3.tags_float64(names)[1][0][:, None]), md3.tags["origin"][0]
     for t, tag in enumerate(names):
         if tag in skip_tags:
             continue
