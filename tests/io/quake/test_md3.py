@@ -640,3 +640,99 @@ def test_a_surface_block_past_the_end_names_its_range():
     with pytest.raises(animkit.FormatError, match=want) as info:
         md3.parse(_patch(minimal_md3(), SURF + 96, "<i", 100000), "x.md3")
     assert info.value.offset == SURF + 100000
+
+
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_md3_records_equal_the_numpy_path_on_the_corpus_and_damaged_records(monkeypatch):
+    """``_native.latin1_names`` (frame and tag names), ``tag_records`` (float64 tag origins and axes, and their
+    finiteness) and ``md3_frame`` (one frame's positions and normals) against the NumPy path, on every corpus
+    file (every frame of every surface) and on random records: odd bytes in names (latin-1, NULs inside and
+    at the end, no NUL), non-finite tag floats, every lat/long code."""
+    def numpy_names(md3file: md3.MD3File) -> tuple[list[str], list[str]]:
+        monkeypatch.setattr(tags, "COMPILED", False)
+        try:
+            return md3file.frame_names, md3file.tag_names
+        finally:
+            monkeypatch.undo()
+
+    def same_records(md3file: md3.MD3File) -> None:
+        assert (md3file.frame_names, md3file.tag_names) == numpy_names(md3file)
+        got, got_finite = md3.tag_arrays(md3file.tags)
+        ref, ref_finite = md3.tag_arrays(md3file.tags, compiled=False)
+        assert got_finite == ref_finite
+        for a, b in zip(got, ref, strict=True):
+            assert a.dtype == b.dtype and a.shape == b.shape and a.flags.c_contiguous
+            assert a.tobytes() == b.tobytes()
+
+    for path in _corpus_md3():
+        md3file = md3.read(path)
+        same_records(md3file)
+        for surf in md3file.surfaces:
+            for f in range(md3file.num_frames):
+                pos, nrm = surf.frame(f)
+                assert pos.tobytes() == surf.positions(f).tobytes() and pos.shape == (surf.xyz.shape[1], 3)
+                assert nrm.tobytes() == surf.normals(f).tobytes() and nrm.shape == pos.shape
+    rng = np.random.default_rng(5)
+    frames = np.zeros(40, md3.FRAME)
+    frames["name"] = [bytes(rng.integers(0, 256, rng.integers(0, 17)).astype(np.uint8)) for _ in range(40)]
+    frames["name"][:4] = [b"", b"a\0b", b"\xff" * 16, b"x\0\0"]
+    tag_records = np.zeros((40, 3), md3.TAG)
+    tag_records["name"][0] = [b"tag_\xe9\0x", b"t" * 64, b""]
+    tag_records["origin"] = rng.normal(size=(40, 3, 3)) * 100
+    tag_records["axis"] = rng.normal(size=(40, 3, 3, 3))
+    same_records(md3.MD3File("r", frames, tag_records))
+    for bad in (np.nan, np.inf, -np.inf):
+        damaged = tag_records.copy()
+        damaged["axis"][7, 2, 1, 0] = bad
+        same_records(md3.MD3File("r", frames, damaged))
+        assert not md3.tag_arrays(damaged)[1]
+    records = np.zeros((2, 65536), md3.XYZ_NORMAL)
+    records["xyz"] = rng.integers(-32768, 32768, (2, 65536, 3))
+    records["normal"] = np.arange(65536)
+    surf = md3.MD3Surface("s", [], np.zeros((0, 3), np.int64), np.zeros((65536, 2), np.float32),
+                          records["xyz"], records["normal"])
+    for f in range(2):
+        pos, nrm = surf.frame(f)
+        assert pos.tobytes() == surf.positions(f).tobytes() and nrm.tobytes() == surf.normals(f).tobytes()
+
+
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_md3_record_readers_refuse_wrong_arguments():
+    """Wrong counts, types, sizes, layouts and ranges: TypeError or ValueError, never a crash or a read out of
+    bounds."""
+    native = tags._native
+    table = normals.latlong_normals()
+    recs = np.zeros(4, md3.TAG)
+    frames = np.zeros(3, md3.FRAME)
+    xyz = np.zeros((2, 5), md3.XYZ_NORMAL)
+    f32 = np.zeros((5, 3), np.float32)
+    for call in (lambda: native.latin1_names(), lambda: native.latin1_names(frames, 56, 40),
+                 lambda: native.latin1_names(frames, "56", 40, 16), lambda: native.tag_records(recs),
+                 lambda: native.md3_frame(xyz["xyz"][0], xyz["normal"][0], table, f32)):
+        with pytest.raises(TypeError):
+            call()
+    for args in ((frames, 0, 0, 1), (frames, 56, -1, 16), (frames, 56, 41, 16), (frames, 56, 40, -1),
+                 (frames, 55, 0, 1), (frames[::2], 56, 40, 16), (3.0, 56, 40, 16)):
+        with pytest.raises(ValueError):
+            native.latin1_names(*args)
+    assert native.latin1_names(frames, 56, 56, 0) == ["", "", ""] and native.latin1_names(b"", 9, 0, 9) == []
+    o, a = np.empty((4, 3)), np.empty((4, 3, 3))
+    for args in ((recs, o[:3], a[:3]), (recs[:3], o, a), (recs, o.astype(np.float32), a), (recs, o, a[:, :2]),
+                 (recs, o[:, :2], a), (recs[::2], o[:2], a[:2]), (recs, o.T, a), (recs, o, np.empty((4, 3, 3), np.int64)),
+                 (None, o, a), (recs, table, a)):
+        with pytest.raises(ValueError):
+            native.tag_records(*args)
+    read_only = np.empty((4, 3))
+    read_only.setflags(write=False)
+    with pytest.raises(ValueError):
+        native.tag_records(recs, read_only, a)
+    pos, nrm = xyz["xyz"][0], xyz["normal"][0]
+    for args in ((pos, nrm, table, f32[:4], f32), (pos, nrm, table, f32, f32[:, :2]), (pos, nrm[:4], table, f32, f32),
+                 (pos.astype(np.int32), nrm, table, f32, f32), (pos, nrm.astype(np.int16), table, f32, f32),
+                 (pos, nrm, table[:100], f32, f32), (pos, nrm, table.astype(np.float64), f32, f32),
+                 (pos[:, :2], nrm, table, f32, f32), (pos.reshape(-1), nrm, table, f32, f32),
+                 (pos, nrm, table, f32.T, f32), (pos, nrm, table, f32.astype(np.float64), f32), (1, nrm, table, f32, f32),
+                 (pos, nrm, table, table, f32)):
+        with pytest.raises(ValueError):
+            native.md3_frame(*args)
+    assert native.md3_frame(xyz["xyz"][0, :0], xyz["normal"][0, :0], table, f32[:0], f32[:0]) is True

@@ -48,6 +48,11 @@ from animkit.io.report import MD3Report, MemoryComparison, QuakeClip, QuakeSurfa
 from animkit.scene.model import MESH_MADE, Animation, Channel, Mesh, MorphSource, Node, Sampler, Scene, instances
 from animkit.scene.validate import finite_arrays
 
+try:
+    from animkit import _native
+except ImportError:  # not built: the NumPy path runs (``tags.COMPILED`` is then False)
+    _native = None
+
 MAGIC = b"IDP3"
 VERSION = 15
 XYZ_SCALE = 1.0 / 64.0
@@ -76,7 +81,9 @@ XYZ_NORMAL = np.dtype([("xyz", "<i2", 3), ("normal", "<u2")])
 _I4, _F4 = np.dtype("<i4"), np.dtype("<f4")
 CCW = np.array([0, 2, 1])
 """A triangle's corners in counter-clockwise order (Quake 3's are clockwise)."""
-SURFACE_SIZE, HEADER_SIZE = SURFACE.itemsize, HEADER.itemsize
+SURFACE_SIZE, HEADER_SIZE, FRAME_SIZE, TAG_SIZE = SURFACE.itemsize, HEADER.itemsize, FRAME.itemsize, TAG.itemsize
+FRAME_NAME_OFFSET = FRAME.itemsize - 16
+"""Where a FRAME record's name (its last field, char[16]) starts."""
 _SCALE = np.float32(XYZ_SCALE)
 SURFACE_WHAT = f"surface header (1 x {SURFACE_SIZE} bytes)"
 
@@ -131,7 +138,7 @@ class MD3Surface:
         xyz, packed = self.xyz[frame], self.normal[frame]
         if _tags.COMPILED and xyz.dtype.char == "h" and packed.dtype.char == "H" and xyz.ndim == 2:
             pos, nrm = np.empty(xyz.shape, np.float32), np.empty(xyz.shape, np.float32)
-            if _tags._native.md3_frame(xyz, packed, latlong_normals(), pos, nrm):
+            if _native.md3_frame(xyz, packed, latlong_normals(), pos, nrm):
                 return pos, nrm
         return self.positions(frame), self.normals(frame)
 
@@ -163,8 +170,8 @@ class MD3File:
         if not self.tags.size:
             return []
         first = self.tags[0]
-        if _tags.COMPILED and first.dtype == TAG and first.flags.c_contiguous:
-            names: list[str] = _tags._native.latin1_names(first, TAG.itemsize, 0, 64)
+        if _tags.COMPILED and first.dtype is TAG and first.flags.c_contiguous:
+            names: list[str] = _native.latin1_names(first, TAG_SIZE, 0, 64)
             return names
         return [n.decode("latin-1") for n in self.tags["name"][0].tolist()]
 
@@ -172,8 +179,8 @@ class MD3File:
     def frame_names(self) -> list[str]:
         """The frames' names (char[16], up to the trailing NULs), latin-1 (one C call where compiled)."""
         frames = self.frames
-        if _tags.COMPILED and frames.dtype == FRAME and frames.flags.c_contiguous:
-            compiled: list[str] = _tags._native.latin1_names(frames, FRAME.itemsize, FRAME.fields["name"][1], 16)
+        if _tags.COMPILED and frames.dtype is FRAME and frames.flags.c_contiguous:
+            compiled: list[str] = _native.latin1_names(frames, FRAME_SIZE, FRAME_NAME_OFFSET, 16)
             return compiled
         names = frames["name"].tolist()
         joined = b"\0".join(names)
@@ -307,7 +314,7 @@ def tag_arrays(tags: np.ndarray, compiled: bool | None = None) -> tuple[tuple[np
         compiled = _tags.COMPILED
     if compiled:
         out = (np.empty(tags.shape + (3,)), np.empty(tags.shape + (3, 3)))
-        finite = _tags._native.tag_records(tags, *out)
+        finite = _native.tag_records(tags, *out)
         if finite >= 0:
             return out, bool(finite)
     cast = (tags["origin"].astype(np.float64), tags["axis"].astype(np.float64))
@@ -371,7 +378,7 @@ def surface_mesh(surf: MD3Surface, frame_names: list[str], material: int | None)
     # Fortran order, which Mesh would convert element by element)
     indices = surf.triangles.astype(np.uint32).take(CCW, axis=1)
     uvs = np.ascontiguousarray(surf.st, dtype=np.float32).reshape(-1, 2)  # as Mesh stores them (the same array here)
-    mesh = instances(*MESH_MADE, ([surf.name], [base], [indices], [base_normals], [uvs], [None], [None], [None], [[]],
+    mesh: Mesh = instances(*MESH_MADE, ([surf.name], [base], [indices], [base_normals], [uvs], [None], [None], [None], [[]],
                                   [material], [{}]))[0]
     if animated:
         mesh.set_morph_source(MorphSource(int(surf.xyz.shape[0]), surf.morph_deltas), frame_names)
