@@ -222,6 +222,41 @@ def test_clip_base_is_the_frame_number_rule_on_random_names():
         assert md2.clip_base(name) == reference(name), repr(name)
 
 
+def test_clip_bases_in_one_pass_are_clip_base_name_by_name():
+    """clip_bases (strip, digit cut, three-digit and empty cases over all names at once) against clip_base."""
+    import random
+
+    rng = random.Random(11)
+    alphabet = "ab0123456789 \t\n\x0b\x1c\x85\xa0\xe9_\u0663\x00"
+    for _ in range(5000):
+        names = ["".join(rng.choice(alphabet) for _ in range(rng.randint(0, 9))) for _ in range(rng.randint(0, 6))]
+        assert md2.clip_bases(names) == [md2.clip_base(n) for n in names], names
+
+
+def test_frame_names_are_the_bytes_before_each_first_nul():
+    """frame_names (one S16 read, joined and split) against each field cut at its first NUL, garbage after it too."""
+    rng = np.random.default_rng(5)
+    for trial in range(2000):
+        frames = rng.integers(0, 256, size=(int(rng.integers(1, 6)), 40), dtype=np.uint8)
+        frames[rng.random(frames.shape) < 0.3] = 0
+        if trial % 2:  # NUL-padded names, as files have them
+            for row in frames:
+                row[24 + int(rng.integers(0, 17)):] = 0
+        fields = frames[:, 24:40]  # a strided view, as parse passes it
+        assert md2.frame_names(fields) == [bytes(f).decode("latin-1").split("\0", 1)[0] for f in fields]
+
+
+def test_unique_inverse_is_numpy_unique():
+    rng = np.random.default_rng(9)
+    for bound in (1, 7, 1000, 2**20, 2**31 + 5, 2**62):
+        for n in (1, 2, 3, 100, 2049):
+            values = rng.integers(0, bound, size=n, dtype=np.int64)
+            keys, inverse = md2.unique_inverse(values, bound)
+            want_keys, want_inverse = np.unique(values, return_inverse=True)
+            assert keys.dtype == want_keys.dtype and inverse.dtype == want_inverse.dtype
+            assert np.array_equal(keys, want_keys) and np.array_equal(inverse, want_inverse)
+
+
 def test_one_hot_samplers_in_bulk_are_the_samplers_one_by_one():
     """weights_samplers (all clips' keys in one block) gives what weights_sampler gives per clip, field for field."""
     import random

@@ -28,9 +28,11 @@ bakes any animated Scene into frames.
 from __future__ import annotations
 
 import os
+import struct
 from dataclasses import dataclass
 from functools import partial
-from itertools import groupby
+from itertools import groupby, repeat
+from operator import sub
 from pathlib import Path
 from typing import Any
 
@@ -58,6 +60,8 @@ HEADER = np.dtype([
 ST = np.dtype([("s", "<i2"), ("t", "<i2")])
 TRIANGLE = np.dtype([("xyz", "<i2", 3), ("st", "<i2", 3)])
 FRAME_HEAD = 40  # f32 scale[3], f32 translate[3], char name[16]
+_HEADER_FIELDS = (HEADER.names or ())[1:]
+_HEADER_INTS = struct.Struct("<16i")  # the header's int32 fields after ident, as HEADER reads them
 
 # (count field, offset field, element size) of every block
 _BLOCKS = (("num_skins", "ofs_skins", 64), ("num_st", "ofs_st", 4), ("num_tris", "ofs_tris", 12),
@@ -116,8 +120,11 @@ def _field_offset(name: str) -> int:
 
 def parse_header(data: bytes, path: SourcePath = None) -> dict[str, int]:
     """The 68-byte header, each field checked against the limits and the file size."""
-    h = read_header(data, MAGIC, HEADER, "MD2", path)
-    hdr = {name: int(h[name]) for name in (HEADER.names or ())[1:]}
+    if len(data) >= HEADER.itemsize and data[:4] == MAGIC:  # the usual case: one unpack, no record object
+        hdr = dict(zip(_HEADER_FIELDS, _HEADER_INTS.unpack_from(data, 4), strict=True))
+    else:  # raises what a file too short or of another kind deserves
+        h = read_header(data, MAGIC, HEADER, "MD2", path)
+        hdr = {name: int(h[name]) for name in _HEADER_FIELDS}
 
     def bad(name: str, why: str) -> FormatError:
         return FormatError(f"MD2 header {name} = {hdr[name]}: {why}", path, offset=_field_offset(name))
@@ -154,6 +161,9 @@ def _skins(data: bytes, hdr: dict[str, int], path: SourcePath) -> list[str]:
 
 def _triangles(data: bytes, hdr: dict[str, int], path: SourcePath) -> np.ndarray:
     tris = read_array(data, hdr["ofs_tris"], TRIANGLE, hdr["num_tris"], "triangles", path)
+    index = tris.view(np.dtype("<i2")).reshape(-1, 6)  # xyz[3], st[3] per triangle
+    if index.min() >= 0 and index[:, :3].max() < hdr["num_xyz"] and index[:, 3:].max() < hdr["num_st"]:
+        return tris  # every index in range: three reductions; else the checks below find the first triangle out
     bad = np.any((tris["xyz"] < 0) | (tris["xyz"] >= hdr["num_xyz"]), axis=1)
     bad |= np.any((tris["st"] < 0) | (tris["st"] >= hdr["num_st"]), axis=1)
     if bad.any():
@@ -178,12 +188,25 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
         frame = int(np.argmax(bad))
         raise FormatError(f"frame {frame} has a non-finite or out-of-range scale or translate", path,
                           offset=hdr["ofs_frames"] + fs * frame)
-    text = block[:, 24:40].tobytes().decode("latin-1")
-    names = [text[16 * i:16 * i + 16].split("\0", 1)[0] for i in range(nf)]
     packed = block[:, FRAME_HEAD:FRAME_HEAD + 4 * nv].reshape(nf, nv, 4)
     st = read_array(data, hdr["ofs_st"], ST, hdr["num_st"], "texture coordinates", path)
-    st = np.stack([st["s"], st["t"]], axis=1)
-    return MD2File(hdr, _skins(data, hdr, path), st, _triangles(data, hdr, path), head[:, :3], head[:, 3:], names, packed)
+    st = st.view(np.dtype("<i2")).reshape(-1, 2).astype(np.int16)  # (s, t) rows
+    return MD2File(hdr, _skins(data, hdr, path), st, _triangles(data, hdr, path), head[:, :3], head[:, 3:],
+                   frame_names(block[:, 24:40]), packed)
+
+
+def frame_names(fields: np.ndarray) -> list[str]:
+    """(F, 16) uint8 char[16] fields -> their names: the bytes before the first NUL, as Latin-1.
+
+    The rows read as ``S16`` (NumPy drops trailing NULs) joined by NUL and split once: the names when no field
+    holds a NUL before other bytes (the lengths then add up to the count of non-NUL bytes); else field by field.
+    """
+    joined = b"\0".join(fields.view("S16").reshape(-1).tolist())
+    if len(joined) - (fields.shape[0] - 1) == np.count_nonzero(fields):
+        return joined.decode("latin-1").split("\0")
+    text = fields.tobytes().decode("latin-1")
+    width = fields.shape[1]
+    return [text[i:i + width].split("\0", 1)[0] for i in range(0, len(text), width)]
 
 
 # -- clips --------------------------------------------------------------------------------------
@@ -205,12 +228,28 @@ def clip_base(frame_name: str) -> str:
     return prefix or name or "frames"
 
 
+def clip_bases(names: list[str]) -> list[str]:
+    """``[clip_base(n) for n in names]`` with the per-name steps as C-level passes over all the names (``map``):
+    strip, cut the digits, then the three-digit and empty cases where there are any."""
+    stripped = list(map(str.strip, names))
+    bases = list(map(str.rstrip, stripped, repeat(_DIGIT_CHARS)))
+    digits = list(map(sub, map(len, stripped), map(len, bases)))
+    if 3 in digits:
+        for i in [i for i, d in enumerate(digits) if d == 3]:
+            cut = len(bases[i])
+            if stripped[i][cut] != "0":
+                bases[i] = stripped[i][:cut + 1]
+    if "" in bases:
+        bases = [b or s or "frames" for b, s in zip(bases, stripped, strict=True)]
+    return bases
+
+
 def group_clips(names: list[str], fps: float = FPS) -> list[Clip]:
     """Runs of consecutive frames with the same ``clip_base`` -> Clips at ``fps``."""
     clips: list[Clip] = []
     seen: dict[str, int] = {}
     start = 0
-    for base, run in groupby(map(clip_base, names)):
+    for base, run in groupby(clip_bases(names)):
         count = len(list(run))
         seen[base] = seen.get(base, 0) + 1
         name = base if seen[base] == 1 else f"{base}_{seen[base]}"
@@ -244,7 +283,7 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     """
     hdr = md2.header
     corners = md2.tris["xyz"].astype(np.int64) * hdr["num_st"] + md2.tris["st"]
-    keys, inverse = np.unique(corners.reshape(-1), return_inverse=True)
+    keys, inverse = unique_inverse(corners.reshape(-1), hdr["num_xyz"] * hdr["num_st"])
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
     base, base_normals = md2.positions(xyz, slice(0, 1))[0], md2.normals(xyz, slice(0, 1))[0]
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
@@ -254,6 +293,25 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     mesh.set_morph_source(MorphSource(md2.num_frames, partial(_morph_deltas, md2, xyz)), list(md2.names))
     mesh.extras.update({"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0})
     return mesh
+
+
+def unique_inverse(values: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
+    """``np.unique(values, return_inverse=True)`` of (N,) int64 values in [0, bound), by one plain sort: each value
+    shifted left past its position's bits and or-ed with the position (int32 when that fits, the cheaper sort),
+    so the sorted array holds the sorted values and the permutation argsort would give (ties in position order)."""
+    shift = max(int(values.shape[0] - 1).bit_length(), 1)
+    if (bound << shift) > np.iinfo(np.int64).max:  # no room for the positions: NumPy's argsort
+        keys, inverse = np.unique(values, return_inverse=True)
+        return keys, inverse
+    wide = np.dtype(np.int32) if (bound << shift) <= np.iinfo(np.int32).max else np.dtype(np.int64)
+    packed = np.sort(np.left_shift(values.astype(wide), shift) | np.arange(values.shape[0], dtype=wide))
+    ordered = packed >> shift
+    first = np.empty(ordered.shape[0], bool)
+    first[:1] = True
+    np.not_equal(ordered[1:], ordered[:-1], out=first[1:])
+    inverse = np.empty(ordered.shape[0], np.intp)
+    inverse[packed & ((1 << shift) - 1)] = np.cumsum(first) - 1
+    return ordered[first].astype(np.int64), inverse
 
 
 def _morph_deltas(md2: MD2File, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
