@@ -246,6 +246,39 @@ def test_frame_names_are_the_bytes_before_each_first_nul():
         assert md2.frame_names(fields) == [bytes(f).decode("latin-1").split("\0", 1)[0] for f in fields]
 
 
+def test_run_samplers_are_weights_samplers_of_the_grouped_clips():
+    """run_samplers (the frames of clips laid end to end as one arange) gives what weights_samplers gives for the
+    clips group_clips makes, field for field."""
+    import random
+
+    from animkit.io.quake.common import weights_samplers
+
+    rng = random.Random(4)
+    for _ in range(200):
+        counts = [rng.randint(1, 30) for _ in range(rng.randint(1, 9))]
+        fps = rng.choice([10.0, 15.0, 7.0, 20.0])
+        clips = md2.group_clips([f"c{k}x{i:02d}" for k, c in enumerate(counts) for i in range(c)], fps)
+        for interpolation in ("LINEAR", "STEP"):
+            want = weights_samplers(clips, sum(counts), interpolation)
+            got = md2.run_samplers([c.count for c in clips], sum(counts), 1.0 / fps, interpolation)
+            for a, b in zip(want, got, strict=True):
+                assert list(a.__dict__) == list(b.__dict__)
+                for name in ("times", "values", "frames"):
+                    x, y = getattr(a, name), getattr(b, name)
+                    assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), name
+                assert (a.interpolation, a.num_targets) == (b.interpolation, b.num_targets)
+
+
+def test_grouped_clips_are_clips_made_one_by_one():
+    from animkit.io.quake.common import Clip
+
+    clips = md2.group_clips(["a1", "a2", "b1", "a3"], 20.0)
+    want = [Clip("a", 0, 2, 0, 0.05, False, 20.0), Clip("b", 2, 1, 0, 0.05, False, 20.0),
+            Clip("a_2", 3, 1, 0, 0.05, False, 20.0)]
+    assert clips == want and [list(vars(c)) for c in clips] == [list(vars(c)) for c in want]
+    assert hash(clips[0]) == hash(want[0])
+
+
 def test_unique_inverse_is_numpy_unique():
     rng = np.random.default_rng(9)
     for bound in (1, 7, 1000, 2**20, 2**31 + 5, 2**62):

@@ -34,7 +34,7 @@ from functools import partial
 from itertools import groupby, repeat
 from operator import sub
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -44,7 +44,7 @@ from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memor
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import Textures, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
-from animkit.scene.model import Animation, Channel, Material, Mesh, MorphSource, Node, Scene
+from animkit.scene.model import Animation, Channel, Interpolation, Material, Mesh, MorphSource, Node, Sampler, Scene, instances
 
 MAGIC = b"IDP2"
 VERSION = 8
@@ -246,16 +246,32 @@ def clip_bases(names: list[str]) -> list[str]:
 
 def group_clips(names: list[str], fps: float = FPS) -> list[Clip]:
     """Runs of consecutive frames with the same ``clip_base`` -> Clips at ``fps``."""
-    clips: list[Clip] = []
     seen: dict[str, int] = {}
+    clip_names, firsts, counts = [], [], []
     start = 0
     for base, run in groupby(clip_bases(names)):
         count = len(list(run))
         seen[base] = seen.get(base, 0) + 1
-        name = base if seen[base] == 1 else f"{base}_{seen[base]}"
-        clips.append(Clip(name, start, count, 0, 1.0 / fps, False, fps))
+        clip_names.append(base if seen[base] == 1 else f"{base}_{seen[base]}")
+        firsts.append(start)
+        counts.append(count)
         start += count
-    return clips
+    # Clip(name, first, count, 0, 1.0 / fps, False, fps) each, made in one ``instances`` call
+    template = {"name": "", "first": 0, "count": 0, "loop": 0, "frame_s": 1.0 / fps, "reversed": False, "fps": fps}
+    return instances(Clip, template, _CLIP_NAMES, (clip_names, firsts, counts))
+
+
+def run_samplers(counts: list[int], num_frames: int, frame_s: float, interpolation: str) -> list[Sampler]:
+    """``weights_samplers`` of clips that play runs of ``counts`` frames laid end to end from frame 0 (what
+    ``group_clips`` makes: no loop, not reversed, one rate), element for element: the frames are one ``arange``,
+    the times each run's steps times ``frame_s``."""
+    ends = np.cumsum(counts)
+    starts = ends - counts
+    times = (np.arange(num_frames) - np.repeat(starts, counts)).astype(np.float64) * frame_s
+    frames = np.arange(num_frames, dtype=np.int32)
+    cuts = list(zip(starts.tolist(), ends.tolist(), strict=True))
+    return Sampler.one_hot_many([times[a:b] for a, b in cuts], [frames[a:b] for a, b in cuts], num_frames,
+                                cast(Interpolation, interpolation))
 
 
 def _clips(names: list[str], fps: float, clips: Any, path: SourcePath) -> list[Clip]:
@@ -268,6 +284,12 @@ def _clips(names: list[str], fps: float, clips: Any, path: SourcePath) -> list[C
             raise FormatError(f"clip {clip.name!r} frames {clip.first}+{clip.count} outside the {len(names)} frames", path)
         out.append(clip)
     return out
+
+
+_CLIP_NAMES = ("name", "first", "count")
+_ANIMATION_NAMES = ("name", "samplers", "channels", "extras")
+_ANIMATION_STORED: dict[str, Any] = dict.fromkeys(_ANIMATION_NAMES)
+"""An Animation's ``__dict__`` in field order (``instances`` sets each field)."""
 
 
 # -- Scene --------------------------------------------------------------------------------------
@@ -349,9 +371,12 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
     root = Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
     clip_list = _clips(md2.names, fps, clips, path)
     rows = [c.info() for c in clip_list]
-    samplers = weights_samplers(clip_list, md2.num_frames, interpolation)
-    animations = [Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)})
-                  for clip, sampler, row in zip(clip_list, samplers, rows, strict=True)]
+    samplers = (weights_samplers(clip_list, md2.num_frames, interpolation) if clips is not None else
+                run_samplers([c.count for c in clip_list], md2.num_frames, 1.0 / fps, interpolation))
+    n = len(clip_list)  # Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}) each:
+    channels = Channel.many([0] * n, [0] * n, ["weights"] * n)
+    animations = instances(Animation, _ANIMATION_STORED, _ANIMATION_NAMES, (
+        [c.name for c in clip_list], [[s] for s in samplers], [[c] for c in channels], [{"clip": dict(r)} for r in rows]))
     hdr = md2.header
     report = MD2Report(
         file=str(path), frames=md2.num_frames, vertices_per_frame=hdr["num_xyz"], render_vertices=mesh.num_vertices,
