@@ -482,3 +482,18 @@ def test_frame_scale_that_overflows_float32_is_a_format_error(tmp_path):
     data = write_md2([((3e38, 1, 1), (0, 0, 0), "stand01", packed)], [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
     with pytest.raises(animkit.FormatError, match="frame 0 has a non-finite or out-of-range scale"):
         _load_bytes(tmp_path, data)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf"), 2e38])
+@pytest.mark.parametrize("field", range(6))
+def test_a_frame_scale_or_translate_not_finite_names_its_frame(tmp_path, bad: float, field: int):
+    """parse's one reduction over every frame's reach: the first bad frame is named, whichever of the six fields."""
+    packed = np.array([[255, 255, 255, 0]] * 3, np.uint8)
+    good = ((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
+    head = [*good[0], *good[1]]
+    head[field] = bad if field < 3 or bad != 2e38 else 3.3e38  # a translate alone past half float32's range
+    frames = [(*good, "stand01", packed), ((tuple(head[:3]), tuple(head[3:])) + ("stand02", packed)),
+              (*good, "stand03", packed)]
+    data = write_md2(frames, [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
+    with pytest.raises(animkit.FormatError, match="frame 1 has a non-finite or out-of-range scale"):
+        _load_bytes(tmp_path, data)

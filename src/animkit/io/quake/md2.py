@@ -61,6 +61,7 @@ ST = np.dtype([("s", "<i2"), ("t", "<i2")])
 TRIANGLE = np.dtype([("xyz", "<i2", 3), ("st", "<i2", 3)])
 FRAME_HEAD = 40  # f32 scale[3], f32 translate[3], char name[16]
 _HEADER_FIELDS = (HEADER.names or ())[1:]
+_REACH = float(np.finfo(np.float32).max) / 2
 _HEADER_INTS = struct.Struct("<16i")  # the header's int32 fields after ident, as HEADER reads them
 
 # (count field, offset field, element size) of every block
@@ -182,9 +183,11 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
     head = np.ascontiguousarray(block[:, :24]).view("<f4").astype(np.float32)
     # every decoded position (0..255 * scale + translate) must be a finite float32
     with np.errstate(all="ignore"):  # inf and NaN are what this looks for
-        reach = np.abs(head[:, :3].astype(np.float64)) * 255.0 + np.abs(head[:, 3:].astype(np.float64))
-        bad = ~np.all(np.isfinite(head), axis=1) | np.any(~(reach < np.finfo(np.float32).max / 2), axis=1)
-    if np.any(bad):
+        size = np.abs(head.astype(np.float64))
+        reach = size[:, :3] * 255.0 + size[:, 3:]  # inf or NaN where a scale or translate is not finite
+        fine = bool(reach.max() < _REACH)  # NaN propagates through max and fails the comparison
+        bad = None if fine else np.any(~(reach < _REACH), axis=1)
+    if bad is not None:
         frame = int(np.argmax(bad))
         raise FormatError(f"frame {frame} has a non-finite or out-of-range scale or translate", path,
                           offset=hdr["ofs_frames"] + fs * frame)
@@ -350,8 +353,8 @@ def _materials(md2: MD2File, path: Path, skin: str | None) -> list[Material]:
     names = [skin] if skin else list(md2.skins)
     if not names:  # no skin in the file: an image named after the model beside it, by convention
         stem = path.stem.lower()
-        beside = sorted(e.name for e in path.parent.iterdir()
-                        if e.name.lower().startswith(stem) and e.suffix.lower() in IMAGE_EXTENSIONS)
+        beside = sorted(n for n in os.listdir(path.parent)  # names (a Path only for those named like the model)
+                        if n.lower().startswith(stem) and Path(n).suffix.lower() in IMAGE_EXTENSIONS)
         names = beside[:1]
     if not names:
         return []
