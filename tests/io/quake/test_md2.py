@@ -222,6 +222,74 @@ def test_clip_base_is_the_frame_number_rule_on_random_names():
         assert md2.clip_base(name) == reference(name), repr(name)
 
 
+def test_clip_bases_in_one_pass_are_clip_base_name_by_name():
+    """clip_bases (strip, digit cut, three-digit and empty cases over all names at once) against clip_base."""
+    import random
+
+    rng = random.Random(11)
+    alphabet = "ab0123456789 \t\n\x0b\x1c\x85\xa0\xe9_\u0663\x00"
+    for _ in range(5000):
+        names = ["".join(rng.choice(alphabet) for _ in range(rng.randint(0, 9))) for _ in range(rng.randint(0, 6))]
+        assert md2.clip_bases(names) == [md2.clip_base(n) for n in names], names
+
+
+def test_frame_names_are_the_bytes_before_each_first_nul():
+    """frame_names (one S16 read, joined and split) against each field cut at its first NUL, garbage after it too."""
+    rng = np.random.default_rng(5)
+    for trial in range(2000):
+        frames = rng.integers(0, 256, size=(int(rng.integers(1, 6)), 40), dtype=np.uint8)
+        frames[rng.random(frames.shape) < 0.3] = 0
+        if trial % 2:  # NUL-padded names, as files have them
+            for row in frames:
+                row[24 + int(rng.integers(0, 17)):] = 0
+        fields = frames[:, 24:40]  # a strided view, as parse passes it
+        assert md2.frame_names(fields) == [bytes(f).decode("latin-1").split("\0", 1)[0] for f in fields]
+
+
+def test_run_samplers_are_weights_samplers_of_the_grouped_clips():
+    """run_samplers (the frames of clips laid end to end as one arange) gives what weights_samplers gives for the
+    clips group_clips makes, field for field."""
+    import random
+
+    from animkit.io.quake.common import weights_samplers
+
+    rng = random.Random(4)
+    for _ in range(200):
+        counts = [rng.randint(1, 30) for _ in range(rng.randint(1, 9))]
+        fps = rng.choice([10.0, 15.0, 7.0, 20.0])
+        clips = md2.group_clips([f"c{k}x{i:02d}" for k, c in enumerate(counts) for i in range(c)], fps)
+        for interpolation in ("LINEAR", "STEP"):
+            want = weights_samplers(clips, sum(counts), interpolation)
+            got = md2.run_samplers([c.count for c in clips], sum(counts), 1.0 / fps, interpolation)
+            for a, b in zip(want, got, strict=True):
+                assert list(a.__dict__) == list(b.__dict__)
+                for name in ("times", "values", "frames"):
+                    x, y = getattr(a, name), getattr(b, name)
+                    assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), name
+                assert (a.interpolation, a.num_targets) == (b.interpolation, b.num_targets)
+
+
+def test_grouped_clips_are_clips_made_one_by_one():
+    from animkit.io.quake.common import Clip
+
+    clips = md2.group_clips(["a1", "a2", "b1", "a3"], 20.0)
+    want = [Clip("a", 0, 2, 0, 0.05, False, 20.0), Clip("b", 2, 1, 0, 0.05, False, 20.0),
+            Clip("a_2", 3, 1, 0, 0.05, False, 20.0)]
+    assert clips == want and [list(vars(c)) for c in clips] == [list(vars(c)) for c in want]
+    assert hash(clips[0]) == hash(want[0])
+
+
+def test_unique_inverse_is_numpy_unique():
+    rng = np.random.default_rng(9)
+    for bound in (1, 7, 1000, 2**20, 2**31 + 5, 2**62):
+        for n in (1, 2, 3, 100, 2049):
+            values = rng.integers(0, bound, size=n, dtype=np.int64)
+            keys, inverse = md2.unique_inverse(values, bound)
+            want_keys, want_inverse = np.unique(values, return_inverse=True)
+            assert keys.dtype == want_keys.dtype and inverse.dtype == want_inverse.dtype
+            assert np.array_equal(keys, want_keys) and np.array_equal(inverse, want_inverse)
+
+
 def test_one_hot_samplers_in_bulk_are_the_samplers_one_by_one():
     """weights_samplers (all clips' keys in one block) gives what weights_sampler gives per clip, field for field."""
     import random
@@ -413,4 +481,19 @@ def test_frame_scale_that_overflows_float32_is_a_format_error(tmp_path):
     packed = np.array([[255, 255, 255, 0]] * 3, np.uint8)
     data = write_md2([((3e38, 1, 1), (0, 0, 0), "stand01", packed)], [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
     with pytest.raises(animkit.FormatError, match="frame 0 has a non-finite or out-of-range scale"):
+        _load_bytes(tmp_path, data)
+
+
+@pytest.mark.parametrize("bad", [float("nan"), float("inf"), float("-inf"), 2e38])
+@pytest.mark.parametrize("field", range(6))
+def test_a_frame_scale_or_translate_not_finite_names_its_frame(tmp_path, bad: float, field: int):
+    """parse's one reduction over every frame's reach: the first bad frame is named, whichever of the six fields."""
+    packed = np.array([[255, 255, 255, 0]] * 3, np.uint8)
+    good = ((1.0, 1.0, 1.0), (0.0, 0.0, 0.0))
+    head = [*good[0], *good[1]]
+    head[field] = bad if field < 3 or bad != 2e38 else 3.3e38  # a translate alone past half float32's range
+    frames = [(*good, "stand01", packed), ((tuple(head[:3]), tuple(head[3:])) + ("stand02", packed)),
+              (*good, "stand03", packed)]
+    data = write_md2(frames, [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
+    with pytest.raises(animkit.FormatError, match="frame 1 has a non-finite or out-of-range scale"):
         _load_bytes(tmp_path, data)
