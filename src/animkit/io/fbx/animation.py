@@ -49,13 +49,14 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import FormatError
-from animkit.io.collada.animation import bake_node
+from animkit.io.collada.animation import bake_node, union_times
 from animkit.io.collada.clips import TRS, window_keys
 from animkit.io.fbx.cubic import Baked, bake_cubic_many, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
-from animkit.io.fbx.transform import ModelTransform, held_poses
+from animkit.io.fbx.linear import Bake, bake_linear_many
+from animkit.io.fbx.transform import ModelTransform, TransformTable, held_poses
 from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
@@ -528,7 +529,7 @@ class ModelTrack:
 
 class TrackBatch:
     """Many ModelTracks as one ``local(job, t)``: track ``job[i]``'s local matrix at ``t[i]``, every curve of every
-    track evaluated in one ``CurveBatch`` pass and one ``ModelTransform.local`` call a Model."""
+    track evaluated in one ``CurveBatch`` pass and every Model's matrices by one ``TransformTable``."""
 
     def __init__(self, tracks: list[ModelTrack]) -> None:
         self.tracks = tracks
@@ -538,12 +539,13 @@ class TrackBatch:
         self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
         self.curves = CurveBatch([x[3] for x in slots])
         models: dict[int, int] = {}
-        self.mts: list[ModelTransform] = []
+        mts: list[ModelTransform] = []
         for t in tracks:
             if id(t.mt) not in models:
-                models[id(t.mt)] = len(self.mts)
-                self.mts.append(t.mt)
+                models[id(t.mt)] = len(mts)
+                mts.append(t.mt)
         self.model_of = np.array([models[id(t.mt)] for t in tracks], np.int64)
+        self.table = TransformTable(mts)
 
     def local(self, job: np.ndarray, t: np.ndarray) -> np.ndarray:
         n, jobs = t.shape[0], self.statics.shape[0]
@@ -558,14 +560,7 @@ class TrackBatch:
             sample = order[np.repeat(first[self.curve_job], length) + within]
             parts[sample, self.curve_slot[curve]] = self.curves.at(curve, t[sample])
         parts = parts.reshape(n, 3, 3)
-        if len(self.mts) == 1:
-            return self.mts[0].local(parts[:, 0], parts[:, 1], parts[:, 2])
-        out = np.empty((n, 4, 4))
-        model = self.model_of[job]
-        for m, mt in enumerate(self.mts):
-            pick = np.flatnonzero(model == m)
-            out[pick] = mt.local(parts[pick, 0], parts[pick, 1], parts[pick, 2])
-        return out
+        return self.table.local(self.model_of[job], parts[:, 0], parts[:, 1], parts[:, 2])
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
@@ -691,6 +686,13 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
               for i in cubic]
     jobs = [track for i in cubic if isinstance(track := rows[i][1][1], ModelTrack)]
     baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
+    linear = [i for i, ((_, (_, track, _)), pose) in enumerate(zip(rows, poses, strict=True))
+              if pose is None and i not in baked and isinstance(track, ModelTrack)]
+    curves = [list(rows[i][1][2].values()) for i in linear]
+    lined = bake_linear_many(TrackBatch([t for i in linear if isinstance(t := rows[i][1][1], ModelTrack)]).local,
+                             [union_times([c.times for c in cs]) for cs in curves],
+                             [all(c.all_step for c in cs) for cs in curves], tolerance) if linear else []
+    linear_bakes = dict(zip(linear, lined, strict=True))
     held_keys: dict[int, dict[Any, tuple[np.ndarray, bool]]] = {}
     for i, ((plan, (owner, track, found)), pose) in enumerate(zip(rows, poses, strict=True)):
         if pose is not None:
@@ -699,7 +701,7 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             report["keys_added_by_resampling"] += baked[i][2]
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
-            samplers = _bake(track, plan.window, tolerance, report)
+            samplers = _bake(track, plan.window, tolerance, report, linear_bakes.get(i))
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
@@ -726,10 +728,11 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, window: tuple[float, float], tolerance: float,
-          report: dict[str, int]) -> list[Sampler]:
-    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
-    poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
-    times, t, r, s, interp, added = bake_node(track, tolerance)
+          report: dict[str, int], baked: Bake | None = None) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``baked``:
+    them as ``linear.bake_linear_many`` found them; ``build_stacks`` poses the Models whose curves hold one value
+    and bakes the cubic ones to CUBICSPLINE keys)."""
+    times, t, r, s, interp, added = bake_node(track, tolerance) if baked is None else baked
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
     return [Sampler(times, values, interp) for values in trs]

@@ -98,6 +98,36 @@ def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None])
     return out
 
 
+class TransformTable:
+    """Many ModelTransforms as one ``local(model, t, r, s)``: ``mts[model[i]].local(t[i], r[i], s[i])`` for every
+    row, the same numbers from one ``local_matrices`` call per rotation order (each Model's pivots, offsets and
+    pre / post matrices gathered row by row)."""
+
+    def __init__(self, mts: list[ModelTransform]) -> None:
+        self.orders = np.array([mt.order for mt in mts], np.int64)
+        self.one_order = int(self.orders[0]) if mts and bool((self.orders == self.orders[0]).all()) else None
+        pp = [mt.pre_post for mt in mts]
+        self.pre = np.array([p[0] for p in pp]).reshape(-1, 3, 3)
+        self.post = np.array([p[1] for p in pp]).reshape(-1, 3, 3)
+        self.vectors = np.array([[mt.rotation_offset, mt.rotation_pivot, mt.scaling_offset, mt.scaling_pivot]
+                                 for mt in mts], np.float64).reshape(-1, 4, 3)
+
+    def local(self, model: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
+        """(n, 4, 4) local matrices of Models ``model`` (n,) for (n, 3) translations, rotations (degrees), scales."""
+        if self.one_order is not None:
+            return self._local(model, t, r, s, self.one_order)
+        out = np.empty((model.shape[0], 4, 4))
+        of = self.orders[model]
+        for order in np.unique(of).tolist():
+            pick = np.flatnonzero(of == order)
+            out[pick] = self._local(model[pick], t[pick], r[pick], s[pick], order)
+        return out
+
+    def _local(self, model: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray, order: int) -> np.ndarray:
+        v = self.vectors[model]
+        return local_matrices(t, r, s, self.pre[model], self.post[model], v[:, 0], v[:, 1], v[:, 2], v[:, 3], order)
+
+
 _VECTORS = (("Lcl Translation", 0.0), ("Lcl Rotation", 0.0), ("Lcl Scaling", 1.0), ("PreRotation", 0.0),
             ("PostRotation", 0.0), ("RotationOffset", 0.0), ("RotationPivot", 0.0), ("ScalingOffset", 0.0),
             ("ScalingPivot", 0.0), ("GeometricTranslation", 0.0), ("GeometricRotation", 0.0), ("GeometricScaling", 1.0))
