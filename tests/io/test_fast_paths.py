@@ -474,12 +474,12 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
     names = ["animation_with_skeleton.fbx", "nonbsd/2013_BINARY/multiple_animations_test.fbx"]
     real = animation.held_poses
     batched = []
-    monkeypatch.setattr(animation, "held_poses", lambda held: batched.append(sum(h is not None for h in held))
-                        or real(held))
+    monkeypatch.setattr(animation, "held_poses", lambda held, table: batched.append(sum(h is not None for h in held))
+                        or real(held, table))
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         fast = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
-        monkeypatch.setattr(animation, "held_poses", lambda held: [None] * len(held))
+        monkeypatch.setattr(animation, "held_poses", lambda held, table: [None] * len(held))
         slow = [animkit.load(corpus_dir() / "assimp" / "FBX" / n) for n in names]
     assert batched == [13, 0]  # one batch a file: every stack's Models together (multiple_animations_test's 3 stacks)
     for a, b in zip(fast, slow, strict=True):

@@ -531,21 +531,15 @@ class TrackBatch:
     """Many ModelTracks as one ``local(job, t)``: track ``job[i]``'s local matrix at ``t[i]``, every curve of every
     track evaluated in one ``CurveBatch`` pass and every Model's matrices by one ``TransformTable``."""
 
-    def __init__(self, tracks: list[ModelTrack]) -> None:
+    def __init__(self, tracks: list[ModelTrack], table: TransformTable | None = None) -> None:
         self.tracks = tracks
         self.statics = np.array([[t.statics[path] for path in range(3)] for t in tracks], np.float64).reshape(-1, 3, 3)
         slots = [(j, path, comp, c) for j, t in enumerate(tracks) for (path, comp), c in t.curves.items()]
         self.curve_job = np.array([x[0] for x in slots], np.int64)
         self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
         self.curves = CurveBatch([x[3] for x in slots])
-        models: dict[int, int] = {}
-        mts: list[ModelTransform] = []
-        for t in tracks:
-            if id(t.mt) not in models:
-                models[id(t.mt)] = len(mts)
-                mts.append(t.mt)
-        self.model_of = np.array([models[id(t.mt)] for t in tracks], np.int64)
-        self.table = TransformTable(mts)
+        self.table = _table([t.mt for t in tracks]) if table is None else table  # (it holds every track's Model)
+        self.model_of = np.array([self.table.index[id(t.mt)] for t in tracks], np.int64)
 
     def local(self, job: np.ndarray, t: np.ndarray) -> np.ndarray:
         n, jobs = t.shape[0], self.statics.shape[0]
@@ -561,6 +555,11 @@ class TrackBatch:
             parts[sample, self.curve_slot[curve]] = self.curves.at(curve, t[sample])
         parts = parts.reshape(n, 3, 3)
         return self.table.local(self.model_of[job], parts[:, 0], parts[:, 1], parts[:, 2])
+
+
+def _table(mts: list[ModelTransform]) -> TransformTable:
+    """The TransformTable of the distinct ``mts`` (one row each)."""
+    return TransformTable(list({id(mt): mt for mt in mts}.values()))
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
@@ -679,17 +678,18 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
     ``bake_cubic_many`` refinement loop over all their samples; the others by ``bake_node`` one by one."""
     plans = [_plan(doc, stack, targets, dropped) for stack in stacks]
     rows = [(plan, row) for plan in plans if plan is not None for row in plan.tracks]
-    poses = held_poses([_held(track) for _, (_, track, _) in rows])
+    table = _table([track.mt for _, (_, track, _) in rows])
+    poses = held_poses([_held(track) for _, (_, track, _) in rows], table)
     cubic = [i for i, ((_, (_, track, found)), pose) in enumerate(zip(rows, poses, strict=True))
              if pose is None and isinstance(track, ModelTrack) and eligible([c.mode for c in found.values()])]
     starts = [window_times(np.unique(np.concatenate([c.times for c in rows[i][1][2].values()])), rows[i][0].window)
               for i in cubic]
     jobs = [track for i in cubic if isinstance(track := rows[i][1][1], ModelTrack)]
-    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
+    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs, table).local, starts, tolerance), strict=True)) if cubic else {}
     linear = [i for i, ((_, (_, track, _)), pose) in enumerate(zip(rows, poses, strict=True))
               if pose is None and i not in baked and isinstance(track, ModelTrack)]
     curves = [list(rows[i][1][2].values()) for i in linear]
-    lined = bake_linear_many(TrackBatch([t for i in linear if isinstance(t := rows[i][1][1], ModelTrack)]).local,
+    lined = bake_linear_many(TrackBatch([t for i in linear if isinstance(t := rows[i][1][1], ModelTrack)], table).local,
                              [union_times([c.times for c in cs]) for cs in curves],
                              [all(c.all_step for c in cs) for cs in curves], tolerance) if linear else []
     linear_bakes = dict(zip(linear, lined, strict=True))

@@ -10,7 +10,7 @@ The geometric transform ``G = Tgeo Rgeo Sgeo`` belongs to the geometry only (not
 
 from __future__ import annotations
 
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -71,30 +71,26 @@ def _rows(v: np.ndarray, n: int) -> np.ndarray:
 
 def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
     """(N, 4, 4) rest local matrices of many Models at once (one batch per rotation order)."""
-    out = np.zeros((len(mts), 4, 4))
-    orders = np.array([mt.order for mt in mts], np.int64)
-    fields = ("translation", "rotation", "scaling", "pre", "post", "rotation_offset", "rotation_pivot",
-              "scaling_offset", "scaling_pivot")
-    for order in np.unique(orders).tolist():
-        pick = np.flatnonzero(orders == order)
-        v = {f: np.array([getattr(mts[i], f) for i in pick.tolist()], np.float64).reshape(-1, 3) for f in fields}
-        pre, post_inv = euler_matrices(v["pre"]), euler_matrices(v["post"]).transpose(0, 2, 1)
-        out[pick] = local_matrices(v["translation"], v["rotation"], v["scaling"], pre, post_inv, v["rotation_offset"],
-                                   v["rotation_pivot"], v["scaling_offset"], v["scaling_pivot"], order)
-    return out
+    table = TransformTable(mts)
+    return table.local(np.arange(len(mts)), *(table.vectors[:, k] for k in range(3)))
 
 
-def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None]) -> list[tuple[np.ndarray, ...] | None]:
+def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None],
+               table: TransformTable | None = None) -> list[tuple[np.ndarray, ...] | None]:
     """(T, R xyzw, S) of the local matrix of each (Model, (Lcl T, R, S)) given (None stays None), all in one
-    ``rest_locals`` batch and one decomposition."""
-    given = [i for i, h in enumerate(held) if h is not None]
+    ``TransformTable`` batch (``table``: one holding every Model given) and one decomposition."""
+    given = [h for h in held if h is not None]
     out: list[tuple[np.ndarray, ...] | None] = [None] * len(held)
     if given:
-        mts = [replace(h[0], translation=h[1][0], rotation=h[1][1], scaling=h[1][2])
-               for h in (held[i] for i in given) if h is not None]
-        t, r, s = decompose(rest_locals(mts))
-        for k, i in enumerate(given):
-            out[i] = (t[k], r[k], s[k])
+        table = TransformTable([h[0] for h in given]) if table is None else table
+        model = np.array([table.index[id(h[0])] for h in given], np.int64)
+        trs = np.array([h[1] for h in given], np.float64).reshape(-1, 3, 3)
+        t, r, s = decompose(table.local(model, trs[:, 0], trs[:, 1], trs[:, 2]))
+        k = 0
+        for i, h in enumerate(held):
+            if h is not None:
+                out[i] = (t[k], r[k], s[k])
+                k += 1
     return out
 
 
@@ -104,13 +100,15 @@ class TransformTable:
     pre / post matrices gathered row by row)."""
 
     def __init__(self, mts: list[ModelTransform]) -> None:
+        self.index = {id(mt): i for i, mt in enumerate(mts)}  # a Model's row, by its ModelTransform
         self.orders = np.array([mt.order for mt in mts], np.int64)
         self.one_order = int(self.orders[0]) if mts and bool((self.orders == self.orders[0]).all()) else None
-        pp = [mt.pre_post for mt in mts]
-        self.pre = np.array([p[0] for p in pp]).reshape(-1, 3, 3)
-        self.post = np.array([p[1] for p in pp]).reshape(-1, 3, 3)
-        self.vectors = np.array([[mt.rotation_offset, mt.rotation_pivot, mt.scaling_offset, mt.scaling_pivot]
-                                 for mt in mts], np.float64).reshape(-1, 4, 3)
+        # rest T, R, S; Rpre, Rpost Euler angles; rotation offset and pivot, scaling offset and pivot
+        self.vectors = np.array([[mt.translation, mt.rotation, mt.scaling, mt.pre, mt.post, mt.rotation_offset,
+                                  mt.rotation_pivot, mt.scaling_offset, mt.scaling_pivot] for mt in mts],
+                                np.float64).reshape(-1, 9, 3)
+        self.pre = euler_matrices(self.vectors[:, 3])  # (each row ModelTransform.pre_post's)
+        self.post = euler_matrices(self.vectors[:, 4]).transpose(0, 2, 1)
 
     def local(self, model: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
         """(n, 4, 4) local matrices of Models ``model`` (n,) for (n, 3) translations, rotations (degrees), scales."""
@@ -125,7 +123,7 @@ class TransformTable:
 
     def _local(self, model: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray, order: int) -> np.ndarray:
         v = self.vectors[model]
-        return local_matrices(t, r, s, self.pre[model], self.post[model], v[:, 0], v[:, 1], v[:, 2], v[:, 3], order)
+        return local_matrices(t, r, s, self.pre[model], self.post[model], v[:, 5], v[:, 6], v[:, 7], v[:, 8], order)
 
 
 _VECTORS = (("Lcl Translation", 0.0), ("Lcl Rotation", 0.0), ("Lcl Scaling", 1.0), ("PreRotation", 0.0),
