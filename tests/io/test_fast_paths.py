@@ -491,6 +491,94 @@ def test_held_models_batched_equal_bake_node_on_the_corpus(monkeypatch) -> None:
             np.testing.assert_allclose(x.values, y.values, rtol=0, atol=1e-6)
 
 
+def _random_track(rng: np.random.Generator, mt):
+    """A ModelTrack of random curves: 1 to 9 components, shared or own key times, linear / constant / cubic keys,
+    values from nearly equal to large angles."""
+    from animkit.io.fbx import animation
+
+    shared = np.sort(rng.choice(np.arange(1, 500), size=int(rng.integers(1, 12)), replace=False)) / rng.choice(
+        [30.0, 24.0, 1000.0, 1e5])
+    curves = {}
+    for path in range(3):
+        for comp in range(3):
+            if rng.random() < 0.5 or (path, comp) == (1, 2) and not curves:
+                times = shared if rng.random() < 0.7 else np.sort(
+                    rng.choice(np.arange(500), size=int(rng.integers(1, 8)), replace=False)) / 30.0
+                k = times.shape[0]
+                mode = [np.ones(k, np.int64), np.zeros(k, np.int64), rng.choice([0, 1, 1, 2], size=k)][
+                    int(rng.integers(3))]
+                values = rng.normal(size=k) * rng.choice([1.0, 30.0, 180.0, 1e-6])
+                if rng.random() < 0.2:
+                    values = values[0] + rng.normal(size=k) * 1e-7
+                curves[(path, comp)] = animation.Curve(times, values, mode.astype(np.int64), rng.random(k) < 0.3,
+                                                       rng.normal(size=(k, 2)) * 10)
+    return animation.ModelTrack(mt, curves, {p: (mt.translation, mt.rotation, mt.scaling)[p] for p in range(3)})
+
+
+def test_linear_bakes_of_many_models_at_once_equal_bake_node() -> None:
+    """``linear.bake_linear_many`` (every LINEAR / STEP Model of a file refined together, one ``TrackBatch.local``
+    a round) gives each Model's times, T, R, S, interpolation and keys added as ``bake_node`` of that Model alone
+    gives them, bit for bit: 30 random batches of 1 to 5 Models sharing 1 to 3 ModelTransforms (every rotation order,
+    pivots, offsets, pre / post rotations), three tolerances, many refinement rounds."""
+    from animkit.io.collada.animation import bake_node, union_times
+    from animkit.io.fbx import animation
+    from animkit.io.fbx.linear import bake_linear_many
+    from animkit.io.fbx.transform import ModelTransform
+
+    rng = np.random.default_rng(7)
+
+    def vec(scale: float) -> np.ndarray:
+        return rng.normal(size=3) * scale if rng.random() < 0.5 else np.zeros(3)
+
+    added = rounds = 0
+    for _ in range(30):
+        mts = [ModelTransform(vec(5), vec(90), np.abs(rng.normal(size=3)) + 0.5, vec(60), vec(60), vec(2), vec(2),
+                              vec(2), vec(2), int(rng.integers(0, 7)), 1, np.zeros(3), np.zeros(3), np.ones(3))
+               for _ in range(int(rng.integers(1, 4)))]
+        tracks = [_random_track(rng, mts[int(rng.integers(len(mts)))]) for _ in range(int(rng.integers(1, 6)))]
+        tol = float(rng.choice([1e-3, 1e-4, 1e-5]))
+        together = bake_linear_many(animation.TrackBatch(tracks).local,
+                                    [union_times([c.times for c in t.curves.values()]) for t in tracks],
+                                    [all(c.all_step for c in t.curves.values()) for t in tracks], tol)
+        assert len(together) == len(tracks)
+        for track, got in zip(tracks, together, strict=True):
+            alone = bake_node(track, tol)
+            assert got[4:] == alone[4:]
+            assert all(a.shape == b.shape and np.array_equal(a, b) for a, b in zip(got[:4], alone[:4], strict=True))
+            added += alone[5]
+            rounds += alone[5] > 0
+    assert added > 1000 and rounds > 20, (added, rounds)
+
+
+def test_influence_slots_equal_the_lexsort_order() -> None:
+    """``meshes.influence_slots`` places each skin influence where sorting by ``np.lexsort((-weight, cp))`` puts it
+    in its control point's row (the largest weight first, the earlier of equal weights first), on 2,000 random sets
+    (ties, subnormal and infinite weights, up to ``FEW_INFLUENCES`` a control point); None past that."""
+    from animkit.io.fbx.meshes import FEW_INFLUENCES, influence_slots
+
+    rng = np.random.default_rng(3)
+    ranked = 0
+    for trial in range(2000):
+        n, points = int(rng.integers(0, 300)), int(rng.integers(1, 120))
+        cp = rng.integers(0, points, n)
+        weight = [rng.random(n), np.round(rng.random(n), 1) + 0.1, np.full(n, 0.5), rng.random(n) * 1e-300 + 1e-310][
+            trial % 4]
+        if n and trial % 10 == 0:
+            weight[0] = np.inf
+        counts = np.bincount(cp, minlength=points)
+        most = int(counts.max(initial=0))
+        got = influence_slots(cp, weight, most)
+        if most > FEW_INFLUENCES:
+            assert got is None
+            continue
+        order = np.lexsort((-weight, cp))
+        want = np.empty(n, np.int64)
+        want[order] = np.arange(n) - (np.cumsum(counts) - counts)[cp[order]]
+        assert got is not None and np.array_equal(got, want)
+        ranked += 1
+    assert ranked > 800
+
+
 def _trees_equal(a: FBXNode, b: FBXNode) -> bool:
     if (a.name, a.where, len(a.props), len(a.children)) != (b.name, b.where, len(b.props), len(b.children)):
         return False

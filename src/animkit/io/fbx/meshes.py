@@ -141,6 +141,31 @@ def _clusters_one_by_one(doc: Document, clusters: list[tuple[Obj, Any]], num_poi
     return bones, ibms, rows
 
 
+FEW_INFLUENCES = 8  # up to this many influences a control point, ``influence_slots`` ranks them without a sort
+
+
+def influence_slots(cp: np.ndarray, weight: np.ndarray, most: int) -> np.ndarray | None:
+    """Each influence's slot in the row of its control point ``cp`` (>= 0): its place by weight (> 0), the largest
+    first and the earlier of equal weights first, as sorting them by ``np.lexsort((-weight, cp))`` places them.
+    ``most``: the most influences of one control point; None past ``FEW_INFLUENCES`` (or a key past 2^62).  The
+    influences grouped by control point in one sort of plain int64 keys, then each ranked against the ``most - 1``
+    next ones of its group, no sort by weight."""
+    n = cp.shape[0]
+    if most > FEW_INFLUENCES or (n and (int(cp.max()) + 1) * n >= 1 << 62):
+        return None
+    order = np.sort(cp * n + np.arange(n)) % n  # by control point, in the given order within one
+    c, w = cp[order], weight[order]
+    rank = np.zeros(n, np.int64)
+    for d in range(1, most):
+        same = c[d:] == c[:-d]
+        ahead = w[:-d] >= w[d:]  # the earlier of the pair goes first
+        rank[d:] += same & ahead
+        rank[:-d] += same & ~ahead
+    slot = np.empty(n, np.int64)
+    slot[order] = rank
+    return slot
+
+
 def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray) -> SkinData | None:
     clusters = []  # (cluster, its bone's Model id)
     for skin, _ in doc.kids(geo.id, "Deformer", "Skin"):
@@ -156,19 +181,25 @@ def read_skin(doc: Document, geo: Obj, num_points: int, mesh_global: np.ndarray)
     joint = np.concatenate([r[1] for r in rows])
     weight = np.concatenate([r[2] for r in rows])
     keep = weight > 0
-    cp, joint, weight = cp[keep], joint[keep], weight[keep]
-    order = np.lexsort((-weight, cp))  # by control point, the largest weights first
-    cp, joint, weight = cp[order], joint[order], weight[order]
+    if not keep.all():
+        cp, joint, weight = cp[keep], joint[keep], weight[keep]
     counts = np.bincount(cp, minlength=num_points)
-    slot = np.arange(cp.shape[0]) - (np.cumsum(counts) - counts)[cp]
-    kept = slot < MAX_INFLUENCES
-    dropped = int(cp.shape[0] - np.count_nonzero(kept))
-    cp, joint, weight, slot = cp[kept], joint[kept], weight[kept], slot[kept]
+    most = int(counts.max(initial=0))
+    slot = influence_slots(cp, weight, most) if most <= MAX_INFLUENCES else None
+    dropped = 0
+    if slot is None:  # many influences a control point: sorted, and those past MAX_INFLUENCES dropped
+        order = np.lexsort((-weight, cp))  # by control point, the largest weights first
+        cp, joint, weight = cp[order], joint[order], weight[order]
+        slot = np.arange(cp.shape[0]) - (np.cumsum(counts) - counts)[cp]
+        kept = slot < MAX_INFLUENCES
+        dropped = int(cp.shape[0] - np.count_nonzero(kept))
+        cp, joint, weight, slot = cp[kept], joint[kept], weight[kept], slot[kept]
     counts = np.minimum(counts, MAX_INFLUENCES)
     k = max(int(counts.max(initial=0)), 1)
     joints = np.zeros((num_points, k), np.int64)
     weights = np.zeros((num_points, k))
-    joints[cp, slot], weights[cp, slot] = joint, weight
+    at = cp * k + slot  # (each control point's slots distinct)
+    joints.reshape(-1)[at], weights.reshape(-1)[at] = joint, weight
     empty = counts == 0
     joints[empty, 0], weights[empty, 0] = len(bones), 1.0
     sums = weights.sum(axis=1)
