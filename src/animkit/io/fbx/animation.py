@@ -803,11 +803,20 @@ def _stack_curves(doc: Document) -> list[Obj]:
 
 def _decoded(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     """``read_curves(doc, objs)``: from the curves ``build_animations`` decoded at once when it holds them all (each
-    a Curve of its own, as read_curves makes one a call), else decoded now."""
+    a Curve of its own, as read_curves makes one a call: the decoded one at its first use, a copy at a later one,
+    the cache then holding it as a 1-tuple), else decoded now."""
     cache = doc.curves
     if not objs or any(o.id not in cache for o in objs):
         return read_curves(doc, objs)
-    return [None if (c := cache[o.id]) is None else _copy(c) for o in objs]
+    out: list[Curve | None] = []
+    for o in objs:
+        c = cache[o.id]
+        if c is None or type(c) is tuple:
+            out.append(None if c is None else _copy(c[0]))
+        else:
+            out.append(c)
+            cache[o.id] = (c,)
+    return out
 
 
 def _copy(c: Curve) -> Curve:

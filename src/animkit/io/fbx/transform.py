@@ -104,9 +104,9 @@ class TransformTable:
         self.orders = np.array([mt.order for mt in mts], np.int64)
         self.one_order = int(self.orders[0]) if mts and bool((self.orders == self.orders[0]).all()) else None
         # rest T, R, S; Rpre, Rpost Euler angles; rotation offset and pivot, scaling offset and pivot
-        self.vectors = np.array([[mt.translation, mt.rotation, mt.scaling, mt.pre, mt.post, mt.rotation_offset,
-                                  mt.rotation_pivot, mt.scaling_offset, mt.scaling_pivot] for mt in mts],
-                                np.float64).reshape(-1, 9, 3)
+        self.vectors = np.concatenate([v for mt in mts for v in (
+            mt.translation, mt.rotation, mt.scaling, mt.pre, mt.post, mt.rotation_offset, mt.rotation_pivot,
+            mt.scaling_offset, mt.scaling_pivot)], dtype=np.float64).reshape(-1, 9, 3) if mts else np.zeros((0, 9, 3))
         self.pre = euler_matrices(self.vectors[:, 3])  # (each row ModelTransform.pre_post's)
         self.post = euler_matrices(self.vectors[:, 4]).transpose(0, 2, 1)
 
@@ -159,6 +159,8 @@ class ModelTransform:
             vals = props.get(name)
             if vals is None or len(vals) < 3:
                 flat += (default, default, default)
+            elif type(vals[0]) is float and type(vals[1]) is float and type(vals[2]) is float:  # (most often)
+                flat += vals[:3]
             else:
                 flat += [float(v) if isinstance(v, (int, float)) else default for v in vals[:3]]
         rows = np.array(flat, np.float64).reshape(-1, 3)
