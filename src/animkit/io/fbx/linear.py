@@ -18,9 +18,10 @@ from collections.abc import Callable
 import numpy as np
 
 from animkit.io.collada.animation import MAX_KEYS, MAX_REFINE, MIN_SEGMENT, continuous, continuous_runs, matrix_error
+from animkit.scene.model import Interpolation
 from animkit.scene.transforms import compose, decompose
 
-Bake = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, str, int]
+Bake = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, Interpolation, int]
 """(times, translations, rotations xyzw, scales, interpolation, keys added), as ``bake_node`` returns them."""
 
 _QUARTERS = np.array([0.25, 0.5, 0.75])
@@ -45,8 +46,10 @@ def bake_linear_many(local: Callable[[np.ndarray, np.ndarray], np.ndarray], star
             out[j] = (starts[j], t0[a:b], continuous(r0[a:b]), s0[a:b], "STEP" if counts[j] > 1 else "LINEAR", 0)
         else:
             live.append(j)
-    state = {j: (starts[j], t0[bounds[j]:bounds[j + 1]], r0[bounds[j]:bounds[j + 1]], s0[bounds[j]:bounds[j + 1]],
-                 np.ones(counts[j] - 1, bool)) for j in live}
+    state: dict[int, tuple[np.ndarray, ...]] = {}
+    for j in live:
+        a, b = bounds[j], bounds[j + 1]
+        state[j] = (starts[j], t0[a:b], r0[a:b], s0[a:b], np.ones(counts[j] - 1, bool))
     for _ in range(MAX_REFINE):
         if not live:
             break
