@@ -675,7 +675,9 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
                  dropped: list[str] | None = None) -> list[Animation | None]:
     """The clip of each stack (None: no channels).  The Models of every stack are baked together: the poses of
     those whose curves hold one value in one ``held_poses`` batch, and the cubic ones (``cubic.eligible``) in one
-    ``bake_cubic_many`` refinement loop over all their samples; the others by ``bake_node`` one by one."""
+    ``bake_cubic_many`` refinement loop over all their samples, the other one-layer ones in one ``bake_linear_many``
+    loop (``bake_node``'s keys); those of several layers by ``bake_node`` one by one.  One ``TransformTable`` of
+    their Models serves all three."""
     plans = [_plan(doc, stack, targets, dropped) for stack in stacks]
     rows = [(plan, row) for plan in plans if plan is not None for row in plan.tracks]
     table = _table([track.mt for _, (_, track, _) in rows])
