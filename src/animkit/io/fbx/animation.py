@@ -49,13 +49,14 @@ import numpy as np
 
 from animkit._env import native_disabled
 from animkit.errors import FormatError
-from animkit.io.collada.animation import bake_node
+from animkit.io.collada.animation import bake_node, union_times
 from animkit.io.collada.clips import TRS, window_keys
 from animkit.io.fbx.cubic import Baked, bake_cubic_many, eligible, window_times
 from animkit.io.fbx.document import Document, Obj
 from animkit.io.fbx.inbetweens import crossings, respond
 from animkit.io.fbx.layers import MAX_LAYERS, BlendedScalar, LayeredTrack, LayerInfo, layer_info
-from animkit.io.fbx.transform import ModelTransform, held_poses
+from animkit.io.fbx.linear import Bake, bake_linear_many
+from animkit.io.fbx.transform import ModelTransform, TransformTable, held_poses
 from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
@@ -528,22 +529,17 @@ class ModelTrack:
 
 class TrackBatch:
     """Many ModelTracks as one ``local(job, t)``: track ``job[i]``'s local matrix at ``t[i]``, every curve of every
-    track evaluated in one ``CurveBatch`` pass and one ``ModelTransform.local`` call a Model."""
+    track evaluated in one ``CurveBatch`` pass and every Model's matrices by one ``TransformTable``."""
 
-    def __init__(self, tracks: list[ModelTrack]) -> None:
+    def __init__(self, tracks: list[ModelTrack], table: TransformTable | None = None) -> None:
         self.tracks = tracks
         self.statics = np.array([[t.statics[path] for path in range(3)] for t in tracks], np.float64).reshape(-1, 3, 3)
         slots = [(j, path, comp, c) for j, t in enumerate(tracks) for (path, comp), c in t.curves.items()]
         self.curve_job = np.array([x[0] for x in slots], np.int64)
         self.curve_slot = np.array([3 * x[1] + x[2] for x in slots], np.int64)
         self.curves = CurveBatch([x[3] for x in slots])
-        models: dict[int, int] = {}
-        self.mts: list[ModelTransform] = []
-        for t in tracks:
-            if id(t.mt) not in models:
-                models[id(t.mt)] = len(self.mts)
-                self.mts.append(t.mt)
-        self.model_of = np.array([models[id(t.mt)] for t in tracks], np.int64)
+        self.table = _table([t.mt for t in tracks]) if table is None else table  # (it holds every track's Model)
+        self.model_of = np.array([self.table.index[id(t.mt)] for t in tracks], np.int64)
 
     def local(self, job: np.ndarray, t: np.ndarray) -> np.ndarray:
         n, jobs = t.shape[0], self.statics.shape[0]
@@ -558,14 +554,12 @@ class TrackBatch:
             sample = order[np.repeat(first[self.curve_job], length) + within]
             parts[sample, self.curve_slot[curve]] = self.curves.at(curve, t[sample])
         parts = parts.reshape(n, 3, 3)
-        if len(self.mts) == 1:
-            return self.mts[0].local(parts[:, 0], parts[:, 1], parts[:, 2])
-        out = np.empty((n, 4, 4))
-        model = self.model_of[job]
-        for m, mt in enumerate(self.mts):
-            pick = np.flatnonzero(model == m)
-            out[pick] = mt.local(parts[pick, 0], parts[pick, 1], parts[pick, 2])
-        return out
+        return self.table.local(self.model_of[job], parts[:, 0], parts[:, 1], parts[:, 2])
+
+
+def _table(mts: list[ModelTransform]) -> TransformTable:
+    """The TransformTable of the distinct ``mts`` (one row each)."""
+    return TransformTable(list({id(mt): mt for mt in mts}.values()))
 
 
 def _window(stack: Obj, doc: Document, curves: list[Curve]) -> tuple[float, float]:
@@ -681,16 +675,26 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
                  dropped: list[str] | None = None) -> list[Animation | None]:
     """The clip of each stack (None: no channels).  The Models of every stack are baked together: the poses of
     those whose curves hold one value in one ``held_poses`` batch, and the cubic ones (``cubic.eligible``) in one
-    ``bake_cubic_many`` refinement loop over all their samples; the others by ``bake_node`` one by one."""
+    ``bake_cubic_many`` refinement loop over all their samples, the other one-layer ones in one ``bake_linear_many``
+    loop (``bake_node``'s keys); those of several layers by ``bake_node`` one by one.  One ``TransformTable`` of
+    their Models serves all three."""
     plans = [_plan(doc, stack, targets, dropped) for stack in stacks]
     rows = [(plan, row) for plan in plans if plan is not None for row in plan.tracks]
-    poses = held_poses([_held(track) for _, (_, track, _) in rows])
+    table = _table([track.mt for _, (_, track, _) in rows])
+    poses = held_poses([_held(track) for _, (_, track, _) in rows], table)
     cubic = [i for i, ((_, (_, track, found)), pose) in enumerate(zip(rows, poses, strict=True))
              if pose is None and isinstance(track, ModelTrack) and eligible([c.mode for c in found.values()])]
     starts = [window_times(np.unique(np.concatenate([c.times for c in rows[i][1][2].values()])), rows[i][0].window)
               for i in cubic]
     jobs = [track for i in cubic if isinstance(track := rows[i][1][1], ModelTrack)]
-    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs).local, starts, tolerance), strict=True)) if cubic else {}
+    baked = dict(zip(cubic, bake_cubic_many(TrackBatch(jobs, table).local, starts, tolerance), strict=True)) if cubic else {}
+    linear = [i for i, ((_, (_, track, _)), pose) in enumerate(zip(rows, poses, strict=True))
+              if pose is None and i not in baked and isinstance(track, ModelTrack)]
+    curves = [list(rows[i][1][2].values()) for i in linear]
+    lined = bake_linear_many(TrackBatch([t for i in linear if isinstance(t := rows[i][1][1], ModelTrack)], table).local,
+                             [union_times([c.times for c in cs]) for cs in curves],
+                             [all(c.all_step for c in cs) for cs in curves], tolerance) if linear else []
+    linear_bakes = dict(zip(linear, lined, strict=True))
     held_keys: dict[int, dict[Any, tuple[np.ndarray, bool]]] = {}
     for i, ((plan, (owner, track, found)), pose) in enumerate(zip(rows, poses, strict=True)):
         if pose is not None:
@@ -699,7 +703,7 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             report["keys_added_by_resampling"] += baked[i][2]
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
-            samplers = _bake(track, plan.window, tolerance, report)
+            samplers = _bake(track, plan.window, tolerance, report, linear_bakes.get(i))
         for index, sampler in enumerate(samplers):
             animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
             if animated:
@@ -726,10 +730,11 @@ def _held(track: ModelTrack | LayeredTrack) -> tuple[ModelTransform, tuple[np.nd
 
 
 def _bake(track: ModelTrack | LayeredTrack, window: tuple[float, float], tolerance: float,
-          report: dict[str, int]) -> list[Sampler]:
-    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``build_stacks``
-    poses the Models whose curves hold one value and bakes the cubic ones to CUBICSPLINE keys)."""
-    times, t, r, s, interp, added = bake_node(track, tolerance)
+          report: dict[str, int], baked: Bake | None = None) -> list[Sampler]:
+    """The T, R, S samplers of one Model in the clip's window by ``bake_node``'s LINEAR / STEP keys (``baked``:
+    them as ``linear.bake_linear_many`` found them; ``build_stacks`` poses the Models whose curves hold one value
+    and bakes the cubic ones to CUBICSPLINE keys)."""
+    times, t, r, s, interp, added = bake_node(track, tolerance) if baked is None else baked
     report["keys_added_by_resampling"] += added
     times, trs = distinct_f32(*window_keys(times, [(t, False), (r, True), (s, False)], interp == "STEP", window))
     return [Sampler(times, values, interp) for values in trs]
@@ -800,11 +805,20 @@ def _stack_curves(doc: Document) -> list[Obj]:
 
 def _decoded(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     """``read_curves(doc, objs)``: from the curves ``build_animations`` decoded at once when it holds them all (each
-    a Curve of its own, as read_curves makes one a call), else decoded now."""
+    a Curve of its own, as read_curves makes one a call: the decoded one at its first use, a copy at a later one,
+    the cache then holding it as a 1-tuple), else decoded now."""
     cache = doc.curves
     if not objs or any(o.id not in cache for o in objs):
         return read_curves(doc, objs)
-    return [None if (c := cache[o.id]) is None else _copy(c) for o in objs]
+    out: list[Curve | None] = []
+    for o in objs:
+        c = cache[o.id]
+        if c is None or type(c) is tuple:
+            out.append(None if c is None else _copy(c[0]))
+        else:
+            out.append(c)
+            cache[o.id] = (c,)
+    return out
 
 
 def _copy(c: Curve) -> Curve:
