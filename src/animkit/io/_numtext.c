@@ -550,7 +550,7 @@ PyMODINIT_FUNC PyInit__numtext(void) {
 
 /* -- COLLADA: number runs cut out before expat reads the document ---------------------------------------------
  *
- *   dae_strip(data, marker, min_run) -> (stripped, runs)  or  None
+ *   dae_strip(data, marker, min_run) -> (stripped, runs, breaks)  or  None
  *
  * ``data``: the bytes of an XML document in an ASCII-compatible encoding with no DOCTYPE (the caller checks both).
  * A light lexer walks its markup (comments, CDATA sections, processing instructions, end tags, start tags with
@@ -559,7 +559,10 @@ PyMODINIT_FUNC PyInit__numtext(void) {
  * element's end tag (``</name>``, blanks allowed before ``>``) and is at least ``min_run`` bytes long.  In
  * ``stripped`` each such run is replaced by ``marker`` followed by the run's number (0, 1, ...) in decimal, and every
  * default namespace declaration (an attribute ``xmlns``) is left out; ``runs``: native int64 (start, end) offsets of
- * the runs in ``data``, two a run.  Expat then reads ``stripped`` into the same tree as ``data`` less the runs'
+ * the runs in ``data``, two a run; ``breaks``: native int64 (at, count) pairs, one for each cut-out piece (a run, or
+ * a namespace declaration with the blanks before it) that holds line ends: ``at`` its offset in ``stripped``,
+ * ``count`` its line ends as expat counts them (CR LF, CR and LF one each), so that a line of ``stripped`` is found
+ * again in ``data`` without it (``reader.element_line``).  Expat then reads ``stripped`` into the same tree as ``data`` less the runs'
  * text (a run holds no markup and no reference: its text is its bytes, line ends normalized) and with no namespace
  * on any tag (no tag has a prefix, and no default namespace is declared any more).
  *
@@ -602,6 +605,31 @@ static int dae_plain_uri(const unsigned char *v, Py_ssize_t len) {
     return 1;
 }
 
+/* The line ends of s[a..b) as expat counts them: LF, CR LF and a lone CR one each (memchr from one to the next). */
+static Py_ssize_t dae_line_ends(const unsigned char *s, Py_ssize_t a, Py_ssize_t b) {
+    Py_ssize_t count = 0;
+    const unsigned char *p, *end = s + b;
+    for (p = s + a; p < end && (p = memchr(p, '\n', (size_t)(end - p))) != NULL; p++) count++;
+    for (p = s + a; p < end && (p = memchr(p, '\r', (size_t)(end - p))) != NULL; p++) count += p + 1 == end || p[1] != '\n';
+    return count;
+}
+
+/* A pair (a, b) onto one of dae_strip's int64 pair arrays (its runs, its breaks), grown by doubling: 0, or -1 with
+ * MemoryError set. */
+static int dae_pair(int64_t **pairs, Py_ssize_t *count, Py_ssize_t *cap, Py_ssize_t a, Py_ssize_t b) {
+    if (*count == *cap) {
+        Py_ssize_t grown = *cap ? 2 * *cap : 64;
+        int64_t *more = PyMem_Realloc(*pairs, (size_t)grown * 2 * sizeof(int64_t));
+        if (!more) { PyErr_NoMemory(); return -1; }
+        *pairs = more;
+        *cap = grown;
+    }
+    (*pairs)[2 * *count] = a;
+    (*pairs)[2 * *count + 1] = b;
+    (*count)++;
+    return 0;
+}
+
 static const unsigned char *dae_find(const unsigned char *s, Py_ssize_t from, Py_ssize_t n, const char *what) {
     size_t w = strlen(what);
     if (from > n || (size_t)(n - from) < w) return NULL;
@@ -623,8 +651,9 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
     const unsigned char *s = data.buf, *mk = marker.buf;
     Py_ssize_t n = data.len, mlen = marker.len;
     PyObject *result = NULL, *out = NULL;
-    int64_t *runs = NULL;
+    int64_t *runs = NULL, *breaks = NULL;
     Py_ssize_t nruns = 0, cap = 0, w = 0, copied = 0;  /* w: bytes written; copied: data consumed */
+    Py_ssize_t nbreaks = 0, breaks_cap = 0, ends;
     if (mlen < 1 || min_run < mlen + 20) goto other;
     dae_tables();
     out = PyBytes_FromStringAndSize(NULL, n);
@@ -691,6 +720,8 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
                 if (xmlns++ || !dae_plain_uri(s + value, value_end - value)) goto other;
                 DAE_COPY(before);
                 copied = p;
+                if ((ends = dae_line_ends(s, before, p)) && dae_pair(&breaks, &nbreaks, &breaks_cap, w, ends) < 0)
+                    goto done;
             }
         }
         if (s[p] == '/') {  /* an empty element */
@@ -711,20 +742,12 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
         Py_ssize_t gt = end + 2 + name_len;
         while (gt < n && dae_blank(s[gt])) gt++;
         if (gt >= n || s[gt] != '>') continue;
-        if (nruns == cap) {
-            Py_ssize_t grown = cap ? 2 * cap : 64;
-            int64_t *more = PyMem_Realloc(runs, (size_t)grown * 2 * sizeof(int64_t));
-            if (!more) { PyErr_NoMemory(); goto done; }
-            runs = more;
-            cap = grown;
-        }
-        runs[2 * nruns] = i;
-        runs[2 * nruns + 1] = end;
+        if (dae_pair(&runs, &nruns, &cap, i, end) < 0) goto done;
         DAE_COPY(i);
+        if ((ends = dae_line_ends(s, i, end)) && dae_pair(&breaks, &nbreaks, &breaks_cap, w, ends) < 0) goto done;
         memcpy(o + w, mk, (size_t)mlen);  /* the marker and the number fit in the run (min_run) */
         w += mlen;
-        w += sprintf((char *)o + w, "%zd", nruns);
-        nruns++;
+        w += sprintf((char *)o + w, "%zd", nruns - 1);  /* (the run's number: dae_pair has counted it) */
         copied = end;
         i = gt + 1;
     }
@@ -732,7 +755,8 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
 #undef DAE_COPY
     if (_PyBytes_Resize(&out, w) < 0) goto done;  /* (frees out on failure) */
     static const char none[1] = "";
-    result = Py_BuildValue("(Oy#)", out, nruns ? (const char *)runs : none, nruns * 2 * (Py_ssize_t)sizeof(int64_t));
+    result = Py_BuildValue("(Oy#y#)", out, nruns ? (const char *)runs : none, nruns * 2 * (Py_ssize_t)sizeof(int64_t),
+                           nbreaks ? (const char *)breaks : none, nbreaks * 2 * (Py_ssize_t)sizeof(int64_t));
     goto done;
 other:
     result = Py_None;
@@ -740,6 +764,7 @@ other:
 done:
     Py_XDECREF(out);
     PyMem_Free(runs);
+    PyMem_Free(breaks);
     PyBuffer_Release(&data);
     PyBuffer_Release(&marker);
     return result;

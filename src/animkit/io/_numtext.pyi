@@ -6,9 +6,10 @@ def decimals(text: str | bytes, comma: bool, integer: bool, /) -> bytearray | No
 def md5_tokens(text: str | bytes, /) -> tuple[bytearray, bytearray, bytearray, bytearray] | None:
     """(kinds, int64 starts, int64 ends, float64 values) of the tokens of an MD5 text, or None."""
 
-def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes] | None:
-    """A COLLADA document with its long number runs replaced by ``marker`` + their number, and the runs' int64
-    (start, end) offsets; or None."""
+def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes, bytes] | None:
+    """A COLLADA document with its long number runs replaced by ``marker`` + their number, the runs' int64
+    (start, end) offsets and the int64 (offset in the result, line ends) of each cut-out piece with line ends; or
+    None."""
 
 def dae_numbers(data: bytes, start: int, end: int, integer: bool, /) -> bytearray | None:
     """Exactly ``decimals(data[start:end], False, integer)``, read in place."""

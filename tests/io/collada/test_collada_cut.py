@@ -272,3 +272,62 @@ def test_dae_numbers_reads_hostile_words_as_float_does() -> None:
                                  (raw + b"<", 0, len(raw)), (b"<" + raw + b"\n<", 1, len(raw) + 2)):
             got = _numtext.dae_numbers(data, start, end, False)
             assert (None if got is None else bytes(got)) == expected, (word, data[:40])
+
+
+LINES = [
+    f'<COLLADA\r\n  xmlns="urn:a"\n  version="1"><p>{NUMBERS}\n{NUMBERS}\r\n{NUMBERS}\r{NUMBERS}\r</p>\n<q/>'
+    f'<x\n\txmlns="urn:b"\r\n/><float_array id="f">\r\n{NUMBERS}\n\n</float_array><r\n/><v>{NUMBERS}</v>\r<s/></COLLADA>',
+    f'<COLLADA><p>\n{NUMBERS}</p><p>{NUMBERS}\n</p>\n<q/><p>{NUMBERS}\r</p>\r\n<q/></COLLADA>',
+]
+
+
+def test_elements_lines_without_the_original_bytes() -> None:
+    """``reader.element_line`` on ``Cut.stripped`` with ``Cut.breaks`` (what the loader keeps once it has let the
+    file's bytes go) gives every element's line in the original document: cut-out runs and namespace declarations
+    holding LF, CR LF and lone CR line ends; corpus documents, and random line ends put into their runs."""
+    from animkit.io.collada.reader import element_line
+
+    docs = [t.encode() for t in LINES + TRICKY] + [document(p) for p in corpus_files()]
+    rng = random.Random(5)
+    for data in docs[len(LINES) + len(TRICKY):]:  # line ends inside the runs of each corpus document
+        runs = [m.span(2) for m in re.finditer(rb"<(float_array|p|v)>([0-9. -]{64,}?)</\1>", data)]
+        edited = bytearray(data)
+        for start, end in reversed(runs[:40]):
+            for _ in range(3):
+                at = rng.randrange(start, end)
+                if edited[at:at + 1] == b" ":
+                    edited[at:at + 1] = rng.choice([b"\n", b"\r\n", b"\r", b" \r \n "])
+        docs.append(bytes(edited))
+    checked = broken = 0
+    for data in docs:
+        try:
+            root, cut = xmlsafe.parse_document(data)
+        except FormatError:  # (the TRICKY documents that are not well-formed)
+            continue
+        if cut is None:
+            continue
+        broken += len(cut.breaks) > 0
+        els = list(root.iter())
+        for el in els[:30] + rng.sample(els, min(len(els), 30)) + els[-5:]:
+            assert element_line(root, el, cut.stripped, cut.breaks) == element_line(root, el, data), (el.tag, data[:80])
+            checked += 1
+    assert checked > 500 and broken >= 10
+
+
+def test_an_error_found_after_reading_names_the_line_of_the_original() -> None:
+    """The file's bytes are let go once its numbers are read: an error the build finds gives the same line as with
+    the whole document read, its runs spanning lines (duck.dae with line ends in every run, a reference broken)."""
+    folder = corpus_dir() / "assimp" / "Collada"
+    if not (folder / "duck.dae").is_file():
+        pytest.skip("no COLLADA corpus")
+    data = (folder / "duck.dae").read_bytes()
+    data = re.sub(rb"(<(?:float_array|p)[^>]*>)([^<]{64,})<", lambda m: m.group(1) + m.group(2).replace(
+        b" ", b"\r\n", 20) + b"<", data)
+    data = data.replace(b'<instance_geometry url="#LOD3spShape-lib">', b'<instance_node url="#ghost"/>\n'
+                        b'<instance_geometry url="#LOD3spShape-lib">', 1)
+    line = data[:data.find(b'url="#ghost"')].count(b"\n") + 1
+    assert line > 170
+    with pytest.raises(FormatError) as fast:
+        animkit.io.collada.from_bytes(data, "duck.dae")
+    assert xmlsafe.parse_document(data)[1] is not None and "ghost" in str(fast.value), fast.value
+    assert fast.value.line == line, fast.value

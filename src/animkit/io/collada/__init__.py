@@ -92,6 +92,10 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         data, name, archive = read_zae(data, path)
     root, cut = parse_document(data, path)
     doc = read_document(root, path, data, cut)
+    breaks = b""
+    if cut is not None:  # every number is read: the file's bytes are let go (where no one else holds them), so the
+        data, breaks = cut.stripped, cut.breaks  # build reuses that memory in place of growing the heap; the lines
+        del cut  # of errors are then found in the document expat read (``element_line``)
     folder = Path(path).parent if path is not None else None
     try:
         b, scene = build_scene(doc, path, folder, archive, node_names)
@@ -101,7 +105,7 @@ def from_bytes(data: bytes, path: str | os.PathLike[str] | None = None, toleranc
         if element is None and err.line is None and err.offset is None:
             element = named_element(root, err.reason)
         if err.line is None and err.offset is None and element is not None:
-            err.line = element_line(root, element, data)
+            err.line = element_line(root, element, data, breaks)
         raise
     except RecursionError:  # pragma: no cover - everything is iterative
         raise FormatError("the document nests too deeply", path) from None

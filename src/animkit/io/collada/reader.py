@@ -157,9 +157,11 @@ def named_element(root: Element, reason: str) -> Element | None:
     return next((el for el in root.iter(tag) if el.get(key) == value), None)
 
 
-def element_line(root: Element, el: Element, data: bytes | None) -> int | None:
+def element_line(root: Element, el: Element, data: bytes | None, breaks: bytes = b"") -> int | None:
     """The 1-based line of ``el``'s start tag in ``data`` (the document ``root`` was parsed from), found again by
-    counting start tags with expat (ElementTree keeps no positions): only errors pay for it."""
+    counting start tags with expat (ElementTree keeps no positions): only errors pay for it.  ``data`` may be the
+    document with number runs cut out (``Cut.stripped``), ``breaks`` its ``Cut.breaks``: the line ends cut out before
+    the tag are added, so the line is the original document's."""
     if data is None:
         return None
     index = next((k for k, e in enumerate(root.iter()) if e is el), None)
@@ -177,7 +179,9 @@ def element_line(root: Element, el: Element, data: bytes | None) -> int | None:
     try:
         parser.Parse(data, True)
     except _Found:
-        return parser.CurrentLineNumber
+        at = parser.CurrentByteIndex
+        pairs = memoryview(breaks).cast("q")
+        return parser.CurrentLineNumber + sum(pairs[k + 1] for k in range(0, len(pairs), 2) if pairs[k] < at)
     except (expat.ExpatError, LookupError, ValueError):
         pass
     return None

@@ -48,7 +48,7 @@ try:
 except ImportError:  # pragma: no cover - depends on the build
     _numtext = None  # type: ignore[assignment]
 
-_STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes] | None] | None = (
+_STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes, bytes] | None] | None = (
     getattr(_numtext, "dae_strip", None) if COMPILED else None)
 """The compiled number-run cutter (``_numtext.dae_strip``), when built and not disabled."""
 _NUMBERS: Callable[[bytes, int, int, bool], bytearray | None] | None = (
@@ -178,12 +178,17 @@ MIN_RUN = 64
 
 class Cut:
     """The number runs ``parse_document`` cut out of a document: ``text(el)`` is an element's text, the run's bytes
-    of the original document for one that held a run (its text is then the marker and the run's number)."""
+    of the original document for one that held a run (its text is then the marker and the run's number).
+    ``stripped`` (the document expat read) and ``breaks`` (``dae_strip``'s int64 (offset in ``stripped``, line ends)
+    of each cut-out piece that held line ends) give an element's line without the original bytes
+    (``reader.element_line``), so that the loader lets those go once the numbers are read."""
 
-    def __init__(self, data: bytes, marker: str, runs: bytes) -> None:
+    def __init__(self, data: bytes, marker: str, runs: bytes, stripped: bytes, breaks: bytes) -> None:
         self.data = data
         self.marker = marker
         self.runs = memoryview(runs).cast("q")
+        self.stripped = stripped
+        self.breaks = breaks
 
     def _span(self, text: str | None) -> tuple[int, int] | None:
         """(start, end) in the original bytes of the run an element's text marks, None for any other text."""
@@ -224,7 +229,7 @@ def parse_document(data: bytes, path: SourcePath = None) -> tuple[ET.Element, Cu
         marker = "~" + os.urandom(6).hex() + "~"  # text no document can hold by chance
         got = _STRIP(data, marker.encode("ascii"), MIN_RUN)
         if got is not None:
-            stripped, runs = got
+            stripped, runs, breaks = got
             parser = ET.XMLParser()
             try:
                 parser.feed(stripped)
@@ -232,7 +237,7 @@ def parse_document(data: bytes, path: SourcePath = None) -> tuple[ET.Element, Cu
             except (ET.ParseError, LookupError, ValueError):
                 pass  # the original's own error, below
             else:
-                return root, Cut(data, marker, runs)
+                return root, Cut(data, marker, runs, stripped, breaks)
     return _parse_whole(data, path), None
 
 
