@@ -1283,8 +1283,8 @@ static PyObject *xml_counts(PyObject *self, PyObject *arg) {
  * in the same order, so the same bits and the same flags.  With ``points`` (int64 (C,), the FBX reader's corners'
  * control points) tri's numbers are corners and a corner's position is positions[points[corner]]: the test of
  * fix_concave(positions[points], tri, sizes) without that gather.  None where the rows do not add up to T or a
- * number is outside 0 ... V - 1 (or a corner outside 0 ... C - 1, or its point outside 0 ... V - 1): the caller's
- * NumPy path decides; TypeError / ValueError for other buffers. */
+ * number is outside 0 ... V - 1 (or a corner outside 0 ... C - 1, or its point outside 0 ... V - 1), or where a buffer
+ * is not 8-byte aligned: the caller's NumPy path decides; TypeError / ValueError for other buffers. */
 
 static PyObject *dae_folded(PyObject *self, PyObject *args) {
     (void)self;
@@ -1294,6 +1294,10 @@ static PyObject *dae_folded(PyObject *self, PyObject *args) {
     int declined = 0;  /* None: the NumPy path decides */
     if (pos.len % 24 || tri.len % 24 || sizes.len % 8 || points.len % 8) {
         PyErr_SetString(PyExc_ValueError, "dae_folded: (V, 3) float64, (T, 3) int64, (F,) and (C,) int64 buffers");
+        goto done;
+    }
+    if (((uintptr_t)pos.buf | (uintptr_t)tri.buf | (uintptr_t)sizes.buf | (uintptr_t)points.buf) % 8) {
+        declined = 1;  /* (a buffer not 8-byte aligned, read as doubles / int64 here) */
         goto done;
     }
     Py_ssize_t nv = pos.len / 24, nt = tri.len / 24, nf = sizes.len / 8, nc = points.len / 8, row = 0;
@@ -1356,7 +1360,8 @@ done:
  * packed back to back: polygon f, its first corner c = sizes[0] + ... + sizes[f - 1], gives max(sizes[f] - 2, 0)
  * triangles (c, c + 1, c + 2), (c, c + 2, c + 3) ...  None where a size is negative or the sizes do not add up to
  * ``total`` (the caller raises its error; the partial sums are compared with ``total`` as they grow, so none
- * overflows), or where the triangles' bytes would pass PY_SSIZE_T_MAX (sizes no file's rows reach); ValueError for
+ * overflows), where the triangles' bytes would pass PY_SSIZE_T_MAX (sizes no file's rows reach) or where the buffer
+ * is not 8-byte aligned (the caller's NumPy path then); ValueError for
  * a buffer that is not whole int64 values or a negative total. */
 
 static PyObject *dae_fan(PyObject *self, PyObject *args) {
@@ -1369,6 +1374,7 @@ static PyObject *dae_fan(PyObject *self, PyObject *args) {
         PyErr_SetString(PyExc_ValueError, "dae_fan: an int64 (F,) buffer and a total >= 0");
         goto done;
     }
+    if ((uintptr_t)sizes.buf % 8) goto declined;  /* (not 8-byte aligned: not read as int64 here) */
     const int64_t *S = sizes.buf;
     Py_ssize_t nf = sizes.len / 8, sum = 0, nt = 0;
     for (Py_ssize_t f = 0; f < nf; f++) {

@@ -149,6 +149,31 @@ def test_compiled_fan_refuses_wrong_arguments() -> None:
         _numtext.dae_fan(np.array([3, 9, 4], np.int64)[::2], 7)
 
 
+def test_compiled_fan_and_fold_test_leave_unaligned_buffers_to_numpy() -> None:
+    """``_numtext.dae_fan`` and ``dae_folded`` given int64 / float64 values that do not start 8-byte aligned (read
+    as those C types there): None, the NumPy path then; ``fan_triangles`` then None too."""
+    from animkit.io import _numtext
+
+    if geometry._FAN is None or geometry._FOLDED is None:
+        pytest.skip("animkit.io._numtext is not built")
+
+    def unaligned(values: np.ndarray) -> np.ndarray:
+        raw = bytearray(values.nbytes + 1)
+        raw[1:] = values.tobytes()
+        out = np.frombuffer(bytes(raw), values.dtype, values.size, 1).reshape(values.shape)
+        assert not out.flags.aligned and out.flags.c_contiguous
+        return out
+
+    sizes, quad = np.array([3, 4], np.int64), np.array([[0, 1, 2], [0, 2, 3]], np.int64)
+    positions, four = np.zeros((4, 3)), np.array([4], np.int64)
+    assert _numtext.dae_fan(sizes, 7) is not None and _numtext.dae_fan(unaligned(sizes), 7) is None
+    assert geometry.fan_triangles(unaligned(sizes), 7) is None
+    assert _numtext.dae_folded(positions, quad, four) == bytearray(1)
+    for args in ((unaligned(positions), quad, four), (positions, unaligned(quad), four),
+                 (positions, quad, unaligned(four)), (positions, quad, four, unaligned(np.arange(4, dtype=np.int64)))):
+        assert _numtext.dae_folded(*args) is None
+
+
 def test_gather_of_every_row_in_order_is_the_cast_source() -> None:
     """``_gather`` with an index naming every row once, in order (no gather: the source cast), and with any other
     index: the rows of the source cast, float32, the same bytes; an index outside the source: its error."""

@@ -146,6 +146,22 @@ def test_compiled_corner_split_refuses_bad_block_and_specs() -> None:
     assert block[:3].tolist() == [0, 1, 2] and block[15:18].tolist() == [0, 1, 2] and block[24:].tolist() == [5, 5, 5]
     with pytest.raises(ValueError):
         geometry._COMPILED_MESH(pvi, 3, [], (3, None), np.empty(10 * 3, np.int64), True)  # dedup: one column short
+    odd = np.frombuffer(bytearray(8 * 3 * 9 + 1), np.int64, 3 * 9, 1)  # int64 values at an odd address
+    assert not odd.flags.aligned
+    with pytest.raises(ValueError):
+        geometry._COMPILED_MESH(pvi, 3, [], (3, None), odd)
+    assert geometry._COMPILED_MESH(_unaligned(pvi), 3, [], (3, None), block) is None  # not read here: the NumPy path
+    assert geometry._COMPILED_MESH(pvi, 3, [(0, _unaligned(pvi * 0), 1)], (3, None), np.empty(10 * 3, np.int64)) is None
+    assert geometry._COMPILED_MESH(pvi, 3, [], (2, _unaligned(np.array([5], np.int64))), block) is None
+
+
+def _unaligned(values: np.ndarray) -> np.ndarray:
+    """A read-only copy of ``values`` that does not start 8-byte aligned."""
+    raw = bytearray(values.nbytes + 1)
+    raw[1:] = values.tobytes()
+    out = np.frombuffer(bytes(raw), values.dtype, values.shape[0], 1)
+    assert not out.flags.aligned
+    return out
 
 
 @needs_mesh
@@ -234,26 +250,53 @@ def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
     assert errors > 40
 
 
+def _raw(code: str, values: np.ndarray) -> bytes:
+    """A raw (encoding 0) array property of ``values``."""
+    body = values.astype(binary.ARRAYS[code]).tobytes()
+    return code.encode() + struct.pack("<III", values.shape[0], 0, len(body)) + body
+
+
+@pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+def test_long_raw_arrays_are_aligned_at_every_offset_in_the_file() -> None:
+    """Long raw arrays of every type at each of 8 offsets in the file: aligned (as the Python reader's copies are:
+    compiled code, such as ``_numtext.dae_folded`` on an FBX mesh's Vertices, reads them as their C types), a view
+    of the file's bytes where their values start aligned there, else of a copy; the same values as the Python
+    reader's."""
+    rng = np.random.default_rng(11)
+    views = copies = 0
+    for pad in range(8):
+        arrays = [_raw(code, rng.integers(-9, 9, 5000 // np.dtype(binary.ARRAYS[code]).itemsize)) for code in "fdli"]
+        data = _fbx([b"S" + struct.pack("<I", pad) + b"x" * pad, *arrays])
+        fast, slow = _tree(data, True), _tree(data, False)
+        assert isinstance(fast, FBXNode) and isinstance(slow, FBXNode)
+        start = np.frombuffer(data, np.uint8).ctypes.data
+        for x, y in zip(fast.children[1:], slow.children[1:], strict=True):
+            (a,), (b,) = x.props, y.props
+            assert a.flags.aligned and a.dtype == b.dtype and a.tobytes() == b.tobytes() and not a.flags.writeable
+            at = data.find(a.tobytes()[:64], x.where)
+            assert (a.base is data) == ((start + at) % a.itemsize == 0)
+            views += a.base is data
+            copies += a.base is not data
+    assert views and copies
+
+
 @pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
 def test_short_raw_arrays_do_not_hold_the_files_bytes() -> None:
     """Raw (encoding 0) arrays of every type up to 4096 bytes view a copy of their bytes, as the Python reader's do,
-    and longer ones the file's bytes in place: the same values, read-only; the file's bytes are freed with the
-    last long array (none here: with the tree)."""
+    and longer ones the file's bytes in place (where their values start aligned there): the same values, read-only;
+    the file's bytes are freed with the last long array (none here: with the tree)."""
     import sys
 
-    def raw(code: str, values: np.ndarray) -> bytes:
-        body = values.astype(binary.ARRAYS[code]).tobytes()
-        return code.encode() + struct.pack("<III", values.shape[0], 0, len(body)) + body
-
     rng = np.random.default_rng(3)
-    short = [raw(code, rng.integers(-9, 9, n)) for code in "fdlic" for n in (1, 4096 // np.dtype(binary.ARRAYS[code])
-                                                                                    .itemsize)]
-    data = _fbx([*short, raw("d", rng.random(513))])  # 4104 bytes: a view
+    short = [_raw(code, rng.integers(-9, 9, n)) for code in "fdlic" for n in (1, 4096 // np.dtype(binary.ARRAYS[code])
+                                                                                     .itemsize)]
+    data = _fbx([*short, _raw("d", rng.random(513))])  # 4104 bytes: a view, where its values start aligned
     fast, slow = _tree(data, True), _tree(data, False)
     _same_tree(fast, slow)
     assert isinstance(fast, FBXNode)
     bases = [c.props[0].base for c in fast.children]
-    assert all(b is not data for b in bases[:-1]) and bases[-1] is data
+    aligned = (np.frombuffer(data, np.uint8).ctypes.data + len(data) - 13 - 4104) % 8 == 0
+    assert all(b is not data for b in bases[:-1]) and (bases[-1] is data) == aligned
     held = _fbx(short)
     before = sys.getrefcount(held)
     tree = _tree(held, True)

@@ -93,7 +93,8 @@
  * (table None: slot 0 everywhere), into the writable int64 ``block`` of (9 + len(layers)) x n values: points,
  * polygon, starts (P), sizes (P), face (T), triangles (3T, corner numbers), one index column per layer (its
  * value row, D for a missing value), the material slot of each corner.  None, nothing trusted, where a control
- * point reaches ``num_points``, an index passes its table or its D rows, or a mapping or buffer is out of range.
+ * point reaches ``num_points``, an index passes its table or its D rows, a mapping or buffer is out of range, or
+ * ``pvi`` or a table is not 8-byte aligned (ValueError for a ``block`` that is not).
  * With ``dedup`` true the block holds (11 + len(layers)) x n values: after the material slots, ``unique_corners`` of
  * the columns points, layers, material (first: V values, then inverse: n), its keys summed over the bounds known
  * here (points below num_points, a layer's rows 0 .. D, slots 0 .. the largest) where unique_corners takes each
@@ -226,9 +227,12 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
     }
     *next = body + (Py_ssize_t)stored;
     /* a short array views a copy of its bytes, as binary.py's do, so that short arrays do not keep the file's bytes
-     * alive (the caller can let go of them before the build); a longer one views the file's bytes in place */
-    PyObject *copy = (Py_ssize_t)stored <= SHORT_RAW ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
-    if ((Py_ssize_t)stored <= SHORT_RAW && !copy) return NULL;
+     * alive (the caller can let go of them before the build); so does one whose values do not start aligned in the
+     * file's bytes (binary.py's are: compiled code reads the arrays as their C types); a longer one views the file's
+     * bytes in place */
+    int copied = (Py_ssize_t)stored <= SHORT_RAW || (uintptr_t)(d + body) % (uintptr_t)ARRAY_SIZES[index] != 0;
+    PyObject *copy = copied ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
+    if (copied && !copy) return NULL;
     PyObject *args[4] = {copy ? copy : raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
                          PyLong_FromSsize_t(copy ? 0 : body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
@@ -1257,6 +1261,14 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     if (codes[L] < 0) { result = Py_None; Py_INCREF(result); goto done; }
     for (Py_ssize_t j = 0; j < L; j++)
         if (codes[j] < 0 || rows[j] < 0) { result = Py_None; Py_INCREF(result); goto done; }
+    uintptr_t unaligned = (uintptr_t)pvi.buf;  /* (read as int64 here: None for inputs, ValueError for the block) */
+    for (Py_ssize_t j = 0; j <= L; j++)
+        if (has_table[j]) unaligned |= (uintptr_t)tables[j].buf;
+    if ((uintptr_t)block.buf % 8) {
+        PyErr_SetString(PyExc_ValueError, "mesh_columns: the block is not 8-byte aligned");
+        goto done;
+    }
+    if (unaligned % 8) { result = Py_None; Py_INCREF(result); goto done; }
     const int64_t *v = (const int64_t *)pvi.buf;
     int64_t *out = (int64_t *)block.buf;
     int64_t *points = out, *polygon = out + n, *starts = out + 2 * n, *sizes = out + 3 * n, *face = out + 4 * n,
