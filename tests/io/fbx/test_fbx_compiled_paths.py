@@ -190,6 +190,19 @@ def test_compiled_unique_corners_equal_unique_rows_on_random_columns() -> None:
 
 
 @needs_fbxbin
+def test_compiled_unique_corners_refuses_unaligned_outputs() -> None:
+    """``first`` or ``inverse`` buffers that do not start 8-byte aligned (written as int64 there): ValueError."""
+    columns = [np.array([2, 0, 2, 1], np.int64)]
+    first, inverse = np.empty(4, np.int64), np.empty(4, np.int64)
+    assert binary._fbxbin.unique_corners(columns, first, inverse) == 3 and inverse.tolist() == [2, 0, 2, 1]
+    odd = np.frombuffer(bytearray(8 * 4 + 1), np.int64, 4, 1)
+    assert not odd.flags.aligned and odd.flags.writeable
+    for outputs in ((odd, inverse), (first, odd)):
+        with pytest.raises(ValueError):
+            binary._fbxbin.unique_corners(columns, *outputs)
+
+
+@needs_fbxbin
 def test_compiled_unique_corners_equal_unique_rows_on_the_corpus_meshes(monkeypatch) -> None:
     """The corner keys of every mesh of every corpus FBX (control point, normal, UV sets, colour, material): the
     compiled unique_corners, and the first and inverse ``_fbxbin.mesh_columns`` finds itself (over its own bounds in

@@ -58,7 +58,8 @@
  * of n > 0 values (1-D buffers, strided ones too: a column of a 2-D array needs no copy): each row's key is the sum
  * of ``(column - its minimum) x (product of the spans before it)``, exact below 2**62; the V distinct keys in
  * increasing order, ``first[r]`` the first row of the r-th (what np.unique's return_index gives) and ``inverse[i]``
- * the rank of row i's key, written into the writable int64 buffers ``first`` and ``inverse`` (n values each).  -1,
+ * the rank of row i's key, written into the writable int64 buffers ``first`` and ``inverse`` (n values each, 8-byte
+ * aligned: ValueError else).  -1,
  * nothing written, where the spans' product reaches 2**62 (unique_rows then sorts the rows themselves); with
  * ``in_order`` true, -2, nothing written, where the keys are strictly increasing already (each row its own, in
  * order: first and inverse would both be 0 ... n - 1).  One hashing pass over the rows and a radix sort of the
@@ -935,8 +936,9 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     have_first = 1;
     if (PyObject_GetBuffer(inverse_obj, &inverse_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
     have_inverse = 1;
-    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8) {
-        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values");
+    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8 ||
+        ((uintptr_t)first_view.buf | (uintptr_t)inverse_view.buf) % 8) {
+        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values (8-byte aligned)");
         goto done;
     }
     /* the spans and their product, as unique_rows finds them (Python ints: exact) */
