@@ -58,7 +58,8 @@
  * of n > 0 values (1-D buffers, strided ones too: a column of a 2-D array needs no copy): each row's key is the sum
  * of ``(column - its minimum) x (product of the spans before it)``, exact below 2**62; the V distinct keys in
  * increasing order, ``first[r]`` the first row of the r-th (what np.unique's return_index gives) and ``inverse[i]``
- * the rank of row i's key, written into the writable int64 buffers ``first`` and ``inverse`` (n values each).  -1,
+ * the rank of row i's key, written into the writable int64 buffers ``first`` and ``inverse`` (n values each, 8-byte
+ * aligned: ValueError else).  -1,
  * nothing written, where the spans' product reaches 2**62 (unique_rows then sorts the rows themselves); with
  * ``in_order`` true, -2, nothing written, where the keys are strictly increasing already (each row its own, in
  * order: first and inverse would both be 0 ... n - 1).  One hashing pass over the rows and a radix sort of the
@@ -93,7 +94,8 @@
  * (table None: slot 0 everywhere), into the writable int64 ``block`` of (9 + len(layers)) x n values: points,
  * polygon, starts (P), sizes (P), face (T), triangles (3T, corner numbers), one index column per layer (its
  * value row, D for a missing value), the material slot of each corner.  None, nothing trusted, where a control
- * point reaches ``num_points``, an index passes its table or its D rows, or a mapping or buffer is out of range.
+ * point reaches ``num_points``, an index passes its table or its D rows, a mapping or buffer is out of range, or
+ * ``pvi`` or a table is not 8-byte aligned (ValueError for a ``block`` that is not).
  * With ``dedup`` true the block holds (11 + len(layers)) x n values: after the material slots, ``unique_corners`` of
  * the columns points, layers, material (first: V values, then inverse: n), its keys summed over the bounds known
  * here (points below num_points, a layer's rows 0 .. D, slots 0 .. the largest) where unique_corners takes each
@@ -226,9 +228,12 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
     }
     *next = body + (Py_ssize_t)stored;
     /* a short array views a copy of its bytes, as binary.py's do, so that short arrays do not keep the file's bytes
-     * alive (the caller can let go of them before the build); a longer one views the file's bytes in place */
-    PyObject *copy = (Py_ssize_t)stored <= SHORT_RAW ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
-    if ((Py_ssize_t)stored <= SHORT_RAW && !copy) return NULL;
+     * alive (the caller can let go of them before the build); so does one whose values do not start aligned in the
+     * file's bytes (binary.py's are: compiled code reads the arrays as their C types); a longer one views the file's
+     * bytes in place */
+    int copied = (Py_ssize_t)stored <= SHORT_RAW || (uintptr_t)(d + body) % (uintptr_t)ARRAY_SIZES[index] != 0;
+    PyObject *copy = copied ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
+    if (copied && !copy) return NULL;
     PyObject *args[4] = {copy ? copy : raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
                          PyLong_FromSsize_t(copy ? 0 : body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
@@ -931,8 +936,9 @@ static PyObject *unique_corners(PyObject *self, PyObject *args) {
     have_first = 1;
     if (PyObject_GetBuffer(inverse_obj, &inverse_view, PyBUF_C_CONTIGUOUS | PyBUF_WRITABLE) < 0) goto done;
     have_inverse = 1;
-    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8) {
-        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values");
+    if (n <= 0 || first_view.len < n * 8 || inverse_view.len < n * 8 ||
+        ((uintptr_t)first_view.buf | (uintptr_t)inverse_view.buf) % 8) {
+        PyErr_SetString(PyExc_ValueError, "unique_corners: n > 0 rows and outputs of n int64 values (8-byte aligned)");
         goto done;
     }
     /* the spans and their product, as unique_rows finds them (Python ints: exact) */
@@ -1257,6 +1263,14 @@ static PyObject *mesh_columns(PyObject *self, PyObject *args) {
     if (codes[L] < 0) { result = Py_None; Py_INCREF(result); goto done; }
     for (Py_ssize_t j = 0; j < L; j++)
         if (codes[j] < 0 || rows[j] < 0) { result = Py_None; Py_INCREF(result); goto done; }
+    uintptr_t unaligned = (uintptr_t)pvi.buf;  /* (read as int64 here: None for inputs, ValueError for the block) */
+    for (Py_ssize_t j = 0; j <= L; j++)
+        if (has_table[j]) unaligned |= (uintptr_t)tables[j].buf;
+    if ((uintptr_t)block.buf % 8) {
+        PyErr_SetString(PyExc_ValueError, "mesh_columns: the block is not 8-byte aligned");
+        goto done;
+    }
+    if (unaligned % 8) { result = Py_None; Py_INCREF(result); goto done; }
     const int64_t *v = (const int64_t *)pvi.buf;
     int64_t *out = (int64_t *)block.buf;
     int64_t *points = out, *polygon = out + n, *starts = out + 2 * n, *sizes = out + 3 * n, *face = out + 4 * n,
