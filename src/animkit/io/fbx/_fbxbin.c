@@ -1423,7 +1423,10 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
 #include <zlib.h>
 #endif
 
-static PyObject *S_BUDGET, *S_SELF;  /* made on first use */
+static PyObject *S_BUDGET;  /* made on first use */
+#ifdef ANIMKIT_ZLIB
+static PyObject *S_SELF;  /* (only the zlib reader looks it up) */
+#endif
 
 /* raw->reader and raw->budget from ``array`` (a bound _Reader.array with an int ``budget``); none (no error)
  * where zlib is not built in or ``array`` is something else: every zlib array then goes to ``array``. */
