@@ -211,7 +211,9 @@ def test_distinct_rows_equal_unique_rows() -> None:
         assert np.array_equal(first, want_first) and np.array_equal(inverse, want_inverse)
         assert first.dtype.kind == inverse.dtype.kind == "i"
     same = geometry.distinct_rows(cases[0])
-    assert same[0] is same[1] and same[0].tolist() == list(range(50))
+    assert same[0].tolist() == same[1].tolist() == list(range(50))
+    if geometry._compiled_unique() is not None:  # the compiled path answers rows in order with one arange
+        assert same[0] is same[1]
 
 
 def test_distinct_rows_of_some_columns_equal_unique_rows_of_them() -> None:

@@ -16,7 +16,7 @@ from animkit.io.fbx.text import is_ascii_fbx, parse_text
 from animkit.io.fbx.tree import FBXNode, flat
 from helpers import corpus_dir
 
-needs_fbxbin = pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
+needs_fbxbin = pytest.mark.skipif(not binary.COMPILED, reason="animkit.io.fbx._fbxbin is not built, or ANIMKIT_NO_NATIVE is set")
 
 
 def _corpus_roots() -> list[tuple[str, FBXNode]]:
