@@ -526,8 +526,9 @@ def test_fbx_geometry_instanced_past_its_share_is_refused(tmp_path: Path) -> Non
     from animkit.io.fbx.convert import INSTANCE_BASE
 
     with pytest.raises(FormatError, match=rf"more than {INSTANCE_BASE + 16 * 6000} vertices in all, 16 x the "
-                                          r"geometries' 6000 plus"):
+                                          r"geometries' 6000 plus") as err:
         animkit.load(_write(tmp_path / "many.fbx", _fbx("instanced geometry", 2000)))
+    assert err.value.offset is not None or err.value.line is not None  # the Model whose mesh passed the cap
     assert len(animkit.load(_write(tmp_path / "some.fbx", _fbx("instanced geometry", 100))).meshes) == 100
 
 

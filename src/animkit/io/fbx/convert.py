@@ -124,7 +124,8 @@ class Builder:
         chain: list[Any] = []
         while mid not in self.globals:
             if len(chain) > len(self.transforms):
-                raise FormatError(f"Model {self.doc.objects[mid].name!r} is its own ancestor", self.doc.where.path)
+                model = self.doc.objects[mid]
+                raise self.doc.where.error(f"Model {model.name!r} is its own ancestor", model.node.where)
             chain.append(mid)
             mid = self.parent_of(self.doc.objects[mid])
         for cid in reversed(chain):
@@ -167,9 +168,9 @@ class Builder:
         self.vertices += md.points.shape[0]
         allowed = min(MAX_VERTICES, INSTANCE_BASE + INSTANCE_FACTOR * self.stored)
         if self.vertices > allowed:
-            raise FormatError(f"the meshes hold more than {allowed} vertices in all, {INSTANCE_FACTOR} x the "
-                              f"geometries' {self.stored} plus {INSTANCE_BASE} (instanced geometry?)",
-                              self.doc.where.path)
+            raise self.doc.where.error(f"Model {model.name!r}: the meshes hold more than {allowed} vertices in all, "
+                                       f"{INSTANCE_FACTOR} x the geometries' {self.stored} plus {INSTANCE_BASE} "
+                                       "(instanced geometry?)", model.node.where)
         skin = read_skin(self.doc, geo, md.num_points, self.globals[model.id])
         if skin is not None:
             self.report["influences_dropped"] += skin.dropped
