@@ -436,7 +436,7 @@ def test_no_doctype_reads_the_prolog_only_where_it_is_sure() -> None:
     ('count="4" stride="3"', 'count="99999999999999" stride="3"', "out of range"),
     ('<instance_geometry url="#quad"/>', '<instance_geometry url="http://x/y.dae#quad"/>', "not a local '#id'"),
     ('<instance_geometry url="#quad"/>', '<instance_geometry url="#nothing"/>',
-     "<geometry id='nothing'>, which an instance or controller names, is not in the file"),
+     "<instance_geometry url='#nothing'> names <geometry id='nothing'>, which is not in the file"),
     ("1.0 1.0 0.0", "1.0 1e999 0.0", "non-finite"),
     ("</COLLADA>", "", "not well-formed XML"),
 ])
@@ -458,6 +458,8 @@ def test_bad_documents_name_the_element(old: str, new: str, message: str) -> Non
     ('<instance_geometry url="#quad"/>', '<instance_geometry url="#quad"/>\n<instance_node url="#ghost"/>',
      '<instance_node url="#ghost"/>'),
     ('<instance_geometry url="#quad"/>', '<instance_controller url="#quad"/>', '<instance_controller'),
+    # a geometry no element holds: the line of the instance that names it
+    ('<instance_geometry url="#quad"/>', '<instance_geometry url="#nothing"/>', '<instance_geometry url="#nothing"/>'),
 ])
 def test_element_errors_name_the_elements_line(old: str, new: str, element: str) -> None:
     """ElementTree keeps no positions: the line is found again, on error only, by counting start tags."""
@@ -795,3 +797,12 @@ def test_transforms_read_in_one_pass_as_element_by_element(monkeypatch: pytest.M
         assert got == want
         errors += isinstance(got, str)
     assert 20 < errors < 280
+
+
+def test_a_skin_of_a_missing_geometry_names_its_controller_line() -> None:
+    doc = skinned_doc()
+    assert 'source="#quad"' in doc
+    text = doc.replace('source="#quad"', 'source="#ghost"', 1)
+    err = bad(text)
+    assert "<controller id='sk'> names <geometry id='ghost'>, which is not in the file" in str(err), err
+    assert err.line == text[:text.index('<controller id="sk"')].count("\n") + 1

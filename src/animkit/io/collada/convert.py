@@ -200,12 +200,14 @@ class Builder:
 
     # -- meshes ---------------------------------------------------------------------------
 
-    def parts(self, geometry_id: str) -> list[Part]:
+    def parts(self, geometry_id: str, named_by: str) -> list[Part]:
+        """The mesh parts of ``<geometry id=geometry_id>``; ``named_by``: the element that names it, as ``describe``
+        writes it (an error starts with it, so the loader finds its line)."""
         if geometry_id not in self.parts_cache:
             geom = self.doc.geometries.get(geometry_id)
             if geom is None:
-                raise FormatError(f"<geometry id={geometry_id!r}>, which an instance or controller names, is not in "
-                                  "the file", self.path)
+                raise FormatError(f"{named_by} names <geometry id={geometry_id!r}>, which is not in the file",
+                                  self.path)
             self.parts_cache[geometry_id] = build_parts(geom, self.path)
             prims = geom.primitives
             self.report["lines_dropped"] += sum(p.kind in ("lines", "linestrips") for p in prims)
@@ -250,7 +252,8 @@ class Builder:
         if inst.kind == "geometry":
             key = (inst.url, tuple(sorted(inst.materials.items())))
             if key not in self.shared:  # the same geometry and binding: the same meshes
-                self.shared[key] = [self.add_mesh(self.mesh(inst.url, p, inst)) for p in self.parts(inst.url)]
+                named_by = f"<instance_geometry url={'#' + inst.url!r}>"
+                self.shared[key] = [self.add_mesh(self.mesh(inst.url, p, inst)) for p in self.parts(inst.url, named_by)]
             self.place(node, self.shared[key], None)
             return
         skin = self.doc.skins.get(inst.url)
@@ -260,7 +263,7 @@ class Builder:
         if base is None:
             raise FormatError(f"<instance_controller url='#{inst.url}'> names no skin or morph controller", self.path)
         meshes = []
-        for part in self.parts(base):
+        for part in self.parts(base, f"<controller id={inst.url if morph_id is None else morph_id!r}>"):
             mesh = self.mesh(self.doc.geometries[base].id, part, inst)
             if morph_id is not None:
                 self.add_morph(mesh, part, morph_id)
