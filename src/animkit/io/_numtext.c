@@ -771,9 +771,11 @@ done:
 }
 
 
-/*   dae_numbers(data, start, end, integer) -> bytearray or None: exactly ``decimals(data[start:end], False, integer)``
- *
- * (a number run ``dae_strip`` found), read in place and faster: a float of at most 19 digits whose digits make an
+/*   dae_numbers(data, start, end, integer[, hint]) -> bytearray or None: exactly
+ * ``decimals(data[start:end], False, integer)``; ``hint`` (the file's count of the numbers, not trusted) sizes the
+ * result where it is at least 1 and below the most the run can hold (else the room for that most, shrunk after;
+ * a run of more numbers than the hint grows to it).  The text (a number run ``dae_strip`` found) is read in place
+ * and faster: a float of at most 19 digits whose digits make an
  * integer m <= 2**53 and whose decimal exponent (less its fraction digits) is within +-22 is read in one loop as
  * m times or over that power of ten (both exact doubles: one correctly rounded operation, so the value read_float
  * gives, by the same operation or PyOS_string_to_double, correctly rounded too), another float of at most 19 digits
@@ -1151,16 +1153,23 @@ static int dae_eisel_lemire(uint64_t w, long q, double *out) { (void)w; (void)q;
 #endif
 
 /* dae_numbers' loop over s[i..n) (i at a word): 1 with the count of numbers written to buf (int64 with ``integer``,
- * else float64), 0 where the text is not such numbers, -1 with an exception set.  With ``bounded`` 0 the caller has
+ * else float64), 0 where the text is not such numbers, -1 with an exception set, 2 where buf is full (``limit``
+ * numbers written) before the run's end, with *i_out at the next word (the caller grows buf and goes on there).  With ``bounded`` 0 the caller has
  * made sure that s[n] is a byte that ends every loop here -- none of the digits, '.', 'e', 'E' and the blanks -- so
  * the digit and blank loops need not compare their position with n (a constant: the compiler makes one loop of
  * each). */
 static inline __attribute__((always_inline)) int dae_scan(const unsigned char *s, Py_ssize_t i, Py_ssize_t n,
-                                                          int integer, int bounded, char *buf, Py_ssize_t *count_out) {
+                                                          int integer, int bounded, char *buf, Py_ssize_t limit,
+                                                          Py_ssize_t *count_out, Py_ssize_t *i_out) {
 #define DAE_IN(q) (!bounded || (q) < n)
     Py_ssize_t count = 0;
     unsigned d;
     for (;;) {
+        if (count == limit) {
+            *count_out = count;
+            *i_out = i;
+            return 2;
+        }
         Py_ssize_t p = i;
         int neg = 0;
         if (s[p] == '-' || s[p] == '+') neg = s[p++] == '-';
@@ -1228,7 +1237,8 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args) {
     Py_buffer data;
     Py_ssize_t start, end;
     int integer;
-    if (!PyArg_ParseTuple(args, "y*nnp", &data, &start, &end, &integer)) return NULL;
+    Py_ssize_t hint = -1;
+    if (!PyArg_ParseTuple(args, "y*nnp|n", &data, &start, &end, &integer, &hint)) return NULL;
     PyObject *out = NULL;
     if (start < 0 || end > data.len || start > end) {
         PyErr_SetString(PyExc_ValueError, "dae_numbers: the range is outside the data");
@@ -1238,21 +1248,35 @@ static PyObject *dae_numbers(PyObject *self, PyObject *args) {
         dae_space['\v'] = 1;  /* is_space's blanks */
     const unsigned char *s = (const unsigned char *)data.buf;
     Py_ssize_t n = end, i = start;
+    /* room for every number the run can hold ((len + 1) / 2 words), or the hint (the file's count of them) where it
+     * is no more: grown to the full room where the run holds more than the hint */
     Py_ssize_t cap = (n - i) / 2 + 1;
-    out = PyByteArray_FromStringAndSize(NULL, cap * 8);
+    Py_ssize_t room = hint >= 1 && hint < cap ? hint : cap;
+    out = PyByteArray_FromStringAndSize(NULL, room * 8);
     if (!out) goto done;
-    char *buf = PyByteArray_AS_STRING(out);
-    Py_ssize_t count = 0;
+    Py_ssize_t count = 0, more = 0;
     while (i < n && dae_space[s[i]]) i++;
     if (i == n) goto other;
     /* a run dae_strip cut ends before its element's end tag: '<' stops every loop, none compares with n */
     unsigned char after = n < data.len ? s[n] : '0';
     int stops = !is_digit(after) && after != '.' && after != 'e' && after != 'E' && !dae_space[after];
-    int got = stops ? (integer ? dae_scan(s, i, n, 1, 0, buf, &count) : dae_scan(s, i, n, 0, 0, buf, &count))
-                    : (integer ? dae_scan(s, i, n, 1, 1, buf, &count) : dae_scan(s, i, n, 0, 1, buf, &count));
+    int got;
+    for (;;) {
+        char *buf = PyByteArray_AS_STRING(out) + 8 * count;
+        Py_ssize_t limit = room - count;
+        got = stops ? (integer ? dae_scan(s, i, n, 1, 0, buf, limit, &more, &i)
+                               : dae_scan(s, i, n, 0, 0, buf, limit, &more, &i))
+                    : (integer ? dae_scan(s, i, n, 1, 1, buf, limit, &more, &i)
+                               : dae_scan(s, i, n, 0, 1, buf, limit, &more, &i));
+        count += more;
+        if (got != 2) break;
+        if (room == cap) { got = 0; break; }  /* (cannot be: cap numbers fill the run) */
+        room = cap;  /* more numbers than the hint: room for all the run can hold */
+        if (PyByteArray_Resize(out, room * 8) < 0) { Py_CLEAR(out); goto done; }
+    }
     if (got < 0) { Py_CLEAR(out); goto done; }
     if (got == 0) goto other;
-    if (PyByteArray_Resize(out, count * 8) < 0) Py_CLEAR(out);
+    if (count != room && PyByteArray_Resize(out, count * 8) < 0) Py_CLEAR(out);
     goto done;
 other:
     Py_CLEAR(out);

@@ -11,8 +11,9 @@ def dae_strip(data: bytes, marker: bytes, min_run: int, /) -> tuple[bytes, bytes
     (start, end) offsets and the int64 (offset in the result, line ends) of each cut-out piece with line ends; or
     None."""
 
-def dae_numbers(data: bytes, start: int, end: int, integer: bool, /) -> bytearray | None:
-    """Exactly ``decimals(data[start:end], False, integer)``, read in place."""
+def dae_numbers(data: bytes, start: int, end: int, integer: bool, hint: int = -1, /) -> bytearray | None:
+    """Exactly ``decimals(data[start:end], False, integer)``, read in place; ``hint`` (the file's count, not trusted)
+    sizes the result where plausible."""
 
 def xml_counts(data: bytes, /) -> tuple[int, int, int, int]:
     """``data.count`` of ``<``, ``</``, ``="`` and ``='``."""

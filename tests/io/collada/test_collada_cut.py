@@ -331,3 +331,74 @@ def test_an_error_found_after_reading_names_the_line_of_the_original() -> None:
         animkit.io.collada.from_bytes(data, "duck.dae")
     assert xmlsafe.parse_document(data)[1] is not None and "ghost" in str(fast.value), fast.value
     assert fast.value.line == line, fast.value
+
+
+def test_dae_numbers_reads_the_same_whatever_the_hint() -> None:
+    """The size hint (the file's count, not trusted) never changes what ``dae_numbers`` reads: too small (the
+    result grows), exact, too large, more than the run could hold, absent (-1, 0, negative) or hostile (10**18,
+    2**63 - 1); a hint that is no Python int of 64 bits is refused with an exception."""
+    from animkit.io import _numtext
+
+    rng = random.Random(5)
+    texts = [random_number_text(rng) for _ in range(300)] + [b"1", b" 7 ", b"1 2 3", b"-0 5 x", b"1" * 40]
+    for text in texts:
+        for integer in (False, True):
+            expected = _numtext.dae_numbers(text, 0, len(text), integer)
+            words = len(text.split())
+            for hint in {-(2**63), -5, -1, 0, 1, 2, words // 2, words - 1, words, words + 1, 2 * words,
+                         len(text) // 2, len(text) // 2 + 1, len(text) // 2 + 2, len(text), 10**18, 2**63 - 1}:
+                assert _numtext.dae_numbers(text, 0, len(text), integer, hint) == expected, (text, integer, hint)
+    for bad in ("3", 1.5, None, b"3"):
+        with pytest.raises(TypeError):
+            _numtext.dae_numbers(b"1 2", 0, 3, False, bad)
+    for big in (2**63, -(2**63) - 1, 10**30):
+        with pytest.raises(OverflowError):
+            _numtext.dae_numbers(b"1 2", 0, 3, False, big)
+    with pytest.raises(TypeError):
+        _numtext.dae_numbers(b"1 2", 0, 3, False, 2, 3)
+
+
+HINTED = ('<COLLADA xmlns="http://www.collada.org/2005/11/COLLADASchema" version="1.4.1"><library_geometries>'
+          '<geometry id="g"><mesh><source id="s"><float_array id="a"{count}>{floats}</float_array>'
+          '<technique_common><accessor source="#a" count="{vertices}" stride="3"><param name="X" type="float"/>'
+          '<param name="Y" type="float"/><param name="Z" type="float"/></accessor></technique_common></source>'
+          '<vertices id="v"><input semantic="POSITION" source="#s"/></vertices>'
+          '<triangles count="{triangles}"><input semantic="VERTEX" source="#v" offset="0"/><p>{p}</p></triangles>'
+          '</mesh></geometry></library_geometries><library_visual_scenes><visual_scene id="vs"><node id="n">'
+          '<instance_geometry url="#g"/></node></visual_scene></library_visual_scenes><scene>'
+          '<instance_visual_scene url="#vs"/></scene></COLLADA>')
+
+
+@pytest.mark.parametrize("count", ["", ' count="300"', ' count="299"', ' count="1"', ' count="0"', ' count="301"',
+                                   ' count="100000"', ' count="1000000000000000000"', ' count=" 300"',
+                                   ' count="3e2"', ' count="-300"', ' count="&#51;00"'])
+@pytest.mark.parametrize("triangles", ["100", "99", "1", "0", "101", "1000000000000000000", "x"])
+def test_collada_loads_the_same_with_and_without_the_size_hints(count: str, triangles: str, tmp_path: Path,
+                                                                monkeypatch: pytest.MonkeyPatch) -> None:
+    """A ``float_array`` ``count`` and a ``<triangles count>`` that are right, too small, too large, absent or hostile
+    size ``dae_numbers``' result only: the scene, or the error, is the one read without the hints."""
+    rng = random.Random(len(count) * 31 + len(triangles))
+    floats = " ".join(f"{rng.uniform(-9, 9):.4f}" for _ in range(300))
+    p = " ".join(str(rng.randrange(100)) for _ in range(300))
+    path = tmp_path / "hinted.dae"
+    path.write_text(HINTED.format(count=count, floats=floats, vertices=100, triangles=triangles, p=p))
+    assert runs_cut(path.read_bytes()) == 2
+
+    def load() -> object:
+        try:
+            return animkit.load(path)
+        except FormatError as err:
+            return ("error", str(err), err.line)
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        hinted = load()
+        numbers = xmlsafe._NUMBERS
+        assert numbers is not None
+        monkeypatch.setattr(xmlsafe, "_NUMBERS", lambda data, start, end, integer, hint: numbers(data, start, end,
+                                                                                                   integer))
+        plain = load()
+    if isinstance(plain, tuple):
+        assert hinted == plain
+    else:
+        assert same_records(hinted, plain)

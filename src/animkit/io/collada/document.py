@@ -18,7 +18,18 @@ import numpy as np
 from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.animdefs import AnimationDef, Clip, read_animations, read_clips
 from animkit.io.collada.materials import EffectDef, read_effect, read_image
-from animkit.io.collada.reader import ARRAYS, Input, Reader, Source, child, children, read_inputs, read_source, source_map
+from animkit.io.collada.reader import (
+    ARRAYS,
+    Input,
+    Reader,
+    Source,
+    child,
+    children,
+    count_hint,
+    read_inputs,
+    read_source,
+    source_map,
+)
 from animkit.io.collada.xmlsafe import Cut, describe
 
 PRIMITIVES = ("triangles", "polylist", "polygons", "tristrips", "trifans", "lines", "linestrips")
@@ -157,7 +168,9 @@ def read_primitive(r: Reader, el: Element) -> Primitive:
     count = r.integer(el, "count", 0)
     holes = 0
     if el.tag in ("triangles", "polylist", "lines"):
-        p = [r.ints(x) for x in children(el, "p")[:1]] or [np.zeros(0, np.int64)]
+        corners = {"triangles": 3, "lines": 2}.get(el.tag, 0)  # (a polylist's: the sum of its vcount)
+        hint = count_hint(el, corners * (max((i.offset for i in inputs), default=0) + 1)) if corners else -1
+        p = [r.ints(x, hint) for x in children(el, "p")[:1]] or [np.zeros(0, np.int64)]
     elif el.tag == "polygons":
         p = [r.ints(x) for x in children(el, "p")]
         for ph in children(el, "ph"):
@@ -168,7 +181,7 @@ def read_primitive(r: Reader, el: Element) -> Primitive:
     else:
         p = [r.ints(x) for x in children(el, "p")]
     vc = child(el, "vcount")
-    vcount = r.ints(vc) if vc is not None else None
+    vcount = r.ints(vc, count_hint(el)) if vc is not None else None
     return Primitive(el.tag, el.get("material", ""), count, inputs, p, vcount, holes, describe(el), el)
 
 

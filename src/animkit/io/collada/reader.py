@@ -78,9 +78,10 @@ class Reader:
             raise self.error(el, f"{attr}={value} is out of range")
         return value
 
-    def floats(self, el: Element, expect: int | None = None) -> np.ndarray:
-        """The element's text as float64 numbers (finite), ``expect`` of them when given."""
-        values = self.numbers(el, False)
+    def floats(self, el: Element, expect: int | None = None, hint: int = -1) -> np.ndarray:
+        """The element's text as float64 numbers (finite), ``expect`` of them when given; ``hint``: the count the
+        file gives (-1: none), a guess at the size to read into, not checked here."""
+        values = self.numbers(el, False, hint if expect is None else expect)
         if values is None:  # (the compiled scan has just said no)
             values = self._floats_past_scan(el, as_text(self.text(el)))
         if not np.isfinite(values).all():
@@ -118,8 +119,9 @@ class Reader:
             raise self.error(el, "separates its numbers by characters other than spaces, tabs and newlines")
         raise self.error(el, f"{bad[:40]!r} is not a number")
 
-    def ints(self, el: Element) -> np.ndarray:
-        fast = self.numbers(el, True)
+    def ints(self, el: Element, hint: int = -1) -> np.ndarray:
+        """The element's text as int64 indices (below 2**62); ``hint`` as ``floats``'."""
+        fast = self.numbers(el, True, hint)
         if fast is not None:  # plain integers of at most 18 digits: all below 2**62
             return fast
         text = as_text(self.text(el))
@@ -191,8 +193,17 @@ def _text(el: Element) -> str:
     return el.text or ""
 
 
-def _numbers(el: Element, integer: bool) -> np.ndarray | None:
+def _numbers(el: Element, integer: bool, hint: int = -1) -> np.ndarray | None:
     return decimals(el.text or "", np.int64 if integer else np.float64)
+
+
+def count_hint(el: Element, times: int = 1) -> int:
+    """``times`` x the element's ``count`` attribute (at most 2**62) where it is plain digits (at most 12 of them),
+    else -1: a guess at how many numbers a run holds, for ``Reader.numbers`` to size its result by (never trusted)."""
+    text = el.get("count")
+    if text is None or not 0 < len(text) <= 12 or not text.isascii() or not text.isdigit():
+        return -1
+    return min(int(text) * times, 1 << 62)
 
 
 def _fromstring(text: str, dtype: type) -> np.ndarray | None:
@@ -242,7 +253,7 @@ def read_source(r: Reader, el: Element) -> Source:
     if array.tag == "bool_array":
         flat = np.array([w.lower() in ("true", "1") for w in (array.text or "").split()], np.float64)
     elif numeric:
-        flat = r.floats(array)
+        flat = r.floats(array, hint=count_hint(array))
     else:
         flat = (array.text or "").split()
     declared = r.integer(array, "count", len(flat))

@@ -51,7 +51,7 @@ except ImportError:  # pragma: no cover - depends on the build
 _STRIP: Callable[[bytes, bytes, int], tuple[bytes, bytes, bytes] | None] | None = (
     getattr(_numtext, "dae_strip", None) if COMPILED else None)
 """The compiled number-run cutter (``_numtext.dae_strip``), when built and not disabled."""
-_NUMBERS: Callable[[bytes, int, int, bool], bytearray | None] | None = (
+_NUMBERS: Callable[[bytes, int, int, bool, int], bytearray | None] | None = (
     getattr(_numtext, "dae_numbers", None) if COMPILED else None)
 _COUNTS: Callable[[bytes], tuple[int, int, int, int]] | None = getattr(_numtext, "xml_counts", None) if COMPILED else None
 
@@ -203,12 +203,13 @@ class Cut:
             return el.text or ""
         return self.data[span[0]:span[1]]
 
-    def numbers(self, el: ET.Element, integer: bool) -> np.ndarray | None:
-        """``numtext.decimals`` of the element's text (int64 with ``integer``, else float64), a run read in place."""
+    def numbers(self, el: ET.Element, integer: bool, hint: int = -1) -> np.ndarray | None:
+        """``numtext.decimals`` of the element's text (int64 with ``integer``, else float64), a run read in place;
+        ``hint``: how many numbers the file says it holds (-1: not said), only a guess at the result's size."""
         span = self._span(el.text)
         if span is None or _NUMBERS is None:
             return decimals(self.text(el), np.int64 if integer else np.float64)
-        out = _NUMBERS(self.data, span[0], span[1], integer)
+        out = _NUMBERS(self.data, span[0], span[1], integer, hint)
         return None if out is None else np.frombuffer(out, np.int64 if integer else np.float64)
 
 
