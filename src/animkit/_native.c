@@ -1657,6 +1657,17 @@ done:
 
 /* ------------------------------------------------------------------ MD3 records */
 
+/* The packed records of argument 0 as a C-contiguous buffer of any format; ValueError naming ``usage`` for an object
+ * that is not one (a MemoryError stays what it is).  Returns 0, or -1 with the exception set. */
+static int record_bytes(PyObject *o, Py_buffer *v, const char *usage) {
+    if (PyObject_GetBuffer(o, v, PyBUF_C_CONTIGUOUS) == 0) return 0;
+    if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_TypeError)) {
+        PyErr_Clear();
+        PyErr_Format(PyExc_ValueError, "%s: argument 0 needs a C-contiguous buffer", usage);
+    }
+    return -1;
+}
+
 /* tag_records(tags, origins, axes): the float32 origins and axis rows of N packed MD3 tags (md3Tag_t: char[64] name,
  * float32 origin[3], float32 axis[3][3]; 112 bytes each, C-contiguous) into float64 origins (N, 3) and axes (N, 3, 3)
  * (C-contiguous, writable), as NumPy's astype(float64) of the two fields gives them.  Returns 1 when all are finite,
@@ -1667,13 +1678,7 @@ static PyObject *tag_records(PyObject *self, PyObject *const *args, Py_ssize_t n
     Py_buffer rec, b[2];
     int got = 0;
     PyObject *res = NULL;
-    if (PyObject_GetBuffer(args[0], &rec, PyBUF_C_CONTIGUOUS) < 0) {
-        if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_TypeError)) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_ValueError, "%s: argument 0 needs a C-contiguous buffer", usage);
-        }
-        return NULL;
-    }
+    if (record_bytes(args[0], &rec, usage) < 0) return NULL;
     const char kinds[2] = {'f', 'f'};
     const Py_ssize_t sizes[2] = {8, 8}, lens[2] = {-1, -1};
     if (tag_buffers(args + 1, b, kinds, sizes, lens, 2, 0, &got, usage) < 0) goto done;
@@ -1718,13 +1723,7 @@ static PyObject *latin1_names(PyObject *self, PyObject *const *args, Py_ssize_t 
         return NULL;
     }
     Py_buffer rec;
-    if (PyObject_GetBuffer(args[0], &rec, PyBUF_C_CONTIGUOUS) < 0) {
-        if (PyErr_ExceptionMatches(PyExc_BufferError) || PyErr_ExceptionMatches(PyExc_TypeError)) {
-            PyErr_Clear();
-            PyErr_Format(PyExc_ValueError, "%s: argument 0 needs a C-contiguous buffer", usage);
-        }
-        return NULL;
-    }
+    if (record_bytes(args[0], &rec, usage) < 0) return NULL;
     PyObject *res = NULL;
     if (rec.len % size != 0) {
         PyErr_Format(PyExc_ValueError, "%s: the buffer is not a whole number of records", usage);
