@@ -341,13 +341,18 @@ def test_dae_numbers_reads_the_same_whatever_the_hint() -> None:
 
     rng = random.Random(5)
     texts = [random_number_text(rng) for _ in range(300)] + [b"1", b" 7 ", b"1 2 3", b"-0 5 x", b"1" * 40]
+    read = 0
     for text in texts:
         for integer in (False, True):
             expected = _numtext.dae_numbers(text, 0, len(text), integer)
+            read += expected is not None
             words = len(text.split())
             for hint in {-(2**63), -5, -1, 0, 1, 2, words // 2, words - 1, words, words + 1, 2 * words,
                          len(text) // 2, len(text) // 2 + 1, len(text) // 2 + 2, len(text), 10**18, 2**63 - 1}:
                 assert _numtext.dae_numbers(text, 0, len(text), integer, hint) == expected, (text, integer, hint)
+    assert read >= 100  # (114 of the 610: the others are left to Python with or without a hint)
+    for hint in (1, 2, 3, 4):  # too small, exact, too large: the compiled reader answers, not Python
+        assert _numtext.dae_numbers(b"1 2 3</a>", 0, 5, True, hint) == struct.pack("<3q", 1, 2, 3)
     for bad in ("3", 1.5, None, b"3"):
         with pytest.raises(TypeError):
             _numtext.dae_numbers(b"1 2", 0, 3, False, bad)
