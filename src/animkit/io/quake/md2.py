@@ -62,7 +62,7 @@ TRIANGLE = np.dtype([("xyz", "<i2", 3), ("st", "<i2", 3)])
 FRAME_HEAD = 40  # f32 scale[3], f32 translate[3], char name[16]
 _HEADER_FIELDS = (HEADER.names or ())[1:]
 _REACH = float(np.finfo(np.float32).max) / 2
-_HEADER_INTS = struct.Struct("<16i")  # the header's int32 fields after ident, as HEADER reads them
+_HEADER_INTS = struct.Struct(f"<{len(_HEADER_FIELDS)}i")  # the header's int32 fields after ident, as HEADER reads them
 
 # (count field, offset field, element size) of every block
 _BLOCKS = (("num_skins", "ofs_skins", 64), ("num_st", "ofs_st", 4), ("num_tris", "ofs_tris", 12),
