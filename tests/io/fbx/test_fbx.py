@@ -551,10 +551,9 @@ def test_fbx_6_1_objects_by_name_properties60_and_connect() -> None:
 
 def test_model_parent_cycle_is_a_format_error() -> None:
     nodes = fw.scene([model(10, "A"), model(11, "B")], [(10, 11), (11, 10)])
-    with pytest.raises(FormatError, match="its own ancestor|not a tree") as err:
+    with pytest.raises(FormatError, match="Model 'B' is its own ancestor") as err:
         load(fw.binary(nodes))
-    if "ancestor" in str(err.value):  # named by the Model's record (it was the file alone)
-        assert err.value.offset is not None and err.value.offset > 0
+    assert err.value.offset is not None and err.value.offset > 0  # named by the Model's record (it was the file alone)
 
 
 def test_influences_past_the_cap_keep_the_largest(monkeypatch) -> None:
