@@ -76,13 +76,12 @@ def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
 
 
 def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None],
-               table: TransformTable | None = None) -> list[tuple[np.ndarray, ...] | None]:
+               table: TransformTable) -> list[tuple[np.ndarray, ...] | None]:
     """(T, R xyzw, S) of the local matrix of each (Model, (Lcl T, R, S)) given (None stays None), all in one
-    ``TransformTable`` batch (``table``: one holding every Model given) and one decomposition."""
+    batch of ``table`` (one holding every Model given) and one decomposition."""
     given = [h for h in held if h is not None]
     if not given:
         return [None] * len(held)
-    table = TransformTable([h[0] for h in given]) if table is None else table
     model = np.array([table.index[id(h[0])] for h in given], np.int64)
     trs = np.array([h[1] for h in given], np.float64).reshape(-1, 3, 3)
     poses = zip(*decompose(table.local(model, trs[:, 0], trs[:, 1], trs[:, 2])), strict=True)  # (T, R, S) a Model
