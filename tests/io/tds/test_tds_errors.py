@@ -126,6 +126,12 @@ def test_a_vertex_with_a_smoothing_mask_per_face_is_refused(tmp_path, monkeypatc
     from animkit.ops import normals
 
     monkeypatch.setattr(normals, "COMPILED", compiled and normals.COMPILED)
+
+    def never(*args: object, **kwargs: object) -> None:  # 18 s in C, about 20 min in NumPy before the budget
+        raise AssertionError("the normals ran before the budget refused them")
+
+    monkeypatch.setattr(normals, "split_normals", never)
+    monkeypatch.setattr(normals, "compute_normals", never)
     data = w.file([w.cube("Box01"), w.fan("Fan", 4000, smoothing=np.arange(1, 4000))])
     with pytest.raises(animkit.FormatError) as err:
         load_bytes(tmp_path, data)
@@ -133,10 +139,8 @@ def test_a_vertex_with_a_smoothing_mask_per_face_is_refused(tmp_path, monkeypatc
                                 "normals would take 1.6e7 steps (at most 1.0e6 for this file)")
     assert err.value.offset == data.index(b"Fan\0") + 4  # the 0x4100 chunk after the 0x4000 chunk's name
     assert data[err.value.offset:err.value.offset + 2] == b"\x00\x41"
-    start = time.process_time()
     with pytest.raises(animkit.FormatError, match="vertex 0 has 65,532 different .* take 4.3e9 steps .* 1.3e7 for"):
         load_bytes(tmp_path, w.file([w.fan("Fan", 65_533, smoothing=np.arange(1, 65_533))]))
-    assert time.process_time() - start < 5.0  # 18 s in C, about 20 min in NumPy before the budget
 
 
 def test_the_refused_vertex_is_numbered_as_its_object_numbers_it(tmp_path):
