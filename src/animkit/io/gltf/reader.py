@@ -34,6 +34,7 @@ from __future__ import annotations
 
 import base64
 import binascii
+import functools
 import json
 import math
 import os
@@ -305,15 +306,17 @@ class Reader:
         self.scene = Scene(source_format="gltf")
         self.prim_meshes: dict[int, list[int]] = {}  # glTF mesh -> Scene meshes (one per primitive)
         self.extra_nodes: dict[int, list[int]] = {}  # glTF node -> child nodes carrying extra primitives
-        self.tables: Any = False  # accessors.raw_tables, made when first needed
         self.proven: list[Animation] = []  # made by gltf_key_tracks, every number finite: validate(proven=)
         self.embedded: dict[int, tuple[str, None, bytes, str]] = {}  # image -> its decoded bytes, once for all uses
+
+    @functools.cached_property
+    def tables(self) -> Any:
+        """``accessors.raw_tables`` of the document (None where not plain), made when first needed."""
+        return raw_tables(self.gltf)
 
     def accessor(self, index: Any, what: str, copy: bool = True) -> np.ndarray:
         """Accessor ``index`` (``read_accessor``); a copy (``copy``) is charged, a view may come back uncharged
         otherwise (the caller charges what it makes of it)."""
-        if self.tables is False:
-            self.tables = raw_tables(self.gltf)
         plain = read_plain(self.tables, self.buffers, index, copy)
         out = read_accessor(self.gltf, self.buffers, index, self.path, what, copy) if plain is None else plain
         if copy:
@@ -364,8 +367,6 @@ class Reader:
         every accessor plain), then its morph targets read by ``morph_targets``; None where the C call declines
         (then the Python path reads the primitive, with its errors and warnings)."""
         items = getattr(prim, "_items", None)
-        if self.tables is False:
-            self.tables = raw_tables(self.gltf)
         if type(items) is not dict or self.tables is None:
             return None
         out: Mesh | None = NATIVE.gltf_primitive(items, mesh.name or "", *self.tables, self.buffers, WEIGHT_TOL,
@@ -470,8 +471,6 @@ class Reader:
         self.charge(len(targets) * v * 12 * (1 + (out.normals is not None)), f"{label} targets")
         pos = np.zeros((len(targets), v, 3), np.float32)
         nrm = np.zeros((len(targets), v, 3), np.float32) if out.normals is not None else None
-        if self.tables is False:
-            self.tables = raw_tables(self.gltf)
         done = {name: dest is not None and plain_vec3_block(self.tables, self.buffers, [
             target.get(name) if isinstance(target, dict) else getattr(target, name, None) for target in targets], v, dest)
             for name, dest in (("POSITION", pos), ("NORMAL", nrm))}
@@ -694,8 +693,6 @@ class Reader:
         reference (which also decides whatever the C call declines).
         """
         items = getattr(ga, "_items", None)
-        if self.tables is False:
-            self.tables = raw_tables(self.gltf)
         if not isinstance(items, dict) or self.tables is None:
             return None
         channels, samplers = items.get("channels") or [], items.get("samplers")
