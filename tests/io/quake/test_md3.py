@@ -660,6 +660,8 @@ def test_compiled_md3_records_equal_the_numpy_path_on_the_corpus_and_damaged_rec
         got, got_finite = md3.tag_arrays(md3file.tags)
         ref, ref_finite = md3.tag_arrays(md3file.tags, compiled=False)
         assert got_finite == ref_finite
+        out = (np.empty(md3file.tags.shape + (3,)), np.empty(md3file.tags.shape + (3, 3)))
+        assert tags._native.tag_records(md3file.tags, *out) == int(ref_finite)  # (the C path ran, not a fallback)
         for a, b in zip(got, ref, strict=True):
             assert a.dtype == b.dtype and a.shape == b.shape and a.flags.c_contiguous
             assert a.tobytes() == b.tobytes()
@@ -692,8 +694,10 @@ def test_compiled_md3_records_equal_the_numpy_path_on_the_corpus_and_damaged_rec
     surf = md3.MD3Surface("s", [], np.zeros((0, 3), np.int64), np.zeros((65536, 2), np.float32),
                           records["xyz"], records["normal"])
     for f in range(2):
-        pos, nrm = surf.frame(f)
+        pos, nrm = np.empty((65536, 3), np.float32), np.empty((65536, 3), np.float32)
+        assert tags._native.md3_frame(surf.xyz[f], surf.normal[f], normals.latlong_normals(), pos, nrm) is True
         assert pos.tobytes() == surf.positions(f).tobytes() and nrm.tobytes() == surf.normals(f).tobytes()
+        assert [x.tobytes() for x in surf.frame(f)] == [pos.tobytes(), nrm.tobytes()]
 
 
 @pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
