@@ -73,8 +73,10 @@ def _corners(prim: Primitive, stride: int, path: SourcePath) -> tuple[np.ndarray
         sizes.append(p.shape[0] // stride)
     if len(prim.p) == 1:
         rows = prim.p[0].reshape(-1, stride)
+    elif prim.p:
+        rows = np.concatenate(prim.p).reshape(-1, stride)
     else:
-        rows = np.concatenate(prim.p).reshape(-1, stride) if prim.p else np.zeros((0, stride), np.int64)
+        rows = np.zeros((0, stride), np.int64)
     return rows, np.array(sizes, np.int64)
 
 
