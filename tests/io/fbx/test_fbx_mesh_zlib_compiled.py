@@ -218,11 +218,27 @@ def _same_tree(a: FBXNode | str, b: FBXNode | str) -> None:
         assert p.dtype == q.dtype and p.tobytes() == q.tobytes() and p.flags.writeable == q.flags.writeable
 
 
+INFLATERS = ["libdeflate", "zlib"]
+
+
+def _inflater(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """``binary.INFLATE`` as ``name`` says: libdeflate's (the default where the ``deflate`` package is installed:
+    skipped without it) or None (zlib only)."""
+    if name == "libdeflate":
+        deflate = pytest.importorskip("deflate", reason="the deflate package (libdeflate) is not installed")
+        assert binary.INFLATE is deflate.zlib_decompress  # installed: the default
+    else:
+        monkeypatch.setattr(binary, "INFLATE", None)
+
+
 @pytest.mark.skipif(binary._fbxbin is None, reason="animkit.io.fbx._fbxbin is not built")
-def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
+@pytest.mark.parametrize("inflater", INFLATERS)
+def test_zlib_arrays_inflated_in_c_equal_the_python_reader(inflater: str, monkeypatch: pytest.MonkeyPatch) -> None:
     """Whole streams of every array type (levels 0 to 9), streams cut short or without their checksum, with bytes
     past their end, with a byte changed, raw deflate (no zlib header), a declared count above or below the
-    inflated one, empty: the same arrays (read-only, same dtype and bytes) or the same FormatError."""
+    inflated one, empty: the same arrays (read-only, same dtype and bytes) or the same FormatError, with libdeflate
+    first (zlib where it refuses) and with zlib alone; and the two inflaters give the same trees too."""
+    _inflater(inflater, monkeypatch)
     rng = np.random.default_rng(5)
     cases: list[bytes] = []
     for code in "fdlibc":
@@ -247,7 +263,69 @@ def test_zlib_arrays_inflated_in_c_equal_the_python_reader() -> None:
         slow = _tree(case, False)
         errors += isinstance(slow, str)
         _same_tree(_tree(case, True), slow)
+        with monkeypatch.context() as m:
+            m.setattr(binary, "INFLATE", None)
+            _same_tree(_tree(case, False), slow)
     assert errors > 40
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_libdeflate_trees_equal_zlib_trees_on_the_corpus(compiled: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """Every binary corpus FBX with zlib arrays: the tree with libdeflate first is the tree zlib alone reads (arrays
+    bit for bit, read-only), by the compiled walk and the Python walk."""
+    _inflater("libdeflate", monkeypatch)
+    if compiled and binary._fbxbin is None:
+        pytest.skip("animkit.io.fbx._fbxbin is not built")
+    files = sorted(p for p in corpus_dir().rglob("*") if p.suffix.lower() == ".fbx" and binary.is_binary(p.read_bytes()))
+    inflated = 0
+    for path in files:
+        data = path.read_bytes()
+        fast = binary.parse_binary(data, path, compiled=compiled)[0]
+        with monkeypatch.context() as m:
+            m.setattr(binary, "INFLATE", None)
+            slow = binary.parse_binary(data, path, compiled=compiled)[0]
+        stack = [(fast, slow)]
+        while stack:
+            a, b = stack.pop()
+            assert a.name == b.name and len(a.props) == len(b.props) and len(a.children) == len(b.children)
+            for p, q in zip(a.props, b.props, strict=True):
+                if isinstance(p, np.ndarray):
+                    assert p.dtype == q.dtype and p.tobytes() == q.tobytes() and not p.flags.writeable
+                    inflated += isinstance(p.base, memoryview) and isinstance(p.base.obj, bytearray)
+                else:
+                    assert p == q
+            stack.extend(zip(a.children, b.children, strict=True))
+    assert len(files) >= 5 and inflated > 50  # arrays libdeflate inflated (views of its bytearrays)
+
+
+@pytest.mark.parametrize("compiled", [True, False])
+def test_inflater_that_refuses_or_misreads_leaves_the_array_to_zlib(compiled: bool,
+                                                                    monkeypatch: pytest.MonkeyPatch) -> None:
+    """An inflater that raises an Exception or gives other than the declared size is passed over (zlib reads the
+    array: the same tree as zlib alone); a KeyboardInterrupt from it reaches the caller."""
+    if compiled and binary._fbxbin is None:
+        pytest.skip("animkit.io.fbx._fbxbin is not built")
+    data = _fbx([_zarray("d", np.arange(300.0)), _zarray("i", np.arange(40))])
+    monkeypatch.setattr(binary, "INFLATE", None)
+    expected = _tree(data, compiled)
+    assert isinstance(expected, FBXNode)
+    calls: list[int] = []
+
+    def refuses(buffer: memoryview, size: int) -> bytes:
+        calls.append(size)
+        raise ValueError("no")
+
+    for fake in (refuses, lambda buffer, size: bytes(size - 1), lambda buffer, size: bytearray(size + 1), lambda b, s: 7):
+        monkeypatch.setattr(binary, "INFLATE", fake)
+        _same_tree(_tree(data, compiled), expected)
+    assert calls == [2400, 160]
+
+    def interrupted(buffer: memoryview, size: int) -> bytes:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(binary, "INFLATE", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        _tree(data, compiled)
 
 
 def _raw(code: str, values: np.ndarray) -> bytes:

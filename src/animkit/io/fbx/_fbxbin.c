@@ -1,7 +1,8 @@
 /* animkit.io.fbx._fbxbin: the binary FBX record walk of animkit/io/fbx/binary.py in C (optional, compiled).
  *
- *   tree(data, wide, node_cls, root, array, frombuffer, dtypes) -> True    every record read into root's children
- *                                                               -> False   a record breaks a rule of the format
+ *   tree(data, wide, node_cls, root, array, frombuffer, dtypes[, inflate]) -> True   every record read into root's
+ *                                                                           children
+ *                                                                        -> False  a record breaks a rule
  *
  * The same walk as binary.parse_binary: records EndOffset, NumProperties, PropertyListLen (u32, or
  * u64 when ``wide``), NameLen u8, name, properties, children closed by a null record; the top level
@@ -13,7 +14,9 @@
  * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
  * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are; one of up to
  * 4096 bytes views a copy of its bytes, as binary.py's do, so that short arrays do not hold the file's bytes), and
- * every other array property (zlib, bool, empty, or ``data`` not bytes) is handed to ``array(code, pos,
+ * a zlib (encoding 1) array is inflated here -- by ``inflate(memoryview, size)`` (binary.INFLATE, libdeflate's)
+ * where given, else by zlib where it was found at install -- and every other array property (bool, empty, a zlib
+ * array neither inflates as binary.py would take it, or ``data`` not bytes) is handed to ``array(code, pos,
  * end)``, the Python reader (its bounds, zlib and inflation-budget checks), which returns (value, next
  * pos) or raises.
  *
@@ -196,6 +199,7 @@ static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, 
 typedef struct {
     PyObject *data, *frombuffer, *dtypes;  /* data NULL: every array to ``array`` */
     PyObject *reader;  /* ``array``'s _Reader, whose ``budget`` zlib arrays inflated here draw on; NULL: none here */
+    PyObject *inflate;  /* binary.INFLATE, borrowed; NULL: zlib's inflate only (where built in) */
     long long budget;
 } Raw;
 
@@ -317,15 +321,17 @@ static PyObject *tree(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer view;
     int wide;
-    PyObject *node_cls, *root, *array, *frombuffer, *dtypes;
-    if (!PyArg_ParseTuple(args, "y*pOOOOO!", &view, &wide, &node_cls, &root, &array, &frombuffer, &PyTuple_Type, &dtypes))
+    PyObject *node_cls, *root, *array, *frombuffer, *dtypes, *inflate = Py_None;
+    if (!PyArg_ParseTuple(args, "y*pOOOOO!|O", &view, &wide, &node_cls, &root, &array, &frombuffer, &PyTuple_Type,
+                          &dtypes, &inflate))
         return NULL;
     if (PyTuple_GET_SIZE(dtypes) != 6) {
         PyBuffer_Release(&view);
         PyErr_SetString(PyExc_ValueError, "dtypes: the 6 dtypes of \"fdlibc\"");
         return NULL;
     }
-    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes, NULL, 0};
+    Raw raw = {view.obj && PyBytes_CheckExact(view.obj) ? view.obj : NULL, frombuffer, dtypes, NULL,
+               inflate == Py_None ? NULL : inflate, 0};
     if (zlib_reader(array, &raw) < 0) { PyBuffer_Release(&view); return NULL; }
     const unsigned char *d = (const unsigned char *)view.buf;
     Py_ssize_t n = view.len, head = wide ? 25 : 13, pos = 27;
@@ -1423,18 +1429,15 @@ PyMODINIT_FUNC PyInit__fbxbin(void) {
 #include <zlib.h>
 #endif
 
-static PyObject *S_BUDGET;  /* made on first use */
-#ifdef ANIMKIT_ZLIB
-static PyObject *S_SELF;  /* (only the zlib reader looks it up) */
-#endif
+static PyObject *S_BUDGET, *S_SELF;  /* made on first use */
 
 /* raw->reader and raw->budget from ``array`` (a bound _Reader.array with an int ``budget``); none (no error)
- * where zlib is not built in or ``array`` is something else: every zlib array then goes to ``array``. */
+ * where there is no inflater here (no ``inflate`` given, zlib not built in) or ``array`` is something else: every
+ * zlib array then goes to ``array``. */
 static int zlib_reader(PyObject *array, Raw *raw) {
 #ifndef ANIMKIT_ZLIB
-    (void)array; (void)raw;
-    return 0;
-#else
+    if (!raw->inflate) return 0;
+#endif
     if (!S_BUDGET && !(S_BUDGET = PyUnicode_InternFromString("budget"))) return -1;
     if (!S_SELF && !(S_SELF = PyUnicode_InternFromString("__self__"))) return -1;
     if (!raw->data || !PyMethod_Check(array)) return 0;
@@ -1450,7 +1453,6 @@ static int zlib_reader(PyObject *array, Raw *raw) {
     raw->reader = reader;
     raw->budget = v;
     return 0;
-#endif
 }
 
 /* The budget spent here written to the reader (before ``array`` runs, and at the end), and read back after. */
@@ -1473,45 +1475,81 @@ static int budget_from(Raw *raw) {
     return 0;
 }
 
-/* A zlib (encoding 1) array inflated straight into the bytes object its ndarray views (binary.py's _Reader.array
- * inflates into blocks it then joins): frombuffer(bytes, dtype, count, 0), the budget drawn on.  *skip = 1
- * (nothing spent, no exception) wherever _Reader.array might decide otherwise -- a check it makes fails, zlib
- * reports an error, the output is not exactly the declared size, input is left over before the stream's end --
- * so that it reads the array again for its value or its FormatError. */
+static PyObject *S_FLAGS, *S_WRITEABLE;  /* made on first use */
+
+/* arr.flags.writeable = False: an ndarray over libdeflate's bytearray read-only, as the tree's other arrays are. */
+static int read_only(PyObject *arr) {
+    if (!S_FLAGS && !(S_FLAGS = PyUnicode_InternFromString("flags"))) return -1;
+    if (!S_WRITEABLE && !(S_WRITEABLE = PyUnicode_InternFromString("writeable"))) return -1;
+    PyObject *flags = PyObject_GetAttr(arr, S_FLAGS);
+    int rc = flags ? PyObject_SetAttr(flags, S_WRITEABLE, Py_False) : -1;
+    Py_XDECREF(flags);
+    return rc;
+}
+
+/* ``inflate(memoryview of the stream, size)``: a new reference to a bytes-like object of exactly ``size`` bytes,
+ * or NULL -- with no exception where it refused the stream (an Exception, cleared: zlib or ``array`` reads it
+ * then), with one where something else went wrong (e.g. KeyboardInterrupt, passed on). */
+static PyObject *inflate_call(PyObject *inflate, const unsigned char *in, uint32_t stored, uint64_t size) {
+    PyObject *args[2] = {PyMemoryView_FromMemory((char *)in, (Py_ssize_t)stored, PyBUF_READ),
+                         PyLong_FromUnsignedLongLong(size)};
+    PyObject *out = args[0] && args[1] ? PyObject_Vectorcall(inflate, args, 2, NULL) : NULL;
+    Py_XDECREF(args[0]);
+    Py_XDECREF(args[1]);
+    if (out && (PyByteArray_CheckExact(out) || PyBytes_CheckExact(out)) && (uint64_t)PyObject_Length(out) == size)
+        return out;
+    Py_XDECREF(out);
+    if (!out && !PyErr_ExceptionMatches(PyExc_Exception)) return NULL;
+    PyErr_Clear();
+    return NULL;
+}
+
+/* A zlib (encoding 1) array inflated here, by ``inflate`` (see inflate_call) or else straight into the bytes object
+ * its ndarray views by zlib (binary.py's _Reader.array inflates it the same two ways, in that order): frombuffer(buf,
+ * dtype, count, 0), read-only, the budget drawn on.  *skip = 1 (nothing spent, no exception) wherever _Reader.array
+ * might decide otherwise -- a check it makes fails, neither inflater takes the stream: an error, output other than
+ * exactly the declared size, input left over before the stream's end -- so that it reads the array again for its
+ * value or its FormatError. */
 static PyObject *zlib_array(const unsigned char *d, Py_ssize_t body, uint32_t stored, uint32_t count, int index,
                             Py_ssize_t end, Raw *raw, Py_ssize_t *next, int *skip) {
-#ifndef ANIMKIT_ZLIB
-    (void)d; (void)body; (void)stored; (void)count; (void)index; (void)end; (void)raw; (void)next;
-    *skip = 1;
-    return NULL;
-#else
     uint64_t size = (uint64_t)count * (uint64_t)ARRAY_SIZES[index];
     if ((Py_ssize_t)stored > end - body || size > 1100ULL * (uint64_t)stored + 64 || size > (uint64_t)raw->budget ||
         raw->budget < 0 || size > (uint64_t)UINT32_MAX || (uint64_t)stored > (uint64_t)UINT32_MAX) {
         *skip = 1;
         return NULL;
     }
-    PyObject *buf = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
-    if (!buf) { PyErr_Clear(); *skip = 1; return NULL; }
-    z_stream zs;
-    memset(&zs, 0, sizeof zs);
-    if (inflateInit(&zs) != Z_OK) { Py_DECREF(buf); *skip = 1; return NULL; }
-    zs.next_in = (Bytef *)(d + body);
-    zs.avail_in = (uInt)stored;
-    zs.next_out = (Bytef *)PyBytes_AS_STRING(buf);
-    zs.avail_out = (uInt)size;
-    int rc = inflate(&zs, Z_FINISH);  /* all of it in one call: no sliding window kept (nor allocated) */
-    int ok = (rc == Z_OK || rc == Z_STREAM_END || rc == Z_BUF_ERROR) && (uint64_t)zs.total_out == size &&
-             (rc == Z_STREAM_END || zs.avail_in == 0);
-    inflateEnd(&zs);
-    if (!ok) { Py_DECREF(buf); *skip = 1; return NULL; }
+    PyObject *buf = NULL;
+    if (raw->inflate) {
+        buf = inflate_call(raw->inflate, d + body, stored, size);
+        if (!buf && PyErr_Occurred()) return NULL;
+    }
+#ifdef ANIMKIT_ZLIB
+    if (!buf) {
+        buf = PyBytes_FromStringAndSize(NULL, (Py_ssize_t)size);
+        if (!buf) { PyErr_Clear(); *skip = 1; return NULL; }
+        z_stream zs;
+        memset(&zs, 0, sizeof zs);
+        if (inflateInit(&zs) != Z_OK) { Py_DECREF(buf); *skip = 1; return NULL; }
+        zs.next_in = (Bytef *)(d + body);
+        zs.avail_in = (uInt)stored;
+        zs.next_out = (Bytef *)PyBytes_AS_STRING(buf);
+        zs.avail_out = (uInt)size;
+        int rc = inflate(&zs, Z_FINISH);  /* all of it in one call: no sliding window kept (nor allocated) */
+        int ok = (rc == Z_OK || rc == Z_STREAM_END || rc == Z_BUF_ERROR) && (uint64_t)zs.total_out == size &&
+                 (rc == Z_STREAM_END || zs.avail_in == 0);
+        inflateEnd(&zs);
+        if (!ok) Py_CLEAR(buf);
+    }
+#endif
+    if (!buf) { *skip = 1; return NULL; }
     raw->budget -= (long long)size;
     *next = body + (Py_ssize_t)stored;
     PyObject *args[4] = {buf, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count), PyLong_FromLong(0)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
+    int writable = PyByteArray_CheckExact(buf);
     Py_DECREF(buf);
     Py_XDECREF(args[2]);
     Py_XDECREF(args[3]);
+    if (out && writable && read_only(out) < 0) Py_CLEAR(out);
     return out;
-#endif
 }

@@ -5,8 +5,9 @@ from collections.abc import Callable
 from typing import Any
 
 def tree(data: bytes, wide: bool, node_type: type, root: Any, array: Callable[..., Any], frombuffer: Callable[..., Any],
-         dtypes: tuple[Any, ...], /) -> bool:
-    """Walks the binary records into ``root``'s children; False where the Python walk must read the file again."""
+         dtypes: tuple[Any, ...], inflate: Callable[[memoryview, int], Any] | None = None, /) -> bool:
+    """Walks the binary records into ``root``'s children (zlib arrays by ``inflate`` first, where given); False where
+    the Python walk must read the file again."""
 
 def text(data: bytes, node_type: type, root: Any, run: Callable[[str], Any], numbers: Callable[[str], Any], /
          ) -> list[tuple[Any, int]] | None:

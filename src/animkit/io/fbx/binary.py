@@ -14,12 +14,18 @@ cap and required to give exactly that many bytes; all inflated arrays together s
 ``max_inflated_bytes``.  Any violation is a ``FormatError`` naming its byte offset.  The walk
 is an explicit stack, so nesting costs no recursion, and every step consumes bytes: time is
 linear in the file.
+
+zlib arrays are inflated by libdeflate (the ``deflate`` package, about twice zlib's speed) where
+it is installed, and by zlib where it is not or where libdeflate refuses the stream (zlib then
+gives the array or the error).  libdeflate checks the stream's Adler-32 as zlib does, so what it
+accepts is the data its writer checksummed, whichever of the two reads it.
 """
 
 from __future__ import annotations
 
 import struct
 import zlib
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -32,6 +38,14 @@ try:  # the compiled record walk, built with the package when a C compiler is th
     from animkit.io.fbx import _fbxbin
 except ImportError:  # pragma: no cover - depends on the build
     _fbxbin = None  # type: ignore[assignment]  # not built: the Python path runs
+
+INFLATE: Callable[[memoryview, int], bytes | bytearray] | None
+"""``inflate(buffer, size)`` -> the ``size`` bytes of a zlib stream, raising where it refuses it (libdeflate's,
+or None: zlib only).  Both walks use it first and zlib where it refuses; tests set it to None for zlib alone."""
+try:  # libdeflate: zlib streams of known size at about twice zlib's speed (a dependency; zlib where it is absent)
+    from deflate import zlib_decompress as INFLATE
+except ImportError:  # pragma: no cover - depends on the install
+    INFLATE = None
 
 COMPILED = _fbxbin is not None and not native_disabled()
 """Whether binary FBX records are walked by the compiled ``_fbxbin`` (built, and ANIMKIT_NO_NATIVE unset)."""
@@ -120,26 +134,41 @@ class _Reader:
         if encoding == 0:
             if stored != size:
                 raise self.fail(f"raw array of {count} x {dtype.itemsize} bytes stores {stored}", pos)
-            raw = self.data[body:body + stored]
+            raw: bytes | bytearray = self.data[body:body + stored]
         elif encoding == 1:
             if size > MAX_ZLIB_RATIO * stored + 64:
                 raise self.fail(f"zlib array declares {size} bytes from {stored}: more than zlib can inflate", pos)
             if size > self.budget:
                 raise self.fail("zlib arrays inflate past the cap of max_inflated_bytes", pos)
             self.budget -= size
-            z = zlib.decompressobj()
-            try:
-                raw = z.decompress(self.data[body:body + stored], size)
-            except zlib.error as exc:
-                raise self.fail(f"zlib array: {exc}", body) from None
-            if len(raw) != size or z.unconsumed_tail:
-                raise self.fail(f"zlib array inflates to other than its declared {size} bytes", body)
+            raw = self.inflate(body, stored, size)
         else:
             raise self.fail(f"array encoding {encoding} (0 raw, 1 zlib)", pos + 4)
         arr = np.frombuffer(raw, dtype=dtype, count=count)
-        if code in "bc":
-            arr = arr.astype(bool) if code == "b" else arr
+        if code == "b":
+            arr = arr.astype(bool)
+        elif arr.flags.writeable:  # over libdeflate's bytearray: read-only as the tree's other arrays
+            arr.flags.writeable = False
         return arr, body + stored
+
+    def inflate(self, body: int, stored: int, size: int) -> bytes | bytearray:
+        """The ``size`` bytes of the zlib stream at ``body``: ``INFLATE``'s, or zlib's where it refuses the stream."""
+        if INFLATE is not None:
+            try:
+                raw = INFLATE(memoryview(self.data)[body:body + stored], size)
+            except Exception:  # refused (libdeflate's DeflateError): zlib reads it, or says why not
+                pass
+            else:
+                if type(raw) in (bytes, bytearray) and len(raw) == size:  # as _fbxbin takes it
+                    return raw
+        z = zlib.decompressobj()
+        try:
+            raw = z.decompress(self.data[body:body + stored], size)
+        except zlib.error as exc:
+            raise self.fail(f"zlib array: {exc}", body) from None
+        if len(raw) != size or z.unconsumed_tail:
+            raise self.fail(f"zlib array inflates to other than its declared {size} bytes", body)
+        return raw
 
 
 def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int | None = None,
@@ -160,7 +189,8 @@ def parse_binary(data: bytes, path: SourcePath = None, max_inflated_bytes: int |
         if _fbxbin is None:
             raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
         root = FBXNode("", [], [], 0)
-        if _fbxbin.tree(data, wide, FBXNode, root, _Reader(data, where, budget).array, np.frombuffer, _RAW_DTYPES):
+        if _fbxbin.tree(data, wide, FBXNode, root, _Reader(data, where, budget).array, np.frombuffer, _RAW_DTYPES,
+                        INFLATE):
             return root, version
     return _walk(data, where, wide, budget), version
 
