@@ -84,6 +84,15 @@
  * dtypes the binary walk gives).  None, for the reference to decide, where any such child has children, other
  * than one value, or a value that is not such an array.
  *
+ *   curve_arrays(nodes, fields, dtypes, ndarray) -> (live, ks, ticks, values, flags, nflags, refs, data, ndata), or None
+ *
+ * animkit/io/fbx/animation.py's ``_concatenated(_raw_curve_arrays(...))`` (the reference) in one pass: each node's
+ * fields found as curve_fields finds them, then every curve with keys (``live``: one byte a node) concatenated:
+ * int64 ticks, float64 values, int64 flags (a curve without any: one 4) and refs (where their count is not the
+ * flags': the curve's key count each), float64 data, and per such curve its int64 key, flag and data counts, each
+ * a bytearray.  None, for the reference to decide, where curve_fields gives None, a curve's key times and values
+ * differ in count, or an array is not contiguous native int (up to 4 bytes unsigned) / float32 / float64 data.
+ *
  *   mesh_columns(pvi, num_points, layers, material, block[, dedup]) -> (P, T), (P, T, V) with dedup, or None
  *
  * animkit/io/fbx/geometry.py's corner split (``corners_of``, ``fan``, ``_layer_index`` of each layer and
@@ -1192,6 +1201,157 @@ fail:
     return NULL;
 }
 
+/* -- AnimationCurve arrays, concatenated ----------------------------------------------------------- */
+
+/* 0 signed integers, 1 unsigned integers (up to 4 bytes), 2 float32 / float64; -1 anything else (native order). */
+static int curve_elem_kind(const Py_buffer *v) {
+    const char *f = v->format;
+    if (!f) return -1;
+#if PY_LITTLE_ENDIAN
+    if (*f == '<') f++;
+#endif
+    if (*f == '=' || *f == '@') f++;
+    if (!f[0] || f[1]) return -1;
+    Py_ssize_t s = v->itemsize;
+    switch (f[0]) {
+    case 'b': case 'h': case 'i': case 'l': case 'q': return s == 1 || s == 2 || s == 4 || s == 8 ? 0 : -1;
+    case 'B': case 'H': case 'I': case 'L': return s == 1 || s == 2 || s == 4 ? 1 : -1;
+    case 'f': return s == 4 ? 2 : -1;
+    case 'd': return s == 8 ? 2 : -1;
+    default: return -1;
+    }
+}
+
+static int64_t curve_int(const Py_buffer *v, int kind, Py_ssize_t i) {
+    const char *p = (const char *)v->buf + i * v->itemsize;
+    switch (v->itemsize) {
+    case 1: return kind ? (int64_t)*(const uint8_t *)p : (int64_t)*(const int8_t *)p;
+    case 2: { uint16_t u; memcpy(&u, p, 2); return kind ? (int64_t)u : (int64_t)(int16_t)u; }
+    case 4: { uint32_t u; memcpy(&u, p, 4); return kind ? (int64_t)u : (int64_t)(int32_t)u; }
+    default: { int64_t x; memcpy(&x, p, 8); return x; }
+    }
+}
+
+static double curve_float(const Py_buffer *v, Py_ssize_t i) {
+    const char *p = (const char *)v->buf + i * v->itemsize;
+    if (v->itemsize == 4) { float x; memcpy(&x, p, 4); return (double)x; }
+    double x;
+    memcpy(&x, p, 8);
+    return x;
+}
+
+#define CURVE_OUTS 9  /* live, ks, ticks, values, flags, nflags, refs, data, ndata */
+
+static PyObject *curve_arrays(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *nodes, *fields, *dtypes, *ndarray;
+    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, &fields, &PyTuple_Type, &dtypes, &ndarray)) return NULL;
+    if (PyTuple_GET_SIZE(dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
+    PyObject *seq = PySequence_Fast(nodes, "nodes is not a sequence");
+    if (!seq) return NULL;
+    Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), nlive = 0, tot[5] = {0, 0, 0, 0, 0};
+    PyObject *got = NULL, *result = NULL, *outs[CURVE_OUTS] = {NULL};
+    Py_buffer *views = PyMem_Calloc(n ? (size_t)n * 5 : 1, sizeof(Py_buffer));  /* ticks, values, flags, refs, data */
+    Py_ssize_t *lens = PyMem_Calloc(n ? (size_t)n * 5 : 1, sizeof(Py_ssize_t));  /* their lengths; -1 none */
+    int *kinds = PyMem_Calloc(n ? (size_t)n * 5 : 1, sizeof(int));
+    if (!views || !lens || !kinds) { PyErr_NoMemory(); goto done; }
+    for (Py_ssize_t i = 0; i < n * 5; i++) lens[i] = -1;
+    static const int slot_of[5] = {0, 1, 2, 3, 4}, want_float[5] = {0, 1, 0, 0, 1};
+    int decided = 1;
+    for (Py_ssize_t i = 0; decided && i < n; i++) {
+        Py_XDECREF(got);
+        got = PyList_New(6);
+        if (!got) goto done;
+        for (int k = 0; k < 6; k++) { Py_INCREF(Py_None); PyList_SET_ITEM(got, k, Py_None); }
+        int rc = curve_node_fields(PySequence_Fast_GET_ITEM(seq, i), fields, dtypes, ndarray, got);
+        if (rc < 0) goto done;
+        if (rc == 0) { decided = 0; break; }
+        for (int f = 0; f < 5; f++) {
+            PyObject *a = PyList_GET_ITEM(got, slot_of[f]);
+            if (f == 1 && a == Py_None) a = PyList_GET_ITEM(got, 5);  /* KeyValueDouble */
+            if (a == Py_None) continue;
+            Py_buffer *v = &views[i * 5 + f];
+            if (PyObject_GetBuffer(a, v, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT) < 0) {
+                v->obj = NULL;
+                if (!PyErr_ExceptionMatches(PyExc_BufferError) && !PyErr_ExceptionMatches(PyExc_ValueError)) goto done;
+                PyErr_Clear();
+                decided = 0;
+                break;
+            }
+            int kind = curve_elem_kind(v);
+            if (kind < 0 || (kind == 2) != want_float[f] || v->ndim != 1) { decided = 0; break; }
+            kinds[i * 5 + f] = kind;
+            lens[i * 5 + f] = v->shape[0];
+        }
+        if (!decided) break;
+        Py_ssize_t k = lens[i * 5] < 0 ? 0 : lens[i * 5], kv = lens[i * 5 + 1] < 0 ? 0 : lens[i * 5 + 1];
+        if (k != kv) { decided = 0; break; }  /* the reference's error */
+        if (k == 0) continue;
+        Py_ssize_t nf = lens[i * 5 + 2] > 0 ? lens[i * 5 + 2] : 1;
+        Py_ssize_t nd = lens[i * 5 + 4] < 0 ? 0 : lens[i * 5 + 4];
+        if (tot[0] > PY_SSIZE_T_MAX / 16 - k || tot[2] > PY_SSIZE_T_MAX / 16 - nf || tot[4] > PY_SSIZE_T_MAX / 16 - nd) {
+            PyErr_NoMemory();
+            goto done;
+        }
+        tot[0] += k;
+        tot[2] += nf;
+        tot[4] += nd;
+        nlive++;
+    }
+    if (!decided) { Py_INCREF(Py_None); result = Py_None; goto done; }
+    Py_ssize_t sizes[CURVE_OUTS] = {n, nlive * 8, tot[0] * 8, tot[0] * 8, tot[2] * 8, nlive * 8, tot[2] * 8, tot[4] * 8,
+                                    nlive * 8};
+    for (int o = 0; o < CURVE_OUTS; o++)
+        if (!(outs[o] = PyByteArray_FromStringAndSize(NULL, sizes[o]))) goto done;
+    char *live = PyByteArray_AS_STRING(outs[0]);
+    int64_t *ks = (int64_t *)PyByteArray_AS_STRING(outs[1]), *ticks = (int64_t *)PyByteArray_AS_STRING(outs[2]);
+    double *values = (double *)PyByteArray_AS_STRING(outs[3]);
+    int64_t *flags = (int64_t *)PyByteArray_AS_STRING(outs[4]), *nflags = (int64_t *)PyByteArray_AS_STRING(outs[5]);
+    int64_t *refs = (int64_t *)PyByteArray_AS_STRING(outs[6]);
+    double *data = (double *)PyByteArray_AS_STRING(outs[7]);
+    int64_t *ndata = (int64_t *)PyByteArray_AS_STRING(outs[8]);
+    Py_ssize_t c = 0, at_key = 0, at_flag = 0, at_data = 0;
+    for (Py_ssize_t i = 0; i < n; i++) {
+        Py_buffer *v = &views[i * 5];
+        Py_ssize_t *len = &lens[i * 5];
+        int *kind = &kinds[i * 5];
+        Py_ssize_t k = len[0] < 0 ? 0 : len[0];
+        live[i] = k > 0;
+        if (k == 0) continue;
+        for (Py_ssize_t j = 0; j < k; j++) {
+            ticks[at_key + j] = curve_int(&v[0], kind[0], j);
+            values[at_key + j] = curve_float(&v[1], j);
+        }
+        Py_ssize_t nf = len[2] > 0 ? len[2] : 1, nd = len[4] < 0 ? 0 : len[4];
+        for (Py_ssize_t j = 0; j < nf; j++) {
+            flags[at_flag + j] = len[2] > 0 ? curve_int(&v[2], kind[2], j) : 4;  /* _DEFAULT_FLAGS */
+            refs[at_flag + j] = len[3] == nf ? curve_int(&v[3], kind[3], j) : (int64_t)k;
+        }
+        for (Py_ssize_t j = 0; j < nd; j++) data[at_data + j] = curve_float(&v[4], j);
+        ks[c] = k;
+        nflags[c] = nf;
+        ndata[c] = nd;
+        c++;
+        at_key += k;
+        at_flag += nf;
+        at_data += nd;
+    }
+    result = PyTuple_New(CURVE_OUTS);
+    if (!result) goto done;
+    for (int o = 0; o < CURVE_OUTS; o++) { PyTuple_SET_ITEM(result, o, outs[o]); outs[o] = NULL; }
+done:
+    for (int o = 0; o < CURVE_OUTS; o++) Py_XDECREF(outs[o]);
+    Py_XDECREF(got);
+    if (views)
+        for (Py_ssize_t i = 0; i < n * 5; i++)
+            if (views[i].obj) PyBuffer_Release(&views[i]);
+    PyMem_Free(views);
+    PyMem_Free(lens);
+    PyMem_Free(kinds);
+    Py_DECREF(seq);
+    return result;
+}
+
 /* -- Mesh corner columns --------------------------------------------------------------------------- */
 
 static int int64_view(PyObject *obj, Py_buffer *view) {
@@ -1383,6 +1543,7 @@ static PyMethodDef methods[] = {
     {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
     {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
     {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
+    {"curve_arrays", curve_arrays, METH_VARARGS, "animation._concatenated of many curve nodes (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {"mesh_columns", mesh_columns, METH_VARARGS, "geometry.py's corner split of a mesh (see the module source)."},
     {NULL, NULL, 0, NULL},

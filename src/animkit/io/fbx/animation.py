@@ -61,11 +61,14 @@ from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
 _COMPILED_FIELDS: Callable[..., list[list[Any]] | None] | None
-try:  # the compiled field search of the curves, beside the binary record walk
+_COMPILED_ARRAYS: Callable[..., tuple[bytearray, ...] | None] | None
+try:  # the compiled field search and concatenation of the curves, beside the binary record walk
+    from animkit.io.fbx._fbxbin import curve_arrays as _compiled_curve_arrays
     from animkit.io.fbx._fbxbin import curve_fields as _compiled_fields
     _COMPILED_FIELDS = None if native_disabled() else _compiled_fields
+    _COMPILED_ARRAYS = None if native_disabled() else _compiled_curve_arrays
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_FIELDS = None
+    _COMPILED_FIELDS = _COMPILED_ARRAYS = None
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
@@ -311,23 +314,19 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
     mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
     (stable) and of a repeated time the last is kept."""
-    arrays = _raw_curve_arrays(objs)
-    if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
-        arrays = [_curve_arrays(doc, o) for o in objs]
-    live = [a for a in arrays if a is not None]
-    if not live:
+    flat = _compiled_arrays(objs)
+    if flat is None:
+        arrays = _raw_curve_arrays(objs)
+        if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
+            arrays = [_curve_arrays(doc, o) for o in objs]
+        flat = _concatenated(arrays)
+    alive, ks, ticks, values, flags, nflags, refs, data, ndata = flat
+    if not ks.shape[0]:
         return [None] * len(objs)
-    ks = np.array([a[0].shape[0] for a in live], np.int64)
-    ticks = np.concatenate([a[0] for a in live]).astype(np.int64, copy=False)
-    values = np.concatenate([a[1] for a in live]).astype(np.float64, copy=False)
-    flags = np.concatenate([a[2] for a in live]).astype(np.int64, copy=False)
-    nflags = np.array([a[2].shape[0] for a in live], np.int64)
-    refs = np.concatenate([a[3] for a in live]).astype(np.int64, copy=False)
-    data = np.concatenate([a[4] for a in live]).astype(np.float64, copy=False)
     if not (_finite32(values) and _finite32(data)):  # the reference names the curve and the value
         for o in objs:
             _curve_arrays(doc, o)
-    rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
+    rows = ndata // 4
     n = ks.shape[0]
     key_start = np.cumsum(ks) - ks
     curve_of_key = np.repeat(np.arange(n), ks)
@@ -347,7 +346,7 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     mode = np.where(f & 0x2, 0, np.where(f & 0x8, 2, 1)).astype(np.int64)
     key_rows = rows[curve_of_key]
     has_rows = key_rows > 0
-    data_offset = np.concatenate([[0], np.cumsum([a[4].shape[0] for a in live])])[:-1]
+    data_offset = np.cumsum(ndata) - ndata
     at = data_offset[curve_of_key] + 4 * np.minimum(attr, np.maximum(key_rows - 1, 0))
     slopes = np.zeros((ticks.shape[0], 2))
     if data.size:
@@ -384,7 +383,7 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st,
                        weights=weights[a:b] if bw and weights is not None else None)
                  for a, b, lin, fl, st, bw in zip(starts, bounds, linear, flat, step, bent, strict=True)])
-    return [None if a is None else next(done) for a in arrays]
+    return [next(done) if a else None for a in alive.tolist()]
 
 
 def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndarray) -> np.ndarray | None:
@@ -405,6 +404,37 @@ def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndar
         w = np.clip(half / WEIGHT_DIVIDER, *WEIGHT_RANGE)
         out[pick, side] = np.where(flags[pick] & flag, np.where(half == 3333, THIRD, w), THIRD)
     return out
+
+
+CurveArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                    np.ndarray]
+"""(live, ks, ticks, values, flags, nflags, refs, data, ndata): which curves have keys (bool, one a curve), and of
+those, concatenated: int64 ticks, float64 values, int64 flags and refs, float64 data, with the int64 key, flag and
+data counts of each."""
+
+
+def _concatenated(arrays: list[tuple[np.ndarray, ...] | None]) -> CurveArrays:
+    """The (ticks, values, flags, refs, data) of each curve (None: no keys) as ``CurveArrays``."""
+    live = [a for a in arrays if a is not None]
+    counts = np.array([[a[0].shape[0], a[2].shape[0], a[4].shape[0]] for a in live], np.int64).reshape(-1, 3)
+    cat = [np.concatenate([a[f] for a in live]) if live else np.zeros(0) for f in range(5)]
+    return (np.array([a is not None for a in arrays], bool), counts[:, 0], cat[0].astype(np.int64, copy=False),
+            cat[1].astype(np.float64, copy=False), cat[2].astype(np.int64, copy=False), counts[:, 1],
+            cat[3].astype(np.int64, copy=False), cat[4].astype(np.float64, copy=False), counts[:, 2])
+
+
+def _compiled_arrays(objs: list[Obj], compiled: bool | None = None) -> CurveArrays | None:
+    """``_concatenated(_raw_curve_arrays(objs))`` from ``_fbxbin.curve_arrays`` (``compiled`` None: where built), or
+    None where it is not built or leaves the curves to that reference."""
+    if not (_COMPILED_ARRAYS is not None if compiled is None else compiled):
+        return None
+    if _COMPILED_ARRAYS is None:
+        raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+    got = _COMPILED_ARRAYS([o.node for o in objs], _KEY_FIELDS, _FAST_DTYPES, np.ndarray)
+    if got is None:
+        return None
+    return (np.frombuffer(got[0], bool), *(np.frombuffer(b, np.float64 if f in (3, 7) else np.int64)
+                                           for f, b in enumerate(got) if f))
 
 
 _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
