@@ -93,6 +93,13 @@
  * a bytearray.  None, for the reference to decide, where curve_fields gives None, a curve's key times and values
  * differ in count, or an array is not contiguous native int (up to 4 bytes unsigned) / float32 / float64 data.
  *
+ *   bezier(v0, v1, m0, m1, right, left, s, out, steps) -> None
+ *
+ * animkit/io/fbx/animation.py's ``bezier`` (the reference; its NumPy steps element by element, in the same order
+ * of the same IEEE operations: the same bits) over contiguous 1-D float64 arrays of one length, written into the
+ * writable ``out``: at most ``steps`` safeguarded Newton steps, all samples stepping until none moves more than
+ * 1e-15.  ValueError for other arrays.
+ *
  *   mesh_columns(pvi, num_points, layers, material, block[, dedup]) -> (P, T), (P, T, V) with dedup, or None
  *
  * animkit/io/fbx/geometry.py's corner split (``corners_of``, ``fan``, ``_layer_index`` of each layer and
@@ -1352,6 +1359,88 @@ done:
     return result;
 }
 
+/* -- Weighted FBX tangents: the Bezier segments' parameter search ----------------------------------- */
+
+/* A contiguous 1-D float64 buffer of n values (n < 0: any, set); -1 with ValueError / TypeError else. */
+static int f64_view(PyObject *obj, Py_buffer *view, Py_ssize_t *n, int writable) {
+    if (PyObject_GetBuffer(obj, view, PyBUF_C_CONTIGUOUS | PyBUF_FORMAT | (writable ? PyBUF_WRITABLE : 0)) < 0) {
+        view->obj = NULL;
+        return -1;
+    }
+    const char *f = view->format;
+    int ok = f && view->itemsize == 8 && view->ndim == 1 && (!strcmp(f, "d") || !strcmp(f, "=d") || !strcmp(f, "@d")
+#if PY_LITTLE_ENDIAN
+                                                            || !strcmp(f, "<d")
+#endif
+                                                           );
+    Py_ssize_t len = ok ? view->shape[0] : 0;
+    if (!ok || (*n >= 0 && len != *n)) {
+        PyErr_SetString(PyExc_ValueError, "bezier: 1-D float64 arrays of one length");
+        PyBuffer_Release(view);
+        view->obj = NULL;
+        return -1;
+    }
+    *n = len;
+    return 0;
+}
+
+static PyObject *bezier(PyObject *self, PyObject *args) {
+    (void)self;
+    PyObject *objs[8];
+    int steps;
+    if (!PyArg_ParseTuple(args, "OOOOOOOOi", &objs[0], &objs[1], &objs[2], &objs[3], &objs[4], &objs[5], &objs[6],
+                          &objs[7], &steps))
+        return NULL;
+    Py_buffer views[8];
+    Py_ssize_t n = -1;
+    int got = 0;
+    for (; got < 8; got++)
+        if (f64_view(objs[got], &views[got], &n, got == 7) < 0) break;
+    if (got < 8) {
+        for (int k = 0; k < got; k++) PyBuffer_Release(&views[k]);
+        return NULL;
+    }
+    const double *v0 = views[0].buf, *v1 = views[1].buf, *m0 = views[2].buf, *m1 = views[3].buf;
+    const double *right = views[4].buf, *left = views[5].buf, *s = views[6].buf;
+    double *out = views[7].buf;
+    double *work = PyMem_Malloc((size_t)(n ? n : 1) * 3 * sizeof(double));
+    if (!work) {
+        for (int k = 0; k < 8; k++) PyBuffer_Release(&views[k]);
+        return PyErr_NoMemory();
+    }
+    double *u = work, *lo = work + n, *hi = work + 2 * n;
+    for (Py_ssize_t i = 0; i < n; i++) { u[i] = s[i]; lo[i] = 0.0; hi[i] = 1.0; }
+    /* animation.bezier's NumPy steps, element by element in the same order: every sample steps until none moves
+       more than 1e-15 (a NaN move keeps them all going, as NumPy's max propagates it) */
+    for (int it = 0; it < steps; it++) {
+        double moved = 0.0;
+        int nan_moved = 0;
+        for (Py_ssize_t i = 0; i < n; i++) {
+            double ui = u[i], a = right[i], b = 1.0 - left[i], w = 1.0 - ui;
+            double f = 3.0 * w * w * ui * a + 3.0 * w * ui * ui * b + ui * ui * ui - s[i];
+            double l = f <= 0 ? ui : lo[i], h = f >= 0 ? ui : hi[i];
+            double d = 3.0 * w * w * a + 6.0 * w * ui * (b - a) + 3.0 * ui * ui * (1.0 - b);
+            double step = ui - f / (d > 0 ? d : 1.0);
+            double nxt = f == 0 ? ui : ((d > 0) & (step > l) & (step < h)) ? step : 0.5 * (l + h);
+            double m = fabs(nxt - ui);
+            if (m != m) nan_moved = 1;
+            else if (m > moved) moved = m;
+            lo[i] = l;
+            hi[i] = h;
+            u[i] = nxt;
+        }
+        if (!nan_moved && moved <= 1e-15) break;
+    }
+    for (Py_ssize_t i = 0; i < n; i++) {
+        double ui = u[i], w = 1.0 - ui;
+        out[i] = w * w * w * v0[i] + 3.0 * w * w * ui * (v0[i] + right[i] * m0[i]) +
+                 3.0 * w * ui * ui * (v1[i] - left[i] * m1[i]) + ui * ui * ui * v1[i];
+    }
+    PyMem_Free(work);
+    for (int k = 0; k < 8; k++) PyBuffer_Release(&views[k]);
+    Py_RETURN_NONE;
+}
+
 /* -- Mesh corner columns --------------------------------------------------------------------------- */
 
 static int int64_view(PyObject *obj, Py_buffer *view) {
@@ -1543,6 +1632,7 @@ static PyMethodDef methods[] = {
     {"connections", connections, METH_VARARGS, "document.read_document's connection walk (see the module source)."},
     {"objects", objects, METH_VARARGS, "document.read_document's object walk (see the module source)."},
     {"curve_fields", curve_fields, METH_VARARGS, "animation._raw_fields of many curve nodes (see the module source)."},
+    {"bezier", bezier, METH_VARARGS, "animation.bezier of float64 arrays into out (see the module source)."},
     {"curve_arrays", curve_arrays, METH_VARARGS, "animation._concatenated of many curve nodes (see the module source)."},
     {"unique_corners", unique_corners, METH_VARARGS, "collada.geometry.unique_rows of int64 columns (see the module source)."},
     {"mesh_columns", mesh_columns, METH_VARARGS, "geometry.py's corner split of a mesh (see the module source)."},

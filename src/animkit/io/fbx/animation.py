@@ -62,13 +62,16 @@ from animkit.scene.model import Animation, Channel, Sampler
 
 _COMPILED_FIELDS: Callable[..., list[list[Any]] | None] | None
 _COMPILED_ARRAYS: Callable[..., tuple[bytearray, ...] | None] | None
+_COMPILED_BEZIER: Callable[..., None] | None
 try:  # the compiled field search and concatenation of the curves, beside the binary record walk
+    from animkit.io.fbx._fbxbin import bezier as _compiled_bezier
     from animkit.io.fbx._fbxbin import curve_arrays as _compiled_curve_arrays
     from animkit.io.fbx._fbxbin import curve_fields as _compiled_fields
     _COMPILED_FIELDS = None if native_disabled() else _compiled_fields
     _COMPILED_ARRAYS = None if native_disabled() else _compiled_curve_arrays
+    _COMPILED_BEZIER = None if native_disabled() else _compiled_bezier
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_FIELDS = _COMPILED_ARRAYS = None
+    _COMPILED_FIELDS = _COMPILED_ARRAYS = _COMPILED_BEZIER = None
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
@@ -179,7 +182,13 @@ def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right
     ``(0, v0)``, ``(right, v0 + right m0)``, ``(1 - left, v1 - left m1)``, ``(1, v1)`` (times as fractions of the
     segment, ``m0`` / ``m1`` the tangents in value per segment), its parameter found for each ``s`` by Newton's
     method kept inside a bisection bracket (x(u) is increasing for weights in (0, 1) with right + left <= 1; past
-    that a root in [0, 1] is still found), all samples stepping together."""
+    that a root in [0, 1] is still found), all samples stepping together (``_fbxbin.bezier`` where built: the same
+    steps in C)."""
+    if _COMPILED_BEZIER is not None:
+        out = np.empty(s.shape)
+        _COMPILED_BEZIER(*(np.ascontiguousarray(x, np.float64).reshape(-1) for x in (v0, v1, m0, m1, right, left, s)),
+                         out.reshape(-1), BEZIER_STEPS)
+        return out
     a, b = right, 1.0 - left
     u, lo, hi = s.copy(), np.zeros_like(s), np.ones_like(s)
     for _ in range(BEZIER_STEPS):
@@ -734,8 +743,9 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
             samplers = _bake(track, plan.window, tolerance, report, linear_bakes.get(i))
-        for index, sampler in enumerate(samplers):
-            animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
+        for index, sampler in enumerate(samplers):  # (a held pose's repeated values span 0, or NaN: not over 1e-9)
+            animated = any(p == index for p, _ in found) or (
+                pose is None and np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9)
             if animated:
                 plan.anim.samplers.append(sampler)
                 plan.anim.channels.append(Channel(len(plan.anim.samplers) - 1, targets.nodes[owner], TRS[index]))
