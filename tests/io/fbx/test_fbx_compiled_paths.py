@@ -330,3 +330,97 @@ def test_compiled_node_reads_leave_other_node_classes_to_getattr() -> None:
     parents: document.Links = {}
     binary._fbxbin.connections([links], document.SCENE_ROOT_6, children, parents, np.ndarray, flat)
     assert children == {0: [(1, None)]} and parents == {1: [(0, None)]}
+
+
+def _same_concatenated(objs: list[document.Obj]) -> bool:
+    """``_fbxbin.curve_arrays`` gives None or, as ``_concatenated`` of the reference's raw arrays does, the same
+    dtypes and bits; None only where the reference would leave the curves to ``_curve_arrays`` or the C reader
+    declines an odd dtype (float16, a strided or big-endian array)."""
+    got = animation._compiled_arrays(objs, compiled=True)
+    raw = animation._raw_curve_arrays(objs, compiled=False)
+    if got is None:
+        return True
+    want = animation._concatenated(raw) if raw is not None else None
+    return want is not None and all(a.dtype == b.dtype and a.tobytes() == b.tobytes() for a, b in zip(got, want, strict=True))
+
+
+@needs_fbxbin
+def test_compiled_curve_arrays_equal_the_concatenated_python_reads() -> None:
+    """``_fbxbin.curve_arrays`` (every curve's fields found and concatenated in one pass) against ``_concatenated`` of
+    ``_raw_curve_arrays``' Python search: every corpus file's AnimationCurves, and curves with odd fields (other
+    dtypes, shapes, children, no keys, key and value counts that differ, missing flags, refs of another count);
+    wrong argument types raise TypeError / ValueError."""
+    decided = 0
+    for _, root in _corpus_roots():
+        objs = _curves_of(root)
+        assert _same_concatenated(objs)
+        decided += animation._compiled_arrays(objs, compiled=True) is not None and len(objs) > 0
+    assert decided >= 2
+    ticks = np.array([0, 10, 20], np.int64)
+
+    def curve(*fields: FBXNode) -> document.Obj:
+        return document.Obj(1, "AnimationCurve", "", "", FBXNode("AnimationCurve", [], list(fields)), {})
+
+    good = [FBXNode("KeyTime", [ticks]), FBXNode("KeyValueFloat", [np.array([1, 2, 3], np.float32)]),
+            FBXNode("KeyAttrFlags", [np.array([8, 4], np.int32)]), FBXNode("KeyAttrRefCount", [np.array([1, 2], np.int32)]),
+            FBXNode("KeyAttrDataFloat", [np.arange(8, dtype=np.float32)])]
+    odd = [[ticks.astype(">i8")], [ticks.astype(np.uint64)], [ticks.reshape(1, 3)], [ticks.astype(bool)],
+           [ticks.astype(np.float64)], [ticks.astype(np.uint32)], [ticks.astype(np.int8)], [ticks.astype(np.int16)],
+           [ticks.astype(np.uint8)], [ticks[::-1]], [ticks[::2]], [np.zeros(0, np.int64)], [5], [ticks, ticks]]
+    values = [[np.array([1, 2, 3], np.float16)], [np.array([1, 2, 3], np.float64)], [np.array([1, np.nan, 3])],
+              [np.array([1.0, 2.0])], [np.array([1, 2, 3], ">f4")], [np.zeros(0)]]
+    cases = [[curve(*good)], [curve(*good[:2])], [curve(*good[:3])], [curve(*good[:2], good[3])],
+             [curve(good[0], FBXNode("KeyValueDouble", [np.ones(3)]), *good[2:])], [curve(*good), curve()],
+             [curve(*good, FBXNode("KeyAttrFlags", [np.zeros(2)]))], [curve(*good[:2], FBXNode("KeyAttrFlags", [ticks[:0]]))],
+             [curve(*good), curve(good[0], FBXNode("KeyValueFloat", [np.ones(3)]), good[4]), curve(*good[:2])], []]
+    cases += [[curve(*good), curve(FBXNode("KeyTime", props), *good[1:])] for props in odd]
+    cases += [[curve(good[0], FBXNode("KeyValueFloat", props), *good[2:])] for props in values]
+    cases += [[curve(*good[:4], FBXNode("KeyAttrDataFloat", props))] for props in values]
+    cases += [[curve(*good[:2], FBXNode("KeyAttrRefCount", props), good[2])] for props in odd]
+    for objs in cases:
+        assert _same_concatenated(objs)
+    flat_good = animation._compiled_arrays(cases[0], compiled=True)
+    assert flat_good is not None and flat_good[2].tolist() == [0, 10, 20] and flat_good[6].tolist() == [1, 2]
+    assert animation._compiled_arrays(cases[2], compiled=True)[6].tolist() == [3, 3]  # refs of another count: k each
+    assert animation._compiled_arrays(cases[1], compiled=True)[4].tolist() == [4]  # no flags: one 4
+    nodes = [o.node for o in cases[0]]
+    for args in [(5, animation._KEY_FIELDS, animation._FAST_DTYPES, np.ndarray), (nodes, [], animation._FAST_DTYPES, np.ndarray),
+                 (nodes, animation._KEY_FIELDS, (), np.ndarray), (nodes, {"KeyTime": 9}, animation._FAST_DTYPES, np.ndarray),
+                 (nodes, animation._KEY_FIELDS), ([5], animation._KEY_FIELDS, animation._FAST_DTYPES, np.ndarray)]:
+        with pytest.raises((TypeError, ValueError, AttributeError)):
+            binary._fbxbin.curve_arrays(*args)
+
+
+@needs_fbxbin
+def test_compiled_bezier_gives_the_numpy_steps_bits(monkeypatch) -> None:
+    """``_fbxbin.bezier`` against ``animation.bezier``'s NumPy steps (``_COMPILED_BEZIER`` unset): the same bits for
+    weights in and out of the SDK's range, right + left past 1, NaN and infinite inputs, none and many samples;
+    wrong arrays raise TypeError / ValueError."""
+    rng = np.random.default_rng(17)
+    compiled = animation._COMPILED_BEZIER
+    for trial in range(120):
+        n = int(rng.integers(0, 300))
+        v0, v1, m0, m1 = (rng.standard_normal(n) * 10 for _ in range(4))
+        right, left, s = rng.uniform(-0.2, 1.2, n), rng.uniform(-0.2, 1.2, n), rng.uniform(-0.1, 1.1, n)
+        if trial % 3 == 0:
+            for x in (right, left, s, v0):
+                x[rng.random(n) < 0.05] = np.nan
+            right[rng.random(n) < 0.05] = np.inf
+        elif trial % 3 == 1:
+            right, left = rng.uniform(1 / 9999, 0.99, n), rng.uniform(1 / 9999, 0.99, n)
+        got = animation.bezier(v0, v1, m0, m1, right, left, s)
+        monkeypatch.setattr(animation, "_COMPILED_BEZIER", None)
+        with np.errstate(all="ignore"):
+            want = animation.bezier(v0, v1, m0, m1, right, left, s)
+        monkeypatch.setattr(animation, "_COMPILED_BEZIER", compiled)
+        assert got.dtype == want.dtype and got.tobytes() == want.tobytes()
+    a, out = np.zeros(3), np.zeros(3)
+    for args in [(a,) * 7 + (out, "x"), (a,) * 6 + (np.zeros(2), out, 9), (a,) * 7 + (np.zeros(3, np.float32), 9),
+                 (a,) * 6 + (np.zeros((3, 1)), out, 9), (a,) * 7 + (a.copy().__array__().view(np.int64), 9),
+                 (a,) * 6 + (5, out, 9), (a,) * 7 + (b"abcdefgh" * 3, 9), (a,) * 7]:
+        with pytest.raises((TypeError, ValueError, BufferError)):
+            binary._fbxbin.bezier(*args)
+    readonly = np.zeros(3)
+    readonly.flags.writeable = False
+    with pytest.raises((TypeError, ValueError, BufferError)):
+        binary._fbxbin.bezier(*(a,) * 7, readonly, 9)

@@ -37,3 +37,11 @@ def mesh_columns(pvi: Any, num_points: int, layers: list[tuple[int, Any, int]], 
     """``geometry``'s corner split into ``block``: (polygons, triangles), with ``dedup`` (polygons, triangles, distinct
     corners or -1) and the corners' first and inverse after the columns; None where the NumPy path must decide."""
 
+
+def curve_arrays(nodes: Any, fields: dict[str, int], dtypes: tuple[tuple[Any, ...], ...], ndarray: type, /
+                 ) -> tuple[bytearray, ...] | None:
+    """``animation._concatenated`` of the curves' ``_raw_curve_arrays`` as 9 bytearrays, or None where the reference
+    must decide."""
+
+def bezier(v0: Any, v1: Any, m0: Any, m1: Any, right: Any, left: Any, s: Any, out: Any, steps: int, /) -> None:
+    """``animation.bezier`` of 1-D float64 arrays of one length into ``out``."""

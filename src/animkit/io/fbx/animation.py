@@ -185,10 +185,10 @@ def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right
     that a root in [0, 1] is still found), all samples stepping together (``_fbxbin.bezier`` where built: the same
     steps in C)."""
     if _COMPILED_BEZIER is not None:
-        out = np.empty(s.shape)
+        solved = np.empty(s.shape)
         _COMPILED_BEZIER(*(np.ascontiguousarray(x, np.float64).reshape(-1) for x in (v0, v1, m0, m1, right, left, s)),
-                         out.reshape(-1), BEZIER_STEPS)
-        return out
+                         solved.reshape(-1), BEZIER_STEPS)
+        return solved
     a, b = right, 1.0 - left
     u, lo, hi = s.copy(), np.zeros_like(s), np.ones_like(s)
     for _ in range(BEZIER_STEPS):
@@ -442,8 +442,8 @@ def _compiled_arrays(objs: list[Obj], compiled: bool | None = None) -> CurveArra
     got = _COMPILED_ARRAYS([o.node for o in objs], _KEY_FIELDS, _FAST_DTYPES, np.ndarray)
     if got is None:
         return None
-    return (np.frombuffer(got[0], bool), *(np.frombuffer(b, np.float64 if f in (3, 7) else np.int64)
-                                           for f, b in enumerate(got) if f))
+    a = [np.frombuffer(b, bool if f == 0 else np.float64 if f in (3, 7) else np.int64) for f, b in enumerate(got)]
+    return a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]
 
 
 _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
