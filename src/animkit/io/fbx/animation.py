@@ -61,11 +61,17 @@ from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, array_of
 from animkit.scene.model import Animation, Channel, Sampler
 
 _COMPILED_FIELDS: Callable[..., list[list[Any]] | None] | None
-try:  # the compiled field search of the curves, beside the binary record walk
+_COMPILED_ARRAYS: Callable[..., tuple[bytearray, ...] | None] | None
+_COMPILED_BEZIER: Callable[..., None] | None
+try:  # the compiled field search and concatenation of the curves, beside the binary record walk
+    from animkit.io.fbx._fbxbin import bezier as _compiled_bezier
+    from animkit.io.fbx._fbxbin import curve_arrays as _compiled_curve_arrays
     from animkit.io.fbx._fbxbin import curve_fields as _compiled_fields
     _COMPILED_FIELDS = None if native_disabled() else _compiled_fields
+    _COMPILED_ARRAYS = None if native_disabled() else _compiled_curve_arrays
+    _COMPILED_BEZIER = None if native_disabled() else _compiled_bezier
 except ImportError:  # pragma: no cover - depends on the build
-    _COMPILED_FIELDS = None
+    _COMPILED_FIELDS = _COMPILED_ARRAYS = _COMPILED_BEZIER = None
 
 PATHS = {"Lcl Translation": 0, "Lcl Rotation": 1, "Lcl Scaling": 2}
 COMPONENTS = {"d|X": 0, "d|Y": 1, "d|Z": 2, "X": 0, "Y": 1, "Z": 2}
@@ -176,7 +182,13 @@ def bezier(v0: np.ndarray, v1: np.ndarray, m0: np.ndarray, m1: np.ndarray, right
     ``(0, v0)``, ``(right, v0 + right m0)``, ``(1 - left, v1 - left m1)``, ``(1, v1)`` (times as fractions of the
     segment, ``m0`` / ``m1`` the tangents in value per segment), its parameter found for each ``s`` by Newton's
     method kept inside a bisection bracket (x(u) is increasing for weights in (0, 1) with right + left <= 1; past
-    that a root in [0, 1] is still found), all samples stepping together."""
+    that a root in [0, 1] is still found), all samples stepping together (``_fbxbin.bezier`` where built: the same
+    steps in C)."""
+    if _COMPILED_BEZIER is not None:
+        solved = np.empty(s.shape)
+        _COMPILED_BEZIER(*(np.ascontiguousarray(x, np.float64).reshape(-1) for x in (v0, v1, m0, m1, right, left, s)),
+                         solved.reshape(-1), BEZIER_STEPS)
+        return solved
     a, b = right, 1.0 - left
     u, lo, hi = s.copy(), np.zeros_like(s), np.ones_like(s)
     for _ in range(BEZIER_STEPS):
@@ -311,23 +323,19 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     clipped to ``[0, K]``) first exceeds ``j`` (the last attribute past the end); its flags give the
     mode and its data row the slopes (no data: cubic keys are linear); keys are sorted by time
     (stable) and of a repeated time the last is kept."""
-    arrays = _raw_curve_arrays(objs)
-    if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
-        arrays = [_curve_arrays(doc, o) for o in objs]
-    live = [a for a in arrays if a is not None]
-    if not live:
+    flat = _compiled_arrays(objs)
+    if flat is None:
+        arrays = _raw_curve_arrays(objs)
+        if arrays is None:  # a curve the reference reads (ASCII, another type, an error: it names the place)
+            arrays = [_curve_arrays(doc, o) for o in objs]
+        flat = _concatenated(arrays)
+    alive, ks, ticks, values, flags, nflags, refs, data, ndata = flat
+    if not ks.shape[0]:
         return [None] * len(objs)
-    ks = np.array([a[0].shape[0] for a in live], np.int64)
-    ticks = np.concatenate([a[0] for a in live]).astype(np.int64, copy=False)
-    values = np.concatenate([a[1] for a in live]).astype(np.float64, copy=False)
-    flags = np.concatenate([a[2] for a in live]).astype(np.int64, copy=False)
-    nflags = np.array([a[2].shape[0] for a in live], np.int64)
-    refs = np.concatenate([a[3] for a in live]).astype(np.int64, copy=False)
-    data = np.concatenate([a[4] for a in live]).astype(np.float64, copy=False)
     if not (_finite32(values) and _finite32(data)):  # the reference names the curve and the value
         for o in objs:
             _curve_arrays(doc, o)
-    rows = np.array([a[4].shape[0] // 4 for a in live], np.int64)
+    rows = ndata // 4
     n = ks.shape[0]
     key_start = np.cumsum(ks) - ks
     curve_of_key = np.repeat(np.arange(n), ks)
@@ -347,7 +355,7 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     mode = np.where(f & 0x2, 0, np.where(f & 0x8, 2, 1)).astype(np.int64)
     key_rows = rows[curve_of_key]
     has_rows = key_rows > 0
-    data_offset = np.concatenate([[0], np.cumsum([a[4].shape[0] for a in live])])[:-1]
+    data_offset = np.cumsum(ndata) - ndata
     at = data_offset[curve_of_key] + 4 * np.minimum(attr, np.maximum(key_rows - 1, 0))
     slopes = np.zeros((ticks.shape[0], 2))
     if data.size:
@@ -384,7 +392,7 @@ def read_curves(doc: Document, objs: list[Obj]) -> list[Curve | None]:
     done = iter([Curve(times[a:b], values[a:b], mode[a:b], next_value[a:b], slopes[a:b], lin, fl, all_step=st,
                        weights=weights[a:b] if bw and weights is not None else None)
                  for a, b, lin, fl, st, bw in zip(starts, bounds, linear, flat, step, bent, strict=True)])
-    return [None if a is None else next(done) for a in arrays]
+    return [next(done) if a else None for a in alive.tolist()]
 
 
 def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndarray) -> np.ndarray | None:
@@ -405,6 +413,37 @@ def _weights(flags: np.ndarray, data: np.ndarray, at: np.ndarray, cubic: np.ndar
         w = np.clip(half / WEIGHT_DIVIDER, *WEIGHT_RANGE)
         out[pick, side] = np.where(flags[pick] & flag, np.where(half == 3333, THIRD, w), THIRD)
     return out
+
+
+CurveArrays = tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+                    np.ndarray]
+"""(live, ks, ticks, values, flags, nflags, refs, data, ndata): which curves have keys (bool, one a curve), and of
+those, concatenated: int64 ticks, float64 values, int64 flags and refs, float64 data, with the int64 key, flag and
+data counts of each."""
+
+
+def _concatenated(arrays: list[tuple[np.ndarray, ...] | None]) -> CurveArrays:
+    """The (ticks, values, flags, refs, data) of each curve (None: no keys) as ``CurveArrays``."""
+    live = [a for a in arrays if a is not None]
+    counts = np.array([[a[0].shape[0], a[2].shape[0], a[4].shape[0]] for a in live], np.int64).reshape(-1, 3)
+    cat = [np.concatenate([a[f] for a in live]) if live else np.zeros(0) for f in range(5)]
+    return (np.array([a is not None for a in arrays], bool), counts[:, 0], cat[0].astype(np.int64, copy=False),
+            cat[1].astype(np.float64, copy=False), cat[2].astype(np.int64, copy=False), counts[:, 1],
+            cat[3].astype(np.int64, copy=False), cat[4].astype(np.float64, copy=False), counts[:, 2])
+
+
+def _compiled_arrays(objs: list[Obj], compiled: bool | None = None) -> CurveArrays | None:
+    """``_concatenated(_raw_curve_arrays(objs))`` from ``_fbxbin.curve_arrays`` (``compiled`` None: where built), or
+    None where it is not built or leaves the curves to that reference."""
+    if not (_COMPILED_ARRAYS is not None if compiled is None else compiled):
+        return None
+    if _COMPILED_ARRAYS is None:
+        raise ImportError("animkit.io.fbx._fbxbin is not built (it is compiled when animkit is installed)")
+    got = _COMPILED_ARRAYS([o.node for o in objs], _KEY_FIELDS, _FAST_DTYPES, np.ndarray)
+    if got is None:
+        return None
+    a = [np.frombuffer(b, bool if f == 0 else np.float64 if f in (3, 7) else np.int64) for f, b in enumerate(got)]
+    return a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7], a[8]
 
 
 _KEY_FIELDS = {"KeyTime": 0, "KeyValueFloat": 1, "KeyValueDouble": 5, "KeyAttrFlags": 2, "KeyAttrRefCount": 3,
@@ -704,8 +743,9 @@ def build_stacks(doc: Document, stacks: list[Obj], targets: Targets, tolerance: 
             samplers = _cubic_samplers(track, plan.window, baked[i])
         else:
             samplers = _bake(track, plan.window, tolerance, report, linear_bakes.get(i))
-        for index, sampler in enumerate(samplers):
-            animated = any(p == index for p, _ in found) or np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9
+        for index, sampler in enumerate(samplers):  # (a held pose's repeated values span 0, or NaN: not over 1e-9)
+            animated = any(p == index for p, _ in found) or (
+                pose is None and np.ptp(sampler.values, axis=0).max(initial=0) > 1e-9)
             if animated:
                 plan.anim.samplers.append(sampler)
                 plan.anim.channels.append(Channel(len(plan.anim.samplers) - 1, targets.nodes[owner], TRS[index]))
