@@ -80,6 +80,7 @@ class Builder:
         self.transforms: dict[Any, ModelTransform] = {}
         self.rest: dict[Any, np.ndarray] = {}
         self.globals: dict[Any, np.ndarray] = {}
+        self.parents: dict[Any, Any] = {}  # Model id -> its parent's (``parent_of``), by add_models
         self.material_of: dict[Any, int] = {}
         self.morph_targets: dict[Any, list[tuple[int, int, np.ndarray]]] = {}
         self.morph_responses: dict[tuple[int, int], tuple[float, np.ndarray, np.ndarray]] = {}
@@ -104,18 +105,21 @@ class Builder:
         self.globals[0] = np.eye(4)
 
     def add_models(self) -> None:
-        models = [self.doc.objects[i] for i in self.doc.order if self.doc.objects[i].cls == "Model" and i != 0]
+        objects = self.doc.objects
+        models = [objects[i] for i in self.doc.order if objects[i].cls == "Model" and i != 0]
         mts = [ModelTransform.of(model) for model in models]
         locals_ = rest_locals(mts) if mts else np.zeros((0, 4, 4))
-        trs = decompose(locals_)
+        t, r, s = decompose(locals_)
+        first = len(self.scene.nodes)  # the nodes' transforms views of the decomposition's rows
+        self.scene.nodes += Node.from_blocks([model.name for model in models], [-1] * len(models), t, r, s, [
+            {"kind": "fbx_model", "fbx_id": model.id, "fbx_type": model.kind} for model in models])
         for k, (model, mt) in enumerate(zip(models, mts, strict=True)):
             self.transforms[model.id] = mt
             self.rest[model.id] = locals_[k]
-            extras = {"kind": "fbx_model", "fbx_id": model.id, "fbx_type": model.kind}
-            self.node_of[model.id] = len(self.scene.nodes)
-            self.scene.nodes.append(Node(model.name, -1, trs[0][k], trs[1][k], trs[2][k], extras=extras))
+            self.node_of[model.id] = first + k
+            self.parents[model.id] = self.parent_of(model)
         for model in models:
-            self.scene.nodes[self.node_of[model.id]].parent = self.node_of.get(self.parent_of(model), 0)
+            self.scene.nodes[self.node_of[model.id]].parent = self.node_of.get(self.parents[model.id], 0)
         for model in models:
             self.global_of(model.id)
             self.check_inherit(model)
@@ -127,14 +131,14 @@ class Builder:
                 model = self.doc.objects[mid]
                 raise self.doc.where.error(f"Model {model.name!r} is its own ancestor", model.node.where)
             chain.append(mid)
-            mid = self.parent_of(self.doc.objects[mid])
+            mid = self.parents[mid]
         for cid in reversed(chain):
             self.globals[cid] = self.globals[mid] @ self.rest[cid]
             mid = cid
         return self.globals[chain[0]] if chain else self.globals[mid]
 
     def check_inherit(self, model: Obj) -> None:
-        pid = self.parent_of(model)
+        pid = self.parents[model.id]
         if self.transforms[model.id].inherit != 1 and pid in self.transforms:
             s = np.abs(self.transforms[pid].scaling)
             if s.max() - s.min() > 1e-6 * max(s.max(), 1e-30):
@@ -164,7 +168,7 @@ class Builder:
             self.stored += self.mesh_cache[geo.id].points.shape[0]
             for key in ("dropped_polygons", "ear_clipped"):
                 self.report[key] += self.mesh_cache[geo.id].report.get(key, 0)
-        md = replace(self.mesh_cache[geo.id])  # baking reassigns fields, never writes into the cached arrays
+        md = self.mesh_cache[geo.id]
         self.vertices += md.points.shape[0]
         allowed = min(MAX_VERTICES, INSTANCE_BASE + INSTANCE_FACTOR * self.stored)
         if self.vertices > allowed:
@@ -179,6 +183,7 @@ class Builder:
             self.report["inbetween_shapes_dropped"] += morph.report["inbetween_shapes_dropped"]
         mt = self.transforms[model.id]
         if mt.has_geometric():
+            md = replace(md)  # baking reassigns fields, never writes into the cached arrays
             bake_geometric(md, morph, mt.geometric())
         parts = mesh_parts(geo.name or model.name, md, skin, morph)
         skin_index = None

@@ -94,7 +94,8 @@ def fan(c: Corners) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class LayerSpec:
-    """One layer element's values: ``data`` (D + 1, width) with a zero row last, its mapping, its index table."""
+    """One layer element's values: ``data`` (D, width), its mapping, its index table; row D (one past the last)
+    stands for a missing value, zero (``_values``)."""
 
     data: np.ndarray
     mapping: str
@@ -109,7 +110,7 @@ def _layer_spec(le: FBXNode, names: tuple[str, ...], width: int, where: Where) -
         return None
     if data.shape[0] % width:
         raise where.error(f"{le.name}: {data.shape[0]} values are not rows of {width}", le.where)
-    data = np.concatenate([data.reshape(-1, width), np.zeros((1, width))])
+    data = data.reshape(-1, width)
     mapping = MAPPINGS.get(str(_text(le, "MappingInformationType")), None)
     if mapping is None or mapping == "edge":
         raise where.error(f"{le.name}: mapping {_text(le, 'MappingInformationType')!r} is not supported", le.where)
@@ -128,9 +129,16 @@ def _layer_index(spec: LayerSpec, le: FBXNode, c: Corners, where: Where) -> np.n
         else np.zeros(n, np.int64)
     if spec.table is not None:
         m = _take(spec.table, m, le, where, "index")
-    if m.size and int(m.max()) >= data.shape[0] - 1:
-        raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0] - 1} entries", le.where)
-    return np.where(m >= 0, m, data.shape[0] - 1)  # _take of arange(D): m itself, D (the zero row) for -1
+    if m.size and int(m.max()) >= data.shape[0]:
+        raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0]} entries", le.where)
+    return np.where(m >= 0, m, data.shape[0])  # _take of arange(D): m itself, D (the zero row) for -1
+
+
+def _values(data: np.ndarray, rows: np.ndarray) -> np.ndarray:
+    """``data`` (D, width) rows ``rows``, row D a zero row (the data copied with one only where a row asks for it)."""
+    if rows.size and int(rows.max()) >= data.shape[0]:
+        data = np.concatenate([data, np.zeros((1, data.shape[1]))])
+    return data.take(rows, axis=0)
 
 
 def _take(table: np.ndarray, m: np.ndarray, le: FBXNode, where: Where, what: str, missing: int = -1) -> np.ndarray:
@@ -218,7 +226,7 @@ def _read_mesh_compiled(geo: Obj, where: Where) -> MeshData | None:
         return None
     block = np.empty((11 + k) * n, np.int64)
     got = _COMPILED_MESH(np.ascontiguousarray(pvi), positions.shape[0],
-                         [(_CODES[spec.mapping], spec.table, spec.data.shape[0] - 1) for _, _, spec, _ in layers],
+                         [(_CODES[spec.mapping], spec.table, spec.data.shape[0]) for _, _, spec, _ in layers],
                          (3, None) if mat is None else (_CODES.get(mat[0], 2), mat[1]), block, True)
     if got is None:
         return None
@@ -248,7 +256,7 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
     out = MeshData(positions.take(points, axis=0), points, inverse.take(tri), material.take(c.starts.take(face))
                    if face.size else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
     for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
-        values = spec.data.take(index.take(first), axis=0)
+        values = _values(spec.data, index.take(first))
         if kind == "normal":
             out.normals = values
         elif kind == "uv":

@@ -35,7 +35,7 @@ def _color(m: Obj, *names: str) -> np.ndarray | None:
     for name in names:
         vals = m.props.get(name)
         if vals and len(vals) >= 3 and all(isinstance(v, (int, float)) for v in vals[:3]):
-            return np.clip(np.array(vals[:3], np.float64), 0.0, None)
+            return np.maximum(np.array(vals[:3], np.float64), 0.0)  # (np.clip(.., 0.0, None)'s own call)
     return None
 
 
@@ -97,7 +97,7 @@ def make_material(doc: Document, m: Obj, folder: Path | None, listings: Listings
 
 
 def _rgba(c: np.ndarray | None) -> np.ndarray | None:
-    return None if c is None else np.append(c, 1.0)
+    return None if c is None else np.concatenate((c, (1.0,)))
 
 
 def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | None, listings: Listings | None) -> None:

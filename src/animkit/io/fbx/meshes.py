@@ -292,7 +292,7 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
     for slot in slots.tolist():
         tri = md.triangles if one else md.triangles[md.material == slot]
         used, local = _used(tri, md.positions.shape[0])
-        pts = md.points[used]
+        pts = md.points if used is None else md.points[used]
         rows = _rows(used)
         mesh = Mesh(name if len(slots) == 1 else f"{name}_{slot}", rows(md.positions), local.reshape(-1, 3),
                     normals=None if md.normals is None else rows(md.normals),
@@ -312,17 +312,21 @@ def mesh_parts(name: str, md: MeshData, skin: SkinData | None, morph: MorphData 
     return out
 
 
-def _rows(index: np.ndarray) -> Callable[[np.ndarray], np.ndarray]:
-    """``a[index]`` of arrays' first axis, by ``take`` (the same values, several times faster on 2-D rows)."""
+def _rows(index: np.ndarray | None) -> Callable[[np.ndarray], np.ndarray]:
+    """``a[index]`` of arrays' first axis, by ``take`` (the same values, several times faster on 2-D rows); None:
+    every row, ``a`` itself (MeshData's float64 arrays: the Mesh stores float32 copies of them, never them)."""
+    if index is None:
+        return lambda a: a
     return lambda a: a.take(index, axis=0)
 
 
-def _used(tri: np.ndarray, count: int) -> tuple[np.ndarray, np.ndarray]:
+def _used(tri: np.ndarray, count: int) -> tuple[np.ndarray | None, np.ndarray]:
     """``np.unique(tri, return_inverse=True)`` (the vertices the triangles use, and each corner's number among
-    them, flat): when they use every one of the ``count`` vertices, that is arange(count) and the corners themselves."""
+    them, flat): when they use every one of the ``count`` vertices, that is arange(count), given as None, and the
+    corners themselves (a view: the Mesh stores them as uint32, a copy)."""
     seen = np.zeros(count, bool)
     seen[tri.reshape(-1)] = True
     if seen.all():
-        return np.arange(count), tri.reshape(-1).copy()
+        return None, tri.reshape(-1)
     used, local = np.unique(tri, return_inverse=True)
     return used, local.reshape(-1)

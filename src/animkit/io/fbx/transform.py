@@ -50,10 +50,12 @@ def _translate(m: np.ndarray, v: np.ndarray) -> np.ndarray:
 
 
 def local_matrices(t: np.ndarray, r: np.ndarray, s: np.ndarray, pre: np.ndarray, post_inv: np.ndarray,
-                   roff: np.ndarray, rp: np.ndarray, soff: np.ndarray, sp: np.ndarray, order: int) -> np.ndarray:
+                   roff: np.ndarray, rp: np.ndarray, soff: np.ndarray, sp: np.ndarray, order: int,
+                   rotation: np.ndarray | None = None) -> np.ndarray:
     """(n, 4, 4) ``T Roff Rp Rpre R Rpost^-1 Rp^-1 Soff Sp S Sp^-1``; (n, 3) or (3,) vectors, rotations in
-    degrees, ``pre`` and ``post_inv`` (n, 3, 3) or (3, 3) matrices, one rotation order for all."""
-    rot = pre @ euler_matrices(r, order) @ post_inv
+    degrees, ``pre`` and ``post_inv`` (n, 3, 3) or (3, 3) matrices, one rotation order for all (``rotation``:
+    ``euler_matrices(r, order)``, where found already)."""
+    rot = pre @ (euler_matrices(r, order) if rotation is None else rotation) @ post_inv
     n = rot.shape[0]
     m = np.zeros((n, 4, 4))
     m[:, 3, 3] = 1.0
@@ -71,8 +73,7 @@ def _rows(v: np.ndarray, n: int) -> np.ndarray:
 
 def rest_locals(mts: list[ModelTransform]) -> np.ndarray:
     """(N, 4, 4) rest local matrices of many Models at once (one batch per rotation order)."""
-    table = TransformTable(mts)
-    return table.local(np.arange(len(mts)), *(table.vectors[:, k] for k in range(3)))
+    return TransformTable(mts).rest()
 
 
 def held_poses(held: list[tuple[ModelTransform, tuple[np.ndarray, ...]] | None],
@@ -101,8 +102,26 @@ class TransformTable:
         self.vectors = np.concatenate([v for mt in mts for v in (
             mt.translation, mt.rotation, mt.scaling, mt.pre, mt.post, mt.rotation_offset, mt.rotation_pivot,
             mt.scaling_offset, mt.scaling_pivot)], dtype=np.float64).reshape(-1, 9, 3) if mts else np.zeros((0, 9, 3))
-        self.pre = euler_matrices(self.vectors[:, 3])  # (each row ModelTransform.pre_post's)
-        self.post = euler_matrices(self.vectors[:, 4]).transpose(0, 2, 1)
+        # Rpre and Rpost (each row ModelTransform.pre_post's) in one euler_matrices call (its rows are independent),
+        # with the rest R where every Model has the XYZ order of the two (``rest``)
+        self.rest_rotation: np.ndarray | None = None
+        if not mts:
+            self.pre = self.post = np.zeros((0, 3, 3))
+            return
+        picked = (1, 3, 4) if self.one_order == 0 else (3, 4)
+        found = euler_matrices(self.vectors[:, picked].reshape(-1, 3))
+        k = len(picked)
+        self.pre, self.post = found[k - 2::k], found[k - 1::k].transpose(0, 2, 1)
+        if k == 3:
+            self.rest_rotation = found[0::3]
+
+    def rest(self) -> np.ndarray:
+        """(N, 4, 4) the rest local matrices of every row: ``local(arange(N), T, R, S)`` of their rest values."""
+        v = self.vectors
+        if self.rest_rotation is None:
+            return self.local(np.arange(v.shape[0]), v[:, 0], v[:, 1], v[:, 2])
+        return local_matrices(v[:, 0], v[:, 1], v[:, 2], self.pre, self.post, v[:, 5], v[:, 6], v[:, 7], v[:, 8], 0,
+                              self.rest_rotation)
 
     def local(self, model: np.ndarray, t: np.ndarray, r: np.ndarray, s: np.ndarray) -> np.ndarray:
         """(n, 4, 4) local matrices of Models ``model`` (n,) for (n, 3) translations, rotations (degrees), scales."""
@@ -194,4 +213,6 @@ class ModelTransform:
         return g
 
     def has_geometric(self) -> bool:
-        return bool(np.any(self.geo_translation) or np.any(self.geo_rotation) or np.any(self.geo_scaling != 1))
+        # (np.any's answer, NaN counted as set, in Python floats: the vectors are 3 numbers)
+        return any(v != 0.0 for v in self.geo_translation.tolist() + self.geo_rotation.tolist()) or any(
+            v != 1.0 for v in self.geo_scaling.tolist())

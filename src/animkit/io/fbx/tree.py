@@ -112,7 +112,8 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
         out = out.astype(dtype, copy=False)
     except (TypeError, ValueError, OverflowError):
         raise where.error(f"{node.name}: values are not numbers ({what})", src.where) from None
-    if out.dtype.kind == "f" and out.size and not np.abs(out).max() <= FLOAT32_MAX:  # NaN fails too
+    if out.dtype.kind == "f" and out.size and not (out.max() <= FLOAT32_MAX and out.min() >= -FLOAT32_MAX):  # NaN too
+        # (the two bounds in place of abs(out).max(): no temporary the size of the data)
         bad = int(np.flatnonzero(~(np.abs(out) <= FLOAT32_MAX))[0])
         raise where.error(f"{node.name}[{bad}] = {out[bad]!r}: not a finite float32 ({what})", src.where)
     return out
