@@ -134,9 +134,10 @@ def _layer_index(spec: LayerSpec, le: FBXNode, c: Corners, where: Where) -> np.n
     return np.where(m >= 0, m, data.shape[0])  # _take of arange(D): m itself, D (the zero row) for -1
 
 
-def _values(data: np.ndarray, rows: np.ndarray) -> np.ndarray:
-    """``data`` (D, width) rows ``rows``, row D a zero row (the data copied with one only where a row asks for it)."""
-    if rows.size and int(rows.max()) >= data.shape[0]:
+def _values(data: np.ndarray, rows: np.ndarray, indexed: bool = True) -> np.ndarray:
+    """``data`` (D, width) rows ``rows``, row D a zero row (the data copied with one only where a row asks for it:
+    only an index table's -1 does, so never where the layer is not ``indexed``)."""
+    if indexed and rows.size and int(rows.max()) >= data.shape[0]:
         data = np.concatenate([data, np.zeros((1, data.shape[1]))])
     return data.take(rows, axis=0)
 
@@ -247,16 +248,19 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
     and ``material``, where found already."""
     columns = [*columns, material]
     report: dict[str, int] = {}
-    if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
+    dropped = int(np.count_nonzero(c.sizes < 3))
+    # a polygon past 3 corners fans into 2 or more triangles, one of 3 into one, the dropped ones into none: one
+    # past 3 exists where the fans are not one triangle a kept polygon (fix_concave returns triangles as they are)
+    if tri.shape[0] != c.sizes.shape[0] - dropped:
         tri = concave_fixed(positions, c, tri, report, compiled)
     first, inverse = unique_corners(columns) if unique is None else unique
-    report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
+    report["dropped_polygons"] = dropped
     # (gathers by take: the values of fancy indexing, several times faster)
     points = c.points.take(first)
     out = MeshData(positions.take(points, axis=0), points, inverse.take(tri), material.take(c.starts.take(face))
                    if face.size else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
     for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
-        values = _values(spec.data, index.take(first))
+        values = _values(spec.data, index.take(first), spec.table is not None)
         if kind == "normal":
             out.normals = values
         elif kind == "uv":

@@ -112,11 +112,22 @@ def array_of(node: FBXNode | None, dtype: Any, where: Where, what: str) -> np.nd
         out = out.astype(dtype, copy=False)
     except (TypeError, ValueError, OverflowError):
         raise where.error(f"{node.name}: values are not numbers ({what})", src.where) from None
-    if out.dtype.kind == "f" and out.size and not (out.max() <= FLOAT32_MAX and out.min() >= -FLOAT32_MAX):  # NaN too
-        # (the two bounds in place of abs(out).max(): no temporary the size of the data)
+    if out.dtype.kind == "f" and out.size and not _within_float32(out):
         bad = int(np.flatnonzero(~(np.abs(out) <= FLOAT32_MAX))[0])
         raise where.error(f"{node.name}[{bad}] = {out[bad]!r}: not a finite float32 ({what})", src.where)
     return out
+
+
+def _within_float32(a: np.ndarray) -> bool:
+    """Every value of the float array within +-FLOAT32_MAX (NaN is not): ``abs(a).max() <= FLOAT32_MAX``, for long
+    arrays as its two bounds (no temporary the size of the data, which a load would map fresh each time)."""
+    if a.size <= SHORT:
+        return bool(np.abs(a).max() <= FLOAT32_MAX)
+    return bool(a.max() <= FLOAT32_MAX and a.min() >= -FLOAT32_MAX)
+
+
+SHORT = 4096
+"""Up to this many values ``_within_float32`` takes ``abs`` (one reduction, its temporary small)."""
 
 
 def properties(node: FBXNode | None) -> dict[str, list[Any]]:
