@@ -104,19 +104,26 @@ class LayerSpec:
 
 def _layer_spec(le: FBXNode, names: tuple[str, ...], width: int, where: Where) -> LayerSpec | None:
     """The values, mapping and index table of one layer element; None when it has no data."""
-    data_node = next((le.child(n) for n in names[:-2] if le.child(n) is not None), None)
+    kids: dict[str, FBXNode] = {}  # the first child of each name (``le.child``'s), found in one pass
+    for k in le.children:
+        if k.name not in kids:
+            kids[k.name] = k
+    data_node = next((kids[n] for n in names[:-2] if n in kids), None)
     data = array_of(data_node, np.float64, where, le.name)
     if data.size == 0:
         return None
     if data.shape[0] % width:
         raise where.error(f"{le.name}: {data.shape[0]} values are not rows of {width}", le.where)
     data = data.reshape(-1, width)
-    mapping = MAPPINGS.get(str(_text(le, "MappingInformationType")), None)
+    mapping_node = kids.get("MappingInformationType")
+    given = mapping_node.scalar("") if mapping_node is not None else ""  # (_text's)
+    mapping = MAPPINGS.get(str(given), None)
     if mapping is None or mapping == "edge":
-        raise where.error(f"{le.name}: mapping {_text(le, 'MappingInformationType')!r} is not supported", le.where)
-    index_node = next((le.child(n) for n in names[-2:] if le.child(n) is not None), None)
+        raise where.error(f"{le.name}: mapping {given!r} is not supported", le.where)
+    index_node = next((kids[n] for n in names[-2:] if n in kids), None)
+    reference = kids.get("ReferenceInformationType")
     table = None
-    if str(_text(le, "ReferenceInformationType")).startswith("Index") and index_node is not None:
+    if str(reference.scalar("") if reference is not None else "").startswith("Index") and index_node is not None:
         table = array_of(index_node, np.int64, where, le.name)
     return LayerSpec(data, mapping, table)
 

@@ -97,7 +97,12 @@ def make_material(doc: Document, m: Obj, folder: Path | None, listings: Listings
 
 
 def _rgba(c: np.ndarray | None) -> np.ndarray | None:
-    return None if c is None else np.concatenate((c, (1.0,)))
+    if c is None:
+        return None
+    out = np.empty(4)  # (np.append(c, 1.0)'s values)
+    out[:3] = c
+    out[3] = 1.0
+    return out
 
 
 def _attach(doc: Document, mat: Material, slot: str, tex: Obj, folder: Path | None, listings: Listings | None) -> None:

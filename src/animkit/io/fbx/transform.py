@@ -11,6 +11,7 @@ The geometric transform ``G = Tgeo Rgeo Sgeo`` belongs to the geometry only (not
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -143,6 +144,9 @@ _VECTORS = (("Lcl Translation", 0.0), ("Lcl Rotation", 0.0), ("Lcl Scaling", 1.0
             ("PostRotation", 0.0), ("RotationOffset", 0.0), ("RotationPivot", 0.0), ("ScalingOffset", 0.0),
             ("ScalingPivot", 0.0), ("GeometricTranslation", 0.0), ("GeometricRotation", 0.0), ("GeometricScaling", 1.0))
 """The vector properties of ``ModelTransform.of``, in its field order, with their defaults."""
+_VECTORS_INACTIVE: tuple[tuple[str | None, float], ...] = tuple(
+    (None, 0.0) if name in ("PreRotation", "PostRotation") else (name, default) for name, default in _VECTORS)
+"""``_VECTORS`` where RotationActive is off: no Pre / Post rotation read (None is no property's name: zeros)."""
 
 
 @dataclass
@@ -166,9 +170,10 @@ class ModelTransform:
 
     @classmethod
     def of(cls, model: Obj) -> ModelTransform:
-        props = model.props
+        props: dict[Any, list[Any]] = model.props
+        active = bool(model.prop("RotationActive", 0))
         flat: list[float] = []  # each vector's first 3 values, numbers as floats (else the default); absent: default
-        for name, default in _VECTORS:
+        for name, default in _VECTORS if active else _VECTORS_INACTIVE:
             vals = props.get(name)
             if vals is None or len(vals) < 3:
                 flat += (default, default, default)
@@ -178,11 +183,8 @@ class ModelTransform:
                 flat += [float(v) if isinstance(v, (int, float)) else default for v in vals[:3]]
         rows = np.array(flat, np.float64).reshape(-1, 3)
         t, r, s, pre, post, ro, rp, so, sp, gt, gr, gs = rows  # (one array, its rows: one conversion, not twelve)
-        active = bool(model.prop("RotationActive", 0))
         order = model.prop("RotationOrder", 0)
         order = int(order) if isinstance(order, (int, float)) and active else 0
-        if not active:
-            pre, post = np.zeros(3), np.zeros(3)
         inherit = model.prop("InheritType", 0)
         return cls(t, r, s, pre, post, ro, rp, so, sp, order, int(inherit) if isinstance(inherit, (int, float)) else 0,
                    gt, gr, gs)
