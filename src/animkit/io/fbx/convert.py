@@ -68,6 +68,11 @@ def unit_scale(doc: Document, report: dict[str, Any]) -> float:
     return float(f) / 100.0
 
 
+_EYE4 = np.eye(4)
+_ROOTS: dict[bytes, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+"""``decompose`` of the root node's matrices met, by their bytes (``Builder.add_root``)."""
+
+
 class Builder:
     """Turns an FBX Document into a Scene: nodes with their full transforms, meshes, skins, morphs and clips."""
 
@@ -97,12 +102,19 @@ class Builder:
 
     def add_root(self) -> None:
         basis = axis_basis(self.doc, self.report) * unit_scale(self.doc, self.report)
-        m = np.eye(4)
+        m = _EYE4.copy()
         m[:3, :3] = basis
-        t, r, s = decompose(m)
+        key = m.tobytes()
+        found = _ROOTS.get(key)  # (a few axis and unit settings recur: each decomposed once, its arrays copied)
+        if found is None:
+            found = decompose(m)
+            if len(_ROOTS) >= 64:
+                _ROOTS.clear()
+            _ROOTS[key] = found
+        t, r, s = (a.copy() for a in found)
         self.scene.nodes.append(Node("RootNode", -1, t, r, s, extras={"kind": "fbx_root"}))
         self.node_of[0] = 0
-        self.globals[0] = np.eye(4)
+        self.globals[0] = _EYE4.copy()
 
     def add_models(self) -> None:
         objects = self.doc.objects

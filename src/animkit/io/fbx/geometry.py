@@ -270,8 +270,9 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
         values = _values(spec.data, index.take(first), spec.table is not None)
         if kind == "normal":
             out.normals = values
-        elif kind == "uv":
-            out.uvs.append((str(_text(le, "Name")), np.stack([values[:, 0], 1.0 - values[:, 1]], axis=1)))
+        elif kind == "uv":  # v flipped in place: ``values`` is the take's own array
+            values[:, 1] = 1.0 - values[:, 1]
+            out.uvs.append((str(_text(le, "Name")), values))
         else:
             out.colors = values
     return out
