@@ -12,6 +12,7 @@ import pytest
 
 from animkit.errors import FormatError
 from animkit.io.fbx import geometry, meshes
+from animkit.io.fbx.document import Obj
 from animkit.io.fbx.transform import ModelTransform, TransformTable, rest_locals
 from animkit.io.fbx.tree import FLOAT32_MAX, FBXNode, Where, array_of
 
@@ -107,3 +108,19 @@ def test_mesh_parts_of_every_vertex_equal_the_taken_rows_and_copy_them() -> None
                 assert got.tobytes() == rows[keep].astype(np.float32).tobytes()
                 assert not np.shares_memory(got, rows)
             assert not np.shares_memory(mesh.indices, md.triangles)
+
+
+@pytest.mark.parametrize("order", [float("nan"), float("inf"), -float("inf"), 1e30, 2**70, -3, 9, 7.5])
+def test_rotation_order_and_inherit_type_past_their_enums_are_xyz(order: float) -> None:
+    """A RotationOrder that is no order (NaN, infinite, too big for int64, negative, past SphericXYZ) is read as
+    XYZ, the order every reader of ``ModelTransform.order`` gave it, and a NaN / infinite InheritType as 0: no
+    ValueError or OverflowError (they were).  A fractional order keeps its integer part."""
+    def model(props: dict) -> Obj:
+        return Obj(1, "Model", "m", "Null", FBXNode("Model"), {"RotationActive": [1], "Lcl Rotation": [10.0, 20.0, 30.0],
+                                                               "PreRotation": [5.0, 0.0, 0.0], **props})
+
+    mt = ModelTransform.of(model({"RotationOrder": [order], "InheritType": [order]}))
+    xyz = ModelTransform.of(model({"RotationOrder": [0]}))
+    assert mt.order == 0 and isinstance(mt.inherit, int)
+    assert rest_locals([mt]).tobytes() == rest_locals([xyz]).tobytes()
+    assert ModelTransform.of(model({"RotationOrder": [4.9]})).order == 4

@@ -10,6 +10,7 @@ The geometric transform ``G = Tgeo Rgeo Sgeo`` belongs to the geometry only (not
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -149,6 +150,14 @@ _VECTORS_INACTIVE: tuple[tuple[str | None, float], ...] = tuple(
 """``_VECTORS`` where RotationActive is off: no Pre / Post rotation read (None is no property's name: zeros)."""
 
 
+def _enum(value: Any) -> int:
+    """An enum property as an int (a float's integer part): 0 where it is not a number, or not a finite one (a NaN
+    or infinite RotationOrder / InheritType was a ValueError / OverflowError)."""
+    if isinstance(value, int) or (isinstance(value, float) and math.isfinite(value)):
+        return int(value)
+    return 0
+
+
 @dataclass
 class ModelTransform:
     """The static transform properties of one Model (degrees for rotations)."""
@@ -183,11 +192,9 @@ class ModelTransform:
                 flat += [float(v) if isinstance(v, (int, float)) else default for v in vals[:3]]
         rows = np.array(flat, np.float64).reshape(-1, 3)
         t, r, s, pre, post, ro, rp, so, sp, gt, gr, gs = rows  # (one array, its rows: one conversion, not twelve)
-        order = model.prop("RotationOrder", 0)
-        order = int(order) if isinstance(order, (int, float)) and active else 0
-        inherit = model.prop("InheritType", 0)
-        return cls(t, r, s, pre, post, ro, rp, so, sp, order, int(inherit) if isinstance(inherit, (int, float)) else 0,
-                   gt, gr, gs)
+        order = _enum(model.prop("RotationOrder", 0)) if active else 0
+        order = order if 0 <= order < len(ORDERS) else 0  # (one past the orders is read as XYZ everywhere)
+        return cls(t, r, s, pre, post, ro, rp, so, sp, order, _enum(model.prop("InheritType", 0)), gt, gr, gs)
 
     def local(self, t: np.ndarray | None = None, r: np.ndarray | None = None, s: np.ndarray | None = None) -> np.ndarray:
         """(n, 4, 4) local matrices for (n, 3) translations, rotations (degrees), scales (defaults: the rest values)."""
