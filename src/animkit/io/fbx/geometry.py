@@ -94,7 +94,8 @@ def fan(c: Corners) -> tuple[np.ndarray, np.ndarray]:
 
 @dataclass
 class LayerSpec:
-    """One layer element's values: ``data`` (D + 1, width) with a zero row last, its mapping, its index table."""
+    """One layer element's values: ``data`` (D, width), its mapping, its index table; row D (one past the last)
+    stands for a missing value, zero (``_values``)."""
 
     data: np.ndarray
     mapping: str
@@ -103,19 +104,26 @@ class LayerSpec:
 
 def _layer_spec(le: FBXNode, names: tuple[str, ...], width: int, where: Where) -> LayerSpec | None:
     """The values, mapping and index table of one layer element; None when it has no data."""
-    data_node = next((le.child(n) for n in names[:-2] if le.child(n) is not None), None)
+    kids: dict[str, FBXNode] = {}  # the first child of each name (``le.child``'s), found in one pass
+    for k in le.children:
+        if k.name not in kids:
+            kids[k.name] = k
+    data_node = next((kids[n] for n in names[:-2] if n in kids), None)
     data = array_of(data_node, np.float64, where, le.name)
     if data.size == 0:
         return None
     if data.shape[0] % width:
         raise where.error(f"{le.name}: {data.shape[0]} values are not rows of {width}", le.where)
-    data = np.concatenate([data.reshape(-1, width), np.zeros((1, width))])
-    mapping = MAPPINGS.get(str(_text(le, "MappingInformationType")), None)
+    data = data.reshape(-1, width)
+    mapping_node = kids.get("MappingInformationType")
+    given = mapping_node.scalar("") if mapping_node is not None else ""  # (_text's)
+    mapping = MAPPINGS.get(str(given), None)
     if mapping is None or mapping == "edge":
-        raise where.error(f"{le.name}: mapping {_text(le, 'MappingInformationType')!r} is not supported", le.where)
-    index_node = next((le.child(n) for n in names[-2:] if le.child(n) is not None), None)
+        raise where.error(f"{le.name}: mapping {given!r} is not supported", le.where)
+    index_node = next((kids[n] for n in names[-2:] if n in kids), None)
+    reference = kids.get("ReferenceInformationType")
     table = None
-    if str(_text(le, "ReferenceInformationType")).startswith("Index") and index_node is not None:
+    if str(reference.scalar("") if reference is not None else "").startswith("Index") and index_node is not None:
         table = array_of(index_node, np.int64, where, le.name)
     return LayerSpec(data, mapping, table)
 
@@ -128,9 +136,17 @@ def _layer_index(spec: LayerSpec, le: FBXNode, c: Corners, where: Where) -> np.n
         else np.zeros(n, np.int64)
     if spec.table is not None:
         m = _take(spec.table, m, le, where, "index")
-    if m.size and int(m.max()) >= data.shape[0] - 1:
-        raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0] - 1} entries", le.where)
-    return np.where(m >= 0, m, data.shape[0] - 1)  # _take of arange(D): m itself, D (the zero row) for -1
+    if m.size and int(m.max()) >= data.shape[0]:
+        raise where.error(f"{le.name}: value {int(m.max())} past its {data.shape[0]} entries", le.where)
+    return np.where(m >= 0, m, data.shape[0])  # _take of arange(D): m itself, D (the zero row) for -1
+
+
+def _values(data: np.ndarray, rows: np.ndarray, indexed: bool = True) -> np.ndarray:
+    """``data`` (D, width) rows ``rows``, row D a zero row (the data copied with one only where a row asks for it:
+    only an index table's -1 does, so never where the layer is not ``indexed``)."""
+    if indexed and rows.size and int(rows.max()) >= data.shape[0]:
+        data = np.concatenate([data, np.zeros((1, data.shape[1]))])
+    return data.take(rows, axis=0)
 
 
 def _take(table: np.ndarray, m: np.ndarray, le: FBXNode, where: Where, what: str, missing: int = -1) -> np.ndarray:
@@ -218,7 +234,7 @@ def _read_mesh_compiled(geo: Obj, where: Where) -> MeshData | None:
         return None
     block = np.empty((11 + k) * n, np.int64)
     got = _COMPILED_MESH(np.ascontiguousarray(pvi), positions.shape[0],
-                         [(_CODES[spec.mapping], spec.table, spec.data.shape[0] - 1) for _, _, spec, _ in layers],
+                         [(_CODES[spec.mapping], spec.table, spec.data.shape[0]) for _, _, spec, _ in layers],
                          (3, None) if mat is None else (_CODES.get(mat[0], 2), mat[1]), block, True)
     if got is None:
         return None
@@ -239,20 +255,24 @@ def _split(positions: np.ndarray, c: Corners, layers: _Layers, columns: list[np.
     and ``material``, where found already."""
     columns = [*columns, material]
     report: dict[str, int] = {}
-    if (c.sizes > 3).any():  # (fix_concave returns the fans of triangles alone as they are)
+    dropped = int(np.count_nonzero(c.sizes < 3))
+    # a polygon past 3 corners fans into 2 or more triangles, one of 3 into one, the dropped ones into none: one
+    # past 3 exists where the fans are not one triangle a kept polygon (fix_concave returns triangles as they are)
+    if tri.shape[0] != c.sizes.shape[0] - dropped:
         tri = concave_fixed(positions, c, tri, report, compiled)
     first, inverse = unique_corners(columns) if unique is None else unique
-    report["dropped_polygons"] = int(np.count_nonzero(c.sizes < 3))
+    report["dropped_polygons"] = dropped
     # (gathers by take: the values of fancy indexing, several times faster)
     points = c.points.take(first)
     out = MeshData(positions.take(points, axis=0), points, inverse.take(tri), material.take(c.starts.take(face))
                    if face.size else np.zeros(0, np.int64), num_points=positions.shape[0], report=report)
     for (kind, le, spec, _), index in zip(layers, columns[1:], strict=False):
-        values = spec.data.take(index.take(first), axis=0)
+        values = _values(spec.data, index.take(first), spec.table is not None)
         if kind == "normal":
             out.normals = values
-        elif kind == "uv":
-            out.uvs.append((str(_text(le, "Name")), np.stack([values[:, 0], 1.0 - values[:, 1]], axis=1)))
+        elif kind == "uv":  # v flipped in place: ``values`` is the take's own array
+            values[:, 1] = 1.0 - values[:, 1]
+            out.uvs.append((str(_text(le, "Name")), values))
         else:
             out.colors = values
     return out
