@@ -557,14 +557,17 @@ PyMODINIT_FUNC PyInit__numtext(void) {
  * their quoted attribute values) and, in the content of a start tag named float_array, int_array, p, v or vcount
  * (no prefix, not empty-element), finds a run of number bytes ``[0-9+-.eE]`` and XML blanks that reaches that
  * element's end tag (``</name>``, blanks allowed before ``>``) and is at least ``min_run`` bytes long.  In
- * ``stripped`` each such run is replaced by ``marker`` followed by the run's number (0, 1, ...) in decimal, and every
- * default namespace declaration (an attribute ``xmlns``) is left out; ``runs``: native int64 (start, end) offsets of
- * the runs in ``data``, two a run; ``breaks``: native int64 (at, count) pairs, one for each cut-out piece (a run, or
- * a namespace declaration with the blanks before it) that holds line ends: ``at`` its offset in ``stripped``,
+ * ``stripped`` each such run is replaced by ``marker`` followed by the run's number (0, 1, ...) in decimal, every
+ * default namespace declaration (an attribute ``xmlns``) is left out, and so is every tail of blanks only: the blanks
+ * after an end tag or an empty-element tag up to the next start or end tag (not a comment, CDATA section or processing
+ * instruction: the whole tail, which the loader never reads; the element's tail is then None); ``runs``: native int64
+ * (start, end) offsets of the runs in ``data``, two a run; ``breaks``: native int64 (at, count) pairs, one for each
+ * cut-out piece (a run, a tail, or a namespace declaration with the blanks before it) that holds line ends: ``at`` its
+ * offset in ``stripped``,
  * ``count`` its line ends as expat counts them (CR LF, CR and LF one each), so that a line of ``stripped`` is found
  * again in ``data`` without it (``reader.element_line``).  Expat then reads ``stripped`` into the same tree as ``data`` less the runs'
- * text (a run holds no markup and no reference: its text is its bytes, line ends normalized) and with no namespace
- * on any tag (no tag has a prefix, and no default namespace is declared any more).
+ * text (a run holds no markup and no reference: its text is its bytes, line ends normalized) and the blank tails,
+ * and with no namespace on any tag (no tag has a prefix, and no default namespace is declared any more).
  *
  * None (the caller reads ``data`` as it is) where the lexer would have to guess: a tag name with a prefix (``:``),
  * markup not closed, ``<!`` other than a comment or CDATA section, an attribute without ``=`` and a quoted value,
@@ -643,6 +646,15 @@ static const unsigned char *dae_find(const unsigned char *s, Py_ssize_t from, Py
     return NULL;
 }
 
+/* The end of a tail of blanks at i (just past an end tag or an empty-element tag) that reaches a start or end tag:
+ * dae_strip cuts it out; i where there is none. */
+static Py_ssize_t dae_tail(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
+    Py_ssize_t j = i;
+    while (j < n && dae_blank(s[j])) j++;
+    if (j == i || j + 1 >= n || s[j] != '<' || s[j + 1] == '!' || s[j + 1] == '?') return i;
+    return j;
+}
+
 static PyObject *dae_strip(PyObject *self, PyObject *args) {
     (void)self;
     Py_buffer data, marker;
@@ -660,6 +672,15 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
     if (!out) goto done;
     unsigned char *o = (unsigned char *)PyBytes_AS_STRING(out);
 #define DAE_COPY(upto) do { memcpy(o + w, s + copied, (size_t)((upto) - copied)); w += (upto) - copied; copied = (upto); } while (0)
+/* an element has just ended at i: its tail of blanks, if it has one that dae_tail cuts, left out */
+#define DAE_TAIL() do { \
+        Py_ssize_t tail = dae_tail(s, i, n); \
+        if (tail > i) { \
+            DAE_COPY(i); \
+            if ((ends = dae_line_ends(s, i, tail)) && dae_pair(&breaks, &nbreaks, &breaks_cap, w, ends) < 0) goto done; \
+            copied = i = tail; \
+        } \
+    } while (0)
     Py_ssize_t i = 0;
     for (;;) {
         const unsigned char *lt = i < n ? memchr(s + i, '<', (size_t)(n - i)) : NULL;
@@ -687,6 +708,7 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
             const unsigned char *gt = memchr(s + i, '>', (size_t)(n - i));
             if (!gt) goto other;
             i = gt - s + 1;
+            DAE_TAIL();
             continue;
         }
         /* a start tag: its name, its attributes, then > or /> */
@@ -727,6 +749,7 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
         if (s[p] == '/') {  /* an empty element */
             if (p + 1 >= n || s[p + 1] != '>') goto other;
             i = p + 2;
+            DAE_TAIL();
             continue;
         }
         i = p + 1;  /* after the > */
@@ -750,8 +773,10 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
         w += sprintf((char *)o + w, "%zd", nruns - 1);  /* (the run's number: dae_pair has counted it) */
         copied = end;
         i = gt + 1;
+        DAE_TAIL();
     }
     DAE_COPY(n);
+#undef DAE_TAIL
 #undef DAE_COPY
     if (_PyBytes_Resize(&out, w) < 0) goto done;  /* (frees out on failure) */
     static const char none[1] = "";

@@ -1,9 +1,9 @@
 """``xmlsafe.parse_document`` (number runs cut out by the compiled ``dae_strip`` before expat reads the document)
-gives the tree ``parse_xml`` (expat on the whole document, the reference) gives: the same tags, attributes, tails,
-and texts through ``Cut.text``; the same FormatError where the document is not well-formed; the same Scene,
-bit for bit, from every corpus file; on corpus documents and on random edits of them (comments, CDATA, processing
-instructions, prefixed tags, namespace declarations, quotes and ``>`` in attribute values, CR line ends, broken
-markup, words that are not numbers inside the runs)."""
+gives the tree ``parse_xml`` (expat on the whole document, the reference) gives: the same tags, attributes, tails
+(but for tails of blanks only, left out) and texts through ``Cut.text``; the same FormatError where the document is
+not well-formed; the same Scene, bit for bit, from every corpus file; on corpus documents and on random edits of
+them (comments, CDATA, processing instructions, prefixed tags, namespace declarations, quotes and ``>`` in attribute
+values, CR line ends, broken markup, words that are not numbers inside the runs)."""
 
 from __future__ import annotations
 
@@ -37,14 +37,15 @@ def document(path: Path) -> bytes:
 
 
 def outcome(parse, data: bytes) -> object:
-    """The tree as (tag, attributes, text, tail) rows in document order, or the FormatError's message and line."""
+    """The tree as (tag, attributes, text, tail) rows in document order, or the FormatError's message and line; a tail
+    of blanks only reads as None (``dae_strip`` leaves those between tags out: no code reads a tail)."""
     try:
         got = parse(data)
     except FormatError as err:
         return ("error", str(err), err.line, err.offset)
     root, cut = got if isinstance(got, tuple) else (got, None)
-    return [(el.tag, dict(el.attrib), xmlsafe.as_text(cut.text(el)) if cut is not None else el.text or "", el.tail)
-            for el in root.iter()]
+    return [(el.tag, dict(el.attrib), xmlsafe.as_text(cut.text(el)) if cut is not None else el.text or "",
+             el.tail if el.tail and el.tail.strip(" \t\r\n") else None) for el in root.iter()]
 
 
 def runs_cut(data: bytes) -> int:
@@ -407,3 +408,23 @@ def test_collada_loads_the_same_with_and_without_the_size_hints(count: str, tria
         assert hinted == plain
     else:
         assert same_records(hinted, plain)
+
+
+def test_blank_tails_between_tags_are_left_out_and_lines_kept() -> None:
+    """``dae_strip`` leaves out a tail of blanks that runs from an end tag or an empty-element tag to the next start
+    or end tag (LF, CR LF, lone CR: each line end kept in ``breaks``), and nothing else: a text of blanks after a start
+    tag, and a tail that reaches a comment, CDATA section, processing instruction or other text, stay."""
+    from animkit.io.collada.reader import element_line
+
+    data = (b'<COLLADA>\n  <a/>\r\n  <b>x</b> \r <c> </c><d/> <!--k--> <e/>\t<?p q?><f/> y <g/>'
+            b'<![CDATA[z]]><h/>\n</COLLADA>')
+    root, cut = xmlsafe.parse_document(data)
+    assert cut is not None
+    assert cut.stripped == (b'<COLLADA>\n  <a/><b>x</b><c> </c><d/> <!--k--> <e/>\t<?p q?><f/> y <g/>'
+                            b'<![CDATA[z]]><h/></COLLADA>')
+    assert list(memoryview(cut.breaks).cast("q")) == [16, 1, 24, 1, cut.stripped.index(b"</COLLADA>"), 1]
+    whole = xmlsafe.parse_xml(data)
+    for el, ref in zip(root.iter(), whole.iter(), strict=True):
+        assert (el.tag, el.text) == (ref.tag, ref.text)
+        assert el.tail == (ref.tail if el.tag in ("d", "e", "f", "g") else None)
+        assert element_line(root, el, cut.stripped, cut.breaks) == element_line(whole, ref, data)

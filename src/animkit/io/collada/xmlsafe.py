@@ -17,8 +17,9 @@ bytes of tree per byte).
 
 ``parse_document(data)``: the same tree, faster (what the loader uses): the compiled ``_numtext.dae_strip`` first
 cuts the long number runs (``float_array``, ``int_array``, ``p``, ``v``, ``vcount`` texts of numbers and blanks,
-``MIN_RUN`` bytes and more) out of the document and leaves out its default namespace declarations, so expat reads a
-few KB of markup; ``Cut`` gives the elements' texts back from the file's bytes (``Cut.numbers``: read in place by
+``MIN_RUN`` bytes and more) out of the document and leaves out its default namespace declarations and the tails of
+blanks only between tags (no code reads a tail: an element's ``tail`` is then None), so expat reads a few KB of
+markup; ``Cut`` gives the elements' texts back from the file's bytes (``Cut.numbers``: read in place by
 ``_numtext.dae_numbers``, exactly as ``numtext.decimals`` reads them).  Where the cut document is not one expat
 reads, the original is read as ``parse_xml`` reads it, so errors are expat's own on the file.
 
