@@ -297,6 +297,19 @@ def test_skin_joints_by_sid_bind_shape_and_influences() -> None:
     assert mesh.joints[row[(0.0, 1.0, 0.0)], 0] == 2  # the holder node, rigidly
 
 
+def test_a_missing_joint_with_a_singular_inverse_bind_is_a_format_error() -> None:
+    """A joint that names no node is put at its bind pose, the inverse of its inverse bind matrix: a singular one
+    is the controller's FormatError, with its line (was numpy's LinAlgError, found by the dae fuzz target)."""
+    ibm = np.stack([np.eye(4), np.zeros((4, 4))])
+    skin = w.skin("sk", "quad", ["j_root", "ghost"], ibm, [1, 1, 1, 1], [0, 0, 1, 0, 0, 0, 1, 0], [1.0])
+    nodes = ('<node id="rootbone" sid="j_root" type="JOINT"/><node id="holder"><instance_controller url="#sk">'
+             "<skeleton>#rootbone</skeleton></instance_controller></node>")
+    with pytest.raises(animkit.FormatError, match="joint 'ghost' names no node, and its inverse bind matrix is singular"
+                       ) as err:
+        load(w.document(geometries=quad_geometry(), controllers=skin, nodes=nodes))
+    assert err.value.line is not None
+
+
 def test_skinned_vertex_follows_its_joint() -> None:
     scene = load(skinned_doc(w.animation("a", "armbone/r.ANGLE", [0.0, 1.0], [0.0, 90.0], "LINEAR")))
     frame = animkit.evaluate(scene, 0, 1.0)
@@ -658,6 +671,40 @@ def test_batched_local_matrices_are_the_products_of_each_stack() -> None:
         for t in nd.transforms:
             want = want @ element_matrices(t.kind, t.values[None, :])[0]
         np.testing.assert_allclose(m, want, rtol=1e-12, atol=1e-12)
+
+
+def test_rotate_matrices_are_the_quaternion_path_bit_for_bit() -> None:
+    """``animation._rotations`` (few rotate elements: Python floats past NumPy's norm, sin and cos) gives exactly the
+    bits of ``quat_to_matrix3(quat_from_axis_angle(...))``, signed zeros included: zero angles and axes, -0, big
+    angles, and more rows than ``FEW_ROTATIONS`` (the NumPy path itself)."""
+    from animkit.io.collada.animation import FEW_ROTATIONS, _rotations
+
+    rng = np.random.default_rng(11)
+    for _ in range(3000):
+        v = rng.standard_normal((int(rng.integers(1, FEW_ROTATIONS + 3)), 4)) * rng.choice([1e-3, 1.0, 1e5])
+        special = rng.random(v.shape) < 0.3
+        v[special] = rng.choice([0.0, -0.0, 1.0, 90.0, -180.0, 720.0], int(special.sum()))
+        want = quat_to_matrix3(quat_from_axis_angle(v[:, :3], np.radians(v[:, 3])))
+        got = _rotations(v)
+        assert got.shape == want.shape and got.dtype == want.dtype
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))
+
+
+def test_reader_integer_fast_path_keeps_every_answer() -> None:
+    """``Reader.integer``'s plain-digits shortcut gives what its checks give, and every other text still gets them."""
+    from xml.etree.ElementTree import Element
+
+    from animkit.errors import FormatError
+    from animkit.io.collada.reader import Reader
+
+    r = Reader(Element("COLLADA"), "x.dae")
+    for text, low, want in [("0", 0, 0), ("0012", 0, 12), (" 7 ", 0, 7), ("+5", 0, 5), ("999999999999", 0, 999999999999),
+                            ("1", 1, 1)]:
+        assert r.integer(Element("a", count=text), "count", low=low) == want
+    for text, low in [("0", 1), ("-1", 0), ("1099511627777", 0), ("\u00b2", 0), ("1.5", 0), ("", 0), ("12a", 0)]:
+        with pytest.raises(FormatError):
+            r.integer(Element("a", count=text), "count", low=low)
+    assert r.integer(Element("a"), "count", 3) == 3
 
 
 def test_continuous_runs_is_continuous_of_each_run() -> None:

@@ -48,6 +48,7 @@ from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
 from animkit.scene.model import Interpolation
 from animkit.scene.transforms import (
+    _q2m_row,
     compose,
     cross3,
     decompose,
@@ -242,12 +243,33 @@ def element_matrices(kind: str, v: np.ndarray) -> np.ndarray:
     elif kind == "scale":
         m[:, 0, 0], m[:, 1, 1], m[:, 2, 2] = v[:, 0], v[:, 1], v[:, 2]
     elif kind == "rotate":
-        m[:, :3, :3] = quat_to_matrix3(quat_from_axis_angle(v[:, :3], np.radians(v[:, 3])))
+        m[:, :3, :3] = _rotations(v)
     elif kind == "matrix":
         m = v.reshape(-1, 4, 4).copy()
     elif kind == "lookat":
         m = _lookat(v)
     return m  # skew: identity (reported by convert)
+
+
+FEW_ROTATIONS = 64
+"""``rotate`` elements up to which ``_rotations`` computes in Python floats (a node stack holds a few each)."""
+
+
+def _rotations(v: np.ndarray) -> np.ndarray:
+    """(T, 3, 3) of ``rotate`` elements' (T, 4) axis and degrees: ``quat_to_matrix3(quat_from_axis_angle(axis,
+    np.radians(degrees)))``; up to ``FEW_ROTATIONS`` of them past the axis length and the sine and cosine in Python floats (the
+    same operations, so the same bits, without the NumPy calls of each step)."""
+    axis = v[:, :3]
+    if not 0 < v.shape[0] <= FEW_ROTATIONS:
+        return quat_to_matrix3(quat_from_axis_angle(axis, np.radians(v[:, 3])))
+    half = 0.5 * np.radians(v[:, 3])[:, None]  # (as quat_from_axis_angle: the same arrays to norm, sin and cos)
+    lengths, sines, cosines = norm(axis, axis=-1, keepdims=True), np.sin(half), np.cos(half)
+    rows = []
+    for (x, y, z), (n,), (sin,), (cos,) in zip(axis.tolist(), lengths.tolist(), sines.tolist(), cosines.tolist(),
+                                                strict=True):
+        n = n if n > 0 else 1.0
+        rows.append(_q2m_row(x / n * sin, y / n * sin, z / n * sin, cos))
+    return np.array(rows)
 
 
 def _lookat(v: np.ndarray) -> np.ndarray:

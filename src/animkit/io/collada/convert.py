@@ -77,14 +77,16 @@ def local_matrices(nodes: list[NodeDef]) -> np.ndarray:
     for kind, at in kinds.items():
         elements[at] = element_matrices(kind, np.array([flat[i].values for i in at]))
     m = identities((len(nodes),))
-    if flat:
-        order = np.argsort(-lengths, kind="stable")
-        first = (np.cumsum(lengths) - lengths)[order]
-        deep = np.searchsorted(-lengths[order], -np.arange(int(lengths.max())), side="left")  # nodes deeper than p
-        for p, count in enumerate(deep.tolist()):
-            rows = order[:count]
-            m[rows] = m[rows] @ elements[first[:count] + p]
-    return m
+    if not flat:
+        return m
+    order = np.argsort(-lengths, kind="stable")
+    first = (np.cumsum(lengths) - lengths)[order]
+    deep = np.searchsorted(-lengths[order], -np.arange(int(lengths.max())), side="left")  # nodes deeper than p
+    for p, count in enumerate(deep.tolist()):  # (m in the sorted order: the nodes this deep are a prefix of it)
+        m[:count] = m[:count] @ elements.take(first[:count] + p, axis=0)
+    out = np.empty_like(m)
+    out[order] = m
+    return out
 
 
 def local_trs(matrices: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -362,7 +364,12 @@ class Builder:
             found = self.find_joint(name, skin.joints_by_id, inst.skeletons)
             if found is None:
                 self.report["missing_joints"].append(name)
-                found = self.add_node(name, 0, np.linalg.inv(skin.inverse_binds[j]), {"kind": "collada_missing_joint"})
+                try:
+                    bind = np.linalg.inv(skin.inverse_binds[j])
+                except np.linalg.LinAlgError:
+                    raise FormatError(f"<controller id={skin.id!r}>: joint {name[:60]!r} names no node, and its inverse "
+                                      "bind matrix is singular (no bind pose to put it at)", self.path) from None
+                found = self.add_node(name, 0, bind, {"kind": "collada_missing_joint"})
             joints.append(found)
         table_j, table_w, dropped = influence_tables(skin, len(joints))
         self.report["bind_shape_influences_dropped"] += dropped

@@ -280,7 +280,8 @@ def _instances(r: Reader, el: Element) -> list[Instance]:
             continue
         inst = Instance(c.tag[len("instance_"):], r.ref(c.get("url"), c), c.get("name", ""))
         inst.skeletons = [r.ref(s.text, s) for s in children(c, "skeleton") if (s.text or "").strip()]
-        for m in c.iterfind("bind_material/technique_common/instance_material"):
+        for m in (m for b in c if b.tag == "bind_material" for t in b if t.tag == "technique_common" for m in t
+                  if m.tag == "instance_material"):  # (c.iterfind("bind_material/technique_common/instance_material"))
             inst.materials[m.get("symbol", "")] = r.ref(m.get("target"), m)
         out.append(inst)
     return out

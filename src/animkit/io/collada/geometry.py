@@ -309,14 +309,27 @@ def build_part(geom: Geometry, prim: Primitive, path: SourcePath) -> Part | None
 def _attributes(part: Part, by_semantic: dict[str, list[tuple[Input, np.ndarray]]]) -> None:
     if "NORMAL" in by_semantic:
         part.normals = by_semantic["NORMAL"][0][1][:, :3]
-    sets = sorted(by_semantic.get("TEXCOORD", []), key=lambda x: x[0].set)
-    flipped = [(i.set, np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])) for i, uv in sets if uv.shape[1] >= 2]
+    sets = by_semantic.get("TEXCOORD", [])
+    if len(sets) > 1:
+        sets = sorted(sets, key=lambda x: x[0].set)
+    flipped = [(i.set, _flip_v(uv)) for i, uv in sets if uv.shape[1] >= 2]
     if flipped:
         part.uvs = flipped[0][1]
         part.uv_sets = flipped[1:]
     if "COLOR" in by_semantic:
         c = by_semantic["COLOR"][0][1]
-        part.colors = np.column_stack([c[:, :3], c[:, 3] if c.shape[1] > 3 else np.ones(c.shape[0])])
+        rgba = np.empty((c.shape[0], 4), c.dtype)  # (np.column_stack of RGB and A, or 1, without its overhead)
+        rgba[:, :3] = c[:, :3]
+        rgba[:, 3] = c[:, 3] if c.shape[1] > 3 else 1.0
+        part.colors = rgba
+
+
+def _flip_v(uv: np.ndarray) -> np.ndarray:
+    """(V, 2) of s and 1 - t (``np.column_stack([uv[:, 0], 1.0 - uv[:, 1]])``, without its overhead)."""
+    out = np.empty((uv.shape[0], 2), uv.dtype)
+    out[:, 0] = uv[:, 0]
+    np.subtract(1.0, uv[:, 1], out=out[:, 1])
+    return out
 
 
 # -- concave polygons ---------------------------------------------------------------------------

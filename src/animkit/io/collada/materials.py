@@ -113,7 +113,7 @@ def _texture_image(effect: Element, texture: str) -> str:
 
 def read_effect(r: Reader, el: Element) -> EffectDef:
     out = EffectDef()
-    technique = el.find("profile_COMMON/technique")
+    technique = next((t for c in el if c.tag == "profile_COMMON" for t in c if t.tag == "technique"), None)
     shader = next((c for c in technique if c.tag in SHADERS), None) if technique is not None else None
     if shader is None:
         return out

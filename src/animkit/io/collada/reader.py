@@ -8,6 +8,7 @@ and the element (``<source id='...'>``).
 
 from __future__ import annotations
 
+import math
 import re
 import warnings
 from dataclasses import dataclass
@@ -20,6 +21,7 @@ from animkit.errors import FormatError, SourcePath
 from animkit.io.collada.xmlsafe import Cut, as_text, describe
 from animkit.io.numtext import decimals
 
+_SUM = np.add.reduce
 ARRAYS = ("float_array", "Name_array", "IDREF_array", "SIDREF_array", "int_array", "bool_array")
 
 
@@ -66,6 +68,8 @@ class Reader:
 
     def integer(self, el: Element, attr: str, default: int | None = None, low: int = 0) -> int:
         text = el.get(attr)
+        if text is not None and len(text) < 13 and text.isascii() and text.isdigit() and int(text) >= low:
+            return int(text)  # (plain digits, fewer than 13: below 2**40; else the checks below, their errors)
         if text is None:
             if default is None:
                 raise self.error(el, f"has no {attr!r} attribute")
@@ -84,7 +88,7 @@ class Reader:
         values = self.numbers(el, False, hint if expect is None else expect)
         if values is None:  # (the compiled scan has just said no)
             values = self._floats_past_scan(el, as_text(self.text(el)))
-        if not np.isfinite(values).all():
+        if not math.isfinite(_SUM(values)) and not np.isfinite(values).all():  # (a finite sum: every number finite)
             raise self.error(el, "holds a non-finite number")
         if expect is not None and values.shape[0] != expect:
             raise self.error(el, f"holds {values.shape[0]} numbers, {expect} expected")
@@ -241,8 +245,13 @@ def child(el: Element, tag: str) -> Element | None:
 def read_source(r: Reader, el: Element) -> Source:
     """A ``<source>``: its array read through the accessor (count, stride, offset, named params)."""
     sid = el.get("id", "")
-    accessor = next((a for tc in el if tc.tag == "technique_common" for a in tc if a.tag == "accessor"), None)
-    array = next((c for c in el if c.tag in ARRAYS), None)
+    accessor: Element | None = None  # the first accessor of a technique_common
+    array: Element | None = None  # the first array
+    for c in el:
+        if c.tag in ARRAYS:
+            array = c if array is None else array
+        elif accessor is None and c.tag == "technique_common":
+            accessor = child(c, "accessor")
     if accessor is not None and accessor.get("source"):
         target = r.ids.get(r.ref(accessor.get("source"), accessor))
         array = target if target is not None and target.tag in ARRAYS else array
