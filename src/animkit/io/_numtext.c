@@ -646,12 +646,13 @@ static const unsigned char *dae_find(const unsigned char *s, Py_ssize_t from, Py
     return NULL;
 }
 
-/* The end of a tail of blanks at i (just past an end tag or an empty-element tag) that reaches a start or end tag:
- * dae_strip cuts it out; i where there is none. */
-static Py_ssize_t dae_tail(const unsigned char *s, Py_ssize_t i, Py_ssize_t n) {
-    Py_ssize_t j = i;
-    while (j < n && dae_blank(s[j])) j++;
+/* The end of a tail of blanks at i (just past an end tag or an empty-element tag) that reaches a start or end tag,
+ * which dae_strip cuts out, with its line ends as dae_line_ends counts them in *ends; i where there is none. */
+static Py_ssize_t dae_tail(const unsigned char *s, Py_ssize_t i, Py_ssize_t n, Py_ssize_t *ends) {
+    Py_ssize_t j = i, count = 0;
+    for (; j < n && dae_blank(s[j]); j++) count += s[j] == '\n' || (s[j] == '\r' && (j + 1 == n || s[j + 1] != '\n'));
     if (j == i || j + 1 >= n || s[j] != '<' || s[j + 1] == '!' || s[j + 1] == '?') return i;
+    *ends = count;
     return j;
 }
 
@@ -674,10 +675,10 @@ static PyObject *dae_strip(PyObject *self, PyObject *args) {
 #define DAE_COPY(upto) do { memcpy(o + w, s + copied, (size_t)((upto) - copied)); w += (upto) - copied; copied = (upto); } while (0)
 /* an element has just ended at i: its tail of blanks, if it has one that dae_tail cuts, left out */
 #define DAE_TAIL() do { \
-        Py_ssize_t tail = dae_tail(s, i, n); \
+        Py_ssize_t tail = dae_tail(s, i, n, &ends); \
         if (tail > i) { \
             DAE_COPY(i); \
-            if ((ends = dae_line_ends(s, i, tail)) && dae_pair(&breaks, &nbreaks, &breaks_cap, w, ends) < 0) goto done; \
+            if (ends && dae_pair(&breaks, &nbreaks, &breaks_cap, w, ends) < 0) goto done; \
             copied = i = tail; \
         } \
     } while (0)
