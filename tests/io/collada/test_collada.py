@@ -853,3 +853,24 @@ def test_a_skin_of_a_missing_geometry_names_its_controller_line() -> None:
     err = bad(text)
     assert "<controller id='sk'> names <geometry id='ghost'>, which is not in the file" in str(err), err
     assert err.line == text[:text.index('<controller id="sk"')].count("\n") + 1
+
+
+@pytest.mark.parametrize("native", [True, False])
+def test_a_run_of_blanks_holds_no_numbers(native: bool, monkeypatch: pytest.MonkeyPatch) -> None:
+    """An element whose text is blanks only (spaces, tabs, line ends) holds no numbers, as an empty one: NumPy's text
+    parser, which reads what the compiled scan declines, read it as [-1.0] (floats) or [0] (indices)."""
+    from xml.etree.ElementTree import Element
+
+    from animkit.io.collada import reader
+
+    if not native:
+        monkeypatch.setattr(reader, "_numbers", lambda el, integer, hint=-1: None)
+    r = reader.Reader(Element("COLLADA"), "x.dae")
+    for text in ("", " ", "\n \t ", "\r\n"):
+        el = Element("float_array")
+        el.text = text
+        floats, ints = r.floats(el), r.ints(el)
+        assert floats.shape == (0,) and floats.dtype == np.float64 and ints.shape == (0,) and ints.dtype == np.int64
+    el = Element("float_array")
+    el.text = " 1.5 "
+    assert r.floats(el).tolist() == [1.5] and r.floats(el, 1).tolist() == [1.5]

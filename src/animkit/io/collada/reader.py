@@ -211,7 +211,10 @@ def count_hint(el: Element, times: int = 1) -> int:
 
 
 def _fromstring(text: str, dtype: type) -> np.ndarray | None:
-    """Numbers past the compiled scan: NumPy's C parser, None when any word is not a number."""
+    """Numbers past the compiled scan: NumPy's C parser, None when any word is not a number; none of a text of
+    blanks (NumPy's parser reads one as a -1.0 or a 0)."""
+    if not text.split():
+        return np.zeros(0, dtype)
     with warnings.catch_warnings():
         warnings.simplefilter("error", DeprecationWarning)
         try:
