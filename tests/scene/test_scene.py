@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
 import pytest
 
@@ -163,6 +165,48 @@ def test_resolve_inside_follows_links_only_to_inside_and_shares_listings(tmp_pat
     assert [resolve_inside(model, n, (".tga",), ("real",), listings=shared) for n in names] == \
         [resolve_inside(model, n, (".tga",), ("real",)) for n in names]
     assert set(shared.folders) == {str(model.resolve()), str(model.resolve() / "real"), str(model.resolve() / "alias")}
+
+
+def test_settled_listings_are_kept_across_loads_and_read_again_when_the_folder_changes(tmp_path, monkeypatch):
+    """A folder listed once its times are settled keeps its listing for the next loads (one stat, no scan) until
+    its inode, mtime or ctime moves: a file added, or a file swapped for a link out of the root, is seen by the next
+    load (the mtime set apart by utime here, so the test does not depend on the clock's tick)."""
+    from animkit.io import paths
+
+    model = tmp_path / "model"
+    model.mkdir()
+    (model / "skin.tga").write_bytes(b"x")
+    (tmp_path / "outside.tga").write_bytes(b"x")
+    folder = str(model.resolve())
+    assert paths.settled_listing(folder) == {"skin.tga": ("skin.tga", False)}
+    assert folder not in paths._KEPT  # just made: not settled, listed afresh each load
+    monkeypatch.setattr(paths, "SETTLED_NS", 0)
+    kept = paths.settled_listing(folder)
+    assert paths._KEPT[folder][1] is kept and paths.settled_listing(folder) is kept  # kept: the same listing
+    (model / "face.jpg").write_bytes(b"x")
+    os.utime(model, ns=(1, 1))
+    assert paths.settled_listing(folder) == {"skin.tga": ("skin.tga", False), "face.jpg": ("face.jpg", False)}
+    assert resolve_inside(model, "face.jpg") == model.resolve() / "face.jpg"
+    (model / "skin.tga").unlink()
+    (model / "skin.tga").symlink_to(tmp_path / "outside.tga")
+    os.utime(model, ns=(2, 2))
+    assert resolve_inside(model, "skin.tga") is None  # the link out is seen, and refused
+    assert paths.settled_listing(str(tmp_path / "missing")) == {}
+    monkeypatch.setattr(paths, "LISTINGS_KEPT", 1)
+    paths.settled_listing(str(tmp_path))
+    assert list(paths._KEPT) == [str(tmp_path)]  # full: emptied before the next is kept
+
+
+def test_array_defaults_are_each_objects_own():
+    """Material, Mesh and Skin array defaults (copies of module constants) are fresh, writable, of the old values."""
+    a, b = animkit.Material(), animkit.Material()
+    a.base_color[0] = 0.5
+    assert b.base_color.tolist() == [1.0, 1.0, 1.0, 1.0] and animkit.Material().base_color.tolist() == [1.0] * 4
+    mesh, skin = Mesh(), Skin()
+    assert (mesh.positions.shape, mesh.positions.dtype, mesh.indices.shape, mesh.indices.dtype) == \
+        ((0, 3), np.float32, (0, 3), np.uint32)
+    assert (skin.joints.dtype, skin.inverse_bind.shape, skin.inverse_bind.dtype) == (np.int64, (0, 4, 4), np.float32)
+    assert mesh.positions is not Mesh().positions and skin.joints is not Skin().joints
 
 
 def test_registry_rejects_unknown_and_empty_files(tmp_path):

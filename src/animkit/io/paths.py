@@ -10,6 +10,7 @@ reduced to their file name, then matched inside the folder.
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 from animkit._env import native_disabled
@@ -54,16 +55,44 @@ class Listings:
         return self.roots[key]
 
     def folder(self, folder: str) -> dict[str, tuple[str, bool]]:
-        """{lower-case name: (name, is a symbolic link)} of the entries of ``folder`` ({} when unreadable)."""
+        """{lower-case name: (name, is a symbolic link)} of the entries of ``folder`` ({} when unreadable); read-only
+        (it may be the one ``settled_listing`` keeps for the next loads)."""
         listing = self.folders.get(folder)
         if listing is None:
-            try:
-                with os.scandir(folder) as entries:
-                    listing = {e.name.lower(): (e.name, e.is_symlink()) for e in entries}
-            except OSError:
-                listing = {}
+            listing = settled_listing(folder)
             self.folders[folder] = listing
         return listing
+
+
+SETTLED_NS = 2_000_000_000
+"""A folder whose times are at least this old (ns) when it is listed has its listing kept for the loads after."""
+LISTINGS_KEPT = 256
+_KEPT: dict[str, tuple[tuple[int, int, int, int], dict[str, tuple[str, bool]]]] = {}
+
+
+def settled_listing(folder: str) -> dict[str, tuple[str, bool]]:
+    """``Listings.folder``'s listing of ``folder``, read again only when the folder changed since the last load
+    listed it: kept with the folder's (inode, device, mtime, ctime), which an entry added, removed or renamed moves
+    (and no ``utime`` call can set back: the ctime), and kept only once those times are ``SETTLED_NS`` old (a change
+    within the same clock tick as the listing would not move them).  One ``stat`` where it is kept, not a scan."""
+    try:
+        st = os.stat(folder)
+    except OSError:
+        return {}
+    key = (st.st_ino, st.st_dev, st.st_mtime_ns, st.st_ctime_ns)
+    kept = _KEPT.get(folder)
+    if kept is not None and kept[0] == key:
+        return kept[1]
+    try:
+        with os.scandir(folder) as entries:
+            listing = {e.name.lower(): (e.name, e.is_symlink()) for e in entries}
+    except OSError:
+        return {}
+    if time.time_ns() - max(st.st_mtime_ns, st.st_ctime_ns) >= SETTLED_NS:
+        if len(_KEPT) >= LISTINGS_KEPT:
+            _KEPT.clear()
+        _KEPT[folder] = (key, listing)
+    return listing
 
 
 def _folder(root: str, parts: list[str], listings: Listings) -> tuple[str, bool] | None:

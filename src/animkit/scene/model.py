@@ -49,6 +49,10 @@ _NARROW_UNSIGNED = (np.dtype(np.uint8), np.dtype(np.uint16))
 """Joint index types whose every value fits uint16 (``set_influences`` need not look at them)."""
 _ZERO3, _ONE3, _UNIT_QUAT = np.zeros(3), np.ones(3), np.array([0.0, 0.0, 0.0, 1.0])
 """Node's defaults (each Node gets its own copy)."""
+_ONE4, _NO_POSITIONS, _NO_TRIANGLES = np.ones(4), np.zeros((0, 3), np.float32), np.zeros((0, 3), np.uint32)
+_NO_JOINTS, _NO_MATRICES = np.zeros(0, np.int64), np.zeros((0, 4, 4), np.float32)
+"""The array defaults of Material, Mesh and Skin, each object getting its own copy (``ndarray.copy``, one C call: a
+default factory runs for every object a loader makes)."""
 
 
 _T = TypeVar("_T")
@@ -157,7 +161,7 @@ class Material:
     """
 
     name: str = ""
-    base_color: np.ndarray = field(default_factory=lambda: np.ones(4))
+    base_color: np.ndarray = field(default_factory=_ONE4.copy)
     ambient: np.ndarray | None = None
     specular: np.ndarray | None = None
     emissive: np.ndarray | None = None
@@ -210,8 +214,8 @@ class Mesh:
     """
 
     name: str = ""
-    positions: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.float32))
-    indices: np.ndarray = field(default_factory=lambda: np.zeros((0, 3), np.uint32))
+    positions: np.ndarray = field(default_factory=_NO_POSITIONS.copy)
+    indices: np.ndarray = field(default_factory=_NO_TRIANGLES.copy)
     normals: np.ndarray | None = None
     uvs: np.ndarray | None = None
     colors: np.ndarray | None = None
@@ -339,8 +343,8 @@ class Skin:
     offset matrices taking bind-space (mesh) points into each joint's space.
     """
 
-    joints: np.ndarray = field(default_factory=lambda: np.zeros(0, np.int64))
-    inverse_bind: np.ndarray = field(default_factory=lambda: np.zeros((0, 4, 4), np.float32))
+    joints: np.ndarray = field(default_factory=_NO_JOINTS.copy)
+    inverse_bind: np.ndarray = field(default_factory=_NO_MATRICES.copy)
     name: str = ""
     skeleton: int | None = None
 

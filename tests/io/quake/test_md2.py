@@ -497,3 +497,16 @@ def test_a_frame_scale_or_translate_not_finite_names_its_frame(tmp_path, bad: fl
     data = write_md2(frames, [(0, 0), (63, 0), (0, 63)], [(0, 1, 2, 0, 1, 2)])
     with pytest.raises(animkit.FormatError, match="frame 1 has a non-finite or out-of-range scale"):
         _load_bytes(tmp_path, data)
+
+
+@pytest.mark.parametrize("options", [{"fps": float("nan")}, {"fps": 1e-310}, {"clips": [("a", 0, 5)], "fps": float("nan")},
+                                     {"clips": [md2.Clip("a", 0, 5, 0, float("nan"), False, 10.0)]}])
+def test_non_finite_key_times_are_the_registry_s_error(options):
+    """md2 checks its own key times (its format's checks_finite): an fps or a given Clip whose times are not finite
+    gives animkit.load's non-finite error, naming the sampler; an infinite fps (all times 0) loads."""
+    path = corpus_dir() / "assimp" / "MD2" / "faerie.md2"
+    with np.errstate(invalid="ignore", over="ignore"), pytest.raises(animkit.FormatError, match=r"non-finite numbers: "
+                                                                     r"animation 0 \('(stand|a)'\) sampler 0 times"):
+        animkit.load(path, **options)
+    assert animkit.load(path, fps=float("inf")).animations[0].duration == 0.0
+    assert animkit.formats()["md2"].checks_finite

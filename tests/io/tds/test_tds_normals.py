@@ -62,3 +62,17 @@ def test_corpus_meshes_equal_one_call_per_mesh(name, monkeypatch):
     assert len(batched.meshes) == len(single.meshes) > 0
     for a, b in zip(batched.meshes, single.meshes, strict=True):
         _same(a, b)
+
+
+def test_uniform_masks_compared_as_bytes_are_the_elementwise_test():
+    """meshes._uniform (the masks' bytes against the first mask's, repeated) against ``groups[0] != 0 and all equal``."""
+    rng = np.random.default_rng(3)
+    for trial in range(3000):
+        dtype = (np.uint32, np.int64, np.uint8)[trial % 3]
+        n = int(rng.integers(0, 6))
+        groups = rng.choice(np.array([0, 1, 256, 2**31], dtype=np.int64), size=n).astype(dtype)
+        if trial % 4 == 0 and n:
+            groups[:] = groups[0]
+        want = bool(groups.size) and groups[0] != 0 and bool((groups == groups[0]).all())
+        assert tm._uniform(groups) == want, groups
+    assert tm._uniform(np.arange(10, dtype=np.uint32)[::3] * 0 + 7)  # a strided view

@@ -76,6 +76,7 @@ MD2 = Format(
     description="Quake 2 model: vertex-animated frames grouped into named clips",
     options={"fps": "frames per second (10)", "interpolation": "LINEAR (lerp) or STEP (frames)",
              "clips": "[(name, first, count)] instead of grouping by frame names", "skin": "texture to use"},
+    checks_finite=True,  # md2.checked_finite: the key times (what fps and clips make); the rest is finite by construction
 )
 
 MD3 = Format(

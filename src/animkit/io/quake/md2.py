@@ -27,12 +27,13 @@ bakes any animated Scene into frames.
 
 from __future__ import annotations
 
+import math
 import os
 import struct
 from dataclasses import dataclass
 from functools import partial
 from itertools import groupby, repeat
-from operator import sub
+from operator import itemgetter, sub
 from pathlib import Path
 from typing import Any, cast
 
@@ -44,7 +45,20 @@ from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memor
 from animkit.io.quake.normals import ANORMS_BYTE
 from animkit.io.quake.skins import Textures, tree_root
 from animkit.io.report import MD2Report, MemoryComparison, QuakeClip
-from animkit.scene.model import Animation, Channel, Interpolation, Material, Mesh, MorphSource, Node, Sampler, Scene, instances
+from animkit.scene.model import (
+    MESH_MADE,
+    NODES_MADE,
+    Animation,
+    Channel,
+    Interpolation,
+    Material,
+    Mesh,
+    MorphSource,
+    Node,
+    Sampler,
+    Scene,
+    instances,
+)
 
 MAGIC = b"IDP2"
 VERSION = 8
@@ -290,6 +304,13 @@ def _clips(names: list[str], fps: float, clips: Any, path: SourcePath) -> list[C
 
 
 _CLIP_NAMES = ("name", "first", "count")
+_MESH_STORED: dict[str, Any] = {**MESH_MADE[1], "_morph_source": None}
+"""A Mesh's ``__dict__`` after ``__init__`` and ``set_morph_source``, in order."""
+_MESH_NAMES = ("name", "positions", "indices", "normals", "uvs", "target_names", "material", "extras", "_morph_source")
+_NODE_NAMES = ("name", "translation", "rotation", "scale", "mesh", "extras")
+_ROW_NAMES = ("name", "first", "last", "frames", "loop", "fps", "reversed", "duration_s")
+"""``Clip.info``'s keys, in order: the fields of a QuakeClip ``instances`` sets (its ``part`` stays None)."""
+_QUAKE_CLIP_STORED: dict[str, Any] = {"name": "", "part": None, **dict.fromkeys(_ROW_NAMES[1:])}
 _ANIMATION_NAMES = ("name", "samplers", "channels", "extras")
 _ANIMATION_STORED: dict[str, Any] = dict.fromkeys(_ANIMATION_NAMES)
 """An Animation's ``__dict__`` in field order (``instances`` sets each field)."""
@@ -312,12 +333,14 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
     base, base_normals = md2.positions(xyz, slice(0, 1))[0], md2.normals(xyz, slice(0, 1))[0]
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
-    indices = inverse.reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
-    mesh = Mesh(name=name, positions=base, normals=base_normals, uvs=uvs, indices=indices,
-                material=0)
-    mesh.set_morph_source(MorphSource(md2.num_frames, partial(_morph_deltas, md2, xyz)), list(md2.names))
-    mesh.extras.update({"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0})
-    return mesh
+    indices = inverse.astype(np.uint32).reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
+    # Mesh(name, base, indices, base_normals, uvs, material=0) then set_morph_source: every array is in its stored
+    # form already ((V, 3) / (V, 2) float32 and (T, 3) uint32, C-contiguous), so made as ``__init__`` stores it
+    source = MorphSource(md2.num_frames, partial(_morph_deltas, md2, xyz))
+    extras = {"kind": "md2_frames", "source_vertex": xyz, "base_frame": 0}
+    made: Mesh = instances(Mesh, _MESH_STORED, _MESH_NAMES, (
+        [name], [base], [indices], [base_normals], [uvs], [list(md2.names)], [0], [extras], [source]))[0]
+    return made
 
 
 def unique_inverse(values: np.ndarray, bound: int) -> tuple[np.ndarray, np.ndarray]:
@@ -348,13 +371,19 @@ def _morph_deltas(md2: MD2File, xyz: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return frames, normals
 
 
+def _suffix(name: str) -> str:
+    """``Path(name).suffix`` of a file name (no separator in it), without making the Path."""
+    dot = name.rfind(".")
+    return name[dot:] if 0 < dot < len(name) - 1 else ""
+
+
 def _materials(md2: MD2File, path: Path, skin: str | None) -> list[Material]:
     root = tree_root(path)
     names = [skin] if skin else list(md2.skins)
     if not names:  # no skin in the file: an image named after the model beside it, by convention
         stem = path.stem.lower()
-        beside = sorted(n for n in os.listdir(path.parent)  # names (a Path only for those named like the model)
-                        if n.lower().startswith(stem) and Path(n).suffix.lower() in IMAGE_EXTENSIONS)
+        beside = sorted(n for n in os.listdir(path.parent)  # names (the suffix as Path(n).suffix gives it)
+                        if n.lower().startswith(stem) and _suffix(n).lower() in IMAGE_EXTENSIONS)
         names = beside[:1]
     if not names:
         return []
@@ -371,9 +400,16 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
     materials = _materials(md2, path, skin)
     if not materials:
         mesh.material = None
-    root = Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras={"kind": "md2_model", "axes": "Quake Z-up"})
+    # Node(name=path.stem, rotation=QUAKE_TO_GLTF, mesh=0, extras=...), its arrays as __init__ stores them
+    root = instances(Node, NODES_MADE[1], _NODE_NAMES, ([path.stem], [np.zeros(3)], [QUAKE_TO_GLTF], [np.ones(3)],
+                                                        [0], [{"kind": "md2_model", "axes": "Quake Z-up"}]))[0]
     clip_list = _clips(md2.names, fps, clips, path)
-    rows = [c.info() for c in clip_list]
+    if clips is None:  # ``c.info()`` of clips that neither loop nor play reversed, at ``fps``
+        rows = [{"name": c.name, "first": c.first, "last": c.first + c.count - 1, "frames": c.count, "loop": 0,
+                 "fps": fps, "reversed": False, "duration_s": round(float(c.count - 1) * c.frame_s, 6)}
+                for c in clip_list]
+    else:
+        rows = [c.info() for c in clip_list]
     samplers = (weights_samplers(clip_list, md2.num_frames, interpolation) if clips is not None else
                 run_samplers([c.count for c in clip_list], md2.num_frames, 1.0 / fps, interpolation))
     n = len(clip_list)  # Animation(clip.name, [sampler], [Channel(0, 0, "weights")], extras={"clip": dict(row)}) each:
@@ -381,10 +417,13 @@ def to_scene(md2: MD2File, path: Path, fps: float = FPS, interpolation: str = "L
     animations = instances(Animation, _ANIMATION_STORED, _ANIMATION_NAMES, (
         [c.name for c in clip_list], [[s] for s in samplers], [[c] for c in channels], [{"clip": dict(r)} for r in rows]))
     hdr = md2.header
+    # [QuakeClip(**row) for row in rows], in one ``instances`` call of the rows' columns
+    columns = tuple(map(list, zip(*map(itemgetter(*_ROW_NAMES), rows), strict=True))) if rows else ()
+    table = instances(QuakeClip, _QUAKE_CLIP_STORED, _ROW_NAMES, columns) if rows else []
     report = MD2Report(
         file=str(path), frames=md2.num_frames, vertices_per_frame=hdr["num_xyz"], render_vertices=mesh.num_vertices,
         triangles=hdr["num_tris"], skin_size=f"{hdr['skinwidth']}x{hdr['skinheight']}",
-        skins=", ".join(md2.skins) or "-", fps=fps, interpolation=interpolation, clips=[QuakeClip(**r) for r in rows],
+        skins=", ".join(md2.skins) or "-", fps=fps, interpolation=interpolation, clips=table,
         memory=MemoryComparison(**memory_comparison(md2.num_frames * hdr["framesize"], md2.num_frames,
                                                     mesh.num_vertices)))
     return Scene(nodes=[root], meshes=[mesh], animations=animations, materials=materials, name=path.stem,
@@ -406,4 +445,25 @@ def load(path: str | os.PathLike[str], fps: float = FPS, interpolation: str = "L
         md2 = parse(data, p)
     except FormatError as exc:
         raise exc if exc.path else exc.with_path(p) from None
-    return to_scene(md2, p, fps, interpolation, clips, skin)
+    return checked_finite(to_scene(md2, p, fps, interpolation, clips, skin), p, None if clips is not None else fps)
+
+
+def checked_finite(scene: Scene, path: Path, fps: float | None = None) -> Scene:
+    """``scene``, after ``animkit.load``'s check for NaN and infinity (the md2 format's ``checks_finite``), with the
+    error that check gives.  Looked at: the key times, ``steps * frame_s`` (``fps``: the rate of clips grouped from
+    the frame names, whose steps are 0 .. F - 1: their times are finite when ``F / fps`` is; None: clips given, so
+    each sampler's times are looked at).  The rest is finite by construction or checked by ``parse``: positions
+    (bytes times a checked scale plus a checked translate), normals (the table), texture coordinates (int16 over
+    positive sizes), the root's transform, the empty one-hot values; the morph targets are pending."""
+    from animkit.io.registry import nonfinite_error
+    from animkit.scene.validate import finite_arrays, nonfinite
+
+    num_frames = scene.meshes[0].num_morph_targets if scene.meshes else 0
+    if fps is not None and math.isfinite(num_frames * (1.0 / fps)):
+        return scene
+    if fps is None and finite_arrays([smp.times for anim in scene.animations for smp in anim.samplers]):
+        return scene
+    bad = next(nonfinite(scene), None)  # names the array, as animkit.load does
+    if bad is None:
+        return scene
+    raise nonfinite_error(f"non-finite numbers: {bad}", path)

@@ -113,12 +113,21 @@ def need(chunk: Chunk, offset: int, size: int, what: str, path: SourcePath = Non
                           path, offset=offset)
 
 
+_STRUCTS: dict[str, tuple[struct.Struct, bool]] = {}
+"""``unpack``'s compiled formats: fmt -> (its little-endian Struct, whether it holds a float)."""
+
+
 def unpack(fmt: str, data: bytes, chunk: Chunk, offset: int, what: str, path: SourcePath = None) -> tuple[Any, ...]:
     """Little-endian ``struct`` fields at ``offset``, inside ``chunk``; a float that is NaN or infinite is a
     FormatError naming the field and its offset (nothing non-finite gets past the reader)."""
-    need(chunk, offset, struct.calcsize("<" + fmt), what, path)
-    values = struct.unpack_from("<" + fmt, data, offset)
-    if "f" in fmt and not all(math.isfinite(v) for v in values):
+    compiled = _STRUCTS.get(fmt)
+    if compiled is None:
+        compiled = _STRUCTS[fmt] = (struct.Struct("<" + fmt), "f" in fmt)
+    layout, floats = compiled
+    if offset + layout.size > chunk.end:
+        need(chunk, offset, layout.size, what, path)  # raises
+    values = layout.unpack_from(data, offset)
+    if floats and not all(map(math.isfinite, values)):
         raise FormatError(f"{what}: a non-finite number", path, offset=offset)
     return values
 

@@ -25,9 +25,9 @@ def convert_material(entry: MaterialEntry, folder: Path | None) -> Material:
     """MaterialEntry -> Material; texture names kept as stored, resolved inside ``folder``."""
     alpha = 1.0 - (entry.transparency or 0.0)
     rgb = entry.diffuse if entry.diffuse is not None else np.full(3, 0.8)
-    mat = Material(name=entry.name, base_color=np.append(rgb, alpha), double_sided=entry.two_sided)
-    mat.ambient = None if entry.ambient is None else np.append(entry.ambient, 1.0)
-    mat.specular = None if entry.specular is None else np.append(entry.specular, 1.0)
+    mat = Material(name=entry.name, base_color=_rgba(rgb, alpha), double_sided=entry.two_sided)
+    mat.ambient = None if entry.ambient is None else _rgba(entry.ambient, 1.0)
+    mat.specular = None if entry.specular is None else _rgba(entry.specular, 1.0)
     mat.shininess = entry.shininess
     for slot, params in entry.maps.items():
         name = params.get("file")
@@ -42,6 +42,11 @@ def convert_material(entry: MaterialEntry, folder: Path | None) -> Material:
         "maps": {slot: dict(p) for slot, p in entry.maps.items()},
     }
     return mat
+
+
+def _rgba(rgb: np.ndarray, alpha: float) -> np.ndarray:
+    """``np.append(rgb, alpha)`` of a (3,) float64 colour: (4,) float64 (one array made from the numbers)."""
+    return np.array([*rgb.tolist(), alpha], np.float64)
 
 
 def local_vertices(obj: TriObject, pivot: np.ndarray, warnings: list[str], world_space: bool = False,
@@ -113,8 +118,13 @@ def _groups(mesh: Mesh) -> np.ndarray:
 
 
 def _uniform(groups: np.ndarray) -> bool:
-    """Every face in one and the same smoothing group mask, not 0: then each vertex's corners share it."""
-    return bool(groups.size) and groups[0] != 0 and bool((groups == groups[0]).all())
+    """Every face in one and the same smoothing group mask, not 0: then each vertex's corners share it.  The masks
+    (integers) compared as bytes: the first mask's bytes, not all zero, repeated over the whole array."""
+    if not groups.size:
+        return False
+    raw = groups.tobytes()
+    first = raw[:groups.itemsize]
+    return first != bytes(groups.itemsize) and raw == first * groups.size
 
 
 def with_normals(meshes: list[Mesh], objects: Mapping[str, TriObject] | None = None,
