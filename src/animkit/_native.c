@@ -1744,6 +1744,40 @@ done:
     return res;
 }
 
+/* md2_clip_bases(names): md2.clip_bases of a list of str -- each name without the frame number ending it, the
+ * sequence digit of a number of exactly three digits not starting with 0 kept (clip_base) -- in one pass; None where
+ * a name is not a str of ASCII characters from '!' to '~' (a character strip would cut, or any other the Python
+ * passes are left to judge) or where its base would be empty (clip_base's fallbacks): then the caller's passes run. */
+static PyObject *md2_clip_bases(PyObject *self, PyObject *names) {
+    if (!PyList_Check(names)) {
+        PyErr_SetString(PyExc_TypeError, "md2_clip_bases(names): names must be a list of str");
+        return NULL;
+    }
+    const Py_ssize_t count = PyList_GET_SIZE(names);
+    PyObject *res = PyList_New(count);
+    if (!res) return NULL;
+    for (Py_ssize_t i = 0; i < count; i++) {
+        PyObject *name = PyList_GET_ITEM(names, i);
+        if (!PyUnicode_CheckExact(name) || !PyUnicode_IS_ASCII(name)) goto decline;
+        Py_ssize_t len = 0;
+        const char *s = PyUnicode_AsUTF8AndSize(name, &len);  /* an ASCII str's own bytes: nothing allocated */
+        if (!s) { Py_DECREF(res); return NULL; }
+        for (Py_ssize_t k = 0; k < len; k++)
+            if (s[k] < '!' || s[k] > '~') goto decline;
+        Py_ssize_t cut = len;
+        while (cut > 0 && s[cut - 1] >= '0' && s[cut - 1] <= '9') cut--;
+        if (len - cut == 3 && s[cut] != '0') cut++;
+        if (cut == 0) goto decline;
+        PyObject *base = PyUnicode_Substring(name, 0, cut);
+        if (!base) { Py_DECREF(res); return NULL; }
+        PyList_SET_ITEM(res, i, base);
+    }
+    return res;
+decline:
+    Py_DECREF(res);  /* the items not yet set are NULL, which the list's deallocation skips */
+    Py_RETURN_NONE;
+}
+
 /* md3_frame(xyz, normal, table, positions, normals): one frame of an MD3 surface decoded as md3.MD3Surface.positions
  * and normals give it.  xyz (V, 3) int16 and normal (V,) uint16, any strides (the fields of the packed vertex
  * records); table (65536, 3) float32, C-contiguous (normals.latlong_normals); out: positions (V, 3) float32 =
@@ -1909,6 +1943,7 @@ static PyMethodDef module_methods[] = {
     {"tag_fill", (PyCFunction)(void (*)(void))tag_fill, METH_FASTCALL, "Quake 3 tag keys: times, origins, quaternions."},
     {"tag_records", (PyCFunction)(void (*)(void))tag_records, METH_FASTCALL, "MD3 tag records -> float64 origins and axes; 1 when finite."},
     {"md3_frame", (PyCFunction)(void (*)(void))md3_frame, METH_FASTCALL, "One frame of an MD3 surface: float32 positions and normals."},
+    {"md2_clip_bases", md2_clip_bases, METH_O, "md2.clip_bases of a list of str in one pass, or None: ask the Python passes."},
     {"latin1_names", (PyCFunction)(void (*)(void))latin1_names, METH_FASTCALL, "Fixed-width NUL-padded names of packed records as str."},
     {"realpath", real_path, METH_O, "libc realpath(3) of a bytes path, or None (then ask os.path.realpath)."},
     {"all_finite", all_finite, METH_O, "1 when no float item of the arrays is NaN or infinite, 0 if one is, -1: ask NumPy."},

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from itertools import accumulate
 from typing import Any, Literal, TypeVar, get_args
 
 import numpy as np
@@ -442,7 +443,9 @@ class Sampler:
         if interpolation not in ONE_HOT_INTERPOLATIONS:
             raise ValueError(f"a one-hot sampler is STEP or LINEAR, not {interpolation!r}")
         template = {**_STORED, "interpolation": interpolation, "num_targets": int(num_targets)}
-        empty = [np.zeros((t.shape[0], 0), np.float32) for t in times]
+        keys = [t.shape[0] for t in times]  # each sampler's (K, 0) values: a view of one empty block
+        block = np.zeros((sum(keys), 0), np.float32)
+        empty = [block[a:b] for a, b in zip(accumulate(keys, initial=0), accumulate(keys), strict=False)]
         return instances(cls, template, _ONE_HOT_NAMES, (times, empty, frames))
 
     @classmethod

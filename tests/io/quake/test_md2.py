@@ -510,3 +510,27 @@ def test_non_finite_key_times_are_the_registry_s_error(options):
         animkit.load(path, **options)
     assert animkit.load(path, fps=float("inf")).animations[0].duration == 0.0
     assert animkit.formats()["md2"].checks_finite
+
+
+def test_compiled_clip_bases_and_frame_names_are_the_python_passes():
+    """_native.md2_clip_bases (one C pass; None declines: whitespace, non-ASCII, empty bases) and frame_names through
+    _native.latin1_names give what the Python passes give; a wrong argument is a TypeError."""
+    import random
+
+    if md2._NATIVE is None:
+        pytest.skip("animkit._native not built")
+    rng = random.Random(13)
+    for alphabet in ("ab0123456789_-xZ", "a01", "019", "ab0123456789 \t\n\x0b\x1c\x85\xa0\xe9_\u0663\x00\x01\x7f~!"):
+        for _ in range(4000):
+            names = ["".join(rng.choice(alphabet) for _ in range(rng.randint(0, 9))) for _ in range(rng.randint(0, 6))]
+            assert md2.clip_bases(names) == md2.clip_bases(names, compiled=False) == [md2.clip_base(n) for n in names]
+    assert md2._NATIVE.md2_clip_bases(["run1", 3]) is None and md2._NATIVE.md2_clip_bases([]) == []
+    for bad in (None, 3, ("a",), b"ab", {"a": 1}):
+        with pytest.raises(TypeError):
+            md2._NATIVE.md2_clip_bases(bad)
+    np_rng = np.random.default_rng(5)
+    for trial in range(2000):
+        frames = np_rng.integers(0, 256, size=(int(np_rng.integers(1, 6)), 44), dtype=np.uint8)
+        if trial % 2:
+            frames[:, 24:40] = np_rng.choice(np.frombuffer(b"ab09\0\0\0", np.uint8), size=(frames.shape[0], 16))
+        assert md2.frame_names(frames[:, 24:40], frames) == md2.frame_names(frames[:, 24:40])

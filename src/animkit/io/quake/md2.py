@@ -32,13 +32,14 @@ import os
 import struct
 from dataclasses import dataclass
 from functools import partial
-from itertools import groupby, repeat
+from itertools import accumulate, groupby, repeat
 from operator import itemgetter, sub
 from pathlib import Path
 from typing import Any, cast
 
 import numpy as np
 
+from animkit._env import native_disabled
 from animkit.errors import FormatError, SourcePath
 from animkit.io.binary import read_array
 from animkit.io.quake.common import IMAGE_EXTENSIONS, QUAKE_TO_GLTF, Clip, memory_comparison, read_header, weights_samplers
@@ -59,6 +60,13 @@ from animkit.scene.model import (
     Scene,
     instances,
 )
+
+try:
+    from animkit import _native as _built
+except ImportError:  # not built: the NumPy / Python passes run
+    _built = None
+_NATIVE: Any = _built if _built is not None and not native_disabled() and hasattr(_built, "md2_clip_bases") else None
+"""animkit._native where built with md2_clip_bases (and ANIMKIT_NO_NATIVE unset at import), else None."""
 
 MAGIC = b"IDP2"
 VERSION = 8
@@ -209,15 +217,22 @@ def parse(data: bytes, path: SourcePath = None) -> MD2File:
     st = read_array(data, hdr["ofs_st"], ST, hdr["num_st"], "texture coordinates", path)
     st = st.view(np.dtype("<i2")).reshape(-1, 2).astype(np.int16)  # (s, t) rows
     return MD2File(hdr, _skins(data, hdr, path), st, _triangles(data, hdr, path), head[:, :3], head[:, 3:],
-                   frame_names(block[:, 24:40]), packed)
+                   frame_names(block[:, 24:40], block), packed)
 
 
-def frame_names(fields: np.ndarray) -> list[str]:
+def frame_names(fields: np.ndarray, frames: np.ndarray | None = None) -> list[str]:
     """(F, 16) uint8 char[16] fields -> their names: the bytes before the first NUL, as Latin-1.
 
-    The rows read as ``S16`` (NumPy drops trailing NULs) joined by NUL and split once: the names when no field
-    holds a NUL before other bytes (the lengths then add up to the count of non-NUL bytes); else field by field.
+    ``frames``: the (F, framesize) uint8 C-contiguous frame records holding ``fields`` at byte 24, where compiled
+    read by one ``_native.latin1_names`` call (each field without its trailing NULs, as Latin-1): the names when
+    none holds a NUL (one before other bytes).  Else the rows read as ``S16`` (NumPy drops trailing NULs) joined by
+    NUL and split once: the names when no field holds a NUL before other bytes (the lengths then add up to the count
+    of non-NUL bytes); else field by field.
     """
+    if _NATIVE is not None and frames is not None and frames.flags.c_contiguous and frames.dtype == np.uint8:
+        names: list[str] = _NATIVE.latin1_names(frames, frames.shape[1], FRAME_HEAD - 16, 16)
+        if "\0" not in "".join(names):
+            return names
     joined = b"\0".join(fields.view("S16").reshape(-1).tolist())
     if len(joined) - (fields.shape[0] - 1) == np.count_nonzero(fields):
         return joined.decode("latin-1").split("\0")
@@ -245,9 +260,15 @@ def clip_base(frame_name: str) -> str:
     return prefix or name or "frames"
 
 
-def clip_bases(names: list[str]) -> list[str]:
-    """``[clip_base(n) for n in names]`` with the per-name steps as C-level passes over all the names (``map``):
-    strip, cut the digits, then the three-digit and empty cases where there are any."""
+def clip_bases(names: list[str], compiled: bool | None = None) -> list[str]:
+    """``[clip_base(n) for n in names]``: one C pass over a list of names where compiled (``_native.md2_clip_bases``;
+    what it declines, and without it, the passes below), else the per-name steps as C-level passes over all the names
+    (``map``): strip, cut the digits, then the three-digit and empty cases where there are any.  ``compiled``: None
+    asks the C pass where built, False only the passes below."""
+    if (_NATIVE is not None if compiled is None else compiled) and type(names) is list:
+        bases: list[str] | None = _NATIVE.md2_clip_bases(names)
+        if bases is not None:
+            return bases
     stripped = list(map(str.strip, names))
     bases = list(map(str.rstrip, stripped, repeat(_DIGIT_CHARS)))
     digits = list(map(sub, map(len, stripped), map(len, bases)))
@@ -282,11 +303,11 @@ def run_samplers(counts: list[int], num_frames: int, frame_s: float, interpolati
     """``weights_samplers`` of clips that play runs of ``counts`` frames laid end to end from frame 0 (what
     ``group_clips`` makes: no loop, not reversed, one rate), element for element: the frames are one ``arange``,
     the times each run's steps times ``frame_s``."""
-    ends = np.cumsum(counts)
-    starts = ends - counts
-    times = (np.arange(num_frames) - np.repeat(starts, counts)).astype(np.float64) * frame_s
+    bounds = list(accumulate(counts, initial=0))
+    starts = np.repeat(np.array(bounds[:-1], np.float64), counts)  # each frame's run's first frame (exact integers)
+    times = np.subtract(np.arange(num_frames, dtype=np.float64), starts) * frame_s
     frames = np.arange(num_frames, dtype=np.int32)
-    cuts = list(zip(starts.tolist(), ends.tolist(), strict=True))
+    cuts = list(zip(bounds[:-1], bounds[1:], strict=True))
     return Sampler.one_hot_many([times[a:b] for a, b in cuts], [frames[a:b] for a, b in cuts], num_frames,
                                 cast(Interpolation, interpolation))
 
