@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import time
+from functools import lru_cache
 from pathlib import Path
 
 from animkit._env import native_disabled
@@ -34,6 +35,13 @@ def real_path(path: str | os.PathLike[str]) -> str:
     return os.path.realpath(path)
 
 
+@lru_cache(maxsize=1024)
+def path_of(text: str) -> Path:
+    """``Path(text)``, one object per text for the loads after (a Path is immutable; parsing one is a per-load cost
+    of every resolved root and texture)."""
+    return Path(text)
+
+
 def as_path(path: str | os.PathLike[str]) -> Path:
     """``path`` as a Path: itself when it is one (``Path(p)`` parses it again, a per-load cost)."""
     return path if isinstance(path, Path) else Path(path)
@@ -51,7 +59,7 @@ class Listings:
         """``Path(root).resolve()`` (by ``real_path``: one libc call where compiled), once per root."""
         key = os.fspath(root)
         if key not in self.roots:
-            self.roots[key] = Path(real_path(root))
+            self.roots[key] = path_of(real_path(root))
         return self.roots[key]
 
     def folder(self, folder: str) -> dict[str, tuple[str, bool]]:
@@ -163,7 +171,7 @@ def resolve_inside(
             if not os.path.isfile(found):
                 continue
             if not (place[1] or entry[1]):  # below a resolved root, through real names only: resolved already
-                return Path(found)
+                return path_of(found)
             resolved = Path(real_path(found))
             if _inside(resolved, real_root):
                 return resolved

@@ -148,9 +148,12 @@ def _tri_from(data: bytes, name: str, walk: tuple[Any, ...], offset: int) -> Tri
 def _mesh_matrix(values: np.ndarray) -> np.ndarray:
     """The (4, 4) float64 local -> world matrix of MESH_MATRIX's 12 numbers: rows are the X, Y, Z axes, then the
     origin (the rows become the columns)."""
-    m = np.eye(4)
+    m = _EYE4.copy()
     m[:3] = values.reshape(4, 3).T
     return m
+
+
+_EYE4 = np.eye(4)
 
 
 def read_tri_object(data: bytes, ch: c.Chunk, name: str, path: SourcePath, compiled: bool | None = None) -> TriObject:
