@@ -10,6 +10,8 @@ reduced to their file name, then matched inside the folder.
 from __future__ import annotations
 
 import os
+import time
+from functools import lru_cache
 from pathlib import Path
 
 from animkit._env import native_disabled
@@ -33,6 +35,13 @@ def real_path(path: str | os.PathLike[str]) -> str:
     return os.path.realpath(path)
 
 
+@lru_cache(maxsize=1024)
+def path_of(text: str) -> Path:
+    """``Path(text)``, one object per text for the loads after (a Path is immutable; parsing one is a per-load cost
+    of every resolved root and texture)."""
+    return Path(text)
+
+
 def as_path(path: str | os.PathLike[str]) -> Path:
     """``path`` as a Path: itself when it is one (``Path(p)`` parses it again, a per-load cost)."""
     return path if isinstance(path, Path) else Path(path)
@@ -50,20 +59,48 @@ class Listings:
         """``Path(root).resolve()`` (by ``real_path``: one libc call where compiled), once per root."""
         key = os.fspath(root)
         if key not in self.roots:
-            self.roots[key] = Path(real_path(root))
+            self.roots[key] = path_of(real_path(root))
         return self.roots[key]
 
     def folder(self, folder: str) -> dict[str, tuple[str, bool]]:
-        """{lower-case name: (name, is a symbolic link)} of the entries of ``folder`` ({} when unreadable)."""
+        """{lower-case name: (name, is a symbolic link)} of the entries of ``folder`` ({} when unreadable); read-only
+        (it may be the one ``settled_listing`` keeps for the next loads)."""
         listing = self.folders.get(folder)
         if listing is None:
-            try:
-                with os.scandir(folder) as entries:
-                    listing = {e.name.lower(): (e.name, e.is_symlink()) for e in entries}
-            except OSError:
-                listing = {}
+            listing = settled_listing(folder)
             self.folders[folder] = listing
         return listing
+
+
+SETTLED_NS = 2_000_000_000
+"""A folder whose times are at least this old (ns) when it is listed has its listing kept for the loads after."""
+LISTINGS_KEPT = 256
+_KEPT: dict[str, tuple[tuple[int, int, int, int], dict[str, tuple[str, bool]]]] = {}
+
+
+def settled_listing(folder: str) -> dict[str, tuple[str, bool]]:
+    """``Listings.folder``'s listing of ``folder``, read again only when the folder changed since the last load
+    listed it: kept with the folder's (inode, device, mtime, ctime), which an entry added, removed or renamed moves
+    (and no ``utime`` call can set back: the ctime), and kept only once those times are ``SETTLED_NS`` old (a change
+    within the same clock tick as the listing would not move them).  One ``stat`` where it is kept, not a scan."""
+    try:
+        st = os.stat(folder)
+    except OSError:
+        return {}
+    key = (st.st_ino, st.st_dev, st.st_mtime_ns, st.st_ctime_ns)
+    kept = _KEPT.get(folder)
+    if kept is not None and kept[0] == key:
+        return kept[1]
+    try:
+        with os.scandir(folder) as entries:
+            listing = {e.name.lower(): (e.name, e.is_symlink()) for e in entries}
+    except OSError:
+        return {}
+    if time.time_ns() - max(st.st_mtime_ns, st.st_ctime_ns) >= SETTLED_NS:
+        if len(_KEPT) >= LISTINGS_KEPT:
+            _KEPT.clear()
+        _KEPT[folder] = (key, listing)
+    return listing
 
 
 def _folder(root: str, parts: list[str], listings: Listings) -> tuple[str, bool] | None:
@@ -134,7 +171,7 @@ def resolve_inside(
             if not os.path.isfile(found):
                 continue
             if not (place[1] or entry[1]):  # below a resolved root, through real names only: resolved already
-                return Path(found)
+                return path_of(found)
             resolved = Path(real_path(found))
             if _inside(resolved, real_root):
                 return resolved
