@@ -1511,12 +1511,57 @@ static int tag_buffers(PyObject *const *args, Py_buffer *b, const char *kinds, c
     return 0;
 }
 
+/* Whether tag_quat surely takes the axis rows a (3x3, row-major) without the SVD, and *delta >= ||a a^T - I||_F: true
+ * when the rows are finite, det(a) > 0 and delta <= 1e-3.  Then the singular values s of a lie within 1e-3 of 1
+ * (|s - 1| <= |s^2 - 1| <= delta), a is no mirror, and Newton's steps (s -> (s + 1/s) / 2: an error e becomes
+ * e^2 / (2 (1 + e))) stop after three, far inside tag_quat's 30: it returns 0.  NaN anywhere gives false. */
+static int tag_near(const double *a, double *delta) {
+    const double *r0 = a, *r1 = a + 3, *r2 = a + 6;
+    const double g00 = r0[0] * r0[0] + r0[1] * r0[1] + r0[2] * r0[2] - 1.0;
+    const double g11 = r1[0] * r1[0] + r1[1] * r1[1] + r1[2] * r1[2] - 1.0;
+    const double g22 = r2[0] * r2[0] + r2[1] * r2[1] + r2[2] * r2[2] - 1.0;
+    const double g01 = r0[0] * r1[0] + r0[1] * r1[1] + r0[2] * r1[2];
+    const double g02 = r0[0] * r2[0] + r0[1] * r2[1] + r0[2] * r2[2];
+    const double g12 = r1[0] * r2[0] + r1[1] * r2[1] + r1[2] * r2[2];
+    const double det = r0[0] * (r1[1] * r2[2] - r1[2] * r2[1]) - r0[1] * (r1[0] * r2[2] - r1[2] * r2[0]) +
+                       r0[2] * (r1[0] * r2[1] - r1[1] * r2[0]);
+    *delta = sqrt(g00 * g00 + g11 * g11 + g22 * g22 + 2.0 * (g01 * g01 + g02 * g02 + g12 * g12));
+    return det > 0 && *delta <= 1e-3;
+}
+
+#define TAG_DEG (180.0 / 3.141592653589793238462643383279502884)
+
+/* The keys of one frame step from its two tag_near frames a, b (deltas da, db) without their quaternions, where the
+ * bounds decide them: returns max(least, ceil(turn / max_step)) as tag_steps computes it from the quaternions, or 0
+ * where the bounds leave two counts possible.  cos_least: a cosine above which the turn surely gives least keys (from
+ * tag_steps).  Bounds: with P, Q the nearest rotations, <a, b> - <P, Q> = <a - P, Q> + <P, b - Q> + <a - P, b - Q>
+ * and ||a - P||_F <= da, ||Q||_F = sqrt(3), so cos(turn) = (<P, Q> - 1) / 2 lies within 1.5 (da + db + da db) of
+ * (<a, b> - 1) / 2 (1e-12 more for this sum's rounding).  tag_quat's quaternions stand within about 1e-14 of P's and
+ * Q's (1e-15 in the matrices), which moves the turn computed from them by under 2e-5 degrees (2 acos(d) for d
+ * within 1e-14 of 1: the steepest place): the range is widened by 1e-4 degrees, and the division and ceil are
+ * monotonic, so a count equal at both ends of the range is the one computed from the quaternions. */
+static long long tag_step_bound(const double *a, const double *b, double da, double db, double max_step,
+                                long long least, double cos_least) {
+    double dot = 0.0;
+    for (int i = 0; i < 9; i++) dot += a[i] * b[i];
+    const double mid = 0.5 * (dot - 1.0), err = 1.5 * (da + db + da * db) + 1e-12;
+    if (mid - err > cos_least) return least;
+    const double hi = TAG_DEG * acos(tag_larger(mid - err, -1.0)) + 1e-4;
+    const double lo = TAG_DEG * acos(-tag_larger(-(mid + err), -1.0)) - 1e-4;  /* fmin(mid + err, 1) */
+    const double c_lo = ceil(lo / max_step), c_hi = ceil(hi / max_step);
+    if (!(c_hi <= 1073741824.0) || c_lo != c_hi) return 0;
+    return (long long)c_hi > least ? (long long)c_hi : least;
+}
+
 /* tag_steps(axes, frames, counts, substeps, max_step_deg): keys per frame step of every tag, as
  * tags.segment_substeps computes them.  axes (F, T, 3, 3) float64 tag axis rows; frames (K,) int64 model frames
  * of the clip's keys, each in [0, F); counts (T, K - 1) int64 out: max(substeps, ceil(turn / max_step_deg)) where
  * turn is the angle (degrees) between the hemisphere-continuous quaternions of neighbouring keys (max_step_deg
  * <= 0 or NaN: substeps).  Returns the keys of all tags, sum(counts) + T, or -1 where a rotation needs the SVD or
- * a count is out of range (over 2**30): the caller then takes the NumPy path. */
+ * a count is out of range (over 2**30): the caller then takes the NumPy path.  A frame step between two frames that
+ * tag_near takes gets its count from tag_step_bound where that decides it (most steps: no quaternion computed);
+ * the quaternions of the others are computed as before, and so are those of every frame tag_near does not take
+ * (where the SVD may be needed). */
 static PyObject *tag_steps(PyObject *self, PyObject *const *args, Py_ssize_t n) {
     const char *usage = "tag_steps(axes, frames, counts, substeps, max_step_deg)";
     if (n != 5) { PyErr_SetString(PyExc_TypeError, usage); return NULL; }
@@ -1544,25 +1589,41 @@ static PyObject *tag_steps(PyObject *self, PyObject *const *args, Py_ssize_t n) 
             goto done;
         }
     const long long least = substeps > 1 ? substeps : 1;
+    /* a turn under least * max_step - 1e-4 degrees gives least keys: its cosine (2 when there is none, -2 when every
+     * turn does: a computed turn is at most 180 degrees and a few ulps) */
+    const double turn_least = (double)least * max_step - 1e-4;
+    const double cos_least = turn_least >= 180.0 ? -2.0 : turn_least > 0 ? cos(turn_least / TAG_DEG) + 1e-12 : 2.0;
     long long total = nt;
-    for (Py_ssize_t t = 0; t < nt; t++) {
-        double prev[4] = {0.0, 0.0, 0.0, 1.0}, q[4] = {0.0, 0.0, 0.0, 1.0};
+    for (Py_ssize_t t = 0; t < nt && total >= 0; t++) {
+        double prev[4] = {0.0, 0.0, 0.0, 1.0}, q[4] = {0.0, 0.0, 0.0, 1.0}, dprev = 0.0, d = 0.0;
+        const double *aprev = NULL;
+        int near_prev = 0, have_prev = 0;
         for (Py_ssize_t i = 0; i < k; i++) {
-            if (max_step > 0 && tag_quat(axes + 9 * (frames[i] * nt + t), q)) { total = -1; break; }
+            const double *a = axes + 9 * (frames[i] * nt + t);
             long long c = least;
-            if (max_step > 0 && i > 0) {
-                const double d = -tag_larger(-tag_larger(fabs(tag_dot(q, prev)), 0.0), -1.0);  /* fmin(fmax(.., 0), 1) */
-                const double turn = (2.0 * acos(d)) * (180.0 / 3.141592653589793238462643383279502884), need = ceil(turn / max_step);
-                if (!(need <= 1073741824.0)) { total = -1; break; }
-                if ((long long)need > c) c = (long long)need;
+            if (max_step > 0) {
+                const int near = tag_near(a, &d);
+                int have = !near;
+                if (have && tag_quat(a, q)) { total = -1; break; }
+                if (i > 0) {
+                    c = near && near_prev ? tag_step_bound(aprev, a, dprev, d, max_step, least, cos_least) : 0;
+                    if (!c) {
+                        if (!have_prev) tag_quat(aprev, prev);  /* tag_near frames: never the SVD */
+                        if (!have) tag_quat(a, q), have = 1;
+                        const double dd = -tag_larger(-tag_larger(fabs(tag_dot(q, prev)), 0.0), -1.0);  /* fmin(fmax(.., 0), 1) */
+                        const double turn = (2.0 * acos(dd)) * TAG_DEG, need = ceil(turn / max_step);
+                        if (!(need <= 1073741824.0)) { total = -1; break; }
+                        c = (long long)need > least ? (long long)need : least;
+                    }
+                }
+                memcpy(prev, q, sizeof prev);
+                aprev = a, dprev = d, near_prev = near, have_prev = have;
             }
             if (i > 0) {
                 counts[t * segs + i - 1] = c;
-                total += c;
+                if (c > 1073741824LL || (total += c) > 1073741824LL) { total = -1; break; }
             }
-            memcpy(prev, q, sizeof prev);
         }
-        if (total < 0 || total > 1073741824LL) { total = -1; break; }
     }
     res = PyLong_FromLongLong(total);
 done:

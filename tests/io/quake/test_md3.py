@@ -253,6 +253,41 @@ def test_compiled_part_tag_samplers_equal_the_per_tag_numpy_path_on_the_corpus()
     np.testing.assert_array_equal(axes[:, 0], f.tag("tag_weapon")[1])
 
 
+@pytest.mark.skipif(not tags.COMPILED, reason="animkit._native is not built")
+def test_compiled_tag_steps_bounds_give_the_counts_of_the_quaternions_at_every_boundary():
+    """``_native.tag_steps`` decides most frame steps from bounds on the raw axes (no quaternion): tags turning by
+    multiples of the step limit plus or minus 1e-9 to 1e-3 degrees, on exact, float32-rounded and perturbed
+    (orthonormal to 1e-6 .. 2e-3: near and past ``tag_near``'s 1e-3) axes, with a mirrored frame, random key orders
+    and several limits (0, 180, huge): the same counts and samplers as the NumPy path."""
+    rng = np.random.default_rng(17)
+    num_frames, num_tags = 40, 3
+    checked = 0
+    for trial in range(24):
+        axis = rng.normal(size=(num_tags, 3))
+        axis /= np.linalg.norm(axis, axis=1, keepdims=True)
+        limit = float(rng.choice([10.0, 2.0, 7.5, 45.0, 90.0]))
+        offsets = rng.choice([0.0, 1e-9, -1e-9, 1e-6, -1e-6, 3e-5, -3e-5, 1e-4, -1e-4, 1e-3], size=(num_frames, num_tags))
+        turns = np.minimum(rng.integers(0, 19, size=(num_frames, num_tags)) * limit + offsets, 180.0)
+        half = np.radians(np.cumsum(turns, axis=0)) / 2
+        quats = np.concatenate([axis * np.sin(half)[..., None], np.cos(half)[..., None]], axis=-1)
+        axes = np.swapaxes(quat_to_matrix3(quats.reshape(-1, 4)), 1, 2).reshape(num_frames, num_tags, 3, 3)
+        if trial % 3 == 1:
+            axes = axes.astype(np.float32).astype(np.float64)
+        elif trial % 3 == 2:
+            axes = axes + rng.normal(scale=float(rng.choice([1e-6, 1e-4, 5e-4, 2e-3])), size=axes.shape)
+        if trial % 8 == 7:
+            axes[5, 1] = np.diag([1.0, 1.0, -1.0])
+        origins = rng.normal(size=(num_frames, num_tags, 3))
+        start = int(rng.integers(0, 10))
+        clip = Clip("c", start, num_frames - start, 0, 0.1, trial % 2 == 1, 10)
+        for substeps, max_step in ((1, limit), (2, limit), (3, limit / 2), (1, 0.0), (1, 180.0), (1, 1e9)):
+            got = tags.part_tag_samplers(origins, axes, clip, "LINEAR", substeps, max_step, compiled=True)
+            ref = tags.part_tag_samplers(origins, axes, clip, "LINEAR", substeps, max_step, compiled=False)
+            _same_samplers(got, ref)
+            checked += 1
+    assert checked == 24 * 6
+
+
 def _newton_to_1e15(m: np.ndarray) -> np.ndarray:
     """The polar iteration as it stood before ``tags.NEWTON_DONE``: divide by the determinant, iterate every matrix
     until no entry of any moves more than 1e-15 (one step past convergence), the SVD for the rest."""
