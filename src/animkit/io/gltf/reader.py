@@ -922,8 +922,8 @@ def _remove_nodes(scene: Scene, redirect: dict[int, int]) -> None:
     for node in scene.nodes:
         node.parent = moved[node.parent] if node.parent >= 0 else -1
     for anim in scene.animations:
-        for ch, node in zip(anim.channels, new[[ch.node for ch in anim.channels]].tolist(), strict=True):
-            ch.node = node
+        for ch in anim.channels:  # (a channel's node is a node's index: in range)
+            ch.node = moved[ch.node]
     for skin in scene.skins:
         skin.joints = new[skin.joints]
         skin.skeleton = None if skin.skeleton is None or new[skin.skeleton] < 0 else int(new[skin.skeleton])
