@@ -143,7 +143,7 @@ def test_set_wide_animation_paths_equal_the_per_object_ones(monkeypatch: pytest.
     variants = _x_variants()
     assert len(variants) >= 12
     fast = [_read(data) for _, data in variants]
-    monkeypatch.setattr(templates, "batch_keys_flat", lambda flat, lens: [None] * len(lens))
+    monkeypatch.setattr(templates, "batch_keys_flat", lambda flat, lens, first=None: [None] * len(lens))
     monkeypatch.setattr(templates, "_bulk_options", lambda ts, objs: [None] * len(objs))
     sampled = 0
     for (name, data), xf in zip(variants, fast, strict=True):
@@ -373,3 +373,106 @@ def test_body_read_apart_from_the_header_gives_the_same_file(name: str, tmp_path
         with pytest.raises(FormatError) as want:
             xio.from_bytes(short, tmp_path / "short.x")
         assert str(got.value) == str(want.value)
+
+
+def _all_objects(ts: tk.TokenStream) -> list:
+    from animkit.io.x.parser import parse_objects
+
+    stack, found = list(parse_objects(ts)[0]), []
+    while stack:
+        obj = stack.pop()
+        stack.extend(obj.children)
+        found.append(obj)
+    return found
+
+
+def _token_streams() -> list[tuple[str, tk.TokenStream]]:
+    """Tokens of every corpus .x file variant (``_x_variants``): text, binary 32 / 64, compressed."""
+    from animkit.io.x import _body, parse_header
+
+    out = []
+    for name, data in _x_variants():
+        head = parse_header(data)
+        if not head["binary"] and head["encoding"] == "text" and len(data) > 16:
+            out.append((name, tk.tokenize_text(data[16:])))
+        elif head["binary"]:
+            body = _body(data, head, None, None, None)
+            out.append((name, bintokens.tokenize_binary(body, head["float_bits"], None, head["compressed"])))
+    return out
+
+
+def test_numbers_spans_give_each_object_its_numbers() -> None:
+    """numbers_spans: object i's slice is ``numbers`` of it, on every variant; ts.every itself when each object is one
+    indexed token, else a copy back to back (two tokens, a token not indexed)."""
+    streams = _token_streams()
+    assert len(streams) >= 12
+    for name, ts in streams:
+        objs = _all_objects(ts)
+        parts = [o.nums for o in objs]
+        flat, first, lens = tk.numbers_spans(ts, parts)
+        assert flat is ts.every, name
+        for p, a, n in zip(parts, first.tolist(), lens.tolist(), strict=True):
+            assert np.array_equal(flat[a:a + n], tk.numbers(ts, p)), name
+        joined = [p for p in parts if p][:3]
+        mixed = [joined[0] + joined[1], [], joined[2]]  # an object of two tokens: the fallback
+        flat, first, lens = tk.numbers_spans(ts, mixed)
+        assert flat is not ts.every and first.tolist() == [0, lens[0], lens[0]], name
+        for p, a, n in zip(mixed, first.tolist(), lens.tolist(), strict=True):
+            assert np.array_equal(flat[a:a + n], tk.numbers(ts, p)), name
+    ts = tk.tokenize_text(b"A { 1.5e2; 2; } B { 3; }")  # an exponent: its token is not indexed
+    flat, first, lens = tk.numbers_spans(ts, [o.nums for o in _all_objects(ts)])
+    assert sorted(flat.tolist()) == [2.0, 3.0, 150.0] and sorted(lens.tolist()) == [1, 2]
+
+
+def test_frame_matrices_batch_matches_matrix_values() -> None:
+    from animkit.io.x.parser import XObject, matrix_values, numbers_of
+    from animkit.io.x.templates import batch_matrices
+
+    for name, ts in _token_streams():
+        mats = [o for o in _all_objects(ts) if o.template.lower() == "frametransformmatrix"]
+        batch = batch_matrices(ts, mats)
+        assert len(batch) == len(mats), name
+        for obj in mats:
+            assert np.array_equal(batch[id(obj)], matrix_values(numbers_of(ts, obj), 0, "frameMatrix")), name
+    ts = tk.tokenize_text(b"FrameTransformMatrix { 1; 2; 3; } FrameTransformMatrix { 1.#QNAN0 }")
+    short, odd = _all_objects(ts)[::-1]
+    assert batch_matrices(ts, [short]) == {} and batch_matrices(ts, []) == {}
+    with tk.strict_numbers():
+        assert batch_matrices(ts, [odd, XObject("FrameTransformMatrix", "", 0, nums=[(0, 1)])]) == {}
+
+
+def test_batch_keys_of_lists_apart_equal_back_to_back() -> None:
+    from animkit.io.x.keys import batch_keys_flat
+
+    data = (corpus_dir() / "assimp" / "X" / "Testwuson.X").read_bytes()
+    ts = tk.tokenize_text(data[16:])
+    keys = [o.nums for o in _all_objects(ts) if o.template.lower() == "animationkey"]
+    flat, first, lens = tk.numbers_spans(ts, keys)
+    apart = batch_keys_flat(flat, lens, first)
+    together = batch_keys_flat(np.concatenate([flat[a:a + n] for a, n in zip(first, lens, strict=True)]), lens)
+    assert len(apart) == 351 and all(k is not None for k in apart)
+    for a, b in zip(apart, together, strict=True):
+        assert same_records(a, b)
+    short = np.array([0.0, 1.0, 0.0, 4.0])  # lists shorter than their header says, and of 0 and 1 numbers
+    assert batch_keys_flat(short, np.array([4, 0, 1]), np.array([0, 4, 3])) == [None, None, None]
+    assert batch_keys_flat(np.zeros(0), np.array([0])) == [None]
+
+
+def test_unique_corners_equal_np_unique() -> None:
+    """The sort-free corner keys (normals paired with vertices, the same indices, mixed, none) are np.unique's."""
+    from animkit.io.x.convert import unique_corners
+
+    rng = np.random.default_rng(3)
+    for trial in range(60):
+        nv, nn, c = int(rng.integers(1, 40)), int(rng.integers(1, 40)), int(rng.integers(0, 90))
+        vertex = rng.integers(0, nv, c)
+        cases = [rng.integers(0, nn, c), np.minimum(vertex, nn - 1), (vertex * 7) % nn]
+        if nn >= nv:
+            cases.append(vertex.copy())  # the normal index is the vertex index
+        for normal in cases:
+            unique, inverse = unique_corners(vertex, normal, nv, nn)
+            want, want_inverse = np.unique(vertex * nn + normal, return_inverse=True)
+            assert np.array_equal(unique, want) and np.array_equal(inverse.reshape(-1), want_inverse.reshape(-1)), trial
+        unique, inverse = unique_corners(vertex, None, nv, nn)
+        want, want_inverse = np.unique(vertex, return_inverse=True)
+        assert np.array_equal(unique, want) and np.array_equal(inverse.reshape(-1), want_inverse.reshape(-1)), trial

@@ -62,6 +62,7 @@ MAX_INFLUENCES = 64
 MIRROR = np.diag([1.0, 1.0, -1.0, 1.0])
 _Z = np.array([1.0, 1.0, -1.0])
 _FLIP_Z_QUAT = np.array([1.0, 1.0, -1.0, 1.0])
+_XYZW = np.array([1, 2, 3, 0])
 
 
 def to_rh_matrix(m: np.ndarray) -> np.ndarray:
@@ -71,7 +72,7 @@ def to_rh_matrix(m: np.ndarray) -> np.ndarray:
 
 def to_rh_quat(wxyz: np.ndarray) -> np.ndarray:
     """(K, 4) stored (w, x, y, z) rotation keys -> (K, 4) xyzw unit quaternions, right-handed."""
-    q = np.asarray(wxyz, dtype=np.float64)[:, [1, 2, 3, 0]] * _FLIP_Z_QUAT
+    q = np.asarray(wxyz, dtype=np.float64).take(_XYZW, axis=1) * _FLIP_Z_QUAT
     big = np.abs(q).max(axis=1, keepdims=True, initial=0.0)
     return quat_normalize(q / np.where(big > 0, big, 1.0))  # pre-scaled: no overflow in the norm
 
@@ -89,7 +90,8 @@ def frame_nodes(frames: list[XFrame], path: SourcePath) -> list[Node]:
     scale = np.maximum(1.0, np.abs(m).max(axis=(1, 2), initial=0.0))
     for i in np.flatnonzero(~(error <= 1e-4 * scale)).tolist():
         _warn(path, f"frame {frames[i].name!r}: the transform has shear, which T @ R @ S cannot hold; it was dropped")
-    return [Node(f.name, f.parent, t[i], r[i], s[i], extras={"x_template": "Frame"}) for i, f in enumerate(frames)]
+    return Node.from_blocks([f.name for f in frames], [f.parent for f in frames], t, r, s,
+                            [{"x_template": "Frame"} for _ in frames])
 
 
 # -- materials ---------------------------------------------------------------------------------
@@ -163,7 +165,8 @@ def unique_corners(vertex: np.ndarray, normal: np.ndarray | None, nv: int, nn: i
     comes with the same normal (the usual case) the unique keys are the used
     vertices in order: a mark and a running count over nv instead of a sort.
     """
-    if normal is not None:
+    same = normal is not None and np.array_equal(vertex, normal)  # each corner's normal is its vertex's (usual)
+    if normal is not None and not same:
         paired = np.full(nv, -1, np.int64)
         paired[vertex] = normal
         if not np.array_equal(paired[vertex], normal):
@@ -172,7 +175,7 @@ def unique_corners(vertex: np.ndarray, normal: np.ndarray | None, nv: int, nn: i
     used[vertex] = True
     verts = np.flatnonzero(used)
     inverse = (np.cumsum(used) - 1)[vertex]
-    return (verts if normal is None else verts * nn + paired[verts]), inverse
+    return (verts if normal is None else verts * nn + (verts if same else paired[verts])), inverse
 
 
 def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray]]:
@@ -193,11 +196,11 @@ def build_parts(xm: XMesh, path: SourcePath) -> list[tuple[Mesh, int, np.ndarray
         src = unique // nn if nn else unique
         mesh = Mesh(
             name=xm.name,
-            positions=xm.positions[src] * _Z,
+            positions=xm.positions.take(src, axis=0) * _Z,  # take: xm.positions[src], in a tighter loop
             indices=inverse.reshape(-1, 3),
-            normals=None if normals is None or not nn else normals[unique % nn] * _Z,
-            uvs=xm.uvs[0][src] if xm.uvs else None,
-            colors=None if xm.colors is None else xm.colors[src],
+            normals=None if normals is None or not nn else normals.take(unique % nn, axis=0) * _Z,
+            uvs=xm.uvs[0].take(src, axis=0) if xm.uvs else None,
+            colors=None if xm.colors is None else xm.colors.take(src, axis=0),
             extras={"x_mesh": xm.name, "x_polygons": int(np.sum(xm.face_sizes >= 3))},
         )
         if len(xm.uvs) > 1:
@@ -331,7 +334,7 @@ class _Builder:
             raise FormatError(f"mesh {xm.name!r} has {len(nodes)} bones; at most 65535 are supported", self.path)
         for mesh_index, _slot, src in parts:
             mesh = self.scene.meshes[mesh_index]
-            mesh.set_influences(joints[src], weights[src])
+            mesh.set_influences(joints.take(src, axis=0), weights.take(src, axis=0))
         self.scene.skins.append(Skin(np.array(nodes), offsets, name=xm.name))
         return len(self.scene.skins) - 1
 
@@ -566,8 +569,7 @@ def convert_animations(sets: list[XAnimationSet], node_by_name: dict[str, int], 
     for (anim, _), a, b in zip(done, first[:-1], first[1:], strict=True):
         if a < b:
             anim.samplers = Sampler.from_blocks(seconds[a:b], out[a:b], "LINEAR")
-            anim.channels = [Channel(i, n, _PATH_OF_CODE[c])
-                             for i, (n, c) in enumerate(zip(nodes[a:b], code_list[a:b], strict=True))]
+            anim.channels = Channel.many(list(range(b - a)), nodes[a:b], [_PATH_OF_CODE[c] for c in code_list[a:b]])
     return done
 
 

@@ -19,16 +19,17 @@ from animkit.io.x.parser import XKeys
 _WIDTHS = np.array([4, 3, 3, 16, 16], np.int64)
 
 
-def _layout(flat: np.ndarray, lens: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """(flat numbers padded, offset of each key list, key type (-1 if not 0..4), nKeys, ok) of the usual layout's header."""
-    flat = np.concatenate([flat, np.zeros(2)])
-    off = np.cumsum(lens) - lens
-    key_type, count = flat[off], flat[off + 1]
+def _layout(flat: np.ndarray, off: np.ndarray, lens: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """(flat numbers, key type (-1 if not 0..4), nKeys, ok) of the usual layout's header of the key lists at ``off``."""
+    if flat.shape[0] < 2:
+        flat = np.concatenate([flat, np.zeros(2)])
+    head = np.minimum(off, flat.shape[0] - 2)  # a list shorter than 2 (never ok) reads some other numbers
+    key_type, count = flat[head], flat[head + 1]
     kind = np.where((key_type >= 0) & (key_type <= 4) & (key_type == np.floor(key_type)), key_type, -1).astype(np.int64)
     width = _WIDTHS[np.maximum(kind, 0)]
     ok = (kind >= 0) & (count >= 1) & (count == np.floor(count))
     ok &= lens == 2 + np.where(ok, count, 0) * (width + 2)
-    return flat, off, kind, np.where(ok, count, 0).astype(np.int64), ok
+    return flat, kind, np.where(ok, count, 0).astype(np.int64), ok
 
 
 def cut(a: np.ndarray, sizes: list[int]) -> list[np.ndarray]:
@@ -46,12 +47,14 @@ def batch_keys(arrays: list[np.ndarray]) -> list[XKeys | None]:
     return batch_keys_flat(np.concatenate(arrays + [np.zeros(0)]), lens)
 
 
-def batch_keys_flat(numbers: np.ndarray, lens: np.ndarray) -> list[XKeys | None]:
-    """``batch_keys`` of key lists given back to back: ``numbers`` holds ``lens[i]`` numbers of list i in turn."""
+def batch_keys_flat(numbers: np.ndarray, lens: np.ndarray, first: np.ndarray | None = None) -> list[XKeys | None]:
+    """``batch_keys`` of key lists in one array: list i is ``numbers[first[i]:first[i] + lens[i]]`` (``first``
+    None: the lists back to back)."""
     out: list[XKeys | None] = [None] * lens.shape[0]
     if not lens.shape[0]:
         return out
-    flat, off, kind, count, ok = _layout(numbers, lens)
+    off = np.cumsum(lens) - lens if first is None else first
+    flat, kind, count, ok = _layout(numbers, off, lens)
     keys = np.flatnonzero(ok)
     if not keys.shape[0]:
         return out
@@ -67,8 +70,8 @@ def batch_keys_flat(numbers: np.ndarray, lens: np.ndarray) -> list[XKeys | None]
         if not chosen.any():
             continue
         rows = row[chosen[owner]]
-        times = flat[rows]
-        values = flat[(rows + 2)[:, None] + np.arange(w)]
+        times = flat.take(rows)  # take: the same gather as flat[...], in a tighter loop
+        values = flat.take((rows + 2)[:, None] + np.arange(w))
         ends = np.cumsum(c[chosen]).tolist()
         a = 0
         for k, b, kt in zip(keys[chosen].tolist(), ends, kind[keys[chosen]].tolist(), strict=True):

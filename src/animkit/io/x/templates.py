@@ -145,23 +145,23 @@ def batch_skin_weights(ts: TokenStream, objs: list[XObject], nv: int) -> dict[in
     named = [o for o in objs if o.strings]
     if not named:
         return {}
-    arrays = tk.numbers_many(ts, [o.nums for o in named])
-    lens = np.fromiter((a.shape[0] for a in arrays), np.int64, len(arrays))
-    flat = np.concatenate(arrays + [np.zeros(1)])
-    count = flat[np.cumsum(lens) - lens]
+    flat, start, lens = tk.numbers_spans(ts, [o.nums for o in named])
+    if not flat.shape[0]:
+        flat = np.zeros(1)
+    count = flat[np.minimum(start, flat.shape[0] - 1)]  # an empty object's (never ok) is some other number
     ok = (lens >= 17) & (count >= 0) & (count == np.floor(count)) & (count <= (lens - 17) // 2)
     c = np.where(ok, count, 0).astype(np.int64)
     owner = np.repeat(np.arange(len(named)), c)
     begin = np.cumsum(c) - c
-    raw = flat[(np.cumsum(lens) - lens + 1)[owner] + np.arange(owner.shape[0]) - begin[owner]]
+    raw = flat.take((start + 1)[owner] + np.arange(owner.shape[0]) - begin[owner])
     good = (raw >= 0) & (raw < nv) & (raw == np.floor(raw))
     ok &= np.bincount(owner[~good], minlength=len(named)) == 0
     vertices = raw.astype(np.int64)
     out = {}
     for i in np.flatnonzero(ok).tolist():
-        n, a, b = int(c[i]), arrays[i], int(begin[i])
-        out[id(named[i])] = XBone(named[i].strings[0], vertices[b:b + n], a[1 + n:1 + 2 * n].copy(),
-                                  a[1 + 2 * n:17 + 2 * n].reshape(4, 4).copy())
+        n, a, b = int(c[i]), int(start[i]) + 1, int(begin[i])
+        out[id(named[i])] = XBone(named[i].strings[0], vertices[b:b + n], flat[a + n:a + 2 * n].copy(),
+                                  flat[a + 2 * n:a + 2 * n + 16].reshape(4, 4).copy())
     return out
 
 
@@ -209,9 +209,28 @@ def read_mesh(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMesh:
     return mesh
 
 
+def batch_matrices(ts: TokenStream, objs: list[XObject]) -> dict[int, np.ndarray]:
+    """The (4, 4) matrix of each FrameTransformMatrix object with 16 numbers or more, read in one gather:
+    ``id(obj) -> matrix``.  The others (and all of them where a number is unreadable) are left out:
+    ``matrix_values`` reads those in turn (and raises its error)."""
+    if not objs:
+        return {}
+    try:
+        flat, first, lens = tk.numbers_spans(ts, [o.nums for o in objs])
+    except FormatError:
+        return {}
+    ok = np.flatnonzero(lens >= 16)
+    blocks = flat.take(first[ok][:, None] + np.arange(16)).reshape(-1, 4, 4)
+    return dict(zip([id(objs[i]) for i in ok.tolist()], list(blocks), strict=True))
+
+
 def read_frames(ts: TokenStream, root: XObject, out: XFile) -> None:
-    """A Frame and all frames below it, appended depth-first to ``out.frames`` (no recursion)."""
+    """A Frame and all frames below it, appended depth-first to ``out.frames`` (no recursion).
+
+    The frames are made first, the other children listed in reading order; the matrices of all frames are
+    read in one gather (``batch_matrices``); then the children are read in that order (so are errors)."""
     stack: list[tuple[XObject, int]] = [(root, -1)]
+    children: list[tuple[XFrame, XObject, str]] = []
     while stack:
         obj, parent = stack.pop()
         frame = XFrame(obj.name, parent)
@@ -223,13 +242,18 @@ def read_frames(ts: TokenStream, root: XObject, out: XFile) -> None:
             t = child.template.lower()
             if t == "frame":
                 subframes.append(child)
-            elif t == "frametransformmatrix":
-                frame.matrix = matrix_values(numbers_of(ts, child), 0, "frameMatrix")
-            elif t == "mesh":
-                frame.meshes.append(read_mesh(ts, child, out.skipped))
             else:
-                _skip(out.skipped, child)
+                children.append((frame, child, t))
         stack.extend((c, index) for c in reversed(subframes))
+    matrices = batch_matrices(ts, [c for _, c, t in children if t == "frametransformmatrix"])
+    for frame, child, t in children:
+        if t == "frametransformmatrix":
+            found = matrices.get(id(child))
+            frame.matrix = matrix_values(numbers_of(ts, child), 0, "frameMatrix") if found is None else found
+        elif t == "mesh":
+            frame.meshes.append(read_mesh(ts, child, out.skipped))
+        else:
+            _skip(out.skipped, child)
 
 
 def read_keys(ts: TokenStream, obj: XObject, values: np.ndarray | None = None) -> XKeys:
@@ -292,8 +316,7 @@ def read_animation(ts: TokenStream, obj: XObject, skipped: dict[str, int],
 
 def _bulk_options(ts: TokenStream, objs: list[XObject]) -> list[tuple[int, int] | None]:
     """(openclosed, positionquality) of each AnimationOptions object with two finite numbers or more, else None."""
-    flat, lens = tk.numbers_flat(ts, [o.nums for o in objs])
-    first = np.cumsum(lens) - lens
+    flat, first, lens = tk.numbers_spans(ts, [o.nums for o in objs])
     ok = lens >= 2
     pairs = flat[np.stack([first, first + 1], axis=1)[ok]].reshape(-1, 2)
     good = np.isfinite(pairs).all(axis=1)
@@ -336,7 +359,8 @@ def batch_sets(ts: TokenStream, sets: list[XObject]) -> _Batched | None:
     keys = [k for p in parts for k in p[2]]
     options = [o for p in parts for o in p[3]]
     try:
-        ready = batch_keys_flat(*tk.numbers_flat(ts, keys))
+        flat, first, lens = tk.numbers_spans(ts, keys)
+        ready = batch_keys_flat(flat, lens, first)
         bulk = _bulk_options(ts, options) if options else []
     except FormatError:
         return None
@@ -349,7 +373,8 @@ def read_animation_set(ts: TokenStream, obj: XObject, rate: float | None, skippe
     (``batched``: by ``batch_sets``, with those of the file's other sets)."""
     if batched is None:
         anims, others, keys, options = _set_parts(obj)
-        ready = iter(batch_keys_flat(*tk.numbers_flat(ts, keys)))
+        flat, first, lens = tk.numbers_spans(ts, keys)
+        ready = iter(batch_keys_flat(flat, lens, first))
         bulk = iter(_bulk_options(ts, options) if options else [])
     else:
         anims, others = batched[0][id(obj)][:2]

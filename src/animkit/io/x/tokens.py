@@ -22,6 +22,7 @@ same tokens, numbers and errors.  Both take time linear in the body.
 from __future__ import annotations
 
 import contextlib
+import itertools
 import re
 import warnings
 from collections.abc import Iterator
@@ -415,3 +416,24 @@ def numbers_flat(ts: TokenStream, objects_parts: list[list[Any]]) -> tuple[np.nd
     lens = np.bincount(owner, weights=size, minlength=n).astype(np.int64)
     index = np.repeat(found[:, 0] - (np.cumsum(size) - size), size) + np.arange(int(size.sum()))
     return ts.every[index], lens
+
+
+def numbers_spans(ts: TokenStream, objects_parts: list[list[Any]]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``numbers`` of many objects as (array, first (N,) int64, lengths (N,) int64): object i's numbers are
+    ``array[first[i]:first[i] + lengths[i]]``.
+
+    Where each object's numbers are one indexed NUMS token (or none; the usual file), the array is
+    ``ts.every`` itself, read-only: nothing is copied or gathered.  Else ``numbers_flat``'s, back to back.
+    """
+    if ts.every is not None:
+        get = ts.ranges.get
+        if ts.binary:
+            spans = [get(parts[0][0][1]) if len(parts) == 1 else None if parts else (0, 0) for parts in objects_parts]
+        else:
+            spans = [get(parts[0][0]) if len(parts) == 1 else None if parts else (0, 0) for parts in objects_parts]
+        if None not in spans:  # fromiter: np.array would first discover the shape of the list of pairs
+            found = np.fromiter(itertools.chain.from_iterable(cast(list[tuple[int, int]], spans)), np.int64,
+                                2 * len(spans)).reshape(-1, 2)
+            return ts.every, found[:, 0], found[:, 1] - found[:, 0]
+    flat, lens = numbers_flat(ts, objects_parts)
+    return flat, np.cumsum(lens) - lens, lens
