@@ -426,19 +426,26 @@ def test_numbers_spans_give_each_object_its_numbers() -> None:
 
 def test_frame_matrices_batch_matches_matrix_values() -> None:
     from animkit.io.x.parser import XObject, matrix_values, numbers_of
-    from animkit.io.x.templates import batch_matrices
+    from animkit.io.x.templates import BATCH_MATRICES, batch_matrices
 
+    batched = 0
     for name, ts in _token_streams():
         mats = [o for o in _all_objects(ts) if o.template.lower() == "frametransformmatrix"]
         batch = batch_matrices(ts, mats)
-        assert len(batch) == len(mats), name
-        for obj in mats:
+        assert len(batch) == (len(mats) if len(mats) >= BATCH_MATRICES else 0), name
+        for obj in mats[:len(batch)]:
             assert np.array_equal(batch[id(obj)], matrix_values(numbers_of(ts, obj), 0, "frameMatrix")), name
+        batched += len(batch)
+    assert batched > 100
     ts = tk.tokenize_text(b"FrameTransformMatrix { 1; 2; 3; } FrameTransformMatrix { 1.#QNAN0 }")
     short, odd = _all_objects(ts)[::-1]
-    assert batch_matrices(ts, [short]) == {} and batch_matrices(ts, []) == {}
+    assert batch_matrices(ts, [short] * BATCH_MATRICES) == {}  # too few numbers: left to matrix_values
+    mixed = tk.tokenize_text((b"F { " + b"1; " * 16 + b"} ") * (BATCH_MATRICES - 1) + b"S { 1; 2; 3; }")
+    objs = _all_objects(mixed)
+    assert sorted(batch_matrices(mixed, objs)) == sorted(id(o) for o in objs if o.template == "F")
     with tk.strict_numbers():
-        assert batch_matrices(ts, [odd, XObject("FrameTransformMatrix", "", 0, nums=[(0, 1)])]) == {}
+        bad = XObject("FrameTransformMatrix", "", 0, nums=[(0, 1)])
+        assert batch_matrices(ts, [odd] * BATCH_MATRICES + [bad]) == {}
 
 
 def test_batch_keys_of_lists_apart_equal_back_to_back() -> None:

@@ -209,11 +209,16 @@ def read_mesh(ts: TokenStream, obj: XObject, skipped: dict[str, int]) -> XMesh:
     return mesh
 
 
+BATCH_MATRICES = 4
+"""Fewest FrameTransformMatrix objects of a frame tree that ``batch_matrices`` reads in one gather."""
+
+
 def batch_matrices(ts: TokenStream, objs: list[XObject]) -> dict[int, np.ndarray]:
     """The (4, 4) matrix of each FrameTransformMatrix object with 16 numbers or more, read in one gather:
-    ``id(obj) -> matrix``.  The others (and all of them where a number is unreadable) are left out:
-    ``matrix_values`` reads those in turn (and raises its error)."""
-    if not objs:
+    ``id(obj) -> matrix``.  The others (and all of them where a number is unreadable, or where there are fewer than
+    ``BATCH_MATRICES``, which the gather's fixed cost does not pay for) are left out: ``matrix_values`` reads those in
+    turn (and raises its error)."""
+    if len(objs) < BATCH_MATRICES:
         return {}
     try:
         flat, first, lens = tk.numbers_spans(ts, [o.nums for o in objs])
