@@ -187,12 +187,57 @@ static PyObject *node_attr(PyObject *node, int field) {
 /* A node: ``node_cls(name, props, children, where)`` as its dataclass __init__ makes it (the four attributes
  * set in that order) without running that __init__ in Python: object.__new__ then the attributes, written straight
  * into their slots where ``node_slots`` finds them (what setting them would do: the new object's slots are empty). */
+/* The str of the ``n`` bytes at ``s`` as latin-1 (``utf8`` 0: record names) or as UTF-8 with replacement (1: ``S``
+ * properties), shared through a small direct-mapped cache of short strings (records repeat their names and P records
+ * their type names): the cached str where it holds these bytes (a latin-1 str's 1-byte data are its bytes; UTF-8
+ * bytes are looked up only when all ASCII, where both decodings agree), else a new one that takes its place. */
+#define STR_CACHE 512
+#define STR_CACHED 48  /* bytes: longer strings are decoded each time */
+static PyObject *str_cache[STR_CACHE];
+
+static PyObject *cached_str(const unsigned char *s, Py_ssize_t n, int utf8) {
+    if (n > STR_CACHED) goto decode;
+    uint64_t head = 0, tail = 0, high = 0;  /* the first and the last 8 bytes (fewer: zero-padded) */
+    if (n >= 8) {
+        head = rd_u64(s);
+        tail = rd_u64(s + n - 8);
+    } else {
+        for (Py_ssize_t i = 0; i < n; i++) head |= (uint64_t)s[i] << (8 * i);
+    }
+    if (utf8) {  /* any byte over 0x7f */
+        Py_ssize_t i = 0;
+        for (; i + 8 <= n; i += 8) { uint64_t w; memcpy(&w, s + i, 8); high |= w; }
+        for (; i < n; i++) high |= s[i];
+        if (high & 0x8080808080808080ULL) goto decode;
+    }
+    uint64_t h = (head * 0x9E3779B97F4A7C15ULL) ^ (tail * 0xC2B2AE3D27D4EB4FULL) ^ (uint64_t)n;
+    PyObject **e = &str_cache[(h >> 40) & (STR_CACHE - 1)];
+    if (*e && PyUnicode_GET_LENGTH(*e) == n && PyUnicode_KIND(*e) == PyUnicode_1BYTE_KIND &&
+        memcmp(PyUnicode_DATA(*e), s, (size_t)n) == 0)
+        return Py_NewRef(*e);
+    PyObject *v = PyUnicode_DecodeLatin1((const char *)s, n, NULL);
+    if (v) Py_XSETREF(*e, Py_NewRef(v));
+    return v;
+decode:
+    return utf8 ? PyUnicode_DecodeUTF8((const char *)s, n, "replace") : PyUnicode_DecodeLatin1((const char *)s, n, NULL);
+}
+
 static PyObject *make_node(PyObject *node_cls, PyObject *name, PyObject *props, PyObject *kids, Py_ssize_t where) {
     if (!PyType_Check(node_cls)) return PyObject_CallFunction(node_cls, "OOOn", name, props, kids, where);
-    PyObject *node = PyBaseObject_Type.tp_new((PyTypeObject *)node_cls, EMPTY_TUPLE, NULL);
+    PyTypeObject *t = (PyTypeObject *)node_cls;
+    Py_ssize_t off[4];
+    if (node_slots(node_cls, off) && !PyType_HasFeature(t, Py_TPFLAGS_IS_ABSTRACT) && t->tp_new == PyBaseObject_Type.tp_new) {
+        /* what object.__new__ does for a class that is not abstract, given no arguments: tp_alloc, its slots NULL */
+        PyObject *at = PyLong_FromSsize_t(where);
+        PyObject *node = at ? t->tp_alloc(t, 0) : NULL;
+        if (!node) { Py_XDECREF(at); return NULL; }
+        PyObject *values[4] = {Py_NewRef(name), Py_NewRef(props), Py_NewRef(kids), at};
+        for (int i = 0; i < 4; i++) Py_XSETREF(*(PyObject **)((char *)node + off[i]), values[i]);
+        return node;
+    }
+    PyObject *node = PyBaseObject_Type.tp_new(t, EMPTY_TUPLE, NULL);
     if (!node) return NULL;
     PyObject *at = PyLong_FromSsize_t(where);
-    Py_ssize_t off[4];
     if (at && node_slots(node_cls, off)) {
         PyObject *values[4] = {name, props, kids, at};
         for (int i = 0; i < 4; i++) {
@@ -254,19 +299,29 @@ static PyObject *raw_array(const unsigned char *d, Py_ssize_t pos, Py_ssize_t en
     int copied = (Py_ssize_t)stored <= SHORT_RAW || (uintptr_t)(d + body) % (uintptr_t)ARRAY_SIZES[index] != 0;
     PyObject *copy = copied ? PyBytes_FromStringAndSize((const char *)d + body, stored) : NULL;
     if (copied && !copy) return NULL;
-    PyObject *args[4] = {copy ? copy : raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
-                         PyLong_FromSsize_t(copy ? 0 : body)};
+    if (copy) {  /* all of the copy: frombuffer(copy, dtype), its count and offset the defaults */
+        PyObject *args[2] = {copy, PyTuple_GET_ITEM(raw->dtypes, index)};
+        PyObject *out = PyObject_Vectorcall(raw->frombuffer, args, 2, NULL);
+        Py_DECREF(copy);
+        return out;
+    }
+    PyObject *args[4] = {raw->data, PyTuple_GET_ITEM(raw->dtypes, index), PyLong_FromUnsignedLong(count),
+                         PyLong_FromSsize_t(body)};
     PyObject *out = args[2] && args[3] ? PyObject_Vectorcall(raw->frombuffer, args, 4, NULL) : NULL;
-    Py_XDECREF(copy);
     Py_XDECREF(args[2]);
     Py_XDECREF(args[3]);
     return out;
 }
 
+#define SIZED_PROPS 64
+
 static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count, Py_ssize_t end,
                        PyObject *array, Raw *raw, int *broken) {
     if (count > end - pos) { *broken = 1; return NULL; }
-    PyObject *out = PyList_New(0);
+    /* a few properties (most records): the list made at its length and filled (a list left with NULLs by an error is
+     * only released, which skips them); many: appended, so that a count only the bytes bound allocates nothing */
+    Py_ssize_t sized = count <= SIZED_PROPS ? count : 0;
+    PyObject *out = PyList_New(sized);
     if (!out) return NULL;
     for (Py_ssize_t i = 0; i < count; i++) {
         if (pos >= end) goto bad;
@@ -291,7 +346,7 @@ static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count,
             uint32_t n = rd_u32(d + pos);
             if ((Py_ssize_t)n > left - 4) goto bad;
             const char *s = (const char *)d + pos + 4;
-            v = code == 'S' ? PyUnicode_DecodeUTF8(s, n, "replace") : PyBytes_FromStringAndSize(s, n);
+            v = code == 'S' ? cached_str((const unsigned char *)s, n, 1) : PyBytes_FromStringAndSize(s, n);
             pos += 4 + (Py_ssize_t)n;
             break;
         }
@@ -319,6 +374,7 @@ static PyObject *props(const unsigned char *d, Py_ssize_t pos, Py_ssize_t count,
         default: goto bad;
         }
         if (!v) { Py_DECREF(out); return NULL; }
+        if (i < sized) { PyList_SET_ITEM(out, i, v); continue; }
         int rc = PyList_Append(out, v);
         Py_DECREF(v);
         if (rc < 0) { Py_DECREF(out); return NULL; }
@@ -387,7 +443,7 @@ static PyObject *tree(PyObject *self, PyObject *args) {
         if (length > (uint64_t)n || count > (uint64_t)n || stop > (uint64_t)end ||
             (uint64_t)props_at + length > stop) { broken = 1; break; }
         Py_ssize_t props_end = props_at + (Py_ssize_t)length;
-        PyObject *name = PyUnicode_DecodeLatin1((const char *)d + name_at, name_len, NULL);
+        PyObject *name = cached_str(d + name_at, name_len, 0);
         if (!name) goto done;
         PyObject *plist;
         if (count || length) {
@@ -868,10 +924,13 @@ static uint64_t mix64(uint64_t x) {
 }
 
 #define KEY_LIMIT ((uint64_t)1 << 62)
+#define SMALL_SORT 24  /* distinct keys up to this many: insertion sort */
+#define SMALL_RADIX 4096  /* distinct keys below this many: 8-bit radix digits (256 bins), else 11-bit (2048) */
 
 /* The distinct values of keys[0 .. n) (each in [0, 2**62)), in increasing order: first[r] the first i of the r-th,
  * ids[i] the rank of keys[i] (``ids`` may be ``keys`` itself: each key is read before its id is written).  One
- * hashing pass (open addressing, int32 slots) and a radix sort of the distinct keys, 11 bits a pass.  The count;
+ * hashing pass (open addressing, int32 slots) and a sort of the distinct keys: insertion sort for up to SMALL_SORT,
+ * else radix, 8 bits a pass below SMALL_RADIX keys and 11 bits from there.  The count;
  * -1 with MemoryError; -2 (nothing written) for n of 2**31 or more. */
 static Py_ssize_t rank_keys(int64_t *keys, Py_ssize_t n, int64_t *first, int64_t *ids) {
     if (n <= 0 || n > INT32_MAX) return n <= 0 ? 0 : -2;
@@ -902,11 +961,23 @@ static Py_ssize_t rank_keys(int64_t *keys, Py_ssize_t n, int64_t *first, int64_t
     if (!order) goto fail;
     int64_t *tmp = order + count, *rank = order + 2 * count, *sorted = order;
     for (Py_ssize_t r = 0; r < count; r++) sorted[r] = r;
-    for (int shift = 0; shift < 64 && (largest >> shift) != 0; shift += 11) {
-        uint32_t hist[2049] = {0};  /* (counts below n < 2**31) */
-        for (Py_ssize_t r = 0; r < count; r++) hist[(((uint64_t)dkey[sorted[r]] >> shift) & 2047) + 1]++;
-        for (int b = 0; b < 2048; b++) hist[b + 1] += hist[b];
-        for (Py_ssize_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[sorted[r]] >> shift) & 2047]++] = sorted[r];
+    if (count <= SMALL_SORT) {  /* a few keys: insertion sort (the keys are distinct: the one increasing order) */
+        for (Py_ssize_t r = 1; r < count; r++) {
+            int64_t id = sorted[r], k = dkey[id];
+            Py_ssize_t j = r;
+            for (; j > 0 && dkey[sorted[j - 1]] > k; j--) sorted[j] = sorted[j - 1];
+            sorted[j] = id;
+        }
+    }
+    /* fewer keys than bins of 11 bits: digits of 8 bits, whose histograms cost less than the keys */
+    int bits = count < SMALL_RADIX ? 8 : 11;
+    uint64_t digit = ((uint64_t)1 << bits) - 1;
+    for (int shift = 0; count > SMALL_SORT && shift < 64 && (largest >> shift) != 0; shift += bits) {
+        uint32_t hist[2049];  /* (counts below n < 2**31) */
+        memset(hist, 0, sizeof(uint32_t) * (size_t)(digit + 2));
+        for (Py_ssize_t r = 0; r < count; r++) hist[(((uint64_t)dkey[sorted[r]] >> shift) & digit) + 1]++;
+        for (uint64_t b = 0; b < digit; b++) hist[b + 1] += hist[b];
+        for (Py_ssize_t r = 0; r < count; r++) tmp[hist[((uint64_t)dkey[sorted[r]] >> shift) & digit]++] = sorted[r];
         int64_t *swap = sorted;
         sorted = tmp;
         tmp = swap;
