@@ -10,8 +10,8 @@
  * ``node_cls(name, props, children, offset)`` makes them (a type: object.__new__ and the four attributes
  * set as its dataclass __init__ sets them) and appended to their parent's ``children`` list.
  * Scalar and string properties are decoded here (bool for C / B, latin-1 names, UTF-8 strings with
- * replacement, bytes for R); a raw (encoding 0) array of f / d / l / i / c in a bytes object, its
- * header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
+ * replacement, bytes for R; short names and ASCII strings shared through ``cached_str``'s cache); a raw
+ * (encoding 0) array of f / d / l / i / c in a bytes object, its header and size checked as binary.py checks them, is ``frombuffer(data, dtypes[code], count, offset)``
  * (``dtypes``: the dtypes of "fdlibc" in that order; no copy, read-only as binary.py's arrays are; one of up to
  * 4096 bytes views a copy of its bytes, as binary.py's do, so that short arrays do not hold the file's bytes), and
  * a zlib (encoding 1) array is inflated here -- by ``inflate(memoryview, size)`` (binary.INFLATE, libdeflate's)
