@@ -158,9 +158,11 @@ def measure(files: list[tuple[str, Path]], workers: dict[str, Worker], tiny: Pat
         for w in workers.values():
             w.load(path)
     for _ in range(rounds):
-        keep("startup", "assimp", assimp_seconds(tiny))
         for label, path in files:
             for name, w in workers.items():
+                # every load follows an Assimp process (its start-up, timed): no tree's load runs in the caches the
+                # tree before it just warmed with the same file (the first tree in the order read 5-10% slower)
+                keep("startup", "assimp", assimp_seconds(tiny))
                 keep(label, name, w.load(path))
             keep(label, "assimp", assimp_seconds(path))
     return best
