@@ -95,7 +95,7 @@ def quat_to_matrix3(q: np.ndarray) -> np.ndarray:
     """(..., 4) unit quaternions -> (..., 3, 3) rotation matrices."""
     q = np.asarray(q, dtype=np.float64)
     if 0 < q.size <= 4 * SMALL and q.shape[-1] == 4:
-        return np.array([_q2m_row(*row) for row in q.reshape(-1, 4).tolist()]).reshape(q.shape[:-1] + (3, 3))
+        return np.array([quat_rows(*row) for row in q.reshape(-1, 4).tolist()]).reshape(q.shape[:-1] + (3, 3))
     x, y, z, w = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     xx, yy, zz = x * x, y * y, z * z
     xy, xz, yz = x * y, x * z, y * z
@@ -113,7 +113,7 @@ def quat_to_matrix3(q: np.ndarray) -> np.ndarray:
     return m
 
 
-def _q2m_row(x: float, y: float, z: float, w: float) -> list[list[float]]:
+def quat_rows(x: float, y: float, z: float, w: float) -> list[list[float]]:
     """``quat_to_matrix3`` of one quaternion, in Python floats (the same operations)."""
     xx, yy, zz = x * x, y * y, z * z
     xy, xz, yz = x * y, x * z, y * z
@@ -226,7 +226,7 @@ def compose(translation: np.ndarray, rotation: np.ndarray, scale: np.ndarray) ->
 def _compose_row(tx: float, ty: float, tz: float, x: float, y: float, z: float, w: float, sx: float, sy: float,
                  sz: float) -> list[list[float]]:
     """``compose`` of one T, R, S in Python floats (``quat_to_matrix3``, then each column times its scale)."""
-    (a, b, c), (d, e, f), (g, h, i) = _q2m_row(x, y, z, w)
+    (a, b, c), (d, e, f), (g, h, i) = quat_rows(x, y, z, w)
     return [[a * sx, b * sy, c * sz, tx], [d * sx, e * sy, f * sz, ty], [g * sx, h * sy, i * sz, tz],
             [0.0, 0.0, 0.0, 1.0]]
 

@@ -48,13 +48,13 @@ from animkit.io.collada.animdefs import AnimSampler
 from animkit.io.collada.document import NodeDef
 from animkit.scene.model import Interpolation
 from animkit.scene.transforms import (
-    _q2m_row,
     compose,
     cross3,
     decompose,
     identities,
     norm,
     quat_from_axis_angle,
+    quat_rows,
     quat_to_matrix3,
 )
 
@@ -268,7 +268,7 @@ def _rotations(v: np.ndarray) -> np.ndarray:
     for (x, y, z), (n,), (sin,), (cos,) in zip(axis.tolist(), lengths.tolist(), sines.tolist(), cosines.tolist(),
                                                 strict=True):
         n = n if n > 0 else 1.0
-        rows.append(_q2m_row(x / n * sin, y / n * sin, z / n * sin, cos))
+        rows.append(quat_rows(x / n * sin, y / n * sin, z / n * sin, cos))
     return np.array(rows)
 
 
