@@ -354,7 +354,7 @@ def render_mesh(md2: MD2File, name: str = "") -> Mesh:
     xyz, st = keys // hdr["num_st"], keys % hdr["num_st"]
     base, base_normals = md2.positions(xyz, slice(0, 1))[0], md2.normals(xyz, slice(0, 1))[0]
     uvs = md2.st[st].astype(np.float32) / np.array([hdr["skinwidth"], hdr["skinheight"]], np.float32)
-    indices = inverse.astype(np.uint32).reshape(-1, 3)[:, [0, 2, 1]]  # clockwise in Quake -> counter-clockwise
+    indices = inverse.reshape(-1, 3)[:, [0, 2, 1]].astype(np.uint32, order="C")  # clockwise in Quake -> counter-clockwise
     # Mesh(name, base, indices, base_normals, uvs, material=0) then set_morph_source: every array is in its stored
     # form already ((V, 3) / (V, 2) float32 and (T, 3) uint32, C-contiguous), so made as ``__init__`` stores it
     source = MorphSource(md2.num_frames, partial(_morph_deltas, md2, xyz))
