@@ -15,8 +15,6 @@ from animkit.errors import AnimkitError
 from animkit.io import registry
 from helpers import corpus_dir
 
-_SKIP = {".png", ".jpg", ".jpeg", ".tga", ".bmp", ".pcx", ".txt", ".cfg", ".skin", ".shader", ".md", ".json", ".mtl"}
-
 
 def _arrays(obj: object, where: str):
     """(where, array) of every ndarray field of a dataclass object."""
@@ -31,7 +29,7 @@ def _arrays(obj: object, where: str):
 def test_every_loaded_array_is_c_contiguous() -> None:
     root = corpus_dir()
     known = {e for fmt in registry.formats().values() for e in fmt.extensions}
-    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in known - _SKIP
+    files = sorted(p for p in root.rglob("*") if p.is_file() and p.suffix.lower() in known
                    and "oracle" not in p.parts and p.stat().st_size <= 4 << 20)
     loaded, bad = 0, []
     for path in files:

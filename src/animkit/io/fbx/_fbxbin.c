@@ -1258,12 +1258,19 @@ static int curve_node_fields(PyObject *node, PyObject *fields, PyObject *dtypes,
     return rc;
 }
 
+/* The arguments (nodes, fields, dtypes, ndarray) of curve_fields and curve_arrays: ``nodes`` as a fast sequence (a new
+ * reference; the others borrowed), or NULL with an exception. */
+static PyObject *curve_args(PyObject *args, PyObject **fields, PyObject **dtypes, PyObject **ndarray) {
+    PyObject *nodes;
+    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, fields, &PyTuple_Type, dtypes, ndarray)) return NULL;
+    if (PyTuple_GET_SIZE(*dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
+    return PySequence_Fast(nodes, "nodes is not a sequence");
+}
+
 static PyObject *curve_fields(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *nodes, *fields, *dtypes, *ndarray;
-    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, &fields, &PyTuple_Type, &dtypes, &ndarray)) return NULL;
-    if (PyTuple_GET_SIZE(dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
-    PyObject *seq = PySequence_Fast(nodes, "nodes is not a sequence");
+    PyObject *fields, *dtypes, *ndarray;
+    PyObject *seq = curve_args(args, &fields, &dtypes, &ndarray);
     if (!seq) return NULL;
     Py_ssize_t n = PySequence_Fast_GET_SIZE(seq);
     PyObject *out = PyList_New(n);
@@ -1328,10 +1335,8 @@ static double curve_float(const Py_buffer *v, Py_ssize_t i) {
 
 static PyObject *curve_arrays(PyObject *self, PyObject *args) {
     (void)self;
-    PyObject *nodes, *fields, *dtypes, *ndarray;
-    if (!PyArg_ParseTuple(args, "OO!O!O", &nodes, &PyDict_Type, &fields, &PyTuple_Type, &dtypes, &ndarray)) return NULL;
-    if (PyTuple_GET_SIZE(dtypes) != 6) { PyErr_SetString(PyExc_ValueError, "dtypes: 6 tuples"); return NULL; }
-    PyObject *seq = PySequence_Fast(nodes, "nodes is not a sequence");
+    PyObject *fields, *dtypes, *ndarray;
+    PyObject *seq = curve_args(args, &fields, &dtypes, &ndarray);
     if (!seq) return NULL;
     Py_ssize_t n = PySequence_Fast_GET_SIZE(seq), nlive = 0, tot[5] = {0, 0, 0, 0, 0};
     PyObject *got = NULL, *result = NULL, *outs[CURVE_OUTS] = {NULL};
